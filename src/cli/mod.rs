@@ -1,0 +1,6 @@
+//! The `ridegen` command line.
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> i32 {
+    0
+}

@@ -1,0 +1,18 @@
+//! ridegen: from a TOML description of a lumped mechanical system to audited equations of motion
+//! and state-space models.
+//!
+//! The modules follow the pipeline:
+//!
+//! * [`spec`] loads and validates a spec file (TOML), keeping positions for error messages;
+//! * [`expr`] is the symbolic engine: canonical expressions, differentiation, printers;
+//! * [`mechanics`] forms T, V, D and Q from the spec, applies the Euler–Lagrange equation,
+//!   linearizes about the static equilibrium and builds the state-space model;
+//! * [`audit`] compares derived equations with published ones, term by term;
+//! * [`cli`] is the `ridegen` command line.
+#![warn(missing_docs)]
+
+pub mod audit;
+pub mod cli;
+pub mod expr;
+pub mod mechanics;
+pub mod spec;

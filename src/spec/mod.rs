@@ -1,0 +1,3 @@
+//! Loading and validation of spec files.
+
+pub mod schema;

@@ -1,0 +1,257 @@
+//! The TOML schema of a ridegen spec, as serde types.
+//!
+//! Every string that holds an expression is kept as a [`Spanned`] value so that a parse error
+//! inside it can point at the file, line and column of the offending character. Unknown keys are
+//! rejected (`deny_unknown_fields`): a typo in a key is an error, never silently ignored.
+//!
+//! The layout of a spec file:
+//!
+//! ```toml
+//! [model]
+//! name = "quarter_car"                 # identifier; prefix of generated code
+//! description = "Quarter car"
+//! reference = "paper_equations.toml"   # optional: published equations to audit against
+//!
+//! [parameters]
+//! m_s = { value = 350, unit = "kg", description = "Sprung mass", positive = true }
+//!
+//! coordinates  = [{ name = "z_s", unit = "m", description = "Body heave" }]
+//! controls     = [{ name = "f", unit = "N" }]
+//! disturbances = [{ name = "zr", unit = "m" }]
+//!
+//! [definitions]                        # named intermediate expressions (eq. 2-10)
+//! defl = "z_s - z_u"
+//!
+//! [[masses]]     # T += 1/2 mass * (d/dt position)^2
+//! [[inertias]]   # T += 1/2 inertia * (d/dt angle)^2
+//! [[springs]]    # V += 1/2 stiffness * extension^2
+//! [[gravity]]    # V += mass * g * height
+//! [[dampers]]    # D += 1/2 damping * (d/dt extension)^2
+//! [[actuators]]  # Q_i += force * d(along)/dq_i  (virtual work)
+//!
+//! [energies]     # optional raw expressions, added to what the elements give
+//! kinetic = "..."; potential = "..."; dissipation = "..."
+//! [generalized_forces]                 # optional raw Q_i per coordinate
+//! z_s = "f"
+//!
+//! [[performance_outputs]]  # z: { name, expr, unit }
+//! [[measured_outputs]]     # y: { name, expr, unit }
+//! ```
+//!
+//! The whole file is the top-level [`SpecFile`].
+
+use indexmap::IndexMap;
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A string holding an expression, with its position in the spec file.
+pub type ExprText = Spanned<String>;
+
+/// The whole spec file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecFile {
+    /// `[model]`: name and description.
+    pub model: ModelSection,
+    /// `[parameters]`, in file order.
+    #[serde(default)]
+    pub parameters: IndexMap<Spanned<String>, Parameter>,
+    /// Generalized coordinates, in order; that order is the order of the state vector.
+    pub coordinates: Vec<Variable>,
+    /// Control inputs (actuator forces).
+    #[serde(default)]
+    pub controls: Vec<Variable>,
+    /// Disturbance inputs (road displacements).
+    #[serde(default)]
+    pub disturbances: Vec<Variable>,
+    /// Named intermediate expressions, in file order.
+    #[serde(default)]
+    pub definitions: IndexMap<Spanned<String>, ExprText>,
+    /// Point masses: kinetic energy of translation.
+    #[serde(default)]
+    pub masses: Vec<MassElement>,
+    /// Rotational inertias: kinetic energy of rotation.
+    #[serde(default)]
+    pub inertias: Vec<InertiaElement>,
+    /// Linear springs: potential energy.
+    #[serde(default)]
+    pub springs: Vec<SpringElement>,
+    /// Gravity on a mass: potential energy `mass * g * height`.
+    #[serde(default)]
+    pub gravity: Vec<GravityElement>,
+    /// Linear viscous dampers: Rayleigh dissipation.
+    #[serde(default)]
+    pub dampers: Vec<DamperElement>,
+    /// Forces acting along an expression: generalized forces by virtual work.
+    #[serde(default)]
+    pub actuators: Vec<ActuatorElement>,
+    /// Raw energy expressions, added to those of the elements.
+    #[serde(default)]
+    pub energies: Option<RawEnergies>,
+    /// Raw generalized forces, coordinate name → expression, added to those of the actuators.
+    #[serde(default)]
+    pub generalized_forces: IndexMap<Spanned<String>, ExprText>,
+    /// Performance outputs z (what a controller should keep small).
+    #[serde(default)]
+    pub performance_outputs: Vec<Output>,
+    /// Measured outputs y (what sensors give an output-feedback controller).
+    #[serde(default)]
+    pub measured_outputs: Vec<Output>,
+}
+
+/// `[model]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// Identifier; later the prefix of generated code.
+    pub name: Spanned<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Optional path (relative to the spec file) of published equations to audit against.
+    #[serde(default)]
+    pub reference: Option<Spanned<String>>,
+}
+
+/// One entry of `[parameters]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Parameter {
+    /// Numeric value (SI units).
+    pub value: Spanned<f64>,
+    /// Unit, free text (e.g. `"kg"`, `"N/m"`).
+    #[serde(default)]
+    pub unit: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Declares that the value must be strictly positive (a mass, a length, ...).
+    #[serde(default)]
+    pub positive: bool,
+}
+
+/// A coordinate, control or disturbance.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variable {
+    /// Identifier.
+    pub name: Spanned<String>,
+    /// Unit, free text.
+    #[serde(default)]
+    pub unit: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+}
+
+/// `[[masses]]`: `T += 1/2 * mass * der(position)^2`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MassElement {
+    /// Optional label used in reports.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Mass expression (usually a parameter).
+    pub mass: ExprText,
+    /// Position of the mass (an expression in the coordinates).
+    pub position: ExprText,
+}
+
+/// `[[inertias]]`: `T += 1/2 * inertia * der(angle)^2`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InertiaElement {
+    /// Optional label used in reports.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Moment of inertia expression.
+    pub inertia: ExprText,
+    /// Rotation angle (an expression in the coordinates).
+    pub angle: ExprText,
+}
+
+/// `[[springs]]`: `V += 1/2 * stiffness * extension^2`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpringElement {
+    /// Optional label used in reports.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Stiffness expression.
+    pub stiffness: ExprText,
+    /// Extension of the spring from its free length.
+    pub extension: ExprText,
+}
+
+/// `[[gravity]]`: `V += mass * g * height`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GravityElement {
+    /// Optional label used in reports.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Mass expression.
+    pub mass: ExprText,
+    /// Height of the mass, positive upwards against gravity.
+    pub height: ExprText,
+    /// Gravitational acceleration; defaults to the parameter `g`.
+    #[serde(default)]
+    pub g: Option<ExprText>,
+}
+
+/// `[[dampers]]`: `D += 1/2 * damping * der(extension)^2`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DamperElement {
+    /// Optional label used in reports.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Damping coefficient expression.
+    pub damping: ExprText,
+    /// Extension whose rate the damper resists.
+    pub extension: ExprText,
+}
+
+/// `[[actuators]]`: a force acting along an expression; `Q_i += force * d(along)/dq_i`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorElement {
+    /// Optional label used in reports.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Force expression (usually a control input; may also be a disturbance).
+    pub force: ExprText,
+    /// The displacement the force does work along.
+    pub along: ExprText,
+}
+
+/// `[energies]`: raw T, V, D expressions.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEnergies {
+    /// Kinetic energy T.
+    #[serde(default)]
+    pub kinetic: Option<ExprText>,
+    /// Potential energy V.
+    #[serde(default)]
+    pub potential: Option<ExprText>,
+    /// Rayleigh dissipation function D.
+    #[serde(default)]
+    pub dissipation: Option<ExprText>,
+}
+
+/// A performance or measured output.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Identifier.
+    pub name: Spanned<String>,
+    /// Expression in the coordinates, their first and second derivatives and the inputs.
+    pub expr: ExprText,
+    /// Unit, free text.
+    #[serde(default)]
+    pub unit: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+}
