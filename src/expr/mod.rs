@@ -1,1 +1,38 @@
-//! (under construction)
+//! The symbolic engine: canonical expressions over the symbols of a model.
+//!
+//! * [`node`] — the expression tree and its canonical form (exact rational coefficients,
+//!   collected like terms, a deterministic order);
+//! * [`symbols`] — symbols, their kinds (parameter, coordinate, input, definition), and
+//!   time-derivative atoms `der(x, n)`;
+//! * [`parse`] — the expression language of spec strings;
+//! * [`calculus`] — partial and total time derivatives, linear coefficient extraction;
+//! * [`transform`] — expansion, substitution, definitions, numeric evaluation;
+//! * [`print`] — plain-text, LaTeX and code printers sharing one precedence-aware walk.
+//!
+//! ```
+//! use ridegen::expr::{parse, partial, print, SymbolKind, SymbolTable, Text, Atom};
+//! let mut table = SymbolTable::new();
+//! let k = table.declare("k", SymbolKind::Parameter).unwrap();
+//! let x = table.declare("x", SymbolKind::Coordinate).unwrap();
+//! let energy = parse("k*x^2/2", &table).unwrap();
+//! let force = partial(&energy, Atom::of(x), &table);
+//! assert_eq!(print(&force, &table, &Text), "k*x");
+//! # let _ = k;
+//! ```
+
+pub mod calculus;
+pub mod node;
+pub mod number;
+pub mod parse;
+pub mod print;
+pub mod symbols;
+pub mod transform;
+
+pub use calculus::{
+    LinearForm, linear_coefficients, nth_time_derivative, partial, time_derivative,
+};
+pub use node::{Expr, Func, Node};
+pub use number::{Number, Rational};
+pub use parse::{ParseError, parse};
+pub use print::{C, Dialect, Latex, Matlab, Precedence, Rust, Text, print};
+pub use symbols::{Atom, Symbol, SymbolError, SymbolKind, SymbolTable};

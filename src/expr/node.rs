@@ -1,0 +1,696 @@
+//! Expressions in canonical form.
+//!
+//! An [`Expr`] is an immutable, reference-counted tree. Every constructor returns the canonical
+//! form, so two expressions that are equal after the rules below compare equal with `==` and
+//! print identically:
+//!
+//! * a **sum** is `c0 + Σ cᵢ·tᵢ` with exact coefficients; like terms are collected, zero terms
+//!   dropped, nested sums flattened, and the terms sorted by a fixed total order;
+//! * a **product** is `Π bᵢ^eᵢ` with distinct bases sorted by the same order, nested products
+//!   flattened and equal bases merged (`x·x = x^2`); a numeric factor is not part of a product
+//!   but its coefficient in a sum (`3·x·y` is the sum with the single term `x·y`, coefficient 3),
+//!   and a number times a sum is distributed (`2·(x + y) = 2·x + 2·y`);
+//! * numbers are exact rationals (see [`Number`]); integer powers of numbers are evaluated,
+//!   `sqrt(4) = 2` but `sqrt(2)` stays `2^(1/2)`;
+//! * functions fold their trivial values (`sin(0) = 0`, `exp(0) = 1`, `ln(1) = 0`) and pull out
+//!   signs (`sin(-x) = -sin(x)`, `cos(-x) = cos(x)`).
+//!
+//! Products of sums are not multiplied out automatically; [`Expr::expand`] does that.
+
+use super::number::{Number, Rational};
+use super::symbols::{Atom, Symbol};
+use std::cmp::Ordering;
+use std::collections::BTreeSet;
+use std::fmt;
+use std::hash::{Hash, Hasher};
+use std::rc::Rc;
+
+/// Elementary functions of the expression language.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Func {
+    /// Sine.
+    Sin,
+    /// Cosine.
+    Cos,
+    /// Tangent.
+    Tan,
+    /// Exponential.
+    Exp,
+    /// Natural logarithm.
+    Ln,
+}
+
+impl Func {
+    /// Name in the expression language.
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Tan => "tan",
+            Func::Exp => "exp",
+            Func::Ln => "ln",
+        }
+    }
+
+    /// Looks a function up by name (`sqrt` is not here: it is the power 1/2).
+    pub fn from_name(name: &str) -> Option<Func> {
+        Some(match name {
+            "sin" => Func::Sin,
+            "cos" => Func::Cos,
+            "tan" => Func::Tan,
+            "exp" => Func::Exp,
+            "ln" => Func::Ln,
+            _ => return None,
+        })
+    }
+
+    /// Numeric value.
+    pub fn apply(self, x: f64) -> f64 {
+        match self {
+            Func::Sin => x.sin(),
+            Func::Cos => x.cos(),
+            Func::Tan => x.tan(),
+            Func::Exp => x.exp(),
+            Func::Ln => x.ln(),
+        }
+    }
+}
+
+/// The node of an expression; see the module documentation for the invariants.
+///
+/// The derived order (variant order first, then contents) is the canonical order of terms and
+/// factors.
+#[derive(Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Node {
+    /// A number.
+    Num(Number),
+    /// A symbol or a time derivative of one.
+    Atom(Atom),
+    /// A product of powers `Π base^exponent`, bases sorted and distinct.
+    Mul(Vec<(Expr, Expr)>),
+    /// A function applied to an argument.
+    Func(Func, Expr),
+    /// A sum `constant + Σ coefficient·term`, terms sorted and distinct.
+    Add(Vec<(Expr, Number)>, Number),
+}
+
+struct Inner {
+    node: Node,
+    /// Bit `id % 64` is set for every symbol id in the expression: a quick "cannot contain" test.
+    mask: u64,
+}
+
+/// An expression in canonical form (cheap to clone).
+#[derive(Clone)]
+pub struct Expr(Rc<Inner>);
+
+impl PartialEq for Expr {
+    fn eq(&self, other: &Self) -> bool {
+        Rc::ptr_eq(&self.0, &other.0)
+            || (self.0.mask == other.0.mask && self.0.node == other.0.node)
+    }
+}
+
+impl Eq for Expr {}
+
+impl PartialOrd for Expr {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Expr {
+    fn cmp(&self, other: &Self) -> Ordering {
+        if Rc::ptr_eq(&self.0, &other.0) {
+            return Ordering::Equal;
+        }
+        self.0.node.cmp(&other.0.node)
+    }
+}
+
+impl Hash for Expr {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        self.0.node.hash(state)
+    }
+}
+
+/// Bit of a symbol in the dependency mask.
+pub(crate) fn symbol_bit(symbol: Symbol) -> u64 {
+    1u64 << (symbol.0 % 64)
+}
+
+impl Expr {
+    fn from_node(node: Node) -> Expr {
+        let mask = match &node {
+            Node::Num(_) => 0,
+            Node::Atom(a) => symbol_bit(a.symbol),
+            Node::Mul(factors) => factors.iter().fold(0, |m, (b, e)| m | b.mask() | e.mask()),
+            Node::Func(_, arg) => arg.mask(),
+            Node::Add(terms, _) => terms.iter().fold(0, |m, (t, _)| m | t.mask()),
+        };
+        Expr(Rc::new(Inner { node, mask }))
+    }
+
+    /// The node, for matching on the structure.
+    pub fn node(&self) -> &Node {
+        &self.0.node
+    }
+
+    /// Dependency mask: if `mask() & symbol_bit(s) == 0` the expression does not contain `s`.
+    pub fn mask(&self) -> u64 {
+        self.0.mask
+    }
+
+    /// A number.
+    pub fn num(n: Number) -> Expr {
+        Expr::from_node(Node::Num(n))
+    }
+
+    /// An integer.
+    pub fn int(n: i128) -> Expr {
+        Expr::num(Number::int(n))
+    }
+
+    /// The rational `num/den` (`den` non-zero).
+    pub fn rational(num: i128, den: i128) -> Expr {
+        Expr::num(Number::ratio(num, den))
+    }
+
+    /// Zero.
+    pub fn zero() -> Expr {
+        Expr::int(0)
+    }
+
+    /// One.
+    pub fn one() -> Expr {
+        Expr::int(1)
+    }
+
+    /// An atom (symbol or time derivative of one).
+    pub fn atom(atom: Atom) -> Expr {
+        Expr::from_node(Node::Atom(atom))
+    }
+
+    /// A symbol (order 0).
+    pub fn symbol(symbol: Symbol) -> Expr {
+        Expr::atom(Atom::of(symbol))
+    }
+
+    /// The number, if this is one.
+    pub fn as_number(&self) -> Option<Number> {
+        match self.node() {
+            Node::Num(n) => Some(*n),
+            _ => None,
+        }
+    }
+
+    /// The atom, if this is one.
+    pub fn as_atom(&self) -> Option<Atom> {
+        match self.node() {
+            Node::Atom(a) => Some(*a),
+            _ => None,
+        }
+    }
+
+    /// True for the number zero.
+    pub fn is_zero(&self) -> bool {
+        self.as_number().is_some_and(|n| n.is_zero())
+    }
+
+    /// True for the number one.
+    pub fn is_one(&self) -> bool {
+        self.as_number().is_some_and(|n| n.is_one())
+    }
+
+    /// Every atom in the expression, sorted.
+    pub fn atoms(&self) -> BTreeSet<Atom> {
+        let mut out = BTreeSet::new();
+        self.collect_atoms(&mut out);
+        out
+    }
+
+    fn collect_atoms(&self, out: &mut BTreeSet<Atom>) {
+        match self.node() {
+            Node::Num(_) => {}
+            Node::Atom(a) => {
+                out.insert(*a);
+            }
+            Node::Mul(factors) => factors.iter().for_each(|(b, e)| {
+                b.collect_atoms(out);
+                e.collect_atoms(out);
+            }),
+            Node::Func(_, arg) => arg.collect_atoms(out),
+            Node::Add(terms, _) => terms.iter().for_each(|(t, _)| t.collect_atoms(out)),
+        }
+    }
+
+    /// Number of nodes in the tree (shared subtrees counted each time they occur).
+    pub fn size(&self) -> usize {
+        1 + match self.node() {
+            Node::Num(_) | Node::Atom(_) => 0,
+            Node::Mul(factors) => factors.iter().map(|(b, e)| b.size() + e.size()).sum(),
+            Node::Func(_, arg) => arg.size(),
+            Node::Add(terms, _) => terms.iter().map(|(t, _)| t.size() + 1).sum(),
+        }
+    }
+
+    /// Splits off the numeric coefficient: `3·x·y` gives `(3, x·y)`, a number `n` gives `(n, 1)`.
+    pub fn as_coefficient_and_term(&self) -> (Number, Expr) {
+        match self.node() {
+            Node::Num(n) => (*n, Expr::one()),
+            Node::Add(terms, constant) if constant.is_zero() && terms.len() == 1 => {
+                (terms[0].1, terms[0].0.clone())
+            }
+            _ => (Number::one(), self.clone()),
+        }
+    }
+
+    /// The terms of a sum as `(coefficient, term)`, the constant included as `(c, 1)` first.
+    pub fn terms(&self) -> Vec<(Number, Expr)> {
+        match self.node() {
+            Node::Add(terms, constant) => {
+                let mut out = Vec::with_capacity(terms.len() + 1);
+                if !constant.is_zero() {
+                    out.push((*constant, Expr::one()));
+                }
+                out.extend(terms.iter().map(|(t, c)| (*c, t.clone())));
+                out
+            }
+            Node::Num(n) if n.is_zero() => vec![],
+            _ => vec![(Number::one(), self.clone())],
+        }
+    }
+
+    /// The canonical sum of `coefficient·expression` pairs.
+    pub fn linear_combination(items: impl IntoIterator<Item = (Number, Expr)>) -> Expr {
+        let mut constant = Number::zero();
+        let mut terms: Vec<(Expr, Number)> = Vec::new();
+        for (scale, item) in items {
+            if scale.is_zero() {
+                continue;
+            }
+            match item.node() {
+                Node::Num(n) => constant = constant.add(scale.mul(*n)),
+                Node::Add(inner, c) => {
+                    constant = constant.add(scale.mul(*c));
+                    terms.extend(inner.iter().map(|(t, k)| (t.clone(), k.mul(scale))));
+                }
+                _ => terms.push((item.clone(), scale)),
+            }
+        }
+        terms.sort_by(|a, b| a.0.cmp(&b.0));
+        let mut merged: Vec<(Expr, Number)> = Vec::with_capacity(terms.len());
+        for (term, coefficient) in terms {
+            match merged.last_mut() {
+                Some((last, c)) if *last == term => *c = c.add(coefficient),
+                _ => merged.push((term, coefficient)),
+            }
+        }
+        merged.retain(|(_, c)| !c.is_zero());
+        match merged.len() {
+            0 => Expr::num(constant),
+            1 if constant.is_zero() && merged[0].1.is_one() => {
+                merged.pop().map(|(t, _)| t).unwrap_or_else(Expr::zero)
+            }
+            _ => Expr::from_node(Node::Add(merged, constant)),
+        }
+    }
+
+    /// The canonical sum.
+    pub fn sum(items: impl IntoIterator<Item = Expr>) -> Expr {
+        Expr::linear_combination(items.into_iter().map(|e| (Number::one(), e)))
+    }
+
+    /// `scale · self`.
+    pub fn scale(&self, scale: Number) -> Expr {
+        Expr::linear_combination([(scale, self.clone())])
+    }
+
+    /// The canonical product.
+    pub fn product(items: impl IntoIterator<Item = Expr>) -> Expr {
+        let mut coefficient = Number::one();
+        let mut factors: Vec<(Expr, Expr)> = Vec::new();
+        for item in items {
+            push_factor(&item, &mut coefficient, &mut factors);
+        }
+        finish_product(coefficient, factors)
+    }
+
+    /// `self ^ exponent`.
+    pub fn pow(&self, exponent: &Expr) -> Expr {
+        power(self, exponent)
+    }
+
+    /// `self ^ n`.
+    pub fn powi(&self, n: i128) -> Expr {
+        power(self, &Expr::int(n))
+    }
+
+    /// `sqrt(self)`, i.e. `self ^ (1/2)`.
+    pub fn sqrt(&self) -> Expr {
+        power(self, &Expr::rational(1, 2))
+    }
+
+    /// `f(self)`.
+    pub fn apply(&self, f: Func) -> Expr {
+        function(f, self)
+    }
+
+    /// True when the expression reads as negative: a negative number, or a sum with no constant
+    /// whose first term has a negative coefficient. Used to pull signs out of odd functions.
+    pub fn reads_negative(&self) -> bool {
+        match self.node() {
+            Node::Num(n) => n.is_negative(),
+            Node::Add(terms, constant) => constant.is_zero() && terms[0].1.is_negative(),
+            _ => false,
+        }
+    }
+}
+
+/// Adds one factor of a product, flattening products and pulling numeric coefficients out.
+fn push_factor(item: &Expr, coefficient: &mut Number, factors: &mut Vec<(Expr, Expr)>) {
+    match item.node() {
+        Node::Num(n) => *coefficient = coefficient.mul(*n),
+        Node::Mul(inner) => factors.extend(inner.iter().cloned()),
+        Node::Add(terms, constant) if constant.is_zero() && terms.len() == 1 => {
+            *coefficient = coefficient.mul(terms[0].1);
+            push_factor(&terms[0].0, coefficient, factors);
+        }
+        _ => factors.push((item.clone(), Expr::one())),
+    }
+}
+
+/// Sorts and merges factors, then applies the coefficient.
+fn finish_product(mut coefficient: Number, mut factors: Vec<(Expr, Expr)>) -> Expr {
+    if coefficient.is_zero() {
+        return Expr::zero();
+    }
+    factors.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut merged: Vec<(Expr, Expr)> = Vec::with_capacity(factors.len());
+    for (base, exponent) in factors {
+        match merged.last_mut() {
+            Some((last, e)) if *last == base => *e = Expr::sum([e.clone(), exponent]),
+            _ => merged.push((base, exponent)),
+        }
+    }
+    // A merged factor may simplify (x^(1/2)·x^(1/2) = x, 2^(1/2)·2^(1/2) = 2, (2·x)^1 = 2·x);
+    // such factors are reduced and the product is finished again.
+    let mut reduced_any = false;
+    let mut out: Vec<(Expr, Expr)> = Vec::with_capacity(merged.len());
+    for (base, exponent) in merged {
+        if exponent.is_zero() {
+            continue;
+        }
+        if is_canonical_factor(&base, &exponent) {
+            out.push((base, exponent));
+        } else {
+            reduced_any = true;
+            push_factor(&power(&base, &exponent), &mut coefficient, &mut out);
+        }
+    }
+    if reduced_any {
+        return finish_product(coefficient, out);
+    }
+    if coefficient.is_zero() {
+        return Expr::zero();
+    }
+    let core = match out.len() {
+        0 => return Expr::num(coefficient),
+        1 if out[0].1.is_one() => out.pop().map(|(b, _)| b).unwrap_or_else(Expr::one),
+        _ => Expr::from_node(Node::Mul(out)),
+    };
+    Expr::linear_combination([(coefficient, core)])
+}
+
+/// Whether `base^exponent` may stand as a factor of a canonical product as it is.
+fn is_canonical_factor(base: &Expr, exponent: &Expr) -> bool {
+    let scaled_term = matches!(base.node(), Node::Add(terms, c) if c.is_zero() && terms.len() == 1);
+    if exponent.is_one() {
+        return !scaled_term && !matches!(base.node(), Node::Num(_) | Node::Mul(_));
+    }
+    is_irreducible_power(base, exponent)
+}
+
+/// A power that `power()` would return unchanged as a single factor.
+fn is_irreducible_power(base: &Expr, exponent: &Expr) -> bool {
+    let Some(e) = exponent.as_number() else {
+        return true;
+    };
+    match base.node() {
+        // 2^(1/2) stays; 4^(1/2), 2^2 and 2^(3/2) = 2·2^(1/2) reduce.
+        Node::Num(b) => match (b.as_rational(), e.as_rational()) {
+            (Some(_), Some(r)) => {
+                !r.is_integer()
+                    && r.trunc() == Rational::from_integer(0)
+                    && !b.is_zero()
+                    && !b.is_one()
+                    && b.exact_root_power(r).is_none()
+            }
+            _ => false,
+        },
+        Node::Mul(_) => e.as_integer().is_none(),
+        Node::Add(terms, c) if c.is_zero() && terms.len() == 1 => e.as_integer().is_none(),
+        _ => true,
+    }
+}
+
+/// A single-factor product node, without simplification (the caller guarantees canonical form).
+fn raw_power(base: Expr, exponent: Expr) -> Expr {
+    Expr::from_node(Node::Mul(vec![(base, exponent)]))
+}
+
+/// `base ^ exponent` in canonical form.
+fn power(base: &Expr, exponent: &Expr) -> Expr {
+    if exponent.is_zero() {
+        return Expr::one();
+    }
+    if exponent.is_one() {
+        return base.clone();
+    }
+    if base.is_one() {
+        return Expr::one();
+    }
+    let Some(e) = exponent.as_number() else {
+        return raw_power(base.clone(), exponent.clone());
+    };
+    match base.node() {
+        Node::Num(b) => numeric_power(*b, e),
+        Node::Mul(factors) if e.as_integer().is_some() => Expr::product(
+            factors
+                .iter()
+                .map(|(b, x)| power(b, &Expr::product([x.clone(), exponent.clone()]))),
+        ),
+        Node::Add(terms, c) if c.is_zero() && terms.len() == 1 && e.as_integer().is_some() => {
+            let n = e.as_integer().unwrap_or(1);
+            let scale = terms[0].1.powi(n).unwrap_or(Number::Float(f64::INFINITY));
+            Expr::linear_combination([(scale, power(&terms[0].0, exponent))])
+        }
+        _ => raw_power(base.clone(), exponent.clone()),
+    }
+}
+
+/// A number raised to a numeric power: exact whenever the result is rational.
+fn numeric_power(base: Number, exponent: Number) -> Expr {
+    if let Some(n) = exponent.as_integer() {
+        // 0^negative has no value; it becomes an infinite float that evaluation reports.
+        return Expr::num(base.powi(n).unwrap_or(Number::Float(f64::INFINITY)));
+    }
+    if base.is_zero() && !exponent.is_negative() {
+        return Expr::zero();
+    }
+    match (base, exponent) {
+        (Number::Rational(_), Number::Rational(r)) => match base.exact_root_power(r) {
+            Some(exact) => Expr::num(exact),
+            None => {
+                // Keep an integer part of the exponent out: 2^(3/2) = 2·2^(1/2).
+                let whole = r.trunc();
+                if whole == Rational::from_integer(0) {
+                    raw_power(Expr::num(base), Expr::num(exponent))
+                } else {
+                    let rest = r - whole;
+                    let scale = base
+                        .powi(*whole.numer())
+                        .unwrap_or(Number::Float(f64::INFINITY));
+                    Expr::linear_combination([(
+                        scale,
+                        raw_power(Expr::num(base), Expr::num(Number::Rational(rest))),
+                    )])
+                }
+            }
+        },
+        _ => Expr::num(Number::Float(base.to_f64().powf(exponent.to_f64()))),
+    }
+}
+
+/// `f(arg)` in canonical form.
+fn function(f: Func, arg: &Expr) -> Expr {
+    if arg.is_zero() {
+        match f {
+            Func::Sin | Func::Tan => return Expr::zero(),
+            Func::Cos | Func::Exp => return Expr::one(),
+            Func::Ln => {}
+        }
+    }
+    if f == Func::Ln && arg.is_one() {
+        return Expr::zero();
+    }
+    if arg.reads_negative() {
+        let negated = arg.scale(Number::int(-1));
+        match f {
+            Func::Sin | Func::Tan => return function(f, &negated).scale(Number::int(-1)),
+            Func::Cos => return function(f, &negated),
+            Func::Exp | Func::Ln => {}
+        }
+    }
+    Expr::from_node(Node::Func(f, arg.clone()))
+}
+
+macro_rules! binary_operator {
+    ($trait:ident, $method:ident, $body:expr) => {
+        impl std::ops::$trait<&Expr> for &Expr {
+            type Output = Expr;
+            fn $method(self, rhs: &Expr) -> Expr {
+                let f: fn(&Expr, &Expr) -> Expr = $body;
+                f(self, rhs)
+            }
+        }
+        impl std::ops::$trait<Expr> for Expr {
+            type Output = Expr;
+            fn $method(self, rhs: Expr) -> Expr {
+                std::ops::$trait::$method(&self, &rhs)
+            }
+        }
+        impl std::ops::$trait<&Expr> for Expr {
+            type Output = Expr;
+            fn $method(self, rhs: &Expr) -> Expr {
+                std::ops::$trait::$method(&self, rhs)
+            }
+        }
+        impl std::ops::$trait<Expr> for &Expr {
+            type Output = Expr;
+            fn $method(self, rhs: Expr) -> Expr {
+                std::ops::$trait::$method(self, &rhs)
+            }
+        }
+    };
+}
+
+binary_operator!(Add, add, |a, b| Expr::sum([a.clone(), b.clone()]));
+binary_operator!(Sub, sub, |a, b| Expr::linear_combination([
+    (Number::one(), a.clone()),
+    (Number::int(-1), b.clone())
+]));
+binary_operator!(Mul, mul, |a, b| Expr::product([a.clone(), b.clone()]));
+binary_operator!(Div, div, |a, b| Expr::product([a.clone(), b.powi(-1)]));
+
+impl std::ops::Neg for &Expr {
+    type Output = Expr;
+    fn neg(self) -> Expr {
+        self.scale(Number::int(-1))
+    }
+}
+
+impl std::ops::Neg for Expr {
+    type Output = Expr;
+    fn neg(self) -> Expr {
+        self.scale(Number::int(-1))
+    }
+}
+
+/// Debug output shows the structure with symbol ids (printing names needs the symbol table).
+impl fmt::Debug for Expr {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.node() {
+            Node::Num(n) => write!(f, "{n}"),
+            Node::Atom(a) if a.order == 0 => write!(f, "s{}", a.symbol.0),
+            Node::Atom(a) => write!(f, "der(s{}, {})", a.symbol.0, a.order),
+            Node::Mul(factors) => {
+                write!(f, "Mul(")?;
+                for (i, (b, e)) in factors.iter().enumerate() {
+                    if i > 0 {
+                        write!(f, ", ")?;
+                    }
+                    write!(f, "{b:?}^{e:?}")?;
+                }
+                write!(f, ")")
+            }
+            Node::Func(func, arg) => write!(f, "{}({arg:?})", func.name()),
+            Node::Add(terms, c) => {
+                write!(f, "Add({c}")?;
+                for (t, k) in terms {
+                    write!(f, ", {k}*{t:?}")?;
+                }
+                write!(f, ")")
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn x() -> Expr {
+        Expr::symbol(Symbol(0))
+    }
+    fn y() -> Expr {
+        Expr::symbol(Symbol(1))
+    }
+
+    #[test]
+    fn sums_collect_like_terms() {
+        assert_eq!(x() + x(), Expr::int(2) * x());
+        assert_eq!(x() - x(), Expr::zero());
+        assert_eq!(x() + y(), y() + x());
+        assert_eq!((x() + Expr::int(1)) + (Expr::int(2) - x()), Expr::int(3));
+    }
+
+    #[test]
+    fn rationals_stay_exact() {
+        let half = Expr::rational(1, 2);
+        assert_eq!(&half + &half, Expr::one());
+        assert_eq!(Expr::one() / Expr::int(2), half);
+    }
+
+    #[test]
+    fn products_merge_powers() {
+        assert_eq!(x() * x(), x().powi(2));
+        assert_eq!(x() * y() * x(), y() * x().powi(2));
+        assert_eq!(x().powi(2) / x(), x());
+        assert_eq!(x() / x(), Expr::one());
+        assert_eq!(x().sqrt() * x().sqrt(), x());
+        assert_eq!(x().powi(3).powi(2), x().powi(6));
+        assert_eq!(Expr::zero() * x(), Expr::zero());
+    }
+
+    #[test]
+    fn coefficients_live_in_sums() {
+        let three_xy = Expr::int(3) * x() * y();
+        assert_eq!(
+            three_xy.as_coefficient_and_term(),
+            (Number::int(3), x() * y())
+        );
+        assert_eq!(
+            Expr::int(2) * (x() + y()),
+            Expr::int(2) * x() + Expr::int(2) * y()
+        );
+        assert_eq!((Expr::int(3) * x()).powi(2), Expr::int(9) * x().powi(2));
+    }
+
+    #[test]
+    fn numeric_powers() {
+        assert_eq!(Expr::int(4).sqrt(), Expr::int(2));
+        assert_eq!(Expr::int(2).sqrt() * Expr::int(2).sqrt(), Expr::int(2));
+        assert_eq!(Expr::int(2).powi(-2), Expr::rational(1, 4));
+        assert!(matches!(Expr::int(2).sqrt().node(), Node::Mul(_)));
+    }
+
+    #[test]
+    fn functions_fold() {
+        assert_eq!(Expr::zero().apply(Func::Sin), Expr::zero());
+        assert_eq!(Expr::zero().apply(Func::Cos), Expr::one());
+        assert_eq!(Expr::one().apply(Func::Ln), Expr::zero());
+        assert_eq!((-x()).apply(Func::Sin), -(x().apply(Func::Sin)));
+        assert_eq!((-x()).apply(Func::Cos), x().apply(Func::Cos));
+    }
+}

@@ -1,0 +1,321 @@
+//! Numbers of the expression engine: exact rationals, with a floating-point fallback.
+//!
+//! Everything a spec can write (`2`, `1.44`, `1.9e5`, `1/2`) is an exact rational, so `1/2`
+//! stays `1/2` and `0.1 + 0.2` is exactly `3/10`. Arithmetic is checked: a result that does not
+//! fit in an `i128` numerator/denominator becomes an `f64` (the only way a float enters), so the
+//! engine never panics or wraps on overflow.
+
+use num_rational::Ratio;
+use num_traits::{CheckedAdd, CheckedDiv, CheckedMul, One, Signed, ToPrimitive, Zero};
+use std::cmp::Ordering;
+use std::fmt;
+
+/// Exact rational with `i128` numerator and denominator.
+pub type Rational = Ratio<i128>;
+
+/// A number in an expression.
+#[derive(Clone, Copy, Debug)]
+pub enum Number {
+    /// Exact rational (the normal case).
+    Rational(Rational),
+    /// Inexact value, only after an overflow of exact arithmetic or from an explicit float.
+    Float(f64),
+}
+
+impl Number {
+    /// The integer `n`.
+    pub fn int(n: i128) -> Number {
+        Number::Rational(Rational::from_integer(n))
+    }
+
+    /// The rational `num/den`; `den` must be non-zero.
+    pub fn ratio(num: i128, den: i128) -> Number {
+        Number::Rational(Rational::new(num, den))
+    }
+
+    /// Zero.
+    pub fn zero() -> Number {
+        Number::int(0)
+    }
+
+    /// One.
+    pub fn one() -> Number {
+        Number::int(1)
+    }
+
+    /// Parses a decimal literal (`12`, `1.44`, `1.9e5`, `2E-3`) exactly.
+    pub fn parse_decimal(text: &str) -> Option<Number> {
+        let (mantissa, exponent) = match text.find(['e', 'E']) {
+            Some(i) => (&text[..i], text[i + 1..].parse::<i64>().ok()?),
+            None => (text, 0),
+        };
+        let (int_part, frac_part) = match mantissa.find('.') {
+            Some(i) => (&mantissa[..i], &mantissa[i + 1..]),
+            None => (mantissa, ""),
+        };
+        if int_part.is_empty() && frac_part.is_empty() {
+            return None;
+        }
+        if !int_part
+            .chars()
+            .chain(frac_part.chars())
+            .all(|c| c.is_ascii_digit())
+        {
+            return None;
+        }
+        let exact = || -> Option<Rational> {
+            let digits = format!("{int_part}{frac_part}");
+            let digits = digits.trim_start_matches('0');
+            let numerator: i128 = if digits.is_empty() {
+                0
+            } else {
+                digits.parse().ok()?
+            };
+            let scale = exponent.checked_sub(frac_part.len() as i64)?;
+            let power = 10i128.checked_pow(u32::try_from(scale.unsigned_abs()).ok()?)?;
+            if scale >= 0 {
+                Some(Rational::from_integer(numerator.checked_mul(power)?))
+            } else {
+                Some(Rational::new(numerator, power))
+            }
+        };
+        match exact() {
+            Some(r) => Some(Number::Rational(r)),
+            None => text.parse::<f64>().ok().map(Number::Float),
+        }
+    }
+
+    /// The value as `f64`.
+    pub fn to_f64(&self) -> f64 {
+        match self {
+            Number::Rational(r) => {
+                // Divide in f64 after a reduction so large parts keep their precision.
+                r.numer().to_f64().unwrap_or(f64::NAN) / r.denom().to_f64().unwrap_or(f64::NAN)
+            }
+            Number::Float(f) => *f,
+        }
+    }
+
+    /// True for exact zero (or a float equal to zero).
+    pub fn is_zero(&self) -> bool {
+        match self {
+            Number::Rational(r) => r.is_zero(),
+            Number::Float(f) => *f == 0.0,
+        }
+    }
+
+    /// True for exact one.
+    pub fn is_one(&self) -> bool {
+        matches!(self, Number::Rational(r) if r.is_one())
+    }
+
+    /// True when negative.
+    pub fn is_negative(&self) -> bool {
+        match self {
+            Number::Rational(r) => r.is_negative(),
+            Number::Float(f) => *f < 0.0,
+        }
+    }
+
+    /// The exact integer value, if this is an integer rational.
+    pub fn as_integer(&self) -> Option<i128> {
+        match self {
+            Number::Rational(r) if r.is_integer() => Some(*r.numer()),
+            _ => None,
+        }
+    }
+
+    /// The exact rational, if exact.
+    pub fn as_rational(&self) -> Option<Rational> {
+        match self {
+            Number::Rational(r) => Some(*r),
+            Number::Float(_) => None,
+        }
+    }
+
+    fn combine(
+        self,
+        other: Number,
+        exact: impl Fn(&Rational, &Rational) -> Option<Rational>,
+        float: impl Fn(f64, f64) -> f64,
+    ) -> Number {
+        if let (Number::Rational(a), Number::Rational(b)) = (self, other)
+            && let Some(r) = exact(&a, &b)
+        {
+            return Number::Rational(r);
+        }
+        Number::Float(float(self.to_f64(), other.to_f64()))
+    }
+
+    /// Sum.
+    pub fn add(self, other: Number) -> Number {
+        self.combine(other, |a, b| a.checked_add(b), |a, b| a + b)
+    }
+
+    /// Product.
+    pub fn mul(self, other: Number) -> Number {
+        self.combine(other, |a, b| a.checked_mul(b), |a, b| a * b)
+    }
+
+    /// Quotient; `None` when dividing by zero.
+    pub fn div(self, other: Number) -> Option<Number> {
+        if other.is_zero() {
+            return None;
+        }
+        Some(self.combine(other, |a, b| a.checked_div(b), |a, b| a / b))
+    }
+
+    /// Negation.
+    pub fn neg(self) -> Number {
+        self.mul(Number::int(-1))
+    }
+
+    /// Integer power; `None` for `0^negative`.
+    pub fn powi(self, exponent: i128) -> Option<Number> {
+        if self.is_zero() && exponent < 0 {
+            return None;
+        }
+        if let Number::Rational(r) = self {
+            let exact = || -> Option<Rational> {
+                let e = u32::try_from(exponent.unsigned_abs()).ok()?;
+                let num = r.numer().checked_pow(e)?;
+                let den = r.denom().checked_pow(e)?;
+                if exponent >= 0 {
+                    Some(Rational::new(num, den))
+                } else {
+                    Some(Rational::new(den, num))
+                }
+            };
+            if let Some(p) = exact() {
+                return Some(Number::Rational(p));
+            }
+        }
+        Some(Number::Float(self.to_f64().powf(exponent as f64)))
+    }
+
+    /// `self^(p/q)` when the result is an exact rational (e.g. `4^(1/2) = 2`).
+    pub fn exact_root_power(self, exponent: Rational) -> Option<Number> {
+        let base = self.as_rational()?;
+        if base.is_negative() {
+            return None;
+        }
+        let q = u32::try_from(*exponent.denom()).ok()?;
+        let root = |n: i128| -> Option<i128> {
+            let guess = (n as f64).powf(1.0 / q as f64).round() as i128;
+            (guess.max(0)..=guess + 1)
+                .find(|g| g.checked_pow(q) == Some(n))
+                .or_else(|| (guess - 1..guess).find(|g| *g >= 0 && g.checked_pow(q) == Some(n)))
+        };
+        let r = Rational::new(root(*base.numer())?, root(*base.denom())?);
+        Number::Rational(r).powi(*exponent.numer())
+    }
+
+    fn rank(&self) -> u8 {
+        match self {
+            Number::Rational(_) => 0,
+            Number::Float(_) => 1,
+        }
+    }
+}
+
+impl PartialEq for Number {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+
+impl Eq for Number {}
+
+impl PartialOrd for Number {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// A total order (rationals before floats, then by value) used for canonical sorting.
+impl Ord for Number {
+    fn cmp(&self, other: &Self) -> Ordering {
+        match (self, other) {
+            (Number::Rational(a), Number::Rational(b)) => a.cmp(b),
+            (Number::Float(a), Number::Float(b)) => a.total_cmp(b),
+            _ => self.rank().cmp(&other.rank()),
+        }
+    }
+}
+
+impl std::hash::Hash for Number {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        match self {
+            Number::Rational(r) => {
+                0u8.hash(state);
+                r.hash(state)
+            }
+            Number::Float(f) => {
+                1u8.hash(state);
+                f.to_bits().hash(state)
+            }
+        }
+    }
+}
+
+/// Plain text: `3`, `-1/2`, or a float in shortest round-trip form.
+impl fmt::Display for Number {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Number::Rational(r) if r.is_integer() => write!(f, "{}", r.numer()),
+            Number::Rational(r) => write!(f, "{}/{}", r.numer(), r.denom()),
+            Number::Float(x) => write!(f, "{x:?}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimals_are_exact() {
+        assert_eq!(Number::parse_decimal("1.44"), Some(Number::ratio(36, 25)));
+        assert_eq!(Number::parse_decimal("1.9e5"), Some(Number::int(190_000)));
+        assert_eq!(Number::parse_decimal("2E-3"), Some(Number::ratio(1, 500)));
+        assert_eq!(Number::parse_decimal(".5"), Some(Number::ratio(1, 2)));
+        assert_eq!(Number::parse_decimal("007"), Some(Number::int(7)));
+        assert_eq!(Number::parse_decimal("0.000"), Some(Number::int(0)));
+        assert_eq!(Number::parse_decimal("."), None);
+        assert_eq!(Number::parse_decimal("1x"), None);
+    }
+
+    #[test]
+    fn huge_literals_fall_back_to_float() {
+        assert_eq!(Number::parse_decimal("1e300"), Some(Number::Float(1e300)));
+        assert_eq!(Number::parse_decimal("1e-300"), Some(Number::Float(1e-300)));
+    }
+
+    #[test]
+    fn overflow_becomes_float_not_panic() {
+        let big = Number::int(i128::MAX / 2);
+        assert!(matches!(big.mul(Number::int(4)), Number::Float(_)));
+        assert!(matches!(Number::int(10).powi(100), Some(Number::Float(_))));
+    }
+
+    #[test]
+    fn exact_roots() {
+        let half = Rational::new(1, 2);
+        assert_eq!(Number::int(4).exact_root_power(half), Some(Number::int(2)));
+        assert_eq!(
+            Number::ratio(9, 4).exact_root_power(half),
+            Some(Number::ratio(3, 2))
+        );
+        assert_eq!(Number::int(2).exact_root_power(half), None);
+        assert_eq!(
+            Number::int(8).exact_root_power(Rational::new(-2, 3)),
+            Some(Number::ratio(1, 4))
+        );
+    }
+
+    #[test]
+    fn display() {
+        assert_eq!(Number::ratio(-1, 2).to_string(), "-1/2");
+        assert_eq!(Number::int(7).to_string(), "7");
+    }
+}

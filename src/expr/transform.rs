@@ -1,0 +1,128 @@
+//! Whole-expression transformations: expansion, substitution, definitions, numeric evaluation.
+
+use super::Expr;
+use super::calculus::nth_time_derivative;
+use super::node::Node;
+use super::number::Number;
+use super::symbols::{Atom, SymbolKind, SymbolTable};
+
+impl Expr {
+    /// Multiplies out products of sums and positive integer powers of sums, recursively
+    /// (also inside function arguments and exponents). The result is a canonical sum of
+    /// products with no sum left as a factor, except under negative or fractional powers.
+    pub fn expand(&self) -> Expr {
+        match self.node() {
+            Node::Num(_) | Node::Atom(_) => self.clone(),
+            Node::Func(f, arg) => arg.expand().apply(*f),
+            Node::Add(terms, constant) => Expr::linear_combination(
+                std::iter::once((*constant, Expr::one()))
+                    .chain(terms.iter().map(|(t, c)| (*c, t.expand()))),
+            ),
+            Node::Mul(factors) => {
+                // Running product as a list of (coefficient, term); each factor multiplies it out.
+                let mut product: Vec<(Number, Expr)> = vec![(Number::one(), Expr::one())];
+                for (base, exponent) in factors {
+                    let base = base.expand();
+                    let exponent = exponent.expand();
+                    let repeat = exponent
+                        .as_number()
+                        .and_then(|n| n.as_integer())
+                        .filter(|n| *n > 0);
+                    match (base.node(), repeat) {
+                        (Node::Add(..), Some(n)) => {
+                            for _ in 0..n {
+                                product = multiply_out(&product, &base.terms());
+                            }
+                        }
+                        _ => {
+                            let factor = base.pow(&exponent);
+                            product = multiply_out(&product, &factor.terms());
+                        }
+                    }
+                }
+                Expr::linear_combination(product)
+            }
+        }
+    }
+
+    /// Replaces atoms: `replace(a)` gives the new expression for atom `a`, or `None` to keep it.
+    pub fn substitute(&self, replace: &dyn Fn(Atom) -> Option<Expr>) -> Expr {
+        match self.node() {
+            Node::Num(_) => self.clone(),
+            Node::Atom(a) => replace(*a).unwrap_or_else(|| self.clone()),
+            Node::Func(f, arg) => arg.substitute(replace).apply(*f),
+            Node::Add(terms, constant) => Expr::linear_combination(
+                std::iter::once((*constant, Expr::one()))
+                    .chain(terms.iter().map(|(t, c)| (*c, t.substitute(replace)))),
+            ),
+            Node::Mul(factors) => Expr::product(
+                factors
+                    .iter()
+                    .map(|(b, e)| b.substitute(replace).pow(&e.substitute(replace))),
+            ),
+        }
+    }
+
+    /// Numeric value, given the value of every atom.
+    pub fn eval(&self, value: &dyn Fn(Atom) -> f64) -> f64 {
+        match self.node() {
+            Node::Num(n) => n.to_f64(),
+            Node::Atom(a) => value(*a),
+            Node::Func(f, arg) => f.apply(arg.eval(value)),
+            Node::Add(terms, constant) => terms.iter().fold(constant.to_f64(), |acc, (t, c)| {
+                acc + c.to_f64() * t.eval(value)
+            }),
+            Node::Mul(factors) => factors.iter().fold(1.0, |acc, (b, e)| {
+                let base = b.eval(value);
+                let power = match e.as_number().and_then(|n| n.as_integer()) {
+                    Some(n) if n.unsigned_abs() <= i32::MAX as u128 => base.powi(n as i32),
+                    _ => base.powf(e.eval(value)),
+                };
+                acc * power
+            }),
+        }
+    }
+}
+
+/// `(Σ a) · (Σ b)` term by term.
+fn multiply_out(left: &[(Number, Expr)], right: &[(Number, Expr)]) -> Vec<(Number, Expr)> {
+    let mut out = Vec::with_capacity(left.len() * right.len());
+    for (ca, ta) in left {
+        for (cb, tb) in right {
+            out.push((ca.mul(*cb), Expr::product([ta.clone(), tb.clone()])));
+        }
+    }
+    // Collect like terms now so repeated multiplication does not blow up.
+    Expr::linear_combination(out).terms()
+}
+
+impl SymbolTable {
+    /// The value of a definition atom `der(z, n)`: the body of `z` differentiated `n` times in
+    /// time, with any definitions inside it left as they are. Computed once per atom.
+    pub fn definition_value(&self, atom: Atom) -> Expr {
+        if let Some(value) = self.definition_values.borrow().get(&atom) {
+            return value.clone();
+        }
+        let body = self
+            .body(atom.symbol)
+            .cloned()
+            .unwrap_or_else(|| Expr::atom(Atom::of(atom.symbol)));
+        let value = nth_time_derivative(&body, atom.order, self);
+        self.definition_values
+            .borrow_mut()
+            .insert(atom, value.clone());
+        value
+    }
+
+    /// Replaces every definition (and time derivative of one) by its value, recursively, so the
+    /// result is in coordinates, inputs and parameters only.
+    pub fn expand_definitions(&self, e: &Expr) -> Expr {
+        if e.mask() & self.definition_mask() == 0 {
+            return e.clone();
+        }
+        e.substitute(&|a| {
+            (self.kind(a.symbol) == SymbolKind::Definition && self.body(a.symbol).is_some())
+                .then(|| self.expand_definitions(&self.definition_value(a)))
+        })
+    }
+}
