@@ -15,9 +15,18 @@
 //! [parameters]
 //! m_s = { value = 350, unit = "kg", description = "Sprung mass", positive = true }
 //!
-//! coordinates  = [{ name = "z_s", unit = "m", description = "Body heave" }]
-//! controls     = [{ name = "f", unit = "N" }]
-//! disturbances = [{ name = "zr", unit = "m" }]
+//! [[coordinates]]                     # one table per coordinate, in state order
+//! name = "z_s"
+//! unit = "m"
+//! description = "Body heave"
+//!
+//! [[controls]]                         # inputs: same keys as a coordinate
+//! name = "f"
+//! unit = "N"
+//!
+//! [[disturbances]]
+//! name = "zr"
+//! unit = "m"
 //!
 //! [definitions]                        # named intermediate expressions (eq. 2-10)
 //! defl = "z_s - z_u"
@@ -37,6 +46,10 @@
 //! [[performance_outputs]]  # z: { name, expr, unit }
 //! [[measured_outputs]]     # y: { name, expr, unit }
 //! ```
+//!
+//! The arrays may also be written inline (`coordinates = [{ name = "z_s" }, ...]`), but then
+//! before the first `[table]` header: TOML puts every `key = value` that follows a header into
+//! that table.
 //!
 //! The whole file is the top-level [`SpecFile`].
 

@@ -1,0 +1,108 @@
+//! Names a spec may not declare, because a language ridegen reads or writes gives them a meaning.
+//!
+//! Declared names (parameters, coordinates, inputs, definitions, outputs, the model) become
+//! identifiers in generated Rust, C (whose headers may be included from C++) and MATLAB/Octave
+//! code, and are read by ridegen's own expression language. A name any of them reserves would
+//! give code that does not compile, or that silently means something else (`pi`, `i`, `eps` in
+//! MATLAB).
+
+/// Why a name is reserved: by which language, and as what.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reservation {
+    /// The language, e.g. `"MATLAB/Octave"`.
+    pub language: &'static str,
+    /// What the name is there, e.g. `"a keyword"`.
+    pub role: &'static str,
+}
+
+/// Function names of ridegen's expression language.
+pub const EXPRESSION_FUNCTIONS: &[&str] = &["sin", "cos", "tan", "exp", "ln", "sqrt", "der"];
+
+/// Rust 2024 strict and reserved keywords (and `_`).
+const RUST: &[&str] = &[
+    "_", "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum",
+    "extern", "false", "fn", "for", "if", "impl", "in", "let", "loop", "match", "mod", "move",
+    "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true",
+    "type", "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final", "gen",
+    "macro", "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
+];
+
+/// C keywords of C99, C11 and C23.
+const C: &[&str] = &[
+    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",
+    "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long", "register",
+    "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch", "typedef",
+    "union", "unsigned", "void", "volatile", "while", "_Bool", "_Complex", "_Imaginary",
+    "_Alignas", "_Alignof", "_Atomic", "_Generic", "_Noreturn", "_Static_assert",
+    "_Thread_local", "alignas", "alignof", "bool", "constexpr", "false", "nullptr",
+    "static_assert", "thread_local", "true", "typeof", "typeof_unqual", "_BitInt", "_Decimal32",
+    "_Decimal64", "_Decimal128",
+];
+
+/// C++ keywords (and alternative operator tokens) not already in [`C`].
+const CPP: &[&str] = &[
+    "and", "and_eq", "asm", "bitand", "bitor", "catch", "char8_t", "char16_t", "char32_t",
+    "class", "compl", "concept", "consteval", "constinit", "const_cast", "co_await", "co_return",
+    "co_yield", "decltype", "delete", "dynamic_cast", "explicit", "export", "friend", "mutable",
+    "namespace", "new", "noexcept", "not", "not_eq", "operator", "or", "or_eq", "private",
+    "protected", "public", "reinterpret_cast", "requires", "static_cast", "template", "this",
+    "throw", "try", "typeid", "typename", "using", "virtual", "wchar_t", "xor", "xor_eq",
+];
+
+/// MATLAB keywords (`iskeyword`) and Octave's additional ones.
+const MATLAB_KEYWORDS: &[&str] = &[
+    "break", "case", "catch", "classdef", "continue", "else", "elseif", "end", "for", "function",
+    "global", "if", "otherwise", "parfor", "persistent", "return", "spmd", "switch", "try",
+    "while", "do", "until", "endclassdef", "endenumeration", "endevents", "endfor", "endfunction",
+    "endif", "endmethods", "endparfor", "endproperties", "endspmd", "endswitch", "endwhile",
+    "end_try_catch", "end_unwind_protect", "enumeration", "events", "methods", "properties",
+    "unwind_protect", "unwind_protect_cleanup",
+];
+
+/// MATLAB/Octave built-in constants, which a variable of the same name would shadow.
+const MATLAB_CONSTANTS: &[&str] = &[
+    "pi", "e", "i", "j", "I", "J", "eps", "Inf", "inf", "NaN", "nan", "NA", "true", "false",
+    "realmax", "realmin", "flintmax", "intmax", "intmin",
+];
+
+/// Which language reserves `name`, if any (the first found, in the order: expression language,
+/// Rust, C, C++, MATLAB/Octave).
+pub fn reserved_by(name: &str) -> Option<Reservation> {
+    let tables: [(&[&str], &str, &str); 6] = [
+        (
+            EXPRESSION_FUNCTIONS,
+            "ridegen's expression language",
+            "a function",
+        ),
+        (RUST, "Rust", "a keyword"),
+        (C, "C", "a keyword"),
+        (CPP, "C++", "a keyword"),
+        (MATLAB_KEYWORDS, "MATLAB/Octave", "a keyword"),
+        (MATLAB_CONSTANTS, "MATLAB/Octave", "a built-in constant"),
+    ];
+    tables
+        .into_iter()
+        .find(|(words, _, _)| words.contains(&name))
+        .map(|(_, language, role)| Reservation { language, role })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_language_is_named() {
+        let language = |name| reserved_by(name).map(|r| r.language);
+        assert_eq!(language("der"), Some("ridegen's expression language"));
+        assert_eq!(language("fn"), Some("Rust"));
+        assert_eq!(language("gen"), Some("Rust"));
+        assert_eq!(language("register"), Some("C"));
+        assert_eq!(language("class"), Some("C++"));
+        assert_eq!(language("end"), Some("MATLAB/Octave"));
+        assert_eq!(language("NaN"), Some("MATLAB/Octave"));
+        assert_eq!(reserved_by("pi").map(|r| r.role), Some("a built-in constant"));
+        assert_eq!(language("z_s"), None);
+        assert_eq!(language("m_seat"), None);
+        assert_eq!(language("theta"), None);
+    }
+}

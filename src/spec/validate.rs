@@ -1,0 +1,394 @@
+//! Checks of a deserialized spec that serde cannot express: names, uniqueness, values, sizes,
+//! and references between sections. Expressions are not parsed here (the expression module does
+//! that, locating its errors with [`SourceText::offset_in_string`]).
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use toml::Spanned;
+use toml::de::DeTable;
+
+use super::error::{SpecError, closest};
+use super::reserved::reserved_by;
+use super::schema::{ExprText, SpecFile};
+use super::source::SourceText;
+
+/// At most this many generalized coordinates.
+pub const MAX_COORDINATES: usize = 1000;
+/// At most this many declared names in all (parameters, coordinates, controls, disturbances,
+/// definitions), and this many outputs of each kind.
+pub const MAX_DECLARATIONS: usize = 10_000;
+/// At most this many elements (masses, springs, ...) in all.
+pub const MAX_ELEMENTS: usize = 10_000;
+/// At most this many characters in one expression string.
+pub const MAX_EXPRESSION_CHARS: usize = 10_000;
+/// At most this many characters in a name (MATLAB's `namelengthmax`; C guarantees 63
+/// significant characters too).
+pub const MAX_NAME_CHARS: usize = 63;
+/// At most this many bytes in a spec or reference file.
+pub const MAX_FILE_BYTES: usize = 10_000_000;
+
+/// All checks of a spec; the errors in no particular order.
+pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>) -> Vec<SpecError> {
+    let mut errors = Vec::new();
+    let mut push = |e: Option<SpecError>| errors.extend(e);
+
+    // The model name.
+    push(check_name(source, &file.model.name, "the model name"));
+    if let Some(reference) = &file.model.reference
+        && reference.get_ref().trim().is_empty()
+    {
+        push(Some(SpecError::Structure {
+            location: source.location(reference.span().start),
+            message: "empty `reference` in [model]; expected the path of a reference file, \
+                      e.g. \"paper_equations.toml\", or no `reference` key"
+                .to_string(),
+        }));
+    }
+
+    // Declared names: each an identifier, not reserved, and declared once.
+    let mut declarations: Vec<(&Spanned<String>, &'static str)> = Vec::new();
+    declarations.extend(file.parameters.keys().map(|k| (k, "a parameter")));
+    declarations.extend(file.coordinates.iter().map(|v| (&v.name, "a coordinate")));
+    declarations.extend(file.controls.iter().map(|v| (&v.name, "a control")));
+    declarations.extend(file.disturbances.iter().map(|v| (&v.name, "a disturbance")));
+    declarations.extend(file.definitions.keys().map(|k| (k, "a definition")));
+    for (name, what) in &declarations {
+        push(check_name(source, name, what.trim_start_matches("a ")));
+    }
+    errors.extend(duplicates(
+        source,
+        &declarations,
+        "across parameters, coordinates, controls, disturbances and definitions",
+    ));
+    if declarations.len() > MAX_DECLARATIONS {
+        let (name, _) = declarations[MAX_DECLARATIONS];
+        errors.push(limit(
+            source,
+            name.span(),
+            format!(
+                "too many declared names ({}); expected at most {MAX_DECLARATIONS} parameters, \
+                 coordinates, controls, disturbances and definitions in all",
+                declarations.len()
+            ),
+        ));
+    }
+
+    // Outputs: names unique within each list.
+    for (outputs, table) in [
+        (&file.performance_outputs, "performance_outputs"),
+        (&file.measured_outputs, "measured_outputs"),
+    ] {
+        let what = if table == "performance_outputs" {
+            "a performance output"
+        } else {
+            "a measured output"
+        };
+        let names: Vec<_> = outputs.iter().map(|o| (&o.name, what)).collect();
+        for (name, what) in &names {
+            errors.extend(check_name(source, name, what.trim_start_matches("a ")));
+        }
+        errors.extend(duplicates(source, &names, &format!("within [[{table}]]")));
+        if outputs.len() > MAX_DECLARATIONS {
+            errors.push(limit(
+                source,
+                outputs[MAX_DECLARATIONS].name.span(),
+                format!(
+                    "too many [[{table}]] ({}); expected at most {MAX_DECLARATIONS}",
+                    outputs.len()
+                ),
+            ));
+        }
+    }
+
+    // Parameter values.
+    for (name, parameter) in &file.parameters {
+        let value = *parameter.value.get_ref();
+        let location = source.location(parameter.value.span().start);
+        if !value.is_finite() {
+            errors.push(SpecError::Value {
+                location,
+                message: format!(
+                    "parameter `{name}` has value {value}; expected a finite number"
+                ),
+            });
+        } else if parameter.positive && value <= 0.0 {
+            errors.push(SpecError::Value {
+                location,
+                message: format!(
+                    "parameter `{name}` is declared `positive = true` but its value is {value}; \
+                     expected a value > 0 (or remove `positive = true`)"
+                ),
+            });
+        }
+    }
+
+    // Coordinates: at least one, not too many.
+    if file.coordinates.is_empty() {
+        let span = tree
+            .get_key_value("coordinates")
+            .map_or(0..0, |(key, _)| key.span());
+        errors.push(SpecError::Structure {
+            location: source.location(span.start),
+            message: "no coordinates; expected at least one [[coordinates]] table with \
+                      `name = \"...\"`"
+                .to_string(),
+        });
+    }
+    if file.coordinates.len() > MAX_COORDINATES {
+        errors.push(limit(
+            source,
+            file.coordinates[MAX_COORDINATES].name.span(),
+            format!(
+                "too many coordinates ({}); expected at most {MAX_COORDINATES}",
+                file.coordinates.len()
+            ),
+        ));
+    }
+
+    // Elements: not too many in all.
+    let element_spans: Vec<Range<usize>> = file
+        .masses
+        .iter()
+        .map(|e| e.mass.span())
+        .chain(file.inertias.iter().map(|e| e.inertia.span()))
+        .chain(file.springs.iter().map(|e| e.stiffness.span()))
+        .chain(file.gravity.iter().map(|e| e.mass.span()))
+        .chain(file.dampers.iter().map(|e| e.damping.span()))
+        .chain(file.actuators.iter().map(|e| e.force.span()))
+        .collect();
+    if element_spans.len() > MAX_ELEMENTS {
+        let mut spans = element_spans.clone();
+        spans.sort_by_key(|s| s.start);
+        errors.push(limit(
+            source,
+            spans[MAX_ELEMENTS].clone(),
+            format!(
+                "too many elements ({}); expected at most {MAX_ELEMENTS} masses, inertias, \
+                 springs, gravity, dampers and actuators in all",
+                element_spans.len()
+            ),
+        ));
+    }
+
+    // Expression strings: not too long.
+    for (what, expr) in expressions(file) {
+        let chars = expr.get_ref().chars().count();
+        if chars > MAX_EXPRESSION_CHARS {
+            errors.push(limit(
+                source,
+                expr.span(),
+                format!(
+                    "{what} is {chars} characters long; expected at most {MAX_EXPRESSION_CHARS} \
+                     (split it with [definitions])"
+                ),
+            ));
+        }
+    }
+
+    // Generalized forces act on coordinates.
+    let coordinates: Vec<&str> = file
+        .coordinates
+        .iter()
+        .map(|c| c.name.get_ref().as_str())
+        .collect();
+    for key in file.generalized_forces.keys() {
+        if !coordinates.contains(&key.get_ref().as_str()) {
+            let mut message = format!(
+                "`{key}` in [generalized_forces] is not a coordinate; expected one of: {}",
+                coordinates.join(", ")
+            );
+            if let Some(close) = closest(key.get_ref(), &coordinates) {
+                message.push_str(&format!(" (did you mean `{close}`?)"));
+            }
+            errors.push(SpecError::Structure {
+                location: source.location(key.span().start),
+                message,
+            });
+        }
+    }
+
+    // Gravity without its own `g` needs a parameter `g`.
+    if !file.parameters.contains_key("g") {
+        for (i, element) in file.gravity.iter().enumerate() {
+            if element.g.is_none() {
+                errors.push(SpecError::Structure {
+                    location: source.location(element.mass.span().start),
+                    message: format!(
+                        "[[gravity]] #{} has no `g` and no parameter `g` is declared; expected \
+                         a parameter `g = {{ value = 9.81, unit = \"m/s^2\" }}` or `g = \"...\"` \
+                         in this element",
+                        i + 1
+                    ),
+                });
+            }
+        }
+    }
+
+    errors
+}
+
+/// Every expression string of the spec, with words saying what it is.
+fn expressions(file: &SpecFile) -> Vec<(String, &ExprText)> {
+    let mut out: Vec<(String, &ExprText)> = Vec::new();
+    for (name, expr) in &file.definitions {
+        out.push((format!("definition `{name}`"), expr));
+    }
+    let numbered = |table: &str, i: usize, key: &str| format!("`{key}` of [[{table}]] #{}", i + 1);
+    for (i, e) in file.masses.iter().enumerate() {
+        out.push((numbered("masses", i, "mass"), &e.mass));
+        out.push((numbered("masses", i, "position"), &e.position));
+    }
+    for (i, e) in file.inertias.iter().enumerate() {
+        out.push((numbered("inertias", i, "inertia"), &e.inertia));
+        out.push((numbered("inertias", i, "angle"), &e.angle));
+    }
+    for (i, e) in file.springs.iter().enumerate() {
+        out.push((numbered("springs", i, "stiffness"), &e.stiffness));
+        out.push((numbered("springs", i, "extension"), &e.extension));
+    }
+    for (i, e) in file.gravity.iter().enumerate() {
+        out.push((numbered("gravity", i, "mass"), &e.mass));
+        out.push((numbered("gravity", i, "height"), &e.height));
+        if let Some(g) = &e.g {
+            out.push((numbered("gravity", i, "g"), g));
+        }
+    }
+    for (i, e) in file.dampers.iter().enumerate() {
+        out.push((numbered("dampers", i, "damping"), &e.damping));
+        out.push((numbered("dampers", i, "extension"), &e.extension));
+    }
+    for (i, e) in file.actuators.iter().enumerate() {
+        out.push((numbered("actuators", i, "force"), &e.force));
+        out.push((numbered("actuators", i, "along"), &e.along));
+    }
+    if let Some(energies) = &file.energies {
+        for (key, expr) in [
+            ("kinetic", &energies.kinetic),
+            ("potential", &energies.potential),
+            ("dissipation", &energies.dissipation),
+        ] {
+            if let Some(expr) = expr {
+                out.push((format!("`{key}` in [energies]"), expr));
+            }
+        }
+    }
+    for (name, expr) in &file.generalized_forces {
+        out.push((format!("generalized force `{name}`"), expr));
+    }
+    for (i, o) in file.performance_outputs.iter().enumerate() {
+        out.push((numbered("performance_outputs", i, "expr"), &o.expr));
+    }
+    for (i, o) in file.measured_outputs.iter().enumerate() {
+        out.push((numbered("measured_outputs", i, "expr"), &o.expr));
+    }
+    out
+}
+
+fn limit(source: &SourceText, span: Range<usize>, message: String) -> SpecError {
+    SpecError::Limit {
+        location: source.location(span.start),
+        message,
+    }
+}
+
+/// Checks that a declared name is an identifier that no target language reserves. `what` says
+/// what the name names ("parameter", "coordinate", ...).
+pub(crate) fn check_name(
+    source: &SourceText,
+    name: &Spanned<String>,
+    what: &str,
+) -> Option<SpecError> {
+    let text = name.get_ref();
+    let at_char = |index: usize| source.location(source.offset_in_string(name.span(), index));
+    let error = |index: usize, message: String| SpecError::Name {
+        location: at_char(index),
+        name: text.clone(),
+        message,
+    };
+    let identifier = "an identifier: a letter, then letters, digits or `_` (e.g. `z_s`)";
+    let Some(first) = text.chars().next() else {
+        return Some(error(0, format!("empty name for {what}; expected {identifier}")));
+    };
+    if first == '_' {
+        return Some(error(
+            0,
+            format!(
+                "`{text}` cannot be the name of {what}: MATLAB/Octave names must begin with a \
+                 letter, and C reserves names beginning with `_` and a capital or another `_`; \
+                 expected {identifier}"
+            ),
+        ));
+    }
+    if let Some((index, c)) = text
+        .chars()
+        .enumerate()
+        .find(|&(i, c)| !(c.is_ascii_alphabetic() || (i > 0 && (c.is_ascii_digit() || c == '_'))))
+    {
+        let c = if c.is_whitespace() || c.is_control() {
+            format!("{c:?}")
+        } else {
+            format!("`{c}`")
+        };
+        return Some(error(
+            index,
+            format!(
+                "`{text}` is not a valid name for {what}: character {c} is not allowed; \
+                 expected {identifier}"
+            ),
+        ));
+    }
+    let length = text.chars().count();
+    if length > MAX_NAME_CHARS {
+        return Some(error(
+            MAX_NAME_CHARS,
+            format!(
+                "the name of {what} `{text}` is {length} characters long; expected at most \
+                 {MAX_NAME_CHARS} (MATLAB's namelengthmax)"
+            ),
+        ));
+    }
+    if let Some(reservation) = reserved_by(text) {
+        return Some(error(
+            0,
+            format!(
+                "`{text}` cannot be the name of {what}: it is {} in {}; expected another name \
+                 (e.g. `{text}_1` or a more descriptive one)",
+                reservation.role, reservation.language
+            ),
+        ));
+    }
+    None
+}
+
+/// Names declared more than once, reported at each later occurrence (in file order).
+pub(crate) fn duplicates(
+    source: &SourceText,
+    names: &[(&Spanned<String>, &'static str)],
+    scope: &str,
+) -> Vec<SpecError> {
+    let mut in_file_order: Vec<_> = names.to_vec();
+    in_file_order.sort_by_key(|(name, _)| name.span().start);
+    let mut first_seen: HashMap<&str, (&Spanned<String>, &str)> = HashMap::new();
+    let mut errors = Vec::new();
+    for (name, what) in in_file_order {
+        match first_seen.get(name.get_ref().as_str()) {
+            Some((first, first_what)) => {
+                let first_location = source.location(first.span().start);
+                errors.push(SpecError::Duplicate {
+                    location: source.location(name.span().start),
+                    name: name.get_ref().clone(),
+                    message: format!(
+                        "`{name}` is declared twice: as {what} here and as {first_what} at \
+                         {first_location}; expected each name once {scope}"
+                    ),
+                    first: Box::new(first_location),
+                });
+            }
+            None => {
+                first_seen.insert(name.get_ref().as_str(), (name, what));
+            }
+        }
+    }
+    errors
+}
