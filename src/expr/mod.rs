@@ -34,5 +34,5 @@ pub use calculus::{
 pub use node::{Expr, Func, Node};
 pub use number::{Number, Rational};
 pub use parse::{ParseError, parse};
-pub use print::{C, Dialect, Latex, Matlab, Precedence, Rust, Text, print};
+pub use print::{C, Dialect, Latex, Matlab, Precedence, Rust, Text, print, print_terms};
 pub use symbols::{Atom, Symbol, SymbolError, SymbolKind, SymbolTable};

@@ -376,8 +376,63 @@ fn push_factor(item: &Expr, coefficient: &mut Number, factors: &mut Vec<(Expr, E
             *coefficient = coefficient.mul(terms[0].1);
             push_factor(&terms[0].0, coefficient, factors);
         }
+        Node::Add(..) => {
+            let (content, primitive) = primitive_part(item);
+            *coefficient = coefficient.mul(content);
+            factors.push((primitive, Expr::one()));
+        }
         _ => factors.push((item.clone(), Expr::one())),
     }
+}
+
+/// Splits a sum into its content and primitive part, `2·x − 4 = 2·(x − 2)`, the content
+/// carrying the sign of the first term, so that a sum standing as a factor is written one way
+/// only: `k·(2·x − 2·y)/2` is `k·(x − y)`. Sums with float coefficients are left alone.
+fn primitive_part(sum: &Expr) -> (Number, Expr) {
+    let Node::Add(terms, constant) = sum.node() else {
+        return (Number::one(), sum.clone());
+    };
+    let mut rationals = terms
+        .iter()
+        .map(|(_, c)| *c)
+        .chain((!constant.is_zero()).then_some(*constant))
+        .map(|c| c.as_rational());
+    let Some(Some(first)) = rationals.next() else {
+        return (Number::one(), sum.clone());
+    };
+    let mut numerator_gcd = first.numer().unsigned_abs();
+    let mut denominator_lcm = first.denom().unsigned_abs();
+    for r in rationals {
+        let Some(r) = r else {
+            return (Number::one(), sum.clone());
+        };
+        numerator_gcd = gcd(numerator_gcd, r.numer().unsigned_abs());
+        let d = r.denom().unsigned_abs();
+        let Some(lcm) = (denominator_lcm / gcd(denominator_lcm, d)).checked_mul(d) else {
+            return (Number::one(), sum.clone());
+        };
+        denominator_lcm = lcm;
+    }
+    let (Ok(num), Ok(den)) = (
+        i128::try_from(numerator_gcd),
+        i128::try_from(denominator_lcm),
+    ) else {
+        return (Number::one(), sum.clone());
+    };
+    let sign = if terms[0].1.is_negative() { -1 } else { 1 };
+    let content = Number::ratio(sign * num, den);
+    if content.is_one() {
+        return (content, sum.clone());
+    }
+    let inverse = Number::one().div(content).unwrap_or(Number::one());
+    (content, sum.scale(inverse))
+}
+
+fn gcd(mut a: u128, mut b: u128) -> u128 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
 }
 
 /// Sorts and merges factors, then applies the coefficient.
@@ -426,7 +481,8 @@ fn finish_product(mut coefficient: Number, mut factors: Vec<(Expr, Expr)>) -> Ex
 fn is_canonical_factor(base: &Expr, exponent: &Expr) -> bool {
     let scaled_term = matches!(base.node(), Node::Add(terms, c) if c.is_zero() && terms.len() == 1);
     if exponent.is_one() {
-        return !scaled_term && !matches!(base.node(), Node::Num(_) | Node::Mul(_));
+        let primitive = !matches!(base.node(), Node::Add(..)) || primitive_part(base).0.is_one();
+        return !scaled_term && primitive && !matches!(base.node(), Node::Num(_) | Node::Mul(_));
     }
     is_irreducible_power(base, exponent)
 }
@@ -450,6 +506,7 @@ fn is_irreducible_power(base: &Expr, exponent: &Expr) -> bool {
         },
         Node::Mul(_) => e.as_integer().is_none(),
         Node::Add(terms, c) if c.is_zero() && terms.len() == 1 => e.as_integer().is_none(),
+        Node::Add(..) => e.as_integer().is_none() || primitive_part(base).0.is_one(),
         _ => true,
     }
 }
@@ -484,6 +541,12 @@ fn power(base: &Expr, exponent: &Expr) -> Expr {
             let n = e.as_integer().unwrap_or(1);
             let scale = terms[0].1.powi(n).unwrap_or(Number::Float(f64::INFINITY));
             Expr::linear_combination([(scale, power(&terms[0].0, exponent))])
+        }
+        Node::Add(..) if e.as_integer().is_some() && !primitive_part(base).0.is_one() => {
+            let (content, primitive) = primitive_part(base);
+            let n = e.as_integer().unwrap_or(1);
+            let scale = content.powi(n).unwrap_or(Number::Float(f64::INFINITY));
+            Expr::linear_combination([(scale, raw_power(primitive, exponent.clone()))])
         }
         _ => raw_power(base.clone(), exponent.clone()),
     }

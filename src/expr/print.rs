@@ -80,6 +80,16 @@ pub fn print(e: &Expr, table: &SymbolTable, dialect: &dyn Dialect) -> String {
     Printer { table, dialect }.expr(e).0
 }
 
+/// Prints the sum of `coefficient·term` pieces in the order given (for display orders other
+/// than the canonical one, e.g. an equation of motion with its acceleration term first).
+pub fn print_terms(
+    pieces: &[(Number, Expr)],
+    table: &SymbolTable,
+    dialect: &dyn Dialect,
+) -> String {
+    Printer { table, dialect }.signed_terms(pieces).0
+}
+
 struct Printer<'a> {
     table: &'a SymbolTable,
     dialect: &'a dyn Dialect,
@@ -113,23 +123,30 @@ impl Printer<'_> {
                 if !constant.is_zero() {
                     pieces.push((*constant, Expr::one()));
                 }
-                if pieces.len() == 1 {
-                    return self.term(pieces[0].0, &pieces[0].1);
-                }
-                let mut out = String::new();
-                for (i, (c, t)) in pieces.iter().enumerate() {
-                    let (body, _) = self.term(if c.is_negative() { c.neg() } else { *c }, t);
-                    match (i, c.is_negative()) {
-                        (0, false) => {}
-                        (0, true) => out.push('-'),
-                        (_, false) => out.push_str(" + "),
-                        (_, true) => out.push_str(" - "),
-                    }
-                    out.push_str(&body);
-                }
-                (out, Precedence::Sum)
+                self.signed_terms(&pieces)
             }
         }
+    }
+
+    /// `c₁·t₁ ± c₂·t₂ ± …` in the given order.
+    fn signed_terms(&self, pieces: &[(Number, Expr)]) -> (String, Precedence) {
+        match pieces {
+            [] => return (self.dialect.number(Number::zero()), Precedence::Atomic),
+            [(c, t)] => return self.term(*c, t),
+            _ => {}
+        }
+        let mut out = String::new();
+        for (i, (c, t)) in pieces.iter().enumerate() {
+            let (body, _) = self.term(if c.is_negative() { c.neg() } else { *c }, t);
+            match (i, c.is_negative()) {
+                (0, false) => {}
+                (0, true) => out.push('-'),
+                (_, false) => out.push_str(" + "),
+                (_, true) => out.push_str(" - "),
+            }
+            out.push_str(&body);
+        }
+        (out, Precedence::Sum)
     }
 
     fn positive_number(&self, n: Number) -> String {

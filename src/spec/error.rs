@@ -424,7 +424,10 @@ mod tests {
         assert_eq!(edit_distance("stifness", "stiffness"), 1);
         assert_eq!(edit_distance("", "abc"), 3);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
-        assert_eq!(closest("stifness", &["name", "stiffness"]), Some("stiffness"));
+        assert_eq!(
+            closest("stifness", &["name", "stiffness"]),
+            Some("stiffness")
+        );
         assert_eq!(closest("xyz", &["name", "stiffness"]), None);
     }
 

@@ -108,9 +108,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
         if !value.is_finite() {
             errors.push(SpecError::Value {
                 location,
-                message: format!(
-                    "parameter `{name}` has value {value}; expected a finite number"
-                ),
+                message: format!("parameter `{name}` has value {value}; expected a finite number"),
             });
         } else if parameter.positive && value <= 0.0 {
             errors.push(SpecError::Value {
@@ -308,7 +306,10 @@ pub(crate) fn check_name(
     };
     let identifier = "an identifier: a letter, then letters, digits or `_` (e.g. `z_s`)";
     let Some(first) = text.chars().next() else {
-        return Some(error(0, format!("empty name for {what}; expected {identifier}")));
+        return Some(error(
+            0,
+            format!("empty name for {what}; expected {identifier}"),
+        ));
     };
     if first == '_' {
         return Some(error(

@@ -1,0 +1,265 @@
+//! Phase 3: linearization about the static equilibrium.
+//!
+//! The static equilibrium q₀ solves the equations of motion at rest with zero inputs,
+//! `∂V/∂q(q₀) = Q(q₀, u = 0, d = 0)`: gravity gives the constant terms, q₀ the static
+//! deflections. Newton's method finds it (one step for a linear model; a spec written with
+//! `sin(theta)` takes a few). The matrices are the Jacobians of the residuals
+//! `rᵢ = lhsᵢ − Qᵢ` at that point,
+//!
+//! ```text
+//! M = ∂r/∂q̈,  C = ∂r/∂q̇,  K = ∂r/∂q,  F = −∂r/∂u,  G = −∂r/∂d,  G_rate = −∂r/∂ḋ,
+//! M·δq̈ + C·δq̇ + K·δq = F·u + G·d + G_rate·ḋ,
+//! ```
+//!
+//! so gravity stays out of them. Entries are symbolic in the parameters (for a nonlinear model
+//! the equilibrium values of the coordinates appear in them as numbers) and numeric.
+
+use super::error::ModelError;
+use super::lagrange::EquationsOfMotion;
+use super::model::Model;
+use crate::expr::{Atom, Expr, Number, SymbolKind, partial};
+use nalgebra::{DMatrix, DVector};
+
+/// A matrix of symbolic entries, row-major.
+pub type SymbolicMatrix = Vec<Vec<Expr>>;
+
+/// The linearized equations of motion.
+#[derive(Clone, Debug)]
+pub struct LinearModel {
+    /// Static equilibrium q₀ (the static deflections), one value per coordinate.
+    pub equilibrium: Vec<f64>,
+    /// Mass matrix, symbolic.
+    pub m_sym: SymbolicMatrix,
+    /// Damping matrix, symbolic.
+    pub c_sym: SymbolicMatrix,
+    /// Stiffness matrix, symbolic.
+    pub k_sym: SymbolicMatrix,
+    /// Control input matrix, symbolic.
+    pub f_sym: SymbolicMatrix,
+    /// Disturbance (displacement) input matrix, symbolic.
+    pub g_sym: SymbolicMatrix,
+    /// Disturbance-rate input matrix, symbolic.
+    pub g_rate_sym: SymbolicMatrix,
+    /// Mass matrix.
+    pub m: DMatrix<f64>,
+    /// Damping matrix.
+    pub c: DMatrix<f64>,
+    /// Stiffness matrix.
+    pub k: DMatrix<f64>,
+    /// Control input matrix.
+    pub f: DMatrix<f64>,
+    /// Disturbance input matrix.
+    pub g: DMatrix<f64>,
+    /// Disturbance-rate input matrix.
+    pub g_rate: DMatrix<f64>,
+}
+
+/// Newton iterations allowed for the static equilibrium.
+const MAX_NEWTON_STEPS: usize = 60;
+
+/// Linearizes the equations of motion of `model` about its static equilibrium.
+pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, ModelError> {
+    let table = &model.table;
+    let residuals: Vec<Expr> = eom.equations.iter().map(|e| e.residual()).collect();
+    check_orders(model, &residuals)?;
+    let coordinates: Vec<Atom> = model
+        .coordinates
+        .iter()
+        .map(|c| Atom::of(c.symbol))
+        .collect();
+    let velocities: Vec<Atom> = coordinates.iter().map(|a| a.differentiated()).collect();
+    let accelerations: Vec<Atom> = velocities.iter().map(|a| a.differentiated()).collect();
+    let controls: Vec<Atom> = model.controls.iter().map(|c| Atom::of(c.symbol)).collect();
+    let disturbances: Vec<Atom> = model
+        .disturbances
+        .iter()
+        .map(|c| Atom::of(c.symbol))
+        .collect();
+    let rates: Vec<Atom> = disturbances.iter().map(|a| a.differentiated()).collect();
+
+    // Jacobians with definitions expanded, before the operating point is put in.
+    let jacobian = |by: &[Atom], sign: i128| -> SymbolicMatrix {
+        residuals
+            .iter()
+            .map(|r| {
+                by.iter()
+                    .map(|a| {
+                        table
+                            .expand_definitions(&partial(r, *a, table))
+                            .scale(Number::int(sign))
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let stiffness_in_q = jacobian(&coordinates, 1);
+    let equilibrium = static_equilibrium(model, &residuals, &stiffness_in_q)?;
+
+    let at_rest = |e: &Expr| -> Expr {
+        e.substitute(&|a| {
+            let kind = table.kind(a.symbol);
+            match kind {
+                SymbolKind::Coordinate if a.order == 0 => {
+                    let index = model
+                        .coordinates
+                        .iter()
+                        .position(|c| c.symbol == a.symbol)
+                        .unwrap_or(0);
+                    let value = equilibrium[index];
+                    Some(if value == 0.0 {
+                        Expr::zero()
+                    } else {
+                        Expr::num(Number::Float(value))
+                    })
+                }
+                SymbolKind::Parameter => None,
+                _ => Some(Expr::zero()),
+            }
+        })
+        .expand()
+    };
+    let at_operating_point = |m: SymbolicMatrix| -> SymbolicMatrix {
+        m.into_iter()
+            .map(|row| row.iter().map(at_rest).collect())
+            .collect()
+    };
+    let m_sym = at_operating_point(jacobian(&accelerations, 1));
+    let c_sym = at_operating_point(jacobian(&velocities, 1));
+    let k_sym = at_operating_point(stiffness_in_q);
+    let f_sym = at_operating_point(jacobian(&controls, -1));
+    let g_sym = at_operating_point(jacobian(&disturbances, -1));
+    let g_rate_sym = at_operating_point(jacobian(&rates, -1));
+
+    let numeric = |m: &SymbolicMatrix, cols: usize| -> DMatrix<f64> {
+        DMatrix::from_fn(m.len(), cols, |i, j| model.evaluate(&m[i][j], &|_| 0.0))
+    };
+    let n = coordinates.len();
+    let linear = LinearModel {
+        equilibrium,
+        m: numeric(&m_sym, n),
+        c: numeric(&c_sym, n),
+        k: numeric(&k_sym, n),
+        f: numeric(&f_sym, controls.len()),
+        g: numeric(&g_sym, disturbances.len()),
+        g_rate: numeric(&g_rate_sym, disturbances.len()),
+        m_sym,
+        c_sym,
+        k_sym,
+        f_sym,
+        g_sym,
+        g_rate_sym,
+    };
+    check_finite(model, &linear)?;
+    Ok(linear)
+}
+
+/// The equations may contain q, q̇, q̈, u, d and ḋ; anything else cannot be put in state-space
+/// form here.
+fn check_orders(model: &Model, residuals: &[Expr]) -> Result<(), ModelError> {
+    for (i, r) in residuals.iter().enumerate() {
+        for atom in model.table.expand_definitions(r).atoms() {
+            let kind = model.table.kind(atom.symbol);
+            let limit = match kind {
+                SymbolKind::Coordinate => 2,
+                SymbolKind::Disturbance => 1,
+                SymbolKind::Parameter
+                | SymbolKind::Control
+                | SymbolKind::Definition
+                | SymbolKind::Variable => 0,
+            };
+            if atom.order > limit {
+                return Err(ModelError::Unsupported(format!(
+                    "the equation of `{}` contains the derivative of order {} of the {} `{}`; \
+                     expected at most {limit} (the state-space form needs q, q̇, q̈, u, d and ḋ)",
+                    model.coordinates[i].name,
+                    atom.order,
+                    kind.noun(),
+                    model.table.name(atom.symbol)
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solves the static equations `r(q) = 0` (at rest, zero inputs) by Newton's method.
+fn static_equilibrium(
+    model: &Model,
+    residuals: &[Expr],
+    jacobian: &[Vec<Expr>],
+) -> Result<Vec<f64>, ModelError> {
+    let n = model.coordinates.len();
+    let index_of = |a: Atom| model.coordinates.iter().position(|c| c.symbol == a.symbol);
+    let evaluate_at = |q: &DVector<f64>, e: &Expr| {
+        model.evaluate(e, &|a| match (index_of(a), a.order) {
+            (Some(i), 0) => q[i],
+            _ => 0.0,
+        })
+    };
+    let mut q = DVector::zeros(n);
+    let force_scale =
+        1.0 + DVector::from_iterator(n, residuals.iter().map(|r| evaluate_at(&q, r))).amax();
+    let tolerance = 1e-9 * force_scale;
+    for _ in 0..MAX_NEWTON_STEPS {
+        let r = DVector::from_iterator(n, residuals.iter().map(|e| evaluate_at(&q, e)));
+        if !r.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::Unsupported(
+                "the static equations are not finite at the trial point; check parameter values"
+                    .into(),
+            ));
+        }
+        if r.amax() <= tolerance {
+            return Ok(q
+                .iter()
+                .map(|v| if v.abs() < 1e-15 { 0.0 } else { *v })
+                .collect());
+        }
+        let k = DMatrix::from_fn(n, n, |i, j| evaluate_at(&q, &jacobian[i][j]));
+        let svd = k.clone().svd(true, true);
+        let largest = svd.singular_values.max();
+        let step = svd
+            .solve(&(-&r), 1e-12 * largest.max(1e-300))
+            .map_err(|e| ModelError::Unsupported(e.to_string()))?;
+        // If the step does not reduce the residual the unbalanced force lies in the null space
+        // of K: nothing holds the system against it.
+        let next = &q + &step;
+        let r_next = DVector::from_iterator(n, residuals.iter().map(|e| evaluate_at(&next, e)));
+        if !(r_next.amax() < r.amax()) {
+            let unbalanced: Vec<String> = (0..n)
+                .filter(|i| r_next[*i].abs() > tolerance)
+                .map(|i| format!("`{}` ({:.6e})", model.coordinates[i].name, -r_next[i]))
+                .collect();
+            return Err(ModelError::NoEquilibrium(format!(
+                "no static equilibrium: the constant forces on {} are not balanced by any spring \
+                 (the potential energy has no stationary point); expected springs that hold every \
+                 coordinate gravity or a constant force acts on",
+                unbalanced.join(", ")
+            )));
+        }
+        q = next;
+    }
+    Err(ModelError::NoEquilibrium(format!(
+        "no static equilibrium found: Newton's method did not converge in {MAX_NEWTON_STEPS} steps"
+    )))
+}
+
+fn check_finite(model: &Model, linear: &LinearModel) -> Result<(), ModelError> {
+    for (name, m) in [
+        ("M", &linear.m),
+        ("C", &linear.c),
+        ("K", &linear.k),
+        ("F", &linear.f),
+        ("G", &linear.g),
+    ] {
+        if let Some((index, _)) = m.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            let (i, j) = (index % m.nrows(), index / m.nrows());
+            return Err(ModelError::Unsupported(format!(
+                "entry ({}, {}) of {name} in the equation of `{}` is not finite; check parameter values",
+                i + 1,
+                j + 1,
+                model.coordinates[i].name
+            )));
+        }
+    }
+    Ok(())
+}

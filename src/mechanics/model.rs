@@ -1,0 +1,425 @@
+//! Phase 1: from a validated spec to a [`Model`] — symbols declared, expressions parsed, energy
+//! contributions and generalized forces formed.
+//!
+//! Each element contributes one term (a mass ½·m·ṡ², a spring ½·k·s², gravity m·g·h, a damper
+//! ½·c·ṡ²); raw `[energies]` expressions contribute their terms. Keeping the terms separate lets
+//! the Euler–Lagrange step differentiate each term only by the coordinates it contains, so the
+//! cost grows with the number of terms, not with terms × coordinates.
+
+use super::error::ModelError;
+use crate::expr::{self, Atom, Expr, Symbol, SymbolKind, SymbolTable, parse, time_derivative};
+use crate::spec::schema::ExprText;
+use crate::spec::{Spec, SpecError};
+use std::collections::BTreeSet;
+
+/// A parameter with its default value.
+#[derive(Clone, Debug)]
+pub struct ParameterInfo {
+    /// The symbol.
+    pub symbol: Symbol,
+    /// Name as in the spec.
+    pub name: String,
+    /// Value (SI units).
+    pub value: f64,
+    /// Unit, free text.
+    pub unit: String,
+    /// Free text.
+    pub description: String,
+}
+
+/// A named variable (coordinate, control or disturbance).
+#[derive(Clone, Debug)]
+pub struct VariableInfo {
+    /// The symbol.
+    pub symbol: Symbol,
+    /// Name as in the spec.
+    pub name: String,
+    /// Unit, free text.
+    pub unit: String,
+    /// Free text.
+    pub description: String,
+}
+
+/// A force doing virtual work along a displacement: `Q_i += force · ∂along/∂q_i`.
+#[derive(Clone, Debug)]
+pub struct Actuator {
+    /// Label for reports.
+    pub name: String,
+    /// The force (in inputs, usually one control).
+    pub force: Expr,
+    /// The displacement along which it acts.
+    pub along: Expr,
+}
+
+/// A performance or measured output.
+#[derive(Clone, Debug)]
+pub struct OutputInfo {
+    /// Name as in the spec.
+    pub name: String,
+    /// Its expression.
+    pub expr: Expr,
+    /// Unit, free text.
+    pub unit: String,
+}
+
+/// A model: symbols, energy terms, generalized forces and outputs, all symbolic.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Identifier of the model (prefix of generated code).
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// All symbols.
+    pub table: SymbolTable,
+    /// Parameters in spec order.
+    pub parameters: Vec<ParameterInfo>,
+    /// Generalized coordinates q, in state order.
+    pub coordinates: Vec<VariableInfo>,
+    /// Control inputs u.
+    pub controls: Vec<VariableInfo>,
+    /// Disturbance inputs d.
+    pub disturbances: Vec<VariableInfo>,
+    /// Definitions in spec order.
+    pub definitions: Vec<Symbol>,
+    /// Terms of the kinetic energy T.
+    pub kinetic: Vec<Expr>,
+    /// Terms of the potential energy V.
+    pub potential: Vec<Expr>,
+    /// Terms of the Rayleigh dissipation function D.
+    pub dissipation: Vec<Expr>,
+    /// Forces acting along displacements.
+    pub actuators: Vec<Actuator>,
+    /// Raw generalized forces, by coordinate index.
+    pub raw_forces: Vec<(usize, Expr)>,
+    /// Performance outputs z.
+    pub performance_outputs: Vec<OutputInfo>,
+    /// Measured outputs y.
+    pub measured_outputs: Vec<OutputInfo>,
+}
+
+impl Model {
+    /// Builds the model of a validated spec: declares every symbol, parses every expression
+    /// (errors point at the character in the spec file) and forms the energy terms.
+    pub fn from_spec(spec: &Spec) -> Result<Model, ModelError> {
+        let file = &spec.file;
+        let mut table = SymbolTable::new();
+        let declare = |name: &Spanned, kind: SymbolKind, table: &mut SymbolTable| {
+            table.declare(name.get_ref(), kind).map_err(|e| {
+                ModelError::Spec(SpecError::at(
+                    spec.location(name.span().start),
+                    e.to_string(),
+                ))
+            })
+        };
+        type Spanned = toml::Spanned<String>;
+        let variables = |list: &[crate::spec::schema::Variable], kind, table: &mut SymbolTable| {
+            list.iter()
+                .map(|v| {
+                    Ok(VariableInfo {
+                        symbol: declare(&v.name, kind, table)?,
+                        name: v.name.get_ref().clone(),
+                        unit: v.unit.clone(),
+                        description: v.description.clone(),
+                    })
+                })
+                .collect::<Result<Vec<_>, ModelError>>()
+        };
+        // Parameters first: their lower ids make products print as `k_s*z1`, not `z1*k_s`.
+        let mut parameters = Vec::new();
+        for (name, parameter) in &file.parameters {
+            parameters.push(ParameterInfo {
+                symbol: declare(name, SymbolKind::Parameter, &mut table)?,
+                name: name.get_ref().clone(),
+                value: *parameter.value.get_ref(),
+                unit: parameter.unit.clone(),
+                description: parameter.description.clone(),
+            });
+        }
+
+        let coordinates = variables(&file.coordinates, SymbolKind::Coordinate, &mut table)?;
+        let controls = variables(&file.controls, SymbolKind::Control, &mut table)?;
+        let disturbances = variables(&file.disturbances, SymbolKind::Disturbance, &mut table)?;
+        let mut definitions = Vec::new();
+        for name in file.definitions.keys() {
+            definitions.push(declare(name, SymbolKind::Definition, &mut table)?);
+        }
+        // Definition bodies may refer to each other in any order; cycles are errors.
+        for ((name, text), symbol) in file.definitions.iter().zip(&definitions) {
+            let body = parse_expr(spec, text, &table)?;
+            table.define(*symbol, body).map_err(|e| {
+                ModelError::Spec(SpecError::at(
+                    spec.location(name.span().start),
+                    e.to_string(),
+                ))
+            })?;
+        }
+
+        let mut builder = Builder {
+            spec,
+            table: &table,
+            kinetic: vec![],
+            potential: vec![],
+            dissipation: vec![],
+        };
+        for m in &file.masses {
+            let (mass, position) = (builder.parse(&m.mass)?, builder.parse(&m.position)?);
+            builder
+                .kinetic
+                .push(half_square_rate(&mass, &position, &table));
+        }
+        for i in &file.inertias {
+            let (inertia, angle) = (builder.parse(&i.inertia)?, builder.parse(&i.angle)?);
+            builder
+                .kinetic
+                .push(half_square_rate(&inertia, &angle, &table));
+        }
+        for s in &file.springs {
+            let (k, extension) = (builder.parse(&s.stiffness)?, builder.parse(&s.extension)?);
+            builder
+                .potential
+                .push(Expr::product([Expr::rational(1, 2), k, extension.powi(2)]));
+        }
+        for g in &file.gravity {
+            let (mass, height) = (builder.parse(&g.mass)?, builder.parse(&g.height)?);
+            let acceleration = match &g.g {
+                Some(text) => builder.parse(text)?,
+                None => match table.lookup("g") {
+                    Some(symbol) if table.kind(symbol) == SymbolKind::Parameter => {
+                        Expr::symbol(symbol)
+                    }
+                    _ => {
+                        return Err(ModelError::Spec(SpecError::at(
+                            spec.location(g.mass.span().start),
+                            "gravity needs the gravitational acceleration; expected a parameter named `g` \
+                             or `g = \"...\"` in this [[gravity]] table",
+                        )));
+                    }
+                },
+            };
+            builder
+                .potential
+                .push(Expr::product([mass, acceleration, height]));
+        }
+        for d in &file.dampers {
+            let (c, extension) = (builder.parse(&d.damping)?, builder.parse(&d.extension)?);
+            builder
+                .dissipation
+                .push(half_square_rate(&c, &extension, &table));
+        }
+        if let Some(raw) = &file.energies {
+            for (text, target) in [
+                (&raw.kinetic, 0),
+                (&raw.potential, 1),
+                (&raw.dissipation, 2),
+            ] {
+                let Some(text) = text else { continue };
+                let terms = builder
+                    .parse(text)?
+                    .terms()
+                    .into_iter()
+                    .map(|(c, t)| t.scale(c));
+                match target {
+                    0 => builder.kinetic.extend(terms),
+                    1 => builder.potential.extend(terms),
+                    _ => builder.dissipation.extend(terms),
+                }
+            }
+        }
+        let mut actuators = Vec::new();
+        for (index, a) in file.actuators.iter().enumerate() {
+            actuators.push(Actuator {
+                name: a
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("actuator {}", index + 1)),
+                force: builder.parse(&a.force)?,
+                along: builder.parse(&a.along)?,
+            });
+        }
+        let mut raw_forces = Vec::new();
+        for (name, text) in &file.generalized_forces {
+            let index = coordinates
+                .iter()
+                .position(|c| &c.name == name.get_ref())
+                .ok_or_else(|| {
+                    ModelError::Spec(SpecError::at(
+                        spec.location(name.span().start),
+                        format!(
+                            "`{}` is not a coordinate; expected a coordinate name",
+                            name.get_ref()
+                        ),
+                    ))
+                })?;
+            raw_forces.push((index, builder.parse(text)?));
+        }
+        let outputs =
+            |list: &[crate::spec::schema::Output]| -> Result<Vec<OutputInfo>, ModelError> {
+                list.iter()
+                .map(|o| {
+                    let expr = builder.parse(&o.expr)?;
+                    let varies = table.expand_definitions(&expr).atoms().iter().any(|a| table.kind(a.symbol).varies_in_time());
+                    if !varies {
+                        return Err(ModelError::Spec(SpecError::at(
+                            spec.location(o.expr.span().start),
+                            format!(
+                                "output `{}` does not depend on any coordinate or input; expected an expression \
+                                 in the coordinates, their derivatives or the inputs",
+                                o.name.get_ref()
+                            ),
+                        )));
+                    }
+                    Ok(OutputInfo { name: o.name.get_ref().clone(), expr, unit: o.unit.clone() })
+                })
+                .collect()
+            };
+        let performance_outputs = outputs(&file.performance_outputs)?;
+        let measured_outputs = outputs(&file.measured_outputs)?;
+        let Builder {
+            kinetic,
+            potential,
+            dissipation,
+            ..
+        } = builder;
+        Ok(Model {
+            name: file.model.name.get_ref().clone(),
+            description: file.model.description.clone(),
+            table: table.clone(),
+            parameters,
+            coordinates,
+            controls,
+            disturbances,
+            definitions,
+            kinetic,
+            potential,
+            dissipation,
+            actuators,
+            raw_forces,
+            performance_outputs,
+            measured_outputs,
+        })
+    }
+
+    /// T as one expression.
+    pub fn kinetic_energy(&self) -> Expr {
+        Expr::sum(self.kinetic.iter().cloned())
+    }
+
+    /// V as one expression.
+    pub fn potential_energy(&self) -> Expr {
+        Expr::sum(self.potential.iter().cloned())
+    }
+
+    /// D as one expression.
+    pub fn dissipation_function(&self) -> Expr {
+        Expr::sum(self.dissipation.iter().cloned())
+    }
+
+    /// The value of a parameter symbol.
+    pub fn parameter_value(&self, symbol: Symbol) -> Option<f64> {
+        self.parameters
+            .iter()
+            .find(|p| p.symbol == symbol)
+            .map(|p| p.value)
+    }
+
+    /// Numeric value of `e` with the parameters' values, definitions expanded, and every other
+    /// atom given by `state` (e.g. the operating point).
+    pub fn evaluate(&self, e: &Expr, state: &dyn Fn(Atom) -> f64) -> f64 {
+        let values: Vec<Option<f64>> = {
+            let mut values = vec![None; self.table.len()];
+            for p in &self.parameters {
+                values[p.symbol.0 as usize] = Some(p.value);
+            }
+            values
+        };
+        self.table
+            .expand_definitions(e)
+            .eval(&|a| match values[a.symbol.0 as usize] {
+                Some(v) if a.order == 0 => v,
+                Some(_) => 0.0,
+                None => state(a),
+            })
+    }
+
+    /// The coordinates (by index) an expression depends on, through definitions, at any
+    /// derivative order.
+    pub fn coordinates_in(&self, e: &Expr) -> BTreeSet<usize> {
+        let atoms = self.table.expand_definitions(e).atoms();
+        self.coordinates
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| atoms.iter().any(|a| a.symbol == c.symbol))
+            .map(|(i, _)| i)
+            .collect()
+    }
+
+    /// Prints in the spec's expression language.
+    pub fn text(&self, e: &Expr) -> String {
+        expr::print(e, &self.table, &expr::Text)
+    }
+
+    /// Prints as LaTeX.
+    pub fn latex(&self, e: &Expr) -> String {
+        expr::print(e, &self.table, &expr::Latex)
+    }
+
+    /// Prints a side of an equation of motion in reading order: acceleration terms, then
+    /// velocity terms, then displacement terms, then constants (gravity), like eq. 16–23.
+    pub fn equation_side(&self, e: &Expr, dialect: &dyn expr::Dialect) -> String {
+        let mut pieces = e.terms();
+        pieces.sort_by_key(|(_, term)| {
+            let expanded = self.table.expand_definitions(term);
+            let highest = expanded
+                .atoms()
+                .iter()
+                .filter(|a| self.table.kind(a.symbol).varies_in_time())
+                .map(|a| a.order)
+                .max();
+            match highest {
+                Some(order) => (u8::MAX - order, 0),
+                None => (u8::MAX, 1),
+            }
+        });
+        expr::print_terms(&pieces, &self.table, dialect)
+    }
+}
+
+/// `½ · coefficient · (d/dt s)²`.
+fn half_square_rate(coefficient: &Expr, s: &Expr, table: &SymbolTable) -> Expr {
+    Expr::product([
+        Expr::rational(1, 2),
+        coefficient.clone(),
+        time_derivative(s, table).powi(2),
+    ])
+}
+
+struct Builder<'a> {
+    spec: &'a Spec,
+    table: &'a SymbolTable,
+    kinetic: Vec<Expr>,
+    potential: Vec<Expr>,
+    dissipation: Vec<Expr>,
+}
+
+impl Builder<'_> {
+    fn parse(&self, text: &ExprText) -> Result<Expr, ModelError> {
+        parse_expr(self.spec, text, self.table)
+    }
+}
+
+/// Parses an expression string of the spec; an error points at the character in the file.
+pub fn parse_expr(spec: &Spec, text: &ExprText, table: &SymbolTable) -> Result<Expr, ModelError> {
+    parse_located(&spec.source, text, table).map_err(ModelError::Spec)
+}
+
+/// Parses an expression string of any spec-like file, locating errors in `source`.
+pub fn parse_located(
+    source: &crate::spec::SourceText,
+    text: &ExprText,
+    table: &SymbolTable,
+) -> Result<Expr, SpecError> {
+    parse(text.get_ref(), table).map_err(|e| {
+        let offset = source.offset_in_string(text.span(), e.position);
+        SpecError::at(source.location(offset), e.message)
+    })
+}

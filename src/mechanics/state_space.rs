@@ -1,0 +1,225 @@
+//! Phase 4: first-order state-space form and output matrices.
+//!
+//! With x = [q; q̇] and M invertible,
+//!
+//! ```text
+//! ẋ = A x + B u + E w,   A = [0 I; −M⁻¹K −M⁻¹C],  B = [0; M⁻¹F],  E = [0; M⁻¹[G G_rate]],
+//! ```
+//!
+//! where w = d, extended by the road rates ḋ (named `zr_RL_dot`, …) when G_rate ≠ 0 (tyre
+//! damping) or an output uses them. Outputs are linearized the same way; an output that uses
+//! q̈ is resolved through the equations of motion, q̈ = M⁻¹(F u + G d + G_rate ḋ − K q − C q̇),
+//! which is what gives accelerations their feedthrough D terms.
+
+use super::error::ModelError;
+use super::linearize::LinearModel;
+use super::model::{Model, OutputInfo};
+use crate::expr::{Atom, Expr, partial};
+use nalgebra::DMatrix;
+
+/// Output matrices y = C x + D_u u + D_w w.
+#[derive(Clone, Debug)]
+pub struct OutputMatrices {
+    /// Output names.
+    pub names: Vec<String>,
+    /// State matrix C.
+    pub c: DMatrix<f64>,
+    /// Control feedthrough.
+    pub d_u: DMatrix<f64>,
+    /// Disturbance feedthrough (columns as in [`StateSpace::disturbance_names`]).
+    pub d_w: DMatrix<f64>,
+}
+
+/// The linear state-space model.
+#[derive(Clone, Debug)]
+pub struct StateSpace {
+    /// Names of the states: the coordinates, then their rates (`z_s_dot`, …).
+    pub state_names: Vec<String>,
+    /// Names of the controls.
+    pub control_names: Vec<String>,
+    /// Names of the disturbance vector w: the disturbances, then their rates if used.
+    pub disturbance_names: Vec<String>,
+    /// Whether w includes the disturbance rates.
+    pub includes_rates: bool,
+    /// State matrix.
+    pub a: DMatrix<f64>,
+    /// Control input matrix.
+    pub b: DMatrix<f64>,
+    /// Disturbance input matrix.
+    pub e: DMatrix<f64>,
+    /// Performance outputs z = C_z x + D_zu u + D_zd w.
+    pub performance: OutputMatrices,
+    /// Measured outputs y = C_y x + D_yu u + D_yd w.
+    pub measured: OutputMatrices,
+}
+
+/// Builds A, B, E and the output matrices.
+pub fn state_space(model: &Model, linear: &LinearModel) -> Result<StateSpace, ModelError> {
+    let n = model.coordinates.len();
+    let m_inverse = invert_mass_matrix(model, &linear.m)?;
+    let output_jacobians = |outputs: &[OutputInfo]| -> Vec<OutputJacobian> {
+        outputs
+            .iter()
+            .map(|o| OutputJacobian::of(model, linear, &o.expr))
+            .collect()
+    };
+    let performance_jacobians = output_jacobians(&model.performance_outputs);
+    let measured_jacobians = output_jacobians(&model.measured_outputs);
+    let outputs_use_rates = performance_jacobians
+        .iter()
+        .chain(&measured_jacobians)
+        .any(|j| j.by_rate.iter().any(|v| *v != 0.0));
+    let includes_rates = outputs_use_rates || linear.g_rate.iter().any(|v| *v != 0.0);
+    let disturbance_input = if includes_rates {
+        let mut w = DMatrix::zeros(n, 2 * linear.g.ncols());
+        w.columns_mut(0, linear.g.ncols()).copy_from(&linear.g);
+        w.columns_mut(linear.g.ncols(), linear.g.ncols())
+            .copy_from(&linear.g_rate);
+        w
+    } else {
+        linear.g.clone()
+    };
+
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    a.view_mut((0, n), (n, n)).fill_with_identity();
+    a.view_mut((n, 0), (n, n))
+        .copy_from(&(-&m_inverse * &linear.k));
+    a.view_mut((n, n), (n, n))
+        .copy_from(&(-&m_inverse * &linear.c));
+    let stack = |lower: DMatrix<f64>| {
+        let mut out = DMatrix::zeros(2 * n, lower.ncols());
+        out.view_mut((n, 0), (n, lower.ncols())).copy_from(&lower);
+        out
+    };
+    let b = stack(&m_inverse * &linear.f);
+    let e = stack(&m_inverse * &disturbance_input);
+
+    let resolve = |outputs: &[OutputInfo], jacobians: &[OutputJacobian]| -> OutputMatrices {
+        let rows = outputs.len();
+        let nu = linear.f.ncols();
+        let nw = disturbance_input.ncols();
+        let mut c = DMatrix::zeros(rows, 2 * n);
+        let mut d_u = DMatrix::zeros(rows, nu);
+        let mut d_w = DMatrix::zeros(rows, nw);
+        for (row, j) in jacobians.iter().enumerate() {
+            // q̈ = M⁻¹(F u + W w − K q − C q̇): fold the acceleration part into the rest.
+            let by_acceleration = DMatrix::from_row_slice(1, n, &j.by_acceleration) * &m_inverse;
+            let position =
+                DMatrix::from_row_slice(1, n, &j.by_position) - &by_acceleration * &linear.k;
+            let velocity =
+                DMatrix::from_row_slice(1, n, &j.by_velocity) - &by_acceleration * &linear.c;
+            c.view_mut((row, 0), (1, n)).copy_from(&position);
+            c.view_mut((row, n), (1, n)).copy_from(&velocity);
+            d_u.row_mut(row).copy_from(
+                &(DMatrix::from_row_slice(1, nu, &j.by_control) + &by_acceleration * &linear.f),
+            );
+            let mut direct = j.by_disturbance.clone();
+            if includes_rates {
+                direct.extend_from_slice(&j.by_rate);
+            }
+            d_w.row_mut(row).copy_from(
+                &(DMatrix::from_row_slice(1, nw, &direct) + &by_acceleration * &disturbance_input),
+            );
+        }
+        OutputMatrices {
+            names: outputs.iter().map(|o| o.name.clone()).collect(),
+            c,
+            d_u,
+            d_w,
+        }
+    };
+    let performance = resolve(&model.performance_outputs, &performance_jacobians);
+    let measured = resolve(&model.measured_outputs, &measured_jacobians);
+
+    let mut state_names: Vec<String> = model.coordinates.iter().map(|c| c.name.clone()).collect();
+    state_names.extend(model.coordinates.iter().map(|c| format!("{}_dot", c.name)));
+    let mut disturbance_names: Vec<String> =
+        model.disturbances.iter().map(|d| d.name.clone()).collect();
+    if includes_rates {
+        disturbance_names.extend(model.disturbances.iter().map(|d| format!("{}_dot", d.name)));
+    }
+    Ok(StateSpace {
+        state_names,
+        control_names: model.controls.iter().map(|c| c.name.clone()).collect(),
+        disturbance_names,
+        includes_rates,
+        a,
+        b,
+        e,
+        performance,
+        measured,
+    })
+}
+
+/// M⁻¹, or an error that names the coordinates without inertia.
+fn invert_mass_matrix(model: &Model, m: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    let scale = m.amax().max(f64::MIN_POSITIVE);
+    let massless: Vec<String> = (0..m.nrows())
+        .filter(|i| m.row(*i).amax() <= 1e-12 * scale)
+        .map(|i| format!("`{}`", model.coordinates[i].name))
+        .collect();
+    if !massless.is_empty() {
+        return Err(ModelError::SingularMass(format!(
+            "singular mass matrix: no kinetic energy depends on the rate of {}; expected a mass or \
+             inertia on every coordinate",
+            massless.join(", ")
+        )));
+    }
+    let singular_values = m.clone().svd(false, false).singular_values;
+    let condition = singular_values.max() / singular_values.min();
+    if !(condition < 1e12) {
+        return Err(ModelError::SingularMass(format!(
+            "singular mass matrix (condition number {condition:.3e}): the kinetic energy does not \
+             determine every coordinate's acceleration; expected independent masses or inertias"
+        )));
+    }
+    m.clone()
+        .try_inverse()
+        .ok_or_else(|| ModelError::SingularMass("singular mass matrix".into()))
+}
+
+/// Numeric Jacobian of one output by every kind of atom, at the operating point.
+struct OutputJacobian {
+    by_position: Vec<f64>,
+    by_velocity: Vec<f64>,
+    by_acceleration: Vec<f64>,
+    by_control: Vec<f64>,
+    by_disturbance: Vec<f64>,
+    by_rate: Vec<f64>,
+}
+
+impl OutputJacobian {
+    fn of(model: &Model, linear: &LinearModel, output: &Expr) -> OutputJacobian {
+        let index_of = |a: Atom| model.coordinates.iter().position(|c| c.symbol == a.symbol);
+        let at_point = |a: Atom| match (index_of(a), a.order) {
+            (Some(i), 0) => linear.equilibrium[i],
+            _ => 0.0,
+        };
+        let derivative = |a: Atom| model.evaluate(&partial(output, a, &model.table), &at_point);
+        let coordinates = || model.coordinates.iter().map(|c| Atom::of(c.symbol));
+        OutputJacobian {
+            by_position: coordinates().map(derivative).collect(),
+            by_velocity: coordinates()
+                .map(|a| derivative(a.differentiated()))
+                .collect(),
+            by_acceleration: coordinates()
+                .map(|a| derivative(a.differentiated().differentiated()))
+                .collect(),
+            by_control: model
+                .controls
+                .iter()
+                .map(|c| derivative(Atom::of(c.symbol)))
+                .collect(),
+            by_disturbance: model
+                .disturbances
+                .iter()
+                .map(|d| derivative(Atom::of(d.symbol)))
+                .collect(),
+            by_rate: model
+                .disturbances
+                .iter()
+                .map(|d| derivative(Atom::of(d.symbol).differentiated()))
+                .collect(),
+        }
+    }
+}
