@@ -1,1 +1,12 @@
-//! (under construction)
+//! The audit: derived equations in readable form, and compared with published ones.
+//!
+//! * [`render`] — terminal text, Markdown and LaTeX documents of a derivation and an audit;
+//! * [`compare`] — published equations against derived ones: match, scaled or differs, with
+//!   the exact difference term by term;
+//! * [`export`] — the JSON documents other tools script against.
+
+pub mod compare;
+pub mod export;
+pub mod render;
+
+pub use compare::{audit, Audit, EquationAudit, Status};

@@ -1,0 +1,155 @@
+//! Term-by-term comparison of derived equations of motion with published ones.
+//!
+//! For each published equation `lhs = rhs` about a coordinate, both it and the derived equation
+//! are moved to one side (`lhs − rhs`). The reference file's aliases (the paper's per-corner
+//! symbols such as `k_s_RR`) are replaced by the spec expressions they stand for. Then:
+//!
+//! * **match** — the two sides are identical once definitions are expanded and products
+//!   multiplied out;
+//! * **scaled** — identical up to a constant numeric factor (an equation multiplied through);
+//! * **differs** — otherwise. The report gives the exact difference, derived minus published,
+//!   term by term: first with definitions kept (`2*c_s*L2*der(z4)` reads like the paper), then
+//!   fully expanded in coordinates.
+
+use crate::expr::{Expr, Number, SymbolKind, SymbolTable};
+use crate::mechanics::model::parse_located;
+use crate::mechanics::{Derivation, ModelError};
+use crate::spec::{ReferenceFile, SourceText, SpecError};
+
+/// How a derived equation compares with the published one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Identical.
+    Match,
+    /// Identical up to a constant factor.
+    Scaled,
+    /// Different.
+    Differs,
+}
+
+impl Status {
+    /// `"match"`, `"scaled"` or `"differs"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Match => "match",
+            Status::Scaled => "scaled",
+            Status::Differs => "differs",
+        }
+    }
+}
+
+/// The comparison of one published equation.
+#[derive(Clone, Debug)]
+pub struct EquationAudit {
+    /// The publication's label, e.g. `(16)`.
+    pub label: String,
+    /// The coordinate.
+    pub coordinate: String,
+    /// The verdict.
+    pub status: Status,
+    /// For `Scaled`: derived = factor × published.
+    pub factor: Option<Number>,
+    /// The published equation as transcribed (`lhs = rhs`).
+    pub published: String,
+    /// The derived equation (`lhs = rhs`).
+    pub derived: String,
+    /// Derived minus published (both moved to one side), definitions kept; `0` for a match.
+    pub difference: Expr,
+    /// The same difference with definitions expanded and multiplied out.
+    pub difference_expanded: Expr,
+}
+
+/// The audit of a whole reference file.
+#[derive(Clone, Debug)]
+pub struct Audit {
+    /// Title of the publication.
+    pub title: String,
+    /// One entry per published equation, in file order.
+    pub equations: Vec<EquationAudit>,
+    /// The symbol table used (the model's plus the aliases), for printing the differences.
+    pub table: SymbolTable,
+}
+
+impl Audit {
+    /// Number of equations with each status: (match, scaled, differs).
+    pub fn counts(&self) -> (usize, usize, usize) {
+        let count = |s| self.equations.iter().filter(|e| e.status == s).count();
+        (count(Status::Match), count(Status::Scaled), count(Status::Differs))
+    }
+}
+
+/// Compares the derived equations of `derivation` with the published ones of `reference`.
+pub fn audit(derivation: &Derivation, source: &SourceText, reference: &ReferenceFile) -> Result<Audit, ModelError> {
+    let model = &derivation.model;
+    let mut table = model.table.clone();
+    let mut aliases = Vec::new();
+    for name in reference.aliases.keys() {
+        let symbol = table
+            .declare(name.get_ref(), SymbolKind::Definition)
+            .map_err(|e| SpecError::at(source.location(name.span().start), e.to_string()))?;
+        aliases.push(symbol);
+    }
+    for ((name, text), symbol) in reference.aliases.iter().zip(&aliases) {
+        let body = parse_located(source, text, &table)?;
+        table.define(*symbol, body).map_err(|e| SpecError::at(source.location(name.span().start), e.to_string()))?;
+    }
+    // Replace aliases by what they stand for, leaving the spec's own definitions folded.
+    let resolve_aliases = |e: &Expr| -> Expr {
+        fn go(e: &Expr, table: &SymbolTable, aliases: &[crate::expr::Symbol]) -> Expr {
+            e.substitute(&|a| {
+                (a.order == 0 && aliases.contains(&a.symbol))
+                    .then(|| go(table.body(a.symbol).unwrap_or(&Expr::zero()), table, aliases))
+            })
+        }
+        go(e, &table, &aliases)
+    };
+    let fully_expanded = |e: &Expr| table.expand_definitions(e).expand();
+
+    let mut equations = Vec::new();
+    for published in &reference.equations {
+        let coordinate = published.coordinate.get_ref();
+        let index = model.coordinates.iter().position(|c| &c.name == coordinate).ok_or_else(|| {
+            SpecError::at(
+                source.location(published.coordinate.span().start),
+                format!("`{coordinate}` is not a coordinate of the model; expected one of its coordinates"),
+            )
+        })?;
+        let lhs = parse_located(source, &published.lhs, &table)?;
+        let rhs = parse_located(source, &published.rhs, &table)?;
+        let derived = &derivation.equations.equations[index];
+        let published_residual = resolve_aliases(&(&lhs - &rhs));
+        let derived_residual = derived.residual();
+        let difference = &derived_residual - &published_residual;
+        let difference_expanded = fully_expanded(&difference);
+        let (status, factor) = if difference_expanded.is_zero() {
+            (Status::Match, None)
+        } else {
+            match constant_factor(&fully_expanded(&derived_residual), &fully_expanded(&published_residual)) {
+                Some(factor) => (Status::Scaled, Some(factor)),
+                None => (Status::Differs, None),
+            }
+        };
+        let print = |e: &Expr| model.equation_side(e, &crate::expr::Text);
+        let print_with = |e: &Expr| crate::expr::print(e, &table, &crate::expr::Text);
+        equations.push(EquationAudit {
+            label: published.label.get_ref().clone(),
+            coordinate: coordinate.clone(),
+            status,
+            factor,
+            published: format!("{} = {}", print_with(&lhs), print_with(&rhs)),
+            derived: format!("{} = {}", print(&derived.lhs), print(&derived.rhs)),
+            difference: if status == Status::Match { Expr::zero() } else { difference },
+            difference_expanded,
+        });
+    }
+    Ok(Audit { title: reference.source.title.clone(), equations, table })
+}
+
+/// The number c with `derived = c · published`, if there is one (both expanded, non-zero).
+fn constant_factor(derived: &Expr, published: &Expr) -> Option<Number> {
+    let published_terms = published.terms();
+    let (first_coefficient, first_term) = published_terms.first()?;
+    let (derived_coefficient, _) = derived.terms().into_iter().find(|(_, t)| t == first_term)?;
+    let factor = derived_coefficient.div(*first_coefficient)?;
+    (!factor.is_zero() && (derived - &published.scale(factor)).is_zero()).then_some(factor)
+}

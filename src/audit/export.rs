@@ -1,0 +1,90 @@
+//! The machine-readable export of `ridegen derive --json` and `ridegen audit --json`.
+//!
+//! The layout is documented in the README and kept stable: other tools (and the synthesis,
+//! code-generation and simulation steps) script against it. Matrices are row-major arrays of
+//! rows; symbolic entries are strings in the spec's expression language.
+
+use super::compare::Audit;
+use super::render::{equation, first_order_matrices, second_order_matrices, Names};
+use crate::expr::{Latex, Text};
+use crate::mechanics::Derivation;
+use nalgebra::DMatrix;
+use serde_json::{json, Map, Value};
+
+/// Rows of a numeric matrix.
+pub fn rows(m: &DMatrix<f64>) -> Value {
+    Value::Array((0..m.nrows()).map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect())).collect())
+}
+
+/// The JSON document of a derivation.
+pub fn derivation_json(d: &Derivation) -> Value {
+    let m = &d.model;
+    let names = Names::of(d);
+    let s = &d.state_space;
+    let mut doc = Map::new();
+    doc.insert("model".into(), json!(m.name));
+    doc.insert("description".into(), json!(m.description));
+    doc.insert("coordinates".into(), json!(names.coordinates));
+    doc.insert("controls".into(), json!(names.controls));
+    doc.insert("disturbances".into(), json!(s.disturbance_names));
+    doc.insert("disturbance_displacements".into(), json!(names.disturbances));
+    doc.insert("state".into(), json!(s.state_names));
+    let parameters: Map<String, Value> = m.parameters.iter().map(|p| (p.name.clone(), json!(p.value))).collect();
+    doc.insert("parameters".into(), Value::Object(parameters));
+    let units: Map<String, Value> = m.parameters.iter().map(|p| (p.name.clone(), json!(p.unit))).collect();
+    doc.insert("parameter_units".into(), Value::Object(units));
+    let equilibrium: Map<String, Value> =
+        m.coordinates.iter().zip(&d.linear.equilibrium).map(|(c, v)| (c.name.clone(), json!(v))).collect();
+    doc.insert("equilibrium".into(), Value::Object(equilibrium));
+    for (name, _, numeric, _) in second_order_matrices(d, &names) {
+        doc.insert(name.into(), rows(numeric));
+    }
+    let mut symbolic = Map::new();
+    for (name, sym, _, _) in second_order_matrices(d, &names) {
+        let text: Vec<Vec<String>> = sym.iter().map(|row| row.iter().map(|e| m.text(e)).collect()).collect();
+        symbolic.insert(name.into(), json!(text));
+    }
+    doc.insert("symbolic".into(), Value::Object(symbolic));
+    for (name, matrix, _, _) in first_order_matrices(d) {
+        doc.insert(name.into(), rows(matrix));
+    }
+    doc.insert("performance_outputs".into(), json!(s.performance.names));
+    doc.insert("measured_outputs".into(), json!(s.measured.names));
+    let equations: Vec<Value> = (0..names.coordinates.len())
+        .map(|i| {
+            let e = &d.equations.equations[i];
+            json!({
+                "coordinate": names.coordinates[i],
+                "text": equation(d, i, &Text),
+                "latex": equation(d, i, &Latex),
+                "lhs": m.text(&e.lhs),
+                "rhs": m.text(&e.rhs),
+            })
+        })
+        .collect();
+    doc.insert("equations".into(), Value::Array(equations));
+    Value::Object(doc)
+}
+
+/// The JSON document of an audit.
+pub fn audit_json(audit: &Audit) -> Value {
+    let print = |e: &crate::expr::Expr| crate::expr::print(e, &audit.table, &Text);
+    let equations: Vec<Value> = audit
+        .equations
+        .iter()
+        .map(|e| {
+            json!({
+                "label": e.label,
+                "coordinate": e.coordinate,
+                "status": e.status.as_str(),
+                "factor": e.factor.map(|f| f.to_string()),
+                "difference": print(&e.difference),
+                "difference_terms": e.difference.terms().iter().map(|(c, t)| print(&t.scale(*c))).collect::<Vec<_>>(),
+                "difference_expanded": print(&e.difference_expanded),
+                "published": e.published,
+                "derived": e.derived,
+            })
+        })
+        .collect();
+    json!({ "source": audit.title, "equations": equations })
+}
