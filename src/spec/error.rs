@@ -5,6 +5,7 @@
 //! key, missing key, wrong type) are rewritten into that form by [`from_toml`], which also names
 //! the table the error is in (`[[springs]] #2`, `[parameters] m_s`, ...).
 
+use std::ops::Range;
 use std::path::PathBuf;
 
 use toml::de::{DeTable, DeValue};
@@ -178,92 +179,173 @@ pub(crate) fn from_toml(
     top_level_keys: &[&str],
 ) -> SpecError {
     let span = error.span().unwrap_or(0..0);
-    let location = source.location(span.start);
-    let raw = error.message().trim();
-    // Empty spans at the very start are what the TOML crate gives for document-level errors.
-    let path = match tree {
-        Some(tree) if !(span.start == 0 && span.end == 0) => path_at(tree, &span),
-        _ => Vec::new(),
+    let context = Context {
+        source,
+        tree,
+        span: span.clone(),
+        top_level_keys,
     };
-    let message = rewrite(raw, &path, &source.text()[span.clone()], top_level_keys);
-    SpecError::Toml { location, message }
+    SpecError::Toml {
+        location: source.location(span.start),
+        message: context.rewrite(error.message().trim()),
+    }
 }
 
-/// The message of a TOML error in the `what is wrong; expected what` form.
-fn rewrite(raw: &str, path: &[Step], spanned_text: &str, top_level_keys: &[&str]) -> String {
-    if let Some(rest) = raw.strip_prefix("unknown field `") {
-        let (key, expected) = rest.split_once('`').unwrap_or((rest, ""));
-        let table = parent_if_last_is(path, key);
-        let allowed = backticked(expected);
-        let mut message = format!("unknown key `{key}` in {}", describe(table));
-        if allowed.is_empty() {
-            message.push_str("; expected no keys here");
-        } else {
-            message.push_str("; expected one of: ");
-            message.push_str(&allowed.join(", "));
-            if let Some(close) = closest(key, &allowed) {
-                message.push_str(&format!(" (did you mean `{close}`?)"));
-            }
+/// What [`from_toml`] knows about an error.
+struct Context<'a> {
+    source: &'a SourceText,
+    tree: Option<&'a DeTable<'a>>,
+    span: Range<usize>,
+    top_level_keys: &'a [&'a str],
+}
+
+impl Context<'_> {
+    /// The path of the innermost key (`Spans::Keys`) or value (`Spans::Values`) around the error.
+    fn path(&self, spans: Spans) -> Vec<Step> {
+        match self.tree {
+            // Empty spans at the very start are what the TOML crate gives for document-level
+            // errors.
+            Some(tree) if self.span != (0..0) => path_at(tree, &self.span, spans),
+            _ => Vec::new(),
         }
-        if !table.is_empty() && top_level_keys.contains(&key) {
-            message.push_str(&format!(
-                " — `{key}` is a top-level key: TOML puts every `key = value` after a [table] \
-                 header into that table, so write `{key} = ...` before the first header, or \
-                 write it as a [[{key}]] or [{key}] table"
-            ));
-        }
-        return message;
     }
-    if let Some(rest) = raw.strip_prefix("missing field `") {
-        let key = rest.split_once('`').map_or(rest, |(key, _)| key);
-        let table = describe(path);
-        return match (path.is_empty(), key) {
-            (true, "model") => "missing the [model] table; expected a [model] table with at \
-                                least `name = \"...\"`"
-                .to_string(),
-            (true, "coordinates") => "missing the coordinates; expected at least one \
-                                      [[coordinates]] table with `name = \"...\"`"
-                .to_string(),
-            (true, "equations") => "missing the equations; expected at least one \
-                                    [[equations]] table"
-                .to_string(),
-            (true, "source") => {
-                "missing the [source] table; expected a [source] table with `title = \"...\"`"
-                    .to_string()
+
+    /// The text the error span covers.
+    fn spanned_text(&self) -> &str {
+        self.source
+            .text()
+            .get(self.span.clone())
+            .unwrap_or("")
+            .trim()
+    }
+
+    /// A hint if a step of the path (below the top level) is a top-level key: the classic
+    /// mistake of writing `coordinates = [...]` after a `[table]` header.
+    fn top_level_hint(&self, path: &[Step]) -> String {
+        let misplaced = path.iter().skip(1).find_map(|step| match step {
+            Step::Key(key) if self.top_level_keys.contains(&key.as_str()) => Some(key),
+            _ => None,
+        });
+        match misplaced {
+            Some(key) => {
+                let tables = if ARRAYS_OF_TABLES.contains(&key.as_str()) {
+                    format!("[[{key}]] tables")
+                } else {
+                    format!("a [{key}] table")
+                };
+                format!(
+                    " — `{key}` is a top-level key: write `{key} = ...` before the first \
+                     [table] header (after a header, TOML puts it into that table), or use \
+                     {tables}"
+                )
             }
-            _ => format!("missing required key `{key}` in {table}; expected `{key} = ...` there"),
-        };
+            None => String::new(),
+        }
     }
-    for prefix in ["invalid type: ", "invalid value: ", "invalid length "] {
-        if let Some(rest) = raw.strip_prefix(prefix) {
-            let (found, expected) = rest.rsplit_once(", expected ").unwrap_or((rest, ""));
-            let what = match path.split_last() {
-                Some((Step::Key(key), parent)) => format!("`{key}` in {}", describe(parent)),
-                Some((Step::Index(_), _)) => describe(path),
-                None => "the value".to_string(),
+
+    /// The message of a TOML error in the `what is wrong; expected what` form.
+    fn rewrite(&self, raw: &str) -> String {
+        if let Some(rest) = raw.strip_prefix("unknown field `") {
+            let (key, expected) = rest.split_once('`').unwrap_or((rest, ""));
+            let path = self.path(Spans::Keys);
+            let table = parent_if_last_is(&path, key);
+            let allowed = backticked(expected);
+            let mut message = format!("unknown key `{key}` in {}", describe(table));
+            if allowed.is_empty() {
+                message.push_str("; expected no keys here");
+            } else {
+                message.push_str("; expected one of: ");
+                message.push_str(&allowed.join(", "));
+                if let Some(close) = closest(key, &allowed) {
+                    message.push_str(&format!(" (did you mean `{close}`?)"));
+                }
+            }
+            message.push_str(&self.top_level_hint(&path));
+            return message;
+        }
+        if let Some(rest) = raw.strip_prefix("missing field `") {
+            let key = rest.split_once('`').map_or(rest, |(key, _)| key);
+            let path = self.path(Spans::Values);
+            return match (path.is_empty(), key) {
+                (true, "model") => "missing the [model] table; expected a [model] table with \
+                                    at least `name = \"...\"`"
+                    .to_string(),
+                (true, "coordinates") => "missing the coordinates; expected at least one \
+                                          [[coordinates]] table with `name = \"...\"`"
+                    .to_string(),
+                (true, "equations") => "missing the equations; expected at least one \
+                                        [[equations]] table"
+                    .to_string(),
+                (true, "source") => "missing the [source] table; expected a [source] table \
+                                     with `title = \"...\"`"
+                    .to_string(),
+                _ => format!(
+                    "missing required key `{key}` in {}; expected `{key} = ...` there{}",
+                    describe(&path),
+                    self.top_level_hint(&path)
+                ),
             };
-            let problem = prefix.trim_end_matches([' ', ':']);
+        }
+        for (prefix, problem) in [
+            ("invalid type: ", "wrong type"),
+            ("invalid value: ", "invalid value"),
+            ("invalid length ", "wrong length"),
+        ] {
+            if let Some(rest) = raw.strip_prefix(prefix) {
+                let (found, expected) = rest.rsplit_once(", expected ").unwrap_or((rest, ""));
+                let path = self.path(Spans::Values);
+                let what = match path.split_last() {
+                    Some((Step::Key(key), parent)) => format!("`{key}` in {}", describe(parent)),
+                    Some((Step::Index(_), _)) => describe(&path),
+                    None => "the value".to_string(),
+                };
+                return format!(
+                    "{problem} for {what}: found {found}; expected {}{}",
+                    plain_expected(expected),
+                    self.top_level_hint(&path)
+                );
+            }
+        }
+        if raw == "duplicate key" {
+            let key = self.spanned_text();
+            let line_start = self.source.text()[..self.span.start]
+                .rfind('\n')
+                .map_or(0, |i| i + 1);
+            let line = self.source.text()[line_start..]
+                .lines()
+                .next()
+                .unwrap_or("")
+                .trim_start();
+            if line.starts_with('[') {
+                return format!(
+                    "duplicate table `{}`; expected each [table] header once (an array of \
+                     tables is written [[{key}]] for every element)",
+                    line.trim_end()
+                );
+            }
             return format!(
-                "{problem} for {what}: found {found}; expected {}",
-                plain_expected(expected)
+                "duplicate key `{key}` in {}; expected each key at most once in a table",
+                header_before(self.source.text(), line_start)
             );
         }
+        // Everything else is a syntax error of the TOML parser, e.g. "extra assignment between
+        // key-value pairs, expected value".
+        let (what, expected) = raw.split_once(", expected ").unwrap_or((raw, "valid TOML"));
+        let what = what.lines().next().unwrap_or("").trim();
+        format!("TOML syntax error: {what}; expected {}", expected.trim())
     }
-    if raw == "duplicate key" {
-        return format!(
-            "duplicate key `{}` in {}; expected each key at most once in a table",
-            spanned_text.trim(),
-            describe(parent_if_last_is(path, spanned_text.trim()))
-        );
-    }
-    // Everything else is a syntax error of the TOML parser, e.g. "extra assignment between
-    // key-value pairs, expected value".
-    let (what, expected) = match raw.split_once(", expected ") {
-        Some((what, expected)) => (what.to_string(), expected.to_string()),
-        None => (raw.to_string(), "valid TOML".to_string()),
-    };
-    let what = what.lines().next().unwrap_or("").trim().to_string();
-    format!("TOML syntax error: {what}; expected {}", expected.trim())
+}
+
+/// The last `[table]` or `[[table]]` header before byte `offset`, or the top level.
+fn header_before(text: &str, offset: usize) -> String {
+    text[..offset]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|line| line.starts_with('['))
+        .map_or("the top level of the file".to_string(), |line| {
+            line.split('#').next().unwrap_or(line).trim().to_string()
+        })
 }
 
 /// The path without its last step, if the last step is the key `key`.
@@ -330,62 +412,73 @@ fn describe(path: &[Step]) -> String {
     out
 }
 
-/// The deepest path in the tree whose key or value span contains `span`.
-fn path_at(tree: &DeTable<'_>, span: &std::ops::Range<usize>) -> Vec<Step> {
-    let mut best = (Vec::new(), usize::MAX);
-    let mut path = Vec::new();
-    walk_table(tree, span, &mut path, &mut best);
-    best.0
+/// Which spans of the tree [`path_at`] matches against.
+#[derive(Clone, Copy, PartialEq)]
+enum Spans {
+    /// Spans of keys: the path ends with the key the error points at.
+    Keys,
+    /// Spans of values (tables, array elements, scalars).
+    Values,
 }
 
-fn contains(outer: &std::ops::Range<usize>, inner: &std::ops::Range<usize>) -> bool {
-    outer.start <= inner.start && inner.end <= outer.end && outer.start < outer.end
+/// The deepest path in the tree whose key or value span (as `spans` says) contains `span`.
+fn path_at(tree: &DeTable<'_>, span: &Range<usize>, spans: Spans) -> Vec<Step> {
+    let mut walk = Walk {
+        span,
+        spans,
+        path: Vec::new(),
+        best: (Vec::new(), usize::MAX),
+    };
+    walk.table(tree);
+    walk.best.0
 }
 
-/// Records `path` as the best match if it is deeper (or as deep and tighter) than the best so far.
-fn consider(path: &[Step], width: usize, best: &mut (Vec<Step>, usize)) {
-    if path.len() > best.0.len() || (path.len() == best.0.len() && width < best.1) {
-        *best = (path.to_vec(), width);
-    }
+/// The state of [`path_at`].
+struct Walk<'s> {
+    span: &'s Range<usize>,
+    spans: Spans,
+    path: Vec<Step>,
+    /// The best path so far and the width of its span.
+    best: (Vec<Step>, usize),
 }
 
-fn walk_table(
-    table: &DeTable<'_>,
-    span: &std::ops::Range<usize>,
-    path: &mut Vec<Step>,
-    best: &mut (Vec<Step>, usize),
-) {
-    for (key, value) in table {
-        path.push(Step::Key(key.get_ref().to_string()));
-        for candidate in [key.span(), value.span()] {
-            if contains(&candidate, span) {
-                consider(path, candidate.len(), best);
-            }
+impl Walk<'_> {
+    /// Records the current path if `candidate` contains the error span and the path is deeper
+    /// (or as deep and tighter) than the best so far.
+    fn consider(&mut self, candidate: Range<usize>, kind: Spans) {
+        let contains = candidate.start <= self.span.start
+            && self.span.end <= candidate.end
+            && candidate.start < candidate.end;
+        let better = self.path.len() > self.best.0.len()
+            || (self.path.len() == self.best.0.len() && candidate.len() < self.best.1);
+        if kind == self.spans && contains && better {
+            self.best = (self.path.clone(), candidate.len());
         }
-        walk_value(value.get_ref(), span, path, best);
-        path.pop();
     }
-}
 
-fn walk_value(
-    value: &DeValue<'_>,
-    span: &std::ops::Range<usize>,
-    path: &mut Vec<Step>,
-    best: &mut (Vec<Step>, usize),
-) {
-    match value {
-        DeValue::Table(table) => walk_table(table, span, path, best),
-        DeValue::Array(array) => {
-            for (i, item) in array.iter().enumerate() {
-                path.push(Step::Index(i));
-                if contains(&item.span(), span) {
-                    consider(path, item.span().len(), best);
+    fn table(&mut self, table: &DeTable<'_>) {
+        for (key, value) in table {
+            self.path.push(Step::Key(key.get_ref().to_string()));
+            self.consider(key.span(), Spans::Keys);
+            self.consider(value.span(), Spans::Values);
+            self.value(value.get_ref());
+            self.path.pop();
+        }
+    }
+
+    fn value(&mut self, value: &DeValue<'_>) {
+        match value {
+            DeValue::Table(table) => self.table(table),
+            DeValue::Array(array) => {
+                for (i, item) in array.iter().enumerate() {
+                    self.path.push(Step::Index(i));
+                    self.consider(item.span(), Spans::Values);
+                    self.value(item.get_ref());
+                    self.path.pop();
                 }
-                walk_value(item.get_ref(), span, path, best);
-                path.pop();
             }
+            _ => {}
         }
-        _ => {}
     }
 }
 
@@ -400,19 +493,30 @@ pub(crate) fn closest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str>
         .map(|(_, c)| c)
 }
 
-/// Levenshtein distance, in characters.
+/// Edit distance in characters, counting an insertion, a deletion, a substitution or a swap of
+/// two neighbours as one edit (optimal string alignment).
 fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
     let b: Vec<char> = b.chars().collect();
-    let mut previous: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut current = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let substitution = previous[j] + usize::from(ca != *cb);
-            current.push(substitution.min(previous[j + 1] + 1).min(current[j] + 1));
-        }
-        previous = current;
+    // d[i][j]: distance between a[..i] and b[..j].
+    let mut d = vec![vec![0; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
     }
-    previous[b.len()]
+    d[0] = (0..=b.len()).collect();
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut best = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                best = best.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = best;
+        }
+    }
+    d[a.len()][b.len()]
 }
 
 #[cfg(test)]
@@ -424,7 +528,11 @@ mod tests {
         assert_eq!(edit_distance("stifness", "stiffness"), 1);
         assert_eq!(edit_distance("", "abc"), 3);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
-        assert_eq!(closest("stifness", &["name", "stiffness"]), Some("stiffness"));
+        assert_eq!(edit_distance("lsh", "lhs"), 1);
+        assert_eq!(
+            closest("stifness", &["name", "stiffness"]),
+            Some("stiffness")
+        );
         assert_eq!(closest("xyz", &["name", "stiffness"]), None);
     }
 

@@ -213,7 +213,7 @@ pub fn from_str(path: &Path, text: &str) -> Result<Spec, SpecError> {
     })
 }
 
-/// Reads, parses and validates the reference file at `path` (see [`reference`]).
+/// Reads, parses and validates the reference file at `path` (see [`mod@reference`]).
 pub fn load_reference(path: &Path) -> Result<(SourceText, ReferenceFile), SpecError> {
     let text = read(path)?;
     reference_from_str(path, &text)
@@ -235,7 +235,7 @@ pub fn reference_from_str(
 fn validate_reference(source: &SourceText, reference: &ReferenceFile) -> Vec<SpecError> {
     let mut errors = Vec::new();
     for alias in reference.aliases.keys() {
-        errors.extend(validate::check_name(source, alias, "alias"));
+        errors.extend(validate::check_name(source, alias, "an alias"));
     }
     if reference.equations.is_empty() {
         errors.push(SpecError::Structure {

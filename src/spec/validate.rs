@@ -34,7 +34,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
     let mut push = |e: Option<SpecError>| errors.extend(e);
 
     // The model name.
-    push(check_name(source, &file.model.name, "the model name"));
+    push(check_name(source, &file.model.name, "the model"));
     if let Some(reference) = &file.model.reference
         && reference.get_ref().trim().is_empty()
     {
@@ -54,7 +54,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
     declarations.extend(file.disturbances.iter().map(|v| (&v.name, "a disturbance")));
     declarations.extend(file.definitions.keys().map(|k| (k, "a definition")));
     for (name, what) in &declarations {
-        push(check_name(source, name, what.trim_start_matches("a ")));
+        push(check_name(source, name, what));
     }
     errors.extend(duplicates(
         source,
@@ -86,7 +86,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
         };
         let names: Vec<_> = outputs.iter().map(|o| (&o.name, what)).collect();
         for (name, what) in &names {
-            errors.extend(check_name(source, name, what.trim_start_matches("a ")));
+            errors.extend(check_name(source, name, what));
         }
         errors.extend(duplicates(source, &names, &format!("within [[{table}]]")));
         if outputs.len() > MAX_DECLARATIONS {
@@ -108,9 +108,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
         if !value.is_finite() {
             errors.push(SpecError::Value {
                 location,
-                message: format!(
-                    "parameter `{name}` has value {value}; expected a finite number"
-                ),
+                message: format!("parameter `{name}` has value {value}; expected a finite number"),
             });
         } else if parameter.positive && value <= 0.0 {
             errors.push(SpecError::Value {
@@ -293,7 +291,7 @@ fn limit(source: &SourceText, span: Range<usize>, message: String) -> SpecError 
 }
 
 /// Checks that a declared name is an identifier that no target language reserves. `what` says
-/// what the name names ("parameter", "coordinate", ...).
+/// what the name names, with its article ("a parameter", "the model", ...).
 pub(crate) fn check_name(
     source: &SourceText,
     name: &Spanned<String>,
@@ -308,7 +306,10 @@ pub(crate) fn check_name(
     };
     let identifier = "an identifier: a letter, then letters, digits or `_` (e.g. `z_s`)";
     let Some(first) = text.chars().next() else {
-        return Some(error(0, format!("empty name for {what}; expected {identifier}")));
+        return Some(error(
+            0,
+            format!("empty name for {what}; expected {identifier}"),
+        ));
     };
     if first == '_' {
         return Some(error(
@@ -343,7 +344,7 @@ pub(crate) fn check_name(
         return Some(error(
             MAX_NAME_CHARS,
             format!(
-                "the name of {what} `{text}` is {length} characters long; expected at most \
+                "the name `{text}` of {what} is {length} characters long; expected at most \
                  {MAX_NAME_CHARS} (MATLAB's namelengthmax)"
             ),
         ));
@@ -374,9 +375,13 @@ pub(crate) fn duplicates(
     for (name, what) in in_file_order {
         match first_seen.get(name.get_ref().as_str()) {
             Some((first, first_what)) => {
-                let first_location = source.location(first.span().start);
+                // Both located at the first character of the name (inside the quotes, if any).
+                let at = |name: &Spanned<String>| {
+                    source.location(source.offset_in_string(name.span(), 0))
+                };
+                let first_location = at(first);
                 errors.push(SpecError::Duplicate {
-                    location: source.location(name.span().start),
+                    location: at(name),
                     name: name.get_ref().clone(),
                     message: format!(
                         "`{name}` is declared twice: as {what} here and as {first_what} at \
