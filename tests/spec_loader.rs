@@ -593,6 +593,13 @@ fn missing_required_field() {
         1,
         "missing the coordinates; expected at least one [[coordinates]] table with `name = \"...\"`",
     );
+    let e = error_of(&base_with("value = 300, ", ""));
+    assert_error(
+        &e,
+        5,
+        7,
+        "missing required key `value` in [parameters] m_s; expected `value = ...` there",
+    );
     let e = error_of("");
     assert_error(
         &e,

@@ -308,9 +308,8 @@ impl Context<'_> {
         }
         if raw == "duplicate key" {
             let key = self.spanned_text();
-            let line_start = self.source.text()[..self.span.start]
-                .rfind('\n')
-                .map_or(0, |i| i + 1);
+            let before = self.source.text().get(..self.span.start).unwrap_or("");
+            let line_start = before.rfind('\n').map_or(0, |i| i + 1);
             let line = self.source.text()[line_start..]
                 .lines()
                 .next()
