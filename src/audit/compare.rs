@@ -74,12 +74,20 @@ impl Audit {
     /// Number of equations with each status: (match, scaled, differs).
     pub fn counts(&self) -> (usize, usize, usize) {
         let count = |s| self.equations.iter().filter(|e| e.status == s).count();
-        (count(Status::Match), count(Status::Scaled), count(Status::Differs))
+        (
+            count(Status::Match),
+            count(Status::Scaled),
+            count(Status::Differs),
+        )
     }
 }
 
 /// Compares the derived equations of `derivation` with the published ones of `reference`.
-pub fn audit(derivation: &Derivation, source: &SourceText, reference: &ReferenceFile) -> Result<Audit, ModelError> {
+pub fn audit(
+    derivation: &Derivation,
+    source: &SourceText,
+    reference: &ReferenceFile,
+) -> Result<Audit, ModelError> {
     let model = &derivation.model;
     let mut table = model.table.clone();
     let mut aliases = Vec::new();
@@ -91,14 +99,21 @@ pub fn audit(derivation: &Derivation, source: &SourceText, reference: &Reference
     }
     for ((name, text), symbol) in reference.aliases.iter().zip(&aliases) {
         let body = parse_located(source, text, &table)?;
-        table.define(*symbol, body).map_err(|e| SpecError::at(source.location(name.span().start), e.to_string()))?;
+        table
+            .define(*symbol, body)
+            .map_err(|e| SpecError::at(source.location(name.span().start), e.to_string()))?;
     }
     // Replace aliases by what they stand for, leaving the spec's own definitions folded.
     let resolve_aliases = |e: &Expr| -> Expr {
         fn go(e: &Expr, table: &SymbolTable, aliases: &[crate::expr::Symbol]) -> Expr {
             e.substitute(&|a| {
-                (a.order == 0 && aliases.contains(&a.symbol))
-                    .then(|| go(table.body(a.symbol).unwrap_or(&Expr::zero()), table, aliases))
+                (a.order == 0 && aliases.contains(&a.symbol)).then(|| {
+                    go(
+                        table.body(a.symbol).unwrap_or(&Expr::zero()),
+                        table,
+                        aliases,
+                    )
+                })
             })
         }
         go(e, &table, &aliases)
@@ -124,7 +139,10 @@ pub fn audit(derivation: &Derivation, source: &SourceText, reference: &Reference
         let (status, factor) = if difference_expanded.is_zero() {
             (Status::Match, None)
         } else {
-            match constant_factor(&fully_expanded(&derived_residual), &fully_expanded(&published_residual)) {
+            match constant_factor(
+                &fully_expanded(&derived_residual),
+                &fully_expanded(&published_residual),
+            ) {
                 Some(factor) => (Status::Scaled, Some(factor)),
                 None => (Status::Differs, None),
             }
@@ -138,11 +156,19 @@ pub fn audit(derivation: &Derivation, source: &SourceText, reference: &Reference
             factor,
             published: format!("{} = {}", print_with(&lhs), print_with(&rhs)),
             derived: format!("{} = {}", print(&derived.lhs), print(&derived.rhs)),
-            difference: if status == Status::Match { Expr::zero() } else { difference },
+            difference: if status == Status::Match {
+                Expr::zero()
+            } else {
+                difference
+            },
             difference_expanded,
         });
     }
-    Ok(Audit { title: reference.source.title.clone(), equations, table })
+    Ok(Audit {
+        title: reference.source.title.clone(),
+        equations,
+        table,
+    })
 }
 
 /// The number c with `derived = c · published`, if there is one (both expanded, non-zero).

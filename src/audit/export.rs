@@ -5,15 +5,19 @@
 //! rows; symbolic entries are strings in the spec's expression language.
 
 use super::compare::Audit;
-use super::render::{equation, first_order_matrices, second_order_matrices, Names};
+use super::render::{Names, equation, first_order_matrices, second_order_matrices};
 use crate::expr::{Latex, Text};
 use crate::mechanics::Derivation;
 use nalgebra::DMatrix;
-use serde_json::{json, Map, Value};
+use serde_json::{Map, Value, json};
 
 /// Rows of a numeric matrix.
 pub fn rows(m: &DMatrix<f64>) -> Value {
-    Value::Array((0..m.nrows()).map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect())).collect())
+    Value::Array(
+        (0..m.nrows())
+            .map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect()))
+            .collect(),
+    )
 }
 
 /// The JSON document of a derivation.
@@ -27,21 +31,39 @@ pub fn derivation_json(d: &Derivation) -> Value {
     doc.insert("coordinates".into(), json!(names.coordinates));
     doc.insert("controls".into(), json!(names.controls));
     doc.insert("disturbances".into(), json!(s.disturbance_names));
-    doc.insert("disturbance_displacements".into(), json!(names.disturbances));
+    doc.insert(
+        "disturbance_displacements".into(),
+        json!(names.disturbances),
+    );
     doc.insert("state".into(), json!(s.state_names));
-    let parameters: Map<String, Value> = m.parameters.iter().map(|p| (p.name.clone(), json!(p.value))).collect();
+    let parameters: Map<String, Value> = m
+        .parameters
+        .iter()
+        .map(|p| (p.name.clone(), json!(p.value)))
+        .collect();
     doc.insert("parameters".into(), Value::Object(parameters));
-    let units: Map<String, Value> = m.parameters.iter().map(|p| (p.name.clone(), json!(p.unit))).collect();
+    let units: Map<String, Value> = m
+        .parameters
+        .iter()
+        .map(|p| (p.name.clone(), json!(p.unit)))
+        .collect();
     doc.insert("parameter_units".into(), Value::Object(units));
-    let equilibrium: Map<String, Value> =
-        m.coordinates.iter().zip(&d.linear.equilibrium).map(|(c, v)| (c.name.clone(), json!(v))).collect();
+    let equilibrium: Map<String, Value> = m
+        .coordinates
+        .iter()
+        .zip(&d.linear.equilibrium)
+        .map(|(c, v)| (c.name.clone(), json!(v)))
+        .collect();
     doc.insert("equilibrium".into(), Value::Object(equilibrium));
     for (name, _, numeric, _) in second_order_matrices(d, &names) {
         doc.insert(name.into(), rows(numeric));
     }
     let mut symbolic = Map::new();
     for (name, sym, _, _) in second_order_matrices(d, &names) {
-        let text: Vec<Vec<String>> = sym.iter().map(|row| row.iter().map(|e| m.text(e)).collect()).collect();
+        let text: Vec<Vec<String>> = sym
+            .iter()
+            .map(|row| row.iter().map(|e| m.text(e)).collect())
+            .collect();
         symbolic.insert(name.into(), json!(text));
     }
     doc.insert("symbolic".into(), Value::Object(symbolic));

@@ -9,4 +9,4 @@ pub mod compare;
 pub mod export;
 pub mod render;
 
-pub use compare::{audit, Audit, EquationAudit, Status};
+pub use compare::{Audit, EquationAudit, Status, audit};

@@ -29,7 +29,11 @@ pub fn format_g(value: f64, digits: usize) -> String {
 }
 
 fn trim_zeros(text: &str) -> &str {
-    if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.') } else { text }
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        text
+    }
 }
 
 /// A numeric matrix as aligned text rows, with row and column names.
@@ -37,10 +41,20 @@ pub fn matrix_text(m: &DMatrix<f64>, rows: &[String], cols: &[String]) -> String
     if m.nrows() == 0 || m.ncols() == 0 {
         return "  (empty)\n".into();
     }
-    let cells: Vec<Vec<String>> = (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| format_g(m[(i, j)], 6)).collect()).collect();
+    let cells: Vec<Vec<String>> = (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| format_g(m[(i, j)], 6)).collect())
+        .collect();
     let row_width = rows.iter().map(|r| r.len()).max().unwrap_or(0);
-    let widths: Vec<usize> =
-        (0..m.ncols()).map(|j| cells.iter().map(|r| r[j].len()).chain([cols[j].len()]).max().unwrap_or(1)).collect();
+    let widths: Vec<usize> = (0..m.ncols())
+        .map(|j| {
+            cells
+                .iter()
+                .map(|r| r[j].len())
+                .chain([cols[j].len()])
+                .max()
+                .unwrap_or(1)
+        })
+        .collect();
     let mut out = format!("  {:row_width$}", "");
     for (j, c) in cols.iter().enumerate() {
         let _ = write!(out, "  {c:>w$}", w = widths[j]);
@@ -68,7 +82,12 @@ pub fn symbolic_entries(
     for (i, row) in m.iter().enumerate() {
         for (j, entry) in row.iter().enumerate() {
             if !entry.is_zero() {
-                out.push(format!("{name}[{}, {}] = {}", rows[i], cols[j], print(entry)));
+                out.push(format!(
+                    "{name}[{}, {}] = {}",
+                    rows[i],
+                    cols[j],
+                    print(entry)
+                ));
             }
         }
     }
@@ -95,7 +114,11 @@ impl Names {
             coordinates: m.coordinates.iter().map(|c| c.name.clone()).collect(),
             controls: m.controls.iter().map(|c| c.name.clone()).collect(),
             disturbances: m.disturbances.iter().map(|c| c.name.clone()).collect(),
-            rates: m.disturbances.iter().map(|c| format!("{}_dot", c.name)).collect(),
+            rates: m
+                .disturbances
+                .iter()
+                .map(|c| format!("{}_dot", c.name))
+                .collect(),
         }
     }
 }
@@ -104,7 +127,12 @@ impl Names {
 pub fn second_order_matrices<'a>(
     d: &'a Derivation,
     names: &'a Names,
-) -> Vec<(&'static str, &'a SymbolicMatrix, &'a DMatrix<f64>, &'a [String])> {
+) -> Vec<(
+    &'static str,
+    &'a SymbolicMatrix,
+    &'a DMatrix<f64>,
+    &'a [String],
+)> {
     let l = &d.linear;
     vec![
         ("M", &l.m_sym, &l.m, &names.coordinates[..]),
@@ -117,7 +145,9 @@ pub fn second_order_matrices<'a>(
 }
 
 /// The state-space and output matrices: (name, matrix, row names, column names).
-pub fn first_order_matrices(d: &Derivation) -> Vec<(&'static str, &DMatrix<f64>, &[String], &[String])> {
+pub fn first_order_matrices(
+    d: &Derivation,
+) -> Vec<(&'static str, &DMatrix<f64>, &[String], &[String])> {
     let s = &d.state_space;
     let (z, y) = (&s.performance, &s.measured);
     vec![
@@ -136,7 +166,11 @@ pub fn first_order_matrices(d: &Derivation) -> Vec<(&'static str, &DMatrix<f64>,
 /// An equation of motion printed in a dialect, `lhs = rhs`.
 pub fn equation(d: &Derivation, index: usize, dialect: &dyn Dialect) -> String {
     let e = &d.equations.equations[index];
-    format!("{} = {}", d.model.equation_side(&e.lhs, dialect), d.model.equation_side(&e.rhs, dialect))
+    format!(
+        "{} = {}",
+        d.model.equation_side(&e.lhs, dialect),
+        d.model.equation_side(&e.rhs, dialect)
+    )
 }
 
 /// The terminal report of `ridegen derive`.
@@ -144,9 +178,27 @@ pub fn derivation_text(d: &Derivation) -> String {
     let m = &d.model;
     let names = Names::of(d);
     let mut out = String::new();
-    let _ = writeln!(out, "Model `{}`{}", m.name, if m.description.is_empty() { String::new() } else { format!(": {}", m.description) });
+    let _ = writeln!(
+        out,
+        "Model `{}`{}",
+        m.name,
+        if m.description.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", m.description)
+        }
+    );
     let list = |v: &[crate::mechanics::model::VariableInfo]| {
-        v.iter().map(|c| if c.unit.is_empty() { c.name.clone() } else { format!("{} [{}]", c.name, c.unit) }).collect::<Vec<_>>().join(", ")
+        v.iter()
+            .map(|c| {
+                if c.unit.is_empty() {
+                    c.name.clone()
+                } else {
+                    format!("{} [{}]", c.name, c.unit)
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
     };
     let _ = writeln!(out, "  coordinates q:   {}", list(&m.coordinates));
     let _ = writeln!(out, "  controls u:      {}", list(&m.controls));
@@ -158,15 +210,34 @@ pub fn derivation_text(d: &Derivation) -> String {
             let _ = writeln!(out, "  {} = {}", m.table.name(*s), body);
         }
     }
-    let _ = writeln!(out, "\nEquations of motion (Euler-Lagrange: d/dt dL/dq' - dL/dq + dD/dq' = Q)");
+    let _ = writeln!(
+        out,
+        "\nEquations of motion (Euler-Lagrange: d/dt dL/dq' - dL/dq + dD/dq' = Q)"
+    );
     for (i, c) in names.coordinates.iter().enumerate() {
         let _ = writeln!(out, "  [{c}]  {}", equation(d, i, &Text));
     }
-    let _ = writeln!(out, "\nStatic equilibrium (deflections under constant loads such as gravity)");
+    let _ = writeln!(
+        out,
+        "\nStatic equilibrium (deflections under constant loads such as gravity)"
+    );
     for (c, value) in m.coordinates.iter().zip(&d.linear.equilibrium) {
-        let _ = writeln!(out, "  {} = {}{}", c.name, format_g(*value, 6), if c.unit.is_empty() { String::new() } else { format!(" {}", c.unit) });
+        let _ = writeln!(
+            out,
+            "  {} = {}{}",
+            c.name,
+            format_g(*value, 6),
+            if c.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", c.unit)
+            }
+        );
     }
-    let _ = writeln!(out, "\nLinearized: M q'' + C q' + K q = F u + G d + G_rate d'  (symbolic, non-zero entries)");
+    let _ = writeln!(
+        out,
+        "\nLinearized: M q'' + C q' + K q = F u + G d + G_rate d'  (symbolic, non-zero entries)"
+    );
     for (name, symbolic, _, cols) in second_order_matrices(d, &names) {
         for line in symbolic_entries(name, symbolic, &names.coordinates, cols, &|e| m.text(e)) {
             let _ = writeln!(out, "  {line}");
@@ -174,14 +245,29 @@ pub fn derivation_text(d: &Derivation) -> String {
     }
     for (name, _, numeric, cols) in second_order_matrices(d, &names) {
         if name == "G_rate" && numeric.iter().all(|v| *v == 0.0) {
-            let _ = writeln!(out, "\nG_rate = 0 (no tyre damping: the road rates do not enter)");
+            let _ = writeln!(
+                out,
+                "\nG_rate = 0 (no tyre damping: the road rates do not enter)"
+            );
             continue;
         }
-        let _ = writeln!(out, "\n{name} =\n{}", matrix_text(numeric, &names.coordinates, cols));
+        let _ = writeln!(
+            out,
+            "\n{name} =\n{}",
+            matrix_text(numeric, &names.coordinates, cols)
+        );
     }
     let s = &d.state_space;
-    let _ = writeln!(out, "State space: x' = A x + B u + E w,  x = [{}],  w = [{}]", s.state_names.join(", "), s.disturbance_names.join(", "));
-    let _ = writeln!(out, "  z = C_z x + D_zu u + D_zd w,  y = C_y x + D_yu u + D_yd w");
+    let _ = writeln!(
+        out,
+        "State space: x' = A x + B u + E w,  x = [{}],  w = [{}]",
+        s.state_names.join(", "),
+        s.disturbance_names.join(", ")
+    );
+    let _ = writeln!(
+        out,
+        "  z = C_z x + D_zu u + D_zd w,  y = C_y x + D_yu u + D_yd w"
+    );
     for (name, matrix, rows, cols) in first_order_matrices(d) {
         if rows.is_empty() {
             continue;
@@ -211,17 +297,25 @@ pub fn derivation_markdown(d: &Derivation) -> String {
         }
     }
     out.push('\n');
-    let table = |out: &mut String, name: &str, matrix: &DMatrix<f64>, rows: &[String], cols: &[String]| {
-        if rows.is_empty() || cols.is_empty() {
-            return;
-        }
-        let _ = writeln!(out, "### {name}\n\n| | {} |\n|---|{}", cols.join(" | "), "---|".repeat(cols.len()));
-        for (i, r) in rows.iter().enumerate() {
-            let cells: Vec<String> = (0..matrix.ncols()).map(|j| format_g(matrix[(i, j)], 6)).collect();
-            let _ = writeln!(out, "| {r} | {} |", cells.join(" | "));
-        }
-        out.push('\n');
-    };
+    let table =
+        |out: &mut String, name: &str, matrix: &DMatrix<f64>, rows: &[String], cols: &[String]| {
+            if rows.is_empty() || cols.is_empty() {
+                return;
+            }
+            let _ = writeln!(
+                out,
+                "### {name}\n\n| | {} |\n|---|{}",
+                cols.join(" | "),
+                "---|".repeat(cols.len())
+            );
+            for (i, r) in rows.iter().enumerate() {
+                let cells: Vec<String> = (0..matrix.ncols())
+                    .map(|j| format_g(matrix[(i, j)], 6))
+                    .collect();
+                let _ = writeln!(out, "| {r} | {} |", cells.join(" | "));
+            }
+            out.push('\n');
+        };
     out.push_str("## Matrices\n\n");
     for (name, _, numeric, cols) in second_order_matrices(d, &names) {
         table(&mut out, name, numeric, &names.coordinates, cols);
@@ -240,20 +334,38 @@ pub fn derivation_latex(d: &Derivation) -> String {
     let mut out = String::from(
         "\\documentclass{article}\n\\usepackage{amsmath}\n\\usepackage[margin=2cm]{geometry}\n\\allowdisplaybreaks\n\\begin{document}\n",
     );
-    let _ = writeln!(out, "\\section*{{Model \\texttt{{{}}}}}\n{}\n", escape(&m.name), escape(&m.description));
+    let _ = writeln!(
+        out,
+        "\\section*{{Model \\texttt{{{}}}}}\n{}\n",
+        escape(&m.name),
+        escape(&m.description)
+    );
     out.push_str("\\subsection*{Equations of motion}\n\\begin{align}\n");
     let lines: Vec<String> = (0..names.coordinates.len())
         .map(|i| {
             let e = &d.equations.equations[i];
-            format!("{} &= {}", m.equation_side(&e.lhs, &Latex), m.equation_side(&e.rhs, &Latex))
+            format!(
+                "{} &= {}",
+                m.equation_side(&e.lhs, &Latex),
+                m.equation_side(&e.rhs, &Latex)
+            )
         })
         .collect();
     out.push_str(&lines.join(" \\\\\n"));
     out.push_str("\n\\end{align}\n");
     let bmatrix = |matrix: &DMatrix<f64>| {
-        let rows: Vec<String> =
-            (0..matrix.nrows()).map(|i| (0..matrix.ncols()).map(|j| format_g(matrix[(i, j)], 4)).collect::<Vec<_>>().join(" & ")).collect();
-        format!("\\begin{{bmatrix}}\n{}\n\\end{{bmatrix}}", rows.join(" \\\\\n"))
+        let rows: Vec<String> = (0..matrix.nrows())
+            .map(|i| {
+                (0..matrix.ncols())
+                    .map(|j| format_g(matrix[(i, j)], 4))
+                    .collect::<Vec<_>>()
+                    .join(" & ")
+            })
+            .collect();
+        format!(
+            "\\begin{{bmatrix}}\n{}\n\\end{{bmatrix}}",
+            rows.join(" \\\\\n")
+        )
     };
     out.push_str("\\subsection*{Matrices}\n\\setcounter{MaxMatrixCols}{40}\n{\\tiny\n");
     for (name, _, numeric, _) in second_order_matrices(d, &names) {
@@ -275,7 +387,9 @@ pub fn audit_text(audit: &Audit) -> String {
     for e in &audit.equations {
         let verdict = match (e.status, e.factor) {
             (Status::Match, _) => "matches".to_string(),
-            (Status::Scaled, Some(f)) => format!("matches up to a constant factor: derived = {f} x published"),
+            (Status::Scaled, Some(f)) => {
+                format!("matches up to a constant factor: derived = {f} x published")
+            }
             (Status::Scaled, None) => "matches up to a constant factor".to_string(),
             (Status::Differs, _) => "DIFFERS".to_string(),
         };
@@ -294,10 +408,18 @@ pub fn audit_text(audit: &Audit) -> String {
         }
     }
     let (matches, scaled, differs) = audit.counts();
-    let _ = writeln!(out, "\nSummary: {matches} match, {scaled} scaled, {differs} differ (of {})", audit.equations.len());
+    let _ = writeln!(
+        out,
+        "\nSummary: {matches} match, {scaled} scaled, {differs} differ (of {})",
+        audit.equations.len()
+    );
     out
 }
 
 fn signed(term: &str) -> String {
-    if term.starts_with('-') { term.to_string() } else { format!("+{term}") }
+    if term.starts_with('-') {
+        term.to_string()
+    } else {
+        format!("+{term}")
+    }
 }

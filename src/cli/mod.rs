@@ -113,7 +113,13 @@ pub fn main() -> i32 {
 /// Runs one parsed command.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Derive { spec, json, latex, markdown, quiet } => {
+        Command::Derive {
+            spec,
+            json,
+            latex,
+            markdown,
+            quiet,
+        } => {
             let derivation = derive(&spec)?;
             if !quiet {
                 print!("{}", render::derivation_text(&derivation));
@@ -129,7 +135,11 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             }
             Ok(())
         }
-        Command::Audit { spec, against, json } => {
+        Command::Audit {
+            spec,
+            against,
+            json,
+        } => {
             let loaded = spec::load(&spec)?;
             let reference_path = against.or_else(|| loaded.reference_path()).ok_or_else(|| {
                 CliError::Input(format!(

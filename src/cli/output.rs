@@ -11,9 +11,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
-    let file_name = path.file_name().ok_or_else(|| CliError::Input(format!("error: `{}` is not a file path", path.display())))?;
-    let temporary = directory.join(format!(".{}.ridegen-{}.tmp", file_name.to_string_lossy(), std::process::id()));
-    let failed = |what: &str, e: std::io::Error| CliError::Internal(format!("cannot {what} `{}`: {e}", path.display()));
+    let file_name = path.file_name().ok_or_else(|| {
+        CliError::Input(format!("error: `{}` is not a file path", path.display()))
+    })?;
+    let temporary = directory.join(format!(
+        ".{}.ridegen-{}.tmp",
+        file_name.to_string_lossy(),
+        std::process::id()
+    ));
+    let failed = |what: &str, e: std::io::Error| {
+        CliError::Internal(format!("cannot {what} `{}`: {e}", path.display()))
+    };
     let result = (|| -> std::io::Result<()> {
         let mut file = std::fs::File::create(&temporary)?;
         file.write_all(bytes)?;
@@ -29,7 +37,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
 
 /// Writes a JSON document (pretty-printed, newline-terminated) atomically.
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), CliError> {
-    let mut text = serde_json::to_string_pretty(value).map_err(|e| CliError::Internal(e.to_string()))?;
+    let mut text =
+        serde_json::to_string_pretty(value).map_err(|e| CliError::Internal(e.to_string()))?;
     text.push('\n');
     write_atomic(path, text.as_bytes())
 }

@@ -1,0 +1,477 @@
+//! The mechanics phases against hand-derived results: the quarter car's textbook matrices, the
+//! 8-DOF car's entries derived by hand, the element and raw-energy routes giving the same model,
+//! a nonlinear pendulum linearized about a displaced equilibrium, and the error cases.
+
+use nalgebra::DMatrix;
+use ridegen::mechanics::{Derivation, ModelError};
+use ridegen::spec;
+use std::path::Path;
+
+fn derive_text(text: &str) -> Result<Derivation, ModelError> {
+    let loaded = spec::from_str(Path::new("test.toml"), text).unwrap_or_else(|e| panic!("{e}"));
+    Derivation::from_spec(&loaded)
+}
+
+fn derive_file(path: &str) -> Derivation {
+    let loaded = spec::load(Path::new(path)).unwrap_or_else(|e| panic!("{e}"));
+    Derivation::from_spec(&loaded).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn parameter(d: &Derivation, name: &str) -> f64 {
+    d.model
+        .parameters
+        .iter()
+        .find(|p| p.name == name)
+        .unwrap_or_else(|| panic!("no parameter {name}"))
+        .value
+}
+
+fn index(d: &Derivation, name: &str) -> usize {
+    d.model
+        .coordinates
+        .iter()
+        .position(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no coordinate {name}"))
+}
+
+fn assert_close(actual: f64, expected: f64, what: &str) {
+    let tolerance = 1e-9 * (1.0 + expected.abs());
+    assert!(
+        (actual - expected).abs() <= tolerance,
+        "{what}: {actual} != {expected}"
+    );
+}
+
+fn assert_matrix_close(actual: &DMatrix<f64>, expected: &DMatrix<f64>, what: &str) {
+    assert_eq!(actual.shape(), expected.shape(), "{what}: shape");
+    for i in 0..actual.nrows() {
+        for j in 0..actual.ncols() {
+            assert_close(
+                actual[(i, j)],
+                expected[(i, j)],
+                &format!("{what}[{i},{j}]"),
+            );
+        }
+    }
+}
+
+const QUARTER_CAR: &str = r#"
+[model]
+name = "quarter"
+[parameters]
+m_s = { value = 300.0 }
+m_u = { value = 40.0 }
+k_s = { value = 20000.0 }
+k_t = { value = 190000.0 }
+c_s = { value = 1000.0 }
+c_t = { value = 30.0 }
+g = { value = 9.81 }
+[[coordinates]]
+name = "z_s"
+[[coordinates]]
+name = "z_u"
+[[controls]]
+name = "f"
+[[disturbances]]
+name = "zr"
+[[masses]]
+mass = "m_s"
+position = "z_s"
+[[masses]]
+mass = "m_u"
+position = "z_u"
+[[springs]]
+stiffness = "k_s"
+extension = "z_s - z_u"
+[[springs]]
+stiffness = "k_t"
+extension = "z_u - zr"
+[[dampers]]
+damping = "c_s"
+extension = "z_s - z_u"
+[[dampers]]
+damping = "c_t"
+extension = "z_u - zr"
+[[gravity]]
+mass = "m_s"
+height = "z_s"
+[[gravity]]
+mass = "m_u"
+height = "z_u"
+[[actuators]]
+force = "f"
+along = "z_s - z_u"
+[[performance_outputs]]
+name = "body_acc"
+expr = "der(z_s, 2)"
+[[performance_outputs]]
+name = "tyre_load"
+expr = "k_t*(z_u - zr)"
+[[measured_outputs]]
+name = "deflection"
+expr = "z_s - z_u"
+"#;
+
+#[test]
+fn quarter_car_matches_the_textbook_model() {
+    let d = derive_text(QUARTER_CAR).unwrap();
+    let (ms, mu, ks, kt, cs, ct, g) = (300.0, 40.0, 20000.0, 190000.0, 1000.0, 30.0, 9.81);
+    // ẋ = A x + B f + E [zr; żr], x = [z_s, z_u, ż_s, ż_u]
+    #[rustfmt::skip]
+    let a = DMatrix::from_row_slice(4, 4, &[
+        0.0, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+        -ks / ms, ks / ms, -cs / ms, cs / ms,
+        ks / mu, -(ks + kt) / mu, cs / mu, -(cs + ct) / mu,
+    ]);
+    let b = DMatrix::from_column_slice(4, 1, &[0.0, 0.0, 1.0 / ms, -1.0 / mu]);
+    let e = DMatrix::from_row_slice(4, 2, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, kt / mu, ct / mu]);
+    assert_matrix_close(&d.state_space.a, &a, "A");
+    assert_matrix_close(&d.state_space.b, &b, "B");
+    assert_matrix_close(&d.state_space.e, &e, "E");
+    assert_eq!(d.state_space.disturbance_names, ["zr", "zr_dot"]);
+    assert_eq!(
+        d.state_space.state_names,
+        ["z_s", "z_u", "z_s_dot", "z_u_dot"]
+    );
+    // Static deflections: the tyre carries both masses, the spring the body.
+    let z_u0 = -(ms + mu) * g / kt;
+    assert_close(d.linear.equilibrium[1], z_u0, "z_u0");
+    assert_close(d.linear.equilibrium[0], z_u0 - ms * g / ks, "z_s0");
+    // Symbolic entries, exactly.
+    let text = |m: &Vec<Vec<ridegen::expr::Expr>>, i: usize, j: usize| d.model.text(&m[i][j]);
+    assert_eq!(text(&d.linear.k_sym, 1, 1), "k_s + k_t");
+    assert_eq!(text(&d.linear.c_sym, 0, 1), "-c_s");
+    assert_eq!(text(&d.linear.g_sym, 1, 0), "k_t");
+    assert_eq!(text(&d.linear.g_rate_sym, 1, 0), "c_t");
+    // Body acceleration = row 3 of A and B: the feedthrough of the actuator force.
+    let z = &d.state_space.performance;
+    assert_matrix_close(
+        &z.c.rows(0, 1).into_owned(),
+        &a.rows(2, 1).into_owned(),
+        "C_z acc",
+    );
+    assert_close(z.d_u[(0, 0)], 1.0 / ms, "D_zu acc");
+    // Tyre load: k_t (z_u − zr), a direct disturbance feedthrough.
+    assert_close(z.c[(1, 1)], kt, "C_z tyre");
+    assert_close(z.d_w[(1, 0)], -kt, "D_zd tyre");
+    let y = &d.state_space.measured;
+    assert_eq!(
+        y.c.row(0).iter().copied().collect::<Vec<_>>(),
+        vec![1.0, -1.0, 0.0, 0.0]
+    );
+}
+
+#[test]
+fn without_tyre_damping_the_road_rates_do_not_enter() {
+    let d = derive_text(&QUARTER_CAR.replace("c_t = { value = 30.0 }", "c_t = { value = 0.0 }"))
+        .unwrap();
+    assert_eq!(d.state_space.disturbance_names, ["zr"]);
+    assert_eq!(d.state_space.e.ncols(), 1);
+}
+
+#[test]
+fn full_car_matrices_match_entries_derived_by_hand() {
+    let d = derive_file("specs/full_car_8dof_seat.toml");
+    let p = |n: &str| parameter(&d, n);
+    let (ks, kt, kseat, cs, cseat) = (p("k_s"), p("k_t"), p("k_seat"), p("c_s"), p("c_seat"));
+    let (l1, l2, w1, w2, s1, s2) = (p("L1"), p("L2"), p("w1"), p("w2"), p("s1"), p("s2"));
+    let i = |n: &str| index(&d, n);
+    let k = &d.linear.k;
+    let c = &d.linear.c;
+    assert_close(k[(i("z_s"), i("z_s"))], 4.0 * ks + kseat, "K[z_s][z_s]");
+    assert_close(
+        k[(i("phi"), i("phi"))],
+        2.0 * ks * (w1 * w1 + w2 * w2) + kseat * s1 * s1,
+        "K[phi][phi]",
+    );
+    assert_close(
+        k[(i("theta"), i("theta"))],
+        2.0 * ks * (l1 * l1 + l2 * l2) + kseat * s2 * s2,
+        "K[theta][theta]",
+    );
+    assert_close(
+        k[(i("z_s"), i("phi"))],
+        2.0 * ks * (w1 - w2) - kseat * s1,
+        "K[z_s][phi]",
+    );
+    assert_close(
+        k[(i("z_s"), i("theta"))],
+        2.0 * ks * (l2 - l1) + kseat * s2,
+        "K[z_s][theta]",
+    );
+    assert_close(
+        k[(i("phi"), i("theta"))],
+        ks * (-w1 * l1 + w2 * l1 + w1 * l2 - w2 * l2) - kseat * s1 * s2,
+        "K[phi][theta]",
+    );
+    assert_close(k[(i("z_seat"), i("z_seat"))], kseat, "K[z_seat][z_seat]");
+    assert_close(k[(i("z_seat"), i("phi"))], kseat * s1, "K[z_seat][phi]");
+    assert_close(
+        k[(i("z_seat"), i("theta"))],
+        -kseat * s2,
+        "K[z_seat][theta]",
+    );
+    assert_close(k[(i("z_u_RL"), i("z_u_RL"))], ks + kt, "K[z_u_RL][z_u_RL]");
+    assert_close(k[(i("z_u_RL"), i("phi"))], -ks * w1, "K[z_u_RL][phi]");
+    assert_close(k[(i("z_u_FR"), i("theta"))], -ks * l2, "K[z_u_FR][theta]");
+    assert_close(k[(i("z_u_RL"), i("z_u_RR"))], 0.0, "wheels are not coupled");
+    assert_close(
+        c[(i("phi"), i("phi"))],
+        2.0 * cs * (w1 * w1 + w2 * w2) + cseat * s1 * s1,
+        "C[phi][phi]",
+    );
+    assert_close(c[(i("z_s"), i("z_s"))], 4.0 * cs + cseat, "C[z_s][z_s]");
+    // Mass matrix: diag(m_s, I_x, I_y, m_seat, m_u × 4).
+    let m = &d.linear.m;
+    let diagonal = [
+        p("m_s"),
+        p("I_x"),
+        p("I_y"),
+        p("m_seat"),
+        p("m_u"),
+        p("m_u"),
+        p("m_u"),
+        p("m_u"),
+    ];
+    assert_matrix_close(
+        m,
+        &DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&diagonal)),
+        "M",
+    );
+    // Actuators: f_RL acts along z1 (+1 on the body, −1 on its wheel, lever arms w1, −L1);
+    // f_seat along −z9 (−1 on the seat, +1 on the body, −s1 on phi, +s2 on theta).
+    let f = &d.linear.f;
+    let (rl, seat) = (0, 4);
+    let column = |j: usize| (0..8).map(|r| f[(r, j)]).collect::<Vec<_>>();
+    assert_eq!(column(rl), vec![1.0, w1, -l1, 0.0, -1.0, 0.0, 0.0, 0.0]);
+    assert_eq!(column(seat), vec![1.0, -s1, s2, -1.0, 0.0, 0.0, 0.0, 0.0]);
+    // Road inputs act through the tyre springs only.
+    assert_close(d.linear.g[(i("z_u_RL"), 0)], kt, "G");
+    assert_eq!(d.linear.g.iter().filter(|v| **v != 0.0).count(), 4);
+    // The symbolic entries print exactly.
+    assert_eq!(
+        d.model.text(&d.linear.k_sym[i("z_s")][i("z_s")]),
+        "4*k_s + k_seat"
+    );
+    assert_eq!(
+        d.model.text(&d.linear.k_sym[i("phi")][i("phi")]),
+        "2*k_s*w1^2 + 2*k_s*w2^2 + k_seat*s1^2"
+    );
+    // c_t = 0 in Table 1: no road-rate inputs.
+    assert_eq!(
+        d.state_space.disturbance_names,
+        ["zr_RL", "zr_RR", "zr_FL", "zr_FR"]
+    );
+}
+
+#[test]
+fn matrices_are_the_jacobians_of_the_equations_by_finite_differences() {
+    // An independent check of the linearization: perturb each atom of the residuals numerically.
+    let d = derive_file("specs/full_car_8dof_seat.toml");
+    let n = d.model.coordinates.len();
+    let q0 = d.linear.equilibrium.clone();
+    let residual = |i: usize, q: &[f64], v: &[f64], a: &[f64]| {
+        let e = d.equations.equations[i].residual();
+        d.model.evaluate(&e, &|atom| {
+            let index = d
+                .model
+                .coordinates
+                .iter()
+                .position(|c| c.symbol == atom.symbol);
+            match (index, atom.order) {
+                (Some(k), 0) => q[k],
+                (Some(k), 1) => v[k],
+                (Some(k), 2) => a[k],
+                _ => 0.0,
+            }
+        })
+    };
+    let h = 1e-6;
+    let zero = vec![0.0; n];
+    for i in 0..n {
+        for j in 0..n {
+            let mut plus = q0.clone();
+            let mut minus = q0.clone();
+            plus[j] += h;
+            minus[j] -= h;
+            let k =
+                (residual(i, &plus, &zero, &zero) - residual(i, &minus, &zero, &zero)) / (2.0 * h);
+            assert!(
+                (k - d.linear.k[(i, j)]).abs() <= 1e-5 * (1.0 + d.linear.k[(i, j)].abs()),
+                "K[{i}][{j}]"
+            );
+            let mut v = zero.clone();
+            v[j] = h;
+            let c = (residual(i, &q0, &v, &zero) - residual(i, &q0, &zero, &zero)) / h;
+            assert!(
+                (c - d.linear.c[(i, j)]).abs() <= 1e-5 * (1.0 + d.linear.c[(i, j)].abs()),
+                "C[{i}][{j}]"
+            );
+        }
+    }
+}
+
+/// The 8-DOF spec with its elements replaced by eq. (11)–(13) written out as raw T, V, D.
+fn full_car_from_raw_energies() -> String {
+    let text = std::fs::read_to_string("specs/full_car_8dof_seat.toml").unwrap();
+    let mut table: toml::Table = text.parse().unwrap();
+    for key in ["masses", "inertias", "springs", "gravity", "dampers"] {
+        table.remove(key);
+    }
+    let kinetic = "1/2*m_s*der(z_s)^2 + 1/2*I_x*der(phi)^2 + 1/2*I_y*der(theta)^2 + 1/2*m_u*der(z_u_RR)^2 \
+                   + 1/2*m_seat*der(z_seat)^2 + 1/2*m_u*der(z_u_FR)^2 + 1/2*m_u*der(z_u_FL)^2 + 1/2*m_u*der(z_u_RL)^2";
+    let potential = "1/2*k_s*z1^2 + 1/2*k_t*z5^2 + 1/2*k_s*z2^2 + 1/2*k_t*z6^2 + 1/2*k_s*z3^2 + 1/2*k_t*z7^2 \
+                     + 1/2*k_s*z4^2 + 1/2*k_t*z8^2 + 1/2*k_seat*z9^2 - m_u*g*z_u_RL - m_u*g*z_u_RR - m_u*g*z_u_FL \
+                     - m_u*g*z_u_FR - m_s*z_s*g";
+    let dissipation = "1/2*c_s*der(z1)^2 + 1/2*c_t*der(z5)^2 + 1/2*c_s*der(z2)^2 + 1/2*c_t*der(z6)^2 \
+                       + 1/2*c_s*der(z3)^2 + 1/2*c_t*der(z7)^2 + 1/2*c_s*der(z4)^2 + 1/2*c_t*der(z8)^2 + 1/2*c_seat*der(z9)^2";
+    let mut energies = toml::Table::new();
+    energies.insert("kinetic".into(), kinetic.into());
+    energies.insert("potential".into(), potential.into());
+    energies.insert("dissipation".into(), dissipation.into());
+    table.insert("energies".into(), toml::Value::Table(energies));
+    toml::to_string(&table).unwrap()
+}
+
+#[test]
+fn elements_and_raw_energies_give_the_same_model() {
+    let from_elements = derive_file("specs/full_car_8dof_seat.toml");
+    let from_energies = derive_text(&full_car_from_raw_energies()).unwrap();
+    for (a, b) in from_elements
+        .equations
+        .equations
+        .iter()
+        .zip(&from_energies.equations.equations)
+    {
+        assert_eq!(
+            a.residual(),
+            b.residual(),
+            "equation of coordinate {}",
+            a.coordinate
+        );
+    }
+    let (x, y) = (&from_elements.linear, &from_energies.linear);
+    for (name, p, q) in [
+        ("M", &x.m_sym, &y.m_sym),
+        ("C", &x.c_sym, &y.c_sym),
+        ("K", &x.k_sym, &y.k_sym),
+        ("F", &x.f_sym, &y.f_sym),
+    ] {
+        assert_eq!(p, q, "{name}");
+    }
+    assert_eq!(from_elements.state_space.a, from_energies.state_space.a);
+    assert_eq!(from_elements.state_space.e, from_energies.state_space.e);
+}
+
+const PENDULUM: &str = r#"
+[model]
+name = "pendulum"
+[parameters]
+m = { value = 2.0 }
+L = { value = 0.5 }
+g = { value = 9.81 }
+tau0 = { value = 3.0 }
+[[coordinates]]
+name = "theta"
+[[controls]]
+name = "u"
+[[masses]]
+mass = "m"
+position = "L*sin(theta)"
+[[masses]]
+mass = "m"
+position = "-L*cos(theta)"
+[[gravity]]
+mass = "m"
+height = "-L*cos(theta)"
+[generalized_forces]
+theta = "tau0 + u"
+[[performance_outputs]]
+name = "tip_x"
+expr = "L*sin(theta)"
+"#;
+
+#[test]
+fn nonlinear_pendulum_linearizes_about_its_displaced_equilibrium() {
+    let d = derive_text(PENDULUM).unwrap();
+    let (m, l, g, tau0) = (2.0, 0.5, 9.81, 3.0);
+    // m g L sin θ0 = τ0
+    let theta0 = f64::asin(tau0 / (m * g * l));
+    assert_close(d.linear.equilibrium[0], theta0, "theta0");
+    assert_close(d.linear.m[(0, 0)], m * l * l, "M");
+    assert_close(d.linear.k[(0, 0)], m * g * l * theta0.cos(), "K");
+    assert_close(d.linear.f[(0, 0)], 1.0, "F");
+    assert_close(d.state_space.performance.c[(0, 0)], l * theta0.cos(), "C_z");
+    // The full equation keeps the nonlinearity.
+    let text = d.model.text(&d.equations.equations[0].lhs);
+    assert!(
+        text.contains("sin(theta)") && text.contains("cos(theta)"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_coordinate_without_mass_is_a_clear_error() {
+    let spec = QUARTER_CAR.replace("[[masses]]\nmass = \"m_u\"\nposition = \"z_u\"\n", "");
+    let err = derive_text(&spec).unwrap_err();
+    assert!(matches!(err, ModelError::SingularMass(_)), "{err}");
+    assert!(err.to_string().contains("`z_u`"), "{err}");
+}
+
+#[test]
+fn gravity_on_an_unsupported_mass_has_no_equilibrium() {
+    let spec = QUARTER_CAR.replace(
+        "[[springs]]\nstiffness = \"k_t\"\nextension = \"z_u - zr\"\n",
+        "",
+    );
+    let err = derive_text(&spec).unwrap_err();
+    assert!(matches!(err, ModelError::NoEquilibrium(_)), "{err}");
+    assert!(err.to_string().contains("no static equilibrium"), "{err}");
+}
+
+#[test]
+fn expression_errors_point_at_the_character_in_the_file() {
+    let spec = QUARTER_CAR.replace(
+        "extension = \"z_u - zr\"\n[[dampers]]",
+        "extension = \"z_u - zrr\"\n[[dampers]]",
+    );
+    let err = derive_text(&spec).unwrap_err();
+    let message = err.to_string();
+    let line = spec.lines().position(|l| l.contains("z_u - zrr")).unwrap() + 1;
+    let column = spec.lines().nth(line - 1).unwrap().find("zrr").unwrap() + 1;
+    assert!(
+        message.contains(&format!("test.toml:{line}:{column}:")),
+        "{message}"
+    );
+    assert!(message.contains("unknown symbol `zrr`"), "{message}");
+    assert!(message.contains("did you mean `zr`"), "{message}");
+}
+
+#[test]
+fn circular_definitions_are_an_error() {
+    let spec = QUARTER_CAR.replace(
+        "[[masses]]\nmass = \"m_s\"",
+        "[definitions]\na = \"b + z_s\"\nb = \"2*a\"\n\n[[masses]]\nmass = \"m_s\"",
+    );
+    let err = derive_text(&spec).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("circular definitions: b -> a -> b"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_half_car_and_quarter_car_specs_derive() {
+    for path in ["specs/quarter_car.toml", "specs/half_car_pitch.toml"] {
+        let d = derive_file(path);
+        let n = d.model.coordinates.len();
+        assert_eq!(d.state_space.a.shape(), (2 * n, 2 * n), "{path}");
+        let eigenvalues = d.state_space.a.complex_eigenvalues();
+        assert!(
+            eigenvalues.iter().all(|l| l.re < 0.0),
+            "{path}: passive model must be stable"
+        );
+    }
+}
