@@ -14,6 +14,7 @@ use super::Expr;
 use super::node::{Func, Node, symbol_bit};
 use super::number::Number;
 use super::symbols::{Atom, SymbolKind, SymbolTable};
+use std::collections::HashMap;
 
 /// `∂e/∂x`, with definitions of `table` differentiated through their bodies.
 pub fn partial(e: &Expr, x: Atom, table: &SymbolTable) -> Expr {
@@ -163,4 +164,80 @@ pub fn linear_coefficients(
             .collect(),
         remainder: Expr::linear_combination(remainder),
     })
+}
+
+/// The partial derivatives of `e` by every atom of `by` at once: one pass over the terms of
+/// `e`, so a Jacobian costs about as much as its rows have terms. A term `c·Π bᵢ^eᵢ` in which
+/// an atom appears only as a plain factor `a^k` is differentiated directly
+/// (`c·k·a^(k−1)·Π others`); any other term goes through [`partial`].
+pub fn gradient(e: &Expr, by: &[Atom], table: &SymbolTable) -> Vec<Expr> {
+    let index: HashMap<Atom, usize> = by.iter().enumerate().map(|(i, a)| (*a, i)).collect();
+    let mut dense = vec![Expr::zero(); by.len()];
+    for (i, derivative) in sparse_gradient(e, &index, table) {
+        dense[i] = derivative;
+    }
+    dense
+}
+
+/// [`gradient`] by the atoms of an index (atom → position), returning only the non-zero
+/// derivatives as `(position, derivative)`, sorted by position.
+pub fn sparse_gradient(
+    e: &Expr,
+    index: &HashMap<Atom, usize>,
+    table: &SymbolTable,
+) -> Vec<(usize, Expr)> {
+    let mut parts: std::collections::BTreeMap<usize, Vec<(Number, Expr)>> =
+        std::collections::BTreeMap::new();
+    for (coefficient, term) in e.terms() {
+        for atom in term.atoms() {
+            let Some(&position) = index.get(&atom) else {
+                continue;
+            };
+            let derivative = plain_factor_derivative(&term, atom, table)
+                .unwrap_or_else(|| partial(&term, atom, table));
+            parts
+                .entry(position)
+                .or_default()
+                .push((coefficient, derivative));
+        }
+    }
+    parts
+        .into_iter()
+        .map(|(position, terms)| (position, Expr::linear_combination(terms)))
+        .filter(|(_, d)| !d.is_zero())
+        .collect()
+}
+
+/// `∂term/∂a` when `a` is a plain factor of the term (`a` or `a^k`, `k` a number) and nothing
+/// else in it can depend on `a`.
+fn plain_factor_derivative(term: &Expr, a: Atom, table: &SymbolTable) -> Option<Expr> {
+    if term.mask() & table.definition_mask() != 0 {
+        return None;
+    }
+    match term.node() {
+        Node::Atom(x) if *x == a => Some(Expr::one()),
+        Node::Mul(factors) => {
+            let bit = symbol_bit(a.symbol);
+            let mut found = None;
+            for (i, (base, exponent)) in factors.iter().enumerate() {
+                if base.as_atom() == Some(a) && exponent.as_number().is_some() {
+                    found = Some(i);
+                } else if (base.mask() | exponent.mask()) & bit != 0 {
+                    return None;
+                }
+            }
+            let i = found?;
+            let exponent = factors[i].1.clone();
+            let lowered = Expr::sum([exponent.clone(), Expr::int(-1)]);
+            let others = factors
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, (b, x))| b.pow(x));
+            Some(Expr::product(
+                others.chain([exponent, Expr::atom(a).pow(&lowered)]),
+            ))
+        }
+        _ => None,
+    }
 }

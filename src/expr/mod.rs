@@ -29,7 +29,7 @@ pub mod symbols;
 pub mod transform;
 
 pub use calculus::{
-    LinearForm, linear_coefficients, nth_time_derivative, partial, time_derivative,
+    LinearForm, gradient, linear_coefficients, nth_time_derivative, partial, time_derivative,
 };
 pub use node::{Expr, Func, Node};
 pub use number::{Number, Rational};

@@ -149,11 +149,34 @@ impl Number {
 
     /// Sum.
     pub fn add(self, other: Number) -> Number {
+        // Fast paths: most coefficients are small integers, and i128 gcds are slow.
+        if let (Number::Rational(a), Number::Rational(b)) = (self, other) {
+            if a.is_integer() && b.is_integer() {
+                if let Some(sum) = a.numer().checked_add(b.numer()) {
+                    return Number::int(sum);
+                }
+            } else if b.is_zero() {
+                return self;
+            } else if a.is_zero() {
+                return other;
+            }
+        }
         self.combine(other, |a, b| a.checked_add(b), |a, b| a + b)
     }
 
     /// Product.
     pub fn mul(self, other: Number) -> Number {
+        if let (Number::Rational(a), Number::Rational(b)) = (self, other) {
+            if a.is_integer() && b.is_integer() {
+                if let Some(product) = a.numer().checked_mul(b.numer()) {
+                    return Number::int(product);
+                }
+            } else if b.is_one() {
+                return self;
+            } else if a.is_one() {
+                return other;
+            }
+        }
         self.combine(other, |a, b| a.checked_mul(b), |a, b| a * b)
     }
 

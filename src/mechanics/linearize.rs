@@ -17,8 +17,11 @@
 use super::error::ModelError;
 use super::lagrange::EquationsOfMotion;
 use super::model::Model;
-use crate::expr::{Atom, Expr, Number, SymbolKind, partial};
+use crate::expr::calculus::sparse_gradient;
+use crate::expr::node::symbol_bit;
+use crate::expr::{Atom, Expr, Number, Symbol, SymbolKind};
 use nalgebra::{DMatrix, DVector};
+use std::collections::HashMap;
 
 /// A matrix of symbolic entries, row-major.
 pub type SymbolicMatrix = Vec<Vec<Expr>>;
@@ -60,8 +63,14 @@ const MAX_NEWTON_STEPS: usize = 60;
 /// Linearizes the equations of motion of `model` about its static equilibrium.
 pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, ModelError> {
     let table = &model.table;
-    let residuals: Vec<Expr> = eom.equations.iter().map(|e| e.residual()).collect();
-    check_orders(model, &residuals)?;
+    // Residuals with definitions expanded and products multiplied out: a sum of monomials for a
+    // linear model, which the one-pass gradient differentiates term by term.
+    let expanded: Vec<Expr> = eom
+        .equations
+        .iter()
+        .map(|e| table.expand_definitions(&e.residual()).expand())
+        .collect();
+    check_orders(model, &expanded)?;
     let coordinates: Vec<Atom> = model
         .coordinates
         .iter()
@@ -77,61 +86,99 @@ pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, 
         .collect();
     let rates: Vec<Atom> = disturbances.iter().map(|a| a.differentiated()).collect();
 
-    // Jacobians with definitions expanded, before the operating point is put in.
-    let jacobian = |by: &[Atom], sign: i128| -> SymbolicMatrix {
-        residuals
+    // One sparse gradient pass per residual by every atom, then split into the matrices.
+    let groups: [&[Atom]; 6] = [
+        &accelerations,
+        &velocities,
+        &coordinates,
+        &controls,
+        &disturbances,
+        &rates,
+    ];
+    let mut index = HashMap::new();
+    for (group, atoms) in groups.iter().enumerate() {
+        for (column, atom) in atoms.iter().enumerate() {
+            index.insert(*atom, (group, column));
+        }
+    }
+    let flat: HashMap<Atom, usize> = index.keys().enumerate().map(|(i, a)| (*a, i)).collect();
+    let position_of: Vec<(usize, usize)> = {
+        let mut v = vec![(0, 0); flat.len()];
+        for (atom, i) in &flat {
+            v[*i] = index[atom];
+        }
+        v
+    };
+    let gradients: Vec<Vec<(usize, Expr)>> = expanded
+        .iter()
+        .map(|r| sparse_gradient(r, &flat, table))
+        .collect();
+    let zero = Expr::zero();
+    let jacobian = |group: usize, sign: i128| -> SymbolicMatrix {
+        gradients
             .iter()
-            .map(|r| {
-                by.iter()
-                    .map(|a| {
-                        table
-                            .expand_definitions(&partial(r, *a, table))
-                            .scale(Number::int(sign))
-                    })
-                    .collect()
+            .map(|row| {
+                let mut dense = vec![zero.clone(); groups[group].len()];
+                for (i, derivative) in row {
+                    let (g, column) = position_of[*i];
+                    if g == group {
+                        dense[column] = derivative.scale(Number::int(sign));
+                    }
+                }
+                dense
             })
             .collect()
     };
-    let stiffness_in_q = jacobian(&coordinates, 1);
-    let equilibrium = static_equilibrium(model, &residuals, &stiffness_in_q)?;
+    let stiffness_in_q = jacobian(2, 1);
+    let equilibrium = static_equilibrium(model, &expanded, &stiffness_in_q)?;
 
+    // Entries of a linear model hold parameters only; the others get the operating point.
+    let time_varying_bits = (0..table.len() as u32)
+        .map(Symbol)
+        .filter(|s| table.kind(*s) != SymbolKind::Parameter)
+        .fold(0u64, |mask, s| mask | symbol_bit(s));
     let at_rest = |e: &Expr| -> Expr {
-        e.substitute(&|a| {
-            let kind = table.kind(a.symbol);
-            match kind {
-                SymbolKind::Coordinate if a.order == 0 => {
-                    let index = model
-                        .coordinates
-                        .iter()
-                        .position(|c| c.symbol == a.symbol)
-                        .unwrap_or(0);
-                    let value = equilibrium[index];
-                    Some(if value == 0.0 {
-                        Expr::zero()
-                    } else {
-                        Expr::num(Number::Float(value))
-                    })
-                }
-                SymbolKind::Parameter => None,
-                _ => Some(Expr::zero()),
+        if e.mask() & time_varying_bits == 0 {
+            return e.clone();
+        }
+        e.substitute(&|a| match table.kind(a.symbol) {
+            SymbolKind::Parameter => None,
+            SymbolKind::Coordinate if a.order == 0 => {
+                let value = model.coordinate_index(a).map_or(0.0, |i| equilibrium[i]);
+                Some(if value == 0.0 {
+                    Expr::zero()
+                } else {
+                    Expr::num(Number::Float(value))
+                })
             }
+            _ => Some(Expr::zero()),
         })
         .expand()
     };
     let at_operating_point = |m: SymbolicMatrix| -> SymbolicMatrix {
         m.into_iter()
-            .map(|row| row.iter().map(at_rest).collect())
+            .map(|row| {
+                row.iter()
+                    .map(|e| if e.is_zero() { e.clone() } else { at_rest(e) })
+                    .collect()
+            })
             .collect()
     };
-    let m_sym = at_operating_point(jacobian(&accelerations, 1));
-    let c_sym = at_operating_point(jacobian(&velocities, 1));
+    let m_sym = at_operating_point(jacobian(0, 1));
+    let c_sym = at_operating_point(jacobian(1, 1));
     let k_sym = at_operating_point(stiffness_in_q);
-    let f_sym = at_operating_point(jacobian(&controls, -1));
-    let g_sym = at_operating_point(jacobian(&disturbances, -1));
-    let g_rate_sym = at_operating_point(jacobian(&rates, -1));
+    let f_sym = at_operating_point(jacobian(3, -1));
+    let g_sym = at_operating_point(jacobian(4, -1));
+    let g_rate_sym = at_operating_point(jacobian(5, -1));
 
     let numeric = |m: &SymbolicMatrix, cols: usize| -> DMatrix<f64> {
-        DMatrix::from_fn(m.len(), cols, |i, j| model.evaluate(&m[i][j], &|_| 0.0))
+        DMatrix::from_fn(m.len(), cols, |i, j| {
+            if m[i][j].is_zero() {
+                0.0
+            } else {
+                model.evaluate_expanded(&m[i][j], &|_| 0.0)
+            }
+        })
     };
     let n = coordinates.len();
     let linear = LinearModel {
@@ -182,16 +229,19 @@ fn check_orders(model: &Model, residuals: &[Expr]) -> Result<(), ModelError> {
     Ok(())
 }
 
-/// Solves the static equations `r(q) = 0` (at rest, zero inputs) by Newton's method.
+/// Solves the static equations `r(q) = 0` (at rest, zero inputs) by Newton's method; the
+/// residuals and their Jacobian have their definitions expanded.
 fn static_equilibrium(
     model: &Model,
     residuals: &[Expr],
     jacobian: &[Vec<Expr>],
 ) -> Result<Vec<f64>, ModelError> {
     let n = model.coordinates.len();
-    let index_of = |a: Atom| model.coordinates.iter().position(|c| c.symbol == a.symbol);
     let evaluate_at = |q: &DVector<f64>, e: &Expr| {
-        model.evaluate(e, &|a| match (index_of(a), a.order) {
+        if e.is_zero() {
+            return 0.0;
+        }
+        model.evaluate_expanded(e, &|a| match (model.coordinate_index(a), a.order) {
             (Some(i), 0) => q[i],
             _ => 0.0,
         })
@@ -215,11 +265,16 @@ fn static_equilibrium(
                 .collect());
         }
         let k = DMatrix::from_fn(n, n, |i, j| evaluate_at(&q, &jacobian[i][j]));
-        let svd = k.clone().svd(true, true);
-        let largest = svd.singular_values.max();
-        let step = svd
-            .solve(&(-&r), 1e-12 * largest.max(1e-300))
-            .map_err(|e| ModelError::Unsupported(e.to_string()))?;
+        // LU is enough when K is regular; the least-squares step (SVD) is for the rest.
+        let step = match k.clone().lu().solve(&(-&r)) {
+            Some(step) if step.iter().all(|v| v.is_finite()) => step,
+            _ => {
+                let svd = k.svd(true, true);
+                let largest = svd.singular_values.max();
+                svd.solve(&(-&r), 1e-12 * largest.max(1e-300))
+                    .map_err(|e| ModelError::Unsupported(e.to_string()))?
+            }
+        };
         // If the step does not reduce the residual the unbalanced force lies in the null space
         // of K: nothing holds the system against it.
         let next = &q + &step;

@@ -95,6 +95,10 @@ pub struct Model {
     pub performance_outputs: Vec<OutputInfo>,
     /// Measured outputs y.
     pub measured_outputs: Vec<OutputInfo>,
+    /// Parameter value by symbol id (`None` for other symbols).
+    parameter_values: Vec<Option<f64>>,
+    /// Coordinate index by symbol id (`None` for other symbols).
+    coordinate_index: Vec<Option<usize>>,
 }
 
 impl Model {
@@ -280,7 +284,17 @@ impl Model {
             dissipation,
             ..
         } = builder;
+        let mut parameter_values = vec![None; table.len()];
+        for p in &parameters {
+            parameter_values[p.symbol.0 as usize] = Some(p.value);
+        }
+        let mut coordinate_index = vec![None; table.len()];
+        for (i, c) in coordinates.iter().enumerate() {
+            coordinate_index[c.symbol.0 as usize] = Some(i);
+        }
         Ok(Model {
+            parameter_values,
+            coordinate_index,
             name: file.model.name.get_ref().clone(),
             description: file.model.description.clone(),
             table: table.clone(),
@@ -325,31 +339,39 @@ impl Model {
     /// Numeric value of `e` with the parameters' values, definitions expanded, and every other
     /// atom given by `state` (e.g. the operating point).
     pub fn evaluate(&self, e: &Expr, state: &dyn Fn(Atom) -> f64) -> f64 {
-        let values: Vec<Option<f64>> = {
-            let mut values = vec![None; self.table.len()];
-            for p in &self.parameters {
-                values[p.symbol.0 as usize] = Some(p.value);
-            }
-            values
-        };
-        self.table
-            .expand_definitions(e)
-            .eval(&|a| match values[a.symbol.0 as usize] {
-                Some(v) if a.order == 0 => v,
-                Some(_) => 0.0,
-                None => state(a),
-            })
+        self.evaluate_expanded(&self.table.expand_definitions(e), state)
+    }
+
+    /// [`evaluate`](Self::evaluate) for an expression whose definitions are already expanded.
+    pub fn evaluate_expanded(&self, e: &Expr, state: &dyn Fn(Atom) -> f64) -> f64 {
+        e.eval(&|a| match self
+            .parameter_values
+            .get(a.symbol.0 as usize)
+            .copied()
+            .flatten()
+        {
+            Some(v) if a.order == 0 => v,
+            Some(_) => 0.0,
+            None => state(a),
+        })
+    }
+
+    /// The index of the coordinate an atom is (at any derivative order), if it is one.
+    pub fn coordinate_index(&self, atom: Atom) -> Option<usize> {
+        self.coordinate_index
+            .get(atom.symbol.0 as usize)
+            .copied()
+            .flatten()
     }
 
     /// The coordinates (by index) an expression depends on, through definitions, at any
     /// derivative order.
     pub fn coordinates_in(&self, e: &Expr) -> BTreeSet<usize> {
-        let atoms = self.table.expand_definitions(e).atoms();
-        self.coordinates
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| atoms.iter().any(|a| a.symbol == c.symbol))
-            .map(|(i, _)| i)
+        self.table
+            .expand_definitions(e)
+            .atoms()
+            .into_iter()
+            .filter_map(|a| self.coordinate_index(a))
             .collect()
     }
 

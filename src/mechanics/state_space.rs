@@ -190,12 +190,18 @@ struct OutputJacobian {
 
 impl OutputJacobian {
     fn of(model: &Model, linear: &LinearModel, output: &Expr) -> OutputJacobian {
-        let index_of = |a: Atom| model.coordinates.iter().position(|c| c.symbol == a.symbol);
-        let at_point = |a: Atom| match (index_of(a), a.order) {
+        let output = model.table.expand_definitions(output);
+        let contained = output.atoms();
+        let at_point = |a: Atom| match (model.coordinate_index(a), a.order) {
             (Some(i), 0) => linear.equilibrium[i],
             _ => 0.0,
         };
-        let derivative = |a: Atom| model.evaluate(&partial(output, a, &model.table), &at_point);
+        let derivative = |a: Atom| {
+            if !contained.contains(&a) {
+                return 0.0;
+            }
+            model.evaluate_expanded(&partial(&output, a, &model.table), &at_point)
+        };
         let coordinates = || model.coordinates.iter().map(|c| Atom::of(c.symbol));
         OutputJacobian {
             by_position: coordinates().map(derivative).collect(),

@@ -324,7 +324,9 @@ fn parse<'s, T: DeserializeOwned>(
             top_level_keys,
         ));
     }
-    let value = toml::from_str::<T>(source.text())
+    // Deserialize from the tree already parsed (a clone is cheaper than parsing again); the tree
+    // itself is kept for the validation messages that name tables.
+    let value = T::deserialize(toml::de::Deserializer::from(tree.clone()))
         .map_err(|e| error::from_toml(source, Some(tree.get_ref()), &e, top_level_keys))?;
     Ok((value, tree))
 }
