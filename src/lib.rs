@@ -13,6 +13,7 @@
 
 pub mod audit;
 pub mod cli;
+pub mod control;
 pub mod expr;
 pub mod mechanics;
 pub mod spec;

@@ -1,0 +1,9 @@
+//! Numerical control layer (work in progress).
+
+pub mod svec;
+
+// Clarabel references `blas_src`/`lapack_src` itself; naming them here as well makes the
+// link to the system OpenBLAS explicit and independent of Clarabel's internals.
+use blas_src as _;
+use lapack_src as _;
+use openblas_src as _;
