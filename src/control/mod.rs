@@ -1,5 +1,6 @@
 //! Numerical control layer (work in progress).
 
+pub mod lmi;
 pub mod svec;
 
 // Clarabel references `blas_src`/`lapack_src` itself; naming them here as well makes the

@@ -1,0 +1,1472 @@
+//! A small LMI modelling layer on top of Clarabel.
+//!
+//! # Problem form
+//!
+//! The decision vector x ∈ ℝᴺ collects the scalars of all variables: a scalar variable is one
+//! entry, a symmetric n×n variable P = Σ_{i≤j} p_ij (E_ij + E_ji)/(1 + δ_ij) contributes its
+//! n(n+1)/2 upper-triangle entries p_ij (unscaled, in svec order), a full m×n variable its mn
+//! entries (column-major). An affine matrix expression is
+//!
+//! ```text
+//! F(x) = F₀ + Σᵢ xᵢ Fᵢ ,
+//! ```
+//!
+//! stored as the constant F₀ plus one *sparse* coefficient matrix Fᵢ for each scalar that
+//! occurs. Expressions are closed under sums, scaling, transposition, left/right multiplication
+//! by constant matrices and block assembly ([`MatExpr::sym_block`] completes the lower part by
+//! symmetry). The problem solved is
+//!
+//! ```text
+//! minimize    cᵀx + c₀
+//! subject to  F_k(x) ⪰ 0        (LMIs; F_k ≻ 0 is imposed as F_k − εI ⪰ 0, F_k ≺ 0 as −F_k − εI ⪰ 0)
+//!             g_k(x) ≥ 0        (elementwise, and every 1×1 LMI)
+//!             h_k(x) = 0        (elementwise)
+//! ```
+//!
+//! and is handed to Clarabel in its conic form min qᵀx s.t. Ax + s = b, s ∈ K: an LMI
+//! F₀ + Σ xᵢFᵢ ⪰ 0 of size n becomes the cone `PSDTriangleConeT(n)` with b = svec(F₀) and
+//! column i of A equal to −svec(Fᵢ) (see [`super::svec`]); elementwise constraints become
+//! `NonnegativeConeT` / `ZeroConeT` rows. A is assembled directly in sparse (CSC) form.
+//!
+//! Every Clarabel status other than `Solved` is an error ([`LmiError`]), and so is a bad
+//! model (dimension mismatch, non-symmetric LMI, expression of another problem, NaN data).
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
+use nalgebra::DMatrix;
+use thiserror::Error;
+
+pub use clarabel::solver::SolverStatus;
+
+use super::svec::{svec_index, svec_len, svec_weight};
+
+/// Errors of the LMI layer.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum LmiError {
+    /// Two operands have incompatible shapes.
+    #[error("{op}: incompatible shapes {left:?} and {right:?}")]
+    DimensionMismatch {
+        /// The operation.
+        op: &'static str,
+        /// Shape of the left operand.
+        left: (usize, usize),
+        /// Shape of the right operand.
+        right: (usize, usize),
+    },
+    /// A square expression was needed.
+    #[error("{op}: expression must be square, got {shape:?}")]
+    NotSquare {
+        /// The operation.
+        op: &'static str,
+        /// Shape of the expression.
+        shape: (usize, usize),
+    },
+    /// A 1×1 expression was needed.
+    #[error("{op}: expression must be 1×1, got {shape:?}")]
+    NotScalar {
+        /// The operation.
+        op: &'static str,
+        /// Shape of the expression.
+        shape: (usize, usize),
+    },
+    /// An index is out of range.
+    #[error("{op}: index ({row}, {col}) out of range for shape {shape:?}")]
+    IndexOutOfRange {
+        /// The operation.
+        op: &'static str,
+        /// Row index.
+        row: usize,
+        /// Column index.
+        col: usize,
+        /// Shape of the expression.
+        shape: (usize, usize),
+    },
+    /// The block layout of a block matrix is inconsistent.
+    #[error("block matrix: {0}")]
+    BlockLayout(String),
+    /// An LMI whose expression is not symmetric.
+    #[error("LMI #{constraint} is not symmetric (relative asymmetry {asymmetry:.3e})")]
+    NotSymmetric {
+        /// Index of the constraint, in order of addition.
+        constraint: usize,
+        /// max |F − Fᵀ| / max |F| over the constant and coefficient matrices.
+        asymmetry: f64,
+    },
+    /// An expression uses variables of a different [`LmiProblem`].
+    #[error("{0}: expression uses variables of another LmiProblem")]
+    ForeignExpression(&'static str),
+    /// A parameter is out of range.
+    #[error("invalid parameter: {0}")]
+    InvalidParameter(String),
+    /// The problem data contain NaN or infinity.
+    #[error("problem data contain NaN or infinite values")]
+    NonFinite,
+    /// Clarabel rejected the problem at setup.
+    #[error("Clarabel setup failed: {0}")]
+    Setup(String),
+    /// Clarabel found a certificate of primal infeasibility.
+    #[error("LMI problem is infeasible (Clarabel status {status:?})")]
+    Infeasible {
+        /// The solver status.
+        status: SolverStatus,
+    },
+    /// Clarabel found a certificate of dual infeasibility: the objective is unbounded below.
+    #[error("LMI problem is unbounded (Clarabel status {status:?})")]
+    Unbounded {
+        /// The solver status.
+        status: SolverStatus,
+    },
+    /// Clarabel stopped with any other status than `Solved` (including `AlmostSolved`).
+    #[error(
+        "Clarabel did not solve the LMI problem: status {status:?} after {iterations} iterations"
+    )]
+    SolverFailed {
+        /// The solver status.
+        status: SolverStatus,
+        /// Interior-point iterations done.
+        iterations: u32,
+    },
+}
+
+static NEXT_PROBLEM_ID: AtomicU64 = AtomicU64::new(1);
+
+/// The shape of a matrix variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarKind {
+    /// A scalar (a 1×1 matrix).
+    Scalar,
+    /// A symmetric n×n matrix, n(n+1)/2 scalars.
+    Symmetric(usize),
+    /// A full m×n matrix, mn scalars.
+    Full(usize, usize),
+}
+
+/// Handle of a matrix variable of an [`LmiProblem`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Var {
+    problem: u64,
+    offset: usize,
+    kind: VarKind,
+}
+
+impl Var {
+    /// The variable's kind.
+    pub fn kind(&self) -> VarKind {
+        self.kind
+    }
+
+    /// (rows, columns) of the variable.
+    pub fn shape(&self) -> (usize, usize) {
+        match self.kind {
+            VarKind::Scalar => (1, 1),
+            VarKind::Symmetric(n) => (n, n),
+            VarKind::Full(m, n) => (m, n),
+        }
+    }
+
+    /// Number of scalar decision variables.
+    pub fn len(&self) -> usize {
+        match self.kind {
+            VarKind::Scalar => 1,
+            VarKind::Symmetric(n) => svec_len(n),
+            VarKind::Full(m, n) => m * n,
+        }
+    }
+
+    /// Whether the variable has no scalars (a 0×0 or empty matrix).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The variable as an affine expression.
+    pub fn expr(&self) -> MatExpr {
+        let (rows, cols) = self.shape();
+        let mut e = MatExpr::zeros(rows, cols);
+        e.owner = Owner::Problem(self.problem);
+        match self.kind {
+            VarKind::Scalar => {
+                e.terms.insert(self.offset, Coeff::from([((0, 0), 1.0)]));
+            }
+            VarKind::Symmetric(n) => {
+                for j in 0..n {
+                    for i in 0..=j {
+                        let mut c = Coeff::new();
+                        c.insert((j, i), 1.0);
+                        c.insert((i, j), 1.0);
+                        e.terms.insert(self.offset + svec_index(i, j), c);
+                    }
+                }
+            }
+            VarKind::Full(m, n) => {
+                for j in 0..n {
+                    for i in 0..m {
+                        e.terms
+                            .insert(self.offset + j * m + i, Coeff::from([((j, i), 1.0)]));
+                    }
+                }
+            }
+        }
+        e
+    }
+
+    fn value(&self, x: &[f64]) -> DMatrix<f64> {
+        let o = self.offset;
+        match self.kind {
+            VarKind::Scalar => DMatrix::from_element(1, 1, x[o]),
+            VarKind::Symmetric(n) => DMatrix::from_fn(n, n, |i, j| x[o + svec_index(i, j)]),
+            VarKind::Full(m, n) => DMatrix::from_fn(m, n, |i, j| x[o + j * m + i]),
+        }
+    }
+}
+
+/// Sparse coefficient matrix, keyed by (column, row) so iteration is column-major.
+type Coeff = BTreeMap<(usize, usize), f64>;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Owner {
+    Free,
+    Problem(u64),
+    Mixed,
+}
+
+impl Owner {
+    fn join(self, other: Owner) -> Owner {
+        match (self, other) {
+            (Owner::Free, o) | (o, Owner::Free) => o,
+            (Owner::Problem(a), Owner::Problem(b)) if a == b => Owner::Problem(a),
+            _ => Owner::Mixed,
+        }
+    }
+}
+
+/// An affine matrix expression F₀ + Σᵢ xᵢFᵢ with sparse Fᵢ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MatExpr {
+    constant: DMatrix<f64>,
+    terms: BTreeMap<usize, Coeff>,
+    owner: Owner,
+}
+
+fn add_to(c: &mut Coeff, key: (usize, usize), v: f64) {
+    if v == 0.0 {
+        return;
+    }
+    let e = c.entry(key).or_insert(0.0);
+    *e += v;
+    if *e == 0.0 {
+        c.remove(&key);
+    }
+}
+
+impl MatExpr {
+    /// The constant expression `m`.
+    pub fn constant(m: DMatrix<f64>) -> MatExpr {
+        MatExpr {
+            constant: m,
+            terms: BTreeMap::new(),
+            owner: Owner::Free,
+        }
+    }
+
+    /// The constant scalar `v` (1×1).
+    pub fn scalar_constant(v: f64) -> MatExpr {
+        MatExpr::constant(DMatrix::from_element(1, 1, v))
+    }
+
+    /// The zero matrix of the given shape.
+    pub fn zeros(rows: usize, cols: usize) -> MatExpr {
+        MatExpr::constant(DMatrix::zeros(rows, cols))
+    }
+
+    /// The n×n identity.
+    pub fn identity(n: usize) -> MatExpr {
+        MatExpr::constant(DMatrix::identity(n, n))
+    }
+
+    /// (rows, columns).
+    pub fn shape(&self) -> (usize, usize) {
+        self.constant.shape()
+    }
+
+    /// Number of rows.
+    pub fn nrows(&self) -> usize {
+        self.constant.nrows()
+    }
+
+    /// Number of columns.
+    pub fn ncols(&self) -> usize {
+        self.constant.ncols()
+    }
+
+    /// Whether the expression has no variable part.
+    pub fn is_constant(&self) -> bool {
+        self.terms.is_empty()
+    }
+
+    /// The constant part F₀.
+    pub fn constant_part(&self) -> &DMatrix<f64> {
+        &self.constant
+    }
+
+    /// Number of stored non-zero coefficients Σᵢ nnz(Fᵢ) (a measure of sparsity).
+    pub fn nnz(&self) -> usize {
+        self.terms.values().map(|c| c.len()).sum()
+    }
+
+    fn same_shape(&self, other: &MatExpr, op: &'static str) -> Result<(), LmiError> {
+        if self.shape() != other.shape() {
+            return Err(LmiError::DimensionMismatch {
+                op,
+                left: self.shape(),
+                right: other.shape(),
+            });
+        }
+        Ok(())
+    }
+
+    fn axpy(&self, alpha: f64, other: &MatExpr) -> MatExpr {
+        let mut out = self.clone();
+        out.constant += &other.constant * alpha;
+        for (&k, c) in &other.terms {
+            let dst = out.terms.entry(k).or_default();
+            for (&key, &v) in c {
+                add_to(dst, key, alpha * v);
+            }
+            if dst.is_empty() {
+                out.terms.remove(&k);
+            }
+        }
+        out.owner = self.owner.join(other.owner);
+        out
+    }
+
+    /// self + other.
+    pub fn add(&self, other: &MatExpr) -> Result<MatExpr, LmiError> {
+        self.same_shape(other, "add")?;
+        Ok(self.axpy(1.0, other))
+    }
+
+    /// self − other.
+    pub fn sub(&self, other: &MatExpr) -> Result<MatExpr, LmiError> {
+        self.same_shape(other, "sub")?;
+        Ok(self.axpy(-1.0, other))
+    }
+
+    /// self + m for a constant matrix m.
+    pub fn add_constant(&self, m: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
+        if self.shape() != m.shape() {
+            return Err(LmiError::DimensionMismatch {
+                op: "add_constant",
+                left: self.shape(),
+                right: m.shape(),
+            });
+        }
+        let mut out = self.clone();
+        out.constant += m;
+        Ok(out)
+    }
+
+    /// α·self.
+    pub fn scale(&self, alpha: f64) -> MatExpr {
+        if alpha == 0.0 {
+            let mut z = MatExpr::zeros(self.nrows(), self.ncols());
+            z.owner = self.owner;
+            return z;
+        }
+        let mut out = self.clone();
+        out.constant *= alpha;
+        for c in out.terms.values_mut() {
+            for v in c.values_mut() {
+                *v *= alpha;
+            }
+        }
+        out
+    }
+
+    /// −self.
+    pub fn neg(&self) -> MatExpr {
+        self.scale(-1.0)
+    }
+
+    /// selfᵀ.
+    pub fn transpose(&self) -> MatExpr {
+        MatExpr {
+            constant: self.constant.transpose(),
+            terms: self
+                .terms
+                .iter()
+                .map(|(&k, c)| (k, c.iter().map(|(&(j, i), &v)| ((i, j), v)).collect()))
+                .collect(),
+            owner: self.owner,
+        }
+    }
+
+    /// self + selfᵀ (the "He" operator, e.g. He(A·Q) = AQ + QAᵀ).
+    pub fn plus_transpose(&self) -> Result<MatExpr, LmiError> {
+        if self.nrows() != self.ncols() {
+            return Err(LmiError::NotSquare {
+                op: "plus_transpose",
+                shape: self.shape(),
+            });
+        }
+        Ok(self.axpy(1.0, &self.transpose()))
+    }
+
+    /// l · self for a constant matrix l.
+    pub fn left_mul(&self, l: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
+        if l.ncols() != self.nrows() {
+            return Err(LmiError::DimensionMismatch {
+                op: "left_mul",
+                left: l.shape(),
+                right: self.shape(),
+            });
+        }
+        let mut terms = BTreeMap::new();
+        for (&k, c) in &self.terms {
+            let mut out = Coeff::new();
+            for (&(j, r), &v) in c {
+                for i in 0..l.nrows() {
+                    add_to(&mut out, (j, i), l[(i, r)] * v);
+                }
+            }
+            if !out.is_empty() {
+                terms.insert(k, out);
+            }
+        }
+        Ok(MatExpr {
+            constant: l * &self.constant,
+            terms,
+            owner: self.owner,
+        })
+    }
+
+    /// self · r for a constant matrix r.
+    pub fn right_mul(&self, r: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
+        if self.ncols() != r.nrows() {
+            return Err(LmiError::DimensionMismatch {
+                op: "right_mul",
+                left: self.shape(),
+                right: r.shape(),
+            });
+        }
+        let mut terms = BTreeMap::new();
+        for (&k, c) in &self.terms {
+            let mut out = Coeff::new();
+            for (&(col, row), &v) in c {
+                for j in 0..r.ncols() {
+                    add_to(&mut out, (j, row), v * r[(col, j)]);
+                }
+            }
+            if !out.is_empty() {
+                terms.insert(k, out);
+            }
+        }
+        Ok(MatExpr {
+            constant: &self.constant * r,
+            terms,
+            owner: self.owner,
+        })
+    }
+
+    /// s · m for a 1×1 expression s (self) and a constant matrix m, e.g. γ·I.
+    pub fn scalar_times(&self, m: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
+        if self.shape() != (1, 1) {
+            return Err(LmiError::NotScalar {
+                op: "scalar_times",
+                shape: self.shape(),
+            });
+        }
+        let mut terms = BTreeMap::new();
+        for (&k, c) in &self.terms {
+            let s = c.get(&(0, 0)).copied().unwrap_or(0.0);
+            let mut out = Coeff::new();
+            for j in 0..m.ncols() {
+                for i in 0..m.nrows() {
+                    add_to(&mut out, (j, i), s * m[(i, j)]);
+                }
+            }
+            if !out.is_empty() {
+                terms.insert(k, out);
+            }
+        }
+        Ok(MatExpr {
+            constant: m * self.constant[(0, 0)],
+            terms,
+            owner: self.owner,
+        })
+    }
+
+    /// Entry (i, j) as a 1×1 expression.
+    pub fn entry(&self, i: usize, j: usize) -> Result<MatExpr, LmiError> {
+        if i >= self.nrows() || j >= self.ncols() {
+            return Err(LmiError::IndexOutOfRange {
+                op: "entry",
+                row: i,
+                col: j,
+                shape: self.shape(),
+            });
+        }
+        let mut terms = BTreeMap::new();
+        for (&k, c) in &self.terms {
+            if let Some(&v) = c.get(&(j, i)) {
+                terms.insert(k, Coeff::from([((0, 0), v)]));
+            }
+        }
+        Ok(MatExpr {
+            constant: DMatrix::from_element(1, 1, self.constant[(i, j)]),
+            terms,
+            owner: self.owner,
+        })
+    }
+
+    /// The trace, a 1×1 expression.
+    pub fn trace(&self) -> Result<MatExpr, LmiError> {
+        if self.nrows() != self.ncols() {
+            return Err(LmiError::NotSquare {
+                op: "trace",
+                shape: self.shape(),
+            });
+        }
+        let mut terms = BTreeMap::new();
+        for (&k, c) in &self.terms {
+            let t: f64 = c.iter().filter(|((j, i), _)| i == j).map(|(_, v)| v).sum();
+            if t != 0.0 {
+                terms.insert(k, Coeff::from([((0, 0), t)]));
+            }
+        }
+        Ok(MatExpr {
+            constant: DMatrix::from_element(1, 1, self.constant.trace()),
+            terms,
+            owner: self.owner,
+        })
+    }
+
+    /// Block matrix from a grid of blocks; `None` is a zero block whose size is taken from the
+    /// other blocks of its block row and block column.
+    pub fn block(grid: &[Vec<Option<MatExpr>>]) -> Result<MatExpr, LmiError> {
+        let nbr = grid.len();
+        let nbc = grid.first().map_or(0, |r| r.len());
+        if grid.iter().any(|r| r.len() != nbc) {
+            return Err(LmiError::BlockLayout(
+                "block rows have different lengths".into(),
+            ));
+        }
+        let mut heights = vec![None; nbr];
+        let mut widths = vec![None; nbc];
+        for (bi, row) in grid.iter().enumerate() {
+            for (bj, blk) in row.iter().enumerate() {
+                let Some(b) = blk else { continue };
+                for (slot, v, what) in [
+                    (&mut heights[bi], b.nrows(), "rows"),
+                    (&mut widths[bj], b.ncols(), "columns"),
+                ] {
+                    match *slot {
+                        None => *slot = Some(v),
+                        Some(h) if h == v => {}
+                        Some(h) => {
+                            return Err(LmiError::BlockLayout(format!(
+                                "block ({bi}, {bj}) has {v} {what}, expected {h}"
+                            )));
+                        }
+                    }
+                }
+            }
+        }
+        let heights = unwrap_sizes(heights, "block row")?;
+        let widths = unwrap_sizes(widths, "block column")?;
+        let row_off = offsets(&heights);
+        let col_off = offsets(&widths);
+        let mut out = MatExpr::zeros(row_off[nbr], col_off[nbc]);
+        for (bi, row) in grid.iter().enumerate() {
+            for (bj, blk) in row.iter().enumerate() {
+                if let Some(b) = blk {
+                    out.place(b, row_off[bi], col_off[bj]);
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Symmetric block matrix from the diagonal and upper blocks of a square grid: the blocks
+    /// below the diagonal must be `None` and are filled with the transposes of the blocks
+    /// above it; `None` above the diagonal is a zero block.
+    pub fn sym_block(grid: &[Vec<Option<MatExpr>>]) -> Result<MatExpr, LmiError> {
+        let n = grid.len();
+        if grid.iter().any(|r| r.len() != n) {
+            return Err(LmiError::BlockLayout(
+                "symmetric block grid must be square".into(),
+            ));
+        }
+        let mut full: Vec<Vec<Option<MatExpr>>> = grid.to_vec();
+        for i in 0..n {
+            if grid[i][i].is_none() {
+                return Err(LmiError::BlockLayout(format!(
+                    "diagonal block ({i}, {i}) is missing"
+                )));
+            }
+            for j in 0..i {
+                if grid[i][j].is_some() {
+                    return Err(LmiError::BlockLayout(format!(
+                        "block ({i}, {j}) is below the diagonal; it is completed from ({j}, {i})"
+                    )));
+                }
+                full[i][j] = grid[j][i].as_ref().map(|b| b.transpose());
+            }
+        }
+        MatExpr::block(&full)
+    }
+
+    fn place(&mut self, b: &MatExpr, r0: usize, c0: usize) {
+        self.constant
+            .view_mut((r0, c0), b.shape())
+            .copy_from(&b.constant);
+        for (&k, c) in &b.terms {
+            let dst = self.terms.entry(k).or_default();
+            for (&(j, i), &v) in c {
+                add_to(dst, (c0 + j, r0 + i), v);
+            }
+        }
+        self.owner = self.owner.join(b.owner);
+    }
+
+    /// Largest index of a scalar used, if any.
+    fn max_var(&self) -> Option<usize> {
+        self.terms.keys().next_back().copied()
+    }
+
+    /// Value at the decision vector x (indices beyond x count as zero).
+    fn eval_at(&self, x: &[f64]) -> DMatrix<f64> {
+        let mut m = self.constant.clone();
+        for (&k, c) in &self.terms {
+            let xk = x.get(k).copied().unwrap_or(0.0);
+            for (&(j, i), &v) in c {
+                m[(i, j)] += xk * v;
+            }
+        }
+        m
+    }
+
+    fn asymmetry(&self) -> f64 {
+        let rel = |m: &DMatrix<f64>| {
+            let scale = m.amax();
+            if scale == 0.0 {
+                0.0
+            } else {
+                (m - m.transpose()).amax() / scale
+            }
+        };
+        let mut worst = rel(&self.constant);
+        for c in self.terms.values() {
+            let scale = c.values().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (&(j, i), &v) in c {
+                let vt = c.get(&(i, j)).copied().unwrap_or(0.0);
+                worst = worst.max((v - vt).abs() / scale);
+            }
+        }
+        worst
+    }
+
+    fn is_finite(&self) -> bool {
+        self.constant.iter().all(|v| v.is_finite())
+            && self
+                .terms
+                .values()
+                .all(|c| c.values().all(|v| v.is_finite()))
+    }
+}
+
+fn unwrap_sizes(sizes: Vec<Option<usize>>, what: &str) -> Result<Vec<usize>, LmiError> {
+    sizes
+        .into_iter()
+        .enumerate()
+        .map(|(i, s)| {
+            s.ok_or_else(|| LmiError::BlockLayout(format!("size of {what} {i} is undetermined")))
+        })
+        .collect()
+}
+
+fn offsets(sizes: &[usize]) -> Vec<usize> {
+    let mut o = vec![0];
+    for s in sizes {
+        o.push(o.last().copied().unwrap_or(0) + s);
+    }
+    o
+}
+
+impl From<Var> for MatExpr {
+    fn from(v: Var) -> MatExpr {
+        v.expr()
+    }
+}
+
+impl From<&Var> for MatExpr {
+    fn from(v: &Var) -> MatExpr {
+        v.expr()
+    }
+}
+
+/// Sign requirement of an LMI.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Definiteness {
+    /// F ⪰ 0.
+    PositiveSemidefinite,
+    /// F ≻ 0, imposed as F − εI ⪰ 0.
+    PositiveDefinite,
+    /// F ⪯ 0.
+    NegativeSemidefinite,
+    /// F ≺ 0, imposed as −F − εI ⪰ 0.
+    NegativeDefinite,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ConeKind {
+    Psd,
+    Nonneg,
+    Zero,
+}
+
+#[derive(Debug, Clone)]
+struct Constraint {
+    kind: ConeKind,
+    /// In the form g(x) ∈ cone (after sign flips and margins).
+    expr: MatExpr,
+}
+
+/// Clarabel settings used by [`LmiProblem::solve`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveOptions {
+    /// Print Clarabel's iteration log.
+    pub verbose: bool,
+    /// Iteration limit.
+    pub max_iter: u32,
+    /// Time limit in seconds.
+    pub time_limit: f64,
+    /// Absolute duality-gap tolerance.
+    pub tol_gap_abs: f64,
+    /// Relative duality-gap tolerance.
+    pub tol_gap_rel: f64,
+    /// Feasibility tolerance.
+    pub tol_feas: f64,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            verbose: false,
+            max_iter: 200,
+            time_limit: f64::INFINITY,
+            tol_gap_abs: 1e-8,
+            tol_gap_rel: 1e-8,
+            tol_feas: 1e-8,
+        }
+    }
+}
+
+/// Size of the conic problem handed to Clarabel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProblemSize {
+    /// Scalar decision variables (columns of A).
+    pub variables: usize,
+    /// Cone rows (rows of A).
+    pub rows: usize,
+    /// Stored non-zeros of A.
+    pub nnz: usize,
+    /// Number of PSD cones.
+    pub psd_cones: usize,
+}
+
+/// A solved LMI problem.
+#[derive(Debug, Clone)]
+pub struct LmiSolution {
+    problem: u64,
+    x: Vec<f64>,
+    /// Optimal objective cᵀx + c₀ (0 for a feasibility problem).
+    pub objective: f64,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Clarabel's solve time in seconds.
+    pub solve_time: f64,
+    /// Size of the conic problem.
+    pub size: ProblemSize,
+}
+
+impl LmiSolution {
+    /// Value of a variable.
+    pub fn value(&self, v: &Var) -> Result<DMatrix<f64>, LmiError> {
+        if v.problem != self.problem {
+            return Err(LmiError::ForeignExpression("value"));
+        }
+        Ok(v.value(&self.x))
+    }
+
+    /// Value of a scalar variable (entry (0, 0) of any variable).
+    pub fn scalar(&self, v: &Var) -> Result<f64, LmiError> {
+        let m = self.value(v)?;
+        if m.shape() != (1, 1) {
+            return Err(LmiError::NotScalar {
+                op: "scalar",
+                shape: m.shape(),
+            });
+        }
+        Ok(m[(0, 0)])
+    }
+
+    /// Value of an expression at the solution.
+    pub fn eval(&self, e: &MatExpr) -> Result<DMatrix<f64>, LmiError> {
+        match e.owner {
+            Owner::Free => {}
+            Owner::Problem(p) if p == self.problem => {}
+            _ => return Err(LmiError::ForeignExpression("eval")),
+        }
+        Ok(e.eval_at(&self.x))
+    }
+
+    /// The raw decision vector.
+    pub fn raw(&self) -> &[f64] {
+        &self.x
+    }
+}
+
+/// Clarabel's data: min qᵀx s.t. Ax + s = b, s ∈ cones.
+struct ConicData {
+    q: Vec<f64>,
+    a: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    size: ProblemSize,
+}
+
+/// An LMI problem: variables, constraints, linear objective.
+#[derive(Debug, Clone)]
+pub struct LmiProblem {
+    id: u64,
+    nvars: usize,
+    constraints: Vec<Constraint>,
+    objective: Option<MatExpr>,
+    margin: f64,
+}
+
+impl Default for LmiProblem {
+    fn default() -> Self {
+        LmiProblem::new()
+    }
+}
+
+impl LmiProblem {
+    /// Default strictness margin ε for ≻ and ≺.
+    pub const DEFAULT_MARGIN: f64 = 1e-7;
+
+    /// An empty problem.
+    pub fn new() -> LmiProblem {
+        LmiProblem {
+            id: NEXT_PROBLEM_ID.fetch_add(1, Ordering::Relaxed),
+            nvars: 0,
+            constraints: Vec::new(),
+            objective: None,
+            margin: LmiProblem::DEFAULT_MARGIN,
+        }
+    }
+
+    fn new_var(&mut self, kind: VarKind) -> Var {
+        let v = Var {
+            problem: self.id,
+            offset: self.nvars,
+            kind,
+        };
+        self.nvars += v.len();
+        v
+    }
+
+    /// A new scalar variable.
+    pub fn scalar(&mut self) -> Var {
+        self.new_var(VarKind::Scalar)
+    }
+
+    /// A new symmetric n×n matrix variable.
+    pub fn symmetric(&mut self, n: usize) -> Var {
+        self.new_var(VarKind::Symmetric(n))
+    }
+
+    /// A new full m×n matrix variable.
+    pub fn full(&mut self, m: usize, n: usize) -> Var {
+        self.new_var(VarKind::Full(m, n))
+    }
+
+    /// Number of scalar decision variables.
+    pub fn num_scalars(&self) -> usize {
+        self.nvars
+    }
+
+    /// Strictness margin ε: F ≻ 0 is imposed as F ⪰ εI, F ≺ 0 as F ⪯ −εI.
+    pub fn strict_margin(&self) -> f64 {
+        self.margin
+    }
+
+    /// Set the strictness margin ε ≥ 0.
+    pub fn set_strict_margin(&mut self, eps: f64) -> Result<(), LmiError> {
+        if !(eps.is_finite() && eps >= 0.0) {
+            return Err(LmiError::InvalidParameter(format!(
+                "strict margin must be finite and ≥ 0, got {eps}"
+            )));
+        }
+        self.margin = eps;
+        Ok(())
+    }
+
+    fn check_owner(&self, e: &MatExpr, op: &'static str) -> Result<(), LmiError> {
+        match e.owner {
+            Owner::Free => Ok(()),
+            Owner::Problem(p) if p == self.id => Ok(()),
+            _ => Err(LmiError::ForeignExpression(op)),
+        }?;
+        if e.max_var().is_some_and(|k| k >= self.nvars) {
+            return Err(LmiError::ForeignExpression(op));
+        }
+        Ok(())
+    }
+
+    /// Add the LMI `f` ⪰ 0, ≻ 0, ⪯ 0 or ≺ 0. `f` must be square and symmetric (relative
+    /// asymmetry ≤ 1e-9). Returns the constraint's index.
+    pub fn add_lmi(&mut self, f: &MatExpr, sign: Definiteness) -> Result<usize, LmiError> {
+        self.check_owner(f, "add_lmi")?;
+        let n = f.nrows();
+        if n != f.ncols() {
+            return Err(LmiError::NotSquare {
+                op: "add_lmi",
+                shape: f.shape(),
+            });
+        }
+        let index = self.constraints.len();
+        let asym = f.asymmetry();
+        if asym > 1e-9 {
+            return Err(LmiError::NotSymmetric {
+                constraint: index,
+                asymmetry: asym,
+            });
+        }
+        let eye = DMatrix::<f64>::identity(n, n) * self.margin;
+        let g = match sign {
+            Definiteness::PositiveSemidefinite => f.clone(),
+            Definiteness::PositiveDefinite => f.add_constant(&-eye)?,
+            Definiteness::NegativeSemidefinite => f.neg(),
+            Definiteness::NegativeDefinite => f.neg().add_constant(&-eye)?,
+        };
+        let kind = if n == 1 {
+            ConeKind::Nonneg
+        } else {
+            ConeKind::Psd
+        };
+        self.constraints.push(Constraint { kind, expr: g });
+        Ok(index)
+    }
+
+    /// Add `f` ⪰ 0.
+    pub fn psd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+        self.add_lmi(f, Definiteness::PositiveSemidefinite)
+    }
+
+    /// Add `f` ≻ 0 (as `f` ⪰ εI).
+    pub fn pd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+        self.add_lmi(f, Definiteness::PositiveDefinite)
+    }
+
+    /// Add `f` ⪯ 0.
+    pub fn nsd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+        self.add_lmi(f, Definiteness::NegativeSemidefinite)
+    }
+
+    /// Add `f` ≺ 0 (as `f` ⪯ −εI).
+    pub fn nd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+        self.add_lmi(f, Definiteness::NegativeDefinite)
+    }
+
+    /// Add `f` ≥ 0 elementwise (any shape; a scalar bound when `f` is 1×1).
+    pub fn nonneg(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+        self.check_owner(f, "nonneg")?;
+        self.constraints.push(Constraint {
+            kind: ConeKind::Nonneg,
+            expr: f.clone(),
+        });
+        Ok(self.constraints.len() - 1)
+    }
+
+    /// Add `f` = 0 elementwise.
+    pub fn zero(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+        self.check_owner(f, "zero")?;
+        self.constraints.push(Constraint {
+            kind: ConeKind::Zero,
+            expr: f.clone(),
+        });
+        Ok(self.constraints.len() - 1)
+    }
+
+    /// Minimize the 1×1 expression `f` (replaces an earlier objective). Without an
+    /// objective the problem is a feasibility problem.
+    pub fn minimize(&mut self, f: &MatExpr) -> Result<(), LmiError> {
+        self.check_owner(f, "minimize")?;
+        if f.shape() != (1, 1) {
+            return Err(LmiError::NotScalar {
+                op: "minimize",
+                shape: f.shape(),
+            });
+        }
+        self.objective = Some(f.clone());
+        Ok(())
+    }
+
+    /// Assemble the conic data (q, A, b, cones) for Clarabel.
+    fn assemble(&self) -> ConicData {
+        let n = self.nvars;
+        let mut q = vec![0.0; n];
+        if let Some(obj) = &self.objective {
+            for (&k, c) in &obj.terms {
+                q[k] = c.get(&(0, 0)).copied().unwrap_or(0.0);
+            }
+        }
+        // Triplets of A, one list per column; b; cones.
+        let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        let mut b = Vec::new();
+        let mut cones = Vec::new();
+        let mut psd_cones = 0;
+        for con in &self.constraints {
+            let e = &con.expr;
+            let row0 = b.len();
+            match con.kind {
+                ConeKind::Psd => {
+                    let m = e.nrows();
+                    let mut f0 = vec![0.0; svec_len(m)];
+                    for j in 0..m {
+                        for i in 0..=j {
+                            f0[svec_index(i, j)] =
+                                svec_weight(i, j) * 0.5 * (e.constant[(i, j)] + e.constant[(j, i)]);
+                        }
+                    }
+                    b.extend(f0);
+                    for (&k, c) in &e.terms {
+                        // svec of the symmetric part of Fₖ, accumulated by index.
+                        let mut entries: BTreeMap<usize, f64> = BTreeMap::new();
+                        for (&(j, i), &v) in c {
+                            let half = if i == j { 1.0 } else { 0.5 };
+                            *entries.entry(svec_index(i, j)).or_insert(0.0) +=
+                                half * svec_weight(i, j) * v;
+                        }
+                        cols[k].extend(
+                            entries
+                                .into_iter()
+                                .filter(|(_, v)| *v != 0.0)
+                                .map(|(r, v)| (row0 + r, -v)),
+                        );
+                    }
+                    cones.push(SupportedConeT::PSDTriangleConeT(m));
+                    psd_cones += 1;
+                }
+                ConeKind::Nonneg | ConeKind::Zero => {
+                    let (rows, ncols) = e.shape();
+                    b.extend(e.constant.iter().copied()); // column-major
+                    for (&k, c) in &e.terms {
+                        cols[k].extend(c.iter().map(|(&(j, i), &v)| (row0 + j * rows + i, -v)));
+                    }
+                    let len = rows * ncols;
+                    if len > 0 {
+                        cones.push(if con.kind == ConeKind::Nonneg {
+                            SupportedConeT::NonnegativeConeT(len)
+                        } else {
+                            SupportedConeT::ZeroConeT(len)
+                        });
+                    }
+                }
+            }
+        }
+        let m = b.len();
+        let mut colptr = Vec::with_capacity(n + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        for mut col in cols {
+            col.sort_by_key(|&(r, _)| r);
+            for (r, v) in col {
+                rowval.push(r);
+                nzval.push(v);
+            }
+            colptr.push(rowval.len());
+        }
+        let nnz = rowval.len();
+        let a = CscMatrix::new(m, n, colptr, rowval, nzval);
+        ConicData {
+            q,
+            a,
+            b,
+            cones,
+            size: ProblemSize {
+                variables: n,
+                rows: m,
+                nnz,
+                psd_cones,
+            },
+        }
+    }
+
+    /// Size of the conic problem that [`LmiProblem::solve`] would hand to Clarabel.
+    pub fn size(&self) -> ProblemSize {
+        self.assemble().size
+    }
+
+    /// Solve with Clarabel. Any status other than `Solved` is an error.
+    pub fn solve(&self, opts: &SolveOptions) -> Result<LmiSolution, LmiError> {
+        if self.constraints.iter().any(|c| !c.expr.is_finite())
+            || self.objective.as_ref().is_some_and(|o| !o.is_finite())
+        {
+            return Err(LmiError::NonFinite);
+        }
+        let ConicData {
+            q,
+            a,
+            b,
+            cones,
+            size,
+        } = self.assemble();
+        let n = self.nvars;
+        let p = CscMatrix::zeros((n, n));
+        let settings = DefaultSettings {
+            verbose: opts.verbose,
+            max_iter: opts.max_iter,
+            time_limit: opts.time_limit,
+            tol_gap_abs: opts.tol_gap_abs,
+            tol_gap_rel: opts.tol_gap_rel,
+            tol_feas: opts.tol_feas,
+            ..DefaultSettings::default()
+        };
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+            .map_err(|e| LmiError::Setup(e.to_string()))?;
+        solver.solve();
+        let sol = &solver.solution;
+        match sol.status {
+            SolverStatus::Solved => {}
+            s @ (SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible) => {
+                return Err(LmiError::Infeasible { status: s });
+            }
+            s @ (SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible) => {
+                return Err(LmiError::Unbounded { status: s });
+            }
+            s => {
+                return Err(LmiError::SolverFailed {
+                    status: s,
+                    iterations: sol.iterations,
+                });
+            }
+        }
+        let c0 = self.objective.as_ref().map_or(0.0, |o| o.constant[(0, 0)]);
+        let objective = q.iter().zip(&sol.x).map(|(a, b)| a * b).sum::<f64>() + c0;
+        Ok(LmiSolution {
+            problem: self.id,
+            x: sol.x.clone(),
+            objective,
+            iterations: sol.iterations,
+            solve_time: sol.solve_time,
+            size,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
+        DMatrix::from_row_slice(r, c, v)
+    }
+
+    fn min_eig(m: &DMatrix<f64>) -> f64 {
+        m.clone().symmetric_eigenvalues().min()
+    }
+
+    fn max_eig(m: &DMatrix<f64>) -> f64 {
+        m.clone().symmetric_eigenvalues().max()
+    }
+
+    #[test]
+    fn algebra_matches_dense_arithmetic() {
+        let mut p = LmiProblem::new();
+        let q = p.symmetric(3);
+        let y = p.full(2, 3);
+        let g = p.scalar();
+        let a = mat(3, 3, &[0.0, 1.0, 0.0, -2.0, -3.0, 1.0, 0.5, 0.0, -1.0]);
+        let b = mat(3, 2, &[1.0, 0.0, 0.0, 2.0, -1.0, 1.0]);
+        let e = q
+            .expr()
+            .left_mul(&a)
+            .unwrap()
+            .plus_transpose()
+            .unwrap()
+            .add(&y.expr().left_mul(&b).unwrap().plus_transpose().unwrap())
+            .unwrap()
+            .sub(&g.expr().scalar_times(&DMatrix::identity(3, 3)).unwrap())
+            .unwrap();
+        let x: Vec<f64> = (0..p.num_scalars())
+            .map(|k| (k as f64 * 0.37).sin())
+            .collect();
+        let qv = q.value(&x);
+        let yv = y.value(&x);
+        let gv = g.value(&x)[(0, 0)];
+        let dense = &a * &qv + &qv * a.transpose() + &b * &yv + yv.transpose() * b.transpose()
+            - DMatrix::identity(3, 3) * gv;
+        assert!((e.eval_at(&x) - &dense).amax() < 1e-13);
+        assert!(e.asymmetry() < 1e-15);
+        // Right multiplication, transpose, entry and trace.
+        let r = mat(3, 2, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        let f = y
+            .expr()
+            .transpose()
+            .right_mul(&mat(2, 2, &[1.0, -1.0, 0.5, 2.0]))
+            .unwrap();
+        assert!(
+            (f.eval_at(&x) - yv.transpose() * mat(2, 2, &[1.0, -1.0, 0.5, 2.0])).amax() < 1e-14
+        );
+        let h = q.expr().right_mul(&r).unwrap();
+        assert!((h.eval_at(&x) - &qv * &r).amax() < 1e-14);
+        assert!((e.trace().unwrap().eval_at(&x)[(0, 0)] - dense.trace()).abs() < 1e-13);
+        assert!((e.entry(2, 1).unwrap().eval_at(&x)[(0, 0)] - dense[(2, 1)]).abs() < 1e-13);
+    }
+
+    #[test]
+    fn symmetric_block_completion() {
+        let mut p = LmiProblem::new();
+        let q = p.symmetric(2);
+        let y = p.full(1, 2);
+        let e = MatExpr::sym_block(&[
+            vec![Some(q.expr()), Some(y.expr().transpose()), None],
+            vec![
+                None,
+                Some(MatExpr::identity(1).neg()),
+                Some(MatExpr::scalar_constant(3.0)),
+            ],
+            vec![None, None, Some(MatExpr::identity(1))],
+        ])
+        .unwrap();
+        assert_eq!(e.shape(), (4, 4));
+        let x: Vec<f64> = (0..p.num_scalars()).map(|k| k as f64 + 1.0).collect();
+        let v = e.eval_at(&x);
+        assert_eq!(v, v.transpose());
+        assert_eq!(v.view((2, 0), (1, 2)), y.value(&x));
+        assert_eq!(v[(3, 2)], 3.0);
+        assert_eq!(v[(3, 0)], 0.0);
+    }
+
+    #[test]
+    fn bad_models_are_errors() {
+        let mut p = LmiProblem::new();
+        let q = p.symmetric(2);
+        let y = p.full(2, 3);
+        assert!(matches!(
+            q.expr().add(&y.expr()),
+            Err(LmiError::DimensionMismatch { .. })
+        ));
+        assert!(matches!(
+            q.expr().left_mul(&DMatrix::zeros(2, 3)),
+            Err(LmiError::DimensionMismatch { .. })
+        ));
+        assert!(matches!(p.psd(&y.expr()), Err(LmiError::NotSquare { .. })));
+        let nonsym = q
+            .expr()
+            .left_mul(&mat(2, 2, &[1.0, 2.0, 0.0, 1.0]))
+            .unwrap();
+        assert!(matches!(p.psd(&nonsym), Err(LmiError::NotSymmetric { .. })));
+        assert!(matches!(
+            p.minimize(&q.expr()),
+            Err(LmiError::NotScalar { .. })
+        ));
+        assert!(matches!(
+            MatExpr::sym_block(&[
+                vec![Some(q.expr()), None],
+                vec![Some(q.expr()), Some(q.expr())]
+            ]),
+            Err(LmiError::BlockLayout(_))
+        ));
+        assert!(matches!(
+            MatExpr::block(&[vec![Some(q.expr()), None], vec![None, None]]),
+            Err(LmiError::BlockLayout(_))
+        ));
+        let mut other = LmiProblem::new();
+        let z = other.symmetric(2);
+        assert!(matches!(
+            p.psd(&z.expr()),
+            Err(LmiError::ForeignExpression(_))
+        ));
+        assert!(matches!(
+            p.psd(&z.expr().add(&q.expr()).unwrap()),
+            Err(LmiError::ForeignExpression(_))
+        ));
+        assert!(p.set_strict_margin(f64::NAN).is_err());
+        p.psd(&MatExpr::constant(mat(2, 2, &[f64::NAN, 0.0, 0.0, 1.0])))
+            .unwrap();
+        assert_eq!(
+            p.solve(&SolveOptions::default()).unwrap_err(),
+            LmiError::NonFinite
+        );
+    }
+
+    #[test]
+    fn scalar_bounds_and_equalities() {
+        // min x + 2y s.t. x ≥ 1, y ≥ −1, x − y = 3: with x = y + 3 the objective is 3y + 3,
+        // minimal at y = −1, x = 2 (value 0).
+        let mut p = LmiProblem::new();
+        let x = p.scalar();
+        let y = p.scalar();
+        p.nonneg(&x.expr().add(&MatExpr::scalar_constant(-1.0)).unwrap())
+            .unwrap();
+        p.nonneg(&y.expr().add(&MatExpr::scalar_constant(1.0)).unwrap())
+            .unwrap();
+        p.zero(
+            &x.expr()
+                .sub(&y.expr())
+                .unwrap()
+                .add(&MatExpr::scalar_constant(-3.0))
+                .unwrap(),
+        )
+        .unwrap();
+        p.minimize(&x.expr().add(&y.expr().scale(2.0)).unwrap())
+            .unwrap();
+        let s = p.solve(&SolveOptions::default()).unwrap();
+        assert!((s.scalar(&x).unwrap() - 2.0).abs() < 1e-7);
+        assert!((s.scalar(&y).unwrap() + 1.0).abs() < 1e-7);
+        assert!((s.objective - 0.0).abs() < 1e-7);
+    }
+
+    #[test]
+    fn unbounded_is_an_error() {
+        let mut p = LmiProblem::new();
+        let x = p.scalar();
+        p.nonneg(&x.expr().neg()).unwrap(); // x ≤ 0
+        p.minimize(&x.expr()).unwrap();
+        assert!(matches!(
+            p.solve(&SolveOptions::default()),
+            Err(LmiError::Unbounded { .. })
+        ));
+    }
+
+    #[test]
+    fn iteration_limit_is_an_error() {
+        let mut p = LmiProblem::new();
+        let t = p.scalar();
+        let m = mat(2, 2, &[1.0, 2.0, 2.0, -1.0]);
+        p.psd(
+            &t.expr()
+                .scalar_times(&DMatrix::identity(2, 2))
+                .unwrap()
+                .add_constant(&-m)
+                .unwrap(),
+        )
+        .unwrap();
+        p.minimize(&t.expr()).unwrap();
+        let opts = SolveOptions {
+            max_iter: 1,
+            ..SolveOptions::default()
+        };
+        assert!(matches!(
+            p.solve(&opts),
+            Err(LmiError::SolverFailed {
+                status: SolverStatus::MaxIterations,
+                ..
+            })
+        ));
+    }
+
+    /// min t s.t. t·I − M ⪰ 0 gives λ_max(M).
+    #[test]
+    fn largest_eigenvalue() {
+        let m = mat(
+            4,
+            4,
+            &[
+                4.0, 1.0, -2.0, 0.5, //
+                1.0, 2.0, 0.0, 1.0, //
+                -2.0, 0.0, 3.0, -1.5, //
+                0.5, 1.0, -1.5, -1.0,
+            ],
+        );
+        let mut p = LmiProblem::new();
+        let t = p.scalar();
+        let f = t
+            .expr()
+            .scalar_times(&DMatrix::identity(4, 4))
+            .unwrap()
+            .add_constant(&-&m)
+            .unwrap();
+        p.psd(&f).unwrap();
+        p.minimize(&t.expr()).unwrap();
+        let s = p.solve(&SolveOptions::default()).unwrap();
+        let exact = max_eig(&m);
+        assert!(
+            (s.objective - exact).abs() < 1e-6 * exact.abs(),
+            "{} vs {exact}",
+            s.objective
+        );
+        assert!(s.iterations > 0);
+        assert!(s.solve_time >= 0.0);
+        assert_eq!(s.size.psd_cones, 1);
+    }
+
+    fn lyapunov_problem(a: &DMatrix<f64>) -> (LmiProblem, Var, MatExpr) {
+        let n = a.nrows();
+        let mut p = LmiProblem::new();
+        let pv = p.symmetric(n);
+        let lyap = pv
+            .expr()
+            .left_mul(&a.transpose())
+            .unwrap()
+            .plus_transpose()
+            .unwrap();
+        p.pd(&pv.expr()).unwrap();
+        p.nd(&lyap).unwrap();
+        // Normalisation P ⪯ I keeps the feasible set bounded.
+        p.psd(&MatExpr::identity(n).sub(&pv.expr()).unwrap())
+            .unwrap();
+        (p, pv, lyap)
+    }
+
+    #[test]
+    fn lyapunov_feasible_for_stable_matrix() {
+        let a = mat(3, 3, &[-1.0, 2.0, 0.0, -2.0, -1.0, 1.0, 0.0, 0.0, -0.5]);
+        let (p, pv, lyap) = lyapunov_problem(&a);
+        let s = p.solve(&SolveOptions::default()).unwrap();
+        let pm = s.value(&pv).unwrap();
+        assert!(min_eig(&pm) > 0.0);
+        let l = s.eval(&lyap).unwrap();
+        assert!((&l - (a.transpose() * &pm + &pm * &a)).amax() < 1e-12);
+        assert!(max_eig(&l) < 0.0);
+    }
+
+    #[test]
+    fn lyapunov_infeasible_for_unstable_matrix() {
+        let a = mat(3, 3, &[-1.0, 2.0, 0.0, -2.0, -1.0, 1.0, 0.0, 0.0, 0.3]);
+        let (p, _, _) = lyapunov_problem(&a);
+        assert!(matches!(
+            p.solve(&SolveOptions::default()),
+            Err(LmiError::Infeasible { .. })
+        ));
+    }
+
+    #[test]
+    fn the_problem_stays_sparse() {
+        // He(AᵀP) for a tridiagonal A: each coefficient matrix has O(1) non-zeros.
+        let n = 12;
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                -2.0
+            } else if i.abs_diff(j) == 1 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let (p, _, lyap) = lyapunov_problem(&a);
+        let per_term = lyap.nnz() as f64 / svec_len(n) as f64;
+        assert!(per_term < 9.0, "{per_term}");
+        let size = p.size();
+        assert_eq!(size.variables, svec_len(n));
+        assert!(size.nnz < 12 * size.variables, "{size:?}");
+    }
+}
