@@ -1469,4 +1469,73 @@ mod tests {
         assert_eq!(size.variables, svec_len(n));
         assert!(size.nnz < 12 * size.variables, "{size:?}");
     }
+
+    /// Bounded-real lemma: ‖G‖∞ < γ iff ∃P ≻ 0 with
+    /// [[AᵀP + PA, PB, Cᵀ], [BᵀP, −γI, Dᵀ], [C, D, −γI]] ≺ 0. Minimizing γ gives ‖G‖∞,
+    /// which is compared with the Hamiltonian algorithm of `hinf_norm`.
+    fn brl_norm(
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        c: &DMatrix<f64>,
+        d: &DMatrix<f64>,
+    ) -> (f64, LmiSolution) {
+        let (n, m, pdim) = (a.nrows(), b.ncols(), c.nrows());
+        let mut p = LmiProblem::new();
+        let pv = p.symmetric(n);
+        let g = p.scalar();
+        let m11 = pv
+            .expr()
+            .left_mul(&a.transpose())
+            .unwrap()
+            .plus_transpose()
+            .unwrap();
+        let m12 = pv.expr().right_mul(b).unwrap();
+        let brl = MatExpr::sym_block(&[
+            vec![Some(m11), Some(m12), Some(MatExpr::constant(c.transpose()))],
+            vec![
+                None,
+                Some(g.expr().scalar_times(&-DMatrix::identity(m, m)).unwrap()),
+                Some(MatExpr::constant(d.transpose())),
+            ],
+            vec![
+                None,
+                None,
+                Some(
+                    g.expr()
+                        .scalar_times(&-DMatrix::identity(pdim, pdim))
+                        .unwrap(),
+                ),
+            ],
+        ])
+        .unwrap();
+        p.pd(&pv.expr()).unwrap();
+        p.nd(&brl).unwrap();
+        p.minimize(&g.expr()).unwrap();
+        let s = p.solve(&SolveOptions::default()).unwrap();
+        (s.scalar(&g).unwrap(), s)
+    }
+
+    #[test]
+    fn bounded_real_lemma_matches_hamiltonian_norm() {
+        use crate::control::hinf_norm::hinf_norm;
+        use crate::control::system::StateSpace;
+        let (zeta, wn) = (0.05, 3.0);
+        let a = mat(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * zeta * wn]);
+        let b = mat(2, 1, &[0.0, wn * wn]);
+        let c = mat(1, 2, &[1.0, 0.0]);
+        let d = mat(1, 1, &[0.0]);
+        let (gamma, s) = brl_norm(&a, &b, &c, &d);
+        let exact = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+        assert!((gamma - exact).abs() < 1e-5 * exact, "{gamma} vs {exact}");
+        assert!(s.iterations < 100);
+
+        // A MIMO system with feedthrough.
+        let a = mat(3, 3, &[-1.0, 2.0, 0.0, -2.0, -1.0, 1.0, 0.5, 0.0, -3.0]);
+        let b = mat(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, -1.0]);
+        let c = mat(2, 3, &[1.0, 0.0, 1.0, 0.0, -1.0, 2.0]);
+        let d = mat(2, 2, &[0.1, 0.0, 0.2, -0.3]);
+        let (gamma, _) = brl_norm(&a, &b, &c, &d);
+        let h = hinf_norm(&StateSpace::new(a, b, c, d).unwrap()).unwrap();
+        assert!((gamma - h.value).abs() < 1e-5 * h.value, "{gamma} vs {h:?}");
+    }
 }

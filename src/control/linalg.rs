@@ -1,0 +1,188 @@
+//! Dense linear-algebra helpers on nalgebra that return `None` instead of panicking.
+
+use nalgebra::{Complex, DMatrix, DVector, Schur, SymmetricEigen};
+
+/// Iteration cap for nalgebra's iterative decompositions.
+fn max_iter(n: usize) -> usize {
+    1000 + 100 * n
+}
+
+/// Diagonal balancing (Parlett–Reinsch, powers of 2, bounded number of sweeps): returns
+/// (D⁻¹ M D, d) with D = diag(d). Eigenvalues are unchanged, exactly.
+pub(crate) fn balance(m: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
+    let n = m.nrows();
+    let mut b = m.clone();
+    let mut d = DVector::from_element(n, 1.0);
+    for _sweep in 0..100 {
+        let mut converged = true;
+        for i in 0..n {
+            let mut c = 0.0;
+            let mut r = 0.0;
+            for j in 0..n {
+                if j != i {
+                    c += b[(j, i)].abs();
+                    r += b[(i, j)].abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            while c < r / 2.0 && f < 1e150 {
+                c *= 2.0;
+                r /= 2.0;
+                f *= 2.0;
+            }
+            while c >= r * 2.0 && f > 1e-150 {
+                c /= 2.0;
+                r *= 2.0;
+                f /= 2.0;
+            }
+            if c + r < 0.95 * s {
+                converged = false;
+                d[i] *= f;
+                for k in 0..n {
+                    b[(k, i)] *= f;
+                    b[(i, k)] /= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    (b, d)
+}
+
+/// Eigenvalues of a real square matrix (balanced, then real Schur form).
+pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    if !m.is_square() || m.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    if m.nrows() == 0 {
+        return Some(Vec::new());
+    }
+    let (b, _) = balance(m);
+    let n = b.nrows();
+    let schur = Schur::try_new(b, f64::EPSILON, max_iter(n))?;
+    Some(schur.complex_eigenvalues().iter().copied().collect())
+}
+
+/// Largest singular value of a real matrix (0 for an empty one).
+pub(crate) fn sigma_max(m: &DMatrix<f64>) -> Option<f64> {
+    if m.is_empty() {
+        return Some(0.0);
+    }
+    let svd = m.clone().try_svd(
+        false,
+        false,
+        f64::EPSILON,
+        max_iter(m.nrows().max(m.ncols())),
+    )?;
+    Some(svd.singular_values.max())
+}
+
+/// Largest singular value of a complex matrix (0 for an empty one).
+pub(crate) fn sigma_max_complex(m: &DMatrix<Complex<f64>>) -> Option<f64> {
+    if m.is_empty() {
+        return Some(0.0);
+    }
+    let svd = m.clone().try_svd(
+        false,
+        false,
+        f64::EPSILON,
+        max_iter(m.nrows().max(m.ncols())),
+    )?;
+    Some(svd.singular_values.max())
+}
+
+/// Smallest and largest eigenvalue of the symmetric part of m.
+pub(crate) fn sym_eig_range(m: &DMatrix<f64>) -> Option<(f64, f64)> {
+    if !m.is_square() || m.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    if m.nrows() == 0 {
+        return Some((f64::INFINITY, f64::NEG_INFINITY));
+    }
+    let s = (m + m.transpose()) * 0.5;
+    let n = s.nrows();
+    let e = SymmetricEigen::try_new(s, f64::EPSILON, max_iter(n))?;
+    Some((e.eigenvalues.min(), e.eigenvalues.max()))
+}
+
+/// Solve a x = b by LU with partial pivoting; `None` if a is singular or not square.
+pub(crate) fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    if !a.is_square() || a.nrows() != b.nrows() {
+        return None;
+    }
+    let x = a.clone().lu().solve(b)?;
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// Inverse by LU; `None` if singular.
+pub(crate) fn inverse(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    solve(a, &DMatrix::identity(a.nrows(), a.nrows()))
+}
+
+/// Least-squares solution of a x = b for a tall a of full column rank (via SVD).
+pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    if a.nrows() != b.nrows() || a.nrows() < a.ncols() {
+        return None;
+    }
+    let n = a.nrows().max(a.ncols());
+    let svd = a.clone().try_svd(true, true, f64::EPSILON, max_iter(n))?;
+    let smax = svd.singular_values.max();
+    let smin = svd.singular_values.min();
+    if !(smin > 1e-14 * smax) {
+        return None;
+    }
+    let x = svd.solve(b, 0.0).ok()?;
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// 1-norm (largest absolute column sum).
+pub(crate) fn norm1(m: &DMatrix<f64>) -> f64 {
+    m.column_iter()
+        .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn balancing_keeps_eigenvalues_and_reduces_norm() {
+        // M = S T S⁻¹ with T upper triangular (eigenvalues 1, 2, 3) and S badly scaled.
+        let t = DMatrix::from_row_slice(3, 3, &[1.0, 1.0, 1.0, 0.0, 2.0, 1.0, 0.0, 0.0, 3.0]);
+        let s = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 1e6, 1e-4]));
+        let m = &s * &t * s.clone().try_inverse().unwrap();
+        let (b, d) = balance(&m);
+        assert!(b.norm() < 1e-3 * m.norm());
+        let dm = DMatrix::from_diagonal(&d);
+        let back = &dm * &b * dm.clone().try_inverse().unwrap();
+        assert!((back - &m).amax() <= 1e-12 * m.amax());
+        let mut e: Vec<f64> = eigenvalues(&m).unwrap().iter().map(|z| z.re).collect();
+        e.sort_by(f64::total_cmp);
+        for (got, want) in e.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((got - want).abs() < 1e-10, "{e:?}");
+        }
+    }
+
+    #[test]
+    fn complex_pair() {
+        let m = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, 0.0]);
+        let e = eigenvalues(&m).unwrap();
+        for z in e {
+            assert!(z.re.abs() < 1e-14 && (z.im.abs() - 2.0).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn failures_are_none() {
+        assert!(eigenvalues(&DMatrix::from_element(2, 2, f64::NAN)).is_none());
+        assert!(solve(&DMatrix::zeros(2, 2), &DMatrix::identity(2, 2)).is_none());
+        assert!(lstsq(&DMatrix::zeros(3, 2), &DMatrix::zeros(3, 1)).is_none());
+    }
+}

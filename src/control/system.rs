@@ -1,0 +1,276 @@
+//! Continuous-time linear systems: a state-space model and the generalized plant of H∞ design.
+//!
+//! ```text
+//! StateSpace:        ẋ = A x + B u,            y = C x + D u
+//! GeneralizedPlant:  ẋ = A x + B₁ w + B₂ u,    z = C₁ x + D₁₁ w + D₁₂ u
+//! ```
+//!
+//! w is the disturbance, u the control input, z the performance output. The state feedback
+//! u = K x closes the loop to the system w → z
+//!
+//! ```text
+//! ẋ = (A + B₂K) x + B₁ w,    z = (C₁ + D₁₂K) x + D₁₁ w.
+//! ```
+//!
+//! Constructors check dimensions and finiteness, so the algorithms downstream may index freely.
+
+use nalgebra::DMatrix;
+use thiserror::Error;
+
+/// Errors of system construction.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SystemError {
+    /// A matrix has the wrong shape.
+    #[error("{name} is {got:?}, expected {expected:?}")]
+    DimensionMismatch {
+        /// Name of the matrix.
+        name: &'static str,
+        /// Its shape.
+        got: (usize, usize),
+        /// The shape implied by the other matrices.
+        expected: (usize, usize),
+    },
+    /// A matrix contains NaN or infinity.
+    #[error("{0} contains NaN or infinite entries")]
+    NonFinite(&'static str),
+}
+
+fn check(
+    name: &'static str,
+    m: &DMatrix<f64>,
+    expected: (usize, usize),
+) -> Result<(), SystemError> {
+    if m.shape() != expected {
+        return Err(SystemError::DimensionMismatch {
+            name,
+            got: m.shape(),
+            expected,
+        });
+    }
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err(SystemError::NonFinite(name));
+    }
+    Ok(())
+}
+
+/// A continuous-time state-space model (A, B, C, D).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateSpace {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+}
+
+impl StateSpace {
+    /// Build and check a model; n = rows of A, m = columns of B, p = rows of C.
+    pub fn new(
+        a: DMatrix<f64>,
+        b: DMatrix<f64>,
+        c: DMatrix<f64>,
+        d: DMatrix<f64>,
+    ) -> Result<StateSpace, SystemError> {
+        let n = a.nrows();
+        let (m, p) = (b.ncols(), c.nrows());
+        check("A", &a, (n, n))?;
+        check("B", &b, (n, m))?;
+        check("C", &c, (p, n))?;
+        check("D", &d, (p, m))?;
+        Ok(StateSpace { a, b, c, d })
+    }
+
+    /// The state matrix A.
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+    /// The input matrix B.
+    pub fn b(&self) -> &DMatrix<f64> {
+        &self.b
+    }
+    /// The output matrix C.
+    pub fn c(&self) -> &DMatrix<f64> {
+        &self.c
+    }
+    /// The feedthrough matrix D.
+    pub fn d(&self) -> &DMatrix<f64> {
+        &self.d
+    }
+    /// Number of states.
+    pub fn nstates(&self) -> usize {
+        self.a.nrows()
+    }
+    /// Number of inputs.
+    pub fn ninputs(&self) -> usize {
+        self.b.ncols()
+    }
+    /// Number of outputs.
+    pub fn noutputs(&self) -> usize {
+        self.c.nrows()
+    }
+}
+
+/// The generalized plant (A, B₁, B₂, C₁, D₁₁, D₁₂) of state-feedback H∞ design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeneralizedPlant {
+    a: DMatrix<f64>,
+    b1: DMatrix<f64>,
+    b2: DMatrix<f64>,
+    c1: DMatrix<f64>,
+    d11: DMatrix<f64>,
+    d12: DMatrix<f64>,
+}
+
+impl GeneralizedPlant {
+    /// Build and check a plant; n = rows of A, n_w = columns of B₁, n_u = columns of B₂,
+    /// n_z = rows of C₁.
+    pub fn new(
+        a: DMatrix<f64>,
+        b1: DMatrix<f64>,
+        b2: DMatrix<f64>,
+        c1: DMatrix<f64>,
+        d11: DMatrix<f64>,
+        d12: DMatrix<f64>,
+    ) -> Result<GeneralizedPlant, SystemError> {
+        let n = a.nrows();
+        let (nw, nu, nz) = (b1.ncols(), b2.ncols(), c1.nrows());
+        check("A", &a, (n, n))?;
+        check("B1", &b1, (n, nw))?;
+        check("B2", &b2, (n, nu))?;
+        check("C1", &c1, (nz, n))?;
+        check("D11", &d11, (nz, nw))?;
+        check("D12", &d12, (nz, nu))?;
+        Ok(GeneralizedPlant {
+            a,
+            b1,
+            b2,
+            c1,
+            d11,
+            d12,
+        })
+    }
+
+    /// A plant with D₁₁ = 0.
+    pub fn without_feedthrough(
+        a: DMatrix<f64>,
+        b1: DMatrix<f64>,
+        b2: DMatrix<f64>,
+        c1: DMatrix<f64>,
+        d12: DMatrix<f64>,
+    ) -> Result<GeneralizedPlant, SystemError> {
+        let d11 = DMatrix::zeros(c1.nrows(), b1.ncols());
+        GeneralizedPlant::new(a, b1, b2, c1, d11, d12)
+    }
+
+    /// A.
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+    /// B₁ (disturbance input).
+    pub fn b1(&self) -> &DMatrix<f64> {
+        &self.b1
+    }
+    /// B₂ (control input).
+    pub fn b2(&self) -> &DMatrix<f64> {
+        &self.b2
+    }
+    /// C₁ (performance output).
+    pub fn c1(&self) -> &DMatrix<f64> {
+        &self.c1
+    }
+    /// D₁₁ (disturbance feedthrough).
+    pub fn d11(&self) -> &DMatrix<f64> {
+        &self.d11
+    }
+    /// D₁₂ (control feedthrough).
+    pub fn d12(&self) -> &DMatrix<f64> {
+        &self.d12
+    }
+    /// Number of states n.
+    pub fn nstates(&self) -> usize {
+        self.a.nrows()
+    }
+    /// Number of disturbances n_w.
+    pub fn ndisturbances(&self) -> usize {
+        self.b1.ncols()
+    }
+    /// Number of control inputs n_u.
+    pub fn ncontrols(&self) -> usize {
+        self.b2.ncols()
+    }
+    /// Number of performance outputs n_z.
+    pub fn nperformance(&self) -> usize {
+        self.c1.nrows()
+    }
+
+    /// The open loop w → z (u = 0).
+    pub fn open_loop(&self) -> StateSpace {
+        StateSpace {
+            a: self.a.clone(),
+            b: self.b1.clone(),
+            c: self.c1.clone(),
+            d: self.d11.clone(),
+        }
+    }
+
+    /// The closed loop w → z under u = K x.
+    pub fn closed_loop(&self, k: &DMatrix<f64>) -> Result<StateSpace, SystemError> {
+        check("K", k, (self.ncontrols(), self.nstates()))?;
+        Ok(StateSpace {
+            a: &self.a + &self.b2 * k,
+            b: self.b1.clone(),
+            c: &self.c1 + &self.d12 * k,
+            d: self.d11.clone(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dimensions_are_checked() {
+        let z = |r, c| DMatrix::<f64>::zeros(r, c);
+        assert!(StateSpace::new(z(2, 2), z(2, 1), z(3, 2), z(3, 1)).is_ok());
+        assert_eq!(
+            StateSpace::new(z(2, 2), z(2, 1), z(3, 2), z(3, 2)),
+            Err(SystemError::DimensionMismatch {
+                name: "D",
+                got: (3, 2),
+                expected: (3, 1)
+            })
+        );
+        assert!(StateSpace::new(z(2, 3), z(2, 1), z(3, 2), z(3, 1)).is_err());
+        let mut a = z(2, 2);
+        a[(0, 1)] = f64::NAN;
+        assert_eq!(
+            StateSpace::new(a, z(2, 1), z(3, 2), z(3, 1)),
+            Err(SystemError::NonFinite("A"))
+        );
+        let p = GeneralizedPlant::without_feedthrough(z(2, 2), z(2, 1), z(2, 1), z(2, 2), z(2, 1))
+            .unwrap();
+        assert!(p.closed_loop(&z(1, 2)).is_ok());
+        assert!(p.closed_loop(&z(2, 1)).is_err());
+        assert!(
+            GeneralizedPlant::new(z(2, 2), z(2, 1), z(2, 1), z(2, 2), z(1, 1), z(2, 1)).is_err()
+        );
+    }
+
+    #[test]
+    fn closed_loop_matrices() {
+        let m = |r, c, v: &[f64]| DMatrix::from_row_slice(r, c, v);
+        let p = GeneralizedPlant::new(
+            m(2, 2, &[0.0, 1.0, -1.0, -1.0]),
+            m(2, 1, &[0.0, 1.0]),
+            m(2, 1, &[1.0, 0.0]),
+            m(1, 2, &[1.0, 0.0]),
+            m(1, 1, &[0.5]),
+            m(1, 1, &[2.0]),
+        )
+        .unwrap();
+        let cl = p.closed_loop(&m(1, 2, &[-1.0, -2.0])).unwrap();
+        assert_eq!(cl.a(), &m(2, 2, &[-1.0, -1.0, -1.0, -1.0]));
+        assert_eq!(cl.c(), &m(1, 2, &[-1.0, -4.0]));
+        assert_eq!(cl.d(), &m(1, 1, &[0.5]));
+    }
+}
