@@ -134,7 +134,7 @@ pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> 
     let svd = a.clone().try_svd(true, true, f64::EPSILON, max_iter(n))?;
     let smax = svd.singular_values.max();
     let smin = svd.singular_values.min();
-    if !(smin > 1e-14 * smax) {
+    if smin.is_nan() || smin <= 1e-14 * smax {
         return None;
     }
     let x = svd.solve(b, 0.0).ok()?;

@@ -3,6 +3,7 @@
 pub mod hinf_norm;
 mod linalg;
 pub mod lmi;
+pub mod riccati;
 pub mod svec;
 pub mod system;
 
