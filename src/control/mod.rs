@@ -4,6 +4,7 @@ pub mod hinf_norm;
 mod linalg;
 pub mod lmi;
 pub mod riccati;
+pub mod state_feedback;
 pub mod svec;
 pub mod system;
 

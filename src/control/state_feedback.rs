@@ -1,0 +1,592 @@
+//! H∞ state-feedback synthesis by LMI (bounded-real lemma after the change of variables
+//! Y = KQ), with prescaling and an a-posteriori check of the closed loop.
+//!
+//! # The LMI
+//!
+//! For the plant ẋ = Ax + B₁w + B₂u, z = C₁x + D₁₁w + D₁₂u and u = Kx, the closed loop
+//! (A + B₂K, B₁, C₁ + D₁₂K, D₁₁) is stable with ‖T_zw‖∞ < γ iff there is Q ≻ 0 with
+//! (bounded-real lemma, congruence with diag(Q, I, I), Y = KQ)
+//!
+//! ```text
+//! ⎡ AQ + QAᵀ + B₂Y + YᵀB₂ᵀ    B₁     QC₁ᵀ + YᵀD₁₂ᵀ ⎤
+//! ⎢ B₁ᵀ                      −γI    D₁₁ᵀ           ⎥ ≺ 0 ,      Q ≻ 0 .
+//! ⎣ C₁Q + D₁₂Y               D₁₁    −γI            ⎦
+//! ```
+//!
+//! This is linear in (Q, Y, γ); we minimize γ and recover K = YQ⁻¹. It is the paper's LMI
+//! (36) (there with γ² in the (2,2) block and −I in the (3,3) block, an equivalent
+//! normalization; the paper's (37) writes KQ for the new variable Y) extended by D₁₁ and D₁₂.
+//!
+//! # Scaling
+//!
+//! Before solving, x = T x̂, u = S_u û, w = S_w ŵ, z = S_z ẑ with positive diagonal T, S_u,
+//! S_w, S_z (powers of two, see [`PlantScaling::compute`]). With Q = T Q̂ T, Y = S_u Ŷ T the
+//! LMI is, exactly, the congruence diag(T, S_w⁻¹, S_z) · M̂ · diag(T, S_w⁻¹, S_z) of
+//!
+//! ```text
+//!      ⎡ ÂQ̂ + Q̂Âᵀ + B̂₂Ŷ + ŶᵀB̂₂ᵀ    B̂₁        Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ ⎤
+//! M̂ =  ⎢ B̂₁ᵀ                      −γ S_w²    D̂₁₁ᵀ           ⎥
+//!      ⎣ Ĉ₁Q̂ + D̂₁₂Ŷ               D̂₁₁        −γ S_z⁻²        ⎦
+//! ```
+//!
+//! with Â = T⁻¹AT, B̂₁ = T⁻¹B₁S_w, B̂₂ = T⁻¹B₂S_u, Ĉ₁ = S_z⁻¹C₁T, D̂₁₁ = S_z⁻¹D₁₁S_w,
+//! D̂₁₂ = S_z⁻¹D₁₂S_u; γ keeps its meaning. After solving, Q = T Q̂ T, Y = S_u Ŷ T and
+//! K = S_u (Ŷ Q̂⁻¹) T⁻¹.
+//!
+//! Strictness: Q̂ ⪰ εI, and M̂ ≺ 0 is imposed as M̂ + diag(εI, εγS_w², εγS_z⁻²) ⪯ 0, i.e. an
+//! absolute margin on the (scaled, O(1)) state block and the relative factor (1 + ε) on the
+//! γ blocks, so that the margin changes γ by the factor 1 + ε whatever the units of w and z.
+//!
+//! # Optional gain bound
+//!
+//! With [`SynthesisOptions::gain_bound`] = κ two LMIs are added (in the original coordinates):
+//!
+//! ```text
+//! Q ⪰ I      and      ⎡ κ²I   Y ⎤ ⪰ 0   ⇔   Y Q⁻¹ Yᵀ = K Q Kᵀ ⪯ κ² I .
+//!                     ⎣ Yᵀ    Q ⎦
+//! ```
+//!
+//! Together they give K Kᵀ ⪯ K Q Kᵀ ⪯ κ²I, i.e. the spectral norm ‖K‖₂ ≤ κ. The bound is
+//! sufficient, not necessary (Q ⪰ I restricts Q), so γ may rise more than the bound alone
+//! requires; it is in the plant's own units, which should be chosen accordingly.
+//!
+//! # Verification
+//!
+//! The result is checked independently of the LMI solver: A + B₂K must be Hurwitz and the
+//! closed-loop H∞ norm (Bruinsma–Steinbuch, [`super::hinf_norm`]) must not exceed
+//! γ·(1 + [`SynthesisOptions::verify_tol`]); otherwise an error is returned.
+
+use nalgebra::{DMatrix, DVector};
+use thiserror::Error;
+
+use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
+use super::linalg;
+use super::lmi::{LmiError, LmiProblem, MatExpr, ProblemSize, SolveOptions};
+use super::system::{GeneralizedPlant, SystemError};
+
+/// Errors of the LMI synthesis.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SynthesisError {
+    /// Bad plant data or gain dimensions.
+    #[error(transparent)]
+    System(#[from] SystemError),
+    /// The LMI problem failed (infeasible, solver status other than `Solved`, …).
+    #[error(transparent)]
+    Lmi(#[from] LmiError),
+    /// The closed-loop H∞ norm could not be computed.
+    #[error(transparent)]
+    Hinf(#[from] HinfError),
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    InvalidOption(&'static str),
+    /// Q returned by the solver is not invertible.
+    #[error("the solver returned a singular Q")]
+    SingularQ,
+    /// The closed loop with the computed gain is not stable.
+    #[error("closed loop is not stable: max Re λ(A + B2K) = {max_real:.6e}")]
+    ClosedLoopUnstable {
+        /// Largest real part of the closed-loop eigenvalues.
+        max_real: f64,
+    },
+    /// The closed-loop H∞ norm exceeds the LMI bound.
+    #[error("closed-loop H∞ norm {closed_loop:.6e} exceeds the LMI bound γ = {gamma:.6e}")]
+    VerificationFailed {
+        /// γ from the LMI.
+        gamma: f64,
+        /// ‖T_zw‖∞ of the closed loop.
+        closed_loop: f64,
+    },
+}
+
+/// Options of [`hinf_state_feedback_lmi`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthesisOptions {
+    /// Bound κ on ‖K‖₂, imposed as described in the module docs.
+    pub gain_bound: Option<f64>,
+    /// Prescale the plant (recommended).
+    pub scaling: bool,
+    /// Strictness margin ε (see the module docs: absolute on Q̂ and the scaled state block,
+    /// relative on γ).
+    pub margin: f64,
+    /// Relative tolerance of the check ‖T_zw‖∞ ≤ γ(1 + verify_tol).
+    pub verify_tol: f64,
+    /// Clarabel settings.
+    pub solver: SolveOptions,
+}
+
+impl Default for SynthesisOptions {
+    fn default() -> Self {
+        SynthesisOptions {
+            gain_bound: None,
+            scaling: true,
+            margin: 1e-6,
+            verify_tol: 1e-4,
+            solver: SolveOptions::default(),
+        }
+    }
+}
+
+/// Diagonal scalings x = T x̂, u = S_u û, w = S_w ŵ, z = S_z ẑ (diagonals stored).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantScaling {
+    /// Diagonal of T.
+    pub state: DVector<f64>,
+    /// Diagonal of S_u.
+    pub control: DVector<f64>,
+    /// Diagonal of S_w.
+    pub disturbance: DVector<f64>,
+    /// Diagonal of S_z.
+    pub performance: DVector<f64>,
+}
+
+impl PlantScaling {
+    /// All scalings equal to one.
+    pub fn identity(plant: &GeneralizedPlant) -> PlantScaling {
+        PlantScaling {
+            state: DVector::from_element(plant.nstates(), 1.0),
+            control: DVector::from_element(plant.ncontrols(), 1.0),
+            disturbance: DVector::from_element(plant.ndisturbances(), 1.0),
+            performance: DVector::from_element(plant.nperformance(), 1.0),
+        }
+    }
+
+    /// The default scaling (all factors rounded to powers of two): T balances A
+    /// (Parlett–Reinsch); S_u makes each column of T⁻¹B₂ of max-norm one; S_w = s_w·I makes
+    /// T⁻¹B₁S_w of max-norm one; S_z = s_z·I makes [C₁T, D₁₁S_w, D₁₂S_u] of max-norm one.
+    ///
+    /// Disturbances and performance outputs get one common factor each: a per-channel factor
+    /// would weight γ differently per channel in the (2,2)/(3,3) blocks of M̂ and blow up
+    /// nearly unweighted channels (a tiny ρ·u row would get a γ coefficient of order ρ⁻²).
+    pub fn compute(plant: &GeneralizedPlant) -> PlantScaling {
+        let pow2 = |v: f64| {
+            if v > 0.0 && v.is_finite() {
+                2f64.powi(v.log2().round() as i32)
+            } else {
+                1.0
+            }
+        };
+        let (_, t) = linalg::balance(plant.a());
+        let t = t.map(pow2);
+        let tinv = t.map(|v| 1.0 / v);
+        let col_scale = |b: &DMatrix<f64>| {
+            DVector::from_iterator(
+                b.ncols(),
+                b.column_iter().map(|c| {
+                    let m = c
+                        .iter()
+                        .zip(tinv.iter())
+                        .fold(0.0f64, |a, (x, s)| a.max((x * s).abs()));
+                    pow2(1.0 / m)
+                }),
+            )
+        };
+        let su = col_scale(plant.b2());
+        let b1max = plant
+            .b1()
+            .row_iter()
+            .zip(tinv.iter())
+            .fold(0.0f64, |a, (r, s)| a.max(r.amax() * s));
+        let sw = pow2(1.0 / b1max);
+        let mut zmax = 0.0f64;
+        for i in 0..plant.nperformance() {
+            for j in 0..plant.nstates() {
+                zmax = zmax.max((plant.c1()[(i, j)] * t[j]).abs());
+            }
+            for j in 0..plant.ndisturbances() {
+                zmax = zmax.max((plant.d11()[(i, j)] * sw).abs());
+            }
+            for j in 0..plant.ncontrols() {
+                zmax = zmax.max((plant.d12()[(i, j)] * su[j]).abs());
+            }
+        }
+        let sw = DVector::from_element(plant.ndisturbances(), sw);
+        let sz = DVector::from_element(plant.nperformance(), pow2(zmax));
+        PlantScaling {
+            state: t,
+            control: su,
+            disturbance: sw,
+            performance: sz,
+        }
+    }
+
+    /// The scaled plant (Â, B̂₁, B̂₂, Ĉ₁, D̂₁₁, D̂₁₂).
+    pub fn apply(&self, plant: &GeneralizedPlant) -> Result<GeneralizedPlant, SystemError> {
+        let t = DMatrix::from_diagonal(&self.state);
+        let ti = DMatrix::from_diagonal(&self.state.map(|v| 1.0 / v));
+        let su = DMatrix::from_diagonal(&self.control);
+        let sw = DMatrix::from_diagonal(&self.disturbance);
+        let szi = DMatrix::from_diagonal(&self.performance.map(|v| 1.0 / v));
+        GeneralizedPlant::new(
+            &ti * plant.a() * &t,
+            &ti * plant.b1() * &sw,
+            &ti * plant.b2() * &su,
+            &szi * plant.c1() * &t,
+            &szi * plant.d11() * &sw,
+            &szi * plant.d12() * &su,
+        )
+    }
+}
+
+/// Result of [`hinf_state_feedback_lmi`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateFeedbackDesign {
+    /// Gain K of u = Kx.
+    pub k: DMatrix<f64>,
+    /// Optimal γ of the LMI (an upper bound on the closed-loop norm).
+    pub gamma: f64,
+    /// ‖T_zw‖∞ of the closed loop (Bruinsma–Steinbuch), ≤ γ(1 + verify_tol).
+    pub closed_loop_norm: f64,
+    /// Largest real part of the eigenvalues of A + B₂K (< 0).
+    pub closed_loop_max_real: f64,
+    /// ‖K‖₂.
+    pub gain_norm: f64,
+    /// Q = T Q̂ T in the original coordinates.
+    pub q: DMatrix<f64>,
+    /// Y = S_u Ŷ T in the original coordinates.
+    pub y: DMatrix<f64>,
+    /// The scaling used.
+    pub scaling: PlantScaling,
+    /// Clarabel iterations.
+    pub iterations: u32,
+    /// Clarabel solve time in seconds.
+    pub solve_time: f64,
+    /// Size of the conic problem.
+    pub size: ProblemSize,
+}
+
+/// H∞ state-feedback synthesis by LMI: minimize γ subject to the LMIs of the module docs.
+pub fn hinf_state_feedback_lmi(
+    plant: &GeneralizedPlant,
+    opts: &SynthesisOptions,
+) -> Result<StateFeedbackDesign, SynthesisError> {
+    if opts.margin.is_nan() || opts.margin < 0.0 || !opts.margin.is_finite() {
+        return Err(SynthesisError::InvalidOption(
+            "margin must be finite and ≥ 0",
+        ));
+    }
+    if opts.verify_tol.is_nan() || opts.verify_tol < 0.0 {
+        return Err(SynthesisError::InvalidOption("verify_tol must be ≥ 0"));
+    }
+    if let Some(kappa) = opts.gain_bound
+        && (kappa.is_nan() || kappa <= 0.0 || !kappa.is_finite())
+    {
+        return Err(SynthesisError::InvalidOption(
+            "gain_bound must be positive and finite",
+        ));
+    }
+    let scaling = if opts.scaling {
+        PlantScaling::compute(plant)
+    } else {
+        PlantScaling::identity(plant)
+    };
+    let sp = scaling.apply(plant)?;
+    let (n, nw, nu, nz) = (
+        sp.nstates(),
+        sp.ndisturbances(),
+        sp.ncontrols(),
+        sp.nperformance(),
+    );
+
+    let mut lmi = LmiProblem::new();
+    lmi.set_strict_margin(opts.margin)?;
+    let q = lmi.symmetric(n);
+    let y = lmi.full(nu, n);
+    let g = lmi.scalar();
+    let qe = q.expr();
+    let ye = y.expr();
+    let m11 = qe
+        .left_mul(sp.a())?
+        .add(&ye.left_mul(sp.b2())?)?
+        .plus_transpose()?;
+    let m13 = qe
+        .right_mul(&sp.c1().transpose())?
+        .add(&ye.transpose().right_mul(&sp.d12().transpose())?)?;
+    // Margins: ε·I on the (1,1) block and a relative margin (1 + ε) on the γ blocks, so that
+    // the margin perturbs γ by the factor 1 + ε whatever the units of w and z.
+    let eps = opts.margin;
+    let sw2 = DMatrix::from_diagonal(&scaling.disturbance.map(|v| -(1.0 + eps) * v * v));
+    let szm2 = DMatrix::from_diagonal(&scaling.performance.map(|v| -(1.0 + eps) / (v * v)));
+    let m11 = m11.add_constant(&(DMatrix::identity(n, n) * eps))?;
+    let m = MatExpr::sym_block(&[
+        vec![
+            Some(m11),
+            Some(MatExpr::constant(sp.b1().clone())),
+            Some(m13),
+        ],
+        vec![
+            None,
+            Some(g.expr().scalar_times(&sw2)?),
+            Some(MatExpr::constant(sp.d11().transpose())),
+        ],
+        vec![None, None, Some(g.expr().scalar_times(&szm2)?)],
+    ])?;
+    debug_assert_eq!(m.shape(), (n + nw + nz, n + nw + nz));
+    lmi.pd(&qe)?;
+    lmi.nsd(&m)?;
+    if let Some(kappa) = opts.gain_bound {
+        // Q ⪰ I  ⇔  Q̂ ⪰ T⁻²;   [[κ²I, Y], [Yᵀ, Q]] ⪰ 0  ⇔  [[κ² S_u⁻², Ŷ], [Ŷᵀ, Q̂]] ⪰ 0.
+        let tm2 = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / (v * v)));
+        lmi.psd(&qe.add_constant(&-tm2)?)?;
+        let k2 = DMatrix::from_diagonal(&scaling.control.map(|v| kappa * kappa / (v * v)));
+        let bound = MatExpr::sym_block(&[
+            vec![Some(MatExpr::constant(k2)), Some(ye.clone())],
+            vec![None, Some(qe.clone())],
+        ])?;
+        lmi.psd(&bound)?;
+    }
+    lmi.minimize(&g.expr())?;
+    let sol = lmi.solve(&opts.solver)?;
+
+    let gamma = sol.scalar(&g)?;
+    let qs = sol.value(&q)?;
+    let ys = sol.value(&y)?;
+    // K̂ = Ŷ Q̂⁻¹ (solve Q̂ K̂ᵀ = Ŷᵀ, Q̂ symmetric), K = S_u K̂ T⁻¹.
+    let khat_t = linalg::solve(&qs, &ys.transpose()).ok_or(SynthesisError::SingularQ)?;
+    let t = DMatrix::from_diagonal(&scaling.state);
+    let ti = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / v));
+    let su = DMatrix::from_diagonal(&scaling.control);
+    let k = &su * khat_t.transpose() * &ti;
+    let q_orig = &t * &qs * &t;
+    let y_orig = &su * &ys * &t;
+
+    let cl = plant.closed_loop(&k)?;
+    let max_real = max_real_eigenvalue(cl.a())?;
+    if max_real >= 0.0 {
+        return Err(SynthesisError::ClosedLoopUnstable { max_real });
+    }
+    let norm = hinf_norm(&cl)?.value;
+    if norm > gamma * (1.0 + opts.verify_tol) {
+        return Err(SynthesisError::VerificationFailed {
+            gamma,
+            closed_loop: norm,
+        });
+    }
+    let gain_norm = linalg::sigma_max(&k).ok_or(HinfError::Numerical("SVD of K"))?;
+    Ok(StateFeedbackDesign {
+        k,
+        gamma,
+        closed_loop_norm: norm,
+        closed_loop_max_real: max_real,
+        gain_norm,
+        q: q_orig,
+        y: y_orig,
+        scaling,
+        iterations: sol.iterations,
+        solve_time: sol.solve_time,
+        size: sol.size,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::riccati::{GammaIterationOptions, hinf_state_feedback_optimal};
+
+    fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
+        DMatrix::from_row_slice(r, c, v)
+    }
+
+    /// Quarter car, x = [z_s − z_u, ż_s, z_u − z_r, ż_u], w = ż_r, u = actuator force
+    /// between the masses, z = [z̈_s; ρu].
+    fn quarter_car(rho: f64) -> GeneralizedPlant {
+        let (ms, mu, ks, cs, kt) = (300.0, 40.0, 20000.0, 1000.0, 190000.0);
+        let a = mat(
+            4,
+            4,
+            &[
+                0.0,
+                1.0,
+                0.0,
+                -1.0, //
+                -ks / ms,
+                -cs / ms,
+                0.0,
+                cs / ms, //
+                0.0,
+                0.0,
+                0.0,
+                1.0, //
+                ks / mu,
+                cs / mu,
+                -kt / mu,
+                -cs / mu,
+            ],
+        );
+        let b1 = mat(4, 1, &[0.0, 0.0, -1.0, 0.0]);
+        let b2 = mat(4, 1, &[0.0, 1.0 / ms, 0.0, -1.0 / mu]);
+        let c1 = mat(
+            2,
+            4,
+            &[-ks / ms, -cs / ms, 0.0, cs / ms, 0.0, 0.0, 0.0, 0.0],
+        );
+        let d12 = mat(2, 1, &[1.0 / ms, rho]);
+        GeneralizedPlant::without_feedthrough(a, b1, b2, c1, d12).unwrap()
+    }
+
+    fn lcg(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    fn random_plant(seed: u64, d11: bool) -> GeneralizedPlant {
+        let mut r = lcg(seed);
+        let (n, nw, nu, nz) = (5, 2, 2, 4);
+        let a = DMatrix::from_fn(n, n, |_, _| r());
+        let b1 = DMatrix::from_fn(n, nw, |_, _| r());
+        let b2 = DMatrix::from_fn(n, nu, |_, _| r());
+        let c1 = DMatrix::from_fn(nz, n, |_, _| r());
+        // Full column rank D12 with D12ᵀC1 ≠ 0.
+        let mut d12 = DMatrix::from_fn(nz, nu, |_, _| 0.3 * r());
+        d12[(2, 0)] += 1.0;
+        d12[(3, 1)] += 1.0;
+        let d11 = if d11 {
+            DMatrix::from_fn(nz, nw, |_, _| 0.2 * r())
+        } else {
+            DMatrix::zeros(nz, nw)
+        };
+        GeneralizedPlant::new(a, b1, b2, c1, d11, d12).unwrap()
+    }
+
+    fn check_design(d: &StateFeedbackDesign) {
+        assert!(d.closed_loop_max_real < 0.0);
+        assert!(d.closed_loop_norm <= d.gamma * (1.0 + 1e-4), "{d:?}");
+        // K = Y Q⁻¹ in the original coordinates too.
+        let k2 = &d.y * d.q.clone().try_inverse().unwrap();
+        assert!((&k2 - &d.k).amax() <= 1e-6 * d.k.amax().max(1.0));
+    }
+
+    #[test]
+    fn quarter_car_lmi_matches_riccati() {
+        let plant = quarter_car(1e-3);
+        let lmi = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+        check_design(&lmi);
+        let ric = hinf_state_feedback_optimal(&plant, &GammaIterationOptions::default()).unwrap();
+        let rel = (lmi.gamma - ric.gamma).abs() / ric.gamma;
+        assert!(
+            rel < 1e-2,
+            "LMI γ = {} vs Riccati γ = {}",
+            lmi.gamma,
+            ric.gamma
+        );
+        // The LMI optimum cannot beat the true optimum (up to solver accuracy).
+        assert!(lmi.closed_loop_norm >= ric.gamma_lower * (1.0 - 1e-6));
+    }
+
+    #[test]
+    fn random_plant_lmi_matches_riccati() {
+        for seed in [3u64, 8] {
+            let plant = random_plant(seed, false);
+            let lmi = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+            check_design(&lmi);
+            let ric =
+                hinf_state_feedback_optimal(&plant, &GammaIterationOptions::default()).unwrap();
+            let rel = (lmi.gamma - ric.gamma).abs() / ric.gamma;
+            assert!(
+                rel < 1e-2,
+                "seed {seed}: LMI γ = {} vs Riccati γ = {}",
+                lmi.gamma,
+                ric.gamma
+            );
+        }
+    }
+
+    #[test]
+    fn scaling_is_exact() {
+        // Same optimum with and without prescaling on a mildly scaled plant.
+        let plant = random_plant(5, true);
+        let a = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+        let opts = SynthesisOptions {
+            scaling: false,
+            ..SynthesisOptions::default()
+        };
+        let b = hinf_state_feedback_lmi(&plant, &opts).unwrap();
+        check_design(&a);
+        check_design(&b);
+        assert!(
+            (a.gamma - b.gamma).abs() < 1e-4 * a.gamma,
+            "{} vs {}",
+            a.gamma,
+            b.gamma
+        );
+        // With D11 ≠ 0, γ ≥ σ_max(D11).
+        assert!(a.gamma >= linalg::sigma_max(plant.d11()).unwrap());
+    }
+
+    #[test]
+    fn gain_bound_is_respected() {
+        let plant = quarter_car(1e-3);
+        let free = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+        let kappa = 0.2 * free.gain_norm;
+        let opts = SynthesisOptions {
+            gain_bound: Some(kappa),
+            ..SynthesisOptions::default()
+        };
+        let bounded = hinf_state_feedback_lmi(&plant, &opts).unwrap();
+        assert!(
+            bounded.gain_norm <= kappa * (1.0 + 1e-6),
+            "{} > {kappa}",
+            bounded.gain_norm
+        );
+        assert!(bounded.gamma >= free.gamma * (1.0 - 1e-6));
+        check_design(&bounded);
+    }
+
+    #[test]
+    fn bad_options_are_errors() {
+        let plant = quarter_car(1e-3);
+        let opts = SynthesisOptions {
+            gain_bound: Some(-1.0),
+            ..SynthesisOptions::default()
+        };
+        assert!(matches!(
+            hinf_state_feedback_lmi(&plant, &opts),
+            Err(SynthesisError::InvalidOption(_))
+        ));
+    }
+
+    #[test]
+    fn unstabilizable_plant_is_infeasible() {
+        // An unstable mode that u cannot reach.
+        let plant = GeneralizedPlant::without_feedthrough(
+            mat(2, 2, &[1.0, 0.0, 0.0, -1.0]),
+            mat(2, 1, &[1.0, 1.0]),
+            mat(2, 1, &[0.0, 1.0]),
+            mat(2, 2, &[1.0, 0.0, 0.0, 0.0]),
+            mat(2, 1, &[0.0, 1.0]),
+        )
+        .unwrap();
+        let e = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap_err();
+        assert!(
+            matches!(e, SynthesisError::Lmi(LmiError::Infeasible { .. })),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn scaled_quarter_car_is_order_one() {
+        let plant = quarter_car(1e-3);
+        let sp = PlantScaling::compute(&plant).apply(&plant).unwrap();
+        assert!(plant.a().amax() > 4000.0);
+        assert!(sp.a().amax() < 100.0, "{}", sp.a());
+        let cd = sp.c1().amax().max(sp.d12().amax());
+        assert!((0.7..=1.5).contains(&cd), "{cd}");
+        for m in [sp.b1(), sp.b2()] {
+            assert!(m.amax() <= 1.5 && m.amax() >= 0.7, "{m}");
+        }
+    }
+
+    #[test]
+    fn tiny_control_weight() {
+        // A nearly unweighted control channel (ρ = 10⁻⁶) still solves and verifies.
+        let plant = quarter_car(1e-6);
+        let d = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+        check_design(&d);
+        let ric = hinf_state_feedback_optimal(&plant, &GammaIterationOptions::default()).unwrap();
+        assert!((d.gamma - ric.gamma).abs() < 1e-2 * ric.gamma);
+    }
+}
