@@ -1,4 +1,58 @@
-//! Numerical control layer (work in progress).
+//! Numerical control layer: H∞ norms, Riccati equations and LMI-based H∞ state feedback.
+//!
+//! The layer works on plain numeric matrices (nalgebra `DMatrix<f64>`) and is independent of
+//! the symbolic pipeline; models enter as [`StateSpace`] or [`GeneralizedPlant`].
+//!
+//! # Problem forms
+//!
+//! * System (continuous time): ẋ = Ax + Bu, y = Cx + Du, G(s) = C(sI − A)⁻¹B + D.
+//! * Generalized plant: ẋ = Ax + B₁w + B₂u, z = C₁x + D₁₁w + D₁₂u; state feedback u = Kx
+//!   gives T_zw = (A + B₂K, B₁, C₁ + D₁₂K, D₁₁).
+//! * H∞ norm ([`hinf_norm()`]): ‖G‖∞ = sup_ω σ_max(G(jω)) for Hurwitz A, by the
+//!   Bruinsma–Steinbuch two-step algorithm on the Hamiltonian matrix.
+//! * CARE ([`care`]): AᵀX + XA − XGX + Q = 0 with A − GX Hurwitz (G may be indefinite),
+//!   by the matrix sign function.
+//! * Riccati γ-iteration ([`hinf_state_feedback_optimal`]): the smallest γ for which the H∞
+//!   state-feedback CARE has a stabilizing X ⪰ 0 (D₁₁ = 0, D₁₂ of full column rank; the cross
+//!   term D₁₂ᵀC₁ is removed by a change of variables), and the gain K = −R⁻¹(B₂ᵀX + D₁₂ᵀC₁).
+//! * LMI ([`LmiProblem`]): minimize cᵀx s.t. F₀ + Σ xᵢFᵢ ⪰ 0 (≻, ⪯, ≺ with a margin),
+//!   elementwise ≥ 0 and = 0, solved by Clarabel with `PSDTriangleConeT` cones in the svec
+//!   convention of [`svec`](mod@svec).
+//! * LMI synthesis ([`hinf_state_feedback_lmi`]): minimize γ over Q ≻ 0, Y, γ subject to
+//!
+//!   ```text
+//!   ⎡ AQ + QAᵀ + B₂Y + YᵀB₂ᵀ   B₁    QC₁ᵀ + YᵀD₁₂ᵀ ⎤
+//!   ⎢ B₁ᵀ                     −γI   D₁₁ᵀ           ⎥ ≺ 0,     K = YQ⁻¹,
+//!   ⎣ C₁Q + D₁₂Y              D₁₁   −γI            ⎦
+//!   ```
+//!
+//!   (the paper's eq. (36), Section 3.1), after diagonal prescaling, with the closed loop
+//!   verified by the H∞-norm algorithm.
+//!
+//! # Example
+//!
+//! ```
+//! use nalgebra::DMatrix;
+//! use ridegen::control::{GeneralizedPlant, SynthesisOptions, hinf_state_feedback_lmi};
+//!
+//! // ẋ = −x + w + u, z = [x; 0.5u]: the optimum is γ* = 1/√5 with K = −4.
+//! let m = |r, c, v: &[f64]| DMatrix::from_row_slice(r, c, v);
+//! let plant = GeneralizedPlant::without_feedthrough(
+//!     m(1, 1, &[-1.0]), m(1, 1, &[1.0]), m(1, 1, &[1.0]),
+//!     m(2, 1, &[1.0, 0.0]), m(2, 1, &[0.0, 0.5]),
+//! )?;
+//! let design = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default())?;
+//! assert!((design.gamma - 1.0 / 5f64.sqrt()).abs() < 1e-4);
+//! assert!((design.k[(0, 0)] + 4.0).abs() < 1e-2);
+//! assert!(design.closed_loop_norm <= design.gamma * (1.0 + 1e-4));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! # Linking
+//!
+//! Clarabel's SDP support needs BLAS/LAPACK; the crate links the system OpenBLAS
+//! dynamically (`openblas-src` with feature `system`, found by pkg-config; on Debian the
+//! package `libopenblas-dev`).
 
 pub mod hinf_norm;
 mod linalg;
@@ -7,6 +61,24 @@ pub mod riccati;
 pub mod state_feedback;
 pub mod svec;
 pub mod system;
+
+pub use hinf_norm::{
+    HinfError, HinfNorm, HinfOptions, ensure_hurwitz, hinf_norm, hinf_norm_with, is_hurwitz,
+    max_real_eigenvalue, sigma_max,
+};
+pub use lmi::{
+    Definiteness, LmiError, LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions,
+    SolverStatus, Var, VarKind,
+};
+pub use riccati::{
+    CareOptions, CareSolution, GammaIterationOptions, HinfStateFeedbackOptimum, RiccatiError,
+    RiccatiGain, care, care_with, hinf_state_feedback_gain, hinf_state_feedback_optimal, lyapunov,
+};
+pub use state_feedback::{
+    PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
+};
+pub use svec::{SvecError, smat, svec};
+pub use system::{GeneralizedPlant, StateSpace, SystemError};
 
 // Clarabel references `blas_src`/`lapack_src` itself; naming them here as well makes the
 // link to the system OpenBLAS explicit and independent of Clarabel's internals.
