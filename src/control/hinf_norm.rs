@@ -142,6 +142,9 @@ pub fn sigma_max(sys: &StateSpace, omega: f64) -> Result<f64, HinfError> {
         return Err(HinfError::InvalidOption("frequency is NaN"));
     }
     let n = sys.nstates();
+    if n == 0 {
+        return linalg::sigma_max(sys.d()).ok_or(HinfError::Numerical("SVD did not converge"));
+    }
     let a = sys.a().map(|v| Complex::new(-v, 0.0));
     let mut m = a;
     for i in 0..n {

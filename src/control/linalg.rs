@@ -116,6 +116,10 @@ pub(crate) fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> 
     if !a.is_square() || a.nrows() != b.nrows() {
         return None;
     }
+    if a.nrows() == 0 {
+        // nalgebra's LU solve underflows on 0×0 systems.
+        return Some(DMatrix::zeros(0, b.ncols()));
+    }
     let x = a.clone().lu().solve(b)?;
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
@@ -129,6 +133,9 @@ pub(crate) fn inverse(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if a.nrows() != b.nrows() || a.nrows() < a.ncols() {
         return None;
+    }
+    if a.ncols() == 0 {
+        return Some(DMatrix::zeros(0, b.ncols()));
     }
     let n = a.nrows().max(a.ncols());
     let svd = a.clone().try_svd(true, true, f64::EPSILON, max_iter(n))?;

@@ -25,7 +25,7 @@
 //!
 //! and is handed to Clarabel in its conic form min qᵀx s.t. Ax + s = b, s ∈ K: an LMI
 //! F₀ + Σ xᵢFᵢ ⪰ 0 of size n becomes the cone `PSDTriangleConeT(n)` with b = svec(F₀) and
-//! column i of A equal to −svec(Fᵢ) (see [`super::svec`]); elementwise constraints become
+//! column i of A equal to −svec(Fᵢ) (see [`super::svec`](mod@super::svec)); elementwise constraints become
 //! `NonnegativeConeT` / `ZeroConeT` rows. A is assembled directly in sparse (CSC) form.
 //!
 //! Every Clarabel status other than `Solved` is an error ([`LmiError`]), and so is a bad
@@ -796,7 +796,8 @@ pub struct LmiSolution {
 impl LmiSolution {
     /// Value of a variable.
     pub fn value(&self, v: &Var) -> Result<DMatrix<f64>, LmiError> {
-        if v.problem != self.problem {
+        // A variable added to the problem after the solve is not in this solution either.
+        if v.problem != self.problem || v.offset + v.len() > self.x.len() {
             return Err(LmiError::ForeignExpression("value"));
         }
         Ok(v.value(&self.x))
@@ -820,6 +821,9 @@ impl LmiSolution {
             Owner::Free => {}
             Owner::Problem(p) if p == self.problem => {}
             _ => return Err(LmiError::ForeignExpression("eval")),
+        }
+        if e.max_var().is_some_and(|k| k >= self.x.len()) {
+            return Err(LmiError::ForeignExpression("eval"));
         }
         Ok(e.eval_at(&self.x))
     }
@@ -1033,6 +1037,9 @@ impl LmiProblem {
         let mut psd_cones = 0;
         for con in &self.constraints {
             let e = &con.expr;
+            if e.nrows() == 0 || e.ncols() == 0 {
+                continue;
+            }
             let row0 = b.len();
             match con.kind {
                 ConeKind::Psd => {
@@ -1114,6 +1121,44 @@ impl LmiProblem {
         self.assemble().size
     }
 
+    /// Problems Clarabel cannot take (it panics on them): no decision variables, or no
+    /// constraint rows. Without constraints any non-zero cost is unbounded and x = 0 is
+    /// optimal otherwise; without variables the constant constraints are checked directly.
+    fn solve_degenerate(&self, q: &[f64], size: ProblemSize) -> Result<LmiSolution, LmiError> {
+        let x = vec![0.0; self.nvars];
+        if self.nvars > 0 && q.iter().any(|&v| v != 0.0) {
+            return Err(LmiError::Unbounded {
+                status: SolverStatus::DualInfeasible,
+            });
+        }
+        for con in &self.constraints {
+            let v = con.expr.eval_at(&x);
+            if v.is_empty() {
+                continue;
+            }
+            let tol = 1e-9 * v.amax().max(1.0);
+            let ok = match con.kind {
+                ConeKind::Psd => super::linalg::sym_eig_range(&v).is_some_and(|(lo, _)| lo >= -tol),
+                ConeKind::Nonneg => v.iter().all(|&e| e >= -tol),
+                ConeKind::Zero => v.iter().all(|&e| e.abs() <= tol),
+            };
+            if !ok {
+                return Err(LmiError::Infeasible {
+                    status: SolverStatus::PrimalInfeasible,
+                });
+            }
+        }
+        let objective = self.objective.as_ref().map_or(0.0, |o| o.constant[(0, 0)]);
+        Ok(LmiSolution {
+            problem: self.id,
+            x,
+            objective,
+            iterations: 0,
+            solve_time: 0.0,
+            size,
+        })
+    }
+
     /// Solve with Clarabel. Any status other than `Solved` is an error.
     pub fn solve(&self, opts: &SolveOptions) -> Result<LmiSolution, LmiError> {
         if self.constraints.iter().any(|c| !c.expr.is_finite())
@@ -1129,6 +1174,9 @@ impl LmiProblem {
             size,
         } = self.assemble();
         let n = self.nvars;
+        if n == 0 || b.is_empty() {
+            return self.solve_degenerate(&q, size);
+        }
         let p = CscMatrix::zeros((n, n));
         let settings = DefaultSettings {
             verbose: opts.verbose,
@@ -1537,5 +1585,49 @@ mod tests {
         let (gamma, _) = brl_norm(&a, &b, &c, &d);
         let h = hinf_norm(&StateSpace::new(a, b, c, d).unwrap()).unwrap();
         assert!((gamma - h.value).abs() < 1e-5 * h.value, "{gamma} vs {h:?}");
+    }
+
+    #[test]
+    fn degenerate_problems() {
+        // No variables at all: a constant LMI is either satisfied or infeasible.
+        let mut p = LmiProblem::new();
+        p.psd(&MatExpr::identity(2)).unwrap();
+        let s = p.solve(&SolveOptions::default()).unwrap();
+        assert_eq!(s.objective, 0.0);
+        let mut p = LmiProblem::new();
+        p.psd(&MatExpr::identity(2).neg()).unwrap();
+        assert!(p.solve(&SolveOptions::default()).is_err());
+        // An empty problem, and a variable that appears nowhere.
+        assert!(LmiProblem::new().solve(&SolveOptions::default()).is_ok());
+        let mut p = LmiProblem::new();
+        let unused = p.symmetric(2);
+        let s = p.solve(&SolveOptions::default()).unwrap();
+        assert_eq!(s.value(&unused).unwrap().shape(), (2, 2));
+        let t = p.scalar();
+        p.minimize(&t.expr()).unwrap();
+        assert!(matches!(
+            p.solve(&SolveOptions::default()),
+            Err(LmiError::Unbounded { .. })
+        ));
+        p.nonneg(&t.expr().add(&MatExpr::scalar_constant(-1.5)).unwrap())
+            .unwrap();
+        let s = p.solve(&SolveOptions::default()).unwrap();
+        assert!((s.scalar(&t).unwrap() - 1.5).abs() < 1e-7);
+        // Zero-size variables and LMIs.
+        let mut p = LmiProblem::new();
+        let e = p.symmetric(0);
+        p.psd(&e.expr()).unwrap();
+        let s = p.solve(&SolveOptions::default()).unwrap();
+        assert_eq!(s.value(&e).unwrap().shape(), (0, 0));
+        // A variable created after the solve is not in the solution.
+        let late = p.scalar();
+        assert!(matches!(
+            s.value(&late),
+            Err(LmiError::ForeignExpression(_))
+        ));
+        assert!(matches!(
+            s.eval(&late.expr()),
+            Err(LmiError::ForeignExpression(_))
+        ));
     }
 }

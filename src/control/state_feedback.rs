@@ -53,7 +53,7 @@
 //! # Verification
 //!
 //! The result is checked independently of the LMI solver: A + B₂K must be Hurwitz and the
-//! closed-loop H∞ norm (Bruinsma–Steinbuch, [`super::hinf_norm`]) must not exceed
+//! closed-loop H∞ norm (Bruinsma–Steinbuch, [`super::hinf_norm()`]) must not exceed
 //! γ·(1 + [`SynthesisOptions::verify_tol`]); otherwise an error is returned.
 
 use nalgebra::{DMatrix, DVector};
@@ -211,6 +211,23 @@ impl PlantScaling {
 
     /// The scaled plant (Â, B̂₁, B̂₂, Ĉ₁, D̂₁₁, D̂₁₂).
     pub fn apply(&self, plant: &GeneralizedPlant) -> Result<GeneralizedPlant, SystemError> {
+        for (name, v, len) in [
+            ("state", &self.state, plant.nstates()),
+            ("control", &self.control, plant.ncontrols()),
+            ("disturbance", &self.disturbance, plant.ndisturbances()),
+            ("performance", &self.performance, plant.nperformance()),
+        ] {
+            if v.len() != len {
+                return Err(SystemError::DimensionMismatch {
+                    name,
+                    got: (v.len(), 1),
+                    expected: (len, 1),
+                });
+            }
+            if v.iter().any(|&s| !(s.is_finite() && s > 0.0)) {
+                return Err(SystemError::InvalidScaling(name));
+            }
+        }
         let t = DMatrix::from_diagonal(&self.state);
         let ti = DMatrix::from_diagonal(&self.state.map(|v| 1.0 / v));
         let su = DMatrix::from_diagonal(&self.control);
@@ -588,5 +605,50 @@ mod tests {
         check_design(&d);
         let ric = hinf_state_feedback_optimal(&plant, &GammaIterationOptions::default()).unwrap();
         assert!((d.gamma - ric.gamma).abs() < 1e-2 * ric.gamma);
+    }
+
+    #[test]
+    fn wrong_scaling_is_an_error() {
+        let plant = quarter_car(1e-3);
+        let mut sc = PlantScaling::identity(&plant);
+        sc.state = DVector::from_element(3, 1.0);
+        assert!(matches!(
+            sc.apply(&plant),
+            Err(SystemError::DimensionMismatch { .. })
+        ));
+        let mut sc = PlantScaling::identity(&plant);
+        sc.control[0] = 0.0;
+        assert_eq!(
+            sc.apply(&plant),
+            Err(SystemError::InvalidScaling("control"))
+        );
+    }
+
+    /// Degenerate shapes give results or errors, never panics.
+    #[test]
+    fn degenerate_plants_do_not_panic() {
+        let z = |r, c| DMatrix::<f64>::zeros(r, c);
+        let e = |r, c| DMatrix::<f64>::from_element(r, c, 1.0);
+        let plants = [
+            // No states: T_zw = D11.
+            GeneralizedPlant::new(z(0, 0), z(0, 1), z(0, 1), z(1, 0), e(1, 1) * 0.5, e(1, 1)),
+            // No control input.
+            GeneralizedPlant::new(-e(1, 1), e(1, 1), z(1, 0), e(1, 1), z(1, 1), z(1, 0)),
+            // No disturbance.
+            GeneralizedPlant::new(-e(1, 1), z(1, 0), e(1, 1), e(1, 1), z(1, 0), e(1, 1)),
+            // No performance output.
+            GeneralizedPlant::new(-e(1, 1), e(1, 1), e(1, 1), z(0, 1), z(0, 1), z(0, 1)),
+        ];
+        for p in plants {
+            let p = p.unwrap();
+            let _ = hinf_state_feedback_lmi(&p, &SynthesisOptions::default());
+            let _ = hinf_state_feedback_optimal(&p, &GammaIterationOptions::default());
+            let _ = crate::control::riccati::hinf_state_feedback_gain(&p, 1.0);
+            let _ = hinf_norm(&p.open_loop());
+        }
+        let p = GeneralizedPlant::new(z(0, 0), z(0, 1), z(0, 1), z(1, 0), e(1, 1) * 0.5, e(1, 1))
+            .unwrap();
+        let d = hinf_state_feedback_lmi(&p, &SynthesisOptions::default()).unwrap();
+        assert!((d.gamma - 0.5).abs() < 1e-6, "{d:?}");
     }
 }

@@ -268,4 +268,18 @@ mod tests {
         let s = smat(&solver.solution.s).unwrap();
         assert!((s[(0, 1)] - solver.solution.x[0]).abs() < 1e-7);
     }
+
+    proptest::proptest! {
+        #[test]
+        fn prop_isometry(n in 1usize..6, seed in 0u64..1_000_000) {
+            let x = sym(n, seed);
+            let y = sym(n, seed.wrapping_add(17));
+            let (sx, sy) = (svec(&x).unwrap(), svec(&y).unwrap());
+            let dot: f64 = sx.iter().zip(&sy).map(|(a, b)| a * b).sum();
+            let tr = (&x * &y).trace();
+            proptest::prop_assert!((dot - tr).abs() <= 1e-12 * (1.0 + tr.abs()));
+            let back = smat(&sx).unwrap();
+            proptest::prop_assert!((back - &x).amax() <= 1e-15 * (1.0 + x.amax()));
+        }
+    }
 }

@@ -33,6 +33,9 @@ pub enum SystemError {
     /// A matrix contains NaN or infinity.
     #[error("{0} contains NaN or infinite entries")]
     NonFinite(&'static str),
+    /// A scaling factor is not positive and finite.
+    #[error("scaling factors of {0} must be positive and finite")]
+    InvalidScaling(&'static str),
 }
 
 fn check(
