@@ -244,6 +244,15 @@ pub fn care_with(
     while iterations < opts.max_iter {
         iterations += 1;
         let lu = z.clone().lu();
+        // Determinant scaling c = |det Z|^{1/2n}, from the diagonal of U (in logarithms).
+        let c = if scaling {
+            let u = lu.u();
+            let logdet: f64 = (0..nn).map(|i| u[(i, i)].abs().ln()).sum();
+            let c = (logdet / nn as f64).exp();
+            if c.is_finite() && c > 0.0 { c } else { 1.0 }
+        } else {
+            1.0
+        };
         let zinv = lu.try_inverse().ok_or(RiccatiError::NoStabilizingSolution(
             "Hamiltonian has an eigenvalue at 0",
         ))?;
@@ -252,15 +261,6 @@ pub fn care_with(
                 "Hamiltonian has an eigenvalue on the imaginary axis",
             ));
         }
-        let c = if scaling {
-            let lu = z.clone().lu();
-            let u = lu.u();
-            let logdet: f64 = (0..nn).map(|i| u[(i, i)].abs().ln()).sum();
-            let c = (logdet / nn as f64).exp();
-            if c.is_finite() && c > 0.0 { c } else { 1.0 }
-        } else {
-            1.0
-        };
         let znew = (&z / c + zinv * c) * 0.5;
         let change = linalg::norm1(&(&znew - &z));
         let size = linalg::norm1(&znew);
