@@ -54,6 +54,7 @@
 //! dynamically (`openblas-src` with feature `system`, found by pkg-config; on Debian the
 //! package `libopenblas-dev`).
 
+pub mod controller;
 pub mod hinf_norm;
 mod linalg;
 pub mod lmi;
@@ -62,6 +63,7 @@ pub mod state_feedback;
 pub mod svec;
 pub mod system;
 
+pub use controller::Controller;
 pub use hinf_norm::{
     HinfError, HinfNorm, HinfOptions, ensure_hurwitz, hinf_norm, hinf_norm_with, is_hurwitz,
     max_real_eigenvalue, sigma_max,
