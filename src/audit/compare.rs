@@ -12,7 +12,7 @@
 //!   fully expanded in coordinates.
 
 use crate::expr::{Expr, Number, SymbolKind, SymbolTable};
-use crate::mechanics::model::parse_located;
+use crate::mechanics::model::{parse_located, reading_order};
 use crate::mechanics::{Derivation, ModelError};
 use crate::spec::{ReferenceFile, SourceText, SpecError};
 
@@ -148,7 +148,7 @@ pub fn audit(
             }
         };
         let print = |e: &Expr| model.equation_side(e, &crate::expr::Text);
-        let print_with = |e: &Expr| crate::expr::print(e, &table, &crate::expr::Text);
+        let print_with = |e: &Expr| reading_order(e, &table, &crate::expr::Text);
         equations.push(EquationAudit {
             label: published.label.get_ref().clone(),
             coordinate: coordinate.clone(),

@@ -178,6 +178,9 @@ impl Printer<'_> {
             _ if coefficient.is_one() => {}
             _ => numerator.push(self.dialect.number(coefficient)),
         }
+        // Constant factors first (`m_s*der(z_s, 2)`, `k_s*w1*z1`), as equations are written.
+        let mut factors = factors;
+        factors.sort_by_key(|(base, _)| self.varies_in_time(base));
         for (base, exponent) in &factors {
             match exponent.as_number().and_then(|n| n.as_rational()) {
                 Some(r) if r < Rational::from_integer(0) => {
@@ -207,6 +210,15 @@ impl Printer<'_> {
             self.dialect.quotient(&top, &bottom, denominator.len() > 1),
             Precedence::Product,
         )
+    }
+
+    /// Whether a factor changes with time (through definitions too).
+    fn varies_in_time(&self, e: &Expr) -> bool {
+        self.table
+            .expand_definitions(e)
+            .atoms()
+            .iter()
+            .any(|a| self.table.kind(a.symbol).varies_in_time())
     }
 
     /// `base ^ exponent` with a non-negative exponent.

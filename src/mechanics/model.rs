@@ -385,25 +385,31 @@ impl Model {
         expr::print(e, &self.table, &expr::Latex)
     }
 
-    /// Prints a side of an equation of motion in reading order: acceleration terms, then
-    /// velocity terms, then displacement terms, then constants (gravity), like eq. 16–23.
+    /// Prints a side of an equation of motion in reading order (see [`reading_order`]).
     pub fn equation_side(&self, e: &Expr, dialect: &dyn expr::Dialect) -> String {
-        let mut pieces = e.terms();
-        pieces.sort_by_key(|(_, term)| {
-            let expanded = self.table.expand_definitions(term);
-            let highest = expanded
-                .atoms()
-                .iter()
-                .filter(|a| self.table.kind(a.symbol).varies_in_time())
-                .map(|a| a.order)
-                .max();
-            match highest {
-                Some(order) => (u8::MAX - order, 0),
-                None => (u8::MAX, 1),
-            }
-        });
-        expr::print_terms(&pieces, &self.table, dialect)
+        reading_order(e, &self.table, dialect)
     }
+}
+
+/// Prints a sum in the order equations of motion are read, like eq. 16–23: acceleration terms,
+/// then velocity terms, then displacement terms, then constants (gravity); the canonical order
+/// within each group.
+pub fn reading_order(e: &Expr, table: &SymbolTable, dialect: &dyn expr::Dialect) -> String {
+    let mut pieces = e.terms();
+    pieces.sort_by_key(|(_, term)| {
+        let highest = table
+            .expand_definitions(term)
+            .atoms()
+            .iter()
+            .filter(|a| table.kind(a.symbol).varies_in_time())
+            .map(|a| a.order)
+            .max();
+        match highest {
+            Some(order) => (u8::MAX - order, 0),
+            None => (u8::MAX, 1),
+        }
+    });
+    expr::print_terms(&pieces, table, dialect)
 }
 
 /// `½ · coefficient · (d/dt s)²`.

@@ -1,0 +1,261 @@
+//! The `ridegen` binary end to end: `derive` and `audit` on the paper's car, their JSON
+//! layouts, byte-for-byte determinism, and exit codes on bad input.
+
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn ridegen(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ridegen"))
+        .args(args)
+        .output()
+        .expect("ridegen runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+const CAR: &str = "specs/full_car_8dof_seat.toml";
+
+#[test]
+fn derive_prints_the_equations_and_writes_every_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("car.json");
+    let latex = dir.path().join("car.tex");
+    let markdown = dir.path().join("car.md");
+    let out = ridegen(&[
+        "derive",
+        CAR,
+        "--json",
+        json.to_str().unwrap(),
+        "--latex",
+        latex.to_str().unwrap(),
+        "--markdown",
+        markdown.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(
+        text.contains("[z_seat]  m_seat*der(z_seat, 2) + c_seat*der(z9) + k_seat*z9 = -f_seat"),
+        "{text}"
+    );
+    assert!(text.contains("K[z_s, z_s] = 4*k_s + k_seat"), "{text}");
+
+    let doc = read_json(&json);
+    for key in [
+        "model",
+        "coordinates",
+        "controls",
+        "disturbances",
+        "state",
+        "parameters",
+        "M",
+        "C",
+        "K",
+        "F",
+        "G",
+        "G_rate",
+        "A",
+        "B",
+        "E",
+        "C_z",
+        "D_zu",
+        "D_zd",
+        "C_y",
+        "D_yu",
+        "D_yd",
+        "equations",
+        "equilibrium",
+    ] {
+        assert!(doc.get(key).is_some(), "missing key {key}");
+    }
+    assert_eq!(doc["model"], "full_car_8dof_seat");
+    assert_eq!(doc["coordinates"][0], "z_s");
+    assert_eq!(doc["state"].as_array().unwrap().len(), 16);
+    assert_eq!(doc["A"].as_array().unwrap().len(), 16);
+    assert_eq!(doc["A"][0].as_array().unwrap().len(), 16);
+    assert_eq!(doc["B"][0].as_array().unwrap().len(), 5);
+    assert_eq!(doc["E"][0].as_array().unwrap().len(), 4);
+    assert_eq!(doc["parameters"]["m_s"], 1400.0);
+    assert_eq!(doc["K"][0][0], 4.0 * 25500.0 + 15000.0);
+    assert_eq!(doc["equations"].as_array().unwrap().len(), 8);
+    assert_eq!(doc["equations"][3]["coordinate"], "z_seat");
+    assert!(
+        doc["equations"][3]["latex"]
+            .as_str()
+            .unwrap()
+            .contains("\\ddot{z}_{seat}")
+    );
+
+    let tex = std::fs::read_to_string(&latex).unwrap();
+    assert!(tex.starts_with("\\documentclass") && tex.trim_end().ends_with("\\end{document}"));
+    let md = std::fs::read_to_string(&markdown).unwrap();
+    assert!(md.contains("## Equations of motion") && md.contains("| z_s |"));
+}
+
+#[test]
+fn the_same_spec_gives_byte_identical_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |tag: &str| {
+        let paths: Vec<String> = ["json", "tex", "md"]
+            .iter()
+            .map(|e| dir.path().join(format!("{tag}.{e}")).display().to_string())
+            .collect();
+        let out = ridegen(&[
+            "derive",
+            CAR,
+            "--quiet",
+            "--json",
+            &paths[0],
+            "--latex",
+            &paths[1],
+            "--markdown",
+            &paths[2],
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        paths
+            .iter()
+            .map(std::fs::read)
+            .collect::<Result<Vec<_>, _>>()
+            .unwrap()
+    };
+    assert_eq!(run("first"), run("second"));
+}
+
+#[test]
+fn audit_shows_where_the_paper_differs() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("audit.json");
+    let out = ridegen(&["audit", CAR, "--json", json.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains("Summary: 4 match, 0 scaled, 4 differ (of 8)"),
+        "{}",
+        stdout(&out)
+    );
+    let doc = read_json(&json);
+    let equations = doc["equations"].as_array().unwrap();
+    let by_label = |label: &str| {
+        equations
+            .iter()
+            .find(|e| e["label"] == label)
+            .unwrap_or_else(|| panic!("{label}"))
+    };
+    for label in ["(16)", "(17)", "(18)", "(19)"] {
+        assert_eq!(by_label(label)["status"], "match", "{label}");
+        assert_eq!(by_label(label)["difference"], "0", "{label}");
+    }
+    // (20): eq. 12 has no seat weight, eq. 20 does.
+    assert_eq!(by_label("(20)")["status"], "differs");
+    assert_eq!(by_label("(20)")["difference"], "-m_seat*g");
+    // (21): eq. 12 writes −m_s z_s g, so gravity enters as −m_s g, not +m_s g.
+    assert_eq!(by_label("(21)")["difference"], "-2*m_s*g");
+    // (22): the actuator moments are missing on the right-hand side.
+    let roll = by_label("(22)")["difference_terms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_str().unwrap().to_string())
+        .collect::<Vec<_>>();
+    for term in ["-w1*f_RL", "-w1*f_FL", "w2*f_RR", "w2*f_FR", "s1*f_seat"] {
+        assert!(roll.contains(&term.to_string()), "{term} in {roll:?}");
+    }
+    // (23): the sign of the front-right damper term, and the missing actuator moments.
+    let pitch = by_label("(23)")["difference_terms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_str().unwrap().to_string())
+        .collect::<Vec<_>>();
+    assert!(pitch.contains(&"2*c_s*L2*der(z4)".to_string()), "{pitch:?}");
+    assert!(pitch.contains(&"L1*f_RL".to_string()), "{pitch:?}");
+}
+
+#[test]
+fn an_equation_multiplied_through_is_reported_as_scaled() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = dir.path().join("scaled.toml");
+    std::fs::write(
+        &reference,
+        r#"
+[source]
+title = "test"
+[[equations]]
+label = "(A)"
+coordinate = "z_seat"
+lhs = "-2*m_seat*der(z_seat, 2) - 2*k_seat*z9 - 2*c_seat*der(z9)"
+rhs = "2*f_seat"
+"#,
+    )
+    .unwrap();
+    let json = dir.path().join("scaled.json");
+    let out = ridegen(&[
+        "audit",
+        CAR,
+        "--against",
+        reference.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let doc = read_json(&json);
+    assert_eq!(doc["equations"][0]["status"], "scaled");
+    assert_eq!(doc["equations"][0]["factor"], "-1/2");
+}
+
+#[test]
+fn bad_input_exits_2_with_a_located_message_and_no_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = ridegen(&["derive", "no/such/spec.toml"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(
+        stderr(&missing).contains("no/such/spec.toml"),
+        "{}",
+        stderr(&missing)
+    );
+
+    let broken = dir.path().join("broken.toml");
+    let text = std::fs::read_to_string(CAR)
+        .unwrap()
+        .replace("z1 = \"z_s - z_u_RL", "z1 = \"z_s - z_uu_RL");
+    std::fs::write(&broken, text).unwrap();
+    let out = ridegen(&["derive", broken.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let message = stderr(&out);
+    assert!(
+        message.starts_with(&format!("error: {}:", broken.display())),
+        "{message}"
+    );
+    assert!(
+        message.contains("unknown symbol `z_uu_RL`; did you mean `z_u_RL`?"),
+        "{message}"
+    );
+    assert!(!message.contains("panicked"), "{message}");
+
+    let usage = ridegen(&["derive"]);
+    assert_eq!(usage.status.code(), Some(2));
+}
+
+#[test]
+fn a_failed_run_leaves_the_previous_output_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("model.json");
+    std::fs::write(&json, "previous").unwrap();
+    let out = ridegen(&[
+        "derive",
+        "no/such/spec.toml",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(std::fs::read_to_string(&json).unwrap(), "previous");
+}
