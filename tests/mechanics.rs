@@ -475,3 +475,25 @@ fn the_half_car_and_quarter_car_specs_derive() {
         );
     }
 }
+
+#[test]
+fn element_coefficients_must_have_a_physical_sign() {
+    let negative = QUARTER_CAR.replace("stiffness = \"k_s\"", "stiffness = \"-k_s\"");
+    let err = derive_text(&negative).unwrap_err().to_string();
+    assert!(
+        err.contains("the stiffness `-k_s` has the value -20000; expected a value ≥ 0"),
+        "{err}"
+    );
+    let line = negative
+        .lines()
+        .position(|l| l.contains("\"-k_s\""))
+        .unwrap()
+        + 1;
+    assert!(err.contains(&format!("test.toml:{line}:")), "{err}");
+    let massless = QUARTER_CAR.replace("m_u = { value = 40.0 }", "m_u = { value = 0.0 }");
+    let err = derive_text(&massless).unwrap_err().to_string();
+    assert!(
+        err.contains("the mass `m_u` has the value 0; expected a positive value"),
+        "{err}"
+    );
+}

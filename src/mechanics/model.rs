@@ -166,25 +166,37 @@ impl Model {
             dissipation: vec![],
         };
         for m in &file.masses {
-            let (mass, position) = (builder.parse(&m.mass)?, builder.parse(&m.position)?);
+            let (mass, position) = (
+                builder.coefficient(&m.mass, "mass", Sign::Positive)?,
+                builder.parse(&m.position)?,
+            );
             builder
                 .kinetic
                 .push(half_square_rate(&mass, &position, &table));
         }
         for i in &file.inertias {
-            let (inertia, angle) = (builder.parse(&i.inertia)?, builder.parse(&i.angle)?);
+            let (inertia, angle) = (
+                builder.coefficient(&i.inertia, "inertia", Sign::Positive)?,
+                builder.parse(&i.angle)?,
+            );
             builder
                 .kinetic
                 .push(half_square_rate(&inertia, &angle, &table));
         }
         for s in &file.springs {
-            let (k, extension) = (builder.parse(&s.stiffness)?, builder.parse(&s.extension)?);
+            let (k, extension) = (
+                builder.coefficient(&s.stiffness, "stiffness", Sign::NonNegative)?,
+                builder.parse(&s.extension)?,
+            );
             builder
                 .potential
                 .push(Expr::product([Expr::rational(1, 2), k, extension.powi(2)]));
         }
         for g in &file.gravity {
-            let (mass, height) = (builder.parse(&g.mass)?, builder.parse(&g.height)?);
+            let (mass, height) = (
+                builder.coefficient(&g.mass, "mass", Sign::Positive)?,
+                builder.parse(&g.height)?,
+            );
             let acceleration = match &g.g {
                 Some(text) => builder.parse(text)?,
                 None => match table.lookup("g") {
@@ -205,7 +217,10 @@ impl Model {
                 .push(Expr::product([mass, acceleration, height]));
         }
         for d in &file.dampers {
-            let (c, extension) = (builder.parse(&d.damping)?, builder.parse(&d.extension)?);
+            let (c, extension) = (
+                builder.coefficient(&d.damping, "damping", Sign::NonNegative)?,
+                builder.parse(&d.extension)?,
+            );
             builder
                 .dissipation
                 .push(half_square_rate(&c, &extension, &table));
@@ -429,9 +444,65 @@ struct Builder<'a> {
     dissipation: Vec<Expr>,
 }
 
+/// The sign physics requires of an element's coefficient.
+#[derive(Clone, Copy, PartialEq)]
+enum Sign {
+    /// Masses and inertias.
+    Positive,
+    /// Stiffnesses and damping coefficients (zero allowed, e.g. c_t = 0 in Table 1).
+    NonNegative,
+}
+
 impl Builder<'_> {
     fn parse(&self, text: &ExprText) -> Result<Expr, ModelError> {
         parse_expr(self.spec, text, self.table)
+    }
+
+    /// Parses an element's coefficient and checks its value with the parameters' values, so a
+    /// negative stiffness or a zero mass is reported where it is written.
+    fn coefficient(&self, text: &ExprText, what: &str, sign: Sign) -> Result<Expr, ModelError> {
+        let e = self.parse(text)?;
+        let expanded = self.table.expand_definitions(&e);
+        let atoms = expanded.atoms();
+        let mut values = Vec::with_capacity(atoms.len());
+        for atom in &atoms {
+            let value = self
+                .spec
+                .file
+                .parameters
+                .get(self.table.name(atom.symbol))
+                .filter(|_| atom.order == 0);
+            match value {
+                Some(p) => values.push((*atom, *p.value.get_ref())),
+                // Depends on the motion: nothing to check statically.
+                None => return Ok(e),
+            }
+        }
+        let value = expanded.eval(&|a| {
+            values
+                .iter()
+                .find(|(b, _)| *b == a)
+                .map_or(f64::NAN, |(_, v)| *v)
+        });
+        let fine = match sign {
+            Sign::Positive => value > 0.0,
+            Sign::NonNegative => value >= 0.0,
+        };
+        if fine {
+            return Ok(e);
+        }
+        let expected = if sign == Sign::Positive {
+            "a positive value"
+        } else {
+            "a value ≥ 0"
+        };
+        Err(ModelError::Spec(SpecError::at(
+            self.spec.location(text.span().start),
+            format!(
+                "the {what} `{}` has the value {value}; expected {expected}",
+                text.get_ref()
+            ),
+        )))
     }
 }
 
