@@ -238,3 +238,11 @@ fn circular_definitions_are_rejected() {
     );
     assert!(table.body(q).is_none());
 }
+
+#[test]
+fn out_of_range_numbers_are_rejected() {
+    let f = Fixture::new();
+    let err = parse("x + 1e400", &f.table).unwrap_err();
+    assert_eq!(err.position, 4);
+    assert!(err.message.contains("out of range"), "{}", err.message);
+}

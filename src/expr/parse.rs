@@ -75,6 +75,14 @@ fn lex(text: &str) -> Result<Lexer, ParseError> {
                 position: start,
                 message: format!("malformed number `{literal}`"),
             })?;
+            if !number.to_f64().is_finite() {
+                return Err(ParseError {
+                    position: start,
+                    message: format!(
+                        "the number `{literal}` is out of range; expected a finite value"
+                    ),
+                });
+            }
             tokens.push((Token::Number(number), start));
         } else if c.is_ascii_alphabetic() || c == '_' {
             let start = i;

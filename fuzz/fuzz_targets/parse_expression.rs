@@ -1,0 +1,28 @@
+//! Fuzzes the expression parser and what follows a successful parse: printing, re-parsing,
+//! differentiation and expansion must never panic, and printing must round-trip.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use ridegen::expr::{Atom, SymbolKind, SymbolTable, Text, parse, partial, print};
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let mut table = SymbolTable::new();
+    for name in ["k", "m", "c"] {
+        table.declare(name, SymbolKind::Parameter).unwrap();
+    }
+    let x = table.declare("x", SymbolKind::Coordinate).unwrap();
+    table.declare("y", SymbolKind::Coordinate).unwrap();
+    table.declare("u", SymbolKind::Control).unwrap();
+    let Ok(e) = parse(text, &table) else { return };
+    let printed = print(&e, &table, &Text);
+    let again = parse(&printed, &table).expect("printed expressions parse");
+    assert_eq!(print(&again, &table, &Text), printed, "round trip of {printed}");
+    if e.size() < 2_000 {
+        let _ = partial(&e, Atom::of(x), &table);
+        let _ = partial(&e, Atom::of(x).differentiated(), &table);
+    }
+    if e.size() < 200 {
+        let _ = e.expand();
+    }
+});
