@@ -457,7 +457,7 @@ fn circular_definitions_are_an_error() {
     let err = derive_text(&spec).unwrap_err();
     assert!(
         err.to_string()
-            .contains("circular definitions: b -> a -> b"),
+            .contains("circular definitions: a -> b -> a"),
         "{err}"
     );
 }
@@ -496,4 +496,18 @@ fn element_coefficients_must_have_a_physical_sign() {
         err.contains("the mass `m_u` has the value 0; expected a positive value"),
         "{err}"
     );
+}
+
+#[test]
+fn deeply_nested_definitions_are_rejected_not_a_stack_overflow() {
+    let mut spec = String::from(
+        "[model]\nname = \"deep\"\n[parameters]\nm = { value = 1.0 }\nk = { value = 1.0 }\n",
+    );
+    spec += "[[coordinates]]\nname = \"x\"\n[definitions]\nd0 = \"x\"\n";
+    for i in 1..5000 {
+        spec += &format!("d{i} = \"d{} + x\"\n", i - 1);
+    }
+    spec += "[[masses]]\nmass = \"m\"\nposition = \"x\"\n[[springs]]\nstiffness = \"k\"\nextension = \"d4999\"\n";
+    let err = derive_text(&spec).unwrap_err().to_string();
+    assert!(err.contains("definitions nested 101 deep"), "{err}");
 }

@@ -100,13 +100,22 @@ pub fn main() -> i32 {
     std::panic::set_hook(Box::new(|info| {
         eprintln!("error: internal error (a bug in ridegen; please report it): {info}");
     }));
-    match std::panic::catch_unwind(|| run(cli)) {
-        Ok(Ok(())) => 0,
-        Ok(Err(e)) => {
+    // A large stack for the recursive symbolic work, as defence in depth behind the spec
+    // limits on nesting (expressions, definitions).
+    let worker = std::thread::Builder::new()
+        .stack_size(256 << 20)
+        .spawn(move || run(cli));
+    match worker.map(|handle| handle.join()) {
+        Ok(Ok(Ok(()))) => 0,
+        Ok(Ok(Err(e))) => {
             eprintln!("{e}");
             e.exit_code()
         }
-        Err(_) => 1,
+        Ok(Err(_)) => 1,
+        Err(e) => {
+            eprintln!("error: internal error: cannot start the worker thread: {e}");
+            1
+        }
     }
 }
 

@@ -147,9 +147,20 @@ impl Model {
         for name in file.definitions.keys() {
             definitions.push(declare(name, SymbolKind::Definition, &mut table)?);
         }
-        // Definition bodies may refer to each other in any order; cycles are errors.
-        for ((name, text), symbol) in file.definitions.iter().zip(&definitions) {
-            let body = parse_expr(spec, text, &table)?;
+        // Definition bodies may refer to each other in any order; cycles are errors, and so is
+        // nesting deeper than MAX_DEFINITION_DEPTH (it would exhaust the stack later).
+        let mut bodies = Vec::with_capacity(definitions.len());
+        for text in file.definitions.values() {
+            bodies.push(parse_expr(spec, text, &table)?);
+        }
+        let names: Vec<&toml::Spanned<String>> = file.definitions.keys().collect();
+        check_definition_nesting(&table, &definitions, &bodies).map_err(|(index, message)| {
+            ModelError::Spec(SpecError::at(
+                spec.location(names[index].span().start),
+                message,
+            ))
+        })?;
+        for ((name, body), symbol) in names.iter().zip(bodies).zip(&definitions) {
             table.define(*symbol, body).map_err(|e| {
                 ModelError::Spec(SpecError::at(
                     spec.location(name.span().start),
@@ -425,6 +436,76 @@ pub fn reading_order(e: &Expr, table: &SymbolTable, dialect: &dyn expr::Dialect)
         }
     });
     expr::print_terms(&pieces, table, dialect)
+}
+
+/// How deeply definitions may refer to definitions (`a = b + 1`, `b = c + 1`, …).
+pub const MAX_DEFINITION_DEPTH: usize = 100;
+
+/// Finds a cycle among the definitions, or a chain deeper than [`MAX_DEFINITION_DEPTH`],
+/// without recursion; the error names the index of the definition to point at.
+fn check_definition_nesting(
+    table: &SymbolTable,
+    definitions: &[Symbol],
+    bodies: &[Expr],
+) -> Result<(), (usize, String)> {
+    let index_of = |s: Symbol| definitions.iter().position(|d| *d == s);
+    let uses: Vec<Vec<usize>> = bodies
+        .iter()
+        .map(|b| {
+            b.atoms()
+                .into_iter()
+                .filter_map(|a| index_of(a.symbol))
+                .collect()
+        })
+        .collect();
+    // Iterative depth-first search: 0 unvisited, 1 on the stack, 2 done (with its depth).
+    let mut state = vec![0u8; definitions.len()];
+    let mut depth = vec![0usize; definitions.len()];
+    for root in 0..definitions.len() {
+        if state[root] != 0 {
+            continue;
+        }
+        let mut stack: Vec<(usize, usize)> = vec![(root, 0)];
+        state[root] = 1;
+        while let Some(&mut (node, ref mut next)) = stack.last_mut() {
+            if let Some(&child) = uses[node].get(*next) {
+                *next += 1;
+                match state[child] {
+                    0 => {
+                        state[child] = 1;
+                        stack.push((child, 0));
+                    }
+                    1 => {
+                        let start = stack.iter().position(|(n, _)| *n == child).unwrap_or(0);
+                        let mut path: Vec<&str> = stack[start..]
+                            .iter()
+                            .map(|(n, _)| table.name(definitions[*n]))
+                            .collect();
+                        path.push(table.name(definitions[child]));
+                        return Err((
+                            child,
+                            format!("circular definitions: {}", path.join(" -> ")),
+                        ));
+                    }
+                    _ => {}
+                }
+            } else {
+                depth[node] = 1 + uses[node].iter().map(|c| depth[*c]).max().unwrap_or(0);
+                if depth[node] > MAX_DEFINITION_DEPTH {
+                    return Err((
+                        node,
+                        format!(
+                            "definitions nested {} deep here; expected at most {MAX_DEFINITION_DEPTH} levels of definitions referring to definitions",
+                            depth[node]
+                        ),
+                    ));
+                }
+                state[node] = 2;
+                stack.pop();
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `½ · coefficient · (d/dt s)²`.
