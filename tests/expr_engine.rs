@@ -246,3 +246,12 @@ fn out_of_range_numbers_are_rejected() {
     assert_eq!(err.position, 4);
     assert!(err.message.contains("out of range"), "{}", err.message);
 }
+
+#[test]
+fn overflowing_constants_are_rejected() {
+    // Found by fuzzing: 7^(276^2777) folds to an infinite double.
+    let f = Fixture::new();
+    let err = parse("k*7^276 ^2777", &f.table).unwrap_err();
+    assert!(err.message.contains("overflows"), "{}", err.message);
+    assert!(parse("1e300*1e300", &f.table).is_err());
+}

@@ -130,6 +130,12 @@ pub fn parse(text: &str, table: &SymbolTable) -> Result<Expr, ParseError> {
     }
     let e = parser.sum()?;
     match parser.peek() {
+        Token::End if has_non_finite_number(&e) => Err(ParseError {
+            position: 0,
+            message: "a constant in the expression overflows (its value is not a finite double); \
+                      expected numbers of a physical size"
+                .into(),
+        }),
         Token::End => Ok(e),
         Token::Op(')') => Err(parser.error("unmatched `)`")),
         _ => Err(parser.error("expected an operator (+ - * / ^) or the end of the expression")),
@@ -340,6 +346,25 @@ impl Parser<'_> {
                     "unknown function `{name}`; expected one of sin, cos, tan, exp, ln, sqrt, der"
                 ),
             }),
+        }
+    }
+}
+
+/// Whether a number in `e` is infinite or NaN (constant folding can overflow: `7^276^2777`).
+fn has_non_finite_number(e: &Expr) -> bool {
+    use super::node::Node;
+    match e.node() {
+        Node::Num(n) => !n.to_f64().is_finite(),
+        Node::Atom(_) => false,
+        Node::Mul(factors) => factors
+            .iter()
+            .any(|(b, x)| has_non_finite_number(b) || has_non_finite_number(x)),
+        Node::Func(_, arg) => has_non_finite_number(arg),
+        Node::Add(terms, c) => {
+            !c.to_f64().is_finite()
+                || terms
+                    .iter()
+                    .any(|(t, k)| !k.to_f64().is_finite() || has_non_finite_number(t))
         }
     }
 }
