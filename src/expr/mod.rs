@@ -7,7 +7,9 @@
 //! * [`parse`] — the expression language of spec strings;
 //! * [`calculus`] — partial and total time derivatives, linear coefficient extraction;
 //! * [`transform`] — expansion, substitution, definitions, numeric evaluation;
-//! * [`print`] — plain-text, LaTeX and code printers sharing one precedence-aware walk.
+//! * [`print`] — plain-text, LaTeX and code printers sharing one precedence-aware walk;
+//! * [`lower`](mod@lower) — common-subexpression elimination: expressions to one ordered list of
+//!   temporaries, evaluated by [`Program::evaluate`] and printed by the code generators.
 //!
 //! ```
 //! use ridegen::expr::{parse, partial, print, SymbolKind, SymbolTable, Text, Atom};
@@ -21,6 +23,7 @@
 //! ```
 
 pub mod calculus;
+pub mod lower;
 pub mod node;
 pub mod number;
 pub mod parse;
@@ -31,6 +34,7 @@ pub mod transform;
 pub use calculus::{
     LinearForm, gradient, linear_coefficients, nth_time_derivative, partial, time_derivative,
 };
+pub use lower::{Program, lower};
 pub use node::{Expr, Func, Node};
 pub use number::{Number, Rational};
 pub use parse::{ParseError, parse};
