@@ -2,11 +2,13 @@
 //!
 //! Exit codes: 0 success; 2 a problem with the user's input (spec, reference file, arguments;
 //! the message names the file, line and column); 1 an internal error (a failed write, or a
-//! bug — a panic is caught and reported as one, never shown raw).
+//! bug — a panic is caught and reported as one, never shown raw), or `generate --check` found
+//! stale files.
 
 mod output;
 
 use crate::audit::{self, render};
+use crate::codegen;
 use crate::mechanics::{Derivation, ModelError};
 use crate::spec::{self, SpecError};
 use clap::{Parser, Subcommand};
@@ -53,6 +55,22 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
     },
+    /// Generate C, Rust and MATLAB/Octave code of the model (and its controllers) under
+    /// OUT/{c,rust,matlab}/.
+    Generate {
+        /// The spec file (TOML).
+        spec: PathBuf,
+        /// The output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Write nothing; exit with status 1 and name every stale, missing or obsolete file
+        /// if DIR differs from a fresh generation.
+        #[arg(long)]
+        check: bool,
+        /// Sample time (s) at which the output-feedback controller is discretized (Tustin).
+        #[arg(long, value_name = "T")]
+        sample_time: Option<f64>,
+    },
 }
 
 /// Errors of a command, split by who can act on them.
@@ -64,6 +82,9 @@ pub enum CliError {
     /// Something failed that the input does not explain (exit code 1).
     #[error("error: {0}")]
     Internal(String),
+    /// `generate --check` found files that are not up to date (exit code 1).
+    #[error("{0}")]
+    Stale(String),
 }
 
 impl From<SpecError> for CliError {
@@ -83,7 +104,7 @@ impl CliError {
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Input(_) => 2,
-            CliError::Internal(_) => 1,
+            CliError::Internal(_) | CliError::Stale(_) => 1,
         }
     }
 }
@@ -157,6 +178,89 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 output::write_json(&path, &audit::export::audit_json(&result))?;
             }
             Ok(())
+        }
+        Command::Generate {
+            spec,
+            out,
+            check,
+            sample_time,
+        } => generate(&spec, &out, check, sample_time),
+    }
+}
+
+/// The controllers `ridegen generate` embeds. None yet: the H∞ synthesis is the place that
+/// will provide them (state feedback and output feedback of the spec's formulation).
+fn controllers_for(_derivation: &Derivation) -> Vec<crate::control::Controller> {
+    Vec::new()
+}
+
+/// `ridegen generate`: writes (or with `check`, compares) the generated files.
+fn generate(
+    spec: &Path,
+    out: &Path,
+    check: bool,
+    sample_time: Option<f64>,
+) -> Result<(), CliError> {
+    if let Some(t) = sample_time
+        && !(t.is_finite() && t > 0.0)
+    {
+        return Err(CliError::Input(format!(
+            "error: --sample-time must be a positive number of seconds; got {t}"
+        )));
+    }
+    let derivation = derive(spec)?;
+    let controllers = controllers_for(&derivation);
+    let pick = |want_state_feedback: bool| {
+        controllers.iter().find(|c| {
+            matches!(c, crate::control::Controller::StateFeedback { .. }) == want_state_feedback
+        })
+    };
+    let controllers = codegen::Controllers {
+        state_feedback: pick(true),
+        output_feedback: pick(false),
+        sample_time,
+    };
+    let mut options = codegen::Options::new(path_text(spec), path_text(out));
+    options.sample_time = sample_time;
+    let files = codegen::generate(&derivation, &controllers, &options).map_err(codegen_error)?;
+    let model = &derivation.model.name;
+    if check {
+        let problems = codegen::sync::check(out, &files, model).map_err(codegen_error)?;
+        if problems.is_empty() {
+            return Ok(());
+        }
+        let list: Vec<String> = problems.iter().map(|p| format!("  {p}")).collect();
+        return Err(CliError::Stale(format!(
+            "error: {} is not up to date with {}:\n{}\nrun `{}` to regenerate",
+            out.display(),
+            spec.display(),
+            list.join("\n"),
+            options.command()
+        )));
+    }
+    for problem in codegen::sync::write(out, &files, model).map_err(codegen_error)? {
+        let verb = match problem.kind {
+            codegen::ProblemKind::Stale => "updated",
+            codegen::ProblemKind::Missing => "created",
+            codegen::ProblemKind::Obsolete => "removed",
+        };
+        eprintln!("{verb} {}", problem.path.display());
+    }
+    Ok(())
+}
+
+/// A path as the user wrote it, with `/` separators (for the banner of generated files).
+fn path_text(path: &Path) -> String {
+    path.to_string_lossy().replace('\\', "/")
+}
+
+fn codegen_error(e: codegen::CodegenError) -> CliError {
+    match e {
+        codegen::CodegenError::Unsupported(_)
+        | codegen::CodegenError::Controller(_)
+        | codegen::CodegenError::NotGenerated(_) => CliError::Input(e.to_string()),
+        codegen::CodegenError::Template { .. } | codegen::CodegenError::Io { .. } => {
+            CliError::Internal(e.to_string().trim_start_matches("error: ").to_string())
         }
     }
 }

@@ -29,6 +29,8 @@
 //!   (the paper's eq. (36), Section 3.1), after diagonal prescaling, with the closed loop
 //!   verified by the H∞-norm algorithm.
 //!
+//! * Tustin discretization ([`tustin`]): the bilinear transform of a controller at a sample time.
+//!
 //! # Example
 //!
 //! ```
@@ -55,6 +57,7 @@
 //! package `libopenblas-dev`).
 
 pub mod controller;
+pub mod discretize;
 pub mod hinf_norm;
 mod linalg;
 pub mod lmi;
@@ -64,6 +67,7 @@ pub mod svec;
 pub mod system;
 
 pub use controller::Controller;
+pub use discretize::{DiscreteController, DiscretizeError, tustin};
 pub use hinf_norm::{
     HinfError, HinfNorm, HinfOptions, ensure_hurwitz, hinf_norm, hinf_norm_with, is_hurwitz,
     max_real_eigenvalue, sigma_max,

@@ -1,0 +1,1037 @@
+//! What the generated code computes, as symbolic expressions, independent of the target
+//! language: the [`Plan`].
+//!
+//! # The linear model
+//!
+//! With x = [q; q̇] and w the disturbance vector (see below), the linearization
+//! M·q̈ + C·q̇ + K·q = F·u + G·d + G_rate·ḋ gives
+//!
+//! ```text
+//! A = [0 I; L_q L_v],  B = [0; L_u],  E = [0; L_w],  [L_q L_v L_u L_w] = M⁻¹·[−K −C F W],
+//! ```
+//!
+//! with W = [G G_rate] when w = (d, ḋ), else W = G. Entries are symbolic in the parameters, so
+//! the generated code recomputes them when a parameter changes.
+//!
+//! **How M⁻¹ is formed.** When M is diagonal (structurally: every off-diagonal entry is
+//! zero, as for masses and inertias on their own coordinates) the inverse is symbolic,
+//! L = R/Mᵢᵢ row by row, and the structural zeros of A, B and E are known at generation time.
+//! Otherwise the generated code computes M and R = [−K −C F W] from the parameters and solves
+//! M·L = R numerically (Gaussian elimination with partial pivoting, fixed sizes, no heap); the
+//! entries of L are then symbols ([`Solve::symbols`]) in the expressions that use them.
+//!
+//! **w.** The disturbance vector w is d, followed by the rates ḋ when any entry of G_rate, any
+//! output or the nonlinear equations depend on ḋ *structurally*: a tyre damping whose default
+//! is 0 still brings its ḋ column, so that setting it in the generated parameters works. (The
+//! library's [`StateSpace`](crate::mechanics::StateSpace) decides by the default values and
+//! drops such columns; the first `nd` columns agree.)
+//!
+//! **Outputs** y = C x + D_u u + D_w w are linearized symbolically about the same point; an
+//! output that uses q̈ is resolved through q̈ = [L_q L_v]·x + L_u·u + L_w·w.
+//!
+//! # The nonlinear model
+//!
+//! A spec is nonlinear when an expanded equation of motion has a term that is not a parameter
+//! expression times at most one of q, q̇, q̈, u, d, ḋ (e.g. `sin(theta)`, `z*der(z)`). Then the
+//! plan also holds M(q)·q̈ = −h(q, q̇, u, d, ḋ), with M(q) = ∂r/∂q̈ and h = r at q̈ = 0 for the
+//! residuals r of the equations of motion, in *absolute* coordinates (the linear model's x is
+//! the deviation from the static equilibrium).
+//!
+//! # Controllers
+//!
+//! Numeric, from [`Controller`]s: u = K x; ẋc = Ac xc + Bc y, u = Cc xc + Dc y; and its Tustin
+//! discretization (see [`control::discretize`](crate::control::discretize)). Their entries are
+//! expressions too (float coefficients times state atoms), zeros skipped.
+
+use super::CodegenError;
+use crate::control::{Controller, DiscreteController};
+use crate::expr::{Atom, Expr, Node, Number, Symbol, SymbolKind, SymbolTable, partial};
+use crate::mechanics::{Derivation, Model, SymbolicMatrix};
+use std::collections::BTreeSet;
+
+/// One entry of a matrix (or vector: `col` 0) that the generated code assigns.
+#[derive(Clone, Debug)]
+pub struct Entry {
+    /// Name of the matrix (`A`, `B`, `E`, `Cz`, …, `xdot`, `u`).
+    pub matrix: &'static str,
+    /// Row.
+    pub row: usize,
+    /// Column.
+    pub col: usize,
+    /// Columns of the matrix (for the row-major index).
+    pub cols: usize,
+    /// The value, a structurally non-zero expression.
+    pub value: Expr,
+}
+
+impl Entry {
+    /// Row-major index.
+    pub fn index(&self) -> usize {
+        self.row * self.cols + self.col
+    }
+}
+
+/// A linear solve M·X = R done by the generated code before a routine's entries.
+#[derive(Clone, Debug)]
+pub struct Solve {
+    /// Size of M.
+    pub n: usize,
+    /// Columns of R and X.
+    pub cols: usize,
+    /// The structurally non-zero entries of M (matrix `M`).
+    pub m: Vec<Entry>,
+    /// The structurally non-zero entries of R (matrix `R`).
+    pub rhs: Vec<Entry>,
+    /// `symbols[i][j]` stands for X[i][j] in the routine's entries.
+    pub symbols: Vec<Vec<Symbol>>,
+}
+
+/// A generated function body: an optional solve, then entries (sharing temporaries).
+#[derive(Clone, Debug, Default)]
+pub struct Routine {
+    /// The solve done first, if M is not diagonal.
+    pub solve: Option<Solve>,
+    /// Entries, in assignment order.
+    pub entries: Vec<Entry>,
+}
+
+/// A matrix shape and its structurally non-zero entries, for the sparse products of the
+/// simulation code.
+#[derive(Clone, Debug)]
+pub struct Pattern {
+    /// Name (`A`, `B`, `E`, `Cy`, `Dyu`, `Dyw`).
+    pub matrix: &'static str,
+    /// Rows.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+    /// Per row, the structurally non-zero columns and whether the entry is exactly 1.
+    pub nonzeros: Vec<Vec<(usize, bool)>>,
+}
+
+/// A named quantity of the generated code, with its documentation.
+#[derive(Clone, Debug)]
+pub struct Named {
+    /// Name.
+    pub name: String,
+    /// Unit, free text (may be empty).
+    pub unit: String,
+    /// Description (may be empty).
+    pub description: String,
+}
+
+/// The controllers the generated code embeds, all optional.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Controllers<'a> {
+    /// A state feedback u = K x ([`Controller::StateFeedback`]).
+    pub state_feedback: Option<&'a Controller>,
+    /// A dynamic output feedback ([`Controller::OutputFeedback`]).
+    pub output_feedback: Option<&'a Controller>,
+    /// Sample time of the discretized output feedback (required with one), s.
+    pub sample_time: Option<f64>,
+}
+
+/// The output-feedback controller, continuous and discretized, as routines.
+#[derive(Clone, Debug)]
+pub struct OutputFeedbackPlan {
+    /// Controller order.
+    pub order: usize,
+    /// Sample time, s.
+    pub sample_time: f64,
+    /// `xc_dot` and `u` from `xc` and `y`.
+    pub continuous: Routine,
+    /// `u` and `xc_next` from `xc` and `y` (Tustin).
+    pub discrete: Routine,
+    /// Whether the controls must be computed before the measured outputs in the closed loop
+    /// (the measurements feed through from u, and the controller has no feedthrough).
+    pub controls_first: bool,
+    /// The discretized matrices, for documentation and tests.
+    pub discretized: DiscreteController,
+}
+
+/// Everything the generated code computes; see the module documentation.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// Model name (prefix of generated symbols).
+    pub name: String,
+    /// Model description.
+    pub description: String,
+    /// Symbols: the model's, then the solved entries and the controller's signals.
+    pub table: SymbolTable,
+    /// Parameters with default values.
+    pub parameters: Vec<(Named, f64)>,
+    /// States x = [q; q̇].
+    pub states: Vec<Named>,
+    /// Controls u.
+    pub controls: Vec<Named>,
+    /// Disturbance vector w.
+    pub disturbances: Vec<Named>,
+    /// Performance outputs z.
+    pub performance: Vec<Named>,
+    /// Measured outputs y.
+    pub measured: Vec<Named>,
+    /// Number of coordinates.
+    pub nq: usize,
+    /// Number of disturbances in the spec (w has `2 nd` entries with rates).
+    pub nd_spec: usize,
+    /// Whether w includes ḋ.
+    pub includes_rates: bool,
+    /// Whether M⁻¹ is symbolic (M diagonal).
+    pub mass_diagonal: bool,
+    /// Static equilibrium q₀ (at the default parameters).
+    pub equilibrium: Vec<f64>,
+    /// A, B, E.
+    pub state_space: Routine,
+    /// Cz, Dzu, Dzw, Cy, Dyu, Dyw.
+    pub outputs: Routine,
+    /// ẋ = A x + B u + E w from the parameters.
+    pub dynamics: Routine,
+    /// The nonlinear ẋ = f(x, u, w), if the spec is nonlinear.
+    pub nonlinear: Option<Routine>,
+    /// Sparsity of A, B, E, Cy, Dyu, Dyw.
+    pub patterns: Vec<Pattern>,
+    /// u = K x.
+    pub state_feedback: Option<Routine>,
+    /// The output-feedback controller.
+    pub output_feedback: Option<OutputFeedbackPlan>,
+    /// Atoms by role, for the printers.
+    pub roles: Roles,
+}
+
+/// What an atom of a plan's expressions stands for in the generated code.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// A parameter (a field of the parameter struct).
+    Parameter,
+    /// State x[i].
+    State(usize),
+    /// Control u[i].
+    Control(usize),
+    /// Disturbance w[i].
+    Disturbance(usize),
+    /// Entry X[i][j] of a solve with `cols` columns.
+    Solved(usize, usize, usize),
+    /// Controller state xc[i].
+    ControllerState(usize),
+    /// Measured output y[i].
+    Measurement(usize),
+}
+
+/// The role of every atom that may appear in a plan.
+#[derive(Clone, Debug, Default)]
+pub struct Roles {
+    by_atom: std::collections::HashMap<Atom, Role>,
+}
+
+impl Roles {
+    /// The role of an atom (`None` for atoms the plan does not know, e.g. temporaries).
+    pub fn of(&self, atom: Atom) -> Option<Role> {
+        self.by_atom.get(&atom).copied()
+    }
+
+    fn set(&mut self, atom: Atom, role: Role) {
+        self.by_atom.insert(atom, role);
+    }
+}
+
+/// The symbolic atoms of a model, by role.
+struct Atoms {
+    positions: Vec<Atom>,
+    velocities: Vec<Atom>,
+    accelerations: Vec<Atom>,
+    controls: Vec<Atom>,
+    disturbances: Vec<Atom>,
+    rates: Vec<Atom>,
+}
+
+impl Atoms {
+    fn of(model: &Model) -> Atoms {
+        let positions: Vec<Atom> = model
+            .coordinates
+            .iter()
+            .map(|c| Atom::of(c.symbol))
+            .collect();
+        let velocities: Vec<Atom> = positions.iter().map(|a| a.differentiated()).collect();
+        let accelerations = velocities.iter().map(|a| a.differentiated()).collect();
+        let disturbances: Vec<Atom> = model
+            .disturbances
+            .iter()
+            .map(|d| Atom::of(d.symbol))
+            .collect();
+        Atoms {
+            positions,
+            velocities,
+            accelerations,
+            controls: model.controls.iter().map(|c| Atom::of(c.symbol)).collect(),
+            rates: disturbances.iter().map(|a| a.differentiated()).collect(),
+            disturbances,
+        }
+    }
+
+    fn state(&self, j: usize) -> Atom {
+        let n = self.positions.len();
+        if j < n {
+            self.positions[j]
+        } else {
+            self.velocities[j - n]
+        }
+    }
+
+    /// The atoms of w.
+    fn w(&self, includes_rates: bool) -> Vec<Atom> {
+        let mut w = self.disturbances.clone();
+        if includes_rates {
+            w.extend(&self.rates);
+        }
+        w
+    }
+}
+
+/// The symbolic linearization of one output about the operating point.
+struct OutputRow {
+    position: Vec<Expr>,
+    velocity: Vec<Expr>,
+    acceleration: Vec<Expr>,
+    control: Vec<Expr>,
+    disturbance: Vec<Expr>,
+    rate: Vec<Expr>,
+}
+
+impl Plan {
+    /// Builds the plan of a derived model with the given controllers.
+    pub fn new(d: &Derivation, controllers: &Controllers) -> Result<Plan, CodegenError> {
+        let model = &d.model;
+        let n = model.coordinates.len();
+        let atoms = Atoms::of(model);
+        let equilibrium = d.linear.equilibrium.clone();
+        let mut table = model.table.clone();
+
+        let output_rows = |outputs: &[crate::mechanics::model::OutputInfo]| -> Vec<OutputRow> {
+            outputs
+                .iter()
+                .map(|o| output_row(model, &equilibrium, &atoms, &o.expr))
+                .collect()
+        };
+        let performance_rows = output_rows(&model.performance_outputs);
+        let measured_rows = output_rows(&model.measured_outputs);
+
+        let residuals: Vec<Expr> = d
+            .equations
+            .equations
+            .iter()
+            .map(|e| model.table.expand_definitions(&e.residual()))
+            .collect();
+        let nonlinear = residuals.iter().any(|r| !is_linear(&r.expand(), model));
+        let rates: BTreeSet<Atom> = atoms.rates.iter().copied().collect();
+        let includes_rates = !rates.is_empty()
+            && (d.linear.g_rate_sym.iter().flatten().any(|e| !e.is_zero())
+                || performance_rows
+                    .iter()
+                    .chain(&measured_rows)
+                    .any(|r| r.rate.iter().any(|e| !e.is_zero()))
+                || (nonlinear
+                    && residuals
+                        .iter()
+                        .any(|r| r.atoms().iter().any(|a| rates.contains(a)))));
+
+        let nu = atoms.controls.len();
+        let w_atoms = atoms.w(includes_rates);
+        let nw = w_atoms.len();
+        let nx = 2 * n;
+        let lin = &d.linear;
+        // R = [−K −C F W].
+        let rhs: SymbolicMatrix = (0..n)
+            .map(|i| {
+                let mut row: Vec<Expr> = Vec::with_capacity(2 * n + nu + nw);
+                row.extend(lin.k_sym[i].iter().map(|e| -e));
+                row.extend(lin.c_sym[i].iter().map(|e| -e));
+                row.extend(lin.f_sym[i].iter().cloned());
+                row.extend(lin.g_sym[i].iter().cloned());
+                if includes_rates {
+                    row.extend(lin.g_rate_sym[i].iter().cloned());
+                }
+                row
+            })
+            .collect();
+        let mass_diagonal = is_diagonal(&lin.m_sym);
+        let mut roles = Roles::default();
+        for j in 0..nx {
+            roles.set(atoms.state(j), Role::State(j));
+        }
+        for (j, a) in atoms.controls.iter().enumerate() {
+            roles.set(*a, Role::Control(j));
+        }
+        for (j, a) in w_atoms.iter().enumerate() {
+            roles.set(*a, Role::Disturbance(j));
+        }
+        for p in &model.parameters {
+            roles.set(Atom::of(p.symbol), Role::Parameter);
+        }
+        let (solve, lower) = solved(&mut table, &mut roles, "L", &lin.m_sym, &rhs)?;
+
+        // A, B, E.
+        let mut state_space = Routine {
+            solve: solve.clone(),
+            entries: Vec::new(),
+        };
+        let push = |routine: &mut Routine, matrix, row, col, cols, value: Expr| {
+            if !value.is_zero() {
+                routine.entries.push(Entry {
+                    matrix,
+                    row,
+                    col,
+                    cols,
+                    value,
+                });
+            }
+        };
+        for i in 0..n {
+            push(&mut state_space, "A", i, n + i, nx, Expr::one());
+        }
+        for i in 0..n {
+            for j in 0..nx {
+                push(&mut state_space, "A", n + i, j, nx, lower[i][j].clone());
+            }
+        }
+        for i in 0..n {
+            for j in 0..nu {
+                push(
+                    &mut state_space,
+                    "B",
+                    n + i,
+                    j,
+                    nu,
+                    lower[i][nx + j].clone(),
+                );
+            }
+        }
+        for i in 0..n {
+            for j in 0..nw {
+                push(
+                    &mut state_space,
+                    "E",
+                    n + i,
+                    j,
+                    nw,
+                    lower[i][nx + nu + j].clone(),
+                );
+            }
+        }
+
+        // Outputs.
+        let mut outputs = Routine {
+            solve: solve.clone(),
+            entries: Vec::new(),
+        };
+        let resolved = |row: &OutputRow, column: usize, direct: &Expr| -> Expr {
+            Expr::sum(
+                std::iter::once(direct.clone()).chain(
+                    (0..n)
+                        .filter(|k| !row.acceleration[*k].is_zero())
+                        .map(|k| &row.acceleration[k] * &lower[k][column]),
+                ),
+            )
+        };
+        for (rows, names) in [
+            (&performance_rows, ["Cz", "Dzu", "Dzw"]),
+            (&measured_rows, ["Cy", "Dyu", "Dyw"]),
+        ] {
+            for (r, row) in rows.iter().enumerate() {
+                for j in 0..nx {
+                    let direct = if j < n {
+                        &row.position[j]
+                    } else {
+                        &row.velocity[j - n]
+                    };
+                    push(&mut outputs, names[0], r, j, nx, resolved(row, j, direct));
+                }
+                for j in 0..nu {
+                    push(
+                        &mut outputs,
+                        names[1],
+                        r,
+                        j,
+                        nu,
+                        resolved(row, nx + j, &row.control[j]),
+                    );
+                }
+                for j in 0..nw {
+                    let nd = atoms.disturbances.len();
+                    let direct = if j < nd {
+                        &row.disturbance[j]
+                    } else {
+                        &row.rate[j - nd]
+                    };
+                    push(
+                        &mut outputs,
+                        names[2],
+                        r,
+                        j,
+                        nw,
+                        resolved(row, nx + nu + j, direct),
+                    );
+                }
+            }
+        }
+        outputs
+            .entries
+            .sort_by_key(|e| output_order(e.matrix, &["Cz", "Dzu", "Dzw", "Cy", "Dyu", "Dyw"]));
+
+        // ẋ = A x + B u + E w.
+        let mut dynamics = Routine {
+            solve: solve.clone(),
+            entries: Vec::new(),
+        };
+        let inputs: Vec<Atom> = (0..nx)
+            .map(|j| atoms.state(j))
+            .chain(atoms.controls.iter().copied())
+            .chain(w_atoms.iter().copied())
+            .collect();
+        for i in 0..n {
+            push(
+                &mut dynamics,
+                "xdot",
+                i,
+                0,
+                1,
+                Expr::atom(atoms.velocities[i]),
+            );
+        }
+        for i in 0..n {
+            let value = Expr::sum(
+                inputs
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| !lower[i][*j].is_zero())
+                    .map(|(j, a)| &lower[i][j] * Expr::atom(*a)),
+            );
+            push(&mut dynamics, "xdot", n + i, 0, 1, value);
+        }
+
+        let nonlinear = if nonlinear {
+            Some(nonlinear_routine(
+                model, &atoms, &residuals, &mut table, &mut roles,
+            )?)
+        } else {
+            None
+        };
+
+        let patterns = patterns(&state_space, &outputs, n, nu, nw, measured_rows.len());
+        let ny = measured_rows.len();
+        let state_feedback = match controllers.state_feedback {
+            None => None,
+            Some(c) => Some(state_feedback_routine(c, &atoms, nx, nu)?),
+        };
+        let output_feedback = match controllers.output_feedback {
+            None => None,
+            Some(c) => Some(output_feedback_plan(
+                c,
+                controllers.sample_time,
+                &mut table,
+                &mut roles,
+                nu,
+                ny,
+                &patterns,
+            )?),
+        };
+
+        let named = |v: &crate::mechanics::model::VariableInfo| Named {
+            name: v.name.clone(),
+            unit: v.unit.clone(),
+            description: v.description.clone(),
+        };
+        let mut states: Vec<Named> = model.coordinates.iter().map(named).collect();
+        states.extend(model.coordinates.iter().map(|c| Named {
+            name: format!("{}_dot", c.name),
+            unit: if c.unit.is_empty() {
+                String::new()
+            } else {
+                format!("{}/s", c.unit)
+            },
+            description: format!("rate of {}", c.name),
+        }));
+        let mut disturbances: Vec<Named> = model.disturbances.iter().map(named).collect();
+        if includes_rates {
+            disturbances.extend(model.disturbances.iter().map(|c| Named {
+                name: format!("{}_dot", c.name),
+                unit: if c.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!("{}/s", c.unit)
+                },
+                description: format!("rate of {}", c.name),
+            }));
+        }
+        let output_named = |o: &crate::mechanics::model::OutputInfo| Named {
+            name: o.name.clone(),
+            unit: o.unit.clone(),
+            description: String::new(),
+        };
+        Ok(Plan {
+            name: model.name.clone(),
+            description: model.description.clone(),
+            table,
+            parameters: model
+                .parameters
+                .iter()
+                .map(|p| {
+                    (
+                        Named {
+                            name: p.name.clone(),
+                            unit: p.unit.clone(),
+                            description: p.description.clone(),
+                        },
+                        p.value,
+                    )
+                })
+                .collect(),
+            states,
+            controls: model.controls.iter().map(named).collect(),
+            disturbances,
+            performance: model.performance_outputs.iter().map(output_named).collect(),
+            measured: model.measured_outputs.iter().map(output_named).collect(),
+            nq: n,
+            nd_spec: model.disturbances.len(),
+            includes_rates,
+            mass_diagonal,
+            equilibrium,
+            state_space,
+            outputs,
+            dynamics,
+            nonlinear,
+            patterns,
+            state_feedback,
+            output_feedback,
+            roles,
+        })
+    }
+
+    /// The pattern of a matrix by name.
+    pub fn pattern(&self, matrix: &str) -> Option<&Pattern> {
+        self.patterns.iter().find(|p| p.matrix == matrix)
+    }
+}
+
+fn output_order(matrix: &str, order: &[&str]) -> usize {
+    order
+        .iter()
+        .position(|m| *m == matrix)
+        .unwrap_or(order.len())
+}
+
+/// Whether every off-diagonal entry is structurally zero.
+fn is_diagonal(m: &SymbolicMatrix) -> bool {
+    m.iter()
+        .enumerate()
+        .all(|(i, row)| row.iter().enumerate().all(|(j, e)| i == j || e.is_zero()))
+}
+
+/// X = M⁻¹R: symbolic when M is diagonal, else symbols that a [`Solve`] computes.
+fn solved(
+    table: &mut SymbolTable,
+    roles: &mut Roles,
+    prefix: &str,
+    m: &SymbolicMatrix,
+    rhs: &SymbolicMatrix,
+) -> Result<(Option<Solve>, SymbolicMatrix), CodegenError> {
+    let n = m.len();
+    let cols = rhs.first().map_or(0, |r| r.len());
+    if let Some(i) = (0..n).find(|i| m[*i][*i].is_zero() && is_diagonal(m)) {
+        return Err(CodegenError::Unsupported(format!(
+            "the mass matrix has a structural zero on its diagonal (row {}); expected an \
+             invertible mass matrix",
+            i + 1
+        )));
+    }
+    if is_diagonal(m) {
+        let lower = (0..n)
+            .map(|i| {
+                let inverse = m[i][i].powi(-1);
+                rhs[i]
+                    .iter()
+                    .map(|e| {
+                        if e.is_zero() {
+                            Expr::zero()
+                        } else {
+                            e * &inverse
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        return Ok((None, lower));
+    }
+    let base = table.len();
+    let mut symbols = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut row = Vec::with_capacity(cols);
+        for j in 0..cols {
+            let symbol = table
+                .declare(&format!("@{prefix}{base}_{i}_{j}"), SymbolKind::Variable)
+                .map_err(|e| CodegenError::Unsupported(e.to_string()))?;
+            roles.set(Atom::of(symbol), Role::Solved(i, j, cols));
+            row.push(symbol);
+        }
+        symbols.push(row);
+    }
+    let entries = |matrix: &'static str, rows: &SymbolicMatrix, width: usize| -> Vec<Entry> {
+        let mut out = Vec::new();
+        for (i, row) in rows.iter().enumerate() {
+            for (j, e) in row.iter().enumerate() {
+                if !e.is_zero() {
+                    out.push(Entry {
+                        matrix,
+                        row: i,
+                        col: j,
+                        cols: width,
+                        value: e.clone(),
+                    });
+                }
+            }
+        }
+        out
+    };
+    // A column of R that is zero gives a zero column of X.
+    let zero_column: Vec<bool> = (0..cols)
+        .map(|j| rhs.iter().all(|row| row[j].is_zero()))
+        .collect();
+    let lower = symbols
+        .iter()
+        .map(|row| {
+            row.iter()
+                .enumerate()
+                .map(|(j, s)| {
+                    if zero_column[j] {
+                        Expr::zero()
+                    } else {
+                        Expr::symbol(*s)
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let solve = Solve {
+        n,
+        cols,
+        m: entries("M", m, n),
+        rhs: entries("R", rhs, cols),
+        symbols,
+    };
+    Ok((Some(solve), lower))
+}
+
+/// `e` at the operating point: coordinates at the equilibrium, every other time-varying atom
+/// at zero, parameters kept.
+fn at_operating_point(e: &Expr, model: &Model, equilibrium: &[f64]) -> Expr {
+    let table = &model.table;
+    e.substitute(&|a| match table.kind(a.symbol) {
+        SymbolKind::Parameter => None,
+        SymbolKind::Coordinate if a.order == 0 => {
+            let value = model.coordinate_index(a).map_or(0.0, |i| equilibrium[i]);
+            Some(if value == 0.0 {
+                Expr::zero()
+            } else {
+                Expr::num(Number::Float(value))
+            })
+        }
+        _ => Some(Expr::zero()),
+    })
+    .expand()
+}
+
+fn output_row(model: &Model, equilibrium: &[f64], atoms: &Atoms, output: &Expr) -> OutputRow {
+    let expanded = model.table.expand_definitions(output);
+    let contained = expanded.atoms();
+    let derivative = |a: &Atom| {
+        if !contained.contains(a) {
+            return Expr::zero();
+        }
+        at_operating_point(&partial(&expanded, *a, &model.table), model, equilibrium)
+    };
+    let all = |list: &[Atom]| list.iter().map(derivative).collect();
+    OutputRow {
+        position: all(&atoms.positions),
+        velocity: all(&atoms.velocities),
+        acceleration: all(&atoms.accelerations),
+        control: all(&atoms.controls),
+        disturbance: all(&atoms.disturbances),
+        rate: all(&atoms.rates),
+    }
+}
+
+/// Whether an expanded residual is affine in the time-varying atoms with coefficients in the
+/// parameters only.
+fn is_linear(expanded: &Expr, model: &Model) -> bool {
+    let varies = |e: &Expr| {
+        e.atoms()
+            .iter()
+            .any(|a| model.table.kind(a.symbol).varies_in_time())
+    };
+    expanded.terms().iter().all(|(_, term)| match term.node() {
+        Node::Num(_) | Node::Atom(_) => true,
+        Node::Mul(factors) => {
+            let mut time_varying = 0;
+            for (base, exponent) in factors {
+                if !varies(base) && !varies(exponent) {
+                    continue;
+                }
+                if base.as_atom().is_none() || !exponent.is_one() {
+                    return false;
+                }
+                time_varying += 1;
+            }
+            time_varying <= 1
+        }
+        Node::Func(..) | Node::Add(..) => !varies(term),
+    })
+}
+
+/// M(q)·q̈ = −h in absolute coordinates.
+fn nonlinear_routine(
+    model: &Model,
+    atoms: &Atoms,
+    residuals: &[Expr],
+    table: &mut SymbolTable,
+    roles: &mut Roles,
+) -> Result<Routine, CodegenError> {
+    let n = atoms.positions.len();
+    let accelerations: BTreeSet<Atom> = atoms.accelerations.iter().copied().collect();
+    let mut m: SymbolicMatrix = Vec::with_capacity(n);
+    let mut rhs: SymbolicMatrix = Vec::with_capacity(n);
+    for (i, r) in residuals.iter().enumerate() {
+        let row: Vec<Expr> = atoms
+            .accelerations
+            .iter()
+            .map(|a| partial(r, *a, &model.table))
+            .collect();
+        if row
+            .iter()
+            .any(|e| e.atoms().iter().any(|a| accelerations.contains(a)))
+        {
+            return Err(CodegenError::Unsupported(format!(
+                "the equation of `{}` is not linear in the accelerations; expected a kinetic \
+                 energy quadratic in the velocities",
+                model.coordinates[i].name
+            )));
+        }
+        let h = r.substitute(&|a| accelerations.contains(&a).then(Expr::zero));
+        m.push(row);
+        rhs.push(vec![-h]);
+    }
+    let (solve, lower) = solved(table, roles, "N", &m, &rhs)?;
+    let mut routine = Routine {
+        solve,
+        entries: Vec::new(),
+    };
+    for i in 0..n {
+        routine.entries.push(Entry {
+            matrix: "xdot",
+            row: i,
+            col: 0,
+            cols: 1,
+            value: Expr::atom(atoms.velocities[i]),
+        });
+    }
+    for (i, row) in lower.into_iter().enumerate() {
+        let value = row.into_iter().next().unwrap_or_else(Expr::zero);
+        if !value.is_zero() {
+            routine.entries.push(Entry {
+                matrix: "xdot",
+                row: n + i,
+                col: 0,
+                cols: 1,
+                value,
+            });
+        }
+    }
+    Ok(routine)
+}
+
+fn patterns(
+    state_space: &Routine,
+    outputs: &Routine,
+    n: usize,
+    nu: usize,
+    nw: usize,
+    ny: usize,
+) -> Vec<Pattern> {
+    let nx = 2 * n;
+    let shapes: [(&'static str, usize, usize, &Routine); 6] = [
+        ("A", nx, nx, state_space),
+        ("B", nx, nu, state_space),
+        ("E", nx, nw, state_space),
+        ("Cy", ny, nx, outputs),
+        ("Dyu", ny, nu, outputs),
+        ("Dyw", ny, nw, outputs),
+    ];
+    shapes
+        .into_iter()
+        .map(|(matrix, rows, cols, routine)| {
+            let mut nonzeros = vec![Vec::new(); rows];
+            for e in routine.entries.iter().filter(|e| e.matrix == matrix) {
+                nonzeros[e.row].push((e.col, e.value.is_one()));
+            }
+            Pattern {
+                matrix,
+                rows,
+                cols,
+                nonzeros,
+            }
+        })
+        .collect()
+}
+
+/// `Σⱼ gain[i][j]·atom[j]` per row, zeros skipped.
+fn gain_rows(
+    matrix: &'static str,
+    gains: &[&nalgebra::DMatrix<f64>],
+    atoms: &[Vec<Atom>],
+) -> Vec<Entry> {
+    let rows = gains.first().map_or(0, |g| g.nrows());
+    (0..rows)
+        .map(|i| {
+            let terms = gains.iter().zip(atoms).flat_map(|(g, a)| {
+                (0..g.ncols())
+                    .filter(move |j| g[(i, *j)] != 0.0)
+                    .map(move |j| (Number::Float(g[(i, j)]), Expr::atom(a[j])))
+            });
+            Entry {
+                matrix,
+                row: i,
+                col: 0,
+                cols: 1,
+                value: Expr::linear_combination(terms.collect::<Vec<_>>()),
+            }
+        })
+        .collect()
+}
+
+fn check_finite(what: &str, matrices: &[&nalgebra::DMatrix<f64>]) -> Result<(), CodegenError> {
+    if matrices.iter().any(|m| m.iter().any(|v| !v.is_finite())) {
+        return Err(CodegenError::Controller(format!(
+            "the {what} has entries that are not finite"
+        )));
+    }
+    Ok(())
+}
+
+fn state_feedback_routine(
+    controller: &Controller,
+    atoms: &Atoms,
+    nx: usize,
+    nu: usize,
+) -> Result<Routine, CodegenError> {
+    let Controller::StateFeedback { k } = controller else {
+        return Err(CodegenError::Controller(
+            "the state-feedback controller must be Controller::StateFeedback".into(),
+        ));
+    };
+    if k.shape() != (nu, nx) {
+        return Err(CodegenError::Controller(format!(
+            "the state-feedback gain is {}×{}; expected controls × states = {nu}×{nx}",
+            k.nrows(),
+            k.ncols()
+        )));
+    }
+    check_finite("state-feedback gain", &[k])?;
+    let states: Vec<Atom> = (0..nx).map(|j| atoms.state(j)).collect();
+    Ok(Routine {
+        solve: None,
+        entries: gain_rows("u", &[k], &[states])
+            .into_iter()
+            .filter(|e| !e.value.is_zero())
+            .collect(),
+    })
+}
+
+fn output_feedback_plan(
+    controller: &Controller,
+    sample_time: Option<f64>,
+    table: &mut SymbolTable,
+    roles: &mut Roles,
+    nu: usize,
+    ny: usize,
+    patterns: &[Pattern],
+) -> Result<OutputFeedbackPlan, CodegenError> {
+    let Controller::OutputFeedback { ac, bc, cc, dc } = controller else {
+        return Err(CodegenError::Controller(
+            "the output-feedback controller must be Controller::OutputFeedback".into(),
+        ));
+    };
+    let order = ac.nrows();
+    let expected = [
+        ("Ac", ac, order, order),
+        ("Bc", bc, order, ny),
+        ("Cc", cc, nu, order),
+        ("Dc", dc, nu, ny),
+    ];
+    for (name, m, rows, cols) in expected {
+        if m.shape() != (rows, cols) {
+            return Err(CodegenError::Controller(format!(
+                "the output-feedback matrix {name} is {}×{}; expected {rows}×{cols} (controller \
+                 order {order}, {ny} measured outputs, {nu} controls)",
+                m.nrows(),
+                m.ncols()
+            )));
+        }
+    }
+    check_finite("output-feedback controller", &[ac, bc, cc, dc])?;
+    let sample_time = sample_time.ok_or_else(|| {
+        CodegenError::Controller(
+            "the output-feedback controller needs a sample time for its discretization \
+             (--sample-time T)"
+                .into(),
+        )
+    })?;
+    let discretized = crate::control::tustin(controller, sample_time)
+        .map_err(|e| CodegenError::Controller(e.to_string()))?;
+    let feeds_through = patterns
+        .iter()
+        .find(|p| p.matrix == "Dyu")
+        .is_some_and(|p| p.nonzeros.iter().any(|r| !r.is_empty()));
+    let controller_feeds_through = dc.iter().any(|v| *v != 0.0);
+    if feeds_through && controller_feeds_through {
+        return Err(CodegenError::Controller(
+            "algebraic loop: a measured output depends on the controls directly (D_yu ≠ 0) and \
+             the output-feedback controller has feedthrough (Dc ≠ 0); expected a strictly proper \
+             controller or measurements without control feedthrough"
+                .into(),
+        ));
+    }
+    let mut declare = |name: String, role: Role| -> Result<Atom, CodegenError> {
+        let symbol = table
+            .declare(&name, SymbolKind::Variable)
+            .map_err(|e| CodegenError::Unsupported(e.to_string()))?;
+        roles.set(Atom::of(symbol), role);
+        Ok(Atom::of(symbol))
+    };
+    let xc = (0..order)
+        .map(|i| declare(format!("@xc{i}"), Role::ControllerState(i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let y = (0..ny)
+        .map(|i| declare(format!("@y{i}"), Role::Measurement(i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let signals = [xc, y];
+    let nonzero = |entries: Vec<Entry>| -> Vec<Entry> {
+        entries.into_iter().filter(|e| !e.value.is_zero()).collect()
+    };
+    let mut continuous = nonzero(gain_rows("xc_dot", &[ac, bc], &signals));
+    continuous.extend(nonzero(gain_rows("u", &[cc, dc], &signals)));
+    let DiscreteController { ad, bd, cd, dd, .. } = &discretized;
+    let mut discrete = nonzero(gain_rows("u", &[cd, dd], &signals));
+    discrete.extend(nonzero(gain_rows("xc_next", &[ad, bd], &signals)));
+    Ok(OutputFeedbackPlan {
+        order,
+        sample_time,
+        continuous: Routine {
+            solve: None,
+            entries: continuous,
+        },
+        discrete: Routine {
+            solve: None,
+            entries: discrete,
+        },
+        controls_first: feeds_through,
+        discretized,
+    })
+}

@@ -1,0 +1,9 @@
+{% import "matlab/macros.tera" as m -%}
+{{ m::banner(spec=spec, name=name, command=command) }}
+
+function xdot = {{ name }}_dynamics(p, x, u, d)
+%{{ name | upper }}_DYNAMICS  x_dot = A x + B u + E d of the linear model, from the parameters.
+%   xdot = {{ name }}_dynamics(p, x, u, d); x is the deviation from the static equilibrium.
+xdot = zeros({{ nx }}, 1);
+{{- m::body(r=dynamics) }}
+end

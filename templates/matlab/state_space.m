@@ -1,0 +1,14 @@
+{% import "matlab/macros.tera" as m -%}
+{{ m::banner(spec=spec, name=name, command=command) }}
+
+function [A, B, E] = {{ name }}_state_space(p)
+%{{ name | upper }}_STATE_SPACE  x_dot = A x + B u + E d, linearized about the static equilibrium.
+%   [A, B, E] = {{ name }}_state_space(p) with p from {{ name }}_default_params.
+%   States x: {% for s in states %}{{ s.name }}{% if not loop.last %}, {% endif %}{% endfor %}
+%   Controls u: {% for s in controls %}{{ s.name }}{% if not loop.last %}, {% endif %}{% endfor %}
+%   Disturbances d: {% for s in disturbances %}{{ s.name }}{% if not loop.last %}, {% endif %}{% endfor %}
+A = zeros({{ nx }}, {{ nx }});
+B = zeros({{ nx }}, {{ nu }});
+E = zeros({{ nx }}, {{ nd }});
+{{- m::body(r=state_space) }}
+end
