@@ -1,0 +1,528 @@
+//! Shared by the `codegen_*` tests: the models and controllers under test, the inputs every
+//! harness feeds the generated code, and what the library computes for them.
+//!
+//! Each harness (C, Rust, Octave) prints lines `name v1 v2 …` (%.17g); [`parse`] reads them
+//! and [`compare`] checks them against [`expected`].
+#![allow(dead_code)]
+
+use nalgebra::{DMatrix, DVector};
+use ridegen::codegen::{self, Controllers, GeneratedFile, Options};
+use ridegen::control::{Controller, care, tustin};
+use ridegen::expr::{Atom, Expr, SymbolKind};
+use ridegen::mechanics::Derivation;
+use ridegen::sim::{ClosedLoop, Plant};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// RK4 step of the closed-loop trajectories, s.
+pub const STEP: f64 = 1e-3;
+/// Number of closed-loop steps.
+pub const STEPS: usize = 60;
+/// Sample time of the discretized controller, s.
+pub const SAMPLE_TIME: f64 = 2e-3;
+/// Number of discrete controller samples.
+pub const SAMPLES: usize = 20;
+
+/// A double pendulum driven at its first joint: nonlinear, with a non-diagonal mass matrix.
+pub const DOUBLE_PENDULUM: &str = r#"
+[model]
+name = "double_pendulum"
+description = "Double pendulum with a torque at the first joint"
+[parameters]
+m1 = { value = 2.0, unit = "kg", description = "First mass" }
+m2 = { value = 1.5, unit = "kg", description = "Second mass" }
+L1 = { value = 0.7, unit = "m", description = "First rod" }
+L2 = { value = 0.5, unit = "m", description = "Second rod" }
+b = { value = 0.3, unit = "N m s/rad", description = "Joint damping" }
+g = { value = 9.81, unit = "m/s^2", description = "Gravity" }
+[[coordinates]]
+name = "th1"
+unit = "rad"
+[[coordinates]]
+name = "th2"
+unit = "rad"
+[[controls]]
+name = "tau"
+unit = "N m"
+[[disturbances]]
+name = "push"
+unit = "N m"
+[definitions]
+x1 = "L1*sin(th1)"
+y1 = "-L1*cos(th1)"
+x2 = "x1 + L2*sin(th2)"
+y2 = "y1 - L2*cos(th2)"
+[[masses]]
+mass = "m1"
+position = "x1"
+[[masses]]
+mass = "m1"
+position = "y1"
+[[masses]]
+mass = "m2"
+position = "x2"
+[[masses]]
+mass = "m2"
+position = "y2"
+[[gravity]]
+mass = "m1"
+height = "y1"
+[[gravity]]
+mass = "m2"
+height = "y2"
+[[dampers]]
+damping = "b"
+extension = "th1"
+[[dampers]]
+damping = "b"
+extension = "th2 - th1"
+[generalized_forces]
+th1 = "tau + push"
+th2 = "push/2"
+[[performance_outputs]]
+name = "acc1"
+expr = "der(th1, 2)"
+[[performance_outputs]]
+name = "tip_x"
+expr = "x2"
+[[measured_outputs]]
+name = "angle1"
+expr = "th1"
+[[measured_outputs]]
+name = "rate2"
+expr = "der(th2)"
+"#;
+
+/// A model under test, its generated files and its controllers.
+pub struct Case {
+    /// Short name (file and folder names).
+    pub label: String,
+    /// The spec text.
+    pub text: String,
+    /// The derivation.
+    pub derivation: Derivation,
+    /// The generated files, written under `dir`.
+    pub files: Vec<GeneratedFile>,
+    /// The output directory.
+    pub dir: PathBuf,
+    /// u = K x (LQR).
+    pub state_feedback: Controller,
+    /// An observer-based output feedback.
+    pub output_feedback: Controller,
+    /// A parameter the harnesses change, and its new value.
+    pub changed: (String, f64),
+    /// Length of w in the generated code.
+    pub nd: usize,
+}
+
+/// The spec files of `specs/`, by label.
+pub fn spec_file(label: &str) -> String {
+    std::fs::read_to_string(format!("specs/{label}.toml")).unwrap()
+}
+
+pub fn derive(text: &str) -> Derivation {
+    let loaded =
+        ridegen::spec::from_str(Path::new("test.toml"), text).unwrap_or_else(|e| panic!("{e}"));
+    Derivation::from_spec(&loaded).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// `text` with the value of parameter `name` set to `value`.
+pub fn with_parameter(text: &str, name: &str, value: f64) -> String {
+    let mut table: toml::Table = text.parse().unwrap();
+    table
+        .get_mut("parameters")
+        .and_then(|v| v.as_table_mut())
+        .and_then(|t| t.get_mut(name))
+        .and_then(|v| v.as_table_mut())
+        .unwrap_or_else(|| panic!("no parameter `{name}`"))
+        .insert("value".into(), toml::Value::Float(value));
+    toml::to_string(&table).unwrap()
+}
+
+/// An LQR gain (Q = I, R = r·I) from the CARE.
+pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, r: f64) -> DMatrix<f64> {
+    let n = a.nrows();
+    let g = b * b.transpose() / r;
+    let x = care(a, &g, &DMatrix::identity(n, n)).unwrap().x;
+    -(b.transpose() * x) / r
+}
+
+/// An observer-based controller: ẋc = (A + BK − L Cy) xc + L y, u = K xc (D_yu = 0).
+pub fn observer_controller(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    cy: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Controller {
+    let n = a.nrows();
+    let r = 1e-4;
+    let g = cy.transpose() * cy / r;
+    let p = care(&a.transpose(), &g, &DMatrix::identity(n, n))
+        .unwrap()
+        .x;
+    let l = &p * cy.transpose() / r;
+    Controller::OutputFeedback {
+        ac: a + b * k - &l * cy,
+        bc: l,
+        cc: k.clone(),
+        dc: DMatrix::zeros(k.nrows(), cy.nrows()),
+    }
+}
+
+/// Derives, designs the controllers and generates the code of a case into a fresh folder.
+pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> Case {
+    let derivation = derive(text);
+    let ss = &derivation.state_space;
+    let k = lqr(&ss.a, &ss.b, lqr_weight);
+    let output_feedback = observer_controller(&ss.a, &ss.b, &ss.measured.c, &k);
+    let state_feedback = Controller::StateFeedback { k };
+    let dir = std::env::temp_dir().join(format!(
+        "ridegen-codegen-{}-{label}-{}",
+        std::process::id(),
+        std::thread::current()
+            .name()
+            .unwrap_or("t")
+            .replace("::", "-")
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut options = Options::new(format!("{label}.toml"), "OUT");
+    options.sample_time = Some(SAMPLE_TIME);
+    let controllers = Controllers {
+        state_feedback: Some(&state_feedback),
+        output_feedback: Some(&output_feedback),
+        sample_time: Some(SAMPLE_TIME),
+    };
+    let files =
+        codegen::generate(&derivation, &controllers, &options).unwrap_or_else(|e| panic!("{e}"));
+    codegen::sync::write(&dir, &files, &derivation.model.name).unwrap();
+    let nd = derivation.model.disturbances.len()
+        * if plan_includes_rates(&derivation, &controllers) {
+            2
+        } else {
+            1
+        };
+    Case {
+        label: label.to_string(),
+        text: text.to_string(),
+        derivation,
+        files,
+        dir,
+        state_feedback,
+        output_feedback,
+        changed: (changed.0.to_string(), changed.1),
+        nd,
+    }
+}
+
+fn plan_includes_rates(d: &Derivation, controllers: &Controllers) -> bool {
+    codegen::Plan::new(d, controllers).unwrap().includes_rates
+}
+
+impl Case {
+    pub fn name(&self) -> &str {
+        &self.derivation.model.name
+    }
+
+    pub fn nx(&self) -> usize {
+        self.derivation.state_space.a.nrows()
+    }
+
+    pub fn nu(&self) -> usize {
+        self.derivation.state_space.b.ncols()
+    }
+
+    pub fn ny(&self) -> usize {
+        self.derivation.state_space.measured.c.nrows()
+    }
+
+    pub fn order(&self) -> usize {
+        self.output_feedback.order()
+    }
+
+    pub fn nonlinear(&self) -> bool {
+        self.files
+            .iter()
+            .any(|f| f.contents.contains("nonlinear_dynamics("))
+    }
+
+    /// The test inputs.
+    pub fn inputs(&self) -> Inputs {
+        let (nx, nu, nd, ny) = (self.nx(), self.nu(), self.nd, self.ny());
+        let sign = |i: usize| if i % 2 == 0 { 1.0 } else { -1.0 };
+        Inputs {
+            x0: (0..nx).map(|i| 0.01 * (i + 1) as f64 * sign(i)).collect(),
+            u0: (0..nu)
+                .map(|j| 10.0 * (j + 1) as f64 * sign(j + 1))
+                .collect(),
+            d0: (0..nd).map(|k| 0.002 * (k + 1) as f64).collect(),
+            road: (0..STEPS)
+                .map(|s| {
+                    (0..nd)
+                        .map(|k| 0.01 * (0.3 * s as f64 + k as f64).sin())
+                        .collect()
+                })
+                .collect(),
+            ys: (0..SAMPLES)
+                .map(|s| {
+                    (0..ny)
+                        .map(|k| 0.001 * (0.5 * s as f64 + 2.0 * k as f64).cos())
+                        .collect()
+                })
+                .collect(),
+            absolute: self
+                .derivation
+                .linear
+                .equilibrium
+                .iter()
+                .map(|q| q + 0.2)
+                .chain((0..nx / 2).map(|i| 0.1 * (i + 1) as f64))
+                .collect(),
+        }
+    }
+}
+
+/// What every harness feeds the generated code.
+pub struct Inputs {
+    pub x0: Vec<f64>,
+    pub u0: Vec<f64>,
+    pub d0: Vec<f64>,
+    /// w per closed-loop step.
+    pub road: Vec<Vec<f64>>,
+    /// y per controller sample.
+    pub ys: Vec<Vec<f64>>,
+    /// An absolute state for the nonlinear dynamics.
+    pub absolute: Vec<f64>,
+}
+
+/// `m` with zero columns appended up to `cols` (the library drops disturbance-rate columns
+/// that vanish at the default values; the generated code keeps them).
+fn padded(m: &DMatrix<f64>, cols: usize) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(m.nrows(), cols);
+    out.columns_mut(0, m.ncols()).copy_from(m);
+    out
+}
+
+fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+        .collect()
+}
+
+/// The library's numbers for every line the harnesses print.
+pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
+    let d = &case.derivation;
+    let ss = &d.state_space;
+    let nd = case.nd;
+    let inputs = case.inputs();
+    let mut out = BTreeMap::new();
+    let e = padded(&ss.e, nd);
+    out.insert("A".into(), row_major(&ss.a));
+    out.insert("B".into(), row_major(&ss.b));
+    out.insert("E".into(), row_major(&e));
+    out.insert("Cz".into(), row_major(&ss.performance.c));
+    out.insert("Dzu".into(), row_major(&ss.performance.d_u));
+    out.insert("Dzw".into(), row_major(&padded(&ss.performance.d_w, nd)));
+    out.insert("Cy".into(), row_major(&ss.measured.c));
+    out.insert("Dyu".into(), row_major(&ss.measured.d_u));
+    let dyw = padded(&ss.measured.d_w, nd);
+    out.insert("Dyw".into(), row_major(&dyw));
+    let (x0, u0, d0) = (
+        DVector::from_vec(inputs.x0.clone()),
+        DVector::from_vec(inputs.u0.clone()),
+        DVector::from_vec(inputs.d0.clone()),
+    );
+    let xdot = &ss.a * &x0 + &ss.b * &u0 + &e * &d0;
+    out.insert("xdot".into(), xdot.as_slice().to_vec());
+    out.insert("model_xdot".into(), xdot.as_slice().to_vec());
+    let y = &ss.measured.c * &x0 + &ss.measured.d_u * &u0 + &dyw * &d0;
+    out.insert("y".into(), y.as_slice().to_vec());
+
+    // The changed parameter: the state matrix of the spec with that value.
+    let changed = derive(&with_parameter(&case.text, &case.changed.0, case.changed.1));
+    out.insert("A_changed".into(), row_major(&changed.state_space.a));
+
+    let plant = Plant {
+        a: ss.a.clone(),
+        b: ss.b.clone(),
+        e: e.clone(),
+        cy: ss.measured.c.clone(),
+        dyu: ss.measured.d_u.clone(),
+        dyw: dyw.clone(),
+    };
+    for (label, controller) in [("sf", &case.state_feedback), ("of", &case.output_feedback)] {
+        let mut cl = ClosedLoop::new(plant.clone(), controller.clone()).unwrap();
+        let mut x = x0.clone();
+        let mut xc = DVector::zeros(controller.order());
+        let mut trajectory = Vec::new();
+        for w in &inputs.road {
+            cl.step(&mut x, &mut xc, &DVector::from_vec(w.clone()), STEP);
+            trajectory.extend(x.iter());
+            trajectory.extend(xc.iter());
+        }
+        out.insert(format!("{label}_trajectory"), trajectory);
+    }
+    if let Controller::StateFeedback { k } = &case.state_feedback {
+        out.insert("sf_u".into(), (k * &x0).as_slice().to_vec());
+    }
+    let discrete = tustin(&case.output_feedback, SAMPLE_TIME).unwrap();
+    let mut w = DVector::zeros(case.order());
+    let mut us = Vec::new();
+    for y in &inputs.ys {
+        let y = DVector::from_vec(y.clone());
+        let u = &discrete.cd * &w + &discrete.dd * &y;
+        w = &discrete.ad * &w + &discrete.bd * &y;
+        us.extend(u.iter());
+    }
+    out.insert("of_u".into(), us);
+    if case.nonlinear() {
+        out.insert("nl_xdot".into(), nonlinear_xdot(case, &inputs));
+    }
+    out
+}
+
+/// ẋ of the nonlinear equations at `inputs.absolute`, from the residuals: r is affine in q̈,
+/// so r(q̈) = r(0) + M q̈ with the columns of M found by evaluating at unit accelerations.
+fn nonlinear_xdot(case: &Case, inputs: &Inputs) -> Vec<f64> {
+    let d = &case.derivation;
+    let model = &d.model;
+    let n = model.coordinates.len();
+    let residuals: Vec<Expr> = d.equations.equations.iter().map(|e| e.residual()).collect();
+    let value = |a: Atom, acceleration: &[f64]| -> f64 {
+        let kind = model.table.kind(a.symbol);
+        if let Some(i) = model.coordinate_index(a) {
+            return match a.order {
+                0 => inputs.absolute[i],
+                1 => inputs.absolute[n + i],
+                2 => acceleration[i],
+                _ => 0.0,
+            };
+        }
+        let position = |list: &[ridegen::mechanics::model::VariableInfo]| {
+            list.iter().position(|v| v.symbol == a.symbol)
+        };
+        match kind {
+            SymbolKind::Control => position(&model.controls).map_or(0.0, |j| inputs.u0[j]),
+            SymbolKind::Disturbance => {
+                let nd = model.disturbances.len();
+                match (position(&model.disturbances), a.order) {
+                    (Some(k), 0) => inputs.d0[k],
+                    (Some(k), 1) if case.nd > nd => inputs.d0[nd + k],
+                    _ => 0.0,
+                }
+            }
+            _ => 0.0,
+        }
+    };
+    let r_at = |acceleration: &[f64]| -> DVector<f64> {
+        DVector::from_iterator(
+            n,
+            residuals
+                .iter()
+                .map(|r| model.evaluate(r, &|a| value(a, acceleration))),
+        )
+    };
+    let r0 = r_at(&vec![0.0; n]);
+    let mut m = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let mut unit = vec![0.0; n];
+        unit[j] = 1.0;
+        m.set_column(j, &(r_at(&unit) - &r0));
+    }
+    let qdd = m.lu().solve(&(-r0)).unwrap();
+    inputs.absolute[n..]
+        .iter()
+        .copied()
+        .chain(qdd.iter().copied())
+        .collect()
+}
+
+/// Lines `name v1 v2 …` to a map; repeated names are concatenated.
+pub fn parse(output: &str) -> BTreeMap<String, Vec<f64>> {
+    let mut out: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for line in output.lines() {
+        let mut words = line.split_whitespace();
+        let Some(name) = words.next() else { continue };
+        let values = out.entry(name.to_string()).or_default();
+        for w in words {
+            values.push(
+                w.parse()
+                    .unwrap_or_else(|_| panic!("`{w}` in line `{line}`")),
+            );
+        }
+    }
+    out
+}
+
+/// Every expected line is printed and matches within `tolerance` relative to the line's
+/// largest magnitude.
+pub fn compare(
+    what: &str,
+    actual: &BTreeMap<String, Vec<f64>>,
+    expected: &BTreeMap<String, Vec<f64>>,
+    tolerance: f64,
+) {
+    for (name, want) in expected {
+        let got = actual
+            .get(name)
+            .unwrap_or_else(|| panic!("{what}: the harness printed no `{name}`"));
+        assert_eq!(got.len(), want.len(), "{what}: length of `{name}`");
+        let scale = want.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
+        for (i, (g, w)) in got.iter().zip(want).enumerate() {
+            assert!(
+                (g - w).abs() <= tolerance * scale,
+                "{what}: `{name}`[{i}] = {g:e}, the library gives {w:e} (scale {scale:e})"
+            );
+        }
+    }
+}
+
+/// The cases: the three spec files and the double pendulum.
+pub fn cases() -> Vec<Case> {
+    vec![
+        case(
+            "quarter_car",
+            &spec_file("quarter_car"),
+            ("k_s", 30000.0),
+            1e-6,
+        ),
+        case(
+            "quarter_car_tyre_damping",
+            &spec_file("quarter_car").replace("c_t = { value = 0,", "c_t = { value = 50,"),
+            ("c_t", 80.0),
+            1e-6,
+        ),
+        case(
+            "half_car_pitch",
+            &spec_file("half_car_pitch"),
+            ("L_F", 1.1),
+            1e-6,
+        ),
+        case(
+            "full_car_8dof_seat",
+            &spec_file("full_car_8dof_seat"),
+            ("k_s", 30000.0),
+            1e-6,
+        ),
+        case("double_pendulum", DOUBLE_PENDULUM, ("L2", 0.6), 1e-2),
+    ]
+}
+
+/// A double literal every harness language reads.
+pub fn literal(v: f64) -> String {
+    ridegen::expr::print::double_literal(v)
+}
+
+/// Runs a command; panics with its output when it fails.
+pub fn run(command: &mut std::process::Command, what: &str) -> String {
+    let output = command
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: cannot run {:?}: {e}", command.get_program()));
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        output.status.success(),
+        "{what} failed ({}):\n{stderr}\n{stdout}",
+        output.status
+    );
+    stdout
+}
