@@ -1,0 +1,98 @@
+//! The generated MATLAB functions run in GNU Octave (`octave-cli`) and their numbers match the
+//! library's. Octave is required: without it this test fails and says how to install it.
+
+mod common;
+
+use common::{Case, STEP, compare, expected, literal, parse, run};
+use std::fmt::Write;
+use std::process::Command;
+
+fn matrix(name: &str, rows: &[Vec<f64>], cols: usize) -> String {
+    let body: Vec<String> = rows
+        .iter()
+        .map(|r| r.iter().map(|v| literal(*v)).collect::<Vec<_>>().join(", "))
+        .collect();
+    format!(
+        "{name} = reshape([{}], {cols}, {}).';\n",
+        body.join(", "),
+        rows.len()
+    )
+}
+
+fn script(case: &Case) -> String {
+    let n = case.name();
+    let inputs = case.inputs();
+    let dir = case.dir.join("matlab");
+    let mut s = String::from(
+        "1;\nfunction pr(name, v)\n  v = v.';\n  printf('%s', name);\n  printf(' %.17g', v(:));\n  printf('\\n');\nend\n",
+    );
+    writeln!(s, "addpath('{}');", dir.display()).unwrap();
+    let column = |v: &[f64]| {
+        format!(
+            "[{}].'",
+            v.iter().map(|x| literal(*x)).collect::<Vec<_>>().join(", ")
+        )
+    };
+    writeln!(
+        s,
+        "x0 = {};\nu0 = {};\nd0 = {};\nabsolute = {};",
+        column(&inputs.x0),
+        column(&inputs.u0),
+        column(&inputs.d0),
+        column(&inputs.absolute)
+    )
+    .unwrap();
+    s.push_str(&matrix("road", &inputs.road, case.nd));
+    s.push_str(&matrix("ys", &inputs.ys, case.ny()));
+    writeln!(s, "p = {n}_default_params();\n[A, B, E] = {n}_state_space(p);\npr('A', A); pr('B', B); pr('E', E);").unwrap();
+    writeln!(s, "[Cz, Dzu, Dzw, Cy, Dyu, Dyw] = {n}_output_matrices(p);\npr('Cz', Cz); pr('Dzu', Dzu); pr('Dzw', Dzw); pr('Cy', Cy); pr('Dyu', Dyu); pr('Dyw', Dyw);").unwrap();
+    writeln!(s, "pr('xdot', {n}_dynamics(p, x0, u0, d0));\nm = {n}_model_init(p);\npr('model_xdot', m.A * x0 + m.B * u0 + m.E * d0);\npr('y', m.Cy * x0 + m.Dyu * u0 + m.Dyw * d0);").unwrap();
+    writeln!(s, "pr('sf_u', {n}_sf_control(x0));").unwrap();
+    writeln!(s, "x = x0;\nfor k = 1:rows(road)\n  x = {n}_sf_rk4_step(m, x, road(k, :), {});\n  pr('sf_trajectory', x);\nend", literal(STEP)).unwrap();
+    writeln!(s, "x = x0;\nxc = {n}_of_reset().xc;\nfor k = 1:rows(road)\n  [x, xc] = {n}_of_rk4_step(m, x, xc, road(k, :), {});\n  pr('of_trajectory', x);\n  pr('of_trajectory', xc);\nend", literal(STEP)).unwrap();
+    writeln!(s, "st = {n}_of_reset();\nfor k = 1:rows(ys)\n  [st, u] = {n}_of_step(st, ys(k, :));\n  pr('of_u', u);\nend").unwrap();
+    if case.nonlinear() {
+        writeln!(
+            s,
+            "pr('nl_xdot', {n}_nonlinear_dynamics(p, absolute, u0, d0));"
+        )
+        .unwrap();
+    }
+    writeln!(
+        s,
+        "p.{} = {};\n[A, B, E] = {n}_state_space(p);\npr('A_changed', A);",
+        case.changed.0,
+        literal(case.changed.1)
+    )
+    .unwrap();
+    s
+}
+
+#[test]
+fn generated_matlab_runs_in_octave_and_matches_the_library() {
+    let octave = std::env::var("OCTAVE").unwrap_or_else(|_| "octave-cli".into());
+    if Command::new(&octave).arg("--version").output().is_err() {
+        panic!(
+            "`{octave}` was not found: the generated MATLAB code is tested in GNU Octave. Install \
+             it (Debian/Ubuntu: `apt-get install -y octave`; .ci/run does) or set OCTAVE to its \
+             command-line binary"
+        );
+    }
+    for case in common::cases() {
+        let path = case.dir.join("run.m");
+        std::fs::write(&path, script(&case)).unwrap();
+        let output = run(
+            Command::new(&octave)
+                .args(["--no-gui", "--norc", "--no-history", "--quiet"])
+                .arg(&path),
+            &format!("Octave on the generated MATLAB of {}", case.label),
+        );
+        compare(
+            &format!("Octave, {}", case.label),
+            &parse(&output),
+            &expected(&case),
+            1e-9,
+        );
+        let _ = std::fs::remove_dir_all(&case.dir);
+    }
+}

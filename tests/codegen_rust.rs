@@ -1,0 +1,185 @@
+//! The generated Rust compiles with `rustc -D warnings` (as a `no_std` library where the model
+//! needs no `std` math), and a harness binary's numbers match the library's.
+
+mod common;
+
+use common::{Case, STEP, compare, expected, literal, parse, run};
+use std::fmt::Write;
+use std::process::Command;
+
+fn array(name: &str, values: &[f64]) -> String {
+    let body: Vec<String> = values.iter().map(|v| literal(*v)).collect();
+    format!(
+        "    let {name}: [f64; {}] = [{}];\n",
+        values.len(),
+        body.join(", ")
+    )
+}
+
+fn harness(case: &Case) -> String {
+    let n = case.name();
+    let inputs = case.inputs();
+    let mut r = String::new();
+    writeln!(r, "#[path = \"{n}.rs\"]\nmod model;\nuse model::*;\n").unwrap();
+    r.push_str("fn print(name: &str, v: &[f64]) {\n    let mut line = String::from(name);\n    for x in v {\n        line.push_str(&format!(\" {x:e}\"));\n    }\n    println!(\"{line}\");\n}\n\n");
+    r.push_str("fn main() {\n    let _ = (NQ, SAMPLE_TIME);\n");
+    r.push_str(&array("x0", &inputs.x0));
+    r.push_str(&array("u0", &inputs.u0));
+    r.push_str(&array("d0", &inputs.d0));
+    r.push_str(&array("absolute", &inputs.absolute));
+    let road: Vec<String> = inputs
+        .road
+        .iter()
+        .map(|w| {
+            format!(
+                "[{}]",
+                w.iter().map(|v| literal(*v)).collect::<Vec<_>>().join(", ")
+            )
+        })
+        .collect();
+    writeln!(
+        r,
+        "    let road: [[f64; ND]; {}] = [{}];",
+        road.len(),
+        road.join(", ")
+    )
+    .unwrap();
+    let ys: Vec<String> = inputs
+        .ys
+        .iter()
+        .map(|w| {
+            format!(
+                "[{}]",
+                w.iter().map(|v| literal(*v)).collect::<Vec<_>>().join(", ")
+            )
+        })
+        .collect();
+    writeln!(
+        r,
+        "    let ys: [[f64; NY]; {}] = [{}];",
+        ys.len(),
+        ys.join(", ")
+    )
+    .unwrap();
+    r.push_str(
+        "    let mut p = default_params();
+    assert_eq!(p, Params::default());
+    let (mut a, mut b, mut e) = ([0.0; NX * NX], [0.0; NX * NU], [0.0; NX * ND]);
+    state_space(&p, &mut a, &mut b, &mut e);
+    print(\"A\", &a);
+    print(\"B\", &b);
+    print(\"E\", &e);
+    let (mut cz, mut dzu, mut dzw) = ([0.0; NZ * NX], [0.0; NZ * NU], [0.0; NZ * ND]);
+    let (mut cy, mut dyu, mut dyw) = ([0.0; NY * NX], [0.0; NY * NU], [0.0; NY * ND]);
+    output_matrices(&p, &mut cz, &mut dzu, &mut dzw, &mut cy, &mut dyu, &mut dyw);
+    print(\"Cz\", &cz);
+    print(\"Dzu\", &dzu);
+    print(\"Dzw\", &dzw);
+    print(\"Cy\", &cy);
+    print(\"Dyu\", &dyu);
+    print(\"Dyw\", &dyw);
+    let (mut xdot, mut y, mut u) = ([0.0; NX], [0.0; NY], [0.0; NU]);
+    dynamics(&p, &x0, &u0, &d0, &mut xdot);
+    print(\"xdot\", &xdot);
+    let m = model_init(&p);
+    model_dynamics(&m, &x0, &u0, &d0, &mut xdot);
+    print(\"model_xdot\", &xdot);
+    model_measure(&m, &x0, &u0, &d0, &mut y);
+    print(\"y\", &y);
+    sf_control(&x0, &mut u);
+    print(\"sf_u\", &u);
+    let mut x = x0;
+    for w in &road {
+",
+    );
+    writeln!(
+        r,
+        "        sf_rk4_step(&m, &mut x, w, {});\n        print(\"sf_trajectory\", &x);\n    }}",
+        literal(STEP)
+    )
+    .unwrap();
+    r.push_str("    let (mut x, mut xc) = (x0, [0.0; NXC]);\n    for w in &road {\n");
+    writeln!(r, "        of_rk4_step(&m, &mut x, &mut xc, w, {});\n        print(\"of_trajectory\", &x);\n        print(\"of_trajectory\", &xc);\n    }}", literal(STEP)).unwrap();
+    r.push_str("    let mut s = OfState::new();\n    of_reset(&mut s);\n    for yk in &ys {\n        of_step(&mut s, yk, &mut u);\n        print(\"of_u\", &u);\n    }\n");
+    if case.nonlinear() {
+        r.push_str("    nonlinear_dynamics(&p, &absolute, &u0, &d0, &mut xdot);\n    print(\"nl_xdot\", &xdot);\n");
+    } else {
+        r.push_str("    let _ = absolute;\n");
+    }
+    writeln!(r, "    p.{} = {};\n    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"A_changed\", &a);\n}}", case.changed.0, literal(case.changed.1)).unwrap();
+    r
+}
+
+fn rustc() -> Command {
+    Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into()))
+}
+
+#[test]
+fn generated_rust_compiles_without_warnings_and_matches_the_library() {
+    for case in common::cases() {
+        let dir = case.dir.join("rust");
+        std::fs::write(dir.join("harness.rs"), harness(&case)).unwrap();
+        let exe = dir.join("harness");
+        run(
+            rustc()
+                .args([
+                    "--edition",
+                    "2024",
+                    "-D",
+                    "warnings",
+                    "-C",
+                    "opt-level=1",
+                    "-o",
+                ])
+                .arg(&exe)
+                .arg(dir.join("harness.rs")),
+            &format!("rustc on the generated Rust of {}", case.label),
+        );
+        let output = run(
+            &mut Command::new(&exe),
+            &format!("the Rust harness of {}", case.label),
+        );
+        compare(
+            &format!("Rust, {}", case.label),
+            &parse(&output),
+            &expected(&case),
+            1e-9,
+        );
+
+        // Without transcendental functions the module is a `no_std` library.
+        let module = &case
+            .files
+            .iter()
+            .find(|f| f.path.starts_with("rust"))
+            .unwrap()
+            .contents;
+        let needs_std = module.contains("need `std`");
+        assert_eq!(needs_std, case.nonlinear(), "{}", case.label);
+        if !needs_std {
+            std::fs::write(
+                dir.join("lib.rs"),
+                format!(
+                    "#![no_std]\n#[path = \"{}.rs\"]\npub mod model;\n",
+                    case.name()
+                ),
+            )
+            .unwrap();
+            run(
+                rustc()
+                    .args([
+                        "--edition",
+                        "2024",
+                        "-D",
+                        "warnings",
+                        "--crate-type",
+                        "lib",
+                        "-o",
+                    ])
+                    .arg(dir.join("libmodel.rlib"))
+                    .arg(dir.join("lib.rs")),
+                &format!("rustc on the generated Rust of {} as no_std", case.label),
+            );
+        }
+        let _ = std::fs::remove_dir_all(&case.dir);
+    }
+}
