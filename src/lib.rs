@@ -8,7 +8,6 @@
 //! * [`mechanics`] forms T, V, D and Q from the spec, applies the Euler–Lagrange equation,
 //!   linearizes about the static equilibrium and builds the state-space model;
 //! * [`control`] is the numeric control layer (H∞ norms, Riccati, LMIs, controllers, Tustin);
-//! * [`sim`] simulates closed loops by fixed-step RK4 (the reference of the generated code);
 //! * [`codegen`] emits the model and its controllers as C, Rust and MATLAB/Octave;
 //! * [`audit`] compares derived equations with published ones, term by term;
 //! * [`cli`] is the `ridegen` command line.
@@ -20,5 +19,4 @@ pub mod codegen;
 pub mod control;
 pub mod expr;
 pub mod mechanics;
-pub mod sim;
 pub mod spec;

@@ -189,18 +189,19 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
 }
 
 /// The controllers `ridegen generate` embeds. None yet: the H∞ synthesis is the place that
-/// will provide them (state feedback and output feedback of the spec's formulation).
-fn controllers_for(_derivation: &Derivation) -> Vec<crate::control::Controller> {
+/// will provide them (a state feedback and an output feedback for the spec's formulation).
+pub fn generation_controllers(_derivation: &Derivation) -> Vec<crate::control::Controller> {
     Vec::new()
 }
 
-/// `ridegen generate`: writes (or with `check`, compares) the generated files.
-fn generate(
+/// What `ridegen generate SPEC --out OUT [--sample-time T]` produces: the files and the model
+/// name. The freshness test of `generated/` calls this too, so it checks exactly what the
+/// command would write.
+pub fn generated_files(
     spec: &Path,
     out: &Path,
-    check: bool,
     sample_time: Option<f64>,
-) -> Result<(), CliError> {
+) -> Result<(Vec<codegen::GeneratedFile>, String, String), CliError> {
     if let Some(t) = sample_time
         && !(t.is_finite() && t > 0.0)
     {
@@ -209,7 +210,7 @@ fn generate(
         )));
     }
     let derivation = derive(spec)?;
-    let controllers = controllers_for(&derivation);
+    let controllers = generation_controllers(&derivation);
     let pick = |want_state_feedback: bool| {
         controllers.iter().find(|c| {
             matches!(c, crate::control::Controller::StateFeedback { .. }) == want_state_feedback
@@ -223,22 +224,31 @@ fn generate(
     let mut options = codegen::Options::new(path_text(spec), path_text(out));
     options.sample_time = sample_time;
     let files = codegen::generate(&derivation, &controllers, &options).map_err(codegen_error)?;
-    let model = &derivation.model.name;
+    Ok((files, derivation.model.name.clone(), options.command()))
+}
+
+/// `ridegen generate`: writes (or with `check`, compares) the generated files.
+fn generate(
+    spec: &Path,
+    out: &Path,
+    check: bool,
+    sample_time: Option<f64>,
+) -> Result<(), CliError> {
+    let (files, model, command) = generated_files(spec, out, sample_time)?;
     if check {
-        let problems = codegen::sync::check(out, &files, model).map_err(codegen_error)?;
+        let problems = codegen::sync::check(out, &files, &model).map_err(codegen_error)?;
         if problems.is_empty() {
             return Ok(());
         }
         let list: Vec<String> = problems.iter().map(|p| format!("  {p}")).collect();
         return Err(CliError::Stale(format!(
-            "error: {} is not up to date with {}:\n{}\nrun `{}` to regenerate",
+            "error: {} is not up to date with {}:\n{}\nrun `{command}` to regenerate",
             out.display(),
             spec.display(),
             list.join("\n"),
-            options.command()
         )));
     }
-    for problem in codegen::sync::write(out, &files, model).map_err(codegen_error)? {
+    for problem in codegen::sync::write(out, &files, &model).map_err(codegen_error)? {
         let verb = match problem.kind {
             codegen::ProblemKind::Stale => "updated",
             codegen::ProblemKind::Missing => "created",

@@ -17,6 +17,9 @@
 //!    stale, missing or obsolete file; writes are atomic; a file without ridegen's banner is
 //!    never overwritten.
 //!
+//! [`reference`] is the same closed-loop RK4 step in the library, which the generated code is
+//! tested and benchmarked against.
+//!
 //! Per model `NAME`, under the output directory: `c/NAME.h`, `c/NAME.c`, `rust/NAME.rs` and
 //! `matlab/NAME_*.m` (one function per file). The API is documented at the top of each file.
 //!
@@ -32,6 +35,7 @@
 
 pub mod context;
 pub mod plan;
+pub mod reference;
 pub mod render;
 pub mod sync;
 

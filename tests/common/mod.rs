@@ -6,11 +6,11 @@
 #![allow(dead_code)]
 
 use nalgebra::{DMatrix, DVector};
+use ridegen::codegen::reference::{ClosedLoop, Plant};
 use ridegen::codegen::{self, Controllers, GeneratedFile, Options};
 use ridegen::control::{Controller, care, tustin};
 use ridegen::expr::{Atom, Expr, SymbolKind};
 use ridegen::mechanics::Derivation;
-use ridegen::sim::{ClosedLoop, Plant};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

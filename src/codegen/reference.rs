@@ -1,5 +1,6 @@
-//! Closed-loop simulation of a linear model by the classical fixed-step Runge–Kutta method
-//! (RK4): the library's reference for the generated simulation code.
+//! The library-side reference of the generated simulation code: the same closed loop, the
+//! same fixed-step Runge–Kutta method (RK4) and the same conventions, on nalgebra matrices.
+//! The tests and the benchmark run the generated `*_rk4_step` functions next to it.
 //!
 //! The plant is ẋ = A x + B u + E w, y = C_y x + D_yu u + D_yw w; the controller one of
 //! [`Controller`]'s forms in continuous time. For output feedback the joint state is
