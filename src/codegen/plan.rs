@@ -297,10 +297,64 @@ struct OutputRow {
     rate: Vec<Expr>,
 }
 
+/// Object-like macros of C99's `<math.h>`, which the generated source includes: a parameter
+/// of one of these names would be replaced by the preprocessor in `p->NAME`.
+const C_MATH_MACROS: &[&str] = &[
+    "HUGE_VAL",
+    "HUGE_VALF",
+    "HUGE_VALL",
+    "INFINITY",
+    "NAN",
+    "FP_INFINITE",
+    "FP_NAN",
+    "FP_NORMAL",
+    "FP_SUBNORMAL",
+    "FP_ZERO",
+    "FP_FAST_FMA",
+    "FP_FAST_FMAF",
+    "FP_FAST_FMAL",
+    "FP_ILOGB0",
+    "FP_ILOGBNAN",
+    "MATH_ERRNO",
+    "MATH_ERREXCEPT",
+    "math_errhandling",
+];
+
+/// MATLAB's `namelengthmax`: longer function names are truncated.
+const MATLAB_NAME_LENGTH: usize = 63;
+
+/// The longest suffix of a generated MATLAB function name.
+const LONGEST_SUFFIX: &str = "_nonlinear_dynamics";
+
+fn check_names(model: &Model) -> Result<(), CodegenError> {
+    if model.name.len() + LONGEST_SUFFIX.len() > MATLAB_NAME_LENGTH {
+        return Err(CodegenError::Unsupported(format!(
+            "the model name `{}` is too long for MATLAB function names ({} characters at most, \
+             so the model name may have {}); expected a shorter [model] name",
+            model.name,
+            MATLAB_NAME_LENGTH,
+            MATLAB_NAME_LENGTH - LONGEST_SUFFIX.len()
+        )));
+    }
+    if let Some(p) = model
+        .parameters
+        .iter()
+        .find(|p| C_MATH_MACROS.contains(&p.name.as_str()))
+    {
+        return Err(CodegenError::Unsupported(format!(
+            "the parameter `{}` has the name of a macro of C's <math.h>, which the generated C \
+             includes; expected another name",
+            p.name
+        )));
+    }
+    Ok(())
+}
+
 impl Plan {
     /// Builds the plan of a derived model with the given controllers.
     pub fn new(d: &Derivation, controllers: &Controllers) -> Result<Plan, CodegenError> {
         let model = &d.model;
+        check_names(model)?;
         let n = model.coordinates.len();
         let atoms = Atoms::of(model);
         let equilibrium = d.linear.equilibrium.clone();
@@ -388,35 +442,21 @@ impl Plan {
         for i in 0..n {
             push(&mut state_space, "A", i, n + i, nx, Expr::one());
         }
-        for i in 0..n {
-            for j in 0..nx {
-                push(&mut state_space, "A", n + i, j, nx, lower[i][j].clone());
+        // The lower rows of A, B and E are the columns of L = M⁻¹R in order.
+        for (i, row) in lower.iter().enumerate() {
+            for (j, value) in row.iter().enumerate() {
+                let (matrix, col, cols) = if j < nx {
+                    ("A", j, nx)
+                } else if j < nx + nu {
+                    ("B", j - nx, nu)
+                } else {
+                    ("E", j - nx - nu, nw)
+                };
+                push(&mut state_space, matrix, n + i, col, cols, value.clone());
             }
         }
-        for i in 0..n {
-            for j in 0..nu {
-                push(
-                    &mut state_space,
-                    "B",
-                    n + i,
-                    j,
-                    nu,
-                    lower[i][nx + j].clone(),
-                );
-            }
-        }
-        for i in 0..n {
-            for j in 0..nw {
-                push(
-                    &mut state_space,
-                    "E",
-                    n + i,
-                    j,
-                    nw,
-                    lower[i][nx + nu + j].clone(),
-                );
-            }
-        }
+        let order = |m: &str| ["A", "B", "E"].iter().position(|x| *x == m);
+        state_space.entries.sort_by_key(|e| order(e.matrix));
 
         // Outputs.
         let mut outputs = Routine {
@@ -497,13 +537,13 @@ impl Plan {
                 Expr::atom(atoms.velocities[i]),
             );
         }
-        for i in 0..n {
+        for (i, row) in lower.iter().enumerate() {
             let value = Expr::sum(
                 inputs
                     .iter()
-                    .enumerate()
-                    .filter(|(j, _)| !lower[i][*j].is_zero())
-                    .map(|(j, a)| &lower[i][j] * Expr::atom(*a)),
+                    .zip(row)
+                    .filter(|(_, l)| !l.is_zero())
+                    .map(|(a, l)| l * Expr::atom(*a)),
             );
             push(&mut dynamics, "xdot", n + i, 0, 1, value);
         }

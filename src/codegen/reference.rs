@@ -177,15 +177,18 @@ mod tests {
             dyw: m(0.0),
         };
         let mut cl = ClosedLoop::new(plant, Controller::StateFeedback { k: m(-1.0) }).unwrap();
-        let (mut x, mut xc, w) = (
-            DVector::from_element(1, 1.0),
-            DVector::zeros(0),
-            DVector::zeros(1),
-        );
-        for _ in 0..100 {
-            cl.step(&mut x, &mut xc, &w, 0.01);
-        }
-        assert!((x[0] - (-2.0f64).exp()).abs() < 1e-10);
+        let mut error = |steps: usize| {
+            let (mut x, mut xc) = (DVector::from_element(1, 1.0), DVector::zeros(0));
+            let w = DVector::zeros(1);
+            for _ in 0..steps {
+                cl.step(&mut x, &mut xc, &w, 1.0 / steps as f64);
+            }
+            (x[0] - (-2.0f64).exp()).abs()
+        };
+        let (coarse, fine) = (error(50), error(100));
+        assert!(fine < 1e-8, "{fine}");
+        // Halving the step divides the error by 2⁴.
+        assert!((14.0..18.0).contains(&(coarse / fine)), "{}", coarse / fine);
     }
 
     #[test]

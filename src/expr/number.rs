@@ -148,6 +148,7 @@ impl Number {
     }
 
     /// Sum.
+    #[allow(clippy::should_implement_trait)] // by value, exact where possible
     pub fn add(self, other: Number) -> Number {
         // Fast paths: most coefficients are small integers, and i128 gcds are slow.
         if let (Number::Rational(a), Number::Rational(b)) = (self, other) {
@@ -165,6 +166,7 @@ impl Number {
     }
 
     /// Product.
+    #[allow(clippy::should_implement_trait)] // by value, exact where possible
     pub fn mul(self, other: Number) -> Number {
         if let (Number::Rational(a), Number::Rational(b)) = (self, other) {
             if a.is_integer() && b.is_integer() {
@@ -181,6 +183,7 @@ impl Number {
     }
 
     /// Quotient; `None` when dividing by zero.
+    #[allow(clippy::should_implement_trait)] // by value, exact where possible
     pub fn div(self, other: Number) -> Option<Number> {
         if other.is_zero() {
             return None;
@@ -189,6 +192,7 @@ impl Number {
     }
 
     /// Negation.
+    #[allow(clippy::should_implement_trait)] // by value, exact where possible
     pub fn neg(self) -> Number {
         self.mul(Number::int(-1))
     }

@@ -231,6 +231,7 @@ fn check_orders(model: &Model, residuals: &[Expr]) -> Result<(), ModelError> {
 
 /// Solves the static equations `r(q) = 0` (at rest, zero inputs) by Newton's method; the
 /// residuals and their Jacobian have their definitions expanded.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn static_equilibrium(
     model: &Model,
     residuals: &[Expr],
@@ -279,6 +280,7 @@ fn static_equilibrium(
         // of K: nothing holds the system against it.
         let next = &q + &step;
         let r_next = DVector::from_iterator(n, residuals.iter().map(|e| evaluate_at(&next, e)));
+        // Negated so that a NaN residual counts as no progress.
         if !(r_next.amax() < r.amax()) {
             let unbalanced: Vec<String> = (0..n)
                 .filter(|i| r_next[*i].abs() > tolerance)

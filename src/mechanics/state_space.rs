@@ -152,6 +152,7 @@ pub fn state_space(model: &Model, linear: &LinearModel) -> Result<StateSpace, Mo
 }
 
 /// M⁻¹, or an error that names the coordinates without inertia.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn invert_mass_matrix(model: &Model, m: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
     let scale = m.amax().max(f64::MIN_POSITIVE);
     let massless: Vec<String> = (0..m.nrows())
@@ -167,6 +168,7 @@ fn invert_mass_matrix(model: &Model, m: &DMatrix<f64>) -> Result<DMatrix<f64>, M
     }
     let singular_values = m.clone().svd(false, false).singular_values;
     let condition = singular_values.max() / singular_values.min();
+    // Negated so that a NaN condition number counts as singular.
     if !(condition < 1e12) {
         return Err(ModelError::SingularMass(format!(
             "singular mass matrix (condition number {condition:.3e}): the kinetic energy does not \

@@ -248,7 +248,7 @@ impl Case {
     /// The test inputs.
     pub fn inputs(&self) -> Inputs {
         let (nx, nu, nd, ny) = (self.nx(), self.nu(), self.nd, self.ny());
-        let sign = |i: usize| if i % 2 == 0 { 1.0 } else { -1.0 };
+        let sign = |i: usize| if i.is_multiple_of(2) { 1.0 } else { -1.0 };
         Inputs {
             x0: (0..nx).map(|i| 0.01 * (i + 1) as f64 * sign(i)).collect(),
             u0: (0..nu)
