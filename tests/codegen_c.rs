@@ -186,3 +186,38 @@ fn the_header_also_compiles_as_cpp_and_declares_the_issue_api() {
     }
     let _ = std::fs::remove_dir_all(&case.dir);
 }
+
+#[test]
+fn algebraic_loops_are_rejected_and_strictly_proper_controllers_go_controls_first() {
+    let case = common::case(
+        "acc",
+        &common::accelerometer_quarter_car(),
+        ("m_s", 1.0),
+        1e-6,
+    );
+    let source = std::fs::read_to_string(case.dir.join("c/quarter_car.c")).unwrap();
+    assert!(source.contains("u = Cc xc first"), "{source}");
+    let _ = std::fs::remove_dir_all(&case.dir);
+    let ridegen::control::Controller::OutputFeedback { ac, bc, cc, dc } = &case.output_feedback
+    else {
+        unreachable!()
+    };
+    let with_feedthrough = ridegen::control::Controller::OutputFeedback {
+        ac: ac.clone(),
+        bc: bc.clone(),
+        cc: cc.clone(),
+        dc: dc.map(|_| 0.5),
+    };
+    let controllers = ridegen::codegen::Controllers {
+        output_feedback: Some(&with_feedthrough),
+        ..Default::default()
+    };
+    let mut options = ridegen::codegen::Options::new("acc.toml", "OUT");
+    options.sample_time = Some(0.01);
+    let error = ridegen::codegen::generate(&case.derivation, &controllers, &options).unwrap_err();
+    assert!(error.to_string().contains("algebraic loop"), "{error}");
+    // Without a sample time the output feedback cannot be discretized.
+    options.sample_time = None;
+    let error = ridegen::codegen::generate(&case.derivation, &controllers, &options).unwrap_err();
+    assert!(error.to_string().contains("--sample-time"), "{error}");
+}

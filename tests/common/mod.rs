@@ -147,11 +147,12 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, r: f64) -> DMatrix<f64> {
     -(b.transpose() * x) / r
 }
 
-/// An observer-based controller: ẋc = (A + BK − L Cy) xc + L y, u = K xc (D_yu = 0).
+/// An observer-based controller: ẋc = (A + BK − L (Cy + Dyu K)) xc + L y, u = K xc.
 pub fn observer_controller(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     cy: &DMatrix<f64>,
+    dyu: &DMatrix<f64>,
     k: &DMatrix<f64>,
 ) -> Controller {
     let n = a.nrows();
@@ -162,7 +163,7 @@ pub fn observer_controller(
         .x;
     let l = &p * cy.transpose() / r;
     Controller::OutputFeedback {
-        ac: a + b * k - &l * cy,
+        ac: a + b * k - &l * (cy + dyu * k),
         bc: l,
         cc: k.clone(),
         dc: DMatrix::zeros(k.nrows(), cy.nrows()),
@@ -174,7 +175,7 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
     let derivation = derive(text);
     let ss = &derivation.state_space;
     let k = lqr(&ss.a, &ss.b, lqr_weight);
-    let output_feedback = observer_controller(&ss.a, &ss.b, &ss.measured.c, &k);
+    let output_feedback = observer_controller(&ss.a, &ss.b, &ss.measured.c, &ss.measured.d_u, &k);
     let state_feedback = Controller::StateFeedback { k };
     let dir = std::env::temp_dir().join(format!(
         "ridegen-codegen-{}-{label}-{}",
@@ -505,6 +506,15 @@ pub fn cases() -> Vec<Case> {
         ),
         case("double_pendulum", DOUBLE_PENDULUM, ("L2", 0.6), 1e-2),
     ]
+}
+
+/// The quarter car measuring its body acceleration: the measurement feeds through from the
+/// control (D_yu ≠ 0), so the closed loop computes u before y.
+pub fn accelerometer_quarter_car() -> String {
+    format!(
+        "{}\n[[measured_outputs]]\nname = \"body_acc\"\nexpr = \"der(z_s, 2)\"\nunit = \"m/s^2\"\n",
+        spec_file("quarter_car")
+    )
 }
 
 /// A double literal every harness language reads.
