@@ -22,6 +22,9 @@ pub enum Number {
     Float(f64),
 }
 
+// `add`, `mul`, `div` and `neg` are deliberately inherent methods, not operator traits:
+// `div` is partial (`None` for a zero divisor) and all of them may fall back to a float.
+#[allow(clippy::should_implement_trait)]
 impl Number {
     /// The integer `n`.
     pub fn int(n: i128) -> Number {
