@@ -238,3 +238,21 @@ fn circular_definitions_are_rejected() {
     );
     assert!(table.body(q).is_none());
 }
+
+// Minimal cases of engine bugs found by the property tests in `tests/expr_properties.rs`.
+
+#[test]
+fn coefficient_over_a_lone_sum_prints_back_to_itself() {
+    // `(1/2)·(k^2 + 1)^-1` printed as `1/(2*(k^2 + 1))`, which reads back distributed, as
+    // `(2*k^2 + 2)^-1`: a different canonical form.
+    let f = Fixture::new();
+    let sum = f.e("k^2 + 1");
+    let e = sum.powi(-1).scale(Number::ratio(1, 2));
+    assert_eq!(print(&e, &f.table, &Text), "1/2/(k^2 + 1)");
+    assert_eq!(f.e(&print(&e, &f.table, &Text)), e);
+    let e = f.e("x").scale(Number::ratio(-3, 2)) / &sum;
+    assert_eq!(f.e(&print(&e, &f.table, &Text)), e);
+    // Other quotients keep their form.
+    assert_eq!(f.text("x/(2*k)"), "x/(2*k)");
+    assert_eq!(f.text("x/(k^2 + 1)"), "x/(k^2 + 1)");
+}

@@ -149,7 +149,26 @@ impl Printer<'_> {
         };
         let mut numerator: Vec<String> = Vec::new();
         let mut denominator: Vec<String> = Vec::new();
+        // A denominator that is a single sum must not share the bar with the coefficient's
+        // denominator: `2*(k^2 + 1)` reads back distributed, as `2*k^2 + 2`, so `1/(2*(k^2 + 1))`
+        // would not parse back to `(1/2)·(k^2 + 1)^-1`. The coefficient is then written whole,
+        // as a leading fraction: `1/2/(k^2 + 1)`.
+        let negative_powers: Vec<&(Expr, Expr)> = factors
+            .iter()
+            .filter(|(_, e)| e.as_number().is_some_and(|n| n.is_negative()))
+            .collect();
+        let lone_sum_denominator = matches!(
+            negative_powers.as_slice(),
+            [(base, e)] if matches!(base.node(), Node::Add(..)) && *e == Expr::int(-1)
+        );
         match coefficient.as_rational() {
+            Some(r)
+                if self.dialect.fraction_coefficients()
+                    && lone_sum_denominator
+                    && !r.is_integer() =>
+            {
+                numerator.push(self.dialect.number(coefficient));
+            }
             Some(r) if self.dialect.fraction_coefficients() => {
                 if *r.numer() != 1 {
                     numerator.push(self.dialect.number(Number::int(*r.numer())));
