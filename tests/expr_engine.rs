@@ -256,3 +256,17 @@ fn coefficient_over_a_lone_sum_prints_back_to_itself() {
     assert_eq!(f.text("x/(2*k)"), "x/(2*k)");
     assert_eq!(f.text("x/(k^2 + 1)"), "x/(k^2 + 1)");
 }
+
+#[test]
+fn leading_minus_negates_the_whole_product() {
+    // `-((k - 1)·(k^2 + 1)^-1)` printed as `-(k - 1)/(k^2 + 1)`, which was read as
+    // `(-(k - 1))/(k^2 + 1)` = `(1 - k)/(k^2 + 1)`: a different canonical form.
+    let f = Fixture::new();
+    let e = -(f.e("k - 1") / f.e("k^2 + 1"));
+    assert_eq!(print(&e, &f.table, &Text), "-(k - 1)/(k^2 + 1)");
+    assert_eq!(f.e("-(k - 1)/(k^2 + 1)"), e);
+    assert_eq!(f.e("-(x + 1)*y"), -(f.e("(x + 1)*y")));
+    assert_eq!(f.e("-x*y"), -(f.e("x*y")));
+    assert_eq!(f.e("-x^2"), -(f.e("x^2")));
+    assert_eq!(f.e("x*-y"), -(f.e("x*y")));
+}

@@ -1,7 +1,7 @@
 //! Parser of the expression language used in spec strings.
 //!
 //! ```text
-//! sum     := product (("+" | "-") product)*
+//! sum     := "-"? product (("+" | "-") product)*   -a*b is -(a*b)
 //! product := unary (("*" | "/") unary)*
 //! unary   := ("-" | "+") unary | power
 //! power   := primary ("^" unary)?          right-associative; -x^2 is -(x^2)
@@ -185,7 +185,17 @@ impl Parser<'_> {
 
     fn sum(&mut self) -> Result<Expr, ParseError> {
         self.nested(|p| {
-            let mut terms = vec![p.product()?];
+            // A leading minus negates the whole first product, like a binary minus does:
+            // `-a*b` is `-(a*b)`. (Read as `(-a)*b`, a sum `a` would take the sign inside:
+            // `-(k - 1)*y` would become `(1 - k)*y`, not the canonical `-((k - 1)*y)` that
+            // the printer wrote.)
+            let first = if p.peek() == &Token::Op('-') {
+                p.advance();
+                -p.product()?
+            } else {
+                p.product()?
+            };
+            let mut terms = vec![first];
             loop {
                 match p.peek() {
                     Token::Op('+') => {
