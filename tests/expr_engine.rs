@@ -270,3 +270,18 @@ fn leading_minus_negates_the_whole_product() {
     assert_eq!(f.e("-x^2"), -(f.e("x^2")));
     assert_eq!(f.e("x*-y"), -(f.e("x*y")));
 }
+
+#[test]
+fn a_float_times_exact_zero_is_exact_zero() {
+    // The time derivative of a constant term with a float coefficient (after an exact
+    // overflow, e.g. 6^64) was the float `0.0`, not the canonical zero.
+    let f = Fixture::new();
+    assert_eq!(Number::Float(2.5).mul(Number::zero()), Number::zero());
+    assert_eq!(Number::zero().mul(Number::Float(2.5)), Number::zero());
+    let big = Expr::int(6).powi(64);
+    assert!(matches!(big.as_number(), Some(Number::Float(_))));
+    let e = &big * Expr::int(2).sqrt();
+    assert_eq!(time_derivative(&e, &f.table), Expr::zero());
+    let e = &e + f.e("x");
+    assert_eq!(time_derivative(&e, &f.table), f.e("der(x)"));
+}

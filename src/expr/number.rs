@@ -155,8 +155,16 @@ impl Number {
         self.combine(other, |a, b| a.checked_add(b), |a, b| a + b)
     }
 
-    /// Product.
+    /// Product. An exact zero times a finite float is the exact zero, so that zero stays
+    /// canonical (`0·x = 0`) when a float coefficient meets a vanishing term, e.g. in a
+    /// derivative.
     pub fn mul(self, other: Number) -> Number {
+        let exact_zero = |n: &Number| matches!(n, Number::Rational(r) if r.is_zero());
+        if (exact_zero(&self) && other.to_f64().is_finite())
+            || (exact_zero(&other) && self.to_f64().is_finite())
+        {
+            return Number::zero();
+        }
         self.combine(other, |a, b| a.checked_mul(b), |a, b| a * b)
     }
 
