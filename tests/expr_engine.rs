@@ -285,3 +285,13 @@ fn a_float_times_exact_zero_is_exact_zero() {
     let e = &e + f.e("x");
     assert_eq!(time_derivative(&e, &f.table), f.e("der(x)"));
 }
+
+#[test]
+fn expansion_multiplies_out_sums_that_merged_powers_bring_back() {
+    // `√s·√s = s` inside the multiplication of two terms left the sum `s = x + 1` as a factor:
+    // `(k*sqrt(x + 1) + 1)^2` expanded to `k^2*(x + 1) + ...`.
+    let f = Fixture::new();
+    let expanded = f.e("(k*sqrt(x + 1) + 1)^2").expand();
+    assert_eq!(expanded, f.e("k^2*x + k^2 + 2*k*sqrt(x + 1) + 1"));
+    assert_eq!(expanded.expand(), expanded);
+}

@@ -84,12 +84,31 @@ impl Expr {
     }
 }
 
+/// Whether a product has a sum as a factor under a positive integer power.
+fn has_sum_factor(e: &Expr) -> bool {
+    let Node::Mul(factors) = e.node() else {
+        return false;
+    };
+    factors.iter().any(|(base, exponent)| {
+        matches!(base.node(), Node::Add(..))
+            && exponent
+                .as_number()
+                .and_then(|n| n.as_integer())
+                .is_some_and(|n| n > 0)
+    })
+}
+
 /// `(Σ a) · (Σ b)` term by term.
 fn multiply_out(left: &[(Number, Expr)], right: &[(Number, Expr)]) -> Vec<(Number, Expr)> {
     let mut out = Vec::with_capacity(left.len() * right.len());
     for (ca, ta) in left {
         for (cb, tb) in right {
-            out.push((ca.mul(*cb), Expr::product([ta.clone(), tb.clone()])));
+            let mut product = Expr::product([ta.clone(), tb.clone()]);
+            // Merging powers may bring a sum back as a factor, `√s·√s = s`; multiply it out too.
+            if has_sum_factor(&product) {
+                product = product.expand();
+            }
+            out.push((ca.mul(*cb), product));
         }
     }
     // Collect like terms now so repeated multiplication does not blow up.
