@@ -255,3 +255,60 @@ fn overflowing_constants_are_rejected() {
     assert!(err.message.contains("overflows"), "{}", err.message);
     assert!(parse("1e300*1e300", &f.table).is_err());
 }
+
+// Minimal cases of engine bugs found by the property tests in `tests/expr_properties.rs`.
+
+#[test]
+fn coefficient_over_a_lone_sum_prints_back_to_itself() {
+    // `(1/2)·(k^2 + 1)^-1` printed as `1/(2*(k^2 + 1))`, which reads back distributed, as
+    // `(2*k^2 + 2)^-1`: a different canonical form.
+    let f = Fixture::new();
+    let sum = f.e("k^2 + 1");
+    let e = sum.powi(-1).scale(Number::ratio(1, 2));
+    assert_eq!(print(&e, &f.table, &Text), "1/2/(k^2 + 1)");
+    assert_eq!(f.e(&print(&e, &f.table, &Text)), e);
+    let e = f.e("x").scale(Number::ratio(-3, 2)) / &sum;
+    assert_eq!(f.e(&print(&e, &f.table, &Text)), e);
+    // Other quotients keep their form.
+    assert_eq!(f.text("x/(2*k)"), "x/(2*k)");
+    assert_eq!(f.text("x/(k^2 + 1)"), "x/(k^2 + 1)");
+}
+
+#[test]
+fn leading_minus_negates_the_whole_product() {
+    // `-((k - 1)·(k^2 + 1)^-1)` printed as `-(k - 1)/(k^2 + 1)`, which was read as
+    // `(-(k - 1))/(k^2 + 1)` = `(1 - k)/(k^2 + 1)`: a different canonical form.
+    let f = Fixture::new();
+    let e = -(f.e("k - 1") / f.e("k^2 + 1"));
+    assert_eq!(print(&e, &f.table, &Text), "-(k - 1)/(k^2 + 1)");
+    assert_eq!(f.e("-(k - 1)/(k^2 + 1)"), e);
+    assert_eq!(f.e("-(x + 1)*y"), -(f.e("(x + 1)*y")));
+    assert_eq!(f.e("-x*y"), -(f.e("x*y")));
+    assert_eq!(f.e("-x^2"), -(f.e("x^2")));
+    assert_eq!(f.e("x*-y"), -(f.e("x*y")));
+}
+
+#[test]
+fn a_float_times_exact_zero_is_exact_zero() {
+    // The time derivative of a constant term with a float coefficient (after an exact
+    // overflow, e.g. 6^64) was the float `0.0`, not the canonical zero.
+    let f = Fixture::new();
+    assert_eq!(Number::Float(2.5).mul(Number::zero()), Number::zero());
+    assert_eq!(Number::zero().mul(Number::Float(2.5)), Number::zero());
+    let big = Expr::int(6).powi(64);
+    assert!(matches!(big.as_number(), Some(Number::Float(_))));
+    let e = &big * Expr::int(2).sqrt();
+    assert_eq!(time_derivative(&e, &f.table), Expr::zero());
+    let e = &e + f.e("x");
+    assert_eq!(time_derivative(&e, &f.table), f.e("der(x)"));
+}
+
+#[test]
+fn expansion_multiplies_out_sums_that_merged_powers_bring_back() {
+    // `√s·√s = s` inside the multiplication of two terms left the sum `s = x + 1` as a factor:
+    // `(k*sqrt(x + 1) + 1)^2` expanded to `k^2*(x + 1) + ...`.
+    let f = Fixture::new();
+    let expanded = f.e("(k*sqrt(x + 1) + 1)^2").expand();
+    assert_eq!(expanded, f.e("k^2*x + k^2 + 2*k*sqrt(x + 1) + 1"));
+    assert_eq!(expanded.expand(), expanded);
+}

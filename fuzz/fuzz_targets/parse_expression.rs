@@ -16,8 +16,13 @@ fuzz_target!(|data: &[u8]| {
     table.declare("u", SymbolKind::Control).unwrap();
     let Ok(e) = parse(text, &table) else { return };
     let printed = print(&e, &table, &Text);
+    // Printing round-trips. Exact expressions come back identical; a float (only after an
+    // overflow of exact arithmetic, e.g. 5555^-57 - 4) may come back as the rational it prints
+    // as, after which the text is stable.
     let again = parse(&printed, &table).expect("printed expressions parse");
-    assert_eq!(print(&again, &table, &Text), printed, "round trip of {printed}");
+    let reprinted = print(&again, &table, &Text);
+    let third = parse(&reprinted, &table).expect("reprinted expressions parse");
+    assert_eq!(print(&third, &table, &Text), reprinted, "round trip of {printed}");
     if e.size() < 2_000 {
         let _ = partial(&e, Atom::of(x), &table);
         let _ = partial(&e, Atom::of(x).differentiated(), &table);

@@ -22,6 +22,9 @@ pub enum Number {
     Float(f64),
 }
 
+// `add`, `mul`, `div` and `neg` are deliberately inherent methods, not operator traits:
+// `div` is partial (`None` for a zero divisor) and all of them may fall back to a float.
+#[allow(clippy::should_implement_trait)]
 impl Number {
     /// The integer `n`.
     pub fn int(n: i128) -> Number {
@@ -165,9 +168,18 @@ impl Number {
         self.combine(other, |a, b| a.checked_add(b), |a, b| a + b)
     }
 
-    /// Product.
+    /// Product. An exact zero times a finite float is the exact zero, so that zero stays
+    /// canonical (`0·x = 0`) when a float coefficient meets a vanishing term, e.g. in a
+    /// derivative.
     #[allow(clippy::should_implement_trait)] // by value, exact where possible
     pub fn mul(self, other: Number) -> Number {
+        let exact_zero = |n: &Number| matches!(n, Number::Rational(r) if r.is_zero());
+        if (exact_zero(&self) && other.to_f64().is_finite())
+            || (exact_zero(&other) && self.to_f64().is_finite())
+        {
+            return Number::zero();
+        }
+        // Fast paths: most coefficients are small integers, and i128 gcds are slow.
         if let (Number::Rational(a), Number::Rational(b)) = (self, other) {
             if a.is_integer() && b.is_integer() {
                 if let Some(product) = a.numer().checked_mul(b.numer()) {
