@@ -148,16 +148,21 @@ impl Number {
     }
 
     /// Sum.
+    // Named like the operator traits' methods on purpose: the exact arithmetic with a float
+    // fallback reads as a method chain, `a.mul(b).add(c)`.
+    #[allow(clippy::should_implement_trait)]
     pub fn add(self, other: Number) -> Number {
         self.combine(other, |a, b| a.checked_add(b), |a, b| a + b)
     }
 
     /// Product.
+    #[allow(clippy::should_implement_trait)]
     pub fn mul(self, other: Number) -> Number {
         self.combine(other, |a, b| a.checked_mul(b), |a, b| a * b)
     }
 
     /// Quotient; `None` when dividing by zero.
+    #[allow(clippy::should_implement_trait)]
     pub fn div(self, other: Number) -> Option<Number> {
         if other.is_zero() {
             return None;
@@ -166,6 +171,7 @@ impl Number {
     }
 
     /// Negation.
+    #[allow(clippy::should_implement_trait)]
     pub fn neg(self) -> Number {
         self.mul(Number::int(-1))
     }

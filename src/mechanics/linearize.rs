@@ -224,6 +224,8 @@ fn static_equilibrium(
         // of K: nothing holds the system against it.
         let next = &q + &step;
         let r_next = DVector::from_iterator(n, residuals.iter().map(|e| evaluate_at(&next, e)));
+        // Negated so that a NaN residual counts as "not reduced".
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(r_next.amax() < r.amax()) {
             let unbalanced: Vec<String> = (0..n)
                 .filter(|i| r_next[*i].abs() > tolerance)

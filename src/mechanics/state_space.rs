@@ -167,6 +167,8 @@ fn invert_mass_matrix(model: &Model, m: &DMatrix<f64>) -> Result<DMatrix<f64>, M
     }
     let singular_values = m.clone().svd(false, false).singular_values;
     let condition = singular_values.max() / singular_values.min();
+    // Negated so that a NaN condition number (0/0) counts as singular.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(condition < 1e12) {
         return Err(ModelError::SingularMass(format!(
             "singular mass matrix (condition number {condition:.3e}): the kinetic energy does not \
