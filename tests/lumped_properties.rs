@@ -779,10 +779,14 @@ proptest! {
         let load = system.gravity_load();
         let k = &d.linear.k;
         let balance = k * &q0;
-        let scale = (k.abs() * q0.abs()).amax() + load.amax();
+        // A (normwise) backward-stable solve leaves a residual of some ε·‖K‖·‖q₀‖ in any row,
+        // even in a row with small entries, so the bound is normwise; over 10⁵ cases the
+        // largest seen is 1.4e-13, and the bound 1e-12 ≈ 4500 ε.
+        let norm_k = k.row_iter().map(|row| row.abs().sum()).fold(0.0, f64::max);
+        let scale = norm_k * q0.amax() + load.amax();
         for i in 0..q0.len() {
             prop_assert!(
-                (balance[i] - load[i]).abs() <= 1e-9 * scale,
+                (balance[i] - load[i]).abs() <= 1e-12 * scale,
                 "(K q0)[{}] = {} != load {} (scale {})\n{}", i, balance[i], load[i], scale, text
             );
         }
@@ -1233,5 +1237,119 @@ proptest! {
             antisymmetric_roll >= 1e-8,
             "no roll under an antisymmetric input: {:e}\n{}", antisymmetric_roll, text
         );
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+// Minimal cases the properties found
+// ------------------------------------------------------------------------------------------
+
+/// Found by property 2 (V − V(q₀) was not ½ δᵀKδ: V was not stationary at q₀) and reduced by
+/// hand: a mass hanging on its own spring, next to an unloaded grounded pair. Its sag is
+/// m·g/k₂ = 0.01 m, and every other coordinate stays at 0; the equilibrium came out as
+/// x2 = −0.009999999989, a residual force of 1.1e-8 N. nalgebra 0.35's `svd(true, true)`
+/// decomposes this K wrongly (singular values 40020.7 and 1000.5 for 40000 and 1000,
+/// dimforge/nalgebra#1172), and Newton's method, refining with the wrong decomposition,
+/// stopped at its tolerance.
+#[test]
+fn a_sag_next_to_a_coupled_pair_is_exact() {
+    let text = r#"
+[model]
+name = "sag"
+[parameters]
+m = { value = 1.0 }
+k_1 = { value = 40000.0 }
+k_2 = { value = 1000.0 }
+k_3 = { value = 40000.0 }
+k_4 = { value = 500000.0 }
+g = { value = 10.0 }
+[[coordinates]]
+name = "x1"
+[[coordinates]]
+name = "x2"
+[[coordinates]]
+name = "x3"
+[[coordinates]]
+name = "x4"
+[[masses]]
+mass = "m"
+position = "x1"
+[[masses]]
+mass = "m"
+position = "x2"
+[[masses]]
+mass = "m"
+position = "x3"
+[[masses]]
+mass = "m"
+position = "x4"
+[[springs]]
+stiffness = "k_1"
+extension = "x1"
+[[springs]]
+stiffness = "k_2"
+extension = "x2"
+[[springs]]
+stiffness = "k_3"
+extension = "x3"
+[[springs]]
+stiffness = "k_4"
+extension = "x1 - x4"
+[[gravity]]
+mass = "m"
+height = "x2"
+"#;
+    let d = derive(text).unwrap_or_else(|e| panic!("{e}"));
+    let q0 = &d.linear.equilibrium;
+    assert!((q0[1] + 0.01).abs() <= 1e-15, "x2 = {}", q0[1]);
+    for i in [0, 2, 3] {
+        assert!(q0[i].abs() <= 1e-15, "x{} = {}", i + 1, q0[i]);
+    }
+    // V is stationary at q0: moving x2 by δ changes V by ½·k₂·δ² only.
+    let model = &d.model;
+    let coordinates: Vec<Symbol> = model.coordinates.iter().map(|c| c.symbol).collect();
+    let zero = [0.0; 4];
+    let moved = [q0[0], q0[1] + 0.5, q0[2], q0[3]];
+    let v0 = model.evaluate(&model.potential_energy(), &state(&coordinates, q0, &zero));
+    let v1 = model.evaluate(
+        &model.potential_energy(),
+        &state(&coordinates, &moved, &zero),
+    );
+    let expected = 0.5 * 1000.0 * 0.25;
+    assert!(
+        (v1 - v0 - expected).abs() <= 1e-12 * expected,
+        "{} != {expected}",
+        v1 - v0
+    );
+}
+
+/// A degenerate input for the equilibrium's least-squares step, met while fixing the case
+/// above: three masses on their own springs and five free ones, so K = diag(16950, 5099, 100,
+/// 0, 0, 0, 0, 0) is singular. (nalgebra's `SymmetricEigen` of [[0, K], [Kᵀ, 0]], one way to
+/// get the SVD of K, gives NaN here, and the derivation then reported no equilibrium.) The
+/// loaded mass sags by m·g/k₃; the free ones, unloaded, stay at 0.
+#[test]
+fn free_unloaded_coordinates_beside_a_sag_stay_at_rest() {
+    let mut text = String::from("[model]\nname = \"free\"\n[parameters]\nm = { value = 1.0 }\n");
+    text += "k_1 = { value = 16950.0 }\nk_2 = { value = 5099.0 }\nk_3 = { value = 100.0 }\n";
+    text += "g = { value = 9.81 }\n";
+    for i in 1..=8 {
+        let _ = writeln!(text, "[[coordinates]]\nname = \"x{i}\"");
+    }
+    for i in 1..=8 {
+        let _ = writeln!(text, "[[masses]]\nmass = \"m\"\nposition = \"x{i}\"");
+    }
+    for i in 1..=3 {
+        let _ = writeln!(
+            text,
+            "[[springs]]\nstiffness = \"k_{i}\"\nextension = \"x{i}\""
+        );
+    }
+    text += "[[gravity]]\nmass = \"m\"\nheight = \"x3\"\n";
+    let d = derive(&text).unwrap_or_else(|e| panic!("{e}"));
+    let q0 = &d.linear.equilibrium;
+    assert!((q0[2] + 0.0981).abs() <= 1e-16, "x3 = {}", q0[2]);
+    for (i, q) in q0.iter().enumerate().filter(|(i, _)| *i != 2) {
+        assert_eq!(*q, 0.0, "x{}", i + 1);
     }
 }

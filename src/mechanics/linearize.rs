@@ -215,11 +215,14 @@ fn static_equilibrium(
                 .collect());
         }
         let k = DMatrix::from_fn(n, n, |i, j| evaluate_at(&q, &jacobian[i][j]));
-        let svd = k.clone().svd(true, true);
-        let largest = svd.singular_values.max();
-        let step = svd
-            .solve(&(-&r), 1e-12 * largest.max(1e-300))
-            .map_err(|e| ModelError::Unsupported(e.to_string()))?;
+        if !k.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::Unsupported(
+                "the stiffness of the static equations is not finite at the trial point; check \
+                 parameter values"
+                    .into(),
+            ));
+        }
+        let step = least_squares(&k, &(-&r));
         // If the step does not reduce the residual the unbalanced force lies in the null space
         // of K: nothing holds the system against it.
         let next = &q + &step;
@@ -245,6 +248,63 @@ fn static_equilibrium(
     )))
 }
 
+/// Jacobi sweeps allowed in [`least_squares`] (a few suffice; convergence is quadratic).
+const MAX_JACOBI_SWEEPS: usize = 60;
+
+/// The minimum-norm least-squares solution of `k·x = b`, with the singular values of `k` below
+/// `1e-12` of the largest counted as zero (what `SVD::solve` computes), by a one-sided Jacobi
+/// SVD: pairs of columns of `k·V` are rotated until all are orthogonal, so that
+/// `k·V = [σ₁u₁ … σₙuₙ]` and `x = Σ vⱼ·(σⱼuⱼ)ᵀb / σⱼ²`.
+///
+/// Not through nalgebra: in nalgebra 0.35 `svd(true, true)` returns a wrong decomposition for
+/// some matrices, among them stiffness matrices of a few springs (recomposed with errors of up
+/// to 10 %; dimforge/nalgebra#1172), and Newton's method, refining with it, then stops at its
+/// tolerance short of the equilibrium; `SymmetricEigen` returns NaN for some matrices with
+/// many zeros. One-sided Jacobi is short, accurate and has no special cases.
+fn least_squares(k: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
+    let n = k.ncols();
+    let mut a = k.clone();
+    let mut v = DMatrix::<f64>::identity(n, n);
+    for _ in 0..MAX_JACOBI_SWEEPS {
+        let mut rotated = false;
+        for p in 0..n {
+            for q in p + 1..n {
+                let alpha = a.column(p).norm_squared();
+                let beta = a.column(q).norm_squared();
+                let gamma = a.column(p).dot(&a.column(q));
+                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * alpha.sqrt() * beta.sqrt() {
+                    continue;
+                }
+                rotated = true;
+                // The rotation by t = tan(angle) that makes columns p and q orthogonal.
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + zeta.hypot(1.0));
+                let c = 1.0 / t.hypot(1.0);
+                let s = c * t;
+                for m in [&mut a, &mut v] {
+                    for i in 0..m.nrows() {
+                        let (x, y) = (m[(i, p)], m[(i, q)]);
+                        m[(i, p)] = c * x - s * y;
+                        m[(i, q)] = s * x + c * y;
+                    }
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    let sigma: Vec<f64> = a.column_iter().map(|column| column.norm()).collect();
+    let threshold = 1e-12 * sigma.iter().copied().fold(0.0, f64::max).max(1e-300);
+    let mut x = DVector::zeros(n);
+    for (j, s) in sigma.iter().enumerate() {
+        if *s > threshold {
+            x += v.column(j) * (a.column(j).dot(b) / (s * s));
+        }
+    }
+    x
+}
+
 fn check_finite(model: &Model, linear: &LinearModel) -> Result<(), ModelError> {
     for (name, m) in [
         ("M", &linear.m),
@@ -264,4 +324,35 @@ fn check_finite(model: &Model, linear: &LinearModel) -> Result<(), ModelError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn least_squares_solves_a_nonsymmetric_system() {
+        #[rustfmt::skip]
+        let k = DMatrix::from_row_slice(3, 3, &[
+            4.0, -1.0, 0.5,
+            2.0, 3.0, -1.0,
+            0.0, 1.5, 5.0,
+        ]);
+        let b = DVector::from_row_slice(&[1.0, -2.0, 3.0]);
+        let x = least_squares(&k, &b);
+        assert!((&k * &x - &b).amax() <= 1e-14, "{x}");
+    }
+
+    #[test]
+    fn least_squares_gives_the_minimum_norm_solution_of_a_singular_system() {
+        // K = [[1, 1], [1, 1]]: the least-squares solutions of K x = (2, 0) are x1 + x2 = 1;
+        // the shortest is (1/2, 1/2).
+        let k = DMatrix::from_element(2, 2, 1.0);
+        let x = least_squares(&k, &DVector::from_row_slice(&[2.0, 0.0]));
+        assert!(
+            (x[0] - 0.5).abs() <= 1e-15 && (x[1] - 0.5).abs() <= 1e-15,
+            "{x}"
+        );
+        assert_eq!(least_squares(&DMatrix::zeros(2, 2), &x), DVector::zeros(2));
+    }
 }
