@@ -665,8 +665,7 @@ proptest! {
     /// Property 1: M is symmetric positive definite (every coordinate carries mass or inertia);
     /// K and C are symmetric positive semidefinite (sums of k·b·bᵀ with k ≥ 0). Symmetry is
     /// exact, symbolically: the mixed partials ∂²V/∂qᵢ∂qⱼ and ∂²V/∂qⱼ∂qᵢ have one canonical
-    /// form. Definiteness: eigenvalues ≥ −tol·scale (M: Cholesky succeeds and the smallest
-    /// eigenvalue is positive).
+    /// form. Definiteness: eigenvalues > 0 for M, ≥ −1e-12·n·max|entry| for K and C.
     #[test]
     fn mass_is_positive_definite_stiffness_and_damping_semidefinite(
         system in system_in_equilibrium(false)
@@ -681,18 +680,16 @@ proptest! {
                     prop_assert_eq!(num[(i, j)], num[(j, i)], "{} numeric [{},{}]", name, i, j);
                 }
             }
+            // λ_min > −δ exactly when the Cholesky factorization of num + δ·I exists. (Cholesky,
+            // not nalgebra's SymmetricEigen, decides: the eigensolver returns NaN for some
+            // matrices with many zeros. Its eigenvalues only go into the message.)
+            let shift = if name == "M" { 0.0 } else { 1e-12 * num.amax() * n as f64 };
+            let shifted = num + DMatrix::identity(n, n) * shift;
             let eigenvalues = SymmetricEigen::new(num.clone()).eigenvalues;
-            let scale = num.amax();
-            let least = eigenvalues.min();
-            if name == "M" {
-                prop_assert!(least > 0.0, "M has eigenvalue {}: {}", least, num);
-                prop_assert!(Cholesky::new(num.clone()).is_some(), "M is not positive definite");
-            } else {
-                prop_assert!(
-                    least >= -1e-12 * scale * n as f64,
-                    "{} has eigenvalue {} (scale {}): {}", name, least, scale, num
-                );
-            }
+            prop_assert!(
+                (num.amax() == 0.0 && name != "M") || Cholesky::new(shifted).is_some(),
+                "{} has an eigenvalue below −{:e}: {}{}", name, shift, eigenvalues, num
+            );
         }
     }
 
@@ -780,8 +777,9 @@ proptest! {
         let k = &d.linear.k;
         let balance = k * &q0;
         // A (normwise) backward-stable solve leaves a residual of some ε·‖K‖·‖q₀‖ in any row,
-        // even in a row with small entries, so the bound is normwise; over 10⁵ cases the
-        // largest seen is 1.4e-13, and the bound 1e-12 ≈ 4500 ε.
+        // even in a row with small entries, so the bound is normwise. Over 5·10⁴ cases the
+        // residual stays below 1e-13 of the scale (above 1e-14 in about 1 case in 600); the
+        // bound is 1e-12 ≈ 4500 ε.
         let norm_k = k.row_iter().map(|row| row.abs().sum()).fold(0.0, f64::max);
         let scale = norm_k * q0.amax() + load.amax();
         for i in 0..q0.len() {
