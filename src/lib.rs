@@ -7,6 +7,9 @@
 //! * [`expr`] is the symbolic engine: canonical expressions, differentiation, printers;
 //! * [`mechanics`] forms T, V, D and Q from the spec, applies the Euler–Lagrange equation,
 //!   linearizes about the static equilibrium and builds the state-space model;
+//! * [`sim`] simulates the passive and controlled loops on road scenarios and computes
+//!   ride-comfort metrics;
+//! * [`report`] draws the plots and writes the self-contained HTML report;
 //! * [`audit`] compares derived equations with published ones, term by term;
 //! * [`cli`] is the `ridegen` command line.
 #![warn(missing_docs)]
@@ -16,4 +19,6 @@ pub mod cli;
 pub mod control;
 pub mod expr;
 pub mod mechanics;
+pub mod report;
+pub mod sim;
 pub mod spec;

@@ -51,6 +51,20 @@ pub struct Actuator {
     pub along: Expr,
 }
 
+/// A named spring or damper, kept for the metrics of a simulation (suspension travel, tyre
+/// load) next to the energy term it contributes.
+#[derive(Clone, Debug)]
+pub struct ElasticElement {
+    /// Label (the element's `name`, or `spring N` / `damper N`).
+    pub name: String,
+    /// Whether it is a damper (else a spring).
+    pub is_damper: bool,
+    /// Stiffness or damping coefficient.
+    pub coefficient: Expr,
+    /// The extension.
+    pub extension: Expr,
+}
+
 /// A performance or measured output.
 #[derive(Clone, Debug)]
 pub struct OutputInfo {
@@ -91,6 +105,8 @@ pub struct Model {
     pub actuators: Vec<Actuator>,
     /// Raw generalized forces, by coordinate index.
     pub raw_forces: Vec<(usize, Expr)>,
+    /// The springs, then the dampers, with their names.
+    pub elements: Vec<ElasticElement>,
     /// Performance outputs z.
     pub performance_outputs: Vec<OutputInfo>,
     /// Measured outputs y.
@@ -177,8 +193,18 @@ impl Model {
                 .kinetic
                 .push(half_square_rate(&inertia, &angle, &table));
         }
-        for s in &file.springs {
+        let mut elements = Vec::new();
+        for (i, s) in file.springs.iter().enumerate() {
             let (k, extension) = (builder.parse(&s.stiffness)?, builder.parse(&s.extension)?);
+            elements.push(ElasticElement {
+                name: s
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("spring {}", i + 1)),
+                is_damper: false,
+                coefficient: k.clone(),
+                extension: extension.clone(),
+            });
             builder
                 .potential
                 .push(Expr::product([Expr::rational(1, 2), k, extension.powi(2)]));
@@ -204,8 +230,17 @@ impl Model {
                 .potential
                 .push(Expr::product([mass, acceleration, height]));
         }
-        for d in &file.dampers {
+        for (i, d) in file.dampers.iter().enumerate() {
             let (c, extension) = (builder.parse(&d.damping)?, builder.parse(&d.extension)?);
+            elements.push(ElasticElement {
+                name: d
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("damper {}", i + 1)),
+                is_damper: true,
+                coefficient: c.clone(),
+                extension: extension.clone(),
+            });
             builder
                 .dissipation
                 .push(half_square_rate(&c, &extension, &table));
@@ -308,6 +343,7 @@ impl Model {
             dissipation,
             actuators,
             raw_forces,
+            elements,
             performance_outputs,
             measured_outputs,
         })

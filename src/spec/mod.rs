@@ -186,6 +186,7 @@ const SPEC_KEYS: &[&str] = &[
     "generalized_forces",
     "performance_outputs",
     "measured_outputs",
+    "simulation",
 ];
 
 /// The keys of the top level of a reference file.

@@ -45,7 +45,14 @@
 //!
 //! [[performance_outputs]]  # z: { name, expr, unit }
 //! [[measured_outputs]]     # y: { name, expr, unit }
+//!
+//! [simulation]             # optional scenario defaults for `ridegen simulate`
+//! scenario = "bump"        # "bump", "iso8608:C" (class A-H) or "sweep"
+//! speed = 5.0              # m/s
+//! wheelbase = "L1 + L2"    # expression in the parameters; needed with rear wheels
 //! ```
+//!
+//! The keys of `[simulation]` are those of [`SimulationSection`]; every one is optional.
 //!
 //! The arrays may also be written inline (`coordinates = [{ name = "z_s" }, ...]`), but then
 //! before the first `[table]` header: TOML puts every `key = value` that follows a header into
@@ -110,6 +117,9 @@ pub struct SpecFile {
     /// Measured outputs y (what sensors give an output-feedback controller).
     #[serde(default)]
     pub measured_outputs: Vec<Output>,
+    /// Optional defaults of the road scenario for `ridegen simulate`.
+    #[serde(default)]
+    pub simulation: Option<SimulationSection>,
 }
 
 /// `[model]`.
@@ -267,4 +277,57 @@ pub struct Output {
     /// Free text.
     #[serde(default)]
     pub description: String,
+}
+
+/// `[simulation]`: defaults of the road scenario (every key optional; the command line
+/// overrides them). Times in s, lengths in m, frequencies in Hz.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// `"bump"`, `"iso8608:X"` with X a class A–H, or `"sweep"` (default `"bump"`).
+    #[serde(default)]
+    pub scenario: Option<Spanned<String>>,
+    /// Vehicle speed (default 5 m/s).
+    #[serde(default)]
+    pub speed: Option<Spanned<f64>>,
+    /// Simulated time (default 3 s for the bump, 10 s otherwise).
+    #[serde(default)]
+    pub duration: Option<Spanned<f64>>,
+    /// Time step (default 0.001 s).
+    #[serde(default)]
+    pub time_step: Option<Spanned<f64>>,
+    /// Wheelbase, an expression in the parameters (e.g. `"L1 + L2"`); needed when the model
+    /// has rear wheels.
+    #[serde(default)]
+    pub wheelbase: Option<ExprText>,
+    /// Speed-breaker height (default 0.1 m).
+    #[serde(default)]
+    pub bump_height: Option<Spanned<f64>>,
+    /// Speed-breaker length along the road (default 0.6 m).
+    #[serde(default)]
+    pub bump_length: Option<Spanned<f64>>,
+    /// Time at which the front wheels reach the speed breaker (default 0.2 s).
+    #[serde(default)]
+    pub bump_start: Option<Spanned<f64>>,
+    /// Seed of the random road's phases (default 1).
+    #[serde(default)]
+    pub seed: Option<Spanned<i64>>,
+    /// Sine-sweep amplitude (default 0.005 m).
+    #[serde(default)]
+    pub sweep_amplitude: Option<Spanned<f64>>,
+    /// Sine-sweep start frequency (default 0.5 Hz).
+    #[serde(default)]
+    pub sweep_start: Option<Spanned<f64>>,
+    /// Sine-sweep end frequency (default 20 Hz).
+    #[serde(default)]
+    pub sweep_end: Option<Spanned<f64>>,
+    /// Coordinate whose acceleration is the seat heave (default `z_seat`, else `z_s`).
+    #[serde(default)]
+    pub seat: Option<Spanned<String>>,
+    /// Pitch angle coordinate (default `theta` if there is one).
+    #[serde(default)]
+    pub pitch: Option<Spanned<String>>,
+    /// Roll angle coordinate (default `phi` if there is one).
+    #[serde(default)]
+    pub roll: Option<Spanned<String>>,
 }

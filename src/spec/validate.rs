@@ -223,6 +223,110 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
         }
     }
 
+    if let Some(simulation) = &file.simulation {
+        errors.extend(check_simulation(simulation, file, source));
+    }
+
+    errors
+}
+
+/// `[simulation]`: a known scenario, positive numbers, coordinates that exist.
+fn check_simulation(
+    section: &super::schema::SimulationSection,
+    file: &SpecFile,
+    source: &SourceText,
+) -> Vec<SpecError> {
+    let mut errors = Vec::new();
+    let value_error = |span: Range<usize>, message: String| SpecError::Value {
+        location: source.location(span.start),
+        message,
+    };
+    if let Some(scenario) = &section.scenario {
+        let text = scenario.get_ref().trim();
+        let known = text == "bump"
+            || text == "sweep"
+            || text.strip_prefix("iso8608:").is_some_and(|class| {
+                class.len() == 1
+                    && ('A'..='H')
+                        .contains(&class.chars().next().unwrap_or(' ').to_ascii_uppercase())
+            });
+        if !known {
+            errors.push(value_error(
+                scenario.span(),
+                format!(
+                    "unknown scenario `{text}` in [simulation]; expected \"bump\", \"sweep\" or \
+                     \"iso8608:X\" with X a road class A-H (e.g. \"iso8608:C\")"
+                ),
+            ));
+        }
+    }
+    for (key, value) in [
+        ("speed", &section.speed),
+        ("duration", &section.duration),
+        ("time_step", &section.time_step),
+        ("bump_height", &section.bump_height),
+        ("bump_length", &section.bump_length),
+        ("sweep_amplitude", &section.sweep_amplitude),
+        ("sweep_start", &section.sweep_start),
+        ("sweep_end", &section.sweep_end),
+    ] {
+        if let Some(value) = value {
+            let v = *value.get_ref();
+            if !(v.is_finite() && v > 0.0) {
+                errors.push(value_error(
+                    value.span(),
+                    format!("`{key}` in [simulation] is {v}; expected a finite number > 0"),
+                ));
+            }
+        }
+    }
+    if let Some(start) = &section.bump_start {
+        let v = *start.get_ref();
+        if !(v.is_finite() && v >= 0.0) {
+            errors.push(value_error(
+                start.span(),
+                format!("`bump_start` in [simulation] is {v}; expected a finite number ≥ 0"),
+            ));
+        }
+    }
+    if let Some(seed) = &section.seed
+        && *seed.get_ref() < 0
+    {
+        errors.push(value_error(
+            seed.span(),
+            format!(
+                "`seed` in [simulation] is {}; expected an integer ≥ 0",
+                seed.get_ref()
+            ),
+        ));
+    }
+    let coordinates: Vec<&str> = file
+        .coordinates
+        .iter()
+        .map(|c| c.name.get_ref().as_str())
+        .collect();
+    for (key, name) in [
+        ("seat", &section.seat),
+        ("pitch", &section.pitch),
+        ("roll", &section.roll),
+    ] {
+        if let Some(name) = name
+            && !coordinates.contains(&name.get_ref().as_str())
+        {
+            let mut message = format!(
+                "`{key} = \"{}\"` in [simulation] is not a coordinate; expected one of: {}",
+                name.get_ref(),
+                coordinates.join(", ")
+            );
+            if let Some(close) = closest(name.get_ref(), &coordinates) {
+                message.push_str(&format!(" (did you mean `{close}`?)"));
+            }
+            errors.push(SpecError::Structure {
+                location: source.location(source.offset_in_string(name.span(), 0)),
+                message,
+            });
+        }
+    }
     errors
 }
 
@@ -279,6 +383,9 @@ fn expressions(file: &SpecFile) -> Vec<(String, &ExprText)> {
     }
     for (i, o) in file.measured_outputs.iter().enumerate() {
         out.push((numbered("measured_outputs", i, "expr"), &o.expr));
+    }
+    if let Some(wheelbase) = file.simulation.as_ref().and_then(|s| s.wheelbase.as_ref()) {
+        out.push(("`wheelbase` in [simulation]".to_string(), wheelbase));
     }
     out
 }

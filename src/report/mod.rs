@@ -1,0 +1,1 @@
+//! Reports: plots (SVG and PNG) and the self-contained HTML report.

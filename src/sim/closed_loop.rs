@@ -1,0 +1,189 @@
+//! Closed loops of the linear plant with a [`Controller`], as one LTI system driven by the road.
+//!
+//! The plant is the model's state space, ẋ = A x + B u + E w, y = C_y x + D_yu u + D_yd w.
+//! With ξ the closed-loop state, every loop is
+//!
+//! ```text
+//! ξ̇ = A_cl ξ + B_cl w,    u = K_u ξ + L_u w,
+//! ```
+//!
+//! * passive: ξ = x, u = 0;
+//! * state feedback u = K x: ξ = x, A_cl = A + B K, B_cl = E, K_u = K;
+//! * output feedback ẋc = Ac xc + Bc y, u = Cc xc + Dc y: ξ = [x; xc]. Eliminating u from
+//!   u = Cc xc + Dc (C_y x + D_yu u + D_yd w) needs S = (I − Dc D_yu)⁻¹ (a well-posed loop):
+//!   K_u = S [Dc C_y  Cc], L_u = S Dc D_yd, and
+//!
+//!   ```text
+//!   A_cl = ⎡A      0 ⎤ + ⎡B      ⎤ K_u,   B_cl = ⎡E      ⎤ + ⎡B      ⎤ L_u.
+//!          ⎣Bc C_y Ac⎦   ⎣Bc D_yu⎦               ⎣Bc D_yd⎦   ⎣Bc D_yu⎦
+//!   ```
+//!
+//! The coordinates' accelerations, the lower half of ẋ, are then `q̈ = H ξ + J w`.
+
+use super::SimError;
+use crate::control::Controller;
+use crate::mechanics::StateSpace;
+use nalgebra::DMatrix;
+
+/// A closed loop ξ̇ = A_cl ξ + B_cl w with its control law u = K_u ξ + L_u w.
+#[derive(Clone, Debug)]
+pub struct ClosedLoop {
+    /// A_cl.
+    pub a: DMatrix<f64>,
+    /// B_cl (from w).
+    pub b: DMatrix<f64>,
+    /// K_u.
+    pub k_u: DMatrix<f64>,
+    /// L_u.
+    pub l_u: DMatrix<f64>,
+    /// Accelerations q̈ = H ξ + J w: H.
+    pub h: DMatrix<f64>,
+    /// J.
+    pub j: DMatrix<f64>,
+    /// Number of plant states (the first entries of ξ).
+    pub plant_states: usize,
+}
+
+impl ClosedLoop {
+    /// The loop of `plant` with `controller` (None: passive).
+    pub fn new(
+        plant: &StateSpace,
+        controller: Option<&Controller>,
+    ) -> Result<ClosedLoop, SimError> {
+        let nx = plant.a.nrows();
+        let nu = plant.b.ncols();
+        let nw = plant.e.ncols();
+        let ny = plant.measured.c.nrows();
+        let shape = |what: &str, m: &DMatrix<f64>, rows: usize, cols: usize| {
+            if m.shape() == (rows, cols) {
+                Ok(())
+            } else {
+                Err(SimError::Controller(format!(
+                    "{what} is {}×{}; expected {rows}×{cols} for this model ({nx} states, {nu} \
+                     controls, {ny} measured outputs)",
+                    m.nrows(),
+                    m.ncols()
+                )))
+            }
+        };
+        let (a, b, k_u, l_u) = match controller {
+            None => (
+                plant.a.clone(),
+                plant.e.clone(),
+                DMatrix::zeros(nu, nx),
+                DMatrix::zeros(nu, nw),
+            ),
+            Some(Controller::StateFeedback { k }) => {
+                shape("the state-feedback gain K", k, nu, nx)?;
+                (
+                    &plant.a + &plant.b * k,
+                    plant.e.clone(),
+                    k.clone(),
+                    DMatrix::zeros(nu, nw),
+                )
+            }
+            Some(Controller::OutputFeedback { ac, bc, cc, dc }) => {
+                let nc = ac.nrows();
+                shape("Ac", ac, nc, nc)?;
+                shape("Bc", bc, nc, ny)?;
+                shape("Cc", cc, nu, nc)?;
+                shape("Dc", dc, nu, ny)?;
+                let m = &plant.measured;
+                let s = (DMatrix::identity(nu, nu) - dc * &m.d_u)
+                    .try_inverse()
+                    .ok_or_else(|| {
+                        SimError::Controller(
+                            "the loop is not well posed: I − Dc·D_yu is singular".into(),
+                        )
+                    })?;
+                let mut gain = DMatrix::zeros(nu, nx + nc);
+                gain.columns_mut(0, nx).copy_from(&(dc * &m.c));
+                gain.columns_mut(nx, nc).copy_from(cc);
+                let k_u = &s * gain;
+                let l_u = &s * dc * &m.d_w;
+                let mut open = DMatrix::zeros(nx + nc, nx + nc);
+                open.view_mut((0, 0), (nx, nx)).copy_from(&plant.a);
+                open.view_mut((nx, 0), (nc, nx)).copy_from(&(bc * &m.c));
+                open.view_mut((nx, nx), (nc, nc)).copy_from(ac);
+                let mut input = DMatrix::zeros(nx + nc, nu);
+                input.view_mut((0, 0), (nx, nu)).copy_from(&plant.b);
+                input.view_mut((nx, 0), (nc, nu)).copy_from(&(bc * &m.d_u));
+                let mut road = DMatrix::zeros(nx + nc, nw);
+                road.view_mut((0, 0), (nx, nw)).copy_from(&plant.e);
+                road.view_mut((nx, 0), (nc, nw)).copy_from(&(bc * &m.d_w));
+                (&open + &input * &k_u, &road + &input * &l_u, k_u, l_u)
+            }
+        };
+        let n = nx / 2;
+        let lower = |m: &DMatrix<f64>| m.rows(n, n).into_owned();
+        let nxi = a.nrows();
+        let mut h = DMatrix::zeros(n, nxi);
+        h.columns_mut(0, nx).copy_from(&lower(&plant.a));
+        h += lower(&plant.b) * &k_u;
+        let j = lower(&plant.e) + lower(&plant.b) * &l_u;
+        if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+            return Err(SimError::Controller(
+                "the closed loop has non-finite entries; check the controller".into(),
+            ));
+        }
+        Ok(ClosedLoop {
+            a,
+            b,
+            k_u,
+            l_u,
+            h,
+            j,
+            plant_states: nx,
+        })
+    }
+
+    /// Number of closed-loop states.
+    pub fn states(&self) -> usize {
+        self.a.nrows()
+    }
+}
+
+/// Exact discretization with the input held over each step (zero-order hold):
+/// `ξ_{k+1} = Φ ξ_k + Γ w_k`, where
+/// `exp([A B; 0 0]·h) = [Φ Γ; 0 I]`, so Φ = e^{Ah} and Γ = ∫₀ʰ e^{As} ds · B.
+pub fn discretize(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = a.nrows();
+    let m = b.ncols();
+    let mut augmented = DMatrix::zeros(n + m, n + m);
+    augmented.view_mut((0, 0), (n, n)).copy_from(&(a * h));
+    augmented.view_mut((0, n), (n, m)).copy_from(&(b * h));
+    let exponential = augmented.exp();
+    (
+        exponential.view((0, 0), (n, n)).into_owned(),
+        exponential.view((0, n), (n, m)).into_owned(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn discretization_of_a_scalar_system_is_exact() {
+        // ẋ = −2x + 3w: Φ = e^{−2h}, Γ = 3(1 − e^{−2h})/2.
+        let (phi, gamma) = discretize(
+            &DMatrix::from_element(1, 1, -2.0),
+            &DMatrix::from_element(1, 1, 3.0),
+            0.1,
+        );
+        assert!((phi[(0, 0)] - (-0.2f64).exp()).abs() < 1e-14);
+        assert!((gamma[(0, 0)] - 1.5 * (1.0 - (-0.2f64).exp())).abs() < 1e-14);
+    }
+
+    #[test]
+    fn discretization_of_an_oscillator_rotates_its_state() {
+        // ẍ = −ω²x: Φ = [cos ωh, sin ωh / ω; −ω sin ωh, cos ωh].
+        let omega = 7.0;
+        let h = 0.05;
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -omega * omega, 0.0]);
+        let (phi, _) = discretize(&a, &DMatrix::zeros(2, 1), h);
+        let (s, c) = (omega * h).sin_cos();
+        let expected = DMatrix::from_row_slice(2, 2, &[c, s / omega, -omega * s, c]);
+        assert!((phi - expected).amax() < 1e-12);
+    }
+}

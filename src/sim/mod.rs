@@ -1,0 +1,55 @@
+//! Simulation: road scenarios, closed loops, time responses, ride-comfort metrics and the
+//! frequency response from the road to the seat.
+//!
+//! * [`road`] — the speed breaker of the paper's Fig. 2, ISO 8608 random roads, a sine sweep,
+//!   and the mapping of road signals onto a model's disturbances by corner;
+//! * [`closed_loop`] — passive, state-feedback and output-feedback loops as one LTI system
+//!   ξ̇ = A_cl ξ + B_cl w, and exact (matrix-exponential) discretization;
+//! * [`response`] — time responses by exact discretization or RK4;
+//! * [`nonlinear`] — RK4 on the full equations of motion, M(q) q̈ = f;
+//! * [`iso2631`] — the ISO 2631-1 W_k frequency weighting, weighted RMS and VDV;
+//! * [`metrics`] — per loop: peak/RMS seat heave, pitch and roll accelerations, weighted RMS,
+//!   VDV, suspension travel, dynamic tyre load, actuator force; the comparison table;
+//! * [`frequency`] — singular values of the road → seat-acceleration frequency response;
+//! * [`scenario`] — the scenario settings (spec section `[simulation]` and command line) and
+//!   [`run`], which simulates the passive loop and every given controller.
+
+pub mod closed_loop;
+pub mod frequency;
+pub mod iso2631;
+pub mod metrics;
+pub mod nonlinear;
+pub mod response;
+pub mod road;
+pub mod scenario;
+
+pub use closed_loop::{ClosedLoop, discretize};
+pub use metrics::{LoopMetrics, MetricsTable};
+pub use response::{Method, Response, TimeGrid};
+pub use road::{Bump, RandomRoad, Road, RoadClass, RoadError, RoadMapping, RoadProfile, Sweep};
+pub use scenario::{LoopRun, ScenarioKind, ScenarioSettings, Simulation, run};
+
+/// Errors of the simulation layer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A road could not be built or mapped.
+    #[error(transparent)]
+    Road(#[from] RoadError),
+    /// A setting is out of range.
+    #[error("{0}")]
+    Parameter(String),
+    /// A controller does not fit the model, or the loop is ill-posed.
+    #[error("{0}")]
+    Controller(String),
+    /// The model has no coordinate or output that a metric needs.
+    #[error("{0}")]
+    Model(String),
+    /// Something the simulation does not do.
+    #[error("{0}")]
+    Unsupported(String),
+    /// The state became non-finite (an unstable loop) at this time.
+    #[error(
+        "the simulation diverged at t = {0} s (the closed loop is unstable or the time step too long)"
+    )]
+    Diverged(f64),
+}

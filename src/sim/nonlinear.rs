@@ -1,0 +1,320 @@
+//! The full equations of motion, integrated by RK4: for models that are not linear (a spec
+//! written with `sin(theta)`, large motions) and as an independent check of the linear path.
+//!
+//! Lagrange's equations are affine in the accelerations, `r(q, q̇, q̈, u, d, ḋ) = M(q) q̈ − f`,
+//! so with the residuals rᵢ = lhsᵢ − Qᵢ of [`EquationsOfMotion`](crate::mechanics::EquationsOfMotion)
+//!
+//! ```text
+//! M_ij(q) = ∂r_i/∂q̈_j,    f_i = −r_i |_{q̈ = 0},    M(q) q̈ = f   (solved by LU each step),
+//! ```
+//!
+//! both formed symbolically once (parameters substituted, definitions expanded) and evaluated
+//! numerically. Gravity stays in: the run starts at rest in the static equilibrium q₀ and the
+//! response is reported as the deviation δq = q − q₀, comparable with the linear model's.
+//! Controllers act on that deviation: state feedback on δx; output feedback on the measured
+//! outputs' deviation from their equilibrium values, evaluated from their (possibly nonlinear)
+//! expressions, which may then not contain accelerations or controls.
+
+use super::SimError;
+use super::response::{Response, TimeGrid};
+use crate::control::Controller;
+use crate::expr::{Atom, Expr, Number, SymbolKind, partial};
+use crate::mechanics::Derivation;
+use nalgebra::{DMatrix, DVector};
+
+/// The nonlinear plant, ready to evaluate.
+#[derive(Clone, Debug)]
+pub struct NonlinearPlant {
+    /// Mass matrix entries (zero entries are `None`), row-major n × n.
+    mass: Vec<Option<Expr>>,
+    /// Right-hand side f, one per coordinate.
+    force: Vec<Expr>,
+    /// Measured outputs, expanded, parameters substituted.
+    measured: Vec<Expr>,
+    /// Measured outputs that need q̈ or u (not evaluable from the state).
+    unmeasurable: Vec<String>,
+    /// Static equilibrium q₀.
+    equilibrium: Vec<f64>,
+    /// Symbol id → what it is.
+    slots: Vec<Slot>,
+    n: usize,
+    controls: usize,
+    disturbances: usize,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Slot {
+    Coordinate(usize),
+    Control(usize),
+    Disturbance(usize),
+    Other,
+}
+
+/// The values a right-hand side is evaluated at.
+struct Point<'a> {
+    q: &'a [f64],
+    qd: &'a [f64],
+    u: &'a [f64],
+    d: &'a [f64],
+    dd: &'a [f64],
+}
+
+impl NonlinearPlant {
+    /// Forms M(q) and f from the equations of motion of a derivation.
+    pub fn new(derivation: &Derivation) -> Result<NonlinearPlant, SimError> {
+        let model = &derivation.model;
+        let table = &model.table;
+        let n = model.coordinates.len();
+        let mut slots = vec![Slot::Other; table.len()];
+        for (i, c) in model.coordinates.iter().enumerate() {
+            slots[c.symbol.0 as usize] = Slot::Coordinate(i);
+        }
+        for (i, c) in model.controls.iter().enumerate() {
+            slots[c.symbol.0 as usize] = Slot::Control(i);
+        }
+        for (i, c) in model.disturbances.iter().enumerate() {
+            slots[c.symbol.0 as usize] = Slot::Disturbance(i);
+        }
+        let numeric = |e: &Expr| -> Expr {
+            table
+                .expand_definitions(e)
+                .substitute(&|a| {
+                    (table.kind(a.symbol) == SymbolKind::Parameter).then(|| {
+                        let value = if a.order == 0 {
+                            model.parameter_value(a.symbol).unwrap_or(0.0)
+                        } else {
+                            0.0
+                        };
+                        Expr::num(Number::Float(value))
+                    })
+                })
+                .expand()
+        };
+        let accelerations: Vec<Atom> = model
+            .coordinates
+            .iter()
+            .map(|c| Atom::of(c.symbol).differentiated().differentiated())
+            .collect();
+        let mut mass = Vec::with_capacity(n * n);
+        let mut force = Vec::with_capacity(n);
+        for equation in &derivation.equations.equations {
+            let residual = numeric(&equation.residual());
+            for a in &accelerations {
+                let entry = partial(&residual, *a, table).expand();
+                mass.push((!entry.is_zero()).then_some(entry));
+            }
+            let at_rest = residual.substitute(&|a| {
+                (a.order == 2 && matches!(slots[a.symbol.0 as usize], Slot::Coordinate(_)))
+                    .then(Expr::zero)
+            });
+            force.push(-at_rest.expand());
+        }
+        let mut measured = Vec::new();
+        let mut unmeasurable = Vec::new();
+        for output in &model.measured_outputs {
+            let e = numeric(&output.expr);
+            let needs_solution = e.atoms().into_iter().any(|a| {
+                matches!(slots[a.symbol.0 as usize], Slot::Control(_))
+                    || (a.order >= 2 && matches!(slots[a.symbol.0 as usize], Slot::Coordinate(_)))
+            });
+            if needs_solution {
+                unmeasurable.push(output.name.clone());
+            }
+            measured.push(e);
+        }
+        Ok(NonlinearPlant {
+            mass,
+            force,
+            measured,
+            unmeasurable,
+            equilibrium: derivation.linear.equilibrium.clone(),
+            slots,
+            n,
+            controls: model.controls.len(),
+            disturbances: model.disturbances.len(),
+        })
+    }
+
+    fn value(&self, a: Atom, p: &Point<'_>) -> f64 {
+        match (self.slots[a.symbol.0 as usize], a.order) {
+            (Slot::Coordinate(i), 0) => p.q[i],
+            (Slot::Coordinate(i), 1) => p.qd[i],
+            (Slot::Control(i), 0) => p.u[i],
+            (Slot::Disturbance(i), 0) => p.d[i],
+            (Slot::Disturbance(i), 1) => p.dd[i],
+            _ => 0.0,
+        }
+    }
+
+    /// q̈ from M(q) q̈ = f at a point.
+    fn accelerations(&self, p: &Point<'_>, time: f64) -> Result<DVector<f64>, SimError> {
+        let n = self.n;
+        let value = |a: Atom| self.value(a, p);
+        let m = DMatrix::from_fn(n, n, |i, j| {
+            self.mass[i * n + j]
+                .as_ref()
+                .map_or(0.0, |e| e.eval(&value))
+        });
+        let f = DVector::from_iterator(n, self.force.iter().map(|e| e.eval(&value)));
+        m.lu()
+            .solve(&f)
+            .filter(|a| a.iter().all(|v| v.is_finite()))
+            .ok_or(SimError::Diverged(time))
+    }
+
+    /// The measured outputs at a point (no accelerations or controls in them).
+    fn outputs(&self, p: &Point<'_>) -> DVector<f64> {
+        let value = |a: Atom| self.value(a, p);
+        DVector::from_iterator(
+            self.measured.len(),
+            self.measured.iter().map(|e| e.eval(&value)),
+        )
+    }
+
+    /// Simulates from rest in the static equilibrium under the sampled road input `w`
+    /// (samples × disturbances, then their rates if `w_has_rates`), w held over each step.
+    pub fn simulate(
+        &self,
+        controller: Option<&Controller>,
+        w: &DMatrix<f64>,
+        w_has_rates: bool,
+        grid: &TimeGrid,
+    ) -> Result<Response, SimError> {
+        let (n, nu, nd) = (self.n, self.controls, self.disturbances);
+        let samples = grid.samples();
+        let expected_columns = if w_has_rates { 2 * nd } else { nd };
+        if w.nrows() != samples || w.ncols() != expected_columns {
+            return Err(SimError::Parameter(format!(
+                "the road input is {}×{}; expected {samples}×{expected_columns}",
+                w.nrows(),
+                w.ncols()
+            )));
+        }
+        let nc = controller.map_or(0, |c| c.order());
+        match controller {
+            Some(Controller::StateFeedback { k }) if k.shape() != (nu, 2 * n) => {
+                return Err(SimError::Controller(format!(
+                    "the state-feedback gain K is {}×{}; expected {nu}×{}",
+                    k.nrows(),
+                    k.ncols(),
+                    2 * n
+                )));
+            }
+            Some(Controller::OutputFeedback { .. }) if !self.unmeasurable.is_empty() => {
+                return Err(SimError::Unsupported(format!(
+                    "the measured outputs {} depend on accelerations or controls; the nonlinear \
+                     simulation evaluates measured outputs from positions and velocities only",
+                    self.unmeasurable.join(", ")
+                )));
+            }
+            Some(Controller::OutputFeedback { ac, bc, cc, dc })
+                if bc.shape() != (nc, self.measured.len())
+                    || cc.shape() != (nu, nc)
+                    || dc.shape() != (nu, self.measured.len())
+                    || ac.shape() != (nc, nc) =>
+            {
+                return Err(SimError::Controller(format!(
+                    "the output-feedback controller does not fit this model ({nu} controls, {} \
+                     measured outputs)",
+                    self.measured.len()
+                )));
+            }
+            _ => {}
+        }
+        let zeros = vec![0.0; n.max(nu).max(nd)];
+        let rest = Point {
+            q: &self.equilibrium,
+            qd: &zeros[..n],
+            u: &zeros[..nu],
+            d: &zeros[..nd],
+            dd: &zeros[..nd],
+        };
+        let y0 = self.outputs(&rest);
+        // State s = [q; q̇; xc]; the control law at a state and road sample.
+        let control = |s: &DVector<f64>, d: &[f64], dd: &[f64]| -> DVector<f64> {
+            match controller {
+                None => DVector::zeros(nu),
+                Some(Controller::StateFeedback { k }) => {
+                    let mut dx = s.rows(0, 2 * n).into_owned();
+                    for i in 0..n {
+                        dx[i] -= self.equilibrium[i];
+                    }
+                    k * dx
+                }
+                Some(Controller::OutputFeedback { cc, dc, .. }) => {
+                    let (q, qd) = (s.rows(0, n), s.rows(n, n));
+                    let y = self.outputs(&Point {
+                        q: q.as_slice(),
+                        qd: qd.as_slice(),
+                        u: &zeros[..nu],
+                        d,
+                        dd,
+                    }) - &y0;
+                    cc * s.rows(2 * n, nc) + dc * y
+                }
+            }
+        };
+        let derivative = |s: &DVector<f64>, d: &[f64], dd: &[f64], t: f64| {
+            let u = control(s, d, dd);
+            let (q, qd) = (s.rows(0, n), s.rows(n, n));
+            let point = Point {
+                q: q.as_slice(),
+                qd: qd.as_slice(),
+                u: u.as_slice(),
+                d,
+                dd,
+            };
+            let qdd = self.accelerations(&point, t)?;
+            let mut out = DVector::zeros(2 * n + nc);
+            out.rows_mut(0, n).copy_from(&qd);
+            out.rows_mut(n, n).copy_from(&qdd);
+            if let Some(Controller::OutputFeedback { ac, bc, .. }) = controller {
+                let y = self.outputs(&point) - &y0;
+                out.rows_mut(2 * n, nc)
+                    .copy_from(&(ac * s.rows(2 * n, nc) + bc * y));
+            }
+            Ok::<_, SimError>((out, u, qdd))
+        };
+        let mut s = DVector::zeros(2 * n + nc);
+        s.rows_mut(0, n)
+            .copy_from(&DVector::from_column_slice(&self.equilibrium));
+        let h = grid.step;
+        let mut x = DMatrix::zeros(samples, 2 * n);
+        let mut u_out = DMatrix::zeros(samples, nu);
+        let mut acceleration = DMatrix::zeros(samples, n);
+        let no_rates = vec![0.0; nd];
+        for k in 0..samples {
+            let t = k as f64 * h;
+            let row: Vec<f64> = w.row(k).iter().copied().collect();
+            let (d, dd) = if w_has_rates {
+                (&row[..nd], &row[nd..])
+            } else {
+                (&row[..nd], &no_rates[..])
+            };
+            let (k1, u, qdd) = derivative(&s, d, dd, t)?;
+            for i in 0..n {
+                x[(k, i)] = s[i] - self.equilibrium[i];
+                x[(k, n + i)] = s[n + i];
+            }
+            u_out.row_mut(k).copy_from(&u.transpose());
+            acceleration.row_mut(k).copy_from(&qdd.transpose());
+            if k + 1 == samples {
+                break;
+            }
+            let k2 = derivative(&(&s + &k1 * (h / 2.0)), d, dd, t)?.0;
+            let k3 = derivative(&(&s + &k2 * (h / 2.0)), d, dd, t)?.0;
+            let k4 = derivative(&(&s + &k3 * h), d, dd, t)?.0;
+            s += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+            if !s.iter().all(|v| v.is_finite()) {
+                return Err(SimError::Diverged(t));
+            }
+        }
+        Ok(Response {
+            time: grid.times(),
+            x,
+            u: u_out,
+            w: w.clone(),
+            acceleration,
+        })
+    }
+}

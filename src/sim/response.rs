@@ -1,0 +1,155 @@
+//! Time responses of the linear closed loops: exact discretization (the default) and RK4 (the
+//! cross-check), both with the road input held over each step.
+//!
+//! Samples are taken at t_k = k·h, k = 0…N, with N = round(duration / h); at each sample the
+//! response records the plant state x, the controls u, the road input w and the coordinates'
+//! accelerations q̈ (from the equations of motion at that instant, so they include the
+//! feedthrough of u and w). Every run starts at rest in the static equilibrium (x = 0, the
+//! controller's state 0).
+
+use super::SimError;
+use super::closed_loop::{ClosedLoop, discretize};
+use super::road::{Road, RoadMapping};
+use nalgebra::{DMatrix, DVector};
+
+/// How to integrate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// ξ_{k+1} = Φ ξ_k + Γ w_k with Φ, Γ from the matrix exponential.
+    Exact,
+    /// Classical fourth-order Runge–Kutta with w held over the step.
+    Rk4,
+}
+
+/// Time grid of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeGrid {
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Step h (s).
+    pub step: f64,
+}
+
+impl TimeGrid {
+    /// Checks the numbers.
+    pub fn new(duration: f64, step: f64) -> Result<TimeGrid, SimError> {
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(SimError::Parameter(format!(
+                "the duration is {duration}; expected a finite number > 0"
+            )));
+        }
+        if !(step.is_finite() && step > 0.0 && step <= duration) {
+            return Err(SimError::Parameter(format!(
+                "the time step is {step}; expected a number > 0 and at most the duration"
+            )));
+        }
+        let samples = (duration / step).round() as usize + 1;
+        if samples > 10_000_000 {
+            return Err(SimError::Parameter(format!(
+                "{samples} samples; expected at most 10⁷ (a longer time step or a shorter run)"
+            )));
+        }
+        Ok(TimeGrid { duration, step })
+    }
+
+    /// Number of samples, including t = 0.
+    pub fn samples(&self) -> usize {
+        (self.duration / self.step).round() as usize + 1
+    }
+
+    /// The sample times.
+    pub fn times(&self) -> Vec<f64> {
+        (0..self.samples()).map(|k| k as f64 * self.step).collect()
+    }
+}
+
+/// One simulated run. Matrices have one row per sample.
+#[derive(Clone, Debug)]
+pub struct Response {
+    /// Sample times (s).
+    pub time: Vec<f64>,
+    /// Plant state x = [δq; q̇], samples × 2n.
+    pub x: DMatrix<f64>,
+    /// Controls u, samples × controls.
+    pub u: DMatrix<f64>,
+    /// Road input w, samples × disturbances (and rates).
+    pub w: DMatrix<f64>,
+    /// Accelerations q̈, samples × coordinates.
+    pub acceleration: DMatrix<f64>,
+}
+
+/// Samples the road input w(t_k) for every sample.
+pub fn road_input(road: &Road, mapping: &RoadMapping, grid: &TimeGrid) -> DMatrix<f64> {
+    let times = grid.times();
+    let mut w = DMatrix::zeros(times.len(), mapping.len());
+    let mut row = vec![0.0; mapping.len()];
+    for (k, t) in times.iter().enumerate() {
+        mapping.sample(road, *t, &mut row);
+        for (j, v) in row.iter().enumerate() {
+            w[(k, j)] = *v;
+        }
+    }
+    w
+}
+
+/// Simulates a closed loop driven by the sampled road input `w` (samples × inputs).
+pub fn simulate(
+    lti: &ClosedLoop,
+    w: &DMatrix<f64>,
+    grid: &TimeGrid,
+    method: Method,
+) -> Result<Response, SimError> {
+    let samples = grid.samples();
+    if w.nrows() != samples || w.ncols() != lti.b.ncols() {
+        return Err(SimError::Parameter(format!(
+            "the road input is {}×{}; expected {samples}×{}",
+            w.nrows(),
+            w.ncols(),
+            lti.b.ncols()
+        )));
+    }
+    let h = grid.step;
+    let nxi = lti.states();
+    let (phi, gamma) = match method {
+        Method::Exact => discretize(&lti.a, &lti.b, h),
+        Method::Rk4 => (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)),
+    };
+    let nx = lti.plant_states;
+    let mut x = DMatrix::zeros(samples, nx);
+    let mut u = DMatrix::zeros(samples, lti.k_u.nrows());
+    let mut acceleration = DMatrix::zeros(samples, lti.h.nrows());
+    let mut xi = DVector::zeros(nxi);
+    let derivative = |xi: &DVector<f64>, wk: &DVector<f64>| &lti.a * xi + &lti.b * wk;
+    for k in 0..samples {
+        let wk = w.row(k).transpose();
+        x.row_mut(k).copy_from(&xi.rows(0, nx).transpose());
+        u.row_mut(k)
+            .copy_from(&(&lti.k_u * &xi + &lti.l_u * &wk).transpose());
+        acceleration
+            .row_mut(k)
+            .copy_from(&(&lti.h * &xi + &lti.j * &wk).transpose());
+        if k + 1 == samples {
+            break;
+        }
+        xi = match method {
+            Method::Exact => &phi * &xi + &gamma * &wk,
+            Method::Rk4 => {
+                let k1 = derivative(&xi, &wk);
+                let k2 = derivative(&(&xi + &k1 * (h / 2.0)), &wk);
+                let k3 = derivative(&(&xi + &k2 * (h / 2.0)), &wk);
+                let k4 = derivative(&(&xi + &k3 * h), &wk);
+                &xi + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+            }
+        };
+        if !xi.iter().all(|v| v.is_finite()) {
+            return Err(SimError::Diverged(k as f64 * h));
+        }
+    }
+    Ok(Response {
+        time: grid.times(),
+        x,
+        u,
+        w: w.clone(),
+        acceleration,
+    })
+}

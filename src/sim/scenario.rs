@@ -1,0 +1,313 @@
+//! Scenario settings and the run of every loop on one scenario.
+//!
+//! Settings come from three places, later ones overriding earlier ones: the defaults of the
+//! issue (the paper's speed breaker: 0.1 m high, 0.6 m long, 5 m/s, front wheels at 0.2 s, 3 s
+//! simulated), the spec's optional `[simulation]` section
+//! ([`SimulationSection`](crate::spec::schema::SimulationSection)), and the command line.
+//!
+//! [`run`] simulates the passive loop first, then each named controller, all on the same road
+//! input, by exact discretization.
+
+use super::SimError;
+use super::closed_loop::ClosedLoop;
+use super::response::{Method, Response, TimeGrid, road_input, simulate};
+use super::road::{Bump, RandomRoad, Road, RoadClass, RoadError, RoadMapping, RoadProfile, Sweep};
+use crate::control::Controller;
+use crate::mechanics::model::parse_located;
+use crate::mechanics::{Derivation, Model};
+use crate::spec::{Spec, SpecError};
+
+/// Which road.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScenarioKind {
+    /// The speed breaker.
+    Bump,
+    /// An ISO 8608 random road of a class.
+    Iso8608(RoadClass),
+    /// A sine sweep.
+    Sweep,
+}
+
+impl ScenarioKind {
+    /// Parses `bump`, `sweep` or `iso8608:X` (X = A…H).
+    pub fn parse(text: &str) -> Result<ScenarioKind, RoadError> {
+        let text = text.trim();
+        match text {
+            "bump" => Ok(ScenarioKind::Bump),
+            "sweep" => Ok(ScenarioKind::Sweep),
+            _ => match text.strip_prefix("iso8608:") {
+                Some(class) => Ok(ScenarioKind::Iso8608(RoadClass::parse(class)?)),
+                None => Err(RoadError::Parameter(format!(
+                    "unknown scenario `{text}`; expected bump, sweep or iso8608:X with X a road \
+                     class A-H (e.g. iso8608:C)"
+                ))),
+            },
+        }
+    }
+
+    /// The name as written on the command line.
+    pub fn label(&self) -> String {
+        match self {
+            ScenarioKind::Bump => "bump".into(),
+            ScenarioKind::Sweep => "sweep".into(),
+            ScenarioKind::Iso8608(class) => format!("iso8608:{}", class.letter()),
+        }
+    }
+}
+
+/// Everything that defines a scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioSettings {
+    /// Which road.
+    pub kind: ScenarioKind,
+    /// Speed (m/s).
+    pub speed: f64,
+    /// Simulated time (s); `None`: 3 s for the bump, 10 s otherwise.
+    pub duration: Option<f64>,
+    /// Time step (s).
+    pub time_step: f64,
+    /// Wheelbase (m), if known.
+    pub wheelbase: Option<f64>,
+    /// The speed breaker.
+    pub bump: Bump,
+    /// Seed of the random road.
+    pub seed: u64,
+    /// Cosines per track of the random road.
+    pub road_components: usize,
+    /// Sweep amplitude (m).
+    pub sweep_amplitude: f64,
+    /// Sweep start frequency (Hz).
+    pub sweep_start_hz: f64,
+    /// Sweep end frequency (Hz).
+    pub sweep_end_hz: f64,
+    /// Coordinate of the seat heave, by name (`None`: `z_seat`, else `z_s`).
+    pub seat: Option<String>,
+    /// Pitch coordinate (`None`: `theta` if present).
+    pub pitch: Option<String>,
+    /// Roll coordinate (`None`: `phi` if present).
+    pub roll: Option<String>,
+}
+
+impl Default for ScenarioSettings {
+    fn default() -> Self {
+        ScenarioSettings {
+            kind: ScenarioKind::Bump,
+            speed: 5.0,
+            duration: None,
+            time_step: 1e-3,
+            wheelbase: None,
+            bump: Bump::default(),
+            seed: 1,
+            road_components: 200,
+            sweep_amplitude: 0.005,
+            sweep_start_hz: 0.5,
+            sweep_end_hz: 20.0,
+            seat: None,
+            pitch: None,
+            roll: None,
+        }
+    }
+}
+
+impl ScenarioSettings {
+    /// The defaults overridden by the spec's `[simulation]` section; the wheelbase
+    /// expression is evaluated with the parameters' values.
+    pub fn from_spec(spec: &Spec, model: &Model) -> Result<ScenarioSettings, SpecError> {
+        let mut s = ScenarioSettings::default();
+        let Some(section) = &spec.file.simulation else {
+            return Ok(s);
+        };
+        if let Some(text) = &section.scenario {
+            s.kind = ScenarioKind::parse(text.get_ref())
+                .map_err(|e| SpecError::at(spec.location(text.span().start), e.to_string()))?;
+        }
+        let number = |v: &Option<toml::Spanned<f64>>, default: f64| {
+            v.as_ref().map_or(default, |v| *v.get_ref())
+        };
+        s.speed = number(&section.speed, s.speed);
+        s.duration = section.duration.as_ref().map(|d| *d.get_ref());
+        s.time_step = number(&section.time_step, s.time_step);
+        s.bump.height = number(&section.bump_height, s.bump.height);
+        s.bump.length = number(&section.bump_length, s.bump.length);
+        s.bump.start = number(&section.bump_start, s.bump.start);
+        s.sweep_amplitude = number(&section.sweep_amplitude, s.sweep_amplitude);
+        s.sweep_start_hz = number(&section.sweep_start, s.sweep_start_hz);
+        s.sweep_end_hz = number(&section.sweep_end, s.sweep_end_hz);
+        if let Some(seed) = &section.seed {
+            s.seed = (*seed.get_ref()).max(0) as u64;
+        }
+        let name = |v: &Option<toml::Spanned<String>>| v.as_ref().map(|v| v.get_ref().clone());
+        s.seat = name(&section.seat);
+        s.pitch = name(&section.pitch);
+        s.roll = name(&section.roll);
+        if let Some(text) = &section.wheelbase {
+            let location = spec.location(text.span().start);
+            let expr = parse_located(&spec.source, text, &model.table)?;
+            if expr
+                .atoms()
+                .iter()
+                .any(|a| model.table.kind(a.symbol).varies_in_time())
+            {
+                return Err(SpecError::at(
+                    location,
+                    "the wheelbase must be an expression in the parameters only; expected e.g. \
+                     \"L1 + L2\"",
+                ));
+            }
+            let value = model.evaluate(&expr, &|_| 0.0);
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SpecError::at(
+                    location,
+                    format!("the wheelbase evaluates to {value}; expected a length > 0"),
+                ));
+            }
+            s.wheelbase = Some(value);
+        }
+        Ok(s)
+    }
+
+    /// The simulated time.
+    pub fn duration(&self) -> f64 {
+        self.duration.unwrap_or(match self.kind {
+            ScenarioKind::Bump => 3.0,
+            _ => 10.0,
+        })
+    }
+
+    /// The time grid.
+    pub fn grid(&self) -> Result<TimeGrid, SimError> {
+        TimeGrid::new(self.duration(), self.time_step)
+    }
+
+    /// The road.
+    pub fn road(&self) -> Result<Road, SimError> {
+        let profile = match self.kind {
+            ScenarioKind::Bump => RoadProfile::Bump(self.bump.clone()),
+            ScenarioKind::Iso8608(class) => {
+                RoadProfile::Random(RandomRoad::new(class, self.seed, self.road_components)?)
+            }
+            ScenarioKind::Sweep => RoadProfile::Sweep(Sweep {
+                amplitude: self.sweep_amplitude,
+                start_hz: self.sweep_start_hz,
+                end_hz: self.sweep_end_hz,
+                duration: self.duration(),
+            }),
+        };
+        Ok(Road::new(profile, self.speed, self.wheelbase)?)
+    }
+}
+
+/// The coordinates the comfort metrics are about, by index.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ComfortCoordinates {
+    /// Seat heave.
+    pub seat: Option<usize>,
+    /// Pitch.
+    pub pitch: Option<usize>,
+    /// Roll.
+    pub roll: Option<usize>,
+}
+
+impl ComfortCoordinates {
+    /// Resolves the settings' names (or the defaults) in a model.
+    pub fn resolve(model: &Model, settings: &ScenarioSettings) -> Result<Self, SimError> {
+        let find = |name: &str| model.coordinates.iter().position(|c| c.name == name);
+        let chosen = |given: &Option<String>, defaults: &[&str]| match given {
+            Some(name) => find(name).map(Some).ok_or_else(|| {
+                SimError::Model(format!(
+                    "`{name}` is not a coordinate of `{}`; expected one of: {}",
+                    model.name,
+                    model
+                        .coordinates
+                        .iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            }),
+            None => Ok(defaults.iter().find_map(|d| find(d))),
+        };
+        Ok(ComfortCoordinates {
+            seat: chosen(&settings.seat, &["z_seat", "z_s"])?,
+            pitch: chosen(&settings.pitch, &["theta"])?,
+            roll: chosen(&settings.roll, &["phi"])?,
+        })
+    }
+}
+
+/// One loop of a simulation.
+#[derive(Clone, Debug)]
+pub struct LoopRun {
+    /// Its name (`passive`, or the controller's name).
+    pub name: String,
+    /// The controller (`None`: passive).
+    pub controller: Option<Controller>,
+    /// The closed loop.
+    pub closed_loop: ClosedLoop,
+    /// Its response.
+    pub response: Response,
+}
+
+/// Every loop on one scenario.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    /// The settings.
+    pub settings: ScenarioSettings,
+    /// The road.
+    pub road: Road,
+    /// Disturbances → wheels.
+    pub mapping: RoadMapping,
+    /// The time grid.
+    pub grid: TimeGrid,
+    /// Comfort coordinates.
+    pub comfort: ComfortCoordinates,
+    /// The passive loop first, then each controller in the order given.
+    pub loops: Vec<LoopRun>,
+}
+
+/// Simulates the passive loop and every named controller on the scenario.
+pub fn run(
+    derivation: &Derivation,
+    settings: &ScenarioSettings,
+    controllers: &[(String, Controller)],
+) -> Result<Simulation, SimError> {
+    let ss = &derivation.state_space;
+    let road = settings.road()?;
+    let grid = settings.grid()?;
+    let names: Vec<String> = derivation
+        .model
+        .disturbances
+        .iter()
+        .map(|d| d.name.clone())
+        .collect();
+    let mapping = RoadMapping::from_names(&names, ss.includes_rates, road.wheelbase)?;
+    let comfort = ComfortCoordinates::resolve(&derivation.model, settings)?;
+    let w = road_input(&road, &mapping, &grid);
+    let mut loops = Vec::with_capacity(controllers.len() + 1);
+    let all = std::iter::once(("passive".to_string(), None)).chain(
+        controllers
+            .iter()
+            .map(|(n, c)| (n.clone(), Some(c.clone()))),
+    );
+    for (name, controller) in all {
+        let closed_loop = ClosedLoop::new(ss, controller.as_ref()).map_err(|e| match e {
+            SimError::Controller(m) => SimError::Controller(format!("controller `{name}`: {m}")),
+            e => e,
+        })?;
+        let response = simulate(&closed_loop, &w, &grid, Method::Exact)?;
+        loops.push(LoopRun {
+            name,
+            controller,
+            closed_loop,
+            response,
+        });
+    }
+    Ok(Simulation {
+        settings: settings.clone(),
+        road,
+        mapping,
+        grid,
+        comfort,
+        loops,
+    })
+}
