@@ -1,10 +1,14 @@
 //! The `ridegen` command line: argument parsing, running a command, exit codes.
 //!
+//! Commands: `derive`, `audit`, `simulate`.
+//!
 //! Exit codes: 0 success; 2 a problem with the user's input (spec, reference file, arguments;
 //! the message names the file, line and column); 1 an internal error (a failed write, or a
 //! bug — a panic is caught and reported as one, never shown raw).
 
+pub mod controllers;
 mod output;
+mod simulate;
 
 use crate::audit::{self, render};
 use crate::mechanics::{Derivation, ModelError};
@@ -53,6 +57,9 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
     },
+    /// Simulate the passive car (and any given controllers) on a road scenario: metrics table,
+    /// plots and an HTML report.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Errors of a command, split by who can act on them.
@@ -158,6 +165,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             }
             Ok(())
         }
+        Command::Simulate(args) => simulate::run(&args),
     }
 }
 

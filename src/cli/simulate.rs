@@ -1,0 +1,174 @@
+//! `ridegen simulate SPEC`: the passive car and every given controller on one road scenario.
+//!
+//! Prints the metrics table; with `--out DIR` writes the figures (SVG and PNG) and
+//! `report.html`; with `--json FILE` the scenario, the metrics table and the per-loop metrics.
+//! Scenario settings: defaults, then the spec's `[simulation]`, then the options here.
+
+use super::controllers::{ControllerSource, controllers_for};
+use super::{CliError, output};
+use crate::mechanics::Derivation;
+use crate::report::{self, DesignSummary, Report};
+use crate::sim::metrics::{self, MetricsTable};
+use crate::sim::{ScenarioKind, ScenarioSettings, SimError, Simulation};
+use crate::spec;
+use clap::Args;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Options of `ridegen simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The spec file (TOML).
+    pub spec: PathBuf,
+    /// Road: `bump` (speed breaker), `iso8608:X` (random road of class A-H) or `sweep`.
+    #[arg(long, value_name = "SCENARIO")]
+    pub scenario: Option<String>,
+    /// Vehicle speed (m/s).
+    #[arg(long, value_name = "V")]
+    pub speed: Option<f64>,
+    /// Simulated time (s).
+    #[arg(long, value_name = "T")]
+    pub duration: Option<f64>,
+    /// Seed of the random road.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Controllers to simulate besides the passive car (JSON: `state_feedback.K`,
+    /// `output_feedback.{Ac,Bc,Cc,Dc}`).
+    #[arg(long, value_name = "FILE")]
+    pub controllers: Option<PathBuf>,
+    /// Write the figures (SVG, PNG) and report.html into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Write the metrics (JSON) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+impl From<SimError> for CliError {
+    fn from(e: SimError) -> Self {
+        CliError::Input(format!("error: {e}"))
+    }
+}
+
+impl From<report::ReportError> for CliError {
+    fn from(e: report::ReportError) -> Self {
+        CliError::Internal(e.to_string())
+    }
+}
+
+/// Runs the command.
+pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
+    let loaded = spec::load(&args.spec)?;
+    let derivation = Derivation::from_spec(&loaded)?;
+    let mut settings = ScenarioSettings::from_spec(&loaded, &derivation.model)?;
+    let bad = |message: String| CliError::Input(format!("error: {message}"));
+    if let Some(s) = &args.scenario {
+        settings.kind = ScenarioKind::parse(s).map_err(|e| bad(format!("--scenario: {e}")))?;
+    }
+    if let Some(v) = args.speed {
+        settings.speed = v;
+    }
+    if let Some(t) = args.duration {
+        settings.duration = Some(t);
+    }
+    if let Some(seed) = args.seed {
+        settings.seed = seed;
+    }
+    let source = match &args.controllers {
+        Some(path) => ControllerSource::File(path.clone()),
+        None => ControllerSource::None,
+    };
+    let controllers = controllers_for(&derivation, &source)?;
+    let pairs: Vec<_> = controllers
+        .iter()
+        .map(|c| (c.name.clone(), c.controller.clone()))
+        .collect();
+    let simulation = crate::sim::run(&derivation, &settings, &pairs)?;
+    let loop_metrics = metrics::evaluate(&derivation, &simulation)?;
+    let table = MetricsTable::new(&loop_metrics);
+    println!(
+        "{}: {} ({} s, step {} s)\n",
+        derivation.model.name,
+        simulation.road.describe(),
+        simulation.grid.duration,
+        simulation.grid.step
+    );
+    print!("{}", table.text());
+    let document = metrics_json(&derivation, &simulation, &table, &loop_metrics);
+    if let Some(dir) = &args.out {
+        let designs = controllers
+            .iter()
+            .filter_map(|c| {
+                c.gamma.map(|gamma| {
+                    let structure = match c.controller {
+                        crate::control::Controller::StateFeedback { .. } => "state feedback",
+                        crate::control::Controller::OutputFeedback { .. } => "output feedback",
+                    };
+                    DesignSummary::of_controller(&c.name, structure, &c.controller, gamma, None)
+                })
+            })
+            .collect();
+        write_outputs(dir, &derivation, &simulation, table, designs)?;
+    }
+    if let Some(path) = &args.json {
+        output::write_json(path, &document)?;
+    }
+    Ok(())
+}
+
+/// The JSON document of `--json`.
+pub fn metrics_json(
+    derivation: &Derivation,
+    simulation: &Simulation,
+    table: &MetricsTable,
+    loops: &[metrics::LoopMetrics],
+) -> serde_json::Value {
+    let s = &simulation.settings;
+    json!({
+        "model": derivation.model.name,
+        "scenario": {
+            "kind": s.kind.label(),
+            "description": simulation.road.describe(),
+            "speed": s.speed,
+            "wheelbase": s.wheelbase,
+            "duration": simulation.grid.duration,
+            "time_step": simulation.grid.step,
+            "seed": s.seed,
+        },
+        "loops": table.loops,
+        "table": table.rows,
+        "per_loop": loops,
+    })
+}
+
+/// Writes the figures and report.html into `dir`.
+pub fn write_outputs(
+    dir: &Path,
+    derivation: &Derivation,
+    simulation: &Simulation,
+    table: MetricsTable,
+    designs: Vec<DesignSummary>,
+) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        CliError::Internal(format!(
+            "cannot create the directory `{}`: {e}",
+            dir.display()
+        ))
+    })?;
+    let figures = report::figures(derivation, simulation)?;
+    for figure in &figures {
+        let svg = figure.svg().map_err(report::ReportError::from)?;
+        output::write_atomic(&dir.join(format!("{}.svg", figure.name)), svg.as_bytes())?;
+        let png = figure.png().map_err(report::ReportError::from)?;
+        output::write_atomic(&dir.join(format!("{}.png", figure.name)), &png)?;
+    }
+    let page = report::html(&Report {
+        title: format!("ridegen: {}", derivation.model.name),
+        derivation,
+        designs,
+        scenario: Some(simulation.road.describe()),
+        metrics: Some(table),
+        figures,
+    })?;
+    output::write_atomic(&dir.join("report.html"), page.as_bytes())
+}

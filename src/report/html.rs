@@ -1,0 +1,345 @@
+//! The HTML report: one self-contained file (`report.html`) with no script and no network —
+//! inline CSS, equations as MathML, matrices as tables, plots as inline SVG.
+//!
+//! Sections: the model (coordinates, inputs), the equations of motion, the linear matrices
+//! (M, C, K, F, G; A, B, E folded), the controller designs ([`DesignSummary`]: γ, its
+//! independent verification, gain sizes), the scenario and metrics table, and the figures.
+//! Every figure is a `<figure class="plot" id="figure-NAME">`, so a test (or a reader's
+//! link) can find each one.
+
+use super::mathml::{MathError, escape, latex_to_mathml};
+use super::plot::{Figure, PlotError};
+use crate::audit::render::format_g;
+use crate::control::Controller;
+use crate::expr::Latex;
+use crate::mechanics::Derivation;
+use crate::sim::metrics::{MetricsTable, format_change, format_value};
+use nalgebra::DMatrix;
+use std::fmt::Write;
+
+/// Errors of report generation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReportError {
+    /// An equation could not be converted to MathML.
+    #[error("cannot render an equation: {0}")]
+    Math(#[from] MathError),
+    /// A plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// What the report says about one controller design. The synthesis fills it; the report only
+/// shows it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesignSummary {
+    /// The design's name, as in the metrics table.
+    pub name: String,
+    /// `state feedback` or `output feedback` (and the formulation, e.g. `paper eq. (36)`).
+    pub structure: String,
+    /// γ claimed by the synthesis.
+    pub gamma: f64,
+    /// ‖T_zw‖∞ of the closed loop computed independently (e.g. by `hinf_norm`), if done.
+    pub verified_norm: Option<f64>,
+    /// Relative tolerance of the verification: verified if norm ≤ γ (1 + tolerance).
+    pub tolerance: f64,
+    /// Gain matrices and their sizes, e.g. `K 5×16`.
+    pub gains: Vec<(String, usize, usize, f64)>,
+    /// Free text (solver status, scaling, remarks).
+    pub notes: String,
+}
+
+impl DesignSummary {
+    /// A summary with the gain sizes and largest entries read from the controller.
+    pub fn of_controller(
+        name: &str,
+        structure: &str,
+        controller: &Controller,
+        gamma: f64,
+        verified_norm: Option<f64>,
+    ) -> DesignSummary {
+        let entry =
+            |label: &str, m: &DMatrix<f64>| (label.to_string(), m.nrows(), m.ncols(), m.amax());
+        let gains = match controller {
+            Controller::StateFeedback { k } => vec![entry("K", k)],
+            Controller::OutputFeedback { ac, bc, cc, dc } => vec![
+                entry("Ac", ac),
+                entry("Bc", bc),
+                entry("Cc", cc),
+                entry("Dc", dc),
+            ],
+        };
+        DesignSummary {
+            name: name.into(),
+            structure: structure.into(),
+            gamma,
+            verified_norm,
+            tolerance: 1e-3,
+            gains,
+            notes: String::new(),
+        }
+    }
+
+    /// Whether the verification confirms γ.
+    pub fn verified(&self) -> Option<bool> {
+        self.verified_norm
+            .map(|norm| norm <= self.gamma * (1.0 + self.tolerance))
+    }
+}
+
+/// Everything a report shows.
+#[derive(Clone, Debug)]
+pub struct Report<'a> {
+    /// Page title.
+    pub title: String,
+    /// The model.
+    pub derivation: &'a Derivation,
+    /// Controller designs (may be empty).
+    pub designs: Vec<DesignSummary>,
+    /// A sentence describing the scenario, if one was simulated.
+    pub scenario: Option<String>,
+    /// The metrics table, if one was simulated.
+    pub metrics: Option<MetricsTable>,
+    /// The figures.
+    pub figures: Vec<Figure>,
+}
+
+const STYLE: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1100px;\
+margin:2em auto;padding:0 1em;color:#222;line-height:1.45}h1{font-size:1.7em}h2{border-bottom:1px solid #ccc;\
+padding-bottom:.2em;margin-top:1.8em}table{border-collapse:collapse;margin:.8em 0;font-size:.9em}\
+td,th{border:1px solid #ccc;padding:.25em .55em;text-align:right}th{background:#f3f3f3}\
+td.l,th.l{text-align:left}.better{color:#11772a}.worse{color:#b3261e}.eq{overflow-x:auto;margin:.5em 0}\
+figure.plot{margin:1.5em 0}figure.plot svg{max-width:100%;height:auto;border:1px solid #ddd}\
+figcaption{font-size:.9em;color:#444}details{margin:.6em 0}.matrix{overflow-x:auto}code{font-size:.95em}";
+
+/// Renders the report as one HTML document.
+pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
+    let d = report.derivation;
+    let m = &d.model;
+    let mut out = String::new();
+    let _ = write!(
+        out,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>{}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{}</h1>\n<p>{}</p>\n",
+        escape(&report.title),
+        escape(&report.title),
+        escape(&m.description)
+    );
+
+    // Contents.
+    out.push_str("<nav><ol>");
+    let mut sections = vec![
+        ("model", "Model"),
+        ("equations", "Equations of motion"),
+        ("matrices", "Linear model"),
+    ];
+    if !report.designs.is_empty() {
+        sections.push(("designs", "Controller designs"));
+    }
+    if report.metrics.is_some() {
+        sections.push(("metrics", "Metrics"));
+    }
+    if !report.figures.is_empty() {
+        sections.push(("figures", "Figures"));
+    }
+    for (id, title) in &sections {
+        let _ = write!(out, "<li><a href=\"#{id}\">{title}</a></li>");
+    }
+    out.push_str("</ol></nav>\n");
+
+    // Model.
+    out.push_str("<h2 id=\"model\">Model</h2>\n");
+    let _ = writeln!(out, "<p>Model <code>{}</code>.</p>", escape(&m.name));
+    let variables = |out: &mut String,
+                     caption: &str,
+                     list: &[crate::mechanics::model::VariableInfo]| {
+        if list.is_empty() {
+            return;
+        }
+        let _ = write!(
+            out,
+            "<table><caption>{caption}</caption><tr><th class=\"l\">name</th><th class=\"l\">unit</th><th class=\"l\">description</th></tr>"
+        );
+        for v in list {
+            let _ = write!(
+                out,
+                "<tr><td class=\"l\"><code>{}</code></td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
+                escape(&v.name),
+                escape(&v.unit),
+                escape(&v.description)
+            );
+        }
+        out.push_str("</table>\n");
+    };
+    variables(&mut out, "Generalized coordinates", &m.coordinates);
+    variables(&mut out, "Controls", &m.controls);
+    variables(&mut out, "Disturbances", &m.disturbances);
+
+    // Equations.
+    out.push_str("<h2 id=\"equations\">Equations of motion</h2>\n<p>Derived by the Euler–Lagrange equation, one per coordinate (definitions folded).</p>\n");
+    for e in &d.equations.equations {
+        let latex = format!(
+            "{} = {}",
+            m.equation_side(&e.lhs, &Latex),
+            m.equation_side(&e.rhs, &Latex)
+        );
+        let _ = writeln!(
+            out,
+            "<div class=\"eq\">{}</div>",
+            latex_to_mathml(&latex, true)?
+        );
+    }
+
+    // Matrices.
+    out.push_str("<h2 id=\"matrices\">Linear model</h2>\n<p>M δq̈ + C δq̇ + K δq = F u + G d + G<sub>rate</sub> ḋ about the static equilibrium; ẋ = A x + B u + E w.</p>\n");
+    let coordinates: Vec<String> = m.coordinates.iter().map(|c| c.name.clone()).collect();
+    let controls = &d.state_space.control_names;
+    let disturbances: Vec<String> = m.disturbances.iter().map(|c| c.name.clone()).collect();
+    let ss = &d.state_space;
+    for (name, matrix, rows, cols) in [
+        ("M", &d.linear.m, &coordinates, &coordinates),
+        ("C", &d.linear.c, &coordinates, &coordinates),
+        ("K", &d.linear.k, &coordinates, &coordinates),
+        ("F", &d.linear.f, &coordinates, controls),
+        ("G", &d.linear.g, &coordinates, &disturbances),
+    ] {
+        if matrix.ncols() > 0 {
+            out.push_str(&matrix_table(name, matrix, rows, cols));
+        }
+    }
+    out.push_str("<details><summary>State-space matrices A, B, E</summary>\n");
+    for (name, matrix, cols) in [
+        ("A", &ss.a, &ss.state_names),
+        ("B", &ss.b, &ss.control_names),
+        ("E", &ss.e, &ss.disturbance_names),
+    ] {
+        if matrix.ncols() > 0 {
+            out.push_str(&matrix_table(name, matrix, &ss.state_names, cols));
+        }
+    }
+    out.push_str("</details>\n");
+
+    // Designs.
+    if !report.designs.is_empty() {
+        out.push_str("<h2 id=\"designs\">Controller designs</h2>\n<table><tr><th class=\"l\">design</th><th class=\"l\">structure</th><th>γ</th><th>‖T<sub>zw</sub>‖<sub>∞</sub> (verified)</th><th class=\"l\">verification</th><th class=\"l\">gains (size, max |entry|)</th><th class=\"l\">notes</th></tr>\n");
+        for design in &report.designs {
+            let norm = design
+                .verified_norm
+                .map_or("not computed".to_string(), format_value);
+            let verdict = match design.verified() {
+                Some(true) => "<span class=\"better\">confirmed</span>".to_string(),
+                Some(false) => {
+                    "<span class=\"worse\">NOT confirmed: the closed-loop norm exceeds γ</span>"
+                        .to_string()
+                }
+                None => "not verified".to_string(),
+            };
+            let gains: Vec<String> = design
+                .gains
+                .iter()
+                .map(|(n, r, c, max)| format!("{} {r}×{c} ({})", escape(n), format_value(*max)))
+                .collect();
+            let _ = writeln!(
+                out,
+                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{norm}</td><td class=\"l\">{verdict}</td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
+                escape(&design.name),
+                escape(&design.structure),
+                format_value(design.gamma),
+                gains.join(", "),
+                escape(&design.notes)
+            );
+        }
+        out.push_str("</table>\n");
+    }
+
+    // Metrics.
+    if let Some(table) = &report.metrics {
+        out.push_str("<h2 id=\"metrics\">Metrics</h2>\n");
+        if let Some(s) = &report.scenario {
+            let _ = writeln!(out, "<p>Scenario: {}.</p>", escape(s));
+        }
+        out.push_str(&metrics_table(table));
+    }
+
+    // Figures.
+    if !report.figures.is_empty() {
+        out.push_str("<h2 id=\"figures\">Figures</h2>\n");
+        for figure in &report.figures {
+            let svg = figure.svg()?;
+            let svg = svg
+                .trim_start_matches("<?xml version=\"1.0\" encoding=\"UTF-8\"?>")
+                .trim_start();
+            let _ = writeln!(
+                out,
+                "<figure class=\"plot\" id=\"figure-{}\">\n{svg}\n<figcaption>{}</figcaption>\n</figure>",
+                escape(&figure.name),
+                escape(&figure.caption)
+            );
+        }
+    }
+    out.push_str("</body>\n</html>\n");
+    Ok(out)
+}
+
+/// A matrix as an HTML table with row and column names.
+fn matrix_table(name: &str, matrix: &DMatrix<f64>, rows: &[String], cols: &[String]) -> String {
+    let mut out = format!(
+        "<div class=\"matrix\"><table><caption>{}</caption><tr><th></th>",
+        escape(name)
+    );
+    for c in cols {
+        let _ = write!(out, "<th><code>{}</code></th>", escape(c));
+    }
+    out.push_str("</tr>");
+    for (i, r) in rows.iter().enumerate().take(matrix.nrows()) {
+        let _ = write!(out, "<tr><th class=\"l\"><code>{}</code></th>", escape(r));
+        for j in 0..matrix.ncols() {
+            let v = matrix[(i, j)];
+            let _ = write!(
+                out,
+                "<td>{}</td>",
+                if v == 0.0 { "0".into() } else { format_g(v, 4) }
+            );
+        }
+        out.push_str("</tr>");
+    }
+    out.push_str("</table></div>\n");
+    out
+}
+
+/// The metrics table, with relative changes coloured (lower is better for every metric).
+pub fn metrics_table(table: &MetricsTable) -> String {
+    let mut out = String::from(
+        "<table class=\"metrics\"><tr><th class=\"l\">metric</th><th class=\"l\">unit</th>",
+    );
+    for (i, name) in table.loops.iter().enumerate() {
+        let _ = write!(out, "<th>{}</th>", escape(name));
+        if i > 0 {
+            out.push_str("<th>change</th>");
+        }
+    }
+    out.push_str("</tr>\n");
+    for row in &table.rows {
+        let _ = write!(
+            out,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td>",
+            escape(&row.metric),
+            escape(&row.unit)
+        );
+        for (i, v) in row.values.iter().enumerate() {
+            let _ = write!(out, "<td>{}</td>", format_value(*v));
+            if i > 0 {
+                let change = row.relative_to_passive[i];
+                let class = match change {
+                    Some(c) if c < -1e-3 => " class=\"better\"",
+                    Some(c) if c > 1e-3 => " class=\"worse\"",
+                    _ => "",
+                };
+                let _ = write!(out, "<td{class}>{}</td>", format_change(change));
+            }
+        }
+        out.push_str("</tr>\n");
+    }
+    out.push_str("</table>\n");
+    out
+}

@@ -1,0 +1,193 @@
+//! The HTML report renders in a real browser: headless Chromium loads `report.html` from disk
+//! (no network), and the test checks that the screenshot is not blank, that the browser logs
+//! no console error, and that every plot is in the rendered DOM with its SVG.
+//!
+//! Chromium must be installed (Debian: `apt-get install -y chromium`; `.ci/run` installs it).
+//! Without it this test fails and says so: a report nobody has seen render is not tested.
+
+mod common;
+
+use common::{derive, output_feedback, state_feedback};
+use ridegen::report::{self, DesignSummary, FIGURE_NAMES, Report};
+use ridegen::sim::metrics::{self, MetricsTable};
+use ridegen::sim::{ScenarioSettings, run};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn chromium() -> PathBuf {
+    for name in ["chromium", "chromium-browser", "google-chrome"] {
+        if let Some(dir) = std::env::var_os("PATH")
+            .iter()
+            .flat_map(std::env::split_paths)
+            .find(|dir| dir.join(name).is_file())
+        {
+            return dir.join(name);
+        }
+    }
+    panic!(
+        "headless Chromium is needed to check that report.html renders, but none of chromium, \
+         chromium-browser, google-chrome is on PATH; install it (Debian: apt-get install -y \
+         chromium)"
+    );
+}
+
+/// Runs Chromium headless on a file with extra flags; returns (stdout, stderr).
+fn browse(page: &Path, profile: &Path, extra: &[&str]) -> (String, String) {
+    let mut command = Command::new(chromium());
+    command
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--enable-logging=stderr",
+            "--v=0",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .args(extra)
+        .arg(format!("file://{}", page.display()))
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let child = command.spawn().expect("cannot start chromium");
+    let id = child.id();
+    let deadline = Instant::now() + Duration::from_secs(90);
+    let watcher = std::thread::spawn(move || {
+        while Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(200));
+            if !Path::new(&format!("/proc/{id}")).exists() {
+                return;
+            }
+        }
+        // Still running after the deadline: end this one process (started here, by its id).
+        let _ = Command::new("kill").arg(id.to_string()).status();
+    });
+    let output = child.wait_with_output().expect("chromium did not finish");
+    let _ = watcher.join();
+    assert!(
+        output.status.success(),
+        "chromium failed ({}): {}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    (
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+fn console_errors(stderr: &str) -> Vec<&str> {
+    stderr
+        .lines()
+        .filter(|l| {
+            l.contains("CONSOLE")
+                || l.contains("Uncaught")
+                || l.contains("Failed to load resource")
+                || l.contains("net::ERR_")
+        })
+        .collect()
+}
+
+#[test]
+fn report_renders_in_headless_chromium() {
+    let d = derive("full_car_8dof_seat.toml");
+    let settings = ScenarioSettings {
+        wheelbase: Some(2.4),
+        ..ScenarioSettings::default()
+    };
+    let sf = state_feedback(&d);
+    let of = output_feedback(&d);
+    let sim = run(
+        &d,
+        &settings,
+        &[
+            ("test LQR".into(), sf.clone()),
+            ("test observer".into(), of),
+        ],
+    )
+    .unwrap();
+    let table = MetricsTable::new(&metrics::evaluate(&d, &sim).unwrap());
+    let figures = report::figures(&d, &sim).unwrap();
+    let names: Vec<&str> = figures.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, FIGURE_NAMES);
+    let html = report::html(&Report {
+        title: "ridegen test report".into(),
+        derivation: &d,
+        designs: vec![DesignSummary::of_controller(
+            "test LQR",
+            "state feedback",
+            &sf,
+            1.0,
+            Some(0.5),
+        )],
+        scenario: Some(sim.road.describe()),
+        metrics: Some(table),
+        figures,
+    })
+    .unwrap();
+    // Self-contained: nothing to fetch.
+    assert!(!html.contains("src=\"http") && !html.contains("href=\"http"));
+    assert!(!html.contains("<script") && !html.contains("<link"));
+
+    let dir = std::env::temp_dir().join(format!("ridegen-report-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let page = dir.join("report.html");
+    std::fs::write(&page, &html).unwrap();
+
+    // The rendered DOM: every plot, with its SVG; the equations as MathML.
+    let (dom, stderr) = browse(&page, &dir.join("profile-dom"), &["--dump-dom"]);
+    assert!(
+        console_errors(&stderr).is_empty(),
+        "{:?}",
+        console_errors(&stderr)
+    );
+    for name in FIGURE_NAMES {
+        let marker = format!("<figure class=\"plot\" id=\"figure-{name}\">");
+        let at = dom
+            .find(&marker)
+            .unwrap_or_else(|| panic!("plot `{name}` missing from the rendered page"));
+        let end = at + dom[at..].find("</figure>").unwrap();
+        assert!(dom[at..end].contains("<svg"), "plot `{name}` has no SVG");
+        assert!(dom[at..end].contains("<polyline") || dom[at..end].contains("<path"));
+    }
+    assert_eq!(dom.matches("<math").count(), d.model.coordinates.len());
+
+    // The screenshot: not blank.
+    let shot = dir.join("shot.png");
+    let (_, stderr) = browse(
+        &page,
+        &dir.join("profile-shot"),
+        &[
+            &format!("--screenshot={}", shot.display()),
+            "--window-size=1200,2400",
+            "--hide-scrollbars",
+        ],
+    );
+    assert!(
+        console_errors(&stderr).is_empty(),
+        "{:?}",
+        console_errors(&stderr)
+    );
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut pixels).unwrap();
+    let channels = info.color_type.samples();
+    let pixels = &pixels[..info.buffer_size()];
+    let total = pixels.len() / channels;
+    let ink = pixels
+        .chunks(channels)
+        .filter(|p| p[..3].iter().any(|v| *v < 200))
+        .count();
+    assert!(
+        ink * 100 > total,
+        "the screenshot is blank: {ink} of {total} pixels are not white"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
