@@ -323,7 +323,8 @@ impl MetricsTable {
                 relative_to_passive,
             });
         };
-        let acceleration_rows: [(&str, &str, fn(&LoopMetrics) -> Option<PeakRms>); 3] = [
+        type Accessor = fn(&LoopMetrics) -> Option<PeakRms>;
+        let acceleration_rows: [(&str, &str, Accessor); 3] = [
             ("seat heave acceleration", "m/s^2", |m| m.seat_acceleration),
             ("pitch acceleration", "rad/s^2", |m| m.pitch_acceleration),
             ("roll acceleration", "rad/s^2", |m| m.roll_acceleration),
