@@ -18,8 +18,9 @@ fn max_difference(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>) -> f64
 fn exact_discretization_and_rk4_agree_on_the_8dof_car() {
     let d = derive("full_car_8dof_seat.toml");
     let settings = ScenarioSettings {
-        duration: Some(1.0),
-        time_step: 2.5e-4,
+        // Both axles over the bump and the first rebound.
+        duration: Some(0.9),
+        time_step: 5e-4,
         wheelbase: Some(2.4),
         ..ScenarioSettings::default()
     };
@@ -97,7 +98,7 @@ fn passive_8dof_car_on_the_speed_breaker() {
     assert!(passive.roll_acceleration.unwrap().peak > 0.0);
     assert_eq!(passive.suspension_travel.len(), 4);
     assert_eq!(passive.tyre_load.len(), 4);
-    assert!(passive.actuator_force.iter().all(|(_, f)| *f == 0.0));
+    assert!(passive.actuator_force.iter().all(|f| f.peak == 0.0));
     assert!(passive.tyre_load.iter().all(|t| t.static_load > 0.0));
     let table = MetricsTable::new(&m);
     assert_eq!(table.loops, ["passive", "LQR", "observer"]);
@@ -123,4 +124,83 @@ fn random_road_and_sweep_scenarios_run_and_are_reproducible() {
         );
         assert!(a.loops[0].response.w.amax() > 0.0);
     }
+}
+
+#[test]
+fn static_output_feedback_equals_the_equivalent_state_feedback() {
+    // Quarter car, y = [z_s − z_u, ż_s]: u = Dc y with Dc = [a b] is u = K x with
+    // K = [a, −a, b, 0].
+    use nalgebra::DMatrix;
+    use ridegen::control::Controller;
+    let d = derive("quarter_car.toml");
+    let (a, b) = (-2000.0, -1500.0);
+    let of = Controller::OutputFeedback {
+        ac: DMatrix::zeros(0, 0),
+        bc: DMatrix::zeros(0, 2),
+        cc: DMatrix::zeros(1, 0),
+        dc: DMatrix::from_row_slice(1, 2, &[a, b]),
+    };
+    let sf = Controller::StateFeedback {
+        k: DMatrix::from_row_slice(1, 4, &[a, -a, b, 0.0]),
+    };
+    let settings = ScenarioSettings {
+        duration: Some(1.0),
+        ..ScenarioSettings::default()
+    };
+    let sim = run(&d, &settings, &[("of".into(), of), ("sf".into(), sf)]).unwrap();
+    let (of, sf) = (&sim.loops[1].response, &sim.loops[2].response);
+    assert!(max_difference(&of.acceleration, &sf.acceleration) < 1e-9 * sf.acceleration.amax());
+    assert!(max_difference(&of.u, &sf.u) < 1e-9 * sf.u.amax());
+    assert!(sf.u.amax() > 10.0);
+}
+
+#[test]
+fn nonlinear_spring_agrees_for_small_and_differs_for_large_bumps() {
+    // A mass on a hardening spring over a tyre: V = k x²/2 + k3 x⁴/4 + k_t (x − zr)²/2.
+    let text = r#"
+[model]
+name = "hardening"
+[parameters]
+m = { value = 300, positive = true }
+k = { value = 20000, positive = true }
+k3 = { value = 2e8, positive = true }
+c = { value = 1500, positive = true }
+k_t = { value = 190000, positive = true }
+[[coordinates]]
+name = "z_s"
+[[disturbances]]
+name = "zr"
+[[masses]]
+mass = "m"
+position = "z_s"
+[[dampers]]
+damping = "c"
+extension = "z_s"
+[[springs]]
+name = "tyre"
+stiffness = "k_t"
+extension = "z_s - zr"
+[energies]
+potential = "k*z_s^2/2 + k3*z_s^4/4"
+"#;
+    let spec = ridegen::spec::from_str(std::path::Path::new("hardening.toml"), text).unwrap();
+    let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
+    let plant = NonlinearPlant::new(&d).unwrap();
+    let relative_gap = |height: f64| {
+        let settings = ScenarioSettings {
+            duration: Some(1.0),
+            bump: ridegen::sim::Bump {
+                height,
+                ..ridegen::sim::Bump::default()
+            },
+            ..ScenarioSettings::default()
+        };
+        let sim = run(&d, &settings, &[]).unwrap();
+        let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+        let nonlinear = plant.simulate(None, &w, false, &sim.grid).unwrap();
+        let linear = &sim.loops[0].response;
+        max_difference(&linear.x, &nonlinear.x) / linear.x.amax()
+    };
+    assert!(relative_gap(1e-4) < 1e-3);
+    assert!(relative_gap(0.1) > 0.05);
 }

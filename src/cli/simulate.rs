@@ -9,7 +9,7 @@ use super::{CliError, output};
 use crate::mechanics::Derivation;
 use crate::report::{self, DesignSummary, Report};
 use crate::sim::metrics::{self, MetricsTable};
-use crate::sim::{ScenarioKind, ScenarioSettings, SimError, Simulation};
+use crate::sim::{Integrator, ScenarioKind, ScenarioSettings, SimError, Simulation};
 use crate::spec;
 use clap::Args;
 use serde_json::json;
@@ -32,6 +32,10 @@ pub struct SimulateArgs {
     /// Seed of the random road.
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+    /// Integrate the full (nonlinear) equations of motion by RK4 instead of the exact
+    /// discretization of the linear model.
+    #[arg(long)]
+    pub nonlinear: bool,
     /// Controllers to simulate besides the passive car (JSON: `state_feedback.K`,
     /// `output_feedback.{Ac,Bc,Cc,Dc}`).
     #[arg(long, value_name = "FILE")]
@@ -83,15 +87,24 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         .iter()
         .map(|c| (c.name.clone(), c.controller.clone()))
         .collect();
-    let simulation = crate::sim::run(&derivation, &settings, &pairs)?;
+    let integrator = if args.nonlinear {
+        Integrator::Nonlinear
+    } else {
+        Integrator::Linear
+    };
+    let simulation = crate::sim::run_with(&derivation, &settings, &pairs, integrator)?;
     let loop_metrics = metrics::evaluate(&derivation, &simulation)?;
     let table = MetricsTable::new(&loop_metrics);
     println!(
-        "{}: {} ({} s, step {} s)\n",
+        "{}: {} ({} s, step {} s, {})\n",
         derivation.model.name,
         simulation.road.describe(),
         simulation.grid.duration,
-        simulation.grid.step
+        simulation.grid.step,
+        match integrator {
+            Integrator::Linear => "linear model, exact discretization",
+            Integrator::Nonlinear => "full equations of motion, RK4",
+        }
     );
     print!("{}", table.text());
     let document = metrics_json(&derivation, &simulation, &table, &loop_metrics);
@@ -134,6 +147,10 @@ pub fn metrics_json(
             "duration": simulation.grid.duration,
             "time_step": simulation.grid.step,
             "seed": s.seed,
+            "integrator": match simulation.integrator {
+                Integrator::Linear => "linear model, exact discretization",
+                Integrator::Nonlinear => "full equations of motion, RK4",
+            },
         },
         "loops": table.loops,
         "table": table.rows,

@@ -43,6 +43,17 @@ impl PeakRms {
     }
 }
 
+/// Peak and RMS of a named quantity.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Named {
+    /// Whose.
+    pub name: String,
+    /// Largest absolute value.
+    pub peak: f64,
+    /// Root mean square over the run.
+    pub rms: f64,
+}
+
 /// A tyre's dynamic load.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TyreLoad {
@@ -70,11 +81,11 @@ pub struct LoopMetrics {
     /// VDV of the W_k-weighted seat acceleration (m/s^1.75).
     pub seat_vdv: Option<f64>,
     /// Suspension travel per suspension spring (m).
-    pub suspension_travel: Vec<(String, PeakRms)>,
+    pub suspension_travel: Vec<Named>,
     /// Dynamic tyre load per tyre spring.
     pub tyre_load: Vec<TyreLoad>,
-    /// Peak force per actuator (N).
-    pub actuator_force: Vec<(String, f64)>,
+    /// Force per actuator (N).
+    pub actuator_force: Vec<Named>,
 }
 
 /// A linear form of an extension: δe = a·δq + b·d, δė = a·q̇ + b·ḋ.
@@ -233,7 +244,14 @@ pub fn evaluate(
             let suspension_travel = elements
                 .suspensions
                 .iter()
-                .map(|s| (s.name.clone(), PeakRms::of(&s.along(r, includes_rates).0)))
+                .map(|s| {
+                    let travel = PeakRms::of(&s.along(r, includes_rates).0);
+                    Named {
+                        name: s.name.clone(),
+                        peak: travel.peak,
+                        rms: travel.rms,
+                    }
+                })
                 .collect();
             let tyre_load = elements
                 .tyres
@@ -264,7 +282,11 @@ pub fn evaluate(
                 .enumerate()
                 .map(|(j, name)| {
                     let u: Vec<f64> = r.u.column(j).iter().copied().collect();
-                    (name.clone(), peak(&u))
+                    Named {
+                        name: name.clone(),
+                        peak: peak(&u),
+                        rms: rms(&u),
+                    }
                 })
                 .collect();
             Ok(LoopMetrics {
@@ -343,12 +365,13 @@ impl MetricsTable {
                 rows,
             };
         };
-        for (i, (name, _)) in first.suspension_travel.iter().enumerate() {
+        for (i, travel) in first.suspension_travel.iter().enumerate() {
+            let name = &travel.name;
             push(format!("peak travel, {name}"), "m", &|m| {
-                m.suspension_travel.get(i).map(|t| t.1.peak)
+                m.suspension_travel.get(i).map(|t| t.peak)
             });
             push(format!("RMS travel, {name}"), "m", &|m| {
-                m.suspension_travel.get(i).map(|t| t.1.rms)
+                m.suspension_travel.get(i).map(|t| t.rms)
             });
         }
         for (i, tyre) in first.tyre_load.iter().enumerate() {
@@ -363,9 +386,9 @@ impl MetricsTable {
                 );
             }
         }
-        for (i, (name, _)) in first.actuator_force.iter().enumerate() {
-            push(format!("peak actuator force, {name}"), "N", &|m| {
-                m.actuator_force.get(i).map(|a| a.1)
+        for (i, force) in first.actuator_force.iter().enumerate() {
+            push(format!("peak actuator force, {}", force.name), "N", &|m| {
+                m.actuator_force.get(i).map(|a| a.peak)
             });
         }
         MetricsTable {

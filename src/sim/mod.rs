@@ -27,7 +27,9 @@ pub use closed_loop::{ClosedLoop, discretize};
 pub use metrics::{LoopMetrics, MetricsTable};
 pub use response::{Method, Response, TimeGrid};
 pub use road::{Bump, RandomRoad, Road, RoadClass, RoadError, RoadMapping, RoadProfile, Sweep};
-pub use scenario::{LoopRun, ScenarioKind, ScenarioSettings, Simulation, run};
+pub use scenario::{
+    Integrator, LoopRun, ScenarioKind, ScenarioSettings, Simulation, run, run_with,
+};
 
 /// Errors of the simulation layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

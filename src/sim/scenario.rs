@@ -6,10 +6,12 @@
 //! ([`SimulationSection`](crate::spec::schema::SimulationSection)), and the command line.
 //!
 //! [`run`] simulates the passive loop first, then each named controller, all on the same road
-//! input, by exact discretization.
+//! input, by exact discretization of the linear model; [`run_with`] can integrate the full
+//! equations of motion by RK4 instead.
 
 use super::SimError;
 use super::closed_loop::ClosedLoop;
+use super::nonlinear::NonlinearPlant;
 use super::response::{Method, Response, TimeGrid, road_input, simulate};
 use super::road::{Bump, RandomRoad, Road, RoadClass, RoadError, RoadMapping, RoadProfile, Sweep};
 use crate::control::Controller;
@@ -261,15 +263,37 @@ pub struct Simulation {
     pub grid: TimeGrid,
     /// Comfort coordinates.
     pub comfort: ComfortCoordinates,
+    /// How the loops were integrated.
+    pub integrator: Integrator,
     /// The passive loop first, then each controller in the order given.
     pub loops: Vec<LoopRun>,
 }
 
-/// Simulates the passive loop and every named controller on the scenario.
+/// How the loops are integrated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Exact discretization of the linear model (the default).
+    Linear,
+    /// RK4 on the full equations of motion ([`NonlinearPlant`]).
+    Nonlinear,
+}
+
+/// Simulates the passive loop and every named controller on the scenario, on the linear model.
 pub fn run(
     derivation: &Derivation,
     settings: &ScenarioSettings,
     controllers: &[(String, Controller)],
+) -> Result<Simulation, SimError> {
+    run_with(derivation, settings, controllers, Integrator::Linear)
+}
+
+/// [`run`] with a choice of integrator. The closed loops (for frequency responses) are those
+/// of the linear model either way.
+pub fn run_with(
+    derivation: &Derivation,
+    settings: &ScenarioSettings,
+    controllers: &[(String, Controller)],
+    integrator: Integrator,
 ) -> Result<Simulation, SimError> {
     let ss = &derivation.state_space;
     let road = settings.road()?;
@@ -283,6 +307,10 @@ pub fn run(
     let mapping = RoadMapping::from_names(&names, ss.includes_rates, road.wheelbase)?;
     let comfort = ComfortCoordinates::resolve(&derivation.model, settings)?;
     let w = road_input(&road, &mapping, &grid);
+    let plant = match integrator {
+        Integrator::Linear => None,
+        Integrator::Nonlinear => Some(NonlinearPlant::new(derivation)?),
+    };
     let mut loops = Vec::with_capacity(controllers.len() + 1);
     let all = std::iter::once(("passive".to_string(), None)).chain(
         controllers
@@ -294,7 +322,10 @@ pub fn run(
             SimError::Controller(m) => SimError::Controller(format!("controller `{name}`: {m}")),
             e => e,
         })?;
-        let response = simulate(&closed_loop, &w, &grid, Method::Exact)?;
+        let response = match &plant {
+            None => simulate(&closed_loop, &w, &grid, Method::Exact)?,
+            Some(plant) => plant.simulate(controller.as_ref(), &w, ss.includes_rates, &grid)?,
+        };
         loops.push(LoopRun {
             name,
             controller,
@@ -308,6 +339,7 @@ pub fn run(
         mapping,
         grid,
         comfort,
+        integrator,
         loops,
     })
 }

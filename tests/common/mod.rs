@@ -7,6 +7,7 @@ use nalgebra::DMatrix;
 use ridegen::control::{Controller, care};
 use ridegen::mechanics::Derivation;
 use std::path::Path;
+use std::sync::Mutex;
 
 /// Loads and derives a spec of `specs/`.
 pub fn derive(name: &str) -> Derivation {
@@ -35,18 +36,28 @@ pub fn lqr(d: &Derivation, q: f64, r: f64) -> DMatrix<f64> {
     -(&r_inv * (ss.b.transpose() * x + cross.transpose()))
 }
 
+/// The LQR gain of a derivation, computed once per model name (tests share it).
+fn cached_lqr(d: &Derivation) -> DMatrix<f64> {
+    static CACHE: Mutex<Vec<(String, DMatrix<f64>)>> = Mutex::new(Vec::new());
+    let mut cache = CACHE.lock().unwrap();
+    if let Some((_, k)) = cache.iter().find(|(name, _)| *name == d.model.name) {
+        return k.clone();
+    }
+    let k = lqr(d, 1.0, 1e-7);
+    cache.push((d.model.name.clone(), k.clone()));
+    k
+}
+
 /// State feedback by LQR.
 pub fn state_feedback(d: &Derivation) -> Controller {
-    Controller::StateFeedback {
-        k: lqr(d, 1.0, 1e-7),
-    }
+    Controller::StateFeedback { k: cached_lqr(d) }
 }
 
 /// Observer-based output feedback: x̂̇ = A x̂ + B u + L (y − C_y x̂ − D_yu u), u = K x̂.
 pub fn output_feedback(d: &Derivation) -> Controller {
     let ss = &d.state_space;
     let n = ss.a.nrows();
-    let k = lqr(d, 1.0, 1e-7);
+    let k = cached_lqr(d);
     let cy = &ss.measured.c;
     let v = 1e-6;
     let g = cy.transpose() * cy / v;
