@@ -73,6 +73,8 @@ fn simulate_writes_metrics_figures_and_report_deterministically() {
             spec.to_str().unwrap(),
             "--controllers",
             controllers.to_str().unwrap(),
+            "--duration",
+            "1.5",
             "--out",
             out_dir.to_str().unwrap(),
             "--json",

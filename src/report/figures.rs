@@ -50,9 +50,9 @@ pub fn road(derivation: &Derivation, sim: &Simulation) -> Figure {
         .iter()
         .enumerate()
         .map(|(j, (name, wheel))| Series {
-            label: format!("{name} ({wheel})"),
-            x: time.clone(),
-            y: column(w, j, 1.0),
+            // Right-track wheels dashed: on a bump across the road they cover the left ones.
+            dashed: wheel.side == crate::sim::road::Side::Right,
+            ..Series::new(format!("{name} ({wheel})"), time.clone(), column(w, j, 1.0))
         })
         .collect();
     Figure {
@@ -84,10 +84,12 @@ pub fn accelerations(derivation: &Derivation, sim: &Simulation) -> Option<Figure
         let series = sim
             .loops
             .iter()
-            .map(|run| Series {
-                label: run.name.clone(),
-                x: run.response.time.clone(),
-                y: column(&run.response.acceleration, i, 1.0),
+            .map(|run| {
+                Series::new(
+                    run.name.clone(),
+                    run.response.time.clone(),
+                    column(&run.response.acceleration, i, 1.0),
+                )
             })
             .collect();
         panels.push(Panel::linear(
@@ -117,10 +119,12 @@ pub fn actuator_forces(derivation: &Derivation, sim: &Simulation) -> Option<Figu
             let series = names
                 .iter()
                 .enumerate()
-                .map(|(j, name)| Series {
-                    label: name.clone(),
-                    x: run.response.time.clone(),
-                    y: column(&run.response.u, j, 1e-3),
+                .map(|(j, name)| {
+                    Series::new(
+                        name.clone(),
+                        run.response.time.clone(),
+                        column(&run.response.u, j, 1e-3),
+                    )
                 })
                 .collect();
             Panel::linear(
@@ -151,15 +155,17 @@ pub fn suspension_travel(
             let series = sim
                 .loops
                 .iter()
-                .map(|run| Series {
-                    label: run.name.clone(),
-                    x: run.response.time.clone(),
-                    y: spring
-                        .along(&run.response, sim.mapping.includes_rates)
-                        .0
-                        .iter()
-                        .map(|v| v * 1e3)
-                        .collect(),
+                .map(|run| {
+                    Series::new(
+                        run.name.clone(),
+                        run.response.time.clone(),
+                        spring
+                            .along(&run.response, sim.mapping.includes_rates)
+                            .0
+                            .iter()
+                            .map(|v| v * 1e3)
+                            .collect(),
+                    )
                 })
                 .collect();
             Panel::linear(
@@ -193,16 +199,13 @@ pub fn singular_value_plot(
     let frequencies = log_frequencies(0.1, 100.0, 400);
     let mut series = Vec::new();
     for run in &sim.loops {
-        series.push(Series {
-            label: run.name.clone(),
-            x: frequencies.clone(),
-            y: singular_values(
-                &run.closed_loop,
-                &[seat],
-                sim.mapping.includes_rates,
-                &frequencies,
-            )?,
-        });
+        let sigma = singular_values(
+            &run.closed_loop,
+            &[seat],
+            sim.mapping.includes_rates,
+            &frequencies,
+        )?;
+        series.push(Series::new(run.name.clone(), frequencies.clone(), sigma));
     }
     Ok(Some(Figure {
         name: "singular_values".into(),

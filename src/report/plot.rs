@@ -50,6 +50,20 @@ pub struct Series {
     pub x: Vec<f64>,
     /// Ordinates.
     pub y: Vec<f64>,
+    /// Drawn dashed (to tell apart curves that lie on each other).
+    pub dashed: bool,
+}
+
+impl Series {
+    /// A solid curve.
+    pub fn new(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
+        Series {
+            label: label.into(),
+            x,
+            y,
+            dashed: false,
+        }
+    }
 }
 
 /// How an axis is scaled.
@@ -252,6 +266,13 @@ pub fn decimate(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
     out
 }
 
+/// A series ready to draw.
+struct Curve {
+    label: String,
+    dashed: bool,
+    points: Vec<(f64, f64)>,
+}
+
 fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
     area: &DrawingArea<DB, Shift>,
@@ -270,7 +291,7 @@ fn draw_panel<DB: DrawingBackend>(
         .margin(8)
         .x_label_area_size(38)
         .y_label_area_size(72);
-    let curves: Vec<(String, Vec<(f64, f64)>)> = panel
+    let curves: Vec<Curve> = panel
         .series
         .iter()
         .map(|s| {
@@ -283,7 +304,11 @@ fn draw_panel<DB: DrawingBackend>(
                         && (panel.y_scale == Scale::Linear || *y > 0.0)
                 })
                 .collect();
-            (s.label.clone(), points)
+            Curve {
+                label: s.label.clone(),
+                dashed: s.dashed,
+                points,
+            }
         })
         .collect();
     let label_style = (FAMILY, 13);
@@ -299,18 +324,25 @@ fn draw_panel<DB: DrawingBackend>(
                 .light_line_style(RGBColor(235, 235, 235))
                 .bold_line_style(RGBColor(205, 205, 205))
                 .draw()?;
-            for (i, (label, points)) in curves.iter().enumerate() {
+            for (
+                i,
+                Curve {
+                    label,
+                    dashed,
+                    points,
+                },
+            ) in curves.iter().enumerate()
+            {
                 let colour = COLOURS[i % COLOURS.len()];
-                let width = if i == 0 { 2 } else { 2 };
-                chart
-                    .draw_series(LineSeries::new(
-                        points.iter().copied(),
-                        colour.stroke_width(width),
-                    ))?
-                    .label(label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2))
-                    });
+                let style = colour.stroke_width(2);
+                let drawn = if *dashed {
+                    chart.draw_series(DashedLineSeries::new(points.iter().copied(), 7, 5, style))?
+                } else {
+                    chart.draw_series(LineSeries::new(points.iter().copied(), style))?
+                };
+                drawn.label(label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2))
+                });
             }
             chart
                 .configure_series_labels()
@@ -351,20 +383,15 @@ mod tests {
                     "sine",
                     "t (s)",
                     "a (m/s²)",
-                    vec![Series {
-                        label: "passive".into(),
-                        x: x.clone(),
-                        y,
-                    }],
+                    vec![Series::new("passive", x.clone(), y)],
                 ),
                 Panel {
                     title: "log".into(),
                     x_label: "f (Hz)".into(),
                     y_label: "σ".into(),
                     series: vec![Series {
-                        label: "γ".into(),
-                        x: vec![0.1, 1.0, 10.0],
-                        y: vec![1.0, 10.0, 0.5],
+                        dashed: true,
+                        ..Series::new("γ", vec![0.1, 1.0, 10.0], vec![1.0, 10.0, 0.5])
                     }],
                     x_scale: Scale::Log,
                     y_scale: Scale::Log,
