@@ -191,3 +191,26 @@ fn report_renders_in_headless_chromium() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn every_equation_of_every_spec_converts_to_mathml() {
+    use ridegen::expr::Latex;
+    use ridegen::report::mathml::latex_to_mathml;
+    for spec in [
+        "quarter_car.toml",
+        "half_car_pitch.toml",
+        "full_car_8dof_seat.toml",
+    ] {
+        let d = derive(spec);
+        for e in &d.equations.equations {
+            let latex = format!(
+                "{} = {}",
+                d.model.equation_side(&e.lhs, &Latex),
+                d.model.equation_side(&e.rhs, &Latex)
+            );
+            let mathml =
+                latex_to_mathml(&latex, true).unwrap_or_else(|err| panic!("{spec}: {err}"));
+            assert!(mathml.contains("<mo>=</mo>"), "{mathml}");
+        }
+    }
+}

@@ -204,3 +204,64 @@ potential = "k*z_s^2/2 + k3*z_s^4/4"
     assert!(relative_gap(1e-4) < 1e-3);
     assert!(relative_gap(0.1) > 0.05);
 }
+
+#[test]
+fn road_rates_drive_tyre_damping_the_same_way_in_both_paths() {
+    // With tyre damping the disturbance vector carries ż_r; the bump's analytic rate feeds the
+    // linear model through E and the full equations through ḋ.
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/quarter_car.toml"),
+    )
+    .unwrap()
+    .replace("c_t = { value = 0,", "c_t = { value = 300,");
+    let spec = ridegen::spec::from_str(std::path::Path::new("damped_tyre.toml"), &text).unwrap();
+    let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
+    assert!(d.state_space.includes_rates);
+    assert_eq!(d.state_space.disturbance_names, ["zr", "zr_dot"]);
+    let settings = ScenarioSettings {
+        duration: Some(0.6),
+        time_step: 2.5e-4,
+        ..ScenarioSettings::default()
+    };
+    let sim = run(&d, &settings, &[]).unwrap();
+    let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+    assert!(
+        w.column(1).amax() > 1.0,
+        "the bump's rate reaches the model"
+    );
+    let nonlinear = NonlinearPlant::new(&d)
+        .unwrap()
+        .simulate(None, &w, true, &sim.grid)
+        .unwrap();
+    let linear = &sim.loops[0].response;
+    let scale = linear.acceleration.amax();
+    assert!(max_difference(&linear.acceleration, &nonlinear.acceleration) < 1e-5 * scale);
+}
+
+#[test]
+fn singular_values_agree_with_the_control_layer_sigma_max() {
+    use ridegen::control::{StateSpace, sigma_max};
+    use ridegen::sim::frequency::singular_values;
+    let d = derive("full_car_8dof_seat.toml");
+    assert!(!d.state_space.includes_rates);
+    let seat = 3;
+    for controller in [None, Some(state_feedback(&d))] {
+        let lti = ClosedLoop::new(&d.state_space, controller.as_ref()).unwrap();
+        let system = StateSpace::new(
+            lti.a.clone(),
+            lti.b.clone(),
+            lti.h.rows(seat, 1).into_owned(),
+            lti.j.rows(seat, 1).into_owned(),
+        )
+        .unwrap();
+        let frequencies = [0.3, 1.0, 4.0, 11.0, 40.0];
+        let ours = singular_values(&lti, &[seat], false, &frequencies).unwrap();
+        for (f, sigma) in frequencies.iter().zip(ours) {
+            let theirs = sigma_max(&system, 2.0 * std::f64::consts::PI * f).unwrap();
+            assert!(
+                (sigma / theirs - 1.0).abs() < 1e-8,
+                "{f} Hz: {sigma} vs {theirs}"
+            );
+        }
+    }
+}

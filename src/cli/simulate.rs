@@ -29,6 +29,9 @@ pub struct SimulateArgs {
     /// Simulated time (s).
     #[arg(long, value_name = "T")]
     pub duration: Option<f64>,
+    /// Time step (s).
+    #[arg(long, value_name = "H")]
+    pub time_step: Option<f64>,
     /// Seed of the random road.
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
@@ -75,6 +78,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     if let Some(t) = args.duration {
         settings.duration = Some(t);
     }
+    if let Some(h) = args.time_step {
+        settings.time_step = h;
+    }
     if let Some(seed) = args.seed {
         settings.seed = seed;
     }
@@ -95,7 +101,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let simulation = crate::sim::run_with(&derivation, &settings, &pairs, integrator)?;
     let loop_metrics = metrics::evaluate(&derivation, &simulation)?;
     let table = MetricsTable::new(&loop_metrics);
-    println!(
+    let mut text = format!(
         "{}: {} ({} s, step {} s, {})\n",
         derivation.model.name,
         simulation.road.describe(),
@@ -106,7 +112,17 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             Integrator::Nonlinear => "full equations of motion, RK4",
         }
     );
-    print!("{}", table.text());
+    text.push('\n');
+    let coordinate = |i: Option<usize>| i.map(|i| derivation.model.coordinates[i].name.as_str());
+    let comfort = &simulation.comfort;
+    text.push_str(&format!(
+        "seat heave: {}, pitch: {}, roll: {}\n\n",
+        coordinate(comfort.seat).unwrap_or("none"),
+        coordinate(comfort.pitch).unwrap_or("none"),
+        coordinate(comfort.roll).unwrap_or("none")
+    ));
+    text.push_str(&table.text());
+    print_stdout(&text)?;
     let document = metrics_json(&derivation, &simulation, &table, &loop_metrics);
     if let Some(dir) = &args.out {
         let designs = controllers
@@ -129,6 +145,18 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Writes to stdout; a closed pipe (`ridegen simulate … | head`) is not an error.
+fn print_stdout(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::Internal(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// The JSON document of `--json`.
 pub fn metrics_json(
     derivation: &Derivation,
@@ -137,6 +165,7 @@ pub fn metrics_json(
     loops: &[metrics::LoopMetrics],
 ) -> serde_json::Value {
     let s = &simulation.settings;
+    let coordinate = |i: Option<usize>| i.map(|i| derivation.model.coordinates[i].name.clone());
     json!({
         "model": derivation.model.name,
         "scenario": {
@@ -151,6 +180,11 @@ pub fn metrics_json(
                 Integrator::Linear => "linear model, exact discretization",
                 Integrator::Nonlinear => "full equations of motion, RK4",
             },
+        },
+        "comfort_coordinates": {
+            "seat": coordinate(simulation.comfort.seat),
+            "pitch": coordinate(simulation.comfort.pitch),
+            "roll": coordinate(simulation.comfort.roll),
         },
         "loops": table.loops,
         "table": table.rows,

@@ -27,7 +27,7 @@ pub fn figures(derivation: &Derivation, simulation: &Simulation) -> Result<Vec<F
     if let Some(f) = actuator_forces(derivation, simulation) {
         out.push(f);
     }
-    if let Some(f) = suspension_travel(derivation, simulation)? {
+    if let Some(f) = suspension_travel(derivation, simulation) {
         out.push(f);
     }
     if let Some(f) = singular_value_plot(derivation, simulation)? {
@@ -143,11 +143,8 @@ pub fn actuator_forces(derivation: &Derivation, sim: &Simulation) -> Option<Figu
 }
 
 /// Suspension travel per suspension spring, all loops on shared axes, in mm.
-pub fn suspension_travel(
-    derivation: &Derivation,
-    sim: &Simulation,
-) -> Result<Option<Figure>, SimError> {
-    let elements = Elements::of(derivation)?;
+pub fn suspension_travel(derivation: &Derivation, sim: &Simulation) -> Option<Figure> {
+    let elements = Elements::of(derivation);
     let panels: Vec<Panel> = elements
         .suspensions
         .iter()
@@ -176,13 +173,13 @@ pub fn suspension_travel(
             )
         })
         .collect();
-    Ok((!panels.is_empty()).then(|| Figure {
+    (!panels.is_empty()).then(|| Figure {
         name: "suspension_travel".into(),
         caption: "Suspension travel (deviation of each suspension spring's extension from the \
                   static one)."
             .into(),
         panels,
-    }))
+    })
 }
 
 /// σ_max of road heights → seat heave acceleration over 0.1–100 Hz.

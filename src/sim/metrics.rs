@@ -141,7 +141,7 @@ pub struct Elements {
 
 impl Elements {
     /// Finds and linearizes the elements of a derivation.
-    pub fn of(derivation: &Derivation) -> Result<Elements, SimError> {
+    pub fn of(derivation: &Derivation) -> Elements {
         let file_springs = &derivation_spec_elements(derivation);
         let mut suspensions = Vec::new();
         let mut tyres = Vec::new();
@@ -161,7 +161,7 @@ impl Elements {
                 tyres.push((linear, damper));
             }
         }
-        Ok(Elements { suspensions, tyres })
+        Elements { suspensions, tyres }
     }
 }
 
@@ -226,7 +226,7 @@ pub fn evaluate(
     derivation: &Derivation,
     simulation: &Simulation,
 ) -> Result<Vec<LoopMetrics>, SimError> {
-    let elements = Elements::of(derivation)?;
+    let elements = Elements::of(derivation);
     let includes_rates = simulation.mapping.includes_rates;
     let h = simulation.grid.step;
     let comfort: &ComfortCoordinates = &simulation.comfort;
