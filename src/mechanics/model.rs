@@ -193,18 +193,8 @@ impl Model {
                 .kinetic
                 .push(half_square_rate(&inertia, &angle, &table));
         }
-        let mut elements = Vec::new();
-        for (i, s) in file.springs.iter().enumerate() {
+        for s in &file.springs {
             let (k, extension) = (builder.parse(&s.stiffness)?, builder.parse(&s.extension)?);
-            elements.push(ElasticElement {
-                name: s
-                    .name
-                    .clone()
-                    .unwrap_or_else(|| format!("spring {}", i + 1)),
-                is_damper: false,
-                coefficient: k.clone(),
-                extension: extension.clone(),
-            });
             builder
                 .potential
                 .push(Expr::product([Expr::rational(1, 2), k, extension.powi(2)]));
@@ -230,17 +220,8 @@ impl Model {
                 .potential
                 .push(Expr::product([mass, acceleration, height]));
         }
-        for (i, d) in file.dampers.iter().enumerate() {
+        for d in &file.dampers {
             let (c, extension) = (builder.parse(&d.damping)?, builder.parse(&d.extension)?);
-            elements.push(ElasticElement {
-                name: d
-                    .name
-                    .clone()
-                    .unwrap_or_else(|| format!("damper {}", i + 1)),
-                is_damper: true,
-                coefficient: c.clone(),
-                extension: extension.clone(),
-            });
             builder
                 .dissipation
                 .push(half_square_rate(&c, &extension, &table));
@@ -311,6 +292,7 @@ impl Model {
                 })
                 .collect()
             };
+        let elements = elastic_elements(spec, &table)?;
         let performance_outputs = outputs(&file.performance_outputs)?;
         let measured_outputs = outputs(&file.measured_outputs)?;
         let Builder {
@@ -440,6 +422,40 @@ impl Model {
         });
         expr::print_terms(&pieces, &self.table, dialect)
     }
+}
+
+/// The named springs, then the dampers (already checked when forming the energy terms).
+fn elastic_elements(spec: &Spec, table: &SymbolTable) -> Result<Vec<ElasticElement>, ModelError> {
+    let file = &spec.file;
+    let springs = file.springs.iter().enumerate().map(|(i, s)| {
+        (
+            s.name.clone(),
+            format!("spring {}", i + 1),
+            false,
+            &s.stiffness,
+            &s.extension,
+        )
+    });
+    let dampers = file.dampers.iter().enumerate().map(|(i, d)| {
+        (
+            d.name.clone(),
+            format!("damper {}", i + 1),
+            true,
+            &d.damping,
+            &d.extension,
+        )
+    });
+    springs
+        .chain(dampers)
+        .map(|(name, fallback, is_damper, coefficient, extension)| {
+            Ok(ElasticElement {
+                name: name.unwrap_or(fallback),
+                is_damper,
+                coefficient: parse_expr(spec, coefficient, table)?,
+                extension: parse_expr(spec, extension, table)?,
+            })
+        })
+        .collect()
 }
 
 /// `½ · coefficient · (d/dt s)²`.
