@@ -424,40 +424,6 @@ impl Model {
     }
 }
 
-/// The named springs, then the dampers (already checked when forming the energy terms).
-fn elastic_elements(spec: &Spec, table: &SymbolTable) -> Result<Vec<ElasticElement>, ModelError> {
-    let file = &spec.file;
-    let springs = file.springs.iter().enumerate().map(|(i, s)| {
-        (
-            s.name.clone(),
-            format!("spring {}", i + 1),
-            false,
-            &s.stiffness,
-            &s.extension,
-        )
-    });
-    let dampers = file.dampers.iter().enumerate().map(|(i, d)| {
-        (
-            d.name.clone(),
-            format!("damper {}", i + 1),
-            true,
-            &d.damping,
-            &d.extension,
-        )
-    });
-    springs
-        .chain(dampers)
-        .map(|(name, fallback, is_damper, coefficient, extension)| {
-            Ok(ElasticElement {
-                name: name.unwrap_or(fallback),
-                is_damper,
-                coefficient: parse_expr(spec, coefficient, table)?,
-                extension: parse_expr(spec, extension, table)?,
-            })
-        })
-        .collect()
-}
-
 /// `½ · coefficient · (d/dt s)²`.
 fn half_square_rate(coefficient: &Expr, s: &Expr, table: &SymbolTable) -> Expr {
     Expr::product([
@@ -496,4 +462,38 @@ pub fn parse_located(
         let offset = source.offset_in_string(text.span(), e.position);
         SpecError::at(source.location(offset), e.message)
     })
+}
+
+/// The named springs, then the dampers (already checked when forming the energy terms).
+fn elastic_elements(spec: &Spec, table: &SymbolTable) -> Result<Vec<ElasticElement>, ModelError> {
+    let file = &spec.file;
+    let springs = file.springs.iter().enumerate().map(|(i, s)| {
+        (
+            s.name.clone(),
+            format!("spring {}", i + 1),
+            false,
+            &s.stiffness,
+            &s.extension,
+        )
+    });
+    let dampers = file.dampers.iter().enumerate().map(|(i, d)| {
+        (
+            d.name.clone(),
+            format!("damper {}", i + 1),
+            true,
+            &d.damping,
+            &d.extension,
+        )
+    });
+    springs
+        .chain(dampers)
+        .map(|(name, fallback, is_damper, coefficient, extension)| {
+            Ok(ElasticElement {
+                name: name.unwrap_or(fallback),
+                is_damper,
+                coefficient: parse_expr(spec, coefficient, table)?,
+                extension: parse_expr(spec, extension, table)?,
+            })
+        })
+        .collect()
 }
