@@ -13,6 +13,27 @@
 //! * [`frequency`] — singular values of the road → seat-acceleration frequency response;
 //! * [`scenario`] — the scenario settings (spec section `[simulation]` and command line) and
 //!   [`run`], which simulates the passive loop and every given controller.
+//!
+//! # Example
+//!
+//! ```
+//! use std::path::Path;
+//! use nalgebra::DMatrix;
+//! use ridegen::control::Controller;
+//! use ridegen::mechanics::Derivation;
+//! use ridegen::sim::{MetricsTable, ScenarioSettings, metrics, run};
+//!
+//! let spec = ridegen::spec::load(Path::new("specs/quarter_car.toml"))?;
+//! let car = Derivation::from_spec(&spec)?;
+//! // A skyhook-like damper on the body velocity, u = −2000·ż_s (x = [z_s, z_u, ż_s, ż_u]).
+//! let skyhook = Controller::StateFeedback { k: DMatrix::from_row_slice(1, 4, &[0.0, 0.0, -2000.0, 0.0]) };
+//! let settings = ScenarioSettings::from_spec(&spec, &car.model)?; // the speed breaker
+//! let simulation = run(&car, &settings, &[("skyhook".into(), skyhook)])?;
+//! let table = MetricsTable::new(&metrics::evaluate(&car, &simulation)?);
+//! let rms = table.row("RMS seat heave acceleration").unwrap();
+//! assert!(rms.relative_to_passive[1].unwrap() < 0.0); // the body moves less
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod closed_loop;
 pub mod frequency;
