@@ -3,9 +3,9 @@
 //! metrics table and the figures on one page.
 //!
 //! * [`plot`] — figures of line panels, rendered by `plotters` to SVG and PNG;
-//! * [`figures`] — the figures of a [`Simulation`](crate::sim::Simulation);
+//! * [`figures`](mod@figures) — the figures of a [`Simulation`](crate::sim::Simulation);
 //! * [`mathml`] — LaTeX (the subset ridegen prints) → MathML;
-//! * [`html`] — `report.html`, and [`DesignSummary`], what the report shows of a design.
+//! * [`html`](mod@html) — `report.html`, and [`DesignSummary`], what the report shows of a design.
 
 pub mod figures;
 pub mod html;

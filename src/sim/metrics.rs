@@ -4,7 +4,7 @@
 //!
 //! * peak and RMS acceleration of the seat heave, pitch and roll coordinates (the quantities of
 //!   the paper's Fig. 3/4; which coordinates, see
-//!   [`ComfortCoordinates`](super::scenario::ComfortCoordinates));
+//!   [`ComfortCoordinates`] picks them);
 //! * the ISO 2631-1 W_k-weighted RMS and the VDV of the seat heave acceleration
 //!   ([`iso2631`](super::iso2631));
 //! * suspension travel, peak and RMS, per spring whose name contains `suspension` (the
