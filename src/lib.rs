@@ -9,9 +9,16 @@
 //!   linearizes about the static equilibrium and builds the state-space model;
 //! * [`control`] is the numeric control layer (H∞ norms, Riccati, LMIs, controllers, Tustin);
 //! * [`codegen`] emits the model and its controllers as C, Rust and MATLAB/Octave;
+//! * [`sim`] simulates the passive and controlled loops on road scenarios and computes
+//!   ride-comfort metrics;
+//! * [`report`] draws the plots and writes the self-contained HTML report;
 //! * [`audit`] compares derived equations with published ones, term by term;
 //! * [`cli`] is the `ridegen` command line.
 #![warn(missing_docs)]
+// `!(a < b)` is how the numeric code says "not less, or NaN" on purpose; `Number::add` and
+// friends are exact-arithmetic methods with their own signatures (`div` returns `Option`),
+// not operator overloads.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::should_implement_trait)]
 
 pub mod audit;
 pub mod cli;
@@ -19,4 +26,6 @@ pub mod codegen;
 pub mod control;
 pub mod expr;
 pub mod mechanics;
+pub mod report;
+pub mod sim;
 pub mod spec;

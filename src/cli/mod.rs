@@ -1,11 +1,15 @@
 //! The `ridegen` command line: argument parsing, running a command, exit codes.
 //!
+//! Commands: `derive`, `audit`, `generate`, `simulate`.
+//!
 //! Exit codes: 0 success; 2 a problem with the user's input (spec, reference file, arguments;
 //! the message names the file, line and column); 1 an internal error (a failed write, or a
 //! bug — a panic is caught and reported as one, never shown raw), or `generate --check` found
 //! stale files.
 
+pub mod controllers;
 mod output;
+mod simulate;
 
 use crate::audit::{self, render};
 use crate::codegen;
@@ -71,6 +75,9 @@ pub enum Command {
         #[arg(long, value_name = "T")]
         sample_time: Option<f64>,
     },
+    /// Simulate the passive car (and any given controllers) on a road scenario: metrics table,
+    /// plots and an HTML report.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Errors of a command, split by who can act on them.
@@ -194,6 +201,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             check,
             sample_time,
         } => generate(&spec, &out, check, sample_time),
+        Command::Simulate(args) => simulate::run(&args),
     }
 }
 

@@ -51,6 +51,20 @@ pub struct Actuator {
     pub along: Expr,
 }
 
+/// A named spring or damper, kept for the metrics of a simulation (suspension travel, tyre
+/// load) next to the energy term it contributes.
+#[derive(Clone, Debug)]
+pub struct ElasticElement {
+    /// Label (the element's `name`, or `spring N` / `damper N`).
+    pub name: String,
+    /// Whether it is a damper (else a spring).
+    pub is_damper: bool,
+    /// Stiffness or damping coefficient.
+    pub coefficient: Expr,
+    /// The extension.
+    pub extension: Expr,
+}
+
 /// A performance or measured output.
 #[derive(Clone, Debug)]
 pub struct OutputInfo {
@@ -91,6 +105,8 @@ pub struct Model {
     pub actuators: Vec<Actuator>,
     /// Raw generalized forces, by coordinate index.
     pub raw_forces: Vec<(usize, Expr)>,
+    /// The springs, then the dampers, with their names.
+    pub elements: Vec<ElasticElement>,
     /// Performance outputs z.
     pub performance_outputs: Vec<OutputInfo>,
     /// Measured outputs y.
@@ -302,6 +318,7 @@ impl Model {
                 })
                 .collect()
             };
+        let elements = elastic_elements(spec, &table)?;
         let performance_outputs = outputs(&file.performance_outputs)?;
         let measured_outputs = outputs(&file.measured_outputs)?;
         let Builder {
@@ -334,6 +351,7 @@ impl Model {
             dissipation,
             actuators,
             raw_forces,
+            elements,
             performance_outputs,
             measured_outputs,
         })
@@ -602,4 +620,38 @@ pub fn parse_located(
         let offset = source.offset_in_string(text.span(), e.position);
         SpecError::at(source.location(offset), e.message)
     })
+}
+
+/// The named springs, then the dampers (already checked when forming the energy terms).
+fn elastic_elements(spec: &Spec, table: &SymbolTable) -> Result<Vec<ElasticElement>, ModelError> {
+    let file = &spec.file;
+    let springs = file.springs.iter().enumerate().map(|(i, s)| {
+        (
+            s.name.clone(),
+            format!("spring {}", i + 1),
+            false,
+            &s.stiffness,
+            &s.extension,
+        )
+    });
+    let dampers = file.dampers.iter().enumerate().map(|(i, d)| {
+        (
+            d.name.clone(),
+            format!("damper {}", i + 1),
+            true,
+            &d.damping,
+            &d.extension,
+        )
+    });
+    springs
+        .chain(dampers)
+        .map(|(name, fallback, is_damper, coefficient, extension)| {
+            Ok(ElasticElement {
+                name: name.unwrap_or(fallback),
+                is_damper,
+                coefficient: parse_expr(spec, coefficient, table)?,
+                extension: parse_expr(spec, extension, table)?,
+            })
+        })
+        .collect()
 }

@@ -1,0 +1,267 @@
+//! Simulation: two independent integrators agree, the nonlinear path matches the linear one on
+//! linear specs, and the metrics on the paper's speed breaker are what the physics says.
+
+mod sim_common;
+
+use ridegen::sim::closed_loop::ClosedLoop;
+use ridegen::sim::metrics::{self, MetricsTable};
+use ridegen::sim::nonlinear::NonlinearPlant;
+use ridegen::sim::response::{Method, road_input, simulate};
+use ridegen::sim::{ScenarioSettings, run};
+use sim_common::{derive, output_feedback, state_feedback};
+
+fn max_difference(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>) -> f64 {
+    (a - b).amax()
+}
+
+#[test]
+fn exact_discretization_and_rk4_agree_on_the_8dof_car() {
+    let d = derive("full_car_8dof_seat.toml");
+    let settings = ScenarioSettings {
+        // Both axles over the bump and the first rebound.
+        duration: Some(0.9),
+        time_step: 5e-4,
+        wheelbase: Some(2.4),
+        ..ScenarioSettings::default()
+    };
+    let sim = run(&d, &settings, &[]).unwrap();
+    let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+    for controller in [None, Some(state_feedback(&d)), Some(output_feedback(&d))] {
+        let lti = ClosedLoop::new(&d.state_space, controller.as_ref()).unwrap();
+        let exact = simulate(&lti, &w, &sim.grid, Method::Exact).unwrap();
+        let rk4 = simulate(&lti, &w, &sim.grid, Method::Rk4).unwrap();
+        let scale = exact.acceleration.amax();
+        assert!(scale > 1.0);
+        assert!(max_difference(&exact.acceleration, &rk4.acceleration) < 1e-5 * scale);
+        assert!(max_difference(&exact.x, &rk4.x) < 1e-5 * exact.x.amax());
+    }
+}
+
+#[test]
+fn nonlinear_rk4_matches_the_linear_model_of_a_linear_spec() {
+    for (spec, wheelbase) in [
+        ("quarter_car.toml", None),
+        ("half_car_pitch.toml", Some(2.6)),
+    ] {
+        let d = derive(spec);
+        let settings = ScenarioSettings {
+            duration: Some(0.6),
+            time_step: 2.5e-4,
+            wheelbase,
+            ..ScenarioSettings::default()
+        };
+        let sim = run(&d, &settings, &[]).unwrap();
+        let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+        let plant = NonlinearPlant::new(&d).unwrap();
+        let includes_rates = d.state_space.includes_rates;
+        for controller in [None, Some(state_feedback(&d)), Some(output_feedback(&d))] {
+            let lti = ClosedLoop::new(&d.state_space, controller.as_ref()).unwrap();
+            let linear = simulate(&lti, &w, &sim.grid, Method::Exact).unwrap();
+            let nonlinear = plant
+                .simulate(controller.as_ref(), &w, includes_rates, &sim.grid)
+                .unwrap();
+            let scale = linear.acceleration.amax();
+            let error = max_difference(&linear.acceleration, &nonlinear.acceleration);
+            assert!(error < 1e-5 * scale, "{spec}: {error} vs {scale}");
+            assert!(max_difference(&linear.u, &nonlinear.u) < 1e-5 * (1.0 + linear.u.amax()));
+        }
+    }
+}
+
+#[test]
+fn passive_8dof_car_on_the_speed_breaker() {
+    let d = derive("full_car_8dof_seat.toml");
+    let sf = state_feedback(&d);
+    let of = output_feedback(&d);
+    let settings = ScenarioSettings::from_spec(
+        &ridegen::spec::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/full_car_8dof_seat.toml"),
+        )
+        .unwrap(),
+        &d.model,
+    )
+    .unwrap();
+    assert_eq!(settings.wheelbase, Some(2.4));
+    let sim = run(
+        &d,
+        &settings,
+        &[("LQR".into(), sf), ("observer".into(), of)],
+    )
+    .unwrap();
+    assert_eq!(sim.grid.samples(), 3001);
+    let m = metrics::evaluate(&d, &sim).unwrap();
+    let passive = &m[0];
+    // Symmetric bump under both wheels of an axle: the passive car rolls only through the
+    // lateral asymmetry of the paper's geometry (w1 ≠ w2).
+    let seat = passive.seat_acceleration.unwrap();
+    assert!(seat.peak > 1.0 && seat.peak < 100.0, "{seat:?}");
+    assert!(passive.roll_acceleration.unwrap().peak > 0.0);
+    assert_eq!(passive.suspension_travel.len(), 4);
+    assert_eq!(passive.tyre_load.len(), 4);
+    assert!(passive.actuator_force.iter().all(|f| f.peak == 0.0));
+    assert!(passive.tyre_load.iter().all(|t| t.static_load > 0.0));
+    let table = MetricsTable::new(&m);
+    assert_eq!(table.loops, ["passive", "LQR", "observer"]);
+    let rms = table.row("RMS seat heave acceleration").unwrap();
+    assert!(rms.relative_to_passive[1].unwrap() < 0.0, "{rms:?}");
+    assert!(table.text().contains("W_k-weighted RMS seat acceleration"));
+}
+
+#[test]
+fn random_road_and_sweep_scenarios_run_and_are_reproducible() {
+    let d = derive("quarter_car.toml");
+    for scenario in ["iso8608:C", "sweep"] {
+        let settings = ScenarioSettings {
+            kind: ridegen::sim::ScenarioKind::parse(scenario).unwrap(),
+            duration: Some(2.0),
+            ..ScenarioSettings::default()
+        };
+        let a = run(&d, &settings, &[]).unwrap();
+        let b = run(&d, &settings, &[]).unwrap();
+        assert_eq!(
+            a.loops[0].response.acceleration,
+            b.loops[0].response.acceleration
+        );
+        assert!(a.loops[0].response.w.amax() > 0.0);
+    }
+}
+
+#[test]
+fn static_output_feedback_equals_the_equivalent_state_feedback() {
+    // Quarter car, y = [z_s − z_u, ż_s]: u = Dc y with Dc = [a b] is u = K x with
+    // K = [a, −a, b, 0].
+    use nalgebra::DMatrix;
+    use ridegen::control::Controller;
+    let d = derive("quarter_car.toml");
+    let (a, b) = (-2000.0, -1500.0);
+    let of = Controller::OutputFeedback {
+        ac: DMatrix::zeros(0, 0),
+        bc: DMatrix::zeros(0, 2),
+        cc: DMatrix::zeros(1, 0),
+        dc: DMatrix::from_row_slice(1, 2, &[a, b]),
+    };
+    let sf = Controller::StateFeedback {
+        k: DMatrix::from_row_slice(1, 4, &[a, -a, b, 0.0]),
+    };
+    let settings = ScenarioSettings {
+        duration: Some(1.0),
+        ..ScenarioSettings::default()
+    };
+    let sim = run(&d, &settings, &[("of".into(), of), ("sf".into(), sf)]).unwrap();
+    let (of, sf) = (&sim.loops[1].response, &sim.loops[2].response);
+    assert!(max_difference(&of.acceleration, &sf.acceleration) < 1e-9 * sf.acceleration.amax());
+    assert!(max_difference(&of.u, &sf.u) < 1e-9 * sf.u.amax());
+    assert!(sf.u.amax() > 10.0);
+}
+
+#[test]
+fn nonlinear_spring_agrees_for_small_and_differs_for_large_bumps() {
+    // A mass on a hardening spring over a tyre: V = k x²/2 + k3 x⁴/4 + k_t (x − zr)²/2.
+    let text = r#"
+[model]
+name = "hardening"
+[parameters]
+m = { value = 300, positive = true }
+k = { value = 20000, positive = true }
+k3 = { value = 2e8, positive = true }
+c = { value = 1500, positive = true }
+k_t = { value = 190000, positive = true }
+[[coordinates]]
+name = "z_s"
+[[disturbances]]
+name = "zr"
+[[masses]]
+mass = "m"
+position = "z_s"
+[[dampers]]
+damping = "c"
+extension = "z_s"
+[[springs]]
+name = "tyre"
+stiffness = "k_t"
+extension = "z_s - zr"
+[energies]
+potential = "k*z_s^2/2 + k3*z_s^4/4"
+"#;
+    let spec = ridegen::spec::from_str(std::path::Path::new("hardening.toml"), text).unwrap();
+    let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
+    let plant = NonlinearPlant::new(&d).unwrap();
+    let relative_gap = |height: f64| {
+        let settings = ScenarioSettings {
+            duration: Some(1.0),
+            bump: ridegen::sim::Bump {
+                height,
+                ..ridegen::sim::Bump::default()
+            },
+            ..ScenarioSettings::default()
+        };
+        let sim = run(&d, &settings, &[]).unwrap();
+        let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+        let nonlinear = plant.simulate(None, &w, false, &sim.grid).unwrap();
+        let linear = &sim.loops[0].response;
+        max_difference(&linear.x, &nonlinear.x) / linear.x.amax()
+    };
+    assert!(relative_gap(1e-4) < 1e-3);
+    assert!(relative_gap(0.1) > 0.05);
+}
+
+#[test]
+fn road_rates_drive_tyre_damping_the_same_way_in_both_paths() {
+    // With tyre damping the disturbance vector carries ż_r; the bump's analytic rate feeds the
+    // linear model through E and the full equations through ḋ.
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/quarter_car.toml"),
+    )
+    .unwrap()
+    .replace("c_t = { value = 0,", "c_t = { value = 300,");
+    let spec = ridegen::spec::from_str(std::path::Path::new("damped_tyre.toml"), &text).unwrap();
+    let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
+    assert!(d.state_space.includes_rates);
+    assert_eq!(d.state_space.disturbance_names, ["zr", "zr_dot"]);
+    let settings = ScenarioSettings {
+        duration: Some(0.6),
+        time_step: 2.5e-4,
+        ..ScenarioSettings::default()
+    };
+    let sim = run(&d, &settings, &[]).unwrap();
+    let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+    assert!(
+        w.column(1).amax() > 1.0,
+        "the bump's rate reaches the model"
+    );
+    let nonlinear = NonlinearPlant::new(&d)
+        .unwrap()
+        .simulate(None, &w, true, &sim.grid)
+        .unwrap();
+    let linear = &sim.loops[0].response;
+    let scale = linear.acceleration.amax();
+    assert!(max_difference(&linear.acceleration, &nonlinear.acceleration) < 1e-5 * scale);
+}
+
+#[test]
+fn singular_values_agree_with_the_control_layer_sigma_max() {
+    use ridegen::control::{StateSpace, sigma_max};
+    use ridegen::sim::frequency::singular_values;
+    let d = derive("full_car_8dof_seat.toml");
+    assert!(!d.state_space.includes_rates);
+    let seat = 3;
+    for controller in [None, Some(state_feedback(&d))] {
+        let lti = ClosedLoop::new(&d.state_space, controller.as_ref()).unwrap();
+        let system = StateSpace::new(
+            lti.a.clone(),
+            lti.b.clone(),
+            lti.h.rows(seat, 1).into_owned(),
+            lti.j.rows(seat, 1).into_owned(),
+        )
+        .unwrap();
+        let frequencies = [0.3, 1.0, 4.0, 11.0, 40.0];
+        let ours = singular_values(&lti, &[seat], false, &frequencies).unwrap();
+        for (f, sigma) in frequencies.iter().zip(ours) {
+            let theirs = sigma_max(&system, 2.0 * std::f64::consts::PI * f).unwrap();
+            assert!(
+                (sigma / theirs - 1.0).abs() < 1e-8,
+                "{f} Hz: {sigma} vs {theirs}"
+            );
+        }
+    }
+}
