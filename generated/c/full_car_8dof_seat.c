@@ -68,11 +68,11 @@ void full_car_8dof_seat_state_space(const full_car_8dof_seat_params_t *p, double
     const double t29 = p->k_s*t28;
     const double t30 = p->k_s*p->w1*t28;
     const double t31 = -p->k_s*p->L1*t28;
-    const double t32 = -t28*(p->k_t + p->k_s);
+    const double t32 = -(p->k_t + p->k_s)*t28;
     const double t33 = p->c_s*t28;
     const double t34 = p->c_s*p->w1*t28;
     const double t35 = -p->c_s*p->L1*t28;
-    const double t36 = -t28*(p->c_t + p->c_s);
+    const double t36 = -(p->c_t + p->c_s)*t28;
     const double t37 = -p->k_s*p->w2*t28;
     const double t38 = -p->c_s*p->w2*t28;
     const double t39 = p->k_s*p->L2*t28;
@@ -92,7 +92,7 @@ void full_car_8dof_seat_state_space(const full_car_8dof_seat_params_t *p, double
     A[93] = 1.0;
     A[110] = 1.0;
     A[127] = 1.0;
-    A[128] = -t0*(4.0*p->k_s + p->k_seat);
+    A[128] = -(4.0*p->k_s + p->k_seat)*t0;
     A[129] = -t0*t1;
     A[130] = t0*t2;
     A[131] = p->k_seat*t0;
@@ -100,7 +100,7 @@ void full_car_8dof_seat_state_space(const full_car_8dof_seat_params_t *p, double
     A[133] = t3;
     A[134] = t3;
     A[135] = t3;
-    A[136] = -t0*(4.0*p->c_s + p->c_seat);
+    A[136] = -(4.0*p->c_s + p->c_seat)*t0;
     A[137] = -t0*t4;
     A[138] = t0*t5;
     A[139] = p->c_seat*t0;
@@ -255,7 +255,7 @@ void full_car_8dof_seat_output_matrices(const full_car_8dof_seat_params_t *p, do
     Cz[9] = -p->c_seat*p->s1*t0;
     Cz[10] = p->c_seat*p->s2*t0;
     Cz[11] = -t2;
-    Cz[16] = t3*(2.0*p->k_s*p->L1 - 2.0*p->k_s*p->L2 - p->k_seat*p->s2);
+    Cz[16] = (2.0*p->k_s*p->L1 - 2.0*p->k_s*p->L2 - p->k_seat*p->s2)*t3;
     Cz[17] = t3*t4;
     Cz[18] = -t3*(2.0*p->k_s*t5 + 2.0*p->k_s*t6 + p->k_seat*t7);
     Cz[19] = p->k_seat*p->s2*t3;
@@ -263,7 +263,7 @@ void full_car_8dof_seat_output_matrices(const full_car_8dof_seat_params_t *p, do
     Cz[21] = t8;
     Cz[22] = t9;
     Cz[23] = t9;
-    Cz[24] = t3*(2.0*p->c_s*p->L1 - 2.0*p->c_s*p->L2 - p->c_seat*p->s2);
+    Cz[24] = (2.0*p->c_s*p->L1 - 2.0*p->c_s*p->L2 - p->c_seat*p->s2)*t3;
     Cz[25] = t3*t10;
     Cz[26] = -t3*(2.0*p->c_s*t5 + 2.0*p->c_s*t6 + p->c_seat*t7);
     Cz[27] = p->c_seat*p->s2*t3;
@@ -271,7 +271,7 @@ void full_car_8dof_seat_output_matrices(const full_car_8dof_seat_params_t *p, do
     Cz[29] = t11;
     Cz[30] = t12;
     Cz[31] = t12;
-    Cz[32] = -t13*(2.0*p->k_s*p->w1 - 2.0*p->k_s*p->w2 - p->k_seat*p->s1);
+    Cz[32] = -(2.0*p->k_s*p->w1 - 2.0*p->k_s*p->w2 - p->k_seat*p->s1)*t13;
     Cz[33] = -t13*(2.0*p->k_s*t14 + 2.0*p->k_s*t15 + p->k_seat*t16);
     Cz[34] = t4*t13;
     Cz[35] = -p->k_seat*p->s1*t13;
@@ -279,7 +279,7 @@ void full_car_8dof_seat_output_matrices(const full_car_8dof_seat_params_t *p, do
     Cz[37] = t18;
     Cz[38] = t17;
     Cz[39] = t18;
-    Cz[40] = -t13*(2.0*p->c_s*p->w1 - 2.0*p->c_s*p->w2 - p->c_seat*p->s1);
+    Cz[40] = -(2.0*p->c_s*p->w1 - 2.0*p->c_s*p->w2 - p->c_seat*p->s1)*t13;
     Cz[41] = -t13*(2.0*p->c_s*t14 + 2.0*p->c_s*t15 + p->c_seat*t16);
     Cz[42] = t10*t13;
     Cz[43] = -p->c_seat*p->s1*t13;
@@ -368,7 +368,7 @@ void full_car_8dof_seat_dynamics(const full_car_8dof_seat_params_t *p, const dou
     out[5] = x[13];
     out[6] = x[14];
     out[7] = x[15];
-    out[8] = p->k_s*x[4]*t0 + p->k_s*x[5]*t0 + p->k_s*x[6]*t0 + p->k_s*x[7]*t0 + p->k_seat*x[3]*t0 + p->c_s*x[12]*t0 + p->c_s*x[13]*t0 + p->c_s*x[14]*t0 + p->c_s*x[15]*t0 + p->c_seat*x[11]*t0 - x[0]*t0*(4.0*p->k_s + p->k_seat) - x[8]*t0*(4.0*p->c_s + p->c_seat) - x[1]*t0*t1 - x[9]*t0*t2 + x[2]*t0*t3 + x[10]*t0*t4 + u[0]*t0 + u[1]*t0 + u[2]*t0 + u[3]*t0 + u[4]*t0;
+    out[8] = p->k_s*x[4]*t0 + p->k_s*x[5]*t0 + p->k_s*x[6]*t0 + p->k_s*x[7]*t0 + p->k_seat*x[3]*t0 + p->c_s*x[12]*t0 + p->c_s*x[13]*t0 + p->c_s*x[14]*t0 + p->c_s*x[15]*t0 + p->c_seat*x[11]*t0 - (4.0*p->k_s + p->k_seat)*x[0]*t0 - (4.0*p->c_s + p->c_seat)*x[8]*t0 - x[1]*t0*t1 - x[9]*t0*t2 + x[2]*t0*t3 + x[10]*t0*t4 + u[0]*t0 + u[1]*t0 + u[2]*t0 + u[3]*t0 + u[4]*t0;
     out[9] = p->k_s*p->w1*x[4]*t5 + p->k_s*p->w1*x[6]*t5 - p->k_s*p->w2*x[5]*t5 - p->k_s*p->w2*x[7]*t5 - p->k_seat*p->s1*x[3]*t5 + p->c_s*p->w1*x[12]*t5 + p->c_s*p->w1*x[14]*t5 - p->c_s*p->w2*x[13]*t5 - p->c_s*p->w2*x[15]*t5 - p->c_seat*p->s1*x[11]*t5 + p->w1*u[0]*t5 + p->w1*u[2]*t5 - p->w2*u[1]*t5 - p->w2*u[3]*t5 - p->s1*u[4]*t5 - x[0]*t1*t5 - x[8]*t2*t5 - x[1]*t5*(2.0*p->k_s*t6 + 2.0*p->k_s*t7 + p->k_seat*t8) - x[9]*t5*(2.0*p->c_s*t6 + 2.0*p->c_s*t7 + p->c_seat*t8) + x[2]*t5*t9 + x[10]*t5*t10;
     out[10] = -p->k_s*p->L1*x[4]*t11 - p->k_s*p->L1*x[5]*t11 + p->k_s*p->L2*x[6]*t11 + p->k_s*p->L2*x[7]*t11 + p->k_seat*p->s2*x[3]*t11 - p->c_s*p->L1*x[12]*t11 - p->c_s*p->L1*x[13]*t11 + p->c_s*p->L2*x[14]*t11 + p->c_s*p->L2*x[15]*t11 + p->c_seat*p->s2*x[11]*t11 - p->L1*u[0]*t11 - p->L1*u[1]*t11 + p->L2*u[2]*t11 + p->L2*u[3]*t11 + p->s2*u[4]*t11 + x[0]*t3*t11 + x[8]*t4*t11 + x[1]*t9*t11 + x[9]*t10*t11 - x[2]*t11*(2.0*p->k_s*t12 + 2.0*p->k_s*t13 + p->k_seat*t14) - x[10]*t11*(2.0*p->c_s*t12 + 2.0*p->c_s*t13 + p->c_seat*t14);
     out[11] = -p->k_seat*p->s1*x[1]*t15 + p->k_seat*p->s2*x[2]*t15 + p->k_seat*x[0]*t15 - p->k_seat*x[3]*t15 - p->c_seat*p->s1*x[9]*t15 + p->c_seat*p->s2*x[10]*t15 + p->c_seat*x[8]*t15 - p->c_seat*x[11]*t15 - u[4]*t15;

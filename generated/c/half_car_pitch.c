@@ -43,11 +43,11 @@ void half_car_pitch_state_space(const half_car_pitch_params_t *p, double *A, dou
     A[13] = 1.0;
     A[22] = 1.0;
     A[31] = 1.0;
-    A[32] = -t0*(p->k_s_F + p->k_s_R);
+    A[32] = -(p->k_s_F + p->k_s_R)*t0;
     A[33] = -t0*t1;
     A[34] = p->k_s_F*t0;
     A[35] = p->k_s_R*t0;
-    A[36] = -t0*(p->c_s_F + p->c_s_R);
+    A[36] = -(p->c_s_F + p->c_s_R)*t0;
     A[37] = -t0*t2;
     A[38] = p->c_s_F*t0;
     A[39] = p->c_s_R*t0;
@@ -61,16 +61,16 @@ void half_car_pitch_state_space(const half_car_pitch_params_t *p, double *A, dou
     A[47] = -p->c_s_R*p->L_R*t3;
     A[48] = p->k_s_F*t6;
     A[49] = p->k_s_F*p->L_F*t6;
-    A[50] = -t6*(p->k_s_F + p->k_t);
+    A[50] = -(p->k_s_F + p->k_t)*t6;
     A[52] = p->c_s_F*t6;
     A[53] = p->c_s_F*p->L_F*t6;
-    A[54] = -t6*(p->c_s_F + p->c_t);
+    A[54] = -(p->c_s_F + p->c_t)*t6;
     A[56] = p->k_s_R*t7;
     A[57] = -p->k_s_R*p->L_R*t7;
-    A[59] = -t7*(p->k_s_R + p->k_t);
+    A[59] = -(p->k_s_R + p->k_t)*t7;
     A[60] = p->c_s_R*t7;
     A[61] = -p->c_s_R*p->L_R*t7;
-    A[63] = -t7*(p->c_s_R + p->c_t);
+    A[63] = -(p->c_s_R + p->c_t)*t7;
     B[8] = t0;
     B[9] = t0;
     B[10] = p->L_F*t3;
@@ -99,11 +99,11 @@ void half_car_pitch_output_matrices(const half_car_pitch_params_t *p, double *Cz
     const double t3 = 1.0/p->I_y;
     const double t4 = p->L_F*p->L_F;
     const double t5 = p->L_R*p->L_R;
-    Cz[0] = -t0*(p->k_s_F + p->k_s_R);
+    Cz[0] = -(p->k_s_F + p->k_s_R)*t0;
     Cz[1] = -t0*t1;
     Cz[2] = p->k_s_F*t0;
     Cz[3] = p->k_s_R*t0;
-    Cz[4] = -t0*(p->c_s_F + p->c_s_R);
+    Cz[4] = -(p->c_s_F + p->c_s_R)*t0;
     Cz[5] = -t0*t2;
     Cz[6] = p->c_s_F*t0;
     Cz[7] = p->c_s_R*t0;
@@ -149,10 +149,10 @@ void half_car_pitch_dynamics(const half_car_pitch_params_t *p, const double *x, 
     out[1] = x[5];
     out[2] = x[6];
     out[3] = x[7];
-    out[4] = p->k_s_F*x[2]*t0 + p->k_s_R*x[3]*t0 + p->c_s_F*x[6]*t0 + p->c_s_R*x[7]*t0 - x[0]*t0*(p->k_s_F + p->k_s_R) - x[4]*t0*(p->c_s_F + p->c_s_R) - x[1]*t0*t1 - x[5]*t0*t2 + u[0]*t0 + u[1]*t0;
+    out[4] = p->k_s_F*x[2]*t0 + p->k_s_R*x[3]*t0 + p->c_s_F*x[6]*t0 + p->c_s_R*x[7]*t0 - (p->k_s_F + p->k_s_R)*x[0]*t0 - (p->c_s_F + p->c_s_R)*x[4]*t0 - x[1]*t0*t1 - x[5]*t0*t2 + u[0]*t0 + u[1]*t0;
     out[5] = p->k_s_F*p->L_F*x[2]*t3 - p->k_s_R*p->L_R*x[3]*t3 + p->c_s_F*p->L_F*x[6]*t3 - p->c_s_R*p->L_R*x[7]*t3 + p->L_F*u[0]*t3 - p->L_R*u[1]*t3 - x[0]*t1*t3 - x[4]*t2*t3 - x[1]*t3*(p->k_s_F*t4 + p->k_s_R*t5) - x[5]*t3*(p->c_s_F*t4 + p->c_s_R*t5);
-    out[6] = p->k_s_F*p->L_F*x[1]*t6 + p->k_s_F*x[0]*t6 + p->c_s_F*p->L_F*x[5]*t6 + p->c_s_F*x[4]*t6 + p->k_t*d[0]*t6 + p->c_t*d[2]*t6 - x[2]*t6*(p->k_s_F + p->k_t) - x[6]*t6*(p->c_s_F + p->c_t) - u[0]*t6;
-    out[7] = -p->k_s_R*p->L_R*x[1]*t7 + p->k_s_R*x[0]*t7 - p->c_s_R*p->L_R*x[5]*t7 + p->c_s_R*x[4]*t7 + p->k_t*d[1]*t7 + p->c_t*d[3]*t7 - x[3]*t7*(p->k_s_R + p->k_t) - x[7]*t7*(p->c_s_R + p->c_t) - u[1]*t7;
+    out[6] = p->k_s_F*p->L_F*x[1]*t6 + p->k_s_F*x[0]*t6 + p->c_s_F*p->L_F*x[5]*t6 + p->c_s_F*x[4]*t6 + p->k_t*d[0]*t6 + p->c_t*d[2]*t6 - (p->k_s_F + p->k_t)*x[2]*t6 - (p->c_s_F + p->c_t)*x[6]*t6 - u[0]*t6;
+    out[7] = -p->k_s_R*p->L_R*x[1]*t7 + p->k_s_R*x[0]*t7 - p->c_s_R*p->L_R*x[5]*t7 + p->c_s_R*x[4]*t7 + p->k_t*d[1]*t7 + p->c_t*d[3]*t7 - (p->k_s_R + p->k_t)*x[3]*t7 - (p->c_s_R + p->c_t)*x[7]*t7 - u[1]*t7;
     for (int i = 0; i < 8; ++i) xdot[i] = out[i];
 }
 

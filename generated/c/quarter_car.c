@@ -36,9 +36,9 @@ void quarter_car_state_space(const quarter_car_params_t *p, double *A, double *B
     A[10] = -t2;
     A[11] = t2;
     A[12] = p->k_s*t3;
-    A[13] = -t3*(p->k_s + p->k_t);
+    A[13] = -(p->k_s + p->k_t)*t3;
     A[14] = p->c_s*t3;
-    A[15] = -t3*(p->c_s + p->c_t);
+    A[15] = -(p->c_s + p->c_t)*t3;
     B[2] = t0;
     B[3] = -t3;
     E[6] = p->k_t*t3;
@@ -85,7 +85,7 @@ void quarter_car_dynamics(const quarter_car_params_t *p, const double *x, const 
     out[0] = x[2];
     out[1] = x[3];
     out[2] = -p->k_s*x[0]*t0 + p->k_s*x[1]*t0 - p->c_s*x[2]*t0 + p->c_s*x[3]*t0 + u[0]*t0;
-    out[3] = p->k_s*x[0]*t1 + p->c_s*x[2]*t1 + p->k_t*d[0]*t1 + p->c_t*d[1]*t1 - x[1]*t1*(p->k_s + p->k_t) - x[3]*t1*(p->c_s + p->c_t) - u[0]*t1;
+    out[3] = p->k_s*x[0]*t1 + p->c_s*x[2]*t1 + p->k_t*d[0]*t1 + p->c_t*d[1]*t1 - (p->k_s + p->k_t)*x[1]*t1 - (p->c_s + p->c_t)*x[3]*t1 - u[0]*t1;
     for (int i = 0; i < 4; ++i) xdot[i] = out[i];
 }
 

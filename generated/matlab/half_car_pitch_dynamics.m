@@ -17,8 +17,8 @@ xdot(1, 1) = x(5);
 xdot(2, 1) = x(6);
 xdot(3, 1) = x(7);
 xdot(4, 1) = x(8);
-xdot(5, 1) = p.k_s_F*x(3)*t0 + p.k_s_R*x(4)*t0 + p.c_s_F*x(7)*t0 + p.c_s_R*x(8)*t0 - x(1)*t0*(p.k_s_F + p.k_s_R) - x(5)*t0*(p.c_s_F + p.c_s_R) - x(2)*t0*t1 - x(6)*t0*t2 + u(1)*t0 + u(2)*t0;
+xdot(5, 1) = p.k_s_F*x(3)*t0 + p.k_s_R*x(4)*t0 + p.c_s_F*x(7)*t0 + p.c_s_R*x(8)*t0 - (p.k_s_F + p.k_s_R)*x(1)*t0 - (p.c_s_F + p.c_s_R)*x(5)*t0 - x(2)*t0*t1 - x(6)*t0*t2 + u(1)*t0 + u(2)*t0;
 xdot(6, 1) = p.k_s_F*p.L_F*x(3)*t3 - p.k_s_R*p.L_R*x(4)*t3 + p.c_s_F*p.L_F*x(7)*t3 - p.c_s_R*p.L_R*x(8)*t3 + p.L_F*u(1)*t3 - p.L_R*u(2)*t3 - x(1)*t1*t3 - x(5)*t2*t3 - x(2)*t3*(p.k_s_F*t4 + p.k_s_R*t5) - x(6)*t3*(p.c_s_F*t4 + p.c_s_R*t5);
-xdot(7, 1) = p.k_s_F*p.L_F*x(2)*t6 + p.k_s_F*x(1)*t6 + p.c_s_F*p.L_F*x(6)*t6 + p.c_s_F*x(5)*t6 + p.k_t*d(1)*t6 + p.c_t*d(3)*t6 - x(3)*t6*(p.k_s_F + p.k_t) - x(7)*t6*(p.c_s_F + p.c_t) - u(1)*t6;
-xdot(8, 1) = -p.k_s_R*p.L_R*x(2)*t7 + p.k_s_R*x(1)*t7 - p.c_s_R*p.L_R*x(6)*t7 + p.c_s_R*x(5)*t7 + p.k_t*d(2)*t7 + p.c_t*d(4)*t7 - x(4)*t7*(p.k_s_R + p.k_t) - x(8)*t7*(p.c_s_R + p.c_t) - u(2)*t7;
+xdot(7, 1) = p.k_s_F*p.L_F*x(2)*t6 + p.k_s_F*x(1)*t6 + p.c_s_F*p.L_F*x(6)*t6 + p.c_s_F*x(5)*t6 + p.k_t*d(1)*t6 + p.c_t*d(3)*t6 - (p.k_s_F + p.k_t)*x(3)*t6 - (p.c_s_F + p.c_t)*x(7)*t6 - u(1)*t6;
+xdot(8, 1) = -p.k_s_R*p.L_R*x(2)*t7 + p.k_s_R*x(1)*t7 - p.c_s_R*p.L_R*x(6)*t7 + p.c_s_R*x(5)*t7 + p.k_t*d(2)*t7 + p.c_t*d(4)*t7 - (p.k_s_R + p.k_t)*x(4)*t7 - (p.c_s_R + p.c_t)*x(8)*t7 - u(2)*t7;
 end

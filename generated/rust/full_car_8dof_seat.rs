@@ -164,11 +164,11 @@ pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e
     let t29 = p.k_s*t28;
     let t30 = p.k_s*p.w1*t28;
     let t31 = -p.k_s*p.L1*t28;
-    let t32 = -t28*(p.k_t + p.k_s);
+    let t32 = -(p.k_t + p.k_s)*t28;
     let t33 = p.c_s*t28;
     let t34 = p.c_s*p.w1*t28;
     let t35 = -p.c_s*p.L1*t28;
-    let t36 = -t28*(p.c_t + p.c_s);
+    let t36 = -(p.c_t + p.c_s)*t28;
     let t37 = -p.k_s*p.w2*t28;
     let t38 = -p.c_s*p.w2*t28;
     let t39 = p.k_s*p.L2*t28;
@@ -188,7 +188,7 @@ pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e
     a[93] = 1.0;
     a[110] = 1.0;
     a[127] = 1.0;
-    a[128] = -t0*(4.0*p.k_s + p.k_seat);
+    a[128] = -(4.0*p.k_s + p.k_seat)*t0;
     a[129] = -t0*t1;
     a[130] = t0*t2;
     a[131] = p.k_seat*t0;
@@ -196,7 +196,7 @@ pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e
     a[133] = t3;
     a[134] = t3;
     a[135] = t3;
-    a[136] = -t0*(4.0*p.c_s + p.c_seat);
+    a[136] = -(4.0*p.c_s + p.c_seat)*t0;
     a[137] = -t0*t4;
     a[138] = t0*t5;
     a[139] = p.c_seat*t0;
@@ -357,7 +357,7 @@ pub fn output_matrices(
     cz[9] = -p.c_seat*p.s1*t0;
     cz[10] = p.c_seat*p.s2*t0;
     cz[11] = -t2;
-    cz[16] = t3*(2.0*p.k_s*p.L1 - 2.0*p.k_s*p.L2 - p.k_seat*p.s2);
+    cz[16] = (2.0*p.k_s*p.L1 - 2.0*p.k_s*p.L2 - p.k_seat*p.s2)*t3;
     cz[17] = t3*t4;
     cz[18] = -t3*(2.0*p.k_s*t5 + 2.0*p.k_s*t6 + p.k_seat*t7);
     cz[19] = p.k_seat*p.s2*t3;
@@ -365,7 +365,7 @@ pub fn output_matrices(
     cz[21] = t8;
     cz[22] = t9;
     cz[23] = t9;
-    cz[24] = t3*(2.0*p.c_s*p.L1 - 2.0*p.c_s*p.L2 - p.c_seat*p.s2);
+    cz[24] = (2.0*p.c_s*p.L1 - 2.0*p.c_s*p.L2 - p.c_seat*p.s2)*t3;
     cz[25] = t3*t10;
     cz[26] = -t3*(2.0*p.c_s*t5 + 2.0*p.c_s*t6 + p.c_seat*t7);
     cz[27] = p.c_seat*p.s2*t3;
@@ -373,7 +373,7 @@ pub fn output_matrices(
     cz[29] = t11;
     cz[30] = t12;
     cz[31] = t12;
-    cz[32] = -t13*(2.0*p.k_s*p.w1 - 2.0*p.k_s*p.w2 - p.k_seat*p.s1);
+    cz[32] = -(2.0*p.k_s*p.w1 - 2.0*p.k_s*p.w2 - p.k_seat*p.s1)*t13;
     cz[33] = -t13*(2.0*p.k_s*t14 + 2.0*p.k_s*t15 + p.k_seat*t16);
     cz[34] = t4*t13;
     cz[35] = -p.k_seat*p.s1*t13;
@@ -381,7 +381,7 @@ pub fn output_matrices(
     cz[37] = t18;
     cz[38] = t17;
     cz[39] = t18;
-    cz[40] = -t13*(2.0*p.c_s*p.w1 - 2.0*p.c_s*p.w2 - p.c_seat*p.s1);
+    cz[40] = -(2.0*p.c_s*p.w1 - 2.0*p.c_s*p.w2 - p.c_seat*p.s1)*t13;
     cz[41] = -t13*(2.0*p.c_s*t14 + 2.0*p.c_s*t15 + p.c_seat*t16);
     cz[42] = t10*t13;
     cz[43] = -p.c_seat*p.s1*t13;
@@ -465,7 +465,7 @@ pub fn dynamics(p: &Params, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], xdot: &
     xdot[5] = x[13];
     xdot[6] = x[14];
     xdot[7] = x[15];
-    xdot[8] = p.k_s*x[4]*t0 + p.k_s*x[5]*t0 + p.k_s*x[6]*t0 + p.k_s*x[7]*t0 + p.k_seat*x[3]*t0 + p.c_s*x[12]*t0 + p.c_s*x[13]*t0 + p.c_s*x[14]*t0 + p.c_s*x[15]*t0 + p.c_seat*x[11]*t0 - x[0]*t0*(4.0*p.k_s + p.k_seat) - x[8]*t0*(4.0*p.c_s + p.c_seat) - x[1]*t0*t1 - x[9]*t0*t2 + x[2]*t0*t3 + x[10]*t0*t4 + u[0]*t0 + u[1]*t0 + u[2]*t0 + u[3]*t0 + u[4]*t0;
+    xdot[8] = p.k_s*x[4]*t0 + p.k_s*x[5]*t0 + p.k_s*x[6]*t0 + p.k_s*x[7]*t0 + p.k_seat*x[3]*t0 + p.c_s*x[12]*t0 + p.c_s*x[13]*t0 + p.c_s*x[14]*t0 + p.c_s*x[15]*t0 + p.c_seat*x[11]*t0 - (4.0*p.k_s + p.k_seat)*x[0]*t0 - (4.0*p.c_s + p.c_seat)*x[8]*t0 - x[1]*t0*t1 - x[9]*t0*t2 + x[2]*t0*t3 + x[10]*t0*t4 + u[0]*t0 + u[1]*t0 + u[2]*t0 + u[3]*t0 + u[4]*t0;
     xdot[9] = p.k_s*p.w1*x[4]*t5 + p.k_s*p.w1*x[6]*t5 - p.k_s*p.w2*x[5]*t5 - p.k_s*p.w2*x[7]*t5 - p.k_seat*p.s1*x[3]*t5 + p.c_s*p.w1*x[12]*t5 + p.c_s*p.w1*x[14]*t5 - p.c_s*p.w2*x[13]*t5 - p.c_s*p.w2*x[15]*t5 - p.c_seat*p.s1*x[11]*t5 + p.w1*u[0]*t5 + p.w1*u[2]*t5 - p.w2*u[1]*t5 - p.w2*u[3]*t5 - p.s1*u[4]*t5 - x[0]*t1*t5 - x[8]*t2*t5 - x[1]*t5*(2.0*p.k_s*t6 + 2.0*p.k_s*t7 + p.k_seat*t8) - x[9]*t5*(2.0*p.c_s*t6 + 2.0*p.c_s*t7 + p.c_seat*t8) + x[2]*t5*t9 + x[10]*t5*t10;
     xdot[10] = -p.k_s*p.L1*x[4]*t11 - p.k_s*p.L1*x[5]*t11 + p.k_s*p.L2*x[6]*t11 + p.k_s*p.L2*x[7]*t11 + p.k_seat*p.s2*x[3]*t11 - p.c_s*p.L1*x[12]*t11 - p.c_s*p.L1*x[13]*t11 + p.c_s*p.L2*x[14]*t11 + p.c_s*p.L2*x[15]*t11 + p.c_seat*p.s2*x[11]*t11 - p.L1*u[0]*t11 - p.L1*u[1]*t11 + p.L2*u[2]*t11 + p.L2*u[3]*t11 + p.s2*u[4]*t11 + x[0]*t3*t11 + x[8]*t4*t11 + x[1]*t9*t11 + x[9]*t10*t11 - x[2]*t11*(2.0*p.k_s*t12 + 2.0*p.k_s*t13 + p.k_seat*t14) - x[10]*t11*(2.0*p.c_s*t12 + 2.0*p.c_s*t13 + p.c_seat*t14);
     xdot[11] = -p.k_seat*p.s1*x[1]*t15 + p.k_seat*p.s2*x[2]*t15 + p.k_seat*x[0]*t15 - p.k_seat*x[3]*t15 - p.c_seat*p.s1*x[9]*t15 + p.c_seat*p.s2*x[10]*t15 + p.c_seat*x[8]*t15 - p.c_seat*x[11]*t15 - u[4]*t15;

@@ -129,11 +129,11 @@ pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e
     a[13] = 1.0;
     a[22] = 1.0;
     a[31] = 1.0;
-    a[32] = -t0*(p.k_s_F + p.k_s_R);
+    a[32] = -(p.k_s_F + p.k_s_R)*t0;
     a[33] = -t0*t1;
     a[34] = p.k_s_F*t0;
     a[35] = p.k_s_R*t0;
-    a[36] = -t0*(p.c_s_F + p.c_s_R);
+    a[36] = -(p.c_s_F + p.c_s_R)*t0;
     a[37] = -t0*t2;
     a[38] = p.c_s_F*t0;
     a[39] = p.c_s_R*t0;
@@ -147,16 +147,16 @@ pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e
     a[47] = -p.c_s_R*p.L_R*t3;
     a[48] = p.k_s_F*t6;
     a[49] = p.k_s_F*p.L_F*t6;
-    a[50] = -t6*(p.k_s_F + p.k_t);
+    a[50] = -(p.k_s_F + p.k_t)*t6;
     a[52] = p.c_s_F*t6;
     a[53] = p.c_s_F*p.L_F*t6;
-    a[54] = -t6*(p.c_s_F + p.c_t);
+    a[54] = -(p.c_s_F + p.c_t)*t6;
     a[56] = p.k_s_R*t7;
     a[57] = -p.k_s_R*p.L_R*t7;
-    a[59] = -t7*(p.k_s_R + p.k_t);
+    a[59] = -(p.k_s_R + p.k_t)*t7;
     a[60] = p.c_s_R*t7;
     a[61] = -p.c_s_R*p.L_R*t7;
-    a[63] = -t7*(p.c_s_R + p.c_t);
+    a[63] = -(p.c_s_R + p.c_t)*t7;
     b[8] = t0;
     b[9] = t0;
     b[10] = p.L_F*t3;
@@ -191,11 +191,11 @@ pub fn output_matrices(
     let t3 = 1.0/p.I_y;
     let t4 = p.L_F*p.L_F;
     let t5 = p.L_R*p.L_R;
-    cz[0] = -t0*(p.k_s_F + p.k_s_R);
+    cz[0] = -(p.k_s_F + p.k_s_R)*t0;
     cz[1] = -t0*t1;
     cz[2] = p.k_s_F*t0;
     cz[3] = p.k_s_R*t0;
-    cz[4] = -t0*(p.c_s_F + p.c_s_R);
+    cz[4] = -(p.c_s_F + p.c_s_R)*t0;
     cz[5] = -t0*t2;
     cz[6] = p.c_s_F*t0;
     cz[7] = p.c_s_R*t0;
@@ -236,10 +236,10 @@ pub fn dynamics(p: &Params, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], xdot: &
     xdot[1] = x[5];
     xdot[2] = x[6];
     xdot[3] = x[7];
-    xdot[4] = p.k_s_F*x[2]*t0 + p.k_s_R*x[3]*t0 + p.c_s_F*x[6]*t0 + p.c_s_R*x[7]*t0 - x[0]*t0*(p.k_s_F + p.k_s_R) - x[4]*t0*(p.c_s_F + p.c_s_R) - x[1]*t0*t1 - x[5]*t0*t2 + u[0]*t0 + u[1]*t0;
+    xdot[4] = p.k_s_F*x[2]*t0 + p.k_s_R*x[3]*t0 + p.c_s_F*x[6]*t0 + p.c_s_R*x[7]*t0 - (p.k_s_F + p.k_s_R)*x[0]*t0 - (p.c_s_F + p.c_s_R)*x[4]*t0 - x[1]*t0*t1 - x[5]*t0*t2 + u[0]*t0 + u[1]*t0;
     xdot[5] = p.k_s_F*p.L_F*x[2]*t3 - p.k_s_R*p.L_R*x[3]*t3 + p.c_s_F*p.L_F*x[6]*t3 - p.c_s_R*p.L_R*x[7]*t3 + p.L_F*u[0]*t3 - p.L_R*u[1]*t3 - x[0]*t1*t3 - x[4]*t2*t3 - x[1]*t3*(p.k_s_F*t4 + p.k_s_R*t5) - x[5]*t3*(p.c_s_F*t4 + p.c_s_R*t5);
-    xdot[6] = p.k_s_F*p.L_F*x[1]*t6 + p.k_s_F*x[0]*t6 + p.c_s_F*p.L_F*x[5]*t6 + p.c_s_F*x[4]*t6 + p.k_t*d[0]*t6 + p.c_t*d[2]*t6 - x[2]*t6*(p.k_s_F + p.k_t) - x[6]*t6*(p.c_s_F + p.c_t) - u[0]*t6;
-    xdot[7] = -p.k_s_R*p.L_R*x[1]*t7 + p.k_s_R*x[0]*t7 - p.c_s_R*p.L_R*x[5]*t7 + p.c_s_R*x[4]*t7 + p.k_t*d[1]*t7 + p.c_t*d[3]*t7 - x[3]*t7*(p.k_s_R + p.k_t) - x[7]*t7*(p.c_s_R + p.c_t) - u[1]*t7;
+    xdot[6] = p.k_s_F*p.L_F*x[1]*t6 + p.k_s_F*x[0]*t6 + p.c_s_F*p.L_F*x[5]*t6 + p.c_s_F*x[4]*t6 + p.k_t*d[0]*t6 + p.c_t*d[2]*t6 - (p.k_s_F + p.k_t)*x[2]*t6 - (p.c_s_F + p.c_t)*x[6]*t6 - u[0]*t6;
+    xdot[7] = -p.k_s_R*p.L_R*x[1]*t7 + p.k_s_R*x[0]*t7 - p.c_s_R*p.L_R*x[5]*t7 + p.c_s_R*x[4]*t7 + p.k_t*d[1]*t7 + p.c_t*d[3]*t7 - (p.k_s_R + p.k_t)*x[3]*t7 - (p.c_s_R + p.c_t)*x[7]*t7 - u[1]*t7;
 }
 
 /// Evaluates A, B, E, Cy, Dyu and Dyw at `p`.

@@ -110,9 +110,9 @@ pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e
     a[10] = -t2;
     a[11] = t2;
     a[12] = p.k_s*t3;
-    a[13] = -t3*(p.k_s + p.k_t);
+    a[13] = -(p.k_s + p.k_t)*t3;
     a[14] = p.c_s*t3;
-    a[15] = -t3*(p.c_s + p.c_t);
+    a[15] = -(p.c_s + p.c_t)*t3;
     b[2] = t0;
     b[3] = -t3;
     e[6] = p.k_t*t3;
@@ -160,7 +160,7 @@ pub fn dynamics(p: &Params, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], xdot: &
     xdot[0] = x[2];
     xdot[1] = x[3];
     xdot[2] = -p.k_s*x[0]*t0 + p.k_s*x[1]*t0 - p.c_s*x[2]*t0 + p.c_s*x[3]*t0 + u[0]*t0;
-    xdot[3] = p.k_s*x[0]*t1 + p.c_s*x[2]*t1 + p.k_t*d[0]*t1 + p.c_t*d[1]*t1 - x[1]*t1*(p.k_s + p.k_t) - x[3]*t1*(p.c_s + p.c_t) - u[0]*t1;
+    xdot[3] = p.k_s*x[0]*t1 + p.c_s*x[2]*t1 + p.k_t*d[0]*t1 + p.c_t*d[1]*t1 - (p.k_s + p.k_t)*x[1]*t1 - (p.c_s + p.c_t)*x[3]*t1 - u[0]*t1;
 }
 
 /// Evaluates A, B, E, Cy, Dyu and Dyw at `p`.
