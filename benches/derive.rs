@@ -63,5 +63,10 @@ fn benches(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(derivation, benches);
+// No plots: the machine has no system fonts for criterion's plotters backend.
+criterion_group! {
+    name = derivation;
+    config = Criterion::default().without_plots();
+    targets = benches
+}
 criterion_main!(derivation);
