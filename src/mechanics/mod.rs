@@ -23,7 +23,7 @@ pub use linearize::{LinearModel, SymbolicMatrix};
 pub use model::Model;
 pub use state_space::{OutputMatrices, StateSpace};
 
-use crate::spec::Spec;
+use crate::spec::{Spec, SynthesisSettings};
 
 /// Everything derived from one spec.
 #[derive(Clone, Debug)]
@@ -36,6 +36,8 @@ pub struct Derivation {
     pub linear: LinearModel,
     /// The state-space model.
     pub state_space: StateSpace,
+    /// The spec's `[synthesis]` settings (defaults if it has none), for the H∞ synthesis.
+    pub synthesis: SynthesisSettings,
 }
 
 impl Derivation {
@@ -50,6 +52,7 @@ impl Derivation {
             equations,
             linear,
             state_space,
+            synthesis: SynthesisSettings::from_spec(spec),
         })
     }
 }

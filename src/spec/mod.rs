@@ -12,8 +12,9 @@
 //! 3. validate what serde cannot: every declared name is an identifier that Rust, C, C++,
 //!    MATLAB/Octave and the expression language leave free, is declared once, parameter values
 //!    are finite (and positive where declared so), there is at least one coordinate, sizes are
-//!    within limits, generalized forces name coordinates. Of several validation errors the first
-//!    in the file is reported.
+//!    within limits, generalized forces name coordinates, and the optional `[synthesis]`
+//!    section names outputs and controls the spec declares ([`mod@synthesis`]). Of several
+//!    validation errors the first in the file is reported.
 //!
 //! Expression strings are *not* parsed here; they keep their spans ([`schema::ExprText`]) so that
 //! the expression parser can locate its errors with [`SourceText::offset_in_string`] and report
@@ -58,6 +59,7 @@ pub mod reference;
 mod reserved;
 pub mod schema;
 mod source;
+pub mod synthesis;
 mod validate;
 
 use std::path::{Path, PathBuf};
@@ -70,6 +72,7 @@ pub use error::SpecError;
 pub use reference::{ReferenceEquation, ReferenceFile, ReferenceSource};
 pub use reserved::{EXPRESSION_FUNCTIONS, Reservation, reserved_by};
 pub use source::{Location, SourceText};
+pub use synthesis::SynthesisSettings;
 pub use validate::{
     MAX_COORDINATES, MAX_DECLARATIONS, MAX_ELEMENTS, MAX_EXPRESSION_CHARS, MAX_FILE_BYTES,
     MAX_NAME_CHARS,
@@ -186,6 +189,7 @@ const SPEC_KEYS: &[&str] = &[
     "generalized_forces",
     "performance_outputs",
     "measured_outputs",
+    "synthesis",
 ];
 
 /// The keys of the top level of a reference file.

@@ -45,6 +45,17 @@
 //!
 //! [[performance_outputs]]  # z: { name, expr, unit }
 //! [[measured_outputs]]     # y: { name, expr, unit }
+//!
+//! [synthesis]              # optional: settings of `ridegen synth` (H∞ design)
+//! paper_outputs = ["seat_acc"]         # outputs of the `paper` formulation (default: all)
+//! gain_bound = 2e5                     # optional bound on ‖K‖₂ of the realizable state feedback
+//! decay_rate = 0.5                     # optional: realizable closed loops have Re λ ≤ −0.5
+//! [synthesis.output_weights]           # realizable: performance output → weight (default 1;
+//! seat_acc = 1.0                       #   0 leaves the output out)
+//! [synthesis.control_weights]          # realizable: control → ρ > 0 (z gets ρ·u); required
+//! f = 1e-3                             #   for every control by the realizable formulation
+//! [synthesis.sensor_noise]             # realizable output feedback: measured output → noise
+//! defl = 1e-3                          #   level (y gets + level·v, v a new disturbance)
 //! ```
 //!
 //! The arrays may also be written inline (`coordinates = [{ name = "z_s" }, ...]`), but then
@@ -110,6 +121,9 @@ pub struct SpecFile {
     /// Measured outputs y (what sensors give an output-feedback controller).
     #[serde(default)]
     pub measured_outputs: Vec<Output>,
+    /// Settings of the H∞ synthesis (`ridegen synth`).
+    #[serde(default)]
+    pub synthesis: Option<SynthesisSection>,
 }
 
 /// `[model]`.
@@ -267,4 +281,29 @@ pub struct Output {
     /// Free text.
     #[serde(default)]
     pub description: String,
+}
+
+/// `[synthesis]`: settings of the H∞ synthesis (see [`crate::spec::SynthesisSettings`] for
+/// their meaning). Every key is optional.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynthesisSection {
+    /// Performance outputs used by the `paper` formulation (z = C_z x); default: all.
+    #[serde(default)]
+    pub paper_outputs: Option<Spanned<Vec<Spanned<String>>>>,
+    /// Bound κ on the spectral norm of the realizable state-feedback gain, ‖K‖₂ ≤ κ.
+    #[serde(default)]
+    pub gain_bound: Option<Spanned<f64>>,
+    /// Guaranteed decay rate α ≥ 0 (1/s) of the realizable closed loops: Re λ ≤ −α.
+    #[serde(default)]
+    pub decay_rate: Option<Spanned<f64>>,
+    /// Realizable formulation: performance output name → weight ≥ 0 (default 1).
+    #[serde(default)]
+    pub output_weights: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// Realizable formulation: control name → weight ρ > 0 of the output ρ·u.
+    #[serde(default)]
+    pub control_weights: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// Realizable output feedback: measured output name → noise level ≥ 0.
+    #[serde(default)]
+    pub sensor_noise: IndexMap<Spanned<String>, Spanned<f64>>,
 }

@@ -223,6 +223,9 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
         }
     }
 
+    // The synthesis settings name outputs and controls of this spec.
+    errors.extend(super::synthesis::validate(file, source));
+
     errors
 }
 
