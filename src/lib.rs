@@ -10,6 +10,10 @@
 //! * [`audit`] compares derived equations with published ones, term by term;
 //! * [`cli`] is the `ridegen` command line.
 #![warn(missing_docs)]
+// `!(a < b)` is how the numeric code says "not less, or NaN" on purpose; `Number::add` and
+// friends are exact-arithmetic methods with their own signatures (`div` returns `Option`),
+// not operator overloads.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::should_implement_trait)]
 
 pub mod audit;
 pub mod cli;

@@ -145,6 +145,7 @@ pub fn second_order_matrices<'a>(
 }
 
 /// The state-space and output matrices: (name, matrix, row names, column names).
+#[allow(clippy::type_complexity)]
 pub fn first_order_matrices(
     d: &Derivation,
 ) -> Vec<(&'static str, &DMatrix<f64>, &[String], &[String])> {

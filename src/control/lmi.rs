@@ -750,6 +750,14 @@ pub struct SolveOptions {
     pub tol_gap_rel: f64,
     /// Feasibility tolerance.
     pub tol_feas: f64,
+    /// Accept Clarabel's `AlmostSolved` (a solution to reduced accuracy) instead of returning
+    /// an error; [`LmiSolution::status`] tells which. For problems whose optimum is not
+    /// attained, where the caller verifies the result independently.
+    pub accept_almost_solved: bool,
+    /// Threads of the sparse LDLᵀ factorization (faer; 0: all cores). One thread, the
+    /// default, makes the results bit-for-bit reproducible (parallel reductions change the
+    /// rounding) and is not slower on small machines.
+    pub threads: u32,
 }
 
 impl Default for SolveOptions {
@@ -761,6 +769,8 @@ impl Default for SolveOptions {
             tol_gap_abs: 1e-8,
             tol_gap_rel: 1e-8,
             tol_feas: 1e-8,
+            accept_almost_solved: false,
+            threads: 1,
         }
     }
 }
@@ -785,6 +795,9 @@ pub struct LmiSolution {
     x: Vec<f64>,
     /// Optimal objective cᵀx + c₀ (0 for a feasibility problem).
     pub objective: f64,
+    /// Clarabel's status: `Solved`, or `AlmostSolved` if
+    /// [`SolveOptions::accept_almost_solved`] allowed it.
+    pub status: SolverStatus,
     /// Interior-point iterations.
     pub iterations: u32,
     /// Clarabel's solve time in seconds.
@@ -1153,6 +1166,7 @@ impl LmiProblem {
             problem: self.id,
             x,
             objective,
+            status: SolverStatus::Solved,
             iterations: 0,
             solve_time: 0.0,
             size,
@@ -1185,6 +1199,7 @@ impl LmiProblem {
             tol_gap_abs: opts.tol_gap_abs,
             tol_gap_rel: opts.tol_gap_rel,
             tol_feas: opts.tol_feas,
+            max_threads: opts.threads,
             ..DefaultSettings::default()
         };
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
@@ -1193,6 +1208,7 @@ impl LmiProblem {
         let sol = &solver.solution;
         match sol.status {
             SolverStatus::Solved => {}
+            SolverStatus::AlmostSolved if opts.accept_almost_solved => {}
             s @ (SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible) => {
                 return Err(LmiError::Infeasible { status: s });
             }
@@ -1212,6 +1228,7 @@ impl LmiProblem {
             problem: self.id,
             x: sol.x.clone(),
             objective,
+            status: sol.status,
             iterations: sol.iterations,
             solve_time: sol.solve_time,
             size,

@@ -39,16 +39,27 @@
 //!
 //! # Optional gain bound
 //!
-//! With [`SynthesisOptions::gain_bound`] = κ two LMIs are added (in the original coordinates):
+//! With [`SynthesisOptions::gain_bound`] = κ two LMIs in a new scalar variable q are added (in
+//! the original coordinates):
 //!
 //! ```text
-//! Q ⪰ I      and      ⎡ κ²I   Y ⎤ ⪰ 0   ⇔   Y Q⁻¹ Yᵀ = K Q Kᵀ ⪯ κ² I .
-//!                     ⎣ Yᵀ    Q ⎦
+//! Q ⪰ qI      and      ⎡ κ²q I   Y ⎤ ⪰ 0   ⇔   Y Q⁻¹ Yᵀ = K Q Kᵀ ⪯ κ²q I ,
+//!                      ⎣ Yᵀ      Q ⎦
 //! ```
 //!
-//! Together they give K Kᵀ ⪯ K Q Kᵀ ⪯ κ²I, i.e. the spectral norm ‖K‖₂ ≤ κ. The bound is
-//! sufficient, not necessary (Q ⪰ I restricts Q), so γ may rise more than the bound alone
-//! requires; it is in the plant's own units, which should be chosen accordingly.
+//! linear in (Q, Y, q) for fixed κ. Together they give q K Kᵀ ⪯ K Q Kᵀ ⪯ κ²q I, i.e. the
+//! spectral norm ‖K‖₂ ≤ κ (q > 0; q = 0 forces Y = 0, K = 0). The bound is sufficient, not
+//! necessary (it is tight when Q is close to a multiple of I), so γ may rise more than the
+//! bound alone requires; it is in the plant's own units, which should be chosen accordingly.
+//! (A fixed q = 1, Q ⪰ I, would tie the bound to the units of the states: Q scales like x²,
+//! and for a car on a road input in metres Q ⪰ I m² excludes nearly all good designs.)
+//!
+//! # Decay rate
+//!
+//! With [`SynthesisOptions::decay_rate`] = α > 0 the (1,1) block gets + 2αQ (A → A + αI): the
+//! same Q then also proves Re λ(A + B₂K) ≤ −α, and γ bounds the norm of the shifted loop,
+//! sup_ω σ_max(T_zw(jω − α)) ≥ ‖T_zw‖∞ (maximum modulus), so γ stays a valid, more
+//! conservative bound.
 //!
 //! # Verification
 //!
@@ -61,7 +72,7 @@ use thiserror::Error;
 
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
-use super::lmi::{LmiError, LmiProblem, MatExpr, ProblemSize, SolveOptions};
+use super::lmi::{LmiError, LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus};
 use super::system::{GeneralizedPlant, SystemError};
 
 /// Errors of the LMI synthesis.
@@ -82,11 +93,35 @@ pub enum SynthesisError {
     /// Q returned by the solver is not invertible.
     #[error("the solver returned a singular Q")]
     SingularQ,
-    /// The closed loop with the computed gain is not stable.
-    #[error("closed loop is not stable: max Re λ(A + B2K) = {max_real:.6e}")]
+    /// The closed loop with the computed controller is not stable, or not by more than the
+    /// accuracy of its eigenvalues.
+    #[error(
+        "closed loop is not stable: max Re λ = {max_real:.6e} (stability needs < −{tolerance:.1e}, the accuracy of the eigenvalues)"
+    )]
     ClosedLoopUnstable {
         /// Largest real part of the closed-loop eigenvalues.
         max_real: f64,
+        /// The margin below 0 required (about 10³·ε_mach·‖A_cl‖₁).
+        tolerance: f64,
+    },
+    /// The plant does not fit the chosen formulation.
+    #[error("{0}")]
+    Unsupported(String),
+    /// The controller could not be recovered from the LMI solution.
+    #[error("controller reconstruction failed: {0}")]
+    Reconstruction(String),
+    /// A singular problem whose minimizing solution did not verify, nor did any level tried
+    /// above it.
+    #[error(
+        "the solution at the γ = {gamma_reached:.4e} the solver reached does not verify ({first}), and no level up to 10⁶ times it gave a controller that does (last: {last})"
+    )]
+    NoVerifiedLevel {
+        /// γ of the minimizing solution.
+        gamma_reached: f64,
+        /// Why it failed.
+        first: Box<SynthesisError>,
+        /// Why the last level tried failed.
+        last: Box<SynthesisError>,
     },
     /// The closed-loop H∞ norm exceeds the LMI bound.
     #[error("closed-loop H∞ norm {closed_loop:.6e} exceeds the LMI bound γ = {gamma:.6e}")]
@@ -108,6 +143,8 @@ pub struct SynthesisOptions {
     /// Strictness margin ε (see the module docs: absolute on Q̂ and the scaled state block,
     /// relative on γ).
     pub margin: f64,
+    /// Guaranteed decay rate α ≥ 0 of the closed loop (module docs, "Decay rate").
+    pub decay_rate: f64,
     /// Relative tolerance of the check ‖T_zw‖∞ ≤ γ(1 + verify_tol).
     pub verify_tol: f64,
     /// Clarabel settings.
@@ -120,6 +157,7 @@ impl Default for SynthesisOptions {
             gain_bound: None,
             scaling: true,
             margin: 1e-6,
+            decay_rate: 0.0,
             verify_tol: 1e-4,
             solver: SolveOptions::default(),
         }
@@ -244,6 +282,54 @@ impl PlantScaling {
     }
 }
 
+/// Adds ‖K‖₂ ≤ κ for K = YQ⁻¹ (module docs, "Optional gain bound") in the scaled variables
+/// Q̂ = T⁻¹QT⁻¹, Ŷ = S_u⁻¹YT⁻¹: Q ⪰ qI ⇔ Q̂ ⪰ q T⁻², and [[κ²q I, Y], [Yᵀ, Q]] ⪰ 0 ⇔
+/// [[κ²q S_u⁻², Ŷ], [Ŷᵀ, Q̂]] ⪰ 0 (congruence with diag(S_u⁻¹, T⁻¹)).
+pub(crate) fn add_gain_bound(
+    lmi: &mut LmiProblem,
+    qhat: &MatExpr,
+    yhat: &MatExpr,
+    scaling: &PlantScaling,
+    kappa: f64,
+) -> Result<(), SynthesisError> {
+    // The variable is r̂ = κ²q/ρ₀ with ρ₀ = min S_u², so that its coefficients stay ≤ 1
+    // whatever κ: κ²q S_u⁻² = r̂ ρ₀S_u⁻² and q T⁻² = r̂ (ρ₀/κ²) T⁻². (With q itself as the
+    // variable a large κ gives coefficients of 10¹⁰ and more, beyond what the solver's
+    // equilibration absorbs.)
+    let rho0 = scaling
+        .control
+        .iter()
+        .map(|v| v * v)
+        .fold(f64::INFINITY, f64::min);
+    let rho0 = if rho0.is_finite() { rho0 } else { 1.0 };
+    let r = lmi.scalar();
+    let tm2 = DMatrix::from_diagonal(&scaling.state.map(|v| rho0 / (kappa * kappa * v * v)));
+    lmi.psd(&qhat.sub(&r.expr().scalar_times(&tm2)?)?)?;
+    let k2 = DMatrix::from_diagonal(&scaling.control.map(|v| rho0 / (v * v)));
+    let bound = MatExpr::sym_block(&[
+        vec![Some(r.expr().scalar_times(&k2)?), Some(yhat.clone())],
+        vec![None, Some(qhat.clone())],
+    ])?;
+    lmi.psd(&bound)?;
+    Ok(())
+}
+
+/// The largest real part of the eigenvalues of a closed-loop matrix if it proves stability:
+/// max Re λ < −τ with τ = 10³·ε_mach·‖A‖₁. Eigenvalues are only computed to about ε_mach‖A‖,
+/// so a loop with gains of 10⁹ and an eigenvalue at −10⁻⁷ is not known to be stable.
+pub(crate) fn certified_max_real(a: &DMatrix<f64>) -> Result<f64, SynthesisError> {
+    let max_real = max_real_eigenvalue(a)?;
+    let tolerance = 1e3 * f64::EPSILON * linalg::norm1(a);
+    if max_real < -tolerance {
+        Ok(max_real)
+    } else {
+        Err(SynthesisError::ClosedLoopUnstable {
+            max_real,
+            tolerance,
+        })
+    }
+}
+
 /// Result of [`hinf_state_feedback_lmi`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateFeedbackDesign {
@@ -251,6 +337,9 @@ pub struct StateFeedbackDesign {
     pub k: DMatrix<f64>,
     /// Optimal γ of the LMI (an upper bound on the closed-loop norm).
     pub gamma: f64,
+    /// The smallest γ the solver reached; larger than `gamma` only for the paper's Theorem 1
+    /// when that solution did not verify and the design backed off (see [`super::paper`]).
+    pub gamma_reached: f64,
     /// ‖T_zw‖∞ of the closed loop (Bruinsma–Steinbuch), ≤ γ(1 + verify_tol).
     pub closed_loop_norm: f64,
     /// Largest real part of the eigenvalues of A + B₂K (< 0).
@@ -263,6 +352,8 @@ pub struct StateFeedbackDesign {
     pub y: DMatrix<f64>,
     /// The scaling used.
     pub scaling: PlantScaling,
+    /// Clarabel's status (`Solved`, or `AlmostSolved` if the options accept it).
+    pub status: SolverStatus,
     /// Clarabel iterations.
     pub iterations: u32,
     /// Clarabel solve time in seconds.
@@ -283,6 +374,11 @@ pub fn hinf_state_feedback_lmi(
     }
     if opts.verify_tol.is_nan() || opts.verify_tol < 0.0 {
         return Err(SynthesisError::InvalidOption("verify_tol must be ≥ 0"));
+    }
+    if !(opts.decay_rate.is_finite() && opts.decay_rate >= 0.0) {
+        return Err(SynthesisError::InvalidOption(
+            "decay_rate must be finite and ≥ 0",
+        ));
     }
     if let Some(kappa) = opts.gain_bound
         && (kappa.is_nan() || kappa <= 0.0 || !kappa.is_finite())
@@ -311,10 +407,12 @@ pub fn hinf_state_feedback_lmi(
     let g = lmi.scalar();
     let qe = q.expr();
     let ye = y.expr();
+    // He(ÂQ̂ + B̂₂Ŷ) + 2αQ̂: A → A + αI for the decay rate α.
     let m11 = qe
         .left_mul(sp.a())?
         .add(&ye.left_mul(sp.b2())?)?
-        .plus_transpose()?;
+        .plus_transpose()?
+        .add(&qe.scale(2.0 * opts.decay_rate))?;
     let m13 = qe
         .right_mul(&sp.c1().transpose())?
         .add(&ye.transpose().right_mul(&sp.d12().transpose())?)?;
@@ -341,15 +439,7 @@ pub fn hinf_state_feedback_lmi(
     lmi.pd(&qe)?;
     lmi.nsd(&m)?;
     if let Some(kappa) = opts.gain_bound {
-        // Q ⪰ I  ⇔  Q̂ ⪰ T⁻²;   [[κ²I, Y], [Yᵀ, Q]] ⪰ 0  ⇔  [[κ² S_u⁻², Ŷ], [Ŷᵀ, Q̂]] ⪰ 0.
-        let tm2 = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / (v * v)));
-        lmi.psd(&qe.add_constant(&-tm2)?)?;
-        let k2 = DMatrix::from_diagonal(&scaling.control.map(|v| kappa * kappa / (v * v)));
-        let bound = MatExpr::sym_block(&[
-            vec![Some(MatExpr::constant(k2)), Some(ye.clone())],
-            vec![None, Some(qe.clone())],
-        ])?;
-        lmi.psd(&bound)?;
+        add_gain_bound(&mut lmi, &qe, &ye, &scaling, kappa)?;
     }
     lmi.minimize(&g.expr())?;
     let sol = lmi.solve(&opts.solver)?;
@@ -367,10 +457,7 @@ pub fn hinf_state_feedback_lmi(
     let y_orig = &su * &ys * &t;
 
     let cl = plant.closed_loop(&k)?;
-    let max_real = max_real_eigenvalue(cl.a())?;
-    if max_real >= 0.0 {
-        return Err(SynthesisError::ClosedLoopUnstable { max_real });
-    }
+    let max_real = certified_max_real(cl.a())?;
     let norm = hinf_norm(&cl)?.value;
     if norm > gamma * (1.0 + opts.verify_tol) {
         return Err(SynthesisError::VerificationFailed {
@@ -382,12 +469,14 @@ pub fn hinf_state_feedback_lmi(
     Ok(StateFeedbackDesign {
         k,
         gamma,
+        gamma_reached: gamma,
         closed_loop_norm: norm,
         closed_loop_max_real: max_real,
         gain_norm,
         q: q_orig,
         y: y_orig,
         scaling,
+        status: sol.status,
         iterations: sol.iterations,
         solve_time: sol.solve_time,
         size: sol.size,
