@@ -58,6 +58,9 @@ pub mod controller;
 pub mod hinf_norm;
 mod linalg;
 pub mod lmi;
+pub mod output_feedback;
+pub mod paper;
+pub mod pbh;
 pub mod riccati;
 pub mod state_feedback;
 pub mod svec;
@@ -72,6 +75,12 @@ pub use lmi::{
     Definiteness, LmiError, LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions,
     SolverStatus, Var, VarKind,
 };
+pub use output_feedback::{
+    OfForm, OutputFeedbackDesign, OutputFeedbackOptions, OutputFeedbackScaling,
+    hinf_output_feedback_lmi,
+};
+pub use paper::{paper_output_feedback, paper_state_feedback};
+pub use pbh::{HiddenMode, undetectable_modes, unstabilizable_modes};
 pub use riccati::{
     CareOptions, CareSolution, GammaIterationOptions, HinfStateFeedbackOptimum, RiccatiError,
     RiccatiGain, care, care_with, hinf_state_feedback_gain, hinf_state_feedback_optimal, lyapunov,
@@ -80,7 +89,7 @@ pub use state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
 };
 pub use svec::{SvecError, smat, svec};
-pub use system::{GeneralizedPlant, StateSpace, SystemError};
+pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
 
 // Clarabel references `blas_src`/`lapack_src` itself; naming them here as well makes the
 // link to the system OpenBLAS explicit and independent of Clarabel's internals.

@@ -3,6 +3,7 @@
 //! ```text
 //! StateSpace:        ẋ = A x + B u,            y = C x + D u
 //! GeneralizedPlant:  ẋ = A x + B₁ w + B₂ u,    z = C₁ x + D₁₁ w + D₁₂ u
+//! OutputFeedbackPlant: the same, and the measured output y = C₂ x + D₂₁ w + D₂₂ u
 //! ```
 //!
 //! w is the disturbance, u the control input, z the performance output. The state feedback
@@ -10,6 +11,16 @@
 //!
 //! ```text
 //! ẋ = (A + B₂K) x + B₁ w,    z = (C₁ + D₁₂K) x + D₁₁ w.
+//! ```
+//!
+//! A dynamic controller ẋc = Ac xc + Bc y, u = Cc xc + Dc y closes it (when I − Dc D₂₂ is
+//! invertible, R = (I − Dc D₂₂)⁻¹) with u = R (Dc C₂ x + Cc xc + Dc D₂₁ w) and y = C₂x + D₂₁w +
+//! D₂₂u, i.e. u = Uₓ x + U_c xc + U_w w and y = Yₓ x + Y_c xc + Y_w w, to
+//!
+//! ```text
+//! ⎡ẋ ⎤   ⎡ A + B₂Uₓ     B₂U_c       ⎤ ⎡x ⎤   ⎡ B₁ + B₂U_w ⎤
+//! ⎣ẋc⎦ = ⎣ Bc Yₓ       Ac + Bc Y_c  ⎦ ⎣xc⎦ + ⎣ Bc Y_w     ⎦ w,
+//! z = [C₁ + D₁₂Uₓ   D₁₂U_c] [x; xc] + (D₁₁ + D₁₂U_w) w.
 //! ```
 //!
 //! Constructors check dimensions and finiteness, so the algorithms downstream may index freely.
@@ -36,6 +47,10 @@ pub enum SystemError {
     /// A scaling factor is not positive and finite.
     #[error("scaling factors of {0} must be positive and finite")]
     InvalidScaling(&'static str),
+    /// I − Dc·D₂₂ is singular: the loop through the controller's feedthrough is not
+    /// well-posed.
+    #[error("the feedback loop is ill-posed: I − Dc·D22 is singular")]
+    IllPosedLoop,
 }
 
 fn check(
@@ -227,6 +242,103 @@ impl GeneralizedPlant {
     }
 }
 
+/// The generalized plant of output-feedback H∞ design: a [`GeneralizedPlant`] and the measured
+/// output y = C₂ x + D₂₁ w + D₂₂ u.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputFeedbackPlant {
+    plant: GeneralizedPlant,
+    c2: DMatrix<f64>,
+    d21: DMatrix<f64>,
+    d22: DMatrix<f64>,
+}
+
+impl OutputFeedbackPlant {
+    /// Build and check a plant; n_y = rows of C₂.
+    pub fn new(
+        plant: GeneralizedPlant,
+        c2: DMatrix<f64>,
+        d21: DMatrix<f64>,
+        d22: DMatrix<f64>,
+    ) -> Result<OutputFeedbackPlant, SystemError> {
+        let ny = c2.nrows();
+        check("C2", &c2, (ny, plant.nstates()))?;
+        check("D21", &d21, (ny, plant.ndisturbances()))?;
+        check("D22", &d22, (ny, plant.ncontrols()))?;
+        Ok(OutputFeedbackPlant {
+            plant,
+            c2,
+            d21,
+            d22,
+        })
+    }
+
+    /// The part without the measurement (for state feedback).
+    pub fn plant(&self) -> &GeneralizedPlant {
+        &self.plant
+    }
+    /// C₂ (measured output).
+    pub fn c2(&self) -> &DMatrix<f64> {
+        &self.c2
+    }
+    /// D₂₁ (disturbance to measurement).
+    pub fn d21(&self) -> &DMatrix<f64> {
+        &self.d21
+    }
+    /// D₂₂ (control to measurement).
+    pub fn d22(&self) -> &DMatrix<f64> {
+        &self.d22
+    }
+    /// Number of measured outputs n_y.
+    pub fn nmeasured(&self) -> usize {
+        self.c2.nrows()
+    }
+
+    /// The closed loop w → z under the dynamic controller ẋc = Ac xc + Bc y,
+    /// u = Cc xc + Dc y (state [x; xc]; see the module docs).
+    pub fn closed_loop(
+        &self,
+        ac: &DMatrix<f64>,
+        bc: &DMatrix<f64>,
+        cc: &DMatrix<f64>,
+        dc: &DMatrix<f64>,
+    ) -> Result<StateSpace, SystemError> {
+        let p = &self.plant;
+        let (n, nu, ny, nk) = (p.nstates(), p.ncontrols(), self.nmeasured(), ac.nrows());
+        check("Ac", ac, (nk, nk))?;
+        check("Bc", bc, (nk, ny))?;
+        check("Cc", cc, (nu, nk))?;
+        check("Dc", dc, (nu, ny))?;
+        let r = (DMatrix::identity(nu, nu) - dc * &self.d22)
+            .try_inverse()
+            .filter(|r| r.iter().all(|v| v.is_finite()))
+            .ok_or(SystemError::IllPosedLoop)?;
+        let ux = &r * dc * &self.c2;
+        let uc = &r * cc;
+        let uw = &r * dc * &self.d21;
+        let yx = &self.c2 + &self.d22 * &ux;
+        let yc = &self.d22 * &uc;
+        let yw = &self.d21 + &self.d22 * &uw;
+        let mut a = DMatrix::zeros(n + nk, n + nk);
+        a.view_mut((0, 0), (n, n))
+            .copy_from(&(p.a() + p.b2() * &ux));
+        a.view_mut((0, n), (n, nk)).copy_from(&(p.b2() * &uc));
+        a.view_mut((n, 0), (nk, n)).copy_from(&(bc * &yx));
+        a.view_mut((n, n), (nk, nk)).copy_from(&(ac + bc * &yc));
+        let nw = p.ndisturbances();
+        let mut b = DMatrix::zeros(n + nk, nw);
+        b.view_mut((0, 0), (n, nw))
+            .copy_from(&(p.b1() + p.b2() * &uw));
+        b.view_mut((n, 0), (nk, nw)).copy_from(&(bc * &yw));
+        let nz = p.nperformance();
+        let mut c = DMatrix::zeros(nz, n + nk);
+        c.view_mut((0, 0), (nz, n))
+            .copy_from(&(p.c1() + p.d12() * &ux));
+        c.view_mut((0, n), (nz, nk)).copy_from(&(p.d12() * &uc));
+        let d = p.d11() + p.d12() * &uw;
+        StateSpace::new(a, b, c, d)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,5 +387,66 @@ mod tests {
         assert_eq!(cl.a(), &m(2, 2, &[-1.0, -1.0, -1.0, -1.0]));
         assert_eq!(cl.c(), &m(1, 2, &[-1.0, -4.0]));
         assert_eq!(cl.d(), &m(1, 1, &[0.5]));
+    }
+
+    #[test]
+    fn dynamic_closed_loop() {
+        let m = |r, c, v: &[f64]| DMatrix::from_row_slice(r, c, v);
+        let p = GeneralizedPlant::new(
+            m(1, 1, &[-1.0]),
+            m(1, 1, &[1.0]),
+            m(1, 1, &[2.0]),
+            m(1, 1, &[1.0]),
+            m(1, 1, &[0.0]),
+            m(1, 1, &[0.5]),
+        )
+        .unwrap();
+        let of =
+            OutputFeedbackPlant::new(p.clone(), m(1, 1, &[3.0]), m(1, 1, &[0.1]), m(1, 1, &[0.0]))
+                .unwrap();
+        // A static controller u = Dc y is state feedback K = Dc C2 when D21 = D22 = 0 ...
+        let z = DMatrix::<f64>::zeros;
+        let cl = of
+            .closed_loop(&z(0, 0), &z(0, 1), &z(1, 0), &m(1, 1, &[-2.0]))
+            .unwrap();
+        assert_eq!(cl.a(), &m(1, 1, &[-1.0 + 2.0 * -2.0 * 3.0]));
+        assert_eq!(cl.b(), &m(1, 1, &[1.0 + 2.0 * -2.0 * 0.1]));
+        assert_eq!(cl.d(), &m(1, 1, &[0.5 * -2.0 * 0.1]));
+        // ... and with D22 ≠ 0 the loop u = Dc (C2 x + D22 u) gives u = Dc C2 x / (1 − Dc D22).
+        let of = OutputFeedbackPlant::new(p, m(1, 1, &[3.0]), m(1, 1, &[0.0]), m(1, 1, &[0.25]))
+            .unwrap();
+        let cl = of
+            .closed_loop(
+                &m(1, 1, &[-5.0]),
+                &m(1, 1, &[1.0]),
+                &m(1, 1, &[1.0]),
+                &m(1, 1, &[-2.0]),
+            )
+            .unwrap();
+        let r = 1.0 / (1.0 + 2.0 * 0.25);
+        let expected = m(
+            2,
+            2,
+            &[
+                -1.0 + 2.0 * r * -2.0 * 3.0,
+                2.0 * r,
+                3.0 + 0.25 * r * -2.0 * 3.0,
+                -5.0 + 0.25 * r,
+            ],
+        );
+        assert!((cl.a() - expected).amax() < 1e-15, "{}", cl.a());
+        assert_eq!(
+            of.closed_loop(
+                &m(1, 1, &[-5.0]),
+                &m(1, 1, &[1.0]),
+                &m(1, 1, &[1.0]),
+                &m(1, 1, &[4.0])
+            ),
+            Err(SystemError::IllPosedLoop)
+        );
+        assert!(
+            of.closed_loop(&z(1, 1), &z(1, 2), &z(1, 1), &z(1, 1))
+                .is_err()
+        );
     }
 }

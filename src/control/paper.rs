@@ -1,0 +1,305 @@
+//! The paper's two designs (Section 3), as printed.
+//!
+//! # Theorem 1 (state feedback, eq. 37)
+//!
+//! For ẋ = Ax + Bu + E_d d, z = C_z x and u = Kx: minimize γ over Q ≻ 0, Φ and γ subject to
+//!
+//! ```text
+//! ⎡ AQ + QAᵀ + BΦ + ΦᵀBᵀ   E_d     QC_zᵀ ⎤
+//! ⎢ E_dᵀ                   −γ²I    0     ⎥ ≺ 0,        K = ΦQ⁻¹
+//! ⎣ C_z Q                  0       −I    ⎦
+//! ```
+//!
+//! (eq. 36/37: the paper writes KQ for Φ in (37)). The variable is γ², as printed. The plant is
+//! the generalized plant (A, B₁ = E_d, B₂ = B, C₁ = C_z, D₁₁ = 0, D₁₂ = 0): z has no
+//! feedthrough and no control weighting.
+//!
+//! **This problem is singular.** With D₁₂ = 0 nothing in z penalizes u, and z = C_z x is only
+//! the spring-and-damper part of the accelerations (the actuator's own contribution D_zu·u is
+//! dropped by z = C_z x). Locking the suspension with ever stiffer feedback drives C_z x, and
+//! so γ, towards 0; the infimum is not attained, and ‖K‖ grows without bound as γ → 0. A
+//! solver therefore stops where its own tolerances tell it to, and the γ it returns says more
+//! about those tolerances and the problem's scaling than about the car. We solve the LMI exactly
+//! as printed (scaled as in [`super::state_feedback`], with relative strictness margins on the
+//! γ block so that the margin does not set a floor on γ) and report what Clarabel returns
+//! when its duality-gap tolerance is met, verified like every design; the trade-off is made
+//! visible by the gain bound of [`SynthesisOptions::gain_bound`] (γ against ‖K‖₂ ≤ κ; see
+//! `ridegen synth --formulation paper --sweep`).
+//!
+//! # Theorem 2 (dynamic output feedback, eq. 53–54)
+//!
+//! Controller ẋc = Ac xc + Bc y, u = Cc xc (no feedthrough), y = Cx. The LMIs (53)–(54) are the
+//! [`OfForm::PaperTheorem2`] case of [`super::output_feedback`], whose module docs derive them
+//! from eq. (48) with the paper's π; the controller comes from the SVD of I − P₁P₋₁
+//! (Remark 2) and eq. (50)–(52). One correction to the print: eq. (49) lists
+//! φ₂₂ = AP₁ + P₁Aᵀ + λC + Cᵀλᵀ, but the congruence with π gives P₁A + AᵀP₁ + λC + Cᵀλᵀ
+//! (P₁ multiplies A from the left, as in the (2,3) block P₁E_d); we use the latter, the one
+//! the derivation supports. The same singularity applies (D₁₂ = 0, and D₂₁ = 0: noise-free
+//! measurements).
+
+use nalgebra::DMatrix;
+
+use super::hinf_norm::{HinfError, hinf_norm};
+use super::linalg;
+use super::lmi::{LmiProblem, MatExpr};
+use super::output_feedback::{OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt};
+use super::state_feedback::{
+    PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, add_gain_bound,
+    certified_max_real,
+};
+use super::system::{GeneralizedPlant, OutputFeedbackPlant};
+
+/// Theorem 1: minimize γ subject to eq. (37), K = ΦQ⁻¹ (see the module docs). Requires
+/// D₁₁ = 0 and D₁₂ = 0 (z = C_z x). [`SynthesisOptions::gain_bound`] adds the bound
+/// ‖K‖₂ ≤ κ as in [`super::state_feedback`].
+pub fn paper_state_feedback(
+    plant: &GeneralizedPlant,
+    opts: &SynthesisOptions,
+) -> Result<StateFeedbackDesign, SynthesisError> {
+    if !(opts.margin.is_finite() && opts.margin >= 0.0) {
+        return Err(SynthesisError::InvalidOption(
+            "margin must be finite and ≥ 0",
+        ));
+    }
+    if opts.verify_tol.is_nan() || opts.verify_tol < 0.0 {
+        return Err(SynthesisError::InvalidOption("verify_tol must be ≥ 0"));
+    }
+    if let Some(kappa) = opts.gain_bound
+        && !(kappa.is_finite() && kappa > 0.0)
+    {
+        return Err(SynthesisError::InvalidOption(
+            "gain_bound must be positive and finite",
+        ));
+    }
+    if opts.decay_rate != 0.0 {
+        return Err(SynthesisError::InvalidOption(
+            "Theorem 1 has no decay-rate constraint; decay_rate must be 0",
+        ));
+    }
+    for (name, m) in [("D11", plant.d11()), ("D12", plant.d12())] {
+        if m.iter().any(|&v| v != 0.0) {
+            return Err(SynthesisError::Unsupported(format!(
+                "the paper's Theorem 1 assumes z = C_z x, but {name} ≠ 0"
+            )));
+        }
+    }
+    let (gamma0, first) = theorem1_attempt(plant, opts, None)?;
+    let first = match first {
+        Ok(d) => return Ok(d),
+        Err(e) => e,
+    };
+    back_off(gamma0, first, |level| {
+        theorem1_attempt(plant, opts, Some(level)).map(|(_, r)| {
+            r.map(|mut d| {
+                d.gamma_reached = gamma0;
+                d
+            })
+        })
+    })
+}
+
+/// Levels tried above the γ reached when the minimizing solution does not verify: γ₀·10^{j/2},
+/// j = 1..=BACKOFF_STEPS.
+pub const BACKOFF_STEPS: u32 = 12;
+
+/// The paper's problems are singular: minimizing γ drives the solution to where the solver's
+/// tolerances stop it, and that point may not give a controller that verifies (e.g. a loop
+/// with an eigenvalue at 0 to machine precision). Then we back off: feasibility problems at
+/// γ ≤ γ₀·10^{j/2}, j = 1, 2, …, keeping the first whose controller verifies.
+fn back_off<D>(
+    gamma0: f64,
+    first: SynthesisError,
+    mut attempt: impl FnMut(f64) -> Result<Result<D, SynthesisError>, SynthesisError>,
+) -> Result<D, SynthesisError> {
+    let mut last = first.clone();
+    for j in 1..=BACKOFF_STEPS {
+        let level = gamma0 * 10f64.powf(f64::from(j) / 2.0);
+        match attempt(level) {
+            Ok(Ok(d)) => return Ok(d),
+            Ok(Err(e)) | Err(e) => last = e,
+        }
+    }
+    Err(SynthesisError::NoVerifiedLevel {
+        gamma_reached: gamma0,
+        first: Box::new(first),
+        last: Box::new(last),
+    })
+}
+
+/// One solve of Theorem 1 (minimizing γ, or feasibility at γ ≤ `level`) and the
+/// verification of its gain.
+fn theorem1_attempt(
+    plant: &GeneralizedPlant,
+    opts: &SynthesisOptions,
+    level: Option<f64>,
+) -> Result<(f64, Result<StateFeedbackDesign, SynthesisError>), SynthesisError> {
+    let scaling = if opts.scaling {
+        PlantScaling::compute(plant)
+    } else {
+        PlantScaling::identity(plant)
+    };
+    let sp = scaling.apply(plant)?;
+    let (n, nw, nu, nz) = (
+        sp.nstates(),
+        sp.ndisturbances(),
+        sp.ncontrols(),
+        sp.nperformance(),
+    );
+    let eps = opts.margin;
+    let mut lmi = LmiProblem::new();
+    lmi.set_strict_margin(eps)?;
+    let q = lmi.symmetric(n);
+    let phi = lmi.full(nu, n);
+    let mu = lmi.scalar(); // γ²
+    let (qe, pe) = (q.expr(), phi.expr());
+    let m11 = qe
+        .left_mul(sp.a())?
+        .add(&pe.left_mul(sp.b2())?)?
+        .plus_transpose()?
+        .add_constant(&(DMatrix::identity(n, n) * eps))?;
+    // Congruence diag(T, S_w⁻¹, S_z) of the scaled LMI gives eq. (37) in the plant's units.
+    let sw2 = DMatrix::from_diagonal(&scaling.disturbance.map(|v| -(1.0 + eps) * v * v));
+    let szm2 = DMatrix::from_diagonal(&scaling.performance.map(|v| -(1.0 + eps) / (v * v)));
+    let m = MatExpr::sym_block(&[
+        vec![
+            Some(m11),
+            Some(MatExpr::constant(sp.b1().clone())),
+            Some(qe.right_mul(&sp.c1().transpose())?),
+        ],
+        vec![None, Some(mu.expr().scalar_times(&sw2)?), None],
+        vec![None, None, Some(MatExpr::constant(szm2))],
+    ])?;
+    debug_assert_eq!(m.shape(), (n + nw + nz, n + nw + nz));
+    lmi.pd(&qe)?;
+    lmi.nsd(&m)?;
+    if let Some(kappa) = opts.gain_bound {
+        add_gain_bound(&mut lmi, &qe, &pe, &scaling, kappa)?;
+    }
+    match level {
+        None => lmi.minimize(&mu.expr())?,
+        Some(level) => {
+            lmi.nonneg(&mu.expr().neg().add_constant(&DMatrix::from_element(
+                1,
+                1,
+                level * level,
+            ))?)?;
+        }
+    }
+    let sol = lmi.solve(&opts.solver)?;
+
+    let gamma = sol.scalar(&mu)?.max(0.0).sqrt();
+    let verified = (|| {
+        let qs = sol.value(&q)?;
+        let ps = sol.value(&phi)?;
+        let khat_t = linalg::solve(&qs, &ps.transpose()).ok_or(SynthesisError::SingularQ)?;
+        let t = DMatrix::from_diagonal(&scaling.state);
+        let ti = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / v));
+        let su = DMatrix::from_diagonal(&scaling.control);
+        let k = &su * khat_t.transpose() * &ti;
+
+        let cl = plant.closed_loop(&k)?;
+        let max_real = certified_max_real(cl.a())?;
+        let norm = hinf_norm(&cl)?.value;
+        if norm > gamma * (1.0 + opts.verify_tol) {
+            return Err(SynthesisError::VerificationFailed {
+                gamma,
+                closed_loop: norm,
+            });
+        }
+        let gain_norm = linalg::sigma_max(&k).ok_or(HinfError::Numerical("SVD of K"))?;
+        Ok(StateFeedbackDesign {
+            gamma_reached: gamma,
+            q: &t * &qs * &t,
+            y: &su * &ps * &t,
+            k,
+            gamma,
+            closed_loop_norm: norm,
+            closed_loop_max_real: max_real,
+            gain_norm,
+            scaling: scaling.clone(),
+            status: sol.status,
+            iterations: sol.iterations,
+            solve_time: sol.solve_time,
+            size: sol.size,
+        })
+    })();
+    Ok((gamma, verified))
+}
+
+/// Theorem 2: minimize γ subject to eq. (53)–(54), the controller by Remark 2 and eq.
+/// (50)–(52) (see the module docs). Requires D₁₁ = D₁₂ = D₂₁ = D₂₂ = 0.
+pub fn paper_output_feedback(
+    plant: &OutputFeedbackPlant,
+    opts: &OutputFeedbackOptions,
+) -> Result<OutputFeedbackDesign, SynthesisError> {
+    let opts = OutputFeedbackOptions {
+        form: OfForm::PaperTheorem2,
+        ..opts.clone()
+    };
+    let (gamma0, first) = attempt(plant, &opts, None)?;
+    let first = match first {
+        Ok(d) => return Ok(d),
+        Err(e) => e,
+    };
+    back_off(gamma0, first, |level| {
+        attempt(plant, &opts, Some(level)).map(|(_, r)| {
+            r.map(|mut d| {
+                d.gamma_reached = gamma0;
+                d
+            })
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::state_feedback::hinf_state_feedback_lmi;
+
+    fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
+        DMatrix::from_row_slice(r, c, v)
+    }
+
+    /// With a plant where z does not see what u can cancel, Theorem 1 is regular and equals
+    /// the general LMI (γ² vs γ normalization, same optimum).
+    #[test]
+    fn theorem_1_matches_the_general_lmi_on_a_regular_problem() {
+        // ẋ = A x + B u + E w with u acting on x2 only, z = x1: γ is bounded below because
+        // w enters x1 directly and u cannot cancel it there.
+        let a = mat(2, 2, &[-1.0, 1.0, 0.0, -2.0]);
+        let e = mat(2, 1, &[1.0, 0.0]);
+        let b = mat(2, 1, &[0.0, 1.0]);
+        let c = mat(1, 2, &[1.0, 0.0]);
+        let plant = GeneralizedPlant::without_feedthrough(a, e, b, c, mat(1, 1, &[0.0])).unwrap();
+        let opts = SynthesisOptions {
+            gain_bound: Some(10.0),
+            ..SynthesisOptions::default()
+        };
+        let t1 = paper_state_feedback(&plant, &opts).unwrap();
+        let general = hinf_state_feedback_lmi(&plant, &opts).unwrap();
+        assert!(
+            (t1.gamma - general.gamma).abs() < 1e-4 * general.gamma,
+            "{} vs {}",
+            t1.gamma,
+            general.gamma
+        );
+        assert!(t1.closed_loop_norm <= t1.gamma * (1.0 + 1e-4));
+        assert!(t1.gain_norm <= 10.0 * (1.0 + 1e-6));
+    }
+
+    #[test]
+    fn theorem_1_rejects_feedthrough() {
+        let plant = GeneralizedPlant::without_feedthrough(
+            mat(1, 1, &[-1.0]),
+            mat(1, 1, &[1.0]),
+            mat(1, 1, &[1.0]),
+            mat(1, 1, &[1.0]),
+            mat(1, 1, &[0.5]),
+        )
+        .unwrap();
+        assert!(matches!(
+            paper_state_feedback(&plant, &SynthesisOptions::default()),
+            Err(SynthesisError::Unsupported(_))
+        ));
+    }
+}
