@@ -7,6 +7,9 @@
 //! * [`expr`] is the symbolic engine: canonical expressions, differentiation, printers;
 //! * [`mechanics`] forms T, V, D and Q from the spec, applies the Euler–Lagrange equation,
 //!   linearizes about the static equilibrium and builds the state-space model;
+//! * [`control`] is the numeric control layer: H∞ norms, Riccati equations, LMIs on Clarabel,
+//!   and the H∞ synthesis from a derivation ([`control::synthesize`]: the paper's Theorems 1
+//!   and 2, and a realizable formulation), every design verified independently;
 //! * [`audit`] compares derived equations with published ones, term by term;
 //! * [`cli`] is the `ridegen` command line.
 #![warn(missing_docs)]

@@ -61,9 +61,11 @@ pub mod lmi;
 pub mod output_feedback;
 pub mod paper;
 pub mod pbh;
+pub mod plant;
 pub mod riccati;
 pub mod state_feedback;
 pub mod svec;
+pub mod synth;
 pub mod system;
 
 pub use controller::Controller;
@@ -81,6 +83,7 @@ pub use output_feedback::{
 };
 pub use paper::{paper_output_feedback, paper_state_feedback};
 pub use pbh::{HiddenMode, undetectable_modes, unstabilizable_modes};
+pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
 pub use riccati::{
     CareOptions, CareSolution, GammaIterationOptions, HinfStateFeedbackOptimum, RiccatiError,
     RiccatiGain, care, care_with, hinf_state_feedback_gain, hinf_state_feedback_optimal, lyapunov,
@@ -89,6 +92,10 @@ pub use state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
 };
 pub use svec::{SvecError, smat, svec};
+pub use synth::{
+    OutputFeedbackResult, SolverInfo, StateFeedbackResult, SweepPoint, SweepValue, SynthError,
+    SynthOptions, Synthesis, gain_sweep, sweep_bounds, synthesize, synthesize_with,
+};
 pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
 
 // Clarabel references `blas_src`/`lapack_src` itself; naming them here as well makes the

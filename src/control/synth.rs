@@ -1,0 +1,632 @@
+//! H∞ synthesis from a derivation: the library entry point behind `ridegen synth`.
+//!
+//! [`synthesize`] builds the generalized plant of a [`Formulation`] ([`super::plant`]), checks
+//! (A, B₂) stabilizable and, for output feedback, (A, C₂) detectable by the PBH test
+//! ([`super::pbh`]) — explaining which mode fails *before* any solver runs — and then designs
+//!
+//! * `paper`: state feedback by Theorem 1 (eq. 37) and output feedback by Theorem 2
+//!   (eq. 53–54), see [`super::paper`];
+//! * `realizable`: state feedback by [`hinf_state_feedback_lmi`] (with the spec's optional
+//!   gain bound) and full-order output feedback by [`hinf_output_feedback_lmi`].
+//!
+//! Every design is verified independently of the LMI solver (closed-loop eigenvalues and the
+//! Bruinsma–Steinbuch H∞ norm, inside the design functions): a closed loop that is unstable or
+//! whose norm exceeds γ beyond the tolerance is an error, never a result. Beside each γ the
+//! result holds the passive (open-loop, u = 0) norm of the same plant, the largest gain entry,
+//! and the *physical* norm: from the road to the paper's performance outputs with their true
+//! feedthrough (z_p = C_z x + D_zu u + D_zd w), one measure on which every design and the
+//! passive car can be compared.
+//!
+//! Controllers are returned as [`Controller`] values in the model's units (u = Kx; ẋc = Ac xc +
+//! Bc y, u = Cc xc + Dc y with y the spec's measured outputs).
+
+use nalgebra::DMatrix;
+use thiserror::Error;
+
+use super::controller::Controller;
+use super::hinf_norm::{HinfError, hinf_norm};
+use super::lmi::{LmiError, SolverStatus};
+
+use super::output_feedback::{
+    OutputFeedbackDesign, OutputFeedbackOptions, hinf_output_feedback_lmi,
+};
+use super::paper::{paper_output_feedback, paper_state_feedback};
+use super::pbh::{HiddenMode, undetectable_modes, unstabilizable_modes};
+use super::plant::{Formulation, NamedPlant, PlantError, generalized_plant, physical_outputs};
+use super::state_feedback::{
+    StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
+};
+use super::system::{OutputFeedbackPlant, StateSpace, SystemError};
+use crate::mechanics::Derivation;
+use crate::spec::SynthesisSettings;
+
+/// Errors of [`synthesize`].
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SynthError {
+    /// The generalized plant could not be built from the spec.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    /// (A, B₂) is not stabilizable: no controller can stabilize the plant.
+    #[error(
+        "(A, B) is not stabilizable, so no controller can stabilize the loop: {modes}; expected an actuator that acts on these modes, or a spring or damper that makes them stable"
+    )]
+    NotStabilizable {
+        /// The modes, described.
+        modes: String,
+    },
+    /// (A, C₂) is not detectable: the measured outputs miss a mode.
+    #[error(
+        "(A, C_y) is not detectable, so no output-feedback controller can stabilize the loop: the measured outputs do not see {modes}; expected a sensor ([[measured_outputs]]) that sees these modes"
+    )]
+    NotDetectable {
+        /// The modes, described.
+        modes: String,
+    },
+    /// A state-feedback design failed (infeasible, solver failure, failed verification).
+    #[error("{formulation} state feedback ({method}): {source}")]
+    StateFeedback {
+        /// The formulation.
+        formulation: &'static str,
+        /// The LMI used.
+        method: &'static str,
+        /// The reason.
+        source: SynthesisError,
+    },
+    /// An output-feedback design failed.
+    #[error("{formulation} output feedback ({method}): {source}")]
+    OutputFeedback {
+        /// The formulation.
+        formulation: &'static str,
+        /// The LMI used.
+        method: &'static str,
+        /// The reason.
+        source: SynthesisError,
+    },
+    /// A norm or eigenvalue computation for the report failed.
+    #[error(transparent)]
+    Hinf(#[from] HinfError),
+    /// Matrix dimensions (a bug).
+    #[error(transparent)]
+    System(#[from] SystemError),
+}
+
+impl SynthError {
+    /// Whether the error is explained by the input (the spec or the options) rather than by a
+    /// numerical failure: bad settings, an unstabilizable or undetectable plant, an infeasible
+    /// LMI, a plant that does not fit the formulation.
+    pub fn is_input_error(&self) -> bool {
+        match self {
+            SynthError::Plant(PlantError::System(_)) => false,
+            SynthError::Plant(_)
+            | SynthError::NotStabilizable { .. }
+            | SynthError::NotDetectable { .. } => true,
+            SynthError::StateFeedback { source, .. }
+            | SynthError::OutputFeedback { source, .. } => {
+                matches!(
+                    source,
+                    SynthesisError::Lmi(LmiError::Infeasible { .. })
+                        | SynthesisError::Unsupported(_)
+                        | SynthesisError::InvalidOption(_)
+                )
+            }
+            SynthError::Hinf(_) | SynthError::System(_) => false,
+        }
+    }
+}
+
+/// Options of [`synthesize`]. `Default` gives the settings `ridegen synth` uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthOptions {
+    /// Options of the state-feedback LMI. Its `gain_bound`, if set, overrides the spec's
+    /// `[synthesis] gain_bound` (which applies to the realizable formulation only).
+    pub state_feedback: SynthesisOptions,
+    /// Options of the output-feedback LMI (its `form` is chosen by the formulation).
+    pub output_feedback: OutputFeedbackOptions,
+    /// Design the output-feedback controller too (if the model has measured outputs).
+    pub with_output_feedback: bool,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        SynthOptions {
+            state_feedback: SynthesisOptions::default(),
+            output_feedback: OutputFeedbackOptions::default(),
+            with_output_feedback: true,
+        }
+    }
+}
+
+/// How the solver ended (always `Solved` in a result: any other status is an error).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverInfo {
+    /// Clarabel's status.
+    pub status: SolverStatus,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Clarabel's solve time in seconds.
+    pub solve_time: f64,
+}
+
+/// A verified state-feedback design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateFeedbackResult {
+    /// The LMI used (e.g. "Theorem 1, eq. 37").
+    pub method: &'static str,
+    /// The design: K, γ, verified norm, stability, ‖K‖₂, …
+    pub design: StateFeedbackDesign,
+    /// The bound ‖K‖₂ ≤ κ imposed, if any.
+    pub gain_bound: Option<f64>,
+    /// The decay rate α imposed (Re λ ≤ −α; 0: none).
+    pub decay_rate: f64,
+    /// max |K_ij|.
+    pub max_abs_gain: f64,
+    /// ‖road → z_p‖∞ of the closed loop (module docs).
+    pub physical_hinf: f64,
+    /// Solver status, iterations, time.
+    pub solver: SolverInfo,
+}
+
+impl StateFeedbackResult {
+    /// The controller u = Kx.
+    pub fn controller(&self) -> Controller {
+        Controller::StateFeedback {
+            k: self.design.k.clone(),
+        }
+    }
+
+    /// (γ − ‖T_zw‖∞)/γ: how far below the LMI bound the verified norm is (≥ −verify_tol).
+    pub fn margin(&self) -> f64 {
+        relative_margin(self.design.gamma, self.design.closed_loop_norm)
+    }
+}
+
+/// A verified output-feedback design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputFeedbackResult {
+    /// The LMI used.
+    pub method: &'static str,
+    /// The design: Ac, Bc, Cc, Dc, γ, verified norm, stability, …
+    pub design: OutputFeedbackDesign,
+    /// max |entry| of Ac, Bc, Cc, Dc.
+    pub max_abs_entries: [f64; 4],
+    /// The decay rate α imposed (0: none).
+    pub decay_rate: f64,
+    /// ‖road → z_p‖∞ of the closed loop.
+    pub physical_hinf: f64,
+    /// Solver status, iterations, time.
+    pub solver: SolverInfo,
+}
+
+impl OutputFeedbackResult {
+    /// The controller ẋc = Ac xc + Bc y, u = Cc xc + Dc y.
+    pub fn controller(&self) -> Controller {
+        Controller::OutputFeedback {
+            ac: self.design.ac.clone(),
+            bc: self.design.bc.clone(),
+            cc: self.design.cc.clone(),
+            dc: self.design.dc.clone(),
+        }
+    }
+
+    /// (γ − ‖T_zw‖∞)/γ.
+    pub fn margin(&self) -> f64 {
+        relative_margin(self.design.gamma, self.design.closed_loop_norm)
+    }
+}
+
+fn relative_margin(gamma: f64, norm: f64) -> f64 {
+    if gamma > 0.0 {
+        (gamma - norm) / gamma
+    } else {
+        0.0
+    }
+}
+
+/// Everything [`synthesize`] produces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Synthesis {
+    /// The formulation.
+    pub formulation: Formulation,
+    /// The generalized plant used (unscaled), with signal names.
+    pub plant: NamedPlant,
+    /// ‖T_zw‖∞ of the plant with u = 0 (the passive car on this plant's z and w).
+    pub open_loop_hinf: f64,
+    /// Names of the physical outputs z_p (the paper's performance outputs).
+    pub physical_outputs: Vec<String>,
+    /// ‖road → z_p‖∞ of the passive car.
+    pub physical_open_loop_hinf: f64,
+    /// The state-feedback design.
+    pub state_feedback: StateFeedbackResult,
+    /// The output-feedback design (`None` if not asked for or the model has no measured
+    /// outputs).
+    pub output_feedback: Option<OutputFeedbackResult>,
+    /// Remarks on the problem (singularity, what limits γ), in plain words.
+    pub notes: Vec<String>,
+}
+
+impl Synthesis {
+    /// The state-feedback controller.
+    pub fn state_feedback_controller(&self) -> Controller {
+        self.state_feedback.controller()
+    }
+
+    /// The output-feedback controller, if designed.
+    pub fn output_feedback_controller(&self) -> Option<Controller> {
+        self.output_feedback.as_ref().map(|o| o.controller())
+    }
+}
+
+/// Designs the state- and output-feedback controllers of a formulation with the derivation's
+/// `[synthesis]` settings and default options.
+pub fn synthesize(d: &Derivation, formulation: Formulation) -> Result<Synthesis, SynthError> {
+    synthesize_with(d, formulation, &d.synthesis, &SynthOptions::default())
+}
+
+/// [`synthesize`] with explicit settings and options.
+pub fn synthesize_with(
+    d: &Derivation,
+    formulation: Formulation,
+    settings: &SynthesisSettings,
+    opts: &SynthOptions,
+) -> Result<Synthesis, SynthError> {
+    let plant = generalized_plant(d, formulation, settings)?;
+    let p = &plant.plant;
+    let modes = unstabilizable_modes(p.plant().a(), p.plant().b2())?;
+    if !modes.is_empty() {
+        return Err(SynthError::NotStabilizable {
+            modes: describe_modes(&modes, &plant.states),
+        });
+    }
+    let with_of = opts.with_output_feedback && p.nmeasured() > 0;
+    if with_of {
+        let modes = undetectable_modes(p.plant().a(), p.c2())?;
+        if !modes.is_empty() {
+            return Err(SynthError::NotDetectable {
+                modes: describe_modes(&modes, &plant.states),
+            });
+        }
+    }
+    let mut notes = Vec::new();
+    let physical = physical_outputs(d, &plant);
+    let road = plant.road_disturbances;
+
+    let open = p.plant().open_loop();
+    let open_loop_hinf = norm_or_infinity(&open)?;
+    let physical_open = StateSpace::new(
+        p.plant().a().clone(),
+        p.plant().b1().columns(0, road).into_owned(),
+        physical.0.clone(),
+        physical.2.clone(),
+    )?;
+    let physical_open_loop_hinf = norm_or_infinity(&physical_open)?;
+
+    let (sf_method, of_method) = match formulation {
+        Formulation::Paper => ("Theorem 1, eq. 37", "Theorem 2, eq. 53-54"),
+        Formulation::Realizable => ("bounded-real LMI", "Scherer/Gahinet-Apkarian LMI"),
+    };
+    let (sf_opts, of_opts) = formulation_options(formulation, settings, opts);
+    let sf_design = match formulation {
+        Formulation::Paper => paper_state_feedback(p.plant(), &sf_opts),
+        Formulation::Realizable => hinf_state_feedback_lmi(p.plant(), &sf_opts),
+    }
+    .map_err(|source| SynthError::StateFeedback {
+        formulation: formulation.name(),
+        method: sf_method,
+        source,
+    })?;
+    let k = &sf_design.k;
+    let sf_physical = {
+        let acl = p.plant().a() + p.plant().b2() * k;
+        let b = p.plant().b1().columns(0, road).into_owned();
+        hinf_norm(&StateSpace::new(
+            acl,
+            b,
+            &physical.0 + &physical.1 * k,
+            physical.2.clone(),
+        )?)?
+        .value
+    };
+    let state_feedback = StateFeedbackResult {
+        method: sf_method,
+        gain_bound: sf_opts.gain_bound,
+        decay_rate: sf_opts.decay_rate,
+        max_abs_gain: k.amax(),
+        physical_hinf: sf_physical,
+        solver: SolverInfo {
+            status: sf_design.status,
+            iterations: sf_design.iterations,
+            solve_time: sf_design.solve_time,
+        },
+        design: sf_design,
+    };
+
+    let output_feedback = if with_of {
+        let design = match formulation {
+            Formulation::Paper => paper_output_feedback(p, &of_opts),
+            Formulation::Realizable => hinf_output_feedback_lmi(p, &of_opts),
+        }
+        .map_err(|source| SynthError::OutputFeedback {
+            formulation: formulation.name(),
+            method: of_method,
+            source,
+        })?;
+        let physical_hinf = physical_closed_loop(p, &design, &physical, road)?;
+        Some(OutputFeedbackResult {
+            method: of_method,
+            decay_rate: of_opts.decay_rate,
+            max_abs_entries: [
+                design.ac.amax(),
+                design.bc.amax(),
+                design.cc.amax(),
+                design.dc.amax(),
+            ],
+            physical_hinf,
+            solver: SolverInfo {
+                status: design.status,
+                iterations: design.iterations,
+                solve_time: design.solve_time,
+            },
+            design,
+        })
+    } else {
+        if opts.with_output_feedback {
+            notes.push(
+                "the model has no measured outputs: no output-feedback design (add \
+                 [[measured_outputs]] for one)"
+                    .to_string(),
+            );
+        }
+        None
+    };
+
+    let physical_outputs = plant
+        .paper_outputs
+        .iter()
+        .map(|&i| d.state_space.performance.names[i].clone())
+        .collect();
+    notes.extend(problem_notes(
+        &plant,
+        &state_feedback,
+        output_feedback.as_ref(),
+        physical_open_loop_hinf,
+    ));
+    Ok(Synthesis {
+        formulation,
+        plant,
+        open_loop_hinf,
+        physical_outputs,
+        physical_open_loop_hinf,
+        state_feedback,
+        output_feedback,
+        notes,
+    })
+}
+
+/// The options of the two designs of a formulation: the realizable one takes the spec's gain
+/// bound (unless the options set one) and decay rate; the paper's accepts Clarabel's
+/// `AlmostSolved` (its optimum is not attained, see [`super::paper`]) and relies on the
+/// independent verification.
+fn formulation_options(
+    formulation: Formulation,
+    settings: &SynthesisSettings,
+    opts: &SynthOptions,
+) -> (SynthesisOptions, OutputFeedbackOptions) {
+    let mut sf = opts.state_feedback.clone();
+    let mut of = opts.output_feedback.clone();
+    match formulation {
+        Formulation::Realizable => {
+            if sf.gain_bound.is_none() {
+                sf.gain_bound = settings.gain_bound;
+            }
+            if sf.decay_rate == 0.0 {
+                sf.decay_rate = settings.decay_rate;
+            }
+            if of.decay_rate == 0.0 {
+                of.decay_rate = settings.decay_rate;
+            }
+        }
+        Formulation::Paper => {
+            sf.solver.accept_almost_solved = true;
+            of.solver.accept_almost_solved = true;
+        }
+    }
+    (sf, of)
+}
+
+/// ‖G‖∞, or +∞ if G is not stable.
+fn norm_or_infinity(g: &StateSpace) -> Result<f64, SynthError> {
+    match hinf_norm(g) {
+        Ok(n) => Ok(n.value),
+        Err(HinfError::Unstable { .. }) => Ok(f64::INFINITY),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// ‖road → z_p‖∞ with an output-feedback controller in the loop.
+fn physical_closed_loop(
+    p: &OutputFeedbackPlant,
+    design: &OutputFeedbackDesign,
+    physical: &(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>),
+    road: usize,
+) -> Result<f64, SynthError> {
+    let base = p.plant();
+    let b1 = base.b1().columns(0, road).into_owned();
+    let phys = super::system::GeneralizedPlant::new(
+        base.a().clone(),
+        b1,
+        base.b2().clone(),
+        physical.0.clone(),
+        physical.2.clone(),
+        physical.1.clone(),
+    )?;
+    let phys = OutputFeedbackPlant::new(
+        phys,
+        p.c2().clone(),
+        p.d21().columns(0, road).into_owned(),
+        p.d22().clone(),
+    )?;
+    let cl = phys.closed_loop(&design.ac, &design.bc, &design.cc, &design.dc)?;
+    Ok(hinf_norm(&cl)?.value)
+}
+
+/// Plain-words remarks on what limits the designs.
+fn problem_notes(
+    plant: &NamedPlant,
+    sf: &StateFeedbackResult,
+    of: Option<&OutputFeedbackResult>,
+    physical_open_loop_hinf: f64,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    let p = &plant.plant;
+    let d12_rank_deficient = {
+        let d12 = p.plant().d12();
+        d12.ncols() > 0
+            && super::linalg::sym_eig_range(&(d12.transpose() * d12))
+                .is_none_or(|(lo, hi)| !(lo > 1e-12 * hi.max(f64::MIN_POSITIVE)))
+    };
+    if d12_rank_deficient {
+        notes.push(format!(
+            "singular problem: D12 does not have full column rank (z does not weight every \
+             control), so γ can be pushed towards its infimum only with unbounded gains; the \
+             γ = {:.4e} reported is where the solver's tolerances stopped it (max |K| = \
+             {:.3e}, ‖K‖₂ = {:.3e}), not a property of the plant — see `--sweep` for γ \
+             against a bound on ‖K‖₂",
+            sf.design.gamma, sf.max_abs_gain, sf.design.gain_norm
+        ));
+    }
+    if plant.formulation == Formulation::Paper {
+        notes.push(format!(
+            "z = C_z x omits the actuators' own contribution D_zu·u to the outputs; with it, \
+             the road-to-output norm of the closed loop is {:.4e} with the state feedback{} \
+             against {:.4e} for the passive system",
+            sf.physical_hinf,
+            of.map_or(String::new(), |o| format!(
+                " and {:.4e} with the output feedback",
+                o.physical_hinf
+            )),
+            physical_open_loop_hinf
+        ));
+    }
+    if of.is_some() {
+        let d21 = p.d21();
+        let deficient = d21.nrows() > 0
+            && super::linalg::sym_eig_range(&(d21 * d21.transpose()))
+                .is_none_or(|(lo, hi)| !(lo > 1e-12 * hi.max(f64::MIN_POSITIVE)));
+        if deficient {
+            notes.push(
+                "singular output-feedback problem: D21 does not have full row rank (some \
+                 measured outputs are noise-free), so the estimator part may become \
+                 arbitrarily fast; give every sensor a level in [synthesis.sensor_noise] for \
+                 a regular problem"
+                    .to_string(),
+            );
+        }
+    }
+    notes
+}
+
+/// "λ = … on z_s, z_s_dot; λ = …".
+fn describe_modes(modes: &[HiddenMode], states: &[String]) -> String {
+    modes
+        .iter()
+        .map(|m| {
+            let on: Vec<&str> = m
+                .main_states()
+                .into_iter()
+                .map(|i| states.get(i).map_or("?", String::as_str))
+                .collect();
+            let l = m.eigenvalue;
+            let value = if l.im.abs() > 1e-12 * (1.0 + l.re.abs()) {
+                format!("{:.4e} ± {:.4e}j", l.re, l.im.abs())
+            } else {
+                format!("{:.4e}", l.re)
+            };
+            format!("mode λ = {value} (mostly on {})", on.join(", "))
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// One point of a gain-bound sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepPoint {
+    /// The bound κ on ‖K‖₂.
+    pub bound: f64,
+    /// The verified design at that bound, or why there is none (e.g. infeasible).
+    pub outcome: Result<SweepValue, String>,
+}
+
+/// The numbers of a design of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepValue {
+    /// γ of the LMI.
+    pub gamma: f64,
+    /// Verified closed-loop norm.
+    pub verified_hinf: f64,
+    /// ‖K‖₂.
+    pub gain_norm: f64,
+    /// max |K_ij|.
+    pub max_abs_gain: f64,
+}
+
+/// The state-feedback γ of a formulation against a bound ‖K‖₂ ≤ κ, for each κ of `bounds`
+/// (Remark 1's "suboptimal but realizable" gains, made precise by the LMI gain bound).
+pub fn gain_sweep(
+    d: &Derivation,
+    formulation: Formulation,
+    settings: &SynthesisSettings,
+    opts: &SynthesisOptions,
+    bounds: &[f64],
+) -> Result<Vec<SweepPoint>, SynthError> {
+    let plant = generalized_plant(d, formulation, settings)?;
+    let p = plant.plant.plant();
+    let modes = unstabilizable_modes(p.a(), p.b2())?;
+    if !modes.is_empty() {
+        return Err(SynthError::NotStabilizable {
+            modes: describe_modes(&modes, &plant.states),
+        });
+    }
+    let (base, _) = formulation_options(
+        formulation,
+        settings,
+        &SynthOptions {
+            state_feedback: opts.clone(),
+            ..SynthOptions::default()
+        },
+    );
+    Ok(bounds
+        .iter()
+        .map(|&bound| {
+            let o = SynthesisOptions {
+                gain_bound: Some(bound),
+                ..base.clone()
+            };
+            let r = match formulation {
+                Formulation::Paper => paper_state_feedback(p, &o),
+                Formulation::Realizable => hinf_state_feedback_lmi(p, &o),
+            };
+            SweepPoint {
+                bound,
+                outcome: r
+                    .map(|d| SweepValue {
+                        gamma: d.gamma,
+                        verified_hinf: d.closed_loop_norm,
+                        gain_norm: d.gain_norm,
+                        max_abs_gain: d.k.amax(),
+                    })
+                    .map_err(|e| e.to_string()),
+            }
+        })
+        .collect())
+}
+
+/// `points` bounds spaced logarithmically from `from` down to `from / ratio`.
+pub fn sweep_bounds(from: f64, ratio: f64, points: usize) -> Vec<f64> {
+    match points {
+        0 => Vec::new(),
+        1 => vec![from],
+        _ => (0..points)
+            .map(|i| from * ratio.powf(-(i as f64) / (points - 1) as f64))
+            .collect(),
+    }
+}
