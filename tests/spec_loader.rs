@@ -266,7 +266,12 @@ fn full_car_follows_section_2_of_the_paper() {
         [
             "seat_acc=der(z_seat, 2)",
             "pitch_acc=der(theta, 2)",
-            "roll_acc=der(phi, 2)"
+            "roll_acc=der(phi, 2)",
+            "travel_RL=z1",
+            "travel_RR=z2",
+            "travel_FL=z3",
+            "travel_FR=z4",
+            "seat_travel=z9"
         ]
     );
     assert_eq!(

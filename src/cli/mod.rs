@@ -5,8 +5,10 @@
 //! bug — a panic is caught and reported as one, never shown raw).
 
 mod output;
+pub mod synth;
 
 use crate::audit::{self, render};
+use crate::control::{self, Formulation, SynthError, SynthOptions};
 use crate::mechanics::{Derivation, ModelError};
 use crate::spec::{self, SpecError};
 use clap::{Parser, Subcommand};
@@ -53,6 +55,41 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
     },
+    /// Design H∞ controllers (state feedback, dynamic output feedback) by LMIs, verify them
+    /// independently and print them.
+    Synth {
+        /// The spec file (TOML).
+        spec: PathBuf,
+        /// `paper`: Theorems 1 and 2 of the paper as printed (z = C_z x, no control
+        /// weighting); `realizable`: weighted outputs with feedthrough, control effort and
+        /// sensor noise from the spec's [synthesis].
+        #[arg(long, value_enum, default_value_t = FormulationArg::Realizable)]
+        formulation: FormulationArg,
+        /// Also write the designs (JSON) to this file.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Instead of the designs, print the state-feedback γ against a bound on ‖K‖₂.
+        #[arg(long)]
+        sweep: bool,
+    },
+}
+
+/// `--formulation` of `synth`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormulationArg {
+    /// Theorems 1 and 2 of the paper, exactly.
+    Paper,
+    /// Weighted outputs with feedthrough, control effort, sensor noise.
+    Realizable,
+}
+
+impl From<FormulationArg> for Formulation {
+    fn from(f: FormulationArg) -> Self {
+        match f {
+            FormulationArg::Paper => Formulation::Paper,
+            FormulationArg::Realizable => Formulation::Realizable,
+        }
+    }
 }
 
 /// Errors of a command, split by who can act on them.
@@ -158,7 +195,69 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             }
             Ok(())
         }
+        Command::Synth {
+            spec,
+            formulation,
+            json,
+            sweep,
+        } => {
+            let derivation = derive(&spec)?;
+            let formulation = Formulation::from(formulation);
+            let failed = |e: SynthError| {
+                let message = format!("error: {}: {e}", spec.display());
+                if e.is_input_error() {
+                    CliError::Input(message)
+                } else {
+                    CliError::Internal(message.trim_start_matches("error: ").to_string())
+                }
+            };
+            let model = derivation.model.name.clone();
+            if sweep {
+                let (header, points) =
+                    run_sweep(&derivation, formulation, &model).map_err(failed)?;
+                print!("{}", synth::sweep_text(&header, &points));
+                if let Some(path) = json {
+                    output::write_json(&path, &synth::sweep_json(&header, &points))?;
+                }
+                return Ok(());
+            }
+            let result = control::synthesize(&derivation, formulation).map_err(failed)?;
+            print!("{}", synth::synthesis_text(&model, &result));
+            if let Some(path) = json {
+                output::write_json(&path, &synth::synthesis_json(&model, &result))?;
+            }
+            Ok(())
+        }
     }
+}
+
+/// The state-feedback design without a gain bound, then γ for bounds from its ‖K‖₂ down to
+/// 10⁻⁴ of it (two points per decade).
+fn run_sweep<'a>(
+    d: &Derivation,
+    formulation: Formulation,
+    model: &'a str,
+) -> Result<(synth::SweepHeader<'a>, Vec<control::SweepPoint>), SynthError> {
+    let mut settings = d.synthesis.clone();
+    settings.gain_bound = None;
+    let opts = SynthOptions {
+        with_output_feedback: false,
+        ..SynthOptions::default()
+    };
+    let free = control::synthesize_with(d, formulation, &settings, &opts)?;
+    let sf = &free.state_feedback;
+    let bounds = control::sweep_bounds(sf.design.gain_norm, 1e4, 9);
+    let points = control::gain_sweep(d, formulation, &settings, &opts.state_feedback, &bounds)?;
+    let header = synth::SweepHeader {
+        model,
+        formulation: formulation.name(),
+        passive: free.open_loop_hinf,
+        gamma: sf.design.gamma,
+        verified: sf.design.closed_loop_norm,
+        gain_norm: sf.design.gain_norm,
+        max_abs_gain: sf.max_abs_gain,
+    };
+    Ok((header, points))
 }
 
 /// Loads a spec and runs every mechanics phase.

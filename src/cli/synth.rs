@@ -1,0 +1,371 @@
+//! `ridegen synth`: the report of an H∞ synthesis, as text and as JSON.
+//!
+//! JSON layout (all matrices row-major, an array of rows; numbers that are not finite are
+//! `null`):
+//!
+//! ```text
+//! { "model", "formulation",
+//!   "names": { "states", "disturbances", "controls", "performance", "measured" },
+//!   "performance_weights",
+//!   "plant": { "A", "B1", "B2", "C1", "D11", "D12", "C2", "D21", "D22" },   (unscaled)
+//!   "passive_hinf", "physical_outputs", "physical_passive_hinf",
+//!   "state_feedback": { "method", "gamma", "gamma_reached", "K", "verified_hinf", "margin", "max_real_eig",
+//!                       "max_abs_gain", "gain_norm", "gain_bound", "decay_rate",
+//!                       "physical_hinf", "solver": { "status", "iterations", "solve_time" } },
+//!   "output_feedback": { "method", "gamma", "gamma_reached", "Ac", "Bc", "Cc", "Dc", "verified_hinf",
+//!                        "margin", "max_real_eig", "controller_max_real_eig",
+//!                        "coupling_condition", "max_abs_entries": { "Ac", "Bc", "Cc", "Dc" },
+//!                        "decay_rate", "physical_hinf", "solver": { … } } | null,
+//!   "notes": [ … ] }
+//! ```
+//!
+//! `--sweep` writes `{ "model", "formulation", "passive_hinf", "free": {…}, "sweep": [ {
+//! "gain_bound", "gamma", "verified_hinf", "gain_norm", "max_abs_gain" } | { "gain_bound",
+//! "error" } ] }`.
+
+use nalgebra::DMatrix;
+use serde_json::{Value, json};
+use std::fmt::Write;
+
+use crate::control::{SweepPoint, Synthesis};
+
+/// A matrix as an array of rows.
+pub fn rows(m: &DMatrix<f64>) -> Value {
+    Value::Array(
+        m.row_iter()
+            .map(|r| Value::Array(r.iter().map(|&v| number(v)).collect()))
+            .collect(),
+    )
+}
+
+/// A number, `null` if not finite.
+pub fn number(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+fn solver(status: impl std::fmt::Debug, iterations: u32, solve_time: f64) -> Value {
+    json!({
+        "status": format!("{status:?}"),
+        "iterations": iterations,
+        "solve_time": number(solve_time),
+    })
+}
+
+/// The JSON document of a synthesis.
+pub fn synthesis_json(model: &str, s: &Synthesis) -> Value {
+    let p = &s.plant.plant;
+    let g = p.plant();
+    let sf = &s.state_feedback;
+    let d = &sf.design;
+    let of = s.output_feedback.as_ref().map(|o| {
+        let od = &o.design;
+        json!({
+            "method": o.method,
+            "gamma": number(od.gamma),
+            "gamma_reached": number(od.gamma_reached),
+            "Ac": rows(&od.ac),
+            "Bc": rows(&od.bc),
+            "Cc": rows(&od.cc),
+            "Dc": rows(&od.dc),
+            "verified_hinf": number(od.closed_loop_norm),
+            "margin": number(o.margin()),
+            "max_real_eig": number(od.closed_loop_max_real),
+            "controller_max_real_eig": number(od.controller_max_real),
+            "coupling_condition": number(od.coupling_condition),
+            "max_abs_entries": {
+                "Ac": number(o.max_abs_entries[0]),
+                "Bc": number(o.max_abs_entries[1]),
+                "Cc": number(o.max_abs_entries[2]),
+                "Dc": number(o.max_abs_entries[3]),
+            },
+            "decay_rate": number(o.decay_rate),
+            "physical_hinf": number(o.physical_hinf),
+            "solver": solver(o.solver.status, o.solver.iterations, o.solver.solve_time),
+        })
+    });
+    let names = &s.plant;
+    json!({
+        "model": model,
+        "formulation": s.formulation.name(),
+        "names": {
+            "states": names.states,
+            "disturbances": names.disturbances,
+            "controls": names.controls,
+            "performance": names.performance,
+            "measured": names.measured,
+        },
+        "performance_weights": names.performance_weights.iter().map(|&v| number(v)).collect::<Vec<_>>(),
+        "plant": {
+            "A": rows(g.a()),
+            "B1": rows(g.b1()),
+            "B2": rows(g.b2()),
+            "C1": rows(g.c1()),
+            "D11": rows(g.d11()),
+            "D12": rows(g.d12()),
+            "C2": rows(p.c2()),
+            "D21": rows(p.d21()),
+            "D22": rows(p.d22()),
+        },
+        "passive_hinf": number(s.open_loop_hinf),
+        "physical_outputs": s.physical_outputs,
+        "physical_passive_hinf": number(s.physical_open_loop_hinf),
+        "state_feedback": {
+            "method": sf.method,
+            "gamma": number(d.gamma),
+            "gamma_reached": number(d.gamma_reached),
+            "K": rows(&d.k),
+            "verified_hinf": number(d.closed_loop_norm),
+            "margin": number(sf.margin()),
+            "max_real_eig": number(d.closed_loop_max_real),
+            "max_abs_gain": number(sf.max_abs_gain),
+            "gain_norm": number(d.gain_norm),
+            "gain_bound": sf.gain_bound.map_or(Value::Null, number),
+            "decay_rate": number(sf.decay_rate),
+            "physical_hinf": number(sf.physical_hinf),
+            "solver": solver(sf.solver.status, sf.solver.iterations, sf.solver.solve_time),
+        },
+        "output_feedback": of.unwrap_or(Value::Null),
+        "notes": s.notes,
+    })
+}
+
+/// "  (backed off from …)" when the design is at a level above the γ the solver reached.
+fn backed_off(gamma: f64, reached: f64) -> String {
+    if reached < gamma {
+        format!(
+            "   (the solution at the γ = {reached:.4e} the solver reached did not verify; \
+             backed off)"
+        )
+    } else {
+        String::new()
+    }
+}
+
+/// The terminal report of a synthesis.
+pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
+    let mut out = String::new();
+    let p = &s.plant;
+    let g = p.plant.plant();
+    let _ = writeln!(
+        out,
+        "H∞ synthesis of {model}, formulation `{}`",
+        s.formulation.name()
+    );
+    let _ = writeln!(
+        out,
+        "plant: {} states, {} disturbances w, {} controls u, {} performance outputs z, {} \
+         measured outputs y",
+        g.nstates(),
+        g.ndisturbances(),
+        g.ncontrols(),
+        g.nperformance(),
+        p.plant.nmeasured()
+    );
+    let _ = writeln!(out, "  w = {}", p.disturbances.join(", "));
+    let z: Vec<String> = p
+        .performance
+        .iter()
+        .zip(&p.performance_weights)
+        .map(|(n, w)| format!("{w}·{n}"))
+        .collect();
+    let _ = writeln!(out, "  z = {}", z.join(", "));
+    let phys = s.physical_outputs.join(", ");
+    let _ = writeln!(
+        out,
+        "passive (u = 0): ‖T_zw‖∞ = {:.4e}; road → ({phys}) with feedthrough: {:.4e}",
+        s.open_loop_hinf, s.physical_open_loop_hinf
+    );
+
+    let sf = &s.state_feedback;
+    let d = &sf.design;
+    let mut constraints = Vec::new();
+    if let Some(k) = sf.gain_bound {
+        constraints.push(format!("‖K‖₂ ≤ {k:.3e}"));
+    }
+    if sf.decay_rate > 0.0 {
+        constraints.push(format!("Re λ ≤ −{}", sf.decay_rate));
+    }
+    let constraints = if constraints.is_empty() {
+        String::new()
+    } else {
+        format!("; {}", constraints.join(", "))
+    };
+    let _ = writeln!(out, "\nstate feedback u = Kx ({}{constraints})", sf.method);
+    let _ = writeln!(
+        out,
+        "  γ (LMI)             {:.4e}{}",
+        d.gamma,
+        backed_off(d.gamma, d.gamma_reached)
+    );
+    let _ = writeln!(
+        out,
+        "  verified ‖T_zw‖∞    {:.4e}   (margin {:.2} % below γ)",
+        d.closed_loop_norm,
+        100.0 * sf.margin()
+    );
+    let _ = writeln!(out, "  passive ‖T_zw‖∞     {:.4e}", s.open_loop_hinf);
+    let _ = writeln!(out, "  max Re λ            {:.4e}", d.closed_loop_max_real);
+    let _ = writeln!(
+        out,
+        "  max |K_ij|          {:.4e}   ‖K‖₂ {:.4e}",
+        sf.max_abs_gain, d.gain_norm
+    );
+    let _ = writeln!(
+        out,
+        "  road → ({phys})  {:.4e}   (passive {:.4e})",
+        sf.physical_hinf, s.physical_open_loop_hinf
+    );
+    let _ = writeln!(
+        out,
+        "  solver              {:?}, {} iterations, {:.3} s",
+        sf.solver.status, sf.solver.iterations, sf.solver.solve_time
+    );
+
+    match &s.output_feedback {
+        Some(o) => {
+            let od = &o.design;
+            let decay = if o.decay_rate > 0.0 {
+                format!("; Re λ ≤ −{}", o.decay_rate)
+            } else {
+                String::new()
+            };
+            let _ = writeln!(
+                out,
+                "\noutput feedback ẋc = Ac xc + Bc y, u = Cc xc + Dc y, order {} ({}{decay})",
+                od.ac.nrows(),
+                o.method
+            );
+            let _ = writeln!(
+                out,
+                "  γ (LMI)             {:.4e}{}",
+                od.gamma,
+                backed_off(od.gamma, od.gamma_reached)
+            );
+            let _ = writeln!(
+                out,
+                "  verified ‖T_zw‖∞    {:.4e}   (margin {:.2} % below γ)",
+                od.closed_loop_norm,
+                100.0 * o.margin()
+            );
+            let _ = writeln!(out, "  passive ‖T_zw‖∞     {:.4e}", s.open_loop_hinf);
+            let _ = writeln!(
+                out,
+                "  max Re λ            {:.4e}   (controller alone: {:.4e})",
+                od.closed_loop_max_real, od.controller_max_real
+            );
+            let _ = writeln!(
+                out,
+                "  max |entry|         Ac {:.3e}, Bc {:.3e}, Cc {:.3e}, Dc {:.3e}",
+                o.max_abs_entries[0],
+                o.max_abs_entries[1],
+                o.max_abs_entries[2],
+                o.max_abs_entries[3]
+            );
+            let _ = writeln!(out, "  cond(I − XY)        {:.3e}", od.coupling_condition);
+            let _ = writeln!(
+                out,
+                "  road → ({phys})  {:.4e}   (passive {:.4e})",
+                o.physical_hinf, s.physical_open_loop_hinf
+            );
+            let _ = writeln!(
+                out,
+                "  solver              {:?}, {} iterations, {:.3} s",
+                o.solver.status, o.solver.iterations, o.solver.solve_time
+            );
+        }
+        None => {
+            let _ = writeln!(out, "\noutput feedback: not designed");
+        }
+    }
+    if !s.notes.is_empty() {
+        let _ = writeln!(out, "\nnotes:");
+        for n in &s.notes {
+            let _ = writeln!(out, "  - {n}");
+        }
+    }
+    out
+}
+
+/// The free design (no bound) of a sweep, for its header.
+pub struct SweepHeader<'a> {
+    /// Model name.
+    pub model: &'a str,
+    /// Formulation name.
+    pub formulation: &'a str,
+    /// Passive ‖T_zw‖∞.
+    pub passive: f64,
+    /// γ without a bound.
+    pub gamma: f64,
+    /// Its verified norm.
+    pub verified: f64,
+    /// Its ‖K‖₂.
+    pub gain_norm: f64,
+    /// Its max |K_ij|.
+    pub max_abs_gain: f64,
+}
+
+/// The terminal table of a gain-bound sweep.
+pub fn sweep_text(h: &SweepHeader<'_>, points: &[SweepPoint]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "γ against a bound ‖K‖₂ ≤ κ, state feedback of {}, formulation `{}`",
+        h.model, h.formulation
+    );
+    let _ = writeln!(out, "passive ‖T_zw‖∞ = {:.4e}", h.passive);
+    let _ = writeln!(
+        out,
+        "no bound: γ = {:.4e} (verified {:.4e}), ‖K‖₂ = {:.4e}, max |K_ij| = {:.4e}\n",
+        h.gamma, h.verified, h.gain_norm, h.max_abs_gain
+    );
+    let _ = writeln!(
+        out,
+        "{:>12}  {:>12}  {:>12}  {:>9}  {:>12}  {:>12}",
+        "κ", "γ (LMI)", "verified", "γ/γ_free", "‖K‖₂", "max |K_ij|"
+    );
+    for p in points {
+        match &p.outcome {
+            Ok(v) => {
+                let _ = writeln!(
+                    out,
+                    "{:>12.4e}  {:>12.4e}  {:>12.4e}  {:>9.4}  {:>12.4e}  {:>12.4e}",
+                    p.bound,
+                    v.gamma,
+                    v.verified_hinf,
+                    v.gamma / h.gamma,
+                    v.gain_norm,
+                    v.max_abs_gain
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(out, "{:>12.4e}  {e}", p.bound);
+            }
+        }
+    }
+    out
+}
+
+/// The JSON document of a sweep.
+pub fn sweep_json(h: &SweepHeader<'_>, points: &[SweepPoint]) -> Value {
+    json!({
+        "model": h.model,
+        "formulation": h.formulation,
+        "passive_hinf": number(h.passive),
+        "free": {
+            "gamma": number(h.gamma),
+            "verified_hinf": number(h.verified),
+            "gain_norm": number(h.gain_norm),
+            "max_abs_gain": number(h.max_abs_gain),
+        },
+        "sweep": points.iter().map(|p| match &p.outcome {
+            Ok(v) => json!({
+                "gain_bound": number(p.bound),
+                "gamma": number(v.gamma),
+                "verified_hinf": number(v.verified_hinf),
+                "gain_norm": number(v.gain_norm),
+                "max_abs_gain": number(v.max_abs_gain),
+            }),
+            Err(e) => json!({ "gain_bound": number(p.bound), "error": e }),
+        }).collect::<Vec<_>>(),
+    })
+}
