@@ -82,7 +82,10 @@ pub use output_feedback::{
     hinf_output_feedback_lmi,
 };
 pub use paper::{paper_output_feedback, paper_state_feedback};
-pub use pbh::{HiddenMode, undetectable_modes, unstabilizable_modes};
+pub use pbh::{
+    HiddenMode, undetectable_modes, undetectable_modes_at, unstabilizable_modes,
+    unstabilizable_modes_at,
+};
 pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
 pub use riccati::{
     CareOptions, CareSolution, GammaIterationOptions, HinfStateFeedbackOptimum, RiccatiError,

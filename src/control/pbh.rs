@@ -49,6 +49,33 @@ pub fn unstabilizable_modes(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
 ) -> Result<Vec<HiddenMode>, HinfError> {
+    unstabilizable_modes_at(a, b, 0.0)
+}
+
+/// The modes of A with Re λ ≥ −α that B does not reach: empty iff some feedback can give the
+/// loop a decay rate α (every eigenvalue Re λ < −α); the PBH test on A + αI.
+pub fn unstabilizable_modes_at(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    alpha: f64,
+) -> Result<Vec<HiddenMode>, HinfError> {
+    if !alpha.is_finite() {
+        return Err(HinfError::InvalidOption("decay rate must be finite"));
+    }
+    let shifted = if alpha != 0.0 && a.is_square() {
+        a + DMatrix::identity(a.nrows(), a.nrows()) * alpha
+    } else {
+        a.clone()
+    };
+    let mut modes = pbh(&shifted, b)?;
+    for m in &mut modes {
+        m.eigenvalue.re -= alpha;
+    }
+    Ok(modes)
+}
+
+/// The PBH test of the module docs on (A, B) for Re λ ≥ 0.
+fn pbh(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<HiddenMode>, HinfError> {
     let n = a.nrows();
     if !a.is_square() {
         return Err(HinfError::NotSquare {
@@ -140,6 +167,16 @@ pub fn undetectable_modes(
     unstabilizable_modes(&a.transpose(), &c.transpose())
 }
 
+/// The modes of A with Re λ ≥ −α that C does not see (the dual of
+/// [`unstabilizable_modes_at`]).
+pub fn undetectable_modes_at(
+    a: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    alpha: f64,
+) -> Result<Vec<HiddenMode>, HinfError> {
+    unstabilizable_modes_at(&a.transpose(), &c.transpose(), alpha)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -212,6 +249,26 @@ mod tests {
             unstabilizable_modes(&a, &mat(2, 1, &[0.0, 1.0]))
                 .unwrap()
                 .is_empty()
+        );
+    }
+
+    #[test]
+    fn decay_rate_needs_the_slow_modes_reached() {
+        // ẋ1 = −0.2 x1 (no input), ẋ2 = −x2 + u: stabilizable, but a decay rate of 0.5 needs
+        // x1, which no input moves.
+        let a = mat(2, 2, &[-0.2, 0.0, 0.0, -1.0]);
+        let b = mat(2, 1, &[0.0, 1.0]);
+        assert!(unstabilizable_modes(&a, &b).unwrap().is_empty());
+        assert!(unstabilizable_modes_at(&a, &b, 0.1).unwrap().is_empty());
+        let modes = unstabilizable_modes_at(&a, &b, 0.5).unwrap();
+        assert_eq!(modes.len(), 1);
+        assert!((modes[0].eigenvalue.re + 0.2).abs() < 1e-12, "{modes:?}");
+        assert_eq!(modes[0].main_states(), [0]);
+        assert_eq!(
+            undetectable_modes_at(&a, &b.transpose(), 0.5)
+                .unwrap()
+                .len(),
+            1
         );
     }
 

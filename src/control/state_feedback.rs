@@ -292,16 +292,26 @@ pub(crate) fn add_gain_bound(
     scaling: &PlantScaling,
     kappa: f64,
 ) -> Result<(), SynthesisError> {
-    // The variable is r̂ = κ²q/ρ₀ with ρ₀ = min S_u², so that its coefficients stay ≤ 1
-    // whatever κ: κ²q S_u⁻² = r̂ ρ₀S_u⁻² and q T⁻² = r̂ (ρ₀/κ²) T⁻². (With q itself as the
-    // variable a large κ gives coefficients of 10¹⁰ and more, beyond what the solver's
-    // equilibration absorbs.)
-    let rho0 = scaling
+    // The variable is r̂ = κ²q/ρ₀: κ²q S_u⁻² = r̂ ρ₀S_u⁻² and q T⁻² = r̂ (ρ₀/κ²) T⁻², with ρ₀
+    // chosen so that the larger of the two coefficients is 1 whatever κ. (With q itself as
+    // the variable a large κ gives coefficients of 10¹⁰ and more, beyond what the solver's
+    // equilibration absorbs; a fixed ρ₀ does the same for a small κ.)
+    let max_su2 = scaling
         .control
         .iter()
-        .map(|v| v * v)
-        .fold(f64::INFINITY, f64::min);
-    let rho0 = if rho0.is_finite() { rho0 } else { 1.0 };
+        .map(|v| 1.0 / (v * v))
+        .fold(0.0, f64::max);
+    let max_t2 = scaling
+        .state
+        .iter()
+        .map(|v| 1.0 / (v * v))
+        .fold(0.0, f64::max);
+    let largest = max_su2.max(max_t2 / (kappa * kappa));
+    let rho0 = if largest > 0.0 && largest.is_finite() {
+        1.0 / largest
+    } else {
+        1.0
+    };
     let r = lmi.scalar();
     let tm2 = DMatrix::from_diagonal(&scaling.state.map(|v| rho0 / (kappa * kappa * v * v)));
     lmi.psd(&qhat.sub(&r.expr().scalar_times(&tm2)?)?)?;

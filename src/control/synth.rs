@@ -31,7 +31,7 @@ use super::output_feedback::{
     OutputFeedbackDesign, OutputFeedbackOptions, hinf_output_feedback_lmi,
 };
 use super::paper::{paper_output_feedback, paper_state_feedback};
-use super::pbh::{HiddenMode, undetectable_modes, unstabilizable_modes};
+use super::pbh::{HiddenMode, undetectable_modes_at, unstabilizable_modes_at};
 use super::plant::{Formulation, NamedPlant, PlantError, generalized_plant, physical_outputs};
 use super::state_feedback::{
     StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
@@ -46,24 +46,25 @@ pub enum SynthError {
     /// The generalized plant could not be built from the spec.
     #[error(transparent)]
     Plant(#[from] PlantError),
-    /// (A, B₂) is not stabilizable: no controller can stabilize the plant.
-    #[error(
-        "(A, B) is not stabilizable, so no controller can stabilize the loop: {modes}; expected an actuator that acts on these modes, or a spring or damper that makes them stable"
-    )]
+    /// (A, B₂) is not stabilizable (with decay rate α > 0: some mode with Re λ ≥ −α is not
+    /// reachable): no controller can meet the requirement.
+    #[error("{}", stabilizability_message(.modes, *.decay_rate))]
     NotStabilizable {
         /// The modes, described.
         modes: String,
+        /// The decay rate required (0: plain stability).
+        decay_rate: f64,
     },
-    /// (A, C₂) is not detectable: the measured outputs miss a mode.
-    #[error(
-        "(A, C_y) is not detectable, so no output-feedback controller can stabilize the loop: the measured outputs do not see {modes}; expected a sensor ([[measured_outputs]]) that sees these modes"
-    )]
+    /// (A, C₂) is not detectable (with α > 0: some mode with Re λ ≥ −α is not seen).
+    #[error("{}", detectability_message(.modes, *.decay_rate))]
     NotDetectable {
         /// The modes, described.
         modes: String,
+        /// The decay rate required (0: plain stability).
+        decay_rate: f64,
     },
     /// A state-feedback design failed (infeasible, solver failure, failed verification).
-    #[error("{formulation} state feedback ({method}): {source}")]
+    #[error("{formulation} state feedback ({method}): {source}{}", solver_hint(.source))]
     StateFeedback {
         /// The formulation.
         formulation: &'static str,
@@ -73,7 +74,7 @@ pub enum SynthError {
         source: SynthesisError,
     },
     /// An output-feedback design failed.
-    #[error("{formulation} output feedback ({method}): {source}")]
+    #[error("{formulation} output feedback ({method}): {source}{}", solver_hint(.source))]
     OutputFeedback {
         /// The formulation.
         formulation: &'static str,
@@ -88,6 +89,51 @@ pub enum SynthError {
     /// Matrix dimensions (a bug).
     #[error(transparent)]
     System(#[from] SystemError),
+}
+
+fn stabilizability_message(modes: &str, decay_rate: f64) -> String {
+    if decay_rate > 0.0 {
+        format!(
+            "no control can give the loop the decay rate {decay_rate}/s (every Re λ < \
+             −{decay_rate}): no actuator reaches {modes}; expected an actuator that acts on \
+             these modes, or a smaller `decay_rate` in [synthesis]"
+        )
+    } else {
+        format!(
+            "(A, B) is not stabilizable, so no controller can stabilize the loop: no actuator \
+             reaches {modes}; expected an actuator that acts on these modes, or a spring or \
+             damper that makes them stable"
+        )
+    }
+}
+
+fn detectability_message(modes: &str, decay_rate: f64) -> String {
+    if decay_rate > 0.0 {
+        format!(
+            "no output-feedback controller can give the loop the decay rate {decay_rate}/s: \
+             the measured outputs do not see {modes}; expected a sensor ([[measured_outputs]]) \
+             that sees these modes, or a smaller `decay_rate` in [synthesis]"
+        )
+    } else {
+        format!(
+            "(A, C_y) is not detectable, so no output-feedback controller can stabilize the \
+             loop: the measured outputs do not see {modes}; expected a sensor \
+             ([[measured_outputs]]) that sees these modes"
+        )
+    }
+}
+
+/// A hint after a solver failure: which requirements can make an LMI infeasible without
+/// Clarabel proving it.
+fn solver_hint(e: &SynthesisError) -> &'static str {
+    match e {
+        SynthesisError::Lmi(LmiError::SolverFailed { .. }) => {
+            "; the problem may be infeasible or badly posed (a `gain_bound` and a `decay_rate` \
+             in [synthesis] that the actuators cannot meet together are the usual cause: try a \
+             larger bound or a smaller rate)"
+        }
+        _ => "",
+    }
 }
 
 impl SynthError {
@@ -271,20 +317,19 @@ pub fn synthesize_with(
 ) -> Result<Synthesis, SynthError> {
     let plant = generalized_plant(d, formulation, settings)?;
     let p = &plant.plant;
-    let modes = unstabilizable_modes(p.plant().a(), p.plant().b2())?;
-    if !modes.is_empty() {
-        return Err(SynthError::NotStabilizable {
-            modes: describe_modes(&modes, &plant.states),
-        });
-    }
+    let (sf_opts, of_opts) = formulation_options(formulation, settings, opts);
+    check_reachable(&plant, sf_opts.decay_rate)?;
     let with_of = opts.with_output_feedback && p.nmeasured() > 0;
     if with_of {
-        let modes = undetectable_modes(p.plant().a(), p.c2())?;
+        let alpha = of_opts.decay_rate;
+        let modes = undetectable_modes_at(p.plant().a(), p.c2(), alpha)?;
         if !modes.is_empty() {
             return Err(SynthError::NotDetectable {
                 modes: describe_modes(&modes, &plant.states),
+                decay_rate: alpha,
             });
         }
+        check_reachable(&plant, alpha)?;
     }
     let mut notes = Vec::new();
     let physical = physical_outputs(d, &plant);
@@ -304,7 +349,6 @@ pub fn synthesize_with(
         Formulation::Paper => ("Theorem 1, eq. 37", "Theorem 2, eq. 53-54"),
         Formulation::Realizable => ("bounded-real LMI", "Scherer/Gahinet-Apkarian LMI"),
     };
-    let (sf_opts, of_opts) = formulation_options(formulation, settings, opts);
     let sf_design = match formulation {
         Formulation::Paper => paper_state_feedback(p.plant(), &sf_opts),
         Formulation::Realizable => hinf_state_feedback_lmi(p.plant(), &sf_opts),
@@ -431,6 +475,20 @@ fn formulation_options(
         }
     }
     (sf, of)
+}
+
+/// The PBH test of (A, B₂) for decay rate α (0: stabilizability).
+fn check_reachable(plant: &NamedPlant, alpha: f64) -> Result<(), SynthError> {
+    let p = plant.plant.plant();
+    let modes = unstabilizable_modes_at(p.a(), p.b2(), alpha)?;
+    if modes.is_empty() {
+        Ok(())
+    } else {
+        Err(SynthError::NotStabilizable {
+            modes: describe_modes(&modes, &plant.states),
+            decay_rate: alpha,
+        })
+    }
 }
 
 /// ‖G‖∞, or +∞ if G is not stable.
@@ -580,12 +638,6 @@ pub fn gain_sweep(
 ) -> Result<Vec<SweepPoint>, SynthError> {
     let plant = generalized_plant(d, formulation, settings)?;
     let p = plant.plant.plant();
-    let modes = unstabilizable_modes(p.a(), p.b2())?;
-    if !modes.is_empty() {
-        return Err(SynthError::NotStabilizable {
-            modes: describe_modes(&modes, &plant.states),
-        });
-    }
     let (base, _) = formulation_options(
         formulation,
         settings,
@@ -594,6 +646,7 @@ pub fn gain_sweep(
             ..SynthOptions::default()
         },
     );
+    check_reachable(&plant, base.decay_rate)?;
     Ok(bounds
         .iter()
         .map(|&bound| {
