@@ -50,6 +50,16 @@
 //! scenario = "bump"        # "bump", "iso8608:C" (class A-H) or "sweep"
 //! speed = 5.0              # m/s
 //! wheelbase = "L1 + L2"    # expression in the parameters; needed with rear wheels
+//! [synthesis]              # optional: settings of `ridegen synth` (H∞ design)
+//! paper_outputs = ["seat_acc"]         # outputs of the `paper` formulation (default: all)
+//! gain_bound = 2e5                     # optional bound on ‖K‖₂ of the realizable state feedback
+//! decay_rate = 0.5                     # optional: realizable closed loops have Re λ ≤ −0.5
+//! [synthesis.output_weights]           # realizable: performance output → weight (default 1;
+//! seat_acc = 1.0                       #   0 leaves the output out)
+//! [synthesis.control_weights]          # realizable: control → ρ > 0 (z gets ρ·u); required
+//! f = 1e-3                             #   for every control by the realizable formulation
+//! [synthesis.sensor_noise]             # realizable output feedback: measured output → noise
+//! defl = 1e-3                          #   level (y gets + level·v, v a new disturbance)
 //! ```
 //!
 //! The keys of `[simulation]` are those of [`SimulationSection`]; every one is optional.
@@ -120,6 +130,9 @@ pub struct SpecFile {
     /// Optional defaults of the road scenario for `ridegen simulate`.
     #[serde(default)]
     pub simulation: Option<SimulationSection>,
+    /// Settings of the H∞ synthesis (`ridegen synth`).
+    #[serde(default)]
+    pub synthesis: Option<SynthesisSection>,
 }
 
 /// `[model]`.
@@ -330,4 +343,29 @@ pub struct SimulationSection {
     /// Roll angle coordinate (default `phi` if there is one).
     #[serde(default)]
     pub roll: Option<Spanned<String>>,
+}
+
+/// `[synthesis]`: settings of the H∞ synthesis (see [`crate::spec::SynthesisSettings`] for
+/// their meaning). Every key is optional.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynthesisSection {
+    /// Performance outputs used by the `paper` formulation (z = C_z x); default: all.
+    #[serde(default)]
+    pub paper_outputs: Option<Spanned<Vec<Spanned<String>>>>,
+    /// Bound κ on the spectral norm of the realizable state-feedback gain, ‖K‖₂ ≤ κ.
+    #[serde(default)]
+    pub gain_bound: Option<Spanned<f64>>,
+    /// Guaranteed decay rate α ≥ 0 (1/s) of the realizable closed loops: Re λ ≤ −α.
+    #[serde(default)]
+    pub decay_rate: Option<Spanned<f64>>,
+    /// Realizable formulation: performance output name → weight ≥ 0 (default 1).
+    #[serde(default)]
+    pub output_weights: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// Realizable formulation: control name → weight ρ > 0 of the output ρ·u.
+    #[serde(default)]
+    pub control_weights: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// Realizable output feedback: measured output name → noise level ≥ 0.
+    #[serde(default)]
+    pub sensor_noise: IndexMap<Spanned<String>, Spanned<f64>>,
 }
