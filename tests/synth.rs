@@ -8,7 +8,6 @@ use std::path::Path;
 use std::process::Command;
 use std::sync::OnceLock;
 
-use synth_common::bump;
 use ridegen::control::{
     Formulation, GammaIterationOptions, OutputFeedbackOptions, PlantError, SynthError,
     SynthOptions, Synthesis, SynthesisOptions, generalized_plant, hinf_output_feedback_lmi,
@@ -16,6 +15,7 @@ use ridegen::control::{
 };
 use ridegen::mechanics::Derivation;
 use serde_json::Value;
+use synth_common::bump;
 
 fn derive_file(path: &str) -> Derivation {
     let spec = ridegen::spec::load(Path::new(path)).expect("spec loads");
