@@ -5,93 +5,14 @@
 //! Chromium must be installed (Debian: `apt-get install -y chromium`; `.ci/run` installs it).
 //! Without it this test fails and says so: a report nobody has seen render is not tested.
 
+mod browser;
 mod sim_common;
 
+use browser::{browse, console_errors};
 use ridegen::report::{self, DesignSummary, FIGURE_NAMES, Report};
 use ridegen::sim::metrics::{self, MetricsTable};
 use ridegen::sim::{ScenarioSettings, run};
 use sim_common::{derive, output_feedback, state_feedback};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
-
-fn chromium() -> PathBuf {
-    for name in ["chromium", "chromium-browser", "google-chrome"] {
-        if let Some(dir) = std::env::var_os("PATH")
-            .iter()
-            .flat_map(std::env::split_paths)
-            .find(|dir| dir.join(name).is_file())
-        {
-            return dir.join(name);
-        }
-    }
-    panic!(
-        "headless Chromium is needed to check that report.html renders, but none of chromium, \
-         chromium-browser, google-chrome is on PATH; install it (Debian: apt-get install -y \
-         chromium)"
-    );
-}
-
-/// Runs Chromium headless on a file with extra flags; returns (stdout, stderr).
-fn browse(page: &Path, profile: &Path, extra: &[&str]) -> (String, String) {
-    let mut command = Command::new(chromium());
-    command
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--enable-logging=stderr",
-            "--v=0",
-        ])
-        .arg(format!("--user-data-dir={}", profile.display()))
-        .args(extra)
-        .arg(format!("file://{}", page.display()))
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let child = command.spawn().expect("cannot start chromium");
-    let id = child.id();
-    let deadline = Instant::now() + Duration::from_secs(90);
-    let watcher = std::thread::spawn(move || {
-        while Instant::now() < deadline {
-            std::thread::sleep(Duration::from_millis(200));
-            if !Path::new(&format!("/proc/{id}")).exists() {
-                return;
-            }
-        }
-        // Still running after the deadline: end this one process (started here, by its id).
-        let _ = Command::new("kill").arg(id.to_string()).status();
-    });
-    let output = child.wait_with_output().expect("chromium did not finish");
-    let _ = watcher.join();
-    assert!(
-        output.status.success(),
-        "chromium failed ({}): {}",
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
-    );
-    (
-        String::from_utf8_lossy(&output.stdout).into_owned(),
-        String::from_utf8_lossy(&output.stderr).into_owned(),
-    )
-}
-
-fn console_errors(stderr: &str) -> Vec<&str> {
-    stderr
-        .lines()
-        .filter(|l| {
-            l.contains("CONSOLE")
-                || l.contains("Uncaught")
-                || l.contains("Failed to load resource")
-                || l.contains("net::ERR_")
-        })
-        .collect()
-}
 
 #[test]
 fn report_renders_in_headless_chromium() {

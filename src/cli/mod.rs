@@ -7,6 +7,7 @@
 //! bug — a panic is caught and reported as one, never shown raw), or `generate --check` found
 //! stale files.
 
+mod build;
 pub mod controllers;
 mod output;
 mod simulate;
@@ -80,6 +81,9 @@ pub enum Command {
     /// Simulate the passive car (and any given controllers) on a road scenario: metrics table,
     /// plots and an HTML report.
     Simulate(simulate::SimulateArgs),
+    /// The whole pipeline: derive, audit, synthesize, simulate, generate code, and write
+    /// DIR/report.html.
+    Build(build::BuildArgs),
     /// Design H∞ controllers (state feedback, dynamic output feedback) by LMIs, verify them
     /// independently and print them.
     Synth {
@@ -272,14 +276,32 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             sample_time,
         } => generate(&spec, &out, check, sample_time),
         Command::Simulate(args) => simulate::run(&args),
+        Command::Build(args) => build::run(&args),
     }
 }
 
-/// The controllers `ridegen generate` embeds. None yet: the H∞ synthesis is the place that
-/// will provide them (a state feedback and an output feedback for the spec's formulation).
-pub fn generation_controllers(_derivation: &Derivation) -> Vec<crate::control::Controller> {
-    Vec::new()
+/// The controllers `ridegen generate` embeds: the realizable H∞ state feedback and output
+/// feedback when the spec has `[synthesis]` settings for them (control weights), none otherwise.
+pub fn generation_controllers(
+    derivation: &Derivation,
+) -> Result<Vec<control::Controller>, CliError> {
+    if derivation.synthesis.control_weights.is_empty() {
+        return Ok(Vec::new());
+    }
+    let result = control::synthesize(derivation, Formulation::Realizable).map_err(|e| {
+        if e.is_input_error() {
+            CliError::Input(format!("error: {e}"))
+        } else {
+            CliError::Internal(e.to_string())
+        }
+    })?;
+    let mut controllers = vec![result.state_feedback.controller()];
+    controllers.extend(result.output_feedback.as_ref().map(|of| of.controller()));
+    Ok(controllers)
 }
+
+/// Sample time of the generated discrete output-feedback controller when none is given, s.
+pub const DEFAULT_SAMPLE_TIME: f64 = 1e-3;
 
 /// What `ridegen generate SPEC --out OUT [--sample-time T]` produces: the files and the model
 /// name. The freshness test of `generated/` calls this too, so it checks exactly what the
@@ -297,7 +319,12 @@ pub fn generated_files(
         )));
     }
     let derivation = derive(spec)?;
-    let controllers = generation_controllers(&derivation);
+    let controllers = generation_controllers(&derivation)?;
+    // A discretized output-feedback controller needs a sample time: 1 ms unless given.
+    let has_output_feedback = controllers
+        .iter()
+        .any(|c| matches!(c, control::Controller::OutputFeedback { .. }));
+    let sample_time = sample_time.or(has_output_feedback.then_some(DEFAULT_SAMPLE_TIME));
     let pick = |want_state_feedback: bool| {
         controllers.iter().find(|c| {
             matches!(c, crate::control::Controller::StateFeedback { .. }) == want_state_feedback

@@ -1,0 +1,200 @@
+//! `ridegen build SPEC --out DIR`: the whole pipeline in one command, with progress on the
+//! terminal — derive, audit (when the spec names a reference), synthesize (realizable and
+//! paper formulations), simulate the spec's road scenario, generate code — ending in
+//! `DIR/report.html`.
+//!
+//! What lands in DIR: `model.json`, `model.md`, `model.tex` (the derivation), `audit.json`,
+//! `synth_realizable.json`, `synth_paper.json`, `metrics.json`, the figures (SVG and PNG),
+//! `code/{c,rust,matlab}/` and `report.html`. A design that cannot be computed (the paper's
+//! formulation is singular and may fail to verify) is reported as such and the build goes on;
+//! an error in the spec stops it with exit code 2.
+
+use super::simulate::{metrics_json, write_outputs};
+use super::{CliError, output, synth};
+use crate::audit::{self, render};
+use crate::codegen;
+use crate::control::{self, Controller, Formulation, Synthesis};
+use crate::mechanics::Derivation;
+use crate::report::DesignSummary;
+use crate::sim::metrics::{self, MetricsTable};
+use crate::sim::{Integrator, ScenarioSettings};
+use crate::spec;
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// Options of `ridegen build`.
+#[derive(Debug, Args)]
+pub struct BuildArgs {
+    /// The spec file (TOML).
+    pub spec: PathBuf,
+    /// The output directory (created if needed).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Sample time (s) of the discretized output-feedback controller in the generated code.
+    #[arg(long, value_name = "T", default_value_t = 1e-3)]
+    pub sample_time: f64,
+}
+
+/// Prints one step of progress.
+fn step(n: usize, what: &str) {
+    eprintln!("[{n}/6] {what}");
+}
+
+/// Runs the command.
+pub fn run(args: &BuildArgs) -> Result<(), CliError> {
+    if !(args.sample_time.is_finite() && args.sample_time > 0.0) {
+        return Err(CliError::Input(format!(
+            "error: --sample-time must be a positive number of seconds; got {}",
+            args.sample_time
+        )));
+    }
+    let dir = &args.out;
+    std::fs::create_dir_all(dir).map_err(|e| {
+        CliError::Internal(format!(
+            "cannot create the directory `{}`: {e}",
+            dir.display()
+        ))
+    })?;
+
+    step(1, &format!("derive {}", args.spec.display()));
+    let loaded = spec::load(&args.spec)?;
+    let derivation = Derivation::from_spec(&loaded)?;
+    output::write_json(
+        &dir.join("model.json"),
+        &audit::export::derivation_json(&derivation),
+    )?;
+    output::write_atomic(
+        &dir.join("model.md"),
+        render::derivation_markdown(&derivation).as_bytes(),
+    )?;
+    output::write_atomic(
+        &dir.join("model.tex"),
+        render::derivation_latex(&derivation).as_bytes(),
+    )?;
+    eprintln!(
+        "      {} coordinates, {} controls, {} disturbance inputs",
+        derivation.model.coordinates.len(),
+        derivation.model.controls.len(),
+        derivation.state_space.disturbance_names.len()
+    );
+
+    step(2, "audit against the published equations");
+    match loaded.reference_path() {
+        Some(path) => {
+            let (source, reference) = spec::load_reference(&path)?;
+            loaded.check_reference(&source, &reference)?;
+            let result = audit::audit(&derivation, &source, &reference)?;
+            output::write_json(&dir.join("audit.json"), &audit::export::audit_json(&result))?;
+            let (matches, scaled, differs) = result.counts();
+            eprintln!("      {matches} match, {scaled} scaled, {differs} differ (see audit.json)");
+        }
+        None => eprintln!("      skipped: the spec names no reference"),
+    }
+
+    step(
+        3,
+        "H∞ synthesis (realizable, then the paper's Theorems 1 and 2)",
+    );
+    let model = derivation.model.name.clone();
+    let mut designs: Vec<DesignSummary> = Vec::new();
+    let mut loops: Vec<(String, Controller)> = Vec::new();
+    let mut realizable: Option<Synthesis> = None;
+    for (formulation, label) in [
+        (Formulation::Realizable, "realizable"),
+        (Formulation::Paper, "paper"),
+    ] {
+        match control::synthesize(&derivation, formulation) {
+            Ok(result) => {
+                output::write_json(
+                    &dir.join(format!("synth_{label}.json")),
+                    &synth::synthesis_json(&model, &result),
+                )?;
+                let sf = &result.state_feedback;
+                eprintln!(
+                    "      {label} state feedback: γ = {:.4e}, verified {:.4e}, max |K| = {:.3e}",
+                    sf.design.gamma, sf.design.closed_loop_norm, sf.max_abs_gain
+                );
+                let name = format!("state feedback ({label})");
+                designs.push(DesignSummary::of_controller(
+                    &name,
+                    &format!("state feedback, {label} formulation"),
+                    &sf.controller(),
+                    sf.design.gamma,
+                    Some(sf.design.closed_loop_norm),
+                ));
+                loops.push((name, sf.controller()));
+                if let Some(of) = &result.output_feedback {
+                    eprintln!(
+                        "      {label} output feedback: γ = {:.4e}, verified {:.4e}",
+                        of.design.gamma, of.design.closed_loop_norm
+                    );
+                    let name = format!("output feedback ({label})");
+                    designs.push(DesignSummary::of_controller(
+                        &name,
+                        &format!("dynamic output feedback, {label} formulation"),
+                        &of.controller(),
+                        of.design.gamma,
+                        Some(of.design.closed_loop_norm),
+                    ));
+                    loops.push((name, of.controller()));
+                }
+                if formulation == Formulation::Realizable {
+                    realizable = Some(result);
+                }
+            }
+            Err(e) if e.is_input_error() && formulation == Formulation::Realizable => {
+                return Err(CliError::Input(format!(
+                    "error: {}: {e}",
+                    args.spec.display()
+                )));
+            }
+            Err(e) => eprintln!("      {label}: no design: {e}"),
+        }
+    }
+
+    step(4, "simulate the road scenario");
+    let settings = ScenarioSettings::from_spec(&loaded, &derivation.model)?;
+    let simulation = crate::sim::run_with(&derivation, &settings, &loops, Integrator::Linear)?;
+    let loop_metrics = metrics::evaluate(&derivation, &simulation)?;
+    let table = MetricsTable::new(&loop_metrics);
+    output::write_json(
+        &dir.join("metrics.json"),
+        &metrics_json(&derivation, &simulation, &table, &loop_metrics),
+    )?;
+    eprintln!("      {}", simulation.road.describe());
+
+    step(5, "generate C, Rust and MATLAB code");
+    let code_dir = dir.join("code");
+    let state_feedback = realizable.as_ref().map(|r| r.state_feedback.controller());
+    let output_feedback = realizable
+        .as_ref()
+        .and_then(|r| r.output_feedback.as_ref())
+        .map(|of| of.controller());
+    let controllers = codegen::Controllers {
+        state_feedback: state_feedback.as_ref(),
+        output_feedback: output_feedback.as_ref(),
+        sample_time: Some(args.sample_time),
+    };
+    let mut options = codegen::Options::new(path_text(&args.spec), path_text(&code_dir));
+    options.sample_time = Some(args.sample_time);
+    let files =
+        codegen::generate(&derivation, &controllers, &options).map_err(super::codegen_error)?;
+    let written = codegen::sync::write(&code_dir, &files, &model).map_err(super::codegen_error)?;
+    eprintln!(
+        "      {} files in {} ({} changed)",
+        files.len(),
+        code_dir.display(),
+        written.len()
+    );
+
+    step(6, "report");
+    print!("{}", table.text());
+    write_outputs(dir, &derivation, &simulation, table, designs)?;
+    eprintln!("      {}", dir.join("report.html").display());
+    Ok(())
+}
+
+/// A path as the user wrote it, with `/` separators.
+fn path_text(path: &Path) -> String {
+    path.to_string_lossy().replace('\\', "/")
+}

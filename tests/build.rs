@@ -1,0 +1,96 @@
+//! `ridegen build` end to end on the paper's car: every artefact is written, the report renders
+//! in headless Chromium, and the realizable state feedback meets the acceptance figures on the
+//! default speed breaker (≥ 50 % lower RMS seat heave acceleration than the passive car, peak
+//! actuator force below 3 kN, peak suspension travel at most 15 % above the passive car's).
+
+mod browser;
+
+use ridegen::report::FIGURE_NAMES;
+use serde_json::Value;
+use std::process::Command;
+
+fn row<'a>(table: &'a [Value], metric: &str) -> &'a Value {
+    table
+        .iter()
+        .find(|r| r["metric"] == metric)
+        .unwrap_or_else(|| panic!("no metric `{metric}`"))
+}
+
+#[test]
+fn build_runs_the_whole_pipeline_and_meets_the_acceptance_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_ridegen"))
+        .args(["build", "specs/full_car_8dof_seat.toml", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    for n in 1..=6 {
+        assert!(
+            stderr.contains(&format!("[{n}/6]")),
+            "progress step {n} missing: {stderr}"
+        );
+    }
+    for file in [
+        "model.json",
+        "model.md",
+        "model.tex",
+        "audit.json",
+        "synth_realizable.json",
+        "metrics.json",
+        "report.html",
+        "code/c/full_car_8dof_seat.c",
+        "code/c/full_car_8dof_seat.h",
+        "code/rust/full_car_8dof_seat.rs",
+    ] {
+        assert!(dir.path().join(file).is_file(), "{file} missing");
+    }
+    let c_source = std::fs::read_to_string(dir.path().join("code/c/full_car_8dof_seat.c")).unwrap();
+    assert!(
+        c_source.contains("full_car_8dof_seat_sf_control"),
+        "the controller is not in the generated C"
+    );
+
+    let metrics: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
+            .unwrap();
+    let loops: Vec<&str> = metrics["loops"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l.as_str().unwrap())
+        .collect();
+    let sf = loops
+        .iter()
+        .position(|l| *l == "state feedback (realizable)")
+        .expect("realizable state feedback simulated");
+    let table = metrics["table"].as_array().unwrap();
+    let value =
+        |metric: &str, column: usize| row(table, metric)["values"][column].as_f64().unwrap();
+    let rms_passive = value("RMS seat heave acceleration", 0);
+    let rms_controlled = value("RMS seat heave acceleration", sf);
+    assert!(
+        rms_controlled <= 0.5 * rms_passive,
+        "RMS seat acceleration {rms_controlled} vs passive {rms_passive}"
+    );
+    for corner in ["RL", "RR", "FL", "FR"] {
+        let metric = format!("peak travel, suspension {corner}");
+        let (passive, controlled) = (value(&metric, 0), value(&metric, sf));
+        assert!(
+            controlled <= 1.15 * passive,
+            "{metric}: {controlled} vs passive {passive}"
+        );
+    }
+    for actuator in ["f_RL", "f_RR", "f_FL", "f_FR", "f_seat"] {
+        let force = value(&format!("peak actuator force, {actuator}"), sf);
+        assert!(force < 3000.0, "{actuator}: {force} N");
+    }
+
+    let page = dir.path().join("report.html");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        html.contains("state feedback (realizable)") && html.contains("state feedback (paper)")
+    );
+    browser::assert_renders(&page, dir.path(), &FIGURE_NAMES);
+}
