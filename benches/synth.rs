@@ -8,8 +8,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use ridegen::control::{
     Formulation, OutputFeedbackOptions, SynthesisOptions, generalized_plant,
-    hinf_output_feedback_lmi, hinf_state_feedback_lmi, paper_output_feedback,
-    paper_state_feedback,
+    hinf_output_feedback_lmi, hinf_state_feedback_lmi, paper_output_feedback, paper_state_feedback,
 };
 use ridegen::mechanics::Derivation;
 use std::hint::black_box;

@@ -8,7 +8,7 @@
 mod browser;
 mod sim_common;
 
-use browser::{browse, console_errors};
+use browser::browse;
 use ridegen::report::{self, DesignSummary, FIGURE_NAMES, Report};
 use ridegen::sim::metrics::{self, MetricsTable};
 use ridegen::sim::{ScenarioSettings, run};
@@ -61,55 +61,19 @@ fn report_renders_in_headless_chromium() {
     let page = dir.join("report.html");
     std::fs::write(&page, &html).unwrap();
 
-    // The rendered DOM: every plot, with its SVG; the equations as MathML.
-    let (dom, stderr) = browse(&page, &dir.join("profile-dom"), &["--dump-dom"]);
-    assert!(
-        console_errors(&stderr).is_empty(),
-        "{:?}",
-        console_errors(&stderr)
-    );
+    // No console error, every plot with its SVG, a screenshot that is not blank.
+    browser::assert_renders(&page, &dir, &FIGURE_NAMES);
+    // Beyond that: every plot has drawn lines, and every equation is MathML.
+    let (dom, _) = browse(&page, &dir.join("profile-dom-2"), &["--dump-dom"]);
     for name in FIGURE_NAMES {
-        let marker = format!("<figure class=\"plot\" id=\"figure-{name}\">");
-        let at = dom
-            .find(&marker)
-            .unwrap_or_else(|| panic!("plot `{name}` missing from the rendered page"));
+        let at = dom.find(&format!("id=\"figure-{name}\"")).unwrap();
         let end = at + dom[at..].find("</figure>").unwrap();
-        assert!(dom[at..end].contains("<svg"), "plot `{name}` has no SVG");
-        assert!(dom[at..end].contains("<polyline") || dom[at..end].contains("<path"));
+        assert!(
+            dom[at..end].contains("<polyline") || dom[at..end].contains("<path"),
+            "{name}"
+        );
     }
     assert_eq!(dom.matches("<math").count(), d.model.coordinates.len());
-
-    // The screenshot: not blank.
-    let shot = dir.join("shot.png");
-    let (_, stderr) = browse(
-        &page,
-        &dir.join("profile-shot"),
-        &[
-            &format!("--screenshot={}", shot.display()),
-            "--window-size=1200,2400",
-            "--hide-scrollbars",
-        ],
-    );
-    assert!(
-        console_errors(&stderr).is_empty(),
-        "{:?}",
-        console_errors(&stderr)
-    );
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut pixels).unwrap();
-    let channels = info.color_type.samples();
-    let pixels = &pixels[..info.buffer_size()];
-    let total = pixels.len() / channels;
-    let ink = pixels
-        .chunks(channels)
-        .filter(|p| p[..3].iter().any(|v| *v < 200))
-        .count();
-    assert!(
-        ink * 100 > total,
-        "the screenshot is blank: {ink} of {total} pixels are not white"
-    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
