@@ -1,7 +1,12 @@
-//! Numerical control layer: H∞ norms, Riccati equations and LMI-based H∞ state feedback.
+//! Numerical control layer: H∞ norms, Riccati equations, LMI-based H∞ state and output
+//! feedback, and the H∞ synthesis from a derivation.
 //!
-//! The layer works on plain numeric matrices (nalgebra `DMatrix<f64>`) and is independent of
-//! the symbolic pipeline; models enter as [`StateSpace`] or [`GeneralizedPlant`].
+//! The numeric modules work on plain matrices (nalgebra `DMatrix<f64>`) and are independent of
+//! the symbolic pipeline; models enter as [`StateSpace`], [`GeneralizedPlant`] or
+//! [`OutputFeedbackPlant`]. [`plant`] builds the generalized plants of a derivation (the
+//! paper's formulation and a realizable one), and [`synthesize`] ([`synth`]) runs the whole
+//! design: PBH checks, the LMIs, the controllers as [`Controller`] values, every one verified
+//! independently of the solver.
 //!
 //! # Problem forms
 //!
@@ -29,6 +34,15 @@
 //!   (the paper's eq. (36), Section 3.1), after diagonal prescaling, with the closed loop
 //!   verified by the H∞-norm algorithm.
 //!
+//! * Output feedback ([`hinf_output_feedback_lmi`]): full-order ẋc = Ac xc + Bc y,
+//!   u = Cc xc + Dc y by the Scherer/Gahinet–Apkarian change of variables, the controller
+//!   recovered through the SVD of I − XY; see [`output_feedback`].
+//! * The paper's Theorems 1 (eq. 37) and 2 (eq. 53–54), as printed: [`paper`].
+//! * Options common to the LMI designs: a bound ‖K‖₂ ≤ κ (Q ⪰ qI, [κ²qI Y; Yᵀ Q] ⪰ 0) and a
+//!   decay rate α (A → A + αI with the same Lyapunov matrix).
+//! * Stabilizability and detectability ([`unstabilizable_modes`], [`undetectable_modes`]):
+//!   the PBH test on the modes with Re λ ≥ 0 (or ≥ −α).
+//!
 //! # Example
 //!
 //! ```
@@ -52,7 +66,11 @@
 //!
 //! Clarabel's SDP support needs BLAS/LAPACK; the crate links the system OpenBLAS
 //! dynamically (`openblas-src` with feature `system`, found by pkg-config; on Debian the
-//! package `libopenblas-dev`).
+//! package `libopenblas-dev`). Clarabel is built with `faer-sparse`, so that its "auto" linear
+//! solver picks faer's supernodal LDLᵀ for the KKT systems of SDPs: a PSD cone of side m puts
+//! a dense block of m(m+1)/2 rows into the KKT matrix, which the simplicial QDLDL factors
+//! without dense kernels (the 8-DOF output-feedback LMI took 30 s with QDLDL, 6 s with faer on
+//! one core).
 
 pub mod controller;
 pub mod hinf_norm;

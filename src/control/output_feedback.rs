@@ -53,8 +53,8 @@
 //!
 //! With [`OutputFeedbackOptions::decay_rate`] = α > 0 the same P must also certify
 //! He(P(A_cl + αI)) ≺ 0: the closed-loop eigenvalues have Re λ ≤ −α. After the congruence this
-//! adds 2α·[Y I; I X] to the 2n×2n state block (i.e. A → A + αI in the (1,1), (1,2), (2,2)
-//! blocks). The bounded-real inequality then holds for the shifted loop, whose H∞ norm is the
+//! adds Π₁ᵀ(2αP)Π₁ = 2α·[Y I; I X] to the 2n×2n state block (the variables and the
+//! reconstruction stay those of the unshifted A). The bounded-real inequality then holds for the shifted loop, whose H∞ norm is the
 //! supremum of σ_max(T_zw(s)) on Re s = −α, ≥ ‖T_zw‖∞ (maximum modulus): γ stays a valid
 //! bound, made conservative by the shared P. It keeps the optimizer from leaving slow modes
 //! that the H∞ norm does not see (e.g. a barely observable drift of the body's position).
@@ -564,4 +564,110 @@ fn with_d22(
     let ac2 = &ac - &bc * d22 * &r * &cc;
     let bc2 = &bc * (DMatrix::identity(ny, ny) - d22 * &r * &dc);
     Ok((ac2, bc2, &r * &cc, &r * &dc))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::state_feedback::{SynthesisOptions, hinf_state_feedback_lmi};
+
+    fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
+        DMatrix::from_row_slice(r, c, v)
+    }
+
+    /// ẋ = −x + w + u, z = [x; u/2]: the state-feedback optimum is γ* = 1/√5 (K = −4). With the
+    /// state measured (y = x + σv) the output feedback approaches it as σ → 0.
+    fn first_order(sigma: f64) -> OutputFeedbackPlant {
+        let p = GeneralizedPlant::without_feedthrough(
+            mat(1, 1, &[-1.0]),
+            mat(1, 2, &[1.0, 0.0]),
+            mat(1, 1, &[1.0]),
+            mat(2, 1, &[1.0, 0.0]),
+            mat(2, 1, &[0.0, 0.5]),
+        )
+        .unwrap();
+        OutputFeedbackPlant::new(
+            p,
+            mat(1, 1, &[1.0]),
+            mat(1, 2, &[0.0, sigma]),
+            mat(1, 1, &[0.0]),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn measured_state_gives_the_state_feedback_optimum() {
+        let opt = 1.0 / 5f64.sqrt();
+        let mut last = f64::INFINITY;
+        for sigma in [0.3, 0.03, 0.003] {
+            let d =
+                hinf_output_feedback_lmi(&first_order(sigma), &OutputFeedbackOptions::default())
+                    .unwrap();
+            assert!(d.closed_loop_norm <= d.gamma * (1.0 + 1e-4));
+            assert!(
+                d.gamma >= opt * (1.0 - 1e-4),
+                "σ = {sigma}: {} < γ*",
+                d.gamma
+            );
+            assert!(
+                d.gamma <= last * (1.0 + 1e-6),
+                "γ must not grow as the noise shrinks"
+            );
+            last = d.gamma;
+        }
+        assert!(last < opt * 1.01, "{last} vs {opt}");
+        // The state-feedback LMI agrees on the optimum.
+        let sf = hinf_state_feedback_lmi(first_order(0.0).plant(), &SynthesisOptions::default())
+            .unwrap();
+        assert!((sf.gamma - opt).abs() < 1e-4);
+    }
+
+    #[test]
+    fn decay_rate_is_guaranteed() {
+        let opts = OutputFeedbackOptions {
+            decay_rate: 3.0,
+            ..OutputFeedbackOptions::default()
+        };
+        let d = hinf_output_feedback_lmi(&first_order(0.1), &opts).unwrap();
+        assert!(
+            d.closed_loop_max_real <= -3.0 + 1e-6,
+            "{}",
+            d.closed_loop_max_real
+        );
+        let free =
+            hinf_output_feedback_lmi(&first_order(0.1), &OutputFeedbackOptions::default()).unwrap();
+        assert!(d.gamma >= free.gamma * (1.0 - 1e-6));
+    }
+
+    #[test]
+    fn paper_form_rejects_feedthrough_and_bad_options_are_errors() {
+        let opts = OutputFeedbackOptions {
+            form: OfForm::PaperTheorem2,
+            ..OutputFeedbackOptions::default()
+        };
+        // D12 ≠ 0 (z contains u/2).
+        assert!(matches!(
+            hinf_output_feedback_lmi(&first_order(0.1), &opts),
+            Err(SynthesisError::Unsupported(_))
+        ));
+        let bad = OutputFeedbackOptions {
+            decay_rate: -1.0,
+            ..OutputFeedbackOptions::default()
+        };
+        assert!(matches!(
+            hinf_output_feedback_lmi(&first_order(0.1), &bad),
+            Err(SynthesisError::InvalidOption(_))
+        ));
+    }
+
+    #[test]
+    fn scaling_round_trip() {
+        let p = first_order(0.1);
+        let s = OutputFeedbackScaling::compute(&p);
+        let sp = s.apply(&p).unwrap();
+        assert!(sp.c2().amax() <= 1.0 + 1e-12);
+        let mut bad = OutputFeedbackScaling::identity(&p);
+        bad.measured[0] = -1.0;
+        assert_eq!(bad.apply(&p), Err(SystemError::InvalidScaling("measured")));
+    }
 }

@@ -7,7 +7,8 @@
 //! * `paper`: state feedback by Theorem 1 (eq. 37) and output feedback by Theorem 2
 //!   (eq. 53–54), see [`super::paper`];
 //! * `realizable`: state feedback by [`hinf_state_feedback_lmi`] (with the spec's optional
-//!   gain bound) and full-order output feedback by [`hinf_output_feedback_lmi`].
+//!   gain bound and decay rate) and full-order output feedback by
+//!   [`hinf_output_feedback_lmi`] (with the decay rate).
 //!
 //! Every design is verified independently of the LMI solver (closed-loop eigenvalues and the
 //! Bruinsma–Steinbuch H∞ norm, inside the design functions): a closed loop that is unstable or
@@ -546,9 +547,9 @@ fn problem_notes(
         notes.push(format!(
             "singular problem: D12 does not have full column rank (z does not weight every \
              control), so γ can be pushed towards its infimum only with unbounded gains; the \
-             γ = {:.4e} reported is where the solver's tolerances stopped it (max |K| = \
-             {:.3e}, ‖K‖₂ = {:.3e}), not a property of the plant — see `--sweep` for γ \
-             against a bound on ‖K‖₂",
+             γ = {:.4e} reported is where the interior-point solver stopped (its tolerances, \
+             and floating-point precision at such gains: max |K| = {:.3e}, ‖K‖₂ = {:.3e}), \
+             not a property of the plant — see `--sweep` for γ against a bound on ‖K‖₂",
             sf.design.gamma, sf.max_abs_gain, sf.design.gain_norm
         ));
     }
