@@ -4,12 +4,28 @@
 //! including the scaling, the solve, the reconstruction and the independent verification; and
 //! the paper's Theorems 1 and 2. Reference point (the issue): CVXPY with Clarabel from Python
 //! takes about 0.1 s for the state-feedback and about 1 s for the output-feedback LMI.
+//!
+//! Measured (criterion medians, one solver thread, a 2-core machine shared with other jobs,
+//! load average about 1):
+//!
+//! | design                                              | time    |
+//! |-----------------------------------------------------|---------|
+//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5) | 0.88 s  |
+//! | realizable state feedback, no bound, no decay rate  | 0.42 s  |
+//! | paper Theorem 1                                     | 0.13 s  |
+//! | paper Theorem 2 (including its back-off solves)     | 4.0 s   |
+//! | realizable output feedback (Re λ ≤ −0.5)            | 6.4 s   |
+//!
+//! The realizable problems are larger than the paper's (w: 4 roads + 8 noise channels,
+//! z: 8 outputs + 5 efforts): the output-feedback LMI is 57×57, so every interior-point
+//! iteration factors a dense 1653-row block of the KKT system (≈ 0.15 s). The reference figures
+//! are not beaten; the way to do so is the elimination form of the output-feedback LMI (two
+//! projected LMIs of side 36 and 33 in X and Y only) with explicit controller formulas.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ridegen::control::{
     Formulation, OutputFeedbackOptions, SynthesisOptions, generalized_plant,
-    hinf_output_feedback_lmi, hinf_state_feedback_lmi, paper_output_feedback,
-    paper_state_feedback,
+    hinf_output_feedback_lmi, hinf_state_feedback_lmi, paper_output_feedback, paper_state_feedback,
 };
 use ridegen::mechanics::Derivation;
 use std::hint::black_box;
