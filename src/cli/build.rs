@@ -10,7 +10,7 @@
 //! an error in the spec stops it with exit code 2.
 
 use super::simulate::{metrics_json, write_outputs};
-use super::{CliError, output, synth};
+use super::{CliError, output, path_text, synth};
 use crate::audit::{self, render};
 use crate::codegen;
 use crate::control::{self, Controller, Formulation, Synthesis};
@@ -20,7 +20,7 @@ use crate::sim::metrics::{self, MetricsTable};
 use crate::sim::{Integrator, ScenarioSettings};
 use crate::spec;
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Options of `ridegen build`.
 #[derive(Debug, Args)]
@@ -192,9 +192,4 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     write_outputs(dir, &derivation, &simulation, table, designs)?;
     eprintln!("      {}", dir.join("report.html").display());
     Ok(())
-}
-
-/// A path as the user wrote it, with `/` separators.
-fn path_text(path: &Path) -> String {
-    path.to_string_lossy().replace('\\', "/")
 }
