@@ -190,11 +190,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CodegenError> {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
+    if let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder).map_err(|e| failed("create the folder of", e))?;
+    }
+    replace_file(path, bytes).map_err(|e| failed("write", e))
+}
+
+/// Replaces the file at `path` by `bytes` atomically: a temporary file in the same folder,
+/// synced, then renamed over `path`; the temporary file is removed if anything fails. The one
+/// implementation of atomic writes, for generated code and every other output of ridegen.
+pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let folder = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    std::fs::create_dir_all(&folder).map_err(|e| failed("create the folder of", e))?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -206,9 +215,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CodegenError> {
         file.sync_all()?;
         std::fs::rename(&temporary, path)
     })();
-    if let Err(e) = result {
+    if result.is_err() {
         let _ = std::fs::remove_file(&temporary);
-        return Err(failed("write", e));
     }
-    Ok(())
+    result
 }
