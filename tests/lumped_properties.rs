@@ -1351,3 +1351,57 @@ fn free_unloaded_coordinates_beside_a_sag_stay_at_rest() {
         assert_eq!(*q, 0.0, "x{}", i + 1);
     }
 }
+
+/// Found by property 3 in CI: a bar held by one spring at its front point only, loaded by its
+/// weight. Its stiffness k·[1, a; a, a²] is singular, the weight is not in its range, and there
+/// is no equilibrium. But a = 0.1 is not exact in binary: k·a·a − (k·a)²/k rounds to 2e-16,
+/// not 0, so LU found a "solution" z_b = 3.5e16, θ = −3.5e17 that balances the rounding. The
+/// step is now a least-squares one when an LU pivot is at the rounding level.
+#[test]
+fn a_bar_on_one_spring_with_an_inexact_arm_has_no_equilibrium() {
+    let text = r#"
+[model]
+name = "one_spring_bar"
+[parameters]
+m_1 = { value = 1.0, positive = true }
+m_b = { value = 47.56, positive = true }
+I_b = { value = 1.0, positive = true }
+a_F = { value = 0.1, unit = "m" }
+k_1 = { value = 100.0, unit = "N/m" }
+k_2 = { value = 100.0, unit = "N/m" }
+g = { value = 9.81 }
+[[coordinates]]
+name = "x1"
+[[coordinates]]
+name = "z_b"
+[[coordinates]]
+name = "theta"
+unit = "rad"
+[[masses]]
+mass = "m_1"
+position = "x1"
+[[masses]]
+mass = "m_b"
+position = "z_b"
+[[inertias]]
+inertia = "I_b"
+angle = "theta"
+[[springs]]
+stiffness = "k_1"
+extension = "z_b + a_F*theta"
+[[springs]]
+stiffness = "k_2"
+extension = "x1"
+[[gravity]]
+mass = "m_b"
+height = "-z_b"
+"#;
+    match derive(text) {
+        Err(ModelError::NoEquilibrium(message)) => {
+            assert!(message.contains("no static equilibrium"), "{message}");
+            assert!(message.contains("`z_b`"), "{message}");
+        }
+        Err(e) => panic!("expected NoEquilibrium, got {e}"),
+        Ok(d) => panic!("expected NoEquilibrium, got q0 = {:?}", d.linear.equilibrium),
+    }
+}

@@ -273,9 +273,13 @@ fn static_equilibrium(
                     .into(),
             ));
         }
-        // LU is enough when K is regular; the least-squares step is for singular K.
-        let step = match k.clone().lu().solve(&(-&r)) {
-            Some(step) if step.iter().all(|v| v.is_finite()) => step,
+        // LU is enough when K is regular; the least-squares step is for singular K, also when
+        // rounding makes it regular in floating point (a pivot of some ε·‖K‖: with a = 0.1,
+        // k·a·a − (k·a)²/k is 2e-16, not 0) and LU would return a step of 10¹⁶ that balances
+        // the rounding, not the forces.
+        let lu = k.clone().lu();
+        let step = match lu.solve(&(-&r)) {
+            Some(step) if step.iter().all(|v| v.is_finite()) && !nearly_singular(&lu.u()) => step,
             _ => least_squares(&k, &(-&r)),
         };
         // If the step does not reduce the residual the unbalanced force lies in the null space
@@ -301,6 +305,16 @@ fn static_equilibrium(
         "no static equilibrium found: Newton's method did not converge in {MAX_NEWTON_STEPS} steps"
     )))
 }
+
+/// Whether the triangular factor `u` of an LU factorization with partial pivoting has a pivot
+/// at the rounding level of the largest one, below the rank threshold of [`least_squares`].
+fn nearly_singular(u: &DMatrix<f64>) -> bool {
+    let pivots = u.diagonal().map(f64::abs);
+    pivots.min() <= SINGULAR_VALUE_THRESHOLD * pivots.max()
+}
+
+/// Singular values (and LU pivots) below this fraction of the largest count as zero.
+const SINGULAR_VALUE_THRESHOLD: f64 = 1e-12;
 
 /// Jacobi sweeps allowed in [`least_squares`] (a few suffice; convergence is quadratic).
 const MAX_JACOBI_SWEEPS: usize = 60;
@@ -349,7 +363,7 @@ fn least_squares(k: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
         }
     }
     let sigma: Vec<f64> = a.column_iter().map(|column| column.norm()).collect();
-    let threshold = 1e-12 * sigma.iter().copied().fold(0.0, f64::max).max(1e-300);
+    let threshold = SINGULAR_VALUE_THRESHOLD * sigma.iter().copied().fold(0.0, f64::max).max(1e-300);
     let mut x = DVector::zeros(n);
     for (j, s) in sigma.iter().enumerate() {
         if *s > threshold {
