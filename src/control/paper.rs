@@ -173,7 +173,7 @@ fn theorem1_attempt(
     lmi.pd(&qe)?;
     lmi.nsd(&m)?;
     if let Some(kappa) = opts.gain_bound {
-        add_gain_bound(&mut lmi, &qe, &pe, &scaling, kappa)?;
+        add_gain_bound(&mut lmi, &qe, &pe, &scaling, kappa, false)?;
     }
     match level {
         None => lmi.minimize(&mu.expr())?,

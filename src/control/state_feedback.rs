@@ -17,6 +17,31 @@
 //! (36) (there with γ² in the (2,2) block and −I in the (3,3) block, an equivalent
 //! normalization; the paper's (37) writes KQ for the new variable Y) extended by D₁₁ and D₁₂.
 //!
+//! # Without D₁₁
+//!
+//! When D₁₁ = 0 (as in the realizable formulation of a car: no disturbance reaches a
+//! performance output directly) the Schur complement of the disturbance block and the change
+//! of variables Q → γQ give the equivalent two-block LMI, linear in (Q, Y, γ²):
+//!
+//! ```text
+//! ⎡ AQ + QAᵀ + B₂Y + YᵀB₂ᵀ + B₁B₁ᵀ    QC₁ᵀ + YᵀD₁₂ᵀ ⎤
+//! ⎣ C₁Q + D₁₂Y                       −γ² I          ⎦ ≺ 0 ,      Q ≻ 0 ,
+//! ```
+//!
+//! (the Riccati inequality A_cl Q + QA_clᵀ + B₁B₁ᵀ + QC_clᵀC_clQ/γ² ≺ 0). Its side is n + n_z
+//! instead of n + n_w + n_z, and disturbance channels with zero columns of B₁ (sensor noise,
+//! which a state feedback does not see) drop out of B₁B₁ᵀ by themselves: on the 8-DOF car the
+//! PSD block shrinks from 41 to 29 rows, and an interior-point iteration, dominated by a dense
+//! factorization of the cone's block, costs about a third. We minimize γ² and recover
+//! K = YQ⁻¹ as before (K does not depend on the normalization of Q).
+//!
+//! # Objective unit
+//!
+//! The solver's variable is γ/γ_ref (or γ²/γ_ref²) with γ_ref the open-loop norm ‖T_zw‖∞
+//! (u = 0) when the plant is stable, else 1. The LMIs are the same; Clarabel's iterates are
+//! not: with γ itself (≈ 124 on the 8-DOF car) it took about 60 iterations, with a variable of
+//! order one about 18.
+//!
 //! # Scaling
 //!
 //! Before solving, x = T x̂, u = S_u û, w = S_w ŵ, z = S_z ẑ with positive diagonal T, S_u,
@@ -32,6 +57,10 @@
 //! with Â = T⁻¹AT, B̂₁ = T⁻¹B₁S_w, B̂₂ = T⁻¹B₂S_u, Ĉ₁ = S_z⁻¹C₁T, D̂₁₁ = S_z⁻¹D₁₁S_w,
 //! D̂₁₂ = S_z⁻¹D₁₂S_u; γ keeps its meaning. After solving, Q = T Q̂ T, Y = S_u Ŷ T and
 //! K = S_u (Ŷ Q̂⁻¹) T⁻¹.
+//!
+//! In the form without D₁₁ the variables are Q = σ T Q̂ T and Y = σ S_u Ŷ T with σ = s_w⁻²
+//! (s_w the largest disturbance scale), so that the constant B̂₁ S_w⁻² B̂₁ᵀ/σ is of order
+//! one, and the (2,2) block is −γ² S_z⁻²/σ.
 //!
 //! Strictness: Q̂ ⪰ εI, and M̂ ≺ 0 is imposed as M̂ + diag(εI, εγS_w², εγS_z⁻²) ⪯ 0, i.e. an
 //! absolute margin on the (scaled, O(1)) state block and the relative factor (1 + ε) on the
@@ -285,12 +314,16 @@ impl PlantScaling {
 /// Adds ‖K‖₂ ≤ κ for K = YQ⁻¹ (module docs, "Optional gain bound") in the scaled variables
 /// Q̂ = T⁻¹QT⁻¹, Ŷ = S_u⁻¹YT⁻¹: Q ⪰ qI ⇔ Q̂ ⪰ q T⁻², and [[κ²q I, Y], [Yᵀ, Q]] ⪰ 0 ⇔
 /// [[κ²q S_u⁻², Ŷ], [Ŷᵀ, Q̂]] ⪰ 0 (congruence with diag(S_u⁻¹, T⁻¹)).
+///
+/// With `strict`, Q ⪰ qI is imposed as Q̂ − q T⁻² ≻ 0 (with the problem's margin): it then
+/// also proves Q̂ ≻ 0 (q ≥ 0 by the second LMI), and the caller can leave that cone out.
 pub(crate) fn add_gain_bound(
     lmi: &mut LmiProblem,
     qhat: &MatExpr,
     yhat: &MatExpr,
     scaling: &PlantScaling,
     kappa: f64,
+    strict: bool,
 ) -> Result<(), SynthesisError> {
     // The variable is r̂ = κ²q/ρ₀: κ²q S_u⁻² = r̂ ρ₀S_u⁻² and q T⁻² = r̂ (ρ₀/κ²) T⁻², with ρ₀
     // chosen so that the larger of the two coefficients is 1 whatever κ. (With q itself as
@@ -314,7 +347,12 @@ pub(crate) fn add_gain_bound(
     };
     let r = lmi.scalar();
     let tm2 = DMatrix::from_diagonal(&scaling.state.map(|v| rho0 / (kappa * kappa * v * v)));
-    lmi.psd(&qhat.sub(&r.expr().scalar_times(&tm2)?)?)?;
+    let lower = qhat.sub(&r.expr().scalar_times(&tm2)?)?;
+    if strict {
+        lmi.pd(&lower)?;
+    } else {
+        lmi.psd(&lower)?;
+    }
     let k2 = DMatrix::from_diagonal(&scaling.control.map(|v| rho0 / (v * v)));
     let bound = MatExpr::sym_block(&[
         vec![Some(r.expr().scalar_times(&k2)?), Some(yhat.clone())],
@@ -337,6 +375,26 @@ pub(crate) fn certified_max_real(a: &DMatrix<f64>) -> Result<f64, SynthesisError
             max_real,
             tolerance,
         })
+    }
+}
+
+/// Which bounded-real LMI [`hinf_state_feedback_lmi`] solves (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SfForm {
+    /// The three-block LMI, linear in γ: any D₁₁.
+    General,
+    /// D₁₁ = 0: the two-block LMI in γ², without the disturbance block.
+    WithoutFeedthrough,
+}
+
+/// The unit of γ handed to the solver: the open-loop norm ‖T_zw‖∞ (u = 0) when the plant is
+/// stable, else 1. Interior-point iterations depend on the size of the objective variable:
+/// on the 8-DOF car (γ ≈ 124) the objective γ itself took 60 iterations, γ/‖T_zw‖∞ takes
+/// about 25.
+pub(crate) fn reference_gamma(plant: &GeneralizedPlant) -> f64 {
+    match hinf_norm(&plant.open_loop()) {
+        Ok(norm) if norm.value.is_finite() && norm.value > 0.0 => norm.value,
+        _ => 1.0,
     }
 }
 
@@ -426,35 +484,82 @@ pub fn hinf_state_feedback_lmi(
     let m13 = qe
         .right_mul(&sp.c1().transpose())?
         .add(&ye.transpose().right_mul(&sp.d12().transpose())?)?;
-    // Margins: ε·I on the (1,1) block and a relative margin (1 + ε) on the γ blocks, so that
-    // the margin perturbs γ by the factor 1 + ε whatever the units of w and z.
     let eps = opts.margin;
-    let sw2 = DMatrix::from_diagonal(&scaling.disturbance.map(|v| -(1.0 + eps) * v * v));
-    let szm2 = DMatrix::from_diagonal(&scaling.performance.map(|v| -(1.0 + eps) / (v * v)));
     let m11 = m11.add_constant(&(DMatrix::identity(n, n) * eps))?;
-    let m = MatExpr::sym_block(&[
-        vec![
-            Some(m11),
-            Some(MatExpr::constant(sp.b1().clone())),
-            Some(m13),
-        ],
-        vec![
-            None,
-            Some(g.expr().scalar_times(&sw2)?),
-            Some(MatExpr::constant(sp.d11().transpose())),
-        ],
-        vec![None, None, Some(g.expr().scalar_times(&szm2)?)],
-    ])?;
-    debug_assert_eq!(m.shape(), (n + nw + nz, n + nw + nz));
-    lmi.pd(&qe)?;
+    let form = if sp.d11().iter().all(|v| *v == 0.0) {
+        SfForm::WithoutFeedthrough
+    } else {
+        SfForm::General
+    };
+    // The unit of the objective: γ_ref (or γ_ref²), so that the solver sees a variable of
+    // order one (module docs, "Objective unit").
+    let gamma_ref = reference_gamma(plant);
+    let m = match form {
+        SfForm::General => {
+            // Margins: a relative margin (1 + ε) on the γ blocks, so that the margin perturbs
+            // γ by the factor 1 + ε whatever the units of w and z.
+            let sw2 = DMatrix::from_diagonal(
+                &scaling
+                    .disturbance
+                    .map(|v| -(1.0 + eps) * gamma_ref * v * v),
+            );
+            let szm2 = DMatrix::from_diagonal(
+                &scaling
+                    .performance
+                    .map(|v| -(1.0 + eps) * gamma_ref / (v * v)),
+            );
+            MatExpr::sym_block(&[
+                vec![
+                    Some(m11),
+                    Some(MatExpr::constant(sp.b1().clone())),
+                    Some(m13),
+                ],
+                vec![
+                    None,
+                    Some(g.expr().scalar_times(&sw2)?),
+                    Some(MatExpr::constant(sp.d11().transpose())),
+                ],
+                vec![None, None, Some(g.expr().scalar_times(&szm2)?)],
+            ])?
+        }
+        SfForm::WithoutFeedthrough => {
+            // [He(ÂQ̂ + B̂₂Ŷ) + B̂₁ S_w⁻² B̂₁ᵀ/σ, Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ; ∗, −γ² S_z⁻²/σ] with the
+            // variables Q = σ T Q̂ T, Y = σ S_u Ŷ T, σ = s_w⁻² (module docs, "Without D₁₁").
+            let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
+            let sigma = 1.0 / (sw_max * sw_max);
+            let b1w = sp.b1()
+                * DMatrix::from_diagonal(&scaling.disturbance.map(|v| 1.0 / (v * v * sigma)))
+                * sp.b1().transpose();
+            let szm2 = DMatrix::from_diagonal(
+                &scaling
+                    .performance
+                    .map(|v| -(1.0 + eps) * gamma_ref * gamma_ref / (v * v * sigma)),
+            );
+            MatExpr::sym_block(&[
+                vec![Some(m11.add_constant(&b1w)?), Some(m13)],
+                vec![None, Some(g.expr().scalar_times(&szm2)?)],
+            ])?
+        }
+    };
+    debug_assert_eq!(
+        m.shape().0,
+        n + nz + if form == SfForm::General { nw } else { 0 }
+    );
     lmi.nsd(&m)?;
-    if let Some(kappa) = opts.gain_bound {
-        add_gain_bound(&mut lmi, &qe, &ye, &scaling, kappa)?;
+    match opts.gain_bound {
+        // Q̂ − q T⁻² ≻ 0 there proves Q̂ ≻ 0: one PSD cone fewer.
+        Some(kappa) => add_gain_bound(&mut lmi, &qe, &ye, &scaling, kappa, true)?,
+        None => {
+            lmi.pd(&qe)?;
+        }
     }
     lmi.minimize(&g.expr())?;
     let sol = lmi.solve(&opts.solver)?;
 
-    let gamma = sol.scalar(&g)?;
+    let gamma = match form {
+        SfForm::General => gamma_ref * sol.scalar(&g)?,
+        SfForm::WithoutFeedthrough => gamma_ref * sol.scalar(&g)?.max(0.0).sqrt(),
+    };
     let qs = sol.value(&q)?;
     let ys = sol.value(&y)?;
     // K̂ = Ŷ Q̂⁻¹ (solve Q̂ K̂ᵀ = Ŷᵀ, Q̂ symmetric), K = S_u K̂ T⁻¹.
@@ -463,8 +568,16 @@ pub fn hinf_state_feedback_lmi(
     let ti = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / v));
     let su = DMatrix::from_diagonal(&scaling.control);
     let k = &su * khat_t.transpose() * &ti;
-    let q_orig = &t * &qs * &t;
-    let y_orig = &su * &ys * &t;
+    // Q and Y in the original coordinates (the factor σ of the form without D₁₁ cancels in K).
+    let sigma = match form {
+        SfForm::General => 1.0,
+        SfForm::WithoutFeedthrough => {
+            let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
+            1.0 / (sw_max * sw_max)
+        }
+    };
+    let q_orig = &t * &qs * &t * sigma;
+    let y_orig = &su * &ys * &t * sigma;
 
     let cl = plant.closed_loop(&k)?;
     let max_real = certified_max_real(cl.a())?;
@@ -607,6 +720,67 @@ mod tests {
                 "seed {seed}: LMI γ = {} vs Riccati γ = {}",
                 lmi.gamma,
                 ric.gamma
+            );
+        }
+    }
+
+    /// The two-block LMI in γ² (D₁₁ = 0) and the three-block LMI in γ have the same optimum:
+    /// the same plant with a D₁₁ of 10⁻¹² in one entry goes through the general form. Also with
+    /// a gain bound and a decay rate, and with a disturbance channel that only a sensor would
+    /// see (zero column of B₁), which the two-block form drops. (Not every plant: on
+    /// `random_plant(8, _)` the three-block form stalls at a relative gap of 3e-7, Clarabel's
+    /// `AlmostSolved`, where the two-block form solves it.)
+    #[test]
+    fn both_forms_of_the_lmi_give_the_same_gamma() {
+        for seed in [5, 11] {
+            both_forms_agree(seed);
+        }
+    }
+
+    fn both_forms_agree(seed: u64) {
+        let base = random_plant(seed, false);
+        let (n, nz) = (base.nstates(), base.nperformance());
+        let mut b1 = DMatrix::zeros(n, base.ndisturbances() + 1);
+        b1.columns_mut(0, base.ndisturbances()).copy_from(base.b1());
+        let without = GeneralizedPlant::new(
+            base.a().clone(),
+            b1.clone(),
+            base.b2().clone(),
+            base.c1().clone(),
+            DMatrix::zeros(nz, b1.ncols()),
+            base.d12().clone(),
+        )
+        .unwrap();
+        let mut d11 = DMatrix::zeros(nz, b1.ncols());
+        d11[(0, 0)] = 1e-12;
+        let general = GeneralizedPlant::new(
+            base.a().clone(),
+            b1,
+            base.b2().clone(),
+            base.c1().clone(),
+            d11,
+            base.d12().clone(),
+        )
+        .unwrap();
+        let free = hinf_state_feedback_lmi(&without, &SynthesisOptions::default()).unwrap();
+        for opts in [
+            SynthesisOptions::default(),
+            SynthesisOptions {
+                gain_bound: Some(0.5 * free.gain_norm),
+                decay_rate: 0.1,
+                ..SynthesisOptions::default()
+            },
+        ] {
+            let a = hinf_state_feedback_lmi(&without, &opts).unwrap();
+            let b = hinf_state_feedback_lmi(&general, &opts).unwrap();
+            check_design(&a);
+            check_design(&b);
+            assert!(a.size.rows < b.size.rows, "{:?} vs {:?}", a.size, b.size);
+            assert!(
+                (a.gamma - b.gamma).abs() < 1e-4 * a.gamma,
+                "{} vs {}",
+                a.gamma,
+                b.gamma
             );
         }
     }

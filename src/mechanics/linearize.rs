@@ -363,7 +363,8 @@ fn least_squares(k: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
         }
     }
     let sigma: Vec<f64> = a.column_iter().map(|column| column.norm()).collect();
-    let threshold = SINGULAR_VALUE_THRESHOLD * sigma.iter().copied().fold(0.0, f64::max).max(1e-300);
+    let threshold =
+        SINGULAR_VALUE_THRESHOLD * sigma.iter().copied().fold(0.0, f64::max).max(1e-300);
     let mut x = DVector::zeros(n);
     for (j, s) in sigma.iter().enumerate() {
         if *s > threshold {
