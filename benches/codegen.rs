@@ -7,6 +7,10 @@
 //! needed to measure the loop), compiles it with `gcc -O2 -shared` (or `$CC`) into a shared
 //! object in the target folder and loads it with `dlopen`.
 
+/// The allocator of the `ridegen` binary (src/main.rs), so that the figures are the tool's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector};
 use ridegen::codegen::reference::{ClosedLoop, Plant};

@@ -2,6 +2,10 @@
 //! spring–damper chains (specs generated here). Targets: < 1 ms for the car, < 50 ms for
 //! N = 128, cost close to linear in the number of energy terms.
 
+/// The allocator of the `ridegen` binary (src/main.rs), so that the figures are the tool's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use ridegen::mechanics::Derivation;
 use std::hint::black_box;

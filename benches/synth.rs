@@ -10,17 +10,23 @@
 //!
 //! | design                                              | time    |
 //! |-----------------------------------------------------|---------|
-//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5) | 0.88 s  |
-//! | realizable state feedback, no bound, no decay rate  | 0.42 s  |
+//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5) | 0.28 s  |
+//! | realizable state feedback, no bound, no decay rate  | 0.16 s  |
 //! | paper Theorem 1                                     | 0.13 s  |
-//! | paper Theorem 2 (including its back-off solves)     | 4.0 s   |
-//! | realizable output feedback (Re λ ≤ −0.5)            | 6.4 s   |
+//! | paper Theorem 2 (including its back-off solves)     | 4.2 s   |
+//! | realizable output feedback (Re λ ≤ −0.5)            | 5.9 s   |
 //!
-//! The realizable problems are larger than the paper's (w: 4 roads + 8 noise channels,
-//! z: 8 outputs + 5 efforts): the output-feedback LMI is 57×57, so every interior-point
+//! The realizable state feedback has D₁₁ = 0 and solves the two-block LMI in γ² (29×29; the
+//! noise channels drop out), 18 iterations. The realizable problems are larger than the
+//! paper's (w: 4 roads + 8 noise channels, z: 8 outputs + 5 efforts): the output-feedback LMI
+//! is 57×57, so every interior-point
 //! iteration factors a dense 1653-row block of the KKT system (≈ 0.15 s). The reference figures
 //! are not beaten; the way to do so is the elimination form of the output-feedback LMI (two
 //! projected LMIs of side 36 and 33 in X and Y only) with explicit controller formulas.
+
+/// The allocator of the `ridegen` binary (src/main.rs), so that the figures are the tool's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ridegen::control::{

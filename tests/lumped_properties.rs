@@ -1402,6 +1402,9 @@ height = "-z_b"
             assert!(message.contains("`z_b`"), "{message}");
         }
         Err(e) => panic!("expected NoEquilibrium, got {e}"),
-        Ok(d) => panic!("expected NoEquilibrium, got q0 = {:?}", d.linear.equilibrium),
+        Ok(d) => panic!(
+            "expected NoEquilibrium, got q0 = {:?}",
+            d.linear.equilibrium
+        ),
     }
 }
