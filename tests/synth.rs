@@ -160,7 +160,9 @@ fn realizable_designs_on_the_speed_bump() {
     let d = &car();
     let s = realizable();
     let wheelbase = parameter(d, "L1") + parameter(d, "L2");
-    let (t_end, dt) = (2.5, 5e-4);
+    // The bump is over after about 0.6 s; 4 s leave the slowest closed-loop mode (Re λ ≈ −1.5
+    // for the output feedback of the elimination form) time to settle.
+    let (t_end, dt) = (4.0, 5e-4);
     let passive = bump::simulate(d, None, wheelbase, t_end, dt);
     let names = &d.state_space.performance.names;
     let index = |n: &str| names.iter().position(|m| m == n).unwrap();
@@ -195,7 +197,11 @@ fn realizable_designs_on_the_speed_bump() {
                 "{name}: {i}"
             );
         }
-        assert!(r.final_state_norm < 1e-2 * passive.peak_output[travel[0]]);
+        assert!(
+            r.final_state_norm < 1e-2 * passive.peak_output[travel[0]],
+            "{name}: |x({t_end} s)| = {}",
+            r.final_state_norm
+        );
     }
 }
 

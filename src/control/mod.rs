@@ -35,8 +35,10 @@
 //!   verified by the H∞-norm algorithm.
 //!
 //! * Output feedback ([`hinf_output_feedback_lmi`]): full-order ẋc = Ac xc + Bc y,
-//!   u = Cc xc + Dc y by the Scherer/Gahinet–Apkarian change of variables, the controller
-//!   recovered through the SVD of I − XY; see [`output_feedback`].
+//!   u = Cc xc + Dc y, by default in the elimination form (LMIs in X, Y, γ only, the
+//!   controller by explicit formulas; [`elimination`]), else by the Scherer/Gahinet–Apkarian
+//!   change of variables; the controller recovered through the SVD of I − XY; see
+//!   [`output_feedback`].
 //! * The paper's Theorems 1 (eq. 37) and 2 (eq. 53–54), as printed: [`paper`].
 //! * Options common to the LMI designs: a bound ‖K‖₂ ≤ κ (Q ⪰ qI, [κ²qI Y; Yᵀ Q] ⪰ 0) and a
 //!   decay rate α (A → A + αI with the same Lyapunov matrix).
@@ -75,6 +77,7 @@
 
 pub mod controller;
 pub mod discretize;
+pub mod elimination;
 pub mod hinf_norm;
 mod linalg;
 pub mod lmi;

@@ -2,6 +2,11 @@
 //! Gahinet & Apkarian 1994), with prescaling, reconstruction of the controller and an
 //! a-posteriori check of the closed loop.
 //!
+//! In the regular case (D₁₁ = 0, D₁₂ of full column rank, D₂₁ of full row rank) the default
+//! [`OfForm::Elimination`] solves the equivalent, much smaller LMIs of [`super::elimination`]
+//! instead and computes this module's variables K̂, L̂, M̂, N̂ from their solution; the
+//! reconstruction, scaling and verification below are shared.
+//!
 //! # The LMIs
 //!
 //! Plant ẋ = Ax + B₁w + B₂u, z = C₁x + D₁₁w + D₁₂u, y = C₂x + D₂₁w (D₂₂ = 0 first, see
@@ -75,6 +80,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::elimination;
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
 use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus};
@@ -84,6 +90,11 @@ use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 /// Which LMI to solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OfForm {
+    /// The elimination form ([`super::elimination`]): LMIs in X, Y and γ only, the controller
+    /// from an explicit formula. The same γ as `General`, much less work for the solver; it
+    /// needs [C₂ D₂₁] of full row rank and [B₂; D₁₂] of full column rank, and falls back to
+    /// `General` when they are not.
+    Elimination,
     /// The general LMI of the module docs (Dc free, all feedthrough terms).
     General,
     /// The paper's Theorem 2: Dc = 0, the γ² normalization; requires D₁₁ = D₁₂ = D₂₁ = D₂₂ = 0.
@@ -110,7 +121,7 @@ pub struct OutputFeedbackOptions {
 impl Default for OutputFeedbackOptions {
     fn default() -> Self {
         OutputFeedbackOptions {
-            form: OfForm::General,
+            form: OfForm::Elimination,
             scaling: true,
             margin: 1e-6,
             decay_rate: 0.0,
@@ -195,6 +206,9 @@ impl OutputFeedbackScaling {
 /// Result of [`hinf_output_feedback_lmi`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct OutputFeedbackDesign {
+    /// The LMI actually solved: [`OfForm::Elimination`] falls back to [`OfForm::General`]
+    /// outside the regular case.
+    pub form: OfForm,
     /// Controller state matrix.
     pub ac: DMatrix<f64>,
     /// Controller input matrix (from y).
@@ -293,24 +307,44 @@ pub(crate) fn attempt(
         OutputFeedbackScaling::identity(&p0)
     };
     let sp = scaling.apply(&p0)?;
-    let lmi = build(&sp, &scaling, opts, level)?;
-    let sol = lmi.problem.solve(&opts.solver)?;
-    let g = sol.scalar(&lmi.gamma)?;
+    let eliminated = match opts.form {
+        OfForm::Elimination => elimination::build(&sp, &scaling, opts, level)?,
+        _ => None,
+    };
+    let lmi = match eliminated {
+        Some(lmi) => Formulated::Eliminated(lmi),
+        None => Formulated::Convexified(build(&sp, &scaling, opts, level)?),
+    };
+    let (problem, gamma_var) = match &lmi {
+        Formulated::Eliminated(l) => (&l.problem, &l.gamma),
+        Formulated::Convexified(l) => (&l.problem, &l.gamma),
+    };
+    let sol = problem.solve(&opts.solver)?;
+    let g = sol.scalar(gamma_var)?;
     let gamma = match opts.form {
-        OfForm::General => g,
+        OfForm::General | OfForm::Elimination => g,
         OfForm::PaperTheorem2 => g.max(0.0).sqrt(),
     };
     let verified = (|| {
-        let xs = sol.value(&lmi.x)?;
-        let ys = sol.value(&lmi.y)?;
-        let kh = sol.value(&lmi.k)?;
-        let lh = sol.value(&lmi.l)?;
-        let mh = sol.value(&lmi.m)?;
-        let nh = match &lmi.n {
-            Some(n) => sol.value(n)?,
-            None => DMatrix::zeros(sp.plant().ncontrols(), sp.nmeasured()),
+        let rec = match &lmi {
+            Formulated::Eliminated(l) => {
+                let (xs, ys) = (sol.value(&l.x)?, sol.value(&l.y)?);
+                let v = elimination::controller_variables(&sp, &scaling, opts, &xs, &ys, gamma)?;
+                reconstruct(&sp, &xs, &ys, &v.k, &v.l, &v.m, &v.n)?
+            }
+            Formulated::Convexified(l) => {
+                let xs = sol.value(&l.x)?;
+                let ys = sol.value(&l.y)?;
+                let kh = sol.value(&l.k)?;
+                let lh = sol.value(&l.l)?;
+                let mh = sol.value(&l.m)?;
+                let nh = match &l.n {
+                    Some(n) => sol.value(n)?,
+                    None => DMatrix::zeros(sp.plant().ncontrols(), sp.nmeasured()),
+                };
+                reconstruct(&sp, &xs, &ys, &kh, &lh, &mh, &nh)?
+            }
         };
-        let rec = reconstruct(&sp, &xs, &ys, &kh, &lh, &mh, &nh)?;
 
         // Back to the plant's units, then the measured y (D₂₂).
         let syi = DMatrix::from_diagonal(&scaling.measured.map(|v| 1.0 / v));
@@ -329,6 +363,13 @@ pub(crate) fn attempt(
         }
         let controller_max_real = max_real_eigenvalue(&ac)?;
         Ok(OutputFeedbackDesign {
+            form: match &lmi {
+                Formulated::Eliminated(_) => OfForm::Elimination,
+                Formulated::Convexified(_) if opts.form == OfForm::PaperTheorem2 => {
+                    OfForm::PaperTheorem2
+                }
+                Formulated::Convexified(_) => OfForm::General,
+            },
             ac,
             bc,
             cc,
@@ -347,6 +388,12 @@ pub(crate) fn attempt(
         })
     })();
     Ok((gamma, verified))
+}
+
+/// The LMIs actually solved: the elimination form or the convexified one.
+enum Formulated {
+    Eliminated(elimination::EliminationLmi),
+    Convexified(OfLmi),
 }
 
 /// The LMI problem and its variables.
@@ -384,7 +431,7 @@ fn build(
     let k = lmi.full(n, n);
     let l = lmi.full(n, ny);
     let m = lmi.full(nu, n);
-    let nvar = (opts.form == OfForm::General).then(|| lmi.full(nu, ny));
+    let nvar = (opts.form != OfForm::PaperTheorem2).then(|| lmi.full(nu, ny));
     let gamma = lmi.scalar();
     let (xe, ye, ke, le, me) = (x.expr(), y.expr(), k.expr(), l.expr(), m.expr());
     let ne = nvar.map_or_else(|| MatExpr::zeros(nu, ny), |v| v.expr());
@@ -428,7 +475,7 @@ fn build(
     let szm2 = DMatrix::from_diagonal(&scaling.base.performance.map(|v| -(1.0 + eps) / (v * v)));
     let (m33, m44) = match opts.form {
         // −γ S_w², −γ S_z⁻²
-        OfForm::General => (
+        OfForm::General | OfForm::Elimination => (
             gamma.expr().scalar_times(&sw2)?,
             gamma.expr().scalar_times(&szm2)?,
         ),
@@ -453,7 +500,7 @@ fn build(
         Some(level) => {
             // γ ≤ level (γ² ≤ level² in the paper's normalization), no objective.
             let bound = match opts.form {
-                OfForm::General => level,
+                OfForm::General | OfForm::Elimination => level,
                 OfForm::PaperTheorem2 => level * level,
             };
             lmi.nonneg(
@@ -477,12 +524,13 @@ fn build(
 }
 
 /// A reconstructed controller of the scaled plant.
-struct Reconstruction {
-    ac: DMatrix<f64>,
-    bc: DMatrix<f64>,
-    cc: DMatrix<f64>,
-    dc: DMatrix<f64>,
-    coupling_condition: f64,
+pub(crate) struct Reconstruction {
+    pub ac: DMatrix<f64>,
+    pub bc: DMatrix<f64>,
+    pub cc: DMatrix<f64>,
+    pub dc: DMatrix<f64>,
+    /// σ_max/σ_min of I − XY.
+    pub coupling_condition: f64,
 }
 
 /// The controller from the LMI variables (module docs, "Reconstruction").

@@ -29,7 +29,7 @@ use super::hinf_norm::{HinfError, hinf_norm};
 use super::lmi::{LmiError, SolverStatus};
 
 use super::output_feedback::{
-    OutputFeedbackDesign, OutputFeedbackOptions, hinf_output_feedback_lmi,
+    OfForm, OutputFeedbackDesign, OutputFeedbackOptions, hinf_output_feedback_lmi,
 };
 use super::paper::{paper_output_feedback, paper_state_feedback};
 use super::pbh::{HiddenMode, undetectable_modes_at, unstabilizable_modes_at};
@@ -348,7 +348,7 @@ pub fn synthesize_with(
 
     let (sf_method, of_method) = match formulation {
         Formulation::Paper => ("Theorem 1, eq. 37", "Theorem 2, eq. 53-54"),
-        Formulation::Realizable => ("bounded-real LMI", "Scherer/Gahinet-Apkarian LMI"),
+        Formulation::Realizable => ("bounded-real LMI", "output-feedback LMI"),
     };
     let sf_design = match formulation {
         Formulation::Paper => paper_state_feedback(p.plant(), &sf_opts),
@@ -397,7 +397,13 @@ pub fn synthesize_with(
         })?;
         let physical_hinf = physical_closed_loop(p, &design, &physical, road)?;
         Some(OutputFeedbackResult {
-            method: of_method,
+            method: match (formulation, design.form) {
+                (Formulation::Paper, _) => of_method,
+                (_, OfForm::Elimination) => {
+                    "elimination LMI (Gahinet-Apkarian), explicit controller"
+                }
+                (_, _) => "Scherer/Gahinet-Apkarian LMI",
+            },
             decay_rate: of_opts.decay_rate,
             max_abs_entries: [
                 design.ac.amax(),

@@ -1,0 +1,425 @@
+//! H∞ output feedback of full order by the elimination (projection) lemma (Gahinet &
+//! Apkarian 1994; Iwasaki & Skelton 1994): LMIs in the two Lyapunov blocks X, Y and γ only,
+//! and the controller from an explicit formula afterwards.
+//!
+//! # Why
+//!
+//! The convexified LMI of [`super::output_feedback`] (Scherer et al.) carries the controller
+//! data K̂, L̂, M̂, N̂ as variables and is one PSD block of side 2n + n_w + n_z: 57 on the 8-DOF
+//! car, whose dense block of 1653 rows every interior-point iteration factors. Eliminating the
+//! controller leaves two projected LMIs of side about n + n_w − n_y + n_z and
+//! n + n_z − n_u + n_w (28 each on the car, after dropping the channels that decouple, below)
+//! and the 2n × 2n coupling: the same γ, a fraction of the work.
+//!
+//! # The LMIs
+//!
+//! Plant ẋ = Ax + B₁w + B₂u, z = C₁x + D₁₁w + D₁₂u, y = C₂x + D₂₁w (D₂₂ = 0, as in
+//! [`super::output_feedback`]). With N_S an orthonormal basis of ker [C₂ D₂₁] and N_R one of
+//! ker [B₂ᵀ D₁₂ᵀ], a controller of order n with ‖T_zw‖∞ < γ exists iff there are X, Y with
+//!
+//! ```text
+//! ⎡N_S 0⎤ᵀ ⎡ AᵀX + XA   XB₁    C₁ᵀ  ⎤ ⎡N_S 0⎤
+//! ⎣ 0  I⎦  ⎢ B₁ᵀX      −γI    D₁₁ᵀ ⎥ ⎣ 0  I⎦ ≺ 0,
+//!          ⎣ C₁        D₁₁    −γI  ⎦
+//!
+//! ⎡N_R 0⎤ᵀ ⎡ AY + YAᵀ   YC₁ᵀ   B₁  ⎤ ⎡N_R 0⎤
+//! ⎣ 0  I⎦  ⎢ C₁Y       −γI    D₁₁ ⎥ ⎣ 0  I⎦ ≺ 0,          ⎡ Y  I ⎤
+//!          ⎣ B₁ᵀ       D₁₁ᵀ   −γI ⎦                       ⎣ I  X ⎦ ≻ 0 .
+//! ```
+//!
+//! These are the projections of the closed loop's bounded-real inequality onto the kernels of
+//! the controller's input and output maps, so X and Y are the same blocks of the closed-loop
+//! Lyapunov matrix P and P⁻¹ as in [`super::output_feedback`]. A disturbance channel with zero
+//! columns of B₁ and D₁₁ (sensor noise) only adds −γ to the diagonal of the second LMI, and a
+//! performance output with zero rows of C₁ and D₁₁ (control effort) to the first: they are
+//! left out there.
+//!
+//! Decay rate α: A → A + αI in both LMIs, which are then those of the shifted closed loop
+//! A_cl + αI, as in [`super::output_feedback`]. Scaling, margins and the −γS_w², −γS_z⁻²
+//! blocks are those of [`super::output_feedback`].
+//!
+//! # The controller
+//!
+//! With D₁₁ = 0, D₁₂ of full column rank and D₂₁ of full row rank (the regular case, which
+//! this form requires; otherwise [`super::output_feedback`] solves its convexified LMI), the
+//! variables K̂, L̂, M̂, N̂ of that LMI follow from X, Y and γ in closed form. Take N̂ = 0 (Dc = 0)
+//! and the Schur complement of the −Γ_w = −γS_w², −Γ_z = −γS_z⁻² blocks: the 2n × 2n
+//! remainder has the diagonal blocks
+//!
+//! ```text
+//! R(Y, M̂) = A_αY + YA_αᵀ + B₂M̂ + M̂ᵀB₂ᵀ + B₁Γ_w⁻¹B₁ᵀ + (C₁Y + D₁₂M̂)ᵀΓ_z⁻¹(C₁Y + D₁₂M̂),
+//! S(X, L̂) = XA_α + A_αᵀX + L̂C₂ + C₂ᵀL̂ᵀ + (XB₁ + L̂D₂₁)Γ_w⁻¹(XB₁ + L̂D₂₁)ᵀ + C₁ᵀΓ_z⁻¹C₁
+//! ```
+//!
+//! (A_α = A + αI) and the off-diagonal block K̂ᵀ + A + 2αI + B₁Γ_w⁻¹(XB₁ + L̂D₂₁)ᵀ +
+//! (C₁Y + D₁₂M̂)ᵀΓ_z⁻¹C₁, which the choice of K̂ sets to zero. R is a completed square in M̂,
+//! R(Y, M̂) = R(Y, M̂*) + (M̂ − M̂*)ᵀE(M̂ − M̂*) with E = D₁₂ᵀΓ_z⁻¹D₁₂ ≻ 0 and
+//!
+//! ```text
+//! M̂* = −E⁻¹(B₂ᵀ + D₁₂ᵀΓ_z⁻¹C₁Y),      L̂* = −(C₂ᵀ + XB₁Γ_w⁻¹D₂₁ᵀ)F⁻¹,  F = D₂₁Γ_w⁻¹D₂₁ᵀ,
+//! ```
+//!
+//! so some M̂ makes R ≺ 0 iff M̂* does, and by the elimination lemma one does iff the second
+//! LMI above holds (likewise L̂* and the first). The convexified LMI then holds with these
+//! variables, and [`super::output_feedback`] recovers Ac, Bc, Cc, Dc = 0 from them as usual; the
+//! same independent verification follows.
+
+use nalgebra::DMatrix;
+
+use super::lmi::{LmiProblem, MatExpr, Var};
+use super::output_feedback::{OutputFeedbackOptions, OutputFeedbackScaling};
+use super::state_feedback::SynthesisError;
+use super::system::OutputFeedbackPlant;
+
+/// The LMI problem and its variables (scaled coordinates).
+pub(crate) struct EliminationLmi {
+    pub problem: LmiProblem,
+    pub x: Var,
+    pub y: Var,
+    pub gamma: Var,
+}
+
+/// An orthonormal basis of ker m (columns), when m has full row rank; `None` otherwise.
+fn kernel_basis(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let (rows, cols) = m.shape();
+    if rows > cols {
+        return None;
+    }
+    if rows == 0 {
+        return Some(DMatrix::identity(cols, cols));
+    }
+    let gram = m * m.transpose();
+    let chol = gram.clone().cholesky()?;
+    // Full row rank, numerically: no pivot of the Gram matrix at the rounding level.
+    let diag = chol.l_dirty().diagonal().map(|v| v * v);
+    if !(diag.min() > 1e-12 * diag.max()) {
+        return None;
+    }
+    // The projector onto ker m, and an orthonormal basis of its range by pivoted QR.
+    let projector = DMatrix::identity(cols, cols) - m.transpose() * chol.solve(m);
+    let qr = projector.col_piv_qr();
+    let basis = qr.q().columns(0, cols - rows).into_owned();
+    // The basis must be orthonormal and in the kernel, to rounding.
+    let residual = (m * &basis).amax();
+    let scale = m.amax().max(f64::MIN_POSITIVE);
+    let orthonormality =
+        (basis.transpose() * &basis - DMatrix::identity(cols - rows, cols - rows)).amax();
+    (residual <= 1e-10 * scale && orthonormality <= 1e-10).then_some(basis)
+}
+
+/// Indices `0..len` without the ones `drop` says.
+fn kept(len: usize, drop: impl Fn(usize) -> bool) -> Vec<usize> {
+    (0..len).filter(|&i| !drop(i)).collect()
+}
+
+/// The LMIs of the module docs for the scaled plant `sp` (D₂₂ = 0), or `None` when the rank
+/// conditions do not hold (the caller then uses the convexified LMI). Without `level` they
+/// minimize γ; with it they are a feasibility problem at γ ≤ level.
+pub(crate) fn build(
+    sp: &OutputFeedbackPlant,
+    scaling: &OutputFeedbackScaling,
+    opts: &OutputFeedbackOptions,
+    level: Option<f64>,
+) -> Result<Option<EliminationLmi>, SynthesisError> {
+    let p = sp.plant();
+    let (n, nw, nu, nz, ny) = (
+        p.nstates(),
+        p.ndisturbances(),
+        p.ncontrols(),
+        p.nperformance(),
+        sp.nmeasured(),
+    );
+    let (b1, b2, c1, d11, d12) = (p.b1(), p.b2(), p.c1(), p.d11(), p.d12());
+    let (c2, d21) = (sp.c2(), sp.d21());
+    let mut c2d21 = DMatrix::zeros(ny, n + nw);
+    c2d21.columns_mut(0, n).copy_from(c2);
+    c2d21.columns_mut(n, nw).copy_from(d21);
+    let mut b2d12_t = DMatrix::zeros(nu, n + nz);
+    b2d12_t.columns_mut(0, n).copy_from(&b2.transpose());
+    b2d12_t.columns_mut(n, nz).copy_from(&d12.transpose());
+    // The regular case the explicit controller needs (module docs, "The controller").
+    let regular = d11.iter().all(|v| *v == 0.0)
+        && (d12.transpose() * d12).cholesky().is_some()
+        && (d21 * d21.transpose()).cholesky().is_some();
+    if !regular {
+        return Ok(None);
+    }
+    let (Some(ns), Some(nr)) = (kernel_basis(&c2d21), kernel_basis(&b2d12_t)) else {
+        return Ok(None);
+    };
+
+    let eps = opts.margin;
+    let a = p.a() + DMatrix::<f64>::identity(n, n) * opts.decay_rate;
+    let mut lmi = LmiProblem::new();
+    lmi.set_strict_margin(eps)?;
+    let x = lmi.symmetric(n);
+    let y = lmi.symmetric(n);
+    let gamma = lmi.scalar();
+    let (xe, ye, ge) = (x.expr(), y.expr(), gamma.expr());
+    let margin = |k: usize| MatExpr::constant(DMatrix::identity(k, k) * eps);
+    let sw2 = scaling.base.disturbance.map(|v| -(1.0 + eps) * v * v);
+    let szm2 = scaling.base.performance.map(|v| -(1.0 + eps) / (v * v));
+    let gamma_block = |weights: &[f64]| {
+        ge.scalar_times(&DMatrix::from_diagonal(
+            &nalgebra::DVector::from_column_slice(weights),
+        ))
+    };
+
+    // First LMI, in (x, w, z): the outputs with zero rows of C₁ and D₁₁ decouple.
+    let zs = kept(nz, |i| {
+        c1.row(i).iter().all(|v| *v == 0.0) && d11.row(i).iter().all(|v| *v == 0.0)
+    });
+    let c1s = c1.select_rows(&zs);
+    let d11s = d11.select_rows(&zs);
+    let xw = MatExpr::sym_block(&[
+        vec![
+            Some(xe.left_mul(&a.transpose())?.plus_transpose()?),
+            Some(xe.right_mul(b1)?),
+        ],
+        vec![None, Some(gamma_block(sw2.as_slice())?)],
+    ])?;
+    let projected_xw = xw.left_mul(&ns.transpose())?.right_mul(&ns)?;
+    let ks = ns.ncols();
+    let coupling_z =
+        (ns.transpose() * stack_rows(&c1s.transpose(), &d11s.transpose(), n, nw)).clone_owned();
+    let szs: Vec<f64> = zs.iter().map(|&i| szm2[i]).collect();
+    let first = MatExpr::sym_block(&[
+        vec![
+            Some(projected_xw.add(&margin(ks))?),
+            Some(MatExpr::constant(coupling_z)),
+        ],
+        vec![None, Some(gamma_block(&szs)?)],
+    ])?;
+    lmi.nsd(&first)?;
+
+    // Second LMI, in (x, z, w): the disturbances with zero columns of B₁ and D₁₁ decouple.
+    let ws = kept(nw, |j| {
+        b1.column(j).iter().all(|v| *v == 0.0) && d11.column(j).iter().all(|v| *v == 0.0)
+    });
+    let b1s = b1.select_columns(&ws);
+    let d11s = d11.select_columns(&ws);
+    let xz = MatExpr::sym_block(&[
+        vec![
+            Some(ye.left_mul(&a)?.plus_transpose()?),
+            Some(ye.right_mul(&c1.transpose())?),
+        ],
+        vec![None, Some(gamma_block(szm2.as_slice())?)],
+    ])?;
+    let projected_xz = xz.left_mul(&nr.transpose())?.right_mul(&nr)?;
+    let kr = nr.ncols();
+    let coupling_w = nr.transpose() * stack_rows(&b1s, &d11s, n, nz);
+    let sws: Vec<f64> = ws.iter().map(|&j| sw2[j]).collect();
+    let second = MatExpr::sym_block(&[
+        vec![
+            Some(projected_xz.add(&margin(kr))?),
+            Some(MatExpr::constant(coupling_w)),
+        ],
+        vec![None, Some(gamma_block(&sws)?)],
+    ])?;
+    lmi.nsd(&second)?;
+
+    let coupling = MatExpr::sym_block(&[
+        vec![Some(ye.clone()), Some(MatExpr::identity(n))],
+        vec![None, Some(xe.clone())],
+    ])?;
+    lmi.pd(&coupling)?;
+    match level {
+        // A feasibility problem: the interior-point iterates stay central (no objective
+        // pulls them to the boundary).
+        Some(level) => {
+            lmi.nonneg(&ge.neg().add_constant(&DMatrix::from_element(1, 1, level))?)?;
+        }
+        None => lmi.minimize(&ge)?,
+    }
+    Ok(Some(EliminationLmi {
+        problem: lmi,
+        x,
+        y,
+        gamma,
+    }))
+}
+
+/// [top; bottom] with `top` of `top_rows` rows and `bottom` of `bottom_rows` rows.
+fn stack_rows(
+    top: &DMatrix<f64>,
+    bottom: &DMatrix<f64>,
+    top_rows: usize,
+    bottom_rows: usize,
+) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(top_rows + bottom_rows, top.ncols());
+    out.rows_mut(0, top_rows).copy_from(top);
+    out.rows_mut(top_rows, bottom_rows).copy_from(bottom);
+    out
+}
+
+/// The variables (K̂, L̂, M̂, N̂ = 0) of the convexified LMI of [`super::output_feedback`] for
+/// the X, Y and γ of the elimination form, by the explicit formulas of the module docs ("The
+/// controller"); the caller recovers (Ac, Bc, Cc, Dc) from them as for the convexified LMI.
+pub(crate) fn controller_variables(
+    sp: &OutputFeedbackPlant,
+    scaling: &OutputFeedbackScaling,
+    opts: &OutputFeedbackOptions,
+    x: &DMatrix<f64>,
+    y: &DMatrix<f64>,
+    gamma: f64,
+) -> Result<ControllerVariables, SynthesisError> {
+    let p = sp.plant();
+    let n = p.nstates();
+    let (a, b1, b2, c1, d12) = (p.a(), p.b1(), p.b2(), p.c1(), p.d12());
+    let (c2, d21) = (sp.c2(), sp.d21());
+    let eps = opts.margin;
+    let alpha = opts.decay_rate;
+    let fail = |why: &str| SynthesisError::Reconstruction(why.to_string());
+    // Γ_w⁻¹ and Γ_z⁻¹ of the γ blocks −Γ_w = −(1 + ε)γS_w², −Γ_z = −(1 + ε)γS_z⁻².
+    let gw_inv = DMatrix::from_diagonal(
+        &scaling
+            .base
+            .disturbance
+            .map(|v| 1.0 / ((1.0 + eps) * gamma * v * v)),
+    );
+    let gz_inv = DMatrix::from_diagonal(
+        &scaling
+            .base
+            .performance
+            .map(|v| v * v / ((1.0 + eps) * gamma)),
+    );
+    // M̂ = −E⁻¹(B₂ᵀ + D₁₂ᵀΓ_z⁻¹C₁Y), E = D₁₂ᵀΓ_z⁻¹D₁₂: the minimizer of the Riccati expression
+    // R(Y, M̂) (module docs), which is ≺ 0 for some M̂ iff for this one.
+    let e = d12.transpose() * &gz_inv * d12;
+    let m_hat = -e
+        .cholesky()
+        .ok_or_else(|| fail("D₁₂ has no full column rank"))?
+        .solve(&(b2.transpose() + d12.transpose() * &gz_inv * c1 * y));
+    // L̂ = −(C₂ᵀ + XB₁Γ_w⁻¹D₂₁ᵀ)F⁻¹, F = D₂₁Γ_w⁻¹D₂₁ᵀ: the same for S(X, L̂).
+    let f = d21 * &gw_inv * d21.transpose();
+    let l_hat = -f
+        .cholesky()
+        .ok_or_else(|| fail("D₂₁ has no full row rank"))?
+        .solve(&(c2 + d21 * &gw_inv * b1.transpose() * x))
+        .transpose();
+    // K̂ makes the (1,2) block of the Schur complement vanish:
+    // K̂ᵀ = −(A + 2αI) − B₁Γ_w⁻¹(XB₁ + L̂D₂₁)ᵀ − (C₁Y + D₁₂M̂)ᵀΓ_z⁻¹C₁.
+    let k_hat_t = -(a + DMatrix::<f64>::identity(n, n) * (2.0 * alpha))
+        - b1 * &gw_inv * (x * b1 + &l_hat * d21).transpose()
+        - (c1 * y + d12 * &m_hat).transpose() * &gz_inv * c1;
+    Ok(ControllerVariables {
+        k: k_hat_t.transpose(),
+        l: l_hat,
+        m: m_hat,
+        n: DMatrix::zeros(p.ncontrols(), sp.nmeasured()),
+    })
+}
+
+/// K̂, L̂, M̂, N̂ of the convexified LMI.
+pub(crate) struct ControllerVariables {
+    pub k: DMatrix<f64>,
+    pub l: DMatrix<f64>,
+    pub m: DMatrix<f64>,
+    pub n: DMatrix<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::output_feedback::{OfForm, hinf_output_feedback_lmi};
+    use crate::control::system::GeneralizedPlant;
+
+    fn lcg(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// A random plant in the regular case: two process disturbances and a noise channel per
+    /// sensor (D₂₁ = [0 0.2I]), two performance outputs of the state and a control weight per
+    /// input (D₁₂ = [0; 0.5I]), D₁₁ = 0 unless `d11`.
+    fn random_plant(seed: u64, d11: bool) -> OutputFeedbackPlant {
+        let mut r = lcg(seed);
+        let (n, nu, ny) = (4, 2, 2);
+        let (nw, nz) = (2 + ny, 2 + nu);
+        let a = DMatrix::from_fn(n, n, |i, j| r() - if i == j { 1.5 } else { 0.0 });
+        let b1 = DMatrix::from_fn(n, nw, |_, j| if j < 2 { r() } else { 0.0 });
+        let b2 = DMatrix::from_fn(n, nu, |_, _| r());
+        let c1 = DMatrix::from_fn(nz, n, |i, _| if i < 2 { r() } else { 0.0 });
+        let d12 = DMatrix::from_fn(nz, nu, |i, j| if i == j + 2 { 0.5 } else { 0.0 });
+        let d11 = DMatrix::from_fn(
+            nz,
+            nw,
+            |i, j| if d11 && i == 0 && j == 0 { 0.1 } else { 0.0 },
+        );
+        let c2 = DMatrix::from_fn(ny, n, |_, _| r());
+        let d21 = DMatrix::from_fn(ny, nw, |i, j| if j == i + 2 { 0.2 } else { 0.0 });
+        let p = GeneralizedPlant::new(a, b1, b2, c1, d11, d12).unwrap();
+        OutputFeedbackPlant::new(p, c2, d21, DMatrix::zeros(ny, nu)).unwrap()
+    }
+
+    #[test]
+    fn kernel_bases_are_orthonormal_and_in_the_kernel() {
+        let mut r = lcg(7);
+        for (rows, cols) in [(1, 3), (2, 5), (4, 9), (3, 3)] {
+            let m = DMatrix::from_fn(rows, cols, |_, _| r());
+            let w = kernel_basis(&m).expect("full row rank");
+            assert_eq!(w.shape(), (cols, cols - rows));
+            assert!((&m * &w).amax() < 1e-12);
+            let eye = DMatrix::<f64>::identity(cols - rows, cols - rows);
+            assert!((w.transpose() * &w - eye).amax() < 1e-12);
+        }
+        // Rank deficient (two equal rows) and wide-side-wrong inputs have no basis here.
+        let mut m = DMatrix::from_fn(2, 4, |_, _| r());
+        let first = m.row(0).into_owned();
+        m.row_mut(1).copy_from(&first);
+        assert!(kernel_basis(&m).is_none());
+        assert!(kernel_basis(&DMatrix::from_fn(3, 2, |_, _| r())).is_none());
+    }
+
+    /// Both forms characterize the optimal γ of full-order output feedback exactly, so they
+    /// must agree (to the solver's accuracy), with and without a decay rate; the elimination
+    /// form's controller verifies like the other one.
+    #[test]
+    fn elimination_and_convexified_forms_give_the_same_gamma() {
+        for seed in [1u64, 2, 3] {
+            let plant = random_plant(seed, false);
+            for decay_rate in [0.0, 0.5] {
+                let solve = |form| {
+                    let opts = OutputFeedbackOptions {
+                        form,
+                        decay_rate,
+                        ..OutputFeedbackOptions::default()
+                    };
+                    hinf_output_feedback_lmi(&plant, &opts).unwrap()
+                };
+                let eliminated = solve(OfForm::Elimination);
+                let convexified = solve(OfForm::General);
+                assert!(eliminated.size.rows < convexified.size.rows);
+                assert!(
+                    (eliminated.gamma - convexified.gamma).abs() <= 1e-4 * convexified.gamma,
+                    "seed {seed}, α = {decay_rate}: {} vs {}",
+                    eliminated.gamma,
+                    convexified.gamma
+                );
+                assert!(eliminated.closed_loop_norm <= eliminated.gamma * (1.0 + 1e-4));
+                assert!(eliminated.closed_loop_max_real <= -decay_rate + 1e-6);
+                assert_eq!(eliminated.dc.amax(), 0.0);
+            }
+        }
+    }
+
+    /// With D₁₁ ≠ 0 the explicit controller does not apply: the default form falls back to
+    /// the convexified LMI (the same problem, the same γ).
+    #[test]
+    fn feedthrough_falls_back_to_the_convexified_lmi() {
+        let plant = random_plant(2, true);
+        let default = hinf_output_feedback_lmi(&plant, &OutputFeedbackOptions::default()).unwrap();
+        let general = OutputFeedbackOptions {
+            form: OfForm::General,
+            ..OutputFeedbackOptions::default()
+        };
+        let convexified = hinf_output_feedback_lmi(&plant, &general).unwrap();
+        assert_eq!(default.size, convexified.size);
+        assert_eq!(default.gamma, convexified.gamma);
+    }
+}
