@@ -1,28 +1,28 @@
 //! Speed of the H∞ syntheses on the paper's 8-DOF car (16 states, 5 actuators, 8 sensors):
 //! the realizable state-feedback LMI (bounded-real LMI with the spec's gain bound and decay
-//! rate) and the realizable full-order output-feedback LMI (Scherer/Gahinet–Apkarian), each
-//! including the scaling, the solve, the reconstruction and the independent verification; and
-//! the paper's Theorems 1 and 2. Reference point (the issue): CVXPY with Clarabel from Python
-//! takes about 0.1 s for the state-feedback and about 1 s for the output-feedback LMI.
+//! rate) and the realizable full-order output feedback (elimination form, explicit controller),
+//! each including the scaling, the solve, the reconstruction and the independent verification;
+//! and the paper's Theorems 1 and 2. Reference point (the issue): CVXPY with Clarabel from
+//! Python takes about 0.1 s for the state-feedback and about 1 s for the output-feedback LMI.
 //!
 //! Measured (criterion medians, one solver thread, a 2-core machine shared with other jobs,
 //! load average about 1):
 //!
-//! | design                                              | time    |
-//! |-----------------------------------------------------|---------|
-//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5) | 0.28 s  |
-//! | realizable state feedback, no bound, no decay rate  | 0.16 s  |
-//! | paper Theorem 1                                     | 0.13 s  |
-//! | paper Theorem 2 (including its back-off solves)     | 4.2 s   |
-//! | realizable output feedback (Re λ ≤ −0.5)            | 5.9 s   |
+//! | design                                              | time    | before this session |
+//! |-----------------------------------------------------|---------|---------------------|
+//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5) | 0.28 s  | 0.88 s              |
+//! | realizable state feedback, no bound, no decay rate  | 0.16 s  | 0.42 s              |
+//! | paper Theorem 1                                     | 0.13 s  | 0.13 s              |
+//! | paper Theorem 2 (including its back-off solves)     | 4.2 s   | 4.0 s               |
+//! | realizable output feedback (Re λ ≤ −0.5)            | 1.4 s   | 6.4 s               |
 //!
 //! The realizable state feedback has D₁₁ = 0 and solves the two-block LMI in γ² (29×29; the
-//! noise channels drop out), 18 iterations. The realizable problems are larger than the
-//! paper's (w: 4 roads + 8 noise channels, z: 8 outputs + 5 efforts): the output-feedback LMI
-//! is 57×57, so every interior-point
-//! iteration factors a dense 1653-row block of the KKT system (≈ 0.15 s). The reference figures
-//! are not beaten; the way to do so is the elimination form of the output-feedback LMI (two
-//! projected LMIs of side 36 and 33 in X and Y only) with explicit controller formulas.
+//! noise channels drop out) with γ in units of the open-loop norm: 18 iterations instead of 65.
+//! The output feedback solves the elimination form (two projected LMIs of side 28 in X and Y
+//! and the 32×32 coupling, instead of one 57×57 LMI): 42 iterations of about 33 ms instead of
+//! 145 ms. The reference figures are still not beaten: each iteration is dominated by dense
+//! factorizations of the PSD cones' blocks in Clarabel's KKT system, and the output-feedback
+//! solve needs about 40 iterations.
 
 /// The allocator of the `ridegen` binary (src/main.rs), so that the figures are the tool's.
 #[global_allocator]
