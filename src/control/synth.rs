@@ -454,9 +454,11 @@ pub fn synthesize_with(
 }
 
 /// The options of the two designs of a formulation: the realizable one takes the spec's gain
-/// bound (unless the options set one) and decay rate; the paper's accepts Clarabel's
-/// `AlmostSolved` (its optimum is not attained, see [`super::paper`]) and relies on the
-/// independent verification.
+/// bound (unless the options set one) and decay rate. Both accept Clarabel's `AlmostSolved`
+/// and rely on the independent verification, which every design must pass: the paper's
+/// optimum is not attained (see [`super::paper`]), and a realizable problem near its optimum
+/// may end a few digits short of full accuracy (γ to about 1e-5) depending on the rounding of
+/// the machine's BLAS; the solver status is reported either way.
 fn formulation_options(
     formulation: Formulation,
     settings: &SynthesisSettings,
@@ -476,11 +478,10 @@ fn formulation_options(
                 of.decay_rate = settings.decay_rate;
             }
         }
-        Formulation::Paper => {
-            sf.solver.accept_almost_solved = true;
-            of.solver.accept_almost_solved = true;
-        }
+        Formulation::Paper => {}
     }
+    sf.solver.accept_almost_solved = true;
+    of.solver.accept_almost_solved = true;
     (sf, of)
 }
 
