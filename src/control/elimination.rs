@@ -122,13 +122,7 @@ pub(crate) fn build(
     level: Option<f64>,
 ) -> Result<Option<EliminationLmi>, SynthesisError> {
     let p = sp.plant();
-    let (n, nw, nu, nz, ny) = (
-        p.nstates(),
-        p.ndisturbances(),
-        p.ncontrols(),
-        p.nperformance(),
-        sp.nmeasured(),
-    );
+    let (n, nw, nu, nz, ny) = sp.dimensions();
     let (b1, b2, c1, d11, d12) = (p.b1(), p.b2(), p.c1(), p.d11(), p.d12());
     let (c2, d21) = (sp.c2(), sp.d21());
     let mut c2d21 = DMatrix::zeros(ny, n + nw);
@@ -156,7 +150,6 @@ pub(crate) fn build(
     let y = lmi.symmetric(n);
     let gamma = lmi.scalar();
     let (xe, ye, ge) = (x.expr(), y.expr(), gamma.expr());
-    let margin = |k: usize| MatExpr::constant(DMatrix::identity(k, k) * eps);
     let sw2 = scaling.base.disturbance.map(|v| -(1.0 + eps) * v * v);
     let szm2 = scaling.base.performance.map(|v| -(1.0 + eps) / (v * v));
     let gamma_block = |weights: &[f64]| {
@@ -169,8 +162,6 @@ pub(crate) fn build(
     let zs = kept(nz, |i| {
         c1.row(i).iter().all(|v| *v == 0.0) && d11.row(i).iter().all(|v| *v == 0.0)
     });
-    let c1s = c1.select_rows(&zs);
-    let d11s = d11.select_rows(&zs);
     let xw = MatExpr::sym_block(&[
         vec![
             Some(xe.left_mul(&a.transpose())?.plus_transpose()?),
@@ -178,26 +169,21 @@ pub(crate) fn build(
         ],
         vec![None, Some(gamma_block(sw2.as_slice())?)],
     ])?;
-    let projected_xw = xw.left_mul(&ns.transpose())?.right_mul(&ns)?;
-    let ks = ns.ncols();
-    let coupling_z =
-        (ns.transpose() * stack_rows(&c1s.transpose(), &d11s.transpose(), n, nw)).clone_owned();
+    let c1s_t = c1.select_rows(&zs).transpose();
+    let d11s_t = d11.select_rows(&zs).transpose();
     let szs: Vec<f64> = zs.iter().map(|&i| szm2[i]).collect();
-    let first = MatExpr::sym_block(&[
-        vec![
-            Some(projected_xw.add(&margin(ks))?),
-            Some(MatExpr::constant(coupling_z)),
-        ],
-        vec![None, Some(gamma_block(&szs)?)],
-    ])?;
-    lmi.nsd(&first)?;
+    lmi.nsd(&projected(
+        &xw,
+        &ns,
+        &stack_rows(&c1s_t, &d11s_t, n, nw),
+        &gamma_block(&szs)?,
+        eps,
+    )?)?;
 
     // Second LMI, in (x, z, w): the disturbances with zero columns of B₁ and D₁₁ decouple.
     let ws = kept(nw, |j| {
         b1.column(j).iter().all(|v| *v == 0.0) && d11.column(j).iter().all(|v| *v == 0.0)
     });
-    let b1s = b1.select_columns(&ws);
-    let d11s = d11.select_columns(&ws);
     let xz = MatExpr::sym_block(&[
         vec![
             Some(ye.left_mul(&a)?.plus_transpose()?),
@@ -205,18 +191,16 @@ pub(crate) fn build(
         ],
         vec![None, Some(gamma_block(szm2.as_slice())?)],
     ])?;
-    let projected_xz = xz.left_mul(&nr.transpose())?.right_mul(&nr)?;
-    let kr = nr.ncols();
-    let coupling_w = nr.transpose() * stack_rows(&b1s, &d11s, n, nz);
+    let b1s = b1.select_columns(&ws);
+    let d11s = d11.select_columns(&ws);
     let sws: Vec<f64> = ws.iter().map(|&j| sw2[j]).collect();
-    let second = MatExpr::sym_block(&[
-        vec![
-            Some(projected_xz.add(&margin(kr))?),
-            Some(MatExpr::constant(coupling_w)),
-        ],
-        vec![None, Some(gamma_block(&sws)?)],
-    ])?;
-    lmi.nsd(&second)?;
+    lmi.nsd(&projected(
+        &xz,
+        &nr,
+        &stack_rows(&b1s, &d11s, n, nz),
+        &gamma_block(&sws)?,
+        eps,
+    )?)?;
 
     let coupling = MatExpr::sym_block(&[
         vec![Some(ye.clone()), Some(MatExpr::identity(n))],
@@ -237,6 +221,29 @@ pub(crate) fn build(
         y,
         gamma,
     }))
+}
+
+/// [Nᵀ F N + εI, Nᵀ G; ∗, H]: the LMI F projected by the basis N, with the margin ε, bordered
+/// by the constant coupling G to the channels of the γ block H.
+fn projected(
+    f: &MatExpr,
+    basis: &DMatrix<f64>,
+    coupling: &DMatrix<f64>,
+    gamma_block: &MatExpr,
+    eps: f64,
+) -> Result<MatExpr, SynthesisError> {
+    let k = basis.ncols();
+    let inner = f
+        .left_mul(&basis.transpose())?
+        .right_mul(basis)?
+        .add_constant(&(DMatrix::identity(k, k) * eps))?;
+    Ok(MatExpr::sym_block(&[
+        vec![
+            Some(inner),
+            Some(MatExpr::constant(basis.transpose() * coupling)),
+        ],
+        vec![None, Some(gamma_block.clone())],
+    ])?)
 }
 
 /// [top; bottom] with `top` of `top_rows` rows and `bottom` of `bottom_rows` rows.
@@ -323,16 +330,7 @@ mod tests {
     use super::*;
     use crate::control::output_feedback::{OfForm, hinf_output_feedback_lmi};
     use crate::control::system::GeneralizedPlant;
-
-    fn lcg(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        }
-    }
+    use crate::control::test_support::lcg;
 
     /// A random plant in the regular case: two process disturbances and a noise channel per
     /// sensor (D₂₁ = [0 0.2I]), two performance outputs of the state and a control weight per

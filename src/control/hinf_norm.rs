@@ -271,19 +271,10 @@ pub fn hinf_norm_with(sys: &StateSpace, opts: &HinfOptions) -> Result<HinfNorm, 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::test_support::lcg;
 
     fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
         DMatrix::from_row_slice(r, c, v)
-    }
-
-    fn lcg(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        }
     }
 
     #[test]

@@ -130,3 +130,19 @@ pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError}
 use blas_src as _;
 use lapack_src as _;
 use openblas_src as _;
+
+/// Helpers shared by the unit tests of the control modules.
+#[cfg(test)]
+pub(crate) mod test_support {
+    /// A deterministic stream of pseudo-random numbers in [−1, 1) (a 64-bit LCG), so that the
+    /// tests' random plants are the same on every run and machine.
+    pub(crate) fn lcg(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+}

@@ -416,13 +416,7 @@ fn build(
     level: Option<f64>,
 ) -> Result<OfLmi, SynthesisError> {
     let p = sp.plant();
-    let (n, nw, nu, nz, ny) = (
-        p.nstates(),
-        p.ndisturbances(),
-        p.ncontrols(),
-        p.nperformance(),
-        sp.nmeasured(),
-    );
+    let (n, nw, nu, nz, ny) = sp.dimensions();
     let eps = opts.margin;
     let mut lmi = LmiProblem::new();
     lmi.set_strict_margin(eps)?;

@@ -610,6 +610,7 @@ pub fn hinf_state_feedback_lmi(
 mod tests {
     use super::*;
     use crate::control::riccati::{GammaIterationOptions, hinf_state_feedback_optimal};
+    use crate::control::test_support::lcg;
 
     fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
         DMatrix::from_row_slice(r, c, v)
@@ -650,16 +651,6 @@ mod tests {
         );
         let d12 = mat(2, 1, &[1.0 / ms, rho]);
         GeneralizedPlant::without_feedthrough(a, b1, b2, c1, d12).unwrap()
-    }
-
-    fn lcg(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        }
     }
 
     fn random_plant(seed: u64, d11: bool) -> GeneralizedPlant {

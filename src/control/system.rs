@@ -293,6 +293,19 @@ impl OutputFeedbackPlant {
         self.c2.nrows()
     }
 
+    /// (n, n_w, n_u, n_z, n_y): states, disturbances, controls, performance outputs and
+    /// measured outputs.
+    pub fn dimensions(&self) -> (usize, usize, usize, usize, usize) {
+        let p = &self.plant;
+        (
+            p.nstates(),
+            p.ndisturbances(),
+            p.ncontrols(),
+            p.nperformance(),
+            self.nmeasured(),
+        )
+    }
+
     /// The closed loop w → z under the dynamic controller ẋc = Ac xc + Bc y,
     /// u = Cc xc + Dc y (state [x; xc]; see the module docs).
     pub fn closed_loop(
