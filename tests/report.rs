@@ -99,3 +99,41 @@ fn every_equation_of_every_spec_converts_to_mathml() {
         }
     }
 }
+
+/// A loop whose accelerations peak far above the passive car's (here the test LQR's, scaled
+/// up by 10) gets the accelerations figure a second, zoomed panel per quantity with the
+/// others, each curve in the colour it has on the full axes; without such a loop, no zoom.
+#[test]
+fn loud_loops_get_a_zoomed_panel_without_them() {
+    let d = derive("full_car_8dof_seat.toml");
+    let settings = ScenarioSettings {
+        wheelbase: Some(2.4),
+        ..ScenarioSettings::default()
+    };
+    let sf = state_feedback(&d);
+    let mut sim = run(
+        &d,
+        &settings,
+        &[("quiet".into(), sf.clone()), ("loud".into(), sf)],
+    )
+    .unwrap();
+    let quiet = report::figures::accelerations(&d, &sim).unwrap();
+    let passive_peak = |sim: &ridegen::sim::Simulation| sim.loops[0].response.acceleration.amax();
+    assert!(sim.loops[1].response.acceleration.amax() <= 3.0 * passive_peak(&sim));
+    assert_eq!(quiet.panels.len(), 3, "seat, pitch, roll; no zoom");
+
+    sim.loops[2].response.acceleration *= 10.0;
+    let loud = report::figures::accelerations(&d, &sim).unwrap();
+    let zoomed: Vec<_> = loud
+        .panels
+        .iter()
+        .filter(|p| p.title.contains("within"))
+        .collect();
+    assert!(!zoomed.is_empty());
+    for panel in zoomed {
+        let labels: Vec<&str> = panel.series.iter().map(|s| s.label.as_str()).collect();
+        assert_eq!(labels, ["passive", "quiet"], "{}", panel.title);
+        let colours: Vec<_> = panel.series.iter().map(|s| s.colour).collect();
+        assert_eq!(colours, [Some(0), Some(1)]);
+    }
+}

@@ -71,7 +71,14 @@ pub fn road(derivation: &Derivation, sim: &Simulation) -> Figure {
     }
 }
 
-/// Seat heave, pitch and roll accelerations, all loops on shared axes.
+/// A loop is shown again on the zoomed axes when its peak stays within this factor of the
+/// passive car's.
+const ZOOM_FACTOR: f64 = 3.0;
+
+/// Seat heave, pitch and roll accelerations, all loops on shared axes; below each, when some
+/// loop's peak exceeds [`ZOOM_FACTOR`] times the passive one (the paper's designs on the
+/// speed bump), the same axes with the passive car and the loops within that factor only,
+/// which the others would flatten into lines at zero.
 pub fn accelerations(derivation: &Derivation, sim: &Simulation) -> Option<Figure> {
     let coordinates = &derivation.model.coordinates;
     let mut panels = Vec::new();
@@ -81,28 +88,51 @@ pub fn accelerations(derivation: &Derivation, sim: &Simulation) -> Option<Figure
         ("Roll acceleration", sim.comfort.roll, "rad/s²"),
     ] {
         let Some(i) = index else { continue };
-        let series = sim
+        let series: Vec<Series> = sim
             .loops
             .iter()
-            .map(|run| {
-                Series::new(
+            .enumerate()
+            .map(|(k, run)| Series {
+                colour: Some(k),
+                ..Series::new(
                     run.name.clone(),
                     run.response.time.clone(),
                     column(&run.response.acceleration, i, 1.0),
                 )
             })
             .collect();
-        panels.push(Panel::linear(
-            &format!("{what} (d²{}/dt²)", coordinates[i].name),
-            "time (s)",
-            &format!("acceleration ({unit})"),
-            series,
-        ));
+        let peak = |s: &Series| s.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let passive_peak = sim
+            .loops
+            .iter()
+            .zip(&series)
+            .find(|(run, _)| run.controller.is_none())
+            .map(|(_, s)| peak(s));
+        let title = format!("{what} (d²{}/dt²)", coordinates[i].name);
+        let y_label = format!("acceleration ({unit})");
+        let zoomed: Option<Vec<Series>> = passive_peak.and_then(|p| {
+            let within: Vec<Series> = series
+                .iter()
+                .filter(|s| peak(s) <= ZOOM_FACTOR * p)
+                .cloned()
+                .collect();
+            (within.len() < series.len() && p > 0.0).then_some(within)
+        });
+        panels.push(Panel::linear(&title, "time (s)", &y_label, series));
+        if let Some(within) = zoomed {
+            panels.push(Panel::linear(
+                &format!("{title}, loops within {ZOOM_FACTOR}× the passive peak"),
+                "time (s)",
+                &y_label,
+                within,
+            ));
+        }
     }
     (!panels.is_empty()).then(|| Figure {
         name: "accelerations".into(),
         caption: "Seat heave, pitch and roll accelerations, passive vs controlled (cf. Fig. 3/4 \
-                  of the paper)."
+                  of the paper); where some loop's peak is more than three times the passive \
+                  one, a second panel shows the others on their own scale."
             .into(),
         panels,
     })

@@ -52,6 +52,9 @@ pub struct Series {
     pub y: Vec<f64>,
     /// Drawn dashed (to tell apart curves that lie on each other).
     pub dashed: bool,
+    /// Index into the palette; `None`: the series' position in its panel. Pinned where a
+    /// panel shows a subset of another's curves, so that each keeps its colour.
+    pub colour: Option<usize>,
 }
 
 impl Series {
@@ -62,6 +65,7 @@ impl Series {
             x,
             y,
             dashed: false,
+            colour: None,
         }
     }
 }
@@ -270,6 +274,7 @@ pub fn decimate(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
 struct Curve {
     label: String,
     dashed: bool,
+    colour: usize,
     points: Vec<(f64, f64)>,
 }
 
@@ -294,7 +299,8 @@ fn draw_panel<DB: DrawingBackend>(
     let curves: Vec<Curve> = panel
         .series
         .iter()
-        .map(|s| {
+        .enumerate()
+        .map(|(i, s)| {
             let points = decimate(&s.x, &s.y)
                 .into_iter()
                 .filter(|(x, y)| {
@@ -307,6 +313,7 @@ fn draw_panel<DB: DrawingBackend>(
             Curve {
                 label: s.label.clone(),
                 dashed: s.dashed,
+                colour: s.colour.unwrap_or(i),
                 points,
             }
         })
@@ -324,16 +331,14 @@ fn draw_panel<DB: DrawingBackend>(
                 .light_line_style(RGBColor(235, 235, 235))
                 .bold_line_style(RGBColor(205, 205, 205))
                 .draw()?;
-            for (
-                i,
-                Curve {
-                    label,
-                    dashed,
-                    points,
-                },
-            ) in curves.iter().enumerate()
+            for Curve {
+                label,
+                dashed,
+                colour,
+                points,
+            } in curves.iter()
             {
-                let colour = COLOURS[i % COLOURS.len()];
+                let colour = COLOURS[colour % COLOURS.len()];
                 let style = colour.stroke_width(2);
                 let drawn = if *dashed {
                     chart.draw_series(DashedLineSeries::new(points.iter().copied(), 7, 5, style))?
