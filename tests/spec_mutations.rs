@@ -55,7 +55,12 @@ fn mutation() -> impl Strategy<Value = Mutation> {
 
 fn apply(text: &str, m: &Mutation) -> String {
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let n = lines.len().max(1);
+    // An empty text (after a truncation to nothing) is one empty line, so that every
+    // mutation has a line to work on.
+    if lines.is_empty() {
+        lines.push(String::new());
+    }
+    let n = lines.len();
     match m {
         Mutation::DropLine(i) => {
             lines.remove(i % n);
@@ -161,5 +166,24 @@ proptest! {
                 prop_assert!(!message.trim().is_empty());
             }
         }
+    }
+}
+
+/// Found by the property in a local run: a truncation to nothing, then a dropped line, made
+/// the test's own `apply` index an empty list of lines. Every mutation of an empty text is
+/// defined, and the loader gives a clean error for each result.
+#[test]
+fn mutations_of_an_empty_text_are_defined() {
+    for m in [
+        Mutation::DropLine(0),
+        Mutation::DuplicateLine(3),
+        Mutation::ChangeNumber(1, "2".into()),
+        Mutation::SwapIdentifiers(0, 1),
+        Mutation::Truncate(5),
+        Mutation::InsertText(7, "[[springs]]\n".into()),
+    ] {
+        let text = apply("", &m);
+        let message = derive(&text).err().unwrap_or_default();
+        assert!(message.starts_with("error: "), "{m:?}: {message}");
     }
 }

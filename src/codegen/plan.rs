@@ -966,13 +966,10 @@ fn state_feedback_routine(
             "the state-feedback controller must be Controller::StateFeedback".into(),
         ));
     };
-    if k.shape() != (nu, nx) {
-        return Err(CodegenError::Controller(format!(
-            "the state-feedback gain is {}×{}; expected controls × states = {nu}×{nx}",
-            k.nrows(),
-            k.ncols()
-        )));
-    }
+    // A state feedback's shape does not involve the measured outputs.
+    controller.check_shapes(nx, nu, 0).map_err(|e| {
+        CodegenError::Controller(format!("the state-feedback gain {e} (controls × states)"))
+    })?;
     check_finite("state-feedback gain", &[k])?;
     let states: Vec<Atom> = (0..nx).map(|j| atoms.state(j)).collect();
     Ok(Routine {
@@ -999,22 +996,13 @@ fn output_feedback_plan(
         ));
     };
     let order = ac.nrows();
-    let expected = [
-        ("Ac", ac, order, order),
-        ("Bc", bc, order, ny),
-        ("Cc", cc, nu, order),
-        ("Dc", dc, nu, ny),
-    ];
-    for (name, m, rows, cols) in expected {
-        if m.shape() != (rows, cols) {
-            return Err(CodegenError::Controller(format!(
-                "the output-feedback matrix {name} is {}×{}; expected {rows}×{cols} (controller \
-                 order {order}, {ny} measured outputs, {nu} controls)",
-                m.nrows(),
-                m.ncols()
-            )));
-        }
-    }
+    // The plant's state count does not enter an output feedback's shapes.
+    controller.check_shapes(0, nu, ny).map_err(|e| {
+        CodegenError::Controller(format!(
+            "the output-feedback matrix {e} (controller order {order}, {ny} measured outputs, \
+             {nu} controls)"
+        ))
+    })?;
     check_finite("output-feedback controller", &[ac, bc, cc, dc])?;
     let sample_time = sample_time.ok_or_else(|| {
         CodegenError::Controller(

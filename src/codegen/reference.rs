@@ -63,33 +63,12 @@ impl ClosedLoop {
     /// Closes the loop around `plant` with `controller`.
     pub fn new(plant: Plant, controller: Controller) -> Result<ClosedLoop, SimError> {
         let (nx, nu, ny) = (plant.a.nrows(), plant.b.ncols(), plant.cy.nrows());
-        let shape = |what: &str, m: &DMatrix<f64>, rows: usize, cols: usize| {
-            if m.shape() == (rows, cols) {
-                Ok(())
-            } else {
-                Err(SimError::Shape(format!(
-                    "{what} is {}×{}; expected {rows}×{cols}",
-                    m.nrows(),
-                    m.ncols()
-                )))
-            }
-        };
-        let loop_inverse = match &controller {
-            Controller::StateFeedback { k } => {
-                shape("K", k, nu, nx)?;
-                DMatrix::zeros(0, 0)
-            }
-            Controller::OutputFeedback { ac, bc, cc, dc } => {
-                let order = ac.nrows();
-                shape("Ac", ac, order, order)?;
-                shape("Bc", bc, order, ny)?;
-                shape("Cc", cc, nu, order)?;
-                shape("Dc", dc, nu, ny)?;
-                (DMatrix::identity(nu, nu) - dc * &plant.dyu)
-                    .try_inverse()
-                    .ok_or(SimError::AlgebraicLoop)?
-            }
-        };
+        controller
+            .check_shapes(nx, nu, ny)
+            .map_err(|e| SimError::Shape(e.to_string()))?;
+        let loop_inverse = controller
+            .loop_inverse(&plant.dyu)
+            .ok_or(SimError::AlgebraicLoop)?;
         let order = controller.order();
         let pair = || (DVector::zeros(nx), DVector::zeros(order));
         Ok(ClosedLoop {

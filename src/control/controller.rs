@@ -5,6 +5,8 @@
 //! * dynamic output feedback: ẋc = Ac xc + Bc y, u = Cc xc + Dc y, with y the model's measured
 //!   outputs (in the order of the spec's `measured_outputs`).
 
+use std::fmt;
+
 use nalgebra::DMatrix;
 
 /// A linear controller acting on a model.
@@ -44,4 +46,72 @@ impl Controller {
             Controller::OutputFeedback { cc, .. } => cc.nrows(),
         }
     }
+
+    /// Checks the shape of every matrix against a model with `states` states, `controls`
+    /// controls and `measured` measured outputs (a state feedback does not use `measured`, an
+    /// output feedback not `states`; its order is the number of rows of Ac).
+    pub fn check_shapes(
+        &self,
+        states: usize,
+        controls: usize,
+        measured: usize,
+    ) -> Result<(), ShapeMismatch> {
+        let expect = |matrix: &'static str, m: &DMatrix<f64>, rows: usize, cols: usize| {
+            if m.shape() == (rows, cols) {
+                Ok(())
+            } else {
+                Err(ShapeMismatch {
+                    matrix,
+                    got: m.shape(),
+                    expected: (rows, cols),
+                })
+            }
+        };
+        match self {
+            Controller::StateFeedback { k } => expect("K", k, controls, states),
+            Controller::OutputFeedback { ac, bc, cc, dc } => {
+                let order = ac.nrows();
+                expect("Ac", ac, order, order)?;
+                expect("Bc", bc, order, measured)?;
+                expect("Cc", cc, controls, order)?;
+                expect("Dc", dc, controls, measured)
+            }
+        }
+    }
+
+    /// (I − Dc·D_yu)⁻¹: the solution of the algebraic loop u = Cc xc + Dc (C x + D_yu u + …)
+    /// for u, when the measured outputs depend on the controls directly (D_yu, measured ×
+    /// controls); `None` when the loop is not well posed. The identity for a state feedback.
+    pub fn loop_inverse(&self, d_yu: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+        let controls = self.outputs();
+        match self {
+            Controller::StateFeedback { .. } => Some(DMatrix::identity(controls, controls)),
+            Controller::OutputFeedback { dc, .. } => {
+                (DMatrix::identity(controls, controls) - dc * d_yu).try_inverse()
+            }
+        }
+    }
 }
+
+/// A controller matrix whose shape does not fit the model ([`Controller::check_shapes`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShapeMismatch {
+    /// `K`, `Ac`, `Bc`, `Cc` or `Dc`.
+    pub matrix: &'static str,
+    /// Its shape (rows, columns).
+    pub got: (usize, usize),
+    /// The shape the model needs.
+    pub expected: (usize, usize),
+}
+
+impl fmt::Display for ShapeMismatch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} is {}×{}; expected {}×{}",
+            self.matrix, self.got.0, self.got.1, self.expected.0, self.expected.1
+        )
+    }
+}
+
+impl std::error::Error for ShapeMismatch {}

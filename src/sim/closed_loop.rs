@@ -54,18 +54,13 @@ impl ClosedLoop {
         let nu = plant.b.ncols();
         let nw = plant.e.ncols();
         let ny = plant.measured.c.nrows();
-        let shape = |what: &str, m: &DMatrix<f64>, rows: usize, cols: usize| {
-            if m.shape() == (rows, cols) {
-                Ok(())
-            } else {
-                Err(SimError::Controller(format!(
-                    "{what} is {}×{}; expected {rows}×{cols} for this model ({nx} states, {nu} \
-                     controls, {ny} measured outputs)",
-                    m.nrows(),
-                    m.ncols()
-                )))
-            }
-        };
+        if let Some(c) = controller {
+            c.check_shapes(nx, nu, ny).map_err(|e| {
+                SimError::Controller(format!(
+                    "{e} for this model ({nx} states, {nu} controls, {ny} measured outputs)"
+                ))
+            })?;
+        }
         let (a, b, k_u, l_u) = match controller {
             None => (
                 plant.a.clone(),
@@ -73,24 +68,17 @@ impl ClosedLoop {
                 DMatrix::zeros(nu, nx),
                 DMatrix::zeros(nu, nw),
             ),
-            Some(Controller::StateFeedback { k }) => {
-                shape("the state-feedback gain K", k, nu, nx)?;
-                (
-                    &plant.a + &plant.b * k,
-                    plant.e.clone(),
-                    k.clone(),
-                    DMatrix::zeros(nu, nw),
-                )
-            }
+            Some(Controller::StateFeedback { k }) => (
+                &plant.a + &plant.b * k,
+                plant.e.clone(),
+                k.clone(),
+                DMatrix::zeros(nu, nw),
+            ),
             Some(Controller::OutputFeedback { ac, bc, cc, dc }) => {
                 let nc = ac.nrows();
-                shape("Ac", ac, nc, nc)?;
-                shape("Bc", bc, nc, ny)?;
-                shape("Cc", cc, nu, nc)?;
-                shape("Dc", dc, nu, ny)?;
                 let m = &plant.measured;
-                let s = (DMatrix::identity(nu, nu) - dc * &m.d_u)
-                    .try_inverse()
+                let s = controller
+                    .and_then(|c| c.loop_inverse(&m.d_u))
                     .ok_or_else(|| {
                         SimError::Controller(
                             "the loop is not well posed: I − Dc·D_yu is singular".into(),

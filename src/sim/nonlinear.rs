@@ -191,35 +191,24 @@ impl NonlinearPlant {
             )));
         }
         let nc = controller.map_or(0, |c| c.order());
-        match controller {
-            Some(Controller::StateFeedback { k }) if k.shape() != (nu, 2 * n) => {
-                return Err(SimError::Controller(format!(
-                    "the state-feedback gain K is {}×{}; expected {nu}×{}",
-                    k.nrows(),
-                    k.ncols(),
-                    2 * n
-                )));
-            }
-            Some(Controller::OutputFeedback { .. }) if !self.unmeasurable.is_empty() => {
-                return Err(SimError::Unsupported(format!(
-                    "the measured outputs {} depend on accelerations or controls; the nonlinear \
-                     simulation evaluates measured outputs from positions and velocities only",
-                    self.unmeasurable.join(", ")
-                )));
-            }
-            Some(Controller::OutputFeedback { ac, bc, cc, dc })
-                if bc.shape() != (nc, self.measured.len())
-                    || cc.shape() != (nu, nc)
-                    || dc.shape() != (nu, self.measured.len())
-                    || ac.shape() != (nc, nc) =>
-            {
-                return Err(SimError::Controller(format!(
-                    "the output-feedback controller does not fit this model ({nu} controls, {} \
-                     measured outputs)",
-                    self.measured.len()
-                )));
-            }
-            _ => {}
+        if let Some(Controller::OutputFeedback { .. }) = controller
+            && !self.unmeasurable.is_empty()
+        {
+            return Err(SimError::Unsupported(format!(
+                "the measured outputs {} depend on accelerations or controls; the nonlinear \
+                 simulation evaluates measured outputs from positions and velocities only",
+                self.unmeasurable.join(", ")
+            )));
+        }
+        if let Some(c) = controller {
+            c.check_shapes(2 * n, nu, self.measured.len())
+                .map_err(|e| {
+                    SimError::Controller(format!(
+                        "{e} for this model ({} states, {nu} controls, {} measured outputs)",
+                        2 * n,
+                        self.measured.len()
+                    ))
+                })?;
         }
         let zeros = vec![0.0; n.max(nu).max(nd)];
         let rest = Point {
