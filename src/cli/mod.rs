@@ -91,7 +91,7 @@ pub enum Command {
         spec: PathBuf,
         /// `paper`: Theorems 1 and 2 of the paper as printed (z = C_z x, no control
         /// weighting); `realizable`: weighted outputs with feedthrough, control effort and
-        /// sensor noise from the spec's [synthesis].
+        /// sensor noise from the spec's `[synthesis]`.
         #[arg(long, value_enum, default_value_t = FormulationArg::Realizable)]
         formulation: FormulationArg,
         /// Also write the designs (JSON) to this file.

@@ -1,4 +1,4 @@
-//! The template context: a [`Plan`] with its expressions lowered ([`lower`]) and printed by
+//! The template context: a [`Plan`] with its expressions lowered ([`lower`](fn@lower)) and printed by
 //! the expression engine's code printers for one target language.
 //!
 //! Everything structural (declarations, loops, indexing) is in the templates; this module

@@ -7,7 +7,7 @@
 //!    state-space matrices as functions of the parameters (structural zeros skipped, M⁻¹
 //!    symbolic when M is diagonal, a generated linear solve otherwise), the dynamics, the
 //!    nonlinear equations of a nonlinear spec, the controllers;
-//! 2. [`context`] — the plan lowered by [`expr::lower`](crate::expr::lower) (common
+//! 2. [`context`] — the plan lowered by [`expr::lower`](fn@crate::expr::lower) (common
 //!    subexpressions become temporaries) and printed by the expression engine's printers, per
 //!    target language: the one template context;
 //! 3. [`render`] — Tera templates in `templates/{c,rust,matlab}/` (compiled into the binary)
@@ -17,7 +17,7 @@
 //!    stale, missing or obsolete file; writes are atomic; a file without ridegen's banner is
 //!    never overwritten.
 //!
-//! [`reference`] is the same closed-loop RK4 step in the library, which the generated code is
+//! [`reference`](mod@reference) is the same closed-loop RK4 step in the library, which the generated code is
 //! tested and benchmarked against.
 //!
 //! Per model `NAME`, under the output directory: `c/NAME.h`, `c/NAME.c`, `rust/NAME.rs` and

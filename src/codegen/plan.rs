@@ -82,7 +82,7 @@ pub struct Solve {
     pub m: Vec<Entry>,
     /// The structurally non-zero entries of R (matrix `R`).
     pub rhs: Vec<Entry>,
-    /// `symbols[i][j]` stands for X[i][j] in the routine's entries.
+    /// `symbols[i][j]` stands for `X[i][j]` in the routine's entries.
     pub symbols: Vec<Vec<Symbol>>,
 }
 
@@ -203,17 +203,17 @@ pub struct Plan {
 pub enum Role {
     /// A parameter (a field of the parameter struct).
     Parameter,
-    /// State x[i].
+    /// State `x[i]`.
     State(usize),
-    /// Control u[i].
+    /// Control `u[i]`.
     Control(usize),
-    /// Disturbance w[i].
+    /// Disturbance `w[i]`.
     Disturbance(usize),
-    /// Entry X[i][j] of a solve with `cols` columns.
+    /// Entry `X[i][j]` of a solve with `cols` columns.
     Solved(usize, usize, usize),
-    /// Controller state xc[i].
+    /// Controller state `xc[i]`.
     ControllerState(usize),
-    /// Measured output y[i].
+    /// Measured output `y[i]`.
     Measurement(usize),
 }
 

@@ -1,6 +1,6 @@
 //! Keeping an output directory in step with a fresh generation (after rust-analyzer's
 //! `ensure_file_contents`): [`check`] compares and names every stale, missing or obsolete
-//! file; [`write`] brings the directory up to date, atomically per file, and refuses to
+//! file; [`write`](fn@write) brings the directory up to date, atomically per file, and refuses to
 //! overwrite a file that does not carry ridegen's banner.
 //!
 //! A file belongs to a model when its first line is ridegen's banner naming that model

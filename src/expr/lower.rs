@@ -11,7 +11,7 @@
 //! A temporary is a fresh symbol of the program's own [`SymbolTable`] (a copy of the model's
 //! with the temporaries declared after it), so its value and the outputs are ordinary
 //! canonical expressions: [`Program::evaluate`] runs the list, and the code printers of
-//! [`print`](super::print) print each entry with a dialect that names temporaries.
+//! [`print`](mod@super::print) print each entry with a dialect that names temporaries.
 //!
 //! ```
 //! use ridegen::expr::{lower, parse, SymbolKind, SymbolTable};

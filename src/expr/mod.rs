@@ -4,10 +4,10 @@
 //!   collected like terms, a deterministic order);
 //! * [`symbols`] — symbols, their kinds (parameter, coordinate, input, definition), and
 //!   time-derivative atoms `der(x, n)`;
-//! * [`parse`] — the expression language of spec strings;
+//! * [`parse`](mod@parse) — the expression language of spec strings;
 //! * [`calculus`] — partial and total time derivatives, linear coefficient extraction;
 //! * [`transform`] — expansion, substitution, definitions, numeric evaluation;
-//! * [`print`] — plain-text, LaTeX and code printers sharing one precedence-aware walk;
+//! * [`print`](mod@print) — plain-text, LaTeX and code printers sharing one precedence-aware walk;
 //! * [`lower`](mod@lower) — common-subexpression elimination: expressions to one ordered list of
 //!   temporaries, evaluated by [`Program::evaluate`] and printed by the code generators.
 //!

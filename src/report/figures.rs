@@ -76,7 +76,7 @@ pub fn road(derivation: &Derivation, sim: &Simulation) -> Figure {
 const ZOOM_FACTOR: f64 = 3.0;
 
 /// Seat heave, pitch and roll accelerations, all loops on shared axes; below each, when some
-/// loop's peak exceeds [`ZOOM_FACTOR`] times the passive one (the paper's designs on the
+/// loop's peak exceeds `ZOOM_FACTOR` (3) times the passive one (the paper's designs on the
 /// speed bump), the same axes with the passive car and the loops within that factor only,
 /// which the others would flatten into lines at zero.
 pub fn accelerations(derivation: &Derivation, sim: &Simulation) -> Option<Figure> {
