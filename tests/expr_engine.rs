@@ -312,3 +312,19 @@ fn expansion_multiplies_out_sums_that_merged_powers_bring_back() {
     assert_eq!(expanded, f.e("k^2*x + k^2 + 2*k*sqrt(x + 1) + 1"));
     assert_eq!(expanded.expand(), expanded);
 }
+
+#[test]
+fn expansion_multiplies_out_a_product_that_merges_into_a_scaled_sum_power() {
+    // Found by property 4b in a soak run: `s^(3/2)·s^(3/2)` with s = k² + 4/3 is s³, whose
+    // canonical form pulls the content out, (3k² + 4)³/27: a scaled term, not a product, and
+    // expansion left it as it was.
+    let f = Fixture::new();
+    let expanded = f.e("((k^2 + 4/3)^(3/2) - 1)^2").expand();
+    assert_eq!(
+        expanded,
+        f.e("k^6 + 4*k^4 + 16/3*k^2 + 64/27 - 2*(k^2 + 4/3)^(3/2) + 1")
+    );
+    assert_eq!(expanded.expand(), expanded);
+    let under_a_symbolic_power = f.e("(((k^2 + 4/3)^(3/2) - 1)^2 + 1)^k").expand();
+    assert_eq!(under_a_symbolic_power.expand(), under_a_symbolic_power);
+}

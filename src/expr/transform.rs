@@ -104,8 +104,10 @@ fn multiply_out(left: &[(Number, Expr)], right: &[(Number, Expr)]) -> Vec<(Numbe
     for (ca, ta) in left {
         for (cb, tb) in right {
             let mut product = Expr::product([ta.clone(), tb.clone()]);
-            // Merging powers may bring a sum back as a factor, `√s·√s = s`; multiply it out too.
-            if has_sum_factor(&product) {
+            // Merging powers may bring a sum back as a factor, `√s·√s = s`, or as the whole
+            // product: `s^(3/2)·s^(3/2)` with s = k² + 4/3 is the canonical (3k² + 4)³/27, a
+            // scaled term; multiply those out too.
+            if has_sum_factor(&product) || matches!(product.node(), Node::Add(..)) {
                 product = product.expand();
             }
             out.push((ca.mul(*cb), product));
