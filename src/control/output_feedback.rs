@@ -84,7 +84,9 @@ use super::elimination;
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
 use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus};
-use super::state_feedback::{PlantScaling, SynthesisError, certified_max_real};
+use super::state_feedback::{
+    PlantScaling, SynthesisError, certified_max_real, check_common_options,
+};
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 
 /// Which LMI to solve.
@@ -249,19 +251,7 @@ pub fn hinf_output_feedback_lmi(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
 ) -> Result<OutputFeedbackDesign, SynthesisError> {
-    if !(opts.margin.is_finite() && opts.margin >= 0.0) {
-        return Err(SynthesisError::InvalidOption(
-            "margin must be finite and ≥ 0",
-        ));
-    }
-    if opts.verify_tol.is_nan() || opts.verify_tol < 0.0 {
-        return Err(SynthesisError::InvalidOption("verify_tol must be ≥ 0"));
-    }
-    if !(opts.decay_rate.is_finite() && opts.decay_rate >= 0.0) {
-        return Err(SynthesisError::InvalidOption(
-            "decay_rate must be finite and ≥ 0",
-        ));
-    }
+    check_common_options(opts.margin, opts.verify_tol, opts.decay_rate)?;
     if opts.form == OfForm::PaperTheorem2 {
         if opts.decay_rate != 0.0 {
             return Err(SynthesisError::InvalidOption(

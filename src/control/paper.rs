@@ -56,21 +56,7 @@ pub fn paper_state_feedback(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
 ) -> Result<StateFeedbackDesign, SynthesisError> {
-    if !(opts.margin.is_finite() && opts.margin >= 0.0) {
-        return Err(SynthesisError::InvalidOption(
-            "margin must be finite and ≥ 0",
-        ));
-    }
-    if opts.verify_tol.is_nan() || opts.verify_tol < 0.0 {
-        return Err(SynthesisError::InvalidOption("verify_tol must be ≥ 0"));
-    }
-    if let Some(kappa) = opts.gain_bound
-        && !(kappa.is_finite() && kappa > 0.0)
-    {
-        return Err(SynthesisError::InvalidOption(
-            "gain_bound must be positive and finite",
-        ));
-    }
+    opts.check()?;
     if opts.decay_rate != 0.0 {
         return Err(SynthesisError::InvalidOption(
             "Theorem 1 has no decay-rate constraint; decay_rate must be 0",
@@ -133,11 +119,7 @@ fn theorem1_attempt(
     opts: &SynthesisOptions,
     level: Option<f64>,
 ) -> Result<(f64, Result<StateFeedbackDesign, SynthesisError>), SynthesisError> {
-    let scaling = if opts.scaling {
-        PlantScaling::compute(plant)
-    } else {
-        PlantScaling::identity(plant)
-    };
+    let scaling = PlantScaling::chosen(plant, opts.scaling);
     let sp = scaling.apply(plant)?;
     let (n, nw, nu, nz) = (
         sp.nstates(),

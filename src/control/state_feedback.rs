@@ -193,6 +193,44 @@ impl Default for SynthesisOptions {
     }
 }
 
+impl SynthesisOptions {
+    /// Checks the options (margin, verification tolerance, decay rate, gain bound).
+    pub(crate) fn check(&self) -> Result<(), SynthesisError> {
+        check_common_options(self.margin, self.verify_tol, self.decay_rate)?;
+        if let Some(kappa) = self.gain_bound
+            && !(kappa.is_finite() && kappa > 0.0)
+        {
+            return Err(SynthesisError::InvalidOption(
+                "gain_bound must be positive and finite",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Checks the options every LMI design has: the strictness margin, the verification
+/// tolerance and the decay rate.
+pub(crate) fn check_common_options(
+    margin: f64,
+    verify_tol: f64,
+    decay_rate: f64,
+) -> Result<(), SynthesisError> {
+    if !(margin.is_finite() && margin >= 0.0) {
+        return Err(SynthesisError::InvalidOption(
+            "margin must be finite and ≥ 0",
+        ));
+    }
+    if !(verify_tol >= 0.0) {
+        return Err(SynthesisError::InvalidOption("verify_tol must be ≥ 0"));
+    }
+    if !(decay_rate.is_finite() && decay_rate >= 0.0) {
+        return Err(SynthesisError::InvalidOption(
+            "decay_rate must be finite and ≥ 0",
+        ));
+    }
+    Ok(())
+}
+
 /// Diagonal scalings x = T x̂, u = S_u û, w = S_w ŵ, z = S_z ẑ (diagonals stored).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantScaling {
@@ -207,6 +245,15 @@ pub struct PlantScaling {
 }
 
 impl PlantScaling {
+    /// [`PlantScaling::compute`] when `scale`, else [`PlantScaling::identity`].
+    pub fn chosen(plant: &GeneralizedPlant, scale: bool) -> PlantScaling {
+        if scale {
+            PlantScaling::compute(plant)
+        } else {
+            PlantScaling::identity(plant)
+        }
+    }
+
     /// All scalings equal to one.
     pub fn identity(plant: &GeneralizedPlant) -> PlantScaling {
         PlantScaling {
@@ -435,31 +482,8 @@ pub fn hinf_state_feedback_lmi(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
 ) -> Result<StateFeedbackDesign, SynthesisError> {
-    if opts.margin.is_nan() || opts.margin < 0.0 || !opts.margin.is_finite() {
-        return Err(SynthesisError::InvalidOption(
-            "margin must be finite and ≥ 0",
-        ));
-    }
-    if opts.verify_tol.is_nan() || opts.verify_tol < 0.0 {
-        return Err(SynthesisError::InvalidOption("verify_tol must be ≥ 0"));
-    }
-    if !(opts.decay_rate.is_finite() && opts.decay_rate >= 0.0) {
-        return Err(SynthesisError::InvalidOption(
-            "decay_rate must be finite and ≥ 0",
-        ));
-    }
-    if let Some(kappa) = opts.gain_bound
-        && (kappa.is_nan() || kappa <= 0.0 || !kappa.is_finite())
-    {
-        return Err(SynthesisError::InvalidOption(
-            "gain_bound must be positive and finite",
-        ));
-    }
-    let scaling = if opts.scaling {
-        PlantScaling::compute(plant)
-    } else {
-        PlantScaling::identity(plant)
-    };
+    opts.check()?;
+    let scaling = PlantScaling::chosen(plant, opts.scaling);
     let sp = scaling.apply(plant)?;
     let (n, nw, nu, nz) = (
         sp.nstates(),
