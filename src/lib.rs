@@ -19,8 +19,13 @@
 #![warn(missing_docs)]
 // `!(a < b)` is how the numeric code says "not less, or NaN" on purpose; `Number::add` and
 // friends are exact-arithmetic methods with their own signatures (`div` returns `Option`),
-// not operator overloads.
-#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::should_implement_trait)]
+// not operator overloads. nalgebra's `stack!` (block matrices) expands to `let ref` bindings,
+// which `toplevel_ref_arg` reports at every use.
+#![allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    clippy::should_implement_trait,
+    clippy::toplevel_ref_arg
+)]
 
 pub mod audit;
 pub mod cli;

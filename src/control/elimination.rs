@@ -64,7 +64,7 @@
 //! variables, and [`super::output_feedback`] recovers Ac, Bc, Cc, Dc = 0 from them as usual; the
 //! same independent verification follows.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector, stack};
 
 use super::lmi::{LmiProblem, MatExpr, Var};
 use super::output_feedback::{OutputFeedbackOptions, OutputFeedbackScaling};
@@ -122,15 +122,11 @@ pub(crate) fn build(
     level: Option<f64>,
 ) -> Result<Option<EliminationLmi>, SynthesisError> {
     let p = sp.plant();
-    let (n, nw, nu, nz, ny) = sp.dimensions();
+    let (n, nw, _, nz, _) = sp.dimensions();
     let (b1, b2, c1, d11, d12) = (p.b1(), p.b2(), p.c1(), p.d11(), p.d12());
     let (c2, d21) = (sp.c2(), sp.d21());
-    let mut c2d21 = DMatrix::zeros(ny, n + nw);
-    c2d21.columns_mut(0, n).copy_from(c2);
-    c2d21.columns_mut(n, nw).copy_from(d21);
-    let mut b2d12_t = DMatrix::zeros(nu, n + nz);
-    b2d12_t.columns_mut(0, n).copy_from(&b2.transpose());
-    b2d12_t.columns_mut(n, nz).copy_from(&d12.transpose());
+    let c2d21 = stack![c2, d21];
+    let b2d12_t = stack![b2.transpose(), d12.transpose()];
     // The regular case the explicit controller needs (module docs, "The controller").
     let regular = d11.iter().all(|v| *v == 0.0)
         && (d12.transpose() * d12).cholesky().is_some()
@@ -152,11 +148,7 @@ pub(crate) fn build(
     let (xe, ye, ge) = (x.expr(), y.expr(), gamma.expr());
     let sw2 = scaling.base.disturbance.map(|v| -(1.0 + eps) * v * v);
     let szm2 = scaling.base.performance.map(|v| -(1.0 + eps) / (v * v));
-    let gamma_block = |weights: &[f64]| {
-        ge.scalar_times(&DMatrix::from_diagonal(
-            &nalgebra::DVector::from_column_slice(weights),
-        ))
-    };
+    let gamma_block = |weights: &DVector<f64>| ge.scalar_times(&DMatrix::from_diagonal(weights));
 
     // First LMI, in (x, w, z): the outputs with zero rows of C₁ and D₁₁ decouple.
     let zs = kept(nz, |i| {
@@ -167,16 +159,15 @@ pub(crate) fn build(
             Some(xe.left_mul(&a.transpose())?.plus_transpose()?),
             Some(xe.right_mul(b1)?),
         ],
-        vec![None, Some(gamma_block(sw2.as_slice())?)],
+        vec![None, Some(gamma_block(&sw2)?)],
     ])?;
     let c1s_t = c1.select_rows(&zs).transpose();
     let d11s_t = d11.select_rows(&zs).transpose();
-    let szs: Vec<f64> = zs.iter().map(|&i| szm2[i]).collect();
     lmi.nsd(&projected(
         &xw,
         &ns,
-        &stack_rows(&c1s_t, &d11s_t, n, nw),
-        &gamma_block(&szs)?,
+        &stack![c1s_t; d11s_t],
+        &gamma_block(&szm2.select_rows(&zs))?,
         eps,
     )?)?;
 
@@ -189,16 +180,15 @@ pub(crate) fn build(
             Some(ye.left_mul(&a)?.plus_transpose()?),
             Some(ye.right_mul(&c1.transpose())?),
         ],
-        vec![None, Some(gamma_block(szm2.as_slice())?)],
+        vec![None, Some(gamma_block(&szm2)?)],
     ])?;
     let b1s = b1.select_columns(&ws);
     let d11s = d11.select_columns(&ws);
-    let sws: Vec<f64> = ws.iter().map(|&j| sw2[j]).collect();
     lmi.nsd(&projected(
         &xz,
         &nr,
-        &stack_rows(&b1s, &d11s, n, nz),
-        &gamma_block(&sws)?,
+        &stack![b1s; d11s],
+        &gamma_block(&sw2.select_rows(&ws))?,
         eps,
     )?)?;
 
@@ -244,19 +234,6 @@ fn projected(
         ],
         vec![None, Some(gamma_block.clone())],
     ])?)
-}
-
-/// [top; bottom] with `top` of `top_rows` rows and `bottom` of `bottom_rows` rows.
-fn stack_rows(
-    top: &DMatrix<f64>,
-    bottom: &DMatrix<f64>,
-    top_rows: usize,
-    bottom_rows: usize,
-) -> DMatrix<f64> {
-    let mut out = DMatrix::zeros(top_rows + bottom_rows, top.ncols());
-    out.rows_mut(0, top_rows).copy_from(top);
-    out.rows_mut(top_rows, bottom_rows).copy_from(bottom);
-    out
 }
 
 /// The variables (K̂, L̂, M̂, N̂ = 0) of the convexified LMI of [`super::output_feedback`] for

@@ -437,8 +437,8 @@ enum SfForm {
 /// The unit of γ handed to the solver: the open-loop norm ‖T_zw‖∞ (u = 0) when the plant is
 /// stable, else 1. Interior-point iterations depend on the size of the objective variable:
 /// on the 8-DOF car (γ ≈ 124) the objective γ itself took 60 iterations, γ/‖T_zw‖∞ takes
-/// about 25.
-pub(crate) fn reference_gamma(plant: &GeneralizedPlant) -> f64 {
+/// about 18.
+fn reference_gamma(plant: &GeneralizedPlant) -> f64 {
     match hinf_norm(&plant.open_loop()) {
         Ok(norm) if norm.value.is_finite() && norm.value > 0.0 => norm.value,
         _ => 1.0,
@@ -518,6 +518,15 @@ pub fn hinf_state_feedback_lmi(
     // The unit of the objective: γ_ref (or γ_ref²), so that the solver sees a variable of
     // order one (module docs, "Objective unit").
     let gamma_ref = reference_gamma(plant);
+    // The factor σ of Q = σ T Q̂ T, Y = σ S_u Ŷ T: s_w⁻² in the form without D₁₁ (module
+    // docs, "Scaling"), so that its constant B̂₁ S_w⁻² B̂₁ᵀ/σ is of order one.
+    let sigma = match form {
+        SfForm::General => 1.0,
+        SfForm::WithoutFeedthrough => {
+            let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
+            1.0 / (sw_max * sw_max)
+        }
+    };
     let m = match form {
         SfForm::General => {
             // Margins: a relative margin (1 + ε) on the γ blocks, so that the margin perturbs
@@ -547,10 +556,8 @@ pub fn hinf_state_feedback_lmi(
             ])?
         }
         SfForm::WithoutFeedthrough => {
-            // [He(ÂQ̂ + B̂₂Ŷ) + B̂₁ S_w⁻² B̂₁ᵀ/σ, Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ; ∗, −γ² S_z⁻²/σ] with the
-            // variables Q = σ T Q̂ T, Y = σ S_u Ŷ T, σ = s_w⁻² (module docs, "Without D₁₁").
-            let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
-            let sigma = 1.0 / (sw_max * sw_max);
+            // [He(ÂQ̂ + B̂₂Ŷ) + B̂₁ S_w⁻² B̂₁ᵀ/σ, Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ; ∗, −γ² S_z⁻²/σ] (module
+            // docs, "Without D₁₁").
             let b1w = sp.b1()
                 * DMatrix::from_diagonal(&scaling.disturbance.map(|v| 1.0 / (v * v * sigma)))
                 * sp.b1().transpose();
@@ -592,14 +599,7 @@ pub fn hinf_state_feedback_lmi(
     let ti = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / v));
     let su = DMatrix::from_diagonal(&scaling.control);
     let k = &su * khat_t.transpose() * &ti;
-    // Q and Y in the original coordinates (the factor σ of the form without D₁₁ cancels in K).
-    let sigma = match form {
-        SfForm::General => 1.0,
-        SfForm::WithoutFeedthrough => {
-            let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
-            1.0 / (sw_max * sw_max)
-        }
-    };
+    // Q and Y in the original coordinates (σ cancels in K).
     let q_orig = &t * &qs * &t * sigma;
     let y_orig = &su * &ys * &t * sigma;
 

@@ -183,7 +183,8 @@ impl Default for SynthOptions {
     }
 }
 
-/// How the solver ended (always `Solved` in a result: any other status is an error).
+/// How the solver ended: `Solved`, or `AlmostSolved` (accepted because every design is
+/// verified independently, see `formulation_options`); any other status is an error.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverInfo {
     /// Clarabel's status.
