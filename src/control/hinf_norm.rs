@@ -29,7 +29,7 @@
 //! evaluation points, while the stopping rule stays the exact one above. Eigenvalues come from
 //! nalgebra's real Schur form after diagonal balancing.
 
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, stack};
 use thiserror::Error;
 
 use super::linalg;
@@ -165,7 +165,6 @@ pub fn sigma_max(sys: &StateSpace, omega: f64) -> Result<f64, HinfError> {
 /// The Hamiltonian H(γ) of the module docs (γ > σ_max(D)).
 fn hamiltonian(sys: &StateSpace, gamma: f64) -> Result<DMatrix<f64>, HinfError> {
     let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
-    let n = a.nrows();
     let m = b.ncols();
     let p = c.nrows();
     let r = DMatrix::identity(m, m) * (gamma * gamma) - d.transpose() * d;
@@ -173,12 +172,7 @@ fn hamiltonian(sys: &StateSpace, gamma: f64) -> Result<DMatrix<f64>, HinfError> 
     let h11 = a + b * &rinv * d.transpose() * c;
     let h12 = b * &rinv * b.transpose();
     let h21 = -(c.transpose() * (DMatrix::identity(p, p) + d * &rinv * d.transpose()) * c);
-    let mut h = DMatrix::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(&h11);
-    h.view_mut((0, n), (n, n)).copy_from(&h12);
-    h.view_mut((n, 0), (n, n)).copy_from(&h21);
-    h.view_mut((n, n), (n, n)).copy_from(&(-h11.transpose()));
-    Ok(h)
+    Ok(stack![&h11, h12; h21, -h11.transpose()])
 }
 
 /// ‖G‖∞ with default options.

@@ -42,7 +42,7 @@
 //! [`hinf_state_feedback_optimal`] bisects on γ between 0 and the closed-loop norm of the
 //! LQR gain (γ = ∞) until the bracket is relatively smaller than the tolerance.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, stack};
 use thiserror::Error;
 
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
@@ -232,11 +232,7 @@ pub fn care_with(
         });
     }
     let nn = 2 * n;
-    let mut z = DMatrix::zeros(nn, nn);
-    z.view_mut((0, 0), (n, n)).copy_from(a);
-    z.view_mut((0, n), (n, n)).copy_from(&(-g));
-    z.view_mut((n, 0), (n, n)).copy_from(&(-q));
-    z.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let mut z = stack![a, -g; -q, -a.transpose()];
 
     let mut iterations = 0;
     let mut converged = false;
@@ -290,12 +286,8 @@ pub fn care_with(
     let s21 = z.view((n, 0), (n, n)).into_owned();
     let s22 = z.view((n, n), (n, n)).into_owned();
     let eye = DMatrix::<f64>::identity(n, n);
-    let mut lhs = DMatrix::zeros(nn, n);
-    lhs.view_mut((0, 0), (n, n)).copy_from(&s12);
-    lhs.view_mut((n, 0), (n, n)).copy_from(&(&s22 + &eye));
-    let mut rhs = DMatrix::zeros(nn, n);
-    rhs.view_mut((0, 0), (n, n)).copy_from(&(-(&s11 + &eye)));
-    rhs.view_mut((n, 0), (n, n)).copy_from(&(-s21));
+    let lhs = stack![s12; &s22 + &eye];
+    let rhs = stack![-(&s11 + &eye); -s21];
     let x = linalg::lstsq(&lhs, &rhs).ok_or(RiccatiError::NoStabilizingSolution(
         "stable subspace is not a graph [I; X]",
     ))?;

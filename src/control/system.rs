@@ -25,7 +25,7 @@
 //!
 //! Constructors check dimensions and finiteness, so the algorithms downstream may index freely.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, stack};
 use thiserror::Error;
 
 /// Errors of system construction.
@@ -316,7 +316,7 @@ impl OutputFeedbackPlant {
         dc: &DMatrix<f64>,
     ) -> Result<StateSpace, SystemError> {
         let p = &self.plant;
-        let (n, nu, ny, nk) = (p.nstates(), p.ncontrols(), self.nmeasured(), ac.nrows());
+        let (nu, ny, nk) = (p.ncontrols(), self.nmeasured(), ac.nrows());
         check("Ac", ac, (nk, nk))?;
         check("Bc", bc, (nk, ny))?;
         check("Cc", cc, (nu, nk))?;
@@ -331,22 +331,9 @@ impl OutputFeedbackPlant {
         let yx = &self.c2 + &self.d22 * &ux;
         let yc = &self.d22 * &uc;
         let yw = &self.d21 + &self.d22 * &uw;
-        let mut a = DMatrix::zeros(n + nk, n + nk);
-        a.view_mut((0, 0), (n, n))
-            .copy_from(&(p.a() + p.b2() * &ux));
-        a.view_mut((0, n), (n, nk)).copy_from(&(p.b2() * &uc));
-        a.view_mut((n, 0), (nk, n)).copy_from(&(bc * &yx));
-        a.view_mut((n, n), (nk, nk)).copy_from(&(ac + bc * &yc));
-        let nw = p.ndisturbances();
-        let mut b = DMatrix::zeros(n + nk, nw);
-        b.view_mut((0, 0), (n, nw))
-            .copy_from(&(p.b1() + p.b2() * &uw));
-        b.view_mut((n, 0), (nk, nw)).copy_from(&(bc * &yw));
-        let nz = p.nperformance();
-        let mut c = DMatrix::zeros(nz, n + nk);
-        c.view_mut((0, 0), (nz, n))
-            .copy_from(&(p.c1() + p.d12() * &ux));
-        c.view_mut((0, n), (nz, nk)).copy_from(&(p.d12() * &uc));
+        let a = stack![p.a() + p.b2() * &ux, p.b2() * &uc; bc * &yx, ac + bc * &yc];
+        let b = stack![p.b1() + p.b2() * &uw; bc * &yw];
+        let c = stack![p.c1() + p.d12() * &ux, p.d12() * &uc];
         let d = p.d11() + p.d12() * &uw;
         StateSpace::new(a, b, c, d)
     }

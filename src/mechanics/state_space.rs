@@ -15,7 +15,7 @@ use super::error::ModelError;
 use super::linearize::LinearModel;
 use super::model::{Model, OutputInfo};
 use crate::expr::{Atom, Expr, partial};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, stack};
 
 /// Output matrices y = C x + D_u u + D_w w.
 #[derive(Clone, Debug)]
@@ -71,28 +71,19 @@ pub fn state_space(model: &Model, linear: &LinearModel) -> Result<StateSpace, Mo
         .any(|j| j.by_rate.iter().any(|v| *v != 0.0));
     let includes_rates = outputs_use_rates || linear.g_rate.iter().any(|v| *v != 0.0);
     let disturbance_input = if includes_rates {
-        let mut w = DMatrix::zeros(n, 2 * linear.g.ncols());
-        w.columns_mut(0, linear.g.ncols()).copy_from(&linear.g);
-        w.columns_mut(linear.g.ncols(), linear.g.ncols())
-            .copy_from(&linear.g_rate);
-        w
+        stack![&linear.g, &linear.g_rate]
     } else {
         linear.g.clone()
     };
 
-    let mut a = DMatrix::zeros(2 * n, 2 * n);
-    a.view_mut((0, n), (n, n)).fill_with_identity();
-    a.view_mut((n, 0), (n, n))
-        .copy_from(&(-&m_inverse * &linear.k));
-    a.view_mut((n, n), (n, n))
-        .copy_from(&(-&m_inverse * &linear.c));
-    let stack = |lower: DMatrix<f64>| {
-        let mut out = DMatrix::zeros(2 * n, lower.ncols());
-        out.view_mut((n, 0), (n, lower.ncols())).copy_from(&lower);
-        out
-    };
-    let b = stack(&m_inverse * &linear.f);
-    let e = stack(&m_inverse * &disturbance_input);
+    let a = stack![
+        0, DMatrix::identity(n, n);
+        -&m_inverse * &linear.k, -&m_inverse * &linear.c
+    ];
+    // [0; lower]: the inputs act on the accelerations only.
+    let below_zeros = |lower: DMatrix<f64>| stack![DMatrix::zeros(n, lower.ncols()); lower];
+    let b = below_zeros(&m_inverse * &linear.f);
+    let e = below_zeros(&m_inverse * &disturbance_input);
 
     let resolve = |outputs: &[OutputInfo], jacobians: &[OutputJacobian]| -> OutputMatrices {
         let rows = outputs.len();

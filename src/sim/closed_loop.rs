@@ -23,7 +23,7 @@
 use super::SimError;
 use crate::control::Controller;
 use crate::mechanics::StateSpace;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, stack};
 
 /// A closed loop ξ̇ = A_cl ξ + B_cl w with its control law u = K_u ξ + L_u w.
 #[derive(Clone, Debug)]
@@ -74,40 +74,25 @@ impl ClosedLoop {
                 k.clone(),
                 DMatrix::zeros(nu, nw),
             ),
-            Some(Controller::OutputFeedback { ac, bc, cc, dc }) => {
-                let nc = ac.nrows();
+            Some(c @ Controller::OutputFeedback { ac, bc, cc, dc }) => {
                 let m = &plant.measured;
-                let s = controller
-                    .and_then(|c| c.loop_inverse(&m.d_u))
-                    .ok_or_else(|| {
-                        SimError::Controller(
-                            "the loop is not well posed: I − Dc·D_yu is singular".into(),
-                        )
-                    })?;
-                let mut gain = DMatrix::zeros(nu, nx + nc);
-                gain.columns_mut(0, nx).copy_from(&(dc * &m.c));
-                gain.columns_mut(nx, nc).copy_from(cc);
-                let k_u = &s * gain;
+                let s = c.loop_inverse(&m.d_u).ok_or_else(|| {
+                    SimError::Controller(
+                        "the loop is not well posed: I − Dc·D_yu is singular".into(),
+                    )
+                })?;
+                let k_u = &s * stack![dc * &m.c, cc];
                 let l_u = &s * dc * &m.d_w;
-                let mut open = DMatrix::zeros(nx + nc, nx + nc);
-                open.view_mut((0, 0), (nx, nx)).copy_from(&plant.a);
-                open.view_mut((nx, 0), (nc, nx)).copy_from(&(bc * &m.c));
-                open.view_mut((nx, nx), (nc, nc)).copy_from(ac);
-                let mut input = DMatrix::zeros(nx + nc, nu);
-                input.view_mut((0, 0), (nx, nu)).copy_from(&plant.b);
-                input.view_mut((nx, 0), (nc, nu)).copy_from(&(bc * &m.d_u));
-                let mut road = DMatrix::zeros(nx + nc, nw);
-                road.view_mut((0, 0), (nx, nw)).copy_from(&plant.e);
-                road.view_mut((nx, 0), (nc, nw)).copy_from(&(bc * &m.d_w));
+                let open = stack![&plant.a, 0; bc * &m.c, ac];
+                let input = stack![&plant.b; bc * &m.d_u];
+                let road = stack![&plant.e; bc * &m.d_w];
                 (&open + &input * &k_u, &road + &input * &l_u, k_u, l_u)
             }
         };
         let n = nx / 2;
         let lower = |m: &DMatrix<f64>| m.rows(n, n).into_owned();
         let nxi = a.nrows();
-        let mut h = DMatrix::zeros(n, nxi);
-        h.columns_mut(0, nx).copy_from(&lower(&plant.a));
-        h += lower(&plant.b) * &k_u;
+        let h = stack![lower(&plant.a), DMatrix::zeros(n, nxi - nx)] + lower(&plant.b) * &k_u;
         let j = lower(&plant.e) + lower(&plant.b) * &l_u;
         if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
             return Err(SimError::Controller(
