@@ -95,7 +95,7 @@ fn bench(c: &mut Criterion) {
     let step: Rk4Step = symbol(handle, "full_car_8dof_seat_sf_rk4_step");
 
     let (nx, nu) = (ss.a.nrows(), ss.b.ncols());
-    let plan = codegen::Plan::new(&derivation, &Controllers::default()).unwrap();
+    let plan = codegen::Plan::new(&derivation, &Controllers::default(), None).unwrap();
     let nd = plan.disturbances.len();
     let ny = plan.measured.len();
     // Both structs hold doubles only: the parameters, and A, B, E, Cy, Dyu, Dyw.

@@ -173,7 +173,6 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     let controllers = codegen::Controllers {
         state_feedback: state_feedback.as_ref(),
         output_feedback: output_feedback.as_ref(),
-        sample_time: Some(args.sample_time),
     };
     let mut options = codegen::Options::new(path_text(&args.spec), path_text(&code_dir));
     options.sample_time = Some(args.sample_time);

@@ -333,7 +333,6 @@ pub fn generated_files(
     let controllers = codegen::Controllers {
         state_feedback: pick(true),
         output_feedback: pick(false),
-        sample_time,
     };
     let mut options = codegen::Options::new(path_text(spec), path_text(out));
     options.sample_time = sample_time;

@@ -125,18 +125,14 @@ pub struct GeneratedFile {
     pub contents: String,
 }
 
-/// Generates every file of a model. The controllers' sample time is `options.sample_time`
-/// (the one in `controllers` is ignored).
+/// Generates every file of a model; the output feedback is discretized at
+/// `options.sample_time`.
 pub fn generate(
     derivation: &Derivation,
     controllers: &Controllers,
     options: &Options,
 ) -> Result<Vec<GeneratedFile>, CodegenError> {
-    let controllers = Controllers {
-        sample_time: options.sample_time,
-        ..*controllers
-    };
-    let plan = Plan::new(derivation, &controllers)?;
+    let plan = Plan::new(derivation, controllers, options.sample_time)?;
     let command = options.command();
     let mut files = Vec::new();
     for language in [Language::C, Language::Rust, Language::Matlab] {

@@ -127,8 +127,6 @@ pub struct Controllers<'a> {
     pub state_feedback: Option<&'a Controller>,
     /// A dynamic output feedback ([`Controller::OutputFeedback`]).
     pub output_feedback: Option<&'a Controller>,
-    /// Sample time of the discretized output feedback (required with one), s.
-    pub sample_time: Option<f64>,
 }
 
 /// The output-feedback controller, continuous and discretized, as routines.
@@ -351,8 +349,13 @@ fn check_names(model: &Model) -> Result<(), CodegenError> {
 }
 
 impl Plan {
-    /// Builds the plan of a derived model with the given controllers.
-    pub fn new(d: &Derivation, controllers: &Controllers) -> Result<Plan, CodegenError> {
+    /// Builds the plan of a derived model with the given controllers; `sample_time` (s) is
+    /// that of the discretized output feedback, required with one.
+    pub fn new(
+        d: &Derivation,
+        controllers: &Controllers,
+        sample_time: Option<f64>,
+    ) -> Result<Plan, CodegenError> {
         let model = &d.model;
         check_names(model)?;
         let n = model.coordinates.len();
@@ -566,7 +569,7 @@ impl Plan {
             None => None,
             Some(c) => Some(output_feedback_plan(
                 c,
-                controllers.sample_time,
+                sample_time,
                 &mut table,
                 &mut roles,
                 nu,

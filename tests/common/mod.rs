@@ -191,7 +191,6 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
     let controllers = Controllers {
         state_feedback: Some(&state_feedback),
         output_feedback: Some(&output_feedback),
-        sample_time: Some(SAMPLE_TIME),
     };
     let files =
         codegen::generate(&derivation, &controllers, &options).unwrap_or_else(|e| panic!("{e}"));
@@ -216,7 +215,9 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
 }
 
 fn plan_includes_rates(d: &Derivation, controllers: &Controllers) -> bool {
-    codegen::Plan::new(d, controllers).unwrap().includes_rates
+    codegen::Plan::new(d, controllers, Some(SAMPLE_TIME))
+        .unwrap()
+        .includes_rates
 }
 
 impl Case {
