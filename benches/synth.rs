@@ -8,21 +8,25 @@
 //! Measured (criterion medians, one solver thread, a 2-core machine shared with other jobs,
 //! load average about 1):
 //!
-//! | design                                              | time    | before this session |
-//! |-----------------------------------------------------|---------|---------------------|
-//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5) | 0.28 s  | 0.88 s              |
-//! | realizable state feedback, no bound, no decay rate  | 0.16 s  | 0.42 s              |
-//! | paper Theorem 1                                     | 0.13 s  | 0.13 s              |
-//! | paper Theorem 2 (including its back-off solves)     | 4.2 s   | 4.0 s               |
-//! | realizable output feedback (Re λ ≤ −0.5)            | 1.4 s   | 6.4 s               |
+//! | design                                              | time    | first measured |
+//! |-----------------------------------------------------|---------|----------------|
+//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5) | 0.26 s  | 0.88 s         |
+//! | realizable state feedback, no bound, no decay rate  | 0.15 s  | 0.42 s         |
+//! | paper Theorem 1                                     | 0.10 s  | 0.13 s         |
+//! | paper Theorem 2 (including its back-off solves)     | 3.6 s   | 4.0 s          |
+//! | realizable output feedback (Re λ ≤ −0.5)            | 1.17 s  | 6.4 s          |
 //!
 //! The realizable state feedback has D₁₁ = 0 and solves the two-block LMI in γ² (29×29; the
 //! noise channels drop out) with γ in units of the open-loop norm: 18 iterations instead of 65.
 //! The output feedback solves the elimination form (two projected LMIs of side 28 in X and Y
-//! and the 32×32 coupling, instead of one 57×57 LMI): 42 iterations of about 33 ms instead of
-//! 145 ms. The reference figures are still not beaten: each iteration is dominated by dense
-//! factorizations of the PSD cones' blocks in Clarabel's KKT system, and the output-feedback
-//! solve needs about 40 iterations.
+//! and the 32×32 coupling, instead of one 57×57 LMI): 42 iterations of about 27 ms instead of
+//! 145 ms. Each iteration is dominated by Clarabel's dense factorization of the PSD cones'
+//! blocks in its KKT system and by its iterative refinement.
+//!
+//! `benches/cvxpy_reference.py` times the same LMIs written the usual way in CVXPY on the same
+//! machine (README, "Speed"): 2.5 s for the realizable state feedback (and a less accurate γ),
+//! 5.5 s for the realizable output feedback, 0.29 s for the textbook state-feedback LMI without
+//! bound and decay rate, 0.15 s for the paper's Theorem 1.
 
 /// The allocator of the `ridegen` binary (src/main.rs), so that the figures are the tool's.
 #[global_allocator]
