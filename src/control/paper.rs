@@ -39,13 +39,11 @@
 
 use nalgebra::DMatrix;
 
-use super::hinf_norm::{HinfError, hinf_norm};
-use super::linalg;
 use super::lmi::{LmiProblem, MatExpr};
 use super::output_feedback::{OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt};
 use super::state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, add_gain_bound,
-    certified_max_real,
+    verified_design,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
 
@@ -171,39 +169,16 @@ fn theorem1_attempt(
 
     let gamma = sol.scalar(&mu)?.max(0.0).sqrt();
     let verified = (|| {
-        let qs = sol.value(&q)?;
-        let ps = sol.value(&phi)?;
-        let khat_t = linalg::solve(&qs, &ps.transpose()).ok_or(SynthesisError::SingularQ)?;
-        let t = DMatrix::from_diagonal(&scaling.state);
-        let ti = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / v));
-        let su = DMatrix::from_diagonal(&scaling.control);
-        let k = &su * khat_t.transpose() * &ti;
-
-        let cl = plant.closed_loop(&k)?;
-        let max_real = certified_max_real(cl.a())?;
-        let norm = hinf_norm(&cl)?.value;
-        if norm > gamma * (1.0 + opts.verify_tol) {
-            return Err(SynthesisError::VerificationFailed {
-                gamma,
-                closed_loop: norm,
-            });
-        }
-        let gain_norm = linalg::sigma_max(&k).ok_or(HinfError::Numerical("SVD of K"))?;
-        Ok(StateFeedbackDesign {
-            gamma_reached: gamma,
-            q: &t * &qs * &t,
-            y: &su * &ps * &t,
-            k,
+        let (qs, ps) = (sol.value(&q)?, sol.value(&phi)?);
+        verified_design(
+            plant,
+            scaling,
+            &sol,
+            (&qs, &ps),
+            1.0,
             gamma,
-            closed_loop_norm: norm,
-            closed_loop_max_real: max_real,
-            gain_norm,
-            scaling: scaling.clone(),
-            status: sol.status,
-            iterations: sol.iterations,
-            solve_time: sol.solve_time,
-            size: sol.size,
-        })
+            opts.verify_tol,
+        )
     })();
     Ok((gamma, verified))
 }

@@ -101,7 +101,9 @@ use thiserror::Error;
 
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
-use super::lmi::{LmiError, LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus};
+use super::lmi::{
+    LmiError, LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions, SolverStatus,
+};
 use super::system::{GeneralizedPlant, SystemError};
 
 /// Errors of the LMI synthesis.
@@ -593,20 +595,40 @@ pub fn hinf_state_feedback_lmi(
     };
     let qs = sol.value(&q)?;
     let ys = sol.value(&y)?;
-    // K̂ = Ŷ Q̂⁻¹ (solve Q̂ K̂ᵀ = Ŷᵀ, Q̂ symmetric), K = S_u K̂ T⁻¹.
-    let khat_t = linalg::solve(&qs, &ys.transpose()).ok_or(SynthesisError::SingularQ)?;
+    verified_design(
+        plant,
+        scaling,
+        &sol,
+        (&qs, &ys),
+        sigma,
+        gamma,
+        opts.verify_tol,
+    )
+}
+
+/// The gain K = S_u (Ŷ Q̂⁻¹) T⁻¹ of a scaled LMI solution (Q = σ T Q̂ T, Y = σ S_u Ŷ T; σ
+/// cancels in K), checked independently of the solver (module docs, "Verification"): the
+/// design, or why it does not verify.
+pub(crate) fn verified_design(
+    plant: &GeneralizedPlant,
+    scaling: PlantScaling,
+    sol: &LmiSolution,
+    (qhat, yhat): (&DMatrix<f64>, &DMatrix<f64>),
+    sigma: f64,
+    gamma: f64,
+    verify_tol: f64,
+) -> Result<StateFeedbackDesign, SynthesisError> {
+    // K̂ = Ŷ Q̂⁻¹ (solve Q̂ K̂ᵀ = Ŷᵀ, Q̂ symmetric).
+    let khat_t = linalg::solve(qhat, &yhat.transpose()).ok_or(SynthesisError::SingularQ)?;
     let t = DMatrix::from_diagonal(&scaling.state);
     let ti = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / v));
     let su = DMatrix::from_diagonal(&scaling.control);
     let k = &su * khat_t.transpose() * &ti;
-    // Q and Y in the original coordinates (σ cancels in K).
-    let q_orig = &t * &qs * &t * sigma;
-    let y_orig = &su * &ys * &t * sigma;
 
     let cl = plant.closed_loop(&k)?;
     let max_real = certified_max_real(cl.a())?;
     let norm = hinf_norm(&cl)?.value;
-    if norm > gamma * (1.0 + opts.verify_tol) {
+    if norm > gamma * (1.0 + verify_tol) {
         return Err(SynthesisError::VerificationFailed {
             gamma,
             closed_loop: norm,
@@ -620,8 +642,8 @@ pub fn hinf_state_feedback_lmi(
         closed_loop_norm: norm,
         closed_loop_max_real: max_real,
         gain_norm,
-        q: q_orig,
-        y: y_orig,
+        q: &t * qhat * &t * sigma,
+        y: &su * yhat * &t * sigma,
         scaling,
         status: sol.status,
         iterations: sol.iterations,
