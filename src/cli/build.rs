@@ -109,34 +109,44 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
                     &dir.join(format!("synth_{label}.json")),
                     &synth::synthesis_json(&model, &result),
                 )?;
-                let sf = &result.state_feedback;
-                eprintln!(
-                    "      {label} state feedback: γ = {:.4e}, verified {:.4e}, max |K| = {:.3e}",
-                    sf.design.gamma, sf.design.closed_loop_norm, sf.max_abs_gain
-                );
-                let name = format!("state feedback ({label})");
-                designs.push(DesignSummary::of_controller(
-                    &name,
-                    &format!("state feedback, {label} formulation"),
-                    &sf.controller(),
-                    sf.design.gamma,
-                    Some(sf.design.closed_loop_norm),
-                ));
-                loops.push((name, sf.controller()));
-                if let Some(of) = &result.output_feedback {
+                // Each design: a line on stderr, a row of the report, a loop to simulate.
+                let mut add = |kind: &str,
+                               description: &str,
+                               controller: Controller,
+                               gamma: f64,
+                               verified: f64,
+                               extra: String| {
                     eprintln!(
-                        "      {label} output feedback: γ = {:.4e}, verified {:.4e}",
-                        of.design.gamma, of.design.closed_loop_norm
+                        "      {label} {kind}: γ = {gamma:.4e}, verified {verified:.4e}{extra}"
                     );
-                    let name = format!("output feedback ({label})");
+                    let name = format!("{kind} ({label})");
                     designs.push(DesignSummary::of_controller(
                         &name,
-                        &format!("dynamic output feedback, {label} formulation"),
-                        &of.controller(),
-                        of.design.gamma,
-                        Some(of.design.closed_loop_norm),
+                        &format!("{description}, {label} formulation"),
+                        &controller,
+                        gamma,
+                        Some(verified),
                     ));
-                    loops.push((name, of.controller()));
+                    loops.push((name, controller));
+                };
+                let sf = &result.state_feedback;
+                add(
+                    "state feedback",
+                    "state feedback",
+                    sf.controller(),
+                    sf.design.gamma,
+                    sf.design.closed_loop_norm,
+                    format!(", max |K| = {:.3e}", sf.max_abs_gain),
+                );
+                if let Some(of) = &result.output_feedback {
+                    add(
+                        "output feedback",
+                        "dynamic output feedback",
+                        of.controller(),
+                        of.design.gamma,
+                        of.design.closed_loop_norm,
+                        String::new(),
+                    );
                 }
                 if formulation == Formulation::Realizable {
                     realizable = Some(result);

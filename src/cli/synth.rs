@@ -27,7 +27,7 @@ use nalgebra::DMatrix;
 use serde_json::{Value, json};
 use std::fmt::Write;
 
-use crate::control::{SweepPoint, Synthesis};
+use crate::control::{SolverInfo, SweepPoint, Synthesis};
 
 /// A matrix as an array of rows.
 pub fn rows(m: &DMatrix<f64>) -> Value {
@@ -141,6 +141,48 @@ fn backed_off(gamma: f64, reached: f64) -> String {
     }
 }
 
+/// The lines of a design's report on its γ: the LMI's, the verified norm and the passive one.
+fn write_gamma_lines(
+    out: &mut String,
+    s: &Synthesis,
+    gamma: f64,
+    gamma_reached: f64,
+    verified: f64,
+    margin: f64,
+) {
+    let _ = writeln!(
+        out,
+        "  γ (LMI)             {gamma:.4e}{}",
+        backed_off(gamma, gamma_reached)
+    );
+    let _ = writeln!(
+        out,
+        "  verified ‖T_zw‖∞    {verified:.4e}   (margin {:.2} % below γ)",
+        100.0 * margin
+    );
+    let _ = writeln!(out, "  passive ‖T_zw‖∞     {:.4e}", s.open_loop_hinf);
+}
+
+/// The last lines of a design's report: the road-to-physical-outputs norm and the solver.
+fn write_road_and_solver(
+    out: &mut String,
+    s: &Synthesis,
+    physical_outputs: &str,
+    physical_hinf: f64,
+    solver: &SolverInfo,
+) {
+    let _ = writeln!(
+        out,
+        "  road → ({physical_outputs})  {physical_hinf:.4e}   (passive {:.4e})",
+        s.physical_open_loop_hinf
+    );
+    let _ = writeln!(
+        out,
+        "  solver              {:?}, {} iterations, {:.3} s",
+        solver.status, solver.iterations, solver.solve_time
+    );
+}
+
 /// The terminal report of a synthesis.
 pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
     let mut out = String::new();
@@ -191,35 +233,21 @@ pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
         format!("; {}", constraints.join(", "))
     };
     let _ = writeln!(out, "\nstate feedback u = Kx ({}{constraints})", sf.method);
-    let _ = writeln!(
-        out,
-        "  γ (LMI)             {:.4e}{}",
+    write_gamma_lines(
+        &mut out,
+        s,
         d.gamma,
-        backed_off(d.gamma, d.gamma_reached)
-    );
-    let _ = writeln!(
-        out,
-        "  verified ‖T_zw‖∞    {:.4e}   (margin {:.2} % below γ)",
+        d.gamma_reached,
         d.closed_loop_norm,
-        100.0 * sf.margin()
+        sf.margin(),
     );
-    let _ = writeln!(out, "  passive ‖T_zw‖∞     {:.4e}", s.open_loop_hinf);
     let _ = writeln!(out, "  max Re λ            {:.4e}", d.closed_loop_max_real);
     let _ = writeln!(
         out,
         "  max |K_ij|          {:.4e}   ‖K‖₂ {:.4e}",
         sf.max_abs_gain, d.gain_norm
     );
-    let _ = writeln!(
-        out,
-        "  road → ({phys})  {:.4e}   (passive {:.4e})",
-        sf.physical_hinf, s.physical_open_loop_hinf
-    );
-    let _ = writeln!(
-        out,
-        "  solver              {:?}, {} iterations, {:.3} s",
-        sf.solver.status, sf.solver.iterations, sf.solver.solve_time
-    );
+    write_road_and_solver(&mut out, s, &phys, sf.physical_hinf, &sf.solver);
 
     match &s.output_feedback {
         Some(o) => {
@@ -235,19 +263,14 @@ pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
                 od.ac.nrows(),
                 o.method
             );
-            let _ = writeln!(
-                out,
-                "  γ (LMI)             {:.4e}{}",
+            write_gamma_lines(
+                &mut out,
+                s,
                 od.gamma,
-                backed_off(od.gamma, od.gamma_reached)
-            );
-            let _ = writeln!(
-                out,
-                "  verified ‖T_zw‖∞    {:.4e}   (margin {:.2} % below γ)",
+                od.gamma_reached,
                 od.closed_loop_norm,
-                100.0 * o.margin()
+                o.margin(),
             );
-            let _ = writeln!(out, "  passive ‖T_zw‖∞     {:.4e}", s.open_loop_hinf);
             let _ = writeln!(
                 out,
                 "  max Re λ            {:.4e}   (controller alone: {:.4e})",
@@ -262,16 +285,7 @@ pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
                 o.max_abs_entries[3]
             );
             let _ = writeln!(out, "  cond(I − XY)        {:.3e}", od.coupling_condition);
-            let _ = writeln!(
-                out,
-                "  road → ({phys})  {:.4e}   (passive {:.4e})",
-                o.physical_hinf, s.physical_open_loop_hinf
-            );
-            let _ = writeln!(
-                out,
-                "  solver              {:?}, {} iterations, {:.3} s",
-                o.solver.status, o.solver.iterations, o.solver.solve_time
-            );
+            write_road_and_solver(&mut out, s, &phys, o.physical_hinf, &o.solver);
         }
         None => {
             let _ = writeln!(out, "\noutput feedback: not designed");
