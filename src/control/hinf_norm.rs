@@ -159,7 +159,7 @@ pub fn sigma_max(sys: &StateSpace, omega: f64) -> Result<f64, HinfError> {
     if g.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
         return Err(HinfError::Numerical("jωI − A is singular"));
     }
-    linalg::sigma_max_complex(&g).ok_or(HinfError::Numerical("SVD did not converge"))
+    linalg::sigma_max(&g).ok_or(HinfError::Numerical("SVD did not converge"))
 }
 
 /// The Hamiltonian H(γ) of the module docs (γ > σ_max(D)).
@@ -271,6 +271,17 @@ mod tests {
         DMatrix::from_row_slice(r, c, v)
     }
 
+    /// ωn²/(s² + 2ζωn s + ωn²).
+    fn second_order(zeta: f64, wn: f64) -> StateSpace {
+        StateSpace::new(
+            mat(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * zeta * wn]),
+            mat(2, 1, &[0.0, wn * wn]),
+            mat(1, 2, &[1.0, 0.0]),
+            mat(1, 1, &[0.0]),
+        )
+        .unwrap()
+    }
+
     #[test]
     fn first_order() {
         // k/(s + a): peak k/a at ω = 0.
@@ -300,13 +311,7 @@ mod tests {
             (0.5, 1e3),
             (0.001, 5.0),
         ] {
-            let sys = StateSpace::new(
-                mat(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * zeta * wn]),
-                mat(2, 1, &[0.0, wn * wn]),
-                mat(1, 2, &[1.0, 0.0]),
-                mat(1, 1, &[0.0]),
-            )
-            .unwrap();
+            let sys = second_order(zeta, wn);
             let h = hinf_norm(&sys).unwrap();
             let exact = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
             assert!(
@@ -323,13 +328,7 @@ mod tests {
     fn well_damped_second_order_peaks_at_zero() {
         // ζ ≥ 1/√2: no resonance, ‖G‖∞ = G(0) = 1.
         let (zeta, wn) = (0.9, 4.0);
-        let sys = StateSpace::new(
-            mat(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * zeta * wn]),
-            mat(2, 1, &[0.0, wn * wn]),
-            mat(1, 2, &[1.0, 0.0]),
-            mat(1, 1, &[0.0]),
-        )
-        .unwrap();
+        let sys = second_order(zeta, wn);
         let h = hinf_norm(&sys).unwrap();
         assert!((h.value - 1.0).abs() < 1e-12);
     }

@@ -1,6 +1,6 @@
 //! Dense linear-algebra helpers on nalgebra that return `None` instead of panicking.
 
-use nalgebra::{Complex, DMatrix, DVector, Schur, SymmetricEigen};
+use nalgebra::{Complex, ComplexField, DMatrix, DVector, Schur, SymmetricEigen};
 
 /// Iteration cap for nalgebra's iterative decompositions.
 fn max_iter(n: usize) -> usize {
@@ -69,22 +69,8 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     Some(schur.complex_eigenvalues().iter().copied().collect())
 }
 
-/// Largest singular value of a real matrix (0 for an empty one).
-pub(crate) fn sigma_max(m: &DMatrix<f64>) -> Option<f64> {
-    if m.is_empty() {
-        return Some(0.0);
-    }
-    let svd = m.clone().try_svd(
-        false,
-        false,
-        f64::EPSILON,
-        max_iter(m.nrows().max(m.ncols())),
-    )?;
-    Some(svd.singular_values.max())
-}
-
-/// Largest singular value of a complex matrix (0 for an empty one).
-pub(crate) fn sigma_max_complex(m: &DMatrix<Complex<f64>>) -> Option<f64> {
+/// Largest singular value of a real or complex matrix (0 for an empty one).
+pub(crate) fn sigma_max<T: ComplexField<RealField = f64>>(m: &DMatrix<T>) -> Option<f64> {
     if m.is_empty() {
         return Some(0.0);
     }
