@@ -121,7 +121,8 @@ pub use state_feedback::{
 pub use svec::{SvecError, smat, svec};
 pub use synth::{
     OutputFeedbackResult, SolverInfo, StateFeedbackResult, SweepPoint, SweepValue, SynthError,
-    SynthOptions, Synthesis, gain_sweep, sweep_bounds, synthesize, synthesize_with,
+    SynthOptions, Synthesis, SynthesisProblem, gain_sweep, sweep_bounds, synthesize,
+    synthesize_with,
 };
 pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
 

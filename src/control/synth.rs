@@ -317,141 +317,197 @@ pub fn synthesize_with(
     settings: &SynthesisSettings,
     opts: &SynthOptions,
 ) -> Result<Synthesis, SynthError> {
-    let plant = generalized_plant(d, formulation, settings)?;
-    let p = &plant.plant;
-    let (sf_opts, of_opts) = formulation_options(formulation, settings, opts);
-    check_reachable(&plant, sf_opts.decay_rate)?;
-    let with_of = opts.with_output_feedback && p.nmeasured() > 0;
-    if with_of {
-        let alpha = of_opts.decay_rate;
-        let modes = undetectable_modes_at(p.plant().a(), p.c2(), alpha)?;
-        if !modes.is_empty() {
-            return Err(SynthError::NotDetectable {
-                modes: describe_modes(&modes, &plant.states),
-                decay_rate: alpha,
-            });
+    SynthesisProblem::new(d, formulation, settings, opts)?.solve()
+}
+
+/// What a synthesis takes from the derivation, checked: the generalized plant, the options of
+/// both designs and the physical outputs, all plain numbers and names. The derivation's
+/// symbolic expressions are not `Sync`; a problem is `Send`, so that several formulations can
+/// be solved on threads of their own (`ridegen build` does).
+pub struct SynthesisProblem {
+    formulation: Formulation,
+    plant: NamedPlant,
+    sf_opts: SynthesisOptions,
+    of_opts: OutputFeedbackOptions,
+    /// Output feedback asked for and possible (the model has measured outputs).
+    with_of: bool,
+    /// Asked for (for the note when the model has no measured outputs).
+    of_requested: bool,
+    /// (C_z, D_zu, D_zd) of the paper's physical outputs, and their names.
+    physical: (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>),
+    physical_names: Vec<String>,
+}
+
+impl SynthesisProblem {
+    /// The problem of a formulation, after the checks that need no solver (stabilizability
+    /// and detectability at the decay rate).
+    pub fn new(
+        d: &Derivation,
+        formulation: Formulation,
+        settings: &SynthesisSettings,
+        opts: &SynthOptions,
+    ) -> Result<SynthesisProblem, SynthError> {
+        let plant = generalized_plant(d, formulation, settings)?;
+        let p = &plant.plant;
+        let (sf_opts, of_opts) = formulation_options(formulation, settings, opts);
+        check_reachable(&plant, sf_opts.decay_rate)?;
+        let with_of = opts.with_output_feedback && p.nmeasured() > 0;
+        if with_of {
+            let alpha = of_opts.decay_rate;
+            let modes = undetectable_modes_at(p.plant().a(), p.c2(), alpha)?;
+            if !modes.is_empty() {
+                return Err(SynthError::NotDetectable {
+                    modes: describe_modes(&modes, &plant.states),
+                    decay_rate: alpha,
+                });
+            }
+            check_reachable(&plant, alpha)?;
         }
-        check_reachable(&plant, alpha)?;
+        let physical = physical_outputs(d, &plant);
+        let physical_names = plant
+            .paper_outputs
+            .iter()
+            .map(|&i| d.state_space.performance.names[i].clone())
+            .collect();
+        Ok(SynthesisProblem {
+            formulation,
+            plant,
+            sf_opts,
+            of_opts,
+            with_of,
+            of_requested: opts.with_output_feedback,
+            physical,
+            physical_names,
+        })
     }
-    let mut notes = Vec::new();
-    let physical = physical_outputs(d, &plant);
-    let road = plant.road_disturbances;
 
-    let open = p.plant().open_loop();
-    let open_loop_hinf = norm_or_infinity(&open)?;
-    let physical_open = StateSpace::new(
-        p.plant().a().clone(),
-        p.plant().b1().columns(0, road).into_owned(),
-        physical.0.clone(),
-        physical.2.clone(),
-    )?;
-    let physical_open_loop_hinf = norm_or_infinity(&physical_open)?;
+    /// Solves both designs and verifies them.
+    pub fn solve(self) -> Result<Synthesis, SynthError> {
+        let SynthesisProblem {
+            formulation,
+            plant,
+            sf_opts,
+            of_opts,
+            with_of,
+            of_requested,
+            physical,
+            physical_names,
+        } = self;
+        let p = &plant.plant;
+        let mut notes = Vec::new();
+        let road = plant.road_disturbances;
 
-    let (sf_method, of_method) = match formulation {
-        Formulation::Paper => ("Theorem 1, eq. 37", "Theorem 2, eq. 53-54"),
-        Formulation::Realizable => ("bounded-real LMI", "output-feedback LMI"),
-    };
-    let sf_design = match formulation {
-        Formulation::Paper => paper_state_feedback(p.plant(), &sf_opts),
-        Formulation::Realizable => hinf_state_feedback_lmi(p.plant(), &sf_opts),
-    }
-    .map_err(|source| SynthError::StateFeedback {
-        formulation: formulation.name(),
-        method: sf_method,
-        source,
-    })?;
-    let k = &sf_design.k;
-    let sf_physical = {
-        let acl = p.plant().a() + p.plant().b2() * k;
-        let b = p.plant().b1().columns(0, road).into_owned();
-        hinf_norm(&StateSpace::new(
-            acl,
-            b,
-            &physical.0 + &physical.1 * k,
+        let open = p.plant().open_loop();
+        let open_loop_hinf = norm_or_infinity(&open)?;
+        let physical_open = StateSpace::new(
+            p.plant().a().clone(),
+            p.plant().b1().columns(0, road).into_owned(),
+            physical.0.clone(),
             physical.2.clone(),
-        )?)?
-        .value
-    };
-    let state_feedback = StateFeedbackResult {
-        method: sf_method,
-        gain_bound: sf_opts.gain_bound,
-        decay_rate: sf_opts.decay_rate,
-        max_abs_gain: k.amax(),
-        physical_hinf: sf_physical,
-        solver: SolverInfo {
-            status: sf_design.status,
-            iterations: sf_design.iterations,
-            solve_time: sf_design.solve_time,
-        },
-        design: sf_design,
-    };
+        )?;
+        let physical_open_loop_hinf = norm_or_infinity(&physical_open)?;
 
-    let output_feedback = if with_of {
-        let design = match formulation {
-            Formulation::Paper => paper_output_feedback(p, &of_opts),
-            Formulation::Realizable => hinf_output_feedback_lmi(p, &of_opts),
+        let (sf_method, of_method) = match formulation {
+            Formulation::Paper => ("Theorem 1, eq. 37", "Theorem 2, eq. 53-54"),
+            Formulation::Realizable => ("bounded-real LMI", "output-feedback LMI"),
+        };
+        let sf_design = match formulation {
+            Formulation::Paper => paper_state_feedback(p.plant(), &sf_opts),
+            Formulation::Realizable => hinf_state_feedback_lmi(p.plant(), &sf_opts),
         }
-        .map_err(|source| SynthError::OutputFeedback {
+        .map_err(|source| SynthError::StateFeedback {
             formulation: formulation.name(),
-            method: of_method,
+            method: sf_method,
             source,
         })?;
-        let physical_hinf = physical_closed_loop(p, &design, &physical, road)?;
-        Some(OutputFeedbackResult {
-            method: match (formulation, design.form) {
-                (Formulation::Paper, _) => of_method,
-                (_, OfForm::Elimination) => {
-                    "elimination LMI (Gahinet-Apkarian), explicit controller"
-                }
-                (_, _) => "Scherer/Gahinet-Apkarian LMI",
-            },
-            decay_rate: of_opts.decay_rate,
-            max_abs_entries: [
-                design.ac.amax(),
-                design.bc.amax(),
-                design.cc.amax(),
-                design.dc.amax(),
-            ],
-            physical_hinf,
+        let k = &sf_design.k;
+        let sf_physical = {
+            let acl = p.plant().a() + p.plant().b2() * k;
+            let b = p.plant().b1().columns(0, road).into_owned();
+            hinf_norm(&StateSpace::new(
+                acl,
+                b,
+                &physical.0 + &physical.1 * k,
+                physical.2.clone(),
+            )?)?
+            .value
+        };
+        let state_feedback = StateFeedbackResult {
+            method: sf_method,
+            gain_bound: sf_opts.gain_bound,
+            decay_rate: sf_opts.decay_rate,
+            max_abs_gain: k.amax(),
+            physical_hinf: sf_physical,
             solver: SolverInfo {
-                status: design.status,
-                iterations: design.iterations,
-                solve_time: design.solve_time,
+                status: sf_design.status,
+                iterations: sf_design.iterations,
+                solve_time: sf_design.solve_time,
             },
-            design,
-        })
-    } else {
-        if opts.with_output_feedback {
-            notes.push(
-                "the model has no measured outputs: no output-feedback design (add \
-                 [[measured_outputs]] for one)"
-                    .to_string(),
-            );
-        }
-        None
-    };
+            design: sf_design,
+        };
 
-    let physical_outputs = plant
-        .paper_outputs
-        .iter()
-        .map(|&i| d.state_space.performance.names[i].clone())
-        .collect();
-    notes.extend(problem_notes(
-        &plant,
-        &state_feedback,
-        output_feedback.as_ref(),
-        physical_open_loop_hinf,
-    ));
-    Ok(Synthesis {
-        formulation,
-        plant,
-        open_loop_hinf,
-        physical_outputs,
-        physical_open_loop_hinf,
-        state_feedback,
-        output_feedback,
-        notes,
-    })
+        let output_feedback = if with_of {
+            let design = match formulation {
+                Formulation::Paper => paper_output_feedback(p, &of_opts),
+                Formulation::Realizable => hinf_output_feedback_lmi(p, &of_opts),
+            }
+            .map_err(|source| SynthError::OutputFeedback {
+                formulation: formulation.name(),
+                method: of_method,
+                source,
+            })?;
+            let physical_hinf = physical_closed_loop(p, &design, &physical, road)?;
+            Some(OutputFeedbackResult {
+                method: match (formulation, design.form) {
+                    (Formulation::Paper, _) => of_method,
+                    (_, OfForm::Elimination) => {
+                        "elimination LMI (Gahinet-Apkarian), explicit controller"
+                    }
+                    (_, _) => "Scherer/Gahinet-Apkarian LMI",
+                },
+                decay_rate: of_opts.decay_rate,
+                max_abs_entries: [
+                    design.ac.amax(),
+                    design.bc.amax(),
+                    design.cc.amax(),
+                    design.dc.amax(),
+                ],
+                physical_hinf,
+                solver: SolverInfo {
+                    status: design.status,
+                    iterations: design.iterations,
+                    solve_time: design.solve_time,
+                },
+                design,
+            })
+        } else {
+            if of_requested {
+                notes.push(
+                    "the model has no measured outputs: no output-feedback design (add \
+                     [[measured_outputs]] for one)"
+                        .to_string(),
+                );
+            }
+            None
+        };
+
+        notes.extend(problem_notes(
+            &plant,
+            &state_feedback,
+            output_feedback.as_ref(),
+            physical_open_loop_hinf,
+        ));
+        Ok(Synthesis {
+            formulation,
+            plant,
+            open_loop_hinf,
+            physical_outputs: physical_names,
+            physical_open_loop_hinf,
+            state_feedback,
+            output_feedback,
+            notes,
+        })
+    }
 }
 
 /// The options of the two designs of a formulation: the realizable one takes the spec's gain
