@@ -338,6 +338,13 @@ pub struct SynthesisProblem {
     physical_names: Vec<String>,
 }
 
+// `ridegen build` moves problems and their results between threads: a compile-time check.
+const _: fn() = || {
+    fn send<T: Send>() {}
+    send::<SynthesisProblem>();
+    send::<Result<Synthesis, SynthError>>();
+};
+
 impl SynthesisProblem {
     /// The problem of a formulation, after the checks that need no solver (stabilizability
     /// and detectability at the decay rate).
