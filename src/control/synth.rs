@@ -418,11 +418,27 @@ impl SynthesisProblem {
             Formulation::Paper => ("Theorem 1, eq. 37", "Theorem 2, eq. 53-54"),
             Formulation::Realizable => ("bounded-real LMI", "output-feedback LMI"),
         };
-        let sf_design = match formulation {
-            Formulation::Paper => paper_state_feedback(p.plant(), &sf_opts),
-            Formulation::Realizable => hinf_state_feedback_lmi(p.plant(), &sf_opts),
-        }
-        .map_err(|source| SynthError::StateFeedback {
+        // The two designs are independent solves: the output feedback runs on a thread of its
+        // own (each solver on one thread, so the results do not depend on it).
+        let (sf_design, of_design) = std::thread::scope(|scope| {
+            let of_design = with_of.then(|| {
+                scope.spawn(|| match formulation {
+                    Formulation::Paper => paper_output_feedback(p, &of_opts),
+                    Formulation::Realizable => hinf_output_feedback_lmi(p, &of_opts),
+                })
+            });
+            let sf_design = match formulation {
+                Formulation::Paper => paper_state_feedback(p.plant(), &sf_opts),
+                Formulation::Realizable => hinf_state_feedback_lmi(p.plant(), &sf_opts),
+            };
+            let of_design = of_design.map(|thread| {
+                thread
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            });
+            (sf_design, of_design)
+        });
+        let sf_design = sf_design.map_err(|source| SynthError::StateFeedback {
             formulation: formulation.name(),
             method: sf_method,
             source,
@@ -453,12 +469,8 @@ impl SynthesisProblem {
             design: sf_design,
         };
 
-        let output_feedback = if with_of {
-            let design = match formulation {
-                Formulation::Paper => paper_output_feedback(p, &of_opts),
-                Formulation::Realizable => hinf_output_feedback_lmi(p, &of_opts),
-            }
-            .map_err(|source| SynthError::OutputFeedback {
+        let output_feedback = if let Some(design) = of_design {
+            let design = design.map_err(|source| SynthError::OutputFeedback {
                 formulation: formulation.name(),
                 method: of_method,
                 source,
