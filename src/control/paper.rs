@@ -90,17 +90,42 @@ pub const BACKOFF_STEPS: u32 = 12;
 /// tolerances stop it, and that point may not give a controller that verifies (e.g. a loop
 /// with an eigenvalue at 0 to machine precision). Then we back off: feasibility problems at
 /// γ ≤ γ₀·10^{j/2}, j = 1, 2, …, keeping the first whose controller verifies.
-fn back_off<D>(
+///
+/// The levels are independent solves, tried a few at a time on threads of their own (as many
+/// as the machine has cores, at most [`BACKOFF_BATCH`]); the lowest level of a batch that
+/// verifies is kept, so the result is the one of trying them in order.
+fn back_off<D: Send>(
     gamma0: f64,
     first: SynthesisError,
-    mut attempt: impl FnMut(f64) -> Result<Result<D, SynthesisError>, SynthesisError>,
+    attempt: impl Fn(f64) -> Result<Result<D, SynthesisError>, SynthesisError> + Sync,
 ) -> Result<D, SynthesisError> {
+    let batch = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, BACKOFF_BATCH);
+    let levels: Vec<f64> = (1..=BACKOFF_STEPS)
+        .map(|j| gamma0 * 10f64.powf(f64::from(j) / 2.0))
+        .collect();
     let mut last = first.clone();
-    for j in 1..=BACKOFF_STEPS {
-        let level = gamma0 * 10f64.powf(f64::from(j) / 2.0);
-        match attempt(level) {
-            Ok(Ok(d)) => return Ok(d),
-            Ok(Err(e)) | Err(e) => last = e,
+    for chunk in levels.chunks(batch) {
+        let outcomes: Vec<_> = std::thread::scope(|scope| {
+            let attempt = &attempt;
+            let threads: Vec<_> = chunk
+                .iter()
+                .map(|&level| scope.spawn(move || attempt(level)))
+                .collect();
+            threads
+                .into_iter()
+                .map(|t| {
+                    t.join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+                })
+                .collect()
+        });
+        for outcome in outcomes {
+            match outcome {
+                Ok(Ok(d)) => return Ok(d),
+                Ok(Err(e)) | Err(e) => last = e,
+            }
         }
     }
     Err(SynthesisError::NoVerifiedLevel {
@@ -109,6 +134,9 @@ fn back_off<D>(
         last: Box::new(last),
     })
 }
+
+/// At most this many back-off levels are solved at once.
+const BACKOFF_BATCH: usize = 2;
 
 /// One solve of Theorem 1 (minimizing γ, or feasibility at γ ≤ `level`) and the
 /// verification of its gain.
@@ -215,6 +243,64 @@ mod tests {
 
     fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
         DMatrix::from_row_slice(r, c, v)
+    }
+
+    /// The level index j of γ₀·10^{j/2} for γ₀ = 1.
+    fn level_index(level: f64) -> u32 {
+        (2.0 * level.log10()).round() as u32
+    }
+
+    /// Levels are tried in batches on threads, but the result is that of trying them in
+    /// order: the lowest level that verifies, past levels whose solve fails outright; and when
+    /// none verifies, the first and the last reason.
+    #[test]
+    fn back_off_keeps_the_lowest_level_that_verifies() {
+        fn fails<T>(why: &'static str) -> Result<T, SynthesisError> {
+            Err(SynthesisError::InvalidOption(why))
+        }
+        for (verifying, expected) in [
+            (vec![3, 5], 3),
+            (vec![2, 3], 2),
+            (vec![5, 6], 5),
+            (vec![1, 2], 1),
+            (vec![1], 1),
+            (vec![12], 12),
+        ] {
+            let tried = std::sync::Mutex::new(Vec::new());
+            let found = back_off(1.0, SynthesisError::InvalidOption("first"), |level| {
+                let j = level_index(level);
+                tried.lock().unwrap().push(j);
+                match j {
+                    // A solver failure at a level is passed over like a level that does not verify.
+                    4 => fails("solver"),
+                    _ if verifying.contains(&j) => Ok(Ok(j)),
+                    _ => Ok(fails("does not verify")),
+                }
+            });
+            assert_eq!(found.unwrap(), expected);
+            // Every level below the one kept was tried.
+            let tried = tried.into_inner().unwrap();
+            assert!((1..expected).all(|j| tried.contains(&j)), "{tried:?}");
+        }
+        let none = back_off(2.0, SynthesisError::InvalidOption("first"), |level| {
+            Ok::<Result<u32, _>, _>(fails(if level_index(level / 2.0) == BACKOFF_STEPS {
+                "last"
+            } else {
+                "other"
+            }))
+        });
+        match none {
+            Err(SynthesisError::NoVerifiedLevel {
+                gamma_reached,
+                first,
+                last,
+            }) => {
+                assert_eq!(gamma_reached, 2.0);
+                assert_eq!(*first, SynthesisError::InvalidOption("first"));
+                assert_eq!(*last, SynthesisError::InvalidOption("last"));
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     /// With a plant where z does not see what u can cancel, Theorem 1 is regular and equals
