@@ -5,16 +5,17 @@
 //! and the paper's Theorems 1 and 2. Reference point (the issue): CVXPY with Clarabel from
 //! Python takes about 0.1 s for the state-feedback and about 1 s for the output-feedback LMI.
 //!
-//! Measured (criterion medians, one solver thread, a 2-core machine shared with other jobs,
+//! Measured (criterion medians, each solver on one thread, a 2-core machine shared with other jobs,
 //! load average about 1):
 //!
-//! | design                                              | time    | first measured |
-//! |-----------------------------------------------------|---------|----------------|
-//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5) | 0.26 s  | 0.88 s         |
-//! | realizable state feedback, no bound, no decay rate  | 0.15 s  | 0.42 s         |
-//! | paper Theorem 1                                     | 0.10 s  | 0.13 s         |
-//! | paper Theorem 2 (including its back-off solves)     | 3.6 s   | 4.0 s          |
-//! | realizable output feedback (Re λ ≤ −0.5)            | 1.17 s  | 6.4 s          |
+//! | design                                               | time    | first measured |
+//! |------------------------------------------------------|---------|----------------|
+//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5)  | 0.25 s  | 0.88 s         |
+//! | realizable state feedback, no bound, no decay rate   | 0.15 s  | 0.42 s         |
+//! | paper Theorem 1                                      | 0.10 s  | 0.13 s         |
+//! | paper Theorem 2 (including its back-off solves)      | 3.2 s   | 4.0 s          |
+//! | realizable output feedback (Re λ ≤ −0.5)             | 1.20 s  | 6.4 s          |
+//! | realizable synthesis, both designs (`ridegen synth`) | 1.29 s  |                |
 //!
 //! The realizable state feedback has D₁₁ = 0 and solves the two-block LMI in γ² (29×29; the
 //! noise channels drop out) with γ in units of the open-loop norm: 18 iterations instead of 65.
@@ -36,6 +37,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use ridegen::control::{
     Formulation, OutputFeedbackOptions, SynthesisOptions, generalized_plant,
     hinf_output_feedback_lmi, hinf_state_feedback_lmi, paper_output_feedback, paper_state_feedback,
+    synthesize,
 };
 use ridegen::mechanics::Derivation;
 use std::hint::black_box;
@@ -84,6 +86,10 @@ fn benches(c: &mut Criterion) {
     });
     group.bench_function("realizable output feedback", |b| {
         b.iter(|| hinf_output_feedback_lmi(black_box(&realizable.plant), &of).unwrap())
+    });
+    // What `ridegen synth SPEC` does: both designs (side by side), their norms and notes.
+    group.bench_function("realizable synthesis, both designs", |b| {
+        b.iter(|| synthesize(black_box(&d), Formulation::Realizable).unwrap())
     });
     group.finish();
 }
