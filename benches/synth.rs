@@ -5,8 +5,8 @@
 //! and the paper's Theorems 1 and 2. Reference point (the issue): CVXPY with Clarabel from
 //! Python takes about 0.1 s for the state-feedback and about 1 s for the output-feedback LMI.
 //!
-//! Measured (criterion medians, each solver on one thread, a 2-core machine shared with other jobs,
-//! load average about 1):
+//! Measured (criterion medians, each solver on one thread, a 2-core machine shared with other
+//! jobs, load average about 1):
 //!
 //! | design                                               | time    | first measured |
 //! |------------------------------------------------------|---------|----------------|
