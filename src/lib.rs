@@ -15,7 +15,9 @@
 //!   ride-comfort metrics;
 //! * [`report`] draws the plots and writes the self-contained HTML report;
 //! * [`audit`] compares derived equations with published ones, term by term;
-//! * [`cli`] is the `ridegen` command line.
+//! * [`cli`] is the `ridegen` command line;
+//! * `svd` (internal) is the singular value decomposition that mechanics and control share
+//!   (faer's: nalgebra's is wrong on some matrices).
 #![warn(missing_docs)]
 // `!(a < b)` is how the numeric code says "not less, or NaN" on purpose; `Number::add` and
 // friends are exact-arithmetic methods with their own signatures (`div` returns `Option`),
@@ -36,3 +38,4 @@ pub mod mechanics;
 pub mod report;
 pub mod sim;
 pub mod spec;
+mod svd;

@@ -115,7 +115,8 @@ pub(crate) fn inverse(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     solve(a, &DMatrix::identity(a.nrows(), a.nrows()))
 }
 
-/// Least-squares solution of a x = b for a tall a of full column rank (via SVD).
+/// Least-squares solution of a x = b for a tall a of full column rank (by faer's SVD,
+/// [`crate::svd`]); `None` when σ_min ≤ 10⁻¹⁴σ_max.
 pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if a.nrows() != b.nrows() || a.nrows() < a.ncols() {
         return None;
@@ -123,14 +124,12 @@ pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> 
     if a.ncols() == 0 {
         return Some(DMatrix::zeros(0, b.ncols()));
     }
-    let n = a.nrows().max(a.ncols());
-    let svd = a.clone().try_svd(true, true, f64::EPSILON, max_iter(n))?;
-    let smax = svd.singular_values.max();
-    let smin = svd.singular_values.min();
-    if smin.is_nan() || smin <= 1e-14 * smax {
+    let d = crate::svd::svd(a)?;
+    let sigma = &d.singular_values;
+    if !(sigma.min() > 1e-14 * sigma.max()) {
         return None;
     }
-    let x = svd.solve(b, 0.0).ok()?;
+    let x = d.solve(b, 0.0);
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 

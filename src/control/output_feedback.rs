@@ -531,10 +531,7 @@ fn reconstruct(
     let n = p.nstates();
     let (a, b2, c2) = (p.a(), p.b2(), sp.c2());
     let coupling = DMatrix::identity(n, n) - x * y;
-    let svd = coupling
-        .clone()
-        .try_svd(true, true, f64::EPSILON, 1000 + 100 * n)
-        .ok_or(HinfError::Numerical("SVD of I − XY"))?;
+    let svd = crate::svd::svd(&coupling).ok_or(HinfError::Numerical("SVD of I − XY"))?;
     let s = &svd.singular_values;
     let (smax, smin) = (s.max(), s.min());
     if n > 0 && !(smin > 1e-14 * smax) {
@@ -543,8 +540,8 @@ fn reconstruct(
             smin / smax
         )));
     }
-    let w = svd.u.ok_or(HinfError::Numerical("SVD of I − XY"))?;
-    let zt = svd.v_t.ok_or(HinfError::Numerical("SVD of I − XY"))?;
+    let w = svd.u;
+    let zt = svd.v.transpose();
     let sqrt = s.map(f64::sqrt);
     let isqrt = s.map(|v| 1.0 / v.sqrt());
     // U = W Σ^{1/2}, V = Z Σ^{1/2}; U⁻¹ = Σ^{-1/2} Wᵀ, V⁻ᵀ = Z Σ^{-1/2}, Vᵀ = Σ^{1/2} Zᵀ.

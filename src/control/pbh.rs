@@ -133,9 +133,7 @@ fn pbh(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<HiddenMode>, HinfError>
                 Complex::new(bhat[(i, j - n)], 0.0)
             }
         });
-        let svd = m
-            .try_svd(true, false, f64::EPSILON, 1000 + 100 * n)
-            .ok_or(HinfError::Numerical("SVD of the PBH matrix"))?;
+        let svd = crate::svd::svd(&m).ok_or(HinfError::Numerical("SVD of the PBH matrix"))?;
         let (k, smin) = svd
             .singular_values
             .iter()
@@ -147,7 +145,7 @@ fn pbh(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<HiddenMode>, HinfError>
         if residual > PBH_RANK_TOL {
             continue;
         }
-        let u = svd.u.ok_or(HinfError::Numerical("SVD of the PBH matrix"))?;
+        let u = svd.u;
         let v = DVector::from_fn(n, |i, _| (u[(i, k)] * tinv[i]).norm());
         let vmax = v.amax().max(f64::MIN_POSITIVE);
         modes.push(HiddenMode {

@@ -316,62 +316,16 @@ fn nearly_singular(u: &DMatrix<f64>) -> bool {
 /// Singular values (and LU pivots) below this fraction of the largest count as zero.
 const SINGULAR_VALUE_THRESHOLD: f64 = 1e-12;
 
-/// Jacobi sweeps allowed in [`least_squares`] (a few suffice; convergence is quadratic).
-const MAX_JACOBI_SWEEPS: usize = 60;
-
 /// The minimum-norm least-squares solution of `k·x = b`, with the singular values of `k` below
-/// `1e-12` of the largest counted as zero (what `SVD::solve` computes), by a one-sided Jacobi
-/// SVD: pairs of columns of `k·V` are rotated until all are orthogonal, so that
-/// `k·V = [σ₁u₁ … σₙuₙ]` and `x = Σ vⱼ·(σⱼuⱼ)ᵀb / σⱼ²`.
-///
-/// Not through nalgebra: in nalgebra 0.35 `svd(true, true)` returns a wrong decomposition for
-/// some matrices, among them stiffness matrices of a few springs (recomposed with errors of up
-/// to 10 %; dimforge/nalgebra#1172), and Newton's method, refining with it, then stops at its
-/// tolerance short of the equilibrium; `SymmetricEigen` returns NaN for some matrices with
-/// many zeros. One-sided Jacobi is short, accurate and has no special cases.
+/// [`SINGULAR_VALUE_THRESHOLD`] of the largest counted as zero, by faer's SVD
+/// ([`crate::svd`]; nalgebra 0.35's returns a wrong decomposition for some matrices, among
+/// them stiffness matrices of a few springs, and Newton's method, refining with it, then
+/// stopped short of the equilibrium). Zero (no step) if the SVD fails, which only non-finite
+/// entries cause, and the caller rejects before.
 fn least_squares(k: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
-    let n = k.ncols();
-    let mut a = k.clone();
-    let mut v = DMatrix::<f64>::identity(n, n);
-    for _ in 0..MAX_JACOBI_SWEEPS {
-        let mut rotated = false;
-        for p in 0..n {
-            for q in p + 1..n {
-                let alpha = a.column(p).norm_squared();
-                let beta = a.column(q).norm_squared();
-                let gamma = a.column(p).dot(&a.column(q));
-                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * alpha.sqrt() * beta.sqrt() {
-                    continue;
-                }
-                rotated = true;
-                // The rotation by t = tan(angle) that makes columns p and q orthogonal.
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = zeta.signum() / (zeta.abs() + zeta.hypot(1.0));
-                let c = 1.0 / t.hypot(1.0);
-                let s = c * t;
-                for m in [&mut a, &mut v] {
-                    for i in 0..m.nrows() {
-                        let (x, y) = (m[(i, p)], m[(i, q)]);
-                        m[(i, p)] = c * x - s * y;
-                        m[(i, q)] = s * x + c * y;
-                    }
-                }
-            }
-        }
-        if !rotated {
-            break;
-        }
-    }
-    let sigma: Vec<f64> = a.column_iter().map(|column| column.norm()).collect();
-    let threshold =
-        SINGULAR_VALUE_THRESHOLD * sigma.iter().copied().fold(0.0, f64::max).max(1e-300);
-    let mut x = DVector::zeros(n);
-    for (j, s) in sigma.iter().enumerate() {
-        if *s > threshold {
-            x += v.column(j) * (a.column(j).dot(b) / (s * s));
-        }
-    }
-    x
+    let b = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
+    crate::svd::least_squares(k, &b, SINGULAR_VALUE_THRESHOLD)
+        .map_or_else(|| DVector::zeros(k.ncols()), |x| x.column(0).into_owned())
 }
 
 fn check_finite(model: &Model, linear: &LinearModel) -> Result<(), ModelError> {
