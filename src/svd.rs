@@ -6,11 +6,13 @@
 //! singular values included (dimforge/nalgebra#1172): on 200 000 small random matrices with
 //! many zeros and repeated entries (like a car's stiffness or PBH matrices) 11 real and 2
 //! complex ones came back with σ_max off by up to 17 %, e.g. the rank-one 5 × 3 matrix of
-//! `the_rank_one_matrix_nalgebra_gets_wrong` below. The values-only path (`svd(false, false)`)
-//! was right on all of them and stays in use where only σ_max is needed. faer, which Clarabel
-//! already builds, was right on all of them, with and without vectors. Everything that needs
-//! singular vectors (least squares, the PBH tests, the controller reconstruction) goes through
-//! here, on one thread, so that the results do not depend on the machine.
+//! `the_rank_one_matrix_nalgebra_gets_wrong` below. Its values-only path was right on all of
+//! them, but is not relied on either. faer, which Clarabel already builds, was right on all
+//! of them, with and without vectors. Every singular value and vector ridegen uses comes from
+//! here (least squares, the PBH tests, the controller reconstruction, σ_max in the H∞ norm
+//! that verifies every design), on one thread, so that the results do not depend on the
+//! machine. faer takes about 20 µs for the values of a 13 × 12 complex matrix, 1.6 times
+//! nalgebra's time: nothing against an LMI solve.
 
 use faer::Par;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -62,6 +64,33 @@ where
         singular_values,
         v: DMatrix::from_fn(n, n, |i, j| v[(i, j)]),
     })
+}
+
+/// The singular values of `a` (real or complex), nonincreasing; `None` if faer's iteration
+/// does not converge or the matrix has non-finite entries.
+pub(crate) fn singular_values<T>(a: &DMatrix<T>) -> Option<DVector<f64>>
+where
+    T: ComplexField<RealField = f64> + FaerField + Copy,
+{
+    if a.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let (m, n) = a.shape();
+    let input = faer::Mat::<T>::from_fn(m, n, |i, j| a[(i, j)]);
+    let mut s = faer::diag::Diag::<T>::zeros(m.min(n));
+    let (par, none) = (Par::Seq, ComputeSvdVectors::No);
+    let mut scratch = MemBuffer::new(svd_scratch::<T>(m, n, none, none, par, Default::default()));
+    faer::linalg::svd::svd(
+        input.as_ref(),
+        s.as_mut(),
+        None,
+        None,
+        par,
+        MemStack::new(&mut scratch),
+        Default::default(),
+    )
+    .ok()?;
+    Some(DVector::from_fn(m.min(n), |i, _| s[i].real()))
 }
 
 impl Svd<f64> {

@@ -69,18 +69,16 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     Some(schur.complex_eigenvalues().iter().copied().collect())
 }
 
-/// Largest singular value of a real or complex matrix (0 for an empty one).
-pub(crate) fn sigma_max<T: ComplexField<RealField = f64>>(m: &DMatrix<T>) -> Option<f64> {
+/// Largest singular value of a real or complex matrix (0 for an empty one), by faer
+/// ([`crate::svd`]).
+pub(crate) fn sigma_max<T>(m: &DMatrix<T>) -> Option<f64>
+where
+    T: ComplexField<RealField = f64> + faer_traits::ComplexField + Copy,
+{
     if m.is_empty() {
         return Some(0.0);
     }
-    let svd = m.clone().try_svd(
-        false,
-        false,
-        f64::EPSILON,
-        max_iter(m.nrows().max(m.ncols())),
-    )?;
-    Some(svd.singular_values.max())
+    Some(crate::svd::singular_values(m)?.max())
 }
 
 /// Smallest and largest eigenvalue of the symmetric part of m.
