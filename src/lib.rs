@@ -16,8 +16,8 @@
 //! * [`report`] draws the plots and writes the self-contained HTML report;
 //! * [`audit`] compares derived equations with published ones, term by term;
 //! * [`cli`] is the `ridegen` command line;
-//! * `svd` (internal) is the singular value decomposition that mechanics and control share
-//!   (faer's: nalgebra's is wrong on some matrices).
+//! * `decompose` (internal) holds the dense decompositions mechanics and control take from
+//!   faer: the SVD (nalgebra's is wrong on some matrices) and a fallback for eigenvalues.
 #![warn(missing_docs)]
 // `!(a < b)` is how the numeric code says "not less, or NaN" on purpose; `Number::add` and
 // friends are exact-arithmetic methods with their own signatures (`div` returns `Option`),
@@ -33,9 +33,9 @@ pub mod audit;
 pub mod cli;
 pub mod codegen;
 pub mod control;
+mod decompose;
 pub mod expr;
 pub mod mechanics;
 pub mod report;
 pub mod sim;
 pub mod spec;
-mod svd;

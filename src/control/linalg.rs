@@ -55,7 +55,9 @@ pub(crate) fn balance(m: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
     (b, d)
 }
 
-/// Eigenvalues of a real square matrix (balanced, then real Schur form).
+/// Eigenvalues of a real square matrix (balanced, then real Schur form): nalgebra's, or faer's
+/// where nalgebra's does not converge or returns non-finite values
+/// ([`crate::decompose::eigenvalues_of_real`]).
 pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     if !m.is_square() || m.iter().any(|v| !v.is_finite()) {
         return None;
@@ -65,12 +67,20 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     }
     let (b, _) = balance(m);
     let n = b.nrows();
-    let schur = Schur::try_new(b, f64::EPSILON, max_iter(n))?;
-    Some(schur.complex_eigenvalues().iter().copied().collect())
+    Schur::try_new(b.clone(), f64::EPSILON, max_iter(n))
+        .map(|schur| {
+            schur
+                .complex_eigenvalues()
+                .iter()
+                .copied()
+                .collect::<Vec<_>>()
+        })
+        .filter(|values| values.iter().all(|l| l.re.is_finite() && l.im.is_finite()))
+        .or_else(|| crate::decompose::eigenvalues_of_real(&b))
 }
 
 /// Largest singular value of a real or complex matrix (0 for an empty one), by faer
-/// ([`crate::svd`]).
+/// ([`crate::decompose`]).
 pub(crate) fn sigma_max<T>(m: &DMatrix<T>) -> Option<f64>
 where
     T: ComplexField<RealField = f64> + faer_traits::ComplexField + Copy,
@@ -78,7 +88,7 @@ where
     if m.is_empty() {
         return Some(0.0);
     }
-    Some(crate::svd::singular_values(m)?.max())
+    Some(crate::decompose::singular_values(m)?.max())
 }
 
 /// Smallest and largest eigenvalue of the symmetric part of m.
@@ -114,7 +124,7 @@ pub(crate) fn inverse(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 }
 
 /// Least-squares solution of a x = b for a tall a of full column rank (by faer's SVD,
-/// [`crate::svd`]); `None` when σ_min ≤ 10⁻¹⁴σ_max.
+/// [`crate::decompose`]); `None` when σ_min ≤ 10⁻¹⁴σ_max.
 pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if a.nrows() != b.nrows() || a.nrows() < a.ncols() {
         return None;
@@ -122,7 +132,7 @@ pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> 
     if a.ncols() == 0 {
         return Some(DMatrix::zeros(0, b.ncols()));
     }
-    let d = crate::svd::svd(a)?;
+    let d = crate::decompose::svd(a)?;
     let sigma = &d.singular_values;
     if !(sigma.min() > 1e-14 * sigma.max()) {
         return None;
@@ -157,6 +167,30 @@ mod tests {
         e.sort_by(f64::total_cmp);
         for (got, want) in e.iter().zip([1.0, 2.0, 3.0]) {
             assert!((got - want).abs() < 1e-10, "{e:?}");
+        }
+    }
+
+    /// A chain of integrators (x₂ → x₁ → x₀, nilpotent) with two uncoupled states: nalgebra's
+    /// real Schur form does not converge on it (found among random sparse matrices); faer's
+    /// takes over and gives the five zero eigenvalues. Also the plain double integrator.
+    #[test]
+    fn a_nilpotent_chain_has_zero_eigenvalues() {
+        #[rustfmt::skip]
+        let chain = DMatrix::from_row_slice(5, 5, &[
+            0.0, 0.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, 0.0, 0.0, 0.0,
+            0.0, 1.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, -1.0, 0.0, 0.0,
+            0.0, 0.0, 0.0, 0.0, 0.0,
+        ]);
+        let (b, _) = balance(&chain);
+        assert!(Schur::try_new(b, f64::EPSILON, max_iter(5)).is_none());
+        let double = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        for m in [chain, double] {
+            let e = eigenvalues(&m).expect("eigenvalues");
+            assert_eq!(e.len(), m.nrows());
+            // A Jordan block of size k has eigenvalues perturbed by about ε^(1/k).
+            assert!(e.iter().all(|l| l.norm() < 1e-5), "{e:?}");
         }
     }
 

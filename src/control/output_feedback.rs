@@ -531,7 +531,7 @@ fn reconstruct(
     let n = p.nstates();
     let (a, b2, c2) = (p.a(), p.b2(), sp.c2());
     let coupling = DMatrix::identity(n, n) - x * y;
-    let svd = crate::svd::svd(&coupling).ok_or(HinfError::Numerical("SVD of I − XY"))?;
+    let svd = crate::decompose::svd(&coupling).ok_or(HinfError::Numerical("SVD of I − XY"))?;
     let s = &svd.singular_values;
     let (smax, smin) = (s.max(), s.min());
     if n > 0 && !(smin > 1e-14 * smax) {

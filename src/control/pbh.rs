@@ -133,7 +133,7 @@ fn pbh(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<HiddenMode>, HinfError>
                 Complex::new(bhat[(i, j - n)], 0.0)
             }
         });
-        let svd = crate::svd::svd(&m).ok_or(HinfError::Numerical("SVD of the PBH matrix"))?;
+        let svd = crate::decompose::svd(&m).ok_or(HinfError::Numerical("SVD of the PBH matrix"))?;
         let (k, smin) = svd
             .singular_values
             .iter()

@@ -1,6 +1,8 @@
-//! The singular value decomposition of nalgebra matrices, computed by faer.
+//! Dense decompositions of nalgebra matrices computed by faer, where nalgebra's own go wrong:
+//! the singular value decomposition, and the eigenvalues of a real matrix when nalgebra's
+//! Schur form fails.
 //!
-//! # Why not nalgebra's
+//! # The SVD: why not nalgebra's
 //!
 //! nalgebra 0.35's `svd(true, …)` returns a wrong decomposition for some matrices, wrong
 //! singular values included (dimforge/nalgebra#1172): on 200 000 small random matrices with
@@ -13,12 +15,22 @@
 //! that verifies every design), on one thread, so that the results do not depend on the
 //! machine. faer takes about 20 µs for the values of a 13 × 12 complex matrix, 1.6 times
 //! nalgebra's time: nothing against an LMI solve.
+//!
+//! # Eigenvalues: nalgebra's, else faer's
+//!
+//! nalgebra's real Schur form (behind the closed-loop stability checks and the Hamiltonian
+//! test of the H∞ norm) did not converge on 88 of 100 000 small sparse random matrices and
+//! returned non-finite eigenvalues on 8 more (balanced first, as `control` does); where it did
+//! return, every eigenvalue checked out (σ_min(A − λI) at rounding level). faer's was right on
+//! all of them but takes 2–4 times as long (0.5 ms against 0.14 ms at n = 32), so
+//! [`eigenvalues_of_real`] is the fallback the caller uses when nalgebra's fails.
 
 use faer::Par;
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{ComputeEigenvectors, evd_real, evd_scratch};
 use faer::linalg::svd::{ComputeSvdVectors, svd_scratch};
 use faer_traits::ComplexField as FaerField;
-use nalgebra::{ComplexField, DMatrix, DVector};
+use nalgebra::{Complex, ComplexField, DMatrix, DVector};
 
 /// A = U Σ Vᴴ with U (m × m) and V (n × n) unitary and σ₁ ≥ σ₂ ≥ … ≥ 0 (min(m, n) of them).
 #[derive(Debug, Clone, PartialEq)]
@@ -91,6 +103,36 @@ where
     )
     .ok()?;
     Some(DVector::from_fn(m.min(n), |i, _| s[i].real()))
+}
+
+/// The eigenvalues of a real square matrix by faer's real Schur form (on one thread); `None`
+/// if it does not converge, the matrix is not square or has non-finite entries.
+pub(crate) fn eigenvalues_of_real(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    if !a.is_square() || a.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let n = a.nrows();
+    let input = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let mut re = faer::diag::Diag::<f64>::zeros(n);
+    let mut im = faer::diag::Diag::<f64>::zeros(n);
+    let (par, none) = (Par::Seq, ComputeEigenvectors::No);
+    let mut scratch = MemBuffer::new(evd_scratch::<f64>(n, none, none, par, Default::default()));
+    evd_real(
+        input.as_ref(),
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        None,
+        par,
+        MemStack::new(&mut scratch),
+        Default::default(),
+    )
+    .ok()?;
+    let values: Vec<Complex<f64>> = (0..n).map(|i| Complex::new(re[i], im[i])).collect();
+    values
+        .iter()
+        .all(|l| l.re.is_finite() && l.im.is_finite())
+        .then_some(values)
 }
 
 impl Svd<f64> {
@@ -207,6 +249,35 @@ mod tests {
             });
             assert!(recomposition_error(&c) < 1e-13, "trial {trial}: {c}");
         }
+    }
+
+    /// faer's eigenvalues are those of the matrix: σ_min(A − λI) at rounding level for each,
+    /// and their sum is the trace; non-square or non-finite input has none.
+    #[test]
+    fn eigenvalues_of_real_matrices_check_out() {
+        let mut r = lcg(21);
+        for trial in 0..2000 {
+            let n = 1 + trial % 10;
+            let density = [0.3, 1.0][trial % 2];
+            let a = DMatrix::from_fn(n, n, |_, _| {
+                let x = r();
+                if x.abs() < density { x } else { 0.0 }
+            });
+            let values = eigenvalues_of_real(&a).expect("eigenvalues");
+            assert_eq!(values.len(), n);
+            let scale = a.amax().max(1e-300) * n as f64;
+            for l in &values {
+                let shifted = DMatrix::from_fn(n, n, |i, j| {
+                    Complex::new(a[(i, j)], 0.0) - if i == j { *l } else { Complex::new(0.0, 0.0) }
+                });
+                let smin = singular_values(&shifted).unwrap().min();
+                assert!(smin <= 1e-9 * scale, "trial {trial}: σ_min {smin:e} at {l}");
+            }
+            let trace: f64 = values.iter().map(|l| l.re).sum();
+            assert!((trace - a.trace()).abs() <= 1e-10 * scale, "trial {trial}");
+        }
+        assert!(eigenvalues_of_real(&DMatrix::zeros(2, 3)).is_none());
+        assert!(eigenvalues_of_real(&DMatrix::from_element(2, 2, f64::INFINITY)).is_none());
     }
 
     #[test]
