@@ -49,28 +49,9 @@ pub(crate) fn svd<T>(a: &DMatrix<T>) -> Option<Svd<T>>
 where
     T: ComplexField<RealField = f64> + FaerField + Copy,
 {
-    if a.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
+    let (singular_values, vectors) = faer_svd(a, true)?;
+    let (u, v) = vectors?;
     let (m, n) = a.shape();
-    let input = faer::Mat::<T>::from_fn(m, n, |i, j| a[(i, j)]);
-    let mut u = faer::Mat::<T>::zeros(m, m);
-    let mut v = faer::Mat::<T>::zeros(n, n);
-    let mut s = faer::diag::Diag::<T>::zeros(m.min(n));
-    let par = Par::Seq;
-    let full = ComputeSvdVectors::Full;
-    let mut scratch = MemBuffer::new(svd_scratch::<T>(m, n, full, full, par, Default::default()));
-    faer::linalg::svd::svd(
-        input.as_ref(),
-        s.as_mut(),
-        Some(u.as_mut()),
-        Some(v.as_mut()),
-        par,
-        MemStack::new(&mut scratch),
-        Default::default(),
-    )
-    .ok()?;
-    let singular_values = DVector::from_fn(m.min(n), |i, _| s[i].real());
     Some(Svd {
         u: DMatrix::from_fn(m, m, |i, j| u[(i, j)]),
         singular_values,
@@ -84,25 +65,54 @@ pub(crate) fn singular_values<T>(a: &DMatrix<T>) -> Option<DVector<f64>>
 where
     T: ComplexField<RealField = f64> + FaerField + Copy,
 {
+    faer_svd(a, false).map(|(values, _)| values)
+}
+
+/// U and V of faer's SVD.
+type Vectors<T> = (faer::Mat<T>, faer::Mat<T>);
+
+/// faer's SVD on one thread: the singular values, and U and V if `vectors`.
+fn faer_svd<T>(a: &DMatrix<T>, vectors: bool) -> Option<(DVector<f64>, Option<Vectors<T>>)>
+where
+    T: ComplexField<RealField = f64> + FaerField + Copy,
+{
     if a.iter().any(|v| !v.is_finite()) {
         return None;
     }
     let (m, n) = a.shape();
     let input = faer::Mat::<T>::from_fn(m, n, |i, j| a[(i, j)]);
     let mut s = faer::diag::Diag::<T>::zeros(m.min(n));
-    let (par, none) = (Par::Seq, ComputeSvdVectors::No);
-    let mut scratch = MemBuffer::new(svd_scratch::<T>(m, n, none, none, par, Default::default()));
+    let mut uv = vectors.then(|| (faer::Mat::<T>::zeros(m, m), faer::Mat::<T>::zeros(n, n)));
+    let par = Par::Seq;
+    let compute = if vectors {
+        ComputeSvdVectors::Full
+    } else {
+        ComputeSvdVectors::No
+    };
+    let mut scratch = MemBuffer::new(svd_scratch::<T>(
+        m,
+        n,
+        compute,
+        compute,
+        par,
+        Default::default(),
+    ));
+    let (u, v) = match &mut uv {
+        Some((u, v)) => (Some(u.as_mut()), Some(v.as_mut())),
+        None => (None, None),
+    };
     faer::linalg::svd::svd(
         input.as_ref(),
         s.as_mut(),
-        None,
-        None,
+        u,
+        v,
         par,
         MemStack::new(&mut scratch),
         Default::default(),
     )
     .ok()?;
-    Some(DVector::from_fn(m.min(n), |i, _| s[i].real()))
+    let values = DVector::from_fn(m.min(n), |i, _| s[i].real());
+    Some((values, uv))
 }
 
 /// The eigenvalues of a real square matrix by faer's real Schur form (on one thread); `None`
