@@ -13,7 +13,7 @@ use super::simulate::{metrics_json, write_outputs};
 use super::{CliError, output, path_text, synth};
 use crate::audit::{self, render};
 use crate::codegen;
-use crate::control::{Controller, Formulation, SynthOptions, Synthesis, SynthesisProblem};
+use crate::control::{self, Controller, Formulation, Synthesis};
 use crate::mechanics::Derivation;
 use crate::report::DesignSummary;
 use crate::sim::metrics::{self, MetricsTable};
@@ -99,33 +99,11 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     let mut designs: Vec<DesignSummary> = Vec::new();
     let mut loops: Vec<(String, Controller)> = Vec::new();
     let mut realizable: Option<Synthesis> = None;
-    // The formulations are independent: their solves run side by side (each solver on one
-    // thread, so the results do not depend on it) and are reported in order.
-    let formulations = [
-        (Formulation::Realizable, "realizable"),
-        (Formulation::Paper, "paper"),
-    ];
-    let problems: Vec<_> = formulations
-        .iter()
-        .map(|&(formulation, _)| {
-            SynthesisProblem::new(
-                &derivation,
-                formulation,
-                &derivation.synthesis,
-                &SynthOptions::default(),
-            )
-        })
-        .collect();
-    let results: Vec<_> = std::thread::scope(|scope| {
-        let solving: Vec<_> = problems
-            .into_iter()
-            .map(|problem| scope.spawn(move || problem.and_then(SynthesisProblem::solve)))
-            .collect();
-        solving.into_iter().map(|thread| thread.join()).collect()
-    });
-    for ((formulation, label), result) in formulations.into_iter().zip(results) {
-        let result =
-            result.map_err(|_| CliError::Internal(format!("the {label} synthesis panicked")))?;
+    // Solved side by side, reported in order.
+    let formulations = [Formulation::Realizable, Formulation::Paper];
+    let results = control::synthesize_all(&derivation, &formulations);
+    for (formulation, result) in formulations.into_iter().zip(results) {
+        let label = formulation.name();
         match result {
             Ok(result) => {
                 output::write_json(

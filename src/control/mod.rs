@@ -121,8 +121,7 @@ pub use state_feedback::{
 pub use svec::{SvecError, smat, svec};
 pub use synth::{
     OutputFeedbackResult, SolverInfo, StateFeedbackResult, SweepPoint, SweepValue, SynthError,
-    SynthOptions, Synthesis, SynthesisProblem, gain_sweep, sweep_bounds, synthesize,
-    synthesize_with,
+    SynthOptions, Synthesis, gain_sweep, sweep_bounds, synthesize, synthesize_all, synthesize_with,
 };
 pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
 
@@ -131,6 +130,26 @@ pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError}
 use blas_src as _;
 use lapack_src as _;
 use openblas_src as _;
+
+/// `f` applied to every item, each on a thread of its own, the results in the items' order; a
+/// panic in one is raised again here, as if the calls had been made in turn. For independent
+/// solves: each solver runs on one thread, so the results do not depend on this.
+pub(crate) fn side_by_side<T: Send, R: Send>(items: Vec<T>, f: impl Fn(T) -> R + Sync) -> Vec<R> {
+    std::thread::scope(|scope| {
+        let f = &f;
+        let threads: Vec<_> = items
+            .into_iter()
+            .map(|item| scope.spawn(move || f(item)))
+            .collect();
+        threads
+            .into_iter()
+            .map(|t| {
+                t.join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            })
+            .collect()
+    })
+}
 
 /// Helpers shared by the unit tests of the control modules.
 #[cfg(test)]

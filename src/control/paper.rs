@@ -107,20 +107,7 @@ fn back_off<D: Send>(
         .collect();
     let mut last = first.clone();
     for chunk in levels.chunks(batch) {
-        let outcomes: Vec<_> = std::thread::scope(|scope| {
-            let attempt = &attempt;
-            let threads: Vec<_> = chunk
-                .iter()
-                .map(|&level| scope.spawn(move || attempt(level)))
-                .collect();
-            threads
-                .into_iter()
-                .map(|t| {
-                    t.join()
-                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
-                })
-                .collect()
-        });
+        let outcomes = super::side_by_side(chunk.to_vec(), &attempt);
         for outcome in outcomes {
             match outcome {
                 Ok(Ok(d)) => return Ok(d),

@@ -310,6 +310,22 @@ pub fn synthesize(d: &Derivation, formulation: Formulation) -> Result<Synthesis,
     synthesize_with(d, formulation, &d.synthesis, &SynthOptions::default())
 }
 
+/// [`synthesize`] for several formulations: the derivation is read on this thread, the
+/// formulations are solved side by side, the results come in the given order (each solver
+/// runs on one thread, so they are those of [`synthesize`]).
+pub fn synthesize_all(
+    d: &Derivation,
+    formulations: &[Formulation],
+) -> Vec<Result<Synthesis, SynthError>> {
+    let problems: Vec<_> = formulations
+        .iter()
+        .map(|&f| SynthesisProblem::new(d, f, &d.synthesis, &SynthOptions::default()))
+        .collect();
+    super::side_by_side(problems, |problem| {
+        problem.and_then(SynthesisProblem::solve)
+    })
+}
+
 /// [`synthesize`] with explicit settings and options.
 pub fn synthesize_with(
     d: &Derivation,
@@ -323,8 +339,8 @@ pub fn synthesize_with(
 /// What a synthesis takes from the derivation, checked: the generalized plant, the options of
 /// both designs and the physical outputs, all plain numbers and names. The derivation's
 /// symbolic expressions are not `Sync`; a problem is `Send`, so that several formulations can
-/// be solved on threads of their own (`ridegen build` does).
-pub struct SynthesisProblem {
+/// be solved on threads of their own ([`synthesize_all`]).
+struct SynthesisProblem {
     formulation: Formulation,
     plant: NamedPlant,
     sf_opts: SynthesisOptions,
@@ -338,7 +354,7 @@ pub struct SynthesisProblem {
     physical_names: Vec<String>,
 }
 
-// `ridegen build` moves problems and their results between threads: a compile-time check.
+// `synthesize_all` moves problems and their results between threads: a compile-time check.
 const _: fn() = || {
     fn send<T: Send>() {}
     send::<SynthesisProblem>();
@@ -348,7 +364,7 @@ const _: fn() = || {
 impl SynthesisProblem {
     /// The problem of a formulation, after the checks that need no solver (stabilizability
     /// and detectability at the decay rate).
-    pub fn new(
+    fn new(
         d: &Derivation,
         formulation: Formulation,
         settings: &SynthesisSettings,
@@ -389,7 +405,7 @@ impl SynthesisProblem {
     }
 
     /// Solves both designs and verifies them.
-    pub fn solve(self) -> Result<Synthesis, SynthError> {
+    fn solve(self) -> Result<Synthesis, SynthError> {
         let SynthesisProblem {
             formulation,
             plant,
