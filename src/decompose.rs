@@ -115,36 +115,6 @@ where
     Some((values, uv))
 }
 
-/// The eigenvalues of a real square matrix by faer's real Schur form (on one thread); `None`
-/// if it does not converge, the matrix is not square or has non-finite entries.
-pub(crate) fn eigenvalues_of_real(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
-    if !a.is_square() || a.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    let n = a.nrows();
-    let input = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
-    let mut re = faer::diag::Diag::<f64>::zeros(n);
-    let mut im = faer::diag::Diag::<f64>::zeros(n);
-    let (par, none) = (Par::Seq, ComputeEigenvectors::No);
-    let mut scratch = MemBuffer::new(evd_scratch::<f64>(n, none, none, par, Default::default()));
-    evd_real(
-        input.as_ref(),
-        re.as_mut(),
-        im.as_mut(),
-        None,
-        None,
-        par,
-        MemStack::new(&mut scratch),
-        Default::default(),
-    )
-    .ok()?;
-    let values: Vec<Complex<f64>> = (0..n).map(|i| Complex::new(re[i], im[i])).collect();
-    values
-        .iter()
-        .all(|l| l.re.is_finite() && l.im.is_finite())
-        .then_some(values)
-}
-
 impl Svd<f64> {
     /// The minimum-norm least-squares solution of A·x = b, with the singular values below
     /// `rel_tol`·σ_max counted as zero.
@@ -175,11 +145,40 @@ pub(crate) fn least_squares(
     Some(svd(a)?.solve(b, rel_tol))
 }
 
+/// The eigenvalues of a real square matrix by faer's real Schur form (on one thread); `None`
+/// if it does not converge, the matrix is not square or has non-finite entries.
+pub(crate) fn eigenvalues_of_real(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    if !a.is_square() || a.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let n = a.nrows();
+    let input = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let mut re = faer::diag::Diag::<f64>::zeros(n);
+    let mut im = faer::diag::Diag::<f64>::zeros(n);
+    let (par, none) = (Par::Seq, ComputeEigenvectors::No);
+    let mut scratch = MemBuffer::new(evd_scratch::<f64>(n, none, none, par, Default::default()));
+    evd_real(
+        input.as_ref(),
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        None,
+        par,
+        MemStack::new(&mut scratch),
+        Default::default(),
+    )
+    .ok()?;
+    let values: Vec<Complex<f64>> = (0..n).map(|i| Complex::new(re[i], im[i])).collect();
+    values
+        .iter()
+        .all(|l| l.re.is_finite() && l.im.is_finite())
+        .then_some(values)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::control::test_support::lcg;
-    use nalgebra::Complex;
 
     fn recomposition_error<T: ComplexField<RealField = f64> + FaerField + Copy>(
         a: &DMatrix<T>,

@@ -27,7 +27,8 @@
 //! The convergence is quadratic. Eigenvalues count as imaginary when
 //! |Re λ| ≤ τ·(|λ| + 10⁻³‖H‖₁) (τ = [`HinfOptions::imag_tol`]): a loose test only adds
 //! evaluation points, while the stopping rule stays the exact one above. Eigenvalues come from
-//! nalgebra's real Schur form after diagonal balancing.
+//! nalgebra's real Schur form after diagonal balancing (faer's where nalgebra's fails), singular
+//! values from faer (the crate's `decompose` module).
 
 use nalgebra::{Complex, DMatrix, stack};
 use thiserror::Error;

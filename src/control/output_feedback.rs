@@ -508,13 +508,13 @@ fn build(
 }
 
 /// A reconstructed controller of the scaled plant.
-pub(crate) struct Reconstruction {
-    pub ac: DMatrix<f64>,
-    pub bc: DMatrix<f64>,
-    pub cc: DMatrix<f64>,
-    pub dc: DMatrix<f64>,
+struct Reconstruction {
+    ac: DMatrix<f64>,
+    bc: DMatrix<f64>,
+    cc: DMatrix<f64>,
+    dc: DMatrix<f64>,
     /// σ_max/σ_min of I − XY.
-    pub coupling_condition: f64,
+    coupling_condition: f64,
 }
 
 /// The controller from the LMI variables (module docs, "Reconstruction").

@@ -320,8 +320,8 @@ const SINGULAR_VALUE_THRESHOLD: f64 = 1e-12;
 /// [`SINGULAR_VALUE_THRESHOLD`] of the largest counted as zero, by faer's SVD
 /// ([`crate::decompose`]; nalgebra 0.35's returns a wrong decomposition for some matrices, among
 /// them stiffness matrices of a few springs, and Newton's method, refining with it, then
-/// stopped short of the equilibrium). Zero (no step) if the SVD fails, which only non-finite
-/// entries cause, and the caller rejects before.
+/// stopped short of the equilibrium). Zero (no step) if the SVD fails (non-finite entries,
+/// which the caller rejects before, or no convergence): the caller then reports no equilibrium.
 fn least_squares(k: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
     let b = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
     crate::decompose::least_squares(k, &b, SINGULAR_VALUE_THRESHOLD)
