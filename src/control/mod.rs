@@ -86,6 +86,7 @@ pub mod paper;
 pub mod pbh;
 pub mod plant;
 pub mod riccati;
+pub mod riccati_output_feedback;
 pub mod state_feedback;
 pub mod svec;
 pub mod synth;
@@ -114,6 +115,10 @@ pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
 pub use riccati::{
     CareOptions, CareSolution, GammaIterationOptions, HinfStateFeedbackOptimum, RiccatiError,
     RiccatiGain, care, care_with, hinf_state_feedback_gain, hinf_state_feedback_optimal, lyapunov,
+};
+pub use riccati_output_feedback::{
+    CentralController, HinfOutputFeedbackOptimum, hinf_central_controller,
+    hinf_output_feedback_optimal,
 };
 pub use state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,

@@ -73,12 +73,15 @@ pub enum RiccatiError {
     /// The Lyapunov equation is singular (λᵢ + λⱼ = 0 for eigenvalues of A) or too large.
     #[error("Lyapunov equation: {0}")]
     Lyapunov(&'static str),
-    /// The Riccati state-feedback routine needs D₁₁ = 0.
-    #[error("D11 must be zero for the Riccati state-feedback routine")]
+    /// The Riccati routines (state and output feedback) need D₁₁ = 0.
+    #[error("D11 must be zero for the Riccati routines")]
     D11NotZero,
     /// D₁₂ does not have full column rank.
     #[error("D12 must have full column rank")]
     D12RankDeficient,
+    /// D₂₁ does not have full row rank (output feedback).
+    #[error("D21 must have full row rank")]
+    D21RankDeficient,
     /// γ is not achievable by state feedback.
     #[error("γ = {gamma} is not achievable: {reason}")]
     GammaInfeasible {
