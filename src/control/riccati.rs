@@ -73,8 +73,8 @@ pub enum RiccatiError {
     /// The Lyapunov equation is singular (λᵢ + λⱼ = 0 for eigenvalues of A) or too large.
     #[error("Lyapunov equation: {0}")]
     Lyapunov(&'static str),
-    /// The Riccati routines (state and output feedback) need D₁₁ = 0.
-    #[error("D11 must be zero for the Riccati routines")]
+    /// The Riccati state-feedback routine needs D₁₁ = 0.
+    #[error("D11 must be zero for the Riccati state-feedback routine")]
     D11NotZero,
     /// D₁₂ does not have full column rank.
     #[error("D12 must have full column rank")]

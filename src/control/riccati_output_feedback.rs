@@ -6,13 +6,15 @@
 //! # Problem
 //!
 //! Plant ẋ = Ax + B₁w + B₂u, z = C₁x + D₁₁w + D₁₂u, y = C₂x + D₂₁w + D₂₂u, a full-order
-//! controller ẋc = Ac xc + Bc y, u = Cc xc + Dc y. The *regular case* handled here:
+//! controller ẋc = Ac xc + Bc y, u = Cc xc + Dc y. The Riccati characterization below is that
+//! of the *regular case*:
 //!
-//! * D₁₁ = 0 ([`RiccatiError::D11NotZero`] otherwise; loop shifting is not implemented),
+//! * D₁₁ = 0,
 //! * R₁ = D₁₂ᵀD₁₂ ≻ 0 (D₁₂ of full column rank) and R₂ = D₂₁D₂₁ᵀ ≻ 0 (D₂₁ of full row rank),
 //!   neither normalized: D₁₂ᵀC₁ ≠ 0 and B₁D₂₁ᵀ ≠ 0 are allowed.
 //!
-//! D₂₂ ≠ 0 is handled at the end (below); until then D₂₂ = 0.
+//! D₁₁ ≠ 0 is reduced to D₁₁ = 0 by loop shifting, and D₂₂ ≠ 0 is handled at the end (both
+//! below); until then D₁₁ = 0 and D₂₂ = 0.
 //!
 //! # The two Riccati equations (Zhou, Doyle & Glover, ch. 17; Glover & Doyle 1988)
 //!
@@ -51,11 +53,47 @@
 //! an observer for the state under the worst disturbance w* = γ⁻²B₁ᵀX∞x, with the full
 //! information law u = F∞x on the estimate. For γ = ∞ it is the LQG controller.
 //!
+//! # D₁₁ ≠ 0: loop shifting (Safonov, Limebeer & Chiang 1989; Zhou, Doyle & Glover, § 17.2)
+//!
+//! With P₁₂ = D₁₂R₁⁻¹D₁₂ᵀ and P₂₁ = D₂₁ᵀR₂⁻¹D₂₁ (the projectors onto the range of D₁₂ and the
+//! row space of D₂₁), the closed loop's feedthrough is D₁₁ + D₁₂DcD₂₁, and by Parrott's theorem
+//!
+//! ```text
+//! min over Dc of σ̄(D₁₁ + D₁₂DcD₂₁) = γ₀ = max(σ̄((I − P₁₂)D₁₁), σ̄(D₁₁(I − P₂₁))),
+//! ```
+//!
+//! so no γ ≤ γ₀ is achievable. For γ > γ₀, two steps, each an equivalence:
+//!
+//! 1. u = Dk y + ũ with the central Parrott completion: in the blocks
+//!    D₁₁₁₁ = (I − P₁₂)D₁₁(I − P₂₁), D₁₁₁₂ = (I − P₁₂)D₁₁P₂₁, D₁₁₂₁ = P₁₂D₁₁(I − P₂₁),
+//!
+//!    ```text
+//!    Dk = R₁⁻¹D₁₂ᵀ (−D₁₁ − D₁₁₂₁D₁₁₁₁ᵀ(γ²I − D₁₁₁₁D₁₁₁₁ᵀ)⁻¹D₁₁₁₂) D₂₁ᵀR₂⁻¹,
+//!    ```
+//!
+//!    which makes σ̄(D̃₁₁) < γ for D̃₁₁ = D₁₁ + D₁₂DkD₂₁; the plant for ũ is
+//!    (A + B₂DkC₂, B₁ + B₂DkD₂₁, B₂, C₁ + D₁₂DkC₂, D̃₁₁, D₁₂, C₂, D₂₁).
+//! 2. With D = D̃₁₁/γ the matrix Θ = [−D, (I − DDᵀ)^½; (I − DᵀD)^½, Dᵀ] is orthogonal, and
+//!    T ↦ Θ₁₁ + Θ₁₂T(I − Θ₂₂T)⁻¹Θ₂₁ maps the closed loops T/γ of norm < 1 onto those of
+//!    norm < 1, the feedthrough D onto 0. Closing w = (I − DᵀD)^½ŵ + Dᵀz/γ around the plant
+//!    (M = (I − DᵀD)⁻¹, N = (I − DDᵀ)⁻¹, G = MDᵀ/γ) gives the plant with D̂₁₁ = 0
+//!
+//!    ```text
+//!    Â = Ã + B̃₁GC̃₁,  B̂₁ = B̃₁M^½,  B̂₂ = B₂ + B̃₁GD₁₂,  Ĉ₁ = N^½C̃₁,  D̂₁₂ = N^½D₁₂,
+//!    Ĉ₂ = C₂ + D₂₁GC̃₁,  D̂₂₁ = D₂₁M^½,  D̂₂₂ = D₂₁GD₁₂,
+//!    ```
+//!
+//!    for the same u and y, with ‖T̂‖∞ < γ iff ‖T‖∞ < γ (the output scaled back by γ).
+//!
+//! The D₁₁ = 0 test on this plant (its D̂₂₂ as below) gives (Ac, Bc, Cc); the controller for
+//! the original plant is (Ac, Bc, Cc, Dk). Its Riccati solutions and gains are those of the
+//! transformed plant. The γ-iteration starts its lower end at γ₀.
+//!
 //! # D₂₂ ≠ 0
 //!
-//! The controller is designed for ỹ = y − D₂₂u; with Dc = 0 the controller for the measured y
-//! is (Ac − Bc D₂₂ Cc, Bc, Cc, 0) (the general formula of [`super::output_feedback`] with
-//! Dc = 0).
+//! The controller is designed for ỹ = y − D₂₂u; a controller (Ac, Bc, Cc, Dc) for ỹ is, with
+//! R = (I + DcD₂₂)⁻¹, the controller (Ac − BcD₂₂RCc, Bc(I − D₂₂RDc), RCc, RDc) for the measured
+//! y (the formula of [`super::output_feedback`]; for Dc = 0 only Ac changes).
 //!
 //! # Assumptions
 //!
@@ -71,13 +109,16 @@
 //! # γ-iteration
 //!
 //! [`hinf_output_feedback_optimal`] starts from the closed-loop norm of the LQG controller
-//! (γ = ∞): every level above it is achievable. It then bisects between 0 and that level, on
-//! the geometric mean once the lower end is positive, until the bracket is relatively smaller
-//! than the tolerance, and verifies the controller at the upper end with [`hinf_norm`]. Close
-//! to γ_opt the central controller is ill-conditioned (Z∞ nearly singular when the coupling
-//! condition is the active one); should its computed norm exceed the level, the level is
-//! raised a little (by the tolerance, doubled each time) until it does not, so that the result
-//! always satisfies ‖T_zw‖∞ ≤ γ by an independent computation.
+//! (γ = ∞; of the plant with D₁₁ left out): every level above it is achievable. It then
+//! bisects between 0 (γ₀ when D₁₁ ≠ 0) and that level, on the geometric mean once the lower
+//! end is positive, until the bracket is relatively smaller than the tolerance, and verifies
+//! the controller at the upper end with [`hinf_norm`]. Close to γ_opt the central controller
+//! is ill-conditioned (Z∞ nearly singular when the coupling condition is the active one);
+//! should its computed norm exceed the level, the level is raised a little (by the
+//! tolerance, doubled each time) until it does not, so that the result always satisfies
+//! ‖T_zw‖∞ ≤ γ by an independent computation. When every level down to ε times the LQG
+//! level is achievable, the optimum is 0 to rounding and the iteration stops there (lower end
+//! 0); when the LQG loop is exactly zero, the result is γ = 0 with that controller.
 //!
 //! # References
 //!
@@ -96,7 +137,7 @@ use nalgebra::{DMatrix, SymmetricEigen};
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
 use super::riccati::{GammaIterationOptions, RiccatiError, care};
-use super::system::{OutputFeedbackPlant, SystemError};
+use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 
 /// The central H∞ controller at a level γ and the Riccati solutions it comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -109,9 +150,11 @@ pub struct CentralController {
     pub bc: DMatrix<f64>,
     /// Controller output matrix Cc (to u).
     pub cc: DMatrix<f64>,
-    /// Controller feedthrough Dc (zero).
+    /// Controller feedthrough Dc (zero when D₁₁ = 0; otherwise Dk of the loop shift, adjusted
+    /// for D₂₂).
     pub dc: DMatrix<f64>,
-    /// Stabilizing solution X∞ ⪰ 0 of the control Riccati equation.
+    /// Stabilizing solution X∞ ⪰ 0 of the control Riccati equation (for D₁₁ ≠ 0: of the
+    /// loop-shifted plant, as are the following fields).
     pub x: DMatrix<f64>,
     /// Stabilizing solution Y∞ ⪰ 0 of the filter Riccati equation.
     pub y: DMatrix<f64>,
@@ -129,10 +172,12 @@ pub struct HinfOutputFeedbackOptimum {
     /// Smallest level found achievable and verified (upper end of the bracket, raised if the
     /// verification required it; module docs, "γ-iteration").
     pub gamma: f64,
-    /// Largest level found not achievable (lower end of the bracket; 0 if none was found).
+    /// Largest level found not achievable (lower end of the bracket; 0, or γ₀ when D₁₁ ≠ 0,
+    /// if no test failed).
     pub gamma_lower: f64,
-    /// The central controller at `gamma` (at its own level `controller.gamma` ≤ `gamma` in
-    /// the rare case that the test failed at a raised level).
+    /// The central controller that achieves `gamma`: normally at that level; at a lower one
+    /// (`controller.gamma`) in the rare case that the test failed at a raised level, and the
+    /// LQG controller (γ = ∞) when `gamma` is 0 (its closed loop is zero).
     pub controller: CentralController,
     /// ‖T_zw‖∞ of the closed loop with that controller ([`hinf_norm`]; ≤ `gamma`).
     pub closed_loop_norm: f64,
@@ -214,11 +259,9 @@ struct RegularProblem {
     filter: RiccatiData,
 }
 
+/// The Riccati data of a plant, its D₁₁ ignored; rank errors if D₁₂ or D₂₁ is deficient.
 fn regular_problem(plant: &OutputFeedbackPlant) -> Result<RegularProblem, RiccatiError> {
     let p = plant.plant();
-    if p.d11().iter().any(|&v| v != 0.0) {
-        return Err(RiccatiError::D11NotZero);
-    }
     let control = riccati_data(
         p.a(),
         p.b1(),
@@ -245,6 +288,12 @@ fn solve_at(
     which: &str,
 ) -> Result<Result<DMatrix<f64>, String>, RiccatiError> {
     let g = &data.g_control - &data.g_disturbance * inv_gamma2;
+    if g.iter().any(|v| !v.is_finite()) {
+        // γ so small that γ⁻² overflows: undecidable in floating point, so not achievable.
+        return Ok(Err(format!(
+            "{which} Riccati equation: the γ⁻² term overflows"
+        )));
+    }
     let sol = match care(&data.a, &g, &data.q) {
         Ok(s) => s,
         // The equation has no stabilizing solution (or not to the required accuracy): γ fails.
@@ -268,6 +317,21 @@ fn solve_at(
     Ok(Ok(x))
 }
 
+/// The symmetric square root of a symmetric M ⪰ 0 (eigenvalues below zero from rounding are
+/// taken as zero).
+fn sym_sqrt(m: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
+    let n = m.nrows();
+    if n == 0 {
+        return Ok(DMatrix::zeros(0, 0));
+    }
+    let e = SymmetricEigen::try_new(symmetrized(m.clone()), f64::EPSILON, 1000 + 100 * n)
+        .ok_or(HinfError::Numerical("symmetric eigenvalues"))?;
+    let sqrt = e.eigenvalues.map(|v| v.max(0.0).sqrt());
+    Ok(symmetrized(
+        &e.eigenvectors * DMatrix::from_diagonal(&sqrt) * e.eigenvectors.transpose(),
+    ))
+}
+
 /// ρ(XY) for symmetric X, Y ⪰ 0, as λ_max(Y^½ X Y^½) (symmetric, so accurate; tiny negative
 /// eigenvalues of Y from rounding are set to zero).
 fn spectral_radius_of_product(x: &DMatrix<f64>, y: &DMatrix<f64>) -> Result<f64, RiccatiError> {
@@ -275,16 +339,14 @@ fn spectral_radius_of_product(x: &DMatrix<f64>, y: &DMatrix<f64>) -> Result<f64,
     if n == 0 {
         return Ok(0.0);
     }
-    let iterations = 1000 + 100 * n;
-    let ey = SymmetricEigen::try_new(y.clone(), f64::EPSILON, iterations)
-        .ok_or(HinfError::Numerical("eig(Y)"))?;
-    let sqrt = ey.eigenvalues.map(|v| v.max(0.0).sqrt());
-    let y_half = &ey.eigenvectors * DMatrix::from_diagonal(&sqrt) * ey.eigenvectors.transpose();
+    let y_half = sym_sqrt(y)?;
     let m = symmetrized(&y_half * x * &y_half);
     let (_, hi) = linalg::sym_eig_range(&m).ok_or(HinfError::Numerical("eig(Y½XY½)"))?;
     Ok(hi.max(0.0))
 }
 
+/// The test at γ for a plant whose D₁₁ is zero (or ignored, for the LQG start): the central
+/// controller (Dc = 0, for the plant's own D₂₂) or why γ fails.
 fn test_regular(
     plant: &OutputFeedbackPlant,
     problem: &RegularProblem,
@@ -328,21 +390,6 @@ fn test_regular(
     // Designed for ỹ = y − D₂₂u; with Dc = 0 only Ac changes (module docs).
     let ac = &ac - &bc * plant.d22() * &cc;
     let dc = DMatrix::zeros(cc.nrows(), bc.ncols());
-    if [&ac, &bc, &cc]
-        .iter()
-        .any(|m| m.iter().any(|v| !v.is_finite()))
-    {
-        return Ok(Err("the central controller has non-finite entries".into()));
-    }
-    // The theory guarantees a stable loop; a failure here is a numerical one near γ_opt, and
-    // the level is then treated as not achievable.
-    let closed_loop = plant.closed_loop(&ac, &bc, &cc, &dc)?;
-    let max_real = max_real_eigenvalue(closed_loop.a())?;
-    if max_real >= 0.0 {
-        return Ok(Err(format!(
-            "the closed loop with the central controller is not Hurwitz (max Re λ = {max_real:.3e})"
-        )));
-    }
     Ok(Ok(CentralController {
         gamma,
         ac,
@@ -357,10 +404,235 @@ fn test_regular(
     }))
 }
 
+/// The data of the loop shift for D₁₁ ≠ 0 that do not depend on γ (module docs, "D₁₁ ≠ 0").
+/// With P₁₂ = D₁₂R₁⁻¹D₁₂ᵀ and P₂₁ = D₂₁ᵀR₂⁻¹D₂₁ the projectors onto the range of D₁₂ and the
+/// row space of D₂₁, the blocks of D₁₁ the controller's feedthrough cannot reach.
+struct Feedthrough {
+    /// (I − P₁₂)D₁₁(I − P₂₁), the block no feedthrough changes.
+    corner: DMatrix<f64>,
+    /// P₁₂D₁₁(I − P₂₁).
+    below: DMatrix<f64>,
+    /// (I − P₁₂)D₁₁P₂₁.
+    right: DMatrix<f64>,
+    /// R₁⁻¹D₁₂ᵀ (a left inverse of D₁₂).
+    d12_left_inverse: DMatrix<f64>,
+    /// D₂₁ᵀR₂⁻¹ (a right inverse of D₂₁).
+    d21_right_inverse: DMatrix<f64>,
+    /// γ₀ = max(σ̄((I − P₁₂)D₁₁), σ̄(D₁₁(I − P₂₁))): no level γ ≤ γ₀ is achievable.
+    bound: f64,
+}
+
+fn feedthrough(
+    plant: &OutputFeedbackPlant,
+    problem: &RegularProblem,
+) -> Result<Feedthrough, RiccatiError> {
+    let p = plant.plant();
+    let (d11, d12, d21) = (p.d11(), p.d12(), plant.d21());
+    let (nz, nw) = d11.shape();
+    let d12_left_inverse = &problem.control.rinv * d12.transpose();
+    let d21_right_inverse = d21.transpose() * &problem.filter.rinv;
+    let not_d12 = DMatrix::identity(nz, nz) - d12 * &d12_left_inverse;
+    let in_d21 = &d21_right_inverse * d21;
+    let not_d21 = DMatrix::identity(nw, nw) - &in_d21;
+    let sigma = |m: &DMatrix<f64>| {
+        linalg::sigma_max(m).ok_or(RiccatiError::Hinf(HinfError::Numerical("SVD of D11")))
+    };
+    let bound = sigma(&(&not_d12 * d11))?.max(sigma(&(d11 * &not_d21))?);
+    Ok(Feedthrough {
+        corner: &not_d12 * d11 * &not_d21,
+        below: (d12 * &d12_left_inverse) * d11 * &not_d21,
+        right: &not_d12 * d11 * &in_d21,
+        d12_left_inverse,
+        d21_right_inverse,
+        bound,
+    })
+}
+
+/// Everything of the test that does not depend on γ.
+struct Prepared {
+    /// The plant for ỹ = y − D₂₂u (D₂₂ = 0).
+    plant: OutputFeedbackPlant,
+    /// Its Riccati data with D₁₁ ignored: those of the test when D₁₁ = 0, and of the LQG
+    /// start of the γ-iteration.
+    regular: RegularProblem,
+    /// The loop-shift data when D₁₁ ≠ 0.
+    feedthrough: Option<Feedthrough>,
+}
+
+fn prepare(plant: &OutputFeedbackPlant) -> Result<Prepared, RiccatiError> {
+    let without_d22 = OutputFeedbackPlant::new(
+        plant.plant().clone(),
+        plant.c2().clone(),
+        plant.d21().clone(),
+        DMatrix::zeros(plant.nmeasured(), plant.plant().ncontrols()),
+    )?;
+    let regular = regular_problem(&without_d22)?;
+    let feedthrough = if plant.plant().d11().iter().any(|&v| v != 0.0) {
+        Some(feedthrough(&without_d22, &regular)?)
+    } else {
+        None
+    };
+    Ok(Prepared {
+        plant: without_d22,
+        regular,
+        feedthrough,
+    })
+}
+
+/// The controller for the measured y = ỹ + D₂₂u of a controller designed for ỹ (the formula
+/// of [`super::output_feedback`]); `None` if the loop through Dc and D₂₂ is ill-posed.
+fn with_d22(d22: &DMatrix<f64>, k: &mut CentralController) -> Option<()> {
+    if d22.iter().all(|&v| v == 0.0) {
+        return Some(());
+    }
+    let (nu, ny) = k.dc.shape();
+    let r = linalg::inverse(&(DMatrix::identity(nu, nu) + &k.dc * d22))?;
+    k.ac = &k.ac - &k.bc * d22 * &r * &k.cc;
+    k.bc = &k.bc * (DMatrix::identity(ny, ny) - d22 * &r * &k.dc);
+    k.cc = &r * &k.cc;
+    k.dc = &r * &k.dc;
+    Some(())
+}
+
+/// The controller `k` (designed for ỹ) for the plant's measured y, checked: finite, and the
+/// closed loop Hurwitz (guaranteed by the theory; a failure is a numerical one near γ_opt,
+/// and the level is then treated as not achievable).
+fn finish(
+    plant: &OutputFeedbackPlant,
+    mut k: CentralController,
+) -> Result<Result<CentralController, String>, RiccatiError> {
+    if with_d22(plant.d22(), &mut k).is_none() {
+        return Ok(Err(
+            "the loop through the controller's feedthrough and D22 is ill-posed".into(),
+        ));
+    }
+    if [&k.ac, &k.bc, &k.cc, &k.dc]
+        .iter()
+        .any(|m| m.iter().any(|v| !v.is_finite()))
+    {
+        return Ok(Err("the central controller has non-finite entries".into()));
+    }
+    let closed_loop = plant.closed_loop(&k.ac, &k.bc, &k.cc, &k.dc)?;
+    let max_real = max_real_eigenvalue(closed_loop.a())?;
+    if max_real >= 0.0 {
+        return Ok(Err(format!(
+            "the closed loop with the central controller is not Hurwitz (max Re λ = {max_real:.3e})"
+        )));
+    }
+    Ok(Ok(k))
+}
+
+/// The loop-shifted test for D₁₁ ≠ 0 (module docs): the controller for ỹ (D₂₂ = 0).
+fn test_shifted(
+    prepared: &Prepared,
+    shift: &Feedthrough,
+    gamma: f64,
+) -> Result<Result<CentralController, String>, RiccatiError> {
+    if gamma <= shift.bound {
+        return Ok(Err(format!(
+            "γ ≤ γ₀ = {:.6e}: no feedthrough Dc makes σ̄(D11 + D12 Dc D21) < γ (Parrott)",
+            shift.bound
+        )));
+    }
+    let pl = &prepared.plant;
+    let p = pl.plant();
+    let (a, b1, b2, c1, d11, d12) = (p.a(), p.b1(), p.b2(), p.c1(), p.d11(), p.d12());
+    let (c2, d21) = (pl.c2(), pl.d21());
+    let (nz, nw) = d11.shape();
+
+    // Step 1: u = Dk y + ũ with Dk the central Parrott completion, −P₁₂D₁₁P₂₁ replaced by
+    // −below·cornerᵀ(γ²I − corner·cornerᵀ)⁻¹·right.
+    let completion = if gamma.is_infinite() {
+        DMatrix::zeros(nz, nw)
+    } else {
+        let gram =
+            DMatrix::identity(nz, nz) * (gamma * gamma) - &shift.corner * shift.corner.transpose();
+        let Some(inv) = linalg::inverse(&gram) else {
+            return Ok(Err("γ²I − D1111 D1111ᵀ is singular".into()));
+        };
+        -(&shift.below * shift.corner.transpose() * inv * &shift.right)
+    };
+    let dk = &shift.d12_left_inverse * (completion - d11) * &shift.d21_right_inverse;
+    let a_s = a + b2 * &dk * c2;
+    let b1_s = b1 + b2 * &dk * d21;
+    let c1_s = c1 + d12 * &dk * c2;
+    let d11_s = d11 + d12 * &dk * d21;
+    let sigma = linalg::sigma_max(&d11_s).ok_or(HinfError::Numerical("SVD of D11"))?;
+    if !(sigma < gamma) {
+        return Ok(Err(format!(
+            "σ̄(D11 + D12 Dk D21) = {sigma:.6e} ≥ γ after the loop shift"
+        )));
+    }
+
+    // Step 2: the orthogonal Θ removes D̃₁₁ (D = D̃₁₁/γ, M = (I − DᵀD)⁻¹, N = (I − DDᵀ)⁻¹).
+    let (a_h, b1_h, b2_h, c1_h, d12_h, c2_h, d21_h, d22_h) = if gamma.is_infinite() {
+        let zero = DMatrix::zeros(pl.nmeasured(), p.ncontrols());
+        (
+            a_s,
+            b1_s,
+            b2.clone(),
+            c1_s,
+            d12.clone(),
+            c2.clone(),
+            d21.clone(),
+            zero,
+        )
+    } else {
+        let d = &d11_s / gamma;
+        let inverse_of = |m: DMatrix<f64>| {
+            linalg::inverse(&m).ok_or(RiccatiError::Hinf(HinfError::Numerical("I − DᵀD")))
+        };
+        let m = symmetrized(inverse_of(DMatrix::identity(nw, nw) - d.transpose() * &d)?);
+        let n_inv = symmetrized(inverse_of(DMatrix::identity(nz, nz) - &d * d.transpose())?);
+        let (m_half, n_half) = (sym_sqrt(&m)?, sym_sqrt(&n_inv)?);
+        // w = M^½ŵ + G(C̃₁x + D₁₂u), G = MDᵀ/γ; ẑ = N^½(C̃₁x + D₁₂u).
+        let g = &m * d.transpose() / gamma;
+        (
+            &a_s + &b1_s * &g * &c1_s,
+            &b1_s * &m_half,
+            b2 + &b1_s * &g * d12,
+            &n_half * &c1_s,
+            &n_half * d12,
+            c2 + d21 * &g * &c1_s,
+            d21 * &m_half,
+            d21 * &g * d12,
+        )
+    };
+    let shifted = OutputFeedbackPlant::new(
+        GeneralizedPlant::without_feedthrough(a_h, b1_h, b2_h, c1_h, d12_h)?,
+        c2_h,
+        d21_h,
+        d22_h,
+    )?;
+    let problem = regular_problem(&shifted)?;
+    Ok(test_regular(&shifted, &problem, gamma)?.map(|mut k| {
+        // The same controller, on the same y and u, with the feedthrough Dk added back.
+        k.dc = dk;
+        k
+    }))
+}
+
+/// The test at γ for the prepared plant, the controller for the measured y.
+fn test_prepared(
+    plant: &OutputFeedbackPlant,
+    prepared: &Prepared,
+    gamma: f64,
+) -> Result<Result<CentralController, String>, RiccatiError> {
+    let k = match &prepared.feedthrough {
+        None => test_regular(&prepared.plant, &prepared.regular, gamma)?,
+        Some(shift) => test_shifted(prepared, shift, gamma)?,
+    };
+    match k {
+        Ok(k) => finish(plant, k),
+        Err(reason) => Ok(Err(reason)),
+    }
+}
+
 /// The DGKF test at level γ (module docs): `Ok(Ok(controller))` with the central controller
-/// when γ is achievable, `Ok(Err(reason))` when it is not (which Riccati equation failed, or
-/// the coupling value ρ(X∞Y∞) against γ²). γ = ∞ gives the LQG controller. Errors: γ not
-/// positive (or NaN), D₁₁ ≠ 0, D₁₂ or D₂₁ rank deficient, numerical failures.
+/// when γ is achievable, `Ok(Err(reason))` when it is not (which Riccati equation failed, the
+/// coupling value ρ(X∞Y∞) against γ², or for D₁₁ ≠ 0 the feedthrough bound). γ = ∞ gives the
+/// LQG controller (for D₁₁ ≠ 0: that of the loop-shifted plant). Errors: γ not positive (or
+/// NaN), D₁₂ or D₂₁ rank deficient, numerical failures.
 pub fn hinf_central_controller(
     plant: &OutputFeedbackPlant,
     gamma: f64,
@@ -368,8 +640,7 @@ pub fn hinf_central_controller(
     if gamma.is_nan() || gamma <= 0.0 {
         return Err(RiccatiError::InvalidOption("γ must be positive"));
     }
-    let problem = regular_problem(plant)?;
-    test_regular(plant, &problem, gamma)
+    test_prepared(plant, &prepare(plant)?, gamma)
 }
 
 /// Optimal H∞ output-feedback level by bisection on the DGKF test (module docs,
@@ -382,21 +653,38 @@ pub fn hinf_output_feedback_optimal(
     if !(opts.rel_tol > 0.0 && opts.rel_tol < 1.0) {
         return Err(RiccatiError::InvalidOption("rel_tol must be in (0, 1)"));
     }
-    let problem = regular_problem(plant)?;
+    let prepared = prepare(plant)?;
+    let test = |gamma| test_prepared(plant, &prepared, gamma);
     let mut tests = 1;
-    let lqg = test_regular(plant, &problem, f64::INFINITY)?.map_err(|reason| {
+    // The LQG controller of the plant with D₁₁ ignored stabilizes the loop; its norm (D₁₁
+    // included) is an achievable level.
+    let lqg = match test_regular(&prepared.plant, &prepared.regular, f64::INFINITY)? {
+        Ok(k) => finish(plant, k)?,
+        Err(reason) => Err(reason),
+    }
+    .map_err(|reason| {
         RiccatiError::GammaIteration(format!(
             "the LQG problem (γ = ∞) fails, so every level does: {reason}"
         ))
     })?;
     let lqg_norm = hinf_norm(&plant.closed_loop(&lqg.ac, &lqg.bc, &lqg.cc, &lqg.dc)?)?.upper;
+    if lqg_norm == 0.0 {
+        // w does not reach z at all in the loop (exactly): the level 0 is attained.
+        return Ok(HinfOutputFeedbackOptimum {
+            gamma: 0.0,
+            gamma_lower: 0.0,
+            controller: lqg,
+            closed_loop_norm: 0.0,
+            tests,
+        });
+    }
     // Every level above the LQG controller's norm is achievable; doubling only guards
     // against a numerical failure just above it.
     let mut hi = lqg_norm * (1.0 + 1e-3);
     let mut best = None;
     for _ in 0..20 {
         tests += 1;
-        match test_regular(plant, &problem, hi)? {
+        match test(hi)? {
             Ok(c) => {
                 best = Some(c);
                 break;
@@ -407,8 +695,14 @@ pub fn hinf_output_feedback_optimal(
     let mut best = best.ok_or_else(|| {
         RiccatiError::GammaIteration("no achievable γ found above the LQG closed-loop norm".into())
     })?;
-    let mut lo = 0.0f64;
+    // γ₀ (D₁₁ ≠ 0) is not achievable: the closed loop's feedthrough has at least that norm.
+    let mut lo = prepared.feedthrough.as_ref().map_or(0.0, |f| f.bound);
     while hi - lo > opts.rel_tol * hi {
+        // Every level down to the rounding level of the LQG one achievable: the optimum is 0
+        // to rounding, and no relative bracket around it can close.
+        if lo == 0.0 && hi <= f64::EPSILON * lqg_norm {
+            break;
+        }
         if tests >= opts.max_iter {
             return Err(RiccatiError::GammaIteration(format!(
                 "bracket [{lo}, {hi}] not closed in {tests} tests"
@@ -416,7 +710,7 @@ pub fn hinf_output_feedback_optimal(
         }
         let mid = if lo > 0.0 { (lo * hi).sqrt() } else { 0.5 * hi };
         tests += 1;
-        match test_regular(plant, &problem, mid)? {
+        match test(mid)? {
             Ok(c) => {
                 hi = mid;
                 best = c;
@@ -444,7 +738,7 @@ pub fn hinf_output_feedback_optimal(
         hi = bracket_upper * (1.0 + step);
         step *= 2.0;
         tests += 1;
-        if let Ok(c) = test_regular(plant, &problem, hi)? {
+        if let Ok(c) = test(hi)? {
             best = c;
         }
     };
@@ -786,24 +1080,6 @@ mod tests {
             ));
         }
         let opts = GammaIterationOptions::default();
-        let with_d11 = {
-            let p = good.plant();
-            let p = GeneralizedPlant::new(
-                p.a().clone(),
-                p.b1().clone(),
-                p.b2().clone(),
-                p.c1().clone(),
-                mat(2, 2, &[0.1, 0.0, 0.0, 0.0]),
-                p.d12().clone(),
-            )
-            .unwrap();
-            OutputFeedbackPlant::new(p, good.c2().clone(), good.d21().clone(), good.d22().clone())
-                .unwrap()
-        };
-        assert_eq!(
-            hinf_output_feedback_optimal(&with_d11, &opts),
-            Err(RiccatiError::D11NotZero)
-        );
         let no_control_weight =
             scalar_plant(1.0, &[1.0, 0.0], &[1.0, 0.0], &[0.0, 0.0], &[0.0, 1.0], 0.0);
         assert_eq!(
@@ -873,5 +1149,197 @@ mod tests {
             "{} vs {open}",
             opt.gamma
         );
+    }
+
+    /// `plant` with its D₁₁ replaced.
+    fn with_d11(plant: &OutputFeedbackPlant, d11: DMatrix<f64>) -> OutputFeedbackPlant {
+        let p = plant.plant();
+        let p = GeneralizedPlant::new(
+            p.a().clone(),
+            p.b1().clone(),
+            p.b2().clone(),
+            p.c1().clone(),
+            d11,
+            p.d12().clone(),
+        )
+        .unwrap();
+        OutputFeedbackPlant::new(
+            p,
+            plant.c2().clone(),
+            plant.d21().clone(),
+            plant.d22().clone(),
+        )
+        .unwrap()
+    }
+
+    /// ẋ = x + w₁ + u, z = [x; u + d w₂], y = x + w₂: D₁₁ = [0 0; 0 d] lies where the
+    /// controller's feedthrough reaches (γ₀ = 0), and u = −d y + ũ cancels it, leaving the
+    /// D₁₁ = 0 plant ẋ = (1 − d)x + w₁ − d w₂ + ũ, z = [x; −d x + ũ] (a cross term D₁₂ᵀC₁ = −d).
+    /// Both have the same optimum; the loop shift's Dc is −d.
+    #[test]
+    fn loop_shift_cancels_the_feedthrough_the_controller_reaches() {
+        let d = 0.7;
+        let plant = with_d11(
+            &scalar_plant(1.0, &[1.0, 0.0], &[1.0, 0.0], &[0.0, 1.0], &[0.0, 1.0], 0.0),
+            mat(2, 2, &[0.0, 0.0, 0.0, d]),
+        );
+        let cancelled = scalar_plant(
+            1.0 - d,
+            &[1.0, -d],
+            &[1.0, -d],
+            &[0.0, 1.0],
+            &[0.0, 1.0],
+            0.0,
+        );
+        let opts = GammaIterationOptions::default();
+        let (shifted, direct) = (
+            hinf_output_feedback_optimal(&plant, &opts).unwrap(),
+            hinf_output_feedback_optimal(&cancelled, &opts).unwrap(),
+        );
+        // Two brackets of relative width 1e-4.
+        assert!(
+            (shifted.gamma - direct.gamma).abs() <= 2e-4 * direct.gamma,
+            "{} vs {}",
+            shifted.gamma,
+            direct.gamma
+        );
+        assert!(shifted.closed_loop_norm <= shifted.gamma);
+        let k = hinf_central_controller(&plant, 1.01 * direct.gamma)
+            .unwrap()
+            .unwrap();
+        assert!((k.dc[(0, 0)] + d).abs() <= 1e-12, "{}", k.dc);
+    }
+
+    /// z = [x + d w₁; u]: the corner D₁₁₁₁ = d of D₁₁ is out of the controller's reach, so
+    /// every closed loop has ‖T_zw(∞)‖ ≥ |d| = γ₀ (Parrott), here larger than the optimum
+    /// 1 + √3 of the plant without it (first_order_optimum_by_hand).
+    #[test]
+    fn feedthrough_bound_is_a_lower_end() {
+        let d = 3.0;
+        let plant = with_d11(
+            &scalar_plant(1.0, &[1.0, 0.0], &[1.0, 0.0], &[0.0, 1.0], &[0.0, 1.0], 0.0),
+            mat(2, 2, &[d, 0.0, 0.0, 0.0]),
+        );
+        let reason = hinf_central_controller(&plant, 0.999 * d)
+            .unwrap()
+            .unwrap_err();
+        assert!(reason.contains("Parrott"), "{reason}");
+        let opt = hinf_output_feedback_optimal(&plant, &GammaIterationOptions::default()).unwrap();
+        assert!(opt.gamma > d && opt.gamma_lower >= d, "{opt:?}");
+        assert!(opt.closed_loop_norm <= opt.gamma);
+        let mut lmi_opts = OutputFeedbackOptions::default();
+        lmi_opts.solver.accept_almost_solved = true;
+        if let Ok(lmi) = hinf_output_feedback_lmi(&plant, &lmi_opts) {
+            // Tolerance as in agrees_with_the_lmi_design.
+            assert!((lmi.gamma - opt.gamma).abs() <= 2e-3 * opt.gamma);
+        }
+    }
+
+    /// Random regular plants with a random D₁₁ ≠ 0 (loop shifting): the optimum is sharp,
+    /// its controller verifies, and it agrees with the LMI design (which handles D₁₁ directly);
+    /// tolerances as for D₁₁ = 0.
+    #[test]
+    fn random_plants_with_feedthrough() {
+        let mut lmi_opts = OutputFeedbackOptions::default();
+        lmi_opts.solver.accept_almost_solved = true;
+        let mut compared = 0;
+        for seed in 200..208u64 {
+            let base = random_plant(seed, seed % 2 == 0);
+            let mut r = lcg(seed);
+            let (nz, nw) = base.plant().d11().shape();
+            let plant = with_d11(&base, DMatrix::from_fn(nz, nw, |_, _| 0.6 * r()));
+            let opt = hinf_output_feedback_optimal(&plant, &GammaIterationOptions::default())
+                .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            assert!(opt.closed_loop_norm <= opt.gamma);
+            let above = 1.01 * opt.gamma;
+            let k = hinf_central_controller(&plant, above)
+                .unwrap()
+                .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            let norm = closed_loop_norm(&plant, &k);
+            assert!(
+                norm <= above * (1.0 + 1e-9),
+                "seed {seed}: {norm} > {above}"
+            );
+            assert!(
+                hinf_central_controller(&plant, 0.99 * opt.gamma)
+                    .unwrap()
+                    .is_err(),
+                "seed {seed}: 0.99 γ_opt passes"
+            );
+            let Ok(lmi) = hinf_output_feedback_lmi(&plant, &lmi_opts) else {
+                continue;
+            };
+            compared += 1;
+            eprintln!(
+                "seed {seed}: LMI {} ric {} rel {:.2e} lo {}",
+                lmi.gamma,
+                opt.gamma,
+                (lmi.gamma - opt.gamma) / opt.gamma,
+                opt.gamma_lower
+            );
+            assert!(
+                (lmi.gamma - opt.gamma).abs() <= 2e-3 * opt.gamma,
+                "seed {seed}: LMI {} vs Riccati {}",
+                lmi.gamma,
+                opt.gamma
+            );
+        }
+        assert!(compared >= 5, "only {compared} LMI designs succeeded");
+    }
+
+    /// Any finite plant gives a result or an error, never a panic: random small dimensions
+    /// (zero included), sparse and rank-deficient data, D₁₁ ≠ 0 and D₂₂ ≠ 0, and levels from
+    /// tiny to infinite.
+    #[test]
+    fn degenerate_plants_do_not_panic() {
+        let mut r = lcg(99);
+        let dim = |r: &mut dyn FnMut() -> f64| ((r() + 1.0) * 1.5) as usize; // 0..=2
+        for _ in 0..300 {
+            let (n, nw, nu, nz, ny) = (
+                dim(&mut r),
+                dim(&mut r),
+                dim(&mut r),
+                dim(&mut r),
+                dim(&mut r),
+            );
+            // Entries zero half of the time, so that ranks drop and modes decouple.
+            let mut m = |rows, cols| {
+                DMatrix::from_fn(rows, cols, |_, _| {
+                    let v = r();
+                    if v < 0.0 { 0.0 } else { 4.0 * r() }
+                })
+            };
+            let p =
+                GeneralizedPlant::new(m(n, n), m(n, nw), m(n, nu), m(nz, n), m(nz, nw), m(nz, nu))
+                    .unwrap();
+            let plant = OutputFeedbackPlant::new(p, m(ny, n), m(ny, nw), m(ny, nu)).unwrap();
+            for gamma in [1e-300, 1e-3, 1.0, 1e3, 1e300, f64::INFINITY] {
+                let _ = hinf_central_controller(&plant, gamma);
+            }
+            let res = hinf_output_feedback_optimal(&plant, &GammaIterationOptions::default());
+            if let Ok(opt) = res {
+                assert!(opt.closed_loop_norm <= opt.gamma, "{plant:?}");
+            }
+        }
+    }
+
+    /// B₁ = 0 and a stable A: w reaches only y, Y∞ = 0 and the central controller ignores the
+    /// measurement (Bc = 0), so the optimum is 0: the result is 0 to rounding (exactly 0 if
+    /// the LQG loop comes out exactly zero, else at most ε times the LQG level, which is at
+    /// most 1 here: a tiny level, achieved either way).
+    #[test]
+    fn a_disturbance_that_reaches_nothing_gives_zero() {
+        let plant = scalar_plant(
+            -1.0,
+            &[0.0, 0.0],
+            &[1.0, 0.0],
+            &[0.0, 1.0],
+            &[0.0, 1.0],
+            0.0,
+        );
+        let opt = hinf_output_feedback_optimal(&plant, &GammaIterationOptions::default()).unwrap();
+        assert!(opt.gamma <= f64::EPSILON, "{opt:?}");
+        assert_eq!(opt.gamma_lower, 0.0);
+        assert!(opt.closed_loop_norm <= opt.gamma);
     }
 }
