@@ -579,12 +579,14 @@ fn test_shifted(
         )
     } else {
         let d = &d11_s / gamma;
-        let inverse_of = |m: DMatrix<f64>| {
-            linalg::inverse(&m).ok_or(RiccatiError::Hinf(HinfError::Numerical("I − DᵀD")))
+        let (Some(m), Some(n)) = (
+            linalg::inverse(&(DMatrix::identity(nw, nw) - d.transpose() * &d)),
+            linalg::inverse(&(DMatrix::identity(nz, nz) - &d * d.transpose())),
+        ) else {
+            return Ok(Err("I − DᵀD is singular (σ̄(D̃11) ≈ γ)".into()));
         };
-        let m = symmetrized(inverse_of(DMatrix::identity(nw, nw) - d.transpose() * &d)?);
-        let n_inv = symmetrized(inverse_of(DMatrix::identity(nz, nz) - &d * d.transpose())?);
-        let (m_half, n_half) = (sym_sqrt(&m)?, sym_sqrt(&n_inv)?);
+        let (m, n) = (symmetrized(m), symmetrized(n));
+        let (m_half, n_half) = (sym_sqrt(&m)?, sym_sqrt(&n)?);
         // w = M^½ŵ + G(C̃₁x + D₁₂u), G = MDᵀ/γ; ẑ = N^½(C̃₁x + D₁₂u).
         let g = &m * d.transpose() / gamma;
         (
@@ -598,13 +600,25 @@ fn test_shifted(
             d21 * &g * d12,
         )
     };
-    let shifted = OutputFeedbackPlant::new(
-        GeneralizedPlant::without_feedthrough(a_h, b1_h, b2_h, c1_h, d12_h)?,
-        c2_h,
-        d21_h,
-        d22_h,
-    )?;
-    let problem = regular_problem(&shifted)?;
+    // Close to γ₀, M and N blow up: the transformed plant may overflow or lose the rank of
+    // D̂₁₂, D̂₂₁ numerically (exactly it keeps them). The level then fails, like a Riccati test.
+    let transformed = GeneralizedPlant::without_feedthrough(a_h, b1_h, b2_h, c1_h, d12_h)
+        .and_then(|p| OutputFeedbackPlant::new(p, c2_h, d21_h, d22_h))
+        .map_err(RiccatiError::from)
+        .and_then(|shifted| Ok((regular_problem(&shifted)?, shifted)));
+    let (problem, shifted) = match transformed {
+        Ok(t) => t,
+        Err(
+            e @ (RiccatiError::System(SystemError::NonFinite(_))
+            | RiccatiError::D12RankDeficient
+            | RiccatiError::D21RankDeficient),
+        ) => {
+            return Ok(Err(format!(
+                "the loop-shifted plant is singular near γ₀: {e}"
+            )));
+        }
+        Err(e) => return Err(e),
+    };
     Ok(test_regular(&shifted, &problem, gamma)?.map(|mut k| {
         // The same controller, on the same y and u, with the feedthrough Dk added back.
         k.dc = dk;
@@ -838,8 +852,9 @@ mod tests {
         (d > 0.0 && d.sqrt() > alpha).then(|| q / (d.sqrt() - alpha))
     }
 
-    /// ẋ = x + w₁ + u, z = [x; x + u] (D₁₂ᵀC₁ = 1), y = x + w₁ + w₂ (B₁D₂₁ᵀ = 1, R₂ = 2), all
-    /// cross terms present, and y scaled by 3 and u by 1/2 (D₁₂, D₂₁ not normalized). By the
+    /// ẋ = x + w₁ + u, z = [x; x + u], y = x + w₁ + w₂: both cross terms present
+    /// (D₁₂ᵀC₁ ≠ 0, B₁D₂₁ᵀ ≠ 0), and then y scaled by 3 and u by 1/2, so that D₁₂ and D₂₁ are
+    /// not normalized either. By the
     /// module's formulas, worked out for this plant (B₂ = 1/2, C₂ = 3, D₁₂ = [0; 1/2],
     /// D₂₁ = [3 3]): R₁ = 1/4, A_x = 1 − 1 = 0, Q_x = 1, G_x = 1 − γ⁻²;
     /// R₂ = 18, A_y = 1 − 9/18 = 1/2, Q_y = 1/2, G_y = 9/18 − 2γ⁻² (C₁ᵀC₁ = 2). The optimum is
