@@ -130,16 +130,21 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
                     ));
                     loops.push((name, controller));
                 };
-                let sf = &result.state_feedback;
-                add(
-                    "state feedback",
-                    "state feedback",
-                    sf.controller(),
-                    sf.design.gamma,
-                    sf.design.closed_loop_norm,
-                    format!(", max |K| = {:.3e}", sf.max_abs_gain),
-                );
-                if let Some(of) = &result.output_feedback {
+                let (sf, of) = result.successful();
+                if let Some(sf) = sf {
+                    add(
+                        "state feedback",
+                        "state feedback",
+                        sf.controller(),
+                        sf.design.gamma,
+                        sf.design.closed_loop_norm,
+                        format!(", max |K| = {:.3e}", sf.max_abs_gain),
+                    );
+                }
+                for e in result.failures() {
+                    eprintln!("      {label}: no design: {e}");
+                }
+                if let Some(of) = of {
                     add(
                         "output feedback",
                         "dynamic output feedback",
@@ -176,11 +181,12 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
 
     step(5, "generate C, Rust and MATLAB code");
     let code_dir = dir.join("code");
-    let state_feedback = realizable.as_ref().map(|r| r.state_feedback.controller());
+    let state_feedback = realizable
+        .as_ref()
+        .and_then(|r| r.state_feedback_controller());
     let output_feedback = realizable
         .as_ref()
-        .and_then(|r| r.output_feedback.as_ref())
-        .map(|of| of.controller());
+        .and_then(|r| r.output_feedback_controller());
     let controllers = codegen::Controllers {
         state_feedback: state_feedback.as_ref(),
         output_feedback: output_feedback.as_ref(),

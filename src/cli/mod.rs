@@ -77,6 +77,14 @@ pub enum Command {
         /// Sample time (s) at which the output-feedback controller is discretized (Tustin).
         #[arg(long, value_name = "T")]
         sample_time: Option<f64>,
+        /// Solve the H∞ designs again instead of reading DIR/designs/MODEL.toml (which is
+        /// otherwise read while the spec is unchanged, so that the code does not depend on the
+        /// machine's rounding), and rewrite that record.
+        #[arg(long, conflicts_with = "no_controllers")]
+        resynthesize: bool,
+        /// Generate the model's code only, without controllers.
+        #[arg(long)]
+        no_controllers: bool,
     },
     /// Simulate the passive car (and any given controllers) on a road scenario: metrics table,
     /// plots and an HTML report.
@@ -267,50 +275,124 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             if let Some(path) = json {
                 output::write_json(&path, &synth::synthesis_json(&model, &result))?;
             }
-            Ok(())
+            // The designs that worked are reported and exported; a failed one ends the
+            // command with its reason (exit 2 when the input explains it, else 1).
+            match result.failures().as_slice() {
+                [] => Ok(()),
+                failures => {
+                    let input = failures.iter().all(|e| e.is_input_error());
+                    let list: Vec<String> = failures.iter().map(|e| e.to_string()).collect();
+                    let message = format!("{}: {}", spec.display(), list.join("; "));
+                    Err(if input {
+                        CliError::Input(format!("error: {message}"))
+                    } else {
+                        CliError::Internal(message)
+                    })
+                }
+            }
         }
         Command::Generate {
             spec,
             out,
             check,
             sample_time,
-        } => generate(&spec, &out, check, sample_time),
+            resynthesize,
+            no_controllers,
+        } => {
+            let source = if no_controllers {
+                ControllerSource::None
+            } else if resynthesize {
+                ControllerSource::Resynthesize
+            } else {
+                ControllerSource::Record
+            };
+            generate(&spec, &out, check, sample_time, source)
+        }
         Command::Simulate(args) => simulate::run(&args),
         Command::Build(args) => build::run(&args),
     }
 }
 
-/// The controllers `ridegen generate` embeds: the realizable H∞ state feedback and output
-/// feedback when the spec has `[synthesis]` settings for them (control weights), none otherwise.
-pub fn generation_controllers(
+/// Where `ridegen generate` takes its controllers from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerSource {
+    /// The record `OUT/designs/MODEL.toml` while the spec is unchanged, else a new synthesis
+    /// ([`codegen::designs`]).
+    Record,
+    /// A new synthesis, whatever the record says.
+    Resynthesize,
+    /// No controllers.
+    None,
+}
+
+/// The designs `ridegen generate` embeds: the realizable H∞ state feedback and output
+/// feedback when the spec has `[synthesis]` settings for them (control weights), none
+/// otherwise; read from the record under `out` while it matches the spec, else synthesized.
+/// Each design succeeds or fails on its own; a synthesis that fails as a whole (e.g. an
+/// unstabilizable plant) is a record of two failed designs.
+pub fn generation_designs(
     derivation: &Derivation,
-) -> Result<Vec<control::Controller>, CliError> {
-    if derivation.synthesis.control_weights.is_empty() {
-        return Ok(Vec::new());
+    spec: &Path,
+    out: &Path,
+    source: ControllerSource,
+) -> Result<Option<codegen::designs::Designs>, CliError> {
+    if derivation.synthesis.control_weights.is_empty() || source == ControllerSource::None {
+        return Ok(None);
     }
-    let result = control::synthesize(derivation, Formulation::Realizable).map_err(|e| {
-        if e.is_input_error() {
-            CliError::Input(format!("error: {e}"))
-        } else {
-            CliError::Internal(e.to_string())
-        }
+    let bytes = std::fs::read(spec).map_err(|e| {
+        CliError::Input(format!(
+            "error: {}: cannot read the spec: {e}",
+            spec.display()
+        ))
     })?;
-    let mut controllers = vec![result.state_feedback.controller()];
-    controllers.extend(result.output_feedback.as_ref().map(|of| of.controller()));
-    Ok(controllers)
+    let digest = codegen::designs::digest(&bytes);
+    let record = out.join(codegen::designs::record_path(&derivation.model.name));
+    if source == ControllerSource::Record
+        && let Ok(text) = std::fs::read_to_string(&record)
+    {
+        let designs = codegen::designs::Designs::parse(&text, &record)
+            .map_err(|e| CliError::Input(format!("error: {e}")))?;
+        if designs.spec_digest == digest {
+            return Ok(Some(designs));
+        }
+    }
+    let designs = match control::synthesize(derivation, Formulation::Realizable) {
+        Ok(result) => codegen::designs::Designs::of(&result, digest),
+        Err(e) => {
+            let failed = codegen::designs::Designs::of_failure(&e.to_string(), digest);
+            if e.is_input_error() {
+                failed
+            } else {
+                return Err(CliError::Internal(e.to_string()));
+            }
+        }
+    };
+    Ok(Some(designs))
 }
 
 /// Sample time of the generated discrete output-feedback controller when none is given, s.
 pub const DEFAULT_SAMPLE_TIME: f64 = 1e-3;
 
-/// What `ridegen generate SPEC --out OUT [--sample-time T]` produces: the files and the model
-/// name. The freshness test of `generated/` calls this too, so it checks exactly what the
-/// command would write.
+/// What `ridegen generate` produces.
+pub struct Generation {
+    /// The files (code, and the designs record when there are controllers).
+    pub files: Vec<codegen::GeneratedFile>,
+    /// The model's name.
+    pub model: String,
+    /// The command that regenerates them.
+    pub command: String,
+    /// The designs that failed, named with the reason (their controllers are missing).
+    pub failures: Vec<String>,
+}
+
+/// What `ridegen generate SPEC --out OUT [--sample-time T]` produces. The freshness test of
+/// `generated/` calls this too, so it checks exactly what the command would write.
 pub fn generated_files(
     spec: &Path,
     out: &Path,
     sample_time: Option<f64>,
-) -> Result<(Vec<codegen::GeneratedFile>, String, String), CliError> {
+    source: ControllerSource,
+) -> Result<Generation, CliError> {
     if let Some(t) = sample_time
         && !(t.is_finite() && t > 0.0)
     {
@@ -319,35 +401,63 @@ pub fn generated_files(
         )));
     }
     let derivation = derive(spec)?;
-    let controllers = generation_controllers(&derivation)?;
-    // A discretized output-feedback controller needs a sample time: 1 ms unless given.
-    let has_output_feedback = controllers
-        .iter()
-        .any(|c| matches!(c, control::Controller::OutputFeedback { .. }));
-    let sample_time = sample_time.or(has_output_feedback.then_some(DEFAULT_SAMPLE_TIME));
-    let pick = |want_state_feedback: bool| {
-        controllers.iter().find(|c| {
-            matches!(c, crate::control::Controller::StateFeedback { .. }) == want_state_feedback
-        })
+    let designs = generation_designs(&derivation, spec, out, source)?;
+    let record = derivation.model.name.clone();
+    let (state_feedback, output_feedback) = match &designs {
+        Some(d) => d
+            .controllers(&out.join(codegen::designs::record_path(&record)))
+            .map_err(|e| CliError::Input(format!("error: {e}")))?,
+        None => (None, None),
     };
+    // A discretized output-feedback controller needs a sample time: 1 ms unless given.
+    let sample_time = sample_time.or(output_feedback.is_some().then_some(DEFAULT_SAMPLE_TIME));
     let controllers = codegen::Controllers {
-        state_feedback: pick(true),
-        output_feedback: pick(false),
+        state_feedback: state_feedback.as_ref(),
+        output_feedback: output_feedback.as_ref(),
     };
     let mut options = codegen::Options::new(path_text(spec), path_text(out));
     options.sample_time = sample_time;
-    let files = codegen::generate(&derivation, &controllers, &options).map_err(codegen_error)?;
-    Ok((files, derivation.model.name.clone(), options.command()))
+    let mut files =
+        codegen::generate(&derivation, &controllers, &options).map_err(codegen_error)?;
+    let command = options.command();
+    let mut failures = Vec::new();
+    if let Some(designs) = &designs {
+        let banner = format!(
+            "# {} from {} (model {}). Do not edit by hand; regenerate: {command} --resynthesize",
+            codegen::BANNER_MARKER,
+            path_text(spec),
+            derivation.model.name
+        );
+        files.push(codegen::GeneratedFile {
+            path: codegen::designs::record_path(&derivation.model.name),
+            contents: designs.to_text(&banner),
+        });
+        failures = designs.failures();
+    }
+    Ok(Generation {
+        files,
+        model: derivation.model.name.clone(),
+        command,
+        failures,
+    })
 }
 
-/// `ridegen generate`: writes (or with `check`, compares) the generated files.
+/// `ridegen generate`: writes (or with `check`, compares) the generated files. The model's
+/// code is written even when a design fails; the failure then ends the command with exit
+/// code 1, naming the design and why.
 fn generate(
     spec: &Path,
     out: &Path,
     check: bool,
     sample_time: Option<f64>,
+    source: ControllerSource,
 ) -> Result<(), CliError> {
-    let (files, model, command) = generated_files(spec, out, sample_time)?;
+    let Generation {
+        files,
+        model,
+        command,
+        failures,
+    } = generated_files(spec, out, sample_time, source)?;
     if check {
         let problems = codegen::sync::check(out, &files, &model).map_err(codegen_error)?;
         if problems.is_empty() {
@@ -369,7 +479,15 @@ fn generate(
         };
         eprintln!("{verb} {}", problem.path.display());
     }
-    Ok(())
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Internal(format!(
+            "{}: the model's code is written, without these controllers:\n  {}",
+            spec.display(),
+            failures.join("\n  ")
+        )))
+    }
 }
 
 /// A path as the user wrote it, with `/` separators (for the banner of generated files).
@@ -402,7 +520,7 @@ fn run_sweep<'a>(
         ..SynthOptions::default()
     };
     let free = control::synthesize_with(d, formulation, &settings, &opts)?;
-    let sf = &free.state_feedback;
+    let sf = free.state_feedback.as_ref().map_err(Clone::clone)?;
     let bounds = control::sweep_bounds(sf.design.gain_norm, 1e4, 9);
     let points = control::gain_sweep(d, formulation, &settings, &opts.state_feedback, &bounds)?;
     let header = synth::SweepHeader {

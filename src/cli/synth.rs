@@ -19,6 +19,9 @@
 //!   "notes": [ … ] }
 //! ```
 //!
+//! A design that failed is `{ "error": "why" }` in place of its object (each design succeeds or
+//! fails on its own).
+//!
 //! `--sweep` writes `{ "model", "formulation", "passive_hinf", "free": {…}, "sweep": [ {
 //! "gain_bound", "gamma", "verified_hinf", "gain_norm", "max_abs_gain" } | { "gain_bound",
 //! "error" } ] }`.
@@ -55,34 +58,57 @@ fn solver(status: impl std::fmt::Debug, iterations: u32, solve_time: f64) -> Val
 pub fn synthesis_json(model: &str, s: &Synthesis) -> Value {
     let p = &s.plant.plant;
     let g = p.plant();
-    let sf = &s.state_feedback;
-    let d = &sf.design;
-    let of = s.output_feedback.as_ref().map(|o| {
-        let od = &o.design;
-        json!({
-            "method": o.method,
-            "gamma": number(od.gamma),
-            "gamma_reached": number(od.gamma_reached),
-            "Ac": rows(&od.ac),
-            "Bc": rows(&od.bc),
-            "Cc": rows(&od.cc),
-            "Dc": rows(&od.dc),
-            "verified_hinf": number(od.closed_loop_norm),
-            "margin": number(o.margin()),
-            "max_real_eig": number(od.closed_loop_max_real),
-            "controller_max_real_eig": number(od.controller_max_real),
-            "coupling_condition": number(od.coupling_condition),
-            "max_abs_entries": {
-                "Ac": number(o.max_abs_entries[0]),
-                "Bc": number(o.max_abs_entries[1]),
-                "Cc": number(o.max_abs_entries[2]),
-                "Dc": number(o.max_abs_entries[3]),
-            },
-            "decay_rate": number(o.decay_rate),
-            "physical_hinf": number(o.physical_hinf),
-            "solver": solver(o.solver.status, o.solver.iterations, o.solver.solve_time),
-        })
+    let failed = |e: &crate::control::SynthError| json!({ "error": e.to_string() });
+    let of = s.output_feedback.as_ref().map(|r| match r {
+        Err(e) => failed(e),
+        Ok(o) => {
+            let od = &o.design;
+            json!({
+                "method": o.method,
+                "gamma": number(od.gamma),
+                "gamma_reached": number(od.gamma_reached),
+                "Ac": rows(&od.ac),
+                "Bc": rows(&od.bc),
+                "Cc": rows(&od.cc),
+                "Dc": rows(&od.dc),
+                "verified_hinf": number(od.closed_loop_norm),
+                "margin": number(o.margin()),
+                "max_real_eig": number(od.closed_loop_max_real),
+                "controller_max_real_eig": number(od.controller_max_real),
+                "coupling_condition": number(od.coupling_condition),
+                "max_abs_entries": {
+                    "Ac": number(o.max_abs_entries[0]),
+                    "Bc": number(o.max_abs_entries[1]),
+                    "Cc": number(o.max_abs_entries[2]),
+                    "Dc": number(o.max_abs_entries[3]),
+                },
+                "decay_rate": number(o.decay_rate),
+                "physical_hinf": number(o.physical_hinf),
+                "solver": solver(o.solver.status, o.solver.iterations, o.solver.solve_time),
+            })
+        }
     });
+    let sf = match &s.state_feedback {
+        Err(e) => failed(e),
+        Ok(sf) => {
+            let d = &sf.design;
+            json!({
+                "method": sf.method,
+                "gamma": number(d.gamma),
+                "gamma_reached": number(d.gamma_reached),
+                "K": rows(&d.k),
+                "verified_hinf": number(d.closed_loop_norm),
+                "margin": number(sf.margin()),
+                "max_real_eig": number(d.closed_loop_max_real),
+                "max_abs_gain": number(sf.max_abs_gain),
+                "gain_norm": number(d.gain_norm),
+                "gain_bound": sf.gain_bound.map_or(Value::Null, number),
+                "decay_rate": number(sf.decay_rate),
+                "physical_hinf": number(sf.physical_hinf),
+                "solver": solver(sf.solver.status, sf.solver.iterations, sf.solver.solve_time),
+            })
+        }
+    };
     let names = &s.plant;
     json!({
         "model": model,
@@ -109,32 +135,18 @@ pub fn synthesis_json(model: &str, s: &Synthesis) -> Value {
         "passive_hinf": number(s.open_loop_hinf),
         "physical_outputs": s.physical_outputs,
         "physical_passive_hinf": number(s.physical_open_loop_hinf),
-        "state_feedback": {
-            "method": sf.method,
-            "gamma": number(d.gamma),
-            "gamma_reached": number(d.gamma_reached),
-            "K": rows(&d.k),
-            "verified_hinf": number(d.closed_loop_norm),
-            "margin": number(sf.margin()),
-            "max_real_eig": number(d.closed_loop_max_real),
-            "max_abs_gain": number(sf.max_abs_gain),
-            "gain_norm": number(d.gain_norm),
-            "gain_bound": sf.gain_bound.map_or(Value::Null, number),
-            "decay_rate": number(sf.decay_rate),
-            "physical_hinf": number(sf.physical_hinf),
-            "solver": solver(sf.solver.status, sf.solver.iterations, sf.solver.solve_time),
-        },
+        "state_feedback": sf,
         "output_feedback": of.unwrap_or(Value::Null),
         "notes": s.notes,
     })
 }
 
-/// "  (backed off from …)" when the design is at a level above the γ the solver reached.
+/// "  (backed off from γ* = …)" when the design is at a level above the optimal γ*.
 fn backed_off(gamma: f64, reached: f64) -> String {
     if reached < gamma {
         format!(
-            "   (the solution at the γ = {reached:.4e} the solver reached did not verify; \
-             backed off)"
+            "   (optimum γ* = {reached:.4e}; the controller is built {:.2} % above it)",
+            100.0 * (gamma / reached - 1.0)
         )
     } else {
         String::new()
@@ -152,7 +164,7 @@ fn write_gamma_lines(
 ) {
     let _ = writeln!(
         out,
-        "  γ (LMI)             {gamma:.4e}{}",
+        "  γ (guaranteed)      {gamma:.4e}{}",
         backed_off(gamma, gamma_reached)
     );
     let _ = writeln!(
@@ -176,11 +188,16 @@ fn write_road_and_solver(
         "  road → ({physical_outputs})  {physical_hinf:.4e}   (passive {:.4e})",
         s.physical_open_loop_hinf
     );
-    let _ = writeln!(
-        out,
-        "  solver              {:?}, {} iterations, {:.3} s",
-        solver.status, solver.iterations, solver.solve_time
-    );
+    if solver.solve_time == 0.0 && solver.status == crate::control::SolverStatus::Solved {
+        // A Riccati design: no LMI solver ran.
+        let _ = writeln!(out, "  Riccati γ-iteration {} tests", solver.iterations);
+    } else {
+        let _ = writeln!(
+            out,
+            "  solver              {:?}, {} iterations, {:.3} s",
+            solver.status, solver.iterations, solver.solve_time
+        );
+    }
 }
 
 /// The terminal report of a synthesis.
@@ -218,39 +235,48 @@ pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
         s.open_loop_hinf, s.physical_open_loop_hinf
     );
 
-    let sf = &s.state_feedback;
-    let d = &sf.design;
-    let mut constraints = Vec::new();
-    if let Some(k) = sf.gain_bound {
-        constraints.push(format!("‖K‖₂ ≤ {k:.3e}"));
+    match &s.state_feedback {
+        Err(e) => {
+            let _ = writeln!(out, "\nstate feedback: FAILED: {e}");
+        }
+        Ok(sf) => {
+            let d = &sf.design;
+            let mut constraints = Vec::new();
+            if let Some(k) = sf.gain_bound {
+                constraints.push(format!("‖K‖₂ ≤ {k:.3e}"));
+            }
+            if sf.decay_rate > 0.0 {
+                constraints.push(format!("Re λ ≤ −{}", sf.decay_rate));
+            }
+            let constraints = if constraints.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", constraints.join(", "))
+            };
+            let _ = writeln!(out, "\nstate feedback u = Kx ({}{constraints})", sf.method);
+            write_gamma_lines(
+                &mut out,
+                s,
+                d.gamma,
+                d.gamma_reached,
+                d.closed_loop_norm,
+                sf.margin(),
+            );
+            let _ = writeln!(out, "  max Re λ            {:.4e}", d.closed_loop_max_real);
+            let _ = writeln!(
+                out,
+                "  max |K_ij|          {:.4e}   ‖K‖₂ {:.4e}",
+                sf.max_abs_gain, d.gain_norm
+            );
+            write_road_and_solver(&mut out, s, &phys, sf.physical_hinf, &sf.solver);
+        }
     }
-    if sf.decay_rate > 0.0 {
-        constraints.push(format!("Re λ ≤ −{}", sf.decay_rate));
-    }
-    let constraints = if constraints.is_empty() {
-        String::new()
-    } else {
-        format!("; {}", constraints.join(", "))
-    };
-    let _ = writeln!(out, "\nstate feedback u = Kx ({}{constraints})", sf.method);
-    write_gamma_lines(
-        &mut out,
-        s,
-        d.gamma,
-        d.gamma_reached,
-        d.closed_loop_norm,
-        sf.margin(),
-    );
-    let _ = writeln!(out, "  max Re λ            {:.4e}", d.closed_loop_max_real);
-    let _ = writeln!(
-        out,
-        "  max |K_ij|          {:.4e}   ‖K‖₂ {:.4e}",
-        sf.max_abs_gain, d.gain_norm
-    );
-    write_road_and_solver(&mut out, s, &phys, sf.physical_hinf, &sf.solver);
 
     match &s.output_feedback {
-        Some(o) => {
+        Some(Err(e)) => {
+            let _ = writeln!(out, "\noutput feedback: FAILED: {e}");
+        }
+        Some(Ok(o)) => {
             let od = &o.design;
             let decay = if o.decay_rate > 0.0 {
                 format!("; Re λ ≤ −{}", o.decay_rate)

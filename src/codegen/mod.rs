@@ -21,7 +21,8 @@
 //! tested and benchmarked against.
 //!
 //! Per model `NAME`, under the output directory: `c/NAME.h`, `c/NAME.c`, `rust/NAME.rs` and
-//! `matlab/NAME_*.m` (one function per file). The API is documented at the top of each file.
+//! `matlab/NAME_*.m` (one function per file), and with controllers the record of their
+//! designs `designs/NAME.toml` ([`designs`]), which the next generation reads. The API is documented at the top of each file.
 //!
 //! ```no_run
 //! use ridegen::codegen::{Controllers, Options, generate};
@@ -34,6 +35,7 @@
 //! ```
 
 pub mod context;
+pub mod designs;
 pub mod plan;
 pub mod reference;
 pub mod render;

@@ -67,7 +67,9 @@
 use nalgebra::{DMatrix, DVector, stack};
 
 use super::lmi::{LmiProblem, MatExpr, Var};
-use super::output_feedback::{OutputFeedbackOptions, OutputFeedbackScaling};
+use super::output_feedback::{
+    Level, OutputFeedbackOptions, OutputFeedbackScaling, constrain_level, lmi_decay_rate,
+};
 use super::state_feedback::SynthesisError;
 use super::system::OutputFeedbackPlant;
 
@@ -113,13 +115,13 @@ fn kept(len: usize, drop: impl Fn(usize) -> bool) -> Vec<usize> {
 }
 
 /// The LMIs of the module docs for the scaled plant `sp` (D₂₂ = 0), or `None` when the rank
-/// conditions do not hold (the caller then uses the convexified LMI). Without `level` they
-/// minimize γ; with it they are a feasibility problem at γ ≤ level.
+/// conditions do not hold (the caller then uses the convexified LMI), for the solve `level`
+/// asks for.
 pub(crate) fn build(
     sp: &OutputFeedbackPlant,
     scaling: &OutputFeedbackScaling,
     opts: &OutputFeedbackOptions,
-    level: Option<f64>,
+    level: Level,
 ) -> Result<Option<EliminationLmi>, SynthesisError> {
     let p = sp.plant();
     let (n, nw, _, nz, _) = sp.dimensions();
@@ -139,7 +141,7 @@ pub(crate) fn build(
     };
 
     let eps = opts.margin;
-    let a = p.a() + DMatrix::<f64>::identity(n, n) * opts.decay_rate;
+    let a = p.a() + DMatrix::<f64>::identity(n, n) * lmi_decay_rate(opts);
     let mut lmi = LmiProblem::new();
     lmi.set_strict_margin(eps)?;
     let x = lmi.symmetric(n);
@@ -197,13 +199,11 @@ pub(crate) fn build(
         vec![None, Some(xe.clone())],
     ])?;
     lmi.pd(&coupling)?;
-    match level {
-        // A feasibility problem: the interior-point iterates stay central (no objective
-        // pulls them to the boundary).
-        Some(level) => {
-            lmi.nonneg(&ge.neg().add_constant(&DMatrix::from_element(1, 1, level))?)?;
-        }
-        None => lmi.minimize(&ge)?,
+    constrain_level(&mut lmi, &gamma, level, |l| l)?;
+    // At a level, a feasibility problem: the interior-point iterates stay central (no
+    // objective pulls them to the boundary).
+    if level == Level::Minimize {
+        lmi.minimize(&ge)?;
     }
     Ok(Some(EliminationLmi {
         problem: lmi,
@@ -252,7 +252,7 @@ pub(crate) fn controller_variables(
     let (a, b1, b2, c1, d12) = (p.a(), p.b1(), p.b2(), p.c1(), p.d12());
     let (c2, d21) = (sp.c2(), sp.d21());
     let eps = opts.margin;
-    let alpha = opts.decay_rate;
+    let alpha = lmi_decay_rate(opts);
     let fail = |why: &str| SynthesisError::Reconstruction(why.to_string());
     // Γ_w⁻¹ and Γ_z⁻¹ of the γ blocks −Γ_w = −(1 + ε)γS_w², −Γ_z = −(1 + ε)γS_z⁻².
     let gw_inv = DMatrix::from_diagonal(

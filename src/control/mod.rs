@@ -85,6 +85,7 @@ pub mod output_feedback;
 pub mod paper;
 pub mod pbh;
 pub mod plant;
+pub mod realizable;
 pub mod riccati;
 pub mod riccati_output_feedback;
 pub mod state_feedback;
@@ -112,6 +113,9 @@ pub use pbh::{
     unstabilizable_modes_at,
 };
 pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
+pub use realizable::{
+    DesignMethod, MethodChoice, realizable_output_feedback, realizable_state_feedback,
+};
 pub use riccati::{
     CareOptions, CareSolution, GammaIterationOptions, HinfStateFeedbackOptimum, RiccatiError,
     RiccatiGain, care, care_with, hinf_state_feedback_gain, hinf_state_feedback_optimal, lyapunov,

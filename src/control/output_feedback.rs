@@ -83,9 +83,10 @@ use nalgebra::{DMatrix, DVector};
 use super::elimination;
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
-use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus};
+use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus, Var};
 use super::state_feedback::{
-    PlantScaling, SynthesisError, certified_max_real, check_common_options,
+    DEFAULT_BACKOFF, PlantScaling, REQUIREMENT_MARGIN, SynthesisError, backoff_levels,
+    certified_max_real, check_backoff, check_common_options,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 
@@ -101,6 +102,9 @@ pub enum OfForm {
     General,
     /// The paper's Theorem 2: Dc = 0, the γ² normalization; requires D₁₁ = D₁₂ = D₂₁ = D₂₂ = 0.
     PaperTheorem2,
+    /// Not an LMI: the Riccati (DGKF) central controller of [`super::realizable`]. Only a
+    /// design's record of how it was made; [`hinf_output_feedback_lmi`] rejects it.
+    Riccati,
 }
 
 /// Options of [`hinf_output_feedback_lmi`].
@@ -114,8 +118,13 @@ pub struct OutputFeedbackOptions {
     pub margin: f64,
     /// Guaranteed decay rate α ≥ 0 of the closed loop (module docs, "Decay rate").
     pub decay_rate: f64,
-    /// Relative tolerance of the check ‖T_zw‖∞ ≤ γ(1 + verify_tol).
+    /// Relative tolerance of the check ‖T_zw‖∞ ≤ γ(1 + verify_tol) of a design at the optimum
+    /// itself (`backoff` = 0, and the paper's Theorem 2); a backed-off design must verify
+    /// with ‖T_zw‖∞ ≤ γ exactly.
     pub verify_tol: f64,
+    /// Back-off δ ≥ 0 (module docs, "Back-off"): the controller is the central solution at
+    /// γ = (1 + δ)γ*. Not used by the paper's Theorem 2, which has a back-off of its own.
+    pub backoff: f64,
     /// Clarabel settings.
     pub solver: SolveOptions,
 }
@@ -128,9 +137,54 @@ impl Default for OutputFeedbackOptions {
             margin: 1e-6,
             decay_rate: 0.0,
             verify_tol: 1e-4,
+            backoff: DEFAULT_BACKOFF,
             solver: SolveOptions::default(),
         }
     }
+}
+
+/// The decay rate the LMIs impose: the user's, tightened by [`REQUIREMENT_MARGIN`] so that the
+/// controller meets it exactly despite the solver's tolerances.
+pub(crate) fn lmi_decay_rate(opts: &OutputFeedbackOptions) -> f64 {
+    opts.decay_rate * (1.0 + REQUIREMENT_MARGIN)
+}
+
+/// What one solve of the output-feedback LMIs asks for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Level {
+    /// The optimal level γ*: minimize γ.
+    Minimize,
+    /// Any solution with γ ≤ the level, no objective (the paper's back-off).
+    AtMost(f64),
+    /// Any solution with γ = the level, no objective: the back-off of the realizable design
+    /// (module docs, "Back-off").
+    Fixed(f64),
+}
+
+/// The constraint on the γ variable of a solve: γ ≤ level (`AtMost`) or γ = level
+/// (`Central`), with `value` the variable's value at the level; nothing for `Minimize`.
+pub(crate) fn constrain_level(
+    lmi: &mut LmiProblem,
+    gamma: &Var,
+    level: Level,
+    value: impl Fn(f64) -> f64,
+) -> Result<(), SynthesisError> {
+    let minus = |v: f64| {
+        gamma
+            .expr()
+            .neg()
+            .add_constant(&DMatrix::from_element(1, 1, v))
+    };
+    match level {
+        Level::Minimize => {}
+        Level::AtMost(l) => {
+            lmi.nonneg(&minus(value(l))?)?;
+        }
+        Level::Fixed(l) => {
+            lmi.zero(&minus(value(l))?)?;
+        }
+    }
+    Ok(())
 }
 
 /// Diagonal scalings of an output-feedback plant: those of [`PlantScaling`] and y = S_y ŷ.
@@ -232,7 +286,8 @@ pub struct OutputFeedbackDesign {
     /// Largest real part of the controller's eigenvalues (the controller itself may be
     /// unstable).
     pub controller_max_real: f64,
-    /// Condition number σ_max/σ_min of I − XY (scaled coordinates).
+    /// Condition number σ_max/σ_min of I − XY (scaled coordinates); for [`OfForm::Riccati`]
+    /// 1/(1 − ρ(X∞Y∞)/γ²), the size of (I − γ⁻²Y∞X∞)⁻¹ in the central controller.
     pub coupling_condition: f64,
     /// The scaling used.
     pub scaling: OutputFeedbackScaling,
@@ -252,6 +307,11 @@ pub fn hinf_output_feedback_lmi(
     opts: &OutputFeedbackOptions,
 ) -> Result<OutputFeedbackDesign, SynthesisError> {
     check_common_options(opts.margin, opts.verify_tol, opts.decay_rate)?;
+    if opts.form == OfForm::Riccati {
+        return Err(SynthesisError::InvalidOption(
+            "OfForm::Riccati is not an LMI; see control::realizable_output_feedback",
+        ));
+    }
     if opts.form == OfForm::PaperTheorem2 {
         if opts.decay_rate != 0.0 {
             return Err(SynthesisError::InvalidOption(
@@ -272,18 +332,44 @@ pub fn hinf_output_feedback_lmi(
             }
         }
     }
-    attempt(plant, opts, None)?.1
+    check_backoff(opts.backoff)?;
+    if opts.backoff == 0.0 || opts.form == OfForm::PaperTheorem2 {
+        return attempt(plant, opts, Level::Minimize)?.1;
+    }
+    let (gamma_opt, _) = solve(plant, opts, Level::Minimize)?;
+    let mut last = None;
+    for level in backoff_levels(gamma_opt, opts.backoff) {
+        let (_, solved) = solve(plant, opts, Level::Fixed(level))?;
+        match solved.design(plant, opts, 0.0) {
+            Ok(mut design) => {
+                design.gamma_reached = gamma_opt;
+                return Ok(design);
+            }
+            Err(e @ SynthesisError::VerificationFailed { .. }) => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.expect("at least one back-off level"))
 }
 
-/// One solve of the LMIs — minimizing γ (`level = None`) or a feasibility problem at a fixed
-/// level γ ≤ `level` — and the reconstruction and verification of its controller: the γ of
-/// the LMI solution, and the verified design or why it failed. An error of the outer `Result`
-/// means the LMI was not solved.
+/// One solve of the LMIs at a [`Level`], and the reconstruction and verification of its
+/// controller (with `opts.verify_tol`): the γ of the LMI solution, and the verified design or
+/// why it failed. An error of the outer `Result` means the LMI was not solved.
 pub(crate) fn attempt(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
-    level: Option<f64>,
+    level: Level,
 ) -> Result<(f64, Result<OutputFeedbackDesign, SynthesisError>), SynthesisError> {
+    let (gamma, solved) = solve(plant, opts, level)?;
+    Ok((gamma, solved.design(plant, opts, opts.verify_tol)))
+}
+
+/// One solve of the LMIs at a [`Level`]: γ (the level itself for `Central`) and the solution.
+fn solve(
+    plant: &OutputFeedbackPlant,
+    opts: &OutputFeedbackOptions,
+    level: Level,
+) -> Result<(f64, Solved), SynthesisError> {
     // Solve for ỹ = y − D₂₂u.
     let p0 = OutputFeedbackPlant::new(
         plant.plant().clone(),
@@ -310,17 +396,55 @@ pub(crate) fn attempt(
         Formulated::Convexified(l) => (&l.problem, &l.gamma),
     };
     let sol = problem.solve(&opts.solver)?;
-    let g = sol.scalar(gamma_var)?;
-    let gamma = match opts.form {
-        OfForm::General | OfForm::Elimination => g,
-        OfForm::PaperTheorem2 => g.max(0.0).sqrt(),
+    let gamma = match (level, opts.form) {
+        (Level::Fixed(l), _) => l,
+        (_, OfForm::General | OfForm::Elimination | OfForm::Riccati) => sol.scalar(gamma_var)?,
+        (_, OfForm::PaperTheorem2) => sol.scalar(gamma_var)?.max(0.0).sqrt(),
     };
-    let verified = (|| {
-        let rec = match &lmi {
+    Ok((
+        gamma,
+        Solved {
+            scaling,
+            sp,
+            lmi,
+            sol,
+            gamma,
+        },
+    ))
+}
+
+/// A solved LMI problem with what its controller needs.
+struct Solved {
+    scaling: OutputFeedbackScaling,
+    /// The scaled plant with D₂₂ = 0.
+    sp: OutputFeedbackPlant,
+    lmi: Formulated,
+    sol: super::lmi::LmiSolution,
+    gamma: f64,
+}
+
+impl Solved {
+    /// The controller of the solution, for the measured y of `plant`, verified: stable, and
+    /// ‖T_zw‖∞ ≤ γ(1 + verify_tol).
+    fn design(
+        &self,
+        plant: &OutputFeedbackPlant,
+        opts: &OutputFeedbackOptions,
+        verify_tol: f64,
+    ) -> Result<OutputFeedbackDesign, SynthesisError> {
+        let Solved {
+            scaling,
+            sp,
+            lmi,
+            sol,
+            gamma,
+        } = self;
+        let gamma = *gamma;
+        let rec = match lmi {
             Formulated::Eliminated(l) => {
                 let (xs, ys) = (sol.value(&l.x)?, sol.value(&l.y)?);
-                let v = elimination::controller_variables(&sp, &scaling, opts, &xs, &ys, gamma)?;
-                reconstruct(&sp, &xs, &ys, &v.k, &v.l, &v.m, &v.n)?
+                let v = elimination::controller_variables(sp, scaling, opts, &xs, &ys, gamma)?;
+                reconstruct(sp, &xs, &ys, &v.k, &v.l, &v.m, &v.n)?
             }
             Formulated::Convexified(l) => {
                 let xs = sol.value(&l.x)?;
@@ -332,7 +456,7 @@ pub(crate) fn attempt(
                     Some(n) => sol.value(n)?,
                     None => DMatrix::zeros(sp.plant().ncontrols(), sp.nmeasured()),
                 };
-                reconstruct(&sp, &xs, &ys, &kh, &lh, &mh, &nh)?
+                reconstruct(sp, &xs, &ys, &kh, &lh, &mh, &nh)?
             }
         };
 
@@ -345,15 +469,22 @@ pub(crate) fn attempt(
         let cl = plant.closed_loop(&ac, &bc, &cc, &dc)?;
         let max_real = certified_max_real(cl.a())?;
         let norm = hinf_norm(&cl)?.value;
-        if norm > gamma * (1.0 + opts.verify_tol) {
+        if norm > gamma * (1.0 + verify_tol) {
             return Err(SynthesisError::VerificationFailed {
                 gamma,
                 closed_loop: norm,
             });
         }
+        if opts.decay_rate > 0.0 && max_real > -opts.decay_rate {
+            return Err(SynthesisError::RequirementNotMet(format!(
+                "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than \
+                 decay_rate = {}",
+                opts.decay_rate
+            )));
+        }
         let controller_max_real = max_real_eigenvalue(&ac)?;
         Ok(OutputFeedbackDesign {
-            form: match &lmi {
+            form: match lmi {
                 Formulated::Eliminated(_) => OfForm::Elimination,
                 Formulated::Convexified(_) if opts.form == OfForm::PaperTheorem2 => {
                     OfForm::PaperTheorem2
@@ -376,8 +507,7 @@ pub(crate) fn attempt(
             solve_time: sol.solve_time,
             size: sol.size,
         })
-    })();
-    Ok((gamma, verified))
+    }
 }
 
 /// The LMIs actually solved: the elimination form or the convexified one.
@@ -403,7 +533,7 @@ fn build(
     sp: &OutputFeedbackPlant,
     scaling: &OutputFeedbackScaling,
     opts: &OutputFeedbackOptions,
-    level: Option<f64>,
+    level: Level,
 ) -> Result<OfLmi, SynthesisError> {
     let p = sp.plant();
     let (n, nw, nu, nz, ny) = sp.dimensions();
@@ -423,7 +553,7 @@ fn build(
     let (c2, d21) = (sp.c2(), sp.d21());
 
     let eye = |k| DMatrix::<f64>::identity(k, k);
-    let alpha = opts.decay_rate;
+    let alpha = lmi_decay_rate(opts);
     let m11 = ye
         .scale(2.0 * alpha)
         .add(&ye.left_mul(a)?.add(&me.left_mul(b2)?)?.plus_transpose()?)?
@@ -458,8 +588,8 @@ fn build(
     let sw2 = DMatrix::from_diagonal(&scaling.base.disturbance.map(|v| -(1.0 + eps) * v * v));
     let szm2 = DMatrix::from_diagonal(&scaling.base.performance.map(|v| -(1.0 + eps) / (v * v)));
     let (m33, m44) = match opts.form {
-        // −γ S_w², −γ S_z⁻²
-        OfForm::General | OfForm::Elimination => (
+        // −γ S_w², −γ S_z⁻² (`Riccati` is rejected before any LMI is built)
+        OfForm::General | OfForm::Elimination | OfForm::Riccati => (
             gamma.expr().scalar_times(&sw2)?,
             gamma.expr().scalar_times(&szm2)?,
         ),
@@ -479,21 +609,14 @@ fn build(
     ])?;
     lmi.pd(&coupling)?;
     lmi.nsd(&big)?;
-    match level {
-        None => lmi.minimize(&gamma.expr())?,
-        Some(level) => {
-            // γ ≤ level (γ² ≤ level² in the paper's normalization), no objective.
-            let bound = match opts.form {
-                OfForm::General | OfForm::Elimination => level,
-                OfForm::PaperTheorem2 => level * level,
-            };
-            lmi.nonneg(
-                &gamma
-                    .expr()
-                    .neg()
-                    .add_constant(&DMatrix::from_element(1, 1, bound))?,
-            )?;
-        }
+    // γ itself, or γ² in the paper's normalization.
+    let value = |l: f64| match opts.form {
+        OfForm::General | OfForm::Elimination | OfForm::Riccati => l,
+        OfForm::PaperTheorem2 => l * l,
+    };
+    constrain_level(&mut lmi, &gamma, level, value)?;
+    if level == Level::Minimize {
+        lmi.minimize(&gamma.expr())?;
     }
     Ok(OfLmi {
         problem: lmi,

@@ -40,7 +40,7 @@
 use nalgebra::DMatrix;
 
 use super::lmi::{LmiProblem, MatExpr};
-use super::output_feedback::{OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt};
+use super::output_feedback::{Level, OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt};
 use super::state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, add_gain_bound,
     verified_design,
@@ -208,13 +208,13 @@ pub fn paper_output_feedback(
         form: OfForm::PaperTheorem2,
         ..opts.clone()
     };
-    let (gamma0, first) = attempt(plant, &opts, None)?;
+    let (gamma0, first) = attempt(plant, &opts, Level::Minimize)?;
     let first = match first {
         Ok(d) => return Ok(d),
         Err(e) => e,
     };
     back_off(gamma0, first, |level| {
-        attempt(plant, &opts, Some(level)).map(|(_, r)| {
+        attempt(plant, &opts, Level::AtMost(level)).map(|(_, r)| {
             r.map(|mut d| {
                 d.gamma_reached = gamma0;
                 d

@@ -154,6 +154,9 @@ pub enum SynthesisError {
         /// Why the last level tried failed.
         last: Box<SynthesisError>,
     },
+    /// The final controller does not meet a requirement of the user (gain bound, decay rate).
+    #[error("{0}")]
+    RequirementNotMet(String),
     /// The closed-loop H∞ norm exceeds the LMI bound.
     #[error("closed-loop H∞ norm {closed_loop:.6e} exceeds the LMI bound γ = {gamma:.6e}")]
     VerificationFailed {
@@ -176,11 +179,20 @@ pub struct SynthesisOptions {
     pub margin: f64,
     /// Guaranteed decay rate α ≥ 0 of the closed loop (module docs, "Decay rate").
     pub decay_rate: f64,
-    /// Relative tolerance of the check ‖T_zw‖∞ ≤ γ(1 + verify_tol).
+    /// Relative tolerance of the check ‖T_zw‖∞ ≤ γ(1 + verify_tol) of a design at the optimum
+    /// itself (`backoff` = 0); a backed-off design must verify with ‖T_zw‖∞ ≤ γ exactly.
     pub verify_tol: f64,
+    /// Back-off δ ≥ 0 (module docs, "Back-off"): the controller is the central solution at
+    /// γ = (1 + δ)γ*, not one at the optimum γ* itself. 0 returns the solver's point at the
+    /// optimum (not unique where the optimal face is flat, and ill-conditioned).
+    pub backoff: f64,
     /// Clarabel settings.
     pub solver: SolveOptions,
 }
+
+/// The default back-off δ: 1 % above the optimal level, as MATLAB's `hinfsyn` leaves a
+/// relative gap of the same order between its γ and the optimum.
+pub const DEFAULT_BACKOFF: f64 = 0.01;
 
 impl Default for SynthesisOptions {
     fn default() -> Self {
@@ -190,6 +202,7 @@ impl Default for SynthesisOptions {
             margin: 1e-6,
             decay_rate: 0.0,
             verify_tol: 1e-4,
+            backoff: DEFAULT_BACKOFF,
             solver: SolveOptions::default(),
         }
     }
@@ -199,6 +212,7 @@ impl SynthesisOptions {
     /// Checks the options (margin, verification tolerance, decay rate, gain bound).
     pub(crate) fn check(&self) -> Result<(), SynthesisError> {
         check_common_options(self.margin, self.verify_tol, self.decay_rate)?;
+        check_backoff(self.backoff)?;
         if let Some(kappa) = self.gain_bound
             && !(kappa.is_finite() && kappa > 0.0)
         {
@@ -228,6 +242,16 @@ pub(crate) fn check_common_options(
     if !(decay_rate.is_finite() && decay_rate >= 0.0) {
         return Err(SynthesisError::InvalidOption(
             "decay_rate must be finite and ≥ 0",
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a back-off δ: finite, in [0, 1].
+pub(crate) fn check_backoff(delta: f64) -> Result<(), SynthesisError> {
+    if !(delta.is_finite() && (0.0..=1.0).contains(&delta)) {
+        return Err(SynthesisError::InvalidOption(
+            "backoff must be a relative amount in [0, 1]",
         ));
     }
     Ok(())
@@ -452,12 +476,13 @@ fn reference_gamma(plant: &GeneralizedPlant) -> f64 {
 pub struct StateFeedbackDesign {
     /// Gain K of u = Kx.
     pub k: DMatrix<f64>,
-    /// Optimal γ of the LMI (an upper bound on the closed-loop norm).
+    /// The level γ the design guarantees: ‖T_zw‖∞ ≤ γ. The backed-off level (1 + δ)γ* (module
+    /// docs, "Back-off"), or the optimum itself with δ = 0.
     pub gamma: f64,
-    /// The smallest γ the solver reached; larger than `gamma` only for the paper's Theorem 1
-    /// when that solution did not verify and the design backed off (see [`super::paper`]).
+    /// The optimal level γ* the solver reached (≤ `gamma`): the best any state feedback of
+    /// these LMIs achieves.
     pub gamma_reached: f64,
-    /// ‖T_zw‖∞ of the closed loop (Bruinsma–Steinbuch), ≤ γ(1 + verify_tol).
+    /// ‖T_zw‖∞ of the closed loop (Bruinsma–Steinbuch), ≤ γ.
     pub closed_loop_norm: f64,
     /// Largest real part of the eigenvalues of A + B₂K (< 0).
     pub closed_loop_max_real: f64,
@@ -479,7 +504,9 @@ pub struct StateFeedbackDesign {
     pub size: ProblemSize,
 }
 
-/// H∞ state-feedback synthesis by LMI: minimize γ subject to the LMIs of the module docs.
+/// H∞ state-feedback synthesis by LMI: the optimal level γ* of the LMIs of the module docs,
+/// then the central solution at the backed-off level γ = (1 + δ)γ* (module docs, "Back-off"),
+/// verified.
 pub fn hinf_state_feedback_lmi(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
@@ -487,123 +514,261 @@ pub fn hinf_state_feedback_lmi(
     opts.check()?;
     let scaling = PlantScaling::chosen(plant, opts.scaling);
     let sp = scaling.apply(plant)?;
-    let (n, nw, nu, nz) = (
-        sp.nstates(),
-        sp.ndisturbances(),
-        sp.ncontrols(),
-        sp.nperformance(),
-    );
+    let setup = SfSetup::new(plant, &sp, &scaling);
 
-    let mut lmi = LmiProblem::new();
-    lmi.set_strict_margin(opts.margin)?;
-    let q = lmi.symmetric(n);
-    let y = lmi.full(nu, n);
-    let g = lmi.scalar();
-    let qe = q.expr();
-    let ye = y.expr();
-    // He(ÂQ̂ + B̂₂Ŷ) + 2αQ̂: A → A + αI for the decay rate α.
-    let m11 = qe
-        .left_mul(sp.a())?
-        .add(&ye.left_mul(sp.b2())?)?
-        .plus_transpose()?
-        .add(&qe.scale(2.0 * opts.decay_rate))?;
-    let m13 = qe
-        .right_mul(&sp.c1().transpose())?
-        .add(&ye.transpose().right_mul(&sp.d12().transpose())?)?;
-    let eps = opts.margin;
-    let m11 = m11.add_constant(&(DMatrix::identity(n, n) * eps))?;
-    let form = if sp.d11().iter().all(|v| *v == 0.0) {
-        SfForm::WithoutFeedthrough
-    } else {
-        SfForm::General
-    };
-    // The unit of the objective: γ_ref (or γ_ref²), so that the solver sees a variable of
-    // order one (module docs, "Objective unit").
-    let gamma_ref = reference_gamma(plant);
-    // The factor σ of Q = σ T Q̂ T, Y = σ S_u Ŷ T: s_w⁻² in the form without D₁₁ (module
-    // docs, "Scaling"), so that its constant B̂₁ S_w⁻² B̂₁ᵀ/σ is of order one.
-    let sigma = match form {
-        SfForm::General => 1.0,
-        SfForm::WithoutFeedthrough => {
-            let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
-            1.0 / (sw_max * sw_max)
-        }
-    };
-    let m = match form {
-        SfForm::General => {
-            // Margins: a relative margin (1 + ε) on the γ blocks, so that the margin perturbs
-            // γ by the factor 1 + ε whatever the units of w and z.
-            let sw2 = DMatrix::from_diagonal(
-                &scaling
-                    .disturbance
-                    .map(|v| -(1.0 + eps) * gamma_ref * v * v),
-            );
-            let szm2 = DMatrix::from_diagonal(
-                &scaling
-                    .performance
-                    .map(|v| -(1.0 + eps) * gamma_ref / (v * v)),
-            );
-            MatExpr::sym_block(&[
-                vec![
-                    Some(m11),
-                    Some(MatExpr::constant(sp.b1().clone())),
-                    Some(m13),
-                ],
-                vec![
-                    None,
-                    Some(g.expr().scalar_times(&sw2)?),
-                    Some(MatExpr::constant(sp.d11().transpose())),
-                ],
-                vec![None, None, Some(g.expr().scalar_times(&szm2)?)],
-            ])?
-        }
-        SfForm::WithoutFeedthrough => {
-            // [He(ÂQ̂ + B̂₂Ŷ) + B̂₁ S_w⁻² B̂₁ᵀ/σ, Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ; ∗, −γ² S_z⁻²/σ] (module
-            // docs, "Without D₁₁").
-            let b1w = sp.b1()
-                * DMatrix::from_diagonal(&scaling.disturbance.map(|v| 1.0 / (v * v * sigma)))
-                * sp.b1().transpose();
-            let szm2 = DMatrix::from_diagonal(
-                &scaling
-                    .performance
-                    .map(|v| -(1.0 + eps) * gamma_ref * gamma_ref / (v * v * sigma)),
-            );
-            MatExpr::sym_block(&[
-                vec![Some(m11.add_constant(&b1w)?), Some(m13)],
-                vec![None, Some(g.expr().scalar_times(&szm2)?)],
-            ])?
-        }
-    };
-    debug_assert_eq!(
-        m.shape().0,
-        n + nz + if form == SfForm::General { nw } else { 0 }
-    );
-    lmi.nsd(&m)?;
-    match opts.gain_bound {
-        // Q̂ − q T⁻² ≻ 0 there proves Q̂ ≻ 0: one PSD cone fewer.
-        Some(kappa) => add_gain_bound(&mut lmi, &qe, &ye, &scaling, kappa, true)?,
-        None => {
-            lmi.pd(&qe)?;
+    // Stage 1: the optimal level.
+    let mut stage1 = setup.build(&sp, &scaling, opts)?;
+    stage1.problem.minimize(&stage1.gamma.expr())?;
+    let sol = stage1.problem.solve(&opts.solver)?;
+    let gamma_opt = setup.gamma_of(sol.scalar(&stage1.gamma)?);
+    if opts.backoff == 0.0 {
+        let (q1, y1) = (sol.value(&stage1.q)?, sol.value(&stage1.y)?);
+        return verified_design(
+            plant,
+            scaling,
+            &sol,
+            (&q1, &y1),
+            setup.sigma,
+            gamma_opt,
+            opts.verify_tol,
+        )
+        .and_then(|d| check_requirements(d, opts));
+    }
+
+    // Stage 2: a point strictly inside the LMIs at a fixed level above γ* (module docs,
+    // "Back-off").
+    let mut last = None;
+    for level in backoff_levels(gamma_opt, opts.backoff) {
+        let mut stage2 = setup.build(&sp, &scaling, opts)?;
+        let fixed = setup.variable_at(level);
+        stage2.problem.zero(
+            &stage2
+                .gamma
+                .expr()
+                .add_constant(&DMatrix::from_element(1, 1, -fixed))?,
+        )?;
+        let sol = stage2.problem.solve(&opts.solver)?;
+        let (q2, y2) = (sol.value(&stage2.q)?, sol.value(&stage2.y)?);
+        match verified_design(
+            plant,
+            scaling.clone(),
+            &sol,
+            (&q2, &y2),
+            setup.sigma,
+            level,
+            0.0,
+        ) {
+            Ok(mut design) => {
+                design.gamma_reached = gamma_opt;
+                return check_requirements(design, opts);
+            }
+            Err(e @ SynthesisError::VerificationFailed { .. }) => last = Some(e),
+            Err(e) => return Err(e),
         }
     }
-    lmi.minimize(&g.expr())?;
-    let sol = lmi.solve(&opts.solver)?;
+    Err(last.expect("at least one back-off level"))
+}
 
-    let gamma = match form {
-        SfForm::General => gamma_ref * sol.scalar(&g)?,
-        SfForm::WithoutFeedthrough => gamma_ref * sol.scalar(&g)?.max(0.0).sqrt(),
-    };
-    let qs = sol.value(&q)?;
-    let ys = sol.value(&y)?;
-    verified_design(
-        plant,
-        scaling,
-        &sol,
-        (&qs, &ys),
-        sigma,
-        gamma,
-        opts.verify_tol,
-    )
+/// How many times the back-off is widened (δ, 2δ, 4δ) when a controller does not verify.
+const BACKOFF_TRIES: i32 = 3;
+
+/// The levels (1 + δ)γ*, (1 + 2δ)γ*, (1 + 4δ)γ* of the back-off.
+pub(crate) fn backoff_levels(gamma_opt: f64, delta: f64) -> impl Iterator<Item = f64> {
+    (0..BACKOFF_TRIES).map(move |k| gamma_opt * (1.0 + delta * 2f64.powi(k)))
+}
+
+/// The final controller against what the user asked for: the gain bound and the decay rate
+/// (imposed with a small margin in the LMIs, checked here without one).
+fn check_requirements(
+    design: StateFeedbackDesign,
+    opts: &SynthesisOptions,
+) -> Result<StateFeedbackDesign, SynthesisError> {
+    if let Some(kappa) = opts.gain_bound
+        && design.gain_norm > kappa
+    {
+        return Err(SynthesisError::RequirementNotMet(format!(
+            "‖K‖₂ = {:.6e} exceeds gain_bound = {kappa:.6e}",
+            design.gain_norm
+        )));
+    }
+    if opts.decay_rate > 0.0 && design.closed_loop_max_real > -opts.decay_rate {
+        return Err(SynthesisError::RequirementNotMet(format!(
+            "the slowest closed-loop mode has Re λ = {:.6e}, slower than decay_rate = {}",
+            design.closed_loop_max_real, opts.decay_rate
+        )));
+    }
+    Ok(design)
+}
+
+/// Relative margin by which the LMIs tighten the user's gain bound and decay rate, so that
+/// the final controller meets them exactly despite the solver's tolerances.
+pub(crate) const REQUIREMENT_MARGIN: f64 = 1e-4;
+
+/// What the two solves of [`hinf_state_feedback_lmi`] share: the form, the objective unit
+/// and the factor σ of the scaled variables.
+struct SfSetup {
+    form: SfForm,
+    gamma_ref: f64,
+    sigma: f64,
+}
+
+/// The LMIs of a state-feedback solve and their variables.
+struct SfLmi {
+    problem: LmiProblem,
+    q: super::lmi::Var,
+    y: super::lmi::Var,
+    /// γ/γ_ref, or γ²/γ_ref² in the form without D₁₁.
+    gamma: super::lmi::Var,
+}
+
+impl SfSetup {
+    fn new(plant: &GeneralizedPlant, sp: &GeneralizedPlant, scaling: &PlantScaling) -> SfSetup {
+        let form = if sp.d11().iter().all(|v| *v == 0.0) {
+            SfForm::WithoutFeedthrough
+        } else {
+            SfForm::General
+        };
+        // The unit of the objective: γ_ref (or γ_ref²), so that the solver sees a variable of
+        // order one (module docs, "Objective unit").
+        let gamma_ref = reference_gamma(plant);
+        // The factor σ of Q = σ T Q̂ T, Y = σ S_u Ŷ T: s_w⁻² in the form without D₁₁ (module
+        // docs, "Scaling"), so that its constant B̂₁ S_w⁻² B̂₁ᵀ/σ is of order one.
+        let sigma = match form {
+            SfForm::General => 1.0,
+            SfForm::WithoutFeedthrough => {
+                let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
+                1.0 / (sw_max * sw_max)
+            }
+        };
+        SfSetup {
+            form,
+            gamma_ref,
+            sigma,
+        }
+    }
+
+    /// γ from the value of the solver's variable.
+    fn gamma_of(&self, v: f64) -> f64 {
+        match self.form {
+            SfForm::General => self.gamma_ref * v,
+            SfForm::WithoutFeedthrough => self.gamma_ref * v.max(0.0).sqrt(),
+        }
+    }
+
+    /// The solver's variable at level γ.
+    fn variable_at(&self, gamma: f64) -> f64 {
+        let v = gamma / self.gamma_ref;
+        match self.form {
+            SfForm::General => v,
+            SfForm::WithoutFeedthrough => v * v,
+        }
+    }
+
+    /// The LMIs of the module docs, without an objective.
+    fn build(
+        &self,
+        sp: &GeneralizedPlant,
+        scaling: &PlantScaling,
+        opts: &SynthesisOptions,
+    ) -> Result<SfLmi, SynthesisError> {
+        let (n, nw, nu, nz) = (
+            sp.nstates(),
+            sp.ndisturbances(),
+            sp.ncontrols(),
+            sp.nperformance(),
+        );
+        let mut lmi = LmiProblem::new();
+        lmi.set_strict_margin(opts.margin)?;
+        let q = lmi.symmetric(n);
+        let y = lmi.full(nu, n);
+        let g = lmi.scalar();
+        let qe = q.expr();
+        let ye = y.expr();
+        // He(ÂQ̂ + B̂₂Ŷ) + 2αQ̂: A → A + αI for the decay rate α (tightened a little, so
+        // that the controller meets α itself).
+        let alpha = opts.decay_rate * (1.0 + REQUIREMENT_MARGIN);
+        let m11 = qe
+            .left_mul(sp.a())?
+            .add(&ye.left_mul(sp.b2())?)?
+            .plus_transpose()?
+            .add(&qe.scale(2.0 * alpha))?;
+        let m13 = qe
+            .right_mul(&sp.c1().transpose())?
+            .add(&ye.transpose().right_mul(&sp.d12().transpose())?)?;
+        let eps = opts.margin;
+        let m11 = m11.add_constant(&(DMatrix::identity(n, n) * eps))?;
+        let (gamma_ref, sigma) = (self.gamma_ref, self.sigma);
+        let m = match self.form {
+            SfForm::General => {
+                // Margins: a relative margin (1 + ε) on the γ blocks, so that the margin
+                // perturbs γ by the factor 1 + ε whatever the units of w and z.
+                let sw2 = DMatrix::from_diagonal(
+                    &scaling
+                        .disturbance
+                        .map(|v| -(1.0 + eps) * gamma_ref * v * v),
+                );
+                let szm2 = DMatrix::from_diagonal(
+                    &scaling
+                        .performance
+                        .map(|v| -(1.0 + eps) * gamma_ref / (v * v)),
+                );
+                MatExpr::sym_block(&[
+                    vec![
+                        Some(m11),
+                        Some(MatExpr::constant(sp.b1().clone())),
+                        Some(m13),
+                    ],
+                    vec![
+                        None,
+                        Some(g.expr().scalar_times(&sw2)?),
+                        Some(MatExpr::constant(sp.d11().transpose())),
+                    ],
+                    vec![None, None, Some(g.expr().scalar_times(&szm2)?)],
+                ])?
+            }
+            SfForm::WithoutFeedthrough => {
+                // [He(ÂQ̂ + B̂₂Ŷ) + B̂₁ S_w⁻² B̂₁ᵀ/σ, Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ; ∗, −γ² S_z⁻²/σ] (module
+                // docs, "Without D₁₁").
+                let b1w = sp.b1()
+                    * DMatrix::from_diagonal(&scaling.disturbance.map(|v| 1.0 / (v * v * sigma)))
+                    * sp.b1().transpose();
+                let szm2 = DMatrix::from_diagonal(
+                    &scaling
+                        .performance
+                        .map(|v| -(1.0 + eps) * gamma_ref * gamma_ref / (v * v * sigma)),
+                );
+                MatExpr::sym_block(&[
+                    vec![Some(m11.add_constant(&b1w)?), Some(m13)],
+                    vec![None, Some(g.expr().scalar_times(&szm2)?)],
+                ])?
+            }
+        };
+        debug_assert_eq!(
+            m.shape().0,
+            n + nz + if self.form == SfForm::General { nw } else { 0 }
+        );
+        lmi.nsd(&m)?;
+        match opts.gain_bound {
+            // Q̂ − q T⁻² ≻ 0 there proves Q̂ ≻ 0: one PSD cone fewer.
+            Some(kappa) => add_gain_bound(
+                &mut lmi,
+                &qe,
+                &ye,
+                scaling,
+                kappa * (1.0 - REQUIREMENT_MARGIN),
+                true,
+            )?,
+            None => {
+                lmi.pd(&qe)?;
+            }
+        }
+        Ok(SfLmi {
+            problem: lmi,
+            q,
+            y,
+            gamma: g,
+        })
+    }
 }
 
 /// The gain K = S_u (Ŷ Q̂⁻¹) T⁻¹ of a scaled LMI solution (Q = σ T Q̂ T, Y = σ S_u Ŷ T; σ

@@ -28,12 +28,13 @@ use super::controller::Controller;
 use super::hinf_norm::{HinfError, hinf_norm};
 use super::lmi::{LmiError, SolverStatus};
 
-use super::output_feedback::{
-    OfForm, OutputFeedbackDesign, OutputFeedbackOptions, hinf_output_feedback_lmi,
-};
+use super::output_feedback::{OfForm, OutputFeedbackDesign, OutputFeedbackOptions};
 use super::paper::{paper_output_feedback, paper_state_feedback};
 use super::pbh::{HiddenMode, undetectable_modes_at, unstabilizable_modes_at};
 use super::plant::{Formulation, NamedPlant, PlantError, generalized_plant, physical_outputs};
+use super::realizable::{
+    DesignMethod, MethodChoice, realizable_output_feedback, realizable_state_feedback,
+};
 use super::state_feedback::{
     StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
 };
@@ -171,6 +172,9 @@ pub struct SynthOptions {
     pub output_feedback: OutputFeedbackOptions,
     /// Design the output-feedback controller too (if the model has measured outputs).
     pub with_output_feedback: bool,
+    /// Riccati or LMI for the realizable designs ([`super::realizable`]); the paper's
+    /// formulation always uses its LMIs.
+    pub method: MethodChoice,
 }
 
 impl Default for SynthOptions {
@@ -179,6 +183,7 @@ impl Default for SynthOptions {
             state_feedback: SynthesisOptions::default(),
             output_feedback: OutputFeedbackOptions::default(),
             with_output_feedback: true,
+            method: MethodChoice::Auto,
         }
     }
 }
@@ -283,24 +288,47 @@ pub struct Synthesis {
     pub physical_outputs: Vec<String>,
     /// ‖road → z_p‖∞ of the passive car.
     pub physical_open_loop_hinf: f64,
-    /// The state-feedback design.
-    pub state_feedback: StateFeedbackResult,
-    /// The output-feedback design (`None` if not asked for or the model has no measured
-    /// outputs).
-    pub output_feedback: Option<OutputFeedbackResult>,
+    /// The state-feedback design, or why it failed (each design succeeds or fails on its own).
+    pub state_feedback: Result<StateFeedbackResult, SynthError>,
+    /// The output-feedback design, or why it failed (`None` if not asked for or the model has
+    /// no measured outputs).
+    pub output_feedback: Option<Result<OutputFeedbackResult, SynthError>>,
     /// Remarks on the problem (singularity, what limits γ), in plain words.
     pub notes: Vec<String>,
 }
 
 impl Synthesis {
-    /// The state-feedback controller.
-    pub fn state_feedback_controller(&self) -> Controller {
-        self.state_feedback.controller()
+    /// The state-feedback controller, if the design succeeded.
+    pub fn state_feedback_controller(&self) -> Option<Controller> {
+        self.state_feedback.as_ref().ok().map(|r| r.controller())
     }
 
-    /// The output-feedback controller, if designed.
+    /// The output-feedback controller, if designed and the design succeeded.
     pub fn output_feedback_controller(&self) -> Option<Controller> {
-        self.output_feedback.as_ref().map(|o| o.controller())
+        self.output_feedback
+            .as_ref()
+            .and_then(|r| r.as_ref().ok())
+            .map(|o| o.controller())
+    }
+
+    /// The designs that succeeded.
+    pub fn successful(&self) -> (Option<&StateFeedbackResult>, Option<&OutputFeedbackResult>) {
+        (
+            self.state_feedback.as_ref().ok(),
+            self.output_feedback.as_ref().and_then(|r| r.as_ref().ok()),
+        )
+    }
+
+    /// The designs that failed, and why.
+    pub fn failures(&self) -> Vec<&SynthError> {
+        let mut failed = Vec::new();
+        if let Err(e) = &self.state_feedback {
+            failed.push(e);
+        }
+        if let Some(Err(e)) = &self.output_feedback {
+            failed.push(e);
+        }
+        failed
     }
 }
 
@@ -349,6 +377,11 @@ struct SynthesisProblem {
     with_of: bool,
     /// Asked for (for the note when the model has no measured outputs).
     of_requested: bool,
+    /// Riccati or LMI for the realizable designs.
+    method: MethodChoice,
+    /// Why the output feedback cannot be designed, found before any solver runs (modes the
+    /// sensors do not see, or the actuators do not reach, at the decay rate).
+    of_precheck: Option<SynthError>,
     /// (C_z, D_zu, D_zd) of the paper's physical outputs, and their names.
     physical: (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>),
     physical_names: Vec<String>,
@@ -375,16 +408,18 @@ impl SynthesisProblem {
         let (sf_opts, of_opts) = formulation_options(formulation, settings, opts);
         check_reachable(&plant, sf_opts.decay_rate)?;
         let with_of = opts.with_output_feedback && p.nmeasured() > 0;
+        let mut of_precheck = None;
         if with_of {
             let alpha = of_opts.decay_rate;
             let modes = undetectable_modes_at(p.plant().a(), p.c2(), alpha)?;
-            if !modes.is_empty() {
-                return Err(SynthError::NotDetectable {
+            of_precheck = if !modes.is_empty() {
+                Some(SynthError::NotDetectable {
                     modes: describe_modes(&modes, &plant.states),
                     decay_rate: alpha,
-                });
-            }
-            check_reachable(&plant, alpha)?;
+                })
+            } else {
+                check_reachable(&plant, alpha).err()
+            };
         }
         let physical = physical_outputs(d, &plant);
         let physical_names = plant
@@ -399,6 +434,8 @@ impl SynthesisProblem {
             of_opts,
             with_of,
             of_requested: opts.with_output_feedback,
+            method: opts.method,
+            of_precheck,
             physical,
             physical_names,
         })
@@ -413,6 +450,8 @@ impl SynthesisProblem {
             of_opts,
             with_of,
             of_requested,
+            method,
+            of_precheck,
             physical,
             physical_names,
         } = self;
@@ -430,22 +469,23 @@ impl SynthesisProblem {
         )?;
         let physical_open_loop_hinf = norm_or_infinity(&physical_open)?;
 
-        let (sf_method, of_method) = match formulation {
-            Formulation::Paper => ("Theorem 1, eq. 37", "Theorem 2, eq. 53-54"),
-            Formulation::Realizable => ("bounded-real LMI", "output-feedback LMI"),
-        };
         // The two designs are independent solves: the output feedback runs on a thread of its
         // own (each solver on one thread, so the results do not depend on it).
+        let with_of = with_of && of_precheck.is_none();
         let (sf_design, of_design) = std::thread::scope(|scope| {
             let of_design = with_of.then(|| {
                 scope.spawn(|| match formulation {
-                    Formulation::Paper => paper_output_feedback(p, &of_opts),
-                    Formulation::Realizable => hinf_output_feedback_lmi(p, &of_opts),
+                    Formulation::Paper => {
+                        paper_output_feedback(p, &of_opts).map(|d| (d, DesignMethod::Lmi))
+                    }
+                    Formulation::Realizable => realizable_output_feedback(p, &of_opts, method),
                 })
             });
             let sf_design = match formulation {
-                Formulation::Paper => paper_state_feedback(p.plant(), &sf_opts),
-                Formulation::Realizable => hinf_state_feedback_lmi(p.plant(), &sf_opts),
+                Formulation::Paper => {
+                    paper_state_feedback(p.plant(), &sf_opts).map(|d| (d, DesignMethod::Lmi))
+                }
+                Formulation::Realizable => realizable_state_feedback(p.plant(), &sf_opts, method),
             };
             let of_design = of_design.map(|thread| {
                 thread
@@ -454,82 +494,62 @@ impl SynthesisProblem {
             });
             (sf_design, of_design)
         });
-        let sf_design = sf_design.map_err(|source| SynthError::StateFeedback {
-            formulation: formulation.name(),
-            method: sf_method,
-            source,
-        })?;
-        let k = &sf_design.k;
-        let sf_physical = {
-            let acl = p.plant().a() + p.plant().b2() * k;
-            let b = p.plant().b1().columns(0, road).into_owned();
-            hinf_norm(&StateSpace::new(
-                acl,
-                b,
-                &physical.0 + &physical.1 * k,
-                physical.2.clone(),
-            )?)?
-            .value
-        };
-        let state_feedback = StateFeedbackResult {
-            method: sf_method,
-            gain_bound: sf_opts.gain_bound,
-            decay_rate: sf_opts.decay_rate,
-            max_abs_gain: k.amax(),
-            physical_hinf: sf_physical,
-            solver: SolverInfo {
-                status: sf_design.status,
-                iterations: sf_design.iterations,
-                solve_time: sf_design.solve_time,
-            },
-            design: sf_design,
-        };
-
-        let output_feedback = if let Some(design) = of_design {
-            let design = design.map_err(|source| SynthError::OutputFeedback {
+        let state_feedback = sf_design
+            .map_err(|source| SynthError::StateFeedback {
                 formulation: formulation.name(),
-                method: of_method,
+                method: sf_method_name(formulation, None),
                 source,
-            })?;
-            let physical_hinf = physical_closed_loop(p, &design, &physical, road)?;
-            Some(OutputFeedbackResult {
-                method: match (formulation, design.form) {
-                    (Formulation::Paper, _) => of_method,
-                    (_, OfForm::Elimination) => {
-                        "elimination LMI (Gahinet-Apkarian), explicit controller"
-                    }
-                    (_, _) => "Scherer/Gahinet-Apkarian LMI",
-                },
-                decay_rate: of_opts.decay_rate,
-                max_abs_entries: [
-                    design.ac.amax(),
-                    design.bc.amax(),
-                    design.cc.amax(),
-                    design.dc.amax(),
-                ],
-                physical_hinf,
-                solver: SolverInfo {
-                    status: design.status,
-                    iterations: design.iterations,
-                    solve_time: design.solve_time,
-                },
-                design,
             })
-        } else {
-            if of_requested {
-                notes.push(
-                    "the model has no measured outputs: no output-feedback design (add \
-                     [[measured_outputs]] for one)"
-                        .to_string(),
-                );
+            .and_then(|(design, used)| {
+                state_feedback_result(p, &physical, road, &sf_opts, design, used, formulation)
+            });
+
+        let output_feedback = match (of_design, of_precheck) {
+            (_, Some(precheck)) => Some(Err(precheck)),
+            (Some(design), None) => Some(
+                design
+                    .map_err(|source| SynthError::OutputFeedback {
+                        formulation: formulation.name(),
+                        method: of_method_name(formulation, None),
+                        source,
+                    })
+                    .and_then(|(design, used)| {
+                        let physical_hinf = physical_closed_loop(p, &design, &physical, road)?;
+                        Ok(OutputFeedbackResult {
+                            method: of_method_name(formulation, Some((design.form, used))),
+                            decay_rate: of_opts.decay_rate,
+                            max_abs_entries: [
+                                design.ac.amax(),
+                                design.bc.amax(),
+                                design.cc.amax(),
+                                design.dc.amax(),
+                            ],
+                            physical_hinf,
+                            solver: SolverInfo {
+                                status: design.status,
+                                iterations: design.iterations,
+                                solve_time: design.solve_time,
+                            },
+                            design,
+                        })
+                    }),
+            ),
+            (None, None) => {
+                if of_requested {
+                    notes.push(
+                        "the model has no measured outputs: no output-feedback design (add \
+                         [[measured_outputs]] for one)"
+                            .to_string(),
+                    );
+                }
+                None
             }
-            None
         };
 
         notes.extend(problem_notes(
             &plant,
-            &state_feedback,
-            output_feedback.as_ref(),
+            state_feedback.as_ref().ok(),
+            output_feedback.as_ref().and_then(|r| r.as_ref().ok()),
             physical_open_loop_hinf,
         ));
         Ok(Synthesis {
@@ -543,6 +563,67 @@ impl SynthesisProblem {
             notes,
         })
     }
+}
+
+/// The name of the state-feedback method, once known (`used`).
+fn sf_method_name(formulation: Formulation, used: Option<DesignMethod>) -> &'static str {
+    match (formulation, used) {
+        (Formulation::Paper, _) => "Theorem 1, eq. 37",
+        (Formulation::Realizable, Some(DesignMethod::Riccati)) => "Riccati central gain (DGKF)",
+        (Formulation::Realizable, Some(DesignMethod::Lmi)) => "bounded-real LMI",
+        (Formulation::Realizable, None) => "Riccati or bounded-real LMI",
+    }
+}
+
+/// The name of the output-feedback method, once known.
+fn of_method_name(formulation: Formulation, used: Option<(OfForm, DesignMethod)>) -> &'static str {
+    match (formulation, used) {
+        (Formulation::Paper, _) => "Theorem 2, eq. 53-54",
+        (_, Some((_, DesignMethod::Riccati))) => "Riccati central controller (DGKF)",
+        (_, Some((OfForm::Elimination, _))) => {
+            "elimination LMI (Gahinet-Apkarian), explicit controller"
+        }
+        (_, Some(_)) => "Scherer/Gahinet-Apkarian LMI",
+        (_, None) => "Riccati or output-feedback LMI",
+    }
+}
+
+/// A verified state-feedback design with what the report adds: the physical norm, the
+/// largest gain.
+fn state_feedback_result(
+    p: &OutputFeedbackPlant,
+    physical: &(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>),
+    road: usize,
+    opts: &SynthesisOptions,
+    design: StateFeedbackDesign,
+    used: DesignMethod,
+    formulation: Formulation,
+) -> Result<StateFeedbackResult, SynthError> {
+    let k = &design.k;
+    let physical_hinf = {
+        let acl = p.plant().a() + p.plant().b2() * k;
+        let b = p.plant().b1().columns(0, road).into_owned();
+        hinf_norm(&StateSpace::new(
+            acl,
+            b,
+            &physical.0 + &physical.1 * k,
+            physical.2.clone(),
+        )?)?
+        .value
+    };
+    Ok(StateFeedbackResult {
+        method: sf_method_name(formulation, Some(used)),
+        gain_bound: opts.gain_bound,
+        decay_rate: opts.decay_rate,
+        max_abs_gain: k.amax(),
+        physical_hinf,
+        solver: SolverInfo {
+            status: design.status,
+            iterations: design.iterations,
+            solve_time: design.solve_time,
+        },
+        design,
+    })
 }
 
 /// The options of the two designs of a formulation: the realizable one takes the spec's gain
@@ -630,7 +711,7 @@ fn physical_closed_loop(
 /// Plain-words remarks on what limits the designs.
 fn problem_notes(
     plant: &NamedPlant,
-    sf: &StateFeedbackResult,
+    sf: Option<&StateFeedbackResult>,
     of: Option<&OutputFeedbackResult>,
     physical_open_loop_hinf: f64,
 ) -> Vec<String> {
@@ -642,7 +723,7 @@ fn problem_notes(
             && super::linalg::sym_eig_range(&(d12.transpose() * d12))
                 .is_none_or(|(lo, hi)| !(lo > 1e-12 * hi.max(f64::MIN_POSITIVE)))
     };
-    if d12_rank_deficient {
+    if let (true, Some(sf)) = (d12_rank_deficient, sf) {
         notes.push(format!(
             "singular problem: D12 does not have full column rank (z does not weight every \
              control), so γ can be pushed towards its infimum only with unbounded gains; the \
@@ -652,7 +733,7 @@ fn problem_notes(
             sf.design.gamma, sf.max_abs_gain, sf.design.gain_norm
         ));
     }
-    if plant.formulation == Formulation::Paper {
+    if let (Formulation::Paper, Some(sf)) = (plant.formulation, sf) {
         notes.push(format!(
             "z = C_z x omits the actuators' own contribution D_zu·u to the outputs; with it, \
              the road-to-output norm of the closed loop is {:.4e} with the state feedback{} \

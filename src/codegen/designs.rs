@@ -1,0 +1,300 @@
+//! The record of the synthesized controllers that `ridegen generate` embeds:
+//! `DIR/designs/MODEL.toml`, written beside the generated code and read back by the next
+//! `generate`.
+//!
+//! # Why a record
+//!
+//! The controllers come from numerical solvers whose last digits depend on the machine (its
+//! BLAS kernels). Committing the designs makes the generated code a deterministic function of
+//! committed text: `generate` reads the record instead of solving again while the spec is
+//! unchanged (the record carries a digest of the spec's bytes), so `generate --check` compares
+//! text exactly on every machine. `--resynthesize` solves again and rewrites the record; a
+//! test re-synthesizes and checks that the fresh designs are equivalent to the recorded ones
+//! within tolerances that hold on any CPU.
+//!
+//! # Format
+//!
+//! TOML with ridegen's banner as its first line (so that [`super::sync`] treats it like every
+//! generated file), then
+//!
+//! ```text
+//! spec_digest = "…"            FNV-1a 64 of the spec file's bytes, hex
+//! [state_feedback]             method, gamma, gamma_optimal, verified_hinf, K = [[…], …]
+//!                              or error = "why the design failed"
+//! [output_feedback]            method, gamma, gamma_optimal, verified_hinf, Ac, Bc, Cc, Dc
+//!                              or error = "…"; absent without measured outputs
+//! ```
+//!
+//! Numbers are written in Rust's shortest round-trip form, so reading a record gives the
+//! controller bit for bit.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use super::BANNER_MARKER;
+use crate::control::{Controller, Synthesis};
+
+/// The record of one synthesized design, or why it failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DesignRecord {
+    /// The method used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<String>,
+    /// The guaranteed level γ (‖T_zw‖∞ ≤ γ).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<f64>,
+    /// The optimal level γ* the controller is backed off from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma_optimal: Option<f64>,
+    /// The independently verified closed-loop norm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verified_hinf: Option<f64>,
+    /// Why the design failed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// u = Kx (state feedback).
+    #[serde(rename = "K", default, skip_serializing_if = "Option::is_none")]
+    pub k: Option<Vec<Vec<f64>>>,
+    /// ẋc = Ac xc + Bc y, u = Cc xc + Dc y (output feedback).
+    #[serde(rename = "Ac", default, skip_serializing_if = "Option::is_none")]
+    pub ac: Option<Vec<Vec<f64>>>,
+    /// Bc.
+    #[serde(rename = "Bc", default, skip_serializing_if = "Option::is_none")]
+    pub bc: Option<Vec<Vec<f64>>>,
+    /// Cc.
+    #[serde(rename = "Cc", default, skip_serializing_if = "Option::is_none")]
+    pub cc: Option<Vec<Vec<f64>>>,
+    /// Dc.
+    #[serde(rename = "Dc", default, skip_serializing_if = "Option::is_none")]
+    pub dc: Option<Vec<Vec<f64>>>,
+}
+
+/// The record of a spec's designs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Designs {
+    /// FNV-1a 64 of the spec file's bytes, hex: the record is stale when it differs.
+    pub spec_digest: String,
+    /// The state feedback.
+    pub state_feedback: DesignRecord,
+    /// The output feedback, if the model has measured outputs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_feedback: Option<DesignRecord>,
+}
+
+/// Errors reading a record.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum DesignsError {
+    /// Not a TOML record of this form.
+    #[error("{}: not a ridegen designs record: {message}", .path.display())]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// FNV-1a 64 of `bytes`, as 16 hex digits: a digest that identifies a spec's text.
+pub fn digest(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The path of a model's record under an output directory, relative to it.
+pub fn record_path(model: &str) -> PathBuf {
+    Path::new("designs").join(format!("{model}.toml"))
+}
+
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    m.row_iter().map(|r| r.iter().copied().collect()).collect()
+}
+
+fn matrix(rows: &[Vec<f64>], what: &str, path: &Path) -> Result<DMatrix<f64>, DesignsError> {
+    let ncols = rows.first().map_or(0, Vec::len);
+    if rows.iter().any(|r| r.len() != ncols) {
+        return Err(DesignsError::Malformed {
+            path: path.to_path_buf(),
+            message: format!("the rows of {what} differ in length"),
+        });
+    }
+    if rows.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(DesignsError::Malformed {
+            path: path.to_path_buf(),
+            message: format!("{what} has a number that is not finite"),
+        });
+    }
+    Ok(DMatrix::from_fn(rows.len(), ncols, |i, j| rows[i][j]))
+}
+
+impl Designs {
+    /// The record of a (realizable) synthesis of the spec whose bytes have `spec_digest`.
+    pub fn of(synthesis: &Synthesis, spec_digest: String) -> Designs {
+        let state_feedback = match &synthesis.state_feedback {
+            Ok(sf) => DesignRecord {
+                method: Some(sf.method.to_string()),
+                gamma: Some(sf.design.gamma),
+                gamma_optimal: Some(sf.design.gamma_reached),
+                verified_hinf: Some(sf.design.closed_loop_norm),
+                k: Some(rows(&sf.design.k)),
+                ..DesignRecord::failed(None)
+            },
+            Err(e) => DesignRecord::failed(Some(e.to_string())),
+        };
+        let output_feedback = synthesis.output_feedback.as_ref().map(|r| match r {
+            Ok(of) => DesignRecord {
+                method: Some(of.method.to_string()),
+                gamma: Some(of.design.gamma),
+                gamma_optimal: Some(of.design.gamma_reached),
+                verified_hinf: Some(of.design.closed_loop_norm),
+                ac: Some(rows(&of.design.ac)),
+                bc: Some(rows(&of.design.bc)),
+                cc: Some(rows(&of.design.cc)),
+                dc: Some(rows(&of.design.dc)),
+                ..DesignRecord::failed(None)
+            },
+            Err(e) => DesignRecord::failed(Some(e.to_string())),
+        });
+        Designs {
+            spec_digest,
+            state_feedback,
+            output_feedback,
+        }
+    }
+
+    /// The record of a synthesis that failed as a whole (both designs fail for `why`).
+    pub fn of_failure(why: &str, spec_digest: String) -> Designs {
+        Designs {
+            spec_digest,
+            state_feedback: DesignRecord::failed(Some(why.to_string())),
+            output_feedback: Some(DesignRecord::failed(Some(why.to_string()))),
+        }
+    }
+
+    /// The record as the text of a generated file, with the banner line `banner`.
+    pub fn to_text(&self, banner: &str) -> String {
+        let body = toml::to_string(self).expect("a record of numbers and strings serializes");
+        format!("{banner}\n{body}")
+    }
+
+    /// Reads a record's text (from `path`, for messages).
+    pub fn parse(text: &str, path: &Path) -> Result<Designs, DesignsError> {
+        if !text
+            .lines()
+            .next()
+            .is_some_and(|l| l.contains(BANNER_MARKER))
+        {
+            return Err(DesignsError::Malformed {
+                path: path.to_path_buf(),
+                message: format!("its first line has no `{BANNER_MARKER}` banner"),
+            });
+        }
+        toml::from_str(text).map_err(|e| DesignsError::Malformed {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The controllers of the record (state feedback, output feedback), those that exist.
+    pub fn controllers(
+        &self,
+        path: &Path,
+    ) -> Result<(Option<Controller>, Option<Controller>), DesignsError> {
+        let sf = match &self.state_feedback.k {
+            Some(k) => Some(Controller::StateFeedback {
+                k: matrix(k, "K", path)?,
+            }),
+            None => None,
+        };
+        let of = match &self.output_feedback {
+            Some(DesignRecord {
+                ac: Some(ac),
+                bc: Some(bc),
+                cc: Some(cc),
+                dc: Some(dc),
+                ..
+            }) => Some(Controller::OutputFeedback {
+                ac: matrix(ac, "Ac", path)?,
+                bc: matrix(bc, "Bc", path)?,
+                cc: matrix(cc, "Cc", path)?,
+                dc: matrix(dc, "Dc", path)?,
+            }),
+            _ => None,
+        };
+        Ok((sf, of))
+    }
+
+    /// Why each design that failed failed, named.
+    pub fn failures(&self) -> Vec<String> {
+        let mut failed = Vec::new();
+        if let Some(e) = &self.state_feedback.error {
+            failed.push(format!("state feedback: {e}"));
+        }
+        if let Some(DesignRecord { error: Some(e), .. }) = &self.output_feedback {
+            failed.push(format!("output feedback: {e}"));
+        }
+        failed
+    }
+}
+
+impl DesignRecord {
+    fn failed(error: Option<String>) -> DesignRecord {
+        DesignRecord {
+            method: None,
+            gamma: None,
+            gamma_optimal: None,
+            verified_hinf: None,
+            error,
+            k: None,
+            ac: None,
+            bc: None,
+            cc: None,
+            dc: None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_round_trips_bit_for_bit() {
+        let k = vec![
+            vec![-8757.591234567891, 1e-300, 3.0],
+            vec![0.1, -0.2, 1.0 / 3.0],
+        ];
+        let designs = Designs {
+            spec_digest: digest(b"spec"),
+            state_feedback: DesignRecord {
+                method: Some("Riccati".into()),
+                gamma: Some(1.0 / 7.0),
+                k: Some(k.clone()),
+                ..DesignRecord::failed(None)
+            },
+            output_feedback: Some(DesignRecord::failed(Some("why \"quoted\"\nnext".into()))),
+        };
+        let text = designs.to_text("# @generated by ridegen from x.toml (model m)");
+        let back = Designs::parse(&text, Path::new("m.toml")).unwrap();
+        assert_eq!(back, designs);
+        let (sf, of) = back.controllers(Path::new("m.toml")).unwrap();
+        let Some(Controller::StateFeedback { k: km }) = sf else {
+            panic!("state feedback");
+        };
+        assert_eq!(km[(0, 0)].to_bits(), k[0][0].to_bits());
+        assert!(of.is_none());
+        assert_eq!(back.failures().len(), 1);
+        assert!(Designs::parse("spec_digest = \"x\"", Path::new("m.toml")).is_err());
+    }
+
+    #[test]
+    fn the_digest_tells_texts_apart() {
+        assert_eq!(digest(b""), "cbf29ce484222325");
+        assert_ne!(digest(b"k = 1"), digest(b"k = 2"));
+    }
+}

@@ -1,0 +1,280 @@
+//! The realizable H∞ designs: the Riccati (DGKF) central controllers where they apply, the
+//! LMIs where only they can carry what is asked.
+//!
+//! # Method
+//!
+//! Both designs first find the optimal level γ*, then build the controller at the backed-off
+//! level γ = (1 + δ)γ* ([`SynthesisOptions::backoff`], 1 % by default), never at γ* itself:
+//! at the optimum the solution is not unique where the optimal face is flat (the solver's
+//! point then moves with the rounding of the machine's BLAS kernels) and the controller is
+//! ill-conditioned (I − XY singular, gains without bound). Above it the controller is unique
+//! and well-conditioned, and the reported γ is a bound the verified closed-loop norm meets
+//! without a tolerance.
+//!
+//! * **Riccati** ([`super::riccati`], [`super::riccati_output_feedback`]; Doyle, Glover,
+//!   Khargonekar & Francis 1989, Zhou, Doyle & Glover ch. 16–17): γ* by bisection on the
+//!   Riccati test, then the central controller at γ — a unique function of the plant's data.
+//!   It needs D₁₂ of full column rank (and for output feedback D₂₁ of full row rank; D₁₁ ≠ 0
+//!   by loop shifting, state feedback needs D₁₁ = 0). A decay rate α is met by designing for
+//!   the shifted plant A + αI (the controller's own state matrix shifted back by −αI): the
+//!   loop's eigenvalues then have Re λ < −α, and γ bounds the norm of the shifted loop, which
+//!   is ≥ ‖T_zw‖∞ (maximum modulus), as in the LMIs.
+//! * **LMI** ([`super::state_feedback`], [`super::output_feedback`]): where Riccati does not
+//!   apply (rank-deficient D₁₂ or D₂₁), and for state feedback where the Riccati gain breaks
+//!   the gain bound ‖K‖₂ ≤ κ (an LMI-only constraint). The LMI's back-off is a feasibility
+//!   problem at the fixed level γ, whose interior-point solution is strictly inside the LMIs.
+//!
+//! Whatever the method, the result is verified independently: the closed loop is certified
+//! stable, ‖T_zw‖∞ ≤ γ (Bruinsma–Steinbuch), the decay rate and the gain bound are met; if the
+//! norm check fails, the back-off is widened (δ, 2δ, 4δ) before the design fails.
+
+use nalgebra::DMatrix;
+
+use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
+use super::linalg;
+use super::output_feedback::{
+    OfForm, OutputFeedbackDesign, OutputFeedbackOptions, OutputFeedbackScaling,
+    hinf_output_feedback_lmi, lmi_decay_rate,
+};
+use super::riccati::{
+    GammaIterationOptions, RiccatiError, hinf_state_feedback_gain, hinf_state_feedback_optimal,
+};
+use super::riccati_output_feedback::{hinf_central_controller, hinf_output_feedback_optimal};
+use super::state_feedback::{
+    PlantScaling, REQUIREMENT_MARGIN, StateFeedbackDesign, SynthesisError, SynthesisOptions,
+    backoff_levels, certified_max_real, check_backoff, hinf_state_feedback_lmi,
+};
+use super::system::{GeneralizedPlant, OutputFeedbackPlant};
+use crate::control::lmi::{ProblemSize, SolverStatus};
+
+/// Which method produced a realizable design.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DesignMethod {
+    /// The Riccati central controller.
+    Riccati,
+    /// The LMIs.
+    Lmi,
+}
+
+/// Which method a realizable design may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MethodChoice {
+    /// Riccati where it applies and meets every requirement, else the LMIs.
+    #[default]
+    Auto,
+    /// The LMIs only (for cross-checks).
+    Lmi,
+    /// Riccati only: an error where it does not apply.
+    Riccati,
+}
+
+/// Relative accuracy of the Riccati γ-iteration: far below the back-off, so that γ = (1 + δ)γ*
+/// is reproducible to that accuracy on any machine (the bisection's last test may fall either
+/// way with the rounding).
+const GAMMA_ITERATION_TOL: f64 = 1e-8;
+
+/// The realizable state feedback: the Riccati central gain at (1 + δ)γ* when D₁₁ = 0, D₁₂ has
+/// full column rank and the gain meets the bound, else the LMI design (module docs).
+pub fn realizable_state_feedback(
+    plant: &GeneralizedPlant,
+    opts: &SynthesisOptions,
+    choice: MethodChoice,
+) -> Result<(StateFeedbackDesign, DesignMethod), SynthesisError> {
+    opts.check()?;
+    if choice != MethodChoice::Lmi {
+        match riccati_state_feedback(plant, opts) {
+            Ok(design) => return Ok((design, DesignMethod::Riccati)),
+            Err(e) if choice == MethodChoice::Riccati => return Err(e),
+            Err(_) => {}
+        }
+    }
+    Ok((hinf_state_feedback_lmi(plant, opts)?, DesignMethod::Lmi))
+}
+
+/// The plant with A → A + αI.
+fn shifted_plant(plant: &GeneralizedPlant, alpha: f64) -> Result<GeneralizedPlant, SynthesisError> {
+    let n = plant.nstates();
+    Ok(GeneralizedPlant::new(
+        plant.a() + DMatrix::<f64>::identity(n, n) * alpha,
+        plant.b1().clone(),
+        plant.b2().clone(),
+        plant.c1().clone(),
+        plant.d11().clone(),
+        plant.d12().clone(),
+    )?)
+}
+
+fn riccati_failed(e: RiccatiError) -> SynthesisError {
+    SynthesisError::Unsupported(format!("the Riccati design does not apply: {e}"))
+}
+
+/// The Riccati state feedback (module docs), verified; an error where it does not apply or
+/// breaks the gain bound.
+fn riccati_state_feedback(
+    plant: &GeneralizedPlant,
+    opts: &SynthesisOptions,
+) -> Result<StateFeedbackDesign, SynthesisError> {
+    let alpha = opts.decay_rate * (1.0 + REQUIREMENT_MARGIN);
+    let shifted = shifted_plant(plant, alpha)?;
+    let iteration = GammaIterationOptions {
+        rel_tol: GAMMA_ITERATION_TOL,
+        ..GammaIterationOptions::default()
+    };
+    let optimum = hinf_state_feedback_optimal(&shifted, &iteration).map_err(riccati_failed)?;
+    let gamma_opt = optimum.gamma;
+    let mut last = None;
+    for level in backoff_levels(gamma_opt, opts.backoff.max(f64::EPSILON)) {
+        let gain = match hinf_state_feedback_gain(&shifted, level) {
+            Ok(gain) => gain,
+            Err(e) => {
+                last = Some(riccati_failed(e));
+                continue;
+            }
+        };
+        let k = gain.k;
+        let cl = plant.closed_loop(&k)?;
+        let max_real = certified_max_real(cl.a())?;
+        let norm = hinf_norm(&cl)?.value;
+        if norm > level {
+            last = Some(SynthesisError::VerificationFailed {
+                gamma: level,
+                closed_loop: norm,
+            });
+            continue;
+        }
+        let gain_norm = linalg::sigma_max(&k).ok_or(HinfError::Numerical("SVD of K"))?;
+        if let Some(kappa) = opts.gain_bound
+            && gain_norm > kappa
+        {
+            return Err(SynthesisError::RequirementNotMet(format!(
+                "the Riccati gain has ‖K‖₂ = {gain_norm:.6e} > gain_bound = {kappa:.6e}"
+            )));
+        }
+        if opts.decay_rate > 0.0 && max_real > -opts.decay_rate {
+            return Err(SynthesisError::RequirementNotMet(format!(
+                "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than \
+                 decay_rate = {}",
+                opts.decay_rate
+            )));
+        }
+        return Ok(StateFeedbackDesign {
+            k,
+            gamma: level,
+            gamma_reached: gamma_opt,
+            closed_loop_norm: norm,
+            closed_loop_max_real: max_real,
+            gain_norm,
+            q: DMatrix::zeros(0, 0),
+            y: DMatrix::zeros(0, 0),
+            scaling: PlantScaling::identity(plant),
+            status: SolverStatus::Solved,
+            iterations: optimum.tests as u32,
+            solve_time: 0.0,
+            size: ProblemSize {
+                variables: 0,
+                rows: 0,
+                nnz: 0,
+                psd_cones: 0,
+            },
+        });
+    }
+    Err(last.expect("at least one back-off level"))
+}
+
+/// The realizable output feedback: the DGKF central controller at (1 + δ)γ* where D₁₂ and
+/// D₂₁ have full rank, else the LMI design (module docs).
+pub fn realizable_output_feedback(
+    plant: &OutputFeedbackPlant,
+    opts: &OutputFeedbackOptions,
+    choice: MethodChoice,
+) -> Result<(OutputFeedbackDesign, DesignMethod), SynthesisError> {
+    check_backoff(opts.backoff)?;
+    if choice != MethodChoice::Lmi {
+        match riccati_output_feedback(plant, opts) {
+            Ok(design) => return Ok((design, DesignMethod::Riccati)),
+            Err(e) if choice == MethodChoice::Riccati => return Err(e),
+            Err(_) => {}
+        }
+    }
+    Ok((hinf_output_feedback_lmi(plant, opts)?, DesignMethod::Lmi))
+}
+
+/// The DGKF output feedback (module docs), verified on the unshifted plant.
+fn riccati_output_feedback(
+    plant: &OutputFeedbackPlant,
+    opts: &OutputFeedbackOptions,
+) -> Result<OutputFeedbackDesign, SynthesisError> {
+    let alpha = lmi_decay_rate(opts);
+    let shifted = OutputFeedbackPlant::new(
+        shifted_plant(plant.plant(), alpha)?,
+        plant.c2().clone(),
+        plant.d21().clone(),
+        plant.d22().clone(),
+    )?;
+    let iteration = GammaIterationOptions {
+        rel_tol: GAMMA_ITERATION_TOL,
+        ..GammaIterationOptions::default()
+    };
+    let optimum = hinf_output_feedback_optimal(&shifted, &iteration).map_err(riccati_failed)?;
+    let gamma_opt = optimum.gamma;
+    let n = plant.plant().nstates();
+    let mut last = None;
+    for level in backoff_levels(gamma_opt, opts.backoff.max(f64::EPSILON)) {
+        let central = match hinf_central_controller(&shifted, level) {
+            Ok(Ok(c)) => c,
+            Ok(Err(reason)) => {
+                last = Some(SynthesisError::Unsupported(format!(
+                    "the Riccati test fails at γ = {level:.6e}: {reason}"
+                )));
+                continue;
+            }
+            Err(e) => return Err(riccati_failed(e)),
+        };
+        // The controller of the shifted plant, its own state matrix shifted back: the loop
+        // is the shifted loop minus αI.
+        let ac = &central.ac - DMatrix::<f64>::identity(n, n) * alpha;
+        let (bc, cc, dc) = (central.bc, central.cc, central.dc);
+        let cl = plant.closed_loop(&ac, &bc, &cc, &dc)?;
+        let max_real = certified_max_real(cl.a())?;
+        let norm = hinf_norm(&cl)?.value;
+        if norm > level {
+            last = Some(SynthesisError::VerificationFailed {
+                gamma: level,
+                closed_loop: norm,
+            });
+            continue;
+        }
+        if opts.decay_rate > 0.0 && max_real > -opts.decay_rate {
+            return Err(SynthesisError::RequirementNotMet(format!(
+                "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than \
+                 decay_rate = {}",
+                opts.decay_rate
+            )));
+        }
+        let controller_max_real = max_real_eigenvalue(&ac)?;
+        return Ok(OutputFeedbackDesign {
+            form: OfForm::Riccati,
+            ac,
+            bc,
+            cc,
+            dc,
+            gamma: level,
+            gamma_reached: gamma_opt,
+            closed_loop_norm: norm,
+            closed_loop_max_real: max_real,
+            controller_max_real,
+            coupling_condition: 1.0 / (1.0 - central.spectral_radius / (level * level)),
+            scaling: OutputFeedbackScaling::identity(plant),
+            status: SolverStatus::Solved,
+            iterations: optimum.tests as u32,
+            solve_time: 0.0,
+            size: ProblemSize {
+                variables: 0,
+                rows: 0,
+                nnz: 0,
+                psd_cones: 0,
+            },
+        });
+    }
+    Err(last.expect("at least one back-off level"))
+}
