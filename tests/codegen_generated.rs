@@ -4,6 +4,11 @@
 use std::path::Path;
 use std::process::Command;
 
+use nalgebra::{Complex, DMatrix};
+use ridegen::cli::ControllerSource;
+use ridegen::codegen::designs::Designs;
+use ridegen::control::{Controller, Formulation, synthesize};
+
 const SPECS: [&str; 3] = ["quarter_car", "half_car_pitch", "full_car_8dof_seat"];
 
 #[test]
@@ -11,24 +16,30 @@ fn generated_code_is_up_to_date() {
     let mut stale = Vec::new();
     for spec in SPECS {
         let spec_path = format!("specs/{spec}.toml");
-        let (files, model, command) =
-            ridegen::cli::generated_files(Path::new(&spec_path), Path::new("generated"), None)
-                .unwrap_or_else(|e| panic!("{e}"));
-        let problems: Vec<_> =
-            ridegen::codegen::sync::check(Path::new("generated"), &files, &model)
-                .unwrap()
-                .into_iter()
-                .filter(|p| {
-                    !(p.kind == ridegen::codegen::ProblemKind::Stale
-                        && same_up_to_solver_rounding(p, &files))
-                })
-                .collect();
+        let generation = ridegen::cli::generated_files(
+            Path::new(&spec_path),
+            Path::new("generated"),
+            None,
+            ControllerSource::Record,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            generation.failures.is_empty(),
+            "{spec}: {:?}",
+            generation.failures
+        );
+        let problems = ridegen::codegen::sync::check(
+            Path::new("generated"),
+            &generation.files,
+            &generation.model,
+        )
+        .unwrap();
         if !problems.is_empty() {
             let list: Vec<String> = problems.iter().map(|p| format!("  {p}")).collect();
             stale.push(format!(
                 "{}\n  regenerate with: cargo run -- {}",
                 list.join("\n"),
-                command.trim_start_matches("ridegen ")
+                generation.command.trim_start_matches("ridegen ")
             ));
         }
     }
@@ -39,68 +50,80 @@ fn generated_code_is_up_to_date() {
     );
 }
 
-/// The controllers in `generated/` come from an interior-point LMI solve whose last digits
-/// depend on the BLAS kernels of the machine. A file whose text matches the fresh one exactly
-/// except for numbers that agree to 1e-6 (relative to the largest number of the file) is not
-/// stale; anything else — a changed name, structure, or a number off by more — is.
-fn same_up_to_solver_rounding(
-    problem: &ridegen::codegen::sync::Problem,
-    fresh: &[ridegen::codegen::GeneratedFile],
-) -> bool {
-    let Ok(committed) = std::fs::read_to_string(&problem.path) else {
-        return false;
+/// The committed designs record (`generated/designs/`) against a fresh synthesis on this
+/// machine: the same γ and verified norm to 1e-6 relative (the Riccati γ-iteration stops at a
+/// relative bracket of 1e-8, and the back-off multiplies it by a fixed factor), the same
+/// state-feedback gain and the same output-feedback controller (transfer function at 25
+/// frequencies) to 1e-6 relative to their size. A CPU's BLAS kernels change the last digits
+/// of a solve, never these.
+#[test]
+fn committed_designs_match_a_fresh_synthesis() {
+    let spec = "full_car_8dof_seat";
+    let record_path = Path::new("generated").join(ridegen::codegen::designs::record_path(spec));
+    let text = std::fs::read_to_string(&record_path).unwrap();
+    let committed = Designs::parse(&text, &record_path).unwrap();
+    let loaded = ridegen::spec::load(Path::new(&format!("specs/{spec}.toml"))).unwrap();
+    let derivation = ridegen::mechanics::Derivation::from_spec(&loaded).unwrap();
+    let fresh = synthesize(&derivation, Formulation::Realizable).unwrap();
+    let fresh = Designs::of(&fresh, committed.spec_digest.clone());
+    let close = |a: f64, b: f64, what: &str| {
+        assert!(
+            (a - b).abs() <= 1e-6 * a.abs().max(b.abs()),
+            "{what}: committed {a}, fresh {b}"
+        );
     };
-    let Some(file) = fresh
-        .iter()
-        .find(|f| Path::new("generated").join(&f.path) == problem.path)
-    else {
-        return false;
-    };
-    let (a, b) = (split_numbers(&committed), split_numbers(&file.contents));
-    if a.len() != b.len() {
-        return false;
+    for (c, f, what) in [
+        (
+            &committed.state_feedback,
+            &fresh.state_feedback,
+            "state feedback",
+        ),
+        (
+            committed.output_feedback.as_ref().unwrap(),
+            fresh.output_feedback.as_ref().unwrap(),
+            "output feedback",
+        ),
+    ] {
+        assert_eq!(c.method, f.method, "{what}");
+        close(c.gamma.unwrap(), f.gamma.unwrap(), what);
+        close(c.gamma_optimal.unwrap(), f.gamma_optimal.unwrap(), what);
+        close(c.verified_hinf.unwrap(), f.verified_hinf.unwrap(), what);
     }
-    let scale = a
-        .iter()
-        .filter_map(|t| t.parse::<f64>().ok())
-        .fold(1.0f64, |m, v| m.max(v.abs()));
-    a.iter()
-        .zip(&b)
-        .all(|(x, y)| match (x.parse::<f64>(), y.parse::<f64>()) {
-            (Ok(u), Ok(v)) => (u - v).abs() <= 1e-6 * (u.abs().max(v.abs())) + 1e-12 * scale,
-            _ => x == y,
-        })
+    let path = Path::new("x");
+    let (Some(Controller::StateFeedback { k: k0 }), Some(of0)) =
+        committed.controllers(path).unwrap()
+    else {
+        panic!("committed controllers")
+    };
+    let (Some(Controller::StateFeedback { k: k1 }), Some(of1)) = fresh.controllers(path).unwrap()
+    else {
+        panic!("fresh controllers")
+    };
+    assert!((&k0 - &k1).amax() <= 1e-6 * k0.amax(), "K");
+    // The output feedback's realization is unique only up to a change of its state: compare
+    // transfer functions.
+    for i in 0..25 {
+        let w = 10f64.powf(-2.0 + 5.0 * f64::from(i) / 24.0);
+        let (g0, g1) = (frequency_response(&of0, w), frequency_response(&of1, w));
+        let scale = g0.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+        let diff = (&g0 - &g1).iter().fold(0.0f64, |m, v| m.max(v.norm()));
+        assert!(
+            diff <= 1e-6 * scale,
+            "output feedback at ω = {w}: {diff} vs {scale}"
+        );
+    }
 }
 
-/// Splits text into number tokens (`-1.25e-3`) and the text between them.
-fn split_numbers(text: &str) -> Vec<String> {
-    let chars: Vec<char> = text.chars().collect();
-    let mut out = Vec::new();
-    let mut current = String::new();
-    let mut i = 0;
-    while i < chars.len() {
-        let starts_number = chars[i].is_ascii_digit()
-            && (i == 0 || !(chars[i - 1].is_ascii_alphanumeric() || chars[i - 1] == '_'));
-        if starts_number {
-            out.push(std::mem::take(&mut current));
-            let start = i;
-            while i < chars.len()
-                && (chars[i].is_ascii_digit()
-                    || chars[i] == '.'
-                    || chars[i] == 'e'
-                    || chars[i] == 'E'
-                    || ((chars[i] == '-' || chars[i] == '+') && matches!(chars[i - 1], 'e' | 'E')))
-            {
-                i += 1;
-            }
-            out.push(chars[start..i].iter().collect());
-        } else {
-            current.push(chars[i]);
-            i += 1;
-        }
-    }
-    out.push(current);
-    out
+/// Cc(jωI − Ac)⁻¹Bc + Dc.
+fn frequency_response(c: &Controller, w: f64) -> DMatrix<Complex<f64>> {
+    let Controller::OutputFeedback { ac, bc, cc, dc } = c else {
+        panic!("an output feedback")
+    };
+    let n = ac.nrows();
+    let cx = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
+    let resolvent = DMatrix::<Complex<f64>>::identity(n, n) * Complex::new(0.0, w) - cx(ac);
+    let x = resolvent.lu().solve(&cx(bc)).expect("jω is not a pole");
+    cx(cc) * x + cx(dc)
 }
 
 #[test]

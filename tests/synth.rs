@@ -54,7 +54,7 @@ fn parameter(d: &Derivation, name: &str) -> f64 {
 
 /// Every reported design satisfies what the report claims of it.
 fn check_verified(s: &Synthesis) {
-    let sf = &s.state_feedback.design;
+    let sf = &s.state_feedback.as_ref().unwrap().design;
     assert!(sf.closed_loop_max_real < 0.0);
     assert!(
         sf.closed_loop_norm <= sf.gamma * (1.0 + 1e-4),
@@ -68,7 +68,7 @@ fn check_verified(s: &Synthesis) {
     let cl = p.closed_loop(&sf.k).unwrap();
     let norm = ridegen::control::hinf_norm(&cl).unwrap().value;
     assert!((norm - sf.closed_loop_norm).abs() <= 1e-6 * norm);
-    if let Some(of) = &s.output_feedback {
+    if let Some(Ok(of)) = &s.output_feedback {
         let d = &of.design;
         assert!(d.closed_loop_max_real < 0.0);
         assert!(
@@ -91,11 +91,13 @@ fn check_verified(s: &Synthesis) {
 fn realizable_designs_of_the_car_are_verified_and_respect_the_spec() {
     let s = realizable();
     check_verified(s);
-    let sf = &s.state_feedback;
+    let sf = s.state_feedback.as_ref().unwrap();
     let of = s
         .output_feedback
         .as_ref()
-        .expect("output feedback designed");
+        .expect("output feedback designed")
+        .as_ref()
+        .unwrap();
     // The spec's gain bound and decay rate hold.
     assert_eq!(sf.gain_bound, Some(1e5));
     assert!(sf.design.gain_norm <= 1e5 * (1.0 + 1e-6));
@@ -148,9 +150,12 @@ fn realizable_state_feedback_gamma_matches_the_riccati_iteration() {
     // No controller beats the optimum: the verified norms are above the Riccati bracket.
     assert!(lmi.closed_loop_norm >= ric.gamma_lower * (1.0 - 1e-6));
     let s = realizable();
-    let of = s.output_feedback.as_ref().unwrap();
+    let of = s.output_feedback.as_ref().unwrap().as_ref().unwrap();
     assert!(of.design.closed_loop_norm >= ric.gamma_lower * (1.0 - 1e-6));
-    assert!(s.state_feedback.design.closed_loop_norm >= ric.gamma_lower * (1.0 - 1e-6));
+    assert!(
+        s.state_feedback.as_ref().unwrap().design.closed_loop_norm
+            >= ric.gamma_lower * (1.0 - 1e-6)
+    );
 }
 
 /// The speed bump of the paper's Fig. 2: the designs carry forces of a few kN at most, and
@@ -172,7 +177,7 @@ fn realizable_designs_on_the_speed_bump() {
         .map(|n| index(n))
         .collect();
     for (name, controller) in [
-        ("state feedback", s.state_feedback_controller()),
+        ("state feedback", s.state_feedback_controller().unwrap()),
         ("output feedback", s.output_feedback_controller().unwrap()),
     ] {
         let r = bump::simulate(d, Some(&controller), wheelbase, t_end, dt);
@@ -216,7 +221,7 @@ fn paper_designs_run_and_are_verified() {
     assert_eq!(s.plant.performance, ["seat_acc", "pitch_acc", "roll_acc"]);
     assert!(p.d12().iter().all(|&v| v == 0.0) && p.d11().iter().all(|&v| v == 0.0));
     assert_eq!(p.ndisturbances(), 4);
-    let sf = &s.state_feedback;
+    let sf = s.state_feedback.as_ref().unwrap();
     assert!(sf.design.gamma < 1e-2 * s.open_loop_hinf);
     assert!(sf.max_abs_gain > 1e6, "{}", sf.max_abs_gain);
     assert!(sf.physical_hinf > s.physical_open_loop_hinf);
@@ -225,13 +230,27 @@ fn paper_designs_run_and_are_verified() {
         "{:?}",
         s.notes
     );
-    let of = s.output_feedback.as_ref().unwrap();
-    assert!(of.design.gamma < s.open_loop_hinf);
-    assert!(of.design.gamma >= of.design.gamma_reached);
-    assert!(
-        of.design.dc.iter().all(|&v| v == 0.0),
-        "Theorem 2 has u = Cc xc"
-    );
+    // Theorem 2 as printed is singular (D₁₂ = 0, D₂₁ = 0): with some BLAS kernels Clarabel
+    // ends its minimizing solve in a numerical failure. That design then fails on its own,
+    // with the solver's status, and the state feedback above stands; where it solves, its
+    // controller verifies.
+    match s.output_feedback.as_ref().unwrap() {
+        Ok(of) => {
+            assert!(of.design.gamma < s.open_loop_hinf);
+            assert!(of.design.gamma >= of.design.gamma_reached);
+            assert!(
+                of.design.dc.iter().all(|&v| v == 0.0),
+                "Theorem 2 has u = Cc xc"
+            );
+        }
+        Err(e) => {
+            let text = e.to_string();
+            assert!(
+                text.contains("Theorem 2") && text.contains("Clarabel"),
+                "{text}"
+            );
+        }
+    }
 }
 
 /// Theorem 1 with a gain bound: γ grows as the bound tightens (Remark 1's trade-off).
@@ -282,8 +301,15 @@ fn output_feedback_gamma_is_at_least_the_state_feedback_gamma() {
     let d = derive_text(&quarter_car_text(QUARTER_SYNTHESIS)).unwrap();
     let s = synthesize(&d, Formulation::Realizable).unwrap();
     check_verified(&s);
-    let sf = s.state_feedback.design.gamma;
-    let of = s.output_feedback.as_ref().unwrap().design.gamma;
+    let sf = s.state_feedback.as_ref().unwrap().design.gamma;
+    let of = s
+        .output_feedback
+        .as_ref()
+        .unwrap()
+        .as_ref()
+        .unwrap()
+        .design
+        .gamma;
     assert!(of >= sf * (1.0 - 1e-4), "OF γ = {of} < SF γ = {sf}");
     let p = s.plant.plant.plant();
     let ric = hinf_state_feedback_optimal(p, &GammaIterationOptions::default()).unwrap();
@@ -298,7 +324,14 @@ fn output_feedback_gamma_is_at_least_the_state_feedback_gamma() {
         .replace("body_vel = 0.01", "body_vel = 0.1");
     let d2 = derive_text(&quarter_car_text(&noisy)).unwrap();
     let s2 = synthesize(&d2, Formulation::Realizable).unwrap();
-    let of2 = s2.output_feedback.as_ref().unwrap().design.gamma;
+    let of2 = s2
+        .output_feedback
+        .as_ref()
+        .unwrap()
+        .as_ref()
+        .unwrap()
+        .design
+        .gamma;
     assert!(of2 >= of * (1.0 - 1e-4), "{of2} < {of}");
 }
 
@@ -397,7 +430,10 @@ fn an_unseen_mode_is_explained_before_any_solve() {
         "[[actuators]]\nforce = \"f\"\nalong = \"x1 + x2\"",
     );
     let d = derive_text(&text).unwrap();
-    let e = synthesize(&d, Formulation::Realizable).unwrap_err();
+    // The output feedback fails on its own, before any solve; the state feedback is designed.
+    let s = synthesize(&d, Formulation::Realizable).unwrap();
+    assert!(s.state_feedback.is_ok());
+    let e = s.output_feedback.clone().unwrap().unwrap_err();
     assert!(matches!(e, SynthError::NotDetectable { .. }), "{e}");
     assert!(e.to_string().contains("x2"), "{e}");
     // State feedback alone is possible.
@@ -406,7 +442,14 @@ fn an_unseen_mode_is_explained_before_any_solve() {
         ..SynthOptions::default()
     };
     let s = synthesize_with(&d, Formulation::Realizable, &d.synthesis, &opts).unwrap();
-    assert!(s.state_feedback.design.closed_loop_max_real < 0.0);
+    assert!(
+        s.state_feedback
+            .as_ref()
+            .unwrap()
+            .design
+            .closed_loop_max_real
+            < 0.0
+    );
 }
 
 #[test]
@@ -423,7 +466,14 @@ fn an_unreachable_decay_rate_is_explained_before_any_solve() {
         ..SynthOptions::default()
     };
     let s = synthesize_with(&d, Formulation::Realizable, &d.synthesis, &opts).unwrap();
-    assert!(s.state_feedback.design.closed_loop_max_real > -0.06);
+    assert!(
+        s.state_feedback
+            .as_ref()
+            .unwrap()
+            .design
+            .closed_loop_max_real
+            > -0.06
+    );
     let d = derive_text(&text.replace(
         "[synthesis.control_weights]",
         "[synthesis]\ndecay_rate = 1.0\n[synthesis.control_weights]",
@@ -451,7 +501,11 @@ fn an_unattainable_bound_and_rate_fail_with_a_hint() {
         "[synthesis]\ngain_bound = 1.0\ndecay_rate = 5.0\n",
     );
     let d = derive_text(&text).unwrap();
-    let e = synthesize(&d, Formulation::Realizable).unwrap_err();
+    // The state feedback (bound and rate together) fails on its own; the output feedback,
+    // which has no gain bound, is designed.
+    let s = synthesize(&d, Formulation::Realizable).unwrap();
+    assert!(s.output_feedback.as_ref().unwrap().is_ok());
+    let e = s.state_feedback.clone().unwrap_err();
     assert!(matches!(&e, SynthError::StateFeedback { .. }), "{e}");
     let text = e.to_string();
     assert!(text.contains("Clarabel"), "{text}");
@@ -576,8 +630,10 @@ fn json_of_the_car_has_the_documented_keys() {
     ] {
         assert!(of.get(key).is_some(), "output_feedback.{key}");
     }
+    // The car's output feedback is the Riccati central controller: γ-iteration tests, no
+    // LMI solver time.
     assert!(of["solver"]["iterations"].as_u64().unwrap() > 0);
-    assert!(of["solver"]["solve_time"].as_f64().unwrap() > 0.0);
+    assert_eq!(of["method"], "Riccati central controller (DGKF)");
 }
 
 fn ridegen(args: &[&str]) -> std::process::Output {
@@ -647,7 +703,8 @@ fn cli_synth_writes_json_and_fails_cleanly() {
         "{stderr}"
     );
     assert!(!json.exists());
-    // A failed solve (bound and rate that cannot be met): non-zero exit, no JSON.
+    // A failed state feedback (bound and rate that cannot be met): non-zero exit naming it,
+    // and the JSON holds the output feedback that worked and the reason for the other.
     let infeasible = dir.join("infeasible.toml");
     std::fs::write(
         &infeasible,
@@ -664,7 +721,17 @@ fn cli_synth_writes_json_and_fails_cleanly() {
         json.to_str().unwrap(),
     ]);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("may be infeasible"));
-    assert!(!json.exists());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("may be infeasible"), "{stderr}");
+    assert!(stderr.contains("state feedback"), "{stderr}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(
+        doc["state_feedback"]["error"]
+            .as_str()
+            .unwrap()
+            .contains("infeasible")
+    );
+    assert!(doc["output_feedback"]["Ac"].is_array());
     let _ = std::fs::remove_dir_all(&dir);
 }

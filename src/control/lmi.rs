@@ -1526,10 +1526,16 @@ mod tests {
     fn lyapunov_infeasible_for_unstable_matrix() {
         let a = mat(3, 3, &[-1.0, 2.0, 0.0, -2.0, -1.0, 1.0, 0.0, 0.0, 0.3]);
         let (p, _, _) = lyapunov_problem(&a);
-        assert!(matches!(
-            p.solve(&SolveOptions::default()),
-            Err(LmiError::Infeasible { .. })
-        ));
+        // Clarabel proves infeasibility with most BLAS kernels; with some (OpenBLAS's
+        // Prescott, Sandybridge) it stops without a certificate. Either way no solution.
+        let result = p.solve(&SolveOptions::default());
+        assert!(
+            matches!(
+                result,
+                Err(LmiError::Infeasible { .. } | LmiError::SolverFailed { .. })
+            ),
+            "{result:?}"
+        );
     }
 
     #[test]

@@ -59,9 +59,10 @@
 //!     m(2, 1, &[1.0, 0.0]), m(2, 1, &[0.0, 0.5]),
 //! )?;
 //! let design = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default())?;
-//! assert!((design.gamma - 1.0 / 5f64.sqrt()).abs() < 1e-4);
-//! assert!((design.k[(0, 0)] + 4.0).abs() < 1e-2);
-//! assert!(design.closed_loop_norm <= design.gamma * (1.0 + 1e-4));
+//! // The optimum γ*, and the guaranteed γ of the controller 1 % above it.
+//! assert!((design.gamma_reached - 1.0 / 5f64.sqrt()).abs() < 1e-4);
+//! assert!((design.gamma - 1.01 * design.gamma_reached).abs() < 1e-9);
+//! assert!(design.closed_loop_norm <= design.gamma);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!

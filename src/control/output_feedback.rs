@@ -756,22 +756,23 @@ mod tests {
                 hinf_output_feedback_lmi(&first_order(sigma), &OutputFeedbackOptions::default())
                     .unwrap();
             assert!(d.closed_loop_norm <= d.gamma * (1.0 + 1e-4));
+            // The optimum γ* (the design itself is backed off 1 % above it).
             assert!(
-                d.gamma >= opt * (1.0 - 1e-4),
+                d.gamma_reached >= opt * (1.0 - 1e-4),
                 "σ = {sigma}: {} < γ*",
-                d.gamma
+                d.gamma_reached
             );
             assert!(
-                d.gamma <= last * (1.0 + 1e-6),
+                d.gamma_reached <= last * (1.0 + 1e-6),
                 "γ must not grow as the noise shrinks"
             );
-            last = d.gamma;
+            last = d.gamma_reached;
         }
         assert!(last < opt * 1.01, "{last} vs {opt}");
         // The state-feedback LMI agrees on the optimum.
         let sf = hinf_state_feedback_lmi(first_order(0.0).plant(), &SynthesisOptions::default())
             .unwrap();
-        assert!((sf.gamma - opt).abs() < 1e-4);
+        assert!((sf.gamma_reached - opt).abs() < 1e-4);
     }
 
     #[test]

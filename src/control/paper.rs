@@ -39,7 +39,7 @@
 
 use nalgebra::DMatrix;
 
-use super::lmi::{LmiProblem, MatExpr};
+use super::lmi::{LmiError, LmiProblem, MatExpr};
 use super::output_feedback::{Level, OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt};
 use super::state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, add_gain_bound,
@@ -208,7 +208,19 @@ pub fn paper_output_feedback(
         form: OfForm::PaperTheorem2,
         ..opts.clone()
     };
-    let (gamma0, first) = attempt(plant, &opts, Level::Minimize)?;
+    // The minimizing solve of this singular problem may end in a numerical failure (with
+    // some BLAS kernels); then once more with tolerances a hundred times looser, where the
+    // interior-point method stops before the ill-conditioned end of its path.
+    let (gamma0, first) = match attempt(plant, &opts, Level::Minimize) {
+        Err(SynthesisError::Lmi(LmiError::SolverFailed { .. })) => {
+            let mut loose = opts.clone();
+            loose.solver.tol_gap_abs *= 100.0;
+            loose.solver.tol_gap_rel *= 100.0;
+            loose.solver.tol_feas *= 100.0;
+            attempt(plant, &loose, Level::Minimize)?
+        }
+        other => other?,
+    };
     let first = match first {
         Ok(d) => return Ok(d),
         Err(e) => e,
@@ -308,7 +320,7 @@ mod tests {
         let t1 = paper_state_feedback(&plant, &opts).unwrap();
         let general = hinf_state_feedback_lmi(&plant, &opts).unwrap();
         assert!(
-            (t1.gamma - general.gamma).abs() < 1e-4 * general.gamma,
+            (t1.gamma - general.gamma_reached).abs() < 1e-4 * general.gamma_reached,
             "{} vs {}",
             t1.gamma,
             general.gamma

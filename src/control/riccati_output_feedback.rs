@@ -1030,7 +1030,7 @@ mod tests {
             };
             compared += 1;
             assert!(
-                (lmi.gamma - ric.gamma).abs() <= 2e-3 * ric.gamma,
+                (lmi.gamma_reached - ric.gamma).abs() <= 2e-3 * ric.gamma,
                 "seed {seed}: LMI {} vs Riccati {}",
                 lmi.gamma,
                 ric.gamma
@@ -1246,7 +1246,7 @@ mod tests {
         lmi_opts.solver.accept_almost_solved = true;
         if let Ok(lmi) = hinf_output_feedback_lmi(&plant, &lmi_opts) {
             // Tolerance as in agrees_with_the_lmi_design.
-            assert!((lmi.gamma - opt.gamma).abs() <= 2e-3 * opt.gamma);
+            assert!((lmi.gamma_reached - opt.gamma).abs() <= 2e-3 * opt.gamma);
         }
     }
 
@@ -1287,13 +1287,13 @@ mod tests {
             compared += 1;
             eprintln!(
                 "seed {seed}: LMI {} ric {} rel {:.2e} lo {}",
-                lmi.gamma,
+                lmi.gamma_reached,
                 opt.gamma,
-                (lmi.gamma - opt.gamma) / opt.gamma,
+                (lmi.gamma_reached - opt.gamma) / opt.gamma,
                 opt.gamma_lower
             );
             assert!(
-                (lmi.gamma - opt.gamma).abs() <= 2e-3 * opt.gamma,
+                (lmi.gamma_reached - opt.gamma).abs() <= 2e-3 * opt.gamma,
                 "seed {seed}: LMI {} vs Riccati {}",
                 lmi.gamma,
                 opt.gamma

@@ -1129,6 +1129,7 @@ mod tests {
         let p = GeneralizedPlant::new(z(0, 0), z(0, 1), z(0, 1), z(1, 0), e(1, 1) * 0.5, e(1, 1))
             .unwrap();
         let d = hinf_state_feedback_lmi(&p, &SynthesisOptions::default()).unwrap();
-        assert!((d.gamma - 0.5).abs() < 1e-6, "{d:?}");
+        // No state: the norm is D₁₁'s, 0.5, at the optimum; the design is backed off above it.
+        assert!((d.gamma_reached - 0.5).abs() < 1e-6, "{d:?}");
     }
 }

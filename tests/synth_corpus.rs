@@ -1,0 +1,140 @@
+//! A corpus of random, well-posed plants (quarter cars with random parameters over realistic
+//! ranges, tyre damping or none, a tyre-deflection output with road feedthrough or none,
+//! random control weights and sensor noise): the realizable state and output feedback must
+//! succeed on every one and verify (‖T_zw‖∞ ≤ γ with no tolerance, stable). (The LMI route
+//! is cross-checked against Riccati on random plants in the unit tests of
+//! `control::riccati_output_feedback`; on this corpus it does not yet solve every plant.)
+
+use std::path::Path;
+
+use ridegen::control::{Formulation, SynthOptions, hinf_norm, synthesize_with};
+use ridegen::mechanics::Derivation;
+
+/// A deterministic stream in [0, 1) (64-bit LCG): the same corpus on every machine.
+fn lcg(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A random quarter car: `specs/quarter_car.toml` with its parameters drawn from realistic
+/// ranges and a random `[synthesis]`.
+fn random_quarter_car(seed: u64) -> String {
+    let mut r = lcg(seed);
+    let mut between = |lo: f64, hi: f64| lo * (hi / lo).powf(r());
+    let (ms, mu) = (between(200.0, 600.0), between(25.0, 70.0));
+    let (ks, cs) = (between(1e4, 6e4), between(500.0, 5000.0));
+    let kt = between(1.2e5, 3e5);
+    let ct = if between(1.0, 2.0) < 1.5 {
+        0.0
+    } else {
+        between(10.0, 500.0)
+    };
+    let weight = between(1e-4, 1e-2);
+    let (n1, n2) = (between(1e-3, 0.1), between(1e-3, 0.1));
+    let tyre = if between(1.0, 2.0) < 1.5 {
+        0.0
+    } else {
+        between(1.0, 100.0)
+    };
+    let spec = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let mut out = String::new();
+    for line in spec.lines() {
+        let name = line.split('=').next().unwrap_or("").trim();
+        let value = match name {
+            "m_s" => Some(ms),
+            "m_u" => Some(mu),
+            "k_s" => Some(ks),
+            "c_s" => Some(cs),
+            "k_t" => Some(kt),
+            "c_t" => Some(ct),
+            _ => None,
+        };
+        match value {
+            Some(v) if line.contains("value =") => {
+                let start = line.find("value =").unwrap() + "value =".len();
+                let end = start + line[start..].find(',').unwrap();
+                out.push_str(&format!("{} {v:e}{}\n", &line[..start], &line[end..]));
+            }
+            _ => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    out.push_str(&format!(
+        "\n[synthesis]\n[synthesis.output_weights]\ntyre_defl = {tyre:e}\n\
+         [synthesis.control_weights]\nf = {weight:e}\n\
+         [synthesis.sensor_noise]\nsusp_defl = {n1:e}\nbody_vel = {n2:e}\n"
+    ));
+    out
+}
+
+fn derive(text: &str) -> Derivation {
+    let spec = ridegen::spec::from_str(Path::new("corpus.toml"), text).unwrap();
+    Derivation::from_spec(&spec).unwrap()
+}
+
+const PLANTS: u64 = 200;
+
+#[test]
+fn every_plant_of_the_corpus_synthesizes_and_verifies() {
+    for seed in 0..PLANTS {
+        let text = random_quarter_car(seed);
+        let d = derive(&text);
+        let s = synthesize_with(
+            &d,
+            Formulation::Realizable,
+            &d.synthesis,
+            &SynthOptions::default(),
+        )
+        .unwrap_or_else(|e| panic!("seed {seed}: {e}\n{text}"));
+        let p = &s.plant.plant;
+        let sf = s
+            .state_feedback
+            .as_ref()
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let of = s
+            .output_feedback
+            .as_ref()
+            .unwrap()
+            .as_ref()
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        // Verified independently, without a tolerance, and recomputed here.
+        for (gamma, norm, cl) in [
+            (
+                sf.design.gamma,
+                sf.design.closed_loop_norm,
+                p.plant().closed_loop(&sf.design.k).unwrap(),
+            ),
+            (
+                of.design.gamma,
+                of.design.closed_loop_norm,
+                p.closed_loop(&of.design.ac, &of.design.bc, &of.design.cc, &of.design.dc)
+                    .unwrap(),
+            ),
+        ] {
+            assert!(norm <= gamma, "seed {seed}: {norm} > {gamma}");
+            let again = hinf_norm(&cl).unwrap().value;
+            assert!((again - norm).abs() <= 1e-9 * norm, "seed {seed}");
+        }
+        // Without feedthrough, output feedback cannot beat (static) state feedback. (With
+        // D₁₁ ≠ 0 a static gain is not optimal among dynamic state feedbacks, and the output
+        // feedback's loop-shifted central controller has been seen below it.) 1e-4: both
+        // optima are brackets of Riccati tests that decide feasibility near γ* with numerical
+        // margins (X ⪰ 0, a Hurwitz loop), so either may sit a little above the true optimum.
+        let feedthrough = p.plant().d11().iter().any(|&v| v != 0.0);
+        assert!(
+            feedthrough || of.design.gamma_reached >= sf.design.gamma_reached * (1.0 - 1e-4),
+            "seed {seed}: OF {} ({}) < SF {} ({})",
+            of.design.gamma_reached,
+            of.method,
+            sf.design.gamma_reached,
+            sf.method
+        );
+    }
+}
