@@ -1,13 +1,15 @@
 //! A corpus of random, well-posed plants (quarter cars with random parameters over realistic
 //! ranges, tyre damping or none, a tyre-deflection output with road feedthrough or none,
 //! random control weights and sensor noise): the realizable state and output feedback must
-//! succeed on every one and verify (‖T_zw‖∞ ≤ γ with no tolerance, stable). (The LMI route
-//! is cross-checked against Riccati on random plants in the unit tests of
-//! `control::riccati_output_feedback`; on this corpus it does not yet solve every plant.)
+//! succeed on every one and verify (‖T_zw‖∞ ≤ γ with no tolerance, stable), and on a tenth of
+//! them the LMI route must agree with the Riccati optimum.
 
 use std::path::Path;
 
-use ridegen::control::{Formulation, SynthOptions, hinf_norm, synthesize_with};
+use ridegen::control::{
+    Formulation, MethodChoice, OutputFeedbackOptions, SynthOptions, SynthesisOptions, hinf_norm,
+    realizable_output_feedback, realizable_state_feedback, synthesize_with,
+};
 use ridegen::mechanics::Derivation;
 
 /// A deterministic stream in [0, 1) (64-bit LCG): the same corpus on every machine.
@@ -83,6 +85,7 @@ const PLANTS: u64 = 200;
 
 #[test]
 fn every_plant_of_the_corpus_synthesizes_and_verifies() {
+    let mut compared = 0;
     for seed in 0..PLANTS {
         let text = random_quarter_car(seed);
         let d = derive(&text);
@@ -136,5 +139,39 @@ fn every_plant_of_the_corpus_synthesizes_and_verifies() {
             sf.design.gamma_reached,
             sf.method
         );
+        // The LMIs against the Riccati optimum, on a tenth of the corpus (the LMI solves are
+        // the slow part), with the options `ridegen synth` uses (Clarabel's `AlmostSolved`
+        // accepted: every design is verified). Both characterize the same optimum; 1e-3
+        // covers the solver's accuracy at a flat optimum and the bisection's bracket.
+        if seed % 10 == 0 {
+            let mut sf_opts = SynthesisOptions::default();
+            sf_opts.solver.accept_almost_solved = true;
+            let (lmi_sf, _) = realizable_state_feedback(p.plant(), &sf_opts, MethodChoice::Lmi)
+                .unwrap_or_else(|e| panic!("seed {seed}: LMI state feedback: {e}"));
+            let rel =
+                (lmi_sf.gamma_reached - sf.design.gamma_reached).abs() / sf.design.gamma_reached;
+            assert!(
+                rel < 1e-3,
+                "seed {seed}: SF LMI {} vs {}",
+                lmi_sf.gamma_reached,
+                sf.design.gamma_reached
+            );
+            assert!(lmi_sf.closed_loop_norm <= lmi_sf.gamma, "seed {seed}");
+            let mut of_opts = OutputFeedbackOptions::default();
+            of_opts.solver.accept_almost_solved = true;
+            let (lmi_of, _) = realizable_output_feedback(p, &of_opts, MethodChoice::Lmi)
+                .unwrap_or_else(|e| panic!("seed {seed}: LMI output feedback: {e}"));
+            let rel =
+                (lmi_of.gamma_reached - of.design.gamma_reached).abs() / of.design.gamma_reached;
+            assert!(
+                rel < 1e-3,
+                "seed {seed}: OF LMI {} vs {}",
+                lmi_of.gamma_reached,
+                of.design.gamma_reached
+            );
+            assert!(lmi_of.closed_loop_norm <= lmi_of.gamma, "seed {seed}");
+            compared += 1;
+        }
     }
+    assert_eq!(compared, PLANTS / 10);
 }

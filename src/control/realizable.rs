@@ -23,6 +23,8 @@
 //!   apply (rank-deficient D₁₂ or D₂₁), and for state feedback where the Riccati gain breaks
 //!   the gain bound ‖K‖₂ ≤ κ (an LMI-only constraint). The LMI's back-off is a feasibility
 //!   problem at the fixed level γ, whose interior-point solution is strictly inside the LMIs.
+//!   A solve that fails on the prescaled problem is retried unscaled, and an output feedback
+//!   whose elimination form fails is solved in the convexified form.
 //!
 //! Whatever the method, the result is verified independently: the closed loop is certified
 //! stable, ‖T_zw‖∞ ≤ γ (Bruinsma–Steinbuch), the decay rate and the gain bound are met; if the
@@ -45,7 +47,7 @@ use super::state_feedback::{
     backoff_levels, certified_max_real, check_backoff, hinf_state_feedback_lmi,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
-use crate::control::lmi::{ProblemSize, SolverStatus};
+use crate::control::lmi::{LmiError, ProblemSize, SolverStatus};
 
 /// Which method produced a realizable design.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,7 +90,43 @@ pub fn realizable_state_feedback(
             Err(_) => {}
         }
     }
-    Ok((hinf_state_feedback_lmi(plant, opts)?, DesignMethod::Lmi))
+    let design = with_unscaled_retry(opts.scaling, |scaling| {
+        hinf_state_feedback_lmi(
+            plant,
+            &SynthesisOptions {
+                scaling,
+                ..opts.clone()
+            },
+        )
+    })?;
+    Ok((design, DesignMethod::Lmi))
+}
+
+/// `solve(scaling)`, and once more without the prescaling when the scaled problem ends in a
+/// solver failure. The prescaling (powers of two that balance A and bring the channels to
+/// magnitude one) shortens most solves, but on some plants (a quarter car with tyre damping
+/// and a weighted tyre deflection, D₁₁ ≠ 0, in the corpus) Clarabel fails on the scaled
+/// problem and solves the unscaled one.
+fn with_unscaled_retry<D>(
+    scaling: bool,
+    solve: impl Fn(bool) -> Result<D, SynthesisError>,
+) -> Result<D, SynthesisError> {
+    match solve(scaling) {
+        Err(e) if scaling && retryable(&e) => solve(false),
+        other => other,
+    }
+}
+
+/// Failures that another form or scaling of the same LMIs may not have: the solver's, and a
+/// controller that does not verify (an inexact optimum).
+fn retryable(e: &SynthesisError) -> bool {
+    matches!(
+        e,
+        SynthesisError::Lmi(LmiError::SolverFailed { .. })
+            | SynthesisError::VerificationFailed { .. }
+            | SynthesisError::Reconstruction(_)
+            | SynthesisError::ClosedLoopUnstable { .. }
+    )
 }
 
 /// The plant with A → A + αI.
@@ -196,7 +234,30 @@ pub fn realizable_output_feedback(
             Err(_) => {}
         }
     }
-    Ok((hinf_output_feedback_lmi(plant, opts)?, DesignMethod::Lmi))
+    // The elimination form first (smaller), then the convexified LMI, each prescaled and
+    // then unscaled: the first that gives a verified controller.
+    let forms: &[OfForm] = match opts.form {
+        OfForm::Elimination => &[OfForm::Elimination, OfForm::General],
+        _ => std::slice::from_ref(&opts.form),
+    };
+    let mut last = None;
+    for &form in forms {
+        match with_unscaled_retry(opts.scaling, |scaling| {
+            hinf_output_feedback_lmi(
+                plant,
+                &OutputFeedbackOptions {
+                    scaling,
+                    form,
+                    ..opts.clone()
+                },
+            )
+        }) {
+            Ok(design) => return Ok((design, DesignMethod::Lmi)),
+            Err(e) if retryable(&e) => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.expect("at least one form"))
 }
 
 /// The DGKF output feedback (module docs), verified on the unshifted plant.
