@@ -154,14 +154,22 @@ fn is_symmetric(m: &DMatrix<f64>) -> bool {
     (m - m.transpose()).amax() <= 1e-10 * m.amax().max(f64::MIN_POSITIVE)
 }
 
-/// Solve AᵀX + XA + Q = 0 (Kronecker form, dense LU; n ≤ 60).
+/// Solve AᵀX + XA + Q = 0: for a Hurwitz A by the matrix sign function (any size), else in
+/// the Kronecker form by dense LU (n ≤ 60; its n² × n² system costs O(n⁶), a second for
+/// n = 40, where the sign function takes milliseconds).
 pub fn lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
     let n = a.nrows();
     check_square("A", a, n)?;
     check_square("Q", q, n)?;
+    if n > 0
+        && max_real_eigenvalue(a).is_ok_and(|m| m < 0.0)
+        && let Some(x) = lyapunov_sign(a, q)
+    {
+        return Ok(x);
+    }
     if n > 60 {
         return Err(RiccatiError::Lyapunov(
-            "dense Kronecker solver limited to n ≤ 60",
+            "A is not Hurwitz and the dense Kronecker solver is limited to n ≤ 60",
         ));
     }
     let nn = n * n;
@@ -180,6 +188,49 @@ pub fn lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, Ricc
     let x = linalg::solve(&m, &rhs).ok_or(RiccatiError::Lyapunov("singular equation"))?;
     let x = DMatrix::from_column_slice(n, n, x.as_slice());
     Ok((&x + x.transpose()) * 0.5)
+}
+
+/// AᵀX + XA + Q = 0 for a Hurwitz A by the sign function of [[Aᵀ, Q], [0, −A]] (Roberts
+/// 1971; Benner & Quintana-Ortí 1999): with M₀ = Aᵀ, Q₀ = Q and the determinant scaling c,
+/// M ← (cM + M⁻¹/c)/2 → −I and Q ← (cQ + M⁻¹QM⁻ᵀ/c)/2 → 2X. `None` if it does not converge.
+fn lyapunov_sign(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = a.nrows();
+    let mut m = a.transpose();
+    let mut qk = q.clone();
+    let mut scaling = true;
+    for _ in 0..100 {
+        let lu = m.clone().lu();
+        let c = if scaling {
+            let u = lu.u();
+            let logdet: f64 = (0..n).map(|i| u[(i, i)].abs().ln()).sum();
+            let c = (logdet / n as f64).exp();
+            if c.is_finite() && c > 0.0 {
+                1.0 / c
+            } else {
+                1.0
+            }
+        } else {
+            1.0
+        };
+        let minv = lu.try_inverse()?;
+        let mnew = (&m * c + &minv / c) * 0.5;
+        let qnew = (&qk * c + &minv * &qk * minv.transpose() / c) * 0.5;
+        let change = linalg::norm1(&(&mnew - &m));
+        let size = linalg::norm1(&mnew);
+        m = mnew;
+        qk = qnew;
+        if !(size.is_finite() && qk.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        if change <= 1e-2 * size {
+            scaling = false;
+        }
+        if change <= 1e-14 * size {
+            let x = &qk * 0.5;
+            return Some((&x + x.transpose()) * 0.5);
+        }
+    }
+    None
 }
 
 fn residual(
@@ -298,7 +349,7 @@ pub fn care_with(
     let (mut r, mut res) = residual(a, g, q, &x);
 
     // Newton (Kleinman) refinement: (A − GX)ᵀΔ + Δ(A − GX) = −R(X).
-    if n <= 40 {
+    {
         for _ in 0..opts.newton_steps {
             if res <= 1e-15 {
                 break;
