@@ -507,9 +507,15 @@ fn an_unattainable_bound_and_rate_fail_with_a_hint() {
     assert!(s.output_feedback.as_ref().unwrap().is_ok());
     let e = s.state_feedback.clone().unwrap_err();
     assert!(matches!(&e, SynthError::StateFeedback { .. }), "{e}");
+    // Clarabel proves the infeasibility, or (with other BLAS kernels or scalings) stops
+    // without a certificate; either way the message says what usually causes it.
     let text = e.to_string();
     assert!(text.contains("Clarabel"), "{text}");
     assert!(text.contains("larger bound or a smaller rate"), "{text}");
+    assert!(
+        e.is_input_error() || text.contains("may be infeasible"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -722,7 +728,10 @@ fn cli_synth_writes_json_and_fails_cleanly() {
     ]);
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("may be infeasible"), "{stderr}");
+    assert!(
+        stderr.contains("larger bound or a smaller rate"),
+        "{stderr}"
+    );
     assert!(stderr.contains("state feedback"), "{stderr}");
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -730,7 +739,7 @@ fn cli_synth_writes_json_and_fails_cleanly() {
         doc["state_feedback"]["error"]
             .as_str()
             .unwrap()
-            .contains("infeasible")
+            .contains("gain_bound")
     );
     assert!(doc["output_feedback"]["Ac"].is_array());
     let _ = std::fs::remove_dir_all(&dir);

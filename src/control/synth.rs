@@ -134,6 +134,11 @@ fn solver_hint(e: &SynthesisError) -> &'static str {
              in [synthesis] that the actuators cannot meet together are the usual cause: try a \
              larger bound or a smaller rate)"
         }
+        SynthesisError::Lmi(LmiError::Infeasible { .. }) => {
+            "; what [synthesis] asks cannot be met (a `gain_bound` and a `decay_rate` that the \
+             actuators cannot meet together are the usual cause: try a larger bound or a \
+             smaller rate)"
+        }
         _ => "",
     }
 }
