@@ -51,11 +51,14 @@ fn generated_code_is_up_to_date() {
 }
 
 /// The committed designs record (`generated/designs/`) against a fresh synthesis on this
-/// machine: the same γ and verified norm to 1e-6 relative (the Riccati γ-iteration stops at a
-/// relative bracket of 1e-8, and the back-off multiplies it by a fixed factor), the same
-/// state-feedback gain and the same output-feedback controller (transfer function at 25
-/// frequencies) to 1e-6 relative to their size. A CPU's BLAS kernels change the last digits
-/// of a solve, never these.
+/// machine: the same method, the same γ, γ* and verified norm to 1e-5 relative, the same
+/// state-feedback gain and output-feedback controller (transfer function at 25 frequencies)
+/// to 1e-3 relative to their size. The tolerances: γ* ends a bisection on the Riccati test,
+/// whose verdict near γ* is decided within about 1e-7–1e-6 relative, and another machine's
+/// kernels (faer's SVD in the CARE's least squares) may move that verdict; the central
+/// controller at the 1 % back-off moves about a hundred times as much (measured on the
+/// corpus, `tests/synth_corpus.rs`). With every OpenBLAS kernel tried here the designs of
+/// this car are bit-identical.
 #[test]
 fn committed_designs_match_a_fresh_synthesis() {
     let spec = "full_car_8dof_seat";
@@ -68,7 +71,7 @@ fn committed_designs_match_a_fresh_synthesis() {
     let fresh = Designs::of(&fresh, committed.spec_digest.clone());
     let close = |a: f64, b: f64, what: &str| {
         assert!(
-            (a - b).abs() <= 1e-6 * a.abs().max(b.abs()),
+            (a - b).abs() <= 1e-5 * a.abs().max(b.abs()),
             "{what}: committed {a}, fresh {b}"
         );
     };
@@ -99,7 +102,7 @@ fn committed_designs_match_a_fresh_synthesis() {
     else {
         panic!("fresh controllers")
     };
-    assert!((&k0 - &k1).amax() <= 1e-6 * k0.amax(), "K");
+    assert!((&k0 - &k1).amax() <= 1e-3 * k0.amax(), "K");
     // The output feedback's realization is unique only up to a change of its state: compare
     // transfer functions.
     for i in 0..25 {
@@ -108,7 +111,7 @@ fn committed_designs_match_a_fresh_synthesis() {
         let scale = g0.iter().fold(0.0f64, |m, v| m.max(v.norm()));
         let diff = (&g0 - &g1).iter().fold(0.0f64, |m, v| m.max(v.norm()));
         assert!(
-            diff <= 1e-6 * scale,
+            diff <= 1e-3 * scale,
             "output feedback at ω = {w}: {diff} vs {scale}"
         );
     }

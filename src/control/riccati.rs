@@ -531,6 +531,16 @@ pub struct HinfStateFeedbackOptimum {
     pub tests: usize,
 }
 
+/// The smallest power of two ≥ v (v itself if it is not a positive finite number).
+pub(crate) fn upper_power_of_two(v: f64) -> f64 {
+    if v.is_finite() && v > 0.0 {
+        let p = 2f64.powi(v.log2().ceil() as i32);
+        if p >= v { p } else { 2.0 * p }
+    } else {
+        v
+    }
+}
+
 /// Optimal H∞ state-feedback level by bisection on the Riccati test.
 pub fn hinf_state_feedback_optimal(
     plant: &GeneralizedPlant,
@@ -548,7 +558,9 @@ pub fn hinf_state_feedback_optimal(
     })?;
     let n_lqr = hinf_norm(&plant.closed_loop(&lqr.k)?)?.upper;
     // Find a feasible upper level (the LQR gain achieves n_lqr, so slightly above it is).
-    let mut hi = n_lqr * (1.0 + 1e-3);
+    // Rounded up to a power of two, so that the levels the bisection tests do not depend on
+    // the last digits of that norm (they differ between machines).
+    let mut hi = upper_power_of_two(n_lqr * (1.0 + 1e-3));
     let mut best = None;
     for _ in 0..20 {
         tests += 1;

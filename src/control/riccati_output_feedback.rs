@@ -694,7 +694,9 @@ pub fn hinf_output_feedback_optimal(
     }
     // Every level above the LQG controller's norm is achievable; doubling only guards
     // against a numerical failure just above it.
-    let mut hi = lqg_norm * (1.0 + 1e-3);
+    // Rounded up to a power of two, so that the levels the bisection tests do not depend on
+    // the last digits of that norm (they differ between machines).
+    let mut hi = super::riccati::upper_power_of_two(lqg_norm * (1.0 + 1e-3));
     let mut best = None;
     for _ in 0..20 {
         tests += 1;
