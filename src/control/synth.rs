@@ -6,13 +6,15 @@
 //!
 //! * `paper`: state feedback by Theorem 1 (eq. 37) and output feedback by Theorem 2
 //!   (eq. 53–54), see [`super::paper`];
-//! * `realizable`: state feedback by [`hinf_state_feedback_lmi`] (with the spec's optional
+//! * `realizable`: state feedback by [`realizable_state_feedback`] (with the spec's optional
 //!   gain bound and decay rate) and full-order output feedback by
-//!   [`hinf_output_feedback_lmi`] (with the decay rate).
+//!   [`realizable_output_feedback`] (with the decay rate): the Riccati central controllers at
+//!   a 1 % back-off from the optimum, the LMIs where only they apply ([`super::realizable`]).
 //!
-//! Every design is verified independently of the LMI solver (closed-loop eigenvalues and the
+//! Every design is verified independently of how it was made (closed-loop eigenvalues and the
 //! Bruinsma–Steinbuch H∞ norm, inside the design functions): a closed loop that is unstable or
-//! whose norm exceeds γ beyond the tolerance is an error, never a result. Beside each γ the
+//! whose norm exceeds γ is an error, never a result. Each design succeeds or fails on its own:
+//! [`Synthesis`] holds a `Result` for each. Beside each γ the
 //! result holds the passive (open-loop, u = 0) norm of the same plant, the largest gain entry,
 //! and the *physical* norm: from the road to the paper's performance outputs with their true
 //! feedthrough (z_p = C_z x + D_zu u + D_zd w), one measure on which every design and the
