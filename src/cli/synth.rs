@@ -30,7 +30,7 @@ use nalgebra::DMatrix;
 use serde_json::{Value, json};
 use std::fmt::Write;
 
-use crate::control::{SolverInfo, SweepPoint, Synthesis};
+use crate::control::{DesignMethod, SolverInfo, SweepPoint, Synthesis};
 
 /// A matrix as an array of rows.
 pub fn rows(m: &DMatrix<f64>) -> Value {
@@ -182,14 +182,15 @@ fn write_road_and_solver(
     physical_outputs: &str,
     physical_hinf: f64,
     solver: &SolverInfo,
+    method: DesignMethod,
 ) {
     let _ = writeln!(
         out,
         "  road → ({physical_outputs})  {physical_hinf:.4e}   (passive {:.4e})",
         s.physical_open_loop_hinf
     );
-    if solver.solve_time == 0.0 && solver.status == crate::control::SolverStatus::Solved {
-        // A Riccati design: no LMI solver ran.
+    if method == DesignMethod::Riccati {
+        // No LMI solver ran: the iterations are the γ-iteration's Riccati tests.
         let _ = writeln!(out, "  Riccati γ-iteration {} tests", solver.iterations);
     } else {
         let _ = writeln!(
@@ -268,7 +269,14 @@ pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
                 "  max |K_ij|          {:.4e}   ‖K‖₂ {:.4e}",
                 sf.max_abs_gain, d.gain_norm
             );
-            write_road_and_solver(&mut out, s, &phys, sf.physical_hinf, &sf.solver);
+            write_road_and_solver(
+                &mut out,
+                s,
+                &phys,
+                sf.physical_hinf,
+                &sf.solver,
+                sf.design_method,
+            );
         }
     }
 
@@ -311,7 +319,14 @@ pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
                 o.max_abs_entries[3]
             );
             let _ = writeln!(out, "  cond(I − XY)        {:.3e}", od.coupling_condition);
-            write_road_and_solver(&mut out, s, &phys, o.physical_hinf, &o.solver);
+            write_road_and_solver(
+                &mut out,
+                s,
+                &phys,
+                o.physical_hinf,
+                &o.solver,
+                o.design_method,
+            );
         }
         None => {
             let _ = writeln!(out, "\noutput feedback: not designed");

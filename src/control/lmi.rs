@@ -792,8 +792,8 @@ impl Default for SolveOptions {
     }
 }
 
-/// Size of the conic problem handed to Clarabel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Size of the conic problem handed to Clarabel (all zero for a design without one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ProblemSize {
     /// Scalar decision variables (columns of A).
     pub variables: usize,

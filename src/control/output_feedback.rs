@@ -85,8 +85,8 @@ use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
 use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus, Var};
 use super::state_feedback::{
-    DEFAULT_BACKOFF, PlantScaling, REQUIREMENT_MARGIN, SynthesisError, backoff_levels,
-    certified_max_real, check_backoff, check_common_options,
+    DEFAULT_BACKOFF, PlantScaling, SynthesisError, backoff_levels, certified_max_real,
+    check_backoff, check_common_options, check_decay_rate, tightened_decay_rate,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 
@@ -146,7 +146,7 @@ impl Default for OutputFeedbackOptions {
 /// The decay rate the LMIs impose: the user's, tightened by [`REQUIREMENT_MARGIN`] so that the
 /// controller meets it exactly despite the solver's tolerances.
 pub(crate) fn lmi_decay_rate(opts: &OutputFeedbackOptions) -> f64 {
-    opts.decay_rate * (1.0 + REQUIREMENT_MARGIN)
+    tightened_decay_rate(opts.decay_rate)
 }
 
 /// What one solve of the output-feedback LMIs asks for.
@@ -475,13 +475,7 @@ impl Solved {
                 closed_loop: norm,
             });
         }
-        if opts.decay_rate > 0.0 && max_real > -opts.decay_rate {
-            return Err(SynthesisError::RequirementNotMet(format!(
-                "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than \
-                 decay_rate = {}",
-                opts.decay_rate
-            )));
-        }
+        check_decay_rate(max_real, opts.decay_rate)?;
         let controller_max_real = max_real_eigenvalue(&ac)?;
         Ok(OutputFeedbackDesign {
             form: match lmi {

@@ -43,8 +43,9 @@ use super::riccati::{
 };
 use super::riccati_output_feedback::{hinf_central_controller, hinf_output_feedback_optimal};
 use super::state_feedback::{
-    PlantScaling, REQUIREMENT_MARGIN, StateFeedbackDesign, SynthesisError, SynthesisOptions,
-    backoff_levels, certified_max_real, check_backoff, hinf_state_feedback_lmi,
+    PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, backoff_levels,
+    certified_max_real, check_backoff, check_decay_rate, check_requirements,
+    hinf_state_feedback_lmi, tightened_decay_rate,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
 use crate::control::lmi::{LmiError, ProblemSize, SolverStatus};
@@ -152,7 +153,7 @@ fn riccati_state_feedback(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
 ) -> Result<StateFeedbackDesign, SynthesisError> {
-    let alpha = opts.decay_rate * (1.0 + REQUIREMENT_MARGIN);
+    let alpha = tightened_decay_rate(opts.decay_rate);
     let shifted = shifted_plant(plant, alpha)?;
     let iteration = GammaIterationOptions {
         rel_tol: GAMMA_ITERATION_TOL,
@@ -181,40 +182,25 @@ fn riccati_state_feedback(
             continue;
         }
         let gain_norm = linalg::sigma_max(&k).ok_or(HinfError::Numerical("SVD of K"))?;
-        if let Some(kappa) = opts.gain_bound
-            && gain_norm > kappa
-        {
-            return Err(SynthesisError::RequirementNotMet(format!(
-                "the Riccati gain has ‖K‖₂ = {gain_norm:.6e} > gain_bound = {kappa:.6e}"
-            )));
-        }
-        if opts.decay_rate > 0.0 && max_real > -opts.decay_rate {
-            return Err(SynthesisError::RequirementNotMet(format!(
-                "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than \
-                 decay_rate = {}",
-                opts.decay_rate
-            )));
-        }
-        return Ok(StateFeedbackDesign {
-            k,
-            gamma: level,
-            gamma_reached: gamma_opt,
-            closed_loop_norm: norm,
-            closed_loop_max_real: max_real,
-            gain_norm,
-            q: DMatrix::zeros(0, 0),
-            y: DMatrix::zeros(0, 0),
-            scaling: PlantScaling::identity(plant),
-            status: SolverStatus::Solved,
-            iterations: optimum.tests as u32,
-            solve_time: 0.0,
-            size: ProblemSize {
-                variables: 0,
-                rows: 0,
-                nnz: 0,
-                psd_cones: 0,
+        // A broken gain bound sends `realizable_state_feedback` to the LMIs.
+        return check_requirements(
+            StateFeedbackDesign {
+                k,
+                gamma: level,
+                gamma_reached: gamma_opt,
+                closed_loop_norm: norm,
+                closed_loop_max_real: max_real,
+                gain_norm,
+                q: DMatrix::zeros(0, 0),
+                y: DMatrix::zeros(0, 0),
+                scaling: PlantScaling::identity(plant),
+                status: SolverStatus::Solved,
+                iterations: optimum.tests as u32,
+                solve_time: 0.0,
+                size: ProblemSize::default(),
             },
-        });
+            opts,
+        );
     }
     Err(last.expect("at least one back-off level"))
 }
@@ -305,13 +291,7 @@ fn riccati_output_feedback(
             });
             continue;
         }
-        if opts.decay_rate > 0.0 && max_real > -opts.decay_rate {
-            return Err(SynthesisError::RequirementNotMet(format!(
-                "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than \
-                 decay_rate = {}",
-                opts.decay_rate
-            )));
-        }
+        check_decay_rate(max_real, opts.decay_rate)?;
         let controller_max_real = max_real_eigenvalue(&ac)?;
         return Ok(OutputFeedbackDesign {
             form: OfForm::Riccati,
@@ -329,12 +309,7 @@ fn riccati_output_feedback(
             status: SolverStatus::Solved,
             iterations: optimum.tests as u32,
             solve_time: 0.0,
-            size: ProblemSize {
-                variables: 0,
-                rows: 0,
-                nnz: 0,
-                psd_cones: 0,
-            },
+            size: ProblemSize::default(),
         });
     }
     Err(last.expect("at least one back-off level"))

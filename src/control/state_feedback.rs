@@ -579,7 +579,7 @@ pub(crate) fn backoff_levels(gamma_opt: f64, delta: f64) -> impl Iterator<Item =
 
 /// The final controller against what the user asked for: the gain bound and the decay rate
 /// (imposed with a small margin in the LMIs, checked here without one).
-fn check_requirements(
+pub(crate) fn check_requirements(
     design: StateFeedbackDesign,
     opts: &SynthesisOptions,
 ) -> Result<StateFeedbackDesign, SynthesisError> {
@@ -591,18 +591,29 @@ fn check_requirements(
             design.gain_norm
         )));
     }
-    if opts.decay_rate > 0.0 && design.closed_loop_max_real > -opts.decay_rate {
-        return Err(SynthesisError::RequirementNotMet(format!(
-            "the slowest closed-loop mode has Re λ = {:.6e}, slower than decay_rate = {}",
-            design.closed_loop_max_real, opts.decay_rate
-        )));
-    }
+    check_decay_rate(design.closed_loop_max_real, opts.decay_rate)?;
     Ok(design)
 }
 
 /// Relative margin by which the LMIs tighten the user's gain bound and decay rate, so that
 /// the final controller meets them exactly despite the solver's tolerances.
 pub(crate) const REQUIREMENT_MARGIN: f64 = 1e-4;
+
+/// The decay rate a design imposes: the user's α, tightened by [`REQUIREMENT_MARGIN`].
+pub(crate) fn tightened_decay_rate(decay_rate: f64) -> f64 {
+    decay_rate * (1.0 + REQUIREMENT_MARGIN)
+}
+
+/// The user's decay rate α against the final closed loop's slowest mode (no margin).
+pub(crate) fn check_decay_rate(max_real: f64, decay_rate: f64) -> Result<(), SynthesisError> {
+    if decay_rate > 0.0 && max_real > -decay_rate {
+        return Err(SynthesisError::RequirementNotMet(format!(
+            "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than decay_rate = \
+             {decay_rate}"
+        )));
+    }
+    Ok(())
+}
 
 /// What the two solves of [`hinf_state_feedback_lmi`] share: the form, the objective unit
 /// and the factor σ of the scaled variables.
@@ -686,7 +697,7 @@ impl SfSetup {
         let ye = y.expr();
         // He(ÂQ̂ + B̂₂Ŷ) + 2αQ̂: A → A + αI for the decay rate α (tightened a little, so
         // that the controller meets α itself).
-        let alpha = opts.decay_rate * (1.0 + REQUIREMENT_MARGIN);
+        let alpha = tightened_decay_rate(opts.decay_rate);
         let m11 = qe
             .left_mul(sp.a())?
             .add(&ye.left_mul(sp.b2())?)?

@@ -210,8 +210,10 @@ pub struct SolverInfo {
 /// A verified state-feedback design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateFeedbackResult {
-    /// The LMI used (e.g. "Theorem 1, eq. 37").
+    /// The method used (e.g. "Theorem 1, eq. 37"), in words.
     pub method: &'static str,
+    /// Riccati or LMI.
+    pub design_method: DesignMethod,
     /// The design: K, γ, verified norm, stability, ‖K‖₂, …
     pub design: StateFeedbackDesign,
     /// The bound ‖K‖₂ ≤ κ imposed, if any.
@@ -243,8 +245,10 @@ impl StateFeedbackResult {
 /// A verified output-feedback design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OutputFeedbackResult {
-    /// The LMI used.
+    /// The method used, in words.
     pub method: &'static str,
+    /// Riccati or LMI.
+    pub design_method: DesignMethod,
     /// The design: Ac, Bc, Cc, Dc, γ, verified norm, stability, …
     pub design: OutputFeedbackDesign,
     /// max |entry| of Ac, Bc, Cc, Dc.
@@ -524,6 +528,7 @@ impl SynthesisProblem {
                         let physical_hinf = physical_closed_loop(p, &design, &physical, road)?;
                         Ok(OutputFeedbackResult {
                             method: of_method_name(formulation, Some((design.form, used))),
+                            design_method: used,
                             decay_rate: of_opts.decay_rate,
                             max_abs_entries: [
                                 design.ac.amax(),
@@ -620,6 +625,7 @@ fn state_feedback_result(
     };
     Ok(StateFeedbackResult {
         method: sf_method_name(formulation, Some(used)),
+        design_method: used,
         gain_bound: opts.gain_bound,
         decay_rate: opts.decay_rate,
         max_abs_gain: k.amax(),
