@@ -541,6 +541,72 @@ pub(crate) fn upper_power_of_two(v: f64) -> f64 {
     }
 }
 
+/// The end of a γ-iteration: the bracket [lower, upper] and what the test gave at `upper`.
+pub(crate) struct LevelBracket<T> {
+    pub lower: f64,
+    pub upper: f64,
+    pub at_upper: T,
+}
+
+/// The γ-iteration shared by the state- and output-feedback Riccati designs: from `start`
+/// (doubled until the test passes, at most 20 times; `reference` names the H2 design whose
+/// norm it came from, for the message), bisection down to `lower` — geometric once the lower
+/// end is positive — until the bracket is `opts.rel_tol` relative, or, while the lower end is
+/// 0, until the upper one is below `floor` (the optimum is 0 to rounding). `tests` counts
+/// every call of `test`; more than `opts.max_iter` is an error.
+pub(crate) fn bisect_level<T>(
+    start: f64,
+    lower: f64,
+    floor: f64,
+    opts: &GammaIterationOptions,
+    tests: &mut usize,
+    reference: &str,
+    mut test: impl FnMut(f64) -> Result<Result<T, String>, RiccatiError>,
+) -> Result<LevelBracket<T>, RiccatiError> {
+    let mut hi = start;
+    let mut best = None;
+    for _ in 0..20 {
+        *tests += 1;
+        match test(hi)? {
+            Ok(found) => {
+                best = Some(found);
+                break;
+            }
+            Err(_) => hi *= 2.0,
+        }
+    }
+    let mut best = best.ok_or_else(|| {
+        RiccatiError::GammaIteration(format!(
+            "no achievable γ found above the {reference} closed-loop norm"
+        ))
+    })?;
+    let mut lo = lower;
+    while hi - lo > opts.rel_tol * hi {
+        if lo == 0.0 && hi <= floor {
+            break;
+        }
+        if *tests >= opts.max_iter {
+            return Err(RiccatiError::GammaIteration(format!(
+                "bracket [{lo}, {hi}] not closed in {tests} tests"
+            )));
+        }
+        let mid = if lo > 0.0 { (lo * hi).sqrt() } else { 0.5 * hi };
+        *tests += 1;
+        match test(mid)? {
+            Ok(found) => {
+                hi = mid;
+                best = found;
+            }
+            Err(_) => lo = mid,
+        }
+    }
+    Ok(LevelBracket {
+        lower: lo,
+        upper: hi,
+        at_upper: best,
+    })
+}
+
 /// Optimal H∞ state-feedback level by bisection on the Riccati test.
 pub fn hinf_state_feedback_optimal(
     plant: &GeneralizedPlant,
@@ -560,38 +626,16 @@ pub fn hinf_state_feedback_optimal(
     // Find a feasible upper level (the LQR gain achieves n_lqr, so slightly above it is).
     // Rounded up to a power of two, so that the levels the bisection tests do not depend on
     // the last digits of that norm (they differ between machines).
-    let mut hi = upper_power_of_two(n_lqr * (1.0 + 1e-3));
-    let mut best = None;
-    for _ in 0..20 {
-        tests += 1;
-        match try_gamma(plant, &t, hi)? {
-            Ok(g) => {
-                best = Some(g);
-                break;
-            }
-            Err(_) => hi *= 2.0,
-        }
-    }
-    let mut best = best.ok_or_else(|| {
-        RiccatiError::GammaIteration("no achievable γ found above the LQR closed-loop norm".into())
-    })?;
-    let mut lo = 0.0f64;
-    while hi - lo > opts.rel_tol * hi {
-        if tests >= opts.max_iter {
-            return Err(RiccatiError::GammaIteration(format!(
-                "bracket [{lo}, {hi}] not closed in {tests} tests"
-            )));
-        }
-        let mid = if lo > 0.0 { (lo * hi).sqrt() } else { 0.5 * hi };
-        tests += 1;
-        match try_gamma(plant, &t, mid)? {
-            Ok(g) => {
-                hi = mid;
-                best = g;
-            }
-            Err(_) => lo = mid,
-        }
-    }
+    let bracket = bisect_level(
+        upper_power_of_two(n_lqr * (1.0 + 1e-3)),
+        0.0,
+        0.0,
+        opts,
+        &mut tests,
+        "LQR",
+        |gamma| try_gamma(plant, &t, gamma),
+    )?;
+    let (lo, hi, best) = (bracket.lower, bracket.upper, bracket.at_upper);
     let closed_loop_norm = hinf_norm(&plant.closed_loop(&best.k)?)?.value;
     Ok(HinfStateFeedbackOptimum {
         gamma: hi,

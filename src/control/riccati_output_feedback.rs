@@ -692,48 +692,22 @@ pub fn hinf_output_feedback_optimal(
             tests,
         });
     }
-    // Every level above the LQG controller's norm is achievable; doubling only guards
-    // against a numerical failure just above it.
-    // Rounded up to a power of two, so that the levels the bisection tests do not depend on
-    // the last digits of that norm (they differ between machines).
-    let mut hi = super::riccati::upper_power_of_two(lqg_norm * (1.0 + 1e-3));
-    let mut best = None;
-    for _ in 0..20 {
-        tests += 1;
-        match test(hi)? {
-            Ok(c) => {
-                best = Some(c);
-                break;
-            }
-            Err(_) => hi *= 2.0,
-        }
-    }
-    let mut best = best.ok_or_else(|| {
-        RiccatiError::GammaIteration("no achievable γ found above the LQG closed-loop norm".into())
-    })?;
-    // γ₀ (D₁₁ ≠ 0) is not achievable: the closed loop's feedthrough has at least that norm.
-    let mut lo = prepared.feedthrough.as_ref().map_or(0.0, |f| f.bound);
-    while hi - lo > opts.rel_tol * hi {
-        // Every level down to the rounding level of the LQG one achievable: the optimum is 0
-        // to rounding, and no relative bracket around it can close.
-        if lo == 0.0 && hi <= f64::EPSILON * lqg_norm {
-            break;
-        }
-        if tests >= opts.max_iter {
-            return Err(RiccatiError::GammaIteration(format!(
-                "bracket [{lo}, {hi}] not closed in {tests} tests"
-            )));
-        }
-        let mid = if lo > 0.0 { (lo * hi).sqrt() } else { 0.5 * hi };
-        tests += 1;
-        match test(mid)? {
-            Ok(c) => {
-                hi = mid;
-                best = c;
-            }
-            Err(_) => lo = mid,
-        }
-    }
+    // The start: every level above the LQG controller's norm is achievable (doubling only
+    // guards against a numerical failure just above it), rounded up to a power of two so
+    // that the levels tested do not depend on that norm's last digits, which differ between
+    // machines. The lower end: γ₀ (D₁₁ ≠ 0) is not achievable, the closed loop's feedthrough
+    // has at least that norm. The floor: every level down to the rounding level of the LQG
+    // one achievable means the optimum is 0 to rounding, and no relative bracket can close.
+    let bracket = super::riccati::bisect_level(
+        super::riccati::upper_power_of_two(lqg_norm * (1.0 + 1e-3)),
+        prepared.feedthrough.as_ref().map_or(0.0, |f| f.bound),
+        f64::EPSILON * lqg_norm,
+        opts,
+        &mut tests,
+        "LQG",
+        test,
+    )?;
+    let (lo, mut hi, mut best) = (bracket.lower, bracket.upper, bracket.at_upper);
     // The central controller achieves ‖T_zw‖∞ < γ strictly, but close to γ_opt it is
     // ill-conditioned (Z∞ = (I − γ⁻²Y∞X∞)⁻¹ nearly singular when the coupling condition is
     // the active one), and its norm may come out a little above γ. Then the level is raised
