@@ -85,8 +85,8 @@ use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
 use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus, Var};
 use super::state_feedback::{
-    DEFAULT_BACKOFF, PlantScaling, SynthesisError, backoff_levels, certified_max_real,
-    check_backoff, check_common_options, check_decay_rate, tightened_decay_rate,
+    DEFAULT_BACKOFF, PlantScaling, SynthesisError, certified_max_real, check_backoff,
+    check_common_options, check_decay_rate, first_verified_level, tightened_decay_rate,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 
@@ -337,19 +337,18 @@ pub fn hinf_output_feedback_lmi(
         return attempt(plant, opts, Level::Minimize)?.1;
     }
     let (gamma_opt, _) = solve(plant, opts, Level::Minimize)?;
-    let mut last = None;
-    for level in backoff_levels(gamma_opt, opts.backoff) {
+    let design = first_verified_level(gamma_opt, opts.backoff, |level| {
         let (_, solved) = solve(plant, opts, Level::Fixed(level))?;
         match solved.design(plant, opts, 0.0) {
-            Ok(mut design) => {
-                design.gamma_reached = gamma_opt;
-                return Ok(design);
-            }
-            Err(e @ SynthesisError::VerificationFailed { .. }) => last = Some(e),
-            Err(e) => return Err(e),
+            Ok(design) => Ok(Ok(design)),
+            Err(e @ SynthesisError::VerificationFailed { .. }) => Ok(Err(e)),
+            Err(e) => Err(e),
         }
-    }
-    Err(last.expect("at least one back-off level"))
+    })?;
+    Ok(OutputFeedbackDesign {
+        gamma_reached: gamma_opt,
+        ..design
+    })
 }
 
 /// One solve of the LMIs at a [`Level`], and the reconstruction and verification of its

@@ -43,8 +43,8 @@ use super::riccati::{
 };
 use super::riccati_output_feedback::{hinf_central_controller, hinf_output_feedback_optimal};
 use super::state_feedback::{
-    PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, backoff_levels,
-    certified_max_real, check_backoff, check_decay_rate, check_requirements,
+    PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, certified_max_real,
+    check_backoff, check_decay_rate, check_requirements, first_verified_level,
     hinf_state_feedback_lmi, tightened_decay_rate,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
@@ -161,29 +161,23 @@ fn riccati_state_feedback(
     };
     let optimum = hinf_state_feedback_optimal(&shifted, &iteration).map_err(riccati_failed)?;
     let gamma_opt = optimum.gamma;
-    let mut last = None;
-    for level in backoff_levels(gamma_opt, opts.backoff.max(f64::EPSILON)) {
-        let gain = match hinf_state_feedback_gain(&shifted, level) {
-            Ok(gain) => gain,
-            Err(e) => {
-                last = Some(riccati_failed(e));
-                continue;
-            }
+    first_verified_level(gamma_opt, opts.backoff.max(f64::EPSILON), |level| {
+        let k = match hinf_state_feedback_gain(&shifted, level) {
+            Ok(gain) => gain.k,
+            Err(e) => return Ok(Err(riccati_failed(e))),
         };
-        let k = gain.k;
         let cl = plant.closed_loop(&k)?;
         let max_real = certified_max_real(cl.a())?;
         let norm = hinf_norm(&cl)?.value;
         if norm > level {
-            last = Some(SynthesisError::VerificationFailed {
+            return Ok(Err(SynthesisError::VerificationFailed {
                 gamma: level,
                 closed_loop: norm,
-            });
-            continue;
+            }));
         }
         let gain_norm = linalg::sigma_max(&k).ok_or(HinfError::Numerical("SVD of K"))?;
         // A broken gain bound sends `realizable_state_feedback` to the LMIs.
-        return check_requirements(
+        check_requirements(
             StateFeedbackDesign {
                 k,
                 gamma: level,
@@ -200,9 +194,9 @@ fn riccati_state_feedback(
                 size: ProblemSize::default(),
             },
             opts,
-        );
-    }
-    Err(last.expect("at least one back-off level"))
+        )
+        .map(Ok)
+    })
 }
 
 /// The realizable output feedback: the DGKF central controller at (1 + δ)γ* where D₁₂ and
@@ -265,15 +259,13 @@ fn riccati_output_feedback(
     let optimum = hinf_output_feedback_optimal(&shifted, &iteration).map_err(riccati_failed)?;
     let gamma_opt = optimum.gamma;
     let n = plant.plant().nstates();
-    let mut last = None;
-    for level in backoff_levels(gamma_opt, opts.backoff.max(f64::EPSILON)) {
+    first_verified_level(gamma_opt, opts.backoff.max(f64::EPSILON), |level| {
         let central = match hinf_central_controller(&shifted, level) {
             Ok(Ok(c)) => c,
             Ok(Err(reason)) => {
-                last = Some(SynthesisError::Unsupported(format!(
+                return Ok(Err(SynthesisError::Unsupported(format!(
                     "the Riccati test fails at γ = {level:.6e}: {reason}"
-                )));
-                continue;
+                ))));
             }
             Err(e) => return Err(riccati_failed(e)),
         };
@@ -285,15 +277,14 @@ fn riccati_output_feedback(
         let max_real = certified_max_real(cl.a())?;
         let norm = hinf_norm(&cl)?.value;
         if norm > level {
-            last = Some(SynthesisError::VerificationFailed {
+            return Ok(Err(SynthesisError::VerificationFailed {
                 gamma: level,
                 closed_loop: norm,
-            });
-            continue;
+            }));
         }
         check_decay_rate(max_real, opts.decay_rate)?;
         let controller_max_real = max_real_eigenvalue(&ac)?;
-        return Ok(OutputFeedbackDesign {
+        Ok(Ok(OutputFeedbackDesign {
             form: OfForm::Riccati,
             ac,
             bc,
@@ -310,7 +301,6 @@ fn riccati_output_feedback(
             iterations: optimum.tests as u32,
             solve_time: 0.0,
             size: ProblemSize::default(),
-        });
-    }
-    Err(last.expect("at least one back-off level"))
+        }))
+    })
 }

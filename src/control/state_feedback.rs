@@ -537,8 +537,7 @@ pub fn hinf_state_feedback_lmi(
 
     // Stage 2: a point strictly inside the LMIs at a fixed level above γ* (module docs,
     // "Back-off").
-    let mut last = None;
-    for level in backoff_levels(gamma_opt, opts.backoff) {
+    let design = first_verified_level(gamma_opt, opts.backoff, |level| {
         let mut stage2 = setup.build(&sp, &scaling, opts)?;
         let fixed = setup.variable_at(level);
         stage2.problem.zero(
@@ -558,23 +557,40 @@ pub fn hinf_state_feedback_lmi(
             level,
             0.0,
         ) {
-            Ok(mut design) => {
-                design.gamma_reached = gamma_opt;
-                return check_requirements(design, opts);
-            }
-            Err(e @ SynthesisError::VerificationFailed { .. }) => last = Some(e),
-            Err(e) => return Err(e),
+            Ok(design) => Ok(Ok(design)),
+            Err(e @ SynthesisError::VerificationFailed { .. }) => Ok(Err(e)),
+            Err(e) => Err(e),
         }
-    }
-    Err(last.expect("at least one back-off level"))
+    })?;
+    check_requirements(
+        StateFeedbackDesign {
+            gamma_reached: gamma_opt,
+            ..design
+        },
+        opts,
+    )
 }
 
 /// How many times the back-off is widened (δ, 2δ, 4δ) when a controller does not verify.
 const BACKOFF_TRIES: i32 = 3;
 
-/// The levels (1 + δ)γ*, (1 + 2δ)γ*, (1 + 4δ)γ* of the back-off.
-pub(crate) fn backoff_levels(gamma_opt: f64, delta: f64) -> impl Iterator<Item = f64> {
-    (0..BACKOFF_TRIES).map(move |k| gamma_opt * (1.0 + delta * 2f64.powi(k)))
+/// The back-off of every design: `attempt` at the levels (1 + δ)γ*, (1 + 2δ)γ*, (1 + 4δ)γ*
+/// in turn, the first design it returns. An inner error (the controller at that level does
+/// not verify, or none exists there) tries the next level, and the last one is returned when
+/// none is left; an outer error ends the back-off.
+pub(crate) fn first_verified_level<D>(
+    gamma_opt: f64,
+    delta: f64,
+    mut attempt: impl FnMut(f64) -> Result<Result<D, SynthesisError>, SynthesisError>,
+) -> Result<D, SynthesisError> {
+    let mut last = None;
+    for k in 0..BACKOFF_TRIES {
+        match attempt(gamma_opt * (1.0 + delta * 2f64.powi(k)))? {
+            Ok(design) => return Ok(design),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.expect("at least one back-off level"))
 }
 
 /// The final controller against what the user asked for: the gain bound and the decay rate
