@@ -142,19 +142,29 @@ fn every_plant_of_the_corpus_synthesizes_and_verifies() {
         // The LMIs against the Riccati optimum, on a tenth of the corpus (the LMI solves are
         // the slow part), with the options `ridegen synth` uses (Clarabel's `AlmostSolved`
         // accepted: every design is verified). Both characterize the same optimum; 1e-3
-        // covers the solver's accuracy at a flat optimum and the bisection's bracket.
+        // covers the solver's accuracy at a flat optimum. With D₁₁ ≠ 0 the state-feedback
+        // LMI's minimum comes out above the optimum (seen: 2.5 % on seed 10 and 6.4 % on seed
+        // 90, with Clarabel reporting `Solved`, scaled or not, with or without the margin),
+        // and its controller 0.01–1.2 % above it: a known defect of the LMI route (README),
+        // which the realizable design no longer takes for such plants. There the LMI must
+        // only not undercut the Riccati optimum and verify.
         if seed % 10 == 0 {
             let mut sf_opts = SynthesisOptions::default();
             sf_opts.solver.accept_almost_solved = true;
             let (lmi_sf, _) = realizable_state_feedback(p.plant(), &sf_opts, MethodChoice::Lmi)
                 .unwrap_or_else(|e| panic!("seed {seed}: LMI state feedback: {e}"));
-            let rel =
-                (lmi_sf.gamma_reached - sf.design.gamma_reached).abs() / sf.design.gamma_reached;
+            let optimum = sf.design.gamma_reached;
+            let rel = (lmi_sf.gamma_reached - optimum).abs() / optimum;
+            let achieved = (lmi_sf.closed_loop_norm - optimum) / optimum;
             assert!(
-                rel < 1e-3,
-                "seed {seed}: SF LMI {} vs {}",
+                if feedthrough {
+                    achieved >= -1e-3 && lmi_sf.gamma_reached >= optimum * (1.0 - 1e-3)
+                } else {
+                    rel < 1e-3
+                },
+                "seed {seed}: SF LMI {} (its controller {}) vs {optimum}",
                 lmi_sf.gamma_reached,
-                sf.design.gamma_reached
+                lmi_sf.closed_loop_norm
             );
             assert!(lmi_sf.closed_loop_norm <= lmi_sf.gamma, "seed {seed}");
             let mut of_opts = OutputFeedbackOptions::default();
@@ -176,14 +186,12 @@ fn every_plant_of_the_corpus_synthesizes_and_verifies() {
     assert_eq!(compared, PLANTS / 10);
 }
 
-/// Perturbing the plant's data by 1e-12 relative (deterministic signs) moves the Riccati
-/// designs' γ by less than 1e-5 relative and their closed loops' frequency responses by less
-/// than 1e-3 relative. Measured on this corpus: γ up to 1.8e-6, responses up to 7e-5. γ* is
-/// the end of a bisection on the Riccati test, whose verdict near γ* (where X∞ grows without
-/// bound) is decided only within about 1e-7–1e-6 relative, and the central controller at the
-/// 1 % back-off moves about a hundred times that. The targets (1e-9 on γ, 1e-6 on the
-/// response) are not met yet, and neither is any bound for the LMI state feedback of plants
-/// with D₁₁ ≠ 0 (seen: γ moving 1.7e-2 and the response 30 %), which is left unchecked here.
+/// Perturbing the plant's data by 1e-12 relative (deterministic signs) moves the designs' γ
+/// by less than 1e-9 relative and their closed loops' frequency responses by less than 1e-6
+/// relative (the targets; measured: γ up to 3e-12, responses up to 9e-10). Every
+/// plant here gets the Riccati designs (D₁₁ ≠ 0 included, by loop shifting), whose γ* is
+/// located by the test's margins, a smooth function of the data ("γ_opt to rounding" in
+/// `control::riccati`), and whose controller at (1 + δ)γ* is unique.
 #[test]
 fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
     use nalgebra::{Complex, DMatrix};
@@ -204,7 +212,7 @@ fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
             })
             .fold(0.0, f64::max)
     };
-    for seed in (0..PLANTS).step_by(20) {
+    for seed in (0..PLANTS).step_by(4) {
         let d = derive(&random_quarter_car(seed));
         let s = synthesize_with(
             &d,
@@ -235,21 +243,15 @@ fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
         let (sf, sf_method) =
             realizable_state_feedback(perturbed.plant(), &Default::default(), MethodChoice::Auto)
                 .unwrap();
-        let (of, _) =
+        let (of, of_method) =
             realizable_output_feedback(&perturbed, &Default::default(), MethodChoice::Auto)
                 .unwrap();
         let sf0 = &s.state_feedback.as_ref().unwrap().design;
         let of0 = &s.output_feedback.as_ref().unwrap().as_ref().unwrap().design;
-        // The LMI state feedback (D₁₁ ≠ 0) is not insensitive yet (see the test's doc).
-        let riccati_sf = sf_method == DesignMethod::Riccati;
-        for (a, b, what, check) in [
-            (sf0.gamma, sf.gamma, "SF γ", riccati_sf),
-            (of0.gamma, of.gamma, "OF γ", true),
-        ] {
-            assert!(
-                !check || (a - b).abs() <= 1e-5 * a,
-                "seed {seed}: {what} {a} vs {b}"
-            );
+        assert_eq!(sf_method, DesignMethod::Riccati, "seed {seed}");
+        assert_eq!(of_method, DesignMethod::Riccati, "seed {seed}");
+        for (a, b, what) in [(sf0.gamma, sf.gamma, "SF γ"), (of0.gamma, of.gamma, "OF γ")] {
+            assert!((a - b).abs() <= 1e-9 * a, "seed {seed}: {what} {a} vs {b}");
         }
         let sf_cl = max_rel(
             &p.plant().closed_loop(&sf0.k).unwrap(),
@@ -260,7 +262,7 @@ fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
             &p.closed_loop(&of.ac, &of.bc, &of.cc, &of.dc).unwrap(),
         );
         assert!(
-            (!riccati_sf || sf_cl < 1e-3) && of_cl < 1e-3,
+            sf_cl < 1e-6 && of_cl < 1e-6,
             "seed {seed}: SF {sf_cl:.2e}, OF {of_cl:.2e}"
         );
     }

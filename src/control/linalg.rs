@@ -148,6 +148,25 @@ pub(crate) fn norm1(m: &DMatrix<f64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// (M + Mᵀ)/2.
+pub(crate) fn symmetrized(m: DMatrix<f64>) -> DMatrix<f64> {
+    (&m + m.transpose()) * 0.5
+}
+
+/// The symmetric square root of a symmetric M ⪰ 0 (eigenvalues below zero from rounding are
+/// taken as zero); `None` if the eigenvalue iteration fails.
+pub(crate) fn sym_sqrt(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = m.nrows();
+    if n == 0 {
+        return Some(DMatrix::zeros(0, 0));
+    }
+    let e = SymmetricEigen::try_new(symmetrized(m.clone()), f64::EPSILON, 1000 + 100 * n)?;
+    let sqrt = e.eigenvalues.map(|v| v.max(0.0).sqrt());
+    Some(symmetrized(
+        &e.eigenvectors * DMatrix::from_diagonal(&sqrt) * e.eigenvectors.transpose(),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

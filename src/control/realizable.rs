@@ -13,9 +13,11 @@
 //!
 //! * **Riccati** ([`super::riccati`], [`super::riccati_output_feedback`]; Doyle, Glover,
 //!   Khargonekar & Francis 1989, Zhou, Doyle & Glover ch. 16–17): γ* by bisection on the
-//!   Riccati test, then the central controller at γ — a unique function of the plant's data.
-//!   It needs D₁₂ of full column rank (and for output feedback D₂₁ of full row rank; D₁₁ ≠ 0
-//!   by loop shifting, state feedback needs D₁₁ = 0). A decay rate α is met by designing for
+//!   Riccati test, located to rounding by the test's margins (a smooth function of the
+//!   plant's data, [`super::riccati`], "γ_opt to rounding"), then the central controller at
+//!   γ — a unique, smooth function of the plant's data: perturbing the data by 1e-12 moves γ
+//!   and the closed loop by about as much. It needs D₁₂ of full column rank (and for output
+//!   feedback D₂₁ of full row rank); D₁₁ ≠ 0 by loop shifting. A decay rate α is met by designing for
 //!   the shifted plant A + αI (the controller's own state matrix shifted back by −αI): the
 //!   loop's eigenvalues then have Re λ < −α, and γ bounds the norm of the shifted loop, which
 //!   is ≥ ‖T_zw‖∞ (maximum modulus), as in the LMIs.
@@ -71,13 +73,12 @@ pub enum MethodChoice {
     Riccati,
 }
 
-/// Relative accuracy of the Riccati γ-iteration: far below the back-off, so that γ = (1 + δ)γ*
-/// is reproducible to that accuracy on any machine (the bisection's last test may fall either
-/// way with the rounding).
+/// Relative width of the Riccati γ-iteration's bracket; the margins then locate γ* to
+/// rounding within it (module docs).
 const GAMMA_ITERATION_TOL: f64 = 1e-8;
 
-/// The realizable state feedback: the Riccati central gain at (1 + δ)γ* when D₁₁ = 0, D₁₂ has
-/// full column rank and the gain meets the bound, else the LMI design (module docs).
+/// The realizable state feedback: the Riccati central gain at (1 + δ)γ* when D₁₂ has full
+/// column rank and the gain meets the bound, else the LMI design (module docs).
 pub fn realizable_state_feedback(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
@@ -160,7 +161,7 @@ fn riccati_state_feedback(
         ..GammaIterationOptions::default()
     };
     let optimum = hinf_state_feedback_optimal(&shifted, &iteration).map_err(riccati_failed)?;
-    let gamma_opt = optimum.gamma;
+    let gamma_opt = optimum.gamma_optimal;
     first_verified_level(gamma_opt, opts.backoff.max(f64::EPSILON), |level| {
         let k = match hinf_state_feedback_gain(&shifted, level) {
             Ok(gain) => gain.k,
@@ -257,7 +258,7 @@ fn riccati_output_feedback(
         ..GammaIterationOptions::default()
     };
     let optimum = hinf_output_feedback_optimal(&shifted, &iteration).map_err(riccati_failed)?;
-    let gamma_opt = optimum.gamma;
+    let gamma_opt = optimum.gamma_optimal;
     let n = plant.plant().nstates();
     first_verified_level(gamma_opt, opts.backoff.max(f64::EPSILON), |level| {
         let central = match hinf_central_controller(&shifted, level) {

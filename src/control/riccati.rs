@@ -41,6 +41,52 @@
 //! has a stabilizing solution X ⪰ 0; then K = −R⁻¹(B₂ᵀX + D₁₂ᵀC₁) is such a gain (u = Kx).
 //! [`hinf_state_feedback_optimal`] bisects on γ between 0 and the closed-loop norm of the
 //! LQR gain (γ = ∞) until the bracket is relatively smaller than the tolerance.
+//!
+//! # D₁₁ ≠ 0
+//!
+//! A static state feedback cannot change the closed loop's feedthrough D₁₁, so no γ ≤ γ₀ =
+//! σ̄(D₁₁) is achievable. For γ > γ₀ the second step of the output feedback's loop shift
+//! ([`super::riccati_output_feedback`], "D₁₁ ≠ 0"; Safonov, Limebeer & Chiang 1989) closes
+//! w = (I − DᵀD)^½ŵ + Dᵀz/γ (D = D₁₁/γ) around the plant, which gives, with M = (I − DᵀD)⁻¹,
+//! N = (I − DDᵀ)⁻¹ and G = MDᵀ/γ, the plant
+//!
+//! ```text
+//! Â = A + B₁GC₁,  B̂₁ = B₁M^½,  B̂₂ = B₂ + B₁GD₁₂,  Ĉ₁ = N^½C₁,  D̂₁₂ = N^½D₁₂,  D̂₁₁ = 0,
+//! ```
+//!
+//! whose closed loop with any gain K (the state, and so u = Kx, is unchanged) is internally
+//! stable with norm < γ exactly when that of the original plant is. The test at γ is the one
+//! above on this plant, and its gain is the gain for the original plant. (The LMI form of
+//! this problem, [`super::state_feedback`], has no such reduction: a flat optimum and a
+//! gain that depends on the solver's path.)
+//!
+//! # γ_opt to rounding: the test's margins
+//!
+//! The bisection ends in a bracket whose upper end is an achievable level, but close to
+//! γ_opt the test's verdict is decided by rounding: the sign iteration converges or not, a
+//! residual or an eigenvalue lands on either side of its tolerance. Over a band of about
+//! 1e-7 relative the verdicts are random, so the bracket's end moves by that much when the
+//! plant's data move in their last digits (or the BLAS kernel changes), and a controller
+//! built at (1 + δ)γ_opt moves with it. [`refine_level`] locates γ_opt instead from
+//! *margins*, continuous functions of γ that are positive where a condition of the test
+//! holds and vanish linearly at its boundary, evaluated at three levels just above the
+//! bracket, where the test is well conditioned. For one Riccati equation with stabilizing
+//! solution X the boundary is either
+//!
+//! * eigenvalues of the Hamiltonian meeting on the imaginary axis: one of them is an
+//!   eigenvalue of A − GX whose real part behaves as −c·(γ − γ_opt)^½ (the pair's Puiseux
+//!   expansion), so (max Re λ(A − GX))² vanishes linearly; or
+//! * X growing without bound (X = X₂X₁⁻¹ with X₁ becoming singular): 1/λ_max(X) vanishes
+//!   linearly;
+//!
+//! and the output feedback adds the coupling condition 1 − ρ(X∞Y∞)/γ² and, for D₁₁ ≠ 0, the
+//! feedthrough bound γ − γ₀. Each margin's root is found by quadratic interpolation through
+//! the three levels (error of the order of the step cubed, 1e-12 relative); the estimate of
+//! γ_opt is the largest root that lies in the bracket (or within [`REFINE_WINDOW`] of it):
+//! a smooth function of the plant's data, so insensitive to their rounding. A margin that
+//! does not vanish there (a condition that is not the binding one) has its root far below,
+//! or none, and is ignored; when no margin has a root at the bracket the bracket's upper
+//! end is kept.
 
 use nalgebra::{DMatrix, stack};
 use thiserror::Error;
@@ -73,9 +119,6 @@ pub enum RiccatiError {
     /// The Lyapunov equation is singular (λᵢ + λⱼ = 0 for eigenvalues of A) or too large.
     #[error("Lyapunov equation: {0}")]
     Lyapunov(&'static str),
-    /// The Riccati state-feedback routine needs D₁₁ = 0.
-    #[error("D11 must be zero for the Riccati state-feedback routine")]
-    D11NotZero,
     /// D₁₂ does not have full column rank.
     #[error("D12 must have full column rank")]
     D12RankDeficient,
@@ -257,6 +300,11 @@ pub fn care(
     care_with(a, g, q, &CareOptions::default())
 }
 
+/// The sign iteration counts as converged when its relative change stops falling below
+/// this level (it has reached the rounding level of sign(H)); the Newton refinement and the
+/// residual check then decide.
+const STAGNATION_LEVEL: f64 = 1e-6;
+
 /// Stabilizing solution of AᵀX + XA − XGX + Q = 0 by the matrix sign function.
 pub fn care_with(
     a: &DMatrix<f64>,
@@ -291,6 +339,7 @@ pub fn care_with(
     let mut iterations = 0;
     let mut converged = false;
     let mut scaling = true;
+    let mut previous_change = f64::INFINITY;
     while iterations < opts.max_iter {
         iterations += 1;
         let lu = z.clone().lu();
@@ -328,6 +377,15 @@ pub fn care_with(
             converged = true;
             break;
         }
+        // Stagnation in the quadratic phase: the change has reached the rounding level of
+        // sign(H), whose conditioning grows as eigenvalues approach the imaginary axis (just
+        // above γ_opt), and cannot fall to `tol`. The Newton refinement below polishes X and
+        // the residual decides.
+        if !scaling && change <= STAGNATION_LEVEL * size && change >= 0.5 * previous_change {
+            converged = true;
+            break;
+        }
+        previous_change = change;
     }
     if !converged {
         return Err(RiccatiError::NoStabilizingSolution(
@@ -392,6 +450,153 @@ pub struct RiccatiGain {
     pub x: DMatrix<f64>,
     /// Relative Riccati residual.
     pub residual: f64,
+    /// The test's margins at γ (module docs, "γ_opt to rounding").
+    pub margins: Vec<f64>,
+}
+
+/// The margins of a stabilizing solution X of one H∞ Riccati equation (module docs, "γ_opt
+/// to rounding"): (max Re λ(A − GX))², which vanishes linearly where Hamiltonian eigenvalues
+/// meet on the imaginary axis, and 1/λ_max(X), which vanishes linearly where X grows without
+/// bound (+∞ for X = 0).
+pub(crate) fn solution_margins(
+    x: &DMatrix<f64>,
+    closed_loop_max_real: f64,
+) -> Result<[f64; 2], RiccatiError> {
+    let largest = if x.nrows() == 0 {
+        0.0
+    } else {
+        linalg::sym_eig_range(x)
+            .ok_or(HinfError::Numerical("eig(X)"))?
+            .1
+    };
+    let blow_up = if largest > 0.0 {
+        1.0 / largest
+    } else {
+        f64::INFINITY
+    };
+    Ok([closed_loop_max_real * closed_loop_max_real, blow_up])
+}
+
+/// Step of the levels at which [`refine_level`] evaluates the margins, relative to the
+/// bracket's upper end: far enough above γ_opt for a well-conditioned test (the verdict is
+/// random only within about 1e-7), close enough for quadratic interpolation to be accurate to
+/// about its cube.
+pub(crate) const REFINE_STEP: f64 = 1e-4;
+
+/// Largest curvature (second difference) of a margin over the three levels, relative to its
+/// slope (first difference), for it to count as vanishing linearly.
+const LINEARITY: f64 = 0.1;
+
+/// A margin's root counts as γ_opt only within this distance (relative) of the bracket: a
+/// hundred times the band where the test's verdict is decided by rounding (either way: a
+/// level just below γ_opt may pass), far below the back-off.
+pub(crate) const REFINE_WINDOW: f64 = 1e-5;
+
+/// γ_opt from the margins of the test at three levels above the bracket [lower, upper]
+/// (module docs, "γ_opt to rounding"); `margins(γ)` is `None` where the test fails. `upper`
+/// itself when no margin has its root at the bracket.
+pub(crate) fn refine_level(
+    lower: f64,
+    upper: f64,
+    mut margins: impl FnMut(f64) -> Result<Option<Vec<f64>>, RiccatiError>,
+) -> Result<f64, RiccatiError> {
+    if !(upper.is_finite() && upper > 0.0) {
+        return Ok(upper);
+    }
+    // The first estimate from the bracket: with the step, or a tenth or a hundredth of it
+    // when a margin is not linear over the three levels (another eigenvalue takes over the
+    // largest real part a little above γ_opt, say).
+    let mut first = None;
+    for step in [REFINE_STEP, 0.1 * REFINE_STEP, 0.01 * REFINE_STEP] {
+        first = margin_root(upper, step, lower, upper, &mut margins)?.map(|root| (root, step));
+        if first.is_some() {
+            break;
+        }
+    }
+    let Some((first, step)) = first else {
+        return Ok(upper);
+    };
+    // Once more from just above that estimate, with a tenth of the step: the interpolation
+    // error (the step cubed) drops a thousandfold, and the result no longer depends on
+    // where the bracket happened to end.
+    Ok(margin_root(first, 0.1 * step, lower, upper, &mut margins)?.unwrap_or(first))
+}
+
+/// The largest root, within the window of [`refine_level`], of the margins interpolated at
+/// base·(1 + k·step), k = 1, 2, 3; `None` if the test fails at one of them or no root lies
+/// in the window.
+fn margin_root(
+    base: f64,
+    step: f64,
+    lower: f64,
+    upper: f64,
+    margins: &mut impl FnMut(f64) -> Result<Option<Vec<f64>>, RiccatiError>,
+) -> Result<Option<f64>, RiccatiError> {
+    let h = step * base;
+    let levels = [base + h, base + 2.0 * h, base + 3.0 * h];
+    let mut values = Vec::with_capacity(3);
+    for &level in &levels {
+        match margins(level)? {
+            Some(m) => values.push(m),
+            None => return Ok(None),
+        }
+    }
+    let count = values[0].len();
+    if values.iter().any(|v| v.len() != count) {
+        return Ok(None);
+    }
+    let mut estimate: Option<f64> = None;
+    for j in 0..count {
+        let (m0, m1, m2) = (values[0][j], values[1][j], values[2][j]);
+        if ![m0, m1, m2].iter().all(|v| v.is_finite() && *v > 0.0) {
+            continue;
+        }
+        // A margin vanishes linearly: over the three levels its curvature must be small
+        // against its slope, else the levels are too far apart (or it is not the margin
+        // that vanishes here).
+        let (slope, curvature) = (m1 - m0, m2 - 2.0 * m1 + m0);
+        if curvature.abs() > LINEARITY * slope.abs() {
+            continue;
+        }
+        let Some(s) = largest_negative_root(m0, m1, m2) else {
+            continue;
+        };
+        let level = levels[0] + s * h;
+        let window = lower.min(upper) * (1.0 - REFINE_WINDOW)..=upper * (1.0 + REFINE_WINDOW);
+        if window.contains(&level) && level <= levels[0] {
+            estimate = Some(estimate.map_or(level, |e: f64| e.max(level)));
+        }
+    }
+    Ok(estimate)
+}
+
+/// The largest root s < 0 of the quadratic through (0, m0), (1, m1), (2, m2), if any:
+/// m(s) = m0 + (Δ₁ − Δ₂/2)s + (Δ₂/2)s² with Δ₁ = m1 − m0, Δ₂ = m2 − 2m1 + m0.
+fn largest_negative_root(m0: f64, m1: f64, m2: f64) -> Option<f64> {
+    let c = 0.5 * (m2 - 2.0 * m1 + m0);
+    let b = (m1 - m0) - c;
+    let roots: Vec<f64> = if c.abs() <= 1e-12 * b.abs() {
+        if b == 0.0 { vec![] } else { vec![-m0 / b] }
+    } else {
+        let disc = b * b - 4.0 * c * m0;
+        if disc < 0.0 {
+            vec![]
+        } else {
+            // The stable pair of formulas (no cancellation).
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            if q == 0.0 {
+                vec![]
+            } else {
+                vec![q / c, m0 / q]
+            }
+        }
+    };
+    roots
+        .into_iter()
+        .filter(|s| s.is_finite() && *s < 0.0)
+        .fold(None, |best: Option<f64>, s| {
+            Some(best.map_or(s, |b| b.max(s)))
+        })
 }
 
 /// Data of the transformed problem (cross term removed).
@@ -405,10 +610,8 @@ struct Transformed {
     f0: DMatrix<f64>,
 }
 
+/// The data of the test for `plant`, its D₁₁ ignored (the caller shifts it away first).
 fn transform(plant: &GeneralizedPlant) -> Result<Transformed, RiccatiError> {
-    if plant.d11().iter().any(|&v| v != 0.0) {
-        return Err(RiccatiError::D11NotZero);
-    }
     let d12 = plant.d12();
     let r = d12.transpose() * d12;
     let nu = r.nrows();
@@ -460,6 +663,7 @@ fn try_gamma(
         ) => return Ok(Err(e.to_string())),
         Err(e) => return Err(e),
     };
+    let margins = solution_margins(&sol.x, sol.closed_loop_max_real)?.to_vec();
     let x = sol.x;
     let xnorm = x.amax();
     if x.nrows() > 0 {
@@ -481,12 +685,106 @@ fn try_gamma(
         k,
         x,
         residual: sol.residual,
+        margins,
     }))
 }
 
-/// The H∞ state-feedback gain at level γ (D₁₁ = 0, D₁₂ of full column rank); γ = ∞ gives
-/// the LQR gain for the cost ∫ zᵀz. An error [`RiccatiError::GammaInfeasible`] if the
-/// Riccati test fails at γ.
+/// The state-feedback test of a plant at any level: the data of the plant with D₁₁ ignored
+/// (its own test when D₁₁ = 0, and the LQR start), and γ₀ = σ̄(D₁₁) (module docs, "D₁₁ ≠ 0").
+struct StateFeedbackTest<'a> {
+    plant: &'a GeneralizedPlant,
+    regular: Transformed,
+    /// σ̄(D₁₁), `None` when D₁₁ = 0.
+    feedthrough_bound: Option<f64>,
+}
+
+impl<'a> StateFeedbackTest<'a> {
+    fn new(plant: &'a GeneralizedPlant) -> Result<Self, RiccatiError> {
+        let regular = transform(plant)?;
+        let feedthrough_bound = if plant.d11().iter().any(|&v| v != 0.0) {
+            Some(linalg::sigma_max(plant.d11()).ok_or(HinfError::Numerical("SVD of D11"))?)
+        } else {
+            None
+        };
+        Ok(StateFeedbackTest {
+            plant,
+            regular,
+            feedthrough_bound,
+        })
+    }
+
+    /// The gain at γ, or why γ is not achievable; γ = ∞: the LQR gain (D₁₁ ignored).
+    fn at(&self, gamma: f64) -> Result<Result<RiccatiGain, String>, RiccatiError> {
+        let Some(bound) = self.feedthrough_bound.filter(|_| gamma.is_finite()) else {
+            return try_gamma(self.plant, &self.regular, gamma);
+        };
+        if gamma <= bound {
+            return Ok(Err(format!(
+                "γ ≤ σ̄(D11) = {bound:.6e}: a state feedback does not change the feedthrough"
+            )));
+        }
+        let Some(shifted) = without_feedthrough(self.plant, gamma)? else {
+            return Ok(Err("I − D11ᵀD11/γ² is singular (γ ≈ σ̄(D11))".into()));
+        };
+        let t = match transform(&shifted) {
+            Ok(t) => t,
+            // Close to γ₀ the shifted data overflow or lose D̂₁₂'s rank numerically.
+            Err(e @ (RiccatiError::D12RankDeficient | RiccatiError::Hinf(_))) => {
+                return Ok(Err(format!("the loop-shifted plant is singular: {e}")));
+            }
+            Err(e) => return Err(e),
+        };
+        let mut gain = match try_gamma(&shifted, &t, gamma)? {
+            Ok(gain) => gain,
+            Err(reason) => return Ok(Err(reason)),
+        };
+        // Internal stability carries over exactly; checked on the original loop all the same.
+        let mr = max_real_eigenvalue(&(self.plant.a() + self.plant.b2() * &gain.k))?;
+        if mr >= 0.0 {
+            return Ok(Err(format!("A + B2K is not Hurwitz (max Re λ = {mr:.3e})")));
+        }
+        gain.margins.push(gamma - bound);
+        Ok(Ok(gain))
+    }
+}
+
+/// The plant with D̂₁₁ = 0 whose closed loops with a state feedback have norm < γ exactly
+/// when those of `plant` do (module docs, "D₁₁ ≠ 0"), for σ̄(D₁₁) < γ; `None` if I − DᵀD is
+/// numerically singular or the data overflow.
+fn without_feedthrough(
+    plant: &GeneralizedPlant,
+    gamma: f64,
+) -> Result<Option<GeneralizedPlant>, RiccatiError> {
+    let (nz, nw) = plant.d11().shape();
+    let d = plant.d11() / gamma;
+    let (Some(m), Some(n)) = (
+        linalg::inverse(&(DMatrix::identity(nw, nw) - d.transpose() * &d)),
+        linalg::inverse(&(DMatrix::identity(nz, nz) - &d * d.transpose())),
+    ) else {
+        return Ok(None);
+    };
+    let (m, n) = (linalg::symmetrized(m), linalg::symmetrized(n));
+    let (Some(m_half), Some(n_half)) = (linalg::sym_sqrt(&m), linalg::sym_sqrt(&n)) else {
+        return Err(HinfError::Numerical("symmetric eigenvalues").into());
+    };
+    let g = &m * d.transpose() / gamma;
+    let (a, b1, b2, c1, d12) = (plant.a(), plant.b1(), plant.b2(), plant.c1(), plant.d12());
+    match GeneralizedPlant::without_feedthrough(
+        a + b1 * &g * c1,
+        b1 * &m_half,
+        b2 + b1 * &g * d12,
+        &n_half * c1,
+        &n_half * d12,
+    ) {
+        Ok(p) => Ok(Some(p)),
+        Err(SystemError::NonFinite(_)) => Ok(None),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// The H∞ state-feedback gain at level γ (D₁₂ of full column rank; D₁₁ ≠ 0 by the loop
+/// shift of the module docs); γ = ∞ gives the LQR gain for the cost ∫ zᵀz (D₁₁ ignored). An
+/// error [`RiccatiError::GammaInfeasible`] if the Riccati test fails at γ.
 pub fn hinf_state_feedback_gain(
     plant: &GeneralizedPlant,
     gamma: f64,
@@ -494,8 +792,9 @@ pub fn hinf_state_feedback_gain(
     if gamma.is_nan() || gamma <= 0.0 {
         return Err(RiccatiError::InvalidOption("γ must be positive"));
     }
-    let t = transform(plant)?;
-    try_gamma(plant, &t, gamma)?.map_err(|reason| RiccatiError::GammaInfeasible { gamma, reason })
+    StateFeedbackTest::new(plant)?
+        .at(gamma)?
+        .map_err(|reason| RiccatiError::GammaInfeasible { gamma, reason })
 }
 
 /// Options of [`hinf_state_feedback_optimal`].
@@ -523,9 +822,16 @@ pub struct HinfStateFeedbackOptimum {
     pub gamma: f64,
     /// Largest level found not achievable (lower end of the bracket; 0 if none was tested).
     pub gamma_lower: f64,
+    /// γ_opt located from the test's margins (module docs, "γ_opt to rounding"): a smooth
+    /// function of the plant's data, unlike the bracket's ends (and a little above `gamma`
+    /// when the test passed by rounding just below γ_opt); `gamma` where the margins do not
+    /// locate it.
+    pub gamma_optimal: f64,
     /// Gain at `gamma`.
     pub gain: RiccatiGain,
-    /// ‖T_zw‖∞ of the closed loop with that gain (≤ gamma).
+    /// ‖T_zw‖∞ of the closed loop with that gain: below `gamma` in exact arithmetic, but that
+    /// close to γ_opt the gain is ill-conditioned and the norm may exceed it by rounding (the
+    /// realizable design backs off from γ_opt and verifies without tolerance).
     pub closed_loop_norm: f64,
     /// Number of Riccati tests.
     pub tests: usize,
@@ -615,31 +921,36 @@ pub fn hinf_state_feedback_optimal(
     if !(opts.rel_tol > 0.0 && opts.rel_tol < 1.0) {
         return Err(RiccatiError::InvalidOption("rel_tol must be in (0, 1)"));
     }
-    let t = transform(plant)?;
+    let test = StateFeedbackTest::new(plant)?;
     let mut tests = 1;
-    let lqr = try_gamma(plant, &t, f64::INFINITY)?.map_err(|reason| {
+    let lqr = test.at(f64::INFINITY)?.map_err(|reason| {
         RiccatiError::GammaIteration(format!(
             "LQR problem (γ = ∞) has no stabilizing solution: {reason}"
         ))
     })?;
+    // The LQR gain's norm includes D₁₁, so it is at least γ₀.
     let n_lqr = hinf_norm(&plant.closed_loop(&lqr.k)?)?.upper;
     // Find a feasible upper level (the LQR gain achieves n_lqr, so slightly above it is).
     // Rounded up to a power of two, so that the levels the bisection tests do not depend on
     // the last digits of that norm (they differ between machines).
     let bracket = bisect_level(
         upper_power_of_two(n_lqr * (1.0 + 1e-3)),
-        0.0,
+        test.feedthrough_bound.unwrap_or(0.0),
         0.0,
         opts,
         &mut tests,
         "LQR",
-        |gamma| try_gamma(plant, &t, gamma),
+        |gamma| test.at(gamma),
     )?;
     let (lo, hi, best) = (bracket.lower, bracket.upper, bracket.at_upper);
+    let gamma_optimal = refine_level(lo, hi, |gamma| {
+        Ok(test.at(gamma)?.ok().map(|gain| gain.margins))
+    })?;
     let closed_loop_norm = hinf_norm(&plant.closed_loop(&best.k)?)?.value;
     Ok(HinfStateFeedbackOptimum {
         gamma: hi,
         gamma_lower: lo,
+        gamma_optimal,
         gain: best,
         closed_loop_norm,
         tests,
@@ -777,19 +1088,6 @@ mod tests {
     fn riccati_routine_preconditions() {
         let z = |r, c| DMatrix::<f64>::zeros(r, c);
         let a = mat(1, 1, &[-1.0]);
-        let with_d11 = GeneralizedPlant::new(
-            a.clone(),
-            mat(1, 1, &[1.0]),
-            mat(1, 1, &[1.0]),
-            mat(2, 1, &[1.0, 0.0]),
-            mat(2, 1, &[0.1, 0.0]),
-            mat(2, 1, &[0.0, 1.0]),
-        )
-        .unwrap();
-        assert_eq!(
-            hinf_state_feedback_gain(&with_d11, 1.0),
-            Err(RiccatiError::D11NotZero)
-        );
         let singular = GeneralizedPlant::without_feedthrough(
             a,
             mat(1, 1, &[1.0]),
@@ -802,5 +1100,126 @@ mod tests {
             hinf_state_feedback_gain(&singular, 1.0),
             Err(RiccatiError::D12RankDeficient)
         );
+    }
+
+    /// Random stable plants with D₁₂ of full column rank and feedthrough D₁₁ ≠ 0.
+    pub(super) fn plant_with_feedthrough(seed: u64) -> GeneralizedPlant {
+        let mut r = crate::control::test_support::lcg(seed);
+        let n = 2 + (seed % 4) as usize;
+        let (nw, nu, nza) = (1 + (seed % 2) as usize, 1 + (seed % 3 == 0) as usize, 2);
+        let a = DMatrix::from_fn(n, n, |i, j| r() - if i == j { 1.2 } else { 0.0 });
+        let b1 = DMatrix::from_fn(n, nw, |_, _| r());
+        let b2 = DMatrix::from_fn(n, nu, |_, _| r());
+        let nz = nza + nu;
+        let c1 = DMatrix::from_fn(nz, n, |i, _| if i < nza { r() } else { 0.0 });
+        let d11 = DMatrix::from_fn(nz, nw, |i, _| if i < nza { 0.8 * r() } else { 0.0 });
+        let d12 = DMatrix::from_fn(nz, nu, |i, j| if i == nza + j { 0.3 } else { 0.0 });
+        GeneralizedPlant::new(a, b1, b2, c1, d11, d12).unwrap()
+    }
+
+    /// D₁₁ ≠ 0 by the loop shift: the optimum lies at or above σ̄(D₁₁), a gain at 1 % above it
+    /// verifies by an independent H∞ norm and 1 % below it fails, and the LMI design (which
+    /// takes D₁₁ directly) reaches the same optimum.
+    #[test]
+    fn state_feedback_with_feedthrough_by_loop_shifting() {
+        use crate::control::state_feedback::{SynthesisOptions, hinf_state_feedback_lmi};
+        let mut lmi_opts = SynthesisOptions::default();
+        lmi_opts.solver.accept_almost_solved = true;
+        for seed in 0..8u64 {
+            let plant = plant_with_feedthrough(seed);
+            let opts = GammaIterationOptions {
+                rel_tol: 1e-8,
+                ..Default::default()
+            };
+            let opt = hinf_state_feedback_optimal(&plant, &opts)
+                .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            let bound = linalg::sigma_max(plant.d11()).unwrap();
+            // The bound may be the optimum itself (an infimum, not attained).
+            assert!(opt.gamma_optimal >= bound * (1.0 - 1e-12), "seed {seed}");
+            assert!(opt.gamma_optimal <= opt.gamma * (1.0 + 1e-7), "seed {seed}");
+            // At the bracket (1e-8 above γ_opt) the gain is ill-conditioned and its norm may
+            // exceed the level by rounding (seen: 6e-10); the realizable designs back off.
+            assert!(
+                opt.closed_loop_norm <= opt.gamma * (1.0 + 1e-8),
+                "seed {seed}"
+            );
+            let above = 1.01 * opt.gamma_optimal;
+            let gain = hinf_state_feedback_gain(&plant, above).unwrap();
+            let norm = hinf_norm(&plant.closed_loop(&gain.k).unwrap())
+                .unwrap()
+                .value;
+            assert!(norm <= above, "seed {seed}: {norm} > {above}");
+            assert!(
+                hinf_state_feedback_gain(&plant, 0.99 * opt.gamma_optimal).is_err(),
+                "seed {seed}: 0.99 γ_opt passes"
+            );
+            let lmi = hinf_state_feedback_lmi(&plant, &lmi_opts)
+                .unwrap_or_else(|e| panic!("seed {seed}: LMI: {e}"));
+            let rel = (lmi.gamma_reached - opt.gamma_optimal).abs() / opt.gamma_optimal;
+            assert!(
+                rel < 1e-3,
+                "seed {seed}: LMI {} vs Riccati {}",
+                lmi.gamma_reached,
+                opt.gamma_optimal
+            );
+        }
+    }
+
+    /// The margins locate γ_opt to far below the bisection's bracket: with a bracket of
+    /// 1e-4 and of 1e-10, the located optimum agrees to 1e-9 (the interpolation from two
+    /// different starting levels; seen: 4e-10), and a level 1e-6 above it passes the test
+    /// while one 1e-6 below fails (outside the band where rounding decides).
+    #[test]
+    fn margins_locate_the_optimum_independently_of_the_bracket() {
+        for seed in 0..8u64 {
+            let plant = plant_with_feedthrough(seed);
+            let no_d11 = GeneralizedPlant::without_feedthrough(
+                plant.a().clone(),
+                plant.b1().clone(),
+                plant.b2().clone(),
+                plant.c1().clone(),
+                plant.d12().clone(),
+            )
+            .unwrap();
+            for p in [&plant, &no_d11] {
+                let at = |rel_tol| {
+                    hinf_state_feedback_optimal(
+                        p,
+                        &GammaIterationOptions {
+                            rel_tol,
+                            ..Default::default()
+                        },
+                    )
+                    .unwrap()
+                };
+                let (coarse, fine) = (at(1e-4), at(1e-10));
+                let g = fine.gamma_optimal;
+                assert!(
+                    (coarse.gamma_optimal - g).abs() <= 1e-9 * g,
+                    "seed {seed}: {} vs {g}",
+                    coarse.gamma_optimal
+                );
+                let above = hinf_state_feedback_gain(p, g * (1.0 + 1e-6));
+                assert!(above.is_ok(), "seed {seed}: {g} {} {above:?}", fine.gamma);
+                assert!(
+                    hinf_state_feedback_gain(p, g * (1.0 - 1e-6)).is_err(),
+                    "seed {seed}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn quadratic_roots() {
+        // m(s) = (s + 1)(s + 5)/5: values at 0, 1, 2.
+        let m = |s: f64| (s + 1.0) * (s + 5.0) / 5.0;
+        let root = largest_negative_root(m(0.0), m(1.0), m(2.0)).unwrap();
+        assert!((root + 1.0).abs() < 1e-14);
+        // Linear m(s) = 2 + s.
+        let root = largest_negative_root(2.0, 3.0, 4.0).unwrap();
+        assert!((root + 2.0).abs() < 1e-14);
+        // No real root: m(s) = s² + 1; a constant.
+        assert_eq!(largest_negative_root(1.0, 2.0, 5.0), None);
+        assert_eq!(largest_negative_root(1.0, 1.0, 1.0), None);
     }
 }

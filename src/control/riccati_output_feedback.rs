@@ -132,11 +132,11 @@
 //! * K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, Prentice Hall 1996,
 //!   ch. 14 and 17.
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::DMatrix;
 
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
-use super::linalg;
-use super::riccati::{GammaIterationOptions, RiccatiError, care};
+use super::linalg::{self, sym_sqrt, symmetrized};
+use super::riccati::{GammaIterationOptions, RiccatiError, care, solution_margins};
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 
 /// The central H∞ controller at a level γ and the Riccati solutions it comes from.
@@ -164,6 +164,10 @@ pub struct CentralController {
     pub state_gain: DMatrix<f64>,
     /// Filter gain L∞ = −(Y∞C₂ᵀ + B₁D₂₁ᵀ)R₂⁻¹.
     pub filter_gain: DMatrix<f64>,
+    /// The test's margins at γ, each positive and vanishing linearly at the boundary of one
+    /// condition: those of X∞ and Y∞ ([`super::riccati`], "γ_opt to rounding"), the coupling
+    /// 1 − ρ(X∞Y∞)/γ², and for D₁₁ ≠ 0 the feedthrough bound γ − γ₀.
+    pub margins: Vec<f64>,
 }
 
 /// Result of [`hinf_output_feedback_optimal`].
@@ -175,6 +179,11 @@ pub struct HinfOutputFeedbackOptimum {
     /// Largest level found not achievable (lower end of the bracket; 0, or γ₀ when D₁₁ ≠ 0,
     /// if no test failed).
     pub gamma_lower: f64,
+    /// γ_opt located from the test's margins at the bracket ([`super::riccati`], "γ_opt to
+    /// rounding"): a smooth function of the plant's data, unlike the bracket's ends (and a
+    /// little above the bracket when the test passed by rounding just below γ_opt); the
+    /// bracket's upper end where the margins do not locate it.
+    pub gamma_optimal: f64,
     /// The central controller that achieves `gamma`: normally at that level; at a lower one
     /// (`controller.gamma`) in the rare case that the test failed at a raised level, and the
     /// LQG controller (γ = ∞) when `gamma` is 0 (its closed loop is zero).
@@ -201,10 +210,6 @@ struct RiccatiData {
     rinv: DMatrix<f64>,
     /// R₁⁻¹D₁₂ᵀC₁ or R₂⁻¹D₂₁B₁ᵀ (the gain of the change of variables).
     cross_gain: DMatrix<f64>,
-}
-
-fn symmetrized(m: DMatrix<f64>) -> DMatrix<f64> {
-    (&m + m.transpose()) * 0.5
 }
 
 /// R⁻¹ for R = Dᵀ D ≻ 0; `rank_error` if D is (numerically) rank deficient: λ_min(R) at the
@@ -281,12 +286,12 @@ fn regular_problem(plant: &OutputFeedbackPlant) -> Result<RegularProblem, Riccat
     Ok(RegularProblem { control, filter })
 }
 
-/// The stabilizing solution X ⪰ 0 of one equation at γ, or why there is none.
+/// The stabilizing solution X ⪰ 0 of one equation at γ with its margins, or why there is none.
 fn solve_at(
     data: &RiccatiData,
     inv_gamma2: f64,
     which: &str,
-) -> Result<Result<DMatrix<f64>, String>, RiccatiError> {
+) -> Result<Result<(DMatrix<f64>, [f64; 2]), String>, RiccatiError> {
     let g = &data.g_control - &data.g_disturbance * inv_gamma2;
     if g.iter().any(|v| !v.is_finite()) {
         // γ so small that γ⁻² overflows: undecidable in floating point, so not achievable.
@@ -304,6 +309,7 @@ fn solve_at(
         ) => return Ok(Err(format!("{which} Riccati equation: {e}"))),
         Err(e) => return Err(e),
     };
+    let margins = solution_margins(&sol.x, sol.closed_loop_max_real)?;
     let x = sol.x;
     if x.nrows() > 0 {
         let (lo, _) = linalg::sym_eig_range(&x).ok_or(HinfError::Numerical("eig(X)"))?;
@@ -314,22 +320,7 @@ fn solve_at(
             )));
         }
     }
-    Ok(Ok(x))
-}
-
-/// The symmetric square root of a symmetric M ⪰ 0 (eigenvalues below zero from rounding are
-/// taken as zero).
-fn sym_sqrt(m: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
-    let n = m.nrows();
-    if n == 0 {
-        return Ok(DMatrix::zeros(0, 0));
-    }
-    let e = SymmetricEigen::try_new(symmetrized(m.clone()), f64::EPSILON, 1000 + 100 * n)
-        .ok_or(HinfError::Numerical("symmetric eigenvalues"))?;
-    let sqrt = e.eigenvalues.map(|v| v.max(0.0).sqrt());
-    Ok(symmetrized(
-        &e.eigenvectors * DMatrix::from_diagonal(&sqrt) * e.eigenvectors.transpose(),
-    ))
+    Ok(Ok((x, margins)))
 }
 
 /// ρ(XY) for symmetric X, Y ⪰ 0, as λ_max(Y^½ X Y^½) (symmetric, so accurate; tiny negative
@@ -339,7 +330,7 @@ fn spectral_radius_of_product(x: &DMatrix<f64>, y: &DMatrix<f64>) -> Result<f64,
     if n == 0 {
         return Ok(0.0);
     }
-    let y_half = sym_sqrt(y)?;
+    let y_half = sym_sqrt(y).ok_or(HinfError::Numerical("symmetric eigenvalues"))?;
     let m = symmetrized(&y_half * x * &y_half);
     let (_, hi) = linalg::sym_eig_range(&m).ok_or(HinfError::Numerical("eig(Y½XY½)"))?;
     Ok(hi.max(0.0))
@@ -357,11 +348,11 @@ fn test_regular(
     } else {
         1.0 / (gamma * gamma)
     };
-    let x = match solve_at(&problem.control, inv_gamma2, "control (X∞)")? {
+    let (x, x_margins) = match solve_at(&problem.control, inv_gamma2, "control (X∞)")? {
         Ok(x) => x,
         Err(reason) => return Ok(Err(reason)),
     };
-    let y = match solve_at(&problem.filter, inv_gamma2, "filter (Y∞)")? {
+    let (y, y_margins) = match solve_at(&problem.filter, inv_gamma2, "filter (Y∞)")? {
         Ok(y) => y,
         Err(reason) => return Ok(Err(reason)),
     };
@@ -390,6 +381,9 @@ fn test_regular(
     // Designed for ỹ = y − D₂₂u; with Dc = 0 only Ac changes (module docs).
     let ac = &ac - &bc * plant.d22() * &cc;
     let dc = DMatrix::zeros(cc.nrows(), bc.ncols());
+    let mut margins = x_margins.to_vec();
+    margins.extend(y_margins);
+    margins.push(1.0 - spectral_radius * inv_gamma2);
     Ok(Ok(CentralController {
         gamma,
         ac,
@@ -401,6 +395,7 @@ fn test_regular(
         spectral_radius,
         state_gain,
         filter_gain,
+        margins,
     }))
 }
 
@@ -586,7 +581,9 @@ fn test_shifted(
             return Ok(Err("I − DᵀD is singular (σ̄(D̃11) ≈ γ)".into()));
         };
         let (m, n) = (symmetrized(m), symmetrized(n));
-        let (m_half, n_half) = (sym_sqrt(&m)?, sym_sqrt(&n)?);
+        let (Some(m_half), Some(n_half)) = (sym_sqrt(&m), sym_sqrt(&n)) else {
+            return Err(HinfError::Numerical("symmetric eigenvalues").into());
+        };
         // w = M^½ŵ + G(C̃₁x + D₁₂u), G = MDᵀ/γ; ẑ = N^½(C̃₁x + D₁₂u).
         let g = &m * d.transpose() / gamma;
         (
@@ -622,6 +619,7 @@ fn test_shifted(
     Ok(test_regular(&shifted, &problem, gamma)?.map(|mut k| {
         // The same controller, on the same y and u, with the feedthrough Dk added back.
         k.dc = dk;
+        k.margins.push(gamma - shift.bound);
         k
     }))
 }
@@ -687,6 +685,7 @@ pub fn hinf_output_feedback_optimal(
         return Ok(HinfOutputFeedbackOptimum {
             gamma: 0.0,
             gamma_lower: 0.0,
+            gamma_optimal: 0.0,
             controller: lqg,
             closed_loop_norm: 0.0,
             tests,
@@ -708,6 +707,10 @@ pub fn hinf_output_feedback_optimal(
         test,
     )?;
     let (lo, mut hi, mut best) = (bracket.lower, bracket.upper, bracket.at_upper);
+    let gamma_optimal = super::riccati::refine_level(lo, hi, |gamma| {
+        tests += 1;
+        Ok(test(gamma)?.ok().map(|k| k.margins))
+    })?;
     // The central controller achieves ‖T_zw‖∞ < γ strictly, but close to γ_opt it is
     // ill-conditioned (Z∞ = (I − γ⁻²Y∞X∞)⁻¹ nearly singular when the coupling condition is
     // the active one), and its norm may come out a little above γ. Then the level is raised
@@ -735,6 +738,7 @@ pub fn hinf_output_feedback_optimal(
     Ok(HinfOutputFeedbackOptimum {
         gamma: hi,
         gamma_lower: lo,
+        gamma_optimal,
         controller: best,
         closed_loop_norm,
         tests,
