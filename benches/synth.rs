@@ -35,11 +35,11 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ridegen::control::{
-    Formulation, OutputFeedbackOptions, SynthesisOptions, generalized_plant,
-    hinf_output_feedback_lmi, hinf_state_feedback_lmi, paper_output_feedback, paper_state_feedback,
-    synthesize,
+    OutputFeedbackOptions, SynthesisOptions, hinf_output_feedback_lmi, hinf_state_feedback_lmi,
+    paper_output_feedback, paper_state_feedback,
 };
 use ridegen::mechanics::Derivation;
+use ridegen::synthesis::{Formulation, generalized_plant, synthesize};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;

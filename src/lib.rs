@@ -8,8 +8,9 @@
 //! * [`mechanics`] forms T, V, D and Q from the spec, applies the Euler–Lagrange equation,
 //!   linearizes about the static equilibrium and builds the state-space model;
 //! * [`control`] is the numeric control layer: H∞ norms, Riccati equations, LMIs on Clarabel,
-//!   and the H∞ synthesis from a derivation ([`control::synthesize`]: the paper's Theorems 1
-//!   and 2, and a realizable formulation), every design verified independently;
+//!   the realizable designs and the paper's Theorems 1 and 2, on plain matrices;
+//! * [`synthesis`] builds the generalized plants of a derivation and runs the H∞ synthesis
+//!   from it ([`synthesis::synthesize()`]), every design verified independently;
 //! * [`codegen`] emits the model and its controllers as C, Rust and MATLAB/Octave;
 //! * [`sim`] simulates the passive and controlled loops on road scenarios and computes
 //!   ride-comfort metrics;
@@ -39,3 +40,4 @@ pub mod mechanics;
 pub mod report;
 pub mod sim;
 pub mod spec;
+pub mod synthesis;

@@ -7,7 +7,8 @@ use std::process::Command;
 use nalgebra::{Complex, DMatrix};
 use ridegen::cli::ControllerSource;
 use ridegen::codegen::designs::Designs;
-use ridegen::control::{Controller, Formulation, synthesize};
+use ridegen::control::Controller;
+use ridegen::synthesis::{Formulation, synthesize};
 
 const SPECS: [&str; 3] = ["quarter_car", "half_car_pitch", "full_car_8dof_seat"];
 

@@ -9,11 +9,14 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use ridegen::control::{
-    Formulation, GammaIterationOptions, OutputFeedbackOptions, PlantError, SynthError,
-    SynthOptions, Synthesis, SynthesisOptions, generalized_plant, hinf_output_feedback_lmi,
-    hinf_state_feedback_lmi, hinf_state_feedback_optimal, synthesize, synthesize_with,
+    GammaIterationOptions, OutputFeedbackOptions, SynthesisOptions, hinf_output_feedback_lmi,
+    hinf_state_feedback_lmi, hinf_state_feedback_optimal,
 };
 use ridegen::mechanics::Derivation;
+use ridegen::synthesis::{
+    Formulation, PlantError, SynthError, SynthOptions, Synthesis, generalized_plant, synthesize,
+    synthesize_with,
+};
 use serde_json::Value;
 use synth_common::bump;
 
@@ -258,7 +261,7 @@ fn paper_designs_run_and_are_verified() {
 fn paper_gamma_rises_as_the_gain_bound_falls() {
     let d = &car();
     let bounds = [5e6, 5e5, 5e4];
-    let points = ridegen::control::gain_sweep(
+    let points = ridegen::synthesis::gain_sweep(
         d,
         Formulation::Paper,
         &d.synthesis,

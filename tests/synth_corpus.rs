@@ -7,10 +7,11 @@
 use std::path::Path;
 
 use ridegen::control::{
-    DesignMethod, Formulation, MethodChoice, OutputFeedbackOptions, SynthOptions, SynthesisOptions,
-    hinf_norm, realizable_output_feedback, realizable_state_feedback, synthesize_with,
+    DesignMethod, MethodChoice, OutputFeedbackOptions, SynthesisOptions, hinf_norm,
+    realizable_output_feedback, realizable_state_feedback,
 };
 use ridegen::mechanics::Derivation;
+use ridegen::synthesis::{Formulation, SynthOptions, synthesize_with};
 
 /// A deterministic stream in [0, 1) (64-bit LCG): the same corpus on every machine.
 fn lcg(seed: u64) -> impl FnMut() -> f64 {

@@ -4,8 +4,9 @@
 
 use std::path::Path;
 
-use ridegen::control::{Formulation, Synthesis, hinf_norm, synthesize};
+use ridegen::control::hinf_norm;
 use ridegen::mechanics::Derivation;
+use ridegen::synthesis::{Formulation, Synthesis, synthesize};
 
 fn derive(text: &str) -> Derivation {
     let spec = ridegen::spec::from_str(Path::new("class.toml"), text)

@@ -13,12 +13,13 @@ use super::simulate::{metrics_json, write_outputs};
 use super::{CliError, output, path_text, synth};
 use crate::audit::{self, render};
 use crate::codegen;
-use crate::control::{self, Controller, Formulation, Synthesis};
+use crate::control::Controller;
 use crate::mechanics::Derivation;
 use crate::report::DesignSummary;
 use crate::sim::metrics::{self, MetricsTable};
 use crate::sim::{Integrator, ScenarioSettings};
 use crate::spec;
+use crate::synthesis::{Formulation, Synthesis};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -101,7 +102,7 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     let mut realizable: Option<Synthesis> = None;
     // Solved side by side, reported in order.
     let formulations = [Formulation::Realizable, Formulation::Paper];
-    let results = control::synthesize_all(&derivation, &formulations);
+    let results = crate::synthesis::synthesize_all(&derivation, &formulations);
     for (formulation, result) in formulations.into_iter().zip(results) {
         let label = formulation.name();
         match result {

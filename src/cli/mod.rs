@@ -15,9 +15,9 @@ pub mod synth;
 
 use crate::audit::{self, render};
 use crate::codegen;
-use crate::control::{self, Formulation, SynthError, SynthOptions};
 use crate::mechanics::{Derivation, ModelError};
 use crate::spec::{self, SpecError};
+use crate::synthesis::{Formulation, SynthError, SynthOptions};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -270,7 +270,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 }
                 return Ok(());
             }
-            let result = control::synthesize(&derivation, formulation).map_err(failed)?;
+            let result = crate::synthesis::synthesize(&derivation, formulation).map_err(failed)?;
             print!("{}", synth::synthesis_text(&model, &result));
             if let Some(path) = json {
                 output::write_json(&path, &synth::synthesis_json(&model, &result))?;
@@ -356,7 +356,7 @@ pub fn generation_designs(
             return Ok(Some(designs));
         }
     }
-    let designs = match control::synthesize(derivation, Formulation::Realizable) {
+    let designs = match crate::synthesis::synthesize(derivation, Formulation::Realizable) {
         Ok(result) => codegen::designs::Designs::of(&result, digest),
         Err(e) => {
             let failed = codegen::designs::Designs::of_failure(&e.to_string(), digest);
@@ -512,17 +512,18 @@ fn run_sweep<'a>(
     d: &Derivation,
     formulation: Formulation,
     model: &'a str,
-) -> Result<(synth::SweepHeader<'a>, Vec<control::SweepPoint>), SynthError> {
+) -> Result<(synth::SweepHeader<'a>, Vec<crate::synthesis::SweepPoint>), SynthError> {
     let mut settings = d.synthesis.clone();
     settings.gain_bound = None;
     let opts = SynthOptions {
         with_output_feedback: false,
         ..SynthOptions::default()
     };
-    let free = control::synthesize_with(d, formulation, &settings, &opts)?;
+    let free = crate::synthesis::synthesize_with(d, formulation, &settings, &opts)?;
     let sf = free.state_feedback.as_ref().map_err(Clone::clone)?;
-    let bounds = control::sweep_bounds(sf.design.gain_norm, 1e4, 9);
-    let points = control::gain_sweep(d, formulation, &settings, &opts.state_feedback, &bounds)?;
+    let bounds = crate::synthesis::sweep_bounds(sf.design.gain_norm, 1e4, 9);
+    let points =
+        crate::synthesis::gain_sweep(d, formulation, &settings, &opts.state_feedback, &bounds)?;
     let header = synth::SweepHeader {
         model,
         formulation: formulation.name(),

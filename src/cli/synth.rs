@@ -30,7 +30,8 @@ use nalgebra::DMatrix;
 use serde_json::{Value, json};
 use std::fmt::Write;
 
-use crate::control::{DesignMethod, SolverInfo, SweepPoint, Synthesis};
+use crate::control::DesignMethod;
+use crate::synthesis::{SolverInfo, SweepPoint, Synthesis};
 
 /// A matrix as an array of rows.
 pub fn rows(m: &DMatrix<f64>) -> Value {
@@ -58,7 +59,7 @@ fn solver(status: impl std::fmt::Debug, iterations: u32, solve_time: f64) -> Val
 pub fn synthesis_json(model: &str, s: &Synthesis) -> Value {
     let p = &s.plant.plant;
     let g = p.plant();
-    let failed = |e: &crate::control::SynthError| json!({ "error": e.to_string() });
+    let failed = |e: &crate::synthesis::SynthError| json!({ "error": e.to_string() });
     let of = s.output_feedback.as_ref().map(|r| match r {
         Err(e) => failed(e),
         Ok(o) => {

@@ -34,7 +34,8 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::BANNER_MARKER;
-use crate::control::{Controller, Synthesis};
+use crate::control::Controller;
+use crate::synthesis::Synthesis;
 
 /// The record of one synthesized design, or why it failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

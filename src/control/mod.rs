@@ -1,12 +1,11 @@
 //! Numerical control layer: H∞ norms, Riccati equations, LMI-based H∞ state and output
-//! feedback, and the H∞ synthesis from a derivation.
+//! feedback, the realizable designs and the paper's Theorems.
 //!
-//! The numeric modules work on plain matrices (nalgebra `DMatrix<f64>`) and are independent of
-//! the symbolic pipeline; models enter as [`StateSpace`], [`GeneralizedPlant`] or
-//! [`OutputFeedbackPlant`]. [`plant`] builds the generalized plants of a derivation (the
-//! paper's formulation and a realizable one), and [`synthesize`] ([`synth`]) runs the whole
-//! design: PBH checks, the LMIs, the controllers as [`Controller`] values, every one verified
-//! independently of the solver.
+//! Pure numerics: the modules work on plain matrices (nalgebra `DMatrix<f64>`) and know
+//! nothing of specs or derivations; models enter as [`StateSpace`], [`GeneralizedPlant`] or
+//! [`OutputFeedbackPlant`]. Building those plants from a derivation and running the whole
+//! design (PBH checks, the designs, the controllers in the model's units) is
+//! [`crate::synthesis`].
 //!
 //! # Problem forms
 //!
@@ -80,18 +79,16 @@ pub mod controller;
 pub mod discretize;
 pub mod elimination;
 pub mod hinf_norm;
-mod linalg;
+pub(crate) mod linalg;
 pub mod lmi;
 pub mod output_feedback;
 pub mod paper;
 pub mod pbh;
-pub mod plant;
 pub mod realizable;
 pub mod riccati;
 pub mod riccati_output_feedback;
 pub mod state_feedback;
 pub mod svec;
-pub mod synth;
 pub mod system;
 
 pub use controller::Controller;
@@ -113,7 +110,6 @@ pub use pbh::{
     HiddenMode, undetectable_modes, undetectable_modes_at, unstabilizable_modes,
     unstabilizable_modes_at,
 };
-pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
 pub use realizable::{
     DesignMethod, MethodChoice, realizable_output_feedback, realizable_state_feedback,
 };
@@ -129,10 +125,6 @@ pub use state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
 };
 pub use svec::{SvecError, smat, svec};
-pub use synth::{
-    OutputFeedbackResult, SolverInfo, StateFeedbackResult, SweepPoint, SweepValue, SynthError,
-    SynthOptions, Synthesis, gain_sweep, sweep_bounds, synthesize, synthesize_all, synthesize_with,
-};
 pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
 
 // Clarabel references `blas_src`/`lapack_src` itself; naming them here as well makes the

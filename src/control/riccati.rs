@@ -67,7 +67,7 @@
 //! residual or an eigenvalue lands on either side of its tolerance. Over a band of about
 //! 1e-7 relative the verdicts are random, so the bracket's end moves by that much when the
 //! plant's data move in their last digits (or the BLAS kernel changes), and a controller
-//! built at (1 + δ)γ_opt moves with it. [`refine_level`] locates γ_opt instead from
+//! built at (1 + δ)γ_opt moves with it. `refine_level` locates γ_opt instead from
 //! *margins*, continuous functions of γ that are positive where a condition of the test
 //! holds and vanish linearly at its boundary, evaluated at three levels just above the
 //! bracket, where the test is well conditioned. For one Riccati equation with stabilizing
@@ -82,7 +82,7 @@
 //! and the output feedback adds the coupling condition 1 − ρ(X∞Y∞)/γ² and, for D₁₁ ≠ 0, the
 //! feedthrough bound γ − γ₀. Each margin's root is found by quadratic interpolation through
 //! the three levels (error of the order of the step cubed, 1e-12 relative); the estimate of
-//! γ_opt is the largest root that lies in the bracket (or within [`REFINE_WINDOW`] of it):
+//! γ_opt is the largest root that lies in the bracket (or within `REFINE_WINDOW`, 1e-5, of it):
 //! a smooth function of the plant's data, so insensitive to their rounding. A margin that
 //! does not vanish there (a condition that is not the binding one) has its root far below,
 //! or none, and is ignored; when no margin has a root at the bracket the bracket's upper

@@ -18,7 +18,7 @@
 //! ```
 //!
 //! What the numbers mean is documented where they are used, in
-//! [`crate::control::plant`]; here they are only checked: every name is one the spec declares
+//! [`crate::synthesis::plant`]; here they are only checked: every name is one the spec declares
 //! in the right list, every number is finite and has the right sign, and the paper's output
 //! list is not empty and names each output once.
 

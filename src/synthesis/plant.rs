@@ -40,7 +40,7 @@
 use nalgebra::DMatrix;
 use thiserror::Error;
 
-use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
+use crate::control::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 use crate::mechanics::Derivation;
 use crate::spec::SynthesisSettings;
 

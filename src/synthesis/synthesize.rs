@@ -2,14 +2,14 @@
 //!
 //! [`synthesize`] builds the generalized plant of a [`Formulation`] ([`super::plant`]), checks
 //! (A, B₂) stabilizable and, for output feedback, (A, C₂) detectable by the PBH test
-//! ([`super::pbh`]) — explaining which mode fails *before* any solver runs — and then designs
+//! ([`crate::control::pbh`]) — explaining which mode fails *before* any solver runs — and then designs
 //!
 //! * `paper`: state feedback by Theorem 1 (eq. 37) and output feedback by Theorem 2
-//!   (eq. 53–54), see [`super::paper`];
+//!   (eq. 53–54), see [`crate::control::paper`];
 //! * `realizable`: state feedback by [`realizable_state_feedback`] (with the spec's optional
 //!   gain bound and decay rate) and full-order output feedback by
 //!   [`realizable_output_feedback`] (with the decay rate): the Riccati central controllers at
-//!   a 1 % back-off from the optimum, the LMIs where only they apply ([`super::realizable`]).
+//!   a 1 % back-off from the optimum, the LMIs where only they apply ([`crate::control::realizable`]).
 //!
 //! Every design is verified independently of how it was made (closed-loop eigenvalues and the
 //! Bruinsma–Steinbuch H∞ norm, inside the design functions): a closed loop that is unstable or
@@ -26,21 +26,21 @@
 use nalgebra::DMatrix;
 use thiserror::Error;
 
-use super::controller::Controller;
-use super::hinf_norm::{HinfError, hinf_norm};
-use super::lmi::{LmiError, SolverStatus};
+use crate::control::controller::Controller;
+use crate::control::hinf_norm::{HinfError, hinf_norm};
+use crate::control::lmi::{LmiError, SolverStatus};
 
-use super::output_feedback::{OfForm, OutputFeedbackDesign, OutputFeedbackOptions};
-use super::paper::{paper_output_feedback, paper_state_feedback};
-use super::pbh::{HiddenMode, undetectable_modes_at, unstabilizable_modes_at};
 use super::plant::{Formulation, NamedPlant, PlantError, generalized_plant, physical_outputs};
-use super::realizable::{
+use crate::control::output_feedback::{OfForm, OutputFeedbackDesign, OutputFeedbackOptions};
+use crate::control::paper::{paper_output_feedback, paper_state_feedback};
+use crate::control::pbh::{HiddenMode, undetectable_modes_at, unstabilizable_modes_at};
+use crate::control::realizable::{
     DesignMethod, MethodChoice, realizable_output_feedback, realizable_state_feedback,
 };
-use super::state_feedback::{
+use crate::control::state_feedback::{
     StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
 };
-use super::system::{OutputFeedbackPlant, StateSpace, SystemError};
+use crate::control::system::{OutputFeedbackPlant, StateSpace, SystemError};
 use crate::mechanics::Derivation;
 use crate::spec::SynthesisSettings;
 
@@ -179,7 +179,7 @@ pub struct SynthOptions {
     pub output_feedback: OutputFeedbackOptions,
     /// Design the output-feedback controller too (if the model has measured outputs).
     pub with_output_feedback: bool,
-    /// Riccati or LMI for the realizable designs ([`super::realizable`]); the paper's
+    /// Riccati or LMI for the realizable designs ([`crate::control::realizable`]); the paper's
     /// formulation always uses its LMIs.
     pub method: MethodChoice,
 }
@@ -360,7 +360,7 @@ pub fn synthesize_all(
         .iter()
         .map(|&f| SynthesisProblem::new(d, f, &d.synthesis, &SynthOptions::default()))
         .collect();
-    super::side_by_side(problems, |problem| {
+    crate::control::side_by_side(problems, |problem| {
         problem.and_then(SynthesisProblem::solve)
     })
 }
@@ -642,7 +642,7 @@ fn state_feedback_result(
 /// The options of the two designs of a formulation: the realizable one takes the spec's gain
 /// bound (unless the options set one) and decay rate. Both accept Clarabel's `AlmostSolved`
 /// and rely on the independent verification, which every design must pass: the paper's
-/// optimum is not attained (see [`super::paper`]), and a realizable problem near its optimum
+/// optimum is not attained (see [`crate::control::paper`]), and a realizable problem near its optimum
 /// may end a few digits short of full accuracy (γ to about 1e-5) depending on the rounding of
 /// the machine's BLAS; the solver status is reported either way.
 fn formulation_options(
@@ -703,7 +703,7 @@ fn physical_closed_loop(
 ) -> Result<f64, SynthError> {
     let base = p.plant();
     let b1 = base.b1().columns(0, road).into_owned();
-    let phys = super::system::GeneralizedPlant::new(
+    let phys = crate::control::system::GeneralizedPlant::new(
         base.a().clone(),
         b1,
         base.b2().clone(),
@@ -733,7 +733,7 @@ fn problem_notes(
     let d12_rank_deficient = {
         let d12 = p.plant().d12();
         d12.ncols() > 0
-            && super::linalg::sym_eig_range(&(d12.transpose() * d12))
+            && crate::control::linalg::sym_eig_range(&(d12.transpose() * d12))
                 .is_none_or(|(lo, hi)| !(lo > 1e-12 * hi.max(f64::MIN_POSITIVE)))
     };
     if let (true, Some(sf)) = (d12_rank_deficient, sf) {
@@ -762,7 +762,7 @@ fn problem_notes(
     if of.is_some() {
         let d21 = p.d21();
         let deficient = d21.nrows() > 0
-            && super::linalg::sym_eig_range(&(d21 * d21.transpose()))
+            && crate::control::linalg::sym_eig_range(&(d21 * d21.transpose()))
                 .is_none_or(|(lo, hi)| !(lo > 1e-12 * hi.max(f64::MIN_POSITIVE)));
         if deficient {
             notes.push(
