@@ -66,11 +66,11 @@
 
 use nalgebra::{DMatrix, DVector, stack};
 
+use super::design::SynthesisError;
 use super::lmi::{LmiProblem, MatExpr, Var};
 use super::output_feedback::{
     Level, OutputFeedbackOptions, OutputFeedbackScaling, constrain_level, lmi_decay_rate,
 };
-use super::state_feedback::SynthesisError;
 use super::system::OutputFeedbackPlant;
 
 /// The LMI problem and its variables (scaled coordinates).

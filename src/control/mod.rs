@@ -76,6 +76,7 @@
 //! one core).
 
 pub mod controller;
+pub mod design;
 pub mod discretize;
 pub mod elimination;
 pub mod hinf_norm;
@@ -92,6 +93,7 @@ pub mod svec;
 pub mod system;
 
 pub use controller::Controller;
+pub use design::{DEFAULT_BACKOFF, SynthesisError};
 pub use discretize::{DiscreteController, DiscretizeError, tustin};
 pub use hinf_norm::{
     HinfError, HinfNorm, HinfOptions, ensure_hurwitz, hinf_norm, hinf_norm_with, is_hurwitz,
@@ -122,7 +124,7 @@ pub use riccati_output_feedback::{
     hinf_output_feedback_optimal,
 };
 pub use state_feedback::{
-    PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
+    PlantScaling, StateFeedbackDesign, SynthesisOptions, hinf_state_feedback_lmi,
 };
 pub use svec::{SvecError, smat, svec};
 pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};

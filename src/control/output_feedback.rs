@@ -80,14 +80,15 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::design::{
+    DEFAULT_BACKOFF, SynthesisError, certified_max_real, check_backoff, check_common_options,
+    check_decay_rate, first_verified_level, tightened_decay_rate,
+};
 use super::elimination;
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
 use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus, Var};
-use super::state_feedback::{
-    DEFAULT_BACKOFF, PlantScaling, SynthesisError, certified_max_real, check_backoff,
-    check_common_options, check_decay_rate, first_verified_level, tightened_decay_rate,
-};
+use super::state_feedback::PlantScaling;
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 
 /// Which LMI to solve.

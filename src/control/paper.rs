@@ -39,11 +39,11 @@
 
 use nalgebra::DMatrix;
 
+use super::design::SynthesisError;
 use super::lmi::{LmiError, LmiProblem, MatExpr};
 use super::output_feedback::{Level, OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt};
 use super::state_feedback::{
-    PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, add_gain_bound,
-    verified_design,
+    PlantScaling, StateFeedbackDesign, SynthesisOptions, add_gain_bound, verified_design,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
 

@@ -34,6 +34,10 @@
 
 use nalgebra::DMatrix;
 
+use super::design::{
+    SynthesisError, certified_max_real, check_backoff, check_decay_rate, first_verified_level,
+    tightened_decay_rate,
+};
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
 use super::output_feedback::{
@@ -45,9 +49,8 @@ use super::riccati::{
 };
 use super::riccati_output_feedback::{hinf_central_controller, hinf_output_feedback_optimal};
 use super::state_feedback::{
-    PlantScaling, StateFeedbackDesign, SynthesisError, SynthesisOptions, certified_max_real,
-    check_backoff, check_decay_rate, check_requirements, first_verified_level,
-    hinf_state_feedback_lmi, tightened_decay_rate,
+    PlantScaling, StateFeedbackDesign, SynthesisOptions, check_requirements,
+    hinf_state_feedback_lmi,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
 use crate::control::lmi::{LmiError, ProblemSize, SolverStatus};

@@ -31,6 +31,7 @@ use crate::control::hinf_norm::{HinfError, hinf_norm};
 use crate::control::lmi::{LmiError, SolverStatus};
 
 use super::plant::{Formulation, NamedPlant, PlantError, generalized_plant, physical_outputs};
+use crate::control::design::SynthesisError;
 use crate::control::output_feedback::{OfForm, OutputFeedbackDesign, OutputFeedbackOptions};
 use crate::control::paper::{paper_output_feedback, paper_state_feedback};
 use crate::control::pbh::{HiddenMode, undetectable_modes_at, unstabilizable_modes_at};
@@ -38,7 +39,7 @@ use crate::control::realizable::{
     DesignMethod, MethodChoice, realizable_output_feedback, realizable_state_feedback,
 };
 use crate::control::state_feedback::{
-    StateFeedbackDesign, SynthesisError, SynthesisOptions, hinf_state_feedback_lmi,
+    StateFeedbackDesign, SynthesisOptions, hinf_state_feedback_lmi,
 };
 use crate::control::system::{OutputFeedbackPlant, StateSpace, SystemError};
 use crate::mechanics::Derivation;

@@ -1,0 +1,170 @@
+//! What every H∞ design of this layer shares: the error type, the back-off from the optimum
+//! and the levels it tries, the checks of the options, and the requirements (decay rate,
+//! stability) checked on the final controller. The state-feedback and output-feedback LMIs
+//! ([`super::state_feedback`], [`super::output_feedback`]), the Riccati designs
+//! ([`super::realizable`]) and the paper's Theorems ([`super::paper`]) all report a
+//! [`SynthesisError`] and back off through `first_verified_level`.
+
+use nalgebra::DMatrix;
+use thiserror::Error;
+
+use super::hinf_norm::{HinfError, max_real_eigenvalue};
+use super::linalg;
+use super::lmi::LmiError;
+use super::system::SystemError;
+
+/// Errors of the H∞ designs (LMI and Riccati).
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SynthesisError {
+    /// Bad plant data or gain dimensions.
+    #[error(transparent)]
+    System(#[from] SystemError),
+    /// The LMI problem failed (infeasible, solver status other than `Solved`, …).
+    #[error(transparent)]
+    Lmi(#[from] LmiError),
+    /// The closed-loop H∞ norm could not be computed.
+    #[error(transparent)]
+    Hinf(#[from] HinfError),
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    InvalidOption(&'static str),
+    /// Q returned by the solver is not invertible.
+    #[error("the solver returned a singular Q")]
+    SingularQ,
+    /// The closed loop with the computed controller is not stable, or not by more than the
+    /// accuracy of its eigenvalues.
+    #[error(
+        "closed loop is not stable: max Re λ = {max_real:.6e} (stability needs < −{tolerance:.1e}, the accuracy of the eigenvalues)"
+    )]
+    ClosedLoopUnstable {
+        /// Largest real part of the closed-loop eigenvalues.
+        max_real: f64,
+        /// The margin below 0 required (about 10³·ε_mach·‖A_cl‖₁).
+        tolerance: f64,
+    },
+    /// The plant does not fit the chosen formulation.
+    #[error("{0}")]
+    Unsupported(String),
+    /// The controller could not be recovered from the LMI solution.
+    #[error("controller reconstruction failed: {0}")]
+    Reconstruction(String),
+    /// A singular problem whose minimizing solution did not verify, nor did any level tried
+    /// above it.
+    #[error(
+        "the solution at the γ = {gamma_reached:.4e} the solver reached does not verify ({first}), and no level up to 10⁶ times it gave a controller that does (last: {last})"
+    )]
+    NoVerifiedLevel {
+        /// γ of the minimizing solution.
+        gamma_reached: f64,
+        /// Why it failed.
+        first: Box<SynthesisError>,
+        /// Why the last level tried failed.
+        last: Box<SynthesisError>,
+    },
+    /// The final controller does not meet a requirement of the user (gain bound, decay rate).
+    #[error("{0}")]
+    RequirementNotMet(String),
+    /// The closed-loop H∞ norm exceeds the LMI bound.
+    #[error("closed-loop H∞ norm {closed_loop:.6e} exceeds the LMI bound γ = {gamma:.6e}")]
+    VerificationFailed {
+        /// γ from the LMI.
+        gamma: f64,
+        /// ‖T_zw‖∞ of the closed loop.
+        closed_loop: f64,
+    },
+}
+
+/// The default back-off δ: 1 % above the optimal level, as MATLAB's `hinfsyn` leaves a
+/// relative gap of the same order between its γ and the optimum.
+pub const DEFAULT_BACKOFF: f64 = 0.01;
+
+/// Checks the options every LMI design has: the strictness margin, the verification
+/// tolerance and the decay rate.
+pub(crate) fn check_common_options(
+    margin: f64,
+    verify_tol: f64,
+    decay_rate: f64,
+) -> Result<(), SynthesisError> {
+    if !(margin.is_finite() && margin >= 0.0) {
+        return Err(SynthesisError::InvalidOption(
+            "margin must be finite and ≥ 0",
+        ));
+    }
+    if !(verify_tol >= 0.0) {
+        return Err(SynthesisError::InvalidOption("verify_tol must be ≥ 0"));
+    }
+    if !(decay_rate.is_finite() && decay_rate >= 0.0) {
+        return Err(SynthesisError::InvalidOption(
+            "decay_rate must be finite and ≥ 0",
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a back-off δ: finite, in [0, 1].
+pub(crate) fn check_backoff(delta: f64) -> Result<(), SynthesisError> {
+    if !(delta.is_finite() && (0.0..=1.0).contains(&delta)) {
+        return Err(SynthesisError::InvalidOption(
+            "backoff must be a relative amount in [0, 1]",
+        ));
+    }
+    Ok(())
+}
+
+/// The largest real part of the eigenvalues of a closed-loop matrix if it proves stability:
+/// max Re λ < −τ with τ = 10³·ε_mach·‖A‖₁. Eigenvalues are only computed to about ε_mach‖A‖,
+/// so a loop with gains of 10⁹ and an eigenvalue at −10⁻⁷ is not known to be stable.
+pub(crate) fn certified_max_real(a: &DMatrix<f64>) -> Result<f64, SynthesisError> {
+    let max_real = max_real_eigenvalue(a)?;
+    let tolerance = 1e3 * f64::EPSILON * linalg::norm1(a);
+    if max_real < -tolerance {
+        Ok(max_real)
+    } else {
+        Err(SynthesisError::ClosedLoopUnstable {
+            max_real,
+            tolerance,
+        })
+    }
+}
+
+/// How many times the back-off is widened (δ, 2δ, 4δ) when a controller does not verify.
+const BACKOFF_TRIES: i32 = 3;
+
+/// The back-off of every design: `attempt` at the levels (1 + δ)γ*, (1 + 2δ)γ*, (1 + 4δ)γ*
+/// in turn, the first design it returns. An inner error (the controller at that level does
+/// not verify, or none exists there) tries the next level, and the last one is returned when
+/// none is left; an outer error ends the back-off.
+pub(crate) fn first_verified_level<D>(
+    gamma_opt: f64,
+    delta: f64,
+    mut attempt: impl FnMut(f64) -> Result<Result<D, SynthesisError>, SynthesisError>,
+) -> Result<D, SynthesisError> {
+    let mut last = None;
+    for k in 0..BACKOFF_TRIES {
+        match attempt(gamma_opt * (1.0 + delta * 2f64.powi(k)))? {
+            Ok(design) => return Ok(design),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.expect("at least one back-off level"))
+}
+
+/// Relative margin by which the LMIs tighten the user's gain bound and decay rate, so that
+/// the final controller meets them exactly despite the solver's tolerances.
+pub(crate) const REQUIREMENT_MARGIN: f64 = 1e-4;
+
+/// The decay rate a design imposes: the user's α, tightened by [`REQUIREMENT_MARGIN`].
+pub(crate) fn tightened_decay_rate(decay_rate: f64) -> f64 {
+    decay_rate * (1.0 + REQUIREMENT_MARGIN)
+}
+
+/// The user's decay rate α against the final closed loop's slowest mode (no margin).
+pub(crate) fn check_decay_rate(max_real: f64, decay_rate: f64) -> Result<(), SynthesisError> {
+    if decay_rate > 0.0 && max_real > -decay_rate {
+        return Err(SynthesisError::RequirementNotMet(format!(
+            "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than decay_rate = \
+             {decay_rate}"
+        )));
+    }
+    Ok(())
+}
