@@ -16,6 +16,8 @@
 //! * [`report`] draws the plots and writes the self-contained HTML report;
 //! * [`audit`] compares derived equations with published ones, term by term;
 //! * [`cli`] is the `ridegen` command line;
+//! * [`escape`] is the one escaping function per output (C, Rust, MATLAB, TOML, LaTeX,
+//!   Markdown, HTML, terminal) that every free text goes through;
 //! * `decompose` (internal) holds the dense decompositions mechanics and control take from
 //!   faer: the SVD (nalgebra's is wrong on some matrices) and a fallback for eigenvalues.
 #![warn(missing_docs)]
@@ -34,6 +36,7 @@ pub mod cli;
 pub mod codegen;
 pub mod control;
 mod decompose;
+pub mod escape;
 pub mod expr;
 pub mod mechanics;
 pub mod report;

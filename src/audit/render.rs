@@ -2,6 +2,7 @@
 //! and a standalone LaTeX document.
 
 use super::compare::{Audit, Status};
+use crate::escape::{latex_text, markdown_text};
 use crate::expr::{Dialect, Expr, Latex, Text};
 use crate::mechanics::{Derivation, SymbolicMatrix};
 use nalgebra::DMatrix;
@@ -282,14 +283,25 @@ pub fn derivation_text(d: &Derivation) -> String {
 pub fn derivation_markdown(d: &Derivation) -> String {
     let m = &d.model;
     let names = Names::of(d);
-    let mut out = format!("# Model `{}`\n\n{}\n\n", m.name, m.description);
+    // Names are identifiers (the spec loader checks them), safe in a code span as they are.
+    let mut out = format!(
+        "# Model `{}`\n\n{}\n\n",
+        m.name,
+        markdown_text(&m.description)
+    );
     out.push_str("## Equations of motion\n\n");
     for (i, c) in names.coordinates.iter().enumerate() {
         let _ = writeln!(out, "**{c}**\n\n$$\n{}\n$$\n", equation(d, i, &Latex));
     }
     out.push_str("## Static equilibrium\n\n| coordinate | value | unit |\n|---|---|---|\n");
     for (c, v) in m.coordinates.iter().zip(&d.linear.equilibrium) {
-        let _ = writeln!(out, "| {} | {} | {} |", c.name, format_g(*v, 6), c.unit);
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} |",
+            c.name,
+            format_g(*v, 6),
+            markdown_text(&c.unit)
+        );
     }
     out.push_str("\n## Linearized equations: symbolic entries\n\n");
     for (name, symbolic, _, cols) in second_order_matrices(d, &names) {
@@ -331,15 +343,14 @@ pub fn derivation_markdown(d: &Derivation) -> String {
 pub fn derivation_latex(d: &Derivation) -> String {
     let m = &d.model;
     let names = Names::of(d);
-    let escape = |s: &str| s.replace('_', "\\_");
     let mut out = String::from(
         "\\documentclass{article}\n\\usepackage{amsmath}\n\\usepackage[margin=2cm]{geometry}\n\\allowdisplaybreaks\n\\begin{document}\n",
     );
     let _ = writeln!(
         out,
         "\\section*{{Model \\texttt{{{}}}}}\n{}\n",
-        escape(&m.name),
-        escape(&m.description)
+        latex_text(&m.name),
+        latex_text(&m.description)
     );
     out.push_str("\\subsection*{Equations of motion}\n\\begin{align}\n");
     let lines: Vec<String> = (0..names.coordinates.len())
@@ -370,11 +381,11 @@ pub fn derivation_latex(d: &Derivation) -> String {
     };
     out.push_str("\\subsection*{Matrices}\n\\setcounter{MaxMatrixCols}{40}\n{\\tiny\n");
     for (name, _, numeric, _) in second_order_matrices(d, &names) {
-        let _ = writeln!(out, "\\[ {} = {} \\]", escape(name), bmatrix(numeric));
+        let _ = writeln!(out, "\\[ {} = {} \\]", latex_text(name), bmatrix(numeric));
     }
     for (name, matrix, rows, cols) in first_order_matrices(d) {
         if !rows.is_empty() && !cols.is_empty() {
-            let _ = writeln!(out, "\\[ {} = {} \\]", escape(name), bmatrix(matrix));
+            let _ = writeln!(out, "\\[ {} = {} \\]", latex_text(name), bmatrix(matrix));
         }
     }
     out.push_str("}\n\\end{document}\n");

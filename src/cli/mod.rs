@@ -16,6 +16,7 @@ pub mod synth;
 use crate::audit::{self, render};
 use crate::codegen;
 use crate::control::{self, Formulation, SynthError, SynthOptions};
+use crate::escape;
 use crate::mechanics::{Derivation, ModelError};
 use crate::spec::{self, SpecError};
 use clap::{Parser, Subcommand};
@@ -423,10 +424,11 @@ pub fn generated_files(
     let mut failures = Vec::new();
     if let Some(designs) = &designs {
         let banner = format!(
-            "# {} from {} (model {}). Do not edit by hand; regenerate: {command} --resynthesize",
+            "# {} from {} (model {}). Do not edit by hand; regenerate: {} --resynthesize",
             codegen::BANNER_MARKER,
-            path_text(spec),
-            derivation.model.name
+            escape::toml_comment(&path_text(spec)),
+            derivation.model.name,
+            escape::toml_comment(&command)
         );
         files.push(codegen::GeneratedFile {
             path: codegen::designs::record_path(&derivation.model.name),

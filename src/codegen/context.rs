@@ -7,9 +7,14 @@
 //! Rust and MATLAB), signals index arrays (`x[3]`, or `x(4)` in MATLAB), temporaries are
 //! `t0, t1, …` (`s0, …` for the ones feeding a solve), so no name from the spec can collide
 //! with a local variable.
+//!
+//! Free text (descriptions, units, the spec path and the regenerating command) reaches the
+//! templates only through [`Language::comment`], escaped for the comments it goes into, so
+//! no text can end a comment and become code. Names are identifiers the spec loader checked.
 
 use super::CodegenError;
 use super::plan::{Entry, Named, Plan, Role, Routine};
+use crate::escape;
 use crate::expr::print::double_literal;
 use crate::expr::{self, Atom, Dialect, Func, Number, Program, SymbolTable, lower};
 use serde::Serialize;
@@ -27,6 +32,15 @@ pub enum Language {
 }
 
 impl Language {
+    /// `text` made safe inside a comment of this language (see [`crate::escape`]).
+    pub fn comment(self, text: &str) -> String {
+        match self {
+            Language::C => escape::c_comment(text),
+            Language::Rust => escape::rust_comment(text),
+            Language::Matlab => escape::matlab_comment(text),
+        }
+    }
+
     /// Folder of the target under the output directory.
     pub fn folder(self) -> &'static str {
         match self {
@@ -233,9 +247,9 @@ pub struct Item {
     pub index1: usize,
     /// Name.
     pub name: String,
-    /// Unit (may be empty).
+    /// Unit (may be empty), escaped for comments.
     pub unit: String,
-    /// Description (may be empty).
+    /// Description (may be empty), escaped for comments.
     pub description: String,
 }
 
@@ -246,9 +260,9 @@ pub struct ParameterItem {
     pub name: String,
     /// Default value, as a literal of all three languages.
     pub value: String,
-    /// Unit (may be empty).
+    /// Unit (may be empty), escaped for comments.
     pub unit: String,
-    /// Description (may be empty).
+    /// Description (may be empty), escaped for comments.
     pub description: String,
 }
 
@@ -276,11 +290,11 @@ pub struct Context {
     pub name: String,
     /// Upper-case prefix of C macros.
     pub upper: String,
-    /// Model description.
-    pub description: String,
-    /// Spec path as given.
+    /// Model description, line by line, escaped for comments.
+    pub description: Vec<String>,
+    /// Spec path as given, escaped for comments.
     pub spec: String,
-    /// The command that regenerates the files.
+    /// The command that regenerates the files, escaped for comments.
     pub command: String,
     /// Number of coordinates.
     pub nq: usize,
@@ -412,15 +426,15 @@ fn print_routine(
     }
 }
 
-fn items(list: &[Named]) -> Vec<Item> {
+fn items(list: &[Named], language: Language) -> Vec<Item> {
     list.iter()
         .enumerate()
         .map(|(index, n)| Item {
             index,
             index1: index + 1,
             name: n.name.clone(),
-            unit: n.unit.clone(),
-            description: n.description.clone(),
+            unit: language.comment(&n.unit),
+            description: language.comment(&n.description),
         })
         .collect()
 }
@@ -509,9 +523,12 @@ pub fn context(
     Ok(Context {
         name: plan.name.clone(),
         upper: plan.name.to_uppercase(),
-        description: plan.description.clone(),
-        spec: spec.to_string(),
-        command: command.to_string(),
+        description: escape::lines(&plan.description)
+            .into_iter()
+            .map(|line| language.comment(line))
+            .collect(),
+        spec: language.comment(spec),
+        command: language.comment(command),
         nq: plan.nq,
         nx,
         nu,
@@ -531,15 +548,15 @@ pub fn context(
             .map(|(n, value)| ParameterItem {
                 name: n.name.clone(),
                 value: double_literal(*value),
-                unit: n.unit.clone(),
-                description: n.description.clone(),
+                unit: language.comment(&n.unit),
+                description: language.comment(&n.description),
             })
             .collect(),
-        states: items(&plan.states),
-        controls: items(&plan.controls),
-        disturbances: items(&plan.disturbances),
-        measured: items(&plan.measured),
-        performance: items(&plan.performance),
+        states: items(&plan.states, language),
+        controls: items(&plan.controls, language),
+        disturbances: items(&plan.disturbances, language),
+        measured: items(&plan.measured, language),
+        performance: items(&plan.performance, language),
         equilibrium: plan
             .equilibrium
             .iter()

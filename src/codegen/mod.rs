@@ -108,9 +108,13 @@ impl Options {
         }
     }
 
-    /// The command that regenerates the files.
+    /// The command that regenerates the files (paths quoted for a POSIX shell where needed).
     pub fn command(&self) -> String {
-        let mut command = format!("ridegen generate {} --out {}", self.spec, self.out);
+        let mut command = format!(
+            "ridegen generate {} --out {}",
+            crate::escape::shell_word(&self.spec),
+            crate::escape::shell_word(&self.out)
+        );
         if let Some(t) = self.sample_time {
             command.push_str(&format!(" --sample-time {t}"));
         }

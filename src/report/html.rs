@@ -7,10 +7,11 @@
 //! Every figure is a `<figure class="plot" id="figure-NAME">`, so a test (or a reader's
 //! link) can find each one.
 
-use super::mathml::{MathError, escape, latex_to_mathml};
+use super::mathml::{MathError, latex_to_mathml};
 use super::plot::{Figure, PlotError};
 use crate::audit::render::format_g;
 use crate::control::Controller;
+use crate::escape::html_text;
 use crate::expr::Latex;
 use crate::mechanics::Derivation;
 use crate::sim::metrics::{MetricsTable, format_change, format_value};
@@ -121,9 +122,9 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
          <title>{}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{}</h1>\n<p>{}</p>\n",
-        escape(&report.title),
-        escape(&report.title),
-        escape(&m.description)
+        html_text(&report.title),
+        html_text(&report.title),
+        html_text(&m.description)
     );
 
     // Contents.
@@ -149,7 +150,7 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
 
     // Model.
     out.push_str("<h2 id=\"model\">Model</h2>\n");
-    let _ = writeln!(out, "<p>Model <code>{}</code>.</p>", escape(&m.name));
+    let _ = writeln!(out, "<p>Model <code>{}</code>.</p>", html_text(&m.name));
     let variables = |out: &mut String,
                      caption: &str,
                      list: &[crate::mechanics::model::VariableInfo]| {
@@ -164,9 +165,9 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
             let _ = write!(
                 out,
                 "<tr><td class=\"l\"><code>{}</code></td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
-                escape(&v.name),
-                escape(&v.unit),
-                escape(&v.description)
+                html_text(&v.name),
+                html_text(&v.unit),
+                html_text(&v.description)
             );
         }
         out.push_str("</table>\n");
@@ -237,16 +238,16 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
             let gains: Vec<String> = design
                 .gains
                 .iter()
-                .map(|(n, r, c, max)| format!("{} {r}×{c} ({})", escape(n), format_value(*max)))
+                .map(|(n, r, c, max)| format!("{} {r}×{c} ({})", html_text(n), format_value(*max)))
                 .collect();
             let _ = writeln!(
                 out,
                 "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{norm}</td><td class=\"l\">{verdict}</td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
-                escape(&design.name),
-                escape(&design.structure),
+                html_text(&design.name),
+                html_text(&design.structure),
                 format_value(design.gamma),
                 gains.join(", "),
-                escape(&design.notes)
+                html_text(&design.notes)
             );
         }
         out.push_str("</table>\n");
@@ -256,7 +257,7 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
     if let Some(table) = &report.metrics {
         out.push_str("<h2 id=\"metrics\">Metrics</h2>\n");
         if let Some(s) = &report.scenario {
-            let _ = writeln!(out, "<p>Scenario: {}.</p>", escape(s));
+            let _ = writeln!(out, "<p>Scenario: {}.</p>", html_text(s));
         }
         out.push_str(&metrics_table(table));
     }
@@ -272,8 +273,8 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
             let _ = writeln!(
                 out,
                 "<figure class=\"plot\" id=\"figure-{}\">\n{svg}\n<figcaption>{}</figcaption>\n</figure>",
-                escape(&figure.name),
-                escape(&figure.caption)
+                html_text(&figure.name),
+                html_text(&figure.caption)
             );
         }
     }
@@ -285,14 +286,18 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
 fn matrix_table(name: &str, matrix: &DMatrix<f64>, rows: &[String], cols: &[String]) -> String {
     let mut out = format!(
         "<div class=\"matrix\"><table><caption>{}</caption><tr><th></th>",
-        escape(name)
+        html_text(name)
     );
     for c in cols {
-        let _ = write!(out, "<th><code>{}</code></th>", escape(c));
+        let _ = write!(out, "<th><code>{}</code></th>", html_text(c));
     }
     out.push_str("</tr>");
     for (i, r) in rows.iter().enumerate().take(matrix.nrows()) {
-        let _ = write!(out, "<tr><th class=\"l\"><code>{}</code></th>", escape(r));
+        let _ = write!(
+            out,
+            "<tr><th class=\"l\"><code>{}</code></th>",
+            html_text(r)
+        );
         for j in 0..matrix.ncols() {
             let v = matrix[(i, j)];
             let _ = write!(
@@ -313,7 +318,7 @@ pub fn metrics_table(table: &MetricsTable) -> String {
         "<table class=\"metrics\"><tr><th class=\"l\">metric</th><th class=\"l\">unit</th>",
     );
     for (i, name) in table.loops.iter().enumerate() {
-        let _ = write!(out, "<th>{}</th>", escape(name));
+        let _ = write!(out, "<th>{}</th>", html_text(name));
         if i > 0 {
             out.push_str("<th>change</th>");
         }
@@ -323,8 +328,8 @@ pub fn metrics_table(table: &MetricsTable) -> String {
         let _ = write!(
             out,
             "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td>",
-            escape(&row.metric),
-            escape(&row.unit)
+            html_text(&row.metric),
+            html_text(&row.unit)
         );
         for (i, v) in row.values.iter().enumerate() {
             let _ = write!(out, "<td>{}</td>", format_value(*v));

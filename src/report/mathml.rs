@@ -7,6 +7,8 @@
 //! `\left(` `\right)`, `\cdot`, `\mathrm{…}`, Greek letters (`\phi`, `\Gamma`, …), the
 //! functions `\sin` `\cos` `\tan` `\exp` `\ln`, and the spaces `\,` `\;` `\quad`.
 
+use crate::escape::html_text;
+
 /// A LaTeX string outside the subset.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MathError {
@@ -91,21 +93,6 @@ pub fn latex_to_mathml(latex: &str, display: bool) -> Result<String, MathError> 
     Ok(format!(
         "<math xmlns=\"http://www.w3.org/1998/Math/MathML\"{display}><mrow>{body}</mrow></math>"
     ))
-}
-
-/// Escapes text for XML.
-pub fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '&' => out.push_str("&amp;"),
-            '"' => out.push_str("&quot;"),
-            _ => out.push(c),
-        }
-    }
-    out
 }
 
 struct Parser<'a> {
@@ -248,7 +235,7 @@ impl Parser<'_> {
             let op = match c {
                 '-' => "−".to_string(),
                 '*' => "·".to_string(),
-                _ => escape(&c.to_string()),
+                _ => html_text(&c.to_string()),
             };
             match c {
                 '&' => String::new(),
@@ -322,7 +309,7 @@ impl Parser<'_> {
                 if c == '.' {
                     String::new()
                 } else {
-                    format!("<mo>{}</mo>", escape(&c.to_string()))
+                    format!("<mo>{}</mo>", html_text(&c.to_string()))
                 }
             }
             "cdot" => "<mo>·</mo>".into(),
@@ -342,7 +329,7 @@ impl Parser<'_> {
                 if self.bump() != Some('}') {
                     return Err(self.malformed("missing `}`"));
                 }
-                format!("<mi mathvariant=\"normal\">{}</mi>", escape(text))
+                format!("<mi mathvariant=\"normal\">{}</mi>", html_text(text))
             }
             _ => {
                 return Err(MathError::UnknownCommand {

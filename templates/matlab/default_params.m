@@ -7,7 +7,9 @@ function p = {{ name }}_default_params()
 %   fields and pass it to {{ name }}_state_space, {{ name }}_dynamics, ... (no
 %   regeneration needed).
 %
-%   {{ description }}.
+{%- for line in description %}
+%   {{ line }}{% if loop.last %}.{% endif %}
+{%- endfor %}
 p = struct();
 {%- for p in parameters %}
 p.{{ p.name }} = {{ p.value }};{% if p.description or p.unit %} % {{ p.description }}{% if p.unit %} [{{ p.unit }}]{% endif %}{% endif %}
