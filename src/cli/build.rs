@@ -10,7 +10,7 @@
 //! an error in the spec stops it with exit code 2.
 
 use super::simulate::{metrics_json, write_outputs};
-use super::{CliError, output, path_text, synth};
+use super::{CliError, output, path_text, print_err, print_out, synth};
 use crate::audit::{self, render};
 use crate::codegen;
 use crate::control::{self, Controller, Formulation, Synthesis};
@@ -37,7 +37,7 @@ pub struct BuildArgs {
 
 /// Prints one step of progress.
 fn step(n: usize, what: &str) {
-    eprintln!("[{n}/6] {what}");
+    print_err(&format!("[{n}/6] {what}"));
 }
 
 /// Runs the command.
@@ -71,12 +71,12 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
         &dir.join("model.tex"),
         render::derivation_latex(&derivation).as_bytes(),
     )?;
-    eprintln!(
+    print_err(&format!(
         "      {} coordinates, {} controls, {} disturbance inputs",
         derivation.model.coordinates.len(),
         derivation.model.controls.len(),
         derivation.state_space.disturbance_names.len()
-    );
+    ));
 
     step(2, "audit against the published equations");
     match loaded.reference_path() {
@@ -86,9 +86,11 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
             let result = audit::audit(&derivation, &source, &reference)?;
             output::write_json(&dir.join("audit.json"), &audit::export::audit_json(&result))?;
             let (matches, scaled, differs) = result.counts();
-            eprintln!("      {matches} match, {scaled} scaled, {differs} differ (see audit.json)");
+            print_err(&format!(
+                "      {matches} match, {scaled} scaled, {differs} differ (see audit.json)"
+            ));
         }
-        None => eprintln!("      skipped: the spec names no reference"),
+        None => print_err("      skipped: the spec names no reference"),
     }
 
     step(
@@ -117,9 +119,9 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
                                gamma: f64,
                                verified: f64,
                                extra: String| {
-                    eprintln!(
+                    print_err(&format!(
                         "      {label} {kind}: γ = {gamma:.4e}, verified {verified:.4e}{extra}"
-                    );
+                    ));
                     let name = format!("{kind} ({label})");
                     designs.push(DesignSummary::of_controller(
                         &name,
@@ -142,7 +144,7 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
                     );
                 }
                 for e in result.failures() {
-                    eprintln!("      {label}: no design: {e}");
+                    print_err(&format!("      {label}: no design: {e}"));
                 }
                 if let Some(of) = of {
                     add(
@@ -164,7 +166,7 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
                     args.spec.display()
                 )));
             }
-            Err(e) => eprintln!("      {label}: no design: {e}"),
+            Err(e) => print_err(&format!("      {label}: no design: {e}")),
         }
     }
 
@@ -177,7 +179,7 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
         &dir.join("metrics.json"),
         &metrics_json(&derivation, &simulation, &table, &loop_metrics),
     )?;
-    eprintln!("      {}", simulation.road.describe());
+    print_err(&format!("      {}", simulation.road.describe()));
 
     step(5, "generate C, Rust and MATLAB code");
     let code_dir = dir.join("code");
@@ -196,16 +198,16 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     let files =
         codegen::generate(&derivation, &controllers, &options).map_err(super::codegen_error)?;
     let written = codegen::sync::write(&code_dir, &files, &model).map_err(super::codegen_error)?;
-    eprintln!(
+    print_err(&format!(
         "      {} files in {} ({} changed)",
         files.len(),
         code_dir.display(),
         written.len()
-    );
+    ));
 
     step(6, "report");
-    print!("{}", table.text());
+    print_out(&table.text());
     write_outputs(dir, &derivation, &simulation, table, designs)?;
-    eprintln!("      {}", dir.join("report.html").display());
+    print_err(&format!("      {}", dir.join("report.html").display()));
     Ok(())
 }

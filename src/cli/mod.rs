@@ -171,12 +171,20 @@ pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            let _ = e.print();
-            return if e.use_stderr() { 2 } else { 0 };
+            // Help and version on stdout, usage errors (which quote the arguments) on stderr.
+            let text = e.render().to_string();
+            if e.use_stderr() {
+                eprint!("{}", escape::terminal_text(&text));
+                return 2;
+            }
+            print_out(&text);
+            return 0;
         }
     };
     std::panic::set_hook(Box::new(|info| {
-        eprintln!("error: internal error (a bug in ridegen; please report it): {info}");
+        print_err(&format!(
+            "error: internal error (a bug in ridegen; please report it): {info}"
+        ));
     }));
     // A large stack for the recursive symbolic work, as defence in depth behind the spec
     // limits on nesting (expressions, definitions).
@@ -186,15 +194,28 @@ pub fn main() -> i32 {
     match worker.map(|handle| handle.join()) {
         Ok(Ok(Ok(()))) => 0,
         Ok(Ok(Err(e))) => {
-            eprintln!("{e}");
+            print_err(&e.to_string());
             e.exit_code()
         }
         Ok(Err(_)) => 1,
         Err(e) => {
-            eprintln!("error: internal error: cannot start the worker thread: {e}");
+            print_err(&format!(
+                "error: internal error: cannot start the worker thread: {e}"
+            ));
             1
         }
     }
+}
+
+/// Writes a report to stdout; every character outside the terminal's allow-list (escape
+/// sequences, bells, bidirectional controls from the spec's text) is shown as `<U+XXXX>`.
+pub(crate) fn print_out(text: &str) {
+    print!("{}", escape::terminal_text(text));
+}
+
+/// Writes one line to stderr (progress, errors), escaped as by [`print_out`].
+pub(crate) fn print_err(line: &str) {
+    eprintln!("{}", escape::terminal_text(line));
 }
 
 /// Runs one parsed command.
@@ -209,7 +230,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         } => {
             let derivation = derive(&spec)?;
             if !quiet {
-                print!("{}", render::derivation_text(&derivation));
+                print_out(&render::derivation_text(&derivation));
             }
             if let Some(path) = json {
                 output::write_json(&path, &audit::export::derivation_json(&derivation))?;
@@ -239,7 +260,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             loaded.check_reference(&source, &reference)?;
             let derivation = Derivation::from_spec(&loaded)?;
             let result = audit::audit(&derivation, &source, &reference)?;
-            print!("{}", render::audit_text(&result));
+            print_out(&render::audit_text(&result));
             if let Some(path) = json {
                 output::write_json(&path, &audit::export::audit_json(&result))?;
             }
@@ -265,14 +286,14 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             if sweep {
                 let (header, points) =
                     run_sweep(&derivation, formulation, &model).map_err(failed)?;
-                print!("{}", synth::sweep_text(&header, &points));
+                print_out(&synth::sweep_text(&header, &points));
                 if let Some(path) = json {
                     output::write_json(&path, &synth::sweep_json(&header, &points))?;
                 }
                 return Ok(());
             }
             let result = control::synthesize(&derivation, formulation).map_err(failed)?;
-            print!("{}", synth::synthesis_text(&model, &result));
+            print_out(&synth::synthesis_text(&model, &result));
             if let Some(path) = json {
                 output::write_json(&path, &synth::synthesis_json(&model, &result))?;
             }
@@ -479,7 +500,7 @@ fn generate(
             codegen::ProblemKind::Missing => "created",
             codegen::ProblemKind::Obsolete => "removed",
         };
-        eprintln!("{verb} {}", problem.path.display());
+        print_err(&format!("{verb} {}", problem.path.display()));
     }
     if failures.is_empty() {
         Ok(())

@@ -83,6 +83,15 @@ pub enum SpecError {
         /// What is wrong; expected what.
         message: String,
     },
+    /// Text with a character no spec may hold: a control character other than tab and line
+    /// breaks, a bidirectional control, a line or paragraph separator ([`super::text`]).
+    #[error("error: {location}: {message}")]
+    Text {
+        /// Where the character is.
+        location: Location,
+        /// What is wrong; expected what.
+        message: String,
+    },
     /// A located error raised by another module (e.g. a parse error in an expression string);
     /// made with [`SpecError::at`].
     #[error("error: {location}: {message}")]
@@ -122,6 +131,7 @@ impl SpecError {
             | SpecError::Value { location, .. }
             | SpecError::Limit { location, .. }
             | SpecError::Structure { location, .. }
+            | SpecError::Text { location, .. }
             | SpecError::At { location, .. } => Some(location),
         }
     }
@@ -138,6 +148,7 @@ impl SpecError {
             | SpecError::Value { message, .. }
             | SpecError::Limit { message, .. }
             | SpecError::Structure { message, .. }
+            | SpecError::Text { message, .. }
             | SpecError::At { message, .. } => message.clone(),
         }
     }

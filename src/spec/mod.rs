@@ -7,7 +7,8 @@
 //! (`error: FILE:LINE:COLUMN: what is wrong; expected what`):
 //!
 //! 1. read the file (at most [`MAX_FILE_BYTES`], UTF-8);
-//! 2. parse the TOML and deserialize it into [`schema::SpecFile`] — unknown keys, missing keys
+//! 2. parse the TOML, refuse control characters, bidirectional controls and line separators
+//!    anywhere in it (`text.rs` says which and why), and deserialize it into [`schema::SpecFile`] — unknown keys, missing keys
 //!    and values of the wrong type are errors;
 //! 3. validate what serde cannot: every declared name is an identifier that Rust, C, C++,
 //!    MATLAB/Octave and the expression language leave free, is declared once, parameter values
@@ -60,6 +61,7 @@ mod reserved;
 pub mod schema;
 mod source;
 pub mod synthesis;
+mod text;
 mod validate;
 
 use std::path::{Path, PathBuf};
@@ -328,6 +330,9 @@ fn parse<'s, T: DeserializeOwned>(
             first,
             top_level_keys,
         ));
+    }
+    if let Some(error) = text::check(source, tree.get_ref()) {
+        return Err(error);
     }
     // Deserialize from the tree already parsed (a clone is cheaper than parsing again); the tree
     // itself is kept for the validation messages that name tables.
