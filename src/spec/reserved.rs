@@ -4,7 +4,13 @@
 //! identifiers in generated Rust, C (whose headers may be included from C++) and MATLAB/Octave
 //! code, and are read by ridegen's own expression language. A name any of them reserves would
 //! give code that does not compile, or that silently means something else (`pi`, `i`, `eps` in
-//! MATLAB).
+//! MATLAB). Reserved are: the keywords of each language, MATLAB's constants, the object-like
+//! macros of the C standard headers (`M_PI`, `EOF`, `NULL`, `linux` under gnu17, …: the
+//! parameter struct would not compile; `c_macros.txt`), and every identifier ridegen itself
+//! generates for the model ([`generated_identifiers`]: `PREFIX_NX`, `prefix_state_space`,
+//! `Params`, …).
+use std::collections::HashSet;
+use std::sync::OnceLock;
 
 /// Why a name is reserved: by which language, and as what.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -196,9 +202,137 @@ const MATLAB_CONSTANTS: &[&str] = &[
     "realmax", "realmin", "flintmax", "intmax", "intmin",
 ];
 
+/// The object-like macros of the C standard headers, one a line (`#` lines are comments).
+const C_LIBRARY_MACROS: &str = include_str!("c_macros.txt");
+
+fn c_library_macro(name: &str) -> bool {
+    static MACROS: OnceLock<HashSet<&'static str>> = OnceLock::new();
+    MACROS
+        .get_or_init(|| {
+            C_LIBRARY_MACROS
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty() && !l.starts_with('#'))
+                .collect()
+        })
+        .contains(name)
+}
+
+/// Suffixes of the C macros generated for a model (after its upper-case name and `_`).
+const GENERATED_C_MACROS: &[&str] = &[
+    "H",
+    "NQ",
+    "NX",
+    "NU",
+    "ND",
+    "NY",
+    "NZ",
+    "NXC",
+    "SAMPLE_TIME",
+];
+
+/// Suffixes of the C functions and types, and of the MATLAB functions, generated for a model
+/// (after its name and `_`).
+const GENERATED_PREFIXED: &[&str] = &[
+    "default_params",
+    "state_space",
+    "output_matrices",
+    "dynamics",
+    "nonlinear_dynamics",
+    "model_init",
+    "model_dynamics",
+    "model_measure",
+    "sf_control",
+    "sf_rk4_step",
+    "of_continuous",
+    "of_reset",
+    "of_step",
+    "of_rk4_step",
+    "of_closed_loop",
+    "solve",
+    "params_t",
+    "model_t",
+    "of_state_t",
+];
+
+/// The items of the generated Rust module.
+const GENERATED_RUST: &[&str] = &[
+    "NQ",
+    "NX",
+    "NU",
+    "ND",
+    "NY",
+    "NZ",
+    "NXC",
+    "SAMPLE_TIME",
+    "Params",
+    "Model",
+    "OfState",
+    "default_params",
+    "state_space",
+    "output_matrices",
+    "dynamics",
+    "nonlinear_dynamics",
+    "model_init",
+    "model_dynamics",
+    "model_measure",
+    "sf_control",
+    "sf_rk4_step",
+    "of_continuous",
+    "of_reset",
+    "of_step",
+    "of_rk4_step",
+    "of_closed_loop",
+    "solve",
+    "powi",
+    "abs",
+];
+
+/// Every identifier the generated code of model `model` defines: the C macros, functions and
+/// types (`PREFIX_NX`, `prefix_state_space`, `prefix_params_t`, …), the MATLAB functions
+/// (the same names) and the Rust module's items (`NX`, `Params`, `state_space`, …).
+pub fn generated_identifiers(model: &str) -> Vec<String> {
+    let upper = model.to_uppercase();
+    GENERATED_C_MACROS
+        .iter()
+        .map(|suffix| format!("{upper}_{suffix}"))
+        .chain(
+            GENERATED_PREFIXED
+                .iter()
+                .map(|suffix| format!("{model}_{suffix}")),
+        )
+        .chain(GENERATED_RUST.iter().map(|item| item.to_string()))
+        .collect()
+}
+
+/// Why `name` cannot be declared in the spec of model `model`: a language reserves it
+/// ([`reserved_by`]), or the generated code defines it ([`generated_identifiers`]).
+pub fn reserved_in_model(model: &str, name: &str) -> Option<Reservation> {
+    reserved_by(name).or_else(|| {
+        generated_identifiers(model)
+            .iter()
+            .any(|g| g == name)
+            .then_some(Reservation {
+                language: "the code ridegen generates for this model",
+                role: "an identifier",
+            })
+    })
+}
+
 /// Which language reserves `name`, if any (the first found, in the order: expression language,
-/// Rust, C, C++, MATLAB/Octave).
+/// Rust, C, C++, MATLAB/Octave, the C standard headers).
 pub fn reserved_by(name: &str) -> Option<Reservation> {
+    keyword(name).or_else(|| {
+        c_library_macro(name).then_some(Reservation {
+            language: "C (the standard headers)",
+            role: "a macro",
+        })
+    })
+}
+
+/// Which language has `name` as a keyword, a function of the expression language or a
+/// built-in MATLAB constant.
+fn keyword(name: &str) -> Option<Reservation> {
     let tables: [(&[&str], &str, &str); 6] = [
         (
             EXPRESSION_FUNCTIONS,
@@ -235,8 +369,31 @@ mod tests {
             reserved_by("pi").map(|r| r.role),
             Some("a built-in constant")
         );
+        assert_eq!(language("M_PI"), Some("C (the standard headers)"));
+        assert_eq!(language("EOF"), Some("C (the standard headers)"));
+        assert_eq!(language("linux"), Some("C (the standard headers)"));
+        assert_eq!(language("bool"), Some("C"));
         assert_eq!(language("z_s"), None);
         assert_eq!(language("m_seat"), None);
         assert_eq!(language("theta"), None);
+    }
+
+    #[test]
+    fn generated_identifiers_are_reserved_in_their_model() {
+        let reserved = |name| reserved_in_model("car", name).map(|r| r.language);
+        let generated = Some("the code ridegen generates for this model");
+        for name in [
+            "CAR_NX",
+            "CAR_H",
+            "CAR_SAMPLE_TIME",
+            "car_state_space",
+            "car_params_t",
+        ] {
+            assert_eq!(reserved(name), generated, "{name}");
+        }
+        assert_eq!(reserved("Params"), generated);
+        assert_eq!(reserved("NX"), generated);
+        assert_eq!(reserved("BUS_NX"), None);
+        assert_eq!(reserved("car_mass"), None);
     }
 }

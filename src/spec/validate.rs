@@ -9,7 +9,7 @@ use toml::Spanned;
 use toml::de::DeTable;
 
 use super::error::{SpecError, closest};
-use super::reserved::reserved_by;
+use super::reserved::{generated_identifiers, reserved_by, reserved_in_model};
 use super::schema::{ExprText, SpecFile};
 use super::source::SourceText;
 
@@ -34,7 +34,12 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
     let mut push = |e: Option<SpecError>| errors.extend(e);
 
     // The model name.
-    push(check_name(source, &file.model.name, "the model"));
+    let model_error = check_name(source, &file.model.name, "the model");
+    let model_valid = model_error.is_none();
+    push(model_error);
+    if model_valid {
+        push(generated_reserved(file, source));
+    }
     if let Some(reference) = &file.model.reference
         && reference.get_ref().trim().is_empty()
     {
@@ -56,6 +61,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
     for (name, what) in &declarations {
         push(check_name(source, name, what));
     }
+    errors.extend(generated_collisions(file, source, &declarations));
     errors.extend(duplicates(
         source,
         &declarations,
@@ -88,6 +94,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
         for (name, what) in &names {
             errors.extend(check_name(source, name, what));
         }
+        errors.extend(generated_collisions(file, source, &names));
         errors.extend(duplicates(source, &names, &format!("within [[{table}]]")));
         if outputs.len() > MAX_DECLARATIONS {
             errors.push(limit(
@@ -449,6 +456,15 @@ pub(crate) fn check_name(
             ),
         ));
     }
+    if let Some(index) = text.find("__") {
+        return Some(error(
+            index,
+            format!(
+                "`{text}` cannot be the name of {what}: C++ reserves every name containing `__`; \
+                 expected {identifier} without two `_` in a row"
+            ),
+        ));
+    }
     let length = text.chars().count();
     if length > MAX_NAME_CHARS {
         return Some(error(
@@ -470,6 +486,53 @@ pub(crate) fn check_name(
         ));
     }
     None
+}
+
+/// Declared names that the generated code of the model defines itself (`PREFIX_NX`,
+/// `prefix_state_space`, `Params`, …), and generated identifiers of the model that a language
+/// reserves (a model whose macros would be standard macros).
+fn generated_collisions(
+    file: &SpecFile,
+    source: &SourceText,
+    names: &[(&Spanned<String>, &'static str)],
+) -> Vec<SpecError> {
+    let model = file.model.name.get_ref();
+    let mut errors = Vec::new();
+    for (name, what) in names {
+        let text = name.get_ref();
+        if reserved_by(text).is_none()
+            && let Some(reservation) = reserved_in_model(model, text)
+        {
+            errors.push(SpecError::Name {
+                location: source.location(source.offset_in_string(name.span(), 0)),
+                name: text.clone(),
+                message: format!(
+                    "`{text}` cannot be the name of {what}: it is {} in {} `{model}`; expected \
+                     another name (e.g. `{text}_1`)",
+                    reservation.role, reservation.language
+                ),
+            });
+        }
+    }
+    errors
+}
+
+/// The model's name, when an identifier generated from it is reserved by a language (e.g. a
+/// model whose `PREFIX_H` guard would be a standard macro).
+fn generated_reserved(file: &SpecFile, source: &SourceText) -> Option<SpecError> {
+    let model = file.model.name.get_ref();
+    generated_identifiers(model)
+        .into_iter()
+        .find_map(|g| reserved_by(&g).map(|r| (g, r)))
+        .map(|(generated, reservation)| SpecError::Name {
+            location: source.location(source.offset_in_string(file.model.name.span(), 0)),
+            name: model.clone(),
+            message: format!(
+                "`{model}` cannot be the name of the model: its generated `{generated}` is {} in \
+                 {}; expected another model name",
+                reservation.role, reservation.language
+            ),
+        })
 }
 
 /// Names declared more than once, reported at each later occurrence (in file order).
