@@ -8,6 +8,13 @@
 //! `code/{c,rust,matlab}/` and `report.html`. A design that cannot be computed (the paper's
 //! formulation is singular and may fail to verify) is reported as such and the build goes on;
 //! an error in the spec stops it with exit code 2.
+//!
+//! `DIR/ridegen-build.json` lists what the last build wrote (`files`, paths relative to DIR)
+//! and its `status`. A complete build removes the files an earlier build listed that it did
+//! not write this time (e.g. `synth_paper.json` once the paper's design fails), so DIR then
+//! holds exactly this build's outputs. A build that fails, or is killed, after it started
+//! writing removes nothing: its manifest says `"failed"` (or still `"running"`) and lists the
+//! files left from earlier builds under `stale`, which the next complete build removes.
 
 use super::simulate::{metrics_json, write_outputs};
 use super::{CliError, output, path_text, print_err, print_out, synth};
@@ -20,7 +27,7 @@ use crate::sim::metrics::{self, MetricsTable};
 use crate::sim::{Integrator, ScenarioSettings};
 use crate::spec;
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Options of `ridegen build`.
 #[derive(Debug, Args)]
@@ -49,28 +56,153 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
         )));
     }
     let dir = &args.out;
-    std::fs::create_dir_all(dir).map_err(|e| {
-        CliError::Internal(format!(
-            "cannot create the directory `{}`: {e}",
-            dir.display()
-        ))
-    })?;
+    output::prepare_dir(dir)?;
 
     step(1, &format!("derive {}", args.spec.display()));
     let loaded = spec::load(&args.spec)?;
     let derivation = Derivation::from_spec(&loaded)?;
-    output::write_json(
-        &dir.join("model.json"),
-        &audit::export::derivation_json(&derivation),
+    let mut outputs = Outputs::start(dir, &path_text(&args.spec))?;
+    let result = run_stages(args, &loaded, &derivation, &mut outputs);
+    outputs.finish(result.as_ref().err())?;
+    result
+}
+
+/// The name of the manifest under the output directory.
+pub const MANIFEST: &str = "ridegen-build.json";
+
+/// The files a build writes, for its manifest.
+struct Outputs<'a> {
+    dir: &'a Path,
+    spec: String,
+    /// Paths relative to `dir`, in the order written.
+    written: Vec<String>,
+    /// What earlier builds wrote (their `files` and `stale`).
+    earlier: Vec<String>,
+}
+
+impl<'a> Outputs<'a> {
+    /// Reads the earlier manifest and marks the build as running.
+    fn start(dir: &'a Path, spec: &str) -> Result<Outputs<'a>, CliError> {
+        let earlier = std::fs::read_to_string(dir.join(MANIFEST))
+            .ok()
+            .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
+            .map(|manifest| {
+                ["files", "stale"]
+                    .iter()
+                    .filter_map(|key| manifest[key].as_array())
+                    .flatten()
+                    .filter_map(|f| f.as_str().map(str::to_string))
+                    .collect::<Vec<_>>()
+            })
+            .unwrap_or_default();
+        let outputs = Outputs {
+            dir,
+            spec: spec.to_string(),
+            written: Vec::new(),
+            earlier,
+        };
+        outputs.write_manifest("running", None)?;
+        Ok(outputs)
+    }
+
+    /// Writes a file of the build.
+    fn file(&mut self, name: &str, bytes: &[u8]) -> Result<(), CliError> {
+        output::write_atomic(&self.dir.join(name), bytes)?;
+        self.written.push(name.to_string());
+        Ok(())
+    }
+
+    /// Writes a JSON document of the build.
+    fn json(&mut self, name: &str, value: &serde_json::Value) -> Result<(), CliError> {
+        output::write_json(&self.dir.join(name), value)?;
+        self.written.push(name.to_string());
+        Ok(())
+    }
+
+    /// Records files written by someone else (the generated code, the report), relative to
+    /// the output directory.
+    fn record(&mut self, paths: impl IntoIterator<Item = PathBuf>) {
+        for path in paths {
+            let relative = path.strip_prefix(self.dir).unwrap_or(&path);
+            self.written
+                .push(relative.to_string_lossy().replace('\\', "/"));
+        }
+    }
+
+    /// The files of earlier builds that this one did not write.
+    fn stale(&self) -> Vec<String> {
+        let mut stale: Vec<String> = self
+            .earlier
+            .iter()
+            .filter(|f| !self.written.contains(f))
+            .cloned()
+            .collect();
+        stale.sort();
+        stale.dedup();
+        stale
+    }
+
+    fn write_manifest(&self, status: &str, error: Option<&str>) -> Result<(), CliError> {
+        let mut manifest = serde_json::json!({
+            "spec": self.spec,
+            "status": status,
+            "files": self.written,
+            "stale": self.stale(),
+        });
+        if let Some(error) = error {
+            manifest["error"] = error.into();
+        }
+        output::write_json(&self.dir.join(MANIFEST), &manifest)
+    }
+
+    /// After a complete build, removes the stale files; writes the final manifest.
+    fn finish(&mut self, error: Option<&CliError>) -> Result<(), CliError> {
+        if error.is_none() {
+            for name in self.stale() {
+                // Only plain relative paths inside the directory, only regular files (a
+                // manifest edited by hand cannot make the build remove anything else).
+                let relative = Path::new(&name);
+                let inside = relative
+                    .components()
+                    .all(|c| matches!(c, std::path::Component::Normal(_)));
+                let path = self.dir.join(relative);
+                if inside && std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file())
+                {
+                    std::fs::remove_file(&path).map_err(|e| {
+                        CliError::Internal(format!("cannot remove `{}`: {e}", path.display()))
+                    })?;
+                    print_err(&format!(
+                        "      removed {} (not produced by this build)",
+                        path.display()
+                    ));
+                }
+            }
+            self.earlier.clear();
+        }
+        let message = error.map(|e| e.to_string());
+        let status = if error.is_none() {
+            "complete"
+        } else {
+            "failed"
+        };
+        self.write_manifest(status, message.as_deref())
+    }
+}
+
+/// Every stage of the build after the derivation, writing through `outputs`.
+fn run_stages(
+    args: &BuildArgs,
+    loaded: &spec::Spec,
+    derivation: &Derivation,
+    outputs: &mut Outputs<'_>,
+) -> Result<(), CliError> {
+    let dir = &args.out;
+    outputs.json("model.json", &audit::export::derivation_json(derivation))?;
+    outputs.file(
+        "model.md",
+        render::derivation_markdown(derivation).as_bytes(),
     )?;
-    output::write_atomic(
-        &dir.join("model.md"),
-        render::derivation_markdown(&derivation).as_bytes(),
-    )?;
-    output::write_atomic(
-        &dir.join("model.tex"),
-        render::derivation_latex(&derivation).as_bytes(),
-    )?;
+    outputs.file("model.tex", render::derivation_latex(derivation).as_bytes())?;
     print_err(&format!(
         "      {} coordinates, {} controls, {} disturbance inputs",
         derivation.model.coordinates.len(),
@@ -81,10 +213,11 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     step(2, "audit against the published equations");
     match loaded.reference_path() {
         Some(path) => {
+            output::add_input(&path);
             let (source, reference) = spec::load_reference(&path)?;
             loaded.check_reference(&source, &reference)?;
-            let result = audit::audit(&derivation, &source, &reference)?;
-            output::write_json(&dir.join("audit.json"), &audit::export::audit_json(&result))?;
+            let result = audit::audit(derivation, &source, &reference)?;
+            outputs.json("audit.json", &audit::export::audit_json(&result))?;
             let (matches, scaled, differs) = result.counts();
             print_err(&format!(
                 "      {matches} match, {scaled} scaled, {differs} differ (see audit.json)"
@@ -108,8 +241,8 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
         let label = formulation.name();
         match result {
             Ok(result) => {
-                output::write_json(
-                    &dir.join(format!("synth_{label}.json")),
+                outputs.json(
+                    &format!("synth_{label}.json"),
                     &synth::synthesis_json(&model, &result),
                 )?;
                 // Each design: a line on stderr, a row of the report, a loop to simulate.
@@ -175,9 +308,9 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     let simulation = crate::sim::run_with(&derivation, &settings, &loops, Integrator::Linear)?;
     let loop_metrics = metrics::evaluate(&derivation, &simulation)?;
     let table = MetricsTable::new(&loop_metrics);
-    output::write_json(
-        &dir.join("metrics.json"),
-        &metrics_json(&derivation, &simulation, &table, &loop_metrics),
+    outputs.json(
+        "metrics.json",
+        &metrics_json(derivation, &simulation, &table, &loop_metrics),
     )?;
     print_err(&format!("      {}", simulation.road.describe()));
 
@@ -197,7 +330,11 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     options.sample_time = Some(args.sample_time);
     let files =
         codegen::generate(&derivation, &controllers, &options).map_err(super::codegen_error)?;
+    for file in &files {
+        output::refuse_input(&code_dir.join(&file.path))?;
+    }
     let written = codegen::sync::write(&code_dir, &files, &model).map_err(super::codegen_error)?;
+    outputs.record(files.iter().map(|f| code_dir.join(&f.path)));
     print_err(&format!(
         "      {} files in {} ({} changed)",
         files.len(),
@@ -206,8 +343,9 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     ));
 
     step(6, "report");
-    print_out(&table.text());
-    write_outputs(dir, &derivation, &simulation, table, designs)?;
+    print_out(&table.text())?;
+    let report = write_outputs(dir, derivation, &simulation, table, designs)?;
+    outputs.record(report);
     print_err(&format!("      {}", dir.join("report.html").display()));
     Ok(())
 }

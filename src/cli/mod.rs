@@ -177,8 +177,7 @@ pub fn main() -> i32 {
                 eprint!("{}", escape::terminal_text(&text));
                 return 2;
             }
-            print_out(&text);
-            return 0;
+            return if print_out(&text).is_ok() { 0 } else { 1 };
         }
     };
     std::panic::set_hook(Box::new(|info| {
@@ -208,9 +207,18 @@ pub fn main() -> i32 {
 }
 
 /// Writes a report to stdout; every character outside the terminal's allow-list (escape
-/// sequences, bells, bidirectional controls from the spec's text) is shown as `<U+XXXX>`.
-pub(crate) fn print_out(text: &str) {
-    print!("{}", escape::terminal_text(text));
+/// sequences, bells, bidirectional controls from the spec's text) is shown as `<U+XXXX>`. A
+/// closed pipe (`ridegen derive … | head`) is not an error.
+pub(crate) fn print_out(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let text = escape::terminal_text(text);
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::Internal(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Writes one line to stderr (progress, errors), escaped as by [`print_out`].
@@ -218,8 +226,50 @@ pub(crate) fn print_err(line: &str) {
     eprintln!("{}", escape::terminal_text(line));
 }
 
+/// The files a command reads, and the files it names to write (besides output directories).
+fn inputs_and_outputs(command: &Command) -> (Vec<&Path>, Vec<&Path>) {
+    fn some<'a>(paths: &[&'a Option<PathBuf>]) -> Vec<&'a Path> {
+        paths.iter().filter_map(|p| p.as_deref()).collect()
+    }
+    match command {
+        Command::Derive {
+            spec,
+            json,
+            latex,
+            markdown,
+            ..
+        } => (vec![spec], some(&[json, latex, markdown])),
+        Command::Audit {
+            spec,
+            against,
+            json,
+        } => {
+            let mut inputs = vec![spec.as_path()];
+            inputs.extend(against.as_deref());
+            (inputs, some(&[json]))
+        }
+        Command::Synth { spec, json, .. } => (vec![spec], some(&[json])),
+        Command::Generate { spec, .. } => (vec![spec], Vec::new()),
+        Command::Simulate(args) => {
+            let mut inputs = vec![args.spec.as_path()];
+            inputs.extend(args.controllers.as_deref());
+            (inputs, some(&[&args.json]))
+        }
+        Command::Build(args) => (vec![&args.spec], Vec::new()),
+    }
+}
+
 /// Runs one parsed command.
 pub fn run(cli: Cli) -> Result<(), CliError> {
+    // No output may replace an input: checked here for the files named on the command line,
+    // and by every write (`output::write_atomic`) for the files of output directories.
+    let (inputs, outputs) = inputs_and_outputs(&cli.command);
+    for input in inputs {
+        output::add_input(input);
+    }
+    for path in outputs {
+        output::refuse_input(path)?;
+    }
     match cli.command {
         Command::Derive {
             spec,
@@ -230,7 +280,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         } => {
             let derivation = derive(&spec)?;
             if !quiet {
-                print_out(&render::derivation_text(&derivation));
+                print_out(&render::derivation_text(&derivation))?;
             }
             if let Some(path) = json {
                 output::write_json(&path, &audit::export::derivation_json(&derivation))?;
@@ -256,11 +306,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     spec.display()
                 ))
             })?;
+            output::add_input(&reference_path);
             let (source, reference) = spec::load_reference(&reference_path)?;
             loaded.check_reference(&source, &reference)?;
             let derivation = Derivation::from_spec(&loaded)?;
             let result = audit::audit(&derivation, &source, &reference)?;
-            print_out(&render::audit_text(&result));
+            print_out(&render::audit_text(&result))?;
             if let Some(path) = json {
                 output::write_json(&path, &audit::export::audit_json(&result))?;
             }
@@ -286,14 +337,14 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             if sweep {
                 let (header, points) =
                     run_sweep(&derivation, formulation, &model).map_err(failed)?;
-                print_out(&synth::sweep_text(&header, &points));
+                print_out(&synth::sweep_text(&header, &points))?;
                 if let Some(path) = json {
                     output::write_json(&path, &synth::sweep_json(&header, &points))?;
                 }
                 return Ok(());
             }
             let result = control::synthesize(&derivation, formulation).map_err(failed)?;
-            print_out(&synth::synthesis_text(&model, &result));
+            print_out(&synth::synthesis_text(&model, &result))?;
             if let Some(path) = json {
                 output::write_json(&path, &synth::synthesis_json(&model, &result))?;
             }
@@ -475,6 +526,9 @@ fn generate(
     sample_time: Option<f64>,
     source: ControllerSource,
 ) -> Result<(), CliError> {
+    if !check {
+        output::prepare_dir(out)?;
+    }
     let Generation {
         files,
         model,
@@ -493,6 +547,9 @@ fn generate(
             spec.display(),
             list.join("\n"),
         )));
+    }
+    for file in &files {
+        output::refuse_input(&out.join(&file.path))?;
     }
     for problem in codegen::sync::write(out, &files, &model).map_err(codegen_error)? {
         let verb = match problem.kind {

@@ -122,7 +122,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         coordinate(comfort.roll).unwrap_or("none")
     ));
     text.push_str(&table.text());
-    print_stdout(&text)?;
+    super::print_out(&text)?;
     let document = metrics_json(&derivation, &simulation, &table, &loop_metrics);
     if let Some(dir) = &args.out {
         let designs = controllers
@@ -143,18 +143,6 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         output::write_json(path, &document)?;
     }
     Ok(())
-}
-
-/// Writes to stdout; a closed pipe (`ridegen simulate … | head`) is not an error.
-fn print_stdout(text: &str) -> Result<(), CliError> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(CliError::Internal(format!("cannot write to stdout: {e}")))
-        }
-        _ => Ok(()),
-    }
 }
 
 /// The JSON document of `--json`.
@@ -199,19 +187,19 @@ pub fn write_outputs(
     simulation: &Simulation,
     table: MetricsTable,
     designs: Vec<DesignSummary>,
-) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir).map_err(|e| {
-        CliError::Internal(format!(
-            "cannot create the directory `{}`: {e}",
-            dir.display()
-        ))
-    })?;
+) -> Result<Vec<PathBuf>, CliError> {
+    output::prepare_dir(dir)?;
+    let mut written = Vec::new();
     let figures = report::figures(derivation, simulation)?;
     for figure in &figures {
         let svg = figure.svg().map_err(report::ReportError::from)?;
-        output::write_atomic(&dir.join(format!("{}.svg", figure.name)), svg.as_bytes())?;
+        let path = dir.join(format!("{}.svg", figure.name));
+        output::write_atomic(&path, svg.as_bytes())?;
+        written.push(path);
         let png = figure.png().map_err(report::ReportError::from)?;
-        output::write_atomic(&dir.join(format!("{}.png", figure.name)), &png)?;
+        let path = dir.join(format!("{}.png", figure.name));
+        output::write_atomic(&path, &png)?;
+        written.push(path);
     }
     let page = report::html(&Report {
         title: format!("ridegen: {}", derivation.model.name),
@@ -221,5 +209,8 @@ pub fn write_outputs(
         metrics: Some(table),
         figures,
     })?;
-    output::write_atomic(&dir.join("report.html"), page.as_bytes())
+    let path = dir.join("report.html");
+    output::write_atomic(&path, page.as_bytes())?;
+    written.push(path);
+    Ok(written)
 }
