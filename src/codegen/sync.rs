@@ -174,8 +174,9 @@ pub fn check(
     Ok(problems)
 }
 
-/// Brings `out` up to date: writes every stale or missing file (atomically: a temporary file
-/// in the same folder, then a rename) and removes obsolete ones. Before anything is written,
+/// Brings `out` up to date: removes the stale temporaries of killed runs from its folders,
+/// writes every stale or missing file (atomically: a temporary file in the same folder, then
+/// a rename) and removes obsolete ones. Before anything is written,
 /// every existing file that would be overwritten must carry ridegen's banner; otherwise
 /// nothing is written. Returns what was changed.
 pub fn write(
@@ -184,6 +185,15 @@ pub fn write(
     model: &str,
 ) -> Result<Vec<Problem>, CodegenError> {
     let problems = check(out, files, model)?;
+    let mut folders: Vec<PathBuf> = files
+        .iter()
+        .filter_map(|f| out.join(&f.path).parent().map(Path::to_path_buf))
+        .collect();
+    folders.sort();
+    folders.dedup();
+    for folder in &folders {
+        remove_stale_temporaries(folder);
+    }
     for problem in &problems {
         if problem.kind == ProblemKind::Stale
             && !read(&problem.path)?.is_some_and(|text| is_generated(&text))
