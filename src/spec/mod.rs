@@ -72,7 +72,9 @@ use toml::de::DeTable;
 
 pub use error::SpecError;
 pub use reference::{ReferenceEquation, ReferenceFile, ReferenceSource};
-pub use reserved::{EXPRESSION_FUNCTIONS, Reservation, reserved_by};
+pub use reserved::{
+    EXPRESSION_FUNCTIONS, Reservation, generated_identifiers, reserved_by, reserved_in_model,
+};
 pub use source::{Location, SourceText};
 pub use synthesis::SynthesisSettings;
 pub use validate::{
