@@ -236,7 +236,7 @@ fn run_stages(
     let mut realizable: Option<Synthesis> = None;
     // Solved side by side, reported in order.
     let formulations = [Formulation::Realizable, Formulation::Paper];
-    let results = control::synthesize_all(&derivation, &formulations);
+    let results = control::synthesize_all(derivation, &formulations);
     for (formulation, result) in formulations.into_iter().zip(results) {
         let label = formulation.name();
         match result {
@@ -304,9 +304,9 @@ fn run_stages(
     }
 
     step(4, "simulate the road scenario");
-    let settings = ScenarioSettings::from_spec(&loaded, &derivation.model)?;
-    let simulation = crate::sim::run_with(&derivation, &settings, &loops, Integrator::Linear)?;
-    let loop_metrics = metrics::evaluate(&derivation, &simulation)?;
+    let settings = ScenarioSettings::from_spec(loaded, &derivation.model)?;
+    let simulation = crate::sim::run_with(derivation, &settings, &loops, Integrator::Linear)?;
+    let loop_metrics = metrics::evaluate(derivation, &simulation)?;
     let table = MetricsTable::new(&loop_metrics);
     outputs.json(
         "metrics.json",
@@ -329,7 +329,7 @@ fn run_stages(
     let mut options = codegen::Options::new(path_text(&args.spec), path_text(&code_dir));
     options.sample_time = Some(args.sample_time);
     let files =
-        codegen::generate(&derivation, &controllers, &options).map_err(super::codegen_error)?;
+        codegen::generate(derivation, &controllers, &options).map_err(super::codegen_error)?;
     for file in &files {
         output::refuse_input(&code_dir.join(&file.path))?;
     }
