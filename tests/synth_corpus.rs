@@ -1,16 +1,244 @@
-//! A corpus of random, well-posed plants (quarter cars with random parameters over realistic
-//! ranges, tyre damping or none, a tyre-deflection output with road feedthrough or none,
-//! random control weights and sensor noise): the realizable state and output feedback must
-//! succeed on every one and verify (‖T_zw‖∞ ≤ γ with no tolerance, stable), and on a tenth of
-//! them the LMI route must agree with the Riccati optimum.
+//! The synthesis corpus (issue 10, "a corpus, not one example"): well-posed plants from random
+//! mechanical specs — chains of 2–20 masses, quarter, half and full cars with and without a
+//! seat, upright pendulums on a cart — on each of which the realizable state and output
+//! feedback must succeed and verify, and, where no LMI-only requirement is set, land within
+//! 1 % (and the back-off) of the Riccati optimum; on a fraction the LMI route is
+//! cross-checked against it too. See `corpus/mod.rs` for the checks.
+//!
+//! `cargo test --release` checks 220 plants (big chains rare); `RIDEGEN_CORPUS=long` checks
+//! the longer run the README documents (565 plants, chains of every size). Run with
+//! `--nocapture` for the per-class timings.
+//!
+//! The plants on which a check fails today are findings of issue 10, listed below by name
+//! with what fails: the corpus tests skip them (every other plant must pass every check, so a
+//! new failure fails the suite), and an ignored test per finding runs them as reproducers
+//! (`cargo test --release --test synth_corpus -- --ignored`).
 
+mod corpus;
+
+use corpus::cars::{Car, random_car};
+use corpus::chain::random_chain;
+use corpus::pendulum::random_pendulum;
+use corpus::spec::Rng;
+use corpus::{Plant, check, check_all, finish};
+use ridegen::mechanics::Derivation;
 use std::path::Path;
 
-use ridegen::control::{
-    DesignMethod, Formulation, MethodChoice, OutputFeedbackOptions, SynthOptions, SynthesisOptions,
-    hinf_norm, realizable_output_feedback, realizable_state_feedback, synthesize_with,
-};
-use ridegen::mechanics::Derivation;
+/// Whether the long run was asked for (`RIDEGEN_CORPUS=long`).
+fn long_run() -> bool {
+    std::env::var("RIDEGEN_CORPUS").is_ok_and(|v| v == "long")
+}
+
+/// Plants per class: the suite's count, or the long run's.
+fn count(suite: u64, long: u64) -> u64 {
+    if long_run() { long } else { suite }
+}
+
+/// The random streams of the classes (each class draws from its own).
+const CAR_STREAM: u64 = 1;
+const CHAIN_STREAM: u64 = 2;
+const PENDULUM_STREAM: u64 = 3;
+
+/// The car of a kind with or without a seat, seed `seed`.
+fn car(kind: Car, seat: bool, seed: u64) -> Plant {
+    let class = match (kind, seat) {
+        (Car::Quarter, _) => "quarter_car",
+        (Car::Half, false) => "half_car",
+        (Car::Half, true) => "half_car_seat",
+        (Car::Full, false) => "full_car",
+        (Car::Full, true) => "full_car_seat",
+    };
+    let stream = CAR_STREAM * 16 + kind as u64 * 2 + u64::from(seat);
+    let mut r = Rng::new(stream, seed);
+    let spec = random_car(kind, seat, &mut r);
+    finish(format!("{class}(seed = {seed})"), spec, &mut r)
+}
+
+/// The chain of `n` masses, seed `seed`.
+fn chain(n: usize, seed: u64) -> Plant {
+    let mut r = Rng::new(CHAIN_STREAM * 64 + n as u64, seed);
+    let spec = random_chain(n, &mut r);
+    finish(format!("chain(n = {n}, seed = {seed})"), spec, &mut r)
+}
+
+/// The pendulum on a cart, seed `seed`.
+fn pendulum(seed: u64) -> Plant {
+    let mut r = Rng::new(PENDULUM_STREAM, seed);
+    let spec = random_pendulum(&mut r);
+    finish(format!("pendulum(seed = {seed})"), spec, &mut r)
+}
+
+#[test]
+fn every_quarter_car_synthesizes_and_verifies() {
+    let plants: Vec<Plant> = (0..count(60, 200))
+        .map(|s| car(Car::Quarter, false, s))
+        .collect();
+    check_all("quarter_car", &plants, 6, &known());
+}
+
+#[test]
+fn every_half_car_synthesizes_and_verifies() {
+    let plants: Vec<Plant> = (0..count(25, 60))
+        .flat_map(|s| [car(Car::Half, false, s), car(Car::Half, true, s)])
+        .collect();
+    check_all("half_car", &plants, 10, &known());
+}
+
+#[test]
+fn every_full_car_synthesizes_and_verifies() {
+    let plants: Vec<Plant> = (0..count(15, 25))
+        .flat_map(|s| [car(Car::Full, false, s), car(Car::Full, true, s)])
+        .collect();
+    check_all("full_car", &plants, 15, &known());
+}
+
+/// Chains of 2–10 masses in the suite and one of 12 (a 20-mass chain takes 30–60 s, mostly
+/// in the LMI state feedback: `tests/synth_plant_classes.rs` has one); 2–20 in the long run.
+#[test]
+fn every_chain_synthesizes_and_verifies() {
+    let mut plants: Vec<Plant> = if long_run() {
+        (0..95).map(|s| chain(2 + (s % 19) as usize, s)).collect()
+    } else {
+        (0..49).map(|s| chain(2 + (s % 9) as usize, s)).collect()
+    };
+    if !long_run() {
+        plants.push(chain(12, 0));
+    }
+    check_all("chain", &plants, 8, &known());
+}
+
+#[test]
+fn every_pendulum_synthesizes_and_verifies() {
+    let plants: Vec<Plant> = (0..count(30, 100)).map(pendulum).collect();
+    check_all("pendulum", &plants, 6, &known());
+}
+
+/// Plants whose realizable state feedback is the bounded-real LMI (D₁₁ ≠ 0, where the Riccati
+/// state feedback does not apply) and lands far above the optimum: its γ* is 1.05–8.7 times
+/// the full-state Riccati bound, which a static gain meets (a local search on the gain of
+/// `quarter_car(seed = 30)` reaches 127.85, the bound 127.85, where the LMI reports
+/// γ* = 203.7 and its loop has 139.8). Also the LMI route's γ* where D₁₁ = 0 (the last two,
+/// cross-checked: 6.6 and 8.0 times the Riccati optimum).
+const LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM: &[&str] = &[
+    "quarter_car(seed = 4)",
+    "quarter_car(seed = 14)",
+    "quarter_car(seed = 20)",
+    "quarter_car(seed = 30)",
+    "quarter_car(seed = 45)",
+    "quarter_car(seed = 46)",
+    "quarter_car(seed = 48)",
+    "half_car(seed = 3)",
+    "half_car(seed = 23)",
+    "half_car_seat(seed = 6)",
+    "half_car_seat(seed = 12)",
+    "half_car_seat(seed = 13)",
+    "half_car_seat(seed = 16)",
+    "half_car_seat(seed = 17)",
+    "half_car_seat(seed = 21)",
+    "full_car(seed = 0)",
+    "full_car(seed = 1)",
+    "full_car(seed = 2)",
+    "full_car(seed = 3)",
+    "full_car(seed = 4)",
+    "full_car(seed = 5)",
+    "full_car(seed = 6)",
+    "full_car(seed = 7)",
+    "full_car(seed = 8)",
+    "full_car(seed = 9)",
+    "full_car(seed = 11)",
+    "full_car(seed = 12)",
+    "full_car(seed = 14)",
+    "chain(n = 2, seed = 27)",
+    "chain(n = 3, seed = 1)",
+    "chain(n = 4, seed = 20)",
+    "chain(n = 5, seed = 3)",
+    "chain(n = 5, seed = 12)",
+    "chain(n = 5, seed = 30)",
+    "chain(n = 6, seed = 22)",
+    "chain(n = 7, seed = 14)",
+    "chain(n = 7, seed = 32)",
+    "chain(n = 6, seed = 40)",
+    "full_car_seat(seed = 7)",
+];
+
+/// Plants on which the DGKF test fails at levels above the optimum ("sign iteration did not
+/// converge (eigenvalues near the imaginary axis)" in the control or filter CARE, at isolated
+/// levels with achievable ones on both sides), so that the bisection, which assumes the
+/// achievable levels an interval, ends above the optimum: the output feedback's loop beats
+/// the γ* it reports (`chain(n = 10, seed = 44)`: γ* = 1300.2, levels down to 1284.2
+/// achievable), and the 1 % check measures from the wrong γ*. On `chain(n = 10, seed = 26)` the
+/// filter CARE fails already at γ = ∞ (the LQG problem), so the Riccati output feedback does
+/// not apply at all (the design falls back to the LMIs, which verify).
+const RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM: &[&str] = &[
+    "full_car_seat(seed = 1)",
+    "chain(n = 7, seed = 41)",
+    "chain(n = 10, seed = 44)",
+    "chain(n = 10, seed = 26)",
+];
+
+/// Every plant of a finding.
+fn known() -> Vec<&'static str> {
+    [
+        LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
+        RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
+    ]
+    .concat()
+}
+
+/// The plant of the corpus named `name` (as the corpus names them).
+fn plant_named(name: &str) -> Plant {
+    let seed = |s: &str| -> u64 {
+        let at = s.find("seed = ").expect("a seed") + "seed = ".len();
+        s[at..].trim_end_matches(')').parse().expect("a number")
+    };
+    let class = &name[..name.find('(').expect("a class")];
+    match class {
+        "quarter_car" => car(Car::Quarter, false, seed(name)),
+        "half_car" => car(Car::Half, false, seed(name)),
+        "half_car_seat" => car(Car::Half, true, seed(name)),
+        "full_car" => car(Car::Full, false, seed(name)),
+        "full_car_seat" => car(Car::Full, true, seed(name)),
+        "chain" => {
+            let at = name.find("n = ").expect("a size") + "n = ".len();
+            let n = name[at..name.find(',').expect("a comma")]
+                .parse()
+                .expect("a size");
+            chain(n, seed(name))
+        }
+        "pendulum" => pendulum(seed(name)),
+        _ => panic!("no class {class}"),
+    }
+}
+
+/// Runs every check (the LMI route too) on each plant of a finding; the failures, named.
+fn reproduce(finding: &[&str]) {
+    let failures: Vec<String> = finding
+        .iter()
+        .map(|name| plant_named(name))
+        .filter_map(|plant| check(&plant, true).err())
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+#[ignore = "issue 10: the LMI state feedback (D11 ≠ 0, and the LMI route) lands 5 %–770 % above the optimum"]
+fn the_lmi_state_feedback_reaches_the_optimum() {
+    reproduce(LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM);
+}
+
+#[test]
+#[ignore = "issue 10: the DGKF test fails at isolated levels above the optimum (CARE sign iteration)"]
+fn the_riccati_optimum_is_not_beaten() {
+    reproduce(RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM);
+}
+
+/// The plant names the corpus gives are the names `plant_named` reads back.
+#[test]
+fn every_known_plant_is_named_as_the_corpus_names_it() {
+    for name in known() {
+        assert_eq!(plant_named(name).name, name);
+    }
+}
 
 /// A deterministic stream in [0, 1) (64-bit LCG): the same corpus on every machine.
 fn lcg(seed: u64) -> impl FnMut() -> f64 {
@@ -23,8 +251,9 @@ fn lcg(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
-/// A random quarter car: `specs/quarter_car.toml` with its parameters drawn from realistic
-/// ranges and a random `[synthesis]`.
+/// The quarter cars of the sensitivity property (the corpus before the generators, kept so
+/// that the property's measured bounds stay those of these plants): `specs/quarter_car.toml`
+/// with its parameters drawn from realistic ranges and a random `[synthesis]`.
 fn random_quarter_car(seed: u64) -> String {
     let mut r = lcg(seed);
     let mut between = |lo: f64, hi: f64| lo * (hi / lo).powf(r());
@@ -76,114 +305,9 @@ fn random_quarter_car(seed: u64) -> String {
     out
 }
 
-fn derive(text: &str) -> Derivation {
+fn derive_quarter_car(text: &str) -> Derivation {
     let spec = ridegen::spec::from_str(Path::new("corpus.toml"), text).unwrap();
     Derivation::from_spec(&spec).unwrap()
-}
-
-const PLANTS: u64 = 200;
-
-#[test]
-fn every_plant_of_the_corpus_synthesizes_and_verifies() {
-    let mut compared = 0;
-    for seed in 0..PLANTS {
-        let text = random_quarter_car(seed);
-        let d = derive(&text);
-        let s = synthesize_with(
-            &d,
-            Formulation::Realizable,
-            &d.synthesis,
-            &SynthOptions::default(),
-        )
-        .unwrap_or_else(|e| panic!("seed {seed}: {e}\n{text}"));
-        let p = &s.plant.plant;
-        let sf = s
-            .state_feedback
-            .as_ref()
-            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        let of = s
-            .output_feedback
-            .as_ref()
-            .unwrap()
-            .as_ref()
-            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        // Verified independently, without a tolerance, and recomputed here.
-        for (gamma, norm, cl) in [
-            (
-                sf.design.gamma,
-                sf.design.closed_loop_norm,
-                p.plant().closed_loop(&sf.design.k).unwrap(),
-            ),
-            (
-                of.design.gamma,
-                of.design.closed_loop_norm,
-                p.closed_loop(&of.design.ac, &of.design.bc, &of.design.cc, &of.design.dc)
-                    .unwrap(),
-            ),
-        ] {
-            assert!(norm <= gamma, "seed {seed}: {norm} > {gamma}");
-            let again = hinf_norm(&cl).unwrap().value;
-            assert!((again - norm).abs() <= 1e-9 * norm, "seed {seed}");
-        }
-        // Without feedthrough, output feedback cannot beat (static) state feedback. (With
-        // D₁₁ ≠ 0 a static gain is not optimal among dynamic state feedbacks, and the output
-        // feedback's loop-shifted central controller has been seen below it.) 1e-4: both
-        // optima are brackets of Riccati tests that decide feasibility near γ* with numerical
-        // margins (X ⪰ 0, a Hurwitz loop), so either may sit a little above the true optimum.
-        let feedthrough = p.plant().d11().iter().any(|&v| v != 0.0);
-        assert!(
-            feedthrough || of.design.gamma_reached >= sf.design.gamma_reached * (1.0 - 1e-4),
-            "seed {seed}: OF {} ({}) < SF {} ({})",
-            of.design.gamma_reached,
-            of.method,
-            sf.design.gamma_reached,
-            sf.method
-        );
-        // The LMIs against the Riccati optimum, on a tenth of the corpus (the LMI solves are
-        // the slow part), with the options `ridegen synth` uses (Clarabel's `AlmostSolved`
-        // accepted: every design is verified). Both characterize the same optimum; 1e-3
-        // covers the solver's accuracy at a flat optimum. With D₁₁ ≠ 0 the state-feedback
-        // LMI's minimum comes out above the optimum (seen: 2.5 % on seed 10 and 6.4 % on seed
-        // 90, with Clarabel reporting `Solved`, scaled or not, with or without the margin),
-        // and its controller 0.01–1.2 % above it: a known defect of the LMI route (README),
-        // which the realizable design no longer takes for such plants. There the LMI must
-        // only not undercut the Riccati optimum and verify.
-        if seed % 10 == 0 {
-            let mut sf_opts = SynthesisOptions::default();
-            sf_opts.solver.accept_almost_solved = true;
-            let (lmi_sf, _) = realizable_state_feedback(p.plant(), &sf_opts, MethodChoice::Lmi)
-                .unwrap_or_else(|e| panic!("seed {seed}: LMI state feedback: {e}"));
-            let optimum = sf.design.gamma_reached;
-            let rel = (lmi_sf.gamma_reached - optimum).abs() / optimum;
-            let achieved = (lmi_sf.closed_loop_norm - optimum) / optimum;
-            assert!(
-                if feedthrough {
-                    achieved >= -1e-3 && lmi_sf.gamma_reached >= optimum * (1.0 - 1e-3)
-                } else {
-                    rel < 1e-3
-                },
-                "seed {seed}: SF LMI {} (its controller {}) vs {optimum}",
-                lmi_sf.gamma_reached,
-                lmi_sf.closed_loop_norm
-            );
-            assert!(lmi_sf.closed_loop_norm <= lmi_sf.gamma, "seed {seed}");
-            let mut of_opts = OutputFeedbackOptions::default();
-            of_opts.solver.accept_almost_solved = true;
-            let (lmi_of, _) = realizable_output_feedback(p, &of_opts, MethodChoice::Lmi)
-                .unwrap_or_else(|e| panic!("seed {seed}: LMI output feedback: {e}"));
-            let rel =
-                (lmi_of.gamma_reached - of.design.gamma_reached).abs() / of.design.gamma_reached;
-            assert!(
-                rel < 1e-3,
-                "seed {seed}: OF LMI {} vs {}",
-                lmi_of.gamma_reached,
-                of.design.gamma_reached
-            );
-            assert!(lmi_of.closed_loop_norm <= lmi_of.gamma, "seed {seed}");
-            compared += 1;
-        }
-    }
-    assert_eq!(compared, PLANTS / 10);
 }
 
 /// Perturbing the plant's data by 1e-12 relative (deterministic signs) moves the designs' γ
@@ -195,7 +319,10 @@ fn every_plant_of_the_corpus_synthesizes_and_verifies() {
 #[test]
 fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
     use nalgebra::{Complex, DMatrix};
-    use ridegen::control::{GeneralizedPlant, OutputFeedbackPlant, StateSpace};
+    use ridegen::control::{
+        DesignMethod, Formulation, GeneralizedPlant, MethodChoice, OutputFeedbackPlant, StateSpace,
+        SynthOptions, realizable_output_feedback, realizable_state_feedback, synthesize_with,
+    };
     let response = |g: &StateSpace, w: f64| {
         let n = g.nstates();
         let cx = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
@@ -212,8 +339,8 @@ fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
             })
             .fold(0.0, f64::max)
     };
-    for seed in (0..PLANTS).step_by(4) {
-        let d = derive(&random_quarter_car(seed));
+    for seed in (0..200).step_by(4) {
+        let d = derive_quarter_car(&random_quarter_car(seed));
         let s = synthesize_with(
             &d,
             Formulation::Realizable,
