@@ -11,8 +11,8 @@
 //!
 //! The plants on which a check fails today are findings of issue 10, listed below by name
 //! with what fails: the corpus tests skip them (every other plant must pass every check, so a
-//! new failure fails the suite), and an ignored test per finding runs them as reproducers
-//! (`cargo test --release --test synth_corpus -- --ignored`).
+//! new failure fails the suite), and an ignored test per plant, named after it, reproduces
+//! each (`cargo test --release --test synth_corpus -- --ignored`).
 
 mod corpus;
 
@@ -113,68 +113,95 @@ fn every_pendulum_synthesizes_and_verifies() {
     check_all("pendulum", &plants, 6, &known());
 }
 
-/// Plants whose realizable state feedback is the bounded-real LMI (D₁₁ ≠ 0, where the Riccati
-/// state feedback does not apply) and lands far above the optimum: its γ* is 1.05–8.7 times
-/// the full-state Riccati bound, which a static gain meets (a local search on the gain of
-/// `quarter_car(seed = 30)` reaches 127.85, the bound 127.85, where the LMI reports
-/// γ* = 203.7 and its loop has 139.8). Also the LMI route's γ* where D₁₁ = 0 (the last two,
-/// cross-checked: 6.6 and 8.0 times the Riccati optimum).
-const LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM: &[&str] = &[
-    "quarter_car(seed = 4)",
-    "quarter_car(seed = 14)",
-    "quarter_car(seed = 20)",
-    "quarter_car(seed = 30)",
-    "quarter_car(seed = 45)",
-    "quarter_car(seed = 46)",
-    "quarter_car(seed = 48)",
-    "half_car(seed = 3)",
-    "half_car(seed = 23)",
-    "half_car_seat(seed = 6)",
-    "half_car_seat(seed = 12)",
-    "half_car_seat(seed = 13)",
-    "half_car_seat(seed = 16)",
-    "half_car_seat(seed = 17)",
-    "half_car_seat(seed = 21)",
-    "full_car(seed = 0)",
-    "full_car(seed = 1)",
-    "full_car(seed = 2)",
-    "full_car(seed = 3)",
-    "full_car(seed = 4)",
-    "full_car(seed = 5)",
-    "full_car(seed = 6)",
-    "full_car(seed = 7)",
-    "full_car(seed = 8)",
-    "full_car(seed = 9)",
-    "full_car(seed = 11)",
-    "full_car(seed = 12)",
-    "full_car(seed = 14)",
-    "chain(n = 2, seed = 27)",
-    "chain(n = 3, seed = 1)",
-    "chain(n = 4, seed = 20)",
-    "chain(n = 5, seed = 3)",
-    "chain(n = 5, seed = 12)",
-    "chain(n = 5, seed = 30)",
-    "chain(n = 6, seed = 22)",
-    "chain(n = 7, seed = 14)",
-    "chain(n = 7, seed = 32)",
-    "chain(n = 6, seed = 40)",
-    "full_car_seat(seed = 7)",
-];
+/// The plants of a finding: the list the corpus tests skip, and an ignored test per plant
+/// that runs every check on it (the LMI route too), named after the plant.
+macro_rules! findings {
+    ($(#[$doc:meta])* $list:ident, $why:literal, { $($test:ident => $name:literal,)* }) => {
+        $(#[$doc])*
+        const $list: &[&str] = &[$($name),*];
+        $(
+            #[test]
+            #[ignore = $why]
+            fn $test() {
+                reproduce($name);
+            }
+        )*
+    };
+}
 
-/// Plants on which the DGKF test fails at levels above the optimum ("sign iteration did not
-/// converge (eigenvalues near the imaginary axis)" in the control or filter CARE, at isolated
-/// levels with achievable ones on both sides), so that the bisection, which assumes the
-/// achievable levels an interval, ends above the optimum: the output feedback's loop beats
-/// the γ* it reports (`chain(n = 10, seed = 44)`: γ* = 1300.2, levels down to 1284.2
-/// achievable), and the 1 % check measures from the wrong γ*. On `chain(n = 10, seed = 26)` the
-/// filter CARE fails already at γ = ∞ (the LQG problem), so the Riccati output feedback does
-/// not apply at all (the design falls back to the LMIs, which verify).
-const RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM: &[&str] = &[
-    "full_car_seat(seed = 1)",
-    "chain(n = 7, seed = 41)",
-    "chain(n = 10, seed = 44)",
-    "chain(n = 10, seed = 26)",
-];
+findings!(
+    /// Plants whose realizable state feedback is the bounded-real LMI (D₁₁ ≠ 0, where the Riccati
+    /// state feedback does not apply) and lands far above the optimum: its γ* is 1.05–8.7 times
+    /// the full-state Riccati bound, which a static gain meets (a local search on the gain of
+    /// `quarter_car(seed = 30)` reaches 127.85, the bound 127.85, where the LMI reports
+    /// γ* = 203.7 and its loop has 139.8). Also the LMI route's γ* where D₁₁ = 0 (the last two,
+    /// cross-checked: 6.6 and 8.0 times the Riccati optimum). On `quarter_car(seed = 30)` the
+    /// γ-minimization ends at Clarabel's 200-iteration limit with `AlmostSolved` (accepted: every
+    /// design is verified), and its γ* moves with the options (162.8–224.6 with and without
+    /// prescaling, margins 0–1e-6): the interior point stalls far from the optimum.
+    LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
+    "issue 10: the LMI state feedback lands far above the optimum",
+    {
+        lmi_sf_quarter_car_seed4 => "quarter_car(seed = 4)",
+        lmi_sf_quarter_car_seed14 => "quarter_car(seed = 14)",
+        lmi_sf_quarter_car_seed20 => "quarter_car(seed = 20)",
+        lmi_sf_quarter_car_seed30 => "quarter_car(seed = 30)",
+        lmi_sf_quarter_car_seed45 => "quarter_car(seed = 45)",
+        lmi_sf_quarter_car_seed46 => "quarter_car(seed = 46)",
+        lmi_sf_quarter_car_seed48 => "quarter_car(seed = 48)",
+        lmi_sf_half_car_seed3 => "half_car(seed = 3)",
+        lmi_sf_half_car_seed23 => "half_car(seed = 23)",
+        lmi_sf_half_car_seat_seed6 => "half_car_seat(seed = 6)",
+        lmi_sf_half_car_seat_seed12 => "half_car_seat(seed = 12)",
+        lmi_sf_half_car_seat_seed13 => "half_car_seat(seed = 13)",
+        lmi_sf_half_car_seat_seed16 => "half_car_seat(seed = 16)",
+        lmi_sf_half_car_seat_seed17 => "half_car_seat(seed = 17)",
+        lmi_sf_half_car_seat_seed21 => "half_car_seat(seed = 21)",
+        lmi_sf_full_car_seed0 => "full_car(seed = 0)",
+        lmi_sf_full_car_seed1 => "full_car(seed = 1)",
+        lmi_sf_full_car_seed2 => "full_car(seed = 2)",
+        lmi_sf_full_car_seed3 => "full_car(seed = 3)",
+        lmi_sf_full_car_seed4 => "full_car(seed = 4)",
+        lmi_sf_full_car_seed5 => "full_car(seed = 5)",
+        lmi_sf_full_car_seed6 => "full_car(seed = 6)",
+        lmi_sf_full_car_seed7 => "full_car(seed = 7)",
+        lmi_sf_full_car_seed8 => "full_car(seed = 8)",
+        lmi_sf_full_car_seed9 => "full_car(seed = 9)",
+        lmi_sf_full_car_seed11 => "full_car(seed = 11)",
+        lmi_sf_full_car_seed12 => "full_car(seed = 12)",
+        lmi_sf_full_car_seed14 => "full_car(seed = 14)",
+        lmi_sf_chain_n2_seed27 => "chain(n = 2, seed = 27)",
+        lmi_sf_chain_n3_seed1 => "chain(n = 3, seed = 1)",
+        lmi_sf_chain_n4_seed20 => "chain(n = 4, seed = 20)",
+        lmi_sf_chain_n5_seed3 => "chain(n = 5, seed = 3)",
+        lmi_sf_chain_n5_seed12 => "chain(n = 5, seed = 12)",
+        lmi_sf_chain_n5_seed30 => "chain(n = 5, seed = 30)",
+        lmi_sf_chain_n6_seed22 => "chain(n = 6, seed = 22)",
+        lmi_sf_chain_n7_seed14 => "chain(n = 7, seed = 14)",
+        lmi_sf_chain_n7_seed32 => "chain(n = 7, seed = 32)",
+        lmi_sf_chain_n6_seed40 => "chain(n = 6, seed = 40)",
+        lmi_sf_full_car_seat_seed7 => "full_car_seat(seed = 7)",
+    }
+);
+
+findings!(
+    /// Plants on which the DGKF test fails at levels above the optimum ("sign iteration did not
+    /// converge (eigenvalues near the imaginary axis)" in the control or filter CARE, at isolated
+    /// levels with achievable ones on both sides), so that the bisection, which assumes the
+    /// achievable levels an interval, ends above the optimum: the output feedback's loop beats
+    /// the γ* it reports (`chain(n = 10, seed = 44)`: γ* = 1300.2, levels down to 1284.2
+    /// achievable), and the 1 % check measures from the wrong γ*. On `chain(n = 10, seed = 26)` the
+    /// filter CARE fails already at γ = ∞ (the LQG problem), so the Riccati output feedback does
+    /// not apply at all (the design falls back to the LMIs, which verify).
+    RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
+    "issue 10: the DGKF test fails at isolated levels above the optimum (CARE sign iteration)",
+    {
+        riccati_full_car_seat_seed1 => "full_car_seat(seed = 1)",
+        riccati_chain_n7_seed41 => "chain(n = 7, seed = 41)",
+        riccati_chain_n10_seed44 => "chain(n = 10, seed = 44)",
+        riccati_chain_n10_seed26 => "chain(n = 10, seed = 26)",
+    }
+);
 
 /// Every plant of a finding.
 fn known() -> Vec<&'static str> {
@@ -210,26 +237,11 @@ fn plant_named(name: &str) -> Plant {
     }
 }
 
-/// Runs every check (the LMI route too) on each plant of a finding; the failures, named.
-fn reproduce(finding: &[&str]) {
-    let failures: Vec<String> = finding
-        .iter()
-        .map(|name| plant_named(name))
-        .filter_map(|plant| check(&plant, true).err())
-        .collect();
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
-}
-
-#[test]
-#[ignore = "issue 10: the LMI state feedback (D11 ≠ 0, and the LMI route) lands 5 %–770 % above the optimum"]
-fn the_lmi_state_feedback_reaches_the_optimum() {
-    reproduce(LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM);
-}
-
-#[test]
-#[ignore = "issue 10: the DGKF test fails at isolated levels above the optimum (CARE sign iteration)"]
-fn the_riccati_optimum_is_not_beaten() {
-    reproduce(RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM);
+/// Runs every check (the LMI route too) on the plant named `name`.
+fn reproduce(name: &str) {
+    if let Err(e) = check(&plant_named(name), true) {
+        panic!("{e}");
+    }
 }
 
 /// The plant names the corpus gives are the names `plant_named` reads back.
