@@ -89,7 +89,7 @@ fn every_full_car_synthesizes_and_verifies() {
     let plants: Vec<Plant> = (0..count(15, 25))
         .flat_map(|s| [car(Car::Full, false, s), car(Car::Full, true, s)])
         .collect();
-    check_all("full_car", &plants, 15, &known());
+    check_all("full_car", &plants, 8, &known());
 }
 
 /// Chains of 2–10 masses in the suite and one of 12 (a 20-mass chain takes 30–60 s, mostly
@@ -134,8 +134,8 @@ findings!(
     /// state feedback does not apply) and lands far above the optimum: its γ* is 1.05–8.7 times
     /// the full-state Riccati bound, which a static gain meets (a local search on the gain of
     /// `quarter_car(seed = 30)` reaches 127.85, the bound 127.85, where the LMI reports
-    /// γ* = 203.7 and its loop has 139.8). Also the LMI route's γ* where D₁₁ = 0 (the last two,
-    /// cross-checked: 6.6 and 8.0 times the Riccati optimum). On `quarter_car(seed = 30)` the
+    /// γ* = 203.7 and its loop has 139.8). Also the LMI route's γ* where D₁₁ = 0 (the last three,
+    /// cross-checked: 6.6, 8.0 and 13.4 times the Riccati optimum). On `quarter_car(seed = 30)` the
     /// γ-minimization ends at Clarabel's 200-iteration limit with `AlmostSolved` (accepted: every
     /// design is verified), and its γ* moves with the options (162.8–224.6 with and without
     /// prescaling, margins 0–1e-6): the interior point stalls far from the optimum.
@@ -181,6 +181,66 @@ findings!(
         lmi_sf_chain_n7_seed32 => "chain(n = 7, seed = 32)",
         lmi_sf_chain_n6_seed40 => "chain(n = 6, seed = 40)",
         lmi_sf_full_car_seat_seed7 => "full_car_seat(seed = 7)",
+        lmi_sf_full_car_seat_seed0 => "full_car_seat(seed = 0)",
+        // The long run (`RIDEGEN_CORPUS=long`).
+        lmi_sf_chain_n2_seed38 => "chain(n = 2, seed = 38)",
+        lmi_sf_chain_n3_seed58 => "chain(n = 3, seed = 58)",
+        lmi_sf_chain_n4_seed21 => "chain(n = 4, seed = 21)",
+        lmi_sf_chain_n5_seed60 => "chain(n = 5, seed = 60)",
+        lmi_sf_chain_n7_seed81 => "chain(n = 7, seed = 81)",
+        lmi_sf_chain_n8_seed63 => "chain(n = 8, seed = 63)",
+        lmi_sf_chain_n9_seed64 => "chain(n = 9, seed = 64)",
+        lmi_sf_chain_n9_seed83 => "chain(n = 9, seed = 83)",
+        lmi_sf_chain_n10_seed27 => "chain(n = 10, seed = 27)",
+        lmi_sf_chain_n12_seed29 => "chain(n = 12, seed = 29)",
+        lmi_sf_chain_n13_seed11 => "chain(n = 13, seed = 11)",
+        lmi_sf_chain_n14_seed12 => "chain(n = 14, seed = 12)",
+        lmi_sf_chain_n18_seed54 => "chain(n = 18, seed = 54)",
+        lmi_sf_full_car_seed15 => "full_car(seed = 15)",
+        lmi_sf_full_car_seed19 => "full_car(seed = 19)",
+        lmi_sf_full_car_seed24 => "full_car(seed = 24)",
+        lmi_sf_chain_n14_seed88 => "chain(n = 14, seed = 88)",
+        lmi_sf_chain_n20_seed56 => "chain(n = 20, seed = 56)",
+        lmi_sf_quarter_car_seed64 => "quarter_car(seed = 64)",
+        lmi_sf_quarter_car_seed66 => "quarter_car(seed = 66)",
+        lmi_sf_quarter_car_seed69 => "quarter_car(seed = 69)",
+        lmi_sf_quarter_car_seed72 => "quarter_car(seed = 72)",
+        lmi_sf_quarter_car_seed74 => "quarter_car(seed = 74)",
+        lmi_sf_quarter_car_seed85 => "quarter_car(seed = 85)",
+        lmi_sf_quarter_car_seed92 => "quarter_car(seed = 92)",
+        lmi_sf_quarter_car_seed98 => "quarter_car(seed = 98)",
+        lmi_sf_quarter_car_seed121 => "quarter_car(seed = 121)",
+        lmi_sf_quarter_car_seed124 => "quarter_car(seed = 124)",
+        lmi_sf_quarter_car_seed126 => "quarter_car(seed = 126)",
+        lmi_sf_quarter_car_seed132 => "quarter_car(seed = 132)",
+        lmi_sf_quarter_car_seed137 => "quarter_car(seed = 137)",
+        lmi_sf_quarter_car_seed140 => "quarter_car(seed = 140)",
+        lmi_sf_quarter_car_seed152 => "quarter_car(seed = 152)",
+        lmi_sf_quarter_car_seed165 => "quarter_car(seed = 165)",
+        lmi_sf_quarter_car_seed166 => "quarter_car(seed = 166)",
+        lmi_sf_quarter_car_seed168 => "quarter_car(seed = 168)",
+        lmi_sf_quarter_car_seed174 => "quarter_car(seed = 174)",
+        lmi_sf_quarter_car_seed179 => "quarter_car(seed = 179)",
+        lmi_sf_quarter_car_seed184 => "quarter_car(seed = 184)",
+        lmi_sf_quarter_car_seed189 => "quarter_car(seed = 189)",
+        lmi_sf_quarter_car_seed194 => "quarter_car(seed = 194)",
+        lmi_sf_half_car_seed43 => "half_car(seed = 43)",
+        lmi_sf_half_car_seed47 => "half_car(seed = 47)",
+        lmi_sf_half_car_seed50 => "half_car(seed = 50)",
+        lmi_sf_half_car_seed52 => "half_car(seed = 52)",
+        lmi_sf_half_car_seed56 => "half_car(seed = 56)",
+        lmi_sf_half_car_seed57 => "half_car(seed = 57)",
+        lmi_sf_half_car_seat_seed26 => "half_car_seat(seed = 26)",
+        lmi_sf_half_car_seat_seed30 => "half_car_seat(seed = 30)",
+        lmi_sf_half_car_seat_seed31 => "half_car_seat(seed = 31)",
+        lmi_sf_half_car_seat_seed44 => "half_car_seat(seed = 44)",
+        lmi_sf_half_car_seat_seed45 => "half_car_seat(seed = 45)",
+        lmi_sf_half_car_seat_seed47 => "half_car_seat(seed = 47)",
+        lmi_sf_half_car_seat_seed54 => "half_car_seat(seed = 54)",
+        lmi_sf_half_car_seat_seed55 => "half_car_seat(seed = 55)",
+        lmi_sf_pendulum_seed30 => "pendulum(seed = 30)",
+        lmi_sf_pendulum_seed54 => "pendulum(seed = 54)",
+        lmi_sf_pendulum_seed90 => "pendulum(seed = 90)",
     }
 );
 
@@ -200,6 +260,22 @@ findings!(
         riccati_chain_n7_seed41 => "chain(n = 7, seed = 41)",
         riccati_chain_n10_seed44 => "chain(n = 10, seed = 44)",
         riccati_chain_n10_seed26 => "chain(n = 10, seed = 26)",
+        // The long run.
+        riccati_chain_n18_seed73 => "chain(n = 18, seed = 73)",
+        riccati_chain_n12_seed10 => "chain(n = 12, seed = 10)",
+        riccati_half_car_seat_seed25 => "half_car_seat(seed = 25)",
+    }
+);
+
+findings!(
+    /// Plants on which a realizable design fails. `full_car_seat(seed = 21)` (long run) asks for
+    /// `decay_rate` = 1.978/s and `gain_bound` = 4.81e5, which K = 0 meets (the passive car
+    /// decays at 2.319/s): the Riccati gain breaks the bound, and the LMI state feedback ends in
+    /// Clarabel's `NumericalError` after one iteration, with a hint that blames the requirements.
+    DESIGN_FAILS,
+    "issue 10: the LMI state feedback fails (NumericalError) on a feasible gain bound and rate",
+    {
+        design_full_car_seat_seed21 => "full_car_seat(seed = 21)",
     }
 );
 
@@ -208,6 +284,7 @@ fn known() -> Vec<&'static str> {
     [
         LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
         RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
+        DESIGN_FAILS,
     ]
     .concat()
 }

@@ -526,12 +526,19 @@ pub fn check_all(class: &str, plants: &[Plant], lmi_every: usize, known: &[&str]
     let mut results = Vec::new();
     let mut failures = Vec::new();
     let mut skipped = 0;
-    for (i, plant) in plants.iter().enumerate() {
+    let mut unconstrained = 0;
+    for plant in plants {
         if known.contains(&plant.name.as_str()) {
             skipped += 1;
             continue;
         }
-        match check(plant, lmi_every > 0 && i % lmi_every == 0) {
+        // Every `lmi_every`-th plant without LMI-only requirements (where the route is compared
+        // with the Riccati optimum), counted past the known failures.
+        let cross_check = !plant.constrained() && {
+            unconstrained += 1;
+            lmi_every > 0 && (unconstrained - 1) % lmi_every == 0
+        };
+        match check(plant, cross_check) {
             Ok(c) => results.push(c),
             Err(e) => failures.push(e),
         }
