@@ -131,14 +131,17 @@ macro_rules! findings {
 
 findings!(
     /// Plants whose realizable state feedback is the bounded-real LMI (D₁₁ ≠ 0, where the Riccati
-    /// state feedback does not apply) and lands far above the optimum: its γ* is 1.05–8.7 times
-    /// the full-state Riccati bound, which a static gain meets (a local search on the gain of
-    /// `quarter_car(seed = 30)` reaches 127.85, the bound 127.85, where the LMI reports
-    /// γ* = 203.7 and its loop has 139.8). Also the LMI route's γ* where D₁₁ = 0 (the last three,
-    /// cross-checked: 6.6, 8.0 and 13.4 times the Riccati optimum). On `quarter_car(seed = 30)` the
-    /// γ-minimization ends at Clarabel's 200-iteration limit with `AlmostSolved` (accepted: every
-    /// design is verified), and its γ* moves with the options (162.8–224.6 with and without
-    /// prescaling, margins 0–1e-6): the interior point stalls far from the optimum.
+    /// state feedback does not apply) and lands far above the optimum: its γ* is 1.05–8.7 times the
+    /// full-state Riccati bound, which a static gain meets (a local search on the gain of
+    /// `quarter_car(seed = 30)` reaches 127.85, the bound 127.85, where the LMI reports γ* = 203.7
+    /// and its loop has 139.8). Also the LMI route's state feedback where D₁₁ = 0 (`chain(n = 6,
+    /// seed = 40)`, `full_car_seat(seed = 7)`, `full_car_seat(seed = 0)`, `chain(n = 14, seed =
+    /// 88)`, `pendulum(seed = 30)`, `pendulum(seed = 54)`, cross-checked: up to 13.4 times the
+    /// Riccati optimum) and its output feedback on `chain(n = 20, seed = 56)` and `pendulum(seed =
+    /// 90)` (1.6 % and 1.1 % above). On `quarter_car(seed = 30)` the γ-minimization ends at
+    /// Clarabel's 200-iteration limit with `AlmostSolved` (accepted: every design is verified), and
+    /// its γ* moves with the options (162.8–224.6 with and without prescaling, margins 0–1e-6): the
+    /// interior point stalls far from the optimum.
     LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
     "issue 10: the LMI state feedback lands far above the optimum",
     {
@@ -246,13 +249,16 @@ findings!(
 
 findings!(
     /// Plants on which the DGKF test fails at levels above the optimum ("sign iteration did not
-    /// converge (eigenvalues near the imaginary axis)" in the control or filter CARE, at isolated
-    /// levels with achievable ones on both sides), so that the bisection, which assumes the
-    /// achievable levels an interval, ends above the optimum: the output feedback's loop beats
-    /// the γ* it reports (`chain(n = 10, seed = 44)`: γ* = 1300.2, levels down to 1284.2
-    /// achievable), and the 1 % check measures from the wrong γ*. On `chain(n = 10, seed = 26)` the
-    /// filter CARE fails already at γ = ∞ (the LQG problem), so the Riccati output feedback does
-    /// not apply at all (the design falls back to the LMIs, which verify).
+    /// converge (eigenvalues near the imaginary axis)" in the control or filter CARE, or "A − GX is
+    /// not Hurwitz", at isolated levels with achievable ones on both sides), so that the bisection,
+    /// which assumes the achievable levels an interval, ends above the optimum: the output
+    /// feedback's loop beats the γ* it reports (`chain(n = 10, seed = 44)`: γ* = 1300.2, levels
+    /// down to 1284.2 achievable; `half_car_seat(seed = 25)`: γ* = 2898, the loop 823), and the 1 %
+    /// check measures from the wrong γ*. On `chain(n = 12, seed = 10)` the Riccati state feedback's
+    /// gain fails at every back-off level above the γ* it found (the design falls back to the LMIs,
+    /// 5 % above), and on `chain(n = 10, seed = 26)` the filter CARE fails already at γ = ∞ (the
+    /// LQG problem), so the Riccati output feedback does not apply at all (the design falls back to
+    /// the LMIs, which verify).
     RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
     "issue 10: the DGKF test fails at isolated levels above the optimum (CARE sign iteration)",
     {

@@ -256,7 +256,8 @@ pub fn check(plant: &Plant, lmi_cross_check: bool) -> Result<Checked, String> {
 
 /// The closed loop of a design: certified stable (and as fast as the decay rate), its
 /// certified H∞ norm (the upper end of Bruinsma–Steinbuch's bracket) at most γ, γ at least
-/// the optimum the design reports.
+/// the optimum the design reports. (The comparisons are negated so that a NaN fails.)
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn verify_loop(
     plant: &Plant,
     what: &str,
@@ -436,7 +437,8 @@ pub fn full_state(g: &GeneralizedPlant, epsilon: f64) -> OutputFeedbackPlant {
 }
 
 /// The LMI route (`MethodChoice::Lmi`) of both designs: verified, and its optimum within 1 %
-/// of the Riccati optimum.
+/// of the Riccati optimum. (The comparisons are negated so that a NaN fails.)
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn lmi_route(
     name: &str,
     p: &OutputFeedbackPlant,
