@@ -130,146 +130,50 @@ macro_rules! findings {
 }
 
 findings!(
-    /// Plants whose realizable state feedback is the bounded-real LMI (D₁₁ ≠ 0, where the Riccati
-    /// state feedback does not apply) and lands far above the optimum: its γ* is 1.05–8.7 times the
-    /// full-state Riccati bound, which a static gain meets (a local search on the gain of
-    /// `quarter_car(seed = 30)` reaches 127.85, the bound 127.85, where the LMI reports γ* = 203.7
-    /// and its loop has 139.8). Also the LMI route's state feedback where D₁₁ = 0 (`chain(n = 6,
-    /// seed = 40)`, `full_car_seat(seed = 7)`, `full_car_seat(seed = 0)`, `chain(n = 14, seed =
-    /// 88)`, `pendulum(seed = 30)`, `pendulum(seed = 54)`, cross-checked: up to 13.4 times the
-    /// Riccati optimum) and its output feedback on `chain(n = 20, seed = 56)` and `pendulum(seed =
-    /// 90)` (1.6 % and 1.1 % above). On `quarter_car(seed = 30)` the γ-minimization ends at
-    /// Clarabel's 200-iteration limit with `AlmostSolved` (accepted: every design is verified), and
-    /// its γ* moves with the options (162.8–224.6 with and without prescaling, margins 0–1e-6): the
-    /// interior point stalls far from the optimum.
+    /// Plants on which the LMI route's state feedback (`MethodChoice::Lmi`, cross-checked; D₁₁ ≠ 0)
+    /// ends more than 1 % above the full-state Riccati bound on the optimum, which a static gain
+    /// meets: 1.4 % (`chain(n = 3, seed = 1)`), 1.8 %, 1.7 % and 10 % (`quarter_car(seed = 20)`: γ*
+    /// = 412.7 against 375.0). On `quarter_car(seed = 20)` Clarabel reports `Solved` (173
+    /// iterations) while the LMI's own controller achieves 375.5: the minimum of the prescaled LMI
+    /// is not the optimum (unscaled: 378.9, `AlmostSolved` at the 200-iteration limit). The
+    /// realizable design takes the Riccati state feedback there (loop shifting); the LMI route is
+    /// what a gain bound sends it to.
     LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
-    "issue 10: the LMI state feedback lands far above the optimum",
+    "issue 10: the LMI route's state feedback (D11 ≠ 0) lands more than 1 % above the optimum",
     {
-        lmi_sf_quarter_car_seed4 => "quarter_car(seed = 4)",
-        lmi_sf_quarter_car_seed14 => "quarter_car(seed = 14)",
-        lmi_sf_quarter_car_seed20 => "quarter_car(seed = 20)",
-        lmi_sf_quarter_car_seed30 => "quarter_car(seed = 30)",
-        lmi_sf_quarter_car_seed45 => "quarter_car(seed = 45)",
-        lmi_sf_quarter_car_seed46 => "quarter_car(seed = 46)",
-        lmi_sf_quarter_car_seed48 => "quarter_car(seed = 48)",
-        lmi_sf_half_car_seed3 => "half_car(seed = 3)",
-        lmi_sf_half_car_seed23 => "half_car(seed = 23)",
-        lmi_sf_half_car_seat_seed6 => "half_car_seat(seed = 6)",
-        lmi_sf_half_car_seat_seed12 => "half_car_seat(seed = 12)",
-        lmi_sf_half_car_seat_seed13 => "half_car_seat(seed = 13)",
-        lmi_sf_half_car_seat_seed16 => "half_car_seat(seed = 16)",
-        lmi_sf_half_car_seat_seed17 => "half_car_seat(seed = 17)",
-        lmi_sf_half_car_seat_seed21 => "half_car_seat(seed = 21)",
-        lmi_sf_full_car_seed0 => "full_car(seed = 0)",
-        lmi_sf_full_car_seed1 => "full_car(seed = 1)",
-        lmi_sf_full_car_seed2 => "full_car(seed = 2)",
-        lmi_sf_full_car_seed3 => "full_car(seed = 3)",
-        lmi_sf_full_car_seed4 => "full_car(seed = 4)",
-        lmi_sf_full_car_seed5 => "full_car(seed = 5)",
-        lmi_sf_full_car_seed6 => "full_car(seed = 6)",
-        lmi_sf_full_car_seed7 => "full_car(seed = 7)",
-        lmi_sf_full_car_seed8 => "full_car(seed = 8)",
-        lmi_sf_full_car_seed9 => "full_car(seed = 9)",
-        lmi_sf_full_car_seed11 => "full_car(seed = 11)",
-        lmi_sf_full_car_seed12 => "full_car(seed = 12)",
-        lmi_sf_full_car_seed14 => "full_car(seed = 14)",
-        lmi_sf_chain_n2_seed27 => "chain(n = 2, seed = 27)",
         lmi_sf_chain_n3_seed1 => "chain(n = 3, seed = 1)",
-        lmi_sf_chain_n4_seed20 => "chain(n = 4, seed = 20)",
-        lmi_sf_chain_n5_seed3 => "chain(n = 5, seed = 3)",
-        lmi_sf_chain_n5_seed12 => "chain(n = 5, seed = 12)",
-        lmi_sf_chain_n5_seed30 => "chain(n = 5, seed = 30)",
         lmi_sf_chain_n6_seed22 => "chain(n = 6, seed = 22)",
-        lmi_sf_chain_n7_seed14 => "chain(n = 7, seed = 14)",
         lmi_sf_chain_n7_seed32 => "chain(n = 7, seed = 32)",
-        lmi_sf_chain_n6_seed40 => "chain(n = 6, seed = 40)",
-        lmi_sf_full_car_seat_seed7 => "full_car_seat(seed = 7)",
-        lmi_sf_full_car_seat_seed0 => "full_car_seat(seed = 0)",
-        // The long run (`RIDEGEN_CORPUS=long`).
-        lmi_sf_chain_n2_seed38 => "chain(n = 2, seed = 38)",
-        lmi_sf_chain_n3_seed58 => "chain(n = 3, seed = 58)",
-        lmi_sf_chain_n4_seed21 => "chain(n = 4, seed = 21)",
-        lmi_sf_chain_n5_seed60 => "chain(n = 5, seed = 60)",
-        lmi_sf_chain_n7_seed81 => "chain(n = 7, seed = 81)",
-        lmi_sf_chain_n8_seed63 => "chain(n = 8, seed = 63)",
-        lmi_sf_chain_n9_seed64 => "chain(n = 9, seed = 64)",
-        lmi_sf_chain_n9_seed83 => "chain(n = 9, seed = 83)",
-        lmi_sf_chain_n10_seed27 => "chain(n = 10, seed = 27)",
-        lmi_sf_chain_n12_seed29 => "chain(n = 12, seed = 29)",
-        lmi_sf_chain_n13_seed11 => "chain(n = 13, seed = 11)",
-        lmi_sf_chain_n14_seed12 => "chain(n = 14, seed = 12)",
-        lmi_sf_chain_n18_seed54 => "chain(n = 18, seed = 54)",
-        lmi_sf_full_car_seed15 => "full_car(seed = 15)",
-        lmi_sf_full_car_seed19 => "full_car(seed = 19)",
-        lmi_sf_full_car_seed24 => "full_car(seed = 24)",
-        lmi_sf_chain_n14_seed88 => "chain(n = 14, seed = 88)",
-        lmi_sf_chain_n20_seed56 => "chain(n = 20, seed = 56)",
-        lmi_sf_quarter_car_seed64 => "quarter_car(seed = 64)",
-        lmi_sf_quarter_car_seed66 => "quarter_car(seed = 66)",
-        lmi_sf_quarter_car_seed69 => "quarter_car(seed = 69)",
-        lmi_sf_quarter_car_seed72 => "quarter_car(seed = 72)",
-        lmi_sf_quarter_car_seed74 => "quarter_car(seed = 74)",
-        lmi_sf_quarter_car_seed85 => "quarter_car(seed = 85)",
-        lmi_sf_quarter_car_seed92 => "quarter_car(seed = 92)",
-        lmi_sf_quarter_car_seed98 => "quarter_car(seed = 98)",
-        lmi_sf_quarter_car_seed121 => "quarter_car(seed = 121)",
-        lmi_sf_quarter_car_seed124 => "quarter_car(seed = 124)",
-        lmi_sf_quarter_car_seed126 => "quarter_car(seed = 126)",
-        lmi_sf_quarter_car_seed132 => "quarter_car(seed = 132)",
-        lmi_sf_quarter_car_seed137 => "quarter_car(seed = 137)",
-        lmi_sf_quarter_car_seed140 => "quarter_car(seed = 140)",
-        lmi_sf_quarter_car_seed152 => "quarter_car(seed = 152)",
-        lmi_sf_quarter_car_seed165 => "quarter_car(seed = 165)",
-        lmi_sf_quarter_car_seed166 => "quarter_car(seed = 166)",
-        lmi_sf_quarter_car_seed168 => "quarter_car(seed = 168)",
-        lmi_sf_quarter_car_seed174 => "quarter_car(seed = 174)",
-        lmi_sf_quarter_car_seed179 => "quarter_car(seed = 179)",
-        lmi_sf_quarter_car_seed184 => "quarter_car(seed = 184)",
-        lmi_sf_quarter_car_seed189 => "quarter_car(seed = 189)",
-        lmi_sf_quarter_car_seed194 => "quarter_car(seed = 194)",
-        lmi_sf_half_car_seed43 => "half_car(seed = 43)",
-        lmi_sf_half_car_seed47 => "half_car(seed = 47)",
-        lmi_sf_half_car_seed50 => "half_car(seed = 50)",
-        lmi_sf_half_car_seed52 => "half_car(seed = 52)",
-        lmi_sf_half_car_seed56 => "half_car(seed = 56)",
-        lmi_sf_half_car_seed57 => "half_car(seed = 57)",
-        lmi_sf_half_car_seat_seed26 => "half_car_seat(seed = 26)",
-        lmi_sf_half_car_seat_seed30 => "half_car_seat(seed = 30)",
-        lmi_sf_half_car_seat_seed31 => "half_car_seat(seed = 31)",
-        lmi_sf_half_car_seat_seed44 => "half_car_seat(seed = 44)",
-        lmi_sf_half_car_seat_seed45 => "half_car_seat(seed = 45)",
-        lmi_sf_half_car_seat_seed47 => "half_car_seat(seed = 47)",
-        lmi_sf_half_car_seat_seed54 => "half_car_seat(seed = 54)",
-        lmi_sf_half_car_seat_seed55 => "half_car_seat(seed = 55)",
-        lmi_sf_pendulum_seed30 => "pendulum(seed = 30)",
-        lmi_sf_pendulum_seed54 => "pendulum(seed = 54)",
-        lmi_sf_pendulum_seed90 => "pendulum(seed = 90)",
+        lmi_sf_quarter_car_seed20 => "quarter_car(seed = 20)",
     }
 );
 
 findings!(
-    /// Plants on which the DGKF test fails at levels above the optimum ("sign iteration did not
-    /// converge (eigenvalues near the imaginary axis)" in the control or filter CARE, or "A − GX is
-    /// not Hurwitz", at isolated levels with achievable ones on both sides), so that the bisection,
-    /// which assumes the achievable levels an interval, ends above the optimum: the output
-    /// feedback's loop beats the γ* it reports (`chain(n = 10, seed = 44)`: γ* = 1300.2, levels
-    /// down to 1284.2 achievable; `half_car_seat(seed = 25)`: γ* = 2898, the loop 823), and the 1 %
-    /// check measures from the wrong γ*. On `chain(n = 12, seed = 10)` the Riccati state feedback's
-    /// gain fails at every back-off level above the γ* it found (the design falls back to the LMIs,
-    /// 5 % above), and on `chain(n = 10, seed = 26)` the filter CARE fails already at γ = ∞ (the
-    /// LQG problem), so the Riccati output feedback does not apply at all (the design falls back to
-    /// the LMIs, which verify).
-    RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
-    "issue 10: the DGKF test fails at isolated levels above the optimum (CARE sign iteration)",
+    /// Plants on which the LMI route's output feedback (cross-checked) fails: Clarabel's
+    /// `NumericalError` after one iteration on full cars without a seat (the realizable design, the
+    /// Riccati output feedback, verifies).
+    LMI_OUTPUT_FEEDBACK_FAILS,
+    "issue 10: the LMI route's output feedback fails (Clarabel NumericalError) on full cars",
     {
-        riccati_full_car_seat_seed1 => "full_car_seat(seed = 1)",
+        lmi_of_full_car_seed0 => "full_car(seed = 0)",
+        lmi_of_full_car_seed5 => "full_car(seed = 5)",
+    }
+);
+
+findings!(
+    /// Plants on which the DGKF test fails above the optimum, so that the bisection, which assumes
+    /// the achievable levels an interval, ends above it: the output feedback's loop beats the γ* it
+    /// reports (`chain(n = 7, seed = 41)`: 478.93 against 479.64; `chain(n = 18, seed = 73)`, long
+    /// run: 4.8649 against 4.8690), and on `chain(n = 12, seed = 10)` (long run) the Riccati state
+    /// feedback's gain fails at every back-off level above the γ* = 0.56258 it found ("A − GX is
+    /// not Hurwitz", seen before main's a8e8879), so the design falls back to the LMIs and lands 5
+    /// % above.
+    RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
+    "issue 10: the DGKF test fails above the optimum (the loop beats γ*, or no back-off level)",
+    {
         riccati_chain_n7_seed41 => "chain(n = 7, seed = 41)",
-        riccati_chain_n10_seed44 => "chain(n = 10, seed = 44)",
-        riccati_chain_n10_seed26 => "chain(n = 10, seed = 26)",
-        // The long run.
         riccati_chain_n18_seed73 => "chain(n = 18, seed = 73)",
         riccati_chain_n12_seed10 => "chain(n = 12, seed = 10)",
-        riccati_half_car_seat_seed25 => "half_car_seat(seed = 25)",
     }
 );
 
@@ -285,10 +189,15 @@ findings!(
     }
 );
 
-/// Every plant of a finding.
+/// Every plant of a finding; none with `RIDEGEN_CORPUS_NO_SKIP` set (to find the failures
+/// anew after a change of the designs).
 fn known() -> Vec<&'static str> {
+    if std::env::var_os("RIDEGEN_CORPUS_NO_SKIP").is_some() {
+        return Vec::new();
+    }
     [
         LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
+        LMI_OUTPUT_FEEDBACK_FAILS,
         RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
         DESIGN_FAILS,
     ]

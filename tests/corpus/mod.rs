@@ -530,16 +530,17 @@ pub fn check_all(class: &str, plants: &[Plant], lmi_every: usize, known: &[&str]
     let mut skipped = 0;
     let mut unconstrained = 0;
     for plant in plants {
-        if known.contains(&plant.name.as_str()) {
-            skipped += 1;
-            continue;
-        }
         // Every `lmi_every`-th plant without LMI-only requirements (where the route is compared
-        // with the Riccati optimum), counted past the known failures.
+        // with the Riccati optimum) is cross-checked; counted over every plant, the known
+        // failures included, so that the list does not move the cross-checks to other plants.
         let cross_check = !plant.constrained() && {
             unconstrained += 1;
             lmi_every > 0 && (unconstrained - 1) % lmi_every == 0
         };
+        if known.contains(&plant.name.as_str()) {
+            skipped += 1;
+            continue;
+        }
         match check(plant, cross_check) {
             Ok(c) => results.push(c),
             Err(e) => failures.push(e),
