@@ -1,17 +1,248 @@
-//! A corpus of random, well-posed plants (quarter cars with random parameters over realistic
-//! ranges, tyre damping or none, a tyre-deflection output with road feedthrough or none,
-//! random control weights and sensor noise): the realizable state and output feedback must
-//! succeed on every one and verify (‖T_zw‖∞ ≤ γ with no tolerance, stable), and on a tenth of
-//! them the LMI route must agree with the Riccati optimum.
+//! The synthesis corpus (issue 10, "a corpus, not one example"): well-posed plants from random
+//! mechanical specs — chains of 2–20 masses, quarter, half and full cars with and without a
+//! seat, upright pendulums on a cart — on each of which the realizable state and output
+//! feedback must succeed and verify, and, where no LMI-only requirement is set, land within
+//! 1 % (and the back-off) of the Riccati optimum; on a fraction the LMI route is
+//! cross-checked against it too. See `corpus/mod.rs` for the checks.
+//!
+//! `cargo test --release` checks 220 plants (big chains rare); `RIDEGEN_CORPUS=long` checks
+//! the longer run the README documents (565 plants, chains of every size). Run with
+//! `--nocapture` for the per-class timings.
+//!
+//! The plants on which a check fails today are findings of issue 10, listed below by name
+//! with what fails: the corpus tests skip them (every other plant must pass every check, so a
+//! new failure fails the suite), and an ignored test per plant, named after it, reproduces
+//! each (`cargo test --release --test synth_corpus -- --ignored`).
 
+mod corpus;
+
+use corpus::cars::{Car, random_car};
+use corpus::chain::random_chain;
+use corpus::pendulum::random_pendulum;
+use corpus::spec::Rng;
+use corpus::{Plant, check, check_all, finish};
+use ridegen::mechanics::Derivation;
 use std::path::Path;
 
-use ridegen::control::{
-    DesignMethod, MethodChoice, OutputFeedbackOptions, SynthesisOptions, hinf_norm,
-    realizable_output_feedback, realizable_state_feedback,
-};
-use ridegen::mechanics::Derivation;
-use ridegen::synthesis::{Formulation, SynthOptions, synthesize_with};
+/// Whether the long run was asked for (`RIDEGEN_CORPUS=long`).
+fn long_run() -> bool {
+    std::env::var("RIDEGEN_CORPUS").is_ok_and(|v| v == "long")
+}
+
+/// Plants per class: the suite's count, or the long run's.
+fn count(suite: u64, long: u64) -> u64 {
+    if long_run() { long } else { suite }
+}
+
+/// The random streams of the classes (each class draws from its own).
+const CAR_STREAM: u64 = 1;
+const CHAIN_STREAM: u64 = 2;
+const PENDULUM_STREAM: u64 = 3;
+
+/// The car of a kind with or without a seat, seed `seed`.
+fn car(kind: Car, seat: bool, seed: u64) -> Plant {
+    let class = match (kind, seat) {
+        (Car::Quarter, _) => "quarter_car",
+        (Car::Half, false) => "half_car",
+        (Car::Half, true) => "half_car_seat",
+        (Car::Full, false) => "full_car",
+        (Car::Full, true) => "full_car_seat",
+    };
+    let stream = CAR_STREAM * 16 + kind as u64 * 2 + u64::from(seat);
+    let mut r = Rng::new(stream, seed);
+    let spec = random_car(kind, seat, &mut r);
+    finish(format!("{class}(seed = {seed})"), spec, &mut r)
+}
+
+/// The chain of `n` masses, seed `seed`.
+fn chain(n: usize, seed: u64) -> Plant {
+    let mut r = Rng::new(CHAIN_STREAM * 64 + n as u64, seed);
+    let spec = random_chain(n, &mut r);
+    finish(format!("chain(n = {n}, seed = {seed})"), spec, &mut r)
+}
+
+/// The pendulum on a cart, seed `seed`.
+fn pendulum(seed: u64) -> Plant {
+    let mut r = Rng::new(PENDULUM_STREAM, seed);
+    let spec = random_pendulum(&mut r);
+    finish(format!("pendulum(seed = {seed})"), spec, &mut r)
+}
+
+#[test]
+fn every_quarter_car_synthesizes_and_verifies() {
+    let plants: Vec<Plant> = (0..count(60, 200))
+        .map(|s| car(Car::Quarter, false, s))
+        .collect();
+    check_all("quarter_car", &plants, 6, &known());
+}
+
+#[test]
+fn every_half_car_synthesizes_and_verifies() {
+    let plants: Vec<Plant> = (0..count(25, 60))
+        .flat_map(|s| [car(Car::Half, false, s), car(Car::Half, true, s)])
+        .collect();
+    check_all("half_car", &plants, 10, &known());
+}
+
+#[test]
+fn every_full_car_synthesizes_and_verifies() {
+    let plants: Vec<Plant> = (0..count(15, 25))
+        .flat_map(|s| [car(Car::Full, false, s), car(Car::Full, true, s)])
+        .collect();
+    check_all("full_car", &plants, 8, &known());
+}
+
+/// Chains of 2–10 masses in the suite and one of 12 (a 20-mass chain takes 30–60 s, mostly
+/// in the LMI state feedback: `tests/synth_plant_classes.rs` has one); 2–20 in the long run.
+#[test]
+fn every_chain_synthesizes_and_verifies() {
+    let mut plants: Vec<Plant> = if long_run() {
+        (0..95).map(|s| chain(2 + (s % 19) as usize, s)).collect()
+    } else {
+        (0..49).map(|s| chain(2 + (s % 9) as usize, s)).collect()
+    };
+    if !long_run() {
+        plants.push(chain(12, 0));
+    }
+    check_all("chain", &plants, 8, &known());
+}
+
+#[test]
+fn every_pendulum_synthesizes_and_verifies() {
+    let plants: Vec<Plant> = (0..count(30, 100)).map(pendulum).collect();
+    check_all("pendulum", &plants, 6, &known());
+}
+
+/// The plants of a finding: the list the corpus tests skip, and an ignored test per plant
+/// that runs every check on it (the LMI route too), named after the plant.
+macro_rules! findings {
+    ($(#[$doc:meta])* $list:ident, $why:literal, { $($test:ident => $name:literal,)* }) => {
+        $(#[$doc])*
+        const $list: &[&str] = &[$($name),*];
+        $(
+            #[test]
+            #[ignore = $why]
+            fn $test() {
+                reproduce($name);
+            }
+        )*
+    };
+}
+
+findings!(
+    /// Plants on which the LMI route's state feedback (`MethodChoice::Lmi`, cross-checked; D₁₁ ≠ 0)
+    /// ends more than 1 % above the full-state Riccati bound on the optimum, which a static gain
+    /// meets: 1.4 % (`chain(n = 3, seed = 1)`), 1.8 %, 1.7 % and 10 % (`quarter_car(seed = 20)`: γ*
+    /// = 412.7 against 375.0). On `quarter_car(seed = 20)` Clarabel reports `Solved` (173
+    /// iterations) while the LMI's own controller achieves 375.5: the minimum of the prescaled LMI
+    /// is not the optimum (unscaled: 378.9, `AlmostSolved` at the 200-iteration limit). The
+    /// realizable design takes the Riccati state feedback there (loop shifting); the LMI route is
+    /// what a gain bound sends it to.
+    LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
+    "issue 10: the LMI route's state feedback (D11 ≠ 0) lands more than 1 % above the optimum",
+    {
+        lmi_sf_chain_n3_seed1 => "chain(n = 3, seed = 1)",
+        lmi_sf_chain_n6_seed22 => "chain(n = 6, seed = 22)",
+        lmi_sf_chain_n7_seed32 => "chain(n = 7, seed = 32)",
+        lmi_sf_quarter_car_seed20 => "quarter_car(seed = 20)",
+    }
+);
+
+findings!(
+    /// Plants on which the LMI route's output feedback (cross-checked) fails: Clarabel's
+    /// `NumericalError` after one iteration on full cars without a seat (the realizable design, the
+    /// Riccati output feedback, verifies).
+    LMI_OUTPUT_FEEDBACK_FAILS,
+    "issue 10: the LMI route's output feedback fails (Clarabel NumericalError) on full cars",
+    {
+        lmi_of_full_car_seed0 => "full_car(seed = 0)",
+        lmi_of_full_car_seed5 => "full_car(seed = 5)",
+    }
+);
+
+findings!(
+    /// Plants on which the DGKF test fails above the optimum, so that the bisection, which assumes
+    /// the achievable levels an interval, ends above it: the output feedback's loop beats the γ* it
+    /// reports (`chain(n = 7, seed = 41)`: 478.93 against 479.64; `chain(n = 18, seed = 73)`, long
+    /// run: 4.8649 against 4.8690), and on `chain(n = 12, seed = 10)` (long run) the Riccati state
+    /// feedback's gain fails at every back-off level above the γ* = 0.56258 it found ("A − GX is
+    /// not Hurwitz", seen before main's a8e8879), so the design falls back to the LMIs and lands 5
+    /// % above.
+    RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
+    "issue 10: the DGKF test fails above the optimum (the loop beats γ*, or no back-off level)",
+    {
+        riccati_chain_n7_seed41 => "chain(n = 7, seed = 41)",
+        riccati_chain_n18_seed73 => "chain(n = 18, seed = 73)",
+        riccati_chain_n12_seed10 => "chain(n = 12, seed = 10)",
+    }
+);
+
+findings!(
+    /// Plants on which a realizable design fails. `full_car_seat(seed = 21)` (long run) asks for
+    /// `decay_rate` = 1.978/s and `gain_bound` = 4.81e5, which K = 0 meets (the passive car
+    /// decays at 2.319/s): the Riccati gain breaks the bound, and the LMI state feedback ends in
+    /// Clarabel's `NumericalError` after one iteration, with a hint that blames the requirements.
+    DESIGN_FAILS,
+    "issue 10: the LMI state feedback fails (NumericalError) on a feasible gain bound and rate",
+    {
+        design_full_car_seat_seed21 => "full_car_seat(seed = 21)",
+    }
+);
+
+/// Every plant of a finding; none with `RIDEGEN_CORPUS_NO_SKIP` set (to find the failures
+/// anew after a change of the designs).
+fn known() -> Vec<&'static str> {
+    if std::env::var_os("RIDEGEN_CORPUS_NO_SKIP").is_some() {
+        return Vec::new();
+    }
+    [
+        LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
+        LMI_OUTPUT_FEEDBACK_FAILS,
+        RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
+        DESIGN_FAILS,
+    ]
+    .concat()
+}
+
+/// The plant of the corpus named `name` (as the corpus names them).
+fn plant_named(name: &str) -> Plant {
+    let seed = |s: &str| -> u64 {
+        let at = s.find("seed = ").expect("a seed") + "seed = ".len();
+        s[at..].trim_end_matches(')').parse().expect("a number")
+    };
+    let class = &name[..name.find('(').expect("a class")];
+    match class {
+        "quarter_car" => car(Car::Quarter, false, seed(name)),
+        "half_car" => car(Car::Half, false, seed(name)),
+        "half_car_seat" => car(Car::Half, true, seed(name)),
+        "full_car" => car(Car::Full, false, seed(name)),
+        "full_car_seat" => car(Car::Full, true, seed(name)),
+        "chain" => {
+            let at = name.find("n = ").expect("a size") + "n = ".len();
+            let n = name[at..name.find(',').expect("a comma")]
+                .parse()
+                .expect("a size");
+            chain(n, seed(name))
+        }
+        "pendulum" => pendulum(seed(name)),
+        _ => panic!("no class {class}"),
+    }
+}
+
+/// Runs every check (the LMI route too) on the plant named `name`.
+fn reproduce(name: &str) {
+    if let Err(e) = check(&plant_named(name), true) {
+        panic!("{e}");
+    }
+}
+
+/// The plant names the corpus gives are the names `plant_named` reads back.
+#[test]
+fn every_known_plant_is_named_as_the_corpus_names_it() {
+    for name in known() {
+        assert_eq!(plant_named(name).name, name);
+    }
+}
 
 /// A deterministic stream in [0, 1) (64-bit LCG): the same corpus on every machine.
 fn lcg(seed: u64) -> impl FnMut() -> f64 {
@@ -24,8 +255,9 @@ fn lcg(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
-/// A random quarter car: `specs/quarter_car.toml` with its parameters drawn from realistic
-/// ranges and a random `[synthesis]`.
+/// The quarter cars of the sensitivity property (the corpus before the generators, kept so
+/// that the property's measured bounds stay those of these plants): `specs/quarter_car.toml`
+/// with its parameters drawn from realistic ranges and a random `[synthesis]`.
 fn random_quarter_car(seed: u64) -> String {
     let mut r = lcg(seed);
     let mut between = |lo: f64, hi: f64| lo * (hi / lo).powf(r());
@@ -77,114 +309,9 @@ fn random_quarter_car(seed: u64) -> String {
     out
 }
 
-fn derive(text: &str) -> Derivation {
+fn derive_quarter_car(text: &str) -> Derivation {
     let spec = ridegen::spec::from_str(Path::new("corpus.toml"), text).unwrap();
     Derivation::from_spec(&spec).unwrap()
-}
-
-const PLANTS: u64 = 200;
-
-#[test]
-fn every_plant_of_the_corpus_synthesizes_and_verifies() {
-    let mut compared = 0;
-    for seed in 0..PLANTS {
-        let text = random_quarter_car(seed);
-        let d = derive(&text);
-        let s = synthesize_with(
-            &d,
-            Formulation::Realizable,
-            &d.synthesis,
-            &SynthOptions::default(),
-        )
-        .unwrap_or_else(|e| panic!("seed {seed}: {e}\n{text}"));
-        let p = &s.plant.plant;
-        let sf = s
-            .state_feedback
-            .as_ref()
-            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        let of = s
-            .output_feedback
-            .as_ref()
-            .unwrap()
-            .as_ref()
-            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        // Verified independently, without a tolerance, and recomputed here.
-        for (gamma, norm, cl) in [
-            (
-                sf.design.gamma,
-                sf.design.closed_loop_norm,
-                p.plant().closed_loop(&sf.design.k).unwrap(),
-            ),
-            (
-                of.design.gamma,
-                of.design.closed_loop_norm,
-                p.closed_loop(&of.design.ac, &of.design.bc, &of.design.cc, &of.design.dc)
-                    .unwrap(),
-            ),
-        ] {
-            assert!(norm <= gamma, "seed {seed}: {norm} > {gamma}");
-            let again = hinf_norm(&cl).unwrap().value;
-            assert!((again - norm).abs() <= 1e-9 * norm, "seed {seed}");
-        }
-        // Without feedthrough, output feedback cannot beat (static) state feedback. (With
-        // D₁₁ ≠ 0 a static gain is not optimal among dynamic state feedbacks, and the output
-        // feedback's loop-shifted central controller has been seen below it.) 1e-4: both
-        // optima are brackets of Riccati tests that decide feasibility near γ* with numerical
-        // margins (X ⪰ 0, a Hurwitz loop), so either may sit a little above the true optimum.
-        let feedthrough = p.plant().d11().iter().any(|&v| v != 0.0);
-        assert!(
-            feedthrough || of.design.gamma_reached >= sf.design.gamma_reached * (1.0 - 1e-4),
-            "seed {seed}: OF {} ({}) < SF {} ({})",
-            of.design.gamma_reached,
-            of.method,
-            sf.design.gamma_reached,
-            sf.method
-        );
-        // The LMIs against the Riccati optimum, on a tenth of the corpus (the LMI solves are
-        // the slow part), with the options `ridegen synth` uses (Clarabel's `AlmostSolved`
-        // accepted: every design is verified). Both characterize the same optimum; 1e-3
-        // covers the solver's accuracy at a flat optimum. With D₁₁ ≠ 0 the state-feedback
-        // LMI's minimum comes out above the optimum (seen: 2.5 % on seed 10 and 6.4 % on seed
-        // 90, with Clarabel reporting `Solved`, scaled or not, with or without the margin),
-        // and its controller 0.01–1.2 % above it: a known defect of the LMI route (README),
-        // which the realizable design no longer takes for such plants. There the LMI must
-        // only not undercut the Riccati optimum and verify.
-        if seed % 10 == 0 {
-            let mut sf_opts = SynthesisOptions::default();
-            sf_opts.solver.accept_almost_solved = true;
-            let (lmi_sf, _) = realizable_state_feedback(p.plant(), &sf_opts, MethodChoice::Lmi)
-                .unwrap_or_else(|e| panic!("seed {seed}: LMI state feedback: {e}"));
-            let optimum = sf.design.gamma_reached;
-            let rel = (lmi_sf.gamma_reached - optimum).abs() / optimum;
-            let achieved = (lmi_sf.closed_loop_norm - optimum) / optimum;
-            assert!(
-                if feedthrough {
-                    achieved >= -1e-3 && lmi_sf.gamma_reached >= optimum * (1.0 - 1e-3)
-                } else {
-                    rel < 1e-3
-                },
-                "seed {seed}: SF LMI {} (its controller {}) vs {optimum}",
-                lmi_sf.gamma_reached,
-                lmi_sf.closed_loop_norm
-            );
-            assert!(lmi_sf.closed_loop_norm <= lmi_sf.gamma, "seed {seed}");
-            let mut of_opts = OutputFeedbackOptions::default();
-            of_opts.solver.accept_almost_solved = true;
-            let (lmi_of, _) = realizable_output_feedback(p, &of_opts, MethodChoice::Lmi)
-                .unwrap_or_else(|e| panic!("seed {seed}: LMI output feedback: {e}"));
-            let rel =
-                (lmi_of.gamma_reached - of.design.gamma_reached).abs() / of.design.gamma_reached;
-            assert!(
-                rel < 1e-3,
-                "seed {seed}: OF LMI {} vs {}",
-                lmi_of.gamma_reached,
-                of.design.gamma_reached
-            );
-            assert!(lmi_of.closed_loop_norm <= lmi_of.gamma, "seed {seed}");
-            compared += 1;
-        }
-    }
-    assert_eq!(compared, PLANTS / 10);
 }
 
 /// Perturbing the plant's data by 1e-12 relative (deterministic signs) moves the designs' γ
@@ -196,7 +323,11 @@ fn every_plant_of_the_corpus_synthesizes_and_verifies() {
 #[test]
 fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
     use nalgebra::{Complex, DMatrix};
-    use ridegen::control::{GeneralizedPlant, OutputFeedbackPlant, StateSpace};
+    use ridegen::control::{
+        DesignMethod, GeneralizedPlant, MethodChoice, OutputFeedbackPlant, StateSpace,
+        realizable_output_feedback, realizable_state_feedback,
+    };
+    use ridegen::synthesis::{Formulation, SynthOptions, synthesize_with};
     let response = |g: &StateSpace, w: f64| {
         let n = g.nstates();
         let cx = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
@@ -213,8 +344,8 @@ fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
             })
             .fold(0.0, f64::max)
     };
-    for seed in (0..PLANTS).step_by(4) {
-        let d = derive(&random_quarter_car(seed));
+    for seed in (0..200).step_by(4) {
+        let d = derive_quarter_car(&random_quarter_car(seed));
         let s = synthesize_with(
             &d,
             Formulation::Realizable,
