@@ -35,7 +35,7 @@
 //!
 //! * Output feedback ([`hinf_output_feedback_lmi`]): full-order ẋc = Ac xc + Bc y,
 //!   u = Cc xc + Dc y, by default in the elimination form (LMIs in X, Y, γ only, the
-//!   controller by explicit formulas; [`elimination`]), else by the Scherer/Gahinet–Apkarian
+//!   controller by explicit formulas; [`output_feedback::elimination`]), else by the Scherer/Gahinet–Apkarian
 //!   change of variables; the controller recovered through the SVD of I − XY; see
 //!   [`output_feedback`].
 //! * The paper's Theorems 1 (eq. 37) and 2 (eq. 53–54), as printed: [`paper`].
@@ -78,7 +78,6 @@
 pub mod controller;
 pub mod design;
 pub mod discretize;
-pub mod elimination;
 pub mod hinf_norm;
 pub(crate) mod linalg;
 pub mod lmi;

@@ -1,6 +1,6 @@
 //! H∞ output feedback by the two Riccati equations of Doyle, Glover, Khargonekar & Francis
 //! (DGKF): the test at a level γ, the central controller, and the γ-iteration. A numeric core
-//! independent of the LMI designs ([`super::output_feedback`], [`super::elimination`]): only
+//! independent of the LMI designs ([`super::output_feedback`], [`super::output_feedback::elimination`]): only
 //! [`care`], eigenvalues and, for the final check, [`hinf_norm`].
 //!
 //! # Problem

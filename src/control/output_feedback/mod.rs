@@ -3,7 +3,7 @@
 //! a-posteriori check of the closed loop.
 //!
 //! In the regular case (D₁₁ = 0, D₁₂ of full column rank, D₂₁ of full row rank) the default
-//! [`OfForm::Elimination`] solves the equivalent, much smaller LMIs of [`super::elimination`]
+//! [`OfForm::Elimination`] solves the equivalent, much smaller LMIs of [`elimination`]
 //! instead and computes this module's variables K̂, L̂, M̂, N̂ from their solution; the
 //! reconstruction, scaling and verification below are shared.
 //!
@@ -78,13 +78,16 @@
 //! The controller is closed around the *unscaled* plant (including D₂₂), the closed loop must
 //! be Hurwitz and its H∞ norm ([`super::hinf_norm()`]) at most γ(1 + verify_tol).
 
+// The elimination form is a form of this design: it takes its options, scaling and level,
+// and this module dispatches to it (a parent and its part, not two siblings in a cycle).
+pub mod elimination;
+
 use nalgebra::{DMatrix, DVector};
 
 use super::design::{
     DEFAULT_BACKOFF, SynthesisError, certified_max_real, check_backoff, check_common_options,
     check_decay_rate, first_verified_level, tightened_decay_rate,
 };
-use super::elimination;
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg;
 use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus, Var};
@@ -94,7 +97,7 @@ use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 /// Which LMI to solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OfForm {
-    /// The elimination form ([`super::elimination`]): LMIs in X, Y and γ only, the controller
+    /// The elimination form ([`elimination`]): LMIs in X, Y and γ only, the controller
     /// from an explicit formula. The same γ as `General`, much less work for the solver; it
     /// needs [C₂ D₂₁] of full row rank and [B₂; D₁₂] of full column rank, and falls back to
     /// `General` when they are not.

@@ -4,7 +4,7 @@
 //!
 //! # Why
 //!
-//! The convexified LMI of [`super::output_feedback`] (Scherer et al.) carries the controller
+//! The convexified LMI of [`crate::control::output_feedback`] (Scherer et al.) carries the controller
 //! data K̂, L̂, M̂, N̂ as variables and is one PSD block of side 2n + n_w + n_z: 57 on the 8-DOF
 //! car, whose dense block of 1653 rows every interior-point iteration factors. Eliminating the
 //! controller leaves two projected LMIs of side about n + n_w − n_y + n_z and
@@ -14,7 +14,7 @@
 //! # The LMIs
 //!
 //! Plant ẋ = Ax + B₁w + B₂u, z = C₁x + D₁₁w + D₁₂u, y = C₂x + D₂₁w (D₂₂ = 0, as in
-//! [`super::output_feedback`]). With N_S an orthonormal basis of ker [C₂ D₂₁] and N_R one of
+//! [`crate::control::output_feedback`]). With N_S an orthonormal basis of ker [C₂ D₂₁] and N_R one of
 //! ker [B₂ᵀ D₁₂ᵀ], a controller of order n with ‖T_zw‖∞ < γ exists iff there are X, Y with
 //!
 //! ```text
@@ -29,19 +29,19 @@
 //!
 //! These are the projections of the closed loop's bounded-real inequality onto the kernels of
 //! the controller's input and output maps, so X and Y are the same blocks of the closed-loop
-//! Lyapunov matrix P and P⁻¹ as in [`super::output_feedback`]. A disturbance channel with zero
+//! Lyapunov matrix P and P⁻¹ as in [`crate::control::output_feedback`]. A disturbance channel with zero
 //! columns of B₁ and D₁₁ (sensor noise) only adds −γ to the diagonal of the second LMI, and a
 //! performance output with zero rows of C₁ and D₁₁ (control effort) to the first: they are
 //! left out there.
 //!
 //! Decay rate α: A → A + αI in both LMIs, which are then those of the shifted closed loop
-//! A_cl + αI, as in [`super::output_feedback`]. Scaling, margins and the −γS_w², −γS_z⁻²
-//! blocks are those of [`super::output_feedback`].
+//! A_cl + αI, as in [`crate::control::output_feedback`]. Scaling, margins and the −γS_w², −γS_z⁻²
+//! blocks are those of [`crate::control::output_feedback`].
 //!
 //! # The controller
 //!
 //! With D₁₁ = 0, D₁₂ of full column rank and D₂₁ of full row rank (the regular case, which
-//! this form requires; otherwise [`super::output_feedback`] solves its convexified LMI), the
+//! this form requires; otherwise [`crate::control::output_feedback`] solves its convexified LMI), the
 //! variables K̂, L̂, M̂, N̂ of that LMI follow from X, Y and γ in closed form. Take N̂ = 0 (Dc = 0)
 //! and the Schur complement of the −Γ_w = −γS_w², −Γ_z = −γS_z⁻² blocks: the 2n × 2n
 //! remainder has the diagonal blocks
@@ -61,17 +61,15 @@
 //!
 //! so some M̂ makes R ≺ 0 iff M̂* does, and by the elimination lemma one does iff the second
 //! LMI above holds (likewise L̂* and the first). The convexified LMI then holds with these
-//! variables, and [`super::output_feedback`] recovers Ac, Bc, Cc, Dc = 0 from them as usual; the
+//! variables, and [`crate::control::output_feedback`] recovers Ac, Bc, Cc, Dc = 0 from them as usual; the
 //! same independent verification follows.
 
 use nalgebra::{DMatrix, DVector, stack};
 
-use super::design::SynthesisError;
-use super::lmi::{LmiProblem, MatExpr, Var};
-use super::output_feedback::{
-    Level, OutputFeedbackOptions, OutputFeedbackScaling, constrain_level, lmi_decay_rate,
-};
-use super::system::OutputFeedbackPlant;
+use super::{Level, OutputFeedbackOptions, OutputFeedbackScaling, constrain_level, lmi_decay_rate};
+use crate::control::design::SynthesisError;
+use crate::control::lmi::{LmiProblem, MatExpr, Var};
+use crate::control::system::OutputFeedbackPlant;
 
 /// The LMI problem and its variables (scaled coordinates).
 pub(crate) struct EliminationLmi {
@@ -236,7 +234,7 @@ fn projected(
     ])?)
 }
 
-/// The variables (K̂, L̂, M̂, N̂ = 0) of the convexified LMI of [`super::output_feedback`] for
+/// The variables (K̂, L̂, M̂, N̂ = 0) of the convexified LMI of [`crate::control::output_feedback`] for
 /// the X, Y and γ of the elimination form, by the explicit formulas of the module docs ("The
 /// controller"); the caller recovers (Ac, Bc, Cc, Dc) from them as for the convexified LMI.
 pub(crate) fn controller_variables(
