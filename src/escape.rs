@@ -168,7 +168,7 @@ pub fn latex_text(text: &str) -> String {
 const MARKDOWN_SPECIAL: &str = "\\`*_{}[]()<>#+-.!|~&$^=";
 
 /// Text in a Markdown document (a paragraph, heading or table cell): one printable line with
-/// every [`MARKDOWN_SPECIAL`] character backslash-escaped, so no markup, link, raw HTML,
+/// every `MARKDOWN_SPECIAL` character backslash-escaped, so no markup, link, raw HTML,
 /// entity, math or table cell boundary can come from it.
 pub fn markdown_text(text: &str) -> String {
     let mut out = String::with_capacity(text.len());

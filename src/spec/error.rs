@@ -84,7 +84,7 @@ pub enum SpecError {
         message: String,
     },
     /// Text with a character no spec may hold: a control character other than tab and line
-    /// breaks, a bidirectional control, a line or paragraph separator ([`super::text`]).
+    /// breaks, a bidirectional control, a line or paragraph separator (`spec::text`).
     #[error("error: {location}: {message}")]
     Text {
         /// Where the character is.
