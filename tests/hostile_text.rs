@@ -230,33 +230,31 @@ fn compile_and_run(out: &Path, work: &Path, name: &str, expected: &[f64]) {
     let output = run(Command::new(&exe).current_dir(work));
     assert_close(&printed_a(&output), expected, "rust");
 
+    // Octave runs in the generated folder (its working folder is on its path): `addpath` and
+    // `cd` tilde-expand a " ~" anywhere in a name (Octave 7), which hostile names contain.
     let script = work.join("harness.m");
     std::fs::write(
         &script,
         format!(
-            "addpath(char([{}]));\np = {name}_default_params();\n[A, B, E] = {name}_state_space(p);\n\
-             A = A.';\nprintf('A');\nprintf(' %.17g', A(:));\nprintf('\\n');\n",
-            // The folder's bytes, so that no character of its name is MATLAB syntax.
-            out.join("matlab")
-                .to_str()
-                .unwrap()
-                .bytes()
-                .map(|b| b.to_string())
-                .collect::<Vec<_>>()
-                .join(" ")
+            "p = {name}_default_params();\n[A, B, E] = {name}_state_space(p);\n\
+             A = A.';\nprintf('A');\nprintf(' %.17g', A(:));\nprintf('\\n');\n"
         ),
     )
     .unwrap();
     let output = run(Command::new("octave-cli")
-        .current_dir(work)
+        .current_dir(out.join("matlab"))
         .args(["--no-gui", "--norc", "--no-history", "--quiet"])
         .arg(&script));
     assert_close(&printed_a(&output), expected, "octave");
-    assert!(
-        !work.join(MARKER).exists(),
-        "a payload ran: {} exists",
-        work.join(MARKER).display()
-    );
+    // Payloads create the marker in their working folder: the harnesses' (Octave's is the
+    // generated folder).
+    for folder in [work.to_path_buf(), out.join("matlab")] {
+        assert!(
+            !folder.join(MARKER).exists(),
+            "a payload ran: {} exists",
+            folder.join(MARKER).display()
+        );
+    }
 }
 
 fn assert_close(got: &[f64], expected: &[f64], what: &str) {

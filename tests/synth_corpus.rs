@@ -160,18 +160,25 @@ findings!(
     }
 );
 
+/// Once a finding: the DGKF test failed at an isolated level above the optimum, so that the
+/// bisection, which assumes the achievable levels an interval, ended above it (478.93 achieved
+/// against 479.64). The margins now look below the bracket when none vanishes at it.
+#[test]
+fn riccati_bisection_past_an_isolated_failure_chain_n7_seed41() {
+    reproduce("chain(n = 7, seed = 41)");
+}
+
 findings!(
     /// Plants on which the DGKF test fails above the optimum, so that the bisection, which assumes
-    /// the achievable levels an interval, ends above it: the output feedback's loop beats the γ* it
-    /// reports (`chain(n = 7, seed = 41)`: 478.93 against 479.64; `chain(n = 18, seed = 73)`, long
-    /// run: 4.8649 against 4.8690), and on `chain(n = 12, seed = 10)` (long run) the Riccati state
-    /// feedback's gain fails at every back-off level above the γ* = 0.56258 it found ("A − GX is
-    /// not Hurwitz", seen before main's a8e8879), so the design falls back to the LMIs and lands 5
-    /// % above.
+    /// the achievable levels an interval, ends above it (`chain(n = 18, seed = 73)`, long run:
+    /// 4.8649 against 4.8690; since the margins look below the bracket, it fails the LMI state
+    /// feedback's cross-check instead, 11.1 against 4.84), and on `chain(n = 12, seed = 10)` (long
+    /// run) the Riccati state feedback's gain fails at every back-off level above the γ* = 0.56258
+    /// it found ("A − GX is not Hurwitz"), so the design falls back to the LMIs and lands 5 %
+    /// above.
     RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
     "issue 10: the DGKF test fails above the optimum (the loop beats γ*, or no back-off level)",
     {
-        riccati_chain_n7_seed41 => "chain(n = 7, seed = 41)",
         riccati_chain_n18_seed73 => "chain(n = 18, seed = 73)",
         riccati_chain_n12_seed10 => "chain(n = 12, seed = 10)",
     }

@@ -513,13 +513,28 @@ pub(crate) fn refine_level(
             break;
         }
     }
+    let (mut window_lower, mut window_upper) = (lower, upper);
+    if first.is_none() {
+        // No margin vanishes at the bracket: the bisection may have stopped on an isolated
+        // level above γ_opt where the test failed by rounding (seen on chains of masses).
+        // Where a margin extrapolates to a root below the bracket, look again from just
+        // above that root, with the window around it.
+        if let Some(below) = margin_root(upper, REFINE_STEP, 0.0, upper, &mut margins)?
+            && below > 0.0
+            && below < lower
+        {
+            let step = 0.1 * REFINE_STEP;
+            first = margin_root(below, step, below, below, &mut margins)?.map(|r| (r, step));
+            (window_lower, window_upper) = (below, below);
+        }
+    }
     let Some((first, step)) = first else {
         return Ok(upper);
     };
     // Once more from just above that estimate, with a tenth of the step: the interpolation
     // error (the step cubed) drops a thousandfold, and the result no longer depends on
     // where the bracket happened to end.
-    Ok(margin_root(first, 0.1 * step, lower, upper, &mut margins)?.unwrap_or(first))
+    Ok(margin_root(first, 0.1 * step, window_lower, window_upper, &mut margins)?.unwrap_or(first))
 }
 
 /// The largest root, within the window of [`refine_level`], of the margins interpolated at

@@ -355,7 +355,7 @@ impl RiccatiOptima {
             Reference {
                 gamma: hinf_state_feedback_optimal(g, &iteration())
                     .map_err(|e| format!("Riccati SF optimum: {e}"))?
-                    .gamma,
+                    .gamma_optimal,
                 exact: true,
                 how: "the Riccati state feedback",
             }
@@ -368,7 +368,7 @@ impl RiccatiOptima {
             Some(Reference {
                 gamma: hinf_output_feedback_optimal(p, &iteration())
                     .map_err(|e| format!("Riccati OF optimum: {e}"))?
-                    .gamma,
+                    .gamma_optimal,
                 exact: true,
                 how: "the Riccati output feedback",
             })
