@@ -2,16 +2,70 @@
 //!
 //! Everything a spec can write (`2`, `1.44`, `1.9e5`, `1/2`) is an exact rational, so `1/2`
 //! stays `1/2` and `0.1 + 0.2` is exactly `3/10`. Arithmetic is checked: a result that does not
-//! fit in an `i128` numerator/denominator becomes an `f64` (the only way a float enters), so the
-//! engine never panics or wraps on overflow.
+//! fit in an `i128` numerator/denominator becomes an `f64` (the only way a float enters besides
+//! a literal beyond that range, `1e300`), computed from the operands' values, so the engine
+//! never panics or wraps on overflow.
+//!
+//! Every rational is built by [`exact_ratio`], which reduces in `u128` magnitudes and refuses
+//! a part equal to `i128::MIN`: that value has no negation in `i128`, and `num-rational`'s own
+//! constructor and operators negate and divide without checks (`Ratio::new(1, i128::MIN)`
+//! wraps to a negative denominator in a release build and panics in a debug one). With no
+//! `i128::MIN` stored, negating, comparing and printing a rational cannot overflow either.
 
 use num_rational::Ratio;
-use num_traits::{CheckedAdd, CheckedDiv, CheckedMul, One, Signed, ToPrimitive, Zero};
+use num_traits::{One, Signed, ToPrimitive, Zero};
 use std::cmp::Ordering;
 use std::fmt;
 
-/// Exact rational with `i128` numerator and denominator.
+/// Exact rational with `i128` numerator and denominator (in lowest terms, the denominator
+/// positive, neither part `i128::MIN`: build one with [`exact_ratio`]).
 pub type Rational = Ratio<i128>;
+
+/// `numerator/denominator` in lowest terms with a positive denominator, or `None` when the
+/// denominator is zero or a reduced part does not fit an `i128` together with its negation.
+pub fn exact_ratio(numerator: i128, denominator: i128) -> Option<Rational> {
+    if denominator == 0 {
+        return None;
+    }
+    let negative = (numerator < 0) != (denominator < 0);
+    let (n, d) = (numerator.unsigned_abs(), denominator.unsigned_abs());
+    let common = gcd(n, d);
+    // `try_from` refuses 2^127, the magnitude of i128::MIN.
+    let n = i128::try_from(n / common).ok()?;
+    let d = i128::try_from(d / common).ok()?;
+    Some(Ratio::new_raw(if negative { -n } else { n }, d))
+}
+
+/// Greatest common divisor; `gcd(0, 0) = 1` so that dividing by it is always defined.
+pub(crate) fn gcd(mut a: u128, mut b: u128) -> u128 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    if a == 0 { 1 } else { a }
+}
+
+/// `a/b + c/d` over the least common denominator, checked.
+fn checked_sum(x: &Rational, y: &Rational) -> Option<Rational> {
+    let (a, b, c, d) = (*x.numer(), *x.denom(), *y.numer(), *y.denom());
+    let common = i128::try_from(gcd(b.unsigned_abs(), d.unsigned_abs())).ok()?;
+    let lcm = (b / common).checked_mul(d)?;
+    let left = a.checked_mul(lcm / b)?;
+    let right = c.checked_mul(lcm / d)?;
+    exact_ratio(left.checked_add(right)?, lcm)
+}
+
+/// `(a/b)·(c/d)` with the cross cancellations first, checked.
+fn checked_product(x: &Rational, y: &Rational) -> Option<Rational> {
+    let (a, b, c, d) = (*x.numer(), *x.denom(), *y.numer(), *y.denom());
+    let ad = i128::try_from(gcd(a.unsigned_abs(), d.unsigned_abs())).ok()?;
+    let cb = i128::try_from(gcd(c.unsigned_abs(), b.unsigned_abs())).ok()?;
+    exact_ratio((a / ad).checked_mul(c / cb)?, (b / cb).checked_mul(d / ad)?)
+}
+
+/// `1/x`, `None` for zero.
+fn checked_reciprocal(x: &Rational) -> Option<Rational> {
+    exact_ratio(*x.denom(), *x.numer())
+}
 
 /// A number in an expression.
 #[derive(Clone, Copy, Debug)]
@@ -26,14 +80,19 @@ pub enum Number {
 // `div` is partial (`None` for a zero divisor) and all of them may fall back to a float.
 #[allow(clippy::should_implement_trait)]
 impl Number {
-    /// The integer `n`.
+    /// The integer `n` (a float for `i128::MIN`, which has no exact negation).
     pub fn int(n: i128) -> Number {
-        Number::Rational(Rational::from_integer(n))
+        Number::ratio(n, 1)
     }
 
-    /// The rational `num/den`; `den` must be non-zero.
+    /// The rational `num/den`, or its float value when a part does not fit (see
+    /// [`exact_ratio`]); a zero `den` gives the float `num/0` (infinite or NaN), which the
+    /// callers' finiteness checks report.
     pub fn ratio(num: i128, den: i128) -> Number {
-        Number::Rational(Rational::new(num, den))
+        match exact_ratio(num, den) {
+            Some(r) => Number::Rational(r),
+            None => Number::Float(num as f64 / den as f64),
+        }
     }
 
     /// Zero.
@@ -77,9 +136,9 @@ impl Number {
             let scale = exponent.checked_sub(frac_part.len() as i64)?;
             let power = 10i128.checked_pow(u32::try_from(scale.unsigned_abs()).ok()?)?;
             if scale >= 0 {
-                Some(Rational::from_integer(numerator.checked_mul(power)?))
+                exact_ratio(numerator.checked_mul(power)?, 1)
             } else {
-                Some(Rational::new(numerator, power))
+                exact_ratio(numerator, power)
             }
         };
         match exact() {
@@ -156,7 +215,7 @@ impl Number {
         // Fast paths: most coefficients are small integers, and i128 gcds are slow.
         if let (Number::Rational(a), Number::Rational(b)) = (self, other) {
             if a.is_integer() && b.is_integer() {
-                if let Some(sum) = a.numer().checked_add(b.numer()) {
+                if let Some(sum) = a.numer().checked_add(*b.numer()) {
                     return Number::int(sum);
                 }
             } else if b.is_zero() {
@@ -165,7 +224,7 @@ impl Number {
                 return other;
             }
         }
-        self.combine(other, |a, b| a.checked_add(b), |a, b| a + b)
+        self.combine(other, checked_sum, |a, b| a + b)
     }
 
     /// Product. An exact zero times a finite float is the exact zero, so that zero stays
@@ -182,7 +241,7 @@ impl Number {
         // Fast paths: most coefficients are small integers, and i128 gcds are slow.
         if let (Number::Rational(a), Number::Rational(b)) = (self, other) {
             if a.is_integer() && b.is_integer() {
-                if let Some(product) = a.numer().checked_mul(b.numer()) {
+                if let Some(product) = a.numer().checked_mul(*b.numer()) {
                     return Number::int(product);
                 }
             } else if b.is_one() {
@@ -191,7 +250,7 @@ impl Number {
                 return other;
             }
         }
-        self.combine(other, |a, b| a.checked_mul(b), |a, b| a * b)
+        self.combine(other, checked_product, |a, b| a * b)
     }
 
     /// Quotient; `None` when dividing by zero.
@@ -200,7 +259,11 @@ impl Number {
         if other.is_zero() {
             return None;
         }
-        Some(self.combine(other, |a, b| a.checked_div(b), |a, b| a / b))
+        Some(self.combine(
+            other,
+            |a, b| checked_product(a, &checked_reciprocal(b)?),
+            |a, b| a / b,
+        ))
     }
 
     /// Negation.
@@ -220,9 +283,9 @@ impl Number {
                 let num = r.numer().checked_pow(e)?;
                 let den = r.denom().checked_pow(e)?;
                 if exponent >= 0 {
-                    Some(Rational::new(num, den))
+                    exact_ratio(num, den)
                 } else {
-                    Some(Rational::new(den, num))
+                    exact_ratio(den, num)
                 }
             };
             if let Some(p) = exact() {
@@ -241,12 +304,15 @@ impl Number {
         let q = u32::try_from(*exponent.denom()).ok()?;
         let root = |n: i128| -> Option<i128> {
             let guess = (n as f64).powf(1.0 / q as f64).round() as i128;
-            (guess.max(0)..=guess + 1)
+            (guess.max(0)..=guess.saturating_add(1))
                 .find(|g| g.checked_pow(q) == Some(n))
                 .or_else(|| (guess - 1..guess).find(|g| *g >= 0 && g.checked_pow(q) == Some(n)))
         };
-        let r = Rational::new(root(*base.numer())?, root(*base.denom())?);
-        Number::Rational(r).powi(*exponent.numer())
+        let r = exact_ratio(root(*base.numer())?, root(*base.denom())?)?;
+        match Number::Rational(r).powi(*exponent.numer())? {
+            exact @ Number::Rational(_) => Some(exact),
+            Number::Float(_) => None,
+        }
     }
 
     fn rank(&self) -> u8 {
@@ -335,6 +401,34 @@ mod tests {
         let big = Number::int(i128::MAX / 2);
         assert!(matches!(big.mul(Number::int(4)), Number::Float(_)));
         assert!(matches!(Number::int(10).powi(100), Some(Number::Float(_))));
+    }
+
+    #[test]
+    fn i128_min_is_never_stored() {
+        // (-2)^-127 = 1/(-2^127): the denominator's magnitude has no positive i128.
+        assert_eq!(exact_ratio(1, i128::MIN), None);
+        assert_eq!(
+            exact_ratio(i128::MIN, 2),
+            Some(Rational::new(-(1 << 126), 1))
+        );
+        let tiny = Number::int(-2).powi(-127).unwrap();
+        assert_eq!(tiny, Number::Float(-(2f64.powi(-127))));
+        // 1e38·(−2)^−127 = −0.5877…, so 1 + that is 0.4123… (it was 1.5877 with the wrap).
+        let sum = Number::one().add(Number::int(10i128.pow(38)).mul(tiny));
+        assert!((sum.to_f64() - (1.0 - 1e38 / 2f64.powi(127))).abs() < 1e-15);
+        assert!(matches!(Number::int(i128::MIN), Number::Float(_)));
+        // Sums and products whose exact result is -2^127 fall back instead of storing it.
+        let half_min = Number::int(-(1 << 126));
+        assert!(matches!(half_min.add(half_min), Number::Float(_)));
+        assert!(matches!(half_min.mul(Number::int(2)), Number::Float(_)));
+        let third = Number::ratio(-(1 << 126), 3);
+        assert!(matches!(third.add(third), Number::Float(_)));
+        assert!(matches!(third.mul(Number::ratio(6, 1)), Number::Float(_)));
+        assert_eq!(
+            Number::one().div(Number::ratio(1, i128::MAX)),
+            Some(Number::int(i128::MAX))
+        );
+        assert!(Number::ratio(1, 0).to_f64().is_infinite());
     }
 
     #[test]
