@@ -183,10 +183,13 @@ fn definitions_stay_folded_through_the_chain_rule() {
 #[test]
 fn expansion() {
     let f = Fixture::new();
-    assert_eq!(f.e("(x + y)^2").expand(), f.e("x^2 + 2*x*y + y^2"));
-    assert_eq!(f.e("(x + 1)*(x - 1)").expand(), f.e("x^2 - 1"));
-    assert_eq!(f.e("a*(x + y) - a*x").expand(), f.e("a*y"));
-    assert_eq!(f.e("sin((x + 1)^2)").expand(), f.e("sin(x^2 + 2*x + 1)"));
+    assert_eq!(f.e("(x + y)^2").expand().unwrap(), f.e("x^2 + 2*x*y + y^2"));
+    assert_eq!(f.e("(x + 1)*(x - 1)").expand().unwrap(), f.e("x^2 - 1"));
+    assert_eq!(f.e("a*(x + y) - a*x").expand().unwrap(), f.e("a*y"));
+    assert_eq!(
+        f.e("sin((x + 1)^2)").expand().unwrap(),
+        f.e("sin(x^2 + 2*x + 1)")
+    );
 }
 
 #[test]
@@ -308,9 +311,9 @@ fn expansion_multiplies_out_sums_that_merged_powers_bring_back() {
     // `√s·√s = s` inside the multiplication of two terms left the sum `s = x + 1` as a factor:
     // `(k*sqrt(x + 1) + 1)^2` expanded to `k^2*(x + 1) + ...`.
     let f = Fixture::new();
-    let expanded = f.e("(k*sqrt(x + 1) + 1)^2").expand();
+    let expanded = f.e("(k*sqrt(x + 1) + 1)^2").expand().unwrap();
     assert_eq!(expanded, f.e("k^2*x + k^2 + 2*k*sqrt(x + 1) + 1"));
-    assert_eq!(expanded.expand(), expanded);
+    assert_eq!(expanded.expand().unwrap(), expanded);
 }
 
 #[test]
@@ -319,12 +322,15 @@ fn expansion_multiplies_out_a_product_that_merges_into_a_scaled_sum_power() {
     // canonical form pulls the content out, (3k² + 4)³/27: a scaled term, not a product, and
     // expansion left it as it was.
     let f = Fixture::new();
-    let expanded = f.e("((k^2 + 4/3)^(3/2) - 1)^2").expand();
+    let expanded = f.e("((k^2 + 4/3)^(3/2) - 1)^2").expand().unwrap();
     assert_eq!(
         expanded,
         f.e("k^6 + 4*k^4 + 16/3*k^2 + 64/27 - 2*(k^2 + 4/3)^(3/2) + 1")
     );
-    assert_eq!(expanded.expand(), expanded);
-    let under_a_symbolic_power = f.e("(((k^2 + 4/3)^(3/2) - 1)^2 + 1)^k").expand();
-    assert_eq!(under_a_symbolic_power.expand(), under_a_symbolic_power);
+    assert_eq!(expanded.expand().unwrap(), expanded);
+    let under_a_symbolic_power = f.e("(((k^2 + 4/3)^(3/2) - 1)^2 + 1)^k").expand().unwrap();
+    assert_eq!(
+        under_a_symbolic_power.expand().unwrap(),
+        under_a_symbolic_power
+    );
 }

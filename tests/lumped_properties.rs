@@ -741,7 +741,7 @@ proptest! {
         let term_scale: f64 = model
             .potential
             .iter()
-            .map(|term| model.evaluate(term, &at0).abs() + model.evaluate(term, &at1).abs())
+            .map(|term| model.evaluate(&term.expr, &at0).abs() + model.evaluate(&term.expr, &at1).abs())
             .sum();
         let expected = quadratic_form(&d.linear.k, &delta);
         prop_assert!(
@@ -760,7 +760,7 @@ proptest! {
         let result = derive(&text);
         if !system.has_equilibrium() {
             match result {
-                Err(ModelError::NoEquilibrium(message)) => {
+                Err(ModelError::NoEquilibrium { message, .. }) => {
                     prop_assert!(message.contains("no static equilibrium"), "{}", message);
                 }
                 Err(e) => prop_assert!(false, "expected NoEquilibrium, got {}\n{}", e, text),
@@ -1397,7 +1397,7 @@ mass = "m_b"
 height = "-z_b"
 "#;
     match derive(text) {
-        Err(ModelError::NoEquilibrium(message)) => {
+        Err(ModelError::NoEquilibrium { message, .. }) => {
             assert!(message.contains("no static equilibrium"), "{message}");
             assert!(message.contains("`z_b`"), "{message}");
         }

@@ -415,8 +415,20 @@ fn nonlinear_pendulum_linearizes_about_its_displaced_equilibrium() {
 fn a_coordinate_without_mass_is_a_clear_error() {
     let spec = QUARTER_CAR.replace("[[masses]]\nmass = \"m_u\"\nposition = \"z_u\"\n", "");
     let err = derive_text(&spec).unwrap_err();
-    assert!(matches!(err, ModelError::SingularMass(_)), "{err}");
+    assert!(matches!(err, ModelError::SingularMass { .. }), "{err}");
     assert!(err.to_string().contains("`z_u`"), "{err}");
+    // Located at the coordinate's declaration.
+    assert_eq!(
+        err.location().map(|l| l.line),
+        Some(line_of(&spec, "name = \"z_u\"")),
+        "{err}"
+    );
+}
+
+/// The 1-based line of the first occurrence of `needle` in `text`.
+fn line_of(text: &str, needle: &str) -> usize {
+    let offset = text.find(needle).expect("the needle is in the text");
+    text[..offset].matches('\n').count() + 1
 }
 
 #[test]
@@ -426,8 +438,13 @@ fn gravity_on_an_unsupported_mass_has_no_equilibrium() {
         "",
     );
     let err = derive_text(&spec).unwrap_err();
-    assert!(matches!(err, ModelError::NoEquilibrium(_)), "{err}");
+    assert!(matches!(err, ModelError::NoEquilibrium { .. }), "{err}");
     assert!(err.to_string().contains("no static equilibrium"), "{err}");
+    assert_eq!(
+        err.location().map(|l| l.line),
+        Some(line_of(&spec, "name = \"z_s\"")),
+        "{err}"
+    );
 }
 
 #[test]

@@ -11,10 +11,11 @@
 //!   term by term: first with definitions kept (`2*c_s*L2*der(z4)` reads like the paper), then
 //!   fully expanded in coordinates.
 
-use crate::expr::{Expr, Number, SymbolKind, SymbolTable};
-use crate::mechanics::model::{parse_located, reading_order};
+use crate::expr::{Expr, Number, Overgrown, Symbol, SymbolKind, SymbolTable, budget};
+use crate::mechanics::model::{check_definition_nesting, parse_located, reading_order};
 use crate::mechanics::{Derivation, ModelError};
 use crate::spec::{ReferenceFile, SourceText, SpecError};
+use std::collections::HashMap;
 
 /// How a derived equation compares with the published one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -97,28 +98,50 @@ pub fn audit(
             .map_err(|e| SpecError::at(source.location(name.span().start), e.to_string()))?;
         aliases.push(symbol);
     }
-    for ((name, text), symbol) in reference.aliases.iter().zip(&aliases) {
-        let body = parse_located(source, text, &table)?;
+    let names: Vec<_> = reference.aliases.keys().collect();
+    let mut bodies = Vec::with_capacity(aliases.len());
+    for text in reference.aliases.values() {
+        bodies.push(parse_located(source, text, &table)?);
+    }
+    // The same limits as the spec's definitions: no cycles, at most MAX_DEFINITION_DEPTH
+    // levels, and each alias within the engine's budgets once resolved.
+    let depths =
+        check_definition_nesting(&table, &aliases, &bodies).map_err(|(index, message)| {
+            SpecError::at(source.location(names[index].span().start), message)
+        })?;
+    for (name, (symbol, body)) in names.iter().zip(aliases.iter().zip(&bodies)) {
         table
-            .define(*symbol, body)
+            .define(*symbol, body.clone())
             .map_err(|e| SpecError::at(source.location(name.span().start), e.to_string()))?;
     }
     // Replace aliases by what they stand for, leaving the spec's own definitions folded.
+    // Resolved in order of depth, so an alias's body refers only to aliases already resolved
+    // and no walk recurses from one alias into another.
+    let mut order: Vec<usize> = (0..aliases.len()).collect();
+    order.sort_by_key(|i| depths[*i]);
+    let mut resolved: HashMap<Symbol, Expr> = HashMap::new();
+    for index in order {
+        let body = bodies[index].substitute(&|a| {
+            (a.order == 0)
+                .then(|| resolved.get(&a.symbol).cloned())
+                .flatten()
+        });
+        budget::check(&body).map_err(|why| {
+            SpecError::at(
+                source.location(names[index].span().start),
+                format!("alias `{}` is too large: {why}", names[index].get_ref()),
+            )
+        })?;
+        resolved.insert(aliases[index], body);
+    }
     let resolve_aliases = |e: &Expr| -> Expr {
-        fn go(e: &Expr, table: &SymbolTable, aliases: &[crate::expr::Symbol]) -> Expr {
-            e.substitute(&|a| {
-                (a.order == 0 && aliases.contains(&a.symbol)).then(|| {
-                    go(
-                        table.body(a.symbol).unwrap_or(&Expr::zero()),
-                        table,
-                        aliases,
-                    )
-                })
-            })
-        }
-        go(e, &table, &aliases)
+        e.substitute(&|a| {
+            (a.order == 0)
+                .then(|| resolved.get(&a.symbol).cloned())
+                .flatten()
+        })
     };
-    let fully_expanded = |e: &Expr| table.expand_definitions(e).expand();
+    let fully_expanded = |e: &Expr| table.expand_definitions_within_budget(e)?.expand();
 
     let mut equations = Vec::new();
     for published in &reference.equations {
@@ -135,13 +158,23 @@ pub fn audit(
         let published_residual = resolve_aliases(&(&lhs - &rhs));
         let derived_residual = derived.residual();
         let difference = &derived_residual - &published_residual;
-        let difference_expanded = fully_expanded(&difference);
+        let too_large = |why: Overgrown| {
+            SpecError::at(
+                source.location(published.lhs.span().start),
+                format!(
+                    "equation {} cannot be compared with the derived one: with the aliases \
+                     resolved, {why}",
+                    published.label.get_ref()
+                ),
+            )
+        };
+        let difference_expanded = fully_expanded(&difference).map_err(too_large)?;
         let (status, factor) = if difference_expanded.is_zero() {
             (Status::Match, None)
         } else {
             match constant_factor(
-                &fully_expanded(&derived_residual),
-                &fully_expanded(&published_residual),
+                &fully_expanded(&derived_residual).map_err(too_large)?,
+                &fully_expanded(&published_residual).map_err(too_large)?,
             ) {
                 Some(factor) => (Status::Scaled, Some(factor)),
                 None => (Status::Differs, None),

@@ -49,9 +49,16 @@ pub fn controllers_for(
     match source {
         ControllerSource::None => Ok(Vec::new()),
         ControllerSource::File(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| {
+            let bytes =
+                crate::spec::read_input_file(path, crate::spec::MAX_FILE_BYTES).map_err(|e| {
+                    CliError::Input(format!(
+                        "error: {}: cannot read the controllers file: {e}",
+                        path.display()
+                    ))
+                })?;
+            let text = String::from_utf8(bytes).map_err(|e| {
                 CliError::Input(format!(
-                    "error: {}: cannot read the controllers file: {e}",
+                    "error: {}: the controllers file is not UTF-8 ({e}); expected JSON text",
                     path.display()
                 ))
             })?;

@@ -412,7 +412,7 @@ pub fn generation_designs(
     if derivation.synthesis.control_weights.is_empty() || source == ControllerSource::None {
         return Ok(None);
     }
-    let bytes = std::fs::read(spec).map_err(|e| {
+    let bytes = spec::read_input_file(spec, spec::MAX_FILE_BYTES).map_err(|e| {
         CliError::Input(format!(
             "error: {}: cannot read the spec: {e}",
             spec.display()
@@ -421,7 +421,8 @@ pub fn generation_designs(
     let digest = codegen::designs::digest(&bytes);
     let record = out.join(codegen::designs::record_path(&derivation.model.name));
     if source == ControllerSource::Record
-        && let Ok(text) = std::fs::read_to_string(&record)
+        && let Ok(bytes) = spec::read_input_file(&record, spec::MAX_FILE_BYTES)
+        && let Ok(text) = String::from_utf8(bytes)
     {
         let designs = codegen::designs::Designs::parse(&text, &record)
             .map_err(|e| CliError::Input(format!("error: {e}")))?;

@@ -363,14 +363,14 @@ impl Plan {
         let equilibrium = d.linear.equilibrium.clone();
         let mut table = model.table.clone();
 
-        let output_rows = |outputs: &[crate::mechanics::model::OutputInfo]| -> Vec<OutputRow> {
+        let output_rows = |outputs: &[crate::mechanics::model::OutputInfo]| {
             outputs
                 .iter()
                 .map(|o| output_row(model, &equilibrium, &atoms, &o.expr))
-                .collect()
+                .collect::<Result<Vec<OutputRow>, CodegenError>>()
         };
-        let performance_rows = output_rows(&model.performance_outputs);
-        let measured_rows = output_rows(&model.measured_outputs);
+        let performance_rows = output_rows(&model.performance_outputs)?;
+        let measured_rows = output_rows(&model.measured_outputs)?;
 
         let residuals: Vec<Expr> = d
             .equations
@@ -378,7 +378,10 @@ impl Plan {
             .iter()
             .map(|e| model.table.expand_definitions(&e.residual()))
             .collect();
-        let nonlinear = residuals.iter().any(|r| !is_linear(&r.expand(), model));
+        let mut nonlinear = false;
+        for r in &residuals {
+            nonlinear |= !is_linear(&expanded(r)?, model);
+        }
         let rates: BTreeSet<Atom> = atoms.rates.iter().copied().collect();
         let includes_rates = !rates.is_empty()
             && (d.linear.g_rate_sym.iter().flatten().any(|e| !e.is_zero())
@@ -765,9 +768,9 @@ fn solved(
 
 /// `e` at the operating point: coordinates at the equilibrium, every other time-varying atom
 /// at zero, parameters kept.
-fn at_operating_point(e: &Expr, model: &Model, equilibrium: &[f64]) -> Expr {
+fn at_operating_point(e: &Expr, model: &Model, equilibrium: &[f64]) -> Result<Expr, CodegenError> {
     let table = &model.table;
-    e.substitute(&|a| match table.kind(a.symbol) {
+    let at_rest = e.substitute(&|a| match table.kind(a.symbol) {
         SymbolKind::Parameter => None,
         SymbolKind::Coordinate if a.order == 0 => {
             let value = model.coordinate_index(a).map_or(0.0, |i| equilibrium[i]);
@@ -778,28 +781,41 @@ fn at_operating_point(e: &Expr, model: &Model, equilibrium: &[f64]) -> Expr {
             })
         }
         _ => Some(Expr::zero()),
-    })
-    .expand()
+    });
+    expanded(&at_rest)
 }
 
-fn output_row(model: &Model, equilibrium: &[f64], atoms: &Atoms, output: &Expr) -> OutputRow {
+/// `e` multiplied out. The mechanics phase multiplied out the equations and outputs these
+/// expressions come from within the engine's budgets, so this fails only on a model built
+/// some other way; it is still an error, not a panic.
+fn expanded(e: &Expr) -> Result<Expr, CodegenError> {
+    e.expand()
+        .map_err(|why| CodegenError::Unsupported(format!("an equation is too large: {why}")))
+}
+
+fn output_row(
+    model: &Model,
+    equilibrium: &[f64],
+    atoms: &Atoms,
+    output: &Expr,
+) -> Result<OutputRow, CodegenError> {
     let expanded = model.table.expand_definitions(output);
     let contained = expanded.atoms();
     let derivative = |a: &Atom| {
         if !contained.contains(a) {
-            return Expr::zero();
+            return Ok(Expr::zero());
         }
         at_operating_point(&partial(&expanded, *a, &model.table), model, equilibrium)
     };
-    let all = |list: &[Atom]| list.iter().map(derivative).collect();
-    OutputRow {
-        position: all(&atoms.positions),
-        velocity: all(&atoms.velocities),
-        acceleration: all(&atoms.accelerations),
-        control: all(&atoms.controls),
-        disturbance: all(&atoms.disturbances),
-        rate: all(&atoms.rates),
-    }
+    let all = |list: &[Atom]| list.iter().map(derivative).collect::<Result<Vec<_>, _>>();
+    Ok(OutputRow {
+        position: all(&atoms.positions)?,
+        velocity: all(&atoms.velocities)?,
+        acceleration: all(&atoms.accelerations)?,
+        control: all(&atoms.controls)?,
+        disturbance: all(&atoms.disturbances)?,
+        rate: all(&atoms.rates)?,
+    })
 }
 
 /// Whether an expanded residual is affine in the time-varying atoms with coefficients in the

@@ -11,6 +11,7 @@
 //!   time (coordinates, inputs, definitions) and 0 for parameters.
 
 use super::Expr;
+use super::budget::Overgrown;
 use super::node::{Func, Node, symbol_bit};
 use super::number::Number;
 use super::symbols::{Atom, SymbolKind, SymbolTable};
@@ -127,6 +128,18 @@ pub struct LinearForm {
     pub remainder: Expr,
 }
 
+/// Why [`linear_coefficients`] has no linear form.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NotLinear {
+    /// This term is not linear in the atoms (a product of two of them, a power, or one
+    /// inside a function).
+    #[error("a term is not linear in the atoms: {0:?}")]
+    Term(Expr),
+    /// The expression is too large to multiply out.
+    #[error(transparent)]
+    Overgrown(#[from] Overgrown),
+}
+
 /// Extracts the coefficients of the given atoms from `e` after expanding definitions and
 /// products. Fails with the offending term when `e` is not linear in them (a product of two of
 /// them, a power, or one inside a function).
@@ -134,8 +147,8 @@ pub fn linear_coefficients(
     e: &Expr,
     atoms: &[Atom],
     table: &SymbolTable,
-) -> Result<LinearForm, Expr> {
-    let expanded = table.expand_definitions(e).expand();
+) -> Result<LinearForm, NotLinear> {
+    let expanded = table.expand_definitions_within_budget(e)?.expand()?;
     let mut coefficients: Vec<Vec<(Number, Expr)>> = vec![Vec::new(); atoms.len()];
     let mut remainder = Vec::new();
     for (c, term) in expanded.terms() {
@@ -150,11 +163,11 @@ pub fn linear_coefficients(
                 let index = atoms.iter().position(|x| x == a).unwrap_or(0);
                 let rest = term.clone() / Expr::atom(*a);
                 if rest.atoms().contains(a) {
-                    return Err(term.scale(c));
+                    return Err(NotLinear::Term(term.scale(c)));
                 }
                 coefficients[index].push((c, rest));
             }
-            _ => return Err(term.scale(c)),
+            _ => return Err(NotLinear::Term(term.scale(c))),
         }
     }
     Ok(LinearForm {

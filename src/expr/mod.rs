@@ -22,6 +22,7 @@
 //! # let _ = k;
 //! ```
 
+pub mod budget;
 pub mod calculus;
 pub mod lower;
 pub mod node;
@@ -31,8 +32,10 @@ pub mod print;
 pub mod symbols;
 pub mod transform;
 
+pub use budget::Overgrown;
 pub use calculus::{
-    LinearForm, gradient, linear_coefficients, nth_time_derivative, partial, time_derivative,
+    LinearForm, NotLinear, gradient, linear_coefficients, nth_time_derivative, partial,
+    time_derivative,
 };
 pub use lower::{Program, lower};
 pub use node::{Expr, Func, Node};

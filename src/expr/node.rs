@@ -17,7 +17,7 @@
 //!
 //! Products of sums are not multiplied out automatically; [`Expr::expand`] does that.
 
-use super::number::{Number, Rational};
+use super::number::{Number, Rational, gcd};
 use super::symbols::{Atom, Symbol};
 use std::cmp::Ordering;
 use std::collections::BTreeSet;
@@ -98,6 +98,12 @@ struct Inner {
     node: Node,
     /// Bit `id % 64` is set for every symbol id in the expression: a quick "cannot contain" test.
     mask: u64,
+    /// Nodes on the longest path from here to a leaf (a leaf has depth 1), so that the engine's
+    /// budgets can refuse an expression too deep for its recursive walks in O(1).
+    depth: u32,
+    /// Nodes of the tree, shared subtrees counted each time they occur (what a walk that
+    /// does not memoize visits), saturating at `u64::MAX`.
+    tree_size: u64,
 }
 
 /// An expression in canonical form (cheap to clone).
@@ -148,7 +154,43 @@ impl Expr {
             Node::Func(_, arg) => arg.mask(),
             Node::Add(terms, _) => terms.iter().fold(0, |m, (t, _)| m | t.mask()),
         };
-        Expr(Rc::new(Inner { node, mask }))
+        // Depth and size as `size()` counts them: a sum's coefficient is one node per term.
+        let (depth, tree_size) = match &node {
+            Node::Num(_) | Node::Atom(_) => (1, 1),
+            Node::Mul(factors) => factors.iter().fold((1, 1u64), |(d, n), (b, e)| {
+                (
+                    d.max(1 + b.depth().max(e.depth())),
+                    n.saturating_add(b.tree_size())
+                        .saturating_add(e.tree_size()),
+                )
+            }),
+            Node::Func(_, arg) => (1 + arg.depth(), arg.tree_size().saturating_add(1)),
+            Node::Add(terms, _) => terms.iter().fold((1, 1u64), |(d, n), (t, _)| {
+                (
+                    d.max(1 + t.depth()),
+                    n.saturating_add(t.tree_size()).saturating_add(1),
+                )
+            }),
+        };
+        Expr(Rc::new(Inner {
+            node,
+            mask,
+            depth: depth.min(u32::MAX as usize) as u32,
+            tree_size,
+        }))
+    }
+
+    /// Nodes on the longest path from the root to a leaf (1 for a number or an atom).
+    pub fn depth(&self) -> usize {
+        self.0.depth as usize
+    }
+
+    /// Nodes of the tree with shared subtrees counted each time they occur, like [`size`]
+    /// (saturating); O(1), kept in the node.
+    ///
+    /// [`size`]: Expr::size
+    pub fn tree_size(&self) -> u64 {
+        self.0.tree_size
     }
 
     /// The node, for matching on the structure.
@@ -244,14 +286,10 @@ impl Expr {
         }
     }
 
-    /// Number of nodes in the tree (shared subtrees counted each time they occur).
+    /// Number of nodes in the tree (shared subtrees counted each time they occur); the
+    /// [`tree_size`](Expr::tree_size) as a `usize`, saturating.
     pub fn size(&self) -> usize {
-        1 + match self.node() {
-            Node::Num(_) | Node::Atom(_) => 0,
-            Node::Mul(factors) => factors.iter().map(|(b, e)| b.size() + e.size()).sum(),
-            Node::Func(_, arg) => arg.size(),
-            Node::Add(terms, _) => terms.iter().map(|(t, _)| t.size() + 1).sum(),
-        }
+        usize::try_from(self.tree_size()).unwrap_or(usize::MAX)
     }
 
     /// Splits off the numeric coefficient: `3·x·y` gives `(3, x·y)`, a number `n` gives `(n, 1)`.
@@ -428,13 +466,6 @@ fn primitive_part(sum: &Expr) -> (Number, Expr) {
     (content, sum.scale(inverse))
 }
 
-fn gcd(mut a: u128, mut b: u128) -> u128 {
-    while b != 0 {
-        (a, b) = (b, a % b);
-    }
-    a
-}
-
 /// Sorts and merges factors, then applies the coefficient.
 fn finish_product(mut coefficient: Number, mut factors: Vec<(Expr, Expr)>) -> Expr {
     if coefficient.is_zero() {
@@ -458,9 +489,19 @@ fn finish_product(mut coefficient: Number, mut factors: Vec<(Expr, Expr)>) -> Ex
         }
         if is_canonical_factor(&base, &exponent) {
             out.push((base, exponent));
+            continue;
+        }
+        let reduced = power(&base, &exponent);
+        // `power` returning the factor unchanged means it is as reduced as it gets; finishing
+        // again would reduce it again, forever (this was `0^(-1/2)`, the derivative of √f at
+        // f = 0, recursing until the stack overflowed).
+        let unchanged = matches!(reduced.node(), Node::Mul(f)
+            if f.len() == 1 && f[0].0 == base && f[0].1 == exponent);
+        if unchanged {
+            out.push((base, exponent));
         } else {
             reduced_any = true;
-            push_factor(&power(&base, &exponent), &mut coefficient, &mut out);
+            push_factor(&reduced, &mut coefficient, &mut out);
         }
     }
     if reduced_any {
@@ -558,8 +599,14 @@ fn numeric_power(base: Number, exponent: Number) -> Expr {
         // 0^negative has no value; it becomes an infinite float that evaluation reports.
         return Expr::num(base.powi(n).unwrap_or(Number::Float(f64::INFINITY)));
     }
-    if base.is_zero() && !exponent.is_negative() {
-        return Expr::zero();
+    if base.is_zero() {
+        // 0^(p/q): zero for a positive exponent; for a negative one (the derivative of √x at
+        // x = 0) no finite value, like 0^negative above.
+        return Expr::num(if exponent.is_negative() {
+            Number::Float(f64::INFINITY)
+        } else {
+            Number::zero()
+        });
     }
     match (base, exponent) {
         (Number::Rational(_), Number::Rational(r)) => match base.exact_root_power(r) {
@@ -570,14 +617,12 @@ fn numeric_power(base: Number, exponent: Number) -> Expr {
                 if whole == Rational::from_integer(0) {
                     raw_power(Expr::num(base), Expr::num(exponent))
                 } else {
-                    let rest = r - whole;
+                    // |r − trunc(r)| < 1 with r's denominator: exact, cannot overflow.
+                    let rest = exponent.add(Number::Rational(whole).neg());
                     let scale = base
                         .powi(*whole.numer())
                         .unwrap_or(Number::Float(f64::INFINITY));
-                    Expr::linear_combination([(
-                        scale,
-                        raw_power(Expr::num(base), Expr::num(Number::Rational(rest))),
-                    )])
+                    Expr::linear_combination([(scale, raw_power(Expr::num(base), Expr::num(rest)))])
                 }
             }
         },
@@ -746,6 +791,45 @@ mod tests {
         assert_eq!(Expr::int(2).sqrt() * Expr::int(2).sqrt(), Expr::int(2));
         assert_eq!(Expr::int(2).powi(-2), Expr::rational(1, 4));
         assert!(matches!(Expr::int(2).sqrt().node(), Node::Mul(_)));
+    }
+
+    #[test]
+    fn fractional_powers_of_zero_terminate() {
+        // The derivative of √x, x^(1/3) at x = 0: no finite value, and no endless reduction.
+        let infinite = Expr::num(Number::Float(f64::INFINITY));
+        assert_eq!(Expr::zero().pow(&Expr::rational(-1, 2)), infinite);
+        assert_eq!(Expr::zero().pow(&Expr::rational(-2, 3)), infinite);
+        assert_eq!(Expr::zero().pow(&Expr::rational(3, 2)), Expr::zero());
+        let half_derivative =
+            Expr::product([Expr::rational(1, 2), x().pow(&Expr::rational(-1, 2))]);
+        let at_zero = half_derivative.substitute(&|_| Some(Expr::zero()));
+        assert!(
+            at_zero
+                .as_number()
+                .is_some_and(|n| n.to_f64().is_infinite())
+        );
+        // A raw factor that `power` leaves unchanged ends the product instead of looping.
+        let raw = raw_power(Expr::int(-2), Expr::rational(1, 2));
+        let product = Expr::product([raw.clone(), y()]);
+        assert!(
+            matches!(product.node(), Node::Mul(f) if f.len() == 2 && f.iter().any(|(b, _)| *b == Expr::int(-2)))
+        );
+    }
+
+    #[test]
+    fn depth_and_size_are_kept_in_the_node() {
+        fn counted(e: &Expr) -> u64 {
+            1 + match e.node() {
+                Node::Num(_) | Node::Atom(_) => 0,
+                Node::Mul(f) => f.iter().map(|(b, e)| counted(b) + counted(e)).sum(),
+                Node::Func(_, arg) => counted(arg),
+                Node::Add(terms, _) => terms.iter().map(|(t, _)| counted(t) + 1).sum(),
+            }
+        }
+        let e = (x() + y()).apply(Func::Sin) * x();
+        assert_eq!(e.tree_size(), counted(&e));
+        assert_eq!(e.depth(), 4); // Mul → sin → Add → atom
+        assert_eq!(x().depth(), 1);
     }
 
     #[test]

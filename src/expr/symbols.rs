@@ -103,6 +103,10 @@ pub struct SymbolTable {
     definition_mask: u64,
     /// `der(body, n)` of definitions, computed once (see [`SymbolTable::definition_value`]).
     pub(crate) definition_values: RefCell<HashMap<Atom, Expr>>,
+    /// The same with every definition inside substituted too (see
+    /// [`SymbolTable::expand_definitions`]): computed once per atom, so a definition used many
+    /// times is expanded once and shared, not once per use.
+    pub(crate) expanded_definitions: RefCell<HashMap<Atom, Expr>>,
 }
 
 impl SymbolTable {
@@ -133,6 +137,7 @@ impl SymbolTable {
     /// make definitions refer to themselves.
     pub fn define(&mut self, symbol: Symbol, body: Expr) -> Result<(), SymbolError> {
         self.definition_values.borrow_mut().clear();
+        self.expanded_definitions.borrow_mut().clear();
         let previous = self.symbols[symbol.0 as usize].body.replace(body);
         if let Some(cycle) = self.find_cycle(symbol) {
             self.symbols[symbol.0 as usize].body = previous;

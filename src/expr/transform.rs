@@ -1,6 +1,7 @@
 //! Whole-expression transformations: expansion, substitution, definitions, numeric evaluation.
 
 use super::Expr;
+use super::budget::{self, ExpansionBudget, Overgrown};
 use super::calculus::nth_time_derivative;
 use super::node::Node;
 use super::number::Number;
@@ -10,39 +11,57 @@ impl Expr {
     /// Multiplies out products of sums and positive integer powers of sums, recursively
     /// (also inside function arguments and exponents). The result is a canonical sum of
     /// products with no sum left as a factor, except under negative or fractional powers.
-    pub fn expand(&self) -> Expr {
-        match self.node() {
+    ///
+    /// Refused ([`Overgrown`]) when the work or the result exceeds the budgets of
+    /// [`budget`](super::budget): the number of terms, the term products computed, the size.
+    pub fn expand(&self) -> Result<Expr, Overgrown> {
+        let expanded = self.expand_within(&mut ExpansionBudget::default())?;
+        budget::check(&expanded)?;
+        Ok(expanded)
+    }
+
+    fn expand_within(&self, spent: &mut ExpansionBudget) -> Result<Expr, Overgrown> {
+        Ok(match self.node() {
             Node::Num(_) | Node::Atom(_) => self.clone(),
-            Node::Func(f, arg) => arg.expand().apply(*f),
-            Node::Add(terms, constant) => Expr::linear_combination(
-                std::iter::once((*constant, Expr::one()))
-                    .chain(terms.iter().map(|(t, c)| (*c, t.expand()))),
-            ),
+            Node::Func(f, arg) => arg.expand_within(spent)?.apply(*f),
+            Node::Add(terms, constant) => {
+                let mut expanded = Vec::with_capacity(terms.len() + 1);
+                expanded.push((*constant, Expr::one()));
+                for (t, c) in terms {
+                    expanded.push((*c, t.expand_within(spent)?));
+                }
+                let sum = Expr::linear_combination(expanded);
+                ExpansionBudget::check_terms(&sum.terms())?;
+                sum
+            }
             Node::Mul(factors) => {
                 // Running product as a list of (coefficient, term); each factor multiplies it out.
                 let mut product: Vec<(Number, Expr)> = vec![(Number::one(), Expr::one())];
                 for (base, exponent) in factors {
-                    let base = base.expand();
-                    let exponent = exponent.expand();
+                    let base = base.expand_within(spent)?;
+                    let exponent = exponent.expand_within(spent)?;
                     let repeat = exponent
                         .as_number()
                         .and_then(|n| n.as_integer())
                         .filter(|n| *n > 0);
                     match (base.node(), repeat) {
                         (Node::Add(..), Some(n)) => {
+                            let terms = base.terms();
+                            // Every round multiplies by the whole sum, so a huge power runs out
+                            // of work before it runs for long (each round books its products).
                             for _ in 0..n {
-                                product = multiply_out(&product, &base.terms());
+                                product = multiply_out(&product, &terms, spent)?;
                             }
                         }
                         _ => {
                             let factor = base.pow(&exponent);
-                            product = multiply_out(&product, &factor.terms());
+                            product = multiply_out(&product, &factor.terms(), spent)?;
                         }
                     }
                 }
                 Expr::linear_combination(product)
             }
-        }
+        })
     }
 
     /// Replaces atoms: `replace(a)` gives the new expression for atom `a`, or `None` to keep it.
@@ -98,8 +117,13 @@ fn has_sum_factor(e: &Expr) -> bool {
     })
 }
 
-/// `(Σ a) · (Σ b)` term by term.
-fn multiply_out(left: &[(Number, Expr)], right: &[(Number, Expr)]) -> Vec<(Number, Expr)> {
+/// `(Σ a) · (Σ b)` term by term, booked in `spent`.
+fn multiply_out(
+    left: &[(Number, Expr)],
+    right: &[(Number, Expr)],
+    spent: &mut ExpansionBudget,
+) -> Result<Vec<(Number, Expr)>, Overgrown> {
+    spent.spend(left.len(), right.len())?;
     let mut out = Vec::with_capacity(left.len() * right.len());
     for (ca, ta) in left {
         for (cb, tb) in right {
@@ -108,13 +132,15 @@ fn multiply_out(left: &[(Number, Expr)], right: &[(Number, Expr)]) -> Vec<(Numbe
             // product: `s^(3/2)·s^(3/2)` with s = k² + 4/3 is the canonical (3k² + 4)³/27, a
             // scaled term; multiply those out too.
             if has_sum_factor(&product) || matches!(product.node(), Node::Add(..)) {
-                product = product.expand();
+                product = product.expand_within(spent)?;
             }
             out.push((ca.mul(*cb), product));
         }
     }
     // Collect like terms now so repeated multiplication does not blow up.
-    Expr::linear_combination(out).terms()
+    let collected = Expr::linear_combination(out).terms();
+    ExpansionBudget::check_terms(&collected)?;
+    Ok(collected)
 }
 
 impl SymbolTable {
@@ -137,13 +163,38 @@ impl SymbolTable {
 
     /// Replaces every definition (and time derivative of one) by its value, recursively, so the
     /// result is in coordinates, inputs and parameters only.
+    ///
+    /// Each definition atom is expanded once and the result shared, so this takes time in
+    /// the size of the bodies, not of the result; the result's [`Expr::tree_size`] says how
+    /// large it is to walk (see [`budget`](super::budget) and
+    /// [`SymbolTable::expand_definitions_within_budget`]).
     pub fn expand_definitions(&self, e: &Expr) -> Expr {
         if e.mask() & self.definition_mask() == 0 {
             return e.clone();
         }
         e.substitute(&|a| {
             (self.kind(a.symbol) == SymbolKind::Definition && self.body(a.symbol).is_some())
-                .then(|| self.expand_definitions(&self.definition_value(a)))
+                .then(|| self.expanded_definition(a))
         })
+    }
+
+    /// [`expand_definitions`](Self::expand_definitions), refused when the result is too large
+    /// or too deep for the engine's walks.
+    pub fn expand_definitions_within_budget(&self, e: &Expr) -> Result<Expr, Overgrown> {
+        let expanded = self.expand_definitions(e);
+        budget::check(&expanded)?;
+        Ok(expanded)
+    }
+
+    /// The fully expanded value of one definition atom, computed once.
+    fn expanded_definition(&self, atom: Atom) -> Expr {
+        if let Some(value) = self.expanded_definitions.borrow().get(&atom) {
+            return value.clone();
+        }
+        let value = self.expand_definitions(&self.definition_value(atom));
+        self.expanded_definitions
+            .borrow_mut()
+            .insert(atom, value.clone());
+        value
     }
 }

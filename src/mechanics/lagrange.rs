@@ -13,6 +13,16 @@
 
 use super::model::Model;
 use crate::expr::{Atom, Expr, partial, time_derivative};
+use crate::spec::Location;
+
+/// A part of an equation's residual and the spec expression it comes from.
+#[derive(Clone, Debug)]
+pub struct Contribution {
+    /// The part of `lhs − rhs` (a generalized force enters negated).
+    pub expr: Expr,
+    /// Where the energy term or force it comes from is written.
+    pub origin: Location,
+}
 
 /// One equation of motion: `lhs = rhs`, with `lhs` the energy part and `rhs = Qᵢ`.
 #[derive(Clone, Debug)]
@@ -23,6 +33,9 @@ pub struct Equation {
     pub lhs: Expr,
     /// The generalized force `Qᵢ`.
     pub rhs: Expr,
+    /// The residual `lhs − rhs` split by the element (or energy string, or force) each part
+    /// comes from, so that an error in a later phase can point at the element responsible.
+    pub contributions: Vec<Contribution>,
 }
 
 impl Equation {
@@ -46,41 +59,65 @@ impl EquationsOfMotion {
         let table = &model.table;
         let mut lhs: Vec<Vec<Expr>> = vec![Vec::new(); n];
         let mut rhs: Vec<Vec<Expr>> = vec![Vec::new(); n];
+        let mut contributions: Vec<Vec<Contribution>> = vec![Vec::new(); n];
+        let mut add = |i: usize, side: &mut Vec<Vec<Expr>>, expr: Expr, sign: i128, origin| {
+            contributions[i].push(Contribution {
+                expr: expr.scale(crate::expr::Number::int(sign)),
+                origin,
+            });
+            side[i].push(expr);
+        };
         let position = |i: usize| Atom::of(model.coordinates[i].symbol);
         let velocity = |i: usize| position(i).differentiated();
         for term in &model.kinetic {
-            for i in model.coordinates_in(term) {
-                let momentum = partial(term, velocity(i), table);
-                lhs[i].push(time_derivative(&momentum, table));
-                lhs[i].push(-partial(term, position(i), table));
+            for i in model.coordinates_in(&term.expr) {
+                let momentum = partial(&term.expr, velocity(i), table);
+                let part =
+                    time_derivative(&momentum, table) - partial(&term.expr, position(i), table);
+                add(i, &mut lhs, part, 1, term.origin.clone());
             }
         }
         for term in &model.potential {
-            for i in model.coordinates_in(term) {
-                lhs[i].push(partial(term, position(i), table));
+            for i in model.coordinates_in(&term.expr) {
+                add(
+                    i,
+                    &mut lhs,
+                    partial(&term.expr, position(i), table),
+                    1,
+                    term.origin.clone(),
+                );
             }
         }
         for term in &model.dissipation {
-            for i in model.coordinates_in(term) {
-                lhs[i].push(partial(term, velocity(i), table));
+            for i in model.coordinates_in(&term.expr) {
+                add(
+                    i,
+                    &mut lhs,
+                    partial(&term.expr, velocity(i), table),
+                    1,
+                    term.origin.clone(),
+                );
             }
         }
         for actuator in &model.actuators {
             for i in model.coordinates_in(&actuator.along) {
-                rhs[i].push(&actuator.force * partial(&actuator.along, position(i), table));
+                let force = &actuator.force * partial(&actuator.along, position(i), table);
+                add(i, &mut rhs, force, -1, actuator.origin.clone());
             }
         }
         for (i, force) in &model.raw_forces {
-            rhs[*i].push(force.clone());
+            add(*i, &mut rhs, force.expr.clone(), -1, force.origin.clone());
         }
         let equations = lhs
             .into_iter()
             .zip(rhs)
+            .zip(contributions)
             .enumerate()
-            .map(|(coordinate, (l, r))| Equation {
+            .map(|(coordinate, ((l, r), contributions))| Equation {
                 coordinate,
                 lhs: Expr::sum(l),
                 rhs: Expr::sum(r),
+                contributions,
             })
             .collect();
         EquationsOfMotion { equations }

@@ -19,7 +19,8 @@ use super::lagrange::EquationsOfMotion;
 use super::model::Model;
 use crate::expr::calculus::sparse_gradient;
 use crate::expr::node::symbol_bit;
-use crate::expr::{Atom, Expr, Number, Symbol, SymbolKind};
+use crate::expr::{Atom, Expr, Number, Symbol, SymbolKind, budget, partial};
+use crate::spec::Location;
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;
 
@@ -64,13 +65,21 @@ const MAX_NEWTON_STEPS: usize = 60;
 pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, ModelError> {
     let table = &model.table;
     // Residuals with definitions expanded and products multiplied out: a sum of monomials for a
-    // linear model, which the one-pass gradient differentiates term by term.
-    let expanded: Vec<Expr> = eom
-        .equations
-        .iter()
-        .map(|e| table.expand_definitions(&e.residual()).expand())
-        .collect();
-    check_orders(model, &expanded)?;
+    // linear model, which the one-pass gradient differentiates term by term. Each element's
+    // part is expanded on its own, so an error can point at the element.
+    let parts = expanded_parts(model, eom)?;
+    let mut expanded = Vec::with_capacity(parts.len());
+    for (i, parts) in parts.iter().enumerate() {
+        let residual = Expr::sum(parts.iter().map(|p| p.expr.clone()));
+        budget::check(&residual).map_err(|why| ModelError::Unsupported {
+            location: model.coordinates[i].location.clone(),
+            message: format!(
+                "the equation of motion of `{}` is too large: {why}",
+                model.coordinates[i].name
+            ),
+        })?;
+        expanded.push(residual);
+    }
     let coordinates: Vec<Atom> = model
         .coordinates
         .iter()
@@ -130,7 +139,7 @@ pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, 
             .collect()
     };
     let stiffness_in_q = jacobian(2, 1);
-    let equilibrium = static_equilibrium(model, &expanded, &stiffness_in_q)?;
+    let equilibrium = static_equilibrium(model, &expanded, &stiffness_in_q, &parts)?;
 
     // Entries of a linear model hold parameters only; the others get the operating point.
     let time_varying_bits = (0..table.len() as u32)
@@ -141,7 +150,7 @@ pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, 
         if e.mask() & time_varying_bits == 0 {
             return e.clone();
         }
-        e.substitute(&|a| match table.kind(a.symbol) {
+        let substituted = e.substitute(&|a| match table.kind(a.symbol) {
             SymbolKind::Parameter => None,
             SymbolKind::Coordinate if a.order == 0 => {
                 let value = model.coordinate_index(a).map_or(0.0, |i| equilibrium[i]);
@@ -152,8 +161,11 @@ pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, 
                 })
             }
             _ => Some(Expr::zero()),
-        })
-        .expand()
+        });
+        // Substituting numbers does not make an expanded entry larger, so this multiplies
+        // out within the budgets the residual passed; an entry that still fails keeps its
+        // substituted form, which has the same value.
+        substituted.expand().unwrap_or(substituted)
     };
     let at_operating_point = |m: SymbolicMatrix| -> SymbolicMatrix {
         m.into_iter()
@@ -182,7 +194,7 @@ pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, 
     };
     let n = coordinates.len();
     let linear = LinearModel {
-        equilibrium,
+        equilibrium: equilibrium.clone(),
         m: numeric(&m_sym, n),
         c: numeric(&c_sym, n),
         k: numeric(&k_sym, n),
@@ -196,34 +208,76 @@ pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, 
         g_sym,
         g_rate_sym,
     };
-    check_finite(model, &linear)?;
+    check_finite(model, &linear, &parts, &groups, &at_rest)?;
     Ok(linear)
 }
 
+/// A part of an expanded residual and where it comes from.
+struct Part {
+    expr: Expr,
+    origin: Location,
+}
+
+/// Every equation's contributions with definitions expanded and multiplied out, within the
+/// engine's budgets, and with the derivative orders the state-space form takes; errors point
+/// at the element a part comes from.
+fn expanded_parts(model: &Model, eom: &EquationsOfMotion) -> Result<Vec<Vec<Part>>, ModelError> {
+    let table = &model.table;
+    eom.equations
+        .iter()
+        .map(|equation| {
+            let name = &model.coordinates[equation.coordinate].name;
+            equation
+                .contributions
+                .iter()
+                .map(|c| {
+                    let expr = table
+                        .expand_definitions_within_budget(&c.expr)
+                        .and_then(|e| e.expand())
+                        .map_err(|why| ModelError::Unsupported {
+                            location: c.origin.clone(),
+                            message: format!(
+                                "the term this gives the equation of motion of `{name}` is too \
+                                 large: {why}"
+                            ),
+                        })?;
+                    check_orders(model, name, &expr).map_err(|message| {
+                        ModelError::Unsupported {
+                            location: c.origin.clone(),
+                            message,
+                        }
+                    })?;
+                    Ok(Part {
+                        expr,
+                        origin: c.origin.clone(),
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// The equations may contain q, q̇, q̈, u, d and ḋ; anything else cannot be put in state-space
-/// form here.
-fn check_orders(model: &Model, residuals: &[Expr]) -> Result<(), ModelError> {
-    for (i, r) in residuals.iter().enumerate() {
-        for atom in model.table.expand_definitions(r).atoms() {
-            let kind = model.table.kind(atom.symbol);
-            let limit = match kind {
-                SymbolKind::Coordinate => 2,
-                SymbolKind::Disturbance => 1,
-                SymbolKind::Parameter
-                | SymbolKind::Control
-                | SymbolKind::Definition
-                | SymbolKind::Variable => 0,
-            };
-            if atom.order > limit {
-                return Err(ModelError::Unsupported(format!(
-                    "the equation of `{}` contains the derivative of order {} of the {} `{}`; \
-                     expected at most {limit} (the state-space form needs q, q̇, q̈, u, d and ḋ)",
-                    model.coordinates[i].name,
-                    atom.order,
-                    kind.noun(),
-                    model.table.name(atom.symbol)
-                )));
-            }
+/// form here. `expanded` has its definitions expanded.
+fn check_orders(model: &Model, coordinate: &str, expanded: &Expr) -> Result<(), String> {
+    for atom in expanded.atoms() {
+        let kind = model.table.kind(atom.symbol);
+        let limit = match kind {
+            SymbolKind::Coordinate => 2,
+            SymbolKind::Disturbance => 1,
+            SymbolKind::Parameter
+            | SymbolKind::Control
+            | SymbolKind::Definition
+            | SymbolKind::Variable => 0,
+        };
+        if atom.order > limit {
+            return Err(format!(
+                "this gives the equation of `{coordinate}` the derivative of order {} of the {} \
+                 `{}`; expected at most {limit} (the state-space form needs q, q̇, q̈, u, d and ḋ)",
+                atom.order,
+                kind.noun(),
+                model.table.name(atom.symbol)
+            ));
         }
     }
     Ok(())
@@ -236,6 +290,7 @@ fn static_equilibrium(
     model: &Model,
     residuals: &[Expr],
     jacobian: &[Vec<Expr>],
+    parts: &[Vec<Part>],
 ) -> Result<Vec<f64>, ModelError> {
     let n = model.coordinates.len();
     let evaluate_at = |q: &DVector<f64>, e: &Expr| {
@@ -253,11 +308,28 @@ fn static_equilibrium(
     let tolerance = 1e-9 * force_scale;
     for _ in 0..MAX_NEWTON_STEPS {
         let r = DVector::from_iterator(n, residuals.iter().map(|e| evaluate_at(&q, e)));
-        if !r.iter().all(|v| v.is_finite()) {
-            return Err(ModelError::Unsupported(
-                "the static equations are not finite at the trial point; check parameter values"
-                    .into(),
-            ));
+        if let Some(i) = r.iter().position(|v| !v.is_finite()) {
+            // The part of equation i that is not finite there, by itself.
+            let culprit = parts[i]
+                .iter()
+                .find(|p| !evaluate_at(&q, &p.expr).is_finite());
+            return Err(ModelError::Unsupported {
+                location: culprit
+                    .map_or(&model.coordinates[i].location, |p| &p.origin)
+                    .clone(),
+                message: format!(
+                    "the static equation of `{}` is not finite at {}: {} (a division by a \
+                     parameter that is zero, ln(0), ...); expected finite forces at rest \
+                     (check the parameter values)",
+                    model.coordinates[i].name,
+                    describe_point(model, &q),
+                    if culprit.is_some() {
+                        "this term evaluates to an infinite or undefined value"
+                    } else {
+                        "its terms cancel to an undefined value"
+                    }
+                ),
+            });
         }
         if r.amax() <= tolerance {
             return Ok(q
@@ -266,12 +338,25 @@ fn static_equilibrium(
                 .collect());
         }
         let k = DMatrix::from_fn(n, n, |i, j| evaluate_at(&q, &jacobian[i][j]));
-        if !k.iter().all(|v| v.is_finite()) {
-            return Err(ModelError::Unsupported(
-                "the stiffness of the static equations is not finite at the trial point; check \
-                 parameter values"
-                    .into(),
-            ));
+        if let Some(index) = k.iter().position(|v| !v.is_finite()) {
+            let (i, j) = (index % n, index / n);
+            let by = Atom::of(model.coordinates[j].symbol);
+            let culprit = parts[i]
+                .iter()
+                .find(|p| !evaluate_at(&q, &partial(&p.expr, by, &model.table)).is_finite());
+            return Err(ModelError::Unsupported {
+                location: culprit
+                    .map_or(&model.coordinates[i].location, |p| &p.origin)
+                    .clone(),
+                message: format!(
+                    "the static equation of `{}` has no finite derivative by `{}` at {} (a term \
+                     like √x or x^(1/3) at x = 0, or a division by a parameter that is zero); \
+                     expected equations that are smooth there",
+                    model.coordinates[i].name,
+                    model.coordinates[j].name,
+                    describe_point(model, &q),
+                ),
+            });
         }
         // LU is enough when K is regular; the least-squares step is for singular K, also when
         // rounding makes it regular in floating point (a pivot of some ε·‖K‖: with a = 0.1,
@@ -288,22 +373,50 @@ fn static_equilibrium(
         let r_next = DVector::from_iterator(n, residuals.iter().map(|e| evaluate_at(&next, e)));
         // Negated so that a NaN residual counts as "not reduced".
         if !(r_next.amax() < r.amax()) {
-            let unbalanced: Vec<String> = (0..n)
-                .filter(|i| r_next[*i].abs() > tolerance)
-                .map(|i| format!("`{}` ({:.6e})", model.coordinates[i].name, -r_next[i]))
+            let unbalanced: Vec<usize> = (0..n).filter(|i| r_next[*i].abs() > tolerance).collect();
+            let first = unbalanced.first().copied().unwrap_or(0);
+            let names: Vec<String> = unbalanced
+                .iter()
+                .map(|&i| format!("`{}` ({:.6e})", model.coordinates[i].name, -r_next[i]))
                 .collect();
-            return Err(ModelError::NoEquilibrium(format!(
-                "no static equilibrium: the constant forces on {} are not balanced by any spring \
-                 (the potential energy has no stationary point); expected springs that hold every \
-                 coordinate gravity or a constant force acts on",
-                unbalanced.join(", ")
-            )));
+            return Err(ModelError::NoEquilibrium {
+                location: model.coordinates[first].location.clone(),
+                message: format!(
+                    "no static equilibrium: the constant forces on {} are not balanced by any \
+                     spring (the potential energy has no stationary point); expected springs \
+                     that hold every coordinate gravity or a constant force acts on",
+                    if names.is_empty() {
+                        "the coordinates".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                ),
+            });
         }
         q = next;
     }
-    Err(ModelError::NoEquilibrium(format!(
-        "no static equilibrium found: Newton's method did not converge in {MAX_NEWTON_STEPS} steps"
-    )))
+    let r = DVector::from_iterator(n, residuals.iter().map(|e| evaluate_at(&q, e)));
+    Err(ModelError::NoEquilibrium {
+        location: model.coordinates[r.iamax()].location.clone(),
+        message: format!(
+            "no static equilibrium found: Newton's method did not converge in {MAX_NEWTON_STEPS} \
+             steps (the largest unbalanced force is on this coordinate); expected a potential \
+             energy with a stationary point near the free lengths"
+        ),
+    })
+}
+
+/// `z_s = 0, z_u = -0.01` for a message (at most 4 coordinates named).
+fn describe_point(model: &Model, q: &DVector<f64>) -> String {
+    let shown: Vec<String> = model
+        .coordinates
+        .iter()
+        .zip(q.iter())
+        .take(4)
+        .map(|(c, v)| format!("{} = {v:e}", c.name))
+        .collect();
+    let more = if q.len() > 4 { ", …" } else { "" };
+    format!("the trial point {}{more}", shown.join(", "))
 }
 
 /// Whether the triangular factor `u` of an LU factorization with partial pivoting has a pivot
@@ -328,23 +441,53 @@ fn least_squares(k: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
         .map_or_else(|| DVector::zeros(k.ncols()), |x| x.column(0).into_owned())
 }
 
-fn check_finite(model: &Model, linear: &LinearModel) -> Result<(), ModelError> {
-    for (name, m) in [
-        ("M", &linear.m),
-        ("C", &linear.c),
-        ("K", &linear.k),
-        ("F", &linear.f),
-        ("G", &linear.g),
-    ] {
-        if let Some((index, _)) = m.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            let (i, j) = (index % m.nrows(), index / m.nrows());
-            return Err(ModelError::Unsupported(format!(
-                "entry ({}, {}) of {name} in the equation of `{}` is not finite; check parameter values",
+/// Every entry of M, C, K, F, G and G_rate finite, or an error at the element whose term has
+/// no finite derivative at the operating point (`√f` at f = 0: the linearization does not
+/// exist there).
+fn check_finite(
+    model: &Model,
+    linear: &LinearModel,
+    parts: &[Vec<Part>],
+    groups: &[&[Atom]; 6],
+    at_rest: &dyn Fn(&Expr) -> Expr,
+) -> Result<(), ModelError> {
+    let matrices = [
+        ("M", &linear.m, groups[0]),
+        ("C", &linear.c, groups[1]),
+        ("K", &linear.k, groups[2]),
+        ("F", &linear.f, groups[3]),
+        ("G", &linear.g, groups[4]),
+        ("G_rate", &linear.g_rate, groups[5]),
+    ];
+    for (name, m, atoms) in matrices {
+        let Some(index) = m.iter().position(|v| !v.is_finite()) else {
+            continue;
+        };
+        let (i, j) = (index % m.nrows(), index / m.nrows());
+        let by = atoms[j];
+        let value_at_rest = |e: &Expr| model.evaluate_expanded(&at_rest(e), &|_| 0.0);
+        let culprit = parts[i]
+            .iter()
+            .find(|p| !value_at_rest(&partial(&p.expr, by, &model.table)).is_finite());
+        let by_name = match by.order {
+            0 => model.table.name(by.symbol).to_string(),
+            n => format!("der({}, {n})", model.table.name(by.symbol)),
+        };
+        return Err(ModelError::Unsupported {
+            location: culprit
+                .map_or(&model.coordinates[i].location, |p| &p.origin)
+                .clone(),
+            message: format!(
+                "entry ({}, {}) of {name} is not finite: the equation of `{}` has no finite \
+                 derivative by `{by_name}` at the operating point (rest, zero inputs), so it \
+                 cannot be linearized there (a term like √x or x^(1/3) at x = 0, or a division \
+                 by a parameter that is zero); expected terms that are smooth at the operating \
+                 point",
                 i + 1,
                 j + 1,
                 model.coordinates[i].name
-            )));
-        }
+            ),
+        });
     }
     Ok(())
 }

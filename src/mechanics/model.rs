@@ -7,9 +7,11 @@
 //! cost grows with the number of terms, not with terms × coordinates.
 
 use super::error::ModelError;
-use crate::expr::{self, Atom, Expr, Symbol, SymbolKind, SymbolTable, parse, time_derivative};
+use crate::expr::{
+    self, Atom, Expr, Overgrown, Symbol, SymbolKind, SymbolTable, parse, time_derivative,
+};
 use crate::spec::schema::ExprText;
-use crate::spec::{Spec, SpecError};
+use crate::spec::{Location, Spec, SpecError};
 use std::collections::BTreeSet;
 
 /// A parameter with its default value.
@@ -34,10 +36,22 @@ pub struct VariableInfo {
     pub symbol: Symbol,
     /// Name as in the spec.
     pub name: String,
+    /// Where the spec declares it (errors about a coordinate point here).
+    pub location: Location,
     /// Unit, free text.
     pub unit: String,
     /// Free text.
     pub description: String,
+}
+
+/// One term of an energy (or a generalized force) and the spec expression it comes from.
+#[derive(Clone, Debug)]
+pub struct Term {
+    /// The term.
+    pub expr: Expr,
+    /// The expression of the spec it was formed from (an element's extension, position or
+    /// height; an `[energies]` string), where errors about the term point.
+    pub origin: Location,
 }
 
 /// A force doing virtual work along a displacement: `Q_i += force · ∂along/∂q_i`.
@@ -45,6 +59,8 @@ pub struct VariableInfo {
 pub struct Actuator {
     /// Label for reports.
     pub name: String,
+    /// Where its `force` is written.
+    pub origin: Location,
     /// The force (in inputs, usually one control).
     pub force: Expr,
     /// The displacement along which it acts.
@@ -74,6 +90,8 @@ pub struct OutputInfo {
     pub expr: Expr,
     /// Unit, free text.
     pub unit: String,
+    /// Where its expression is written.
+    pub location: Location,
 }
 
 /// A model: symbols, energy terms, generalized forces and outputs, all symbolic.
@@ -96,15 +114,15 @@ pub struct Model {
     /// Definitions in spec order.
     pub definitions: Vec<Symbol>,
     /// Terms of the kinetic energy T.
-    pub kinetic: Vec<Expr>,
+    pub kinetic: Vec<Term>,
     /// Terms of the potential energy V.
-    pub potential: Vec<Expr>,
+    pub potential: Vec<Term>,
     /// Terms of the Rayleigh dissipation function D.
-    pub dissipation: Vec<Expr>,
+    pub dissipation: Vec<Term>,
     /// Forces acting along displacements.
     pub actuators: Vec<Actuator>,
     /// Raw generalized forces, by coordinate index.
-    pub raw_forces: Vec<(usize, Expr)>,
+    pub raw_forces: Vec<(usize, Term)>,
     /// The springs, then the dampers, with their names.
     pub elements: Vec<ElasticElement>,
     /// Performance outputs z.
@@ -138,6 +156,7 @@ impl Model {
                     Ok(VariableInfo {
                         symbol: declare(&v.name, kind, table)?,
                         name: v.name.get_ref().clone(),
+                        location: spec.location(v.name.span().start),
                         unit: v.unit.clone(),
                         description: v.description.clone(),
                     })
@@ -184,6 +203,18 @@ impl Model {
                 ))
             })?;
         }
+        // Each definition within the engine's budgets once the definitions inside it are
+        // substituted (a chain that doubles at every link stops at the first link too large).
+        for (name, symbol) in names.iter().zip(&definitions) {
+            table
+                .expand_definitions_within_budget(&Expr::symbol(*symbol))
+                .map_err(|why| {
+                    ModelError::Spec(SpecError::at(
+                        spec.location(name.span().start),
+                        format!("definition `{}` is too large: {why}", name.get_ref()),
+                    ))
+                })?;
+        }
 
         let mut builder = Builder {
             spec,
@@ -197,27 +228,25 @@ impl Model {
                 builder.coefficient(&m.mass, "mass", Sign::Positive)?,
                 builder.parse(&m.position)?,
             );
-            builder
-                .kinetic
-                .push(half_square_rate(&mass, &position, &table));
+            let term = builder.term(half_square_rate(&mass, &position, &table), &m.position)?;
+            builder.kinetic.push(term);
         }
         for i in &file.inertias {
             let (inertia, angle) = (
                 builder.coefficient(&i.inertia, "inertia", Sign::Positive)?,
                 builder.parse(&i.angle)?,
             );
-            builder
-                .kinetic
-                .push(half_square_rate(&inertia, &angle, &table));
+            let term = builder.term(half_square_rate(&inertia, &angle, &table), &i.angle)?;
+            builder.kinetic.push(term);
         }
         for s in &file.springs {
             let (k, extension) = (
                 builder.coefficient(&s.stiffness, "stiffness", Sign::NonNegative)?,
                 builder.parse(&s.extension)?,
             );
-            builder
-                .potential
-                .push(Expr::product([Expr::rational(1, 2), k, extension.powi(2)]));
+            let energy = Expr::product([Expr::rational(1, 2), k, extension.powi(2)]);
+            let term = builder.term(energy, &s.extension)?;
+            builder.potential.push(term);
         }
         for g in &file.gravity {
             let (mass, height) = (
@@ -239,18 +268,16 @@ impl Model {
                     }
                 },
             };
-            builder
-                .potential
-                .push(Expr::product([mass, acceleration, height]));
+            let term = builder.term(Expr::product([mass, acceleration, height]), &g.height)?;
+            builder.potential.push(term);
         }
         for d in &file.dampers {
             let (c, extension) = (
                 builder.coefficient(&d.damping, "damping", Sign::NonNegative)?,
                 builder.parse(&d.extension)?,
             );
-            builder
-                .dissipation
-                .push(half_square_rate(&c, &extension, &table));
+            let term = builder.term(half_square_rate(&c, &extension, &table), &d.extension)?;
+            builder.dissipation.push(term);
         }
         if let Some(raw) = &file.energies {
             for (text, target) in [
@@ -259,11 +286,13 @@ impl Model {
                 (&raw.dissipation, 2),
             ] {
                 let Some(text) = text else { continue };
-                let terms = builder
-                    .parse(text)?
-                    .terms()
-                    .into_iter()
-                    .map(|(c, t)| t.scale(c));
+                let whole = builder.parse(text)?;
+                builder.term(whole.clone(), text)?;
+                let origin = spec.location(text.span().start);
+                let terms = whole.terms().into_iter().map(|(c, t)| Term {
+                    expr: t.scale(c),
+                    origin: origin.clone(),
+                });
                 match target {
                     0 => builder.kinetic.extend(terms),
                     1 => builder.potential.extend(terms),
@@ -273,13 +302,16 @@ impl Model {
         }
         let mut actuators = Vec::new();
         for (index, a) in file.actuators.iter().enumerate() {
+            let (force, along) = (builder.parse(&a.force)?, builder.parse(&a.along)?);
+            builder.term(&force * &along, &a.force)?;
             actuators.push(Actuator {
                 name: a
                     .name
                     .clone()
                     .unwrap_or_else(|| format!("actuator {}", index + 1)),
-                force: builder.parse(&a.force)?,
-                along: builder.parse(&a.along)?,
+                origin: spec.location(a.force.span().start),
+                force,
+                along,
             });
         }
         let mut raw_forces = Vec::new();
@@ -296,7 +328,8 @@ impl Model {
                         ),
                     ))
                 })?;
-            raw_forces.push((index, builder.parse(text)?));
+            let force = builder.parse(text)?;
+            raw_forces.push((index, builder.term(force, text)?));
         }
         let outputs =
             |list: &[crate::spec::schema::Output]| -> Result<Vec<OutputInfo>, ModelError> {
@@ -314,7 +347,18 @@ impl Model {
                             ),
                         )));
                     }
-                    Ok(OutputInfo { name: o.name.get_ref().clone(), expr, unit: o.unit.clone() })
+                    check_output_orders(&table, &expr).map_err(|message| {
+                        ModelError::Spec(SpecError::at(
+                            spec.location(o.expr.span().start),
+                            format!("output `{}` {message}", o.name.get_ref()),
+                        ))
+                    })?;
+                    Ok(OutputInfo {
+                        name: o.name.get_ref().clone(),
+                        expr,
+                        unit: o.unit.clone(),
+                        location: spec.location(o.expr.span().start),
+                    })
                 })
                 .collect()
             };
@@ -359,17 +403,17 @@ impl Model {
 
     /// T as one expression.
     pub fn kinetic_energy(&self) -> Expr {
-        Expr::sum(self.kinetic.iter().cloned())
+        Expr::sum(self.kinetic.iter().map(|t| t.expr.clone()))
     }
 
     /// V as one expression.
     pub fn potential_energy(&self) -> Expr {
-        Expr::sum(self.potential.iter().cloned())
+        Expr::sum(self.potential.iter().map(|t| t.expr.clone()))
     }
 
     /// D as one expression.
     pub fn dissipation_function(&self) -> Expr {
-        Expr::sum(self.dissipation.iter().cloned())
+        Expr::sum(self.dissipation.iter().map(|t| t.expr.clone()))
     }
 
     /// The value of a parameter symbol.
@@ -459,13 +503,14 @@ pub fn reading_order(e: &Expr, table: &SymbolTable, dialect: &dyn expr::Dialect)
 /// How deeply definitions may refer to definitions (`a = b + 1`, `b = c + 1`, …).
 pub const MAX_DEFINITION_DEPTH: usize = 100;
 
-/// Finds a cycle among the definitions, or a chain deeper than [`MAX_DEFINITION_DEPTH`],
-/// without recursion; the error names the index of the definition to point at.
-fn check_definition_nesting(
+/// Finds a cycle among the definitions (or the aliases of a reference file), or a chain deeper
+/// than [`MAX_DEFINITION_DEPTH`], without recursion; the error names the index of the
+/// definition to point at. Gives each definition's depth (1 for a body without definitions).
+pub(crate) fn check_definition_nesting(
     table: &SymbolTable,
     definitions: &[Symbol],
     bodies: &[Expr],
-) -> Result<(), (usize, String)> {
+) -> Result<Vec<usize>, (usize, String)> {
     let index_of = |s: Symbol| definitions.iter().position(|d| *d == s);
     let uses: Vec<Vec<usize>> = bodies
         .iter()
@@ -523,7 +568,7 @@ fn check_definition_nesting(
             }
         }
     }
-    Ok(())
+    Ok(depth)
 }
 
 /// `½ · coefficient · (d/dt s)²`.
@@ -538,9 +583,9 @@ fn half_square_rate(coefficient: &Expr, s: &Expr, table: &SymbolTable) -> Expr {
 struct Builder<'a> {
     spec: &'a Spec,
     table: &'a SymbolTable,
-    kinetic: Vec<Expr>,
-    potential: Vec<Expr>,
-    dissipation: Vec<Expr>,
+    kinetic: Vec<Term>,
+    potential: Vec<Term>,
+    dissipation: Vec<Term>,
 }
 
 /// The sign physics requires of an element's coefficient.
@@ -553,8 +598,35 @@ enum Sign {
 }
 
 impl Builder<'_> {
+    /// Parses a spec expression and checks it against the engine's budgets.
     fn parse(&self, text: &ExprText) -> Result<Expr, ModelError> {
-        parse_expr(self.spec, text, self.table)
+        let e = parse_expr(self.spec, text, self.table)?;
+        self.within_budget(&e, text)?;
+        Ok(e)
+    }
+
+    /// A term formed from the expression `text` (an element's energy, a force's virtual work),
+    /// checked against the engine's budgets: the equations of motion multiply out terms like
+    /// it, so one too large to multiply out is reported here, at the expression it grew from.
+    fn term(&self, expr: Expr, text: &ExprText) -> Result<Term, ModelError> {
+        self.within_budget(&expr, text)?;
+        Ok(Term {
+            expr,
+            origin: self.spec.location(text.span().start),
+        })
+    }
+
+    fn within_budget(&self, e: &Expr, text: &ExprText) -> Result<(), ModelError> {
+        self.table
+            .expand_definitions_within_budget(e)
+            .and_then(|expanded| expanded.expand())
+            .map(|_| ())
+            .map_err(|why: Overgrown| {
+                ModelError::Spec(SpecError::at(
+                    self.spec.location(text.span().start),
+                    format!("`{}` is too large: {why}", abbreviated(text.get_ref())),
+                ))
+            })
     }
 
     /// Parses an element's coefficient and checks its value with the parameters' values, so a
@@ -603,6 +675,45 @@ impl Builder<'_> {
             ),
         )))
     }
+}
+
+/// An expression's text for a message, cut after 60 characters.
+fn abbreviated(text: &str) -> String {
+    let mut chars = text.chars();
+    let head: String = chars.by_ref().take(60).collect();
+    if chars.next().is_some() {
+        format!("{head}…")
+    } else {
+        head
+    }
+}
+
+/// The derivative orders an output may use: coordinates up to q̈ (resolved through the
+/// equations of motion), disturbances up to ḋ, the controls and parameters themselves.
+/// Anything higher would be linearized as zero, silently (the state-space form has no such
+/// inputs), so it is an error, as it is in the equations of motion.
+fn check_output_orders(table: &SymbolTable, e: &Expr) -> Result<(), String> {
+    for atom in table.expand_definitions(e).atoms() {
+        let kind = table.kind(atom.symbol);
+        let limit = match kind {
+            SymbolKind::Coordinate => 2,
+            SymbolKind::Disturbance => 1,
+            SymbolKind::Parameter
+            | SymbolKind::Control
+            | SymbolKind::Definition
+            | SymbolKind::Variable => 0,
+        };
+        if atom.order > limit {
+            return Err(format!(
+                "uses the derivative of order {} of the {} `{}`; expected at most order {limit} \
+                 (outputs are linear in q, q̇, q̈, u, d and ḋ)",
+                atom.order,
+                kind.noun(),
+                table.name(atom.symbol)
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Parses an expression string of the spec; an error points at the character in the file.

@@ -142,33 +142,53 @@ pub fn state_space(model: &Model, linear: &LinearModel) -> Result<StateSpace, Mo
     })
 }
 
-/// M⁻¹, or an error that names the coordinates without inertia.
+/// M⁻¹, or an error at the first coordinate without inertia (or, for a singular M whose
+/// rows are all non-zero, at the coordinate that moves most in its null space).
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn invert_mass_matrix(model: &Model, m: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
     let scale = m.amax().max(f64::MIN_POSITIVE);
-    let massless: Vec<String> = (0..m.nrows())
+    let massless: Vec<usize> = (0..m.nrows())
         .filter(|i| m.row(*i).amax() <= 1e-12 * scale)
-        .map(|i| format!("`{}`", model.coordinates[i].name))
         .collect();
-    if !massless.is_empty() {
-        return Err(ModelError::SingularMass(format!(
-            "singular mass matrix: no kinetic energy depends on the rate of {}; expected a mass or \
-             inertia on every coordinate",
-            massless.join(", ")
-        )));
+    if let Some(&first) = massless.first() {
+        let names: Vec<String> = massless
+            .iter()
+            .map(|i| format!("`{}`", model.coordinates[*i].name))
+            .collect();
+        return Err(ModelError::SingularMass {
+            location: model.coordinates[first].location.clone(),
+            message: format!(
+                "singular mass matrix: no kinetic energy depends on the rate of {}; expected a \
+                 mass or inertia on every coordinate",
+                names.join(", ")
+            ),
+        });
     }
-    let singular_values = m.clone().svd(false, false).singular_values;
-    let condition = singular_values.max() / singular_values.min();
+    let svd = crate::decompose::svd(m);
+    let condition = svd.as_ref().map_or(f64::NAN, |s| {
+        s.singular_values.max() / s.singular_values.min()
+    });
     // Negated so that a NaN condition number counts as singular.
     if !(condition < 1e12) {
-        return Err(ModelError::SingularMass(format!(
-            "singular mass matrix (condition number {condition:.3e}): the kinetic energy does not \
-             determine every coordinate's acceleration; expected independent masses or inertias"
-        )));
+        // The right singular vector of the smallest singular value: the motion without inertia.
+        let culprit = svd
+            .map(|s| s.v.column(s.v.ncols() - 1).iamax())
+            .unwrap_or(0);
+        return Err(ModelError::SingularMass {
+            location: model.coordinates[culprit].location.clone(),
+            message: format!(
+                "singular mass matrix (condition number {condition:.3e}): the kinetic energy does \
+                 not determine every coordinate's acceleration (this one's least); expected \
+                 independent masses or inertias"
+            ),
+        });
     }
     m.clone()
         .try_inverse()
-        .ok_or_else(|| ModelError::SingularMass("singular mass matrix".into()))
+        .ok_or_else(|| ModelError::SingularMass {
+            location: model.coordinates[0].location.clone(),
+            message: "singular mass matrix; expected independent masses or inertias".into(),
+        })
 }
 
 /// Numeric Jacobian of one output by every kind of atom, at the operating point.

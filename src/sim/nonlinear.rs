@@ -75,20 +75,25 @@ impl NonlinearPlant {
         for (i, c) in model.disturbances.iter().enumerate() {
             slots[c.symbol.0 as usize] = Slot::Disturbance(i);
         }
-        let numeric = |e: &Expr| -> Expr {
-            table
-                .expand_definitions(e)
-                .substitute(&|a| {
-                    (table.kind(a.symbol) == SymbolKind::Parameter).then(|| {
-                        let value = if a.order == 0 {
-                            model.parameter_value(a.symbol).unwrap_or(0.0)
-                        } else {
-                            0.0
-                        };
-                        Expr::num(Number::Float(value))
-                    })
+        // The mechanics phase multiplied these equations out within the engine's budgets; a
+        // failure here is still an error, not a panic.
+        let expanded = |e: &Expr| {
+            e.expand().map_err(|why| {
+                SimError::Unsupported(format!("an equation of motion is too large: {why}"))
+            })
+        };
+        let numeric = |e: &Expr| -> Result<Expr, SimError> {
+            let with_values = table.expand_definitions(e).substitute(&|a| {
+                (table.kind(a.symbol) == SymbolKind::Parameter).then(|| {
+                    let value = if a.order == 0 {
+                        model.parameter_value(a.symbol).unwrap_or(0.0)
+                    } else {
+                        0.0
+                    };
+                    Expr::num(Number::Float(value))
                 })
-                .expand()
+            });
+            expanded(&with_values)
         };
         let accelerations: Vec<Atom> = model
             .coordinates
@@ -98,21 +103,21 @@ impl NonlinearPlant {
         let mut mass = Vec::with_capacity(n * n);
         let mut force = Vec::with_capacity(n);
         for equation in &derivation.equations.equations {
-            let residual = numeric(&equation.residual());
+            let residual = numeric(&equation.residual())?;
             for a in &accelerations {
-                let entry = partial(&residual, *a, table).expand();
+                let entry = expanded(&partial(&residual, *a, table))?;
                 mass.push((!entry.is_zero()).then_some(entry));
             }
             let at_rest = residual.substitute(&|a| {
                 (a.order == 2 && matches!(slots[a.symbol.0 as usize], Slot::Coordinate(_)))
                     .then(Expr::zero)
             });
-            force.push(-at_rest.expand());
+            force.push(-expanded(&at_rest)?);
         }
         let mut measured = Vec::new();
         let mut unmeasurable = Vec::new();
         for output in &model.measured_outputs {
-            let e = numeric(&output.expr);
+            let e = numeric(&output.expr)?;
             let needs_solution = e.atoms().into_iter().any(|a| {
                 matches!(slots[a.symbol.0 as usize], Slot::Control(_))
                     || (a.order >= 2 && matches!(slots[a.symbol.0 as usize], Slot::Coordinate(_)))

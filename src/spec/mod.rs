@@ -290,22 +290,62 @@ fn validate_reference(source: &SourceText, reference: &ReferenceFile) -> Vec<Spe
     errors
 }
 
+/// Why [`read_input_file`] refused a file.
+#[derive(Debug, thiserror::Error)]
+pub enum InputFileError {
+    /// The file could not be opened or read.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// The path names a FIFO, a device, a socket or a directory.
+    #[error(
+        "it is not a regular file (a FIFO, a device, a socket or a directory); expected a file"
+    )]
+    NotRegular,
+    /// The file has more bytes than the limit.
+    #[error("the file has more than {0} bytes; expected at most {0}")]
+    TooLarge(usize),
+}
+
+/// The bytes of an input file: a regular file of at most `limit` bytes. Checked before anything
+/// is read (`stat`, which does not block on a FIFO the way opening one does), and the read
+/// itself stops after `limit + 1` bytes, so `/dev/zero`, a FIFO or a file that grows while it
+/// is read costs neither memory nor time.
+pub fn read_input_file(path: &Path, limit: usize) -> Result<Vec<u8>, InputFileError> {
+    use std::io::Read;
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(InputFileError::NotRegular);
+    }
+    let file = std::fs::File::open(path)?;
+    // The path may have been replaced between the two calls; the opened file decides.
+    if !file.metadata()?.is_file() {
+        return Err(InputFileError::NotRegular);
+    }
+    let mut bytes = Vec::new();
+    file.take(limit as u64 + 1).read_to_end(&mut bytes)?;
+    if bytes.len() > limit {
+        return Err(InputFileError::TooLarge(limit));
+    }
+    Ok(bytes)
+}
+
 /// The text of a file: at most [`MAX_FILE_BYTES`], UTF-8.
 fn read(path: &Path) -> Result<String, SpecError> {
-    let bytes = std::fs::read(path).map_err(|source| SpecError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
     let name = path.display().to_string();
-    if bytes.len() > MAX_FILE_BYTES {
-        return Err(SpecError::Limit {
-            location: SourceText::new(name, "").location(0),
-            message: format!(
-                "the file has {} bytes; expected at most {MAX_FILE_BYTES}",
-                bytes.len()
-            ),
-        });
-    }
+    let bytes = match read_input_file(path, MAX_FILE_BYTES) {
+        Ok(bytes) => bytes,
+        Err(InputFileError::Io(source)) => {
+            return Err(SpecError::Read {
+                path: path.to_path_buf(),
+                source,
+            });
+        }
+        Err(refused) => {
+            return Err(SpecError::Limit {
+                location: SourceText::new(name, "").location(0),
+                message: refused.to_string(),
+            });
+        }
+    };
     String::from_utf8(bytes).map_err(|error| {
         let valid = error.utf8_error().valid_up_to();
         let prefix = String::from_utf8_lossy(&error.as_bytes()[..valid]).into_owned();
