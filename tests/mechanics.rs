@@ -528,3 +528,141 @@ fn deeply_nested_definitions_are_rejected_not_a_stack_overflow() {
     let err = derive_text(&spec).unwrap_err().to_string();
     assert!(err.contains("definitions nested 101 deep"), "{err}");
 }
+
+/// The quarter car of `specs/` with `from` replaced by `to` (once), derived within a minute;
+/// the text and the error message, if any.
+fn derive_hostile(from: &str, to: &str) -> (String, Result<(), String>) {
+    let original = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    assert!(original.contains(from), "{from}");
+    let text = original.replacen(from, to, 1);
+    (text.clone(), within_a_minute(text, |d| d.map(|_| ())))
+}
+
+/// Derives a spec on a thread that must finish within a minute (the hostile inputs below used
+/// to hang, exhaust memory or overflow the stack) and gives `inspect`'s verdict on it.
+fn within_a_minute<T: Send + 'static>(
+    text: String,
+    inspect: impl FnOnce(Result<Derivation, String>) -> T + Send + 'static,
+) -> T {
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(move || {
+            let loaded = spec::from_str(Path::new("test.toml"), &text).map_err(|e| e.to_string());
+            let result = loaded.and_then(|l| Derivation::from_spec(&l).map_err(|e| e.to_string()));
+            let _ = sender.send(inspect(result));
+        })
+        .unwrap();
+    receiver
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .unwrap_or_else(|_| panic!("the derivation did not finish within a minute (or panicked)"))
+}
+
+/// Asserts a derivation failed with `error: test.toml:LINE:COLUMN:` at the line of `at` and a
+/// message containing `says`.
+fn assert_located(text: &str, result: Result<(), String>, at: &str, says: &str) {
+    let message = match result {
+        Ok(_) => panic!("expected an error at `{at}`"),
+        Err(message) => message,
+    };
+    let line = line_of(text, at);
+    assert!(
+        message.starts_with(&format!("error: test.toml:{line}:")),
+        "expected the error at line {line} (`{at}`): {message}"
+    );
+    assert!(message.contains(says), "expected `{says}` in: {message}");
+}
+
+#[test]
+fn fractional_powers_of_what_is_zero_at_rest_are_located_errors_not_stack_overflows() {
+    for (force, by) in [
+        ("sqrt(f)", "by `f`"),
+        ("f^(1/3)", "by `f`"),
+        ("sqrt(der(z_s))", "by `der(z_s, 1)`"),
+        ("k_s + sqrt(zr)", "by `zr`"),
+    ] {
+        let to = format!("force = \"{force}\"");
+        let (text, result) = derive_hostile("force = \"f\"", &to);
+        assert_located(&text, result, &to, &format!("no finite derivative {by}"));
+    }
+}
+
+#[test]
+fn expressions_that_grow_past_the_budgets_are_located_errors() {
+    for (extension, says) in [
+        ("(z_s + 1)^1000000000", "term-by-term products"),
+        ("(z_s + z_u + zr + k_s + c_s + m_s + m_u + g)^20", "nodes"),
+    ] {
+        let to = format!("extension = \"{extension}\"");
+        let (text, result) = derive_hostile("extension = \"d_s\"", &to);
+        assert_located(&text, result, &to, says);
+    }
+    // A chain of definitions, each using the previous one twice: 2^n nodes once substituted.
+    for n in [12, 20] {
+        let chain: String = (1..=n)
+            .map(|i| format!("e{i} = \"sin(e{}) + cos(e{})\"\n", i - 1, i - 1))
+            .collect();
+        let original = "d_t = \"z_u - zr\"";
+        let with_chain = format!("{original}\ne0 = \"z_s - z_u\"\n{chain}");
+        let text = std::fs::read_to_string("specs/quarter_car.toml")
+            .unwrap()
+            .replacen(original, &with_chain, 1)
+            .replacen("extension = \"d_s\"", &format!("extension = \"e{n}\""), 1);
+        let message =
+            within_a_minute(text.clone(), |d| d.err()).expect("a chain this long is refused");
+        assert!(message.contains("too large"), "{message}");
+        let location = message.split(':').nth(2).unwrap().parse::<usize>().unwrap();
+        let line = text.lines().nth(location - 1).unwrap();
+        assert!(
+            line.starts_with('e') || line.contains("extension"),
+            "points at {line}: {message}"
+        );
+    }
+}
+
+#[test]
+fn exact_arithmetic_does_not_wrap() {
+    // (-2)^(-127) = -1/2^127 has no i128 denominator; the result falls back to the double of
+    // the exact value instead of wrapping: K = (1 - 1e38/2^127)·k_s = 0.41225…·k_s.
+    let text = std::fs::read_to_string("specs/quarter_car.toml")
+        .unwrap()
+        .replacen(
+            "stiffness = \"k_s\"",
+            "stiffness = \"k_s * (1 + 1e38 * (-2)^(-127))\"",
+            1,
+        );
+    let (k, k_s) = within_a_minute(text, |d| {
+        let d = d.unwrap();
+        (d.linear.k[(0, 0)], parameter(&d, "k_s"))
+    });
+    let expected = (1.0 - 1e38 / 2f64.powi(127)) * k_s;
+    assert!(
+        (k - expected).abs() <= 1e-12 * expected,
+        "{k} != {expected}"
+    );
+}
+
+#[test]
+fn outputs_the_state_space_form_cannot_express_are_located_errors() {
+    for (output, says) in [
+        ("der(z_s, 3)", "order 3 of the coordinate `z_s`"),
+        ("der(f)", "order 1 of the control input `f`"),
+        ("der(zr, 2)", "order 2 of the disturbance input `zr`"),
+        ("sqrt(der(z_s))", "is not finite"),
+        ("1.7e38/f", "is not finite"),
+    ] {
+        let to = format!("expr = \"{output}\"");
+        let (text, result) = derive_hostile("expr = \"der(z_s)\"", &to);
+        assert_located(&text, result, &to, says);
+    }
+}
+
+#[test]
+fn static_equations_that_are_not_finite_point_at_the_element() {
+    // c_t = 0 in the quarter car: d_s/c_t is infinite; ln(d_s) is ln(0) at rest.
+    for extension in ["d_s / c_t", "ln(d_s)"] {
+        let to = format!("extension = \"{extension}\"");
+        let (text, result) = derive_hostile("extension = \"d_s\"", &to);
+        assert_located(&text, result, &to, "is not finite");
+    }
+}

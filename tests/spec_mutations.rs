@@ -3,6 +3,7 @@
 //! clean error with a location — never a panic.
 
 use proptest::prelude::*;
+use proptest::sample::select;
 use ridegen::mechanics::{Derivation, ModelError};
 use std::path::Path;
 
@@ -186,4 +187,221 @@ fn mutations_of_an_empty_text_are_defined() {
         let message = derive(&text).err().unwrap_or_default();
         assert!(message.starts_with("error: "), "{m:?}: {message}");
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hostile expressions: what line mutations of valid specs do not reach.
+
+/// An expression of the spec language, generated as a tree and written out as text.
+#[derive(Clone, Debug)]
+enum Hostile {
+    Name(&'static str),
+    /// A definition (spec) or alias (reference file) declared before the one being built.
+    Earlier(usize),
+    Number(&'static str),
+    Sum(Box<Hostile>, Box<Hostile>),
+    Difference(Box<Hostile>, Box<Hostile>),
+    Product(Box<Hostile>, Box<Hostile>),
+    Quotient(Box<Hostile>, Box<Hostile>),
+    /// Fractional, negative, huge and tiny powers.
+    Power(Box<Hostile>, &'static str),
+    Function(&'static str, Box<Hostile>),
+    /// A function of zero: `ln(0)`, `sqrt(0)`, `exp(0)`, ...
+    FunctionOfZero(&'static str),
+    Derivative(Box<Hostile>, u8),
+}
+
+impl Hostile {
+    /// The text, with `prefix` naming earlier definitions (`e`) or aliases (`a`); an index
+    /// past the ones declared so far wraps around to one of them, or to `z_s` if there is none.
+    fn text(&self, prefix: char, earlier: usize) -> String {
+        let t = |h: &Hostile| h.text(prefix, earlier);
+        match self {
+            Hostile::Name(n) => n.to_string(),
+            Hostile::Earlier(i) if earlier > 0 => format!("{prefix}{}", i % earlier),
+            Hostile::Earlier(_) => "z_s".into(),
+            Hostile::Number(n) => n.to_string(),
+            Hostile::Sum(a, b) => format!("({} + {})", t(a), t(b)),
+            Hostile::Difference(a, b) => format!("({} - {})", t(a), t(b)),
+            Hostile::Product(a, b) => format!("{} * {}", t(a), t(b)),
+            Hostile::Quotient(a, b) => format!("({}) / ({})", t(a), t(b)),
+            Hostile::Power(a, e) => format!("({})^({e})", t(a)),
+            Hostile::Function(f, a) => format!("{f}({})", t(a)),
+            Hostile::FunctionOfZero(f) => format!("{f}(0)"),
+            Hostile::Derivative(a, 1) => format!("der({})", t(a)),
+            Hostile::Derivative(a, n) => format!("der({}, {n})", t(a)),
+        }
+    }
+}
+
+const FUNCTIONS: &[&str] = &["sin", "cos", "tan", "exp", "ln", "sqrt"];
+
+fn hostile() -> impl Strategy<Value = Hostile> {
+    let leaf = prop_oneof![
+        4 => select(&["z_s", "z_u", "f", "zr", "k_s", "c_t", "m_s", "d_s", "d_t"][..]).prop_map(Hostile::Name),
+        2 => (0..8usize).prop_map(Hostile::Earlier),
+        1 => select(&["0", "1", "2", "-2", "0.5", "1e38", "1.7e38", "1e-300", "1e300"][..]).prop_map(Hostile::Number),
+        1 => select(FUNCTIONS).prop_map(Hostile::FunctionOfZero),
+    ];
+    leaf.prop_recursive(5, 48, 2, move |inner| {
+        let boxed = || inner.clone().prop_map(Box::new);
+        prop_oneof![
+            (boxed(), boxed()).prop_map(|(a, b)| Hostile::Sum(a, b)),
+            (boxed(), boxed()).prop_map(|(a, b)| Hostile::Difference(a, b)),
+            (boxed(), boxed()).prop_map(|(a, b)| Hostile::Product(a, b)),
+            (boxed(), boxed()).prop_map(|(a, b)| Hostile::Quotient(a, b)),
+            (
+                boxed(),
+                select(
+                    &[
+                        "1/2",
+                        "-1/2",
+                        "1/3",
+                        "-2/3",
+                        "3/2",
+                        "2",
+                        "-1",
+                        "-3",
+                        "20",
+                        "-127",
+                        "1000000000",
+                        "0.5"
+                    ][..]
+                )
+            )
+                .prop_map(|(a, e)| Hostile::Power(a, e)),
+            (select(FUNCTIONS), boxed()).prop_map(|(f, a)| Hostile::Function(f, a)),
+            (boxed(), 1..5u8).prop_map(|(a, n)| Hostile::Derivative(a, n)),
+        ]
+    })
+}
+
+/// Where a hostile expression goes in the quarter car.
+const TARGETS: [&str; 4] = [
+    "extension = \"d_s\"",
+    "force = \"f\"",
+    "expr = \"der(z_s)\"",
+    "stiffness = \"k_s\"",
+];
+
+/// The quarter car with hostile definitions (each over the ones before it) and a hostile
+/// expression at each chosen target.
+fn hostile_spec(definitions: &[Hostile], targets: &[(usize, Hostile)]) -> String {
+    let mut text = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let bodies: String = definitions
+        .iter()
+        .enumerate()
+        .map(|(i, d)| format!("e{i} = \"{}\"\n", d.text('e', i)))
+        .collect();
+    text = text.replacen(
+        "d_t = \"z_u - zr\"",
+        &format!("d_t = \"z_u - zr\"\n{bodies}"),
+        1,
+    );
+    for (which, e) in targets {
+        let target = TARGETS[*which % TARGETS.len()];
+        let key = target.split(' ').next().unwrap_or("expr");
+        let replacement = format!("{key} = \"{}\"", e.text('e', definitions.len()));
+        text = text.replacen(target, &replacement, 1);
+    }
+    text
+}
+
+/// A reference file for `audit --against` with hostile aliases (each over the ones before it).
+fn hostile_reference(aliases: &[Hostile], lhs: &Hostile) -> String {
+    let bodies: String = aliases
+        .iter()
+        .enumerate()
+        .map(|(i, a)| format!("a{i} = \"{}\"\n", a.text('a', i)))
+        .collect();
+    format!(
+        "[source]\ntitle = \"hostile\"\n\n[aliases]\n{bodies}\n[[equations]]\nlabel = \"(1)\"\n\
+         coordinate = \"z_s\"\nlhs = \"{}\"\nrhs = \"0\"\n",
+        lhs.text('a', aliases.len())
+    )
+}
+
+/// Derives the spec and audits it against the reference, on a thread that must finish within
+/// the budget; every error must be located in its file.
+fn derive_and_audit_within(spec: String, reference: String, seconds: u64) -> Result<(), String> {
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(move || {
+            let outcome = std::panic::catch_unwind(|| -> Result<(), String> {
+                let derivation = derive(&spec)?;
+                let (source, reference) =
+                    ridegen::spec::reference_from_str(Path::new("reference.toml"), &reference)
+                        .map_err(|e| e.to_string())?;
+                ridegen::audit::audit(&derivation, &source, &reference)
+                    .map(|_| ())
+                    .map_err(|e| e.to_string())
+            });
+            let _ = sender.send(outcome.map_err(|_| "panic".to_string()));
+        })
+        .map_err(|e| e.to_string())?;
+    let outcome = receiver
+        .recv_timeout(std::time::Duration::from_secs(seconds))
+        .map_err(|_| format!("no result within {seconds} s"))?;
+    match outcome? {
+        Ok(()) => Ok(()),
+        Err(message)
+            if message.starts_with("error: mutated.toml:")
+                || message.starts_with("error: reference.toml:") =>
+        {
+            Ok(())
+        }
+        Err(message) => Err(format!("an error without a location: {message}")),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Hostile definitions, element expressions, outputs and aliases give a model and an audit,
+    /// or a located error, within 20 s each (the budgets make it a few milliseconds; the
+    /// margin is for a loaded machine) — never a panic, a hang or an unlocated message.
+    #[test]
+    fn hostile_expressions_give_a_result_or_a_located_error_within_the_budget(
+        definitions in prop::collection::vec(hostile(), 0..6),
+        targets in prop::collection::vec((0..TARGETS.len(), hostile()), 1..4),
+        aliases in prop::collection::vec(hostile(), 0..6),
+        lhs in hostile(),
+    ) {
+        let spec = hostile_spec(&definitions, &targets);
+        let reference = hostile_reference(&aliases, &lhs);
+        let outcome = derive_and_audit_within(spec.clone(), reference.clone(), 20);
+        prop_assert!(outcome.is_ok(), "{}\n--- spec\n{spec}\n--- reference\n{reference}", outcome.unwrap_err());
+    }
+}
+
+/// Thousands of aliases, each 90 `sin(` deep around the one before, overflowed the stack;
+/// now the definitions' nesting limit refuses them, located at the alias.
+#[test]
+fn deeply_nested_aliases_are_a_located_error() {
+    let spec = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let mut bodies = String::from("a0 = \"z_s\"\n");
+    for i in 1..=2000 {
+        let body = format!("{}a{}{}", "sin(".repeat(90), i - 1, ")".repeat(90));
+        bodies.push_str(&format!("a{i} = \"{body}\"\n"));
+    }
+    let reference = format!(
+        "[source]\ntitle = \"deep\"\n\n[aliases]\n{bodies}\n[[equations]]\nlabel = \"(1)\"\n\
+         coordinate = \"z_s\"\nlhs = \"a2000\"\nrhs = \"0\"\n"
+    );
+    assert_eq!(
+        derive_and_audit_within(spec.clone(), reference.clone(), 60),
+        Ok(())
+    );
+    let derivation = derive(&spec).unwrap();
+    let (source, parsed) =
+        ridegen::spec::reference_from_str(Path::new("reference.toml"), &reference).unwrap();
+    let message = ridegen::audit::audit(&derivation, &source, &parsed)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(
+        message.contains("nested") && message.starts_with("error: reference.toml:"),
+        "{message}"
+    );
 }

@@ -1,5 +1,6 @@
 //! Fuzzes the expression parser and what follows a successful parse: printing, re-parsing,
-//! differentiation and expansion must never panic, and printing must round-trip.
+//! differentiation and expansion must never panic (nor run past libFuzzer's -timeout), and
+//! printing must round-trip.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -27,7 +28,6 @@ fuzz_target!(|data: &[u8]| {
         let _ = partial(&e, Atom::of(x), &table);
         let _ = partial(&e, Atom::of(x).differentiated(), &table);
     }
-    if e.size() < 200 {
-        let _ = e.expand();
-    }
+    // Expansion runs within the engine's budgets on any input: it ends, or says it would not.
+    let _ = e.expand();
 });

@@ -413,7 +413,7 @@ fn describe_point(model: &Model, q: &DVector<f64>) -> String {
         .iter()
         .zip(q.iter())
         .take(4)
-        .map(|(c, v)| format!("{} = {v:e}", c.name))
+        .map(|(c, v)| format!("{} = {v}", c.name))
         .collect();
     let more = if q.len() > 4 { ", …" } else { "" };
     format!("the trial point {}{more}", shown.join(", "))

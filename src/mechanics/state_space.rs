@@ -121,6 +121,9 @@ pub fn state_space(model: &Model, linear: &LinearModel) -> Result<StateSpace, Mo
     };
     let performance = resolve(&model.performance_outputs, &performance_jacobians);
     let measured = resolve(&model.measured_outputs, &measured_jacobians);
+    check_finite_dynamics(model, &[("A", &a), ("B", &b), ("E", &e)])?;
+    check_finite_outputs(&model.performance_outputs, &performance, "z")?;
+    check_finite_outputs(&model.measured_outputs, &measured, "y")?;
 
     let mut state_names: Vec<String> = model.coordinates.iter().map(|c| c.name.clone()).collect();
     state_names.extend(model.coordinates.iter().map(|c| format!("{}_dot", c.name)));
@@ -140,6 +143,64 @@ pub fn state_space(model: &Model, linear: &LinearModel) -> Result<StateSpace, Mo
         performance,
         measured,
     })
+}
+
+/// A, B and E finite (M, C, K, F, G are, and M is well conditioned, so only an overflow of
+/// huge parameter values gets here); located at the coordinate of the first bad row.
+fn check_finite_dynamics(
+    model: &Model,
+    matrices: &[(&str, &DMatrix<f64>)],
+) -> Result<(), ModelError> {
+    let n = model.coordinates.len();
+    for (name, m) in matrices {
+        if let Some(index) = m.iter().position(|v| !v.is_finite()) {
+            let row = index % m.nrows();
+            return Err(ModelError::Unsupported {
+                location: model.coordinates[row % n].location.clone(),
+                message: format!(
+                    "entry ({}, {}) of {name} is not finite (the equation of `{}` overflows \
+                     with these parameter values); expected parameter values of a physical size",
+                    row + 1,
+                    index / m.nrows() + 1,
+                    model.coordinates[row % n].name
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Every entry of an output's rows of C and D finite, or an error at the output: `√(der(z_s))`
+/// has no derivative at rest, `1.7e38/f` none at f = 0. (They gave `inf` in the matrices and
+/// `null` in the JSON, and `generate` and `build` aborted later.)
+fn check_finite_outputs(
+    outputs: &[OutputInfo],
+    matrices: &OutputMatrices,
+    letter: &str,
+) -> Result<(), ModelError> {
+    for (row, output) in outputs.iter().enumerate() {
+        let rows = [
+            (format!("C_{letter}"), matrices.c.row(row)),
+            (format!("D_{letter}u"), matrices.d_u.row(row)),
+            (format!("D_{letter}d"), matrices.d_w.row(row)),
+        ];
+        for (name, values) in rows {
+            if let Some(column) = values.iter().position(|v| !v.is_finite()) {
+                return Err(ModelError::Unsupported {
+                    location: output.location.clone(),
+                    message: format!(
+                        "output `{}`: entry ({}, {}) of {name} is not finite: the output has no \
+                         finite derivative at the operating point (rest, zero inputs), e.g. √x \
+                         or 1/x at x = 0; expected an output that is smooth there",
+                        output.name,
+                        row + 1,
+                        column + 1
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// M⁻¹, or an error at the first coordinate without inertia (or, for a singular M whose

@@ -30,6 +30,9 @@ pub struct TimeGrid {
     pub step: f64,
 }
 
+/// Most samples a simulation may have.
+pub const MAX_SAMPLES: usize = 10_000_000;
+
 impl TimeGrid {
     /// Checks the numbers.
     pub fn new(duration: f64, step: f64) -> Result<TimeGrid, SimError> {
@@ -43,10 +46,14 @@ impl TimeGrid {
                 "the time step is {step}; expected a number > 0 and at most the duration"
             )));
         }
-        let samples = (duration / step).round() as usize + 1;
-        if samples > 10_000_000 {
+        // Counted in f64 before any conversion: `1e-300` gives 1e300 intervals, which `as
+        // usize` saturates and `+ 1` then wrapped to 0 samples (every metric 0, exit 0).
+        let intervals = (duration / step).round();
+        if intervals >= MAX_SAMPLES as f64 {
             return Err(SimError::Parameter(format!(
-                "{samples} samples; expected at most 10⁷ (a longer time step or a shorter run)"
+                "a time step of {step} s over {duration} s gives {:.3e} samples; expected at most \
+                 {MAX_SAMPLES} (a longer time step or a shorter run)",
+                intervals + 1.0
             )));
         }
         Ok(TimeGrid { duration, step })

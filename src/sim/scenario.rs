@@ -165,6 +165,15 @@ impl ScenarioSettings {
             }
             s.wheelbase = Some(value);
         }
+        // The time grid's limits, checked here so the error points at the spec's setting.
+        if let Err(e) = s.grid() {
+            let at = section
+                .time_step
+                .as_ref()
+                .or(section.duration.as_ref())
+                .map_or(0, |v| v.span().start);
+            return Err(SpecError::at(spec.location(at), e.to_string()));
+        }
         Ok(s)
     }
 
