@@ -259,3 +259,82 @@ fn a_failed_run_leaves_the_previous_output_intact() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(std::fs::read_to_string(&json).unwrap(), "previous");
 }
+
+/// The spec and reference-file paths must name regular files: `/dev/zero` was read whole
+/// (1.6 GB before the size check), a FIFO blocked forever. Both now exit 2 at once, located.
+#[test]
+fn devices_and_fifos_are_refused_without_reading_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("spec.toml");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    for path in ["/dev/zero", fifo.to_str().unwrap()] {
+        let started = std::time::Instant::now();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ridegen"))
+            .args(["derive", path])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // A blocked run is killed after 30 s and fails the test below.
+        while child.try_wait().unwrap().is_none() && started.elapsed().as_secs() < 30 {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let _ = child.kill();
+        let out = child.wait_with_output().unwrap();
+        let message = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{path}: {message}");
+        assert!(
+            message.starts_with(&format!("error: {path}:1:1: it is not a regular file")),
+            "{message}"
+        );
+    }
+    let audit = ridegen(&["audit", CAR, "--against", "/dev/zero"]);
+    assert_eq!(audit.status.code(), Some(2), "{}", stderr(&audit));
+    assert!(
+        stderr(&audit).contains("not a regular file"),
+        "{}",
+        stderr(&audit)
+    );
+}
+
+/// The hostile examples of the issue through the binary: exit 2 with a located message, never
+/// 134 (a stack overflow) or 0 with infinite matrices.
+#[test]
+fn hostile_expressions_exit_2_with_a_location() {
+    let dir = tempfile::tempdir().unwrap();
+    let quarter = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    for (from, to) in [
+        ("force = \"f\"", "force = \"sqrt(f)\""),
+        ("expr = \"der(z_s)\"", "expr = \"1.7e38/f\""),
+        (
+            "extension = \"d_s\"",
+            "extension = \"(z_s + 1)^1000000000\"",
+        ),
+        ("[simulation]", "[simulation]\ntime_step = 1e-300"),
+    ] {
+        let text = if quarter.contains(from) {
+            quarter.replacen(from, to, 1)
+        } else {
+            format!("{quarter}\n{to}\n")
+        };
+        let path = dir.path().join("hostile.toml");
+        std::fs::write(&path, &text).unwrap();
+        let command = if from == "[simulation]" {
+            "simulate"
+        } else {
+            "derive"
+        };
+        let out = ridegen(&[command, path.to_str().unwrap()]);
+        let message = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{to}: {message}");
+        let line =
+            text[..text.find(to).unwrap()].matches('\n').count() + 1 + to.matches('\n').count();
+        assert!(
+            message.starts_with(&format!("error: {}:{line}:", path.display())),
+            "{to}: {message}"
+        );
+    }
+}
