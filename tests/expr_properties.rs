@@ -1013,7 +1013,10 @@ proptest! {
                 .chain([remainder.build()]),
         );
         let form = linear_coefficients(&e, &atoms, &f.table);
-        prop_assert!(form.is_ok(), "{} is linear in {:?}, but: {:?}", f.text(&e), atoms, form.map(|_| ()).map_err(|t| f.text(&t)));
+        prop_assert!(form.is_ok(), "{} is linear in {:?}, but: {:?}", f.text(&e), atoms, form.as_ref().map(|_| ()).map_err(|why| match why {
+            NotLinear::Term(t) => f.text(t),
+            other => other.to_string(),
+        }));
         let form = form.unwrap();
         for (c, found) in coefficients.iter().zip(&form.coefficients) {
             prop_assert!(atoms.iter().all(|a| !found.atoms().contains(a)));
