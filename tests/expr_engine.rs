@@ -334,3 +334,15 @@ fn expansion_multiplies_out_a_product_that_merges_into_a_scaled_sum_power() {
         under_a_symbolic_power
     );
 }
+
+/// Found by the fuzzer (`parse_expression`, a timeout): a sum with fractional powers raised to
+/// 4.02·10¹³. Expansion stops at its work budget, and quickly.
+#[test]
+fn a_huge_power_of_a_sum_with_fractional_powers_stops_at_the_work_budget() {
+    let f = Fixture::new();
+    let e = f.e("-00-(x-00-(x)^.0200000000000-00-(x)^.00)^40200000000000-00-(x)^.0004");
+    let started = std::time::Instant::now();
+    assert_eq!(e.expand(), Err(Overgrown::Work));
+    // The budget is about half a second of products; 10 s is libFuzzer's timeout.
+    assert!(started.elapsed().as_secs() < 10, "{:?}", started.elapsed());
+}

@@ -31,9 +31,22 @@ impl Choices<'_> {
 }
 
 const EXPONENTS: &[&str] = &[
-    "1/2", "-1/2", "1/3", "-2/3", "2", "-1", "3/2", "-127", "20", "1000000000", "0.5", "-3",
+    "1/2",
+    "-1/2",
+    "1/3",
+    "-2/3",
+    "2",
+    "-1",
+    "3/2",
+    "-127",
+    "20",
+    "1000000000",
+    "0.5",
+    "-3",
 ];
-const NUMBERS: &[&str] = &["0", "1", "2", "-2", "1e38", "1.7e38", "1e-300", "0.5", "1e300"];
+const NUMBERS: &[&str] = &[
+    "0", "1", "2", "-2", "1e38", "1.7e38", "1e-300", "0.5", "1e300",
+];
 const FUNCTIONS: &[&str] = &["sin", "cos", "tan", "exp", "ln", "sqrt"];
 
 /// An expression over `names`, at most `depth` levels of operators deep.
@@ -42,7 +55,7 @@ fn expression(c: &mut Choices, depth: u8, names: &[String]) -> String {
     if depth == 0 {
         return leaf(c);
     }
-    let mut sub = |c: &mut Choices| expression(c, depth - 1, names);
+    let sub = |c: &mut Choices| expression(c, depth - 1, names);
     match c.next() % 13 {
         0 | 1 => leaf(c),
         2 => format!("({} + {})", sub(c), sub(c)),
@@ -59,6 +72,11 @@ fn expression(c: &mut Choices, depth: u8, names: &[String]) -> String {
     }
 }
 
+/// How deep the next expression may nest: 1 to 4 levels of operators.
+fn depth(c: &mut Choices) -> u8 {
+    1 + c.next() % 4
+}
+
 const QUARTER_CAR: &str = include_str!("../../specs/quarter_car.toml");
 
 fuzz_target!(|data: &[u8]| {
@@ -69,22 +87,36 @@ fuzz_target!(|data: &[u8]| {
     // Definitions, each over the names before it (chains of definitions on definitions).
     let mut definitions = String::new();
     for i in 0..c.next() % 8 {
-        let body = expression(&mut c, 1 + c.next() % 4, &names);
+        let body = {
+            let d = depth(&mut c);
+            expression(&mut c, d, &names)
+        };
         definitions.push_str(&format!("e{i} = \"{body}\"\n"));
         names.push(format!("e{i}"));
     }
-    let mut spec = QUARTER_CAR.replace("d_t = \"z_u - zr\"", &format!("d_t = \"z_u - zr\"\n{definitions}"));
+    let mut spec = QUARTER_CAR.replace(
+        "d_t = \"z_u - zr\"",
+        &format!("d_t = \"z_u - zr\"\n{definitions}"),
+    );
     // One element expression, an actuator force and an output from the same grammar.
-    for target in ["extension = \"d_s\"", "force = \"f\"", "expr = \"der(z_s)\""] {
+    for target in [
+        "extension = \"d_s\"",
+        "force = \"f\"",
+        "expr = \"der(z_s)\"",
+    ] {
         if c.next() % 2 == 0 {
             let key = target.split(' ').next().unwrap_or("expr");
-            let e = expression(&mut c, 1 + c.next() % 4, &names);
+            let e = {
+                let d = depth(&mut c);
+                expression(&mut c, d, &names)
+            };
             spec = spec.replacen(target, &format!("{key} = \"{e}\""), 1);
         }
     }
     let located = |message: String| {
         assert!(
-            message.starts_with("error: fuzz.toml:") || message.starts_with("error: reference.toml:"),
+            message.starts_with("error: fuzz.toml:")
+                || message.starts_with("error: reference.toml:"),
             "an error without a location: {message}"
         )
     };
@@ -100,11 +132,17 @@ fuzz_target!(|data: &[u8]| {
     let mut aliases = String::new();
     let mut alias_names = names.clone();
     for i in 0..c.next() % 8 {
-        let body = expression(&mut c, 1 + c.next() % 4, &alias_names);
+        let body = {
+            let d = depth(&mut c);
+            expression(&mut c, d, &alias_names)
+        };
         aliases.push_str(&format!("a{i} = \"{body}\"\n"));
         alias_names.push(format!("a{i}"));
     }
-    let lhs = expression(&mut c, 1 + c.next() % 4, &alias_names);
+    let lhs = {
+        let d = depth(&mut c);
+        expression(&mut c, d, &alias_names)
+    };
     let reference = format!(
         "[source]\ntitle = \"fuzz\"\n\n[aliases]\n{aliases}\n[[equations]]\nlabel = \"(1)\"\n\
          coordinate = \"z_s\"\nlhs = \"{lhs}\"\nrhs = \"0\"\n"

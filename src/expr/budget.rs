@@ -33,8 +33,11 @@ pub const MAX_DEPTH: usize = 2_000;
 /// Most terms a sum may have while it is multiplied out.
 pub const MAX_EXPANSION_TERMS: usize = 20_000;
 
-/// Most term-by-term products one expansion may compute.
-pub const MAX_EXPANSION_WORK: u64 = 1_000_000;
+/// Most term-by-term products one expansion may compute. A product of terms with fractional
+/// powers costs microseconds (the exponents are added exactly and the factors merged), so
+/// this bounds an expansion to well under a second; 10⁶ took 6 s on
+/// `(x - x^(1/50) - 1)^40200000000000`, which the fuzzer reported as a timeout.
+pub const MAX_EXPANSION_WORK: u64 = 100_000;
 
 /// Why an expression was refused.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
