@@ -591,7 +591,10 @@ fn fractional_powers_of_what_is_zero_at_rest_are_located_errors_not_stack_overfl
 fn expressions_that_grow_past_the_budgets_are_located_errors() {
     for (extension, says) in [
         ("(z_s + 1)^1000000000", "term-by-term products"),
-        ("(z_s + z_u + zr + k_s + c_s + m_s + m_u + g)^20", "too large"),
+        (
+            "(z_s + z_u + zr + k_s + c_s + m_s + m_u + g)^20",
+            "too large",
+        ),
     ] {
         let to = format!("extension = \"{extension}\"");
         let (text, result) = derive_hostile("extension = \"d_s\"", &to);
