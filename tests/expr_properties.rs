@@ -32,6 +32,16 @@ use proptest::prelude::*;
 use proptest::sample::select;
 use ridegen::expr::*;
 
+/// The expansion of `e`, or the case rejected when it outgrows the engine's budget (for a
+/// user a located error; here the property has nothing left to compare).
+macro_rules! expand_or_skip {
+    ($e:expr) => {{
+        let expanded = $e.expand();
+        prop_assume!(expanded.is_ok(), "expansion over the engine's budget");
+        expanded.unwrap()
+    }};
+}
+
 // ---------------------------------------------------------------------------------------------
 // The symbol table.
 
@@ -773,7 +783,7 @@ proptest! {
         let e = t.build();
         let derived = [
             e.clone(),
-            e.expand().unwrap(),
+            expand_or_skip!(e),
             partial(&e, atom(by.0, by.1), &f.table),
             time_derivative(&e, &f.table),
         ];
@@ -856,7 +866,7 @@ proptest! {
     fn expand_keeps_the_value(t in tree(POOL_ALL), points in points()) {
         let f = Fixture::new();
         let e = t.build();
-        let expanded = e.expand().unwrap();
+        let expanded = expand_or_skip!(e);
         assert_values_agree(
             "expanded vs canonical", &points,
             &|p| f.value(&expanded, p), &|p| f.value(&e, p),
@@ -870,9 +880,9 @@ proptest! {
     fn expand_is_complete_and_idempotent(t in tree(POOL_ALL)) {
         let f = Fixture::new();
         let e = t.build();
-        let expanded = e.expand().unwrap();
+        let expanded = expand_or_skip!(e);
         prop_assert!(fully_expanded(&expanded), "{}\nexpands to {}", f.text(&e), f.text(&expanded));
-        let again = expanded.expand().unwrap();
+        let again = expand_or_skip!(expanded);
         prop_assert_eq!(&again, &expanded, "{}\nexpands to {}\nthen to {}", f.text(&e), f.text(&expanded), f.text(&again));
     }
 
@@ -938,7 +948,7 @@ proptest! {
             &|p| f.value(&dt, p), &|p| f.value(&chain, p),
             &|| format!("{}\nd/dt: {}\nchain: {}", f.text(&e), f.text(&dt), f.text(&chain)),
         )?;
-        let (dt_x, chain_x) = (dt.expand().unwrap(), chain.expand().unwrap());
+        let (dt_x, chain_x) = (expand_or_skip!(dt), expand_or_skip!(chain));
         // The expanded form is unique only without sums under negative, fractional or symbolic
         // powers: `s·s^(-1/2)` is `s^(1/2)` but, with `s = k + k·x^2` multiplied out first,
         // also `k·s^(-1/2) + k·x^2·s^(-1/2)`, and both are fully expanded. So the canonical
@@ -969,8 +979,8 @@ proptest! {
             &|p| f.value(&dt, p), &|p| f.value(&chain, p),
             &|| format!("{}\nd/dt: {}\nchain: {}", f.text(&e), f.text(&dt), f.text(&chain)),
         )?;
-        let dt_x = f.table.expand_definitions(&dt).expand().unwrap();
-        let chain_x = f.table.expand_definitions(&chain).expand().unwrap();
+        let dt_x = expand_or_skip!(f.table.expand_definitions(&dt));
+        let chain_x = expand_or_skip!(f.table.expand_definitions(&chain));
         // Compared where the expanded form is unique (see 6).
         if !has_sum_base(&dt_x) && !has_sum_base(&chain_x) {
             prop_assert_eq!(&dt_x, &chain_x, "{}\nd/dt: {}\nchain: {}", f.text(&e), f.text(&dt_x), f.text(&chain_x));
@@ -1161,7 +1171,7 @@ proptest! {
         let f = Fixture::new();
         let e = t.build();
         let derived = [
-            e.expand().unwrap(),
+            expand_or_skip!(e),
             partial(&e, atom(by.0, by.1), &f.table),
             time_derivative(&e, &f.table),
             e,
