@@ -763,15 +763,24 @@ impl<'a> StateFeedbackTest<'a> {
     }
 }
 
-/// The plant with D̂₁₁ = 0 whose closed loops with a state feedback have norm < γ exactly
-/// when those of `plant` do (module docs, "D₁₁ ≠ 0"), for σ̄(D₁₁) < γ; `None` if I − DᵀD is
-/// numerically singular or the data overflow.
-fn without_feedthrough(
-    plant: &GeneralizedPlant,
+/// The data of the orthogonal Θ that removes a feedthrough D̃₁₁ at level γ > σ̄(D̃₁₁)
+/// (module docs, "D₁₁ ≠ 0"; the second step of the output feedback's loop shift): with
+/// D = D̃₁₁/γ, M = (I − DᵀD)⁻¹ and N = (I − DDᵀ)⁻¹, closing w = M^½ŵ + G(C̃₁x + D₁₂u) with
+/// G = MDᵀ/γ gives ẑ = N^½(C̃₁x + D₁₂u).
+pub(crate) struct FeedthroughRemoval {
+    pub m_half: DMatrix<f64>,
+    pub n_half: DMatrix<f64>,
+    pub g: DMatrix<f64>,
+}
+
+/// [`FeedthroughRemoval`] of `d11` at γ; `None` if I − DᵀD is numerically singular
+/// (σ̄(D̃₁₁) ≈ γ).
+pub(crate) fn feedthrough_removal(
+    d11: &DMatrix<f64>,
     gamma: f64,
-) -> Result<Option<GeneralizedPlant>, RiccatiError> {
-    let (nz, nw) = plant.d11().shape();
-    let d = plant.d11() / gamma;
+) -> Result<Option<FeedthroughRemoval>, RiccatiError> {
+    let (nz, nw) = d11.shape();
+    let d = d11 / gamma;
     let (Some(m), Some(n)) = (
         linalg::inverse(&(DMatrix::identity(nw, nw) - d.transpose() * &d)),
         linalg::inverse(&(DMatrix::identity(nz, nz) - &d * d.transpose())),
@@ -783,6 +792,20 @@ fn without_feedthrough(
         return Err(HinfError::Numerical("symmetric eigenvalues").into());
     };
     let g = &m * d.transpose() / gamma;
+    Ok(Some(FeedthroughRemoval { m_half, n_half, g }))
+}
+
+/// The plant with D̂₁₁ = 0 whose closed loops with a state feedback have norm < γ exactly
+/// when those of `plant` do (module docs, "D₁₁ ≠ 0"), for σ̄(D₁₁) < γ; `None` if I − DᵀD is
+/// numerically singular or the data overflow.
+fn without_feedthrough(
+    plant: &GeneralizedPlant,
+    gamma: f64,
+) -> Result<Option<GeneralizedPlant>, RiccatiError> {
+    let Some(FeedthroughRemoval { m_half, n_half, g }) = feedthrough_removal(plant.d11(), gamma)?
+    else {
+        return Ok(None);
+    };
     let (a, b1, b2, c1, d12) = (plant.a(), plant.b1(), plant.b2(), plant.c1(), plant.d12());
     match GeneralizedPlant::without_feedthrough(
         a + b1 * &g * c1,

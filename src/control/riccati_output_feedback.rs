@@ -136,7 +136,10 @@ use nalgebra::DMatrix;
 
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::linalg::{self, sym_sqrt, symmetrized};
-use super::riccati::{GammaIterationOptions, RiccatiError, care, solution_margins};
+use super::riccati::{
+    FeedthroughRemoval, GammaIterationOptions, RiccatiError, care, feedthrough_removal,
+    solution_margins,
+};
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 
 /// The central H∞ controller at a level γ and the Riccati solutions it comes from.
@@ -573,19 +576,11 @@ fn test_shifted(
             zero,
         )
     } else {
-        let d = &d11_s / gamma;
-        let (Some(m), Some(n)) = (
-            linalg::inverse(&(DMatrix::identity(nw, nw) - d.transpose() * &d)),
-            linalg::inverse(&(DMatrix::identity(nz, nz) - &d * d.transpose())),
-        ) else {
+        // w = M^½ŵ + G(C̃₁x + D₁₂u); ẑ = N^½(C̃₁x + D₁₂u).
+        let Some(FeedthroughRemoval { m_half, n_half, g }) = feedthrough_removal(&d11_s, gamma)?
+        else {
             return Ok(Err("I − DᵀD is singular (σ̄(D̃11) ≈ γ)".into()));
         };
-        let (m, n) = (symmetrized(m), symmetrized(n));
-        let (Some(m_half), Some(n_half)) = (sym_sqrt(&m), sym_sqrt(&n)) else {
-            return Err(HinfError::Numerical("symmetric eigenvalues").into());
-        };
-        // w = M^½ŵ + G(C̃₁x + D₁₂u), G = MDᵀ/γ; ẑ = N^½(C̃₁x + D₁₂u).
-        let g = &m * d.transpose() / gamma;
         (
             &a_s + &b1_s * &g * &c1_s,
             &b1_s * &m_half,
