@@ -16,7 +16,7 @@
 
 use super::error::ModelError;
 use super::lagrange::EquationsOfMotion;
-use super::model::Model;
+use super::model::{Model, highest_state_space_order};
 use crate::expr::calculus::sparse_gradient;
 use crate::expr::node::symbol_bit;
 use crate::expr::{Atom, Expr, Number, Symbol, SymbolKind, budget, partial};
@@ -262,14 +262,7 @@ fn expanded_parts(model: &Model, eom: &EquationsOfMotion) -> Result<Vec<Vec<Part
 fn check_orders(model: &Model, coordinate: &str, expanded: &Expr) -> Result<(), String> {
     for atom in expanded.atoms() {
         let kind = model.table.kind(atom.symbol);
-        let limit = match kind {
-            SymbolKind::Coordinate => 2,
-            SymbolKind::Disturbance => 1,
-            SymbolKind::Parameter
-            | SymbolKind::Control
-            | SymbolKind::Definition
-            | SymbolKind::Variable => 0,
-        };
+        let limit = highest_state_space_order(kind);
         if atom.order > limit {
             return Err(format!(
                 "this gives the equation of `{coordinate}` the derivative of order {} of the {} \

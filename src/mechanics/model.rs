@@ -688,6 +688,20 @@ fn abbreviated(text: &str) -> String {
     }
 }
 
+/// The highest time derivative of a symbol of this kind the state-space form can carry: q̈
+/// for coordinates (resolved through the equations of motion), ḋ for disturbances, the
+/// controls, parameters and the rest only themselves.
+pub(crate) fn highest_state_space_order(kind: SymbolKind) -> u8 {
+    match kind {
+        SymbolKind::Coordinate => 2,
+        SymbolKind::Disturbance => 1,
+        SymbolKind::Parameter
+        | SymbolKind::Control
+        | SymbolKind::Definition
+        | SymbolKind::Variable => 0,
+    }
+}
+
 /// The derivative orders an output may use: coordinates up to q̈ (resolved through the
 /// equations of motion), disturbances up to ḋ, the controls and parameters themselves.
 /// Anything higher would be linearized as zero, silently (the state-space form has no such
@@ -695,14 +709,7 @@ fn abbreviated(text: &str) -> String {
 fn check_output_orders(table: &SymbolTable, e: &Expr) -> Result<(), String> {
     for atom in table.expand_definitions(e).atoms() {
         let kind = table.kind(atom.symbol);
-        let limit = match kind {
-            SymbolKind::Coordinate => 2,
-            SymbolKind::Disturbance => 1,
-            SymbolKind::Parameter
-            | SymbolKind::Control
-            | SymbolKind::Definition
-            | SymbolKind::Variable => 0,
-        };
+        let limit = highest_state_space_order(kind);
         if atom.order > limit {
             return Err(format!(
                 "uses the derivative of order {} of the {} `{}`; expected at most order {limit} \
