@@ -338,3 +338,58 @@ fn hostile_expressions_exit_2_with_a_location() {
         );
     }
 }
+
+/// The line and column of the first line of `text` that starts with `prefix`, and the
+/// column just after the prefix, as `LINE:COLUMN`.
+fn position_after(text: &str, prefix: &str) -> String {
+    let (index, _) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no line starts with {prefix}"));
+    let column = if prefix.ends_with(']') {
+        1
+    } else {
+        prefix.chars().count() + 1
+    };
+    format!("{}:{column}", index + 1)
+}
+
+/// A design that fails because of a `[synthesis]` setting points at that setting's line and
+/// column: the rate no actuator can give, the table whose weights drop every output, the
+/// section that lacks a control's weight.
+#[test]
+fn synthesis_failures_point_at_the_setting_that_explains_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let quarter = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let cases = [
+        (
+            "[synthesis]\ndecay_rate = 500\n[synthesis.control_weights]\nf = 1e-3\n",
+            "decay_rate = ",
+            "decay_rate",
+        ),
+        (
+            "[synthesis]\n[synthesis.output_weights]\nbody_acc = 0\nsusp_defl = 0\ntyre_defl = 0\n\
+             [synthesis.control_weights]\nf = 1e-3\n",
+            "[synthesis.output_weights]",
+            "no performance output enters",
+        ),
+        (
+            "[synthesis]  # weights come later\ngain_bound = 1e5\n",
+            "[synthesis]",
+            "needs a control weight for every control",
+        ),
+    ];
+    for (i, (synthesis, prefix, message)) in cases.iter().enumerate() {
+        let text = format!("{quarter}\n{synthesis}");
+        let path = dir.path().join(format!("case{i}.toml"));
+        std::fs::write(&path, &text).unwrap();
+        let path = path.to_str().unwrap();
+        let o = ridegen(&["synth", path]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        let at = format!("error: {path}:{}: ", position_after(&text, prefix));
+        assert!(err.starts_with(&at), "expected {at}…, got {err}");
+        assert!(err.contains(message), "{err}");
+    }
+}

@@ -557,13 +557,23 @@ fn synthesis_settings_are_checked_where_they_are_written() {
     assert!(e.starts_with("error: t.toml:"), "{e}");
     let e = bad("f = 1e-3", "f = 0.0");
     assert!(
-        e.contains("`f` in [synthesis.control_weights] is 0; expected a finite number > 0"),
+        e.contains("`f` in [synthesis.control_weights] is 0; expected a number in [1e-12, 1e12]"),
         "{e}"
     );
     let e = bad("f = 1e-3", "g = 1e-3");
     assert!(e.contains("is not a control"), "{e}");
     let e = bad("body_vel = 0.01", "body_vel = -0.01");
-    assert!(e.contains("expected a finite number ≥ 0"), "{e}");
+    assert!(e.contains("expected 0 or a number in [1e-12, 1e12]"), "{e}");
+    // Beyond twelve decades the blocks cannot be balanced: a clear error, not a solver's.
+    let e = bad("f = 1e-3", "f = 1e300");
+    assert!(
+        e.contains(
+            "`f` in [synthesis.control_weights] is 1e300; expected a number in [1e-12, 1e12]"
+        ),
+        "{e}"
+    );
+    let e = bad("body_vel = 0.01", "body_vel = 1e-13");
+    assert!(e.contains("is 1e-13; expected 0 or a number"), "{e}");
     let e = bad("[synthesis]\n", "[synthesis]\ngain_bound = -3\n");
     assert!(e.contains("`gain_bound` in [synthesis] is -3"), "{e}");
     let e = bad("[synthesis]\n", "[synthesis]\npaper_outputs = []\n");

@@ -278,6 +278,7 @@ fn run_stages(
                     );
                 }
                 for e in result.failures() {
+                    let e = super::located_synthesis_error(&args.spec, derivation, e);
                     print_err(&format!("      {label}: no design: {e}"));
                 }
                 if let Some(of) = of {
@@ -295,10 +296,8 @@ fn run_stages(
                 }
             }
             Err(e) if e.is_input_error() && formulation == Formulation::Realizable => {
-                return Err(CliError::Input(format!(
-                    "error: {}: {e}",
-                    args.spec.display()
-                )));
+                let e = super::located_synthesis_error(&args.spec, derivation, &e);
+                return Err(CliError::Input(format!("error: {e}")));
             }
             Err(e) => print_err(&format!("      {label}: no design: {e}")),
         }

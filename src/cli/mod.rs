@@ -325,14 +325,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         } => {
             let derivation = derive(&spec)?;
             let formulation = Formulation::from(formulation);
-            let failed = |e: SynthError| {
-                let message = format!("error: {}: {e}", spec.display());
-                if e.is_input_error() {
-                    CliError::Input(message)
-                } else {
-                    CliError::Internal(message.trim_start_matches("error: ").to_string())
-                }
-            };
+            let failed = |e: SynthError| synthesis_failure(&spec, &derivation, &[&e]);
             let model = derivation.model.name.clone();
             if sweep {
                 let (header, points) =
@@ -352,16 +345,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             // command with its reason (exit 2 when the input explains it, else 1).
             match result.failures().as_slice() {
                 [] => Ok(()),
-                failures => {
-                    let input = failures.iter().all(|e| e.is_input_error());
-                    let list: Vec<String> = failures.iter().map(|e| e.to_string()).collect();
-                    let message = format!("{}: {}", spec.display(), list.join("; "));
-                    Err(if input {
-                        CliError::Input(format!("error: {message}"))
-                    } else {
-                        CliError::Internal(message)
-                    })
-                }
+                failures => Err(synthesis_failure(&spec, &derivation, failures)),
             }
         }
         Command::Generate {
@@ -442,6 +426,35 @@ pub fn generation_designs(
         }
     };
     Ok(Some(designs))
+}
+
+/// A synthesis error as the user reads it: the spec's file, and the line and column of the
+/// `[synthesis]` setting it blames where it blames one.
+pub(crate) fn located_synthesis_error(
+    spec: &Path,
+    derivation: &Derivation,
+    e: &SynthError,
+) -> String {
+    let settings = &derivation.synthesis;
+    match e.blames(settings).and_then(|s| settings.locations.of(&s)) {
+        Some(location) => format!("{location}: {e}"),
+        None => format!("{}: {e}", spec.display()),
+    }
+}
+
+/// The error that ends a command whose designs failed: each failure on its own line, located
+/// where a setting explains it; exit code 2 when the input explains every one, else 1.
+fn synthesis_failure(spec: &Path, derivation: &Derivation, failures: &[&SynthError]) -> CliError {
+    let lines: Vec<String> = failures
+        .iter()
+        .map(|e| located_synthesis_error(spec, derivation, e))
+        .collect();
+    if failures.iter().all(|e| e.is_input_error()) {
+        let lines: Vec<String> = lines.iter().map(|l| format!("error: {l}")).collect();
+        CliError::Input(lines.join("\n"))
+    } else {
+        CliError::Internal(lines.join("\nerror: "))
+    }
 }
 
 /// Sample time of the generated discrete output-feedback controller when none is given, s.

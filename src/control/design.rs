@@ -62,8 +62,13 @@ pub enum SynthesisError {
         last: Box<SynthesisError>,
     },
     /// The final controller does not meet a requirement of the user (gain bound, decay rate).
-    #[error("{0}")]
-    RequirementNotMet(String),
+    #[error("{message}")]
+    RequirementNotMet {
+        /// Which requirement.
+        requirement: Requirement,
+        /// What the controller achieves against what was asked.
+        message: String,
+    },
     /// The closed-loop H∞ norm exceeds the LMI bound.
     #[error("closed-loop H∞ norm {closed_loop:.6e} exceeds the LMI bound γ = {gamma:.6e}")]
     VerificationFailed {
@@ -72,6 +77,15 @@ pub enum SynthesisError {
         /// ‖T_zw‖∞ of the closed loop.
         closed_loop: f64,
     },
+}
+
+/// A requirement of the user on the final controller, checked after the solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Requirement {
+    /// ‖K‖₂ ≤ κ.
+    GainBound,
+    /// Every closed-loop Re λ ≤ −α.
+    DecayRate,
 }
 
 /// The default back-off δ: 1 % above the optimal level, as MATLAB's `hinfsyn` leaves a
@@ -161,10 +175,13 @@ pub(crate) fn tightened_decay_rate(decay_rate: f64) -> f64 {
 /// The user's decay rate α against the final closed loop's slowest mode (no margin).
 pub(crate) fn check_decay_rate(max_real: f64, decay_rate: f64) -> Result<(), SynthesisError> {
     if decay_rate > 0.0 && max_real > -decay_rate {
-        return Err(SynthesisError::RequirementNotMet(format!(
-            "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than decay_rate = \
-             {decay_rate}"
-        )));
+        return Err(SynthesisError::RequirementNotMet {
+            requirement: Requirement::DecayRate,
+            message: format!(
+                "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than \
+                 decay_rate = {decay_rate}"
+            ),
+        });
     }
     Ok(())
 }

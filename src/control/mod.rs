@@ -92,7 +92,7 @@ pub mod svec;
 pub mod system;
 
 pub use controller::Controller;
-pub use design::{DEFAULT_BACKOFF, SynthesisError};
+pub use design::{DEFAULT_BACKOFF, Requirement, SynthesisError};
 pub use discretize::{DiscreteController, DiscretizeError, tustin};
 pub use hinf_norm::{
     HinfError, HinfNorm, HinfOptions, ensure_hurwitz, hinf_norm, hinf_norm_with, is_hurwitz,

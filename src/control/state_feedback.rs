@@ -99,8 +99,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::design::{
-    DEFAULT_BACKOFF, REQUIREMENT_MARGIN, SynthesisError, certified_max_real, check_backoff,
-    check_common_options, check_decay_rate, first_verified_level, tightened_decay_rate,
+    DEFAULT_BACKOFF, REQUIREMENT_MARGIN, Requirement, SynthesisError, certified_max_real,
+    check_backoff, check_common_options, check_decay_rate, first_verified_level,
+    tightened_decay_rate,
 };
 use super::hinf_norm::{HinfError, hinf_norm};
 use super::linalg;
@@ -467,10 +468,13 @@ pub(crate) fn check_requirements(
     if let Some(kappa) = opts.gain_bound
         && design.gain_norm > kappa
     {
-        return Err(SynthesisError::RequirementNotMet(format!(
-            "‖K‖₂ = {:.6e} exceeds gain_bound = {kappa:.6e}",
-            design.gain_norm
-        )));
+        return Err(SynthesisError::RequirementNotMet {
+            requirement: Requirement::GainBound,
+            message: format!(
+                "‖K‖₂ = {:.6e} exceeds gain_bound = {kappa:.6e}",
+                design.gain_norm
+            ),
+        });
     }
     check_decay_rate(design.closed_loop_max_real, opts.decay_rate)?;
     Ok(design)

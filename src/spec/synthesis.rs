@@ -27,7 +27,7 @@ use toml::Spanned;
 
 use super::error::{SpecError, closest};
 use super::schema::{Output, SpecFile, SynthesisSection, Variable};
-use super::source::SourceText;
+use super::source::{Location, SourceText};
 use super::{Spec, validate};
 
 /// Settings of the H∞ synthesis, resolved from `[synthesis]` (all optional).
@@ -45,6 +45,118 @@ pub struct SynthesisSettings {
     pub control_weights: IndexMap<String, f64>,
     /// Measured output → noise level (realizable output feedback; missing outputs: no noise).
     pub sensor_noise: IndexMap<String, f64>,
+    /// Where each setting is written in the spec (empty for settings made in code).
+    pub locations: SettingLocations,
+}
+
+/// A key of `[synthesis]`, or one entry of its tables: what a failed design can blame.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Setting {
+    /// `paper_outputs`.
+    PaperOutputs,
+    /// `gain_bound`.
+    GainBound,
+    /// `decay_rate`.
+    DecayRate,
+    /// `[synthesis.output_weights]`, or the entry of the output named.
+    OutputWeights(Option<String>),
+    /// `[synthesis.control_weights]`, or the entry of the control named.
+    ControlWeights(Option<String>),
+    /// `[synthesis.sensor_noise]`, or the entry of the measured output named.
+    SensorNoise(Option<String>),
+}
+
+impl Setting {
+    /// The table an entry belongs to (the setting itself if it is not an entry).
+    fn table(&self) -> Setting {
+        match self {
+            Setting::OutputWeights(Some(_)) => Setting::OutputWeights(None),
+            Setting::ControlWeights(Some(_)) => Setting::ControlWeights(None),
+            Setting::SensorNoise(Some(_)) => Setting::SensorNoise(None),
+            other => other.clone(),
+        }
+    }
+}
+
+/// Where the `[synthesis]` settings are written: each key, each table (its header) and each
+/// table entry, and the section itself, so that an error can name the line to change.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SettingLocations {
+    /// The `[synthesis]` header (or, for a section written without one, its first key).
+    section: Option<Location>,
+    /// Each setting that is written.
+    settings: IndexMap<Setting, Location>,
+}
+
+impl SettingLocations {
+    /// Where `setting` is written; for a setting that is not, the table it would go in, or
+    /// the `[synthesis]` section (`None` if the spec has none).
+    pub fn of(&self, setting: &Setting) -> Option<&Location> {
+        self.settings
+            .get(setting)
+            .or_else(|| self.settings.get(&setting.table()))
+            .or(self.section.as_ref())
+    }
+
+    /// The locations of the section of a spec.
+    fn of_section(section: &SynthesisSection, source: &SourceText) -> SettingLocations {
+        let mut settings = IndexMap::new();
+        let at = |offset: usize| source.location(offset);
+        if let Some(list) = &section.paper_outputs {
+            settings.insert(Setting::PaperOutputs, at(list.span().start));
+        }
+        if let Some(bound) = &section.gain_bound {
+            settings.insert(Setting::GainBound, at(bound.span().start));
+        }
+        if let Some(rate) = &section.decay_rate {
+            settings.insert(Setting::DecayRate, at(rate.span().start));
+        }
+        type Entry = fn(Option<String>) -> Setting;
+        for (header, map, entry) in [
+            (
+                "[synthesis.output_weights]",
+                &section.output_weights,
+                Setting::OutputWeights as Entry,
+            ),
+            (
+                "[synthesis.control_weights]",
+                &section.control_weights,
+                Setting::ControlWeights,
+            ),
+            (
+                "[synthesis.sensor_noise]",
+                &section.sensor_noise,
+                Setting::SensorNoise,
+            ),
+        ] {
+            let first = map.keys().next().map(|k| at(k.span().start));
+            if let Some(table) = header_offset(source, header).map(at).or(first) {
+                settings.insert(entry(None), table);
+            }
+            for key in map.keys() {
+                settings.insert(entry(Some(key.get_ref().clone())), at(key.span().start));
+            }
+        }
+        let section = header_offset(source, "[synthesis]")
+            .map(at)
+            .or_else(|| settings.values().next().cloned());
+        SettingLocations { section, settings }
+    }
+}
+
+/// The byte offset of the line that is exactly the table header `header` (comments and
+/// surrounding blanks aside), if there is one.
+fn header_offset(source: &SourceText, header: &str) -> Option<usize> {
+    let text = source.text();
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let code = line.split('#').next().unwrap_or(line).trim();
+        if code == header {
+            return Some(offset + (line.len() - line.trim_start().len()));
+        }
+        offset += line.len();
+    }
+    None
 }
 
 impl SynthesisSettings {
@@ -53,10 +165,14 @@ impl SynthesisSettings {
         spec.file
             .synthesis
             .as_ref()
-            .map_or_else(SynthesisSettings::default, SynthesisSettings::from_section)
+            .map_or_else(SynthesisSettings::default, |section| SynthesisSettings {
+                locations: SettingLocations::of_section(section, &spec.source),
+                ..SynthesisSettings::from_section(section)
+            })
     }
 
-    /// The settings of a (validated) `[synthesis]` section.
+    /// The settings of a (validated) `[synthesis]` section (without their locations, which
+    /// need the spec's text: see [`SynthesisSettings::from_spec`]).
     pub fn from_section(section: &SynthesisSection) -> SynthesisSettings {
         let map = |m: &IndexMap<Spanned<String>, Spanned<f64>>| {
             m.iter()
@@ -73,6 +189,7 @@ impl SynthesisSettings {
             output_weights: map(&section.output_weights),
             control_weights: map(&section.control_weights),
             sensor_noise: map(&section.sensor_noise),
+            locations: SettingLocations::default(),
         }
     }
 }
@@ -203,15 +320,39 @@ fn unknown_name(
     })
 }
 
-/// An error if a number is not finite or has the wrong sign.
+/// The widest range of a nonzero number of `[synthesis]`: weights, noise levels, the gain
+/// bound and the decay rate scale the generalized plant's blocks, and data spread over more
+/// than 24 decades cannot be balanced in double precision (the LMIs square them), so the
+/// solver would fail with a numerical error instead of an answer.
+pub const SETTING_RANGE: (f64, f64) = (1e-12, 1e12);
+
+/// An error if a number is not finite, has the wrong sign or is outside [`SETTING_RANGE`].
 fn number(source: &SourceText, value: &Spanned<f64>, what: &str, sign: Sign) -> Option<SpecError> {
     let v = *value.get_ref();
+    let (low, high) = SETTING_RANGE;
+    let in_range = v == 0.0 || (low..=high).contains(&v.abs());
     let (ok, expected) = match sign {
-        Sign::Positive => (v.is_finite() && v > 0.0, "a finite number > 0"),
-        Sign::NonNegative => (v.is_finite() && v >= 0.0, "a finite number ≥ 0"),
+        Sign::Positive => (
+            v.is_finite() && v > 0.0 && in_range,
+            "a number in [1e-12, 1e12]",
+        ),
+        Sign::NonNegative => (
+            v.is_finite() && v >= 0.0 && in_range,
+            "0 or a number in [1e-12, 1e12]",
+        ),
     };
     (!ok).then(|| SpecError::Value {
         location: source.location(value.span().start),
-        message: format!("{what} is {v}; expected {expected}"),
+        message: format!("{what} is {}; expected {expected}", readable(v)),
     })
+}
+
+/// A number as the user would write it: plain in [1e-4, 1e6), else in exponent form (so that
+/// 1e300 does not print as 301 digits).
+fn readable(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }

@@ -43,6 +43,7 @@ use thiserror::Error;
 use crate::control::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 use crate::mechanics::Derivation;
 use crate::spec::SynthesisSettings;
+use crate::spec::synthesis::Setting;
 
 /// The two formulations of the H∞ problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -118,6 +119,39 @@ pub enum PlantError {
     /// Matrix dimensions (a bug).
     #[error(transparent)]
     System(#[from] SystemError),
+}
+
+impl PlantError {
+    /// The `[synthesis]` setting the error is about, if it is about one.
+    pub fn blames(&self) -> Option<Setting> {
+        let entry = |table: &str, name: &str| {
+            let name = Some(name.to_string());
+            if table.contains("output_weights") {
+                Some(Setting::OutputWeights(name))
+            } else if table.contains("control_weights") {
+                Some(Setting::ControlWeights(name))
+            } else if table.contains("sensor_noise") {
+                Some(Setting::SensorNoise(name))
+            } else if table.contains("paper_outputs") {
+                Some(Setting::PaperOutputs)
+            } else {
+                None
+            }
+        };
+        match self {
+            PlantError::UnknownName { name, table, .. }
+            | PlantError::BadWeight { name, table, .. } => entry(table, name),
+            PlantError::MissingControlWeight { .. } => Some(Setting::ControlWeights(None)),
+            PlantError::NoPerformanceOutputs { formulation, .. } => {
+                Some(if *formulation == Formulation::Paper.name() {
+                    Setting::PaperOutputs
+                } else {
+                    Setting::OutputWeights(None)
+                })
+            }
+            PlantError::NoControls | PlantError::System(_) => None,
+        }
+    }
 }
 
 /// A generalized plant with the names of its signals.

@@ -31,7 +31,7 @@ use crate::control::hinf_norm::{HinfError, hinf_norm};
 use crate::control::lmi::{LmiError, SolverStatus};
 
 use super::plant::{Formulation, NamedPlant, PlantError, generalized_plant, physical_outputs};
-use crate::control::design::SynthesisError;
+use crate::control::design::{Requirement, SynthesisError};
 use crate::control::output_feedback::{OfForm, OutputFeedbackDesign, OutputFeedbackOptions};
 use crate::control::paper::{paper_output_feedback, paper_state_feedback};
 use crate::control::pbh::{HiddenMode, undetectable_modes_at, unstabilizable_modes_at};
@@ -44,6 +44,7 @@ use crate::control::state_feedback::{
 use crate::control::system::{OutputFeedbackPlant, StateSpace, SystemError};
 use crate::mechanics::Derivation;
 use crate::spec::SynthesisSettings;
+use crate::spec::synthesis::Setting;
 
 /// Errors of [`synthesize`].
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -147,6 +148,53 @@ fn solver_hint(e: &SynthesisError) -> &'static str {
 }
 
 impl SynthError {
+    /// The `[synthesis]` setting that the failure points at, if one does: an entry that names
+    /// nothing or has a bad value, a table missing an entry, or the requirement (`gain_bound`,
+    /// `decay_rate`) that the design could not meet, or that the solver could not meet
+    /// together with another (the first one set, in the order the hint names them). `None`
+    /// for failures the settings do not explain.
+    pub fn blames(&self, settings: &SynthesisSettings) -> Option<Setting> {
+        let requirement = |formulation: &str, state_feedback: bool| {
+            if formulation != Formulation::Realizable.name() {
+                None
+            } else if state_feedback && settings.gain_bound.is_some() {
+                Some(Setting::GainBound)
+            } else {
+                (settings.decay_rate > 0.0).then_some(Setting::DecayRate)
+            }
+        };
+        match self {
+            SynthError::Plant(plant) => plant.blames(),
+            SynthError::NotStabilizable { decay_rate, .. }
+            | SynthError::NotDetectable { decay_rate, .. } => {
+                (*decay_rate > 0.0).then_some(Setting::DecayRate)
+            }
+            SynthError::StateFeedback {
+                formulation,
+                source,
+                ..
+            }
+            | SynthError::OutputFeedback {
+                formulation,
+                source,
+                ..
+            } => match source {
+                SynthesisError::RequirementNotMet { requirement, .. } => Some(match requirement {
+                    Requirement::GainBound => Setting::GainBound,
+                    Requirement::DecayRate => Setting::DecayRate,
+                }),
+                SynthesisError::Lmi(
+                    LmiError::Infeasible { .. } | LmiError::SolverFailed { .. },
+                ) => requirement(
+                    formulation,
+                    matches!(self, SynthError::StateFeedback { .. }),
+                ),
+                _ => None,
+            },
+            SynthError::Hinf(_) | SynthError::System(_) => None,
+        }
+    }
+
     /// Whether the error is explained by the input (the spec or the options) rather than by a
     /// numerical failure: bad settings, an unstabilizable or undetectable plant, an infeasible
     /// LMI, a plant that does not fit the formulation.
