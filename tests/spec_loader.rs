@@ -759,6 +759,30 @@ fn reserved_names_name_the_language() {
     assert!(e.to_string().contains("cannot be the name of the model"));
 }
 
+/// The model name prefixes every generated function, and MATLAB truncates function names
+/// beyond 63 characters: the longest, `MODEL_nonlinear_dynamics`, leaves the model 44.
+#[test]
+fn a_model_name_too_long_for_its_generated_functions_is_located() {
+    let fits = "m".repeat(44);
+    let text = base_with("name = \"quarter\"", &format!("name = \"{fits}\""));
+    spec::from_str(Path::new("t.toml"), &text).expect("44 characters fit");
+    let long = "m".repeat(45);
+    let e = error_of(&base_with(
+        "name = \"quarter\"",
+        &format!("name = \"{long}\""),
+    ));
+    assert_error(
+        &e,
+        2,
+        9,
+        &format!(
+            "the model name `{long}` is too long: its generated `{long}_nonlinear_dynamics` \
+             would have 64 characters, more than 63 (MATLAB's namelengthmax truncates function \
+             names); expected a model name of at most 44 characters"
+        ),
+    );
+}
+
 #[test]
 fn invalid_identifiers_point_at_the_bad_character() {
     let e = error_of(&base_with("name = \"z_s\"", "name = \"z-s\""));

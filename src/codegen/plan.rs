@@ -295,54 +295,30 @@ struct OutputRow {
     rate: Vec<Expr>,
 }
 
-/// Object-like macros of C99's `<math.h>`, which the generated source includes: a parameter
-/// of one of these names would be replaced by the preprocessor in `p->NAME`.
-const C_MATH_MACROS: &[&str] = &[
-    "HUGE_VAL",
-    "HUGE_VALF",
-    "HUGE_VALL",
-    "INFINITY",
-    "NAN",
-    "FP_INFINITE",
-    "FP_NAN",
-    "FP_NORMAL",
-    "FP_SUBNORMAL",
-    "FP_ZERO",
-    "FP_FAST_FMA",
-    "FP_FAST_FMAF",
-    "FP_FAST_FMAL",
-    "FP_ILOGB0",
-    "FP_ILOGBNAN",
-    "MATH_ERRNO",
-    "MATH_ERREXCEPT",
-    "math_errhandling",
-];
-
-/// MATLAB's `namelengthmax`: longer function names are truncated.
-const MATLAB_NAME_LENGTH: usize = 63;
-
-/// The longest suffix of a generated MATLAB function name.
-const LONGEST_SUFFIX: &str = "_nonlinear_dynamics";
-
+/// A guard for models built without a spec's validation, which rejects (located) the names
+/// checked here: no generated identifier longer than MATLAB's `namelengthmax`, no parameter
+/// that a language or the generated code reserves (a `<math.h>` macro such as `NAN` would be
+/// replaced by the preprocessor in `p->NAN`).
 fn check_names(model: &Model) -> Result<(), CodegenError> {
-    if model.name.len() + LONGEST_SUFFIX.len() > MATLAB_NAME_LENGTH {
-        return Err(CodegenError::Unsupported(format!(
-            "the model name `{}` is too long for MATLAB function names ({} characters at most, \
-             so the model name may have {}); expected a shorter [model] name",
-            model.name,
-            MATLAB_NAME_LENGTH,
-            MATLAB_NAME_LENGTH - LONGEST_SUFFIX.len()
-        )));
-    }
-    if let Some(p) = model
-        .parameters
-        .iter()
-        .find(|p| C_MATH_MACROS.contains(&p.name.as_str()))
+    if let Some(long) = crate::spec::generated_identifiers(&model.name)
+        .into_iter()
+        .find(|g| g.chars().count() > crate::spec::MAX_NAME_CHARS)
     {
         return Err(CodegenError::Unsupported(format!(
-            "the parameter `{}` has the name of a macro of C's <math.h>, which the generated C \
-             includes; expected another name",
-            p.name
+            "the model name `{}` is too long: its generated `{long}` would have more than {} \
+             characters; expected a shorter [model] name",
+            model.name,
+            crate::spec::MAX_NAME_CHARS
+        )));
+    }
+    if let Some((p, reservation)) = model
+        .parameters
+        .iter()
+        .find_map(|p| crate::spec::reserved_in_model(&model.name, &p.name).map(|r| (p, r)))
+    {
+        return Err(CodegenError::Unsupported(format!(
+            "the parameter `{}` is {} in {}; expected another name",
+            p.name, reservation.role, reservation.language
         )));
     }
     Ok(())

@@ -521,6 +521,24 @@ fn generated_collisions(
 /// model whose `PREFIX_H` guard would be a standard macro).
 fn generated_reserved(file: &SpecFile, source: &SourceText) -> Option<SpecError> {
     let model = file.model.name.get_ref();
+    if let Some(longest) = generated_identifiers(model)
+        .into_iter()
+        .filter(|g| g.contains(model.as_str()))
+        .max_by_key(|g| g.chars().count())
+        && longest.chars().count() > MAX_NAME_CHARS
+    {
+        let room = MAX_NAME_CHARS - (longest.chars().count() - model.chars().count());
+        return Some(SpecError::Name {
+            location: source.location(source.offset_in_string(file.model.name.span(), 0)),
+            name: model.clone(),
+            message: format!(
+                "the model name `{model}` is too long: its generated `{longest}` would have {} \
+                 characters, more than {MAX_NAME_CHARS} (MATLAB's namelengthmax truncates \
+                 function names); expected a model name of at most {room} characters",
+                longest.chars().count()
+            ),
+        });
+    }
     generated_identifiers(model)
         .into_iter()
         .find_map(|g| reserved_by(&g).map(|r| (g, r)))
