@@ -393,3 +393,41 @@ fn synthesis_failures_point_at_the_setting_that_explains_them() {
         assert!(err.contains(message), "{err}");
     }
 }
+
+/// The wheelbase may use definitions in the parameters, substituted within the engine's
+/// budgets like every other expression: `e15` of a doubling chain of definitions fits, but
+/// `e15 + cos(e15)` grows past 200 000 nodes, a located error instead of a long evaluation.
+#[test]
+fn the_wheelbase_is_an_expression_within_the_budgets() {
+    let dir = tempfile::tempdir().unwrap();
+    let quarter = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let mut definitions = String::from("[definitions]\ne0 = \"L_wb\"\n");
+    for i in 1..=15 {
+        definitions.push_str(&format!("e{i} = \"sin(e{}) + cos(e{})\"\n", i - 1, i - 1));
+    }
+    let base = quarter
+        .replacen("[definitions]\n", &definitions, 1)
+        .replacen(
+            "[parameters]\n",
+            "[parameters]\nL_wb = { value = 2.5, unit = \"m\" }\n",
+            1,
+        );
+    for (wheelbase, code) in [("2*L_wb + e1", 0), ("e15 + cos(e15)", 2)] {
+        let text = format!("{base}\n[simulation]\nwheelbase = \"{wheelbase}\"\n");
+        let path = dir.path().join("wheelbase.toml");
+        std::fs::write(&path, &text).unwrap();
+        let out = ridegen(&["simulate", path.to_str().unwrap()]);
+        let message = stderr(&out);
+        assert_eq!(out.status.code(), Some(code), "{wheelbase}: {message}");
+        if code == 2 {
+            let line = text.lines().count();
+            assert!(
+                message.starts_with(&format!(
+                    "error: {}:{line}:13: the wheelbase is too large: it grows to",
+                    path.display()
+                )),
+                "{message}"
+            );
+        }
+    }
+}

@@ -145,7 +145,19 @@ impl ScenarioSettings {
         if let Some(text) = &section.wheelbase {
             let location = spec.location(text.span().start);
             let expr = parse_located(&spec.source, text, &model.table)?;
-            if expr
+            // Definitions substituted within the engine's budgets, as for every other
+            // expression of the spec (so evaluating it is bounded too); then only parameters
+            // may remain (a definition in the parameters, `L = "L1 + L2"`, is one).
+            let expanded = model
+                .table
+                .expand_definitions_within_budget(&expr)
+                .map_err(|why| {
+                    SpecError::at(
+                        location.clone(),
+                        format!("the wheelbase is too large: {why}"),
+                    )
+                })?;
+            if expanded
                 .atoms()
                 .iter()
                 .any(|a| model.table.kind(a.symbol).varies_in_time())
@@ -156,7 +168,7 @@ impl ScenarioSettings {
                      \"L1 + L2\"",
                 ));
             }
-            let value = model.evaluate(&expr, &|_| 0.0);
+            let value = model.evaluate(&expanded, &|_| 0.0);
             if !(value.is_finite() && value > 0.0) {
                 return Err(SpecError::at(
                     location,
