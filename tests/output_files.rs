@@ -324,6 +324,25 @@ fn an_output_directory_that_is_a_file_is_an_input_error() {
             let run = ridegen(&command);
             assert_eq!(run.status.code(), Some(2), "{command:?}: {}", stderr(&run));
             assert!(stderr(&run).contains("not a directory"), "{}", stderr(&run));
+            // Refused before any work: nothing derived, simulated or printed.
+            assert!(
+                run.stdout.is_empty(),
+                "{command:?}: printed before refusing"
+            );
+            assert!(!stderr(&run).contains("[1/6]"), "{}", stderr(&run));
+        }
+        // Output files too: one below a file, one that is a directory.
+        for command in [
+            vec!["simulate", QUARTER_CAR, "--json", path(&below)],
+            vec!["derive", QUARTER_CAR, "--json", path(dir.path())],
+            vec!["synth", QUARTER_CAR, "--json", path(&below)],
+        ] {
+            let run = ridegen(&command);
+            assert_eq!(run.status.code(), Some(2), "{command:?}: {}", stderr(&run));
+            assert!(
+                run.stdout.is_empty(),
+                "{command:?}: printed before refusing"
+            );
         }
     }
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");

@@ -226,11 +226,24 @@ pub(crate) fn print_err(line: &str) {
     eprintln!("{}", escape::terminal_text(line));
 }
 
-/// The files a command reads, and the files it names to write (besides output directories).
-fn inputs_and_outputs(command: &Command) -> (Vec<&Path>, Vec<&Path>) {
+/// The paths of a command's arguments: the files it reads, the files it writes and the
+/// directories it writes into.
+struct Paths<'a> {
+    inputs: Vec<&'a Path>,
+    files: Vec<&'a Path>,
+    dirs: Vec<&'a Path>,
+}
+
+/// The paths a command reads and writes.
+fn command_paths<'a>(command: &'a Command) -> Paths<'a> {
     fn some<'a>(paths: &[&'a Option<PathBuf>]) -> Vec<&'a Path> {
         paths.iter().filter_map(|p| p.as_deref()).collect()
     }
+    let paths = |inputs: Vec<&'a Path>, files, dirs| Paths {
+        inputs,
+        files,
+        dirs,
+    };
     match command {
         Command::Derive {
             spec,
@@ -238,7 +251,7 @@ fn inputs_and_outputs(command: &Command) -> (Vec<&Path>, Vec<&Path>) {
             latex,
             markdown,
             ..
-        } => (vec![spec], some(&[json, latex, markdown])),
+        } => paths(vec![spec], some(&[json, latex, markdown]), Vec::new()),
         Command::Audit {
             spec,
             against,
@@ -246,29 +259,34 @@ fn inputs_and_outputs(command: &Command) -> (Vec<&Path>, Vec<&Path>) {
         } => {
             let mut inputs = vec![spec.as_path()];
             inputs.extend(against.as_deref());
-            (inputs, some(&[json]))
+            paths(inputs, some(&[json]), Vec::new())
         }
-        Command::Synth { spec, json, .. } => (vec![spec], some(&[json])),
-        Command::Generate { spec, .. } => (vec![spec], Vec::new()),
+        Command::Synth { spec, json, .. } => paths(vec![spec], some(&[json]), Vec::new()),
+        Command::Generate { spec, out, .. } => paths(vec![spec], Vec::new(), vec![out]),
         Command::Simulate(args) => {
             let mut inputs = vec![args.spec.as_path()];
             inputs.extend(args.controllers.as_deref());
-            (inputs, some(&[&args.json]))
+            paths(inputs, some(&[&args.json]), some(&[&args.out]))
         }
-        Command::Build(args) => (vec![&args.spec], Vec::new()),
+        Command::Build(args) => paths(vec![&args.spec], Vec::new(), vec![&args.out]),
     }
 }
 
 /// Runs one parsed command.
 pub fn run(cli: Cli) -> Result<(), CliError> {
-    // No output may replace an input: checked here for the files named on the command line,
-    // and by every write (`output::write_atomic`) for the files of output directories.
-    let (inputs, outputs) = inputs_and_outputs(&cli.command);
-    for input in inputs {
+    // Output paths are checked before any work, so a wrong `--out` costs no simulation. No
+    // output may replace an input: checked here for the files named on the command line, and
+    // by every write (`output::write_atomic`) for the files of output directories.
+    let paths = command_paths(&cli.command);
+    for input in &paths.inputs {
         output::add_input(input);
     }
-    for path in outputs {
+    for path in &paths.files {
         output::refuse_input(path)?;
+        output::check_file_path(path)?;
+    }
+    for dir in &paths.dirs {
+        output::check_dir(dir)?;
     }
     match cli.command {
         Command::Derive {

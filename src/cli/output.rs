@@ -69,16 +69,17 @@ pub fn refuse_input(path: &Path) -> Result<(), CliError> {
     }
 }
 
-/// Makes sure `dir` can be an output directory: an input error if it, or a folder it would
-/// be created in, exists and is not a directory; otherwise creates it.
-pub fn prepare_dir(dir: &Path) -> Result<(), CliError> {
-    let not_a_directory = |path: &Path| {
-        CliError::Input(format!(
-            "error: {}: not a directory; expected a directory for the output (it is created \
-             if missing)",
-            path.display()
-        ))
-    };
+fn not_a_directory(path: &Path) -> CliError {
+    CliError::Input(format!(
+        "error: {}: not a directory; expected a directory for the output (it is created if \
+         missing)",
+        path.display()
+    ))
+}
+
+/// An input error if `dir` cannot be an output directory: it, or the nearest folder that
+/// exists on its way, is not a directory. Creates nothing.
+pub fn check_dir(dir: &Path) -> Result<(), CliError> {
     for ancestor in dir.ancestors().filter(|a| !a.as_os_str().is_empty()) {
         if let Ok(metadata) = std::fs::metadata(ancestor) {
             if !metadata.is_dir() {
@@ -87,6 +88,33 @@ pub fn prepare_dir(dir: &Path) -> Result<(), CliError> {
             break;
         }
     }
+    Ok(())
+}
+
+/// An input error if `path` cannot be an output file: it has no file name, is a directory,
+/// or a folder on its way is a file. Creates nothing.
+pub fn check_file_path(path: &Path) -> Result<(), CliError> {
+    if path.file_name().is_none() {
+        return Err(CliError::Input(format!(
+            "error: `{}` is not a file path",
+            path.display()
+        )));
+    }
+    if path.is_dir() {
+        return Err(CliError::Input(format!(
+            "error: {}: is a directory; expected a file path",
+            path.display()
+        )));
+    }
+    match path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(parent) => check_dir(parent),
+        None => Ok(()),
+    }
+}
+
+/// Makes sure `dir` can be an output directory ([`check_dir`]) and creates it.
+pub fn prepare_dir(dir: &Path) -> Result<(), CliError> {
+    check_dir(dir)?;
     std::fs::create_dir_all(dir).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotADirectory {
             not_a_directory(dir)
@@ -102,19 +130,8 @@ pub fn prepare_dir(dir: &Path) -> Result<(), CliError> {
 /// Writes `bytes` to `path` atomically (see [`crate::codegen::sync::replace_file`]), unless
 /// `path` is one of the command's inputs.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    if path.file_name().is_none() {
-        return Err(CliError::Input(format!(
-            "error: `{}` is not a file path",
-            path.display()
-        )));
-    }
+    check_file_path(path)?;
     refuse_input(path)?;
-    if path.is_dir() {
-        return Err(CliError::Input(format!(
-            "error: {}: is a directory; expected a file path",
-            path.display()
-        )));
-    }
     replace_file(path, bytes)
         .map_err(|e| CliError::Internal(format!("cannot write `{}`: {e}", path.display())))
 }
