@@ -3,6 +3,7 @@
 //! an input, an output directory that is a file, and a build folder that holds an earlier
 //! build.
 
+use ridegen::codegen::seal::{SEAL_MARKER, Seal, seal_of};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, SystemTime};
@@ -84,13 +85,20 @@ fn two_generate_runs_into_one_folder_both_succeed() {
         for run in [a.wait_with_output().unwrap(), b.wait_with_output().unwrap()] {
             assert!(run.status.success(), "pair {pair}: {}", stderr(&run));
         }
-        // Exactly the files of one run (no temporary left, nothing half-written); the
-        // banners name the output folder.
+        // Exactly the files of one run (no temporary left, nothing half-written, every seal
+        // intact); the banners name the output folder, and so the seals differ.
         for file in tree(&reference) {
             let text = std::fs::read_to_string(out.join(&file)).unwrap();
             let expected = std::fs::read_to_string(reference.join(&file)).unwrap();
+            assert_eq!(seal_of(&text), Seal::Intact, "pair {pair}: {file}");
+            let unsealed = |t: &str| -> Vec<String> {
+                t.lines()
+                    .filter(|l| !l.contains(SEAL_MARKER))
+                    .map(String::from)
+                    .collect()
+            };
             assert!(
-                text.replace(path(&out), path(&reference)) == expected,
+                unsealed(&text.replace(path(&out), path(&reference))) == unsealed(&expected),
                 "pair {pair}: {file} differs from a lone run's"
             );
         }

@@ -572,3 +572,4 @@ void full_car_8dof_seat_of_rk4_step(const full_car_8dof_seat_model_t *m, double 
     for (int i = 0; i < 16; ++i) x[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
     for (int i = 0; i < 16; ++i) xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
 }
+/* ridegen-digest: 57e6b4b5e8b4be89 */

@@ -186,3 +186,4 @@ void full_car_8dof_seat_of_rk4_step(const full_car_8dof_seat_model_t *m, double 
 #endif
 
 #endif /* FULL_CAR_8DOF_SEAT_H */
+/* ridegen-digest: 22d981c6ca30a3c5 */

@@ -194,3 +194,4 @@ void half_car_pitch_model_measure(const half_car_pitch_model_t *m, const double 
     y[3] = x[4];
     (void)y;
 }
+/* ridegen-digest: 54150d11633b1330 */

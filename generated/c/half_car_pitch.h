@@ -121,3 +121,4 @@ void half_car_pitch_model_measure(const half_car_pitch_model_t *m, const double 
 #endif
 
 #endif /* HALF_CAR_PITCH_H */
+/* ridegen-digest: 10a5a1ba252e5b83 */

@@ -121,3 +121,4 @@ void quarter_car_model_measure(const quarter_car_model_t *m, const double *x, co
     y[1] = x[2];
     (void)y;
 }
+/* ridegen-digest: d6d500d7541ff01d */

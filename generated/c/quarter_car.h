@@ -107,3 +107,4 @@ void quarter_car_model_measure(const quarter_car_model_t *m, const double *x, co
 #endif
 
 #endif /* QUARTER_CAR_H */
+/* ridegen-digest: 411569242dec8c74 */

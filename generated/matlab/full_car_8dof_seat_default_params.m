@@ -28,3 +28,4 @@ p.s1 = 0.25; % Lateral distance of the seat from the COG (pairs with phi in eq. 
 p.s2 = 0.3; % Longitudinal distance of the seat from the COG (pairs with theta in eq. 10) [m]
 p.g = 9.81; % Gravitational acceleration [m/s^2]
 end
+% ridegen-digest: 6a69bfda9a1eb69c

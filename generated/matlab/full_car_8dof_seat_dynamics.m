@@ -51,3 +51,4 @@ xdot(14, 1) = -t17 + t19 - t20 + t22 - t25 - t26 + p.k_t*d(2)*t16 + p.c_t*d(6)*t
 xdot(15, 1) = t18 + t19 + t21 + t22 + t27 + t28 + p.k_t*d(3)*t16 + p.c_t*d(7)*t16 - x(7)*t16*t23 - x(15)*t16*t24 - u(3)*t16;
 xdot(16, 1) = t19 + t22 - t25 - t26 + t27 + t28 + p.k_t*d(4)*t16 + p.c_t*d(8)*t16 - x(8)*t16*t23 - x(16)*t16*t24 - u(4)*t16;
 end
+% ridegen-digest: c52562d4a1906c37

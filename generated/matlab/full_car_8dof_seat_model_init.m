@@ -14,3 +14,4 @@ m.Cy = Cy;
 m.Dyu = Dyu;
 m.Dyw = Dyw;
 end
+% ridegen-digest: b460b6c4828b9084

@@ -6,3 +6,4 @@ function s = full_car_8dof_seat_of_reset()
 s = struct();
 s.xc = zeros(16, 1);
 end
+% ridegen-digest: 0225e313123ac3d5

@@ -21,3 +21,4 @@ y = m.Cy * x + m.Dyw * d;
 [dxc, u] = full_car_8dof_seat_of_continuous(xc, y);
 dx = m.A * x + m.B * u + m.E * d;
 end
+% ridegen-digest: 8632b48ff42100cc

@@ -134,3 +134,4 @@ Cy(6, 10) = 1.0;
 Cy(7, 11) = 1.0;
 Cy(8, 9) = 1.0;
 end
+% ridegen-digest: 3a7b8346ec4de1a1

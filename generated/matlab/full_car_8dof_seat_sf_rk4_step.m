@@ -13,3 +13,4 @@ k3 = f(x + 0.5 * h * k2);
 k4 = f(x + h * k3);
 x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
 end
+% ridegen-digest: ceca541cb6508c0f

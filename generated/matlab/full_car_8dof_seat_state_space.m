@@ -183,3 +183,4 @@ E(15, 7) = t47;
 E(16, 4) = t46;
 E(16, 8) = t47;
 end
+% ridegen-digest: e45469dd0764ba57

@@ -23,3 +23,4 @@ p.L_F = 1.2; % Distance of the front axle ahead of the COG [m]
 p.L_R = 1.4; % Distance of the rear axle behind the COG [m]
 p.g = 9.81; % Gravitational acceleration [m/s^2]
 end
+% ridegen-digest: 3d6320690a365330

@@ -22,3 +22,4 @@ xdot(6, 1) = p.k_s_F*p.L_F*x(3)*t3 - p.k_s_R*p.L_R*x(4)*t3 + p.c_s_F*p.L_F*x(7)*
 xdot(7, 1) = p.k_s_F*p.L_F*x(2)*t6 + p.k_s_F*x(1)*t6 + p.c_s_F*p.L_F*x(6)*t6 + p.c_s_F*x(5)*t6 + p.k_t*d(1)*t6 + p.c_t*d(3)*t6 - (p.k_s_F + p.k_t)*x(3)*t6 - (p.c_s_F + p.c_t)*x(7)*t6 - u(1)*t6;
 xdot(8, 1) = -p.k_s_R*p.L_R*x(2)*t7 + p.k_s_R*x(1)*t7 - p.c_s_R*p.L_R*x(6)*t7 + p.c_s_R*x(5)*t7 + p.k_t*d(2)*t7 + p.c_t*d(4)*t7 - (p.k_s_R + p.k_t)*x(4)*t7 - (p.c_s_R + p.c_t)*x(8)*t7 - u(2)*t7;
 end
+% ridegen-digest: 6842fd2c1de83373

@@ -14,3 +14,4 @@ m.Cy = Cy;
 m.Dyu = Dyu;
 m.Dyw = Dyw;
 end
+% ridegen-digest: a1a20a6cd636a673

@@ -46,3 +46,4 @@ Cy(2, 4) = -1.0;
 Cy(3, 6) = 1.0;
 Cy(4, 5) = 1.0;
 end
+% ridegen-digest: ccf4cd9f6d13b369

@@ -61,3 +61,4 @@ E(7, 3) = p.c_t*t6;
 E(8, 2) = p.k_t*t7;
 E(8, 4) = p.c_t*t7;
 end
+% ridegen-digest: 7817ba747cac4943

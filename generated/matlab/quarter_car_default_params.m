@@ -17,3 +17,4 @@ p.k_t = 190000.0; % Tyre stiffness [N/m]
 p.c_t = 0.0; % Tyre damping (often neglected: 0 is allowed) [N s/m]
 p.g = 9.81; % Gravitational acceleration [m/s^2]
 end
+% ridegen-digest: 83205079d472320a

@@ -12,3 +12,4 @@ xdot(2, 1) = x(4);
 xdot(3, 1) = -p.k_s*x(1)*t0 + p.k_s*x(2)*t0 - p.c_s*x(3)*t0 + p.c_s*x(4)*t0 + u(1)*t0;
 xdot(4, 1) = p.k_s*x(1)*t1 + p.c_s*x(3)*t1 + p.k_t*d(1)*t1 + p.c_t*d(2)*t1 - (p.k_s + p.k_t)*x(2)*t1 - (p.c_s + p.c_t)*x(4)*t1 - u(1)*t1;
 end
+% ridegen-digest: c6b040b09f814db3

@@ -14,3 +14,4 @@ m.Cy = Cy;
 m.Dyu = Dyu;
 m.Dyw = Dyw;
 end
+% ridegen-digest: a81f362c5ec1d52f

@@ -27,3 +27,4 @@ Cy(1, 1) = 1.0;
 Cy(1, 2) = -1.0;
 Cy(2, 3) = 1.0;
 end
+% ridegen-digest: c56724efbf90ea64

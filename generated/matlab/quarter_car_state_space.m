@@ -29,3 +29,4 @@ B(4, 1) = -t3;
 E(4, 1) = p.k_t*t3;
 E(4, 2) = p.c_t*t3;
 end
+% ridegen-digest: 2cd853583475ab48

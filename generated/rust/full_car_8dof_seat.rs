@@ -708,3 +708,4 @@ pub fn of_rk4_step(m: &Model, x: &mut [f64; NX], xc: &mut [f64; NXC], d: &[f64; 
         xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
     }
 }
+// ridegen-digest: 5d340a8fa2d16a0c

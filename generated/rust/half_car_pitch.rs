@@ -277,3 +277,4 @@ pub fn model_measure(m: &Model, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], y: 
     y[2] = x[5];
     y[3] = x[4];
 }
+// ridegen-digest: 53b79319c8352c33

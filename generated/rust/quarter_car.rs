@@ -192,3 +192,4 @@ pub fn model_measure(m: &Model, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], y: 
     y[0] = x[0] + m.cy[1] * x[1];
     y[1] = x[2];
 }
+// ridegen-digest: fb622f908a56caf1

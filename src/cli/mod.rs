@@ -534,10 +534,10 @@ pub fn generated_files(
             derivation.model.name,
             escape::toml_comment(&command)
         );
-        files.push(codegen::GeneratedFile {
-            path: codegen::designs::record_path(&derivation.model.name),
-            contents: designs.to_text(&banner),
-        });
+        files.push(codegen::GeneratedFile::sealed(
+            codegen::designs::record_path(&derivation.model.name),
+            designs.to_text(&banner),
+        ));
         failures = designs.failures();
     }
     Ok(Generation {
@@ -611,7 +611,8 @@ fn codegen_error(e: codegen::CodegenError) -> CliError {
     match e {
         codegen::CodegenError::Unsupported(_)
         | codegen::CodegenError::Controller(_)
-        | codegen::CodegenError::NotGenerated(_) => CliError::Input(e.to_string()),
+        | codegen::CodegenError::NotGenerated(_)
+        | codegen::CodegenError::Edited(_) => CliError::Input(e.to_string()),
         codegen::CodegenError::Template { .. } | codegen::CodegenError::Io { .. } => {
             CliError::Internal(e.to_string().trim_start_matches("error: ").to_string())
         }

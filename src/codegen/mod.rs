@@ -39,6 +39,7 @@ pub mod designs;
 pub mod plan;
 pub mod reference;
 pub mod render;
+pub mod seal;
 pub mod sync;
 
 pub use context::Language;
@@ -85,6 +86,15 @@ pub enum CodegenError {
         .0.display()
     )]
     NotGenerated(PathBuf),
+    /// A file ridegen wrote was changed since: overwriting it would lose the changes.
+    #[error(
+        "error: refusing to overwrite `{}`: it was changed since ridegen wrote it (its last \
+         line's `{}` no longer matches its content); move your changes elsewhere, or delete \
+         the file to have it generated again",
+        .0.display(),
+        seal::SEAL_MARKER
+    )]
+    Edited(PathBuf),
 }
 
 /// How the files are generated.
@@ -127,8 +137,16 @@ impl Options {
 pub struct GeneratedFile {
     /// Path relative to the output directory (`c/quarter_car.h`).
     pub path: PathBuf,
-    /// Contents (normalised text).
+    /// Contents (normalised text), ending in the file's seal ([`seal`]).
     pub contents: String,
+}
+
+impl GeneratedFile {
+    /// The file at `path` with `contents` and their seal as its last line.
+    pub fn sealed(path: PathBuf, contents: String) -> GeneratedFile {
+        let contents = seal::sealed(&path, contents);
+        GeneratedFile { path, contents }
+    }
 }
 
 /// Generates every file of a model; the output feedback is discretized at

@@ -182,10 +182,10 @@ pub fn render(language: Language, context: &Context) -> Result<Vec<GeneratedFile
                         template: template.to_string(),
                         message: error_chain(&e),
                     })?;
-            Ok(GeneratedFile {
-                path: PathBuf::from(language.folder()).join(file),
-                contents: normalise(&text),
-            })
+            Ok(GeneratedFile::sealed(
+                PathBuf::from(language.folder()).join(file),
+                normalise(&text),
+            ))
         })
         .collect()
 }
