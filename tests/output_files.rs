@@ -399,7 +399,7 @@ fn a_build_folder_holds_exactly_the_last_complete_build() {
     let first_manifest = manifest(&out);
     assert_eq!(first_manifest["status"], "complete");
     let mut first_files = listed(&first_manifest, "files");
-    first_files.push("ridegen-build.json".into());
+    first_files.extend(["ridegen-build.json".into(), ".ridegen-build.lock".into()]);
     first_files.sort();
     assert_eq!(tree(&out), first_files, "the manifest lists every file");
     assert!(first_files.contains(&"synth_paper.json".to_string()));
@@ -412,7 +412,8 @@ fn a_build_folder_holds_exactly_the_last_complete_build() {
     assert!(second.status.success(), "{}", stderr(&second));
     let second_manifest = manifest(&out);
     let mut second_files = listed(&second_manifest, "files");
-    second_files.extend(["ridegen-build.json".to_string(), "notes.txt".to_string()]);
+    second_files
+        .extend(["ridegen-build.json", ".ridegen-build.lock", "notes.txt"].map(String::from));
     second_files.sort();
     assert_eq!(tree(&out), second_files);
     assert!(!out.join("code/c/quarter_car.h").exists());
@@ -446,4 +447,49 @@ fn a_build_folder_holds_exactly_the_last_complete_build() {
         f.sort();
         f
     });
+}
+
+/// Two builds into one folder at the same time take turns on the folder's lock: both
+/// succeed, and the manifest describes one complete build, listing every file there (the
+/// second build, of a renamed model, removed the first one's code).
+#[test]
+fn concurrent_builds_into_one_folder_take_turns() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for pair in 0..3 {
+        let specs: Vec<PathBuf> = ["corner", "quarter_car"]
+            .iter()
+            .map(|name| {
+                let spec = dir.path().join(format!("{name}.toml"));
+                std::fs::write(&spec, buildable_quarter_car(name, None)).unwrap();
+                spec
+            })
+            .collect();
+        let runs: Vec<_> = specs
+            .iter()
+            .map(|spec| {
+                Command::new(env!("CARGO_BIN_EXE_ridegen"))
+                    .args(["build", path(spec), "--out", path(&out)])
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for run in runs {
+            let run = run.wait_with_output().unwrap();
+            assert!(run.status.success(), "pair {pair}: {}", stderr(&run));
+        }
+        let manifest = manifest(&out);
+        assert_eq!(manifest["status"], "complete", "pair {pair}");
+        assert!(listed(&manifest, "stale").is_empty(), "pair {pair}");
+        let mut files = listed(&manifest, "files");
+        files.extend(["ridegen-build.json", ".ridegen-build.lock"].map(String::from));
+        files.sort();
+        assert_eq!(
+            tree(&out),
+            files,
+            "pair {pair}: the folder holds exactly one build"
+        );
+    }
 }

@@ -15,6 +15,11 @@
 //! holds exactly this build's outputs. A build that fails, or is killed, after it started
 //! writing removes nothing: its manifest says `"failed"` (or still `"running"`) and lists the
 //! files left from earlier builds under `stale`, which the next complete build removes.
+//!
+//! Two builds into one DIR at the same time take turns: each holds a lock (`flock` on
+//! `DIR/.ridegen-build.lock`) from reading the earlier manifest to writing its own, and the
+//! second waits for the first (saying so), so the manifest always describes one complete
+//! build. The kernel drops the lock of a killed build.
 
 use super::simulate::{metrics_json, write_outputs};
 use super::{CliError, output, path_text, print_err, print_out, synth};
@@ -71,9 +76,14 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
 /// The name of the manifest under the output directory.
 pub const MANIFEST: &str = "ridegen-build.json";
 
+/// The lock file under the output directory (hidden: never taken for an output).
+pub const LOCK: &str = ".ridegen-build.lock";
+
 /// The files a build writes, for its manifest.
 struct Outputs<'a> {
     dir: &'a Path,
+    /// Held while the build runs: the lock on [`LOCK`], which other builds into `dir` wait for.
+    _lock: std::fs::File,
     spec: String,
     /// Paths relative to `dir`, in the order written.
     written: Vec<String>,
@@ -82,8 +92,10 @@ struct Outputs<'a> {
 }
 
 impl<'a> Outputs<'a> {
-    /// Reads the earlier manifest and marks the build as running.
+    /// Takes the folder's lock (waiting for another build into it), reads the earlier
+    /// manifest and marks the build as running.
     fn start(dir: &'a Path, spec: &str) -> Result<Outputs<'a>, CliError> {
+        let lock = lock_folder(dir)?;
         let earlier = std::fs::read_to_string(dir.join(MANIFEST))
             .ok()
             .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
@@ -98,6 +110,7 @@ impl<'a> Outputs<'a> {
             .unwrap_or_default();
         let outputs = Outputs {
             dir,
+            _lock: lock,
             spec: spec.to_string(),
             written: Vec::new(),
             earlier,
@@ -188,6 +201,34 @@ impl<'a> Outputs<'a> {
         };
         self.write_manifest(status, message.as_deref())
     }
+}
+
+/// The build lock of `dir`, once no other build holds it.
+fn lock_folder(dir: &Path) -> Result<std::fs::File, CliError> {
+    let path = dir.join(LOCK);
+    let failed =
+        |e: std::io::Error| CliError::Internal(format!("cannot lock `{}`: {e}", path.display()));
+    let mut options = std::fs::OpenOptions::new();
+    options.create(true).truncate(false).write(true);
+    #[cfg(unix)]
+    {
+        // A symbolic link planted at the name is refused, not followed.
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NOFOLLOW);
+    }
+    let file = options.open(&path).map_err(failed)?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            print_err(&format!(
+                "      waiting for another build into {} to finish",
+                dir.display()
+            ));
+            file.lock().map_err(failed)?;
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(failed(e)),
+    }
+    Ok(file)
 }
 
 /// Every stage of the build after the derivation, writing through `outputs`.
