@@ -94,3 +94,53 @@ fn build_runs_the_whole_pipeline_and_meets_the_acceptance_figures() {
     );
     browser::assert_renders(&page, dir.path(), &FIGURE_NAMES);
 }
+
+/// Every spec in `specs/` (not only the paper's car) runs the whole `build`: each step ends,
+/// both realizable designs exist and verify, and the report is written. A spec that needs no
+/// build (the reference file of the paper's equations has no `[model]`) is skipped by name.
+#[test]
+fn every_spec_in_specs_builds() {
+    let mut specs: Vec<_> = std::fs::read_dir("specs")
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .filter(|p| {
+            let text = std::fs::read_to_string(p).unwrap();
+            text.lines().any(|l| l.trim() == "[model]")
+        })
+        .collect();
+    specs.sort();
+    assert!(specs.len() >= 3, "{specs:?}");
+    for spec in specs {
+        let dir = tempfile::tempdir().unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_ridegen"))
+            .arg("build")
+            .arg(&spec)
+            .arg("--out")
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{}: {stderr}", spec.display());
+        assert!(
+            !stderr.contains("no design"),
+            "{}: {stderr}",
+            spec.display()
+        );
+        let synth: Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("synth_realizable.json")).unwrap(),
+        )
+        .unwrap();
+        for design in ["state_feedback", "output_feedback"] {
+            let d = &synth[design];
+            let (gamma, norm) = (d["gamma"].as_f64(), d["verified_hinf"].as_f64());
+            assert!(
+                matches!((gamma, norm), (Some(g), Some(n)) if n <= g),
+                "{}: {design}: {d}",
+                spec.display()
+            );
+        }
+        assert!(dir.path().join("report.html").is_file());
+    }
+}

@@ -1,6 +1,8 @@
 //! The `ridegen` binary end to end: `derive` and `audit` on the paper's car, their JSON
 //! layouts, byte-for-byte determinism, and exit codes on bad input.
 
+mod spec_fixtures;
+
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -361,7 +363,7 @@ fn position_after(text: &str, prefix: &str) -> String {
 #[test]
 fn synthesis_failures_point_at_the_setting_that_explains_them() {
     let dir = tempfile::tempdir().unwrap();
-    let quarter = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let quarter = spec_fixtures::quarter_car_without_synthesis();
     let cases = [
         (
             "[synthesis]\ndecay_rate = 500\n[synthesis.control_weights]\nf = 1e-3\n",

@@ -21,9 +21,17 @@ fn fresh_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// `generate` of the quarter car's model code only (the controllers' files are tested in
+/// `codegen_generated.rs`), so that `quarter_car_sf_control.m` can play an obsolete file.
 fn generate(out: &Path, extra: &[&str]) -> Output {
     let out = out.to_str().unwrap();
-    let mut args = vec!["generate", "specs/quarter_car.toml", "--out", out];
+    let mut args = vec![
+        "generate",
+        "specs/quarter_car.toml",
+        "--out",
+        out,
+        "--no-controllers",
+    ];
     args.extend(extra);
     ridegen(&args)
 }

@@ -62,7 +62,12 @@ fn generated_code_is_up_to_date() {
 /// this car are bit-identical.
 #[test]
 fn committed_designs_match_a_fresh_synthesis() {
-    let spec = "full_car_8dof_seat";
+    for spec in SPECS {
+        committed_design_matches_a_fresh_synthesis(spec);
+    }
+}
+
+fn committed_design_matches_a_fresh_synthesis(spec: &str) {
     let record_path = Path::new("generated").join(ridegen::codegen::designs::record_path(spec));
     let text = std::fs::read_to_string(&record_path).unwrap();
     let committed = Designs::parse(&text, &record_path).unwrap();
@@ -73,7 +78,7 @@ fn committed_designs_match_a_fresh_synthesis() {
     let close = |a: f64, b: f64, what: &str| {
         assert!(
             (a - b).abs() <= 1e-5 * a.abs().max(b.abs()),
-            "{what}: committed {a}, fresh {b}"
+            "{spec}, {what}: committed {a}, fresh {b}"
         );
     };
     for (c, f, what) in [
@@ -103,7 +108,7 @@ fn committed_designs_match_a_fresh_synthesis() {
     else {
         panic!("fresh controllers")
     };
-    assert!((&k0 - &k1).amax() <= 1e-3 * k0.amax(), "K");
+    assert!((&k0 - &k1).amax() <= 1e-3 * k0.amax(), "{spec}: K");
     // The output feedback's realization is unique only up to a change of its state: compare
     // transfer functions.
     for i in 0..25 {
@@ -113,7 +118,7 @@ fn committed_designs_match_a_fresh_synthesis() {
         let diff = (&g0 - &g1).iter().fold(0.0f64, |m, v| m.max(v.norm()));
         assert!(
             diff <= 1e-3 * scale,
-            "output feedback at ω = {w}: {diff} vs {scale}"
+            "{spec}: output feedback at ω = {w}: {diff} vs {scale}"
         );
     }
 }

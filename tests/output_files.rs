@@ -3,6 +3,8 @@
 //! an input, an output directory that is a file, and a build folder that holds an earlier
 //! build.
 
+mod spec_fixtures;
+
 use ridegen::codegen::seal::{SEAL_MARKER, Seal, seal_of};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -358,8 +360,7 @@ fn an_output_directory_that_is_a_file_is_an_input_error() {
 
 /// The quarter car with the synthesis settings `build` needs, named `name`.
 fn buildable_quarter_car(name: &str, reference: Option<&str>) -> String {
-    let mut text = std::fs::read_to_string(QUARTER_CAR)
-        .unwrap()
+    let mut text = spec_fixtures::quarter_car_without_synthesis()
         .replace("name = \"quarter_car\"", &format!("name = \"{name}\""));
     if let Some(reference) = reference {
         text = text.replacen(

@@ -2,6 +2,8 @@
 //! cross-checked against the Riccati γ-iteration, simulated on the paper's speed bump), the
 //! ordering of output- and state-feedback γ, clear errors on bad problems, and the CLI.
 
+mod spec_fixtures;
+
 mod synth_common;
 
 use std::path::Path;
@@ -293,7 +295,7 @@ body_vel = 0.01
 "#;
 
 fn quarter_car_text(synthesis: &str) -> String {
-    let text = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let text = spec_fixtures::quarter_car_without_synthesis();
     format!("{text}\n{synthesis}")
 }
 
@@ -523,7 +525,7 @@ fn an_unattainable_bound_and_rate_fail_with_a_hint() {
 
 #[test]
 fn the_realizable_formulation_needs_control_weights() {
-    let d = derive_file("specs/quarter_car.toml");
+    let d = derive_text(&spec_fixtures::quarter_car_without_synthesis()).unwrap();
     let e = synthesize(&d, Formulation::Realizable).unwrap_err();
     assert!(
         matches!(
@@ -707,18 +709,21 @@ fn cli_synth_writes_json_and_fails_cleanly() {
     );
     // A user error: exit code 2, a message, no JSON.
     let json = dir.join("none.json");
+    let passive = dir.join("passive.toml");
+    std::fs::write(&passive, spec_fixtures::quarter_car_without_synthesis()).unwrap();
     let out = ridegen(&[
         "synth",
-        "specs/quarter_car.toml",
+        passive.to_str().unwrap(),
         "--json",
         json.to_str().unwrap(),
     ]);
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.starts_with(
-            "error: specs/quarter_car.toml: the realizable formulation needs a control weight"
-        ),
+        stderr.starts_with(&format!(
+            "error: {}: the realizable formulation needs a control weight",
+            passive.display()
+        )),
         "{stderr}"
     );
     assert!(!json.exists());

@@ -14,6 +14,8 @@
 //! new failure fails the suite), and an ignored test per plant, named after it, reproduces
 //! each (`cargo test --release --test synth_corpus -- --ignored`).
 
+mod spec_fixtures;
+
 mod corpus;
 
 use corpus::cars::{Car, random_car};
@@ -283,7 +285,7 @@ fn random_quarter_car(seed: u64) -> String {
     } else {
         between(1.0, 100.0)
     };
-    let spec = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let spec = spec_fixtures::quarter_car_without_synthesis();
     let mut out = String::new();
     for line in spec.lines() {
         let name = line.split('=').next().unwrap_or("").trim();

@@ -2,6 +2,8 @@
 //! well-posed plant"), as regression tests: each must give a verified state feedback and
 //! output feedback, with γ ≥ the verified closed-loop norm.
 
+mod spec_fixtures;
+
 use std::path::Path;
 
 use ridegen::control::hinf_norm;
@@ -42,7 +44,7 @@ fn check_both_verified(s: &Synthesis, what: &str) {
 fn quarter_car(extra: &str) -> String {
     format!(
         "{}\n{extra}",
-        std::fs::read_to_string("specs/quarter_car.toml").unwrap()
+        spec_fixtures::quarter_car_without_synthesis()
     )
 }
 
