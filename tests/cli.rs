@@ -90,6 +90,26 @@ fn derive_prints_the_equations_and_writes_every_format() {
     assert_eq!(doc["parameters"]["m_s"], 1400.0);
     assert_eq!(doc["K"][0][0], 4.0 * 25500.0 + 15000.0);
     assert_eq!(doc["equations"].as_array().unwrap().len(), 8);
+    // The paper's z1 … z9, in spec order, as the spec writes them (in the engine's order of
+    // terms) and in the coordinates and parameters alone.
+    let definitions = doc["definitions"].as_object().unwrap();
+    let names: Vec<&str> = definitions.keys().map(String::as_str).collect();
+    assert_eq!(
+        names,
+        ["z1", "z2", "z3", "z4", "z5", "z6", "z7", "z8", "z9"]
+    );
+    assert_eq!(
+        doc["definitions"]["z9"]["expanded"],
+        "-z_s + z_seat + s1*phi - s2*theta"
+    );
+    for (name, d) in definitions {
+        let expanded = d["expanded"].as_str().unwrap();
+        let words = expanded.split(|c: char| !(c.is_alphanumeric() || c == '_'));
+        assert!(
+            !words.into_iter().any(|w| names.contains(&w)),
+            "{name}: {expanded}"
+        );
+    }
     assert_eq!(doc["equations"][3]["coordinate"], "z_seat");
     assert!(
         doc["equations"][3]["latex"]
@@ -212,6 +232,67 @@ rhs = "2*f_seat"
     let doc = read_json(&json);
     assert_eq!(doc["equations"][0]["status"], "scaled");
     assert_eq!(doc["equations"][0]["factor"], "-1/2");
+}
+
+/// An equation divided through by a mass, as textbooks print them (`z̈ = (f − k·z − c·ż)/m`),
+/// is the derived one up to the factor m: "scaled", with the factor an expression in the
+/// parameters; one off by a term is not, whatever the factor.
+#[test]
+fn an_equation_divided_by_a_parameter_is_reported_as_scaled_with_its_factor() {
+    let dir = tempfile::tempdir().unwrap();
+    for (rhs, status, factor) in [
+        (
+            "(-f_seat - k_seat*z9 - c_seat*der(z9)) / m_seat",
+            "scaled",
+            Some("m_seat"),
+        ),
+        (
+            "-(f_seat + k_seat*z9 + c_seat*der(z9))*k_seat/(2*m_seat)",
+            "scaled",
+            Some("2*m_seat/k_seat"),
+        ),
+        // Coefficients not in one ratio (2·f against k·z), and a missing term: different.
+        (
+            "(-2*f_seat - k_seat*z9 - c_seat*der(z9)) / m_seat",
+            "differs",
+            None,
+        ),
+        ("(-f_seat - k_seat*z9) / m_seat", "differs", None),
+    ] {
+        // The second equation is the derived one times k_seat/(2·m_seat).
+        let lhs = if rhs.contains("k_seat/(2*m_seat)") {
+            "k_seat/2*der(z_seat, 2)"
+        } else {
+            "der(z_seat, 2)"
+        };
+        let reference = dir.path().join("divided.toml");
+        std::fs::write(
+            &reference,
+            format!(
+                "[source]\ntitle = \"test\"\n[[equations]]\nlabel = \"(A)\"\n\
+                 coordinate = \"z_seat\"\nlhs = \"{lhs}\"\nrhs = \"{rhs}\"\n"
+            ),
+        )
+        .unwrap();
+        let json = dir.path().join("divided.json");
+        let out = ridegen(&[
+            "audit",
+            CAR,
+            "--against",
+            reference.to_str().unwrap(),
+            "--json",
+            json.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let doc = read_json(&json);
+        assert_eq!(doc["equations"][0]["status"], status, "{rhs}");
+        if let Some(factor) = factor {
+            assert_eq!(doc["equations"][0]["factor"], factor, "{rhs}");
+            let line =
+                format!("(A) [z_seat] matches up to a factor: derived = ({factor}) x published");
+            assert!(stdout(&out).contains(&line), "{}", stdout(&out));
+        }
+    }
 }
 
 #[test]

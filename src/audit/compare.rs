@@ -6,12 +6,19 @@
 //!
 //! * **match** — the two sides are identical once definitions are expanded and products
 //!   multiplied out;
-//! * **scaled** — identical up to a constant numeric factor (an equation multiplied through);
+//! * **scaled** — identical up to a nonzero factor in the parameters alone: a number (an
+//!   equation multiplied through by −2) or an expression such as `m_b` (an equation divided
+//!   through by a mass, `ẍ_b = (…)/m_b`, as textbooks print them). The factor is found term
+//!   by term: both sides, multiplied out, are grouped by their time-varying part (a product
+//!   of coordinates, their derivatives, inputs, or functions of them), each group's
+//!   coefficient a polynomial in the parameters; derived = f · published holds when both
+//!   have the same groups and every group's coefficients are in the same ratio f, checked
+//!   by cross-multiplication so that no division of polynomials is needed;
 //! * **differs** — otherwise. The report gives the exact difference, derived minus published,
 //!   term by term: first with definitions kept (`2*c_s*L2*der(z4)` reads like the paper), then
 //!   fully expanded in coordinates.
 
-use crate::expr::{Expr, Number, Overgrown, Symbol, SymbolKind, SymbolTable, budget};
+use crate::expr::{Expr, Node, Number, Overgrown, Symbol, SymbolKind, SymbolTable, budget};
 use crate::mechanics::model::{check_definition_nesting, parse_located, reading_order};
 use crate::mechanics::{Derivation, ModelError};
 use crate::spec::{ReferenceFile, SourceText, SpecError};
@@ -48,8 +55,8 @@ pub struct EquationAudit {
     pub coordinate: String,
     /// The verdict.
     pub status: Status,
-    /// For `Scaled`: derived = factor × published.
-    pub factor: Option<Number>,
+    /// For `Scaled`: derived = factor × published, the factor in the parameters only.
+    pub factor: Option<Expr>,
     /// The published equation as transcribed (`lhs = rhs`).
     pub published: String,
     /// The derived equation (`lhs = rhs`).
@@ -172,10 +179,13 @@ pub fn audit(
         let (status, factor) = if difference_expanded.is_zero() {
             (Status::Match, None)
         } else {
-            match constant_factor(
+            match parameter_factor(
                 &fully_expanded(&derived_residual).map_err(too_large)?,
                 &fully_expanded(&published_residual).map_err(too_large)?,
-            ) {
+                &table,
+            )
+            .map_err(too_large)?
+            {
                 Some(factor) => (Status::Scaled, Some(factor)),
                 None => (Status::Differs, None),
             }
@@ -204,11 +214,78 @@ pub fn audit(
     })
 }
 
-/// The number c with `derived = c · published`, if there is one (both expanded, non-zero).
-fn constant_factor(derived: &Expr, published: &Expr) -> Option<Number> {
-    let published_terms = published.terms();
-    let (first_coefficient, first_term) = published_terms.first()?;
-    let (derived_coefficient, _) = derived.terms().into_iter().find(|(_, t)| t == first_term)?;
-    let factor = derived_coefficient.div(*first_coefficient)?;
-    (!factor.is_zero() && (derived - &published.scale(factor)).is_zero()).then_some(factor)
+/// The factor f, an expression in the parameters only, with `derived = f · published` (both
+/// multiplied out and non-zero), if there is one. See the module documentation.
+fn parameter_factor(
+    derived: &Expr,
+    published: &Expr,
+    table: &SymbolTable,
+) -> Result<Option<Expr>, Overgrown> {
+    let (derived, published) = (by_signal(derived, table), by_signal(published, table));
+    if derived.len() != published.len()
+        || derived
+            .iter()
+            .any(|(signal, _)| !published.iter().any(|(s, _)| s == signal))
+    {
+        return Ok(None);
+    }
+    let coefficient_of = |groups: &[(Expr, Expr)], signal: &Expr| -> Expr {
+        groups
+            .iter()
+            .find(|(s, _)| s == signal)
+            .map(|(_, c)| c.clone())
+            .unwrap_or_else(Expr::zero)
+    };
+    // The reference group: one whose published coefficient is a single term, so that the
+    // factor is a plain quotient (m_b, −1/2, k/m), if there is one.
+    let Some((signal, p0)) = published
+        .iter()
+        .find(|(_, c)| c.terms().len() == 1)
+        .or(published.first())
+    else {
+        return Ok(None);
+    };
+    let d0 = coefficient_of(&derived, signal);
+    for (signal, p) in &published {
+        let d = coefficient_of(&derived, signal);
+        if !(&d * p0 - p * &d0).expand()?.is_zero() {
+            return Ok(None);
+        }
+    }
+    let factor = (&d0 * &p0.powi(-1)).expand()?;
+    Ok((!factor.is_zero()).then_some(factor))
+}
+
+/// The terms of a multiplied-out expression grouped by their time-varying part: (the product
+/// of the factors that vary in time, the sum of the rest of their terms: a polynomial in the
+/// parameters), in order of first appearance.
+fn by_signal(e: &Expr, table: &SymbolTable) -> Vec<(Expr, Expr)> {
+    let constant = |e: &Expr| {
+        e.atoms()
+            .iter()
+            .all(|a| !table.kind(a.symbol).varies_in_time())
+    };
+    let mut groups: Vec<(Expr, Vec<(Number, Expr)>)> = Vec::new();
+    for (coefficient, term) in e.terms() {
+        let (signal, parameters) = match term.node() {
+            Node::Mul(factors) => {
+                let (fixed, varying): (Vec<_>, Vec<_>) = factors
+                    .iter()
+                    .partition(|(base, exponent)| constant(base) && constant(exponent));
+                let product =
+                    |f: Vec<&(Expr, Expr)>| Expr::product(f.into_iter().map(|(b, x)| b.pow(x)));
+                (product(varying), product(fixed))
+            }
+            _ if constant(&term) => (Expr::one(), term.clone()),
+            _ => (term.clone(), Expr::one()),
+        };
+        match groups.iter_mut().find(|(s, _)| *s == signal) {
+            Some((_, terms)) => terms.push((coefficient, parameters)),
+            None => groups.push((signal, vec![(coefficient, parameters)])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(signal, terms)| (signal, Expr::linear_combination(terms)))
+        .collect()
 }

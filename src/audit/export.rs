@@ -48,6 +48,22 @@ pub fn derivation_json(d: &Derivation) -> Value {
         .map(|p| (p.name.clone(), json!(p.unit)))
         .collect();
     doc.insert("parameter_units".into(), Value::Object(units));
+    // The spec's definitions (z1 … z9 of the paper), in spec order, as written in the
+    // engine's syntax, and in the coordinates and parameters alone, so that a script can
+    // evaluate the equations without reading the TOML.
+    let definitions: Map<String, Value> = m
+        .definitions
+        .iter()
+        .map(|&symbol| {
+            let body = m.table.definition_value(crate::expr::Atom::of(symbol));
+            let expanded = m.table.expand_definitions(&body);
+            (
+                m.table.name(symbol).to_string(),
+                json!({ "expr": m.text(&body), "expanded": m.text(&expanded) }),
+            )
+        })
+        .collect();
+    doc.insert("definitions".into(), Value::Object(definitions));
     let equilibrium: Map<String, Value> = m
         .coordinates
         .iter()
@@ -99,7 +115,7 @@ pub fn audit_json(audit: &Audit) -> Value {
                 "label": e.label,
                 "coordinate": e.coordinate,
                 "status": e.status.as_str(),
-                "factor": e.factor.map(|f| f.to_string()),
+                "factor": e.factor.as_ref().map(print),
                 "difference": print(&e.difference),
                 "difference_terms": e.difference.terms().iter().map(|(c, t)| print(&t.scale(*c))).collect::<Vec<_>>(),
                 "difference_expanded": print(&e.difference_expanded),

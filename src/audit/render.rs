@@ -397,12 +397,15 @@ pub fn audit_text(audit: &Audit) -> String {
     let mut out = format!("Audit against: {}\n", audit.title);
     let print = |e: &Expr| crate::expr::print(e, &audit.table, &Text);
     for e in &audit.equations {
-        let verdict = match (e.status, e.factor) {
+        let verdict = match (e.status, &e.factor) {
             (Status::Match, _) => "matches".to_string(),
             (Status::Scaled, Some(f)) => {
-                format!("matches up to a constant factor: derived = {f} x published")
+                format!(
+                    "matches up to a factor: derived = ({}) x published",
+                    print(f)
+                )
             }
-            (Status::Scaled, None) => "matches up to a constant factor".to_string(),
+            (Status::Scaled, None) => "matches up to a factor".to_string(),
             (Status::Differs, _) => "DIFFERS".to_string(),
         };
         let _ = writeln!(out, "\n{} [{}] {verdict}", e.label, e.coordinate);
