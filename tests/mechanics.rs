@@ -669,3 +669,61 @@ fn static_equations_that_are_not_finite_point_at_the_element() {
         assert_located(&text, result, &to, "is not finite");
     }
 }
+
+use proptest::prelude::*;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The audit finds the factor of an equation multiplied through by any nonzero
+    /// expression in the parameters (a rational times up to two parameters to powers ±1, ±2):
+    /// "scaled", with that factor (compared by value at the spec's parameters); the same
+    /// equation with one more term differs.
+    #[test]
+    fn the_audit_finds_any_factor_in_the_parameters(
+        coordinate in 0usize..2,
+        numerator in (-5i32..=5).prop_filter("nonzero", |n| *n != 0),
+        denominator in 1i32..=4,
+        powers in proptest::collection::vec((0usize..4, -2i32..=2), 0..=2),
+    ) {
+        let d = derive_file("specs/quarter_car.toml");
+        let names = ["m_s", "k_s", "c_s", "k_t"];
+        let mut factor = format!("({numerator}/{denominator})");
+        for (p, k) in &powers {
+            if *k != 0 {
+                factor.push_str(&format!("*{}^({k})", names[*p]));
+            }
+        }
+        let equation = &d.equations.equations[coordinate];
+        let residual = format!(
+            "(({}) - ({}))",
+            d.model.text(&equation.lhs),
+            d.model.text(&equation.rhs)
+        );
+        let coordinate_name = &d.model.coordinates[coordinate].name;
+        for (extra, status) in [("", "scaled"), (" + z_s", "differs")] {
+            let reference = format!(
+                "[source]\ntitle = \"t\"\n[[equations]]\nlabel = \"(1)\"\n\
+                 coordinate = \"{coordinate_name}\"\nlhs = \"{residual}/({factor}){extra}\"\n\
+                 rhs = \"0\"\n"
+            );
+            let (source, parsed) =
+                spec::reference_from_str(Path::new("reference.toml"), &reference).unwrap();
+            let audit = ridegen::audit::audit(&d, &source, &parsed).unwrap();
+            let e = &audit.equations[0];
+            let is_one = numerator == denominator && powers.iter().all(|(_, k)| *k == 0);
+            let expected = if is_one && extra.is_empty() { "match" } else { status };
+            prop_assert_eq!(e.status.as_str(), expected, "{}", reference);
+            if expected == "scaled" {
+                let value = |text: &str| {
+                    let table = &audit.table;
+                    let parsed = ridegen::expr::parse(text, table).unwrap();
+                    d.model.evaluate(&parsed, &|_| 0.0)
+                };
+                let found = d.model.evaluate(e.factor.as_ref().unwrap(), &|_| 0.0);
+                let wanted = value(&factor);
+                prop_assert!((found - wanted).abs() <= 1e-12 * wanted.abs(), "{} vs {}", found, wanted);
+            }
+        }
+    }
+}
