@@ -55,6 +55,9 @@ fn assert_matrix_close(actual: &DMatrix<f64>, expected: &DMatrix<f64>, what: &st
     }
 }
 
+#[path = "mechanics/operating_points.rs"]
+mod operating_points;
+
 const QUARTER_CAR: &str = r#"
 [model]
 name = "quarter"

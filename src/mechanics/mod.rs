@@ -4,23 +4,26 @@
 //! 1. [`model`] — [`Model::from_spec`]: symbols, parsed expressions, energy terms T, V, D,
 //!    actuators and outputs;
 //! 2. [`lagrange`] — [`EquationsOfMotion::derive`]: the Euler–Lagrange equation per coordinate;
-//! 3. [`linearize`] — [`linearize()`](linearize::linearize): static equilibrium, then
+//! 3. [`linearize`] — [`linearize()`](linearize::linearize): the operating point
+//!    ([`operating_point`]: the static equilibrium, or the spec's `[operating_point]`s), then
 //!    M, C, K, F, G, G_rate (symbolic and numeric);
 //! 4. [`state_space`] — [`state_space()`](state_space::state_space): A, B, E and the output
-//!    matrices.
+//!    matrices, and the operating point's [`Stability`].
 //!
-//! [`Derivation::from_spec`] runs all four.
+//! [`Derivation::from_spec`] runs all four, phases 3 and 4 once per operating point.
 
 pub mod error;
 pub mod lagrange;
 pub mod linearize;
 pub mod model;
+pub mod operating_point;
 pub mod state_space;
 
 pub use error::ModelError;
 pub use lagrange::{Equation, EquationsOfMotion};
 pub use linearize::{LinearModel, SymbolicMatrix};
 pub use model::Model;
+pub use operating_point::{OperatingPoint, Stability, Verdict};
 pub use state_space::{OutputMatrices, StateSpace};
 
 use crate::spec::{Spec, SynthesisSettings};
@@ -32,10 +35,17 @@ pub struct Derivation {
     pub model: Model,
     /// Its equations of motion.
     pub equations: EquationsOfMotion,
-    /// The linearization about the static equilibrium.
+    /// The linearization about the operating point `synth`, `simulate`, `generate` and the
+    /// report use: the first of [`operating_points`](Self::operating_points).
     pub linear: LinearModel,
-    /// The state-space model.
+    /// Its state-space model.
     pub state_space: StateSpace,
+    /// Every operating point's linear model, in spec order: one, the static equilibrium, for
+    /// a spec without `[operating_point]` sections.
+    pub operating_points: Vec<LinearizedPoint>,
+    /// Whether the spec declares its operating points (else the one is the default static
+    /// equilibrium).
+    pub declares_operating_points: bool,
     /// The spec's `[synthesis]` settings (defaults if it has none), for the H∞ synthesis.
     pub synthesis: SynthesisSettings,
 }
@@ -45,14 +55,58 @@ impl Derivation {
     pub fn from_spec(spec: &Spec) -> Result<Derivation, ModelError> {
         let model = Model::from_spec(spec)?;
         let equations = EquationsOfMotion::derive(&model);
-        let linear = linearize::linearize(&model, &equations)?;
-        let state_space = state_space::state_space(&model, &linear)?;
+        let linearization = linearize::Linearization::of(&model, &equations)?;
+        let declared = spec.operating_points();
+        let requests: Vec<Option<&crate::spec::OperatingPointSpec>> = if declared.is_empty() {
+            vec![None]
+        } else {
+            declared.iter().map(Some).collect()
+        };
+        let mut operating_points = Vec::with_capacity(requests.len());
+        for request in requests {
+            let point = operating_point::solve(&model, &linearization.statics(), request)?;
+            let linear = linearization.at(&model, &point)?;
+            let state_space = state_space::state_space(&model, &linear)?;
+            let stability = Stability::of(&state_space.a);
+            operating_points.push(LinearizedPoint {
+                linear,
+                state_space,
+                stability,
+            });
+        }
+        let first = &operating_points[0];
         Ok(Derivation {
+            linear: first.linear.clone(),
+            state_space: first.state_space.clone(),
             model,
             equations,
-            linear,
-            state_space,
+            operating_points,
+            declares_operating_points: !declared.is_empty(),
             synthesis: SynthesisSettings::from_spec(spec),
         })
+    }
+
+    /// The stability of the first operating point (the one [`linear`](Self::linear) is
+    /// about); `None` if its eigenvalues could not be computed.
+    pub fn stability(&self) -> Option<&Stability> {
+        self.operating_points[0].stability.as_ref()
+    }
+}
+
+/// One operating point's linear model.
+#[derive(Clone, Debug)]
+pub struct LinearizedPoint {
+    /// The linearization (its [`point`](LinearModel::point) says where).
+    pub linear: LinearModel,
+    /// Its state-space model.
+    pub state_space: StateSpace,
+    /// The eigenvalues of its A and what they say; `None` if they could not be computed.
+    pub stability: Option<Stability>,
+}
+
+impl LinearizedPoint {
+    /// The operating point's name.
+    pub fn name(&self) -> &str {
+        &self.linear.point.name
     }
 }

@@ -266,10 +266,7 @@ impl OutputJacobian {
     fn of(model: &Model, linear: &LinearModel, output: &Expr) -> OutputJacobian {
         let output = model.table.expand_definitions(output);
         let contained = output.atoms();
-        let at_point = |a: Atom| match (model.coordinate_index(a), a.order) {
-            (Some(i), 0) => linear.equilibrium[i],
-            _ => 0.0,
-        };
+        let at_point = |a: Atom| linear.point.value(model, a).unwrap_or(0.0);
         let derivative = |a: Atom| {
             if !contained.contains(&a) {
                 return 0.0;

@@ -56,6 +56,7 @@
 //! ```
 
 mod error;
+pub mod operating_point;
 pub mod reference;
 mod reserved;
 pub mod schema;
@@ -71,6 +72,7 @@ use toml::Spanned;
 use toml::de::DeTable;
 
 pub use error::SpecError;
+pub use operating_point::{DEFAULT_OPERATING_POINT, OperatingPointSpec};
 pub use reference::{ReferenceEquation, ReferenceFile, ReferenceSource};
 pub use reserved::{
     EXPRESSION_FUNCTIONS, Reservation, generated_identifiers, reserved_by, reserved_in_model,

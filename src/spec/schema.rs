@@ -60,9 +60,16 @@
 //! f = 1e-3                             #   for every control by the realizable formulation
 //! [synthesis.sensor_noise]             # realizable output feedback: measured output → noise
 //! defl = 1e-3                          #   level (y gets + level·v, v a new disturbance)
+//! [operating_point]        # optional: where to linearize (default: the static equilibrium
+//! name = "loaded"          #   found by Newton from q = 0 with zero inputs); or several
+//! guess = { th = 3.1 }     #   [[operating_points]], each with a `name`
+//! fixed = { x = 0 }        # coordinates held at a value (solved for the others)
+//! inputs = { F = 100 }     # constant controls / disturbances (default 0)
+//! trim = ["F"]             # inputs whose constant value the statics solve for
 //! ```
 //!
-//! The keys of `[simulation]` are those of [`SimulationSection`]; every one is optional.
+//! The keys of `[simulation]` are those of [`SimulationSection`]; every one is optional; those
+//! of `[operating_point]` are those of [`OperatingPointSection`].
 //!
 //! The arrays may also be written inline (`coordinates = [{ name = "z_s" }, ...]`), but then
 //! before the first `[table]` header: TOML puts every `key = value` that follows a header into
@@ -133,6 +140,13 @@ pub struct SpecFile {
     /// Settings of the H∞ synthesis (`ridegen synth`).
     #[serde(default)]
     pub synthesis: Option<SynthesisSection>,
+    /// One operating point to linearize about (instead of the default static equilibrium).
+    #[serde(default)]
+    pub operating_point: Option<Spanned<OperatingPointSection>>,
+    /// Several named operating points; each gives one linear model (the first is the one
+    /// `synth`, `simulate`, `generate` and the report use).
+    #[serde(default)]
+    pub operating_points: Vec<Spanned<OperatingPointSection>>,
 }
 
 /// `[model]`.
@@ -368,4 +382,31 @@ pub struct SynthesisSection {
     /// Realizable output feedback: measured output name → noise level ≥ 0.
     #[serde(default)]
     pub sensor_noise: IndexMap<Spanned<String>, Spanned<f64>>,
+}
+
+/// `[operating_point]` or one of `[[operating_points]]`: where the model is linearized. The
+/// statics `∂V/∂q = Q` (at rest: q̇ = q̈ = ḋ = 0) are solved by a globalized Newton method for
+/// the coordinates not `fixed` and the `trim` inputs, starting from `guess`. Values are in the
+/// units the spec's expressions use for that coordinate or input (an angle that enters
+/// `sin(th)` is in radians): nothing is converted. Every key is optional.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OperatingPointSection {
+    /// Name (an identifier); required in `[[operating_points]]`, default `"default"`.
+    #[serde(default)]
+    pub name: Option<Spanned<String>>,
+    /// Coordinate → starting value of Newton's method (default 0).
+    #[serde(default)]
+    pub guess: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// Coordinate → value it is held at (not solved for).
+    #[serde(default)]
+    pub fixed: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// Control or disturbance → constant value (default 0); for a `trim` input, the starting
+    /// value of Newton's method.
+    #[serde(default)]
+    pub inputs: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// Controls or disturbances whose constant values are unknowns of the statics (the trim
+    /// force that holds a fixed coordinate).
+    #[serde(default)]
+    pub trim: Vec<Spanned<String>>,
 }

@@ -294,7 +294,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
 }
 
 /// An error if `name` is not one of `names`.
-fn unknown_name(
+pub(super) fn unknown_name(
     source: &SourceText,
     name: &Spanned<String>,
     names: &[String],

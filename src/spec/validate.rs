@@ -232,6 +232,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
 
     // The synthesis settings name outputs and controls of this spec.
     errors.extend(super::synthesis::validate(file, source));
+    errors.extend(super::operating_point::validate(file, source));
 
     if let Some(simulation) = &file.simulation {
         errors.extend(check_simulation(simulation, file, source));
