@@ -7,7 +7,7 @@
 use super::compare::Audit;
 use super::render::{Names, equation, first_order_matrices, second_order_matrices};
 use crate::expr::{Latex, Text};
-use crate::mechanics::Derivation;
+use crate::mechanics::{Derivation, LinearizedPoint, Stability};
 use nalgebra::DMatrix;
 use serde_json::{Map, Value, json};
 
@@ -55,11 +55,23 @@ pub fn derivation_json(d: &Derivation) -> Value {
         .map(|(c, v)| (c.name.clone(), json!(v)))
         .collect();
     doc.insert("equilibrium".into(), Value::Object(equilibrium));
-    for (name, _, numeric, _) in second_order_matrices(d, &names) {
+    doc.insert(
+        "stability".into(),
+        stability_json(d.operating_points[0].stability.as_ref()),
+    );
+    if d.declares_operating_points {
+        let points: Vec<Value> = d
+            .operating_points
+            .iter()
+            .map(|p| operating_point_json(d, &names, p))
+            .collect();
+        doc.insert("operating_points".into(), Value::Array(points));
+    }
+    for (name, _, numeric, _) in second_order_matrices(&d.linear, &names) {
         doc.insert(name.into(), rows(numeric));
     }
     let mut symbolic = Map::new();
-    for (name, sym, _, _) in second_order_matrices(d, &names) {
+    for (name, sym, _, _) in second_order_matrices(&d.linear, &names) {
         let text: Vec<Vec<String>> = sym
             .iter()
             .map(|row| row.iter().map(|e| m.text(e)).collect())
@@ -67,7 +79,7 @@ pub fn derivation_json(d: &Derivation) -> Value {
         symbolic.insert(name.into(), json!(text));
     }
     doc.insert("symbolic".into(), Value::Object(symbolic));
-    for (name, matrix, _, _) in first_order_matrices(d) {
+    for (name, matrix, _, _) in first_order_matrices(&d.state_space) {
         doc.insert(name.into(), rows(matrix));
     }
     doc.insert("performance_outputs".into(), json!(s.performance.names));
@@ -85,6 +97,57 @@ pub fn derivation_json(d: &Derivation) -> Value {
         })
         .collect();
     doc.insert("equations".into(), Value::Array(equations));
+    Value::Object(doc)
+}
+
+/// `{"verdict", "eigenvalues": [[re, im], …], "unstable": [[re, im], …]}`, or null.
+fn stability_json(stability: Option<&Stability>) -> Value {
+    let Some(s) = stability else {
+        return Value::Null;
+    };
+    let pairs = |values: &[nalgebra::Complex<f64>]| -> Value {
+        values.iter().map(|l| json!([l.re, l.im])).collect()
+    };
+    json!({
+        "verdict": s.verdict().as_str(),
+        "eigenvalues": pairs(&s.eigenvalues),
+        "unstable": pairs(&s.unstable()),
+    })
+}
+
+/// One entry of `operating_points`: where (coordinates, inputs, trim), the stability and the
+/// numeric matrices of its linear model (keys as at the top level).
+fn operating_point_json(d: &Derivation, names: &Names, point: &LinearizedPoint) -> Value {
+    let m = &d.model;
+    let p = &point.linear.point;
+    let by_name = |list: &[crate::mechanics::model::VariableInfo], values: &[f64]| -> Value {
+        Value::Object(
+            list.iter()
+                .zip(values)
+                .map(|(v, x)| (v.name.clone(), json!(x)))
+                .collect(),
+        )
+    };
+    let mut doc = Map::new();
+    doc.insert("name".into(), json!(p.name));
+    doc.insert(
+        "equilibrium".into(),
+        by_name(&m.coordinates, &p.coordinates),
+    );
+    doc.insert("controls".into(), by_name(&m.controls, &p.controls));
+    doc.insert(
+        "disturbances".into(),
+        by_name(&m.disturbances, &p.disturbances),
+    );
+    doc.insert("trim".into(), json!(p.trimmed));
+    doc.insert("stability".into(), stability_json(point.stability.as_ref()));
+    doc.insert("w".into(), json!(point.state_space.disturbance_names));
+    for (name, _, numeric, _) in second_order_matrices(&point.linear, names) {
+        doc.insert(name.into(), rows(numeric));
+    }
+    for (name, matrix, _, _) in first_order_matrices(&point.state_space) {
+        doc.insert(name.into(), rows(matrix));
+    }
     Value::Object(doc)
 }
 

@@ -4,7 +4,7 @@
 use super::compare::{Audit, Status};
 use crate::escape::{latex_text, markdown_text};
 use crate::expr::{Dialect, Expr, Latex, Text};
-use crate::mechanics::{Derivation, SymbolicMatrix};
+use crate::mechanics::{Derivation, LinearModel, StateSpace, SymbolicMatrix};
 use nalgebra::DMatrix;
 use std::fmt::Write;
 
@@ -126,7 +126,7 @@ impl Names {
 
 /// The named second-order matrices of a derivation: (name, symbolic, numeric, column names).
 pub fn second_order_matrices<'a>(
-    d: &'a Derivation,
+    l: &'a LinearModel,
     names: &'a Names,
 ) -> Vec<(
     &'static str,
@@ -134,7 +134,6 @@ pub fn second_order_matrices<'a>(
     &'a DMatrix<f64>,
     &'a [String],
 )> {
-    let l = &d.linear;
     vec![
         ("M", &l.m_sym, &l.m, &names.coordinates[..]),
         ("C", &l.c_sym, &l.c, &names.coordinates[..]),
@@ -148,9 +147,8 @@ pub fn second_order_matrices<'a>(
 /// The state-space and output matrices: (name, matrix, row names, column names).
 #[allow(clippy::type_complexity)]
 pub fn first_order_matrices(
-    d: &Derivation,
+    s: &StateSpace,
 ) -> Vec<(&'static str, &DMatrix<f64>, &[String], &[String])> {
-    let s = &d.state_space;
     let (z, y) = (&s.performance, &s.measured);
     vec![
         ("A", &s.a, &s.state_names[..], &s.state_names[..]),
@@ -173,6 +171,75 @@ pub fn equation(d: &Derivation, index: usize, dialect: &dyn Dialect) -> String {
         d.model.equation_side(&e.lhs, dialect),
         d.model.equation_side(&e.rhs, dialect)
     )
+}
+
+/// The operating points of `ridegen derive`: the static equilibrium (or each declared point,
+/// with its constant inputs), and the verdict of the eigenvalues of its A.
+fn operating_points_text(d: &Derivation) -> String {
+    let m = &d.model;
+    let mut out = String::new();
+    let with_unit = |value: f64, unit: &str| {
+        if unit.is_empty() {
+            format_g(value, 6)
+        } else {
+            format!("{} {unit}", format_g(value, 6))
+        }
+    };
+    if d.declares_operating_points {
+        let _ = writeln!(
+            out,
+            "\nOperating points (the matrices below are about the first, `{}`, which synth, \
+             simulate and generate use)",
+            d.operating_points[0].name()
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "\nStatic equilibrium (deflections under constant loads such as gravity)"
+        );
+    }
+    for point in &d.operating_points {
+        let p = &point.linear.point;
+        let indent = if d.declares_operating_points {
+            let _ = writeln!(out, "  `{}`", p.name);
+            "    "
+        } else {
+            "  "
+        };
+        for (c, value) in m.coordinates.iter().zip(&p.coordinates) {
+            let _ = writeln!(out, "{indent}{} = {}", c.name, with_unit(*value, &c.unit));
+        }
+        for (list, values) in [
+            (&m.controls, &p.controls),
+            (&m.disturbances, &p.disturbances),
+        ] {
+            for (input, value) in list.iter().zip(values) {
+                let trimmed = p.trimmed.contains(&input.name);
+                if *value != 0.0 || trimmed {
+                    let _ = writeln!(
+                        out,
+                        "{indent}{} = {}{}",
+                        input.name,
+                        with_unit(*value, &input.unit),
+                        if trimmed {
+                            " (trim)"
+                        } else {
+                            " (constant input)"
+                        }
+                    );
+                }
+            }
+        }
+        let _ = writeln!(
+            out,
+            "{indent}stability: {}",
+            point
+                .stability
+                .as_ref()
+                .map_or("eigenvalues not computed".to_string(), |s| s.summary())
+        );
+    }
+    out
 }
 
 /// The terminal report of `ridegen derive`.
@@ -219,33 +286,17 @@ pub fn derivation_text(d: &Derivation) -> String {
     for (i, c) in names.coordinates.iter().enumerate() {
         let _ = writeln!(out, "  [{c}]  {}", equation(d, i, &Text));
     }
-    let _ = writeln!(
-        out,
-        "\nStatic equilibrium (deflections under constant loads such as gravity)"
-    );
-    for (c, value) in m.coordinates.iter().zip(&d.linear.equilibrium) {
-        let _ = writeln!(
-            out,
-            "  {} = {}{}",
-            c.name,
-            format_g(*value, 6),
-            if c.unit.is_empty() {
-                String::new()
-            } else {
-                format!(" {}", c.unit)
-            }
-        );
-    }
+    out.push_str(&operating_points_text(d));
     let _ = writeln!(
         out,
         "\nLinearized: M q'' + C q' + K q = F u + G d + G_rate d'  (symbolic, non-zero entries)"
     );
-    for (name, symbolic, _, cols) in second_order_matrices(d, &names) {
+    for (name, symbolic, _, cols) in second_order_matrices(&d.linear, &names) {
         for line in symbolic_entries(name, symbolic, &names.coordinates, cols, &|e| m.text(e)) {
             let _ = writeln!(out, "  {line}");
         }
     }
-    for (name, _, numeric, cols) in second_order_matrices(d, &names) {
+    for (name, _, numeric, cols) in second_order_matrices(&d.linear, &names) {
         if name == "G_rate" && numeric.iter().all(|v| *v == 0.0) {
             let _ = writeln!(
                 out,
@@ -270,7 +321,7 @@ pub fn derivation_text(d: &Derivation) -> String {
         out,
         "  z = C_z x + D_zu u + D_zd w,  y = C_y x + D_yu u + D_yd w"
     );
-    for (name, matrix, rows, cols) in first_order_matrices(d) {
+    for (name, matrix, rows, cols) in first_order_matrices(&d.state_space) {
         if rows.is_empty() {
             continue;
         }
@@ -303,8 +354,11 @@ pub fn derivation_markdown(d: &Derivation) -> String {
             markdown_text(&c.unit)
         );
     }
+    if let Some(stability) = d.stability() {
+        let _ = writeln!(out, "\nStability: {}", markdown_text(&stability.summary()));
+    }
     out.push_str("\n## Linearized equations: symbolic entries\n\n");
-    for (name, symbolic, _, cols) in second_order_matrices(d, &names) {
+    for (name, symbolic, _, cols) in second_order_matrices(&d.linear, &names) {
         for line in symbolic_entries(name, symbolic, &names.coordinates, cols, &|e| m.text(e)) {
             let _ = writeln!(out, "- `{line}`");
         }
@@ -330,10 +384,10 @@ pub fn derivation_markdown(d: &Derivation) -> String {
             out.push('\n');
         };
     out.push_str("## Matrices\n\n");
-    for (name, _, numeric, cols) in second_order_matrices(d, &names) {
+    for (name, _, numeric, cols) in second_order_matrices(&d.linear, &names) {
         table(&mut out, name, numeric, &names.coordinates, cols);
     }
-    for (name, matrix, rows, cols) in first_order_matrices(d) {
+    for (name, matrix, rows, cols) in first_order_matrices(&d.state_space) {
         table(&mut out, name, matrix, rows, cols);
     }
     out
@@ -380,10 +434,10 @@ pub fn derivation_latex(d: &Derivation) -> String {
         )
     };
     out.push_str("\\subsection*{Matrices}\n\\setcounter{MaxMatrixCols}{40}\n{\\tiny\n");
-    for (name, _, numeric, _) in second_order_matrices(d, &names) {
+    for (name, _, numeric, _) in second_order_matrices(&d.linear, &names) {
         let _ = writeln!(out, "\\[ {} = {} \\]", latex_text(name), bmatrix(numeric));
     }
-    for (name, matrix, rows, cols) in first_order_matrices(d) {
+    for (name, matrix, rows, cols) in first_order_matrices(&d.state_space) {
         if !rows.is_empty() && !cols.is_empty() {
             let _ = writeln!(out, "\\[ {} = {} \\]", latex_text(name), bmatrix(matrix));
         }

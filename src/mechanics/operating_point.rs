@@ -635,16 +635,9 @@ impl Stability {
         }
     }
 
-    /// One line: the verdict and the eigenvalues responsible, e.g. `unstable: λ = 4.43
-    /// (1 unstable mode)`.
+    /// One line: the verdict and the eigenvalues responsible, e.g. `unstable: 1 eigenvalue
+    /// with a positive real part, 4.427189`.
     pub fn summary(&self) -> String {
-        let list = |values: &[Complex<f64>]| -> String {
-            values
-                .iter()
-                .map(|l| format_eigenvalue(*l))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
         match self.verdict() {
             Verdict::Unstable => {
                 let unstable = self.unstable();
@@ -652,34 +645,37 @@ impl Stability {
                     "unstable: {} eigenvalue{} with a positive real part, {}",
                     unstable.len(),
                     if unstable.len() == 1 { "" } else { "s" },
-                    list(&unstable)
+                    format_eigenvalues(&unstable)
                 )
             }
             Verdict::MarginallyStable => format!(
                 "marginally stable: eigenvalues on the imaginary axis, {}",
-                list(&self.marginal())
+                format_eigenvalues(&self.marginal())
             ),
             Verdict::AsymptoticallyStable => format!(
                 "asymptotically stable: the slowest eigenvalue is {}",
-                self.eigenvalues
-                    .first()
-                    .map_or(String::new(), |l| format_eigenvalue(*l))
+                format_eigenvalues(&self.eigenvalues[..self.eigenvalues.len().min(1)])
             ),
         }
     }
 }
 
-/// `-1.25 ± 3.5i` style, 6 significant digits; a real eigenvalue without imaginary part.
-pub fn format_eigenvalue(l: Complex<f64>) -> String {
-    if l.im == 0.0 {
-        format!("{:.6}", l.re)
-    } else if l.im > 0.0 {
-        format!("{:.6} + {:.6}i", l.re, l.im)
-    } else {
-        format!("{:.6} − {:.6}i", l.re, -l.im)
+/// Eigenvalues for a message, 6 decimals, a conjugate pair once as `-1.25 ± 3.5i`.
+pub fn format_eigenvalues(values: &[Complex<f64>]) -> String {
+    let mut shown = Vec::new();
+    for l in values {
+        if l.im == 0.0 {
+            shown.push(format!("{:.6}", l.re));
+        } else {
+            let pair = format!("{:.6} ± {:.6}i", l.re, l.im.abs());
+            // Its conjugate was (or will be) listed with the same text.
+            if !shown.contains(&pair) {
+                shown.push(pair);
+            }
+        }
     }
+    shown.join(", ")
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;

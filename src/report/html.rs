@@ -13,7 +13,7 @@ use crate::audit::render::format_g;
 use crate::control::Controller;
 use crate::escape::html_text;
 use crate::expr::Latex;
-use crate::mechanics::Derivation;
+use crate::mechanics::{Derivation, Verdict};
 use crate::sim::metrics::{MetricsTable, format_change, format_value};
 use nalgebra::DMatrix;
 use std::fmt::Write;
@@ -193,6 +193,7 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
 
     // Matrices.
     out.push_str("<h2 id=\"matrices\">Linear model</h2>\n<p>M δq̈ + C δq̇ + K δq = F u + G d + G<sub>rate</sub> ḋ about the static equilibrium; ẋ = A x + B u + E w.</p>\n");
+    out.push_str(&operating_points_html(d));
     let coordinates: Vec<String> = m.coordinates.iter().map(|c| c.name.clone()).collect();
     let controls = &d.state_space.control_names;
     let disturbances: Vec<String> = m.disturbances.iter().map(|c| c.name.clone()).collect();
@@ -344,6 +345,43 @@ pub fn metrics_table(table: &MetricsTable) -> String {
             }
         }
         out.push_str("</tr>\n");
+    }
+    out.push_str("</table>\n");
+    out
+}
+
+/// Where the model is linearized and whether it is stable there: one row per operating point
+/// (the first is the one the matrices, designs and simulations are about).
+fn operating_points_html(d: &Derivation) -> String {
+    let m = &d.model;
+    let mut out = String::from(
+        "<table><tr><th class=\"l\">operating point</th><th class=\"l\">coordinates and \
+         constant inputs</th><th class=\"l\">stability (eigenvalues of A)</th></tr>\n",
+    );
+    for point in &d.operating_points {
+        let verdict =
+            point
+                .stability
+                .as_ref()
+                .map_or("eigenvalues not computed".to_string(), |s| {
+                    let text = html_text(&s.summary());
+                    if s.verdict() == Verdict::Unstable {
+                        format!("<span class=\"worse\">{text}</span>")
+                    } else {
+                        text
+                    }
+                });
+        let name = if d.declares_operating_points {
+            point.name()
+        } else {
+            "static equilibrium"
+        };
+        let _ = writeln!(
+            out,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{verdict}</td></tr>",
+            html_text(name),
+            html_text(&point.linear.point.describe(m)),
+        );
     }
     out.push_str("</table>\n");
     out

@@ -396,3 +396,52 @@ proptest! {
         }
     }
 }
+
+/// `derive` reports every point: the JSON's `operating_points` array (by name, with the
+/// equilibrium, the inputs, the stability and the matrices), the text's list with the verdict.
+/// A spec without the sections has no `operating_points` key, but its `stability`.
+#[test]
+fn derive_reports_every_operating_point_and_its_stability() {
+    let spec = with_points(
+        DOUBLE_PENDULUM_FROM_HORIZONTAL,
+        r#"
+[[operating_points]]
+name = "hanging"
+guess = { th1 = -1.0, th2 = -1.0 }
+[[operating_points]]
+name = "upright"
+guess = { th1 = 1.0, th2 = 1.0 }
+"#,
+    );
+    let d = derive_text(&spec).unwrap();
+    let doc = ridegen::audit::export::derivation_json(&d);
+    let points = doc["operating_points"].as_array().unwrap();
+    assert_eq!(points.len(), 2);
+    assert_eq!(points[1]["name"], "upright");
+    assert_eq!(points[1]["stability"]["verdict"], "unstable");
+    assert_eq!(points[0]["stability"]["verdict"], "asymptotically stable");
+    assert!(
+        !points[1]["stability"]["unstable"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+    let th1 = points[1]["equilibrium"]["th1"].as_f64().unwrap();
+    assert_close(th1, FRAC_PI_2, "upright th1");
+    assert_eq!(points[1]["A"].as_array().unwrap().len(), 4);
+    // The top level is the first point's.
+    assert_eq!(doc["A"], points[0]["A"]);
+    assert_eq!(doc["stability"], points[0]["stability"]);
+    let text = ridegen::audit::render::derivation_text(&d);
+    assert!(text.contains("Operating points (the matrices below are about the first, `hanging`"));
+    assert!(text.contains("  `upright`\n    th1 = 1.5708 rad"), "{text}");
+    assert!(
+        text.contains("    stability: unstable: 2 eigenvalues with a positive real part"),
+        "{text}"
+    );
+
+    let plain = derive_text(QUARTER_CAR).unwrap();
+    let doc = ridegen::audit::export::derivation_json(&plain);
+    assert!(doc.get("operating_points").is_none());
+    assert_eq!(doc["stability"]["verdict"], "asymptotically stable");
+}
