@@ -105,6 +105,12 @@ fn harness(case: &Case) -> String {
         c.push_str("    (void)absolute;\n");
     }
     writeln!(c, "    p.{} = {};\n    {n}_state_space(&p, A, B, E);\n    print(\"A_changed\", A, {up}_NX * {up}_NX);", case.changed.0, literal(case.changed.1)).unwrap();
+    if case.checks_equilibrium() {
+        writeln!(c, "    {n}_default_params(&p);\n    double check = {n}_check_equilibrium(&p);\n    print(\"eq_default\", &check, 1);").unwrap();
+    }
+    if let Some((name, value)) = &case.rejected {
+        writeln!(c, "    p.{name} = {};\n    check = {n}_check_equilibrium(&p);\n    print(\"eq_rejected\", &check, 1);\n    {n}_state_space(&p, A, B, E);\n    double rejected = A[0] != A[0] ? 1.0 : 0.0;\n    print(\"A_rejected\", &rejected, 1);", literal(*value)).unwrap();
+    }
     c.push_str("    return 0;\n}\n");
     c
 }

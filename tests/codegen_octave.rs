@@ -65,6 +65,16 @@ fn script(case: &Case) -> String {
         literal(case.changed.1)
     )
     .unwrap();
+    if case.checks_equilibrium() {
+        writeln!(
+            s,
+            "p = {n}_default_params();\n[ok, i] = {n}_check_equilibrium(p);\npr('eq_default', i);"
+        )
+        .unwrap();
+    }
+    if let Some((name, value)) = &case.rejected {
+        writeln!(s, "p.{name} = {};\n[ok, i] = {n}_check_equilibrium(p);\npr('eq_rejected', i);\n[A, B, E] = {n}_state_space(p);\npr('A_rejected', double(isnan(A(1, 1))));", literal(*value)).unwrap();
+    }
     s
 }
 

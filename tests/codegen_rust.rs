@@ -106,7 +106,14 @@ fn harness(case: &Case) -> String {
     } else {
         r.push_str("    let _ = absolute;\n");
     }
-    writeln!(r, "    p.{} = {};\n    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"A_changed\", &a);\n}}", case.changed.0, literal(case.changed.1)).unwrap();
+    writeln!(r, "    p.{} = {};\n    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"A_changed\", &a);", case.changed.0, literal(case.changed.1)).unwrap();
+    if case.checks_equilibrium() {
+        r.push_str("    let code = |p: &Params| match check_equilibrium(p) {\n        Ok(()) => 0.0,\n        Err((i, _)) => (i + 1) as f64,\n    };\n    p = default_params();\n    print(\"eq_default\", &[code(&p)]);\n");
+    }
+    if let Some((name, value)) = &case.rejected {
+        writeln!(r, "    p.{name} = {};\n    print(\"eq_rejected\", &[code(&p)]);\n    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"A_rejected\", &[if a[0].is_nan() {{ 1.0 }} else {{ 0.0 }}]);", literal(*value)).unwrap();
+    }
+    r.push_str("}\n");
     r
 }
 

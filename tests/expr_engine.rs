@@ -143,7 +143,9 @@ fn code_printers() {
     assert_eq!(c("x^5 + ln(x)"), "pow(x, 5.0) + log(x)");
     assert_eq!(c("a/(b*x)"), "a/(b*x)");
     let rust = |t: &str| print(&f.e(t), &f.table, &Rust);
-    assert_eq!(rust("x^5 + sin(x)"), "x.powi(5) + (x).sin()");
+    assert_eq!(rust("x^5 + sin(x)"), "x.powi(5) + f64::sin(x)");
+    // A function of a number: a method call on a float literal would not compile.
+    assert_eq!(rust("cos(1/8)*x"), "f64::cos(0.125)*x");
     assert_eq!(rust("2*x"), "2.0*x");
     let matlab = |t: &str| print(&f.e(t), &f.table, &Matlab);
     assert_eq!(matlab("x^5/4"), "0.25*x^5");

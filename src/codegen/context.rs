@@ -214,6 +214,15 @@ pub struct PrintedRoutine {
     pub entries: Vec<Assignment>,
 }
 
+/// The printed [`EquilibriumCheck`](super::plan::EquilibriumCheck).
+#[derive(Clone, Debug, Serialize)]
+pub struct PrintedCheck {
+    /// The residuals, assigned to `r`.
+    pub residuals: PrintedRoutine,
+    /// The tolerance, as a literal.
+    pub tolerance: String,
+}
+
 /// One term of a sparse product row: `matrix[index]·vector[col]`.
 #[derive(Clone, Debug, Serialize)]
 pub struct SparseTerm {
@@ -344,6 +353,8 @@ pub struct Context {
     pub dynamics: PrintedRoutine,
     /// The nonlinear ẋ.
     pub nonlinear: Option<PrintedRoutine>,
+    /// The check that the operating point is an equilibrium at the given parameters.
+    pub equilibrium_check: Option<PrintedCheck>,
     /// Rows of ẋ = A x + B u + E d, structural zeros skipped (every row, possibly empty).
     pub sparse_dynamics: Vec<SparseRow>,
     /// Rows of y = Cy x + Dyu u + Dyw d, structural zeros skipped.
@@ -452,6 +463,10 @@ pub fn context(
     let outputs = print(&plan.outputs);
     let dynamics = print(&plan.dynamics);
     let nonlinear = plan.nonlinear.as_ref().map(print);
+    let equilibrium_check = plan.equilibrium_check.as_ref().map(|c| PrintedCheck {
+        residuals: print(&c.residuals),
+        tolerance: double_literal(c.tolerance),
+    });
     let state_feedback = plan.state_feedback.as_ref().map(print);
     let output_feedback = plan
         .output_feedback
@@ -566,6 +581,7 @@ pub fn context(
         outputs,
         dynamics,
         nonlinear,
+        equilibrium_check,
         sparse_dynamics,
         sparse_measure,
         size,

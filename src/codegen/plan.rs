@@ -46,7 +46,7 @@
 use super::CodegenError;
 use crate::control::{Controller, DiscreteController};
 use crate::expr::{Atom, Expr, Node, Number, Symbol, SymbolKind, SymbolTable, partial};
-use crate::mechanics::{Derivation, Model, SymbolicMatrix};
+use crate::mechanics::{Derivation, Model, OperatingPoint, SymbolicMatrix};
 use std::collections::BTreeSet;
 
 /// One entry of a matrix (or vector: `col` 0) that the generated code assigns.
@@ -186,6 +186,9 @@ pub struct Plan {
     pub dynamics: Routine,
     /// The nonlinear ẋ = f(x, u, w), if the spec is nonlinear.
     pub nonlinear: Option<Routine>,
+    /// The static residuals at the operating point, if they depend on the parameters (see
+    /// [`EquilibriumCheck`]).
+    pub equilibrium_check: Option<EquilibriumCheck>,
     /// Sparsity of A, B, E, Cy, Dyu, Dyw.
     pub patterns: Vec<Pattern>,
     /// u = K x.
@@ -194,6 +197,26 @@ pub struct Plan {
     pub output_feedback: Option<OutputFeedbackPlan>,
     /// Atoms by role, for the printers.
     pub roles: Roles,
+}
+
+/// The static residuals r(q₀, u₀, d₀; p) of the operating point the linear model is about,
+/// symbolic in the parameters (matrix `r`, one entry per coordinate, zeros skipped).
+///
+/// The linear model's entries hold q₀ (and u₀, d₀) as numbers, found at the default
+/// parameters: for a nonlinear model they are right for other parameters only while q₀ stays
+/// an equilibrium. The generated code evaluates these residuals and refuses parameters for
+/// which one exceeds `tolerance` (NaN matrices, an error code, `Err`, `error`): the matrices
+/// are then not those of any equilibrium. The plan has no check when every residual is
+/// structurally zero (q₀ an equilibrium for every p, e.g. a pendulum hanging at θ = 0, or any
+/// linear model, whose matrices do not depend on q₀).
+#[derive(Clone, Debug)]
+pub struct EquilibriumCheck {
+    /// The residuals.
+    pub residuals: Routine,
+    /// |rᵢ| above this (N, N·m, …) is not an equilibrium: 10⁻⁸ of the force scale (the
+    /// largest sum of the magnitudes of an equation's terms at the point), and at least twice
+    /// the residual left at the default parameters.
+    pub tolerance: f64,
 }
 
 /// What an atom of a plan's expressions stands for in the generated code.
@@ -342,7 +365,7 @@ impl Plan {
         let output_rows = |outputs: &[crate::mechanics::model::OutputInfo]| {
             outputs
                 .iter()
-                .map(|o| output_row(model, &equilibrium, &atoms, &o.expr))
+                .map(|o| output_row(model, &d.linear.point, &atoms, &o.expr))
                 .collect::<Result<Vec<OutputRow>, CodegenError>>()
         };
         let performance_rows = output_rows(&model.performance_outputs)?;
@@ -530,6 +553,11 @@ impl Plan {
             push(&mut dynamics, "xdot", n + i, 0, 1, value);
         }
 
+        let equilibrium_check = if nonlinear {
+            equilibrium_check(d, &residuals)?
+        } else {
+            None
+        };
         let nonlinear = if nonlinear {
             Some(nonlinear_routine(
                 model, &atoms, &residuals, &mut table, &mut roles,
@@ -621,6 +649,7 @@ impl Plan {
             outputs,
             dynamics,
             nonlinear,
+            equilibrium_check,
             patterns,
             state_feedback,
             output_feedback,
@@ -742,23 +771,14 @@ fn solved(
     Ok((Some(solve), lower))
 }
 
-/// `e` at the operating point: coordinates at the equilibrium, every other time-varying atom
-/// at zero, parameters kept.
-fn at_operating_point(e: &Expr, model: &Model, equilibrium: &[f64]) -> Result<Expr, CodegenError> {
-    let table = &model.table;
-    let at_rest = e.substitute(&|a| match table.kind(a.symbol) {
-        SymbolKind::Parameter => None,
-        SymbolKind::Coordinate if a.order == 0 => {
-            let value = model.coordinate_index(a).map_or(0.0, |i| equilibrium[i]);
-            Some(if value == 0.0 {
-                Expr::zero()
-            } else {
-                Expr::num(Number::Float(value))
-            })
-        }
-        _ => Some(Expr::zero()),
-    });
-    expanded(&at_rest)
+/// `e` at the operating point (coordinates at the equilibrium, inputs at their constant values,
+/// every derivative at zero; parameters kept), multiplied out.
+fn at_operating_point(
+    e: &Expr,
+    model: &Model,
+    point: &OperatingPoint,
+) -> Result<Expr, CodegenError> {
+    expanded(&point.substitute(model, e))
 }
 
 /// `e` multiplied out. The mechanics phase multiplied out the equations and outputs these
@@ -771,7 +791,7 @@ fn expanded(e: &Expr) -> Result<Expr, CodegenError> {
 
 fn output_row(
     model: &Model,
-    equilibrium: &[f64],
+    point: &OperatingPoint,
     atoms: &Atoms,
     output: &Expr,
 ) -> Result<OutputRow, CodegenError> {
@@ -781,7 +801,7 @@ fn output_row(
         if !contained.contains(a) {
             return Ok(Expr::zero());
         }
-        at_operating_point(&partial(&expanded, *a, &model.table), model, equilibrium)
+        at_operating_point(&partial(&expanded, *a, &model.table), model, point)
     };
     let all = |list: &[Atom]| list.iter().map(derivative).collect::<Result<Vec<_>, _>>();
     Ok(OutputRow {
@@ -819,6 +839,51 @@ fn is_linear(expanded: &Expr, model: &Model) -> bool {
         }
         Node::Func(..) | Node::Add(..) => !varies(term),
     })
+}
+
+/// The [`EquilibriumCheck`] of a nonlinear model's operating point, `None` if its residuals
+/// vanish for every parameter value. `residuals` have their definitions expanded.
+fn equilibrium_check(
+    d: &Derivation,
+    residuals: &[Expr],
+) -> Result<Option<EquilibriumCheck>, CodegenError> {
+    let model = &d.model;
+    let point = &d.linear.point;
+    let mut entries = Vec::new();
+    let mut force_scale: f64 = 0.0;
+    let mut left: f64 = 0.0;
+    let value = |e: &Expr| model.evaluate_expanded(e, &|a| point.value(model, a).unwrap_or(0.0));
+    for (i, r) in residuals.iter().enumerate() {
+        let r = expanded(r)?;
+        let magnitude: f64 = r
+            .terms()
+            .iter()
+            .map(|(c, t)| value(&t.scale(*c)).abs())
+            .sum();
+        force_scale = force_scale.max(magnitude);
+        let at_point = at_operating_point(&r, model, point)?;
+        if at_point.is_zero() {
+            continue;
+        }
+        left = left.max(value(&at_point).abs());
+        entries.push(Entry {
+            matrix: "r",
+            row: i,
+            col: 0,
+            cols: 1,
+            value: at_point,
+        });
+    }
+    if entries.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(EquilibriumCheck {
+        residuals: Routine {
+            solve: None,
+            entries,
+        },
+        tolerance: (1e-8 * (1.0 + force_scale)).max(2.0 * left),
+    }))
 }
 
 /// M(q)·q̈ = −h in absolute coordinates.

@@ -52,6 +52,10 @@ const TEMPLATES: &[(&str, &str)] = &[
         include_str!("../../templates/matlab/model_init.m"),
     ),
     (
+        "matlab/check_equilibrium.m",
+        include_str!("../../templates/matlab/check_equilibrium.m"),
+    ),
+    (
         "matlab/sf_control.m",
         include_str!("../../templates/matlab/sf_control.m"),
     ),
@@ -149,6 +153,9 @@ pub fn render(language: Language, context: &Context) -> Result<Vec<GeneratedFile
             ];
             if context.nonlinear.is_some() {
                 functions.push("nonlinear_dynamics");
+            }
+            if context.equilibrium_check.is_some() {
+                functions.push("check_equilibrium");
             }
             if context.state_feedback.is_some() {
                 functions.extend(["sf_control", "sf_rk4_step"]);

@@ -432,7 +432,7 @@ impl Dialect for C {
     }
 }
 
-/// Rust (`f64` methods, usable in `no_std` with `libm`-style methods): `x.powi(4)`, `x.sin()`.
+/// Rust (`f64` methods and associated functions): `x.powi(4)`, `f64::sin(x)`.
 pub struct Rust;
 
 impl Dialect for Rust {
@@ -452,17 +452,20 @@ impl Dialect for Rust {
             format!("{base}.powi({n})")
         }
     }
+    // As associated functions, not methods: `(0.0125).cos()` does not compile (a float
+    // literal's type is ambiguous to method calls), and the operating point of a nonlinear
+    // model puts such literals into its entries.
     fn general_power(&self, base: &str, exponent: &str) -> String {
-        format!("{base}.powf({exponent})")
+        format!("f64::powf({base}, {exponent})")
     }
     fn exponent_is_enclosed(&self) -> bool {
         true
     }
     fn sqrt(&self, arg: &str) -> String {
-        format!("({arg}).sqrt()")
+        format!("f64::sqrt({arg})")
     }
     fn function(&self, f: Func, arg: &str) -> String {
-        format!("({arg}).{}()", f.name())
+        format!("f64::{}({arg})", f.name())
     }
 }
 

@@ -23,6 +23,14 @@
  *                                             the nonlinear equations of motion; here x = [q; q_dot]
  *                                             in absolute coordinates (q = equilibrium + deviation)
 {%- endif %}
+{%- if equilibrium_check %}
+ *   {{ name }}_check_equilibrium(p)           0 if the operating point linearized about (found at
+ *                                             the default parameters) is still an equilibrium at
+ *                                             p, else 1 + the index of the first coordinate whose
+ *                                             forces do not balance; then state_space,
+ *                                             output_matrices and dynamics give NaN (the model is
+ *                                             nonlinear: its matrices hold that point)
+{%- endif %}
  *   {{ name }}_model_init(m, p)               evaluates the matrices once, for simulation
  *   {{ name }}_model_dynamics(m, x, u, d, xdot), {{ name }}_model_measure(m, x, u, d, y)
  *                                             the same with the structural zeros skipped
@@ -126,6 +134,12 @@ void {{ name }}_dynamics(const {{ name }}_params_t *p, const double *x, const do
 /* The nonlinear equations of motion, x = [q; q_dot] absolute. */
 void {{ name }}_nonlinear_dynamics(const {{ name }}_params_t *p, const double *x, const double *u,
     const double *d, double *xdot);
+{%- endif %}
+{%- if equilibrium_check %}
+
+/* 0 if the operating point is an equilibrium at p (every static residual within
+ * {{ equilibrium_check.tolerance }}), else 1 + the index of the first coordinate that is not balanced. */
+int {{ name }}_check_equilibrium(const {{ name }}_params_t *p);
 {%- endif %}
 
 /* Evaluates A, B, E, Cy, Dyu, Dyw at p. */

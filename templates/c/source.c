@@ -75,10 +75,34 @@ void {{ name }}_default_params({{ name }}_params_t *p)
     p->unused = 0.0;
 {%- endif %}
 }
+{%- if equilibrium_check %}
+
+int {{ name }}_check_equilibrium(const {{ name }}_params_t *p)
+{
+    double r[{{ nq }}];
+    for (int i = 0; i < {{ nq }}; ++i) r[i] = 0.0;
+{{- m::body(r=equilibrium_check.residuals, prefix=name) }}
+    for (int i = 0; i < {{ nq }}; ++i) {
+        /* Negated so that a NaN residual fails too. */
+        if (!(fabs(r[i]) <= {{ equilibrium_check.tolerance }})) {
+            return i + 1;
+        }
+    }
+    return 0;
+}
+{%- endif %}
 
 void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, double *E)
 {
     (void)p;
+{%- if equilibrium_check %}
+    if ({{ name }}_check_equilibrium(p) != 0) {
+        for (int i = 0; i < {{ size.a }}; ++i) A[i] = NAN;
+        for (int i = 0; i < {{ size.b }}; ++i) B[i] = NAN;
+        for (int i = 0; i < {{ size.e }}; ++i) E[i] = NAN;
+        return;
+    }
+{%- endif %}
 {{- m::zero(array="A", n=size.a) }}
 {{- m::zero(array="B", n=size.b) }}
 {{- m::zero(array="E", n=size.e) }}
@@ -89,6 +113,17 @@ void {{ name }}_output_matrices(const {{ name }}_params_t *p, double *Cz, double
     double *Cy, double *Dyu, double *Dyw)
 {
     (void)p;
+{%- if equilibrium_check %}
+    if ({{ name }}_check_equilibrium(p) != 0) {
+        for (int i = 0; i < {{ size.cz }}; ++i) Cz[i] = NAN;
+        for (int i = 0; i < {{ size.dzu }}; ++i) Dzu[i] = NAN;
+        for (int i = 0; i < {{ size.dzw }}; ++i) Dzw[i] = NAN;
+        for (int i = 0; i < {{ size.cy }}; ++i) Cy[i] = NAN;
+        for (int i = 0; i < {{ size.dyu }}; ++i) Dyu[i] = NAN;
+        for (int i = 0; i < {{ size.dyw }}; ++i) Dyw[i] = NAN;
+        return;
+    }
+{%- endif %}
 {{- m::zero(array="Cz", n=size.cz) }}
 {{- m::zero(array="Dzu", n=size.dzu) }}
 {{- m::zero(array="Dzw", n=size.dzw) }}
@@ -104,6 +139,12 @@ void {{ name }}_dynamics(const {{ name }}_params_t *p, const double *x, const do
     (void)p;
     (void)u;
     (void)d;
+{%- if equilibrium_check %}
+    if ({{ name }}_check_equilibrium(p) != 0) {
+        for (int i = 0; i < {{ size.x }}; ++i) xdot[i] = NAN;
+        return;
+    }
+{%- endif %}
     double out[{{ len.x }}];
 {{- m::zero(array="out", n=size.x) }}
 {{- m::body(r=dynamics, prefix=name, target="out") }}

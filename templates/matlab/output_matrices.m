@@ -11,5 +11,17 @@ Dzw = zeros({{ nz }}, {{ nd }});
 Cy = zeros({{ ny }}, {{ nx }});
 Dyu = zeros({{ ny }}, {{ nu }});
 Dyw = zeros({{ ny }}, {{ nd }});
+{%- if equilibrium_check %}
+ok = {{ name }}_check_equilibrium(p);
+if ~ok
+  Cz = NaN({{ nz }}, {{ nx }});
+  Dzu = NaN({{ nz }}, {{ nu }});
+  Dzw = NaN({{ nz }}, {{ nd }});
+  Cy = NaN({{ ny }}, {{ nx }});
+  Dyu = NaN({{ ny }}, {{ nu }});
+  Dyw = NaN({{ ny }}, {{ nd }});
+  return;
+end
+{%- endif %}
 {{- m::body(r=outputs) }}
 end

@@ -10,5 +10,14 @@ function [A, B, E] = {{ name }}_state_space(p)
 A = zeros({{ nx }}, {{ nx }});
 B = zeros({{ nx }}, {{ nu }});
 E = zeros({{ nx }}, {{ nd }});
+{%- if equilibrium_check %}
+ok = {{ name }}_check_equilibrium(p);
+if ~ok
+  A = NaN({{ nx }}, {{ nx }});
+  B = NaN({{ nx }}, {{ nu }});
+  E = NaN({{ nx }}, {{ nd }});
+  return;
+end
+{%- endif %}
 {{- m::body(r=state_space) }}
 end

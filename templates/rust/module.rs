@@ -176,9 +176,37 @@ pub fn default_params() -> Params {
 {%- endfor %}
     }
 }
+{%- if equilibrium_check %}
+
+/// Whether the operating point the model is linearized about (found at the default
+/// parameters) is still an equilibrium at `p`: `Err((i, r))` names the first coordinate `i`
+/// whose static residual `r` exceeds {{ equilibrium_check.tolerance }}. The model is nonlinear
+/// and its matrices hold that point, so [`state_space`], [`output_matrices`] and [`dynamics`]
+/// give NaN for such `p`.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub fn check_equilibrium(p: &Params) -> Result<(), (usize, f64)> {
+    let mut r = [0.0f64; NQ];
+{{- m::body(r=equilibrium_check.residuals) }}
+    for (i, v) in r.iter().enumerate() {
+        // Negated so that a NaN residual fails too.
+        if !(v.abs() <= {{ equilibrium_check.tolerance }}) {
+            return Err((i, *v));
+        }
+    }
+    Ok(())
+}
+{%- endif %}
 
 /// A, B and E at `p`.
 pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e: &mut [f64; NX * ND]) {
+{%- if equilibrium_check %}
+    if check_equilibrium(p).is_err() {
+        a.fill(f64::NAN);
+        b.fill(f64::NAN);
+        e.fill(f64::NAN);
+        return;
+    }
+{%- endif %}
     a.fill(0.0);
     b.fill(0.0);
     e.fill(0.0);
@@ -195,6 +223,17 @@ pub fn output_matrices(
     dyu: &mut [f64; NY * NU],
     dyw: &mut [f64; NY * ND],
 ) {
+{%- if equilibrium_check %}
+    if check_equilibrium(p).is_err() {
+        cz.fill(f64::NAN);
+        dzu.fill(f64::NAN);
+        dzw.fill(f64::NAN);
+        cy.fill(f64::NAN);
+        dyu.fill(f64::NAN);
+        dyw.fill(f64::NAN);
+        return;
+    }
+{%- endif %}
     cz.fill(0.0);
     dzu.fill(0.0);
     dzw.fill(0.0);
@@ -206,6 +245,12 @@ pub fn output_matrices(
 
 /// ẋ = A x + B u + E d at `p`.
 pub fn dynamics(p: &Params, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], xdot: &mut [f64; NX]) {
+{%- if equilibrium_check %}
+    if check_equilibrium(p).is_err() {
+        xdot.fill(f64::NAN);
+        return;
+    }
+{%- endif %}
     xdot.fill(0.0);
 {{- m::body(r=dynamics) }}
 }

@@ -111,6 +111,9 @@ pub struct Case {
     pub output_feedback: Controller,
     /// A parameter the harnesses change, and its new value.
     pub changed: (String, f64),
+    /// For a nonlinear model whose operating point depends on the parameters: a change that
+    /// moves it, which the generated code must refuse (`check_equilibrium`, NaN matrices).
+    pub rejected: Option<(String, f64)>,
     /// Length of w in the generated code.
     pub nd: usize,
 }
@@ -210,6 +213,7 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
         state_feedback,
         output_feedback,
         changed: (changed.0.to_string(), changed.1),
+        rejected: None,
         nd,
     }
 }
@@ -221,6 +225,19 @@ fn plan_includes_rates(d: &Derivation, controllers: &Controllers) -> bool {
 }
 
 impl Case {
+    /// The case with a parameter change its generated code must refuse.
+    pub fn rejecting(mut self, name: &str, value: f64) -> Case {
+        self.rejected = Some((name.to_string(), value));
+        self
+    }
+
+    /// Whether the generated code checks the operating point (`check_equilibrium`).
+    pub fn checks_equilibrium(&self) -> bool {
+        self.files
+            .iter()
+            .any(|f| f.contents.contains("check_equilibrium("))
+    }
+
     pub fn name(&self) -> &str {
         &self.derivation.model.name
     }
@@ -379,7 +396,38 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
     if case.nonlinear() {
         out.insert("nl_xdot".into(), nonlinear_xdot(case, &inputs));
     }
+    if case.checks_equilibrium() {
+        out.insert("eq_default".into(), vec![0.0]);
+    }
+    if let Some((name, value)) = &case.rejected {
+        assert!(
+            case.checks_equilibrium(),
+            "{}: no check generated",
+            case.label
+        );
+        out.insert(
+            "eq_rejected".into(),
+            vec![first_unbalanced(case, name, *value) as f64],
+        );
+        out.insert("A_rejected".into(), vec![1.0]);
+    }
     out
+}
+
+/// 1 + the index of the first equation of motion that the parameter change `name = value`
+/// leaves unbalanced at the case's operating point by more than the plan's tolerance: the
+/// residuals of the spec with that value, evaluated by the library at the old point.
+fn first_unbalanced(case: &Case, name: &str, value: f64) -> usize {
+    let plan = codegen::Plan::new(&case.derivation, &Controllers::default(), None).unwrap();
+    let tolerance = plan.equilibrium_check.as_ref().unwrap().tolerance;
+    let changed = derive(&with_parameter(&case.text, name, value));
+    let point = &case.derivation.linear.point;
+    let model = &changed.model;
+    let first = changed.equations.equations.iter().position(|e| {
+        let r = model.evaluate(&e.residual(), &|a| point.value(model, a).unwrap_or(0.0));
+        r.abs() > tolerance
+    });
+    1 + first.unwrap_or_else(|| panic!("{}: `{name} = {value}` keeps the equilibrium", case.label))
 }
 
 /// ẋ of the nonlinear equations at `inputs.absolute`, from the residuals: r is affine in q̈,
@@ -506,6 +554,19 @@ pub fn cases() -> Vec<Case> {
             1e-6,
         ),
         case("double_pendulum", DOUBLE_PENDULUM, ("L2", 0.6), 1e-2),
+        // Exact pitch kinematics (sin θ): nonlinear, and its equilibrium pitch depends on the
+        // parameters. A damping change keeps the equilibrium, so the generated A must be the
+        // library's; a lever-arm change moves it and must be refused.
+        case(
+            "half_car_pitch_sin",
+            &spec_file("half_car_pitch")
+                .replace("\"z_s + L_F*theta\"", "\"z_s + L_F*sin(theta)\"")
+                .replace("\"z_s - L_R*theta\"", "\"z_s - L_R*sin(theta)\"")
+                .replace("name = \"half_car_pitch\"", "name = \"pitch_sin\""),
+            ("c_s_F", 1800.0),
+            1e-6,
+        )
+        .rejecting("L_F", 1.1),
     ]
 }
 
