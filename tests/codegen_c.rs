@@ -101,6 +101,20 @@ fn harness(case: &Case) -> String {
     writeln!(c, "    for (int k = 0; k < {}; ++k) {{\n        {n}_of_step(&s, ys + k * {up}_NY, u);\n        print(\"of_u\", u, {up}_NU);\n    }}", inputs.ys.len()).unwrap();
     if case.nonlinear() {
         writeln!(c, "    {n}_nonlinear_dynamics(&p, absolute, u0, d0, xdot);\n    print(\"nl_xdot\", xdot, {up}_NX);").unwrap();
+        for sample in case.nonlinear_samples() {
+            for (name, value) in &sample.parameters {
+                writeln!(c, "    p.{name} = {};", literal(*value)).unwrap();
+            }
+            c.push_str(
+                "    {
+",
+            );
+            c.push_str(&array("xs", &sample.inputs.absolute));
+            c.push_str(&array("us", &sample.inputs.u0));
+            c.push_str(&array("ws", &sample.inputs.d0));
+            writeln!(c, "    {n}_nonlinear_dynamics(&p, xs, us, ws, xdot);\n    print(\"nl_random\", xdot, {up}_NX);\n    }}").unwrap();
+        }
+        writeln!(c, "    {n}_default_params(&p);").unwrap();
     } else {
         c.push_str("    (void)absolute;\n");
     }

@@ -57,6 +57,20 @@ fn script(case: &Case) -> String {
             "pr('nl_xdot', {n}_nonlinear_dynamics(p, absolute, u0, d0));"
         )
         .unwrap();
+        for sample in case.nonlinear_samples() {
+            for (name, value) in &sample.parameters {
+                writeln!(s, "p.{name} = {};", literal(*value)).unwrap();
+            }
+            writeln!(
+                s,
+                "pr('nl_random', {n}_nonlinear_dynamics(p, {}, {}, {}));",
+                column(&sample.inputs.absolute),
+                column(&sample.inputs.u0),
+                column(&sample.inputs.d0)
+            )
+            .unwrap();
+        }
+        writeln!(s, "p = {n}_default_params();").unwrap();
     }
     writeln!(
         s,

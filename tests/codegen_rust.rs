@@ -103,6 +103,17 @@ fn harness(case: &Case) -> String {
     r.push_str("    let mut s = OfState::new();\n    of_reset(&mut s);\n    for yk in &ys {\n        of_step(&mut s, yk, &mut u);\n        print(\"of_u\", &u);\n    }\n");
     if case.nonlinear() {
         r.push_str("    nonlinear_dynamics(&p, &absolute, &u0, &d0, &mut xdot);\n    print(\"nl_xdot\", &xdot);\n");
+        for sample in case.nonlinear_samples() {
+            for (name, value) in &sample.parameters {
+                writeln!(r, "    p.{name} = {};", literal(*value)).unwrap();
+            }
+            r.push_str("    {\n");
+            r.push_str(&array("xs", &sample.inputs.absolute));
+            r.push_str(&array("us", &sample.inputs.u0));
+            r.push_str(&array("ws", &sample.inputs.d0));
+            r.push_str("    nonlinear_dynamics(&p, &xs, &us, &ws, &mut xdot);\n    print(\"nl_random\", &xdot);\n    }\n");
+        }
+        r.push_str("    p = default_params();\n");
     } else {
         r.push_str("    let _ = absolute;\n");
     }

@@ -300,6 +300,63 @@ impl Case {
     }
 }
 
+/// One random evaluation of the nonlinear dynamics: parameter values and the state (in
+/// `inputs.absolute`), controls (`u0`) and w (`d0`).
+pub struct NonlinearSample {
+    pub parameters: Vec<(String, f64)>,
+    pub inputs: Inputs,
+}
+
+/// Samples of [`Case::nonlinear_samples`].
+pub const NONLINEAR_SAMPLES: usize = 4;
+
+impl Case {
+    /// [`NONLINEAR_SAMPLES`] pseudo-random samples (a fixed linear congruential sequence, so
+    /// every harness and the library see the same numbers): every parameter scaled by a factor
+    /// in [0.8, 1.2], states in ±0.5 around the equilibrium (rates ±1), inputs ±10 and ±0.01.
+    pub fn nonlinear_samples(&self) -> Vec<NonlinearSample> {
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let base = self.inputs();
+        let n = self.nx() / 2;
+        (0..NONLINEAR_SAMPLES)
+            .map(|_| {
+                let parameters = self
+                    .derivation
+                    .model
+                    .parameters
+                    .iter()
+                    .map(|p| (p.name.clone(), p.value * (0.8 + 0.4 * next())))
+                    .collect();
+                let mut inputs = Inputs {
+                    x0: base.x0.clone(),
+                    u0: base.u0.iter().map(|_| 20.0 * next() - 10.0).collect(),
+                    d0: base.d0.iter().map(|_| 0.02 * next() - 0.01).collect(),
+                    road: Vec::new(),
+                    ys: Vec::new(),
+                    absolute: Vec::new(),
+                };
+                inputs.absolute = (0..2 * n)
+                    .map(|i| {
+                        let around = if i < n {
+                            self.derivation.linear.equilibrium[i]
+                        } else {
+                            0.0
+                        };
+                        around + (next() - 0.5) * if i < n { 1.0 } else { 2.0 }
+                    })
+                    .collect();
+                NonlinearSample { parameters, inputs }
+            })
+            .collect()
+    }
+}
+
 /// What every harness feeds the generated code.
 pub struct Inputs {
     pub x0: Vec<f64>,
@@ -395,6 +452,17 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
     out.insert("of_u".into(), us);
     if case.nonlinear() {
         out.insert("nl_xdot".into(), nonlinear_xdot(case, &inputs));
+        // At random states, inputs and parameters: the library derives the spec with the
+        // sample's parameter values.
+        let mut random = Vec::new();
+        for sample in case.nonlinear_samples() {
+            let mut text = case.text.clone();
+            for (name, value) in &sample.parameters {
+                text = with_parameter(&text, name, *value);
+            }
+            random.extend(nonlinear_xdot_of(&derive(&text), case.nd, &sample.inputs));
+        }
+        out.insert("nl_random".into(), random);
     }
     if case.checks_equilibrium() {
         out.insert("eq_default".into(), vec![0.0]);
@@ -433,7 +501,12 @@ fn first_unbalanced(case: &Case, name: &str, value: f64) -> usize {
 /// ẋ of the nonlinear equations at `inputs.absolute`, from the residuals: r is affine in q̈,
 /// so r(q̈) = r(0) + M q̈ with the columns of M found by evaluating at unit accelerations.
 fn nonlinear_xdot(case: &Case, inputs: &Inputs) -> Vec<f64> {
-    let d = &case.derivation;
+    nonlinear_xdot_of(&case.derivation, case.nd, inputs)
+}
+
+/// [`nonlinear_xdot`] of a derivation (e.g. at other parameter values); `nd` is the length of
+/// w in the generated code.
+fn nonlinear_xdot_of(d: &Derivation, nd_code: usize, inputs: &Inputs) -> Vec<f64> {
     let model = &d.model;
     let n = model.coordinates.len();
     let residuals: Vec<Expr> = d.equations.equations.iter().map(|e| e.residual()).collect();
@@ -456,7 +529,7 @@ fn nonlinear_xdot(case: &Case, inputs: &Inputs) -> Vec<f64> {
                 let nd = model.disturbances.len();
                 match (position(&model.disturbances), a.order) {
                     (Some(k), 0) => inputs.d0[k],
-                    (Some(k), 1) if case.nd > nd => inputs.d0[nd + k],
+                    (Some(k), 1) if nd_code > nd => inputs.d0[nd + k],
                     _ => 0.0,
                 }
             }
