@@ -57,6 +57,20 @@ fn script(case: &Case) -> String {
             "pr('nl_xdot', {n}_nonlinear_dynamics(p, absolute, u0, d0));"
         )
         .unwrap();
+        for sample in case.nonlinear_samples() {
+            for (name, value) in &sample.parameters {
+                writeln!(s, "p.{name} = {};", literal(*value)).unwrap();
+            }
+            writeln!(
+                s,
+                "pr('nl_random', {n}_nonlinear_dynamics(p, {}, {}, {}));",
+                column(&sample.inputs.absolute),
+                column(&sample.inputs.u0),
+                column(&sample.inputs.d0)
+            )
+            .unwrap();
+        }
+        writeln!(s, "p = {n}_default_params();").unwrap();
     }
     writeln!(
         s,
@@ -65,6 +79,16 @@ fn script(case: &Case) -> String {
         literal(case.changed.1)
     )
     .unwrap();
+    if case.checks_equilibrium() {
+        writeln!(
+            s,
+            "p = {n}_default_params();\n[ok, i] = {n}_check_equilibrium(p);\npr('eq_default', i);"
+        )
+        .unwrap();
+    }
+    if let Some((name, value)) = &case.rejected {
+        writeln!(s, "p.{name} = {};\n[ok, i] = {n}_check_equilibrium(p);\npr('eq_rejected', i);\n[A, B, E] = {n}_state_space(p);\npr('A_rejected', double(isnan(A(1, 1))));", literal(*value)).unwrap();
+    }
     s
 }
 

@@ -103,10 +103,28 @@ fn harness(case: &Case) -> String {
     r.push_str("    let mut s = OfState::new();\n    of_reset(&mut s);\n    for yk in &ys {\n        of_step(&mut s, yk, &mut u);\n        print(\"of_u\", &u);\n    }\n");
     if case.nonlinear() {
         r.push_str("    nonlinear_dynamics(&p, &absolute, &u0, &d0, &mut xdot);\n    print(\"nl_xdot\", &xdot);\n");
+        for sample in case.nonlinear_samples() {
+            for (name, value) in &sample.parameters {
+                writeln!(r, "    p.{name} = {};", literal(*value)).unwrap();
+            }
+            r.push_str("    {\n");
+            r.push_str(&array("xs", &sample.inputs.absolute));
+            r.push_str(&array("us", &sample.inputs.u0));
+            r.push_str(&array("ws", &sample.inputs.d0));
+            r.push_str("    nonlinear_dynamics(&p, &xs, &us, &ws, &mut xdot);\n    print(\"nl_random\", &xdot);\n    }\n");
+        }
+        r.push_str("    p = default_params();\n");
     } else {
         r.push_str("    let _ = absolute;\n");
     }
-    writeln!(r, "    p.{} = {};\n    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"A_changed\", &a);\n}}", case.changed.0, literal(case.changed.1)).unwrap();
+    writeln!(r, "    p.{} = {};\n    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"A_changed\", &a);", case.changed.0, literal(case.changed.1)).unwrap();
+    if case.checks_equilibrium() {
+        r.push_str("    let code = |p: &Params| match check_equilibrium(p) {\n        Ok(()) => 0.0,\n        Err((i, _)) => (i + 1) as f64,\n    };\n    p = default_params();\n    print(\"eq_default\", &[code(&p)]);\n");
+    }
+    if let Some((name, value)) = &case.rejected {
+        writeln!(r, "    p.{name} = {};\n    print(\"eq_rejected\", &[code(&p)]);\n    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"A_rejected\", &[if a[0].is_nan() {{ 1.0 }} else {{ 0.0 }}]);", literal(*value)).unwrap();
+    }
+    r.push_str("}\n");
     r
 }
 

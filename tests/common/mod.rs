@@ -111,6 +111,9 @@ pub struct Case {
     pub output_feedback: Controller,
     /// A parameter the harnesses change, and its new value.
     pub changed: (String, f64),
+    /// For a nonlinear model whose operating point depends on the parameters: a change that
+    /// moves it, which the generated code must refuse (`check_equilibrium`, NaN matrices).
+    pub rejected: Option<(String, f64)>,
     /// Length of w in the generated code.
     pub nd: usize,
 }
@@ -210,6 +213,7 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
         state_feedback,
         output_feedback,
         changed: (changed.0.to_string(), changed.1),
+        rejected: None,
         nd,
     }
 }
@@ -221,6 +225,19 @@ fn plan_includes_rates(d: &Derivation, controllers: &Controllers) -> bool {
 }
 
 impl Case {
+    /// The case with a parameter change its generated code must refuse.
+    pub fn rejecting(mut self, name: &str, value: f64) -> Case {
+        self.rejected = Some((name.to_string(), value));
+        self
+    }
+
+    /// Whether the generated code checks the operating point (`check_equilibrium`).
+    pub fn checks_equilibrium(&self) -> bool {
+        self.files
+            .iter()
+            .any(|f| f.contents.contains("check_equilibrium("))
+    }
+
     pub fn name(&self) -> &str {
         &self.derivation.model.name
     }
@@ -280,6 +297,63 @@ impl Case {
                 .chain((0..nx / 2).map(|i| 0.1 * (i + 1) as f64))
                 .collect(),
         }
+    }
+}
+
+/// One random evaluation of the nonlinear dynamics: parameter values and the state (in
+/// `inputs.absolute`), controls (`u0`) and w (`d0`).
+pub struct NonlinearSample {
+    pub parameters: Vec<(String, f64)>,
+    pub inputs: Inputs,
+}
+
+/// Samples of [`Case::nonlinear_samples`].
+pub const NONLINEAR_SAMPLES: usize = 4;
+
+impl Case {
+    /// [`NONLINEAR_SAMPLES`] pseudo-random samples (a fixed linear congruential sequence, so
+    /// every harness and the library see the same numbers): every parameter scaled by a factor
+    /// in [0.8, 1.2], states in ±0.5 around the equilibrium (rates ±1), inputs ±10 and ±0.01.
+    pub fn nonlinear_samples(&self) -> Vec<NonlinearSample> {
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let base = self.inputs();
+        let n = self.nx() / 2;
+        (0..NONLINEAR_SAMPLES)
+            .map(|_| {
+                let parameters = self
+                    .derivation
+                    .model
+                    .parameters
+                    .iter()
+                    .map(|p| (p.name.clone(), p.value * (0.8 + 0.4 * next())))
+                    .collect();
+                let mut inputs = Inputs {
+                    x0: base.x0.clone(),
+                    u0: base.u0.iter().map(|_| 20.0 * next() - 10.0).collect(),
+                    d0: base.d0.iter().map(|_| 0.02 * next() - 0.01).collect(),
+                    road: Vec::new(),
+                    ys: Vec::new(),
+                    absolute: Vec::new(),
+                };
+                inputs.absolute = (0..2 * n)
+                    .map(|i| {
+                        let around = if i < n {
+                            self.derivation.linear.equilibrium[i]
+                        } else {
+                            0.0
+                        };
+                        around + (next() - 0.5) * if i < n { 1.0 } else { 2.0 }
+                    })
+                    .collect();
+                NonlinearSample { parameters, inputs }
+            })
+            .collect()
     }
 }
 
@@ -378,14 +452,61 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
     out.insert("of_u".into(), us);
     if case.nonlinear() {
         out.insert("nl_xdot".into(), nonlinear_xdot(case, &inputs));
+        // At random states, inputs and parameters: the library derives the spec with the
+        // sample's parameter values.
+        let mut random = Vec::new();
+        for sample in case.nonlinear_samples() {
+            let mut text = case.text.clone();
+            for (name, value) in &sample.parameters {
+                text = with_parameter(&text, name, *value);
+            }
+            random.extend(nonlinear_xdot_of(&derive(&text), case.nd, &sample.inputs));
+        }
+        out.insert("nl_random".into(), random);
+    }
+    if case.checks_equilibrium() {
+        out.insert("eq_default".into(), vec![0.0]);
+    }
+    if let Some((name, value)) = &case.rejected {
+        assert!(
+            case.checks_equilibrium(),
+            "{}: no check generated",
+            case.label
+        );
+        out.insert(
+            "eq_rejected".into(),
+            vec![first_unbalanced(case, name, *value) as f64],
+        );
+        out.insert("A_rejected".into(), vec![1.0]);
     }
     out
+}
+
+/// 1 + the index of the first equation of motion that the parameter change `name = value`
+/// leaves unbalanced at the case's operating point by more than the plan's tolerance: the
+/// residuals of the spec with that value, evaluated by the library at the old point.
+fn first_unbalanced(case: &Case, name: &str, value: f64) -> usize {
+    let plan = codegen::Plan::new(&case.derivation, &Controllers::default(), None).unwrap();
+    let tolerance = plan.equilibrium_check.as_ref().unwrap().tolerance;
+    let changed = derive(&with_parameter(&case.text, name, value));
+    let point = &case.derivation.linear.point;
+    let model = &changed.model;
+    let first = changed.equations.equations.iter().position(|e| {
+        let r = model.evaluate(&e.residual(), &|a| point.value(model, a).unwrap_or(0.0));
+        r.abs() > tolerance
+    });
+    1 + first.unwrap_or_else(|| panic!("{}: `{name} = {value}` keeps the equilibrium", case.label))
 }
 
 /// ẋ of the nonlinear equations at `inputs.absolute`, from the residuals: r is affine in q̈,
 /// so r(q̈) = r(0) + M q̈ with the columns of M found by evaluating at unit accelerations.
 fn nonlinear_xdot(case: &Case, inputs: &Inputs) -> Vec<f64> {
-    let d = &case.derivation;
+    nonlinear_xdot_of(&case.derivation, case.nd, inputs)
+}
+
+/// [`nonlinear_xdot`] of a derivation (e.g. at other parameter values); `nd` is the length of
+/// w in the generated code.
+fn nonlinear_xdot_of(d: &Derivation, nd_code: usize, inputs: &Inputs) -> Vec<f64> {
     let model = &d.model;
     let n = model.coordinates.len();
     let residuals: Vec<Expr> = d.equations.equations.iter().map(|e| e.residual()).collect();
@@ -408,7 +529,7 @@ fn nonlinear_xdot(case: &Case, inputs: &Inputs) -> Vec<f64> {
                 let nd = model.disturbances.len();
                 match (position(&model.disturbances), a.order) {
                     (Some(k), 0) => inputs.d0[k],
-                    (Some(k), 1) if case.nd > nd => inputs.d0[nd + k],
+                    (Some(k), 1) if nd_code > nd => inputs.d0[nd + k],
                     _ => 0.0,
                 }
             }
@@ -506,6 +627,19 @@ pub fn cases() -> Vec<Case> {
             1e-6,
         ),
         case("double_pendulum", DOUBLE_PENDULUM, ("L2", 0.6), 1e-2),
+        // Exact pitch kinematics (sin θ): nonlinear, and its equilibrium pitch depends on the
+        // parameters. A damping change keeps the equilibrium, so the generated A must be the
+        // library's; a lever-arm change moves it and must be refused.
+        case(
+            "half_car_pitch_sin",
+            &spec_file("half_car_pitch")
+                .replace("\"z_s + L_F*theta\"", "\"z_s + L_F*sin(theta)\"")
+                .replace("\"z_s - L_R*theta\"", "\"z_s - L_R*sin(theta)\"")
+                .replace("name = \"half_car_pitch\"", "name = \"pitch_sin\""),
+            ("c_s_F", 1800.0),
+            1e-6,
+        )
+        .rejecting("L_F", 1.1),
     ]
 }
 
