@@ -265,3 +265,42 @@ fn singular_values_agree_with_the_control_layer_sigma_max() {
         }
     }
 }
+
+/// The full equations start at rest at the operating point with its constant inputs: the
+/// quarter car loaded by a payload and held at ride height by a trim force stays at rest on
+/// a flat road (the trim force and the payload are part of the inputs, the controller's and
+/// the road's are deviations from them).
+#[test]
+fn the_nonlinear_run_starts_at_rest_at_an_operating_point_with_constant_inputs() {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/quarter_car.toml"),
+    )
+    .unwrap()
+        + r#"
+[[disturbances]]
+name = "payload"
+unit = "N"
+[[actuators]]
+force = "payload"
+along = "z_s"
+[operating_point]
+inputs = { payload = -1500.0 }
+fixed = { z_s = 0.0 }
+trim = ["f"]
+"#;
+    let spec = ridegen::spec::from_str(std::path::Path::new("levelled.toml"), &text).unwrap();
+    let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
+    assert!(
+        d.linear.point.controls[0] > 1000.0,
+        "a trim force holds the load"
+    );
+    let plant = NonlinearPlant::new(&d).unwrap();
+    let settings = ScenarioSettings {
+        duration: Some(1.0),
+        ..ScenarioSettings::default()
+    };
+    let sim = run(&d, &settings, &[]).unwrap();
+    let flat = nalgebra::DMatrix::zeros(sim.grid.samples(), d.model.disturbances.len());
+    let at_rest = plant.simulate(None, &flat, false, &sim.grid).unwrap();
+    assert!(at_rest.x.amax() < 1e-9, "drifts by {}", at_rest.x.amax());
+}

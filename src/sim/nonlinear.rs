@@ -10,7 +10,9 @@
 //!
 //! both formed symbolically once (parameters substituted, definitions expanded) and evaluated
 //! numerically. Gravity stays in: the run starts at rest in the static equilibrium q₀ and the
-//! response is reported as the deviation δq = q − q₀, comparable with the linear model's.
+//! response is reported as the deviation δq = q − q₀, comparable with the linear model's. The
+//! operating point's constant inputs (a trim force, a payload) stay applied: the controller's
+//! u and the road's d are deviations from them, as in the linear model.
 //! Controllers act on that deviation: state feedback on δx; output feedback on the measured
 //! outputs' deviation from their equilibrium values, evaluated from their (possibly nonlinear)
 //! expressions, which may then not contain accelerations or controls.
@@ -35,6 +37,10 @@ pub struct NonlinearPlant {
     unmeasurable: Vec<String>,
     /// Static equilibrium q₀.
     equilibrium: Vec<f64>,
+    /// The operating point's constant controls u₀ (a trim force) and disturbances d₀: the
+    /// controller's and the road's inputs are deviations from them.
+    controls_at_rest: Vec<f64>,
+    disturbances_at_rest: Vec<f64>,
     /// Symbol id → what it is.
     slots: Vec<Slot>,
     n: usize,
@@ -133,6 +139,8 @@ impl NonlinearPlant {
             measured,
             unmeasurable,
             equilibrium: derivation.linear.equilibrium.clone(),
+            controls_at_rest: derivation.linear.point.controls.clone(),
+            disturbances_at_rest: derivation.linear.point.disturbances.clone(),
             slots,
             n,
             controls: model.controls.len(),
@@ -216,12 +224,17 @@ impl NonlinearPlant {
                 })?;
         }
         let zeros = vec![0.0; n.max(nu).max(nd)];
+        let (u0, d0) = (&self.controls_at_rest, &self.disturbances_at_rest);
         let rest = Point {
             q: &self.equilibrium,
             qd: &zeros[..n],
-            u: &zeros[..nu],
-            d: &zeros[..nd],
+            u: u0,
+            d: d0,
             dd: &zeros[..nd],
+        };
+        // Absolute inputs: the operating point's plus the deviations.
+        let plus = |at_rest: &[f64], deviation: &[f64]| -> Vec<f64> {
+            at_rest.iter().zip(deviation).map(|(a, b)| a + b).collect()
         };
         let y0 = self.outputs(&rest);
         // State s = [q; q̇; xc]; the control law at a state and road sample.
@@ -240,8 +253,8 @@ impl NonlinearPlant {
                     let y = self.outputs(&Point {
                         q: q.as_slice(),
                         qd: qd.as_slice(),
-                        u: &zeros[..nu],
-                        d,
+                        u: u0,
+                        d: &plus(d0, d),
                         dd,
                     }) - &y0;
                     cc * s.rows(2 * n, nc) + dc * y
@@ -251,11 +264,12 @@ impl NonlinearPlant {
         let derivative = |s: &DVector<f64>, d: &[f64], dd: &[f64], t: f64| {
             let u = control(s, d, dd);
             let (q, qd) = (s.rows(0, n), s.rows(n, n));
+            let (u_absolute, d_absolute) = (plus(u0, u.as_slice()), plus(d0, d));
             let point = Point {
                 q: q.as_slice(),
                 qd: qd.as_slice(),
-                u: u.as_slice(),
-                d,
+                u: &u_absolute,
+                d: &d_absolute,
                 dd,
             };
             let qdd = self.accelerations(&point, t)?;
