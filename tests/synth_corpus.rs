@@ -170,19 +170,85 @@ fn riccati_bisection_past_an_isolated_failure_chain_n7_seed41() {
     reproduce("chain(n = 7, seed = 41)");
 }
 
+/// Once a finding: on this plant the Hamiltonian of the state-feedback test has eigenvalues on
+/// the imaginary axis over 5 % below the optimum (two pairs near ±8.9j), where the sign
+/// iteration wandered and sometimes ended, rounding having pushed those eigenvalues off the
+/// axis into A − GX (Re λ = −4e-12 with ‖A − GX‖₁ = 9e5): the test passed at random there, γ*
+/// came out as 0.56258 and no back-off level above it had a gain ("A − GX is not Hurwitz"), so
+/// the design fell back to the LMIs. The CARE now accepts a solution only if A − GX is Hurwitz
+/// by more than the eigenvalues' rounding (`stability_tolerance`). The references were found
+/// apart from ridegen (scipy/numpy, by hand): the state feedback's by bisection on the
+/// Hamiltonian's eigenvalues (none within 1e-8 relative of the axis) and an ordered Schur
+/// form (X ⪰ 0, A + B₂K Hurwitz), 0.5911261548; the output feedback's by SLICOT's SB10AD
+/// (python-control's slycot, γ-iteration to 1e-10), 1.1413223780.
+#[test]
+fn riccati_test_rejects_imaginary_hamiltonian_eigenvalues_chain_n12_seed10() {
+    fixed_finding(
+        "chain(n = 12, seed = 10)",
+        0.591_126_154_8,
+        Some(1.141_322_378_0),
+    );
+}
+
+/// Once a finding: the bisection ended above the optimum (4.8690 against 4.8629), the test
+/// failing at levels above it at random; with the certified CARE (see
+/// `riccati_test_rejects_imaginary_hamiltonian_eigenvalues_chain_n12_seed10`) every one of 400
+/// levels from 1e-8 to 10 relative above γ* passes and every one below fails, for both tests.
+/// The reference, found as for chain(n = 12, seed = 10): 4.8628763673 (SB10AD is unreliable
+/// on this plant, its X∞ equation has a reciprocal condition number of 1e-17, so the output
+/// feedback is checked against the state feedback's optimum, which it cannot beat).
+#[test]
+fn riccati_bisection_without_random_verdicts_chain_n18_seed73() {
+    fixed_finding("chain(n = 18, seed = 73)", 4.862_876_367_3, None);
+}
+
+/// How close the Riccati optima must be to the references found apart from ridegen: both
+/// locate the optimum to about 1e-10 (they agree to 2e-13 and 1e-10); 1e-8 leaves room for
+/// other BLAS kernels and is still ten thousand times below the corpus's own accuracy bound.
+const REFERENCE_ACCURACY: f64 = 1e-8;
+
+/// A plant fixed since it was a finding: every check of the corpus but the LMI route's (which
+/// has findings of its own there), and its Riccati optima against the references given.
+fn fixed_finding(name: &str, state_feedback: f64, output_feedback: Option<f64>) {
+    use ridegen::control::{
+        GammaIterationOptions, hinf_output_feedback_optimal, hinf_state_feedback_optimal,
+    };
+    use ridegen::synthesis::{Formulation, generalized_plant};
+    let plant = plant_named(name);
+    if let Err(e) = check(&plant, false) {
+        panic!("{e}");
+    }
+    let d = corpus::derive(name, &plant.text).unwrap_or_else(|e| panic!("{e}"));
+    let p = generalized_plant(&d, Formulation::Realizable, &d.synthesis).unwrap();
+    let iteration = GammaIterationOptions {
+        rel_tol: 1e-8,
+        ..GammaIterationOptions::default()
+    };
+    let sf = hinf_state_feedback_optimal(p.plant.plant(), &iteration).unwrap();
+    let of = hinf_output_feedback_optimal(&p.plant, &iteration).unwrap();
+    for (what, found, reference) in [
+        ("state feedback", sf.gamma_optimal, Some(state_feedback)),
+        ("output feedback", of.gamma_optimal, output_feedback),
+    ] {
+        let Some(reference) = reference else { continue };
+        assert!(
+            (found - reference).abs() <= REFERENCE_ACCURACY * reference,
+            "{name}: the Riccati {what} optimum {found} is not the reference {reference}"
+        );
+    }
+}
+
 findings!(
-    /// Plants on which the DGKF test fails above the optimum, so that the bisection, which assumes
-    /// the achievable levels an interval, ends above it (`chain(n = 18, seed = 73)`, long run:
-    /// 4.8649 against 4.8690; since the margins look below the bracket, it fails the LMI state
-    /// feedback's cross-check instead, 11.1 against 4.84), and on `chain(n = 12, seed = 10)` (long
-    /// run) the Riccati state feedback's gain fails at every back-off level above the γ* = 0.56258
-    /// it found ("A − GX is not Hurwitz"), so the design falls back to the LMIs and lands 5 %
-    /// above.
-    RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
-    "issue 10: the DGKF test fails above the optimum (the loop beats γ*, or no back-off level)",
+    /// Plants on which the LMI route (cross-checked; D₁₁ = 0) lands far above the Riccati optimum,
+    /// which independent solvers confirm (see the regression tests of these plants): the state
+    /// feedback on `chain(n = 18, seed = 73)` (11.12 against 4.8629) and the output feedback on
+    /// `chain(n = 12, seed = 10)` (1.751 against 1.1413). Both long run; the realizable designs
+    /// take the Riccati route there and pass every other check.
+    LMI_ROUTE_ABOVE_THE_OPTIMUM,
+    "issue 10: the LMI route lands far above the Riccati optimum (D11 = 0) on long chains",
     {
-        riccati_chain_n18_seed73 => "chain(n = 18, seed = 73)",
-        riccati_chain_n12_seed10 => "chain(n = 12, seed = 10)",
+        lmi_sf_chain_n18_seed73 => "chain(n = 18, seed = 73)",
+        lmi_of_chain_n12_seed10 => "chain(n = 12, seed = 10)",
     }
 );
 
@@ -207,7 +273,7 @@ fn known() -> Vec<&'static str> {
     [
         LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
         LMI_OUTPUT_FEEDBACK_FAILS,
-        RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
+        LMI_ROUTE_ABOVE_THE_OPTIMUM,
         DESIGN_FAILS,
     ]
     .concat()

@@ -8,8 +8,7 @@
 use nalgebra::DMatrix;
 use thiserror::Error;
 
-use super::hinf_norm::{HinfError, max_real_eigenvalue};
-use super::linalg;
+use super::hinf_norm::{HinfError, max_real_eigenvalue, stability_tolerance};
 use super::lmi::LmiError;
 use super::system::SystemError;
 
@@ -126,11 +125,10 @@ pub(crate) fn check_backoff(delta: f64) -> Result<(), SynthesisError> {
 }
 
 /// The largest real part of the eigenvalues of a closed-loop matrix if it proves stability:
-/// max Re λ < −τ with τ = 10³·ε_mach·‖A‖₁. Eigenvalues are only computed to about ε_mach‖A‖,
-/// so a loop with gains of 10⁹ and an eigenvalue at −10⁻⁷ is not known to be stable.
+/// max Re λ < −τ with τ = [`stability_tolerance`] (10³·ε_mach·‖A‖₁).
 pub(crate) fn certified_max_real(a: &DMatrix<f64>) -> Result<f64, SynthesisError> {
     let max_real = max_real_eigenvalue(a)?;
-    let tolerance = 1e3 * f64::EPSILON * linalg::norm1(a);
+    let tolerance = stability_tolerance(a);
     if max_real < -tolerance {
         Ok(max_real)
     } else {

@@ -119,6 +119,16 @@ pub fn max_real_eigenvalue(a: &DMatrix<f64>) -> Result<f64, HinfError> {
     Ok(e.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
 }
 
+/// The distance from the imaginary axis within which an eigenvalue of `a` is not known to be
+/// stable: τ = 10³·ε_mach·‖A‖₁. Eigenvalues are only computed to about ε_mach‖A‖ (times
+/// their condition number), so a matrix with entries of 10⁹ and an eigenvalue at −10⁻⁷ is not
+/// known to be Hurwitz, and an eigenvalue that sits on the axis in exact arithmetic (an
+/// imaginary eigenvalue of a Hamiltonian, carried into A − GX) shows up anywhere within
+/// that distance of it, on either side.
+pub(crate) fn stability_tolerance(a: &DMatrix<f64>) -> f64 {
+    1e3 * f64::EPSILON * linalg::norm1(a)
+}
+
 /// Whether all eigenvalues of `a` have negative real part.
 pub fn is_hurwitz(a: &DMatrix<f64>) -> Result<bool, HinfError> {
     Ok(max_real_eigenvalue(a)? < 0.0)

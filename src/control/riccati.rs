@@ -19,8 +19,11 @@
 //! so X solves the overdetermined system [S₁₂; S₂₂ + I] X = −[S₁₁ + I; S₂₁] (least squares).
 //! X is then symmetrized, refined by Newton (Kleinman) steps on the Riccati residual
 //! (Lyapunov equations solved by [`lyapunov`]), and accepted only if the relative residual is
-//! small and A − GX is Hurwitz. Imaginary-axis eigenvalues of H (no stabilizing solution)
-//! show up as a singular Z_k or a sign iteration that does not converge.
+//! small and A − GX is Hurwitz by more than its eigenvalues' rounding (max Re λ < −10³·ε·‖A −
+//! GX‖₁, the certificate the designs' closed loops get). Imaginary-axis eigenvalues of H (no
+//! stabilizing solution) show up as a singular Z_k or a sign iteration that does not
+//! converge — or, when rounding pushes them off the axis, one that wanders and then ends with
+//! those eigenvalues in A − GX within rounding of the axis, which that certificate rejects.
 //!
 //! # H∞ state feedback (DGKF; Zhou–Doyle–Glover, ch. 16)
 //!
@@ -91,7 +94,7 @@
 use nalgebra::{DMatrix, stack};
 use thiserror::Error;
 
-use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
+use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue, stability_tolerance};
 use super::linalg;
 use super::system::{GeneralizedPlant, SystemError};
 
@@ -427,9 +430,16 @@ pub fn care_with(
     if res.is_nan() || res > opts.max_residual {
         return Err(RiccatiError::ResidualTooLarge { residual: res });
     }
-    let closed_loop_max_real = max_real_eigenvalue(&(a - g * &x))?;
-    if closed_loop_max_real >= 0.0 {
-        return Err(RiccatiError::NoStabilizingSolution("A − GX is not Hurwitz"));
+    // Stabilizing means certified: where H has eigenvalues on the imaginary axis (just below
+    // γ_opt in the H∞ tests), the sign iteration wanders and may still end, with those
+    // eigenvalues pushed off the axis by rounding into A − GX (seen: Re λ = −4e-12 where
+    // ‖A − GX‖₁ = 9e5, 5 % below γ_opt on `chain(n = 12, seed = 10)` of the corpus).
+    let closed_loop = a - g * &x;
+    let closed_loop_max_real = max_real_eigenvalue(&closed_loop)?;
+    if closed_loop_max_real >= -stability_tolerance(&closed_loop) {
+        return Err(RiccatiError::NoStabilizingSolution(
+            "A − GX is not Hurwitz (to rounding: the Hamiltonian has imaginary eigenvalues)",
+        ));
     }
     Ok(CareSolution {
         x,
@@ -692,7 +702,7 @@ fn try_gamma(
     let k = -(&t.rinv * plant.b2().transpose() * &x) - &t.f0;
     let acl = plant.a() + plant.b2() * &k;
     let mr = max_real_eigenvalue(&acl)?;
-    if mr >= 0.0 {
+    if mr >= -stability_tolerance(&acl) {
         return Ok(Err(format!("A + B2K is not Hurwitz (max Re λ = {mr:.3e})")));
     }
     Ok(Ok(RiccatiGain {
@@ -754,8 +764,9 @@ impl<'a> StateFeedbackTest<'a> {
             Err(reason) => return Ok(Err(reason)),
         };
         // Internal stability carries over exactly; checked on the original loop all the same.
-        let mr = max_real_eigenvalue(&(self.plant.a() + self.plant.b2() * &gain.k))?;
-        if mr >= 0.0 {
+        let acl = self.plant.a() + self.plant.b2() * &gain.k;
+        let mr = max_real_eigenvalue(&acl)?;
+        if mr >= -stability_tolerance(&acl) {
             return Ok(Err(format!("A + B2K is not Hurwitz (max Re λ = {mr:.3e})")));
         }
         gain.margins.push(gamma - bound);

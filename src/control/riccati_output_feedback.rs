@@ -134,7 +134,7 @@
 
 use nalgebra::DMatrix;
 
-use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
+use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue, stability_tolerance};
 use super::linalg::{self, sym_sqrt, symmetrized};
 use super::riccati::{
     FeedthroughRemoval, GammaIterationOptions, RiccatiError, care, feedthrough_removal,
@@ -512,7 +512,7 @@ fn finish(
     }
     let closed_loop = plant.closed_loop(&k.ac, &k.bc, &k.cc, &k.dc)?;
     let max_real = max_real_eigenvalue(closed_loop.a())?;
-    if max_real >= 0.0 {
+    if max_real >= -stability_tolerance(closed_loop.a()) {
         return Ok(Err(format!(
             "the closed loop with the central controller is not Hurwitz (max Re λ = {max_real:.3e})"
         )));
