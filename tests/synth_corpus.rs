@@ -202,6 +202,23 @@ fn riccati_bisection_without_random_verdicts_chain_n18_seed73() {
     fixed_finding("chain(n = 18, seed = 73)", 4.862_876_367_3, None);
 }
 
+/// Once a finding of the LMI cross-check (2.8 % above the Riccati optimum), which hid one of the
+/// Riccati test: with D₁₂ = 4.8e-6 (control almost free: G = B₂R⁻¹B₂ᵀ of 2e6) the relative
+/// Riccati residual cannot fall below 1e-8 within 0.15 % above the optimum (4e-8 there, an
+/// ordered Schur solution's too, at the rounding level of the residual's own evaluation), so
+/// the test failed there at random and γ* came out as 1.28223. The CARE now accepts a
+/// residual at that rounding level (`at_rounding_level`). The references, found apart from
+/// ridegen as for chain(n = 12, seed = 10): 1.2803014554 (state feedback), 1.5009245070
+/// (SB10AD).
+#[test]
+fn riccati_residual_at_rounding_level_pendulum_seed54() {
+    fixed_finding(
+        "pendulum(seed = 54)",
+        1.280_301_455_4,
+        Some(1.500_924_507_0),
+    );
+}
+
 /// How close the Riccati optima must be to the references found apart from ridegen: both
 /// locate the optimum to about 1e-10 (they agree to 2e-13 and 1e-10); 1e-8 leaves room for
 /// other BLAS kernels and is still ten thousand times below the corpus's own accuracy bound.
@@ -239,15 +256,21 @@ fn fixed_finding(name: &str, state_feedback: f64, output_feedback: Option<f64>) 
 }
 
 findings!(
-    /// Plants on which the LMI route (cross-checked; D₁₁ = 0) lands far above the Riccati optimum,
-    /// which independent solvers confirm (see the regression tests of these plants): the state
-    /// feedback on `chain(n = 18, seed = 73)` (11.12 against 4.8629) and the output feedback on
-    /// `chain(n = 12, seed = 10)` (1.751 against 1.1413). Both long run; the realizable designs
-    /// take the Riccati route there and pass every other check.
+    /// Plants on which the LMI route (cross-checked; D₁₁ = 0) lands more than 1 % above the Riccati
+    /// optimum, which independent solvers confirm (scipy's ordered Schur form and SLICOT's SB10AD,
+    /// by hand; see the regression tests of the first three): the state feedback on
+    /// `chain(n = 18, seed = 73)` (11.12 against 4.8629), `pendulum(seed = 54)` (1.3182 against
+    /// 1.2803), `pendulum(seed = 37)` (0.37834 against 0.37030) and `full_car_seat(seed = 17)`
+    /// (2407 against 436.76), the output feedback on `chain(n = 12, seed = 10)` (1.751 against
+    /// 1.1413). All long run; the realizable designs take the Riccati route there and pass every
+    /// other check.
     LMI_ROUTE_ABOVE_THE_OPTIMUM,
-    "issue 10: the LMI route lands far above the Riccati optimum (D11 = 0) on long chains",
+    "issue 10: the LMI route lands more than 1 % above the Riccati optimum (D11 = 0)",
     {
         lmi_sf_chain_n18_seed73 => "chain(n = 18, seed = 73)",
+        lmi_sf_pendulum_seed54 => "pendulum(seed = 54)",
+        lmi_sf_pendulum_seed37 => "pendulum(seed = 37)",
+        lmi_sf_full_car_seat_seed17 => "full_car_seat(seed = 17)",
         lmi_of_chain_n12_seed10 => "chain(n = 12, seed = 10)",
     }
 );

@@ -153,7 +153,8 @@ pub struct CareOptions {
     pub tol: f64,
     /// Maximum Newton refinement steps (only while they reduce the residual; skipped for n > 40).
     pub newton_steps: usize,
-    /// Largest accepted relative residual.
+    /// Largest accepted relative residual (a larger one is accepted where it is at the
+    /// rounding level of its own evaluation, see `at_rounding_level`).
     pub max_residual: f64,
 }
 
@@ -294,6 +295,30 @@ fn residual(
     (r, rel)
 }
 
+/// How far above the rounding error of its own evaluation a Riccati residual may be and still
+/// count as zero ([`at_rounding_level`]): each entry of AᵀX + XA − XGX + Q is a sum of
+/// products, computed to about n·ε times the same sum of their magnitudes.
+const RESIDUAL_ROUNDING: f64 = 1e3 * f64::EPSILON;
+
+/// Whether the residual `r` of X is no larger than the rounding error of computing it:
+/// ‖R‖_F ≤ 10³·ε·‖|Aᵀ||X| + |X||A| + |X||G||X| + |Q|‖_F (entrywise magnitudes). Then X solves
+/// the equation as well as floating point can tell, even where the relative residual (against
+/// ‖AᵀX‖ + ‖XA‖ + ‖XGX‖ + ‖Q‖) cannot fall below `max_residual`: where the terms cancel, as
+/// when G = B₂R⁻¹B₂ᵀ is huge (control almost free: a pendulum of the corpus with
+/// R = 2e-11 has relative residuals of 4e-8 at every level within 0.15 % above γ_opt, an
+/// ordered Schur solution as well, and failed the test there at random).
+fn at_rounding_level(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> bool {
+    let (a, g, q, x) = (a.abs(), g.abs(), q.abs(), x.abs());
+    let magnitude = a.transpose() * &x + &x * &a + &x * g * &x + q;
+    r.norm() <= RESIDUAL_ROUNDING * magnitude.norm()
+}
+
 /// Stabilizing solution of AᵀX + XA − XGX + Q = 0 with default options.
 pub fn care(
     a: &DMatrix<f64>,
@@ -427,7 +452,7 @@ pub fn care_with(
             res = resn;
         }
     }
-    if res.is_nan() || res > opts.max_residual {
+    if res.is_nan() || (res > opts.max_residual && !at_rounding_level(a, g, q, &x, &r)) {
         return Err(RiccatiError::ResidualTooLarge { residual: res });
     }
     // Stabilizing means certified: where H has eigenvalues on the imaginary axis (just below
