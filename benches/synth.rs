@@ -39,7 +39,7 @@ use ridegen::control::{
     paper_output_feedback, paper_state_feedback,
 };
 use ridegen::mechanics::Derivation;
-use ridegen::synthesis::{Formulation, generalized_plant, synthesize};
+use ridegen::synthesis::{Formulation, generalized_plant, synthesize, synthesize_all};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
@@ -90,6 +90,16 @@ fn benches(c: &mut Criterion) {
     // What `ridegen synth SPEC` does: both designs (side by side), their norms and notes.
     group.bench_function("realizable synthesis, both designs", |b| {
         b.iter(|| synthesize(black_box(&d), Formulation::Realizable).unwrap())
+    });
+    // What `ridegen build` solves in its synthesis step: both formulations side by side. The
+    // paper's Theorem 2 with its back-off solves is the critical path (README, "Speed").
+    group.bench_function("build's synthesis step, both formulations", |b| {
+        b.iter(|| {
+            synthesize_all(
+                black_box(&d),
+                &[Formulation::Realizable, Formulation::Paper],
+            )
+        })
     });
     group.finish();
 }
