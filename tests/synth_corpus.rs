@@ -139,7 +139,8 @@ findings!(
     /// iterations) while the LMI's own controller achieves 375.5: the minimum of the prescaled LMI
     /// is not the optimum (unscaled: 378.9, `AlmostSolved` at the 200-iteration limit). The
     /// realizable design takes the Riccati state feedback there (loop shifting); the LMI route is
-    /// what a gain bound sends it to.
+    /// what a gain bound sends it to. The long run adds five quarter cars (seeds 64, 121, 132,
+    /// 140, 174): 5.4 %, 4.0 %, 4.9 %, 29 % (338.1 against 261.4) and 1.2 %.
     LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
     "issue 10: the LMI route's state feedback (D11 ≠ 0) lands more than 1 % above the optimum",
     {
@@ -147,18 +148,24 @@ findings!(
         lmi_sf_chain_n6_seed22 => "chain(n = 6, seed = 22)",
         lmi_sf_chain_n7_seed32 => "chain(n = 7, seed = 32)",
         lmi_sf_quarter_car_seed20 => "quarter_car(seed = 20)",
+        lmi_sf_quarter_car_seed64 => "quarter_car(seed = 64)",
+        lmi_sf_quarter_car_seed121 => "quarter_car(seed = 121)",
+        lmi_sf_quarter_car_seed132 => "quarter_car(seed = 132)",
+        lmi_sf_quarter_car_seed140 => "quarter_car(seed = 140)",
+        lmi_sf_quarter_car_seed174 => "quarter_car(seed = 174)",
     }
 );
 
 findings!(
     /// Plants on which the LMI route's output feedback (cross-checked) fails: Clarabel's
-    /// `NumericalError` after one iteration on full cars without a seat (the realizable design, the
-    /// Riccati output feedback, verifies).
+    /// `NumericalError` after one iteration on full cars without a seat and, in the long run, on
+    /// `half_car(seed = 52)` (the realizable design, the Riccati output feedback, verifies).
     LMI_OUTPUT_FEEDBACK_FAILS,
     "issue 10: the LMI route's output feedback fails (Clarabel NumericalError) on full cars",
     {
         lmi_of_full_car_seed0 => "full_car(seed = 0)",
         lmi_of_full_car_seed5 => "full_car(seed = 5)",
+        lmi_of_half_car_seed52 => "half_car(seed = 52)",
     }
 );
 
