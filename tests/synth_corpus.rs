@@ -139,7 +139,8 @@ findings!(
     /// iterations) while the LMI's own controller achieves 375.5: the minimum of the prescaled LMI
     /// is not the optimum (unscaled: 378.9, `AlmostSolved` at the 200-iteration limit). The
     /// realizable design takes the Riccati state feedback there (loop shifting); the LMI route is
-    /// what a gain bound sends it to.
+    /// what a gain bound sends it to. The long run adds five quarter cars (seeds 64, 121, 132,
+    /// 140, 174): 5.4 %, 4.0 %, 4.9 %, 29 % (338.1 against 261.4) and 1.2 %.
     LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
     "issue 10: the LMI route's state feedback (D11 ≠ 0) lands more than 1 % above the optimum",
     {
@@ -147,18 +148,24 @@ findings!(
         lmi_sf_chain_n6_seed22 => "chain(n = 6, seed = 22)",
         lmi_sf_chain_n7_seed32 => "chain(n = 7, seed = 32)",
         lmi_sf_quarter_car_seed20 => "quarter_car(seed = 20)",
+        lmi_sf_quarter_car_seed64 => "quarter_car(seed = 64)",
+        lmi_sf_quarter_car_seed121 => "quarter_car(seed = 121)",
+        lmi_sf_quarter_car_seed132 => "quarter_car(seed = 132)",
+        lmi_sf_quarter_car_seed140 => "quarter_car(seed = 140)",
+        lmi_sf_quarter_car_seed174 => "quarter_car(seed = 174)",
     }
 );
 
 findings!(
     /// Plants on which the LMI route's output feedback (cross-checked) fails: Clarabel's
-    /// `NumericalError` after one iteration on full cars without a seat (the realizable design, the
-    /// Riccati output feedback, verifies).
+    /// `NumericalError` after one iteration on full cars without a seat and, in the long run, on
+    /// `half_car(seed = 52)` (the realizable design, the Riccati output feedback, verifies).
     LMI_OUTPUT_FEEDBACK_FAILS,
     "issue 10: the LMI route's output feedback fails (Clarabel NumericalError) on full cars",
     {
         lmi_of_full_car_seed0 => "full_car(seed = 0)",
         lmi_of_full_car_seed5 => "full_car(seed = 5)",
+        lmi_of_half_car_seed52 => "half_car(seed = 52)",
     }
 );
 
@@ -170,19 +177,108 @@ fn riccati_bisection_past_an_isolated_failure_chain_n7_seed41() {
     reproduce("chain(n = 7, seed = 41)");
 }
 
+/// Once a finding: on this plant the Hamiltonian of the state-feedback test has eigenvalues on
+/// the imaginary axis over 5 % below the optimum (two pairs near ±8.9j), where the sign
+/// iteration wandered and sometimes ended, rounding having pushed those eigenvalues off the
+/// axis into A − GX (Re λ = −4e-12 with ‖A − GX‖₁ = 9e5): the test passed at random there, γ*
+/// came out as 0.56258 and no back-off level above it had a gain ("A − GX is not Hurwitz"), so
+/// the design fell back to the LMIs. The CARE now accepts a solution only if A − GX is Hurwitz
+/// by more than the eigenvalues' rounding (`stability_tolerance`). The references were found
+/// apart from ridegen (scipy/numpy, by hand): the state feedback's by bisection on the
+/// Hamiltonian's eigenvalues (none within 1e-8 relative of the axis) and an ordered Schur
+/// form (X ⪰ 0, A + B₂K Hurwitz), 0.5911261548; the output feedback's by SLICOT's SB10AD
+/// (python-control's slycot, γ-iteration to 1e-10), 1.1413223780.
+#[test]
+fn riccati_test_rejects_imaginary_hamiltonian_eigenvalues_chain_n12_seed10() {
+    fixed_finding(
+        "chain(n = 12, seed = 10)",
+        0.591_126_154_8,
+        Some(1.141_322_378_0),
+    );
+}
+
+/// Once a finding: the bisection ended above the optimum (4.8690 against 4.8629), the test
+/// failing at levels above it at random; with the certified CARE (see
+/// `riccati_test_rejects_imaginary_hamiltonian_eigenvalues_chain_n12_seed10`) every one of 400
+/// levels from 1e-8 to 10 relative above γ* passes and every one below fails, for both tests.
+/// The reference, found as for chain(n = 12, seed = 10): 4.8628763673 (SB10AD is unreliable
+/// on this plant, its X∞ equation has a reciprocal condition number of 1e-17, so the output
+/// feedback is checked against the state feedback's optimum, which it cannot beat).
+#[test]
+fn riccati_bisection_without_random_verdicts_chain_n18_seed73() {
+    fixed_finding("chain(n = 18, seed = 73)", 4.862_876_367_3, None);
+}
+
+/// Once a finding of the LMI cross-check (2.8 % above the Riccati optimum), which hid one of the
+/// Riccati test: with D₁₂ = 4.8e-6 (control almost free: G = B₂R⁻¹B₂ᵀ of 2e6) the relative
+/// Riccati residual cannot fall below 1e-8 within 0.15 % above the optimum (4e-8 there, an
+/// ordered Schur solution's too, at the rounding level of the residual's own evaluation), so
+/// the test failed there at random and γ* came out as 1.28223. The CARE now accepts a
+/// residual at that rounding level (`at_rounding_level`). The references, found apart from
+/// ridegen as for chain(n = 12, seed = 10): 1.2803014554 (state feedback), 1.5009245070
+/// (SB10AD).
+#[test]
+fn riccati_residual_at_rounding_level_pendulum_seed54() {
+    fixed_finding(
+        "pendulum(seed = 54)",
+        1.280_301_455_4,
+        Some(1.500_924_507_0),
+    );
+}
+
+/// How close the Riccati optima must be to the references found apart from ridegen: both
+/// locate the optimum to about 1e-10 (they agree to 2e-13 and 1e-10); 1e-8 leaves room for
+/// other BLAS kernels and is still ten thousand times below the corpus's own accuracy bound.
+const REFERENCE_ACCURACY: f64 = 1e-8;
+
+/// A plant fixed since it was a finding: every check of the corpus but the LMI route's (which
+/// has findings of its own there), and its Riccati optima against the references given.
+fn fixed_finding(name: &str, state_feedback: f64, output_feedback: Option<f64>) {
+    use ridegen::control::{
+        GammaIterationOptions, hinf_output_feedback_optimal, hinf_state_feedback_optimal,
+    };
+    use ridegen::synthesis::{Formulation, generalized_plant};
+    let plant = plant_named(name);
+    if let Err(e) = check(&plant, false) {
+        panic!("{e}");
+    }
+    let d = corpus::derive(name, &plant.text).unwrap_or_else(|e| panic!("{e}"));
+    let p = generalized_plant(&d, Formulation::Realizable, &d.synthesis).unwrap();
+    let iteration = GammaIterationOptions {
+        rel_tol: 1e-8,
+        ..GammaIterationOptions::default()
+    };
+    let sf = hinf_state_feedback_optimal(p.plant.plant(), &iteration).unwrap();
+    let of = hinf_output_feedback_optimal(&p.plant, &iteration).unwrap();
+    for (what, found, reference) in [
+        ("state feedback", sf.gamma_optimal, Some(state_feedback)),
+        ("output feedback", of.gamma_optimal, output_feedback),
+    ] {
+        let Some(reference) = reference else { continue };
+        assert!(
+            (found - reference).abs() <= REFERENCE_ACCURACY * reference,
+            "{name}: the Riccati {what} optimum {found} is not the reference {reference}"
+        );
+    }
+}
+
 findings!(
-    /// Plants on which the DGKF test fails above the optimum, so that the bisection, which assumes
-    /// the achievable levels an interval, ends above it (`chain(n = 18, seed = 73)`, long run:
-    /// 4.8649 against 4.8690; since the margins look below the bracket, it fails the LMI state
-    /// feedback's cross-check instead, 11.1 against 4.84), and on `chain(n = 12, seed = 10)` (long
-    /// run) the Riccati state feedback's gain fails at every back-off level above the γ* = 0.56258
-    /// it found ("A − GX is not Hurwitz"), so the design falls back to the LMIs and lands 5 %
-    /// above.
-    RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
-    "issue 10: the DGKF test fails above the optimum (the loop beats γ*, or no back-off level)",
+    /// Plants on which the LMI route (cross-checked; D₁₁ = 0) lands more than 1 % above the Riccati
+    /// optimum, which independent solvers confirm (scipy's ordered Schur form and SLICOT's SB10AD,
+    /// by hand; see the regression tests of the first three): the state feedback on
+    /// `chain(n = 18, seed = 73)` (11.12 against 4.8629), `pendulum(seed = 54)` (1.3182 against
+    /// 1.2803), `pendulum(seed = 37)` (0.37834 against 0.37030) and `full_car_seat(seed = 17)`
+    /// (2407 against 436.76), the output feedback on `chain(n = 12, seed = 10)` (1.751 against
+    /// 1.1413). All long run; the realizable designs take the Riccati route there and pass every
+    /// other check.
+    LMI_ROUTE_ABOVE_THE_OPTIMUM,
+    "issue 10: the LMI route lands more than 1 % above the Riccati optimum (D11 = 0)",
     {
-        riccati_chain_n18_seed73 => "chain(n = 18, seed = 73)",
-        riccati_chain_n12_seed10 => "chain(n = 12, seed = 10)",
+        lmi_sf_chain_n18_seed73 => "chain(n = 18, seed = 73)",
+        lmi_sf_pendulum_seed54 => "pendulum(seed = 54)",
+        lmi_sf_pendulum_seed37 => "pendulum(seed = 37)",
+        lmi_sf_full_car_seat_seed17 => "full_car_seat(seed = 17)",
+        lmi_of_chain_n12_seed10 => "chain(n = 12, seed = 10)",
     }
 );
 
@@ -207,7 +303,7 @@ fn known() -> Vec<&'static str> {
     [
         LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
         LMI_OUTPUT_FEEDBACK_FAILS,
-        RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
+        LMI_ROUTE_ABOVE_THE_OPTIMUM,
         DESIGN_FAILS,
     ]
     .concat()
