@@ -775,6 +775,13 @@ pub struct SolveOptions {
     /// default, makes the results bit-for-bit reproducible (parallel reductions change the
     /// rounding) and is not slower on small machines.
     pub threads: u32,
+    /// Let Clarabel split sparse PSD cones into cliques (chordal decomposition). Off by
+    /// default: the H∞ LMIs are block matrices with a few structural zeros, tight (singular)
+    /// at the optimum, and the decomposed problem is ill-conditioned there. Measured on the
+    /// synthesis corpus: a state-feedback LMI `Solved` at γ = 412.7 against the optimum 375.0,
+    /// and output-feedback LMIs of full cars ending in `NumericalError`; both solve to the
+    /// Riccati optimum without it.
+    pub chordal_decomposition: bool,
 }
 
 impl Default for SolveOptions {
@@ -788,6 +795,7 @@ impl Default for SolveOptions {
             tol_feas: 1e-8,
             accept_almost_solved: false,
             threads: 1,
+            chordal_decomposition: false,
         }
     }
 }
@@ -871,6 +879,25 @@ struct ConicData {
     b: Vec<f64>,
     cones: Vec<SupportedConeT<f64>>,
     size: ProblemSize,
+}
+
+/// Relative size below which an entry of a constraint's data is rounding error, not data:
+/// a few hundred units of rounding of the largest entry beside it.
+const ROUNDING_DUST: f64 = 256.0 * f64::EPSILON;
+
+/// Sets to zero the entries of one constraint's constant part F₀, or of one variable's
+/// coefficients Fᵢ in it, that are below [`ROUNDING_DUST`] relative to the largest of them.
+/// Products with orthonormal bases (the projections of the elimination forms) leave entries
+/// of 10⁻³⁰ where the exact value is zero; Clarabel's equilibration then scales such a row by
+/// up to 10⁴ and its first iteration fails with `NumericalError`. Dropping them perturbs the
+/// data by less than the rounding that made them.
+fn drop_rounding_dust(values: &mut [f64]) {
+    let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for v in values.iter_mut() {
+        if v.abs() <= ROUNDING_DUST * largest {
+            *v = 0.0;
+        }
+    }
 }
 
 /// An LMI problem: variables, constraints, linear objective.
@@ -1081,6 +1108,7 @@ impl LmiProblem {
                                 svec_weight(i, j) * 0.5 * (e.constant[(i, j)] + e.constant[(j, i)]);
                         }
                     }
+                    drop_rounding_dust(&mut f0);
                     b.extend(f0);
                     for (&k, c) in &e.terms {
                         // svec of the symmetric part of Fₖ, accumulated by index.
@@ -1090,9 +1118,12 @@ impl LmiProblem {
                             *entries.entry(svec_index(i, j)).or_insert(0.0) +=
                                 half * svec_weight(i, j) * v;
                         }
+                        let (rows, mut values): (Vec<usize>, Vec<f64>) =
+                            entries.into_iter().unzip();
+                        drop_rounding_dust(&mut values);
                         cols[k].extend(
-                            entries
-                                .into_iter()
+                            rows.into_iter()
+                                .zip(values)
                                 .filter(|(_, v)| *v != 0.0)
                                 .map(|(r, v)| (row0 + r, -v)),
                         );
@@ -1104,7 +1135,16 @@ impl LmiProblem {
                     let (rows, ncols) = e.shape();
                     b.extend(e.constant.iter().copied()); // column-major
                     for (&k, c) in &e.terms {
-                        cols[k].extend(c.iter().map(|(&(j, i), &v)| (row0 + j * rows + i, -v)));
+                        let (places, mut values): (Vec<(usize, usize)>, Vec<f64>) =
+                            c.iter().map(|(&place, &v)| (place, v)).unzip();
+                        drop_rounding_dust(&mut values);
+                        cols[k].extend(
+                            places
+                                .into_iter()
+                                .zip(values)
+                                .filter(|(_, v)| *v != 0.0)
+                                .map(|((j, i), v)| (row0 + j * rows + i, -v)),
+                        );
                     }
                     let len = rows * ncols;
                     if len > 0 {
@@ -1218,6 +1258,7 @@ impl LmiProblem {
             tol_gap_rel: opts.tol_gap_rel,
             tol_feas: opts.tol_feas,
             max_threads: opts.threads,
+            chordal_decomposition_enable: opts.chordal_decomposition,
             ..DefaultSettings::default()
         };
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
@@ -1416,6 +1457,26 @@ mod tests {
         assert!((s.scalar(&x).unwrap() - 2.0).abs() < 1e-7);
         assert!((s.scalar(&y).unwrap() + 1.0).abs() < 1e-7);
         assert!((s.objective - 0.0).abs() < 1e-7);
+    }
+
+    /// Entries at the rounding level of their neighbours are not handed to the solver.
+    #[test]
+    fn rounding_dust_is_dropped() {
+        let mut p = LmiProblem::new();
+        let t = p.scalar();
+        let coefficients = mat(2, 2, &[1.0, 1e-30, 1e-30, 2.0]);
+        let constant = mat(2, 2, &[3.0, -4e-29, -4e-29, 1e-3]);
+        p.psd(
+            &t.expr()
+                .scalar_times(&coefficients)
+                .unwrap()
+                .add_constant(&constant)
+                .unwrap(),
+        )
+        .unwrap();
+        let data = p.assemble();
+        assert_eq!(data.size.nnz, 2);
+        assert_eq!(data.b.iter().filter(|v| **v != 0.0).count(), 2);
     }
 
     #[test]
