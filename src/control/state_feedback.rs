@@ -66,14 +66,32 @@
 //! absolute margin on the (scaled, O(1)) state block and the relative factor (1 + ε) on the
 //! γ blocks, so that the margin changes γ by the factor 1 + ε whatever the units of w and z.
 //!
+//! # The optimal level
+//!
+//! Without a gain bound, γ* is found with Y eliminated (projection lemma): with W = [W₁; W₂] an
+//! orthonormal basis of ker [B̂₂ᵀ D̂₁₂ᵀ] (needs [B̂₂; D̂₁₂] of full column rank, else the joint
+//! LMI is solved),
+//!
+//! ```text
+//! ⎡ Wᵀ ⎡ÂQ̂ + Q̂Âᵀ   Q̂Ĉ₁ᵀ    ⎤ W    Wᵀ ⎡B̂₁ ⎤ ⎤
+//! ⎢    ⎣Ĉ₁Q̂        −γS_z⁻² ⎦         ⎣D̂₁₁⎦ ⎥ ⪯ 0,    ⎡ −γS_w²  D̂₁₁ᵀ  ⎤ ⪯ 0,    Q̂ ⪰ 0,
+//! ⎣ ∗                              −γS_w²   ⎦          ⎣ D̂₁₁     −γS_z⁻² ⎦
+//! ```
+//!
+//! linear in (Q̂, γ), without margins: the minimum of these closed LMIs is the infimum of the
+//! strict joint ones. That infimum is often approached only as the gain grows without bound
+//! (Q singular, Y unbounded); the joint LMI's minimum then stops where Clarabel's feasibility
+//! test, relative to ‖x‖, accepts a point 1–10 % above γ* (corpus chains, a quarter car). Here
+//! the variables stay bounded. The controller is then the joint LMI's at the backed-off level.
+//!
 //! # Optional gain bound
 //!
 //! With [`SynthesisOptions::gain_bound`] = κ two LMIs in a new scalar variable q are added (in
 //! the original coordinates):
 //!
 //! ```text
-//! Q ⪰ qI      and      ⎡ κ²q I   Y ⎤ ⪰ 0   ⇔   Y Q⁻¹ Yᵀ = K Q Kᵀ ⪯ κ²q I ,
-//!                      ⎣ Yᵀ      Q ⎦
+//! Q ⪰ qI      and      ⎡ q I     Y/κ ⎤ ⪰ 0   ⇔   Y Q⁻¹ Yᵀ = K Q Kᵀ ⪯ κ²q I ,
+//!                      ⎣ Yᵀ/κ    Q   ⎦
 //! ```
 //!
 //! linear in (Q, Y, q) for fixed κ. Together they give q K Kᵀ ⪯ K Q Kᵀ ⪯ κ²q I, i.e. the
@@ -96,7 +114,7 @@
 //! closed-loop H∞ norm (Bruinsma–Steinbuch, [`super::hinf_norm()`]) must not exceed
 //! γ·(1 + [`SynthesisOptions::verify_tol`]); otherwise an error is returned.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, stack};
 
 use super::design::{
     DEFAULT_BACKOFF, REQUIREMENT_MARGIN, Requirement, SynthesisError, certified_max_real,
@@ -106,6 +124,7 @@ use super::design::{
 use super::hinf_norm::{HinfError, hinf_norm};
 use super::linalg;
 use super::lmi::{LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions, SolverStatus};
+use super::output_feedback::elimination::{kernel_basis, projected};
 use super::system::{GeneralizedPlant, SystemError};
 
 /// Options of [`hinf_state_feedback_lmi`].
@@ -302,10 +321,12 @@ pub(crate) fn add_gain_bound(
     kappa: f64,
     strict: bool,
 ) -> Result<(), SynthesisError> {
-    // The variable is r̂ = κ²q/ρ₀: κ²q S_u⁻² = r̂ ρ₀S_u⁻² and q T⁻² = r̂ (ρ₀/κ²) T⁻², with ρ₀
-    // chosen so that the larger of the two coefficients is 1 whatever κ. (With q itself as
-    // the variable a large κ gives coefficients of 10¹⁰ and more, beyond what the solver's
-    // equilibration absorbs; a fixed ρ₀ does the same for a small κ.)
+    // In the congruent form [q S_u⁻², Ŷ/κ; Ŷᵀ/κ, Q̂] ⪰ 0 (congruence with diag(κ⁻¹, 1)) q has
+    // coefficients of the plant's scaling in both LMIs and Ŷ the coefficient 1/κ, matched to
+    // its size when the bound is active. (With κ²q in the first block the two LMIs give q
+    // coefficients κ² apart: 10¹¹ for a loose bound, which the solver's equilibration cannot
+    // absorb — Clarabel's `NumericalError` on a full car with κ = 4.8e5.) The variable is
+    // r = q/ρ₀, ρ₀ making the larger coefficient 1.
     let max_su2 = scaling
         .control
         .iter()
@@ -316,23 +337,26 @@ pub(crate) fn add_gain_bound(
         .iter()
         .map(|v| 1.0 / (v * v))
         .fold(0.0, f64::max);
-    let largest = max_su2.max(max_t2 / (kappa * kappa));
+    let largest = max_su2.max(max_t2);
     let rho0 = if largest > 0.0 && largest.is_finite() {
         1.0 / largest
     } else {
         1.0
     };
     let r = lmi.scalar();
-    let tm2 = DMatrix::from_diagonal(&scaling.state.map(|v| rho0 / (kappa * kappa * v * v)));
+    let tm2 = DMatrix::from_diagonal(&scaling.state.map(|v| rho0 / (v * v)));
     let lower = qhat.sub(&r.expr().scalar_times(&tm2)?)?;
     if strict {
         lmi.pd(&lower)?;
     } else {
         lmi.psd(&lower)?;
     }
-    let k2 = DMatrix::from_diagonal(&scaling.control.map(|v| rho0 / (v * v)));
+    let su2 = DMatrix::from_diagonal(&scaling.control.map(|v| rho0 / (v * v)));
     let bound = MatExpr::sym_block(&[
-        vec![Some(r.expr().scalar_times(&k2)?), Some(yhat.clone())],
+        vec![
+            Some(r.expr().scalar_times(&su2)?),
+            Some(yhat.scale(1.0 / kappa)),
+        ],
         vec![None, Some(qhat.clone())],
     ])?;
     lmi.psd(&bound)?;
@@ -404,7 +428,14 @@ pub fn hinf_state_feedback_lmi(
     let sp = scaling.apply(plant)?;
     let setup = SfSetup::new(plant, &sp, &scaling);
 
-    // Stage 1: the optimal level.
+    // Stage 1: the optimal level, in the eliminated form where it applies (module docs,
+    // "The optimal level").
+    if opts.backoff > 0.0
+        && opts.gain_bound.is_none()
+        && let Some(gamma_opt) = eliminated_optimum(&sp, &scaling, opts, setup.gamma_ref)?
+    {
+        return backed_off_design(plant, &sp, scaling, &setup, opts, gamma_opt);
+    }
     let mut stage1 = setup.build(&sp, &scaling, opts)?;
     stage1.problem.minimize(&stage1.gamma.expr())?;
     let sol = stage1.problem.solve(&opts.solver)?;
@@ -423,10 +454,21 @@ pub fn hinf_state_feedback_lmi(
         .and_then(|d| check_requirements(d, opts));
     }
 
-    // Stage 2: a point strictly inside the LMIs at a fixed level above γ* (module docs,
-    // "Back-off").
+    backed_off_design(plant, &sp, scaling, &setup, opts, gamma_opt)
+}
+
+/// Stage 2 of [`hinf_state_feedback_lmi`]: a point strictly inside the joint LMIs at a fixed
+/// level above the optimum γ* (module docs, "Back-off"), the first level that verifies.
+fn backed_off_design(
+    plant: &GeneralizedPlant,
+    sp: &GeneralizedPlant,
+    scaling: PlantScaling,
+    setup: &SfSetup,
+    opts: &SynthesisOptions,
+    gamma_opt: f64,
+) -> Result<StateFeedbackDesign, SynthesisError> {
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
-        let mut stage2 = setup.build(&sp, &scaling, opts)?;
+        let mut stage2 = setup.build(sp, &scaling, opts)?;
         let fixed = setup.variable_at(level);
         stage2.problem.zero(
             &stage2
@@ -457,6 +499,112 @@ pub fn hinf_state_feedback_lmi(
         },
         opts,
     )
+}
+
+/// The optimal level γ* by the LMI with Y eliminated ([`eliminated_lmi`]), or `None` where
+/// that form does not apply. The level's unit u (the solver's variable is γ/u) is first the
+/// open-loop norm γ_ref; Clarabel's minimum is accurate when u is at most of the order of
+/// γ*, and lands above it when u is far larger (measured on corpus chains: 3 % above for
+/// u = 60γ*, to 1e-5 for u between γ*/100 and γ*). A level far below the unit is therefore
+/// solved again with the unit γ/8 (at most twice).
+fn eliminated_optimum(
+    sp: &GeneralizedPlant,
+    scaling: &PlantScaling,
+    opts: &SynthesisOptions,
+    gamma_ref: f64,
+) -> Result<Option<f64>, SynthesisError> {
+    let mut unit = gamma_ref;
+    let mut gamma = f64::NAN;
+    for _ in 0..3 {
+        let Some(mut eliminated) = eliminated_lmi(sp, scaling, opts, unit)? else {
+            return Ok(None);
+        };
+        eliminated.problem.minimize(&eliminated.gamma.expr())?;
+        let sol = eliminated.problem.solve(&opts.solver)?;
+        gamma = unit * sol.scalar(&eliminated.gamma)?;
+        if !(gamma > 0.0) || unit <= 2.0 * gamma {
+            break;
+        }
+        unit = gamma / 8.0;
+    }
+    Ok(Some(gamma))
+}
+
+/// The LMI of the optimal level with Y eliminated (module docs, "The optimal level"), in the
+/// scaled variables Q̂ and g = γ/unit; `None` where [B̂₂; D̂₁₂] has no full column rank (the
+/// joint LMI is solved then).
+fn eliminated_lmi(
+    sp: &GeneralizedPlant,
+    scaling: &PlantScaling,
+    opts: &SynthesisOptions,
+    unit: f64,
+) -> Result<Option<EliminatedLmi>, SynthesisError> {
+    let (n, nw, nz) = (sp.nstates(), sp.ndisturbances(), sp.nperformance());
+    let (b1, c1, d11) = (sp.b1(), sp.c1(), sp.d11());
+    let Some(basis) = kernel_basis(&stack![sp.b2().transpose(), sp.d12().transpose()]) else {
+        return Ok(None);
+    };
+    // Non-strict: the minimum of the closed LMIs is the infimum of the strict ones, which
+    // the optimum often approaches only with Q singular (a margin on Q would cut it off).
+    let eps = 0.0;
+    let mut lmi = LmiProblem::new();
+    lmi.set_strict_margin(eps)?;
+    let q = lmi.symmetric(n);
+    let gamma = lmi.scalar();
+    let (qe, ge) = (q.expr(), gamma.expr());
+    // The γ blocks −γ S_w², −γ S_z⁻² of the joint LMI, with γ = unit·g.
+    let gamma_w = scaling.disturbance.map(|v| -unit * v * v);
+    let gamma_z = scaling.performance.map(|v| -unit / (v * v));
+    let gamma_block = |weights: &DVector<f64>| ge.scalar_times(&DMatrix::from_diagonal(weights));
+    let a = sp.a() + DMatrix::<f64>::identity(n, n) * tightened_decay_rate(opts.decay_rate);
+    // The (x, z) part of the joint LMI without its Y terms, projected onto ker [B̂₂ᵀ D̂₁₂ᵀ] and
+    // bordered by the disturbances; those with zero columns of B̂₁ and D̂₁₁ (sensor noise)
+    // only add −γ to its diagonal and are left out.
+    let xz = MatExpr::sym_block(&[
+        vec![
+            Some(qe.left_mul(&a)?.plus_transpose()?),
+            Some(qe.right_mul(&c1.transpose())?),
+        ],
+        vec![None, Some(gamma_block(&gamma_z)?)],
+    ])?;
+    let ws: Vec<usize> = (0..nw)
+        .filter(|&j| {
+            b1.column(j)
+                .iter()
+                .chain(d11.column(j).iter())
+                .any(|v| *v != 0.0)
+        })
+        .collect();
+    let coupling = stack![b1.select_columns(&ws); d11.select_columns(&ws)];
+    lmi.nsd(&projected(
+        &xz,
+        &basis,
+        &coupling,
+        &gamma_block(&gamma_w.select_rows(&ws))?,
+        eps,
+    )?)?;
+    // The projection onto the disturbance and performance channels: γ above σ_max(D₁₁).
+    if d11.iter().any(|v| *v != 0.0) {
+        lmi.nsd(&MatExpr::sym_block(&[
+            vec![
+                Some(gamma_block(&gamma_w)?),
+                Some(MatExpr::constant(d11.transpose())),
+            ],
+            vec![None, Some(gamma_block(&gamma_z)?)],
+        ])?)?;
+    }
+    lmi.pd(&qe)?;
+    debug_assert_eq!(xz.nrows(), n + nz);
+    Ok(Some(EliminatedLmi {
+        problem: lmi,
+        gamma,
+    }))
+}
+
+/// The LMI of [`eliminated_lmi`] and its level variable g = γ/unit.
+struct EliminatedLmi {
+    problem: LmiProblem,
+    gamma: super::lmi::Var,
 }
 
 /// The final controller against what the user asked for: the gain bound and the decay rate
@@ -908,6 +1056,47 @@ mod tests {
         );
         assert!(bounded.gamma >= free.gamma * (1.0 - 1e-6));
         check_design(&bounded);
+    }
+
+    /// The optimal level by the LMI with Y eliminated (the default) and by the joint LMI (at
+    /// the optimum itself, `backoff` = 0) agree, with D₁₁ ≠ 0 and a decay rate too.
+    #[test]
+    fn eliminated_and_joint_lmis_give_the_same_optimum() {
+        for (seed, decay_rate) in [(3u64, 0.0), (5, 0.2)] {
+            let plant = random_plant(seed, true);
+            let opts = SynthesisOptions {
+                decay_rate,
+                ..SynthesisOptions::default()
+            };
+            let eliminated = hinf_state_feedback_lmi(&plant, &opts).unwrap();
+            let joint = hinf_state_feedback_lmi(
+                &plant,
+                &SynthesisOptions {
+                    backoff: 0.0,
+                    ..opts.clone()
+                },
+            )
+            .unwrap();
+            check_design(&eliminated);
+            let (a, b) = (eliminated.gamma_reached, joint.gamma_reached);
+            assert!((a - b).abs() < 1e-3 * b, "seed {seed}: {a} vs {b}");
+        }
+    }
+
+    /// A bound far above any gain the design needs (κ = 10⁶‖K‖ of the free design) solves and
+    /// leaves γ at the free optimum's order: the two gain-bound LMIs share a variable whose
+    /// coefficients were once κ² apart (a `NumericalError` on a full car).
+    #[test]
+    fn a_loose_gain_bound_solves() {
+        let plant = quarter_car(1e-3);
+        let free = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+        let opts = SynthesisOptions {
+            gain_bound: Some(1e6 * free.gain_norm),
+            ..SynthesisOptions::default()
+        };
+        let bounded = hinf_state_feedback_lmi(&plant, &opts).unwrap();
+        check_design(&bounded);
+        assert!(bounded.gamma_reached >= free.gamma_reached * (1.0 - 1e-3));
     }
 
     #[test]

@@ -80,7 +80,7 @@ pub(crate) struct EliminationLmi {
 }
 
 /// An orthonormal basis of ker m (columns), when m has full row rank; `None` otherwise.
-fn kernel_basis(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+pub(crate) fn kernel_basis(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let (rows, cols) = m.shape();
     if rows > cols {
         return None;
@@ -213,7 +213,7 @@ pub(crate) fn build(
 
 /// [Nᵀ F N + εI, Nᵀ G; ∗, H]: the LMI F projected by the basis N, with the margin ε, bordered
 /// by the constant coupling G to the channels of the γ block H.
-fn projected(
+pub(crate) fn projected(
     f: &MatExpr,
     basis: &DMatrix<f64>,
     coupling: &DMatrix<f64>,
