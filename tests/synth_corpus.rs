@@ -131,34 +131,31 @@ macro_rules! findings {
     };
 }
 
+// Once findings, now checked by the corpus itself: the LMI route's state feedback (D₁₁ ≠ 0)
+// ended 1.4–10 % above the optimum (`quarter_car(seed = 20)`: 412.7 against 375.0, Clarabel
+// `Solved`; `chain(n = 3, seed = 1)`, `chain(n = 6, seed = 22)`, `chain(n = 7, seed = 32)`), its
+// output feedback in Clarabel's `NumericalError` on `full_car(seed = 0)`. Causes: Clarabel's
+// chordal decomposition of the LMIs (now off), γ* from the joint LMI in (Q, Y), whose minimum
+// is approached only as the gain grows without bound (now from the LMI with Y eliminated),
+// and rounding dust of 10⁻³⁰ from the projections (now dropped at assembly).
+
+/// Once a finding (long run): `decay_rate` = 1.978/s and `gain_bound` = 4.81e5, which K = 0
+/// meets; the LMI state feedback ended in `NumericalError`, its gain-bound LMIs giving their
+/// common variable coefficients κ² = 2e11 apart (now the congruent form with Ŷ/κ).
+#[test]
+fn lmi_state_feedback_with_a_loose_gain_bound_full_car_seat_seed21() {
+    reproduce("full_car_seat(seed = 21)");
+}
+
 findings!(
     /// Plants on which the LMI route's state feedback (`MethodChoice::Lmi`, cross-checked; D₁₁ ≠ 0)
-    /// ends more than 1 % above the full-state Riccati bound on the optimum, which a static gain
-    /// meets: 1.4 % (`chain(n = 3, seed = 1)`), 1.8 %, 1.7 % and 10 % (`quarter_car(seed = 20)`: γ*
-    /// = 412.7 against 375.0). On `quarter_car(seed = 20)` Clarabel reports `Solved` (173
-    /// iterations) while the LMI's own controller achieves 375.5: the minimum of the prescaled LMI
-    /// is not the optimum (unscaled: 378.9, `AlmostSolved` at the 200-iteration limit). The
-    /// realizable design takes the Riccati state feedback there (loop shifting); the LMI route is
-    /// what a gain bound sends it to.
+    /// ends more than 1 % above the full-state Riccati bound on the optimum: `full_car(seed = 5)`,
+    /// 262.86 against 256.88 (the optimal level by the LMI with Y eliminated on the prescaled
+    /// plant, `Solved` after 52 iterations; the same LMI unscaled gives 256.885).
     LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
     "issue 10: the LMI route's state feedback (D11 ≠ 0) lands more than 1 % above the optimum",
     {
-        lmi_sf_chain_n3_seed1 => "chain(n = 3, seed = 1)",
-        lmi_sf_chain_n6_seed22 => "chain(n = 6, seed = 22)",
-        lmi_sf_chain_n7_seed32 => "chain(n = 7, seed = 32)",
-        lmi_sf_quarter_car_seed20 => "quarter_car(seed = 20)",
-    }
-);
-
-findings!(
-    /// Plants on which the LMI route's output feedback (cross-checked) fails: Clarabel's
-    /// `NumericalError` after one iteration on full cars without a seat (the realizable design, the
-    /// Riccati output feedback, verifies).
-    LMI_OUTPUT_FEEDBACK_FAILS,
-    "issue 10: the LMI route's output feedback fails (Clarabel NumericalError) on full cars",
-    {
-        lmi_of_full_car_seed0 => "full_car(seed = 0)",
-        lmi_of_full_car_seed5 => "full_car(seed = 5)",
+        lmi_sf_full_car_seed5 => "full_car(seed = 5)",
     }
 );
 
@@ -173,8 +170,9 @@ fn riccati_bisection_past_an_isolated_failure_chain_n7_seed41() {
 findings!(
     /// Plants on which the DGKF test fails above the optimum, so that the bisection, which assumes
     /// the achievable levels an interval, ends above it (`chain(n = 18, seed = 73)`, long run:
-    /// 4.8649 against 4.8690; since the margins look below the bracket, it fails the LMI state
-    /// feedback's cross-check instead, 11.1 against 4.84), and on `chain(n = 12, seed = 10)` (long
+    /// 4.8649 against 4.8690; since the margins look below the bracket, it fails the LMI
+    /// cross-check instead: the state feedback now lands at 4.8629, the LMI output feedback at
+    /// 16.8 against 4.84), and on `chain(n = 12, seed = 10)` (long
     /// run) the Riccati state feedback's gain fails at every back-off level above the γ* = 0.56258
     /// it found ("A − GX is not Hurwitz"), so the design falls back to the LMIs and lands 5 %
     /// above.
@@ -186,18 +184,6 @@ findings!(
     }
 );
 
-findings!(
-    /// Plants on which a realizable design fails. `full_car_seat(seed = 21)` (long run) asks for
-    /// `decay_rate` = 1.978/s and `gain_bound` = 4.81e5, which K = 0 meets (the passive car
-    /// decays at 2.319/s): the Riccati gain breaks the bound, and the LMI state feedback ends in
-    /// Clarabel's `NumericalError` after one iteration, with a hint that blames the requirements.
-    DESIGN_FAILS,
-    "issue 10: the LMI state feedback fails (NumericalError) on a feasible gain bound and rate",
-    {
-        design_full_car_seat_seed21 => "full_car_seat(seed = 21)",
-    }
-);
-
 /// Every plant of a finding; none with `RIDEGEN_CORPUS_NO_SKIP` set (to find the failures
 /// anew after a change of the designs).
 fn known() -> Vec<&'static str> {
@@ -206,9 +192,7 @@ fn known() -> Vec<&'static str> {
     }
     [
         LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
-        LMI_OUTPUT_FEEDBACK_FAILS,
         RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
-        DESIGN_FAILS,
     ]
     .concat()
 }
