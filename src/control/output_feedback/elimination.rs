@@ -114,12 +114,17 @@ fn kept(len: usize, drop: impl Fn(usize) -> bool) -> Vec<usize> {
 
 /// The LMIs of the module docs for the scaled plant `sp` (D₂₂ = 0), or `None` when the rank
 /// conditions do not hold (the caller then uses the convexified LMI), for the solve `level`
-/// asks for.
+/// asks for. With `controller` the regular case the explicit controller needs is required
+/// too; without (the optimal level alone), the LMIs hold for any D₁₁ and are solved then as
+/// well: they have no controller variables, which the convexified LMI's minimum drives
+/// without bound where the optimum is approached only by high gains (the same loss of
+/// accuracy as the state feedback's joint LMI, [`crate::control::state_feedback`]).
 pub(crate) fn build(
     sp: &OutputFeedbackPlant,
     scaling: &OutputFeedbackScaling,
     opts: &OutputFeedbackOptions,
     level: Level,
+    controller: bool,
 ) -> Result<Option<EliminationLmi>, SynthesisError> {
     let p = sp.plant();
     let (n, nw, _, nz, _) = sp.dimensions();
@@ -131,7 +136,7 @@ pub(crate) fn build(
     let regular = d11.iter().all(|v| *v == 0.0)
         && (d12.transpose() * d12).cholesky().is_some()
         && (d21 * d21.transpose()).cholesky().is_some();
-    if !regular {
+    if controller && !regular {
         return Ok(None);
     }
     let (Some(ns), Some(nr)) = (kernel_basis(&c2d21), kernel_basis(&b2d12_t)) else {
@@ -384,8 +389,10 @@ mod tests {
         }
     }
 
-    /// With D₁₁ ≠ 0 the explicit controller does not apply: the default form falls back to
-    /// the convexified LMI (the same problem, the same γ).
+    /// With D₁₁ ≠ 0 the explicit controller does not apply: the default form finds the optimal
+    /// level from the eliminated LMIs (valid for any D₁₁) and the controller from the
+    /// convexified LMI at the backed-off level; the level is the convexified LMI's own optimum
+    /// (to the solver's accuracy), and the controller's problem is the convexified one.
     #[test]
     fn feedthrough_falls_back_to_the_convexified_lmi() {
         let plant = random_plant(2, true);
@@ -398,6 +405,8 @@ mod tests {
         };
         let convexified = hinf_output_feedback_lmi(&plant, &general).unwrap();
         assert_eq!(default.size, convexified.size);
-        assert_eq!(default.gamma, convexified.gamma);
+        let (a, b) = (default.gamma_reached, convexified.gamma_reached);
+        assert!((a - b).abs() <= 1e-4 * b, "{a} vs {b}");
+        assert!(default.closed_loop_norm <= default.gamma);
     }
 }

@@ -387,7 +387,11 @@ fn solve(
     };
     let sp = scaling.apply(&p0)?;
     let eliminated = match opts.form {
-        OfForm::Elimination => elimination::build(&sp, &scaling, opts, level)?,
+        // The optimal level of a backed-off design needs no controller from this solve.
+        OfForm::Elimination => {
+            let controller = !(level == Level::Minimize && opts.backoff > 0.0);
+            elimination::build(&sp, &scaling, opts, level, controller)?
+        }
         _ => None,
     };
     let lmi = match eliminated {
