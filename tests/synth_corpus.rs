@@ -133,11 +133,12 @@ macro_rules! findings {
 
 // Once findings, now checked by the corpus itself: the LMI route's state feedback (D₁₁ ≠ 0)
 // ended 1.4–10 % above the optimum (`quarter_car(seed = 20)`: 412.7 against 375.0, Clarabel
-// `Solved`; `chain(n = 3, seed = 1)`, `chain(n = 6, seed = 22)`, `chain(n = 7, seed = 32)`), its
-// output feedback in Clarabel's `NumericalError` on `full_car(seed = 0)`. Causes: Clarabel's
-// chordal decomposition of the LMIs (now off), γ* from the joint LMI in (Q, Y), whose minimum
-// is approached only as the gain grows without bound (now from the LMI with Y eliminated),
-// and rounding dust of 10⁻³⁰ from the projections (now dropped at assembly).
+// `Solved`; `chain(n = 3, seed = 1)`, `chain(n = 6, seed = 22)`, `chain(n = 7, seed = 32)`),
+// its output feedback in Clarabel's `NumericalError` on `full_car(seed = 0)` and
+// `full_car(seed = 5)`. Causes: Clarabel's chordal decomposition of the LMIs (now off), γ*
+// from the joint LMI in (Q, Y), whose minimum is approached only as the gain grows without
+// bound (now from the LMI with Y eliminated, unscaled first), and rounding dust of 10⁻³⁰
+// from the projections (now dropped at assembly).
 
 /// Once a finding (long run): `decay_rate` = 1.978/s and `gain_bound` = 4.81e5, which K = 0
 /// meets; the LMI state feedback ended in `NumericalError`, its gain-bound LMIs giving their
@@ -146,18 +147,6 @@ macro_rules! findings {
 fn lmi_state_feedback_with_a_loose_gain_bound_full_car_seat_seed21() {
     reproduce("full_car_seat(seed = 21)");
 }
-
-findings!(
-    /// Plants on which the LMI route's state feedback (`MethodChoice::Lmi`, cross-checked; D₁₁ ≠ 0)
-    /// ends more than 1 % above the full-state Riccati bound on the optimum: `full_car(seed = 5)`,
-    /// 262.86 against 256.88 (the optimal level by the LMI with Y eliminated on the prescaled
-    /// plant, `Solved` after 52 iterations; the same LMI unscaled gives 256.885).
-    LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
-    "issue 10: the LMI route's state feedback (D11 ≠ 0) lands more than 1 % above the optimum",
-    {
-        lmi_sf_full_car_seed5 => "full_car(seed = 5)",
-    }
-);
 
 /// Once a finding: the DGKF test failed at an isolated level above the optimum, so that the
 /// bisection, which assumes the achievable levels an interval, ended above it (478.93 achieved
@@ -190,11 +179,7 @@ fn known() -> Vec<&'static str> {
     if std::env::var_os("RIDEGEN_CORPUS_NO_SKIP").is_some() {
         return Vec::new();
     }
-    [
-        LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
-        RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM,
-    ]
-    .concat()
+    [RICCATI_TEST_FAILS_ABOVE_THE_OPTIMUM].concat()
 }
 
 /// The plant of the corpus named `name` (as the corpus names them).

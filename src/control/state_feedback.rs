@@ -123,7 +123,9 @@ use super::design::{
 };
 use super::hinf_norm::{HinfError, hinf_norm};
 use super::linalg;
-use super::lmi::{LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions, SolverStatus};
+use super::lmi::{
+    LmiError, LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions, SolverStatus,
+};
 use super::output_feedback::elimination::{kernel_basis, projected};
 use super::system::{GeneralizedPlant, SystemError};
 
@@ -432,7 +434,7 @@ pub fn hinf_state_feedback_lmi(
     // "The optimal level").
     if opts.backoff > 0.0
         && opts.gain_bound.is_none()
-        && let Some(gamma_opt) = eliminated_optimum(&sp, &scaling, opts, setup.gamma_ref)?
+        && let Some(gamma_opt) = eliminated_optimum(plant, &scaling, opts, setup.gamma_ref)?
     {
         return backed_off_design(plant, &sp, scaling, &setup, opts, gamma_opt);
     }
@@ -502,17 +504,48 @@ fn backed_off_design(
 }
 
 /// The optimal level γ* by the LMI with Y eliminated ([`eliminated_lmi`]), or `None` where
-/// that form does not apply. The level's unit u (the solver's variable is γ/u) is first the
-/// open-loop norm γ_ref; Clarabel's minimum is accurate when u is at most of the order of
-/// γ*, and lands above it when u is far larger (measured on corpus chains: 3 % above for
-/// u = 60γ*, to 1e-5 for u between γ*/100 and γ*). A level far below the unit is therefore
-/// solved again with the unit γ/8 (at most twice).
+/// that form does not apply: on the plant as it is, and where Clarabel fails on it, on the
+/// plant with its states and controls prescaled. The order is that of the failures: on corpus
+/// plants the prescaled LMI's minimum lands up to 1.7 % above γ* reporting `Solved` (the 8-DOF
+/// car 0.04 %, `full_car(seed = 5)` 1.7 %; the common factors of the disturbances and outputs
+/// cost more still), while the unscaled one is accurate or ends in a solver error
+/// (`InsufficientProgress`, `NumericalError` on two chains), which the prescaled one then
+/// solves.
 fn eliminated_optimum(
-    sp: &GeneralizedPlant,
+    plant: &GeneralizedPlant,
     scaling: &PlantScaling,
     opts: &SynthesisOptions,
     gamma_ref: f64,
 ) -> Result<Option<f64>, SynthesisError> {
+    let unscaled = PlantScaling::identity(plant);
+    match eliminated_optimum_of(plant, &unscaled, opts, gamma_ref) {
+        Err(SynthesisError::Lmi(LmiError::SolverFailed { .. })) if opts.scaling => {
+            // The disturbances and performance outputs unscaled: their common factors only
+            // move γ's weight between the two γ blocks, and apart (S_w² against S_z⁻²) they
+            // cost accuracy.
+            let states_and_controls = PlantScaling {
+                disturbance: unscaled.disturbance,
+                performance: unscaled.performance,
+                ..scaling.clone()
+            };
+            eliminated_optimum_of(plant, &states_and_controls, opts, gamma_ref)
+        }
+        other => other,
+    }
+}
+
+/// [`eliminated_optimum`] with one scaling. The level's unit u (the solver's variable is γ/u)
+/// is first the open-loop norm γ_ref; Clarabel's minimum is accurate when u is at most of the
+/// order of γ*, and lands above it when u is far larger (measured on corpus chains: 3 % above
+/// for u = 60γ*, to 1e-5 for u between γ*/100 and γ*). A level far below the unit is
+/// therefore solved again with the unit γ/8 (at most twice).
+fn eliminated_optimum_of(
+    plant: &GeneralizedPlant,
+    scaling: &PlantScaling,
+    opts: &SynthesisOptions,
+    gamma_ref: f64,
+) -> Result<Option<f64>, SynthesisError> {
+    let sp = &scaling.apply(plant)?;
     let mut unit = gamma_ref;
     let mut gamma = f64::NAN;
     for _ in 0..3 {
