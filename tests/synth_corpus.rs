@@ -132,22 +132,13 @@ macro_rules! findings {
 }
 
 findings!(
-    /// Plants on which the LMI route's state feedback (`MethodChoice::Lmi`, cross-checked; D₁₁ ≠ 0)
-    /// ends more than 1 % above the full-state Riccati bound on the optimum, which a static gain
-    /// meets: 1.4 % (`chain(n = 3, seed = 1)`), 1.8 %, 1.7 % and 10 % (`quarter_car(seed = 20)`: γ*
-    /// = 412.7 against 375.0). On `quarter_car(seed = 20)` Clarabel reports `Solved` (173
-    /// iterations) while the LMI's own controller achieves 375.5: the minimum of the prescaled LMI
-    /// is not the optimum (unscaled: 378.9, `AlmostSolved` at the 200-iteration limit). The
-    /// realizable design takes the Riccati state feedback there (loop shifting); the LMI route is
-    /// what a gain bound sends it to. The long run adds five quarter cars (seeds 64, 121, 132,
-    /// 140, 174): 5.4 %, 4.0 %, 4.9 %, 29 % (338.1 against 261.4) and 1.2 %.
+    /// Plants of the long run on which the LMI route's state feedback (`MethodChoice::Lmi`,
+    /// cross-checked; D₁₁ ≠ 0) ended more than 1 % above the full-state Riccati bound on the
+    /// optimum, which a static gain meets: five quarter cars, 5.4 %, 4.0 %, 4.9 %, 29 % (338.1
+    /// against 261.4) and 1.2 %. Found before the LMI route's fixes below, not yet rerun since.
     LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
     "issue 10: the LMI route's state feedback (D11 ≠ 0) lands more than 1 % above the optimum",
     {
-        lmi_sf_chain_n3_seed1 => "chain(n = 3, seed = 1)",
-        lmi_sf_chain_n6_seed22 => "chain(n = 6, seed = 22)",
-        lmi_sf_chain_n7_seed32 => "chain(n = 7, seed = 32)",
-        lmi_sf_quarter_car_seed20 => "quarter_car(seed = 20)",
         lmi_sf_quarter_car_seed64 => "quarter_car(seed = 64)",
         lmi_sf_quarter_car_seed121 => "quarter_car(seed = 121)",
         lmi_sf_quarter_car_seed132 => "quarter_car(seed = 132)",
@@ -157,17 +148,32 @@ findings!(
 );
 
 findings!(
-    /// Plants on which the LMI route's output feedback (cross-checked) fails: Clarabel's
-    /// `NumericalError` after one iteration on full cars without a seat and, in the long run, on
-    /// `half_car(seed = 52)` (the realizable design, the Riccati output feedback, verifies).
+    /// A plant of the long run on which the LMI route's output feedback (cross-checked) ended in
+    /// Clarabel's `NumericalError` (the realizable design, the Riccati output feedback,
+    /// verifies). Found before the LMI route's fixes below, not yet rerun since.
     LMI_OUTPUT_FEEDBACK_FAILS,
-    "issue 10: the LMI route's output feedback fails (Clarabel NumericalError) on full cars",
+    "issue 10: the LMI route's output feedback fails (Clarabel NumericalError)",
     {
-        lmi_of_full_car_seed0 => "full_car(seed = 0)",
-        lmi_of_full_car_seed5 => "full_car(seed = 5)",
         lmi_of_half_car_seed52 => "half_car(seed = 52)",
     }
 );
+
+// Once findings, now checked by the corpus itself: the LMI route's state feedback (D₁₁ ≠ 0)
+// ended 1.4–10 % above the optimum (`quarter_car(seed = 20)`: 412.7 against 375.0, Clarabel
+// `Solved`; `chain(n = 3, seed = 1)`, `chain(n = 6, seed = 22)`, `chain(n = 7, seed = 32)`),
+// its output feedback in Clarabel's `NumericalError` on `full_car(seed = 0)` and
+// `full_car(seed = 5)`. Causes: Clarabel's chordal decomposition of the LMIs (now off), γ*
+// from the joint LMI in (Q, Y), whose minimum is approached only as the gain grows without
+// bound (now from the LMI with Y eliminated, unscaled first), and rounding dust of 10⁻³⁰
+// from the projections (now dropped at assembly).
+
+/// Once a finding (long run): `decay_rate` = 1.978/s and `gain_bound` = 4.81e5, which K = 0
+/// meets; the LMI state feedback ended in `NumericalError`, its gain-bound LMIs giving their
+/// common variable coefficients κ² = 2e11 apart (now the congruent form with Ŷ/κ).
+#[test]
+fn lmi_state_feedback_with_a_loose_gain_bound_full_car_seat_seed21() {
+    reproduce("full_car_seat(seed = 21)");
+}
 
 /// Once a finding: the DGKF test failed at an isolated level above the optimum, so that the
 /// bisection, which assumes the achievable levels an interval, ended above it (478.93 achieved
@@ -265,8 +271,9 @@ fn fixed_finding(name: &str, state_feedback: f64, output_feedback: Option<f64>) 
 findings!(
     /// Plants on which the LMI route (cross-checked; D₁₁ = 0) lands more than 1 % above the Riccati
     /// optimum, which independent solvers confirm (scipy's ordered Schur form and SLICOT's SB10AD,
-    /// by hand; see the regression tests of the first three): the state feedback on
-    /// `chain(n = 18, seed = 73)` (11.12 against 4.8629), `pendulum(seed = 54)` (1.3182 against
+    /// by hand; see the regression tests of the first three): on `chain(n = 18, seed = 73)`
+    /// the state feedback (11.12 against 4.8629; since the LMI route's fixes 4.8629) and the
+    /// output feedback (16.8 against 4.84, each solve about 105 s), `pendulum(seed = 54)` (1.3182 against
     /// 1.2803), `pendulum(seed = 37)` (0.37834 against 0.37030) and `full_car_seat(seed = 17)`
     /// (2407 against 436.76), the output feedback on `chain(n = 12, seed = 10)` (1.751 against
     /// 1.1413). All long run; the realizable designs take the Riccati route there and pass every
@@ -282,18 +289,6 @@ findings!(
     }
 );
 
-findings!(
-    /// Plants on which a realizable design fails. `full_car_seat(seed = 21)` (long run) asks for
-    /// `decay_rate` = 1.978/s and `gain_bound` = 4.81e5, which K = 0 meets (the passive car
-    /// decays at 2.319/s): the Riccati gain breaks the bound, and the LMI state feedback ends in
-    /// Clarabel's `NumericalError` after one iteration, with a hint that blames the requirements.
-    DESIGN_FAILS,
-    "issue 10: the LMI state feedback fails (NumericalError) on a feasible gain bound and rate",
-    {
-        design_full_car_seat_seed21 => "full_car_seat(seed = 21)",
-    }
-);
-
 /// Every plant of a finding; none with `RIDEGEN_CORPUS_NO_SKIP` set (to find the failures
 /// anew after a change of the designs).
 fn known() -> Vec<&'static str> {
@@ -304,7 +299,6 @@ fn known() -> Vec<&'static str> {
         LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
         LMI_OUTPUT_FEEDBACK_FAILS,
         LMI_ROUTE_ABOVE_THE_OPTIMUM,
-        DESIGN_FAILS,
     ]
     .concat()
 }
