@@ -131,33 +131,6 @@ macro_rules! findings {
     };
 }
 
-findings!(
-    /// Plants of the long run on which the LMI route's state feedback (`MethodChoice::Lmi`,
-    /// cross-checked; D₁₁ ≠ 0) ended more than 1 % above the full-state Riccati bound on the
-    /// optimum, which a static gain meets: five quarter cars, 5.4 %, 4.0 %, 4.9 %, 29 % (338.1
-    /// against 261.4) and 1.2 %. Found before the LMI route's fixes below, not yet rerun since.
-    LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
-    "issue 10: the LMI route's state feedback (D11 ≠ 0) lands more than 1 % above the optimum",
-    {
-        lmi_sf_quarter_car_seed64 => "quarter_car(seed = 64)",
-        lmi_sf_quarter_car_seed121 => "quarter_car(seed = 121)",
-        lmi_sf_quarter_car_seed132 => "quarter_car(seed = 132)",
-        lmi_sf_quarter_car_seed140 => "quarter_car(seed = 140)",
-        lmi_sf_quarter_car_seed174 => "quarter_car(seed = 174)",
-    }
-);
-
-findings!(
-    /// A plant of the long run on which the LMI route's output feedback (cross-checked) ended in
-    /// Clarabel's `NumericalError` (the realizable design, the Riccati output feedback,
-    /// verifies). Found before the LMI route's fixes below, not yet rerun since.
-    LMI_OUTPUT_FEEDBACK_FAILS,
-    "issue 10: the LMI route's output feedback fails (Clarabel NumericalError)",
-    {
-        lmi_of_half_car_seed52 => "half_car(seed = 52)",
-    }
-);
-
 // Once findings, now checked by the corpus itself: the LMI route's state feedback (D₁₁ ≠ 0)
 // ended 1.4–10 % above the optimum (`quarter_car(seed = 20)`: 412.7 against 375.0, Clarabel
 // `Solved`; `chain(n = 3, seed = 1)`, `chain(n = 6, seed = 22)`, `chain(n = 7, seed = 32)`),
@@ -165,7 +138,11 @@ findings!(
 // `full_car(seed = 5)`. Causes: Clarabel's chordal decomposition of the LMIs (now off), γ*
 // from the joint LMI in (Q, Y), whose minimum is approached only as the gain grows without
 // bound (now from the LMI with Y eliminated, unscaled first), and rounding dust of 10⁻³⁰
-// from the projections (now dropped at assembly).
+// from the projections (now dropped at assembly). The same fixes settled the long run's
+// five quarter cars whose LMI state feedback with D₁₁ ≠ 0 ended 1.2–29 % above the bound
+// (seeds 64, 121, 132, 140, 174) and the `NumericalError` of the LMI output feedback on
+// `half_car(seed = 52)`, and the LMI state feedback's 2407 against 436.76 on
+// `full_car_seat(seed = 17)`.
 
 /// Once a finding (long run): `decay_rate` = 1.978/s and `gain_bound` = 4.81e5, which K = 0
 /// meets; the LMI state feedback ended in `NumericalError`, its gain-bound LMIs giving their
@@ -274,8 +251,9 @@ findings!(
     /// by hand; see the regression tests of the first three): on `chain(n = 18, seed = 73)`
     /// the state feedback (11.12 against 4.8629; since the LMI route's fixes 4.8629) and the
     /// output feedback (16.8 against 4.84, each solve about 105 s), `pendulum(seed = 54)` (1.3182 against
-    /// 1.2803), `pendulum(seed = 37)` (0.37834 against 0.37030) and `full_car_seat(seed = 17)`
-    /// (2407 against 436.76), the output feedback on `chain(n = 12, seed = 10)` (1.751 against
+    /// 1.2803; since the fixes, Clarabel's `NumericalError`: control is almost free there,
+    /// D₁₂ = 4.8e-6) and `pendulum(seed = 37)` (0.37834 against 0.37030; since, `InsufficientProgress`), the
+    /// output feedback on `chain(n = 12, seed = 10)` (1.751 against
     /// 1.1413). All long run; the realizable designs take the Riccati route there and pass every
     /// other check.
     LMI_ROUTE_ABOVE_THE_OPTIMUM,
@@ -284,7 +262,6 @@ findings!(
         lmi_sf_chain_n18_seed73 => "chain(n = 18, seed = 73)",
         lmi_sf_pendulum_seed54 => "pendulum(seed = 54)",
         lmi_sf_pendulum_seed37 => "pendulum(seed = 37)",
-        lmi_sf_full_car_seat_seed17 => "full_car_seat(seed = 17)",
         lmi_of_chain_n12_seed10 => "chain(n = 12, seed = 10)",
     }
 );
@@ -295,12 +272,7 @@ fn known() -> Vec<&'static str> {
     if std::env::var_os("RIDEGEN_CORPUS_NO_SKIP").is_some() {
         return Vec::new();
     }
-    [
-        LMI_STATE_FEEDBACK_ABOVE_THE_OPTIMUM,
-        LMI_OUTPUT_FEEDBACK_FAILS,
-        LMI_ROUTE_ABOVE_THE_OPTIMUM,
-    ]
-    .concat()
+    LMI_ROUTE_ABOVE_THE_OPTIMUM.to_vec()
 }
 
 /// The plant of the corpus named `name` (as the corpus names them).
