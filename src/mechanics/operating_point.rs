@@ -477,18 +477,26 @@ fn unbalanced(
     {
         expected.push_str(&format!(", or, if one exists elsewhere, {hint}"));
     }
+    // Linear statics: nothing holds those coordinates. Nonlinear ones: only nothing near here
+    // (the stiffness vanishes, or the search sits at a local minimum of the unbalance).
+    let why = if statics.nonlinear {
+        "no change of the unknowns reduces them from here: the stiffness vanishes there, or \
+         the search is at a local minimum of the unbalance"
+    } else {
+        "they are not balanced by any spring (the potential energy has no stationary point"
+    };
+    let close = if statics.nonlinear { "" } else { ")" };
     ModelError::NoEquilibrium {
         location: problem.location(&model.coordinates[first].location),
         message: format!(
-            "{}no static equilibrium: the constant forces on {} are not balanced by any spring \
-             (the potential energy has no stationary point{}); {expected}",
+            "{}no static equilibrium: the constant forces on {}: {why}{}{close}; {expected}",
             problem.prefix(),
             if names.is_empty() {
                 "the coordinates".to_string()
             } else {
                 names.join(", ")
             },
-            if problem.spec.is_some() {
+            if problem.spec.is_some() && !statics.nonlinear {
                 " the unknowns can reach from here"
             } else {
                 ""
