@@ -714,7 +714,11 @@ proptest! {
                 spec::reference_from_str(Path::new("reference.toml"), &reference).unwrap();
             let audit = ridegen::audit::audit(&d, &source, &parsed).unwrap();
             let e = &audit.equations[0];
-            let is_one = numerator == denominator && powers.iter().all(|(_, k)| *k == 0);
+            // The factor is 1 when the rational is and every parameter's powers cancel.
+            let net_power = |p: usize| -> i32 {
+                powers.iter().filter(|(q, _)| *q == p).map(|(_, k)| k).sum()
+            };
+            let is_one = numerator == denominator && (0..names.len()).all(|p| net_power(p) == 0);
             let expected = if is_one && extra.is_empty() { "match" } else { status };
             prop_assert_eq!(e.status.as_str(), expected, "{}", reference);
             if expected == "scaled" {
