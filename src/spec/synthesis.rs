@@ -66,7 +66,32 @@ pub enum Setting {
     SensorNoise(Option<String>),
 }
 
+impl std::fmt::Display for Setting {
+    /// Where the setting is written, as messages name it (`[synthesis.output_weights]`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Setting::PaperOutputs => "`paper_outputs` of [synthesis]",
+            Setting::GainBound => "`gain_bound` of [synthesis]",
+            Setting::DecayRate => "`decay_rate` of [synthesis]",
+            Setting::OutputWeights(_) => "[synthesis.output_weights]",
+            Setting::ControlWeights(_) => "[synthesis.control_weights]",
+            Setting::SensorNoise(_) => "[synthesis.sensor_noise]",
+        })
+    }
+}
+
 impl Setting {
+    /// The entry `name` of this setting's table (the setting itself if it has no entries).
+    pub fn entry(&self, name: &str) -> Setting {
+        let name = Some(name.to_string());
+        match self {
+            Setting::OutputWeights(_) => Setting::OutputWeights(name),
+            Setting::ControlWeights(_) => Setting::ControlWeights(name),
+            Setting::SensorNoise(_) => Setting::SensorNoise(name),
+            other => other.clone(),
+        }
+    }
+
     /// The table an entry belongs to (the setting itself if it is not an entry).
     fn table(&self) -> Setting {
         match self {

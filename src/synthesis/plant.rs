@@ -87,8 +87,8 @@ pub enum PlantError {
     UnknownName {
         /// The name.
         name: String,
-        /// The settings table.
-        table: &'static str,
+        /// The settings table (or list).
+        table: Setting,
         /// What it should be.
         what: &'static str,
         /// The names that exist.
@@ -109,8 +109,8 @@ pub enum PlantError {
     BadWeight {
         /// The entry.
         name: String,
-        /// The settings table.
-        table: &'static str,
+        /// The settings table (or list).
+        table: Setting,
         /// Its value.
         value: f64,
         /// `> 0` or `≥ 0`.
@@ -124,23 +124,9 @@ pub enum PlantError {
 impl PlantError {
     /// The `[synthesis]` setting the error is about, if it is about one.
     pub fn blames(&self) -> Option<Setting> {
-        let entry = |table: &str, name: &str| {
-            let name = Some(name.to_string());
-            if table.contains("output_weights") {
-                Some(Setting::OutputWeights(name))
-            } else if table.contains("control_weights") {
-                Some(Setting::ControlWeights(name))
-            } else if table.contains("sensor_noise") {
-                Some(Setting::SensorNoise(name))
-            } else if table.contains("paper_outputs") {
-                Some(Setting::PaperOutputs)
-            } else {
-                None
-            }
-        };
         match self {
             PlantError::UnknownName { name, table, .. }
-            | PlantError::BadWeight { name, table, .. } => entry(table, name),
+            | PlantError::BadWeight { name, table, .. } => Some(table.entry(name)),
             PlantError::MissingControlWeight { .. } => Some(Setting::ControlWeights(None)),
             PlantError::NoPerformanceOutputs { formulation, .. } => {
                 Some(if *formulation == Formulation::Paper.name() {
@@ -196,7 +182,7 @@ fn paper_output_indices(
                     .position(|m| m == n)
                     .ok_or_else(|| PlantError::UnknownName {
                         name: n.clone(),
-                        table: "`paper_outputs` of [synthesis]",
+                        table: Setting::PaperOutputs,
                         what: "a performance output",
                         known: names.join(", "),
                     })
@@ -213,7 +199,7 @@ fn rows(m: &DMatrix<f64>, idx: &[usize]) -> DMatrix<f64> {
 fn check_keys(
     map: &indexmap::IndexMap<String, f64>,
     names: &[String],
-    table: &'static str,
+    table: Setting,
     what: &'static str,
     positive: bool,
 ) -> Result<(), PlantError> {
@@ -221,7 +207,7 @@ fn check_keys(
         if !names.contains(k) {
             return Err(PlantError::UnknownName {
                 name: k.clone(),
-                table,
+                table: table.clone(),
                 what,
                 known: names.join(", "),
             });
@@ -230,7 +216,7 @@ fn check_keys(
         if !ok {
             return Err(PlantError::BadWeight {
                 name: k.clone(),
-                table,
+                table: table.clone(),
                 value: v,
                 expected: if positive { "> 0" } else { "≥ 0" },
             });
@@ -314,21 +300,21 @@ pub fn realizable_plant(
     check_keys(
         &settings.output_weights,
         &perf.names,
-        "[synthesis.output_weights]",
+        Setting::OutputWeights(None),
         "a performance output",
         false,
     )?;
     check_keys(
         &settings.control_weights,
         &ss.control_names,
-        "[synthesis.control_weights]",
+        Setting::ControlWeights(None),
         "a control",
         true,
     )?;
     check_keys(
         &settings.sensor_noise,
         &ss.measured.names,
-        "[synthesis.sensor_noise]",
+        Setting::SensorNoise(None),
         "a measured output",
         false,
     )?;
