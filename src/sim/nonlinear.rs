@@ -56,7 +56,8 @@ enum Slot {
     Other,
 }
 
-/// The values a right-hand side is evaluated at.
+/// The values a right-hand side is evaluated at (u and d as deviations from the operating
+/// point's constant inputs).
 struct Point<'a> {
     q: &'a [f64],
     qd: &'a [f64],
@@ -148,12 +149,14 @@ impl NonlinearPlant {
         })
     }
 
+    /// The value of an atom at a point, whose inputs are deviations from the operating
+    /// point's constant ones.
     fn value(&self, a: Atom, p: &Point<'_>) -> f64 {
         match (self.slots[a.symbol.0 as usize], a.order) {
             (Slot::Coordinate(i), 0) => p.q[i],
             (Slot::Coordinate(i), 1) => p.qd[i],
-            (Slot::Control(i), 0) => p.u[i],
-            (Slot::Disturbance(i), 0) => p.d[i],
+            (Slot::Control(i), 0) => self.controls_at_rest[i] + p.u[i],
+            (Slot::Disturbance(i), 0) => self.disturbances_at_rest[i] + p.d[i],
             (Slot::Disturbance(i), 1) => p.dd[i],
             _ => 0.0,
         }
@@ -224,17 +227,12 @@ impl NonlinearPlant {
                 })?;
         }
         let zeros = vec![0.0; n.max(nu).max(nd)];
-        let (u0, d0) = (&self.controls_at_rest, &self.disturbances_at_rest);
         let rest = Point {
             q: &self.equilibrium,
             qd: &zeros[..n],
-            u: u0,
-            d: d0,
+            u: &zeros[..nu],
+            d: &zeros[..nd],
             dd: &zeros[..nd],
-        };
-        // Absolute inputs: the operating point's plus the deviations.
-        let plus = |at_rest: &[f64], deviation: &[f64]| -> Vec<f64> {
-            at_rest.iter().zip(deviation).map(|(a, b)| a + b).collect()
         };
         let y0 = self.outputs(&rest);
         // State s = [q; q̇; xc]; the control law at a state and road sample.
@@ -253,8 +251,8 @@ impl NonlinearPlant {
                     let y = self.outputs(&Point {
                         q: q.as_slice(),
                         qd: qd.as_slice(),
-                        u: u0,
-                        d: &plus(d0, d),
+                        u: &zeros[..nu],
+                        d,
                         dd,
                     }) - &y0;
                     cc * s.rows(2 * n, nc) + dc * y
@@ -264,12 +262,11 @@ impl NonlinearPlant {
         let derivative = |s: &DVector<f64>, d: &[f64], dd: &[f64], t: f64| {
             let u = control(s, d, dd);
             let (q, qd) = (s.rows(0, n), s.rows(n, n));
-            let (u_absolute, d_absolute) = (plus(u0, u.as_slice()), plus(d0, d));
             let point = Point {
                 q: q.as_slice(),
                 qd: qd.as_slice(),
-                u: &u_absolute,
-                d: &d_absolute,
+                u: u.as_slice(),
+                d,
                 dd,
             };
             let qdd = self.accelerations(&point, t)?;
