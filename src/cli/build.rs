@@ -208,15 +208,15 @@ fn lock_folder(dir: &Path) -> Result<std::fs::File, CliError> {
     let path = dir.join(LOCK);
     let failed =
         |e: std::io::Error| CliError::Internal(format!("cannot lock `{}`: {e}", path.display()));
-    let mut options = std::fs::OpenOptions::new();
-    options.create(true).truncate(false).write(true);
-    #[cfg(unix)]
-    {
-        // A symbolic link planted at the name is refused, not followed.
-        use std::os::unix::fs::OpenOptionsExt;
-        options.custom_flags(libc::O_NOFOLLOW);
-    }
-    let file = options.open(&path).map_err(failed)?;
+    // A symbolic link planted at the name is refused, not followed.
+    let file = codegen::sync::no_follow(
+        std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true),
+    )
+    .open(&path)
+    .map_err(failed)?;
     match file.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => {

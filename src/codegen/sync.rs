@@ -69,10 +69,10 @@ pub fn is_generated(text: &str) -> bool {
         .is_some_and(|l| l.contains(BANNER_MARKER))
 }
 
-/// Whether `text` is ridegen's and as ridegen wrote it: its banner, and a seal that is intact
-/// (or absent: a file of a ridegen from before seals).
-fn is_unedited_generated(text: &str) -> bool {
-    is_generated(text) && seal_of(text) != Seal::Broken
+/// Whether `text` was edited since ridegen wrote it: its seal is broken (a text without a
+/// seal, of a ridegen from before seals, counts as unedited).
+fn is_edited(text: &str) -> bool {
+    seal_of(text) == Seal::Broken
 }
 
 /// The model named by a banner line: the last `(model NAME)` on it (the spec path before it
@@ -141,9 +141,8 @@ fn obsolete(
             if !is_visible_regular_file(&folder, &entry.file_name()) || expected.contains(&path) {
                 continue;
             }
-            if read(&path)?.is_some_and(|text| {
-                is_generated_for(&text, model) && seal_of(&text) != Seal::Broken
-            }) {
+            if read(&path)?.is_some_and(|text| is_generated_for(&text, model) && !is_edited(&text))
+            {
                 found.push(path);
             }
         }
@@ -213,7 +212,7 @@ pub fn write(
         if !is_generated(&text) {
             return Err(CodegenError::NotGenerated(problem.path.clone()));
         }
-        if !is_unedited_generated(&text) {
+        if is_edited(&text) {
             return Err(CodegenError::Edited(problem.path.clone()));
         }
     }
@@ -347,14 +346,17 @@ pub fn remove_stale_temporaries(folder: &Path) -> Vec<PathBuf> {
 
 /// Opens `path` for reading without following a symbolic link at it.
 fn open_no_follow(path: &Path) -> std::io::Result<std::fs::File> {
-    let mut options = std::fs::OpenOptions::new();
-    options.read(true);
+    no_follow(std::fs::OpenOptions::new().read(true)).open(path)
+}
+
+/// `options` set to refuse a symbolic link at the path (`O_NOFOLLOW`) rather than follow it.
+pub(crate) fn no_follow(options: &mut std::fs::OpenOptions) -> &mut std::fs::OpenOptions {
     #[cfg(unix)]
     {
         use std::os::unix::fs::OpenOptionsExt;
         options.custom_flags(libc::O_NOFOLLOW);
     }
-    options.open(path)
+    options
 }
 
 #[cfg(test)]

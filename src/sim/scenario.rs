@@ -168,7 +168,7 @@ impl ScenarioSettings {
                      \"L1 + L2\"",
                 ));
             }
-            let value = model.evaluate(&expanded, &|_| 0.0);
+            let value = model.evaluate_expanded(&expanded, &|_| 0.0);
             if !(value.is_finite() && value > 0.0) {
                 return Err(SpecError::at(
                     location,

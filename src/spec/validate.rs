@@ -522,8 +522,9 @@ fn generated_collisions(
 /// model whose `PREFIX_H` guard would be a standard macro).
 fn generated_reserved(file: &SpecFile, source: &SourceText) -> Option<SpecError> {
     let model = file.model.name.get_ref();
-    if let Some(longest) = generated_identifiers(model)
-        .into_iter()
+    let generated = generated_identifiers(model);
+    if let Some(longest) = generated
+        .iter()
         .filter(|g| g.contains(model.as_str()))
         .max_by_key(|g| g.chars().count())
         && longest.chars().count() > MAX_NAME_CHARS
@@ -540,7 +541,7 @@ fn generated_reserved(file: &SpecFile, source: &SourceText) -> Option<SpecError>
             ),
         });
     }
-    generated_identifiers(model)
+    generated
         .into_iter()
         .find_map(|g| reserved_by(&g).map(|r| (g, r)))
         .map(|(generated, reservation)| SpecError::Name {
