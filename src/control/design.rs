@@ -4,6 +4,35 @@
 //! ([`super::state_feedback`], [`super::output_feedback`]), the Riccati designs
 //! ([`super::realizable`]) and the paper's Theorems ([`super::paper`]) all report a
 //! [`SynthesisError`] and back off through `first_verified_level`.
+//!
+//! # Back-off
+//!
+//! No controller is built at the optimal level γ* itself. There the feasible set of the LMIs
+//! shrinks to a face that is flat in some directions (many solutions reach γ*, some with
+//! unbounded gains), the explicit formulas for the controller are ill-conditioned, and which
+//! point an interior-point method ends at depends on the processor's rounding. Every design
+//! therefore finds γ* first and then builds its controller at the fixed level
+//! γ = (1 + δ)γ* ([`DEFAULT_BACKOFF`] δ = 1 %, settable), where the problem is strictly
+//! feasible; if that controller does not verify (its closed-loop norm above γ), at
+//! (1 + 2δ)γ* and (1 + 4δ)γ*. At that level:
+//!
+//! - the Riccati designs ([`super::realizable`]) take the central controller of the DGKF
+//!   formulas, which is unique;
+//! - the LMI designs solve the LMIs at that level with no objective. Clarabel's answer to a
+//!   feasibility problem is where its homogeneous embedding's central path stops: a point
+//!   strictly inside every cone (all slacks positive), not on a face, which moves with the
+//!   rounding only as much as the path does. On the 8-DOF car with a binding gain bound
+//!   (‖K‖₂ ≤ 2e4, where the LMI route is taken), the gain differs by 1.5e-6 (Haswell kernel)
+//!   and 2.8e-4 (Prescott) relative between OpenBLAS kernels, most of it inherited from γ*
+//!   (2e-6 relative apart), which the solver's tolerances (1e-8) fix only that well on a
+//!   singular optimum.
+//!
+//! A strictly convex conditioning term at the level was tried and measured: the point of
+//! least norm ‖(Q̂, Ŷ)‖ (unique, through a second-order cone) moved the same gain by 1.8e-4
+//! and 3.4e-5 between the same kernels, took 59 % more iterations, and ended in Clarabel's
+//! `NumericalError` on a corpus plant, because the minimum-norm point lies on the boundary
+//! of the LMI, where an interior-point method determines the solution only to about the
+//! square root of its tolerances. It is not used.
 
 use nalgebra::DMatrix;
 use thiserror::Error;

@@ -126,7 +126,7 @@ pub struct OutputFeedbackOptions {
     /// itself (`backoff` = 0, and the paper's Theorem 2); a backed-off design must verify
     /// with ‖T_zw‖∞ ≤ γ exactly.
     pub verify_tol: f64,
-    /// Back-off δ ≥ 0 (module docs, "Back-off"): the controller is the central solution at
+    /// Back-off δ ≥ 0 ([`super::design`] docs, "Back-off"): the controller is built at
     /// γ = (1 + δ)γ*. Not used by the paper's Theorem 2, which has a back-off of its own.
     pub backoff: f64,
     /// Clarabel settings.
@@ -161,12 +161,12 @@ pub(crate) enum Level {
     /// Any solution with γ ≤ the level, no objective (the paper's back-off).
     AtMost(f64),
     /// Any solution with γ = the level, no objective: the back-off of the realizable design
-    /// (module docs, "Back-off").
+    /// ([`super::design`] docs, "Back-off").
     Fixed(f64),
 }
 
 /// The constraint on the γ variable of a solve: γ ≤ level (`AtMost`) or γ = level
-/// (`Central`), with `value` the variable's value at the level; nothing for `Minimize`.
+/// (`Fixed`), with `value` the variable's value at the level; nothing for `Minimize`.
 pub(crate) fn constrain_level(
     lmi: &mut LmiProblem,
     gamma: &Var,
