@@ -114,6 +114,9 @@ pub enum Requirement {
     GainBound,
     /// Every closed-loop Re λ ≤ −α.
     DecayRate,
+    /// A hard limit on an output's peak for disturbances of bounded energy
+    /// ([`super::robust`]).
+    OutputPeak,
 }
 
 /// The default back-off δ: 1 % above the optimal level, as MATLAB's `hinfsyn` leaves a

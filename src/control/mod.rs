@@ -43,6 +43,10 @@
 //!   decay rate α (A → A + αI with the same Lyapunov matrix).
 //! * Stabilizability and detectability ([`unstabilizable_modes`], [`undetectable_modes`]):
 //!   the PBH test on the modes with Re λ ≥ 0 (or ≥ −α).
+//! * Robust and constrained state feedback ([`robust_state_feedback`]): one gain for
+//!   several plants (parameter-box corners, actuator fault modes) by a common Lyapunov
+//!   matrix, with hard limits on outputs for disturbances of bounded energy
+//!   (energy-to-peak), each promise verified at every vertex.
 //! * Tustin discretization ([`tustin`]): the bilinear transform of a controller at a sample time.
 //!
 //! # Example
@@ -87,6 +91,7 @@ pub mod pbh;
 pub mod realizable;
 pub mod riccati;
 pub mod riccati_output_feedback;
+pub mod robust;
 pub mod state_feedback;
 pub mod svec;
 pub mod system;
@@ -121,6 +126,10 @@ pub use riccati::{
 pub use riccati_output_feedback::{
     CentralController, HinfOutputFeedbackOptimum, hinf_central_controller,
     hinf_output_feedback_optimal,
+};
+pub use robust::{
+    PeakCheck, PeakLimit, RobustDesign, RobustOptions, Vertex, VertexCheck, robust_state_feedback,
+    worst_case_peak,
 };
 pub use state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisOptions, hinf_state_feedback_lmi,

@@ -179,10 +179,12 @@ impl SynthError {
                 source,
                 ..
             } => match source {
-                SynthesisError::RequirementNotMet { requirement, .. } => Some(match requirement {
-                    Requirement::GainBound => Setting::GainBound,
-                    Requirement::DecayRate => Setting::DecayRate,
-                }),
+                SynthesisError::RequirementNotMet { requirement, .. } => match requirement {
+                    Requirement::GainBound => Some(Setting::GainBound),
+                    Requirement::DecayRate => Some(Setting::DecayRate),
+                    // No spec setting declares output limits yet.
+                    Requirement::OutputPeak => None,
+                },
                 SynthesisError::Lmi(
                     LmiError::Infeasible { .. } | LmiError::SolverFailed { .. },
                 ) => requirement(

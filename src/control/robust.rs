@@ -1,0 +1,823 @@
+//! Robust and constrained H∞ state feedback by LMIs: one gain u = Kx for several plants at
+//! once, with hard limits on outputs, each promise verified independently of the solver.
+//!
+//! The plants are the *vertices* of a design: the corners of a box of uncertain parameters
+//! (empty and loaded car, soft and hard tyres), re-derived at each corner, and the fault
+//! modes of the actuators (B₂ with a column scaled by the effectiveness left to that
+//! actuator). Because the closed loop is affine in the vertex data for a fixed K, a gain that
+//! keeps one Lyapunov matrix for every vertex holds on the whole convex hull of their
+//! (A, B₁, B₂, C₁, D₁₂), which is the polytopic argument of Gao, Lam and Wang (2006) and of
+//! the reliable designs; between vertices of a parameter box the data are in that hull only
+//! where they depend affinely on the parameters, so the verification also samples inside.
+//!
+//! # The LMIs (D₁₁ = 0 at every vertex)
+//!
+//! For each vertex i, with the common Q ≻ 0 and Y (K = YQ⁻¹) and μ = γ²:
+//!
+//! ```text
+//! ⎡ He(AᵢQ + B₂ᵢY) + 2αQ + B₁ᵢB₁ᵢᵀ    QC₁ᵢᵀ + YᵀD₁₂ᵢᵀ ⎤
+//! ⎣ C₁ᵢQ + D₁₂ᵢY                      −μ I            ⎦ ≺ 0
+//! ```
+//!
+//! (the bounded-real lemma in the form without D₁₁ of [`super::state_feedback`], decay rate
+//! α as there). With P = Q⁻¹ it says d/dt (xᵀPx) < wᵀw − zᵀz/γ² along every trajectory of
+//! vertex i, so: ‖T_zw‖∞ < γ, and from x(0) = 0, xᵀPx < ∫wᵀw ≤ E for every disturbance of
+//! energy at most E.
+//!
+//! # Hard limits (energy-to-peak)
+//!
+//! An output z_j = c_j x + d_j u (a suspension travel, a dynamic tyre load, an actuator force)
+//! with the limit |z_j(t)| ≤ L_j for all disturbances with ∫wᵀw ≤ E: by Cauchy–Schwarz,
+//! |z_j|² ≤ (c_j + d_jK) Q (c_j + d_jK)ᵀ · xᵀPx, so it holds if
+//!
+//! ```text
+//! ⎡ L_j²/E              c_jQ + d_jY ⎤
+//! ⎣ (c_jQ + d_jY)ᵀ      Q           ⎦ ⪰ 0
+//! ```
+//!
+//! (Chen and Guo, "Constrained H∞ control of active suspensions: an LMI approach", IEEE
+//! Trans. Control Syst. Technol. 13, 2005; the generalized-H₂ bound). The limit is tightened
+//! by a relative 1e-4 in the LMI so that the controller meets L_j itself.
+//!
+//! # Verification
+//!
+//! At every vertex, independently of Clarabel: A + B₂K certified Hurwitz (and as fast as α),
+//! ‖T_zw‖∞ ≤ γ by Bruinsma–Steinbuch, and the exact worst-case peak of each limited output,
+//! sup |z_j(t)| over ∫wᵀw ≤ E, which for one output is √(E · c̄ W c̄ᵀ) with c̄ = c_j + d_jK and
+//! W the controllability Gramian of (A + B₂K, B₁) (A_cl W + W A_clᵀ + B₁B₁ᵀ = 0), at most L_j.
+//! A promise not kept is an error naming it.
+//!
+//! # Scaling and back-off
+//!
+//! The LMIs are solved in the coordinates of [`PlantScaling`] computed on the first vertex
+//! (the same change of coordinates for all, so that one Q serves every vertex), with μ in
+//! units of the first vertex's open-loop norm, as in [`super::state_feedback`]. γ* is the
+//! minimum of μ; the controller is the feasibility point at (1 + δ)γ* ([`super::design`]
+//! docs, "Back-off").
+
+use nalgebra::DMatrix;
+
+use super::design::{
+    DEFAULT_BACKOFF, REQUIREMENT_MARGIN, Requirement, SynthesisError, certified_max_real,
+    check_backoff, check_common_options, check_decay_rate, first_verified_level,
+    tightened_decay_rate,
+};
+use super::hinf_norm::hinf_norm;
+use super::linalg;
+use super::lmi::{LmiError, LmiProblem, LmiSolution, MatExpr, SolveOptions, Var};
+use super::riccati::lyapunov;
+use super::state_feedback::PlantScaling;
+use super::system::GeneralizedPlant;
+
+/// An output with a hard limit: z = c x + d u, |z(t)| ≤ `limit` for every disturbance of
+/// energy at most [`RobustOptions::disturbance_energy`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeakLimit {
+    /// Its name, for reports and errors.
+    pub name: String,
+    /// c (1 × n).
+    pub c: DMatrix<f64>,
+    /// d (1 × n_u).
+    pub d: DMatrix<f64>,
+    /// The limit L > 0, in the output's units.
+    pub limit: f64,
+}
+
+/// One plant the gain must serve: a corner of the parameter box, a fault mode, or both.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vertex {
+    /// Its name, for reports and errors (e.g. `m_s = 1.25·nominal, FL failed`).
+    pub name: String,
+    /// The generalized plant (D₁₁ = 0).
+    pub plant: GeneralizedPlant,
+    /// The limited outputs at this vertex (their c and d may differ between vertices).
+    pub peaks: Vec<PeakLimit>,
+}
+
+/// Options of [`robust_state_feedback`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustOptions {
+    /// The bound E on the disturbance energy ∫wᵀw dt that the hard limits hold for (in the
+    /// units of w squared times seconds). Needed when a vertex has a [`PeakLimit`].
+    pub disturbance_energy: Option<f64>,
+    /// Guaranteed decay rate α ≥ 0 at every vertex.
+    pub decay_rate: f64,
+    /// Strictness margin ε of the LMIs (scaled units).
+    pub margin: f64,
+    /// Back-off δ ([`super::design`] docs, "Back-off").
+    pub backoff: f64,
+    /// Clarabel settings.
+    pub solver: SolveOptions,
+}
+
+impl Default for RobustOptions {
+    fn default() -> Self {
+        RobustOptions {
+            disturbance_energy: None,
+            decay_rate: 0.0,
+            margin: 1e-6,
+            backoff: DEFAULT_BACKOFF,
+            solver: SolveOptions::default(),
+        }
+    }
+}
+
+/// What the final gain does at one vertex, computed independently of the LMI solver.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VertexCheck {
+    /// The vertex's name.
+    pub name: String,
+    /// ‖T_zw‖∞ of its closed loop (≤ γ).
+    pub closed_loop_norm: f64,
+    /// Largest Re λ(A + B₂K) (< −α).
+    pub max_real: f64,
+    /// The worst-case peak of each limited output, in the order of [`Vertex::peaks`].
+    pub peaks: Vec<PeakCheck>,
+}
+
+/// The exact worst-case peak of a limited output at one vertex.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeakCheck {
+    /// The output's name.
+    pub name: String,
+    /// The limit asked for.
+    pub limit: f64,
+    /// sup |z(t)| over every disturbance of energy at most E (≤ `limit`).
+    pub worst_peak: f64,
+}
+
+/// Result of [`robust_state_feedback`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustDesign {
+    /// The gain of u = Kx, common to every vertex.
+    pub k: DMatrix<f64>,
+    /// The level γ guaranteed at every vertex: the back-off above `gamma_reached`.
+    pub gamma: f64,
+    /// The optimum γ* of the LMIs (the best one common Lyapunov matrix allows).
+    pub gamma_reached: f64,
+    /// ‖K‖₂.
+    pub gain_norm: f64,
+    /// Every vertex, verified.
+    pub vertices: Vec<VertexCheck>,
+    /// Interior-point iterations of the final solve.
+    pub iterations: u32,
+}
+
+/// Whether a solve has the H∞ level's LMI block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Level {
+    /// The bounded-real LMIs with γ² = μ a variable.
+    Any,
+    /// Only their (1,1) blocks: the energy bound xᵀQ⁻¹x ≤ ∫wᵀw, for γ → ∞.
+    Unbounded,
+}
+
+/// The LMIs of one solve and their variables.
+struct RobustLmi {
+    problem: LmiProblem,
+    q: Var,
+    y: Var,
+    /// γ²/γ_ref².
+    mu: Var,
+}
+
+/// What every solve of one design shares: the scaled vertices and the units.
+struct Setup {
+    scaling: PlantScaling,
+    scaled: Vec<GeneralizedPlant>,
+    /// The factor σ of Q = σ T Q̂ T, Y = σ S_u Ŷ T (s_w⁻²), as in the state feedback.
+    sigma: f64,
+    /// The unit of γ (the first vertex's open-loop norm, or 1).
+    gamma_ref: f64,
+}
+
+/// One gain u = Kx that keeps every vertex stable (decay rate α), with ‖T_zw‖∞ ≤ γ and every
+/// hard limit met at every vertex, for the least such γ (backed off by δ); see the module
+/// docs. Errors: limits that no level can meet (the LMIs of the limits and the energy bound
+/// alone are infeasible) are `RequirementNotMet` with [`Requirement::OutputPeak`]; a promise
+/// the final gain does not keep is `RequirementNotMet` (limits, decay rate) or
+/// `VerificationFailed` (norm); the LMIs' own failures are `Lmi`. Limits that force γ far
+/// above the open-loop norm (an order of magnitude on the quarter car of the tests) can end
+/// the minimizing solve in Clarabel's `InsufficientProgress`.
+pub fn robust_state_feedback(
+    vertices: &[Vertex],
+    opts: &RobustOptions,
+) -> Result<RobustDesign, SynthesisError> {
+    check_common_options(opts.margin, 0.0, opts.decay_rate)?;
+    check_backoff(opts.backoff)?;
+    let setup = Setup::new(vertices, opts)?;
+    let mut stage1 = setup.build(vertices, opts, Level::Any)?;
+    stage1.problem.minimize(&stage1.mu.expr())?;
+    let sol = match stage1.problem.solve(&opts.solver) {
+        Ok(sol) => sol,
+        // Near infeasible limits the least γ grows without bound and Clarabel may stop
+        // without a certificate; the LMIs without the H∞ level tell whether any γ works.
+        Err(first @ (LmiError::SolverFailed { .. } | LmiError::Infeasible { .. }))
+            if vertices.iter().any(|v| !v.peaks.is_empty()) =>
+        {
+            let limits_only = setup.build(vertices, opts, Level::Unbounded)?;
+            return Err(match limits_only.problem.solve(&opts.solver) {
+                Err(LmiError::Infeasible { .. }) => SynthesisError::RequirementNotMet {
+                    requirement: Requirement::OutputPeak,
+                    message: format!(
+                        "the output limits cannot be met together for disturbances of \
+                         energy {:e} at every vertex, whatever the H∞ level (the LMIs of \
+                         the limits and the energy bound alone are infeasible): raise a \
+                         limit or lower the energy",
+                        opts.disturbance_energy.unwrap_or(0.0)
+                    ),
+                },
+                _ => first.into(),
+            });
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let gamma_opt = setup.gamma_ref * sol.scalar(&stage1.mu)?.max(0.0).sqrt();
+    let design = first_verified_level(gamma_opt, opts.backoff, |level| {
+        let mut stage2 = setup.build(vertices, opts, Level::Any)?;
+        let fixed = (level / setup.gamma_ref).powi(2);
+        stage2.problem.zero(
+            &stage2
+                .mu
+                .expr()
+                .add_constant(&DMatrix::from_element(1, 1, -fixed))?,
+        )?;
+        let sol = stage2.problem.solve(&opts.solver)?;
+        match setup.verified(vertices, opts, &stage2, &sol, level) {
+            Ok(design) => Ok(Ok(design)),
+            Err(e @ SynthesisError::VerificationFailed { .. }) => Ok(Err(e)),
+            Err(e) => Err(e),
+        }
+    })?;
+    Ok(RobustDesign {
+        gamma_reached: gamma_opt,
+        ..design
+    })
+}
+
+impl Setup {
+    fn new(vertices: &[Vertex], opts: &RobustOptions) -> Result<Setup, SynthesisError> {
+        let first = vertices.first().ok_or(SynthesisError::InvalidOption(
+            "a robust design needs at least one vertex",
+        ))?;
+        let dims = |p: &GeneralizedPlant| {
+            (
+                p.nstates(),
+                p.ndisturbances(),
+                p.ncontrols(),
+                p.nperformance(),
+            )
+        };
+        let (n, _, nu, _) = dims(&first.plant);
+        for v in vertices {
+            if dims(&v.plant) != dims(&first.plant) {
+                return Err(SynthesisError::Unsupported(format!(
+                    "vertex `{}` has (states, disturbances, controls, outputs) = {:?}, \
+                     the first vertex `{}` {:?}: every vertex must be the same plant",
+                    v.name,
+                    dims(&v.plant),
+                    first.name,
+                    dims(&first.plant)
+                )));
+            }
+            if v.plant.d11().iter().any(|&x| x != 0.0) {
+                return Err(SynthesisError::Unsupported(format!(
+                    "vertex `{}` has D11 ≠ 0 (a disturbance reaches a performance output \
+                     directly); the robust design needs D11 = 0",
+                    v.name
+                )));
+            }
+            for p in &v.peaks {
+                if p.c.shape() != (1, n) || p.d.shape() != (1, nu) {
+                    return Err(SynthesisError::Unsupported(format!(
+                        "limited output `{}` at vertex `{}`: c is {:?} and d {:?}, expected \
+                         (1, {n}) and (1, {nu})",
+                        p.name,
+                        v.name,
+                        p.c.shape(),
+                        p.d.shape()
+                    )));
+                }
+                if !(p.limit.is_finite() && p.limit > 0.0)
+                    || p.c.iter().chain(p.d.iter()).any(|x| !x.is_finite())
+                {
+                    return Err(SynthesisError::Unsupported(format!(
+                        "limited output `{}` at vertex `{}`: the limit must be finite and \
+                         positive, and c, d finite (limit {})",
+                        p.name, v.name, p.limit
+                    )));
+                }
+            }
+        }
+        if vertices.iter().any(|v| !v.peaks.is_empty()) {
+            match opts.disturbance_energy {
+                Some(e) if e.is_finite() && e > 0.0 => {}
+                _ => {
+                    return Err(SynthesisError::InvalidOption(
+                        "hard output limits need a disturbance energy bound, finite and > 0",
+                    ));
+                }
+            }
+        }
+        let scaling = PlantScaling::compute(&first.plant);
+        let scaled = vertices
+            .iter()
+            .map(|v| scaling.apply(&v.plant))
+            .collect::<Result<Vec<_>, _>>()?;
+        let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
+        let sigma = if sw_max > 0.0 {
+            1.0 / (sw_max * sw_max)
+        } else {
+            1.0
+        };
+        let gamma_ref = match hinf_norm(&first.plant.open_loop()) {
+            Ok(norm) if norm.value.is_finite() && norm.value > 0.0 => norm.value,
+            _ => 1.0,
+        };
+        Ok(Setup {
+            scaling,
+            scaled,
+            sigma,
+            gamma_ref,
+        })
+    }
+
+    /// The LMIs of the module docs for every vertex, in the scaled coordinates; with
+    /// [`Level::Unbounded`] the dissipation inequality without the H∞ level (γ → ∞), which
+    /// with the limits says whether any level can meet them.
+    fn build(
+        &self,
+        vertices: &[Vertex],
+        opts: &RobustOptions,
+        level: Level,
+    ) -> Result<RobustLmi, SynthesisError> {
+        let sp0 = &self.scaled[0];
+        let (n, nu) = (sp0.nstates(), sp0.ncontrols());
+        let mut lmi = LmiProblem::new();
+        lmi.set_strict_margin(opts.margin)?;
+        let q = lmi.symmetric(n);
+        let y = lmi.full(nu, n);
+        let mu = lmi.scalar();
+        let (qe, ye) = (q.expr(), y.expr());
+        let alpha = tightened_decay_rate(opts.decay_rate);
+        let eps = opts.margin;
+        let (sigma, gamma_ref) = (self.sigma, self.gamma_ref);
+        let s = &self.scaling;
+        for sp in &self.scaled {
+            // [He(ÂQ̂ + B̂₂Ŷ) + 2αQ̂ + B̂₁S_w⁻²B̂₁ᵀ/σ, Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ; ∗, −μ γ_ref² S_z⁻²/σ]:
+            // the LMI in the plant's units after the congruences of the scaling.
+            let m11 = qe
+                .left_mul(sp.a())?
+                .add(&ye.left_mul(sp.b2())?)?
+                .plus_transpose()?
+                .add(&qe.scale(2.0 * alpha))?
+                .add_constant(&(DMatrix::identity(n, n) * eps))?;
+            let b1w = sp.b1()
+                * DMatrix::from_diagonal(&s.disturbance.map(|v| 1.0 / (v * v * sigma)))
+                * sp.b1().transpose();
+            let m12 = qe
+                .right_mul(&sp.c1().transpose())?
+                .add(&ye.transpose().right_mul(&sp.d12().transpose())?)?;
+            let szm2 = DMatrix::from_diagonal(
+                &s.performance
+                    .map(|v| -(1.0 + eps) * gamma_ref * gamma_ref / (v * v * sigma)),
+            );
+            let m11 = m11.add_constant(&b1w)?;
+            let m = match level {
+                Level::Any => MatExpr::sym_block(&[
+                    vec![Some(m11), Some(m12)],
+                    vec![None, Some(mu.expr().scalar_times(&szm2)?)],
+                ])?,
+                Level::Unbounded => m11,
+            };
+            lmi.nsd(&m)?;
+        }
+        // Q̂ ≻ 0.
+        lmi.pd(&qe)?;
+        // Hard limits: [1, v; vᵀ, Q̂] ⪰ 0 with v = (ĉQ̂ + d̂Ŷ)·√(σE)/L (module docs, with
+        // Q = σTQ̂T, Y = σS_uŶT, ĉ = cT, d̂ = dS_u).
+        let t = DMatrix::from_diagonal(&s.state);
+        let su = DMatrix::from_diagonal(&s.control);
+        let energy = opts.disturbance_energy.unwrap_or(0.0);
+        for vertex in vertices {
+            for p in &vertex.peaks {
+                let limit = p.limit * (1.0 - REQUIREMENT_MARGIN);
+                let factor = (sigma * energy).sqrt() / limit;
+                let v = qe
+                    .left_mul(&(&p.c * &t * factor))?
+                    .add(&ye.left_mul(&(&p.d * &su * factor))?)?;
+                let block = MatExpr::sym_block(&[
+                    vec![Some(MatExpr::scalar_constant(1.0)), Some(v)],
+                    vec![None, Some(qe.clone())],
+                ])?;
+                lmi.psd(&block)?;
+            }
+        }
+        Ok(RobustLmi {
+            problem: lmi,
+            q,
+            y,
+            mu,
+        })
+    }
+
+    /// The gain of a solution, checked at every vertex (module docs, "Verification").
+    fn verified(
+        &self,
+        vertices: &[Vertex],
+        opts: &RobustOptions,
+        lmi: &RobustLmi,
+        sol: &LmiSolution,
+        gamma: f64,
+    ) -> Result<RobustDesign, SynthesisError> {
+        let (qhat, yhat) = (sol.value(&lmi.q)?, sol.value(&lmi.y)?);
+        let khat_t = linalg::solve(&qhat, &yhat.transpose()).ok_or(SynthesisError::SingularQ)?;
+        let s = &self.scaling;
+        let k = DMatrix::from_diagonal(&s.control)
+            * khat_t.transpose()
+            * DMatrix::from_diagonal(&s.state.map(|v| 1.0 / v));
+        let energy = opts.disturbance_energy.unwrap_or(0.0);
+        let mut checks = Vec::with_capacity(vertices.len());
+        for vertex in vertices {
+            let cl = vertex.plant.closed_loop(&k)?;
+            let max_real = certified_max_real(cl.a())?;
+            check_decay_rate(max_real, opts.decay_rate).map_err(|e| at_vertex(e, vertex))?;
+            let norm = hinf_norm(&cl)?.value;
+            if norm > gamma {
+                return Err(SynthesisError::VerificationFailed {
+                    gamma,
+                    closed_loop: norm,
+                });
+            }
+            let peaks = vertex
+                .peaks
+                .iter()
+                .map(|p| {
+                    let worst_peak =
+                        worst_case_peak(cl.a(), vertex.plant.b1(), &(&p.c + &p.d * &k), energy)?;
+                    if worst_peak > p.limit {
+                        return Err(SynthesisError::RequirementNotMet {
+                            requirement: Requirement::OutputPeak,
+                            message: format!(
+                                "at vertex `{}`, `{}` reaches {worst_peak:.6e} for a disturbance \
+                                 of energy {energy:e}, above its limit {}",
+                                vertex.name, p.name, p.limit
+                            ),
+                        });
+                    }
+                    Ok(PeakCheck {
+                        name: p.name.clone(),
+                        limit: p.limit,
+                        worst_peak,
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            checks.push(VertexCheck {
+                name: vertex.name.clone(),
+                closed_loop_norm: norm,
+                max_real,
+                peaks,
+            });
+        }
+        let gain_norm = linalg::sigma_max(&k)
+            .ok_or(SynthesisError::Reconstruction("the SVD of K failed".into()))?;
+        Ok(RobustDesign {
+            k,
+            gamma,
+            gamma_reached: gamma,
+            gain_norm,
+            vertices: checks,
+            iterations: sol.iterations,
+        })
+    }
+}
+
+/// A decay-rate error said at the vertex where it happened.
+fn at_vertex(e: SynthesisError, vertex: &Vertex) -> SynthesisError {
+    match e {
+        SynthesisError::RequirementNotMet {
+            requirement,
+            message,
+        } => SynthesisError::RequirementNotMet {
+            requirement,
+            message: format!("at vertex `{}`, {message}", vertex.name),
+        },
+        other => other,
+    }
+}
+
+/// sup |c̄ x(t)| over every input of energy ∫wᵀw ≤ E for ẋ = A_cl x + B₁w, x(0) = 0, A_cl
+/// Hurwitz: √(E · c̄ W c̄ᵀ) with W the controllability Gramian (A_cl W + W A_clᵀ + B₁B₁ᵀ = 0).
+/// The supremum is approached by w(t) = B₁ᵀe^{A_clᵀ(T−t)}c̄ᵀ (scaled to energy E) as T → ∞.
+pub fn worst_case_peak(
+    a_cl: &DMatrix<f64>,
+    b1: &DMatrix<f64>,
+    c_bar: &DMatrix<f64>,
+    energy: f64,
+) -> Result<f64, SynthesisError> {
+    let gramian = lyapunov(&a_cl.transpose(), &(b1 * b1.transpose()))
+        .map_err(|e| SynthesisError::Reconstruction(format!("controllability Gramian: {e}")))?;
+    let value = (c_bar * gramian * c_bar.transpose())[(0, 0)];
+    Ok((energy * value.max(0.0)).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::riccati::{GammaIterationOptions, hinf_state_feedback_optimal};
+
+    fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
+        DMatrix::from_row_slice(r, c, v)
+    }
+
+    /// Quarter car with sprung mass `ms`: x = [z_s − z_u, ż_s, z_u − z_r, ż_u], w = ż_r,
+    /// u = actuator force between the masses, z = [z̈_s; ρu]. The outputs limited below:
+    /// the suspension travel x₁ and the force u.
+    fn quarter_car(ms: f64, effectiveness: f64) -> GeneralizedPlant {
+        let (mu, ks, cs, kt, rho) = (40.0, 20000.0, 1000.0, 190000.0, 1e-3);
+        let a = mat(
+            4,
+            4,
+            &[
+                0.0,
+                1.0,
+                0.0,
+                -1.0, //
+                -ks / ms,
+                -cs / ms,
+                0.0,
+                cs / ms, //
+                0.0,
+                0.0,
+                0.0,
+                1.0, //
+                ks / mu,
+                cs / mu,
+                -kt / mu,
+                -cs / mu,
+            ],
+        );
+        let b1 = mat(4, 1, &[0.0, 0.0, -1.0, 0.0]);
+        // The actuator delivers `effectiveness` times the force asked for; ρ weighs the
+        // force asked for.
+        let b2 = mat(4, 1, &[0.0, 1.0 / ms, 0.0, -1.0 / mu]) * effectiveness;
+        let c1 = mat(
+            2,
+            4,
+            &[-ks / ms, -cs / ms, 0.0, cs / ms, 0.0, 0.0, 0.0, 0.0],
+        );
+        let d12 = mat(2, 1, &[effectiveness / ms, rho]);
+        GeneralizedPlant::without_feedthrough(a, b1, b2, c1, d12).unwrap()
+    }
+
+    fn vertex(name: &str, plant: GeneralizedPlant, peaks: Vec<PeakLimit>) -> Vertex {
+        Vertex {
+            name: name.into(),
+            plant,
+            peaks,
+        }
+    }
+
+    fn travel(limit: f64) -> PeakLimit {
+        PeakLimit {
+            name: "travel".into(),
+            c: mat(1, 4, &[1.0, 0.0, 0.0, 0.0]),
+            d: mat(1, 1, &[0.0]),
+            limit,
+        }
+    }
+
+    fn force(limit: f64) -> PeakLimit {
+        PeakLimit {
+            name: "force".into(),
+            c: mat(1, 4, &[0.0; 4]),
+            d: mat(1, 1, &[1.0]),
+            limit,
+        }
+    }
+
+    fn riccati_optimum(plant: &GeneralizedPlant) -> f64 {
+        hinf_state_feedback_optimal(
+            plant,
+            &GammaIterationOptions {
+                rel_tol: 1e-9,
+                ..GammaIterationOptions::default()
+            },
+        )
+        .unwrap()
+        .gamma_optimal
+    }
+
+    /// With one vertex and no limits the design is the ordinary one: γ* is the Riccati
+    /// optimum (to the solver's accuracy on this flat optimum), γ the back-off above it.
+    #[test]
+    fn one_vertex_without_limits_is_the_optimal_state_feedback() {
+        let plant = quarter_car(300.0, 1.0);
+        let optimum = riccati_optimum(&plant);
+        let d = robust_state_feedback(
+            &[vertex("nominal", plant, vec![])],
+            &RobustOptions::default(),
+        )
+        .unwrap();
+        assert!(
+            (d.gamma_reached - optimum).abs() <= 2e-3 * optimum,
+            "{} against {optimum}",
+            d.gamma_reached
+        );
+        assert!((d.gamma - 1.01 * d.gamma_reached).abs() <= 1e-12 * d.gamma);
+        assert!(d.vertices[0].closed_loop_norm <= d.gamma);
+    }
+
+    /// A common gain for an empty and a loaded car: it cannot beat the harder vertex's own
+    /// optimum, and every vertex keeps the level; the verification is at every vertex.
+    #[test]
+    fn a_common_gain_serves_every_vertex() {
+        let (empty, loaded) = (quarter_car(250.0, 1.0), quarter_car(400.0, 1.0));
+        let worst_alone = riccati_optimum(&empty).max(riccati_optimum(&loaded));
+        let d = robust_state_feedback(
+            &[
+                vertex("empty", empty.clone(), vec![]),
+                vertex("loaded", loaded.clone(), vec![]),
+            ],
+            &RobustOptions {
+                decay_rate: 0.5,
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(d.gamma_reached >= worst_alone * (1.0 - 1e-3));
+        for (check, plant) in d.vertices.iter().zip([&empty, &loaded]) {
+            let cl = plant.closed_loop(&d.k).unwrap();
+            let norm = hinf_norm(&cl).unwrap().value;
+            assert!(norm <= d.gamma, "{}: {norm} > {}", check.name, d.gamma);
+            assert!(check.max_real < -0.5);
+        }
+        // Between the vertices (the data are affine in 1/m_s, so the hull is the segment of
+        // 1/m_s) the same gain holds as well.
+        for ms in [280.0, 320.0, 360.0] {
+            let cl = quarter_car(ms, 1.0).closed_loop(&d.k).unwrap();
+            assert!(hinf_norm(&cl).unwrap().value <= d.gamma, "m_s = {ms}");
+        }
+    }
+
+    /// A failed-in-part actuator is a vertex of its own: the gain stays stabilizing with
+    /// half the force.
+    #[test]
+    fn a_fault_mode_is_a_vertex() {
+        let d = robust_state_feedback(
+            &[
+                vertex("healthy", quarter_car(300.0, 1.0), vec![]),
+                vertex("half force", quarter_car(300.0, 0.5), vec![]),
+            ],
+            &RobustOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(d.vertices.len(), 2);
+        assert!(d.vertices.iter().all(|v| v.closed_loop_norm <= d.gamma));
+    }
+
+    /// Limits on travel and force that the unconstrained design violates: the constrained
+    /// design meets them (by the exact worst-case peak, not the LMI's bound), at a higher γ.
+    #[test]
+    fn hard_limits_are_met_and_cost_performance() {
+        let plant = quarter_car(300.0, 1.0);
+        let energy = 1e-2; // ∫ż_r² dt in m²/s
+        let free = robust_state_feedback(
+            &[vertex("nominal", plant.clone(), vec![])],
+            &RobustOptions::default(),
+        )
+        .unwrap();
+        let cl = plant.closed_loop(&free.k).unwrap();
+        let peak = |c: &DMatrix<f64>, d: &DMatrix<f64>| {
+            worst_case_peak(cl.a(), plant.b1(), &(c + d * &free.k), energy).unwrap()
+        };
+        let free_travel = peak(&travel(1.0).c, &travel(1.0).d);
+        let free_force = peak(&force(1.0).c, &force(1.0).d);
+        // (Tighter pairs, e.g. 0.6 and 1.5 times, need γ an order of magnitude above the
+        // open-loop norm, where the minimizing solve ends in `InsufficientProgress`.)
+        let (travel_limit, force_limit) = (0.8 * free_travel, 2.0 * free_force);
+        let limited = robust_state_feedback(
+            &[vertex(
+                "nominal",
+                plant.clone(),
+                vec![travel(travel_limit), force(force_limit)],
+            )],
+            &RobustOptions {
+                disturbance_energy: Some(energy),
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap();
+        let peaks = &limited.vertices[0].peaks;
+        assert!(peaks[0].worst_peak <= travel_limit, "{peaks:?}");
+        assert!(peaks[1].worst_peak <= force_limit, "{peaks:?}");
+        assert!(limited.gamma_reached > free.gamma_reached * (1.0 + 1e-3));
+        // The peaks reported are the plant's: recomputed from the gain.
+        let cl = plant.closed_loop(&limited.k).unwrap();
+        let recomputed = worst_case_peak(
+            cl.a(),
+            plant.b1(),
+            &(&travel(1.0).c + &travel(1.0).d * &limited.k),
+            energy,
+        )
+        .unwrap();
+        assert!((recomputed - peaks[0].worst_peak).abs() <= 1e-9 * recomputed);
+    }
+
+    /// A travel limit no gain can meet for that energy is said to be one, whatever γ.
+    #[test]
+    fn impossible_limits_are_infeasible() {
+        let e = robust_state_feedback(
+            &[vertex(
+                "nominal",
+                quarter_car(300.0, 1.0),
+                vec![travel(1e-9)],
+            )],
+            &RobustOptions {
+                disturbance_energy: Some(1.0),
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SynthesisError::RequirementNotMet {
+                    requirement: Requirement::OutputPeak,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn bad_designs_are_errors() {
+        let plant = quarter_car(300.0, 1.0);
+        assert!(robust_state_feedback(&[], &RobustOptions::default()).is_err());
+        // Limits without an energy bound.
+        assert!(matches!(
+            robust_state_feedback(
+                &[vertex("v", plant.clone(), vec![travel(0.1)])],
+                &RobustOptions::default()
+            ),
+            Err(SynthesisError::InvalidOption(_))
+        ));
+        // A limit of the wrong shape, and a negative one.
+        let mut wrong = travel(0.1);
+        wrong.c = mat(1, 3, &[1.0, 0.0, 0.0]);
+        let opts = RobustOptions {
+            disturbance_energy: Some(1.0),
+            ..RobustOptions::default()
+        };
+        for p in [wrong, travel(-1.0)] {
+            assert!(matches!(
+                robust_state_feedback(&[vertex("v", plant.clone(), vec![p])], &opts),
+                Err(SynthesisError::Unsupported(_))
+            ));
+        }
+    }
+
+    /// The worst-case peak against the input that attains it: w(t) = B₁ᵀe^{A_clᵀ(T−t)}c̄ᵀ
+    /// over a long horizon T, scaled to energy E, simulated (exact discretization of the
+    /// first-order hold is not needed: the integral is evaluated by the Gramian's own
+    /// definition on a fine grid), reaches the formula's value; random inputs of the same
+    /// energy stay below it.
+    #[test]
+    fn worst_case_peak_is_attained_and_not_exceeded() {
+        let a = mat(2, 2, &[0.0, 1.0, -4.0, -0.8]);
+        let b = mat(2, 1, &[0.0, 1.0]);
+        let c = mat(1, 2, &[1.0, 0.0]);
+        let energy = 2.0;
+        let bound = worst_case_peak(&a, &b, &c, energy).unwrap();
+        // z(T) = ∫₀ᵀ c e^{A(T−t)} B w(t) dt; with h(s) = c e^{As}B the worst input is
+        // w(t) ∝ h(T − t) and z(T) = √E ‖h‖_{L²(0,T)}.
+        let (dt, steps) = (1e-3, 40_000);
+        let step = (a.clone() * dt).exp();
+        let mut x = b.clone();
+        let mut h = Vec::with_capacity(steps);
+        for _ in 0..steps {
+            h.push((&c * &x)[(0, 0)]);
+            x = &step * x;
+        }
+        let l2: f64 = (h.iter().map(|v| v * v).sum::<f64>() * dt).sqrt();
+        let attained = energy.sqrt() * l2;
+        assert!(
+            (attained - bound).abs() <= 2e-3 * bound,
+            "{attained} vs {bound}"
+        );
+        // Random inputs of energy E: z(T) = Σ h(T − t) w(t) dt by the same kernel.
+        let mut rng = crate::control::test_support::lcg(7);
+        for _ in 0..20 {
+            let w: Vec<f64> = (0..steps).map(|_| rng()).collect();
+            let scale = (energy / (w.iter().map(|v| v * v).sum::<f64>() * dt)).sqrt();
+            let z: f64 = h
+                .iter()
+                .rev()
+                .zip(&w)
+                .map(|(hv, wv)| hv * wv * scale * dt)
+                .sum();
+            assert!(z.abs() <= bound * (1.0 + 1e-9));
+        }
+    }
+}
