@@ -47,6 +47,8 @@
 //!   several plants (parameter-box corners, actuator fault modes) by a common Lyapunov
 //!   matrix, with hard limits on outputs for disturbances of bounded energy
 //!   (energy-to-peak), each promise verified at every vertex.
+//! * Frequency weights by state augmentation ([`weight_output`], [`actuator_bandwidth`]): a
+//!   performance output through a filter (W_k), an actuator through ω/(s + ω).
 //! * Tustin discretization ([`tustin`]): the bilinear transform of a controller at a sample time.
 //!
 //! # Example
@@ -95,6 +97,7 @@ pub mod robust;
 pub mod state_feedback;
 pub mod svec;
 pub mod system;
+pub mod weighting;
 
 pub use controller::Controller;
 pub use design::{DEFAULT_BACKOFF, Requirement, SynthesisError};
@@ -136,6 +139,7 @@ pub use state_feedback::{
 };
 pub use svec::{SvecError, smat, svec};
 pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
+pub use weighting::{actuator_bandwidth, weight_output, weight_output_of};
 
 // Clarabel references `blas_src`/`lapack_src` itself; naming them here as well makes the
 // link to the system OpenBLAS explicit and independent of Clarabel's internals.

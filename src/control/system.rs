@@ -51,6 +51,16 @@ pub enum SystemError {
     /// well-posed.
     #[error("the feedback loop is ill-posed: I − Dc·D22 is singular")]
     IllPosedLoop,
+    /// An index of a row, column or channel beyond the plant's.
+    #[error("{what} {index} is out of range: there are {len}")]
+    IndexOutOfRange {
+        /// What is indexed.
+        what: &'static str,
+        /// The index given.
+        index: usize,
+        /// How many there are.
+        len: usize,
+    },
 }
 
 fn check(
