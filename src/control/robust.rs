@@ -53,7 +53,7 @@
 //! (the same change of coordinates for all, so that one Q serves every vertex), with μ in
 //! units of the first vertex's open-loop norm, as in [`super::state_feedback`]. γ* is the
 //! minimum of μ; the controller is the feasibility point at (1 + δ)γ* ([`super::design`]
-//! docs, "Back-off").
+//! docs, "Back-off"). Clarabel's `AlmostSolved` is accepted (the design is verified anyway).
 
 use nalgebra::DMatrix;
 
@@ -67,7 +67,7 @@ use super::linalg;
 use super::lmi::{LmiError, LmiProblem, LmiSolution, MatExpr, SolveOptions, Var};
 use super::riccati::lyapunov;
 use super::state_feedback::PlantScaling;
-use super::system::GeneralizedPlant;
+use super::system::{GeneralizedPlant, SystemError};
 
 /// An output with a hard limit: z = c x + d u, |z(t)| ≤ `limit` for every disturbance of
 /// energy at most [`RobustOptions::disturbance_energy`].
@@ -206,9 +206,16 @@ pub fn robust_state_feedback(
     check_common_options(opts.margin, 0.0, opts.decay_rate)?;
     check_backoff(opts.backoff)?;
     let setup = Setup::new(vertices, opts)?;
+    // Clarabel's `AlmostSolved` (its tolerances met to a factor of a few, seen at 1.3e-8
+    // against 1e-8 with three vertices) is accepted: γ* is then known to about that
+    // accuracy, and the controller is verified at every vertex whatever the solver says.
+    let solver = SolveOptions {
+        accept_almost_solved: true,
+        ..opts.solver.clone()
+    };
     let mut stage1 = setup.build(vertices, opts, Level::Any)?;
     stage1.problem.minimize(&stage1.mu.expr())?;
-    let sol = match stage1.problem.solve(&opts.solver) {
+    let sol = match stage1.problem.solve(&solver) {
         Ok(sol) => sol,
         // Near infeasible limits the least γ grows without bound and Clarabel may stop
         // without a certificate; the LMIs without the H∞ level tell whether any γ works.
@@ -216,7 +223,7 @@ pub fn robust_state_feedback(
             if vertices.iter().any(|v| !v.peaks.is_empty()) =>
         {
             let limits_only = setup.build(vertices, opts, Level::Unbounded)?;
-            return Err(match limits_only.problem.solve(&opts.solver) {
+            return Err(match limits_only.problem.solve(&solver) {
                 Err(LmiError::Infeasible { .. }) => SynthesisError::RequirementNotMet {
                     requirement: Requirement::OutputPeak,
                     message: format!(
@@ -242,7 +249,7 @@ pub fn robust_state_feedback(
                 .expr()
                 .add_constant(&DMatrix::from_element(1, 1, -fixed))?,
         )?;
-        let sol = stage2.problem.solve(&opts.solver)?;
+        let sol = stage2.problem.solve(&solver)?;
         match setup.verified(vertices, opts, &stage2, &sol, level) {
             Ok(design) => Ok(Ok(design)),
             Err(e @ SynthesisError::VerificationFailed { .. }) => Ok(Err(e)),
@@ -490,6 +497,83 @@ impl Setup {
             iterations: sol.iterations,
         })
     }
+}
+
+/// The plant with actuator `actuator` delivering `effectiveness` ∈ [0, 1] times the force
+/// asked for (0: failed): its column of B₂ and of D₁₂ scaled, except in `effort_rows`, the
+/// performance rows that weigh the command itself (e.g. ρ·u), which the fault does not change.
+pub fn actuator_fault(
+    plant: &GeneralizedPlant,
+    actuator: usize,
+    effectiveness: f64,
+    effort_rows: &[usize],
+) -> Result<GeneralizedPlant, SynthesisError> {
+    if actuator >= plant.ncontrols() {
+        return Err(SystemError::IndexOutOfRange {
+            what: "actuator",
+            index: actuator,
+            len: plant.ncontrols(),
+        }
+        .into());
+    }
+    if let Some(&row) = effort_rows.iter().find(|&&r| r >= plant.nperformance()) {
+        return Err(SystemError::IndexOutOfRange {
+            what: "effort row",
+            index: row,
+            len: plant.nperformance(),
+        }
+        .into());
+    }
+    if !(0.0..=1.0).contains(&effectiveness) {
+        return Err(SynthesisError::InvalidOption(
+            "an actuator's effectiveness is in [0, 1]",
+        ));
+    }
+    let mut b2 = plant.b2().clone();
+    b2.column_mut(actuator).scale_mut(effectiveness);
+    let mut d12 = plant.d12().clone();
+    for row in 0..plant.nperformance() {
+        if !effort_rows.contains(&row) {
+            d12[(row, actuator)] *= effectiveness;
+        }
+    }
+    Ok(GeneralizedPlant::new(
+        plant.a().clone(),
+        plant.b1().clone(),
+        b2,
+        plant.c1().clone(),
+        plant.d11().clone(),
+        d12,
+    )?)
+}
+
+/// The fault modes of `may_fail` (actuator indices) with at most `at_once` failed together,
+/// each as the sorted list of the failed actuators, the healthy mode (none failed) first, then
+/// by number failed and lexicographically: C(m, 0) + … + C(m, at_once) modes.
+pub fn fault_modes(may_fail: &[usize], at_once: usize) -> Vec<Vec<usize>> {
+    let mut actuators = may_fail.to_vec();
+    actuators.sort_unstable();
+    actuators.dedup();
+    let mut modes = vec![Vec::new()];
+    for size in 1..=at_once.min(actuators.len()) {
+        // Combinations of `size` by index vectors in lexicographic order.
+        let mut idx: Vec<usize> = (0..size).collect();
+        loop {
+            modes.push(idx.iter().map(|&i| actuators[i]).collect());
+            // The rightmost index that can still move.
+            let Some(k) = (0..size)
+                .rev()
+                .find(|&k| idx[k] < actuators.len() - size + k)
+            else {
+                break;
+            };
+            idx[k] += 1;
+            for j in k + 1..size {
+                idx[j] = idx[j - 1] + 1;
+            }
+        }
+    }
+    modes
 }
 
 /// A decay-rate error said at the vertex where it happened.
@@ -819,5 +903,105 @@ mod tests {
                 .sum();
             assert!(z.abs() <= bound * (1.0 + 1e-9));
         }
+    }
+
+    #[test]
+    fn fault_modes_are_every_combination_up_to_the_number_at_once() {
+        assert_eq!(fault_modes(&[], 2), vec![Vec::<usize>::new()]);
+        assert_eq!(
+            fault_modes(&[3, 1, 2, 1], 2),
+            vec![
+                vec![],
+                vec![1],
+                vec![2],
+                vec![3],
+                vec![1, 2],
+                vec![1, 3],
+                vec![2, 3]
+            ]
+        );
+        assert_eq!(fault_modes(&[0, 1, 2, 3], 4).len(), 16);
+        assert_eq!(fault_modes(&[0, 1, 2, 3], 1).len(), 5);
+    }
+
+    /// Two masses side by side, each with its actuator: one gain keeps both H∞ and stability
+    /// with either actuator failed; the failed actuator's effort row is unchanged.
+    #[test]
+    fn a_gain_that_survives_any_one_actuator_failing() {
+        let m = |r, c, v: &[f64]| DMatrix::from_row_slice(r, c, v);
+        // x = [p₁, v₁, p₂, v₂], coupled by a spring; w pushes mass 1; z = [p₁; p₂; ρu₁; ρu₂].
+        let (k, c, kc, rho) = (4.0, 0.2, 1.0, 0.1);
+        let plant = GeneralizedPlant::without_feedthrough(
+            m(
+                4,
+                4,
+                &[
+                    0.0,
+                    1.0,
+                    0.0,
+                    0.0, //
+                    -k - kc,
+                    -c,
+                    kc,
+                    0.0, //
+                    0.0,
+                    0.0,
+                    0.0,
+                    1.0, //
+                    kc,
+                    0.0,
+                    -k - kc,
+                    -c,
+                ],
+            ),
+            m(4, 1, &[0.0, 1.0, 0.0, 0.0]),
+            m(4, 2, &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
+            m(
+                4,
+                4,
+                &[
+                    1.0, 0.0, 0.0, 0.0, //
+                    0.0, 0.0, 1.0, 0.0, //
+                    0.0, 0.0, 0.0, 0.0, //
+                    0.0, 0.0, 0.0, 0.0,
+                ],
+            ),
+            m(4, 2, &[0.0, 0.0, 0.0, 0.0, rho, 0.0, 0.0, rho]),
+        )
+        .unwrap();
+        let effort = [2, 3];
+        let failed = actuator_fault(&plant, 0, 0.0, &effort).unwrap();
+        assert_eq!(failed.b2().column(0).amax(), 0.0);
+        assert_eq!(failed.d12()[(2, 0)], rho);
+        let vertices: Vec<Vertex> = fault_modes(&[0, 1], 1)
+            .into_iter()
+            .map(|mode| {
+                let mut p = plant.clone();
+                for &a in &mode {
+                    p = actuator_fault(&p, a, 0.0, &effort).unwrap();
+                }
+                vertex(&format!("failed {mode:?}"), p, vec![])
+            })
+            .collect();
+        assert_eq!(vertices.len(), 3);
+        let d = robust_state_feedback(
+            &vertices,
+            &RobustOptions {
+                decay_rate: 0.05,
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap();
+        for (check, v) in d.vertices.iter().zip(&vertices) {
+            let cl = v.plant.closed_loop(&d.k).unwrap();
+            assert!(hinf_norm(&cl).unwrap().value <= d.gamma, "{}", check.name);
+            assert!(check.max_real < -0.05);
+        }
+        // Failing both is not a mode asked for; the healthy plant alone does better.
+        let healthy = riccati_optimum(&plant);
+        assert!(d.gamma_reached >= healthy * (1.0 - 1e-3));
+        assert!(actuator_fault(&plant, 2, 0.0, &effort).is_err());
+        assert!(actuator_fault(&plant, 0, 1.5, &effort).is_err());
+        assert!(actuator_fault(&plant, 0, 0.5, &[4]).is_err());
     }
 }
