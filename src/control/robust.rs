@@ -64,7 +64,7 @@ use super::design::{
 };
 use super::hinf_norm::hinf_norm;
 use super::linalg;
-use super::lmi::{LmiError, LmiProblem, LmiSolution, MatExpr, SolveOptions, Var};
+use super::lmi::{LmiError, LmiProblem, LmiSolution, MatExpr, SolveOptions, SolverStatus, Var};
 use super::riccati::lyapunov;
 use super::state_feedback::PlantScaling;
 use super::system::{GeneralizedPlant, SystemError};
@@ -215,7 +215,7 @@ pub fn robust_state_feedback(
     };
     let mut stage1 = setup.build(vertices, opts, Level::Any)?;
     stage1.problem.minimize(&stage1.mu.expr())?;
-    let sol = match stage1.problem.solve(&solver) {
+    let sol = match solve(&stage1.problem, &solver) {
         Ok(sol) => sol,
         // Near infeasible limits the least γ grows without bound and Clarabel may stop
         // without a certificate; the LMIs without the H∞ level tell whether any γ works.
@@ -223,7 +223,7 @@ pub fn robust_state_feedback(
             if vertices.iter().any(|v| !v.peaks.is_empty()) =>
         {
             let limits_only = setup.build(vertices, opts, Level::Unbounded)?;
-            return Err(match limits_only.problem.solve(&solver) {
+            return Err(match solve(&limits_only.problem, &solver) {
                 Err(LmiError::Infeasible { .. }) => SynthesisError::RequirementNotMet {
                     requirement: Requirement::OutputPeak,
                     message: format!(
@@ -249,7 +249,7 @@ pub fn robust_state_feedback(
                 .expr()
                 .add_constant(&DMatrix::from_element(1, 1, -fixed))?,
         )?;
-        let sol = stage2.problem.solve(&solver)?;
+        let sol = solve(&stage2.problem, &solver)?;
         match setup.verified(vertices, opts, &stage2, &sol, level) {
             Ok(design) => Ok(Ok(design)),
             Err(e @ SynthesisError::VerificationFailed { .. }) => Ok(Err(e)),
@@ -260,6 +260,23 @@ pub fn robust_state_feedback(
         gamma_reached: gamma_opt,
         ..design
     })
+}
+
+/// Solves, and where the first factorization fails (`NumericalError` after at most one
+/// iteration: the vertices' LMI blocks nearly equal, e.g. the 8-DOF car at 1400 and 1450 kg
+/// of sprung mass), once more with Clarabel's static regularization a decade stronger
+/// ([`SolveOptions::static_regularization`]).
+fn solve(problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, LmiError> {
+    match problem.solve(solver) {
+        Err(LmiError::SolverFailed {
+            status: SolverStatus::NumericalError,
+            iterations,
+        }) if iterations <= 1 => problem.solve(&SolveOptions {
+            static_regularization: solver.static_regularization * 10.0,
+            ..solver.clone()
+        }),
+        other => other,
+    }
 }
 
 impl Setup {

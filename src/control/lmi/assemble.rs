@@ -90,6 +90,11 @@ pub struct SolveOptions {
     /// and output-feedback LMIs of full cars ending in `NumericalError`; both solve to the
     /// Riccati optimum without it.
     pub chordal_decomposition: bool,
+    /// The constant of Clarabel's static regularization of its KKT system (its default,
+    /// 1e-8). Several nearly equal LMI blocks (the vertices of a robust design whose plants
+    /// differ a little) can make the first factorization fail (`NumericalError` after one
+    /// iteration) at the default; a decade more lets it through.
+    pub static_regularization: f64,
 }
 
 impl Default for SolveOptions {
@@ -104,6 +109,7 @@ impl Default for SolveOptions {
             accept_almost_solved: false,
             threads: 1,
             chordal_decomposition: false,
+            static_regularization: 1e-8,
         }
     }
 }
@@ -569,6 +575,7 @@ impl LmiProblem {
             tol_feas: opts.tol_feas,
             max_threads: opts.threads,
             chordal_decomposition_enable: opts.chordal_decomposition,
+            static_regularization_constant: opts.static_regularization,
             ..DefaultSettings::default()
         };
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
