@@ -262,21 +262,28 @@ pub fn robust_state_feedback(
     })
 }
 
-/// Solves, and where the first factorization fails (`NumericalError` after at most one
-/// iteration: the vertices' LMI blocks nearly equal, e.g. the 8-DOF car at 1400 and 1450 kg
-/// of sprung mass), once more with Clarabel's static regularization a decade stronger
+/// Solves, and where Clarabel ends in `NumericalError` (the vertices' LMI blocks nearly
+/// equal make its KKT systems nearly singular: the 8-DOF car at 1400 and 1450 kg of sprung
+/// mass failed at the first iteration, its load box at the 13th with another BLAS kernel),
+/// once more with its static regularization a decade stronger, then two
 /// ([`SolveOptions::static_regularization`]).
 fn solve(problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, LmiError> {
-    match problem.solve(solver) {
-        Err(LmiError::SolverFailed {
-            status: SolverStatus::NumericalError,
-            iterations,
-        }) if iterations <= 1 => problem.solve(&SolveOptions {
-            static_regularization: solver.static_regularization * 10.0,
-            ..solver.clone()
-        }),
-        other => other,
+    let mut result = problem.solve(solver);
+    for factor in [10.0, 100.0] {
+        match result {
+            Err(LmiError::SolverFailed {
+                status: SolverStatus::NumericalError,
+                ..
+            }) => {
+                result = problem.solve(&SolveOptions {
+                    static_regularization: solver.static_regularization * factor,
+                    ..solver.clone()
+                });
+            }
+            _ => break,
+        }
     }
+    result
 }
 
 impl Setup {
