@@ -3,7 +3,10 @@
 //!
 //! # The linear model
 //!
-//! With x = [q; q̇] and w the disturbance vector (see below), the linearization
+//! The plan prints the derivation's [`SymbolicStateSpace`](crate::mechanics::SymbolicStateSpace):
+//! M, R and the linearized outputs come from there, as do the decisions below (what w holds,
+//! whether the spec is nonlinear); the library's numeric state space is the evaluation of the
+//! same form. With x = [q; q̇] and w the disturbance vector (see below), the linearization
 //! M·q̈ + C·q̇ + K·q = F·u + G·d + G_rate·ḋ gives
 //!
 //! ```text
@@ -23,8 +26,8 @@
 //! **w.** The disturbance vector w is d, followed by the rates ḋ when any entry of G_rate, any
 //! output or the nonlinear equations depend on ḋ *structurally*: a tyre damping whose default
 //! is 0 still brings its ḋ column, so that setting it in the generated parameters works. (The
-//! library's [`StateSpace`](crate::mechanics::StateSpace) decides by the default values and
-//! drops such columns; the first `nd` columns agree.)
+//! library's [`StateSpace`](crate::mechanics::StateSpace), evaluated at the defaults, drops
+//! such columns when they are zero there; the first `nd` columns agree.)
 //!
 //! **Outputs** y = C x + D_u u + D_w w are linearized symbolically about the same point; an
 //! output that uses q̈ is resolved through q̈ = [L_q L_v]·x + L_u·u + L_w·w.
@@ -45,8 +48,8 @@
 
 use super::CodegenError;
 use crate::control::{Controller, DiscreteController};
-use crate::expr::{Atom, Expr, Node, Number, Symbol, SymbolKind, SymbolTable, partial};
-use crate::mechanics::{Derivation, Model, OperatingPoint, SymbolicMatrix};
+use crate::expr::{Atom, Expr, Number, Symbol, SymbolKind, SymbolTable, partial};
+use crate::mechanics::{Derivation, Model, OperatingPoint, SymbolicMatrix, SymbolicOutput};
 use std::collections::BTreeSet;
 
 /// One entry of a matrix (or vector: `col` 0) that the generated code assigns.
@@ -308,16 +311,6 @@ impl Atoms {
     }
 }
 
-/// The symbolic linearization of one output about the operating point.
-struct OutputRow {
-    position: Vec<Expr>,
-    velocity: Vec<Expr>,
-    acceleration: Vec<Expr>,
-    control: Vec<Expr>,
-    disturbance: Vec<Expr>,
-    rate: Vec<Expr>,
-}
-
 /// A guard for models built without a spec's validation, which rejects (located) the names
 /// checked here: no generated identifier longer than MATLAB's `namelengthmax`, no parameter
 /// that a language or the generated code reserves (a `<math.h>` macro such as `NAN` would be
@@ -362,57 +355,20 @@ impl Plan {
         let equilibrium = d.linear.equilibrium.clone();
         let mut table = model.table.clone();
 
-        let output_rows = |outputs: &[crate::mechanics::model::OutputInfo]| {
-            outputs
-                .iter()
-                .map(|o| output_row(model, &d.linear.point, &atoms, &o.expr))
-                .collect::<Result<Vec<OutputRow>, CodegenError>>()
-        };
-        let performance_rows = output_rows(&model.performance_outputs)?;
-        let measured_rows = output_rows(&model.measured_outputs)?;
-
-        let residuals: Vec<Expr> = d
-            .equations
-            .equations
-            .iter()
-            .map(|e| model.table.expand_definitions(&e.residual()))
-            .collect();
-        let mut nonlinear = false;
-        for r in &residuals {
-            nonlinear |= !is_linear(&expanded(r)?, model);
-        }
-        let rates: BTreeSet<Atom> = atoms.rates.iter().copied().collect();
-        let includes_rates = !rates.is_empty()
-            && (d.linear.g_rate_sym.iter().flatten().any(|e| !e.is_zero())
-                || performance_rows
-                    .iter()
-                    .chain(&measured_rows)
-                    .any(|r| r.rate.iter().any(|e| !e.is_zero()))
-                || (nonlinear
-                    && residuals
-                        .iter()
-                        .any(|r| r.atoms().iter().any(|a| rates.contains(a)))));
+        let symbolic = &d.symbolic;
+        let performance_rows = &symbolic.performance;
+        let measured_rows = &symbolic.measured;
+        let residuals = &symbolic.residuals;
+        let nonlinear = symbolic.nonlinear;
+        let includes_rates = symbolic.rates_in_w;
 
         let nu = atoms.controls.len();
         let w_atoms = atoms.w(includes_rates);
         let nw = w_atoms.len();
         let nx = 2 * n;
-        let lin = &d.linear;
         // R = [−K −C F W].
-        let rhs: SymbolicMatrix = (0..n)
-            .map(|i| {
-                let mut row: Vec<Expr> = Vec::with_capacity(2 * n + nu + nw);
-                row.extend(lin.k_sym[i].iter().map(|e| -e));
-                row.extend(lin.c_sym[i].iter().map(|e| -e));
-                row.extend(lin.f_sym[i].iter().cloned());
-                row.extend(lin.g_sym[i].iter().cloned());
-                if includes_rates {
-                    row.extend(lin.g_rate_sym[i].iter().cloned());
-                }
-                row
-            })
-            .collect();
-        let mass_diagonal = is_diagonal(&lin.m_sym);
+        let rhs = &symbolic.rhs;
+        let mass_diagonal = is_diagonal(&symbolic.mass);
         let mut roles = Roles::default();
         for j in 0..nx {
             roles.set(atoms.state(j), Role::State(j));
@@ -426,7 +382,7 @@ impl Plan {
         for p in &model.parameters {
             roles.set(Atom::of(p.symbol), Role::Parameter);
         }
-        let (solve, lower) = solved(&mut table, &mut roles, "L", &lin.m_sym, &rhs)?;
+        let (solve, lower) = solved(&mut table, &mut roles, "L", &symbolic.mass, rhs)?;
 
         // A, B, E.
         let mut state_space = Routine {
@@ -468,7 +424,7 @@ impl Plan {
             solve: solve.clone(),
             entries: Vec::new(),
         };
-        let resolved = |row: &OutputRow, column: usize, direct: &Expr| -> Expr {
+        let resolved = |row: &SymbolicOutput, column: usize, direct: &Expr| -> Expr {
             Expr::sum(
                 std::iter::once(direct.clone()).chain(
                     (0..n)
@@ -478,8 +434,8 @@ impl Plan {
             )
         };
         for (rows, names) in [
-            (&performance_rows, ["Cz", "Dzu", "Dzw"]),
-            (&measured_rows, ["Cy", "Dyu", "Dyw"]),
+            (performance_rows, ["Cz", "Dzu", "Dzw"]),
+            (measured_rows, ["Cy", "Dyu", "Dyw"]),
         ] {
             for (r, row) in rows.iter().enumerate() {
                 for j in 0..nx {
@@ -554,13 +510,13 @@ impl Plan {
         }
 
         let equilibrium_check = if nonlinear {
-            equilibrium_check(d, &residuals)?
+            equilibrium_check(d, residuals)?
         } else {
             None
         };
         let nonlinear = if nonlinear {
             Some(nonlinear_routine(
-                model, &atoms, &residuals, &mut table, &mut roles,
+                model, &atoms, residuals, &mut table, &mut roles,
             )?)
         } else {
             None
@@ -787,58 +743,6 @@ fn at_operating_point(
 fn expanded(e: &Expr) -> Result<Expr, CodegenError> {
     e.expand()
         .map_err(|why| CodegenError::Unsupported(format!("an equation is too large: {why}")))
-}
-
-fn output_row(
-    model: &Model,
-    point: &OperatingPoint,
-    atoms: &Atoms,
-    output: &Expr,
-) -> Result<OutputRow, CodegenError> {
-    let expanded = model.table.expand_definitions(output);
-    let contained = expanded.atoms();
-    let derivative = |a: &Atom| {
-        if !contained.contains(a) {
-            return Ok(Expr::zero());
-        }
-        at_operating_point(&partial(&expanded, *a, &model.table), model, point)
-    };
-    let all = |list: &[Atom]| list.iter().map(derivative).collect::<Result<Vec<_>, _>>();
-    Ok(OutputRow {
-        position: all(&atoms.positions)?,
-        velocity: all(&atoms.velocities)?,
-        acceleration: all(&atoms.accelerations)?,
-        control: all(&atoms.controls)?,
-        disturbance: all(&atoms.disturbances)?,
-        rate: all(&atoms.rates)?,
-    })
-}
-
-/// Whether an expanded residual is affine in the time-varying atoms with coefficients in the
-/// parameters only.
-fn is_linear(expanded: &Expr, model: &Model) -> bool {
-    let varies = |e: &Expr| {
-        e.atoms()
-            .iter()
-            .any(|a| model.table.kind(a.symbol).varies_in_time())
-    };
-    expanded.terms().iter().all(|(_, term)| match term.node() {
-        Node::Num(_) | Node::Atom(_) => true,
-        Node::Mul(factors) => {
-            let mut time_varying = 0;
-            for (base, exponent) in factors {
-                if !varies(base) && !varies(exponent) {
-                    continue;
-                }
-                if base.as_atom().is_none() || !exponent.is_one() {
-                    return false;
-                }
-                time_varying += 1;
-            }
-            time_varying <= 1
-        }
-        Node::Func(..) | Node::Add(..) => !varies(term),
-    })
 }
 
 /// The [`EquilibriumCheck`] of a nonlinear model's operating point, `None` if its residuals

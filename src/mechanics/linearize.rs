@@ -190,6 +190,11 @@ impl Linearization {
         })
     }
 
+    /// The residuals of the equations of motion, definitions expanded and multiplied out.
+    pub(crate) fn expanded_residuals(&self) -> &[Expr] {
+        &self.residuals
+    }
+
     /// The statics r(q, u, d) = 0 and their Jacobians, for the operating-point solver.
     pub(crate) fn statics(&self) -> Statics<'_> {
         Statics {

@@ -7,8 +7,9 @@
 //! 3. [`linearize`] — [`linearize()`](linearize::linearize): the operating point
 //!    ([`operating_point`]: the static equilibrium, or the spec's `[operating_point]`s), then
 //!    M, C, K, F, G, G_rate (symbolic and numeric);
-//! 4. [`state_space`] — [`state_space()`](state_space::state_space): A, B, E and the output
-//!    matrices, and the operating point's [`Stability`].
+//! 4. [`state_space`] — [`SymbolicStateSpace`]: A, B, E and the output matrices symbolic in
+//!    the parameters (what codegen prints), their evaluation [`StateSpace`], and the operating
+//!    point's [`Stability`].
 //!
 //! [`Derivation::from_spec`] runs all four, phases 3 and 4 once per operating point.
 
@@ -24,7 +25,7 @@ pub use lagrange::{Equation, EquationsOfMotion};
 pub use linearize::{LinearModel, SymbolicMatrix};
 pub use model::Model;
 pub use operating_point::{OperatingPoint, Stability, Verdict};
-pub use state_space::{OutputMatrices, StateSpace};
+pub use state_space::{OutputMatrices, StateSpace, SymbolicOutput, SymbolicStateSpace};
 
 use crate::spec::{Spec, SynthesisSettings};
 
@@ -38,8 +39,10 @@ pub struct Derivation {
     /// The linearization about the operating point `synth`, `simulate`, `generate` and the
     /// report use: the first of [`operating_points`](Self::operating_points).
     pub linear: LinearModel,
-    /// Its state-space model.
+    /// Its state-space model: the evaluation of [`symbolic`](Self::symbolic).
     pub state_space: StateSpace,
+    /// The symbolic state space about the same point, which codegen prints.
+    pub symbolic: SymbolicStateSpace,
     /// Every operating point's linear model, in spec order: one, the static equilibrium, for
     /// a spec without `[operating_point]` sections.
     pub operating_points: Vec<LinearizedPoint>,
@@ -66,10 +69,12 @@ impl Derivation {
         for request in requests {
             let point = operating_point::solve(&model, &linearization.statics(), request)?;
             let linear = linearization.at(&model, &point)?;
-            let state_space = state_space::state_space(&model, &linear)?;
+            let symbolic = SymbolicStateSpace::of(&model, &equations, &linearization, &linear);
+            let state_space = symbolic.evaluate(&model)?;
             let stability = Stability::of(&state_space.a);
             operating_points.push(LinearizedPoint {
                 linear,
+                symbolic,
                 state_space,
                 stability,
             });
@@ -78,6 +83,7 @@ impl Derivation {
         Ok(Derivation {
             linear: first.linear.clone(),
             state_space: first.state_space.clone(),
+            symbolic: first.symbolic.clone(),
             model,
             equations,
             operating_points,
@@ -98,7 +104,9 @@ impl Derivation {
 pub struct LinearizedPoint {
     /// The linearization (its [`point`](LinearModel::point) says where).
     pub linear: LinearModel,
-    /// Its state-space model.
+    /// Its symbolic state space.
+    pub symbolic: SymbolicStateSpace,
+    /// Its state-space model, the evaluation of [`symbolic`](Self::symbolic).
     pub state_space: StateSpace,
     /// The eigenvalues of its A and what they say; `None` if they could not be computed.
     pub stability: Option<Stability>,

@@ -1,21 +1,29 @@
-//! Phase 4: first-order state-space form and output matrices.
+//! Phase 4: first-order state-space form and output matrices, symbolic
+//! ([`SymbolicStateSpace`], which codegen prints) and numeric ([`StateSpace`], its evaluation
+//! at the parameters).
 //!
 //! With x = [q; q̇] and M invertible,
 //!
 //! ```text
-//! ẋ = A x + B u + E w,   A = [0 I; −M⁻¹K −M⁻¹C],  B = [0; M⁻¹F],  E = [0; M⁻¹[G G_rate]],
+//! ẋ = A x + B u + E w,   A = [0 I; M⁻¹(−K) M⁻¹(−C)],  B = [0; M⁻¹F],  E = [0; M⁻¹W],
 //! ```
 //!
-//! where w = d, extended by the road rates ḋ (named `zr_RL_dot`, …) when G_rate ≠ 0 (tyre
-//! damping) or an output uses them. Outputs are linearized the same way; an output that uses
-//! q̈ is resolved through the equations of motion, q̈ = M⁻¹(F u + G d + G_rate ḋ − K q − C q̇),
-//! which is what gives accelerations their feedthrough D terms.
+//! i.e. the lower rows of [A B E] are M⁻¹R with R = [−K −C F W]. w = d, extended by the road
+//! rates ḋ (named `zr_RL_dot`, …) when G_rate, an output or the nonlinear equations depend on
+//! them; then W = [G G_rate], else W = G. The symbolic form decides this structurally (a
+//! parameter whose default is 0 still brings its columns, so generated code can set it); its
+//! evaluation keeps the ḋ columns only when they are non-zero at the parameters evaluated at.
+//! Outputs are linearized the same way; an output that uses q̈ is resolved through the
+//! equations of motion, q̈ = M⁻¹(F u + W w − K q − C q̇), which is what gives accelerations
+//! their feedthrough D terms.
 
 use super::error::ModelError;
-use super::linearize::LinearModel;
+use super::lagrange::EquationsOfMotion;
+use super::linearize::{LinearModel, Linearization, SymbolicMatrix};
 use super::model::{Model, OutputInfo};
-use crate::expr::{Atom, Expr, partial};
+use crate::expr::{Atom, Expr, Node, Symbol, partial};
 use nalgebra::{DMatrix, stack};
+use std::collections::BTreeSet;
 
 /// Output matrices y = C x + D_u u + D_w w.
 #[derive(Clone, Debug)]
@@ -53,95 +61,376 @@ pub struct StateSpace {
     pub measured: OutputMatrices,
 }
 
-/// Builds A, B, E and the output matrices.
-pub fn state_space(model: &Model, linear: &LinearModel) -> Result<StateSpace, ModelError> {
-    let n = model.coordinates.len();
-    let m_inverse = invert_mass_matrix(model, &linear.m)?;
-    let output_jacobians = |outputs: &[OutputInfo]| -> Vec<OutputJacobian> {
-        outputs
-            .iter()
-            .map(|o| OutputJacobian::of(model, linear, &o.expr))
-            .collect()
-    };
-    let performance_jacobians = output_jacobians(&model.performance_outputs);
-    let measured_jacobians = output_jacobians(&model.measured_outputs);
-    let outputs_use_rates = performance_jacobians
-        .iter()
-        .chain(&measured_jacobians)
-        .any(|j| j.by_rate.iter().any(|v| *v != 0.0));
-    let includes_rates = outputs_use_rates || linear.g_rate.iter().any(|v| *v != 0.0);
-    let disturbance_input = if includes_rates {
-        stack![&linear.g, &linear.g_rate]
-    } else {
-        linear.g.clone()
-    };
+/// The first-order form symbolic in the parameters: what [`StateSpace`] is the evaluation
+/// of, and what the generated code prints (see the module documentation).
+///
+/// The operating point's values (q₀, u₀, d₀) are substituted, so the entries hold
+/// parameters only. M⁻¹ is not formed symbolically: the evaluation inverts the evaluated M,
+/// and codegen divides by a diagonal M or solves M·L = R in the generated code.
+#[derive(Clone, Debug)]
+pub struct SymbolicStateSpace {
+    /// Number of coordinates n.
+    pub nq: usize,
+    /// Number of controls.
+    pub nu: usize,
+    /// Number of disturbances in the spec (w has twice as many with the rates).
+    pub nd: usize,
+    /// M at the operating point, n × n.
+    pub mass: SymbolicMatrix,
+    /// R = [−K −C F W], n × (2n + nu + nw), with W = [G G_rate] when
+    /// [`rates_in_w`](Self::rates_in_w), else G: the lower rows of [A B E] are M⁻¹R.
+    pub rhs: SymbolicMatrix,
+    /// Whether w carries ḋ because something depends on it *structurally* (an entry of
+    /// G_rate, an output, or the nonlinear equations): a tyre damping whose default is 0 still
+    /// brings its ḋ columns, so that setting it in generated parameters works. The evaluation
+    /// drops the ḋ columns when they are all zero at the parameters evaluated at (see
+    /// [`StateSpace::includes_rates`]).
+    pub rates_in_w: bool,
+    /// Performance outputs z, linearized.
+    pub performance: Vec<SymbolicOutput>,
+    /// Measured outputs y, linearized.
+    pub measured: Vec<SymbolicOutput>,
+    /// The residuals of the equations of motion, definitions expanded (not multiplied out),
+    /// in absolute coordinates: what the generated nonlinear dynamics print.
+    pub residuals: Vec<Expr>,
+    /// Whether an expanded residual has a term that is not a parameter expression times at
+    /// most one of q, q̇, q̈, u, d, ḋ (e.g. `sin(theta)`, `z*der(z)`).
+    pub nonlinear: bool,
+}
 
-    let a = stack![
-        0, DMatrix::identity(n, n);
-        -&m_inverse * &linear.k, -&m_inverse * &linear.c
-    ];
-    // [0; lower]: the inputs act on the accelerations only.
-    let below_zeros = |lower: DMatrix<f64>| stack![DMatrix::zeros(n, lower.ncols()); lower];
-    let b = below_zeros(&m_inverse * &linear.f);
-    let e = below_zeros(&m_inverse * &disturbance_input);
+/// One output linearized about the operating point: its derivative by every kind of atom,
+/// symbolic in the parameters. An output that uses q̈ is resolved through the equations of
+/// motion when the matrices are formed.
+#[derive(Clone, Debug)]
+pub struct SymbolicOutput {
+    /// Output name.
+    pub name: String,
+    /// ∂y/∂q.
+    pub position: Vec<Expr>,
+    /// ∂y/∂q̇.
+    pub velocity: Vec<Expr>,
+    /// ∂y/∂q̈.
+    pub acceleration: Vec<Expr>,
+    /// ∂y/∂u.
+    pub control: Vec<Expr>,
+    /// ∂y/∂d.
+    pub disturbance: Vec<Expr>,
+    /// ∂y/∂ḋ.
+    pub rate: Vec<Expr>,
+}
 
-    let resolve = |outputs: &[OutputInfo], jacobians: &[OutputJacobian]| -> OutputMatrices {
-        let rows = outputs.len();
-        let nu = linear.f.ncols();
-        let nw = disturbance_input.ncols();
-        let mut c = DMatrix::zeros(rows, 2 * n);
-        let mut d_u = DMatrix::zeros(rows, nu);
-        let mut d_w = DMatrix::zeros(rows, nw);
-        for (row, j) in jacobians.iter().enumerate() {
-            // q̈ = M⁻¹(F u + W w − K q − C q̇): fold the acceleration part into the rest.
-            let by_acceleration = DMatrix::from_row_slice(1, n, &j.by_acceleration) * &m_inverse;
-            let position =
-                DMatrix::from_row_slice(1, n, &j.by_position) - &by_acceleration * &linear.k;
-            let velocity =
-                DMatrix::from_row_slice(1, n, &j.by_velocity) - &by_acceleration * &linear.c;
-            c.view_mut((row, 0), (1, n)).copy_from(&position);
-            c.view_mut((row, n), (1, n)).copy_from(&velocity);
-            d_u.row_mut(row).copy_from(
-                &(DMatrix::from_row_slice(1, nu, &j.by_control) + &by_acceleration * &linear.f),
-            );
-            let mut direct = j.by_disturbance.clone();
-            if includes_rates {
-                direct.extend_from_slice(&j.by_rate);
+impl SymbolicOutput {
+    fn of(model: &Model, linear: &LinearModel, output: &OutputInfo) -> SymbolicOutput {
+        let expanded = model.table.expand_definitions(&output.expr);
+        let contained = expanded.atoms();
+        let derivative = |a: Atom| {
+            if !contained.contains(&a) {
+                return Expr::zero();
             }
-            d_w.row_mut(row).copy_from(
-                &(DMatrix::from_row_slice(1, nw, &direct) + &by_acceleration * &disturbance_input),
-            );
+            let substituted = linear
+                .point
+                .substitute(model, &partial(&expanded, a, &model.table));
+            // Substituting numbers does not make an expression larger, so this multiplies out
+            // within the budgets the output passed; one that still fails keeps its substituted
+            // form, which has the same value.
+            substituted.expand().unwrap_or(substituted)
+        };
+        let coordinates = || model.coordinates.iter().map(|c| Atom::of(c.symbol));
+        let disturbances = || model.disturbances.iter().map(|d| Atom::of(d.symbol));
+        SymbolicOutput {
+            name: output.name.clone(),
+            position: coordinates().map(derivative).collect(),
+            velocity: coordinates()
+                .map(|a| derivative(a.differentiated()))
+                .collect(),
+            acceleration: coordinates()
+                .map(|a| derivative(a.differentiated().differentiated()))
+                .collect(),
+            control: model
+                .controls
+                .iter()
+                .map(|c| derivative(Atom::of(c.symbol)))
+                .collect(),
+            disturbance: disturbances().map(derivative).collect(),
+            rate: disturbances()
+                .map(|a| derivative(a.differentiated()))
+                .collect(),
         }
-        OutputMatrices {
-            names: outputs.iter().map(|o| o.name.clone()).collect(),
-            c,
-            d_u,
-            d_w,
-        }
-    };
-    let performance = resolve(&model.performance_outputs, &performance_jacobians);
-    let measured = resolve(&model.measured_outputs, &measured_jacobians);
-    check_finite_dynamics(model, &[("A", &a), ("B", &b), ("E", &e)])?;
-    check_finite_outputs(&model.performance_outputs, &performance, "z")?;
-    check_finite_outputs(&model.measured_outputs, &measured, "y")?;
-
-    let mut state_names: Vec<String> = model.coordinates.iter().map(|c| c.name.clone()).collect();
-    state_names.extend(model.coordinates.iter().map(|c| format!("{}_dot", c.name)));
-    let mut disturbance_names: Vec<String> =
-        model.disturbances.iter().map(|d| d.name.clone()).collect();
-    if includes_rates {
-        disturbance_names.extend(model.disturbances.iter().map(|d| format!("{}_dot", d.name)));
     }
-    Ok(StateSpace {
-        state_names,
-        control_names: model.controls.iter().map(|c| c.name.clone()).collect(),
-        disturbance_names,
-        includes_rates,
-        a,
-        b,
-        e,
-        performance,
-        measured,
+
+    /// The direct derivative by the entry `column` of [q q̇ u w] (w with rates when
+    /// `rates_in_w`), before the q̈ part is resolved.
+    pub fn direct(&self, column: usize) -> &Expr {
+        let n = self.position.len();
+        let nu = self.control.len();
+        let nd = self.disturbance.len();
+        match column {
+            j if j < n => &self.position[j],
+            j if j < 2 * n => &self.velocity[j - n],
+            j if j < 2 * n + nu => &self.control[j - 2 * n],
+            j if j < 2 * n + nu + nd => &self.disturbance[j - 2 * n - nu],
+            j => &self.rate[j - 2 * n - nu - nd],
+        }
+    }
+}
+
+impl SymbolicStateSpace {
+    /// The symbolic first-order form of `model` about `linear`'s operating point.
+    pub(crate) fn of(
+        model: &Model,
+        equations: &EquationsOfMotion,
+        linearization: &Linearization,
+        linear: &LinearModel,
+    ) -> SymbolicStateSpace {
+        let n = model.coordinates.len();
+        let outputs = |list: &[OutputInfo]| -> Vec<SymbolicOutput> {
+            list.iter()
+                .map(|o| SymbolicOutput::of(model, linear, o))
+                .collect()
+        };
+        let performance = outputs(&model.performance_outputs);
+        let measured = outputs(&model.measured_outputs);
+        let residuals: Vec<Expr> = equations
+            .equations
+            .iter()
+            .map(|e| model.table.expand_definitions(&e.residual()))
+            .collect();
+        let nonlinear = linearization
+            .expanded_residuals()
+            .iter()
+            .any(|r| !is_linear(r, model));
+        let rates: BTreeSet<Atom> = model
+            .disturbances
+            .iter()
+            .map(|d| Atom::of(d.symbol).differentiated())
+            .collect();
+        let rates_in_w = !rates.is_empty()
+            && (linear.g_rate_sym.iter().flatten().any(|e| !e.is_zero())
+                || performance
+                    .iter()
+                    .chain(&measured)
+                    .any(|o| o.rate.iter().any(|e| !e.is_zero()))
+                || (nonlinear
+                    && residuals
+                        .iter()
+                        .any(|r| r.atoms().iter().any(|a| rates.contains(a)))));
+        let rhs: SymbolicMatrix = (0..n)
+            .map(|i| {
+                let mut row: Vec<Expr> = Vec::new();
+                row.extend(linear.k_sym[i].iter().map(|e| -e));
+                row.extend(linear.c_sym[i].iter().map(|e| -e));
+                row.extend(linear.f_sym[i].iter().cloned());
+                row.extend(linear.g_sym[i].iter().cloned());
+                if rates_in_w {
+                    row.extend(linear.g_rate_sym[i].iter().cloned());
+                }
+                row
+            })
+            .collect();
+        SymbolicStateSpace {
+            nq: n,
+            nu: model.controls.len(),
+            nd: model.disturbances.len(),
+            mass: linear.m_sym.clone(),
+            rhs,
+            rates_in_w,
+            performance,
+            measured,
+            residuals,
+            nonlinear,
+        }
+    }
+
+    /// Entries of w: the disturbances, then their rates when [`rates_in_w`](Self::rates_in_w).
+    pub fn nw(&self) -> usize {
+        if self.rates_in_w {
+            2 * self.nd
+        } else {
+            self.nd
+        }
+    }
+
+    /// The numeric state space at the model's parameter values.
+    pub fn evaluate(&self, model: &Model) -> Result<StateSpace, ModelError> {
+        self.evaluate_with(model, &|symbol| {
+            model.parameter_value(symbol).unwrap_or(0.0)
+        })
+    }
+
+    /// The numeric state space with each parameter at `parameter(symbol)`: M and R
+    /// evaluated, M inverted (refused when singular), and the outputs' q̈ parts resolved
+    /// through q̈ = M⁻¹(R·[q q̇ u w]). The ḋ columns are kept only when some entry of G_rate
+    /// or of an output's ḋ derivative is non-zero at these values.
+    pub fn evaluate_with(
+        &self,
+        model: &Model,
+        parameter: &dyn Fn(Symbol) -> f64,
+    ) -> Result<StateSpace, ModelError> {
+        let n = self.nq;
+        let nu = self.nu;
+        let nd = self.nd;
+        // Every time-varying atom has its operating-point value already; none is left.
+        let value = |e: &Expr| -> f64 {
+            if e.is_zero() {
+                0.0
+            } else {
+                e.eval(&|a| {
+                    if a.order == 0 {
+                        parameter(a.symbol)
+                    } else {
+                        0.0
+                    }
+                })
+            }
+        };
+        let matrix = |m: &SymbolicMatrix, columns: std::ops::Range<usize>| {
+            DMatrix::from_fn(m.len(), columns.len(), |i, j| {
+                value(&m[i][columns.start + j])
+            })
+        };
+        let mass = matrix(&self.mass, 0..n);
+        let m_inverse = invert_mass_matrix(model, &mass)?;
+        let stiffness = matrix(&self.rhs, 0..n);
+        let damping = matrix(&self.rhs, n..2 * n);
+        let control_input = matrix(&self.rhs, 2 * n..2 * n + nu);
+        let structural_w = 2 * n + nu..2 * n + nu + self.nw();
+        let rate_columns = 2 * n + nu + nd..structural_w.end;
+        let values_of = |list: &[Expr]| list.iter().map(value).collect::<Vec<f64>>();
+        let output_values = |outputs: &[SymbolicOutput]| -> Vec<NumericOutput> {
+            outputs
+                .iter()
+                .map(|o| NumericOutput {
+                    position: values_of(&o.position),
+                    velocity: values_of(&o.velocity),
+                    acceleration: values_of(&o.acceleration),
+                    control: values_of(&o.control),
+                    disturbance: values_of(&o.disturbance),
+                    rate: values_of(&o.rate),
+                })
+                .collect()
+        };
+        let performance_values = output_values(&self.performance);
+        let measured_values = output_values(&self.measured);
+        let outputs_use_rates = performance_values
+            .iter()
+            .chain(&measured_values)
+            .any(|o| o.rate.iter().any(|v| *v != 0.0));
+        let rate_input = matrix(&self.rhs, rate_columns.clone());
+        let includes_rates =
+            self.rates_in_w && (outputs_use_rates || rate_input.iter().any(|v| *v != 0.0));
+        let disturbance_input = if includes_rates {
+            matrix(&self.rhs, structural_w)
+        } else {
+            matrix(&self.rhs, structural_w.start..rate_columns.start)
+        };
+
+        // R holds −K and −C, so the lower blocks of A are M⁻¹ times them.
+        let a = stack![
+            0, DMatrix::identity(n, n);
+            &m_inverse * &stiffness, &m_inverse * &damping
+        ];
+        // [0; lower]: the inputs act on the accelerations only.
+        let below_zeros = |lower: DMatrix<f64>| stack![DMatrix::zeros(n, lower.ncols()); lower];
+        let b = below_zeros(&m_inverse * &control_input);
+        let e = below_zeros(&m_inverse * &disturbance_input);
+
+        let resolve = |outputs: &[SymbolicOutput], values: &[NumericOutput]| -> OutputMatrices {
+            let rows = outputs.len();
+            let nw = disturbance_input.ncols();
+            let mut c = DMatrix::zeros(rows, 2 * n);
+            let mut d_u = DMatrix::zeros(rows, nu);
+            let mut d_w = DMatrix::zeros(rows, nw);
+            for (row, j) in values.iter().enumerate() {
+                // q̈ = M⁻¹(F u + W w − K q − C q̇): fold the acceleration part into the rest.
+                let by_acceleration = DMatrix::from_row_slice(1, n, &j.acceleration) * &m_inverse;
+                let position =
+                    DMatrix::from_row_slice(1, n, &j.position) + &by_acceleration * &stiffness;
+                let velocity =
+                    DMatrix::from_row_slice(1, n, &j.velocity) + &by_acceleration * &damping;
+                c.view_mut((row, 0), (1, n)).copy_from(&position);
+                c.view_mut((row, n), (1, n)).copy_from(&velocity);
+                d_u.row_mut(row).copy_from(
+                    &(DMatrix::from_row_slice(1, nu, &j.control)
+                        + &by_acceleration * &control_input),
+                );
+                let mut direct = j.disturbance.clone();
+                if includes_rates {
+                    direct.extend_from_slice(&j.rate);
+                }
+                d_w.row_mut(row).copy_from(
+                    &(DMatrix::from_row_slice(1, nw, &direct)
+                        + &by_acceleration * &disturbance_input),
+                );
+            }
+            OutputMatrices {
+                names: outputs.iter().map(|o| o.name.clone()).collect(),
+                c,
+                d_u,
+                d_w,
+            }
+        };
+        let performance = resolve(&self.performance, &performance_values);
+        let measured = resolve(&self.measured, &measured_values);
+        check_finite_dynamics(model, &[("A", &a), ("B", &b), ("E", &e)])?;
+        check_finite_outputs(&model.performance_outputs, &performance, "z")?;
+        check_finite_outputs(&model.measured_outputs, &measured, "y")?;
+
+        let mut state_names: Vec<String> =
+            model.coordinates.iter().map(|c| c.name.clone()).collect();
+        state_names.extend(model.coordinates.iter().map(|c| format!("{}_dot", c.name)));
+        let mut disturbance_names: Vec<String> =
+            model.disturbances.iter().map(|d| d.name.clone()).collect();
+        if includes_rates {
+            disturbance_names.extend(model.disturbances.iter().map(|d| format!("{}_dot", d.name)));
+        }
+        Ok(StateSpace {
+            state_names,
+            control_names: model.controls.iter().map(|c| c.name.clone()).collect(),
+            disturbance_names,
+            includes_rates,
+            a,
+            b,
+            e,
+            performance,
+            measured,
+        })
+    }
+}
+
+/// An output's derivatives evaluated at the parameters.
+struct NumericOutput {
+    position: Vec<f64>,
+    velocity: Vec<f64>,
+    acceleration: Vec<f64>,
+    control: Vec<f64>,
+    disturbance: Vec<f64>,
+    rate: Vec<f64>,
+}
+
+/// Whether an expanded residual is affine in the time-varying atoms with coefficients in the
+/// parameters only.
+fn is_linear(expanded: &Expr, model: &Model) -> bool {
+    let varies = |e: &Expr| {
+        e.atoms()
+            .iter()
+            .any(|a| model.table.kind(a.symbol).varies_in_time())
+    };
+    expanded.terms().iter().all(|(_, term)| match term.node() {
+        Node::Num(_) | Node::Atom(_) => true,
+        Node::Mul(factors) => {
+            let mut time_varying = 0;
+            for (base, exponent) in factors {
+                if !varies(base) && !varies(exponent) {
+                    continue;
+                }
+                if base.as_atom().is_none() || !exponent.is_one() {
+                    return false;
+                }
+                time_varying += 1;
+            }
+            time_varying <= 1
+        }
+        Node::Func(..) | Node::Add(..) => !varies(term),
     })
 }
 
@@ -250,53 +539,4 @@ fn invert_mass_matrix(model: &Model, m: &DMatrix<f64>) -> Result<DMatrix<f64>, M
             location: model.coordinates[0].location.clone(),
             message: "singular mass matrix; expected independent masses or inertias".into(),
         })
-}
-
-/// Numeric Jacobian of one output by every kind of atom, at the operating point.
-struct OutputJacobian {
-    by_position: Vec<f64>,
-    by_velocity: Vec<f64>,
-    by_acceleration: Vec<f64>,
-    by_control: Vec<f64>,
-    by_disturbance: Vec<f64>,
-    by_rate: Vec<f64>,
-}
-
-impl OutputJacobian {
-    fn of(model: &Model, linear: &LinearModel, output: &Expr) -> OutputJacobian {
-        let output = model.table.expand_definitions(output);
-        let contained = output.atoms();
-        let at_point = |a: Atom| linear.point.value(model, a).unwrap_or(0.0);
-        let derivative = |a: Atom| {
-            if !contained.contains(&a) {
-                return 0.0;
-            }
-            model.evaluate_expanded(&partial(&output, a, &model.table), &at_point)
-        };
-        let coordinates = || model.coordinates.iter().map(|c| Atom::of(c.symbol));
-        OutputJacobian {
-            by_position: coordinates().map(derivative).collect(),
-            by_velocity: coordinates()
-                .map(|a| derivative(a.differentiated()))
-                .collect(),
-            by_acceleration: coordinates()
-                .map(|a| derivative(a.differentiated().differentiated()))
-                .collect(),
-            by_control: model
-                .controls
-                .iter()
-                .map(|c| derivative(Atom::of(c.symbol)))
-                .collect(),
-            by_disturbance: model
-                .disturbances
-                .iter()
-                .map(|d| derivative(Atom::of(d.symbol)))
-                .collect(),
-            by_rate: model
-                .disturbances
-                .iter()
-                .map(|d| derivative(Atom::of(d.symbol).differentiated()))
-                .collect(),
-        }
-    }
 }
