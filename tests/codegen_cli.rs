@@ -219,3 +219,106 @@ fn bad_sample_times_and_specs_are_input_errors() {
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--operating-point NAME` on a spec with two points: the generated code and its designs
+/// record are about the point named (the record notes it, and a record of another point is
+/// synthesized again, not reused); the regenerate command in the banners repeats the flag;
+/// an unknown name exits 2 at the spec's first operating point, listing the names.
+#[test]
+fn generate_uses_the_operating_point_named_on_the_command_line() {
+    let dir = fresh_dir("operating-point");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("quarter_car_points.toml");
+    let text = std::fs::read_to_string("specs/quarter_car.toml").unwrap()
+        + "\n[[operating_points]]\nname = \"level\"\n\n[[operating_points]]\nname = \"raised\"\n\
+           inputs = { zr = 0.05 }\n";
+    std::fs::write(&spec, &text).unwrap();
+    let out = dir.join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "generate",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        ridegen(&args)
+    };
+    let record = || std::fs::read_to_string(out.join("designs/quarter_car.toml")).unwrap();
+
+    let o = run(&["--operating-point", "raised"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        record().contains("operating_point = \"raised\""),
+        "{}",
+        record()
+    );
+    let header = std::fs::read_to_string(out.join("c/quarter_car.h")).unwrap();
+    assert!(header.contains("--operating-point raised"), "{header}");
+    let module = std::fs::read_to_string(out.join("rust/quarter_car.rs")).unwrap();
+    let equilibrium = |module: &str| -> Vec<f64> {
+        let line = module
+            .lines()
+            .find(|l| l.contains("Static equilibrium q₀ at the default parameters: "))
+            .unwrap();
+        line.split(": ")
+            .nth(1)
+            .unwrap()
+            .trim_end_matches('.')
+            .split(", ")
+            .map(|v| v.parse().unwrap())
+            .collect()
+    };
+
+    // Without the flag, the first point: the record of `raised` is not reused.
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        record().contains("operating_point = \"level\""),
+        "{}",
+        record()
+    );
+    let header = std::fs::read_to_string(out.join("c/quarter_car.h")).unwrap();
+    assert!(!header.contains("--operating-point"), "{header}");
+    let level = std::fs::read_to_string(out.join("rust/quarter_car.rs")).unwrap();
+    // The road 5 cm up lifts body and wheel by as much (the springs' deflections are the
+    // same).
+    let (raised, level) = (equilibrium(&module), equilibrium(&level));
+    assert_eq!(raised.len(), 2);
+    for (r, l) in raised.iter().zip(&level) {
+        assert!((r - l - 0.05).abs() <= 1e-12, "{raised:?} {level:?}");
+    }
+
+    let o = run(&["--operating-point", "lifted"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let line = text[..text.find("name = \"level\"").unwrap()]
+        .matches('\n')
+        .count()
+        + 1;
+    let message = stderr(&o);
+    assert!(
+        message.contains(&format!("quarter_car_points.toml:{line}:8: `lifted` (--operating-point) is not an operating point of the spec; expected one of: level, raised")),
+        "{message}"
+    );
+    // The other commands that use one linear model take the flag too.
+    for command in ["synth", "simulate", "build"] {
+        let mut args = vec![
+            command,
+            spec.to_str().unwrap(),
+            "--operating-point",
+            "lifted",
+        ];
+        let build_out = dir.join("build");
+        if command == "build" {
+            args.extend(["--out", build_out.to_str().unwrap()]);
+        }
+        let o = ridegen(&args);
+        assert_eq!(o.status.code(), Some(2), "{command}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("`lifted` (--operating-point)"),
+            "{command}: {}",
+            stderr(&o)
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

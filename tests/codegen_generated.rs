@@ -22,6 +22,7 @@ fn generated_code_is_up_to_date() {
             Path::new("generated"),
             None,
             ControllerSource::Record,
+            None,
         )
         .unwrap_or_else(|e| panic!("{e}"));
         assert!(
@@ -74,7 +75,11 @@ fn committed_design_matches_a_fresh_synthesis(spec: &str) {
     let loaded = ridegen::spec::load(Path::new(&format!("specs/{spec}.toml"))).unwrap();
     let derivation = ridegen::mechanics::Derivation::from_spec(&loaded).unwrap();
     let fresh = synthesize(&derivation, Formulation::Realizable).unwrap();
-    let fresh = Designs::of(&fresh, committed.spec_digest.clone());
+    let fresh = Designs::of(
+        &fresh,
+        committed.spec_digest.clone(),
+        committed.operating_point.clone(),
+    );
     let close = |a: f64, b: f64, what: &str| {
         assert!(
             (a - b).abs() <= 1e-5 * a.abs().max(b.abs()),

@@ -71,11 +71,12 @@ pub fn derivation_json(d: &Derivation) -> Value {
         .map(|(c, v)| (c.name.clone(), json!(v)))
         .collect();
     doc.insert("equilibrium".into(), Value::Object(equilibrium));
-    doc.insert(
-        "stability".into(),
-        stability_json(d.operating_points[0].stability.as_ref()),
-    );
+    doc.insert("stability".into(), stability_json(d.stability()));
     if d.declares_operating_points {
+        doc.insert(
+            "selected_operating_point".into(),
+            json!(d.selected_point().name()),
+        );
         let points: Vec<Value> = d
             .operating_points
             .iter()

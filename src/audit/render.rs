@@ -188,9 +188,10 @@ fn operating_points_text(d: &Derivation) -> String {
     if d.declares_operating_points {
         let _ = writeln!(
             out,
-            "\nOperating points (the matrices below are about the first, `{}`, which synth, \
-             simulate and generate use)",
-            d.operating_points[0].name()
+            "\nOperating points (the matrices below are about `{}`, which synth, simulate and \
+             generate use: the first unless `--operating-point` or [synthesis] operating_point \
+             chooses another)",
+            d.selected_point().name()
         );
     } else {
         let _ = writeln!(

@@ -46,6 +46,10 @@ pub struct BuildArgs {
     /// Sample time (s) of the discretized output-feedback controller in the generated code.
     #[arg(long, value_name = "T", default_value_t = 1e-3)]
     pub sample_time: f64,
+    /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear model
+    /// is used; default: `[synthesis] operating_point`, else the first.
+    #[arg(long, value_name = "NAME")]
+    pub operating_point: Option<String>,
 }
 
 /// Prints one step of progress.
@@ -66,7 +70,7 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
 
     step(1, &format!("derive {}", args.spec.display()));
     let loaded = spec::load(&args.spec)?;
-    let derivation = Derivation::from_spec(&loaded)?;
+    let derivation = Derivation::at_operating_point(&loaded, args.operating_point.as_deref())?;
     let mut outputs = Outputs::start(dir, &path_text(&args.spec))?;
     let result = run_stages(args, &loaded, &derivation, &mut outputs);
     outputs.finish(result.as_ref().err())?;
@@ -369,6 +373,7 @@ fn run_stages(
     };
     let mut options = codegen::Options::new(path_text(&args.spec), path_text(&code_dir));
     options.sample_time = Some(args.sample_time);
+    options.operating_point = args.operating_point.clone();
     let files =
         codegen::generate(derivation, &controllers, &options).map_err(super::codegen_error)?;
     for file in &files {

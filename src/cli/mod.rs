@@ -86,6 +86,10 @@ pub enum Command {
         /// Generate the model's code only, without controllers.
         #[arg(long)]
         no_controllers: bool,
+        /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear
+        /// model is used; default: `[synthesis] operating_point`, else the first.
+        #[arg(long, value_name = "NAME")]
+        operating_point: Option<String>,
     },
     /// Simulate the passive car (and any given controllers) on a road scenario: metrics table,
     /// plots and an HTML report.
@@ -109,6 +113,10 @@ pub enum Command {
         /// Instead of the designs, print the state-feedback γ against a bound on ‖K‖₂.
         #[arg(long)]
         sweep: bool,
+        /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear
+        /// model is used; default: `[synthesis] operating_point`, else the first.
+        #[arg(long, value_name = "NAME")]
+        operating_point: Option<String>,
     },
 }
 
@@ -340,8 +348,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             formulation,
             json,
             sweep,
+            operating_point,
         } => {
-            let derivation = derive(&spec)?;
+            let derivation = derive_at(&spec, operating_point.as_deref())?;
             let formulation = Formulation::from(formulation);
             let failed = |e: SynthError| synthesis_failure(&spec, &derivation, &[&e]);
             let model = derivation.model.name.clone();
@@ -373,6 +382,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             sample_time,
             resynthesize,
             no_controllers,
+            operating_point,
         } => {
             let source = if no_controllers {
                 ControllerSource::None
@@ -381,7 +391,14 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             } else {
                 ControllerSource::Record
             };
-            generate(&spec, &out, check, sample_time, source)
+            generate(
+                &spec,
+                &out,
+                check,
+                sample_time,
+                source,
+                operating_point.as_deref(),
+            )
         }
         Command::Simulate(args) => simulate::run(&args),
         Command::Build(args) => build::run(&args),
@@ -421,6 +438,10 @@ pub fn generation_designs(
         ))
     })?;
     let digest = codegen::designs::digest(&bytes);
+    // A record is of one operating point: designs at another one are not its.
+    let operating_point = derivation
+        .declares_operating_points
+        .then(|| derivation.selected_point().name().to_string());
     let record = out.join(codegen::designs::record_path(&derivation.model.name));
     if source == ControllerSource::Record
         && let Ok(bytes) = spec::read_input_file(&record, spec::MAX_FILE_BYTES)
@@ -428,14 +449,15 @@ pub fn generation_designs(
     {
         let designs = codegen::designs::Designs::parse(&text, &record)
             .map_err(|e| CliError::Input(format!("error: {e}")))?;
-        if designs.spec_digest == digest {
+        if designs.spec_digest == digest && designs.operating_point == operating_point {
             return Ok(Some(designs));
         }
     }
     let designs = match crate::synthesis::synthesize(derivation, Formulation::Realizable) {
-        Ok(result) => codegen::designs::Designs::of(&result, digest),
+        Ok(result) => codegen::designs::Designs::of(&result, digest, operating_point),
         Err(e) => {
-            let failed = codegen::designs::Designs::of_failure(&e.to_string(), digest);
+            let failed =
+                codegen::designs::Designs::of_failure(&e.to_string(), digest, operating_point);
             if e.is_input_error() {
                 failed
             } else {
@@ -490,13 +512,15 @@ pub struct Generation {
     pub failures: Vec<String>,
 }
 
-/// What `ridegen generate SPEC --out OUT [--sample-time T]` produces. The freshness test of
-/// `generated/` calls this too, so it checks exactly what the command would write.
+/// What `ridegen generate SPEC --out OUT [--sample-time T] [--operating-point NAME]`
+/// produces. The freshness test of `generated/` calls this too, so it checks exactly what the
+/// command would write.
 pub fn generated_files(
     spec: &Path,
     out: &Path,
     sample_time: Option<f64>,
     source: ControllerSource,
+    operating_point: Option<&str>,
 ) -> Result<Generation, CliError> {
     if let Some(t) = sample_time
         && !(t.is_finite() && t > 0.0)
@@ -505,7 +529,7 @@ pub fn generated_files(
             "error: --sample-time must be a positive number of seconds; got {t}"
         )));
     }
-    let derivation = derive(spec)?;
+    let derivation = derive_at(spec, operating_point)?;
     let designs = generation_designs(&derivation, spec, out, source)?;
     let record = derivation.model.name.clone();
     let (state_feedback, output_feedback) = match &designs {
@@ -522,6 +546,7 @@ pub fn generated_files(
     };
     let mut options = codegen::Options::new(path_text(spec), path_text(out));
     options.sample_time = sample_time;
+    options.operating_point = operating_point.map(str::to_string);
     let mut files =
         codegen::generate(&derivation, &controllers, &options).map_err(codegen_error)?;
     let command = options.command();
@@ -557,6 +582,7 @@ fn generate(
     check: bool,
     sample_time: Option<f64>,
     source: ControllerSource,
+    operating_point: Option<&str>,
 ) -> Result<(), CliError> {
     if !check {
         output::prepare_dir(out)?;
@@ -566,7 +592,7 @@ fn generate(
         model,
         command,
         failures,
-    } = generated_files(spec, out, sample_time, source)?;
+    } = generated_files(spec, out, sample_time, source, operating_point)?;
     if check {
         let problems = codegen::sync::check(out, &files, &model).map_err(codegen_error)?;
         if problems.is_empty() {
@@ -651,6 +677,12 @@ fn run_sweep<'a>(
 
 /// Loads a spec and runs every mechanics phase.
 pub fn derive(path: &Path) -> Result<Derivation, CliError> {
+    derive_at(path, None)
+}
+
+/// Loads a spec and runs every mechanics phase, the linear model used downstream about the
+/// operating point `choice` (`--operating-point NAME`; `None`: the spec's choice).
+pub fn derive_at(path: &Path, choice: Option<&str>) -> Result<Derivation, CliError> {
     let loaded = spec::load(path)?;
-    Ok(Derivation::from_spec(&loaded)?)
+    Ok(Derivation::at_operating_point(&loaded, choice)?)
 }

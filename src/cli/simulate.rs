@@ -49,6 +49,10 @@ pub struct SimulateArgs {
     /// Write the metrics (JSON) to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear model
+    /// is used; default: `[synthesis] operating_point`, else the first.
+    #[arg(long, value_name = "NAME")]
+    pub operating_point: Option<String>,
 }
 
 impl From<SimError> for CliError {
@@ -66,7 +70,7 @@ impl From<report::ReportError> for CliError {
 /// Runs the command.
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let loaded = spec::load(&args.spec)?;
-    let derivation = Derivation::from_spec(&loaded)?;
+    let derivation = Derivation::at_operating_point(&loaded, args.operating_point.as_deref())?;
     let mut settings = ScenarioSettings::from_spec(&loaded, &derivation.model)?;
     let bad = |message: String| CliError::Input(format!("error: {message}"));
     if let Some(s) = &args.scenario {

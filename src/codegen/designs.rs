@@ -19,6 +19,7 @@
 //!
 //! ```text
 //! spec_digest = "…"            FNV-1a 64 of the spec file's bytes, hex
+//! operating_point = "…"        the operating point designed at (specs that declare them)
 //! [state_feedback]             method, gamma, gamma_optimal, verified_hinf, K = [[…], …]
 //!                              or error = "why the design failed"
 //! [output_feedback]            method, gamma, gamma_optimal, verified_hinf, Ac, Bc, Cc, Dc
@@ -77,6 +78,10 @@ pub struct DesignRecord {
 pub struct Designs {
     /// FNV-1a 64 of the spec file's bytes, hex: the record is stale when it differs.
     pub spec_digest: String,
+    /// The operating point the designs are about, for a spec that declares operating points
+    /// (the record is stale for another one); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub operating_point: Option<String>,
     /// The state feedback.
     pub state_feedback: DesignRecord,
     /// The output feedback, if the model has measured outputs.
@@ -134,8 +139,13 @@ fn matrix(rows: &[Vec<f64>], what: &str, path: &Path) -> Result<DMatrix<f64>, De
 }
 
 impl Designs {
-    /// The record of a (realizable) synthesis of the spec whose bytes have `spec_digest`.
-    pub fn of(synthesis: &Synthesis, spec_digest: String) -> Designs {
+    /// The record of a (realizable) synthesis of the spec whose bytes have `spec_digest`,
+    /// about `operating_point` (`None` for a spec that declares none).
+    pub fn of(
+        synthesis: &Synthesis,
+        spec_digest: String,
+        operating_point: Option<String>,
+    ) -> Designs {
         let state_feedback = match &synthesis.state_feedback {
             Ok(sf) => DesignRecord {
                 method: Some(sf.method.to_string()),
@@ -163,15 +173,17 @@ impl Designs {
         });
         Designs {
             spec_digest,
+            operating_point,
             state_feedback,
             output_feedback,
         }
     }
 
     /// The record of a synthesis that failed as a whole (both designs fail for `why`).
-    pub fn of_failure(why: &str, spec_digest: String) -> Designs {
+    pub fn of_failure(why: &str, spec_digest: String, operating_point: Option<String>) -> Designs {
         Designs {
             spec_digest,
+            operating_point,
             state_feedback: DesignRecord::failed(Some(why.to_string())),
             output_feedback: Some(DesignRecord::failed(Some(why.to_string()))),
         }
@@ -272,6 +284,7 @@ mod tests {
         ];
         let designs = Designs {
             spec_digest: digest(b"spec"),
+            operating_point: Some("loaded".into()),
             state_feedback: DesignRecord {
                 method: Some("Riccati".into()),
                 gamma: Some(1.0 / 7.0),

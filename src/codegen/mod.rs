@@ -106,6 +106,8 @@ pub struct Options {
     pub out: String,
     /// Sample time of the discretized output-feedback controller.
     pub sample_time: Option<f64>,
+    /// The operating point chosen on the command line (`--operating-point`), if any.
+    pub operating_point: Option<String>,
 }
 
 impl Options {
@@ -115,6 +117,7 @@ impl Options {
             spec: spec.into(),
             out: out.into(),
             sample_time: None,
+            operating_point: None,
         }
     }
 
@@ -127,6 +130,12 @@ impl Options {
         );
         if let Some(t) = self.sample_time {
             command.push_str(&format!(" --sample-time {t}"));
+        }
+        if let Some(point) = &self.operating_point {
+            command.push_str(&format!(
+                " --operating-point {}",
+                crate::escape::shell_word(point)
+            ));
         }
         command
     }

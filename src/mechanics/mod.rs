@@ -37,7 +37,8 @@ pub struct Derivation {
     /// Its equations of motion.
     pub equations: EquationsOfMotion,
     /// The linearization about the operating point `synth`, `simulate`, `generate` and the
-    /// report use: the first of [`operating_points`](Self::operating_points).
+    /// report use: the [`selected`](Self::selected) one of
+    /// [`operating_points`](Self::operating_points).
     pub linear: LinearModel,
     /// Its state-space model: the evaluation of [`symbolic`](Self::symbolic).
     pub state_space: StateSpace,
@@ -49,17 +50,52 @@ pub struct Derivation {
     /// Whether the spec declares its operating points (else the one is the default static
     /// equilibrium).
     pub declares_operating_points: bool,
+    /// The index in [`operating_points`](Self::operating_points) of the one
+    /// [`linear`](Self::linear), [`state_space`](Self::state_space) and
+    /// [`symbolic`](Self::symbolic) are about: chosen by `--operating-point NAME` or
+    /// `[synthesis] operating_point`, else the first.
+    pub selected: usize,
     /// The spec's `[synthesis]` settings (defaults if it has none), for the H∞ synthesis.
     pub synthesis: SynthesisSettings,
 }
 
 impl Derivation {
-    /// Runs every phase on a validated spec.
+    /// Runs every phase on a validated spec; the model used downstream is about the operating
+    /// point `[synthesis] operating_point` chooses, else the first.
     pub fn from_spec(spec: &Spec) -> Result<Derivation, ModelError> {
+        Derivation::at_operating_point(spec, None)
+    }
+
+    /// Runs every phase on a validated spec, with the model used downstream about the
+    /// operating point `choice` (a command's `--operating-point NAME`), else as
+    /// [`from_spec`](Self::from_spec). An unknown name is an error at the spec's first
+    /// operating point (or its first line) listing the names.
+    pub fn at_operating_point(spec: &Spec, choice: Option<&str>) -> Result<Derivation, ModelError> {
+        let names = spec.operating_point_names();
+        let declared = spec.operating_points();
+        let selected =
+            match choice {
+                Some(name) => names.iter().position(|n| n == name).ok_or_else(|| {
+                    ModelError::Unsupported {
+                        location: declared
+                            .first()
+                            .map_or_else(|| spec.location(0), |p| p.location.clone()),
+                        message: format!(
+                            "`{name}` (--operating-point) is not an operating point of the spec; \
+                         expected one of: {}",
+                            names.join(", ")
+                        ),
+                    }
+                })?,
+                // Validated: the name is one of them.
+                None => spec
+                    .chosen_operating_point()
+                    .and_then(|(name, _)| names.iter().position(|n| *n == name))
+                    .unwrap_or(0),
+            };
         let model = Model::from_spec(spec)?;
         let equations = EquationsOfMotion::derive(&model);
         let linearization = linearize::Linearization::of(&model, &equations)?;
-        let declared = spec.operating_points();
         let requests: Vec<Option<&crate::spec::OperatingPointSpec>> = if declared.is_empty() {
             vec![None]
         } else {
@@ -79,11 +115,12 @@ impl Derivation {
                 stability,
             });
         }
-        let first = &operating_points[0];
+        let chosen = &operating_points[selected];
         Ok(Derivation {
-            linear: first.linear.clone(),
-            state_space: first.state_space.clone(),
-            symbolic: first.symbolic.clone(),
+            linear: chosen.linear.clone(),
+            state_space: chosen.state_space.clone(),
+            symbolic: chosen.symbolic.clone(),
+            selected,
             model,
             equations,
             operating_points,
@@ -92,10 +129,15 @@ impl Derivation {
         })
     }
 
-    /// The stability of the first operating point (the one [`linear`](Self::linear) is
+    /// The stability of the selected operating point (the one [`linear`](Self::linear) is
     /// about); `None` if its eigenvalues could not be computed.
     pub fn stability(&self) -> Option<&Stability> {
-        self.operating_points[0].stability.as_ref()
+        self.operating_points[self.selected].stability.as_ref()
+    }
+
+    /// The selected operating point.
+    pub fn selected_point(&self) -> &LinearizedPoint {
+        &self.operating_points[self.selected]
     }
 }
 

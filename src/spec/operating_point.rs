@@ -199,5 +199,55 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
         &point_names,
         "among the operating points",
     ));
+    if let Some(chosen) = file
+        .synthesis
+        .as_ref()
+        .and_then(|s| s.operating_point.as_ref())
+    {
+        errors.extend(unknown_name(
+            source,
+            chosen,
+            &declared_names(file),
+            "`operating_point` of [synthesis]",
+            "an operating point",
+        ));
+    }
     errors
+}
+
+/// The names of a spec's operating points, in file order: `default` for a spec without
+/// `[[operating_points]]` (its static equilibrium, or its unnamed `[operating_point]`).
+pub(crate) fn declared_names(file: &SpecFile) -> Vec<String> {
+    match &file.operating_point {
+        Some(one) => vec![
+            one.get_ref()
+                .name
+                .as_ref()
+                .map_or(DEFAULT_OPERATING_POINT.to_string(), |n| n.get_ref().clone()),
+        ],
+        None if file.operating_points.is_empty() => vec![DEFAULT_OPERATING_POINT.to_string()],
+        None => file
+            .operating_points
+            .iter()
+            .filter_map(|p| p.get_ref().name.as_ref().map(|n| n.get_ref().clone()))
+            .collect(),
+    }
+}
+
+impl Spec {
+    /// The operating point `[synthesis] operating_point` chooses, with where it is written;
+    /// `None` when the spec does not choose (the first point is used).
+    pub fn chosen_operating_point(&self) -> Option<(String, Location)> {
+        let chosen = self.file.synthesis.as_ref()?.operating_point.as_ref()?;
+        Some((
+            chosen.get_ref().clone(),
+            self.location(self.source.offset_in_string(chosen.span(), 0)),
+        ))
+    }
+
+    /// The names of the spec's operating points, in file order (`default` when it declares
+    /// none).
+    pub fn operating_point_names(&self) -> Vec<String> {
+        declared_names(&self.file)
+    }
 }

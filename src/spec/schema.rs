@@ -382,6 +382,10 @@ pub struct SynthesisSection {
     /// Realizable output feedback: measured output name → noise level ≥ 0.
     #[serde(default)]
     pub sensor_noise: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// The operating point (a `name` of `[[operating_points]]`) whose linear model the
+    /// synthesis, the simulation, the generated code and the report use; default: the first.
+    #[serde(default)]
+    pub operating_point: Option<Spanned<String>>,
 }
 
 /// `[operating_point]` or one of `[[operating_points]]`: where the model is linearized. The

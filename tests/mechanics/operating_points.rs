@@ -433,7 +433,7 @@ guess = { th1 = 1.0, th2 = 1.0 }
     assert_eq!(doc["A"], points[0]["A"]);
     assert_eq!(doc["stability"], points[0]["stability"]);
     let text = ridegen::audit::render::derivation_text(&d);
-    assert!(text.contains("Operating points (the matrices below are about the first, `hanging`"));
+    assert!(text.contains("Operating points (the matrices below are about `hanging`"));
     assert!(text.contains("  `upright`\n    th1 = 1.5708 rad"), "{text}");
     assert!(
         text.contains("    stability: unstable: 2 eigenvalues with a positive real part"),
@@ -444,4 +444,103 @@ guess = { th1 = 1.0, th2 = 1.0 }
     let doc = ridegen::audit::export::derivation_json(&plain);
     assert!(doc.get("operating_points").is_none());
     assert_eq!(doc["stability"]["verdict"], "asymptotically stable");
+}
+
+/// The double pendulum hanging and upright, with `extra` after the points.
+fn hanging_and_upright(extra: &str) -> String {
+    with_points(
+        DOUBLE_PENDULUM_FROM_HORIZONTAL,
+        &format!(
+            r#"
+[[operating_points]]
+name = "hanging"
+guess = {{ th1 = -1.2, th2 = -1.9 }}
+[[operating_points]]
+name = "upright"
+guess = {{ th1 = 1.3, th2 = 1.8 }}
+{extra}"#
+        ),
+    )
+}
+
+/// Checks that `d`'s downstream model (linear, state space, symbolic, stability) is that of
+/// point `index`, and differs from the other's (the two have different A).
+fn assert_selected(d: &Derivation, index: usize) {
+    let point = &d.operating_points[index];
+    assert_eq!(d.selected, index);
+    assert_eq!(d.selected_point().name(), point.name());
+    assert_eq!(d.linear.point, point.linear.point);
+    assert_eq!(d.state_space.a, point.state_space.a);
+    assert_eq!(
+        d.symbolic.evaluate(&d.model).unwrap().a,
+        point.state_space.a
+    );
+    assert_ne!(d.state_space.a, d.operating_points[1 - index].state_space.a);
+    assert_eq!(d.stability(), point.stability.as_ref());
+}
+
+#[test]
+fn the_synthesis_section_chooses_the_operating_point_used_downstream() {
+    let first = derive_text(&hanging_and_upright("")).unwrap_or_else(|e| panic!("{e}"));
+    assert_selected(&first, 0);
+    let chosen = derive_text(&hanging_and_upright(
+        "[synthesis]\noperating_point = \"upright\"\n",
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_selected(&chosen, 1);
+    assert_eq!(chosen.stability().unwrap().verdict(), Verdict::Unstable);
+    check_double_pendulum_at(&chosen, chosen.selected, 1.0);
+    // Every point is still linearized, in spec order.
+    let names: Vec<&str> = chosen.operating_points.iter().map(|p| p.name()).collect();
+    assert_eq!(names, ["hanging", "upright"]);
+}
+
+#[test]
+fn a_command_line_choice_overrides_the_spec_and_an_unknown_one_lists_the_names() {
+    let text = hanging_and_upright("[synthesis]\noperating_point = \"upright\"\n");
+    let spec = ridegen::spec::from_str(std::path::Path::new("test.toml"), &text).unwrap();
+    let d = Derivation::at_operating_point(&spec, Some("hanging")).unwrap();
+    assert_selected(&d, 0);
+    let err = Derivation::at_operating_point(&spec, Some("uprite")).unwrap_err();
+    let message = err.to_string();
+    assert!(
+        message.contains("`uprite` (--operating-point) is not an operating point of the spec")
+            && message.contains("expected one of: hanging, upright"),
+        "{message}"
+    );
+    // At the first operating point, where the names are declared.
+    assert_eq!(
+        err.location().map(|l| (l.line, l.column)),
+        Some((line_of(&text, "name = \"hanging\""), 8)),
+        "{err}"
+    );
+    // A spec without operating points has one, `default`.
+    let plain = ridegen::spec::from_str(std::path::Path::new("q.toml"), QUARTER_CAR).unwrap();
+    assert_eq!(
+        Derivation::at_operating_point(&plain, Some("default"))
+            .unwrap()
+            .selected,
+        0
+    );
+    let err = Derivation::at_operating_point(&plain, Some("loaded")).unwrap_err();
+    assert!(
+        err.to_string().contains("expected one of: default"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_unknown_operating_point_in_the_synthesis_section_is_a_located_error() {
+    let text = hanging_and_upright("[synthesis]\noperating_point = \"uprigth\"\n");
+    let err = ridegen::spec::from_str(std::path::Path::new("test.toml"), &text).unwrap_err();
+    let message = err.to_string();
+    let line = line_of(&text, "operating_point = \"uprigth\"");
+    assert!(
+        message.contains(&format!("test.toml:{line}:20:"))
+            && message.contains(
+                "`uprigth` in `operating_point` of [synthesis] is not an operating point; \
+                 expected one of: hanging, upright (did you mean `upright`?)"
+            ),
+        "{message}"
+    );
 }
