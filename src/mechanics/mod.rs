@@ -71,28 +71,8 @@ impl Derivation {
     /// [`from_spec`](Self::from_spec). An unknown name is an error at the spec's first
     /// operating point (or its first line) listing the names.
     pub fn at_operating_point(spec: &Spec, choice: Option<&str>) -> Result<Derivation, ModelError> {
-        let names = spec.operating_point_names();
         let declared = spec.operating_points();
-        let selected =
-            match choice {
-                Some(name) => names.iter().position(|n| n == name).ok_or_else(|| {
-                    ModelError::Unsupported {
-                        location: declared
-                            .first()
-                            .map_or_else(|| spec.location(0), |p| p.location.clone()),
-                        message: format!(
-                            "`{name}` (--operating-point) is not an operating point of the spec; \
-                         expected one of: {}",
-                            names.join(", ")
-                        ),
-                    }
-                })?,
-                // Validated: the name is one of them.
-                None => spec
-                    .chosen_operating_point()
-                    .and_then(|(name, _)| names.iter().position(|n| *n == name))
-                    .unwrap_or(0),
-            };
+        let selected = selected_index(spec, choice, &declared)?;
         let model = Model::from_spec(spec)?;
         let equations = EquationsOfMotion::derive(&model);
         let linearization = linearize::Linearization::of(&model, &equations)?;
@@ -139,6 +119,37 @@ impl Derivation {
     pub fn selected_point(&self) -> &LinearizedPoint {
         &self.operating_points[self.selected]
     }
+}
+
+/// The index of the operating point `choice` names, else the one `[synthesis]
+/// operating_point` names, else 0; an unknown `choice` is an error at the first declared
+/// point (or the spec's first line) that lists the names.
+fn selected_index(
+    spec: &Spec,
+    choice: Option<&str>,
+    declared: &[crate::spec::OperatingPointSpec],
+) -> Result<usize, ModelError> {
+    let names = spec.operating_point_names();
+    let Some(name) = choice else {
+        // Validated with the spec: a chosen name is one of them.
+        return Ok(spec
+            .chosen_operating_point()
+            .and_then(|(chosen, _)| names.iter().position(|n| *n == chosen))
+            .unwrap_or(0));
+    };
+    names
+        .iter()
+        .position(|n| n == name)
+        .ok_or_else(|| ModelError::Unsupported {
+            location: declared
+                .first()
+                .map_or_else(|| spec.location(0), |p| p.location.clone()),
+            message: format!(
+                "`{name}` (--operating-point) is not an operating point of the spec; expected \
+                 one of: {}",
+                names.join(", ")
+            ),
+        })
 }
 
 /// One operating point's linear model.

@@ -350,15 +350,15 @@ pub fn metrics_table(table: &MetricsTable) -> String {
     out
 }
 
-/// Where the model is linearized and whether it is stable there: one row per operating point
-/// (the first is the one the matrices, designs and simulations are about).
+/// Where the model is linearized and whether it is stable there: one row per operating point,
+/// the selected one (which the matrices, designs and simulations are about) marked `(used)`.
 fn operating_points_html(d: &Derivation) -> String {
     let m = &d.model;
     let mut out = String::from(
         "<table><tr><th class=\"l\">operating point</th><th class=\"l\">coordinates and \
          constant inputs</th><th class=\"l\">stability (eigenvalues of A)</th></tr>\n",
     );
-    for point in &d.operating_points {
+    for (index, point) in d.operating_points.iter().enumerate() {
         let verdict =
             point
                 .stability
@@ -371,18 +371,46 @@ fn operating_points_html(d: &Derivation) -> String {
                         text
                     }
                 });
-        let name = if d.declares_operating_points {
-            point.name()
-        } else {
-            "static equilibrium"
+        let name = match (d.declares_operating_points, index == d.selected) {
+            (true, true) => format!("{} (used)", point.name()),
+            (true, false) => point.name().to_string(),
+            (false, _) => "static equilibrium".to_string(),
         };
         let _ = writeln!(
             out,
             "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{verdict}</td></tr>",
-            html_text(name),
+            html_text(&name),
             html_text(&point.linear.point.describe(m)),
         );
     }
     out.push_str("</table>\n");
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The quarter car with an empty and a loaded point, the loaded one chosen.
+    fn two_points(choice: &str) -> Derivation {
+        let text = std::fs::read_to_string("specs/quarter_car.toml").unwrap()
+            + "\n[[operating_points]]\nname = \"level\"\n\n[[operating_points]]\nname = \
+               \"raised\"\ninputs = { zr = 0.05 }\n";
+        let spec = crate::spec::from_str(std::path::Path::new("q.toml"), &text).unwrap();
+        Derivation::at_operating_point(&spec, Some(choice)).unwrap()
+    }
+
+    #[test]
+    fn the_operating_point_table_marks_the_selected_point() {
+        let raised = operating_points_html(&two_points("raised"));
+        assert!(
+            raised.contains(">level</td>") && raised.contains(">raised (used)</td>"),
+            "{raised}"
+        );
+        let level = operating_points_html(&two_points("level"));
+        assert!(
+            level.contains(">level (used)</td>") && level.contains(">raised</td>"),
+            "{level}"
+        );
+    }
 }
