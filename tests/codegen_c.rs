@@ -113,6 +113,8 @@ fn harness(case: &Case) -> String {
             c.push_str(&array("us", &sample.inputs.u0));
             c.push_str(&array("ws", &sample.inputs.d0));
             writeln!(c, "    {n}_nonlinear_dynamics(&p, xs, us, ws, xdot);\n    print(\"nl_random\", xdot, {up}_NX);\n    }}").unwrap();
+            // The linear model at the sample's parameters (about the equilibrium there).
+            writeln!(c, "    {n}_state_space(&p, A, B, E);\n    print(\"ss_random\", A, {up}_NX * {up}_NX);\n    {n}_output_matrices(&p, Cz, Dzu, Dzw, Cy, Dyu, Dyw);\n    print(\"ss_random\", Cz, {up}_NZ * {up}_NX);").unwrap();
         }
         writeln!(c, "    {n}_default_params(&p);").unwrap();
     } else {

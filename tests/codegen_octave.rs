@@ -69,6 +69,8 @@ fn script(case: &Case) -> String {
                 column(&sample.inputs.d0)
             )
             .unwrap();
+            // The linear model at the sample's parameters (about the equilibrium there).
+            writeln!(s, "[A, B, E] = {n}_state_space(p);\npr('ss_random', A);\n[Cz, Dzu, Dzw, Cy, Dyu, Dyw] = {n}_output_matrices(p);\npr('ss_random', Cz);").unwrap();
         }
         writeln!(s, "p = {n}_default_params();").unwrap();
     }

@@ -112,6 +112,8 @@ fn harness(case: &Case) -> String {
             r.push_str(&array("us", &sample.inputs.u0));
             r.push_str(&array("ws", &sample.inputs.d0));
             r.push_str("    nonlinear_dynamics(&p, &xs, &us, &ws, &mut xdot);\n    print(\"nl_random\", &xdot);\n    }\n");
+            // The linear model at the sample's parameters (about the equilibrium there).
+            r.push_str("    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"ss_random\", &a);\n    output_matrices(&p, &mut cz, &mut dzu, &mut dzw, &mut cy, &mut dyu, &mut dyw);\n    print(\"ss_random\", &cz);\n");
         }
         r.push_str("    p = default_params();\n");
     } else {
@@ -172,7 +174,19 @@ fn generated_rust_compiles_without_warnings_and_matches_the_library() {
             .unwrap()
             .contents;
         let needs_std = module.contains("need `std`");
-        assert_eq!(needs_std, case.nonlinear(), "{}", case.label);
+        // (A nonlinear model may have none: a damper whose coefficient depends on q.)
+        let transcendental = [
+            "f64::sin(",
+            "f64::cos(",
+            "f64::tan(",
+            "f64::exp(",
+            "f64::ln(",
+            "f64::sqrt(",
+            "f64::powf(",
+        ]
+        .iter()
+        .any(|f| module.contains(f));
+        assert_eq!(needs_std, transcendental, "{}", case.label);
         if !needs_std {
             std::fs::write(
                 dir.join("lib.rs"),

@@ -103,6 +103,7 @@ impl Dialect for CodeDialect<'_> {
             Some(Role::Disturbance(i)) => self.index("d", i),
             Some(Role::ControllerState(i)) => self.index("xc", i),
             Some(Role::Measurement(i)) => self.index("y", i),
+            Some(Role::Equilibrium(i)) => self.index("z", i),
             Some(Role::Solved(i, j, cols)) => match self.language {
                 Language::C => format!("X[{}]", i * cols + j),
                 Language::Rust => format!("xs[{}]", i * cols + j),
@@ -221,6 +222,27 @@ pub struct PrintedCheck {
     pub residuals: PrintedRoutine,
     /// The tolerance, as a literal.
     pub tolerance: String,
+}
+
+/// The printed [`EquilibriumSolve`](super::plan::EquilibriumSolve).
+#[derive(Clone, Debug, Serialize)]
+pub struct PrintedEquilibrium {
+    /// Number of unknowns z.
+    pub unknowns: usize,
+    /// Their names.
+    pub names: Vec<String>,
+    /// z at the default parameters, as literals.
+    pub start: Vec<String>,
+    /// r(z; p), assigned to `r`.
+    pub residuals: PrintedRoutine,
+    /// ∂r/∂z, assigned to `J`.
+    pub jacobian: PrintedRoutine,
+    /// Whether the statics are linear (one solve).
+    pub linear: bool,
+    /// Newton steps allowed.
+    pub max_steps: usize,
+    /// Halvings of a step allowed.
+    pub max_backtracks: usize,
 }
 
 /// One term of a sparse product row: `matrix[index]·vector[col]`.
@@ -355,6 +377,8 @@ pub struct Context {
     pub nonlinear: Option<PrintedRoutine>,
     /// The check that the operating point is an equilibrium at the given parameters.
     pub equilibrium_check: Option<PrintedCheck>,
+    /// The equilibrium solved at the given parameters.
+    pub equilibrium_solve: Option<PrintedEquilibrium>,
     /// Rows of ẋ = A x + B u + E d, structural zeros skipped (every row, possibly empty).
     pub sparse_dynamics: Vec<SparseRow>,
     /// Rows of y = Cy x + Dyu u + Dyw d, structural zeros skipped.
@@ -467,6 +491,16 @@ pub fn context(
         residuals: print(&c.residuals),
         tolerance: double_literal(c.tolerance),
     });
+    let equilibrium_solve = plan.equilibrium_solve.as_ref().map(|s| PrintedEquilibrium {
+        unknowns: s.unknowns,
+        names: s.names.iter().map(|n| language.comment(n)).collect(),
+        start: s.start.iter().map(|v| double_literal(*v)).collect(),
+        residuals: print(&s.residuals),
+        jacobian: print(&s.jacobian),
+        linear: s.linear,
+        max_steps: super::plan::MAX_NEWTON_STEPS,
+        max_backtracks: super::plan::MAX_BACKTRACKS,
+    });
     let state_feedback = plan.state_feedback.as_ref().map(print);
     let output_feedback = plan
         .output_feedback
@@ -534,7 +568,8 @@ pub fn context(
     let needs_solve = [&plan.state_space, &plan.outputs, &plan.dynamics]
         .into_iter()
         .chain(plan.nonlinear.as_ref())
-        .any(|r| r.solve.is_some());
+        .any(|r| r.solve.is_some())
+        || plan.equilibrium_solve.is_some();
     Ok(Context {
         name: plan.name.clone(),
         upper: plan.name.to_uppercase(),
@@ -582,6 +617,7 @@ pub fn context(
         dynamics,
         nonlinear,
         equilibrium_check,
+        equilibrium_solve,
         sparse_dynamics,
         sparse_measure,
         size,

@@ -38,7 +38,10 @@
 //! expression times at most one of q, q̇, q̈, u, d, ḋ (e.g. `sin(theta)`, `z*der(z)`). Then the
 //! plan also holds M(q)·q̈ = −h(q, q̇, u, d, ḋ), with M(q) = ∂r/∂q̈ and h = r at q̈ = 0 for the
 //! residuals r of the equations of motion, in *absolute* coordinates (the linear model's x is
-//! the deviation from the static equilibrium).
+//! the deviation from the static equilibrium). When that equilibrium moves with the
+//! parameters, the plan has the statics solved at run time ([`EquilibriumSolve`]) and the
+//! linear model printed from the derivation's symbolic state space about the solution's
+//! unknowns ([`Derivation::symbolic_about`](crate::mechanics::Derivation::symbolic_about)).
 //!
 //! # Controllers
 //!
@@ -192,6 +195,10 @@ pub struct Plan {
     /// The static residuals at the operating point, if they depend on the parameters (see
     /// [`EquilibriumCheck`]).
     pub equilibrium_check: Option<EquilibriumCheck>,
+    /// The equilibrium solve the linear model's routines start with, if the spec is nonlinear
+    /// and its operating point moves with the parameters (see [`EquilibriumSolve`]); the
+    /// model's entries then hold its unknowns as [`Role::Equilibrium`] atoms.
+    pub equilibrium_solve: Option<EquilibriumSolve>,
     /// Sparsity of A, B, E, Cy, Dyu, Dyw.
     pub patterns: Vec<Pattern>,
     /// u = K x.
@@ -205,11 +212,12 @@ pub struct Plan {
 /// The static residuals r(q₀, u₀, d₀; p) of the operating point the linear model is about,
 /// symbolic in the parameters (matrix `r`, one entry per coordinate, zeros skipped).
 ///
-/// The linear model's entries hold q₀ (and u₀, d₀) as numbers, found at the default
-/// parameters: for a nonlinear model they are right for other parameters only while q₀ stays
-/// an equilibrium. The generated code evaluates these residuals and refuses parameters for
-/// which one exceeds `tolerance` (NaN matrices, an error code, `Err`, `error`): the matrices
-/// are then not those of any equilibrium. The plan has no check when every residual is
+/// Whether the operating point moves with the parameters; when it does, the plan solves for
+/// it at run time ([`EquilibriumSolve`]). Only where that solve cannot be generated (more or
+/// fewer unknowns than equations) does the generated code keep this check: the linear model's
+/// entries then hold q₀ (and u₀, d₀) as numbers found at the default parameters, right only
+/// while q₀ stays an equilibrium, and the code evaluates these residuals and refuses
+/// parameters for which one exceeds `tolerance` (NaN matrices, an error code, `Err`, `error`). The plan has no check when every residual is
 /// structurally zero (q₀ an equilibrium for every p, e.g. a pendulum hanging at θ = 0, or any
 /// linear model, whose matrices do not depend on q₀).
 #[derive(Clone, Debug)]
@@ -220,6 +228,152 @@ pub struct EquilibriumCheck {
     /// largest sum of the magnitudes of an equation's terms at the point), and at least twice
     /// the residual left at the default parameters.
     pub tolerance: f64,
+}
+
+/// The statics r(z; p) = 0 of the operating point, solved by the generated code for the
+/// unknowns z (the coordinates not `fixed`, then the `trim` inputs) before it forms the linear
+/// model about the solution: Newton's method from the solution at the default parameters
+/// ([`start`](Self::start)), with the library's globalization (a backtracking Armijo line
+/// search on ‖r‖², the step halved at most [`MAX_BACKTRACKS`] times), at most
+/// [`MAX_NEWTON_STEPS`] steps, to max|rᵢ| ≤ 10⁻⁹·(1 + max|rᵢ(start)|). When the statics are
+/// linear in z (constant Jacobian) the solution is the closed form z = start − J⁻¹r(start),
+/// one linear solve ([`linear`](Self::linear)).
+///
+/// Generated only when z has as many entries as there are equations (an operating point
+/// with as many `trim` inputs as `fixed` coordinates); otherwise the plan keeps the
+/// [`EquilibriumCheck`], which refuses parameters that move the point.
+#[derive(Clone, Debug)]
+pub struct EquilibriumSolve {
+    /// Number of unknowns (= of coordinates).
+    pub unknowns: usize,
+    /// The unknowns' names, for documentation.
+    pub names: Vec<String>,
+    /// z at the default parameters: where Newton's method starts.
+    pub start: Vec<f64>,
+    /// r(z; p), matrix `r`.
+    pub residuals: Routine,
+    /// ∂r/∂z, matrix `J` (row-major, `unknowns` columns).
+    pub jacobian: Routine,
+    /// Whether the statics are linear in z (one solve, no iteration).
+    pub linear: bool,
+}
+
+/// Newton steps of the generated equilibrium solve (the library's).
+pub const MAX_NEWTON_STEPS: usize = crate::mechanics::operating_point::MAX_NEWTON_STEPS;
+
+/// Halvings of a Newton step in the generated line search (the library's).
+pub const MAX_BACKTRACKS: usize = 40;
+
+/// The [`EquilibriumSolve`] of `d`'s selected operating point and the symbolic state space
+/// about it, its unknowns declared as [`Role::Equilibrium`] symbols; `None` when the
+/// unknowns are not as many as the equations.
+type SolvedPoint = (EquilibriumSolve, crate::mechanics::SymbolicStateSpace);
+
+fn equilibrium_solve(
+    d: &Derivation,
+    table: &mut SymbolTable,
+    roles: &mut Roles,
+) -> Result<Option<SolvedPoint>, CodegenError> {
+    let model = &d.model;
+    let point = &d.linear.point;
+    let n = model.coordinates.len();
+    // The unknowns: free coordinates, then trim inputs (as the library's solver orders them).
+    let mut unknowns: Vec<(Atom, String, f64)> = (0..n)
+        .filter(|i| !point.fixed.contains(i))
+        .map(|i| {
+            let c = &model.coordinates[i];
+            (Atom::of(c.symbol), c.name.clone(), point.coordinates[i])
+        })
+        .collect();
+    for name in &point.trimmed {
+        let control = model.controls.iter().position(|c| c.name == *name);
+        let (info, value) = match control {
+            Some(i) => (&model.controls[i], point.controls[i]),
+            None => match model.disturbances.iter().position(|c| c.name == *name) {
+                Some(i) => (&model.disturbances[i], point.disturbances[i]),
+                None => continue,
+            },
+        };
+        unknowns.push((Atom::of(info.symbol), name.clone(), value));
+    }
+    if unknowns.len() != n {
+        return Ok(None);
+    }
+    let mut symbols = Vec::with_capacity(n);
+    for k in 0..n {
+        let symbol = table
+            .declare(&format!("@z{k}"), SymbolKind::Variable)
+            .map_err(|e| CodegenError::Unsupported(e.to_string()))?;
+        roles.set(Atom::of(symbol), Role::Equilibrium(k));
+        symbols.push(Expr::symbol(symbol));
+    }
+    let value = |a: Atom| -> Option<Expr> {
+        if let Some(k) = unknowns.iter().position(|(u, _, _)| *u == a) {
+            return Some(symbols[k].clone());
+        }
+        point.value(model, a).map(|v| {
+            if v == 0.0 {
+                Expr::zero()
+            } else {
+                Expr::num(Number::Float(v))
+            }
+        })
+    };
+    let (residuals, [by_q, by_u, by_d], nonlinear) = d.statics_about(&value);
+    let mut r = Vec::new();
+    let mut jacobian = Vec::new();
+    for (i, residual) in residuals.into_iter().enumerate() {
+        if !residual.is_zero() {
+            r.push(Entry {
+                matrix: "r",
+                row: i,
+                col: 0,
+                cols: 1,
+                value: residual,
+            });
+        }
+        for (k, (atom, _, _)) in unknowns.iter().enumerate() {
+            let by_input = |list: &[crate::mechanics::model::VariableInfo]| {
+                list.iter().position(|c| c.symbol == atom.symbol)
+            };
+            let entry = if let Some(j) = model.coordinate_index(*atom) {
+                &by_q[i][j]
+            } else if let Some(j) = by_input(&model.controls) {
+                &by_u[i][j]
+            } else if let Some(j) = by_input(&model.disturbances) {
+                &by_d[i][j]
+            } else {
+                continue;
+            };
+            if !entry.is_zero() {
+                jacobian.push(Entry {
+                    matrix: "J",
+                    row: i,
+                    col: k,
+                    cols: n,
+                    value: entry.clone(),
+                });
+            }
+        }
+    }
+    let about = d.symbolic_about(&value);
+    Ok(Some((
+        EquilibriumSolve {
+            unknowns: n,
+            names: unknowns.iter().map(|(_, name, _)| name.clone()).collect(),
+            start: unknowns.iter().map(|(_, _, v)| *v).collect(),
+            residuals: Routine {
+                solve: None,
+                entries: r,
+            },
+            jacobian: Routine {
+                solve: None,
+                entries: jacobian,
+            },
+            linear: !nonlinear,
+        },
+        about,
+    )))
 }
 
 /// What an atom of a plan's expressions stands for in the generated code.
@@ -239,6 +393,9 @@ pub enum Role {
     ControllerState(usize),
     /// Measured output `y[i]`.
     Measurement(usize),
+    /// Unknown `z[i]` of the operating point the generated code solves for
+    /// ([`EquilibriumSolve`]).
+    Equilibrium(usize),
 }
 
 /// The role of every atom that may appear in a plan.
@@ -354,11 +511,24 @@ impl Plan {
         let atoms = Atoms::of(model);
         let equilibrium = d.linear.equilibrium.clone();
         let mut table = model.table.clone();
+        let mut roles = Roles::default();
 
-        let symbolic = &d.symbolic;
+        // A nonlinear model whose equilibrium moves with the parameters is linearized about
+        // the equilibrium the generated code solves for (see `EquilibriumSolve`).
+        let residuals = &d.symbolic.residuals;
+        let moving = if d.symbolic.nonlinear {
+            equilibrium_check(d, residuals)?
+        } else {
+            None
+        };
+        let solved_point = match &moving {
+            Some(_) => equilibrium_solve(d, &mut table, &mut roles)?,
+            None => None,
+        };
+        let (solve_plan, about) = solved_point.unzip();
+        let symbolic = about.as_ref().unwrap_or(&d.symbolic);
         let performance_rows = &symbolic.performance;
         let measured_rows = &symbolic.measured;
-        let residuals = &symbolic.residuals;
         let nonlinear = symbolic.nonlinear;
         let includes_rates = symbolic.rates_in_w;
 
@@ -369,7 +539,6 @@ impl Plan {
         // R = [−K −C F W].
         let rhs = &symbolic.rhs;
         let mass_diagonal = is_diagonal(&symbolic.mass);
-        let mut roles = Roles::default();
         for j in 0..nx {
             roles.set(atoms.state(j), Role::State(j));
         }
@@ -509,10 +678,9 @@ impl Plan {
             push(&mut dynamics, "xdot", n + i, 0, 1, value);
         }
 
-        let equilibrium_check = if nonlinear {
-            equilibrium_check(d, residuals)?
-        } else {
-            None
+        let (equilibrium_check, equilibrium_solve) = match solve_plan {
+            Some(solve) => (None, Some(solve)),
+            None => (moving, None),
         };
         let nonlinear = if nonlinear {
             Some(nonlinear_routine(
@@ -606,6 +774,7 @@ impl Plan {
             dynamics,
             nonlinear,
             equilibrium_check,
+            equilibrium_solve,
             patterns,
             state_feedback,
             output_feedback,

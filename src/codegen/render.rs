@@ -56,6 +56,10 @@ const TEMPLATES: &[(&str, &str)] = &[
         include_str!("../../templates/matlab/check_equilibrium.m"),
     ),
     (
+        "matlab/equilibrium.m",
+        include_str!("../../templates/matlab/equilibrium.m"),
+    ),
+    (
         "matlab/sf_control.m",
         include_str!("../../templates/matlab/sf_control.m"),
     ),
@@ -156,6 +160,9 @@ pub fn render(language: Language, context: &Context) -> Result<Vec<GeneratedFile
             }
             if context.equilibrium_check.is_some() {
                 functions.push("check_equilibrium");
+            }
+            if context.equilibrium_solve.is_some() {
+                functions.push("equilibrium");
             }
             if context.state_feedback.is_some() {
                 functions.extend(["sf_control", "sf_rk4_step"]);

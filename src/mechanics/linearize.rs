@@ -69,6 +69,7 @@ pub struct LinearModel {
 /// The symbolic part of the linearization, done once per model: the expanded residuals and
 /// their Jacobians by every kind of atom. [`Linearization::at`] evaluates them at an operating
 /// point.
+#[derive(Debug)]
 pub(crate) struct Linearization {
     /// Every equation's parts, expanded.
     parts: Vec<Vec<Part>>,
@@ -190,6 +191,45 @@ impl Linearization {
         })
     }
 
+    /// M, C, K, F, G, G_rate symbolic about an operating point given by `value` (see
+    /// [`crate::mechanics::Derivation::symbolic_about`]), multiplied out.
+    pub(crate) fn matrices_about(
+        &self,
+        value: &dyn Fn(Atom) -> Option<Expr>,
+    ) -> [SymbolicMatrix; 6] {
+        self.signed.each_ref().map(|m| {
+            m.iter()
+                .map(|row| row.iter().map(|e| about(e, value)).collect())
+                .collect()
+        })
+    }
+
+    /// The statics about a point given by `value`: the residuals and their Jacobians by q, u
+    /// and d, multiplied out.
+    pub(crate) fn statics_about(
+        &self,
+        value: &dyn Fn(Atom) -> Option<Expr>,
+    ) -> (Vec<Expr>, [SymbolicMatrix; 3]) {
+        let matrix = |m: &SymbolicMatrix| -> SymbolicMatrix {
+            m.iter()
+                .map(|row| row.iter().map(|e| about(e, value)).collect())
+                .collect()
+        };
+        (
+            self.residuals.iter().map(|e| about(e, value)).collect(),
+            [
+                matrix(&self.signed[2]),
+                matrix(&self.by_controls),
+                matrix(&self.by_disturbances),
+            ],
+        )
+    }
+
+    /// Whether the statics are nonlinear (their Jacobian depends on q, u or d).
+    pub(crate) fn statics_nonlinear(&self) -> bool {
+        self.statics_nonlinear
+    }
+
     /// The residuals of the equations of motion, definitions expanded and multiplied out.
     pub(crate) fn expanded_residuals(&self) -> &[Expr] {
         &self.residuals
@@ -271,6 +311,16 @@ impl Linearization {
     }
 }
 
+/// `e` with every atom `value` gives a replacement for replaced, multiplied out (within the
+/// budgets the residual passed, as in [`Linearization::at`]; else kept substituted).
+fn about(e: &Expr, value: &dyn Fn(Atom) -> Option<Expr>) -> Expr {
+    if e.is_zero() {
+        return e.clone();
+    }
+    let substituted = e.substitute(value);
+    substituted.expand().unwrap_or(substituted)
+}
+
 /// Linearizes the equations of motion of `model` about its default static equilibrium (found
 /// by Newton's method from q = 0 with zero inputs).
 pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, ModelError> {
@@ -280,6 +330,7 @@ pub fn linearize(model: &Model, eom: &EquationsOfMotion) -> Result<LinearModel, 
 }
 
 /// A part of an expanded residual and where it comes from.
+#[derive(Debug)]
 pub(crate) struct Part {
     /// The part, definitions expanded and multiplied out.
     pub expr: Expr,

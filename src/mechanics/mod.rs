@@ -27,6 +27,7 @@ pub use model::Model;
 pub use operating_point::{OperatingPoint, Stability, Verdict};
 pub use state_space::{OutputMatrices, StateSpace, SymbolicOutput, SymbolicStateSpace};
 
+use crate::expr::{Atom, Expr};
 use crate::spec::{Spec, SynthesisSettings};
 
 /// Everything derived from one spec.
@@ -57,6 +58,9 @@ pub struct Derivation {
     pub selected: usize,
     /// The spec's `[synthesis]` settings (defaults if it has none), for the H∞ synthesis.
     pub synthesis: SynthesisSettings,
+    /// The symbolic linearization (the Jacobians before an operating point is put in), for
+    /// [`symbolic_about`](Self::symbolic_about).
+    linearization: std::sync::Arc<linearize::Linearization>,
 }
 
 impl Derivation {
@@ -106,6 +110,7 @@ impl Derivation {
             operating_points,
             declares_operating_points: !declared.is_empty(),
             synthesis: SynthesisSettings::from_spec(spec),
+            linearization: std::sync::Arc::new(linearization),
         })
     }
 
@@ -113,6 +118,33 @@ impl Derivation {
     /// about); `None` if its eigenvalues could not be computed.
     pub fn stability(&self) -> Option<&Stability> {
         self.operating_points[self.selected].stability.as_ref()
+    }
+
+    /// The symbolic state space about an operating point given symbolically: `value(atom)`
+    /// replaces each coordinate, control and disturbance (at order 0) by its value there (a
+    /// number, or a symbol that generated code computes, e.g. an equilibrium solved at run
+    /// time), and every time derivative must be replaced by zero (at rest).
+    pub fn symbolic_about(&self, value: &dyn Fn(Atom) -> Option<Expr>) -> SymbolicStateSpace {
+        let matrices = self.linearization.matrices_about(value);
+        let [m, c, k, f, g, g_rate] = matrices.each_ref();
+        SymbolicStateSpace::from_matrices(
+            &self.model,
+            &self.equations,
+            &self.linearization,
+            [m, c, k, f, g, g_rate],
+            &|e| e.substitute(value),
+        )
+    }
+
+    /// The statics about an operating point given as in [`symbolic_about`](Self::symbolic_about):
+    /// the residuals r of the equations of motion and ∂r/∂q, ∂r/∂u, ∂r/∂d, multiplied out; and
+    /// whether the statics are nonlinear (their Jacobian depends on q, u or d).
+    pub fn statics_about(
+        &self,
+        value: &dyn Fn(Atom) -> Option<Expr>,
+    ) -> (Vec<Expr>, [SymbolicMatrix; 3], bool) {
+        let (residuals, jacobians) = self.linearization.statics_about(value);
+        (residuals, jacobians, self.linearization.statics_nonlinear())
     }
 
     /// The selected operating point.

@@ -47,6 +47,8 @@ pub struct OperatingPoint {
     pub disturbances: Vec<f64>,
     /// The trim inputs the statics solved for, by name (in the `trim` order).
     pub trimmed: Vec<String>,
+    /// The coordinates held at their `fixed` values (not solved for), by index.
+    pub fixed: Vec<usize>,
 }
 
 impl OperatingPoint {
@@ -284,6 +286,9 @@ pub(crate) fn solve(
         controls: clean(&solution.u),
         disturbances: clean(&solution.d),
         trimmed,
+        fixed: (0..n)
+            .filter(|i| point.is_some_and(|s| s.fixed.contains_key(&model.coordinates[*i].name)))
+            .collect(),
     })
 }
 

@@ -120,16 +120,20 @@ pub struct SymbolicOutput {
 }
 
 impl SymbolicOutput {
-    fn of(model: &Model, linear: &LinearModel, output: &OutputInfo) -> SymbolicOutput {
+    /// `output` linearized: each derivative with `substitute` applied (the operating point's
+    /// values put in), multiplied out.
+    fn of(
+        model: &Model,
+        substitute: &dyn Fn(&Expr) -> Expr,
+        output: &OutputInfo,
+    ) -> SymbolicOutput {
         let expanded = model.table.expand_definitions(&output.expr);
         let contained = expanded.atoms();
         let derivative = |a: Atom| {
             if !contained.contains(&a) {
                 return Expr::zero();
             }
-            let substituted = linear
-                .point
-                .substitute(model, &partial(&expanded, a, &model.table));
+            let substituted = substitute(&partial(&expanded, a, &model.table));
             // Substituting numbers does not make an expression larger, so this multiplies out
             // within the budgets the output passed; one that still fails keeps its substituted
             // form, which has the same value.
@@ -182,10 +186,33 @@ impl SymbolicStateSpace {
         linearization: &Linearization,
         linear: &LinearModel,
     ) -> SymbolicStateSpace {
+        let matrices = [
+            &linear.m_sym,
+            &linear.c_sym,
+            &linear.k_sym,
+            &linear.f_sym,
+            &linear.g_sym,
+            &linear.g_rate_sym,
+        ];
+        SymbolicStateSpace::from_matrices(model, equations, linearization, matrices, &|e| {
+            linear.point.substitute(model, e)
+        })
+    }
+
+    /// The first-order form of M, C, K, F, G, G_rate (`matrices`, about an operating point),
+    /// with the outputs linearized about the same point (`substitute` puts its values in).
+    pub(crate) fn from_matrices(
+        model: &Model,
+        equations: &EquationsOfMotion,
+        linearization: &Linearization,
+        matrices: [&SymbolicMatrix; 6],
+        substitute: &dyn Fn(&Expr) -> Expr,
+    ) -> SymbolicStateSpace {
+        let [m_sym, c_sym, k_sym, f_sym, g_sym, g_rate_sym] = matrices;
         let n = model.coordinates.len();
         let outputs = |list: &[OutputInfo]| -> Vec<SymbolicOutput> {
             list.iter()
-                .map(|o| SymbolicOutput::of(model, linear, o))
+                .map(|o| SymbolicOutput::of(model, substitute, o))
                 .collect()
         };
         let performance = outputs(&model.performance_outputs);
@@ -205,7 +232,7 @@ impl SymbolicStateSpace {
             .map(|d| Atom::of(d.symbol).differentiated())
             .collect();
         let rates_in_w = !rates.is_empty()
-            && (linear.g_rate_sym.iter().flatten().any(|e| !e.is_zero())
+            && (g_rate_sym.iter().flatten().any(|e| !e.is_zero())
                 || performance
                     .iter()
                     .chain(&measured)
@@ -217,12 +244,12 @@ impl SymbolicStateSpace {
         let rhs: SymbolicMatrix = (0..n)
             .map(|i| {
                 let mut row: Vec<Expr> = Vec::new();
-                row.extend(linear.k_sym[i].iter().map(|e| -e));
-                row.extend(linear.c_sym[i].iter().map(|e| -e));
-                row.extend(linear.f_sym[i].iter().cloned());
-                row.extend(linear.g_sym[i].iter().cloned());
+                row.extend(k_sym[i].iter().map(|e| -e));
+                row.extend(c_sym[i].iter().map(|e| -e));
+                row.extend(f_sym[i].iter().cloned());
+                row.extend(g_sym[i].iter().cloned());
                 if rates_in_w {
-                    row.extend(linear.g_rate_sym[i].iter().cloned());
+                    row.extend(g_rate_sym[i].iter().cloned());
                 }
                 row
             })
@@ -231,7 +258,7 @@ impl SymbolicStateSpace {
             nq: n,
             nu: model.controls.len(),
             nd: model.disturbances.len(),
-            mass: linear.m_sym.clone(),
+            mass: m_sym.clone(),
             rhs,
             rates_in_w,
             performance,

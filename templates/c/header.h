@@ -31,6 +31,12 @@
  *                                             output_matrices and dynamics give NaN (the model is
  *                                             nonlinear: its matrices hold that point)
 {%- endif %}
+{%- if equilibrium_solve %}
+ *   {{ name }}_equilibrium(p, z)              solves the statics at p for the operating point z
+ *                                             (Newton from the default-parameter solution);
+ *                                             state_space, output_matrices and dynamics are
+ *                                             linearized about it, and give NaN when it fails
+{%- endif %}
  *   {{ name }}_model_init(m, p)               evaluates the matrices once, for simulation
  *   {{ name }}_model_dynamics(m, x, u, d, xdot), {{ name }}_model_measure(m, x, u, d, y)
  *                                             the same with the structural zeros skipped
@@ -140,6 +146,15 @@ void {{ name }}_nonlinear_dynamics(const {{ name }}_params_t *p, const double *x
 /* 0 if the operating point is an equilibrium at p (every static residual within
  * {{ equilibrium_check.tolerance }}), else 1 + the index of the first coordinate that is not balanced. */
 int {{ name }}_check_equilibrium(const {{ name }}_params_t *p);
+{%- endif %}
+{%- if equilibrium_solve %}
+
+/* The operating point at p: z = ({% for n in equilibrium_solve.names %}{{ n }}{% if not loop.last %}, {% endif %}{% endfor %}) solving the statics (the
+ * equations of motion at rest), {% if equilibrium_solve.linear %}in closed form (they are linear in z){% else %}by Newton's method from the solution at the default parameters
+ * with a backtracking line search, at most {{ equilibrium_solve.max_steps }} steps{% endif %}. Returns 0 when solved, 1 when
+ * Newton's method did not converge, 2 when the Jacobian is singular (or a value not finite),
+ * 3 when the line search found no step that lowers the residual. */
+int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z);
 {%- endif %}
 
 /* Evaluates A, B, E, Cy, Dyu, Dyw at p. */

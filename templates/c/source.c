@@ -90,6 +90,94 @@ int {{ name }}_check_equilibrium(const {{ name }}_params_t *p)
     }
     return 0;
 }
+{%- endif %}{%- if equilibrium_solve %}
+
+/* The statics r(z) at p: the equations of motion at rest, in the unknowns z = ({% for n in equilibrium_solve.names %}{{ n }}{% if not loop.last %}, {% endif %}{% endfor %}). */
+static void {{ name }}_statics(const {{ name }}_params_t *p, const double *z, double *r)
+{
+    (void)p;
+    (void)z;
+    for (int i = 0; i < {{ nq }}; ++i) r[i] = 0.0;
+{{- m::body(r=equilibrium_solve.residuals, prefix=name) }}
+}
+
+/* dr/dz at (z, p), row-major. */
+static void {{ name }}_statics_jacobian(const {{ name }}_params_t *p, const double *z, double *J)
+{
+    (void)p;
+    (void)z;
+    for (int i = 0; i < {{ nq }} * {{ nq }}; ++i) J[i] = 0.0;
+{{- m::body(r=equilibrium_solve.jacobian, prefix=name) }}
+}
+
+int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
+{
+    static const double start[{{ nq }}] = { {% for v in equilibrium_solve.start %}{{ v }}{% if not loop.last %}, {% endif %}{% endfor %} };
+    double r[{{ nq }}], J[{{ nq }} * {{ nq }}], step[{{ nq }}];
+    for (int i = 0; i < {{ nq }}; ++i) z[i] = start[i];
+    {{ name }}_statics(p, z, r);
+{%- if equilibrium_solve.linear %}
+    /* The statics are linear in z: one solve gives the solution. */
+    {{ name }}_statics_jacobian(p, z, J);
+    for (int i = 0; i < {{ nq }}; ++i) step[i] = -r[i];
+    {{ name }}_solve({{ nq }}, 1, J, step);
+    for (int i = 0; i < {{ nq }}; ++i) {
+        if (!isfinite(step[i])) {
+            return 2;
+        }
+        z[i] += step[i];
+    }
+    return 0;
+{%- else %}
+    double trial[{{ nq }}], r_trial[{{ nq }}];
+    double largest = 0.0, f = 0.0;
+    for (int i = 0; i < {{ nq }}; ++i) {
+        largest = fmax(largest, fabs(r[i]));
+        f += r[i] * r[i];
+    }
+    const double tolerance = 1e-9 * (1.0 + largest);
+    for (int steps = 0;; ++steps) {
+        largest = 0.0;
+        for (int i = 0; i < {{ nq }}; ++i) largest = fmax(largest, fabs(r[i]));
+        if (largest <= tolerance && isfinite(f)) {
+            return 0;
+        }
+        if (steps == {{ equilibrium_solve.max_steps }}) {
+            return 1;
+        }
+        {{ name }}_statics_jacobian(p, z, J);
+        for (int i = 0; i < {{ nq }}; ++i) step[i] = -r[i];
+        {{ name }}_solve({{ nq }}, 1, J, step);
+        for (int i = 0; i < {{ nq }}; ++i) {
+            if (!isfinite(step[i])) {
+                return 2;
+            }
+        }
+        /* Backtracking (Armijo) on f = |r|^2: the Newton step has grad f . step = -2 f. */
+        double alpha = 1.0, f_trial = 0.0;
+        int accepted = 0;
+        for (int halvings = 0; halvings < {{ equilibrium_solve.max_backtracks }}; ++halvings) {
+            f_trial = 0.0;
+            for (int i = 0; i < {{ nq }}; ++i) trial[i] = z[i] + alpha * step[i];
+            {{ name }}_statics(p, trial, r_trial);
+            for (int i = 0; i < {{ nq }}; ++i) f_trial += r_trial[i] * r_trial[i];
+            if (f_trial <= f * (1.0 - 2e-4 * alpha)) {
+                accepted = 1;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if (!accepted) {
+            return 3;
+        }
+        for (int i = 0; i < {{ nq }}; ++i) {
+            z[i] = trial[i];
+            r[i] = r_trial[i];
+        }
+        f = f_trial;
+    }
+{%- endif %}
+}
 {%- endif %}
 
 void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, double *E)
@@ -97,6 +185,15 @@ void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, 
     (void)p;
 {%- if equilibrium_check %}
     if ({{ name }}_check_equilibrium(p) != 0) {
+        for (int i = 0; i < {{ size.a }}; ++i) A[i] = NAN;
+        for (int i = 0; i < {{ size.b }}; ++i) B[i] = NAN;
+        for (int i = 0; i < {{ size.e }}; ++i) E[i] = NAN;
+        return;
+    }
+{%- endif %}
+{%- if equilibrium_solve %}
+    double z[{{ nq }}];
+    if ({{ name }}_equilibrium(p, z) != 0) {
         for (int i = 0; i < {{ size.a }}; ++i) A[i] = NAN;
         for (int i = 0; i < {{ size.b }}; ++i) B[i] = NAN;
         for (int i = 0; i < {{ size.e }}; ++i) E[i] = NAN;
@@ -124,6 +221,18 @@ void {{ name }}_output_matrices(const {{ name }}_params_t *p, double *Cz, double
         return;
     }
 {%- endif %}
+{%- if equilibrium_solve %}
+    double z[{{ nq }}];
+    if ({{ name }}_equilibrium(p, z) != 0) {
+        for (int i = 0; i < {{ size.cz }}; ++i) Cz[i] = NAN;
+        for (int i = 0; i < {{ size.dzu }}; ++i) Dzu[i] = NAN;
+        for (int i = 0; i < {{ size.dzw }}; ++i) Dzw[i] = NAN;
+        for (int i = 0; i < {{ size.cy }}; ++i) Cy[i] = NAN;
+        for (int i = 0; i < {{ size.dyu }}; ++i) Dyu[i] = NAN;
+        for (int i = 0; i < {{ size.dyw }}; ++i) Dyw[i] = NAN;
+        return;
+    }
+{%- endif %}
 {{- m::zero(array="Cz", n=size.cz) }}
 {{- m::zero(array="Dzu", n=size.dzu) }}
 {{- m::zero(array="Dzw", n=size.dzw) }}
@@ -141,6 +250,13 @@ void {{ name }}_dynamics(const {{ name }}_params_t *p, const double *x, const do
     (void)d;
 {%- if equilibrium_check %}
     if ({{ name }}_check_equilibrium(p) != 0) {
+        for (int i = 0; i < {{ size.x }}; ++i) xdot[i] = NAN;
+        return;
+    }
+{%- endif %}
+{%- if equilibrium_solve %}
+    double z[{{ nq }}];
+    if ({{ name }}_equilibrium(p, z) != 0) {
         for (int i = 0; i < {{ size.x }}; ++i) xdot[i] = NAN;
         return;
     }

@@ -23,5 +23,11 @@ if ~ok
   return;
 end
 {%- endif %}
+{%- if equilibrium_solve %}
+[z, ok, why] = {{ name }}_equilibrium(p);
+if ~ok
+  error('{{ name }}:equilibrium', 'no operating point at these parameters: %s', why);
+end
+{%- endif %}
 {{- m::body(r=outputs) }}
 end

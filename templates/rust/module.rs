@@ -22,6 +22,10 @@
 //! * [`state_space`] — ẋ = A x + B u + E d, entries computed from the parameters;
 //! * [`output_matrices`] — z = Cz x + Dzu u + Dzw d, y = Cy x + Dyu u + Dyw d;
 //! * [`dynamics`] — ẋ from the parameters directly;
+{%- if equilibrium_solve %}
+//! * [`equilibrium`] — the operating point solved at the parameters, which the matrices are
+//!   linearized about;
+{%- endif %}
 {%- if nonlinear %}
 //! * [`nonlinear_dynamics`] — the nonlinear equations of motion, with x = [q; q̇] in absolute
 //!   coordinates (q = equilibrium + deviation);
@@ -195,6 +199,100 @@ pub fn check_equilibrium(p: &Params) -> Result<(), (usize, f64)> {
     }
     Ok(())
 }
+{%- endif %}{%- if equilibrium_solve %}
+
+/// Why [`equilibrium`] found no operating point at the given parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EquilibriumError {
+{%- if not equilibrium_solve.linear %}
+    /// Newton's method did not converge in {{ equilibrium_solve.max_steps }} steps.
+    NotConverged,
+{%- endif %}
+    /// The Jacobian of the statics is singular there (or a value is not finite).
+    Singular,
+{%- if not equilibrium_solve.linear %}
+    /// The line search found no step that lowers the residual.
+    NoDescent,
+{%- endif %}
+}
+
+/// The statics r(z) at `p`: the equations of motion at rest, in the unknowns
+/// z = ({% for n in equilibrium_solve.names %}`{{ n }}`{% if not loop.last %}, {% endif %}{% endfor %}).
+fn statics(p: &Params, z: &[f64; NQ], r: &mut [f64; NQ]) {
+    r.fill(0.0);
+{{- m::body(r=equilibrium_solve.residuals) }}
+}
+
+/// ∂r/∂z at (z, `p`), row-major.
+fn statics_jacobian(p: &Params, z: &[f64; NQ], j: &mut [f64; NQ * NQ]) {
+    j.fill(0.0);
+{{- m::body(r=equilibrium_solve.jacobian) }}
+}
+
+/// The operating point at `p`: z = ({% for n in equilibrium_solve.names %}`{{ n }}`{% if not loop.last %}, {% endif %}{% endfor %}) solving the statics (the
+/// equations of motion at rest), {% if equilibrium_solve.linear %}in closed form (they are linear in z){% else %}by Newton's method from the solution at the default
+/// parameters with a backtracking (Armijo) line search, at most {{ equilibrium_solve.max_steps }} steps{% endif %}. [`state_space`],
+/// [`output_matrices`] and [`dynamics`] are linearized about it, and give NaN when it fails.
+pub fn equilibrium(p: &Params) -> Result<[f64; NQ], EquilibriumError> {
+    let mut z: [f64; NQ] = [{% for v in equilibrium_solve.start %}{{ v }}{% if not loop.last %}, {% endif %}{% endfor %}];
+    let mut r = [0.0f64; NQ];
+    let mut jacobian = [0.0f64; NQ * NQ];
+    statics(p, &z, &mut r);
+{%- if equilibrium_solve.linear %}
+    // The statics are linear in z: one solve gives the solution.
+    statics_jacobian(p, &z, &mut jacobian);
+    let mut step = r.map(|v| -v);
+    solve(NQ, 1, &mut jacobian, &mut step);
+    if step.iter().any(|v| !v.is_finite()) {
+        return Err(EquilibriumError::Singular);
+    }
+    for i in 0..NQ {
+        z[i] += step[i];
+    }
+    Ok(z)
+{%- else %}
+    let largest = |r: &[f64; NQ]| r.iter().fold(0.0f64, |m, v| m.max(abs(*v)));
+    let squared = |r: &[f64; NQ]| r.iter().map(|v| v * v).sum::<f64>();
+    let tolerance = 1e-9 * (1.0 + largest(&r));
+    let mut f = squared(&r);
+    for steps in 0.. {
+        if largest(&r) <= tolerance && f.is_finite() {
+            return Ok(z);
+        }
+        if steps == {{ equilibrium_solve.max_steps }} {
+            return Err(EquilibriumError::NotConverged);
+        }
+        statics_jacobian(p, &z, &mut jacobian);
+        let mut step = r.map(|v| -v);
+        solve(NQ, 1, &mut jacobian, &mut step);
+        if step.iter().any(|v| !v.is_finite()) {
+            return Err(EquilibriumError::Singular);
+        }
+        // Backtracking (Armijo) on f = |r|²: the Newton step has ∇f·step = −2f.
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        for _ in 0..{{ equilibrium_solve.max_backtracks }} {
+            let mut trial = z;
+            for i in 0..NQ {
+                trial[i] += alpha * step[i];
+            }
+            let mut r_trial = [0.0f64; NQ];
+            statics(p, &trial, &mut r_trial);
+            let f_trial = squared(&r_trial);
+            if f_trial <= f * (1.0 - 2e-4 * alpha) {
+                accepted = Some((trial, r_trial, f_trial));
+                break;
+            }
+            alpha *= 0.5;
+        }
+        let Some((trial, r_trial, f_trial)) = accepted else {
+            return Err(EquilibriumError::NoDescent);
+        };
+        (z, r, f) = (trial, r_trial, f_trial);
+    }
+    Err(EquilibriumError::NotConverged)
+{%- endif %}
+}
 {%- endif %}
 
 /// A, B and E at `p`.
@@ -206,6 +304,14 @@ pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e
         e.fill(f64::NAN);
         return;
     }
+{%- endif %}
+{%- if equilibrium_solve %}
+    let Ok(z) = equilibrium(p) else {
+        a.fill(f64::NAN);
+        b.fill(f64::NAN);
+        e.fill(f64::NAN);
+        return;
+    };
 {%- endif %}
     a.fill(0.0);
     b.fill(0.0);
@@ -234,6 +340,17 @@ pub fn output_matrices(
         return;
     }
 {%- endif %}
+{%- if equilibrium_solve %}
+    let Ok(z) = equilibrium(p) else {
+        cz.fill(f64::NAN);
+        dzu.fill(f64::NAN);
+        dzw.fill(f64::NAN);
+        cy.fill(f64::NAN);
+        dyu.fill(f64::NAN);
+        dyw.fill(f64::NAN);
+        return;
+    };
+{%- endif %}
     cz.fill(0.0);
     dzu.fill(0.0);
     dzw.fill(0.0);
@@ -250,6 +367,12 @@ pub fn dynamics(p: &Params, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], xdot: &
         xdot.fill(f64::NAN);
         return;
     }
+{%- endif %}
+{%- if equilibrium_solve %}
+    let Ok(z) = equilibrium(p) else {
+        xdot.fill(f64::NAN);
+        return;
+    };
 {%- endif %}
     xdot.fill(0.0);
 {{- m::body(r=dynamics) }}

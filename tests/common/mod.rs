@@ -455,14 +455,20 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
         // At random states, inputs and parameters: the library derives the spec with the
         // sample's parameter values.
         let mut random = Vec::new();
+        let mut linear = Vec::new();
         for sample in case.nonlinear_samples() {
             let mut text = case.text.clone();
             for (name, value) in &sample.parameters {
                 text = with_parameter(&text, name, *value);
             }
-            random.extend(nonlinear_xdot_of(&derive(&text), case.nd, &sample.inputs));
+            let at_sample = derive(&text);
+            random.extend(nonlinear_xdot_of(&at_sample, case.nd, &sample.inputs));
+            // The library re-derives the spec, and solves its statics, at these parameters.
+            linear.extend(row_major(&at_sample.state_space.a));
+            linear.extend(row_major(&at_sample.state_space.performance.c));
         }
         out.insert("nl_random".into(), random);
+        out.insert("ss_random".into(), linear);
     }
     if case.checks_equilibrium() {
         out.insert("eq_default".into(), vec![0.0]);
@@ -599,7 +605,8 @@ pub fn compare(
     }
 }
 
-/// The cases: the three spec files and the double pendulum.
+/// The cases: the three spec files, the double pendulum and two nonlinear variants whose
+/// equilibrium moves with the parameters.
 pub fn cases() -> Vec<Case> {
     vec![
         case(
@@ -620,6 +627,23 @@ pub fn cases() -> Vec<Case> {
             ("L_F", 1.1),
             1e-6,
         ),
+        // A progressive suspension damper, c_s·(1 + 20·(z_s − z_u)): nonlinear, with linear
+        // statics (the closed form of the equilibrium) and a damping matrix that depends on the
+        // static deflection, which a stiffness change moves.
+        case(
+            "quarter_car_progressive",
+            &spec_file("quarter_car")
+                .replace(
+                    "damping = \"c_s\"",
+                    "damping = \"c_s*(1 + 20*(z_s - z_u))\"",
+                )
+                .replace(
+                    "name = \"quarter_car\"",
+                    "name = \"quarter_car_progressive\"",
+                ),
+            ("k_s", 30000.0),
+            1e-6,
+        ),
         case(
             "full_car_8dof_seat",
             &spec_file("full_car_8dof_seat"),
@@ -628,18 +652,17 @@ pub fn cases() -> Vec<Case> {
         ),
         case("double_pendulum", DOUBLE_PENDULUM, ("L2", 0.6), 1e-2),
         // Exact pitch kinematics (sin θ): nonlinear, and its equilibrium pitch depends on the
-        // parameters. A damping change keeps the equilibrium, so the generated A must be the
-        // library's; a lever-arm change moves it and must be refused.
+        // parameters. A lever-arm change moves it: the generated code solves the statics again
+        // and its A must be the library's about the new equilibrium.
         case(
             "half_car_pitch_sin",
             &spec_file("half_car_pitch")
                 .replace("\"z_s + L_F*theta\"", "\"z_s + L_F*sin(theta)\"")
                 .replace("\"z_s - L_R*theta\"", "\"z_s - L_R*sin(theta)\"")
                 .replace("name = \"half_car_pitch\"", "name = \"pitch_sin\""),
-            ("c_s_F", 1800.0),
+            ("L_F", 1.1),
             1e-6,
-        )
-        .rejecting("L_F", 1.1),
+        ),
     ]
 }
 
