@@ -46,7 +46,7 @@ fn report_renders_in_headless_chromium() {
             1.0,
             Some(0.5),
         )],
-        scenario: Some(sim.road.describe()),
+        scenario: Some(sim.excitation.describe()),
         metrics: Some(table),
         figures,
     })

@@ -6,7 +6,7 @@ mod sim_common;
 use ridegen::sim::closed_loop::ClosedLoop;
 use ridegen::sim::metrics::{self, MetricsTable};
 use ridegen::sim::nonlinear::NonlinearPlant;
-use ridegen::sim::response::{Method, road_input, simulate};
+use ridegen::sim::response::{Method, disturbance_input, simulate};
 use ridegen::sim::{ScenarioSettings, run};
 use sim_common::{derive, output_feedback, state_feedback};
 
@@ -25,7 +25,7 @@ fn exact_discretization_and_rk4_agree_on_the_8dof_car() {
         ..ScenarioSettings::default()
     };
     let sim = run(&d, &settings, &[]).unwrap();
-    let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+    let w = disturbance_input(&sim.excitation, &sim.mapping, &sim.grid);
     for controller in [None, Some(state_feedback(&d)), Some(output_feedback(&d))] {
         let lti = ClosedLoop::new(&d.state_space, controller.as_ref()).unwrap();
         let exact = simulate(&lti, &w, &sim.grid, Method::Exact).unwrap();
@@ -51,7 +51,7 @@ fn nonlinear_rk4_matches_the_linear_model_of_a_linear_spec() {
             ..ScenarioSettings::default()
         };
         let sim = run(&d, &settings, &[]).unwrap();
-        let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+        let w = disturbance_input(&sim.excitation, &sim.mapping, &sim.grid);
         let plant = NonlinearPlant::new(&d).unwrap();
         let includes_rates = d.state_space.includes_rates;
         for controller in [None, Some(state_feedback(&d)), Some(output_feedback(&d))] {
@@ -93,13 +93,27 @@ fn passive_8dof_car_on_the_speed_breaker() {
     let passive = &m[0];
     // Symmetric bump under both wheels of an axle: the passive car rolls only through the
     // lateral asymmetry of the paper's geometry (w1 ≠ w2).
-    let seat = passive.seat_acceleration.unwrap();
-    assert!(seat.peak > 1.0 && seat.peak < 100.0, "{seat:?}");
-    assert!(passive.roll_acceleration.unwrap().peak > 0.0);
-    assert_eq!(passive.suspension_travel.len(), 4);
-    assert_eq!(passive.tyre_load.len(), 4);
-    assert!(passive.actuator_force.iter().all(|f| f.peak == 0.0));
-    assert!(passive.tyre_load.iter().all(|t| t.static_load > 0.0));
+    let seat = passive.get("peak seat heave acceleration").unwrap();
+    assert!(seat > 1.0 && seat < 100.0, "{seat}");
+    assert!(passive.get("peak roll acceleration").unwrap() > 0.0);
+    let count = |prefix: &str| {
+        passive
+            .metrics
+            .iter()
+            .filter(|v| v.metric.starts_with(prefix))
+            .count()
+    };
+    assert_eq!(count("peak travel, suspension"), 4);
+    assert_eq!(count("peak dynamic load, tyre"), 4);
+    // Every tyre carries a static load, so each has its ratio row.
+    assert_eq!(count("peak dynamic / static load, tyre"), 4);
+    assert!(
+        passive
+            .metrics
+            .iter()
+            .filter(|v| v.metric.starts_with("peak actuator force"))
+            .all(|v| v.value == 0.0 && v.unit == "N")
+    );
     let table = MetricsTable::new(&m);
     assert_eq!(table.loops, ["passive", "LQR", "observer"]);
     let rms = table.row("RMS seat heave acceleration").unwrap();
@@ -196,7 +210,7 @@ potential = "k*z_s^2/2 + k3*z_s^4/4"
             ..ScenarioSettings::default()
         };
         let sim = run(&d, &settings, &[]).unwrap();
-        let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+        let w = disturbance_input(&sim.excitation, &sim.mapping, &sim.grid);
         let nonlinear = plant.simulate(None, &w, false, &sim.grid).unwrap();
         let linear = &sim.loops[0].response;
         max_difference(&linear.x, &nonlinear.x) / linear.x.amax()
@@ -224,7 +238,7 @@ fn road_rates_drive_tyre_damping_the_same_way_in_both_paths() {
         ..ScenarioSettings::default()
     };
     let sim = run(&d, &settings, &[]).unwrap();
-    let w = road_input(&sim.road, &sim.mapping, &sim.grid);
+    let w = disturbance_input(&sim.excitation, &sim.mapping, &sim.grid);
     assert!(
         w.column(1).amax() > 1.0,
         "the bump's rate reaches the model"

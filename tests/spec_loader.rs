@@ -105,7 +105,8 @@ fn full_car_follows_section_2_of_the_paper() {
         names(&f.controls),
         ["f_RL", "f_RR", "f_FL", "f_FR", "f_seat"]
     );
-    assert_eq!(names(&f.disturbances), ["zr_RL", "zr_RR", "zr_FL", "zr_FR"]);
+    let disturbances: Vec<_> = f.disturbances.iter().map(|d| d.variable()).collect();
+    assert_eq!(names(&disturbances), ["zr_RL", "zr_RR", "zr_FL", "zr_FR"]);
 
     // Table 1.
     let table_1 = [
@@ -359,9 +360,10 @@ fn declared_names(spec: &Spec) -> HashSet<String> {
     let mut names: HashSet<String> = EXPRESSION_FUNCTIONS.iter().map(|s| s.to_string()).collect();
     names.extend(f.parameters.keys().map(|k| k.get_ref().clone()));
     names.extend(f.definitions.keys().map(|k| k.get_ref().clone()));
-    for list in [&f.coordinates, &f.controls, &f.disturbances] {
+    for list in [&f.coordinates, &f.controls] {
         names.extend(list.iter().map(|v| v.name.get_ref().clone()));
     }
+    names.extend(f.disturbances.iter().map(|d| d.name.get_ref().clone()));
     names
 }
 

@@ -357,7 +357,7 @@ fn run_stages(
         "metrics.json",
         &metrics_json(derivation, &simulation, &table, &loop_metrics),
     )?;
-    print_err(&format!("      {}", simulation.road.describe()));
+    print_err(&format!("      {}", simulation.excitation.describe()));
 
     step(5, "generate C, Rust and MATLAB code");
     let code_dir = dir.join("code");

@@ -1,4 +1,5 @@
-//! `ridegen simulate SPEC`: the passive car and every given controller on one road scenario.
+//! `ridegen simulate SPEC`: the passive car and every given controller on one scenario (a road,
+//! or steps of the disturbances).
 //!
 //! Prints the metrics table; with `--out DIR` writes the figures (SVG and PNG) and
 //! `report.html`; with `--json FILE` the scenario, the metrics table and the per-loop metrics.
@@ -9,7 +10,7 @@ use super::{CliError, output};
 use crate::mechanics::Derivation;
 use crate::report::{self, DesignSummary, Report};
 use crate::sim::metrics::{self, MetricsTable};
-use crate::sim::{Integrator, ScenarioKind, ScenarioSettings, SimError, Simulation};
+use crate::sim::{InputSource, Integrator, ScenarioKind, ScenarioSettings, SimError, Simulation};
 use crate::spec;
 use clap::Args;
 use serde_json::json;
@@ -20,7 +21,8 @@ use std::path::{Path, PathBuf};
 pub struct SimulateArgs {
     /// The spec file (TOML).
     pub spec: PathBuf,
-    /// Road: `bump` (speed breaker), `iso8608:X` (random road of class A-H) or `sweep`.
+    /// Scenario: `bump` (speed breaker), `iso8608:X` (random road of class A-H), `sweep`, or
+    /// `step` (the steps of the spec's `[simulation] step`).
     #[arg(long, value_name = "SCENARIO")]
     pub scenario: Option<String>,
     /// Vehicle speed (m/s).
@@ -108,7 +110,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let mut text = format!(
         "{}: {} ({} s, step {} s, {})\n",
         derivation.model.name,
-        simulation.road.describe(),
+        simulation.excitation.describe(),
         simulation.grid.duration,
         simulation.grid.step,
         match integrator {
@@ -117,14 +119,28 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         }
     );
     text.push('\n');
-    let coordinate = |i: Option<usize>| i.map(|i| derivation.model.coordinates[i].name.as_str());
-    let comfort = &simulation.comfort;
-    text.push_str(&format!(
-        "seat heave: {}, pitch: {}, roll: {}\n\n",
-        coordinate(comfort.seat).unwrap_or("none"),
-        coordinate(comfort.pitch).unwrap_or("none"),
-        coordinate(comfort.roll).unwrap_or("none")
-    ));
+    if settings.metrics.is_none() {
+        let coordinate =
+            |i: Option<usize>| i.map(|i| derivation.model.coordinates[i].name.as_str());
+        let comfort = &simulation.comfort;
+        text.push_str(&format!(
+            "seat heave: {}, pitch: {}, roll: {}\n",
+            coordinate(comfort.seat).unwrap_or("none"),
+            coordinate(comfort.pitch).unwrap_or("none"),
+            coordinate(comfort.roll).unwrap_or("none")
+        ));
+    }
+    let held: Vec<&str> = simulation
+        .mapping
+        .sources
+        .iter()
+        .filter(|(_, source)| *source == InputSource::Zero)
+        .map(|(name, _)| name.as_str())
+        .collect();
+    if !held.is_empty() {
+        text.push_str(&format!("held at 0: {}\n", held.join(", ")));
+    }
+    text.push('\n');
     text.push_str(&table.text());
     super::print_out(&text)?;
     let document = metrics_json(&derivation, &simulation, &table, &loop_metrics);
@@ -162,7 +178,7 @@ pub fn metrics_json(
         "model": derivation.model.name,
         "scenario": {
             "kind": s.kind.label(),
-            "description": simulation.road.describe(),
+            "description": simulation.excitation.describe(),
             "speed": s.speed,
             "wheelbase": s.wheelbase,
             "duration": simulation.grid.duration,
@@ -173,6 +189,19 @@ pub fn metrics_json(
                 Integrator::Nonlinear => "full equations of motion, RK4",
             },
         },
+        "inputs": simulation.mapping.sources.iter().map(|(name, source)| match source {
+            InputSource::Road(point) => json!({
+                "name": name,
+                "source": "road",
+                "behind_front_axle": point.behind,
+                "track": match point.side {
+                    crate::sim::road::Side::Left => "left",
+                    crate::sim::road::Side::Right => "right",
+                },
+            }),
+            InputSource::Step(value) => json!({ "name": name, "source": "step", "value": value }),
+            InputSource::Zero => json!({ "name": name, "source": "held at 0" }),
+        }).collect::<Vec<_>>(),
         "comfort_coordinates": {
             "seat": coordinate(simulation.comfort.seat),
             "pitch": coordinate(simulation.comfort.pitch),
@@ -209,7 +238,7 @@ pub fn write_outputs(
         title: format!("ridegen: {}", derivation.model.name),
         derivation,
         designs,
-        scenario: Some(simulation.road.describe()),
+        scenario: Some(simulation.excitation.describe()),
         metrics: Some(table),
         figures,
     })?;

@@ -79,6 +79,10 @@ pub struct ElasticElement {
     pub coefficient: Expr,
     /// The extension.
     pub extension: Expr,
+    /// The role the spec declares for it (`role = "suspension" | "tyre"`), if any.
+    pub role: Option<crate::spec::schema::ElementRole>,
+    /// Where the element's coefficient is written (errors about the element point here).
+    pub location: Location,
 }
 
 /// A performance or measured output.
@@ -177,7 +181,9 @@ impl Model {
 
         let coordinates = variables(&file.coordinates, SymbolKind::Coordinate, &mut table)?;
         let controls = variables(&file.controls, SymbolKind::Control, &mut table)?;
-        let disturbances = variables(&file.disturbances, SymbolKind::Disturbance, &mut table)?;
+        let disturbance_variables: Vec<_> =
+            file.disturbances.iter().map(|d| d.variable()).collect();
+        let disturbances = variables(&disturbance_variables, SymbolKind::Disturbance, &mut table)?;
         let mut definitions = Vec::new();
         for name in file.definitions.keys() {
             definitions.push(declare(name, SymbolKind::Definition, &mut table)?);
@@ -750,6 +756,7 @@ fn elastic_elements(spec: &Spec, table: &SymbolTable) -> Result<Vec<ElasticEleme
             false,
             &s.stiffness,
             &s.extension,
+            s.role.as_ref().map(|r| *r.get_ref()),
         )
     });
     let dampers = file.dampers.iter().enumerate().map(|(i, d)| {
@@ -759,17 +766,22 @@ fn elastic_elements(spec: &Spec, table: &SymbolTable) -> Result<Vec<ElasticEleme
             true,
             &d.damping,
             &d.extension,
+            d.role.as_ref().map(|r| *r.get_ref()),
         )
     });
     springs
         .chain(dampers)
-        .map(|(name, fallback, is_damper, coefficient, extension)| {
-            Ok(ElasticElement {
-                name: name.unwrap_or(fallback),
-                is_damper,
-                coefficient: parse_expr(spec, coefficient, table)?,
-                extension: parse_expr(spec, extension, table)?,
-            })
-        })
+        .map(
+            |(name, fallback, is_damper, coefficient, extension, role)| {
+                Ok(ElasticElement {
+                    name: name.unwrap_or(fallback),
+                    is_damper,
+                    coefficient: parse_expr(spec, coefficient, table)?,
+                    extension: parse_expr(spec, extension, table)?,
+                    role,
+                    location: spec.location(coefficient.span().start),
+                })
+            },
+        )
         .collect()
 }

@@ -1,94 +1,42 @@
 //! Ride-comfort and handling metrics of a simulated loop, and the comparison table.
 //!
-//! Per loop:
+//! What is reported is a list of [`MetricRequest`]s, one per row of the table. A spec with a
+//! `[[metrics]]` list gets exactly those rows ([`crate::spec::schema::MetricKind`]); one without
+//! gets the default rows:
 //!
 //! * peak and RMS acceleration of the seat heave, pitch and roll coordinates (the quantities of
-//!   the paper's Fig. 3/4; which coordinates, see
-//!   [`ComfortCoordinates`] picks them);
+//!   the paper's Fig. 3/4; [`ComfortCoordinates`] picks them);
 //! * the ISO 2631-1 W_k-weighted RMS and the VDV of the seat heave acceleration
-//!   ([`iso2631`](super::iso2631));
-//! * suspension travel, peak and RMS, per spring whose name contains `suspension` (the
-//!   deviation of its extension from the static one);
-//! * dynamic tyre load per spring whose name contains `tyre` or `tire`:
-//!   `k_t δe + c_t δė` (with the damper of the same name, if any), its peak against the static
-//!   load k_t e(q₀) at the static equilibrium;
-//! * peak force of each actuator (each control).
+//!   ([`iso2631`](super::iso2631)), if the seat coordinate is in m;
+//! * peak and RMS travel (the deviation of the extension from the static one) of every
+//!   suspension spring, and of every suspension damper without a spring of its name;
+//! * the peak dynamic load `k_t δe + c_t δė` of every tyre spring (with the damper of the same
+//!   name, if any), and its ratio to the static load |k_t e(q₀)| at the operating point;
+//! * the peak of each control (actuator force).
 //!
-//! Extensions are linearized about the equilibrium, `δe = a·δq + b·d`, consistent with the
-//! linear model they are evaluated on. RMS values are over the whole simulated time.
+//! Which elements are suspensions and tyres: their declared `role`, or, in a spec that declares
+//! none, the name rules of [`crate::spec::roles::named_role`].
+//!
+//! Units come from the spec: an acceleration's is its coordinate's unit per s², a control's
+//! its own; an extension's is the unit of the coordinates and inputs it follows one to one
+//! (∂e/∂v a nonzero number), empty when there is none or they disagree; a load's is the
+//! stiffness parameter's `"F/L"` unit times the extension's `"L"`.
+//!
+//! Extensions are linearized about the operating point, `δe = a·δq + b·δd`, consistent with
+//! the linear model they are evaluated on. RMS values are over the whole simulated time.
 
 use super::SimError;
 use super::iso2631::{Weighting, peak, rms, vdv};
 use super::response::Response;
-use super::scenario::{ComfortCoordinates, Simulation};
-use crate::expr::{Atom, partial};
+use super::scenario::{ComfortCoordinates, DeclaredMetric, Simulation};
+use crate::expr::{Atom, SymbolKind, partial};
 use crate::mechanics::Derivation;
+use crate::mechanics::model::ElasticElement;
+use crate::spec::roles::{MetricTarget, is_metres, named_role};
+use crate::spec::schema::{ElementRole, MetricKind};
 use serde::Serialize;
 
-/// Peak and RMS of a signal.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct PeakRms {
-    /// Largest absolute value.
-    pub peak: f64,
-    /// Root mean square over the run.
-    pub rms: f64,
-}
-
-impl PeakRms {
-    fn of(signal: &[f64]) -> PeakRms {
-        PeakRms {
-            peak: peak(signal),
-            rms: rms(signal),
-        }
-    }
-}
-
-/// Peak and RMS of a named quantity.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Named {
-    /// Whose.
-    pub name: String,
-    /// Largest absolute value.
-    pub peak: f64,
-    /// Root mean square over the run.
-    pub rms: f64,
-}
-
-/// A tyre's dynamic load.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct TyreLoad {
-    /// The spring's name.
-    pub name: String,
-    /// |k_t e(q₀)| (N).
-    pub static_load: f64,
-    /// Peak |dynamic load| (N).
-    pub peak_dynamic: f64,
-}
-
-/// Metrics of one loop.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct LoopMetrics {
-    /// The loop's name.
-    pub name: String,
-    /// Seat heave acceleration (m/s²).
-    pub seat_acceleration: Option<PeakRms>,
-    /// Pitch acceleration (rad/s²).
-    pub pitch_acceleration: Option<PeakRms>,
-    /// Roll acceleration (rad/s²).
-    pub roll_acceleration: Option<PeakRms>,
-    /// W_k-weighted RMS seat acceleration (m/s²).
-    pub seat_weighted_rms: Option<f64>,
-    /// VDV of the W_k-weighted seat acceleration (m/s^1.75).
-    pub seat_vdv: Option<f64>,
-    /// Suspension travel per suspension spring (m).
-    pub suspension_travel: Vec<Named>,
-    /// Dynamic tyre load per tyre spring.
-    pub tyre_load: Vec<TyreLoad>,
-    /// Force per actuator (N).
-    pub actuator_force: Vec<Named>,
-}
-
-/// A linear form of an extension: δe = a·δq + b·d, δė = a·q̇ + b·ḋ.
+/// A linear form of an extension: δe = a·δq + b·δd, δė = a·q̇ + b·ḋ.
 #[derive(Clone, Debug)]
 pub struct Extension {
     /// The element's name.
@@ -97,10 +45,14 @@ pub struct Extension {
     pub by_coordinate: Vec<f64>,
     /// By disturbance.
     pub by_disturbance: Vec<f64>,
-    /// Value at the static equilibrium.
+    /// Value at the operating point.
     pub at_equilibrium: f64,
     /// Stiffness (springs) or damping (dampers).
     pub coefficient: f64,
+    /// Unit of the extension (see the module docs; empty if unknown).
+    pub unit: String,
+    /// Unit of the force `coefficient · extension` of a spring (empty if unknown).
+    pub force_unit: String,
 }
 
 impl Extension {
@@ -130,82 +82,139 @@ impl Extension {
     }
 }
 
-/// The suspension springs, tyre springs and tyre dampers of a model, linearized.
+/// A tyre: its spring and, if there is one, its damper.
+#[derive(Clone, Debug)]
+pub struct Tyre {
+    /// The spring.
+    pub spring: Extension,
+    /// The damper of the same name.
+    pub damper: Option<Extension>,
+}
+
+impl Tyre {
+    /// Its dynamic load k δe + c δė along a response.
+    pub fn dynamic_load(&self, response: &Response, includes_rates: bool) -> Vec<f64> {
+        let (e, _) = self.spring.along(response, includes_rates);
+        let damping = self
+            .damper
+            .as_ref()
+            .map(|d| (d.coefficient, d.along(response, includes_rates).1));
+        e.iter()
+            .enumerate()
+            .map(|(k, v)| {
+                self.spring.coefficient * v + damping.as_ref().map_or(0.0, |(c, rate)| c * rate[k])
+            })
+            .collect()
+    }
+
+    /// |k e(q₀)|.
+    pub fn static_load(&self) -> f64 {
+        (self.spring.coefficient * self.spring.at_equilibrium).abs()
+    }
+}
+
+/// The suspensions and tyres of a model, linearized.
 #[derive(Clone, Debug)]
 pub struct Elements {
-    /// Springs whose name contains `suspension`.
+    /// Suspension springs, and suspension dampers without a spring of their name.
     pub suspensions: Vec<Extension>,
-    /// Springs whose name contains `tyre` or `tire`, each with its damper (same name) if any.
-    pub tyres: Vec<(Extension, Option<Extension>)>,
+    /// Tyre springs, each with its damper (same name) if any.
+    pub tyres: Vec<Tyre>,
 }
 
 impl Elements {
-    /// Finds and linearizes the elements of a derivation.
+    /// Finds (by role, or by the name rules when no element declares one) and linearizes the
+    /// elements of a derivation.
     pub fn of(derivation: &Derivation) -> Elements {
-        let file_springs = &derivation_spec_elements(derivation);
+        let elements = &derivation.model.elements;
+        let declared = elements.iter().any(|e| e.role.is_some());
+        let role = |e: &ElasticElement| {
+            if declared {
+                e.role
+            } else {
+                named_role(&e.name)
+            }
+        };
+        let spring_named = |name: &str, wanted: Option<ElementRole>| {
+            elements
+                .iter()
+                .any(|e| !e.is_damper && e.name == name && role(e) == wanted)
+        };
         let mut suspensions = Vec::new();
         let mut tyres = Vec::new();
-        for (kind, name, coefficient, extension) in file_springs {
-            if *kind != ElementKind::Spring {
-                continue;
-            }
-            let lower = name.to_lowercase();
-            let linear = linear_form(derivation, name, *coefficient, extension);
-            if lower.contains("suspension") {
-                suspensions.push(linear);
-            } else if lower.contains("tyre") || lower.contains("tire") {
-                let damper = file_springs
-                    .iter()
-                    .find(|(k, n, _, _)| *k == ElementKind::Damper && n == name)
-                    .map(|(_, n, c, e)| linear_form(derivation, n, *c, e));
-                tyres.push((linear, damper));
+        for e in elements {
+            match (role(e), e.is_damper) {
+                (Some(ElementRole::Suspension), false) => {
+                    suspensions.push(linear_form(derivation, e));
+                }
+                // Under the name rules only springs count, as they always did.
+                (Some(ElementRole::Suspension), true)
+                    if declared && !spring_named(&e.name, Some(ElementRole::Suspension)) =>
+                {
+                    suspensions.push(linear_form(derivation, e));
+                }
+                (Some(ElementRole::Tyre), false) => tyres.push(Tyre {
+                    spring: linear_form(derivation, e),
+                    damper: tyre_damper(derivation, e, declared),
+                }),
+                _ => {}
             }
         }
         Elements { suspensions, tyres }
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum ElementKind {
-    Spring,
-    Damper,
-}
-
-/// Named springs and dampers of the model: (kind, name, coefficient value, extension).
-fn derivation_spec_elements(
+/// The damper that joins a tyre spring's load: the damper of its name (with role `tyre` when
+/// roles are declared).
+fn tyre_damper(
     derivation: &Derivation,
-) -> Vec<(ElementKind, String, f64, crate::expr::Expr)> {
+    spring: &ElasticElement,
+    declared: bool,
+) -> Option<Extension> {
     derivation
         .model
         .elements
         .iter()
-        .map(|e| {
-            let kind = if e.is_damper {
-                ElementKind::Damper
-            } else {
-                ElementKind::Spring
-            };
-            let coefficient = derivation.model.evaluate(&e.coefficient, &|_| 0.0);
-            (kind, e.name.clone(), coefficient, e.extension.clone())
+        .find(|d| {
+            d.is_damper && d.name == spring.name && (!declared || d.role == Some(ElementRole::Tyre))
         })
-        .collect()
+        .map(|d| linear_form(derivation, d))
 }
 
-fn linear_form(
-    derivation: &Derivation,
-    name: &str,
-    coefficient: f64,
-    extension: &crate::expr::Expr,
-) -> Extension {
+/// The linear form of an element's extension about the operating point, with its units.
+pub fn linear_form(derivation: &Derivation, element: &ElasticElement) -> Extension {
     let model = &derivation.model;
-    let expanded = model.table.expand_definitions(extension);
-    let at_point = |a: Atom| match (model.coordinate_index(a), a.order) {
-        (Some(i), 0) => derivation.linear.equilibrium[i],
-        _ => 0.0,
-    };
+    let point = &derivation.linear.point;
+    let expanded = model.table.expand_definitions(&element.extension);
+    let at_point = |a: Atom| point.value(model, a).unwrap_or(0.0);
     let by = |a: Atom| model.evaluate_expanded(&partial(&expanded, a, &model.table), &at_point);
+    // The variables the extension follows one to one: ∂e/∂v a nonzero number.
+    let mut units: Vec<&str> = Vec::new();
+    for v in model.coordinates.iter().chain(&model.disturbances) {
+        let derivative = partial(&expanded, Atom::of(v.symbol), &model.table);
+        if derivative.as_number().is_some_and(|n| !n.is_zero()) {
+            units.push(v.unit.trim());
+        }
+    }
+    let unit = match units.split_first() {
+        Some((first, rest)) if !first.is_empty() && rest.iter().all(|u| u == first) => {
+            first.to_string()
+        }
+        _ => String::new(),
+    };
+    // A stiffness parameter in "N/m" on an extension in "m" gives a force in "N".
+    let force_unit = element
+        .coefficient
+        .as_atom()
+        .filter(|a| a.order == 0 && model.table.kind(a.symbol) == SymbolKind::Parameter)
+        .and_then(|a| model.parameters.iter().find(|p| p.symbol == a.symbol))
+        .and_then(|p| {
+            let (force, length) = p.unit.rsplit_once('/')?;
+            (!unit.is_empty() && length.trim() == unit).then(|| force.trim().to_string())
+        })
+        .unwrap_or_default();
     Extension {
-        name: name.to_string(),
+        name: element.name.clone(),
         by_coordinate: model
             .coordinates
             .iter()
@@ -217,7 +226,289 @@ fn linear_form(
             .map(|d| by(Atom::of(d.symbol)))
             .collect(),
         at_equilibrium: model.evaluate_expanded(&expanded, &at_point),
-        coefficient,
+        coefficient: model.evaluate(&element.coefficient, &at_point),
+        unit,
+        force_unit,
+    }
+}
+
+/// A unit per second squared: `m` gives `m/s^2`, `N m` gives `(N m)/s^2`, none gives `1/s^2`.
+pub fn per_second_squared(unit: &str) -> String {
+    let unit = unit.trim();
+    if unit.is_empty() {
+        "1/s^2".to_string()
+    } else if unit.contains([' ', '/', '*', '^']) {
+        format!("({unit})/s^2")
+    } else {
+        format!("{unit}/s^2")
+    }
+}
+
+/// The signal a metric is computed from.
+#[derive(Clone, Debug)]
+pub enum Signal {
+    /// A coordinate's acceleration, by index.
+    Acceleration(usize),
+    /// A coordinate's W_k-weighted acceleration, by index.
+    WeightedAcceleration(usize),
+    /// An element's δe.
+    Travel(Extension),
+    /// A tyre's dynamic load.
+    TyreLoad(Tyre),
+    /// A control, by index.
+    Control(usize),
+}
+
+/// How a signal is reduced to one number.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Statistic {
+    /// Largest absolute value.
+    Peak,
+    /// Root mean square over the run.
+    Rms,
+    /// Vibration dose value, (∫ a⁴ dt)^¼.
+    Vdv,
+}
+
+/// One row of the table: what is computed, its label and unit.
+#[derive(Clone, Debug)]
+pub struct MetricRequest {
+    /// The row's label.
+    pub label: String,
+    /// Its unit.
+    pub unit: String,
+    /// Of what.
+    pub signal: Signal,
+    /// How.
+    pub statistic: Statistic,
+    /// The statistic is divided by this (a tyre's static load for a load ratio; else 1).
+    pub divisor: f64,
+}
+
+/// The rows to report for a simulation: the declared `[[metrics]]`, or the default rows.
+pub fn requests(
+    derivation: &Derivation,
+    simulation: &Simulation,
+) -> Result<Vec<MetricRequest>, SimError> {
+    let elements = Elements::of(derivation);
+    match &simulation.settings.metrics {
+        Some(declared) => declared
+            .iter()
+            .map(|m| declared_request(derivation, &elements, m))
+            .collect(),
+        None => Ok(default_requests(derivation, &elements, &simulation.comfort)),
+    }
+}
+
+fn default_requests(
+    derivation: &Derivation,
+    elements: &Elements,
+    comfort: &ComfortCoordinates,
+) -> Vec<MetricRequest> {
+    let model = &derivation.model;
+    let mut out = Vec::new();
+    let request = |label: String, unit: String, signal: Signal, statistic| MetricRequest {
+        label,
+        unit,
+        signal,
+        statistic,
+        divisor: 1.0,
+    };
+    for (what, index) in [
+        ("seat heave acceleration", comfort.seat),
+        ("pitch acceleration", comfort.pitch),
+        ("roll acceleration", comfort.roll),
+    ] {
+        let Some(i) = index else { continue };
+        let unit = per_second_squared(&model.coordinates[i].unit);
+        for (prefix, statistic) in [("peak", Statistic::Peak), ("RMS", Statistic::Rms)] {
+            out.push(request(
+                format!("{prefix} {what}"),
+                unit.clone(),
+                Signal::Acceleration(i),
+                statistic,
+            ));
+        }
+    }
+    if let Some(seat) = comfort
+        .seat
+        .filter(|&i| is_metres(&model.coordinates[i].unit))
+    {
+        out.push(request(
+            "W_k-weighted RMS seat acceleration".into(),
+            "m/s^2".into(),
+            Signal::WeightedAcceleration(seat),
+            Statistic::Rms,
+        ));
+        out.push(request(
+            "VDV seat (W_k)".into(),
+            "m/s^1.75".into(),
+            Signal::WeightedAcceleration(seat),
+            Statistic::Vdv,
+        ));
+    }
+    for travel in &elements.suspensions {
+        for (prefix, statistic) in [("peak", Statistic::Peak), ("RMS", Statistic::Rms)] {
+            out.push(request(
+                format!("{prefix} travel, {}", travel.name),
+                travel.unit.clone(),
+                Signal::Travel(travel.clone()),
+                statistic,
+            ));
+        }
+    }
+    for tyre in &elements.tyres {
+        let name = &tyre.spring.name;
+        out.push(request(
+            format!("peak dynamic load, {name}"),
+            tyre.spring.force_unit.clone(),
+            Signal::TyreLoad(tyre.clone()),
+            Statistic::Peak,
+        ));
+        let static_load = tyre.static_load();
+        if static_load > 0.0 {
+            out.push(MetricRequest {
+                divisor: static_load,
+                ..request(
+                    format!("peak dynamic / static load, {name}"),
+                    "1".into(),
+                    Signal::TyreLoad(tyre.clone()),
+                    Statistic::Peak,
+                )
+            });
+        }
+    }
+    for (j, control) in model.controls.iter().enumerate() {
+        out.push(request(
+            format!("peak actuator force, {}", control.name),
+            control.unit.clone(),
+            Signal::Control(j),
+            Statistic::Peak,
+        ));
+    }
+    out
+}
+
+fn declared_request(
+    derivation: &Derivation,
+    elements: &Elements,
+    metric: &DeclaredMetric,
+) -> Result<MetricRequest, SimError> {
+    let model = &derivation.model;
+    let at = &metric.location;
+    let missing = |what: &str| {
+        SimError::Model(format!(
+            "{at}: `{}` is not {what} of `{}`",
+            metric.of, model.name
+        ))
+    };
+    let coordinate = || {
+        model
+            .coordinates
+            .iter()
+            .position(|c| c.name == metric.of)
+            .ok_or_else(|| missing("a coordinate"))
+    };
+    let statistic = match metric.kind {
+        MetricKind::PeakAcceleration
+        | MetricKind::PeakTravel
+        | MetricKind::PeakTyreLoadRatio
+        | MetricKind::PeakControl => Statistic::Peak,
+        MetricKind::WkVdv => Statistic::Vdv,
+        _ => Statistic::Rms,
+    };
+    let mut divisor = 1.0;
+    let (signal, unit) = match MetricTarget::of(metric.kind) {
+        MetricTarget::Coordinate => {
+            let i = coordinate()?;
+            (
+                Signal::Acceleration(i),
+                per_second_squared(&model.coordinates[i].unit),
+            )
+        }
+        MetricTarget::TranslationalCoordinate => {
+            let unit = if statistic == Statistic::Vdv {
+                "m/s^1.75"
+            } else {
+                "m/s^2"
+            };
+            (
+                Signal::WeightedAcceleration(coordinate()?),
+                unit.to_string(),
+            )
+        }
+        MetricTarget::Element => {
+            // The spring of that name, else the damper (names checked unique at load).
+            let element = model
+                .elements
+                .iter()
+                .find(|e| !e.is_damper && e.name == metric.of)
+                .or_else(|| model.elements.iter().find(|e| e.name == metric.of))
+                .ok_or_else(|| missing("a spring or damper"))?;
+            let travel = linear_form(derivation, element);
+            let unit = travel.unit.clone();
+            (Signal::Travel(travel), unit)
+        }
+        MetricTarget::Tyre => {
+            let tyre = elements
+                .tyres
+                .iter()
+                .find(|t| t.spring.name == metric.of)
+                .ok_or_else(|| missing("a tyre spring"))?;
+            divisor = tyre.static_load();
+            if !(divisor > 0.0 && divisor.is_finite()) {
+                return Err(SimError::Model(format!(
+                    "{at}: the static load of tyre `{}` at the operating point is {divisor}, so                      its dynamic-to-static load ratio is undefined; expected a tyre that                      carries a load (gravity on the masses above it), or kind =                      \"peak_travel\" for its deflection",
+                    metric.of
+                )));
+            }
+            (Signal::TyreLoad(tyre.clone()), "1".to_string())
+        }
+        MetricTarget::Control => {
+            let j = model
+                .controls
+                .iter()
+                .position(|c| c.name == metric.of)
+                .ok_or_else(|| missing("a control"))?;
+            (Signal::Control(j), model.controls[j].unit.clone())
+        }
+    };
+    Ok(MetricRequest {
+        label: metric.name.clone(),
+        unit,
+        signal,
+        statistic,
+        divisor,
+    })
+}
+
+/// One metric of one loop.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MetricValue {
+    /// Its label.
+    pub metric: String,
+    /// Its unit.
+    pub unit: String,
+    /// The value.
+    pub value: f64,
+}
+
+/// Metrics of one loop, in the order of the requests.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LoopMetrics {
+    /// The loop's name.
+    pub name: String,
+    /// Its metrics.
+    pub metrics: Vec<MetricValue>,
+}
+
+impl LoopMetrics {
+    /// The value of a metric, by its label.
+    pub fn get(&self, metric: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|m| m.metric == metric)
+            .map(|m| m.value)
     }
 }
 
@@ -226,82 +517,48 @@ pub fn evaluate(
     derivation: &Derivation,
     simulation: &Simulation,
 ) -> Result<Vec<LoopMetrics>, SimError> {
-    let elements = Elements::of(derivation);
+    let requests = requests(derivation, simulation)?;
     let includes_rates = simulation.mapping.includes_rates;
     let h = simulation.grid.step;
-    let comfort: &ComfortCoordinates = &simulation.comfort;
-    let control_names = &derivation.state_space.control_names;
     let wk = Weighting::wk();
-    simulation
+    Ok(simulation
         .loops
         .iter()
         .map(|run| {
             let r = &run.response;
-            let column =
-                |i: usize| -> Vec<f64> { r.acceleration.column(i).iter().copied().collect() };
-            let seat = comfort.seat.map(column);
-            let weighted = seat.as_ref().map(|a| wk.apply(a, h));
-            let suspension_travel = elements
-                .suspensions
+            let column = |m: &nalgebra::DMatrix<f64>, i: usize| -> Vec<f64> {
+                m.column(i).iter().copied().collect()
+            };
+            let metrics = requests
                 .iter()
-                .map(|s| {
-                    let travel = PeakRms::of(&s.along(r, includes_rates).0);
-                    Named {
-                        name: s.name.clone(),
-                        peak: travel.peak,
-                        rms: travel.rms,
+                .map(|request| {
+                    let signal = match &request.signal {
+                        Signal::Acceleration(i) => column(&r.acceleration, *i),
+                        Signal::WeightedAcceleration(i) => {
+                            wk.apply(&column(&r.acceleration, *i), h)
+                        }
+                        Signal::Travel(e) => e.along(r, includes_rates).0,
+                        Signal::TyreLoad(tyre) => tyre.dynamic_load(r, includes_rates),
+                        Signal::Control(j) => column(&r.u, *j),
+                    };
+                    let value = match request.statistic {
+                        Statistic::Peak => peak(&signal),
+                        Statistic::Rms => rms(&signal),
+                        Statistic::Vdv => vdv(&signal, h),
+                    };
+                    MetricValue {
+                        metric: request.label.clone(),
+                        unit: request.unit.clone(),
+                        value: value / request.divisor,
                     }
                 })
                 .collect();
-            let tyre_load = elements
-                .tyres
-                .iter()
-                .map(|(spring, damper)| {
-                    let (e, _) = spring.along(r, includes_rates);
-                    let damping = damper.as_ref().map(|d| d.along(r, includes_rates).1);
-                    let load: Vec<f64> = e
-                        .iter()
-                        .enumerate()
-                        .map(|(k, v)| {
-                            spring.coefficient * v
-                                + damper
-                                    .as_ref()
-                                    .zip(damping.as_ref())
-                                    .map_or(0.0, |(d, rate)| d.coefficient * rate[k])
-                        })
-                        .collect();
-                    TyreLoad {
-                        name: spring.name.clone(),
-                        static_load: (spring.coefficient * spring.at_equilibrium).abs(),
-                        peak_dynamic: peak(&load),
-                    }
-                })
-                .collect();
-            let actuator_force = control_names
-                .iter()
-                .enumerate()
-                .map(|(j, name)| {
-                    let u: Vec<f64> = r.u.column(j).iter().copied().collect();
-                    Named {
-                        name: name.clone(),
-                        peak: peak(&u),
-                        rms: rms(&u),
-                    }
-                })
-                .collect();
-            Ok(LoopMetrics {
+            LoopMetrics {
                 name: run.name.clone(),
-                seat_acceleration: seat.as_deref().map(PeakRms::of),
-                pitch_acceleration: comfort.pitch.map(|i| PeakRms::of(&column(i))),
-                roll_acceleration: comfort.roll.map(|i| PeakRms::of(&column(i))),
-                seat_weighted_rms: weighted.as_deref().map(rms),
-                seat_vdv: weighted.as_deref().map(|a| vdv(a, h)),
-                suspension_travel,
-                tyre_load,
-                actuator_force,
-            })
+                metrics,
+            }
         })
-        .collect()
+        .collect())
 }
 
 /// One row of the comparison table.
@@ -327,70 +584,34 @@ pub struct MetricsTable {
 }
 
 impl MetricsTable {
-    /// Builds the table from the loops' metrics (the first is the reference).
+    /// Builds the table from the loops' metrics (the first loop is the reference; the rows are
+    /// its metrics, in order).
     pub fn new(metrics: &[LoopMetrics]) -> MetricsTable {
-        let mut rows: Vec<MetricRow> = Vec::new();
-        let mut push = |metric: String, unit: &str, get: &dyn Fn(&LoopMetrics) -> Option<f64>| {
-            let values: Option<Vec<f64>> = metrics.iter().map(get).collect();
-            let Some(values) = values else { return };
-            let reference = values.first().copied().unwrap_or(0.0);
-            let relative_to_passive = values
-                .iter()
-                .map(|v| (reference != 0.0).then(|| (v - reference) / reference))
-                .collect();
-            rows.push(MetricRow {
-                metric,
-                unit: unit.to_string(),
-                values,
-                relative_to_passive,
-            });
-        };
-        type Accessor = fn(&LoopMetrics) -> Option<PeakRms>;
-        let acceleration_rows: [(&str, &str, Accessor); 3] = [
-            ("seat heave acceleration", "m/s^2", |m| m.seat_acceleration),
-            ("pitch acceleration", "rad/s^2", |m| m.pitch_acceleration),
-            ("roll acceleration", "rad/s^2", |m| m.roll_acceleration),
-        ];
-        for (label, unit, get) in acceleration_rows {
-            push(format!("peak {label}"), unit, &|m| get(m).map(|p| p.peak));
-            push(format!("RMS {label}"), unit, &|m| get(m).map(|p| p.rms));
-        }
-        push("W_k-weighted RMS seat acceleration".into(), "m/s^2", &|m| {
-            m.seat_weighted_rms
-        });
-        push("VDV seat (W_k)".into(), "m/s^1.75", &|m| m.seat_vdv);
         let Some(first) = metrics.first() else {
             return MetricsTable {
                 loops: vec![],
-                rows,
+                rows: vec![],
             };
         };
-        for (i, travel) in first.suspension_travel.iter().enumerate() {
-            let name = &travel.name;
-            push(format!("peak travel, {name}"), "m", &|m| {
-                m.suspension_travel.get(i).map(|t| t.peak)
-            });
-            push(format!("RMS travel, {name}"), "m", &|m| {
-                m.suspension_travel.get(i).map(|t| t.rms)
-            });
-        }
-        for (i, tyre) in first.tyre_load.iter().enumerate() {
-            push(format!("peak dynamic load, {}", tyre.name), "N", &|m| {
-                m.tyre_load.get(i).map(|t| t.peak_dynamic)
-            });
-            if tyre.static_load > 0.0 {
-                push(
-                    format!("peak dynamic / static load, {}", tyre.name),
-                    "1",
-                    &|m| m.tyre_load.get(i).map(|t| t.peak_dynamic / t.static_load),
-                );
-            }
-        }
-        for (i, force) in first.actuator_force.iter().enumerate() {
-            push(format!("peak actuator force, {}", force.name), "N", &|m| {
-                m.actuator_force.get(i).map(|a| a.peak)
-            });
-        }
+        let rows = first
+            .metrics
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let values: Vec<f64> = metrics.iter().map(|l| l.metrics[i].value).collect();
+                let reference = values[0];
+                let relative_to_passive = values
+                    .iter()
+                    .map(|v| (reference != 0.0).then(|| (v - reference) / reference))
+                    .collect();
+                MetricRow {
+                    metric: m.metric.clone(),
+                    unit: m.unit.clone(),
+                    values,
+                    relative_to_passive,
+                }
+            })
+            .collect();
         MetricsTable {
             loops: metrics.iter().map(|m| m.name.clone()).collect(),
             rows,

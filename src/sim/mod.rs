@@ -47,7 +47,10 @@ pub mod scenario;
 pub use closed_loop::{ClosedLoop, discretize};
 pub use metrics::{LoopMetrics, MetricsTable};
 pub use response::{Method, Response, TimeGrid};
-pub use road::{Bump, RandomRoad, Road, RoadClass, RoadError, RoadMapping, RoadProfile, Sweep};
+pub use road::{
+    Bump, Excitation, InputMapping, InputSource, RandomRoad, Road, RoadClass, RoadError, RoadPoint,
+    RoadProfile, Step, Sweep,
+};
 pub use scenario::{
     Integrator, LoopRun, ScenarioKind, ScenarioSettings, Simulation, run, run_with,
 };

@@ -9,7 +9,7 @@
 
 use super::SimError;
 use super::closed_loop::{ClosedLoop, discretize};
-use super::road::{Road, RoadMapping};
+use super::road::{Excitation, InputMapping};
 use nalgebra::{DMatrix, DVector};
 
 /// How to integrate.
@@ -85,13 +85,17 @@ pub struct Response {
     pub acceleration: DMatrix<f64>,
 }
 
-/// Samples the road input w(t_k) for every sample.
-pub fn road_input(road: &Road, mapping: &RoadMapping, grid: &TimeGrid) -> DMatrix<f64> {
+/// Samples the disturbance input w(t_k) for every sample.
+pub fn disturbance_input(
+    excitation: &Excitation,
+    mapping: &InputMapping,
+    grid: &TimeGrid,
+) -> DMatrix<f64> {
     let times = grid.times();
     let mut w = DMatrix::zeros(times.len(), mapping.len());
     let mut row = vec![0.0; mapping.len()];
     for (k, t) in times.iter().enumerate() {
-        mapping.sample(road, *t, &mut row);
+        mapping.sample(excitation, *t, &mut row);
         for (j, v) in row.iter().enumerate() {
             w[(k, j)] = *v;
         }

@@ -19,9 +19,17 @@
 //! Heights and rates are both analytic, so models whose disturbance vector includes the road
 //! rates (tyre damping) get exact rates, not finite differences.
 //!
-//! [`RoadMapping`] assigns every disturbance of a model to a wheel by its name: a suffix
-//! `_FL`, `_FR`, `_RL`, `_RR` names a corner of a full car; `_F` and `_R` (half car in pitch)
-//! an axle on the left track; a name with no corner suffix (quarter car) the front left wheel.
+//! A scenario that is not a road, [`Step`], drives disturbances that are not road heights (a
+//! torque, a wind force): a (1 − cos) ramp of rise time T_r from 0 to each one's amplitude A,
+//! `d(t) = A/2 · (1 − cos(π (t − t₀) / T_r))` for `0 ≤ t − t₀ ≤ T_r`, A after.
+//!
+//! [`InputMapping`] says what drives each disturbance of a model ([`InputSource`]): the road
+//! at a [`RoadPoint`] (a distance behind the front axle and a track), a step, or nothing. The
+//! points come from the spec's `road = { behind, track }` declarations; in a spec that declares
+//! none, from the name rules of [`wheel_of`]: a suffix `_FL`, `_FR`, `_RL`, `_RR` names a
+//! corner of a full car; `_F` and `_R` (half car in pitch) an axle on the left track; a name
+//! with no corner suffix (quarter car) the front left wheel; a rear wheel is the
+//! `[simulation] wheelbase` behind the front one.
 
 use std::fmt;
 
@@ -63,6 +71,48 @@ impl fmt::Display for Wheel {
             Side::Right => "R",
         };
         write!(f, "{axle}{side}")
+    }
+}
+
+/// A point where a wheel meets the road.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoadPoint {
+    /// Distance behind the front axle (m).
+    pub behind: f64,
+    /// The track.
+    pub side: Side,
+    /// How plots name it (`FL`, or `left, 2.4 m behind`).
+    pub label: String,
+}
+
+impl RoadPoint {
+    /// The point of a wheel under the name rules, a rear wheel `wheelbase` behind the front.
+    pub fn of_wheel(wheel: Wheel, wheelbase: f64) -> RoadPoint {
+        RoadPoint {
+            behind: match wheel.axle {
+                Axle::Front => 0.0,
+                Axle::Rear => wheelbase,
+            },
+            side: wheel.side,
+            label: wheel.to_string(),
+        }
+    }
+
+    /// A declared point.
+    pub fn declared(behind: f64, side: Side) -> RoadPoint {
+        let track = match side {
+            Side::Left => "left",
+            Side::Right => "right",
+        };
+        RoadPoint {
+            behind,
+            side,
+            label: if behind == 0.0 {
+                format!("{track}, front axle")
+            } else {
+                format!("{track}, {behind} m behind")
+            },
+        }
     }
 }
 
@@ -385,17 +435,14 @@ impl Road {
         })
     }
 
-    /// The delay of a wheel behind the front axle (s).
-    pub fn delay(&self, axle: Axle) -> f64 {
-        match axle {
-            Axle::Front => 0.0,
-            Axle::Rear => self.wheelbase.unwrap_or(0.0) / self.speed,
-        }
+    /// The delay of a point behind the front axle (s).
+    pub fn delay(&self, point: &RoadPoint) -> f64 {
+        point.behind / self.speed
     }
 
-    /// Height (m) and rate (m/s) of the road under a wheel at time `t`.
-    pub fn at(&self, wheel: Wheel, t: f64) -> (f64, f64) {
-        let t = t - self.delay(wheel.axle);
+    /// Height (m) and rate (m/s) of the road at a point at time `t`.
+    pub fn at(&self, point: &RoadPoint, t: f64) -> (f64, f64) {
+        let t = t - self.delay(point);
         match &self.profile {
             RoadProfile::Bump(b) => {
                 let duration = b.length / self.speed;
@@ -408,7 +455,7 @@ impl Road {
                 (b.height / 2.0 * (1.0 - cos), b.height / 2.0 * omega * sin)
             }
             RoadProfile::Random(r) => {
-                let (height, slope) = r.profile(wheel.side, self.speed * t);
+                let (height, slope) = r.profile(point.side, self.speed * t);
                 (height, slope * self.speed)
             }
             RoadProfile::Sweep(s) => s.at(t),
@@ -436,54 +483,110 @@ impl Road {
     }
 }
 
-/// Which wheel each disturbance of a model is under, and whether the model's disturbance
-/// vector w also carries the rates.
+/// A step of the disturbances that are not road inputs: a (1 − cos) ramp (module docs).
 #[derive(Clone, Debug, PartialEq)]
-pub struct RoadMapping {
-    /// Per disturbance (in model order): its name and wheel.
-    pub wheels: Vec<(String, Wheel)>,
+pub struct Step {
+    /// When the ramps start (s).
+    pub start: f64,
+    /// Rise time T_r (s).
+    pub rise: f64,
+}
+
+impl Step {
+    /// Value and rate at time `t` of a step to `amplitude`.
+    pub fn at(&self, amplitude: f64, t: f64) -> (f64, f64) {
+        let s = t - self.start;
+        if s <= 0.0 {
+            return (0.0, 0.0);
+        }
+        if s >= self.rise {
+            return (amplitude, 0.0);
+        }
+        let omega = std::f64::consts::PI / self.rise;
+        let (sin, cos) = (omega * s).sin_cos();
+        (amplitude / 2.0 * (1.0 - cos), amplitude / 2.0 * omega * sin)
+    }
+}
+
+/// What a scenario excites: the road (under the road inputs) or steps of disturbances.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Excitation {
+    /// A road driven at a speed.
+    Road(Road),
+    /// Steps of the disturbances.
+    Step(Step),
+}
+
+impl Excitation {
+    /// A short description for plots and reports.
+    pub fn describe(&self) -> String {
+        match self {
+            Excitation::Road(road) => road.describe(),
+            Excitation::Step(step) => format!(
+                "steps of the disturbances at {} s (rise time {} s)",
+                step.start, step.rise
+            ),
+        }
+    }
+
+    /// The road, if the scenario is one.
+    pub fn road(&self) -> Option<&Road> {
+        match self {
+            Excitation::Road(road) => Some(road),
+            Excitation::Step(_) => None,
+        }
+    }
+}
+
+/// What drives one disturbance in a scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InputSource {
+    /// The road at a point (a road scenario).
+    Road(RoadPoint),
+    /// A step to this value, in the disturbance's unit (the step scenario).
+    Step(f64),
+    /// Nothing: held at 0.
+    Zero,
+}
+
+/// What drives each disturbance of a model, and whether the model's disturbance vector w also
+/// carries the rates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputMapping {
+    /// Per disturbance (in model order): its name and source.
+    pub sources: Vec<(String, InputSource)>,
     /// Whether w = [d; ḋ] rather than w = d.
     pub includes_rates: bool,
 }
 
-impl RoadMapping {
-    /// Maps disturbance names onto wheels by their corner suffix (see the module docs). A
-    /// rear wheel needs `wheelbase` to be known.
-    pub fn from_names(
-        names: &[String],
-        includes_rates: bool,
-        wheelbase: Option<f64>,
-    ) -> Result<RoadMapping, RoadError> {
-        let mut wheels = Vec::with_capacity(names.len());
-        for name in names {
-            let wheel = wheel_of(name);
-            if wheel.axle == Axle::Rear && wheelbase.is_none() {
-                return Err(RoadError::NoWheelbase(name.clone()));
-            }
-            wheels.push((name.clone(), wheel));
-        }
-        Ok(RoadMapping {
-            wheels,
-            includes_rates,
-        })
-    }
-
+impl InputMapping {
     /// Length of w.
     pub fn len(&self) -> usize {
-        self.wheels.len() * if self.includes_rates { 2 } else { 1 }
+        self.sources.len() * if self.includes_rates { 2 } else { 1 }
     }
 
     /// Whether the model has no disturbances.
     pub fn is_empty(&self) -> bool {
-        self.wheels.is_empty()
+        self.sources.is_empty()
     }
 
-    /// Fills w(t) for the model: heights, then rates if the model takes them.
-    pub fn sample(&self, road: &Road, t: f64, w: &mut [f64]) {
-        let n = self.wheels.len();
-        for (i, (_, wheel)) in self.wheels.iter().enumerate() {
-            let (height, rate) = road.at(*wheel, t);
-            w[i] = height;
+    /// The disturbances the scenario drives (not held at 0), by index.
+    pub fn driven(&self) -> Vec<usize> {
+        (0..self.sources.len())
+            .filter(|&i| self.sources[i].1 != InputSource::Zero)
+            .collect()
+    }
+
+    /// Fills w(t) for the model: values, then rates if the model takes them.
+    pub fn sample(&self, excitation: &Excitation, t: f64, w: &mut [f64]) {
+        let n = self.sources.len();
+        for (i, (_, source)) in self.sources.iter().enumerate() {
+            let (value, rate) = match (source, excitation) {
+                (InputSource::Road(point), Excitation::Road(road)) => road.at(point, t),
+                (InputSource::Step(amplitude), Excitation::Step(step)) => step.at(*amplitude, t),
+                _ => (0.0, 0.0),
+            };
+            w[i] = value;
             if self.includes_rates {
                 w[n + i] = rate;
             }
@@ -517,31 +620,44 @@ mod tests {
     #[test]
     fn bump_peaks_at_its_height_midway_and_rear_follows_a_wheelbase_later() {
         let road = bump_road();
-        let front = Wheel {
-            axle: Axle::Front,
-            side: Side::Left,
-        };
-        let rear = Wheel {
-            axle: Axle::Rear,
-            side: Side::Right,
-        };
+        let front = RoadPoint::declared(0.0, Side::Left);
+        let rear = RoadPoint::of_wheel(wheel_of("zr_RR"), 2.4);
         // 0.6 m at 5 m/s: 0.12 s long, centred at 0.26 s; the rear 2.4/5 = 0.48 s later.
-        assert_eq!(road.at(front, 0.1), (0.0, 0.0));
-        assert!((road.at(front, 0.26).0 - 0.1).abs() < 1e-12);
-        assert!(road.at(front, 0.26).1.abs() < 1e-9);
-        assert!((road.at(rear, 0.74).0 - 0.1).abs() < 1e-12);
-        assert_eq!(road.at(rear, 0.5), (0.0, 0.0));
-        assert_eq!(road.at(front, 0.33), (0.0, 0.0));
+        assert_eq!(road.at(&front, 0.1), (0.0, 0.0));
+        assert!((road.at(&front, 0.26).0 - 0.1).abs() < 1e-12);
+        assert!(road.at(&front, 0.26).1.abs() < 1e-9);
+        assert!((road.at(&rear, 0.74).0 - 0.1).abs() < 1e-12);
+        assert_eq!(road.at(&rear, 0.5), (0.0, 0.0));
+        assert_eq!(road.at(&front, 0.33), (0.0, 0.0));
+        // A wheel declared 1.2 m behind meets the bump 0.24 s after the front ones.
+        let middle = RoadPoint::declared(1.2, Side::Right);
+        assert!((road.at(&middle, 0.5).0 - 0.1).abs() < 1e-12);
     }
 
     #[test]
     fn bump_rate_is_the_derivative_of_its_height() {
         let road = bump_road();
-        let wheel = wheel_of("zr_FR");
+        let wheel = RoadPoint::of_wheel(wheel_of("zr_FR"), 2.4);
         for t in [0.21, 0.25, 0.3] {
             let h = 1e-6;
-            let numeric = (road.at(wheel, t + h).0 - road.at(wheel, t - h).0) / (2.0 * h);
-            assert!((numeric - road.at(wheel, t).1).abs() < 1e-5);
+            let numeric = (road.at(&wheel, t + h).0 - road.at(&wheel, t - h).0) / (2.0 * h);
+            assert!((numeric - road.at(&wheel, t).1).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn step_ramps_to_its_amplitude_with_the_derivative_as_rate() {
+        let step = Step {
+            start: 0.2,
+            rise: 0.05,
+        };
+        assert_eq!(step.at(3.0, 0.1), (0.0, 0.0));
+        assert_eq!(step.at(3.0, 0.3), (3.0, 0.0));
+        assert!((step.at(3.0, 0.225).0 - 1.5).abs() < 1e-12);
+        for t in [0.201, 0.23, 0.249] {
+            let h = 1e-7;
+            let numeric = (step.at(3.0, t + h).0 - step.at(3.0, t - h).0) / (2.0 * h);
+            assert!((numeric - step.at(3.0, t).1).abs() < 1e-5 * (1.0 + numeric.abs()));
         }
     }
 
@@ -552,11 +668,7 @@ mod tests {
         assert_eq!(wheel_of("zr_F").to_string(), "FL");
         assert_eq!(wheel_of("zr_R").to_string(), "RL");
         assert_eq!(wheel_of("zr").to_string(), "FL");
-        let names = vec!["zr_RL".to_string()];
-        assert_eq!(
-            RoadMapping::from_names(&names, false, None),
-            Err(RoadError::NoWheelbase("zr_RL".into()))
-        );
+        assert_eq!(wheel_of("zr_FRONT").to_string(), "FL");
     }
 
     #[test]

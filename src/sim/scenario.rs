@@ -5,19 +5,30 @@
 //! simulated), the spec's optional `[simulation]` section
 //! ([`SimulationSection`](crate::spec::schema::SimulationSection)), and the command line.
 //!
-//! [`run`] simulates the passive loop first, then each named controller, all on the same road
+//! The spec's declarations ([`crate::spec::roles`]) are resolved here too: where each road
+//! input is (`road = { behind, track }`, the position evaluated with the parameters' values),
+//! the steps of the `step` scenario, and the `[[metrics]]` to report. A road scenario drives
+//! the road inputs and holds the other disturbances at 0; with no road input at all it is
+//! refused, with an error at the first disturbance that says what to declare.
+//!
+//! [`run`] simulates the passive loop first, then each named controller, all on the same
 //! input, by exact discretization of the linear model; [`run_with`] can integrate the full
 //! equations of motion by RK4 instead.
 
 use super::SimError;
 use super::closed_loop::ClosedLoop;
 use super::nonlinear::NonlinearPlant;
-use super::response::{Method, Response, TimeGrid, road_input, simulate};
-use super::road::{Bump, RandomRoad, Road, RoadClass, RoadError, RoadMapping, RoadProfile, Sweep};
+use super::response::{Method, Response, TimeGrid, disturbance_input, simulate};
+use super::road::{
+    Bump, Excitation, InputMapping, InputSource, RandomRoad, Road, RoadClass, RoadError, RoadPoint,
+    RoadProfile, Side, Step, Sweep, wheel_of,
+};
 use crate::control::Controller;
 use crate::mechanics::model::parse_located;
 use crate::mechanics::{Derivation, Model};
-use crate::spec::{Spec, SpecError};
+use crate::spec::roles::is_metres;
+use crate::spec::schema::{ExprText, MetricKind, Track};
+use crate::spec::{Location, Spec, SpecError};
 
 /// Which road.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,6 +39,8 @@ pub enum ScenarioKind {
     Iso8608(RoadClass),
     /// A sine sweep.
     Sweep,
+    /// Steps of the disturbances listed in the settings' `steps` (not a road).
+    Step,
 }
 
 impl ScenarioKind {
@@ -37,11 +50,12 @@ impl ScenarioKind {
         match text {
             "bump" => Ok(ScenarioKind::Bump),
             "sweep" => Ok(ScenarioKind::Sweep),
+            "step" => Ok(ScenarioKind::Step),
             _ => match text.strip_prefix("iso8608:") {
                 Some(class) => Ok(ScenarioKind::Iso8608(RoadClass::parse(class)?)),
                 None => Err(RoadError::Parameter(format!(
-                    "unknown scenario `{text}`; expected bump, sweep or iso8608:X with X a road \
-                     class A-H (e.g. iso8608:C)"
+                    "unknown scenario `{text}`; expected bump, sweep, iso8608:X with X a road \
+                     class A-H (e.g. iso8608:C), or step"
                 ))),
             },
         }
@@ -52,6 +66,7 @@ impl ScenarioKind {
         match self {
             ScenarioKind::Bump => "bump".into(),
             ScenarioKind::Sweep => "sweep".into(),
+            ScenarioKind::Step => "step".into(),
             ScenarioKind::Iso8608(class) => format!("iso8608:{}", class.letter()),
         }
     }
@@ -88,6 +103,28 @@ pub struct ScenarioSettings {
     pub pitch: Option<String>,
     /// Roll coordinate (`None`: `phi` if present).
     pub roll: Option<String>,
+    /// Declared road points, per disturbance in model order (`None` in the list: not a road
+    /// input); `None`: the spec declares none, the name rules apply.
+    pub road_points: Option<Vec<Option<RoadPoint>>>,
+    /// The `step` scenario: disturbance → final value.
+    pub steps: Vec<(String, f64)>,
+    /// The `step` scenario: start (s) and rise time (s).
+    pub step: Step,
+    /// Declared `[[metrics]]`; `None`: the default rows.
+    pub metrics: Option<Vec<DeclaredMetric>>,
+}
+
+/// One `[[metrics]]` entry of the spec (its names checked at load).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeclaredMetric {
+    /// Label.
+    pub name: String,
+    /// What is computed.
+    pub kind: MetricKind,
+    /// Of what (a coordinate, element or control name).
+    pub of: String,
+    /// Where `of` is written (errors found at run time point here).
+    pub location: Location,
 }
 
 impl Default for ScenarioSettings {
@@ -107,6 +144,13 @@ impl Default for ScenarioSettings {
             seat: None,
             pitch: None,
             roll: None,
+            road_points: None,
+            steps: Vec::new(),
+            step: Step {
+                start: 0.2,
+                rise: 0.01,
+            },
+            metrics: None,
         }
     }
 }
@@ -116,6 +160,21 @@ impl ScenarioSettings {
     /// expression is evaluated with the parameters' values.
     pub fn from_spec(spec: &Spec, model: &Model) -> Result<ScenarioSettings, SpecError> {
         let mut s = ScenarioSettings::default();
+        s.road_points = declared_road_points(spec, model)?;
+        if !spec.file.metrics.is_empty() {
+            s.metrics = Some(
+                spec.file
+                    .metrics
+                    .iter()
+                    .map(|m| DeclaredMetric {
+                        name: m.name.get_ref().clone(),
+                        kind: *m.kind.get_ref(),
+                        of: m.of.get_ref().clone(),
+                        location: spec.location(spec.source.offset_in_string(m.of.span(), 0)),
+                    })
+                    .collect(),
+            );
+        }
         let Some(section) = &spec.file.simulation else {
             return Ok(s);
         };
@@ -135,6 +194,13 @@ impl ScenarioSettings {
         s.sweep_amplitude = number(&section.sweep_amplitude, s.sweep_amplitude);
         s.sweep_start_hz = number(&section.sweep_start, s.sweep_start_hz);
         s.sweep_end_hz = number(&section.sweep_end, s.sweep_end_hz);
+        s.step.start = number(&section.step_start, s.step.start);
+        s.step.rise = number(&section.step_rise, s.step.rise);
+        s.steps = section
+            .step
+            .iter()
+            .map(|(name, value)| (name.get_ref().clone(), *value.get_ref()))
+            .collect();
         if let Some(seed) = &section.seed {
             s.seed = (*seed.get_ref()).max(0) as u64;
         }
@@ -144,31 +210,7 @@ impl ScenarioSettings {
         s.roll = name(&section.roll);
         if let Some(text) = &section.wheelbase {
             let location = spec.location(text.span().start);
-            let expr = parse_located(&spec.source, text, &model.table)?;
-            // Definitions substituted within the engine's budgets, as for every other
-            // expression of the spec (so evaluating it is bounded too); then only parameters
-            // may remain (a definition in the parameters, `L = "L1 + L2"`, is one).
-            let expanded = model
-                .table
-                .expand_definitions_within_budget(&expr)
-                .map_err(|why| {
-                    SpecError::at(
-                        location.clone(),
-                        format!("the wheelbase is too large: {why}"),
-                    )
-                })?;
-            if expanded
-                .atoms()
-                .iter()
-                .any(|a| model.table.kind(a.symbol).varies_in_time())
-            {
-                return Err(SpecError::at(
-                    location,
-                    "the wheelbase must be an expression in the parameters only; expected e.g. \
-                     \"L1 + L2\"",
-                ));
-            }
-            let value = model.evaluate_expanded(&expanded, &|_| 0.0);
+            let value = parameter_value(spec, model, text, "the wheelbase")?;
             if !(value.is_finite() && value > 0.0) {
                 return Err(SpecError::at(
                     location,
@@ -176,6 +218,30 @@ impl ScenarioSettings {
                 ));
             }
             s.wheelbase = Some(value);
+        }
+        if let (Some(points), Some(wheelbase), Some(wheelbase_text)) =
+            (&s.road_points, s.wheelbase, &section.wheelbase)
+        {
+            for (point, disturbance) in points.iter().zip(&spec.file.disturbances) {
+                let Some(point) = point else { continue };
+                if point.behind > wheelbase {
+                    let at = disturbance
+                        .road
+                        .as_ref()
+                        .and_then(|r| r.get_ref().behind.as_ref())
+                        .map_or(wheelbase_text.span().start, |b| b.span().start);
+                    return Err(SpecError::at(
+                        spec.location(at),
+                        format!(
+                            "the road input `{}` is {} m behind the front axle, beyond the \
+                             wheelbase ({wheelbase} m); expected a position on the vehicle, \
+                             0 ≤ behind ≤ wheelbase",
+                            disturbance.name.get_ref(),
+                            point.behind
+                        ),
+                    ));
+                }
+            }
         }
         // The time grid's limits, checked here so the error points at the spec's setting.
         if let Err(e) = s.grid() {
@@ -202,9 +268,30 @@ impl ScenarioSettings {
         TimeGrid::new(self.duration(), self.time_step)
     }
 
-    /// The road.
+    /// What the scenario excites.
+    pub fn excitation(&self) -> Result<Excitation, SimError> {
+        if self.kind == ScenarioKind::Step {
+            for (what, v) in [("start", self.step.start), ("rise time", self.step.rise)] {
+                if !(v.is_finite() && v >= 0.0) || (what == "rise time" && v == 0.0) {
+                    return Err(SimError::Parameter(format!(
+                        "the step {what} is {v}; expected a finite number {}",
+                        if what == "start" { "≥ 0" } else { "> 0" }
+                    )));
+                }
+            }
+            return Ok(Excitation::Step(self.step.clone()));
+        }
+        Ok(Excitation::Road(self.road()?))
+    }
+
+    /// The road (of a road scenario; the step scenario has none).
     pub fn road(&self) -> Result<Road, SimError> {
         let profile = match self.kind {
+            ScenarioKind::Step => {
+                return Err(SimError::Unsupported(
+                    "the step scenario has no road".to_string(),
+                ));
+            }
             ScenarioKind::Bump => RoadProfile::Bump(self.bump.clone()),
             ScenarioKind::Iso8608(class) => {
                 RoadProfile::Random(RandomRoad::new(class, self.seed, self.road_components)?)
@@ -220,6 +307,190 @@ impl ScenarioSettings {
     }
 }
 
+/// The value of an expression in the parameters only (`what` names it in errors): definitions
+/// substituted within the engine's budgets, as for every other expression of the spec (so
+/// evaluating it is bounded too); then only parameters may remain (a definition in the
+/// parameters, `L = "L1 + L2"`, is one).
+fn parameter_value(
+    spec: &Spec,
+    model: &Model,
+    text: &ExprText,
+    what: &str,
+) -> Result<f64, SpecError> {
+    let location = spec.location(text.span().start);
+    let expr = parse_located(&spec.source, text, &model.table)?;
+    let expanded = model
+        .table
+        .expand_definitions_within_budget(&expr)
+        .map_err(|why| SpecError::at(location.clone(), format!("{what} is too large: {why}")))?;
+    if expanded
+        .atoms()
+        .iter()
+        .any(|a| model.table.kind(a.symbol).varies_in_time())
+    {
+        return Err(SpecError::at(
+            location,
+            format!(
+                "{what} must be an expression in the parameters only; expected e.g. \"L1 + L2\""
+            ),
+        ));
+    }
+    Ok(model.evaluate_expanded(&expanded, &|_| 0.0))
+}
+
+/// The road points the spec declares (`road = { behind, track }` on disturbances), per
+/// disturbance; `None` if it declares none.
+fn declared_road_points(
+    spec: &Spec,
+    model: &Model,
+) -> Result<Option<Vec<Option<RoadPoint>>>, SpecError> {
+    if !crate::spec::roles::declares_road_inputs(&spec.file) {
+        return Ok(None);
+    }
+    let mut points = Vec::with_capacity(spec.file.disturbances.len());
+    for disturbance in &spec.file.disturbances {
+        let Some(road) = &disturbance.road else {
+            points.push(None);
+            continue;
+        };
+        let road = road.get_ref();
+        let behind = match &road.behind {
+            Some(text) => {
+                let what = format!(
+                    "the position of road input `{}`",
+                    disturbance.name.get_ref()
+                );
+                let value = parameter_value(spec, model, text, &what)?;
+                if !(value.is_finite() && value >= 0.0) {
+                    return Err(SpecError::at(
+                        spec.location(text.span().start),
+                        format!(
+                            "{what} evaluates to {value} m; expected a distance ≥ 0 behind the \
+                             front axle (the front wheels are at 0)"
+                        ),
+                    ));
+                }
+                value
+            }
+            None => 0.0,
+        };
+        let side = match road.track.as_ref().map(|t| *t.get_ref()) {
+            Some(Track::Right) => Side::Right,
+            Some(Track::Left) | None => Side::Left,
+        };
+        points.push(Some(RoadPoint::declared(behind, side)));
+    }
+    Ok(Some(points))
+}
+
+/// What drives each disturbance of `model` in the scenario `settings` describe; refuses a
+/// scenario that drives nothing, with an error at the model's first disturbance (or
+/// coordinate) that says what to declare.
+pub fn input_mapping(
+    model: &Model,
+    settings: &ScenarioSettings,
+    includes_rates: bool,
+) -> Result<InputMapping, SimError> {
+    let at = model.disturbances.first().map_or_else(
+        || model.coordinates[0].location.clone(),
+        |d| d.location.clone(),
+    );
+    let sources: Vec<InputSource> = if settings.kind == ScenarioKind::Step {
+        let sources: Vec<InputSource> = model
+            .disturbances
+            .iter()
+            .map(|d| {
+                settings
+                    .steps
+                    .iter()
+                    .find(|(name, _)| *name == d.name)
+                    .map_or(InputSource::Zero, |(_, value)| InputSource::Step(*value))
+            })
+            .collect();
+        if let Some((name, _)) = settings
+            .steps
+            .iter()
+            .find(|(name, _)| !model.disturbances.iter().any(|d| d.name == *name))
+        {
+            return Err(SimError::Model(format!(
+                "{at}: the step of `{name}` is not that of a disturbance of `{}`; expected one \
+                 of: {}",
+                model.name,
+                names(&model.disturbances)
+            )));
+        }
+        if !sources.iter().any(|s| *s != InputSource::Zero) {
+            return Err(SimError::Model(format!(
+                "{at}: the step scenario steps no disturbance; expected `step = {{ NAME = VALUE \
+                 }}` in [simulation] with the final value of one or more of: {}",
+                names(&model.disturbances)
+            )));
+        }
+        sources
+    } else {
+        let points: Vec<Option<RoadPoint>> = match &settings.road_points {
+            Some(points) => points.clone(),
+            None => {
+                // The name rules: a disturbance in m (or without a unit) is a road height,
+                // placed by its corner suffix.
+                let mut points = Vec::with_capacity(model.disturbances.len());
+                for d in &model.disturbances {
+                    if !is_metres(&d.unit) {
+                        points.push(None);
+                        continue;
+                    }
+                    let wheel = wheel_of(&d.name);
+                    if wheel.axle == super::road::Axle::Rear && settings.wheelbase.is_none() {
+                        return Err(SimError::Road(RoadError::NoWheelbase(d.name.clone())));
+                    }
+                    points.push(Some(RoadPoint::of_wheel(
+                        wheel,
+                        settings.wheelbase.unwrap_or(0.0),
+                    )));
+                }
+                points
+            }
+        };
+        if points.iter().all(Option::is_none) {
+            let what = match model.disturbances.first() {
+                None => format!("`{}` has no disturbances", model.name),
+                Some(d) => format!(
+                    "no disturbance of `{}` is a road input (`{}` is in \"{}\")",
+                    model.name, d.name, d.unit
+                ),
+            };
+            return Err(SimError::Model(format!(
+                "{at}: {what}, and the scenario `{}` drives road inputs only; expected \
+                 `road = {{ behind = \"0\" }}` on each [[disturbances]] that is a road height \
+                 under a wheel (in m), or scenario = \"step\" in [simulation] with `step = {{ \
+                 NAME = VALUE }}` for the disturbances to step, and [[metrics]] of what to report",
+                settings.kind.label()
+            )));
+        }
+        points
+            .into_iter()
+            .map(|p| p.map_or(InputSource::Zero, InputSource::Road))
+            .collect()
+    };
+    Ok(InputMapping {
+        sources: model
+            .disturbances
+            .iter()
+            .map(|d| d.name.clone())
+            .zip(sources)
+            .collect(),
+        includes_rates,
+    })
+}
+
+fn names(variables: &[crate::mechanics::model::VariableInfo]) -> String {
+    variables
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The coordinates the comfort metrics are about, by index.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ComfortCoordinates {
@@ -232,7 +503,8 @@ pub struct ComfortCoordinates {
 }
 
 impl ComfortCoordinates {
-    /// Resolves the settings' names (or the defaults) in a model.
+    /// Resolves the settings' names in a model; without them, and in a spec without
+    /// `[[metrics]]`, the defaults `z_seat` (else `z_s`), `theta` and `phi` where they exist.
     pub fn resolve(model: &Model, settings: &ScenarioSettings) -> Result<Self, SimError> {
         let find = |name: &str| model.coordinates.iter().position(|c| c.name == name);
         let chosen = |given: &Option<String>, defaults: &[&str]| match given {
@@ -250,10 +522,13 @@ impl ComfortCoordinates {
             }),
             None => Ok(defaults.iter().find_map(|d| find(d))),
         };
+        // The name defaults stand in only for specs that declare no [[metrics]].
+        let declared = settings.metrics.is_some();
+        let defaults = |names: &'static [&'static str]| if declared { &[][..] } else { names };
         Ok(ComfortCoordinates {
-            seat: chosen(&settings.seat, &["z_seat", "z_s"])?,
-            pitch: chosen(&settings.pitch, &["theta"])?,
-            roll: chosen(&settings.roll, &["phi"])?,
+            seat: chosen(&settings.seat, defaults(&["z_seat", "z_s"]))?,
+            pitch: chosen(&settings.pitch, defaults(&["theta"]))?,
+            roll: chosen(&settings.roll, defaults(&["phi"]))?,
         })
     }
 }
@@ -276,10 +551,10 @@ pub struct LoopRun {
 pub struct Simulation {
     /// The settings.
     pub settings: ScenarioSettings,
-    /// The road.
-    pub road: Road,
-    /// Disturbances → wheels.
-    pub mapping: RoadMapping,
+    /// The road, or the steps.
+    pub excitation: Excitation,
+    /// What drives each disturbance.
+    pub mapping: InputMapping,
     /// The time grid.
     pub grid: TimeGrid,
     /// Comfort coordinates.
@@ -317,17 +592,11 @@ pub fn run_with(
     integrator: Integrator,
 ) -> Result<Simulation, SimError> {
     let ss = &derivation.state_space;
-    let road = settings.road()?;
+    let excitation = settings.excitation()?;
     let grid = settings.grid()?;
-    let names: Vec<String> = derivation
-        .model
-        .disturbances
-        .iter()
-        .map(|d| d.name.clone())
-        .collect();
-    let mapping = RoadMapping::from_names(&names, ss.includes_rates, road.wheelbase)?;
+    let mapping = input_mapping(&derivation.model, settings, ss.includes_rates)?;
     let comfort = ComfortCoordinates::resolve(&derivation.model, settings)?;
-    let w = road_input(&road, &mapping, &grid);
+    let w = disturbance_input(&excitation, &mapping, &grid);
     let plant = match integrator {
         Integrator::Linear => None,
         Integrator::Nonlinear => Some(NonlinearPlant::new(derivation)?),
@@ -356,7 +625,7 @@ pub fn run_with(
     }
     Ok(Simulation {
         settings: settings.clone(),
-        road,
+        excitation,
         mapping,
         grid,
         comfort,

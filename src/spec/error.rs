@@ -168,6 +168,8 @@ const ARRAYS_OF_TABLES: &[&str] = &[
     "actuators",
     "performance_outputs",
     "measured_outputs",
+    "metrics",
+    "operating_points",
     "equations",
 ];
 
@@ -316,6 +318,29 @@ impl Context<'_> {
                     self.top_level_hint(&path)
                 );
             }
+        }
+        // A value outside an enumeration (`role = "spring"`): serde says "unknown variant `x`,
+        // expected `a` or `b`" (or "expected one of `a`, `b`, `c`").
+        if let Some(rest) = raw.strip_prefix("unknown variant `") {
+            let (value, expected) = rest.split_once('`').unwrap_or((rest, ""));
+            let allowed = backticked(expected);
+            let path = self.path(Spans::Values);
+            let what = match path.split_last() {
+                Some((Step::Key(key), parent)) => format!("`{key}` in {}", describe(parent)),
+                _ => describe(&path),
+            };
+            let mut message = format!(
+                "unknown value \"{value}\" for {what}; expected one of: {}",
+                allowed
+                    .iter()
+                    .map(|a| format!("\"{a}\""))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            if let Some(close) = closest(value, &allowed) {
+                message.push_str(&format!(" (did you mean \"{close}\"?)"));
+            }
+            return message;
         }
         if raw == "duplicate key" {
             let key = self.spanned_text();

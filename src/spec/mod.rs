@@ -59,6 +59,7 @@ mod error;
 pub mod operating_point;
 pub mod reference;
 mod reserved;
+pub mod roles;
 pub mod schema;
 mod source;
 pub mod synthesis;
@@ -167,11 +168,13 @@ impl Spec {
             .map(|(k, _)| k.span())
             .or_else(|| file.definitions.get_key_value(name).map(|(k, _)| k.span()))
             .or_else(|| {
-                [&file.coordinates, &file.controls, &file.disturbances]
+                [&file.coordinates, &file.controls]
                     .into_iter()
                     .flatten()
-                    .find(|v| v.name.get_ref() == name)
-                    .map(|v| v.name.span())
+                    .map(|v| &v.name)
+                    .chain(file.disturbances.iter().map(|d| &d.name))
+                    .find(|n| n.get_ref() == name)
+                    .map(|n| n.span())
             })?;
         Some(self.source.location(span.start))
     }
@@ -196,7 +199,10 @@ const SPEC_KEYS: &[&str] = &[
     "performance_outputs",
     "measured_outputs",
     "simulation",
+    "metrics",
     "synthesis",
+    "operating_point",
+    "operating_points",
 ];
 
 /// The keys of the top level of a reference file.

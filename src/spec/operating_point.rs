@@ -105,7 +105,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
     };
     let coordinates = names(&file.coordinates);
     let mut inputs = names(&file.controls);
-    inputs.extend(names(&file.disturbances));
+    inputs.extend(file.disturbances.iter().map(|d| d.name.get_ref().clone()));
 
     let sections: Vec<(&Spanned<OperatingPointSection>, &str)> = file
         .operating_point

@@ -27,15 +27,17 @@
 //! [[disturbances]]
 //! name = "zr"
 //! unit = "m"
+//! road = { behind = "0", track = "left" }   # optional: a road height under a wheel, this far
+//!                                          #   (m, expression) behind the front axle
 //!
 //! [definitions]                        # named intermediate expressions (eq. 2-10)
 //! defl = "z_s - z_u"
 //!
 //! [[masses]]     # T += 1/2 mass * (d/dt position)^2
 //! [[inertias]]   # T += 1/2 inertia * (d/dt angle)^2
-//! [[springs]]    # V += 1/2 stiffness * extension^2
+//! [[springs]]    # V += 1/2 stiffness * extension^2   (optional role = "suspension" | "tyre")
 //! [[gravity]]    # V += mass * g * height
-//! [[dampers]]    # D += 1/2 damping * (d/dt extension)^2
+//! [[dampers]]    # D += 1/2 damping * (d/dt extension)^2  (optional role, as springs)
 //! [[actuators]]  # Q_i += force * d(along)/dq_i  (virtual work)
 //!
 //! [energies]     # optional raw expressions, added to what the elements give
@@ -50,6 +52,11 @@
 //! scenario = "bump"        # "bump", "iso8608:C" (class A-H) or "sweep"
 //! speed = 5.0              # m/s
 //! wheelbase = "L1 + L2"    # expression in the parameters; needed with rear wheels
+//! seat = "z_seat"          # comfort coordinates (defaults z_seat/z_s, theta, phi)
+//! [[metrics]]              # optional: the rows `ridegen simulate` reports (default: comfort,
+//! name = "seat comfort"    #   travel, tyre load, actuator rows)
+//! kind = "wk_rms_acceleration"
+//! of = "z_seat"
 //! [synthesis]              # optional: settings of `ridegen synth` (H∞ design)
 //! paper_outputs = ["seat_acc"]         # outputs of the `paper` formulation (default: all)
 //! gain_bound = 2e5                     # optional bound on ‖K‖₂ of the realizable state feedback
@@ -69,7 +76,8 @@
 //! ```
 //!
 //! The keys of `[simulation]` are those of [`SimulationSection`]; every one is optional; those
-//! of `[operating_point]` are those of [`OperatingPointSection`].
+//! of `[operating_point]` are those of [`OperatingPointSection`]; those of `[[metrics]]` are
+//! those of [`MetricDeclaration`].
 //!
 //! The arrays may also be written inline (`coordinates = [{ name = "z_s" }, ...]`), but then
 //! before the first `[table]` header: TOML puts every `key = value` that follows a header into
@@ -98,9 +106,9 @@ pub struct SpecFile {
     /// Control inputs (actuator forces).
     #[serde(default)]
     pub controls: Vec<Variable>,
-    /// Disturbance inputs (road displacements).
+    /// Disturbance inputs (road heights, external forces).
     #[serde(default)]
-    pub disturbances: Vec<Variable>,
+    pub disturbances: Vec<Disturbance>,
     /// Named intermediate expressions, in file order.
     #[serde(default)]
     pub definitions: IndexMap<Spanned<String>, ExprText>,
@@ -134,9 +142,12 @@ pub struct SpecFile {
     /// Measured outputs y (what sensors give an output-feedback controller).
     #[serde(default)]
     pub measured_outputs: Vec<Output>,
-    /// Optional defaults of the road scenario for `ridegen simulate`.
+    /// Optional defaults of the scenario for `ridegen simulate`.
     #[serde(default)]
     pub simulation: Option<SimulationSection>,
+    /// What `ridegen simulate` reports (default: the ride-comfort rows, see [`MetricDeclaration`]).
+    #[serde(default)]
+    pub metrics: Vec<MetricDeclaration>,
     /// Settings of the H∞ synthesis (`ridegen synth`).
     #[serde(default)]
     pub synthesis: Option<SynthesisSection>,
@@ -194,6 +205,108 @@ pub struct Variable {
     pub description: String,
 }
 
+/// A disturbance input: a coordinate's keys, and where it is on the road if it is a road
+/// height.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Disturbance {
+    /// Identifier.
+    pub name: Spanned<String>,
+    /// Unit, free text; a road input's is `"m"` (or left out).
+    #[serde(default)]
+    pub unit: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Declares the disturbance the road height under a wheel, and where that wheel is
+    /// (`road = { behind = "L1 + L2", track = "right" }`; `road = {}` is a front-left wheel).
+    /// Once any disturbance declares `road`, the others are not road inputs (a road scenario
+    /// holds them at 0) and the name rules (`_FL` … `_RR`, `_F`, `_R` suffixes, rear wheels a
+    /// `[simulation] wheelbase` behind) are off.
+    #[serde(default)]
+    pub road: Option<Spanned<RoadInput>>,
+}
+
+impl Disturbance {
+    /// Its name, unit and description, as for a coordinate or control.
+    pub fn variable(&self) -> Variable {
+        Variable {
+            name: self.name.clone(),
+            unit: self.unit.clone(),
+            description: self.description.clone(),
+        }
+    }
+}
+
+/// `road = { ... }` of a disturbance: where its wheel meets the road.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoadInput {
+    /// Distance of the wheel behind the front axle (m), an expression in the parameters
+    /// (default `"0"`, the front axle); the wheel meets the road profile `behind / speed` after
+    /// the front wheels. It must be ≥ 0 and, if `[simulation] wheelbase` is given, at most the
+    /// wheelbase.
+    #[serde(default)]
+    pub behind: Option<ExprText>,
+    /// The wheel's track, `"left"` or `"right"` (default `"left"`): the two tracks of a random
+    /// road are independent; the speed breaker and the sweep are the same on both.
+    #[serde(default)]
+    pub track: Option<Spanned<Track>>,
+}
+
+/// A track of the road (`track = "left" | "right"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Track {
+    /// The left wheels' track.
+    Left,
+    /// The right wheels' track.
+    Right,
+}
+
+/// `[[metrics]]`: one quantity that `ridegen simulate` reports per loop. Once the spec has a
+/// `[[metrics]]` list, the table holds exactly these rows, in this order (without one, the
+/// default rows: seat, pitch and roll accelerations, suspension travels, tyre loads, actuator
+/// forces).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MetricDeclaration {
+    /// The row's label in tables, plots and JSON (free text, unique among the metrics).
+    pub name: Spanned<String>,
+    /// What is computed (see [`MetricKind`]).
+    pub kind: Spanned<MetricKind>,
+    /// What it is computed of: a coordinate (accelerations), a spring or damper by its `name`
+    /// (travel), a tyre spring by its `name` (tyre load), or a control (control input).
+    pub of: Spanned<String>,
+}
+
+/// `kind = "..."` of a `[[metrics]]` entry. Units come from the spec: a coordinate's unit per
+/// s², a control's unit, an extension's unit (that of the coordinates it follows one to one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MetricKind {
+    /// Largest |q̈| of a coordinate over the run.
+    PeakAcceleration,
+    /// RMS of q̈ of a coordinate over the run.
+    RmsAcceleration,
+    /// RMS of the ISO 2631-1 W_k-weighted acceleration of a coordinate in m (m/s²).
+    WkRmsAcceleration,
+    /// Vibration dose value of the W_k-weighted acceleration of a coordinate in m (m/s^1.75).
+    WkVdv,
+    /// Largest |δe| of an element's extension (its deviation from the static one).
+    PeakTravel,
+    /// RMS of δe of an element's extension.
+    RmsTravel,
+    /// Largest |k δe + c δė| of a tyre spring (and its tyre damper) over its static load.
+    PeakTyreLoadRatio,
+    /// RMS of the dynamic load of a tyre over its static load.
+    RmsTyreLoadRatio,
+    /// Largest |u| of a control.
+    PeakControl,
+    /// RMS of a control.
+    RmsControl,
+}
+
 /// `[[masses]]`: `T += 1/2 * mass * der(position)^2`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -231,6 +344,11 @@ pub struct SpringElement {
     pub stiffness: ExprText,
     /// Extension of the spring from its free length.
     pub extension: ExprText,
+    /// What the spring is in a vehicle, for the metrics of `ridegen simulate`: `"suspension"`
+    /// (its travel is reported) or `"tyre"` (its dynamic load is reported). Once any spring or
+    /// damper declares a role, the name rules (`suspension`, `tyre`/`tire` in the name) are off.
+    #[serde(default)]
+    pub role: Option<Spanned<ElementRole>>,
 }
 
 /// `[[gravity]]`: `V += mass * g * height`.
@@ -260,6 +378,23 @@ pub struct DamperElement {
     pub damping: ExprText,
     /// Extension whose rate the damper resists.
     pub extension: ExprText,
+    /// What the damper is in a vehicle: `"tyre"` (its force joins the dynamic load of the tyre
+    /// spring of the same name, which must have role `"tyre"` too) or `"suspension"` (its travel
+    /// is reported when no suspension spring has its name).
+    #[serde(default)]
+    pub role: Option<Spanned<ElementRole>>,
+}
+
+/// The role of a spring or damper in a vehicle (`role = "..."`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ElementRole {
+    /// Between body and wheel: its travel (the deviation of its extension from the static
+    /// one) is a metric.
+    Suspension,
+    /// Between wheel and road: its dynamic load `k δe + c δė` against the static load is a
+    /// metric.
+    Tyre,
 }
 
 /// `[[actuators]]`: a force acting along an expression; `Q_i += force * d(along)/dq_i`.
@@ -306,12 +441,14 @@ pub struct Output {
     pub description: String,
 }
 
-/// `[simulation]`: defaults of the road scenario (every key optional; the command line
+/// `[simulation]`: defaults of the scenario (every key optional; the command line
 /// overrides them). Times in s, lengths in m, frequencies in Hz.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSection {
-    /// `"bump"`, `"iso8608:X"` with X a class A–H, or `"sweep"` (default `"bump"`).
+    /// `"bump"`, `"iso8608:X"` with X a class A–H, or `"sweep"` (road scenarios: they drive the
+    /// road inputs), or `"step"` (a step of the disturbances listed in `step`; for models whose
+    /// disturbances are not road heights); default `"bump"`.
     #[serde(default)]
     pub scenario: Option<Spanned<String>>,
     /// Vehicle speed (default 5 m/s).
@@ -357,6 +494,16 @@ pub struct SimulationSection {
     /// Roll angle coordinate (default `phi` if there is one).
     #[serde(default)]
     pub roll: Option<Spanned<String>>,
+    /// The `step` scenario: disturbance → final value of its step, in the disturbance's unit
+    /// (those not listed stay 0), e.g. `step = { tau = 2.0 }`.
+    #[serde(default)]
+    pub step: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// When the steps start (default 0.2 s).
+    #[serde(default)]
+    pub step_start: Option<Spanned<f64>>,
+    /// Rise time of the steps, a (1 − cos) ramp so that their rates are finite (default 0.01 s).
+    #[serde(default)]
+    pub step_rise: Option<Spanned<f64>>,
 }
 
 /// `[synthesis]`: settings of the H∞ synthesis (see [`crate::spec::SynthesisSettings`] for

@@ -233,6 +233,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
     // The synthesis settings name outputs and controls of this spec.
     errors.extend(super::synthesis::validate(file, source));
     errors.extend(super::operating_point::validate(file, source));
+    errors.extend(super::roles::validate(file, source));
 
     if let Some(simulation) = &file.simulation {
         errors.extend(check_simulation(simulation, file, source));
@@ -256,6 +257,7 @@ fn check_simulation(
         let text = scenario.get_ref().trim();
         let known = text == "bump"
             || text == "sweep"
+            || text == "step"
             || text.strip_prefix("iso8608:").is_some_and(|class| {
                 class.len() == 1
                     && ('A'..='H')
@@ -265,8 +267,8 @@ fn check_simulation(
             errors.push(value_error(
                 scenario.span(),
                 format!(
-                    "unknown scenario `{text}` in [simulation]; expected \"bump\", \"sweep\" or \
-                     \"iso8608:X\" with X a road class A-H (e.g. \"iso8608:C\")"
+                    "unknown scenario `{text}` in [simulation]; expected \"bump\", \"sweep\", \
+                     \"iso8608:X\" with X a road class A-H (e.g. \"iso8608:C\") or \"step\""
                 ),
             ));
         }
@@ -280,6 +282,7 @@ fn check_simulation(
         ("sweep_amplitude", &section.sweep_amplitude),
         ("sweep_start", &section.sweep_start),
         ("sweep_end", &section.sweep_end),
+        ("step_rise", &section.step_rise),
     ] {
         if let Some(value) = value {
             let v = *value.get_ref();
@@ -291,13 +294,18 @@ fn check_simulation(
             }
         }
     }
-    if let Some(start) = &section.bump_start {
-        let v = *start.get_ref();
-        if !(v.is_finite() && v >= 0.0) {
-            errors.push(value_error(
-                start.span(),
-                format!("`bump_start` in [simulation] is {v}; expected a finite number ≥ 0"),
-            ));
+    for (key, value) in [
+        ("bump_start", &section.bump_start),
+        ("step_start", &section.step_start),
+    ] {
+        if let Some(start) = value {
+            let v = *start.get_ref();
+            if !(v.is_finite() && v >= 0.0) {
+                errors.push(value_error(
+                    start.span(),
+                    format!("`{key}` in [simulation] is {v}; expected a finite number ≥ 0"),
+                ));
+            }
         }
     }
     if let Some(seed) = &section.seed
