@@ -2,6 +2,7 @@
 //! metrics JSON, deterministic figures and report, and user errors with exit code 2.
 
 mod sim_common;
+mod spec_fixtures;
 
 use nalgebra::DMatrix;
 use ridegen::control::Controller;
@@ -226,4 +227,121 @@ fn simulation_section_errors_are_located() {
     let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
     let error = ridegen::sim::ScenarioSettings::from_spec(&spec, &d.model).unwrap_err();
     assert!(error.to_string().contains("parameters only"), "{error}");
+}
+
+#[test]
+fn a_pendulum_is_refused_a_road_and_runs_its_declared_step_and_metrics() {
+    let dir = scratch("pendulum");
+    let bare = dir.join("pendulum.toml");
+    let text = spec_fixtures::pendulum();
+    std::fs::write(&bare, &text).unwrap();
+    // Its disturbance is a torque: no road scenario may drive it, and the error says where
+    // and what to declare.
+    for scenario in ["bump", "iso8608:C", "sweep"] {
+        let (code, stdout, stderr) =
+            ridegen(&["simulate", bare.to_str().unwrap(), "--scenario", scenario]);
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stdout.is_empty(), "{stdout}");
+        let at = format!(
+            "error: {}:{}: ",
+            bare.display(),
+            spec_fixtures::line_column(&text, "\"tau_d\"")
+        );
+        assert!(stderr.starts_with(&at), "{stderr}");
+        for expected in [
+            "no disturbance of `pendulum` is a road input (`tau_d` is in \"N m\")",
+            &format!("the scenario `{scenario}` drives road inputs only"),
+            "`road = { behind = \"0\" }`",
+            "scenario = \"step\"",
+            "[[metrics]]",
+        ] {
+            assert!(stderr.contains(expected), "{expected}: {stderr}");
+        }
+    }
+    // `--scenario step` without steps names what is missing.
+    let (code, _, stderr) = ridegen(&["simulate", bare.to_str().unwrap(), "--scenario", "step"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("steps no disturbance"), "{stderr}");
+
+    // Declared: the step of the disturbance torque runs, with the declared rows and the
+    // spec's units.
+    let declared = dir.join("pendulum_declared.toml");
+    std::fs::write(&declared, spec_fixtures::pendulum_declared()).unwrap();
+    let json = dir.join("metrics.json");
+    let (code, stdout, stderr) = ridegen(&[
+        "simulate",
+        declared.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("steps of the disturbances"), "{stdout}");
+    let metrics: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows = metrics["table"].as_array().unwrap();
+    let labels: Vec<&str> = rows.iter().map(|r| r["metric"].as_str().unwrap()).collect();
+    assert_eq!(
+        labels,
+        [
+            "peak angular acceleration",
+            "peak joint angle",
+            "RMS control torque"
+        ]
+    );
+    let units: Vec<&str> = rows.iter().map(|r| r["unit"].as_str().unwrap()).collect();
+    assert_eq!(units, ["rad/s^2", "rad", "N m"]);
+    assert_eq!(
+        metrics["inputs"],
+        json!([{ "name": "tau_d", "source": "step", "value": 0.5 }])
+    );
+    // Critically damped, the angle creeps up to the static one, τ / (m g l), without
+    // overshoot; after 4.8 s (15 time constants) it is within e^-15·16 ≈ 5e-6 of it.
+    let angle = rows[1]["values"][0].as_f64().unwrap();
+    let settled = 0.5 / 9.81;
+    assert!(
+        (angle - settled).abs() < 1e-4 * settled,
+        "{angle} vs {settled}"
+    );
+    assert!(rows[0]["values"][0].as_f64().unwrap() > 0.0);
+    assert_eq!(
+        rows[2]["values"][0].as_f64().unwrap(),
+        0.0,
+        "passive: no control"
+    );
+    let report = std::fs::read_to_string(dir.join("out").join("report.html")).unwrap();
+    assert!(report.contains("peak joint angle"));
+    let road = std::fs::read_to_string(dir.join("out").join("road.svg")).unwrap();
+    assert!(road.contains("input (N m)") && !road.contains("road height"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_disturbance_that_is_not_a_road_height_is_held_at_zero_on_the_road() {
+    // The quarter car with a payload force: under the name rules only the height in m is a
+    // road input; the force is held at 0 and said so.
+    let text = std::fs::read_to_string(spec("quarter_car.toml")).unwrap()
+        + "\n[[disturbances]]\nname = \"payload\"\nunit = \"N\"\n[[actuators]]\nforce = \
+           \"payload\"\nalong = \"z_s\"\n";
+    let dir = scratch("payload");
+    let path = dir.join("payload.toml");
+    std::fs::write(&path, text).unwrap();
+    let json = dir.join("m.json");
+    let (code, stdout, stderr) = ridegen(&[
+        "simulate",
+        path.to_str().unwrap(),
+        "--duration",
+        "1",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("held at 0: payload"), "{stdout}");
+    let metrics: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(
+        metrics["inputs"][1],
+        json!({ "name": "payload", "source": "held at 0" })
+    );
+    assert_eq!(metrics["inputs"][0]["source"], "road");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -2,6 +2,7 @@
 //! linear specs, and the metrics on the paper's speed breaker are what the physics says.
 
 mod sim_common;
+mod spec_fixtures;
 
 use ridegen::sim::closed_loop::ClosedLoop;
 use ridegen::sim::metrics::{self, MetricsTable};
@@ -317,4 +318,237 @@ trim = ["f"]
     let flat = nalgebra::DMatrix::zeros(sim.grid.samples(), d.model.disturbances.len());
     let at_rest = plant.simulate(None, &flat, false, &sim.grid).unwrap();
     assert!(at_rest.x.amax() < 1e-9, "drifts by {}", at_rest.x.amax());
+}
+
+/// The metrics table of a spec text on its own `[simulation]` settings: the passive car and
+/// an LQR state feedback.
+fn table_of(text: &str) -> MetricsTable {
+    let spec = ridegen::spec::from_str(std::path::Path::new("car.toml"), text).unwrap();
+    let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
+    let settings = ScenarioSettings {
+        duration: Some(1.5),
+        ..ScenarioSettings::from_spec(&spec, &d.model).unwrap()
+    };
+    let sf = state_feedback(&d);
+    let sim = run(&d, &settings, &[("LQR".into(), sf)]).unwrap();
+    MetricsTable::new(&metrics::evaluate(&d, &sim).unwrap())
+}
+
+/// The full car with its roles declared and every name that the name rules read replaced by
+/// a neutral one: suspensions `corner XX`, tyres `contact XX`, road heights `h_XX` (no corner
+/// suffix), each with its `road = { behind, track }`.
+fn declared_full_car() -> String {
+    let mut text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/full_car_8dof_seat.toml"),
+    )
+    .unwrap();
+    for corner in ["RL", "RR", "FL", "FR"] {
+        let behind = if corner.starts_with('R') {
+            "L1 + L2"
+        } else {
+            "0"
+        };
+        let track = if corner.ends_with('L') {
+            "left"
+        } else {
+            "right"
+        };
+        text = text
+            .replace(
+                &format!("name = \"suspension {corner}\"\n"),
+                &format!("name = \"corner {corner}\"\nrole = \"suspension\"\n"),
+            )
+            .replace(
+                &format!("name = \"tyre {corner}\"\n"),
+                &format!("name = \"contact {corner}\"\nrole = \"tyre\"\n"),
+            )
+            .replace(
+                &format!("name = \"zr_{corner}\"\n"),
+                &format!(
+                    "name = \"zr_{corner}\"\nroad = {{ behind = \"{behind}\", track = \"{track}\" }}\n"
+                ),
+            )
+            .replace(&format!("zr_{corner}"), &format!("h{}", corner.to_lowercase()));
+    }
+    text
+}
+
+#[test]
+fn declared_roles_and_road_positions_give_exactly_the_results_of_the_name_rules() {
+    let shipped = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/full_car_8dof_seat.toml"),
+    )
+    .unwrap();
+    let declared = declared_full_car();
+    assert!(!declared.contains("zr_") && !declared.contains("\"suspension RL\""));
+    let by_names = table_of(&shipped);
+    let by_roles = table_of(&declared);
+    assert_eq!(by_names.rows.len(), by_roles.rows.len());
+    assert!(by_names.rows.len() > 20, "{}", by_names.text());
+    for (named, roled) in by_names.rows.iter().zip(&by_roles.rows) {
+        let renamed = named
+            .metric
+            .replace("suspension ", "corner ")
+            .replace("tyre ", "contact ");
+        assert_eq!(renamed, roled.metric);
+        assert_eq!(named.unit, roled.unit, "{}", named.metric);
+        // The same arithmetic on the same numbers (the rear position L1 + L2 is the
+        // wheelbase L1 + L2): equal, not merely close.
+        assert_eq!(named.values, roled.values, "{}", named.metric);
+    }
+}
+
+#[test]
+fn declared_metrics_reproduce_the_default_rows() {
+    let shipped = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/full_car_8dof_seat.toml"),
+    )
+    .unwrap();
+    let declared_rows = [
+        (
+            "peak seat heave acceleration",
+            "peak_acceleration",
+            "z_seat",
+        ),
+        ("RMS pitch acceleration", "rms_acceleration", "theta"),
+        (
+            "W_k-weighted RMS seat acceleration",
+            "wk_rms_acceleration",
+            "z_seat",
+        ),
+        ("VDV seat (W_k)", "wk_vdv", "z_seat"),
+        ("peak travel, suspension FL", "peak_travel", "suspension FL"),
+        ("RMS travel, suspension RR", "rms_travel", "suspension RR"),
+        (
+            "peak dynamic / static load, tyre RR",
+            "peak_tyre_load_ratio",
+            "tyre RR",
+        ),
+        ("peak actuator force, f_seat", "peak_control", "f_seat"),
+    ];
+    let mut text = shipped.clone();
+    for (name, kind, of) in declared_rows {
+        text.push_str(&format!(
+            "\n[[metrics]]\nname = \"{name}\"\nkind = \"{kind}\"\nof = \"{of}\"\n"
+        ));
+    }
+    let defaults = table_of(&shipped);
+    let declared = table_of(&text);
+    let labels: Vec<&str> = declared.rows.iter().map(|r| r.metric.as_str()).collect();
+    assert_eq!(labels, declared_rows.map(|(name, _, _)| name));
+    for row in &declared.rows {
+        let default = defaults.row(&row.metric).unwrap();
+        assert_eq!(row.unit, default.unit, "{}", row.metric);
+        assert_eq!(row.values, default.values, "{}", row.metric);
+    }
+}
+
+#[test]
+fn declarations_are_checked_with_located_errors() {
+    let shipped = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/full_car_8dof_seat.toml"),
+    )
+    .unwrap();
+    let declared = declared_full_car();
+    // (text, where the error points, what it says)
+    let metric = |kind: &str, of: &str| {
+        format!("{shipped}\n[[metrics]]\nname = \"x\"\nkind = \"{kind}\"\nof = \"{of}\"\n")
+    };
+    let cases: Vec<(String, &str, &str)> = vec![
+        (
+            declared.replace("role = \"tyre\"", "role = \"tire\""),
+            "\"tire\"",
+            "unknown value \"tire\" for `role` in [[springs]] #5; expected one of: \
+             \"suspension\", \"tyre\" (did you mean \"tyre\"?)",
+        ),
+        (
+            metric("peak_travel", "suspension XX"),
+            "suspension XX",
+            "`of = \"suspension XX\"` in [[metrics]] #1 is not a spring or damper `name`",
+        ),
+        (
+            metric("wk_rms_acceleration", "theta"),
+            "theta\"\n",
+            "the ISO 2631-1 W_k weighting is defined for translational accelerations in m/s², \
+             but `theta` is in \"rad\"",
+        ),
+        (
+            metric("peak_tyre_load_ratio", "suspension FL"),
+            "suspension FL\"\n",
+            "`of = \"suspension FL\"` in [[metrics]] #1 is not a tyre spring",
+        ),
+        (
+            metric("rms_control", "f_sat"),
+            "f_sat",
+            "is not a control; expected one of: f_RL, f_RR, f_FL, f_FR, f_seat (did you mean \
+             `f_seat`?)",
+        ),
+        (
+            declared.replacen(
+                "track = \"left\" }\nunit = \"m\"",
+                "track = \"left\" }\nunit = \"mm\"",
+                1,
+            ),
+            "{ behind",
+            "disturbance `hrl` is declared a road input but its unit is \"mm\"; expected \
+             unit = \"m\"",
+        ),
+        (
+            declared.replacen(
+                "name = \"contact RL\"\nrole",
+                "name = \"contact R1\"\nrole",
+                1,
+            ),
+            "\"tyre\"\ndamping = \"c_t\"\nextension = \"z5\"",
+            "has role \"tyre\" but no [[springs]] with role \"tyre\" has its name `contact RL`",
+        ),
+        (
+            format!("{shipped}\n")
+                .replace("roll = \"phi\"\n", "roll = \"phi\"\nstep = { zr_XX = 1 }\n"),
+            "zr_XX",
+            "`zr_XX` in `step` of [simulation] is not a disturbance",
+        ),
+    ];
+    for (text, at, expected) in cases {
+        let error = ridegen::spec::from_str(std::path::Path::new("car.toml"), &text)
+            .unwrap_err()
+            .to_string();
+        // The appended [[metrics]] come last; everything else is found first.
+        let needle_at = if text.len() > shipped.len() + 20 && text.starts_with(&shipped) {
+            text.rfind(at).unwrap()
+        } else {
+            text.find(at).unwrap()
+        };
+        let location = format!(
+            "error: car.toml:{}: ",
+            spec_fixtures::line_column_at(&text, needle_at)
+        );
+        assert!(error.starts_with(&location), "{location} vs {error}");
+        assert!(error.contains(expected), "{expected}\n  vs {error}");
+    }
+    // Positions are evaluated with the parameters: behind the front axle and on the vehicle.
+    for (behind, expected) in [
+        (
+            "-L1",
+            "evaluates to -1.44 m; expected a distance ≥ 0 behind the front axle",
+        ),
+        (
+            "2*(L1 + L2)",
+            "is 4.8 m behind the front axle, beyond the wheelbase (2.4 m)",
+        ),
+        ("L1 + z_s", "must be an expression in the parameters only"),
+    ] {
+        let text = declared.replacen("behind = \"L1 + L2\"", &format!("behind = \"{behind}\""), 1);
+        let spec = ridegen::spec::from_str(std::path::Path::new("car.toml"), &text).unwrap();
+        let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
+        let error = ScenarioSettings::from_spec(&spec, &d.model)
+            .unwrap_err()
+            .to_string();
+        let location = format!(
+            "error: car.toml:{}: ",
+            spec_fixtures::line_column(&text, &format!("\"{behind}\""))
+        );
+        assert!(error.starts_with(&location), "{location} vs {error}");
+        assert!(error.contains(expected), "{expected}\n  vs {error}");
+    }
 }

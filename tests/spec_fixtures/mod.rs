@@ -18,3 +18,93 @@ pub fn quarter_car_without_synthesis() -> String {
     );
     format!("{}\n", text[..at].trim_end())
 }
+
+/// A pendulum (a rod of length `l`, mass `m` at its end, angle `th` from the downward
+/// vertical) with a damped joint, driven by a control torque `u` and a disturbance torque
+/// `tau_d`: nothing in it is a road. The joint damper is critically damped about the hanging
+/// equilibrium: I θ̈ + c θ̇ + m g l θ = τ with I = m l² = 1 kg m², m g l = 9.81 N m/rad and
+/// c = 2 √(9.81) N m s/rad. It declares no roles; see [`pendulum_declared`].
+pub fn pendulum() -> String {
+    r#"[model]
+name = "pendulum"
+
+[parameters]
+m = { value = 1.0, unit = "kg", positive = true }
+l = { value = 1.0, unit = "m", positive = true }
+g = { value = 9.81, unit = "m/s^2", positive = true }
+c = { value = 6.264183905346329, unit = "N m s/rad", positive = true }
+
+[[coordinates]]
+name = "th"
+unit = "rad"
+
+[[controls]]
+name = "u"
+unit = "N m"
+
+[[disturbances]]
+name = "tau_d"
+unit = "N m"
+
+[[masses]]
+mass = "m"
+position = "l*sin(th)"
+
+[[masses]]
+mass = "m"
+position = "-l*cos(th)"
+
+[[gravity]]
+mass = "m"
+height = "-l*cos(th)"
+
+[[dampers]]
+name = "joint"
+damping = "c"
+extension = "th"
+
+[[actuators]]
+force = "u + tau_d"
+along = "th"
+"#
+    .to_string()
+}
+
+/// [`pendulum`] with what `simulate` needs declared: a step of the disturbance torque and the
+/// metrics to report.
+pub fn pendulum_declared() -> String {
+    pendulum()
+        + r#"
+[simulation]
+scenario = "step"
+step = { tau_d = 0.5 }
+duration = 5.0
+
+[[metrics]]
+name = "peak angular acceleration"
+kind = "peak_acceleration"
+of = "th"
+
+[[metrics]]
+name = "peak joint angle"
+kind = "peak_travel"
+of = "joint"
+
+[[metrics]]
+name = "RMS control torque"
+kind = "rms_control"
+of = "u"
+"#
+}
+
+/// The line and column (1-based, as errors print them) of the first occurrence of `needle`.
+pub fn line_column(text: &str, needle: &str) -> String {
+    line_column_at(text, text.find(needle).unwrap())
+}
+
+/// The line and column (1-based) of byte `at`.
+pub fn line_column_at(text: &str, at: usize) -> String {
+    let line = text[..at].matches('\n').count() + 1;
+    let column = at - text[..at].rfind('\n').map_or(0, |i| i + 1) + 1;
+    format!("{line}:{column}")
+}
