@@ -695,3 +695,75 @@ pub fn format_change(change: Option<f64>) -> String {
         None => "–".into(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_per_second_squared() {
+        assert_eq!(per_second_squared("m"), "m/s^2");
+        assert_eq!(per_second_squared(" rad "), "rad/s^2");
+        assert_eq!(per_second_squared("N m"), "(N m)/s^2");
+        assert_eq!(per_second_squared(""), "1/s^2");
+    }
+
+    /// The unit of an extension is that of the variables it follows one to one; a stiffness
+    /// in "F/L" on it gives a force in "F".
+    #[test]
+    fn extension_and_force_units_come_from_the_spec() {
+        let text = r#"
+[model]
+name = "units"
+[parameters]
+m = { value = 1, positive = true }
+a = { value = 0.5, unit = "m" }
+k = { value = 100, unit = "N/m" }
+kt = { value = 10, unit = "N m/rad" }
+[[coordinates]]
+name = "z"
+unit = "m"
+[[coordinates]]
+name = "th"
+unit = "rad"
+[[disturbances]]
+name = "r"
+unit = "m"
+[[masses]]
+mass = "m"
+position = "z"
+[[inertias]]
+inertia = "m"
+angle = "th"
+[[springs]]
+name = "linear"
+stiffness = "k"
+extension = "z - r + a*th"
+[[springs]]
+name = "torsion"
+stiffness = "kt"
+extension = "th"
+[[springs]]
+name = "geometric"
+stiffness = "k"
+extension = "a*sin(th) + th^2"
+[[springs]]
+name = "mixed"
+stiffness = "2*k"
+extension = "z + th"
+"#;
+        let spec = crate::spec::from_str(std::path::Path::new("units.toml"), text).unwrap();
+        let d = Derivation::from_spec(&spec).unwrap();
+        let units: Vec<(String, String)> = d
+            .model
+            .elements
+            .iter()
+            .map(|e| {
+                let form = linear_form(&d, e);
+                (form.unit, form.force_unit)
+            })
+            .collect();
+        let expected = [("m", "N"), ("rad", "N m"), ("", ""), ("", "")];
+        assert_eq!(units, expected.map(|(u, f)| (u.to_string(), f.to_string())));
+    }
+}

@@ -2,17 +2,20 @@
 //! frequency response from the road to the seat.
 //!
 //! * [`road`] — the speed breaker of the paper's Fig. 2, ISO 8608 random roads, a sine sweep,
-//!   and the mapping of road signals onto a model's disturbances by corner;
+//!   steps of disturbances that are not road heights, and what drives each disturbance (the
+//!   road at a declared point or a corner named by the name rules, a step, or nothing);
 //! * [`closed_loop`] — passive, state-feedback and output-feedback loops as one LTI system
 //!   ξ̇ = A_cl ξ + B_cl w, and exact (matrix-exponential) discretization;
 //! * [`response`] — time responses by exact discretization or RK4;
 //! * [`nonlinear`] — RK4 on the full equations of motion, M(q) q̈ = f;
 //! * [`iso2631`] — the ISO 2631-1 W_k frequency weighting, weighted RMS and VDV;
-//! * [`metrics`] — per loop: peak/RMS seat heave, pitch and roll accelerations, weighted RMS,
-//!   VDV, suspension travel, dynamic tyre load, actuator force; the comparison table;
+//! * [`metrics`] — per loop: the spec's `[[metrics]]`, or by default peak/RMS seat heave,
+//!   pitch and roll accelerations, weighted RMS, VDV, suspension travel, dynamic tyre load,
+//!   actuator force; units from the spec; the comparison table;
 //! * [`frequency`] — singular values of the road → seat-acceleration frequency response;
-//! * [`scenario`] — the scenario settings (spec section `[simulation]` and command line) and
-//!   [`run`], which simulates the passive loop and every given controller.
+//! * [`scenario`] — the scenario settings (spec section `[simulation]`, the spec's declared
+//!   road inputs and metrics, and the command line) and [`run`], which simulates the passive
+//!   loop and every given controller.
 //!
 //! # Example
 //!

@@ -127,8 +127,9 @@ pub enum RoadError {
     Class(String),
     /// The model has rear wheels but no wheelbase was given.
     #[error(
-        "the disturbance `{0}` is under a rear wheel but no wheelbase is known; expected \
-         `wheelbase = \"...\"` in the spec's [simulation] section (e.g. \"L1 + L2\")"
+        "the disturbance `{0}` is under a rear wheel by its name but no wheelbase is known; \
+         expected `wheelbase = \"...\"` in the spec's [simulation] section (e.g. \"L1 + L2\"), \
+         or `road = {{ behind = \"...\" }}` on every road input"
     )]
     NoWheelbase(String),
 }
