@@ -552,3 +552,35 @@ fn declarations_are_checked_with_located_errors() {
         assert!(error.contains(expected), "{expected}\n  vs {error}");
     }
 }
+
+#[test]
+fn a_tyre_load_ratio_without_a_static_load_is_refused_at_the_metric() {
+    // The quarter car without gravity: its tyre carries nothing at rest.
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/quarter_car.toml"),
+    )
+    .unwrap()
+    .replace(
+        "[[gravity]]\nname = \"body\"\nmass = \"m_s\"\nheight = \"z_s\"\n",
+        "",
+    )
+    .replace(
+        "[[gravity]]\nname = \"wheel\"\nmass = \"m_u\"\nheight = \"z_u\"\n",
+        "",
+    ) + "\n[[metrics]]\nname = \"grip\"\nkind = \"peak_tyre_load_ratio\"\nof = \"tyre\"\n";
+    assert!(!text.contains("\n[[gravity]]"));
+    let spec = ridegen::spec::from_str(std::path::Path::new("q.toml"), &text).unwrap();
+    let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
+    let settings = ScenarioSettings::from_spec(&spec, &d.model).unwrap();
+    let sim = run(&d, &settings, &[]).unwrap();
+    let error = metrics::evaluate(&d, &sim).unwrap_err().to_string();
+    let at = format!(
+        "q.toml:{}: ",
+        spec_fixtures::line_column_at(&text, text.rfind("tyre\"").unwrap())
+    );
+    assert!(error.starts_with(&at), "{at} vs {error}");
+    assert!(
+        error.contains("the static load of tyre `tyre` at the operating point is 0"),
+        "{error}"
+    );
+}

@@ -543,8 +543,8 @@ fn unknown_key() {
         &e,
         19,
         1,
-        "unknown key `stifness` in [[springs]] #1; expected one of: name, stiffness, extension \
-         (did you mean `stiffness`?)",
+        "unknown key `stifness` in [[springs]] #1; expected one of: name, stiffness, extension, \
+         role (did you mean `stiffness`?)",
     );
     assert!(matches!(e, SpecError::Toml { .. }));
 

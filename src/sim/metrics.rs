@@ -458,7 +458,10 @@ fn declared_request(
             divisor = tyre.static_load();
             if !(divisor > 0.0 && divisor.is_finite()) {
                 return Err(SimError::Model(format!(
-                    "{at}: the static load of tyre `{}` at the operating point is {divisor}, so                      its dynamic-to-static load ratio is undefined; expected a tyre that                      carries a load (gravity on the masses above it), or kind =                      \"peak_travel\" for its deflection",
+                    "{at}: the static load of tyre `{}` at the operating point is {divisor}, so \
+                     its dynamic-to-static load ratio is undefined; expected a tyre that \
+                     carries a load (gravity on the masses above it), or kind = \
+                     \"peak_travel\" for its deflection",
                     metric.of
                 )));
             }

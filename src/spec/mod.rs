@@ -14,7 +14,9 @@
 //!    MATLAB/Octave and the expression language leave free, is declared once, parameter values
 //!    are finite (and positive where declared so), there is at least one coordinate, sizes are
 //!    within limits, generalized forces name coordinates, and the optional `[synthesis]`
-//!    section names outputs and controls the spec declares ([`mod@synthesis`]). Of several
+//!    section names outputs and controls the spec declares ([`mod@synthesis`]), and the
+//!    declarations for `simulate` (element roles, road inputs, `[[metrics]]`) name things of
+//!    the right kind ([`mod@roles`]). Of several
 //!    validation errors the first in the file is reported.
 //!
 //! Expression strings are *not* parsed here; they keep their spans ([`schema::ExprText`]) so that
@@ -51,7 +53,7 @@
 //! assert_eq!(
 //!     error.to_string(),
 //!     "error: bad.toml:18:1: unknown key `stifness` in [[springs]] #1; \
-//!      expected one of: name, stiffness, extension (did you mean `stiffness`?)"
+//!      expected one of: name, stiffness, extension, role (did you mean `stiffness`?)"
 //! );
 //! ```
 
