@@ -16,8 +16,8 @@
 //!    within limits, generalized forces name coordinates, and the optional `[synthesis]`
 //!    section names outputs and controls the spec declares ([`mod@synthesis`]), and the
 //!    declarations for `simulate` (element roles, road inputs, `[[metrics]]`) name things of
-//!    the right kind ([`mod@roles`]). Of several
-//!    validation errors the first in the file is reported.
+//!    the right kind ([`mod@roles`]). Of several validation errors the first in the file is
+//!    reported.
 //!
 //! Expression strings are *not* parsed here; they keep their spans ([`schema::ExprText`]) so that
 //! the expression parser can locate its errors with [`SourceText::offset_in_string`] and report
