@@ -271,13 +271,16 @@ impl ScenarioSettings {
     /// What the scenario excites.
     pub fn excitation(&self) -> Result<Excitation, SimError> {
         if self.kind == ScenarioKind::Step {
-            for (what, v) in [("start", self.step.start), ("rise time", self.step.rise)] {
-                if !(v.is_finite() && v >= 0.0) || (what == "rise time" && v == 0.0) {
-                    return Err(SimError::Parameter(format!(
-                        "the step {what} is {v}; expected a finite number {}",
-                        if what == "start" { "≥ 0" } else { "> 0" }
-                    )));
-                }
+            let Step { start, rise } = self.step;
+            if !(start.is_finite() && start >= 0.0) {
+                return Err(SimError::Parameter(format!(
+                    "the step start is {start} s; expected a finite number ≥ 0"
+                )));
+            }
+            if !(rise.is_finite() && rise > 0.0) {
+                return Err(SimError::Parameter(format!(
+                    "the step rise time is {rise} s; expected a finite number > 0"
+                )));
             }
             return Ok(Excitation::Step(self.step.clone()));
         }
