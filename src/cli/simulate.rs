@@ -119,6 +119,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         }
     );
     text.push('\n');
+    let lines_before = text.len();
     if settings.metrics.is_none() {
         let coordinate =
             |i: Option<usize>| i.map(|i| derivation.model.coordinates[i].name.as_str());
@@ -140,7 +141,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     if !held.is_empty() {
         text.push_str(&format!("held at 0: {}\n", held.join(", ")));
     }
-    text.push('\n');
+    if text.len() > lines_before {
+        text.push('\n');
+    }
     text.push_str(&table.text());
     super::print_out(&text)?;
     let document = metrics_json(&derivation, &simulation, &table, &loop_metrics);

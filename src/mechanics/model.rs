@@ -81,8 +81,6 @@ pub struct ElasticElement {
     pub extension: Expr,
     /// The role the spec declares for it (`role = "suspension" | "tyre"`), if any.
     pub role: Option<crate::spec::schema::ElementRole>,
-    /// Where the element's coefficient is written (errors about the element point here).
-    pub location: Location,
 }
 
 /// A performance or measured output.
@@ -779,7 +777,6 @@ fn elastic_elements(spec: &Spec, table: &SymbolTable) -> Result<Vec<ElasticEleme
                     coefficient: parse_expr(spec, coefficient, table)?,
                     extension: parse_expr(spec, extension, table)?,
                     role,
-                    location: spec.location(coefficient.span().start),
                 })
             },
         )

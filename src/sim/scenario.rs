@@ -159,22 +159,23 @@ impl ScenarioSettings {
     /// The defaults overridden by the spec's `[simulation]` section; the wheelbase
     /// expression is evaluated with the parameters' values.
     pub fn from_spec(spec: &Spec, model: &Model) -> Result<ScenarioSettings, SpecError> {
-        let mut s = ScenarioSettings::default();
-        s.road_points = declared_road_points(spec, model)?;
-        if !spec.file.metrics.is_empty() {
-            s.metrics = Some(
-                spec.file
-                    .metrics
-                    .iter()
-                    .map(|m| DeclaredMetric {
-                        name: m.name.get_ref().clone(),
-                        kind: *m.kind.get_ref(),
-                        of: m.of.get_ref().clone(),
-                        location: spec.location(spec.source.offset_in_string(m.of.span(), 0)),
-                    })
-                    .collect(),
-            );
-        }
+        let metrics = (!spec.file.metrics.is_empty()).then(|| {
+            spec.file
+                .metrics
+                .iter()
+                .map(|m| DeclaredMetric {
+                    name: m.name.get_ref().clone(),
+                    kind: *m.kind.get_ref(),
+                    of: m.of.get_ref().clone(),
+                    location: spec.location(spec.source.offset_in_string(m.of.span(), 0)),
+                })
+                .collect()
+        });
+        let mut s = ScenarioSettings {
+            road_points: declared_road_points(spec, model)?,
+            metrics,
+            ..ScenarioSettings::default()
+        };
         let Some(section) = &spec.file.simulation else {
             return Ok(s);
         };
