@@ -1,6 +1,6 @@
 //! The `ridegen` command line: argument parsing, running a command, exit codes.
 //!
-//! Commands: `derive`, `audit`, `generate`, `simulate`.
+//! Commands: `derive`, `audit`, `generate`, `simulate`, `build`, `synth`, `schema`.
 //!
 //! Exit codes: 0 success; 2 a problem with the user's input (spec, reference file, arguments;
 //! the message names the file, line and column); 1 an internal error (a failed write, or a
@@ -10,6 +10,7 @@
 mod build;
 pub mod controllers;
 mod output;
+mod schema;
 mod simulate;
 pub mod synth;
 
@@ -118,6 +119,9 @@ pub enum Command {
         #[arg(long, value_name = "NAME")]
         operating_point: Option<String>,
     },
+    /// Print the JSON Schema of spec files (for editors: completion and checking), of
+    /// reference files, or the reference page of every key.
+    Schema(schema::SchemaArgs),
 }
 
 /// `--formulation` of `synth`.
@@ -277,6 +281,7 @@ fn command_paths<'a>(command: &'a Command) -> Paths<'a> {
             paths(inputs, some(&[&args.json]), some(&[&args.out]))
         }
         Command::Build(args) => paths(vec![&args.spec], Vec::new(), vec![&args.out]),
+        Command::Schema(args) => paths(Vec::new(), some(&[&args.out]), Vec::new()),
     }
 }
 
@@ -402,6 +407,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         }
         Command::Simulate(args) => simulate::run(&args),
         Command::Build(args) => build::run(&args),
+        Command::Schema(args) => schema::run(&args),
     }
 }
 

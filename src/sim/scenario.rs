@@ -57,6 +57,12 @@ impl ScenarioKind {
     }
 }
 
+/// Simulated time of the speed-breaker scenario without a `duration`, s.
+pub const BUMP_DURATION: f64 = 3.0;
+
+/// Simulated time of the random road and the sweep without a `duration`, s.
+pub const ROAD_DURATION: f64 = 10.0;
+
 /// Everything that defines a scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScenarioSettings {
@@ -108,6 +114,43 @@ impl Default for ScenarioSettings {
             pitch: None,
             roll: None,
         }
+    }
+}
+
+/// Writes the defaults of [`ScenarioSettings::default`] into the JSON Schema of
+/// `[simulation]` ([`SimulationSection`](crate::spec::schema::SimulationSection)), so that the
+/// schema and the reference page state the defaults the simulator really uses.
+pub fn document_defaults(schema: &mut schemars::Schema) {
+    let d = ScenarioSettings::default();
+    let defaults: [(&str, serde_json::Value); 10] = [
+        ("scenario", d.kind.label().into()),
+        ("speed", d.speed.into()),
+        ("time_step", d.time_step.into()),
+        ("bump_height", d.bump.height.into()),
+        ("bump_length", d.bump.length.into()),
+        ("bump_start", d.bump.start.into()),
+        ("seed", d.seed.into()),
+        ("sweep_amplitude", d.sweep_amplitude.into()),
+        ("sweep_start", d.sweep_start_hz.into()),
+        ("sweep_end", d.sweep_end_hz.into()),
+    ];
+    let Some(properties) = schema.get_mut("properties").and_then(|p| p.as_object_mut()) else {
+        return;
+    };
+    for (key, value) in defaults {
+        if let Some(property) = properties.get_mut(key).and_then(|p| p.as_object_mut()) {
+            property.insert("default".into(), value);
+        }
+    }
+    // The duration's default depends on the scenario: said in words, from the same constants.
+    if let Some(duration) = properties
+        .get_mut("duration")
+        .and_then(|p| p.as_object_mut())
+    {
+        duration.insert(
+            "x-default".into(),
+            format!("{BUMP_DURATION} for the bump, {ROAD_DURATION} otherwise").into(),
+        );
     }
 }
 
@@ -192,8 +235,8 @@ impl ScenarioSettings {
     /// The simulated time.
     pub fn duration(&self) -> f64 {
         self.duration.unwrap_or(match self.kind {
-            ScenarioKind::Bump => 3.0,
-            _ => 10.0,
+            ScenarioKind::Bump => BUMP_DURATION,
+            _ => ROAD_DURATION,
         })
     }
 

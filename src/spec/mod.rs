@@ -56,6 +56,7 @@
 //! ```
 
 mod error;
+pub mod json_schema;
 pub mod operating_point;
 pub mod reference;
 mod reserved;

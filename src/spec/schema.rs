@@ -78,31 +78,67 @@
 //! The whole file is the top-level [`SpecFile`].
 
 use indexmap::IndexMap;
+use schemars::JsonSchema;
 use serde::Deserialize;
 use toml::Spanned;
 
 /// A string holding an expression, with its position in the spec file.
 pub type ExprText = Spanned<String>;
 
-/// The whole spec file.
-#[derive(Debug, Clone, Deserialize)]
+/// How an [`ExprText`] appears in the JSON Schema: a string of the expression language (the
+/// schema cannot parse it; the loader does).
+pub(crate) struct Expression;
+
+impl JsonSchema for Expression {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Expression".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({ "type": "string", "x-ridegen-type": "expression" })
+    }
+}
+
+/// A ridegen spec: a lumped mechanical system described by its elements in generalized
+/// coordinates (see `ridegen schema --markdown` for every key).
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(title = "ridegen spec")]
 pub struct SpecFile {
-    /// `[model]`: name and description.
+    /// Name and description of the model.
     pub model: ModelSection,
-    /// `[parameters]`, in file order.
+    /// The parameters, name → value and metadata, in file order.
     #[serde(default)]
+    #[schemars(with = "IndexMap<String, Parameter>", extend("x-key" = "name"))]
     pub parameters: IndexMap<Spanned<String>, Parameter>,
-    /// Generalized coordinates, in order; that order is the order of the state vector.
+    /// Generalized coordinates, in order; that order is the order of the state vector. At least
+    /// one.
+    #[schemars(length(min = 1))]
     pub coordinates: Vec<Variable>,
-    /// Control inputs (actuator forces).
+    /// Control inputs (actuator forces), in the order of the input vector u.
     #[serde(default)]
+    #[schemars(example = serde_json::json!([
+        { "name": "f", "unit": "N", "description": "Actuator force" }
+    ]))]
     pub controls: Vec<Variable>,
-    /// Disturbance inputs (road displacements).
+    /// Disturbance inputs (road displacements), in the order of the input vector w.
     #[serde(default)]
+    #[schemars(example = serde_json::json!([
+        { "name": "z_r", "unit": "m", "description": "Road height under the wheel" }
+    ]))]
     pub disturbances: Vec<Variable>,
-    /// Named intermediate expressions, in file order.
+    /// Named intermediate expressions, name → expression, in file order (a definition may use
+    /// the ones before it).
     #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, Expression>",
+        extend("x-key" = "name"),
+        example = serde_json::json!({ "defl": "z_s - z_u" })
+    )]
     pub definitions: IndexMap<Spanned<String>, ExprText>,
     /// Point masses: kinetic energy of translation.
     #[serde(default)]
@@ -125,262 +161,413 @@ pub struct SpecFile {
     /// Raw energy expressions, added to those of the elements.
     #[serde(default)]
     pub energies: Option<RawEnergies>,
-    /// Raw generalized forces, coordinate name → expression, added to those of the actuators.
+    /// Raw generalized forces, coordinate name → expression Q_i, added to those of the
+    /// actuators.
     #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, Expression>",
+        extend("x-key" = "coordinate"),
+        example = serde_json::json!({ "z_s": "f" })
+    )]
     pub generalized_forces: IndexMap<Spanned<String>, ExprText>,
     /// Performance outputs z (what a controller should keep small).
     #[serde(default)]
     pub performance_outputs: Vec<Output>,
     /// Measured outputs y (what sensors give an output-feedback controller).
     #[serde(default)]
+    #[schemars(example = serde_json::json!([
+        { "name": "defl", "expr": "z_s - z_u", "unit": "m", "description": "Suspension deflection" }
+    ]))]
     pub measured_outputs: Vec<Output>,
-    /// Optional defaults of the road scenario for `ridegen simulate`.
+    /// Defaults of the road scenario for `ridegen simulate` (the command line overrides them).
     #[serde(default)]
     pub simulation: Option<SimulationSection>,
     /// Settings of the H∞ synthesis (`ridegen synth`).
     #[serde(default)]
     pub synthesis: Option<SynthesisSection>,
     /// One operating point to linearize about (instead of the default static equilibrium).
+    /// Not together with `[[operating_points]]`.
     #[serde(default)]
+    #[schemars(with = "Option<OperatingPointSection>")]
     pub operating_point: Option<Spanned<OperatingPointSection>>,
     /// Several named operating points; each gives one linear model (the first is the one
     /// `synth`, `simulate`, `generate` and the report use).
     #[serde(default)]
+    #[schemars(
+        with = "Vec<OperatingPointSection>",
+        example = serde_json::json!([{ "name": "empty" }])
+    )]
     pub operating_points: Vec<Spanned<OperatingPointSection>>,
 }
 
 /// `[model]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModelSection {
-    /// Identifier; later the prefix of generated code.
+    /// Identifier; the prefix of generated code.
+    #[schemars(with = "String", example = &"quarter_car")]
     pub name: Spanned<String>,
     /// Free text.
     #[serde(default)]
+    #[schemars(example = &"Quarter car with an active suspension")]
     pub description: String,
-    /// Optional path (relative to the spec file) of published equations to audit against.
+    /// Path (relative to the spec file) of published equations to audit against: a reference
+    /// file (see "Reference files").
     #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"paper_equations.toml")]
     pub reference: Option<Spanned<String>>,
 }
 
-/// One entry of `[parameters]`.
-#[derive(Debug, Clone, Deserialize)]
+/// One entry of `[parameters]`, usually written inline: `m_s = { value = 350, unit = "kg" }`.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Parameter {
-    /// Numeric value (SI units).
+    /// Numeric value, in the unit of `unit` (the equations use it as given: nothing is
+    /// converted).
+    #[schemars(with = "f64", example = 350.0)]
     pub value: Spanned<f64>,
-    /// Unit, free text (e.g. `"kg"`, `"N/m"`).
+    /// Unit, free text (e.g. `"kg"`, `"N/m"`); shown in reports and generated code.
     #[serde(default)]
+    #[schemars(example = &"kg")]
     pub unit: String,
     /// Free text.
     #[serde(default)]
+    #[schemars(example = &"Sprung mass")]
     pub description: String,
     /// Declares that the value must be strictly positive (a mass, a length, ...).
     #[serde(default)]
+    #[schemars(example = true)]
     pub positive: bool,
 }
 
 /// A coordinate, control or disturbance.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Variable {
     /// Identifier.
+    #[schemars(with = "String", example = &"z_s")]
     pub name: Spanned<String>,
-    /// Unit, free text.
+    /// Unit, free text (e.g. `"m"`, `"rad"`, `"N"`).
     #[serde(default)]
+    #[schemars(example = &"m")]
     pub unit: String,
     /// Free text.
     #[serde(default)]
+    #[schemars(example = &"Body heave")]
     pub description: String,
 }
 
 /// `[[masses]]`: `T += 1/2 * mass * der(position)^2`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MassElement {
     /// Optional label used in reports.
     #[serde(default)]
+    #[schemars(example = &"sprung mass")]
     pub name: Option<String>,
-    /// Mass expression (usually a parameter).
+    /// Mass expression (usually a parameter), kg.
+    #[schemars(with = "Expression", extend("x-unit" = "kg"), example = &"m_s")]
     pub mass: ExprText,
-    /// Position of the mass (an expression in the coordinates).
+    /// Position of the mass (an expression in the coordinates), m.
+    #[schemars(with = "Expression", extend("x-unit" = "m"), example = &"z_s")]
     pub position: ExprText,
 }
 
 /// `[[inertias]]`: `T += 1/2 * inertia * der(angle)^2`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InertiaElement {
     /// Optional label used in reports.
     #[serde(default)]
+    #[schemars(example = &"body pitch")]
     pub name: Option<String>,
-    /// Moment of inertia expression.
+    /// Moment of inertia expression, kg·m².
+    #[schemars(with = "Expression", extend("x-unit" = "kg·m²"), example = &"I_y")]
     pub inertia: ExprText,
-    /// Rotation angle (an expression in the coordinates).
+    /// Rotation angle (an expression in the coordinates), rad.
+    #[schemars(with = "Expression", extend("x-unit" = "rad"), example = &"theta")]
     pub angle: ExprText,
 }
 
 /// `[[springs]]`: `V += 1/2 * stiffness * extension^2`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SpringElement {
     /// Optional label used in reports.
     #[serde(default)]
+    #[schemars(example = &"suspension")]
     pub name: Option<String>,
-    /// Stiffness expression.
+    /// Stiffness expression, N/m (N·m/rad for a torsion spring whose extension is an angle).
+    #[schemars(with = "Expression", extend("x-unit" = "N/m"), example = &"k_s")]
     pub stiffness: ExprText,
-    /// Extension of the spring from its free length.
+    /// Extension of the spring from its free length (an expression in the coordinates and
+    /// disturbances), m.
+    #[schemars(with = "Expression", extend("x-unit" = "m"), example = &"z_s - z_u")]
     pub extension: ExprText,
 }
 
 /// `[[gravity]]`: `V += mass * g * height`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GravityElement {
     /// Optional label used in reports.
     #[serde(default)]
+    #[schemars(example = &"bob")]
     pub name: Option<String>,
-    /// Mass expression.
+    /// Mass expression, kg.
+    #[schemars(with = "Expression", extend("x-unit" = "kg"), example = &"m")]
     pub mass: ExprText,
-    /// Height of the mass, positive upwards against gravity.
+    /// Height of the mass, positive upwards against gravity, m.
+    #[schemars(with = "Expression", extend("x-unit" = "m"), example = &"-l*cos(theta)")]
     pub height: ExprText,
-    /// Gravitational acceleration; defaults to the parameter `g`.
+    /// Gravitational acceleration, m/s²; without it, the parameter `g` (which the spec must
+    /// then declare).
     #[serde(default)]
+    #[schemars(
+        with = "Option<Expression>",
+        extend("x-unit" = "m/s²"),
+        example = &"9.81"
+    )]
     pub g: Option<ExprText>,
 }
 
 /// `[[dampers]]`: `D += 1/2 * damping * der(extension)^2`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DamperElement {
     /// Optional label used in reports.
     #[serde(default)]
+    #[schemars(example = &"suspension")]
     pub name: Option<String>,
-    /// Damping coefficient expression.
+    /// Damping coefficient expression, N·s/m.
+    #[schemars(with = "Expression", extend("x-unit" = "N·s/m"), example = &"c_s")]
     pub damping: ExprText,
-    /// Extension whose rate the damper resists.
+    /// Extension whose rate the damper resists (an expression in the coordinates and
+    /// disturbances), m.
+    #[schemars(with = "Expression", extend("x-unit" = "m"), example = &"z_s - z_u")]
     pub extension: ExprText,
 }
 
 /// `[[actuators]]`: a force acting along an expression; `Q_i += force * d(along)/dq_i`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ActuatorElement {
     /// Optional label used in reports.
     #[serde(default)]
+    #[schemars(example = &"active suspension")]
     pub name: Option<String>,
-    /// Force expression (usually a control input; may also be a disturbance).
+    /// Force expression (usually a control input; may also be a disturbance), N (N·m when
+    /// `along` is an angle).
+    #[schemars(with = "Expression", extend("x-unit" = "N"), example = &"f")]
     pub force: ExprText,
-    /// The displacement the force does work along.
+    /// The displacement the force does work along (an expression in the coordinates), m.
+    #[schemars(with = "Expression", extend("x-unit" = "m"), example = &"z_s - z_u")]
     pub along: ExprText,
 }
 
-/// `[energies]`: raw T, V, D expressions.
-#[derive(Debug, Clone, Deserialize)]
+/// `[energies]`: raw T, V, D expressions, added to what the elements give.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawEnergies {
-    /// Kinetic energy T.
+    /// Kinetic energy T, J.
     #[serde(default)]
+    #[schemars(
+        with = "Option<Expression>",
+        extend("x-unit" = "J"),
+        example = &"m_s*der(z_s)^2/2"
+    )]
     pub kinetic: Option<ExprText>,
-    /// Potential energy V.
+    /// Potential energy V, J.
     #[serde(default)]
+    #[schemars(
+        with = "Option<Expression>",
+        extend("x-unit" = "J"),
+        example = &"k_s*(z_s - z_u)^2/2"
+    )]
     pub potential: Option<ExprText>,
-    /// Rayleigh dissipation function D.
+    /// Rayleigh dissipation function D, W.
     #[serde(default)]
+    #[schemars(
+        with = "Option<Expression>",
+        extend("x-unit" = "W"),
+        example = &"c_s*(der(z_s) - der(z_u))^2/2"
+    )]
     pub dissipation: Option<ExprText>,
 }
 
 /// A performance or measured output.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Output {
     /// Identifier.
+    #[schemars(with = "String", example = &"seat_acc")]
     pub name: Spanned<String>,
     /// Expression in the coordinates, their first and second derivatives and the inputs.
+    #[schemars(with = "Expression", example = &"der(z_seat, 2)")]
     pub expr: ExprText,
     /// Unit, free text.
     #[serde(default)]
+    #[schemars(example = &"m/s^2")]
     pub unit: String,
     /// Free text.
     #[serde(default)]
+    #[schemars(example = &"Seat heave acceleration")]
     pub description: String,
 }
 
 /// `[simulation]`: defaults of the road scenario (every key optional; the command line
-/// overrides them). Times in s, lengths in m, frequencies in Hz.
-#[derive(Debug, Clone, Default, Deserialize)]
+/// overrides them). The defaults are those of `ridegen simulate` without a `[simulation]`.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(transform = crate::sim::scenario::document_defaults)]
 pub struct SimulationSection {
-    /// `"bump"`, `"iso8608:X"` with X a class A–H, or `"sweep"` (default `"bump"`).
+    /// `"bump"` (the speed breaker), `"iso8608:X"` (an ISO 8608 random road of class X, A–H)
+    /// or `"sweep"` (a sine sweep).
     #[serde(default)]
+    #[schemars(
+        with = "Option<String>",
+        regex(pattern = r"^\s*(bump|sweep|iso8608:[A-Ha-h])\s*$"),
+        example = &"iso8608:C"
+    )]
     pub scenario: Option<Spanned<String>>,
-    /// Vehicle speed (default 5 m/s).
+    /// Vehicle speed, m/s.
     #[serde(default)]
+    #[schemars(with = "Option<f64>", extend("x-unit" = "m/s", "exclusiveMinimum" = 0), example = 10.0)]
     pub speed: Option<Spanned<f64>>,
-    /// Simulated time (default 3 s for the bump, 10 s otherwise).
+    /// Simulated time, s.
     #[serde(default)]
+    #[schemars(with = "Option<f64>", extend("x-unit" = "s", "exclusiveMinimum" = 0), example = 5.0)]
     pub duration: Option<Spanned<f64>>,
-    /// Time step (default 0.001 s).
+    /// Time step, s.
     #[serde(default)]
+    #[schemars(with = "Option<f64>", extend("x-unit" = "s", "exclusiveMinimum" = 0), example = 0.0005)]
     pub time_step: Option<Spanned<f64>>,
-    /// Wheelbase, an expression in the parameters (e.g. `"L1 + L2"`); needed when the model
-    /// has rear wheels.
+    /// Wheelbase, an expression in the parameters, m; needed when the model has rear wheels
+    /// (their road input is the front one delayed by wheelbase / speed).
     #[serde(default)]
+    #[schemars(
+        with = "Option<Expression>",
+        extend("x-unit" = "m"),
+        example = &"L1 + L2"
+    )]
     pub wheelbase: Option<ExprText>,
-    /// Speed-breaker height (default 0.1 m).
+    /// Speed-breaker height, m.
     #[serde(default)]
+    #[schemars(with = "Option<f64>", extend("x-unit" = "m", "exclusiveMinimum" = 0), example = 0.08)]
     pub bump_height: Option<Spanned<f64>>,
-    /// Speed-breaker length along the road (default 0.6 m).
+    /// Speed-breaker length along the road, m.
     #[serde(default)]
+    #[schemars(with = "Option<f64>", extend("x-unit" = "m", "exclusiveMinimum" = 0), example = 0.5)]
     pub bump_length: Option<Spanned<f64>>,
-    /// Time at which the front wheels reach the speed breaker (default 0.2 s).
+    /// Time at which the front wheels reach the speed breaker, s.
     #[serde(default)]
+    #[schemars(with = "Option<f64>", range(min = 0), extend("x-unit" = "s"), example = 0.5)]
     pub bump_start: Option<Spanned<f64>>,
-    /// Seed of the random road's phases (default 1).
+    /// Seed of the random road's phases, ≥ 0.
     #[serde(default)]
+    #[schemars(with = "Option<i64>", range(min = 0), example = 7)]
     pub seed: Option<Spanned<i64>>,
-    /// Sine-sweep amplitude (default 0.005 m).
+    /// Sine-sweep amplitude, m.
     #[serde(default)]
+    #[schemars(with = "Option<f64>", extend("x-unit" = "m", "exclusiveMinimum" = 0), example = 0.01)]
     pub sweep_amplitude: Option<Spanned<f64>>,
-    /// Sine-sweep start frequency (default 0.5 Hz).
+    /// Sine-sweep start frequency, Hz.
     #[serde(default)]
+    #[schemars(with = "Option<f64>", extend("x-unit" = "Hz", "exclusiveMinimum" = 0), example = 1.0)]
     pub sweep_start: Option<Spanned<f64>>,
-    /// Sine-sweep end frequency (default 20 Hz).
+    /// Sine-sweep end frequency, Hz.
     #[serde(default)]
+    #[schemars(with = "Option<f64>", extend("x-unit" = "Hz", "exclusiveMinimum" = 0), example = 25.0)]
     pub sweep_end: Option<Spanned<f64>>,
-    /// Coordinate whose acceleration is the seat heave (default `z_seat`, else `z_s`).
+    /// Coordinate whose acceleration is the seat heave (without it: `z_seat`, else `z_s`).
     #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"z_seat")]
     pub seat: Option<Spanned<String>>,
-    /// Pitch angle coordinate (default `theta` if there is one).
+    /// Pitch angle coordinate (without it: `theta` if there is one).
     #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"theta")]
     pub pitch: Option<Spanned<String>>,
-    /// Roll angle coordinate (default `phi` if there is one).
+    /// Roll angle coordinate (without it: `phi` if there is one).
     #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"phi")]
     pub roll: Option<Spanned<String>>,
 }
 
-/// `[synthesis]`: settings of the H∞ synthesis (see [`crate::spec::SynthesisSettings`] for
-/// their meaning). Every key is optional.
-#[derive(Debug, Clone, Default, Deserialize)]
+/// `[synthesis]`: settings of the H∞ synthesis (`ridegen synth`, and the controllers of
+/// `generate` and `build`). Every key is optional; the realizable designs need
+/// `[synthesis.control_weights]`.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SynthesisSection {
-    /// Performance outputs used by the `paper` formulation (z = C_z x); default: all.
+    /// Performance outputs used by the `paper` formulation (z = C_z x), each once; without
+    /// it: all of them.
     #[serde(default)]
+    #[schemars(
+        with = "Option<Vec<String>>",
+        length(min = 1),
+        example = serde_json::json!(["seat_acc", "pitch_acc"])
+    )]
     pub paper_outputs: Option<Spanned<Vec<Spanned<String>>>>,
-    /// Bound κ on the spectral norm of the realizable state-feedback gain, ‖K‖₂ ≤ κ.
+    /// Bound κ on the spectral norm of the realizable state-feedback gain, ‖K‖₂ ≤ κ, > 0
+    /// (the unit of u per unit of x); without it: no bound.
     #[serde(default)]
+    #[schemars(
+        with = "Option<f64>",
+        extend(
+            "exclusiveMinimum" = 0,
+            "maximum" = crate::spec::synthesis::SETTING_RANGE.1
+        ),
+        example = 2e5
+    )]
     pub gain_bound: Option<Spanned<f64>>,
-    /// Guaranteed decay rate α ≥ 0 (1/s) of the realizable closed loops: Re λ ≤ −α.
+    /// Guaranteed decay rate α ≥ 0 of the realizable closed loops: Re λ ≤ −α, 1/s.
     #[serde(default)]
+    #[schemars(
+        with = "Option<f64>",
+        range(min = 0, max = crate::spec::synthesis::SETTING_RANGE.1),
+        extend("x-unit" = "1/s", "default" = crate::spec::synthesis::DEFAULT_DECAY_RATE),
+        example = 0.5
+    )]
     pub decay_rate: Option<Spanned<f64>>,
-    /// Realizable formulation: performance output name → weight ≥ 0 (default 1).
+    /// Realizable formulation: performance output name → weight ≥ 0 (0 leaves the output
+    /// out).
     #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, f64>",
+        extend("x-key" = "performance output"),
+        transform = entries(serde_json::json!({
+            "default": crate::spec::synthesis::DEFAULT_OUTPUT_WEIGHT,
+            "minimum": 0,
+            "maximum": crate::spec::synthesis::SETTING_RANGE.1,
+        })),
+        example = serde_json::json!({ "seat_acc": 1.0 })
+    )]
     pub output_weights: IndexMap<Spanned<String>, Spanned<f64>>,
-    /// Realizable formulation: control name → weight ρ > 0 of the output ρ·u.
+    /// Realizable formulation: control name → weight ρ > 0 of the output ρ·u; required for
+    /// every control by the realizable designs.
     #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, f64>",
+        extend("x-key" = "control"),
+        transform = entries(serde_json::json!({
+            "exclusiveMinimum": 0,
+            "maximum": crate::spec::synthesis::SETTING_RANGE.1,
+        })),
+        example = serde_json::json!({ "f": 1e-3 })
+    )]
     pub control_weights: IndexMap<Spanned<String>, Spanned<f64>>,
-    /// Realizable output feedback: measured output name → noise level ≥ 0.
+    /// Realizable output feedback: measured output name → noise level ≥ 0, in the output's
+    /// unit (y gets + level·v, v a new disturbance; a missing output has no noise).
     #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, f64>",
+        extend("x-key" = "measured output"),
+        transform = entries(serde_json::json!({
+            "minimum": 0,
+            "maximum": crate::spec::synthesis::SETTING_RANGE.1,
+        })),
+        example = serde_json::json!({ "defl": 1e-3 })
+    )]
     pub sensor_noise: IndexMap<Spanned<String>, Spanned<f64>>,
     /// The operating point (a `name` of `[[operating_points]]`) whose linear model the
     /// synthesis, the simulation, the generated code and the report use; default: the first.
@@ -393,24 +580,60 @@ pub struct SynthesisSection {
 /// the coordinates not `fixed` and the `trim` inputs, starting from `guess`. Values are in the
 /// units the spec's expressions use for that coordinate or input (an angle that enters
 /// `sin(th)` is in radians): nothing is converted. Every key is optional.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OperatingPointSection {
-    /// Name (an identifier); required in `[[operating_points]]`, default `"default"`.
+    /// Name (an identifier); required in `[[operating_points]]`.
     #[serde(default)]
+    #[schemars(
+        with = "Option<String>",
+        extend("default" = crate::spec::DEFAULT_OPERATING_POINT),
+        example = &"loaded"
+    )]
     pub name: Option<Spanned<String>>,
-    /// Coordinate → starting value of Newton's method (default 0).
+    /// Coordinate → starting value of Newton's method (a coordinate not named starts at 0).
     #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, f64>",
+        extend("x-key" = "coordinate"),
+        example = serde_json::json!({ "th": 3.1 })
+    )]
     pub guess: IndexMap<Spanned<String>, Spanned<f64>>,
     /// Coordinate → value it is held at (not solved for).
     #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, f64>",
+        extend("x-key" = "coordinate"),
+        example = serde_json::json!({ "z_s": 0.0 })
+    )]
     pub fixed: IndexMap<Spanned<String>, Spanned<f64>>,
-    /// Control or disturbance → constant value (default 0); for a `trim` input, the starting
-    /// value of Newton's method.
+    /// Control or disturbance → constant value (an input not named is 0); for a `trim` input,
+    /// the starting value of Newton's method.
     #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, f64>",
+        extend("x-key" = "input"),
+        example = serde_json::json!({ "payload": -1500.0 })
+    )]
     pub inputs: IndexMap<Spanned<String>, Spanned<f64>>,
     /// Controls or disturbances whose constant values are unknowns of the statics (the trim
-    /// force that holds a fixed coordinate).
+    /// force that holds a fixed coordinate), each once.
     #[serde(default)]
+    #[schemars(with = "Vec<String>", example = serde_json::json!(["f"]))]
     pub trim: Vec<Spanned<String>>,
+}
+
+/// A schema transform for a table name → value: adds `keywords` (a JSON object) to the schema
+/// of every entry (`additionalProperties`), e.g. the default of a missing entry or a range.
+fn entries(keywords: serde_json::Value) -> impl FnMut(&mut schemars::Schema) {
+    move |schema: &mut schemars::Schema| {
+        if let (Some(entry), Some(keywords)) = (
+            schema
+                .get_mut("additionalProperties")
+                .and_then(|v| v.as_object_mut()),
+            keywords.as_object(),
+        ) {
+            entry.extend(keywords.clone());
+        }
+    }
 }

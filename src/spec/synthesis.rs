@@ -30,6 +30,12 @@ use super::schema::{Output, SpecFile, SynthesisSection, Variable};
 use super::source::{Location, SourceText};
 use super::{Spec, validate};
 
+/// The decay rate α of the realizable closed loops without `decay_rate` (1/s): none.
+pub const DEFAULT_DECAY_RATE: f64 = 0.0;
+
+/// The weight of a performance output that `[synthesis.output_weights]` does not name.
+pub const DEFAULT_OUTPUT_WEIGHT: f64 = 1.0;
+
 /// Settings of the H∞ synthesis, resolved from `[synthesis]` (all optional).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SynthesisSettings {
@@ -210,7 +216,10 @@ impl SynthesisSettings {
                 .as_ref()
                 .map(|list| list.get_ref().iter().map(|s| s.get_ref().clone()).collect()),
             gain_bound: section.gain_bound.as_ref().map(|v| *v.get_ref()),
-            decay_rate: section.decay_rate.as_ref().map_or(0.0, |v| *v.get_ref()),
+            decay_rate: section
+                .decay_rate
+                .as_ref()
+                .map_or(DEFAULT_DECAY_RATE, |v| *v.get_ref()),
             output_weights: map(&section.output_weights),
             control_weights: map(&section.control_weights),
             sensor_noise: map(&section.sensor_noise),

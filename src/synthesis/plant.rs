@@ -337,7 +337,16 @@ pub fn realizable_plant(
         .names
         .iter()
         .enumerate()
-        .map(|(i, name)| (i, settings.output_weights.get(name).copied().unwrap_or(1.0)))
+        .map(|(i, name)| {
+            (
+                i,
+                settings
+                    .output_weights
+                    .get(name)
+                    .copied()
+                    .unwrap_or(crate::spec::synthesis::DEFAULT_OUTPUT_WEIGHT),
+            )
+        })
         .filter(|&(_, w)| w > 0.0)
         .collect();
     if outputs.is_empty() {
