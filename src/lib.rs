@@ -3,7 +3,8 @@
 //!
 //! The modules follow the pipeline:
 //!
-//! * [`spec`] loads and validates a spec file (TOML), keeping positions for error messages;
+//! * [`spec`] loads and validates a spec file (TOML), keeping positions for error messages,
+//!   and describes its keys (the JSON Schema and `docs/spec.md`, [`spec::json_schema`]);
 //! * [`expr`] is the symbolic engine: canonical expressions, differentiation, printers;
 //! * [`mechanics`] forms T, V, D and Q from the spec, applies the Euler–Lagrange equation,
 //!   linearizes about the static equilibrium and builds the state-space model;

@@ -371,9 +371,9 @@ fn change() -> impl Strategy<Value = Change> {
     ];
     let (at, key) = (any::<usize>(), any::<usize>());
     prop_oneof![
-        at.clone().prop_map(|at| Change::AddKey { at }),
-        (at.clone(), key.clone()).prop_map(|(at, key)| Change::RemoveKey { at, key }),
-        (at.clone(), key.clone()).prop_map(|(at, key)| Change::RenameKey { at, key }),
+        at.prop_map(|at| Change::AddKey { at }),
+        (at, key).prop_map(|(at, key)| Change::RemoveKey { at, key }),
+        (at, key).prop_map(|(at, key)| Change::RenameKey { at, key }),
         (at, key, replacement).prop_map(|(at, key, by)| Change::ReplaceValue { at, key, by }),
     ]
 }

@@ -13,7 +13,11 @@
 //! expression string), a doc comment and an example; the tests refuse a key without a
 //! description or an example, and `docs/` that is not regenerated.
 //!
-//! The schemas are JSON Schema draft 07, the draft that taplo (Even Better TOML) reads.
+//! The schemas are JSON Schema draft 07, the draft that taplo (Even Better TOML) reads. Besides
+//! the standard keywords they carry a few of ridegen's own, which validators ignore and the
+//! reference page reads: `x-unit` (a key's fixed unit), `x-ridegen-type: "expression"` (a
+//! string in the expression language), `x-key` (what the keys of a table name → value name:
+//! `control`, `coordinate`) and `x-default` (a default that depends on another key, in words).
 
 use std::fmt::Write as _;
 

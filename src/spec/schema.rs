@@ -76,6 +76,12 @@
 //! that table.
 //!
 //! The whole file is the top-level [`SpecFile`].
+//!
+//! The types also derive `JsonSchema`: `ridegen schema` turns them into the JSON Schema of a
+//! spec and the reference page `docs/spec.md` ([`super::json_schema`]), so each field's doc
+//! comment is the description users read there. A field also says, in `#[schemars(...)]`, its
+//! unit (`extend("x-unit" = "m")`), an example, the range the validation enforces, and for a
+//! `Spanned<T>` the type it holds (`with = "T"`; an expression string: `with = "Expression"`).
 
 use indexmap::IndexMap;
 use schemars::JsonSchema;
