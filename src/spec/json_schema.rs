@@ -452,27 +452,37 @@ impl Walker<'_> {
                     .unwrap_or_default()
                     .to_string()
             };
+            let own_example = property
+                .get("examples")
+                .and_then(Value::as_array)
+                .and_then(|e| e.first());
+            // A key that holds tables gets a section of its own, exemplified by one table of
+            // its example: the example itself, its first element (an array of tables) or its
+            // first entry (a table name → table).
             let (kind, child) = match self.shape(&property) {
                 Shape::Table => {
                     let header = Header::Table(header.child(key));
+                    let example = own_example.cloned();
                     (
                         format!("table, see {}", header.text()),
-                        Some((header, property.clone())),
+                        Some((header, property.clone(), example)),
                     )
                 }
                 Shape::ArrayOfTables(items) => {
                     let header = Header::ArrayOfTables(header.child(key));
+                    let example = own_example.and_then(|e| e.as_array()?.first().cloned());
                     (
                         format!("array of tables, see {}", header.text()),
-                        Some((header, items)),
+                        Some((header, items, example)),
                     )
                 }
                 Shape::MapOfTables(entries) => {
                     let name = entry_name(&property);
                     let header = Header::Table(format!("{}.<{name}>", header.child(key)));
+                    let example = own_example.and_then(|e| e.as_object()?.values().next().cloned());
                     (
                         format!("table: {name} → table, see {}", header.text()),
-                        Some((header, entries)),
+                        Some((header, entries, example)),
                     )
                 }
                 Shape::Value => (self.value_type(&property), None),
@@ -482,10 +492,6 @@ impl Walker<'_> {
             } else {
                 default_text(&property)
             };
-            let own_example = property
-                .get("examples")
-                .and_then(Value::as_array)
-                .and_then(|e| e.first());
             let example = match &child {
                 Some(_) => String::new(),
                 None => example
@@ -506,17 +512,8 @@ impl Walker<'_> {
                 description: described(&property),
                 example,
             });
-            if let Some((header, schema)) = child {
-                // One table of the key's example: the example itself, its first element (an
-                // array of tables) or its first entry (a table name → table).
-                let table_example = own_example.and_then(|e| match e {
-                    Value::Array(tables) => tables.first().cloned(),
-                    Value::Object(map) if matches!(header, Header::Table(ref p) if p.ends_with('>')) => {
-                        map.values().next().cloned()
-                    }
-                    other => Some(other.clone()),
-                });
-                children.push((header, schema, described(&property), table_example));
+            if let Some((header, schema, example)) = child {
+                children.push((header, schema, described(&property), example));
             }
         }
         sections.push(Section {
