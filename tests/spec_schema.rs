@@ -139,6 +139,33 @@ fn every_key_is_described_with_a_valid_example() {
     }
 }
 
+/// TOML has no null: no key of either schema allows one (schemars allows it for `Option`).
+#[test]
+fn the_schemas_allow_no_null() {
+    fn nulls(value: &Value, path: &str, found: &mut Vec<String>) {
+        match value {
+            Value::Null => found.push(path.to_string()),
+            Value::String(s) if s == "null" => found.push(path.to_string()),
+            Value::Array(items) => {
+                for (i, item) in items.iter().enumerate() {
+                    nulls(item, &format!("{path}/{i}"), found);
+                }
+            }
+            Value::Object(map) => {
+                for (key, item) in map {
+                    nulls(item, &format!("{path}/{key}"), found);
+                }
+            }
+            _ => {}
+        }
+    }
+    for document in [Document::Spec, Document::Reference] {
+        let mut found = Vec::new();
+        nulls(&json_schema(document), "", &mut found);
+        assert!(found.is_empty(), "{document:?}: null at {found:?}");
+    }
+}
+
 /// `docs/spec.md` has a row for every key of every table, under the header it is written in.
 #[test]
 fn the_reference_page_lists_every_key() {
