@@ -438,7 +438,11 @@ pub struct SimulationSection {
     pub scenario: Option<Spanned<String>>,
     /// Vehicle speed, m/s.
     #[serde(default)]
-    #[schemars(with = "Option<f64>", extend("x-unit" = "m/s", "exclusiveMinimum" = 0), example = 10.0)]
+    #[schemars(
+        with = "Option<f64>",
+        extend("x-unit" = "m/s", "exclusiveMinimum" = 0),
+        example = 10.0
+    )]
     pub speed: Option<Spanned<f64>>,
     /// Simulated time, s.
     #[serde(default)]
@@ -446,7 +450,11 @@ pub struct SimulationSection {
     pub duration: Option<Spanned<f64>>,
     /// Time step, s.
     #[serde(default)]
-    #[schemars(with = "Option<f64>", extend("x-unit" = "s", "exclusiveMinimum" = 0), example = 0.0005)]
+    #[schemars(
+        with = "Option<f64>",
+        extend("x-unit" = "s", "exclusiveMinimum" = 0),
+        example = 0.0005
+    )]
     pub time_step: Option<Spanned<f64>>,
     /// Wheelbase, an expression in the parameters, m; needed when the model has rear wheels
     /// (their road input is the front one delayed by wheelbase / speed).
@@ -459,7 +467,11 @@ pub struct SimulationSection {
     pub wheelbase: Option<ExprText>,
     /// Speed-breaker height, m.
     #[serde(default)]
-    #[schemars(with = "Option<f64>", extend("x-unit" = "m", "exclusiveMinimum" = 0), example = 0.08)]
+    #[schemars(
+        with = "Option<f64>",
+        extend("x-unit" = "m", "exclusiveMinimum" = 0),
+        example = 0.08
+    )]
     pub bump_height: Option<Spanned<f64>>,
     /// Speed-breaker length along the road, m.
     #[serde(default)]
@@ -475,15 +487,27 @@ pub struct SimulationSection {
     pub seed: Option<Spanned<i64>>,
     /// Sine-sweep amplitude, m.
     #[serde(default)]
-    #[schemars(with = "Option<f64>", extend("x-unit" = "m", "exclusiveMinimum" = 0), example = 0.01)]
+    #[schemars(
+        with = "Option<f64>",
+        extend("x-unit" = "m", "exclusiveMinimum" = 0),
+        example = 0.01
+    )]
     pub sweep_amplitude: Option<Spanned<f64>>,
     /// Sine-sweep start frequency, Hz.
     #[serde(default)]
-    #[schemars(with = "Option<f64>", extend("x-unit" = "Hz", "exclusiveMinimum" = 0), example = 1.0)]
+    #[schemars(
+        with = "Option<f64>",
+        extend("x-unit" = "Hz", "exclusiveMinimum" = 0),
+        example = 1.0
+    )]
     pub sweep_start: Option<Spanned<f64>>,
     /// Sine-sweep end frequency, Hz.
     #[serde(default)]
-    #[schemars(with = "Option<f64>", extend("x-unit" = "Hz", "exclusiveMinimum" = 0), example = 25.0)]
+    #[schemars(
+        with = "Option<f64>",
+        extend("x-unit" = "Hz", "exclusiveMinimum" = 0),
+        example = 25.0
+    )]
     pub sweep_end: Option<Spanned<f64>>,
     /// Coordinate whose acceleration is the seat heave (without it: `z_seat`, else `z_s`).
     #[serde(default)]
