@@ -1,7 +1,7 @@
 //! The JSON Schemas of spec and reference files (`docs/*.schema.json`) and the reference page
 //! (`docs/spec.md`): committed fresh, complete (every key described and exemplified), and
-//! exact — they accept every spec the loader accepts (`specs/`, the synthesis corpus, specs
-//! mutated at random) and reject what the loader's deserialization rejects (unknown keys,
+//! exact — they accept every spec the loader accepts (`specs/`, the synthesis corpus, the
+//! fixtures and the specs written in the tests' sources, specs changed at random) and reject what the loader's deserialization rejects (unknown keys,
 //! missing keys, wrong types), checked here with the `jsonschema` crate and with taplo, the
 //! checker behind the Even Better TOML editor extension.
 //!
@@ -12,6 +12,7 @@
 
 #[allow(dead_code)]
 mod corpus;
+mod spec_fixtures;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -276,9 +277,9 @@ fn every_committed_spec_and_reference_file_is_valid() {
 }
 
 /// The specs of the synthesis corpus (random chains, pendulums and cars, with their
-/// `[synthesis]` settings), each loaded by ridegen, are valid.
+/// `[synthesis]` settings) and of `tests/spec_fixtures`, each loaded by ridegen, are valid.
 #[test]
-fn the_corpus_specs_are_valid() {
+fn the_corpus_and_fixture_specs_are_valid() {
     let spec = validator(Document::Spec);
     let mut r = Rng::new(12, 1);
     let mut texts = Vec::new();
@@ -289,11 +290,58 @@ fn the_corpus_specs_are_valid() {
             texts.push(random_car(car, seed % 2 == 0, &mut r).text());
         }
     }
+    texts.push(spec_fixtures::quarter_car_without_synthesis());
     for text in texts {
         ridegen::spec::from_str(Path::new("corpus.toml"), &text).unwrap();
         let found = errors(&spec, &as_json(&text).unwrap());
         assert!(found.is_empty(), "{found:?}\n{text}");
     }
+}
+
+/// Every spec written out in the tests' sources (a raw string `r#"[model] ..."#`) that the
+/// loader accepts is valid: the hand-made pendulums, chains and corner cases of the other
+/// tests, not only the committed specs.
+#[test]
+fn the_specs_written_in_the_tests_are_valid() {
+    let spec = validator(Document::Spec);
+    let mut sources: Vec<PathBuf> = Vec::new();
+    let mut folders = vec![PathBuf::from("tests")];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(folder).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                folders.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                sources.push(path);
+            }
+        }
+    }
+    let mut checked = 0;
+    for source in sources {
+        let code = std::fs::read_to_string(&source).unwrap();
+        for (i, literal) in code.split("r#\"").skip(1).enumerate() {
+            let Some((text, _)) = literal.split_once("\"#") else {
+                continue;
+            };
+            if !text.contains("[model]")
+                || ridegen::spec::from_str(Path::new("test.toml"), text).is_err()
+            {
+                continue;
+            }
+            let found = errors(&spec, &as_json(text).unwrap());
+            assert!(
+                found.is_empty(),
+                "{}, raw string {}: {found:?}\n{text}",
+                source.display(),
+                i + 1
+            );
+            checked += 1;
+        }
+    }
+    assert!(
+        checked >= 10,
+        "only {checked} specs found in the tests' sources"
+    );
 }
 
 /// Invalid specs, each of a kind the loader rejects: what a schema can say is wrong.
