@@ -600,8 +600,10 @@ pub struct SynthesisSection {
     )]
     pub sensor_noise: IndexMap<Spanned<String>, Spanned<f64>>,
     /// The operating point (a `name` of `[[operating_points]]`) whose linear model the
-    /// synthesis, the simulation, the generated code and the report use; default: the first.
+    /// synthesis, the simulation, the generated code and the report use; without it: the
+    /// first.
     #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"loaded")]
     pub operating_point: Option<Spanned<String>>,
 }
 
