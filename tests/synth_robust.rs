@@ -7,32 +7,14 @@ use ridegen::mechanics::Derivation;
 use ridegen::synthesis::{Formulation, generalized_plant};
 use std::path::Path;
 
-const SPEC: &str = "specs/full_car_8dof_seat.toml";
+mod common;
+use common::with_parameter;
 
-/// The spec's text with the `value` of parameter `name` replaced.
-fn with_value(text: &str, name: &str, value: f64) -> String {
-    let prefix = format!("{name} ");
-    let mut found = false;
-    let lines: Vec<String> = text
-        .lines()
-        .map(|line| {
-            if line.starts_with(&prefix) && line.contains("value = ") {
-                found = true;
-                let at = line.find("value = ").unwrap() + "value = ".len();
-                let end = at + line[at..].find(',').unwrap();
-                format!("{}{value}{}", &line[..at], &line[end..])
-            } else {
-                line.to_string()
-            }
-        })
-        .collect();
-    assert!(found, "no parameter {name}");
-    lines.join("\n") + "\n"
-}
+const SPEC: &str = "specs/full_car_8dof_seat.toml";
 
 fn plant_at(m_s: f64, m_seat: f64) -> ridegen::control::GeneralizedPlant {
     let text = std::fs::read_to_string(SPEC).unwrap();
-    let text = with_value(&with_value(&text, "m_s", m_s), "m_seat", m_seat);
+    let text = with_parameter(&with_parameter(&text, "m_s", m_s), "m_seat", m_seat);
     let spec = ridegen::spec::from_str(Path::new(SPEC), &text).unwrap();
     let d = Derivation::from_spec(&spec).unwrap();
     let p = generalized_plant(&d, Formulation::Realizable, &d.synthesis).unwrap();
