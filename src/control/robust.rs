@@ -66,7 +66,10 @@ use super::hinf_norm::hinf_norm;
 use super::linalg;
 use super::lmi::{LmiError, LmiProblem, LmiSolution, MatExpr, SolveOptions, SolverStatus, Var};
 use super::riccati::lyapunov;
-use super::state_feedback::PlantScaling;
+use super::state_feedback::{
+    PlantScaling, cross_block, disturbance_term, gain_of_solution, level_block_without_feedthrough,
+    reference_gamma, sigma_without_feedthrough, state_block,
+};
 use super::system::{GeneralizedPlant, SystemError};
 
 /// An output with a hard limit: z = c x + d u, |z(t)| ≤ `limit` for every disturbance of
@@ -355,16 +358,13 @@ impl Setup {
             .iter()
             .map(|v| scaling.apply(&v.plant))
             .collect::<Result<Vec<_>, _>>()?;
-        let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
-        let sigma = if sw_max > 0.0 {
-            1.0 / (sw_max * sw_max)
+        // (Without disturbances there is no s_w to normalize by.)
+        let sigma = if first.plant.ndisturbances() > 0 {
+            sigma_without_feedthrough(&scaling)
         } else {
             1.0
         };
-        let gamma_ref = match hinf_norm(&first.plant.open_loop()) {
-            Ok(norm) if norm.value.is_finite() && norm.value > 0.0 => norm.value,
-            _ => 1.0,
-        };
+        let gamma_ref = reference_gamma(&first.plant);
         Ok(Setup {
             scaling,
             scaled,
@@ -396,24 +396,11 @@ impl Setup {
         let s = &self.scaling;
         for sp in &self.scaled {
             // [He(ÂQ̂ + B̂₂Ŷ) + 2αQ̂ + B̂₁S_w⁻²B̂₁ᵀ/σ, Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ; ∗, −μ γ_ref² S_z⁻²/σ]:
-            // the LMI in the plant's units after the congruences of the scaling.
-            let m11 = qe
-                .left_mul(sp.a())?
-                .add(&ye.left_mul(sp.b2())?)?
-                .plus_transpose()?
-                .add(&qe.scale(2.0 * alpha))?
-                .add_constant(&(DMatrix::identity(n, n) * eps))?;
-            let b1w = sp.b1()
-                * DMatrix::from_diagonal(&s.disturbance.map(|v| 1.0 / (v * v * sigma)))
-                * sp.b1().transpose();
-            let m12 = qe
-                .right_mul(&sp.c1().transpose())?
-                .add(&ye.transpose().right_mul(&sp.d12().transpose())?)?;
-            let szm2 = DMatrix::from_diagonal(
-                &s.performance
-                    .map(|v| -(1.0 + eps) * gamma_ref * gamma_ref / (v * v * sigma)),
-            );
-            let m11 = m11.add_constant(&b1w)?;
+            // the state feedback's LMI without D₁₁, one per vertex.
+            let m11 = state_block(sp, &qe, &ye, alpha, eps)?
+                .add_constant(&disturbance_term(sp, s, sigma))?;
+            let m12 = cross_block(sp, &qe, &ye)?;
+            let szm2 = level_block_without_feedthrough(s, eps, gamma_ref, sigma);
             let m = match level {
                 Level::Any => MatExpr::sym_block(&[
                     vec![Some(m11), Some(m12)],
@@ -462,11 +449,7 @@ impl Setup {
         gamma: f64,
     ) -> Result<RobustDesign, SynthesisError> {
         let (qhat, yhat) = (sol.value(&lmi.q)?, sol.value(&lmi.y)?);
-        let khat_t = linalg::solve(&qhat, &yhat.transpose()).ok_or(SynthesisError::SingularQ)?;
-        let s = &self.scaling;
-        let k = DMatrix::from_diagonal(&s.control)
-            * khat_t.transpose()
-            * DMatrix::from_diagonal(&s.state.map(|v| 1.0 / v));
+        let k = gain_of_solution(&self.scaling, &qhat, &yhat)?;
         let energy = opts.disturbance_energy.unwrap_or(0.0);
         let mut checks = Vec::with_capacity(vertices.len());
         for vertex in vertices {

@@ -378,7 +378,7 @@ enum SfForm {
 /// stable, else 1. Interior-point iterations depend on the size of the objective variable:
 /// on the 8-DOF car (γ ≈ 124) the objective γ itself took 60 iterations, γ/‖T_zw‖∞ takes
 /// about 18.
-fn reference_gamma(plant: &GeneralizedPlant) -> f64 {
+pub(crate) fn reference_gamma(plant: &GeneralizedPlant) -> f64 {
     match hinf_norm(&plant.open_loop()) {
         Ok(norm) if norm.value.is_finite() && norm.value > 0.0 => norm.value,
         _ => 1.0,
@@ -693,10 +693,7 @@ impl SfSetup {
         // docs, "Scaling"), so that its constant B̂₁ S_w⁻² B̂₁ᵀ/σ is of order one.
         let sigma = match form {
             SfForm::General => 1.0,
-            SfForm::WithoutFeedthrough => {
-                let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
-                1.0 / (sw_max * sw_max)
-            }
+            SfForm::WithoutFeedthrough => sigma_without_feedthrough(scaling),
         };
         SfSetup {
             form,
@@ -745,16 +742,9 @@ impl SfSetup {
         // He(ÂQ̂ + B̂₂Ŷ) + 2αQ̂: A → A + αI for the decay rate α (tightened a little, so
         // that the controller meets α itself).
         let alpha = tightened_decay_rate(opts.decay_rate);
-        let m11 = qe
-            .left_mul(sp.a())?
-            .add(&ye.left_mul(sp.b2())?)?
-            .plus_transpose()?
-            .add(&qe.scale(2.0 * alpha))?;
-        let m13 = qe
-            .right_mul(&sp.c1().transpose())?
-            .add(&ye.transpose().right_mul(&sp.d12().transpose())?)?;
         let eps = opts.margin;
-        let m11 = m11.add_constant(&(DMatrix::identity(n, n) * eps))?;
+        let m11 = state_block(sp, &qe, &ye, alpha, eps)?;
+        let m13 = cross_block(sp, &qe, &ye)?;
         let (gamma_ref, sigma) = (self.gamma_ref, self.sigma);
         let m = match self.form {
             SfForm::General => {
@@ -787,14 +777,8 @@ impl SfSetup {
             SfForm::WithoutFeedthrough => {
                 // [He(ÂQ̂ + B̂₂Ŷ) + B̂₁ S_w⁻² B̂₁ᵀ/σ, Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ; ∗, −γ² S_z⁻²/σ] (module
                 // docs, "Without D₁₁").
-                let b1w = sp.b1()
-                    * DMatrix::from_diagonal(&scaling.disturbance.map(|v| 1.0 / (v * v * sigma)))
-                    * sp.b1().transpose();
-                let szm2 = DMatrix::from_diagonal(
-                    &scaling
-                        .performance
-                        .map(|v| -(1.0 + eps) * gamma_ref * gamma_ref / (v * v * sigma)),
-                );
+                let b1w = disturbance_term(sp, scaling, sigma);
+                let szm2 = level_block_without_feedthrough(scaling, eps, gamma_ref, sigma);
                 MatExpr::sym_block(&[
                     vec![Some(m11.add_constant(&b1w)?), Some(m13)],
                     vec![None, Some(g.expr().scalar_times(&szm2)?)],
@@ -829,6 +813,79 @@ impl SfSetup {
     }
 }
 
+/// The factor σ = s_w⁻² (s_w the largest disturbance scale) of Q = σ T Q̂ T, Y = σ S_u Ŷ T in
+/// the form without D₁₁ (module docs, "Scaling").
+pub(crate) fn sigma_without_feedthrough(scaling: &PlantScaling) -> f64 {
+    let sw_max = scaling.disturbance.iter().copied().fold(0.0, f64::max);
+    1.0 / (sw_max * sw_max)
+}
+
+/// He(ÂQ̂ + B̂₂Ŷ) + 2αQ̂ + εI, the state block of the scaled LMIs (α the decay rate, already
+/// tightened; ε the strictness margin).
+pub(crate) fn state_block(
+    sp: &GeneralizedPlant,
+    qe: &MatExpr,
+    ye: &MatExpr,
+    alpha: f64,
+    eps: f64,
+) -> Result<MatExpr, LmiError> {
+    let n = sp.nstates();
+    qe.left_mul(sp.a())?
+        .add(&ye.left_mul(sp.b2())?)?
+        .plus_transpose()?
+        .add(&qe.scale(2.0 * alpha))?
+        .add_constant(&(DMatrix::identity(n, n) * eps))
+}
+
+/// Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ, the block between states and performance outputs.
+pub(crate) fn cross_block(
+    sp: &GeneralizedPlant,
+    qe: &MatExpr,
+    ye: &MatExpr,
+) -> Result<MatExpr, LmiError> {
+    qe.right_mul(&sp.c1().transpose())?
+        .add(&ye.transpose().right_mul(&sp.d12().transpose())?)
+}
+
+/// B̂₁ S_w⁻² B̂₁ᵀ/σ, the disturbance's constant in the state block of the form without D₁₁.
+pub(crate) fn disturbance_term(
+    sp: &GeneralizedPlant,
+    scaling: &PlantScaling,
+    sigma: f64,
+) -> DMatrix<f64> {
+    sp.b1()
+        * DMatrix::from_diagonal(&scaling.disturbance.map(|v| 1.0 / (v * v * sigma)))
+        * sp.b1().transpose()
+}
+
+/// −(1 + ε) γ_ref² S_z⁻²/σ: the level's block of the form without D₁₁, per unit of the
+/// solver's variable γ²/γ_ref² (the relative margin ε on it, module docs, "Scaling").
+pub(crate) fn level_block_without_feedthrough(
+    scaling: &PlantScaling,
+    eps: f64,
+    gamma_ref: f64,
+    sigma: f64,
+) -> DMatrix<f64> {
+    DMatrix::from_diagonal(
+        &scaling
+            .performance
+            .map(|v| -(1.0 + eps) * gamma_ref * gamma_ref / (v * v * sigma)),
+    )
+}
+
+/// K = S_u (Ŷ Q̂⁻¹) T⁻¹ from a scaled LMI solution (σ cancels).
+pub(crate) fn gain_of_solution(
+    scaling: &PlantScaling,
+    qhat: &DMatrix<f64>,
+    yhat: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, SynthesisError> {
+    // K̂ = Ŷ Q̂⁻¹ (solve Q̂ K̂ᵀ = Ŷᵀ, Q̂ symmetric).
+    let khat_t = linalg::solve(qhat, &yhat.transpose()).ok_or(SynthesisError::SingularQ)?;
+    let ti = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / v));
+    let su = DMatrix::from_diagonal(&scaling.control);
+    Ok(su * khat_t.transpose() * ti)
+}
+
 /// The gain K = S_u (Ŷ Q̂⁻¹) T⁻¹ of a scaled LMI solution (Q = σ T Q̂ T, Y = σ S_u Ŷ T; σ
 /// cancels in K), checked independently of the solver (module docs, "Verification"): the
 /// design, or why it does not verify.
@@ -841,12 +898,9 @@ pub(crate) fn verified_design(
     gamma: f64,
     verify_tol: f64,
 ) -> Result<StateFeedbackDesign, SynthesisError> {
-    // K̂ = Ŷ Q̂⁻¹ (solve Q̂ K̂ᵀ = Ŷᵀ, Q̂ symmetric).
-    let khat_t = linalg::solve(qhat, &yhat.transpose()).ok_or(SynthesisError::SingularQ)?;
+    let k = gain_of_solution(&scaling, qhat, yhat)?;
     let t = DMatrix::from_diagonal(&scaling.state);
-    let ti = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / v));
     let su = DMatrix::from_diagonal(&scaling.control);
-    let k = &su * khat_t.transpose() * &ti;
 
     let cl = plant.closed_loop(&k)?;
     let max_real = certified_max_real(cl.a())?;
