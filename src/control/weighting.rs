@@ -25,7 +25,7 @@
 //! (through D₁₂) now weigh f_k, and a new performance row ρ·u_k weighs the command, which
 //! keeps D₁₂ of full column rank (a regular problem) and the command bounded.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, stack};
 
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
 
@@ -62,14 +62,10 @@ pub fn weight_output(
         plant.d11().rows(row, 1).into_owned(),
         plant.d12().rows(row, 1).into_owned(),
     );
-    let mut a = DMatrix::zeros(n + nf, n + nf);
-    a.view_mut((0, 0), (n, n)).copy_from(plant.a());
-    a.view_mut((n, 0), (nf, n)).copy_from(&(bf * &cj));
-    a.view_mut((n, n), (nf, nf)).copy_from(af);
-    let b1 = stack_rows(plant.b1(), &(bf * &d11j));
-    let b2 = stack_rows(plant.b2(), &(bf * &d12j));
-    let mut c1 = DMatrix::zeros(nz, n + nf);
-    c1.view_mut((0, 0), (nz, n)).copy_from(plant.c1());
+    let a = stack![plant.a(), 0; bf * &cj, af];
+    let b1 = stack![plant.b1(); bf * &d11j];
+    let b2 = stack![plant.b2(); bf * &d12j];
+    let mut c1 = stack![plant.c1(), DMatrix::zeros(nz, nf)];
     c1.view_mut((row, 0), (1, n)).copy_from(&(&cj * df));
     c1.view_mut((row, n), (1, nf)).copy_from(cf);
     let mut d11 = plant.d11().clone();
@@ -87,7 +83,10 @@ pub fn weight_output_of(
     filter: &StateSpace,
 ) -> Result<OutputFeedbackPlant, SystemError> {
     let weighted = weight_output(plant.plant(), row, filter)?;
-    let c2 = pad_columns(plant.c2(), filter.nstates());
+    let c2 = stack![
+        plant.c2(),
+        DMatrix::zeros(plant.nmeasured(), filter.nstates())
+    ];
     OutputFeedbackPlant::new(weighted, c2, plant.d21().clone(), plant.d22().clone())
 }
 
@@ -120,37 +119,18 @@ pub fn actuator_bandwidth(
     let bk = plant.b2().column(control).into_owned();
     let dk = plant.d12().column(control).into_owned();
     // The state f_k is the last one.
-    let mut a = DMatrix::zeros(n + 1, n + 1);
-    a.view_mut((0, 0), (n, n)).copy_from(plant.a());
-    a.view_mut((0, n), (n, 1)).copy_from(&bk);
-    a[(n, n)] = -bandwidth;
-    let b1 = stack_rows(plant.b1(), &DMatrix::zeros(1, nw));
-    let mut b2 = stack_rows(plant.b2(), &DMatrix::zeros(1, nu));
+    let a = stack![plant.a(), bk; 0, DMatrix::from_element(1, 1, -bandwidth)];
+    let b1 = stack![plant.b1(); DMatrix::zeros(1, nw)];
+    let mut b2 = stack![plant.b2(); DMatrix::zeros(1, nu)];
     b2.column_mut(control).fill(0.0);
     b2[(n, control)] = bandwidth;
     // z' = (C₁x + D₁₂ with f_k for u_k; command_weight·u_k).
-    let mut c1 = DMatrix::zeros(nz + 1, n + 1);
-    c1.view_mut((0, 0), (nz, n)).copy_from(plant.c1());
-    c1.view_mut((0, n), (nz, 1)).copy_from(&dk);
-    let d11 = stack_rows(plant.d11(), &DMatrix::zeros(1, nw));
-    let mut d12 = stack_rows(plant.d12(), &DMatrix::zeros(1, nu));
+    let c1 = stack![plant.c1(), dk; DMatrix::zeros(1, n), DMatrix::zeros(1, 1)];
+    let d11 = stack![plant.d11(); DMatrix::zeros(1, nw)];
+    let mut d12 = stack![plant.d12(); DMatrix::zeros(1, nu)];
     d12.column_mut(control).fill(0.0);
     d12[(nz, control)] = command_weight;
     GeneralizedPlant::new(a, b1, b2, c1, d11, d12)
-}
-
-fn stack_rows(top: &DMatrix<f64>, bottom: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(top.nrows() + bottom.nrows(), top.ncols());
-    m.view_mut((0, 0), top.shape()).copy_from(top);
-    m.view_mut((top.nrows(), 0), bottom.shape())
-        .copy_from(bottom);
-    m
-}
-
-fn pad_columns(m: &DMatrix<f64>, extra: usize) -> DMatrix<f64> {
-    let mut padded = DMatrix::zeros(m.nrows(), m.ncols() + extra);
-    padded.view_mut((0, 0), m.shape()).copy_from(m);
-    padded
 }
 
 #[cfg(test)]
