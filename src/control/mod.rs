@@ -170,6 +170,50 @@ pub(crate) fn side_by_side<T: Send, R: Send>(items: Vec<T>, f: impl Fn(T) -> R +
 /// Helpers shared by the unit tests of the control modules.
 #[cfg(test)]
 pub(crate) mod test_support {
+    use super::GeneralizedPlant;
+    use nalgebra::DMatrix;
+
+    /// Quarter car with sprung mass `ms` (unsprung 40 kg, k_s = 20 kN/m, c_s = 1 kN·s/m,
+    /// k_t = 190 kN/m): x = [z_s − z_u, ż_s, z_u − z_r, ż_u], w = ż_r, u = the actuator force
+    /// between the masses, z = [z̈_s; ρu].
+    pub(crate) fn quarter_car(ms: f64, rho: f64) -> GeneralizedPlant {
+        let (mu, ks, cs, kt) = (40.0, 20000.0, 1000.0, 190000.0);
+        let m = DMatrix::from_row_slice;
+        GeneralizedPlant::without_feedthrough(
+            m(
+                4,
+                4,
+                &[
+                    0.0,
+                    1.0,
+                    0.0,
+                    -1.0, //
+                    -ks / ms,
+                    -cs / ms,
+                    0.0,
+                    cs / ms, //
+                    0.0,
+                    0.0,
+                    0.0,
+                    1.0, //
+                    ks / mu,
+                    cs / mu,
+                    -kt / mu,
+                    -cs / mu,
+                ],
+            ),
+            m(4, 1, &[0.0, 0.0, -1.0, 0.0]),
+            m(4, 1, &[0.0, 1.0 / ms, 0.0, -1.0 / mu]),
+            m(
+                2,
+                4,
+                &[-ks / ms, -cs / ms, 0.0, cs / ms, 0.0, 0.0, 0.0, 0.0],
+            ),
+            m(2, 1, &[1.0 / ms, rho]),
+        )
+        .unwrap()
+    }
+
     /// A deterministic stream of pseudo-random numbers in [−1, 1) (a 64-bit LCG), so that the
     /// tests' random plants are the same on every run and machine.
     pub(crate) fn lcg(seed: u64) -> impl FnMut() -> f64 {

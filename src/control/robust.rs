@@ -621,44 +621,10 @@ mod tests {
         DMatrix::from_row_slice(r, c, v)
     }
 
-    /// Quarter car with sprung mass `ms`: x = [z_s − z_u, ż_s, z_u − z_r, ż_u], w = ż_r,
-    /// u = actuator force between the masses, z = [z̈_s; ρu]. The outputs limited below:
-    /// the suspension travel x₁ and the force u.
-    fn quarter_car(ms: f64, effectiveness: f64) -> GeneralizedPlant {
-        let (mu, ks, cs, kt, rho) = (40.0, 20000.0, 1000.0, 190000.0, 1e-3);
-        let a = mat(
-            4,
-            4,
-            &[
-                0.0,
-                1.0,
-                0.0,
-                -1.0, //
-                -ks / ms,
-                -cs / ms,
-                0.0,
-                cs / ms, //
-                0.0,
-                0.0,
-                0.0,
-                1.0, //
-                ks / mu,
-                cs / mu,
-                -kt / mu,
-                -cs / mu,
-            ],
-        );
-        let b1 = mat(4, 1, &[0.0, 0.0, -1.0, 0.0]);
-        // The actuator delivers `effectiveness` times the force asked for; ρ weighs the
-        // force asked for.
-        let b2 = mat(4, 1, &[0.0, 1.0 / ms, 0.0, -1.0 / mu]) * effectiveness;
-        let c1 = mat(
-            2,
-            4,
-            &[-ks / ms, -cs / ms, 0.0, cs / ms, 0.0, 0.0, 0.0, 0.0],
-        );
-        let d12 = mat(2, 1, &[effectiveness / ms, rho]);
-        GeneralizedPlant::without_feedthrough(a, b1, b2, c1, d12).unwrap()
+    /// The quarter car of the tests with sprung mass `ms`, z = [z̈_s; ρu] (ρ = 1e-3); the
+    /// outputs limited below are the suspension travel x₁ and the force u.
+    fn quarter_car(ms: f64) -> GeneralizedPlant {
+        crate::control::test_support::quarter_car(ms, 1e-3)
     }
 
     fn vertex(name: &str, plant: GeneralizedPlant, peaks: Vec<PeakLimit>) -> Vertex {
@@ -703,7 +669,7 @@ mod tests {
     /// optimum (to the solver's accuracy on this flat optimum), γ the back-off above it.
     #[test]
     fn one_vertex_without_limits_is_the_optimal_state_feedback() {
-        let plant = quarter_car(300.0, 1.0);
+        let plant = quarter_car(300.0);
         let optimum = riccati_optimum(&plant);
         let d = robust_state_feedback(
             &[vertex("nominal", plant, vec![])],
@@ -723,7 +689,7 @@ mod tests {
     /// optimum, and every vertex keeps the level; the verification is at every vertex.
     #[test]
     fn a_common_gain_serves_every_vertex() {
-        let (empty, loaded) = (quarter_car(250.0, 1.0), quarter_car(400.0, 1.0));
+        let (empty, loaded) = (quarter_car(250.0), quarter_car(400.0));
         let worst_alone = riccati_optimum(&empty).max(riccati_optimum(&loaded));
         let d = robust_state_feedback(
             &[
@@ -746,7 +712,7 @@ mod tests {
         // Between the vertices (the data are affine in 1/m_s, so the hull is the segment of
         // 1/m_s) the same gain holds as well.
         for ms in [280.0, 320.0, 360.0] {
-            let cl = quarter_car(ms, 1.0).closed_loop(&d.k).unwrap();
+            let cl = quarter_car(ms).closed_loop(&d.k).unwrap();
             assert!(hinf_norm(&cl).unwrap().value <= d.gamma, "m_s = {ms}");
         }
     }
@@ -757,8 +723,12 @@ mod tests {
     fn a_fault_mode_is_a_vertex() {
         let d = robust_state_feedback(
             &[
-                vertex("healthy", quarter_car(300.0, 1.0), vec![]),
-                vertex("half force", quarter_car(300.0, 0.5), vec![]),
+                vertex("healthy", quarter_car(300.0), vec![]),
+                vertex(
+                    "half force",
+                    actuator_fault(&quarter_car(300.0), 0, 0.5, &[1]).unwrap(),
+                    vec![],
+                ),
             ],
             &RobustOptions::default(),
         )
@@ -771,7 +741,7 @@ mod tests {
     /// design meets them (by the exact worst-case peak, not the LMI's bound), at a higher γ.
     #[test]
     fn hard_limits_are_met_and_cost_performance() {
-        let plant = quarter_car(300.0, 1.0);
+        let plant = quarter_car(300.0);
         let energy = 1e-2; // ∫ż_r² dt in m²/s
         let free = robust_state_feedback(
             &[vertex("nominal", plant.clone(), vec![])],
@@ -819,11 +789,7 @@ mod tests {
     #[test]
     fn impossible_limits_are_infeasible() {
         let e = robust_state_feedback(
-            &[vertex(
-                "nominal",
-                quarter_car(300.0, 1.0),
-                vec![travel(1e-9)],
-            )],
+            &[vertex("nominal", quarter_car(300.0), vec![travel(1e-9)])],
             &RobustOptions {
                 disturbance_energy: Some(1.0),
                 ..RobustOptions::default()
@@ -844,7 +810,7 @@ mod tests {
 
     #[test]
     fn bad_designs_are_errors() {
-        let plant = quarter_car(300.0, 1.0);
+        let plant = quarter_car(300.0);
         assert!(robust_state_feedback(&[], &RobustOptions::default()).is_err());
         // Limits without an energy bound.
         assert!(matches!(

@@ -940,41 +940,9 @@ mod tests {
         DMatrix::from_row_slice(r, c, v)
     }
 
-    /// Quarter car, x = [z_s − z_u, ż_s, z_u − z_r, ż_u], w = ż_r, u = actuator force
-    /// between the masses, z = [z̈_s; ρu].
+    /// The quarter car of the tests (300 kg sprung mass), z = [z̈_s; ρu].
     fn quarter_car(rho: f64) -> GeneralizedPlant {
-        let (ms, mu, ks, cs, kt) = (300.0, 40.0, 20000.0, 1000.0, 190000.0);
-        let a = mat(
-            4,
-            4,
-            &[
-                0.0,
-                1.0,
-                0.0,
-                -1.0, //
-                -ks / ms,
-                -cs / ms,
-                0.0,
-                cs / ms, //
-                0.0,
-                0.0,
-                0.0,
-                1.0, //
-                ks / mu,
-                cs / mu,
-                -kt / mu,
-                -cs / mu,
-            ],
-        );
-        let b1 = mat(4, 1, &[0.0, 0.0, -1.0, 0.0]);
-        let b2 = mat(4, 1, &[0.0, 1.0 / ms, 0.0, -1.0 / mu]);
-        let c1 = mat(
-            2,
-            4,
-            &[-ks / ms, -cs / ms, 0.0, cs / ms, 0.0, 0.0, 0.0, 0.0],
-        );
-        let d12 = mat(2, 1, &[1.0 / ms, rho]);
-        GeneralizedPlant::without_feedthrough(a, b1, b2, c1, d12).unwrap()
+        crate::control::test_support::quarter_car(300.0, rho)
     }
 
     fn random_plant(seed: u64, d11: bool) -> GeneralizedPlant {

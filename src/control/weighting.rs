@@ -246,41 +246,8 @@ mod tests {
     fn a_quarter_car_designed_for_wk_and_a_slow_actuator() {
         use crate::control::hinf_norm::hinf_norm;
         use crate::control::riccati::{GammaIterationOptions, hinf_state_feedback_optimal};
-        let (ms, mu, ks, cs, kt, rho) = (300.0, 40.0, 20000.0, 1000.0, 190000.0, 1e-3);
-        let m = |r, c, v: &[f64]| DMatrix::from_row_slice(r, c, v);
-        let plant = GeneralizedPlant::without_feedthrough(
-            m(
-                4,
-                4,
-                &[
-                    0.0,
-                    1.0,
-                    0.0,
-                    -1.0, //
-                    -ks / ms,
-                    -cs / ms,
-                    0.0,
-                    cs / ms, //
-                    0.0,
-                    0.0,
-                    0.0,
-                    1.0, //
-                    ks / mu,
-                    cs / mu,
-                    -kt / mu,
-                    -cs / mu,
-                ],
-            ),
-            m(4, 1, &[0.0, 0.0, -1.0, 0.0]),
-            m(4, 1, &[0.0, 1.0 / ms, 0.0, -1.0 / mu]),
-            m(
-                2,
-                4,
-                &[-ks / ms, -cs / ms, 0.0, cs / ms, 0.0, 0.0, 0.0, 0.0],
-            ),
-            m(2, 1, &[1.0 / ms, rho]),
-        )
-        .unwrap();
+        let rho = 1e-3;
+        let plant = crate::control::test_support::quarter_car(300.0, rho);
         let (a, b, c, d) = crate::sim::iso2631::Weighting::wk().state_space();
         let wk = StateSpace::new(a, b, c, DMatrix::from_element(1, 1, d)).unwrap();
         let weighted = weight_output(&plant, 0, &wk).unwrap();
