@@ -239,8 +239,23 @@ fn paper_designs_run_and_are_verified() {
     // ends its minimizing solve in a numerical failure. That design then fails on its own,
     // with the solver's status, and the state feedback above stands; where it solves, its
     // controller verifies.
+    // Both closed loops keep the decay-rate floor of the paper's designs (a tenth of the open
+    // loop's slowest decay rate, 0.065 1/s), far from the accuracy of the eigenvalues
+    // (~1e-4), so that whether they count as stable does not depend on the BLAS kernel.
+    let floor = ridegen::control::backoff_decay_rate(p.a()).unwrap();
+    assert!((0.06..0.07).contains(&floor), "{floor}");
+    assert!(
+        sf.design.closed_loop_max_real <= -floor,
+        "{}",
+        sf.design.closed_loop_max_real
+    );
     match s.output_feedback.as_ref().unwrap() {
         Ok(of) => {
+            assert!(
+                of.design.closed_loop_max_real <= -floor,
+                "{}",
+                of.design.closed_loop_max_real
+            );
             assert!(of.design.gamma < s.open_loop_hinf);
             assert!(of.design.gamma >= of.design.gamma_reached);
             assert!(

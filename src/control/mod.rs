@@ -114,7 +114,7 @@ pub use output_feedback::{
     OfForm, OutputFeedbackDesign, OutputFeedbackOptions, OutputFeedbackScaling,
     hinf_output_feedback_lmi,
 };
-pub use paper::{paper_output_feedback, paper_state_feedback};
+pub use paper::{backoff_decay_rate, paper_output_feedback, paper_state_feedback};
 pub use pbh::{
     HiddenMode, undetectable_modes, undetectable_modes_at, unstabilizable_modes,
     unstabilizable_modes_at,

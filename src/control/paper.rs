@@ -36,10 +36,25 @@
 //! (P₁ multiplies A from the left, as in the (2,3) block P₁E_d); we use the latter, the one
 //! the derivation supports. The same singularity applies (D₁₂ = 0, and D₂₁ = 0: noise-free
 //! measurements).
+//!
+//! # The decay-rate floor of the backed-off controllers
+//!
+//! Neither theorem constrains the closed loop's decay, and both problems are singular: the
+//! outputs (accelerations) hardly see slow motions, so a solution near the optimum may leave
+//! a closed-loop mode next to the imaginary axis (Theorem 2 on the 8-DOF car: Re λ = −6e-7 at
+//! the first back-off level, a time constant of weeks). Whether such a loop counts as stable
+//! is then decided by the accuracy of the computed eigenvalues, that is by the BLAS kernel of
+//! the machine. A controller of the paper's designs is therefore accepted only if its closed
+//! loop decays at least as fast as α_b = [`BACKOFF_DECAY_FRACTION`] times the open loop's
+//! slowest decay rate (0.065 1/s for the car, whose slowest mode has Re λ = −0.65), and the
+//! back-off solves carry that decay rate in their LMIs (A → A + α_b I), so that they find
+//! such a controller instead of stumbling on one. The minimizing solve, and with it γ*, is the
+//! LMI as printed. An open loop that is not stable gives α_b = 0 (no floor).
 
 use nalgebra::DMatrix;
 
-use super::design::SynthesisError;
+use super::design::{Requirement, SynthesisError, tightened_decay_rate};
+use super::hinf_norm::max_real_eigenvalue;
 use super::lmi::{LmiError, LmiProblem, MatExpr};
 use super::output_feedback::{Level, OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt};
 use super::state_feedback::{
@@ -67,14 +82,16 @@ pub fn paper_state_feedback(
             )));
         }
     }
-    let (gamma0, first) = theorem1_attempt(plant, opts, None)?;
-    let first = match first {
+    let floor = backoff_decay_rate(plant.a())?;
+    let slowest = |d: &StateFeedbackDesign| d.closed_loop_max_real;
+    let (gamma0, first) = theorem1_attempt(plant, opts, None, 0.0)?;
+    let first = match with_decay_floor(first, slowest, floor) {
         Ok(d) => return Ok(d),
         Err(e) => e,
     };
     back_off(gamma0, first, |level| {
-        theorem1_attempt(plant, opts, Some(level)).map(|(_, r)| {
-            r.map(|mut d| {
+        theorem1_attempt(plant, opts, Some(level), floor).map(|(_, r)| {
+            with_decay_floor(r, slowest, floor).map(|mut d| {
                 d.gamma_reached = gamma0;
                 d
             })
@@ -85,6 +102,43 @@ pub fn paper_state_feedback(
 /// Levels tried above the γ reached when the minimizing solution does not verify: γ₀·10^{j/2},
 /// j = 1..=BACKOFF_STEPS.
 pub const BACKOFF_STEPS: u32 = 12;
+
+/// The decay rate that the paper's controllers must keep, as a fraction of the open loop's
+/// slowest decay rate (module docs, "The decay-rate floor of the backed-off controllers").
+pub const BACKOFF_DECAY_FRACTION: f64 = 0.1;
+
+/// α_b of the module docs: [`BACKOFF_DECAY_FRACTION`] of the slowest decay rate of `a`, or 0
+/// when `a` is not stable.
+pub fn backoff_decay_rate(a: &DMatrix<f64>) -> Result<f64, SynthesisError> {
+    let slowest = max_real_eigenvalue(a)?;
+    Ok(if slowest < 0.0 {
+        -BACKOFF_DECAY_FRACTION * slowest
+    } else {
+        0.0
+    })
+}
+
+/// A design of the paper's theorems, kept only if its closed loop (slowest mode Re λ =
+/// `max_real`) decays as fast as the floor α_b.
+fn with_decay_floor<D>(
+    design: Result<D, SynthesisError>,
+    max_real: impl Fn(&D) -> f64,
+    floor: f64,
+) -> Result<D, SynthesisError> {
+    let design = design?;
+    let slowest = max_real(&design);
+    if floor > 0.0 && slowest > -floor {
+        return Err(SynthesisError::RequirementNotMet {
+            requirement: Requirement::DecayRate,
+            message: format!(
+                "the slowest closed-loop mode has Re λ = {slowest:.6e}, slower than the floor \
+                 −{floor:.4e} of the paper's designs (a tenth of the open loop's slowest decay \
+                 rate)"
+            ),
+        });
+    }
+    Ok(design)
+}
 
 /// The paper's problems are singular: minimizing γ drives the solution to where the solver's
 /// tolerances stop it, and that point may not give a controller that verifies (e.g. a loop
@@ -126,11 +180,13 @@ fn back_off<D: Send>(
 const BACKOFF_BATCH: usize = 2;
 
 /// One solve of Theorem 1 (minimizing γ, or feasibility at γ ≤ `level`) and the
-/// verification of its gain.
+/// verification of its gain; `decay_rate` α adds 2αQ to the (1,1) block (the closed loop
+/// then decays at least as fast as α), 0 for the LMI as printed.
 fn theorem1_attempt(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
     level: Option<f64>,
+    decay_rate: f64,
 ) -> Result<(f64, Result<StateFeedbackDesign, SynthesisError>), SynthesisError> {
     let scaling = PlantScaling::chosen(plant, opts.scaling);
     let sp = scaling.apply(plant)?;
@@ -151,6 +207,7 @@ fn theorem1_attempt(
         .left_mul(sp.a())?
         .add(&pe.left_mul(sp.b2())?)?
         .plus_transpose()?
+        .add(&qe.scale(2.0 * tightened_decay_rate(decay_rate)))?
         .add_constant(&(DMatrix::identity(n, n) * eps))?;
     // Congruence diag(T, S_w⁻¹, S_z) of the scaled LMI gives eq. (37) in the plant's units.
     let sw2 = DMatrix::from_diagonal(&scaling.disturbance.map(|v| -(1.0 + eps) * v * v));
@@ -221,13 +278,19 @@ pub fn paper_output_feedback(
         }
         other => other?,
     };
-    let first = match first {
+    let floor = backoff_decay_rate(plant.plant().a())?;
+    let slowest = |d: &OutputFeedbackDesign| d.closed_loop_max_real;
+    let first = match with_decay_floor(first, slowest, floor) {
         Ok(d) => return Ok(d),
         Err(e) => e,
     };
+    let backed_off = OutputFeedbackOptions {
+        decay_rate: floor,
+        ..opts.clone()
+    };
     back_off(gamma0, first, |level| {
-        attempt(plant, &opts, Level::AtMost(level)).map(|(_, r)| {
-            r.map(|mut d| {
+        attempt(plant, &backed_off, Level::AtMost(level)).map(|(_, r)| {
+            with_decay_floor(r, slowest, floor).map(|mut d| {
                 d.gamma_reached = gamma0;
                 d
             })
@@ -297,6 +360,29 @@ mod tests {
                 assert_eq!(gamma_reached, 2.0);
                 assert_eq!(*first, SynthesisError::InvalidOption("first"));
                 assert_eq!(*last, SynthesisError::InvalidOption("last"));
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// α_b is a tenth of the slowest decay rate of a stable open loop, none for an unstable
+    /// one; a design slower than a positive floor is refused, naming the decay rate.
+    #[test]
+    fn decay_floor_is_a_tenth_of_the_open_loops_slowest_decay() {
+        let stable = mat(2, 2, &[-2.0, 1.0, 0.0, -0.5]);
+        assert!((backoff_decay_rate(&stable).unwrap() - 0.05).abs() < 1e-12);
+        let unstable = mat(2, 2, &[0.1, 0.0, 0.0, -3.0]);
+        assert_eq!(backoff_decay_rate(&unstable).unwrap(), 0.0);
+        let slowest = |d: &f64| *d;
+        assert_eq!(with_decay_floor(Ok(-0.06), slowest, 0.05), Ok(-0.06));
+        assert_eq!(with_decay_floor(Ok(-1e-6), slowest, 0.0), Ok(-1e-6));
+        match with_decay_floor(Ok(-6e-7), slowest, 0.05) {
+            Err(SynthesisError::RequirementNotMet {
+                requirement,
+                message,
+            }) => {
+                assert_eq!(requirement, Requirement::DecayRate);
+                assert!(message.contains("-6.000000e-7"), "{message}");
             }
             other => panic!("{other:?}"),
         }
