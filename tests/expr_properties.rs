@@ -730,14 +730,17 @@ fn balanced(text: &str) -> bool {
     stack.is_empty()
 }
 
-/// Asserts agreement at every usable point; returns how many points were compared.
+/// Asserts agreement at every point usable on both sides. A case
+/// in which no point is usable on both sides compares nothing, so it is rejected, not passed:
+/// proptest then draws another case, and fails the property if too many are rejected (its
+/// global limit), so a generator that stops producing comparable points cannot go unseen.
 fn assert_values_agree(
     what: &str,
     points: &[Point],
     left: &dyn Fn(&Point) -> Val,
     right: &dyn Fn(&Point) -> Val,
     show: &dyn Fn() -> String,
-) -> Result<usize, TestCaseError> {
+) -> Result<(), TestCaseError> {
     let mut compared = 0;
     for p in points {
         let (a, b) = (left(p), right(p));
@@ -755,7 +758,12 @@ fn assert_values_agree(
             compared += 1;
         }
     }
-    Ok(compared)
+    if compared == 0 {
+        return Err(TestCaseError::reject(format!(
+            "{what}: no point where both sides are usable"
+        )));
+    }
+    Ok(())
 }
 
 /// 256 cases per property; `PROPTEST_CASES` overrides (e.g. for a longer soak run).
