@@ -197,15 +197,21 @@ fn the_header_also_compiles_as_cpp_and_declares_the_issue_api() {
     }
     let dir = case.dir.join("c");
     std::fs::write(dir.join("use.cpp"), "#include \"quarter_car.h\"\nint main() { quarter_car_params_t p; quarter_car_default_params(&p); return p.m_s > 0 ? 0 : 1; }\n").unwrap();
-    if Command::new("g++").arg("--version").output().is_ok() {
-        run(
-            Command::new("g++")
-                .args(["-Wall", "-Wextra", "-Werror", "-pedantic", "-c", "-o"])
-                .arg(dir.join("use.o"))
-                .arg(dir.join("use.cpp")),
-            "g++ on the generated header",
+    // The header promises C++ use (`extern "C"`): a missing g++ fails the test, as a missing
+    // gcc, Octave or Chromium does, instead of skipping the check unseen.
+    if Command::new("g++").arg("--version").output().is_err() {
+        panic!(
+            "`g++` was not found: the generated C header is checked as C++ too. Install it \
+             (Debian/Ubuntu: `apt-get install -y g++`; .ci/run does)"
         );
     }
+    run(
+        Command::new("g++")
+            .args(["-Wall", "-Wextra", "-Werror", "-pedantic", "-c", "-o"])
+            .arg(dir.join("use.o"))
+            .arg(dir.join("use.cpp")),
+        "g++ on the generated header",
+    );
     let _ = std::fs::remove_dir_all(&case.dir);
 }
 

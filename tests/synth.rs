@@ -604,6 +604,59 @@ fn synthesis_settings_are_checked_where_they_are_written() {
     assert!(e.contains("unknown key `gain_limit`"), "{e}");
 }
 
+/// A model whose disturbances enter nowhere, or that declares none, has nothing for an H∞
+/// design to attenuate: a clear error naming them (exit code 2), not a solver's failure.
+#[test]
+fn a_model_without_disturbance_is_refused_with_a_clear_error() {
+    let text = quarter_car_text(QUARTER_SYNTHESIS);
+    // The road enters through the tyre's extension only.
+    let unused = text.replace("\"z_u - zr\"", "\"z_u\"");
+    assert_ne!(unused, text, "the quarter car's tyre extension changed");
+    let at = unused.find("\n[[disturbances]]\n").expect("a disturbance") + 1;
+    let end = at + unused[at..].find("\n\n").expect("a blank line after it");
+    let undeclared = format!("{}{}", &unused[..at], &unused[end..]);
+    for (text, declared, why) in [
+        (
+            &unused,
+            vec!["zr".to_string()],
+            "`zr` enters neither the equations of motion nor the outputs",
+        ),
+        (&undeclared, vec![], "it declares none"),
+    ] {
+        let d = derive_text(text).unwrap();
+        for formulation in [Formulation::Realizable, Formulation::Paper] {
+            match synthesize(&d, formulation) {
+                Err(e @ SynthError::NoDisturbance { .. }) => {
+                    assert!(e.is_input_error());
+                    let message = e.to_string();
+                    assert!(message.contains(why), "{message}");
+                    assert!(
+                        message.contains("declare one in [[disturbances]]"),
+                        "{message}"
+                    );
+                    assert!(
+                        matches!(e, SynthError::NoDisturbance { declared: ref names, .. } if *names == declared)
+                    );
+                }
+                other => panic!("{formulation:?}: {:?}", other.map(|_| ())),
+            }
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("no_road.toml");
+    std::fs::write(&spec, &undeclared).unwrap();
+    let out = ridegen(&["synth", spec.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.starts_with(&format!(
+            "error: {}: `quarter_car` has no disturbance",
+            spec.display()
+        )),
+        "{stderr}"
+    );
+}
+
 /// The JSON layout of the issue, on the car's realizable designs.
 #[test]
 fn json_of_the_car_has_the_documented_keys() {

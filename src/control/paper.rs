@@ -70,6 +70,7 @@ pub fn paper_state_feedback(
     opts: &SynthesisOptions,
 ) -> Result<StateFeedbackDesign, SynthesisError> {
     opts.check()?;
+    plant.check_attenuation_problem()?;
     if opts.decay_rate != 0.0 {
         return Err(SynthesisError::InvalidOption(
             "Theorem 1 has no decay-rate constraint; decay_rate must be 0",
@@ -261,6 +262,7 @@ pub fn paper_output_feedback(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
 ) -> Result<OutputFeedbackDesign, SynthesisError> {
+    plant.check_attenuation_problem()?;
     let opts = OutputFeedbackOptions {
         form: OfForm::PaperTheorem2,
         ..opts.clone()

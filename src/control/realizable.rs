@@ -88,6 +88,7 @@ pub fn realizable_state_feedback(
     choice: MethodChoice,
 ) -> Result<(StateFeedbackDesign, DesignMethod), SynthesisError> {
     opts.check()?;
+    plant.check_attenuation_problem()?;
     if choice != MethodChoice::Lmi {
         match riccati_state_feedback(plant, opts) {
             Ok(design) => return Ok((design, DesignMethod::Riccati)),
@@ -211,6 +212,7 @@ pub fn realizable_output_feedback(
     choice: MethodChoice,
 ) -> Result<(OutputFeedbackDesign, DesignMethod), SynthesisError> {
     check_backoff(opts.backoff)?;
+    plant.check_attenuation_problem()?;
     if choice != MethodChoice::Lmi {
         match riccati_output_feedback(plant, opts) {
             Ok(design) => return Ok((design, DesignMethod::Riccati)),

@@ -995,6 +995,7 @@ pub fn hinf_state_feedback_optimal(
     if !(opts.rel_tol > 0.0 && opts.rel_tol < 1.0) {
         return Err(RiccatiError::InvalidOption("rel_tol must be in (0, 1)"));
     }
+    plant.check_attenuation_problem()?;
     let test = StateFeedbackTest::new(plant)?;
     let mut tests = 1;
     let lqr = test.at(f64::INFINITY)?.map_err(|reason| {

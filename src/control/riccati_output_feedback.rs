@@ -660,6 +660,7 @@ pub fn hinf_output_feedback_optimal(
     if !(opts.rel_tol > 0.0 && opts.rel_tol < 1.0) {
         return Err(RiccatiError::InvalidOption("rel_tol must be in (0, 1)"));
     }
+    plant.check_attenuation_problem()?;
     let prepared = prepare(plant)?;
     let test = |gamma| test_prepared(plant, &prepared, gamma);
     let mut tests = 1;

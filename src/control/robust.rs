@@ -208,6 +208,9 @@ pub fn robust_state_feedback(
 ) -> Result<RobustDesign, SynthesisError> {
     check_common_options(opts.margin, 0.0, opts.decay_rate)?;
     check_backoff(opts.backoff)?;
+    for vertex in vertices {
+        vertex.plant.check_attenuation_problem()?;
+    }
     let setup = Setup::new(vertices, opts)?;
     // Clarabel's `AlmostSolved` (its tolerances met to a factor of a few, seen at 1.3e-8
     // against 1e-8 with three vertices) is accepted: γ* is then known to about that

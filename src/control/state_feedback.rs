@@ -426,6 +426,7 @@ pub fn hinf_state_feedback_lmi(
     opts: &SynthesisOptions,
 ) -> Result<StateFeedbackDesign, SynthesisError> {
     opts.check()?;
+    plant.check_attenuation_problem()?;
     let scaling = PlantScaling::chosen(plant, opts.scaling);
     let sp = scaling.apply(plant)?;
     let setup = SfSetup::new(plant, &sp, &scaling);
@@ -1226,32 +1227,69 @@ mod tests {
         );
     }
 
-    /// Degenerate shapes give results or errors, never panics.
+    /// Degenerate shapes give results or clear errors, never panics: without states or
+    /// without controls there is still a norm to minimize; without a disturbance, a
+    /// performance output or a path between them there is none, and every design says so.
     #[test]
-    fn degenerate_plants_do_not_panic() {
+    fn degenerate_plants_give_results_or_clear_errors() {
         let z = |r, c| DMatrix::<f64>::zeros(r, c);
         let e = |r, c| DMatrix::<f64>::from_element(r, c, 1.0);
-        let plants = [
-            // No states: T_zw = D11.
-            GeneralizedPlant::new(z(0, 0), z(0, 1), z(0, 1), z(1, 0), e(1, 1) * 0.5, e(1, 1)),
-            // No control input.
-            GeneralizedPlant::new(-e(1, 1), e(1, 1), z(1, 0), e(1, 1), z(1, 1), z(1, 0)),
-            // No disturbance.
-            GeneralizedPlant::new(-e(1, 1), z(1, 0), e(1, 1), e(1, 1), z(1, 0), e(1, 1)),
-            // No performance output.
-            GeneralizedPlant::new(-e(1, 1), e(1, 1), e(1, 1), z(0, 1), z(0, 1), z(0, 1)),
-        ];
-        for p in plants {
-            let p = p.unwrap();
-            let _ = hinf_state_feedback_lmi(&p, &SynthesisOptions::default());
-            let _ = hinf_state_feedback_optimal(&p, &GammaIterationOptions::default());
-            let _ = crate::control::riccati::hinf_state_feedback_gain(&p, 1.0);
-            let _ = hinf_norm(&p.open_loop());
-        }
+        let nothing = |r: Result<_, SynthesisError>| {
+            matches!(
+                r,
+                Err(SynthesisError::System(SystemError::NothingToAttenuate(_)))
+            )
+        };
+        let nothing_riccati = |r: Result<_, crate::control::riccati::RiccatiError>| {
+            matches!(
+                r,
+                Err(crate::control::riccati::RiccatiError::System(
+                    SystemError::NothingToAttenuate(_)
+                ))
+            )
+        };
+        let lmi = |p: &GeneralizedPlant| hinf_state_feedback_lmi(p, &SynthesisOptions::default());
+        let riccati = |p: &GeneralizedPlant| {
+            hinf_state_feedback_optimal(p, &GammaIterationOptions::default())
+        };
+
+        // No states: T_zw = D₁₁, norm 0.5 at the optimum; the design is backed off above it.
         let p = GeneralizedPlant::new(z(0, 0), z(0, 1), z(0, 1), z(1, 0), e(1, 1) * 0.5, e(1, 1))
             .unwrap();
-        let d = hinf_state_feedback_lmi(&p, &SynthesisOptions::default()).unwrap();
-        // No state: the norm is D₁₁'s, 0.5, at the optimum; the design is backed off above it.
+        let d = lmi(&p).unwrap();
         assert!((d.gamma_reached - 0.5).abs() < 1e-6, "{d:?}");
+        assert!((riccati(&p).unwrap().gamma_optimal - 0.5).abs() < 1e-9);
+        assert!((hinf_norm(&p.open_loop()).unwrap().value - 0.5).abs() < 1e-12);
+
+        // No control input: the open loop 1/(s + 1) is the only loop, norm 1.
+        let p =
+            GeneralizedPlant::new(-e(1, 1), e(1, 1), z(1, 0), e(1, 1), z(1, 1), z(1, 0)).unwrap();
+        let d = lmi(&p).unwrap();
+        assert!((d.gamma_reached - 1.0).abs() < 1e-6, "{d:?}");
+        assert_eq!(d.k.shape(), (0, 1));
+        assert!((riccati(&p).unwrap().gamma_optimal - 1.0).abs() < 1e-9);
+        // At γ = the optimum itself there is no stabilizing Riccati solution.
+        assert!(crate::control::riccati::hinf_state_feedback_gain(&p, 1.0).is_err());
+
+        // No disturbance, no performance output, or a disturbance that enters nowhere.
+        let empty = [
+            GeneralizedPlant::new(-e(1, 1), z(1, 0), e(1, 1), e(1, 1), z(1, 0), e(1, 1)),
+            GeneralizedPlant::new(-e(1, 1), e(1, 1), e(1, 1), z(0, 1), z(0, 1), z(0, 1)),
+            GeneralizedPlant::new(-e(1, 1), z(1, 1), e(1, 1), e(1, 1), z(1, 1), e(1, 1)),
+        ];
+        for p in empty {
+            let p = p.unwrap();
+            assert_eq!(hinf_norm(&p.open_loop()).unwrap().value, 0.0);
+            assert!(nothing(lmi(&p).map(|_| ())), "{:?}", lmi(&p));
+            assert!(
+                nothing_riccati(riccati(&p).map(|_| ())),
+                "{:?}",
+                riccati(&p)
+            );
+            assert!(nothing(
+                crate::control::paper::paper_state_feedback(&p, &SynthesisOptions::default())
+                    .map(|_| ())
+            ));
+        }
     }
 }

@@ -51,6 +51,12 @@ pub enum SystemError {
     /// well-posed.
     #[error("the feedback loop is ill-posed: I − Dc·D22 is singular")]
     IllPosedLoop,
+    /// The H∞ problem is empty: no disturbance w, no performance output z, or no path from
+    /// w to z for any controller. ‖T_zw‖∞ is then 0 whatever the controller, and a solver
+    /// asked to minimize it fails in ways that say nothing about why (unbounded or
+    /// degenerate LMIs, a singular Riccati equation).
+    #[error("nothing to attenuate: {0}")]
+    NothingToAttenuate(&'static str),
     /// An index of a row, column or channel beyond the plant's.
     #[error("{what} {index} is out of range: there are {len}")]
     IndexOutOfRange {
@@ -262,7 +268,51 @@ pub struct OutputFeedbackPlant {
     d22: DMatrix<f64>,
 }
 
+/// Whether a matrix is all zeros (an empty one is).
+fn all_zero(m: &DMatrix<f64>) -> bool {
+    m.iter().all(|&v| v == 0.0)
+}
+
+impl GeneralizedPlant {
+    /// The H∞ problem of state feedback has something to minimize: w and z exist, and w
+    /// enters the plant (B₁ ≠ 0) or z directly (D₁₁ ≠ 0); otherwise T_zw = 0 for every gain.
+    pub fn check_attenuation_problem(&self) -> Result<(), SystemError> {
+        if self.ndisturbances() == 0 {
+            return Err(SystemError::NothingToAttenuate(
+                "the plant has no disturbance input w",
+            ));
+        }
+        if self.nperformance() == 0 {
+            return Err(SystemError::NothingToAttenuate(
+                "the plant has no performance output z",
+            ));
+        }
+        if all_zero(&self.b1) && all_zero(&self.d11) {
+            return Err(SystemError::NothingToAttenuate(
+                "no disturbance enters the plant (B1 = 0 and D11 = 0), so ‖T_zw‖∞ = 0 \
+                 for every controller",
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl OutputFeedbackPlant {
+    /// [`GeneralizedPlant::check_attenuation_problem`] for output feedback, where w may also
+    /// reach z through the measurements alone (D₂₁ ≠ 0: sensor noise).
+    pub fn check_attenuation_problem(&self) -> Result<(), SystemError> {
+        match self.plant.check_attenuation_problem() {
+            Err(SystemError::NothingToAttenuate(_))
+                if self.plant.ndisturbances() > 0
+                    && self.plant.nperformance() > 0
+                    && !all_zero(&self.d21) =>
+            {
+                Ok(())
+            }
+            other => other,
+        }
+    }
+
     /// Build and check a plant; n_y = rows of C₂.
     pub fn new(
         plant: GeneralizedPlant,

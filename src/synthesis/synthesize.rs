@@ -69,6 +69,15 @@ pub enum SynthError {
         /// The decay rate required (0: plain stability).
         decay_rate: f64,
     },
+    /// None of the spec's disturbances enters the model (or it declares none): there is
+    /// nothing for an H∞ design to attenuate (sensor noise alone is not a design goal).
+    #[error("{}", no_disturbance_message(.model, .declared))]
+    NoDisturbance {
+        /// The model's name.
+        model: String,
+        /// The disturbances the spec declares.
+        declared: Vec<String>,
+    },
     /// A state-feedback design failed (infeasible, solver failure, failed verification).
     #[error("{formulation} state feedback ({method}): {source}{}", solver_hint(.source))]
     StateFeedback {
@@ -95,6 +104,23 @@ pub enum SynthError {
     /// Matrix dimensions (a bug).
     #[error(transparent)]
     System(#[from] SystemError),
+}
+
+fn no_disturbance_message(model: &str, declared: &[String]) -> String {
+    let quoted: Vec<String> = declared.iter().map(|n| format!("`{n}`")).collect();
+    let why = match quoted.as_slice() {
+        [] => "it declares none".to_string(),
+        [one] => format!("{one} enters neither the equations of motion nor the outputs"),
+        many => format!(
+            "none of {} enters the equations of motion or the outputs",
+            many.join(", ")
+        ),
+    };
+    format!(
+        "`{model}` has no disturbance that enters the model: an H∞ design attenuates the effect \
+         of the spec's [[disturbances]] (a road height, a force) on its performance outputs, and \
+         {why}; declare one in [[disturbances]] and use it in an element"
+    )
 }
 
 fn stabilizability_message(modes: &str, decay_rate: f64) -> String {
@@ -169,6 +195,7 @@ impl SynthError {
             | SynthError::NotDetectable { decay_rate, .. } => {
                 (*decay_rate > 0.0).then_some(Setting::DecayRate)
             }
+            SynthError::NoDisturbance { .. } => None,
             SynthError::StateFeedback {
                 formulation,
                 source,
@@ -205,7 +232,8 @@ impl SynthError {
             SynthError::Plant(PlantError::System(_)) => false,
             SynthError::Plant(_)
             | SynthError::NotStabilizable { .. }
-            | SynthError::NotDetectable { .. } => true,
+            | SynthError::NotDetectable { .. }
+            | SynthError::NoDisturbance { .. } => true,
             SynthError::StateFeedback { source, .. }
             | SynthError::OutputFeedback { source, .. } => {
                 matches!(
@@ -467,6 +495,14 @@ impl SynthesisProblem {
     ) -> Result<SynthesisProblem, SynthError> {
         let plant = generalized_plant(d, formulation, settings)?;
         let p = &plant.plant;
+        let road = plant.road_disturbances;
+        let enters = |m: &DMatrix<f64>| m.columns(0, road).iter().any(|&v| v != 0.0);
+        if !enters(p.plant().b1()) && !enters(p.plant().d11()) {
+            return Err(SynthError::NoDisturbance {
+                model: d.model.name.clone(),
+                declared: plant.disturbances[..road].to_vec(),
+            });
+        }
         let (sf_opts, of_opts) = formulation_options(formulation, settings, opts);
         check_reachable(&plant, sf_opts.decay_rate)?;
         let with_of = opts.with_output_feedback && p.nmeasured() > 0;

@@ -311,6 +311,7 @@ pub fn hinf_output_feedback_lmi(
     opts: &OutputFeedbackOptions,
 ) -> Result<OutputFeedbackDesign, SynthesisError> {
     check_common_options(opts.margin, opts.verify_tol, opts.decay_rate)?;
+    plant.check_attenuation_problem()?;
     if opts.form == OfForm::Riccati {
         return Err(SynthesisError::InvalidOption(
             "OfForm::Riccati is not an LMI; see control::realizable_output_feedback",
