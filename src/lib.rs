@@ -40,6 +40,7 @@ pub mod control;
 mod decompose;
 pub mod escape;
 pub mod expr;
+pub mod fmu;
 pub mod mechanics;
 pub mod report;
 pub mod sim;

@@ -1,6 +1,6 @@
 //! The `ridegen` command line: argument parsing, running a command, exit codes.
 //!
-//! Commands: `derive`, `audit`, `generate`, `simulate`, `build`, `synth`, `schema`.
+//! Commands: `derive`, `audit`, `generate`, `fmu`, `simulate`, `build`, `synth`, `schema`.
 //!
 //! Exit codes: 0 success; 2 a problem with the user's input (spec, reference file, arguments;
 //! the message names the file, line and column); 1 an internal error (a failed write, or a
@@ -9,6 +9,7 @@
 
 mod build;
 pub mod controllers;
+pub mod fmu;
 mod output;
 mod schema;
 mod simulate;
@@ -16,6 +17,7 @@ pub mod synth;
 
 use crate::audit::{self, render};
 use crate::codegen;
+use crate::control::Controller;
 use crate::escape;
 use crate::mechanics::{Derivation, ModelError};
 use crate::spec::{self, SpecError};
@@ -92,6 +94,9 @@ pub enum Command {
         #[arg(long, value_name = "NAME")]
         operating_point: Option<String>,
     },
+    /// Export the plant and its closed loops as FMI 2.0 FMUs (Model Exchange and
+    /// Co-Simulation) into DIR, for Simulink, Dymola, OpenModelica and other FMI tools.
+    Fmu(fmu::FmuArgs),
     /// Simulate the passive car (and any given controllers) on a road scenario: metrics table,
     /// plots and an HTML report.
     Simulate(simulate::SimulateArgs),
@@ -275,6 +280,7 @@ fn command_paths<'a>(command: &'a Command) -> Paths<'a> {
         }
         Command::Synth { spec, json, .. } => paths(vec![spec], some(&[json]), Vec::new()),
         Command::Generate { spec, out, .. } => paths(vec![spec], Vec::new(), vec![out]),
+        Command::Fmu(args) => paths(vec![&args.spec], Vec::new(), vec![&args.out]),
         Command::Simulate(args) => {
             let mut inputs = vec![args.spec.as_path()];
             inputs.extend(args.controllers.as_deref());
@@ -405,6 +411,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 operating_point.as_deref(),
             )
         }
+        Command::Fmu(args) => fmu::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Build(args) => build::run(&args),
         Command::Schema(args) => schema::run(&args),
@@ -503,6 +510,35 @@ fn synthesis_failure(spec: &Path, derivation: &Derivation, failures: &[&SynthErr
     }
 }
 
+/// The controllers of `designs` (none without), read as from the record under `out`.
+fn designs_controllers(
+    derivation: &Derivation,
+    out: &Path,
+    designs: &Option<codegen::designs::Designs>,
+) -> Result<(Option<Controller>, Option<Controller>), CliError> {
+    let record = out.join(codegen::designs::record_path(&derivation.model.name));
+    match designs {
+        Some(d) => d
+            .controllers(&record)
+            .map_err(|e| CliError::Input(format!("error: {e}"))),
+        None => Ok((None, None)),
+    }
+}
+
+/// The controllers `ridegen generate` would embed ([`generation_designs`]): state feedback,
+/// output feedback, and the designs that failed, named with the reason.
+pub fn generation_controllers(
+    derivation: &Derivation,
+    spec: &Path,
+    out: &Path,
+    source: ControllerSource,
+) -> Result<(Option<Controller>, Option<Controller>, Vec<String>), CliError> {
+    let designs = generation_designs(derivation, spec, out, source)?;
+    let (state_feedback, output_feedback) = designs_controllers(derivation, out, &designs)?;
+    let failures = designs.as_ref().map_or_else(Vec::new, |d| d.failures());
+    Ok((state_feedback, output_feedback, failures))
+}
+
 /// Sample time of the generated discrete output-feedback controller when none is given, s.
 pub const DEFAULT_SAMPLE_TIME: f64 = 1e-3;
 
@@ -537,13 +573,7 @@ pub fn generated_files(
     }
     let derivation = derive_at(spec, operating_point)?;
     let designs = generation_designs(&derivation, spec, out, source)?;
-    let record = derivation.model.name.clone();
-    let (state_feedback, output_feedback) = match &designs {
-        Some(d) => d
-            .controllers(&out.join(codegen::designs::record_path(&record)))
-            .map_err(|e| CliError::Input(format!("error: {e}")))?,
-        None => (None, None),
-    };
+    let (state_feedback, output_feedback) = designs_controllers(&derivation, out, &designs)?;
     // A discretized output-feedback controller needs a sample time: 1 ms unless given.
     let sample_time = sample_time.or(output_feedback.is_some().then_some(DEFAULT_SAMPLE_TIME));
     let controllers = codegen::Controllers {
@@ -635,11 +665,11 @@ fn generate(
 }
 
 /// A path as the user wrote it, with `/` separators (for the banner of generated files).
-fn path_text(path: &Path) -> String {
+pub(crate) fn path_text(path: &Path) -> String {
     path.to_string_lossy().replace('\\', "/")
 }
 
-fn codegen_error(e: codegen::CodegenError) -> CliError {
+pub(crate) fn codegen_error(e: codegen::CodegenError) -> CliError {
     match e {
         codegen::CodegenError::Unsupported(_)
         | codegen::CodegenError::Controller(_)

@@ -1,0 +1,148 @@
+//! `ridegen fmu SPEC --out DIR`: the plant and its closed loops as FMI 2.0 FMUs
+//! (`DIR/MODEL_plant.fmu`, `DIR/MODEL_state_feedback.fmu`, …; see [`crate::fmu`]).
+//!
+//! The controllers are those `ridegen generate` embeds: read from the record
+//! `DESIGNS/designs/MODEL.toml` of `--designs DESIGNS` while it matches the spec (so the FMUs
+//! carry exactly the committed designs), else synthesized.
+
+use super::{
+    CliError, ControllerSource, DEFAULT_SAMPLE_TIME, derive_at, escape, generation_controllers,
+    output, path_text, print_err,
+};
+use crate::fmu::{self, Compiler, FmuError};
+use crate::sim::scenario::BUMP_DURATION;
+use clap::Args;
+use std::path::PathBuf;
+
+/// Options of `ridegen fmu`.
+#[derive(Debug, Args)]
+pub struct FmuArgs {
+    /// The spec file (TOML).
+    pub spec: PathBuf,
+    /// The output directory (gets one MODEL_LOOP.fmu per loop).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Where `ridegen generate` wrote the code and the designs record (DIR/designs/MODEL.toml),
+    /// whose controllers the closed loops use while it matches the spec; without it, or when
+    /// it is stale, they are synthesized.
+    #[arg(long, value_name = "DIR")]
+    pub designs: Option<PathBuf>,
+    /// The plant's FMU only, without controllers.
+    #[arg(long)]
+    pub no_controllers: bool,
+    /// Sample time (s) of the sampled output-feedback controller (its FMU's fixed step).
+    #[arg(long, value_name = "T")]
+    pub sample_time: Option<f64>,
+    /// Longest Runge-Kutta sub-step of a co-simulation step (s), and the default experiment's
+    /// step.
+    #[arg(long, value_name = "H", default_value_t = DEFAULT_STEP)]
+    pub step: f64,
+    /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear model
+    /// is used; default: `[synthesis] operating_point`, else the first.
+    #[arg(long, value_name = "NAME")]
+    pub operating_point: Option<String>,
+}
+
+/// Default longest co-simulation sub-step, s: the time step of `ridegen simulate`.
+pub const DEFAULT_STEP: f64 = 1e-3;
+
+/// The command that regenerates the FMUs.
+fn command(args: &FmuArgs) -> String {
+    let mut command = format!(
+        "ridegen fmu {} --out {}",
+        escape::shell_word(&path_text(&args.spec)),
+        escape::shell_word(&path_text(&args.out))
+    );
+    if let Some(designs) = &args.designs {
+        command.push_str(&format!(
+            " --designs {}",
+            escape::shell_word(&path_text(designs))
+        ));
+    }
+    if args.no_controllers {
+        command.push_str(" --no-controllers");
+    }
+    if let Some(t) = args.sample_time {
+        command.push_str(&format!(" --sample-time {t}"));
+    }
+    if args.step != DEFAULT_STEP {
+        command.push_str(&format!(" --step {}", args.step));
+    }
+    if let Some(point) = &args.operating_point {
+        command.push_str(&format!(" --operating-point {}", escape::shell_word(point)));
+    }
+    command
+}
+
+/// The FMUs `ridegen fmu` writes, with the designs that failed (named with the reason).
+pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
+    if let Some(t) = args.sample_time
+        && !(t.is_finite() && t > 0.0)
+    {
+        return Err(CliError::Input(format!(
+            "error: --sample-time must be a positive number of seconds; got {t}"
+        )));
+    }
+    if !(args.step.is_finite() && args.step > 0.0) {
+        return Err(CliError::Input(format!(
+            "error: --step must be a positive number of seconds; got {}",
+            args.step
+        )));
+    }
+    let derivation = derive_at(&args.spec, args.operating_point.as_deref())?;
+    let (source, designs_dir) = match (&args.designs, args.no_controllers) {
+        (_, true) => (ControllerSource::None, args.out.clone()),
+        (Some(dir), false) => (ControllerSource::Record, dir.clone()),
+        (None, false) => (ControllerSource::Resynthesize, args.out.clone()),
+    };
+    let (state_feedback, output_feedback, failures) =
+        generation_controllers(&derivation, &args.spec, &designs_dir, source)?;
+    let sample_time = args
+        .sample_time
+        .or(output_feedback.is_some().then_some(DEFAULT_SAMPLE_TIME));
+    let controllers = crate::codegen::Controllers {
+        state_feedback: state_feedback.as_ref(),
+        output_feedback: output_feedback.as_ref(),
+    };
+    let options = fmu::Options {
+        spec: path_text(&args.spec),
+        command: command(args),
+        sample_time,
+        max_step: args.step,
+        stop_time: BUMP_DURATION,
+        compiler: Compiler::from_env(),
+    };
+    let fmus = fmu::build(&derivation, &controllers, &options).map_err(fmu_error)?;
+    Ok((fmus, failures))
+}
+
+fn fmu_error(e: FmuError) -> CliError {
+    match e {
+        FmuError::Codegen(e) => super::codegen_error(e),
+        FmuError::Setting(_) => CliError::Input(e.to_string()),
+        FmuError::Package(_) => {
+            CliError::Internal(e.to_string().trim_start_matches("error: ").to_string())
+        }
+    }
+}
+
+/// Runs `ridegen fmu`: writes every FMU (atomically), then reports the designs that failed
+/// (exit code 1: the plant's FMU and the other loops are written).
+pub fn run(args: &FmuArgs) -> Result<(), CliError> {
+    output::prepare_dir(&args.out)?;
+    let (fmus, failures) = fmus(args)?;
+    for fmu in &fmus {
+        let path = args.out.join(fmu.file_name());
+        output::write_atomic(&path, &fmu.bytes)?;
+        print_err(&format!("wrote {}", path.display()));
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Internal(format!(
+            "{}: the FMUs are written, without the loops of these controllers:\n  {}",
+            args.spec.display(),
+            failures.join("\n  ")
+        )))
+    }
+}

@@ -1,0 +1,300 @@
+//! The variables of an FMU: which quantity of the [`Plan`] each one is, its name, causality
+//! and value reference, in the order the C wrapper stores them (`v[vr]`): parameters,
+//! inputs, outputs, states, state derivatives.
+//!
+//! Names are the spec's. The FMI requires them to be unique, and the spec only makes them
+//! unique within each list (`susp_defl` may be a performance and a measured output): a name
+//! already taken by an earlier variable is qualified by its group (`measured.susp_defl`, a
+//! structured name that no spec identifier can be, since identifiers have no `.`).
+
+use super::Loop;
+use crate::codegen::Plan;
+use crate::codegen::plan::Named;
+use crate::expr::print::double_literal;
+use std::collections::BTreeSet;
+
+/// What a variable may be set as, as the wrapper's `enum kind` numbers it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A tunable parameter.
+    Parameter = 0,
+    /// An input (a control of the plant, a disturbance).
+    Input = 1,
+    /// An output (performance, measured, the controls of a closed loop).
+    Output = 2,
+    /// A continuous state.
+    State = 3,
+    /// The derivative of a state.
+    Derivative = 4,
+}
+
+/// One scalar variable, in plain text (escaping is the templates' context's job).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    /// Name (structured naming convention).
+    pub name: String,
+    /// What it is.
+    pub kind: Kind,
+    /// Unit, as the spec writes it (may be empty).
+    pub unit: String,
+    /// Description (may be empty).
+    pub description: String,
+    /// Start value, as a literal (parameters, inputs, states).
+    pub start: Option<String>,
+    /// For a derivative: the value reference of its state.
+    pub derivative_of: Option<usize>,
+}
+
+impl Variable {
+    /// FMI `causality`.
+    pub fn causality(&self) -> &'static str {
+        match self.kind {
+            Kind::Parameter => "parameter",
+            Kind::Input => "input",
+            Kind::Output => "output",
+            Kind::State | Kind::Derivative => "local",
+        }
+    }
+
+    /// FMI `variability`.
+    pub fn variability(&self) -> &'static str {
+        match self.kind {
+            Kind::Parameter => "tunable",
+            _ => "continuous",
+        }
+    }
+
+    /// FMI `initial` (none where the default applies: inputs).
+    pub fn initial(&self) -> Option<&'static str> {
+        match self.kind {
+            Kind::Parameter | Kind::State => Some("exact"),
+            Kind::Output | Kind::Derivative => Some("calculated"),
+            Kind::Input => None,
+        }
+    }
+}
+
+/// Where each group starts in the value array.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Offsets {
+    /// Parameters.
+    pub parameters: usize,
+    /// Controls (inputs of the plant, outputs of a closed loop).
+    pub controls: usize,
+    /// Disturbances (inputs).
+    pub disturbances: usize,
+    /// Performance outputs.
+    pub performance: usize,
+    /// Measured outputs.
+    pub measured: usize,
+    /// States (the plant's, then the controller's).
+    pub states: usize,
+    /// State derivatives, in the order of the states.
+    pub derivatives: usize,
+}
+
+/// The variables of one FMU and where its groups start.
+#[derive(Clone, Debug)]
+pub struct Table {
+    /// In value-reference order.
+    pub variables: Vec<Variable>,
+    /// Group offsets.
+    pub offsets: Offsets,
+    /// Number of continuous states (plant and continuous controller).
+    pub states: usize,
+}
+
+/// Names given so far; qualifies a taken one by its group.
+#[derive(Default)]
+struct Names(BTreeSet<String>);
+
+impl Names {
+    fn claim(&mut self, group: &str, name: &str) -> String {
+        let name = if self.0.contains(name) {
+            format!("{group}.{name}")
+        } else {
+            name.to_string()
+        };
+        self.0.insert(name.clone());
+        name
+    }
+}
+
+/// The variable table of `kind` for `plan` (which must hold the controller `kind` needs).
+pub fn table(plan: &Plan, kind: Loop) -> Table {
+    let mut names = Names::default();
+    let mut variables = Vec::new();
+    let mut offsets = Offsets::default();
+    let push = |variables: &mut Vec<Variable>,
+                names: &mut Names,
+                group: &str,
+                named: &Named,
+                kind: Kind,
+                start: Option<String>| {
+        variables.push(Variable {
+            name: names.claim(group, &named.name),
+            kind,
+            unit: named.unit.clone(),
+            description: named.description.clone(),
+            start,
+            derivative_of: None,
+        });
+    };
+    offsets.parameters = variables.len();
+    for (named, value) in &plan.parameters {
+        let start = Some(double_literal(*value));
+        push(
+            &mut variables,
+            &mut names,
+            "parameter",
+            named,
+            Kind::Parameter,
+            start,
+        );
+    }
+    let zero = || Some("0.0".to_string());
+    if kind == Loop::Plant {
+        offsets.controls = variables.len();
+        for named in &plan.controls {
+            push(
+                &mut variables,
+                &mut names,
+                "control",
+                named,
+                Kind::Input,
+                zero(),
+            );
+        }
+    }
+    offsets.disturbances = variables.len();
+    for named in &plan.disturbances {
+        push(
+            &mut variables,
+            &mut names,
+            "disturbance",
+            named,
+            Kind::Input,
+            zero(),
+        );
+    }
+    offsets.performance = variables.len();
+    for named in &plan.performance {
+        push(
+            &mut variables,
+            &mut names,
+            "performance",
+            named,
+            Kind::Output,
+            None,
+        );
+    }
+    offsets.measured = variables.len();
+    for named in &plan.measured {
+        push(
+            &mut variables,
+            &mut names,
+            "measured",
+            named,
+            Kind::Output,
+            None,
+        );
+    }
+    if kind != Loop::Plant {
+        offsets.controls = variables.len();
+        for named in &plan.controls {
+            push(
+                &mut variables,
+                &mut names,
+                "control",
+                named,
+                Kind::Output,
+                None,
+            );
+        }
+    }
+    offsets.states = variables.len();
+    for named in &plan.states {
+        push(
+            &mut variables,
+            &mut names,
+            "state",
+            named,
+            Kind::State,
+            zero(),
+        );
+    }
+    if kind == Loop::OutputFeedback {
+        let order = plan.output_feedback.as_ref().map_or(0, |of| of.order);
+        for i in 0..order {
+            let named = Named {
+                name: format!("controller.x{}", i + 1),
+                unit: String::new(),
+                description: format!("state {} of the output-feedback controller", i + 1),
+            };
+            push(
+                &mut variables,
+                &mut names,
+                "controller",
+                &named,
+                Kind::State,
+                zero(),
+            );
+        }
+    }
+    let states = variables.len() - offsets.states;
+    offsets.derivatives = variables.len();
+    for i in 0..states {
+        let state = &variables[offsets.states + i];
+        let unit = per_second(&state.unit);
+        let derivative = Variable {
+            name: format!("der({})", state.name),
+            kind: Kind::Derivative,
+            unit,
+            description: format!("time derivative of {}", state.name),
+            start: None,
+            derivative_of: Some(offsets.states + i),
+        };
+        variables.push(derivative);
+    }
+    Table {
+        variables,
+        offsets,
+        states,
+    }
+}
+
+/// The unit of a time derivative of a quantity in `unit` (`m` → `m/s`, `m/s` → `m/s^2`);
+/// empty when the quantity has none.
+fn per_second(unit: &str) -> String {
+    let unit = unit.trim();
+    if unit.is_empty() {
+        return String::new();
+    }
+    match unit.strip_suffix("/s") {
+        Some(base) => format!("{base}/s^2"),
+        None if unit.contains(['/', ' ', '*']) => format!("({unit})/s"),
+        None => format!("{unit}/s"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_taken_name_is_qualified_by_its_group() {
+        let mut names = Names::default();
+        assert_eq!(names.claim("performance", "susp_defl"), "susp_defl");
+        assert_eq!(names.claim("measured", "susp_defl"), "measured.susp_defl");
+        assert_eq!(names.claim("measured", "body_vel"), "body_vel");
+    }
+
+    #[test]
+    fn derivative_units() {
+        assert_eq!(per_second("m"), "m/s");
+        assert_eq!(per_second("m/s"), "m/s^2");
+        assert_eq!(per_second("rad"), "rad/s");
+        assert_eq!(per_second("N m/rad"), "(N m/rad)/s");
+        assert_eq!(per_second(""), "");
+    }
+}

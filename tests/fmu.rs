@@ -1,0 +1,450 @@
+//! The FMUs of `ridegen fmu`, checked with a real importer: FMPy (PyPI `fmpy`) validates
+//! every one (`fmpy.validation.validate_fmu`: the XML schema, names, model structure, start
+//! values, units) and simulates the quarter car and the 8-DOF car, plant and closed loops,
+//! on the speed breaker of `ridegen simulate`; the trajectories must match the library's.
+//!
+//! Tolerances:
+//! * Co-Simulation integrates by RK4 with the road held over each step, which is
+//!   `sim::response::simulate(…, Method::Rk4)` at the same step (1 ms): the same arithmetic
+//!   up to the order of sums and the route to the matrix entries (the generated C evaluates
+//!   the symbolic entries, the library its numeric model), rounding of order 1e-15 relative
+//!   per step. 1e-6 of each signal's peak leaves orders of magnitude for its growth over
+//!   3000 steps of a stable loop.
+//! * Model Exchange is integrated by FMPy's CVode (variable order and step) on a staircase
+//!   road (each sample held, the steps input events), which is exactly the problem the
+//!   library's exact discretization (`Method::Exact`, the default of `ridegen simulate`)
+//!   solves; CVode runs at rtol = atol = 1e-10 (nominals 1), and its global error, a small
+//!   multiple of the local tolerance per restart over 3000 restarts, is bounded by 1e-6 of
+//!   each signal's peak (signals are 1e-2…1e2 in SI units).
+//! * The sampled output feedback (Co-Simulation only) is compared with a reference written
+//!   here from the library's plant and the discretized controller of the plan: the same
+//!   sample-and-hold and RK4, 1e-6 as above.
+//!
+//! FMPy is `$RIDEGEN_FMPY` (a Python with fmpy), else `target/fmpy-venv/bin/python` (what
+//! `.ci/run` creates). Under CI (`CI` or `RIDEGEN_FMPY` set) a missing FMPy fails the tests;
+//! elsewhere they say that they were not run and pass.
+
+use nalgebra::{DMatrix, DVector};
+use ridegen::cli::fmu::{FmuArgs, fmus};
+use ridegen::cli::{ControllerSource, derive, generation_controllers};
+use ridegen::codegen::{Controllers, Plan};
+use ridegen::control::Controller;
+use ridegen::fmu::{Fmu, Kind, Loop};
+use ridegen::mechanics::Derivation;
+use ridegen::sim::response::{Method, disturbance_input, simulate};
+use ridegen::sim::scenario::input_mapping;
+use ridegen::sim::{ClosedLoop, ScenarioSettings, TimeGrid};
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The Python with FMPy, or None (and a message) where the tests may skip.
+fn fmpy() -> Option<PathBuf> {
+    let required = std::env::var_os("CI").is_some() || std::env::var_os("RIDEGEN_FMPY").is_some();
+    let candidate = match std::env::var_os("RIDEGEN_FMPY") {
+        Some(path) => PathBuf::from(path),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fmpy-venv/bin/python"),
+    };
+    let works = Command::new(&candidate)
+        .args(["-c", "import fmpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    match (works, required) {
+        (true, _) => Some(candidate),
+        (false, true) => panic!(
+            "FMPy is required here (CI or RIDEGEN_FMPY is set) but `{} -c 'import fmpy'` \
+             fails; `.ci/run` installs it into target/fmpy-venv",
+            candidate.display()
+        ),
+        (false, false) => {
+            eprintln!(
+                "NOT RUN: FMPy not found ({}; set RIDEGEN_FMPY to a Python with fmpy, or run \
+                 .ci/run): the FMU tests with FMPy did not run",
+                candidate.display()
+            );
+            None
+        }
+    }
+}
+
+/// Runs the jobs (see tests/fmu/fmpy_jobs.py) in one Python process.
+fn run_jobs(python: &Path, jobs: &[Value]) -> Vec<Value> {
+    let dir = tempfile::tempdir().unwrap();
+    let (input, output) = (
+        dir.path().join("jobs.json"),
+        dir.path().join("results.json"),
+    );
+    std::fs::write(&input, serde_json::to_vec(jobs).unwrap()).unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmu/fmpy_jobs.py");
+    let run = Command::new(python)
+        .arg(&script)
+        .arg(&input)
+        .arg(&output)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "FMPy failed:\n{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_slice(&std::fs::read(&output).unwrap()).unwrap()
+}
+
+fn args(spec: &str, out: &Path) -> FmuArgs {
+    FmuArgs {
+        spec: PathBuf::from(spec),
+        out: out.to_path_buf(),
+        designs: Some(PathBuf::from("generated")),
+        no_controllers: false,
+        sample_time: None,
+        step: 1e-3,
+        operating_point: None,
+    }
+}
+
+/// The FMUs of a spec (controllers from the committed designs), written to `dir`.
+fn build(spec: &str, dir: &Path) -> Vec<Fmu> {
+    let (fmus, failures) = fmus(&args(spec, dir)).unwrap();
+    assert!(failures.is_empty(), "{failures:?}");
+    for fmu in &fmus {
+        std::fs::write(dir.join(fmu.file_name()), &fmu.bytes).unwrap();
+    }
+    fmus
+}
+
+/// A column of the results.
+fn column(result: &Value, name: &str) -> Vec<f64> {
+    result[name]
+        .as_array()
+        .unwrap_or_else(|| panic!("no column `{name}` in FMPy's result"))
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+/// `actual` is within `relative` of the peak of `expected`, sample by sample.
+fn assert_close(what: &str, actual: &[f64], expected: &[f64], relative: f64) {
+    assert_eq!(actual.len(), expected.len(), "{what}: number of samples");
+    let peak = expected.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (k, error) = actual
+        .iter()
+        .zip(expected)
+        .map(|(a, e)| (a - e).abs())
+        .enumerate()
+        .fold(
+            (0, 0.0f64),
+            |best, (k, e)| if e > best.1 { (k, e) } else { best },
+        );
+    // A signal that stays 0 (a rate the model does not use) must stay 0 up to rounding.
+    let bound = if peak > 0.0 { relative * peak } else { 1e-12 };
+    assert!(
+        error <= bound,
+        "{what}: |FMU - library| = {error:.3e} at sample {k} (FMU {}, library {}), more than \
+         {relative:e} of the peak {peak:.3e}",
+        actual[k],
+        expected[k]
+    );
+}
+
+/// The signals of a loop, sample by sample: states, controls, measured and performance
+/// outputs (samples × each).
+struct Trajectory {
+    x: DMatrix<f64>,
+    u: DMatrix<f64>,
+    /// L_u of u = K_u ξ + L_u w (the controls' feedthrough from the road).
+    l_u: DMatrix<f64>,
+}
+
+/// The outputs z, y of the plant at (x, u, w), samples in rows.
+fn outputs(
+    d: &Derivation,
+    x: &DMatrix<f64>,
+    u: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let ss = &d.state_space;
+    let of = |m: &ridegen::mechanics::state_space::OutputMatrices| {
+        x * m.c.transpose() + u * m.d_u.transpose() + w * m.d_w.transpose()
+    };
+    (of(&ss.performance), of(&ss.measured))
+}
+
+/// `m` one sample later: row k is row k − 1 (row 0 stays).
+fn delayed(m: &DMatrix<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(m.nrows(), m.ncols(), |k, j| m[(k.saturating_sub(1), j)])
+}
+
+/// The sampled output feedback: at t_k, u_k = Cd w_k + Dd y_k with y_k = Cy x_k + Dyu u_k +
+/// Dyw d_k, then w_{k+1} = Ad w_k + Bd y_k; the plant integrates by RK4 from t_k to t_{k+1}
+/// with u_k and d_k held. Returns x_k and u_k.
+fn sampled_loop(d: &Derivation, plan: &Plan, road: &DMatrix<f64>, h: f64) -> Trajectory {
+    let ss = &d.state_space;
+    let of = &plan.output_feedback.as_ref().unwrap().discretized;
+    let m = &ss.measured;
+    let (samples, nx, nu) = (road.nrows(), ss.a.nrows(), ss.b.ncols());
+    // u = Cd w + Dd (Cy x + Dyu u + Dyw d): (I − Dd Dyu) u = Cd w + Dd (Cy x + Dyw d).
+    let inverse = (DMatrix::identity(nu, nu) - &of.dd * &m.d_u)
+        .try_inverse()
+        .unwrap();
+    let mut x = DVector::zeros(nx);
+    let mut state = DVector::zeros(of.ad.nrows());
+    let mut trajectory = Trajectory {
+        x: DMatrix::zeros(samples, nx),
+        u: DMatrix::zeros(samples, nu),
+        l_u: DMatrix::zeros(nu, road.ncols()),
+    };
+    for k in 0..samples {
+        let w = road.row(k).transpose();
+        let open = &m.c * &x + &m.d_w * &w;
+        let u = &inverse * (&of.cd * &state + &of.dd * &open);
+        let y = open + &m.d_u * &u;
+        trajectory.x.row_mut(k).copy_from(&x.transpose());
+        trajectory.u.row_mut(k).copy_from(&u.transpose());
+        state = &of.ad * &state + &of.bd * &y;
+        let f = |x: &DVector<f64>| &ss.a * x + &ss.b * &u + &ss.e * &w;
+        let k1 = f(&x);
+        let k2 = f(&(&x + &k1 * (h / 2.0)));
+        let k3 = f(&(&x + &k2 * (h / 2.0)));
+        let k4 = f(&(&x + &k3 * h));
+        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+    }
+    trajectory
+}
+
+/// Names of the FMU's variables of `kind` from `offset` on, `count` of them.
+fn names(fmu: &Fmu, offset: usize, count: usize) -> Vec<String> {
+    fmu.table.variables[offset..offset + count]
+        .iter()
+        .map(|v| v.name.clone())
+        .collect()
+}
+
+/// Model Exchange against the exact discretization: CVode's global error is at most the sum
+/// of its errors over the 3000 restarts at the road's steps, each within its tolerance
+/// (1e-10): 3e-7, which is 1e-5 of the smallest peaks checked (2e-2 m).
+const ME_TOLERANCE: f64 = 1e-5;
+
+/// FMPy validates and simulates every FMU of `spec`; the trajectories match the library's.
+fn check_spec(spec: &str) {
+    let Some(python) = fmpy() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = build(spec, dir.path());
+    let derivation = derive(Path::new(spec)).unwrap();
+    let (sf, of, _) = generation_controllers(
+        &derivation,
+        Path::new(spec),
+        Path::new("generated"),
+        ControllerSource::Record,
+    )
+    .unwrap();
+    let (sf, of) = (sf.unwrap(), of.unwrap());
+    let plan = Plan::new(
+        &derivation,
+        &Controllers {
+            state_feedback: Some(&sf),
+            output_feedback: Some(&of),
+        },
+        Some(1e-3),
+    )
+    .unwrap();
+    let loaded = ridegen::spec::load(Path::new(spec)).unwrap();
+    let settings = ScenarioSettings::from_spec(&loaded, &derivation.model).unwrap();
+    let simulation = ridegen::sim::run(
+        &derivation,
+        &settings,
+        &[("sf".into(), sf.clone()), ("of".into(), of.clone())],
+    )
+    .unwrap();
+    let grid: TimeGrid = simulation.grid;
+    assert_eq!(grid.step, 1e-3, "the FMUs' step is the scenario's");
+    let road = simulation.loops[0].response.w.clone();
+    // The generated code's w has the disturbances' rates even where the library's model,
+    // their coefficients being 0 at the defaults, leaves them out (a parameter may make
+    // them count): the FMUs are driven with them, the library without.
+    let excitation = settings.excitation().unwrap();
+    let mapping = input_mapping(&derivation.model, &settings, plan.includes_rates).unwrap();
+    let fmu_road = disturbance_input(&excitation, &mapping, &grid);
+    assert_eq!(fmu_road.ncols(), plan.disturbances.len());
+    let time = grid.times();
+
+    let controller_of = |kind: Loop| -> Option<&Controller> {
+        match kind {
+            Loop::Plant | Loop::OutputFeedbackDiscrete => None,
+            Loop::StateFeedback => Some(&sf),
+            Loop::OutputFeedback => Some(&of),
+        }
+    };
+    let nx = derivation.state_space.a.nrows();
+    let nu = derivation.state_space.b.ncols();
+    let mut jobs = Vec::new();
+    let mut expected = Vec::new();
+    for fmu in &fmus {
+        let path = dir.path().join(fmu.file_name());
+        jobs.push(json!({"kind": "validate", "fmu": path}));
+        expected.push(None);
+        let t = &fmu.table;
+        let inputs: Vec<String> = t
+            .variables
+            .iter()
+            .filter(|v| v.kind == Kind::Input)
+            .map(|v| v.name.clone())
+            .collect();
+        // The plant's inputs are its controls (held at 0: the passive car) and the road.
+        let nd = fmu_road.ncols();
+        let values: Vec<Vec<f64>> = (0..fmu_road.nrows())
+            .map(|k| {
+                let mut row = vec![0.0; inputs.len() - nd];
+                row.extend(fmu_road.row(k).iter());
+                row
+            })
+            .collect();
+        let states = names(fmu, t.offsets.states, nx);
+        let controls = names(fmu, t.offsets.controls, nu);
+        let performance = names(fmu, t.offsets.performance, plan.performance.len());
+        let measured = names(fmu, t.offsets.measured, plan.measured.len());
+        let mut outputs_wanted: Vec<String> = states.clone();
+        outputs_wanted.extend(performance.iter().cloned());
+        outputs_wanted.extend(measured.iter().cloned());
+        if fmu.kind != Loop::Plant {
+            outputs_wanted.extend(controls.iter().cloned());
+        }
+        let types: &[(&str, Method)] = if fmu.kind.model_exchange() {
+            &[
+                ("CoSimulation", Method::Rk4),
+                ("ModelExchange", Method::Exact),
+            ]
+        } else {
+            &[("CoSimulation", Method::Rk4)]
+        };
+        for (fmi_type, method) in types {
+            let model_exchange = *fmi_type == "ModelExchange";
+            jobs.push(json!({
+                "kind": "simulate", "fmu": path, "fmi_type": fmi_type,
+                "inputs": inputs, "time": time, "values": values, "hold": model_exchange,
+                "outputs": outputs_wanted, "step": grid.step, "stop_time": grid.duration,
+                "rtol": if model_exchange { Some(1e-10) } else { None },
+            }));
+            let trajectory = match fmu.kind {
+                Loop::OutputFeedbackDiscrete => sampled_loop(&derivation, &plan, &road, grid.step),
+                kind => {
+                    let lti =
+                        ClosedLoop::new(&derivation.state_space, controller_of(kind)).unwrap();
+                    let response = simulate(&lti, &road, &grid, *method).unwrap();
+                    Trajectory {
+                        x: response.x,
+                        u: response.u,
+                        l_u: lti.l_u.clone(),
+                    }
+                }
+            };
+            expected.push(Some((
+                fmu.kind,
+                *fmi_type,
+                trajectory,
+                states.clone(),
+                controls.clone(),
+                performance.clone(),
+                measured.clone(),
+            )));
+        }
+    }
+    let results = run_jobs(&python, &jobs);
+    for (result, expected) in results.iter().zip(&expected) {
+        let Some((kind, fmi_type, trajectory, states, controls, performance, measured)) = expected
+        else {
+            assert_eq!(result["problems"], json!([]), "validate_fmu: {result}");
+            continue;
+        };
+        let label = |name: &str| format!("{spec} {} {fmi_type} {name}", kind.suffix());
+        let times = column(result, "time");
+        assert_close(&label("time"), &times, &time, 1e-12);
+        // In Co-Simulation, FMPy records the outputs at t_k after the step to t_k and before
+        // it sets the input of t_k: they are of x_k and w_{k-1}, the controls too, through
+        // L_u. In Model Exchange it records them after the input event at t_k: of w_k.
+        let w_before = if *fmi_type == "ModelExchange" {
+            road.clone()
+        } else {
+            delayed(&road)
+        };
+        let u = &trajectory.u + (&w_before - &road) * trajectory.l_u.transpose();
+        let (z, y) = outputs(&derivation, &trajectory.x, &u, &w_before);
+        let column_of =
+            |m: &DMatrix<f64>, j: usize| -> Vec<f64> { m.column(j).iter().copied().collect() };
+        let tolerance = if *fmi_type == "ModelExchange" {
+            ME_TOLERANCE
+        } else {
+            1e-6
+        };
+        for (j, name) in states.iter().enumerate() {
+            let x = column_of(&trajectory.x, j);
+            assert_close(&label(name), &column(result, name), &x, tolerance);
+        }
+        if *kind == Loop::OutputFeedbackDiscrete {
+            // The sampled controller's controls at t_k are those it held over the step that
+            // ended there (sampled at t_{k-1}); z and y mix them with x_k and w_{k-1}.
+            let held = delayed(&trajectory.u);
+            let (z, y) = outputs(&derivation, &trajectory.x, &held, &w_before);
+            for (j, name) in controls.iter().enumerate() {
+                assert_close(
+                    &label(name),
+                    &column(result, name),
+                    &column_of(&held, j),
+                    tolerance,
+                );
+            }
+            for (j, name) in performance.iter().enumerate() {
+                assert_close(
+                    &label(name),
+                    &column(result, name),
+                    &column_of(&z, j),
+                    tolerance,
+                );
+            }
+            for (j, name) in measured.iter().enumerate() {
+                assert_close(
+                    &label(name),
+                    &column(result, name),
+                    &column_of(&y, j),
+                    tolerance,
+                );
+            }
+            continue;
+        }
+        for (j, name) in performance.iter().enumerate() {
+            assert_close(
+                &label(name),
+                &column(result, name),
+                &column_of(&z, j),
+                tolerance,
+            );
+        }
+        for (j, name) in measured.iter().enumerate() {
+            assert_close(
+                &label(name),
+                &column(result, name),
+                &column_of(&y, j),
+                tolerance,
+            );
+        }
+        if *kind != Loop::Plant {
+            for (j, name) in controls.iter().enumerate() {
+                assert_close(
+                    &label(name),
+                    &column(result, name),
+                    &column_of(&u, j),
+                    tolerance,
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn quarter_car_fmus_match_the_library() {
+    check_spec("specs/quarter_car.toml");
+}
+
+#[test]
+fn full_car_fmus_match_the_library() {
+    check_spec("specs/full_car_8dof_seat.toml");
+}
