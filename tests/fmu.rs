@@ -448,3 +448,279 @@ fn quarter_car_fmus_match_the_library() {
 fn full_car_fmus_match_the_library() {
     check_spec("specs/full_car_8dof_seat.toml");
 }
+
+/// Text that would break the XML (markup, entities, a CDATA end, a comment), the C (comment
+/// ends, trigraphs, line breaks) or the HTML, in every free-text field.
+const HOSTILE: &[&str] = &[
+    "]]></ModelVariables><x a=\"1\" b='2'>&amp;&lt;",
+    "*/ int pwned; /* ??/ \\",
+    "line one\nline two\r\n\t<!-- -- -->",
+    "Ünïcödé µ Ω ≤ 𝜃 — \"quoted\" & 'single'",
+];
+
+/// The quarter car with every description and unit replaced by the hostile texts in turn.
+fn hostile_spec() -> String {
+    let mut table: toml::Table = std::fs::read_to_string("specs/quarter_car.toml")
+        .unwrap()
+        .parse()
+        .unwrap();
+    let mut i = 0;
+    let mut next = move || {
+        i += 1;
+        toml::Value::String(HOSTILE[(i - 1) % HOSTILE.len()].to_string())
+    };
+    table["model"]
+        .as_table_mut()
+        .unwrap()
+        .insert("description".into(), next());
+    for (_, p) in table["parameters"].as_table_mut().unwrap().iter_mut() {
+        let p = p.as_table_mut().unwrap();
+        p.insert("unit".into(), next());
+        p.insert("description".into(), next());
+    }
+    for list in [
+        "coordinates",
+        "controls",
+        "disturbances",
+        "performance_outputs",
+        "measured_outputs",
+    ] {
+        for v in table[list].as_array_mut().unwrap() {
+            let v = v.as_table_mut().unwrap();
+            v.insert("unit".into(), next());
+            v.insert("description".into(), next());
+        }
+    }
+    toml::to_string(&table).unwrap()
+}
+
+/// Hostile descriptions and units stay text: the wrapper compiles without a warning (the
+/// build refuses any), FMPy's schema validation passes, and every description and unit reads
+/// back as the spec wrote it (on one line, as every target shows free text).
+#[test]
+fn hostile_text_reads_back_as_text() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("hostile <&>.toml");
+    std::fs::write(&spec, hostile_spec()).unwrap();
+    let mut arguments = args(spec.to_str().unwrap(), dir.path());
+    arguments.designs = None;
+    arguments.no_controllers = true;
+    let (fmus, _) = fmus(&arguments).unwrap();
+    assert_eq!(fmus.len(), 1);
+    let Some(python) = fmpy() else { return };
+    let path = dir.path().join(fmus[0].file_name());
+    std::fs::write(&path, &fmus[0].bytes).unwrap();
+    let results = run_jobs(
+        &python,
+        &[
+            json!({"kind": "validate", "fmu": path}),
+            json!({"kind": "describe", "fmu": path}),
+        ],
+    );
+    assert_eq!(results[0]["problems"], json!([]), "{}", results[0]);
+    let read = &results[1]["variables"];
+    for (i, v) in fmus[0].table.variables.iter().enumerate() {
+        let got = &read[i];
+        assert_eq!(got["name"], json!(v.name));
+        let description = ridegen::escape::printable_line(&v.description);
+        let description = (!description.is_empty()).then_some(description);
+        assert_eq!(got["description"], json!(description), "{}", v.name);
+        let unit = ridegen::escape::printable_line(v.unit.trim());
+        let unit = (!unit.is_empty()).then_some(unit);
+        assert_eq!(got["unit"], json!(unit), "{}", v.name);
+    }
+    let model = ridegen::escape::printable_line(HOSTILE[0]);
+    assert_eq!(results[1]["description"], json!(model));
+}
+
+/// Parameters keep their units and defaults, and are tunable: the plant with a heavier body,
+/// set through FMPy, moves as the library's model of a spec with that mass.
+#[test]
+fn parameters_are_tunable_with_their_units() {
+    let Some(python) = fmpy() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let mut arguments = args("specs/quarter_car.toml", dir.path());
+    arguments.no_controllers = true;
+    let (fmus, _) = fmus(&arguments).unwrap();
+    let fmu = &fmus[0];
+    let path = dir.path().join(fmu.file_name());
+    std::fs::write(&path, &fmu.bytes).unwrap();
+    // The library's model of the spec with m_s = 450 kg.
+    let text = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let mut table: toml::Table = text.parse().unwrap();
+    table["parameters"]["m_s"]
+        .as_table_mut()
+        .unwrap()
+        .insert("value".into(), toml::Value::Float(450.0));
+    let heavier = dir.path().join("heavier.toml");
+    std::fs::write(&heavier, toml::to_string(&table).unwrap()).unwrap();
+    let derivation = derive(&heavier).unwrap();
+    let loaded = ridegen::spec::load(&heavier).unwrap();
+    let settings = ScenarioSettings::from_spec(&loaded, &derivation.model).unwrap();
+    let grid = settings.grid().unwrap();
+    let road = disturbance_input(
+        &settings.excitation().unwrap(),
+        &input_mapping(
+            &derivation.model,
+            &settings,
+            derivation.state_space.includes_rates,
+        )
+        .unwrap(),
+        &grid,
+    );
+    let lti = ClosedLoop::new(&derivation.state_space, None).unwrap();
+    let response = simulate(&lti, &road, &grid, Method::Rk4).unwrap();
+    let plan_road = disturbance_input(
+        &settings.excitation().unwrap(),
+        &input_mapping(&derivation.model, &settings, true).unwrap(),
+        &grid,
+    );
+    let inputs: Vec<&str> = vec!["f", "zr", "zr_dot"];
+    let values: Vec<Vec<f64>> = (0..plan_road.nrows())
+        .map(|k| vec![0.0, plan_road[(k, 0)], plan_road[(k, 1)]])
+        .collect();
+    let mut job = json!({
+        "kind": "simulate", "fmu": path, "fmi_type": "CoSimulation", "inputs": inputs,
+        "time": grid.times(), "values": values, "hold": false, "outputs": ["z_s", "z_u"],
+        "step": grid.step, "stop_time": grid.duration, "rtol": null,
+    });
+    job["start_values"] = json!({"m_s": 450.0});
+    let results = run_jobs(&python, &[json!({"kind": "describe", "fmu": path}), job]);
+    let by_name = |name: &str| {
+        results[0]["variables"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|v| v["name"] == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .clone()
+    };
+    for (name, unit, start) in [
+        ("m_s", "kg", "300.0"),
+        ("k_s", "N/m", "20000.0"),
+        ("c_s", "N s/m", "1500.0"),
+    ] {
+        let v = by_name(name);
+        assert_eq!(v["causality"], "parameter");
+        assert_eq!(v["unit"], unit, "{name}");
+        assert_eq!(v["start"], start, "{name}");
+    }
+    assert_eq!(by_name("der(z_s_dot)")["unit"], "m/s^2");
+    for (j, name) in ["z_s", "z_u"].iter().enumerate() {
+        let expected: Vec<f64> = response.x.column(j).iter().copied().collect();
+        assert_close(
+            &format!("m_s = 450: {name}"),
+            &column(&results[1], name),
+            &expected,
+            1e-6,
+        );
+    }
+}
+
+/// The same spec gives the same bytes; a changed parameter default changes the GUID.
+#[test]
+fn regenerating_gives_identical_fmus() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = build("specs/quarter_car.toml", dir.path());
+    let second = build("specs/quarter_car.toml", dir.path());
+    assert_eq!(first.len(), 4);
+    for (a, b) in first.iter().zip(&second) {
+        assert!(
+            a.bytes == b.bytes,
+            "{} differs between two runs",
+            a.file_name()
+        );
+    }
+    // Two specs that differ in one default, under the same name and command line.
+    let text = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let plant = |text: &str| {
+        let loaded = ridegen::spec::from_str(Path::new("quarter_car.toml"), text).unwrap();
+        let derivation = Derivation::from_spec(&loaded).unwrap();
+        let options = ridegen::fmu::Options {
+            spec: "quarter_car.toml".into(),
+            command: "ridegen fmu quarter_car.toml --out fmus".into(),
+            sample_time: None,
+            max_step: 1e-3,
+            stop_time: 3.0,
+            compiler: ridegen::fmu::Compiler::from_env(),
+        };
+        let fmus = ridegen::fmu::build(&derivation, &Controllers::default(), &options).unwrap();
+        fmus.into_iter().next().unwrap().bytes
+    };
+    let mut table: toml::Table = text.parse().unwrap();
+    table["parameters"]["k_s"]
+        .as_table_mut()
+        .unwrap()
+        .insert("value".into(), toml::Value::Float(21000.0));
+    let (plain, changed) = (plant(&text), plant(&toml::to_string(&table).unwrap()));
+    let guid = |bytes: &[u8]| {
+        let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
+        let mut text = String::new();
+        let mut file = archive.by_name("modelDescription.xml").unwrap();
+        std::io::Read::read_to_string(&mut file, &mut text).unwrap();
+        let start = text.find("guid=\"").unwrap() + 6;
+        text[start..start + 38].to_string()
+    };
+    assert_ne!(guid(&plain), guid(&changed));
+    // Entries in a fixed order, all with the zip format's earliest time.
+    let mut archive = zip::ZipArchive::new(std::io::Cursor::new(&plain)).unwrap();
+    let names: Vec<String> = archive
+        .file_names()
+        .map(|n| n.unwrap().into_owned())
+        .collect();
+    assert_eq!(names[0], "modelDescription.xml");
+    assert_eq!(names[1], "binaries/linux64/quarter_car_plant.so");
+    assert!(
+        names.contains(&"sources/quarter_car.c".to_string()),
+        "{names:?}"
+    );
+    for i in 0..archive.len() {
+        let file = archive.by_index(i).unwrap();
+        assert_eq!(
+            file.last_modified(),
+            Some(zip::DateTime::default()),
+            "{:?}",
+            file.name()
+        );
+    }
+}
+
+/// The command's errors: a step that is not a positive number is the user's (exit 2); a
+/// missing C compiler says which and what to do (exit 1); nothing is left half-written.
+#[test]
+fn the_command_reports_its_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let ridegen = env!("CARGO_BIN_EXE_ridegen");
+    let out = dir.path().join("fmus");
+    let run = |extra: &[&str], cc: &str| {
+        Command::new(ridegen)
+            .args(["fmu", "specs/quarter_car.toml", "--no-controllers", "--out"])
+            .arg(&out)
+            .args(extra)
+            .env("CC", cc)
+            .output()
+            .unwrap()
+    };
+    let bad_step = run(&["--step", "0"], "cc");
+    assert_eq!(bad_step.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&bad_step.stderr);
+    assert!(
+        stderr.contains("--step must be a positive number"),
+        "{stderr}"
+    );
+    let no_compiler = run(&[], "/nonexistent/cc");
+    assert_eq!(no_compiler.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&no_compiler.stderr);
+    assert!(
+        stderr.contains("cannot run the C compiler `/nonexistent/cc`") && stderr.contains("CC"),
+        "{stderr}"
+    );
+    assert!(!out.join("quarter_car_plant.fmu").exists());
+    let fine = run(&[], "cc");
+    assert!(
+        fine.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fine.stderr)
+    );
+    assert!(out.join("quarter_car_plant.fmu").exists());
+}

@@ -317,14 +317,15 @@ fn build_one(
             derivative: v.derivative_of.map(|state| state + 1),
         })
         .collect();
+    // Deduplicated as written into the XML: two units the escaping makes equal (a tab and a
+    // space) are one definition.
     let units: Vec<String> = table
         .variables
         .iter()
-        .map(|v| v.unit.trim())
+        .map(|v| xml(v.unit.trim()))
         .filter(|u| !u.is_empty())
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
-        .map(xml)
         .collect();
     let indices = |wanted: &dyn Fn(&Variable) -> bool| -> Vec<usize> {
         table

@@ -6,7 +6,8 @@ Each job is one of
                                                         description, start}], "units": [...]}
   {"kind": "simulate", "fmu": PATH, "fmi_type": "CoSimulation" | "ModelExchange",
    "inputs": [NAME...], "time": [...], "values": [[...] per sample], "hold": BOOL,
-   "outputs": [NAME...], "step": H, "stop_time": T, "rtol": RTOL or null}
+   "outputs": [NAME...], "step": H, "stop_time": T, "rtol": RTOL or null,
+   "start_values": {NAME: VALUE} (optional)}
                                                     -> {"time": [...], NAME: [...], ...}
 With "hold", the input is a staircase (each sample held until the next one, the steps FMPy
 sees as input events); otherwise FMPy interpolates linearly between the samples.
@@ -38,6 +39,7 @@ def simulate(job):
         stop_time=job["stop_time"],
         relative_tolerance=job["rtol"],
         record_events=False,
+        start_values=job.get("start_values", {}),
     )
     out = {"time": result["time"].tolist()}
     for name in job["outputs"]:
