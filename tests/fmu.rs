@@ -230,14 +230,17 @@ fn check_spec(spec: &str) {
     let dir = tempfile::tempdir().unwrap();
     let fmus = build(spec, dir.path());
     let derivation = derive(Path::new(spec)).unwrap();
-    let (sf, of, _) = generation_controllers(
+    let controllers = generation_controllers(
         &derivation,
         Path::new(spec),
         Path::new("generated"),
         ControllerSource::Record,
     )
     .unwrap();
-    let (sf, of) = (sf.unwrap(), of.unwrap());
+    let (sf, of) = (
+        controllers.state_feedback.unwrap(),
+        controllers.output_feedback.unwrap(),
+    );
     let plan = Plan::new(
         &derivation,
         &Controllers {

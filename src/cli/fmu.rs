@@ -95,8 +95,11 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
         (Some(dir), false) => (ControllerSource::Record, dir.clone()),
         (None, false) => (ControllerSource::Resynthesize, args.out.clone()),
     };
-    let (state_feedback, output_feedback, failures) =
-        generation_controllers(&derivation, &args.spec, &designs_dir, source)?;
+    let super::GenerationControllers {
+        state_feedback,
+        output_feedback,
+        failures,
+    } = generation_controllers(&derivation, &args.spec, &designs_dir, source)?;
     let sample_time = args
         .sample_time
         .or(output_feedback.is_some().then_some(DEFAULT_SAMPLE_TIME));

@@ -525,18 +525,32 @@ fn designs_controllers(
     }
 }
 
-/// The controllers `ridegen generate` would embed ([`generation_designs`]): state feedback,
-/// output feedback, and the designs that failed, named with the reason.
+/// The controllers `ridegen generate` embeds.
+#[derive(Clone, Debug, Default)]
+pub struct GenerationControllers {
+    /// The state feedback, unless its design failed (or there is none).
+    pub state_feedback: Option<Controller>,
+    /// The output feedback, likewise.
+    pub output_feedback: Option<Controller>,
+    /// The designs that failed, named with the reason.
+    pub failures: Vec<String>,
+}
+
+/// The controllers `ridegen generate` would embed ([`generation_designs`]).
 pub fn generation_controllers(
     derivation: &Derivation,
     spec: &Path,
     out: &Path,
     source: ControllerSource,
-) -> Result<(Option<Controller>, Option<Controller>, Vec<String>), CliError> {
+) -> Result<GenerationControllers, CliError> {
     let designs = generation_designs(derivation, spec, out, source)?;
     let (state_feedback, output_feedback) = designs_controllers(derivation, out, &designs)?;
     let failures = designs.as_ref().map_or_else(Vec::new, |d| d.failures());
-    Ok((state_feedback, output_feedback, failures))
+    Ok(GenerationControllers {
+        state_feedback,
+        output_feedback,
+        failures,
+    })
 }
 
 /// Sample time of the generated discrete output-feedback controller when none is given, s.

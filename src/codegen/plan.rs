@@ -739,7 +739,7 @@ impl Plan {
         let output_named = |o: &crate::mechanics::model::OutputInfo| Named {
             name: o.name.clone(),
             unit: o.unit.clone(),
-            description: String::new(),
+            description: o.description.clone(),
         };
         Ok(Plan {
             name: model.name.clone(),

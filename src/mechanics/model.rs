@@ -92,6 +92,8 @@ pub struct OutputInfo {
     pub expr: Expr,
     /// Unit, free text.
     pub unit: String,
+    /// Description, free text (may be empty).
+    pub description: String,
     /// Where its expression is written.
     pub location: Location,
 }
@@ -361,6 +363,7 @@ impl Model {
                         name: o.name.get_ref().clone(),
                         expr,
                         unit: o.unit.clone(),
+                        description: o.description.clone(),
                         location: spec.location(o.expr.span().start),
                     })
                 })
