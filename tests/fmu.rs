@@ -727,3 +727,71 @@ fn the_command_reports_its_errors() {
     );
     assert!(out.join("quarter_car_plant.fmu").exists());
 }
+
+/// Parameters named like the wrapper's constants and locals or the FMI headers' macros
+/// (`NV`, `U0`, `fmi2True`, …) compile (a macro would have replaced the struct field) and
+/// keep their values.
+#[test]
+fn parameters_named_like_the_wrappers_identifiers() {
+    const NAMES: &[&str] = &[
+        "NV",
+        "U0",
+        "DS0",
+        "fmi2True",
+        "fmi2Version",
+        "FMI2_Export",
+        "max_step",
+        "guid",
+        "kinds",
+        "instance_t",
+        "update",
+        "v",
+        "c",
+    ];
+    let text = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let declarations: Vec<String> = NAMES
+        .iter()
+        .enumerate()
+        .map(|(i, n)| format!("{n} = {{ value = {}, unit = \"1\" }}", i + 2))
+        .collect();
+    let text = text.replacen(
+        "[parameters]\n",
+        &format!("[parameters]\n{}\n", declarations.join("\n")),
+        1,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("names.toml");
+    std::fs::write(&spec, text).unwrap();
+    let mut arguments = args(spec.to_str().unwrap(), dir.path());
+    arguments.designs = None;
+    arguments.no_controllers = true;
+    let (fmus, _) = fmus(&arguments).unwrap();
+    let Some(python) = fmpy() else { return };
+    let path = dir.path().join(fmus[0].file_name());
+    std::fs::write(&path, &fmus[0].bytes).unwrap();
+    let results = run_jobs(
+        &python,
+        &[
+            json!({"kind": "validate", "fmu": path}),
+            json!({"kind": "describe", "fmu": path}),
+            // The values the binary holds (its defaults come from the generated C).
+            json!({
+                "kind": "simulate", "fmu": path, "fmi_type": "CoSimulation", "inputs": [],
+                "time": [0.0, 0.01], "values": [[], []], "hold": false, "outputs": NAMES,
+                "step": 1e-3, "stop_time": 0.01, "rtol": null,
+            }),
+        ],
+    );
+    assert_eq!(results[0]["problems"], json!([]), "{}", results[0]);
+    let variables = results[1]["variables"].as_array().unwrap();
+    for (i, name) in NAMES.iter().enumerate() {
+        let v = variables.iter().find(|v| v["name"] == *name).unwrap();
+        assert_eq!(v["start"], format!("{}.0", i + 2), "{name}");
+        assert!(
+            column(&results[2], name)
+                .iter()
+                .all(|&x| x == (i + 2) as f64),
+            "{name}"
+        );
+    }
+}

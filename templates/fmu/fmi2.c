@@ -19,24 +19,50 @@
 #include <stddef.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
 #include "{{ name }}.h"
 
-#define NV {{ nv }}
-#define NX {{ nx }}
-#define NS {{ ns }}
-#define NU {{ nu }}
-#define NY {{ ny }}
-#define NZ {{ nz }}
+/* The parameters between the struct and the value array. Defined before the FMI headers, so
+ * that a parameter named like one of their macros (fmi2True) is still a field name here; no
+ * other line names a field. */
+static void params_from_values({{ name }}_params_t *p, const double *v)
+{
+{%- for p in parameters %}
+    p->{{ p }} = v[{{ loop.index0 }}];
+{%- endfor %}
+{%- if parameters | length == 0 %}
+    p->unused = 0.0;
+{%- endif %}
+    (void)v;
+}
 
-/* Where each group starts in `v`. */
-#define P0 {{ offsets.parameters }}
-#define U0 {{ offsets.controls }}
-#define D0 {{ offsets.disturbances }}
-#define Z0 {{ offsets.performance }}
-#define Y0 {{ offsets.measured }}
-#define S0 {{ offsets.states }}
-#define DS0 {{ offsets.derivatives }}
+static void values_from_params(const {{ name }}_params_t *p, double *v)
+{
+{%- for p in parameters %}
+    v[{{ loop.index0 }}] = p->{{ p }};
+{%- endfor %}
+    (void)p;
+    (void)v;
+}
+
+#include "fmi2Functions.h"
+
+/* Sizes, and where each group starts in `v` (enumeration constants, not macros: no field of
+ * the parameter struct can be replaced by them). */
+enum {
+    NV = {{ nv }},
+    NX = {{ nx }},
+    NS = {{ ns }},
+    NU = {{ nu }},
+    NY = {{ ny }},
+    NZ = {{ nz }},
+    P0 = {{ offsets.parameters }},
+    U0 = {{ offsets.controls }},
+    D0 = {{ offsets.disturbances }},
+    Z0 = {{ offsets.performance }},
+    Y0 = {{ offsets.measured }},
+    S0 = {{ offsets.states }},
+    DS0 = {{ offsets.derivatives }}
+};
 
 static const char *const guid = "{{ guid }}";
 static const double max_step = {{ max_step }};
@@ -92,10 +118,7 @@ static void set_defaults(instance_t *c)
     {{ name }}_params_t p;
     {{ name }}_default_params(&p);
     for (int i = 0; i < NV; ++i) c->v[i] = 0.0;
-{%- for p in parameters %}
-    c->v[P0 + {{ loop.index0 }}] = p.{{ p }};
-{%- endfor %}
-    (void)p;
+    values_from_params(&p, c->v + P0);
     c->stale = 1;
     c->start = 0.0;
     c->time = 0.0;
@@ -114,12 +137,7 @@ static int refresh(instance_t *c)
         return 0;
     }
     double Cy[{{ len.cy }}], Dyu[{{ len.dyu }}], Dyw[{{ len.dyw }}];
-{%- for p in parameters %}
-    c->p.{{ p }} = c->v[P0 + {{ loop.index0 }}];
-{%- endfor %}
-{%- if parameters | length == 0 %}
-    c->p.unused = 0.0;
-{%- endif %}
+    params_from_values(&c->p, c->v + P0);
     {{ name }}_model_init(&c->m, &c->p);
     {{ name }}_output_matrices(&c->p, c->Cz, c->Dzu, c->Dzw, Cy, Dyu, Dyw);
     const double *arrays[] = { c->m.A, c->m.B, c->m.E, c->m.Cy, c->m.Dyu, c->m.Dyw, c->Cz, c->Dzu, c->Dzw };
@@ -486,6 +504,7 @@ NO_VARIABLES(fmi2GetString, fmi2String)
 NO_VARIABLES(fmi2SetInteger, const fmi2Integer)
 NO_VARIABLES(fmi2SetBoolean, const fmi2Boolean)
 NO_VARIABLES(fmi2SetString, const fmi2String)
+#undef NO_VARIABLES
 
 /* FMU states, their serialization and directional derivatives are not provided
  * (modelDescription.xml says so). */
