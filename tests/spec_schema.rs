@@ -378,6 +378,22 @@ fn invalid_specs() -> Vec<(&'static str, String)> {
             format!("{quarter}\n[simulation]\nspeed = -5.0\n"),
         ),
         ("a zero control weight", replace("f = 1e-3", "f = 0.0")),
+        (
+            "a negative robust limit",
+            replace("limit = 0.25", "limit = -0.25"),
+        ),
+        (
+            "a parameter range of three numbers",
+            replace("m_s = [250, 400]", "m_s = [250, 300, 400]"),
+        ),
+        (
+            "an unknown energy scenario",
+            replace("energy_from = \"bump\"", "energy_from = \"pothole\""),
+        ),
+        (
+            "a fault effectiveness of 1",
+            replace("effectiveness = 0.5", "effectiveness = 1.0"),
+        ),
     ]
 }
 

@@ -62,6 +62,7 @@ pub mod json_schema;
 pub mod operating_point;
 pub mod reference;
 mod reserved;
+pub mod robust;
 pub mod roles;
 pub mod schema;
 mod source;

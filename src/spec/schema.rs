@@ -780,6 +780,163 @@ pub struct SynthesisSection {
     #[serde(default)]
     #[schemars(with = "Option<String>", example = &"loaded")]
     pub operating_point: Option<Spanned<String>>,
+    /// A robust and constrained state feedback besides the realizable designs: one gain for
+    /// every corner of a parameter box and every actuator fault mode, with hard limits on
+    /// outputs (see [`RobustSection`]); without it: none.
+    #[serde(default)]
+    pub robust: Option<RobustSection>,
+}
+
+/// `[synthesis.robust]`: one state-feedback gain u = Kx on the realizable formulation's plant
+/// (its weights, with the overrides below) that keeps a common H∞ level γ at every corner of
+/// the box `[synthesis.robust.parameters]` and in every fault mode of
+/// `[synthesis.robust.faults]`, and every `[[synthesis.robust.limits]]` for every road
+/// disturbance of energy at most `energy` (or `energy_from`). The decay rate is `[synthesis]
+/// decay_rate`. Every key is optional; limits need `energy` or `energy_from`.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RobustSection {
+    /// The bound E on the disturbance energy ∫wᵀw dt the limits hold for, > 0, in the units
+    /// of w squared times seconds (w the derived model's disturbances, and their rates when it
+    /// has them). Not together with `energy_from`.
+    #[serde(default)]
+    #[schemars(
+        with = "Option<f64>",
+        extend(
+            "exclusiveMinimum" = 0,
+            "maximum" = crate::spec::synthesis::SETTING_RANGE.1
+        ),
+        example = 1e-3
+    )]
+    pub energy: Option<Spanned<f64>>,
+    /// The scenario whose disturbance energy is the bound: `"bump"`, the ∫wᵀw dt of the very
+    /// w(t) that `ridegen simulate` feeds for the speed breaker of `[simulation]` (its height,
+    /// length and speed). Not together with `energy`.
+    #[serde(default)]
+    #[schemars(with = "Option<EnergyScenario>", example = &"bump")]
+    pub energy_from: Option<Spanned<EnergyScenario>>,
+    /// Parameter name → `[min, max]`, absolute values in the parameter's unit, with min < max
+    /// and the parameter's value inside; the gain must serve each of the 2^k corners of the
+    /// box (the model re-derived there).
+    #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, [f64; 2]>",
+        extend("x-key" = "parameter"),
+        example = serde_json::json!({ "m_s": [270.0, 375.0] })
+    )]
+    pub parameters: IndexMap<Spanned<String>, Spanned<Vec<Spanned<f64>>>>,
+    /// Actuators that may fail; without it: none.
+    #[serde(default)]
+    pub faults: Option<FaultSection>,
+    /// Hard limits on outputs, each for every disturbance of energy at most the bound, at
+    /// every corner and in every fault mode.
+    #[serde(default)]
+    #[schemars(example = serde_json::json!([{ "travel": "suspension", "limit": 0.05 }]))]
+    pub limits: Vec<LimitDeclaration>,
+    /// Performance outputs passed through the ISO 2631-1 W_k weighting before the norm (an
+    /// acceleration in m/s², e.g. a seat's): the design targets what a passenger feels.
+    #[serde(default)]
+    #[schemars(with = "Vec<String>", example = serde_json::json!(["seat_acc"]))]
+    pub wk: Vec<Spanned<String>>,
+    /// Control name → bandwidth ω > 0 (rad/s) of a first-order actuator ω/(s + ω) between
+    /// the command and the force; the command is then weighed by the control's
+    /// `[synthesis.control_weights]` ρ, and a limit on the control is on the force.
+    #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, f64>",
+        extend("x-key" = "control"),
+        transform = entries(serde_json::json!({
+            "exclusiveMinimum": 0,
+            "maximum": crate::spec::synthesis::SETTING_RANGE.1,
+        })),
+        example = serde_json::json!({ "f": 300.0 })
+    )]
+    pub actuator_bandwidth: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// Performance output name → weight ≥ 0 in the robust design instead of its
+    /// `[synthesis.output_weights]` one (0 leaves it out: an output that the road reaches
+    /// directly, such as a tyre deflection when w is the road height, must be left out, since
+    /// the robust design needs no feedthrough from w to z).
+    #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, f64>",
+        extend("x-key" = "performance output"),
+        transform = entries(serde_json::json!({
+            "minimum": 0,
+            "maximum": crate::spec::synthesis::SETTING_RANGE.1,
+        })),
+        example = serde_json::json!({ "tyre_defl": 0.0 })
+    )]
+    pub output_weights: IndexMap<Spanned<String>, Spanned<f64>>,
+}
+
+/// `energy_from = "..."` of `[synthesis.robust]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum EnergyScenario {
+    /// The speed breaker of `[simulation]`.
+    Bump,
+}
+
+/// `[synthesis.robust.faults]`: actuators that may lose effectiveness.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSection {
+    /// The controls whose actuators may fail, each once.
+    #[schemars(with = "Vec<String>", length(min = 1), example = serde_json::json!(["f_FL", "f_FR"]))]
+    pub may_fail: Spanned<Vec<Spanned<String>>>,
+    /// The share of the force a failed actuator still delivers, in [0, 1) (0: none).
+    #[serde(default)]
+    #[schemars(
+        with = "Option<f64>",
+        extend("minimum" = 0, "exclusiveMaximum" = 1, "default" = 0.0),
+        example = 0.0
+    )]
+    pub effectiveness: Option<Spanned<f64>>,
+    /// How many of them may fail together, ≥ 1 and at most their number.
+    #[serde(default)]
+    #[schemars(
+        with = "Option<i64>",
+        extend("minimum" = 1, "default" = 1),
+        example = 1
+    )]
+    pub at_once: Option<Spanned<i64>>,
+}
+
+/// `[[synthesis.robust.limits]]`: |signal(t)| ≤ `limit` for every disturbance of energy at
+/// most the bound. Exactly one of `output`, `travel`, `tyre_load` and `control` names the
+/// signal; it must not depend on the disturbance directly (its peak would be unbounded for a
+/// bounded energy).
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LimitDeclaration {
+    /// A performance output, by name.
+    #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"susp_defl")]
+    pub output: Option<Spanned<String>>,
+    /// The travel (the deviation of the extension from the static one) of a suspension
+    /// spring, by name.
+    #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"suspension")]
+    pub travel: Option<Spanned<String>>,
+    /// The dynamic load of a tyre spring (with its tyre damper), by name; its `limit` is a
+    /// ratio to the static load (1: the wheel just stays on the road).
+    #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"tyre")]
+    pub tyre_load: Option<Spanned<String>>,
+    /// A control (the actuator force), by name.
+    #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"f")]
+    pub control: Option<Spanned<String>>,
+    /// The limit, > 0: in the signal's unit (a tyre load: a ratio to the static load).
+    #[schemars(
+        with = "f64",
+        extend(
+            "exclusiveMinimum" = 0,
+            "maximum" = crate::spec::synthesis::SETTING_RANGE.1
+        ),
+        example = 0.05
+    )]
+    pub limit: Spanned<f64>,
 }
 
 /// `[operating_point]` or one of `[[operating_points]]`: where the model is linearized. The

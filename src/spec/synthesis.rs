@@ -15,6 +15,9 @@
 //!
 //! [synthesis.sensor_noise]       # measured output → noise level ≥ 0 (default 0: none)
 //! defl_RL = 1e-3
+//!
+//! [synthesis.robust]             # optional: a robust and constrained state feedback
+//! energy_from = "bump"           #   (keys and checks in `super::robust`)
 //! ```
 //!
 //! What the numbers mean is documented where they are used, in
@@ -26,6 +29,7 @@ use indexmap::IndexMap;
 use toml::Spanned;
 
 use super::error::{SpecError, closest};
+use super::robust::{RobustSettings, limit_location};
 use super::schema::{Output, SpecFile, SynthesisSection, Variable};
 use super::source::{Location, SourceText};
 use super::{Spec, validate};
@@ -51,6 +55,8 @@ pub struct SynthesisSettings {
     pub control_weights: IndexMap<String, f64>,
     /// Measured output → noise level (realizable output feedback; missing outputs: no noise).
     pub sensor_noise: IndexMap<String, f64>,
+    /// The robust and constrained state feedback, if the spec asks for one.
+    pub robust: Option<RobustSettings>,
     /// Where each setting is written in the spec (empty for settings made in code).
     pub locations: SettingLocations,
 }
@@ -70,6 +76,12 @@ pub enum Setting {
     ControlWeights(Option<String>),
     /// `[synthesis.sensor_noise]`, or the entry of the measured output named.
     SensorNoise(Option<String>),
+    /// `[synthesis.robust]` as a whole (its parameter box, fault modes and weights).
+    Robust,
+    /// The energy bound of `[synthesis.robust]` (`energy` or `energy_from`).
+    RobustEnergy,
+    /// The `[[synthesis.robust.limits]]` entry of this index (0-based).
+    RobustLimit(usize),
 }
 
 impl std::fmt::Display for Setting {
@@ -82,6 +94,9 @@ impl std::fmt::Display for Setting {
             Setting::OutputWeights(_) => "[synthesis.output_weights]",
             Setting::ControlWeights(_) => "[synthesis.control_weights]",
             Setting::SensorNoise(_) => "[synthesis.sensor_noise]",
+            Setting::Robust => "[synthesis.robust]",
+            Setting::RobustEnergy => "the energy bound of [synthesis.robust]",
+            Setting::RobustLimit(_) => "[[synthesis.robust.limits]]",
         })
     }
 }
@@ -104,6 +119,7 @@ impl Setting {
             Setting::OutputWeights(Some(_)) => Setting::OutputWeights(None),
             Setting::ControlWeights(Some(_)) => Setting::ControlWeights(None),
             Setting::SensorNoise(Some(_)) => Setting::SensorNoise(None),
+            Setting::RobustEnergy | Setting::RobustLimit(_) => Setting::Robust,
             other => other.clone(),
         }
     }
@@ -168,6 +184,26 @@ impl SettingLocations {
                 settings.insert(entry(Some(key.get_ref().clone())), at(key.span().start));
             }
         }
+        if let Some(robust) = &section.robust {
+            let first_limit = robust.limits.first().map(|l| limit_location(l, source));
+            if let Some(header) = header_offset(source, "[synthesis.robust]")
+                .map(at)
+                .or(first_limit)
+            {
+                settings.insert(Setting::Robust, header);
+            }
+            if let Some(offset) = robust
+                .energy
+                .as_ref()
+                .map(|e| e.span().start)
+                .or(robust.energy_from.as_ref().map(|e| e.span().start))
+            {
+                settings.insert(Setting::RobustEnergy, at(offset));
+            }
+            for (i, limit) in robust.limits.iter().enumerate() {
+                settings.insert(Setting::RobustLimit(i), limit_location(limit, source));
+            }
+        }
         let section = header_offset(source, "[synthesis]")
             .map(at)
             .or_else(|| settings.values().next().cloned());
@@ -223,6 +259,7 @@ impl SynthesisSettings {
             output_weights: map(&section.output_weights),
             control_weights: map(&section.control_weights),
             sensor_noise: map(&section.sensor_noise),
+            robust: section.robust.as_ref().map(RobustSettings::from_section),
             locations: SettingLocations::default(),
         }
     }
@@ -323,6 +360,9 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
             errors.extend(unknown_name(source, key, names, table, what));
             errors.extend(number(source, value, &format!("`{key}` in {table}"), sign));
         }
+    }
+    if let Some(robust) = &section.robust {
+        errors.extend(super::robust::validate(file, robust, source));
     }
     errors
 }

@@ -13,7 +13,7 @@ pub fn quarter_car_without_synthesis() -> String {
         !rest
             .lines()
             .skip(1)
-            .any(|l| l.starts_with('[') && !l.starts_with("[synthesis")),
+            .any(|l| l.starts_with('[') && !l.trim_start_matches('[').starts_with("synthesis")),
         "[synthesis] is the last section of specs/quarter_car.toml"
     );
     format!("{}\n", text[..at].trim_end())
