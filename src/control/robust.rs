@@ -234,9 +234,11 @@ pub fn robust_state_feedback(
                     requirement: Requirement::OutputPeak,
                     message: format!(
                         "the output limits cannot be met together for disturbances of \
-                         energy {:e} at every vertex, whatever the H∞ level (the LMIs of \
-                         the limits and the energy bound alone are infeasible): raise a \
-                         limit or lower the energy",
+                         energy {:e} at every vertex with one Lyapunov matrix common to \
+                         all, whatever the H∞ level (the LMIs of the limits and the energy \
+                         bound alone are infeasible; the common matrix is a sufficient \
+                         condition, so with several vertices a gain may exist that it \
+                         cannot find): raise a limit or lower the energy",
                         opts.disturbance_energy.unwrap_or(0.0)
                     ),
                 },

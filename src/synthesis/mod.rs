@@ -6,11 +6,16 @@
 //! * [`synthesize`](mod@synthesize): the library entry point behind `ridegen synth` — PBH
 //!   checks, the designs of a formulation, each verified, the controllers in the model's units,
 //!   and the gain-bound sweep.
+//! * [`robust`](mod@robust): the robust and constrained state feedback of
+//!   `[synthesis.robust]` — the model re-derived at the corners of a parameter box, fault
+//!   modes, limits and frequency weights, and each promise verified.
 
 pub mod plant;
+pub mod robust;
 pub mod synthesize;
 
 pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
+pub use robust::{RobustError, RobustResult, robust_design};
 pub use synthesize::{
     OutputFeedbackResult, SolverInfo, StateFeedbackResult, SweepPoint, SweepValue, SynthError,
     SynthOptions, Synthesis, gain_sweep, sweep_bounds, synthesize, synthesize_all, synthesize_with,

@@ -1,0 +1,807 @@
+//! The robust and constrained state feedback of a spec's `[synthesis.robust]`: the glue
+//! between the spec (parameter box, fault modes, limits, weights) and the numerics of
+//! [`crate::control::robust`].
+//!
+//! # The vertices
+//!
+//! The model is re-derived at every corner of the parameter box ([`derive_with_parameters`]:
+//! the spec's values replaced, every phase run again, about the same operating point as the
+//! nominal derivation). At each corner the plant is the realizable formulation's
+//! ([`super::plant`]) with the robust `output_weights` overrides, its road columns only (the
+//! sensor-noise channels do not reach a state feedback), and for each fault mode
+//! ([`crate::control::robust::fault_modes`]) the failed actuators' columns of B₂ and D₁₂ scaled
+//! by their `effectiveness` (not in the `effort_*` rows: the command is what it was). Then the
+//! frequency weights are added by state augmentation ([`crate::control::weighting`]): W_k on
+//! each output of `wk`, and a first-order actuator on each control of `actuator_bandwidth`,
+//! whose command is weighed by the control's ρ. The corners are 2^k in spec order (the first
+//! parameter varying slowest), each with the fault modes in the order of `fault_modes`.
+//!
+//! # The limits
+//!
+//! Each limit is a row z = c x + d u of the same augmented plant: a performance output (C_z,
+//! D_zu rows, its D_zu columns scaled by a fault like the plant's), a suspension travel (the
+//! linear form of its extension about the operating point), a tyre's dynamic load k δe + c δė
+//! over its static load, or a control (the actuator's force state when it has a bandwidth). A
+//! signal the road reaches directly (D_zd ≠ 0, e.g. a tyre deflection when w is the road
+//! height) has no finite peak over disturbances of bounded energy and is refused.
+//!
+//! # The energy bound
+//!
+//! `energy = E`, or `energy_from = "bump"`: the energy of the very input the simulator feeds
+//! for the speed breaker. It holds w(t_k) over [t_k, t_k+1) (exact zero-order-hold
+//! discretization, [`crate::sim::response`]), so that input's ∫wᵀw dt is exactly
+//! Σ_k |w(t_k)|² h over every step but the last sample's; the bump is then a disturbance the
+//! guarantee covers, and its simulated peaks must stay below the guaranteed ones.
+//!
+//! # Verification (each promise independently of the LMI solver)
+//!
+//! * At every vertex: stability (decay rate), ‖T_zw‖∞ ≤ γ and each limit's exact worst-case
+//!   peak ≤ limit (inside [`robust_state_feedback`]).
+//! * Inside the box: the 3^k grid of each parameter at min, middle and max (the points that
+//!   are not corners), in every fault mode: ‖T_zw‖∞ ≤ γ and worst-case peaks ≤ limits. The
+//!   vertices' argument covers the box only where the model is affine in the parameters (a
+//!   mass enters A through 1/m), so this is a check, not a proof.
+//! * In time: the closed loop of every vertex simulated on the bump with the simulator's
+//!   discretization; each limit's simulated peak, ≤ its guaranteed peak when the bump's energy
+//!   is within the bound. On a road scenario (`[simulation] scenario = "iso8608:X"`) the peaks
+//!   are reported, not promised (a random road over seconds has far more energy than a bound
+//!   that keeps limits).
+//!
+//! A promise not kept is an error naming it ([`RobustError::Promise`]).
+
+use nalgebra::{DMatrix, DVector};
+use thiserror::Error;
+
+use super::plant::{PlantError, realizable_plant};
+use crate::control::design::SynthesisError;
+use crate::control::hinf_norm::{HinfError, hinf_norm};
+use crate::control::robust::{
+    PeakLimit, RobustDesign, RobustOptions, Vertex, actuator_fault, fault_modes,
+    robust_state_feedback, worst_case_peak,
+};
+use crate::control::system::{GeneralizedPlant, StateSpace, SystemError};
+use crate::control::weighting::{actuator_bandwidth, weight_output};
+use crate::mechanics::{Derivation, ModelError};
+use crate::sim::iso2631::Weighting;
+use crate::sim::metrics::Elements;
+use crate::sim::response::disturbance_input;
+use crate::sim::scenario::{ScenarioKind, ScenarioSettings, input_mapping};
+use crate::sim::{SimError, discretize};
+use crate::spec::Spec;
+use crate::spec::robust::{EnergyBound, LimitTarget, RobustSettings};
+use crate::spec::synthesis::{Setting, SynthesisSettings};
+
+/// Errors of [`robust_design`].
+#[derive(Debug, Error)]
+pub enum RobustError {
+    /// The spec has no `[synthesis.robust]`.
+    #[error("the spec has no [synthesis.robust]; expected one to design a robust controller")]
+    NotDeclared,
+    /// The model could not be re-derived at a corner of the box.
+    #[error("re-deriving the model with {at}: {source}")]
+    Model {
+        /// The parameter values.
+        at: String,
+        /// Why.
+        source: ModelError,
+    },
+    /// The plant could not be built.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    /// A setting of `[synthesis.robust]` does not fit the model.
+    #[error("{message}")]
+    Setting {
+        /// What it blames.
+        setting: Setting,
+        /// What is wrong; expected what.
+        message: String,
+    },
+    /// The design failed (infeasible, solver, or a promise the final gain does not keep at a
+    /// vertex).
+    #[error("{0}")]
+    Design(#[from] SynthesisError),
+    /// A promise that fails where the solver did not look: inside the box, or in time.
+    #[error("{message}")]
+    Promise {
+        /// The setting whose promise fails.
+        setting: Setting,
+        /// Which promise, where, by how much.
+        message: String,
+    },
+    /// A norm could not be computed.
+    #[error(transparent)]
+    Hinf(#[from] HinfError),
+    /// A simulation failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// Matrix dimensions (a bug).
+    #[error(transparent)]
+    System(#[from] SystemError),
+}
+
+impl RobustError {
+    /// The setting the error points at, if one explains it.
+    pub fn blames(&self) -> Option<Setting> {
+        match self {
+            RobustError::Plant(p) => p.blames(),
+            RobustError::Setting { setting, .. } | RobustError::Promise { setting, .. } => {
+                Some(setting.clone())
+            }
+            RobustError::Design(SynthesisError::RequirementNotMet { .. })
+            | RobustError::Design(SynthesisError::Lmi(_)) => Some(Setting::Robust),
+            _ => None,
+        }
+    }
+
+    /// Whether the spec explains the error (rather than a numerical failure).
+    pub fn is_input_error(&self) -> bool {
+        match self {
+            RobustError::NotDeclared
+            | RobustError::Setting { .. }
+            | RobustError::Promise { .. }
+            | RobustError::Model { .. } => true,
+            RobustError::Plant(p) => !matches!(p, PlantError::System(_)),
+            RobustError::Design(e) => matches!(
+                e,
+                SynthesisError::RequirementNotMet { .. }
+                    | SynthesisError::Lmi(crate::control::LmiError::Infeasible { .. })
+                    | SynthesisError::Unsupported(_)
+                    | SynthesisError::InvalidOption(_)
+            ),
+            _ => false,
+        }
+    }
+}
+
+/// One limit, checked at one vertex.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitCheck {
+    /// The signal, as reports name it.
+    pub name: String,
+    /// The limit.
+    pub limit: f64,
+    /// The exact worst case over every disturbance of energy at most the bound.
+    pub guaranteed: f64,
+    /// The peak simulated on the bump.
+    pub bump_peak: f64,
+    /// The peak simulated on the spec's road scenario, if it declares one.
+    pub road_peak: Option<f64>,
+}
+
+impl LimitCheck {
+    /// Whether the limit holds: its guarantee, and on the bump when the bump is within the
+    /// energy bound `energy` (`bump_energy` its own).
+    pub fn passes(&self, energy: f64, bump_energy: f64) -> bool {
+        self.guaranteed <= self.limit && (bump_energy > energy || self.bump_peak <= self.limit)
+    }
+}
+
+/// One vertex of the design, verified.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VertexReport {
+    /// Its name: the parameter values and the failed actuators.
+    pub name: String,
+    /// ‖T_zw‖∞ of its closed loop.
+    pub closed_loop_norm: f64,
+    /// ‖T_zw‖∞ of the passive plant (u = 0) there.
+    pub passive_norm: f64,
+    /// Largest Re λ of its closed loop.
+    pub max_real: f64,
+    /// Each limit, in spec order.
+    pub limits: Vec<LimitCheck>,
+}
+
+/// The check inside the parameter box.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InteriorCheck {
+    /// How many plants were checked (grid points that are not corners, times fault modes).
+    pub plants: usize,
+    /// The largest ‖T_zw‖∞ among them, and where.
+    pub worst_norm: Option<(f64, String)>,
+    /// The largest worst-case peak of each limit relative to the limit, and where.
+    pub worst_limit_ratio: Option<(f64, String)>,
+}
+
+/// A verified robust design and its report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustResult {
+    /// The design: K (in the augmented plant's states), γ, and the solver's view.
+    pub design: RobustDesign,
+    /// The state names of the augmented plant (the model's, then the filters').
+    pub states: Vec<String>,
+    /// The energy bound E used.
+    pub energy: f64,
+    /// Where E comes from (`energy` or the scenario).
+    pub energy_source: String,
+    /// The energy of the bump's w(t).
+    pub bump_energy: f64,
+    /// The road scenario the road peaks are of, if any.
+    pub road: Option<String>,
+    /// Every vertex.
+    pub vertices: Vec<VertexReport>,
+    /// Inside the box.
+    pub interior: InteriorCheck,
+    /// Wall time of the solves, s.
+    pub solve_time: f64,
+}
+
+/// The spec with the given parameter values, derived again about the operating point the
+/// nominal derivation `nominal` is about.
+pub fn derive_with_parameters(
+    spec: &Spec,
+    nominal: &Derivation,
+    values: &[(String, f64)],
+) -> Result<Derivation, ModelError> {
+    let mut changed = spec.clone();
+    for (name, value) in values {
+        if let Some((_, p)) = changed
+            .file
+            .parameters
+            .iter_mut()
+            .find(|(k, _)| k.get_ref() == name)
+        {
+            *p.value.get_mut() = *value;
+        }
+    }
+    let choice = nominal
+        .declares_operating_points
+        .then(|| nominal.selected_point().name().to_string());
+    Derivation::at_operating_point(&changed, choice.as_deref())
+}
+
+/// The parameter values of the 2^k corners of the box, the first parameter varying slowest.
+pub fn corners(box_: &[(String, f64, f64)]) -> Vec<Vec<(String, f64)>> {
+    grid(box_, &[0.0, 1.0])
+}
+
+/// The points of a grid with the given fractions of each range (0: min, 1: max).
+fn grid(box_: &[(String, f64, f64)], fractions: &[f64]) -> Vec<Vec<(String, f64)>> {
+    let mut points = vec![Vec::new()];
+    for (name, min, max) in box_ {
+        points = points
+            .into_iter()
+            .flat_map(|p| {
+                fractions.iter().map(move |f| {
+                    let mut q: Vec<(String, f64)> = p.clone();
+                    q.push((name.clone(), min + f * (max - min)));
+                    q
+                })
+            })
+            .collect();
+    }
+    points
+}
+
+/// The robust plant at one derivation and fault mode, with its limits, and the names of its
+/// states.
+struct BuiltVertex {
+    plant: GeneralizedPlant,
+    peaks: Vec<PeakLimit>,
+    states: Vec<String>,
+}
+
+/// What every vertex shares: the settings, resolved.
+struct Recipe<'a> {
+    settings: SynthesisSettings,
+    robust: &'a RobustSettings,
+}
+
+impl Recipe<'_> {
+    /// The plant of `d` with the actuators `failed` (indices of controls), weighted.
+    fn vertex(&self, d: &Derivation, failed: &[usize]) -> Result<BuiltVertex, RobustError> {
+        let named = realizable_plant(d, &self.settings)?;
+        let full = named.plant.plant();
+        let road = named.road_disturbances;
+        let ss = &d.state_space;
+        let (n, nu) = (full.nstates(), full.ncontrols());
+        let plant = GeneralizedPlant::new(
+            full.a().clone(),
+            full.b1().columns(0, road).into_owned(),
+            full.b2().clone(),
+            full.c1().clone(),
+            full.d11().columns(0, road).into_owned(),
+            full.d12().clone(),
+        )?;
+        if let Some(row) = (0..plant.nperformance()).find(|&r| plant.d11().row(r).amax() != 0.0) {
+            let name = &named.performance[row];
+            return Err(RobustError::Setting {
+                setting: Setting::Robust,
+                message: format!(
+                    "the road reaches performance output `{name}` directly (D₁₁ ≠ 0), and the \
+                     robust design needs D₁₁ = 0; expected `{name} = 0` in `output_weights` of \
+                     [synthesis.robust]"
+                ),
+            });
+        }
+        // The rows ρ·u, which a fault leaves as they are (the command is unchanged).
+        let effort: Vec<usize> = (plant.nperformance() - nu..plant.nperformance()).collect();
+        let effectiveness = self.robust.faults.as_ref().map_or(0.0, |f| f.effectiveness);
+        let mut plant = plant;
+        for &a in failed {
+            plant = actuator_fault(&plant, a, effectiveness, &effort)?;
+        }
+        let mut peaks = self.limits(d, failed, effectiveness)?;
+        let mut states = ss.state_names.clone();
+        debug_assert_eq!(states.len(), n);
+        for output in &self.robust.wk {
+            let row = named
+                .performance
+                .iter()
+                .position(|p| p == output)
+                .ok_or_else(|| RobustError::Setting {
+                    setting: Setting::Robust,
+                    message: format!(
+                        "`{output}` of `wk` in [synthesis.robust] is not in the robust design \
+                         (its weight is 0); expected a weight > 0"
+                    ),
+                })?;
+            let filter = balanced_wk()?;
+            plant = weight_output(&plant, row, &filter)?;
+            for p in &mut peaks {
+                p.c = nalgebra::stack![p.c, DMatrix::zeros(1, filter.nstates())];
+            }
+            states.extend((1..=filter.nstates()).map(|i| format!("wk_{output}_{i}")));
+        }
+        for (control, &omega) in &self.robust.actuator_bandwidth {
+            let j = ss
+                .control_names
+                .iter()
+                .position(|c| c == control)
+                .expect("validated: a control");
+            let rho = self.settings.control_weights[control];
+            plant = actuator_bandwidth(&plant, j, omega, rho)?;
+            for p in &mut peaks {
+                let dj = p.d[(0, j)];
+                p.c = nalgebra::stack![p.c, DMatrix::from_element(1, 1, dj)];
+                p.d[(0, j)] = 0.0;
+            }
+            states.push(format!("actuator_{control}"));
+        }
+        Ok(BuiltVertex {
+            plant,
+            peaks,
+            states,
+        })
+    }
+
+    /// The limits as rows c x + d u of the model's state space (before any weight).
+    fn limits(
+        &self,
+        d: &Derivation,
+        failed: &[usize],
+        effectiveness: f64,
+    ) -> Result<Vec<PeakLimit>, RobustError> {
+        let ss = &d.state_space;
+        let (n, nu) = (ss.a.nrows(), ss.b.ncols());
+        let ncoord = n / 2;
+        let elements = Elements::of(d);
+        let mut peaks = Vec::new();
+        for (index, limit) in self.robust.limits.iter().enumerate() {
+            let blame = |message: String| RobustError::Setting {
+                setting: Setting::RobustLimit(index),
+                message,
+            };
+            let direct = |what: &str| {
+                blame(format!(
+                    "the {what} depends on the road input directly, so it has no finite peak \
+                     over disturbances of bounded energy (a road height of finite energy can \
+                     be as high as it likes for a short time); expected a limit on a signal \
+                     of the states and controls only"
+                ))
+            };
+            let (mut c, mut dd) = (DMatrix::zeros(1, n), DMatrix::zeros(1, nu));
+            match &limit.target {
+                LimitTarget::Output(name) => {
+                    let i = ss
+                        .performance
+                        .names
+                        .iter()
+                        .position(|p| p == name)
+                        .expect("validated: a performance output");
+                    if ss.performance.d_w.row(i).amax() != 0.0 {
+                        return Err(direct(&format!("output `{name}`")));
+                    }
+                    c.copy_from(&ss.performance.c.rows(i, 1));
+                    dd.copy_from(&ss.performance.d_u.rows(i, 1));
+                    // The actuator's own contribution to a physical output fails with it.
+                    for &a in failed {
+                        dd[(0, a)] *= effectiveness;
+                    }
+                }
+                LimitTarget::Travel(name) => {
+                    let e = elements
+                        .suspensions
+                        .iter()
+                        .find(|e| &e.name == name)
+                        .ok_or_else(|| {
+                            blame(format!("`{name}` is not a suspension of the model"))
+                        })?;
+                    if e.by_disturbance.iter().any(|&b| b != 0.0) {
+                        return Err(direct(&format!("travel of `{name}`")));
+                    }
+                    for (i, a) in e.by_coordinate.iter().enumerate() {
+                        c[(0, i)] = *a;
+                    }
+                }
+                LimitTarget::TyreLoad(name) => {
+                    let tyre = elements
+                        .tyres
+                        .iter()
+                        .find(|t| &t.spring.name == name)
+                        .ok_or_else(|| blame(format!("`{name}` is not a tyre of the model")))?;
+                    let direct_road = tyre.spring.by_disturbance.iter().any(|&b| b != 0.0)
+                        || tyre
+                            .damper
+                            .as_ref()
+                            .is_some_and(|d| d.by_disturbance.iter().any(|&b| b != 0.0));
+                    if direct_road {
+                        return Err(direct(&format!("dynamic load of tyre `{name}`")));
+                    }
+                    let static_load = tyre.static_load();
+                    if !(static_load > 0.0) {
+                        return Err(blame(format!(
+                            "tyre `{name}` carries no static load at the operating point, so \
+                             its load ratio is undefined; expected a tyre that gravity loads"
+                        )));
+                    }
+                    for (i, a) in tyre.spring.by_coordinate.iter().enumerate() {
+                        c[(0, i)] += tyre.spring.coefficient * a / static_load;
+                    }
+                    if let Some(damper) = &tyre.damper {
+                        for (i, a) in damper.by_coordinate.iter().enumerate() {
+                            c[(0, ncoord + i)] += damper.coefficient * a / static_load;
+                        }
+                    }
+                }
+                LimitTarget::Control(name) => {
+                    let j = ss
+                        .control_names
+                        .iter()
+                        .position(|c| c == name)
+                        .expect("validated: a control");
+                    dd[(0, j)] = 1.0;
+                }
+            }
+            peaks.push(PeakLimit {
+                name: limit.target.to_string(),
+                c,
+                d: dd,
+                limit: limit.limit,
+            });
+        }
+        Ok(peaks)
+    }
+}
+
+/// The W_k weighting as a state space whose states carry comparable energy: its cascade
+/// form has entries from 1 to ω² ≈ 4·10⁵ (the 100 Hz section), which left the LMIs of the
+/// augmented plant badly scaled (Clarabel's `NumericalError` at its first iteration on the
+/// quarter car). A diagonal similarity T = diag(√W_ii), W the filter's controllability
+/// Gramian, gives every state unit variance under white noise; the transfer function is
+/// the same.
+fn balanced_wk() -> Result<StateSpace, RobustError> {
+    let (a, b, c, d) = Weighting::wk().state_space();
+    let gramian = crate::control::riccati::lyapunov(&a.transpose(), &(&b * b.transpose()))
+        .map_err(|e| SynthesisError::Reconstruction(format!("W_k's Gramian: {e}")))?;
+    let t = DVector::from_fn(a.nrows(), |i, _| {
+        gramian[(i, i)].max(f64::MIN_POSITIVE).sqrt()
+    });
+    let (tm, ti) = (
+        DMatrix::from_diagonal(&t),
+        DMatrix::from_diagonal(&t.map(|v| 1.0 / v)),
+    );
+    Ok(StateSpace::new(
+        &ti * a * &tm,
+        &ti * b,
+        c * &tm,
+        DMatrix::from_element(1, 1, d),
+    )?)
+}
+
+/// The name of a vertex: its parameter values and failed actuators.
+fn vertex_name(
+    values: &[(String, f64)],
+    failed: &[usize],
+    controls: &[String],
+    effectiveness: f64,
+) -> String {
+    let mut parts: Vec<String> = values.iter().map(|(n, v)| format!("{n} = {v}")).collect();
+    if failed.is_empty() {
+        if parts.is_empty() {
+            parts.push("nominal".into());
+        }
+    } else {
+        let names: Vec<&str> = failed.iter().map(|&a| controls[a].as_str()).collect();
+        parts.push(if effectiveness > 0.0 {
+            format!("{} at {} %", names.join(", "), 100.0 * effectiveness)
+        } else {
+            format!("{} failed", names.join(", "))
+        });
+    }
+    parts.join(", ")
+}
+
+/// The bump's settings and its w(t) samples, with the energy of the input the simulator
+/// feeds (module docs, "The energy bound").
+fn scenario_input(
+    spec: &Spec,
+    d: &Derivation,
+    kind: Option<ScenarioKind>,
+) -> Result<(DMatrix<f64>, f64, f64), RobustError> {
+    let mut settings = ScenarioSettings::from_spec(spec, &d.model)
+        .map_err(ModelError::from)
+        .map_err(|source| RobustError::Model {
+            at: "the scenario of [simulation]".into(),
+            source,
+        })?;
+    if let Some(kind) = kind {
+        settings.kind = kind;
+    }
+    let excitation = settings.excitation()?;
+    let grid = settings.grid()?;
+    let mapping = input_mapping(&d.model, &settings, d.state_space.includes_rates)?;
+    let w = disturbance_input(&excitation, &mapping, &grid);
+    let h = grid.step;
+    let energy = (0..w.nrows().saturating_sub(1))
+        .map(|k| w.row(k).norm_squared() * h)
+        .sum();
+    Ok((w, h, energy))
+}
+
+/// Peaks of each limited output of a closed loop ẋ = (A + B₂K)x + B₁w driven by samples `w`
+/// held over each step of `h` (the simulator's exact discretization), from rest.
+fn simulated_peaks(
+    plant: &GeneralizedPlant,
+    k: &DMatrix<f64>,
+    peaks: &[PeakLimit],
+    w: &DMatrix<f64>,
+    h: f64,
+) -> Result<Vec<f64>, RobustError> {
+    let cl = plant.closed_loop(k)?;
+    let (phi, gamma) = discretize(cl.a(), cl.b(), h);
+    let rows: Vec<DMatrix<f64>> = peaks.iter().map(|p| &p.c + &p.d * k).collect();
+    let mut x = DVector::zeros(plant.nstates());
+    let mut out = vec![0.0f64; peaks.len()];
+    for step in 0..w.nrows() {
+        for (o, r) in out.iter_mut().zip(&rows) {
+            *o = o.max((r * &x)[(0, 0)].abs());
+        }
+        let wk = w.row(step).transpose();
+        x = &phi * &x + &gamma * wk;
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(SimError::Diverged(step as f64 * h).into());
+        }
+    }
+    Ok(out)
+}
+
+/// Designs, verifies and reports the robust state feedback of the spec's `[synthesis.robust]`
+/// on the nominal derivation `nominal` of `spec` (module docs).
+pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, RobustError> {
+    let robust = nominal
+        .synthesis
+        .robust
+        .as_ref()
+        .ok_or(RobustError::NotDeclared)?;
+    let mut settings = nominal.synthesis.clone();
+    settings
+        .output_weights
+        .extend(robust.output_weights.iter().map(|(k, v)| (k.clone(), *v)));
+    let recipe = Recipe { settings, robust };
+    let controls = &nominal.state_space.control_names;
+    let may_fail: Vec<usize> = robust.faults.as_ref().map_or_else(Vec::new, |f| {
+        f.may_fail
+            .iter()
+            .filter_map(|n| controls.iter().position(|c| c == n))
+            .collect()
+    });
+    let modes = fault_modes(&may_fail, robust.faults.as_ref().map_or(0, |f| f.at_once));
+    let effectiveness = robust.faults.as_ref().map_or(0.0, |f| f.effectiveness);
+    let derive = |values: &Vec<(String, f64)>| {
+        derive_with_parameters(spec, nominal, values).map_err(|source| RobustError::Model {
+            at: values
+                .iter()
+                .map(|(n, v)| format!("{n} = {v}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            source,
+        })
+    };
+
+    let (bump_w, h, bump_energy) = scenario_input(spec, nominal, Some(ScenarioKind::Bump))?;
+    let (energy, energy_source) = match robust.energy {
+        Some(EnergyBound::Value(e)) => (e, "`energy` of [synthesis.robust]".to_string()),
+        Some(EnergyBound::Of(_)) => (bump_energy, "the bump's w(t)".to_string()),
+        // Without limits the bound is not used; the bump's energy is reported with it.
+        None => (bump_energy, "the bump's w(t) (no limits)".to_string()),
+    };
+    if !(energy.is_finite() && energy > 0.0) {
+        return Err(RobustError::Setting {
+            setting: Setting::RobustEnergy,
+            message: format!(
+                "the bump's disturbance energy is {energy:e}; expected > 0 (the bump drives no \
+                 disturbance of the model): set `energy` in [synthesis.robust]"
+            ),
+        });
+    }
+    let scenario = crate::sim::scenario::ScenarioSettings::from_spec(spec, &nominal.model)
+        .map_err(ModelError::from)
+        .map_err(|source| RobustError::Model {
+            at: "the scenario of [simulation]".into(),
+            source,
+        })?;
+    let road = match scenario.kind {
+        ScenarioKind::Iso8608(_) => {
+            Some((scenario.kind.label(), scenario_input(spec, nominal, None)?))
+        }
+        _ => None,
+    };
+
+    // The vertices: corners × fault modes.
+    let mut vertices = Vec::new();
+    let mut states = Vec::new();
+    for values in corners(&robust.parameters) {
+        let d = if values.is_empty() {
+            nominal.clone()
+        } else {
+            derive(&values)?
+        };
+        for mode in &modes {
+            let built = recipe.vertex(&d, mode)?;
+            states = built.states;
+            vertices.push(Vertex {
+                name: vertex_name(&values, mode, controls, effectiveness),
+                plant: built.plant,
+                peaks: built.peaks,
+            });
+        }
+    }
+    let started = std::time::Instant::now();
+    let design = robust_state_feedback(
+        &vertices,
+        &RobustOptions {
+            disturbance_energy: (!robust.limits.is_empty()).then_some(energy),
+            decay_rate: recipe.settings.decay_rate,
+            ..RobustOptions::default()
+        },
+    )?;
+    let solve_time = started.elapsed().as_secs_f64();
+
+    // In time, at every vertex.
+    let mut reports = Vec::with_capacity(vertices.len());
+    for (v, check) in vertices.iter().zip(&design.vertices) {
+        let bump = simulated_peaks(&v.plant, &design.k, &v.peaks, &bump_w, h)?;
+        let road_peaks = match &road {
+            Some((_, (w, h, _))) => Some(simulated_peaks(&v.plant, &design.k, &v.peaks, w, *h)?),
+            None => None,
+        };
+        let mut limits = Vec::with_capacity(v.peaks.len());
+        for (i, (p, c)) in v.peaks.iter().zip(&check.peaks).enumerate() {
+            // On the bump, within the bound, the guarantee holds (to the simulation's
+            // rounding): a peak above the limit is a broken promise.
+            if bump_energy <= energy && bump[i] > p.limit {
+                return Err(RobustError::Promise {
+                    setting: Setting::RobustLimit(i),
+                    message: format!(
+                        "at vertex `{}`, {} reaches {:.6e} on the bump, above its limit {}",
+                        v.name, p.name, bump[i], p.limit
+                    ),
+                });
+            }
+            limits.push(LimitCheck {
+                name: p.name.clone(),
+                limit: p.limit,
+                guaranteed: c.worst_peak,
+                bump_peak: bump[i],
+                road_peak: road_peaks.as_ref().map(|r| r[i]),
+            });
+        }
+        reports.push(VertexReport {
+            name: v.name.clone(),
+            closed_loop_norm: check.closed_loop_norm,
+            passive_norm: hinf_norm(&v.plant.open_loop())?.value,
+            max_real: check.max_real,
+            limits,
+        });
+    }
+
+    // Inside the box.
+    let mut interior = InteriorCheck {
+        plants: 0,
+        worst_norm: None,
+        worst_limit_ratio: None,
+    };
+    let is_corner = |values: &[(String, f64)]| {
+        values
+            .iter()
+            .zip(&robust.parameters)
+            .all(|((_, v), (_, min, max))| v == min || v == max)
+    };
+    for values in grid(&robust.parameters, &[0.0, 0.5, 1.0]) {
+        if is_corner(&values) {
+            continue;
+        }
+        let d = derive(&values)?;
+        for mode in &modes {
+            let built = recipe.vertex(&d, mode)?;
+            let name = vertex_name(&values, mode, controls, effectiveness);
+            let cl = built.plant.closed_loop(&design.k)?;
+            let norm = hinf_norm(&cl)?.value;
+            interior.plants += 1;
+            if interior.worst_norm.as_ref().is_none_or(|(w, _)| norm > *w) {
+                interior.worst_norm = Some((norm, name.clone()));
+            }
+            if norm > design.gamma {
+                return Err(RobustError::Promise {
+                    setting: Setting::Robust,
+                    message: format!(
+                        "inside the parameter box, at `{name}`, ‖T_zw‖∞ = {norm:.6e} exceeds \
+                         the level γ = {:.6e} guaranteed at the corners (the model is not \
+                         affine in the parameters there); expected a smaller box",
+                        design.gamma
+                    ),
+                });
+            }
+            for (i, p) in built.peaks.iter().enumerate() {
+                let peak = worst_case_peak(cl.a(), cl.b(), &(&p.c + &p.d * &design.k), energy)
+                    .map_err(RobustError::Design)?;
+                let ratio = peak / p.limit;
+                if interior
+                    .worst_limit_ratio
+                    .as_ref()
+                    .is_none_or(|(w, _)| ratio > *w)
+                {
+                    interior.worst_limit_ratio = Some((ratio, format!("{}, {name}", p.name)));
+                }
+                if ratio > 1.0 {
+                    return Err(RobustError::Promise {
+                        setting: Setting::RobustLimit(i),
+                        message: format!(
+                            "inside the parameter box, at `{name}`, {} reaches {peak:.6e} for \
+                             a disturbance of energy {energy:e}, above its limit {}",
+                            p.name, p.limit
+                        ),
+                    });
+                }
+            }
+        }
+    }
+
+    Ok(RobustResult {
+        design,
+        states,
+        energy,
+        energy_source,
+        bump_energy,
+        road: road.map(|(label, _)| label),
+        vertices: reports,
+        interior,
+        solve_time,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn corners_vary_the_first_parameter_slowest() {
+        let b = vec![("a".to_string(), 1.0, 2.0), ("b".to_string(), 10.0, 20.0)];
+        let c = corners(&b);
+        let values: Vec<Vec<f64>> = c
+            .iter()
+            .map(|p| p.iter().map(|(_, v)| *v).collect())
+            .collect();
+        assert_eq!(
+            values,
+            vec![
+                vec![1.0, 10.0],
+                vec![1.0, 20.0],
+                vec![2.0, 10.0],
+                vec![2.0, 20.0]
+            ]
+        );
+        assert_eq!(grid(&b, &[0.0, 0.5, 1.0]).len(), 9);
+        assert_eq!(corners(&[]), vec![Vec::<(String, f64)>::new()]);
+    }
+}
