@@ -361,7 +361,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             sweep,
             operating_point,
         } => {
-            let derivation = derive_at(&spec, operating_point.as_deref())?;
+            let loaded = spec::load(&spec)?;
+            let derivation = Derivation::at_operating_point(&loaded, operating_point.as_deref())?;
             let formulation = Formulation::from(formulation);
             let failed = |e: SynthError| synthesis_failure(&spec, &derivation, &[&e]);
             let model = derivation.model.name.clone();
@@ -375,16 +376,35 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 return Ok(());
             }
             let result = crate::synthesis::synthesize(&derivation, formulation).map_err(failed)?;
-            print_out(&synth::synthesis_text(&model, &result))?;
+            // The robust design is built on the realizable formulation's plant: shown with it.
+            let robust = (formulation == Formulation::Realizable
+                && derivation.synthesis.robust.is_some())
+            .then(|| crate::synthesis::robust_design(&loaded, &derivation));
+            let mut text = synth::synthesis_text(&model, &result);
+            if let Some(robust) = &robust {
+                text.push_str(&synth::robust_text(robust));
+            }
+            print_out(&text)?;
             if let Some(path) = json {
-                output::write_json(&path, &synth::synthesis_json(&model, &result))?;
+                let mut document = synth::synthesis_json(&model, &result);
+                if let Some(robust) = &robust {
+                    document["robust"] = synth::robust_json(robust);
+                }
+                output::write_json(&path, &document)?;
             }
             // The designs that worked are reported and exported; a failed one ends the
             // command with its reason (exit 2 when the input explains it, else 1).
-            match result.failures().as_slice() {
-                [] => Ok(()),
-                failures => Err(synthesis_failure(&spec, &derivation, failures)),
+            let mut failure = match result.failures().as_slice() {
+                [] => None,
+                failures => Some(synthesis_failure(&spec, &derivation, failures)),
+            };
+            if let Some(Err(e)) = &robust {
+                failure = Some(merge_failures(
+                    failure,
+                    robust_failure(&spec, &derivation, e),
+                ));
             }
+            failure.map_or(Ok(()), Err)
         }
         Command::Generate {
             spec,
@@ -551,6 +571,39 @@ pub fn generation_controllers(
         output_feedback,
         failures,
     })
+}
+
+/// A robust design's failure as the user reads it: located at the `[synthesis.robust]`
+/// setting it blames; exit code 2 when the spec explains it.
+fn robust_failure(
+    spec: &Path,
+    derivation: &Derivation,
+    e: &crate::synthesis::RobustError,
+) -> CliError {
+    let located = match e
+        .blames()
+        .and_then(|s| derivation.synthesis.locations.of(&s))
+    {
+        Some(location) => format!("error: {location}: robust state feedback: {e}"),
+        None => format!("error: {}: robust state feedback: {e}", spec.display()),
+    };
+    if e.is_input_error() {
+        CliError::Input(located)
+    } else {
+        CliError::Internal(located.trim_start_matches("error: ").to_string())
+    }
+}
+
+/// Two failures of one command as one: both messages, exit 2 only if both are input errors.
+fn merge_failures(first: Option<CliError>, second: CliError) -> CliError {
+    match (first, second) {
+        (None, second) => second,
+        (Some(CliError::Input(a)), CliError::Input(b)) => CliError::Input(format!("{a}\n{b}")),
+        (Some(a), b) => {
+            let text = |e: CliError| e.to_string().trim_start_matches("error: ").to_string();
+            CliError::Internal(format!("{}\nerror: {}", text(a), text(b)))
+        }
+    }
 }
 
 /// Sample time of the generated discrete output-feedback controller when none is given, s.

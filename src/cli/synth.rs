@@ -22,6 +22,9 @@
 //! A design that failed is `{ "error": "why" }` in place of its object (each design succeeds or
 //! fails on its own).
 //!
+//! With a `[synthesis.robust]` (and the realizable formulation) the document also has
+//! `"robust"`, see [`robust_json`].
+//!
 //! `--sweep` writes `{ "model", "formulation", "passive_hinf", "free": {…}, "sweep": [ {
 //! "gain_bound", "gamma", "verified_hinf", "gain_norm", "max_abs_gain" } | { "gain_bound",
 //! "error" } ] }`.
@@ -31,7 +34,7 @@ use serde_json::{Value, json};
 use std::fmt::Write;
 
 use crate::control::DesignMethod;
-use crate::synthesis::{SolverInfo, SweepPoint, Synthesis};
+use crate::synthesis::{RobustError, RobustResult, SolverInfo, SweepPoint, Synthesis};
 
 /// A matrix as an array of rows.
 pub fn rows(m: &DMatrix<f64>) -> Value {
@@ -423,5 +426,155 @@ pub fn sweep_json(h: &SweepHeader<'_>, points: &[SweepPoint]) -> Value {
             }),
             Err(e) => json!({ "gain_bound": number(p.bound), "error": e }),
         }).collect::<Vec<_>>(),
+    })
+}
+
+/// The terminal report of a robust design (or why it failed): γ at every vertex, each
+/// limit's guaranteed and simulated peaks with pass/fail, and the check inside the box.
+pub fn robust_text(result: &Result<RobustResult, RobustError>) -> String {
+    let mut out = String::new();
+    let r = match result {
+        Err(e) => {
+            let _ = writeln!(out, "\nrobust state feedback: FAILED: {e}");
+            return out;
+        }
+        Ok(r) => r,
+    };
+    let d = &r.design;
+    let _ = writeln!(
+        out,
+        "\nrobust state feedback u = Kx ([synthesis.robust]: {} vertices; K on {} states, the \
+         model's and the weights' filters')",
+        r.vertices.len(),
+        r.states.len()
+    );
+    let _ = writeln!(
+        out,
+        "  γ (guaranteed at every vertex)  {:.4e}{}",
+        d.gamma,
+        backed_off(d.gamma, d.gamma_reached)
+    );
+    let _ = writeln!(
+        out,
+        "  ‖K‖₂ {:.4e}; solver {} iterations, {:.3} s",
+        d.gain_norm, d.iterations, r.solve_time
+    );
+    let _ = writeln!(
+        out,
+        "  disturbance energy E = {:.4e} ({}); the bump's w(t) has {:.4e}",
+        r.energy, r.energy_source, r.bump_energy
+    );
+    let _ = writeln!(
+        out,
+        "  {:<44} {:>12} {:>12} {:>12}",
+        "vertex", "‖T_zw‖∞", "passive", "max Re λ"
+    );
+    for v in &r.vertices {
+        let _ = writeln!(
+            out,
+            "  {:<44} {:>12.4e} {:>12.4e} {:>12.4e}",
+            v.name, v.closed_loop_norm, v.passive_norm, v.max_real
+        );
+    }
+    let limits = r.vertices.first().map_or(0, |v| v.limits.len());
+    if limits > 0 {
+        let road = r
+            .road
+            .as_deref()
+            .map_or(String::new(), |road| format!("  {road} (reported)"));
+        let _ = writeln!(
+            out,
+            "  limits (guaranteed: worst case over ∫wᵀw ≤ E; simulated: the bump){road}"
+        );
+        for i in 0..limits {
+            let first = &r.vertices[0].limits[i];
+            let _ = writeln!(out, "    {}  ≤ {}", first.name, first.limit);
+            for v in &r.vertices {
+                let l = &v.limits[i];
+                let pass = l.passes(r.energy, r.bump_energy);
+                let road = l
+                    .road_peak
+                    .map_or(String::new(), |p| format!("   road {p:.4e}"));
+                let _ = writeln!(
+                    out,
+                    "      {:<42} guaranteed {:.4e}   bump {:.4e}   {}{road}",
+                    v.name,
+                    l.guaranteed,
+                    l.bump_peak,
+                    if pass { "pass" } else { "FAIL" }
+                );
+            }
+        }
+        if r.bump_energy > r.energy {
+            let _ = writeln!(
+                out,
+                "    (the bump's energy exceeds E: its peaks are outside the guarantee)"
+            );
+        }
+    }
+    let i = &r.interior;
+    if i.plants > 0 {
+        let _ = writeln!(
+            out,
+            "  inside the box: {} plants (3^k grid × fault modes), largest ‖T_zw‖∞ {}{}",
+            i.plants,
+            i.worst_norm
+                .as_ref()
+                .map_or(String::new(), |(n, at)| format!("{n:.4e} at {at}")),
+            i.worst_limit_ratio
+                .as_ref()
+                .map_or(String::new(), |(q, at)| format!(
+                    "; largest worst-case peak {:.1} % of its limit ({at})",
+                    100.0 * q
+                ))
+        );
+    }
+    out
+}
+
+/// The JSON of a robust design: `{ "gamma", "gamma_reached", "K", "gain_norm", "states",
+/// "energy", "energy_source", "bump_energy", "road", "vertices": [ { "name",
+/// "verified_hinf", "passive_hinf", "max_real_eig", "limits": [ { "name", "limit",
+/// "guaranteed_peak", "bump_peak", "road_peak", "pass" } ] } ], "interior": { "plants",
+/// "worst_hinf", "worst_hinf_at", "worst_limit_ratio", "worst_limit_at" }, "solver": {
+/// "iterations", "solve_time" } }`, or `{ "error" }`.
+pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
+    let r = match result {
+        Err(e) => return json!({ "error": e.to_string() }),
+        Ok(r) => r,
+    };
+    let d = &r.design;
+    json!({
+        "gamma": number(d.gamma),
+        "gamma_reached": number(d.gamma_reached),
+        "K": rows(&d.k),
+        "gain_norm": number(d.gain_norm),
+        "states": r.states,
+        "energy": number(r.energy),
+        "energy_source": r.energy_source,
+        "bump_energy": number(r.bump_energy),
+        "road": r.road,
+        "vertices": r.vertices.iter().map(|v| json!({
+            "name": v.name,
+            "verified_hinf": number(v.closed_loop_norm),
+            "passive_hinf": number(v.passive_norm),
+            "max_real_eig": number(v.max_real),
+            "limits": v.limits.iter().map(|l| json!({
+                "name": l.name,
+                "limit": number(l.limit),
+                "guaranteed_peak": number(l.guaranteed),
+                "bump_peak": number(l.bump_peak),
+                "road_peak": l.road_peak.map_or(Value::Null, number),
+                "pass": l.passes(r.energy, r.bump_energy),
+            })).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "interior": {
+            "plants": r.interior.plants,
+            "worst_hinf": r.interior.worst_norm.as_ref().map_or(Value::Null, |(n, _)| number(*n)),
+            "worst_hinf_at": r.interior.worst_norm.as_ref().map(|(_, at)| at),
+            "worst_limit_ratio": r.interior.worst_limit_ratio.as_ref().map_or(Value::Null, |(q, _)| number(*q)),
+            "worst_limit_at": r.interior.worst_limit_ratio.as_ref().map(|(_, at)| at),
+        },
+        "solver": { "iterations": d.iterations, "solve_time": number(r.solve_time) },
     })
 }
