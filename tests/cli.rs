@@ -514,3 +514,50 @@ fn the_wheelbase_is_an_expression_within_the_budgets() {
         }
     }
 }
+
+/// `synth` on a spec with `[synthesis.robust]` shows the robust design after the others, in
+/// the text and in `--json`; a robust design that breaks a rule of the model fails the
+/// command with exit 2 at the setting it blames.
+#[test]
+fn synth_shows_the_robust_design_of_the_spec() {
+    let dir = std::env::temp_dir().join(format!("ridegen-cli-robust-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("synth.json");
+    let out = ridegen(&[
+        "synth",
+        "specs/quarter_car.toml",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.contains("robust state feedback u = Kx"), "{text}");
+    assert!(text.contains("travel of suspension  ≤ 0.25"), "{text}");
+    let robust = &read_json(&json)["robust"];
+    let vertices = robust["vertices"].as_array().unwrap();
+    assert_eq!(vertices.len(), 4);
+    for v in vertices {
+        assert!(v["verified_hinf"].as_f64().unwrap() <= robust["gamma"].as_f64().unwrap());
+        for l in v["limits"].as_array().unwrap() {
+            assert_eq!(l["pass"], Value::Bool(true), "{l}");
+        }
+    }
+    // A limit on the tyre deflection, which the road height reaches directly.
+    let spec = std::fs::read_to_string("specs/quarter_car.toml").unwrap();
+    let bad = dir.join("tyre_limit.toml");
+    let changed = spec.replacen("travel = \"suspension\"", "output = \"tyre_defl\"", 1);
+    std::fs::write(&bad, &changed).unwrap();
+    let out = ridegen(&["synth", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let line = changed
+        .lines()
+        .position(|l| l == "output = \"tyre_defl\"")
+        .unwrap()
+        + 1;
+    assert!(
+        stderr(&out).contains(&format!("tyre_limit.toml:{line}:")),
+        "{}",
+        stderr(&out)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
