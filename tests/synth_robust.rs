@@ -15,6 +15,7 @@ use ridegen::synthesis::{Formulation, generalized_plant, robust_design};
 use std::path::Path;
 
 mod common;
+mod spec_fixtures;
 use common::with_parameter;
 
 const SPEC: &str = "specs/full_car_8dof_seat.toml";
@@ -206,8 +207,8 @@ fn check_promises(
                     limit.name
                 );
                 assert!(
-                    (simulated - limit.bump_peak).abs() <= 1e-6 * simulated.max(1e-12),
-                    "{}: {} simulated {simulated} here, {} reported",
+                    (simulated - limit.bump_peak.unwrap()).abs() <= 1e-6 * simulated.max(1e-12),
+                    "{}: {} simulated {simulated} here, {:?} reported",
                     report.name,
                     limit.name,
                     limit.bump_peak
@@ -226,7 +227,7 @@ fn the_quarter_cars_robust_design_keeps_every_promise() {
     let (spec, d) = load(QUARTER, &text);
     let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(result.vertices.len(), 4);
-    assert_eq!(result.bump_energy, result.energy);
+    assert_eq!(result.bump_energy, Some(result.energy));
     // x = [z_s, z_u, ż_s, ż_u]: the travel is z_s − z_u.
     let corners = [vec![("m_s", 250.0)], vec![("m_s", 400.0)]];
     check_promises(QUARTER, &text, &result, &corners, &[0], 0.5, (0, 1), 0);
@@ -297,8 +298,8 @@ fn the_8dof_cars_robust_design_keeps_every_promise() {
             assert!(
                 force <= limit.limit
                     && force <= limit.guaranteed * (1.0 + 1e-6)
-                    && (force - limit.bump_peak).abs() <= 1e-6 * force,
-                "{}: {} simulated {force}, reported {}, guaranteed {}",
+                    && (force - limit.bump_peak.unwrap()).abs() <= 1e-6 * force,
+                "{}: {} simulated {force}, reported {:?}, guaranteed {}",
                 report.name,
                 limit.name,
                 limit.bump_peak,
@@ -433,4 +434,88 @@ fn signals_the_road_reaches_directly_are_refused() {
         .unwrap()
         + 1;
     assert!(at.contains(&format!(":{line}:")), "{at}");
+}
+
+/// A model that is no car (a pendulum: its disturbance is a torque, which the bump does not
+/// drive): the design needs its energy as a number, has no bump check, and keeps its limit
+/// on the control torque at both corners of its mass range, by the Gramian recomputed here.
+#[test]
+fn a_model_without_road_inputs_gets_a_robust_design_on_a_declared_energy() {
+    let text = spec_fixtures::pendulum()
+        + r#"
+[[performance_outputs]]
+name = "angle"
+expr = "th"
+unit = "rad"
+
+[synthesis.control_weights]
+u = 0.1
+
+[synthesis.robust]
+energy = 0.5
+
+[synthesis.robust.parameters]
+m = [0.8, 1.5]
+
+[[synthesis.robust.limits]]
+control = "u"
+limit = 2.0
+"#;
+    let (spec, d) = load("pendulum.toml", &text);
+    let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(result.bump_energy, None);
+    assert_eq!(result.vertices.len(), 2);
+    for (v, m) in result.vertices.iter().zip([0.8, 1.5]) {
+        let (_, corner) = load("pendulum.toml", &with_parameter(&text, "m", m));
+        let plant = robust_plant(&corner, &[], 0.0);
+        let cl = plant.closed_loop(&result.design.k).unwrap();
+        assert!(hinf_norm(&cl).unwrap().value <= result.design.gamma);
+        // sup |u| = √(E · K W Kᵀ), W the Gramian: A_cl W + W A_clᵀ + B₁B₁ᵀ = 0, solved here
+        // by the Kronecker form.
+        let n = cl.a().nrows();
+        let eye = DMatrix::<f64>::identity(n, n);
+        let kron = eye.kronecker(cl.a()) + cl.a().kronecker(&eye);
+        let rhs = -(plant.b1() * plant.b1().transpose());
+        let w = kron
+            .lu()
+            .solve(&nalgebra::DVector::from_column_slice(rhs.as_slice()))
+            .unwrap();
+        let w = DMatrix::from_column_slice(n, n, w.as_slice());
+        let k = &result.design.k;
+        let peak = (0.5 * (k * w * k.transpose())[(0, 0)]).sqrt();
+        let limit = &v.limits[0];
+        assert!(peak <= 2.0, "{}: {peak}", v.name);
+        assert!(
+            (peak - limit.guaranteed).abs() <= 1e-6 * peak,
+            "{}: {peak} here, {} reported",
+            v.name,
+            limit.guaranteed
+        );
+        assert_eq!(limit.bump_peak, None);
+    }
+}
+
+/// W_k on the quarter car's body acceleration: the gain feeds back the filter's eight states
+/// too, and every promise of the spec still holds at every vertex.
+#[test]
+fn a_wk_weighted_output_adds_the_filter_to_the_design() {
+    let text = std::fs::read_to_string(QUARTER).unwrap().replacen(
+        "energy_from = \"bump\"",
+        "energy_from = \"bump\"\nwk = [\"body_acc\"]",
+        1,
+    );
+    let (spec, d) = load(QUARTER, &text);
+    let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(result.design.k.shape(), (1, 12));
+    assert_eq!(result.states.len(), 12);
+    for v in &result.vertices {
+        assert!(v.closed_loop_norm <= result.design.gamma);
+        for l in &v.limits {
+            assert!(
+                l.passes(result.energy, result.bump_energy),
+                "{}: {l:?}",
+                v.name
+            );
+        }
+    }
 }

@@ -461,8 +461,13 @@ pub fn robust_text(result: &Result<RobustResult, RobustError>) -> String {
     );
     let _ = writeln!(
         out,
-        "  disturbance energy E = {:.4e} ({}); the bump's w(t) has {:.4e}",
-        r.energy, r.energy_source, r.bump_energy
+        "  disturbance energy E = {:.4e} ({}); the bump's w(t) has {}",
+        r.energy,
+        r.energy_source,
+        r.bump_energy.map_or(
+            "none (it drives no input of the model)".to_string(),
+            |e| format!("{e:.4e}")
+        )
     );
     let _ = writeln!(
         out,
@@ -497,15 +502,15 @@ pub fn robust_text(result: &Result<RobustResult, RobustError>) -> String {
                     .map_or(String::new(), |p| format!("   road {p:.4e}"));
                 let _ = writeln!(
                     out,
-                    "      {:<42} guaranteed {:.4e}   bump {:.4e}   {}{road}",
+                    "      {:<42} guaranteed {:.4e}   bump {}   {}{road}",
                     v.name,
                     l.guaranteed,
-                    l.bump_peak,
+                    l.bump_peak.map_or("–".to_string(), |p| format!("{p:.4e}")),
                     if pass { "pass" } else { "FAIL" }
                 );
             }
         }
-        if r.bump_energy > r.energy {
+        if r.bump_energy.is_some_and(|e| e > r.energy) {
             let _ = writeln!(
                 out,
                 "    (the bump's energy exceeds E: its peaks are outside the guarantee)"
@@ -552,7 +557,7 @@ pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
         "states": r.states,
         "energy": number(r.energy),
         "energy_source": r.energy_source,
-        "bump_energy": number(r.bump_energy),
+        "bump_energy": r.bump_energy.map_or(Value::Null, number),
         "road": r.road,
         "vertices": r.vertices.iter().map(|v| json!({
             "name": v.name,
@@ -563,7 +568,7 @@ pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
                 "name": l.name,
                 "limit": number(l.limit),
                 "guaranteed_peak": number(l.guaranteed),
-                "bump_peak": number(l.bump_peak),
+                "bump_peak": l.bump_peak.map_or(Value::Null, number),
                 "road_peak": l.road_peak.map_or(Value::Null, number),
                 "pass": l.passes(r.energy, r.bump_energy),
             })).collect::<Vec<_>>(),

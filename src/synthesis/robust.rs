@@ -162,8 +162,8 @@ pub struct LimitCheck {
     pub limit: f64,
     /// The exact worst case over every disturbance of energy at most the bound.
     pub guaranteed: f64,
-    /// The peak simulated on the bump.
-    pub bump_peak: f64,
+    /// The peak simulated on the bump (`None` if the bump drives no input of the model).
+    pub bump_peak: Option<f64>,
     /// The peak simulated on the spec's road scenario, if it declares one.
     pub road_peak: Option<f64>,
 }
@@ -171,8 +171,12 @@ pub struct LimitCheck {
 impl LimitCheck {
     /// Whether the limit holds: its guarantee, and on the bump when the bump is within the
     /// energy bound `energy` (`bump_energy` its own).
-    pub fn passes(&self, energy: f64, bump_energy: f64) -> bool {
-        self.guaranteed <= self.limit && (bump_energy > energy || self.bump_peak <= self.limit)
+    pub fn passes(&self, energy: f64, bump_energy: Option<f64>) -> bool {
+        let on_bump = match (self.bump_peak, bump_energy) {
+            (Some(peak), Some(e)) if e <= energy => peak <= self.limit,
+            _ => true,
+        };
+        self.guaranteed <= self.limit && on_bump
     }
 }
 
@@ -213,8 +217,8 @@ pub struct RobustResult {
     pub energy: f64,
     /// Where E comes from (`energy` or the scenario).
     pub energy_source: String,
-    /// The energy of the bump's w(t).
-    pub bump_energy: f64,
+    /// The energy of the bump's w(t) (`None` if the bump drives no input of the model).
+    pub bump_energy: Option<f64>,
     /// The road scenario the road peaks are of, if any.
     pub road: Option<String>,
     /// Every vertex.
@@ -608,14 +612,21 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         })
     };
 
-    let (bump_w, h, bump_energy) = scenario_input(spec, nominal, Some(ScenarioKind::Bump))?;
+    let bump = match scenario_input(spec, nominal, Some(ScenarioKind::Bump)) {
+        Ok(bump) => Some(bump),
+        // A model the bump drives nothing of (no road input) has no check on it; its bound,
+        // if it needs one, is a number.
+        Err(RobustError::Sim(_)) if !matches!(robust.energy, Some(EnergyBound::Of(_))) => None,
+        Err(e) => return Err(e),
+    };
+    let bump_energy = bump.as_ref().map(|(_, _, e)| *e);
     let (energy, energy_source) = match robust.energy {
         Some(EnergyBound::Value(e)) => (e, "`energy` of [synthesis.robust]".to_string()),
-        Some(EnergyBound::Of(_)) => (bump_energy, "the bump's w(t)".to_string()),
-        // Without limits the bound is not used; the bump's energy is reported with it.
-        None => (bump_energy, "the bump's w(t) (no limits)".to_string()),
+        Some(EnergyBound::Of(_)) => (bump_energy.unwrap_or(0.0), "the bump's w(t)".to_string()),
+        // Without limits the bound is not used.
+        None => (bump_energy.unwrap_or(0.0), "unused: no limits".to_string()),
     };
-    if !(energy.is_finite() && energy > 0.0) {
+    if !robust.limits.is_empty() && !(energy.is_finite() && energy > 0.0) {
         return Err(RobustError::Setting {
             setting: Setting::RobustEnergy,
             message: format!(
@@ -670,7 +681,10 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
     // In time, at every vertex.
     let mut reports = Vec::with_capacity(vertices.len());
     for (v, check) in vertices.iter().zip(&design.vertices) {
-        let bump = simulated_peaks(&v.plant, &design.k, &v.peaks, &bump_w, h)?;
+        let bump_peaks = match &bump {
+            Some((w, h, _)) => Some(simulated_peaks(&v.plant, &design.k, &v.peaks, w, *h)?),
+            None => None,
+        };
         let road_peaks = match &road {
             Some((_, (w, h, _))) => Some(simulated_peaks(&v.plant, &design.k, &v.peaks, w, *h)?),
             None => None,
@@ -679,12 +693,16 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         for (i, (p, c)) in v.peaks.iter().zip(&check.peaks).enumerate() {
             // On the bump, within the bound, the guarantee holds (to the simulation's
             // rounding): a peak above the limit is a broken promise.
-            if bump_energy <= energy && bump[i] > p.limit {
+            let bump_peak = bump_peaks.as_ref().map(|b| b[i]);
+            if let (Some(peak), Some(bump_energy)) = (bump_peak, bump_energy)
+                && bump_energy <= energy
+                && peak > p.limit
+            {
                 return Err(RobustError::Promise {
                     setting: Setting::RobustLimit(i),
                     message: format!(
-                        "at vertex `{}`, {} reaches {:.6e} on the bump, above its limit {}",
-                        v.name, p.name, bump[i], p.limit
+                        "at vertex `{}`, {} reaches {peak:.6e} on the bump, above its limit {}",
+                        v.name, p.name, p.limit
                     ),
                 });
             }
@@ -692,7 +710,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
                 name: p.name.clone(),
                 limit: p.limit,
                 guaranteed: c.worst_peak,
-                bump_peak: bump[i],
+                bump_peak,
                 road_peak: road_peaks.as_ref().map(|r| r[i]),
             });
         }
