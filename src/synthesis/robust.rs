@@ -265,9 +265,16 @@ fn grid(box_: &[(String, f64, f64)], fractions: &[f64]) -> Vec<Vec<(String, f64)
         points = points
             .into_iter()
             .flat_map(|p| {
-                fractions.iter().map(move |f| {
+                fractions.iter().map(move |&f| {
                     let mut q: Vec<(String, f64)> = p.clone();
-                    q.push((name.clone(), min + f * (max - min)));
+                    // The ends exactly (min + 1·(max − min) may round off max): corners are
+                    // told from interior points by equality.
+                    let value = match f {
+                        0.0 => *min,
+                        1.0 => *max,
+                        _ => min + f * (max - min),
+                    };
+                    q.push((name.clone(), value));
                     q
                 })
             })
@@ -821,5 +828,12 @@ mod tests {
         );
         assert_eq!(grid(&b, &[0.0, 0.5, 1.0]).len(), 9);
         assert_eq!(corners(&[]), vec![Vec::<(String, f64)>::new()]);
+        // 0.1 + (0.7 − 0.1) rounds to 0.7000000000000001: the corner is 0.7 itself.
+        let c = corners(&[("m".to_string(), 0.1, 0.7)]);
+        assert_eq!(c[1][0].1, 0.7);
+        assert_eq!(
+            grid(&[("m".to_string(), 0.1, 0.7)], &[0.0, 0.5, 1.0]).len(),
+            3
+        );
     }
 }

@@ -209,7 +209,8 @@ impl SynthError {
                 SynthesisError::RequirementNotMet { requirement, .. } => match requirement {
                     Requirement::GainBound => Some(Setting::GainBound),
                     Requirement::DecayRate => Some(Setting::DecayRate),
-                    // No spec setting declares output limits yet.
+                    // Output limits belong to the robust design ([synthesis.robust]), whose
+                    // errors are `RobustError`s that blame their own settings.
                     Requirement::OutputPeak => None,
                 },
                 SynthesisError::Lmi(
