@@ -828,12 +828,10 @@ mod tests {
         );
         assert_eq!(grid(&b, &[0.0, 0.5, 1.0]).len(), 9);
         assert_eq!(corners(&[]), vec![Vec::<(String, f64)>::new()]);
-        // 0.1 + (0.7 − 0.1) rounds to 0.7000000000000001: the corner is 0.7 itself.
-        let c = corners(&[("m".to_string(), 0.1, 0.7)]);
-        assert_eq!(c[1][0].1, 0.7);
-        assert_eq!(
-            grid(&[("m".to_string(), 0.1, 0.7)], &[0.0, 0.5, 1.0]).len(),
-            3
-        );
+        // −1 + (0.1 − (−1)) rounds to 0.10000000000000009: the corner is 0.1 itself.
+        let range = [("m".to_string(), -1.0, 0.1)];
+        assert_ne!(-1.0 + (0.1 - -1.0), 0.1);
+        assert_eq!(corners(&range)[1][0].1, 0.1);
+        assert_eq!(grid(&range, &[0.0, 0.5, 1.0]).len(), 3);
     }
 }
