@@ -633,7 +633,9 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         // Without limits the bound is not used.
         None => (bump_energy.unwrap_or(0.0), "unused: no limits".to_string()),
     };
-    if !robust.limits.is_empty() && !(energy.is_finite() && energy > 0.0) {
+    let needs_bound = !robust.limits.is_empty();
+    let usable_bound = energy.is_finite() && energy > 0.0;
+    if needs_bound && !usable_bound {
         return Err(RobustError::Setting {
             setting: Setting::RobustEnergy,
             message: format!(
