@@ -224,11 +224,8 @@ potential = "k*z_s^2/2 + k3*z_s^4/4"
 fn road_rates_drive_tyre_damping_the_same_way_in_both_paths() {
     // With tyre damping the disturbance vector carries ż_r; the bump's analytic rate feeds the
     // linear model through E and the full equations through ḋ.
-    let text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/quarter_car.toml"),
-    )
-    .unwrap()
-    .replace("c_t = { value = 0,", "c_t = { value = 300,");
+    let text = without_declarations(&shipped_spec("quarter_car"))
+        .replace("c_t = { value = 0,", "c_t = { value = 300,");
     let spec = ridegen::spec::from_str(std::path::Path::new("damped_tyre.toml"), &text).unwrap();
     let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
     assert!(d.state_space.includes_rates);
@@ -334,54 +331,92 @@ fn table_of(text: &str) -> MetricsTable {
     MetricsTable::new(&metrics::evaluate(&d, &sim).unwrap())
 }
 
-/// The full car with its roles declared and every name that the name rules read replaced by
-/// a neutral one: suspensions `corner XX`, tyres `contact XX`, road heights `h_XX` (no corner
-/// suffix), each with its `road = { behind, track }`.
-fn declared_full_car() -> String {
-    let mut text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/full_car_8dof_seat.toml"),
+fn shipped_spec(name: &str) -> String {
+    std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("specs/{name}.toml")),
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// A spec text without its declarations for `simulate` (every `role`, every `road` and the
+/// `[[metrics]]` tables): what the name rules are left to decide.
+fn without_declarations(text: &str) -> String {
+    let mut kept = String::new();
+    let mut in_metrics = false;
+    for line in text.lines() {
+        if line.starts_with('[') {
+            in_metrics = line.trim() == "[[metrics]]";
+        }
+        if in_metrics || line.starts_with("role = ") || line.starts_with("road = ") {
+            continue;
+        }
+        kept.push_str(line);
+        kept.push('\n');
+    }
+    kept
+}
+
+/// Labels, units and values of two tables, equal exactly.
+fn assert_same_table(a: &MetricsTable, b: &MetricsTable, what: &str) {
+    let rows = |t: &MetricsTable| {
+        t.rows
+            .iter()
+            .map(|r| (r.metric.clone(), r.unit.clone(), r.values.clone()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(rows(a), rows(b), "{what}");
+}
+
+#[test]
+fn the_shipped_specs_declare_what_simulate_reports_with_the_name_rules_results() {
+    for name in ["quarter_car", "half_car_pitch", "full_car_8dof_seat"] {
+        let shipped = shipped_spec(name);
+        let spec = ridegen::spec::from_str(std::path::Path::new("car.toml"), &shipped).unwrap();
+        // None of them relies on the name rules.
+        assert!(
+            ridegen::spec::roles::declares_element_roles(&spec.file),
+            "{name}"
+        );
+        assert!(
+            ridegen::spec::roles::declares_road_inputs(&spec.file),
+            "{name}"
+        );
+        assert!(!spec.file.metrics.is_empty(), "{name}");
+        let undeclared = without_declarations(&shipped);
+        assert!(!undeclared.contains("\n[[metrics]]\n") && !undeclared.contains("\nrole = "));
+        // The same arithmetic on the same numbers: equal, not merely close.
+        let declared = table_of(&shipped);
+        assert!(declared.rows.len() >= 9, "{name}: {}", declared.text());
+        assert_same_table(&declared, &table_of(&undeclared), name);
+    }
+}
+
+/// The shipped full car with every name that the name rules read replaced by a neutral one:
+/// suspensions `corner XX`, tyres `contact XX`, road heights `h_XX` (no corner suffix); its
+/// declared roles, road positions and metrics say the rest.
+fn declared_full_car() -> String {
+    let mut text = shipped_spec("full_car_8dof_seat");
+    assert!(text.contains("role = \"suspension\"") && text.contains("road = {"));
     for corner in ["RL", "RR", "FL", "FR"] {
-        let behind = if corner.starts_with('R') {
-            "L1 + L2"
-        } else {
-            "0"
-        };
-        let track = if corner.ends_with('L') {
-            "left"
-        } else {
-            "right"
-        };
         text = text
             .replace(
-                &format!("name = \"suspension {corner}\"\n"),
-                &format!("name = \"corner {corner}\"\nrole = \"suspension\"\n"),
+                &format!("suspension {corner}\""),
+                &format!("corner {corner}\""),
             )
+            .replace(&format!("tyre {corner}\""), &format!("contact {corner}\""))
             .replace(
-                &format!("name = \"tyre {corner}\"\n"),
-                &format!("name = \"contact {corner}\"\nrole = \"tyre\"\n"),
-            )
-            .replace(
-                &format!("name = \"zr_{corner}\"\n"),
-                &format!(
-                    "name = \"zr_{corner}\"\nroad = {{ behind = \"{behind}\", track = \"{track}\" }}\n"
-                ),
-            )
-            .replace(&format!("zr_{corner}"), &format!("h{}", corner.to_lowercase()));
+                &format!("zr_{corner}"),
+                &format!("h{}", corner.to_lowercase()),
+            );
     }
     text
 }
 
 #[test]
 fn declared_roles_and_road_positions_give_exactly_the_results_of_the_name_rules() {
-    let shipped = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/full_car_8dof_seat.toml"),
-    )
-    .unwrap();
+    let by_names = table_of(&without_declarations(&shipped_spec("full_car_8dof_seat")));
     let declared = declared_full_car();
     assert!(!declared.contains("zr_") && !declared.contains("\"suspension RL\""));
-    let by_names = table_of(&shipped);
     let by_roles = table_of(&declared);
     assert_eq!(by_names.rows.len(), by_roles.rows.len());
     assert!(by_names.rows.len() > 20, "{}", by_names.text());
@@ -400,10 +435,7 @@ fn declared_roles_and_road_positions_give_exactly_the_results_of_the_name_rules(
 
 #[test]
 fn declared_metrics_reproduce_the_default_rows() {
-    let shipped = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/full_car_8dof_seat.toml"),
-    )
-    .unwrap();
+    let undeclared = without_declarations(&shipped_spec("full_car_8dof_seat"));
     let declared_rows = [
         (
             "peak seat heave acceleration",
@@ -419,6 +451,7 @@ fn declared_metrics_reproduce_the_default_rows() {
         ("VDV seat (W_k)", "wk_vdv", "z_seat"),
         ("peak travel, suspension FL", "peak_travel", "suspension FL"),
         ("RMS travel, suspension RR", "rms_travel", "suspension RR"),
+        ("peak dynamic load, tyre FL", "peak_tyre_load", "tyre FL"),
         (
             "peak dynamic / static load, tyre RR",
             "peak_tyre_load_ratio",
@@ -426,13 +459,13 @@ fn declared_metrics_reproduce_the_default_rows() {
         ),
         ("peak actuator force, f_seat", "peak_control", "f_seat"),
     ];
-    let mut text = shipped.clone();
+    let mut text = undeclared.clone();
     for (name, kind, of) in declared_rows {
         text.push_str(&format!(
             "\n[[metrics]]\nname = \"{name}\"\nkind = \"{kind}\"\nof = \"{of}\"\n"
         ));
     }
-    let defaults = table_of(&shipped);
+    let defaults = table_of(&undeclared);
     let declared = table_of(&text);
     let labels: Vec<&str> = declared.rows.iter().map(|r| r.metric.as_str()).collect();
     assert_eq!(labels, declared_rows.map(|(name, _, _)| name));
@@ -445,10 +478,8 @@ fn declared_metrics_reproduce_the_default_rows() {
 
 #[test]
 fn declarations_are_checked_with_located_errors() {
-    let shipped = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/full_car_8dof_seat.toml"),
-    )
-    .unwrap();
+    // The appended [[metrics]] are the only ones.
+    let shipped = without_declarations(&shipped_spec("full_car_8dof_seat"));
     let declared = declared_full_car();
     // (text, where the error points, what it says)
     let metric = |kind: &str, of: &str| {
@@ -556,18 +587,16 @@ fn declarations_are_checked_with_located_errors() {
 #[test]
 fn a_tyre_load_ratio_without_a_static_load_is_refused_at_the_metric() {
     // The quarter car without gravity: its tyre carries nothing at rest.
-    let text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/quarter_car.toml"),
-    )
-    .unwrap()
-    .replace(
-        "[[gravity]]\nname = \"body\"\nmass = \"m_s\"\nheight = \"z_s\"\n",
-        "",
-    )
-    .replace(
-        "[[gravity]]\nname = \"wheel\"\nmass = \"m_u\"\nheight = \"z_u\"\n",
-        "",
-    ) + "\n[[metrics]]\nname = \"grip\"\nkind = \"peak_tyre_load_ratio\"\nof = \"tyre\"\n";
+    let text = without_declarations(&shipped_spec("quarter_car"))
+        .replace(
+            "[[gravity]]\nname = \"body\"\nmass = \"m_s\"\nheight = \"z_s\"\n",
+            "",
+        )
+        .replace(
+            "[[gravity]]\nname = \"wheel\"\nmass = \"m_u\"\nheight = \"z_u\"\n",
+            "",
+        )
+        + "\n[[metrics]]\nname = \"grip\"\nkind = \"peak_tyre_load_ratio\"\nof = \"tyre\"\n";
     assert!(!text.contains("\n[[gravity]]"));
     let spec = ridegen::spec::from_str(std::path::Path::new("q.toml"), &text).unwrap();
     let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();

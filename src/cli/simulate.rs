@@ -120,10 +120,13 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     );
     text.push('\n');
     let lines_before = text.len();
-    if settings.metrics.is_none() {
+    let comfort = &simulation.comfort;
+    // With declared metrics, the line only when `[simulation]` names comfort coordinates
+    // (the plots' titles still follow them).
+    let named_comfort = comfort.seat.or(comfort.pitch).or(comfort.roll).is_some();
+    if settings.metrics.is_none() || named_comfort {
         let coordinate =
             |i: Option<usize>| i.map(|i| derivation.model.coordinates[i].name.as_str());
-        let comfort = &simulation.comfort;
         text.push_str(&format!(
             "seat heave: {}, pitch: {}, roll: {}\n",
             coordinate(comfort.seat).unwrap_or("none"),

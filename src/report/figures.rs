@@ -126,15 +126,16 @@ const ZOOM_FACTOR: f64 = 3.0;
 pub fn accelerations(derivation: &Derivation, sim: &Simulation) -> Option<Figure> {
     let coordinates = &derivation.model.coordinates;
     let mut panels = Vec::new();
+    let comfort = [
+        ("Seat heave acceleration", sim.comfort.seat),
+        ("Pitch acceleration", sim.comfort.pitch),
+        ("Roll acceleration", sim.comfort.roll),
+    ];
     let shown: Vec<(String, usize)> = match &sim.settings.metrics {
-        None => [
-            ("Seat heave acceleration", sim.comfort.seat),
-            ("Pitch acceleration", sim.comfort.pitch),
-            ("Roll acceleration", sim.comfort.roll),
-        ]
-        .into_iter()
-        .filter_map(|(what, index)| index.map(|i| (what.to_string(), i)))
-        .collect(),
+        None => comfort
+            .into_iter()
+            .filter_map(|(what, index)| index.map(|i| (what.to_string(), i)))
+            .collect(),
         Some(metrics) => {
             let mut shown: Vec<(String, usize)> = Vec::new();
             for m in metrics {
@@ -147,12 +148,25 @@ pub fn accelerations(derivation: &Derivation, sim: &Simulation) -> Option<Figure
                 if let Some(i) = coordinates.iter().position(|c| c.name == m.of)
                     && !shown.iter().any(|(_, j)| *j == i)
                 {
-                    shown.push((format!("Acceleration of {}", m.of), i));
+                    // A coordinate `[simulation]` names as the seat, pitch or roll keeps
+                    // that title.
+                    let title = comfort
+                        .iter()
+                        .find(|(_, index)| *index == Some(i))
+                        .map_or_else(
+                            || format!("Acceleration of {}", m.of),
+                            |(what, _)| what.to_string(),
+                        );
+                    shown.push((title, i));
                 }
             }
             shown
         }
     };
+    // Declared metrics of the seat, pitch and roll only: the same figure as the defaults'.
+    let only_comfort = shown
+        .iter()
+        .all(|(_, i)| comfort.iter().any(|(_, c)| *c == Some(*i)));
     for (what, i) in shown {
         let unit = plotted(&per_second_squared(&coordinates[i].unit));
         let series: Vec<Series> = sim
@@ -200,7 +214,7 @@ pub fn accelerations(derivation: &Derivation, sim: &Simulation) -> Option<Figure
         caption: format!(
             "{}, passive vs controlled; where some loop's peak is more than three times the \
              passive one, a second panel shows the others on their own scale.",
-            if sim.settings.metrics.is_none() {
+            if only_comfort {
                 "Seat heave, pitch and roll accelerations (cf. Fig. 3/4 of the paper)"
             } else {
                 "The accelerations of the declared metrics"

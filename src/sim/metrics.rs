@@ -412,6 +412,7 @@ fn declared_request(
     let statistic = match metric.kind {
         MetricKind::PeakAcceleration
         | MetricKind::PeakTravel
+        | MetricKind::PeakTyreLoad
         | MetricKind::PeakTyreLoadRatio
         | MetricKind::PeakControl => Statistic::Peak,
         MetricKind::WkVdv => Statistic::Vdv,
@@ -455,17 +456,28 @@ fn declared_request(
                 .iter()
                 .find(|t| t.spring.name == metric.of)
                 .ok_or_else(|| missing("a tyre spring"))?;
-            divisor = tyre.static_load();
-            if !(divisor > 0.0 && divisor.is_finite()) {
-                return Err(SimError::Model(format!(
-                    "{at}: the static load of tyre `{}` at the operating point is {divisor}, so \
-                     its dynamic-to-static load ratio is undefined; expected a tyre that \
-                     carries a load (gravity on the masses above it), or kind = \
-                     \"peak_travel\" for its deflection",
-                    metric.of
-                )));
+            let ratio = matches!(
+                metric.kind,
+                MetricKind::PeakTyreLoadRatio | MetricKind::RmsTyreLoadRatio
+            );
+            if ratio {
+                divisor = tyre.static_load();
+                if !(divisor > 0.0 && divisor.is_finite()) {
+                    return Err(SimError::Model(format!(
+                        "{at}: the static load of tyre `{}` at the operating point is {divisor}, \
+                         so its dynamic-to-static load ratio is undefined; expected a tyre that \
+                         carries a load (gravity on the masses above it), or kind = \
+                         \"peak_tyre_load\" for its dynamic load",
+                        metric.of
+                    )));
+                }
             }
-            (Signal::TyreLoad(tyre.clone()), "1".to_string())
+            let unit = if ratio {
+                "1".to_string()
+            } else {
+                tyre.spring.force_unit.clone()
+            };
+            (Signal::TyreLoad(tyre.clone()), unit)
         }
         MetricTarget::Control => {
             let j = model

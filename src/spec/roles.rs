@@ -75,7 +75,10 @@ impl MetricTarget {
                 MetricTarget::TranslationalCoordinate
             }
             MetricKind::PeakTravel | MetricKind::RmsTravel => MetricTarget::Element,
-            MetricKind::PeakTyreLoadRatio | MetricKind::RmsTyreLoadRatio => MetricTarget::Tyre,
+            MetricKind::PeakTyreLoad
+            | MetricKind::RmsTyreLoad
+            | MetricKind::PeakTyreLoadRatio
+            | MetricKind::RmsTyreLoadRatio => MetricTarget::Tyre,
             MetricKind::PeakControl | MetricKind::RmsControl => MetricTarget::Control,
         }
     }

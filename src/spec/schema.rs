@@ -381,6 +381,11 @@ pub enum MetricKind {
     PeakTravel,
     /// RMS of δe of an element's extension.
     RmsTravel,
+    /// Largest dynamic load |k δe + c δė| of a tyre spring (and its tyre damper), in the
+    /// spring's force unit.
+    PeakTyreLoad,
+    /// RMS of the dynamic load of a tyre.
+    RmsTyreLoad,
     /// Largest |k δe + c δė| of a tyre spring (and its tyre damper) over its static load.
     PeakTyreLoadRatio,
     /// RMS of the dynamic load of a tyre over its static load.
