@@ -187,6 +187,8 @@ fn user_errors_exit_with_code_2_and_say_what_is_expected() {
     // A full car without a wheelbase cannot place its rear wheels.
     let text = std::fs::read_to_string(spec("full_car_8dof_seat.toml")).unwrap();
     let no_wheelbase = dir.join("no_wheelbase.toml");
+    // (By the name rules: declared positions need no wheelbase.)
+    let text = spec_fixtures::without_declarations(&text);
     std::fs::write(&no_wheelbase, text.replace("wheelbase = \"L1 + L2\"\n", "")).unwrap();
     let (code, _, stderr) = ridegen(&["simulate", no_wheelbase.to_str().unwrap()]);
     assert_eq!(code, 2);

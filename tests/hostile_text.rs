@@ -70,6 +70,8 @@ fn spec_text(texts: &[String]) -> String {
         .unwrap()
         .parse()
         .unwrap();
+    // Its [[metrics]] need the units it declares (W_k of a coordinate in m).
+    table.remove("metrics");
     let mut next = {
         let mut i = 0;
         move || {

@@ -319,7 +319,10 @@ fn matrices_are_the_jacobians_of_the_equations_by_finite_differences() {
 fn full_car_from_raw_energies() -> String {
     let text = std::fs::read_to_string("specs/full_car_8dof_seat.toml").unwrap();
     let mut table: toml::Table = text.parse().unwrap();
-    for key in ["masses", "inertias", "springs", "gravity", "dampers"] {
+    // (The [[metrics]] about the springs go with them.)
+    for key in [
+        "masses", "inertias", "springs", "gravity", "dampers", "metrics",
+    ] {
         table.remove(key);
     }
     let kinetic = "1/2*m_s*der(z_s)^2 + 1/2*I_x*der(phi)^2 + 1/2*I_y*der(theta)^2 + 1/2*m_u*der(z_u_RR)^2 \

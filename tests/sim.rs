@@ -224,7 +224,7 @@ potential = "k*z_s^2/2 + k3*z_s^4/4"
 fn road_rates_drive_tyre_damping_the_same_way_in_both_paths() {
     // With tyre damping the disturbance vector carries ż_r; the bump's analytic rate feeds the
     // linear model through E and the full equations through ḋ.
-    let text = without_declarations(&shipped_spec("quarter_car"))
+    let text = spec_fixtures::without_declarations(&shipped_spec("quarter_car"))
         .replace("c_t = { value = 0,", "c_t = { value = 300,");
     let spec = ridegen::spec::from_str(std::path::Path::new("damped_tyre.toml"), &text).unwrap();
     let d = ridegen::mechanics::Derivation::from_spec(&spec).unwrap();
@@ -338,24 +338,6 @@ fn shipped_spec(name: &str) -> String {
     .unwrap()
 }
 
-/// A spec text without its declarations for `simulate` (every `role`, every `road` and the
-/// `[[metrics]]` tables): what the name rules are left to decide.
-fn without_declarations(text: &str) -> String {
-    let mut kept = String::new();
-    let mut in_metrics = false;
-    for line in text.lines() {
-        if line.starts_with('[') {
-            in_metrics = line.trim() == "[[metrics]]";
-        }
-        if in_metrics || line.starts_with("role = ") || line.starts_with("road = ") {
-            continue;
-        }
-        kept.push_str(line);
-        kept.push('\n');
-    }
-    kept
-}
-
 /// Labels, units and values of two tables, equal exactly.
 fn assert_same_table(a: &MetricsTable, b: &MetricsTable, what: &str) {
     let rows = |t: &MetricsTable| {
@@ -382,7 +364,7 @@ fn the_shipped_specs_declare_what_simulate_reports_with_the_name_rules_results()
             "{name}"
         );
         assert!(!spec.file.metrics.is_empty(), "{name}");
-        let undeclared = without_declarations(&shipped);
+        let undeclared = spec_fixtures::without_declarations(&shipped);
         assert!(!undeclared.contains("\n[[metrics]]\n") && !undeclared.contains("\nrole = "));
         // The same arithmetic on the same numbers: equal, not merely close.
         let declared = table_of(&shipped);
@@ -414,7 +396,9 @@ fn declared_full_car() -> String {
 
 #[test]
 fn declared_roles_and_road_positions_give_exactly_the_results_of_the_name_rules() {
-    let by_names = table_of(&without_declarations(&shipped_spec("full_car_8dof_seat")));
+    let by_names = table_of(&spec_fixtures::without_declarations(&shipped_spec(
+        "full_car_8dof_seat",
+    )));
     let declared = declared_full_car();
     assert!(!declared.contains("zr_") && !declared.contains("\"suspension RL\""));
     let by_roles = table_of(&declared);
@@ -435,7 +419,7 @@ fn declared_roles_and_road_positions_give_exactly_the_results_of_the_name_rules(
 
 #[test]
 fn declared_metrics_reproduce_the_default_rows() {
-    let undeclared = without_declarations(&shipped_spec("full_car_8dof_seat"));
+    let undeclared = spec_fixtures::without_declarations(&shipped_spec("full_car_8dof_seat"));
     let declared_rows = [
         (
             "peak seat heave acceleration",
@@ -479,7 +463,7 @@ fn declared_metrics_reproduce_the_default_rows() {
 #[test]
 fn declarations_are_checked_with_located_errors() {
     // The appended [[metrics]] are the only ones.
-    let shipped = without_declarations(&shipped_spec("full_car_8dof_seat"));
+    let shipped = spec_fixtures::without_declarations(&shipped_spec("full_car_8dof_seat"));
     let declared = declared_full_car();
     // (text, where the error points, what it says)
     let metric = |kind: &str, of: &str| {
@@ -587,7 +571,7 @@ fn declarations_are_checked_with_located_errors() {
 #[test]
 fn a_tyre_load_ratio_without_a_static_load_is_refused_at_the_metric() {
     // The quarter car without gravity: its tyre carries nothing at rest.
-    let text = without_declarations(&shipped_spec("quarter_car"))
+    let text = spec_fixtures::without_declarations(&shipped_spec("quarter_car"))
         .replace(
             "[[gravity]]\nname = \"body\"\nmass = \"m_s\"\nheight = \"z_s\"\n",
             "",

@@ -1,6 +1,24 @@
 //! Spec texts the tests derive from the committed specs.
 #![allow(dead_code)]
 
+/// A spec text without its declarations for `simulate` (every `role`, every `road` and the
+/// `[[metrics]]` tables): what the name rules are left to decide.
+pub fn without_declarations(text: &str) -> String {
+    let mut kept = String::new();
+    let mut in_metrics = false;
+    for line in text.lines() {
+        if line.starts_with('[') {
+            in_metrics = line.trim() == "[[metrics]]";
+        }
+        if in_metrics || line.starts_with("role = ") || line.starts_with("road = ") {
+            continue;
+        }
+        kept.push_str(line);
+        kept.push('\n');
+    }
+    kept
+}
+
 /// `specs/quarter_car.toml` without its `[synthesis]` section (its last), for tests that
 /// write their own synthesis settings or need a spec without any.
 pub fn quarter_car_without_synthesis() -> String {
