@@ -561,3 +561,54 @@ fn synth_shows_the_robust_design_of_the_spec() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `derive`, `synth` and `simulate` take `--operating-point NAME`, and their JSON names the
+/// point their linear model is about (`null` for a spec that declares no operating points).
+#[test]
+fn the_json_of_derive_synth_and_simulate_names_the_operating_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("points.toml");
+    std::fs::write(
+        &spec,
+        std::fs::read_to_string("specs/quarter_car.toml").unwrap()
+            + "\n[[operating_points]]\nname = \"level\"\n\n[[operating_points]]\n\
+               name = \"raised\"\ninputs = { zr = 0.05 }\n",
+    )
+    .unwrap();
+    let json = dir.path().join("out.json");
+    let run = |command: &str, spec: &Path, extra: &[&str]| -> Value {
+        let mut args = vec![
+            command,
+            spec.to_str().unwrap(),
+            "--json",
+            json.to_str().unwrap(),
+        ];
+        if command == "derive" {
+            args.push("--quiet");
+        }
+        args.extend(extra);
+        let o = ridegen(&args);
+        assert!(o.status.success(), "{command} {extra:?}: {}", stderr(&o));
+        read_json(&json)
+    };
+    let level = run("derive", &spec, &[]);
+    let raised = run("derive", &spec, &["--operating-point", "raised"]);
+    assert_eq!(level["selected_operating_point"], "level");
+    assert_eq!(raised["selected_operating_point"], "raised");
+    // The road 5 cm up lifts the body by as much: the exported equilibrium is the named one.
+    let z_s = |doc: &Value| doc["equilibrium"]["z_s"].as_f64().unwrap();
+    assert!((z_s(&raised) - z_s(&level) - 0.05).abs() < 1e-12);
+    for command in ["synth", "simulate"] {
+        assert_eq!(
+            run(command, &spec, &[])["operating_point"],
+            "level",
+            "{command}"
+        );
+        let named = run(command, &spec, &["--operating-point", "raised"]);
+        assert_eq!(named["operating_point"], "raised", "{command}");
+        let plain = run(command, Path::new("specs/quarter_car.toml"), &[]);
+        assert_eq!(plain["operating_point"], Value::Null, "{command}");
+    }
+    let sweep = run("synth", &spec, &["--sweep", "--operating-point", "raised"]);
+    assert_eq!(sweep["operating_point"], "raised");
+}

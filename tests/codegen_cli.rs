@@ -301,7 +301,7 @@ fn generate_uses_the_operating_point_named_on_the_command_line() {
         "{message}"
     );
     // The other commands that use one linear model take the flag too.
-    for command in ["synth", "simulate", "build"] {
+    for command in ["derive", "synth", "simulate", "build"] {
         let mut args = vec![
             command,
             spec.to_str().unwrap(),

@@ -289,7 +289,7 @@ fn run_stages(
             Ok(result) => {
                 outputs.json(
                     &format!("synth_{label}.json"),
-                    &synth::synthesis_json(&model, &result),
+                    &synth::synthesis_json(&model, derivation.declared_point_name(), &result),
                 )?;
                 // Each design: a line on stderr, a row of the report, a loop to simulate.
                 let mut add = |kind: &str,

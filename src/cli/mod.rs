@@ -54,6 +54,11 @@ pub enum Command {
         /// Do not print the report on the terminal.
         #[arg(long, short)]
         quiet: bool,
+        /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear
+        /// model is printed and exported; default: `[synthesis] operating_point`, else the
+        /// first. Every point's equilibrium and stability is reported either way.
+        #[arg(long, value_name = "NAME")]
+        operating_point: Option<String>,
     },
     /// Compare the derived equations with published ones, term by term.
     Audit {
@@ -314,8 +319,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             latex,
             markdown,
             quiet,
+            operating_point,
         } => {
-            let derivation = derive(&spec)?;
+            let derivation = derive_at(&spec, operating_point.as_deref())?;
             if !quiet {
                 print_out(&render::derivation_text(&derivation))?;
             }
@@ -386,7 +392,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             }
             print_out(&text)?;
             if let Some(path) = json {
-                let mut document = synth::synthesis_json(&model, &result);
+                let mut document =
+                    synth::synthesis_json(&model, derivation.declared_point_name(), &result);
                 if let Some(robust) = &robust {
                     document["robust"] = synth::robust_json(robust);
                 }
@@ -472,9 +479,7 @@ pub fn generation_designs(
     })?;
     let digest = codegen::designs::digest(&bytes);
     // A record is of one operating point: designs at another one are not its.
-    let operating_point = derivation
-        .declares_operating_points
-        .then(|| derivation.selected_point().name().to_string());
+    let operating_point = derivation.declared_point_name().map(str::to_string);
     let record = out.join(codegen::designs::record_path(&derivation.model.name));
     if source == ControllerSource::Record
         && let Ok(bytes) = spec::read_input_file(&record, spec::MAX_FILE_BYTES)
@@ -751,7 +756,7 @@ pub(crate) fn codegen_error(e: codegen::CodegenError) -> CliError {
 /// The state-feedback design without a gain bound, then γ for bounds from its ‖K‖₂ down to
 /// 10⁻⁴ of it (two points per decade).
 fn run_sweep<'a>(
-    d: &Derivation,
+    d: &'a Derivation,
     formulation: Formulation,
     model: &'a str,
 ) -> Result<(synth::SweepHeader<'a>, Vec<crate::synthesis::SweepPoint>), SynthError> {
@@ -768,6 +773,7 @@ fn run_sweep<'a>(
         crate::synthesis::gain_sweep(d, formulation, &settings, &opts.state_feedback, &bounds)?;
     let header = synth::SweepHeader {
         model,
+        operating_point: d.declared_point_name(),
         formulation: formulation.name(),
         passive: free.open_loop_hinf,
         gamma: sf.design.gamma,

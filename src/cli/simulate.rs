@@ -182,6 +182,7 @@ pub fn metrics_json(
     let coordinate = |i: Option<usize>| i.map(|i| derivation.model.coordinates[i].name.clone());
     json!({
         "model": derivation.model.name,
+        "operating_point": derivation.declared_point_name(),
         "scenario": {
             "kind": s.kind.label(),
             "description": simulation.excitation.describe(),

@@ -59,7 +59,9 @@ fn solver(status: impl std::fmt::Debug, iterations: u32, solve_time: f64) -> Val
 }
 
 /// The JSON document of a synthesis.
-pub fn synthesis_json(model: &str, s: &Synthesis) -> Value {
+/// `operating_point`: the name of the operating point the plant is linearized about, for a
+/// spec that declares them.
+pub fn synthesis_json(model: &str, operating_point: Option<&str>, s: &Synthesis) -> Value {
     let p = &s.plant.plant;
     let g = p.plant();
     let failed = |e: &crate::synthesis::SynthError| json!({ "error": e.to_string() });
@@ -116,6 +118,7 @@ pub fn synthesis_json(model: &str, s: &Synthesis) -> Value {
     let names = &s.plant;
     json!({
         "model": model,
+        "operating_point": operating_point,
         "formulation": s.formulation.name(),
         "names": {
             "states": names.states,
@@ -349,6 +352,8 @@ pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
 pub struct SweepHeader<'a> {
     /// Model name.
     pub model: &'a str,
+    /// The operating point the plant is linearized about, for a spec that declares them.
+    pub operating_point: Option<&'a str>,
     /// Formulation name.
     pub formulation: &'a str,
     /// Passive ‖T_zw‖∞.
@@ -408,6 +413,7 @@ pub fn sweep_text(h: &SweepHeader<'_>, points: &[SweepPoint]) -> String {
 pub fn sweep_json(h: &SweepHeader<'_>, points: &[SweepPoint]) -> Value {
     json!({
         "model": h.model,
+        "operating_point": h.operating_point,
         "formulation": h.formulation,
         "passive_hinf": number(h.passive),
         "free": {

@@ -151,6 +151,14 @@ impl Derivation {
     pub fn selected_point(&self) -> &LinearizedPoint {
         &self.operating_points[self.selected]
     }
+
+    /// The name of the selected operating point when the spec declares operating points
+    /// (`None`: the static equilibrium of a spec that declares none). What the designs record
+    /// and the JSON of `derive`, `synth` and `simulate` name.
+    pub fn declared_point_name(&self) -> Option<&str> {
+        self.declares_operating_points
+            .then(|| self.selected_point().name())
+    }
 }
 
 /// The index of the operating point `choice` names, else the one `[synthesis]

@@ -210,8 +210,9 @@ pub struct SpecFile {
     #[serde(default)]
     #[schemars(with = "Option<OperatingPointSection>")]
     pub operating_point: Option<Spanned<OperatingPointSection>>,
-    /// Several named operating points; each gives one linear model (the first is the one
-    /// `synth`, `simulate`, `generate` and the report use).
+    /// Several named operating points; each gives one linear model (the one `derive`,
+    /// `synth`, `simulate`, `generate` and the report use: `--operating-point NAME`, else
+    /// `[synthesis] operating_point`, else the first).
     #[serde(default)]
     #[schemars(
         with = "Vec<OperatingPointSection>",
