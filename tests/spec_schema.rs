@@ -690,3 +690,52 @@ fn taplo_finds_the_schema_as_an_editor_does() {
     let (ok, _) = taplo_check(&taplo, dir.path(), None, &[path]);
     assert!(!ok, "taplo with a #:schema directive accepts {what}");
 }
+
+/// The README explains and links `docs/spec.md` for the keys of a section; it does not keep a
+/// hand-written copy of a section's key table (which drifts from the generated one): no table
+/// in README.md has three or more rows whose first cell is a key of one `docs/spec.md` section.
+#[test]
+fn the_readme_does_not_copy_the_reference_tables() {
+    let page = ridegen::spec::json_schema::markdown();
+    let mut sections: Vec<(String, Vec<String>)> = Vec::new();
+    for line in page.lines() {
+        if let Some(header) = line.strip_prefix("### ") {
+            sections.push((header.to_string(), Vec::new()));
+        } else if let (Some((_, keys)), Some(row)) = (sections.last_mut(), line.strip_prefix("| `"))
+            && let Some((key, _)) = row.split_once("` |")
+        {
+            keys.push(key.to_string());
+        }
+    }
+    assert!(sections.len() > 10, "{} sections", sections.len());
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    // Tables are runs of lines starting with `|` (indented ones too).
+    let mut tables: Vec<Vec<&str>> = vec![Vec::new()];
+    for line in readme.lines() {
+        let cell = line.trim_start();
+        if cell.starts_with('|') {
+            tables.last_mut().unwrap().push(cell);
+        } else if !tables.last().unwrap().is_empty() {
+            tables.push(Vec::new());
+        }
+    }
+    for table in &tables {
+        let first_cells: Vec<&str> = table
+            .iter()
+            .filter_map(|row| row.strip_prefix("| `")?.split_once("` |").map(|(k, _)| k))
+            .collect();
+        // (The top level's keys are section names, which other tables name too.)
+        for (header, keys) in sections.iter().filter(|(h, _)| h.starts_with("`[")) {
+            let shared: Vec<&&str> = first_cells
+                .iter()
+                .filter(|k| keys.iter().any(|key| key == *k))
+                .collect();
+            assert!(
+                shared.len() < 3,
+                "README.md has a copy of the key table of {header} ({shared:?}); link \
+                 docs/spec.md instead:\n{}",
+                table.join("\n")
+            );
+        }
+    }
+}
