@@ -279,7 +279,11 @@ fn a_pendulum_is_refused_a_road_and_runs_its_declared_step_and_metrics() {
         dir.join("out").to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("steps of the disturbances"), "{stdout}");
+    // The description names what is stepped, to what, in its unit.
+    assert!(
+        stdout.contains("steps of tau_d to 0.5 N m at 0.2 s (rise time 0.01 s)"),
+        "{stdout}"
+    );
     let metrics: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let rows = metrics["table"].as_array().unwrap();
     let labels: Vec<&str> = rows.iter().map(|r| r["metric"].as_str().unwrap()).collect();

@@ -597,3 +597,31 @@ fn a_tyre_load_ratio_without_a_static_load_is_refused_at_the_metric() {
         "{error}"
     );
 }
+
+/// A `[[metrics]]` entry's `unit` replaces the unit the spec gives it (a label: the values are
+/// the same); an empty one is refused at the key.
+#[test]
+fn a_metric_s_unit_is_the_spec_s_to_override() {
+    let undeclared = spec_fixtures::without_declarations(&shipped_spec("quarter_car"));
+    let metric = |unit: &str| {
+        format!(
+            "{undeclared}\n[[metrics]]\nname = \"travel\"\nkind = \"peak_travel\"\n\
+             of = \"suspension\"\n{unit}"
+        )
+    };
+    let given = table_of(&metric(""));
+    let labelled = table_of(&metric("unit = \"metre\"\n"));
+    assert_eq!(given.rows[0].unit, "m");
+    assert_eq!(labelled.rows[0].unit, "metre");
+    assert_eq!(given.rows[0].values, labelled.rows[0].values);
+    let text = metric("unit = \" \"\n");
+    let error = ridegen::spec::from_str(std::path::Path::new("car.toml"), &text)
+        .unwrap_err()
+        .to_string();
+    let at = format!(
+        "error: car.toml:{}: ",
+        spec_fixtures::line_column_at(&text, text.rfind("\" \"").unwrap() + 1)
+    );
+    assert!(error.starts_with(&at), "{at} vs {error}");
+    assert!(error.contains("empty `unit` in [[metrics]] #1"), "{error}");
+}

@@ -95,7 +95,7 @@ pub fn road(derivation: &Derivation, sim: &Simulation) -> Figure {
             "Road displacement under each wheel".to_string(),
             "road height (m)".to_string(),
         ),
-        Excitation::Step(_) => (
+        Excitation::Step { .. } => (
             format!(
                 "Disturbance input of `{}`: {}.",
                 derivation.model.name,
@@ -359,7 +359,7 @@ pub fn singular_value_plot(
     let inputs = common_unit(model.disturbances.iter().map(|d| d.unit.as_str()));
     let (from, from_title) = match &sim.excitation {
         Excitation::Road(_) => ("the road heights (all wheels)", "road height"),
-        Excitation::Step(_) => ("the disturbances", "disturbances"),
+        Excitation::Step { .. } => ("the disturbances", "disturbances"),
     };
     Ok(Some(Figure {
         name: "singular_values".into(),

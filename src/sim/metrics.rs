@@ -490,7 +490,7 @@ fn declared_request(
     };
     Ok(MetricRequest {
         label: metric.name.clone(),
-        unit,
+        unit: metric.unit.clone().unwrap_or(unit),
         signal,
         statistic,
         divisor,

@@ -515,7 +515,13 @@ pub enum Excitation {
     /// A road driven at a speed.
     Road(Road),
     /// Steps of the disturbances.
-    Step(Step),
+    Step {
+        /// Start and rise time.
+        step: Step,
+        /// What is stepped to what, for descriptions: `tau_d to 0.5 N m`, in the settings'
+        /// order.
+        targets: Vec<String>,
+    },
 }
 
 impl Excitation {
@@ -523,9 +529,11 @@ impl Excitation {
     pub fn describe(&self) -> String {
         match self {
             Excitation::Road(road) => road.describe(),
-            Excitation::Step(step) => format!(
-                "steps of the disturbances at {} s (rise time {} s)",
-                step.start, step.rise
+            Excitation::Step { step, targets } => format!(
+                "steps of {} at {} s (rise time {} s)",
+                targets.join(", "),
+                step.start,
+                step.rise
             ),
         }
     }
@@ -534,7 +542,7 @@ impl Excitation {
     pub fn road(&self) -> Option<&Road> {
         match self {
             Excitation::Road(road) => Some(road),
-            Excitation::Step(_) => None,
+            Excitation::Step { .. } => None,
         }
     }
 }
@@ -584,7 +592,9 @@ impl InputMapping {
         for (i, (_, source)) in self.sources.iter().enumerate() {
             let (value, rate) = match (source, excitation) {
                 (InputSource::Road(point), Excitation::Road(road)) => road.at(point, t),
-                (InputSource::Step(amplitude), Excitation::Step(step)) => step.at(*amplitude, t),
+                (InputSource::Step(amplitude), Excitation::Step { step, .. }) => {
+                    step.at(*amplitude, t)
+                }
                 _ => (0.0, 0.0),
             };
             w[i] = value;

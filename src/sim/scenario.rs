@@ -129,6 +129,8 @@ pub struct DeclaredMetric {
     pub kind: MetricKind,
     /// Of what (a coordinate, element or control name).
     pub of: String,
+    /// The unit the spec gives the row (`None`: the one that follows from the spec).
+    pub unit: Option<String>,
     /// Where `of` is written (errors found at run time point here).
     pub location: Location,
 }
@@ -212,6 +214,7 @@ impl ScenarioSettings {
                     name: m.name.get_ref().clone(),
                     kind: *m.kind.get_ref(),
                     of: m.of.get_ref().clone(),
+                    unit: m.unit.as_ref().map(|u| u.get_ref().trim().to_string()),
                     location: spec.location(spec.source.offset_in_string(m.of.span(), 0)),
                 })
                 .collect()
@@ -315,7 +318,7 @@ impl ScenarioSettings {
     }
 
     /// What the scenario excites.
-    pub fn excitation(&self) -> Result<Excitation, SimError> {
+    pub fn excitation(&self, model: &Model) -> Result<Excitation, SimError> {
         if self.kind == ScenarioKind::Step {
             let Step { start, rise } = self.step;
             if !(start.is_finite() && start >= 0.0) {
@@ -328,7 +331,29 @@ impl ScenarioSettings {
                     "the step rise time is {rise} s; expected a finite number > 0"
                 )));
             }
-            return Ok(Excitation::Step(self.step.clone()));
+            // Each target in its disturbance's unit (a name not in the model is refused
+            // where the steps are mapped to inputs).
+            let targets = self
+                .steps
+                .iter()
+                .map(|(name, value)| {
+                    let unit = model
+                        .disturbances
+                        .iter()
+                        .find(|d| d.name == *name)
+                        .map_or("", |d| d.unit.trim());
+                    let value = crate::audit::render::format_g(*value, 6);
+                    if unit.is_empty() {
+                        format!("{name} to {value}")
+                    } else {
+                        format!("{name} to {value} {unit}")
+                    }
+                })
+                .collect();
+            return Ok(Excitation::Step {
+                step: self.step.clone(),
+                targets,
+            });
         }
         Ok(Excitation::Road(self.road()?))
     }
@@ -641,7 +666,7 @@ pub fn run_with(
     integrator: Integrator,
 ) -> Result<Simulation, SimError> {
     let ss = &derivation.state_space;
-    let excitation = settings.excitation()?;
+    let excitation = settings.excitation(&derivation.model)?;
     let grid = settings.grid()?;
     let mapping = input_mapping(&derivation.model, settings, ss.includes_rates)?;
     let comfort = ComfortCoordinates::resolve(&derivation.model, settings)?;

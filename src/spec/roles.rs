@@ -185,6 +185,17 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
                 ),
             });
         }
+        if let Some(unit) = &metric.unit
+            && unit.get_ref().trim().is_empty()
+        {
+            errors.push(SpecError::Value {
+                location: inside(unit),
+                message: format!(
+                    "empty `unit` in {table}; expected the unit to show with the row, e.g. \
+                     \"deg\", or no `unit` for the one that follows from the spec"
+                ),
+            });
+        }
         let of = metric.of.get_ref().as_str();
         let unknown = |what: &str, options: &[&str]| SpecError::Structure {
             location: inside(&metric.of),

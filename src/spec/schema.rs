@@ -363,6 +363,12 @@ pub struct MetricDeclaration {
     /// (travel), a tyre spring by its `name` (tyre load), or a control (control input).
     #[schemars(with = "String", example = &"z_seat")]
     pub of: Spanned<String>,
+    /// The unit shown with the row, instead of the one that follows from the spec (a
+    /// coordinate's unit per s², a control's unit, …); a label only, the value is not
+    /// converted.
+    #[serde(default)]
+    #[schemars(with = "Option<String>", example = &"deg")]
+    pub unit: Option<Spanned<String>>,
 }
 
 /// `kind = "..."` of a `[[metrics]]` entry. Units come from the spec: a coordinate's unit per
