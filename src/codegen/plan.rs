@@ -214,7 +214,10 @@ pub struct Plan {
 ///
 /// Whether the operating point moves with the parameters; when it does, the plan solves for
 /// it at run time ([`EquilibriumSolve`]). Only where that solve cannot be generated (more or
-/// fewer unknowns than equations) does the generated code keep this check: the linear model's
+/// fewer unknowns than equations that involve them: a fixed coordinate that a force acts
+/// along without a trim input that holds it, or more trim inputs than fixed coordinates,
+/// whose statics the library solves in the least-squares sense) does the generated code keep
+/// this check: the linear model's
 /// entries then hold q₀ (and u₀, d₀) as numbers found at the default parameters, right only
 /// while q₀ stays an equilibrium, and the code evaluates these residuals and refuses
 /// parameters for which one exceeds `tolerance` (NaN matrices, an error code, `Err`, `error`). The plan has no check when every residual is
@@ -239,12 +242,15 @@ pub struct EquilibriumCheck {
 /// linear in z (constant Jacobian) the solution is the closed form z = start − J⁻¹r(start),
 /// one linear solve ([`linear`](Self::linear)).
 ///
-/// Generated only when z has as many entries as there are equations (an operating point
-/// with as many `trim` inputs as `fixed` coordinates); otherwise the plan keeps the
-/// [`EquilibriumCheck`], which refuses parameters that move the point.
+/// The equations are those that do not vanish identically, the unknowns those they depend
+/// on (an unknown that none does keeps its value, a fixed coordinate that no force acts
+/// along needs no trim input). Generated only when these are as many (e.g. an operating
+/// point with as many `trim` inputs as `fixed` coordinates whose equations do not vanish);
+/// otherwise the plan keeps the [`EquilibriumCheck`], which refuses parameters that move the
+/// point.
 #[derive(Clone, Debug)]
 pub struct EquilibriumSolve {
-    /// Number of unknowns (= of coordinates).
+    /// Number of unknowns z, and of the equations r (at most the coordinates).
     pub unknowns: usize,
     /// The unknowns' names, for documentation.
     pub names: Vec<String>,
@@ -266,8 +272,75 @@ pub const MAX_BACKTRACKS: usize = 40;
 
 /// The [`EquilibriumSolve`] of `d`'s selected operating point and the symbolic state space
 /// about it, its unknowns declared as [`Role::Equilibrium`] symbols; `None` when the
-/// unknowns are not as many as the equations.
+/// unknowns that enter the statics are not as many as the equations that involve them.
 type SolvedPoint = (EquilibriumSolve, crate::mechanics::SymbolicStateSpace);
+
+/// One unknown of the statics: its atom, name and value at the default parameters.
+type Unknown = (Atom, String, f64);
+
+/// The statics about an operating point, in some of its unknowns.
+struct StaticsIn {
+    /// Per equation, its residual.
+    residuals: Vec<Expr>,
+    /// Per equation and unknown, the derivative (`None`: an unknown that is neither a
+    /// coordinate nor an input).
+    jacobian: Vec<Vec<Option<Expr>>>,
+    /// Whether they are nonlinear in the unknowns.
+    nonlinear: bool,
+}
+
+/// The statics about the operating point with the `symbolic` unknowns (index into
+/// `unknowns`, symbol), the others at their values there; and that substitution.
+fn statics_in<'a>(
+    d: &'a Derivation,
+    unknowns: &[Unknown],
+    symbolic: &[(usize, Expr)],
+) -> (StaticsIn, impl Fn(Atom) -> Option<Expr> + 'a) {
+    let model = &d.model;
+    let point = &d.linear.point;
+    let symbols: Vec<(Atom, Expr)> = symbolic
+        .iter()
+        .map(|(k, e)| (unknowns[*k].0, e.clone()))
+        .collect();
+    let value = move |a: Atom| -> Option<Expr> {
+        if let Some((_, e)) = symbols.iter().find(|(u, _)| *u == a) {
+            return Some(e.clone());
+        }
+        point.value(model, a).map(|v| {
+            if v == 0.0 {
+                Expr::zero()
+            } else {
+                Expr::num(Number::Float(v))
+            }
+        })
+    };
+    let (residuals, [by_q, by_u, by_d], nonlinear) = d.statics_about(&value);
+    let by_input = |list: &[crate::mechanics::model::VariableInfo], atom: &Atom| {
+        list.iter().position(|c| c.symbol == atom.symbol)
+    };
+    let jacobian = (0..residuals.len())
+        .map(|i| {
+            unknowns
+                .iter()
+                .map(|(atom, _, _)| {
+                    if let Some(j) = model.coordinate_index(*atom) {
+                        Some(by_q[i][j].clone())
+                    } else if let Some(j) = by_input(&model.controls, atom) {
+                        Some(by_u[i][j].clone())
+                    } else {
+                        by_input(&model.disturbances, atom).map(|j| by_d[i][j].clone())
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let statics = StaticsIn {
+        residuals,
+        jacobian,
+        nonlinear,
+    };
+    (statics, value)
+}
 
 fn equilibrium_solve(
     d: &Derivation,
@@ -278,7 +351,7 @@ fn equilibrium_solve(
     let point = &d.linear.point;
     let n = model.coordinates.len();
     // The unknowns: free coordinates, then trim inputs (as the library's solver orders them).
-    let mut unknowns: Vec<(Atom, String, f64)> = (0..n)
+    let mut unknowns: Vec<Unknown> = (0..n)
         .filter(|i| !point.fixed.contains(i))
         .map(|i| {
             let c = &model.coordinates[i];
@@ -296,61 +369,77 @@ fn equilibrium_solve(
         };
         unknowns.push((Atom::of(info.symbol), name.clone(), value));
     }
-    if unknowns.len() != n {
+    let declare = |table: &mut SymbolTable, k: usize| {
+        table
+            .declare(&format!("@z{k}"), SymbolKind::Variable)
+            .map_err(|e| CodegenError::Unsupported(e.to_string()))
+    };
+    // Which equations and unknowns take part, from the statics with every unknown symbolic:
+    // an equation that vanishes for all z and p (the static equation of a fixed coordinate
+    // that no force acts along, such as a cart's position) constrains nothing, and an unknown
+    // that no equation depends on stays where the library's minimum-norm Newton step leaves
+    // it, at its value at the default parameters. The library solves the same square system
+    // then: its least-squares step ignores a zero row of the Jacobian and moves no unknown
+    // along a zero column.
+    let mut scratch = table.clone();
+    let all: Vec<(usize, Expr)> = (0..unknowns.len())
+        .map(|k| Ok((k, Expr::symbol(declare(&mut scratch, k)?))))
+        .collect::<Result<_, CodegenError>>()?;
+    let (
+        StaticsIn {
+            residuals,
+            jacobian,
+            ..
+        },
+        _,
+    ) = statics_in(d, &unknowns, &all);
+    let equations: Vec<usize> = (0..residuals.len())
+        .filter(|&i| !residuals[i].is_zero())
+        .collect();
+    let active: Vec<usize> = (0..unknowns.len())
+        .filter(|&k| {
+            equations
+                .iter()
+                .any(|&i| jacobian[i][k].as_ref().is_some_and(|e| !e.is_zero()))
+        })
+        .collect();
+    if active.len() != equations.len() {
         return Ok(None);
     }
-    let mut symbols = Vec::with_capacity(n);
-    for k in 0..n {
-        let symbol = table
-            .declare(&format!("@z{k}"), SymbolKind::Variable)
-            .map_err(|e| CodegenError::Unsupported(e.to_string()))?;
-        roles.set(Atom::of(symbol), Role::Equilibrium(k));
-        symbols.push(Expr::symbol(symbol));
+    let mut symbolic = Vec::with_capacity(active.len());
+    for (slot, &k) in active.iter().enumerate() {
+        let symbol = declare(table, slot)?;
+        roles.set(Atom::of(symbol), Role::Equilibrium(slot));
+        symbolic.push((k, Expr::symbol(symbol)));
     }
-    let value = |a: Atom| -> Option<Expr> {
-        if let Some(k) = unknowns.iter().position(|(u, _, _)| *u == a) {
-            return Some(symbols[k].clone());
-        }
-        point.value(model, a).map(|v| {
-            if v == 0.0 {
-                Expr::zero()
-            } else {
-                Expr::num(Number::Float(v))
-            }
-        })
-    };
-    let (residuals, [by_q, by_u, by_d], nonlinear) = d.statics_about(&value);
+    let (
+        StaticsIn {
+            residuals,
+            jacobian,
+            nonlinear,
+        },
+        value,
+    ) = statics_in(d, &unknowns, &symbolic);
+    let size = active.len();
     let mut r = Vec::new();
-    let mut jacobian = Vec::new();
-    for (i, residual) in residuals.into_iter().enumerate() {
-        if !residual.is_zero() {
+    let mut jacobian_entries = Vec::new();
+    for (row, &i) in equations.iter().enumerate() {
+        if !residuals[i].is_zero() {
             r.push(Entry {
                 matrix: "r",
-                row: i,
+                row,
                 col: 0,
                 cols: 1,
-                value: residual,
+                value: residuals[i].clone(),
             });
         }
-        for (k, (atom, _, _)) in unknowns.iter().enumerate() {
-            let by_input = |list: &[crate::mechanics::model::VariableInfo]| {
-                list.iter().position(|c| c.symbol == atom.symbol)
-            };
-            let entry = if let Some(j) = model.coordinate_index(*atom) {
-                &by_q[i][j]
-            } else if let Some(j) = by_input(&model.controls) {
-                &by_u[i][j]
-            } else if let Some(j) = by_input(&model.disturbances) {
-                &by_d[i][j]
-            } else {
-                continue;
-            };
-            if !entry.is_zero() {
-                jacobian.push(Entry {
+        for (col, &k) in active.iter().enumerate() {
+            if let Some(entry) = jacobian[i][k].as_ref().filter(|e| !e.is_zero()) {
+                jacobian_entries.push(Entry {
                     matrix: "J",
-                    row: i,
-                    col: k,
-                    cols: n,
+                    row,
+                    col,
+                    cols: size,
                     value: entry.clone(),
                 });
             }
@@ -359,16 +448,16 @@ fn equilibrium_solve(
     let about = d.symbolic_about(&value);
     Ok(Some((
         EquilibriumSolve {
-            unknowns: n,
-            names: unknowns.iter().map(|(_, name, _)| name.clone()).collect(),
-            start: unknowns.iter().map(|(_, _, v)| *v).collect(),
+            unknowns: size,
+            names: active.iter().map(|&k| unknowns[k].1.clone()).collect(),
+            start: active.iter().map(|&k| unknowns[k].2).collect(),
             residuals: Routine {
                 solve: None,
                 entries: r,
             },
             jacobian: Routine {
                 solve: None,
-                entries: jacobian,
+                entries: jacobian_entries,
             },
             linear: !nonlinear,
         },

@@ -97,7 +97,7 @@ static void {{ name }}_statics(const {{ name }}_params_t *p, const double *z, do
 {
     (void)p;
     (void)z;
-    for (int i = 0; i < {{ nq }}; ++i) r[i] = 0.0;
+    for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) r[i] = 0.0;
 {{- m::body(r=equilibrium_solve.residuals, prefix=name) }}
 }
 
@@ -106,22 +106,22 @@ static void {{ name }}_statics_jacobian(const {{ name }}_params_t *p, const doub
 {
     (void)p;
     (void)z;
-    for (int i = 0; i < {{ nq }} * {{ nq }}; ++i) J[i] = 0.0;
+    for (int i = 0; i < {{ equilibrium_solve.unknowns }} * {{ equilibrium_solve.unknowns }}; ++i) J[i] = 0.0;
 {{- m::body(r=equilibrium_solve.jacobian, prefix=name) }}
 }
 
 int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
 {
-    static const double start[{{ nq }}] = { {% for v in equilibrium_solve.start %}{{ v }}{% if not loop.last %}, {% endif %}{% endfor %} };
-    double r[{{ nq }}], J[{{ nq }} * {{ nq }}], step[{{ nq }}];
-    for (int i = 0; i < {{ nq }}; ++i) z[i] = start[i];
+    static const double start[{{ equilibrium_solve.unknowns }}] = { {% for v in equilibrium_solve.start %}{{ v }}{% if not loop.last %}, {% endif %}{% endfor %} };
+    double r[{{ equilibrium_solve.unknowns }}], J[{{ equilibrium_solve.unknowns }} * {{ equilibrium_solve.unknowns }}], step[{{ equilibrium_solve.unknowns }}];
+    for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) z[i] = start[i];
     {{ name }}_statics(p, z, r);
 {%- if equilibrium_solve.linear %}
     /* The statics are linear in z: one solve gives the solution. */
     {{ name }}_statics_jacobian(p, z, J);
-    for (int i = 0; i < {{ nq }}; ++i) step[i] = -r[i];
-    {{ name }}_solve({{ nq }}, 1, J, step);
-    for (int i = 0; i < {{ nq }}; ++i) {
+    for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) step[i] = -r[i];
+    {{ name }}_solve({{ equilibrium_solve.unknowns }}, 1, J, step);
+    for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) {
         if (!isfinite(step[i])) {
             return 2;
         }
@@ -129,16 +129,16 @@ int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
     }
     return 0;
 {%- else %}
-    double trial[{{ nq }}], r_trial[{{ nq }}];
+    double trial[{{ equilibrium_solve.unknowns }}], r_trial[{{ equilibrium_solve.unknowns }}];
     double largest = 0.0, f = 0.0;
-    for (int i = 0; i < {{ nq }}; ++i) {
+    for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) {
         largest = fmax(largest, fabs(r[i]));
         f += r[i] * r[i];
     }
     const double tolerance = 1e-9 * (1.0 + largest);
     for (int steps = 0;; ++steps) {
         largest = 0.0;
-        for (int i = 0; i < {{ nq }}; ++i) largest = fmax(largest, fabs(r[i]));
+        for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) largest = fmax(largest, fabs(r[i]));
         if (largest <= tolerance && isfinite(f)) {
             return 0;
         }
@@ -146,9 +146,9 @@ int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
             return 1;
         }
         {{ name }}_statics_jacobian(p, z, J);
-        for (int i = 0; i < {{ nq }}; ++i) step[i] = -r[i];
-        {{ name }}_solve({{ nq }}, 1, J, step);
-        for (int i = 0; i < {{ nq }}; ++i) {
+        for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) step[i] = -r[i];
+        {{ name }}_solve({{ equilibrium_solve.unknowns }}, 1, J, step);
+        for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) {
             if (!isfinite(step[i])) {
                 return 2;
             }
@@ -158,9 +158,9 @@ int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
         int accepted = 0;
         for (int halvings = 0; halvings < {{ equilibrium_solve.max_backtracks }}; ++halvings) {
             f_trial = 0.0;
-            for (int i = 0; i < {{ nq }}; ++i) trial[i] = z[i] + alpha * step[i];
+            for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) trial[i] = z[i] + alpha * step[i];
             {{ name }}_statics(p, trial, r_trial);
-            for (int i = 0; i < {{ nq }}; ++i) f_trial += r_trial[i] * r_trial[i];
+            for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) f_trial += r_trial[i] * r_trial[i];
             if (f_trial <= f * (1.0 - 2e-4 * alpha)) {
                 accepted = 1;
                 break;
@@ -170,7 +170,7 @@ int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
         if (!accepted) {
             return 3;
         }
-        for (int i = 0; i < {{ nq }}; ++i) {
+        for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) {
             z[i] = trial[i];
             r[i] = r_trial[i];
         }
@@ -192,7 +192,7 @@ void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, 
     }
 {%- endif %}
 {%- if equilibrium_solve %}
-    double z[{{ nq }}];
+    double z[{{ equilibrium_solve.unknowns }}];
     if ({{ name }}_equilibrium(p, z) != 0) {
         for (int i = 0; i < {{ size.a }}; ++i) A[i] = NAN;
         for (int i = 0; i < {{ size.b }}; ++i) B[i] = NAN;
@@ -222,7 +222,7 @@ void {{ name }}_output_matrices(const {{ name }}_params_t *p, double *Cz, double
     }
 {%- endif %}
 {%- if equilibrium_solve %}
-    double z[{{ nq }}];
+    double z[{{ equilibrium_solve.unknowns }}];
     if ({{ name }}_equilibrium(p, z) != 0) {
         for (int i = 0; i < {{ size.cz }}; ++i) Cz[i] = NAN;
         for (int i = 0; i < {{ size.dzu }}; ++i) Dzu[i] = NAN;
@@ -255,7 +255,7 @@ void {{ name }}_dynamics(const {{ name }}_params_t *p, const double *x, const do
     }
 {%- endif %}
 {%- if equilibrium_solve %}
-    double z[{{ nq }}];
+    double z[{{ equilibrium_solve.unknowns }}];
     if ({{ name }}_equilibrium(p, z) != 0) {
         for (int i = 0; i < {{ size.x }}; ++i) xdot[i] = NAN;
         return;

@@ -66,12 +66,12 @@ end
 
 function r = statics(p, z)
 % The statics r(z) at p.
-r = zeros({{ nq }}, 1);
+r = zeros({{ equilibrium_solve.unknowns }}, 1);
 {{- m::body(r=equilibrium_solve.residuals) }}
 end
 
 function J = jacobian(p, z)
 % dr/dz at (z, p).
-J = zeros({{ nq }}, {{ nq }});
+J = zeros({{ equilibrium_solve.unknowns }}, {{ equilibrium_solve.unknowns }});
 {{- m::body(r=equilibrium_solve.jacobian) }}
 end

@@ -59,6 +59,10 @@
 
 /// Number of coordinates q.
 pub const NQ: usize = {{ nq }};
+{%- if equilibrium_solve %}
+/// Number of unknowns z of the operating point that [`equilibrium`] solves for.
+pub const NE: usize = {{ equilibrium_solve.unknowns }};
+{%- endif %}
 /// Number of states x = [q; q̇].
 pub const NX: usize = {{ nx }};
 /// Number of controls u.
@@ -218,13 +222,13 @@ pub enum EquilibriumError {
 
 /// The statics r(z) at `p`: the equations of motion at rest, in the unknowns
 /// z = ({% for n in equilibrium_solve.names %}`{{ n }}`{% if not loop.last %}, {% endif %}{% endfor %}).
-fn statics(p: &Params, z: &[f64; NQ], r: &mut [f64; NQ]) {
+fn statics(p: &Params, z: &[f64; NE], r: &mut [f64; NE]) {
     r.fill(0.0);
 {{- m::body(r=equilibrium_solve.residuals) }}
 }
 
 /// ∂r/∂z at (z, `p`), row-major.
-fn statics_jacobian(p: &Params, z: &[f64; NQ], j: &mut [f64; NQ * NQ]) {
+fn statics_jacobian(p: &Params, z: &[f64; NE], j: &mut [f64; NE * NE]) {
     j.fill(0.0);
 {{- m::body(r=equilibrium_solve.jacobian) }}
 }
@@ -233,26 +237,26 @@ fn statics_jacobian(p: &Params, z: &[f64; NQ], j: &mut [f64; NQ * NQ]) {
 /// equations of motion at rest), {% if equilibrium_solve.linear %}in closed form (they are linear in z){% else %}by Newton's method from the solution at the default
 /// parameters with a backtracking (Armijo) line search, at most {{ equilibrium_solve.max_steps }} steps{% endif %}. [`state_space`],
 /// [`output_matrices`] and [`dynamics`] are linearized about it, and give NaN when it fails.
-pub fn equilibrium(p: &Params) -> Result<[f64; NQ], EquilibriumError> {
-    let mut z: [f64; NQ] = [{% for v in equilibrium_solve.start %}{{ v }}{% if not loop.last %}, {% endif %}{% endfor %}];
-    let mut r = [0.0f64; NQ];
-    let mut jacobian = [0.0f64; NQ * NQ];
+pub fn equilibrium(p: &Params) -> Result<[f64; NE], EquilibriumError> {
+    let mut z: [f64; NE] = [{% for v in equilibrium_solve.start %}{{ v }}{% if not loop.last %}, {% endif %}{% endfor %}];
+    let mut r = [0.0f64; NE];
+    let mut jacobian = [0.0f64; NE * NE];
     statics(p, &z, &mut r);
 {%- if equilibrium_solve.linear %}
     // The statics are linear in z: one solve gives the solution.
     statics_jacobian(p, &z, &mut jacobian);
     let mut step = r.map(|v| -v);
-    solve(NQ, 1, &mut jacobian, &mut step);
+    solve(NE, 1, &mut jacobian, &mut step);
     if step.iter().any(|v| !v.is_finite()) {
         return Err(EquilibriumError::Singular);
     }
-    for i in 0..NQ {
+    for i in 0..NE {
         z[i] += step[i];
     }
     Ok(z)
 {%- else %}
-    let largest = |r: &[f64; NQ]| r.iter().fold(0.0f64, |m, v| m.max(abs(*v)));
-    let squared = |r: &[f64; NQ]| r.iter().map(|v| v * v).sum::<f64>();
+    let largest = |r: &[f64; NE]| r.iter().fold(0.0f64, |m, v| m.max(abs(*v)));
+    let squared = |r: &[f64; NE]| r.iter().map(|v| v * v).sum::<f64>();
     let tolerance = 1e-9 * (1.0 + largest(&r));
     let mut f = squared(&r);
     for steps in 0.. {
@@ -264,7 +268,7 @@ pub fn equilibrium(p: &Params) -> Result<[f64; NQ], EquilibriumError> {
         }
         statics_jacobian(p, &z, &mut jacobian);
         let mut step = r.map(|v| -v);
-        solve(NQ, 1, &mut jacobian, &mut step);
+        solve(NE, 1, &mut jacobian, &mut step);
         if step.iter().any(|v| !v.is_finite()) {
             return Err(EquilibriumError::Singular);
         }
@@ -273,10 +277,10 @@ pub fn equilibrium(p: &Params) -> Result<[f64; NQ], EquilibriumError> {
         let mut accepted = None;
         for _ in 0..{{ equilibrium_solve.max_backtracks }} {
             let mut trial = z;
-            for i in 0..NQ {
+            for i in 0..NE {
                 trial[i] += alpha * step[i];
             }
-            let mut r_trial = [0.0f64; NQ];
+            let mut r_trial = [0.0f64; NE];
             statics(p, &trial, &mut r_trial);
             let f_trial = squared(&r_trial);
             if f_trial <= f * (1.0 - 2e-4 * alpha) {

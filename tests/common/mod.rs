@@ -93,6 +93,72 @@ name = "rate2"
 expr = "der(th2)"
 "#;
 
+/// A cart (position `x`, which no force holds) carrying a mass on a progressive spring
+/// (`y`, downwards): nonlinear, its equilibrium `y` moves with the parameters, and its operating point
+/// fixes `x` without a trim input (the cart's static equation vanishes: nothing pushes it at
+/// rest).
+pub const CART_HANGING_MASS: &str = r#"
+[model]
+name = "cart_hanging"
+description = "A mass on a progressive spring under a cart that rolls freely"
+[parameters]
+m_c = { value = 5.0, unit = "kg", description = "Cart" }
+m = { value = 2.0, unit = "kg", description = "Hanging mass" }
+k = { value = 400.0, unit = "N/m", description = "Spring" }
+a = { value = 5.0, unit = "1/m", description = "Progression of the spring" }
+c = { value = 8.0, unit = "N s/m", description = "Damper of the spring" }
+c_x = { value = 3.0, unit = "N s/m", description = "Rolling resistance" }
+g = { value = 9.81, unit = "m/s^2", description = "Gravity" }
+[[coordinates]]
+name = "x"
+unit = "m"
+[[coordinates]]
+name = "y"
+unit = "m"
+[[controls]]
+name = "f"
+unit = "N"
+[[controls]]
+name = "f_y"
+unit = "N"
+[[disturbances]]
+name = "push"
+unit = "N"
+[[masses]]
+mass = "m_c + m"
+position = "x"
+[[masses]]
+mass = "m"
+position = "y"
+[[springs]]
+stiffness = "k"
+extension = "y + a*y^2"
+[[gravity]]
+mass = "m"
+height = "-y"
+[[dampers]]
+damping = "c"
+extension = "y"
+[[dampers]]
+damping = "c_x"
+extension = "x"
+[generalized_forces]
+x = "f"
+y = "f_y + push"
+[[performance_outputs]]
+name = "acc_y"
+expr = "der(y, 2)"
+[[measured_outputs]]
+name = "height"
+expr = "y"
+[[measured_outputs]]
+name = "position"
+expr = "x"
+[operating_point]
+name = "hanging"
+fixed = { x = 0.0 }
+"#;
+
 /// A model under test, its generated files and its controllers.
 pub struct Case {
     /// Short name (file and folder names).
@@ -605,8 +671,9 @@ pub fn compare(
     }
 }
 
-/// The cases: the three spec files, the double pendulum and two nonlinear variants whose
-/// equilibrium moves with the parameters.
+/// The cases: the three spec files, the double pendulum, a cart whose position is fixed
+/// without a trim input and two nonlinear variants whose equilibrium moves with the
+/// parameters.
 pub fn cases() -> Vec<Case> {
     vec![
         case(
@@ -651,6 +718,9 @@ pub fn cases() -> Vec<Case> {
             1e-6,
         ),
         case("double_pendulum", DOUBLE_PENDULUM, ("L2", 0.6), 1e-2),
+        // A fixed coordinate without a trim input: the generated code solves the statics of
+        // the others (the cart's equation vanishes), as the library's Newton method does.
+        case("cart_hanging", CART_HANGING_MASS, ("k", 500.0), 1e-2),
         // Exact pitch kinematics (sin θ): nonlinear, and its equilibrium pitch depends on the
         // parameters. A lever-arm change moves it: the generated code solves the statics again
         // and its A must be the library's about the new equilibrium.
