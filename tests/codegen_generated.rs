@@ -205,3 +205,24 @@ fn committed_rust_is_a_no_std_module() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The templates fill refused matrices with NaN through one macro per language, not a copy of
+/// the fill per function and condition: no template but the macros writes a NaN.
+#[test]
+fn the_templates_fill_nan_only_in_their_macros() {
+    for folder in ["c", "rust", "matlab"] {
+        for entry in std::fs::read_dir(Path::new("templates").join(folder)).unwrap() {
+            let path = entry.unwrap().path();
+            let text = std::fs::read_to_string(&path).unwrap();
+            let fills = text.matches("= NAN;").count()
+                + text.matches(".fill(f64::NAN)").count()
+                + text.matches(" = NaN(").count();
+            let macros = path.file_name().unwrap() == "macros.tera";
+            assert!(
+                if macros { fills == 1 } else { fills == 0 },
+                "{}: {fills} NaN fills",
+                path.display()
+            );
+        }
+    }
+}

@@ -183,20 +183,11 @@ int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
 void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, double *E)
 {
     (void)p;
-{%- if equilibrium_check %}
-    if ({{ name }}_check_equilibrium(p) != 0) {
-        for (int i = 0; i < {{ size.a }}; ++i) A[i] = NAN;
-        for (int i = 0; i < {{ size.b }}; ++i) B[i] = NAN;
-        for (int i = 0; i < {{ size.e }}; ++i) E[i] = NAN;
-        return;
-    }
-{%- endif %}
-{%- if equilibrium_solve %}
-    double z[{{ equilibrium_solve.unknowns }}];
-    if ({{ name }}_equilibrium(p, z) != 0) {
-        for (int i = 0; i < {{ size.a }}; ++i) A[i] = NAN;
-        for (int i = 0; i < {{ size.b }}; ++i) B[i] = NAN;
-        for (int i = 0; i < {{ size.e }}; ++i) E[i] = NAN;
+{%- if equilibrium_check or equilibrium_solve %}
+{{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
+{{- m::nan(array="A", n=size.a) }}
+{{- m::nan(array="B", n=size.b) }}
+{{- m::nan(array="E", n=size.e) }}
         return;
     }
 {%- endif %}
@@ -210,26 +201,14 @@ void {{ name }}_output_matrices(const {{ name }}_params_t *p, double *Cz, double
     double *Cy, double *Dyu, double *Dyw)
 {
     (void)p;
-{%- if equilibrium_check %}
-    if ({{ name }}_check_equilibrium(p) != 0) {
-        for (int i = 0; i < {{ size.cz }}; ++i) Cz[i] = NAN;
-        for (int i = 0; i < {{ size.dzu }}; ++i) Dzu[i] = NAN;
-        for (int i = 0; i < {{ size.dzw }}; ++i) Dzw[i] = NAN;
-        for (int i = 0; i < {{ size.cy }}; ++i) Cy[i] = NAN;
-        for (int i = 0; i < {{ size.dyu }}; ++i) Dyu[i] = NAN;
-        for (int i = 0; i < {{ size.dyw }}; ++i) Dyw[i] = NAN;
-        return;
-    }
-{%- endif %}
-{%- if equilibrium_solve %}
-    double z[{{ equilibrium_solve.unknowns }}];
-    if ({{ name }}_equilibrium(p, z) != 0) {
-        for (int i = 0; i < {{ size.cz }}; ++i) Cz[i] = NAN;
-        for (int i = 0; i < {{ size.dzu }}; ++i) Dzu[i] = NAN;
-        for (int i = 0; i < {{ size.dzw }}; ++i) Dzw[i] = NAN;
-        for (int i = 0; i < {{ size.cy }}; ++i) Cy[i] = NAN;
-        for (int i = 0; i < {{ size.dyu }}; ++i) Dyu[i] = NAN;
-        for (int i = 0; i < {{ size.dyw }}; ++i) Dyw[i] = NAN;
+{%- if equilibrium_check or equilibrium_solve %}
+{{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
+{{- m::nan(array="Cz", n=size.cz) }}
+{{- m::nan(array="Dzu", n=size.dzu) }}
+{{- m::nan(array="Dzw", n=size.dzw) }}
+{{- m::nan(array="Cy", n=size.cy) }}
+{{- m::nan(array="Dyu", n=size.dyu) }}
+{{- m::nan(array="Dyw", n=size.dyw) }}
         return;
     }
 {%- endif %}
@@ -248,16 +227,9 @@ void {{ name }}_dynamics(const {{ name }}_params_t *p, const double *x, const do
     (void)p;
     (void)u;
     (void)d;
-{%- if equilibrium_check %}
-    if ({{ name }}_check_equilibrium(p) != 0) {
-        for (int i = 0; i < {{ size.x }}; ++i) xdot[i] = NAN;
-        return;
-    }
-{%- endif %}
-{%- if equilibrium_solve %}
-    double z[{{ equilibrium_solve.unknowns }}];
-    if ({{ name }}_equilibrium(p, z) != 0) {
-        for (int i = 0; i < {{ size.x }}; ++i) xdot[i] = NAN;
+{%- if equilibrium_check or equilibrium_solve %}
+{{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
+{{- m::nan(array="xdot", n=size.x) }}
         return;
     }
 {%- endif %}

@@ -5,17 +5,12 @@ function xdot = {{ name }}_dynamics(p, x, u, d)
 %{{ name | upper }}_DYNAMICS  x_dot = A x + B u + E d of the linear model, from the parameters.
 %   xdot = {{ name }}_dynamics(p, x, u, d); x is the deviation from the static equilibrium.
 xdot = zeros({{ nx }}, 1);
+{%- if equilibrium_check or equilibrium_solve %}
+{{- m::unsettled(name=name, solve=equilibrium_solve) }}
 {%- if equilibrium_check %}
-ok = {{ name }}_check_equilibrium(p);
-if ~ok
-  xdot = NaN({{ nx }}, 1);
+{{- m::nan(array="xdot", rows=nx, cols=1) }}
   return;
-end
 {%- endif %}
-{%- if equilibrium_solve %}
-[z, ok, why] = {{ name }}_equilibrium(p);
-if ~ok
-  error('{{ name }}:equilibrium', 'no operating point at these parameters: %s', why);
 end
 {%- endif %}
 {{- m::body(r=dynamics) }}

@@ -11,22 +11,17 @@ Dzw = zeros({{ nz }}, {{ nd }});
 Cy = zeros({{ ny }}, {{ nx }});
 Dyu = zeros({{ ny }}, {{ nu }});
 Dyw = zeros({{ ny }}, {{ nd }});
+{%- if equilibrium_check or equilibrium_solve %}
+{{- m::unsettled(name=name, solve=equilibrium_solve) }}
 {%- if equilibrium_check %}
-ok = {{ name }}_check_equilibrium(p);
-if ~ok
-  Cz = NaN({{ nz }}, {{ nx }});
-  Dzu = NaN({{ nz }}, {{ nu }});
-  Dzw = NaN({{ nz }}, {{ nd }});
-  Cy = NaN({{ ny }}, {{ nx }});
-  Dyu = NaN({{ ny }}, {{ nu }});
-  Dyw = NaN({{ ny }}, {{ nd }});
+{{- m::nan(array="Cz", rows=nz, cols=nx) }}
+{{- m::nan(array="Dzu", rows=nz, cols=nu) }}
+{{- m::nan(array="Dzw", rows=nz, cols=nd) }}
+{{- m::nan(array="Cy", rows=ny, cols=nx) }}
+{{- m::nan(array="Dyu", rows=ny, cols=nu) }}
+{{- m::nan(array="Dyw", rows=ny, cols=nd) }}
   return;
-end
 {%- endif %}
-{%- if equilibrium_solve %}
-[z, ok, why] = {{ name }}_equilibrium(p);
-if ~ok
-  error('{{ name }}:equilibrium', 'no operating point at these parameters: %s', why);
 end
 {%- endif %}
 {{- m::body(r=outputs) }}

@@ -10,19 +10,14 @@ function [A, B, E] = {{ name }}_state_space(p)
 A = zeros({{ nx }}, {{ nx }});
 B = zeros({{ nx }}, {{ nu }});
 E = zeros({{ nx }}, {{ nd }});
+{%- if equilibrium_check or equilibrium_solve %}
+{{- m::unsettled(name=name, solve=equilibrium_solve) }}
 {%- if equilibrium_check %}
-ok = {{ name }}_check_equilibrium(p);
-if ~ok
-  A = NaN({{ nx }}, {{ nx }});
-  B = NaN({{ nx }}, {{ nu }});
-  E = NaN({{ nx }}, {{ nd }});
+{{- m::nan(array="A", rows=nx, cols=nx) }}
+{{- m::nan(array="B", rows=nx, cols=nu) }}
+{{- m::nan(array="E", rows=nx, cols=nd) }}
   return;
-end
 {%- endif %}
-{%- if equilibrium_solve %}
-[z, ok, why] = {{ name }}_equilibrium(p);
-if ~ok
-  error('{{ name }}:equilibrium', 'no operating point at these parameters: %s', why);
 end
 {%- endif %}
 {{- m::body(r=state_space) }}

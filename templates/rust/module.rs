@@ -301,21 +301,12 @@ pub fn equilibrium(p: &Params) -> Result<[f64; NE], EquilibriumError> {
 
 /// A, B and E at `p`.
 pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e: &mut [f64; NX * ND]) {
-{%- if equilibrium_check %}
-    if check_equilibrium(p).is_err() {
-        a.fill(f64::NAN);
-        b.fill(f64::NAN);
-        e.fill(f64::NAN);
-        return;
-    }
-{%- endif %}
-{%- if equilibrium_solve %}
-    let Ok(z) = equilibrium(p) else {
-        a.fill(f64::NAN);
-        b.fill(f64::NAN);
-        e.fill(f64::NAN);
-        return;
-    };
+{%- if equilibrium_check or equilibrium_solve %}
+{{- m::unsettled(solve=equilibrium_solve) }}
+{{- m::nan(array="a") }}
+{{- m::nan(array="b") }}
+{{- m::nan(array="e") }}
+{{- m::refused(solve=equilibrium_solve) }}
 {%- endif %}
     a.fill(0.0);
     b.fill(0.0);
@@ -333,27 +324,15 @@ pub fn output_matrices(
     dyu: &mut [f64; NY * NU],
     dyw: &mut [f64; NY * ND],
 ) {
-{%- if equilibrium_check %}
-    if check_equilibrium(p).is_err() {
-        cz.fill(f64::NAN);
-        dzu.fill(f64::NAN);
-        dzw.fill(f64::NAN);
-        cy.fill(f64::NAN);
-        dyu.fill(f64::NAN);
-        dyw.fill(f64::NAN);
-        return;
-    }
-{%- endif %}
-{%- if equilibrium_solve %}
-    let Ok(z) = equilibrium(p) else {
-        cz.fill(f64::NAN);
-        dzu.fill(f64::NAN);
-        dzw.fill(f64::NAN);
-        cy.fill(f64::NAN);
-        dyu.fill(f64::NAN);
-        dyw.fill(f64::NAN);
-        return;
-    };
+{%- if equilibrium_check or equilibrium_solve %}
+{{- m::unsettled(solve=equilibrium_solve) }}
+{{- m::nan(array="cz") }}
+{{- m::nan(array="dzu") }}
+{{- m::nan(array="dzw") }}
+{{- m::nan(array="cy") }}
+{{- m::nan(array="dyu") }}
+{{- m::nan(array="dyw") }}
+{{- m::refused(solve=equilibrium_solve) }}
 {%- endif %}
     cz.fill(0.0);
     dzu.fill(0.0);
@@ -366,17 +345,10 @@ pub fn output_matrices(
 
 /// ẋ = A x + B u + E d at `p`.
 pub fn dynamics(p: &Params, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], xdot: &mut [f64; NX]) {
-{%- if equilibrium_check %}
-    if check_equilibrium(p).is_err() {
-        xdot.fill(f64::NAN);
-        return;
-    }
-{%- endif %}
-{%- if equilibrium_solve %}
-    let Ok(z) = equilibrium(p) else {
-        xdot.fill(f64::NAN);
-        return;
-    };
+{%- if equilibrium_check or equilibrium_solve %}
+{{- m::unsettled(solve=equilibrium_solve) }}
+{{- m::nan(array="xdot") }}
+{{- m::refused(solve=equilibrium_solve) }}
 {%- endif %}
     xdot.fill(0.0);
 {{- m::body(r=dynamics) }}
