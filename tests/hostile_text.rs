@@ -70,7 +70,8 @@ fn spec_text(texts: &[String]) -> String {
         .unwrap()
         .parse()
         .unwrap();
-    // Its [[metrics]] need the units it declares (W_k of a coordinate in m).
+    // Its [[metrics]] and road inputs need the units it declares (W_k of a coordinate in m,
+    // road heights in m), which become hostile texts here.
     table.remove("metrics");
     let mut next = {
         let mut i = 0;
@@ -97,6 +98,7 @@ fn spec_text(texts: &[String]) -> String {
     ] {
         for v in table[list].as_array_mut().unwrap() {
             let v = v.as_table_mut().unwrap();
+            v.remove("road");
             v.insert("unit".into(), next());
             v.insert("description".into(), next());
         }
