@@ -203,6 +203,12 @@ fn the_reference_page_lists_every_key() {
             );
         }
     }
+    // A choice of words lists the words (no `any`).
+    assert!(
+        page.contains("| `kind` | `\"peak_acceleration\"` \\| `\"rms_acceleration\"` \\| "),
+        "[[metrics]] kind lists its values"
+    );
+    assert!(page.contains("| `role` | `\"suspension\"` \\| `\"tyre\"` |"));
     // Defaults come from the code, examples from the attributes.
     assert!(page.contains("| `speed` | number > 0 | `5.0` | m/s |"));
     assert!(page.contains("(a performance output not named: `1.0`)"));

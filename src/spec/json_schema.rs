@@ -562,7 +562,18 @@ impl Walker<'_> {
                 )
             }
             Some(other) => other.to_string(),
-            None => "any".to_string(),
+            // A choice of words (`role`, `kind`, `track`): the words themselves.
+            None => schema
+                .get("oneOf")
+                .and_then(Value::as_array)
+                .and_then(|options| {
+                    options
+                        .iter()
+                        .map(|o| o.get("const").and_then(Value::as_str))
+                        .map(|word| word.map(|w| format!("`\"{w}\"`")))
+                        .collect::<Option<Vec<_>>>()
+                })
+                .map_or_else(|| "any".to_string(), |words| words.join(" | ")),
         };
         let bound = |keyword: &str| schema.get(keyword).and_then(Value::as_f64);
         let mut bounds = Vec::new();
