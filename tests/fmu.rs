@@ -264,7 +264,7 @@ fn check_spec(spec: &str) {
     // The generated code's w has the disturbances' rates even where the library's model,
     // their coefficients being 0 at the defaults, leaves them out (a parameter may make
     // them count): the FMUs are driven with them, the library without.
-    let excitation = settings.excitation().unwrap();
+    let excitation = settings.excitation(&derivation.model).unwrap();
     let mapping = input_mapping(&derivation.model, &settings, plan.includes_rates).unwrap();
     let fmu_road = disturbance_input(&excitation, &mapping, &grid);
     assert_eq!(fmu_road.ncols(), plan.disturbances.len());
@@ -562,7 +562,7 @@ fn parameters_are_tunable_with_their_units() {
     let settings = ScenarioSettings::from_spec(&loaded, &derivation.model).unwrap();
     let grid = settings.grid().unwrap();
     let road = disturbance_input(
-        &settings.excitation().unwrap(),
+        &settings.excitation(&derivation.model).unwrap(),
         &input_mapping(
             &derivation.model,
             &settings,
@@ -574,7 +574,7 @@ fn parameters_are_tunable_with_their_units() {
     let lti = ClosedLoop::new(&derivation.state_space, None).unwrap();
     let response = simulate(&lti, &road, &grid, Method::Rk4).unwrap();
     let plan_road = disturbance_input(
-        &settings.excitation().unwrap(),
+        &settings.excitation(&derivation.model).unwrap(),
         &input_mapping(&derivation.model, &settings, true).unwrap(),
         &grid,
     );
