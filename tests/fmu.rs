@@ -490,10 +490,14 @@ fn hostile_spec() -> String {
     ] {
         for v in table[list].as_array_mut().unwrap() {
             let v = v.as_table_mut().unwrap();
+            // A declared road input must be in m, which its unit no longer is.
+            v.remove("road");
             v.insert("unit".into(), next());
             v.insert("description".into(), next());
         }
     }
+    // So must the coordinates of the declared metrics (W_k of the body in m).
+    table.remove("metrics");
     toml::to_string(&table).unwrap()
 }
 
