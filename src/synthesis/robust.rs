@@ -548,7 +548,7 @@ fn scenario_input(
     if let Some(kind) = kind {
         settings.kind = kind;
     }
-    let excitation = settings.excitation()?;
+    let excitation = settings.excitation(&d.model)?;
     let grid = settings.grid()?;
     let mapping = input_mapping(&d.model, &settings, d.state_space.includes_rates)?;
     let w = disturbance_input(&excitation, &mapping, &grid);
