@@ -559,6 +559,9 @@ fn parameters_are_tunable_with_their_units() {
         .as_table_mut()
         .unwrap()
         .insert("value".into(), toml::Value::Float(450.0));
+    // Only the plant is compared: the spec's synthesis settings (its robust design's range of
+    // m_s, which 450 kg leaves) are not this test's.
+    table.remove("synthesis");
     let heavier = dir.path().join("heavier.toml");
     std::fs::write(&heavier, toml::to_string(&table).unwrap()).unwrap();
     let derivation = derive(&heavier).unwrap();
