@@ -370,6 +370,13 @@ fn check_spec(spec: &str) {
             delayed(&road)
         };
         let u = &trajectory.u + (&w_before - &road) * trajectory.l_u.transpose();
+        // The sampled controller's controls at t_k are those it held over the step that ended
+        // there (sampled at t_{k-1}); z and y mix them with x_k and w_{k-1}.
+        let u = if *kind == Loop::OutputFeedbackDiscrete {
+            delayed(&trajectory.u)
+        } else {
+            u
+        };
         let (z, y) = outputs(&derivation, &trajectory.x, &u, &w_before);
         let column_of =
             |m: &DMatrix<f64>, j: usize| -> Vec<f64> { m.column(j).iter().copied().collect() };
@@ -378,63 +385,18 @@ fn check_spec(spec: &str) {
         } else {
             1e-6
         };
-        for (j, name) in states.iter().enumerate() {
-            let x = column_of(&trajectory.x, j);
-            assert_close(&label(name), &column(result, name), &x, tolerance);
-        }
-        if *kind == Loop::OutputFeedbackDiscrete {
-            // The sampled controller's controls at t_k are those it held over the step that
-            // ended there (sampled at t_{k-1}); z and y mix them with x_k and w_{k-1}.
-            let held = delayed(&trajectory.u);
-            let (z, y) = outputs(&derivation, &trajectory.x, &held, &w_before);
-            for (j, name) in controls.iter().enumerate() {
+        let controls: &[String] = if *kind == Loop::Plant { &[] } else { controls };
+        for (names, values) in [
+            (states.as_slice(), &trajectory.x),
+            (controls, &u),
+            (performance.as_slice(), &z),
+            (measured.as_slice(), &y),
+        ] {
+            for (j, name) in names.iter().enumerate() {
                 assert_close(
                     &label(name),
                     &column(result, name),
-                    &column_of(&held, j),
-                    tolerance,
-                );
-            }
-            for (j, name) in performance.iter().enumerate() {
-                assert_close(
-                    &label(name),
-                    &column(result, name),
-                    &column_of(&z, j),
-                    tolerance,
-                );
-            }
-            for (j, name) in measured.iter().enumerate() {
-                assert_close(
-                    &label(name),
-                    &column(result, name),
-                    &column_of(&y, j),
-                    tolerance,
-                );
-            }
-            continue;
-        }
-        for (j, name) in performance.iter().enumerate() {
-            assert_close(
-                &label(name),
-                &column(result, name),
-                &column_of(&z, j),
-                tolerance,
-            );
-        }
-        for (j, name) in measured.iter().enumerate() {
-            assert_close(
-                &label(name),
-                &column(result, name),
-                &column_of(&y, j),
-                tolerance,
-            );
-        }
-        if *kind != Loop::Plant {
-            for (j, name) in controls.iter().enumerate() {
-                assert_close(
-                    &label(name),
-                    &column(result, name),
-                    &column_of(&u, j),
+                    &column_of(values, j),
                     tolerance,
                 );
             }
