@@ -24,6 +24,8 @@
 //! `.ci/run` creates). Under CI (`CI` or `RIDEGEN_FMPY` set) a missing FMPy fails the tests;
 //! elsewhere they say that they were not run and pass.
 
+mod spec_fixtures;
+
 use nalgebra::{DMatrix, DVector};
 use ridegen::cli::fmu::{FmuArgs, fmus};
 use ridegen::cli::{ControllerSource, derive, generation_controllers};
@@ -423,46 +425,6 @@ const HOSTILE: &[&str] = &[
     "Ünïcödé µ Ω ≤ 𝜃 — \"quoted\" & 'single'",
 ];
 
-/// The quarter car with every description and unit replaced by the hostile texts in turn.
-fn hostile_spec() -> String {
-    let mut table: toml::Table = std::fs::read_to_string("specs/quarter_car.toml")
-        .unwrap()
-        .parse()
-        .unwrap();
-    let mut i = 0;
-    let mut next = move || {
-        i += 1;
-        toml::Value::String(HOSTILE[(i - 1) % HOSTILE.len()].to_string())
-    };
-    table["model"]
-        .as_table_mut()
-        .unwrap()
-        .insert("description".into(), next());
-    for (_, p) in table["parameters"].as_table_mut().unwrap().iter_mut() {
-        let p = p.as_table_mut().unwrap();
-        p.insert("unit".into(), next());
-        p.insert("description".into(), next());
-    }
-    for list in [
-        "coordinates",
-        "controls",
-        "disturbances",
-        "performance_outputs",
-        "measured_outputs",
-    ] {
-        for v in table[list].as_array_mut().unwrap() {
-            let v = v.as_table_mut().unwrap();
-            // A declared road input must be in m, which its unit no longer is.
-            v.remove("road");
-            v.insert("unit".into(), next());
-            v.insert("description".into(), next());
-        }
-    }
-    // So must the coordinates of the declared metrics (W_k of the body in m).
-    table.remove("metrics");
-    toml::to_string(&table).unwrap()
-}
-
 /// Hostile descriptions and units stay text: the wrapper compiles without a warning (the
 /// build refuses any), FMPy's schema validation passes, and every description and unit reads
 /// back as the spec wrote it (on one line, as every target shows free text).
@@ -470,7 +432,7 @@ fn hostile_spec() -> String {
 fn hostile_text_reads_back_as_text() {
     let dir = tempfile::tempdir().unwrap();
     let spec = dir.path().join("hostile <&>.toml");
-    std::fs::write(&spec, hostile_spec()).unwrap();
+    std::fs::write(&spec, spec_fixtures::quarter_car_with_texts(HOSTILE)).unwrap();
     let mut arguments = args(spec.to_str().unwrap(), dir.path());
     arguments.designs = None;
     arguments.no_controllers = true;

@@ -9,6 +9,8 @@
 //! Compiling is slow, so each run tries a handful of cases, each with many hostile fields at
 //! once. A heavier run: `PROPTEST_CASES=64 cargo test --release --test hostile_text`.
 
+mod spec_fixtures;
+
 use proptest::prelude::*;
 use ridegen::codegen::{self, Controllers, Options};
 use ridegen::control::Controller;
@@ -62,48 +64,6 @@ fn hostile_text(controls: bool) -> BoxedStrategy<String> {
 fn refused(c: char) -> bool {
     (c.is_control() && !matches!(c, '\t' | '\n' | '\r'))
         || matches!(c, '\u{061C}' | '\u{200E}' | '\u{200F}' | '\u{202A}'..='\u{202E}' | '\u{2066}'..='\u{2069}' | '\u{2028}' | '\u{2029}')
-}
-
-/// A quarter car whose every free-text field is one of `texts` (in turn).
-fn spec_text(texts: &[String]) -> String {
-    let mut table: toml::Table = std::fs::read_to_string("specs/quarter_car.toml")
-        .unwrap()
-        .parse()
-        .unwrap();
-    // Its [[metrics]] and road inputs need the units it declares (W_k of a coordinate in m,
-    // road heights in m), which become hostile texts here.
-    table.remove("metrics");
-    let mut next = {
-        let mut i = 0;
-        move || {
-            i += 1;
-            toml::Value::String(texts[(i - 1) % texts.len()].clone())
-        }
-    };
-    table["model"]
-        .as_table_mut()
-        .unwrap()
-        .insert("description".into(), next());
-    for (_, p) in table["parameters"].as_table_mut().unwrap().iter_mut() {
-        let p = p.as_table_mut().unwrap();
-        p.insert("unit".into(), next());
-        p.insert("description".into(), next());
-    }
-    for list in [
-        "coordinates",
-        "controls",
-        "disturbances",
-        "performance_outputs",
-        "measured_outputs",
-    ] {
-        for v in table[list].as_array_mut().unwrap() {
-            let v = v.as_table_mut().unwrap();
-            v.remove("road");
-            v.insert("unit".into(), next());
-            v.insert("description".into(), next());
-        }
-    }
-    toml::to_string(&table).unwrap()
 }
 
 fn run(command: &mut Command) -> Output {
@@ -307,7 +267,7 @@ proptest! {
         let spec_dir = root.path().join(folder_name(&spec_folder));
         std::fs::create_dir_all(&spec_dir).unwrap();
         let spec = spec_dir.join("car*/.toml".replace('/', "_"));
-        let text = spec_text(&texts);
+        let text = spec_fixtures::quarter_car_with_texts(&texts);
         std::fs::write(&spec, &text).unwrap();
         let out = root.path().join(folder_name(&out_folder)).join("evil*");
         let generate = Command::new(env!("CARGO_BIN_EXE_ridegen"))
@@ -419,7 +379,7 @@ proptest! {
     ) {
         let mut texts = vec!["plain".to_string(); 20];
         texts[field] = format!("{before}\u{E000}{after}");
-        let text = spec_text(&texts);
+        let text = spec_fixtures::quarter_car_with_texts(&texts);
         // The TOML writer keeps U+E000 as it is: put the character (or its escape) there.
         let spelled = if c.is_control() { format!("\\u{:04X}", c as u32) } else { c.to_string() };
         let text = text.replacen('\u{E000}', &spelled, 1);

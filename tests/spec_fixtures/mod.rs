@@ -37,6 +37,49 @@ pub fn quarter_car_without_synthesis() -> String {
     format!("{}\n", text[..at].trim_end())
 }
 
+/// `specs/quarter_car.toml` with every free-text field (the model's description, and the unit
+/// and description of every parameter, coordinate, input and output) replaced by `texts` in
+/// turn. Its `[[metrics]]` and road declarations are dropped: they need the units it declares
+/// (W_k of a coordinate in m, road heights in m), which become these texts.
+pub fn quarter_car_with_texts<S: AsRef<str>>(texts: &[S]) -> String {
+    let mut table: toml::Table = std::fs::read_to_string("specs/quarter_car.toml")
+        .unwrap()
+        .parse()
+        .unwrap();
+    table.remove("metrics");
+    let mut next = {
+        let mut i = 0;
+        move || {
+            i += 1;
+            toml::Value::String(texts[(i - 1) % texts.len()].as_ref().to_string())
+        }
+    };
+    table["model"]
+        .as_table_mut()
+        .unwrap()
+        .insert("description".into(), next());
+    for (_, p) in table["parameters"].as_table_mut().unwrap().iter_mut() {
+        let p = p.as_table_mut().unwrap();
+        p.insert("unit".into(), next());
+        p.insert("description".into(), next());
+    }
+    for list in [
+        "coordinates",
+        "controls",
+        "disturbances",
+        "performance_outputs",
+        "measured_outputs",
+    ] {
+        for v in table[list].as_array_mut().unwrap() {
+            let v = v.as_table_mut().unwrap();
+            v.remove("road");
+            v.insert("unit".into(), next());
+            v.insert("description".into(), next());
+        }
+    }
+    toml::to_string(&table).unwrap()
+}
+
 /// A pendulum (a rod of length `l`, mass `m` at its end, angle `th` from the downward
 /// vertical) with a damped joint, driven by a control torque `u` and a disturbance torque
 /// `tau_d`: nothing in it is a road. The joint damper is critically damped about the hanging
