@@ -120,127 +120,76 @@ impl Names {
     }
 }
 
-/// The variable table of `kind` for `plan` (which must hold the controller `kind` needs).
-pub fn table(plan: &Plan, kind: Loop) -> Table {
-    let mut names = Names::default();
-    let mut variables = Vec::new();
-    let mut offsets = Offsets::default();
-    let push = |variables: &mut Vec<Variable>,
-                names: &mut Names,
-                group: &str,
-                named: &Named,
-                kind: Kind,
-                start: Option<String>| {
-        variables.push(Variable {
-            name: names.claim(group, &named.name),
+/// A table being built: its variables in value-reference order and the names they took.
+#[derive(Default)]
+struct Builder {
+    variables: Vec<Variable>,
+    names: Names,
+}
+
+/// The start value of inputs and states.
+const ZERO: Option<&str> = Some("0.0");
+
+impl Builder {
+    /// Appends one variable of `group`.
+    fn push(&mut self, group: &str, named: &Named, kind: Kind, start: Option<String>) {
+        self.variables.push(Variable {
+            name: self.names.claim(group, &named.name),
             kind,
             unit: named.unit.clone(),
             description: named.description.clone(),
             start,
             derivative_of: None,
         });
-    };
-    offsets.parameters = variables.len();
+    }
+
+    /// Appends a variable of `group` for each of `list`, all with `start`; returns where
+    /// the group starts.
+    fn group(&mut self, group: &str, list: &[Named], kind: Kind, start: Option<&str>) -> usize {
+        let at = self.variables.len();
+        for named in list {
+            self.push(group, named, kind, start.map(str::to_string));
+        }
+        at
+    }
+}
+
+/// The variable table of `kind` for `plan` (which must hold the controller `kind` needs).
+pub fn table(plan: &Plan, kind: Loop) -> Table {
+    let mut built = Builder::default();
+    // The parameters come first, at offset 0.
+    let mut offsets = Offsets::default();
     for (named, value) in &plan.parameters {
-        let start = Some(double_literal(*value));
-        push(
-            &mut variables,
-            &mut names,
+        built.push(
             "parameter",
             named,
             Kind::Parameter,
-            start,
+            Some(double_literal(*value)),
         );
     }
-    let zero = || Some("0.0".to_string());
+    // The controls are the plant's inputs, and outputs of a closed loop (after y).
     if kind == Loop::Plant {
-        offsets.controls = variables.len();
-        for named in &plan.controls {
-            push(
-                &mut variables,
-                &mut names,
-                "control",
-                named,
-                Kind::Input,
-                zero(),
-            );
-        }
+        offsets.controls = built.group("control", &plan.controls, Kind::Input, ZERO);
     }
-    offsets.disturbances = variables.len();
-    for named in &plan.disturbances {
-        push(
-            &mut variables,
-            &mut names,
-            "disturbance",
-            named,
-            Kind::Input,
-            zero(),
-        );
-    }
-    offsets.performance = variables.len();
-    for named in &plan.performance {
-        push(
-            &mut variables,
-            &mut names,
-            "performance",
-            named,
-            Kind::Output,
-            None,
-        );
-    }
-    offsets.measured = variables.len();
-    for named in &plan.measured {
-        push(
-            &mut variables,
-            &mut names,
-            "measured",
-            named,
-            Kind::Output,
-            None,
-        );
-    }
+    offsets.disturbances = built.group("disturbance", &plan.disturbances, Kind::Input, ZERO);
+    offsets.performance = built.group("performance", &plan.performance, Kind::Output, None);
+    offsets.measured = built.group("measured", &plan.measured, Kind::Output, None);
     if kind != Loop::Plant {
-        offsets.controls = variables.len();
-        for named in &plan.controls {
-            push(
-                &mut variables,
-                &mut names,
-                "control",
-                named,
-                Kind::Output,
-                None,
-            );
-        }
+        offsets.controls = built.group("control", &plan.controls, Kind::Output, None);
     }
-    offsets.states = variables.len();
-    for named in &plan.states {
-        push(
-            &mut variables,
-            &mut names,
-            "state",
-            named,
-            Kind::State,
-            zero(),
-        );
-    }
+    offsets.states = built.group("state", &plan.states, Kind::State, ZERO);
     if kind == Loop::OutputFeedback {
         let order = plan.output_feedback.as_ref().map_or(0, |of| of.order);
-        for i in 0..order {
-            let named = Named {
-                name: format!("controller.x{}", i + 1),
+        let controller: Vec<Named> = (1..=order)
+            .map(|i| Named {
+                name: format!("controller.x{i}"),
                 unit: String::new(),
-                description: format!("state {} of the output-feedback controller", i + 1),
-            };
-            push(
-                &mut variables,
-                &mut names,
-                "controller",
-                &named,
-                Kind::State,
-                zero(),
-            );
-        }
+                description: format!("state {i} of the output-feedback controller"),
+            })
+            .collect();
+        built.group("controller", &controller, Kind::State, ZERO);
     }
+    let mut variables = built.variables;
     let states = variables.len() - offsets.states;
     offsets.derivatives = variables.len();
     for i in 0..states {
