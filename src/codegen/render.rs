@@ -87,22 +87,33 @@ const TEMPLATES: &[(&str, &str)] = &[
 
 fn tera() -> Result<&'static tera::Tera, CodegenError> {
     static TERA: OnceLock<Result<tera::Tera, String>> = OnceLock::new();
-    TERA.get_or_init(|| {
+    engine(&TERA, TEMPLATES, "templates/")
+}
+
+/// A Tera engine holding `templates` (name, text), built once into `cell`, with autoescape
+/// off (each target escapes in its own way, in the context); a template that does not parse
+/// is an error naming `folder`.
+pub(crate) fn engine(
+    cell: &'static OnceLock<Result<tera::Tera, String>>,
+    templates: &[(&'static str, &'static str)],
+    folder: &str,
+) -> Result<&'static tera::Tera, CodegenError> {
+    cell.get_or_init(|| {
         let mut tera = tera::Tera::default();
         tera.autoescape_on(Vec::new());
-        tera.add_raw_templates(TEMPLATES.iter().copied())
+        tera.add_raw_templates(templates.iter().copied())
             .map_err(|e| error_chain(&e))?;
         Ok(tera)
     })
     .as_ref()
     .map_err(|message| CodegenError::Template {
-        template: "templates/".into(),
+        template: folder.into(),
         message: message.clone(),
     })
 }
 
 /// Tera's error with its causes (the useful part is often in a cause).
-fn error_chain(e: &tera::Error) -> String {
+pub(crate) fn error_chain(e: &tera::Error) -> String {
     let mut message = e.to_string();
     let mut source = std::error::Error::source(e);
     while let Some(cause) = source {

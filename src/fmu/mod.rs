@@ -179,33 +179,13 @@ pub const WRAPPER: &str = "fmi2-wrapper.c";
 
 fn tera() -> Result<&'static tera::Tera, CodegenError> {
     static TERA: OnceLock<Result<tera::Tera, String>> = OnceLock::new();
-    TERA.get_or_init(|| {
-        let mut tera = tera::Tera::default();
-        tera.autoescape_on(Vec::new());
-        tera.add_raw_templates(TEMPLATES.iter().copied())
-            .map_err(|e| e.to_string())?;
-        Ok(tera)
-    })
-    .as_ref()
-    .map_err(|message| CodegenError::Template {
-        template: "templates/fmu/".into(),
-        message: message.clone(),
-    })
+    render::engine(&TERA, TEMPLATES, "templates/fmu/")
 }
 
 fn render_template(name: &str, context: &impl Serialize) -> Result<String, CodegenError> {
-    let template_error = |e: tera::Error| {
-        let mut message = e.to_string();
-        let mut source = std::error::Error::source(&e);
-        while let Some(cause) = source {
-            message.push_str(": ");
-            message.push_str(&cause.to_string());
-            source = cause.source();
-        }
-        CodegenError::Template {
-            template: name.to_string(),
-            message,
-        }
+    let template_error = |e: tera::Error| CodegenError::Template {
+        template: name.to_string(),
+        message: render::error_chain(&e),
     };
     let context = tera::Context::from_serialize(context).map_err(template_error)?;
     let text = tera()?.render(name, &context).map_err(template_error)?;
