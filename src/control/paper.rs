@@ -286,13 +286,15 @@ pub fn paper_output_feedback(
         Ok(d) => return Ok(d),
         Err(e) => e,
     };
+    // With the floor as the options' decay rate, the LMIs carry it and the verification of
+    // each backed-off controller checks it.
     let backed_off = OutputFeedbackOptions {
         decay_rate: floor,
         ..opts.clone()
     };
     back_off(gamma0, first, |level| {
         attempt(plant, &backed_off, Level::AtMost(level)).map(|(_, r)| {
-            with_decay_floor(r, slowest, floor).map(|mut d| {
+            r.map(|mut d| {
                 d.gamma_reached = gamma0;
                 d
             })

@@ -301,16 +301,11 @@ impl OutputFeedbackPlant {
     /// [`GeneralizedPlant::check_attenuation_problem`] for output feedback, where w may also
     /// reach z through the measurements alone (D₂₁ ≠ 0: sensor noise).
     pub fn check_attenuation_problem(&self) -> Result<(), SystemError> {
-        match self.plant.check_attenuation_problem() {
-            Err(SystemError::NothingToAttenuate(_))
-                if self.plant.ndisturbances() > 0
-                    && self.plant.nperformance() > 0
-                    && !all_zero(&self.d21) =>
-            {
-                Ok(())
-            }
-            other => other,
+        let p = &self.plant;
+        if p.ndisturbances() > 0 && p.nperformance() > 0 && !all_zero(&self.d21) {
+            return Ok(());
         }
+        p.check_attenuation_problem()
     }
 
     /// Build and check a plant; n_y = rows of C₂.
