@@ -596,8 +596,7 @@ fn margin_root(
         return Ok(None);
     }
     let mut estimate: Option<f64> = None;
-    for j in 0..count {
-        let (m0, m1, m2) = (values[0][j], values[1][j], values[2][j]);
+    for ((&m0, &m1), &m2) in values[0].iter().zip(&values[1]).zip(&values[2]) {
         if ![m0, m1, m2].iter().all(|v| v.is_finite() && *v > 0.0) {
             continue;
         }
@@ -1181,7 +1180,11 @@ mod tests {
     pub(super) fn plant_with_feedthrough(seed: u64) -> GeneralizedPlant {
         let mut r = crate::control::test_support::lcg(seed);
         let n = 2 + (seed % 4) as usize;
-        let (nw, nu, nza) = (1 + (seed % 2) as usize, 1 + (seed % 3 == 0) as usize, 2);
+        let (nw, nu, nza) = (
+            1 + (seed % 2) as usize,
+            1 + seed.is_multiple_of(3) as usize,
+            2,
+        );
         let a = DMatrix::from_fn(n, n, |i, j| r() - if i == j { 1.2 } else { 0.0 });
         let b1 = DMatrix::from_fn(n, nw, |_, _| r());
         let b2 = DMatrix::from_fn(n, nu, |_, _| r());

@@ -289,12 +289,16 @@ fn regular_problem(plant: &OutputFeedbackPlant) -> Result<RegularProblem, Riccat
     Ok(RegularProblem { control, filter })
 }
 
+/// One equation's stabilizing solution X ⪰ 0 with its two margins (the distances of the
+/// test from failing), or the reason in words why γ is not achieved by it.
+type EquationAtGamma = Result<(DMatrix<f64>, [f64; 2]), String>;
+
 /// The stabilizing solution X ⪰ 0 of one equation at γ with its margins, or why there is none.
 fn solve_at(
     data: &RiccatiData,
     inv_gamma2: f64,
     which: &str,
-) -> Result<Result<(DMatrix<f64>, [f64; 2]), String>, RiccatiError> {
+) -> Result<EquationAtGamma, RiccatiError> {
     let g = &data.g_control - &data.g_disturbance * inv_gamma2;
     if g.iter().any(|v| !v.is_finite()) {
         // γ so small that γ⁻² overflows: undecidable in floating point, so not achievable.

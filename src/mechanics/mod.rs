@@ -60,7 +60,7 @@ pub struct Derivation {
     pub synthesis: SynthesisSettings,
     /// The symbolic linearization (the Jacobians before an operating point is put in), for
     /// [`symbolic_about`](Self::symbolic_about).
-    linearization: std::sync::Arc<linearize::Linearization>,
+    linearization: std::rc::Rc<linearize::Linearization>,
 }
 
 impl Derivation {
@@ -110,7 +110,7 @@ impl Derivation {
             operating_points,
             declares_operating_points: !declared.is_empty(),
             synthesis: SynthesisSettings::from_spec(spec),
-            linearization: std::sync::Arc::new(linearization),
+            linearization: std::rc::Rc::new(linearization),
         })
     }
 
