@@ -830,3 +830,97 @@ fn cli_synth_writes_json_and_fails_cleanly() {
     assert!(doc["output_feedback"]["Ac"].is_array());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The road → body acceleration response of a closed loop at `omega` (rad/s): C (jωI − A)⁻¹ b + d
+/// for the first output and the first disturbance, evaluated here, apart from the library.
+fn response_at(cl: &ridegen::control::StateSpace, omega: f64) -> f64 {
+    use nalgebra::Complex;
+    let n = cl.nstates();
+    let complex = |m: &nalgebra::DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
+    let resolvent = nalgebra::DMatrix::<Complex<f64>>::identity(n, n) * Complex::new(0.0, omega)
+        - complex(cl.a());
+    let x = resolvent
+        .lu()
+        .solve(&complex(&cl.b().columns(0, 1).into_owned()))
+        .expect("no pole at the tyre-hop frequency");
+    let g = complex(&cl.c().rows(0, 1).into_owned()) * x
+        + complex(&cl.d().view((0, 0), (1, 1)).into_owned());
+    g[(0, 0)].norm()
+}
+
+/// The quarter car's invariant point: at the tyre-hop frequency ω = √(k_t/m_u) (no tyre
+/// damping) the wheel's equation leaves m_s z̈_s = k_t z_r whatever force acts between body and
+/// wheel, so no suspension controller changes the body acceleration there, and no γ on the road
+/// → body acceleration channel can be below k_t/m_s. A physical check of the designs, apart
+/// from every solver: on quarter cars over a range of masses and tyres, each closed loop (state
+/// and output feedback) has |T(jω)| = k_t/m_s, and each γ and verified norm is at least that.
+#[test]
+fn no_design_beats_the_quarter_cars_invariant_point() {
+    let base = spec_fixtures::quarter_car_without_synthesis();
+    for (m_s, m_u, k_t) in [
+        (300.0, 40.0, 190_000.0),
+        (250.0, 30.0, 150_000.0),
+        (450.0, 60.0, 250_000.0),
+    ] {
+        let text = base
+            .replace("m_s = { value = 300,", &format!("m_s = {{ value = {m_s},"))
+            .replace("m_u = { value = 40,", &format!("m_u = {{ value = {m_u},"))
+            .replace(
+                "k_t = { value = 190000,",
+                &format!("k_t = {{ value = {k_t},"),
+            );
+        let d = derive_text(&format!("{text}\n{QUARTER_SYNTHESIS}")).unwrap();
+        assert_eq!(
+            parameter(&d, "m_s"),
+            m_s,
+            "the fixture's parameter lines changed"
+        );
+        assert_eq!(parameter(&d, "m_u"), m_u);
+        assert_eq!(parameter(&d, "k_t"), k_t);
+        let s = synthesize(&d, Formulation::Realizable).unwrap();
+        check_verified(&s);
+        let (invariant, omega) = (k_t / m_s, (k_t / m_u).sqrt());
+        let p = s.plant.plant.plant();
+        // The first performance output is the body acceleration at weight 1, the first
+        // disturbance the road height.
+        assert_eq!(s.plant.performance[0], "body_acc");
+        assert_eq!(s.plant.performance_weights[0], 1.0);
+        let passive = response_at(&p.open_loop(), omega);
+        let sf = &s.state_feedback.as_ref().unwrap().design;
+        let of = &s.output_feedback.as_ref().unwrap().as_ref().unwrap().design;
+        let closed = [
+            ("passive", passive),
+            (
+                "state feedback",
+                response_at(&p.closed_loop(&sf.k).unwrap(), omega),
+            ),
+            (
+                "output feedback",
+                response_at(
+                    &s.plant
+                        .plant
+                        .closed_loop(&of.ac, &of.bc, &of.cc, &of.dc)
+                        .unwrap(),
+                    omega,
+                ),
+            ),
+        ];
+        for (what, value) in closed {
+            // The identity is exact; the response is evaluated through a 4- to 8-state resolvent
+            // near a lightly damped mode, so 1e-8 relative is rounding with room to spare.
+            assert!(
+                (value - invariant).abs() <= 1e-8 * invariant,
+                "{what} at m_s = {m_s}, m_u = {m_u}, k_t = {k_t}: |T(jω)| = {value}, k_t/m_s = {invariant}"
+            );
+        }
+        for (what, gamma, verified) in [
+            ("state feedback", sf.gamma, sf.closed_loop_norm),
+            ("output feedback", of.gamma, of.closed_loop_norm),
+        ] {
+            assert!(
+                verified >= invariant * (1.0 - 1e-9) && gamma >= verified,
+                "{what}: γ = {gamma}, verified {verified} against the invariant point {invariant}"
+            );
+        }
+    }
+}
