@@ -612,3 +612,38 @@ fn the_json_of_derive_synth_and_simulate_names_the_operating_point() {
     let sweep = run("synth", &spec, &["--sweep", "--operating-point", "raised"]);
     assert_eq!(sweep["operating_point"], "raised");
 }
+
+/// The binary runs without transparent huge pages (`ridegen::cli::without_transparent_huge_pages`:
+/// with them, the kernel zeroing the allocator's fresh 2 MiB pages took a quarter of a build's
+/// CPU). Seen from outside on a live process: a build that waits for another one's lock on
+/// its folder, whose `/proc` status then says `THP_enabled: 0`.
+#[cfg(target_os = "linux")]
+#[test]
+fn the_binary_runs_without_transparent_huge_pages() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().unwrap();
+    let lock = std::fs::File::create(dir.path().join(".ridegen-build.lock")).unwrap();
+    lock.lock().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ridegen"))
+        .args(["build", "specs/quarter_car.toml", "--out"])
+        .arg(dir.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    let waiting = lines
+        .by_ref()
+        .map_while(Result::ok)
+        .any(|line| line.contains("waiting for another build"));
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id()));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(waiting, "the build did not wait for the lock");
+    let status = status.unwrap();
+    let thp = status.lines().find(|l| l.starts_with("THP_enabled:"));
+    // Kernels before 5.0 do not report the flag.
+    if let Some(thp) = thp {
+        assert_eq!(thp.split_whitespace().nth(1), Some("0"), "{thp}");
+    }
+}
