@@ -50,12 +50,35 @@
 //! back-off solves carry that decay rate in their LMIs (A → A + α_b I), so that they find
 //! such a controller instead of stumbling on one. The minimizing solve, and with it γ*, is the
 //! LMI as printed. An open loop that is not stable gives α_b = 0 (no floor).
+//!
+//! # Solver settings of Theorem 2
+//!
+//! Theorem 2's solves stop at a relative duality gap and feasibility of
+//! [`THEOREM2_TOLERANCE`] = 1e-3 (or the options' tolerances where they are looser), and its
+//! back-off solves run without Clarabel's iterative refinement; together about half of the
+//! CPU time of `ridegen build` on the 8-DOF car (README, "Speed"). Why that is safe:
+//!
+//! * the minimizing solve of this singular problem gives γ₀, the level the back-off starts
+//!   from, and nothing else: its own controller does not verify (I − XY is singular there,
+//!   or a mode sits at Re λ ≈ 0). At the default 1e-8 Clarabel cannot get there: on the car
+//!   it stalled at a gap of 1.4e-5 and stopped `AlmostSolved` after 41 iterations; at 1e-3 it
+//!   stops `Solved` after 34. The gap is no certificate here either (the dual bound moves
+//!   with the path, and γ₀ with the rounding: 7.4–8.0 between OpenBLAS kernels at 1e-8,
+//!   8.2–10.1 at 1e-3), so a tighter tolerance buys iterations, not a better-defined γ₀;
+//! * the back-off solves are feasibility problems at γ ≤ γ₀·10^{j/2}, a level with slack
+//!   (the car's controller verifies at 16.9 under the level 26), and any point of them will
+//!   do: its controller is verified exactly (certified stability, the decay floor, the norm
+//!   under γ without tolerance). Their path does not approach a singular optimum, so it
+//!   needs no refinement (18 iterations with it or without, each a third cheaper).
+//!
+//! Iterative refinement stays on for the minimizing solve, which needs it near its end (97
+//! iterations without it), and for Theorem 1, which is cheap.
 
 use nalgebra::DMatrix;
 
 use super::design::{Requirement, SynthesisError, tightened_decay_rate};
 use super::hinf_norm::max_real_eigenvalue;
-use super::lmi::{LmiError, LmiProblem, MatExpr};
+use super::lmi::{LmiError, LmiProblem, MatExpr, SolveOptions};
 use super::output_feedback::{Level, OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt};
 use super::state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisOptions, add_gain_bound, verified_design,
@@ -263,19 +286,18 @@ pub fn paper_output_feedback(
     opts: &OutputFeedbackOptions,
 ) -> Result<OutputFeedbackDesign, SynthesisError> {
     plant.check_attenuation_problem()?;
-    let opts = OutputFeedbackOptions {
+    let mut opts = OutputFeedbackOptions {
         form: OfForm::PaperTheorem2,
         ..opts.clone()
     };
+    loosen_to(&mut opts.solver, THEOREM2_TOLERANCE);
     // The minimizing solve of this singular problem may end in a numerical failure (with
-    // some BLAS kernels); then once more with tolerances a hundred times looser, where the
+    // some BLAS kernels); then once more with tolerances ten times looser, where the
     // interior-point method stops before the ill-conditioned end of its path.
     let (gamma0, first) = match attempt(plant, &opts, Level::Minimize) {
         Err(SynthesisError::Lmi(LmiError::SolverFailed { .. })) => {
             let mut loose = opts.clone();
-            loose.solver.tol_gap_abs *= 100.0;
-            loose.solver.tol_gap_rel *= 100.0;
-            loose.solver.tol_feas *= 100.0;
+            loosen_to(&mut loose.solver, 10.0 * THEOREM2_TOLERANCE);
             attempt(plant, &loose, Level::Minimize)?
         }
         other => other?,
@@ -288,10 +310,12 @@ pub fn paper_output_feedback(
     };
     // With the floor as the options' decay rate, the LMIs carry it and the verification of
     // each backed-off controller checks it.
-    let backed_off = OutputFeedbackOptions {
+    // Without iterative refinement: module docs, "Solver settings of Theorem 2".
+    let mut backed_off = OutputFeedbackOptions {
         decay_rate: floor,
         ..opts.clone()
     };
+    backed_off.solver.iterative_refinement = false;
     back_off(gamma0, first, |level| {
         attempt(plant, &backed_off, Level::AtMost(level)).map(|(_, r)| {
             r.map(|mut d| {
@@ -300,6 +324,20 @@ pub fn paper_output_feedback(
             })
         })
     })
+}
+
+/// The stopping tolerance of Theorem 2's solves (module docs, "Solver settings of Theorem 2").
+pub const THEOREM2_TOLERANCE: f64 = 1e-3;
+
+/// Clarabel's gap and feasibility tolerances at least `tolerance`.
+fn loosen_to(solver: &mut SolveOptions, tolerance: f64) {
+    for tol in [
+        &mut solver.tol_gap_abs,
+        &mut solver.tol_gap_rel,
+        &mut solver.tol_feas,
+    ] {
+        *tol = tol.max(tolerance);
+    }
 }
 
 #[cfg(test)]
@@ -367,6 +405,22 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    /// Theorem 2's tolerances are raised to the stopping tolerance, looser ones kept.
+    #[test]
+    fn loosen_to_raises_only_tighter_tolerances() {
+        let mut solver = SolveOptions {
+            tol_gap_abs: 1e-8,
+            tol_gap_rel: 1e-2,
+            tol_feas: 1e-9,
+            ..SolveOptions::default()
+        };
+        loosen_to(&mut solver, THEOREM2_TOLERANCE);
+        assert_eq!(
+            (solver.tol_gap_abs, solver.tol_gap_rel, solver.tol_feas),
+            (1e-3, 1e-2, 1e-3)
+        );
     }
 
     /// α_b is a tenth of the slowest decay rate of a stable open loop, none for an unstable

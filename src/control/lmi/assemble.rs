@@ -95,6 +95,12 @@ pub struct SolveOptions {
     /// differ a little) can make the first factorization fail (`NumericalError` after one
     /// iteration) at the default; a decade more lets it through.
     pub static_regularization: f64,
+    /// Clarabel's iterative refinement of each KKT solve (its default, on). A third of an
+    /// iteration's time on the paper's Theorem 2 (the residuals' products with the KKT
+    /// matrix, whose PSD blocks are dense); needed where the path runs into a singular
+    /// optimum (without it, Theorem 2's minimizing solve took 97 iterations instead of 34),
+    /// not at a level that leaves slack ([`crate::control::paper`], "Solver settings").
+    pub iterative_refinement: bool,
 }
 
 impl Default for SolveOptions {
@@ -110,6 +116,26 @@ impl Default for SolveOptions {
             threads: 1,
             chordal_decomposition: false,
             static_regularization: 1e-8,
+            iterative_refinement: true,
+        }
+    }
+}
+
+impl SolveOptions {
+    /// Clarabel's settings for these options (Clarabel's defaults for the rest).
+    fn clarabel_settings(&self) -> DefaultSettings<f64> {
+        DefaultSettings {
+            verbose: self.verbose,
+            max_iter: self.max_iter,
+            time_limit: self.time_limit,
+            tol_gap_abs: self.tol_gap_abs,
+            tol_gap_rel: self.tol_gap_rel,
+            tol_feas: self.tol_feas,
+            max_threads: self.threads,
+            chordal_decomposition_enable: self.chordal_decomposition,
+            static_regularization_constant: self.static_regularization,
+            iterative_refinement_enable: self.iterative_refinement,
+            ..DefaultSettings::default()
         }
     }
 }
@@ -566,19 +592,7 @@ impl LmiProblem {
             return self.solve_degenerate(&q, size);
         }
         let p = CscMatrix::zeros((n, n));
-        let settings = DefaultSettings {
-            verbose: opts.verbose,
-            max_iter: opts.max_iter,
-            time_limit: opts.time_limit,
-            tol_gap_abs: opts.tol_gap_abs,
-            tol_gap_rel: opts.tol_gap_rel,
-            tol_feas: opts.tol_feas,
-            max_threads: opts.threads,
-            chordal_decomposition_enable: opts.chordal_decomposition,
-            static_regularization_constant: opts.static_regularization,
-            ..DefaultSettings::default()
-        };
-        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, opts.clarabel_settings())
             .map_err(|e| LmiError::Setup(e.to_string()))?;
         solver.solve();
         let sol = &solver.solution;
@@ -765,6 +779,65 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    /// Every option reaches Clarabel's settings; without iterative refinement a small LMI
+    /// still solves to the same optimum.
+    #[test]
+    fn options_reach_clarabel() {
+        let opts = SolveOptions {
+            max_iter: 7,
+            time_limit: 3.0,
+            tol_gap_abs: 1e-5,
+            tol_gap_rel: 2e-5,
+            tol_feas: 3e-5,
+            threads: 2,
+            chordal_decomposition: true,
+            static_regularization: 4e-8,
+            iterative_refinement: false,
+            ..SolveOptions::default()
+        };
+        let s = opts.clarabel_settings();
+        assert_eq!((s.max_iter, s.time_limit, s.max_threads), (7, 3.0, 2));
+        assert_eq!(
+            (s.tol_gap_abs, s.tol_gap_rel, s.tol_feas),
+            (1e-5, 2e-5, 3e-5)
+        );
+        assert!(s.chordal_decomposition_enable);
+        assert_eq!(s.static_regularization_constant, 4e-8);
+        assert!(!s.iterative_refinement_enable);
+        assert!(
+            SolveOptions::default()
+                .clarabel_settings()
+                .iterative_refinement_enable
+        );
+
+        // λ_max of a symmetric matrix, with and without refinement.
+        let m = mat(3, 3, &[2.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 4.0]);
+        let exact = max_eig(&m);
+        for iterative_refinement in [true, false] {
+            let mut p = LmiProblem::new();
+            let t = p.scalar();
+            p.psd(
+                &t.expr()
+                    .scalar_times(&DMatrix::identity(3, 3))
+                    .unwrap()
+                    .add_constant(&-&m)
+                    .unwrap(),
+            )
+            .unwrap();
+            p.minimize(&t.expr()).unwrap();
+            let opts = SolveOptions {
+                iterative_refinement,
+                ..SolveOptions::default()
+            };
+            let sol = p.solve(&opts).unwrap();
+            assert!(
+                (sol.objective - exact).abs() < 1e-6 * exact,
+                "{}",
+                sol.objective
+            );
+        }
     }
 
     /// min t s.t. t·I − M ⪰ 0 gives λ_max(M).
