@@ -31,7 +31,7 @@ use crate::report::DesignSummary;
 use crate::sim::metrics::{self, MetricsTable};
 use crate::sim::{Integrator, ScenarioSettings};
 use crate::spec;
-use crate::synthesis::{Formulation, Synthesis};
+use crate::synthesis::{Formulation, SynthError, Synthesis, SynthesisProblem};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -236,11 +236,37 @@ fn lock_folder(dir: &Path) -> Result<std::fs::File, CliError> {
 }
 
 /// Every stage of the build after the derivation, writing through `outputs`.
+///
+/// The paper's formulation (its Theorem 2 takes most of the build's CPU time) is solved on a
+/// thread of its own from the start, beside the model's files, the audit and the realizable
+/// designs. What reads the derivation stays on this thread (it is not `Sync`; the prepared
+/// problem is plain numbers), each solver runs on one thread and the results are reported in
+/// the order of the steps, so the output is that of running the steps one after the other.
 fn run_stages(
     args: &BuildArgs,
     loaded: &spec::Spec,
     derivation: &Derivation,
     outputs: &mut Outputs<'_>,
+) -> Result<(), CliError> {
+    let paper = crate::synthesis::prepare(derivation, Formulation::Paper);
+    std::thread::scope(|scope| {
+        let paper = scope.spawn(move || paper.and_then(SynthesisProblem::solve));
+        let paper = move || {
+            paper
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        };
+        run_stages_beside(args, loaded, derivation, outputs, paper)
+    })
+}
+
+/// The stages of [`run_stages`], with `paper` waiting for the paper's synthesis.
+fn run_stages_beside(
+    args: &BuildArgs,
+    loaded: &spec::Spec,
+    derivation: &Derivation,
+    outputs: &mut Outputs<'_>,
+    paper: impl FnOnce() -> Result<Synthesis, SynthError>,
 ) -> Result<(), CliError> {
     let dir = &args.out;
     outputs.json("model.json", &audit::export::derivation_json(derivation))?;
@@ -280,9 +306,12 @@ fn run_stages(
     let mut designs: Vec<DesignSummary> = Vec::new();
     let mut loops: Vec<(String, Controller)> = Vec::new();
     let mut realizable: Option<Synthesis> = None;
-    // Solved side by side, reported in order.
+    // The paper's formulation beside the realizable one (since the start), reported in order.
     let formulations = [Formulation::Realizable, Formulation::Paper];
-    let results = crate::synthesis::synthesize_all(derivation, &formulations);
+    let results = [
+        crate::synthesis::synthesize(derivation, Formulation::Realizable),
+        paper(),
+    ];
     for (formulation, result) in formulations.into_iter().zip(results) {
         let label = formulation.name();
         match result {

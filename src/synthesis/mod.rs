@@ -18,5 +18,6 @@ pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
 pub use robust::{RobustError, RobustResult, robust_design};
 pub use synthesize::{
     OutputFeedbackResult, SolverInfo, StateFeedbackResult, SweepPoint, SweepValue, SynthError,
-    SynthOptions, Synthesis, gain_sweep, sweep_bounds, synthesize, synthesize_all, synthesize_with,
+    SynthOptions, Synthesis, SynthesisProblem, gain_sweep, prepare, sweep_bounds, synthesize,
+    synthesize_all, synthesize_with,
 };

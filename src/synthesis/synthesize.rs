@@ -445,6 +445,14 @@ pub fn synthesize_all(
     })
 }
 
+/// [`synthesize`] in two halves, so that the solve can run on another thread: the problem of
+/// a formulation, read from the derivation here (which is not `Sync`), is `Send`, and
+/// [`SynthesisProblem::solve`] solves it (`ridegen build` solves the paper's formulation
+/// beside its other stages this way).
+pub fn prepare(d: &Derivation, formulation: Formulation) -> Result<SynthesisProblem, SynthError> {
+    SynthesisProblem::new(d, formulation, &d.synthesis, &SynthOptions::default())
+}
+
 /// [`synthesize`] with explicit settings and options.
 pub fn synthesize_with(
     d: &Derivation,
@@ -458,8 +466,8 @@ pub fn synthesize_with(
 /// What a synthesis takes from the derivation, checked: the generalized plant, the options of
 /// both designs and the physical outputs, all plain numbers and names. The derivation's
 /// symbolic expressions are not `Sync`; a problem is `Send`, so that several formulations can
-/// be solved on threads of their own ([`synthesize_all`]).
-struct SynthesisProblem {
+/// be solved on threads of their own ([`synthesize_all`], [`prepare`]).
+pub struct SynthesisProblem {
     formulation: Formulation,
     plant: NamedPlant,
     sf_opts: SynthesisOptions,
@@ -541,7 +549,7 @@ impl SynthesisProblem {
     }
 
     /// Solves both designs and verifies them.
-    fn solve(self) -> Result<Synthesis, SynthError> {
+    pub fn solve(self) -> Result<Synthesis, SynthError> {
         let SynthesisProblem {
             formulation,
             plant,
