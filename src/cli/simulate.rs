@@ -231,12 +231,28 @@ pub fn write_outputs(
     output::prepare_dir(dir)?;
     let mut written = Vec::new();
     let figures = report::figures(derivation, simulation)?;
-    for figure in &figures {
-        let svg = figure.svg().map_err(report::ReportError::from)?;
+    // Each figure is drawn on a thread of its own (plain data in, bytes out), the files
+    // written in the figures' order.
+    let drawn: Vec<_> = std::thread::scope(|scope| {
+        let threads: Vec<_> = figures
+            .iter()
+            .map(|figure| {
+                scope.spawn(move || Ok::<_, report::ReportError>((figure.svg()?, figure.png()?)))
+            })
+            .collect();
+        threads
+            .into_iter()
+            .map(|t| {
+                t.join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            })
+            .collect()
+    });
+    for (figure, drawn) in figures.iter().zip(drawn) {
+        let (svg, png) = drawn?;
         let path = dir.join(format!("{}.svg", figure.name));
         output::write_atomic(&path, svg.as_bytes())?;
         written.push(path);
-        let png = figure.png().map_err(report::ReportError::from)?;
         let path = dir.join(format!("{}.png", figure.name));
         output::write_atomic(&path, &png)?;
         written.push(path);
