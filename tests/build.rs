@@ -93,6 +93,80 @@ fn build_runs_the_whole_pipeline_and_meets_the_acceptance_figures() {
         html.contains("state feedback (realizable)") && html.contains("state feedback (paper)")
     );
     browser::assert_renders(&page, dir.path(), &FIGURE_NAMES);
+
+    // The stages run side by side (the paper's synthesis beside the others, the figures
+    // drawn each on a thread): a second build into the folder writes the same bytes and
+    // reports the same designs.
+    let before = files_under(dir.path());
+    let again = Command::new(env!("CARGO_BIN_EXE_ridegen"))
+        .args(["build", "specs/full_car_8dof_seat.toml", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    let designs = |stderr: &[u8]| {
+        String::from_utf8_lossy(stderr)
+            .lines()
+            .filter(|l| l.contains("γ =") || l.contains("no design"))
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(designs(&again.stderr), designs(&out.stderr));
+    assert_eq!(designs(&out.stderr).len(), 4, "{stderr}");
+    let after = files_under(dir.path());
+    assert_eq!(
+        before.keys().collect::<Vec<_>>(),
+        after.keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in &before {
+        if name.ends_with(".json") {
+            // The synthesis records say how long each solve took (wall clock): all else equal.
+            let parsed = |b: &[u8]| without_solve_times(serde_json::from_slice(b).unwrap());
+            assert_eq!(parsed(&after[name]), parsed(bytes), "{name}");
+        } else {
+            assert!(after[name] == *bytes, "{name} differs between two builds");
+        }
+    }
+}
+
+/// `value` without its `solve_time` entries.
+fn without_solve_times(value: Value) -> Value {
+    match value {
+        Value::Object(map) => Value::Object(
+            map.into_iter()
+                .filter(|(k, _)| k != "solve_time")
+                .map(|(k, v)| (k, without_solve_times(v)))
+                .collect(),
+        ),
+        Value::Array(items) => Value::Array(items.into_iter().map(without_solve_times).collect()),
+        other => other,
+    }
+}
+
+/// Every file under `dir` (relative path → bytes).
+fn files_under(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut files = std::collections::BTreeMap::new();
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(folder) = pending.pop() {
+        for entry in std::fs::read_dir(&folder).unwrap().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                pending.push(path);
+            } else {
+                let name = path
+                    .strip_prefix(dir)
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned();
+                files.insert(name, std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    files
 }
 
 /// Every spec in `specs/` (not only the paper's car) runs the whole `build`: each step ends,
