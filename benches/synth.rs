@@ -45,6 +45,9 @@ use std::path::Path;
 use std::time::Duration;
 
 fn benches(c: &mut Criterion) {
+    // As the binary does (ridegen::cli::main): with mimalloc, huge pages made the kernel zero
+    // fresh 2 MiB pages at every LMI iteration.
+    ridegen::cli::without_transparent_huge_pages();
     let spec = ridegen::spec::load(Path::new("specs/full_car_8dof_seat.toml")).expect("spec");
     let d = Derivation::from_spec(&spec).expect("derivation");
     let realizable = generalized_plant(&d, Formulation::Realizable, &d.synthesis).expect("plant");
