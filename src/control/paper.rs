@@ -55,8 +55,9 @@
 //!
 //! Theorem 2's solves stop at a relative duality gap and feasibility of
 //! [`THEOREM2_TOLERANCE`] = 1e-3 (or the options' tolerances where they are looser), and its
-//! back-off solves run without Clarabel's iterative refinement; together about half of the
-//! CPU time of `ridegen build` on the 8-DOF car (README, "Speed"). Why that is safe:
+//! back-off solves run without Clarabel's iterative refinement. These solves are most of the
+//! CPU time of `ridegen build` on the 8-DOF car, and the two settings take 0.5–0.9 s of it
+//! off (README, "Speed"). Why that is safe:
 //!
 //! * the minimizing solve of this singular problem gives γ₀, the level the back-off starts
 //!   from, and nothing else: its own controller does not verify (I − XY is singular there,
@@ -66,7 +67,7 @@
 //!   with the path, and γ₀ with the rounding: 7.4–8.0 between OpenBLAS kernels at 1e-8,
 //!   8.2–10.1 at 1e-3), so a tighter tolerance buys iterations, not a better-defined γ₀;
 //! * the back-off solves are feasibility problems at γ ≤ γ₀·10^{j/2}, a level with slack
-//!   (the car's controller verifies at 16.9 under the level 26), and any point of them will
+//!   (the car's controller verifies at 16.4 under the level 26.0), and any point of them will
 //!   do: its controller is verified exactly (certified stability, the decay floor, the norm
 //!   under γ without tolerance). Their path does not approach a singular optimum, so it
 //!   needs no refinement (18 iterations with it or without, each a third cheaper).
