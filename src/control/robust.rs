@@ -47,6 +47,22 @@
 //! W the controllability Gramian of (A + B₂K, B₁) (A_cl W + W A_clᵀ + B₁B₁ᵀ = 0), at most L_j.
 //! A promise not kept is an error naming it.
 //!
+//! # Conditioning
+//!
+//! Each limit row enters normalized, |c_j x/L_j| ≤ 1 in the scaled coordinates below (the
+//! factor √(σE)/L_j), so a 0.1 m travel beside a 3 kN force gives entries of the same order.
+//! Two things made the 8-DOF car's limits fail before, and both are at the root here:
+//!
+//! * **An unbounded feasible set.** The limits' LMIs bound Q, not Y: near a binding limit
+//!   the solver's point drifts towards ever larger gains (‖K‖₂ ≈ 6e7 for one travel limit on
+//!   the 8-DOF car) and its KKT systems lose rank (`NumericalError`,
+//!   `InsufficientProgress`). The gain bound of the nominal designs
+//!   ([`RobustOptions::gain_bound`], the spec's `gain_bound`) is imposed here too, which
+//!   bounds Y by Q and decides such cases: a clear infeasible verdict instead.
+//! * **Repeated cones.** A limit's LMI involves only the common Q and Y, so a limit that is
+//!   the same at several vertices (a travel's geometry, a force) is imposed once: the
+//!   issue's eight limits at 20 vertices were 160 cones and the solve ran out of 4 GB.
+//!
 //! # Scaling and back-off
 //!
 //! The LMIs are solved in the coordinates of [`PlantScaling`] computed on the first vertex
@@ -67,8 +83,8 @@ use super::linalg;
 use super::lmi::{LmiError, LmiProblem, LmiSolution, MatExpr, SolveOptions, SolverStatus, Var};
 use super::riccati::lyapunov;
 use super::state_feedback::{
-    PlantScaling, cross_block, disturbance_term, gain_of_solution, level_block_without_feedthrough,
-    reference_gamma, sigma_without_feedthrough, state_block,
+    PlantScaling, add_gain_bound, cross_block, disturbance_term, gain_of_solution,
+    level_block_without_feedthrough, reference_gamma, sigma_without_feedthrough, state_block,
 };
 use super::system::{GeneralizedPlant, SystemError};
 
@@ -105,6 +121,11 @@ pub struct RobustOptions {
     pub disturbance_energy: Option<f64>,
     /// Guaranteed decay rate α ≥ 0 at every vertex.
     pub decay_rate: f64,
+    /// ‖K‖₂ ≤ κ (in the plant's own units), as [`super::SynthesisOptions::gain_bound`];
+    /// `None`: no bound. Besides the user's requirement it bounds the feasible set: without
+    /// it the limits' LMIs leave Y unbounded and the solver's point drifts to huge gains
+    /// (module docs, "Conditioning").
+    pub gain_bound: Option<f64>,
     /// Strictness margin ε of the LMIs (scaled units).
     pub margin: f64,
     /// Back-off δ ([`super::design`] docs, "Back-off").
@@ -118,6 +139,7 @@ impl Default for RobustOptions {
         RobustOptions {
             disturbance_energy: None,
             decay_rate: 0.0,
+            gain_bound: None,
             margin: 1e-6,
             backoff: DEFAULT_BACKOFF,
             solver: SolveOptions::default(),
@@ -208,6 +230,13 @@ pub fn robust_state_feedback(
 ) -> Result<RobustDesign, SynthesisError> {
     check_common_options(opts.margin, 0.0, opts.decay_rate)?;
     check_backoff(opts.backoff)?;
+    if let Some(kappa) = opts.gain_bound
+        && !(kappa.is_finite() && kappa > 0.0)
+    {
+        return Err(SynthesisError::InvalidOption(
+            "gain_bound must be positive and finite",
+        ));
+    }
     for vertex in vertices {
         vertex.plant.check_attenuation_problem()?;
     }
@@ -235,11 +264,18 @@ pub fn robust_state_feedback(
                     message: format!(
                         "the output limits cannot be met together for disturbances of \
                          energy {:e} at every vertex with one Lyapunov matrix common to \
-                         all, whatever the H∞ level (the LMIs of the limits and the energy \
-                         bound alone are infeasible; the common matrix is a sufficient \
-                         condition, so with several vertices a gain may exist that it \
-                         cannot find): raise a limit or lower the energy",
-                        opts.disturbance_energy.unwrap_or(0.0)
+                         all{}, whatever the H∞ level (the LMIs of the limits and the \
+                         energy bound alone are infeasible; the common matrix is a \
+                         sufficient condition, so with several vertices a gain may exist \
+                         that it cannot find): raise a limit{} or lower the energy",
+                        opts.disturbance_energy.unwrap_or(0.0),
+                        opts.gain_bound
+                            .map_or(String::new(), |k| format!(" and ‖K‖₂ ≤ {k:e}")),
+                        if opts.gain_bound.is_some() {
+                            " (or the gain bound)"
+                        } else {
+                            ""
+                        },
                     ),
                 },
                 _ => first.into(),
@@ -273,11 +309,14 @@ pub fn robust_state_feedback(
 /// Solves, and where Clarabel ends in `NumericalError` (the vertices' LMI blocks nearly
 /// equal make its KKT systems nearly singular: the 8-DOF car at 1400 and 1450 kg of sprung
 /// mass failed at the first iteration, its load box at the 13th with another BLAS kernel),
-/// once more with its static regularization a decade stronger, then two
-/// ([`SolveOptions::static_regularization`]).
+/// once more with its static regularization a decade stronger, then up to four
+/// ([`SolveOptions::static_regularization`]; the quarter car's W_k-weighted design needs
+/// more than two decades once its repeated limit cones, which weighed Q̂'s entries up in
+/// the first KKT system, are imposed once). The regularization moves only the solver's path: the point
+/// is verified at every vertex whatever it is.
 fn solve(problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, LmiError> {
     let mut result = problem.solve(solver);
-    for factor in [10.0, 100.0] {
+    for factor in [10.0, 100.0, 1e3, 1e4] {
         match result {
             Err(LmiError::SolverFailed {
                 status: SolverStatus::NumericalError,
@@ -415,15 +454,27 @@ impl Setup {
             };
             lmi.nsd(&m)?;
         }
-        // Q̂ ≻ 0.
-        lmi.pd(&qe)?;
+        match opts.gain_bound {
+            // Q̂ − q T⁻² ≻ 0 there proves Q̂ ≻ 0 (as in the nominal state feedback).
+            Some(kappa) => add_gain_bound(
+                &mut lmi,
+                &qe,
+                &ye,
+                s,
+                kappa * (1.0 - REQUIREMENT_MARGIN),
+                true,
+            )?,
+            None => {
+                lmi.pd(&qe)?;
+            }
+        }
         // Hard limits: [1, v; vᵀ, Q̂] ⪰ 0 with v = (ĉQ̂ + d̂Ŷ)·√(σE)/L (module docs, with
         // Q = σTQ̂T, Y = σS_uŶT, ĉ = cT, d̂ = dS_u).
         let t = DMatrix::from_diagonal(&s.state);
         let su = DMatrix::from_diagonal(&s.control);
         let energy = opts.disturbance_energy.unwrap_or(0.0);
-        for vertex in vertices {
-            for p in &vertex.peaks {
+        for p in distinct_limits(vertices) {
+            {
                 let limit = p.limit * (1.0 - REQUIREMENT_MARGIN);
                 let factor = (sigma * energy).sqrt() / limit;
                 let v = qe
@@ -500,6 +551,14 @@ impl Setup {
         }
         let gain_norm = linalg::sigma_max(&k)
             .ok_or(SynthesisError::Reconstruction("the SVD of K failed".into()))?;
+        if let Some(kappa) = opts.gain_bound
+            && gain_norm > kappa
+        {
+            return Err(SynthesisError::RequirementNotMet {
+                requirement: Requirement::GainBound,
+                message: format!("‖K‖₂ = {gain_norm:.6e} exceeds gain_bound = {kappa:.6e}"),
+            });
+        }
         Ok(RobustDesign {
             k,
             gamma,
@@ -509,6 +568,22 @@ impl Setup {
             iterations: sol.iterations,
         })
     }
+}
+
+/// The limits of every vertex with each (c, d, L) once: its LMI involves only the common
+/// Q̂ and Ŷ, so a limit that is the same at several vertices (a travel's geometry, a force)
+/// is one cone, not one per vertex (module docs, "Conditioning").
+fn distinct_limits(vertices: &[Vertex]) -> Vec<&PeakLimit> {
+    let mut distinct: Vec<&PeakLimit> = Vec::new();
+    for p in vertices.iter().flat_map(|v| &v.peaks) {
+        if !distinct
+            .iter()
+            .any(|q| q.c == p.c && q.d == p.d && q.limit == p.limit)
+        {
+            distinct.push(p);
+        }
+    }
+    distinct
 }
 
 /// The plant with actuator `actuator` delivering `effectiveness` ∈ [0, 1] times the force
@@ -880,6 +955,72 @@ mod tests {
                 .map(|(hv, wv)| hv * wv * scale * dt)
                 .sum();
             assert!(z.abs() <= bound * (1.0 + 1e-9));
+        }
+    }
+
+    /// A limit that is the same at every vertex (a travel's geometry, a force) is one cone of
+    /// the LMI problem, not one per vertex: the 8-DOF car's eight limits at 20 vertices were
+    /// 160 cones of size 25 before, and the solve ran out of memory under 4 GB.
+    #[test]
+    fn a_limit_shared_by_vertices_is_one_cone() {
+        let vertices: Vec<Vertex> = [250.0, 300.0, 400.0]
+            .iter()
+            .map(|&ms| vertex("v", quarter_car(ms), vec![travel(0.1), force(3e3)]))
+            .collect();
+        assert_eq!(distinct_limits(&vertices).len(), 2);
+        let mut other = vertices.clone();
+        other[2].peaks[0].limit = 0.2;
+        assert_eq!(distinct_limits(&other).len(), 3);
+        let opts = RobustOptions {
+            disturbance_energy: Some(1e-3),
+            ..RobustOptions::default()
+        };
+        let cones = |v: &[Vertex]| {
+            let setup = Setup::new(v, &opts).unwrap();
+            let mut lmi = setup.build(v, &opts, Level::Any).unwrap();
+            // The index the next constraint gets: the number of constraints so far.
+            lmi.problem.nonneg(&lmi.mu.expr()).unwrap()
+        };
+        // One cone per vertex, Q̂ ≻ 0, and one per distinct limit.
+        assert_eq!(cones(&vertices), 3 + 1 + 2);
+        assert_eq!(cones(&other), 3 + 1 + 3);
+    }
+
+    /// The spec's gain bound holds on the robust gain too, at a cost in γ; a bound that is not
+    /// positive and finite is refused.
+    #[test]
+    fn the_gain_bound_is_kept() {
+        let vertices = vec![
+            vertex("empty", quarter_car(250.0), vec![]),
+            vertex("loaded", quarter_car(400.0), vec![]),
+        ];
+        let free = robust_state_feedback(&vertices, &RobustOptions::default()).unwrap();
+        let kappa = 0.5 * free.gain_norm;
+        let bounded = robust_state_feedback(
+            &vertices,
+            &RobustOptions {
+                gain_bound: Some(kappa),
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(
+            bounded.gain_norm <= kappa,
+            "{} > {kappa}",
+            bounded.gain_norm
+        );
+        assert!(bounded.gamma_reached >= free.gamma_reached * (1.0 - 1e-3));
+        for bad in [0.0, -1.0, f64::INFINITY] {
+            assert!(matches!(
+                robust_state_feedback(
+                    &vertices,
+                    &RobustOptions {
+                        gain_bound: Some(bad),
+                        ..RobustOptions::default()
+                    }
+                ),
+                Err(SynthesisError::InvalidOption(_))
+            ));
         }
     }
 
