@@ -519,3 +519,225 @@ fn a_wk_weighted_output_adds_the_filter_to_the_design() {
         }
     }
 }
+
+/// A travel limit on the 8-DOF car with the front-left actuator failing ended in Clarabel's
+/// `NumericalError` (the limits bound Q but not Y, and the solver's point drifted to gains of
+/// ‖K‖₂ ≈ 6e7): with the spec's `gain_bound` imposed on the robust gain as on the nominal
+/// ones, the solve decides, here that no gain within the bound keeps 0.12 m with that actuator
+/// failed (the passive car’s worst case is 0.41 m; 0.3 m too, but that verdict is closer to the edge), an input error located at the section.
+#[test]
+fn a_travel_limit_on_the_8dof_car_is_decided_not_a_solver_failure() {
+    let text = std::fs::read_to_string(SPEC).unwrap();
+    let text = format!(
+        "{text}\n[synthesis.robust]\nenergy_from = \"bump\"\n\n[synthesis.robust.faults]\n\
+         may_fail = [\"f_FL\"]\n\n[[synthesis.robust.limits]]\ntravel = \"suspension FL\"\n\
+         limit = 0.12\n"
+    );
+    let (spec, d) = load(SPEC, &text);
+    let e = robust_design(&spec, &d).unwrap_err();
+    assert!(e.is_input_error(), "{e}");
+    let message = e.to_string();
+    assert!(
+        message.contains("cannot be met") && message.contains("‖K‖₂ ≤ 1e5"),
+        "{message}"
+    );
+}
+
+/// The quarter car with `road = "velocity"`: w drives the first-order road ż_r = −a z_r + w
+/// (a = 2π n₀ v), so the tyre deflection may be a robust output and the tyre load a limit.
+/// Checked here independently of the design code: the energy E by inverting the filter on
+/// the simulator's own bump samples; each vertex's norm on the plant augmented by hand; the
+/// travel and the tyre-load ratio simulated with the model driven by the simulator's held
+/// road heights and the gain's road part fed forward, u = K_x x + K_r z_r.
+#[test]
+fn the_velocity_road_makes_the_tyre_load_a_limit() {
+    let text = std::fs::read_to_string(QUARTER)
+        .unwrap()
+        .replacen(
+            "energy_from = \"bump\"",
+            "energy_from = \"bump\"\nroad = \"velocity\"\ncutoff_wavenumber = 0.02",
+            1,
+        )
+        .replacen("tyre_defl = 0", "tyre_defl = 10", 1)
+        .replacen(
+            "control = \"f\"\nlimit = 3000",
+            "tyre_load = \"tyre\"\nlimit = 4.0",
+            1,
+        );
+    assert!(text.contains("tyre_load = \"tyre\""));
+    let (spec, d) = load(QUARTER, &text);
+    let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
+    let speed = ScenarioSettings::from_spec(&spec, &d.model).unwrap().speed;
+    let a = 2.0 * std::f64::consts::PI * 0.02 * speed;
+    assert!((result.road_pole.unwrap() - a).abs() <= 1e-12 * a);
+    assert_eq!(result.states.len(), 5);
+
+    // The bump's heights as the simulator holds them, and the filter input reproducing them.
+    let settings = ScenarioSettings::from_spec(&spec, &d.model).unwrap();
+    let passive = ridegen::sim::run(&d, &settings, &[]).unwrap();
+    let r = &passive.loops[0].response;
+    let h = r.time[1] - r.time[0];
+    let heights: Vec<f64> = r.w.column(0).iter().copied().collect();
+    let (phi, g) = ((-a * h).exp(), (1.0 - (-a * h).exp()) / a);
+    let energy: f64 = heights
+        .windows(2)
+        .map(|p| ((p[1] - phi * p[0]) / g).powi(2) * h)
+        .sum();
+    assert!(
+        (energy - result.energy).abs() <= 1e-9 * energy,
+        "{energy} here, {} reported",
+        result.energy
+    );
+
+    let k = &result.design.k;
+    let (k_x, k_r) = (k.columns(0, 4).into_owned(), k.columns(4, 1).into_owned());
+    let (k_t, m_s, m_u, grav) = (190000.0, [250.0, 400.0], 40.0, 9.81);
+    let mut index = 0;
+    for ms in m_s {
+        let (_, corner) = load(QUARTER, &with_parameter(&text, "m_s", ms));
+        for failed in [vec![], vec![0]] {
+            let report = &result.vertices[index];
+            index += 1;
+            // x_aug = [x; z_r]: ẋ = A x + B_h z_r + B₂ u, ż_r = −a z_r + w.
+            let p = robust_plant(&corner, &failed, 0.5);
+            let mut aug_a = DMatrix::zeros(5, 5);
+            aug_a.view_mut((0, 0), (4, 4)).copy_from(p.a());
+            aug_a.view_mut((0, 4), (4, 1)).copy_from(p.b1());
+            aug_a[(4, 4)] = -a;
+            let mut aug_b1 = DMatrix::zeros(5, 1);
+            aug_b1[(4, 0)] = 1.0;
+            let aug_b2 = p.b2().clone().insert_row(4, 0.0);
+            let mut aug_c1 = p.c1().clone().insert_column(4, 0.0);
+            aug_c1.column_mut(4).copy_from(&p.d11().column(0));
+            let plant = GeneralizedPlant::new(
+                aug_a,
+                aug_b1,
+                aug_b2,
+                aug_c1,
+                DMatrix::zeros(p.nperformance(), 1),
+                p.d12().clone(),
+            )
+            .unwrap();
+            let norm = hinf_norm(&plant.closed_loop(k).unwrap()).unwrap().value;
+            assert!(norm <= result.design.gamma, "{}", report.name);
+            assert!(
+                (norm - report.closed_loop_norm).abs() <= 1e-6 * norm,
+                "{}",
+                report.name
+            );
+            // The model driven by the road heights, ẋ = (A + B₂K_x)x + (B_h + B₂K_r) z_r, two
+            // ways: z_r held over each step (as `simulate` feeds it), and z_r linear between
+            // the samples (exactly: [x; z_r; ż_r] with ż_r constant over the step), which is
+            // the filter's path between samples to O(a h²) (a h ≈ 6e-4).
+            let (a_cl, b_cl) = (p.a() + p.b2() * &k_x, p.b1() + p.b2() * &k_r);
+            let (phi_d, gamma_d) = ridegen::sim::discretize(&a_cl, &b_cl, h);
+            let mut ramp = DMatrix::zeros(6, 6);
+            ramp.view_mut((0, 0), (4, 4)).copy_from(&a_cl);
+            ramp.view_mut((0, 4), (4, 1)).copy_from(&b_cl);
+            ramp[(4, 5)] = 1.0;
+            let ramp = (ramp * h).exp();
+            let static_load = (ms + m_u) * grav;
+            let peaks = |linear: bool| {
+                let (mut x, mut travel, mut tyre) =
+                    (nalgebra::DVector::<f64>::zeros(4), 0.0f64, 0.0f64);
+                for (i, &zr) in heights.iter().enumerate() {
+                    travel = travel.max((x[0] - x[1]).abs());
+                    tyre = tyre.max((k_t * (x[1] - zr) / static_load).abs());
+                    let next = heights.get(i + 1).copied().unwrap_or(zr);
+                    x = if linear {
+                        ramp.view((0, 0), (4, 4)) * &x
+                            + ramp.view((0, 4), (4, 1)) * zr
+                            + ramp.view((0, 5), (4, 1)) * ((next - zr) / h)
+                    } else {
+                        &phi_d * &x + &gamma_d * zr
+                    };
+                }
+                [travel, tyre]
+            };
+            for ((limit, linear), held) in report.limits.iter().zip(peaks(true)).zip(peaks(false)) {
+                // The linear road is (to O(a h²)) the input the design's energy is of: its
+                // peaks are the design's own bump check, within the guarantee.
+                let reported = limit.bump_peak.unwrap();
+                assert!(
+                    (linear - reported).abs() <= 1e-4 * linear,
+                    "{}: {} simulated {linear} here, {reported} reported",
+                    report.name,
+                    limit.name
+                );
+                assert!(
+                    linear <= limit.guaranteed && limit.guaranteed <= limit.limit,
+                    "{}: {} simulated {linear}, guaranteed {}",
+                    report.name,
+                    limit.name,
+                    limit.guaranteed
+                );
+                // The held road lags the filter's by h/2: a tyre deflection of 1.4 cm moves
+                // by up to h/2·|ż_r| ≈ 1.3 mm. It is another input, not covered exactly by
+                // the bound, but this design keeps its limit on it too.
+                assert!(
+                    held <= limit.limit,
+                    "{}: {} held {held}",
+                    report.name,
+                    limit.name
+                );
+            }
+        }
+    }
+    assert_eq!(index, result.vertices.len());
+}
+
+/// The velocity road's keys: its cut-off only with it, in range; a filter slower than the
+/// decay rate refused (no feedback moves the road's mode); a model whose disturbances are
+/// not declared roads refused at `road`.
+#[test]
+fn velocity_road_errors_are_located() {
+    let text = std::fs::read_to_string(QUARTER).unwrap();
+    for (to, message) in [
+        (
+            "energy_from = \"bump\"\ncutoff_wavenumber = 0.02",
+            "without `road = \"velocity\"`",
+        ),
+        (
+            "energy_from = \"bump\"\nroad = \"velocity\"\ncutoff_wavenumber = -1",
+            "expected a number in [1e-12, 1e12] (cycles/m)",
+        ),
+        (
+            "energy_from = \"bump\"\nroad = \"speed\"",
+            "expected one of: \"height\", \"velocity\"",
+        ),
+    ] {
+        let changed = text.replacen("energy_from = \"bump\"", to, 1);
+        let e = ridegen::spec::from_str(Path::new("quarter.toml"), &changed)
+            .err()
+            .unwrap_or_else(|| panic!("`{to}` is accepted"))
+            .to_string();
+        let line = changed
+            .lines()
+            .position(|l| l == to.lines().last().unwrap())
+            .unwrap()
+            + 1;
+        assert!(e.contains(message), "`{to}`: {e}");
+        assert!(e.contains(&format!("quarter.toml:{line}:")), "`{to}`: {e}");
+    }
+    // n₀ = 0.01 cycles/m at 5 m/s is a pole at 0.31 rad/s, slower than decay_rate = 0.5.
+    let slow = text.replacen(
+        "energy_from = \"bump\"",
+        "energy_from = \"bump\"\nroad = \"velocity\"",
+        1,
+    );
+    let (spec, d) = load(QUARTER, &slow);
+    let e = robust_design(&spec, &d).unwrap_err();
+    assert!(
+        e.is_input_error() && e.to_string().contains("decay_rate"),
+        "{e}"
+    );
+    // A pendulum's torque is no road.
+    let pendulum = spec_fixtures::pendulum()
+        + "\n[[performance_outputs]]\nname = \"angle\"\nexpr = \"th\"\nunit = \"rad\"\n\n\
+           [synthesis.control_weights]\nu = 0.1\n\n[synthesis.robust]\nroad = \"velocity\"\n";
+    let e = ridegen::spec::from_str(Path::new("pendulum.toml"), &pendulum)
+        .err()
+        .expect("a velocity road without roads is accepted")
+        .to_string();
+    assert!(e.contains("has no road position"), "{e}");
+}

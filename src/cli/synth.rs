@@ -475,6 +475,13 @@ pub fn robust_text(result: &Result<RobustResult, RobustError>) -> String {
             |e| format!("{e:.4e}")
         )
     );
+    if let Some(a) = r.road_pole {
+        let _ = writeln!(
+            out,
+            "  w: the input (m/s) of the road filter ż_r = −a·z_r + w under each wheel, \
+             a = {a:.4e} rad/s (road = \"velocity\")"
+        );
+    }
     let _ = writeln!(
         out,
         "  {:<44} {:>12} {:>12} {:>12}",
@@ -544,7 +551,8 @@ pub fn robust_text(result: &Result<RobustResult, RobustError>) -> String {
 }
 
 /// The JSON of a robust design: `{ "gamma", "gamma_reached", "K", "gain_norm", "states",
-/// "energy", "energy_source", "bump_energy", "road", "vertices": [ { "name",
+/// "energy", "energy_source", "bump_energy", "road", "road_filter_pole" (rad/s, or null),
+/// "vertices": [ { "name",
 /// "verified_hinf", "passive_hinf", "max_real_eig", "limits": [ { "name", "limit",
 /// "guaranteed_peak", "bump_peak", "road_peak", "pass" } ] } ], "interior": { "plants",
 /// "worst_hinf", "worst_hinf_at", "worst_limit_ratio", "worst_limit_at" }, "solver": {
@@ -565,6 +573,7 @@ pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
         "energy_source": r.energy_source,
         "bump_energy": r.bump_energy.map_or(Value::Null, number),
         "road": r.road,
+        "road_filter_pole": r.road_pole.map_or(Value::Null, number),
         "vertices": r.vertices.iter().map(|v| json!({
             "name": v.name,
             "verified_hinf": number(v.closed_loop_norm),

@@ -32,7 +32,9 @@ use toml::Spanned;
 
 use super::error::SpecError;
 use super::roles::spring_role;
-use super::schema::{ElementRole, EnergyScenario, LimitDeclaration, RobustSection, SpecFile};
+use super::schema::{
+    ElementRole, EnergyScenario, LimitDeclaration, RoadModel, RobustSection, SpecFile,
+};
 use super::source::{Location, SourceText};
 use super::synthesis::{SETTING_RANGE, unknown_name};
 
@@ -111,7 +113,13 @@ pub struct RobustSettings {
     pub actuator_bandwidth: IndexMap<String, f64>,
     /// Performance output → weight, overriding `[synthesis.output_weights]`.
     pub output_weights: IndexMap<String, f64>,
+    /// The road as the design sees it: `None` the heights themselves, `Some(n₀)` the
+    /// first-order road filter of cut-off wavenumber n₀ (cycles/m) driven by w.
+    pub road_cutoff: Option<f64>,
 }
+
+/// The cut-off wavenumber of `road = "velocity"` without `cutoff_wavenumber`, cycles/m.
+pub const DEFAULT_CUTOFF_WAVENUMBER: f64 = 0.01;
 
 /// The share of the force a failed actuator delivers without `effectiveness`.
 pub const DEFAULT_EFFECTIVENESS: f64 = 0.0;
@@ -166,6 +174,15 @@ impl RobustSettings {
             wk: names(&section.wk),
             actuator_bandwidth: map(&section.actuator_bandwidth),
             output_weights: map(&section.output_weights),
+            road_cutoff: match section.road.as_ref().map(|r| *r.get_ref()) {
+                Some(RoadModel::Velocity) => Some(
+                    section
+                        .cutoff_wavenumber
+                        .as_ref()
+                        .map_or(DEFAULT_CUTOFF_WAVENUMBER, |n| *n.get_ref()),
+                ),
+                Some(RoadModel::Height) | None => None,
+            },
         }
     }
 
@@ -280,6 +297,43 @@ pub(crate) fn validate(
                       [synthesis.robust]"
                 .to_string(),
         });
+    }
+
+    let velocity = matches!(
+        section.road.as_ref().map(|r| *r.get_ref()),
+        Some(RoadModel::Velocity)
+    );
+    if let Some(n0) = &section.cutoff_wavenumber {
+        let v = *n0.get_ref();
+        if !velocity {
+            errors.push(value_error(
+                n0.span().start,
+                "`cutoff_wavenumber` in [synthesis.robust] without `road = \"velocity\"`; \
+                 expected it only with the velocity road, whose filter it sets"
+                    .to_string(),
+            ));
+        } else if !in_range(v) {
+            errors.push(value_error(
+                n0.span().start,
+                format!(
+                    "`cutoff_wavenumber` in [synthesis.robust] is {v}; expected a number in \
+                     [1e-12, 1e12] (cycles/m)"
+                ),
+            ));
+        }
+    }
+    if let Some(road) = section.road.as_ref().filter(|_| velocity) {
+        if let Some(d) = file.disturbances.iter().find(|d| d.road.is_none()) {
+            errors.push(value_error(
+                road.span().start,
+                format!(
+                    "`road = \"velocity\"` in [synthesis.robust], but disturbance `{}` has no \
+                     road position; expected every disturbance declared with `road = {{ behind \
+                     = ..., track = ... }}` (the filter is a road under each wheel)",
+                    d.name.get_ref()
+                ),
+            ));
+        }
     }
 
     for (name, range) in &section.parameters {

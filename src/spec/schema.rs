@@ -827,6 +827,28 @@ pub struct RobustSection {
     #[serde(default)]
     #[schemars(with = "Option<EnergyScenario>", example = &"bump")]
     pub energy_from: Option<Spanned<EnergyScenario>>,
+    /// What the disturbance w of the robust design is: `"height"` (the default), the model's
+    /// road heights themselves; or `"velocity"`, the input of ISO 8608's first-order road
+    /// ż_r = −2π n₀ v z_r + w under each wheel (v the `[simulation]` speed, n₀
+    /// `cutoff_wavenumber`), so that the road heights become stable filter states, w is in
+    /// m/s (the road's velocity above the cut-off), and tyre loads and deflections have no
+    /// feedthrough from w. Needs every disturbance of the model declared a road position.
+    #[serde(default)]
+    #[schemars(with = "Option<RoadModel>", example = &"velocity")]
+    pub road: Option<Spanned<RoadModel>>,
+    /// The cut-off wavenumber n₀ of `road = "velocity"`, cycles/m, > 0; default 0.01 (the
+    /// first-order road of the constrained-suspension literature; at 20 m/s a cut-off of
+    /// 1.26 rad/s).
+    #[serde(default)]
+    #[schemars(
+        with = "Option<f64>",
+        extend(
+            "exclusiveMinimum" = 0,
+            "maximum" = crate::spec::synthesis::SETTING_RANGE.1
+        ),
+        example = 0.01
+    )]
+    pub cutoff_wavenumber: Option<Spanned<f64>>,
     /// Parameter name → `[min, max]`, absolute values in the parameter's unit, with min < max
     /// and the parameter's value inside; the gain must serve each of the 2^k corners of the
     /// box (the model re-derived there).
@@ -887,6 +909,16 @@ pub struct RobustSection {
 pub enum EnergyScenario {
     /// The speed breaker of `[simulation]`.
     Bump,
+}
+
+/// `road = "..."` of `[synthesis.robust]`: what its disturbance w is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum RoadModel {
+    /// The model's road heights.
+    Height,
+    /// The input of a first-order road filter under each wheel, in m/s.
+    Velocity,
 }
 
 /// `[synthesis.robust.faults]`: actuators that may lose effectiveness.

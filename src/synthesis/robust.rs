@@ -25,13 +25,34 @@
 //! signal the road reaches directly (D_zd ≠ 0, e.g. a tyre deflection when w is the road
 //! height) has no finite peak over disturbances of bounded energy and is refused.
 //!
+//! # The road
+//!
+//! With `road = "height"` (the default) w is the model's road heights. A signal the road
+//! reaches directly then has no finite peak, and a tyre's load is such a signal. With
+//! `road = "velocity"` each road height is the state of ISO 8608's first-order road,
+//! ż_r = −a z_r + w, a = 2π n₀ v (n₀ `cutoff_wavenumber`, v the `[simulation]` speed), and w,
+//! in m/s, is the road's velocity above the cut-off (Chen & Guo 2005; Gao, Lam & Wang 2006
+//! take the road velocity as the disturbance). Pure integrators (a = 0) would leave the
+//! heights an uncontrollable marginal mode, for which no Lyapunov matrix exists, and on a
+//! four-wheel car a road warp of bounded-energy velocity would give an unbounded static
+//! deflection; the filter's pole a is stable, and must be faster than the decay rate (the
+//! one Lyapunov matrix proves the rate for the filter's states too). The filter's states
+//! follow the model's (`road_<disturbance>`); the model's rate inputs, if it takes them,
+//! become −a z_r + w, so only a signal of the rates (a tyre damper's force) keeps w in it
+//! directly.
+//!
 //! # The energy bound
 //!
 //! `energy = E`, or `energy_from = "bump"`: the energy of the very input the simulator feeds
 //! for the speed breaker. It holds w(t_k) over [t_k, t_k+1) (exact zero-order-hold
 //! discretization, [`crate::sim::response`]), so that input's ∫wᵀw dt is exactly
 //! Σ_k |w(t_k)|² h over every step but the last sample's; the bump is then a disturbance the
-//! guarantee covers, and its simulated peaks must stay below the guaranteed ones.
+//! guarantee covers, and its simulated peaks must stay below the guaranteed ones. With the
+//! road filter the bound is on the filter's input: the w_k held over each step that makes the
+//! filter, discretized exactly, pass through the bump's heights at every sample,
+//! w_k = (z_{k+1} − e^{−ah} z_k)/g with g = (1 − e^{−ah})/a, and E = Σ_k |w_k|² h; the design's
+//! own bump check simulates that w_k (between samples its road follows the filter, not the
+//! simulator's held heights: the two differ by O(h)).
 //!
 //! # Verification (each promise independently of the LMI solver)
 //!
@@ -221,6 +242,9 @@ pub struct RobustResult {
     pub bump_energy: Option<f64>,
     /// The road scenario the road peaks are of, if any.
     pub road: Option<String>,
+    /// The pole a (rad/s) of the road filter ż_r = −a z_r + w of `road = "velocity"`, whose
+    /// input is then w; `None`: w is the road heights.
+    pub road_pole: Option<f64>,
     /// Every vertex.
     pub vertices: Vec<VertexReport>,
     /// Inside the box.
@@ -295,6 +319,8 @@ struct BuiltVertex {
 struct Recipe<'a> {
     settings: SynthesisSettings,
     robust: &'a RobustSettings,
+    /// The pole a = 2π n₀ v (rad/s) of the road filter of `road = "velocity"`.
+    road_pole: Option<f64>,
 }
 
 impl Recipe<'_> {
@@ -313,6 +339,11 @@ impl Recipe<'_> {
             full.d11().columns(0, road).into_owned(),
             full.d12().clone(),
         )?;
+        let heights = ss.disturbance_names.len();
+        let plant = match self.road_pole {
+            Some(a) => road_filter(&plant, heights, ss.includes_rates, a)?,
+            None => plant,
+        };
         if let Some(row) = (0..plant.nperformance()).find(|&r| plant.d11().row(r).amax() != 0.0) {
             let name = &named.performance[row];
             return Err(RobustError::Setting {
@@ -334,6 +365,9 @@ impl Recipe<'_> {
         let mut peaks = self.limits(d, failed, effectiveness)?;
         let mut states = ss.state_names.clone();
         debug_assert_eq!(states.len(), n);
+        if self.road_pole.is_some() {
+            states.extend(ss.disturbance_names.iter().map(|w| format!("road_{w}")));
+        }
         for output in &self.robust.wk {
             let row = named
                 .performance
@@ -385,6 +419,7 @@ impl Recipe<'_> {
         let ss = &d.state_space;
         let (n, nu) = (ss.a.nrows(), ss.b.ncols());
         let ncoord = n / 2;
+        let heights = ss.disturbance_names.len();
         let elements = Elements::of(d);
         let mut peaks = Vec::new();
         for (index, limit) in self.robust.limits.iter().enumerate() {
@@ -400,7 +435,18 @@ impl Recipe<'_> {
                      of the states and controls only"
                 ))
             };
+            let direct_rate = |what: &str| {
+                blame(format!(
+                    "the {what} depends on the road's rate (through a damper), and with `road = \
+                     \"velocity\"` that rate has the disturbance in it directly, so it has no \
+                     finite peak over disturbances of bounded energy; expected a limit on a \
+                     signal of the road heights, states and controls only"
+                ))
+            };
+            let what: String;
             let (mut c, mut dd) = (DMatrix::zeros(1, n), DMatrix::zeros(1, nu));
+            // The signal's coefficients on the road heights and on their rates.
+            let (mut by_height, mut by_rate) = (vec![0.0; heights], vec![0.0; heights]);
             match &limit.target {
                 LimitTarget::Output(name) => {
                     let i = ss
@@ -409,9 +455,19 @@ impl Recipe<'_> {
                         .iter()
                         .position(|p| p == name)
                         .expect("validated: a performance output");
-                    if ss.performance.d_w.row(i).amax() != 0.0 {
-                        return Err(direct(&format!("output `{name}`")));
+                    let d_w = ss.performance.d_w.row(i);
+                    by_height.copy_from_slice(
+                        &d_w.columns(0, heights).iter().copied().collect::<Vec<_>>(),
+                    );
+                    if ss.includes_rates {
+                        by_rate.copy_from_slice(
+                            &d_w.columns(heights, heights)
+                                .iter()
+                                .copied()
+                                .collect::<Vec<_>>(),
+                        );
                     }
+                    what = format!("output `{name}`");
                     c.copy_from(&ss.performance.c.rows(i, 1));
                     dd.copy_from(&ss.performance.d_u.rows(i, 1));
                     // The actuator's own contribution to a physical output fails with it.
@@ -427,9 +483,8 @@ impl Recipe<'_> {
                         .ok_or_else(|| {
                             blame(format!("`{name}` is not a suspension of the model"))
                         })?;
-                    if e.by_disturbance.iter().any(|&b| b != 0.0) {
-                        return Err(direct(&format!("travel of `{name}`")));
-                    }
+                    by_height.copy_from_slice(&e.by_disturbance);
+                    what = format!("travel of `{name}`");
                     for (i, a) in e.by_coordinate.iter().enumerate() {
                         c[(0, i)] = *a;
                     }
@@ -440,14 +495,7 @@ impl Recipe<'_> {
                         .iter()
                         .find(|t| &t.spring.name == name)
                         .ok_or_else(|| blame(format!("`{name}` is not a tyre of the model")))?;
-                    let direct_road = tyre.spring.by_disturbance.iter().any(|&b| b != 0.0)
-                        || tyre
-                            .damper
-                            .as_ref()
-                            .is_some_and(|d| d.by_disturbance.iter().any(|&b| b != 0.0));
-                    if direct_road {
-                        return Err(direct(&format!("dynamic load of tyre `{name}`")));
-                    }
+                    what = format!("dynamic load of tyre `{name}`");
                     let static_load = tyre.static_load();
                     if !(static_load > 0.0) {
                         return Err(blame(format!(
@@ -455,12 +503,21 @@ impl Recipe<'_> {
                              its load ratio is undefined; expected a tyre that gravity loads"
                         )));
                     }
+                    // k δe + c δė over the static load, δe = a·q + b·d, δė = a·q̇ + b·ḋ.
+                    let k = tyre.spring.coefficient / static_load;
                     for (i, a) in tyre.spring.by_coordinate.iter().enumerate() {
-                        c[(0, i)] += tyre.spring.coefficient * a / static_load;
+                        c[(0, i)] += k * a;
+                    }
+                    for (j, b) in tyre.spring.by_disturbance.iter().enumerate() {
+                        by_height[j] += k * b;
                     }
                     if let Some(damper) = &tyre.damper {
+                        let cd = damper.coefficient / static_load;
                         for (i, a) in damper.by_coordinate.iter().enumerate() {
-                            c[(0, ncoord + i)] += damper.coefficient * a / static_load;
+                            c[(0, ncoord + i)] += cd * a;
+                        }
+                        for (j, b) in damper.by_disturbance.iter().enumerate() {
+                            by_rate[j] += cd * b;
                         }
                     }
                 }
@@ -471,8 +528,19 @@ impl Recipe<'_> {
                         .position(|c| c == name)
                         .expect("validated: a control");
                     dd[(0, j)] = 1.0;
+                    what = format!("control `{name}`");
                 }
             }
+            let reaches = |row: &[f64]| row.iter().any(|&b| b != 0.0);
+            // With the road heights as w, a signal of them has no finite peak; with the road
+            // filter they are states (its coefficients on them join c) and only a signal of
+            // their rates, ż_r = −a z_r + w, has the input w in it directly.
+            let c = match self.road_pole {
+                None if reaches(&by_height) || reaches(&by_rate) => return Err(direct(&what)),
+                None => c,
+                Some(_) if reaches(&by_rate) => return Err(direct_rate(&what)),
+                Some(_) => nalgebra::stack![c, DMatrix::from_row_slice(1, heights, &by_height)],
+            };
             peaks.push(PeakLimit {
                 name: limit.target.to_string(),
                 c,
@@ -482,6 +550,64 @@ impl Recipe<'_> {
         }
         Ok(peaks)
     }
+}
+
+/// The plant driven through the first-order road filter ż_r = −a z_r + w under each of its
+/// `heights` road inputs (module docs, "The road"): the heights become states after the
+/// model's, with their rates (when the plant takes them, `rates`) −a z_r + w.
+fn road_filter(
+    plant: &GeneralizedPlant,
+    heights: usize,
+    rates: bool,
+    a: f64,
+) -> Result<GeneralizedPlant, RobustError> {
+    let (n, nz) = (plant.nstates(), plant.nperformance());
+    let b_h = plant.b1().columns(0, heights).into_owned();
+    let d_h = plant.d11().columns(0, heights).into_owned();
+    let (b_r, d_r) = if rates {
+        (
+            plant.b1().columns(heights, heights).into_owned(),
+            plant.d11().columns(heights, heights).into_owned(),
+        )
+    } else {
+        (DMatrix::zeros(n, heights), DMatrix::zeros(nz, heights))
+    };
+    let eye = DMatrix::<f64>::identity(heights, heights);
+    Ok(GeneralizedPlant::new(
+        nalgebra::stack![
+            plant.a(), &b_h - &b_r * a;
+            DMatrix::zeros(heights, n), &eye * -a
+        ],
+        nalgebra::stack![b_r; eye],
+        nalgebra::stack![plant.b2(); DMatrix::zeros(heights, plant.ncontrols())],
+        nalgebra::stack![plant.c1(), &d_h - &d_r * a],
+        d_r,
+        plant.d12().clone(),
+    )?)
+}
+
+/// The input w of the road filter ż_r = −a z_r + w, held over each step of `h`, that
+/// reproduces the road heights `heights` (one row per sample) exactly at every sample, and
+/// the filter's state at the first sample: with φ = e^{−ah} and g = (1 − φ)/a the exact
+/// discretization is z_{k+1} = φ z_k + g w_k, so w_k = (z_{k+1} − φ z_k)/g (the last
+/// sample's w is 0: no step follows it).
+fn filter_input(heights: &DMatrix<f64>, h: f64, a: f64) -> (DMatrix<f64>, DVector<f64>) {
+    let phi = (-a * h).exp();
+    // (1 − e^{−ah})/a without the cancellation of a small ah.
+    let g = -(-a * h).exp_m1() / a;
+    let steps = heights.nrows();
+    let mut w = DMatrix::zeros(steps, heights.ncols());
+    for k in 0..steps.saturating_sub(1) {
+        for j in 0..heights.ncols() {
+            w[(k, j)] = (heights[(k + 1, j)] - phi * heights[(k, j)]) / g;
+        }
+    }
+    let start = if steps > 0 {
+        heights.row(0).transpose()
+    } else {
+        DVector::zeros(heights.ncols())
+    };
+    (w, start)
 }
 
 /// The W_k weighting as a state space whose states carry comparable energy: its cascade
@@ -538,7 +664,8 @@ fn scenario_input(
     spec: &Spec,
     d: &Derivation,
     kind: Option<ScenarioKind>,
-) -> Result<(DMatrix<f64>, f64, f64), RobustError> {
+    road_pole: Option<f64>,
+) -> Result<ScenarioInput, RobustError> {
     let mut settings = ScenarioSettings::from_spec(spec, &d.model)
         .map_err(ModelError::from)
         .map_err(|source| RobustError::Model {
@@ -553,10 +680,35 @@ fn scenario_input(
     let mapping = input_mapping(&d.model, &settings, d.state_space.includes_rates)?;
     let w = disturbance_input(&excitation, &mapping, &grid);
     let h = grid.step;
+    let (w, start) = match road_pole {
+        Some(a) => {
+            let heights = w.columns(0, mapping.sources.len()).into_owned();
+            let (input, start) = filter_input(&heights, h, a);
+            (input, Some(start))
+        }
+        None => (w, None),
+    };
     let energy = (0..w.nrows().saturating_sub(1))
         .map(|k| w.row(k).norm_squared() * h)
         .sum();
-    Ok((w, h, energy))
+    Ok(ScenarioInput {
+        w,
+        h,
+        energy,
+        filter_start: start,
+    })
+}
+
+/// A scenario's input as the robust design's w: samples held over each step.
+struct ScenarioInput {
+    /// One row per sample: the model's w, or the road filter's input.
+    w: DMatrix<f64>,
+    /// The step, s.
+    h: f64,
+    /// Σ |w_k|² h over every step.
+    energy: f64,
+    /// With the road filter: its state at the first sample (the road heights there).
+    filter_start: Option<DVector<f64>>,
 }
 
 /// Peaks of each limited output of a closed loop ẋ = (A + B₂K)x + B₁w driven by samples `w`
@@ -565,13 +717,18 @@ fn simulated_peaks(
     plant: &GeneralizedPlant,
     k: &DMatrix<f64>,
     peaks: &[PeakLimit],
-    w: &DMatrix<f64>,
-    h: f64,
+    input: &ScenarioInput,
+    model_states: usize,
 ) -> Result<Vec<f64>, RobustError> {
+    let (w, h) = (&input.w, input.h);
     let cl = plant.closed_loop(k)?;
     let (phi, gamma) = discretize(cl.a(), cl.b(), h);
     let rows: Vec<DMatrix<f64>> = peaks.iter().map(|p| &p.c + &p.d * k).collect();
     let mut x = DVector::zeros(plant.nstates());
+    // The road filter's states follow the model's.
+    if let Some(start) = &input.filter_start {
+        x.rows_mut(model_states, start.len()).copy_from(start);
+    }
     let mut out = vec![0.0f64; peaks.len()];
     for step in 0..w.nrows() {
         for (o, r) in out.iter_mut().zip(&rows) {
@@ -598,7 +755,41 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
     settings
         .output_weights
         .extend(robust.output_weights.iter().map(|(k, v)| (k.clone(), *v)));
-    let recipe = Recipe { settings, robust };
+    let scenario = crate::sim::scenario::ScenarioSettings::from_spec(spec, &nominal.model)
+        .map_err(ModelError::from)
+        .map_err(|source| RobustError::Model {
+            at: "the scenario of [simulation]".into(),
+            source,
+        })?;
+    // a = 2π n₀ v: the filter's corner in time for a cut-off in space, at the scenario's speed.
+    let road_pole = robust
+        .road_cutoff
+        .map(|n0| 2.0 * std::f64::consts::PI * n0 * scenario.speed);
+    // The filter's mode is the road's: no feedback moves it, and the one Lyapunov matrix that
+    // proves the decay rate proves it for every state, the filter's too.
+    if let Some(a) = road_pole
+        && a <= settings.decay_rate
+    {
+        return Err(RobustError::Setting {
+            setting: Setting::Robust,
+            message: format!(
+                "the road filter of `road = \"velocity\"` has its pole at 2π·n₀·v = {a:.4e} \
+                 rad/s (n₀ = {} cycles/m, v = {} m/s), not faster than `decay_rate` = {} of \
+                 [synthesis]; no feedback moves the road's mode, and the decay rate is proved \
+                 for every state; expected `cutoff_wavenumber` > {:.4e} in [synthesis.robust] \
+                 (or a lower decay rate)",
+                robust.road_cutoff.unwrap_or(0.0),
+                scenario.speed,
+                settings.decay_rate,
+                settings.decay_rate / (2.0 * std::f64::consts::PI * scenario.speed),
+            ),
+        });
+    }
+    let recipe = Recipe {
+        settings,
+        robust,
+        road_pole,
+    };
     let controls = &nominal.state_space.control_names;
     let may_fail: Vec<usize> = robust.faults.as_ref().map_or_else(Vec::new, |f| {
         f.may_fail
@@ -619,14 +810,14 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         })
     };
 
-    let bump = match scenario_input(spec, nominal, Some(ScenarioKind::Bump)) {
+    let bump = match scenario_input(spec, nominal, Some(ScenarioKind::Bump), road_pole) {
         Ok(bump) => Some(bump),
         // A model the bump drives nothing of (no road input) has no check on it; its bound,
         // if it needs one, is a number.
         Err(RobustError::Sim(_)) if !matches!(robust.energy, Some(EnergyBound::Of(_))) => None,
         Err(e) => return Err(e),
     };
-    let bump_energy = bump.as_ref().map(|(_, _, e)| *e);
+    let bump_energy = bump.as_ref().map(|b| b.energy);
     let (energy, energy_source) = match robust.energy {
         Some(EnergyBound::Value(e)) => (e, "`energy` of [synthesis.robust]".to_string()),
         Some(EnergyBound::Of(_)) => (bump_energy.unwrap_or(0.0), "the bump's w(t)".to_string()),
@@ -644,16 +835,11 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
             ),
         });
     }
-    let scenario = crate::sim::scenario::ScenarioSettings::from_spec(spec, &nominal.model)
-        .map_err(ModelError::from)
-        .map_err(|source| RobustError::Model {
-            at: "the scenario of [simulation]".into(),
-            source,
-        })?;
     let road = match scenario.kind {
-        ScenarioKind::Iso8608(_) => {
-            Some((scenario.kind.label(), scenario_input(spec, nominal, None)?))
-        }
+        ScenarioKind::Iso8608(_) => Some((
+            scenario.kind.label(),
+            scenario_input(spec, nominal, None, road_pole)?,
+        )),
         _ => None,
     };
 
@@ -682,20 +868,34 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         &RobustOptions {
             disturbance_energy: (!robust.limits.is_empty()).then_some(energy),
             decay_rate: recipe.settings.decay_rate,
+            gain_bound: recipe.settings.gain_bound,
             ..RobustOptions::default()
         },
     )?;
     let solve_time = started.elapsed().as_secs_f64();
 
     // In time, at every vertex.
+    let model_states = nominal.state_space.state_names.len();
     let mut reports = Vec::with_capacity(vertices.len());
     for (v, check) in vertices.iter().zip(&design.vertices) {
         let bump_peaks = match &bump {
-            Some((w, h, _)) => Some(simulated_peaks(&v.plant, &design.k, &v.peaks, w, *h)?),
+            Some(input) => Some(simulated_peaks(
+                &v.plant,
+                &design.k,
+                &v.peaks,
+                input,
+                model_states,
+            )?),
             None => None,
         };
         let road_peaks = match &road {
-            Some((_, (w, h, _))) => Some(simulated_peaks(&v.plant, &design.k, &v.peaks, w, *h)?),
+            Some((_, input)) => Some(simulated_peaks(
+                &v.plant,
+                &design.k,
+                &v.peaks,
+                input,
+                model_states,
+            )?),
             None => None,
         };
         let mut limits = Vec::with_capacity(v.peaks.len());
@@ -801,6 +1001,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         energy_source,
         bump_energy,
         road: road.map(|(label, _)| label),
+        road_pole,
         vertices: reports,
         interior,
         solve_time,
