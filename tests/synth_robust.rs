@@ -741,3 +741,43 @@ fn velocity_road_errors_are_located() {
         .to_string();
     assert!(e.contains("has no road position"), "{e}");
 }
+
+/// `synth --sweep-limit`'s library part on the quarter car: the force limit from 1 kN to 3 kN.
+/// Where there is a design it keeps its (changed) limit, verified as any robust design; a
+/// looser limit never needs a higher γ (each point's γ* is the optimum of a larger feasible
+/// set, to the solver's accuracy; the back-off is the same factor); and feasibility breaks
+/// once, between an infeasible tight limit and a feasible loose one.
+#[test]
+fn a_limit_sweep_finds_where_feasibility_breaks() {
+    use ridegen::synthesis::robust::{LimitSelector, feasibility_breaks, limit_sweep};
+    let text = std::fs::read_to_string(QUARTER).unwrap();
+    let (spec, d) = load(QUARTER, &text);
+    let selector = LimitSelector {
+        kind: "control".into(),
+        name: Some("f".into()),
+    };
+    let values = [1000.0, 1500.0, 2000.0, 3000.0];
+    let points = limit_sweep(&spec, &d, &selector, &values).unwrap();
+    assert_eq!(points.len(), values.len());
+    let mut last_gamma = f64::INFINITY;
+    for p in &points {
+        if let Ok(r) = &p.outcome {
+            let force = &r.vertices[0].limits[1];
+            assert_eq!(force.limit, p.limit);
+            for v in &r.vertices {
+                assert!(v.limits[1].guaranteed <= p.limit, "{}", v.name);
+            }
+            assert!(r.design.gamma_reached <= last_gamma * (1.0 + 1e-3));
+            last_gamma = r.design.gamma_reached;
+        }
+    }
+    let breaks = feasibility_breaks(&points);
+    assert_eq!(breaks.len(), 1, "{breaks:?}");
+    assert!(points[0].outcome.is_err() && points[3].outcome.is_ok());
+    // A selector that names no declared limit is an error, not an empty sweep.
+    let none = LimitSelector {
+        kind: "tyre_load".into(),
+        name: None,
+    };
+    assert!(limit_sweep(&spec, &d, &none, &values).is_err());
+}

@@ -124,6 +124,13 @@ pub enum Command {
         /// Instead of the designs, print the state-feedback γ against a bound on ‖K‖₂.
         #[arg(long)]
         sweep: bool,
+        /// Instead of the designs, the robust design's γ against a limit of
+        /// `[[synthesis.robust.limits]]`: `KIND[:NAME]=FROM..TO:N` sets every limit of that kind
+        /// (`output`, `travel`, `tyre_load`, `control`), or only the one on NAME, to N values
+        /// evenly from FROM to TO, designs each and says where feasibility breaks, e.g.
+        /// `control=1000..6000:6`.
+        #[arg(long, value_name = "KIND[:NAME]=FROM..TO:N", conflicts_with = "sweep")]
+        sweep_limit: Option<String>,
         /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear
         /// model is used; default: `[synthesis] operating_point`, else the first.
         #[arg(long, value_name = "NAME")]
@@ -383,6 +390,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             formulation,
             json,
             sweep,
+            sweep_limit,
             operating_point,
         } => {
             let loaded = spec::load(&spec)?;
@@ -390,6 +398,21 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             let formulation = Formulation::from(formulation);
             let failed = |e: SynthError| synthesis_failure(&spec, &derivation, &[&e]);
             let model = derivation.model.name.clone();
+            if let Some(arg) = sweep_limit {
+                let (selector, values) = synth::parse_limit_sweep(&arg)
+                    .map_err(|e| CliError::Input(format!("error: --sweep-limit {arg}: {e}")))?;
+                let points =
+                    crate::synthesis::robust::limit_sweep(&loaded, &derivation, &selector, &values)
+                        .map_err(|e| robust_failure(&spec, &derivation, &e))?;
+                print_out(&synth::limit_sweep_text(&model, &selector, &points))?;
+                if let Some(path) = json {
+                    output::write_json(
+                        &path,
+                        &synth::limit_sweep_json(&model, &selector, &points),
+                    )?;
+                }
+                return Ok(());
+            }
             if sweep {
                 let (header, points) =
                     run_sweep(&derivation, formulation, &model).map_err(failed)?;

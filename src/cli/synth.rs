@@ -598,3 +598,187 @@ pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
         "solver": { "iterations": d.iterations, "solve_time": number(r.solve_time) },
     })
 }
+
+/// `KIND[:NAME]=FROM..TO:N` of `synth --sweep-limit`: the limits it selects and the N ≥ 2
+/// values evenly from FROM to TO (both included, each > 0).
+pub fn parse_limit_sweep(
+    arg: &str,
+) -> Result<(crate::synthesis::robust::LimitSelector, Vec<f64>), String> {
+    let expected = "expected KIND[:NAME]=FROM..TO:N, e.g. control:f_FL=1000..6000:6";
+    let (target, range) = arg
+        .split_once('=')
+        .ok_or_else(|| format!("no `=`; {expected}"))?;
+    let (kind, name) = match target.split_once(':') {
+        Some((k, n)) => (k.trim(), Some(n.trim().to_string())),
+        None => (target.trim(), None),
+    };
+    if !["output", "travel", "tyre_load", "control"].contains(&kind) {
+        return Err(format!(
+            "unknown kind `{kind}`; expected one of output, travel, tyre_load, control"
+        ));
+    }
+    let (span, count) = range
+        .rsplit_once(':')
+        .ok_or_else(|| format!("no `:N`; {expected}"))?;
+    let (from, to) = span
+        .split_once("..")
+        .ok_or_else(|| format!("no `..`; {expected}"))?;
+    let number = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .ok_or_else(|| format!("`{t}` is not a number > 0; {expected}"))
+    };
+    let (from, to) = (number(from)?, number(to)?);
+    let n: usize = count
+        .trim()
+        .parse()
+        .ok()
+        .filter(|n| (2..=100).contains(n))
+        .ok_or_else(|| format!("`{count}` is not a count in 2 … 100; {expected}"))?;
+    let values = (0..n)
+        .map(|i| match i {
+            0 => from,
+            i if i == n - 1 => to,
+            i => from + (to - from) * i as f64 / (n - 1) as f64,
+        })
+        .collect();
+    Ok((
+        crate::synthesis::robust::LimitSelector {
+            kind: kind.to_string(),
+            name,
+        },
+        values,
+    ))
+}
+
+fn selector_label(s: &crate::synthesis::robust::LimitSelector) -> String {
+    match &s.name {
+        Some(n) => format!("{} {n}", s.kind),
+        None => format!("every {} limit", s.kind),
+    }
+}
+
+/// The terminal table of `synth --sweep-limit`: per value γ, the worst vertex norm, the
+/// largest guaranteed peak relative to its limit, or why there is no design; then where
+/// feasibility breaks.
+pub fn limit_sweep_text(
+    model: &str,
+    selector: &crate::synthesis::robust::LimitSelector,
+    points: &[crate::synthesis::robust::SweepPoint],
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "robust state feedback of {model}: γ against {}",
+        selector_label(selector)
+    );
+    let _ = writeln!(
+        out,
+        "  {:>12} {:>12} {:>14} {:>16} {:>9}  status",
+        "limit", "γ", "worst ‖T_zw‖∞", "worst peak/limit", "solve s"
+    );
+    for p in points {
+        match &p.outcome {
+            Ok(r) => {
+                let worst = r
+                    .vertices
+                    .iter()
+                    .map(|v| v.closed_loop_norm)
+                    .fold(0.0, f64::max);
+                let ratio = r
+                    .vertices
+                    .iter()
+                    .flat_map(|v| &v.limits)
+                    .map(|l| l.guaranteed / l.limit)
+                    .fold(0.0, f64::max);
+                let _ = writeln!(
+                    out,
+                    "  {:>12.4e} {:>12.4e} {:>14.4e} {:>16.3} {:>9.2}  ok",
+                    p.limit, r.design.gamma, worst, ratio, r.solve_time
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    out,
+                    "  {:>12.4e} {:>12} {:>14} {:>16} {:>9}  {e}",
+                    p.limit, "-", "-", "-", "-"
+                );
+            }
+        }
+    }
+    let breaks = crate::synthesis::robust::feasibility_breaks(points);
+    if breaks.is_empty() {
+        let all = if points.iter().all(|p| p.outcome.is_ok()) {
+            "every value has a design"
+        } else {
+            "no value has a design"
+        };
+        let _ = writeln!(out, "  feasibility does not break in this range: {all}");
+    }
+    for (a, b) in breaks {
+        let _ = writeln!(out, "  feasibility breaks between {a:.4e} and {b:.4e}");
+    }
+    out
+}
+
+/// The JSON document of `synth --sweep-limit`: `{ "model", "selector": { "kind", "name" },
+/// "points": [ { "limit", "gamma", "worst_hinf", "worst_peak_ratio", "solve_time" } or
+/// { "limit", "error" } ], "breaks": [[a, b], …] }`.
+pub fn limit_sweep_json(
+    model: &str,
+    selector: &crate::synthesis::robust::LimitSelector,
+    points: &[crate::synthesis::robust::SweepPoint],
+) -> Value {
+    json!({
+        "model": model,
+        "selector": { "kind": selector.kind, "name": selector.name },
+        "points": points.iter().map(|p| match &p.outcome {
+            Ok(r) => json!({
+                "limit": number(p.limit),
+                "gamma": number(r.design.gamma),
+                "worst_hinf": number(r.vertices.iter().map(|v| v.closed_loop_norm).fold(0.0, f64::max)),
+                "worst_peak_ratio": number(r.vertices.iter().flat_map(|v| &v.limits)
+                    .map(|l| l.guaranteed / l.limit).fold(0.0, f64::max)),
+                "solve_time": number(r.solve_time),
+            }),
+            Err(e) => json!({ "limit": number(p.limit), "error": e.to_string() }),
+        }).collect::<Vec<_>>(),
+        "breaks": crate::synthesis::robust::feasibility_breaks(points)
+            .iter().map(|(a, b)| json!([number(*a), number(*b)])).collect::<Vec<_>>(),
+    })
+}
+
+#[cfg(test)]
+mod limit_sweep_tests {
+    use super::parse_limit_sweep;
+
+    #[test]
+    fn the_sweep_argument_is_kind_name_range_and_count() {
+        let (s, v) = parse_limit_sweep("control:f_FL=1000..6000:6").unwrap();
+        assert_eq!(
+            (s.kind.as_str(), s.name.as_deref()),
+            ("control", Some("f_FL"))
+        );
+        assert_eq!(v, vec![1000.0, 2000.0, 3000.0, 4000.0, 5000.0, 6000.0]);
+        let (s, v) = parse_limit_sweep("travel=0.5..0.25:3").unwrap();
+        assert_eq!((s.kind.as_str(), s.name), ("travel", None));
+        assert_eq!(v, vec![0.5, 0.375, 0.25]);
+        // Names with spaces (a spring's) are kept whole.
+        let (s, _) = parse_limit_sweep("travel:suspension FL=0.1..0.2:2").unwrap();
+        assert_eq!(s.name.as_deref(), Some("suspension FL"));
+        for bad in [
+            "control",
+            "force=1..2:2",
+            "control=1..2",
+            "control=1-2:2",
+            "control=0..2:2",
+            "control=1..2:1",
+            "control=1..x:2",
+        ] {
+            let e = parse_limit_sweep(bad).unwrap_err();
+            assert!(e.contains("expected"), "{bad}: {e}");
+        }
+    }
+}

@@ -1008,6 +1008,92 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
     })
 }
 
+/// Which limits a sweep changes: every `[[synthesis.robust.limits]]` entry on a signal of
+/// this kind (`output`, `travel`, `tyre_load`, `control`), or only the one named.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LimitSelector {
+    /// The limit's key: `output`, `travel`, `tyre_load` or `control`.
+    pub kind: String,
+    /// The signal's name; `None`: every limit of the kind.
+    pub name: Option<String>,
+}
+
+impl LimitSelector {
+    /// Whether it selects a limit on `target`.
+    pub fn selects(&self, target: &LimitTarget) -> bool {
+        let (kind, name) = match target {
+            LimitTarget::Output(n) => ("output", n),
+            LimitTarget::Travel(n) => ("travel", n),
+            LimitTarget::TyreLoad(n) => ("tyre_load", n),
+            LimitTarget::Control(n) => ("control", n),
+        };
+        kind == self.kind && self.name.as_ref().is_none_or(|m| m == name)
+    }
+}
+
+/// One point of a limit sweep: the value the selected limits were set to, and the design.
+#[derive(Debug)]
+pub struct SweepPoint {
+    /// The limit, in the signal's unit.
+    pub limit: f64,
+    /// The design at that limit, or why there is none.
+    pub outcome: Result<RobustResult, RobustError>,
+}
+
+/// The trade-off of γ against a limit: the robust design of the spec with the selected
+/// limits set to each value in turn (every other setting as declared), each designed and
+/// verified as [`robust_design`] does. An error if the selector names no declared limit.
+pub fn limit_sweep(
+    spec: &Spec,
+    nominal: &Derivation,
+    selector: &LimitSelector,
+    values: &[f64],
+) -> Result<Vec<SweepPoint>, RobustError> {
+    let robust = nominal
+        .synthesis
+        .robust
+        .as_ref()
+        .ok_or(RobustError::NotDeclared)?;
+    if !robust.limits.iter().any(|l| selector.selects(&l.target)) {
+        return Err(RobustError::Setting {
+            setting: Setting::Robust,
+            message: format!(
+                "no [[synthesis.robust.limits]] entry is on {} {}; expected the kind and name \
+                 of a declared limit",
+                selector.kind,
+                selector.name.as_deref().unwrap_or("(any)")
+            ),
+        });
+    }
+    Ok(values
+        .iter()
+        .map(|&value| {
+            let mut changed = nominal.clone();
+            if let Some(r) = changed.synthesis.robust.as_mut() {
+                for l in &mut r.limits {
+                    if selector.selects(&l.target) {
+                        l.limit = value;
+                    }
+                }
+            }
+            SweepPoint {
+                limit: value,
+                outcome: robust_design(spec, &changed),
+            }
+        })
+        .collect())
+}
+
+/// Where a sweep's feasibility breaks: the pairs of neighbouring values (in the order swept)
+/// of which one has a design and the other none.
+pub fn feasibility_breaks(points: &[SweepPoint]) -> Vec<(f64, f64)> {
+    points
+        .windows(2)
+        .filter(|p| p[0].outcome.is_ok() != p[1].outcome.is_ok())
+        .map(|p| (p[0].limit, p[1].limit))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
