@@ -736,8 +736,7 @@ fn velocity_road_errors_are_located() {
         + "\n[[performance_outputs]]\nname = \"angle\"\nexpr = \"th\"\nunit = \"rad\"\n\n\
            [synthesis.control_weights]\nu = 0.1\n\n[synthesis.robust]\nroad = \"velocity\"\n";
     let e = ridegen::spec::from_str(Path::new("pendulum.toml"), &pendulum)
-        .err()
-        .expect("a velocity road without roads is accepted")
+        .expect_err("a velocity road without roads is accepted")
         .to_string();
     assert!(e.contains("has no road position"), "{e}");
 }

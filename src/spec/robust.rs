@@ -322,18 +322,18 @@ pub(crate) fn validate(
             ));
         }
     }
-    if let Some(road) = section.road.as_ref().filter(|_| velocity) {
-        if let Some(d) = file.disturbances.iter().find(|d| d.road.is_none()) {
-            errors.push(value_error(
-                road.span().start,
-                format!(
-                    "`road = \"velocity\"` in [synthesis.robust], but disturbance `{}` has no \
-                     road position; expected every disturbance declared with `road = {{ behind \
-                     = ..., track = ... }}` (the filter is a road under each wheel)",
-                    d.name.get_ref()
-                ),
-            ));
-        }
+    if let Some(road) = section.road.as_ref().filter(|_| velocity)
+        && let Some(d) = file.disturbances.iter().find(|d| d.road.is_none())
+    {
+        errors.push(value_error(
+            road.span().start,
+            format!(
+                "`road = \"velocity\"` in [synthesis.robust], but disturbance `{}` has no road \
+                 position; expected every disturbance declared with `road = {{ behind = ..., \
+                 track = ... }}` (the filter is a road under each wheel)",
+                d.name.get_ref()
+            ),
+        ));
     }
 
     for (name, range) in &section.parameters {
@@ -604,6 +604,7 @@ mod tests {
             wk: vec![],
             actuator_bandwidth: IndexMap::new(),
             output_weights: IndexMap::new(),
+            road_cutoff: None,
         };
         assert_eq!(s.vertex_count(), 4);
         s.faults = Some(Faults {
