@@ -642,6 +642,26 @@ fn wrong_type() {
     );
 }
 
+/// A table written as an array is refused, where serde alone would fill the table's fields by
+/// position (`g = [9.81]` as `{ value = 9.81 }`) or take `[]` for a table of defaults.
+#[test]
+fn a_table_written_as_an_array_is_refused() {
+    let e = error_of(&base_with("g = { value = 9.81 }", "g = [9.81]"));
+    assert_error(
+        &e,
+        7,
+        5,
+        "wrong type for `g` in [parameters]: found sequence; expected a table",
+    );
+    let e = error_of(&format!("{BASE}\n[synthesis]\nrobust = []\n"));
+    assert_error(
+        &e,
+        31,
+        10,
+        "wrong type for `robust` in [synthesis]: found sequence; expected a table",
+    );
+}
+
 #[test]
 fn toml_syntax_errors() {
     let e = error_of(&base_with("value = 300", "value = = 300"));

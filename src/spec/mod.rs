@@ -67,6 +67,7 @@ pub mod roles;
 pub mod schema;
 mod source;
 pub mod synthesis;
+mod tables_only;
 mod text;
 mod validate;
 
@@ -390,8 +391,11 @@ fn parse<'s, T: DeserializeOwned>(
     }
     // Deserialize from the tree already parsed (a clone is cheaper than parsing again); the tree
     // itself is kept for the validation messages that name tables.
-    let value = T::deserialize(toml::de::Deserializer::from(tree.clone()))
-        .map_err(|e| error::from_toml(source, Some(tree.get_ref()), &e, top_level_keys))?;
+    // Structs come from tables only (serde would also take a sequence, fields by position).
+    let value = T::deserialize(tables_only::TablesOnly(toml::de::Deserializer::from(
+        tree.clone(),
+    )))
+    .map_err(|e| error::from_toml(source, Some(tree.get_ref()), &e, top_level_keys))?;
     Ok((value, tree))
 }
 
