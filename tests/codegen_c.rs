@@ -99,6 +99,28 @@ fn harness(case: &Case) -> String {
     writeln!(c, "    for (int k = 0; k < {}; ++k) {{\n        {n}_of_rk4_step(&m, x, xc, road + k * {up}_ND, {});\n        print(\"of_trajectory\", x, {up}_NX);\n        print(\"of_trajectory\", xc, {up}_NXC);\n    }}", inputs.road.len(), literal(STEP)).unwrap();
     writeln!(c, "    {n}_of_state_t s;\n    {n}_of_reset(&s);").unwrap();
     writeln!(c, "    for (int k = 0; k < {}; ++k) {{\n        {n}_of_step(&s, ys + k * {up}_NY, u);\n        print(\"of_u\", u, {up}_NU);\n    }}", inputs.ys.len()).unwrap();
+    match case.robust_order() {
+        Some(0) => {
+            writeln!(
+                c,
+                "    {n}_rsf_control(x0, u);\n    print(\"rsf_u\", u, {up}_NU);"
+            )
+            .unwrap();
+            writeln!(c, "    for (int i = 0; i < {up}_NX; ++i) x[i] = x0[i];").unwrap();
+            writeln!(c, "    for (int k = 0; k < {}; ++k) {{\n        {n}_rsf_rk4_step(&m, x, road + k * {up}_ND, {});\n        print(\"rsf_trajectory\", x, {up}_NX);\n    }}", inputs.road.len(), literal(STEP)).unwrap();
+        }
+        Some(_) => {
+            c.push_str(&array("xc0", &inputs.xc0));
+            c.push_str(&array("xs", &inputs.xs.concat()));
+            writeln!(c, "    double rxc[{up}_RSF_NXC], rxc_dot[{up}_RSF_NXC];").unwrap();
+            writeln!(c, "    {n}_rsf_continuous(xc0, x0, rxc_dot, u);\n    print(\"rsf_u\", u, {up}_NU);\n    print(\"rsf_xc_dot\", rxc_dot, {up}_RSF_NXC);").unwrap();
+            writeln!(c, "    for (int i = 0; i < {up}_NX; ++i) x[i] = x0[i];\n    for (int i = 0; i < {up}_RSF_NXC; ++i) rxc[i] = 0.0;").unwrap();
+            writeln!(c, "    for (int k = 0; k < {}; ++k) {{\n        {n}_rsf_rk4_step(&m, x, rxc, road + k * {up}_ND, {});\n        print(\"rsf_trajectory\", x, {up}_NX);\n        print(\"rsf_trajectory\", rxc, {up}_RSF_NXC);\n    }}", inputs.road.len(), literal(STEP)).unwrap();
+            writeln!(c, "    {n}_rsf_state_t rs;\n    {n}_rsf_reset(&rs);").unwrap();
+            writeln!(c, "    for (int k = 0; k < {}; ++k) {{\n        {n}_rsf_step(&rs, xs + k * {up}_NX, u);\n        print(\"rsf_step_u\", u, {up}_NU);\n    }}", inputs.xs.len()).unwrap();
+        }
+        None => {}
+    }
     if case.nonlinear() {
         writeln!(c, "    {n}_nonlinear_dynamics(&p, absolute, u0, d0, xdot);\n    print(\"nl_xdot\", xdot, {up}_NX);").unwrap();
         for sample in case.nonlinear_samples() {

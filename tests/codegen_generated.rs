@@ -8,7 +8,7 @@ use nalgebra::{Complex, DMatrix};
 use ridegen::cli::ControllerSource;
 use ridegen::codegen::designs::Designs;
 use ridegen::control::Controller;
-use ridegen::synthesis::{Formulation, synthesize};
+use ridegen::synthesis::{Formulation, robust_controller, robust_design, synthesize};
 
 const SPECS: [&str; 3] = ["quarter_car", "half_car_pitch", "full_car_8dof_seat"];
 
@@ -60,7 +60,8 @@ fn generated_code_is_up_to_date() {
 /// kernels (faer's SVD in the CARE's least squares) may move that verdict; the central
 /// controller at the 1 % back-off moves about a hundred times as much (measured on the
 /// corpus, `tests/synth_corpus.rs`). With every OpenBLAS kernel tried here the designs of
-/// this car are bit-identical.
+/// this car are bit-identical. A spec with `[synthesis.robust]` has its robust state
+/// feedback compared too.
 #[test]
 fn committed_designs_match_a_fresh_synthesis() {
     for spec in SPECS {
@@ -75,11 +76,16 @@ fn committed_design_matches_a_fresh_synthesis(spec: &str) {
     let loaded = ridegen::spec::load(Path::new(&format!("specs/{spec}.toml"))).unwrap();
     let derivation = ridegen::mechanics::Derivation::from_spec(&loaded).unwrap();
     let fresh = synthesize(&derivation, Formulation::Realizable).unwrap();
-    let fresh = Designs::of(
+    let mut fresh = Designs::of(
         &fresh,
         committed.spec_digest.clone(),
         committed.operating_point.clone(),
     );
+    if derivation.synthesis.robust.is_some() {
+        let result = robust_design(&loaded, &derivation).unwrap_or_else(|e| panic!("{e}"));
+        let controller = robust_controller(&derivation, &result.design).unwrap();
+        fresh = fresh.with_robust(Ok((&result, &controller)));
+    }
     let close = |a: f64, b: f64, what: &str| {
         assert!(
             (a - b).abs() <= 1e-5 * a.abs().max(b.abs()),
@@ -102,6 +108,40 @@ fn committed_design_matches_a_fresh_synthesis(spec: &str) {
         close(c.gamma.unwrap(), f.gamma.unwrap(), what);
         close(c.gamma_optimal.unwrap(), f.gamma_optimal.unwrap(), what);
         close(c.verified_hinf.unwrap(), f.verified_hinf.unwrap(), what);
+    }
+    // The robust state feedback: an interior-point solution at the backed-off level, as
+    // reproducible as the Riccati designs (about 1e-10 relative between OpenBLAS kernels
+    // measured on the quarter car), so the same tolerances. Its realization is fixed (the
+    // model's states and the weights' filters'), so its matrices are compared entry by entry.
+    assert_eq!(
+        committed.robust_state_feedback.is_some(),
+        fresh.robust_state_feedback.is_some(),
+        "{spec}: robust state feedback recorded"
+    );
+    if let (Some(c), Some(f)) = (
+        &committed.robust_state_feedback,
+        &fresh.robust_state_feedback,
+    ) {
+        let what = "robust state feedback";
+        assert_eq!(c.method, f.method, "{spec}: {what}");
+        close(c.gamma.unwrap(), f.gamma.unwrap(), what);
+        close(c.gamma_optimal.unwrap(), f.gamma_optimal.unwrap(), what);
+        close(c.verified_hinf.unwrap(), f.verified_hinf.unwrap(), what);
+        let path = Path::new("x");
+        let matrices = |c: Controller| match c {
+            Controller::StateFeedback { k } => vec![k],
+            Controller::DynamicStateFeedback { ac, bc, cc, dc } => vec![ac, bc, cc, dc],
+            Controller::OutputFeedback { .. } => panic!("{spec}: a robust output feedback"),
+        };
+        let (m0, m1) = (
+            matrices(committed.robust_controller(path).unwrap().unwrap()),
+            matrices(fresh.robust_controller(path).unwrap().unwrap()),
+        );
+        assert_eq!(m0.len(), m1.len(), "{spec}: {what}'s form");
+        for (a, b) in m0.iter().zip(&m1) {
+            assert_eq!(a.shape(), b.shape(), "{spec}: {what}");
+            assert!((a - b).amax() <= 1e-3 * a.amax(), "{spec}: {what}");
+        }
     }
     let path = Path::new("x");
     let (Some(Controller::StateFeedback { k: k0 }), Some(of0)) =

@@ -51,6 +51,20 @@ fn script(case: &Case) -> String {
     writeln!(s, "x = x0;\nfor k = 1:rows(road)\n  x = {n}_sf_rk4_step(m, x, road(k, :), {});\n  pr('sf_trajectory', x);\nend", literal(STEP)).unwrap();
     writeln!(s, "x = x0;\nxc = {n}_of_reset().xc;\nfor k = 1:rows(road)\n  [x, xc] = {n}_of_rk4_step(m, x, xc, road(k, :), {});\n  pr('of_trajectory', x);\n  pr('of_trajectory', xc);\nend", literal(STEP)).unwrap();
     writeln!(s, "st = {n}_of_reset();\nfor k = 1:rows(ys)\n  [st, u] = {n}_of_step(st, ys(k, :));\n  pr('of_u', u);\nend").unwrap();
+    match case.robust_order() {
+        Some(0) => {
+            writeln!(s, "pr('rsf_u', {n}_rsf_control(x0));").unwrap();
+            writeln!(s, "x = x0;\nfor k = 1:rows(road)\n  x = {n}_rsf_rk4_step(m, x, road(k, :), {});\n  pr('rsf_trajectory', x);\nend", literal(STEP)).unwrap();
+        }
+        Some(_) => {
+            writeln!(s, "xc0 = {};", column(&inputs.xc0)).unwrap();
+            s.push_str(&matrix("xs", &inputs.xs, case.nx()));
+            writeln!(s, "[rxc_dot, u] = {n}_rsf_continuous(xc0, x0);\npr('rsf_u', u);\npr('rsf_xc_dot', rxc_dot);").unwrap();
+            writeln!(s, "x = x0;\nrxc = {n}_rsf_reset().xc;\nfor k = 1:rows(road)\n  [x, rxc] = {n}_rsf_rk4_step(m, x, rxc, road(k, :), {});\n  pr('rsf_trajectory', x);\n  pr('rsf_trajectory', rxc);\nend", literal(STEP)).unwrap();
+            writeln!(s, "rs = {n}_rsf_reset();\nfor k = 1:rows(xs)\n  [rs, u] = {n}_rsf_step(rs, xs(k, :));\n  pr('rsf_step_u', u);\nend").unwrap();
+        }
+        None => {}
+    }
     if case.nonlinear() {
         writeln!(
             s,

@@ -101,6 +101,37 @@ fn harness(case: &Case) -> String {
     r.push_str("    let (mut x, mut xc) = (x0, [0.0; NXC]);\n    for w in &road {\n");
     writeln!(r, "        of_rk4_step(&m, &mut x, &mut xc, w, {});\n        print(\"of_trajectory\", &x);\n        print(\"of_trajectory\", &xc);\n    }}", literal(STEP)).unwrap();
     r.push_str("    let mut s = OfState::new();\n    of_reset(&mut s);\n    for yk in &ys {\n        of_step(&mut s, yk, &mut u);\n        print(\"of_u\", &u);\n    }\n");
+    match case.robust_order() {
+        Some(0) => {
+            r.push_str("    rsf_control(&x0, &mut u);\n    print(\"rsf_u\", &u);\n    let mut x = x0;\n    for w in &road {\n");
+            writeln!(r, "        rsf_rk4_step(&m, &mut x, w, {});\n        print(\"rsf_trajectory\", &x);\n    }}", literal(STEP)).unwrap();
+        }
+        Some(_) => {
+            r.push_str(&array("xc0", &inputs.xc0));
+            let xs: Vec<String> = inputs
+                .xs
+                .iter()
+                .map(|x| {
+                    format!(
+                        "[{}]",
+                        x.iter().map(|v| literal(*v)).collect::<Vec<_>>().join(", ")
+                    )
+                })
+                .collect();
+            writeln!(
+                r,
+                "    let xs: [[f64; NX]; {}] = [{}];",
+                xs.len(),
+                xs.join(", ")
+            )
+            .unwrap();
+            r.push_str("    let mut rxc_dot = [0.0; RSF_NXC];\n    rsf_continuous(&xc0, &x0, &mut rxc_dot, &mut u);\n    print(\"rsf_u\", &u);\n    print(\"rsf_xc_dot\", &rxc_dot);\n");
+            r.push_str("    let (mut x, mut rxc) = (x0, [0.0; RSF_NXC]);\n    for w in &road {\n");
+            writeln!(r, "        rsf_rk4_step(&m, &mut x, &mut rxc, w, {});\n        print(\"rsf_trajectory\", &x);\n        print(\"rsf_trajectory\", &rxc);\n    }}", literal(STEP)).unwrap();
+            r.push_str("    let _ = RSF_SAMPLE_TIME;\n    let mut rs = RsfState::new();\n    rsf_reset(&mut rs);\n    for xk in &xs {\n        rsf_step(&mut rs, xk, &mut u);\n        print(\"rsf_step_u\", &u);\n    }\n");
+        }
+        None => {}
+    }
     if case.nonlinear() {
         r.push_str("    nonlinear_dynamics(&p, &absolute, &u0, &d0, &mut xdot);\n    print(\"nl_xdot\", &xdot);\n");
         for sample in case.nonlinear_samples() {

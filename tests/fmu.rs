@@ -248,6 +248,7 @@ fn check_spec(spec: &str) {
         &Controllers {
             state_feedback: Some(&sf),
             output_feedback: Some(&of),
+            robust: None,
         },
         Some(1e-3),
     )

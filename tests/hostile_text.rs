@@ -354,6 +354,7 @@ proptest! {
         let controllers = Controllers {
             state_feedback: Some(&state_feedback),
             output_feedback: Some(&output_feedback),
+            robust: None,
         };
         let mut options = Options::new(spec_path, out_path);
         options.sample_time = Some(1e-3);
@@ -537,6 +538,7 @@ fn everything_ridegen_generates_is_reserved() {
     let controllers = Controllers {
         state_feedback: Some(&state_feedback),
         output_feedback: Some(&output_feedback),
+        robust: None,
     };
     let mut options = Options::new("car.toml", "out");
     options.sample_time = Some(1e-3);

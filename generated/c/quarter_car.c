@@ -207,4 +207,28 @@ void quarter_car_of_rk4_step(const quarter_car_model_t *m, double *x, double *xc
     for (int i = 0; i < 4; ++i) x[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
     for (int i = 0; i < 4; ++i) xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
 }
-/* ridegen-digest: 3472c7c01daa6d95 */
+
+void quarter_car_rsf_control(const double *x, double *u)
+{
+    (void)x;
+    for (int i = 0; i < 1; ++i) u[i] = 0.0;
+    u[0] = -8466.697590002012*x[0] - 2384.2114077848373*x[2] + 10860.492165637444*x[1] + 6.295497825424949*x[3];
+}
+
+void quarter_car_rsf_rk4_step(const quarter_car_model_t *m, double *x, const double *d, double h)
+{
+    double u[1], k1[4], k2[4], k3[4], k4[4], xt[4];
+    quarter_car_rsf_control(x, u);
+    quarter_car_model_dynamics(m, x, u, d, k1);
+    for (int i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    quarter_car_rsf_control(xt, u);
+    quarter_car_model_dynamics(m, xt, u, d, k2);
+    for (int i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    quarter_car_rsf_control(xt, u);
+    quarter_car_model_dynamics(m, xt, u, d, k3);
+    for (int i = 0; i < 4; ++i) xt[i] = x[i] + h * k3[i];
+    quarter_car_rsf_control(xt, u);
+    quarter_car_model_dynamics(m, xt, u, d, k4);
+    for (int i = 0; i < 4; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+/* ridegen-digest: ef6f0cbafcf8b51b */

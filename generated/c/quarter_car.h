@@ -29,6 +29,10 @@
  *                                             QUARTER_CAR_SAMPLE_TIME: u = Cd w + Dd y, then
  *                                             w <- Ad w + Bd y (w is the state in s)
  *   quarter_car_of_rk4_step(m, x, xc, d, h)    one RK4 step of the continuous closed loop
+ * Robust state feedback ([synthesis.robust]: one gain for every vertex of its parameter box
+ * and fault modes)
+ *   quarter_car_rsf_control(x, u)              u = K x
+ *   quarter_car_rsf_rk4_step(m, x, d, h)       one RK4 step of length h of the closed loop, d held
  *
  * States x
  *   0  z_s [m]  Body (sprung mass) displacement, upwards
@@ -137,9 +141,15 @@ void quarter_car_of_step(quarter_car_of_state_t *s, const double *y, double *u);
 void quarter_car_of_rk4_step(const quarter_car_model_t *m, double *x, double *xc, const double *d,
     double h);
 
+/* The robust state feedback u = K x. */
+void quarter_car_rsf_control(const double *x, double *u);
+
+/* One RK4 step of x_dot = A x + B K x + E d (robust K) with d held over the step. */
+void quarter_car_rsf_rk4_step(const quarter_car_model_t *m, double *x, const double *d, double h);
+
 #ifdef __cplusplus
 }
 #endif
 
 #endif /* QUARTER_CAR_H */
-/* ridegen-digest: 9b34e7ebd49573e7 */
+/* ridegen-digest: 6aa7302f0c899ff9 */

@@ -24,6 +24,10 @@
 //! discretized by Tustin at [`SAMPLE_TIME`] (u = Cd w + Dd y, then w ← Ad w + Bd y);
 //! [`of_rk4_step`] (one RK4 step of the continuous closed loop).
 //!
+//! Robust state feedback (`[synthesis.robust]`: one gain for every vertex of its parameter box
+//! and fault modes): [`rsf_control`] (u = K x), [`rsf_rk4_step`] (one RK4 step of the closed
+//! loop, d held over the step).
+//!
 //! States x: 0 `z_s` [m], 1 `z_u` [m], 2 `z_s_dot` [m/s], 3 `z_u_dot` [m/s].
 //! Controls u: 0 `f` [N].
 //! Disturbances d: 0 `zr` [m], 1 `zr_dot` [m/s].
@@ -321,4 +325,37 @@ pub fn of_rk4_step(m: &Model, x: &mut [f64; NX], xc: &mut [f64; NXC], d: &[f64; 
         xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
     }
 }
-// ridegen-digest: 345ca364e85895f4
+
+/// u = K (robust) x.
+pub fn rsf_control(x: &[f64; NX], u: &mut [f64; NU]) {
+    u.fill(0.0);
+    u[0] = -8466.697590002012*x[0] - 2384.2114077848373*x[2] + 10860.492165637444*x[1] + 6.295497825424949*x[3];
+}
+
+/// One RK4 step of ẋ = A x + B K (robust) x + E d with d held over the step.
+pub fn rsf_rk4_step(m: &Model, x: &mut [f64; NX], d: &[f64; ND], h: f64) {
+    let mut u = [0.0; NU];
+    let (mut k1, mut k2, mut k3, mut k4) = ([0.0; NX], [0.0; NX], [0.0; NX], [0.0; NX]);
+    let mut xt = [0.0; NX];
+    rsf_control(x, &mut u);
+    model_dynamics(m, x, &u, d, &mut k1);
+    for i in 0..NX {
+        xt[i] = x[i] + 0.5 * h * k1[i];
+    }
+    rsf_control(&xt, &mut u);
+    model_dynamics(m, &xt, &u, d, &mut k2);
+    for i in 0..NX {
+        xt[i] = x[i] + 0.5 * h * k2[i];
+    }
+    rsf_control(&xt, &mut u);
+    model_dynamics(m, &xt, &u, d, &mut k3);
+    for i in 0..NX {
+        xt[i] = x[i] + h * k3[i];
+    }
+    rsf_control(&xt, &mut u);
+    model_dynamics(m, &xt, &u, d, &mut k4);
+    for i in 0..NX {
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
+// ridegen-digest: f17ab8773b2a4ef9

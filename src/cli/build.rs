@@ -399,6 +399,7 @@ fn run_stages_beside(
     let controllers = codegen::Controllers {
         state_feedback: state_feedback.as_ref(),
         output_feedback: output_feedback.as_ref(),
+        robust: None,
     };
     let mut options = codegen::Options::new(path_text(&args.spec), path_text(&code_dir));
     options.sample_time = Some(args.sample_time);

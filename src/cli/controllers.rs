@@ -239,6 +239,15 @@ fn fit(
                 dc: fit("Dc", dc, nu, ny)?,
             }
         }
+        Controller::DynamicStateFeedback { ac, bc, cc, dc } => {
+            let nc = ac.nrows();
+            Controller::DynamicStateFeedback {
+                ac: fit("Ac", ac, nc, nc)?,
+                bc: fit("Bc", bc, nc, nx)?,
+                cc: fit("Cc", cc, nu, nc)?,
+                dc: fit("Dc", dc, nu, nx)?,
+            }
+        }
     };
     Ok(NamedController { controller, ..c })
 }

@@ -99,6 +99,7 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
         state_feedback,
         output_feedback,
         failures,
+        ..
     } = generation_controllers(&derivation, &args.spec, &designs_dir, source)?;
     let sample_time = args
         .sample_time
@@ -106,6 +107,7 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
     let controllers = crate::codegen::Controllers {
         state_feedback: state_feedback.as_ref(),
         output_feedback: output_feedback.as_ref(),
+        robust: None,
     };
     let options = fmu::Options {
         spec: path_text(&args.spec),

@@ -500,7 +500,7 @@ pub enum ControllerSource {
 
 /// The designs `ridegen generate` embeds: the realizable H∞ state feedback and output
 /// feedback when the spec has `[synthesis]` settings for them (control weights), none
-/// otherwise; read from the record under `out` while it matches the spec, else synthesized.
+/// otherwise, and the robust state feedback when it declares `[synthesis.robust]`; read from the record under `out` while it matches the spec, else synthesized.
 /// Each design succeeds or fails on its own; a synthesis that fails as a whole (e.g. an
 /// unstabilizable plant) is a record of two failed designs.
 pub fn generation_designs(
@@ -544,7 +544,19 @@ pub fn generation_designs(
             }
         }
     };
-    Ok(Some(designs))
+    if derivation.synthesis.robust.is_none() {
+        return Ok(Some(designs));
+    }
+    let loaded = spec::load(spec)?;
+    let robust = crate::synthesis::robust_design(&loaded, derivation).and_then(|result| {
+        let controller = crate::synthesis::robust_controller(derivation, &result.design)?;
+        Ok((result, controller))
+    });
+    Ok(Some(match robust {
+        Ok((result, controller)) => designs.with_robust(Ok((&result, &controller))),
+        Err(e) if e.is_input_error() => designs.with_robust(Err(e.to_string())),
+        Err(e) => return Err(robust_failure(spec, derivation, &e)),
+    }))
 }
 
 /// A synthesis error as the user reads it: the spec's file, and the line and column of the
@@ -581,14 +593,19 @@ fn designs_controllers(
     derivation: &Derivation,
     out: &Path,
     designs: &Option<codegen::designs::Designs>,
-) -> Result<(Option<Controller>, Option<Controller>), CliError> {
+) -> Result<GenerationControllers, CliError> {
     let record = out.join(codegen::designs::record_path(&derivation.model.name));
-    match designs {
-        Some(d) => d
-            .controllers(&record)
-            .map_err(|e| CliError::Input(format!("error: {e}"))),
-        None => Ok((None, None)),
-    }
+    let Some(d) = designs else {
+        return Ok(GenerationControllers::default());
+    };
+    let malformed = |e: codegen::designs::DesignsError| CliError::Input(format!("error: {e}"));
+    let (state_feedback, output_feedback) = d.controllers(&record).map_err(malformed)?;
+    Ok(GenerationControllers {
+        state_feedback,
+        output_feedback,
+        robust: d.robust_controller(&record).map_err(malformed)?,
+        failures: d.failures(),
+    })
 }
 
 /// The controllers `ridegen generate` embeds.
@@ -598,6 +615,8 @@ pub struct GenerationControllers {
     pub state_feedback: Option<Controller>,
     /// The output feedback, likewise.
     pub output_feedback: Option<Controller>,
+    /// The robust state feedback of `[synthesis.robust]`, likewise.
+    pub robust: Option<Controller>,
     /// The designs that failed, named with the reason.
     pub failures: Vec<String>,
 }
@@ -610,13 +629,7 @@ pub fn generation_controllers(
     source: ControllerSource,
 ) -> Result<GenerationControllers, CliError> {
     let designs = generation_designs(derivation, spec, out, source)?;
-    let (state_feedback, output_feedback) = designs_controllers(derivation, out, &designs)?;
-    let failures = designs.as_ref().map_or_else(Vec::new, |d| d.failures());
-    Ok(GenerationControllers {
-        state_feedback,
-        output_feedback,
-        failures,
-    })
+    designs_controllers(derivation, out, &designs)
 }
 
 /// A robust design's failure as the user reads it: located at the `[synthesis.robust]`
@@ -686,12 +699,15 @@ pub fn generated_files(
     }
     let derivation = derive_at(spec, operating_point)?;
     let designs = generation_designs(&derivation, spec, out, source)?;
-    let (state_feedback, output_feedback) = designs_controllers(&derivation, out, &designs)?;
-    // A discretized output-feedback controller needs a sample time: 1 ms unless given.
-    let sample_time = sample_time.or(output_feedback.is_some().then_some(DEFAULT_SAMPLE_TIME));
+    let embedded = designs_controllers(&derivation, out, &designs)?;
+    // A discretized dynamic controller needs a sample time: 1 ms unless given.
+    let dynamic = embedded.output_feedback.is_some()
+        || embedded.robust.as_ref().is_some_and(|c| c.order() > 0);
+    let sample_time = sample_time.or(dynamic.then_some(DEFAULT_SAMPLE_TIME));
     let controllers = codegen::Controllers {
-        state_feedback: state_feedback.as_ref(),
-        output_feedback: output_feedback.as_ref(),
+        state_feedback: embedded.state_feedback.as_ref(),
+        output_feedback: embedded.output_feedback.as_ref(),
+        robust: embedded.robust.as_ref(),
     };
     let mut options = codegen::Options::new(path_text(spec), path_text(out));
     options.sample_time = sample_time;

@@ -158,6 +158,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
                     let structure = match c.controller {
                         crate::control::Controller::StateFeedback { .. } => "state feedback",
                         crate::control::Controller::OutputFeedback { .. } => "output feedback",
+                        crate::control::Controller::DynamicStateFeedback { .. } => {
+                            "dynamic state feedback"
+                        }
                     };
                     DesignSummary::of_controller(&c.name, structure, &c.controller, gamma, None)
                 })

@@ -314,6 +314,23 @@ pub struct PrintedOutputFeedback {
     pub controls_first: bool,
 }
 
+/// The robust state feedback for the templates: static (`order` 0: `continuous` is u = K x)
+/// or dynamic (`continuous` gives `xc_dot` and `u` from `xc` and `x`, `discrete` the Tustin
+/// step).
+#[derive(Clone, Debug, Serialize)]
+pub struct PrintedRobust {
+    /// Controller order.
+    pub order: usize,
+    /// Array length of the controller state (at least 1 for C).
+    pub order_len: usize,
+    /// Sample time of the discrete step as a literal (dynamic only).
+    pub sample_time: Option<String>,
+    /// u from x, or `xc_dot`, `u` from `xc`, `x`.
+    pub continuous: PrintedRoutine,
+    /// `u`, `xc_next` from `xc`, `x` (dynamic only).
+    pub discrete: Option<PrintedRoutine>,
+}
+
 /// The template context; see the module documentation.
 #[derive(Clone, Debug, Serialize)]
 pub struct Context {
@@ -389,6 +406,8 @@ pub struct Context {
     pub state_feedback: Option<PrintedRoutine>,
     /// The output-feedback controller.
     pub output_feedback: Option<PrintedOutputFeedback>,
+    /// The robust state feedback.
+    pub robust: Option<PrintedRobust>,
 }
 
 /// Lowers and prints one list of entries.
@@ -513,6 +532,13 @@ pub fn context(
             discrete: print(&of.discrete),
             controls_first: of.controls_first,
         });
+    let robust = plan.robust.as_ref().map(|r| PrintedRobust {
+        order: r.order,
+        order_len: r.order.max(1),
+        sample_time: r.discrete.as_ref().map(|(_, t, _)| double_literal(*t)),
+        continuous: print(&r.continuous),
+        discrete: r.discrete.as_ref().map(|(routine, _, _)| print(routine)),
+    });
     if let Some(name) = needs.unknown.borrow().as_ref() {
         return Err(CodegenError::Unsupported(format!(
             "the generated code would need `{name}`, which is not a parameter, state, control \
@@ -623,5 +649,6 @@ pub fn context(
         size,
         state_feedback,
         output_feedback,
+        robust,
     })
 }

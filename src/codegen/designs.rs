@@ -24,6 +24,11 @@
 //!                              or error = "why the design failed"
 //! [output_feedback]            method, gamma, gamma_optimal, verified_hinf, Ac, Bc, Cc, Dc
 //!                              or error = "…"; absent without measured outputs
+//! [robust_state_feedback]      method, gamma, gamma_optimal, verified_hinf (the largest
+//!                              vertex norm), K = […] (u = K x) or Ac, Bc, Cc, Dc (the dynamic
+//!                              state feedback ẋc = Ac xc + Bc x, u = Cc xc + Dc x that runs
+//!                              the weights' filters), or error = "…"; absent without
+//!                              [synthesis.robust]
 //! ```
 //!
 //! Numbers are written in Rust's shortest round-trip form, so reading a record gives the
@@ -36,7 +41,7 @@ use serde::{Deserialize, Serialize};
 
 use super::BANNER_MARKER;
 use crate::control::Controller;
-use crate::synthesis::Synthesis;
+use crate::synthesis::{RobustResult, Synthesis};
 
 /// The record of one synthesized design, or why it failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -87,6 +92,9 @@ pub struct Designs {
     /// The output feedback, if the model has measured outputs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub output_feedback: Option<DesignRecord>,
+    /// The robust state feedback, if the spec declares `[synthesis.robust]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust_state_feedback: Option<DesignRecord>,
 }
 
 /// Errors reading a record.
@@ -176,7 +184,46 @@ impl Designs {
             operating_point,
             state_feedback,
             output_feedback,
+            robust_state_feedback: None,
         }
+    }
+
+    /// The record with the robust state feedback: its verified design and exported
+    /// controller ([`crate::synthesis::robust_controller`]), or why it failed.
+    pub fn with_robust(mut self, robust: Result<(&RobustResult, &Controller), String>) -> Designs {
+        self.robust_state_feedback = Some(match robust {
+            Ok((result, controller)) => {
+                let design = &result.design;
+                let verified = design
+                    .vertices
+                    .iter()
+                    .map(|v| v.closed_loop_norm)
+                    .fold(0.0f64, f64::max);
+                let mut record = DesignRecord {
+                    method: Some(format!(
+                        "robust LMI state feedback (one Lyapunov matrix for {} vertices)",
+                        design.vertices.len()
+                    )),
+                    gamma: Some(design.gamma),
+                    gamma_optimal: Some(design.gamma_reached),
+                    verified_hinf: Some(verified),
+                    ..DesignRecord::failed(None)
+                };
+                match controller {
+                    Controller::StateFeedback { k } => record.k = Some(rows(k)),
+                    Controller::OutputFeedback { ac, bc, cc, dc }
+                    | Controller::DynamicStateFeedback { ac, bc, cc, dc } => {
+                        record.ac = Some(rows(ac));
+                        record.bc = Some(rows(bc));
+                        record.cc = Some(rows(cc));
+                        record.dc = Some(rows(dc));
+                    }
+                }
+                record
+            }
+            Err(why) => DesignRecord::failed(Some(why)),
+        });
+        self
     }
 
     /// The record of a synthesis that failed as a whole (both designs fail for `why`).
@@ -186,6 +233,7 @@ impl Designs {
             operating_point,
             state_feedback: DesignRecord::failed(Some(why.to_string())),
             output_feedback: Some(DesignRecord::failed(Some(why.to_string()))),
+            robust_state_feedback: None,
         }
     }
 
@@ -242,6 +290,29 @@ impl Designs {
         Ok((sf, of))
     }
 
+    /// The robust state feedback of the record, if it has one: u = K x, or the dynamic state
+    /// feedback of its filters.
+    pub fn robust_controller(&self, path: &Path) -> Result<Option<Controller>, DesignsError> {
+        Ok(match &self.robust_state_feedback {
+            Some(DesignRecord { k: Some(k), .. }) => Some(Controller::StateFeedback {
+                k: matrix(k, "K", path)?,
+            }),
+            Some(DesignRecord {
+                ac: Some(ac),
+                bc: Some(bc),
+                cc: Some(cc),
+                dc: Some(dc),
+                ..
+            }) => Some(Controller::DynamicStateFeedback {
+                ac: matrix(ac, "Ac", path)?,
+                bc: matrix(bc, "Bc", path)?,
+                cc: matrix(cc, "Cc", path)?,
+                dc: matrix(dc, "Dc", path)?,
+            }),
+            _ => None,
+        })
+    }
+
     /// Why each design that failed failed, named.
     pub fn failures(&self) -> Vec<String> {
         let mut failed = Vec::new();
@@ -250,6 +321,9 @@ impl Designs {
         }
         if let Some(DesignRecord { error: Some(e), .. }) = &self.output_feedback {
             failed.push(format!("output feedback: {e}"));
+        }
+        if let Some(DesignRecord { error: Some(e), .. }) = &self.robust_state_feedback {
+            failed.push(format!("robust state feedback: {e}"));
         }
         failed
     }
@@ -292,6 +366,13 @@ mod tests {
                 ..DesignRecord::failed(None)
             },
             output_feedback: Some(DesignRecord::failed(Some("why \"quoted\"\nnext".into()))),
+            robust_state_feedback: Some(DesignRecord {
+                ac: Some(vec![vec![-300.0]]),
+                bc: Some(vec![vec![0.5, -1e-7, 2.0, 1.0 / 9.0]]),
+                cc: Some(vec![vec![1.0]]),
+                dc: Some(vec![vec![0.0; 4]]),
+                ..DesignRecord::failed(None)
+            }),
         };
         let text = designs.to_text("# @generated by ridegen from x.toml (model m)");
         let back = Designs::parse(&text, Path::new("m.toml")).unwrap();
@@ -302,6 +383,12 @@ mod tests {
         };
         assert_eq!(km[(0, 0)].to_bits(), k[0][0].to_bits());
         assert!(of.is_none());
+        let Some(Controller::DynamicStateFeedback { bc, .. }) =
+            back.robust_controller(Path::new("m.toml")).unwrap()
+        else {
+            panic!("dynamic robust state feedback");
+        };
+        assert_eq!(bc[(0, 3)].to_bits(), (1.0f64 / 9.0).to_bits());
         assert_eq!(back.failures().len(), 1);
         assert!(Designs::parse("spec_digest = \"x\"", Path::new("m.toml")).is_err());
     }

@@ -133,6 +133,24 @@ pub struct Controllers<'a> {
     pub state_feedback: Option<&'a Controller>,
     /// A dynamic output feedback ([`Controller::OutputFeedback`]).
     pub output_feedback: Option<&'a Controller>,
+    /// The robust state feedback of `[synthesis.robust]`: u = K x
+    /// ([`Controller::StateFeedback`]) or, when its gain feeds back the frequency weights'
+    /// filters, the dynamic state feedback that runs them
+    /// ([`Controller::DynamicStateFeedback`], see [`crate::synthesis::robust_controller`]).
+    pub robust: Option<&'a Controller>,
+}
+
+/// The robust state feedback as routines: static (u = K x) or dynamic, with its Tustin
+/// discretization.
+#[derive(Clone, Debug)]
+pub struct RobustPlan {
+    /// Controller order (0: u = K x).
+    pub order: usize,
+    /// Static: `u` from `x`. Dynamic: `xc_dot` and `u` from `xc` and `x`.
+    pub continuous: Routine,
+    /// Dynamic only: `u` and `xc_next` from `xc` and `x` (Tustin), its sample time and the
+    /// discretized matrices.
+    pub discrete: Option<(Routine, f64, DiscreteController)>,
 }
 
 /// The output-feedback controller, continuous and discretized, as routines.
@@ -205,6 +223,8 @@ pub struct Plan {
     pub state_feedback: Option<Routine>,
     /// The output-feedback controller.
     pub output_feedback: Option<OutputFeedbackPlan>,
+    /// The robust state feedback.
+    pub robust: Option<RobustPlan>,
     /// Atoms by role, for the printers.
     pub roles: Roles,
 }
@@ -798,6 +818,19 @@ impl Plan {
             )?),
         };
 
+        let robust = match controllers.robust {
+            None => None,
+            Some(c) => Some(robust_plan(
+                c,
+                sample_time,
+                &atoms,
+                &mut table,
+                &mut roles,
+                nx,
+                nu,
+            )?),
+        };
+
         let named = |v: &crate::mechanics::model::VariableInfo| Named {
             name: v.name.clone(),
             unit: v.unit.clone(),
@@ -867,6 +900,7 @@ impl Plan {
             patterns,
             state_feedback,
             output_feedback,
+            robust,
             roles,
         })
     }
@@ -1283,5 +1317,83 @@ fn output_feedback_plan(
         },
         controls_first: feeds_through,
         discretized,
+    })
+}
+
+/// The robust state feedback's routines (static or dynamic; [`RobustPlan`]). Its controller
+/// state atoms are its own (`@rxc…`), printed as `xc[i]` like the output feedback's, since
+/// each controller's functions take their own `xc`.
+fn robust_plan(
+    controller: &Controller,
+    sample_time: Option<f64>,
+    atoms: &Atoms,
+    table: &mut SymbolTable,
+    roles: &mut Roles,
+    nx: usize,
+    nu: usize,
+) -> Result<RobustPlan, CodegenError> {
+    let nonzero = |entries: Vec<Entry>| -> Vec<Entry> {
+        entries.into_iter().filter(|e| !e.value.is_zero()).collect()
+    };
+    let Controller::DynamicStateFeedback { ac, bc, cc, dc } = controller else {
+        let continuous =
+            state_feedback_routine(controller, atoms, nx, nu).map_err(|e| match e {
+                CodegenError::Controller(why) => {
+                    CodegenError::Controller(format!("robust state feedback: {why}"))
+                }
+                other => other,
+            })?;
+        return Ok(RobustPlan {
+            order: 0,
+            continuous,
+            discrete: None,
+        });
+    };
+    let order = ac.nrows();
+    controller.check_shapes(nx, nu, 0).map_err(|e| {
+        CodegenError::Controller(format!(
+            "the robust state feedback's matrix {e} (controller order {order}, {nx} states, \
+             {nu} controls)"
+        ))
+    })?;
+    check_finite("robust state feedback", &[ac, bc, cc, dc])?;
+    let sample_time = sample_time.ok_or_else(|| {
+        CodegenError::Controller(
+            "the robust state feedback runs filters and needs a sample time for its \
+             discretization (--sample-time T)"
+                .into(),
+        )
+    })?;
+    let discretized = crate::control::tustin(controller, sample_time)
+        .map_err(|e| CodegenError::Controller(format!("robust state feedback: {e}")))?;
+    let mut xc = Vec::with_capacity(order);
+    for i in 0..order {
+        let symbol = table
+            .declare(&format!("@rxc{i}"), SymbolKind::Variable)
+            .map_err(|e| CodegenError::Unsupported(e.to_string()))?;
+        roles.set(Atom::of(symbol), Role::ControllerState(i));
+        xc.push(Atom::of(symbol));
+    }
+    let states: Vec<Atom> = (0..nx).map(|j| atoms.state(j)).collect();
+    let signals = [xc, states];
+    let mut continuous = nonzero(gain_rows("xc_dot", &[ac, bc], &signals));
+    continuous.extend(nonzero(gain_rows("u", &[cc, dc], &signals)));
+    let DiscreteController { ad, bd, cd, dd, .. } = &discretized;
+    let mut discrete = nonzero(gain_rows("u", &[cd, dd], &signals));
+    discrete.extend(nonzero(gain_rows("xc_next", &[ad, bd], &signals)));
+    Ok(RobustPlan {
+        order,
+        continuous: Routine {
+            solve: None,
+            entries: continuous,
+        },
+        discrete: Some((
+            Routine {
+                solve: None,
+                entries: discrete,
+            },
+            sample_time,
+            discretized,
+        )),
     })
 }

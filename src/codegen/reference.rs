@@ -5,7 +5,8 @@
 //! The plant is ẋ = A x + B u + E w, y = C_y x + D_yu u + D_yw w; the controller one of
 //! [`Controller`]'s forms in continuous time. For output feedback the joint state is
 //! (x, xc) and the controls solve the loop u = Cc xc + Dc y, i.e.
-//! (I − Dc D_yu) u = Cc xc + Dc (C_y x + D_yw w). The disturbance w is held constant over a
+//! (I − Dc D_yu) u = Cc xc + Dc (C_y x + D_yw w); for a dynamic state feedback the joint state
+//! is (x, xc) too and u = Cc xc + Dc x. The disturbance w is held constant over a
 //! step (zero-order hold), as in the generated code:
 //!
 //! ```text
@@ -100,6 +101,10 @@ impl ClosedLoop {
                 self.u.gemv(1.0, &self.loop_inverse, &open, 0.0);
                 self.y.gemv(1.0, &p.dyu, &self.u, 1.0);
             }
+            Controller::DynamicStateFeedback { cc, dc, .. } => {
+                self.u.gemv(1.0, cc, xc, 0.0);
+                self.u.gemv(1.0, dc, x, 1.0);
+            }
         }
     }
 
@@ -111,9 +116,16 @@ impl ClosedLoop {
         dx.gemv(1.0, &p.a, x, 0.0);
         dx.gemv(1.0, &p.b, &self.u, 1.0);
         dx.gemv(1.0, &p.e, w, 1.0);
-        if let Controller::OutputFeedback { ac, bc, .. } = &self.controller {
-            dxc.gemv(1.0, ac, xc, 0.0);
-            dxc.gemv(1.0, bc, &self.y, 1.0);
+        match &self.controller {
+            Controller::OutputFeedback { ac, bc, .. } => {
+                dxc.gemv(1.0, ac, xc, 0.0);
+                dxc.gemv(1.0, bc, &self.y, 1.0);
+            }
+            Controller::DynamicStateFeedback { ac, bc, .. } => {
+                dxc.gemv(1.0, ac, xc, 0.0);
+                dxc.gemv(1.0, bc, x, 1.0);
+            }
+            Controller::StateFeedback { .. } => {}
         }
     }
 

@@ -83,6 +83,26 @@ const TEMPLATES: &[(&str, &str)] = &[
         "matlab/of_rk4_step.m",
         include_str!("../../templates/matlab/of_rk4_step.m"),
     ),
+    (
+        "matlab/rsf_control.m",
+        include_str!("../../templates/matlab/rsf_control.m"),
+    ),
+    (
+        "matlab/rsf_rk4_step.m",
+        include_str!("../../templates/matlab/rsf_rk4_step.m"),
+    ),
+    (
+        "matlab/rsf_continuous.m",
+        include_str!("../../templates/matlab/rsf_continuous.m"),
+    ),
+    (
+        "matlab/rsf_reset.m",
+        include_str!("../../templates/matlab/rsf_reset.m"),
+    ),
+    (
+        "matlab/rsf_step.m",
+        include_str!("../../templates/matlab/rsf_step.m"),
+    ),
 ];
 
 fn tera() -> Result<&'static tera::Tera, CodegenError> {
@@ -180,6 +200,13 @@ pub fn render(language: Language, context: &Context) -> Result<Vec<GeneratedFile
             }
             if context.output_feedback.is_some() {
                 functions.extend(["of_reset", "of_step", "of_continuous", "of_rk4_step"]);
+            }
+            match &context.robust {
+                Some(r) if r.order == 0 => functions.extend(["rsf_control", "rsf_rk4_step"]),
+                Some(_) => {
+                    functions.extend(["rsf_reset", "rsf_step", "rsf_continuous", "rsf_rk4_step"])
+                }
+                None => {}
             }
             for f in functions {
                 let template = TEMPLATES

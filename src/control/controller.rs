@@ -3,7 +3,10 @@
 //!
 //! * state feedback: u = K x, with x the model's state [q; q̇];
 //! * dynamic output feedback: ẋc = Ac xc + Bc y, u = Cc xc + Dc y, with y the model's measured
-//!   outputs (in the order of the spec's `measured_outputs`).
+//!   outputs (in the order of the spec's `measured_outputs`);
+//! * dynamic state feedback: ẋc = Ac xc + Bc x, u = Cc xc + Dc x — a state feedback that runs
+//!   filters of its own (the robust design's frequency weights, whose states its gain feeds
+//!   back: [`crate::synthesis::robust_controller`]).
 
 use std::fmt;
 
@@ -28,6 +31,17 @@ pub enum Controller {
         /// Controller feedthrough.
         dc: DMatrix<f64>,
     },
+    /// ẋc = Ac xc + Bc x, u = Cc xc + Dc x.
+    DynamicStateFeedback {
+        /// Controller state matrix.
+        ac: DMatrix<f64>,
+        /// Controller input matrix (from the model's states).
+        bc: DMatrix<f64>,
+        /// Controller output matrix (to the controls).
+        cc: DMatrix<f64>,
+        /// Feedthrough from the model's states.
+        dc: DMatrix<f64>,
+    },
 }
 
 impl Controller {
@@ -35,7 +49,9 @@ impl Controller {
     pub fn order(&self) -> usize {
         match self {
             Controller::StateFeedback { .. } => 0,
-            Controller::OutputFeedback { ac, .. } => ac.nrows(),
+            Controller::OutputFeedback { ac, .. } | Controller::DynamicStateFeedback { ac, .. } => {
+                ac.nrows()
+            }
         }
     }
 
@@ -43,13 +59,15 @@ impl Controller {
     pub fn outputs(&self) -> usize {
         match self {
             Controller::StateFeedback { k } => k.nrows(),
-            Controller::OutputFeedback { cc, .. } => cc.nrows(),
+            Controller::OutputFeedback { cc, .. } | Controller::DynamicStateFeedback { cc, .. } => {
+                cc.nrows()
+            }
         }
     }
 
     /// Checks the shape of every matrix against a model with `states` states, `controls`
-    /// controls and `measured` measured outputs (a state feedback does not use `measured`, an
-    /// output feedback not `states`; its order is the number of rows of Ac).
+    /// controls and `measured` measured outputs (a state feedback, static or dynamic, does not
+    /// use `measured`, an output feedback not `states`; the order is the number of rows of Ac).
     pub fn check_shapes(
         &self,
         states: usize,
@@ -76,16 +94,26 @@ impl Controller {
                 expect("Cc", cc, controls, order)?;
                 expect("Dc", dc, controls, measured)
             }
+            Controller::DynamicStateFeedback { ac, bc, cc, dc } => {
+                let order = ac.nrows();
+                expect("Ac", ac, order, order)?;
+                expect("Bc", bc, order, states)?;
+                expect("Cc", cc, controls, order)?;
+                expect("Dc", dc, controls, states)
+            }
         }
     }
 
     /// (I − Dc·D_yu)⁻¹: the solution of the algebraic loop u = Cc xc + Dc (C x + D_yu u + …)
     /// for u, when the measured outputs depend on the controls directly (D_yu, measured ×
-    /// controls); `None` when the loop is not well posed. The identity for a state feedback.
+    /// controls); `None` when the loop is not well posed. The identity for a state feedback
+    /// (static or dynamic: it does not read y).
     pub fn loop_inverse(&self, d_yu: &DMatrix<f64>) -> Option<DMatrix<f64>> {
         let controls = self.outputs();
         match self {
-            Controller::StateFeedback { .. } => Some(DMatrix::identity(controls, controls)),
+            Controller::StateFeedback { .. } | Controller::DynamicStateFeedback { .. } => {
+                Some(DMatrix::identity(controls, controls))
+            }
             Controller::OutputFeedback { dc, .. } => {
                 (DMatrix::identity(controls, controls) - dc * d_yu).try_inverse()
             }

@@ -19,7 +19,8 @@ use nalgebra::DMatrix;
 pub struct DiscreteController {
     /// State matrix.
     pub ad: DMatrix<f64>,
-    /// Input matrix (from the measured outputs).
+    /// Input matrix (from the controller's input: the measured outputs, or the model's
+    /// states for a dynamic state feedback).
     pub bd: DMatrix<f64>,
     /// Output matrix (to the controls).
     pub cd: DMatrix<f64>,
@@ -61,7 +62,10 @@ pub fn tustin(
                 sample_time,
             });
         }
-        Controller::OutputFeedback { ac, bc, cc, dc } => (ac, bc, cc, dc),
+        // The same formulas whatever the controller reads (y, or x for a dynamic state
+        // feedback).
+        Controller::OutputFeedback { ac, bc, cc, dc }
+        | Controller::DynamicStateFeedback { ac, bc, cc, dc } => (ac, bc, cc, dc),
     };
     let n = ac.nrows();
     let half = 0.5 * sample_time;

@@ -62,7 +62,8 @@ impl DesignSummary {
             |label: &str, m: &DMatrix<f64>| (label.to_string(), m.nrows(), m.ncols(), m.amax());
         let gains = match controller {
             Controller::StateFeedback { k } => vec![entry("K", k)],
-            Controller::OutputFeedback { ac, bc, cc, dc } => vec![
+            Controller::OutputFeedback { ac, bc, cc, dc }
+            | Controller::DynamicStateFeedback { ac, bc, cc, dc } => vec![
                 entry("Ac", ac),
                 entry("Bc", bc),
                 entry("Cc", cc),

@@ -18,6 +18,9 @@
 //!          ⎣Bc C_y Ac⎦   ⎣Bc D_yu⎦               ⎣Bc D_yd⎦   ⎣Bc D_yu⎦
 //!   ```
 //!
+//! * dynamic state feedback ẋc = Ac xc + Bc x, u = Cc xc + Dc x: ξ = [x; xc], K_u = [Dc  Cc],
+//!   L_u = 0, A_cl = [A 0; Bc Ac] + [B; 0] K_u, B_cl = [E; 0].
+//!
 //! The coordinates' accelerations, the lower half of ẋ, are then `q̈ = H ξ + J w`.
 
 use super::SimError;
@@ -87,6 +90,14 @@ impl ClosedLoop {
                 let input = stack![&plant.b; bc * &m.d_u];
                 let road = stack![&plant.e; bc * &m.d_w];
                 (&open + &input * &k_u, &road + &input * &l_u, k_u, l_u)
+            }
+            Some(Controller::DynamicStateFeedback { ac, bc, cc, dc }) => {
+                let nc = ac.nrows();
+                let k_u = stack![dc, cc];
+                let open = stack![&plant.a, 0; bc, ac];
+                let input = stack![&plant.b; DMatrix::zeros(nc, nu)];
+                let road = stack![&plant.e; DMatrix::zeros(nc, nw)];
+                (&open + &input * &k_u, road, k_u, DMatrix::zeros(nu, nw))
             }
         };
         let n = nx / 2;

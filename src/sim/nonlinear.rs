@@ -235,17 +235,19 @@ impl NonlinearPlant {
             dd: &zeros[..nd],
         };
         let y0 = self.outputs(&rest);
-        // State s = [q; q̇; xc]; the control law at a state and road sample.
+        // State s = [q; q̇; xc]; x = [q − q₀; q̇], the deviation a state feedback reads.
+        let deviation = |s: &DVector<f64>| {
+            let mut dx = s.rows(0, 2 * n).into_owned();
+            for i in 0..n {
+                dx[i] -= self.equilibrium[i];
+            }
+            dx
+        };
+        // The control law at a state and road sample.
         let control = |s: &DVector<f64>, d: &[f64], dd: &[f64]| -> DVector<f64> {
             match controller {
                 None => DVector::zeros(nu),
-                Some(Controller::StateFeedback { k }) => {
-                    let mut dx = s.rows(0, 2 * n).into_owned();
-                    for i in 0..n {
-                        dx[i] -= self.equilibrium[i];
-                    }
-                    k * dx
-                }
+                Some(Controller::StateFeedback { k }) => k * deviation(s),
                 Some(Controller::OutputFeedback { cc, dc, .. }) => {
                     let (q, qd) = (s.rows(0, n), s.rows(n, n));
                     let y = self.outputs(&Point {
@@ -256,6 +258,9 @@ impl NonlinearPlant {
                         dd,
                     }) - &y0;
                     cc * s.rows(2 * n, nc) + dc * y
+                }
+                Some(Controller::DynamicStateFeedback { cc, dc, .. }) => {
+                    cc * s.rows(2 * n, nc) + dc * deviation(s)
                 }
             }
         };
@@ -273,10 +278,17 @@ impl NonlinearPlant {
             let mut out = DVector::zeros(2 * n + nc);
             out.rows_mut(0, n).copy_from(&qd);
             out.rows_mut(n, n).copy_from(&qdd);
-            if let Some(Controller::OutputFeedback { ac, bc, .. }) = controller {
-                let y = self.outputs(&point) - &y0;
-                out.rows_mut(2 * n, nc)
-                    .copy_from(&(ac * s.rows(2 * n, nc) + bc * y));
+            match controller {
+                Some(Controller::OutputFeedback { ac, bc, .. }) => {
+                    let y = self.outputs(&point) - &y0;
+                    out.rows_mut(2 * n, nc)
+                        .copy_from(&(ac * s.rows(2 * n, nc) + bc * y));
+                }
+                Some(Controller::DynamicStateFeedback { ac, bc, .. }) => {
+                    out.rows_mut(2 * n, nc)
+                        .copy_from(&(ac * s.rows(2 * n, nc) + bc * deviation(s)));
+                }
+                _ => {}
             }
             Ok::<_, SimError>((out, u, qdd))
         };

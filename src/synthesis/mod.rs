@@ -9,13 +9,17 @@
 //! * [`robust`](mod@robust): the robust and constrained state feedback of
 //!   `[synthesis.robust]` — the model re-derived at the corners of a parameter box, fault
 //!   modes, limits and frequency weights, and each promise verified.
+//! * [`robust_controller`](mod@robust_controller): that design as a controller of the model
+//!   itself (the weights' filters run inside it), as `generate` exports it.
 
 pub mod plant;
 pub mod robust;
+pub mod robust_controller;
 pub mod synthesize;
 
 pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
 pub use robust::{RobustError, RobustResult, robust_design};
+pub use robust_controller::robust_controller;
 pub use synthesize::{
     OutputFeedbackResult, SolverInfo, StateFeedbackResult, SweepPoint, SweepValue, SynthError,
     SynthOptions, Synthesis, SynthesisProblem, gain_sweep, prepare, sweep_bounds, synthesize,

@@ -743,6 +743,23 @@ fn simulated_peaks(
     Ok(out)
 }
 
+/// The robust design's plant at the nominal parameters of `nominal` with no actuator failed
+/// (the model's states, then the weights' filters', as in [`RobustResult::states`]): the
+/// plant the exported controller runs its filters from ([`super::robust_controller`]).
+pub fn nominal_robust_plant(nominal: &Derivation) -> Result<GeneralizedPlant, RobustError> {
+    let robust = nominal
+        .synthesis
+        .robust
+        .as_ref()
+        .ok_or(RobustError::NotDeclared)?;
+    let mut settings = nominal.synthesis.clone();
+    settings
+        .output_weights
+        .extend(robust.output_weights.iter().map(|(k, v)| (k.clone(), *v)));
+    let recipe = Recipe { settings, robust };
+    Ok(recipe.vertex(nominal, &[])?.plant)
+}
+
 /// Designs, verifies and reports the robust state feedback of the spec's `[synthesis.robust]`
 /// on the nominal derivation `nominal` of `spec` (module docs).
 pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, RobustError> {

@@ -54,7 +54,24 @@
  *                                             w <- Ad w + Bd y (w is the state in s)
  *   {{ name }}_of_rk4_step(m, x, xc, d, h)    one RK4 step of the continuous closed loop
 {%- endif %}
-{%- if not state_feedback and not output_feedback %}
+{%- if robust and robust.order == 0 %}
+ * Robust state feedback ([synthesis.robust]: one gain for every vertex of its parameter box
+ * and fault modes)
+ *   {{ name }}_rsf_control(x, u)              u = K x
+ *   {{ name }}_rsf_rk4_step(m, x, d, h)       one RK4 step of length h of the closed loop, d held
+{%- elif robust %}
+ * Robust state feedback ([synthesis.robust]), order {{ upper }}_RSF_NXC: its gain feeds back
+ * the states of the design's frequency weights, which the controller runs itself (W_k filters
+ * driven by their outputs' rows of the nominal model; a first-order actuator model, whose
+ * force is the output for its control)
+ *   {{ name }}_rsf_continuous(xc, x, xc_dot, u) xc_dot = Ac xc + Bc x, u = Cc xc + Dc x
+ *   {{ name }}_rsf_reset(s), {{ name }}_rsf_step(s, x, u)
+ *                                             the controller discretized by Tustin at
+ *                                             {{ upper }}_RSF_SAMPLE_TIME: u = Cd w + Dd x,
+ *                                             then w <- Ad w + Bd x (w is the state in s)
+ *   {{ name }}_rsf_rk4_step(m, x, xc, d, h)   one RK4 step of the continuous closed loop
+{%- endif %}
+{%- if not state_feedback and not output_feedback and not robust %}
  * Controllers: none was supplied when this file was generated.
 {%- endif %}
  *
@@ -100,6 +117,10 @@ extern "C" {
 {%- if output_feedback %}
 #define {{ upper }}_NXC {{ output_feedback.order }}
 #define {{ upper }}_SAMPLE_TIME {{ output_feedback.sample_time }}
+{%- endif %}
+{%- if robust and robust.order > 0 %}
+#define {{ upper }}_RSF_NXC {{ robust.order }}
+#define {{ upper }}_RSF_SAMPLE_TIME {{ robust.sample_time }}
 {%- endif %}
 
 /* The model's parameters. */
@@ -193,6 +214,33 @@ void {{ name }}_of_step({{ name }}_of_state_t *s, const double *y, double *u);
 
 /* One RK4 step of the plant with the continuous controller (x and xc), d held over the step. */
 void {{ name }}_of_rk4_step(const {{ name }}_model_t *m, double *x, double *xc, const double *d,
+    double h);
+{%- endif %}
+{%- if robust and robust.order == 0 %}
+
+/* The robust state feedback u = K x. */
+void {{ name }}_rsf_control(const double *x, double *u);
+
+/* One RK4 step of x_dot = A x + B K x + E d (robust K) with d held over the step. */
+void {{ name }}_rsf_rk4_step(const {{ name }}_model_t *m, double *x, const double *d, double h);
+{%- elif robust %}
+
+/* The state of the discretized robust state feedback. */
+typedef struct {
+    double xc[{{ robust.order_len }}];
+} {{ name }}_rsf_state_t;
+
+/* xc_dot = Ac xc + Bc x, u = Cc xc + Dc x. */
+void {{ name }}_rsf_continuous(const double *xc, const double *x, double *xc_dot, double *u);
+
+/* Zeroes the controller state. */
+void {{ name }}_rsf_reset({{ name }}_rsf_state_t *s);
+
+/* One sample: u = Cd w + Dd x, then w <- Ad w + Bd x. */
+void {{ name }}_rsf_step({{ name }}_rsf_state_t *s, const double *x, double *u);
+
+/* One RK4 step of the plant with the continuous controller (x and xc), d held over the step. */
+void {{ name }}_rsf_rk4_step(const {{ name }}_model_t *m, double *x, double *xc, const double *d,
     double h);
 {%- endif %}
 

@@ -286,30 +286,7 @@ void {{ name }}_model_measure(const {{ name }}_model_t *m, const double *x, cons
     (void)y;
 }
 {%- if state_feedback %}
-
-void {{ name }}_sf_control(const double *x, double *u)
-{
-    (void)x;
-{{- m::zero(array="u", n=size.u) }}
-{{- m::body(r=state_feedback, prefix=name) }}
-}
-
-void {{ name }}_sf_rk4_step(const {{ name }}_model_t *m, double *x, const double *d, double h)
-{
-    double u[{{ len.u }}], k1[{{ nx }}], k2[{{ nx }}], k3[{{ nx }}], k4[{{ nx }}], xt[{{ nx }}];
-    {{ name }}_sf_control(x, u);
-    {{ name }}_model_dynamics(m, x, u, d, k1);
-    for (int i = 0; i < {{ nx }}; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
-    {{ name }}_sf_control(xt, u);
-    {{ name }}_model_dynamics(m, xt, u, d, k2);
-    for (int i = 0; i < {{ nx }}; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
-    {{ name }}_sf_control(xt, u);
-    {{ name }}_model_dynamics(m, xt, u, d, k3);
-    for (int i = 0; i < {{ nx }}; ++i) xt[i] = x[i] + h * k3[i];
-    {{ name }}_sf_control(xt, u);
-    {{ name }}_model_dynamics(m, xt, u, d, k4);
-    for (int i = 0; i < {{ nx }}; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-}
+{{ m::static_feedback(name=name, prefix="sf", r=state_feedback, nx=nx, size_u=size.u, len_u=len.u) }}
 {%- endif %}
 {%- if output_feedback %}
 
@@ -372,5 +349,52 @@ void {{ name }}_of_rk4_step(const {{ name }}_model_t *m, double *x, double *xc, 
     }
     for (int i = 0; i < {{ nx }}; ++i) x[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
     for (int i = 0; i < {{ output_feedback.order }}; ++i) xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
+}
+{%- endif %}
+{%- if robust and robust.order == 0 %}
+{{ m::static_feedback(name=name, prefix="rsf", r=robust.continuous, nx=nx, size_u=size.u, len_u=len.u) }}
+{%- elif robust %}
+
+void {{ name }}_rsf_continuous(const double *xc, const double *x, double *xc_dot, double *u)
+{
+    (void)xc;
+    (void)x;
+{{- m::zero(array="xc_dot", n=robust.order) }}
+{{- m::zero(array="u", n=size.u) }}
+{{- m::body(r=robust.continuous, prefix=name) }}
+}
+
+void {{ name }}_rsf_reset({{ name }}_rsf_state_t *s)
+{
+    for (int i = 0; i < {{ robust.order }}; ++i) s->xc[i] = 0.0;
+}
+
+void {{ name }}_rsf_step({{ name }}_rsf_state_t *s, const double *x, double *u)
+{
+    const double *xc = s->xc;
+    double xc_next[{{ robust.order }}];
+    (void)xc;
+    (void)x;
+{{- m::zero(array="xc_next", n=robust.order) }}
+{{- m::zero(array="u", n=size.u) }}
+{{- m::body(r=robust.discrete, prefix=name) }}
+    for (int i = 0; i < {{ robust.order }}; ++i) s->xc[i] = xc_next[i];
+}
+
+void {{ name }}_rsf_rk4_step(const {{ name }}_model_t *m, double *x, double *xc, const double *d,
+    double h)
+{
+    double u[{{ len.u }}], k[4][{{ nx }}], c[4][{{ robust.order }}], xt[{{ nx }}], ct[{{ robust.order }}];
+    {{ name }}_rsf_continuous(xc, x, c[0], u);
+    {{ name }}_model_dynamics(m, x, u, d, k[0]);
+    for (int s = 1; s < 4; ++s) {
+        const double scale = s == 3 ? h : 0.5 * h;
+        for (int i = 0; i < {{ nx }}; ++i) xt[i] = x[i] + scale * k[s - 1][i];
+        for (int i = 0; i < {{ robust.order }}; ++i) ct[i] = xc[i] + scale * c[s - 1][i];
+        {{ name }}_rsf_continuous(ct, xt, c[s], u);
+        {{ name }}_model_dynamics(m, xt, u, d, k[s]);
+    }
+    for (int i = 0; i < {{ nx }}; ++i) x[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
+    for (int i = 0; i < {{ robust.order }}; ++i) xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
 }
 {%- endif %}

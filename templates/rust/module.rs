@@ -44,7 +44,22 @@
 //! discretized by Tustin at [`SAMPLE_TIME`] (u = Cd w + Dd y, then w ← Ad w + Bd y);
 //! [`of_rk4_step`] (one RK4 step of the continuous closed loop).
 {%- endif %}
-{%- if not state_feedback and not output_feedback %}
+{%- if robust and robust.order == 0 %}
+//!
+//! Robust state feedback (`[synthesis.robust]`: one gain for every vertex of its parameter box
+//! and fault modes): [`rsf_control`] (u = K x), [`rsf_rk4_step`] (one RK4 step of the closed
+//! loop, d held over the step).
+{%- elif robust %}
+//!
+//! Robust state feedback (`[synthesis.robust]`) of order [`RSF_NXC`]: its gain feeds back the
+//! states of the design's frequency weights, which the controller runs itself (W_k filters
+//! driven by their outputs' rows of the nominal model; a first-order actuator model, whose
+//! force is the output for its control). [`rsf_continuous`] (ẋc = Ac xc + Bc x,
+//! u = Cc xc + Dc x); [`RsfState`] and [`rsf_step`], the controller discretized by Tustin at
+//! [`RSF_SAMPLE_TIME`] (u = Cd w + Dd x, then w ← Ad w + Bd x); [`rsf_rk4_step`] (one RK4
+//! step of the continuous closed loop).
+{%- endif %}
+{%- if not state_feedback and not output_feedback and not robust %}
 //!
 //! Controllers: none was supplied when this file was generated.
 {%- endif %}
@@ -78,6 +93,12 @@ pub const NZ: usize = {{ nz }};
 pub const NXC: usize = {{ output_feedback.order }};
 /// Sample time of the discretized output-feedback controller, s.
 pub const SAMPLE_TIME: f64 = {{ output_feedback.sample_time }};
+{%- endif %}
+{%- if robust and robust.order > 0 %}
+/// Order of the robust state feedback (its filters' states).
+pub const RSF_NXC: usize = {{ robust.order }};
+/// Sample time of the discretized robust state feedback, s.
+pub const RSF_SAMPLE_TIME: f64 = {{ robust.sample_time }};
 {%- endif %}
 
 /// The model's parameters.
@@ -392,39 +413,7 @@ pub fn model_measure(m: &Model, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], y: 
 {%- endfor %}
 }
 {%- if state_feedback %}
-
-/// u = K x.
-pub fn sf_control(x: &[f64; NX], u: &mut [f64; NU]) {
-    u.fill(0.0);
-{{- m::body(r=state_feedback) }}
-}
-
-/// One RK4 step of ẋ = A x + B K x + E d with d held over the step.
-pub fn sf_rk4_step(m: &Model, x: &mut [f64; NX], d: &[f64; ND], h: f64) {
-    let mut u = [0.0; NU];
-    let (mut k1, mut k2, mut k3, mut k4) = ([0.0; NX], [0.0; NX], [0.0; NX], [0.0; NX]);
-    let mut xt = [0.0; NX];
-    sf_control(x, &mut u);
-    model_dynamics(m, x, &u, d, &mut k1);
-    for i in 0..NX {
-        xt[i] = x[i] + 0.5 * h * k1[i];
-    }
-    sf_control(&xt, &mut u);
-    model_dynamics(m, &xt, &u, d, &mut k2);
-    for i in 0..NX {
-        xt[i] = x[i] + 0.5 * h * k2[i];
-    }
-    sf_control(&xt, &mut u);
-    model_dynamics(m, &xt, &u, d, &mut k3);
-    for i in 0..NX {
-        xt[i] = x[i] + h * k3[i];
-    }
-    sf_control(&xt, &mut u);
-    model_dynamics(m, &xt, &u, d, &mut k4);
-    for i in 0..NX {
-        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
-}
+{{ m::static_feedback(prefix="sf", r=state_feedback, what="K") }}
 {%- endif %}
 {%- if output_feedback %}
 
@@ -508,6 +497,81 @@ pub fn of_rk4_step(m: &Model, x: &mut [f64; NX], xc: &mut [f64; NXC], d: &[f64; 
         x[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
     }
     for i in 0..NXC {
+        xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
+    }
+}
+{%- endif %}
+{%- if robust and robust.order == 0 %}
+{{ m::static_feedback(prefix="rsf", r=robust.continuous, what="K (robust)") }}
+{%- elif robust %}
+
+/// The state of the discretized robust state feedback.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RsfState {
+    /// The Tustin state w.
+    pub xc: [f64; RSF_NXC],
+}
+
+impl RsfState {
+    /// The zero state.
+    pub const fn new() -> RsfState {
+        RsfState { xc: [0.0; RSF_NXC] }
+    }
+}
+
+impl Default for RsfState {
+    fn default() -> RsfState {
+        RsfState::new()
+    }
+}
+
+/// Zeroes the controller state.
+pub fn rsf_reset(s: &mut RsfState) {
+    s.xc = [0.0; RSF_NXC];
+}
+
+/// ẋc = Ac xc + Bc x, u = Cc xc + Dc x.
+pub fn rsf_continuous(xc: &[f64; RSF_NXC], x: &[f64; NX], xc_dot: &mut [f64; RSF_NXC], u: &mut [f64; NU]) {
+    xc_dot.fill(0.0);
+    u.fill(0.0);
+{{- m::body(r=robust.continuous) }}
+}
+
+/// One sample: u = Cd w + Dd x, then w ← Ad w + Bd x.
+pub fn rsf_step(s: &mut RsfState, x: &[f64; NX], u: &mut [f64; NU]) {
+    let xc = &s.xc;
+    let mut xc_next = [0.0; RSF_NXC];
+    u.fill(0.0);
+{{- m::body(r=robust.discrete) }}
+    s.xc = xc_next;
+}
+
+/// One RK4 step of the plant with the continuous robust controller, d held over the step.
+pub fn rsf_rk4_step(m: &Model, x: &mut [f64; NX], xc: &mut [f64; RSF_NXC], d: &[f64; ND], h: f64) {
+    let mut k = [[0.0; NX]; 4];
+    let mut c = [[0.0; RSF_NXC]; 4];
+    let (mut xt, mut ct) = ([0.0; NX], [0.0; RSF_NXC]);
+    let mut u = [0.0; NU];
+    rsf_continuous(xc, x, &mut c[0], &mut u);
+    model_dynamics(m, x, &u, d, &mut k[0]);
+    for s in 1..4 {
+        let scale = if s == 3 { h } else { 0.5 * h };
+        for i in 0..NX {
+            xt[i] = x[i] + scale * k[s - 1][i];
+        }
+        for i in 0..RSF_NXC {
+            ct[i] = xc[i] + scale * c[s - 1][i];
+        }
+        let (mut ks, mut cs) = ([0.0; NX], [0.0; RSF_NXC]);
+        rsf_continuous(&ct, &xt, &mut cs, &mut u);
+        model_dynamics(m, &xt, &u, d, &mut ks);
+        k[s] = ks;
+        c[s] = cs;
+    }
+    for i in 0..NX {
+        x[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
+    }
+    for i in 0..RSF_NXC {
         xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
     }
 }

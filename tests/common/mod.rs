@@ -182,6 +182,9 @@ pub struct Case {
     pub rejected: Option<(String, f64)>,
     /// Length of w in the generated code.
     pub nd: usize,
+    /// The robust state feedback of the spec's `[synthesis.robust]`, designed by the library
+    /// (`Case::with_robust`): u = K x, or the dynamic state feedback of its filters.
+    pub robust: Option<Controller>,
 }
 
 /// The spec files of `specs/`, by label.
@@ -260,6 +263,7 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
     let controllers = Controllers {
         state_feedback: Some(&state_feedback),
         output_feedback: Some(&output_feedback),
+        robust: None,
     };
     let files =
         codegen::generate(&derivation, &controllers, &options).unwrap_or_else(|e| panic!("{e}"));
@@ -281,6 +285,7 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
         changed: (changed.0.to_string(), changed.1),
         rejected: None,
         nd,
+        robust: None,
     }
 }
 
@@ -291,6 +296,34 @@ fn plan_includes_rates(d: &Derivation, controllers: &Controllers) -> bool {
 }
 
 impl Case {
+    /// The case with the robust state feedback of its spec's `[synthesis.robust]` (designed
+    /// and verified by the library, then exported as `generate` does) in its generated code.
+    pub fn with_robust(mut self) -> Case {
+        let spec = ridegen::spec::from_str(Path::new("test.toml"), &self.text).unwrap();
+        let result = ridegen::synthesis::robust_design(&spec, &self.derivation)
+            .unwrap_or_else(|e| panic!("{}: {e}", self.label));
+        let robust = ridegen::synthesis::robust_controller(&self.derivation, &result.design)
+            .unwrap_or_else(|e| panic!("{}: {e}", self.label));
+        let mut options = Options::new(format!("{}.toml", self.label), "OUT");
+        options.sample_time = Some(SAMPLE_TIME);
+        let controllers = Controllers {
+            state_feedback: Some(&self.state_feedback),
+            output_feedback: Some(&self.output_feedback),
+            robust: Some(&robust),
+        };
+        self.files = codegen::generate(&self.derivation, &controllers, &options)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let _ = std::fs::remove_dir_all(&self.dir);
+        codegen::sync::write(&self.dir, &self.files, &self.derivation.model.name).unwrap();
+        self.robust = Some(robust);
+        self
+    }
+
+    /// The order of the robust state feedback (0: u = K x), if the case has one.
+    pub fn robust_order(&self) -> Option<usize> {
+        self.robust.as_ref().map(Controller::order)
+    }
+
     /// The case with a parameter change its generated code must refuse.
     pub fn rejecting(mut self, name: &str, value: f64) -> Case {
         self.rejected = Some((name.to_string(), value));
@@ -362,6 +395,16 @@ impl Case {
                 .map(|q| q + 0.2)
                 .chain((0..nx / 2).map(|i| 0.1 * (i + 1) as f64))
                 .collect(),
+            xs: (0..SAMPLES)
+                .map(|s| {
+                    (0..nx)
+                        .map(|i| 0.001 * (0.4 * s as f64 + i as f64).sin())
+                        .collect()
+                })
+                .collect(),
+            xc0: (0..self.robust_order().unwrap_or(0))
+                .map(|i| 0.003 * (i + 1) as f64 * sign(i + 1))
+                .collect(),
         }
     }
 }
@@ -406,6 +449,8 @@ impl Case {
                     road: Vec::new(),
                     ys: Vec::new(),
                     absolute: Vec::new(),
+                    xs: Vec::new(),
+                    xc0: Vec::new(),
                 };
                 inputs.absolute = (0..2 * n)
                     .map(|i| {
@@ -434,6 +479,10 @@ pub struct Inputs {
     pub ys: Vec<Vec<f64>>,
     /// An absolute state for the nonlinear dynamics.
     pub absolute: Vec<f64>,
+    /// x per sample of the discretized robust state feedback (which reads the states).
+    pub xs: Vec<Vec<f64>>,
+    /// A robust controller state for its continuous-time function.
+    pub xc0: Vec<f64>,
 }
 
 /// `m` with zero columns appended up to `cols` (the library drops disturbance-rate columns
@@ -506,6 +555,9 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
     if let Controller::StateFeedback { k } = &case.state_feedback {
         out.insert("sf_u".into(), (k * &x0).as_slice().to_vec());
     }
+    if let Some(robust) = &case.robust {
+        robust_expected(robust, &plant, &inputs, &mut out);
+    }
     let discrete = tustin(&case.output_feedback, SAMPLE_TIME).unwrap();
     let mut w = DVector::zeros(case.order());
     let mut us = Vec::new();
@@ -552,6 +604,52 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
         out.insert("A_rejected".into(), vec![1.0]);
     }
     out
+}
+
+/// The library's numbers for the robust state feedback's lines: `rsf_u` (u at x0, and for a
+/// dynamic one at xc0 with `rsf_xc_dot`), `rsf_trajectory` (the closed loop stepped by the
+/// library's RK4), and for a dynamic one `rsf_step_u` (its Tustin discretization on `xs`).
+fn robust_expected(
+    robust: &Controller,
+    plant: &Plant,
+    inputs: &Inputs,
+    out: &mut BTreeMap<String, Vec<f64>>,
+) {
+    let x0 = DVector::from_vec(inputs.x0.clone());
+    let xc0 = DVector::from_vec(inputs.xc0.clone());
+    let mut cl = ClosedLoop::new(plant.clone(), robust.clone()).unwrap();
+    let mut x = x0.clone();
+    let mut xc = DVector::zeros(robust.order());
+    let mut trajectory = Vec::new();
+    for w in &inputs.road {
+        cl.step(&mut x, &mut xc, &DVector::from_vec(w.clone()), STEP);
+        trajectory.extend(x.iter());
+        trajectory.extend(xc.iter());
+    }
+    out.insert("rsf_trajectory".into(), trajectory);
+    match robust {
+        Controller::StateFeedback { k } => {
+            out.insert("rsf_u".into(), (k * &x0).as_slice().to_vec());
+        }
+        Controller::DynamicStateFeedback { ac, bc, cc, dc } => {
+            out.insert("rsf_u".into(), (cc * &xc0 + dc * &x0).as_slice().to_vec());
+            out.insert(
+                "rsf_xc_dot".into(),
+                (ac * &xc0 + bc * &x0).as_slice().to_vec(),
+            );
+            let discrete = tustin(robust, SAMPLE_TIME).unwrap();
+            let mut w = DVector::zeros(robust.order());
+            let mut us = Vec::new();
+            for x in &inputs.xs {
+                let x = DVector::from_vec(x.clone());
+                let u = &discrete.cd * &w + &discrete.dd * &x;
+                w = &discrete.ad * &w + &discrete.bd * &x;
+                us.extend(u.iter());
+            }
+            out.insert("rsf_step_u".into(), us);
+        }
+        Controller::OutputFeedback { .. } => panic!("a robust controller reads the states"),
+    }
 }
 
 /// 1 + the index of the first equation of motion that the parameter change `name = value`
@@ -676,12 +774,30 @@ pub fn compare(
 /// parameters.
 pub fn cases() -> Vec<Case> {
     vec![
+        // With its robust state feedback: a plain u = K x (no frequency weights).
         case(
             "quarter_car",
             &spec_file("quarter_car"),
             ("k_s", 30000.0),
             1e-6,
-        ),
+        )
+        .with_robust(),
+        // Robust designs whose gain feeds back filter states: the exported controller is
+        // dynamic (W_k's eight states; a 300 rad/s actuator's force).
+        case(
+            "quarter_car_wk",
+            &robust_quarter_car("quarter_car_wk", "wk = [\"body_acc\"]"),
+            ("k_s", 30000.0),
+            1e-6,
+        )
+        .with_robust(),
+        case(
+            "quarter_car_actuator",
+            &robust_quarter_car("quarter_car_actuator", "actuator_bandwidth = { f = 300.0 }"),
+            ("k_s", 30000.0),
+            1e-6,
+        )
+        .with_robust(),
         case(
             "quarter_car_tyre_damping",
             &spec_file("quarter_car").replace("c_t = { value = 0,", "c_t = { value = 50,"),
@@ -734,6 +850,17 @@ pub fn cases() -> Vec<Case> {
             1e-6,
         ),
     ]
+}
+
+/// The quarter car named `name` with `keys` added to its `[synthesis.robust]`.
+pub fn robust_quarter_car(name: &str, keys: &str) -> String {
+    spec_file("quarter_car")
+        .replacen(
+            "energy_from = \"bump\"",
+            &format!("energy_from = \"bump\"\n{keys}"),
+            1,
+        )
+        .replace("name = \"quarter_car\"", &format!("name = \"{name}\""))
 }
 
 /// The quarter car measuring its body acceleration: the measurement feeds through from the
