@@ -4,6 +4,7 @@
 //! actuator force below 3 kN, peak suspension travel at most 15 % above the passive car's).
 
 mod browser;
+mod common;
 
 use ridegen::report::FIGURE_NAMES;
 use serde_json::Value;
@@ -219,4 +220,148 @@ fn every_spec_in_specs_builds() {
         }
         assert!(dir.path().join("report.html").is_file());
     }
+}
+
+/// The quarter car's `[synthesis.robust]` through `build`: the design's line, its section of
+/// the report, and the metrics table's worst case over the box — each vertex's norm checked
+/// by `hinf_norm` on a closed loop built here from the re-derived spec, each metric by a
+/// simulation here of the vertex (the failed actuator's column scaled by hand).
+#[test]
+fn build_reports_the_robust_design_and_its_worst_case_over_the_box() {
+    use nalgebra::DMatrix;
+    use ridegen::control::{Controller, GeneralizedPlant, hinf_norm};
+    use ridegen::synthesis::{Formulation, generalized_plant};
+    let spec_path = "specs/quarter_car.toml";
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_ridegen"))
+        .args(["build", spec_path, "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("robust state feedback: γ = ") && stderr.contains("at all 4 vertices"),
+        "{stderr}"
+    );
+    let read = |name: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join(name)).unwrap()).unwrap()
+    };
+    let robust = read("synth_robust.json");
+    let metrics = read("metrics.json");
+    let k_rows: Vec<Vec<f64>> = serde_json::from_value(robust["K"].clone()).unwrap();
+    let k = DMatrix::from_fn(k_rows.len(), k_rows[0].len(), |i, j| k_rows[i][j]);
+    let gamma = robust["gamma"].as_f64().unwrap();
+    let vertices = robust["vertices"].as_array().unwrap();
+    // The spec's box and fault: m_s 250 … 400 kg, f at half force.
+    let text = std::fs::read_to_string(spec_path).unwrap();
+    let mut expected_worst: Vec<(f64, String, f64)> = Vec::new();
+    let mut index = 0;
+    for m_s in [250.0, 400.0] {
+        for effectiveness in [1.0, 0.5] {
+            let vertex = &vertices[index];
+            index += 1;
+            let loaded = ridegen::spec::from_str(
+                std::path::Path::new(spec_path),
+                &common::with_parameter(&text, "m_s", m_s),
+            )
+            .unwrap();
+            let mut d = ridegen::mechanics::Derivation::from_spec(&loaded).unwrap();
+            // The robust plant: the realizable one with the robust weight overrides, road
+            // columns only, the actuator's B₂ column and physical D₁₂ entries scaled.
+            let mut settings = d.synthesis.clone();
+            settings
+                .output_weights
+                .extend(settings.robust.clone().unwrap().output_weights);
+            let named = generalized_plant(&d, Formulation::Realizable, &settings).unwrap();
+            let p = named.plant.plant();
+            let road = named.road_disturbances;
+            let (mut b2, mut d12) = (p.b2().clone(), p.d12().clone());
+            b2.column_mut(0).scale_mut(effectiveness);
+            for (row, name) in named.performance.iter().enumerate() {
+                if !name.starts_with("effort_") {
+                    d12[(row, 0)] *= effectiveness;
+                }
+            }
+            let plant = GeneralizedPlant::new(
+                p.a().clone(),
+                p.b1().columns(0, road).into_owned(),
+                b2,
+                p.c1().clone(),
+                p.d11().columns(0, road).into_owned(),
+                d12,
+            )
+            .unwrap();
+            let norm = hinf_norm(&plant.closed_loop(&k).unwrap()).unwrap().value;
+            let reported = vertex["verified_hinf"].as_f64().unwrap();
+            // Two runs of the same bisection on the same matrices, to its tolerance (1e-6).
+            assert!(
+                (norm - reported).abs() <= 1e-6 * norm && norm <= gamma,
+                "{}: {norm} against {reported}, γ {gamma}",
+                vertex["name"]
+            );
+            // In time: the vertex's model, the actuator at `effectiveness`, on the scenario.
+            let ss = &mut d.state_space;
+            ss.b.column_mut(0).scale_mut(effectiveness);
+            ss.performance.d_u.column_mut(0).scale_mut(effectiveness);
+            ss.measured.d_u.column_mut(0).scale_mut(effectiveness);
+            let settings = ridegen::sim::ScenarioSettings::from_spec(&loaded, &d.model).unwrap();
+            let controller = Controller::StateFeedback { k: k.clone() };
+            let simulation = ridegen::sim::run_with(
+                &d,
+                &settings,
+                &[("robust".to_string(), controller)],
+                ridegen::sim::Integrator::Linear,
+            )
+            .unwrap();
+            let loops = ridegen::sim::metrics::evaluate(&d, &simulation).unwrap();
+            let name = vertex["name"].as_str().unwrap().to_string();
+            for (i, (passive, robust)) in loops[0].metrics.iter().zip(&loops[1].metrics).enumerate()
+            {
+                match expected_worst.get_mut(i) {
+                    Some(w) if robust.value > w.0 => {
+                        *w = (robust.value, name.clone(), passive.value)
+                    }
+                    Some(_) => {}
+                    None => expected_worst.push((robust.value, name.clone(), passive.value)),
+                }
+            }
+        }
+    }
+    let worst = metrics["robust_worst_case"].as_array().unwrap();
+    assert_eq!(worst.len(), expected_worst.len());
+    let columns = metrics["loops"].as_array().unwrap();
+    let column = |name: &str| columns.iter().position(|c| c == name).unwrap();
+    let (worst_column, passive_column) = (
+        column("robust state feedback, worst case"),
+        column("passive where robust state feedback is worst"),
+    );
+    // The same simulation of the same matrices: equal to rounding.
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
+    for (w, (value, vertex, passive)) in worst.iter().zip(&expected_worst) {
+        let metric = w["metric"].as_str().unwrap();
+        assert!(
+            close(w["robust"].as_f64().unwrap(), *value),
+            "{metric}: {w}"
+        );
+        assert!(
+            close(w["passive"].as_f64().unwrap(), *passive),
+            "{metric}: {w}"
+        );
+        assert_eq!(w["vertex"].as_str().unwrap(), vertex, "{metric}");
+        let row = row(metrics["table"].as_array().unwrap(), metric);
+        assert!(close(row["values"][worst_column].as_f64().unwrap(), *value));
+        assert!(close(
+            row["values"][passive_column].as_f64().unwrap(),
+            *passive
+        ));
+    }
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(html.contains("<h2 id=\"robust\">Robust design</h2>"));
+    for v in vertices {
+        assert!(html.contains(v["name"].as_str().unwrap()));
+    }
+    // The exported code carries it.
+    let c = std::fs::read_to_string(dir.path().join("code/c/quarter_car.c")).unwrap();
+    assert!(c.contains("void quarter_car_rsf_control(const double *x, double *u)"));
 }

@@ -49,6 +49,7 @@ fn report_renders_in_headless_chromium() {
         scenario: Some(sim.excitation.describe()),
         metrics: Some(table),
         figures,
+        robust: None,
     })
     .unwrap();
     // Self-contained: nothing to fetch.

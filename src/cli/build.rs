@@ -4,8 +4,10 @@
 //! `DIR/report.html`.
 //!
 //! What lands in DIR: `model.json`, `model.md`, `model.tex` (the derivation), `audit.json`,
-//! `synth_realizable.json`, `synth_paper.json`, `metrics.json`, the figures (SVG and PNG),
-//! `code/{c,rust,matlab}/` and `report.html`. A design that cannot be computed (the paper's
+//! `synth_realizable.json`, `synth_paper.json`, with `[synthesis.robust]` `synth_robust.json`
+//! (the robust design as `synth --json` has it under `"robust"`), `metrics.json` (with the
+//! robust design's worst case over its vertices under `"robust_worst_case"`), the figures (SVG
+//! and PNG), `code/{c,rust,matlab}/` and `report.html`. A design that cannot be computed (the paper's
 //! formulation is singular and may fail to verify) is reported as such and the build goes on;
 //! an error in the spec stops it with exit code 2.
 //!
@@ -31,7 +33,8 @@ use crate::report::DesignSummary;
 use crate::sim::metrics::{self, MetricsTable};
 use crate::sim::{Integrator, ScenarioSettings};
 use crate::spec;
-use crate::synthesis::{Formulation, SynthError, Synthesis, SynthesisProblem};
+use crate::synthesis::robust::RobustResult;
+use crate::synthesis::{Formulation, SynthError, Synthesis, SynthesisProblem, robust_analysis};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -51,6 +54,9 @@ pub struct BuildArgs {
     #[arg(long, value_name = "NAME")]
     pub operating_point: Option<String>,
 }
+
+/// The robust design's name in the report, the table and the loops.
+const ROBUST: &str = "robust state feedback";
 
 /// Prints one step of progress.
 fn step(n: usize, what: &str) {
@@ -377,15 +383,49 @@ fn run_stages_beside(
         }
     }
 
+    // The robust design of [synthesis.robust], on the realizable formulation's plant: its
+    // promises not kept are errors (as in `synth`); its nominal loop is simulated with the
+    // others.
+    let robust = match derivation.synthesis.robust {
+        Some(_) => Some(robust_stage(
+            args,
+            loaded,
+            derivation,
+            outputs,
+            &mut designs,
+            &mut loops,
+        )?),
+        None => None,
+    };
+
     step(4, "simulate the road scenario");
     let settings = ScenarioSettings::from_spec(loaded, &derivation.model)?;
     let simulation = crate::sim::run_with(derivation, &settings, &loops, Integrator::Linear)?;
     let loop_metrics = metrics::evaluate(derivation, &simulation)?;
-    let table = MetricsTable::new(&loop_metrics);
-    outputs.json(
-        "metrics.json",
-        &metrics_json(derivation, &simulation, &table, &loop_metrics),
-    )?;
+    let mut table = MetricsTable::new(&loop_metrics);
+    let mut document = metrics_json(derivation, &simulation, &table, &loop_metrics);
+    let mut robust_summary = None;
+    if let Some((result, controller)) = &robust {
+        let vertices = robust_analysis::vertex_models(loaded, derivation, result)
+            .map_err(|e| super::robust_failure(&args.spec, derivation, &e))?;
+        let (worst, _) = robust_analysis::worst_case_metrics(&vertices, controller, &settings)
+            .map_err(|e| super::robust_failure(&args.spec, derivation, &e))?;
+        print_err(&format!(
+            "      robust state feedback at its {} vertices: the worst case of each metric",
+            vertices.len()
+        ));
+        let pairs: Vec<(f64, f64)> = worst.iter().map(|w| (w.passive, w.robust)).collect();
+        table = table.with_worst_case(ROBUST, &pairs);
+        document["table"] = serde_json::json!(table.rows);
+        document["loops"] = serde_json::json!(table.loops);
+        document["robust_worst_case"] = serde_json::json!(worst);
+        robust_summary = Some(crate::report::RobustSummary {
+            result: result.clone(),
+            order: controller.order(),
+            worst,
+        });
+    }
+    outputs.json("metrics.json", &document)?;
     print_err(&format!("      {}", simulation.excitation.describe()));
 
     step(5, "generate C, Rust and MATLAB code");
@@ -399,7 +439,7 @@ fn run_stages_beside(
     let controllers = codegen::Controllers {
         state_feedback: state_feedback.as_ref(),
         output_feedback: output_feedback.as_ref(),
-        robust: None,
+        robust: robust.as_ref().map(|(_, c)| c),
     };
     let mut options = codegen::Options::new(path_text(&args.spec), path_text(&code_dir));
     options.sample_time = Some(args.sample_time);
@@ -419,9 +459,98 @@ fn run_stages_beside(
     ));
 
     step(6, "report");
-    print_out(&table.text())?;
-    let report = write_outputs(dir, derivation, &simulation, table, designs)?;
+    let mut text = table.text();
+    if let Some(summary) = &robust_summary {
+        text.push_str(&format!(
+            "\nworst case of the {ROBUST} over its vertices, at:\n"
+        ));
+        for w in &summary.worst {
+            text.push_str(&format!("  {}: {}\n", w.metric, w.vertex));
+        }
+    }
+    print_out(&text)?;
+    let report = write_outputs(dir, derivation, &simulation, table, designs, robust_summary)?;
     outputs.record(report);
     print_err(&format!("      {}", dir.join("report.html").display()));
     Ok(())
+}
+
+/// Designs and verifies the robust state feedback of `[synthesis.robust]`; adds its line, its
+/// row of the designs and its nominal loop; returns it with its exported controller. A
+/// promise it does not keep ends the build (exit 2 when the spec explains it).
+fn robust_stage(
+    args: &BuildArgs,
+    loaded: &spec::Spec,
+    derivation: &Derivation,
+    outputs: &mut Outputs<'_>,
+    designs: &mut Vec<DesignSummary>,
+    loops: &mut Vec<(String, Controller)>,
+) -> Result<(RobustResult, Controller), CliError> {
+    let failed =
+        |e: &crate::synthesis::RobustError| super::robust_failure(&args.spec, derivation, e);
+    let result = crate::synthesis::robust_design(loaded, derivation).map_err(|e| failed(&e))?;
+    outputs.json(
+        "synth_robust.json",
+        &synth::robust_json(&Ok(result.clone())),
+    )?;
+    let controller =
+        crate::synthesis::robust_controller(derivation, &result.design).map_err(|e| failed(&e))?;
+    let largest = result
+        .vertices
+        .iter()
+        .map(|v| v.closed_loop_norm)
+        .fold(0.0f64, f64::max);
+    print_err(&format!(
+        "      {ROBUST}: γ = {:.4e} at all {} vertices, largest vertex norm {largest:.4e}",
+        result.design.gamma,
+        result.vertices.len()
+    ));
+    let limits = result.vertices.first().map_or(0, |v| v.limits.len());
+    for i in 0..limits {
+        let worst = result
+            .vertices
+            .iter()
+            .map(|v| &v.limits[i])
+            .max_by(|a, b| a.guaranteed.total_cmp(&b.guaranteed));
+        if let Some(l) = worst {
+            let all_pass = result
+                .vertices
+                .iter()
+                .all(|v| v.limits[i].passes(result.energy, result.bump_energy));
+            print_err(&format!(
+                "        {} ≤ {}: guaranteed ≤ {:.4e}{}, {}",
+                l.name,
+                l.limit,
+                l.guaranteed,
+                result
+                    .vertices
+                    .iter()
+                    .filter_map(|v| v.limits[i].bump_peak)
+                    .reduce(f64::max)
+                    .map_or(String::new(), |p| format!(", bump {p:.4e}")),
+                if all_pass { "pass" } else { "FAIL" }
+            ));
+        }
+    }
+    let mut summary = DesignSummary::of_controller(
+        ROBUST,
+        &format!(
+            "robust state feedback over {} vertices ([synthesis.robust], realizable plant)",
+            result.vertices.len()
+        ),
+        &controller,
+        result.design.gamma,
+        Some(largest),
+    );
+    summary.notes = format!(
+        "verified at every vertex (largest ‖T_zw‖∞ shown); see \"Robust design\"{}",
+        if controller.order() > 0 {
+            "; the controller runs the weights' filters"
+        } else {
+            ""
+        }
+    );
+    designs.push(summary);
+    loops.push((ROBUST.to_string(), controller.clone()));
+    Ok((result, controller))
 }

@@ -634,7 +634,7 @@ pub fn generation_controllers(
 
 /// A robust design's failure as the user reads it: located at the `[synthesis.robust]`
 /// setting it blames; exit code 2 when the spec explains it.
-fn robust_failure(
+pub(crate) fn robust_failure(
     spec: &Path,
     derivation: &Derivation,
     e: &crate::synthesis::RobustError,

@@ -166,7 +166,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
                 })
             })
             .collect();
-        write_outputs(dir, &derivation, &simulation, table, designs)?;
+        write_outputs(dir, &derivation, &simulation, table, designs, None)?;
     }
     if let Some(path) = &args.json {
         output::write_json(path, &document)?;
@@ -230,6 +230,7 @@ pub fn write_outputs(
     simulation: &Simulation,
     table: MetricsTable,
     designs: Vec<DesignSummary>,
+    robust: Option<report::RobustSummary>,
 ) -> Result<Vec<PathBuf>, CliError> {
     output::prepare_dir(dir)?;
     let mut written = Vec::new();
@@ -267,6 +268,7 @@ pub fn write_outputs(
         scenario: Some(simulation.excitation.describe()),
         metrics: Some(table),
         figures,
+        robust,
     })?;
     let path = dir.join("report.html");
     output::write_atomic(&path, page.as_bytes())?;

@@ -15,6 +15,8 @@ use crate::escape::html_text;
 use crate::expr::Latex;
 use crate::mechanics::{Derivation, Verdict};
 use crate::sim::metrics::{MetricsTable, format_change, format_value};
+use crate::synthesis::RobustResult;
+use crate::synthesis::robust_analysis::WorstCase;
 use nalgebra::DMatrix;
 use std::fmt::Write;
 
@@ -103,6 +105,20 @@ pub struct Report<'a> {
     pub metrics: Option<MetricsTable>,
     /// The figures.
     pub figures: Vec<Figure>,
+    /// The robust design of `[synthesis.robust]`, if the spec declares one.
+    pub robust: Option<RobustSummary>,
+}
+
+/// What the report shows of the robust design: its verification at every vertex and the
+/// worst case of each metric over the vertices.
+#[derive(Clone, Debug)]
+pub struct RobustSummary {
+    /// The verified design.
+    pub result: RobustResult,
+    /// The exported controller's order (0: u = K x).
+    pub order: usize,
+    /// Per metric, the worst value over the vertices, where, and the passive car there.
+    pub worst: Vec<WorstCase>,
 }
 
 const STYLE: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1100px;\
@@ -137,6 +153,9 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
     ];
     if !report.designs.is_empty() {
         sections.push(("designs", "Controller designs"));
+    }
+    if report.robust.is_some() {
+        sections.push(("robust", "Robust design"));
     }
     if report.metrics.is_some() {
         sections.push(("metrics", "Metrics"));
@@ -255,6 +274,10 @@ pub fn html(report: &Report<'_>) -> Result<String, ReportError> {
         out.push_str("</table>\n");
     }
 
+    if let Some(robust) = &report.robust {
+        out.push_str(&robust_html(robust));
+    }
+
     // Metrics.
     if let Some(table) = &report.metrics {
         out.push_str("<h2 id=\"metrics\">Metrics</h2>\n");
@@ -311,6 +334,128 @@ fn matrix_table(name: &str, matrix: &DMatrix<f64>, rows: &[String], cols: &[Stri
         out.push_str("</tr>");
     }
     out.push_str("</table></div>\n");
+    out
+}
+
+/// The robust design's section: γ, every vertex's verified norms, each limit's guaranteed
+/// and simulated peaks with pass/fail, the check inside the box, and the worst case of each
+/// metric over the vertices.
+fn robust_html(summary: &RobustSummary) -> String {
+    let r = &summary.result;
+    let mut out = String::from("<h2 id=\"robust\">Robust design</h2>\n");
+    let exported = if summary.order == 0 {
+        "u = Kx".to_string()
+    } else {
+        format!(
+            "a dynamic state feedback of order {} (it runs the weights' filters)",
+            summary.order
+        )
+    };
+    let _ = writeln!(
+        out,
+        "<p>One state feedback for every vertex of <code>[synthesis.robust]</code> ({} vertices: \
+         the corners of the parameter box, re-derived, times the fault modes), exported as {}. \
+         γ = {} is guaranteed at every vertex (optimum γ* = {}); the limits hold for every road \
+         input of energy ∫wᵀw dt ≤ E = {} ({}). Each number below is verified without the LMI \
+         solver.</p>",
+        r.vertices.len(),
+        html_text(&exported),
+        format_value(r.design.gamma),
+        format_value(r.design.gamma_reached),
+        format_value(r.energy),
+        html_text(&r.energy_source)
+    );
+    out.push_str("<table><tr><th class=\"l\">vertex</th><th>‖T<sub>zw</sub>‖<sub>∞</sub></th><th>passive ‖T<sub>zw</sub>‖<sub>∞</sub></th><th>max Re λ</th><th class=\"l\">γ</th></tr>\n");
+    for v in &r.vertices {
+        let verdict = if v.closed_loop_norm <= r.design.gamma {
+            "<span class=\"better\">≤ γ</span>"
+        } else {
+            "<span class=\"worse\">above γ</span>"
+        };
+        let _ = writeln!(
+            out,
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{verdict}</td></tr>",
+            html_text(&v.name),
+            format_value(v.closed_loop_norm),
+            format_value(v.passive_norm),
+            format_value(v.max_real)
+        );
+    }
+    out.push_str("</table>\n");
+    let limits = r.vertices.first().map_or(0, |v| v.limits.len());
+    if limits > 0 {
+        let road = r.road.as_deref().map_or(String::new(), |road| {
+            format!(
+                "; on the road scenario {} (reported, not promised)",
+                html_text(road)
+            )
+        });
+        let _ = writeln!(
+            out,
+            "<p>Limits: the guaranteed peak is the exact worst case over every disturbance of \
+             energy ≤ E; the simulated one is on the bump{road}.</p>"
+        );
+        out.push_str("<table><tr><th class=\"l\">limit</th><th class=\"l\">vertex</th><th>guaranteed peak</th><th>bump peak</th><th>road peak</th><th class=\"l\">verdict</th></tr>\n");
+        for i in 0..limits {
+            for v in &r.vertices {
+                let l = &v.limits[i];
+                let verdict = if l.passes(r.energy, r.bump_energy) {
+                    "<span class=\"better\">pass</span>"
+                } else {
+                    "<span class=\"worse\">FAIL</span>"
+                };
+                let or_dash = |p: Option<f64>| p.map_or("–".to_string(), format_value);
+                let _ = writeln!(
+                    out,
+                    "<tr><td class=\"l\">{} ≤ {}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{verdict}</td></tr>",
+                    html_text(&l.name),
+                    format_value(l.limit),
+                    html_text(&v.name),
+                    format_value(l.guaranteed),
+                    or_dash(l.bump_peak),
+                    or_dash(l.road_peak)
+                );
+            }
+        }
+        out.push_str("</table>\n");
+    }
+    let interior = &r.interior;
+    if interior.plants > 0 {
+        let worst = interior
+            .worst_norm
+            .as_ref()
+            .map_or(String::new(), |(n, at)| {
+                format!(
+                    "; largest ‖T<sub>zw</sub>‖<sub>∞</sub> {} at {}",
+                    format_value(*n),
+                    html_text(at)
+                )
+            });
+        let _ = writeln!(
+            out,
+            "<p>Inside the box (checked, not proved): {} plants of the 3<sup>k</sup> grid in every \
+             fault mode{worst}.</p>",
+            interior.plants
+        );
+    }
+    if !summary.worst.is_empty() {
+        out.push_str("<p>The exported controller simulated at every vertex on the scenario: the worst value of each metric, where it occurs, and the passive car at that vertex (also the last two columns of the metrics table).</p>\n");
+        out.push_str("<table class=\"metrics\"><tr><th class=\"l\">metric</th><th class=\"l\">unit</th><th>robust, worst case</th><th class=\"l\">at vertex</th><th>passive there</th><th>change</th></tr>\n");
+        for w in &summary.worst {
+            let change = (w.passive != 0.0).then(|| (w.robust - w.passive) / w.passive);
+            let _ = writeln!(
+                out,
+                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td></tr>",
+                html_text(&w.metric),
+                html_text(&w.unit),
+                format_value(w.robust),
+                html_text(&w.vertex),
+                format_value(w.passive),
+                format_change(change)
+            );
+        }
+        out.push_str("</table>\n");
+    }
     out
 }
 

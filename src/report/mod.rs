@@ -13,5 +13,5 @@ pub mod mathml;
 pub mod plot;
 
 pub use figures::{FIGURE_NAMES, figures};
-pub use html::{DesignSummary, Report, ReportError, html};
+pub use html::{DesignSummary, Report, ReportError, RobustSummary, html};
 pub use plot::{Figure, Panel, PlotError, Scale, Series};

@@ -633,6 +633,26 @@ impl MetricsTable {
         }
     }
 
+    /// The table with two more columns for a design's worst case over several plants (e.g.
+    /// the vertices of a robust design's parameter box): per row, `worst[row]` is (the
+    /// passive car's value at the plant where the design is worst, the design's worst
+    /// value). The passive column's change is against the table's first loop, the worst
+    /// case's against that passive value (the same plant).
+    pub fn with_worst_case(mut self, name: &str, worst: &[(f64, f64)]) -> MetricsTable {
+        let change =
+            |v: f64, reference: f64| (reference != 0.0).then(|| (v - reference) / reference);
+        self.loops.push(format!("passive where {name} is worst"));
+        self.loops.push(format!("{name}, worst case"));
+        for (row, &(passive, design)) in self.rows.iter_mut().zip(worst) {
+            let nominal = row.values.first().copied().unwrap_or(0.0);
+            row.values.push(passive);
+            row.relative_to_passive.push(change(passive, nominal));
+            row.values.push(design);
+            row.relative_to_passive.push(change(design, passive));
+        }
+        self
+    }
+
     /// The row of a metric, by its label.
     pub fn row(&self, metric: &str) -> Option<&MetricRow> {
         self.rows.iter().find(|r| r.metric == metric)

@@ -11,9 +11,12 @@
 //!   modes, limits and frequency weights, and each promise verified.
 //! * [`robust_controller`](mod@robust_controller): that design as a controller of the model
 //!   itself (the weights' filters run inside it), as `generate` exports it.
+//! * [`robust_analysis`](mod@robust_analysis): that controller simulated at every vertex of
+//!   the box, the worst case of each metric (`build`'s table).
 
 pub mod plant;
 pub mod robust;
+pub mod robust_analysis;
 pub mod robust_controller;
 pub mod synthesize;
 
