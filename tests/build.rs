@@ -356,8 +356,17 @@ fn build_reports_the_robust_design_and_its_worst_case_over_the_box() {
             *passive
         ));
     }
+    // The nominal output feedback over the box is reported, as an analysis.
+    let analysis = &robust["output_feedback_analysis"];
+    assert_eq!(
+        analysis["points"].as_array().unwrap().len(),
+        6,
+        "{analysis}"
+    );
+    assert_eq!(analysis["stable_everywhere"], true);
     let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
     assert!(html.contains("<h2 id=\"robust\">Robust design</h2>"));
+    assert!(html.contains("Output feedback over the box (analysis, not a guarantee)"));
     for v in vertices {
         assert!(html.contains(v["name"].as_str().unwrap()));
     }

@@ -780,3 +780,214 @@ fn a_limit_sweep_finds_where_feasibility_breaks() {
     };
     assert!(limit_sweep(&spec, &d, &none, &values).is_err());
 }
+
+/// The solution W of A W + W Aᵀ + B Bᵀ = 0 by the Kronecker form (I ⊗ A + A ⊗ I) vec W =
+/// −vec(B Bᵀ): independent of the library's Lyapunov solver (small systems only).
+fn gramian_by_kronecker(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.nrows();
+    let identity = DMatrix::<f64>::identity(n, n);
+    let op = identity.kronecker(a) + a.kronecker(&identity);
+    let q = b * b.transpose();
+    let rhs = nalgebra::DVector::from_iterator(n * n, q.iter().map(|v| -v));
+    let w = op.lu().solve(&rhs).expect("a stable A");
+    DMatrix::from_column_slice(n, n, w.as_slice())
+}
+
+/// The nominal realizable output feedback over the quarter car's box (an analysis, not a
+/// guarantee): at every vertex and grid point its closed loop, built here from the
+/// re-derived spec and the spec's sensors, is stable exactly when reported, with the
+/// reported ‖T_zw‖∞ (by `hinf_norm` here) and each limit's worst-case peak (a Gramian by
+/// the Kronecker form here).
+#[test]
+fn the_nominal_output_feedback_is_analysed_over_the_box() {
+    use ridegen::synthesis::robust_analysis::{Place, output_feedback_over_box};
+    let text = std::fs::read_to_string(QUARTER).unwrap();
+    let (spec, d) = load(QUARTER, &text);
+    let synthesis = ridegen::synthesis::synthesize(&d, Formulation::Realizable).unwrap();
+    let of = synthesis.output_feedback_controller().unwrap();
+    let robust = robust_design(&spec, &d).unwrap();
+    let analysis = output_feedback_over_box(&spec, &d, &of, robust.energy).unwrap();
+    // Corners 250 and 400 kg, then the middle 325 kg; each nominal and with f at 50 %.
+    let expected: Vec<(f64, bool, Place)> = [250.0, 400.0, 325.0]
+        .iter()
+        .flat_map(|&m| {
+            let place = if m == 325.0 {
+                Place::Interior
+            } else {
+                Place::Vertex
+            };
+            [(m, false, place), (m, true, place)]
+        })
+        .collect();
+    assert_eq!(analysis.points.len(), expected.len());
+    for (point, &(m_s, failed, place)) in analysis.points.iter().zip(&expected) {
+        assert_eq!(point.place, place, "{}", point.name);
+        let failed: Vec<usize> = if failed { vec![0] } else { vec![] };
+        check_output_feedback_point(
+            QUARTER,
+            &with_parameter(&text, "m_s", m_s),
+            &d,
+            point,
+            &of,
+            &failed,
+            0.5,
+            robust.energy,
+        );
+    }
+    assert!(analysis.stable_everywhere());
+}
+
+/// One point of an output feedback's analysis over the box against its closed loop built
+/// here: the spec re-derived from `text`, the robust plant by hand ([`robust_plant`]), the
+/// spec's sensors (the failed actuators' D_yu columns scaled); stability by nalgebra's
+/// eigenvalues, ‖T_zw‖∞ by `hinf_norm`, each limit's worst-case peak by a Gramian from the
+/// Kronecker form.
+#[allow(clippy::too_many_arguments)]
+fn check_output_feedback_point(
+    spec_path: &str,
+    text: &str,
+    nominal: &Derivation,
+    point: &ridegen::synthesis::robust_analysis::OutputFeedbackPoint,
+    of: &Controller,
+    failed: &[usize],
+    effectiveness: f64,
+    energy: f64,
+) {
+    let Controller::OutputFeedback { ac, bc, cc, dc } = of else {
+        panic!("output feedback")
+    };
+    let (_, dv) = load(spec_path, text);
+    let plant = robust_plant(&dv, failed, effectiveness);
+    let m = &dv.state_space.measured;
+    let road = plant.ndisturbances();
+    let mut d22 = m.d_u.clone();
+    for &a in failed {
+        d22.column_mut(a).scale_mut(effectiveness);
+    }
+    let (c2, d21) = (m.c.clone(), m.d_w.columns(0, road).into_owned());
+    // u = Cc xc + Dc (C₂ x + D₂₁ w + D₂₂ u), solved for u.
+    let nu = plant.ncontrols();
+    let r = (DMatrix::identity(nu, nu) - dc * &d22)
+        .try_inverse()
+        .unwrap();
+    let (ux, uc, uw) = (&r * dc * &c2, &r * cc, &r * dc * &d21);
+    let yx = &c2 + &d22 * &ux;
+    let a_cl = nalgebra::stack![plant.a() + plant.b2() * &ux, plant.b2() * &uc;
+        bc * &yx, ac + bc * &d22 * &uc];
+    let b_cl = nalgebra::stack![plant.b1() + plant.b2() * &uw; bc * (&d21 + &d22 * &uw)];
+    let c_cl = nalgebra::stack![plant.c1() + plant.d12() * &ux, plant.d12() * &uc];
+    let d_cl = plant.d11() + plant.d12() * &uw;
+    let max_real = a_cl
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(point.stable, max_real < 0.0, "{}", point.name);
+    // Eigenvalues of the same matrix by two routes: to 1e-6 of the matrix's scale.
+    assert!(
+        (point.max_real - max_real).abs() <= 1e-6 * a_cl.amax(),
+        "{}: {} against {max_real}",
+        point.name,
+        point.max_real
+    );
+    let cl = ridegen::control::StateSpace::new(a_cl.clone(), b_cl.clone(), c_cl, d_cl).unwrap();
+    let norm = hinf_norm(&cl).unwrap().value;
+    let reported = point.norm.unwrap();
+    assert!(
+        (norm - reported).abs() <= 1e-6 * norm,
+        "{}: {norm} here, {reported} reported",
+        point.name
+    );
+    let (_, peaks) = ridegen::synthesis::robust::robust_plant_at(nominal, &dv, failed).unwrap();
+    if peaks.is_empty() {
+        return;
+    }
+    let w = gramian_by_kronecker(&a_cl, &b_cl);
+    for (p, got) in peaks.iter().zip(&point.peaks) {
+        let row = nalgebra::stack![&p.c + &p.d * &ux, &p.d * &uc];
+        let peak = (energy * (&row * &w * row.transpose())[(0, 0)]).sqrt();
+        let got = got.unwrap();
+        // Two Lyapunov solutions of the same stable system: to 1e-6 relative (the Kronecker
+        // solve's condition here is about 10⁷, so its error is near ε·10⁷ ≈ 1e-9).
+        assert!(
+            (peak - got).abs() <= 1e-6 * peak,
+            "{}, {}: {peak} here, {got} reported",
+            point.name,
+            p.name
+        );
+    }
+}
+
+/// A copy of the 8-DOF car with a load box (m_s 1260 … 1750 kg, no fault, no limit): the
+/// exported robust controller is its gain, its worst case over the box on the bump is the
+/// worst of the corners simulated here, and the nominal output feedback's analysis over the
+/// box is the closed loops built here.
+#[test]
+fn the_8dof_cars_robust_design_over_its_box_in_time_and_for_output_feedback() {
+    use ridegen::synthesis::robust_analysis::{
+        output_feedback_over_box, vertex_models, worst_case_metrics,
+    };
+    let text = std::fs::read_to_string(SPEC).unwrap();
+    let text = format!(
+        "{text}\n[synthesis.robust]\nenergy_from = \"bump\"\n\n[synthesis.robust.parameters]\n\
+         m_s = [1260, 1750]\n"
+    );
+    let (spec, d) = load(SPEC, &text);
+    let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
+    let controller = ridegen::synthesis::robust_controller(&d, &result.design).unwrap();
+    assert_eq!(
+        controller,
+        Controller::StateFeedback {
+            k: result.design.k.clone()
+        }
+    );
+    let settings = ScenarioSettings::from_spec(&spec, &d.model).unwrap();
+    let vertices = vertex_models(&spec, &d, &result).unwrap();
+    let (worst, _) = worst_case_metrics(&vertices, &controller, &settings).unwrap();
+    let mut expected: Vec<(f64, String, f64)> = Vec::new();
+    for m_s in [1260.0, 1750.0] {
+        let (spec_v, dv) = load(SPEC, &with_parameter(&text, "m_s", m_s));
+        let settings = ScenarioSettings::from_spec(&spec_v, &dv.model).unwrap();
+        let sim = ridegen::sim::run(&dv, &settings, &[("r".into(), controller.clone())]).unwrap();
+        let loops = ridegen::sim::metrics::evaluate(&dv, &sim).unwrap();
+        for (i, (p, r)) in loops[0].metrics.iter().zip(&loops[1].metrics).enumerate() {
+            let name = format!("m_s = {m_s}");
+            match expected.get_mut(i) {
+                Some(e) if r.value > e.0 => *e = (r.value, name, p.value),
+                Some(_) => {}
+                None => expected.push((r.value, name, p.value)),
+            }
+        }
+    }
+    assert_eq!(worst.len(), expected.len());
+    for (w, (value, vertex, passive)) in worst.iter().zip(&expected) {
+        // The same simulation of the same matrices: equal to rounding.
+        assert!(
+            (w.robust - value).abs() <= 1e-9 * value.abs(),
+            "{}",
+            w.metric
+        );
+        assert!(
+            (w.passive - passive).abs() <= 1e-9 * passive.abs(),
+            "{}",
+            w.metric
+        );
+        assert_eq!(&w.vertex, vertex, "{}", w.metric);
+    }
+    let synthesis = ridegen::synthesis::synthesize(&d, Formulation::Realizable).unwrap();
+    let of = synthesis.output_feedback_controller().unwrap();
+    let analysis = output_feedback_over_box(&spec, &d, &of, result.energy).unwrap();
+    assert_eq!(analysis.points.len(), 3);
+    for (point, m_s) in analysis.points.iter().zip([1260.0, 1750.0, 1505.0]) {
+        check_output_feedback_point(
+            SPEC,
+            &with_parameter(&text, "m_s", m_s),
+            &d,
+            point,
+            &of,
+            &[],
+            0.0,
+            result.energy,
+        );
+    }
+}

@@ -391,6 +391,9 @@ fn run_stages_beside(
             args,
             loaded,
             derivation,
+            realizable
+                .as_ref()
+                .and_then(|r| r.output_feedback_controller()),
             outputs,
             &mut designs,
             &mut loops,
@@ -405,7 +408,7 @@ fn run_stages_beside(
     let mut table = MetricsTable::new(&loop_metrics);
     let mut document = metrics_json(derivation, &simulation, &table, &loop_metrics);
     let mut robust_summary = None;
-    if let Some((result, controller)) = &robust {
+    if let Some((result, controller, analysis)) = &robust {
         let vertices = robust_analysis::vertex_models(loaded, derivation, result)
             .map_err(|e| super::robust_failure(&args.spec, derivation, &e))?;
         let (worst, _) = robust_analysis::worst_case_metrics(&vertices, controller, &settings)
@@ -423,6 +426,7 @@ fn run_stages_beside(
             result: result.clone(),
             order: controller.order(),
             worst,
+            output_feedback: analysis.clone(),
         });
     }
     outputs.json("metrics.json", &document)?;
@@ -439,7 +443,7 @@ fn run_stages_beside(
     let controllers = codegen::Controllers {
         state_feedback: state_feedback.as_ref(),
         output_feedback: output_feedback.as_ref(),
-        robust: robust.as_ref().map(|(_, c)| c),
+        robust: robust.as_ref().map(|(_, c, _)| c),
     };
     let mut options = codegen::Options::new(path_text(&args.spec), path_text(&code_dir));
     options.sample_time = Some(args.sample_time);
@@ -482,17 +486,40 @@ fn robust_stage(
     args: &BuildArgs,
     loaded: &spec::Spec,
     derivation: &Derivation,
+    output_feedback: Option<Controller>,
     outputs: &mut Outputs<'_>,
     designs: &mut Vec<DesignSummary>,
     loops: &mut Vec<(String, Controller)>,
-) -> Result<(RobustResult, Controller), CliError> {
+) -> Result<RobustStage, CliError> {
     let failed =
         |e: &crate::synthesis::RobustError| super::robust_failure(&args.spec, derivation, e);
     let result = crate::synthesis::robust_design(loaded, derivation).map_err(|e| failed(&e))?;
-    outputs.json(
-        "synth_robust.json",
-        &synth::robust_json(&Ok(result.clone())),
-    )?;
+    let mut document = synth::robust_json(&Ok(result.clone()));
+    // The nominal output feedback over the box: a finding, never an error of the build.
+    let analysis = output_feedback.map(|of| {
+        robust_analysis::output_feedback_over_box(loaded, derivation, &of, result.energy)
+    });
+    if let Some(analysis) = &analysis {
+        document["output_feedback_analysis"] = synth::robust_output_feedback_json(analysis);
+        match analysis {
+            Ok(a) => print_err(&format!(
+                "      output feedback over the box (analysis): {} plants, {}{}",
+                a.points.len(),
+                if a.stable_everywhere() {
+                    "stable at every one"
+                } else {
+                    "UNSTABLE at some"
+                },
+                a.worst_norm().map_or(String::new(), |(n, at)| format!(
+                    ", largest ‖T_zw‖∞ {n:.4e} at {at}"
+                ))
+            )),
+            Err(e) => print_err(&format!(
+                "      output feedback over the box: analysis failed: {e}"
+            )),
+        }
+    }
+    outputs.json("synth_robust.json", &document)?;
     let controller =
         crate::synthesis::robust_controller(derivation, &result.design).map_err(|e| failed(&e))?;
     let largest = result
@@ -552,5 +579,12 @@ fn robust_stage(
     );
     designs.push(summary);
     loops.push((ROBUST.to_string(), controller.clone()));
-    Ok((result, controller))
+    Ok((result, controller, analysis.and_then(Result::ok)))
 }
+
+/// The robust design, its exported controller and the nominal output feedback's analysis.
+type RobustStage = (
+    RobustResult,
+    Controller,
+    Option<robust_analysis::OutputFeedbackAnalysis>,
+);

@@ -427,9 +427,24 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             let robust = (formulation == Formulation::Realizable
                 && derivation.synthesis.robust.is_some())
             .then(|| crate::synthesis::robust_design(&loaded, &derivation));
+            // The nominal output feedback analysed over the robust design's box.
+            let analysis = match (&robust, result.output_feedback_controller()) {
+                (Some(Ok(r)), Some(of)) => {
+                    Some(crate::synthesis::robust_analysis::output_feedback_over_box(
+                        &loaded,
+                        &derivation,
+                        &of,
+                        r.energy,
+                    ))
+                }
+                _ => None,
+            };
             let mut text = synth::synthesis_text(&model, &result);
             if let Some(robust) = &robust {
                 text.push_str(&synth::robust_text(robust));
+            }
+            if let Some(analysis) = &analysis {
+                text.push_str(&synth::robust_output_feedback_text(analysis));
             }
             print_out(&text)?;
             if let Some(path) = json {
@@ -437,6 +452,10 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     synth::synthesis_json(&model, derivation.declared_point_name(), &result);
                 if let Some(robust) = &robust {
                     document["robust"] = synth::robust_json(robust);
+                }
+                if let Some(analysis) = &analysis {
+                    document["robust_output_feedback"] =
+                        synth::robust_output_feedback_json(analysis);
                 }
                 output::write_json(&path, &document)?;
             }

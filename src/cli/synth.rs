@@ -782,3 +782,91 @@ mod limit_sweep_tests {
         }
     }
 }
+
+/// The nominal output feedback analysed over the robust design's box, for `synth`'s text
+/// (an analysis, not a guarantee).
+pub fn robust_output_feedback_text(
+    analysis: &Result<crate::synthesis::robust_analysis::OutputFeedbackAnalysis, RobustError>,
+) -> String {
+    let mut out = String::new();
+    let a = match analysis {
+        Err(e) => {
+            let _ = writeln!(out, "\noutput feedback over the box: analysis failed: {e}");
+            return out;
+        }
+        Ok(a) => a,
+    };
+    let _ = writeln!(
+        out,
+        "\noutput feedback over the box (ANALYSIS, not a guarantee: the realizable output \
+         feedback, designed for the nominal plant, at every vertex and on the 3^k grid)"
+    );
+    let _ = writeln!(
+        out,
+        "  {:<44} {:>9} {:>12} {:>12}{}",
+        "plant",
+        "place",
+        "‖T_zw‖∞",
+        "max Re λ",
+        a.limits
+            .iter()
+            .map(|(n, l)| format!("  {n} ≤ {l}"))
+            .collect::<String>()
+    );
+    for p in &a.points {
+        let place = match p.place {
+            crate::synthesis::robust_analysis::Place::Vertex => "vertex",
+            crate::synthesis::robust_analysis::Place::Interior => "inside",
+        };
+        let norm = p
+            .norm
+            .map_or("UNSTABLE".to_string(), |n| format!("{n:.4e}"));
+        let peaks: String = p
+            .peaks
+            .iter()
+            .zip(&a.limits)
+            .map(|(peak, (_, limit))| match peak {
+                Some(v) => format!("  {v:.4e} {}", if v <= limit { "pass" } else { "over" }),
+                None => "  –".to_string(),
+            })
+            .collect();
+        let _ = writeln!(
+            out,
+            "  {:<44} {:>9} {:>12} {:>12.4e}{peaks}",
+            p.name, place, norm, p.max_real
+        );
+    }
+    let _ = writeln!(
+        out,
+        "  {}",
+        if a.stable_everywhere() {
+            "stable at every point analysed"
+        } else {
+            "UNSTABLE somewhere in the box (a finding, not an error: no promise was made)"
+        }
+    );
+    out
+}
+
+/// The same as JSON (`synth --json`'s `"robust_output_feedback"`).
+pub fn robust_output_feedback_json(
+    analysis: &Result<crate::synthesis::robust_analysis::OutputFeedbackAnalysis, RobustError>,
+) -> Value {
+    match analysis {
+        Err(e) => json!({ "error": e.to_string() }),
+        Ok(a) => json!({
+            "kind": "analysis of the nominal output feedback, not a guarantee",
+            "energy": number(a.energy),
+            "limits": a.limits.iter().map(|(n, l)| json!({ "name": n, "limit": number(*l) })).collect::<Vec<_>>(),
+            "stable_everywhere": a.stable_everywhere(),
+            "points": a.points.iter().map(|p| json!({
+                "name": p.name,
+                "place": p.place,
+                "stable": p.stable,
+                "max_real_eig": number(p.max_real),
+                "hinf": p.norm.map_or(Value::Null, number),
+                "worst_case_peaks": p.peaks.iter().map(|v| v.map_or(Value::Null, number)).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+        }),
+    }
+}

@@ -16,7 +16,7 @@ use crate::expr::Latex;
 use crate::mechanics::{Derivation, Verdict};
 use crate::sim::metrics::{MetricsTable, format_change, format_value};
 use crate::synthesis::RobustResult;
-use crate::synthesis::robust_analysis::WorstCase;
+use crate::synthesis::robust_analysis::{OutputFeedbackAnalysis, Place, WorstCase};
 use nalgebra::DMatrix;
 use std::fmt::Write;
 
@@ -119,6 +119,8 @@ pub struct RobustSummary {
     pub order: usize,
     /// Per metric, the worst value over the vertices, where, and the passive car there.
     pub worst: Vec<WorstCase>,
+    /// The nominal realizable output feedback analysed over the box, if there is one.
+    pub output_feedback: Option<OutputFeedbackAnalysis>,
 }
 
 const STYLE: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1100px;\
@@ -438,6 +440,9 @@ fn robust_html(summary: &RobustSummary) -> String {
             interior.plants
         );
     }
+    if let Some(a) = &summary.output_feedback {
+        out.push_str(&output_feedback_html(a));
+    }
     if !summary.worst.is_empty() {
         out.push_str("<p>The exported controller simulated at every vertex on the scenario: the worst value of each metric, where it occurs, and the passive car at that vertex (also the last two columns of the metrics table).</p>\n");
         out.push_str("<table class=\"metrics\"><tr><th class=\"l\">metric</th><th class=\"l\">unit</th><th>robust, worst case</th><th class=\"l\">at vertex</th><th>passive there</th><th>change</th></tr>\n");
@@ -456,6 +461,54 @@ fn robust_html(summary: &RobustSummary) -> String {
         }
         out.push_str("</table>\n");
     }
+    out
+}
+
+/// The nominal output feedback over the box: an analysis, labelled as such.
+fn output_feedback_html(a: &OutputFeedbackAnalysis) -> String {
+    let mut out = String::from(
+        "<h3>Output feedback over the box (analysis, not a guarantee)</h3>\n<p>The realizable \
+         output feedback was designed for the nominal plant only. Here it is analysed at every \
+         vertex and on the 3<sup>k</sup> grid of the box: closed-loop stability, \
+         ‖T<sub>zw</sub>‖<sub>∞</sub> on the robust design's outputs, and each limit's \
+         worst-case peak for the same energy bound. Nothing is promised, and nothing holds \
+         between the points.</p>\n<table><tr><th class=\"l\">plant</th><th class=\"l\">place</th><th>max Re λ</th><th>‖T<sub>zw</sub>‖<sub>∞</sub></th>",
+    );
+    for (name, limit) in &a.limits {
+        let _ = write!(
+            out,
+            "<th>{} ≤ {}</th>",
+            html_text(name),
+            format_value(*limit)
+        );
+    }
+    out.push_str("</tr>\n");
+    for p in &a.points {
+        let place = match p.place {
+            Place::Vertex => "vertex",
+            Place::Interior => "inside",
+        };
+        let norm = p.norm.map_or(
+            "<span class=\"worse\">unstable</span>".to_string(),
+            format_value,
+        );
+        let _ = write!(
+            out,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{place}</td><td>{}</td><td>{norm}</td>",
+            html_text(&p.name),
+            format_value(p.max_real)
+        );
+        for (peak, (_, limit)) in p.peaks.iter().zip(&a.limits) {
+            let cell = match peak {
+                Some(v) if v <= limit => format!("{} (within)", format_value(*v)),
+                Some(v) => format!("<span class=\"worse\">{} (over)</span>", format_value(*v)),
+                None => "–".to_string(),
+            };
+            let _ = write!(out, "<td>{cell}</td>");
+        }
+        out.push_str("</tr>\n");
+    }
+    out.push_str("</table>\n");
     out
 }
 

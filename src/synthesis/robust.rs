@@ -636,7 +636,7 @@ fn balanced_wk() -> Result<StateSpace, RobustError> {
 }
 
 /// The name of a vertex: its parameter values and failed actuators.
-fn vertex_name(
+pub fn vertex_name(
     values: &[(String, f64)],
     failed: &[usize],
     controls: &[String],
@@ -747,6 +747,18 @@ fn simulated_peaks(
 /// (the model's states, then the weights' filters', as in [`RobustResult::states`]): the
 /// plant the exported controller runs its filters from ([`super::robust_controller`]).
 pub fn nominal_robust_plant(nominal: &Derivation) -> Result<GeneralizedPlant, RobustError> {
+    Ok(robust_plant_at(nominal, nominal, &[])?.0)
+}
+
+/// The robust design's plant (with the weights' filters) and its limits for the derivation
+/// `d` (the spec re-derived somewhere in the box) with the actuators `failed` (indices of
+/// controls), built with `nominal`'s `[synthesis.robust]` settings as the design builds its
+/// vertices.
+pub fn robust_plant_at(
+    nominal: &Derivation,
+    d: &Derivation,
+    failed: &[usize],
+) -> Result<(GeneralizedPlant, Vec<PeakLimit>), RobustError> {
     let robust = nominal
         .synthesis
         .robust
@@ -757,7 +769,22 @@ pub fn nominal_robust_plant(nominal: &Derivation) -> Result<GeneralizedPlant, Ro
         .output_weights
         .extend(robust.output_weights.iter().map(|(k, v)| (k.clone(), *v)));
     let recipe = Recipe { settings, robust };
-    Ok(recipe.vertex(nominal, &[])?.plant)
+    let built = recipe.vertex(d, failed)?;
+    Ok((built.plant, built.peaks))
+}
+
+/// The points of the 3^k grid of the box (each parameter at min, middle and max) that are
+/// not corners, as the design's check inside the box takes them.
+pub fn interior_points(box_: &[(String, f64, f64)]) -> Vec<Vec<(String, f64)>> {
+    grid(box_, &[0.0, 0.5, 1.0])
+        .into_iter()
+        .filter(|values| {
+            !values
+                .iter()
+                .zip(box_)
+                .all(|((_, v), (_, min, max))| v == min || v == max)
+        })
+        .collect()
 }
 
 /// Designs, verifies and reports the robust state feedback of the spec's `[synthesis.robust]`

@@ -144,3 +144,252 @@ pub fn worst_case_metrics(
     }
     Ok((worst, per_vertex))
 }
+
+/// Where an analysed plant lies in the box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Place {
+    /// A corner of the box (in a fault mode).
+    Vertex,
+    /// A point of the 3^k grid that is not a corner.
+    Interior,
+}
+
+/// The nominal output feedback at one plant of the box.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OutputFeedbackPoint {
+    /// The plant's name (parameter values, failed actuators).
+    pub name: String,
+    /// A corner or a grid point.
+    pub place: Place,
+    /// Largest Re λ of the closed loop (certified).
+    pub max_real: f64,
+    /// Whether the closed loop is stable (max Re λ < 0).
+    pub stable: bool,
+    /// ‖T_zw‖∞ of the closed loop (w the road, z the robust design's weighted outputs);
+    /// `None` when unstable.
+    pub norm: Option<f64>,
+    /// Each limit's exact worst-case peak over disturbances of energy ≤ E, in spec order;
+    /// `None` when unstable or when the road reaches the signal directly through the
+    /// controller's feedthrough (no finite peak).
+    pub peaks: Vec<Option<f64>>,
+}
+
+/// The nominal realizable output feedback analysed over the robust design's box: at every
+/// vertex (corner × fault mode) and on the 3^k grid. An analysis, not a guarantee: the
+/// controller was designed for the nominal plant only, and nothing holds between the points.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OutputFeedbackAnalysis {
+    /// The limits' names and values, in spec order.
+    pub limits: Vec<(String, f64)>,
+    /// The energy bound E the peaks are for.
+    pub energy: f64,
+    /// Every plant analysed: the vertices in the design's order, then the interior points.
+    pub points: Vec<OutputFeedbackPoint>,
+}
+
+impl OutputFeedbackAnalysis {
+    /// Whether the closed loop is stable at every point analysed.
+    pub fn stable_everywhere(&self) -> bool {
+        self.points.iter().all(|p| p.stable)
+    }
+
+    /// The largest norm over the stable points, and where.
+    pub fn worst_norm(&self) -> Option<(f64, &str)> {
+        self.points
+            .iter()
+            .filter_map(|p| p.norm.map(|n| (n, p.name.as_str())))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+    }
+}
+
+/// Analyses the output feedback `controller` (ẋc = Ac xc + Bc y, u = Cc xc + Dc y, the
+/// model's measured outputs) on the robust design's plants (module docs of
+/// [`super::robust`]): at each point its closed loop with the plant's measurements
+/// y = C_y x + D_yu u + D_yd w (the failed actuators' D_yu columns scaled; an actuator with a
+/// bandwidth measured through its force state; the weights' filters unmeasured), certified
+/// stability, ‖T_zw‖∞ by [`hinf_norm`](crate::control::hinf_norm::hinf_norm), and each
+/// limit's worst-case peak for the design's energy bound `energy`.
+pub fn output_feedback_over_box(
+    spec: &Spec,
+    nominal: &Derivation,
+    controller: &Controller,
+    energy: f64,
+) -> Result<OutputFeedbackAnalysis, RobustError> {
+    use super::robust::{interior_points, robust_plant_at, vertex_name};
+    let Controller::OutputFeedback { ac, bc, cc, dc } = controller else {
+        return Err(RobustError::Setting {
+            setting: crate::spec::synthesis::Setting::Robust,
+            message: "the analysis over the box is of an output feedback; expected one".into(),
+        });
+    };
+    let robust = nominal
+        .synthesis
+        .robust
+        .as_ref()
+        .ok_or(RobustError::NotDeclared)?;
+    let controls = &nominal.state_space.control_names;
+    let faults = robust.faults.as_ref();
+    let may_fail: Vec<usize> = faults.map_or_else(Vec::new, |f| {
+        f.may_fail
+            .iter()
+            .filter_map(|n| controls.iter().position(|c| c == n))
+            .collect()
+    });
+    let modes = fault_modes(&may_fail, faults.map_or(0, |f| f.at_once));
+    let effectiveness = faults.map_or(0.0, |f| f.effectiveness);
+    let mut places: Vec<(Vec<(String, f64)>, Place)> = corners(&robust.parameters)
+        .into_iter()
+        .map(|v| (v, Place::Vertex))
+        .collect();
+    places.extend(
+        interior_points(&robust.parameters)
+            .into_iter()
+            .map(|v| (v, Place::Interior)),
+    );
+    let mut points = Vec::new();
+    let mut limits = Vec::new();
+    for (values, place) in places {
+        let d = if values.is_empty() {
+            nominal.clone()
+        } else {
+            derive_with_parameters(spec, nominal, &values).map_err(|source| RobustError::Model {
+                at: values
+                    .iter()
+                    .map(|(n, v)| format!("{n} = {v}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                source,
+            })?
+        };
+        for mode in &modes {
+            let (plant, peaks) = robust_plant_at(nominal, &d, mode)?;
+            if limits.is_empty() {
+                limits = peaks.iter().map(|p| (p.name.clone(), p.limit)).collect();
+            }
+            let name = vertex_name(&values, mode, controls, effectiveness);
+            points.push(analyse_point(
+                &d,
+                &plant,
+                &peaks,
+                mode,
+                effectiveness,
+                nominal,
+                (ac, bc, cc, dc),
+                energy,
+                name,
+                place,
+            )?);
+        }
+    }
+    Ok(OutputFeedbackAnalysis {
+        limits,
+        energy,
+        points,
+    })
+}
+
+/// One point of [`output_feedback_over_box`].
+#[allow(clippy::too_many_arguments)]
+fn analyse_point(
+    d: &Derivation,
+    plant: &crate::control::GeneralizedPlant,
+    peaks: &[crate::control::robust::PeakLimit],
+    failed: &[usize],
+    effectiveness: f64,
+    nominal: &Derivation,
+    (ac, bc, cc, dc): (
+        &nalgebra::DMatrix<f64>,
+        &nalgebra::DMatrix<f64>,
+        &nalgebra::DMatrix<f64>,
+        &nalgebra::DMatrix<f64>,
+    ),
+    energy: f64,
+    name: String,
+    place: Place,
+) -> Result<OutputFeedbackPoint, RobustError> {
+    use nalgebra::DMatrix;
+    let measured = &d.state_space.measured;
+    let (n, total, nu) = (d.state_space.a.nrows(), plant.nstates(), plant.ncontrols());
+    let ny = measured.c.nrows();
+    let road = plant.ndisturbances();
+    let mut d_yu = measured.d_u.clone();
+    for &a in failed {
+        d_yu.column_mut(a).scale_mut(effectiveness);
+    }
+    let mut c2 = DMatrix::zeros(ny, total);
+    c2.columns_mut(0, n).copy_from(&measured.c);
+    // An actuator with a bandwidth is its force state: the sensors see the force, not the
+    // command (the last states, in `actuator_bandwidth` order, as the design appends them).
+    if let Some(robust) = &nominal.synthesis.robust {
+        let first = total - robust.actuator_bandwidth.len();
+        for (i, control) in robust.actuator_bandwidth.keys().enumerate() {
+            let j = nominal
+                .state_space
+                .control_names
+                .iter()
+                .position(|c| c == control)
+                .expect("validated: a control");
+            c2.column_mut(first + i).copy_from(&d_yu.column(j));
+            d_yu.column_mut(j).fill(0.0);
+        }
+    }
+    let d21 = measured
+        .d_w
+        .columns(0, road.min(measured.d_w.ncols()))
+        .into_owned();
+    let d21 = if d21.ncols() == road {
+        d21
+    } else {
+        let mut padded = DMatrix::zeros(ny, road);
+        padded.columns_mut(0, d21.ncols()).copy_from(&d21);
+        padded
+    };
+    let of_plant = crate::control::OutputFeedbackPlant::new(
+        plant.clone(),
+        c2.clone(),
+        d21.clone(),
+        d_yu.clone(),
+    )?;
+    let cl = of_plant.closed_loop(ac, bc, cc, dc)?;
+    let max_real =
+        crate::control::design::certified_max_real(cl.a()).map_err(RobustError::Design)?;
+    let stable = max_real < 0.0;
+    if !stable {
+        return Ok(OutputFeedbackPoint {
+            name,
+            place,
+            max_real,
+            stable,
+            norm: None,
+            peaks: vec![None; peaks.len()],
+        });
+    }
+    let norm = crate::control::hinf_norm::hinf_norm(&cl)?.value;
+    // u = ux x + uc xc + uw w, from the loop u = Cc xc + Dc (C₂ x + D₂₁ w + D₂₂ u).
+    let r = (DMatrix::identity(nu, nu) - dc * &d_yu)
+        .try_inverse()
+        .ok_or(crate::control::SystemError::IllPosedLoop)?;
+    let (ux, uc, uw) = (&r * dc * &c2, &r * cc, &r * dc * &d21);
+    let mut values = Vec::with_capacity(peaks.len());
+    for p in peaks {
+        let direct = &p.d * &uw;
+        if direct.amax() != 0.0 {
+            values.push(None);
+            continue;
+        }
+        let row = nalgebra::stack![&p.c + &p.d * &ux, &p.d * &uc];
+        values.push(Some(
+            crate::control::robust::worst_case_peak(cl.a(), cl.b(), &row, energy)
+                .map_err(RobustError::Design)?,
+        ));
+    }
+    Ok(OutputFeedbackPoint {
+        name,
+        place,
+        max_real,
+        stable,
+        norm: Some(norm),
+        peaks: values,
+    })
+}
