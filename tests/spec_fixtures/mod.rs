@@ -40,13 +40,19 @@ pub fn quarter_car_without_synthesis() -> String {
 /// `specs/quarter_car.toml` with every free-text field (the model's description, and the unit
 /// and description of every parameter, coordinate, input and output) replaced by `texts` in
 /// turn. Its `[[metrics]]` and road declarations are dropped: they need the units it declares
-/// (W_k of a coordinate in m, road heights in m), which become these texts.
+/// (W_k of a coordinate in m, road heights in m), which become these texts; so is its
+/// `[synthesis.robust]`, whose energy bound is the bump's (on those road inputs).
 pub fn quarter_car_with_texts<S: AsRef<str>>(texts: &[S]) -> String {
     let mut table: toml::Table = std::fs::read_to_string("specs/quarter_car.toml")
         .unwrap()
         .parse()
         .unwrap();
     table.remove("metrics");
+    // Its robust design takes its energy bound from the bump, which needs the road
+    // declarations removed below; hostile text is not about the robust design.
+    if let Some(synthesis) = table.get_mut("synthesis").and_then(|s| s.as_table_mut()) {
+        synthesis.remove("robust");
+    }
     let mut next = {
         let mut i = 0;
         move || {

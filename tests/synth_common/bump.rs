@@ -124,6 +124,14 @@ pub fn simulate(
                 .copy_from(&(bc * yw));
             (mm, nn, uu, vv)
         }
+        Some(Controller::DynamicStateFeedback { ac, bc, cc, dc }) => {
+            // ξ = [x; xc]: u = Dc x + Cc xc, ẋc = Bc x + Ac xc.
+            let (nk, nw) = (ac.nrows(), ss.e.ncols());
+            let uu = nalgebra::stack![dc, cc];
+            let mm = nalgebra::stack![&ss.a + &ss.b * dc, &ss.b * cc; bc, ac];
+            let nn = nalgebra::stack![&ss.e; DMatrix::zeros(nk, nw)];
+            (mm, nn, uu, DMatrix::zeros(nu, nw))
+        }
     };
     let (phi, gamma) = zoh(&m, &nmat, dt);
     let k = m.nrows();
