@@ -842,7 +842,8 @@ fn the_nominal_output_feedback_is_analysed_over_the_box() {
 /// spec's sensors (the failed actuators' D_yu columns scaled); stability by nalgebra's
 /// eigenvalues, ‖T_zw‖∞ by `hinf_norm`, each limit's worst-case peak by a Gramian from the
 /// Kronecker form.
-#[allow(clippy::too_many_arguments)]
+// nalgebra's `stack!` binds its blocks with `let ref`, which clippy flags outside the crate.
+#[allow(clippy::too_many_arguments, clippy::toplevel_ref_arg)]
 fn check_output_feedback_point(
     spec_path: &str,
     text: &str,
@@ -872,10 +873,13 @@ fn check_output_feedback_point(
         .unwrap();
     let (ux, uc, uw) = (&r * dc * &c2, &r * cc, &r * dc * &d21);
     let yx = &c2 + &d22 * &ux;
-    let a_cl = nalgebra::stack![plant.a() + plant.b2() * &ux, plant.b2() * &uc;
-        bc * &yx, ac + bc * &d22 * &uc];
-    let b_cl = nalgebra::stack![plant.b1() + plant.b2() * &uw; bc * (&d21 + &d22 * &uw)];
-    let c_cl = nalgebra::stack![plant.c1() + plant.d12() * &ux, plant.d12() * &uc];
+    let (a11, a12) = (plant.a() + plant.b2() * &ux, plant.b2() * &uc);
+    let (a21, a22) = (bc * &yx, ac + bc * &d22 * &uc);
+    let a_cl = nalgebra::stack![a11, a12; a21, a22];
+    let (b1, b2) = (plant.b1() + plant.b2() * &uw, bc * (&d21 + &d22 * &uw));
+    let b_cl = nalgebra::stack![b1; b2];
+    let (c1, c2_) = (plant.c1() + plant.d12() * &ux, plant.d12() * &uc);
+    let c_cl = nalgebra::stack![c1, c2_];
     let d_cl = plant.d11() + plant.d12() * &uw;
     let max_real = a_cl
         .complex_eigenvalues()
@@ -904,7 +908,8 @@ fn check_output_feedback_point(
     }
     let w = gramian_by_kronecker(&a_cl, &b_cl);
     for (p, got) in peaks.iter().zip(&point.peaks) {
-        let row = nalgebra::stack![&p.c + &p.d * &ux, &p.d * &uc];
+        let (on_x, on_xc) = (&p.c + &p.d * &ux, &p.d * &uc);
+        let row = nalgebra::stack![on_x, on_xc];
         let peak = (energy * (&row * &w * row.transpose())[(0, 0)]).sqrt();
         let got = got.unwrap();
         // Two Lyapunov solutions of the same stable system: to 1e-6 relative (the Kronecker

@@ -102,13 +102,16 @@ pub struct WorstCase {
     pub passive: f64,
 }
 
+/// A vertex's name and its loops' metrics (passive, robust).
+pub type VertexMetrics = (String, Vec<LoopMetrics>);
+
 /// The robust closed loop's metrics at every vertex, worst per metric (module docs); the
 /// loops' metrics per vertex (passive, robust) are returned too.
 pub fn worst_case_metrics(
     vertices: &[VertexModel],
     controller: &Controller,
     settings: &ScenarioSettings,
-) -> Result<(Vec<WorstCase>, Vec<(String, Vec<LoopMetrics>)>), RobustError> {
+) -> Result<(Vec<WorstCase>, Vec<VertexMetrics>), RobustError> {
     let mut per_vertex = Vec::with_capacity(vertices.len());
     for v in vertices {
         let loops = [("robust state feedback".to_string(), controller.clone())];

@@ -66,8 +66,8 @@ pub fn robust_controller(
     let a_cm = plant.a().view((n, 0), (nc, n));
     let a_cc = plant.a().view((n, n), (nc, nc));
     let b2_c = plant.b2().rows(n, nc);
-    let ac = a_cc + &b2_c * k_c;
-    let bc = a_cm + &b2_c * k_x;
+    let ac = a_cc + b2_c * k_c;
+    let bc = a_cm + b2_c * k_x;
     let mut cc = k_c.into_owned();
     let mut dc = k_x.into_owned();
     // The actuator states are the last ones, one per `actuator_bandwidth` entry in its order

@@ -67,6 +67,8 @@ fn zoh(m: &DMatrix<f64>, n: &DMatrix<f64>, dt: f64) -> (DMatrix<f64>, DMatrix<f6
 
 /// Simulates the closed loop of the derivation's model (no sensor noise) with `controller`
 /// (or the passive car for `None`) over `t_end` seconds, step `dt`.
+// nalgebra's `stack!` binds its blocks with `let ref`, which clippy flags outside the crate.
+#[allow(clippy::toplevel_ref_arg)]
 pub fn simulate(
     d: &Derivation,
     controller: Option<&Controller>,
