@@ -83,7 +83,7 @@ fn committed_design_matches_a_fresh_synthesis(spec: &str) {
     );
     if derivation.synthesis.robust.is_some() {
         let result = robust_design(&loaded, &derivation).unwrap_or_else(|e| panic!("{e}"));
-        let controller = robust_controller(&derivation, &result.design).unwrap();
+        let controller = robust_controller(&derivation, &result).unwrap();
         fresh = fresh.with_robust(Ok((&result, &controller)));
     }
     let close = |a: f64, b: f64, what: &str| {

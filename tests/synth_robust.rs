@@ -902,7 +902,8 @@ fn check_output_feedback_point(
         "{}: {norm} here, {reported} reported",
         point.name
     );
-    let (_, peaks) = ridegen::synthesis::robust::robust_plant_at(nominal, &dv, failed).unwrap();
+    let (_, peaks) =
+        ridegen::synthesis::robust::robust_plant_at(nominal, &dv, failed, None).unwrap();
     if peaks.is_empty() {
         return;
     }
@@ -939,7 +940,7 @@ fn the_8dof_cars_robust_design_over_its_box_in_time_and_for_output_feedback() {
     );
     let (spec, d) = load(SPEC, &text);
     let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
-    let controller = ridegen::synthesis::robust_controller(&d, &result.design).unwrap();
+    let controller = ridegen::synthesis::robust_controller(&d, &result).unwrap();
     assert_eq!(
         controller,
         Controller::StateFeedback {

@@ -521,7 +521,7 @@ fn robust_stage(
     }
     outputs.json("synth_robust.json", &document)?;
     let controller =
-        crate::synthesis::robust_controller(derivation, &result.design).map_err(|e| failed(&e))?;
+        crate::synthesis::robust_controller(derivation, &result).map_err(|e| failed(&e))?;
     let largest = result
         .vertices
         .iter()

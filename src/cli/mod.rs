@@ -568,7 +568,7 @@ pub fn generation_designs(
     }
     let loaded = spec::load(spec)?;
     let robust = crate::synthesis::robust_design(&loaded, derivation).and_then(|result| {
-        let controller = crate::synthesis::robust_controller(derivation, &result.design)?;
+        let controller = crate::synthesis::robust_controller(derivation, &result)?;
         Ok((result, controller))
     });
     Ok(Some(match robust {

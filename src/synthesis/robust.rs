@@ -746,18 +746,22 @@ fn simulated_peaks(
 /// The robust design's plant at the nominal parameters of `nominal` with no actuator failed
 /// (the model's states, then the weights' filters', as in [`RobustResult::states`]): the
 /// plant the exported controller runs its filters from ([`super::robust_controller`]).
-pub fn nominal_robust_plant(nominal: &Derivation) -> Result<GeneralizedPlant, RobustError> {
-    Ok(robust_plant_at(nominal, nominal, &[])?.0)
+pub fn nominal_robust_plant(
+    nominal: &Derivation,
+    road_pole: Option<f64>,
+) -> Result<GeneralizedPlant, RobustError> {
+    Ok(robust_plant_at(nominal, nominal, &[], road_pole)?.0)
 }
 
 /// The robust design's plant (with the weights' filters) and its limits for the derivation
 /// `d` (the spec re-derived somewhere in the box) with the actuators `failed` (indices of
 /// controls), built with `nominal`'s `[synthesis.robust]` settings as the design builds its
-/// vertices.
+/// vertices (`road_pole`: the design's [`RobustResult::road_pole`]).
 pub fn robust_plant_at(
     nominal: &Derivation,
     d: &Derivation,
     failed: &[usize],
+    road_pole: Option<f64>,
 ) -> Result<(GeneralizedPlant, Vec<PeakLimit>), RobustError> {
     let robust = nominal
         .synthesis
@@ -768,7 +772,11 @@ pub fn robust_plant_at(
     settings
         .output_weights
         .extend(robust.output_weights.iter().map(|(k, v)| (k.clone(), *v)));
-    let recipe = Recipe { settings, robust };
+    let recipe = Recipe {
+        settings,
+        robust,
+        road_pole,
+    };
     let built = recipe.vertex(d, failed)?;
     Ok((built.plant, built.peaks))
 }

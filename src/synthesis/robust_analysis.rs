@@ -219,6 +219,20 @@ pub fn output_feedback_over_box(
     controller: &Controller,
     energy: f64,
 ) -> Result<OutputFeedbackAnalysis, RobustError> {
+    // With `road = "velocity"` the sensors would read the road filter's states: not done.
+    if nominal
+        .synthesis
+        .robust
+        .as_ref()
+        .is_some_and(|r| r.road_cutoff.is_some())
+    {
+        return Err(RobustError::Setting {
+            setting: crate::spec::synthesis::Setting::Robust,
+            message: "the output feedback is not analysed over the box of a design on \
+                      `road = \"velocity\"`; expected the road heights as the disturbances"
+                .into(),
+        });
+    }
     use super::robust::{interior_points, robust_plant_at, vertex_name};
     let Controller::OutputFeedback { ac, bc, cc, dc } = controller else {
         return Err(RobustError::Setting {
@@ -266,7 +280,7 @@ pub fn output_feedback_over_box(
             })?
         };
         for mode in &modes {
-            let (plant, peaks) = robust_plant_at(nominal, &d, mode)?;
+            let (plant, peaks) = robust_plant_at(nominal, &d, mode, None)?;
             if limits.is_empty() {
                 limits = peaks.iter().map(|p| (p.name.clone(), p.limit)).collect();
             }

@@ -33,18 +33,35 @@
 //! design's vertex (whose filter sees that vertex's z_j). Without W_k filters the two agree at
 //! every vertex, since an actuator model does not depend on the parameters.
 
-use super::robust::{RobustError, nominal_robust_plant};
+use super::robust::{RobustError, RobustResult, nominal_robust_plant};
 use crate::control::Controller;
 use crate::control::robust::RobustDesign;
 use crate::mechanics::Derivation;
 
-/// The exported controller of a robust design `design` of `nominal`'s `[synthesis.robust]`
-/// (module docs).
+/// The exported controller of the robust design `result` of `nominal`'s
+/// `[synthesis.robust]` (module docs). A design on `road = "velocity"` is not exported: its
+/// gain also feeds back the road filter's states (the road heights under the wheels), which
+/// a controller cannot run from the model's states.
 pub fn robust_controller(
     nominal: &Derivation,
-    design: &RobustDesign,
+    result: &RobustResult,
 ) -> Result<Controller, RobustError> {
-    let plant = nominal_robust_plant(nominal)?;
+    if result.road_pole.is_some() {
+        return Err(RobustError::Setting {
+            setting: crate::spec::synthesis::Setting::Robust,
+            message: "a robust design on `road = \"velocity\"` feeds back the road filter's \
+                      states (the road heights under the wheels), which the exported controller \
+                      cannot compute from the model's states; expected the road heights as the \
+                      disturbances (no `road`) to export it"
+                .into(),
+        });
+    }
+    export(nominal, &result.design)
+}
+
+/// [`robust_controller`] of a gain on the plant without a road filter.
+fn export(nominal: &Derivation, design: &RobustDesign) -> Result<Controller, RobustError> {
+    let plant = nominal_robust_plant(nominal, None)?;
     let n = nominal.state_space.a.nrows();
     let total = plant.nstates();
     let nu = plant.ncontrols();
@@ -113,7 +130,7 @@ mod tests {
     /// sums of the same products, so equal to rounding.
     fn assert_nominal_loop_is_the_designs(d: &Derivation, nc: usize) {
         // The design's gain does not matter for the identity: any K of the right shape.
-        let plant = nominal_robust_plant(d).unwrap();
+        let plant = nominal_robust_plant(d, None).unwrap();
         let k = DMatrix::from_fn(plant.ncontrols(), plant.nstates(), |i, j| {
             (1.0 + i as f64) * (j as f64 - 2.5) * 37.0
         });
@@ -125,7 +142,7 @@ mod tests {
             vertices: Vec::new(),
             iterations: 0,
         };
-        let controller = robust_controller(d, &design).unwrap();
+        let controller = export(d, &design).unwrap();
         assert_eq!(controller.order(), nc);
         let exported = ClosedLoop::new(&d.state_space, Some(&controller)).unwrap();
         let designed = plant.a() + plant.b2() * &k;
@@ -163,7 +180,7 @@ mod tests {
             iterations: 0,
         };
         assert_eq!(
-            robust_controller(&d, &design).unwrap(),
+            export(&d, &design).unwrap(),
             Controller::StateFeedback { k }
         );
     }

@@ -302,7 +302,7 @@ impl Case {
         let spec = ridegen::spec::from_str(Path::new("test.toml"), &self.text).unwrap();
         let result = ridegen::synthesis::robust_design(&spec, &self.derivation)
             .unwrap_or_else(|e| panic!("{}: {e}", self.label));
-        let robust = ridegen::synthesis::robust_controller(&self.derivation, &result.design)
+        let robust = ridegen::synthesis::robust_controller(&self.derivation, &result)
             .unwrap_or_else(|e| panic!("{}: {e}", self.label));
         let mut options = Options::new(format!("{}.toml", self.label), "OUT");
         options.sample_time = Some(SAMPLE_TIME);
