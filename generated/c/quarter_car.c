@@ -212,7 +212,7 @@ void quarter_car_rsf_control(const double *x, double *u)
 {
     (void)x;
     for (int i = 0; i < 1; ++i) u[i] = 0.0;
-    u[0] = -8466.697590002012*x[0] - 2384.2114077848373*x[2] + 10860.492165637444*x[1] + 6.295497825424949*x[3];
+    u[0] = -8514.475633747874*x[0] - 2391.648796499317*x[2] + 10860.010960216356*x[1] + 6.783982421671281*x[3];
 }
 
 void quarter_car_rsf_rk4_step(const quarter_car_model_t *m, double *x, const double *d, double h)
@@ -231,4 +231,4 @@ void quarter_car_rsf_rk4_step(const quarter_car_model_t *m, double *x, const dou
     quarter_car_model_dynamics(m, xt, u, d, k4);
     for (int i = 0; i < 4; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
-/* ridegen-digest: ef6f0cbafcf8b51b */
+/* ridegen-digest: 6aaf9adc3f6ceda1 */

@@ -5,6 +5,6 @@ function u = quarter_car_rsf_control(x)
 %QUARTER_CAR_RSF_CONTROL  The robust state feedback u = K x ([synthesis.robust]: one gain for
 %   every vertex of its parameter box and fault modes).
 u = zeros(1, 1);
-u(1, 1) = -8466.697590002012*x(1) - 2384.2114077848373*x(3) + 10860.492165637444*x(2) + 6.295497825424949*x(4);
+u(1, 1) = -8514.475633747874*x(1) - 2391.648796499317*x(3) + 10860.010960216356*x(2) + 6.783982421671281*x(4);
 end
-% ridegen-digest: 474ed1bedb3adb54
+% ridegen-digest: 02ee00f23aa40b0e
