@@ -750,39 +750,6 @@ pub fn limit_sweep_json(
     })
 }
 
-#[cfg(test)]
-mod limit_sweep_tests {
-    use super::parse_limit_sweep;
-
-    #[test]
-    fn the_sweep_argument_is_kind_name_range_and_count() {
-        let (s, v) = parse_limit_sweep("control:f_FL=1000..6000:6").unwrap();
-        assert_eq!(
-            (s.kind.as_str(), s.name.as_deref()),
-            ("control", Some("f_FL"))
-        );
-        assert_eq!(v, vec![1000.0, 2000.0, 3000.0, 4000.0, 5000.0, 6000.0]);
-        let (s, v) = parse_limit_sweep("travel=0.5..0.25:3").unwrap();
-        assert_eq!((s.kind.as_str(), s.name), ("travel", None));
-        assert_eq!(v, vec![0.5, 0.375, 0.25]);
-        // Names with spaces (a spring's) are kept whole.
-        let (s, _) = parse_limit_sweep("travel:suspension FL=0.1..0.2:2").unwrap();
-        assert_eq!(s.name.as_deref(), Some("suspension FL"));
-        for bad in [
-            "control",
-            "force=1..2:2",
-            "control=1..2",
-            "control=1-2:2",
-            "control=0..2:2",
-            "control=1..2:1",
-            "control=1..x:2",
-        ] {
-            let e = parse_limit_sweep(bad).unwrap_err();
-            assert!(e.contains("expected"), "{bad}: {e}");
-        }
-    }
-}
-
 /// The nominal output feedback analysed over the robust design's box, for `synth`'s text
 /// (an analysis, not a guarantee).
 pub fn robust_output_feedback_text(
@@ -868,5 +835,38 @@ pub fn robust_output_feedback_json(
                 "worst_case_peaks": p.peaks.iter().map(|v| v.map_or(Value::Null, number)).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
         }),
+    }
+}
+
+#[cfg(test)]
+mod limit_sweep_tests {
+    use super::parse_limit_sweep;
+
+    #[test]
+    fn the_sweep_argument_is_kind_name_range_and_count() {
+        let (s, v) = parse_limit_sweep("control:f_FL=1000..6000:6").unwrap();
+        assert_eq!(
+            (s.kind.as_str(), s.name.as_deref()),
+            ("control", Some("f_FL"))
+        );
+        assert_eq!(v, vec![1000.0, 2000.0, 3000.0, 4000.0, 5000.0, 6000.0]);
+        let (s, v) = parse_limit_sweep("travel=0.5..0.25:3").unwrap();
+        assert_eq!((s.kind.as_str(), s.name), ("travel", None));
+        assert_eq!(v, vec![0.5, 0.375, 0.25]);
+        // Names with spaces (a spring's) are kept whole.
+        let (s, _) = parse_limit_sweep("travel:suspension FL=0.1..0.2:2").unwrap();
+        assert_eq!(s.name.as_deref(), Some("suspension FL"));
+        for bad in [
+            "control",
+            "force=1..2:2",
+            "control=1..2",
+            "control=1-2:2",
+            "control=0..2:2",
+            "control=1..2:1",
+            "control=1..x:2",
+        ] {
+            let e = parse_limit_sweep(bad).unwrap_err();
+            assert!(e.contains("expected"), "{bad}: {e}");
+        }
     }
 }
