@@ -123,28 +123,9 @@ fn build_runs_the_whole_pipeline_and_meets_the_acceptance_figures() {
         before.keys().collect::<Vec<_>>(),
         after.keys().collect::<Vec<_>>()
     );
+    // Every file, the JSON records included (they carry no wall-clock times).
     for (name, bytes) in &before {
-        if name.ends_with(".json") {
-            // The synthesis records say how long each solve took (wall clock): all else equal.
-            let parsed = |b: &[u8]| without_solve_times(serde_json::from_slice(b).unwrap());
-            assert_eq!(parsed(&after[name]), parsed(bytes), "{name}");
-        } else {
-            assert!(after[name] == *bytes, "{name} differs between two builds");
-        }
-    }
-}
-
-/// `value` without its `solve_time` entries.
-fn without_solve_times(value: Value) -> Value {
-    match value {
-        Value::Object(map) => Value::Object(
-            map.into_iter()
-                .filter(|(k, _)| k != "solve_time")
-                .map(|(k, v)| (k, without_solve_times(v)))
-                .collect(),
-        ),
-        Value::Array(items) => Value::Array(items.into_iter().map(without_solve_times).collect()),
-        other => other,
+        assert!(after[name] == *bytes, "{name} differs between two builds");
     }
 }
 

@@ -11,7 +11,7 @@
 //!   "passive_hinf", "physical_outputs", "physical_passive_hinf",
 //!   "state_feedback": { "method", "gamma", "gamma_reached", "K", "verified_hinf", "margin", "max_real_eig",
 //!                       "max_abs_gain", "gain_norm", "gain_bound", "decay_rate",
-//!                       "physical_hinf", "solver": { "status", "iterations", "solve_time" } },
+//!                       "physical_hinf", "solver": { "status", "iterations" } },
 //!   "output_feedback": { "method", "gamma", "gamma_reached", "Ac", "Bc", "Cc", "Dc", "verified_hinf",
 //!                        "margin", "max_real_eig", "controller_max_real_eig",
 //!                        "coupling_condition", "max_abs_entries": { "Ac", "Bc", "Cc", "Dc" },
@@ -50,11 +50,12 @@ pub fn number(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
 
-fn solver(status: impl std::fmt::Debug, iterations: u32, solve_time: f64) -> Value {
+/// The solver's outcome. Its wall-clock time is in the text report only: the JSON documents
+/// are a deterministic function of the spec (two builds give the same bytes).
+fn solver(status: impl std::fmt::Debug, iterations: u32) -> Value {
     json!({
         "status": format!("{status:?}"),
         "iterations": iterations,
-        "solve_time": number(solve_time),
     })
 }
 
@@ -90,7 +91,7 @@ pub fn synthesis_json(model: &str, operating_point: Option<&str>, s: &Synthesis)
                 },
                 "decay_rate": number(o.decay_rate),
                 "physical_hinf": number(o.physical_hinf),
-                "solver": solver(o.solver.status, o.solver.iterations, o.solver.solve_time),
+                "solver": solver(o.solver.status, o.solver.iterations),
             })
         }
     });
@@ -111,7 +112,7 @@ pub fn synthesis_json(model: &str, operating_point: Option<&str>, s: &Synthesis)
                 "gain_bound": sf.gain_bound.map_or(Value::Null, number),
                 "decay_rate": number(sf.decay_rate),
                 "physical_hinf": number(sf.physical_hinf),
-                "solver": solver(sf.solver.status, sf.solver.iterations, sf.solver.solve_time),
+                "solver": solver(sf.solver.status, sf.solver.iterations),
             })
         }
     };
@@ -556,7 +557,7 @@ pub fn robust_text(result: &Result<RobustResult, RobustError>) -> String {
 /// "verified_hinf", "passive_hinf", "max_real_eig", "limits": [ { "name", "limit",
 /// "guaranteed_peak", "bump_peak", "road_peak", "pass" } ] } ], "interior": { "plants",
 /// "worst_hinf", "worst_hinf_at", "worst_limit_ratio", "worst_limit_at" }, "solver": {
-/// "iterations", "solve_time" } }`, or `{ "error" }`.
+/// "iterations" } }`, or `{ "error" }`.
 pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
     let r = match result {
         Err(e) => return json!({ "error": e.to_string() }),
@@ -595,7 +596,7 @@ pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
             "worst_limit_ratio": r.interior.worst_limit_ratio.as_ref().map_or(Value::Null, |(q, _)| number(*q)),
             "worst_limit_at": r.interior.worst_limit_ratio.as_ref().map(|(_, at)| at),
         },
-        "solver": { "iterations": d.iterations, "solve_time": number(r.solve_time) },
+        "solver": { "iterations": d.iterations },
     })
 }
 
@@ -724,7 +725,7 @@ pub fn limit_sweep_text(
 }
 
 /// The JSON document of `synth --sweep-limit`: `{ "model", "selector": { "kind", "name" },
-/// "points": [ { "limit", "gamma", "worst_hinf", "worst_peak_ratio", "solve_time" } or
+/// "points": [ { "limit", "gamma", "worst_hinf", "worst_peak_ratio" } or
 /// { "limit", "error" } ], "breaks": [[a, b], …] }`.
 pub fn limit_sweep_json(
     model: &str,
@@ -741,7 +742,6 @@ pub fn limit_sweep_json(
                 "worst_hinf": number(r.vertices.iter().map(|v| v.closed_loop_norm).fold(0.0, f64::max)),
                 "worst_peak_ratio": number(r.vertices.iter().flat_map(|v| &v.limits)
                     .map(|l| l.guaranteed / l.limit).fold(0.0, f64::max)),
-                "solve_time": number(r.solve_time),
             }),
             Err(e) => json!({ "limit": number(p.limit), "error": e.to_string() }),
         }).collect::<Vec<_>>(),
