@@ -753,6 +753,23 @@ pub fn nominal_robust_plant(
     Ok(robust_plant_at(nominal, nominal, &[], road_pole)?.0)
 }
 
+/// `nominal`'s `[synthesis.robust]` and the synthesis settings of its vertices: the spec's
+/// `[synthesis]` with the robust `output_weights` over its own.
+fn robust_settings(
+    nominal: &Derivation,
+) -> Result<(&RobustSettings, SynthesisSettings), RobustError> {
+    let robust = nominal
+        .synthesis
+        .robust
+        .as_ref()
+        .ok_or(RobustError::NotDeclared)?;
+    let mut settings = nominal.synthesis.clone();
+    settings
+        .output_weights
+        .extend(robust.output_weights.iter().map(|(k, v)| (k.clone(), *v)));
+    Ok((robust, settings))
+}
+
 /// The robust design's plant (with the weights' filters) and its limits for the derivation
 /// `d` (the spec re-derived somewhere in the box) with the actuators `failed` (indices of
 /// controls), built with `nominal`'s `[synthesis.robust]` settings as the design builds its
@@ -763,15 +780,7 @@ pub fn robust_plant_at(
     failed: &[usize],
     road_pole: Option<f64>,
 ) -> Result<(GeneralizedPlant, Vec<PeakLimit>), RobustError> {
-    let robust = nominal
-        .synthesis
-        .robust
-        .as_ref()
-        .ok_or(RobustError::NotDeclared)?;
-    let mut settings = nominal.synthesis.clone();
-    settings
-        .output_weights
-        .extend(robust.output_weights.iter().map(|(k, v)| (k.clone(), *v)));
+    let (robust, settings) = robust_settings(nominal)?;
     let recipe = Recipe {
         settings,
         robust,
@@ -798,15 +807,7 @@ pub fn interior_points(box_: &[(String, f64, f64)]) -> Vec<Vec<(String, f64)>> {
 /// Designs, verifies and reports the robust state feedback of the spec's `[synthesis.robust]`
 /// on the nominal derivation `nominal` of `spec` (module docs).
 pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, RobustError> {
-    let robust = nominal
-        .synthesis
-        .robust
-        .as_ref()
-        .ok_or(RobustError::NotDeclared)?;
-    let mut settings = nominal.synthesis.clone();
-    settings
-        .output_weights
-        .extend(robust.output_weights.iter().map(|(k, v)| (k.clone(), *v)));
+    let (robust, settings) = robust_settings(nominal)?;
     let scenario = crate::sim::scenario::ScenarioSettings::from_spec(spec, &nominal.model)
         .map_err(ModelError::from)
         .map_err(|source| RobustError::Model {

@@ -20,6 +20,7 @@ use crate::mechanics::Derivation;
 use crate::sim::metrics::{self, LoopMetrics};
 use crate::sim::{Integrator, ScenarioSettings};
 use crate::spec::Spec;
+use crate::spec::robust::RobustSettings;
 
 /// The model at one vertex of the robust design.
 #[derive(Debug, Clone)]
@@ -30,13 +31,12 @@ pub struct VertexModel {
     pub derivation: Derivation,
 }
 
-/// Every vertex of `nominal`'s `[synthesis.robust]` (corners in the design's order, each with
-/// its fault modes), named as in `result` (the design of the same spec).
-pub fn vertex_models(
-    spec: &Spec,
+/// The fault modes of `nominal`'s `[synthesis.robust]`: its settings, each mode's failed
+/// actuators (indices of the controls; the no-fault mode first) and the failed actuators'
+/// effectiveness.
+fn fault_setup(
     nominal: &Derivation,
-    result: &RobustResult,
-) -> Result<Vec<VertexModel>, RobustError> {
+) -> Result<(&RobustSettings, Vec<Vec<usize>>, f64), RobustError> {
     let robust = nominal
         .synthesis
         .robust
@@ -51,22 +51,41 @@ pub fn vertex_models(
             .collect()
     });
     let modes = fault_modes(&may_fail, faults.map_or(0, |f| f.at_once));
-    let effectiveness = faults.map_or(0.0, |f| f.effectiveness);
+    Ok((robust, modes, faults.map_or(0.0, |f| f.effectiveness)))
+}
+
+/// The model at the point `values` of the box, re-derived (the nominal one for a box without
+/// parameters).
+fn derive_at(
+    spec: &Spec,
+    nominal: &Derivation,
+    values: &[(String, f64)],
+) -> Result<Derivation, RobustError> {
+    if values.is_empty() {
+        return Ok(nominal.clone());
+    }
+    derive_with_parameters(spec, nominal, values).map_err(|source| RobustError::Model {
+        at: values
+            .iter()
+            .map(|(n, v)| format!("{n} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        source,
+    })
+}
+
+/// Every vertex of `nominal`'s `[synthesis.robust]` (corners in the design's order, each with
+/// its fault modes), named as in `result` (the design of the same spec).
+pub fn vertex_models(
+    spec: &Spec,
+    nominal: &Derivation,
+    result: &RobustResult,
+) -> Result<Vec<VertexModel>, RobustError> {
+    let (robust, modes, effectiveness) = fault_setup(nominal)?;
     let mut models = Vec::new();
     let mut names = result.vertices.iter().map(|v| v.name.clone());
     for values in corners(&robust.parameters) {
-        let corner = if values.is_empty() {
-            nominal.clone()
-        } else {
-            derive_with_parameters(spec, nominal, &values).map_err(|source| RobustError::Model {
-                at: values
-                    .iter()
-                    .map(|(n, v)| format!("{n} = {v}"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                source,
-            })?
-        };
+        let corner = derive_at(spec, nominal, &values)?;
         for mode in &modes {
             let mut derivation = corner.clone();
             let ss = &mut derivation.state_space;
@@ -240,21 +259,8 @@ pub fn output_feedback_over_box(
             message: "the analysis over the box is of an output feedback; expected one".into(),
         });
     };
-    let robust = nominal
-        .synthesis
-        .robust
-        .as_ref()
-        .ok_or(RobustError::NotDeclared)?;
+    let (robust, modes, effectiveness) = fault_setup(nominal)?;
     let controls = &nominal.state_space.control_names;
-    let faults = robust.faults.as_ref();
-    let may_fail: Vec<usize> = faults.map_or_else(Vec::new, |f| {
-        f.may_fail
-            .iter()
-            .filter_map(|n| controls.iter().position(|c| c == n))
-            .collect()
-    });
-    let modes = fault_modes(&may_fail, faults.map_or(0, |f| f.at_once));
-    let effectiveness = faults.map_or(0.0, |f| f.effectiveness);
     let mut places: Vec<(Vec<(String, f64)>, Place)> = corners(&robust.parameters)
         .into_iter()
         .map(|v| (v, Place::Vertex))
@@ -267,18 +273,7 @@ pub fn output_feedback_over_box(
     let mut points = Vec::new();
     let mut limits = Vec::new();
     for (values, place) in places {
-        let d = if values.is_empty() {
-            nominal.clone()
-        } else {
-            derive_with_parameters(spec, nominal, &values).map_err(|source| RobustError::Model {
-                at: values
-                    .iter()
-                    .map(|(n, v)| format!("{n} = {v}"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                source,
-            })?
-        };
+        let d = derive_at(spec, nominal, &values)?;
         for mode in &modes {
             let (plant, peaks) = robust_plant_at(nominal, &d, mode, None)?;
             if limits.is_empty() {
