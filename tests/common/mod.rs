@@ -783,7 +783,7 @@ pub fn cases() -> Vec<Case> {
         )
         .with_robust(),
         // Robust designs whose gain feeds back filter states: the exported controller is
-        // dynamic (W_k's eight states; a 300 rad/s actuator's force).
+        // dynamic (W_k's eight states; a 100 rad/s actuator's force).
         case(
             "quarter_car_wk",
             &robust_quarter_car("quarter_car_wk", "wk = [\"body_acc\"]"),
@@ -793,7 +793,7 @@ pub fn cases() -> Vec<Case> {
         .with_robust(),
         case(
             "quarter_car_actuator",
-            &robust_quarter_car("quarter_car_actuator", "actuator_bandwidth = { f = 300.0 }"),
+            &robust_quarter_car("quarter_car_actuator", "actuator_bandwidth = { f = 100.0 }"),
             ("k_s", 30000.0),
             1e-6,
         )
