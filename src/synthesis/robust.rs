@@ -790,6 +790,43 @@ pub fn robust_plant_at(
     Ok((built.plant, built.peaks))
 }
 
+/// The fault modes of `robust` over the model's `controls` (each mode's failed actuators as
+/// control indices, the healthy mode first) and the failed actuators' effectiveness.
+pub(super) fn fault_modes_of(
+    robust: &RobustSettings,
+    controls: &[String],
+) -> (Vec<Vec<usize>>, f64) {
+    let faults = robust.faults.as_ref();
+    let may_fail: Vec<usize> = faults.map_or_else(Vec::new, |f| {
+        f.may_fail
+            .iter()
+            .filter_map(|n| controls.iter().position(|c| c == n))
+            .collect()
+    });
+    let modes = fault_modes(&may_fail, faults.map_or(0, |f| f.at_once));
+    (modes, faults.map_or(0.0, |f| f.effectiveness))
+}
+
+/// The model at the point `values` of the box, re-derived (the nominal one for a box without
+/// parameters).
+pub(super) fn derive_at(
+    spec: &Spec,
+    nominal: &Derivation,
+    values: &[(String, f64)],
+) -> Result<Derivation, RobustError> {
+    if values.is_empty() {
+        return Ok(nominal.clone());
+    }
+    derive_with_parameters(spec, nominal, values).map_err(|source| RobustError::Model {
+        at: values
+            .iter()
+            .map(|(n, v)| format!("{n} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        source,
+    })
+}
+
 /// The points of the 3^k grid of the box (each parameter at min, middle and max) that are
 /// not corners, as the design's check inside the box takes them.
 pub fn interior_points(box_: &[(String, f64, f64)]) -> Vec<Vec<(String, f64)>> {
@@ -844,24 +881,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         road_pole,
     };
     let controls = &nominal.state_space.control_names;
-    let may_fail: Vec<usize> = robust.faults.as_ref().map_or_else(Vec::new, |f| {
-        f.may_fail
-            .iter()
-            .filter_map(|n| controls.iter().position(|c| c == n))
-            .collect()
-    });
-    let modes = fault_modes(&may_fail, robust.faults.as_ref().map_or(0, |f| f.at_once));
-    let effectiveness = robust.faults.as_ref().map_or(0.0, |f| f.effectiveness);
-    let derive = |values: &Vec<(String, f64)>| {
-        derive_with_parameters(spec, nominal, values).map_err(|source| RobustError::Model {
-            at: values
-                .iter()
-                .map(|(n, v)| format!("{n} = {v}"))
-                .collect::<Vec<_>>()
-                .join(", "),
-            source,
-        })
-    };
+    let (modes, effectiveness) = fault_modes_of(robust, controls);
 
     let bump = match scenario_input(spec, nominal, Some(ScenarioKind::Bump), road_pole) {
         Ok(bump) => Some(bump),
@@ -900,11 +920,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
     let mut vertices = Vec::new();
     let mut states = Vec::new();
     for values in corners(&robust.parameters) {
-        let d = if values.is_empty() {
-            nominal.clone()
-        } else {
-            derive(&values)?
-        };
+        let d = derive_at(spec, nominal, &values)?;
         for mode in &modes {
             let built = recipe.vertex(&d, mode)?;
             states = built.states;
@@ -991,17 +1007,8 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         worst_norm: None,
         worst_limit_ratio: None,
     };
-    let is_corner = |values: &[(String, f64)]| {
-        values
-            .iter()
-            .zip(&robust.parameters)
-            .all(|((_, v), (_, min, max))| v == min || v == max)
-    };
-    for values in grid(&robust.parameters, &[0.0, 0.5, 1.0]) {
-        if is_corner(&values) {
-            continue;
-        }
-        let d = derive(&values)?;
+    for values in interior_points(&robust.parameters) {
+        let d = derive_at(spec, nominal, &values)?;
         for mode in &modes {
             let built = recipe.vertex(&d, mode)?;
             let name = vertex_name(&values, mode, controls, effectiveness);

@@ -13,9 +13,8 @@
 //! control (`peak_control`) are of the command the controller sends, which is what the
 //! design's effort rows weigh.
 
-use super::robust::{RobustError, RobustResult, corners, derive_with_parameters};
+use super::robust::{RobustError, RobustResult, corners, derive_at, fault_modes_of};
 use crate::control::Controller;
-use crate::control::robust::fault_modes;
 use crate::mechanics::Derivation;
 use crate::sim::metrics::{self, LoopMetrics};
 use crate::sim::{Integrator, ScenarioSettings};
@@ -31,9 +30,7 @@ pub struct VertexModel {
     pub derivation: Derivation,
 }
 
-/// The fault modes of `nominal`'s `[synthesis.robust]`: its settings, each mode's failed
-/// actuators (indices of the controls; the no-fault mode first) and the failed actuators'
-/// effectiveness.
+/// `nominal`'s `[synthesis.robust]`, its fault modes and the failed actuators' effectiveness.
 fn fault_setup(
     nominal: &Derivation,
 ) -> Result<(&RobustSettings, Vec<Vec<usize>>, f64), RobustError> {
@@ -42,36 +39,8 @@ fn fault_setup(
         .robust
         .as_ref()
         .ok_or(RobustError::NotDeclared)?;
-    let controls = &nominal.state_space.control_names;
-    let faults = robust.faults.as_ref();
-    let may_fail: Vec<usize> = faults.map_or_else(Vec::new, |f| {
-        f.may_fail
-            .iter()
-            .filter_map(|n| controls.iter().position(|c| c == n))
-            .collect()
-    });
-    let modes = fault_modes(&may_fail, faults.map_or(0, |f| f.at_once));
-    Ok((robust, modes, faults.map_or(0.0, |f| f.effectiveness)))
-}
-
-/// The model at the point `values` of the box, re-derived (the nominal one for a box without
-/// parameters).
-fn derive_at(
-    spec: &Spec,
-    nominal: &Derivation,
-    values: &[(String, f64)],
-) -> Result<Derivation, RobustError> {
-    if values.is_empty() {
-        return Ok(nominal.clone());
-    }
-    derive_with_parameters(spec, nominal, values).map_err(|source| RobustError::Model {
-        at: values
-            .iter()
-            .map(|(n, v)| format!("{n} = {v}"))
-            .collect::<Vec<_>>()
-            .join(", "),
-        source,
-    })
+    let (modes, effectiveness) = fault_modes_of(robust, &nominal.state_space.control_names);
+    Ok((robust, modes, effectiveness))
 }
 
 /// Every vertex of `nominal`'s `[synthesis.robust]` (corners in the design's order, each with
