@@ -51,29 +51,36 @@
 //! such a controller instead of stumbling on one. The minimizing solve, and with it γ*, is the
 //! LMI as printed. An open loop that is not stable gives α_b = 0 (no floor).
 //!
-//! # Solver settings of Theorem 2
+//! # Solver settings of the singular problems
 //!
-//! Theorem 2's solves stop at a relative duality gap and feasibility of
-//! [`THEOREM2_TOLERANCE`] = 1e-3 (or the options' tolerances where they are looser), and its
-//! back-off solves run without Clarabel's iterative refinement. These solves are most of the
-//! CPU time of `ridegen build` on the 8-DOF car, and the two settings take 0.5–0.9 s of it
-//! off (README, "Speed"). Why that is safe:
+//! Theorem 2's solves, and Theorem 1's without a gain bound, stop at a relative duality gap
+//! and feasibility of [`PAPER_TOLERANCE`] = 1e-3 (or the options' tolerances where they are
+//! looser), and Theorem 2's back-off solves run without Clarabel's iterative refinement.
+//! These solves are most of the CPU time of `ridegen build` on the 8-DOF car (README,
+//! "Speed"). Why that is safe:
 //!
-//! * the minimizing solve of this singular problem gives γ₀, the level the back-off starts
-//!   from, and nothing else: its own controller does not verify (I − XY is singular there,
-//!   or a mode sits at Re λ ≈ 0). At the default 1e-8 Clarabel cannot get there: on the car
-//!   it stalled at a gap of 1.4e-5 and stopped `AlmostSolved` after 41 iterations; at 1e-3 it
-//!   stops `Solved` after 34. The gap is no certificate here either (the dual bound moves
-//!   with the path, and γ₀ with the rounding: 7.4–8.0 between OpenBLAS kernels at 1e-8,
-//!   8.2–10.1 at 1e-3), so a tighter tolerance buys iterations, not a better-defined γ₀;
-//! * the back-off solves are feasibility problems at γ ≤ γ₀·10^{j/2}, a level with slack
-//!   (the car's controller verifies at 16.4 under the level 26.0), and any point of them will
-//!   do: its controller is verified exactly (certified stability, the decay floor, the norm
-//!   under γ without tolerance). Their path does not approach a singular optimum, so it
-//!   needs no refinement (18 iterations with it or without, each a third cheaper).
+//! * a minimizing solve of a singular problem ends where the solver's tolerances stop it,
+//!   and nothing in the plant defines that point: the gap is no certificate (the dual bound
+//!   moves with the path, and the γ reached with the rounding), so a tighter tolerance buys
+//!   iterations, not a better-defined γ. Theorem 1 at Clarabel's default 1e-8 took 148
+//!   iterations on the car, γ² wandering between 2.8 and 5.6 for the last hundred of them
+//!   (γ = 1.69); at 1e-3 it stops after 32–33 (γ = 3.39–3.46 between OpenBLAS kernels),
+//!   its gain as unrealizable (‖K‖₂ ≈ 3.6e8) and its closed loop verified the same way.
+//!   Theorem 2's minimizing solve gives γ₀, the level the back-off starts from, and nothing
+//!   else: its own controller does not verify (I − XY is singular there, or a mode sits at
+//!   Re λ ≈ 0). At 1e-8 Clarabel stalled at a gap of 1.4e-5 and stopped `AlmostSolved`
+//!   after 41 iterations (γ₀ = 7.4–8.0 between kernels); at 1e-3 it stops `Solved` after 34
+//!   (γ₀ = 8.2–10.1);
+//! * Theorem 2's back-off solves are feasibility problems at γ ≤ γ₀·10^{j/2}, a level with
+//!   slack (the car's controller verifies at 16.4 under the level 26.0), and any point of
+//!   them will do: its controller is verified exactly (certified stability, the decay floor,
+//!   the norm under γ without tolerance). Their path does not approach a singular optimum,
+//!   so it needs no refinement (18 iterations with it or without, each a third cheaper).
 //!
-//! Iterative refinement stays on for the minimizing solve, which needs it near its end (97
-//! iterations without it), and for Theorem 1, which is cheap.
+//! Iterative refinement stays on for the minimizing solves, which need it near their end
+//! (Theorem 2's: 97 iterations without it). With a gain bound Theorem 1 is regular (the
+//! bound makes the optimum attained) and keeps the options' tolerances: `--sweep` compares
+//! its γ across bounds.
 
 use nalgebra::DMatrix;
 
@@ -107,6 +114,7 @@ pub fn paper_state_feedback(
             )));
         }
     }
+    let opts = &theorem1_options(opts);
     let floor = backoff_decay_rate(plant.a())?;
     let slowest = |d: &StateFeedbackDesign| d.closed_loop_max_real;
     let (gamma0, first) = theorem1_attempt(plant, opts, None, 0.0)?;
@@ -122,6 +130,16 @@ pub fn paper_state_feedback(
             })
         })
     })
+}
+
+/// Theorem 1's options: without a gain bound the problem is singular, and its solve stops at
+/// [`PAPER_TOLERANCE`] (module docs, "Solver settings of the singular problems").
+fn theorem1_options(opts: &SynthesisOptions) -> SynthesisOptions {
+    let mut opts = opts.clone();
+    if opts.gain_bound.is_none() {
+        loosen_to(&mut opts.solver, PAPER_TOLERANCE);
+    }
+    opts
 }
 
 /// Levels tried above the γ reached when the minimizing solution does not verify: γ₀·10^{j/2},
@@ -291,14 +309,14 @@ pub fn paper_output_feedback(
         form: OfForm::PaperTheorem2,
         ..opts.clone()
     };
-    loosen_to(&mut opts.solver, THEOREM2_TOLERANCE);
+    loosen_to(&mut opts.solver, PAPER_TOLERANCE);
     // The minimizing solve of this singular problem may end in a numerical failure (with
     // some BLAS kernels); then once more with tolerances ten times looser, where the
     // interior-point method stops before the ill-conditioned end of its path.
     let (gamma0, first) = match attempt(plant, &opts, Level::Minimize) {
         Err(SynthesisError::Lmi(LmiError::SolverFailed { .. })) => {
             let mut loose = opts.clone();
-            loosen_to(&mut loose.solver, 10.0 * THEOREM2_TOLERANCE);
+            loosen_to(&mut loose.solver, 10.0 * PAPER_TOLERANCE);
             attempt(plant, &loose, Level::Minimize)?
         }
         other => other?,
@@ -311,7 +329,7 @@ pub fn paper_output_feedback(
     };
     // With the floor as the options' decay rate, the LMIs carry it and the verification of
     // each backed-off controller checks it.
-    // Without iterative refinement: module docs, "Solver settings of Theorem 2".
+    // Without iterative refinement: module docs, "Solver settings of the singular problems".
     let mut backed_off = OutputFeedbackOptions {
         decay_rate: floor,
         ..opts.clone()
@@ -327,8 +345,9 @@ pub fn paper_output_feedback(
     })
 }
 
-/// The stopping tolerance of Theorem 2's solves (module docs, "Solver settings of Theorem 2").
-pub const THEOREM2_TOLERANCE: f64 = 1e-3;
+/// The stopping tolerance of the paper's singular solves (module docs, "Solver settings of the
+/// singular problems").
+pub const PAPER_TOLERANCE: f64 = 1e-3;
 
 /// Clarabel's gap and feasibility tolerances at least `tolerance`.
 fn loosen_to(solver: &mut SolveOptions, tolerance: f64) {
@@ -417,11 +436,32 @@ mod tests {
             tol_feas: 1e-9,
             ..SolveOptions::default()
         };
-        loosen_to(&mut solver, THEOREM2_TOLERANCE);
+        loosen_to(&mut solver, PAPER_TOLERANCE);
         assert_eq!(
             (solver.tol_gap_abs, solver.tol_gap_rel, solver.tol_feas),
             (1e-3, 1e-2, 1e-3)
         );
+    }
+
+    /// Theorem 1 stops at the paper's tolerance where it is singular (no gain bound), and keeps
+    /// the options' tolerances where a bound makes it regular.
+    #[test]
+    fn theorem_1_loosens_its_tolerances_only_without_a_gain_bound() {
+        let tolerances = |o: &SynthesisOptions| {
+            (
+                o.solver.tol_gap_abs,
+                o.solver.tol_gap_rel,
+                o.solver.tol_feas,
+            )
+        };
+        let singular = theorem1_options(&SynthesisOptions::default());
+        assert_eq!(tolerances(&singular), (1e-3, 1e-3, 1e-3));
+        let bounded = SynthesisOptions {
+            gain_bound: Some(1e5),
+            ..SynthesisOptions::default()
+        };
+        assert_eq!(theorem1_options(&bounded), bounded);
+        assert_eq!(tolerances(&bounded), (1e-8, 1e-8, 1e-8));
     }
 
     /// α_b is a tenth of the slowest decay rate of a stable open loop, none for an unstable
