@@ -16,9 +16,15 @@
 //!   solves; CVode runs at rtol = atol = 1e-10 (nominals 1), and its global error, a small
 //!   multiple of the local tolerance per restart over 3000 restarts, is bounded by 1e-6 of
 //!   each signal's peak (signals are 1e-2…1e2 in SI units).
-//! * The sampled output feedback (Co-Simulation only) is compared with a reference written
-//!   here from the library's plant and the discretized controller of the plan: the same
-//!   sample-and-hold and RK4, 1e-6 as above.
+//! * The sampled controllers (Co-Simulation only: the output feedback, and the robust state
+//!   feedback where it runs filters) are compared with a reference written here from the
+//!   library's plant and the discretized controller of the plan: the same sample-and-hold and
+//!   RK4, 1e-6 as above.
+//!
+//! The robust state feedback of `[synthesis.robust]` is checked like the others: the quarter
+//! car's committed design (u = K x), and a W_k-weighted design whose exported controller runs
+//! its eight filter states (continuous, and sampled); the 8-DOF car declares none, and gets no
+//! robust FMU.
 //!
 //! FMPy is `$RIDEGEN_FMPY` (a Python with fmpy), else `target/fmpy-venv/bin/python` (what
 //! `.ci/run` creates). Under CI (`CI` or `RIDEGEN_FMPY` set) a missing FMPy fails the tests;
@@ -28,9 +34,9 @@ mod spec_fixtures;
 
 use nalgebra::{DMatrix, DVector};
 use ridegen::cli::fmu::{FmuArgs, fmus};
-use ridegen::cli::{ControllerSource, derive, generation_controllers};
+use ridegen::cli::{ControllerSource, derive, generated_files, generation_controllers};
 use ridegen::codegen::{Controllers, Plan};
-use ridegen::control::Controller;
+use ridegen::control::{Controller, DiscreteController};
 use ridegen::fmu::{Fmu, Kind, Loop};
 use ridegen::mechanics::Derivation;
 use ridegen::sim::response::{Method, disturbance_input, simulate};
@@ -96,7 +102,7 @@ fn args(spec: &str, out: &Path) -> FmuArgs {
     FmuArgs {
         spec: PathBuf::from(spec),
         out: out.to_path_buf(),
-        designs: Some(PathBuf::from("generated")),
+        designs: Some(PathBuf::from(COMMITTED)),
         no_controllers: false,
         sample_time: None,
         step: 1e-3,
@@ -104,9 +110,14 @@ fn args(spec: &str, out: &Path) -> FmuArgs {
     }
 }
 
-/// The FMUs of a spec (controllers from the committed designs), written to `dir`.
-fn build(spec: &str, dir: &Path) -> Vec<Fmu> {
-    let (fmus, failures) = fmus(&args(spec, dir)).unwrap();
+/// Where the committed designs are.
+const COMMITTED: &str = "generated";
+
+/// The FMUs of a spec (controllers from the designs record under `designs`), written to `dir`.
+fn build(spec: &str, designs: &Path, dir: &Path) -> Vec<Fmu> {
+    let mut arguments = args(spec, dir);
+    arguments.designs = Some(designs.to_path_buf());
+    let (fmus, failures) = fmus(&arguments).unwrap();
     assert!(failures.is_empty(), "{failures:?}");
     for fmu in &fmus {
         std::fs::write(dir.join(fmu.file_name()), &fmu.bytes).unwrap();
@@ -176,16 +187,40 @@ fn delayed(m: &DMatrix<f64>) -> DMatrix<f64> {
     DMatrix::from_fn(m.nrows(), m.ncols(), |k, j| m[(k.saturating_sub(1), j)])
 }
 
-/// The sampled output feedback: at t_k, u_k = Cd w_k + Dd y_k with y_k = Cy x_k + Dyu u_k +
-/// Dyw d_k, then w_{k+1} = Ad w_k + Bd y_k; the plant integrates by RK4 from t_k to t_{k+1}
-/// with u_k and d_k held. Returns x_k and u_k.
-fn sampled_loop(d: &Derivation, plan: &Plan, road: &DMatrix<f64>, h: f64) -> Trajectory {
+/// What a sampled controller reads: the measured outputs y = Cy x + Dyu u + Dyw d (the
+/// output feedback), or the plant's states x (the robust state feedback).
+enum Reads {
+    Measured,
+    States,
+}
+
+/// A sampled controller: at t_k, u_k = Cd w_k + Dd v_k with v_k what it reads, then
+/// w_{k+1} = Ad w_k + Bd v_k; the plant integrates by RK4 from t_k to t_{k+1} with u_k and
+/// d_k held. Returns x_k and u_k.
+fn sampled_loop(
+    d: &Derivation,
+    of: &DiscreteController,
+    reads: Reads,
+    road: &DMatrix<f64>,
+    h: f64,
+) -> Trajectory {
     let ss = &d.state_space;
-    let of = &plan.output_feedback.as_ref().unwrap().discretized;
-    let m = &ss.measured;
     let (samples, nx, nu) = (road.nrows(), ss.a.nrows(), ss.b.ncols());
-    // u = Cd w + Dd (Cy x + Dyu u + Dyw d): (I − Dd Dyu) u = Cd w + Dd (Cy x + Dyw d).
-    let inverse = (DMatrix::identity(nu, nu) - &of.dd * &m.d_u)
+    // v = C x + D_u u + D_w d: the measurement, or the states (C = I, no feedthrough).
+    let (c, d_u, d_w) = match reads {
+        Reads::Measured => (
+            ss.measured.c.clone(),
+            ss.measured.d_u.clone(),
+            ss.measured.d_w.clone(),
+        ),
+        Reads::States => (
+            DMatrix::identity(nx, nx),
+            DMatrix::zeros(nx, nu),
+            DMatrix::zeros(nx, road.ncols()),
+        ),
+    };
+    // u = Cd w + Dd (C x + D_u u + D_w d): (I − Dd D_u) u = Cd w + Dd (C x + D_w d).
+    let inverse = (DMatrix::identity(nu, nu) - &of.dd * &d_u)
         .try_inverse()
         .unwrap();
     let mut x = DVector::zeros(nx);
@@ -197,9 +232,9 @@ fn sampled_loop(d: &Derivation, plan: &Plan, road: &DMatrix<f64>, h: f64) -> Tra
     };
     for k in 0..samples {
         let w = road.row(k).transpose();
-        let open = &m.c * &x + &m.d_w * &w;
+        let open = &c * &x + &d_w * &w;
         let u = &inverse * (&of.cd * &state + &of.dd * &open);
-        let y = open + &m.d_u * &u;
+        let y = open + &d_u * &u;
         trajectory.x.row_mut(k).copy_from(&x.transpose());
         trajectory.u.row_mut(k).copy_from(&u.transpose());
         state = &of.ad * &state + &of.bd * &y;
@@ -226,16 +261,18 @@ fn names(fmu: &Fmu, offset: usize, count: usize) -> Vec<String> {
 /// (1e-10): 3e-7, which is 1e-5 of the smallest peaks checked (2e-2 m).
 const ME_TOLERANCE: f64 = 1e-5;
 
-/// FMPy validates and simulates every FMU of `spec`; the trajectories match the library's.
-fn check_spec(spec: &str) {
+/// FMPy validates and simulates every FMU of `spec` (controllers from the record under
+/// `designs`); the trajectories match the library's. There is a robust FMU exactly where the
+/// record has a robust state feedback, and a sampled one where that runs filters.
+fn check_spec(spec: &str, designs: &Path) {
     let Some(python) = fmpy() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let fmus = build(spec, dir.path());
+    let fmus = build(spec, designs, dir.path());
     let derivation = derive(Path::new(spec)).unwrap();
     let controllers = generation_controllers(
         &derivation,
         Path::new(spec),
-        Path::new("generated"),
+        designs,
         ControllerSource::Record,
     )
     .unwrap();
@@ -243,16 +280,30 @@ fn check_spec(spec: &str) {
         controllers.state_feedback.unwrap(),
         controllers.output_feedback.unwrap(),
     );
+    let robust = controllers.robust;
     let plan = Plan::new(
         &derivation,
         &Controllers {
             state_feedback: Some(&sf),
             output_feedback: Some(&of),
-            robust: None,
+            robust: robust.as_ref(),
         },
         Some(1e-3),
     )
     .unwrap();
+    let mut loops = vec![
+        Loop::Plant,
+        Loop::StateFeedback,
+        Loop::OutputFeedback,
+        Loop::OutputFeedbackDiscrete,
+    ];
+    match &robust {
+        None => {}
+        Some(Controller::StateFeedback { .. }) => loops.push(Loop::RobustStateFeedback),
+        Some(_) => loops.extend([Loop::RobustStateFeedback, Loop::RobustStateFeedbackDiscrete]),
+    }
+    let kinds: Vec<Loop> = fmus.iter().map(|f| f.kind).collect();
+    assert_eq!(kinds, loops, "{spec}: the FMUs");
     let loaded = ridegen::spec::load(Path::new(spec)).unwrap();
     let settings = ScenarioSettings::from_spec(&loaded, &derivation.model).unwrap();
     let simulation = ridegen::sim::run(
@@ -275,9 +326,10 @@ fn check_spec(spec: &str) {
 
     let controller_of = |kind: Loop| -> Option<&Controller> {
         match kind {
-            Loop::Plant | Loop::OutputFeedbackDiscrete => None,
+            Loop::Plant | Loop::OutputFeedbackDiscrete | Loop::RobustStateFeedbackDiscrete => None,
             Loop::StateFeedback => Some(&sf),
             Loop::OutputFeedback => Some(&of),
+            Loop::RobustStateFeedback => robust.as_ref(),
         }
     };
     let nx = derivation.state_space.a.nrows();
@@ -331,7 +383,16 @@ fn check_spec(spec: &str) {
                 "rtol": if model_exchange { Some(1e-10) } else { None },
             }));
             let trajectory = match fmu.kind {
-                Loop::OutputFeedbackDiscrete => sampled_loop(&derivation, &plan, &road, grid.step),
+                Loop::OutputFeedbackDiscrete => {
+                    let of = &plan.output_feedback.as_ref().unwrap().discretized;
+                    sampled_loop(&derivation, of, Reads::Measured, &road, grid.step)
+                }
+                Loop::RobustStateFeedbackDiscrete => {
+                    let robust = plan.robust.as_ref().unwrap();
+                    let (_, sample_time, discretized) = robust.discrete.as_ref().unwrap();
+                    assert_eq!(*sample_time, grid.step, "sampled at the FMU's step");
+                    sampled_loop(&derivation, discretized, Reads::States, &road, grid.step)
+                }
                 kind => {
                     let lti =
                         ClosedLoop::new(&derivation.state_space, controller_of(kind)).unwrap();
@@ -375,7 +436,7 @@ fn check_spec(spec: &str) {
         let u = &trajectory.u + (&w_before - &road) * trajectory.l_u.transpose();
         // The sampled controller's controls at t_k are those it held over the step that ended
         // there (sampled at t_{k-1}); z and y mix them with x_k and w_{k-1}.
-        let u = if *kind == Loop::OutputFeedbackDiscrete {
+        let u = if kind.sampled() {
             delayed(&trajectory.u)
         } else {
             u
@@ -407,14 +468,167 @@ fn check_spec(spec: &str) {
     }
 }
 
+/// With its committed robust state feedback, a static u = K x.
 #[test]
 fn quarter_car_fmus_match_the_library() {
-    check_spec("specs/quarter_car.toml");
+    check_spec("specs/quarter_car.toml", Path::new(COMMITTED));
 }
 
+/// The committed designs; no `[synthesis.robust]`, so no robust FMU.
 #[test]
 fn full_car_fmus_match_the_library() {
-    check_spec("specs/full_car_8dof_seat.toml");
+    check_spec("specs/full_car_8dof_seat.toml", Path::new(COMMITTED));
+}
+
+/// `spec` with `keys` added to the quarter car's `[synthesis.robust]`, named `name`, written
+/// to `dir`.
+fn robust_quarter_car(dir: &Path, name: &str, keys: &str) -> PathBuf {
+    let text = std::fs::read_to_string("specs/quarter_car.toml")
+        .unwrap()
+        .replacen(
+            "energy_from = \"bump\"",
+            &format!("energy_from = \"bump\"\n{keys}"),
+            1,
+        )
+        .replace("name = \"quarter_car\"", &format!("name = \"{name}\""));
+    let spec = dir.join(format!("{name}.toml"));
+    std::fs::write(&spec, text).unwrap();
+    spec
+}
+
+/// A robust design whose gain feeds back the W_k filter of the body acceleration: the robust
+/// FMUs run the exported dynamic state feedback (its eight states are `controller.x1…x8`),
+/// continuous (ME and CS) and sampled (CS), each against the library's loop.
+#[test]
+fn a_robust_controller_with_filter_states_matches_the_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = robust_quarter_car(dir.path(), "quarter_car_wk", "wk = [\"body_acc\"]");
+    // The designs record as `generate` writes it: one synthesis for the FMUs and the reference.
+    let generation = generated_files(
+        &spec,
+        dir.path(),
+        None,
+        ControllerSource::Resynthesize,
+        None,
+    )
+    .unwrap();
+    assert!(generation.failures.is_empty(), "{:?}", generation.failures);
+    let record = generation
+        .files
+        .iter()
+        .find(|f| f.path.starts_with("designs"))
+        .unwrap();
+    std::fs::create_dir_all(dir.path().join("designs")).unwrap();
+    std::fs::write(dir.path().join(&record.path), &record.contents).unwrap();
+    let fmus_dir = tempfile::tempdir().unwrap();
+    let built = build(spec.to_str().unwrap(), dir.path(), fmus_dir.path());
+    let robust = built
+        .iter()
+        .find(|f| f.kind == Loop::RobustStateFeedback)
+        .unwrap();
+    let controller_states: Vec<&str> = robust.table.variables
+        [robust.table.offsets.states + 4..robust.table.offsets.derivatives]
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect();
+    assert_eq!(
+        controller_states,
+        (1..=8)
+            .map(|i| format!("controller.x{i}"))
+            .collect::<Vec<_>>()
+    );
+    // The same bytes again, the controller's states and its Tustin step included.
+    let again = build(spec.to_str().unwrap(), dir.path(), fmus_dir.path());
+    for (a, b) in built.iter().zip(&again) {
+        assert!(
+            a.bytes == b.bytes,
+            "{} differs between two runs",
+            a.file_name()
+        );
+    }
+    check_spec(spec.to_str().unwrap(), dir.path());
+}
+
+/// A robust design that cannot be exported (on `road = "velocity"` its gain feeds back the
+/// road filter's states): `ridegen fmu` writes the other FMUs, names the robust state
+/// feedback and why in its error, and exits with 1.
+#[test]
+fn a_robust_design_that_cannot_be_exported_leaves_the_other_fmus() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = robust_quarter_car(
+        dir.path(),
+        "quarter_car_velocity",
+        "road = \"velocity\"\ncutoff_wavenumber = 0.02",
+    );
+    // Without the limits, which this road's energy makes infeasible: the design succeeds and
+    // only its export is refused.
+    let text = std::fs::read_to_string(&spec).unwrap();
+    let text = &text[..text.find("[[synthesis.robust.limits]]").unwrap()];
+    std::fs::write(&spec, text).unwrap();
+    let out = dir.path().join("fmus");
+    let run = Command::new(env!("CARGO_BIN_EXE_ridegen"))
+        .arg("fmu")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("the FMUs are written, without the loops of these controllers")
+            && stderr.contains("robust state feedback: a robust design on `road = \"velocity\"`"),
+        "{stderr}"
+    );
+    for suffix in [
+        "plant",
+        "state_feedback",
+        "output_feedback",
+        "output_feedback_discrete",
+    ] {
+        let path = out.join(format!("quarter_car_velocity_{suffix}.fmu"));
+        assert!(path.exists(), "{} is missing: {stderr}", path.display());
+    }
+    assert!(
+        !out.join("quarter_car_velocity_robust_state_feedback.fmu")
+            .exists()
+    );
+}
+
+/// A robust controller whose code cannot be generated (here a designs record whose gain has
+/// one column too few for the model) fails its loop only: the other FMUs are built, and the
+/// failure names the robust state feedback.
+#[test]
+fn a_robust_controller_that_cannot_be_generated_fails_its_loop_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("quarter_car.toml");
+    std::fs::copy("specs/quarter_car.toml", &spec).unwrap();
+    let record = std::fs::read_to_string("generated/designs/quarter_car.toml").unwrap();
+    let start = record.find("[robust_state_feedback]").unwrap();
+    let gain = start + record[start..].find("K = [[").unwrap() + "K = [[".len();
+    let first_comma = gain + record[gain..].find(", ").unwrap() + ", ".len();
+    // The record without the gain's first column.
+    let edited = format!("{}{}", &record[..gain], &record[first_comma..]);
+    std::fs::create_dir_all(dir.path().join("designs")).unwrap();
+    std::fs::write(dir.path().join("designs/quarter_car.toml"), edited).unwrap();
+    let mut arguments = args(spec.to_str().unwrap(), &dir.path().join("fmus"));
+    arguments.designs = Some(dir.path().to_path_buf());
+    let (built, failures) = fmus(&arguments).unwrap();
+    let kinds: Vec<Loop> = built.iter().map(|f| f.kind).collect();
+    assert_eq!(
+        kinds,
+        [
+            Loop::Plant,
+            Loop::StateFeedback,
+            Loop::OutputFeedback,
+            Loop::OutputFeedbackDiscrete
+        ]
+    );
+    assert_eq!(failures.len(), 1, "{failures:?}");
+    assert!(
+        failures[0].starts_with("robust state feedback: ") && failures[0].contains("K"),
+        "{failures:?}"
+    );
 }
 
 /// Text that would break the XML (markup, entities, a CDATA end, a comment), the C (comment
@@ -556,9 +770,11 @@ fn parameters_are_tunable_with_their_units() {
 #[test]
 fn regenerating_gives_identical_fmus() {
     let dir = tempfile::tempdir().unwrap();
-    let first = build("specs/quarter_car.toml", dir.path());
-    let second = build("specs/quarter_car.toml", dir.path());
-    assert_eq!(first.len(), 4);
+    let committed = Path::new(COMMITTED);
+    let first = build("specs/quarter_car.toml", committed, dir.path());
+    let second = build("specs/quarter_car.toml", committed, dir.path());
+    // Plant, state feedback, output feedback (continuous, sampled), robust state feedback.
+    assert_eq!(first.len(), 5);
     for (a, b) in first.iter().zip(&second) {
         assert!(
             a.bytes == b.bytes,

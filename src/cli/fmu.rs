@@ -3,12 +3,17 @@
 //!
 //! The controllers are those `ridegen generate` embeds: read from the record
 //! `DESIGNS/designs/MODEL.toml` of `--designs DESIGNS` while it matches the spec (so the FMUs
-//! carry exactly the committed designs), else synthesized.
+//! carry exactly the committed designs), else synthesized. The robust state feedback of
+//! `[synthesis.robust]` gets its loops where the spec declares one; a robust design that
+//! cannot be exported (e.g. on `road = "velocity"`) or whose routines cannot be generated
+//! (e.g. a sample time at which its Tustin step is singular) is a failure of those loops
+//! only: the others are written.
 
 use super::{
     CliError, ControllerSource, DEFAULT_SAMPLE_TIME, derive_at, escape, generation_controllers,
     output, path_text, print_err,
 };
+use crate::codegen::CodegenError;
 use crate::fmu::{self, Compiler, FmuError};
 use crate::sim::scenario::BUMP_DURATION;
 use clap::Args;
@@ -98,16 +103,16 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
     let super::GenerationControllers {
         state_feedback,
         output_feedback,
-        failures,
-        ..
+        robust,
+        mut failures,
     } = generation_controllers(&derivation, &args.spec, &designs_dir, source)?;
-    let sample_time = args
-        .sample_time
-        .or(output_feedback.is_some().then_some(DEFAULT_SAMPLE_TIME));
+    // A discretized dynamic controller needs a sample time: 1 ms unless given (as `generate`).
+    let dynamic = output_feedback.is_some() || robust.as_ref().is_some_and(|c| c.order() > 0);
+    let sample_time = args.sample_time.or(dynamic.then_some(DEFAULT_SAMPLE_TIME));
     let controllers = crate::codegen::Controllers {
         state_feedback: state_feedback.as_ref(),
         output_feedback: output_feedback.as_ref(),
-        robust: None,
+        robust: robust.as_ref(),
     };
     let options = fmu::Options {
         spec: path_text(&args.spec),
@@ -117,7 +122,28 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
         stop_time: BUMP_DURATION,
         compiler: Compiler::from_env(),
     };
-    let fmus = fmu::build(&derivation, &controllers, &options).map_err(fmu_error)?;
+    let fmus = match fmu::build(&derivation, &controllers, &options) {
+        Ok(fmus) => fmus,
+        Err(FmuError::Codegen(e)) if controllers.robust.is_some() => {
+            // Without the robust controller: if the rest builds, the robust routines were
+            // what failed (a failure of its loops only); else that is the error.
+            let without_robust = crate::codegen::Controllers {
+                robust: None,
+                ..controllers
+            };
+            let fmus = fmu::build(&derivation, &without_robust, &options).map_err(fmu_error)?;
+            // The plan's messages about this controller name it already.
+            failures.push(match e {
+                CodegenError::Controller(why) => why,
+                other => format!(
+                    "robust state feedback: {}",
+                    other.to_string().trim_start_matches("error: ")
+                ),
+            });
+            fmus
+        }
+        Err(e) => return Err(fmu_error(e)),
+    };
     Ok((fmus, failures))
 }
 

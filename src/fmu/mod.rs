@@ -3,7 +3,8 @@
 //! model.
 //!
 //! One `.fmu` per [`Loop`]: the plant alone, and its closed loop with each controller the
-//! code generation embeds. Each is a zip of
+//! code generation embeds (the robust state feedback of `[synthesis.robust]` only where the
+//! spec declares one and its design is exported). Each is a zip of
 //!
 //! * `modelDescription.xml` — the variables (names, units and descriptions from the spec,
 //!   every parameter tunable with its default), rendered from `templates/fmu/`;
@@ -14,8 +15,9 @@
 //!   (`$CC`, else `cc`; [`package`]);
 //! * `documentation/` — a page with the variables, and the headers' licence.
 //!
-//! The plant and the continuous loops support Model Exchange and Co-Simulation; the loop with
-//! the sampled output feedback is Co-Simulation only (its controller has discrete states).
+//! The plant and the continuous loops support Model Exchange and Co-Simulation; the loops with
+//! a sampled controller (the output feedback, and the robust state feedback where it runs
+//! filters) are Co-Simulation only (the controller has discrete states).
 //! Co-Simulation integrates by RK4 with the inputs held over the step, the method of the
 //! library's reference loop ([`crate::codegen::reference`]).
 //!
@@ -60,6 +62,25 @@ pub enum Loop {
     OutputFeedback,
     /// The plant with the output-feedback controller sampled at its sample time (Tustin).
     OutputFeedbackDiscrete,
+    /// The plant with the robust state feedback: u = K x, or the dynamic state feedback that
+    /// runs the design's filters (their states are the FMU's `controller.x1…`).
+    RobustStateFeedback,
+    /// The plant with the dynamic robust state feedback sampled at its sample time (Tustin);
+    /// only where it has filter states (a static u = K x has nothing to sample).
+    RobustStateFeedbackDiscrete,
+}
+
+/// How the controller of a [`Loop`] runs, as the wrapper template distinguishes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Running {
+    /// No controller: the controls are inputs.
+    Open,
+    /// u = K x.
+    Static,
+    /// A continuous dynamic controller, its states after the plant's.
+    Continuous,
+    /// A dynamic controller sampled with its controls held.
+    Sampled,
 }
 
 impl Loop {
@@ -70,6 +91,8 @@ impl Loop {
             Loop::StateFeedback => "state_feedback",
             Loop::OutputFeedback => "output_feedback",
             Loop::OutputFeedbackDiscrete => "output_feedback_discrete",
+            Loop::RobustStateFeedback => "robust_state_feedback",
+            Loop::RobustStateFeedbackDiscrete => "robust_state_feedback_discrete",
         }
     }
 
@@ -84,12 +107,27 @@ impl Loop {
             Loop::OutputFeedbackDiscrete => {
                 "the closed loop with the H-infinity output-feedback controller, sampled (Tustin)"
             }
+            Loop::RobustStateFeedback => {
+                "the closed loop with the robust H-infinity state feedback ([synthesis.robust])"
+            }
+            Loop::RobustStateFeedbackDiscrete => {
+                "the closed loop with the robust H-infinity state feedback ([synthesis.robust]), \
+                 sampled (Tustin)"
+            }
         }
     }
 
     /// Whether the FMU also implements Model Exchange.
     pub fn model_exchange(self) -> bool {
-        self != Loop::OutputFeedbackDiscrete
+        !self.sampled()
+    }
+
+    /// Whether the loop's controller is sampled (it has discrete states).
+    pub fn sampled(self) -> bool {
+        matches!(
+            self,
+            Loop::OutputFeedbackDiscrete | Loop::RobustStateFeedbackDiscrete
+        )
     }
 
     /// The loops that `plan`'s controllers allow, plant first.
@@ -101,7 +139,57 @@ impl Loop {
         if plan.output_feedback.is_some() {
             loops.extend([Loop::OutputFeedback, Loop::OutputFeedbackDiscrete]);
         }
+        if let Some(robust) = &plan.robust {
+            loops.push(Loop::RobustStateFeedback);
+            if robust.discrete.is_some() {
+                loops.push(Loop::RobustStateFeedbackDiscrete);
+            }
+        }
         loops
+    }
+
+    /// The order of the loop's continuous controller: its states among the FMU's
+    /// (`controller.x1…`), after the plant's.
+    pub fn controller_order(self, plan: &Plan) -> usize {
+        match self {
+            Loop::OutputFeedback => plan.output_feedback.as_ref().map_or(0, |of| of.order),
+            Loop::RobustStateFeedback => plan.robust.as_ref().map_or(0, |r| r.order),
+            _ => 0,
+        }
+    }
+
+    /// The sample time of the loop's sampled controller, s.
+    fn sample_time(self, plan: &Plan) -> Option<f64> {
+        match self {
+            Loop::OutputFeedbackDiscrete => plan.output_feedback.as_ref().map(|of| of.sample_time),
+            Loop::RobustStateFeedbackDiscrete => plan
+                .robust
+                .as_ref()
+                .and_then(|r| r.discrete.as_ref())
+                .map(|(_, sample_time, _)| *sample_time),
+            _ => None,
+        }
+    }
+
+    /// The prefix of the controller's generated functions (`sf`, `of`, `rsf`; empty for the
+    /// plant).
+    fn prefix(self) -> &'static str {
+        match self {
+            Loop::Plant => "",
+            Loop::StateFeedback => "sf",
+            Loop::OutputFeedback | Loop::OutputFeedbackDiscrete => "of",
+            Loop::RobustStateFeedback | Loop::RobustStateFeedbackDiscrete => "rsf",
+        }
+    }
+
+    /// How the loop's controller runs.
+    fn running(self, plan: &Plan) -> Running {
+        match self {
+            Loop::Plant => Running::Open,
+            _ if self.sampled() => Running::Sampled,
+            _ if self.controller_order(plan) > 0 => Running::Continuous,
+            _ => Running::Static,
+        }
     }
 }
 
@@ -221,7 +309,12 @@ struct FmuContext<'a> {
     command_html: String,
     version: &'static str,
     guid: String,
-    loop_kind: &'static str,
+    /// How the controller runs: "" (none), "static", "continuous" or "sampled".
+    controller: &'static str,
+    /// The controller's functions' prefix (`sf`, `of`, `rsf`).
+    prefix: &'static str,
+    /// Whether the controller reads the measured outputs y (the output feedback), not x.
+    from_measured: bool,
     discrete: bool,
     model_exchange: bool,
     controls_first: bool,
@@ -320,6 +413,7 @@ fn build_one(
     let derivatives = indices(&|v| v.kind == Kind::Derivative);
     let initial_unknowns = indices(&|v| matches!(v.kind, Kind::Output | Kind::Derivative));
     let of = plan.output_feedback.as_ref();
+    let sample_time = kind.sample_time(plan);
     let sources: Vec<String> = vec![WRAPPER.to_string(), format!("{}.c", plan.name)];
     let mut context = FmuContext {
         name: &plan.name,
@@ -337,15 +431,19 @@ fn build_one(
         command_html: xml(&options.command),
         version: env!("CARGO_PKG_VERSION"),
         guid: String::new(),
-        loop_kind: kind.suffix(),
-        discrete: kind == Loop::OutputFeedbackDiscrete,
+        controller: match kind.running(plan) {
+            Running::Open => "",
+            Running::Static => "static",
+            Running::Continuous => "continuous",
+            Running::Sampled => "sampled",
+        },
+        prefix: kind.prefix(),
+        from_measured: kind.prefix() == "of",
+        discrete: kind.sampled(),
         model_exchange: kind.model_exchange(),
-        controls_first: of.is_some_and(|of| of.controls_first),
-        sample_time: of.map_or_else(String::new, |of| double_literal(of.sample_time)),
-        max_step: double_literal(match (kind, of) {
-            (Loop::OutputFeedbackDiscrete, Some(of)) => of.sample_time.min(options.max_step),
-            _ => options.max_step,
-        }),
+        controls_first: kind.prefix() == "of" && of.is_some_and(|of| of.controls_first),
+        sample_time: sample_time.map_or_else(String::new, double_literal),
+        max_step: double_literal(sample_time.map_or(options.max_step, |t| t.min(options.max_step))),
         stop_time: double_literal(options.stop_time),
         sources,
         units,

@@ -178,17 +178,19 @@ pub fn table(plan: &Plan, kind: Loop) -> Table {
         offsets.controls = built.group("control", &plan.controls, Kind::Output, None);
     }
     offsets.states = built.group("state", &plan.states, Kind::State, ZERO);
-    if kind == Loop::OutputFeedback {
-        let order = plan.output_feedback.as_ref().map_or(0, |of| of.order);
-        let controller: Vec<Named> = (1..=order)
-            .map(|i| Named {
-                name: format!("controller.x{i}"),
-                unit: String::new(),
-                description: format!("state {i} of the output-feedback controller"),
-            })
-            .collect();
-        built.group("controller", &controller, Kind::State, ZERO);
-    }
+    // A continuous dynamic controller's states follow the plant's.
+    let which = match kind {
+        Loop::RobustStateFeedback => "robust state feedback",
+        _ => "output-feedback controller",
+    };
+    let controller: Vec<Named> = (1..=kind.controller_order(plan))
+        .map(|i| Named {
+            name: format!("controller.x{i}"),
+            unit: String::new(),
+            description: format!("state {i} of the {which}"),
+        })
+        .collect();
+    built.group("controller", &controller, Kind::State, ZERO);
     let mut variables = built.variables;
     let states = variables.len() - offsets.states;
     offsets.derivatives = variables.len();

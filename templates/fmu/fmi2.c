@@ -92,7 +92,7 @@ typedef struct {
     double Cz[{{ len.cz }}], Dzu[{{ len.dzu }}], Dzw[{{ len.dzw }}];
 {%- if discrete %}
     /* The sampled controller: its state, the controls it holds, the time of the next sample. */
-    {{ name }}_of_state_t controller;
+    {{ name }}_{{ prefix }}_state_t controller;
     double held[{{ len.u }}];
     long samples;
 {%- endif %}
@@ -123,7 +123,7 @@ static void set_defaults(instance_t *c)
     c->start = 0.0;
     c->time = 0.0;
 {%- if discrete %}
-    {{ name }}_of_reset(&c->controller);
+    {{ name }}_{{ prefix }}_reset(&c->controller);
     for (int i = 0; i < {{ len.u }}; ++i) c->held[i] = 0.0;
     c->samples = 0;
 {%- endif %}
@@ -152,7 +152,7 @@ static int refresh(instance_t *c)
     c->stale = 0;
     return 0;
 }
-{%- if loop_kind == "output_feedback" or discrete %}
+{%- if from_measured %}
 
 /* y, with the controls u where the measurements feed through from u. */
 static void measure(const instance_t *c, const double *x, const double *u, const double *d, double *y)
@@ -161,17 +161,20 @@ static void measure(const instance_t *c, const double *x, const double *u, const
 }
 {%- endif %}
 
-/* The loop at states s = [x{% if loop_kind == "output_feedback" %}; xc{% endif %}] and the inputs in v: the state derivatives ds, the controls u
+/* The loop at states s = [x{% if controller == "continuous" %}; xc{% endif %}] and the inputs in v: the state derivatives ds, the controls u
  * and the measured outputs y. */
 static void evaluate(const instance_t *c, const double *s, double *ds, double *u, double *y)
 {
     const double *x = s;
     const double *d = c->v + D0;
-{%- if loop_kind == "plant" %}
+{%- if controller == "" %}
     for (int i = 0; i < NU; ++i) u[i] = c->v[U0 + i];
-{%- elif loop_kind == "state_feedback" %}
-    {{ name }}_sf_control(x, u);
-{%- elif loop_kind == "output_feedback" %}
+{%- elif controller == "static" %}
+    {{ name }}_{{ prefix }}_control(x, u);
+{%- elif controller == "continuous" and not from_measured %}
+    /* The controller runs on the plant's states: u from x and xc. */
+    {{ name }}_{{ prefix }}_continuous(s + NX, x, ds + NX, u);
+{%- elif controller == "continuous" %}
     const double *xc = s + NX;
     double *dxc = ds + NX;
 {%- if controls_first %}
@@ -189,7 +192,7 @@ static void evaluate(const instance_t *c, const double *s, double *ds, double *u
     for (int i = 0; i < NU; ++i) u[i] = c->held[i];
 {%- endif %}
     {{ name }}_model_dynamics(&c->m, x, u, d, ds);
-{%- if loop_kind != "output_feedback" %}
+{%- if controller != "continuous" or not from_measured %}
     {{ name }}_model_measure(&c->m, x, u, d, y);
 {%- endif %}
 }
@@ -206,7 +209,7 @@ static fmi2Status update(instance_t *c)
     const double *x = c->v + S0;
     const double *d = c->v + D0;
     for (int i = 0; i < NY; ++i) c->v[Y0 + i] = y[i];
-{%- if loop_kind != "plant" %}
+{%- if controller != "" %}
     for (int i = 0; i < NU; ++i) c->v[U0 + i] = u[i];
 {%- endif %}
     for (int r = 0; r < NZ; ++r) {
@@ -255,8 +258,12 @@ static void integrate(instance_t *c, double h)
 /* One sample of the controller at the states and inputs in v: new held controls. */
 static void sample(instance_t *c)
 {
-    double y[{{ len.y }}], u[{{ len.u }}];
+    double u[{{ len.u }}];
     const double *x = c->v + S0;
+{%- if not from_measured %}
+    {{ name }}_{{ prefix }}_step(&c->controller, x, u);
+{%- else %}
+    double y[{{ len.y }}];
     const double *d = c->v + D0;
 {%- if controls_first %}
     /* y depends on u and the controller has no feedthrough: its controls, from its state
@@ -271,6 +278,7 @@ static void sample(instance_t *c)
     measure(c, x, u, d, y);
 {%- endif %}
     {{ name }}_of_step(&c->controller, y, u);
+{%- endif %}
     for (int i = 0; i < NU; ++i) c->held[i] = u[i];
     c->samples += 1;
 }
