@@ -149,6 +149,9 @@ fn harness(case: &Case) -> String {
     if let Some((name, value)) = &case.rejected {
         writeln!(c, "    p.{name} = {};\n    check = {n}_check_equilibrium(&p);\n    print(\"eq_rejected\", &check, 1);\n    {n}_state_space(&p, A, B, E);\n    double rejected = A[0] != A[0] ? 1.0 : 0.0;\n    print(\"A_rejected\", &rejected, 1);", literal(*value)).unwrap();
     }
+    if let Some((name, value)) = &case.singular {
+        writeln!(c, "    {{\n    double zs[{up}_NQ + {up}_NU];\n    {n}_default_params(&p);\n    p.{name} = {};\n    double code = {n}_equilibrium(&p, zs);\n    print(\"eq_singular\", &code, 1);\n    {n}_state_space(&p, A, B, E);\n    double singular = A[0] != A[0] ? 1.0 : 0.0;\n    print(\"A_singular\", &singular, 1);\n    }}", literal(*value)).unwrap();
+    }
     c.push_str("    return 0;\n}\n");
     c
 }

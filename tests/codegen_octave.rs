@@ -105,6 +105,11 @@ fn script(case: &Case) -> String {
     if let Some((name, value)) = &case.rejected {
         writeln!(s, "p.{name} = {};\n[ok, i] = {n}_check_equilibrium(p);\npr('eq_rejected', i);\n[A, B, E] = {n}_state_space(p);\npr('A_rejected', double(isnan(A(1, 1))));", literal(*value)).unwrap();
     }
+    if let Some((name, value)) = &case.singular {
+        // The reason is the one the solve gives for a singular Jacobian; the matrices stop
+        // with the `:equilibrium` error.
+        writeln!(s, "p = {n}_default_params();\np.{name} = {};\n[~, ok, why] = {n}_equilibrium(p);\npr('eq_singular', 2 * (~ok && strcmp(why, 'the Jacobian of the statics is singular')));\ntry\n  [A, B, E] = {n}_state_space(p);\n  pr('A_singular', 0);\ncatch err\n  pr('A_singular', double(strcmp(err.identifier, '{n}:equilibrium')));\nend", literal(*value)).unwrap();
+    }
     s
 }
 

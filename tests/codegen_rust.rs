@@ -157,6 +157,9 @@ fn harness(case: &Case) -> String {
     if let Some((name, value)) = &case.rejected {
         writeln!(r, "    p.{name} = {};\n    print(\"eq_rejected\", &[code(&p)]);\n    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"A_rejected\", &[if a[0].is_nan() {{ 1.0 }} else {{ 0.0 }}]);", literal(*value)).unwrap();
     }
+    if let Some((name, value)) = &case.singular {
+        writeln!(r, "    p = default_params();\n    p.{name} = {};\n    let code = match equilibrium(&p) {{\n        Ok(_) => 0.0,\n        Err(EquilibriumError::Singular) => 2.0,\n        #[allow(unreachable_patterns)]\n        Err(_) => 9.0,\n    }};\n    print(\"eq_singular\", &[code]);\n    state_space(&p, &mut a, &mut b, &mut e);\n    print(\"A_singular\", &[if a[0].is_nan() {{ 1.0 }} else {{ 0.0 }}]);", literal(*value)).unwrap();
+    }
     r.push_str("}\n");
     r
 }

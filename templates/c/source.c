@@ -110,14 +110,11 @@ static void {{ name }}_statics_jacobian(const {{ name }}_params_t *p, const doub
 {{- m::body(r=equilibrium_solve.jacobian, prefix=name) }}
 }
 
-int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
+/* The Newton step at z, step = -J(z)^-1 r(z) (r given): 0, or 2 where the Jacobian is
+ * singular (a value of the step is not finite). */
+static int {{ name }}_newton_step(const {{ name }}_params_t *p, const double *z, const double *r, double *step)
 {
-    static const double start[{{ equilibrium_solve.unknowns }}] = { {% for v in equilibrium_solve.start %}{{ v }}{% if not loop.last %}, {% endif %}{% endfor %} };
-    double r[{{ equilibrium_solve.unknowns }}], J[{{ equilibrium_solve.unknowns }} * {{ equilibrium_solve.unknowns }}], step[{{ equilibrium_solve.unknowns }}];
-    for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) z[i] = start[i];
-    {{ name }}_statics(p, z, r);
-{%- if equilibrium_solve.linear %}
-    /* The statics are linear in z: one solve gives the solution. */
+    double J[{{ equilibrium_solve.unknowns }} * {{ equilibrium_solve.unknowns }}];
     {{ name }}_statics_jacobian(p, z, J);
     for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) step[i] = -r[i];
     {{ name }}_solve({{ equilibrium_solve.unknowns }}, 1, J, step);
@@ -125,8 +122,22 @@ int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
         if (!isfinite(step[i])) {
             return 2;
         }
-        z[i] += step[i];
     }
+    return 0;
+}
+
+int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
+{
+    static const double start[{{ equilibrium_solve.unknowns }}] = { {% for v in equilibrium_solve.start %}{{ v }}{% if not loop.last %}, {% endif %}{% endfor %} };
+    double r[{{ equilibrium_solve.unknowns }}], step[{{ equilibrium_solve.unknowns }}];
+    for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) z[i] = start[i];
+    {{ name }}_statics(p, z, r);
+{%- if equilibrium_solve.linear %}
+    /* The statics are linear in z: one Newton step gives the solution. */
+    if ({{ name }}_newton_step(p, z, r, step) != 0) {
+        return 2;
+    }
+    for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) z[i] += step[i];
     return 0;
 {%- else %}
     double trial[{{ equilibrium_solve.unknowns }}], r_trial[{{ equilibrium_solve.unknowns }}];
@@ -145,13 +156,8 @@ int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
         if (steps == {{ equilibrium_solve.max_steps }}) {
             return 1;
         }
-        {{ name }}_statics_jacobian(p, z, J);
-        for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) step[i] = -r[i];
-        {{ name }}_solve({{ equilibrium_solve.unknowns }}, 1, J, step);
-        for (int i = 0; i < {{ equilibrium_solve.unknowns }}; ++i) {
-            if (!isfinite(step[i])) {
-                return 2;
-            }
+        if ({{ name }}_newton_step(p, z, r, step) != 0) {
+            return 2;
         }
         /* Backtracking (Armijo) on f = |r|^2: the Newton step has grad f . step = -2 f. */
         double alpha = 1.0, f_trial = 0.0;

@@ -13,10 +13,9 @@ ok = true;
 why = '';
 r = statics(p, z);
 {%- if equilibrium_solve.linear %}
-% The statics are linear in z: one solve gives the solution.
-step = -(jacobian(p, z) \ r);
-if ~all(isfinite(step))
-  ok = false;
+% The statics are linear in z: one Newton step gives the solution.
+[step, ok] = newton_step(p, z, r);
+if ~ok
   why = 'the Jacobian of the statics is singular';
   return;
 end
@@ -31,9 +30,8 @@ for steps = 0:{{ equilibrium_solve.max_steps }}
   if steps == {{ equilibrium_solve.max_steps }}
     break;
   end
-  step = -(jacobian(p, z) \ r);
-  if ~all(isfinite(step))
-    ok = false;
+  [step, ok] = newton_step(p, z, r);
+  if ~ok
     why = 'the Jacobian of the statics is singular';
     return;
   end
@@ -68,6 +66,19 @@ function r = statics(p, z)
 % The statics r(z) at p.
 r = zeros({{ equilibrium_solve.unknowns }}, 1);
 {{- m::body(r=equilibrium_solve.residuals) }}
+end
+
+function [step, ok] = newton_step(p, z, r)
+% The Newton step at z, -J(z) \ r(z) (r given); ok is false where the Jacobian is singular,
+% as the C and Rust code find it (a zero pivot, or a step that is not finite). Octave's \
+% would instead give a least-squares answer with a warning, and a point that is none.
+J = jacobian(p, z);
+step = zeros(size(r));
+ok = rcond(J) > 0;
+if ok
+  step = -(J \ r);
+  ok = all(isfinite(step));
+end
 end
 
 function J = jacobian(p, z)

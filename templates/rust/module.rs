@@ -254,6 +254,19 @@ fn statics_jacobian(p: &Params, z: &[f64; NE], j: &mut [f64; NE * NE]) {
 {{- m::body(r=equilibrium_solve.jacobian) }}
 }
 
+/// The Newton step at z, −J(z)⁻¹ r(z) (`r` given), or `Singular` where the Jacobian is (a
+/// value of the step is not finite).
+fn newton_step(p: &Params, z: &[f64; NE], r: &[f64; NE]) -> Result<[f64; NE], EquilibriumError> {
+    let mut jacobian = [0.0f64; NE * NE];
+    statics_jacobian(p, z, &mut jacobian);
+    let mut step = r.map(|v| -v);
+    solve(NE, 1, &mut jacobian, &mut step);
+    if step.iter().any(|v| !v.is_finite()) {
+        return Err(EquilibriumError::Singular);
+    }
+    Ok(step)
+}
+
 /// The operating point at `p`: z = ({% for n in equilibrium_solve.names %}`{{ n }}`{% if not loop.last %}, {% endif %}{% endfor %}) solving the statics (the
 /// equations of motion at rest), {% if equilibrium_solve.linear %}in closed form (they are linear in z){% else %}by Newton's method from the solution at the default
 /// parameters with a backtracking (Armijo) line search, at most {{ equilibrium_solve.max_steps }} steps{% endif %}. [`state_space`],
@@ -261,16 +274,10 @@ fn statics_jacobian(p: &Params, z: &[f64; NE], j: &mut [f64; NE * NE]) {
 pub fn equilibrium(p: &Params) -> Result<[f64; NE], EquilibriumError> {
     let mut z: [f64; NE] = [{% for v in equilibrium_solve.start %}{{ v }}{% if not loop.last %}, {% endif %}{% endfor %}];
     let mut r = [0.0f64; NE];
-    let mut jacobian = [0.0f64; NE * NE];
     statics(p, &z, &mut r);
 {%- if equilibrium_solve.linear %}
-    // The statics are linear in z: one solve gives the solution.
-    statics_jacobian(p, &z, &mut jacobian);
-    let mut step = r.map(|v| -v);
-    solve(NE, 1, &mut jacobian, &mut step);
-    if step.iter().any(|v| !v.is_finite()) {
-        return Err(EquilibriumError::Singular);
-    }
+    // The statics are linear in z: one Newton step gives the solution.
+    let step = newton_step(p, &z, &r)?;
     for i in 0..NE {
         z[i] += step[i];
     }
@@ -287,12 +294,7 @@ pub fn equilibrium(p: &Params) -> Result<[f64; NE], EquilibriumError> {
         if steps == {{ equilibrium_solve.max_steps }} {
             return Err(EquilibriumError::NotConverged);
         }
-        statics_jacobian(p, &z, &mut jacobian);
-        let mut step = r.map(|v| -v);
-        solve(NE, 1, &mut jacobian, &mut step);
-        if step.iter().any(|v| !v.is_finite()) {
-            return Err(EquilibriumError::Singular);
-        }
+        let step = newton_step(p, &z, &r)?;
         // Backtracking (Armijo) on f = |r|²: the Newton step has ∇f·step = −2f.
         let mut alpha = 1.0;
         let mut accepted = None;

@@ -180,6 +180,10 @@ pub struct Case {
     /// For a nonlinear model whose operating point depends on the parameters: a change that
     /// moves it, which the generated code must refuse (`check_equilibrium`, NaN matrices).
     pub rejected: Option<(String, f64)>,
+    /// For a model whose generated code solves its operating point: a change at which the
+    /// statics' Jacobian is singular, which the equilibrium solve must report as such (code
+    /// 2, `Singular`, `ok` false with its reason; NaN matrices, or MATLAB's error).
+    pub singular: Option<(String, f64)>,
     /// Length of w in the generated code.
     pub nd: usize,
     /// The robust state feedback of the spec's `[synthesis.robust]`, designed by the library
@@ -284,6 +288,7 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
         output_feedback,
         changed: (changed.0.to_string(), changed.1),
         rejected: None,
+        singular: None,
         nd,
         robust: None,
     }
@@ -327,6 +332,13 @@ impl Case {
     /// The case with a parameter change its generated code must refuse.
     pub fn rejecting(mut self, name: &str, value: f64) -> Case {
         self.rejected = Some((name.to_string(), value));
+        self
+    }
+
+    /// The case with a parameter change at which its generated equilibrium solve must find
+    /// the statics' Jacobian singular.
+    pub fn singular_at(mut self, name: &str, value: f64) -> Case {
+        self.singular = Some((name.to_string(), value));
         self
     }
 
@@ -603,6 +615,21 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
         );
         out.insert("A_rejected".into(), vec![1.0]);
     }
+    if let Some((name, value)) = &case.singular {
+        // The library has no operating point there either (its spec check may refuse the
+        // value before the statics do).
+        let text = with_parameter(&case.text, name, *value);
+        let derived = ridegen::spec::from_str(Path::new("test.toml"), &text)
+            .ok()
+            .and_then(|spec| ridegen::mechanics::Derivation::from_spec(&spec).ok());
+        assert!(
+            derived.is_none(),
+            "{}: the library finds an operating point at {name} = {value}",
+            case.label
+        );
+        out.insert("eq_singular".into(), vec![2.0]);
+        out.insert("A_singular".into(), vec![1.0]);
+    }
     out
 }
 
@@ -826,7 +853,10 @@ pub fn cases() -> Vec<Case> {
                 ),
             ("k_s", 30000.0),
             1e-6,
-        ),
+        )
+        // Without the suspension spring the body's statics have no stiffness: the closed form
+        // (one Newton step) meets a singular Jacobian.
+        .singular_at("k_s", 0.0),
         case(
             "full_car_8dof_seat",
             &spec_file("full_car_8dof_seat"),
@@ -836,7 +866,8 @@ pub fn cases() -> Vec<Case> {
         case("double_pendulum", DOUBLE_PENDULUM, ("L2", 0.6), 1e-2),
         // A fixed coordinate without a trim input: the generated code solves the statics of
         // the others (the cart's equation vanishes), as the library's Newton method does.
-        case("cart_hanging", CART_HANGING_MASS, ("k", 500.0), 1e-2),
+        // Without the spring, Newton's method meets a singular Jacobian at its first step.
+        case("cart_hanging", CART_HANGING_MASS, ("k", 500.0), 1e-2).singular_at("k", 0.0),
         // Exact pitch kinematics (sin θ): nonlinear, and its equilibrium pitch depends on the
         // parameters. A lever-arm change moves it: the generated code solves the statics again
         // and its A must be the library's about the new equilibrium.
