@@ -626,7 +626,8 @@ fn a_robust_controller_that_cannot_be_generated_fails_its_loop_only() {
     );
     assert_eq!(failures.len(), 1, "{failures:?}");
     assert!(
-        failures[0].starts_with("robust state feedback: ") && failures[0].contains("K"),
+        failures[0].starts_with("robust state feedback: ")
+            && failures[0].contains("K is 1×3; expected 1×4"),
         "{failures:?}"
     );
 }
