@@ -35,7 +35,8 @@ pub struct FmuArgs {
     /// The plant's FMU only, without controllers.
     #[arg(long)]
     pub no_controllers: bool,
-    /// Sample time (s) of the sampled output-feedback controller (its FMU's fixed step).
+    /// Sample time (s) of the sampled controllers: the output feedback and a robust state
+    /// feedback with filter states (their FMUs' fixed step).
     #[arg(long, value_name = "T")]
     pub sample_time: Option<f64>,
     /// Longest Runge-Kutta sub-step of a co-simulation step (s), and the default experiment's
