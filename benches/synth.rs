@@ -6,14 +6,15 @@
 //! Python takes about 0.1 s for the state-feedback and about 1 s for the output-feedback LMI.
 //!
 //! Measured (criterion medians, each solver on one thread, a 2-core machine shared with other
-//! jobs, load average about 1):
+//! jobs, load average about 1; the paper's two rows at load 5–10 under `chrt -f 50`, README
+//! "Speed"):
 //!
 //! | design                                               | time    | first measured |
 //! |------------------------------------------------------|---------|----------------|
 //! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5)  | 0.25 s  | 0.88 s         |
 //! | realizable state feedback, no bound, no decay rate   | 0.15 s  | 0.42 s         |
-//! | paper Theorem 1                                      | 0.10 s  | 0.13 s         |
-//! | paper Theorem 2 (including its back-off solves)      | 3.2 s   | 4.0 s          |
+//! | paper Theorem 1 (at the paper's tolerance, 1e-3)     | 0.145 s | 0.13 s         |
+//! | paper Theorem 2 (its level, then its controller)     | 1.00 s  | 4.0 s          |
 //! | realizable output feedback (Re λ ≤ −0.5)             | 1.20 s  | 6.4 s          |
 //! | realizable synthesis, both designs (`ridegen synth`) | 1.29 s  |                |
 //!

@@ -257,7 +257,15 @@ fn paper_designs_run_and_are_verified() {
                 of.design.closed_loop_max_real
             );
             assert!(of.design.gamma < s.open_loop_hinf);
-            assert!(of.design.gamma >= of.design.gamma_reached);
+            // Built from the solution at (1 + δ)γ₀ or the next level, √10·γ₀ (the γ of a
+            // solution at a level may end below γ₀, which does not bound a singular problem).
+            assert!(
+                of.design.gamma <= of.design.gamma_reached * 1.01 * 10f64.sqrt(),
+                "γ {} from γ₀ {}",
+                of.design.gamma,
+                of.design.gamma_reached
+            );
+            assert!(of.design.closed_loop_norm <= of.design.gamma);
             assert!(
                 of.design.dc.iter().all(|&v| v == 0.0),
                 "Theorem 2 has u = Cc xc"

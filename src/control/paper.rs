@@ -48,8 +48,32 @@
 //! loop decays at least as fast as α_b = [`BACKOFF_DECAY_FRACTION`] times the open loop's
 //! slowest decay rate (0.065 1/s for the car, whose slowest mode has Re λ = −0.65), and the
 //! back-off solves carry that decay rate in their LMIs (A → A + α_b I), so that they find
-//! such a controller instead of stumbling on one. The minimizing solve, and with it γ*, is the
-//! LMI as printed. An open loop that is not stable gives α_b = 0 (no floor).
+//! such a controller instead of stumbling on one. The minimizing solves, and with them γ₀, are
+//! without the floor, as printed. An open loop that is not stable gives α_b = 0 (no floor).
+//!
+//! # The level of Theorem 2's controller
+//!
+//! Theorem 2's controller is built from a solution of (53)–(54) (with the floor) at a level
+//! γ ≤ (1 + δ)γ₀ ([`DEFAULT_BACKOFF`] δ = 1 %, as the realizable designs), or failing that at
+//! the levels γ₀·10^{j/2}, j = 1, 2, …, tried in order, the first whose controller verifies
+//! kept. γ₀ comes from the minimizing solve of the *elimination form* of (53)–(54)
+//! ([`super::output_feedback::elimination`]): with D₁₁ = 0 a controller of order n with
+//! Dc = 0 reaches a level γ iff the two projected LMIs in X, Y and the coupling [Y I; I X] ≻ 0
+//! hold (Gahinet & Apkarian 1994; the explicit formulas there take Dc = 0 when D₁₁ = 0), so
+//! both forms have the same set of levels and the same infimum. The elimination form has 273
+//! variables and PSD blocks of side 18, 15 and 32 on the 8-DOF car, against 737 variables and
+//! blocks of 39 and 32 as printed: an iteration costs 18 ms instead of 45 (33 iterations,
+//! 0.6 s, instead of 34 at 1.9 s; README, "Speed"). Where its solve fails, γ₀ comes from the
+//! minimizing solve of (53)–(54) as printed (then with tolerances ten times looser).
+//!
+//! Neither minimizing solve defines γ₀ well on a singular problem (next section): each stops
+//! where its tolerances tell it to, on the car the elimination form at γ₀ = 24.6–29.4 and the
+//! printed form at 8.2–10.1 (between OpenBLAS kernels), and the printed form's minimizing
+//! solution does not give a controller that verifies. What the design guarantees is its
+//! verified level: on the car γ = 24.5–29.3 from the solution at (1 + δ)γ₀, verified
+//! ‖T_zw‖∞ = 16.0–19.1 (with the printed form's γ₀ it was γ = 25.6 at √10·γ₀, verified 16.4).
+//! The γ of that solution may end below γ₀ itself; `gamma_reached` stays γ₀, the level the
+//! design started from.
 //!
 //! # Solver settings of the singular problems
 //!
@@ -66,28 +90,30 @@
 //!   iterations on the car, γ² wandering between 2.8 and 5.6 for the last hundred of them
 //!   (γ = 1.69); at 1e-3 it stops after 32–33 (γ = 3.39–3.46 between OpenBLAS kernels),
 //!   its gain as unrealizable (‖K‖₂ ≈ 3.6e8) and its closed loop verified the same way.
-//!   Theorem 2's minimizing solve gives γ₀, the level the back-off starts from, and nothing
-//!   else: its own controller does not verify (I − XY is singular there, or a mode sits at
-//!   Re λ ≈ 0). At 1e-8 Clarabel stalled at a gap of 1.4e-5 and stopped `AlmostSolved`
-//!   after 41 iterations (γ₀ = 7.4–8.0 between kernels); at 1e-3 it stops `Solved` after 34
-//!   (γ₀ = 8.2–10.1);
-//! * Theorem 2's back-off solves are feasibility problems at γ ≤ γ₀·10^{j/2}, a level with
-//!   slack (the car's controller verifies at 16.4 under the level 26.0), and any point of
-//!   them will do: its controller is verified exactly (certified stability, the decay floor,
-//!   the norm under γ without tolerance). Their path does not approach a singular optimum,
-//!   so it needs no refinement (18 iterations with it or without, each a third cheaper).
+//!   Theorem 2's minimizing solve gives γ₀, the level its controller is built from, and
+//!   nothing else. The elimination form at 1e-8 ends in `NumericalError` after 38
+//!   iterations on the car; at 1e-3 it stops `Solved` after 33. (The printed form at 1e-8
+//!   stalled at a gap of 1.4e-5 and stopped `AlmostSolved` after 41 iterations, γ₀ =
+//!   7.4–8.0 between kernels; at 1e-3 `Solved` after 34, γ₀ = 8.2–10.1.);
+//! * Theorem 2's controller solves are feasibility problems at a level with slack (the car's
+//!   controller verifies at 16.0–19.1 under the levels 24.8–29.7), and any point of them
+//!   will do: its controller is verified exactly (certified stability, the decay floor, the
+//!   norm under γ without tolerance). Their path does not approach a singular optimum, so it
+//!   needs no refinement (18 iterations with it or without, each a third cheaper).
 //!
 //! Iterative refinement stays on for the minimizing solves, which need it near their end
-//! (Theorem 2's: 97 iterations without it). With a gain bound Theorem 1 is regular (the
+//! (Theorem 2's printed form: 97 iterations without it). With a gain bound Theorem 1 is regular (the
 //! bound makes the optimum attained) and keeps the options' tolerances: `--sweep` compares
 //! its γ across bounds.
 
 use nalgebra::DMatrix;
 
-use super::design::{Requirement, SynthesisError, tightened_decay_rate};
+use super::design::{DEFAULT_BACKOFF, Requirement, SynthesisError, tightened_decay_rate};
 use super::hinf_norm::max_real_eigenvalue;
 use super::lmi::{LmiError, LmiProblem, MatExpr, SolveOptions};
-use super::output_feedback::{Level, OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt};
+use super::output_feedback::{
+    Level, OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt, optimal_level,
+};
 use super::state_feedback::{
     PlantScaling, StateFeedbackDesign, SynthesisOptions, add_gain_bound, verified_design,
 };
@@ -122,7 +148,7 @@ pub fn paper_state_feedback(
         Ok(d) => return Ok(d),
         Err(e) => e,
     };
-    back_off(gamma0, first, |level| {
+    back_off(gamma0, decade_levels(gamma0), Some(first), |level| {
         theorem1_attempt(plant, opts, Some(level), floor).map(|(_, r)| {
             with_decay_floor(r, slowest, floor).map(|mut d| {
                 d.gamma_reached = gamma0;
@@ -186,41 +212,41 @@ fn with_decay_floor<D>(
 /// The paper's problems are singular: minimizing γ drives the solution to where the solver's
 /// tolerances stop it, and that point may not give a controller that verifies (e.g. a loop
 /// with an eigenvalue at 0 to machine precision). Then we back off: feasibility problems at
-/// γ ≤ γ₀·10^{j/2}, j = 1, 2, …, keeping the first whose controller verifies.
+/// the `levels` (increasing), keeping the first whose controller verifies; `first` is why the
+/// minimizing solution itself failed, if one was tried.
 ///
-/// The levels are independent solves, tried a few at a time on threads of their own (as many
-/// as the machine has cores, at most [`BACKOFF_BATCH`]); the lowest level of a batch that
-/// verifies is kept, so the result is the one of trying them in order.
-fn back_off<D: Send>(
+/// The levels are tried one after the other: the paper's two designs already run side by
+/// side, and the first level usually verifies, so that solving the next one beside it would
+/// take a core for nothing.
+fn back_off<D>(
     gamma0: f64,
-    first: SynthesisError,
-    attempt: impl Fn(f64) -> Result<Result<D, SynthesisError>, SynthesisError> + Sync,
+    levels: impl IntoIterator<Item = f64>,
+    first: Option<SynthesisError>,
+    attempt: impl Fn(f64) -> Result<Result<D, SynthesisError>, SynthesisError>,
 ) -> Result<D, SynthesisError> {
-    let batch = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .clamp(1, BACKOFF_BATCH);
-    let levels: Vec<f64> = (1..=BACKOFF_STEPS)
-        .map(|j| gamma0 * 10f64.powf(f64::from(j) / 2.0))
-        .collect();
-    let mut last = first.clone();
-    for chunk in levels.chunks(batch) {
-        let outcomes = super::side_by_side(chunk.to_vec(), &attempt);
-        for outcome in outcomes {
-            match outcome {
-                Ok(Ok(d)) => return Ok(d),
-                Ok(Err(e)) | Err(e) => last = e,
+    let mut first = first;
+    let mut last = None;
+    for level in levels {
+        match attempt(level) {
+            Ok(Ok(d)) => return Ok(d),
+            Ok(Err(e)) | Err(e) => {
+                first.get_or_insert_with(|| e.clone());
+                last = Some(e);
             }
         }
     }
+    let first = first.ok_or(SynthesisError::InvalidOption("no back-off level to try"))?;
     Err(SynthesisError::NoVerifiedLevel {
         gamma_reached: gamma0,
+        last: Box::new(last.unwrap_or_else(|| first.clone())),
         first: Box::new(first),
-        last: Box::new(last),
     })
 }
 
-/// At most this many back-off levels are solved at once.
-const BACKOFF_BATCH: usize = 2;
+/// The levels γ₀·10^{j/2}, j = 1..=[`BACKOFF_STEPS`].
+fn decade_levels(gamma0: f64) -> impl Iterator<Item = f64> {
+    (1..=BACKOFF_STEPS).map(move |j| gamma0 * 10f64.powf(f64::from(j) / 2.0))
+}
 
 /// One solve of Theorem 1 (minimizing γ, or feasibility at γ ≤ `level`) and the
 /// verification of its gain; `decay_rate` α adds 2αQ to the (1,1) block (the closed loop
@@ -298,8 +324,9 @@ fn theorem1_attempt(
     Ok((gamma, verified))
 }
 
-/// Theorem 2: minimize γ subject to eq. (53)–(54), the controller by Remark 2 and eq.
-/// (50)–(52) (see the module docs). Requires D₁₁ = D₁₂ = D₂₁ = D₂₂ = 0.
+/// Theorem 2: the level γ₀ of eq. (53)–(54), then a controller by Remark 2 and eq. (50)–(52)
+/// from a solution of (53)–(54) at (1 + δ)γ₀ or above (module docs, "The level of Theorem
+/// 2's controller"). Requires D₁₁ = D₁₂ = D₂₁ = D₂₂ = 0.
 pub fn paper_output_feedback(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
@@ -310,39 +337,52 @@ pub fn paper_output_feedback(
         ..opts.clone()
     };
     loosen_to(&mut opts.solver, PAPER_TOLERANCE);
-    // The minimizing solve of this singular problem may end in a numerical failure (with
-    // some BLAS kernels); then once more with tolerances ten times looser, where the
-    // interior-point method stops before the ill-conditioned end of its path.
-    let (gamma0, first) = match attempt(plant, &opts, Level::Minimize) {
-        Err(SynthesisError::Lmi(LmiError::SolverFailed { .. })) => {
-            let mut loose = opts.clone();
-            loosen_to(&mut loose.solver, 10.0 * PAPER_TOLERANCE);
-            attempt(plant, &loose, Level::Minimize)?
-        }
-        other => other?,
-    };
-    let floor = backoff_decay_rate(plant.plant().a())?;
-    let slowest = |d: &OutputFeedbackDesign| d.closed_loop_max_real;
-    let first = match with_decay_floor(first, slowest, floor) {
-        Ok(d) => return Ok(d),
-        Err(e) => e,
-    };
+    let gamma0 = theorem2_level(plant, &opts)?;
     // With the floor as the options' decay rate, the LMIs carry it and the verification of
-    // each backed-off controller checks it.
+    // each controller checks it.
     // Without iterative refinement: module docs, "Solver settings of the singular problems".
-    let mut backed_off = OutputFeedbackOptions {
-        decay_rate: floor,
+    let mut at_level = OutputFeedbackOptions {
+        decay_rate: backoff_decay_rate(plant.plant().a())?,
         ..opts.clone()
     };
-    backed_off.solver.iterative_refinement = false;
-    back_off(gamma0, first, |level| {
-        attempt(plant, &backed_off, Level::AtMost(level)).map(|(_, r)| {
+    at_level.solver.iterative_refinement = false;
+    let levels = std::iter::once(gamma0 * (1.0 + DEFAULT_BACKOFF)).chain(decade_levels(gamma0));
+    back_off(gamma0, levels, None, |level| {
+        attempt(plant, &at_level, Level::AtMost(level)).map(|(_, r)| {
             r.map(|mut d| {
                 d.gamma_reached = gamma0;
                 d
             })
         })
     })
+}
+
+/// γ₀ of Theorem 2 (module docs, "The level of Theorem 2's controller"): the minimizing solve
+/// of the elimination form of (53)–(54); where that solve fails, the minimizing solve of
+/// (53)–(54) as printed, and once more with tolerances ten times looser (where the
+/// interior-point method stops before the ill-conditioned end of its path).
+fn theorem2_level(
+    plant: &OutputFeedbackPlant,
+    opts: &OutputFeedbackOptions,
+) -> Result<f64, SynthesisError> {
+    let elimination = OutputFeedbackOptions {
+        form: OfForm::Elimination,
+        ..opts.clone()
+    };
+    if let Ok(gamma0) = optimal_level(plant, &elimination)
+        && gamma0.is_finite()
+        && gamma0 > 0.0
+    {
+        return Ok(gamma0);
+    }
+    match optimal_level(plant, opts) {
+        Err(SynthesisError::Lmi(LmiError::SolverFailed { .. })) => {
+            let mut loose = opts.clone();
+            loosen_to(&mut loose.solver, 10.0 * PAPER_TOLERANCE);
+            optimal_level(plant, &loose)
+        }
+        other => other,
+    }
 }
 
 /// The stopping tolerance of the paper's singular solves (module docs, "Solver settings of the
@@ -374,9 +414,9 @@ mod tests {
         (2.0 * level.log10()).round() as u32
     }
 
-    /// Levels are tried in batches on threads, but the result is that of trying them in
-    /// order: the lowest level that verifies, past levels whose solve fails outright; and when
-    /// none verifies, the first and the last reason.
+    /// The levels are tried in order: the lowest level that verifies is kept, past levels
+    /// whose solve fails outright, and no level above it is solved; when none verifies, the
+    /// first and the last reason (the minimizing solution's if given, else the first level's).
     #[test]
     fn back_off_keeps_the_lowest_level_that_verifies() {
         fn fails<T>(why: &'static str) -> Result<T, SynthesisError> {
@@ -390,10 +430,10 @@ mod tests {
             (vec![1], 1),
             (vec![12], 12),
         ] {
-            let tried = std::sync::Mutex::new(Vec::new());
-            let found = back_off(1.0, SynthesisError::InvalidOption("first"), |level| {
+            let tried = std::cell::RefCell::new(Vec::new());
+            let found = back_off(1.0, decade_levels(1.0), None, |level| {
                 let j = level_index(level);
-                tried.lock().unwrap().push(j);
+                tried.borrow_mut().push(j);
                 match j {
                     // A solver failure at a level is passed over like a level that does not verify.
                     4 => fails("solver"),
@@ -402,28 +442,34 @@ mod tests {
                 }
             });
             assert_eq!(found.unwrap(), expected);
-            // Every level below the one kept was tried.
-            let tried = tried.into_inner().unwrap();
-            assert!((1..expected).all(|j| tried.contains(&j)), "{tried:?}");
+            assert_eq!(tried.into_inner(), (1..=expected).collect::<Vec<_>>());
         }
-        let none = back_off(2.0, SynthesisError::InvalidOption("first"), |level| {
-            Ok::<Result<u32, _>, _>(fails(if level_index(level / 2.0) == BACKOFF_STEPS {
-                "last"
-            } else {
-                "other"
-            }))
-        });
-        match none {
-            Err(SynthesisError::NoVerifiedLevel {
-                gamma_reached,
-                first,
-                last,
-            }) => {
-                assert_eq!(gamma_reached, 2.0);
-                assert_eq!(*first, SynthesisError::InvalidOption("first"));
-                assert_eq!(*last, SynthesisError::InvalidOption("last"));
+        let reason = |level: f64| match level_index(level / 2.0) {
+            1 => "first level",
+            BACKOFF_STEPS => "last",
+            _ => "other",
+        };
+        for (given, first) in [
+            (None, "first level"),
+            (
+                Some(SynthesisError::InvalidOption("minimizing")),
+                "minimizing",
+            ),
+        ] {
+            match back_off(2.0, decade_levels(2.0), given, |level| {
+                Ok::<Result<u32, _>, _>(fails(reason(level)))
+            }) {
+                Err(SynthesisError::NoVerifiedLevel {
+                    gamma_reached,
+                    first: f,
+                    last,
+                }) => {
+                    assert_eq!(gamma_reached, 2.0);
+                    assert_eq!(*f, SynthesisError::InvalidOption(first));
+                    assert_eq!(*last, SynthesisError::InvalidOption("last"));
+                }
+                other => panic!("{other:?}"),
             }
-            other => panic!("{other:?}"),
         }
     }
 
@@ -512,6 +558,39 @@ mod tests {
         );
         assert!(t1.closed_loop_norm <= t1.gamma * (1.0 + 1e-4));
         assert!(t1.gain_norm <= 10.0 * (1.0 + 1e-6));
+    }
+
+    /// On a Theorem 2 plant whose optimum is attained (z = x₁, which no control reaches: every
+    /// stabilizing controller gives ‖T_zw‖∞ = ‖1/(s + 1)‖∞ = 1), the elimination form that
+    /// gives γ₀ and the LMI (53)–(54) as printed have the same minimum, 1. The controller's
+    /// LMI carries the decay floor α_b = 0.1 (a tenth of the slowest decay, 1), which the
+    /// shifted loop's ‖1/(s + 0.9)‖∞ = 1.11 does not fit under (1 + δ)γ₀: the design backs
+    /// off to the next level, √10·γ₀, and its verified norm is the true 1.
+    #[test]
+    fn theorem_2_level_is_the_printed_lmis_minimum_where_it_is_attained() {
+        let a = mat(3, 3, &[-1.0, 0.0, 0.0, 0.0, -2.0, 1.0, 0.0, 0.0, -3.0]);
+        let b1 = mat(3, 1, &[1.0, 0.0, 0.5]);
+        let b2 = mat(3, 1, &[0.0, 0.0, 1.0]);
+        let c1 = mat(1, 3, &[1.0, 0.0, 0.0]);
+        let p = GeneralizedPlant::without_feedthrough(a, b1, b2, c1, mat(1, 1, &[0.0])).unwrap();
+        let y = mat(1, 3, &[0.0, 1.0, 0.0]);
+        let plant = OutputFeedbackPlant::new(p, y, mat(1, 1, &[0.0]), mat(1, 1, &[0.0])).unwrap();
+        let mut opts = OutputFeedbackOptions {
+            form: OfForm::PaperTheorem2,
+            ..OutputFeedbackOptions::default()
+        };
+        loosen_to(&mut opts.solver, PAPER_TOLERANCE);
+        let printed = optimal_level(&plant, &opts).unwrap();
+        let gamma0 = theorem2_level(&plant, &opts).unwrap();
+        for (name, g) in [("elimination", gamma0), ("printed", printed)] {
+            assert!((g - 1.0).abs() < 1e-2, "{name}: {g}");
+        }
+        let design = paper_output_feedback(&plant, &OutputFeedbackOptions::default()).unwrap();
+        assert_eq!(design.gamma_reached, gamma0);
+        assert!(design.gamma > gamma0 * (1.0 + DEFAULT_BACKOFF));
+        assert!(design.gamma <= gamma0 * 10f64.sqrt() * (1.0 + 1e-9));
+        assert!((design.closed_loop_norm - 1.0).abs() < 1e-6);
+        assert!(design.closed_loop_max_real <= -0.1);
     }
 
     #[test]

@@ -279,9 +279,10 @@ pub struct OutputFeedbackDesign {
     pub dc: DMatrix<f64>,
     /// γ of the LMI (an upper bound on the closed-loop norm).
     pub gamma: f64,
-    /// The smallest γ the solver reached when minimizing; larger than `gamma` only if that
-    /// solution did not verify and the design backed off to a level above it (see
-    /// [`super::paper`]).
+    /// The γ the minimizing solve stopped at (the optimum γ* of a regular problem); `gamma` is
+    /// above it when the design was built at a back-off level. For the paper's singular
+    /// Theorem 2 it is γ₀, where its minimizing solve stopped, and the design's solution may
+    /// end below it ([`super::paper`], "The level of Theorem 2's controller").
     pub gamma_reached: f64,
     /// ‖T_zw‖∞ of the closed loop (Bruinsma–Steinbuch), ≤ γ(1 + verify_tol).
     pub closed_loop_norm: f64,
@@ -366,6 +367,22 @@ pub(crate) fn attempt(
 ) -> Result<(f64, Result<OutputFeedbackDesign, SynthesisError>), SynthesisError> {
     let (gamma, solved) = solve(plant, opts, level)?;
     Ok((gamma, solved.design(plant, opts, opts.verify_tol)))
+}
+
+/// The optimal level γ* of the LMIs alone, without a controller: the minimizing solve of
+/// `opts.form`. For [`OfForm::Elimination`] the projected LMIs in X, Y and γ whatever the ranks
+/// of D₁₂ and D₂₁ (they characterize the levels a controller of the plant's order reaches for
+/// any plant; only the explicit controller needs the regular case, [`elimination`]).
+pub(crate) fn optimal_level(
+    plant: &OutputFeedbackPlant,
+    opts: &OutputFeedbackOptions,
+) -> Result<f64, SynthesisError> {
+    // A positive back-off tells the elimination form that no controller is wanted.
+    let opts = OutputFeedbackOptions {
+        backoff: opts.backoff.max(DEFAULT_BACKOFF),
+        ..opts.clone()
+    };
+    Ok(solve(plant, &opts, Level::Minimize)?.0)
 }
 
 /// One solve of the LMIs at a [`Level`]: γ (the level itself for `Central`) and the solution.
