@@ -613,13 +613,10 @@ fn the_json_of_derive_synth_and_simulate_names_the_operating_point() {
     assert_eq!(sweep["operating_point"], "raised");
 }
 
-/// The binary runs without transparent huge pages (`ridegen::cli::without_transparent_huge_pages`:
-/// with them, the kernel zeroing the allocator's fresh 2 MiB pages took a quarter of a build's
-/// CPU). Seen from outside on a live process: a build that waits for another one's lock on
-/// its folder, whose `/proc` status then says `THP_enabled: 0`.
+/// `/proc/PID/status` and `/proc/PID/smaps_rollup` of a live `ridegen build`: one that waits
+/// for another build's lock on its folder.
 #[cfg(target_os = "linux")]
-#[test]
-fn the_binary_runs_without_transparent_huge_pages() {
+fn waiting_build_proc_files() -> (String, String) {
     use std::io::BufRead;
     let dir = tempfile::tempdir().unwrap();
     let lock = std::fs::File::create(dir.path().join(".ridegen-build.lock")).unwrap();
@@ -637,13 +634,50 @@ fn the_binary_runs_without_transparent_huge_pages() {
         .map_while(Result::ok)
         .any(|line| line.contains("waiting for another build"));
     let status = std::fs::read_to_string(format!("/proc/{}/status", child.id()));
+    let memory = std::fs::read_to_string(format!("/proc/{}/smaps_rollup", child.id()));
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(waiting, "the build did not wait for the lock");
-    let status = status.unwrap();
-    let thp = status.lines().find(|l| l.starts_with("THP_enabled:"));
+    (status.unwrap(), memory.unwrap_or_default())
+}
+
+/// The value of the line `key:` of a `/proc` file, if the kernel reports it.
+#[cfg(target_os = "linux")]
+fn proc_field<'a>(text: &'a str, key: &str) -> Option<&'a str> {
+    text.lines()
+        .find_map(|line| line.strip_prefix(key)?.strip_prefix(':'))
+        .map(str::trim)
+}
+
+/// The binary runs without transparent huge pages (`ridegen::cli::without_transparent_huge_pages`:
+/// with them, the kernel zeroing the allocator's fresh 2 MiB pages took a quarter of a build's
+/// CPU), from before its first allocation on (`src/main.rs`): not one huge page is mapped.
+/// Seen from outside on a live process, whose `/proc` status then says `THP_enabled: 0`.
+#[cfg(target_os = "linux")]
+#[test]
+fn the_binary_runs_without_transparent_huge_pages() {
+    let (status, memory) = waiting_build_proc_files();
     // Kernels before 5.0 do not report the flag.
-    if let Some(thp) = thp {
-        assert_eq!(thp.split_whitespace().nth(1), Some("0"), "{thp}");
+    if let Some(thp) = proc_field(&status, "THP_enabled") {
+        assert_eq!(thp, "0", "{status}");
     }
+    if let Some(huge) = proc_field(&memory, "AnonHugePages") {
+        assert_eq!(huge, "0 kB", "{memory}");
+    }
+}
+
+/// OpenBLAS starts no thread pool in the binary (its constructor sees one core, `src/main.rs`),
+/// and the process gets every core it was started with back before its own threads start.
+/// A waiting build has two threads: `main`, which joined the worker, and the worker.
+#[cfg(target_os = "linux")]
+#[test]
+fn the_binary_starts_no_openblas_threads_and_keeps_its_cores() {
+    let (status, _) = waiting_build_proc_files();
+    assert_eq!(proc_field(&status, "Threads"), Some("2"), "{status}");
+    let own = std::fs::read_to_string("/proc/self/status").unwrap();
+    assert_eq!(
+        proc_field(&status, "Cpus_allowed_list"),
+        proc_field(&own, "Cpus_allowed_list"),
+        "{status}"
+    );
 }
