@@ -10,31 +10,15 @@
 //! way (for before/after figures); by default, this package's.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-/// User and system CPU time of the waited-for children of this process so far.
-fn children_cpu() -> (Duration, Duration) {
-    let mut usage = std::mem::MaybeUninit::<libc::rusage>::zeroed();
-    // SAFETY: getrusage writes a `rusage` into the pointer it is given.
-    let usage = unsafe {
-        assert_eq!(
-            libc::getrusage(libc::RUSAGE_CHILDREN, usage.as_mut_ptr()),
-            0
-        );
-        usage.assume_init()
-    };
-    let time = |t: libc::timeval| {
-        Duration::from_secs(t.tv_sec as u64) + Duration::from_micros(t.tv_usec as u64)
-    };
-    (time(usage.ru_utime), time(usage.ru_stime))
-}
+#[path = "support/process.rs"]
+mod process;
+use process::{children_cpu, ridegen_binary};
 
 fn benches(c: &mut Criterion) {
-    let binary = std::env::var_os("RIDEGEN_BIN")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_ridegen")));
+    let binary = ridegen_binary();
     let out = tempfile::tempdir().expect("temporary folder");
     let build = || {
         let status = Command::new(&binary)
