@@ -23,8 +23,10 @@
 //! second waits for the first (saying so), so the manifest always describes one complete
 //! build. The kernel drops the lock of a killed build.
 
+use super::generate::{codegen_error, path_text};
 use super::simulate::{metrics_json, write_outputs};
-use super::{CliError, output, path_text, print_err, print_out, synth};
+use super::synth::{located_synthesis_error, robust_failure};
+use super::{CliError, output, print_err, print_out, synth};
 use crate::audit::{self, render};
 use crate::codegen;
 use crate::control::Controller;
@@ -358,7 +360,7 @@ fn run_stages_beside(
                     );
                 }
                 for e in result.failures() {
-                    let e = super::located_synthesis_error(&args.spec, derivation, e);
+                    let e = located_synthesis_error(&args.spec, derivation, e);
                     print_err(&format!("      {label}: no design: {e}"));
                 }
                 if let Some(of) = of {
@@ -376,7 +378,7 @@ fn run_stages_beside(
                 }
             }
             Err(e) if e.is_input_error() && formulation == Formulation::Realizable => {
-                let e = super::located_synthesis_error(&args.spec, derivation, &e);
+                let e = located_synthesis_error(&args.spec, derivation, &e);
                 return Err(CliError::Input(format!("error: {e}")));
             }
             Err(e) => print_err(&format!("      {label}: no design: {e}")),
@@ -410,9 +412,9 @@ fn run_stages_beside(
     let mut robust_summary = None;
     if let Some((result, controller, analysis)) = &robust {
         let vertices = robust_analysis::vertex_models(loaded, derivation, result)
-            .map_err(|e| super::robust_failure(&args.spec, derivation, &e))?;
+            .map_err(|e| robust_failure(&args.spec, derivation, &e))?;
         let (worst, _) = robust_analysis::worst_case_metrics(&vertices, controller, &settings)
-            .map_err(|e| super::robust_failure(&args.spec, derivation, &e))?;
+            .map_err(|e| robust_failure(&args.spec, derivation, &e))?;
         print_err(&format!(
             "      robust state feedback at its {} vertices: the worst case of each metric",
             vertices.len()
@@ -448,12 +450,11 @@ fn run_stages_beside(
     let mut options = codegen::Options::new(path_text(&args.spec), path_text(&code_dir));
     options.sample_time = Some(args.sample_time);
     options.operating_point = args.operating_point.clone();
-    let files =
-        codegen::generate(derivation, &controllers, &options).map_err(super::codegen_error)?;
+    let files = codegen::generate(derivation, &controllers, &options).map_err(codegen_error)?;
     for file in &files {
         output::refuse_input(&code_dir.join(&file.path))?;
     }
-    let written = codegen::sync::write(&code_dir, &files, &model).map_err(super::codegen_error)?;
+    let written = codegen::sync::write(&code_dir, &files, &model).map_err(codegen_error)?;
     outputs.record(files.iter().map(|f| code_dir.join(&f.path)));
     print_err(&format!(
         "      {} files in {} ({} changed)",
@@ -491,8 +492,7 @@ fn robust_stage(
     designs: &mut Vec<DesignSummary>,
     loops: &mut Vec<(String, Controller)>,
 ) -> Result<RobustStage, CliError> {
-    let failed =
-        |e: &crate::synthesis::RobustError| super::robust_failure(&args.spec, derivation, e);
+    let failed = |e: &crate::synthesis::RobustError| robust_failure(&args.spec, derivation, e);
     let result = crate::synthesis::robust_design(loaded, derivation).map_err(|e| failed(&e))?;
     let mut document = synth::robust_json(&Ok(result.clone()));
     // The nominal output feedback over the box: a finding, never an error of the build.

@@ -9,10 +9,12 @@
 //! (e.g. a sample time at which its Tustin step is singular) is a failure of those loops
 //! only: the others are written.
 
-use super::{
-    CliError, ControllerSource, DEFAULT_SAMPLE_TIME, derive_at, escape, generation_controllers,
-    output, path_text, print_err,
+use super::derive::derive_at;
+use super::generate::{
+    ControllerSource, DEFAULT_SAMPLE_TIME, GenerationControllers, codegen_error,
+    generation_controllers, path_text,
 };
+use super::{CliError, escape, output, print_err};
 use crate::codegen::CodegenError;
 use crate::fmu::{self, Compiler, FmuError};
 use crate::sim::scenario::BUMP_DURATION;
@@ -101,7 +103,7 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
         (Some(dir), false) => (ControllerSource::Record, dir.clone()),
         (None, false) => (ControllerSource::Resynthesize, args.out.clone()),
     };
-    let super::GenerationControllers {
+    let GenerationControllers {
         state_feedback,
         output_feedback,
         robust,
@@ -150,7 +152,7 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
 
 fn fmu_error(e: FmuError) -> CliError {
     match e {
-        FmuError::Codegen(e) => super::codegen_error(e),
+        FmuError::Codegen(e) => codegen_error(e),
         FmuError::Setting(_) => CliError::Input(e.to_string()),
         FmuError::Package(_) => {
             CliError::Internal(e.to_string().trim_start_matches("error: ").to_string())

@@ -1,4 +1,6 @@
-//! `ridegen synth`: the report of an H∞ synthesis, as text and as JSON.
+//! `ridegen synth SPEC`: the H∞ designs of a spec, solved, verified and reported as text and
+//! as JSON; and how a failed design is told to the user ([`located_synthesis_error`],
+//! [`robust_failure`]), which `generate` and `build` share.
 //!
 //! JSON layout (all matrices row-major, an array of rows; numbers that are not finite are
 //! `null`):
@@ -33,8 +35,16 @@ use nalgebra::DMatrix;
 use serde_json::{Value, json};
 use std::fmt::Write;
 
+use super::{CliError, output, print_out};
 use crate::control::DesignMethod;
-use crate::synthesis::{RobustError, RobustResult, SolverInfo, SweepPoint, Synthesis};
+use crate::mechanics::Derivation;
+use crate::spec;
+use crate::synthesis::{
+    Formulation, RobustError, RobustResult, SolverInfo, SweepPoint, SynthError, SynthOptions,
+    Synthesis,
+};
+use clap::Args;
+use std::path::{Path, PathBuf};
 
 /// A matrix as an array of rows.
 pub fn rows(m: &DMatrix<f64>) -> Value {
@@ -836,6 +846,230 @@ pub fn robust_output_feedback_json(
             })).collect::<Vec<_>>(),
         }),
     }
+}
+
+/// Options of `ridegen synth`.
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// The spec file (TOML).
+    pub spec: PathBuf,
+    /// `paper`: Theorems 1 and 2 of the paper as printed (z = C_z x, no control
+    /// weighting); `realizable`: weighted outputs with feedthrough, control effort and
+    /// sensor noise from the spec's `[synthesis]`.
+    #[arg(long, value_enum, default_value_t = FormulationArg::Realizable)]
+    pub formulation: FormulationArg,
+    /// Also write the designs (JSON) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Instead of the designs, print the state-feedback γ against a bound on ‖K‖₂.
+    #[arg(long)]
+    pub sweep: bool,
+    /// Instead of the designs, the robust design's γ against a limit of
+    /// `[[synthesis.robust.limits]]`: `KIND[:NAME]=FROM..TO:N` sets every limit of that kind
+    /// (`output`, `travel`, `tyre_load`, `control`), or only the one on NAME, to N values
+    /// evenly from FROM to TO, designs each and says where feasibility breaks, e.g.
+    /// `control=1000..6000:6`.
+    #[arg(long, value_name = "KIND[:NAME]=FROM..TO:N", conflicts_with = "sweep")]
+    pub sweep_limit: Option<String>,
+    /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear
+    /// model is used; default: `[synthesis] operating_point`, else the first.
+    #[arg(long, value_name = "NAME")]
+    pub operating_point: Option<String>,
+}
+
+/// `--formulation` of `synth`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormulationArg {
+    /// Theorems 1 and 2 of the paper, exactly.
+    Paper,
+    /// Weighted outputs with feedthrough, control effort, sensor noise.
+    Realizable,
+}
+
+impl From<FormulationArg> for Formulation {
+    fn from(f: FormulationArg) -> Self {
+        match f {
+            FormulationArg::Paper => Formulation::Paper,
+            FormulationArg::Realizable => Formulation::Realizable,
+        }
+    }
+}
+
+/// Runs the command.
+pub fn run(args: SynthArgs) -> Result<(), CliError> {
+    let SynthArgs {
+        spec,
+        formulation,
+        json,
+        sweep,
+        sweep_limit,
+        operating_point,
+    } = args;
+    let loaded = spec::load(&spec)?;
+    let derivation = Derivation::at_operating_point(&loaded, operating_point.as_deref())?;
+    let formulation = Formulation::from(formulation);
+    let failed = |e: SynthError| synthesis_failure(&spec, &derivation, &[&e]);
+    let model = derivation.model.name.clone();
+    if let Some(arg) = sweep_limit {
+        let (selector, values) = parse_limit_sweep(&arg)
+            .map_err(|e| CliError::Input(format!("error: --sweep-limit {arg}: {e}")))?;
+        let points =
+            crate::synthesis::robust::limit_sweep(&loaded, &derivation, &selector, &values)
+                .map_err(|e| robust_failure(&spec, &derivation, &e))?;
+        print_out(&limit_sweep_text(&model, &selector, &points))?;
+        if let Some(path) = json {
+            output::write_json(&path, &limit_sweep_json(&model, &selector, &points))?;
+        }
+        return Ok(());
+    }
+    if sweep {
+        let (header, points) = run_sweep(&derivation, formulation, &model).map_err(failed)?;
+        print_out(&sweep_text(&header, &points))?;
+        if let Some(path) = json {
+            output::write_json(&path, &sweep_json(&header, &points))?;
+        }
+        return Ok(());
+    }
+    let result = crate::synthesis::synthesize(&derivation, formulation).map_err(failed)?;
+    // The robust design is built on the realizable formulation's plant: shown with it.
+    let robust = (formulation == Formulation::Realizable && derivation.synthesis.robust.is_some())
+        .then(|| crate::synthesis::robust_design(&loaded, &derivation));
+    // The nominal output feedback analysed over the robust design's box.
+    let analysis = match (&robust, result.output_feedback_controller()) {
+        (Some(Ok(r)), Some(of)) => {
+            Some(crate::synthesis::robust_analysis::output_feedback_over_box(
+                &loaded,
+                &derivation,
+                &of,
+                r.energy,
+            ))
+        }
+        _ => None,
+    };
+    let mut text = synthesis_text(&model, &result);
+    if let Some(robust) = &robust {
+        text.push_str(&robust_text(robust));
+    }
+    if let Some(analysis) = &analysis {
+        text.push_str(&robust_output_feedback_text(analysis));
+    }
+    print_out(&text)?;
+    if let Some(path) = json {
+        let mut document = synthesis_json(&model, derivation.declared_point_name(), &result);
+        if let Some(robust) = &robust {
+            document["robust"] = robust_json(robust);
+        }
+        if let Some(analysis) = &analysis {
+            document["robust_output_feedback"] = robust_output_feedback_json(analysis);
+        }
+        output::write_json(&path, &document)?;
+    }
+    // The designs that worked are reported and exported; a failed one ends the
+    // command with its reason (exit 2 when the input explains it, else 1).
+    let mut failure = match result.failures().as_slice() {
+        [] => None,
+        failures => Some(synthesis_failure(&spec, &derivation, failures)),
+    };
+    if let Some(Err(e)) = &robust {
+        failure = Some(merge_failures(
+            failure,
+            robust_failure(&spec, &derivation, e),
+        ));
+    }
+    failure.map_or(Ok(()), Err)
+}
+
+/// A synthesis error as the user reads it: the spec's file, and the line and column of the
+/// `[synthesis]` setting it blames where it blames one.
+pub(crate) fn located_synthesis_error(
+    spec: &Path,
+    derivation: &Derivation,
+    e: &SynthError,
+) -> String {
+    let settings = &derivation.synthesis;
+    match e.blames(settings).and_then(|s| settings.locations.of(&s)) {
+        Some(location) => format!("{location}: {e}"),
+        None => format!("{}: {e}", spec.display()),
+    }
+}
+
+/// The error that ends a command whose designs failed: each failure on its own line, located
+/// where a setting explains it; exit code 2 when the input explains every one, else 1.
+fn synthesis_failure(spec: &Path, derivation: &Derivation, failures: &[&SynthError]) -> CliError {
+    let lines: Vec<String> = failures
+        .iter()
+        .map(|e| located_synthesis_error(spec, derivation, e))
+        .collect();
+    if failures.iter().all(|e| e.is_input_error()) {
+        let lines: Vec<String> = lines.iter().map(|l| format!("error: {l}")).collect();
+        CliError::Input(lines.join("\n"))
+    } else {
+        CliError::Internal(lines.join("\nerror: "))
+    }
+}
+
+/// A robust design's failure as the user reads it: located at the `[synthesis.robust]`
+/// setting it blames; exit code 2 when the spec explains it.
+pub(crate) fn robust_failure(
+    spec: &Path,
+    derivation: &Derivation,
+    e: &crate::synthesis::RobustError,
+) -> CliError {
+    let located = match e
+        .blames()
+        .and_then(|s| derivation.synthesis.locations.of(&s))
+    {
+        Some(location) => format!("error: {location}: robust state feedback: {e}"),
+        None => format!("error: {}: robust state feedback: {e}", spec.display()),
+    };
+    if e.is_input_error() {
+        CliError::Input(located)
+    } else {
+        CliError::Internal(located.trim_start_matches("error: ").to_string())
+    }
+}
+
+/// Two failures of one command as one: both messages, exit 2 only if both are input errors.
+fn merge_failures(first: Option<CliError>, second: CliError) -> CliError {
+    match (first, second) {
+        (None, second) => second,
+        (Some(CliError::Input(a)), CliError::Input(b)) => CliError::Input(format!("{a}\n{b}")),
+        (Some(a), b) => {
+            let text = |e: CliError| e.to_string().trim_start_matches("error: ").to_string();
+            CliError::Internal(format!("{}\nerror: {}", text(a), text(b)))
+        }
+    }
+}
+
+/// The state-feedback design without a gain bound, then γ for bounds from its ‖K‖₂ down to
+/// 10⁻⁴ of it (two points per decade).
+fn run_sweep<'a>(
+    d: &'a Derivation,
+    formulation: Formulation,
+    model: &'a str,
+) -> Result<(SweepHeader<'a>, Vec<crate::synthesis::SweepPoint>), SynthError> {
+    let mut settings = d.synthesis.clone();
+    settings.gain_bound = None;
+    let opts = SynthOptions {
+        with_output_feedback: false,
+        ..SynthOptions::default()
+    };
+    let free = crate::synthesis::synthesize_with(d, formulation, &settings, &opts)?;
+    let sf = free.state_feedback.as_ref().map_err(Clone::clone)?;
+    let bounds = crate::synthesis::sweep_bounds(sf.design.gain_norm, 1e4, 9);
+    let points =
+        crate::synthesis::gain_sweep(d, formulation, &settings, &opts.state_feedback, &bounds)?;
+    let header = SweepHeader {
+        model,
+        operating_point: d.declared_point_name(),
+        formulation: formulation.name(),
+        passive: free.open_loop_hinf,
+        gamma: sf.design.gamma,
+        verified: sf.design.closed_loop_norm,
+        gain_norm: sf.design.gain_norm,
+        max_abs_gain: sf.max_abs_gain,
+    };
+    Ok((header, points))
 }
 
 #[cfg(test)]

@@ -1,0 +1,72 @@
+//! `ridegen derive SPEC`: the equations of motion and the state-space model of a spec, printed
+//! and written as JSON, LaTeX and Markdown; and the loading and derivation that every command
+//! starts with ([`derive_at`]).
+
+use super::{CliError, output, print_out};
+use crate::audit::{self, render};
+use crate::mechanics::Derivation;
+use crate::spec;
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// Options of `ridegen derive`.
+#[derive(Debug, Args)]
+pub struct DeriveArgs {
+    /// The spec file (TOML).
+    pub spec: PathBuf,
+    /// Also write the machine-readable model (JSON) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Also write a standalone LaTeX document to this file.
+    #[arg(long, value_name = "FILE")]
+    pub latex: Option<PathBuf>,
+    /// Also write a Markdown document to this file.
+    #[arg(long, value_name = "FILE")]
+    pub markdown: Option<PathBuf>,
+    /// Do not print the report on the terminal.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear
+    /// model is printed and exported; default: `[synthesis] operating_point`, else the
+    /// first. Every point's equilibrium and stability is reported either way.
+    #[arg(long, value_name = "NAME")]
+    pub operating_point: Option<String>,
+}
+
+/// Runs the command.
+pub fn run(args: DeriveArgs) -> Result<(), CliError> {
+    let DeriveArgs {
+        spec,
+        json,
+        latex,
+        markdown,
+        quiet,
+        operating_point,
+    } = args;
+    let derivation = derive_at(&spec, operating_point.as_deref())?;
+    if !quiet {
+        print_out(&render::derivation_text(&derivation))?;
+    }
+    if let Some(path) = json {
+        output::write_json(&path, &audit::export::derivation_json(&derivation))?;
+    }
+    if let Some(path) = latex {
+        output::write_atomic(&path, render::derivation_latex(&derivation).as_bytes())?;
+    }
+    if let Some(path) = markdown {
+        output::write_atomic(&path, render::derivation_markdown(&derivation).as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Loads a spec and runs every mechanics phase.
+pub fn derive(path: &Path) -> Result<Derivation, CliError> {
+    derive_at(path, None)
+}
+
+/// Loads a spec and runs every mechanics phase, the linear model used downstream about the
+/// operating point `choice` (`--operating-point NAME`; `None`: the spec's choice).
+pub fn derive_at(path: &Path, choice: Option<&str>) -> Result<Derivation, CliError> {
+    let loaded = spec::load(path)?;
+    Ok(Derivation::at_operating_point(&loaded, choice)?)
+}
