@@ -681,3 +681,41 @@ fn the_binary_starts_no_openblas_threads_and_keeps_its_cores() {
         "{status}"
     );
 }
+
+/// `--sample-time` is checked the same way by every command that takes it: a number that is
+/// not a positive number of seconds is exit 2 with one message, before any work.
+#[test]
+fn every_command_refuses_a_sample_time_that_is_not_positive() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let out = out.to_str().unwrap();
+    for command in ["generate", "fmu", "build"] {
+        for (given, shown) in [
+            ("0", "0"),
+            ("-0.001", "-0.001"),
+            ("NaN", "NaN"),
+            ("inf", "inf"),
+        ] {
+            let sample_time = format!("--sample-time={given}");
+            let o = ridegen(&[
+                command,
+                "specs/quarter_car.toml",
+                "--out",
+                out,
+                &sample_time,
+            ]);
+            assert_eq!(
+                o.status.code(),
+                Some(2),
+                "{command} {given}: {}",
+                stderr(&o)
+            );
+            assert_eq!(
+                stderr(&o),
+                format!("error: --sample-time must be a positive number of seconds; got {shown}\n"),
+                "{command} {given}"
+            );
+            assert_eq!(stdout(&o), "", "{command} {given}");
+        }
+    }
+}

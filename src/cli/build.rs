@@ -23,7 +23,7 @@
 //! second waits for the first (saying so), so the manifest always describes one complete
 //! build. The kernel drops the lock of a killed build.
 
-use super::generate::{codegen_error, path_text};
+use super::generate::{DEFAULT_SAMPLE_TIME, check_sample_time, codegen_error, path_text};
 use super::simulate::{metrics_json, write_outputs};
 use super::synth::{located_synthesis_error, robust_failure};
 use super::{CliError, output, print_err, print_out, synth};
@@ -49,7 +49,7 @@ pub struct BuildArgs {
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Sample time (s) of the discretized output-feedback controller in the generated code.
-    #[arg(long, value_name = "T", default_value_t = 1e-3)]
+    #[arg(long, value_name = "T", default_value_t = DEFAULT_SAMPLE_TIME)]
     pub sample_time: f64,
     /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear model
     /// is used; default: `[synthesis] operating_point`, else the first.
@@ -67,12 +67,7 @@ fn step(n: usize, what: &str) {
 
 /// Runs the command.
 pub fn run(args: &BuildArgs) -> Result<(), CliError> {
-    if !(args.sample_time.is_finite() && args.sample_time > 0.0) {
-        return Err(CliError::Input(format!(
-            "error: --sample-time must be a positive number of seconds; got {}",
-            args.sample_time
-        )));
-    }
+    check_sample_time(args.sample_time)?;
     let dir = &args.out;
     output::prepare_dir(dir)?;
 

@@ -11,7 +11,7 @@
 
 use super::derive::derive_at;
 use super::generate::{
-    ControllerSource, DEFAULT_SAMPLE_TIME, GenerationControllers, codegen_error,
+    ControllerSource, DEFAULT_SAMPLE_TIME, GenerationControllers, check_sample_time, codegen_error,
     generation_controllers, path_text,
 };
 use super::{CliError, escape, output, print_err};
@@ -84,12 +84,8 @@ fn command(args: &FmuArgs) -> String {
 
 /// The FMUs `ridegen fmu` writes, with the designs that failed (named with the reason).
 pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
-    if let Some(t) = args.sample_time
-        && !(t.is_finite() && t > 0.0)
-    {
-        return Err(CliError::Input(format!(
-            "error: --sample-time must be a positive number of seconds; got {t}"
-        )));
+    if let Some(t) = args.sample_time {
+        check_sample_time(t)?;
     }
     if !(args.step.is_finite() && args.step > 0.0) {
         return Err(CliError::Input(format!(

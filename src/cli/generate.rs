@@ -188,8 +188,20 @@ pub fn generation_controllers(
     designs_controllers(derivation, out, &designs)
 }
 
-/// Sample time of the generated discrete output-feedback controller when none is given, s.
+/// Sample time of the generated discrete output-feedback controller when none is given, s
+/// (`--sample-time`'s default for `generate`, `fmu` and `build`).
 pub const DEFAULT_SAMPLE_TIME: f64 = 1e-3;
+
+/// `--sample-time T`, checked the same way by every command that takes it.
+pub(crate) fn check_sample_time(t: f64) -> Result<(), CliError> {
+    if t.is_finite() && t > 0.0 {
+        Ok(())
+    } else {
+        Err(CliError::Input(format!(
+            "error: --sample-time must be a positive number of seconds; got {t}"
+        )))
+    }
+}
 
 /// What `ridegen generate` produces.
 pub struct Generation {
@@ -213,12 +225,8 @@ pub fn generated_files(
     source: ControllerSource,
     operating_point: Option<&str>,
 ) -> Result<Generation, CliError> {
-    if let Some(t) = sample_time
-        && !(t.is_finite() && t > 0.0)
-    {
-        return Err(CliError::Input(format!(
-            "error: --sample-time must be a positive number of seconds; got {t}"
-        )));
+    if let Some(t) = sample_time {
+        check_sample_time(t)?;
     }
     let derivation = derive_at(spec, operating_point)?;
     let designs = generation_designs(&derivation, spec, out, source)?;
