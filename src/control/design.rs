@@ -117,6 +117,9 @@ pub enum Requirement {
     /// A hard limit on an output's peak for disturbances of bounded energy
     /// ([`super::robust`]).
     OutputPeak,
+    /// A plant some gain can stabilize (to the decay rate): a robust design's vertex with a
+    /// slow mode no actuator reaches ([`super::robust`]).
+    Stabilizable,
 }
 
 /// The default back-off δ: 1 % above the optimal level, as MATLAB's `hinfsyn` leaves a

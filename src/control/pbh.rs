@@ -67,15 +67,45 @@ pub fn unstabilizable_modes_at(
     } else {
         a.clone()
     };
-    let mut modes = pbh(&shifted, b)?;
+    let mut modes = pbh(&shifted, b, true)?;
     for m in &mut modes {
         m.eigenvalue.re -= alpha;
     }
     Ok(modes)
 }
 
-/// The PBH test of the module docs on (A, B) for Re λ ≥ 0.
-fn pbh(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<HiddenMode>, HinfError> {
+/// [`unstabilizable_modes_at`] with B's columns in the caller's units rather than each
+/// scaled to max-norm one: a column that is tiny against the others (an actuator left with
+/// 1e-12 of its force) then reaches no mode, as it reaches none by any gain of sensible size.
+/// For plants the caller has already scaled, as the robust design's vertices in their
+/// common coordinates ([`super::robust`]).
+pub fn unstabilizable_modes_in_units(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    alpha: f64,
+) -> Result<Vec<HiddenMode>, HinfError> {
+    if !alpha.is_finite() {
+        return Err(HinfError::InvalidOption("decay rate must be finite"));
+    }
+    let shifted = if alpha != 0.0 && a.is_square() {
+        a + DMatrix::identity(a.nrows(), a.nrows()) * alpha
+    } else {
+        a.clone()
+    };
+    let mut modes = pbh(&shifted, b, false)?;
+    for m in &mut modes {
+        m.eigenvalue.re -= alpha;
+    }
+    Ok(modes)
+}
+
+/// The PBH test of the module docs on (A, B) for Re λ ≥ 0 (B's columns each scaled to
+/// max-norm one when `normalize_columns`).
+fn pbh(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    normalize_columns: bool,
+) -> Result<Vec<HiddenMode>, HinfError> {
     let n = a.nrows();
     if !a.is_square() {
         return Err(HinfError::NotSquare {
@@ -102,10 +132,12 @@ fn pbh(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<HiddenMode>, HinfError>
     let (ahat, t) = linalg::balance(a);
     let tinv = t.map(|v| 1.0 / v);
     let mut bhat = DMatrix::from_fn(n, b.ncols(), |i, j| b[(i, j)] * tinv[i]);
-    for mut col in bhat.column_iter_mut() {
-        let m = col.amax();
-        if m > 0.0 {
-            col /= m;
+    if normalize_columns {
+        for mut col in bhat.column_iter_mut() {
+            let m = col.amax();
+            if m > 0.0 {
+                col /= m;
+            }
         }
     }
     let scale = ahat.amax().max(bhat.amax()).max(f64::MIN_POSITIVE);

@@ -63,13 +63,89 @@
 //!   the same at several vertices (a travel's geometry, a force) is imposed once: the
 //!   issue's eight limits at 20 vertices were 160 cones and the solve ran out of 4 GB.
 //!
-//! # Scaling and back-off
+//! # Scaling
 //!
-//! The LMIs are solved in the coordinates of [`PlantScaling`] computed on the first vertex
-//! (the same change of coordinates for all, so that one Q serves every vertex), with μ in
-//! units of the first vertex's open-loop norm, as in [`super::state_feedback`]. γ* is the
-//! minimum of μ; the controller is the feasibility point at (1 + δ)γ* ([`super::design`]
-//! docs, "Back-off"). Clarabel's `AlmostSolved` is accepted (the design is verified anyway).
+//! The LMIs are solved in the coordinates of [`PlantScaling`] computed on the *envelope* of
+//! the vertices, the plant whose every entry is the largest magnitude of that entry over
+//! them: one change of coordinates for all (one Q serves every vertex) fitted to the largest
+//! data of each entry. Fitted to the first vertex alone, a box of tyre stiffness 1.9e5 …
+//! 1.9e11 N/m left the stiff corner's scaled A with entries of 7e7 and its B₁ of 1e6; on
+//! the envelope they are 7e4 (the stiff corner's own fastest mode) and 1.1. μ is in units of the largest open-loop norm of
+//! the vertices (the least γ is at least the hardest vertex's own optimum), as in
+//! [`super::state_feedback`].
+//!
+//! # Well-posedness (checked before any solve)
+//!
+//! * **Every vertex stabilizable to the decay rate.** A mode of a vertex with Re λ ≥ −α that
+//!   no actuator reaches (PBH test in the common coordinates, rank tolerance
+//!   [`PBH_RANK_TOL`] of the vertex's data, so that an actuator left with 1e-12 of its force
+//!   reaches nothing) is a [`Requirement::Stabilizable`] error naming the vertex and the mode:
+//!   no gain moves it, and the LMIs would be infeasible, which Clarabel reported as
+//!   `NumericalError`, `DualInfeasible` or `AlmostPrimalInfeasible` on the corpus.
+//! * **Time scales within [`MAX_TIME_SCALE_RATIO`].** One Lyapunov matrix for modes 10⁵
+//!   apart (a 0.3 g sprung mass on the quarter car's spring, an actuator of 10⁹ rad/s) needs
+//!   entries of that ratio squared, beyond what an interior-point method resolves in double
+//!   precision: corpus boxes whose modes were 5e4 and 8e4 apart ended at Clarabel's first
+//!   iteration whatever the regularization. The designs of the specs and tests (W_k filters up
+//!   to 100 Hz, actuators of 300 rad/s, the velocity road's 0.3 rad/s) are within it. A
+//!   wider spread is an error naming the two vertices and their modes.
+//!
+//! # Infeasible limits
+//!
+//! A limit far below what any gain reaches (a travel of 1e-9 m) gives the solver
+//! coefficients of the ratio and no answer. When the design's first solve fails, each limit
+//! is decided alone: the least worst-case peak any gain reaches with the energy bound
+//! (min t over [t, v̂; v̂ᵀ, Q̂] ⪰ 0, v̂ the limit's row in units of its own size, so that the
+//! problem is well scaled whatever L) is compared with L, and the first limit above its
+//! reach is an error saying the least peak; then all limits together, min t with every row
+//! over its L, say by which factor √t* they must be raised together. The common Lyapunov
+//! matrix makes both sufficient conditions: with several vertices a gain may exist that
+//! they cannot find, which the errors say.
+//!
+//! # Back-off and conditioning
+//!
+//! γ* is the minimum of μ. The controller is built at the fixed level (1 + δ)γ*
+//! ([`super::design`] docs, "Back-off"; δ = [`RobustOptions::backoff`]) as the point of
+//! least control effort there: min t subject to ŶQ̂⁻¹Ŷᵀ ⪯ tI ([tI, Ŷ; Ŷᵀ, Q̂] ⪰ 0), i.e.
+//! K Q Kᵀ ⪯ σt S_u², and since Q bounds the closed loop's controllability Gramian from w,
+//! √(E·t) bounds every actuator's worst-case command (in S_u units) over disturbances of
+//! energy E. The feasibility point alone (the solver's central point) is not bounded in the
+//! gain where the level's feasible set is not: without a gain bound the quarter car on
+//! `road = "velocity"` got ‖K‖₂ = 1.8e8; the least-effort point bounds it by the effort
+//! that the level needs. Where Clarabel cannot reach its accuracy on that problem (the
+//! quarter car with a 300 rad/s actuator, or W_k with an actuator, ended in
+//! `MaxIterations` and `NumericalError`), the feasibility point at the level is taken
+//! instead; either way the gain is verified at every vertex. Clarabel's `AlmostSolved` is
+//! accepted (the design is verified anyway).
+//!
+//! # Unmeasured states
+//!
+//! [`RobustOptions::unmeasured_states`] are states no sensor measures (the road filter's of
+//! `road = "velocity"`: the road heights under the wheels); the gain must not use them,
+//! K = [K_m, 0]. That is not convex in (Q, Y) in general; the standard restriction is a
+//! block-diagonal Lyapunov matrix with Y zero in the unmeasured columns. Here the structure
+//! is one step wider: in the order (measured m, unmeasured r),
+//!
+//! ```text
+//! Q̂ = ⎡ Q_m       Q_m N         ⎤      Ŷ = [ Y_m   Y_m N ]   ⇒   K = ŶQ̂⁻¹ = [ Y_mQ_m⁻¹   0 ]
+//!     ⎣ NᵀQ_m     Q_r + NᵀQ_mN  ⎦
+//! ```
+//!
+//! linear in (Q_m, Q_r, Y_m) for a fixed N; N = 0 is the block-diagonal P = diag(P_m, P_r).
+//! It is the Lyapunov function V = xᵀP_m x + (z_r − Nᵀx)ᵀP_r(z_r − Nᵀx): block-diagonal in
+//! the measured states and the road height *relative to* Nᵀx. N is the coupling
+//! Q̂_mm⁻¹Q̂_mr of the optimum of the LMIs without the structure (one more solve), so that
+//! the structured problem holds that very Lyapunov matrix and loses only the gain's road
+//! columns; where that solve fails, the static response N = S(SᵀS)⁻¹, S = −Â_mm⁻¹Â_mr (the
+//! car's heights following the road). Conservative, and measured: on the quarter car with
+//! `road = "velocity"` the block-diagonal form could guarantee no travel below 19.9 m for the
+//! bump's energy (the tyre's coupling k_t/m_u between road and wheel must be dominated by
+//! the Lyapunov matrix alone), the static N 0.43 m, the optimum's N meets 0.25 m at a γ 4 %
+//! above the unstructured design's; a tyre-load ratio the unstructured design keeps below
+//! 4 is guaranteed only from about 6. What it guarantees is what every robust design does,
+//! for the controller that runs from the model's states: at every vertex and fault mode of
+//! the plant with the road filter, stability with the decay rate, ‖T_zw‖∞ ≤ γ and each
+//! limit's worst-case peak, verified on K itself.
 
 use nalgebra::DMatrix;
 
@@ -81,6 +157,7 @@ use super::design::{
 use super::hinf_norm::hinf_norm;
 use super::linalg;
 use super::lmi::{LmiError, LmiProblem, LmiSolution, MatExpr, SolveOptions, SolverStatus, Var};
+use super::pbh::{PBH_RANK_TOL, unstabilizable_modes_in_units};
 use super::riccati::lyapunov;
 use super::state_feedback::{
     PlantScaling, add_gain_bound, cross_block, disturbance_term, gain_of_solution,
@@ -126,9 +203,14 @@ pub struct RobustOptions {
     /// it the limits' LMIs leave Y unbounded and the solver's point drifts to huge gains
     /// (module docs, "Conditioning").
     pub gain_bound: Option<f64>,
+    /// The states the gain may not use (indices; their columns of K are zero): states no
+    /// sensor measures, as the road filter's of a velocity road (module docs, "Unmeasured
+    /// states").
+    pub unmeasured_states: Vec<usize>,
     /// Strictness margin ε of the LMIs (scaled units).
     pub margin: f64,
-    /// Back-off δ ([`super::design`] docs, "Back-off").
+    /// Back-off δ ([`super::design`] docs, "Back-off"): the controller is the one of least
+    /// control effort at (1 + δ)γ* (module docs, "Back-off and conditioning").
     pub backoff: f64,
     /// Clarabel settings.
     pub solver: SolveOptions,
@@ -140,6 +222,7 @@ impl Default for RobustOptions {
             disturbance_energy: None,
             decay_rate: 0.0,
             gain_bound: None,
+            unmeasured_states: Vec::new(),
             margin: 1e-6,
             backoff: DEFAULT_BACKOFF,
             solver: SolveOptions::default(),
@@ -200,10 +283,24 @@ enum Level {
 /// The LMIs of one solve and their variables.
 struct RobustLmi {
     problem: LmiProblem,
-    q: Var,
-    y: Var,
+    /// Q̂ (block-diagonal when some states are unmeasured).
+    q: MatExpr,
+    /// Ŷ (zero in the unmeasured states' columns).
+    y: MatExpr,
     /// γ²/γ_ref².
     mu: Var,
+}
+
+/// How a solve bounds the limited outputs' peaks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LimitLevel {
+    /// Each at its limit: |c_j x / L_j| ≤ 1.
+    AtLimits,
+    /// Every limit scaled by one variable t: |c_j x / L_j|² ≤ t (t minimized: by how much
+    /// the limits must be raised together).
+    Common,
+    /// Only limit `j`, in units of its own row's size: the least peak any gain reaches.
+    Alone(usize),
 }
 
 /// What every solve of one design shares: the scaled vertices and the units.
@@ -212,18 +309,20 @@ struct Setup {
     scaled: Vec<GeneralizedPlant>,
     /// The factor σ of Q = σ T Q̂ T, Y = σ S_u Ŷ T (s_w⁻²), as in the state feedback.
     sigma: f64,
-    /// The unit of γ (the first vertex's open-loop norm, or 1).
+    /// The unit of γ (the largest open-loop norm of the vertices, or 1).
     gamma_ref: f64,
+    /// The structure of the gain when some states are unmeasured.
+    unmeasured: Option<Unmeasured>,
 }
 
 /// One gain u = Kx that keeps every vertex stable (decay rate α), with ‖T_zw‖∞ ≤ γ and every
-/// hard limit met at every vertex, for the least such γ (backed off by δ); see the module
-/// docs. Errors: limits that no level can meet (the LMIs of the limits and the energy bound
-/// alone are infeasible) are `RequirementNotMet` with [`Requirement::OutputPeak`]; a promise
-/// the final gain does not keep is `RequirementNotMet` (limits, decay rate) or
-/// `VerificationFailed` (norm); the LMIs' own failures are `Lmi`. Limits that force γ far
-/// above the open-loop norm (an order of magnitude on the quarter car of the tests) can end
-/// the minimizing solve in Clarabel's `InsufficientProgress`.
+/// hard limit met at every vertex, for the least such γ (backed off by δ, at the least
+/// control effort there); see the module docs. Errors: a vertex no gain can stabilize to the
+/// decay rate, or whose dynamics are too far apart for one Lyapunov matrix to be computed,
+/// is said to be one before any solve (module docs, "Well-posedness"); limits that no level
+/// can meet are `RequirementNotMet` with [`Requirement::OutputPeak`], with the least peak a
+/// gain can reach; a promise the final gain does not keep is `RequirementNotMet` (limits,
+/// decay rate) or `VerificationFailed` (norm); the LMIs' own failures are `Lmi`.
 pub fn robust_state_feedback(
     vertices: &[Vertex],
     opts: &RobustOptions,
@@ -240,7 +339,8 @@ pub fn robust_state_feedback(
     for vertex in vertices {
         vertex.plant.check_attenuation_problem()?;
     }
-    let setup = Setup::new(vertices, opts)?;
+    let mut setup = Setup::new(vertices, opts)?;
+    setup.check_well_posed(vertices, opts)?;
     // Clarabel's `AlmostSolved` (its tolerances met to a factor of a few, seen at 1.3e-8
     // against 1e-8 with three vertices) is accepted: γ* is then known to about that
     // accuracy, and the controller is verified at every vertex whatever the solver says.
@@ -248,63 +348,98 @@ pub fn robust_state_feedback(
         accept_almost_solved: true,
         ..opts.solver.clone()
     };
+    setup.couple_as_the_free_optimum(vertices, opts, &solver)?;
     let mut stage1 = setup.build(vertices, opts, Level::Any)?;
     stage1.problem.minimize(&stage1.mu.expr())?;
     let sol = match solve(&stage1.problem, &solver) {
         Ok(sol) => sol,
-        // Near infeasible limits the least γ grows without bound and Clarabel may stop
-        // without a certificate; the LMIs without the H∞ level tell whether any γ works.
-        Err(first @ (LmiError::SolverFailed { .. } | LmiError::Infeasible { .. }))
-            if vertices.iter().any(|v| !v.peaks.is_empty()) =>
-        {
-            let limits_only = setup.build(vertices, opts, Level::Unbounded)?;
-            return Err(match solve(&limits_only.problem, &solver) {
-                Err(LmiError::Infeasible { .. }) => SynthesisError::RequirementNotMet {
-                    requirement: Requirement::OutputPeak,
-                    message: format!(
-                        "the output limits cannot be met together for disturbances of \
-                         energy {:e} at every vertex with one Lyapunov matrix common to \
-                         all{}, whatever the H∞ level (the LMIs of the limits and the \
-                         energy bound alone are infeasible; the common matrix is a \
-                         sufficient condition, so with several vertices a gain may exist \
-                         that it cannot find): raise a limit{} or lower the energy",
-                        opts.disturbance_energy.unwrap_or(0.0),
-                        opts.gain_bound
-                            .map_or(String::new(), |k| format!(" and ‖K‖₂ ≤ {k:e}")),
-                        if opts.gain_bound.is_some() {
-                            " (or the gain bound)"
-                        } else {
-                            ""
-                        },
-                    ),
-                },
-                _ => first.into(),
-            });
+        // Near infeasible limits the least γ grows without bound, and limits far below what
+        // any gain reaches give the solver coefficients of the ratio: which limits, and how
+        // far, is decided by problems of their own (module docs, "Infeasible limits").
+        Err(e) => {
+            if vertices.iter().any(|v| !v.peaks.is_empty()) {
+                setup.check_limits_reachable(vertices, opts, &solver)?;
+            }
+            return Err(setup.explain(e, vertices));
         }
-        Err(e) => return Err(e.into()),
     };
     let gamma_opt = setup.gamma_ref * sol.scalar(&stage1.mu)?.max(0.0).sqrt();
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
-        let mut stage2 = setup.build(vertices, opts, Level::Any)?;
-        let fixed = (level / setup.gamma_ref).powi(2);
-        stage2.problem.zero(
-            &stage2
-                .mu
-                .expr()
-                .add_constant(&DMatrix::from_element(1, 1, -fixed))?,
-        )?;
-        let sol = solve(&stage2.problem, &solver)?;
-        match setup.verified(vertices, opts, &stage2, &sol, level) {
-            Ok(design) => Ok(Ok(design)),
-            Err(e @ SynthesisError::VerificationFailed { .. }) => Ok(Err(e)),
-            Err(e) => Err(e),
+        let at_level = |least_effort: bool| -> Result<_, SynthesisError> {
+            let mut stage2 = setup.build(vertices, opts, Level::Any)?;
+            let fixed = (level / setup.gamma_ref).powi(2);
+            stage2.problem.zero(
+                &stage2
+                    .mu
+                    .expr()
+                    .add_constant(&DMatrix::from_element(1, 1, -fixed))?,
+            )?;
+            if least_effort {
+                // ŶQ̂⁻¹Ŷᵀ ⪯ tI, t minimized (module docs, "Back-off and conditioning").
+                let effort = stage2.problem.scalar();
+                let nu = stage2.y.nrows();
+                stage2.problem.psd(&MatExpr::sym_block(&[
+                    vec![
+                        Some(effort.expr().scalar_times(&DMatrix::identity(nu, nu))?),
+                        Some(stage2.y.clone()),
+                    ],
+                    vec![None, Some(stage2.q.clone())],
+                ])?)?;
+                stage2.problem.minimize(&effort.expr())?;
+            }
+            let sol = solve(&stage2.problem, &solver);
+            Ok((stage2, sol))
+        };
+        // Where the least-effort point cannot be computed to the solver's accuracy, or does
+        // not verify, the feasibility point at the level (its central point) is the
+        // controller; a point that does not verify either tries the next level.
+        let verify = |stage2: &RobustLmi, sol: &LmiSolution| {
+            match setup.verified(vertices, opts, stage2, sol, level) {
+                Ok(design) => Ok(Ok(design)),
+                // A point accepted as `AlmostSolved` may not even stabilize (the quarter car's
+                // actuator designs): as a norm above the level.
+                Err(
+                    e @ (SynthesisError::VerificationFailed { .. }
+                    | SynthesisError::ClosedLoopUnstable { .. }),
+                ) => Ok(Err(e)),
+                Err(e) => Err(e),
+            }
+        };
+        if let (stage2, Ok(sol)) = at_level(true)?
+            && let Ok(Ok(design)) = verify(&stage2, &sol)
+        {
+            return Ok(Ok(design));
         }
+        match at_level(false)? {
+            (stage2, Ok(sol)) => verify(&stage2, &sol),
+            (_, Err(e @ (LmiError::SolverFailed { .. } | LmiError::Unbounded { .. }))) => {
+                Ok(Err(setup.explain(e, vertices)))
+            }
+            (_, Err(e)) => Err(setup.explain(e, vertices)),
+        }
+    })
+    .map_err(|e| match e {
+        // At every level tried the solver's point (accepted at `AlmostSolved`) left a vertex
+        // unstable: the LMIs are not solved to an accuracy that proves anything.
+        SynthesisError::ClosedLoopUnstable { max_real, .. } => {
+            SynthesisError::Unsupported(format!(
+                "the robust LMIs are solved only to Clarabel's reduced accuracy here: at \
+                 (1 + δ)γ*, (1 + 2δ)γ* and (1 + 4δ)γ* (γ* = {gamma_opt:.4e}) the solver's \
+                 gain leaves a vertex unstable (max Re λ = {max_real:.4e}); expected a \
+                 narrower parameter box"
+            ))
+        }
+        other => other,
     })?;
     Ok(RobustDesign {
         gamma_reached: gamma_opt,
         ..design
     })
 }
+
+/// The largest ratio of the fastest to the slowest mode among the vertices (in their common
+/// coordinates) for which the robust LMIs are solved (module docs, "Well-posedness").
+pub const MAX_TIME_SCALE_RATIO: f64 = 1e4;
 
 /// Solves, and where Clarabel ends in `NumericalError` or `InsufficientProgress` (the vertices' LMI blocks nearly
 /// equal make its KKT systems nearly singular: the 8-DOF car at 1400 and 1450 kg of sprung
@@ -399,7 +534,7 @@ impl Setup {
                 }
             }
         }
-        let scaling = PlantScaling::compute(&first.plant);
+        let scaling = PlantScaling::compute(&envelope(vertices)?);
         let scaled = vertices
             .iter()
             .map(|v| scaling.apply(&v.plant))
@@ -410,32 +545,55 @@ impl Setup {
         } else {
             1.0
         };
-        let gamma_ref = reference_gamma(&first.plant);
+        // The unit of γ: the largest open-loop norm of the vertices (the least γ is at least
+        // the largest vertex's own optimum, which the passive norm is of the order of).
+        let gamma_ref = vertices
+            .iter()
+            .map(|v| reference_gamma(&v.plant))
+            .fold(0.0, f64::max);
+        let unmeasured = if opts.unmeasured_states.is_empty() {
+            None
+        } else {
+            Some(Unmeasured::new(&scaled[0], &opts.unmeasured_states)?)
+        };
         Ok(Setup {
             scaling,
             scaled,
             sigma,
             gamma_ref,
+            unmeasured,
         })
     }
 
-    /// The LMIs of the module docs for every vertex, in the scaled coordinates; with
-    /// [`Level::Unbounded`] the dissipation inequality without the H∞ level (γ → ∞), which
-    /// with the limits says whether any level can meet them.
+    /// The LMIs of the module docs for every vertex, in the scaled coordinates, the limits
+    /// at their limits; with [`Level::Unbounded`] the dissipation inequality without the H∞
+    /// level (γ → ∞), which with the limits says whether any level can meet them.
     fn build(
         &self,
         vertices: &[Vertex],
         opts: &RobustOptions,
         level: Level,
     ) -> Result<RobustLmi, SynthesisError> {
+        Ok(self
+            .build_with(vertices, opts, level, LimitLevel::AtLimits)?
+            .0)
+    }
+
+    /// [`Setup::build`] with the limits bounded as `limits` says, and the variable t of
+    /// [`LimitLevel::Common`] and [`LimitLevel::Alone`].
+    fn build_with(
+        &self,
+        vertices: &[Vertex],
+        opts: &RobustOptions,
+        level: Level,
+        limits: LimitLevel,
+    ) -> Result<(RobustLmi, Option<Var>), SynthesisError> {
         let sp0 = &self.scaled[0];
         let (n, nu) = (sp0.nstates(), sp0.ncontrols());
         let mut lmi = LmiProblem::new();
         lmi.set_strict_margin(opts.margin)?;
-        let q = lmi.symmetric(n);
-        let y = lmi.full(nu, n);
+        let (qe, ye) = structured_variables(&mut lmi, n, nu, self.unmeasured.as_ref())?;
         let mu = lmi.scalar();
-        let (qe, ye) = (q.expr(), y.expr());
         let alpha = tightened_decay_rate(opts.decay_rate);
         let eps = opts.margin;
         let (sigma, gamma_ref) = (self.sigma, self.gamma_ref);
@@ -471,32 +629,289 @@ impl Setup {
             }
         }
         // Hard limits: [1, v; vᵀ, Q̂] ⪰ 0 with v = (ĉQ̂ + d̂Ŷ)·√(σE)/L (module docs, with
-        // Q = σTQ̂T, Y = σS_uŶT, ĉ = cT, d̂ = dS_u).
+        // Q = σTQ̂T, Y = σS_uŶT, ĉ = cT, d̂ = dS_u); [t, v; vᵀ, Q̂] ⪰ 0 with a variable t.
         let t = DMatrix::from_diagonal(&s.state);
         let su = DMatrix::from_diagonal(&s.control);
         let energy = opts.disturbance_energy.unwrap_or(0.0);
-        for p in distinct_limits(vertices) {
-            {
-                let limit = p.limit * (1.0 - REQUIREMENT_MARGIN);
-                let factor = (sigma * energy).sqrt() / limit;
-                let v = qe
-                    .left_mul(&(&p.c * &t * factor))?
-                    .add(&ye.left_mul(&(&p.d * &su * factor))?)?;
-                let block = MatExpr::sym_block(&[
-                    vec![Some(MatExpr::scalar_constant(1.0)), Some(v)],
-                    vec![None, Some(qe.clone())],
-                ])?;
-                lmi.psd(&block)?;
-            }
+        let level_var = match limits {
+            LimitLevel::AtLimits => None,
+            LimitLevel::Common | LimitLevel::Alone(_) => Some(lmi.scalar()),
+        };
+        for (j, p) in distinct_limits(vertices).into_iter().enumerate() {
+            let (c_hat, d_hat) = (&p.c * &t, &p.d * &su);
+            let unit = match limits {
+                LimitLevel::AtLimits | LimitLevel::Common => p.limit * (1.0 - REQUIREMENT_MARGIN),
+                LimitLevel::Alone(only) if only == j => {
+                    // The row's own size: t is then of the order of Q̂'s entries.
+                    c_hat.amax().max(d_hat.amax()) * (sigma * energy).sqrt()
+                }
+                LimitLevel::Alone(_) => continue,
+            };
+            let factor = (sigma * energy).sqrt() / unit;
+            let v = qe
+                .left_mul(&(c_hat * factor))?
+                .add(&ye.left_mul(&(d_hat * factor))?)?;
+            let bound = match &level_var {
+                Some(var) => var.expr(),
+                None => MatExpr::scalar_constant(1.0),
+            };
+            let block =
+                MatExpr::sym_block(&[vec![Some(bound), Some(v)], vec![None, Some(qe.clone())]])?;
+            lmi.psd(&block)?;
         }
-        Ok(RobustLmi {
-            problem: lmi,
-            q,
-            y,
-            mu,
-        })
+        Ok((
+            RobustLmi {
+                problem: lmi,
+                q: qe,
+                y: ye,
+                mu,
+            },
+            level_var,
+        ))
     }
 
+    /// With unmeasured states, the coupling N of the structure taken from the optimum of the
+    /// LMIs without it, N = Q̂_mm⁻¹Q̂_mr of its Q̂ (module docs, "Unmeasured states"): the
+    /// structured problem then holds that Lyapunov matrix, and loses only the gain's
+    /// unmeasured columns. Where that optimum cannot be computed, N stays the static one.
+    fn couple_as_the_free_optimum(
+        &mut self,
+        vertices: &[Vertex],
+        opts: &RobustOptions,
+        solver: &SolveOptions,
+    ) -> Result<(), SynthesisError> {
+        let Some(structure) = self.unmeasured.take() else {
+            return Ok(());
+        };
+        let mut free = self.build(vertices, opts, Level::Any)?;
+        free.problem.minimize(&free.mu.expr())?;
+        let coupling = solve(&free.problem, solver)
+            .ok()
+            .and_then(|sol| sol.eval(&free.q).ok())
+            .and_then(|q| {
+                let q_mm = structure.e_m.transpose() * &q * &structure.e_m;
+                let q_mr = structure.e_m.transpose() * &q * &structure.e_r;
+                linalg::solve(&q_mm, &q_mr)
+            })
+            .filter(|c| c.iter().all(|v| v.is_finite()));
+        self.unmeasured = Some(match coupling {
+            Some(coupling) => Unmeasured {
+                coupling,
+                ..structure
+            },
+            None => structure,
+        });
+        Ok(())
+    }
+
+    /// The checks of the module docs, "Well-posedness", before any solve: every vertex can
+    /// be given the decay rate by some gain, and the vertices' modes are not further apart
+    /// than [`MAX_TIME_SCALE_RATIO`].
+    fn check_well_posed(
+        &self,
+        vertices: &[Vertex],
+        opts: &RobustOptions,
+    ) -> Result<(), SynthesisError> {
+        for (v, sp) in vertices.iter().zip(&self.scaled) {
+            // In the common coordinates, so that an actuator left with a tiny part of its
+            // force reaches nothing (its column is tiny against the healthy one's). With
+            // unmeasured states this is a necessary condition only; the LMIs decide the rest.
+            let hidden = unstabilizable_modes_in_units(sp.a(), sp.b2(), opts.decay_rate)?;
+            if let Some(mode) = hidden.first() {
+                let lambda = mode.eigenvalue;
+                let states: Vec<String> =
+                    mode.main_states().iter().map(|i| i.to_string()).collect();
+                return Err(SynthesisError::RequirementNotMet {
+                    requirement: Requirement::Stabilizable,
+                    message: format!(
+                        "at vertex `{}` the mode λ = {:.6e}{:+.6e}i (on states {} of the \
+                         design's state vector) is {} and no actuator reaches it (to {:.0e} \
+                         of the design's data): no gain gives it {}; expected a vertex whose \
+                         slow modes the actuators reach (an actuator's fault effectiveness \
+                         above 0, a narrower parameter box{})",
+                        v.name,
+                        lambda.re,
+                        lambda.im,
+                        states.join(", "),
+                        if opts.decay_rate > 0.0 {
+                            format!("slower than the decay rate {}", opts.decay_rate)
+                        } else {
+                            "not stable".to_string()
+                        },
+                        PBH_RANK_TOL,
+                        if opts.decay_rate > 0.0 {
+                            "the decay rate"
+                        } else {
+                            "stability"
+                        },
+                        if opts.decay_rate > 0.0 {
+                            ", or a lower decay rate"
+                        } else {
+                            ""
+                        },
+                    ),
+                });
+            }
+        }
+        let (slowest, fastest) = self.time_scales(vertices)?;
+        if let (Some((slow, slow_at)), Some((fast, fast_at))) = (slowest, fastest)
+            && fast > MAX_TIME_SCALE_RATIO * slow
+        {
+            return Err(SynthesisError::Unsupported(format!(
+                "the vertices' modes are {:.1e} times apart (|λ| = {slow:.4e} rad/s at vertex \
+                 `{slow_at}`, {fast:.4e} rad/s at vertex `{fast_at}`), more than the \
+                 {MAX_TIME_SCALE_RATIO:.0e} for which one Lyapunov matrix common to all is \
+                 computed accurately in double precision; expected a narrower parameter box, \
+                 or weights and actuator bandwidths nearer the model's own frequencies",
+                fast / slow,
+                slow_at = vertices[slow_at].name,
+                fast_at = vertices[fast_at].name,
+            )));
+        }
+        Ok(())
+    }
+
+    /// The slowest and the fastest |λ| of the vertices' A (common coordinates) and the
+    /// vertex of each; the decay rate stands for any slower mode (it is the slowest the
+    /// closed loop may have), and modes at 0 are not counted.
+    fn time_scales(
+        &self,
+        vertices: &[Vertex],
+    ) -> Result<(Option<(f64, usize)>, Option<(f64, usize)>), SynthesisError> {
+        let mut slowest: Option<(f64, usize)> = None;
+        let mut fastest: Option<(f64, usize)> = None;
+        for (i, sp) in self.scaled.iter().enumerate() {
+            let eig = linalg::eigenvalues(sp.a()).ok_or(SynthesisError::Reconstruction(
+                format!("the eigenvalues of vertex `{}`", vertices[i].name),
+            ))?;
+            let largest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+            for l in eig.iter().map(|l| l.norm()) {
+                if l > 1e-12 * largest {
+                    if slowest.is_none_or(|(s, _)| l < s) {
+                        slowest = Some((l, i));
+                    }
+                    if fastest.is_none_or(|(f, _)| l > f) {
+                        fastest = Some((l, i));
+                    }
+                }
+            }
+        }
+        Ok((slowest, fastest))
+    }
+
+    /// Whether the limits can be met by any gain, each alone and then together (module
+    /// docs, "Infeasible limits"): `Err` naming the first limit no gain meets, with the least
+    /// peak it reaches, or the factor by which the limits must be raised together; `Ok` when
+    /// they can be met or the problems themselves cannot be solved.
+    fn check_limits_reachable(
+        &self,
+        vertices: &[Vertex],
+        opts: &RobustOptions,
+        solver: &SolveOptions,
+    ) -> Result<(), SynthesisError> {
+        let energy = opts.disturbance_energy.unwrap_or(0.0);
+        let (sigma, s) = (self.sigma, &self.scaling);
+        let limits = distinct_limits(vertices);
+        let common = if opts.unmeasured_states.is_empty() {
+            " with one Lyapunov matrix common to every vertex"
+        } else {
+            " with one Lyapunov matrix common to every vertex, block-diagonal between the \
+             measured and the unmeasured states"
+        };
+        for (j, p) in limits.iter().enumerate() {
+            let (mut lmi, t) =
+                self.build_with(vertices, opts, Level::Unbounded, LimitLevel::Alone(j))?;
+            let t = t.expect("a limit level");
+            lmi.problem.minimize(&t.expr())?;
+            let Ok(sol) = solve(&lmi.problem, solver) else {
+                continue;
+            };
+            let unit = (&p.c * DMatrix::from_diagonal(&s.state))
+                .amax()
+                .max((&p.d * DMatrix::from_diagonal(&s.control)).amax())
+                * (sigma * energy).sqrt();
+            let least = unit * sol.scalar(&t)?.max(0.0).sqrt();
+            if least > p.limit {
+                return Err(SynthesisError::RequirementNotMet {
+                    requirement: Requirement::OutputPeak,
+                    message: format!(
+                        "the limit {} on `{}` cannot be met for disturbances of energy {energy:e} \
+                         at every vertex{common}{}, whatever the H∞ level: the least \
+                         guaranteed peak any gain reaches is {least:.4e} (the LMIs of that \
+                         limit and the energy bound alone; the common matrix is a sufficient \
+                         condition); expected a limit above it, or a lower energy",
+                        p.limit,
+                        p.name,
+                        opts.gain_bound
+                            .map_or(String::new(), |k| format!(" and ‖K‖₂ ≤ {k:e}")),
+                    ),
+                });
+            }
+        }
+        if limits.len() > 1 {
+            let (mut lmi, t) =
+                self.build_with(vertices, opts, Level::Unbounded, LimitLevel::Common)?;
+            let t = t.expect("a limit level");
+            lmi.problem.minimize(&t.expr())?;
+            if let Ok(sol) = solve(&lmi.problem, solver) {
+                let factor = sol.scalar(&t)?.max(0.0).sqrt();
+                if factor > 1.0 {
+                    return Err(SynthesisError::RequirementNotMet {
+                        requirement: Requirement::OutputPeak,
+                        message: format!(
+                            "the output limits ({}) can each be met but not together for \
+                             disturbances of energy {energy:e} at every vertex{common}{}, \
+                             whatever the H∞ level: together they hold only raised by a \
+                             factor {factor:.4} (the LMIs of the limits and the energy bound \
+                             alone; the common matrix is a sufficient condition); expected \
+                             higher limits, or a lower energy",
+                            limits
+                                .iter()
+                                .map(|p| format!("`{}` ≤ {}", p.name, p.limit))
+                                .collect::<Vec<_>>()
+                                .join(", "),
+                            opts.gain_bound
+                                .map_or(String::new(), |k| format!(" and ‖K‖₂ ≤ {k:e}")),
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A failure of the robust LMIs, said with what the problem is: an infeasibility
+    /// certificate is the verdict that no common Lyapunov matrix exists; a solver that
+    /// stalls gets the spread of the vertices' modes, the usual reason.
+    fn explain(&self, e: LmiError, vertices: &[Vertex]) -> SynthesisError {
+        let limits = vertices.iter().any(|v| !v.peaks.is_empty());
+        match e {
+            LmiError::Infeasible { status } => SynthesisError::Unsupported(format!(
+                "no gain with one Lyapunov matrix common to every vertex meets the design's \
+                 LMIs{} at any level (Clarabel's certificate: {status:?}); the common matrix \
+                 is a sufficient condition: expected a narrower parameter box, fewer fault \
+                 modes{}",
+                if limits {
+                    ", its limits with the energy bound included,"
+                } else {
+                    ""
+                },
+                if limits { " or higher limits" } else { "" },
+            )),
+            LmiError::SolverFailed { status, .. } => SynthesisError::Unsupported(format!(
+                "the robust LMIs could not be solved to the solver's accuracy (Clarabel's \
+                 {status:?}, with every regularization tried), though the vertices pass the \
+                 design's checks of well-posedness; expected a narrower parameter box"
+            )),
+            LmiError::Unbounded { status } => SynthesisError::Unsupported(format!(
+                "the robust LMIs could not be solved to the solver's accuracy (Clarabel \
+                 reported {status:?} for a level that is bounded below by 0, with every \
+                 regularization tried), though the vertices are within the design's limits \
+                 of well-posedness; expected a narrower parameter box"
+            )),
+            other => other.into(),
+        }
+    }
     /// The gain of a solution, checked at every vertex (module docs, "Verification").
     fn verified(
         &self,
@@ -506,8 +921,12 @@ impl Setup {
         sol: &LmiSolution,
         gamma: f64,
     ) -> Result<RobustDesign, SynthesisError> {
-        let (qhat, yhat) = (sol.value(&lmi.q)?, sol.value(&lmi.y)?);
-        let k = gain_of_solution(&self.scaling, &qhat, &yhat)?;
+        let (qhat, yhat) = (sol.eval(&lmi.q)?, sol.eval(&lmi.y)?);
+        let mut k = gain_of_solution(&self.scaling, &qhat, &yhat)?;
+        // Zero in exact arithmetic (Ŷ's columns are, Q̂ is block-diagonal); zero here too.
+        for &i in &opts.unmeasured_states {
+            k.column_mut(i).fill(0.0);
+        }
         let energy = opts.disturbance_energy.unwrap_or(0.0);
         let mut checks = Vec::with_capacity(vertices.len());
         for vertex in vertices {
@@ -570,6 +989,101 @@ impl Setup {
             iterations: sol.iterations,
         })
     }
+}
+
+/// Q̂ and Ŷ of an LMI problem with n states and nu controls: a symmetric Q̂ and a full Ŷ, or
+/// with `structure` (unmeasured states) Q̂ = GᵀQ_mG + E_rQ_rE_rᵀ and Ŷ = Y_mG with
+/// G = E_mᵀ + N E_rᵀ, so that K = ŶQ̂⁻¹ is zero in the unmeasured columns (module docs,
+/// "Unmeasured states"); E_m, E_r the identity's columns of the measured and unmeasured
+/// states.
+fn structured_variables(
+    lmi: &mut LmiProblem,
+    n: usize,
+    nu: usize,
+    structure: Option<&Unmeasured>,
+) -> Result<(MatExpr, MatExpr), SynthesisError> {
+    let Some(structure) = structure else {
+        return Ok((lmi.symmetric(n).expr(), lmi.full(nu, n).expr()));
+    };
+    let (e_m, e_r) = (&structure.e_m, &structure.e_r);
+    let g = e_m.transpose() + &structure.coupling * e_r.transpose();
+    let q_m = lmi.symmetric(e_m.ncols()).expr();
+    let q_r = lmi.symmetric(e_r.ncols()).expr();
+    let q = q_m
+        .left_mul(&g.transpose())?
+        .right_mul(&g)?
+        .add(&q_r.left_mul(e_r)?.right_mul(&e_r.transpose())?)?;
+    let y = lmi.full(nu, e_m.ncols()).expr().right_mul(&g)?;
+    Ok((q, y))
+}
+
+/// The structure of a gain that may not use some states (module docs, "Unmeasured
+/// states"), in the scaled coordinates.
+struct Unmeasured {
+    /// The identity's columns of the measured states (n × n_m).
+    e_m: DMatrix<f64>,
+    /// The identity's columns of the unmeasured states (n × n_r).
+    e_r: DMatrix<f64>,
+    /// N (n_m × n_r): Q̂'s coupling Q̂_mr = Q̂_mm N, the unmeasured states' static estimate
+    /// from the measured ones (module docs).
+    coupling: DMatrix<f64>,
+}
+
+impl Unmeasured {
+    /// The structure for the `unmeasured` states of the scaled plant `sp` (the first
+    /// vertex): N = S(SᵀS)⁻¹ with S = −Â_mm⁻¹Â_mr the measured states' static response to the
+    /// unmeasured ones, so that NᵀS = I (N = 0 where S is not defined: Â_mm singular, or SᵀS).
+    fn new(sp: &GeneralizedPlant, unmeasured: &[usize]) -> Result<Unmeasured, SynthesisError> {
+        let n = sp.nstates();
+        if let Some(&i) = unmeasured.iter().find(|&&i| i >= n) {
+            return Err(SystemError::IndexOutOfRange {
+                what: "unmeasured state",
+                index: i,
+                len: n,
+            }
+            .into());
+        }
+        let measured: Vec<usize> = (0..n).filter(|i| !unmeasured.contains(i)).collect();
+        let unmeasured: Vec<usize> = (0..n).filter(|i| unmeasured.contains(i)).collect();
+        let select = |set: &[usize]| {
+            DMatrix::from_fn(n, set.len(), |i, j| if set[j] == i { 1.0 } else { 0.0 })
+        };
+        let (e_m, e_r) = (select(&measured), select(&unmeasured));
+        let a_mm = e_m.transpose() * sp.a() * &e_m;
+        let a_mr = e_m.transpose() * sp.a() * &e_r;
+        let coupling = linalg::solve(&a_mm, &(-a_mr))
+            .and_then(|response| {
+                let gram = response.transpose() * &response;
+                linalg::solve(&gram, &DMatrix::identity(gram.nrows(), gram.nrows()))
+                    .map(|inv| &response * inv)
+            })
+            .filter(|c| c.iter().all(|v| v.is_finite()))
+            .unwrap_or_else(|| DMatrix::zeros(measured.len(), unmeasured.len()));
+        Ok(Unmeasured { e_m, e_r, coupling })
+    }
+}
+
+/// The plant whose entries are the largest magnitude of each entry over the vertices: the
+/// scaling computed on it ([`PlantScaling::compute`] looks at magnitudes only) is one change
+/// of coordinates for every vertex (one Q̂ must serve them all) that is fitted to the largest
+/// data of each entry, not to the first vertex's (module docs, "Scaling").
+fn envelope(vertices: &[Vertex]) -> Result<GeneralizedPlant, SynthesisError> {
+    let largest = |of: fn(&GeneralizedPlant) -> &DMatrix<f64>| {
+        let first = of(&vertices[0].plant);
+        let mut m = first.abs();
+        for v in &vertices[1..] {
+            m.zip_apply(of(&v.plant), |e, x| *e = e.max(x.abs()));
+        }
+        m
+    };
+    Ok(GeneralizedPlant::new(
+        largest(GeneralizedPlant::a),
+        largest(GeneralizedPlant::b1),
+        largest(GeneralizedPlant::b2),
+        largest(GeneralizedPlant::c1),
+        largest(GeneralizedPlant::d11),
+        largest(GeneralizedPlant::d12),
+    )?)
 }
 
 /// The limits of every vertex with each (c, d, L) once: its LMI involves only the common
@@ -697,6 +1211,7 @@ pub fn worst_case_peak(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::hinf_norm::max_real_eigenvalue;
     use crate::control::riccati::{GammaIterationOptions, hinf_state_feedback_optimal};
 
     fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
@@ -1024,6 +1539,195 @@ mod tests {
                 Err(SynthesisError::InvalidOption(_))
             ));
         }
+    }
+
+    /// An actuator left with 1e-12 of its force at a vertex whose passive modes are slower
+    /// than the decay rate: no gain of sensible size moves them, which is said before any
+    /// solve, naming the vertex (Clarabel ended such corpus cases in `NumericalError`,
+    /// `DualInfeasible` or `AlmostPrimalInfeasible`).
+    #[test]
+    fn a_vertex_no_actuator_can_stabilize_is_said_to_be_one() {
+        let plant = quarter_car(300.0);
+        let slowest = max_real_eigenvalue(plant.a()).unwrap();
+        let vertices = vec![
+            vertex("healthy", plant.clone(), vec![]),
+            vertex(
+                "nearly failed",
+                actuator_fault(&plant, 0, 1e-12, &[1]).unwrap(),
+                vec![],
+            ),
+        ];
+        let opts = RobustOptions {
+            decay_rate: -slowest * 2.0,
+            ..RobustOptions::default()
+        };
+        let e = robust_state_feedback(&vertices, &opts).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                SynthesisError::RequirementNotMet {
+                    requirement: Requirement::Stabilizable,
+                    message,
+                } if message.contains("`nearly failed`")
+            ),
+            "{e}"
+        );
+        // Below the passive decay rate the same vertices are a design.
+        let d = robust_state_feedback(
+            &vertices,
+            &RobustOptions {
+                decay_rate: -slowest * 0.5,
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(d.vertices.iter().all(|v| v.max_real < slowest * 0.5));
+    }
+
+    /// Vertices whose modes are further apart than one Lyapunov matrix resolves (an
+    /// oscillator at 1 rad/s beside one at 1e5 rad/s, each fully actuated) are refused before
+    /// any solve, with both vertices named; 1e3 apart they are a design.
+    #[test]
+    fn vertices_too_far_apart_in_time_are_refused() {
+        // ẍ + s ẋ + s² x = w + u, z = [x; 0.1 u]: |λ| = s.
+        let oscillator = |s: f64| {
+            GeneralizedPlant::without_feedthrough(
+                mat(2, 2, &[0.0, 1.0, -s * s, -s]),
+                mat(2, 1, &[0.0, 1.0]),
+                mat(2, 1, &[0.0, 1.0]),
+                mat(2, 2, &[1.0, 0.0, 0.0, 0.0]),
+                mat(2, 1, &[0.0, 0.1]),
+            )
+            .unwrap()
+        };
+        let near = robust_state_feedback(
+            &[
+                vertex("slow", oscillator(1.0), vec![]),
+                vertex("fast", oscillator(1e3), vec![]),
+            ],
+            &RobustOptions::default(),
+        );
+        assert!(near.is_ok(), "{near:?}");
+        let e = robust_state_feedback(
+            &[
+                vertex("light", oscillator(1e5), vec![]),
+                vertex("heavy", oscillator(1.0), vec![]),
+            ],
+            &RobustOptions::default(),
+        )
+        .unwrap_err();
+        let SynthesisError::Unsupported(message) = &e else {
+            panic!("{e}");
+        };
+        assert!(
+            message.contains("`light`") && message.contains("`heavy`"),
+            "{message}"
+        );
+    }
+
+    /// A limit nine orders of magnitude below reach (Clarabel stopped at its first iteration
+    /// on its coefficients) is decided alone: the error says the least peak a gain reaches,
+    /// and that peak is a limit the design then meets.
+    #[test]
+    fn an_unreachable_limit_says_the_least_peak_and_that_peak_is_reachable() {
+        let plant = quarter_car(300.0);
+        let opts = RobustOptions {
+            disturbance_energy: Some(1e-2),
+            ..RobustOptions::default()
+        };
+        let e = robust_state_feedback(&[vertex("v", plant.clone(), vec![travel(1e-9)])], &opts)
+            .unwrap_err();
+        let SynthesisError::RequirementNotMet { message, .. } = &e else {
+            panic!("{e}");
+        };
+        let least: f64 = message
+            .split("reaches is ")
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{message}"));
+        assert!(least > 1e-6, "{message}");
+        let d = robust_state_feedback(&[vertex("v", plant, vec![travel(1.05 * least)])], &opts)
+            .unwrap();
+        assert!(d.vertices[0].peaks[0].worst_peak <= 1.05 * least);
+    }
+
+    /// Without a gain bound the controller is the least-effort point at the backed-off
+    /// level: the gain stays of the order the level needs. The feasibility point alone
+    /// reached ‖K‖₂ = 1.8e8 on the quarter car with the velocity road; here the quarter car
+    /// with a 1 % back-off gives a gain within 10⁵, and re-solving gives the same gain.
+    #[test]
+    fn the_backed_off_gain_is_the_least_effort_one() {
+        let vertices = vec![
+            vertex("empty", quarter_car(250.0), vec![]),
+            vertex("loaded", quarter_car(400.0), vec![]),
+        ];
+        let d = robust_state_feedback(&vertices, &RobustOptions::default()).unwrap();
+        assert!(d.gain_norm < 1e5, "{}", d.gain_norm);
+        let again = robust_state_feedback(&vertices, &RobustOptions::default()).unwrap();
+        assert_eq!(d.k, again.k);
+    }
+
+    /// With the road state unmeasured the gain's column of it is exactly zero, and the
+    /// design is verified like any other: a road filter ż_r = −a z_r + w in front of the
+    /// quarter car's road input.
+    #[test]
+    fn an_unmeasured_state_gets_no_gain() {
+        let with_road = |ms: f64| {
+            let p = quarter_car(ms);
+            let a = 0.6;
+            let mut aug_a = DMatrix::zeros(5, 5);
+            aug_a.view_mut((0, 0), (4, 4)).copy_from(p.a());
+            aug_a.view_mut((0, 4), (4, 1)).copy_from(p.b1());
+            aug_a[(4, 4)] = -a;
+            let mut b1 = DMatrix::zeros(5, 1);
+            b1[(4, 0)] = 1.0;
+            GeneralizedPlant::new(
+                aug_a,
+                b1,
+                p.b2().clone().insert_row(4, 0.0),
+                p.c1().clone().insert_column(4, 0.0),
+                DMatrix::zeros(p.nperformance(), 1),
+                p.d12().clone(),
+            )
+            .unwrap()
+        };
+        let vertices = vec![
+            vertex("empty", with_road(250.0), vec![]),
+            vertex("loaded", with_road(400.0), vec![]),
+        ];
+        let opts = RobustOptions {
+            unmeasured_states: vec![4],
+            decay_rate: 0.1,
+            ..RobustOptions::default()
+        };
+        let d = robust_state_feedback(&vertices, &opts).unwrap();
+        assert_eq!(d.k[(0, 4)], 0.0);
+        for v in &vertices {
+            let cl = v.plant.closed_loop(&d.k).unwrap();
+            assert!(hinf_norm(&cl).unwrap().value <= d.gamma);
+            assert!(max_real_eigenvalue(cl.a()).unwrap() < -0.1);
+        }
+        // The free design may use the road state and does no worse.
+        let free = robust_state_feedback(
+            &vertices,
+            &RobustOptions {
+                decay_rate: 0.1,
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(free.gamma_reached <= d.gamma_reached * (1.0 + 1e-3));
+        assert!(
+            robust_state_feedback(
+                &vertices,
+                &RobustOptions {
+                    unmeasured_states: vec![5],
+                    ..RobustOptions::default()
+                }
+            )
+            .is_err()
+        );
     }
 
     #[test]

@@ -149,6 +149,7 @@ impl RobustError {
                 Some(setting.clone())
             }
             RobustError::Design(SynthesisError::RequirementNotMet { .. })
+            | RobustError::Design(SynthesisError::Unsupported(_))
             | RobustError::Design(SynthesisError::Lmi(_)) => Some(Setting::Robust),
             _ => None,
         }
@@ -938,6 +939,15 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
             disturbance_energy: (!robust.limits.is_empty()).then_some(energy),
             decay_rate: recipe.settings.decay_rate,
             gain_bound: recipe.settings.gain_bound,
+            // The road filter's states (the road heights under the wheels), which no sensor
+            // of the car measures: the gain may not use them (module docs, "The road").
+            unmeasured_states: match road_pole {
+                Some(_) => {
+                    let n = nominal.state_space.state_names.len();
+                    (n..n + nominal.state_space.disturbance_names.len()).collect()
+                }
+                None => Vec::new(),
+            },
             ..RobustOptions::default()
         },
     )?;

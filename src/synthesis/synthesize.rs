@@ -211,7 +211,7 @@ impl SynthError {
                     Requirement::DecayRate => Some(Setting::DecayRate),
                     // Output limits belong to the robust design ([synthesis.robust]), whose
                     // errors are `RobustError`s that blame their own settings.
-                    Requirement::OutputPeak => None,
+                    Requirement::OutputPeak | Requirement::Stabilizable => None,
                 },
                 SynthesisError::Lmi(
                     LmiError::Infeasible { .. } | LmiError::SolverFailed { .. },
