@@ -561,7 +561,7 @@ fn the_velocity_road_makes_the_tyre_load_a_limit() {
         .replacen("tyre_defl = 0", "tyre_defl = 10", 1)
         .replacen(
             "control = \"f\"\nlimit = 3000",
-            "tyre_load = \"tyre\"\nlimit = 4.0",
+            "tyre_load = \"tyre\"\nlimit = 8.0",
             1,
         );
     assert!(text.contains("tyre_load = \"tyre\""));
@@ -591,6 +591,8 @@ fn the_velocity_road_makes_the_tyre_load_a_limit() {
 
     let k = &result.design.k;
     let (k_x, k_r) = (k.columns(0, 4).into_owned(), k.columns(4, 1).into_owned());
+    // The gain does not use the road filter's state (the road height no sensor measures).
+    assert_eq!(k_r[(0, 0)], 0.0);
     let (k_t, m_s, m_u, grav) = (190000.0, [250.0, 400.0], 40.0, 9.81);
     let mut index = 0;
     for ms in m_s {
@@ -684,6 +686,51 @@ fn the_velocity_road_makes_the_tyre_load_a_limit() {
         }
     }
     assert_eq!(index, result.vertices.len());
+}
+
+/// The velocity road with the spec's `gain_bound = 1e5` (it ended in Clarabel's
+/// `InsufficientProgress` when the gain fed back the road state) and without it (‖K‖₂ was
+/// 1.8e8): both are designs, and both export as a gain on the model's states alone, the
+/// design's gain without its (zero) road column.
+#[test]
+fn velocity_road_designs_are_bounded_and_exported() {
+    let base = std::fs::read_to_string(QUARTER)
+        .unwrap()
+        .replacen(
+            "energy_from = \"bump\"",
+            "energy_from = \"bump\"\nroad = \"velocity\"\ncutoff_wavenumber = 0.02",
+            1,
+        )
+        .replacen("tyre_defl = 0", "tyre_defl = 10", 1)
+        .replacen(
+            "control = \"f\"\nlimit = 3000",
+            "tyre_load = \"tyre\"\nlimit = 8.0",
+            1,
+        );
+    for (text, bound) in [
+        (base.clone(), None),
+        (
+            base.replacen("[synthesis]\n", "[synthesis]\ngain_bound = 1e5\n", 1),
+            Some(1e5),
+        ),
+    ] {
+        let (spec, d) = load(QUARTER, &text);
+        assert_eq!(d.synthesis.gain_bound, bound);
+        let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{bound:?}: {e}"));
+        let k = &result.design.k;
+        assert_eq!(k.ncols(), 5);
+        assert_eq!(k[(0, 4)], 0.0);
+        // Of the order the level needs, not the 1e8 the feasibility point reached.
+        assert!(result.design.gain_norm <= bound.unwrap_or(2e5), "{bound:?}");
+        let controller = ridegen::synthesis::robust_controller::robust_controller(&d, &result)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            controller,
+            Controller::StateFeedback {
+                k: k.columns(0, 4).into_owned()
+            }
+        );
+    }
 }
 
 /// The velocity road's keys: its cut-off only with it, in range; a filter slower than the

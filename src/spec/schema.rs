@@ -809,8 +809,10 @@ pub struct SynthesisSection {
 #[serde(deny_unknown_fields)]
 pub struct RobustSection {
     /// The bound E on the disturbance energy ∫wᵀw dt the limits hold for, > 0, in the units
-    /// of w squared times seconds (w the derived model's disturbances, and their rates when it
-    /// has them). Not together with `energy_from`.
+    /// of w squared times seconds: with `road = "height"` (the default) w is the derived
+    /// model's disturbances (and their rates when it has them), e.g. m²·s for road heights;
+    /// with `road = "velocity"` w is the input of the road filter under each wheel (the
+    /// road's velocity above the cut-off), in (m/s)²·s. Not together with `energy_from`.
     #[serde(default)]
     #[schemars(
         with = "Option<f64>",
@@ -823,7 +825,8 @@ pub struct RobustSection {
     pub energy: Option<Spanned<f64>>,
     /// The scenario whose disturbance energy is the bound: `"bump"`, the ∫wᵀw dt of the very
     /// w(t) that `ridegen simulate` feeds for the speed breaker of `[simulation]` (its height,
-    /// length and speed). Not together with `energy`.
+    /// length and speed); with `road = "velocity"`, of the road filter's input that makes the
+    /// filter pass through the bump's heights. Not together with `energy`.
     #[serde(default)]
     #[schemars(with = "Option<EnergyScenario>", example = &"bump")]
     pub energy_from: Option<Spanned<EnergyScenario>>,
@@ -832,7 +835,9 @@ pub struct RobustSection {
     /// ż_r = −2π n₀ v z_r + w under each wheel (v the `[simulation]` speed, n₀
     /// `cutoff_wavenumber`), so that the road heights become stable filter states, w is in
     /// m/s (the road's velocity above the cut-off), and tyre loads and deflections have no
-    /// feedthrough from w. Needs every disturbance of the model declared a road position.
+    /// feedthrough from w. The gain does not use the filter's states (no sensor measures the
+    /// road height), so the design exports like the others. Needs every disturbance of the
+    /// model declared a road position.
     #[serde(default)]
     #[schemars(with = "Option<RoadModel>", example = &"velocity")]
     pub road: Option<Spanned<RoadModel>>,

@@ -35,37 +35,97 @@
 
 use super::robust::{RobustError, RobustResult, nominal_robust_plant};
 use crate::control::Controller;
+#[cfg(test)]
 use crate::control::robust::RobustDesign;
 use crate::mechanics::Derivation;
 
 /// The exported controller of the robust design `result` of `nominal`'s
-/// `[synthesis.robust]` (module docs). A design on `road = "velocity"` is not exported: its
-/// gain also feeds back the road filter's states (the road heights under the wheels), which
-/// a controller cannot run from the model's states.
+/// `[synthesis.robust]` (module docs). A design on `road = "velocity"` has a gain that does
+/// not use the road filter's states (the road heights under the wheels, which no sensor
+/// measures; [`crate::control::robust`] docs, "Unmeasured states"): its controller is the gain
+/// on the model's and the weights' states, run as for the road heights.
 pub fn robust_controller(
     nominal: &Derivation,
     result: &RobustResult,
 ) -> Result<Controller, RobustError> {
-    if result.road_pole.is_some() {
-        return Err(RobustError::Setting {
-            setting: crate::spec::synthesis::Setting::Robust,
-            message: "a robust design on `road = \"velocity\"` feeds back the road filter's \
-                      states (the road heights under the wheels), which the exported controller \
-                      cannot compute from the model's states; expected the road heights as the \
-                      disturbances (no `road`) to export it"
-                .into(),
-        });
-    }
-    export(nominal, &result.design)
+    let plant = nominal_robust_plant(nominal, result.road_pole)?;
+    let (a, b2, k) = match result.road_pole {
+        None => (
+            plant.a().clone(),
+            plant.b2().clone(),
+            result.design.k.clone(),
+        ),
+        Some(_) => without_road_states(nominal, &plant, &result.design.k)?,
+    };
+    export_with(nominal, &a, &b2, &k)
 }
 
-/// [`robust_controller`] of a gain on the plant without a road filter.
+/// The design's plant and gain on `road = "velocity"` without the road filter's states
+/// (after the model's): the gain's columns there must be zero, and no weight's filter may be
+/// driven by the road height (its controller state could not be computed without it).
+fn without_road_states(
+    nominal: &Derivation,
+    plant: &crate::control::GeneralizedPlant,
+    k: &nalgebra::DMatrix<f64>,
+) -> Result<
+    (
+        nalgebra::DMatrix<f64>,
+        nalgebra::DMatrix<f64>,
+        nalgebra::DMatrix<f64>,
+    ),
+    RobustError,
+> {
+    let n = nominal.state_space.state_names.len();
+    let roads = nominal.state_space.disturbance_names.len();
+    let refuse = |why: &str| RobustError::Setting {
+        setting: crate::spec::synthesis::Setting::Robust,
+        message: format!(
+            "the robust design on `road = \"velocity\"` is not exported: {why}, which the \
+             controller cannot compute from the model's states; expected a design whose gain \
+             and filters do without the road heights"
+        ),
+    };
+    if k.ncols() != plant.nstates() || k.columns(n, roads).iter().any(|&v| v != 0.0) {
+        return Err(refuse("its gain uses the road filter's states"));
+    }
+    let filters = plant.nstates() - n - roads;
+    if plant
+        .a()
+        .view((n + roads, n), (filters, roads))
+        .iter()
+        .any(|&v| v != 0.0)
+    {
+        return Err(refuse("a weight's filter is driven by the road height"));
+    }
+    Ok((
+        plant
+            .a()
+            .clone()
+            .remove_rows(n, roads)
+            .remove_columns(n, roads),
+        plant.b2().clone().remove_rows(n, roads),
+        k.clone().remove_columns(n, roads),
+    ))
+}
+
+/// [`robust_controller`] of a gain on the plant without a road filter (the tests' entry).
+#[cfg(test)]
 fn export(nominal: &Derivation, design: &RobustDesign) -> Result<Controller, RobustError> {
     let plant = nominal_robust_plant(nominal, None)?;
+    export_with(nominal, plant.a(), plant.b2(), &design.k)
+}
+
+/// The controller of the gain `k` on the plant (A, B₂) whose states are the model's, then
+/// the weights' filters.
+fn export_with(
+    nominal: &Derivation,
+    a: &nalgebra::DMatrix<f64>,
+    b2: &nalgebra::DMatrix<f64>,
+    k: &nalgebra::DMatrix<f64>,
+) -> Result<Controller, RobustError> {
     let n = nominal.state_space.a.nrows();
-    let total = plant.nstates();
-    let nu = plant.ncontrols();
-    let k = &design.k;
+    let total = a.nrows();
+    let nu = b2.ncols();
     if k.shape() != (nu, total) {
         return Err(RobustError::System(
             crate::control::SystemError::DimensionMismatch {
@@ -80,9 +140,9 @@ fn export(nominal: &Derivation, design: &RobustDesign) -> Result<Controller, Rob
     }
     let nc = total - n;
     let (k_x, k_c) = (k.columns(0, n), k.columns(n, nc));
-    let a_cm = plant.a().view((n, 0), (nc, n));
-    let a_cc = plant.a().view((n, n), (nc, nc));
-    let b2_c = plant.b2().rows(n, nc);
+    let a_cm = a.view((n, 0), (nc, n));
+    let a_cc = a.view((n, n), (nc, nc));
+    let b2_c = b2.rows(n, nc);
     let ac = a_cc + b2_c * k_c;
     let bc = a_cm + b2_c * k_x;
     let mut cc = k_c.into_owned();

@@ -825,6 +825,24 @@ pub fn cases() -> Vec<Case> {
             1e-6,
         )
         .with_robust(),
+        // On the velocity road: the gain does not use the road filter's state, and the
+        // controller runs from the model's states as on the road heights.
+        case(
+            "quarter_car_velocity",
+            &robust_quarter_car(
+                "quarter_car_velocity",
+                "road = \"velocity\"\ncutoff_wavenumber = 0.02",
+            )
+            .replacen("tyre_defl = 0", "tyre_defl = 10", 1)
+            .replacen(
+                "control = \"f\"\nlimit = 3000",
+                "tyre_load = \"tyre\"\nlimit = 8.0",
+                1,
+            ),
+            ("k_s", 30000.0),
+            1e-6,
+        )
+        .with_robust(),
         case(
             "quarter_car_tyre_damping",
             &spec_file("quarter_car").replace("c_t = { value = 0,", "c_t = { value = 50,"),
