@@ -212,7 +212,7 @@ void quarter_car_rsf_control(const double *x, double *u)
 {
     (void)x;
     for (int i = 0; i < 1; ++i) u[i] = 0.0;
-    u[0] = -8514.475633747874*x[0] - 2391.648796499317*x[2] + 10860.010960216356*x[1] + 6.783982421671281*x[3];
+    u[0] = -8398.063610346682*x[0] - 2388.3020943627816*x[2] + 10889.40527067323*x[1] + 7.467744517656737*x[3];
 }
 
 void quarter_car_rsf_rk4_step(const quarter_car_model_t *m, double *x, const double *d, double h)
@@ -231,4 +231,4 @@ void quarter_car_rsf_rk4_step(const quarter_car_model_t *m, double *x, const dou
     quarter_car_model_dynamics(m, xt, u, d, k4);
     for (int i = 0; i < 4; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
-/* ridegen-digest: 6aaf9adc3f6ceda1 */
+/* ridegen-digest: 1b906cf97b7b42c7 */

@@ -5,6 +5,6 @@ function u = quarter_car_rsf_control(x)
 %QUARTER_CAR_RSF_CONTROL  The robust state feedback u = K x ([synthesis.robust]: one gain for
 %   every vertex of its parameter box and fault modes).
 u = zeros(1, 1);
-u(1, 1) = -8514.475633747874*x(1) - 2391.648796499317*x(3) + 10860.010960216356*x(2) + 6.783982421671281*x(4);
+u(1, 1) = -8398.063610346682*x(1) - 2388.3020943627816*x(3) + 10889.40527067323*x(2) + 7.467744517656737*x(4);
 end
-% ridegen-digest: 02ee00f23aa40b0e
+% ridegen-digest: 5a913aa206571a14

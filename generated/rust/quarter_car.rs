@@ -329,7 +329,7 @@ pub fn of_rk4_step(m: &Model, x: &mut [f64; NX], xc: &mut [f64; NXC], d: &[f64; 
 /// u = K (robust) x.
 pub fn rsf_control(x: &[f64; NX], u: &mut [f64; NU]) {
     u.fill(0.0);
-    u[0] = -8514.475633747874*x[0] - 2391.648796499317*x[2] + 10860.010960216356*x[1] + 6.783982421671281*x[3];
+    u[0] = -8398.063610346682*x[0] - 2388.3020943627816*x[2] + 10889.40527067323*x[1] + 7.467744517656737*x[3];
 }
 
 /// One RK4 step of ẋ = A x + B K (robust) x + E d with d held over the step.
@@ -358,4 +358,4 @@ pub fn rsf_rk4_step(m: &Model, x: &mut [f64; NX], d: &[f64; ND], h: f64) {
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
 }
-// ridegen-digest: 7af4660d7486a029
+// ridegen-digest: a29998ce9a18faa7
