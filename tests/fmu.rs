@@ -549,20 +549,24 @@ fn a_robust_controller_with_filter_states_matches_the_library() {
     check_spec(spec.to_str().unwrap(), dir.path());
 }
 
-/// A robust design that cannot be exported (on `road = "velocity"` its gain feeds back the
-/// road filter's states): `ridegen fmu` writes the other FMUs, names the robust state
-/// feedback and why in its error, and exits with 1.
+/// A robust design that cannot be exported (on `road = "velocity"`, W_k on the tyre
+/// deflection, whose filter the road height drives: the controller could not run it from the
+/// model's states): `ridegen fmu` writes the other FMUs, names the robust state feedback and
+/// why in its error, and exits with 1.
 #[test]
 fn a_robust_design_that_cannot_be_exported_leaves_the_other_fmus() {
     let dir = tempfile::tempdir().unwrap();
     let spec = robust_quarter_car(
         dir.path(),
         "quarter_car_velocity",
-        "road = \"velocity\"\ncutoff_wavenumber = 0.02",
+        "road = \"velocity\"\ncutoff_wavenumber = 0.02\nwk = [\"tyre_defl\"]",
     );
     // Without the limits, which this road's energy makes infeasible: the design succeeds and
     // only its export is refused.
-    let text = std::fs::read_to_string(&spec).unwrap();
+    let text =
+        std::fs::read_to_string(&spec)
+            .unwrap()
+            .replacen("tyre_defl = 0", "tyre_defl = 10", 1);
     let text = &text[..text.find("[[synthesis.robust.limits]]").unwrap()];
     std::fs::write(&spec, text).unwrap();
     let out = dir.path().join("fmus");
@@ -577,7 +581,10 @@ fn a_robust_design_that_cannot_be_exported_leaves_the_other_fmus() {
     assert_eq!(run.status.code(), Some(1), "{stderr}");
     assert!(
         stderr.contains("the FMUs are written, without the loops of these controllers")
-            && stderr.contains("robust state feedback: a robust design on `road = \"velocity\"`"),
+            && stderr.contains(
+                "robust state feedback: the robust design on `road = \"velocity\"` is not \
+                 exported: a weight's filter is driven by the road height"
+            ),
         "{stderr}"
     );
     for suffix in [
