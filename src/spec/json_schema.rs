@@ -544,11 +544,19 @@ impl Walker<'_> {
                     .get("items")
                     .map(|i| resolve(i, self.definitions))
                     .unwrap_or_default();
-                let mut text = format!("array of {}s", self.value_type(&items));
-                if schema.get("minItems").and_then(Value::as_u64) == Some(1) {
-                    text = format!("non-empty {text}");
+                // The items in the plural: `strings`, or `arrays of strings` for nested arrays.
+                let item = self.value_type(&items);
+                let items = match item.find("array of ") {
+                    Some(at) => format!("{}arrays of {}", &item[..at], &item[at + 9..]),
+                    None => format!("{item}s"),
+                };
+                let count = |key: &str| schema.get(key).and_then(Value::as_u64);
+                match (count("minItems"), count("maxItems")) {
+                    (Some(n), Some(m)) if n == m && n > 1 => format!("array of {n} {items}"),
+                    (Some(1), _) => format!("non-empty array of {items}"),
+                    (Some(n), _) if n > 1 => format!("array of {n} or more {items}"),
+                    _ => format!("array of {items}"),
                 }
-                text
             }
             Some("object") => {
                 let entries = schema

@@ -116,6 +116,9 @@ pub struct RobustSettings {
     /// The road as the design sees it: `None` the heights themselves, `Some(n₀)` the
     /// first-order road filter of cut-off wavenumber n₀ (cycles/m) driven by w.
     pub road_cutoff: Option<f64>,
+    /// Groups of disturbances that share one input of the design (`shared_inputs`), in
+    /// spec order.
+    pub shared_inputs: Vec<Vec<String>>,
 }
 
 /// The cut-off wavenumber of `road = "velocity"` without `cutoff_wavenumber`, cycles/m.
@@ -183,6 +186,11 @@ impl RobustSettings {
                 ),
                 Some(RoadModel::Height) | None => None,
             },
+            shared_inputs: section
+                .shared_inputs
+                .iter()
+                .map(|group| names(group.get_ref()))
+                .collect(),
         }
     }
 
@@ -335,6 +343,45 @@ pub(crate) fn validate(
             ),
         ));
     }
+
+    let disturbances: Vec<String> = file
+        .disturbances
+        .iter()
+        .map(|d| d.name.get_ref().clone())
+        .collect();
+    for group in &section.shared_inputs {
+        let members = group.get_ref();
+        if members.len() < 2 {
+            errors.push(value_error(
+                group.span().start,
+                format!(
+                    "a group of `shared_inputs` in [synthesis.robust] has {} name(s); expected \
+                     two or more disturbances that share one input",
+                    members.len()
+                ),
+            ));
+        }
+        for name in members {
+            errors.extend(unknown_name(
+                source,
+                name,
+                &disturbances,
+                "`shared_inputs` of [synthesis.robust]",
+                "a disturbance",
+            ));
+        }
+    }
+    let shared: Vec<_> = section
+        .shared_inputs
+        .iter()
+        .flat_map(|g| g.get_ref())
+        .map(|n| (n, "a disturbance that shares an input"))
+        .collect();
+    errors.extend(super::validate::duplicates(
+        source,
+        &shared,
+        "in `shared_inputs` of [synthesis.robust]",
+    ));
 
     for (name, range) in &section.parameters {
         errors.extend(unknown_name(
@@ -605,6 +652,7 @@ mod tests {
             actuator_bandwidth: IndexMap::new(),
             output_weights: IndexMap::new(),
             road_cutoff: None,
+            shared_inputs: vec![],
         };
         assert_eq!(s.vertex_count(), 4);
         s.faults = Some(Faults {

@@ -854,6 +854,20 @@ pub struct RobustSection {
         example = 0.01
     )]
     pub cutoff_wavenumber: Option<Spanned<f64>>,
+    /// Groups of disturbances that are one and the same input of the robust design: each
+    /// group (two or more names, each disturbance in at most one group) gets one w, which
+    /// drives all of its members; the other disturbances keep their own. E.g. the left and
+    /// right wheels of each axle, for a road that is the same across the car's width (as the
+    /// speed breaker is): the energy bound then holds for heave and pitch inputs, with no
+    /// roll or warp input, which four independent road inputs allow and a rigid body cannot
+    /// follow. `energy_from` needs the scenario the same under every member of a group.
+    #[serde(default)]
+    #[schemars(
+        with = "Vec<Vec<String>>",
+        inner(length(min = 2)),
+        example = serde_json::json!([["zr_RL", "zr_RR"], ["zr_FL", "zr_FR"]])
+    )]
+    pub shared_inputs: Vec<Spanned<Vec<Spanned<String>>>>,
     /// Parameter name → `[min, max]`, absolute values in the parameter's unit, with min < max
     /// and the parameter's value inside; the gain must serve each of the 2^k corners of the
     /// box (the model re-derived there).

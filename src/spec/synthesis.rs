@@ -82,6 +82,8 @@ pub enum Setting {
     RobustEnergy,
     /// The `[[synthesis.robust.limits]]` entry of this index (0-based).
     RobustLimit(usize),
+    /// The group of this index (0-based) of `shared_inputs` in `[synthesis.robust]`.
+    RobustSharedInputs(usize),
 }
 
 impl std::fmt::Display for Setting {
@@ -97,6 +99,7 @@ impl std::fmt::Display for Setting {
             Setting::Robust => "[synthesis.robust]",
             Setting::RobustEnergy => "the energy bound of [synthesis.robust]",
             Setting::RobustLimit(_) => "[[synthesis.robust.limits]]",
+            Setting::RobustSharedInputs(_) => "`shared_inputs` of [synthesis.robust]",
         })
     }
 }
@@ -119,7 +122,9 @@ impl Setting {
             Setting::OutputWeights(Some(_)) => Setting::OutputWeights(None),
             Setting::ControlWeights(Some(_)) => Setting::ControlWeights(None),
             Setting::SensorNoise(Some(_)) => Setting::SensorNoise(None),
-            Setting::RobustEnergy | Setting::RobustLimit(_) => Setting::Robust,
+            Setting::RobustEnergy | Setting::RobustLimit(_) | Setting::RobustSharedInputs(_) => {
+                Setting::Robust
+            }
             other => other.clone(),
         }
     }
@@ -202,6 +207,9 @@ impl SettingLocations {
             }
             for (i, limit) in robust.limits.iter().enumerate() {
                 settings.insert(Setting::RobustLimit(i), limit_location(limit, source));
+            }
+            for (i, group) in robust.shared_inputs.iter().enumerate() {
+                settings.insert(Setting::RobustSharedInputs(i), at(group.span().start));
             }
         }
         let section = header_offset(source, "[synthesis]")

@@ -322,6 +322,8 @@ struct Recipe<'a> {
     robust: &'a RobustSettings,
     /// The pole a = 2π n₀ v (rad/s) of the road filter of `road = "velocity"`.
     road_pole: Option<f64>,
+    /// The design's inputs as groups of the model's disturbances ([`input_groups`]).
+    inputs: Vec<Vec<usize>>,
 }
 
 impl Recipe<'_> {
@@ -345,6 +347,7 @@ impl Recipe<'_> {
             Some(a) => road_filter(&plant, heights, ss.includes_rates, a)?,
             None => plant,
         };
+        let plant = share_inputs(&plant, &self.inputs, heights)?;
         if let Some(row) = (0..plant.nperformance()).find(|&r| plant.d11().row(r).amax() != 0.0) {
             let name = &named.performance[row];
             return Err(RobustError::Setting {
@@ -587,6 +590,135 @@ fn road_filter(
     )?)
 }
 
+/// The design's inputs as groups of the model's disturbances (indices into `disturbances`),
+/// in the order of each group's first member: a group of `shared_inputs` is one input, every
+/// other disturbance its own.
+fn input_groups(robust: &RobustSettings, disturbances: &[String]) -> Vec<Vec<usize>> {
+    let index = |name: &String| disturbances.iter().position(|d| d == name);
+    let mut inputs: Vec<Vec<usize>> = Vec::new();
+    for i in 0..disturbances.len() {
+        if inputs.iter().any(|g| g.contains(&i)) {
+            continue;
+        }
+        let shared = robust
+            .shared_inputs
+            .iter()
+            .find(|g| g.iter().any(|n| index(n) == Some(i)));
+        inputs.push(match shared {
+            Some(group) => {
+                let mut members: Vec<usize> = group.iter().filter_map(index).collect();
+                members.sort_unstable();
+                members
+            }
+            None => vec![i],
+        });
+    }
+    inputs
+}
+
+/// The design's inputs of `nominal`'s `[synthesis.robust]` ([`input_groups`]; every
+/// disturbance its own without it).
+pub(super) fn design_inputs(nominal: &Derivation) -> Vec<Vec<usize>> {
+    let names = &nominal.state_space.disturbance_names;
+    match &nominal.synthesis.robust {
+        Some(robust) => input_groups(robust, names),
+        None => (0..names.len()).map(|i| vec![i]).collect(),
+    }
+}
+
+/// The 0/1 matrix from the design's inputs to `repeats` blocks of the model's `heights`
+/// disturbances (the heights, then their rates when the plant takes them): column g of each
+/// block has a one at each member of group g.
+pub(super) fn sharing_matrix(
+    inputs: &[Vec<usize>],
+    heights: usize,
+    repeats: usize,
+) -> DMatrix<f64> {
+    let mut g = DMatrix::zeros(heights * repeats, inputs.len() * repeats);
+    for block in 0..repeats {
+        for (j, group) in inputs.iter().enumerate() {
+            for &i in group {
+                g[(block * heights + i, block * inputs.len() + j)] = 1.0;
+            }
+        }
+    }
+    g
+}
+
+/// The plant with its disturbance columns (the model's `heights` road inputs, or those and
+/// their rates) combined into the design's inputs: B₁G and D₁₁G ([`sharing_matrix`]). The
+/// plant itself when every disturbance is its own input.
+fn share_inputs(
+    plant: &GeneralizedPlant,
+    inputs: &[Vec<usize>],
+    heights: usize,
+) -> Result<GeneralizedPlant, RobustError> {
+    if inputs.len() == heights {
+        return Ok(plant.clone());
+    }
+    let g = sharing_matrix(inputs, heights, plant.ndisturbances() / heights);
+    Ok(GeneralizedPlant::new(
+        plant.a().clone(),
+        plant.b1() * &g,
+        plant.b2().clone(),
+        plant.c1().clone(),
+        plant.d11() * &g,
+        plant.d12().clone(),
+    )?)
+}
+
+/// Samples of the model's disturbances (one row per sample; `repeats` blocks of one column
+/// per disturbance) as samples of the design's inputs: each group's mean. With `check` (the
+/// disturbances' names and the spec's `shared_inputs`), a scenario that is not the same
+/// under every member of a group is an error at that group: it is not an input the design
+/// has.
+fn shared_samples(
+    samples: &DMatrix<f64>,
+    inputs: &[Vec<usize>],
+    repeats: usize,
+    check: Option<(&[String], &[Vec<String>])>,
+) -> Result<DMatrix<f64>, RobustError> {
+    let heights = samples.ncols() / repeats.max(1);
+    if inputs.len() == heights {
+        return Ok(samples.clone());
+    }
+    let mut out = DMatrix::zeros(samples.nrows(), inputs.len() * repeats);
+    // The members come from the same profile at the same place: equal but for rounding.
+    let tolerance = 1e-9 * samples.amax();
+    for block in 0..repeats {
+        for (j, group) in inputs.iter().enumerate() {
+            let column = |i: usize| samples.column(block * heights + i);
+            let mut mean = DVector::zeros(samples.nrows());
+            for &i in group {
+                mean += column(i);
+            }
+            mean /= group.len() as f64;
+            if let Some((names, shared)) = check
+                && let Some(&i) = group
+                    .iter()
+                    .find(|&&i| (column(i) - &mean).amax() > tolerance)
+            {
+                let in_spec = shared.iter().position(|g| g.contains(&names[i]));
+                return Err(RobustError::Setting {
+                    setting: in_spec.map_or(Setting::Robust, Setting::RobustSharedInputs),
+                    message: format!(
+                        "the bump under `{}` differs from the mean of its group by up to \
+                         {:.3e} (`{}` … `{}`), so the bump is not an input the design has; \
+                         expected disturbances that the bump drives alike in each group of \
+                         `shared_inputs`",
+                        names[i],
+                        (column(i) - &mean).amax(),
+                        names[group[0]],
+                        names[*group.last().unwrap_or(&group[0])]
+                    ),
+                });
+            }
+            out.set_column(block * inputs.len() + j, &mean);
+        }
+    }
+    Ok(out)
+}
+
 /// The input w of the road filter ż_r = −a z_r + w, held over each step of `h`, that
 /// reproduces the road heights `heights` (one row per sample) exactly at every sample, and
 /// the filter's state at the first sample: with φ = e^{−ah} and g = (1 − φ)/a the exact
@@ -666,6 +798,7 @@ fn scenario_input(
     d: &Derivation,
     kind: Option<ScenarioKind>,
     road_pole: Option<f64>,
+    inputs: &[Vec<usize>],
 ) -> Result<ScenarioInput, RobustError> {
     let mut settings = ScenarioSettings::from_spec(spec, &d.model)
         .map_err(ModelError::from)
@@ -681,13 +814,30 @@ fn scenario_input(
     let mapping = input_mapping(&d.model, &settings, d.state_space.includes_rates)?;
     let w = disturbance_input(&excitation, &mapping, &grid);
     let h = grid.step;
+    let heights = mapping.sources.len();
+    // A bump (the energy's source, a promise's check) must be an input the design has; a
+    // road scenario's peaks are information, of its mean under each group.
+    let names = &d.state_space.disturbance_names;
+    let shared = d
+        .synthesis
+        .robust
+        .as_ref()
+        .map_or(&[][..], |r| r.shared_inputs.as_slice());
+    let check = (settings.kind == ScenarioKind::Bump).then_some((names.as_slice(), shared));
     let (w, start) = match road_pole {
         Some(a) => {
-            let heights = w.columns(0, mapping.sources.len()).into_owned();
+            let heights = shared_samples(&w.columns(0, heights).into_owned(), inputs, 1, check)?;
             let (input, start) = filter_input(&heights, h, a);
+            // The filter's states are one per disturbance, each starting where its input's.
+            let start = DVector::from_fn(names.len(), |i, _| {
+                start[inputs.iter().position(|g| g.contains(&i)).unwrap_or(i)]
+            });
             (input, Some(start))
         }
-        None => (w, None),
+        None => (
+            shared_samples(&w, inputs, w.ncols() / heights.max(1), check)?,
+            None,
+        ),
     };
     let energy = (0..w.nrows().saturating_sub(1))
         .map(|k| w.row(k).norm_squared() * h)
@@ -782,10 +932,12 @@ pub fn robust_plant_at(
     road_pole: Option<f64>,
 ) -> Result<(GeneralizedPlant, Vec<PeakLimit>), RobustError> {
     let (robust, settings) = robust_settings(nominal)?;
+    let inputs = input_groups(robust, &nominal.state_space.disturbance_names);
     let recipe = Recipe {
         settings,
         robust,
         road_pole,
+        inputs,
     };
     let built = recipe.vertex(d, failed)?;
     Ok((built.plant, built.peaks))
@@ -876,15 +1028,23 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
             ),
         });
     }
+    let inputs = input_groups(robust, &nominal.state_space.disturbance_names);
     let recipe = Recipe {
         settings,
         robust,
         road_pole,
+        inputs,
     };
     let controls = &nominal.state_space.control_names;
     let (modes, effectiveness) = fault_modes_of(robust, controls);
 
-    let bump = match scenario_input(spec, nominal, Some(ScenarioKind::Bump), road_pole) {
+    let bump = match scenario_input(
+        spec,
+        nominal,
+        Some(ScenarioKind::Bump),
+        road_pole,
+        &recipe.inputs,
+    ) {
         Ok(bump) => Some(bump),
         // A model the bump drives nothing of (no road input) has no check on it; its bound,
         // if it needs one, is a number.
@@ -912,7 +1072,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
     let road = match scenario.kind {
         ScenarioKind::Iso8608(_) => Some((
             scenario.kind.label(),
-            scenario_input(spec, nominal, None, road_pole)?,
+            scenario_input(spec, nominal, None, road_pole, &recipe.inputs)?,
         )),
         _ => None,
     };

@@ -315,10 +315,19 @@ fn analyse_point(
             d_yu.column_mut(j).fill(0.0);
         }
     }
-    let d21 = measured
-        .d_w
-        .columns(0, road.min(measured.d_w.ncols()))
-        .into_owned();
+    // The design's inputs may each drive several disturbances (`shared_inputs`).
+    let inputs = super::robust::design_inputs(nominal);
+    let heights = nominal.state_space.disturbance_names.len();
+    let d21 = if inputs.len() != heights && !inputs.is_empty() {
+        let repeats = road / inputs.len();
+        measured.d_w.columns(0, heights * repeats)
+            * super::robust::sharing_matrix(&inputs, heights, repeats)
+    } else {
+        measured
+            .d_w
+            .columns(0, road.min(measured.d_w.ncols()))
+            .into_owned()
+    };
     let d21 = if d21.ncols() == road {
         d21
     } else {
