@@ -374,8 +374,9 @@ fn shared_inputs_errors_are_located() {
     );
 }
 
-/// The travel limit of the axle-input design below, m: the least the nominal car keeps
-/// within 3 kN per wheel on the bump's energy is between the README's sweep points.
+/// The travel limit of the axle-input design below, m: feasible within 3 kN per wheel on the
+/// bump's energy, above where the README's trade-off breaks (the passive car's worst cases
+/// on axle inputs are 0.29 … 0.37 m, so the gain has to work for it).
 const AXLE_TRAVEL: f64 = 0.30;
 
 /// With one road input per axle (`shared_inputs`), the nominal car has a design within 3 kN

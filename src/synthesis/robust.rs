@@ -41,6 +41,17 @@
 //! become −a z_r + w, so only a signal of the rates (a tyre damper's force) keeps w in it
 //! directly.
 //!
+//! # Shared inputs
+//!
+//! `shared_inputs` lists groups of disturbances that are one input of the design: the
+//! plant's disturbance columns (B₁, D₁₁; per block of heights and of rates) are summed per
+//! group ([`share_inputs`]), the inputs in the order of each group's first member, so that
+//! one w drives every member alike. A car's four independent road inputs let a disturbance of
+//! bounded energy put all of it into the road's warp, which a rigid body cannot follow
+//! (README, "The 8-DOF goal"); one input per axle leaves heave and pitch inputs only. The
+//! bump must drive every member of a group alike for its energy and check to be of an input
+//! the design has; a road scenario's samples are each group's mean.
+//!
 //! # The energy bound
 //!
 //! `energy = E`, or `energy_from = "bump"`: the energy of the very input the simulator feeds
