@@ -470,6 +470,9 @@ fn solve(problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, Lmi
     result
 }
 
+/// A mode's |λ| and the index of the vertex it belongs to.
+type ModeAt = (f64, usize);
+
 impl Setup {
     fn new(vertices: &[Vertex], opts: &RobustOptions) -> Result<Setup, SynthesisError> {
         let first = vertices.first().ok_or(SynthesisError::InvalidOption(
@@ -777,9 +780,9 @@ impl Setup {
     fn time_scales(
         &self,
         vertices: &[Vertex],
-    ) -> Result<(Option<(f64, usize)>, Option<(f64, usize)>), SynthesisError> {
-        let mut slowest: Option<(f64, usize)> = None;
-        let mut fastest: Option<(f64, usize)> = None;
+    ) -> Result<(Option<ModeAt>, Option<ModeAt>), SynthesisError> {
+        let mut slowest: Option<ModeAt> = None;
+        let mut fastest: Option<ModeAt> = None;
         for (i, sp) in self.scaled.iter().enumerate() {
             let eig = linalg::eigenvalues(sp.a()).ok_or(SynthesisError::Reconstruction(
                 format!("the eigenvalues of vertex `{}`", vertices[i].name),

@@ -60,6 +60,13 @@ pub fn robust_controller(
     export_with(nominal, &a, &b2, &k)
 }
 
+/// A plant's A and B₂ and a gain K.
+type PlantAndGain = (
+    nalgebra::DMatrix<f64>,
+    nalgebra::DMatrix<f64>,
+    nalgebra::DMatrix<f64>,
+);
+
 /// The design's plant and gain on `road = "velocity"` without the road filter's states
 /// (after the model's): the gain's columns there must be zero, and no weight's filter may be
 /// driven by the road height (its controller state could not be computed without it).
@@ -67,14 +74,7 @@ fn without_road_states(
     nominal: &Derivation,
     plant: &crate::control::GeneralizedPlant,
     k: &nalgebra::DMatrix<f64>,
-) -> Result<
-    (
-        nalgebra::DMatrix<f64>,
-        nalgebra::DMatrix<f64>,
-        nalgebra::DMatrix<f64>,
-    ),
-    RobustError,
-> {
+) -> Result<PlantAndGain, RobustError> {
     let n = nominal.state_space.state_names.len();
     let roads = nominal.state_space.disturbance_names.len();
     let refuse = |why: &str| RobustError::Setting {
