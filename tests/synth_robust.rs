@@ -543,15 +543,10 @@ fn a_travel_limit_on_the_8dof_car_is_decided_not_a_solver_failure() {
     );
 }
 
-/// The quarter car with `road = "velocity"`: w drives the first-order road ż_r = −a z_r + w
-/// (a = 2π n₀ v), so the tyre deflection may be a robust output and the tyre load a limit.
-/// Checked here independently of the design code: the energy E by inverting the filter on
-/// the simulator's own bump samples; each vertex's norm on the plant augmented by hand; the
-/// travel and the tyre-load ratio simulated with the model driven by the simulator's held
-/// road heights and the gain's road part fed forward, u = K_x x + K_r z_r.
-#[test]
-fn the_velocity_road_makes_the_tyre_load_a_limit() {
-    let text = std::fs::read_to_string(QUARTER)
+/// The quarter car's spec on `road = "velocity"` (n₀ = 0.02 cycles/m), its tyre deflection
+/// weighted and its force limit replaced by a tyre-load-ratio limit of 8.
+fn velocity_road_quarter_car() -> String {
+    std::fs::read_to_string(QUARTER)
         .unwrap()
         .replacen(
             "energy_from = \"bump\"",
@@ -563,7 +558,18 @@ fn the_velocity_road_makes_the_tyre_load_a_limit() {
             "control = \"f\"\nlimit = 3000",
             "tyre_load = \"tyre\"\nlimit = 8.0",
             1,
-        );
+        )
+}
+
+/// The quarter car with `road = "velocity"`: w drives the first-order road ż_r = −a z_r + w
+/// (a = 2π n₀ v), so the tyre deflection may be a robust output and the tyre load a limit.
+/// Checked here independently of the design code: the energy E by inverting the filter on
+/// the simulator's own bump samples; each vertex's norm on the plant augmented by hand; the
+/// travel and the tyre-load ratio simulated with the model driven by the simulator's held
+/// road heights and the gain's road part fed forward, u = K_x x + K_r z_r.
+#[test]
+fn the_velocity_road_makes_the_tyre_load_a_limit() {
+    let text = velocity_road_quarter_car();
     assert!(text.contains("tyre_load = \"tyre\""));
     let (spec, d) = load(QUARTER, &text);
     let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
@@ -694,19 +700,7 @@ fn the_velocity_road_makes_the_tyre_load_a_limit() {
 /// design's gain without its (zero) road column.
 #[test]
 fn velocity_road_designs_are_bounded_and_exported() {
-    let base = std::fs::read_to_string(QUARTER)
-        .unwrap()
-        .replacen(
-            "energy_from = \"bump\"",
-            "energy_from = \"bump\"\nroad = \"velocity\"\ncutoff_wavenumber = 0.02",
-            1,
-        )
-        .replacen("tyre_defl = 0", "tyre_defl = 10", 1)
-        .replacen(
-            "control = \"f\"\nlimit = 3000",
-            "tyre_load = \"tyre\"\nlimit = 8.0",
-            1,
-        );
+    let base = velocity_road_quarter_car();
     for (text, bound) in [
         (base.clone(), None),
         (

@@ -59,6 +59,17 @@ pub fn unstabilizable_modes_at(
     b: &DMatrix<f64>,
     alpha: f64,
 ) -> Result<Vec<HiddenMode>, HinfError> {
+    shifted_pbh(a, b, alpha, true)
+}
+
+/// The PBH test on A + αI (B's columns each scaled to max-norm one with `scale_columns`),
+/// the modes' eigenvalues shifted back to A's.
+fn shifted_pbh(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    alpha: f64,
+    scale_columns: bool,
+) -> Result<Vec<HiddenMode>, HinfError> {
     if !alpha.is_finite() {
         return Err(HinfError::InvalidOption("decay rate must be finite"));
     }
@@ -67,7 +78,7 @@ pub fn unstabilizable_modes_at(
     } else {
         a.clone()
     };
-    let mut modes = pbh(&shifted, b, true)?;
+    let mut modes = pbh(&shifted, b, scale_columns)?;
     for m in &mut modes {
         m.eigenvalue.re -= alpha;
     }
@@ -84,19 +95,7 @@ pub fn unstabilizable_modes_in_units(
     b: &DMatrix<f64>,
     alpha: f64,
 ) -> Result<Vec<HiddenMode>, HinfError> {
-    if !alpha.is_finite() {
-        return Err(HinfError::InvalidOption("decay rate must be finite"));
-    }
-    let shifted = if alpha != 0.0 && a.is_square() {
-        a + DMatrix::identity(a.nrows(), a.nrows()) * alpha
-    } else {
-        a.clone()
-    };
-    let mut modes = pbh(&shifted, b, false)?;
-    for m in &mut modes {
-        m.eigenvalue.re -= alpha;
-    }
-    Ok(modes)
+    shifted_pbh(a, b, alpha, false)
 }
 
 /// The PBH test of the module docs on (A, B) for Re λ ≥ 0 (B's columns each scaled to
