@@ -337,7 +337,23 @@ struct Recipe<'a> {
     inputs: Vec<Vec<usize>>,
 }
 
-impl Recipe<'_> {
+impl<'a> Recipe<'a> {
+    /// The recipe of `nominal`'s `[synthesis.robust]` (`robust`, with the vertices' synthesis
+    /// `settings`, [`robust_settings`]) and its road filter's pole.
+    fn new(
+        nominal: &Derivation,
+        robust: &'a RobustSettings,
+        settings: SynthesisSettings,
+        road_pole: Option<f64>,
+    ) -> Recipe<'a> {
+        Recipe {
+            settings,
+            robust,
+            road_pole,
+            inputs: input_groups(robust, &nominal.state_space.disturbance_names),
+        }
+    }
+
     /// The plant of `d` with the actuators `failed` (indices of controls), weighted.
     fn vertex(&self, d: &Derivation, failed: &[usize]) -> Result<BuiltVertex, RobustError> {
         let named = realizable_plant(d, &self.settings)?;
@@ -403,11 +419,7 @@ impl Recipe<'_> {
             states.extend((1..=filter.nstates()).map(|i| format!("wk_{output}_{i}")));
         }
         for (control, &omega) in &self.robust.actuator_bandwidth {
-            let j = ss
-                .control_names
-                .iter()
-                .position(|c| c == control)
-                .expect("validated: a control");
+            let j = control_index(ss, control);
             let rho = self.settings.control_weights[control];
             plant = actuator_bandwidth(&plant, j, omega, rho)?;
             for p in &mut peaks {
@@ -625,6 +637,31 @@ fn input_groups(robust: &RobustSettings, disturbances: &[String]) -> Vec<Vec<usi
         });
     }
     inputs
+}
+
+/// The index among the model's controls of `control`, a name the spec's validation checked.
+fn control_index(ss: &crate::mechanics::StateSpace, control: &str) -> usize {
+    ss.control_names
+        .iter()
+        .position(|c| c == control)
+        .expect("validated: a control")
+}
+
+/// The control behind each actuator state of `nominal`'s robust design, in the order the
+/// design appends those states after all others: `actuator_bandwidth`'s order (empty without
+/// a `[synthesis.robust]`).
+pub(super) fn actuator_controls(nominal: &Derivation) -> Vec<usize> {
+    nominal
+        .synthesis
+        .robust
+        .as_ref()
+        .map_or_else(Vec::new, |robust| {
+            robust
+                .actuator_bandwidth
+                .keys()
+                .map(|control| control_index(&nominal.state_space, control))
+                .collect()
+        })
 }
 
 /// The design's inputs of `nominal`'s `[synthesis.robust]` ([`input_groups`]; every
@@ -943,14 +980,7 @@ pub fn robust_plant_at(
     road_pole: Option<f64>,
 ) -> Result<(GeneralizedPlant, Vec<PeakLimit>), RobustError> {
     let (robust, settings) = robust_settings(nominal)?;
-    let inputs = input_groups(robust, &nominal.state_space.disturbance_names);
-    let recipe = Recipe {
-        settings,
-        robust,
-        road_pole,
-        inputs,
-    };
-    let built = recipe.vertex(d, failed)?;
+    let built = Recipe::new(nominal, robust, settings, road_pole).vertex(d, failed)?;
     Ok((built.plant, built.peaks))
 }
 
@@ -1039,13 +1069,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
             ),
         });
     }
-    let inputs = input_groups(robust, &nominal.state_space.disturbance_names);
-    let recipe = Recipe {
-        settings,
-        robust,
-        road_pole,
-        inputs,
-    };
+    let recipe = Recipe::new(nominal, robust, settings, road_pole);
     let controls = &nominal.state_space.control_names;
     let (modes, effectiveness) = fault_modes_of(robust, controls);
 

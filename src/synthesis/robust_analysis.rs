@@ -302,18 +302,11 @@ fn analyse_point(
     c2.columns_mut(0, n).copy_from(&measured.c);
     // An actuator with a bandwidth is its force state: the sensors see the force, not the
     // command (the last states, in `actuator_bandwidth` order, as the design appends them).
-    if let Some(robust) = &nominal.synthesis.robust {
-        let first = total - robust.actuator_bandwidth.len();
-        for (i, control) in robust.actuator_bandwidth.keys().enumerate() {
-            let j = nominal
-                .state_space
-                .control_names
-                .iter()
-                .position(|c| c == control)
-                .expect("validated: a control");
-            c2.column_mut(first + i).copy_from(&d_yu.column(j));
-            d_yu.column_mut(j).fill(0.0);
-        }
+    let actuators = super::robust::actuator_controls(nominal);
+    let first = total - actuators.len();
+    for (i, &j) in actuators.iter().enumerate() {
+        c2.column_mut(first + i).copy_from(&d_yu.column(j));
+        d_yu.column_mut(j).fill(0.0);
     }
     // The design's inputs may each drive several disturbances (`shared_inputs`).
     let inputs = super::robust::design_inputs(nominal);

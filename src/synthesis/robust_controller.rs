@@ -149,19 +149,12 @@ fn export_with(
     let mut dc = k_x.into_owned();
     // The actuator states are the last ones, one per `actuator_bandwidth` entry in its order
     // (as the design appends them).
-    if let Some(robust) = &nominal.synthesis.robust {
-        let first_actuator = nc - robust.actuator_bandwidth.len();
-        for (i, control) in robust.actuator_bandwidth.keys().enumerate() {
-            let j = nominal
-                .state_space
-                .control_names
-                .iter()
-                .position(|c| c == control)
-                .expect("validated: a control");
-            cc.row_mut(j).fill(0.0);
-            cc[(j, first_actuator + i)] = 1.0;
-            dc.row_mut(j).fill(0.0);
-        }
+    let actuators = super::robust::actuator_controls(nominal);
+    let first_actuator = nc - actuators.len();
+    for (i, &j) in actuators.iter().enumerate() {
+        cc.row_mut(j).fill(0.0);
+        cc[(j, first_actuator + i)] = 1.0;
+        dc.row_mut(j).fill(0.0);
     }
     Ok(Controller::DynamicStateFeedback { ac, bc, cc, dc })
 }
@@ -185,6 +178,18 @@ mod tests {
         Derivation::from_spec(&spec).unwrap()
     }
 
+    /// A design with the gain `k`, the only field the export reads (the others are unit values).
+    fn design_with(k: &DMatrix<f64>) -> RobustDesign {
+        RobustDesign {
+            k: k.clone(),
+            gamma: 1.0,
+            gamma_reached: 1.0,
+            gain_norm: 1.0,
+            vertices: Vec::new(),
+            iterations: 0,
+        }
+    }
+
     /// The model in closed loop with the exported controller is the design's nominal closed
     /// loop A' + B₂'K, state for state (the filters' states in the design's order): the same
     /// sums of the same products, so equal to rounding.
@@ -194,14 +199,7 @@ mod tests {
         let k = DMatrix::from_fn(plant.ncontrols(), plant.nstates(), |i, j| {
             (1.0 + i as f64) * (j as f64 - 2.5) * 37.0
         });
-        let design = RobustDesign {
-            k: k.clone(),
-            gamma: 1.0,
-            gamma_reached: 1.0,
-            gain_norm: 1.0,
-            vertices: Vec::new(),
-            iterations: 0,
-        };
+        let design = design_with(&k);
         let controller = export(d, &design).unwrap();
         assert_eq!(controller.order(), nc);
         let exported = ClosedLoop::new(&d.state_space, Some(&controller)).unwrap();
@@ -231,16 +229,8 @@ mod tests {
     fn without_filters_the_controller_is_the_gain() {
         let d = quarter_car_with("");
         let k = DMatrix::from_row_slice(1, 4, &[1.0, 2.0, 3.0, 4.0]);
-        let design = RobustDesign {
-            k: k.clone(),
-            gamma: 1.0,
-            gamma_reached: 1.0,
-            gain_norm: 1.0,
-            vertices: Vec::new(),
-            iterations: 0,
-        };
         assert_eq!(
-            export(&d, &design).unwrap(),
+            export(&d, &design_with(&k)).unwrap(),
             Controller::StateFeedback { k }
         );
     }
