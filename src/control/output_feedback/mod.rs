@@ -342,9 +342,9 @@ pub fn hinf_output_feedback_lmi(
     if opts.backoff == 0.0 || opts.form == OfForm::PaperTheorem2 {
         return attempt(plant, opts, Level::Minimize)?.1;
     }
-    let (gamma_opt, _) = solve(plant, opts, Level::Minimize)?;
+    let gamma_opt = optimal_level(plant, opts)?;
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
-        let (_, solved) = solve(plant, opts, Level::Fixed(level))?;
+        let (_, solved) = solve(plant, opts, Level::Fixed(level), true)?;
         match solved.design(plant, opts, 0.0) {
             Ok(design) => Ok(Ok(design)),
             Err(e @ SynthesisError::VerificationFailed { .. }) => Ok(Err(e)),
@@ -365,7 +365,7 @@ pub(crate) fn attempt(
     opts: &OutputFeedbackOptions,
     level: Level,
 ) -> Result<(f64, Result<OutputFeedbackDesign, SynthesisError>), SynthesisError> {
-    let (gamma, solved) = solve(plant, opts, level)?;
+    let (gamma, solved) = solve(plant, opts, level, true)?;
     Ok((gamma, solved.design(plant, opts, opts.verify_tol)))
 }
 
@@ -377,19 +377,17 @@ pub(crate) fn optimal_level(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
 ) -> Result<f64, SynthesisError> {
-    // A positive back-off tells the elimination form that no controller is wanted.
-    let opts = OutputFeedbackOptions {
-        backoff: opts.backoff.max(DEFAULT_BACKOFF),
-        ..opts.clone()
-    };
-    Ok(solve(plant, &opts, Level::Minimize)?.0)
+    Ok(solve(plant, opts, Level::Minimize, false)?.0)
 }
 
 /// One solve of the LMIs at a [`Level`]: γ (the level itself for `Central`) and the solution.
+/// Without `controller` (only γ is wanted) the elimination form is solved whatever the ranks
+/// of D₁₂ and D₂₁, which its explicit controller needs ([`elimination::build`]).
 fn solve(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
     level: Level,
+    controller: bool,
 ) -> Result<(f64, Solved), SynthesisError> {
     // Solve for ỹ = y − D₂₂u.
     let p0 = OutputFeedbackPlant::new(
@@ -405,11 +403,7 @@ fn solve(
     };
     let sp = scaling.apply(&p0)?;
     let eliminated = match opts.form {
-        // The optimal level of a backed-off design needs no controller from this solve.
-        OfForm::Elimination => {
-            let controller = !(level == Level::Minimize && opts.backoff > 0.0);
-            elimination::build(&sp, &scaling, opts, level, controller)?
-        }
+        OfForm::Elimination => elimination::build(&sp, &scaling, opts, level, controller)?,
         _ => None,
     };
     let lmi = match eliminated {
