@@ -210,8 +210,7 @@ fn every_spec_in_specs_builds() {
 #[test]
 fn build_reports_the_robust_design_and_its_worst_case_over_the_box() {
     use nalgebra::DMatrix;
-    use ridegen::control::{Controller, GeneralizedPlant, hinf_norm};
-    use ridegen::synthesis::{Formulation, generalized_plant};
+    use ridegen::control::{Controller, hinf_norm};
     let spec_path = "specs/quarter_car.toml";
     let dir = tempfile::tempdir().unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_ridegen"))
@@ -248,31 +247,8 @@ fn build_reports_the_robust_design_and_its_worst_case_over_the_box() {
             )
             .unwrap();
             let mut d = ridegen::mechanics::Derivation::from_spec(&loaded).unwrap();
-            // The robust plant: the realizable one with the robust weight overrides, road
-            // columns only, the actuator's B₂ column and physical D₁₂ entries scaled.
-            let mut settings = d.synthesis.clone();
-            settings
-                .output_weights
-                .extend(settings.robust.clone().unwrap().output_weights);
-            let named = generalized_plant(&d, Formulation::Realizable, &settings).unwrap();
-            let p = named.plant.plant();
-            let road = named.road_disturbances;
-            let (mut b2, mut d12) = (p.b2().clone(), p.d12().clone());
-            b2.column_mut(0).scale_mut(effectiveness);
-            for (row, name) in named.performance.iter().enumerate() {
-                if !name.starts_with("effort_") {
-                    d12[(row, 0)] *= effectiveness;
-                }
-            }
-            let plant = GeneralizedPlant::new(
-                p.a().clone(),
-                p.b1().columns(0, road).into_owned(),
-                b2,
-                p.c1().clone(),
-                p.d11().columns(0, road).into_owned(),
-                d12,
-            )
-            .unwrap();
+            // The robust plant with the actuator `f` (control 0) at this effectiveness.
+            let plant = common::robust_plant(&d, &[0], effectiveness);
             let norm = hinf_norm(&plant.closed_loop(&k).unwrap()).unwrap().value;
             let reported = vertex["verified_hinf"].as_f64().unwrap();
             // Two runs of the same bisection on the same matrices, to its tolerance (1e-6).

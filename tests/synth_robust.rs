@@ -16,7 +16,7 @@ use std::path::Path;
 
 mod common;
 mod spec_fixtures;
-use common::with_parameter;
+use common::{robust_plant, with_parameter};
 
 const SPEC: &str = "specs/full_car_8dof_seat.toml";
 const QUARTER: &str = "specs/quarter_car.toml";
@@ -75,36 +75,6 @@ fn load(path: &str, text: &str) -> (ridegen::spec::Spec, Derivation) {
     let spec = ridegen::spec::from_str(Path::new(path), text).unwrap_or_else(|e| panic!("{e}"));
     let d = Derivation::from_spec(&spec).unwrap();
     (spec, d)
-}
-
-/// The robust plant of a derivation as the module docs define it, built here from the
-/// realizable plant by hand: the robust weight overrides, the road columns only, the failed
-/// actuators' B₂ column and D₁₂ entries scaled except in the `effort_*` rows.
-fn robust_plant(d: &Derivation, failed: &[usize], effectiveness: f64) -> GeneralizedPlant {
-    let mut settings = d.synthesis.clone();
-    let robust = settings.robust.clone().unwrap();
-    settings.output_weights.extend(robust.output_weights);
-    let named = generalized_plant(d, Formulation::Realizable, &settings).unwrap();
-    let p = named.plant.plant();
-    let road = named.road_disturbances;
-    let (mut b2, mut d12) = (p.b2().clone(), p.d12().clone());
-    for &a in failed {
-        b2.column_mut(a).scale_mut(effectiveness);
-        for (row, name) in named.performance.iter().enumerate() {
-            if !name.starts_with("effort_") {
-                d12[(row, a)] *= effectiveness;
-            }
-        }
-    }
-    GeneralizedPlant::new(
-        p.a().clone(),
-        p.b1().columns(0, road).into_owned(),
-        b2,
-        p.c1().clone(),
-        p.d11().columns(0, road).into_owned(),
-        d12,
-    )
-    .unwrap()
 }
 
 /// The peaks of |coordinate difference| and |control| that the simulator gives the gain on

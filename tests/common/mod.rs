@@ -940,3 +940,42 @@ pub fn run(command: &mut std::process::Command, what: &str) -> String {
     );
     stdout
 }
+
+/// The robust plant of a derivation as the module docs define it, built here from the
+/// realizable plant by hand: the robust weight overrides, the road columns only, the failed
+/// actuators' B₂ column and D₁₂ entries scaled except in the `effort_*` rows.
+pub fn robust_plant(
+    d: &Derivation,
+    failed: &[usize],
+    effectiveness: f64,
+) -> ridegen::control::GeneralizedPlant {
+    let mut settings = d.synthesis.clone();
+    let robust = settings.robust.clone().unwrap();
+    settings.output_weights.extend(robust.output_weights);
+    let named = ridegen::synthesis::generalized_plant(
+        d,
+        ridegen::synthesis::Formulation::Realizable,
+        &settings,
+    )
+    .unwrap();
+    let p = named.plant.plant();
+    let road = named.road_disturbances;
+    let (mut b2, mut d12) = (p.b2().clone(), p.d12().clone());
+    for &a in failed {
+        b2.column_mut(a).scale_mut(effectiveness);
+        for (row, name) in named.performance.iter().enumerate() {
+            if !name.starts_with("effort_") {
+                d12[(row, a)] *= effectiveness;
+            }
+        }
+    }
+    ridegen::control::GeneralizedPlant::new(
+        p.a().clone(),
+        p.b1().columns(0, road).into_owned(),
+        b2,
+        p.c1().clone(),
+        p.d11().columns(0, road).into_owned(),
+        d12,
+    )
+    .unwrap()
+}
