@@ -1,4 +1,4 @@
-"""Runs FMPy on the jobs of tests/fmu.rs: `python fmpy_jobs.py JOBS.json RESULTS.json`.
+"""Runs FMPy on the jobs of tests/it/fmu.rs: `python fmpy_jobs.py JOBS.json RESULTS.json`.
 
 Each job is one of
   {"kind": "validate", "fmu": PATH}                 -> {"problems": [...]}
