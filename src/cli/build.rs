@@ -554,6 +554,22 @@ fn robust_stage(
             ));
         }
     }
+    for c in &result.comfort {
+        if let Some(worst) = c.worst() {
+            print_err(&format!(
+                "        comfort: W_k RMS of {} on the {}: {:.1} % below passive at worst ({}){}",
+                c.output,
+                c.scenario,
+                100.0 * worst.reduction(),
+                worst.vertex,
+                c.required.map_or(String::new(), |r| format!(
+                    ", promised ≥ {:.1} %: {}",
+                    100.0 * r,
+                    if c.passes(worst) { "pass" } else { "FAIL" }
+                ))
+            ));
+        }
+    }
     let mut summary = DesignSummary::of_controller(
         ROBUST,
         &format!(

@@ -541,6 +541,7 @@ pub fn robust_text(result: &Result<RobustResult, RobustError>) -> String {
             );
         }
     }
+    out.push_str(&comfort_text(&r.comfort));
     let i = &r.interior;
     if i.plants > 0 {
         let _ = writeln!(
@@ -561,13 +562,47 @@ pub fn robust_text(result: &Result<RobustResult, RobustError>) -> String {
     out
 }
 
+/// The comfort outputs of a robust design at every vertex: W_k-weighted RMS, passive and
+/// robust, the reduction, and the promise's pass/FAIL where one is declared.
+fn comfort_text(checks: &[crate::synthesis::robust_comfort::ComfortCheck]) -> String {
+    let mut out = String::new();
+    for c in checks {
+        let promise = c.required.map_or("reported".to_string(), |r| {
+            format!("promised ≥ {:.1} % below passive", 100.0 * r)
+        });
+        let _ = writeln!(
+            out,
+            "  comfort: W_k-weighted RMS of {} ({}) on the {}, {promise}",
+            c.output, c.unit, c.scenario
+        );
+        for v in &c.vertices {
+            let _ = writeln!(
+                out,
+                "      {:<42} passive {:.4e}   robust {:.4e}   {:+.1} %{}",
+                v.vertex,
+                v.passive,
+                v.robust,
+                -100.0 * v.reduction(),
+                match (c.required, c.passes(v)) {
+                    (None, _) => "",
+                    (Some(_), true) => "   pass",
+                    (Some(_), false) => "   FAIL",
+                }
+            );
+        }
+    }
+    out
+}
+
 /// The JSON of a robust design: `{ "gamma", "gamma_reached", "K", "gain_norm", "states",
 /// "energy", "energy_source", "bump_energy", "road", "road_filter_pole" (rad/s, or null),
 /// "vertices": [ { "name",
 /// "verified_hinf", "passive_hinf", "max_real_eig", "limits": [ { "name", "limit",
 /// "guaranteed_peak", "bump_peak", "road_peak", "pass" } ] } ], "interior": { "plants",
 /// "worst_hinf", "worst_hinf_at", "worst_limit_ratio", "worst_limit_at" }, "solver": {
-/// "iterations" } }`, or `{ "error" }`.
+/// "iterations" }, "comfort": [ { "output", "unit", "scenario", "required_reduction" (or null),
+/// "vertices": [ { "name", "passive_wk_rms", "robust_wk_rms", "reduction", "pass" } ] } ] }`,
+/// or `{ "error" }`.
 pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
     let r = match result {
         Err(e) => return json!({ "error": e.to_string() }),
@@ -607,6 +642,19 @@ pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
             "worst_limit_at": r.interior.worst_limit_ratio.as_ref().map(|(_, at)| at),
         },
         "solver": { "iterations": d.iterations },
+        "comfort": r.comfort.iter().map(|c| json!({
+            "output": c.output,
+            "unit": c.unit,
+            "scenario": c.scenario,
+            "required_reduction": c.required.map_or(Value::Null, number),
+            "vertices": c.vertices.iter().map(|v| json!({
+                "name": v.vertex,
+                "passive_wk_rms": number(v.passive),
+                "robust_wk_rms": number(v.robust),
+                "reduction": number(v.reduction()),
+                "pass": c.passes(v),
+            })).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
     })
 }
 

@@ -421,6 +421,9 @@ fn robust_html(summary: &RobustSummary) -> String {
         }
         out.push_str("</table>\n");
     }
+    if !r.comfort.is_empty() {
+        out.push_str(&comfort_html(&r.comfort));
+    }
     let interior = &r.interior;
     if interior.plants > 0 {
         let worst = interior
@@ -461,6 +464,46 @@ fn robust_html(summary: &RobustSummary) -> String {
         }
         out.push_str("</table>\n");
     }
+    out
+}
+
+/// The comfort outputs at every vertex: the exported controller's W_k-weighted RMS against
+/// the passive car's there, with the promised reduction's pass/FAIL where one is declared.
+fn comfort_html(checks: &[crate::synthesis::robust_comfort::ComfortCheck]) -> String {
+    let mut out = String::from(
+        "<p>Comfort: the exported controller and the passive car simulated at every vertex; \
+         the ISO 2631-1 W<sub>k</sub>-weighted RMS of each comfort output, and its reduction \
+         against the passive car at the same vertex (a promise of \
+         <code>comfort_reduction</code>, or reported for an output of <code>wk</code>).</p>\n\
+         <table><tr><th class=\"l\">output</th><th class=\"l\">scenario</th><th class=\"l\">vertex</th><th>passive</th><th>robust</th><th>change</th><th class=\"l\">promise</th></tr>\n",
+    );
+    for c in checks {
+        for v in &c.vertices {
+            let verdict = match c.required {
+                None => "reported".to_string(),
+                Some(r) if c.passes(v) => format!(
+                    "≥ {:.1} % below: <span class=\"better\">pass</span>",
+                    100.0 * r
+                ),
+                Some(r) => format!(
+                    "≥ {:.1} % below: <span class=\"worse\">FAIL</span>",
+                    100.0 * r
+                ),
+            };
+            let _ = writeln!(
+                out,
+                "<tr><td class=\"l\">{} ({})</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{verdict}</td></tr>",
+                html_text(&c.output),
+                html_text(&c.unit),
+                html_text(&c.scenario),
+                html_text(&v.vertex),
+                format_value(v.passive),
+                format_value(v.robust),
+                format_change(Some(-v.reduction()))
+            );
+        }
+    }
+    out.push_str("</table>\n");
     out
 }
 

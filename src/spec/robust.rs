@@ -7,6 +7,7 @@
 //! wk = ["seat_acc"]             # outputs W_k-weighted before the norm
 //! actuator_bandwidth = { f = 300.0 }   # rad/s, first-order actuator
 //! output_weights = { tyre_defl = 0 }   # overrides of [synthesis.output_weights]
+//! comfort_reduction = { seat_acc = 0.6 }  # W_k RMS ≥ 60 % below the passive car's, per vertex
 //!
 //! [synthesis.robust.parameters] # absolute [min, max] in the parameter's unit
 //! m_s = [270, 375]
@@ -119,6 +120,9 @@ pub struct RobustSettings {
     /// Groups of disturbances that share one input of the design (`shared_inputs`), in
     /// spec order.
     pub shared_inputs: Vec<Vec<String>>,
+    /// Performance output → the least reduction of its W_k-weighted RMS against the passive
+    /// car promised at every vertex (`comfort_reduction`), in spec order.
+    pub comfort_reduction: IndexMap<String, f64>,
 }
 
 /// The cut-off wavenumber of `road = "velocity"` without `cutoff_wavenumber`, cycles/m.
@@ -191,7 +195,24 @@ impl RobustSettings {
                 .iter()
                 .map(|group| names(group.get_ref()))
                 .collect(),
+            comfort_reduction: map(&section.comfort_reduction),
         }
+    }
+
+    /// The comfort outputs of the design: those of `wk`, then those of `comfort_reduction`
+    /// not among them, each with its promised reduction (`None`: reported only).
+    pub fn comfort_outputs(&self) -> Vec<(String, Option<f64>)> {
+        let mut outputs: Vec<(String, Option<f64>)> = self
+            .wk
+            .iter()
+            .map(|o| (o.clone(), self.comfort_reduction.get(o).copied()))
+            .collect();
+        for (o, &r) in &self.comfort_reduction {
+            if !self.wk.contains(o) {
+                outputs.push((o.clone(), Some(r)));
+            }
+        }
+        outputs
     }
 
     /// The number of fault modes: none failed, then every set of up to `at_once`.
@@ -603,6 +624,26 @@ pub(crate) fn validate(
         }
     }
 
+    for (name, reduction) in &section.comfort_reduction {
+        errors.extend(unknown_name(
+            source,
+            name,
+            &performance,
+            "`comfort_reduction` of [synthesis.robust]",
+            "a performance output",
+        ));
+        let v = *reduction.get_ref();
+        if !(v.is_finite() && (0.0..1.0).contains(&v)) {
+            errors.push(value_error(
+                reduction.span().start,
+                format!(
+                    "the comfort reduction of `{name}` is {v}; expected a number in [0, 1) (the \
+                     least share by which its W_k-weighted RMS is below the passive car's)"
+                ),
+            ));
+        }
+    }
+
     if errors.is_empty() {
         let settings = RobustSettings::from_section(section);
         let count = settings.vertex_count();
@@ -653,6 +694,7 @@ mod tests {
             output_weights: IndexMap::new(),
             road_cutoff: None,
             shared_inputs: vec![],
+            comfort_reduction: IndexMap::new(),
         };
         assert_eq!(s.vertex_count(), 4);
         s.faults = Some(Faults {

@@ -920,6 +920,24 @@ pub struct RobustSection {
         example = serde_json::json!({ "tyre_defl": 0.0 })
     )]
     pub output_weights: IndexMap<Spanned<String>, Spanned<f64>>,
+    /// Performance output name → the least reduction r, 0 ≤ r < 1, of its ISO 2631-1
+    /// W_k-weighted RMS against the passive car that the robust design promises at every
+    /// vertex (corner × fault mode): the exported controller and the passive car are
+    /// simulated at each vertex on the bump of `[simulation]` (and on its ISO 8608 road when
+    /// that is the scenario), and robust ≤ (1 − r) × passive must hold there, else the design
+    /// fails. The output should be an acceleration in m/s² (e.g. a seat's); it need not be
+    /// among `wk`. Every output of `wk` is reported the same way without a promise.
+    #[serde(default)]
+    #[schemars(
+        with = "IndexMap<String, f64>",
+        extend("x-key" = "performance output"),
+        transform = entries(serde_json::json!({
+            "minimum": 0,
+            "exclusiveMaximum": 1,
+        })),
+        example = serde_json::json!({ "seat_acc": 0.6 })
+    )]
+    pub comfort_reduction: IndexMap<Spanned<String>, Spanned<f64>>,
 }
 
 /// `energy_from = "..."` of `[synthesis.robust]`.

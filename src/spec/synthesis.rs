@@ -84,6 +84,8 @@ pub enum Setting {
     RobustLimit(usize),
     /// The group of this index (0-based) of `shared_inputs` in `[synthesis.robust]`.
     RobustSharedInputs(usize),
+    /// The entry of this performance output in `comfort_reduction` of `[synthesis.robust]`.
+    RobustComfort(String),
 }
 
 impl std::fmt::Display for Setting {
@@ -100,6 +102,7 @@ impl std::fmt::Display for Setting {
             Setting::RobustEnergy => "the energy bound of [synthesis.robust]",
             Setting::RobustLimit(_) => "[[synthesis.robust.limits]]",
             Setting::RobustSharedInputs(_) => "`shared_inputs` of [synthesis.robust]",
+            Setting::RobustComfort(_) => "`comfort_reduction` of [synthesis.robust]",
         })
     }
 }
@@ -122,9 +125,10 @@ impl Setting {
             Setting::OutputWeights(Some(_)) => Setting::OutputWeights(None),
             Setting::ControlWeights(Some(_)) => Setting::ControlWeights(None),
             Setting::SensorNoise(Some(_)) => Setting::SensorNoise(None),
-            Setting::RobustEnergy | Setting::RobustLimit(_) | Setting::RobustSharedInputs(_) => {
-                Setting::Robust
-            }
+            Setting::RobustEnergy
+            | Setting::RobustLimit(_)
+            | Setting::RobustSharedInputs(_)
+            | Setting::RobustComfort(_) => Setting::Robust,
             other => other.clone(),
         }
     }
@@ -210,6 +214,12 @@ impl SettingLocations {
             }
             for (i, group) in robust.shared_inputs.iter().enumerate() {
                 settings.insert(Setting::RobustSharedInputs(i), at(group.span().start));
+            }
+            for (output, reduction) in &robust.comfort_reduction {
+                settings.insert(
+                    Setting::RobustComfort(output.get_ref().clone()),
+                    at(reduction.span().start),
+                );
             }
         }
         let section = header_offset(source, "[synthesis]")

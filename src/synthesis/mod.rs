@@ -12,11 +12,15 @@
 //! * [`robust_controller`](mod@robust_controller): that design as a controller of the model
 //!   itself (the weights' filters run inside it), as `generate` exports it.
 //! * [`robust_analysis`](mod@robust_analysis): that controller simulated at every vertex of
-//!   the box, the worst case of each metric (`build`'s table).
+//!   the box, the worst case of each metric (`build`'s table), and the nominal output
+//!   feedback analysed over the box.
+//! * [`robust_comfort`](mod@robust_comfort): the ride-comfort promise per vertex — the W_k
+//!   RMS of each comfort output with that controller against the passive car.
 
 pub mod plant;
 pub mod robust;
 pub mod robust_analysis;
+pub mod robust_comfort;
 pub mod robust_controller;
 pub mod synthesize;
 

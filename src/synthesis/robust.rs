@@ -78,6 +78,10 @@
 //!   is within the bound. On a road scenario (`[simulation] scenario = "iso8608:X"`) the peaks
 //!   are reported, not promised (a random road over seconds has far more energy than a bound
 //!   that keeps limits).
+//! * Comfort: each output of `wk` and `comfort_reduction`, W_k-weighted, its RMS with the
+//!   exported controller against the passive car's at every vertex on the bump (and the ISO
+//!   road); a `comfort_reduction` not reached at a vertex is a broken promise
+//!   ([`super::robust_comfort`]).
 //!
 //! A promise not kept is an error naming it ([`RobustError::Promise`]).
 
@@ -85,6 +89,7 @@ use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
 use super::plant::{PlantError, realizable_plant};
+use super::robust_comfort::{ComfortCheck, comfort_checks};
 use crate::control::design::SynthesisError;
 use crate::control::hinf_norm::{HinfError, hinf_norm};
 use crate::control::robust::{
@@ -261,6 +266,9 @@ pub struct RobustResult {
     pub vertices: Vec<VertexReport>,
     /// Inside the box.
     pub interior: InteriorCheck,
+    /// The W_k-weighted RMS of each comfort output against the passive car at every vertex,
+    /// per scenario, with its promise ([`super::robust_comfort`]); empty without one.
+    pub comfort: Vec<ComfortCheck>,
     /// Wall time of the solves, s.
     pub solve_time: f64,
 }
@@ -1259,7 +1267,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         }
     }
 
-    Ok(RobustResult {
+    let mut result = RobustResult {
         design,
         states,
         energy,
@@ -1269,8 +1277,15 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         road_pole,
         vertices: reports,
         interior,
+        comfort: Vec::new(),
         solve_time,
-    })
+    };
+    // In time, what a passenger feels: the exported controller at every vertex.
+    if !robust.comfort_outputs().is_empty() {
+        let controller = super::robust_controller(nominal, &result)?;
+        result.comfort = comfort_checks(spec, nominal, &result, &controller)?;
+    }
+    Ok(result)
 }
 
 /// Which limits a sweep changes: every `[[synthesis.robust.limits]]` entry on a signal of
