@@ -594,6 +594,9 @@ impl Walker<'_> {
         if let Some(v) = bound("maximum") {
             bounds.push(format!("≤ {v:e}"));
         }
+        if let Some(v) = bound("exclusiveMaximum") {
+            bounds.push(format!("< {v}"));
+        }
         if !bounds.is_empty() {
             text = format!("{text} {}", bounds.join(", "));
         }
