@@ -557,13 +557,14 @@ fn robust_stage(
     for c in &result.comfort {
         if let Some(worst) = c.worst() {
             print_err(&format!(
-                "        comfort: W_k RMS of {} on the {}: {:.1} % below passive at worst ({}){}",
+                "        comfort: W_k RMS of {}, scenario {}: {:+.1} % against passive at worst \
+                 ({}){}",
                 c.output,
                 c.scenario,
-                100.0 * worst.reduction(),
+                -100.0 * worst.reduction(),
                 worst.vertex,
                 c.required.map_or(String::new(), |r| format!(
-                    ", promised ≥ {:.1} %: {}",
+                    ", promised ≥ {:.1} % below: {}",
                     100.0 * r,
                     if c.passes(worst) { "pass" } else { "FAIL" }
                 ))

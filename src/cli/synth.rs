@@ -572,7 +572,7 @@ fn comfort_text(checks: &[crate::synthesis::robust_comfort::ComfortCheck]) -> St
         });
         let _ = writeln!(
             out,
-            "  comfort: W_k-weighted RMS of {} ({}) on the {}, {promise}",
+            "  comfort: W_k-weighted RMS of {} ({}), scenario {}, {promise}",
             c.output, c.unit, c.scenario
         );
         for v in &c.vertices {

@@ -157,10 +157,12 @@ pub fn comfort_checks(
                 return Err(RobustError::Setting {
                     setting: blame,
                     message: format!(
-                        "the passive car's W_k-weighted RMS of `{}` on the {} at vertex `{}` is \
-                         {:e}, so no reduction of it is defined; expected an output the \
-                         scenario moves",
-                        check.output, check.scenario, v.vertex, v.passive
+                        "the passive car's W_k-weighted RMS of `{}` {} at vertex `{}` is {:e}, \
+                         so no reduction of it is defined; expected an output the scenario moves",
+                        check.output,
+                        scenario_words(&check.scenario),
+                        v.vertex,
+                        v.passive
                     ),
                 });
             }
@@ -171,11 +173,11 @@ pub fn comfort_checks(
             return Err(RobustError::Promise {
                 setting: Setting::RobustComfort(check.output.clone()),
                 message: format!(
-                    "at vertex `{}` on the {}, the W_k-weighted RMS of `{}` is {:.4e} {}, {} \
-                     the passive car's {:.4e} there; expected at least {:.1} % below it \
+                    "at vertex `{}` {}, the W_k-weighted RMS of `{}` is {:.4e} {}, {} the \
+                     passive car's {:.4e} there; expected at least {:.1} % below it \
                      (`comfort_reduction`), i.e. at most {:.4e}",
                     worst.vertex,
-                    check.scenario,
+                    scenario_words(&check.scenario),
                     check.output,
                     worst.robust,
                     check.unit,
@@ -188,6 +190,14 @@ pub fn comfort_checks(
         }
     }
     Ok(checks)
+}
+
+/// "on the bump", "on the road iso8608:C": a scenario's label in a sentence.
+fn scenario_words(label: &str) -> String {
+    match label {
+        "bump" => "on the bump".to_string(),
+        road => format!("on the road {road}"),
+    }
 }
 
 /// "12.3 % below" or "4.5 % above", for a reduction.

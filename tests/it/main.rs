@@ -33,5 +33,6 @@ mod synth;
 mod synth_corpus;
 mod synth_plant_classes;
 mod synth_robust;
+mod synth_robust_comfort;
 mod synth_robust_corpus;
 mod synth_robust_warp;
