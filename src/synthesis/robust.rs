@@ -1043,20 +1043,35 @@ pub fn interior_points(box_: &[(String, f64, f64)]) -> Vec<Vec<(String, f64)>> {
         .collect()
 }
 
-/// Designs, verifies and reports the robust state feedback of the spec's `[synthesis.robust]`
-/// on the nominal derivation `nominal` of `spec` (module docs).
-pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, RobustError> {
-    let (robust, settings) = robust_settings(nominal)?;
-    let scenario = crate::sim::scenario::ScenarioSettings::from_spec(spec, &nominal.model)
+/// The scenario settings of the spec's `[simulation]`.
+fn scenario_of(spec: &Spec, nominal: &Derivation) -> Result<ScenarioSettings, RobustError> {
+    ScenarioSettings::from_spec(spec, &nominal.model)
         .map_err(ModelError::from)
         .map_err(|source| RobustError::Model {
             at: "the scenario of [simulation]".into(),
             source,
-        })?;
-    // a = 2π n₀ v: the filter's corner in time for a cut-off in space, at the scenario's speed.
-    let road_pole = robust
-        .road_cutoff
-        .map(|n0| 2.0 * std::f64::consts::PI * n0 * scenario.speed);
+        })
+}
+
+/// The pole a (rad/s) of the road filter of `nominal`'s `road = "velocity"` (module docs,
+/// "The road"): a = 2π n₀ v, the filter's corner in time for its cut-off n₀ in space at the
+/// `[simulation]` speed v; `None` on the road height.
+pub fn road_pole(spec: &Spec, nominal: &Derivation) -> Result<Option<f64>, RobustError> {
+    let (robust, _) = robust_settings(nominal)?;
+    match robust.road_cutoff {
+        None => Ok(None),
+        Some(n0) => Ok(Some(
+            2.0 * std::f64::consts::PI * n0 * scenario_of(spec, nominal)?.speed,
+        )),
+    }
+}
+
+/// Designs, verifies and reports the robust state feedback of the spec's `[synthesis.robust]`
+/// on the nominal derivation `nominal` of `spec` (module docs).
+pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, RobustError> {
+    let (robust, settings) = robust_settings(nominal)?;
+    let scenario = scenario_of(spec, nominal)?;
+    let road_pole = road_pole(spec, nominal)?;
     // The filter's mode is the road's: no feedback moves it, and the one Lyapunov matrix that
     // proves the decay rate proves it for every state, the filter's too.
     if let Some(a) = road_pole

@@ -207,20 +207,10 @@ pub fn output_feedback_over_box(
     controller: &Controller,
     energy: f64,
 ) -> Result<OutputFeedbackAnalysis, RobustError> {
-    // With `road = "velocity"` the sensors would read the road filter's states: not done.
-    if nominal
-        .synthesis
-        .robust
-        .as_ref()
-        .is_some_and(|r| r.road_cutoff.is_some())
-    {
-        return Err(RobustError::Setting {
-            setting: crate::spec::synthesis::Setting::Robust,
-            message: "the output feedback is not analysed over the box of a design on \
-                      `road = \"velocity\"`; expected the road heights as the disturbances"
-                .into(),
-        });
-    }
+    // On `road = "velocity"` the plant has the road filter's states (the heights under the
+    // wheels): the sensors measure what they measure of them, the controller does not see
+    // them.
+    let road_pole = super::robust::road_pole(spec, nominal)?;
     use super::robust::{interior_points, robust_plant_at, vertex_name};
     let Controller::OutputFeedback { ac, bc, cc, dc } = controller else {
         return Err(RobustError::Setting {
@@ -244,7 +234,7 @@ pub fn output_feedback_over_box(
     for (values, place) in places {
         let d = derive_at(spec, nominal, &values)?;
         for mode in &modes {
-            let (plant, peaks) = robust_plant_at(nominal, &d, mode, None)?;
+            let (plant, peaks) = robust_plant_at(nominal, &d, mode, road_pole)?;
             if limits.is_empty() {
                 limits = peaks.iter().map(|p| (p.name.clone(), p.limit)).collect();
             }
@@ -256,6 +246,7 @@ pub fn output_feedback_over_box(
                 mode,
                 effectiveness,
                 nominal,
+                road_pole,
                 (ac, bc, cc, dc),
                 energy,
                 name,
@@ -279,6 +270,7 @@ fn analyse_point(
     failed: &[usize],
     effectiveness: f64,
     nominal: &Derivation,
+    road_pole: Option<f64>,
     (ac, bc, cc, dc): (
         &nalgebra::DMatrix<f64>,
         &nalgebra::DMatrix<f64>,
@@ -311,15 +303,30 @@ fn analyse_point(
     // The design's inputs may each drive several disturbances (`shared_inputs`).
     let inputs = super::robust::design_inputs(nominal);
     let heights = nominal.state_space.disturbance_names.len();
-    let d21 = if inputs.len() != heights && !inputs.is_empty() {
-        let repeats = road / inputs.len();
-        measured.d_w.columns(0, heights * repeats)
-            * super::robust::sharing_matrix(&inputs, heights, repeats)
-    } else {
-        measured
+    let d21 = match road_pole {
+        // w is the road heights (and their rates): D_yd on the design's inputs.
+        None if inputs.len() != heights && !inputs.is_empty() => {
+            let repeats = road / inputs.len();
+            measured.d_w.columns(0, heights * repeats)
+                * super::robust::sharing_matrix(&inputs, heights, repeats)
+        }
+        None => measured
             .d_w
             .columns(0, road.min(measured.d_w.ncols()))
-            .into_owned()
+            .into_owned(),
+        // The heights z_r are states after the model's and their rates −a z_r + w: the
+        // sensors' D_yh z_r + D_yr ż_r is (D_yh − a D_yr) z_r in C₂ and D_yr w in D₂₁, w the
+        // filters' inputs (one per group of `shared_inputs`).
+        Some(a) => {
+            let d_h = measured.d_w.columns(0, heights).into_owned();
+            let d_r = if d.state_space.includes_rates {
+                measured.d_w.columns(heights, heights).into_owned()
+            } else {
+                DMatrix::zeros(ny, heights)
+            };
+            c2.columns_mut(n, heights).copy_from(&(&d_h - &d_r * a));
+            d_r * super::robust::sharing_matrix(&inputs, heights, 1)
+        }
     };
     let d21 = if d21.ncols() == road {
         d21

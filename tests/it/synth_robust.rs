@@ -847,6 +847,148 @@ fn the_nominal_output_feedback_is_analysed_over_the_box() {
     assert!(analysis.stable_everywhere());
 }
 
+/// The nominal output feedback over the box of a design on `road = "velocity"`: the analysed
+/// plant carries the road filter's states (the heights under the wheels), which the
+/// controller does not see and the sensors measure only as the model's outputs do. Checked
+/// here by another route: the controller's closed loop on the road *height* built by hand,
+/// then driven through the filter ż_r = −a z_r + w (heights, and rates −a z_r + w, into the
+/// loop), ‖T_zw‖∞ by `hinf_norm` and each limit's worst-case peak by the Kronecker Gramian.
+#[test]
+// nalgebra's `stack!` binds its blocks with `let ref`, which clippy flags outside the crate.
+#[allow(clippy::toplevel_ref_arg)]
+fn the_output_feedback_is_analysed_over_the_box_on_the_velocity_road() {
+    use ridegen::synthesis::robust_analysis::output_feedback_over_box;
+    let text = velocity_road_quarter_car();
+    let (spec, d) = load(QUARTER, &text);
+    let synthesis = ridegen::synthesis::synthesize(&d, Formulation::Realizable).unwrap();
+    let of = synthesis.output_feedback_controller().unwrap();
+    let robust = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
+    let a = robust.road_pole.unwrap();
+    let analysis =
+        output_feedback_over_box(&spec, &d, &of, robust.energy).unwrap_or_else(|e| panic!("{e}"));
+    let points = [250.0, 400.0, 325.0]
+        .iter()
+        .flat_map(|&m| [(m, false), (m, true)]);
+    assert_eq!(analysis.points.len(), 6);
+    for (point, (m_s, failed)) in analysis.points.iter().zip(points) {
+        let failed: Vec<usize> = if failed { vec![0] } else { vec![] };
+        let (_, dv) = load(QUARTER, &with_parameter(&text, "m_s", m_s));
+        let plant = robust_plant(&dv, &failed, 0.5);
+        let lp = of_closed_loop(&dv, &plant, &of, &failed, 0.5);
+        // The loop's road inputs: the heights, then (if the model takes them) their rates.
+        let heights = dv.state_space.disturbance_names.len();
+        let rates = lp.b.ncols() > heights;
+        let split = |m: &DMatrix<f64>| {
+            let h = m.columns(0, heights).into_owned();
+            let r = if rates {
+                m.columns(heights, heights).into_owned()
+            } else {
+                DMatrix::zeros(m.nrows(), heights)
+            };
+            (h, r)
+        };
+        let ((b_h, b_r), (d_h, d_r), (uw_h, uw_r)) = (split(&lp.b), split(&lp.d), split(&lp.uw));
+        let eye = DMatrix::<f64>::identity(heights, heights);
+        let a_v = nalgebra::stack![
+            lp.a, &b_h - &b_r * a;
+            DMatrix::zeros(heights, lp.a.ncols()), &eye * -a
+        ];
+        let b_v = nalgebra::stack![b_r; eye];
+        let c_v = nalgebra::stack![lp.c, &d_h - &d_r * a];
+        let max_real = a_v
+            .complex_eigenvalues()
+            .iter()
+            .map(|l| l.re)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(point.stable && max_real < 0.0, "{}", point.name);
+        let cl = ridegen::control::StateSpace::new(a_v.clone(), b_v.clone(), c_v, d_r).unwrap();
+        let norm = hinf_norm(&cl).unwrap().value;
+        let reported = point.norm.unwrap();
+        assert!(
+            (norm - reported).abs() <= 1e-6 * norm,
+            "{}: {norm} here, {reported} reported",
+            point.name
+        );
+        // Each limit's row on [x; xc; z_r] (the library's rows: [x, z_r] and the control).
+        let (_, peaks) =
+            ridegen::synthesis::robust::robust_plant_at(&d, &dv, &failed, Some(a)).unwrap();
+        assert_eq!(peaks.len(), 2);
+        let n = dv.state_space.a.nrows();
+        let w = gramian_by_kronecker(&a_v, &b_v);
+        for (p, got) in peaks.iter().zip(&point.peaks) {
+            let (c_x, c_r) = (p.c.columns(0, n), p.c.columns(n, heights));
+            assert_eq!((&p.d * &uw_r).amax(), 0.0, "{}", p.name);
+            let row = nalgebra::stack![
+                c_x + &p.d * &lp.ux,
+                &p.d * &lp.uc,
+                c_r + &p.d * (&uw_h - &uw_r * a)
+            ];
+            let peak = (robust.energy * (&row * &w * row.transpose())[(0, 0)]).sqrt();
+            let got = got.unwrap();
+            assert!(
+                (peak - got).abs() <= 1e-6 * peak,
+                "{}, {}: {peak} here, {got} reported",
+                point.name,
+                p.name
+            );
+        }
+    }
+}
+
+/// The closed loop of a plant with the measurements of `dv`'s sensors (the failed
+/// actuators' D_yu columns scaled) and the output feedback `of`, in the states [x; xc], and
+/// the control as u = ux x + uc xc + uw w.
+struct OfLoop {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+    ux: DMatrix<f64>,
+    uc: DMatrix<f64>,
+    uw: DMatrix<f64>,
+}
+
+// nalgebra's `stack!` binds its blocks with `let ref`, which clippy flags outside the crate.
+#[allow(clippy::toplevel_ref_arg)]
+fn of_closed_loop(
+    dv: &Derivation,
+    plant: &GeneralizedPlant,
+    of: &Controller,
+    failed: &[usize],
+    effectiveness: f64,
+) -> OfLoop {
+    let Controller::OutputFeedback { ac, bc, cc, dc } = of else {
+        panic!("output feedback")
+    };
+    let m = &dv.state_space.measured;
+    let road = plant.ndisturbances();
+    let mut d22 = m.d_u.clone();
+    for &a in failed {
+        d22.column_mut(a).scale_mut(effectiveness);
+    }
+    let (c2, d21) = (m.c.clone(), m.d_w.columns(0, road).into_owned());
+    // u = Cc xc + Dc (C₂ x + D₂₁ w + D₂₂ u), solved for u.
+    let nu = plant.ncontrols();
+    let r = (DMatrix::identity(nu, nu) - dc * &d22)
+        .try_inverse()
+        .unwrap();
+    let (ux, uc, uw) = (&r * dc * &c2, &r * cc, &r * dc * &d21);
+    let yx = &c2 + &d22 * &ux;
+    let (a11, a12) = (plant.a() + plant.b2() * &ux, plant.b2() * &uc);
+    let (a21, a22) = (bc * &yx, ac + bc * &d22 * &uc);
+    let (b1, b2) = (plant.b1() + plant.b2() * &uw, bc * (&d21 + &d22 * &uw));
+    let (c1, c2_) = (plant.c1() + plant.d12() * &ux, plant.d12() * &uc);
+    OfLoop {
+        a: nalgebra::stack![a11, a12; a21, a22],
+        b: nalgebra::stack![b1; b2],
+        c: nalgebra::stack![c1, c2_],
+        d: plant.d11() + plant.d12() * &uw,
+        ux,
+        uc,
+        uw,
+    }
+}
+
 /// One point of an output feedback's analysis over the box against its closed loop built
 /// here: the spec re-derived from `text`, the robust plant by hand ([`robust_plant`]), the
 /// spec's sensors (the failed actuators' D_yu columns scaled); stability by nalgebra's
@@ -864,33 +1006,17 @@ fn check_output_feedback_point(
     effectiveness: f64,
     energy: f64,
 ) {
-    let Controller::OutputFeedback { ac, bc, cc, dc } = of else {
-        panic!("output feedback")
-    };
     let (_, dv) = load(spec_path, text);
     let plant = robust_plant(&dv, failed, effectiveness);
-    let m = &dv.state_space.measured;
-    let road = plant.ndisturbances();
-    let mut d22 = m.d_u.clone();
-    for &a in failed {
-        d22.column_mut(a).scale_mut(effectiveness);
-    }
-    let (c2, d21) = (m.c.clone(), m.d_w.columns(0, road).into_owned());
-    // u = Cc xc + Dc (C₂ x + D₂₁ w + D₂₂ u), solved for u.
-    let nu = plant.ncontrols();
-    let r = (DMatrix::identity(nu, nu) - dc * &d22)
-        .try_inverse()
-        .unwrap();
-    let (ux, uc, uw) = (&r * dc * &c2, &r * cc, &r * dc * &d21);
-    let yx = &c2 + &d22 * &ux;
-    let (a11, a12) = (plant.a() + plant.b2() * &ux, plant.b2() * &uc);
-    let (a21, a22) = (bc * &yx, ac + bc * &d22 * &uc);
-    let a_cl = nalgebra::stack![a11, a12; a21, a22];
-    let (b1, b2) = (plant.b1() + plant.b2() * &uw, bc * (&d21 + &d22 * &uw));
-    let b_cl = nalgebra::stack![b1; b2];
-    let (c1, c2_) = (plant.c1() + plant.d12() * &ux, plant.d12() * &uc);
-    let c_cl = nalgebra::stack![c1, c2_];
-    let d_cl = plant.d11() + plant.d12() * &uw;
+    let OfLoop {
+        a: a_cl,
+        b: b_cl,
+        c: c_cl,
+        d: d_cl,
+        ux,
+        uc,
+        ..
+    } = of_closed_loop(&dv, &plant, of, failed, effectiveness);
     let max_real = a_cl
         .complex_eigenvalues()
         .iter()
