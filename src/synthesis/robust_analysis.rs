@@ -200,7 +200,10 @@ impl OutputFeedbackAnalysis {
 /// y = C_y x + D_yu u + D_yd w (the failed actuators' D_yu columns scaled; an actuator with a
 /// bandwidth measured through its force state; the weights' filters unmeasured), certified
 /// stability, ‖T_zw‖∞ by [`hinf_norm`](crate::control::hinf_norm::hinf_norm), and each
-/// limit's worst-case peak for the design's energy bound `energy`.
+/// limit's worst-case peak for the design's energy bound `energy`. On `road = "velocity"`
+/// the plant has the road filter's states z_r, which the controller does not see: the
+/// sensors' road terms D_yh z_r + D_yr ż_r, ż_r = −a z_r + w, are (D_yh − a D_yr) z_r in C₂
+/// and D_yr w in D₂₁.
 pub fn output_feedback_over_box(
     spec: &Spec,
     nominal: &Derivation,
