@@ -658,12 +658,14 @@ pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
     })
 }
 
-/// `KIND[:NAME]=FROM..TO:N` of `synth --sweep-limit`: the limits it selects and the N ≥ 2
-/// values evenly from FROM to TO (both included, each > 0).
+/// `KIND[:NAME]=FROM..TO:N` or `KIND[:NAME]=VALUE` of `synth --sweep-limit`: the limits it
+/// selects and the values, N (1 … 100) evenly from FROM to TO (both included, each > 0), or
+/// the one VALUE. N = 1 is one value, so it needs FROM = TO.
 pub fn parse_limit_sweep(
     arg: &str,
 ) -> Result<(crate::synthesis::robust::LimitSelector, Vec<f64>), String> {
-    let expected = "expected KIND[:NAME]=FROM..TO:N, e.g. control:f_FL=1000..6000:6";
+    let expected = "expected KIND[:NAME]=FROM..TO:N or KIND[:NAME]=VALUE, \
+                    e.g. control:f_FL=1000..6000:6";
     let (target, range) = arg
         .split_once('=')
         .ok_or_else(|| format!("no `=`; {expected}"))?;
@@ -676,12 +678,6 @@ pub fn parse_limit_sweep(
             "unknown kind `{kind}`; expected one of output, travel, tyre_load, control"
         ));
     }
-    let (span, count) = range
-        .rsplit_once(':')
-        .ok_or_else(|| format!("no `:N`; {expected}"))?;
-    let (from, to) = span
-        .split_once("..")
-        .ok_or_else(|| format!("no `..`; {expected}"))?;
     let number = |t: &str| {
         t.trim()
             .parse::<f64>()
@@ -689,20 +685,35 @@ pub fn parse_limit_sweep(
             .filter(|v| v.is_finite() && *v > 0.0)
             .ok_or_else(|| format!("`{t}` is not a number > 0; {expected}"))
     };
-    let (from, to) = (number(from)?, number(to)?);
-    let n: usize = count
-        .trim()
-        .parse()
-        .ok()
-        .filter(|n| (2..=100).contains(n))
-        .ok_or_else(|| format!("`{count}` is not a count in 2 … 100; {expected}"))?;
-    let values = (0..n)
-        .map(|i| match i {
-            0 => from,
-            i if i == n - 1 => to,
-            i => from + (to - from) * i as f64 / (n - 1) as f64,
-        })
-        .collect();
+    let values = if range.contains("..") {
+        let (span, count) = range
+            .rsplit_once(':')
+            .ok_or_else(|| format!("no `:N`; {expected}"))?;
+        let (from, to) = span
+            .split_once("..")
+            .ok_or_else(|| format!("no `..`; {expected}"))?;
+        let (from, to) = (number(from)?, number(to)?);
+        let n: usize = count
+            .trim()
+            .parse()
+            .ok()
+            .filter(|n| (1..=100).contains(n))
+            .ok_or_else(|| format!("`{count}` is not a count in 1 … 100; {expected}"))?;
+        if n == 1 && from != to {
+            return Err(format!(
+                "N = 1 is a single value, but FROM ({from}) and TO ({to}) differ; {expected}"
+            ));
+        }
+        (0..n)
+            .map(|i| match i {
+                0 => from,
+                i if i == n - 1 => to,
+                i => from + (to - from) * i as f64 / (n - 1) as f64,
+            })
+            .collect()
+    } else {
+        vec![number(range)?]
+    };
     Ok((
         crate::synthesis::robust::LimitSelector {
             kind: kind.to_string(),
@@ -719,6 +730,63 @@ fn selector_label(s: &crate::synthesis::robust::LimitSelector) -> String {
     }
 }
 
+/// The title and column header of `synth --sweep-limit`'s table (also of its progress rows).
+fn limit_sweep_header(model: &str, selector: &crate::synthesis::robust::LimitSelector) -> String {
+    format!(
+        "robust state feedback of {model}: γ against {}\n  {:>12} {:>12} {:>14} {:>16} {:>9}  status\n",
+        selector_label(selector),
+        "limit",
+        "γ",
+        "worst ‖T_zw‖∞",
+        "worst peak/limit",
+        "solve s"
+    )
+}
+
+/// One value's row of that table (no newline): γ, the worst vertex norm, the largest
+/// guaranteed peak relative to its limit and the solver's time, or why there is no design.
+fn limit_sweep_row(p: &crate::synthesis::robust::SweepPoint) -> String {
+    match &p.outcome {
+        Ok(r) => {
+            let worst = r
+                .vertices
+                .iter()
+                .map(|v| v.closed_loop_norm)
+                .fold(0.0, f64::max);
+            let ratio = r
+                .vertices
+                .iter()
+                .flat_map(|v| &v.limits)
+                .map(|l| l.guaranteed / l.limit)
+                .fold(0.0, f64::max);
+            format!(
+                "  {:>12.4e} {:>12.4e} {:>14.4e} {:>16.3} {:>9.2}  ok",
+                p.limit, r.design.gamma, worst, ratio, r.solve_time
+            )
+        }
+        Err(e) => format!(
+            "  {:>12.4e} {:>12} {:>14} {:>16} {:>9}  {e}",
+            p.limit, "-", "-", "-", "-"
+        ),
+    }
+}
+
+/// The progress line of one solved value for stderr: its table row, which of how many it
+/// is and the wall time it took (derivation at the vertices, solves and verification).
+pub fn limit_sweep_progress(
+    p: &crate::synthesis::robust::SweepPoint,
+    index: usize,
+    count: usize,
+    elapsed: std::time::Duration,
+) -> String {
+    format!(
+        "{}  [{}/{count}, {:.2} s]",
+        limit_sweep_row(p),
+        index + 1,
+        elapsed.as_secs_f64()
+    )
+}
+
 /// The terminal table of `synth --sweep-limit`: per value γ, the worst vertex norm, the
 /// largest guaranteed peak relative to its limit, or why there is no design; then where
 /// feasibility breaks.
@@ -727,45 +795,9 @@ pub fn limit_sweep_text(
     selector: &crate::synthesis::robust::LimitSelector,
     points: &[crate::synthesis::robust::SweepPoint],
 ) -> String {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "robust state feedback of {model}: γ against {}",
-        selector_label(selector)
-    );
-    let _ = writeln!(
-        out,
-        "  {:>12} {:>12} {:>14} {:>16} {:>9}  status",
-        "limit", "γ", "worst ‖T_zw‖∞", "worst peak/limit", "solve s"
-    );
+    let mut out = limit_sweep_header(model, selector);
     for p in points {
-        match &p.outcome {
-            Ok(r) => {
-                let worst = r
-                    .vertices
-                    .iter()
-                    .map(|v| v.closed_loop_norm)
-                    .fold(0.0, f64::max);
-                let ratio = r
-                    .vertices
-                    .iter()
-                    .flat_map(|v| &v.limits)
-                    .map(|l| l.guaranteed / l.limit)
-                    .fold(0.0, f64::max);
-                let _ = writeln!(
-                    out,
-                    "  {:>12.4e} {:>12.4e} {:>14.4e} {:>16.3} {:>9.2}  ok",
-                    p.limit, r.design.gamma, worst, ratio, r.solve_time
-                );
-            }
-            Err(e) => {
-                let _ = writeln!(
-                    out,
-                    "  {:>12.4e} {:>12} {:>14} {:>16} {:>9}  {e}",
-                    p.limit, "-", "-", "-", "-"
-                );
-            }
-        }
+        let _ = writeln!(out, "{}", limit_sweep_row(p));
     }
     let breaks = crate::synthesis::robust::feasibility_breaks(points);
     if breaks.is_empty() {
@@ -915,8 +947,9 @@ pub struct SynthArgs {
     /// Instead of the designs, the robust design's γ against a limit of
     /// `[[synthesis.robust.limits]]`: `KIND[:NAME]=FROM..TO:N` sets every limit of that kind
     /// (`output`, `travel`, `tyre_load`, `control`), or only the one on NAME, to N values
-    /// evenly from FROM to TO, designs each and says where feasibility breaks, e.g.
-    /// `control=1000..6000:6`.
+    /// evenly from FROM to TO (or to the one value of `KIND[:NAME]=VALUE`), designs each and
+    /// says where feasibility breaks, e.g. `control=1000..6000:6`. Each value's row goes to
+    /// stderr as soon as it is designed, with its wall time; the table follows on stdout.
     #[arg(long, value_name = "KIND[:NAME]=FROM..TO:N", conflicts_with = "sweep")]
     pub sweep_limit: Option<String>,
     /// The operating point (a `name` of the spec's `[[operating_points]]`) whose linear
@@ -961,9 +994,8 @@ pub fn run(args: SynthArgs) -> Result<(), CliError> {
     if let Some(arg) = sweep_limit {
         let (selector, values) = parse_limit_sweep(&arg)
             .map_err(|e| CliError::Input(format!("error: --sweep-limit {arg}: {e}")))?;
-        let points =
-            crate::synthesis::robust::limit_sweep(&loaded, &derivation, &selector, &values)
-                .map_err(|e| robust_failure(&spec, &derivation, &e))?;
+        let points = limit_sweep_with_progress(&loaded, &derivation, &selector, &values)
+            .map_err(|e| robust_failure(&spec, &derivation, &e))?;
         print_out(&limit_sweep_text(&model, &selector, &points))?;
         if let Some(path) = json {
             output::write_json(&path, &limit_sweep_json(&model, &selector, &points))?;
@@ -1091,6 +1123,38 @@ fn merge_failures(first: Option<CliError>, second: CliError) -> CliError {
 
 /// The state-feedback design without a gain bound, then γ for bounds from its ‖K‖₂ down to
 /// 10⁻⁴ of it (two points per decade).
+/// [`crate::synthesis::robust::limit_sweep`] one value at a time, each value's row on stderr
+/// as soon as it is designed (a long sweep, e.g. the 8-DOF car's at a minute or more per
+/// value, shows its progress and keeps what it found if it is stopped); the table on stdout
+/// comes after all of them, as before.
+fn limit_sweep_with_progress(
+    spec: &spec::Spec,
+    nominal: &Derivation,
+    selector: &crate::synthesis::robust::LimitSelector,
+    values: &[f64],
+) -> Result<Vec<crate::synthesis::robust::SweepPoint>, RobustError> {
+    // No values: only the selector's check, so that a wrong one is an error before any output.
+    crate::synthesis::robust::limit_sweep(spec, nominal, selector, &[])?;
+    for line in limit_sweep_header(&nominal.model.name, selector).lines() {
+        super::print_err(line);
+    }
+    let mut points = Vec::with_capacity(values.len());
+    for (index, &value) in values.iter().enumerate() {
+        let started = std::time::Instant::now();
+        let point = crate::synthesis::robust::limit_sweep(spec, nominal, selector, &[value])?
+            .pop()
+            .expect("limit_sweep gives one point per value");
+        super::print_err(&limit_sweep_progress(
+            &point,
+            index,
+            values.len(),
+            started.elapsed(),
+        ));
+        points.push(point);
+    }
+    Ok(points)
+}
+
 fn run_sweep<'a>(
     d: &'a Derivation,
     formulation: Formulation,
@@ -1138,6 +1202,13 @@ mod limit_sweep_tests {
         // Names with spaces (a spring's) are kept whole.
         let (s, _) = parse_limit_sweep("travel:suspension FL=0.1..0.2:2").unwrap();
         assert_eq!(s.name.as_deref(), Some("suspension FL"));
+        // One value: written alone, or as a range of one.
+        let (s, v) = parse_limit_sweep("travel:suspension FL=0.2").unwrap();
+        assert_eq!((s.name.as_deref(), v), (Some("suspension FL"), vec![0.2]));
+        assert_eq!(
+            parse_limit_sweep("control=3000..3000:1").unwrap().1,
+            vec![3000.0]
+        );
         for bad in [
             "control",
             "force=1..2:2",
@@ -1145,7 +1216,12 @@ mod limit_sweep_tests {
             "control=1-2:2",
             "control=0..2:2",
             "control=1..2:1",
+            "control=1..2:0",
+            "control=1..2:101",
             "control=1..x:2",
+            "control=x",
+            "control=-3",
+            "control=",
         ] {
             let e = parse_limit_sweep(bad).unwrap_err();
             assert!(e.contains("expected"), "{bad}: {e}");

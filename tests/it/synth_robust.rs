@@ -791,6 +791,81 @@ fn a_limit_sweep_finds_where_feasibility_breaks() {
     assert!(limit_sweep(&spec, &d, &none, &values).is_err());
 }
 
+/// `ridegen synth --sweep-limit` on the quarter car, as a long run uses it: each value's row
+/// is on stderr as it is designed (in the order swept, with its place and wall time), the
+/// same row as in the table on stdout that follows; the JSON has every point; one value
+/// (`KIND:NAME=VALUE`) is a sweep of one whose design is the same as that value's in a
+/// longer sweep; and a selector that names no limit is an error before any row.
+#[test]
+fn the_limit_sweep_command_shows_each_value_as_it_is_designed() {
+    let sweep = |arg: &str, json: Option<&Path>| {
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_ridegen"));
+        command.args(["synth", QUARTER, "--sweep-limit", arg]);
+        if let Some(path) = json {
+            command.arg("--json").arg(path);
+        }
+        let out = command.output().unwrap();
+        (
+            out.status.code(),
+            String::from_utf8(out.stdout).unwrap(),
+            String::from_utf8(out.stderr).unwrap(),
+        )
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("sweep.json");
+    let (code, table, progress) = sweep("control:f=1500..3000:2", Some(&json));
+    assert_eq!(code, Some(0), "{progress}");
+    let table: Vec<&str> = table.lines().collect();
+    let progress: Vec<&str> = progress.lines().collect();
+    // Title and column header, two rows, where feasibility breaks (1.5 kN has no design).
+    assert_eq!(table.len(), 5, "{table:#?}");
+    assert!(table[4].contains("feasibility breaks between 1.5000e3 and 3.0000e3"));
+    assert_eq!(progress.len(), 4, "{progress:#?}");
+    assert_eq!(progress[..2], table[..2]);
+    for (i, (line, row)) in progress[2..].iter().zip(&table[2..4]).enumerate() {
+        let (shown, place) = line.rsplit_once("  [").expect("a place and time");
+        assert_eq!(shown, *row);
+        let (place, seconds) = place
+            .strip_suffix(" s]")
+            .and_then(|p| p.split_once(", "))
+            .unwrap_or_else(|| panic!("{line}"));
+        assert_eq!(place, format!("{}/2", i + 1));
+        assert!(seconds.parse::<f64>().is_ok_and(|s| s >= 0.0), "{line}");
+    }
+    assert!(table[2].trim_start().starts_with("1.5000e3") && !table[2].ends_with("ok"));
+    assert!(table[3].trim_start().starts_with("3.0000e3") && table[3].ends_with("ok"));
+    let document: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let points = document["points"].as_array().unwrap();
+    assert_eq!(points.len(), 2);
+    assert!(points[0]["error"].is_string() && points[1]["gamma"].is_number());
+
+    // One value, written alone or as a range of one: the 3 kN design again, the same γ.
+    for one in ["control:f=3000", "control:f=3000..3000:1"] {
+        let single = dir.path().join("single.json");
+        let (code, table, progress) = sweep(one, Some(&single));
+        assert_eq!(code, Some(0), "{one}: {progress}");
+        assert_eq!(table.lines().count(), 4, "{table}");
+        assert_eq!(progress.lines().count(), 3, "{progress}");
+        let document: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&single).unwrap()).unwrap();
+        assert_eq!(document["points"].as_array().unwrap().len(), 1);
+        assert_eq!(document["points"][0]["gamma"], points[1]["gamma"], "{one}");
+    }
+    // N = 1 with two different ends is a mistake, said so.
+    let (code, _, error) = sweep("control:f=1000..3000:1", None);
+    assert_eq!(code, Some(2));
+    assert!(error.contains("N = 1 is a single value"), "{error}");
+    // No limit on tyre load is declared: the error alone, no progress header.
+    let (code, table, error) = sweep("tyre_load=1..2:2", None);
+    assert_eq!(code, Some(2));
+    assert!(table.is_empty(), "{table}");
+    assert!(
+        error.starts_with("error: ") && error.lines().count() == 1,
+        "{error}"
+    );
+}
+
 /// The solution W of A W + W Aᵀ + B Bᵀ = 0 by the Kronecker form (I ⊗ A + A ⊗ I) vec W =
 /// −vec(B Bᵀ): independent of the library's Lyapunov solver (small systems only).
 fn gramian_by_kronecker(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
