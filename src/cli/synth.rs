@@ -771,20 +771,47 @@ fn limit_sweep_row(p: &crate::synthesis::robust::SweepPoint) -> String {
     }
 }
 
-/// The progress line of one solved value for stderr: its table row, which of how many it
-/// is and the wall time it took (derivation at the vertices, solves and verification).
+/// The progress of one solved value for stderr: its table row, which of how many it is and
+/// the wall time it took (derivation at the vertices, solves and verification); for a design
+/// also one line per limit with its largest guaranteed peak over the vertices and its
+/// largest peak on the bump, so that a long run shows which limit binds.
 pub fn limit_sweep_progress(
     p: &crate::synthesis::robust::SweepPoint,
     index: usize,
     count: usize,
     elapsed: std::time::Duration,
 ) -> String {
-    format!(
+    let mut out = format!(
         "{}  [{}/{count}, {:.2} s]",
         limit_sweep_row(p),
         index + 1,
         elapsed.as_secs_f64()
-    )
+    );
+    if let Ok(r) = &p.outcome {
+        let worst = |j: usize, peak: fn(&crate::synthesis::robust::LimitCheck) -> Option<f64>| {
+            r.vertices
+                .iter()
+                .filter_map(|v| peak(&v.limits[j]))
+                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+        };
+        for (j, limit) in r
+            .vertices
+            .first()
+            .map_or(&[][..], |v| &v.limits)
+            .iter()
+            .enumerate()
+        {
+            let guaranteed = worst(j, |l| Some(l.guaranteed)).unwrap_or(f64::NAN);
+            let bump = worst(j, |l| l.bump_peak)
+                .map_or(String::new(), |b| format!(", on the bump {b:.4e}"));
+            let _ = write!(
+                out,
+                "\n      {}: guaranteed {guaranteed:.4e} (limit {:.4e}){bump}",
+                limit.name, limit.limit
+            );
+        }
+    }
+    out
 }
 
 /// The terminal table of `synth --sweep-limit`: per value γ, the worst vertex norm, the
@@ -1144,12 +1171,9 @@ fn limit_sweep_with_progress(
         let point = crate::synthesis::robust::limit_sweep(spec, nominal, selector, &[value])?
             .pop()
             .expect("limit_sweep gives one point per value");
-        super::print_err(&limit_sweep_progress(
-            &point,
-            index,
-            values.len(),
-            started.elapsed(),
-        ));
+        for line in limit_sweep_progress(&point, index, values.len(), started.elapsed()).lines() {
+            super::print_err(line);
+        }
         points.push(point);
     }
     Ok(points)

@@ -820,9 +820,11 @@ fn the_limit_sweep_command_shows_each_value_as_it_is_designed() {
     // Title and column header, two rows, where feasibility breaks (1.5 kN has no design).
     assert_eq!(table.len(), 5, "{table:#?}");
     assert!(table[4].contains("feasibility breaks between 1.5000e3 and 3.0000e3"));
-    assert_eq!(progress.len(), 4, "{progress:#?}");
+    // Title, header, the 1.5 kN row; the 3 kN row and its two limits' peaks.
+    assert_eq!(progress.len(), 6, "{progress:#?}");
     assert_eq!(progress[..2], table[..2]);
-    for (i, (line, row)) in progress[2..].iter().zip(&table[2..4]).enumerate() {
+    let rows = [progress[2], progress[3]];
+    for (i, (line, row)) in rows.iter().zip(&table[2..4]).enumerate() {
         let (shown, place) = line.rsplit_once("  [").expect("a place and time");
         assert_eq!(shown, *row);
         let (place, seconds) = place
@@ -831,6 +833,21 @@ fn the_limit_sweep_command_shows_each_value_as_it_is_designed() {
             .unwrap_or_else(|| panic!("{line}"));
         assert_eq!(place, format!("{}/2", i + 1));
         assert!(seconds.parse::<f64>().is_ok_and(|s| s >= 0.0), "{line}");
+    }
+    // The limits' lines: the guaranteed peak within the limit, the bump's within that.
+    for (line, name) in progress[4..]
+        .iter()
+        .zip(["travel of suspension", "control f"])
+    {
+        let numbers: Vec<f64> = line
+            .split(|c: char| !(c.is_ascii_digit() || "+-.e".contains(c)))
+            .filter_map(|t| t.parse().ok())
+            .collect();
+        assert!(line.trim_start().starts_with(name), "{line}");
+        let [guaranteed, limit, bump] = numbers[..] else {
+            panic!("{line}: {numbers:?}")
+        };
+        assert!(bump <= guaranteed && guaranteed <= limit, "{line}");
     }
     assert!(table[2].trim_start().starts_with("1.5000e3") && !table[2].ends_with("ok"));
     assert!(table[3].trim_start().starts_with("3.0000e3") && table[3].ends_with("ok"));
@@ -846,7 +863,7 @@ fn the_limit_sweep_command_shows_each_value_as_it_is_designed() {
         let (code, table, progress) = sweep(one, Some(&single));
         assert_eq!(code, Some(0), "{one}: {progress}");
         assert_eq!(table.lines().count(), 4, "{table}");
-        assert_eq!(progress.lines().count(), 3, "{progress}");
+        assert_eq!(progress.lines().count(), 5, "{progress}");
         let document: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&single).unwrap()).unwrap();
         assert_eq!(document["points"].as_array().unwrap().len(), 1);
