@@ -495,3 +495,65 @@ fn the_8dof_cars_design_on_axle_inputs_keeps_its_limits() {
         );
     }
 }
+
+/// The robust section the README's trade-off documents (`docs/full_car_8dof_seat_robust.toml`,
+/// appended to the 8-DOF spec) loads with the settings it says: the velocity road at
+/// n₀ = 0.02, one input per axle, W_k on the seat, the four travels at 0.30 m and the four
+/// forces at 3 kN, the design the suite's axle-input test solves without W_k; and its
+/// commented-out load box and fault modes are valid keys too (20 vertices once uncommented).
+#[test]
+fn the_documented_robust_section_loads_as_described() {
+    let section = std::fs::read_to_string("docs/full_car_8dof_seat_robust.toml").unwrap();
+    let base = std::fs::read_to_string(SPEC).unwrap();
+    let (_, d) = load(&format!("{base}\n{section}"));
+    let robust = d.synthesis.robust.as_ref().expect("a [synthesis.robust]");
+    assert_eq!(robust.road_cutoff, Some(0.02));
+    assert_eq!(
+        robust.shared_inputs,
+        [["zr_RL", "zr_RR"], ["zr_FL", "zr_FR"]].map(|g| g.map(String::from).to_vec())
+    );
+    assert_eq!(robust.wk, ["seat_acc"]);
+    let limits: Vec<String> = robust
+        .limits
+        .iter()
+        .map(|l| format!("{} {}", l.target, l.limit))
+        .collect();
+    let mut expected: Vec<String> = CORNERS
+        .iter()
+        .map(|c| format!("travel of suspension {c} {AXLE_TRAVEL}"))
+        .collect();
+    expected.extend(CORNERS.iter().map(|c| format!("control f_{c} 3000")));
+    assert_eq!(limits, expected);
+    assert!(robust.parameters.is_empty() && robust.faults.is_none());
+
+    // Uncommented, the box and the fault modes: two ranges around the nominal masses, and
+    // each wheel actuator failing alone.
+    let uncommented: String = section
+        .lines()
+        .map(|line| match line.strip_prefix("# ") {
+            Some(key)
+                if key.starts_with('[')
+                    || key.split_once(" = ").is_some_and(|(k, _)| {
+                        k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                    }) =>
+            {
+                key
+            }
+            _ => line,
+        })
+        .map(|line| format!("{line}\n"))
+        .collect();
+    assert_ne!(uncommented, section);
+    let (_, d) = load(&format!("{base}\n{uncommented}"));
+    let robust = d.synthesis.robust.as_ref().unwrap();
+    assert_eq!(
+        robust.parameters,
+        [
+            ("m_s".to_string(), 1260.0, 1750.0),
+            ("m_seat".to_string(), 60.0, 120.0)
+        ]
+    );
+    let faults = robust.faults.as_ref().expect("fault modes");
+    assert_eq!(faults.may_fail, CORNERS.map(|c| format!("f_{c}")));
+    assert_eq!((faults.effectiveness, faults.at_once), (0.0, 1));
+}
