@@ -42,6 +42,7 @@ pub mod escape;
 pub mod expr;
 pub mod fmu;
 pub mod mechanics;
+mod openblas;
 pub mod report;
 pub mod sim;
 pub mod spec;

@@ -73,9 +73,9 @@
 //!
 //! # Linking
 //!
-//! Clarabel's SDP support needs BLAS/LAPACK; the crate links the system OpenBLAS
-//! dynamically (`openblas-src` with feature `system`, found by pkg-config; on Debian the
-//! package `libopenblas-dev`). Clarabel is built with `faer-sparse`, so that its "auto" linear
+//! Clarabel's SDP support needs BLAS/LAPACK: the system OpenBLAS (on Debian the package
+//! `libopenblas0`), loaded by `crate::openblas` when the first LMI is solved rather than linked,
+//! so that commands which solve none do not pay for loading it. Clarabel is built with `faer-sparse`, so that its "auto" linear
 //! solver picks faer's supernodal LDLᵀ for the KKT systems of SDPs: a PSD cone of side m puts
 //! a dense block of m(m+1)/2 rows into the KKT matrix, which the simplicial QDLDL factors
 //! without dense kernels (the 8-DOF output-feedback LMI took 30 s with QDLDL, 6 s with faer on
@@ -140,12 +140,6 @@ pub use state_feedback::{
 pub use svec::{SvecError, smat, svec};
 pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
 pub use weighting::{actuator_bandwidth, weight_output, weight_output_of};
-
-// Clarabel references `blas_src`/`lapack_src` itself; naming them here as well makes the
-// link to the system OpenBLAS explicit and independent of Clarabel's internals.
-use blas_src as _;
-use lapack_src as _;
-use openblas_src as _;
 
 /// `f` applied to every item, each on a thread of its own, the results in the items' order; a
 /// panic in one is raised again here, as if the calls had been made in turn. For independent

@@ -666,9 +666,9 @@ fn the_binary_runs_without_transparent_huge_pages() {
     }
 }
 
-/// OpenBLAS starts no thread pool in the binary (its constructor sees one core, `src/main.rs`),
-/// and the process gets every core it was started with back before its own threads start.
-/// A waiting build has two threads: `main`, which joined the worker, and the worker.
+/// OpenBLAS is loaded only by a solve (`src/openblas.rs`), so a build that has not solved
+/// anything has no OpenBLAS threads and every core it was started with: two threads, `main`,
+/// which joined the worker, and the worker.
 #[cfg(target_os = "linux")]
 #[test]
 fn the_binary_starts_no_openblas_threads_and_keeps_its_cores() {
@@ -679,6 +679,38 @@ fn the_binary_starts_no_openblas_threads_and_keeps_its_cores() {
         proc_field(&status, "Cpus_allowed_list"),
         proc_field(&own, "Cpus_allowed_list"),
         "{status}"
+    );
+}
+
+/// OpenBLAS is loaded when the first LMI is solved, not when the process starts: a command that
+/// solves none runs without it, and a solve that cannot load it fails with the loader's reason
+/// and what to do, located at the design that needed it.
+#[test]
+fn openblas_is_loaded_only_by_a_solve_and_its_absence_is_explained() {
+    let missing = "/nonexistent/libopenblas.so.0";
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_ridegen"))
+            .args(args)
+            .env("RIDEGEN_OPENBLAS", missing)
+            .output()
+            .expect("ridegen runs")
+    };
+    let derived = run(&["derive", "specs/full_car_8dof_seat.toml"]);
+    assert!(derived.status.success(), "{}", stderr(&derived));
+    // The quarter car's robust design is an LMI; its Riccati designs need no BLAS.
+    let synth = run(&["synth", "specs/quarter_car.toml"]);
+    assert_eq!(synth.status.code(), Some(1), "{}", stderr(&synth));
+    let message = stderr(&synth);
+    assert!(
+        message.contains("the LMI solver needs OpenBLAS, which could not be loaded")
+            && message.contains(missing)
+            && message.contains("RIDEGEN_OPENBLAS names it"),
+        "{message}"
+    );
+    assert!(
+        stdout(&synth).contains("state feedback u = Kx"),
+        "{}",
+        stdout(&synth)
     );
 }
 

@@ -14,23 +14,6 @@ use super::expr::{MatExpr, Owner, Var, VarKind};
 use super::{LmiError, SolverStatus};
 use crate::control::svec::{svec_index, svec_len, svec_weight};
 
-unsafe extern "C" {
-    /// OpenBLAS's own call (libopenblas, linked by `openblas-src`).
-    fn openblas_set_num_threads(num_threads: std::ffi::c_int);
-}
-
-/// Runs OpenBLAS on one thread, once per process. Clarabel calls LAPACK on the small matrices
-/// of the PSD cones; with OpenBLAS's threads the results depended on the number of cores
-/// (γ of the 8-DOF output feedback 128.0931 with two threads, 128.0905 with one, from the
-/// rounding of parallel reductions) and a helper thread spun on the second core, for no
-/// gain in time. One thread makes the solves reproducible from machine to machine.
-fn single_threaded_blas() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    // SAFETY: a plain C call with a valid argument; OpenBLAS allows it at any time outside
-    // of its own calls, and `Once` runs it before this process's first solve.
-    ONCE.call_once(|| unsafe { openblas_set_num_threads(1) });
-}
-
 static NEXT_PROBLEM_ID: AtomicU64 = AtomicU64::new(1);
 
 /// Sign requirement of an LMI.
@@ -574,7 +557,7 @@ impl LmiProblem {
 
     /// Solve with Clarabel. Any status other than `Solved` is an error.
     pub fn solve(&self, opts: &SolveOptions) -> Result<LmiSolution, LmiError> {
-        single_threaded_blas();
+        crate::openblas::load().map_err(LmiError::Blas)?;
         if self.constraints.iter().any(|c| !c.expr.is_finite())
             || self.objective.as_ref().is_some_and(|o| !o.is_finite())
         {

@@ -107,6 +107,9 @@ pub enum LmiError {
     /// The problem data contain NaN or infinity.
     #[error("problem data contain NaN or infinite values")]
     NonFinite,
+    /// The system OpenBLAS, which Clarabel's PSD cones need, could not be loaded.
+    #[error("{0}")]
+    Blas(String),
     /// Clarabel rejected the problem at setup.
     #[error("Clarabel setup failed: {0}")]
     Setup(String),
