@@ -24,9 +24,10 @@
 //! The coordinates' accelerations, the lower half of ẋ, are then `q̈ = H ξ + J w`.
 
 use super::SimError;
+use super::rk4::Rk4;
 use crate::control::Controller;
 use crate::mechanics::StateSpace;
-use nalgebra::{DMatrix, stack};
+use nalgebra::{DMatrix, DVector, stack};
 
 /// A closed loop ξ̇ = A_cl ξ + B_cl w with its control law u = K_u ξ + L_u w.
 #[derive(Clone, Debug)]
@@ -125,6 +126,23 @@ impl ClosedLoop {
     pub fn states(&self) -> usize {
         self.a.nrows()
     }
+
+    /// Writes ξ̇ = A_cl ξ + B_cl w into `out`, without allocating.
+    pub fn derivative(&self, xi: &DVector<f64>, w: &DVector<f64>, out: &mut DVector<f64>) {
+        out.gemv(1.0, &self.a, xi, 0.0);
+        out.gemv(1.0, &self.b, w, 1.0);
+    }
+
+    /// One RK4 step of length `h` from ξ with w held over the step; `rk4` is a stepper for
+    /// [`states`](Self::states) entries. Allocates nothing.
+    pub fn rk4_step(&self, rk4: &mut Rk4, xi: &mut DVector<f64>, w: &DVector<f64>, h: f64) {
+        let stepped = rk4.step(xi, h, |xi, out| {
+            self.derivative(xi, w, out);
+            Ok::<_, std::convert::Infallible>(())
+        });
+        // The linear derivative cannot fail.
+        let Ok(()) = stepped;
+    }
 }
 
 /// Exact discretization with the input held over each step (zero-order hold):
@@ -146,6 +164,7 @@ pub fn discretize(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mechanics::OutputMatrices;
 
     #[test]
     fn discretization_of_a_scalar_system_is_exact() {
@@ -169,5 +188,63 @@ mod tests {
         let (s, c) = (omega * h).sin_cos();
         let expected = DMatrix::from_row_slice(2, 2, &[c, s / omega, -omega * s, c]);
         assert!((phi - expected).amax() < 1e-12);
+    }
+
+    /// A unit mass ẍ = u measured with a feedthrough, y = x + ½u, under u = −y: the loop
+    /// u = −x/1.5 is algebraic, and closes to ẍ = −x/1.5.
+    fn mass_with_an_algebraic_loop() -> (StateSpace, Controller) {
+        let outputs = |c: &[f64], d_u: f64| OutputMatrices {
+            names: vec!["y".into()],
+            c: DMatrix::from_row_slice(1, 2, c),
+            d_u: DMatrix::from_element(1, 1, d_u),
+            d_w: DMatrix::zeros(1, 1),
+        };
+        let plant = StateSpace {
+            state_names: vec!["x".into(), "x_dot".into()],
+            control_names: vec!["u".into()],
+            disturbance_names: vec!["w".into()],
+            includes_rates: false,
+            a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]),
+            b: DMatrix::from_column_slice(2, 1, &[0.0, 1.0]),
+            e: DMatrix::zeros(2, 1),
+            performance: outputs(&[1.0, 0.0], 0.0),
+            measured: outputs(&[1.0, 0.0], 0.5),
+        };
+        let controller = Controller::OutputFeedback {
+            ac: DMatrix::zeros(0, 0),
+            bc: DMatrix::zeros(0, 1),
+            cc: DMatrix::zeros(1, 0),
+            dc: DMatrix::from_element(1, 1, -1.0),
+        };
+        (plant, controller)
+    }
+
+    #[test]
+    fn an_algebraic_loop_is_solved_for_the_controls() {
+        let (plant, controller) = mass_with_an_algebraic_loop();
+        let lti = ClosedLoop::new(&plant, Some(&controller)).unwrap();
+        // Entries of 1/1.5 from one division and one product: a few ulps.
+        assert!((lti.k_u[(0, 0)] + 1.0 / 1.5).abs() < 1e-15, "{}", lti.k_u);
+        assert!((lti.a[(1, 0)] + 1.0 / 1.5).abs() < 1e-15, "{}", lti.a);
+        assert!((lti.h[(0, 0)] + 1.0 / 1.5).abs() < 1e-15, "{}", lti.h);
+    }
+
+    #[test]
+    fn rk4_steps_of_the_loop_follow_its_oscillation() {
+        // x(t) = cos ωt with ω² = 1/1.5, over a quarter period and more.
+        let (plant, controller) = mass_with_an_algebraic_loop();
+        let lti = ClosedLoop::new(&plant, Some(&controller)).unwrap();
+        let mut rk4 = Rk4::new(lti.states());
+        let mut xi = DVector::from_vec(vec![1.0, 0.0]);
+        let w = DVector::zeros(1);
+        let (h, steps) = (0.01, 250);
+        for _ in 0..steps {
+            lti.rk4_step(&mut rk4, &mut xi, &w, h);
+        }
+        let omega = (1.0f64 / 1.5).sqrt();
+        let t = h * steps as f64;
+        // RK4's global error is O(h⁴): about 1e-10 here.
+        assert!((xi[0] - (omega * t).cos()).abs() < 1e-9, "{}", xi[0]);
+        assert!((xi[1] + omega * (omega * t).sin()).abs() < 1e-9, "{}", xi[1]);
     }
 }

@@ -7,6 +7,7 @@
 //! * [`closed_loop`] — passive, state-feedback and output-feedback loops as one LTI system
 //!   ξ̇ = A_cl ξ + B_cl w, and exact (matrix-exponential) discretization;
 //! * [`response`] — time responses by exact discretization or RK4;
+//! * [`rk4`] — the fixed-step RK4 stepper that every RK4 of the library uses (allocation-free);
 //! * [`nonlinear`] — RK4 on the full equations of motion, M(q) q̈ = f;
 //! * [`iso2631`] — the ISO 2631-1 W_k frequency weighting, weighted RMS and VDV;
 //! * [`metrics`] — per loop: the spec's `[[metrics]]`, or by default peak/RMS seat heave,
@@ -44,12 +45,14 @@ pub mod iso2631;
 pub mod metrics;
 pub mod nonlinear;
 pub mod response;
+pub mod rk4;
 pub mod road;
 pub mod scenario;
 
 pub use closed_loop::{ClosedLoop, discretize};
 pub use metrics::{LoopMetrics, MetricsTable};
 pub use response::{Method, Response, TimeGrid};
+pub use rk4::Rk4;
 pub use road::{
     Bump, Excitation, InputMapping, InputSource, RandomRoad, Road, RoadClass, RoadError, RoadPoint,
     RoadProfile, Step, Sweep,

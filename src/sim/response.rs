@@ -1,5 +1,5 @@
 //! Time responses of the linear closed loops: exact discretization (the default) and RK4 (the
-//! cross-check), both with the road input held over each step.
+//! cross-check, [`super::rk4`]), both with the road input held over each step.
 //!
 //! Samples are taken at t_k = k·h, k = 0…N, with N = round(duration / h); at each sample the
 //! response records the plant state x, the controls u, the road input w and the coordinates'
@@ -9,6 +9,7 @@
 
 use super::SimError;
 use super::closed_loop::{ClosedLoop, discretize};
+use super::rk4::Rk4;
 use super::road::{Excitation, InputMapping};
 use nalgebra::{DMatrix, DVector};
 
@@ -129,29 +130,33 @@ pub fn simulate(
     let mut x = DMatrix::zeros(samples, nx);
     let mut u = DMatrix::zeros(samples, lti.k_u.nrows());
     let mut acceleration = DMatrix::zeros(samples, lti.h.nrows());
+    // Every buffer once: the loop below allocates nothing.
     let mut xi = DVector::zeros(nxi);
-    let derivative = |xi: &DVector<f64>, wk: &DVector<f64>| &lti.a * xi + &lti.b * wk;
+    let mut next = DVector::zeros(nxi);
+    let mut wk = DVector::zeros(w.ncols());
+    let mut uk = DVector::zeros(u.ncols());
+    let mut qdd = DVector::zeros(acceleration.ncols());
+    let mut rk4 = Rk4::new(nxi);
     for k in 0..samples {
-        let wk = w.row(k).transpose();
-        x.row_mut(k).copy_from(&xi.rows(0, nx).transpose());
-        u.row_mut(k)
-            .copy_from(&(&lti.k_u * &xi + &lti.l_u * &wk).transpose());
-        acceleration
-            .row_mut(k)
-            .copy_from(&(&lti.h * &xi + &lti.j * &wk).transpose());
+        wk.tr_copy_from(&w.row(k));
+        x.row_mut(k).tr_copy_from(&xi.rows(0, nx));
+        uk.gemv(1.0, &lti.k_u, &xi, 0.0);
+        uk.gemv(1.0, &lti.l_u, &wk, 1.0);
+        u.row_mut(k).tr_copy_from(&uk);
+        qdd.gemv(1.0, &lti.h, &xi, 0.0);
+        qdd.gemv(1.0, &lti.j, &wk, 1.0);
+        acceleration.row_mut(k).tr_copy_from(&qdd);
         if k + 1 == samples {
             break;
         }
-        xi = match method {
-            Method::Exact => &phi * &xi + &gamma * &wk,
-            Method::Rk4 => {
-                let k1 = derivative(&xi, &wk);
-                let k2 = derivative(&(&xi + &k1 * (h / 2.0)), &wk);
-                let k3 = derivative(&(&xi + &k2 * (h / 2.0)), &wk);
-                let k4 = derivative(&(&xi + &k3 * h), &wk);
-                &xi + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+        match method {
+            Method::Exact => {
+                next.gemv(1.0, &phi, &xi, 0.0);
+                next.gemv(1.0, &gamma, &wk, 1.0);
+                std::mem::swap(&mut xi, &mut next);
             }
-        };
+            Method::Rk4 => lti.rk4_step(&mut rk4, &mut xi, &wk, h),
+        }
         if !xi.iter().all(|v| v.is_finite()) {
             return Err(SimError::Diverged(k as f64 * h));
         }
