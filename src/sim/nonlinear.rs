@@ -1,4 +1,4 @@
-//! The full equations of motion, integrated by RK4: for models that are not linear (a spec
+//! The full equations of motion, integrated by RK4 ([`super::rk4`]): for models that are not linear (a spec
 //! written with `sin(theta)`, large motions) and as an independent check of the linear path.
 //!
 //! Lagrange's equations are affine in the accelerations, `r(q, q̇, q̈, u, d, ḋ) = M(q) q̈ − f`,
@@ -19,6 +19,7 @@
 
 use super::SimError;
 use super::response::{Response, TimeGrid};
+use super::rk4::Rk4;
 use crate::control::Controller;
 use crate::expr::{Atom, Expr, Number, SymbolKind, partial};
 use crate::mechanics::Derivation;
@@ -264,7 +265,13 @@ impl NonlinearPlant {
                 }
             }
         };
-        let derivative = |s: &DVector<f64>, d: &[f64], dd: &[f64], t: f64| {
+        // Writes ṡ into `out`; returns the controls and accelerations it computed on the way.
+        let derivative = |s: &DVector<f64>,
+                          d: &[f64],
+                          dd: &[f64],
+                          t: f64,
+                          out: &mut DVector<f64>|
+         -> Result<(DVector<f64>, DVector<f64>), SimError> {
             let u = control(s, d, dd);
             let (q, qd) = (s.rows(0, n), s.rows(n, n));
             let point = Point {
@@ -275,7 +282,6 @@ impl NonlinearPlant {
                 dd,
             };
             let qdd = self.accelerations(&point, t)?;
-            let mut out = DVector::zeros(2 * n + nc);
             out.rows_mut(0, n).copy_from(&qd);
             out.rows_mut(n, n).copy_from(&qdd);
             match controller {
@@ -290,7 +296,7 @@ impl NonlinearPlant {
                 }
                 _ => {}
             }
-            Ok::<_, SimError>((out, u, qdd))
+            Ok((u, qdd))
         };
         let mut s = DVector::zeros(2 * n + nc);
         s.rows_mut(0, n)
@@ -300,28 +306,33 @@ impl NonlinearPlant {
         let mut u_out = DMatrix::zeros(samples, nu);
         let mut acceleration = DMatrix::zeros(samples, n);
         let no_rates = vec![0.0; nd];
+        let mut row = vec![0.0; w.ncols()];
+        let mut rk4 = Rk4::new(s.len());
+        let mut first_stage = DVector::zeros(s.len());
         for k in 0..samples {
             let t = k as f64 * h;
-            let row: Vec<f64> = w.row(k).iter().copied().collect();
+            for (to, from) in row.iter_mut().zip(w.row(k).iter()) {
+                *to = *from;
+            }
             let (d, dd) = if w_has_rates {
                 (&row[..nd], &row[nd..])
             } else {
                 (&row[..nd], &no_rates[..])
             };
-            let (k1, u, qdd) = derivative(&s, d, dd, t)?;
+            // k₁ is evaluated here, for the controls and accelerations the sample records.
+            let (u, qdd) = derivative(&s, d, dd, t, &mut first_stage)?;
             for i in 0..n {
                 x[(k, i)] = s[i] - self.equilibrium[i];
                 x[(k, n + i)] = s[n + i];
             }
-            u_out.row_mut(k).copy_from(&u.transpose());
-            acceleration.row_mut(k).copy_from(&qdd.transpose());
+            u_out.row_mut(k).tr_copy_from(&u);
+            acceleration.row_mut(k).tr_copy_from(&qdd);
             if k + 1 == samples {
                 break;
             }
-            let k2 = derivative(&(&s + &k1 * (h / 2.0)), d, dd, t)?.0;
-            let k3 = derivative(&(&s + &k2 * (h / 2.0)), d, dd, t)?.0;
-            let k4 = derivative(&(&s + &k3 * h), d, dd, t)?.0;
-            s += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+            rk4.step_from(&mut s, &first_stage, h, |s, out| {
+                derivative(s, d, dd, t, out).map(drop)
+            })?;
             if !s.iter().all(|v| v.is_finite()) {
                 return Err(SimError::Diverged(t));
             }
