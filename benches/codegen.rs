@@ -1,5 +1,6 @@
 //! RK4 steps per second of the generated C closed loop (state feedback, the paper's 8-DOF
-//! car), next to the same loop in the library ([`ridegen::codegen::reference`]). Target: at
+//! car), next to the same loop in the library ([`ridegen::sim::ClosedLoop`] stepped by
+//! [`ridegen::sim::Rk4`]). Target: at
 //! least 10⁶ steps/s on one core for the generated code, with the structural zeros of A and B
 //! skipped.
 //!
@@ -13,10 +14,10 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector};
-use ridegen::codegen::reference::{ClosedLoop, Plant};
 use ridegen::codegen::{self, Controllers, Options};
 use ridegen::control::{Controller, care};
 use ridegen::mechanics::Derivation;
+use ridegen::sim::{ClosedLoop, Rk4};
 use std::ffi::{CString, c_char, c_int, c_void};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
@@ -121,24 +122,15 @@ fn bench(c: &mut Criterion) {
         b.iter(|| unsafe { step(model.as_ptr(), black_box(x.as_mut_ptr()), d.as_ptr(), STEP) })
     });
 
-    let mut e = DMatrix::zeros(nx, nd);
-    e.columns_mut(0, ss.e.ncols()).copy_from(&ss.e);
-    let plant = Plant {
-        a: ss.a.clone(),
-        b: ss.b.clone(),
-        e,
-        cy: ss.measured.c.clone(),
-        dyu: ss.measured.d_u.clone(),
-        dyw: DMatrix::zeros(ny, nd),
-    };
-    let mut closed_loop = ClosedLoop::new(plant, controller).unwrap();
-    let (mut x, mut xc, w) = (
-        DVector::from_element(nx, 0.01),
-        DVector::zeros(0),
-        DVector::from_vec(d),
-    );
+    // The library's plant with E padded to the generated code's columns of w.
+    let mut plant = ss.clone();
+    plant.e = DMatrix::zeros(nx, nd);
+    plant.e.columns_mut(0, ss.e.ncols()).copy_from(&ss.e);
+    let closed_loop = ClosedLoop::new(&plant, Some(&controller)).unwrap();
+    let mut rk4 = Rk4::new(closed_loop.states());
+    let (mut xi, w) = (DVector::from_element(nx, 0.01), DVector::from_vec(d));
     group.bench_function("library", |b| {
-        b.iter(|| closed_loop.step(black_box(&mut x), &mut xc, &w, STEP))
+        b.iter(|| closed_loop.rk4_step(&mut rk4, black_box(&mut xi), &w, STEP))
     });
     group.finish();
 }

@@ -17,8 +17,8 @@
 //!    stale, missing or obsolete file; writes are atomic; a file without ridegen's banner is
 //!    never overwritten.
 //!
-//! [`reference`](mod@reference) is the same closed-loop RK4 step in the library, which the generated code is
-//! tested and benchmarked against.
+//! The generated code is tested and benchmarked against the same closed loops in the library
+//! ([`crate::sim::ClosedLoop`], stepped by [`crate::sim::Rk4`]).
 //!
 //! Per model `NAME`, under the output directory: `c/NAME.h`, `c/NAME.c`, `rust/NAME.rs` and
 //! `matlab/NAME_*.m` (one function per file), and with controllers the record of their
@@ -37,7 +37,6 @@
 pub mod context;
 pub mod designs;
 pub mod plan;
-pub mod reference;
 pub mod render;
 pub mod seal;
 pub mod sync;

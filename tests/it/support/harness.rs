@@ -8,11 +8,11 @@
 use super::controllers::{lqr_gain, observer_controller};
 use super::derive_text;
 use nalgebra::{DMatrix, DVector};
-use ridegen::codegen::reference::{ClosedLoop, Plant};
 use ridegen::codegen::{self, Controllers, GeneratedFile, Options};
 use ridegen::control::{Controller, tustin};
 use ridegen::expr::{Atom, Expr, SymbolKind};
-use ridegen::mechanics::Derivation;
+use ridegen::mechanics::{Derivation, StateSpace};
+use ridegen::sim::{ClosedLoop, Rk4};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -490,6 +490,38 @@ fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
         .collect()
 }
 
+/// The plant the generated code models: the library's state space with E and the
+/// feedthroughs of w padded to the generated code's `nd` columns of w (zero columns for
+/// disturbance rates the library's model leaves out).
+fn generated_plant(ss: &StateSpace, nd: usize) -> StateSpace {
+    let mut plant = ss.clone();
+    plant.e = padded(&ss.e, nd);
+    plant.measured.d_w = padded(&ss.measured.d_w, nd);
+    plant.performance.d_w = padded(&ss.performance.d_w, nd);
+    plant
+}
+
+/// The library's RK4 trajectory of the closed loop from (x0, controller state 0), one step of
+/// [`STEP`] per road sample held over it: (x, xc) after each step, as the harnesses print it.
+fn library_trajectory(
+    plant: &StateSpace,
+    controller: &Controller,
+    x0: &DVector<f64>,
+    road: &[Vec<f64>],
+) -> Vec<f64> {
+    let lti = ClosedLoop::new(plant, Some(controller)).unwrap();
+    let mut rk4 = Rk4::new(lti.states());
+    // The loop's state is ξ = [x; xc].
+    let mut xi = DVector::zeros(lti.states());
+    xi.rows_mut(0, x0.len()).copy_from(x0);
+    let mut trajectory = Vec::with_capacity(road.len() * lti.states());
+    for w in road {
+        lti.rk4_step(&mut rk4, &mut xi, &DVector::from_column_slice(w), STEP);
+        trajectory.extend(xi.iter());
+    }
+    trajectory
+}
+
 /// The library's numbers for every line the harnesses print.
 pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
     let d = &case.derivation;
@@ -523,24 +555,9 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
     let changed = derive_text(&with_parameter(&case.text, &case.changed.0, case.changed.1));
     out.insert("A_changed".into(), row_major(&changed.state_space.a));
 
-    let plant = Plant {
-        a: ss.a.clone(),
-        b: ss.b.clone(),
-        e: e.clone(),
-        cy: ss.measured.c.clone(),
-        dyu: ss.measured.d_u.clone(),
-        dyw: dyw.clone(),
-    };
+    let plant = generated_plant(ss, nd);
     for (label, controller) in [("sf", &case.state_feedback), ("of", &case.output_feedback)] {
-        let mut cl = ClosedLoop::new(plant.clone(), controller.clone()).unwrap();
-        let mut x = x0.clone();
-        let mut xc = DVector::zeros(controller.order());
-        let mut trajectory = Vec::new();
-        for w in &inputs.road {
-            cl.step(&mut x, &mut xc, &DVector::from_vec(w.clone()), STEP);
-            trajectory.extend(x.iter());
-            trajectory.extend(xc.iter());
-        }
+        let trajectory = library_trajectory(&plant, controller, &x0, &inputs.road);
         out.insert(format!("{label}_trajectory"), trajectory);
     }
     if let Controller::StateFeedback { k } = &case.state_feedback {
@@ -617,21 +634,13 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
 /// library's RK4), and for a dynamic one `rsf_step_u` (its Tustin discretization on `xs`).
 fn robust_expected(
     robust: &Controller,
-    plant: &Plant,
+    plant: &StateSpace,
     inputs: &Inputs,
     out: &mut BTreeMap<String, Vec<f64>>,
 ) {
     let x0 = DVector::from_vec(inputs.x0.clone());
     let xc0 = DVector::from_vec(inputs.xc0.clone());
-    let mut cl = ClosedLoop::new(plant.clone(), robust.clone()).unwrap();
-    let mut x = x0.clone();
-    let mut xc = DVector::zeros(robust.order());
-    let mut trajectory = Vec::new();
-    for w in &inputs.road {
-        cl.step(&mut x, &mut xc, &DVector::from_vec(w.clone()), STEP);
-        trajectory.extend(x.iter());
-        trajectory.extend(xc.iter());
-    }
+    let trajectory = library_trajectory(plant, robust, &x0, &inputs.road);
     out.insert("rsf_trajectory".into(), trajectory);
     match robust {
         Controller::StateFeedback { k } => {
