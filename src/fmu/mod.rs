@@ -19,7 +19,7 @@
 //! a sampled controller (the output feedback, and the robust state feedback where it runs
 //! filters) are Co-Simulation only (the controller has discrete states).
 //! Co-Simulation integrates by RK4 with the inputs held over the step, the method of the
-//! library's reference loop ([`crate::codegen::reference`]).
+//! library's [`crate::sim::Rk4`].
 //!
 //! Everything is deterministic: the GUID is a digest of the rest of the content, the zip has
 //! fixed timestamps, permissions and file order, so the same spec gives the same bytes.

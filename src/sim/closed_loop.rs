@@ -245,6 +245,10 @@ mod tests {
         let t = h * steps as f64;
         // RK4's global error is O(h⁴): about 1e-10 here.
         assert!((xi[0] - (omega * t).cos()).abs() < 1e-9, "{}", xi[0]);
-        assert!((xi[1] + omega * (omega * t).sin()).abs() < 1e-9, "{}", xi[1]);
+        assert!(
+            (xi[1] + omega * (omega * t).sin()).abs() < 1e-9,
+            "{}",
+            xi[1]
+        );
     }
 }
