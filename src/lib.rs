@@ -20,8 +20,9 @@
 //! * [`cli`] is the `ridegen` command line;
 //! * [`escape`] is the one escaping function per output (C, Rust, MATLAB, TOML, LaTeX,
 //!   Markdown, HTML, terminal) that every free text goes through;
-//! * `decompose` (internal) holds the dense decompositions mechanics and control take from
-//!   faer: the SVD (nalgebra's is wrong on some matrices) and a fallback for eigenvalues.
+//! * `linalg` (internal) is the dense linear algebra mechanics, control and synthesis share:
+//!   nalgebra's where it is right, faer's SVD (nalgebra's is wrong on some matrices) and
+//!   eigenvalue fallback.
 #![warn(missing_docs)]
 // `!(a < b)` is how the numeric code says "not less, or NaN" on purpose; `Number::add` and
 // friends are exact-arithmetic methods with their own signatures (`div` returns `Option`),
@@ -37,10 +38,10 @@ pub mod audit;
 pub mod cli;
 pub mod codegen;
 pub mod control;
-mod decompose;
 pub mod escape;
 pub mod expr;
 pub mod fmu;
+mod linalg;
 pub mod mechanics;
 mod openblas;
 pub mod report;

@@ -28,13 +28,13 @@
 //! |Re λ| ≤ τ·(|λ| + 10⁻³‖H‖₁) (τ = [`HinfOptions::imag_tol`]): a loose test only adds
 //! evaluation points, while the stopping rule stays the exact one above. Eigenvalues come from
 //! nalgebra's real Schur form after diagonal balancing (faer's where nalgebra's fails), singular
-//! values from faer (the crate's `decompose` module).
+//! values from faer (the crate's `linalg` module).
 
 use nalgebra::{Complex, DMatrix, stack};
 use thiserror::Error;
 
-use super::linalg;
 use super::system::{StateSpace, SystemError};
+use crate::linalg;
 
 /// Errors of the H∞-norm computation.
 #[derive(Debug, Error, Clone, PartialEq)]

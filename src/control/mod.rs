@@ -85,7 +85,6 @@ pub mod controller;
 pub mod design;
 pub mod discretize;
 pub mod hinf_norm;
-pub(crate) mod linalg;
 pub mod lmi;
 pub mod output_feedback;
 pub mod paper;
@@ -208,15 +207,6 @@ pub(crate) mod test_support {
         .unwrap()
     }
 
-    /// A deterministic stream of pseudo-random numbers in [−1, 1) (a 64-bit LCG), so that the
-    /// tests' random plants are the same on every run and machine.
-    pub(crate) fn lcg(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        }
-    }
+    /// The tests' deterministic random numbers.
+    pub(crate) use crate::linalg::test_support::lcg;
 }

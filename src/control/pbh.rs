@@ -13,8 +13,8 @@
 use nalgebra::{Complex, DMatrix, DVector};
 
 use super::hinf_norm::HinfError;
-use super::linalg;
 use super::system::SystemError;
+use crate::linalg;
 
 /// Relative tolerance of the imaginary-axis test on the eigenvalues.
 pub const PBH_AXIS_TOL: f64 = 1e-9;
@@ -164,7 +164,7 @@ fn pbh(
                 Complex::new(bhat[(i, j - n)], 0.0)
             }
         });
-        let svd = crate::decompose::svd(&m).ok_or(HinfError::Numerical("SVD of the PBH matrix"))?;
+        let svd = crate::linalg::svd(&m).ok_or(HinfError::Numerical("SVD of the PBH matrix"))?;
         let (k, smin) = svd
             .singular_values
             .iter()

@@ -39,7 +39,6 @@ use super::design::{
     tightened_decay_rate,
 };
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
-use super::linalg;
 use super::output_feedback::{
     OfForm, OutputFeedbackDesign, OutputFeedbackOptions, OutputFeedbackScaling,
     hinf_output_feedback_lmi, lmi_decay_rate,
@@ -54,6 +53,7 @@ use super::state_feedback::{
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
 use crate::control::lmi::{LmiError, ProblemSize, SolverStatus};
+use crate::linalg;
 
 /// Which method produced a realizable design.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -95,8 +95,8 @@ use nalgebra::{DMatrix, stack};
 use thiserror::Error;
 
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue, stability_tolerance};
-use super::linalg;
 use super::system::{GeneralizedPlant, SystemError};
+use crate::linalg;
 
 /// Errors of the Riccati solvers.
 #[derive(Debug, Error, Clone, PartialEq)]

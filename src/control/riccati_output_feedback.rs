@@ -135,12 +135,12 @@
 use nalgebra::DMatrix;
 
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue, stability_tolerance};
-use super::linalg::{self, sym_sqrt, symmetrized};
 use super::riccati::{
     FeedthroughRemoval, GammaIterationOptions, RiccatiError, care, feedthrough_removal,
     solution_margins,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
+use crate::linalg::{self, sym_sqrt, symmetrized};
 
 /// The central H∞ controller at a level γ and the Riccati solutions it comes from.
 #[derive(Debug, Clone, PartialEq)]

@@ -155,7 +155,6 @@ use super::design::{
     tightened_decay_rate,
 };
 use super::hinf_norm::hinf_norm;
-use super::linalg;
 use super::lmi::{LmiError, LmiProblem, LmiSolution, MatExpr, SolveOptions, SolverStatus, Var};
 use super::pbh::{PBH_RANK_TOL, unstabilizable_modes_in_units};
 use super::riccati::lyapunov;
@@ -164,6 +163,7 @@ use super::state_feedback::{
     level_block_without_feedthrough, reference_gamma, sigma_without_feedthrough, state_block,
 };
 use super::system::{GeneralizedPlant, SystemError};
+use crate::linalg;
 
 /// An output with a hard limit: z = c x + d u, |z(t)| ≤ `limit` for every disturbance of
 /// energy at most [`RobustOptions::disturbance_energy`].

@@ -122,12 +122,12 @@ use super::design::{
     tightened_decay_rate,
 };
 use super::hinf_norm::{HinfError, hinf_norm};
-use super::linalg;
 use super::lmi::{
     LmiError, LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions, SolverStatus,
 };
 use super::output_feedback::elimination::{kernel_basis, projected};
 use super::system::{GeneralizedPlant, SystemError};
+use crate::linalg;
 
 /// Options of [`hinf_state_feedback_lmi`].
 #[derive(Debug, Clone, PartialEq)]

@@ -1,4 +1,5 @@
-//! Dense decompositions of nalgebra matrices computed by faer, where nalgebra's own go wrong:
+//! Dense decompositions of nalgebra matrices computed by faer, where nalgebra's own go wrong
+//! (re-exported by [`crate::linalg`], which callers use):
 //! the singular value decomposition, and the eigenvalues of a real matrix when nalgebra's
 //! Schur form fails.
 //!
@@ -178,7 +179,7 @@ pub(crate) fn eigenvalues_of_real(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::test_support::lcg;
+    use crate::linalg::test_support::lcg;
 
     fn recomposition_error<T: ComplexField<RealField = f64> + FaerField + Copy>(
         a: &DMatrix<T>,

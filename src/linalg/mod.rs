@@ -1,4 +1,18 @@
-//! Dense linear-algebra helpers on nalgebra that return `None` instead of panicking.
+//! Dense linear algebra on nalgebra matrices, the one place every layer takes it from
+//! (mechanics' statics and mass-matrix check, control's norms, Riccati equations and designs,
+//! synthesis): solves and inverses by LU, least squares, eigenvalues, singular values,
+//! symmetric eigenvalue ranges and square roots, diagonal balancing. Every function returns
+//! `None` instead of panicking on a singular, non-finite or non-convergent input, and leaves
+//! the error message to the caller, who knows what the matrix was.
+//!
+//! nalgebra does the work where it is right; [`decompose`] holds what is computed by faer
+//! instead: every SVD (nalgebra 0.35's is wrong on some matrices) and the eigenvalues where
+//! nalgebra's real Schur form fails. The module uses nothing else of the crate, so that any
+//! layer of the pipeline may use it without an import running back up.
+
+mod decompose;
+
+pub(crate) use decompose::{eigenvalues_of_real, least_squares, singular_values, svd};
 
 use nalgebra::{Complex, ComplexField, DMatrix, DVector, Schur, SymmetricEigen};
 
@@ -57,7 +71,7 @@ pub(crate) fn balance(m: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
 
 /// Eigenvalues of a real square matrix (balanced, then real Schur form): nalgebra's, or faer's
 /// where nalgebra's does not converge or returns non-finite values
-/// ([`crate::decompose::eigenvalues_of_real`]).
+/// ([`eigenvalues_of_real`]).
 pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     if !m.is_square() || m.iter().any(|v| !v.is_finite()) {
         return None;
@@ -76,11 +90,11 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
                 .collect::<Vec<_>>()
         })
         .filter(|values| values.iter().all(|l| l.re.is_finite() && l.im.is_finite()))
-        .or_else(|| crate::decompose::eigenvalues_of_real(&b))
+        .or_else(|| eigenvalues_of_real(&b))
 }
 
 /// Largest singular value of a real or complex matrix (0 for an empty one), by faer
-/// ([`crate::decompose`]).
+/// ([`decompose`]).
 pub(crate) fn sigma_max<T>(m: &DMatrix<T>) -> Option<f64>
 where
     T: ComplexField<RealField = f64> + faer_traits::ComplexField + Copy,
@@ -88,7 +102,7 @@ where
     if m.is_empty() {
         return Some(0.0);
     }
-    Some(crate::decompose::singular_values(m)?.max())
+    Some(singular_values(m)?.max())
 }
 
 /// Smallest and largest eigenvalue of the symmetric part of m.
@@ -124,7 +138,7 @@ pub(crate) fn inverse(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 }
 
 /// Least-squares solution of a x = b for a tall a of full column rank (by faer's SVD,
-/// [`crate::decompose`]); `None` when σ_min ≤ 10⁻¹⁴σ_max.
+/// [`decompose`]); `None` when σ_min ≤ 10⁻¹⁴σ_max.
 pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if a.nrows() != b.nrows() || a.nrows() < a.ncols() {
         return None;
@@ -132,7 +146,7 @@ pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> 
     if a.ncols() == 0 {
         return Some(DMatrix::zeros(0, b.ncols()));
     }
-    let d = crate::decompose::svd(a)?;
+    let d = svd(a)?;
     let sigma = &d.singular_values;
     if !(sigma.min() > 1e-14 * sigma.max()) {
         return None;
@@ -165,6 +179,22 @@ pub(crate) fn sym_sqrt(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     Some(symmetrized(
         &e.eigenvectors * DMatrix::from_diagonal(&sqrt) * e.eigenvectors.transpose(),
     ))
+}
+
+/// Helpers shared by the unit tests of the numeric modules.
+#[cfg(test)]
+pub(crate) mod test_support {
+    /// A deterministic stream of pseudo-random numbers in [−1, 1) (a 64-bit LCG), so that the
+    /// tests' random matrices are the same on every run and machine.
+    pub(crate) fn lcg(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
 }
 
 #[cfg(test)]

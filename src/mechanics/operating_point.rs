@@ -437,7 +437,12 @@ fn newton(model: &Model, statics: &Statics, problem: &Problem) -> Result<Point, 
 }
 
 /// The Newton step: LU for a square J that is regular, else the minimum-norm least-squares
-/// solution of J p = −r. LU is enough when J is regular; the least-squares step is for a
+/// solution of J p = −r, with the singular values of J below [`SINGULAR_VALUE_THRESHOLD`] of
+/// the largest counted as zero (by faer's SVD, [`crate::linalg`]: nalgebra 0.35's returns a
+/// wrong decomposition for some matrices, among them stiffness matrices of a few springs, and
+/// Newton's method then stopped short of the equilibrium); no step if the SVD fails
+/// (non-finite entries, which the caller rejects before, or no convergence): the caller then
+/// reports no equilibrium. LU is enough when J is regular; the least-squares step is for a
 /// singular J, also when rounding makes it regular in floating point (a pivot of some ε·‖J‖:
 /// with a = 0.1, k·a·a − (k·a)²/k is 2e-16, not 0) and LU would return a step of 10¹⁶ that
 /// balances the rounding, not the forces.
@@ -451,7 +456,11 @@ fn newton_step(jacobian: &DMatrix<f64>, r: &DVector<f64>) -> DVector<f64> {
             return step;
         }
     }
-    least_squares(jacobian, &(-r))
+    let rhs = DMatrix::from_column_slice(r.len(), 1, (-r).as_slice());
+    crate::linalg::least_squares(jacobian, &rhs, SINGULAR_VALUE_THRESHOLD).map_or_else(
+        || DVector::zeros(jacobian.ncols()),
+        |step| step.column(0).into_owned(),
+    )
 }
 
 /// No change of the unknowns lowers the unbalanced forces: they lie where nothing holds.
@@ -550,7 +559,8 @@ fn describe_point(model: &Model, q: &[f64]) -> String {
 }
 
 /// Whether the triangular factor `u` of an LU factorization with partial pivoting has a pivot
-/// at the rounding level of the largest one, below the rank threshold of [`least_squares`].
+/// at the rounding level of the largest one, below the rank threshold of the least-squares
+/// step.
 fn nearly_singular(u: &DMatrix<f64>) -> bool {
     let pivots = u.diagonal().map(f64::abs);
     pivots.min() <= SINGULAR_VALUE_THRESHOLD * pivots.max()
@@ -558,18 +568,6 @@ fn nearly_singular(u: &DMatrix<f64>) -> bool {
 
 /// Singular values (and LU pivots) below this fraction of the largest count as zero.
 const SINGULAR_VALUE_THRESHOLD: f64 = 1e-12;
-
-/// The minimum-norm least-squares solution of `k·x = b`, with the singular values of `k` below
-/// [`SINGULAR_VALUE_THRESHOLD`] of the largest counted as zero, by faer's SVD
-/// ([`crate::decompose`]; nalgebra 0.35's returns a wrong decomposition for some matrices, among
-/// them stiffness matrices of a few springs, and Newton's method, refining with it, then
-/// stopped short of the equilibrium). Zero (no step) if the SVD fails (non-finite entries,
-/// which the caller rejects before, or no convergence): the caller then reports no equilibrium.
-fn least_squares(k: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
-    let b = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
-    crate::decompose::least_squares(k, &b, SINGULAR_VALUE_THRESHOLD)
-        .map_or_else(|| DVector::zeros(k.ncols()), |x| x.column(0).into_owned())
-}
 
 /// The eigenvalues of a linear model's A and what they say about the operating point.
 #[derive(Clone, Debug, PartialEq)]
@@ -606,7 +604,7 @@ impl Verdict {
 impl Stability {
     /// The eigenvalues of `a`; `None` if they cannot be computed (non-finite entries).
     pub fn of(a: &DMatrix<f64>) -> Option<Stability> {
-        let mut eigenvalues = crate::control::linalg::eigenvalues(a)?;
+        let mut eigenvalues = crate::linalg::eigenvalues(a)?;
         eigenvalues.sort_by(|x, y| y.re.total_cmp(&x.re).then(y.im.total_cmp(&x.im)));
         // Rounding moves the double zero eigenvalue of a free coordinate (a 2 × 2 Jordan
         // block) to about ±√(ε·‖A‖); this threshold lies above that for any ‖A‖ and far
@@ -694,7 +692,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn least_squares_solves_a_nonsymmetric_system() {
+    fn the_newton_step_solves_a_nonsymmetric_system() {
         #[rustfmt::skip]
         let k = DMatrix::from_row_slice(3, 3, &[
             4.0, -1.0, 0.5,
@@ -702,20 +700,20 @@ mod tests {
             0.0, 1.5, 5.0,
         ]);
         let b = DVector::from_row_slice(&[1.0, -2.0, 3.0]);
-        let x = least_squares(&k, &b);
+        let x = newton_step(&k, &(-&b));
         assert!((&k * &x - &b).amax() <= 1e-14, "{x}");
     }
 
     #[test]
-    fn least_squares_gives_the_minimum_norm_solution_of_a_singular_system() {
+    fn the_newton_step_of_a_singular_system_is_the_minimum_norm_least_squares_one() {
         // K = [[1, 1], [1, 1]]: the least-squares solutions of K x = (2, 0) are x1 + x2 = 1;
         // the shortest is (1/2, 1/2).
         let k = DMatrix::from_element(2, 2, 1.0);
-        let x = least_squares(&k, &DVector::from_row_slice(&[2.0, 0.0]));
+        let x = newton_step(&k, &DVector::from_row_slice(&[-2.0, 0.0]));
         assert!(
             (x[0] - 0.5).abs() <= 1e-15 && (x[1] - 0.5).abs() <= 1e-15,
             "{x}"
         );
-        assert_eq!(least_squares(&DMatrix::zeros(2, 2), &x), DVector::zeros(2));
+        assert_eq!(newton_step(&DMatrix::zeros(2, 2), &x), DVector::zeros(2));
     }
 }

@@ -541,7 +541,7 @@ fn invert_mass_matrix(model: &Model, m: &DMatrix<f64>) -> Result<DMatrix<f64>, M
             ),
         });
     }
-    let svd = crate::decompose::svd(m);
+    let svd = crate::linalg::svd(m);
     let condition = svd.as_ref().map_or(f64::NAN, |s| {
         s.singular_values.max() / s.singular_values.min()
     });

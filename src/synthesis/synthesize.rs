@@ -829,7 +829,7 @@ fn problem_notes(
     let d12_rank_deficient = {
         let d12 = p.plant().d12();
         d12.ncols() > 0
-            && crate::control::linalg::sym_eig_range(&(d12.transpose() * d12))
+            && crate::linalg::sym_eig_range(&(d12.transpose() * d12))
                 .is_none_or(|(lo, hi)| !(lo > 1e-12 * hi.max(f64::MIN_POSITIVE)))
     };
     if let (true, Some(sf)) = (d12_rank_deficient, sf) {
@@ -858,7 +858,7 @@ fn problem_notes(
     if of.is_some() {
         let d21 = p.d21();
         let deficient = d21.nrows() > 0
-            && crate::control::linalg::sym_eig_range(&(d21 * d21.transpose()))
+            && crate::linalg::sym_eig_range(&(d21 * d21.transpose()))
                 .is_none_or(|(lo, hi)| !(lo > 1e-12 * hi.max(f64::MIN_POSITIVE)));
         if deficient {
             notes.push(

@@ -531,9 +531,7 @@ impl LmiProblem {
             }
             let tol = 1e-9 * v.amax().max(1.0);
             let ok = match con.kind {
-                ConeKind::Psd => {
-                    crate::control::linalg::sym_eig_range(&v).is_some_and(|(lo, _)| lo >= -tol)
-                }
+                ConeKind::Psd => crate::linalg::sym_eig_range(&v).is_some_and(|(lo, _)| lo >= -tol),
                 ConeKind::Nonneg => v.iter().all(|&e| e >= -tol),
                 ConeKind::Zero => v.iter().all(|&e| e.abs() <= tol),
             };

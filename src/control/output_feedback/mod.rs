@@ -89,10 +89,10 @@ use super::design::{
     check_decay_rate, first_verified_level, tightened_decay_rate,
 };
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
-use super::linalg;
 use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus, Var};
 use super::state_feedback::PlantScaling;
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
+use crate::linalg;
 
 /// Which LMI to solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -667,7 +667,7 @@ fn reconstruct(
     let n = p.nstates();
     let (a, b2, c2) = (p.a(), p.b2(), sp.c2());
     let coupling = DMatrix::identity(n, n) - x * y;
-    let svd = crate::decompose::svd(&coupling).ok_or(HinfError::Numerical("SVD of I − XY"))?;
+    let svd = crate::linalg::svd(&coupling).ok_or(HinfError::Numerical("SVD of I − XY"))?;
     let s = &svd.singular_values;
     let (smax, smin) = (s.max(), s.min());
     if n > 0 && !(smin > 1e-14 * smax) {
