@@ -18,8 +18,8 @@
 //!   each signal's peak (signals are 1e-2…1e2 in SI units).
 //! * The sampled controllers (Co-Simulation only: the output feedback, and the robust state
 //!   feedback where it runs filters) are compared with a reference written here from the
-//!   library's plant and the discretized controller of the plan: the same sample-and-hold and
-//!   RK4, 1e-6 as above.
+//!   library's plant and the discretized controller of the plan: the same sample-and-hold, the
+//!   plant stepped by the library's RK4 (`sim::Rk4`), 1e-6 as above.
 //!
 //! The robust state feedback of `[synthesis.robust]` is checked like the others: the quarter
 //! car's committed design (u = K x), and a W_k-weighted design whose exported controller runs
@@ -41,7 +41,7 @@ use ridegen::fmu::{Fmu, Kind, Loop};
 use ridegen::mechanics::Derivation;
 use ridegen::sim::response::{Method, disturbance_input, simulate};
 use ridegen::sim::scenario::input_mapping;
-use ridegen::sim::{ClosedLoop, ScenarioSettings, TimeGrid};
+use ridegen::sim::{ClosedLoop, Rk4, ScenarioSettings, TimeGrid};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -224,6 +224,7 @@ fn sampled_loop(
         .try_inverse()
         .unwrap();
     let mut x = DVector::zeros(nx);
+    let mut rk4 = Rk4::new(nx);
     let mut state = DVector::zeros(of.ad.nrows());
     let mut trajectory = Trajectory {
         x: DMatrix::zeros(samples, nx),
@@ -238,12 +239,14 @@ fn sampled_loop(
         trajectory.x.row_mut(k).copy_from(&x.transpose());
         trajectory.u.row_mut(k).copy_from(&u.transpose());
         state = &of.ad * &state + &of.bd * &y;
-        let f = |x: &DVector<f64>| &ss.a * x + &ss.b * &u + &ss.e * &w;
-        let k1 = f(&x);
-        let k2 = f(&(&x + &k1 * (h / 2.0)));
-        let k3 = f(&(&x + &k2 * (h / 2.0)));
-        let k4 = f(&(&x + &k3 * h));
-        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+        // The plant under the held controls, stepped by the library's RK4.
+        let stepped = rk4.step(&mut x, h, |x, out| {
+            out.gemv(1.0, &ss.a, x, 0.0);
+            out.gemv(1.0, &ss.b, &u, 1.0);
+            out.gemv(1.0, &ss.e, &w, 1.0);
+            Ok::<_, std::convert::Infallible>(())
+        });
+        let Ok(()) = stepped;
     }
     trajectory
 }
