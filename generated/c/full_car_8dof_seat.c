@@ -344,6 +344,13 @@ void full_car_8dof_seat_output_matrices(const full_car_8dof_seat_params_t *p, do
     Cy[120] = 1.0;
 }
 
+void full_car_8dof_seat_matrices(const full_car_8dof_seat_params_t *p, double *A, double *B, double *E,
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw)
+{
+    full_car_8dof_seat_state_space(p, A, B, E);
+    full_car_8dof_seat_output_matrices(p, Cz, Dzu, Dzw, Cy, Dyu, Dyw);
+}
+
 void full_car_8dof_seat_dynamics(const full_car_8dof_seat_params_t *p, const double *x, const double *u,
     const double *d, double *xdot)
 {
@@ -403,8 +410,7 @@ void full_car_8dof_seat_dynamics(const full_car_8dof_seat_params_t *p, const dou
 void full_car_8dof_seat_model_init(full_car_8dof_seat_model_t *m, const full_car_8dof_seat_params_t *p)
 {
     double Cz[128], Dzu[40], Dzw[64];
-    full_car_8dof_seat_state_space(p, m->A, m->B, m->E);
-    full_car_8dof_seat_output_matrices(p, Cz, Dzu, Dzw, m->Cy, m->Dyu, m->Dyw);
+    full_car_8dof_seat_matrices(p, m->A, m->B, m->E, Cz, Dzu, Dzw, m->Cy, m->Dyu, m->Dyw);
 }
 
 void full_car_8dof_seat_model_dynamics(const full_car_8dof_seat_model_t *m, const double *x, const double *u,
@@ -572,4 +578,4 @@ void full_car_8dof_seat_of_rk4_step(const full_car_8dof_seat_model_t *m, double 
     for (int i = 0; i < 16; ++i) x[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
     for (int i = 0; i < 16; ++i) xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
 }
-/* ridegen-digest: 57e6b4b5e8b4be89 */
+/* ridegen-digest: 0b4325dacbe8d204 */

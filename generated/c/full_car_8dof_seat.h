@@ -16,6 +16,8 @@
  *   full_car_8dof_seat_output_matrices(p, Cz, Dzu, Dzw, Cy, Dyu, Dyw)
  *                                             z = Cz x + Dzu u + Dzw d, y = Cy x + Dyu u + Dyw d
  *   full_car_8dof_seat_dynamics(p, x, u, d, xdot)     x_dot from p directly
+ *   full_car_8dof_seat_matrices(p, A, B, E, Cz, Dzu, Dzw, Cy, Dyu, Dyw)
+ *                                             state_space and output_matrices in one call
  *   full_car_8dof_seat_model_init(m, p)               evaluates the matrices once, for simulation
  *   full_car_8dof_seat_model_dynamics(m, x, u, d, xdot), full_car_8dof_seat_model_measure(m, x, u, d, y)
  *                                             the same with the structural zeros skipped
@@ -142,6 +144,10 @@ void full_car_8dof_seat_state_space(const full_car_8dof_seat_params_t *p, double
 void full_car_8dof_seat_output_matrices(const full_car_8dof_seat_params_t *p, double *Cz, double *Dzu, double *Dzw,
     double *Cy, double *Dyu, double *Dyw);
 
+/* The matrices of state_space and output_matrices, in one call. */
+void full_car_8dof_seat_matrices(const full_car_8dof_seat_params_t *p, double *A, double *B, double *E,
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw);
+
 /* xdot = A x + B u + E d. */
 void full_car_8dof_seat_dynamics(const full_car_8dof_seat_params_t *p, const double *x, const double *u,
     const double *d, double *xdot);
@@ -186,4 +192,4 @@ void full_car_8dof_seat_of_rk4_step(const full_car_8dof_seat_model_t *m, double 
 #endif
 
 #endif /* FULL_CAR_8DOF_SEAT_H */
-/* ridegen-digest: 22d981c6ca30a3c5 */
+/* ridegen-digest: 04e220dff05c7a3c */

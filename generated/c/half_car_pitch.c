@@ -129,6 +129,13 @@ void half_car_pitch_output_matrices(const half_car_pitch_params_t *p, double *Cz
     Cy[28] = 1.0;
 }
 
+void half_car_pitch_matrices(const half_car_pitch_params_t *p, double *A, double *B, double *E,
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw)
+{
+    half_car_pitch_state_space(p, A, B, E);
+    half_car_pitch_output_matrices(p, Cz, Dzu, Dzw, Cy, Dyu, Dyw);
+}
+
 void half_car_pitch_dynamics(const half_car_pitch_params_t *p, const double *x, const double *u,
     const double *d, double *xdot)
 {
@@ -159,8 +166,7 @@ void half_car_pitch_dynamics(const half_car_pitch_params_t *p, const double *x, 
 void half_car_pitch_model_init(half_car_pitch_model_t *m, const half_car_pitch_params_t *p)
 {
     double Cz[16], Dzu[4], Dzw[8];
-    half_car_pitch_state_space(p, m->A, m->B, m->E);
-    half_car_pitch_output_matrices(p, Cz, Dzu, Dzw, m->Cy, m->Dyu, m->Dyw);
+    half_car_pitch_matrices(p, m->A, m->B, m->E, Cz, Dzu, Dzw, m->Cy, m->Dyu, m->Dyw);
 }
 
 void half_car_pitch_model_dynamics(const half_car_pitch_model_t *m, const double *x, const double *u,
@@ -291,4 +297,4 @@ void half_car_pitch_of_rk4_step(const half_car_pitch_model_t *m, double *x, doub
     for (int i = 0; i < 8; ++i) x[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
     for (int i = 0; i < 8; ++i) xc[i] += h / 6.0 * (c[0][i] + 2.0 * c[1][i] + 2.0 * c[2][i] + c[3][i]);
 }
-/* ridegen-digest: 3be20ed66e351088 */
+/* ridegen-digest: ea8a52de22337e52 */

@@ -16,6 +16,8 @@
  *   half_car_pitch_output_matrices(p, Cz, Dzu, Dzw, Cy, Dyu, Dyw)
  *                                             z = Cz x + Dzu u + Dzw d, y = Cy x + Dyu u + Dyw d
  *   half_car_pitch_dynamics(p, x, u, d, xdot)     x_dot from p directly
+ *   half_car_pitch_matrices(p, A, B, E, Cz, Dzu, Dzw, Cy, Dyu, Dyw)
+ *                                             state_space and output_matrices in one call
  *   half_car_pitch_model_init(m, p)               evaluates the matrices once, for simulation
  *   half_car_pitch_model_dynamics(m, x, u, d, xdot), half_car_pitch_model_measure(m, x, u, d, y)
  *                                             the same with the structural zeros skipped
@@ -112,6 +114,10 @@ void half_car_pitch_state_space(const half_car_pitch_params_t *p, double *A, dou
 void half_car_pitch_output_matrices(const half_car_pitch_params_t *p, double *Cz, double *Dzu, double *Dzw,
     double *Cy, double *Dyu, double *Dyw);
 
+/* The matrices of state_space and output_matrices, in one call. */
+void half_car_pitch_matrices(const half_car_pitch_params_t *p, double *A, double *B, double *E,
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw);
+
 /* xdot = A x + B u + E d. */
 void half_car_pitch_dynamics(const half_car_pitch_params_t *p, const double *x, const double *u,
     const double *d, double *xdot);
@@ -156,4 +162,4 @@ void half_car_pitch_of_rk4_step(const half_car_pitch_model_t *m, double *x, doub
 #endif
 
 #endif /* HALF_CAR_PITCH_H */
-/* ridegen-digest: 4afa85cbb33cda28 */
+/* ridegen-digest: 6f7f417a2e5098d4 */

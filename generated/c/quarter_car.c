@@ -72,6 +72,13 @@ void quarter_car_output_matrices(const quarter_car_params_t *p, double *Cz, doub
     Cy[6] = 1.0;
 }
 
+void quarter_car_matrices(const quarter_car_params_t *p, double *A, double *B, double *E,
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw)
+{
+    quarter_car_state_space(p, A, B, E);
+    quarter_car_output_matrices(p, Cz, Dzu, Dzw, Cy, Dyu, Dyw);
+}
+
 void quarter_car_dynamics(const quarter_car_params_t *p, const double *x, const double *u,
     const double *d, double *xdot)
 {
@@ -92,8 +99,7 @@ void quarter_car_dynamics(const quarter_car_params_t *p, const double *x, const 
 void quarter_car_model_init(quarter_car_model_t *m, const quarter_car_params_t *p)
 {
     double Cz[12], Dzu[3], Dzw[6];
-    quarter_car_state_space(p, m->A, m->B, m->E);
-    quarter_car_output_matrices(p, Cz, Dzu, Dzw, m->Cy, m->Dyu, m->Dyw);
+    quarter_car_matrices(p, m->A, m->B, m->E, Cz, Dzu, Dzw, m->Cy, m->Dyu, m->Dyw);
 }
 
 void quarter_car_model_dynamics(const quarter_car_model_t *m, const double *x, const double *u,
@@ -231,4 +237,4 @@ void quarter_car_rsf_rk4_step(const quarter_car_model_t *m, double *x, const dou
     quarter_car_model_dynamics(m, xt, u, d, k4);
     for (int i = 0; i < 4; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
-/* ridegen-digest: 1b906cf97b7b42c7 */
+/* ridegen-digest: 1e469e339461b031 */

@@ -16,6 +16,8 @@
  *   quarter_car_output_matrices(p, Cz, Dzu, Dzw, Cy, Dyu, Dyw)
  *                                             z = Cz x + Dzu u + Dzw d, y = Cy x + Dyu u + Dyw d
  *   quarter_car_dynamics(p, x, u, d, xdot)     x_dot from p directly
+ *   quarter_car_matrices(p, A, B, E, Cz, Dzu, Dzw, Cy, Dyu, Dyw)
+ *                                             state_space and output_matrices in one call
  *   quarter_car_model_init(m, p)               evaluates the matrices once, for simulation
  *   quarter_car_model_dynamics(m, x, u, d, xdot), quarter_car_model_measure(m, x, u, d, y)
  *                                             the same with the structural zeros skipped
@@ -102,6 +104,10 @@ void quarter_car_state_space(const quarter_car_params_t *p, double *A, double *B
 void quarter_car_output_matrices(const quarter_car_params_t *p, double *Cz, double *Dzu, double *Dzw,
     double *Cy, double *Dyu, double *Dyw);
 
+/* The matrices of state_space and output_matrices, in one call. */
+void quarter_car_matrices(const quarter_car_params_t *p, double *A, double *B, double *E,
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw);
+
 /* xdot = A x + B u + E d. */
 void quarter_car_dynamics(const quarter_car_params_t *p, const double *x, const double *u,
     const double *d, double *xdot);
@@ -152,4 +158,4 @@ void quarter_car_rsf_rk4_step(const quarter_car_model_t *m, double *x, const dou
 #endif
 
 #endif /* QUARTER_CAR_H */
-/* ridegen-digest: 6aa7302f0c899ff9 */
+/* ridegen-digest: a5fc58499e2c63c3 */

@@ -237,6 +237,7 @@ const GENERATED_PREFIXED: &[&str] = &[
     "default_params",
     "state_space",
     "output_matrices",
+    "matrices",
     "dynamics",
     "nonlinear_dynamics",
     "check_equilibrium",

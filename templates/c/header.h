@@ -37,6 +37,10 @@
  *                                             state_space, output_matrices and dynamics are
  *                                             linearized about it, and give NaN when it fails
 {%- endif %}
+ *   {{ name }}_matrices(p, A, B, E, Cz, Dzu, Dzw, Cy, Dyu, Dyw)
+ *                                             state_space and output_matrices in one call{% if equilibrium_solve %}, the
+ *                                             equilibrium solved once for both{% elif equilibrium_check %}, the
+ *                                             equilibrium checked once for both{% endif %}
  *   {{ name }}_model_init(m, p)               evaluates the matrices once, for simulation
  *   {{ name }}_model_dynamics(m, x, u, d, xdot), {{ name }}_model_measure(m, x, u, d, y)
  *                                             the same with the structural zeros skipped
@@ -152,6 +156,10 @@ void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, 
 /* Cz: NZ x NX, Dzu: NZ x NU, Dzw: NZ x ND, Cy: NY x NX, Dyu: NY x NU, Dyw: NY x ND. */
 void {{ name }}_output_matrices(const {{ name }}_params_t *p, double *Cz, double *Dzu, double *Dzw,
     double *Cy, double *Dyu, double *Dyw);
+
+/* The matrices of state_space and output_matrices, in one call{% if equilibrium_solve %} (one equilibrium solve){% elif equilibrium_check %} (one equilibrium check){% endif %}. */
+void {{ name }}_matrices(const {{ name }}_params_t *p, double *A, double *B, double *E,
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw);
 
 /* xdot = A x + B u + E d. */
 void {{ name }}_dynamics(const {{ name }}_params_t *p, const double *x, const double *u,

@@ -186,17 +186,90 @@ int {{ name }}_equilibrium(const {{ name }}_params_t *p, double *z)
 }
 {%- endif %}
 
-void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, double *E)
+{%- if equilibrium_check or equilibrium_solve %}
+{%- if equilibrium_solve %}{% set z_param = ", const double *z" %}{% set z_arg = ", z" %}{% else %}{% set z_param = "" %}{% set z_arg = "" %}{% endif %}
+
+/* A, B and E at p once its operating point is settled ({% if equilibrium_solve %}z: the unknowns from
+ * {{ name }}_equilibrium{% else %}{{ name }}_check_equilibrium accepted p{% endif %}). */
+static void {{ name }}_state_space_settled(const {{ name }}_params_t *p{{ z_param }},
+    double *A, double *B, double *E)
 {
     (void)p;
-{%- if equilibrium_check or equilibrium_solve %}
+{%- if equilibrium_solve %}
+    (void)z;
+{%- endif %}
+{{- m::zero(array="A", n=size.a) }}
+{{- m::zero(array="B", n=size.b) }}
+{{- m::zero(array="E", n=size.e) }}
+{{- m::body(r=state_space, prefix=name) }}
+}
+
+/* The output matrices at p once its operating point is settled (as above). */
+static void {{ name }}_output_matrices_settled(const {{ name }}_params_t *p{{ z_param }},
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw)
+{
+    (void)p;
+{%- if equilibrium_solve %}
+    (void)z;
+{%- endif %}
+{{- m::zero(array="Cz", n=size.cz) }}
+{{- m::zero(array="Dzu", n=size.dzu) }}
+{{- m::zero(array="Dzw", n=size.dzw) }}
+{{- m::zero(array="Cy", n=size.cy) }}
+{{- m::zero(array="Dyu", n=size.dyu) }}
+{{- m::zero(array="Dyw", n=size.dyw) }}
+{{- m::body(r=outputs, prefix=name) }}
+}
+
+void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, double *E)
+{
 {{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
 {{- m::nan(array="A", n=size.a) }}
 {{- m::nan(array="B", n=size.b) }}
 {{- m::nan(array="E", n=size.e) }}
         return;
     }
-{%- endif %}
+    {{ name }}_state_space_settled(p{{ z_arg }}, A, B, E);
+}
+
+void {{ name }}_output_matrices(const {{ name }}_params_t *p, double *Cz, double *Dzu, double *Dzw,
+    double *Cy, double *Dyu, double *Dyw)
+{
+{{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
+{{- m::nan(array="Cz", n=size.cz) }}
+{{- m::nan(array="Dzu", n=size.dzu) }}
+{{- m::nan(array="Dzw", n=size.dzw) }}
+{{- m::nan(array="Cy", n=size.cy) }}
+{{- m::nan(array="Dyu", n=size.dyu) }}
+{{- m::nan(array="Dyw", n=size.dyw) }}
+        return;
+    }
+    {{ name }}_output_matrices_settled(p{{ z_arg }}, Cz, Dzu, Dzw, Cy, Dyu, Dyw);
+}
+
+void {{ name }}_matrices(const {{ name }}_params_t *p, double *A, double *B, double *E,
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw)
+{
+{{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
+{{- m::nan(array="A", n=size.a) }}
+{{- m::nan(array="B", n=size.b) }}
+{{- m::nan(array="E", n=size.e) }}
+{{- m::nan(array="Cz", n=size.cz) }}
+{{- m::nan(array="Dzu", n=size.dzu) }}
+{{- m::nan(array="Dzw", n=size.dzw) }}
+{{- m::nan(array="Cy", n=size.cy) }}
+{{- m::nan(array="Dyu", n=size.dyu) }}
+{{- m::nan(array="Dyw", n=size.dyw) }}
+        return;
+    }
+    {{ name }}_state_space_settled(p{{ z_arg }}, A, B, E);
+    {{ name }}_output_matrices_settled(p{{ z_arg }}, Cz, Dzu, Dzw, Cy, Dyu, Dyw);
+}
+{%- else %}
+
+void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, double *E)
+{
+    (void)p;
 {{- m::zero(array="A", n=size.a) }}
 {{- m::zero(array="B", n=size.b) }}
 {{- m::zero(array="E", n=size.e) }}
@@ -207,17 +280,6 @@ void {{ name }}_output_matrices(const {{ name }}_params_t *p, double *Cz, double
     double *Cy, double *Dyu, double *Dyw)
 {
     (void)p;
-{%- if equilibrium_check or equilibrium_solve %}
-{{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
-{{- m::nan(array="Cz", n=size.cz) }}
-{{- m::nan(array="Dzu", n=size.dzu) }}
-{{- m::nan(array="Dzw", n=size.dzw) }}
-{{- m::nan(array="Cy", n=size.cy) }}
-{{- m::nan(array="Dyu", n=size.dyu) }}
-{{- m::nan(array="Dyw", n=size.dyw) }}
-        return;
-    }
-{%- endif %}
 {{- m::zero(array="Cz", n=size.cz) }}
 {{- m::zero(array="Dzu", n=size.dzu) }}
 {{- m::zero(array="Dzw", n=size.dzw) }}
@@ -226,6 +288,14 @@ void {{ name }}_output_matrices(const {{ name }}_params_t *p, double *Cz, double
 {{- m::zero(array="Dyw", n=size.dyw) }}
 {{- m::body(r=outputs, prefix=name) }}
 }
+
+void {{ name }}_matrices(const {{ name }}_params_t *p, double *A, double *B, double *E,
+    double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw)
+{
+    {{ name }}_state_space(p, A, B, E);
+    {{ name }}_output_matrices(p, Cz, Dzu, Dzw, Cy, Dyu, Dyw);
+}
+{%- endif %}
 
 void {{ name }}_dynamics(const {{ name }}_params_t *p, const double *x, const double *u,
     const double *d, double *xdot)
@@ -262,8 +332,7 @@ void {{ name }}_nonlinear_dynamics(const {{ name }}_params_t *p, const double *x
 void {{ name }}_model_init({{ name }}_model_t *m, const {{ name }}_params_t *p)
 {
     double Cz[{{ len.cz }}], Dzu[{{ len.dzu }}], Dzw[{{ len.dzw }}];
-    {{ name }}_state_space(p, m->A, m->B, m->E);
-    {{ name }}_output_matrices(p, Cz, Dzu, Dzw, m->Cy, m->Dyu, m->Dyw);
+    {{ name }}_matrices(p, m->A, m->B, m->E, Cz, Dzu, Dzw, m->Cy, m->Dyu, m->Dyw);
 }
 
 void {{ name }}_model_dynamics(const {{ name }}_model_t *m, const double *x, const double *u,

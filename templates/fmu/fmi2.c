@@ -7,7 +7,7 @@
  * Every variable of modelDescription.xml is one entry of the array `v`, its value reference
  * being its index: parameters, inputs, outputs, states, state derivatives. Parameters may be
  * changed at any time before fmi2Terminate; the model's matrices are then evaluated again at
- * the next use (model_init).
+ * the next use ({{ name }}_matrices, one equilibrium solve for all of them).
  *
  * Co-Simulation: fmi2DoStep integrates by the classical Runge-Kutta method (RK4), with the
  * inputs held over the communication step (zero-order hold) and sub-steps of at most
@@ -136,10 +136,10 @@ static int refresh(instance_t *c)
     if (!c->stale) {
         return 0;
     }
-    double Cy[{{ len.cy }}], Dyu[{{ len.dyu }}], Dyw[{{ len.dyw }}];
     params_from_values(&c->p, c->v + P0);
-    {{ name }}_model_init(&c->m, &c->p);
-    {{ name }}_output_matrices(&c->p, c->Cz, c->Dzu, c->Dzw, Cy, Dyu, Dyw);
+    /* Every matrix with one equilibrium solve (model_init's and the performance outputs'). */
+    {{ name }}_matrices(&c->p, c->m.A, c->m.B, c->m.E, c->Cz, c->Dzu, c->Dzw, c->m.Cy, c->m.Dyu,
+        c->m.Dyw);
     const double *arrays[] = { c->m.A, c->m.B, c->m.E, c->m.Cy, c->m.Dyu, c->m.Dyw, c->Cz, c->Dzu, c->Dzw };
     const size_t lengths[] = { {{ len.a }}, {{ len.b }}, {{ len.e }}, {{ len.cy }}, {{ len.dyu }}, {{ len.dyw }}, {{ len.cz }}, {{ len.dzu }}, {{ len.dzw }} };
     for (size_t k = 0; k < sizeof lengths / sizeof lengths[0]; ++k) {

@@ -322,15 +322,93 @@ pub fn equilibrium(p: &Params) -> Result<[f64; NE], EquilibriumError> {
 }
 {%- endif %}
 
+{%- if equilibrium_check or equilibrium_solve %}
+{%- if equilibrium_solve %}{% set z_arg = ", &z" %}{% else %}{% set z_arg = "" %}{% endif %}
+
+/// A, B and E at `p` once its operating point is settled ({% if equilibrium_solve %}`z`: the unknowns from
+/// [`equilibrium`]{% else %}[`check_equilibrium`] accepted `p`{% endif %}).
+fn state_space_settled(
+    p: &Params,
+{%- if equilibrium_solve %}
+    z: &[f64; NE],
+{%- endif %}
+    a: &mut [f64; NX * NX],
+    b: &mut [f64; NX * NU],
+    e: &mut [f64; NX * ND],
+) {
+{%- if equilibrium_solve %}
+    let _ = (p, z);
+{%- else %}
+    let _ = p;
+{%- endif %}
+    a.fill(0.0);
+    b.fill(0.0);
+    e.fill(0.0);
+{{- m::body(r=state_space) }}
+}
+
+/// The output matrices at `p` once its operating point is settled (as above).
+#[allow(clippy::too_many_arguments)]
+fn output_matrices_settled(
+    p: &Params,
+{%- if equilibrium_solve %}
+    z: &[f64; NE],
+{%- endif %}
+    cz: &mut [f64; NZ * NX],
+    dzu: &mut [f64; NZ * NU],
+    dzw: &mut [f64; NZ * ND],
+    cy: &mut [f64; NY * NX],
+    dyu: &mut [f64; NY * NU],
+    dyw: &mut [f64; NY * ND],
+) {
+{%- if equilibrium_solve %}
+    let _ = (p, z);
+{%- else %}
+    let _ = p;
+{%- endif %}
+    cz.fill(0.0);
+    dzu.fill(0.0);
+    dzw.fill(0.0);
+    cy.fill(0.0);
+    dyu.fill(0.0);
+    dyw.fill(0.0);
+{{- m::body(r=outputs) }}
+}
+
 /// A, B and E at `p`.
 pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e: &mut [f64; NX * ND]) {
-{%- if equilibrium_check or equilibrium_solve %}
 {{- m::unsettled(solve=equilibrium_solve) }}
 {{- m::nan(array="a") }}
 {{- m::nan(array="b") }}
 {{- m::nan(array="e") }}
 {{- m::refused(solve=equilibrium_solve) }}
-{%- endif %}
+    state_space_settled(p{{ z_arg }}, a, b, e);
+}
+
+/// The output matrices at `p`.
+pub fn output_matrices(
+    p: &Params,
+    cz: &mut [f64; NZ * NX],
+    dzu: &mut [f64; NZ * NU],
+    dzw: &mut [f64; NZ * ND],
+    cy: &mut [f64; NY * NX],
+    dyu: &mut [f64; NY * NU],
+    dyw: &mut [f64; NY * ND],
+) {
+{{- m::unsettled(solve=equilibrium_solve) }}
+{{- m::nan(array="cz") }}
+{{- m::nan(array="dzu") }}
+{{- m::nan(array="dzw") }}
+{{- m::nan(array="cy") }}
+{{- m::nan(array="dyu") }}
+{{- m::nan(array="dyw") }}
+{{- m::refused(solve=equilibrium_solve) }}
+    output_matrices_settled(p{{ z_arg }}, cz, dzu, dzw, cy, dyu, dyw);
+}
+{%- else %}
+
+/// A, B and E at `p`.
+pub fn state_space(p: &Params, a: &mut [f64; NX * NX], b: &mut [f64; NX * NU], e: &mut [f64; NX * ND]) {
     a.fill(0.0);
     b.fill(0.0);
     e.fill(0.0);
@@ -347,16 +425,6 @@ pub fn output_matrices(
     dyu: &mut [f64; NY * NU],
     dyw: &mut [f64; NY * ND],
 ) {
-{%- if equilibrium_check or equilibrium_solve %}
-{{- m::unsettled(solve=equilibrium_solve) }}
-{{- m::nan(array="cz") }}
-{{- m::nan(array="dzu") }}
-{{- m::nan(array="dzw") }}
-{{- m::nan(array="cy") }}
-{{- m::nan(array="dyu") }}
-{{- m::nan(array="dyw") }}
-{{- m::refused(solve=equilibrium_solve) }}
-{%- endif %}
     cz.fill(0.0);
     dzu.fill(0.0);
     dzw.fill(0.0);
@@ -365,6 +433,7 @@ pub fn output_matrices(
     dyw.fill(0.0);
 {{- m::body(r=outputs) }}
 }
+{%- endif %}
 
 /// ẋ = A x + B u + E d at `p`.
 pub fn dynamics(p: &Params, x: &[f64; NX], u: &[f64; NU], d: &[f64; ND], xdot: &mut [f64; NX]) {
@@ -396,8 +465,23 @@ pub fn model_init(p: &Params) -> Model {
         dyw: [0.0; NY * ND],
     };
     let (mut cz, mut dzu, mut dzw) = ([0.0; NZ * NX], [0.0; NZ * NU], [0.0; NZ * ND]);
+{%- if equilibrium_check or equilibrium_solve %}
+    // One equilibrium {% if equilibrium_solve %}solve{% else %}check{% endif %} for every matrix.
+{{- m::unsettled(solve=equilibrium_solve) }}
+{{- m::nan(array="model.a") }}
+{{- m::nan(array="model.b") }}
+{{- m::nan(array="model.e") }}
+{{- m::nan(array="model.cy") }}
+{{- m::nan(array="model.dyu") }}
+{{- m::nan(array="model.dyw") }}
+        return model;
+    }{% if equilibrium_solve %};{% endif %}
+    state_space_settled(p{{ z_arg }}, &mut model.a, &mut model.b, &mut model.e);
+    output_matrices_settled(p{{ z_arg }}, &mut cz, &mut dzu, &mut dzw, &mut model.cy, &mut model.dyu, &mut model.dyw);
+{%- else %}
     state_space(p, &mut model.a, &mut model.b, &mut model.e);
     output_matrices(p, &mut cz, &mut dzu, &mut dzw, &mut model.cy, &mut model.dyu, &mut model.dyw);
+{%- endif %}
     model
 }
 

@@ -274,3 +274,128 @@ fn algebraic_loops_are_rejected_and_strictly_proper_controllers_go_controls_firs
     let error = ridegen::codegen::generate(&case.derivation, &controllers, &options).unwrap_err();
     assert!(error.to_string().contains("--sample-time"), "{error}");
 }
+
+/// Whether `text[at..]` starts an identifier (not the tail of a longer one).
+fn starts_identifier(text: &str, at: usize) -> bool {
+    text[..at]
+        .chars()
+        .next_back()
+        .is_none_or(|c| !(c.is_alphanumeric() || c == '_'))
+}
+
+/// How often `text` calls `function(` (as a whole identifier).
+fn calls(text: &str, function: &str) -> usize {
+    let call = format!("{function}(");
+    text.match_indices(&call)
+        .filter(|(at, _)| starts_identifier(text, *at))
+        .count()
+}
+
+/// The functions a C or Rust source defines, each with its body (from its `{` to the matching
+/// `}`).
+fn function_bodies(source: &str) -> Vec<(String, String)> {
+    let mut functions = Vec::new();
+    for (line_start, line) in source.lines().scan(0, |offset, line| {
+        let start = *offset;
+        *offset += line.len() + 1;
+        Some((start, line))
+    }) {
+        let Some(rest) = [
+            "void ",
+            "static void ",
+            "int ",
+            "static int ",
+            "pub fn ",
+            "fn ",
+        ]
+        .iter()
+        .find_map(|keyword| line.strip_prefix(keyword)) else {
+            continue;
+        };
+        let Some(name) = rest.split('(').next().filter(|n| !n.contains(' ')) else {
+            continue;
+        };
+        let open = line_start + source[line_start..].find('{').unwrap();
+        let mut depth = 0;
+        let close = source[open..]
+            .char_indices()
+            .find_map(|(i, c)| {
+                depth += match c {
+                    '{' => 1,
+                    '}' => -1,
+                    _ => 0,
+                };
+                (depth == 0).then_some(open + i)
+            })
+            .unwrap();
+        functions.push((name.to_string(), source[open..=close].to_string()));
+    }
+    functions
+}
+
+/// How many times calling `function` of `source` runs `solve`: its own calls, and those of the
+/// generated functions it calls (`solve` itself is not entered).
+fn solves(source: &str, function: &str, solve: &str) -> usize {
+    let functions = function_bodies(source);
+    fn count(functions: &[(String, String)], function: &str, solve: &str) -> usize {
+        let (_, body) = functions
+            .iter()
+            .find(|(name, _)| name == function)
+            .unwrap_or_else(|| panic!("no function `{function}`"));
+        functions
+            .iter()
+            .filter(|(name, _)| name != function && name != solve)
+            .map(|(name, _)| match calls(body, name) {
+                0 => 0,
+                n => n * count(functions, name, solve),
+            })
+            .sum::<usize>()
+            + calls(body, solve)
+    }
+    count(&functions, function, solve)
+}
+
+/// model_init (and the C `_matrices` the FMU refreshes with) solves the operating point of a
+/// nonlinear spec once for all its matrices, as state_space and output_matrices each do for
+/// theirs; MATLAB's model_init solves it once and passes it on.
+#[test]
+fn model_init_solves_the_equilibrium_once() {
+    let case = harness::case(
+        "cart_hanging",
+        harness::CART_HANGING_MASS,
+        ("k", 500.0),
+        1e-2,
+    );
+    let file = |path: &str| {
+        let file = case.files.iter().find(|f| f.path.to_str() == Some(path));
+        file.unwrap_or_else(|| panic!("no {path}")).contents.clone()
+    };
+    let c = file("c/cart_hanging.c");
+    for function in [
+        "cart_hanging_state_space",
+        "cart_hanging_output_matrices",
+        "cart_hanging_matrices",
+        "cart_hanging_model_init",
+    ] {
+        assert_eq!(
+            solves(&c, function, "cart_hanging_equilibrium"),
+            1,
+            "{function}"
+        );
+    }
+    let rust = file("rust/cart_hanging.rs");
+    for function in ["state_space", "output_matrices", "model_init"] {
+        assert_eq!(solves(&rust, function, "equilibrium"), 1, "Rust {function}");
+    }
+    let matlab = file("matlab/cart_hanging_model_init.m");
+    assert_eq!(calls(&matlab, "cart_hanging_equilibrium"), 1, "{matlab}");
+    assert!(
+        matlab.contains("cart_hanging_state_space(p, z)"),
+        "{matlab}"
+    );
+    assert!(
+        matlab.contains("cart_hanging_output_matrices(p, z)"),
+        "{matlab}"
+    );
+    let _ = std::fs::remove_dir_all(&case.dir);
+}

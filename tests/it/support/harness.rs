@@ -578,8 +578,12 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
     out.insert("of_u".into(), us);
     if case.nonlinear() {
         out.insert("nl_xdot".into(), nonlinear_xdot(case, &inputs));
-        // At random states, inputs and parameters: the library derives the spec with the
-        // sample's parameter values.
+    }
+    // At random states, inputs and parameters: the library derives the spec with the sample's
+    // parameter values. Not for an operating point that is checked, not solved: the library
+    // has none at other parameters (the generated matrices are NaN there), and the harnesses'
+    // lines for the samples go unread.
+    if case.nonlinear() && !case.checks_equilibrium() {
         let mut random = Vec::new();
         let mut linear = Vec::new();
         for sample in case.nonlinear_samples() {
@@ -784,8 +788,31 @@ pub fn compare(
     }
 }
 
+/// [`CART_HANGING_MASS`] (as model `cart_fixed`) with the mass fixed at its static equilibrium
+/// y₀: k (y₀ + a y₀²)(1 + 2a y₀) = m g (the spec's values), found by bisection to the last bit.
+fn cart_held_at_rest() -> String {
+    let (m, g, k, a) = (2.0, 9.81, 400.0, 5.0);
+    let unbalanced = |y: f64| k * (y + a * y * y) * (1.0 + 2.0 * a * y) - m * g;
+    let (mut low, mut high) = (0.0f64, 1.0f64);
+    while high - low > f64::EPSILON * high {
+        let middle = 0.5 * (low + high);
+        if unbalanced(middle) > 0.0 {
+            high = middle;
+        } else {
+            low = middle;
+        }
+    }
+    let text = CART_HANGING_MASS.replace("name = \"cart_hanging\"", "name = \"cart_fixed\"");
+    assert!(text.contains("fixed = { x = 0.0 }"));
+    text.replace(
+        "fixed = { x = 0.0 }",
+        &format!("fixed = {{ x = 0.0, y = {low:?} }}"),
+    )
+}
+
 /// The cases: the three spec files, the double pendulum, a cart whose position is fixed
-/// without a trim input and two nonlinear variants whose equilibrium moves with the
+/// without a trim input (and the same cart with its mass fixed too, whose operating point is
+/// checked, not solved) and two nonlinear variants whose equilibrium moves with the
 /// parameters.
 pub fn cases() -> Vec<Case> {
     vec![
@@ -874,6 +901,10 @@ pub fn cases() -> Vec<Case> {
         // the others (the cart's equation vanishes), as the library's Newton method does.
         // Without the spring, Newton's method meets a singular Jacobian at its first step.
         case("cart_hanging", CART_HANGING_MASS, ("k", 500.0), 1e-2).singular_at("k", 0.0),
+        // The same cart with the mass held where it hangs at rest (`fixed`, no trim input): an
+        // equation that no unknown solves, so the generated code checks the operating point
+        // instead of solving for it; a damper change keeps it.
+        case("cart_fixed", &cart_held_at_rest(), ("c", 9.0), 1e-2),
         // Exact pitch kinematics (sin θ): nonlinear, and its equilibrium pitch depends on the
         // parameters. A lever-arm change moves it: the generated code solves the statics again
         // and its A must be the library's about the new equilibrium.
