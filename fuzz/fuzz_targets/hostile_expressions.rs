@@ -115,8 +115,7 @@ fuzz_target!(|data: &[u8]| {
     }
     let located = |message: String| {
         assert!(
-            message.starts_with("error: fuzz.toml:")
-                || message.starts_with("error: reference.toml:"),
+            message.starts_with("fuzz.toml:") || message.starts_with("reference.toml:"),
             "an error without a location: {message}"
         )
     };

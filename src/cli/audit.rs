@@ -30,7 +30,7 @@ pub fn run(args: AuditArgs) -> Result<(), CliError> {
     let loaded = spec::load(&spec)?;
     let reference_path = against.or_else(|| loaded.reference_path()).ok_or_else(|| {
         CliError::Input(format!(
-            "error: {}: no published equations to audit against; expected `--against FILE` \
+            "{}: no published equations to audit against; expected `--against FILE` \
              or `reference = \"...\"` in [model]",
             spec.display()
         ))

@@ -200,7 +200,7 @@ impl<'a> Outputs<'a> {
             }
             self.earlier.clear();
         }
-        let message = error.map(|e| e.to_string());
+        let message = error.map(CliError::report);
         let status = if error.is_none() {
             "complete"
         } else {
@@ -374,7 +374,7 @@ fn run_stages_beside(
             }
             Err(e) if e.is_input_error() && formulation == Formulation::Realizable => {
                 let e = located_synthesis_error(&args.spec, derivation, &e);
-                return Err(CliError::Input(format!("error: {e}")));
+                return Err(CliError::Input(e));
             }
             Err(e) => print_err(&format!("      {label}: no design: {e}")),
         }

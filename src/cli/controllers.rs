@@ -52,19 +52,19 @@ pub fn controllers_for(
             let bytes =
                 crate::spec::read_input_file(path, crate::spec::MAX_FILE_BYTES).map_err(|e| {
                     CliError::Input(format!(
-                        "error: {}: cannot read the controllers file: {e}",
+                        "{}: cannot read the controllers file: {e}",
                         path.display()
                     ))
                 })?;
             let text = String::from_utf8(bytes).map_err(|e| {
                 CliError::Input(format!(
-                    "error: {}: the controllers file is not UTF-8 ({e}); expected JSON text",
+                    "{}: the controllers file is not UTF-8 ({e}); expected JSON text",
                     path.display()
                 ))
             })?;
             let value: Value = serde_json::from_str(&text).map_err(|e| {
                 CliError::Input(format!(
-                    "error: {}:{}:{}: not valid JSON: {e}",
+                    "{}:{}:{}: not valid JSON: {e}",
                     path.display(),
                     e.line(),
                     e.column()
@@ -79,7 +79,7 @@ pub fn controllers_for(
 }
 
 fn input(path: &Path, message: String) -> CliError {
-    CliError::Input(format!("error: {}: {message}", path.display()))
+    CliError::Input(format!("{}: {message}", path.display()))
 }
 
 /// Parses the whole file.

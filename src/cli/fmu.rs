@@ -89,7 +89,7 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
     }
     if !(args.step.is_finite() && args.step > 0.0) {
         return Err(CliError::Input(format!(
-            "error: --step must be a positive number of seconds; got {}",
+            "--step must be a positive number of seconds; got {}",
             args.step
         )));
     }
@@ -134,10 +134,7 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
             // The plan's messages about this controller name it already.
             failures.push(match e {
                 CodegenError::Controller(why) => why,
-                other => format!(
-                    "robust state feedback: {}",
-                    other.to_string().trim_start_matches("error: ")
-                ),
+                other => format!("robust state feedback: {other}"),
             });
             fmus
         }
@@ -150,9 +147,7 @@ fn fmu_error(e: FmuError) -> CliError {
     match e {
         FmuError::Codegen(e) => codegen_error(e),
         FmuError::Setting(_) => CliError::Input(e.to_string()),
-        FmuError::Package(_) => {
-            CliError::Internal(e.to_string().trim_start_matches("error: ").to_string())
-        }
+        FmuError::Package(_) => CliError::Internal(e.to_string()),
     }
 }
 

@@ -97,12 +97,8 @@ pub fn generation_designs(
     if derivation.synthesis.control_weights.is_empty() || source == ControllerSource::None {
         return Ok(None);
     }
-    let bytes = spec::read_input_file(spec, spec::MAX_FILE_BYTES).map_err(|e| {
-        CliError::Input(format!(
-            "error: {}: cannot read the spec: {e}",
-            spec.display()
-        ))
-    })?;
+    let bytes = spec::read_input_file(spec, spec::MAX_FILE_BYTES)
+        .map_err(|e| CliError::Input(format!("{}: cannot read the spec: {e}", spec.display())))?;
     let digest = codegen::designs::digest(&bytes);
     // A record is of one operating point: designs at another one are not its.
     let operating_point = derivation.declared_point_name().map(str::to_string);
@@ -112,7 +108,7 @@ pub fn generation_designs(
         && let Ok(text) = String::from_utf8(bytes)
     {
         let designs = codegen::designs::Designs::parse(&text, &record)
-            .map_err(|e| CliError::Input(format!("error: {e}")))?;
+            .map_err(|e| CliError::Input(e.to_string()))?;
         if designs.spec_digest == digest && designs.operating_point == operating_point {
             return Ok(Some(designs));
         }
@@ -154,7 +150,7 @@ fn designs_controllers(
     let Some(d) = designs else {
         return Ok(GenerationControllers::default());
     };
-    let malformed = |e: codegen::designs::DesignsError| CliError::Input(format!("error: {e}"));
+    let malformed = |e: codegen::designs::DesignsError| CliError::Input(e.to_string());
     let (state_feedback, output_feedback) = d.controllers(&record).map_err(malformed)?;
     Ok(GenerationControllers {
         state_feedback,
@@ -198,7 +194,7 @@ pub(crate) fn check_sample_time(t: f64) -> Result<(), CliError> {
         Ok(())
     } else {
         Err(CliError::Input(format!(
-            "error: --sample-time must be a positive number of seconds; got {t}"
+            "--sample-time must be a positive number of seconds; got {t}"
         )))
     }
 }
@@ -296,7 +292,7 @@ fn generate(
         }
         let list: Vec<String> = problems.iter().map(|p| format!("  {p}")).collect();
         return Err(CliError::Stale(format!(
-            "error: {} is not up to date with {}:\n{}\nrun `{command}` to regenerate",
+            "{} is not up to date with {}:\n{}\nrun `{command}` to regenerate",
             out.display(),
             spec.display(),
             list.join("\n"),
@@ -336,7 +332,7 @@ pub(crate) fn codegen_error(e: codegen::CodegenError) -> CliError {
         | codegen::CodegenError::NotGenerated(_)
         | codegen::CodegenError::Edited(_) => CliError::Input(e.to_string()),
         codegen::CodegenError::Template { .. } | codegen::CodegenError::Io { .. } => {
-            CliError::Internal(e.to_string().trim_start_matches("error: ").to_string())
+            CliError::Internal(e.to_string())
         }
     }
 }

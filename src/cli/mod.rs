@@ -71,18 +71,24 @@ pub enum Command {
     Schema(schema::SchemaArgs),
 }
 
-/// Errors of a command, split by who can act on them.
+/// Errors of a command, split by who can act on them. Each holds its message as the
+/// library's errors give theirs (no `error: ` prefix): [`CliError::report`] adds that, for
+/// the user.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     /// The user's input is wrong (exit code 2).
     #[error("{0}")]
     Input(String),
     /// Something failed that the input does not explain (exit code 1).
-    #[error("error: {0}")]
+    #[error("{0}")]
     Internal(String),
     /// `generate --check` found files that are not up to date (exit code 1).
     #[error("{0}")]
     Stale(String),
+    /// Several failures of one command (designs that failed each for its own reason), one
+    /// message a line.
+    #[error("{}", .0.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n"))]
+    Several(Vec<CliError>),
 }
 
 impl From<SpecError> for CliError {
@@ -115,12 +121,41 @@ pub fn without_transparent_huge_pages() {
 }
 
 impl CliError {
-    /// The process exit code.
+    /// The process exit code: 2 when the input explains the failure (every one of several),
+    /// else 1.
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Input(_) => 2,
             CliError::Internal(_) | CliError::Stale(_) => 1,
+            CliError::Several(errors) if errors.iter().all(|e| e.exit_code() == 2) => 2,
+            CliError::Several(_) => 1,
         }
+    }
+
+    /// The text the user reads: each message after `error: ` (several, one a line).
+    pub fn report(&self) -> String {
+        match self {
+            CliError::Several(errors) => errors
+                .iter()
+                .map(CliError::report)
+                .collect::<Vec<_>>()
+                .join("\n"),
+            other => error_line(&other.to_string()),
+        }
+    }
+
+    /// Both failures of one command as one (their messages in order); exit code 2 only if
+    /// the input explains both.
+    pub fn and(self, second: CliError) -> CliError {
+        let mut errors = match self {
+            CliError::Several(errors) => errors,
+            first => vec![first],
+        };
+        match second {
+            CliError::Several(more) => errors.extend(more),
+            second => errors.push(second),
+        }
+        CliError::Several(errors)
     }
 }
 
@@ -140,8 +175,8 @@ pub fn main() -> i32 {
         }
     };
     std::panic::set_hook(Box::new(|info| {
-        print_err(&format!(
-            "error: internal error (a bug in ridegen; please report it): {info}"
+        print_error(&format!(
+            "internal error (a bug in ridegen; please report it): {info}"
         ));
     }));
     // A large stack for the recursive symbolic work, as defence in depth behind the spec
@@ -152,13 +187,13 @@ pub fn main() -> i32 {
     match worker.map(|handle| handle.join()) {
         Ok(Ok(Ok(()))) => 0,
         Ok(Ok(Err(e))) => {
-            print_err(&e.to_string());
+            print_err(&e.report());
             e.exit_code()
         }
         Ok(Err(_)) => 1,
         Err(e) => {
-            print_err(&format!(
-                "error: internal error: cannot start the worker thread: {e}"
+            print_error(&format!(
+                "internal error: cannot start the worker thread: {e}"
             ));
             1
         }
@@ -183,6 +218,17 @@ pub(crate) fn print_out(text: &str) -> Result<(), CliError> {
 /// Writes one line to stderr (progress, errors), escaped as by [`print_out`].
 pub(crate) fn print_err(line: &str) {
     eprintln!("{}", escape::terminal_text(line));
+}
+
+/// Writes an error that ends the process without a [`CliError`] (a panic, a failed start)
+/// to stderr, as [`CliError::report`] words the others.
+pub fn print_error(message: &str) {
+    print_err(&error_line(message));
+}
+
+/// An error as the user reads it: the one place that puts `error: ` before a message.
+fn error_line(message: &str) -> String {
+    format!("error: {message}")
 }
 
 /// The paths of a command's arguments: the files it reads, the files it writes and the
@@ -252,5 +298,78 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Build(args) => build::run(&args),
         Command::Schema(args) => schema::run(&args),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::{Location, SpecError};
+
+    /// A library error's message reaches the user once prefixed, whichever way it became a
+    /// command's error.
+    #[test]
+    fn the_report_puts_error_before_each_message_once() {
+        let location = Location {
+            file: "car.toml".into(),
+            line: 3,
+            column: 7,
+        };
+        let spec = CliError::from(SpecError::at(location, "bad; expected good"));
+        assert_eq!(spec.to_string(), "car.toml:3:7: bad; expected good");
+        assert_eq!(spec.report(), "error: car.toml:3:7: bad; expected good");
+        assert_eq!(spec.exit_code(), 2);
+        let internal = CliError::Internal("cannot write `x`: disk full".into());
+        assert_eq!(internal.report(), "error: cannot write `x`: disk full");
+        assert_eq!(internal.exit_code(), 1);
+        // A stale listing: one error, its continuation lines unprefixed.
+        let stale =
+            CliError::Stale("out is not up to date with s.toml:\n  missing: a\nrun `x`".into());
+        assert_eq!(
+            stale.report(),
+            "error: out is not up to date with s.toml:\n  missing: a\nrun `x`"
+        );
+        assert_eq!(stale.exit_code(), 1);
+    }
+
+    /// An error that quotes a located one (a robust design's re-derivation at a corner of its
+    /// box) carries no prefix of its own inside: the user reads `error: ` once, at the start.
+    #[test]
+    fn a_quoted_error_has_no_prefix_inside() {
+        let location = Location {
+            file: "car.toml".into(),
+            line: 3,
+            column: 7,
+        };
+        let quoted = crate::synthesis::RobustError::Model {
+            at: "m_s = 0".into(),
+            source: crate::mechanics::ModelError::from(SpecError::at(location, "bad")),
+        };
+        let error = CliError::Input(format!("car.toml: robust state feedback: {quoted}"));
+        assert_eq!(
+            error.report(),
+            "error: car.toml: robust state feedback: re-deriving the model with m_s = 0: \
+             car.toml:3:7: bad"
+        );
+    }
+
+    /// Several failures of one command: each on its own line after `error: `, exit code 2
+    /// only when the input explains every one; nested ones flatten.
+    #[test]
+    fn several_failures_are_reported_one_a_line() {
+        let input = |m: &str| CliError::Input(m.to_string());
+        let both = input("s.toml:1:1: a").and(input("s.toml:2:1: b"));
+        assert_eq!(both.report(), "error: s.toml:1:1: a\nerror: s.toml:2:1: b");
+        assert_eq!(both.to_string(), "s.toml:1:1: a\ns.toml:2:1: b");
+        assert_eq!(both.exit_code(), 2);
+        let mixed = both.and(CliError::Internal("solver failed".into()));
+        assert_eq!(
+            mixed.report(),
+            "error: s.toml:1:1: a\nerror: s.toml:2:1: b\nerror: solver failed"
+        );
+        assert_eq!(mixed.exit_code(), 1);
+        let nested = input("x").and(input("y").and(input("z")));
+        assert!(matches!(&nested, CliError::Several(errors) if errors.len() == 3));
+        assert_eq!(nested.report(), "error: x\nerror: y\nerror: z");
     }
 }

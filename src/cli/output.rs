@@ -60,7 +60,7 @@ pub fn refuse_input(path: &Path) -> Result<(), CliError> {
     let inputs = INPUTS.lock().unwrap_or_else(|e| e.into_inner());
     match inputs.iter().find(|(_, input)| *input == id) {
         Some((input, _)) => Err(CliError::Input(format!(
-            "error: {}: refusing to write over `{}`, an input of this command; expected \
+            "{}: refusing to write over `{}`, an input of this command; expected \
              another output path",
             path.display(),
             input.display()
@@ -71,7 +71,7 @@ pub fn refuse_input(path: &Path) -> Result<(), CliError> {
 
 fn not_a_directory(path: &Path) -> CliError {
     CliError::Input(format!(
-        "error: {}: not a directory; expected a directory for the output (it is created if \
+        "{}: not a directory; expected a directory for the output (it is created if \
          missing)",
         path.display()
     ))
@@ -96,13 +96,13 @@ pub fn check_dir(dir: &Path) -> Result<(), CliError> {
 pub fn check_file_path(path: &Path) -> Result<(), CliError> {
     if path.file_name().is_none() {
         return Err(CliError::Input(format!(
-            "error: `{}` is not a file path",
+            "`{}` is not a file path",
             path.display()
         )));
     }
     if path.is_dir() {
         return Err(CliError::Input(format!(
-            "error: {}: is a directory; expected a file path",
+            "{}: is a directory; expected a file path",
             path.display()
         )));
     }

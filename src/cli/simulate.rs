@@ -59,7 +59,7 @@ pub struct SimulateArgs {
 
 impl From<SimError> for CliError {
     fn from(e: SimError) -> Self {
-        CliError::Input(format!("error: {e}"))
+        CliError::Input(e.to_string())
     }
 }
 
@@ -74,7 +74,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let loaded = spec::load(&args.spec)?;
     let derivation = Derivation::at_operating_point(&loaded, args.operating_point.as_deref())?;
     let mut settings = ScenarioSettings::from_spec(&loaded, &derivation.model)?;
-    let bad = |message: String| CliError::Input(format!("error: {message}"));
+    let bad = CliError::Input;
     if let Some(s) = &args.scenario {
         settings.kind = ScenarioKind::parse(s).map_err(|e| bad(format!("--scenario: {e}")))?;
     }

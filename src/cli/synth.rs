@@ -1020,7 +1020,7 @@ pub fn run(args: SynthArgs) -> Result<(), CliError> {
     let model = derivation.model.name.clone();
     if let Some(arg) = sweep_limit {
         let (selector, values) = parse_limit_sweep(&arg)
-            .map_err(|e| CliError::Input(format!("error: --sweep-limit {arg}: {e}")))?;
+            .map_err(|e| CliError::Input(format!("--sweep-limit {arg}: {e}")))?;
         let points = limit_sweep_with_progress(&loaded, &derivation, &selector, &values)
             .map_err(|e| robust_failure(&spec, &derivation, &e))?;
         print_out(&limit_sweep_text(&model, &selector, &points))?;
@@ -1078,10 +1078,11 @@ pub fn run(args: SynthArgs) -> Result<(), CliError> {
         failures => Some(synthesis_failure(&spec, &derivation, failures)),
     };
     if let Some(Err(e)) = &robust {
-        failure = Some(merge_failures(
-            failure,
-            robust_failure(&spec, &derivation, e),
-        ));
+        let robust_failure = robust_failure(&spec, &derivation, e);
+        failure = Some(match failure {
+            Some(first) => first.and(robust_failure),
+            None => robust_failure,
+        });
     }
     failure.map_or(Ok(()), Err)
 }
@@ -1103,15 +1104,21 @@ pub(crate) fn located_synthesis_error(
 /// The error that ends a command whose designs failed: each failure on its own line, located
 /// where a setting explains it; exit code 2 when the input explains every one, else 1.
 fn synthesis_failure(spec: &Path, derivation: &Derivation, failures: &[&SynthError]) -> CliError {
-    let lines: Vec<String> = failures
+    let mut errors: Vec<CliError> = failures
         .iter()
-        .map(|e| located_synthesis_error(spec, derivation, e))
+        .map(|e| {
+            let located = located_synthesis_error(spec, derivation, e);
+            if e.is_input_error() {
+                CliError::Input(located)
+            } else {
+                CliError::Internal(located)
+            }
+        })
         .collect();
-    if failures.iter().all(|e| e.is_input_error()) {
-        let lines: Vec<String> = lines.iter().map(|l| format!("error: {l}")).collect();
-        CliError::Input(lines.join("\n"))
+    if errors.len() == 1 {
+        errors.remove(0)
     } else {
-        CliError::Internal(lines.join("\nerror: "))
+        CliError::Several(errors)
     }
 }
 
@@ -1126,25 +1133,13 @@ pub(crate) fn robust_failure(
         .blames()
         .and_then(|s| derivation.synthesis.locations.of(&s))
     {
-        Some(location) => format!("error: {location}: robust state feedback: {e}"),
-        None => format!("error: {}: robust state feedback: {e}", spec.display()),
+        Some(location) => format!("{location}: robust state feedback: {e}"),
+        None => format!("{}: robust state feedback: {e}", spec.display()),
     };
     if e.is_input_error() {
         CliError::Input(located)
     } else {
-        CliError::Internal(located.trim_start_matches("error: ").to_string())
-    }
-}
-
-/// Two failures of one command as one: both messages, exit 2 only if both are input errors.
-fn merge_failures(first: Option<CliError>, second: CliError) -> CliError {
-    match (first, second) {
-        (None, second) => second,
-        (Some(CliError::Input(a)), CliError::Input(b)) => CliError::Input(format!("{a}\n{b}")),
-        (Some(a), b) => {
-            let text = |e: CliError| e.to_string().trim_start_matches("error: ").to_string();
-            CliError::Internal(format!("{}\nerror: {}", text(a), text(b)))
-        }
+        CliError::Internal(located)
     }
 }
 

@@ -47,7 +47,7 @@ pub enum FmuError {
     #[error(transparent)]
     Package(#[from] PackageError),
     /// A setting is out of range.
-    #[error("error: {0}")]
+    #[error("{0}")]
     Setting(String),
 }
 

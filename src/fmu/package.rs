@@ -11,7 +11,7 @@ use std::process::Command;
 pub enum PackageError {
     /// The compiler did not run.
     #[error(
-        "error: cannot run the C compiler `{compiler}`: {message}; expected a C99 compiler on \
+        "cannot run the C compiler `{compiler}`: {message}; expected a C99 compiler on \
          PATH (or its path in CC)"
     )]
     NoCompiler {
@@ -21,7 +21,7 @@ pub enum PackageError {
         message: String,
     },
     /// The compiler rejected the sources (a bug in ridegen's templates).
-    #[error("error: the C compiler `{compiler}` failed on the FMU's sources: {message}")]
+    #[error("the C compiler `{compiler}` failed on the FMU's sources: {message}")]
     Compile {
         /// The command.
         compiler: String,
@@ -29,7 +29,7 @@ pub enum PackageError {
         message: String,
     },
     /// A temporary file or the archive could not be written.
-    #[error("error: cannot {action}: {message}")]
+    #[error("cannot {action}: {message}")]
     Io {
         /// What was attempted.
         action: &'static str,

@@ -11,7 +11,7 @@ pub enum ModelError {
     #[error(transparent)]
     Spec(#[from] SpecError),
     /// The mass matrix cannot be inverted; located at a coordinate without inertia.
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     SingularMass {
         /// The coordinate's declaration.
         location: Location,
@@ -20,7 +20,7 @@ pub enum ModelError {
     },
     /// The potential energy has no static equilibrium to linearize about; located at a
     /// coordinate whose forces do not balance.
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     NoEquilibrium {
         /// The coordinate's declaration.
         location: Location,
@@ -30,7 +30,7 @@ pub enum ModelError {
     /// The equations are outside what the linear state-space form covers (a derivative of too
     /// high an order, a term not finite or not differentiable at the operating point); located
     /// at the expression responsible.
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     Unsupported {
         /// The element's expression, the output, or the coordinate.
         location: Location,

@@ -1,9 +1,10 @@
 //! Errors of the spec loader, each located in the file.
 //!
-//! Every message reads `error: FILE:LINE:COLUMN: what is wrong; expected what`, so that the
-//! reader knows where to look and what to write there. Errors of the TOML crate (syntax, unknown
-//! key, missing key, wrong type) are rewritten into that form by [`from_toml`], which also names
-//! the table the error is in (`[[springs]] #2`, `[parameters] m_s`, ...).
+//! Every message reads `FILE:LINE:COLUMN: what is wrong; expected what` (the command line
+//! prints it after `error: `), so that the reader knows where to look and what to write
+//! there. Errors of the TOML crate (syntax, unknown key, missing key, wrong type) are
+//! rewritten into that form by [`from_toml`], which also names the table the error is in
+//! (`[[springs]] #2`, `[parameters] m_s`, ...).
 
 use std::ops::Range;
 use std::path::PathBuf;
@@ -19,7 +20,7 @@ use super::source::{Location, SourceText};
 #[derive(Debug, thiserror::Error)]
 pub enum SpecError {
     /// The file could not be read.
-    #[error("error: {}: cannot read the file: {source}; expected a readable file", path.display())]
+    #[error("{}: cannot read the file: {source}; expected a readable file", path.display())]
     Read {
         /// The path as given.
         path: PathBuf,
@@ -29,7 +30,7 @@ pub enum SpecError {
     },
     /// The file is not valid TOML, or does not have the shape of a spec: syntax error, unknown
     /// key, missing key, value of the wrong type.
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     Toml {
         /// Where.
         location: Location,
@@ -37,7 +38,7 @@ pub enum SpecError {
         message: String,
     },
     /// A declared name is not an identifier, or is reserved by a target language.
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     Name {
         /// Where the name is (the offending character, if one is).
         location: Location,
@@ -47,7 +48,7 @@ pub enum SpecError {
         message: String,
     },
     /// A name is declared twice.
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     Duplicate {
         /// The second occurrence.
         location: Location,
@@ -59,7 +60,7 @@ pub enum SpecError {
         message: String,
     },
     /// A value is not allowed (a parameter that is not finite, or not positive when declared so).
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     Value {
         /// Where the value is.
         location: Location,
@@ -67,7 +68,7 @@ pub enum SpecError {
         message: String,
     },
     /// A size limit is exceeded (too many coordinates, too long an expression, too large a file).
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     Limit {
         /// Where.
         location: Location,
@@ -76,7 +77,7 @@ pub enum SpecError {
     },
     /// The parts of the spec do not fit together (no coordinates, a generalized force on
     /// something that is not a coordinate, ...).
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     Structure {
         /// Where.
         location: Location,
@@ -85,7 +86,7 @@ pub enum SpecError {
     },
     /// Text with a character no spec may hold: a control character other than tab and line
     /// breaks, a bidirectional control, a line or paragraph separator (`spec::text`).
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     Text {
         /// Where the character is.
         location: Location,
@@ -94,7 +95,7 @@ pub enum SpecError {
     },
     /// A located error raised by another module (e.g. a parse error in an expression string);
     /// made with [`SpecError::at`].
-    #[error("error: {location}: {message}")]
+    #[error("{location}: {message}")]
     At {
         /// Where.
         location: Location,
@@ -112,7 +113,7 @@ impl SpecError {
     /// let source = SourceText::new("car.toml", "x = \"a + \"\n");
     /// let offset = source.offset_in_string(4..10, 4);
     /// let error = SpecError::at(source.location(offset), "unexpected end of expression; expected an operand");
-    /// assert_eq!(error.to_string(), "error: car.toml:1:10: unexpected end of expression; expected an operand");
+    /// assert_eq!(error.to_string(), "car.toml:1:10: unexpected end of expression; expected an operand");
     /// ```
     pub fn at(location: Location, message: impl Into<String>) -> Self {
         SpecError::At {
@@ -136,7 +137,7 @@ impl SpecError {
         }
     }
 
-    /// The message without the `error: FILE:LINE:COLUMN: ` prefix.
+    /// The message without its `FILE:LINE:COLUMN: ` location.
     pub fn message(&self) -> String {
         match self {
             SpecError::Read { source, .. } => {
@@ -594,7 +595,7 @@ mod tests {
             column: 7,
         };
         let error = SpecError::at(location.clone(), "bad; expected good");
-        assert_eq!(error.to_string(), "error: a.toml:3:7: bad; expected good");
+        assert_eq!(error.to_string(), "a.toml:3:7: bad; expected good");
         assert_eq!(error.location(), Some(&location));
         assert_eq!(error.message(), "bad; expected good");
     }

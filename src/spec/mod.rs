@@ -4,7 +4,7 @@
 //! inertias, springs, gravity, dampers, actuators) in generalized coordinates; its layout is
 //! documented in [`schema`], and the files in `specs/` are commented examples. Loading is three
 //! steps, each of which stops at the first problem with a located error
-//! (`error: FILE:LINE:COLUMN: what is wrong; expected what`):
+//! (`FILE:LINE:COLUMN: what is wrong; expected what`):
 //!
 //! 1. read the file (at most [`MAX_FILE_BYTES`], UTF-8);
 //! 2. parse the TOML, refuse control characters, bidirectional controls and line separators
@@ -52,7 +52,7 @@
 //!     .unwrap_err();
 //! assert_eq!(
 //!     error.to_string(),
-//!     "error: bad.toml:18:1: unknown key `stifness` in [[springs]] #1; \
+//!     "bad.toml:18:1: unknown key `stifness` in [[springs]] #1; \
 //!      expected one of: name, stiffness, extension, role (did you mean `stiffness`?)"
 //! );
 //! ```

@@ -204,7 +204,7 @@ fn simulation_section_errors_are_located() {
         assert_ne!(broken, text);
         let error = ridegen::spec::from_str(Path::new("car.toml"), &broken).unwrap_err();
         let message = error.to_string();
-        assert!(message.starts_with("error: car.toml:"), "{message}");
+        assert!(message.starts_with("car.toml:"), "{message}");
         assert!(message.contains(expected), "{message}");
     };
     check(

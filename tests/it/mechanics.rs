@@ -555,7 +555,7 @@ fn within_a_minute<T: Send + 'static>(
         .unwrap_or_else(|_| panic!("the derivation did not finish within a minute (or panicked)"))
 }
 
-/// Asserts a derivation failed with `error: test.toml:LINE:COLUMN:` at the line of `at` and a
+/// Asserts a derivation failed with `test.toml:LINE:COLUMN:` at the line of `at` and a
 /// message containing `says`.
 fn assert_located(text: &str, result: Result<(), String>, at: &str, says: &str) {
     let message = match result {
@@ -564,7 +564,7 @@ fn assert_located(text: &str, result: Result<(), String>, at: &str, says: &str) 
     };
     let line = line_of(text, at);
     assert!(
-        message.starts_with(&format!("error: test.toml:{line}:")),
+        message.starts_with(&format!("test.toml:{line}:")),
         "expected the error at line {line} (`{at}`): {message}"
     );
     assert!(message.contains(says), "expected `{says}` in: {message}");
@@ -611,7 +611,11 @@ fn expressions_that_grow_past_the_budgets_are_located_errors() {
         let message =
             within_a_minute(text.clone(), |d| d.err()).expect("a chain this long is refused");
         assert!(message.contains("too large"), "{message}");
-        let location = message.split(':').nth(2).unwrap().parse::<usize>().unwrap();
+        let location = message
+            .strip_prefix("test.toml:")
+            .and_then(|rest| rest.split(':').next())
+            .and_then(|line| line.parse::<usize>().ok())
+            .unwrap_or_else(|| panic!("not located in test.toml: {message}"));
         let line = text.lines().nth(location - 1).unwrap();
         assert!(
             line.starts_with('e') || line.contains("extension"),

@@ -426,11 +426,16 @@ fn a_build_folder_holds_exactly_the_last_complete_build() {
     assert_eq!(third.status.code(), Some(2), "{}", stderr(&third));
     let third_manifest = manifest(&out);
     assert_eq!(third_manifest["status"], "failed");
+    // The manifest records the error as the user read it.
+    let error = third_manifest["error"].as_str().unwrap();
     assert!(
-        third_manifest["error"]
-            .as_str()
-            .unwrap()
-            .contains("missing.toml")
+        error.starts_with("error: ") && error.contains("missing.toml"),
+        "{error}"
+    );
+    assert!(
+        stderr(&third).ends_with(&format!("\n{error}\n")),
+        "{}",
+        stderr(&third)
     );
     let stale = listed(&third_manifest, "stale");
     assert!(stale.contains(&"code/c/corner.h".to_string()), "{stale:?}");

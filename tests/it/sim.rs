@@ -535,7 +535,7 @@ fn declarations_are_checked_with_located_errors() {
             text.find(at).unwrap()
         };
         let location = format!(
-            "error: car.toml:{}: ",
+            "car.toml:{}: ",
             spec_fixtures::line_column_at(&text, needle_at)
         );
         assert!(error.starts_with(&location), "{location} vs {error}");
@@ -560,7 +560,7 @@ fn declarations_are_checked_with_located_errors() {
             .unwrap_err()
             .to_string();
         let location = format!(
-            "error: car.toml:{}: ",
+            "car.toml:{}: ",
             spec_fixtures::line_column(&text, &format!("\"{behind}\""))
         );
         assert!(error.starts_with(&location), "{location} vs {error}");
@@ -619,7 +619,7 @@ fn a_metric_s_unit_is_the_spec_s_to_override() {
         .unwrap_err()
         .to_string();
     let at = format!(
-        "error: car.toml:{}: ",
+        "car.toml:{}: ",
         spec_fixtures::line_column_at(&text, text.rfind("\" \"").unwrap() + 1)
     );
     assert!(error.starts_with(&at), "{at} vs {error}");

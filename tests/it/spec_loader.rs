@@ -70,7 +70,7 @@ fn assert_error(error: &SpecError, line: usize, column: usize, message: &str) {
     );
     assert_eq!(
         error.to_string(),
-        format!("error: t.toml:{line}:{column}: {message}")
+        format!("t.toml:{line}:{column}: {message}")
     );
 }
 
@@ -559,7 +559,7 @@ fn unknown_key() {
 
     let e = error_of(&base_with("[[springs]]", "[[spring]]"));
     let message = e.to_string();
-    assert!(message.starts_with("error: t.toml:18:3: unknown key `spring` in the top level"));
+    assert!(message.starts_with("t.toml:18:3: unknown key `spring` in the top level"));
     assert!(message.ends_with("(did you mean `springs`?)"), "{message}");
 }
 
@@ -969,7 +969,7 @@ fn files_that_cannot_be_read() {
     assert!(e.location().is_none());
     assert!(
         e.to_string()
-            .starts_with("error: /nonexistent/ridegen/spec.toml: cannot read the file: ")
+            .starts_with("/nonexistent/ridegen/spec.toml: cannot read the file: ")
     );
 
     let path = temp_file("latin1.toml", b"[model]\nname = \"caf\xe9\"\n");
@@ -1018,7 +1018,7 @@ fn expression_positions_for_both_string_kinds() {
     );
     assert_eq!(
         error.to_string(),
-        "error: t.toml:17:14: unexpected character `\\`; expected an operand"
+        "t.toml:17:14: unexpected character `\\`; expected an operand"
     );
 }
 
@@ -1053,7 +1053,7 @@ fn reference_files_are_checked() {
     let e = reference_error(&REFERENCE.replace("lhs =", "lsh ="));
     assert_eq!(
         e.to_string(),
-        "error: r.toml:10:1: unknown key `lsh` in [[equations]] #1; expected one of: label, \
+        "r.toml:10:1: unknown key `lsh` in [[equations]] #1; expected one of: label, \
          coordinate, lhs, rhs (did you mean `lhs`?)"
     );
     let twice = format!(
@@ -1062,14 +1062,14 @@ fn reference_files_are_checked() {
     let e = reference_error(&twice);
     assert_eq!(
         e.to_string(),
-        "error: r.toml:15:15: `z_s` is declared twice: as the coordinate of an equation here and \
+        "r.toml:15:15: `z_s` is declared twice: as the coordinate of an equation here and \
          as the coordinate of an equation at r.toml:9:15; expected each name once among \
          [[equations]] (one equation per coordinate)"
     );
     let e = reference_error("[source]\ntitle = \"x\"\n");
     assert_eq!(
         e.to_string(),
-        "error: r.toml:1:1: missing the equations; expected at least one [[equations]] table"
+        "r.toml:1:1: missing the equations; expected at least one [[equations]] table"
     );
 
     // Against a spec: the coordinate must be one of its coordinates.
@@ -1081,7 +1081,7 @@ fn reference_files_are_checked() {
     let e = spec.check_reference(&source, &reference).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "error: r.toml:9:14: `z_u` in [[equations]] #1 is not a coordinate of t.toml; expected \
+        "r.toml:9:14: `z_u` in [[equations]] #1 is not a coordinate of t.toml; expected \
          one of: z_s (did you mean `z_s`?)"
     );
     // An alias may not redefine a declared name.
@@ -1091,7 +1091,7 @@ fn reference_files_are_checked() {
     let e = spec.check_reference(&source, &reference).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "error: r.toml:5:1: alias `k_s` redefines a name declared in the spec at t.toml:6:1; \
+        "r.toml:5:1: alias `k_s` redefines a name declared in the spec at t.toml:6:1; \
          expected aliases only for names the spec does not declare"
     );
 }

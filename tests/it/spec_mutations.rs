@@ -163,8 +163,7 @@ proptest! {
                 prop_assert_eq!(d.state_space.a.shape(), (2 * n, 2 * n));
             }
             Ok(Err(message)) => {
-                prop_assert!(message.starts_with("error: "), "{message}");
-                prop_assert!(!message.trim().is_empty());
+                prop_assert!(message.starts_with("mutated.toml:"), "{message}");
             }
         }
     }
@@ -185,7 +184,7 @@ fn mutations_of_an_empty_text_are_defined() {
     ] {
         let text = apply("", &m);
         let message = derive(&text).err().unwrap_or_default();
-        assert!(message.starts_with("error: "), "{m:?}: {message}");
+        assert!(message.starts_with("mutated.toml:"), "{m:?}: {message}");
     }
 }
 
@@ -346,8 +345,7 @@ fn derive_and_audit_within(spec: String, reference: String, seconds: u64) -> Res
     match outcome? {
         Ok(()) => Ok(()),
         Err(message)
-            if message.starts_with("error: mutated.toml:")
-                || message.starts_with("error: reference.toml:") =>
+            if message.starts_with("mutated.toml:") || message.starts_with("reference.toml:") =>
         {
             Ok(())
         }
@@ -401,7 +399,7 @@ fn deeply_nested_aliases_are_a_located_error() {
         .map(|e| e.to_string())
         .unwrap_or_default();
     assert!(
-        message.contains("nested") && message.starts_with("error: reference.toml:"),
+        message.contains("nested") && message.starts_with("reference.toml:"),
         "{message}"
     );
 }

@@ -573,7 +573,7 @@ fn synthesis_settings_are_checked_where_they_are_written() {
         "{e}"
     );
     assert!(e.contains("did you mean `tyre_defl`?"), "{e}");
-    assert!(e.starts_with("error: t.toml:"), "{e}");
+    assert!(e.starts_with("t.toml:"), "{e}");
     let e = bad("f = 1e-3", "f = 0.0");
     assert!(
         e.contains("`f` in [synthesis.control_weights] is 0; expected a number in [1e-12, 1e12]"),

@@ -353,10 +353,10 @@ fn robust_keys_errors_are_located() {
         // The error is at the line of the change (the key naming a limit for the limits).
         let located = e
             .lines()
-            .any(|l| l.starts_with(&format!("error: quarter.toml:{line}:")))
+            .any(|l| l.starts_with(&format!("quarter.toml:{line}:")))
             || e.lines().any(|l| {
                 l.starts_with(&format!(
-                    "error: quarter.toml:{}:",
+                    "quarter.toml:{}:",
                     line_of(&changed, to.lines().next().unwrap())
                 ))
             });

@@ -348,7 +348,7 @@ fn shared_inputs_errors_are_located() {
             e.contains(message)
                 && e.contains("expected")
                 && e.lines()
-                    .any(|l| l.starts_with(&format!("error: car.toml:{line}:"))),
+                    .any(|l| l.starts_with(&format!("car.toml:{line}:"))),
             "`{extra}` (line {line}): {e}"
         );
     }
