@@ -1,7 +1,6 @@
-//! Where the controlled loops of `ridegen simulate` come from: [`controllers_for`].
+//! The controllers of `ridegen simulate --controllers FILE`: [`read_controllers`].
 //!
-//! Today the controllers are read from a JSON file (`--controllers FILE`) in the layout the
-//! synthesis writes:
+//! The file is JSON in the layout the synthesis writes:
 //!
 //! ```json
 //! { "state_feedback":  { "K": [[...], ...], "gamma": 0.5 },
@@ -11,24 +10,14 @@
 //! either key optional, matrices as arrays of rows, in the model's units and orders (states
 //! x = [q; q̇], controls, measured outputs as in the spec). Several formulations may be given
 //! as `{ "formulations": { "paper": { ... }, "realizable": { ... } } }`; each loop is then
-//! named `state feedback (paper)` and so on. When the synthesis is wired in, a
-//! [`ControllerSource`] variant for it is all `controllers_for` needs.
+//! named `state feedback (paper)` and so on.
 
 use super::CliError;
 use crate::control::Controller;
 use crate::mechanics::Derivation;
 use nalgebra::DMatrix;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-
-/// Where controllers come from.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum ControllerSource {
-    /// No controller: the passive car only.
-    None,
-    /// A JSON file in the synthesis layout.
-    File(PathBuf),
-}
+use std::path::Path;
 
 /// A controller read from a file, with the γ the file states (if any).
 #[derive(Clone, Debug, PartialEq)]
@@ -41,41 +30,35 @@ pub struct NamedController {
     pub gamma: Option<f64>,
 }
 
-/// The controllers to simulate for a derivation, checked against its dimensions.
-pub fn controllers_for(
+/// The controllers of the file at `path`, checked against the derivation's dimensions.
+pub fn read_controllers(
     derivation: &Derivation,
-    source: &ControllerSource,
+    path: &Path,
 ) -> Result<Vec<NamedController>, CliError> {
-    match source {
-        ControllerSource::None => Ok(Vec::new()),
-        ControllerSource::File(path) => {
-            let bytes =
-                crate::spec::read_input_file(path, crate::spec::MAX_FILE_BYTES).map_err(|e| {
-                    CliError::Input(format!(
-                        "{}: cannot read the controllers file: {e}",
-                        path.display()
-                    ))
-                })?;
-            let text = String::from_utf8(bytes).map_err(|e| {
-                CliError::Input(format!(
-                    "{}: the controllers file is not UTF-8 ({e}); expected JSON text",
-                    path.display()
-                ))
-            })?;
-            let value: Value = serde_json::from_str(&text).map_err(|e| {
-                CliError::Input(format!(
-                    "{}:{}:{}: not valid JSON: {e}",
-                    path.display(),
-                    e.line(),
-                    e.column()
-                ))
-            })?;
-            parse(&value, path)?
-                .into_iter()
-                .map(|c| fit(derivation, c, path))
-                .collect()
-        }
-    }
+    let bytes = crate::spec::read_input_file(path, crate::spec::MAX_FILE_BYTES).map_err(|e| {
+        CliError::Input(format!(
+            "{}: cannot read the controllers file: {e}",
+            path.display()
+        ))
+    })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        CliError::Input(format!(
+            "{}: the controllers file is not UTF-8 ({e}); expected JSON text",
+            path.display()
+        ))
+    })?;
+    let value: Value = serde_json::from_str(&text).map_err(|e| {
+        CliError::Input(format!(
+            "{}:{}:{}: not valid JSON: {e}",
+            path.display(),
+            e.line(),
+            e.column()
+        ))
+    })?;
+    parse(&value, path)?
+        .into_iter()
+        .map(|c| fit(derivation, c, path))
+        .collect()
 }
 
 fn input(path: &Path, message: String) -> CliError {

@@ -5,7 +5,7 @@
 //! `report.html`; with `--json FILE` the scenario, the metrics table and the per-loop metrics.
 //! Scenario settings: defaults, then the spec's `[simulation]`, then the options here.
 
-use super::controllers::{ControllerSource, controllers_for};
+use super::controllers::read_controllers;
 use super::{CliError, output};
 use crate::mechanics::Derivation;
 use crate::report::{self, DesignSummary, Report};
@@ -90,11 +90,10 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     if let Some(seed) = args.seed {
         settings.seed = seed;
     }
-    let source = match &args.controllers {
-        Some(path) => ControllerSource::File(path.clone()),
-        None => ControllerSource::None,
+    let controllers = match &args.controllers {
+        Some(path) => read_controllers(&derivation, path)?,
+        None => Vec::new(),
     };
-    let controllers = controllers_for(&derivation, &source)?;
     let pairs: Vec<_> = controllers
         .iter()
         .map(|c| (c.name.clone(), c.controller.clone()))
