@@ -181,8 +181,8 @@ fn matrix(parent: &Value, key: &str, context: &str, path: &Path) -> Result<DMatr
     Ok(DMatrix::from_fn(data.len(), ncols, |i, j| data[i][j]))
 }
 
-/// Checks the sizes against the model; empty matrices (`[]`, a static controller's Ac, Bc, Cc)
-/// get their proper 0-row or 0-column shape.
+/// Checks the sizes against the model ([`Controller::with_model_shapes`]: empty matrices,
+/// `[]` for a static controller's Ac, Bc, Cc, get their 0-row or 0-column shape).
 fn fit(
     derivation: &Derivation,
     c: NamedController,
@@ -190,47 +190,21 @@ fn fit(
 ) -> Result<NamedController, CliError> {
     let ss = &derivation.state_space;
     let (nx, nu, ny) = (ss.a.nrows(), ss.b.ncols(), ss.measured.c.nrows());
-    let fit = |what: &str, m: DMatrix<f64>, rows: usize, cols: usize| {
-        if m.is_empty() && (rows == 0 || cols == 0) {
-            return Ok(DMatrix::zeros(rows, cols));
-        }
-        if m.shape() == (rows, cols) {
-            return Ok(m);
-        }
-        Err(input(
+    match c.controller.with_model_shapes(nx, nu, ny) {
+        Ok(controller) => Ok(NamedController { controller, ..c }),
+        Err(mismatch) => Err(input(
             path,
             format!(
-                "{what} of `{}` is {}×{}; expected {rows}×{cols} for `{}` ({nx} states, {nu} \
-                 controls, {ny} measured outputs)",
+                "{} of `{}` is {}×{}; expected {}×{} for `{}` ({nx} states, {nu} controls, \
+                 {ny} measured outputs)",
+                mismatch.matrix,
                 c.name,
-                m.nrows(),
-                m.ncols(),
+                mismatch.got.0,
+                mismatch.got.1,
+                mismatch.expected.0,
+                mismatch.expected.1,
                 derivation.model.name
             ),
-        ))
-    };
-    let controller = match c.controller.clone() {
-        Controller::StateFeedback { k } => Controller::StateFeedback {
-            k: fit("K", k, nu, nx)?,
-        },
-        Controller::OutputFeedback { ac, bc, cc, dc } => {
-            let nc = ac.nrows();
-            Controller::OutputFeedback {
-                ac: fit("Ac", ac, nc, nc)?,
-                bc: fit("Bc", bc, nc, ny)?,
-                cc: fit("Cc", cc, nu, nc)?,
-                dc: fit("Dc", dc, nu, ny)?,
-            }
-        }
-        Controller::DynamicStateFeedback { ac, bc, cc, dc } => {
-            let nc = ac.nrows();
-            Controller::DynamicStateFeedback {
-                ac: fit("Ac", ac, nc, nc)?,
-                bc: fit("Bc", bc, nc, nx)?,
-                cc: fit("Cc", cc, nu, nc)?,
-                dc: fit("Dc", dc, nu, nx)?,
-            }
-        }
-    };
-    Ok(NamedController { controller, ..c })
+        )),
+    }
 }
