@@ -120,6 +120,10 @@ pub enum Requirement {
     /// A plant some gain can stabilize (to the decay rate): a robust design's vertex with a
     /// slow mode no actuator reaches ([`super::robust`]).
     Stabilizable,
+    /// Every closed-loop Re λ ≤ −α_b, the decay floor of the paper's designs
+    /// ([`super::paper`]): a tenth of the open loop's slowest decay rate, set by the model,
+    /// not by a setting.
+    PaperDecayFloor,
 }
 
 /// The default back-off δ: 1 % above the optimal level, as MATLAB's `hinfsyn` leaves a
@@ -203,6 +207,22 @@ pub(crate) const REQUIREMENT_MARGIN: f64 = 1e-4;
 /// The decay rate a design imposes: the user's α, tightened by [`REQUIREMENT_MARGIN`].
 pub(crate) fn tightened_decay_rate(decay_rate: f64) -> f64 {
     decay_rate * (1.0 + REQUIREMENT_MARGIN)
+}
+
+/// The paper's decay floor α_b ([`super::paper`], "The decay-rate floor of the backed-off
+/// controllers") against the final closed loop's slowest mode; no floor when α_b = 0.
+pub(crate) fn check_paper_decay_floor(max_real: f64, floor: f64) -> Result<(), SynthesisError> {
+    if floor > 0.0 && max_real > -floor {
+        return Err(SynthesisError::RequirementNotMet {
+            requirement: Requirement::PaperDecayFloor,
+            message: format!(
+                "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than the floor \
+                 −{floor:.4e} of the paper's designs (a tenth of the open loop's slowest decay \
+                 rate)"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The user's decay rate α against the final closed loop's slowest mode (no margin).

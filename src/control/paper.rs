@@ -108,7 +108,9 @@
 
 use nalgebra::DMatrix;
 
-use super::design::{DEFAULT_BACKOFF, Requirement, SynthesisError, tightened_decay_rate};
+use super::design::{
+    DEFAULT_BACKOFF, SynthesisError, check_paper_decay_floor, tightened_decay_rate,
+};
 use super::hinf_norm::max_real_eigenvalue;
 use super::lmi::{LmiError, LmiProblem, MatExpr, SolveOptions};
 use super::output_feedback::{
@@ -195,17 +197,7 @@ fn with_decay_floor<D>(
     floor: f64,
 ) -> Result<D, SynthesisError> {
     let design = design?;
-    let slowest = max_real(&design);
-    if floor > 0.0 && slowest > -floor {
-        return Err(SynthesisError::RequirementNotMet {
-            requirement: Requirement::DecayRate,
-            message: format!(
-                "the slowest closed-loop mode has Re λ = {slowest:.6e}, slower than the floor \
-                 −{floor:.4e} of the paper's designs (a tenth of the open loop's slowest decay \
-                 rate)"
-            ),
-        });
-    }
+    check_paper_decay_floor(max_real(&design), floor)?;
     Ok(design)
 }
 
@@ -403,6 +395,7 @@ fn loosen_to(solver: &mut SolveOptions, tolerance: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::design::Requirement;
     use crate::control::state_feedback::hinf_state_feedback_lmi;
 
     fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
@@ -511,7 +504,7 @@ mod tests {
     }
 
     /// α_b is a tenth of the slowest decay rate of a stable open loop, none for an unstable
-    /// one; a design slower than a positive floor is refused, naming the decay rate.
+    /// one; a design slower than a positive floor is refused, naming the floor.
     #[test]
     fn decay_floor_is_a_tenth_of_the_open_loops_slowest_decay() {
         let stable = mat(2, 2, &[-2.0, 1.0, 0.0, -0.5]);
@@ -526,8 +519,9 @@ mod tests {
                 requirement,
                 message,
             }) => {
-                assert_eq!(requirement, Requirement::DecayRate);
+                assert_eq!(requirement, Requirement::PaperDecayFloor);
                 assert!(message.contains("-6.000000e-7"), "{message}");
+                assert!(message.contains("floor −5.0000e-2"), "{message}");
             }
             other => panic!("{other:?}"),
         }

@@ -79,7 +79,7 @@ pub enum SynthError {
         declared: Vec<String>,
     },
     /// A state-feedback design failed (infeasible, solver failure, failed verification).
-    #[error("{formulation} state feedback ({method}): {source}{}", solver_hint(.source))]
+    #[error("{formulation} state feedback ({method}): {source}{}", hint(.source))]
     StateFeedback {
         /// The formulation.
         formulation: &'static str,
@@ -89,7 +89,7 @@ pub enum SynthError {
         source: SynthesisError,
     },
     /// An output-feedback design failed.
-    #[error("{formulation} output feedback ({method}): {source}{}", solver_hint(.source))]
+    #[error("{formulation} output feedback ({method}): {source}{}", hint(.source))]
     OutputFeedback {
         /// The formulation.
         formulation: &'static str,
@@ -155,9 +155,15 @@ fn detectability_message(modes: &str, decay_rate: f64) -> String {
     }
 }
 
-/// A hint after a solver failure: which requirements can make an LMI infeasible without
-/// Clarabel proving it.
-fn solver_hint(e: &SynthesisError) -> &'static str {
+/// A hint after a failure that a setting can mend: after a solver failure, which requirements
+/// can make an LMI infeasible without Clarabel proving it; after the paper's decay floor
+/// (which the model sets, not a setting), what can change instead.
+fn hint(e: &SynthesisError) -> &'static str {
+    if misses_paper_decay_floor(e) {
+        return "; the floor follows from the model's slowest mode, not from a setting: other \
+                outputs in `paper_outputs` in [synthesis], or the realizable formulation (whose \
+                rate `decay_rate` in [synthesis] sets), may give a loop that keeps it";
+    }
     match e {
         SynthesisError::Lmi(LmiError::SolverFailed { .. }) => {
             "; the problem may be infeasible or badly posed (a `gain_bound` and a `decay_rate` \
@@ -170,6 +176,20 @@ fn solver_hint(e: &SynthesisError) -> &'static str {
              smaller rate)"
         }
         _ => "",
+    }
+}
+
+/// Whether a design failed on the paper's decay floor: its controller, or the last level its
+/// back-off tried (and the minimizing solution before it).
+fn misses_paper_decay_floor(e: &SynthesisError) -> bool {
+    match e {
+        SynthesisError::RequirementNotMet { requirement, .. } => {
+            *requirement == Requirement::PaperDecayFloor
+        }
+        SynthesisError::NoVerifiedLevel { first, last, .. } => {
+            misses_paper_decay_floor(first) || misses_paper_decay_floor(last)
+        }
+        _ => false,
     }
 }
 
@@ -212,6 +232,8 @@ impl SynthError {
                     // Output limits belong to the robust design ([synthesis.robust]), whose
                     // errors are `RobustError`s that blame their own settings.
                     Requirement::OutputPeak | Requirement::Stabilizable => None,
+                    // The model sets the floor; `hint` says what can change instead.
+                    Requirement::PaperDecayFloor => None,
                 },
                 SynthesisError::Lmi(
                     LmiError::Infeasible { .. } | LmiError::SolverFailed { .. },
@@ -971,5 +993,55 @@ pub fn sweep_bounds(from: f64, ratio: f64, points: usize) -> Vec<f64> {
         _ => (0..points)
             .map(|i| from * ratio.powf(-(i as f64) / (points - 1) as f64))
             .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::design::check_paper_decay_floor;
+
+    /// Theorem 2's controllers slower than the paper's floor: the message names the floor
+    /// (not a `decay_rate` the user never wrote), blames no setting, and says what the user
+    /// can change instead.
+    #[test]
+    fn the_paper_s_decay_floor_failure_says_what_can_change() {
+        let floor = check_paper_decay_floor(-6e-7, 0.065).unwrap_err();
+        let e = SynthError::OutputFeedback {
+            formulation: Formulation::Paper.name(),
+            method: "Theorem 2, eq. 53-54",
+            source: SynthesisError::NoVerifiedLevel {
+                gamma_reached: 24.6,
+                first: Box::new(floor.clone()),
+                last: Box::new(floor),
+            },
+        };
+        let message = e.to_string();
+        assert!(
+            message.contains("slower than the floor −6.5000e-2"),
+            "{message}"
+        );
+        assert!(!message.contains("decay_rate ="), "{message}");
+        assert!(
+            message.contains("`paper_outputs` in [synthesis]"),
+            "{message}"
+        );
+        assert!(message.contains("the realizable formulation"), "{message}");
+        let settings = SynthesisSettings {
+            decay_rate: 0.5,
+            ..SynthesisSettings::default()
+        };
+        assert_eq!(e.blames(&settings), None);
+        // A requirement of the user's own keeps its message and its setting.
+        let own = SynthError::OutputFeedback {
+            formulation: Formulation::Realizable.name(),
+            method: "LMI",
+            source: SynthesisError::RequirementNotMet {
+                requirement: Requirement::DecayRate,
+                message: "slower than decay_rate = 0.5".into(),
+            },
+        };
+        assert!(!own.to_string().contains("paper_outputs"), "{own}");
+        assert_eq!(own.blames(&settings), Some(Setting::DecayRate));
     }
 }

@@ -86,7 +86,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::design::{
     DEFAULT_BACKOFF, SynthesisError, certified_max_real, check_backoff, check_common_options,
-    check_decay_rate, first_verified_level, tightened_decay_rate,
+    check_decay_rate, check_paper_decay_floor, first_verified_level, tightened_decay_rate,
 };
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus, Var};
@@ -105,6 +105,8 @@ pub enum OfForm {
     /// The general LMI of the module docs (Dc free, all feedthrough terms).
     General,
     /// The paper's Theorem 2: Dc = 0, the γ² normalization; requires D₁₁ = D₁₂ = D₂₁ = D₂₂ = 0.
+    /// Its decay rate is the paper's floor α_b ([`super::paper`]), and a controller slower
+    /// than that fails as [`Requirement::PaperDecayFloor`](super::design::Requirement).
     PaperTheorem2,
     /// Not an LMI: the Riccati (DGKF) central controller of [`super::realizable`]. Only a
     /// design's record of how it was made; [`hinf_output_feedback_lmi`] rejects it.
@@ -494,7 +496,11 @@ impl Solved {
                 closed_loop: norm,
             });
         }
-        check_decay_rate(max_real, opts.decay_rate)?;
+        if opts.form == OfForm::PaperTheorem2 {
+            check_paper_decay_floor(max_real, opts.decay_rate)?;
+        } else {
+            check_decay_rate(max_real, opts.decay_rate)?;
+        }
         let controller_max_real = max_real_eigenvalue(&ac)?;
         Ok(OutputFeedbackDesign {
             form: match lmi {
