@@ -4,8 +4,8 @@
 //! ([`before_constructors`]): a command should not pay for a huge page it never needed.
 
 /// mimalloc instead of the system allocator: the symbolic engine allocates many small nodes,
-/// and with glibc's malloc a fifth of the 8-DOF derivation went to `malloc`/`free` (the
-/// benchmarks use the same allocator, so their figures are the tool's).
+/// which glibc's malloc serves markedly slower (README, "Speed"); the benchmarks use the
+/// same allocator, so their figures are the tool's.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

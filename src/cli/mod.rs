@@ -107,11 +107,9 @@ impl From<ModelError> for CliError {
 ///
 /// The binary's allocator (mimalloc, `src/main.rs`) advises huge pages for its memory and
 /// returns freed memory to the kernel after 10 ms; the LMI solves allocate and free their
-/// KKT matrices and factors (megabytes) at every interior-point iteration, so that each new
-/// allocation faulted fresh 2 MiB pages in, which the kernel zeroes first. Measured on
-/// `ridegen build specs/full_car_8dof_seat.toml`: 0.7–1.8 s of system time (a quarter of
-/// the process's CPU, in `clear_page_erms`), 0.1–0.2 s without huge pages, the same user
-/// time (README, "Speed").
+/// KKT matrices and factors (megabytes) at every interior-point iteration, so that with huge
+/// pages each new allocation faults fresh 2 MiB pages in, which the kernel zeroes first:
+/// system time for nothing (README, "Speed", has the figures).
 pub fn without_transparent_huge_pages() {
     #[cfg(target_os = "linux")]
     // SAFETY: a plain system call with integer arguments; it only sets a flag of this process.

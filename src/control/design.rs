@@ -27,12 +27,11 @@
 //!   (2e-6 relative apart), which the solver's tolerances (1e-8) fix only that well on a
 //!   singular optimum.
 //!
-//! A strictly convex conditioning term at the level was tried and measured: the point of
-//! least norm ‖(Q̂, Ŷ)‖ (unique, through a second-order cone) moved the same gain by 1.8e-4
-//! and 3.4e-5 between the same kernels, took 59 % more iterations, and ended in Clarabel's
-//! `NumericalError` on a corpus plant, because the minimum-norm point lies on the boundary
-//! of the LMI, where an interior-point method determines the solution only to about the
-//! square root of its tolerances. It is not used.
+//! No strictly convex conditioning term is added at the level: the point of least norm
+//! ‖(Q̂, Ŷ)‖ (unique, through a second-order cone) lies on the boundary of the LMI, where an
+//! interior-point method determines the solution only to about the square root of its
+//! tolerances, so that it varies between kernels no less, costs more iterations and fails on
+//! a corpus plant (README has the figures).
 
 use nalgebra::DMatrix;
 use thiserror::Error;

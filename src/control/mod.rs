@@ -78,8 +78,7 @@
 //! so that commands which solve none do not pay for loading it. Clarabel is built with `faer-sparse`, so that its "auto" linear
 //! solver picks faer's supernodal LDLᵀ for the KKT systems of SDPs: a PSD cone of side m puts
 //! a dense block of m(m+1)/2 rows into the KKT matrix, which the simplicial QDLDL factors
-//! without dense kernels (the 8-DOF output-feedback LMI took 30 s with QDLDL, 6 s with faer on
-//! one core).
+//! without dense kernels (several times slower on the 8-DOF output-feedback LMI).
 
 pub mod controller;
 pub mod design;

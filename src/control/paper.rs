@@ -41,8 +41,8 @@
 //!
 //! Neither theorem constrains the closed loop's decay, and both problems are singular: the
 //! outputs (accelerations) hardly see slow motions, so a solution near the optimum may leave
-//! a closed-loop mode next to the imaginary axis (Theorem 2 on the 8-DOF car: Re λ = −6e-7 at
-//! the first back-off level, a time constant of weeks). Whether such a loop counts as stable
+//! a closed-loop mode next to the imaginary axis (on the 8-DOF car, Theorem 2's first back-off
+//! level can give Re λ ≈ −6e-7, a time constant of weeks). Whether such a loop counts as stable
 //! is then decided by the accuracy of the computed eigenvalues, that is by the BLAS kernel of
 //! the machine. A controller of the paper's designs is therefore accepted only if its closed
 //! loop decays at least as fast as α_b = [`BACKOFF_DECAY_FRACTION`] times the open loop's
@@ -60,19 +60,18 @@
 //! ([`super::output_feedback::elimination`]): with D₁₁ = 0 a controller of order n with
 //! Dc = 0 reaches a level γ iff the two projected LMIs in X, Y and the coupling [Y I; I X] ≻ 0
 //! hold (Gahinet & Apkarian 1994; the explicit formulas there take Dc = 0 when D₁₁ = 0), so
-//! both forms have the same set of levels and the same infimum. The elimination form has 273
-//! variables and PSD blocks of side 18, 15 and 32 on the 8-DOF car, against 737 variables and
-//! blocks of 39 and 32 as printed: an iteration costs 18 ms instead of 45 (33 iterations,
-//! 0.6 s, instead of 34 at 1.9 s; README, "Speed"). Where its solve fails, γ₀ comes from the
-//! minimizing solve of (53)–(54) as printed (then with tolerances ten times looser).
+//! both forms have the same set of levels and the same infimum. The elimination form has
+//! about a third of the variables and smaller PSD blocks than the printed one, so that each
+//! of its iterations costs less than half as much (README, "Speed", has the 8-DOF car's
+//! figures). Where its solve fails, γ₀ comes from the minimizing solve of (53)–(54) as
+//! printed (then with tolerances ten times looser).
 //!
 //! Neither minimizing solve defines γ₀ well on a singular problem (next section): each stops
 //! where its tolerances tell it to, on the car the elimination form at γ₀ = 24.6–29.4 and the
 //! printed form at 8.2–10.1 (between OpenBLAS kernels), and the printed form's minimizing
 //! solution does not give a controller that verifies. What the design guarantees is its
 //! verified level: on the car γ = 24.5–29.3 from the solution at (1 + δ)γ₀, verified
-//! ‖T_zw‖∞ = 16.0–19.1 (with the printed form's γ₀ it was γ = 25.6 at √10·γ₀, verified 16.4).
-//! The γ of that solution may end below γ₀ itself; `gamma_reached` stays γ₀, the level the
+//! ‖T_zw‖∞ = 16.0–19.1. The γ of that solution may end below γ₀ itself; `gamma_reached` stays γ₀, the level the
 //! design started from.
 //!
 //! # Solver settings of the singular problems
@@ -86,25 +85,23 @@
 //! * a minimizing solve of a singular problem ends where the solver's tolerances stop it,
 //!   and nothing in the plant defines that point: the gap is no certificate (the dual bound
 //!   moves with the path, and the γ reached with the rounding), so a tighter tolerance buys
-//!   iterations, not a better-defined γ. Theorem 1 at Clarabel's default 1e-8 took 148
-//!   iterations on the car, γ² wandering between 2.8 and 5.6 for the last hundred of them
-//!   (γ = 1.69); at 1e-3 it stops after 32–33 (γ = 3.39–3.46 between OpenBLAS kernels),
-//!   its gain as unrealizable (‖K‖₂ ≈ 3.6e8) and its closed loop verified the same way.
-//!   Theorem 2's minimizing solve gives γ₀, the level its controller is built from, and
-//!   nothing else. The elimination form at 1e-8 ends in `NumericalError` after 38
-//!   iterations on the car; at 1e-3 it stops `Solved` after 33. (The printed form at 1e-8
-//!   stalled at a gap of 1.4e-5 and stopped `AlmostSolved` after 41 iterations, γ₀ =
-//!   7.4–8.0 between kernels; at 1e-3 `Solved` after 34, γ₀ = 8.2–10.1.);
+//!   iterations, not a better-defined γ. On the car, Theorem 1 at Clarabel's default 1e-8
+//!   spends a hundred iterations with γ² wandering between 2.8 and 5.6; at 1e-3 it stops
+//!   after about 30, its gain as unrealizable (‖K‖₂ ≈ 3.6e8) and its closed loop verified
+//!   the same way. Theorem 2's minimizing solve gives γ₀, the level its controller is built
+//!   from, and nothing else: on the car the elimination form ends in `NumericalError` at
+//!   1e-8 and `Solved` at 1e-3 (the printed form `AlmostSolved` at a gap of 1.4e-5, and
+//!   `Solved` at 1e-3);
 //! * Theorem 2's controller solves are feasibility problems at a level with slack (the car's
 //!   controller verifies at 16.0–19.1 under the levels 24.8–29.7), and any point of them
 //!   will do: its controller is verified exactly (certified stability, the decay floor, the
 //!   norm under γ without tolerance). Their path does not approach a singular optimum, so it
-//!   needs no refinement (18 iterations with it or without, each a third cheaper).
+//!   needs no refinement (as many iterations without it, each a third cheaper).
 //!
 //! Iterative refinement stays on for the minimizing solves, which need it near their end
-//! (Theorem 2's printed form: 97 iterations without it). With a gain bound Theorem 1 is regular (the
-//! bound makes the optimum attained) and keeps the options' tolerances: `--sweep` compares
-//! its γ across bounds.
+//! (without it, Theorem 2's printed form takes about three times the iterations). With a
+//! gain bound Theorem 1 is regular (the bound makes the optimum attained) and keeps the
+//! options' tolerances: `--sweep` compares its γ across bounds.
 
 use nalgebra::DMatrix;
 

@@ -567,8 +567,8 @@ pub(crate) fn refine_level(
         return Ok(upper);
     };
     // Once more from just above that estimate, with a tenth of the step: the interpolation
-    // error (the step cubed) drops a thousandfold, and the result no longer depends on
-    // where the bracket happened to end.
+    // error (the step cubed) drops a thousandfold, and the result does not depend on where
+    // the bracket happened to end.
     Ok(margin_root(first, 0.1 * step, window_lower, window_upper, &mut margins)?.unwrap_or(first))
 }
 

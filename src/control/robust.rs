@@ -51,7 +51,8 @@
 //!
 //! Each limit row enters normalized, |c_j x/L_j| ≤ 1 in the scaled coordinates below (the
 //! factor √(σE)/L_j), so a 0.1 m travel beside a 3 kN force gives entries of the same order.
-//! Two things made the 8-DOF car's limits fail before, and both are at the root here:
+//! Two things make limits fail on a plant like the 8-DOF car, and both are dealt with at the
+//! root here:
 //!
 //! * **An unbounded feasible set.** The limits' LMIs bound Q, not Y: near a binding limit
 //!   the solver's point drifts towards ever larger gains (‖K‖₂ ≈ 6e7 for one travel limit on
@@ -60,8 +61,8 @@
 //!   ([`RobustOptions::gain_bound`], the spec's `gain_bound`) is imposed here too, which
 //!   bounds Y by Q and decides such cases: a clear infeasible verdict instead.
 //! * **Repeated cones.** A limit's LMI involves only the common Q and Y, so a limit that is
-//!   the same at several vertices (a travel's geometry, a force) is imposed once: the
-//!   issue's eight limits at 20 vertices were 160 cones and the solve ran out of 4 GB.
+//!   the same at several vertices (a travel's geometry, a force) is imposed once: eight
+//!   limits at 20 vertices would otherwise be 160 cones, more than 4 GB of solver memory.
 //!
 //! # Scaling
 //!
@@ -1479,8 +1480,8 @@ mod tests {
     }
 
     /// A limit that is the same at every vertex (a travel's geometry, a force) is one cone of
-    /// the LMI problem, not one per vertex: the 8-DOF car's eight limits at 20 vertices were
-    /// 160 cones of size 25 before, and the solve ran out of memory under 4 GB.
+    /// the LMI problem, not one per vertex: the 8-DOF car's eight limits at 20 vertices would
+    /// be 160 cones of size 25, more memory than 4 GB.
     #[test]
     fn a_limit_shared_by_vertices_is_one_cone() {
         let vertices: Vec<Vertex> = [250.0, 300.0, 400.0]

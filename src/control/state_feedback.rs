@@ -538,8 +538,8 @@ fn eliminated_optimum(
 
 /// [`eliminated_optimum`] with one scaling. The level's unit u (the solver's variable is γ/u)
 /// is first the open-loop norm γ_ref; Clarabel's minimum is accurate when u is at most of the
-/// order of γ*, and lands above it when u is far larger (measured on corpus chains: 3 % above
-/// for u = 60γ*, to 1e-5 for u between γ*/100 and γ*). A level far below the unit is
+/// order of γ*, and lands above it when u is far larger (on corpus chains 3 % above for
+/// u = 60γ*, within 1e-5 for u between γ*/100 and γ*). A level far below the unit is
 /// therefore solved again with the unit γ/8 (at most twice).
 fn eliminated_optimum_of(
     plant: &GeneralizedPlant,
@@ -1141,8 +1141,8 @@ mod tests {
     }
 
     /// A bound far above any gain the design needs (κ = 10⁶‖K‖ of the free design) solves and
-    /// leaves γ at the free optimum's order: the two gain-bound LMIs share a variable whose
-    /// coefficients were once κ² apart (a `NumericalError` on a full car).
+    /// leaves γ at the free optimum's order: the two gain-bound LMIs share a variable, whose
+    /// coefficients must not be κ² apart (that ends in `NumericalError` on a full car).
     #[test]
     fn a_loose_gain_bound_solves() {
         let plant = quarter_car(1e-3);

@@ -18,7 +18,7 @@
 //! The limits are far above what real models need: the 8-DOF car with seat's largest equation
 //! of motion, definitions substituted and multiplied out, has 313 nodes, depth 5 and 38 terms.
 //! A chain of 8 definitions `e_i = sin(e_{i-1}) + cos(e_{i-1})` used as a spring's extension
-//! gives a term of 323 585 nodes and is refused; it took 3 s to derive, and every further link
+//! gives a term of 323 585 nodes and is refused: seconds to derive, and every further link
 //! doubles that.
 
 use super::Expr;
@@ -34,8 +34,8 @@ pub const MAX_EXPANSION_TERMS: usize = 20_000;
 
 /// Most term-by-term products one expansion may compute. A product of terms with fractional
 /// powers costs microseconds (the exponents are added exactly and the factors merged), so
-/// this bounds an expansion to well under a second; 10⁶ took 6 s on
-/// `(x - x^(1/50) - 1)^40200000000000`, which the fuzzer reported as a timeout.
+/// this bounds an expansion to well under a second (10⁶ would allow seconds on
+/// `(x - x^(1/50) - 1)^40200000000000`, a fuzzer's timeout).
 pub const MAX_EXPANSION_WORK: u64 = 100_000;
 
 /// Why an expression was refused.

@@ -493,8 +493,8 @@ fn finish_product(mut coefficient: Number, mut factors: Vec<(Expr, Expr)>) -> Ex
         }
         let reduced = power(&base, &exponent);
         // `power` returning the factor unchanged means it is as reduced as it gets; finishing
-        // again would reduce it again, forever (this was `0^(-1/2)`, the derivative of √f at
-        // f = 0, recursing until the stack overflowed).
+        // again would reduce it again, forever (e.g. `0^(-1/2)`, the derivative of √f at
+        // f = 0, until the stack overflows).
         let unchanged = matches!(reduced.node(), Node::Mul(f)
             if f.len() == 1 && f[0].0 == base && f[0].1 == exponent);
         if unchanged {

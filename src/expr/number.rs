@@ -413,7 +413,7 @@ mod tests {
         );
         let tiny = Number::int(-2).powi(-127).unwrap();
         assert_eq!(tiny, Number::Float(-(2f64.powi(-127))));
-        // 1e38·(−2)^−127 = −0.5877…, so 1 + that is 0.4123… (it was 1.5877 with the wrap).
+        // 1e38·(−2)^−127 = −0.5877…, so 1 + that is 0.4123… (a wrapped sign gives 1.5877).
         let sum = Number::one().add(Number::int(10i128.pow(38)).mul(tiny));
         assert!((sum.to_f64() - (1.0 - 1e38 / 2f64.powi(127))).abs() < 1e-15);
         assert!(matches!(Number::int(i128::MIN), Number::Float(_)));

@@ -68,10 +68,9 @@ pub struct SolveOptions {
     pub threads: u32,
     /// Let Clarabel split sparse PSD cones into cliques (chordal decomposition). Off by
     /// default: the H∞ LMIs are block matrices with a few structural zeros, tight (singular)
-    /// at the optimum, and the decomposed problem is ill-conditioned there. Measured on the
-    /// synthesis corpus: a state-feedback LMI `Solved` at γ = 412.7 against the optimum 375.0,
-    /// and output-feedback LMIs of full cars ending in `NumericalError`; both solve to the
-    /// Riccati optimum without it.
+    /// at the optimum, and the decomposed problem is ill-conditioned there: on the synthesis
+    /// corpus it ends a state-feedback LMI `Solved` 10 % above the optimum and output-feedback
+    /// LMIs of full cars in `NumericalError`, which solve to the Riccati optimum without it.
     pub chordal_decomposition: bool,
     /// The constant of Clarabel's static regularization of its KKT system (its default,
     /// 1e-8). Several nearly equal LMI blocks (the vertices of a robust design whose plants
@@ -81,7 +80,7 @@ pub struct SolveOptions {
     /// Clarabel's iterative refinement of each KKT solve (its default, on). A third of an
     /// iteration's time on the paper's Theorem 2 (the residuals' products with the KKT
     /// matrix, whose PSD blocks are dense); needed where the path runs into a singular
-    /// optimum (without it, Theorem 2's minimizing solve took 97 iterations instead of 34),
+    /// optimum (without it, Theorem 2's minimizing solve takes about three times the iterations),
     /// not at a level that leaves slack ([`crate::control::paper`], "Solver settings").
     pub iterative_refinement: bool,
 }
