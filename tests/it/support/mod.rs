@@ -12,7 +12,7 @@ pub mod spec_fixtures;
 use ridegen::mechanics::{Derivation, ModelError};
 use std::path::Path;
 
-/// The file name spec texts are loaded under, so errors read `error: test.toml:LINE:COLUMN: …`.
+/// The file name spec texts are loaded under, so errors read `test.toml:LINE:COLUMN: …`.
 pub const SPEC_TEXT_NAME: &str = "test.toml";
 
 /// Loads and derives a spec text; panics with the error and the text, since a test's own input
