@@ -174,7 +174,7 @@ fn comfort_reduction_errors_are_located() {
             .map(|i| i + 1)
             .unwrap();
         assert!(
-            e.contains(message) && e.contains(&format!("error: car.toml:{line}:")),
+            e.contains(message) && e.starts_with(&format!("car.toml:{line}:")),
             "`{to}` (line {line}): {e}"
         );
     }
