@@ -224,9 +224,7 @@ static void {{ name }}_output_matrices_settled(const {{ name }}_params_t *p{{ z_
 void {{ name }}_state_space(const {{ name }}_params_t *p, double *A, double *B, double *E)
 {
 {{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
-{{- m::nan(array="A", n=size.a) }}
-{{- m::nan(array="B", n=size.b) }}
-{{- m::nan(array="E", n=size.e) }}
+{{- m::nan_state_space(size=size) }}
         return;
     }
     {{ name }}_state_space_settled(p{{ z_arg }}, A, B, E);
@@ -236,12 +234,7 @@ void {{ name }}_output_matrices(const {{ name }}_params_t *p, double *Cz, double
     double *Cy, double *Dyu, double *Dyw)
 {
 {{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
-{{- m::nan(array="Cz", n=size.cz) }}
-{{- m::nan(array="Dzu", n=size.dzu) }}
-{{- m::nan(array="Dzw", n=size.dzw) }}
-{{- m::nan(array="Cy", n=size.cy) }}
-{{- m::nan(array="Dyu", n=size.dyu) }}
-{{- m::nan(array="Dyw", n=size.dyw) }}
+{{- m::nan_output_matrices(size=size) }}
         return;
     }
     {{ name }}_output_matrices_settled(p{{ z_arg }}, Cz, Dzu, Dzw, Cy, Dyu, Dyw);
@@ -251,15 +244,8 @@ void {{ name }}_matrices(const {{ name }}_params_t *p, double *A, double *B, dou
     double *Cz, double *Dzu, double *Dzw, double *Cy, double *Dyu, double *Dyw)
 {
 {{- m::unsettled(prefix=name, unknowns=equilibrium_solve.unknowns | default(value=0)) }}
-{{- m::nan(array="A", n=size.a) }}
-{{- m::nan(array="B", n=size.b) }}
-{{- m::nan(array="E", n=size.e) }}
-{{- m::nan(array="Cz", n=size.cz) }}
-{{- m::nan(array="Dzu", n=size.dzu) }}
-{{- m::nan(array="Dzw", n=size.dzw) }}
-{{- m::nan(array="Cy", n=size.cy) }}
-{{- m::nan(array="Dyu", n=size.dyu) }}
-{{- m::nan(array="Dyw", n=size.dyw) }}
+{{- m::nan_state_space(size=size) }}
+{{- m::nan_output_matrices(size=size) }}
         return;
     }
     {{ name }}_state_space_settled(p{{ z_arg }}, A, B, E);
