@@ -4,7 +4,7 @@
 use super::compare::{Audit, Status};
 use crate::escape::{latex_text, markdown_text};
 use crate::expr::{Dialect, Expr, Latex, Text};
-use crate::mechanics::{Derivation, LinearModel, StateSpace, SymbolicMatrix};
+use crate::mechanics::{Derivation, LinearModel, NumericStateSpace, SymbolicMatrix};
 use nalgebra::DMatrix;
 use std::fmt::Write;
 
@@ -147,7 +147,7 @@ pub fn second_order_matrices<'a>(
 /// The state-space and output matrices: (name, matrix, row names, column names).
 #[allow(clippy::type_complexity)]
 pub fn first_order_matrices(
-    s: &StateSpace,
+    s: &NumericStateSpace,
 ) -> Vec<(&'static str, &DMatrix<f64>, &[String], &[String])> {
     let (z, y) = (&s.performance, &s.measured);
     vec![

@@ -26,7 +26,7 @@
 //! **w.** The disturbance vector w is d, followed by the rates ḋ when any entry of G_rate, any
 //! output or the nonlinear equations depend on ḋ *structurally*: a tyre damping whose default
 //! is 0 still brings its ḋ column, so that setting it in the generated parameters works. (The
-//! library's [`StateSpace`](crate::mechanics::StateSpace), evaluated at the defaults, drops
+//! library's [`NumericStateSpace`](crate::mechanics::NumericStateSpace), evaluated at the defaults, drops
 //! such columns when they are zero there; the first `nd` columns agree.)
 //!
 //! **Outputs** y = C x + D_u u + D_w w are linearized symbolically about the same point; an

@@ -8,7 +8,7 @@
 //!    ([`operating_point`]: the static equilibrium, or the spec's `[operating_point]`s), then
 //!    M, C, K, F, G, G_rate (symbolic and numeric);
 //! 4. [`state_space`] — [`SymbolicStateSpace`]: A, B, E and the output matrices symbolic in
-//!    the parameters (what codegen prints), their evaluation [`StateSpace`], and the operating
+//!    the parameters (what codegen prints), their evaluation [`NumericStateSpace`], and the operating
 //!    point's [`Stability`].
 //!
 //! [`Derivation::from_spec`] runs all four, phases 3 and 4 once per operating point.
@@ -25,7 +25,7 @@ pub use lagrange::{Equation, EquationsOfMotion};
 pub use linearize::{LinearModel, SymbolicMatrix};
 pub use model::Model;
 pub use operating_point::{OperatingPoint, Stability, Verdict};
-pub use state_space::{OutputMatrices, StateSpace, SymbolicOutput, SymbolicStateSpace};
+pub use state_space::{NumericStateSpace, OutputMatrices, SymbolicOutput, SymbolicStateSpace};
 
 use crate::expr::{Atom, Expr};
 use crate::spec::{Spec, SynthesisSettings};
@@ -42,7 +42,7 @@ pub struct Derivation {
     /// [`operating_points`](Self::operating_points).
     pub linear: LinearModel,
     /// Its state-space model: the evaluation of [`symbolic`](Self::symbolic).
-    pub state_space: StateSpace,
+    pub state_space: NumericStateSpace,
     /// The symbolic state space about the same point, which codegen prints.
     pub symbolic: SymbolicStateSpace,
     /// Every operating point's linear model, in spec order: one, the static equilibrium, for
@@ -200,7 +200,7 @@ pub struct LinearizedPoint {
     /// Its symbolic state space.
     pub symbolic: SymbolicStateSpace,
     /// Its state-space model, the evaluation of [`symbolic`](Self::symbolic).
-    pub state_space: StateSpace,
+    pub state_space: NumericStateSpace,
     /// The eigenvalues of its A and what they say; `None` if they could not be computed.
     pub stability: Option<Stability>,
 }

@@ -1,5 +1,5 @@
 //! Phase 4: first-order state-space form and output matrices, symbolic
-//! ([`SymbolicStateSpace`], which codegen prints) and numeric ([`StateSpace`], its evaluation
+//! ([`SymbolicStateSpace`], which codegen prints) and numeric ([`NumericStateSpace`], its evaluation
 //! at the parameters).
 //!
 //! With x = [q; q̇] and M invertible,
@@ -34,13 +34,15 @@ pub struct OutputMatrices {
     pub c: DMatrix<f64>,
     /// Control feedthrough.
     pub d_u: DMatrix<f64>,
-    /// Disturbance feedthrough (columns as in [`StateSpace::disturbance_names`]).
+    /// Disturbance feedthrough (columns as in [`NumericStateSpace::disturbance_names`]).
     pub d_w: DMatrix<f64>,
 }
 
-/// The linear state-space model.
+/// The linear state-space model of a derivation, evaluated at parameter values: A, B, E and
+/// the output matrices with the names of the states, controls and disturbances (the
+/// control layer's unnamed (A, B, C, D) is [`crate::control::StateSpace`]).
 #[derive(Clone, Debug)]
-pub struct StateSpace {
+pub struct NumericStateSpace {
     /// Names of the states: the coordinates, then their rates (`z_s_dot`, …).
     pub state_names: Vec<String>,
     /// Names of the controls.
@@ -61,7 +63,7 @@ pub struct StateSpace {
     pub measured: OutputMatrices,
 }
 
-/// The first-order form symbolic in the parameters: what [`StateSpace`] is the evaluation
+/// The first-order form symbolic in the parameters: what [`NumericStateSpace`] is the evaluation
 /// of, and what the generated code prints (see the module documentation).
 ///
 /// The operating point's values (q₀, u₀, d₀) are substituted, so the entries hold
@@ -84,7 +86,7 @@ pub struct SymbolicStateSpace {
     /// G_rate, an output, or the nonlinear equations): a tyre damping whose default is 0 still
     /// brings its ḋ columns, so that setting it in generated parameters works. The evaluation
     /// drops the ḋ columns when they are all zero at the parameters evaluated at (see
-    /// [`StateSpace::includes_rates`]).
+    /// [`NumericStateSpace::includes_rates`]).
     pub rates_in_w: bool,
     /// Performance outputs z, linearized.
     pub performance: Vec<SymbolicOutput>,
@@ -278,7 +280,7 @@ impl SymbolicStateSpace {
     }
 
     /// The numeric state space at the model's parameter values.
-    pub fn evaluate(&self, model: &Model) -> Result<StateSpace, ModelError> {
+    pub fn evaluate(&self, model: &Model) -> Result<NumericStateSpace, ModelError> {
         self.evaluate_with(model, &|symbol| {
             model.parameter_value(symbol).unwrap_or(0.0)
         })
@@ -292,7 +294,7 @@ impl SymbolicStateSpace {
         &self,
         model: &Model,
         parameter: &dyn Fn(Symbol) -> f64,
-    ) -> Result<StateSpace, ModelError> {
+    ) -> Result<NumericStateSpace, ModelError> {
         let n = self.nq;
         let nu = self.nu;
         let nd = self.nd;
@@ -410,7 +412,7 @@ impl SymbolicStateSpace {
         if includes_rates {
             disturbance_names.extend(model.disturbances.iter().map(|d| format!("{}_dot", d.name)));
         }
-        Ok(StateSpace {
+        Ok(NumericStateSpace {
             state_names,
             control_names: model.controls.iter().map(|c| c.name.clone()).collect(),
             disturbance_names,

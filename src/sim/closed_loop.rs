@@ -26,7 +26,7 @@
 use super::SimError;
 use super::rk4::Rk4;
 use crate::control::Controller;
-use crate::mechanics::StateSpace;
+use crate::mechanics::NumericStateSpace;
 use nalgebra::{DMatrix, DVector, stack};
 
 /// A closed loop ξ̇ = A_cl ξ + B_cl w with its control law u = K_u ξ + L_u w.
@@ -51,7 +51,7 @@ pub struct ClosedLoop {
 impl ClosedLoop {
     /// The loop of `plant` with `controller` (None: passive).
     pub fn new(
-        plant: &StateSpace,
+        plant: &NumericStateSpace,
         controller: Option<&Controller>,
     ) -> Result<ClosedLoop, SimError> {
         let nx = plant.a.nrows();
@@ -192,14 +192,14 @@ mod tests {
 
     /// A unit mass ẍ = u measured with a feedthrough, y = x + ½u, under u = −y: the loop
     /// u = −x/1.5 is algebraic, and closes to ẍ = −x/1.5.
-    fn mass_with_an_algebraic_loop() -> (StateSpace, Controller) {
+    fn mass_with_an_algebraic_loop() -> (NumericStateSpace, Controller) {
         let outputs = |c: &[f64], d_u: f64| OutputMatrices {
             names: vec!["y".into()],
             c: DMatrix::from_row_slice(1, 2, c),
             d_u: DMatrix::from_element(1, 1, d_u),
             d_w: DMatrix::zeros(1, 1),
         };
-        let plant = StateSpace {
+        let plant = NumericStateSpace {
             state_names: vec!["x".into(), "x_dot".into()],
             control_names: vec!["u".into()],
             disturbance_names: vec!["w".into()],

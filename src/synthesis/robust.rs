@@ -648,7 +648,7 @@ fn input_groups(robust: &RobustSettings, disturbances: &[String]) -> Vec<Vec<usi
 }
 
 /// The index among the model's controls of `control`, a name the spec's validation checked.
-fn control_index(ss: &crate::mechanics::StateSpace, control: &str) -> usize {
+fn control_index(ss: &crate::mechanics::NumericStateSpace, control: &str) -> usize {
     ss.control_names
         .iter()
         .position(|c| c == control)

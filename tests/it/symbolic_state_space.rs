@@ -12,7 +12,7 @@ use crate::support::corpus::chain::random_chain;
 use crate::support::corpus::spec::Rng;
 use crate::support::derive_text;
 use nalgebra::DMatrix;
-use ridegen::mechanics::{Derivation, StateSpace};
+use ridegen::mechanics::{Derivation, NumericStateSpace};
 use std::collections::HashMap;
 
 /// The spec with every parameter `name = { value = v, … }` scaled by a random factor in
@@ -48,7 +48,11 @@ fn assert_close(actual: &DMatrix<f64>, expected: &DMatrix<f64>, what: &str) {
     }
 }
 
-fn assert_same_state_space(evaluated: &StateSpace, derived: &StateSpace, label: &str) {
+fn assert_same_state_space(
+    evaluated: &NumericStateSpace,
+    derived: &NumericStateSpace,
+    label: &str,
+) {
     assert_eq!(
         evaluated.includes_rates, derived.includes_rates,
         "{label}: rates"
@@ -72,7 +76,7 @@ fn assert_same_state_space(evaluated: &StateSpace, derived: &StateSpace, label: 
 }
 
 /// Evaluates `d`'s symbolic state space with the parameters by name from `values`.
-fn evaluate(d: &Derivation, values: &HashMap<String, f64>) -> StateSpace {
+fn evaluate(d: &Derivation, values: &HashMap<String, f64>) -> NumericStateSpace {
     let by_symbol: HashMap<_, f64> = d
         .model
         .parameters

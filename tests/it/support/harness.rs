@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector};
 use ridegen::codegen::{self, Controllers, GeneratedFile, Options};
 use ridegen::control::{Controller, tustin};
 use ridegen::expr::{Atom, Expr, SymbolKind};
-use ridegen::mechanics::{Derivation, StateSpace};
+use ridegen::mechanics::{Derivation, NumericStateSpace};
 use ridegen::sim::{ClosedLoop, Rk4};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -493,7 +493,7 @@ fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
 /// The plant the generated code models: the library's state space with E and the
 /// feedthroughs of w padded to the generated code's `nd` columns of w (zero columns for
 /// disturbance rates the library's model leaves out).
-fn generated_plant(ss: &StateSpace, nd: usize) -> StateSpace {
+fn generated_plant(ss: &NumericStateSpace, nd: usize) -> NumericStateSpace {
     let mut plant = ss.clone();
     plant.e = padded(&ss.e, nd);
     plant.measured.d_w = padded(&ss.measured.d_w, nd);
@@ -504,7 +504,7 @@ fn generated_plant(ss: &StateSpace, nd: usize) -> StateSpace {
 /// The library's RK4 trajectory of the closed loop from (x0, controller state 0), one step of
 /// [`STEP`] per road sample held over it: (x, xc) after each step, as the harnesses print it.
 fn library_trajectory(
-    plant: &StateSpace,
+    plant: &NumericStateSpace,
     controller: &Controller,
     x0: &DVector<f64>,
     road: &[Vec<f64>],
@@ -638,7 +638,7 @@ pub fn expected(case: &Case) -> BTreeMap<String, Vec<f64>> {
 /// library's RK4), and for a dynamic one `rsf_step_u` (its Tustin discretization on `xs`).
 fn robust_expected(
     robust: &Controller,
-    plant: &StateSpace,
+    plant: &NumericStateSpace,
     inputs: &Inputs,
     out: &mut BTreeMap<String, Vec<f64>>,
 ) {
