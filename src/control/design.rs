@@ -3,7 +3,7 @@
 //! stability) checked on the final controller. The state-feedback and output-feedback LMIs
 //! ([`super::state_feedback`], [`super::output_feedback`]), the Riccati designs
 //! ([`super::realizable`]) and the paper's Theorems ([`super::paper`]) all report a
-//! [`SynthesisError`] and back off through `first_verified_level`.
+//! [`DesignError`] and back off through `first_verified_level`.
 //!
 //! # Back-off
 //!
@@ -42,7 +42,7 @@ use super::system::SystemError;
 
 /// Errors of the H∞ designs (LMI and Riccati).
 #[derive(Debug, Error, Clone, PartialEq)]
-pub enum SynthesisError {
+pub enum DesignError {
     /// Bad plant data or gain dimensions.
     #[error(transparent)]
     System(#[from] SystemError),
@@ -84,9 +84,9 @@ pub enum SynthesisError {
         /// γ of the minimizing solution.
         gamma_reached: f64,
         /// Why it failed.
-        first: Box<SynthesisError>,
+        first: Box<DesignError>,
         /// Why the last level tried failed.
-        last: Box<SynthesisError>,
+        last: Box<DesignError>,
     },
     /// The final controller does not meet a requirement of the user (gain bound, decay rate).
     #[error("{message}")]
@@ -135,17 +135,15 @@ pub(crate) fn check_common_options(
     margin: f64,
     verify_tol: f64,
     decay_rate: f64,
-) -> Result<(), SynthesisError> {
+) -> Result<(), DesignError> {
     if !(margin.is_finite() && margin >= 0.0) {
-        return Err(SynthesisError::InvalidOption(
-            "margin must be finite and ≥ 0",
-        ));
+        return Err(DesignError::InvalidOption("margin must be finite and ≥ 0"));
     }
     if !(verify_tol >= 0.0) {
-        return Err(SynthesisError::InvalidOption("verify_tol must be ≥ 0"));
+        return Err(DesignError::InvalidOption("verify_tol must be ≥ 0"));
     }
     if !(decay_rate.is_finite() && decay_rate >= 0.0) {
-        return Err(SynthesisError::InvalidOption(
+        return Err(DesignError::InvalidOption(
             "decay_rate must be finite and ≥ 0",
         ));
     }
@@ -153,9 +151,9 @@ pub(crate) fn check_common_options(
 }
 
 /// Checks a back-off δ: finite, in [0, 1].
-pub(crate) fn check_backoff(delta: f64) -> Result<(), SynthesisError> {
+pub(crate) fn check_backoff(delta: f64) -> Result<(), DesignError> {
     if !(delta.is_finite() && (0.0..=1.0).contains(&delta)) {
-        return Err(SynthesisError::InvalidOption(
+        return Err(DesignError::InvalidOption(
             "backoff must be a relative amount in [0, 1]",
         ));
     }
@@ -164,13 +162,13 @@ pub(crate) fn check_backoff(delta: f64) -> Result<(), SynthesisError> {
 
 /// The largest real part of the eigenvalues of a closed-loop matrix if it proves stability:
 /// max Re λ < −τ with τ = [`stability_tolerance`] (10³·ε_mach·‖A‖₁).
-pub(crate) fn certified_max_real(a: &DMatrix<f64>) -> Result<f64, SynthesisError> {
+pub(crate) fn certified_max_real(a: &DMatrix<f64>) -> Result<f64, DesignError> {
     let max_real = max_real_eigenvalue(a)?;
     let tolerance = stability_tolerance(a);
     if max_real < -tolerance {
         Ok(max_real)
     } else {
-        Err(SynthesisError::ClosedLoopUnstable {
+        Err(DesignError::ClosedLoopUnstable {
             max_real,
             tolerance,
         })
@@ -187,8 +185,8 @@ const BACKOFF_TRIES: i32 = 3;
 pub(crate) fn first_verified_level<D>(
     gamma_opt: f64,
     delta: f64,
-    mut attempt: impl FnMut(f64) -> Result<Result<D, SynthesisError>, SynthesisError>,
-) -> Result<D, SynthesisError> {
+    mut attempt: impl FnMut(f64) -> Result<Result<D, DesignError>, DesignError>,
+) -> Result<D, DesignError> {
     let mut last = None;
     for k in 0..BACKOFF_TRIES {
         match attempt(gamma_opt * (1.0 + delta * 2f64.powi(k)))? {
@@ -210,9 +208,9 @@ pub(crate) fn tightened_decay_rate(decay_rate: f64) -> f64 {
 
 /// The paper's decay floor α_b ([`super::paper`], "The decay-rate floor of the backed-off
 /// controllers") against the final closed loop's slowest mode; no floor when α_b = 0.
-pub(crate) fn check_paper_decay_floor(max_real: f64, floor: f64) -> Result<(), SynthesisError> {
+pub(crate) fn check_paper_decay_floor(max_real: f64, floor: f64) -> Result<(), DesignError> {
     if floor > 0.0 && max_real > -floor {
-        return Err(SynthesisError::RequirementNotMet {
+        return Err(DesignError::RequirementNotMet {
             requirement: Requirement::PaperDecayFloor,
             message: format!(
                 "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than the floor \
@@ -225,9 +223,9 @@ pub(crate) fn check_paper_decay_floor(max_real: f64, floor: f64) -> Result<(), S
 }
 
 /// The user's decay rate α against the final closed loop's slowest mode (no margin).
-pub(crate) fn check_decay_rate(max_real: f64, decay_rate: f64) -> Result<(), SynthesisError> {
+pub(crate) fn check_decay_rate(max_real: f64, decay_rate: f64) -> Result<(), DesignError> {
     if decay_rate > 0.0 && max_real > -decay_rate {
-        return Err(SynthesisError::RequirementNotMet {
+        return Err(DesignError::RequirementNotMet {
             requirement: Requirement::DecayRate,
             message: format!(
                 "the slowest closed-loop mode has Re λ = {max_real:.6e}, slower than \

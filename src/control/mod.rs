@@ -98,7 +98,7 @@ pub mod system;
 pub mod weighting;
 
 pub use controller::Controller;
-pub use design::{DEFAULT_BACKOFF, Requirement, SynthesisError};
+pub use design::{DEFAULT_BACKOFF, DesignError, Requirement};
 pub use discretize::{DiscreteController, DiscretizeError, tustin};
 pub use hinf_norm::{
     HinfError, HinfNorm, HinfOptions, ensure_hurwitz, hinf_norm, hinf_norm_with, is_hurwitz,

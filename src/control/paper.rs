@@ -105,9 +105,7 @@
 
 use nalgebra::DMatrix;
 
-use super::design::{
-    DEFAULT_BACKOFF, SynthesisError, check_paper_decay_floor, tightened_decay_rate,
-};
+use super::design::{DEFAULT_BACKOFF, DesignError, check_paper_decay_floor, tightened_decay_rate};
 use super::hinf_norm::max_real_eigenvalue;
 use super::lmi::{LmiError, LmiProblem, MatExpr, SolveOptions};
 use super::output_feedback::{
@@ -124,17 +122,17 @@ use super::system::{GeneralizedPlant, OutputFeedbackPlant};
 pub fn paper_state_feedback(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
-) -> Result<StateFeedbackDesign, SynthesisError> {
+) -> Result<StateFeedbackDesign, DesignError> {
     opts.check()?;
     plant.check_attenuation_problem()?;
     if opts.decay_rate != 0.0 {
-        return Err(SynthesisError::InvalidOption(
+        return Err(DesignError::InvalidOption(
             "Theorem 1 has no decay-rate constraint; decay_rate must be 0",
         ));
     }
     for (name, m) in [("D11", plant.d11()), ("D12", plant.d12())] {
         if m.iter().any(|&v| v != 0.0) {
-            return Err(SynthesisError::Unsupported(format!(
+            return Err(DesignError::Unsupported(format!(
                 "the paper's Theorem 1 assumes z = C_z x, but {name} ≠ 0"
             )));
         }
@@ -177,7 +175,7 @@ pub const BACKOFF_DECAY_FRACTION: f64 = 0.1;
 
 /// α_b of the module docs: [`BACKOFF_DECAY_FRACTION`] of the slowest decay rate of `a`, or 0
 /// when `a` is not stable.
-pub fn backoff_decay_rate(a: &DMatrix<f64>) -> Result<f64, SynthesisError> {
+pub fn backoff_decay_rate(a: &DMatrix<f64>) -> Result<f64, DesignError> {
     let slowest = max_real_eigenvalue(a)?;
     Ok(if slowest < 0.0 {
         -BACKOFF_DECAY_FRACTION * slowest
@@ -189,10 +187,10 @@ pub fn backoff_decay_rate(a: &DMatrix<f64>) -> Result<f64, SynthesisError> {
 /// A design of the paper's theorems, kept only if its closed loop (slowest mode Re λ =
 /// `max_real`) decays as fast as the floor α_b.
 fn with_decay_floor<D>(
-    design: Result<D, SynthesisError>,
+    design: Result<D, DesignError>,
     max_real: impl Fn(&D) -> f64,
     floor: f64,
-) -> Result<D, SynthesisError> {
+) -> Result<D, DesignError> {
     let design = design?;
     check_paper_decay_floor(max_real(&design), floor)?;
     Ok(design)
@@ -210,9 +208,9 @@ fn with_decay_floor<D>(
 fn back_off<D>(
     gamma0: f64,
     levels: impl IntoIterator<Item = f64>,
-    first: Option<SynthesisError>,
-    attempt: impl Fn(f64) -> Result<Result<D, SynthesisError>, SynthesisError>,
-) -> Result<D, SynthesisError> {
+    first: Option<DesignError>,
+    attempt: impl Fn(f64) -> Result<Result<D, DesignError>, DesignError>,
+) -> Result<D, DesignError> {
     let mut first = first;
     let mut last = None;
     for level in levels {
@@ -224,8 +222,8 @@ fn back_off<D>(
             }
         }
     }
-    let first = first.ok_or(SynthesisError::InvalidOption("no back-off level to try"))?;
-    Err(SynthesisError::NoVerifiedLevel {
+    let first = first.ok_or(DesignError::InvalidOption("no back-off level to try"))?;
+    Err(DesignError::NoVerifiedLevel {
         gamma_reached: gamma0,
         last: Box::new(last.unwrap_or_else(|| first.clone())),
         first: Box::new(first),
@@ -245,7 +243,7 @@ fn theorem1_attempt(
     opts: &SynthesisOptions,
     level: Option<f64>,
     decay_rate: f64,
-) -> Result<(f64, Result<StateFeedbackDesign, SynthesisError>), SynthesisError> {
+) -> Result<(f64, Result<StateFeedbackDesign, DesignError>), DesignError> {
     let scaling = PlantScaling::chosen(plant, opts.scaling);
     let sp = scaling.apply(plant)?;
     let (n, nw, nu, nz) = (
@@ -319,7 +317,7 @@ fn theorem1_attempt(
 pub fn paper_output_feedback(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
-) -> Result<OutputFeedbackDesign, SynthesisError> {
+) -> Result<OutputFeedbackDesign, DesignError> {
     plant.check_attenuation_problem()?;
     let mut opts = OutputFeedbackOptions {
         form: OfForm::PaperTheorem2,
@@ -353,7 +351,7 @@ pub fn paper_output_feedback(
 fn theorem2_level(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
-) -> Result<f64, SynthesisError> {
+) -> Result<f64, DesignError> {
     let elimination = OutputFeedbackOptions {
         form: OfForm::Elimination,
         ..opts.clone()
@@ -365,7 +363,7 @@ fn theorem2_level(
         return Ok(gamma0);
     }
     match optimal_level(plant, opts) {
-        Err(SynthesisError::Lmi(LmiError::SolverFailed { .. })) => {
+        Err(DesignError::Lmi(LmiError::SolverFailed { .. })) => {
             let mut loose = opts.clone();
             loosen_to(&mut loose.solver, 10.0 * PAPER_TOLERANCE);
             optimal_level(plant, &loose)
@@ -409,8 +407,8 @@ mod tests {
     /// first and the last reason (the minimizing solution's if given, else the first level's).
     #[test]
     fn back_off_keeps_the_lowest_level_that_verifies() {
-        fn fails<T>(why: &'static str) -> Result<T, SynthesisError> {
-            Err(SynthesisError::InvalidOption(why))
+        fn fails<T>(why: &'static str) -> Result<T, DesignError> {
+            Err(DesignError::InvalidOption(why))
         }
         for (verifying, expected) in [
             (vec![3, 5], 3),
@@ -441,22 +439,19 @@ mod tests {
         };
         for (given, first) in [
             (None, "first level"),
-            (
-                Some(SynthesisError::InvalidOption("minimizing")),
-                "minimizing",
-            ),
+            (Some(DesignError::InvalidOption("minimizing")), "minimizing"),
         ] {
             match back_off(2.0, decade_levels(2.0), given, |level| {
                 Ok::<Result<u32, _>, _>(fails(reason(level)))
             }) {
-                Err(SynthesisError::NoVerifiedLevel {
+                Err(DesignError::NoVerifiedLevel {
                     gamma_reached,
                     first: f,
                     last,
                 }) => {
                     assert_eq!(gamma_reached, 2.0);
-                    assert_eq!(*f, SynthesisError::InvalidOption(first));
-                    assert_eq!(*last, SynthesisError::InvalidOption("last"));
+                    assert_eq!(*f, DesignError::InvalidOption(first));
+                    assert_eq!(*last, DesignError::InvalidOption("last"));
                 }
                 other => panic!("{other:?}"),
             }
@@ -512,7 +507,7 @@ mod tests {
         assert_eq!(with_decay_floor(Ok(-0.06), slowest, 0.05), Ok(-0.06));
         assert_eq!(with_decay_floor(Ok(-1e-6), slowest, 0.0), Ok(-1e-6));
         match with_decay_floor(Ok(-6e-7), slowest, 0.05) {
-            Err(SynthesisError::RequirementNotMet {
+            Err(DesignError::RequirementNotMet {
                 requirement,
                 message,
             }) => {
@@ -596,7 +591,7 @@ mod tests {
         .unwrap();
         assert!(matches!(
             paper_state_feedback(&plant, &SynthesisOptions::default()),
-            Err(SynthesisError::Unsupported(_))
+            Err(DesignError::Unsupported(_))
         ));
     }
 }

@@ -35,7 +35,7 @@
 use nalgebra::DMatrix;
 
 use super::design::{
-    SynthesisError, certified_max_real, check_backoff, check_decay_rate, first_verified_level,
+    DesignError, certified_max_real, check_backoff, check_decay_rate, first_verified_level,
     tightened_decay_rate,
 };
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
@@ -86,7 +86,7 @@ pub fn realizable_state_feedback(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
     choice: MethodChoice,
-) -> Result<(StateFeedbackDesign, DesignMethod), SynthesisError> {
+) -> Result<(StateFeedbackDesign, DesignMethod), DesignError> {
     opts.check()?;
     plant.check_attenuation_problem()?;
     if choice != MethodChoice::Lmi {
@@ -115,8 +115,8 @@ pub fn realizable_state_feedback(
 /// problem and solves the unscaled one.
 fn with_unscaled_retry<D>(
     scaling: bool,
-    solve: impl Fn(bool) -> Result<D, SynthesisError>,
-) -> Result<D, SynthesisError> {
+    solve: impl Fn(bool) -> Result<D, DesignError>,
+) -> Result<D, DesignError> {
     match solve(scaling) {
         Err(e) if scaling && retryable(&e) => solve(false),
         other => other,
@@ -125,18 +125,18 @@ fn with_unscaled_retry<D>(
 
 /// Failures that another form or scaling of the same LMIs may not have: the solver's, and a
 /// controller that does not verify (an inexact optimum).
-fn retryable(e: &SynthesisError) -> bool {
+fn retryable(e: &DesignError) -> bool {
     matches!(
         e,
-        SynthesisError::Lmi(LmiError::SolverFailed { .. })
-            | SynthesisError::VerificationFailed { .. }
-            | SynthesisError::Reconstruction(_)
-            | SynthesisError::ClosedLoopUnstable { .. }
+        DesignError::Lmi(LmiError::SolverFailed { .. })
+            | DesignError::VerificationFailed { .. }
+            | DesignError::Reconstruction(_)
+            | DesignError::ClosedLoopUnstable { .. }
     )
 }
 
 /// The plant with A → A + αI.
-fn shifted_plant(plant: &GeneralizedPlant, alpha: f64) -> Result<GeneralizedPlant, SynthesisError> {
+fn shifted_plant(plant: &GeneralizedPlant, alpha: f64) -> Result<GeneralizedPlant, DesignError> {
     let n = plant.nstates();
     Ok(GeneralizedPlant::new(
         plant.a() + DMatrix::<f64>::identity(n, n) * alpha,
@@ -148,8 +148,8 @@ fn shifted_plant(plant: &GeneralizedPlant, alpha: f64) -> Result<GeneralizedPlan
     )?)
 }
 
-fn riccati_failed(e: RiccatiError) -> SynthesisError {
-    SynthesisError::Unsupported(format!("the Riccati design does not apply: {e}"))
+fn riccati_failed(e: RiccatiError) -> DesignError {
+    DesignError::Unsupported(format!("the Riccati design does not apply: {e}"))
 }
 
 /// The Riccati state feedback (module docs), verified; an error where it does not apply or
@@ -157,7 +157,7 @@ fn riccati_failed(e: RiccatiError) -> SynthesisError {
 fn riccati_state_feedback(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
-) -> Result<StateFeedbackDesign, SynthesisError> {
+) -> Result<StateFeedbackDesign, DesignError> {
     let alpha = tightened_decay_rate(opts.decay_rate);
     let shifted = shifted_plant(plant, alpha)?;
     let iteration = GammaIterationOptions {
@@ -175,7 +175,7 @@ fn riccati_state_feedback(
         let max_real = certified_max_real(cl.a())?;
         let norm = hinf_norm(&cl)?.value;
         if norm > level {
-            return Ok(Err(SynthesisError::VerificationFailed {
+            return Ok(Err(DesignError::VerificationFailed {
                 gamma: level,
                 closed_loop: norm,
             }));
@@ -210,7 +210,7 @@ pub fn realizable_output_feedback(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
     choice: MethodChoice,
-) -> Result<(OutputFeedbackDesign, DesignMethod), SynthesisError> {
+) -> Result<(OutputFeedbackDesign, DesignMethod), DesignError> {
     check_backoff(opts.backoff)?;
     plant.check_attenuation_problem()?;
     if choice != MethodChoice::Lmi {
@@ -250,7 +250,7 @@ pub fn realizable_output_feedback(
 fn riccati_output_feedback(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
-) -> Result<OutputFeedbackDesign, SynthesisError> {
+) -> Result<OutputFeedbackDesign, DesignError> {
     let alpha = lmi_decay_rate(opts);
     let shifted = OutputFeedbackPlant::new(
         shifted_plant(plant.plant(), alpha)?,
@@ -269,7 +269,7 @@ fn riccati_output_feedback(
         let central = match hinf_central_controller(&shifted, level) {
             Ok(Ok(c)) => c,
             Ok(Err(reason)) => {
-                return Ok(Err(SynthesisError::Unsupported(format!(
+                return Ok(Err(DesignError::Unsupported(format!(
                     "the Riccati test fails at γ = {level:.6e}: {reason}"
                 ))));
             }
@@ -283,7 +283,7 @@ fn riccati_output_feedback(
         let max_real = certified_max_real(cl.a())?;
         let norm = hinf_norm(&cl)?.value;
         if norm > level {
-            return Ok(Err(SynthesisError::VerificationFailed {
+            return Ok(Err(DesignError::VerificationFailed {
                 gamma: level,
                 closed_loop: norm,
             }));

@@ -151,7 +151,7 @@
 use nalgebra::DMatrix;
 
 use super::design::{
-    DEFAULT_BACKOFF, REQUIREMENT_MARGIN, Requirement, SynthesisError, certified_max_real,
+    DEFAULT_BACKOFF, DesignError, REQUIREMENT_MARGIN, Requirement, certified_max_real,
     check_backoff, check_common_options, check_decay_rate, first_verified_level,
     tightened_decay_rate,
 };
@@ -327,13 +327,13 @@ struct Setup {
 pub fn robust_state_feedback(
     vertices: &[Vertex],
     opts: &RobustOptions,
-) -> Result<RobustDesign, SynthesisError> {
+) -> Result<RobustDesign, DesignError> {
     check_common_options(opts.margin, 0.0, opts.decay_rate)?;
     check_backoff(opts.backoff)?;
     if let Some(kappa) = opts.gain_bound
         && !(kappa.is_finite() && kappa > 0.0)
     {
-        return Err(SynthesisError::InvalidOption(
+        return Err(DesignError::InvalidOption(
             "gain_bound must be positive and finite",
         ));
     }
@@ -366,7 +366,7 @@ pub fn robust_state_feedback(
     };
     let gamma_opt = setup.gamma_ref * sol.scalar(&stage1.mu)?.max(0.0).sqrt();
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
-        let at_level = |least_effort: bool| -> Result<_, SynthesisError> {
+        let at_level = |least_effort: bool| -> Result<_, DesignError> {
             let mut stage2 = setup.build(vertices, opts, Level::Any)?;
             let fixed = (level / setup.gamma_ref).powi(2);
             stage2.problem.zero(
@@ -400,8 +400,8 @@ pub fn robust_state_feedback(
                 // A point accepted as `AlmostSolved` may not even stabilize (the quarter car's
                 // actuator designs): as a norm above the level.
                 Err(
-                    e @ (SynthesisError::VerificationFailed { .. }
-                    | SynthesisError::ClosedLoopUnstable { .. }),
+                    e @ (DesignError::VerificationFailed { .. }
+                    | DesignError::ClosedLoopUnstable { .. }),
                 ) => Ok(Err(e)),
                 Err(e) => Err(e),
             }
@@ -422,14 +422,12 @@ pub fn robust_state_feedback(
     .map_err(|e| match e {
         // At every level tried the solver's point (accepted at `AlmostSolved`) left a vertex
         // unstable: the LMIs are not solved to an accuracy that proves anything.
-        SynthesisError::ClosedLoopUnstable { max_real, .. } => {
-            SynthesisError::Unsupported(format!(
-                "the robust LMIs are solved only to Clarabel's reduced accuracy here: at \
+        DesignError::ClosedLoopUnstable { max_real, .. } => DesignError::Unsupported(format!(
+            "the robust LMIs are solved only to Clarabel's reduced accuracy here: at \
                  (1 + δ)γ*, (1 + 2δ)γ* and (1 + 4δ)γ* (γ* = {gamma_opt:.4e}) the solver's \
                  gain leaves a vertex unstable (max Re λ = {max_real:.4e}); expected a \
                  narrower parameter box"
-            ))
-        }
+        )),
         other => other,
     })?;
     Ok(RobustDesign {
@@ -475,8 +473,8 @@ fn solve(problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, Lmi
 type ModeAt = (f64, usize);
 
 impl Setup {
-    fn new(vertices: &[Vertex], opts: &RobustOptions) -> Result<Setup, SynthesisError> {
-        let first = vertices.first().ok_or(SynthesisError::InvalidOption(
+    fn new(vertices: &[Vertex], opts: &RobustOptions) -> Result<Setup, DesignError> {
+        let first = vertices.first().ok_or(DesignError::InvalidOption(
             "a robust design needs at least one vertex",
         ))?;
         let dims = |p: &GeneralizedPlant| {
@@ -490,7 +488,7 @@ impl Setup {
         let (n, _, nu, _) = dims(&first.plant);
         for v in vertices {
             if dims(&v.plant) != dims(&first.plant) {
-                return Err(SynthesisError::Unsupported(format!(
+                return Err(DesignError::Unsupported(format!(
                     "vertex `{}` has (states, disturbances, controls, outputs) = {:?}, \
                      the first vertex `{}` {:?}: every vertex must be the same plant",
                     v.name,
@@ -500,7 +498,7 @@ impl Setup {
                 )));
             }
             if v.plant.d11().iter().any(|&x| x != 0.0) {
-                return Err(SynthesisError::Unsupported(format!(
+                return Err(DesignError::Unsupported(format!(
                     "vertex `{}` has D11 ≠ 0 (a disturbance reaches a performance output \
                      directly); the robust design needs D11 = 0",
                     v.name
@@ -508,7 +506,7 @@ impl Setup {
             }
             for p in &v.peaks {
                 if p.c.shape() != (1, n) || p.d.shape() != (1, nu) {
-                    return Err(SynthesisError::Unsupported(format!(
+                    return Err(DesignError::Unsupported(format!(
                         "limited output `{}` at vertex `{}`: c is {:?} and d {:?}, expected \
                          (1, {n}) and (1, {nu})",
                         p.name,
@@ -520,7 +518,7 @@ impl Setup {
                 if !(p.limit.is_finite() && p.limit > 0.0)
                     || p.c.iter().chain(p.d.iter()).any(|x| !x.is_finite())
                 {
-                    return Err(SynthesisError::Unsupported(format!(
+                    return Err(DesignError::Unsupported(format!(
                         "limited output `{}` at vertex `{}`: the limit must be finite and \
                          positive, and c, d finite (limit {})",
                         p.name, v.name, p.limit
@@ -532,7 +530,7 @@ impl Setup {
             match opts.disturbance_energy {
                 Some(e) if e.is_finite() && e > 0.0 => {}
                 _ => {
-                    return Err(SynthesisError::InvalidOption(
+                    return Err(DesignError::InvalidOption(
                         "hard output limits need a disturbance energy bound, finite and > 0",
                     ));
                 }
@@ -577,7 +575,7 @@ impl Setup {
         vertices: &[Vertex],
         opts: &RobustOptions,
         level: Level,
-    ) -> Result<RobustLmi, SynthesisError> {
+    ) -> Result<RobustLmi, DesignError> {
         Ok(self
             .build_with(vertices, opts, level, LimitLevel::AtLimits)?
             .0)
@@ -591,7 +589,7 @@ impl Setup {
         opts: &RobustOptions,
         level: Level,
         limits: LimitLevel,
-    ) -> Result<(RobustLmi, Option<Var>), SynthesisError> {
+    ) -> Result<(RobustLmi, Option<Var>), DesignError> {
         let sp0 = &self.scaled[0];
         let (n, nu) = (sp0.nstates(), sp0.ncontrols());
         let mut lmi = LmiProblem::new();
@@ -683,7 +681,7 @@ impl Setup {
         vertices: &[Vertex],
         opts: &RobustOptions,
         solver: &SolveOptions,
-    ) -> Result<(), SynthesisError> {
+    ) -> Result<(), DesignError> {
         let Some(structure) = self.unmeasured.take() else {
             return Ok(());
         };
@@ -715,7 +713,7 @@ impl Setup {
         &self,
         vertices: &[Vertex],
         opts: &RobustOptions,
-    ) -> Result<(), SynthesisError> {
+    ) -> Result<(), DesignError> {
         for (v, sp) in vertices.iter().zip(&self.scaled) {
             // In the common coordinates, so that an actuator left with a tiny part of its
             // force reaches nothing (its column is tiny against the healthy one's). With
@@ -725,7 +723,7 @@ impl Setup {
                 let lambda = mode.eigenvalue;
                 let states: Vec<String> =
                     mode.main_states().iter().map(|i| i.to_string()).collect();
-                return Err(SynthesisError::RequirementNotMet {
+                return Err(DesignError::RequirementNotMet {
                     requirement: Requirement::Stabilizable,
                     message: format!(
                         "at vertex `{}` the mode λ = {:.6e}{:+.6e}i (on states {} of the \
@@ -761,7 +759,7 @@ impl Setup {
         if let (Some((slow, slow_at)), Some((fast, fast_at))) = (slowest, fastest)
             && fast > MAX_TIME_SCALE_RATIO * slow
         {
-            return Err(SynthesisError::Unsupported(format!(
+            return Err(DesignError::Unsupported(format!(
                 "the vertices' modes are {:.1e} times apart (|λ| = {slow:.4e} rad/s at vertex \
                  `{slow_at}`, {fast:.4e} rad/s at vertex `{fast_at}`), more than the \
                  {MAX_TIME_SCALE_RATIO:.0e} for which one Lyapunov matrix common to all is \
@@ -781,13 +779,14 @@ impl Setup {
     fn time_scales(
         &self,
         vertices: &[Vertex],
-    ) -> Result<(Option<ModeAt>, Option<ModeAt>), SynthesisError> {
+    ) -> Result<(Option<ModeAt>, Option<ModeAt>), DesignError> {
         let mut slowest: Option<ModeAt> = None;
         let mut fastest: Option<ModeAt> = None;
         for (i, sp) in self.scaled.iter().enumerate() {
-            let eig = linalg::eigenvalues(sp.a()).ok_or(SynthesisError::Reconstruction(
-                format!("the eigenvalues of vertex `{}`", vertices[i].name),
-            ))?;
+            let eig = linalg::eigenvalues(sp.a()).ok_or(DesignError::Reconstruction(format!(
+                "the eigenvalues of vertex `{}`",
+                vertices[i].name
+            )))?;
             let largest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
             for l in eig.iter().map(|l| l.norm()) {
                 if l > 1e-12 * largest {
@@ -812,7 +811,7 @@ impl Setup {
         vertices: &[Vertex],
         opts: &RobustOptions,
         solver: &SolveOptions,
-    ) -> Result<(), SynthesisError> {
+    ) -> Result<(), DesignError> {
         let energy = opts.disturbance_energy.unwrap_or(0.0);
         let (sigma, s) = (self.sigma, &self.scaling);
         let limits = distinct_limits(vertices);
@@ -836,7 +835,7 @@ impl Setup {
                 * (sigma * energy).sqrt();
             let least = unit * sol.scalar(&t)?.max(0.0).sqrt();
             if least > p.limit {
-                return Err(SynthesisError::RequirementNotMet {
+                return Err(DesignError::RequirementNotMet {
                     requirement: Requirement::OutputPeak,
                     message: format!(
                         "the limit {} on `{}` cannot be met for disturbances of energy {energy:e} \
@@ -860,7 +859,7 @@ impl Setup {
             if let Ok(sol) = solve(&lmi.problem, solver) {
                 let factor = sol.scalar(&t)?.max(0.0).sqrt();
                 if factor > 1.0 {
-                    return Err(SynthesisError::RequirementNotMet {
+                    return Err(DesignError::RequirementNotMet {
                         requirement: Requirement::OutputPeak,
                         message: format!(
                             "the output limits ({}) can each be met but not together for \
@@ -887,10 +886,10 @@ impl Setup {
     /// A failure of the robust LMIs, said with what the problem is: an infeasibility
     /// certificate is the verdict that no common Lyapunov matrix exists; a solver that
     /// stalls gets the spread of the vertices' modes, the usual reason.
-    fn explain(&self, e: LmiError, vertices: &[Vertex]) -> SynthesisError {
+    fn explain(&self, e: LmiError, vertices: &[Vertex]) -> DesignError {
         let limits = vertices.iter().any(|v| !v.peaks.is_empty());
         match e {
-            LmiError::Infeasible { status } => SynthesisError::Unsupported(format!(
+            LmiError::Infeasible { status } => DesignError::Unsupported(format!(
                 "no gain with one Lyapunov matrix common to every vertex meets the design's \
                  LMIs{} at any level (Clarabel's certificate: {status:?}); the common matrix \
                  is a sufficient condition: expected a narrower parameter box, fewer fault \
@@ -902,12 +901,12 @@ impl Setup {
                 },
                 if limits { " or higher limits" } else { "" },
             )),
-            LmiError::SolverFailed { status, .. } => SynthesisError::Unsupported(format!(
+            LmiError::SolverFailed { status, .. } => DesignError::Unsupported(format!(
                 "the robust LMIs could not be solved to the solver's accuracy (Clarabel's \
                  {status:?}, with every regularization tried), though the vertices pass the \
                  design's checks of well-posedness; expected a narrower parameter box"
             )),
-            LmiError::Unbounded { status } => SynthesisError::Unsupported(format!(
+            LmiError::Unbounded { status } => DesignError::Unsupported(format!(
                 "the robust LMIs could not be solved to the solver's accuracy (Clarabel \
                  reported {status:?} for a level that is bounded below by 0, with every \
                  regularization tried), though the vertices are within the design's limits \
@@ -924,7 +923,7 @@ impl Setup {
         lmi: &RobustLmi,
         sol: &LmiSolution,
         gamma: f64,
-    ) -> Result<RobustDesign, SynthesisError> {
+    ) -> Result<RobustDesign, DesignError> {
         let (qhat, yhat) = (sol.eval(&lmi.q)?, sol.eval(&lmi.y)?);
         let mut k = gain_of_solution(&self.scaling, &qhat, &yhat)?;
         // Zero in exact arithmetic (Ŷ's columns are, Q̂ is block-diagonal); zero here too.
@@ -939,7 +938,7 @@ impl Setup {
             check_decay_rate(max_real, opts.decay_rate).map_err(|e| at_vertex(e, vertex))?;
             let norm = hinf_norm(&cl)?.value;
             if norm > gamma {
-                return Err(SynthesisError::VerificationFailed {
+                return Err(DesignError::VerificationFailed {
                     gamma,
                     closed_loop: norm,
                 });
@@ -951,7 +950,7 @@ impl Setup {
                     let worst_peak =
                         worst_case_peak(cl.a(), vertex.plant.b1(), &(&p.c + &p.d * &k), energy)?;
                     if worst_peak > p.limit {
-                        return Err(SynthesisError::RequirementNotMet {
+                        return Err(DesignError::RequirementNotMet {
                             requirement: Requirement::OutputPeak,
                             message: format!(
                                 "at vertex `{}`, `{}` reaches {worst_peak:.6e} for a disturbance \
@@ -975,11 +974,11 @@ impl Setup {
             });
         }
         let gain_norm = linalg::sigma_max(&k)
-            .ok_or(SynthesisError::Reconstruction("the SVD of K failed".into()))?;
+            .ok_or(DesignError::Reconstruction("the SVD of K failed".into()))?;
         if let Some(kappa) = opts.gain_bound
             && gain_norm > kappa
         {
-            return Err(SynthesisError::RequirementNotMet {
+            return Err(DesignError::RequirementNotMet {
                 requirement: Requirement::GainBound,
                 message: format!("‖K‖₂ = {gain_norm:.6e} exceeds gain_bound = {kappa:.6e}"),
             });
@@ -1005,7 +1004,7 @@ fn structured_variables(
     n: usize,
     nu: usize,
     structure: Option<&Unmeasured>,
-) -> Result<(MatExpr, MatExpr), SynthesisError> {
+) -> Result<(MatExpr, MatExpr), DesignError> {
     let Some(structure) = structure else {
         return Ok((lmi.symmetric(n).expr(), lmi.full(nu, n).expr()));
     };
@@ -1037,7 +1036,7 @@ impl Unmeasured {
     /// The structure for the `unmeasured` states of the scaled plant `sp` (the first
     /// vertex): N = S(SᵀS)⁻¹ with S = −Â_mm⁻¹Â_mr the measured states' static response to the
     /// unmeasured ones, so that NᵀS = I (N = 0 where S is not defined: Â_mm singular, or SᵀS).
-    fn new(sp: &GeneralizedPlant, unmeasured: &[usize]) -> Result<Unmeasured, SynthesisError> {
+    fn new(sp: &GeneralizedPlant, unmeasured: &[usize]) -> Result<Unmeasured, DesignError> {
         let n = sp.nstates();
         if let Some(&i) = unmeasured.iter().find(|&&i| i >= n) {
             return Err(SystemError::IndexOutOfRange {
@@ -1071,7 +1070,7 @@ impl Unmeasured {
 /// scaling computed on it ([`PlantScaling::compute`] looks at magnitudes only) is one change
 /// of coordinates for every vertex (one Q̂ must serve them all) that is fitted to the largest
 /// data of each entry, not to the first vertex's (module docs, "Scaling").
-fn envelope(vertices: &[Vertex]) -> Result<GeneralizedPlant, SynthesisError> {
+fn envelope(vertices: &[Vertex]) -> Result<GeneralizedPlant, DesignError> {
     let largest = |of: fn(&GeneralizedPlant) -> &DMatrix<f64>| {
         let first = of(&vertices[0].plant);
         let mut m = first.abs();
@@ -1114,7 +1113,7 @@ pub fn actuator_fault(
     actuator: usize,
     effectiveness: f64,
     effort_rows: &[usize],
-) -> Result<GeneralizedPlant, SynthesisError> {
+) -> Result<GeneralizedPlant, DesignError> {
     if actuator >= plant.ncontrols() {
         return Err(SystemError::IndexOutOfRange {
             what: "actuator",
@@ -1132,7 +1131,7 @@ pub fn actuator_fault(
         .into());
     }
     if !(0.0..=1.0).contains(&effectiveness) {
-        return Err(SynthesisError::InvalidOption(
+        return Err(DesignError::InvalidOption(
             "an actuator's effectiveness is in [0, 1]",
         ));
     }
@@ -1184,12 +1183,12 @@ pub fn fault_modes(may_fail: &[usize], at_once: usize) -> Vec<Vec<usize>> {
 }
 
 /// A decay-rate error said at the vertex where it happened.
-fn at_vertex(e: SynthesisError, vertex: &Vertex) -> SynthesisError {
+fn at_vertex(e: DesignError, vertex: &Vertex) -> DesignError {
     match e {
-        SynthesisError::RequirementNotMet {
+        DesignError::RequirementNotMet {
             requirement,
             message,
-        } => SynthesisError::RequirementNotMet {
+        } => DesignError::RequirementNotMet {
             requirement,
             message: format!("at vertex `{}`, {message}", vertex.name),
         },
@@ -1205,9 +1204,9 @@ pub fn worst_case_peak(
     b1: &DMatrix<f64>,
     c_bar: &DMatrix<f64>,
     energy: f64,
-) -> Result<f64, SynthesisError> {
+) -> Result<f64, DesignError> {
     let gramian = lyapunov(&a_cl.transpose(), &(b1 * b1.transpose()))
-        .map_err(|e| SynthesisError::Reconstruction(format!("controllability Gramian: {e}")))?;
+        .map_err(|e| DesignError::Reconstruction(format!("controllability Gramian: {e}")))?;
     let value = (c_bar * gramian * c_bar.transpose())[(0, 0)];
     Ok((energy * value.max(0.0)).sqrt())
 }
@@ -1400,7 +1399,7 @@ mod tests {
         assert!(
             matches!(
                 e,
-                SynthesisError::RequirementNotMet {
+                DesignError::RequirementNotMet {
                     requirement: Requirement::OutputPeak,
                     ..
                 }
@@ -1419,7 +1418,7 @@ mod tests {
                 &[vertex("v", plant.clone(), vec![travel(0.1)])],
                 &RobustOptions::default()
             ),
-            Err(SynthesisError::InvalidOption(_))
+            Err(DesignError::InvalidOption(_))
         ));
         // A limit of the wrong shape, and a negative one.
         let mut wrong = travel(0.1);
@@ -1431,7 +1430,7 @@ mod tests {
         for p in [wrong, travel(-1.0)] {
             assert!(matches!(
                 robust_state_feedback(&[vertex("v", plant.clone(), vec![p])], &opts),
-                Err(SynthesisError::Unsupported(_))
+                Err(DesignError::Unsupported(_))
             ));
         }
     }
@@ -1540,7 +1539,7 @@ mod tests {
                         ..RobustOptions::default()
                     }
                 ),
-                Err(SynthesisError::InvalidOption(_))
+                Err(DesignError::InvalidOption(_))
             ));
         }
     }
@@ -1569,7 +1568,7 @@ mod tests {
         assert!(
             matches!(
                 &e,
-                SynthesisError::RequirementNotMet {
+                DesignError::RequirementNotMet {
                     requirement: Requirement::Stabilizable,
                     message,
                 } if message.contains("`nearly failed`")
@@ -1620,7 +1619,7 @@ mod tests {
             &RobustOptions::default(),
         )
         .unwrap_err();
-        let SynthesisError::Unsupported(message) = &e else {
+        let DesignError::Unsupported(message) = &e else {
             panic!("{e}");
         };
         assert!(
@@ -1641,7 +1640,7 @@ mod tests {
         };
         let e = robust_state_feedback(&[vertex("v", plant.clone(), vec![travel(1e-9)])], &opts)
             .unwrap_err();
-        let SynthesisError::RequirementNotMet { message, .. } = &e else {
+        let DesignError::RequirementNotMet { message, .. } = &e else {
             panic!("{e}");
         };
         let least: f64 = message

@@ -117,7 +117,7 @@
 use nalgebra::{DMatrix, DVector, stack};
 
 use super::design::{
-    DEFAULT_BACKOFF, REQUIREMENT_MARGIN, Requirement, SynthesisError, certified_max_real,
+    DEFAULT_BACKOFF, DesignError, REQUIREMENT_MARGIN, Requirement, certified_max_real,
     check_backoff, check_common_options, check_decay_rate, first_verified_level,
     tightened_decay_rate,
 };
@@ -168,13 +168,13 @@ impl Default for SynthesisOptions {
 
 impl SynthesisOptions {
     /// Checks the options (margin, verification tolerance, decay rate, gain bound).
-    pub(crate) fn check(&self) -> Result<(), SynthesisError> {
+    pub(crate) fn check(&self) -> Result<(), DesignError> {
         check_common_options(self.margin, self.verify_tol, self.decay_rate)?;
         check_backoff(self.backoff)?;
         if let Some(kappa) = self.gain_bound
             && !(kappa.is_finite() && kappa > 0.0)
         {
-            return Err(SynthesisError::InvalidOption(
+            return Err(DesignError::InvalidOption(
                 "gain_bound must be positive and finite",
             ));
         }
@@ -322,7 +322,7 @@ pub(crate) fn add_gain_bound(
     scaling: &PlantScaling,
     kappa: f64,
     strict: bool,
-) -> Result<(), SynthesisError> {
+) -> Result<(), DesignError> {
     // In the congruent form [q S_u⁻², Ŷ/κ; Ŷᵀ/κ, Q̂] ⪰ 0 (congruence with diag(κ⁻¹, 1)) q has
     // coefficients of the plant's scaling in both LMIs and Ŷ the coefficient 1/κ, matched to
     // its size when the bound is active. (With κ²q in the first block the two LMIs give q
@@ -424,7 +424,7 @@ pub struct StateFeedbackDesign {
 pub fn hinf_state_feedback_lmi(
     plant: &GeneralizedPlant,
     opts: &SynthesisOptions,
-) -> Result<StateFeedbackDesign, SynthesisError> {
+) -> Result<StateFeedbackDesign, DesignError> {
     opts.check()?;
     plant.check_attenuation_problem()?;
     let scaling = PlantScaling::chosen(plant, opts.scaling);
@@ -470,7 +470,7 @@ fn backed_off_design(
     setup: &SfSetup,
     opts: &SynthesisOptions,
     gamma_opt: f64,
-) -> Result<StateFeedbackDesign, SynthesisError> {
+) -> Result<StateFeedbackDesign, DesignError> {
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
         let mut stage2 = setup.build(sp, &scaling, opts)?;
         let fixed = setup.variable_at(level);
@@ -492,7 +492,7 @@ fn backed_off_design(
             0.0,
         ) {
             Ok(design) => Ok(Ok(design)),
-            Err(e @ SynthesisError::VerificationFailed { .. }) => Ok(Err(e)),
+            Err(e @ DesignError::VerificationFailed { .. }) => Ok(Err(e)),
             Err(e) => Err(e),
         }
     })?;
@@ -518,10 +518,10 @@ fn eliminated_optimum(
     scaling: &PlantScaling,
     opts: &SynthesisOptions,
     gamma_ref: f64,
-) -> Result<Option<f64>, SynthesisError> {
+) -> Result<Option<f64>, DesignError> {
     let unscaled = PlantScaling::identity(plant);
     match eliminated_optimum_of(plant, &unscaled, opts, gamma_ref) {
-        Err(SynthesisError::Lmi(LmiError::SolverFailed { .. })) if opts.scaling => {
+        Err(DesignError::Lmi(LmiError::SolverFailed { .. })) if opts.scaling => {
             // The disturbances and performance outputs unscaled: their common factors only
             // move γ's weight between the two γ blocks, and apart (S_w² against S_z⁻²) they
             // cost accuracy.
@@ -546,7 +546,7 @@ fn eliminated_optimum_of(
     scaling: &PlantScaling,
     opts: &SynthesisOptions,
     gamma_ref: f64,
-) -> Result<Option<f64>, SynthesisError> {
+) -> Result<Option<f64>, DesignError> {
     let sp = &scaling.apply(plant)?;
     let mut unit = gamma_ref;
     let mut gamma = f64::NAN;
@@ -573,7 +573,7 @@ fn eliminated_lmi(
     scaling: &PlantScaling,
     opts: &SynthesisOptions,
     unit: f64,
-) -> Result<Option<EliminatedLmi>, SynthesisError> {
+) -> Result<Option<EliminatedLmi>, DesignError> {
     let (n, nw, nz) = (sp.nstates(), sp.ndisturbances(), sp.nperformance());
     let (b1, c1, d11) = (sp.b1(), sp.c1(), sp.d11());
     let Some(basis) = kernel_basis(&stack![sp.b2().transpose(), sp.d12().transpose()]) else {
@@ -647,11 +647,11 @@ struct EliminatedLmi {
 pub(crate) fn check_requirements(
     design: StateFeedbackDesign,
     opts: &SynthesisOptions,
-) -> Result<StateFeedbackDesign, SynthesisError> {
+) -> Result<StateFeedbackDesign, DesignError> {
     if let Some(kappa) = opts.gain_bound
         && design.gain_norm > kappa
     {
-        return Err(SynthesisError::RequirementNotMet {
+        return Err(DesignError::RequirementNotMet {
             requirement: Requirement::GainBound,
             message: format!(
                 "‖K‖₂ = {:.6e} exceeds gain_bound = {kappa:.6e}",
@@ -726,7 +726,7 @@ impl SfSetup {
         sp: &GeneralizedPlant,
         scaling: &PlantScaling,
         opts: &SynthesisOptions,
-    ) -> Result<SfLmi, SynthesisError> {
+    ) -> Result<SfLmi, DesignError> {
         let (n, nw, nu, nz) = (
             sp.nstates(),
             sp.ndisturbances(),
@@ -879,9 +879,9 @@ pub(crate) fn gain_of_solution(
     scaling: &PlantScaling,
     qhat: &DMatrix<f64>,
     yhat: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, SynthesisError> {
+) -> Result<DMatrix<f64>, DesignError> {
     // K̂ = Ŷ Q̂⁻¹ (solve Q̂ K̂ᵀ = Ŷᵀ, Q̂ symmetric).
-    let khat_t = linalg::solve(qhat, &yhat.transpose()).ok_or(SynthesisError::SingularQ)?;
+    let khat_t = linalg::solve(qhat, &yhat.transpose()).ok_or(DesignError::SingularQ)?;
     let ti = DMatrix::from_diagonal(&scaling.state.map(|v| 1.0 / v));
     let su = DMatrix::from_diagonal(&scaling.control);
     Ok(su * khat_t.transpose() * ti)
@@ -898,7 +898,7 @@ pub(crate) fn verified_design(
     sigma: f64,
     gamma: f64,
     verify_tol: f64,
-) -> Result<StateFeedbackDesign, SynthesisError> {
+) -> Result<StateFeedbackDesign, DesignError> {
     let k = gain_of_solution(&scaling, qhat, yhat)?;
     let t = DMatrix::from_diagonal(&scaling.state);
     let su = DMatrix::from_diagonal(&scaling.control);
@@ -907,7 +907,7 @@ pub(crate) fn verified_design(
     let max_real = certified_max_real(cl.a())?;
     let norm = hinf_norm(&cl)?.value;
     if norm > gamma * (1.0 + verify_tol) {
-        return Err(SynthesisError::VerificationFailed {
+        return Err(DesignError::VerificationFailed {
             gamma,
             closed_loop: norm,
         });
@@ -1165,7 +1165,7 @@ mod tests {
         };
         assert!(matches!(
             hinf_state_feedback_lmi(&plant, &opts),
-            Err(SynthesisError::InvalidOption(_))
+            Err(DesignError::InvalidOption(_))
         ));
     }
 
@@ -1182,7 +1182,7 @@ mod tests {
         .unwrap();
         let e = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap_err();
         assert!(
-            matches!(e, SynthesisError::Lmi(LmiError::Infeasible { .. })),
+            matches!(e, DesignError::Lmi(LmiError::Infeasible { .. })),
             "{e}"
         );
     }
@@ -1234,10 +1234,10 @@ mod tests {
     fn degenerate_plants_give_results_or_clear_errors() {
         let z = |r, c| DMatrix::<f64>::zeros(r, c);
         let e = |r, c| DMatrix::<f64>::from_element(r, c, 1.0);
-        let nothing = |r: Result<_, SynthesisError>| {
+        let nothing = |r: Result<_, DesignError>| {
             matches!(
                 r,
-                Err(SynthesisError::System(SystemError::NothingToAttenuate(_)))
+                Err(DesignError::System(SystemError::NothingToAttenuate(_)))
             )
         };
         let nothing_riccati = |r: Result<_, crate::control::riccati::RiccatiError>| {

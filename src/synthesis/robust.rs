@@ -90,7 +90,7 @@ use thiserror::Error;
 
 use super::plant::{PlantError, realizable_plant};
 use super::robust_comfort::{ComfortCheck, comfort_checks};
-use crate::control::design::SynthesisError;
+use crate::control::design::DesignError;
 use crate::control::hinf_norm::{HinfError, hinf_norm};
 use crate::control::robust::{
     PeakLimit, RobustDesign, RobustOptions, Vertex, actuator_fault, fault_modes,
@@ -136,7 +136,7 @@ pub enum RobustError {
     /// The design failed (infeasible, solver, or a promise the final gain does not keep at a
     /// vertex).
     #[error("{0}")]
-    Design(#[from] SynthesisError),
+    Design(#[from] DesignError),
     /// A promise that fails where the solver did not look: inside the box, or in time.
     #[error("{message}")]
     Promise {
@@ -164,9 +164,9 @@ impl RobustError {
             RobustError::Setting { setting, .. } | RobustError::Promise { setting, .. } => {
                 Some(setting.clone())
             }
-            RobustError::Design(SynthesisError::RequirementNotMet { .. })
-            | RobustError::Design(SynthesisError::Unsupported(_))
-            | RobustError::Design(SynthesisError::Lmi(_)) => Some(Setting::Robust),
+            RobustError::Design(DesignError::RequirementNotMet { .. })
+            | RobustError::Design(DesignError::Unsupported(_))
+            | RobustError::Design(DesignError::Lmi(_)) => Some(Setting::Robust),
             _ => None,
         }
     }
@@ -181,10 +181,10 @@ impl RobustError {
             RobustError::Plant(p) => !matches!(p, PlantError::System(_)),
             RobustError::Design(e) => matches!(
                 e,
-                SynthesisError::RequirementNotMet { .. }
-                    | SynthesisError::Lmi(crate::control::LmiError::Infeasible { .. })
-                    | SynthesisError::Unsupported(_)
-                    | SynthesisError::InvalidOption(_)
+                DesignError::RequirementNotMet { .. }
+                    | DesignError::Lmi(crate::control::LmiError::Infeasible { .. })
+                    | DesignError::Unsupported(_)
+                    | DesignError::InvalidOption(_)
             ),
             _ => false,
         }
@@ -808,7 +808,7 @@ fn filter_input(heights: &DMatrix<f64>, h: f64, a: f64) -> (DMatrix<f64>, DVecto
 fn balanced_wk() -> Result<StateSpace, RobustError> {
     let (a, b, c, d) = Weighting::wk().state_space();
     let gramian = crate::control::riccati::lyapunov(&a.transpose(), &(&b * b.transpose()))
-        .map_err(|e| SynthesisError::Reconstruction(format!("W_k's Gramian: {e}")))?;
+        .map_err(|e| DesignError::Reconstruction(format!("W_k's Gramian: {e}")))?;
     let t = DVector::from_fn(a.nrows(), |i, _| {
         gramian[(i, i)].max(f64::MIN_POSITIVE).sqrt()
     });

@@ -31,7 +31,7 @@ use crate::control::hinf_norm::{HinfError, hinf_norm};
 use crate::control::lmi::{LmiError, SolverStatus};
 
 use super::plant::{Formulation, NamedPlant, PlantError, generalized_plant, physical_outputs};
-use crate::control::design::{Requirement, SynthesisError};
+use crate::control::design::{DesignError, Requirement};
 use crate::control::output_feedback::{OfForm, OutputFeedbackDesign, OutputFeedbackOptions};
 use crate::control::paper::{paper_output_feedback, paper_state_feedback};
 use crate::control::pbh::{HiddenMode, undetectable_modes_at, unstabilizable_modes_at};
@@ -86,7 +86,7 @@ pub enum SynthError {
         /// The LMI used.
         method: &'static str,
         /// The reason.
-        source: SynthesisError,
+        source: DesignError,
     },
     /// An output-feedback design failed.
     #[error("{formulation} output feedback ({method}): {source}{}", hint(.source))]
@@ -96,7 +96,7 @@ pub enum SynthError {
         /// The LMI used.
         method: &'static str,
         /// The reason.
-        source: SynthesisError,
+        source: DesignError,
     },
     /// A norm or eigenvalue computation for the report failed.
     #[error(transparent)]
@@ -158,19 +158,19 @@ fn detectability_message(modes: &str, decay_rate: f64) -> String {
 /// A hint after a failure that a setting can mend: after a solver failure, which requirements
 /// can make an LMI infeasible without Clarabel proving it; after the paper's decay floor
 /// (which the model sets, not a setting), what can change instead.
-fn hint(e: &SynthesisError) -> &'static str {
+fn hint(e: &DesignError) -> &'static str {
     if misses_paper_decay_floor(e) {
         return "; the floor follows from the model's slowest mode, not from a setting: other \
                 outputs in `paper_outputs` in [synthesis], or the realizable formulation (whose \
                 rate `decay_rate` in [synthesis] sets), may give a loop that keeps it";
     }
     match e {
-        SynthesisError::Lmi(LmiError::SolverFailed { .. }) => {
+        DesignError::Lmi(LmiError::SolverFailed { .. }) => {
             "; the problem may be infeasible or badly posed (a `gain_bound` and a `decay_rate` \
              in [synthesis] that the actuators cannot meet together are the usual cause: try a \
              larger bound or a smaller rate)"
         }
-        SynthesisError::Lmi(LmiError::Infeasible { .. }) => {
+        DesignError::Lmi(LmiError::Infeasible { .. }) => {
             "; what [synthesis] asks cannot be met (a `gain_bound` and a `decay_rate` that the \
              actuators cannot meet together are the usual cause: try a larger bound or a \
              smaller rate)"
@@ -181,12 +181,12 @@ fn hint(e: &SynthesisError) -> &'static str {
 
 /// Whether a design failed on the paper's decay floor: its controller, or the last level its
 /// back-off tried (and the minimizing solution before it).
-fn misses_paper_decay_floor(e: &SynthesisError) -> bool {
+fn misses_paper_decay_floor(e: &DesignError) -> bool {
     match e {
-        SynthesisError::RequirementNotMet { requirement, .. } => {
+        DesignError::RequirementNotMet { requirement, .. } => {
             *requirement == Requirement::PaperDecayFloor
         }
-        SynthesisError::NoVerifiedLevel { first, last, .. } => {
+        DesignError::NoVerifiedLevel { first, last, .. } => {
             misses_paper_decay_floor(first) || misses_paper_decay_floor(last)
         }
         _ => false,
@@ -226,7 +226,7 @@ impl SynthError {
                 source,
                 ..
             } => match source {
-                SynthesisError::RequirementNotMet { requirement, .. } => match requirement {
+                DesignError::RequirementNotMet { requirement, .. } => match requirement {
                     Requirement::GainBound => Some(Setting::GainBound),
                     Requirement::DecayRate => Some(Setting::DecayRate),
                     // Output limits belong to the robust design ([synthesis.robust]), whose
@@ -235,12 +235,12 @@ impl SynthError {
                     // The model sets the floor; `hint` says what can change instead.
                     Requirement::PaperDecayFloor => None,
                 },
-                SynthesisError::Lmi(
-                    LmiError::Infeasible { .. } | LmiError::SolverFailed { .. },
-                ) => requirement(
-                    formulation,
-                    matches!(self, SynthError::StateFeedback { .. }),
-                ),
+                DesignError::Lmi(LmiError::Infeasible { .. } | LmiError::SolverFailed { .. }) => {
+                    requirement(
+                        formulation,
+                        matches!(self, SynthError::StateFeedback { .. }),
+                    )
+                }
                 _ => None,
             },
             SynthError::Hinf(_) | SynthError::System(_) => None,
@@ -261,9 +261,9 @@ impl SynthError {
             | SynthError::OutputFeedback { source, .. } => {
                 matches!(
                     source,
-                    SynthesisError::Lmi(LmiError::Infeasible { .. })
-                        | SynthesisError::Unsupported(_)
-                        | SynthesisError::InvalidOption(_)
+                    DesignError::Lmi(LmiError::Infeasible { .. })
+                        | DesignError::Unsupported(_)
+                        | DesignError::InvalidOption(_)
                 )
             }
             SynthError::Hinf(_) | SynthError::System(_) => false,
@@ -1010,7 +1010,7 @@ mod tests {
         let e = SynthError::OutputFeedback {
             formulation: Formulation::Paper.name(),
             method: "Theorem 2, eq. 53-54",
-            source: SynthesisError::NoVerifiedLevel {
+            source: DesignError::NoVerifiedLevel {
                 gamma_reached: 24.6,
                 first: Box::new(floor.clone()),
                 last: Box::new(floor),
@@ -1036,7 +1036,7 @@ mod tests {
         let own = SynthError::OutputFeedback {
             formulation: Formulation::Realizable.name(),
             method: "LMI",
-            source: SynthesisError::RequirementNotMet {
+            source: DesignError::RequirementNotMet {
                 requirement: Requirement::DecayRate,
                 message: "slower than decay_rate = 0.5".into(),
             },

@@ -67,7 +67,7 @@
 use nalgebra::{DMatrix, DVector, stack};
 
 use super::{Level, OutputFeedbackOptions, OutputFeedbackScaling, constrain_level, lmi_decay_rate};
-use crate::control::design::SynthesisError;
+use crate::control::design::DesignError;
 use crate::control::lmi::{LmiProblem, MatExpr, Var};
 use crate::control::system::OutputFeedbackPlant;
 
@@ -125,7 +125,7 @@ pub(crate) fn build(
     opts: &OutputFeedbackOptions,
     level: Level,
     controller: bool,
-) -> Result<Option<EliminationLmi>, SynthesisError> {
+) -> Result<Option<EliminationLmi>, DesignError> {
     let p = sp.plant();
     let (n, nw, _, nz, _) = sp.dimensions();
     let (b1, b2, c1, d11, d12) = (p.b1(), p.b2(), p.c1(), p.d11(), p.d12());
@@ -224,7 +224,7 @@ pub(crate) fn projected(
     coupling: &DMatrix<f64>,
     gamma_block: &MatExpr,
     eps: f64,
-) -> Result<MatExpr, SynthesisError> {
+) -> Result<MatExpr, DesignError> {
     let k = basis.ncols();
     let inner = f
         .left_mul(&basis.transpose())?
@@ -249,14 +249,14 @@ pub(crate) fn controller_variables(
     x: &DMatrix<f64>,
     y: &DMatrix<f64>,
     gamma: f64,
-) -> Result<ControllerVariables, SynthesisError> {
+) -> Result<ControllerVariables, DesignError> {
     let p = sp.plant();
     let n = p.nstates();
     let (a, b1, b2, c1, d12) = (p.a(), p.b1(), p.b2(), p.c1(), p.d12());
     let (c2, d21) = (sp.c2(), sp.d21());
     let eps = opts.margin;
     let alpha = lmi_decay_rate(opts);
-    let fail = |why: &str| SynthesisError::Reconstruction(why.to_string());
+    let fail = |why: &str| DesignError::Reconstruction(why.to_string());
     // Γ_w⁻¹ and Γ_z⁻¹ of the γ blocks −Γ_w = −(1 + ε)γS_w², −Γ_z = −(1 + ε)γS_z⁻².
     let gw_inv = DMatrix::from_diagonal(
         &scaling

@@ -85,7 +85,7 @@ pub mod elimination;
 use nalgebra::{DMatrix, DVector};
 
 use super::design::{
-    DEFAULT_BACKOFF, SynthesisError, certified_max_real, check_backoff, check_common_options,
+    DEFAULT_BACKOFF, DesignError, certified_max_real, check_backoff, check_common_options,
     check_decay_rate, check_paper_decay_floor, first_verified_level, tightened_decay_rate,
 };
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
@@ -174,7 +174,7 @@ pub(crate) fn constrain_level(
     gamma: &Var,
     level: Level,
     value: impl Fn(f64) -> f64,
-) -> Result<(), SynthesisError> {
+) -> Result<(), DesignError> {
     let minus = |v: f64| {
         gamma
             .expr()
@@ -312,17 +312,17 @@ pub struct OutputFeedbackDesign {
 pub fn hinf_output_feedback_lmi(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
-) -> Result<OutputFeedbackDesign, SynthesisError> {
+) -> Result<OutputFeedbackDesign, DesignError> {
     check_common_options(opts.margin, opts.verify_tol, opts.decay_rate)?;
     plant.check_attenuation_problem()?;
     if opts.form == OfForm::Riccati {
-        return Err(SynthesisError::InvalidOption(
+        return Err(DesignError::InvalidOption(
             "OfForm::Riccati is not an LMI; see control::realizable_output_feedback",
         ));
     }
     if opts.form == OfForm::PaperTheorem2 {
         if opts.decay_rate != 0.0 {
-            return Err(SynthesisError::InvalidOption(
+            return Err(DesignError::InvalidOption(
                 "Theorem 2 has no decay-rate constraint; decay_rate must be 0",
             ));
         }
@@ -334,7 +334,7 @@ pub fn hinf_output_feedback_lmi(
             ("D22", plant.d22()),
         ] {
             if m.iter().any(|&v| v != 0.0) {
-                return Err(SynthesisError::Unsupported(format!(
+                return Err(DesignError::Unsupported(format!(
                     "the paper's Theorem 2 assumes z = C1 x and y = C2 x, but {name} ≠ 0"
                 )));
             }
@@ -349,7 +349,7 @@ pub fn hinf_output_feedback_lmi(
         let (_, solved) = solve(plant, opts, Level::Fixed(level), true)?;
         match solved.design(plant, opts, 0.0) {
             Ok(design) => Ok(Ok(design)),
-            Err(e @ SynthesisError::VerificationFailed { .. }) => Ok(Err(e)),
+            Err(e @ DesignError::VerificationFailed { .. }) => Ok(Err(e)),
             Err(e) => Err(e),
         }
     })?;
@@ -366,7 +366,7 @@ pub(crate) fn attempt(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
     level: Level,
-) -> Result<(f64, Result<OutputFeedbackDesign, SynthesisError>), SynthesisError> {
+) -> Result<(f64, Result<OutputFeedbackDesign, DesignError>), DesignError> {
     let (gamma, solved) = solve(plant, opts, level, true)?;
     Ok((gamma, solved.design(plant, opts, opts.verify_tol)))
 }
@@ -378,7 +378,7 @@ pub(crate) fn attempt(
 pub(crate) fn optimal_level(
     plant: &OutputFeedbackPlant,
     opts: &OutputFeedbackOptions,
-) -> Result<f64, SynthesisError> {
+) -> Result<f64, DesignError> {
     Ok(solve(plant, opts, Level::Minimize, false)?.0)
 }
 
@@ -390,7 +390,7 @@ fn solve(
     opts: &OutputFeedbackOptions,
     level: Level,
     controller: bool,
-) -> Result<(f64, Solved), SynthesisError> {
+) -> Result<(f64, Solved), DesignError> {
     // Solve for ỹ = y − D₂₂u.
     let p0 = OutputFeedbackPlant::new(
         plant.plant().clone(),
@@ -452,7 +452,7 @@ impl Solved {
         plant: &OutputFeedbackPlant,
         opts: &OutputFeedbackOptions,
         verify_tol: f64,
-    ) -> Result<OutputFeedbackDesign, SynthesisError> {
+    ) -> Result<OutputFeedbackDesign, DesignError> {
         let Solved {
             scaling,
             sp,
@@ -491,7 +491,7 @@ impl Solved {
         let max_real = certified_max_real(cl.a())?;
         let norm = hinf_norm(&cl)?.value;
         if norm > gamma * (1.0 + verify_tol) {
-            return Err(SynthesisError::VerificationFailed {
+            return Err(DesignError::VerificationFailed {
                 gamma,
                 closed_loop: norm,
             });
@@ -553,7 +553,7 @@ fn build(
     scaling: &OutputFeedbackScaling,
     opts: &OutputFeedbackOptions,
     level: Level,
-) -> Result<OfLmi, SynthesisError> {
+) -> Result<OfLmi, DesignError> {
     let p = sp.plant();
     let (n, nw, nu, nz, ny) = sp.dimensions();
     let eps = opts.margin;
@@ -668,7 +668,7 @@ fn reconstruct(
     lh: &DMatrix<f64>,
     mh: &DMatrix<f64>,
     nh: &DMatrix<f64>,
-) -> Result<Reconstruction, SynthesisError> {
+) -> Result<Reconstruction, DesignError> {
     let p: &GeneralizedPlant = sp.plant();
     let n = p.nstates();
     let (a, b2, c2) = (p.a(), p.b2(), sp.c2());
@@ -677,7 +677,7 @@ fn reconstruct(
     let s = &svd.singular_values;
     let (smax, smin) = (s.max(), s.min());
     if n > 0 && !(smin > 1e-14 * smax) {
-        return Err(SynthesisError::Reconstruction(format!(
+        return Err(DesignError::Reconstruction(format!(
             "I − XY is singular (σ_min/σ_max = {:.3e}): the controller cannot be recovered",
             smin / smax
         )));
@@ -701,7 +701,7 @@ fn reconstruct(
         .iter()
         .any(|m| m.iter().any(|v| !v.is_finite()))
     {
-        return Err(SynthesisError::Reconstruction(
+        return Err(DesignError::Reconstruction(
             "the reconstructed controller has non-finite entries".into(),
         ));
     }
@@ -724,7 +724,7 @@ fn with_d22(
     bc: DMatrix<f64>,
     cc: DMatrix<f64>,
     dc: DMatrix<f64>,
-) -> Result<ControllerMatrices, SynthesisError> {
+) -> Result<ControllerMatrices, DesignError> {
     if d22.iter().all(|&v| v == 0.0) {
         return Ok((ac, bc, cc, dc));
     }
@@ -820,7 +820,7 @@ mod tests {
         // D12 ≠ 0 (z contains u/2).
         assert!(matches!(
             hinf_output_feedback_lmi(&first_order(0.1), &opts),
-            Err(SynthesisError::Unsupported(_))
+            Err(DesignError::Unsupported(_))
         ));
         let bad = OutputFeedbackOptions {
             decay_rate: -1.0,
@@ -828,7 +828,7 @@ mod tests {
         };
         assert!(matches!(
             hinf_output_feedback_lmi(&first_order(0.1), &bad),
-            Err(SynthesisError::InvalidOption(_))
+            Err(DesignError::InvalidOption(_))
         ));
     }
 
