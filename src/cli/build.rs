@@ -36,7 +36,7 @@ use crate::sim::metrics::{self, MetricsTable};
 use crate::sim::{Integrator, ScenarioSettings};
 use crate::spec;
 use crate::synthesis::robust::RobustResult;
-use crate::synthesis::{Formulation, SynthError, Synthesis, SynthesisProblem, robust_analysis};
+use crate::synthesis::{Formulation, Synthesis, SynthesisError, SynthesisProblem, robust_analysis};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -269,7 +269,7 @@ fn run_stages_beside(
     loaded: &spec::Spec,
     derivation: &Derivation,
     outputs: &mut Outputs<'_>,
-    paper: impl FnOnce() -> Result<Synthesis, SynthError>,
+    paper: impl FnOnce() -> Result<Synthesis, SynthesisError>,
 ) -> Result<(), CliError> {
     let dir = &args.out;
     outputs.json("model.json", &audit::export::derivation_json(derivation))?;

@@ -40,8 +40,8 @@ use crate::control::DesignMethod;
 use crate::mechanics::Derivation;
 use crate::spec;
 use crate::synthesis::{
-    Formulation, RobustError, RobustResult, SolverInfo, SweepPoint, SynthError, SynthOptions,
-    Synthesis,
+    Formulation, RobustError, RobustResult, SolverInfo, SweepPoint, SynthOptions, Synthesis,
+    SynthesisError,
 };
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -75,7 +75,7 @@ fn solver(status: impl std::fmt::Debug, iterations: u32) -> Value {
 pub fn synthesis_json(model: &str, operating_point: Option<&str>, s: &Synthesis) -> Value {
     let p = &s.plant.plant;
     let g = p.plant();
-    let failed = |e: &crate::synthesis::SynthError| json!({ "error": e.to_string() });
+    let failed = |e: &crate::synthesis::SynthesisError| json!({ "error": e.to_string() });
     let of = s.output_feedback.as_ref().map(|r| match r {
         Err(e) => failed(e),
         Ok(o) => {
@@ -1016,7 +1016,7 @@ pub fn run(args: SynthArgs) -> Result<(), CliError> {
     let loaded = spec::load(&spec)?;
     let derivation = Derivation::at_operating_point(&loaded, operating_point.as_deref())?;
     let formulation = Formulation::from(formulation);
-    let failed = |e: SynthError| synthesis_failure(&spec, &derivation, &[&e]);
+    let failed = |e: SynthesisError| synthesis_failure(&spec, &derivation, &[&e]);
     let model = derivation.model.name.clone();
     if let Some(arg) = sweep_limit {
         let (selector, values) = parse_limit_sweep(&arg)
@@ -1092,7 +1092,7 @@ pub fn run(args: SynthArgs) -> Result<(), CliError> {
 pub(crate) fn located_synthesis_error(
     spec: &Path,
     derivation: &Derivation,
-    e: &SynthError,
+    e: &SynthesisError,
 ) -> String {
     let settings = &derivation.synthesis;
     match e.blames(settings).and_then(|s| settings.locations.of(&s)) {
@@ -1103,7 +1103,11 @@ pub(crate) fn located_synthesis_error(
 
 /// The error that ends a command whose designs failed: each failure on its own line, located
 /// where a setting explains it; exit code 2 when the input explains every one, else 1.
-fn synthesis_failure(spec: &Path, derivation: &Derivation, failures: &[&SynthError]) -> CliError {
+fn synthesis_failure(
+    spec: &Path,
+    derivation: &Derivation,
+    failures: &[&SynthesisError],
+) -> CliError {
     let mut errors: Vec<CliError> = failures
         .iter()
         .map(|e| {
@@ -1178,7 +1182,7 @@ fn run_sweep<'a>(
     d: &'a Derivation,
     formulation: Formulation,
     model: &'a str,
-) -> Result<(SweepHeader<'a>, Vec<crate::synthesis::SweepPoint>), SynthError> {
+) -> Result<(SweepHeader<'a>, Vec<crate::synthesis::SweepPoint>), SynthesisError> {
     let mut settings = d.synthesis.clone();
     settings.gain_bound = None;
     let opts = SynthOptions {

@@ -48,7 +48,7 @@ use crate::spec::synthesis::Setting;
 
 /// Errors of [`synthesize`].
 #[derive(Debug, Error, Clone, PartialEq)]
-pub enum SynthError {
+pub enum SynthesisError {
     /// The generalized plant could not be built from the spec.
     #[error(transparent)]
     Plant(#[from] PlantError),
@@ -193,7 +193,7 @@ fn misses_paper_decay_floor(e: &DesignError) -> bool {
     }
 }
 
-impl SynthError {
+impl SynthesisError {
     /// The `[synthesis]` setting that the failure points at, if one does: an entry that names
     /// nothing or has a bad value, a table missing an entry, or the requirement (`gain_bound`,
     /// `decay_rate`) that the design could not meet, or that the solver could not meet
@@ -210,18 +210,18 @@ impl SynthError {
             }
         };
         match self {
-            SynthError::Plant(plant) => plant.blames(),
-            SynthError::NotStabilizable { decay_rate, .. }
-            | SynthError::NotDetectable { decay_rate, .. } => {
+            SynthesisError::Plant(plant) => plant.blames(),
+            SynthesisError::NotStabilizable { decay_rate, .. }
+            | SynthesisError::NotDetectable { decay_rate, .. } => {
                 (*decay_rate > 0.0).then_some(Setting::DecayRate)
             }
-            SynthError::NoDisturbance { .. } => None,
-            SynthError::StateFeedback {
+            SynthesisError::NoDisturbance { .. } => None,
+            SynthesisError::StateFeedback {
                 formulation,
                 source,
                 ..
             }
-            | SynthError::OutputFeedback {
+            | SynthesisError::OutputFeedback {
                 formulation,
                 source,
                 ..
@@ -238,12 +238,12 @@ impl SynthError {
                 DesignError::Lmi(LmiError::Infeasible { .. } | LmiError::SolverFailed { .. }) => {
                     requirement(
                         formulation,
-                        matches!(self, SynthError::StateFeedback { .. }),
+                        matches!(self, SynthesisError::StateFeedback { .. }),
                     )
                 }
                 _ => None,
             },
-            SynthError::Hinf(_) | SynthError::System(_) => None,
+            SynthesisError::Hinf(_) | SynthesisError::System(_) => None,
         }
     }
 
@@ -252,13 +252,13 @@ impl SynthError {
     /// LMI, a plant that does not fit the formulation.
     pub fn is_input_error(&self) -> bool {
         match self {
-            SynthError::Plant(PlantError::System(_)) => false,
-            SynthError::Plant(_)
-            | SynthError::NotStabilizable { .. }
-            | SynthError::NotDetectable { .. }
-            | SynthError::NoDisturbance { .. } => true,
-            SynthError::StateFeedback { source, .. }
-            | SynthError::OutputFeedback { source, .. } => {
+            SynthesisError::Plant(PlantError::System(_)) => false,
+            SynthesisError::Plant(_)
+            | SynthesisError::NotStabilizable { .. }
+            | SynthesisError::NotDetectable { .. }
+            | SynthesisError::NoDisturbance { .. } => true,
+            SynthesisError::StateFeedback { source, .. }
+            | SynthesisError::OutputFeedback { source, .. } => {
                 matches!(
                     source,
                     DesignError::Lmi(LmiError::Infeasible { .. })
@@ -266,7 +266,7 @@ impl SynthError {
                         | DesignError::InvalidOption(_)
                 )
             }
-            SynthError::Hinf(_) | SynthError::System(_) => false,
+            SynthesisError::Hinf(_) | SynthesisError::System(_) => false,
         }
     }
 }
@@ -402,10 +402,10 @@ pub struct Synthesis {
     /// ‖road → z_p‖∞ of the passive car.
     pub physical_open_loop_hinf: f64,
     /// The state-feedback design, or why it failed (each design succeeds or fails on its own).
-    pub state_feedback: Result<StateFeedbackResult, SynthError>,
+    pub state_feedback: Result<StateFeedbackResult, SynthesisError>,
     /// The output-feedback design, or why it failed (`None` if not asked for or the model has
     /// no measured outputs).
-    pub output_feedback: Option<Result<OutputFeedbackResult, SynthError>>,
+    pub output_feedback: Option<Result<OutputFeedbackResult, SynthesisError>>,
     /// Remarks on the problem (singularity, what limits γ), in plain words.
     pub notes: Vec<String>,
 }
@@ -433,7 +433,7 @@ impl Synthesis {
     }
 
     /// The designs that failed, and why.
-    pub fn failures(&self) -> Vec<&SynthError> {
+    pub fn failures(&self) -> Vec<&SynthesisError> {
         let mut failed = Vec::new();
         if let Err(e) = &self.state_feedback {
             failed.push(e);
@@ -447,7 +447,7 @@ impl Synthesis {
 
 /// Designs the state- and output-feedback controllers of a formulation with the derivation's
 /// `[synthesis]` settings and default options.
-pub fn synthesize(d: &Derivation, formulation: Formulation) -> Result<Synthesis, SynthError> {
+pub fn synthesize(d: &Derivation, formulation: Formulation) -> Result<Synthesis, SynthesisError> {
     synthesize_with(d, formulation, &d.synthesis, &SynthOptions::default())
 }
 
@@ -457,7 +457,7 @@ pub fn synthesize(d: &Derivation, formulation: Formulation) -> Result<Synthesis,
 pub fn synthesize_all(
     d: &Derivation,
     formulations: &[Formulation],
-) -> Vec<Result<Synthesis, SynthError>> {
+) -> Vec<Result<Synthesis, SynthesisError>> {
     let problems: Vec<_> = formulations
         .iter()
         .map(|&f| SynthesisProblem::new(d, f, &d.synthesis, &SynthOptions::default()))
@@ -471,7 +471,10 @@ pub fn synthesize_all(
 /// a formulation, read from the derivation here (which is not `Sync`), is `Send`, and
 /// [`SynthesisProblem::solve`] solves it (`ridegen build` solves the paper's formulation
 /// beside its other stages this way).
-pub fn prepare(d: &Derivation, formulation: Formulation) -> Result<SynthesisProblem, SynthError> {
+pub fn prepare(
+    d: &Derivation,
+    formulation: Formulation,
+) -> Result<SynthesisProblem, SynthesisError> {
     SynthesisProblem::new(d, formulation, &d.synthesis, &SynthOptions::default())
 }
 
@@ -481,7 +484,7 @@ pub fn synthesize_with(
     formulation: Formulation,
     settings: &SynthesisSettings,
     opts: &SynthOptions,
-) -> Result<Synthesis, SynthError> {
+) -> Result<Synthesis, SynthesisError> {
     SynthesisProblem::new(d, formulation, settings, opts)?.solve()
 }
 
@@ -502,7 +505,7 @@ pub struct SynthesisProblem {
     method: MethodChoice,
     /// Why the output feedback cannot be designed, found before any solver runs (modes the
     /// sensors do not see, or the actuators do not reach, at the decay rate).
-    of_precheck: Option<SynthError>,
+    of_precheck: Option<SynthesisError>,
     /// (C_z, D_zu, D_zd) of the paper's physical outputs, and their names.
     physical: (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>),
     physical_names: Vec<String>,
@@ -512,7 +515,7 @@ pub struct SynthesisProblem {
 const _: fn() = || {
     fn send<T: Send>() {}
     send::<SynthesisProblem>();
-    send::<Result<Synthesis, SynthError>>();
+    send::<Result<Synthesis, SynthesisError>>();
 };
 
 impl SynthesisProblem {
@@ -523,13 +526,13 @@ impl SynthesisProblem {
         formulation: Formulation,
         settings: &SynthesisSettings,
         opts: &SynthOptions,
-    ) -> Result<SynthesisProblem, SynthError> {
+    ) -> Result<SynthesisProblem, SynthesisError> {
         let plant = generalized_plant(d, formulation, settings)?;
         let p = &plant.plant;
         let road = plant.road_disturbances;
         let enters = |m: &DMatrix<f64>| m.columns(0, road).iter().any(|&v| v != 0.0);
         if !enters(p.plant().b1()) && !enters(p.plant().d11()) {
-            return Err(SynthError::NoDisturbance {
+            return Err(SynthesisError::NoDisturbance {
                 model: d.model.name.clone(),
                 declared: plant.disturbances[..road].to_vec(),
             });
@@ -542,7 +545,7 @@ impl SynthesisProblem {
             let alpha = of_opts.decay_rate;
             let modes = undetectable_modes_at(p.plant().a(), p.c2(), alpha)?;
             of_precheck = if !modes.is_empty() {
-                Some(SynthError::NotDetectable {
+                Some(SynthesisError::NotDetectable {
                     modes: describe_modes(&modes, &plant.states),
                     decay_rate: alpha,
                 })
@@ -571,7 +574,7 @@ impl SynthesisProblem {
     }
 
     /// Solves both designs and verifies them.
-    pub fn solve(self) -> Result<Synthesis, SynthError> {
+    pub fn solve(self) -> Result<Synthesis, SynthesisError> {
         let SynthesisProblem {
             formulation,
             plant,
@@ -624,7 +627,7 @@ impl SynthesisProblem {
             (sf_design, of_design)
         });
         let state_feedback = sf_design
-            .map_err(|source| SynthError::StateFeedback {
+            .map_err(|source| SynthesisError::StateFeedback {
                 formulation: formulation.name(),
                 method: sf_method_name(formulation, None),
                 source,
@@ -637,7 +640,7 @@ impl SynthesisProblem {
             (_, Some(precheck)) => Some(Err(precheck)),
             (Some(design), None) => Some(
                 design
-                    .map_err(|source| SynthError::OutputFeedback {
+                    .map_err(|source| SynthesisError::OutputFeedback {
                         formulation: formulation.name(),
                         method: of_method_name(formulation, None),
                         source,
@@ -728,7 +731,7 @@ fn state_feedback_result(
     design: StateFeedbackDesign,
     used: DesignMethod,
     formulation: Formulation,
-) -> Result<StateFeedbackResult, SynthError> {
+) -> Result<StateFeedbackResult, SynthesisError> {
     let k = &design.k;
     let physical_hinf = {
         let acl = p.plant().a() + p.plant().b2() * k;
@@ -790,13 +793,13 @@ fn formulation_options(
 }
 
 /// The PBH test of (A, B₂) for decay rate α (0: stabilizability).
-fn check_reachable(plant: &NamedPlant, alpha: f64) -> Result<(), SynthError> {
+fn check_reachable(plant: &NamedPlant, alpha: f64) -> Result<(), SynthesisError> {
     let p = plant.plant.plant();
     let modes = unstabilizable_modes_at(p.a(), p.b2(), alpha)?;
     if modes.is_empty() {
         Ok(())
     } else {
-        Err(SynthError::NotStabilizable {
+        Err(SynthesisError::NotStabilizable {
             modes: describe_modes(&modes, &plant.states),
             decay_rate: alpha,
         })
@@ -804,7 +807,7 @@ fn check_reachable(plant: &NamedPlant, alpha: f64) -> Result<(), SynthError> {
 }
 
 /// ‖G‖∞, or +∞ if G is not stable.
-fn norm_or_infinity(g: &StateSpace) -> Result<f64, SynthError> {
+fn norm_or_infinity(g: &StateSpace) -> Result<f64, SynthesisError> {
     match hinf_norm(g) {
         Ok(n) => Ok(n.value),
         Err(HinfError::Unstable { .. }) => Ok(f64::INFINITY),
@@ -818,7 +821,7 @@ fn physical_closed_loop(
     design: &OutputFeedbackDesign,
     physical: &(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>),
     road: usize,
-) -> Result<f64, SynthError> {
+) -> Result<f64, SynthesisError> {
     let base = p.plant();
     let b1 = base.b1().columns(0, road).into_owned();
     let phys = crate::control::system::GeneralizedPlant::new(
@@ -947,7 +950,7 @@ pub fn gain_sweep(
     settings: &SynthesisSettings,
     opts: &SynthesisOptions,
     bounds: &[f64],
-) -> Result<Vec<SweepPoint>, SynthError> {
+) -> Result<Vec<SweepPoint>, SynthesisError> {
     let plant = generalized_plant(d, formulation, settings)?;
     let p = plant.plant.plant();
     let (base, _) = formulation_options(
@@ -1007,7 +1010,7 @@ mod tests {
     #[test]
     fn the_paper_s_decay_floor_failure_says_what_can_change() {
         let floor = check_paper_decay_floor(-6e-7, 0.065).unwrap_err();
-        let e = SynthError::OutputFeedback {
+        let e = SynthesisError::OutputFeedback {
             formulation: Formulation::Paper.name(),
             method: "Theorem 2, eq. 53-54",
             source: DesignError::NoVerifiedLevel {
@@ -1033,7 +1036,7 @@ mod tests {
         };
         assert_eq!(e.blames(&settings), None);
         // A requirement of the user's own keeps its message and its setting.
-        let own = SynthError::OutputFeedback {
+        let own = SynthesisError::OutputFeedback {
             formulation: Formulation::Realizable.name(),
             method: "LMI",
             source: DesignError::RequirementNotMet {

@@ -16,8 +16,8 @@ use ridegen::control::{
 };
 use ridegen::mechanics::Derivation;
 use ridegen::synthesis::{
-    Formulation, PlantError, SynthError, SynthOptions, Synthesis, generalized_plant, synthesize,
-    synthesize_with,
+    Formulation, PlantError, SynthOptions, Synthesis, SynthesisError, generalized_plant,
+    synthesize, synthesize_with,
 };
 use serde_json::Value;
 
@@ -434,7 +434,7 @@ fn an_unreachable_undamped_mode_is_explained_before_any_solve() {
     let d = derive_text(OSCILLATORS).unwrap();
     for f in [Formulation::Realizable, Formulation::Paper] {
         let e = synthesize(&d, f).unwrap_err();
-        assert!(matches!(e, SynthError::NotStabilizable { .. }), "{e}");
+        assert!(matches!(e, SynthesisError::NotStabilizable { .. }), "{e}");
         let text = e.to_string();
         assert!(text.contains("not stabilizable"), "{text}");
         assert!(text.contains("x2"), "{text}");
@@ -456,7 +456,7 @@ fn an_unseen_mode_is_explained_before_any_solve() {
     let s = synthesize(&d, Formulation::Realizable).unwrap();
     assert!(s.state_feedback.is_ok());
     let e = s.output_feedback.clone().unwrap().unwrap_err();
-    assert!(matches!(e, SynthError::NotDetectable { .. }), "{e}");
+    assert!(matches!(e, SynthesisError::NotDetectable { .. }), "{e}");
     assert!(e.to_string().contains("x2"), "{e}");
     // State feedback alone is possible.
     let opts = SynthOptions {
@@ -503,7 +503,7 @@ fn an_unreachable_decay_rate_is_explained_before_any_solve() {
     .unwrap();
     let e = synthesize(&d, Formulation::Realizable).unwrap_err();
     assert!(
-        matches!(e, SynthError::NotStabilizable { decay_rate, .. } if decay_rate == 1.0),
+        matches!(e, SynthesisError::NotStabilizable { decay_rate, .. } if decay_rate == 1.0),
         "{e}"
     );
     let text = e.to_string();
@@ -528,7 +528,7 @@ fn an_unattainable_bound_and_rate_fail_with_a_hint() {
     let s = synthesize(&d, Formulation::Realizable).unwrap();
     assert!(s.output_feedback.as_ref().unwrap().is_ok());
     let e = s.state_feedback.clone().unwrap_err();
-    assert!(matches!(&e, SynthError::StateFeedback { .. }), "{e}");
+    assert!(matches!(&e, SynthesisError::StateFeedback { .. }), "{e}");
     // Clarabel proves the infeasibility, or (with other BLAS kernels or scalings) stops
     // without a certificate; either way the message says what usually causes it.
     let text = e.to_string();
@@ -547,7 +547,7 @@ fn the_realizable_formulation_needs_control_weights() {
     assert!(
         matches!(
             e,
-            SynthError::Plant(PlantError::MissingControlWeight { .. })
+            SynthesisError::Plant(PlantError::MissingControlWeight { .. })
         ),
         "{e}"
     );
@@ -628,7 +628,7 @@ fn a_model_without_disturbance_is_refused_with_a_clear_error() {
         let d = derive_text(text).unwrap();
         for formulation in [Formulation::Realizable, Formulation::Paper] {
             match synthesize(&d, formulation) {
-                Err(e @ SynthError::NoDisturbance { .. }) => {
+                Err(e @ SynthesisError::NoDisturbance { .. }) => {
                     assert!(e.is_input_error());
                     let message = e.to_string();
                     assert!(message.contains(why), "{message}");
@@ -637,7 +637,7 @@ fn a_model_without_disturbance_is_refused_with_a_clear_error() {
                         "{message}"
                     );
                     assert!(
-                        matches!(e, SynthError::NoDisturbance { declared: ref names, .. } if *names == declared)
+                        matches!(e, SynthesisError::NoDisturbance { declared: ref names, .. } if *names == declared)
                     );
                 }
                 other => panic!("{formulation:?}: {:?}", other.map(|_| ())),
