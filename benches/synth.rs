@@ -36,7 +36,7 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ridegen::control::{
-    OutputFeedbackOptions, SynthesisOptions, hinf_output_feedback_lmi, hinf_state_feedback_lmi,
+    OutputFeedbackOptions, StateFeedbackOptions, hinf_output_feedback_lmi, hinf_state_feedback_lmi,
     paper_output_feedback, paper_state_feedback,
 };
 use ridegen::mechanics::Derivation;
@@ -53,16 +53,16 @@ fn benches(c: &mut Criterion) {
     let d = Derivation::from_spec(&spec).expect("derivation");
     let realizable = generalized_plant(&d, Formulation::Realizable, &d.synthesis).expect("plant");
     let paper = generalized_plant(&d, Formulation::Paper, &d.synthesis).expect("plant");
-    let sf = SynthesisOptions {
+    let sf = StateFeedbackOptions {
         gain_bound: d.synthesis.gain_bound,
         decay_rate: d.synthesis.decay_rate,
-        ..SynthesisOptions::default()
+        ..StateFeedbackOptions::default()
     };
     let of = OutputFeedbackOptions {
         decay_rate: d.synthesis.decay_rate,
         ..OutputFeedbackOptions::default()
     };
-    let mut paper_sf = SynthesisOptions::default();
+    let mut paper_sf = StateFeedbackOptions::default();
     paper_sf.solver.accept_almost_solved = true;
     let mut paper_of = OutputFeedbackOptions::default();
     paper_of.solver.accept_almost_solved = true;
@@ -77,7 +77,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             hinf_state_feedback_lmi(
                 black_box(realizable.plant.plant()),
-                &SynthesisOptions::default(),
+                &StateFeedbackOptions::default(),
             )
             .unwrap()
         })

@@ -55,7 +55,7 @@
 //!
 //! ```
 //! use nalgebra::DMatrix;
-//! use ridegen::control::{GeneralizedPlant, SynthesisOptions, hinf_state_feedback_lmi};
+//! use ridegen::control::{GeneralizedPlant, StateFeedbackOptions, hinf_state_feedback_lmi};
 //!
 //! // ẋ = −x + w + u, z = [x; 0.5u]: the optimum is γ* = 1/√5 with K = −4.
 //! let m = |r, c, v: &[f64]| DMatrix::from_row_slice(r, c, v);
@@ -63,7 +63,7 @@
 //!     m(1, 1, &[-1.0]), m(1, 1, &[1.0]), m(1, 1, &[1.0]),
 //!     m(2, 1, &[1.0, 0.0]), m(2, 1, &[0.0, 0.5]),
 //! )?;
-//! let design = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default())?;
+//! let design = hinf_state_feedback_lmi(&plant, &StateFeedbackOptions::default())?;
 //! // The optimum γ*, and the guaranteed γ of the controller 1 % above it.
 //! assert!((design.gamma_reached - 1.0 / 5f64.sqrt()).abs() < 1e-4);
 //! assert!((design.gamma - 1.01 * design.gamma_reached).abs() < 1e-9);
@@ -133,7 +133,7 @@ pub use robust::{
     fault_modes, robust_state_feedback, worst_case_peak,
 };
 pub use state_feedback::{
-    PlantScaling, StateFeedbackDesign, SynthesisOptions, hinf_state_feedback_lmi,
+    PlantScaling, StateFeedbackDesign, StateFeedbackOptions, hinf_state_feedback_lmi,
 };
 pub use svec::{SvecError, smat, svec};
 pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};

@@ -23,7 +23,7 @@
 //! as printed (scaled as in [`super::state_feedback`], with relative strictness margins on the
 //! γ block so that the margin does not set a floor on γ) and report what Clarabel returns
 //! when its duality-gap tolerance is met, verified like every design; the trade-off is made
-//! visible by the gain bound of [`SynthesisOptions::gain_bound`] (γ against ‖K‖₂ ≤ κ; see
+//! visible by the gain bound of [`StateFeedbackOptions::gain_bound`] (γ against ‖K‖₂ ≤ κ; see
 //! `ridegen synth --formulation paper --sweep`).
 //!
 //! # Theorem 2 (dynamic output feedback, eq. 53–54)
@@ -112,16 +112,16 @@ use super::output_feedback::{
     Level, OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt, optimal_level,
 };
 use super::state_feedback::{
-    PlantScaling, StateFeedbackDesign, SynthesisOptions, add_gain_bound, verified_design,
+    PlantScaling, StateFeedbackDesign, StateFeedbackOptions, add_gain_bound, verified_design,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
 
 /// Theorem 1: minimize γ subject to eq. (37), K = ΦQ⁻¹ (see the module docs). Requires
-/// D₁₁ = 0 and D₁₂ = 0 (z = C_z x). [`SynthesisOptions::gain_bound`] adds the bound
+/// D₁₁ = 0 and D₁₂ = 0 (z = C_z x). [`StateFeedbackOptions::gain_bound`] adds the bound
 /// ‖K‖₂ ≤ κ as in [`super::state_feedback`].
 pub fn paper_state_feedback(
     plant: &GeneralizedPlant,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
 ) -> Result<StateFeedbackDesign, DesignError> {
     opts.check()?;
     plant.check_attenuation_problem()?;
@@ -157,7 +157,7 @@ pub fn paper_state_feedback(
 
 /// Theorem 1's options: without a gain bound the problem is singular, and its solve stops at
 /// [`PAPER_TOLERANCE`] (module docs, "Solver settings of the singular problems").
-fn theorem1_options(opts: &SynthesisOptions) -> SynthesisOptions {
+fn theorem1_options(opts: &StateFeedbackOptions) -> StateFeedbackOptions {
     let mut opts = opts.clone();
     if opts.gain_bound.is_none() {
         loosen_to(&mut opts.solver, PAPER_TOLERANCE);
@@ -240,7 +240,7 @@ fn decade_levels(gamma0: f64) -> impl Iterator<Item = f64> {
 /// then decays at least as fast as α), 0 for the LMI as printed.
 fn theorem1_attempt(
     plant: &GeneralizedPlant,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
     level: Option<f64>,
     decay_rate: f64,
 ) -> Result<(f64, Result<StateFeedbackDesign, DesignError>), DesignError> {
@@ -478,18 +478,18 @@ mod tests {
     /// the options' tolerances where a bound makes it regular.
     #[test]
     fn theorem_1_loosens_its_tolerances_only_without_a_gain_bound() {
-        let tolerances = |o: &SynthesisOptions| {
+        let tolerances = |o: &StateFeedbackOptions| {
             (
                 o.solver.tol_gap_abs,
                 o.solver.tol_gap_rel,
                 o.solver.tol_feas,
             )
         };
-        let singular = theorem1_options(&SynthesisOptions::default());
+        let singular = theorem1_options(&StateFeedbackOptions::default());
         assert_eq!(tolerances(&singular), (1e-3, 1e-3, 1e-3));
-        let bounded = SynthesisOptions {
+        let bounded = StateFeedbackOptions {
             gain_bound: Some(1e5),
-            ..SynthesisOptions::default()
+            ..StateFeedbackOptions::default()
         };
         assert_eq!(theorem1_options(&bounded), bounded);
         assert_eq!(tolerances(&bounded), (1e-8, 1e-8, 1e-8));
@@ -530,9 +530,9 @@ mod tests {
         let b = mat(2, 1, &[0.0, 1.0]);
         let c = mat(1, 2, &[1.0, 0.0]);
         let plant = GeneralizedPlant::without_feedthrough(a, e, b, c, mat(1, 1, &[0.0])).unwrap();
-        let opts = SynthesisOptions {
+        let opts = StateFeedbackOptions {
             gain_bound: Some(10.0),
-            ..SynthesisOptions::default()
+            ..StateFeedbackOptions::default()
         };
         let t1 = paper_state_feedback(&plant, &opts).unwrap();
         let general = hinf_state_feedback_lmi(&plant, &opts).unwrap();
@@ -590,7 +590,7 @@ mod tests {
         )
         .unwrap();
         assert!(matches!(
-            paper_state_feedback(&plant, &SynthesisOptions::default()),
+            paper_state_feedback(&plant, &StateFeedbackOptions::default()),
             Err(DesignError::Unsupported(_))
         ));
     }

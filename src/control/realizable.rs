@@ -4,7 +4,7 @@
 //! # Method
 //!
 //! Both designs first find the optimal level γ*, then build the controller at the backed-off
-//! level γ = (1 + δ)γ* ([`SynthesisOptions::backoff`], 1 % by default), never at γ* itself:
+//! level γ = (1 + δ)γ* ([`StateFeedbackOptions::backoff`], 1 % by default), never at γ* itself:
 //! at the optimum the solution is not unique where the optimal face is flat (the solver's
 //! point then moves with the rounding of the machine's BLAS kernels) and the controller is
 //! ill-conditioned (I − XY singular, gains without bound). Above it the controller is unique
@@ -48,7 +48,7 @@ use super::riccati::{
 };
 use super::riccati_output_feedback::{hinf_central_controller, hinf_output_feedback_optimal};
 use super::state_feedback::{
-    PlantScaling, StateFeedbackDesign, SynthesisOptions, check_requirements,
+    PlantScaling, StateFeedbackDesign, StateFeedbackOptions, check_requirements,
     hinf_state_feedback_lmi,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
@@ -84,7 +84,7 @@ const GAMMA_ITERATION_TOL: f64 = 1e-8;
 /// column rank and the gain meets the bound, else the LMI design (module docs).
 pub fn realizable_state_feedback(
     plant: &GeneralizedPlant,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
     choice: MethodChoice,
 ) -> Result<(StateFeedbackDesign, DesignMethod), DesignError> {
     opts.check()?;
@@ -99,7 +99,7 @@ pub fn realizable_state_feedback(
     let design = with_unscaled_retry(opts.scaling, |scaling| {
         hinf_state_feedback_lmi(
             plant,
-            &SynthesisOptions {
+            &StateFeedbackOptions {
                 scaling,
                 ..opts.clone()
             },
@@ -156,7 +156,7 @@ fn riccati_failed(e: RiccatiError) -> DesignError {
 /// breaks the gain bound.
 fn riccati_state_feedback(
     plant: &GeneralizedPlant,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
 ) -> Result<StateFeedbackDesign, DesignError> {
     let alpha = tightened_decay_rate(opts.decay_rate);
     let shifted = shifted_plant(plant, alpha)?;

@@ -1200,8 +1200,8 @@ mod tests {
     /// takes D₁₁ directly) reaches the same optimum.
     #[test]
     fn state_feedback_with_feedthrough_by_loop_shifting() {
-        use crate::control::state_feedback::{SynthesisOptions, hinf_state_feedback_lmi};
-        let mut lmi_opts = SynthesisOptions::default();
+        use crate::control::state_feedback::{StateFeedbackOptions, hinf_state_feedback_lmi};
+        let mut lmi_opts = StateFeedbackOptions::default();
         lmi_opts.solver.accept_almost_solved = true;
         for seed in 0..8u64 {
             let plant = plant_with_feedthrough(seed);

@@ -199,7 +199,7 @@ pub struct RobustOptions {
     pub disturbance_energy: Option<f64>,
     /// Guaranteed decay rate α ≥ 0 at every vertex.
     pub decay_rate: f64,
-    /// ‖K‖₂ ≤ κ (in the plant's own units), as [`super::SynthesisOptions::gain_bound`];
+    /// ‖K‖₂ ≤ κ (in the plant's own units), as [`super::StateFeedbackOptions::gain_bound`];
     /// `None`: no bound. Besides the user's requirement it bounds the feasible set: without
     /// it the limits' LMIs leave Y unbounded and the solver's point drifts to huge gains
     /// (module docs, "Conditioning").

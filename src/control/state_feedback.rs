@@ -86,7 +86,7 @@
 //!
 //! # Optional gain bound
 //!
-//! With [`SynthesisOptions::gain_bound`] = κ two LMIs in a new scalar variable q are added (in
+//! With [`StateFeedbackOptions::gain_bound`] = κ two LMIs in a new scalar variable q are added (in
 //! the original coordinates):
 //!
 //! ```text
@@ -103,7 +103,7 @@
 //!
 //! # Decay rate
 //!
-//! With [`SynthesisOptions::decay_rate`] = α > 0 the (1,1) block gets + 2αQ (A → A + αI): the
+//! With [`StateFeedbackOptions::decay_rate`] = α > 0 the (1,1) block gets + 2αQ (A → A + αI): the
 //! same Q then also proves Re λ(A + B₂K) ≤ −α, and γ bounds the norm of the shifted loop,
 //! sup_ω σ_max(T_zw(jω − α)) ≥ ‖T_zw‖∞ (maximum modulus), so γ stays a valid, more
 //! conservative bound.
@@ -112,7 +112,7 @@
 //!
 //! The result is checked independently of the LMI solver: A + B₂K must be Hurwitz and the
 //! closed-loop H∞ norm (Bruinsma–Steinbuch, [`super::hinf_norm()`]) must not exceed
-//! γ·(1 + [`SynthesisOptions::verify_tol`]); otherwise an error is returned.
+//! γ·(1 + [`StateFeedbackOptions::verify_tol`]); otherwise an error is returned.
 
 use nalgebra::{DMatrix, DVector, stack};
 
@@ -131,7 +131,7 @@ use crate::linalg;
 
 /// Options of [`hinf_state_feedback_lmi`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct SynthesisOptions {
+pub struct StateFeedbackOptions {
     /// Bound κ on ‖K‖₂, imposed as described in the module docs.
     pub gain_bound: Option<f64>,
     /// Prescale the plant (recommended).
@@ -152,9 +152,9 @@ pub struct SynthesisOptions {
     pub solver: SolveOptions,
 }
 
-impl Default for SynthesisOptions {
+impl Default for StateFeedbackOptions {
     fn default() -> Self {
-        SynthesisOptions {
+        StateFeedbackOptions {
             gain_bound: None,
             scaling: true,
             margin: 1e-6,
@@ -166,7 +166,7 @@ impl Default for SynthesisOptions {
     }
 }
 
-impl SynthesisOptions {
+impl StateFeedbackOptions {
     /// Checks the options (margin, verification tolerance, decay rate, gain bound).
     pub(crate) fn check(&self) -> Result<(), DesignError> {
         check_common_options(self.margin, self.verify_tol, self.decay_rate)?;
@@ -423,7 +423,7 @@ pub struct StateFeedbackDesign {
 /// ([`super::design`] docs, "Back-off"), verified.
 pub fn hinf_state_feedback_lmi(
     plant: &GeneralizedPlant,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
 ) -> Result<StateFeedbackDesign, DesignError> {
     opts.check()?;
     plant.check_attenuation_problem()?;
@@ -468,7 +468,7 @@ fn backed_off_design(
     sp: &GeneralizedPlant,
     scaling: PlantScaling,
     setup: &SfSetup,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
     gamma_opt: f64,
 ) -> Result<StateFeedbackDesign, DesignError> {
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
@@ -516,7 +516,7 @@ fn backed_off_design(
 fn eliminated_optimum(
     plant: &GeneralizedPlant,
     scaling: &PlantScaling,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
     gamma_ref: f64,
 ) -> Result<Option<f64>, DesignError> {
     let unscaled = PlantScaling::identity(plant);
@@ -544,7 +544,7 @@ fn eliminated_optimum(
 fn eliminated_optimum_of(
     plant: &GeneralizedPlant,
     scaling: &PlantScaling,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
     gamma_ref: f64,
 ) -> Result<Option<f64>, DesignError> {
     let sp = &scaling.apply(plant)?;
@@ -571,7 +571,7 @@ fn eliminated_optimum_of(
 fn eliminated_lmi(
     sp: &GeneralizedPlant,
     scaling: &PlantScaling,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
     unit: f64,
 ) -> Result<Option<EliminatedLmi>, DesignError> {
     let (n, nw, nz) = (sp.nstates(), sp.ndisturbances(), sp.nperformance());
@@ -646,7 +646,7 @@ struct EliminatedLmi {
 /// (imposed with a small margin in the LMIs, checked here without one).
 pub(crate) fn check_requirements(
     design: StateFeedbackDesign,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
 ) -> Result<StateFeedbackDesign, DesignError> {
     if let Some(kappa) = opts.gain_bound
         && design.gain_norm > kappa
@@ -725,7 +725,7 @@ impl SfSetup {
         &self,
         sp: &GeneralizedPlant,
         scaling: &PlantScaling,
-        opts: &SynthesisOptions,
+        opts: &StateFeedbackOptions,
     ) -> Result<SfLmi, DesignError> {
         let (n, nw, nu, nz) = (
             sp.nstates(),
@@ -976,7 +976,7 @@ mod tests {
     #[test]
     fn quarter_car_lmi_matches_riccati() {
         let plant = quarter_car(1e-3);
-        let lmi = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+        let lmi = hinf_state_feedback_lmi(&plant, &StateFeedbackOptions::default()).unwrap();
         check_design(&lmi);
         let ric = hinf_state_feedback_optimal(&plant, &GammaIterationOptions::default()).unwrap();
         let rel = (lmi.gamma - ric.gamma).abs() / ric.gamma;
@@ -994,7 +994,7 @@ mod tests {
     fn random_plant_lmi_matches_riccati() {
         for seed in [3u64, 8] {
             let plant = random_plant(seed, false);
-            let lmi = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+            let lmi = hinf_state_feedback_lmi(&plant, &StateFeedbackOptions::default()).unwrap();
             check_design(&lmi);
             let ric =
                 hinf_state_feedback_optimal(&plant, &GammaIterationOptions::default()).unwrap();
@@ -1046,15 +1046,15 @@ mod tests {
             base.d12().clone(),
         )
         .unwrap();
-        let free = hinf_state_feedback_lmi(&without, &SynthesisOptions::default()).unwrap();
+        let free = hinf_state_feedback_lmi(&without, &StateFeedbackOptions::default()).unwrap();
         // The three-block form is the delicate one here: on some CPUs' rounding it ends at
         // Clarabel's `AlmostSolved`, accepted (the design is verified independently either
         // way), which holds γ to about 1e-5.
-        let mut accepting = SynthesisOptions::default();
+        let mut accepting = StateFeedbackOptions::default();
         accepting.solver.accept_almost_solved = true;
         for opts in [
             accepting.clone(),
-            SynthesisOptions {
+            StateFeedbackOptions {
                 gain_bound: Some(0.5 * free.gain_norm),
                 decay_rate: 0.1,
                 ..accepting.clone()
@@ -1078,10 +1078,10 @@ mod tests {
     fn scaling_is_exact() {
         // Same optimum with and without prescaling on a mildly scaled plant.
         let plant = random_plant(5, true);
-        let a = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
-        let opts = SynthesisOptions {
+        let a = hinf_state_feedback_lmi(&plant, &StateFeedbackOptions::default()).unwrap();
+        let opts = StateFeedbackOptions {
             scaling: false,
-            ..SynthesisOptions::default()
+            ..StateFeedbackOptions::default()
         };
         let b = hinf_state_feedback_lmi(&plant, &opts).unwrap();
         check_design(&a);
@@ -1099,11 +1099,11 @@ mod tests {
     #[test]
     fn gain_bound_is_respected() {
         let plant = quarter_car(1e-3);
-        let free = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+        let free = hinf_state_feedback_lmi(&plant, &StateFeedbackOptions::default()).unwrap();
         let kappa = 0.2 * free.gain_norm;
-        let opts = SynthesisOptions {
+        let opts = StateFeedbackOptions {
             gain_bound: Some(kappa),
-            ..SynthesisOptions::default()
+            ..StateFeedbackOptions::default()
         };
         let bounded = hinf_state_feedback_lmi(&plant, &opts).unwrap();
         assert!(
@@ -1121,14 +1121,14 @@ mod tests {
     fn eliminated_and_joint_lmis_give_the_same_optimum() {
         for (seed, decay_rate) in [(3u64, 0.0), (5, 0.2)] {
             let plant = random_plant(seed, true);
-            let opts = SynthesisOptions {
+            let opts = StateFeedbackOptions {
                 decay_rate,
-                ..SynthesisOptions::default()
+                ..StateFeedbackOptions::default()
             };
             let eliminated = hinf_state_feedback_lmi(&plant, &opts).unwrap();
             let joint = hinf_state_feedback_lmi(
                 &plant,
-                &SynthesisOptions {
+                &StateFeedbackOptions {
                     backoff: 0.0,
                     ..opts.clone()
                 },
@@ -1146,10 +1146,10 @@ mod tests {
     #[test]
     fn a_loose_gain_bound_solves() {
         let plant = quarter_car(1e-3);
-        let free = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
-        let opts = SynthesisOptions {
+        let free = hinf_state_feedback_lmi(&plant, &StateFeedbackOptions::default()).unwrap();
+        let opts = StateFeedbackOptions {
             gain_bound: Some(1e6 * free.gain_norm),
-            ..SynthesisOptions::default()
+            ..StateFeedbackOptions::default()
         };
         let bounded = hinf_state_feedback_lmi(&plant, &opts).unwrap();
         check_design(&bounded);
@@ -1159,9 +1159,9 @@ mod tests {
     #[test]
     fn bad_options_are_errors() {
         let plant = quarter_car(1e-3);
-        let opts = SynthesisOptions {
+        let opts = StateFeedbackOptions {
             gain_bound: Some(-1.0),
-            ..SynthesisOptions::default()
+            ..StateFeedbackOptions::default()
         };
         assert!(matches!(
             hinf_state_feedback_lmi(&plant, &opts),
@@ -1180,7 +1180,7 @@ mod tests {
             mat(2, 1, &[0.0, 1.0]),
         )
         .unwrap();
-        let e = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap_err();
+        let e = hinf_state_feedback_lmi(&plant, &StateFeedbackOptions::default()).unwrap_err();
         assert!(
             matches!(e, DesignError::Lmi(LmiError::Infeasible { .. })),
             "{e}"
@@ -1204,7 +1204,7 @@ mod tests {
     fn tiny_control_weight() {
         // A nearly unweighted control channel (ρ = 10⁻⁶) still solves and verifies.
         let plant = quarter_car(1e-6);
-        let d = hinf_state_feedback_lmi(&plant, &SynthesisOptions::default()).unwrap();
+        let d = hinf_state_feedback_lmi(&plant, &StateFeedbackOptions::default()).unwrap();
         check_design(&d);
         let ric = hinf_state_feedback_optimal(&plant, &GammaIterationOptions::default()).unwrap();
         assert!((d.gamma - ric.gamma).abs() < 1e-2 * ric.gamma);
@@ -1248,7 +1248,8 @@ mod tests {
                 ))
             )
         };
-        let lmi = |p: &GeneralizedPlant| hinf_state_feedback_lmi(p, &SynthesisOptions::default());
+        let lmi =
+            |p: &GeneralizedPlant| hinf_state_feedback_lmi(p, &StateFeedbackOptions::default());
         let riccati = |p: &GeneralizedPlant| {
             hinf_state_feedback_optimal(p, &GammaIterationOptions::default())
         };
@@ -1287,7 +1288,7 @@ mod tests {
                 riccati(&p)
             );
             assert!(nothing(
-                crate::control::paper::paper_state_feedback(&p, &SynthesisOptions::default())
+                crate::control::paper::paper_state_feedback(&p, &StateFeedbackOptions::default())
                     .map(|_| ())
             ));
         }

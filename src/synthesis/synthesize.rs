@@ -39,7 +39,7 @@ use crate::control::realizable::{
     DesignMethod, MethodChoice, realizable_output_feedback, realizable_state_feedback,
 };
 use crate::control::state_feedback::{
-    StateFeedbackDesign, SynthesisOptions, hinf_state_feedback_lmi,
+    StateFeedbackDesign, StateFeedbackOptions, hinf_state_feedback_lmi,
 };
 use crate::control::system::{OutputFeedbackPlant, StateSpace, SystemError};
 use crate::mechanics::Derivation;
@@ -276,7 +276,7 @@ impl SynthesisError {
 pub struct SynthOptions {
     /// Options of the state-feedback LMI. Its `gain_bound`, if set, overrides the spec's
     /// `[synthesis] gain_bound` (which applies to the realizable formulation only).
-    pub state_feedback: SynthesisOptions,
+    pub state_feedback: StateFeedbackOptions,
     /// Options of the output-feedback LMI (its `form` is chosen by the formulation).
     pub output_feedback: OutputFeedbackOptions,
     /// Design the output-feedback controller too (if the model has measured outputs).
@@ -289,7 +289,7 @@ pub struct SynthOptions {
 impl Default for SynthOptions {
     fn default() -> Self {
         SynthOptions {
-            state_feedback: SynthesisOptions::default(),
+            state_feedback: StateFeedbackOptions::default(),
             output_feedback: OutputFeedbackOptions::default(),
             with_output_feedback: true,
             method: MethodChoice::Auto,
@@ -495,7 +495,7 @@ pub fn synthesize_with(
 pub struct SynthesisProblem {
     formulation: Formulation,
     plant: NamedPlant,
-    sf_opts: SynthesisOptions,
+    sf_opts: StateFeedbackOptions,
     of_opts: OutputFeedbackOptions,
     /// Output feedback asked for and possible (the model has measured outputs).
     with_of: bool,
@@ -727,7 +727,7 @@ fn state_feedback_result(
     p: &OutputFeedbackPlant,
     physical: &(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>),
     road: usize,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
     design: StateFeedbackDesign,
     used: DesignMethod,
     formulation: Formulation,
@@ -770,7 +770,7 @@ fn formulation_options(
     formulation: Formulation,
     settings: &SynthesisSettings,
     opts: &SynthOptions,
-) -> (SynthesisOptions, OutputFeedbackOptions) {
+) -> (StateFeedbackOptions, OutputFeedbackOptions) {
     let mut sf = opts.state_feedback.clone();
     let mut of = opts.output_feedback.clone();
     match formulation {
@@ -948,7 +948,7 @@ pub fn gain_sweep(
     d: &Derivation,
     formulation: Formulation,
     settings: &SynthesisSettings,
-    opts: &SynthesisOptions,
+    opts: &StateFeedbackOptions,
     bounds: &[f64],
 ) -> Result<Vec<SweepPoint>, SynthesisError> {
     let plant = generalized_plant(d, formulation, settings)?;
@@ -965,7 +965,7 @@ pub fn gain_sweep(
     Ok(bounds
         .iter()
         .map(|&bound| {
-            let o = SynthesisOptions {
+            let o = StateFeedbackOptions {
                 gain_bound: Some(bound),
                 ..base.clone()
             };

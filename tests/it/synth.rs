@@ -11,7 +11,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use ridegen::control::{
-    GammaIterationOptions, OutputFeedbackOptions, SynthesisOptions, hinf_output_feedback_lmi,
+    GammaIterationOptions, OutputFeedbackOptions, StateFeedbackOptions, hinf_output_feedback_lmi,
     hinf_state_feedback_lmi, hinf_state_feedback_optimal,
 };
 use ridegen::mechanics::Derivation;
@@ -137,7 +137,7 @@ fn realizable_state_feedback_gamma_matches_the_riccati_iteration() {
     let plant = generalized_plant(d, Formulation::Realizable, &d.synthesis).unwrap();
     let p = plant.plant.plant();
     assert!(p.d11().iter().all(|&v| v == 0.0));
-    let lmi = hinf_state_feedback_lmi(p, &SynthesisOptions::default()).unwrap();
+    let lmi = hinf_state_feedback_lmi(p, &StateFeedbackOptions::default()).unwrap();
     let ric = hinf_state_feedback_optimal(p, &GammaIterationOptions::default()).unwrap();
     let rel = (lmi.gamma - ric.gamma).abs() / ric.gamma;
     assert!(
@@ -284,7 +284,7 @@ fn paper_gamma_rises_as_the_gain_bound_falls() {
         d,
         Formulation::Paper,
         &d.synthesis,
-        &SynthesisOptions::default(),
+        &StateFeedbackOptions::default(),
         &bounds,
     )
     .unwrap();

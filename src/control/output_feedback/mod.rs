@@ -740,7 +740,7 @@ fn with_d22(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::state_feedback::{SynthesisOptions, hinf_state_feedback_lmi};
+    use crate::control::state_feedback::{StateFeedbackOptions, hinf_state_feedback_lmi};
 
     fn mat(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
         DMatrix::from_row_slice(r, c, v)
@@ -789,8 +789,9 @@ mod tests {
         }
         assert!(last < opt * 1.01, "{last} vs {opt}");
         // The state-feedback LMI agrees on the optimum.
-        let sf = hinf_state_feedback_lmi(first_order(0.0).plant(), &SynthesisOptions::default())
-            .unwrap();
+        let sf =
+            hinf_state_feedback_lmi(first_order(0.0).plant(), &StateFeedbackOptions::default())
+                .unwrap();
         assert!((sf.gamma_reached - opt).abs() < 1e-4);
     }
 

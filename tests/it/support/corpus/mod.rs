@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use nalgebra::DMatrix;
 use ridegen::control::{
     DesignMethod, GammaIterationOptions, GeneralizedPlant, MethodChoice, OutputFeedbackOptions,
-    OutputFeedbackPlant, StateSpace, SynthesisOptions, hinf_norm, hinf_output_feedback_optimal,
+    OutputFeedbackPlant, StateFeedbackOptions, StateSpace, hinf_norm, hinf_output_feedback_optimal,
     hinf_state_feedback_gain, hinf_state_feedback_optimal, max_real_eigenvalue,
     realizable_output_feedback, realizable_state_feedback,
 };
@@ -26,7 +26,7 @@ use ridegen::synthesis::{Formulation, SynthOptions, synthesize_with};
 
 use spec::{Rng, SpecText};
 
-/// The back-off δ of the realizable designs (`SynthesisOptions::backoff`'s default): their
+/// The back-off δ of the realizable designs (`StateFeedbackOptions::backoff`'s default): their
 /// γ is (1 + δ)γ*.
 const BACKOFF: f64 = 0.01;
 
@@ -445,7 +445,7 @@ fn lmi_route(
     p: &OutputFeedbackPlant,
     references: &RiccatiOptima,
 ) -> Result<(), String> {
-    let mut sf_opts = SynthesisOptions::default();
+    let mut sf_opts = StateFeedbackOptions::default();
     sf_opts.solver.accept_almost_solved = true;
     let (sf, _) = realizable_state_feedback(p.plant(), &sf_opts, MethodChoice::Lmi)
         .map_err(|e| format!("{name}: LMI state feedback: {e}"))?;
