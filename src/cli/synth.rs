@@ -40,8 +40,8 @@ use crate::control::DesignMethod;
 use crate::mechanics::Derivation;
 use crate::spec;
 use crate::synthesis::{
-    Formulation, RobustError, RobustResult, SolverInfo, SweepPoint, SynthOptions, Synthesis,
-    SynthesisError,
+    Formulation, RobustError, RobustResult, SolverInfo, SweepPoint, Synthesis, SynthesisError,
+    SynthesisOptions,
 };
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -1185,9 +1185,9 @@ fn run_sweep<'a>(
 ) -> Result<(SweepHeader<'a>, Vec<crate::synthesis::SweepPoint>), SynthesisError> {
     let mut settings = d.synthesis.clone();
     settings.gain_bound = None;
-    let opts = SynthOptions {
+    let opts = SynthesisOptions {
         with_output_feedback: false,
-        ..SynthOptions::default()
+        ..SynthesisOptions::default()
     };
     let free = crate::synthesis::synthesize_with(d, formulation, &settings, &opts)?;
     let sf = free.state_feedback.as_ref().map_err(Clone::clone)?;

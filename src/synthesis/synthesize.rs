@@ -273,7 +273,7 @@ impl SynthesisError {
 
 /// Options of [`synthesize`]. `Default` gives the settings `ridegen synth` uses.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SynthOptions {
+pub struct SynthesisOptions {
     /// Options of the state-feedback LMI. Its `gain_bound`, if set, overrides the spec's
     /// `[synthesis] gain_bound` (which applies to the realizable formulation only).
     pub state_feedback: StateFeedbackOptions,
@@ -286,9 +286,9 @@ pub struct SynthOptions {
     pub method: MethodChoice,
 }
 
-impl Default for SynthOptions {
+impl Default for SynthesisOptions {
     fn default() -> Self {
-        SynthOptions {
+        SynthesisOptions {
             state_feedback: StateFeedbackOptions::default(),
             output_feedback: OutputFeedbackOptions::default(),
             with_output_feedback: true,
@@ -448,7 +448,7 @@ impl Synthesis {
 /// Designs the state- and output-feedback controllers of a formulation with the derivation's
 /// `[synthesis]` settings and default options.
 pub fn synthesize(d: &Derivation, formulation: Formulation) -> Result<Synthesis, SynthesisError> {
-    synthesize_with(d, formulation, &d.synthesis, &SynthOptions::default())
+    synthesize_with(d, formulation, &d.synthesis, &SynthesisOptions::default())
 }
 
 /// [`synthesize`] for several formulations: the derivation is read on this thread, the
@@ -460,7 +460,7 @@ pub fn synthesize_all(
 ) -> Vec<Result<Synthesis, SynthesisError>> {
     let problems: Vec<_> = formulations
         .iter()
-        .map(|&f| SynthesisProblem::new(d, f, &d.synthesis, &SynthOptions::default()))
+        .map(|&f| SynthesisProblem::new(d, f, &d.synthesis, &SynthesisOptions::default()))
         .collect();
     crate::control::side_by_side(problems, |problem| {
         problem.and_then(SynthesisProblem::solve)
@@ -475,7 +475,7 @@ pub fn prepare(
     d: &Derivation,
     formulation: Formulation,
 ) -> Result<SynthesisProblem, SynthesisError> {
-    SynthesisProblem::new(d, formulation, &d.synthesis, &SynthOptions::default())
+    SynthesisProblem::new(d, formulation, &d.synthesis, &SynthesisOptions::default())
 }
 
 /// [`synthesize`] with explicit settings and options.
@@ -483,7 +483,7 @@ pub fn synthesize_with(
     d: &Derivation,
     formulation: Formulation,
     settings: &SynthesisSettings,
-    opts: &SynthOptions,
+    opts: &SynthesisOptions,
 ) -> Result<Synthesis, SynthesisError> {
     SynthesisProblem::new(d, formulation, settings, opts)?.solve()
 }
@@ -525,7 +525,7 @@ impl SynthesisProblem {
         d: &Derivation,
         formulation: Formulation,
         settings: &SynthesisSettings,
-        opts: &SynthOptions,
+        opts: &SynthesisOptions,
     ) -> Result<SynthesisProblem, SynthesisError> {
         let plant = generalized_plant(d, formulation, settings)?;
         let p = &plant.plant;
@@ -769,7 +769,7 @@ fn state_feedback_result(
 fn formulation_options(
     formulation: Formulation,
     settings: &SynthesisSettings,
-    opts: &SynthOptions,
+    opts: &SynthesisOptions,
 ) -> (StateFeedbackOptions, OutputFeedbackOptions) {
     let mut sf = opts.state_feedback.clone();
     let mut of = opts.output_feedback.clone();
@@ -956,9 +956,9 @@ pub fn gain_sweep(
     let (base, _) = formulation_options(
         formulation,
         settings,
-        &SynthOptions {
+        &SynthesisOptions {
             state_feedback: opts.clone(),
-            ..SynthOptions::default()
+            ..SynthesisOptions::default()
         },
     );
     check_reachable(&plant, base.decay_rate)?;

@@ -16,7 +16,7 @@ use ridegen::control::{
 };
 use ridegen::mechanics::Derivation;
 use ridegen::synthesis::{
-    Formulation, PlantError, SynthOptions, Synthesis, SynthesisError, generalized_plant,
+    Formulation, PlantError, Synthesis, SynthesisError, SynthesisOptions, generalized_plant,
     synthesize, synthesize_with,
 };
 use serde_json::Value;
@@ -459,9 +459,9 @@ fn an_unseen_mode_is_explained_before_any_solve() {
     assert!(matches!(e, SynthesisError::NotDetectable { .. }), "{e}");
     assert!(e.to_string().contains("x2"), "{e}");
     // State feedback alone is possible.
-    let opts = SynthOptions {
+    let opts = SynthesisOptions {
         with_output_feedback: false,
-        ..SynthOptions::default()
+        ..SynthesisOptions::default()
     };
     let s = synthesize_with(&d, Formulation::Realizable, &d.synthesis, &opts).unwrap();
     assert!(
@@ -483,9 +483,9 @@ fn an_unreachable_decay_rate_is_explained_before_any_solve() {
         "[[dampers]]\ndamping = \"0.1\"\nextension = \"x2\"\n\n[[actuators]]",
     );
     let d = derive_text(&text).unwrap();
-    let opts = SynthOptions {
+    let opts = SynthesisOptions {
         with_output_feedback: false,
-        ..SynthOptions::default()
+        ..SynthesisOptions::default()
     };
     let s = synthesize_with(&d, Formulation::Realizable, &d.synthesis, &opts).unwrap();
     assert!(

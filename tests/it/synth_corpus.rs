@@ -392,7 +392,7 @@ fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
         DesignMethod, GeneralizedPlant, MethodChoice, OutputFeedbackPlant, StateSpace,
         realizable_output_feedback, realizable_state_feedback,
     };
-    use ridegen::synthesis::{Formulation, SynthOptions, synthesize_with};
+    use ridegen::synthesis::{Formulation, SynthesisOptions, synthesize_with};
     let response = |g: &StateSpace, w: f64| {
         let n = g.nstates();
         let cx = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
@@ -415,7 +415,7 @@ fn designs_are_insensitive_to_tiny_perturbations_of_the_plant() {
             &d,
             Formulation::Realizable,
             &d.synthesis,
-            &SynthOptions::default(),
+            &SynthesisOptions::default(),
         )
         .unwrap();
         let p = &s.plant.plant;

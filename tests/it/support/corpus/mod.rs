@@ -22,7 +22,7 @@ use ridegen::control::{
     realizable_output_feedback, realizable_state_feedback,
 };
 use ridegen::mechanics::Derivation;
-use ridegen::synthesis::{Formulation, SynthOptions, synthesize_with};
+use ridegen::synthesis::{Formulation, SynthesisOptions, synthesize_with};
 
 use spec::{Rng, SpecText};
 
@@ -164,7 +164,7 @@ pub fn check(plant: &Plant, lmi_cross_check: bool) -> Result<Checked, String> {
         &d,
         Formulation::Realizable,
         &d.synthesis,
-        &SynthOptions::default(),
+        &SynthesisOptions::default(),
     )
     .map_err(|e| format!("{name}: synthesis: {e}"))?;
     let p = &s.plant.plant;
