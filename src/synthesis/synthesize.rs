@@ -311,7 +311,7 @@ pub struct SolverInfo {
 
 /// A verified state-feedback design.
 #[derive(Debug, Clone, PartialEq)]
-pub struct StateFeedbackResult {
+pub struct StateFeedbackSynthesis {
     /// The method used (e.g. "Theorem 1, eq. 37"), in words.
     pub method: &'static str,
     /// Riccati or LMI.
@@ -330,7 +330,7 @@ pub struct StateFeedbackResult {
     pub solver: SolverInfo,
 }
 
-impl StateFeedbackResult {
+impl StateFeedbackSynthesis {
     /// The controller u = Kx.
     pub fn controller(&self) -> Controller {
         Controller::StateFeedback {
@@ -402,7 +402,7 @@ pub struct Synthesis {
     /// ‖road → z_p‖∞ of the passive car.
     pub physical_open_loop_hinf: f64,
     /// The state-feedback design, or why it failed (each design succeeds or fails on its own).
-    pub state_feedback: Result<StateFeedbackResult, SynthesisError>,
+    pub state_feedback: Result<StateFeedbackSynthesis, SynthesisError>,
     /// The output-feedback design, or why it failed (`None` if not asked for or the model has
     /// no measured outputs).
     pub output_feedback: Option<Result<OutputFeedbackResult, SynthesisError>>,
@@ -425,7 +425,12 @@ impl Synthesis {
     }
 
     /// The designs that succeeded.
-    pub fn successful(&self) -> (Option<&StateFeedbackResult>, Option<&OutputFeedbackResult>) {
+    pub fn successful(
+        &self,
+    ) -> (
+        Option<&StateFeedbackSynthesis>,
+        Option<&OutputFeedbackResult>,
+    ) {
         (
             self.state_feedback.as_ref().ok(),
             self.output_feedback.as_ref().and_then(|r| r.as_ref().ok()),
@@ -731,7 +736,7 @@ fn state_feedback_result(
     design: StateFeedbackDesign,
     used: DesignMethod,
     formulation: Formulation,
-) -> Result<StateFeedbackResult, SynthesisError> {
+) -> Result<StateFeedbackSynthesis, SynthesisError> {
     let k = &design.k;
     let physical_hinf = {
         let acl = p.plant().a() + p.plant().b2() * k;
@@ -744,7 +749,7 @@ fn state_feedback_result(
         )?)?
         .value
     };
-    Ok(StateFeedbackResult {
+    Ok(StateFeedbackSynthesis {
         method: sf_method_name(formulation, Some(used)),
         design_method: used,
         gain_bound: opts.gain_bound,
@@ -845,7 +850,7 @@ fn physical_closed_loop(
 /// Plain-words remarks on what limits the designs.
 fn problem_notes(
     plant: &NamedPlant,
-    sf: Option<&StateFeedbackResult>,
+    sf: Option<&StateFeedbackSynthesis>,
     of: Option<&OutputFeedbackResult>,
     physical_open_loop_hinf: f64,
 ) -> Vec<String> {
