@@ -28,7 +28,7 @@ pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
 pub use robust::{RobustError, RobustResult, robust_design};
 pub use robust_controller::robust_controller;
 pub use synthesize::{
-    OutputFeedbackResult, SolverInfo, StateFeedbackSynthesis, SweepPoint, SweepValue, Synthesis,
+    OutputFeedbackSynthesis, SolverInfo, StateFeedbackSynthesis, SweepPoint, SweepValue, Synthesis,
     SynthesisError, SynthesisOptions, SynthesisProblem, gain_sweep, prepare, sweep_bounds,
     synthesize, synthesize_all, synthesize_with,
 };

@@ -346,7 +346,7 @@ impl StateFeedbackSynthesis {
 
 /// A verified output-feedback design.
 #[derive(Debug, Clone, PartialEq)]
-pub struct OutputFeedbackResult {
+pub struct OutputFeedbackSynthesis {
     /// The method used, in words.
     pub method: &'static str,
     /// Riccati or LMI.
@@ -363,7 +363,7 @@ pub struct OutputFeedbackResult {
     pub solver: SolverInfo,
 }
 
-impl OutputFeedbackResult {
+impl OutputFeedbackSynthesis {
     /// The controller ẋc = Ac xc + Bc y, u = Cc xc + Dc y.
     pub fn controller(&self) -> Controller {
         Controller::OutputFeedback {
@@ -405,7 +405,7 @@ pub struct Synthesis {
     pub state_feedback: Result<StateFeedbackSynthesis, SynthesisError>,
     /// The output-feedback design, or why it failed (`None` if not asked for or the model has
     /// no measured outputs).
-    pub output_feedback: Option<Result<OutputFeedbackResult, SynthesisError>>,
+    pub output_feedback: Option<Result<OutputFeedbackSynthesis, SynthesisError>>,
     /// Remarks on the problem (singularity, what limits γ), in plain words.
     pub notes: Vec<String>,
 }
@@ -429,7 +429,7 @@ impl Synthesis {
         &self,
     ) -> (
         Option<&StateFeedbackSynthesis>,
-        Option<&OutputFeedbackResult>,
+        Option<&OutputFeedbackSynthesis>,
     ) {
         (
             self.state_feedback.as_ref().ok(),
@@ -652,7 +652,7 @@ impl SynthesisProblem {
                     })
                     .and_then(|(design, used)| {
                         let physical_hinf = physical_closed_loop(p, &design, &physical, road)?;
-                        Ok(OutputFeedbackResult {
+                        Ok(OutputFeedbackSynthesis {
                             method: of_method_name(formulation, Some((design.form, used))),
                             design_method: used,
                             decay_rate: of_opts.decay_rate,
@@ -851,7 +851,7 @@ fn physical_closed_loop(
 fn problem_notes(
     plant: &NamedPlant,
     sf: Option<&StateFeedbackSynthesis>,
-    of: Option<&OutputFeedbackResult>,
+    of: Option<&OutputFeedbackSynthesis>,
     physical_open_loop_hinf: f64,
 ) -> Vec<String> {
     let mut notes = Vec::new();
