@@ -35,7 +35,7 @@ use crate::report::DesignSummary;
 use crate::sim::metrics::{self, MetricsTable};
 use crate::sim::{Integrator, ScenarioSettings};
 use crate::spec;
-use crate::synthesis::robust::RobustResult;
+use crate::synthesis::robust::RobustSynthesis;
 use crate::synthesis::{Formulation, Synthesis, SynthesisError, SynthesisProblem, robust_analysis};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -596,7 +596,7 @@ fn robust_stage(
 
 /// The robust design, its exported controller and the nominal output feedback's analysis.
 type RobustStage = (
-    RobustResult,
+    RobustSynthesis,
     Controller,
     Option<robust_analysis::OutputFeedbackAnalysis>,
 );

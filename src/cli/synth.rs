@@ -40,7 +40,7 @@ use crate::control::DesignMethod;
 use crate::mechanics::Derivation;
 use crate::spec;
 use crate::synthesis::{
-    Formulation, RobustError, RobustResult, SolverInfo, SweepPoint, Synthesis, SynthesisError,
+    Formulation, RobustError, RobustSynthesis, SolverInfo, SweepPoint, Synthesis, SynthesisError,
     SynthesisOptions,
 };
 use clap::Args;
@@ -448,7 +448,7 @@ pub fn sweep_json(h: &SweepHeader<'_>, points: &[SweepPoint]) -> Value {
 
 /// The terminal report of a robust design (or why it failed): γ at every vertex, each
 /// limit's guaranteed and simulated peaks with pass/fail, and the check inside the box.
-pub fn robust_text(result: &Result<RobustResult, RobustError>) -> String {
+pub fn robust_text(result: &Result<RobustSynthesis, RobustError>) -> String {
     let mut out = String::new();
     let r = match result {
         Err(e) => {
@@ -603,7 +603,7 @@ fn comfort_text(checks: &[crate::synthesis::robust_comfort::ComfortCheck]) -> St
 /// "iterations" }, "comfort": [ { "output", "unit", "scenario", "required_reduction" (or null),
 /// "vertices": [ { "name", "passive_wk_rms", "robust_wk_rms", "reduction", "pass" } ] } ] }`,
 /// or `{ "error" }`.
-pub fn robust_json(result: &Result<RobustResult, RobustError>) -> Value {
+pub fn robust_json(result: &Result<RobustSynthesis, RobustError>) -> Value {
     let r = match result {
         Err(e) => return json!({ "error": e.to_string() }),
         Ok(r) => r,

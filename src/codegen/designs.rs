@@ -41,7 +41,7 @@ use serde::{Deserialize, Serialize};
 
 use super::BANNER_MARKER;
 use crate::control::Controller;
-use crate::synthesis::{RobustResult, Synthesis};
+use crate::synthesis::{RobustSynthesis, Synthesis};
 
 /// The record of one synthesized design, or why it failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -190,7 +190,10 @@ impl Designs {
 
     /// The record with the robust state feedback: its verified design and exported
     /// controller ([`crate::synthesis::robust_controller`]), or why it failed.
-    pub fn with_robust(mut self, robust: Result<(&RobustResult, &Controller), String>) -> Designs {
+    pub fn with_robust(
+        mut self,
+        robust: Result<(&RobustSynthesis, &Controller), String>,
+    ) -> Designs {
         self.robust_state_feedback = Some(match robust {
             Ok((result, controller)) => {
                 let design = &result.design;

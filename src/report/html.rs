@@ -15,7 +15,7 @@ use crate::escape::html_text;
 use crate::expr::Latex;
 use crate::mechanics::{Derivation, Verdict};
 use crate::sim::metrics::{MetricsTable, format_change, format_value};
-use crate::synthesis::RobustResult;
+use crate::synthesis::RobustSynthesis;
 use crate::synthesis::robust_analysis::{OutputFeedbackAnalysis, Place, WorstCase};
 use nalgebra::DMatrix;
 use std::fmt::Write;
@@ -114,7 +114,7 @@ pub struct Report<'a> {
 #[derive(Clone, Debug)]
 pub struct RobustSummary {
     /// The verified design.
-    pub result: RobustResult,
+    pub result: RobustSynthesis,
     /// The exported controller's order (0: u = K x).
     pub order: usize,
     /// Per metric, the worst value over the vertices, where, and the passive car there.

@@ -25,7 +25,7 @@ pub mod robust_controller;
 pub mod synthesize;
 
 pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
-pub use robust::{RobustError, RobustResult, robust_design};
+pub use robust::{RobustError, RobustSynthesis, robust_design};
 pub use robust_controller::robust_controller;
 pub use synthesize::{
     OutputFeedbackSynthesis, SolverInfo, StateFeedbackSynthesis, SweepPoint, SweepValue, Synthesis,

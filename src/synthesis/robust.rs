@@ -246,7 +246,7 @@ pub struct InteriorCheck {
 
 /// A verified robust design and its report.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RobustResult {
+pub struct RobustSynthesis {
     /// The design: K (in the augmented plant's states), γ, and the solver's view.
     pub design: RobustDesign,
     /// The state names of the augmented plant (the model's, then the filters').
@@ -951,7 +951,7 @@ fn simulated_peaks(
 }
 
 /// The robust design's plant at the nominal parameters of `nominal` with no actuator failed
-/// (the model's states, then the weights' filters', as in [`RobustResult::states`]): the
+/// (the model's states, then the weights' filters', as in [`RobustSynthesis::states`]): the
 /// plant the exported controller runs its filters from ([`super::robust_controller`]).
 pub fn nominal_robust_plant(
     nominal: &Derivation,
@@ -980,7 +980,7 @@ fn robust_settings(
 /// The robust design's plant (with the weights' filters) and its limits for the derivation
 /// `d` (the spec re-derived somewhere in the box) with the actuators `failed` (indices of
 /// controls), built with `nominal`'s `[synthesis.robust]` settings as the design builds its
-/// vertices (`road_pole`: the design's [`RobustResult::road_pole`]).
+/// vertices (`road_pole`: the design's [`RobustSynthesis::road_pole`]).
 pub fn robust_plant_at(
     nominal: &Derivation,
     d: &Derivation,
@@ -1068,7 +1068,7 @@ pub fn road_pole(spec: &Spec, nominal: &Derivation) -> Result<Option<f64>, Robus
 
 /// Designs, verifies and reports the robust state feedback of the spec's `[synthesis.robust]`
 /// on the nominal derivation `nominal` of `spec` (module docs).
-pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, RobustError> {
+pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustSynthesis, RobustError> {
     let (robust, settings) = robust_settings(nominal)?;
     let scenario = scenario_of(spec, nominal)?;
     let road_pole = road_pole(spec, nominal)?;
@@ -1282,7 +1282,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustResult, 
         }
     }
 
-    let mut result = RobustResult {
+    let mut result = RobustSynthesis {
         design,
         states,
         energy,
@@ -1332,7 +1332,7 @@ pub struct SweepPoint {
     /// The limit, in the signal's unit.
     pub limit: f64,
     /// The design at that limit, or why there is none.
-    pub outcome: Result<RobustResult, RobustError>,
+    pub outcome: Result<RobustSynthesis, RobustError>,
 }
 
 /// The trade-off of γ against a limit: the robust design of the spec with the selected

@@ -13,7 +13,7 @@
 //! control (`peak_control`) are of the command the controller sends, which is what the
 //! design's effort rows weigh.
 
-use super::robust::{RobustError, RobustResult, corners, derive_at, fault_modes_of};
+use super::robust::{RobustError, RobustSynthesis, corners, derive_at, fault_modes_of};
 use crate::control::Controller;
 use crate::mechanics::Derivation;
 use crate::sim::metrics::{self, LoopMetrics};
@@ -48,7 +48,7 @@ fn fault_setup(
 pub fn vertex_models(
     spec: &Spec,
     nominal: &Derivation,
-    result: &RobustResult,
+    result: &RobustSynthesis,
 ) -> Result<Vec<VertexModel>, RobustError> {
     let (robust, modes, effectiveness) = fault_setup(nominal)?;
     let mut models = Vec::new();

@@ -20,7 +20,7 @@
 //! every input of bounded energy as the limits are. The robust design's LMIs do not see the
 //! reduction; it is checked after the design, like the peaks on the bump.
 
-use super::robust::{RobustError, RobustResult};
+use super::robust::{RobustError, RobustSynthesis};
 use super::robust_analysis::vertex_models;
 use crate::control::Controller;
 use crate::mechanics::Derivation;
@@ -82,7 +82,7 @@ impl ComfortCheck {
 pub fn comfort_checks(
     spec: &Spec,
     nominal: &Derivation,
-    result: &RobustResult,
+    result: &RobustSynthesis,
     controller: &Controller,
 ) -> Result<Vec<ComfortCheck>, RobustError> {
     let Some(robust) = nominal.synthesis.robust.as_ref() else {

@@ -33,7 +33,7 @@
 //! design's vertex (whose filter sees that vertex's z_j). Without W_k filters the two agree at
 //! every vertex, since an actuator model does not depend on the parameters.
 
-use super::robust::{RobustError, RobustResult, nominal_robust_plant};
+use super::robust::{RobustError, RobustSynthesis, nominal_robust_plant};
 use crate::control::Controller;
 #[cfg(test)]
 use crate::control::robust::RobustDesign;
@@ -46,7 +46,7 @@ use crate::mechanics::Derivation;
 /// on the model's and the weights' states, run as for the road heights.
 pub fn robust_controller(
     nominal: &Derivation,
-    result: &RobustResult,
+    result: &RobustSynthesis,
 ) -> Result<Controller, RobustError> {
     let plant = nominal_robust_plant(nominal, result.road_pole)?;
     let (a, b2, k) = match result.road_pole {

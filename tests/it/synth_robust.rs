@@ -10,7 +10,7 @@ use ridegen::control::{
 };
 use ridegen::mechanics::Derivation;
 use ridegen::sim::ScenarioSettings;
-use ridegen::synthesis::robust::RobustResult;
+use ridegen::synthesis::robust::RobustSynthesis;
 use ridegen::synthesis::{Formulation, generalized_plant, robust_design};
 use std::path::Path;
 
@@ -112,7 +112,7 @@ fn simulated_on_bump(
 fn check_promises(
     spec_path: &str,
     text: &str,
-    result: &RobustResult,
+    result: &RobustSynthesis,
     corners: &[Vec<(&str, f64)>],
     may_fail: &[usize],
     effectiveness: f64,
