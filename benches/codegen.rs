@@ -14,7 +14,7 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector};
-use ridegen::codegen::{self, Controllers, Options};
+use ridegen::codegen::{self, Controllers, GenerateOptions};
 use ridegen::control::{Controller, care};
 use ridegen::mechanics::Derivation;
 use ridegen::sim::{ClosedLoop, Rk4};
@@ -53,7 +53,7 @@ fn build(derivation: &Derivation, controller: &Controller, dir: &Path) -> PathBu
         state_feedback: Some(controller),
         ..Controllers::default()
     };
-    let options = Options::new("specs/full_car_8dof_seat.toml", "bench");
+    let options = GenerateOptions::new("specs/full_car_8dof_seat.toml", "bench");
     let files = codegen::generate(derivation, &controllers, &options).expect("generate");
     codegen::sync::write(dir, &files, &derivation.model.name).expect("write");
     let library = dir.join("libfull_car_8dof_seat.so");

@@ -442,7 +442,7 @@ fn run_stages_beside(
         output_feedback: output_feedback.as_ref(),
         robust: robust.as_ref().map(|(_, c, _)| c),
     };
-    let mut options = codegen::Options::new(path_text(&args.spec), path_text(&code_dir));
+    let mut options = codegen::GenerateOptions::new(path_text(&args.spec), path_text(&code_dir));
     options.sample_time = Some(args.sample_time);
     options.operating_point = args.operating_point.clone();
     let files = codegen::generate(derivation, &controllers, &options).map_err(codegen_error)?;

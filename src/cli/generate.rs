@@ -236,7 +236,7 @@ pub fn generated_files(
         output_feedback: embedded.output_feedback.as_ref(),
         robust: embedded.robust.as_ref(),
     };
-    let mut options = codegen::Options::new(path_text(spec), path_text(out));
+    let mut options = codegen::GenerateOptions::new(path_text(spec), path_text(out));
     options.sample_time = sample_time;
     options.operating_point = operating_point.map(str::to_string);
     let mut files =

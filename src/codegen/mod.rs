@@ -25,10 +25,10 @@
 //! designs `designs/NAME.toml` ([`designs`]), which the next generation reads. The API is documented at the top of each file.
 //!
 //! ```no_run
-//! use ridegen::codegen::{Controllers, Options, generate};
+//! use ridegen::codegen::{Controllers, GenerateOptions, generate};
 //! let spec = ridegen::spec::load("specs/quarter_car.toml".as_ref())?;
 //! let derivation = ridegen::mechanics::Derivation::from_spec(&spec)?;
-//! let options = Options::new("specs/quarter_car.toml", "generated");
+//! let options = GenerateOptions::new("specs/quarter_car.toml", "generated");
 //! let files = generate(&derivation, &Controllers::default(), &options)?;
 //! assert!(files.iter().any(|f| f.path.ends_with("c/quarter_car.h")));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -98,7 +98,7 @@ pub enum CodegenError {
 
 /// How the files are generated.
 #[derive(Clone, Debug)]
-pub struct Options {
+pub struct GenerateOptions {
     /// The spec path as the user gave it (for the banner).
     pub spec: String,
     /// The output directory as the user gave it (for the banner).
@@ -109,10 +109,10 @@ pub struct Options {
     pub operating_point: Option<String>,
 }
 
-impl Options {
+impl GenerateOptions {
     /// Options for a spec and an output directory, without a sample time.
-    pub fn new(spec: impl Into<String>, out: impl Into<String>) -> Options {
-        Options {
+    pub fn new(spec: impl Into<String>, out: impl Into<String>) -> GenerateOptions {
+        GenerateOptions {
             spec: spec.into(),
             out: out.into(),
             sample_time: None,
@@ -162,7 +162,7 @@ impl GeneratedFile {
 pub fn generate(
     derivation: &Derivation,
     controllers: &Controllers,
-    options: &Options,
+    options: &GenerateOptions,
 ) -> Result<Vec<GeneratedFile>, CodegenError> {
     let plan = Plan::new(derivation, controllers, options.sample_time)?;
     let command = options.command();

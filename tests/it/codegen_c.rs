@@ -265,7 +265,7 @@ fn algebraic_loops_are_rejected_and_strictly_proper_controllers_go_controls_firs
         output_feedback: Some(&with_feedthrough),
         ..Default::default()
     };
-    let mut options = ridegen::codegen::Options::new("acc.toml", "OUT");
+    let mut options = ridegen::codegen::GenerateOptions::new("acc.toml", "OUT");
     options.sample_time = Some(0.01);
     let error = ridegen::codegen::generate(&case.derivation, &controllers, &options).unwrap_err();
     assert!(error.to_string().contains("algebraic loop"), "{error}");

@@ -12,7 +12,7 @@
 use crate::support::spec_fixtures;
 
 use proptest::prelude::*;
-use ridegen::codegen::{self, Controllers, Options};
+use ridegen::codegen::{self, Controllers, GenerateOptions};
 use ridegen::control::Controller;
 use ridegen::mechanics::Derivation;
 use std::path::{Path, PathBuf};
@@ -356,7 +356,7 @@ proptest! {
             output_feedback: Some(&output_feedback),
             robust: None,
         };
-        let mut options = Options::new(spec_path, out_path);
+        let mut options = GenerateOptions::new(spec_path, out_path);
         options.sample_time = Some(1e-3);
         let files = codegen::generate(&derivation, &controllers, &options).unwrap();
         let root = tempfile::tempdir().unwrap();
@@ -540,7 +540,7 @@ fn everything_ridegen_generates_is_reserved() {
         output_feedback: Some(&output_feedback),
         robust: None,
     };
-    let mut options = Options::new("car.toml", "out");
+    let mut options = GenerateOptions::new("car.toml", "out");
     options.sample_time = Some(1e-3);
     let files = codegen::generate(&derivation, &controllers, &options).unwrap();
     let identifiers = defined_identifiers(&files);

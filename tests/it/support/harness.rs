@@ -8,7 +8,7 @@
 use super::controllers::{lqr_gain, observer_controller};
 use super::derive_text;
 use nalgebra::{DMatrix, DVector};
-use ridegen::codegen::{self, Controllers, GeneratedFile, Options};
+use ridegen::codegen::{self, Controllers, GenerateOptions, GeneratedFile};
 use ridegen::control::{Controller, tustin};
 use ridegen::expr::{Atom, Expr, SymbolKind};
 use ridegen::mechanics::{Derivation, NumericStateSpace};
@@ -241,7 +241,7 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
             .replace("::", "-")
     ));
     let _ = std::fs::remove_dir_all(&dir);
-    let mut options = Options::new(format!("{label}.toml"), "OUT");
+    let mut options = GenerateOptions::new(format!("{label}.toml"), "OUT");
     options.sample_time = Some(SAMPLE_TIME);
     let controllers = Controllers {
         state_feedback: Some(&state_feedback),
@@ -288,7 +288,7 @@ impl Case {
             .unwrap_or_else(|e| panic!("{}: {e}", self.label));
         let robust = ridegen::synthesis::robust_controller(&self.derivation, &result)
             .unwrap_or_else(|e| panic!("{}: {e}", self.label));
-        let mut options = Options::new(format!("{}.toml", self.label), "OUT");
+        let mut options = GenerateOptions::new(format!("{}.toml", self.label), "OUT");
         options.sample_time = Some(SAMPLE_TIME);
         let controllers = Controllers {
             state_feedback: Some(&self.state_feedback),
