@@ -113,7 +113,7 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
         output_feedback: output_feedback.as_ref(),
         robust: robust.as_ref(),
     };
-    let options = fmu::Options {
+    let options = fmu::FmuOptions {
         spec: path_text(&args.spec),
         command: command(args),
         sample_time,

@@ -195,7 +195,7 @@ impl Loop {
 
 /// How the FMUs are made.
 #[derive(Clone, Debug)]
-pub struct Options {
+pub struct FmuOptions {
     /// The spec path as the user gave it (for banners).
     pub spec: String,
     /// The command that regenerates the FMUs (for banners and the documentation).
@@ -345,7 +345,7 @@ struct FmuContext<'a> {
 pub fn build(
     derivation: &Derivation,
     controllers: &Controllers,
-    options: &Options,
+    options: &FmuOptions,
 ) -> Result<Vec<Fmu>, FmuError> {
     if !(options.max_step.is_finite() && options.max_step > 0.0) {
         return Err(FmuError::Setting(format!(
@@ -368,7 +368,7 @@ fn build_one(
     c: &context::Context,
     model_files: &[crate::codegen::GeneratedFile],
     kind: Loop,
-    options: &Options,
+    options: &FmuOptions,
 ) -> Result<Fmu, FmuError> {
     let table = variables::table(plan, kind);
     let identifier = format!("{}_{}", plan.name, kind.suffix());

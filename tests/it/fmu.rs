@@ -798,7 +798,7 @@ fn regenerating_gives_identical_fmus() {
     let plant = |text: &str| {
         let loaded = ridegen::spec::from_str(Path::new("quarter_car.toml"), text).unwrap();
         let derivation = Derivation::from_spec(&loaded).unwrap();
-        let options = ridegen::fmu::Options {
+        let options = ridegen::fmu::FmuOptions {
             spec: "quarter_car.toml".into(),
             command: "ridegen fmu quarter_car.toml --out fmus".into(),
             sample_time: None,
