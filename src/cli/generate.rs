@@ -150,7 +150,7 @@ fn designs_controllers(
     let Some(d) = designs else {
         return Ok(GenerationControllers::default());
     };
-    let malformed = |e: codegen::designs::DesignsError| CliError::Input(e.to_string());
+    let malformed = |e: codegen::designs::RecordError| CliError::Input(e.to_string());
     let (state_feedback, output_feedback) = d.controllers(&record).map_err(malformed)?;
     Ok(GenerationControllers {
         state_feedback,

@@ -97,9 +97,9 @@ pub struct Designs {
     pub robust_state_feedback: Option<DesignRecord>,
 }
 
-/// Errors reading a record.
+/// Errors reading a designs record.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
-pub enum DesignsError {
+pub enum RecordError {
     /// Not a TOML record of this form.
     #[error("{}: not a ridegen designs record: {message}", .path.display())]
     Malformed {
@@ -129,16 +129,16 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     m.row_iter().map(|r| r.iter().copied().collect()).collect()
 }
 
-fn matrix(rows: &[Vec<f64>], what: &str, path: &Path) -> Result<DMatrix<f64>, DesignsError> {
+fn matrix(rows: &[Vec<f64>], what: &str, path: &Path) -> Result<DMatrix<f64>, RecordError> {
     let ncols = rows.first().map_or(0, Vec::len);
     if rows.iter().any(|r| r.len() != ncols) {
-        return Err(DesignsError::Malformed {
+        return Err(RecordError::Malformed {
             path: path.to_path_buf(),
             message: format!("the rows of {what} differ in length"),
         });
     }
     if rows.iter().flatten().any(|v| !v.is_finite()) {
-        return Err(DesignsError::Malformed {
+        return Err(RecordError::Malformed {
             path: path.to_path_buf(),
             message: format!("{what} has a number that is not finite"),
         });
@@ -247,18 +247,18 @@ impl Designs {
     }
 
     /// Reads a record's text (from `path`, for messages).
-    pub fn parse(text: &str, path: &Path) -> Result<Designs, DesignsError> {
+    pub fn parse(text: &str, path: &Path) -> Result<Designs, RecordError> {
         if !text
             .lines()
             .next()
             .is_some_and(|l| l.contains(BANNER_MARKER))
         {
-            return Err(DesignsError::Malformed {
+            return Err(RecordError::Malformed {
                 path: path.to_path_buf(),
                 message: format!("its first line has no `{BANNER_MARKER}` banner"),
             });
         }
-        toml::from_str(text).map_err(|e| DesignsError::Malformed {
+        toml::from_str(text).map_err(|e| RecordError::Malformed {
             path: path.to_path_buf(),
             message: e.to_string(),
         })
@@ -268,7 +268,7 @@ impl Designs {
     pub fn controllers(
         &self,
         path: &Path,
-    ) -> Result<(Option<Controller>, Option<Controller>), DesignsError> {
+    ) -> Result<(Option<Controller>, Option<Controller>), RecordError> {
         let sf = match &self.state_feedback.k {
             Some(k) => Some(Controller::StateFeedback {
                 k: matrix(k, "K", path)?,
@@ -295,7 +295,7 @@ impl Designs {
 
     /// The robust state feedback of the record, if it has one: u = K x, or the dynamic state
     /// feedback of its filters.
-    pub fn robust_controller(&self, path: &Path) -> Result<Option<Controller>, DesignsError> {
+    pub fn robust_controller(&self, path: &Path) -> Result<Option<Controller>, RecordError> {
         Ok(match &self.robust_state_feedback {
             Some(DesignRecord { k: Some(k), .. }) => Some(Controller::StateFeedback {
                 k: matrix(k, "K", path)?,
