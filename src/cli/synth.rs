@@ -745,7 +745,7 @@ fn limit_sweep_header(model: &str, selector: &crate::synthesis::robust::LimitSel
 
 /// One value's row of that table (no newline): γ, the worst vertex norm, the largest
 /// guaranteed peak relative to its limit and the solver's time, or why there is no design.
-fn limit_sweep_row(p: &crate::synthesis::robust::SweepPoint) -> String {
+fn limit_sweep_row(p: &crate::synthesis::robust::LimitSweepPoint) -> String {
     match &p.outcome {
         Ok(r) => {
             let worst = r
@@ -776,7 +776,7 @@ fn limit_sweep_row(p: &crate::synthesis::robust::SweepPoint) -> String {
 /// also one line per limit with its largest guaranteed peak over the vertices and its
 /// largest peak on the bump, so that a long run shows which limit binds.
 pub fn limit_sweep_progress(
-    p: &crate::synthesis::robust::SweepPoint,
+    p: &crate::synthesis::robust::LimitSweepPoint,
     index: usize,
     count: usize,
     elapsed: std::time::Duration,
@@ -820,7 +820,7 @@ pub fn limit_sweep_progress(
 pub fn limit_sweep_text(
     model: &str,
     selector: &crate::synthesis::robust::LimitSelector,
-    points: &[crate::synthesis::robust::SweepPoint],
+    points: &[crate::synthesis::robust::LimitSweepPoint],
 ) -> String {
     let mut out = limit_sweep_header(model, selector);
     for p in points {
@@ -847,7 +847,7 @@ pub fn limit_sweep_text(
 pub fn limit_sweep_json(
     model: &str,
     selector: &crate::synthesis::robust::LimitSelector,
-    points: &[crate::synthesis::robust::SweepPoint],
+    points: &[crate::synthesis::robust::LimitSweepPoint],
 ) -> Value {
     json!({
         "model": model,
@@ -1158,7 +1158,7 @@ fn limit_sweep_with_progress(
     nominal: &Derivation,
     selector: &crate::synthesis::robust::LimitSelector,
     values: &[f64],
-) -> Result<Vec<crate::synthesis::robust::SweepPoint>, RobustError> {
+) -> Result<Vec<crate::synthesis::robust::LimitSweepPoint>, RobustError> {
     // No values: only the selector's check, so that a wrong one is an error before any output.
     crate::synthesis::robust::limit_sweep(spec, nominal, selector, &[])?;
     for line in limit_sweep_header(&nominal.model.name, selector).lines() {

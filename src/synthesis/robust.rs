@@ -1328,7 +1328,7 @@ impl LimitSelector {
 
 /// One point of a limit sweep: the value the selected limits were set to, and the design.
 #[derive(Debug)]
-pub struct SweepPoint {
+pub struct LimitSweepPoint {
     /// The limit, in the signal's unit.
     pub limit: f64,
     /// The design at that limit, or why there is none.
@@ -1343,7 +1343,7 @@ pub fn limit_sweep(
     nominal: &Derivation,
     selector: &LimitSelector,
     values: &[f64],
-) -> Result<Vec<SweepPoint>, RobustError> {
+) -> Result<Vec<LimitSweepPoint>, RobustError> {
     let robust = nominal
         .synthesis
         .robust
@@ -1371,7 +1371,7 @@ pub fn limit_sweep(
                     }
                 }
             }
-            SweepPoint {
+            LimitSweepPoint {
                 limit: value,
                 outcome: robust_design(spec, &changed),
             }
@@ -1381,7 +1381,7 @@ pub fn limit_sweep(
 
 /// Where a sweep's feasibility breaks: the pairs of neighbouring values (in the order swept)
 /// of which one has a design and the other none.
-pub fn feasibility_breaks(points: &[SweepPoint]) -> Vec<(f64, f64)> {
+pub fn feasibility_breaks(points: &[LimitSweepPoint]) -> Vec<(f64, f64)> {
     points
         .windows(2)
         .filter(|p| p[0].outcome.is_ok() != p[1].outcome.is_ok())
