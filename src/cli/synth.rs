@@ -40,8 +40,8 @@ use crate::control::DesignMethod;
 use crate::mechanics::Derivation;
 use crate::spec;
 use crate::synthesis::{
-    Formulation, RobustError, RobustSynthesis, SolverInfo, SweepPoint, Synthesis, SynthesisError,
-    SynthesisOptions,
+    Formulation, GainSweepPoint, RobustError, RobustSynthesis, SolverInfo, Synthesis,
+    SynthesisError, SynthesisOptions,
 };
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -380,7 +380,7 @@ pub struct SweepHeader<'a> {
 }
 
 /// The terminal table of a gain-bound sweep.
-pub fn sweep_text(h: &SweepHeader<'_>, points: &[SweepPoint]) -> String {
+pub fn sweep_text(h: &SweepHeader<'_>, points: &[GainSweepPoint]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -421,7 +421,7 @@ pub fn sweep_text(h: &SweepHeader<'_>, points: &[SweepPoint]) -> String {
 }
 
 /// The JSON document of a sweep.
-pub fn sweep_json(h: &SweepHeader<'_>, points: &[SweepPoint]) -> Value {
+pub fn sweep_json(h: &SweepHeader<'_>, points: &[GainSweepPoint]) -> Value {
     json!({
         "model": h.model,
         "operating_point": h.operating_point,
@@ -1182,7 +1182,7 @@ fn run_sweep<'a>(
     d: &'a Derivation,
     formulation: Formulation,
     model: &'a str,
-) -> Result<(SweepHeader<'a>, Vec<crate::synthesis::SweepPoint>), SynthesisError> {
+) -> Result<(SweepHeader<'a>, Vec<crate::synthesis::GainSweepPoint>), SynthesisError> {
     let mut settings = d.synthesis.clone();
     settings.gain_bound = None;
     let opts = SynthesisOptions {

@@ -28,7 +28,7 @@ pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
 pub use robust::{RobustError, RobustSynthesis, robust_design};
 pub use robust_controller::robust_controller;
 pub use synthesize::{
-    OutputFeedbackSynthesis, SolverInfo, StateFeedbackSynthesis, SweepPoint, SweepValue, Synthesis,
-    SynthesisError, SynthesisOptions, SynthesisProblem, gain_sweep, prepare, sweep_bounds,
-    synthesize, synthesize_all, synthesize_with,
+    GainSweepPoint, OutputFeedbackSynthesis, SolverInfo, StateFeedbackSynthesis, SweepValue,
+    Synthesis, SynthesisError, SynthesisOptions, SynthesisProblem, gain_sweep, prepare,
+    sweep_bounds, synthesize, synthesize_all, synthesize_with,
 };

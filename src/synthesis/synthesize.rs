@@ -927,7 +927,7 @@ fn describe_modes(modes: &[HiddenMode], states: &[String]) -> String {
 
 /// One point of a gain-bound sweep.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SweepPoint {
+pub struct GainSweepPoint {
     /// The bound κ on ‖K‖₂.
     pub bound: f64,
     /// The verified design at that bound, or why there is none (e.g. infeasible).
@@ -955,7 +955,7 @@ pub fn gain_sweep(
     settings: &SynthesisSettings,
     opts: &StateFeedbackOptions,
     bounds: &[f64],
-) -> Result<Vec<SweepPoint>, SynthesisError> {
+) -> Result<Vec<GainSweepPoint>, SynthesisError> {
     let plant = generalized_plant(d, formulation, settings)?;
     let p = plant.plant.plant();
     let (base, _) = formulation_options(
@@ -978,7 +978,7 @@ pub fn gain_sweep(
                 Formulation::Paper => paper_state_feedback(p, &o),
                 Formulation::Realizable => hinf_state_feedback_lmi(p, &o),
             };
-            SweepPoint {
+            GainSweepPoint {
                 bound,
                 outcome: r
                     .map(|d| SweepValue {
