@@ -35,7 +35,7 @@ use serde::Serialize;
 use std::sync::OnceLock;
 
 pub use package::{Compiler, PackageError};
-pub use variables::{Kind, Table, Variable};
+pub use variables::{Kind, ScalarVariable, Table};
 
 /// Errors of the FMU export.
 #[derive(Debug, thiserror::Error)]
@@ -400,7 +400,7 @@ fn build_one(
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let indices = |wanted: &dyn Fn(&Variable) -> bool| -> Vec<usize> {
+    let indices = |wanted: &dyn Fn(&ScalarVariable) -> bool| -> Vec<usize> {
         table
             .variables
             .iter()

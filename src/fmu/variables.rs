@@ -28,9 +28,10 @@ pub enum Kind {
     Derivative = 4,
 }
 
-/// One scalar variable, in plain text (escaping is the templates' context's job).
+/// One scalar variable, an FMI 2 `<ScalarVariable>` of modelDescription.xml, in plain text
+/// (escaping is the templates' context's job).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Variable {
+pub struct ScalarVariable {
     /// Name (structured naming convention).
     pub name: String,
     /// What it is.
@@ -45,7 +46,7 @@ pub struct Variable {
     pub derivative_of: Option<usize>,
 }
 
-impl Variable {
+impl ScalarVariable {
     /// FMI `causality`.
     pub fn causality(&self) -> &'static str {
         match self.kind {
@@ -97,7 +98,7 @@ pub struct Offsets {
 #[derive(Clone, Debug)]
 pub struct Table {
     /// In value-reference order.
-    pub variables: Vec<Variable>,
+    pub variables: Vec<ScalarVariable>,
     /// Group offsets.
     pub offsets: Offsets,
     /// Number of continuous states (plant and continuous controller).
@@ -123,7 +124,7 @@ impl Names {
 /// A table being built: its variables in value-reference order and the names they took.
 #[derive(Default)]
 struct Builder {
-    variables: Vec<Variable>,
+    variables: Vec<ScalarVariable>,
     names: Names,
 }
 
@@ -133,7 +134,7 @@ const ZERO: Option<&str> = Some("0.0");
 impl Builder {
     /// Appends one variable of `group`.
     fn push(&mut self, group: &str, named: &Named, kind: Kind, start: Option<String>) {
-        self.variables.push(Variable {
+        self.variables.push(ScalarVariable {
             name: self.names.claim(group, &named.name),
             kind,
             unit: named.unit.clone(),
@@ -197,7 +198,7 @@ pub fn table(plan: &Plan, kind: Loop) -> Table {
     for i in 0..states {
         let state = &variables[offsets.states + i];
         let unit = per_second(&state.unit);
-        let derivative = Variable {
+        let derivative = ScalarVariable {
             name: format!("der({})", state.name),
             kind: Kind::Derivative,
             unit,
