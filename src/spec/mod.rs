@@ -23,6 +23,10 @@
 //! the expression parser can locate its errors with [`SourceText::offset_in_string`] and report
 //! them with [`SpecError::at`].
 //!
+//! Names: a `*Section` type is a TOML section as written and deserialized
+//! ([`schema::SynthesisSection`], [`schema::RobustSection`]), and a `*Settings` type its
+//! resolved, validated form ([`SynthesisSettings`], [`robust::RobustSettings`]).
+//!
 //! ```
 //! use std::path::Path;
 //! let text = r#"
