@@ -1152,7 +1152,7 @@ pub(crate) fn robust_failure(
 /// [`crate::synthesis::robust::limit_sweep`] one value at a time, each value's row on stderr
 /// as soon as it is designed (a long sweep, e.g. the 8-DOF car's at a minute or more per
 /// value, shows its progress and keeps what it found if it is stopped); the table on stdout
-/// comes after all of them, as before.
+/// comes after all of them, as without progress.
 fn limit_sweep_with_progress(
     spec: &spec::Spec,
     nominal: &Derivation,

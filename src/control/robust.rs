@@ -86,7 +86,7 @@
 //! * **Time scales within [`MAX_TIME_SCALE_RATIO`].** One Lyapunov matrix for modes 10⁵
 //!   apart (a 0.3 g sprung mass on the quarter car's spring, an actuator of 10⁹ rad/s) needs
 //!   entries of that ratio squared, beyond what an interior-point method resolves in double
-//!   precision: corpus boxes whose modes were 5e4 and 8e4 apart ended at Clarabel's first
+//!   precision: corpus boxes whose modes are 5e4 and 8e4 apart end at Clarabel's first
 //!   iteration whatever the regularization. The designs of the specs and tests (W_k filters up
 //!   to 100 Hz, actuators of 300 rad/s, the velocity road's 0.3 rad/s) are within it. A
 //!   wider spread is an error naming the two vertices and their modes.
@@ -112,9 +112,9 @@
 //! √(E·t) bounds every actuator's worst-case command (in S_u units) over disturbances of
 //! energy E. The feasibility point alone (the solver's central point) is not bounded in the
 //! gain where the level's feasible set is not: without a gain bound the quarter car on
-//! `road = "velocity"` got ‖K‖₂ = 1.8e8; the least-effort point bounds it by the effort
+//! `road = "velocity"` gets ‖K‖₂ = 1.8e8; the least-effort point bounds it by the effort
 //! that the level needs. Where Clarabel cannot reach its accuracy on that problem (the
-//! quarter car with a 300 rad/s actuator, or W_k with an actuator, ended in
+//! quarter car with a 300 rad/s actuator, or W_k with an actuator, ends in
 //! `MaxIterations` and `NumericalError`), the feasibility point at the level is taken
 //! instead; either way the gain is verified at every vertex. Clarabel's `AlmostSolved` is
 //! accepted (the design is verified anyway).
@@ -139,7 +139,7 @@
 //! the structured problem holds that very Lyapunov matrix and loses only the gain's road
 //! columns; where that solve fails, the static response N = S(SᵀS)⁻¹, S = −Â_mm⁻¹Â_mr (the
 //! car's heights following the road). Conservative, and measured: on the quarter car with
-//! `road = "velocity"` the block-diagonal form could guarantee no travel below 19.9 m for the
+//! `road = "velocity"` the block-diagonal form guarantees no travel below 19.9 m for the
 //! bump's energy (the tyre's coupling k_t/m_u between road and wheel must be dominated by
 //! the Lyapunov matrix alone), the static N 0.43 m, the optimum's N meets 0.25 m at a γ 4 %
 //! above the unstructured design's; a tyre-load ratio the unstructured design keeps below
@@ -1546,7 +1546,7 @@ mod tests {
 
     /// An actuator left with 1e-12 of its force at a vertex whose passive modes are slower
     /// than the decay rate: no gain of sensible size moves them, which is said before any
-    /// solve, naming the vertex (Clarabel ended such corpus cases in `NumericalError`,
+    /// solve, naming the vertex (Clarabel ends such corpus cases in `NumericalError`,
     /// `DualInfeasible` or `AlmostPrimalInfeasible`).
     #[test]
     fn a_vertex_no_actuator_can_stabilize_is_said_to_be_one() {

@@ -39,7 +39,7 @@
 //!
 //! The solver's variable is γ/γ_ref (or γ²/γ_ref²) with γ_ref the open-loop norm ‖T_zw‖∞
 //! (u = 0) when the plant is stable, else 1. The LMIs are the same; Clarabel's iterates are
-//! not: with γ itself (≈ 124 on the 8-DOF car) it took about 60 iterations, with a variable of
+//! not: with γ itself (≈ 124 on the 8-DOF car) they take about 60 iterations, with a variable of
 //! order one about 18.
 //!
 //! # Scaling
@@ -376,7 +376,7 @@ enum SfForm {
 
 /// The unit of γ handed to the solver: the open-loop norm ‖T_zw‖∞ (u = 0) when the plant is
 /// stable, else 1. Interior-point iterations depend on the size of the objective variable:
-/// on the 8-DOF car (γ ≈ 124) the objective γ itself took 60 iterations, γ/‖T_zw‖∞ takes
+/// on the 8-DOF car (γ ≈ 124) the objective γ itself takes 60 iterations, γ/‖T_zw‖∞
 /// about 18.
 pub(crate) fn reference_gamma(plant: &GeneralizedPlant) -> f64 {
     match hinf_norm(&plant.open_loop()) {

@@ -489,8 +489,8 @@ fn check_finite_dynamics(
 }
 
 /// Every entry of an output's rows of C and D finite, or an error at the output: `√(der(z_s))`
-/// has no derivative at rest, `1.7e38/f` none at f = 0. (They gave `inf` in the matrices and
-/// `null` in the JSON, and `generate` and `build` aborted later.)
+/// has no derivative at rest, `1.7e38/f` none at f = 0. (Unchecked, they would give `inf` in the
+/// matrices and `null` in the JSON, and make `generate` and `build` fail later.)
 fn check_finite_outputs(
     outputs: &[OutputInfo],
     matrices: &OutputMatrices,

@@ -147,7 +147,7 @@ impl Elements {
                 (Some(ElementRole::Suspension), false) => {
                     suspensions.push(linear_form(derivation, e));
                 }
-                // Under the name rules only springs count, as they always did.
+                // Under the name rules only springs count.
                 (Some(ElementRole::Suspension), true)
                     if declared && !spring_named(&e.name, Some(ElementRole::Suspension)) =>
                 {
