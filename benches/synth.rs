@@ -5,30 +5,16 @@
 //! and the paper's Theorems 1 and 2. Reference point (the issue): CVXPY with Clarabel from
 //! Python takes about 0.1 s for the state-feedback and about 1 s for the output-feedback LMI.
 //!
-//! Measured (criterion medians, each solver on one thread, a 2-core machine shared with other
-//! jobs, load average about 1; the paper's two rows at load 5–10 under `chrt -f 50`, README
-//! "Speed"):
-//!
-//! | design                                               | time    | first measured |
-//! |------------------------------------------------------|---------|----------------|
-//! | realizable state feedback (‖K‖₂ ≤ 1e5, Re λ ≤ −0.5)  | 0.25 s  | 0.88 s         |
-//! | realizable state feedback, no bound, no decay rate   | 0.15 s  | 0.42 s         |
-//! | paper Theorem 1 (at the paper's tolerance, 1e-3)     | 0.145 s | 0.13 s         |
-//! | paper Theorem 2 (its level, then its controller)     | 1.00 s  | 4.0 s          |
-//! | realizable output feedback (Re λ ≤ −0.5)             | 1.20 s  | 6.4 s          |
-//! | realizable synthesis, both designs (`ridegen synth`) | 1.29 s  |                |
+//! The figures, beside CVXPY's for the same LMIs (`benches/cvxpy_reference.py` states them
+//! the usual way), are in the README, "Speed".
 //!
 //! The realizable state feedback has D₁₁ = 0 and solves the two-block LMI in γ² (29×29; the
-//! noise channels drop out) with γ in units of the open-loop norm: 18 iterations instead of 65.
-//! The output feedback solves the elimination form (two projected LMIs of side 28 in X and Y
-//! and the 32×32 coupling, instead of one 57×57 LMI): 42 iterations of about 27 ms instead of
-//! 145 ms. Each iteration is dominated by Clarabel's dense factorization of the PSD cones'
-//! blocks in its KKT system and by its iterative refinement.
-//!
-//! `benches/cvxpy_reference.py` times the same LMIs written the usual way in CVXPY on the same
-//! machine (README, "Speed"): 2.5 s for the realizable state feedback (and a less accurate γ),
-//! 5.5 s for the realizable output feedback, 0.29 s for the textbook state-feedback LMI without
-//! bound and decay rate, 0.15 s for the paper's Theorem 1.
+//! noise channels drop out) with γ in units of the open-loop norm, which takes Clarabel far
+//! fewer iterations than γ in its own units. The output feedback solves the elimination form
+//! (two projected LMIs of side 28 in X and Y and the 32×32 coupling, instead of one 57×57
+//! LMI), whose iterations are several times cheaper. Each iteration is dominated by
+//! Clarabel's dense factorization of the PSD cones' blocks in its KKT system and by its
+//! iterative refinement.
 
 /// The allocator of the `ridegen` binary (src/main.rs), so that the figures are the tool's.
 #[global_allocator]
