@@ -1,7 +1,7 @@
 //! Scenario settings and the run of every loop on one scenario.
 //!
-//! Settings come from three places, later ones overriding earlier ones: the defaults of the
-//! issue (the paper's speed breaker: 0.1 m high, 0.6 m long, 5 m/s, front wheels at 0.2 s, 3 s
+//! Settings come from three places, later ones overriding earlier ones: the defaults (the
+//! paper's speed breaker: 0.1 m high, 0.6 m long, 5 m/s, front wheels at 0.2 s, 3 s
 //! simulated), the spec's optional `[simulation]` section
 //! ([`SimulationSection`](crate::spec::schema::SimulationSection)), and the command line.
 //!
