@@ -491,7 +491,9 @@ impl Model {
 /// within each group.
 pub fn reading_order(e: &Expr, table: &SymbolTable, dialect: &dyn expr::Dialect) -> String {
     let mut pieces = e.terms();
-    pieces.sort_by_key(|(_, term)| {
+    // The key expands the term's definitions: computed once per term, not at every comparison
+    // (the cached sort is stable too, so the order is the same).
+    pieces.sort_by_cached_key(|(_, term)| {
         let highest = table
             .expand_definitions(term)
             .atoms()
