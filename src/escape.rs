@@ -22,8 +22,18 @@ use unicode_properties::{GeneralCategory, UnicodeGeneralCategory};
 /// own escaping): not a control, format, separator, surrogate, private-use or unassigned
 /// character. Spaces (U+0020 and the other space separators) are printable.
 pub fn is_printable(c: char) -> bool {
+    // ASCII without a table search (reports are nearly all ASCII): its only characters outside
+    // the allow-list are the controls (C0 and DEL); a test checks all 128 against the table.
+    if c.is_ascii() {
+        return !c.is_ascii_control();
+    }
+    is_printable_category(c.general_category())
+}
+
+/// Whether characters of `category` are visible text (see [`is_printable`]).
+fn is_printable_category(category: GeneralCategory) -> bool {
     !matches!(
-        c.general_category(),
+        category,
         GeneralCategory::Control
             | GeneralCategory::Format
             | GeneralCategory::LineSeparator
@@ -218,6 +228,15 @@ pub fn terminal_text(text: &str) -> String {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// The ASCII shortcut of `is_printable` agrees with the general-category table.
+    #[test]
+    fn ascii_is_printable_as_the_table_says() {
+        for c in (0u8..=127).map(char::from) {
+            let by_table = is_printable_category(c.general_category());
+            assert_eq!(is_printable(c), by_table, "{c:?}");
+        }
+    }
 
     #[test]
     fn invisible_and_control_characters_are_shown_as_code_points() {
