@@ -9,7 +9,6 @@
 //! parameter struct would not compile; `c_macros.txt`), and every identifier ridegen itself
 //! generates for the model ([`generated_identifiers`]: `PREFIX_NX`, `prefix_state_space`,
 //! `Params`, …).
-use std::collections::HashSet;
 use std::sync::OnceLock;
 
 /// Why a name is reserved: by which language, and as what.
@@ -206,16 +205,23 @@ const MATLAB_CONSTANTS: &[&str] = &[
 const C_LIBRARY_MACROS: &str = include_str!("c_macros.txt");
 
 fn c_library_macro(name: &str) -> bool {
-    static MACROS: OnceLock<HashSet<&'static str>> = OnceLock::new();
+    // A sorted list searched by halves: building it is a scan of the text (a hash set of the
+    // thousand names cost more to build, at every start, than all the lookups of a spec).
+    static MACROS: OnceLock<Vec<&'static str>> = OnceLock::new();
     MACROS
         .get_or_init(|| {
-            C_LIBRARY_MACROS
+            let mut macros: Vec<&str> = C_LIBRARY_MACROS
                 .lines()
                 .map(str::trim)
                 .filter(|l| !l.is_empty() && !l.starts_with('#'))
-                .collect()
+                .collect();
+            // Already sorted in the file (then this is one pass); sorted here all the same, so
+            // that the order of the file does not matter to the search.
+            macros.sort_unstable();
+            macros
         })
-        .contains(name)
+        .binary_search(&name)
+        .is_ok()
 }
 
 /// Suffixes of the C macros generated for a model (after its upper-case name and `_`).
@@ -311,14 +317,15 @@ pub fn generated_identifiers(model: &str) -> Vec<String> {
 /// Why `name` cannot be declared in the spec of model `model`: a language reserves it
 /// ([`reserved_by`]), or the generated code defines it ([`generated_identifiers`]).
 pub fn reserved_in_model(model: &str, name: &str) -> Option<Reservation> {
-    reserved_by(name).or_else(|| {
-        generated_identifiers(model)
-            .iter()
-            .any(|g| g == name)
-            .then_some(Reservation {
-                language: "the code ridegen generates for this model",
-                role: "an identifier",
-            })
+    reserved_by(name).or_else(|| generated_reservation(&generated_identifiers(model), name))
+}
+
+/// Why `name` cannot be declared beside the identifiers `generated` ([`generated_identifiers`]
+/// of the model, computed once for all the names of a spec): it is one of them.
+pub(crate) fn generated_reservation(generated: &[String], name: &str) -> Option<Reservation> {
+    generated.iter().any(|g| g == name).then_some(Reservation {
+        language: "the code ridegen generates for this model",
+        role: "an identifier",
     })
 }
 

@@ -9,7 +9,7 @@ use toml::Spanned;
 use toml::de::DeTable;
 
 use super::error::{SpecError, closest};
-use super::reserved::{generated_identifiers, reserved_by, reserved_in_model};
+use super::reserved::{generated_identifiers, generated_reservation, reserved_by};
 use super::schema::{ExprText, SpecFile};
 use super::source::SourceText;
 
@@ -506,11 +506,12 @@ fn generated_collisions(
     names: &[(&Spanned<String>, &'static str)],
 ) -> Vec<SpecError> {
     let model = file.model.name.get_ref();
+    let generated = generated_identifiers(model);
     let mut errors = Vec::new();
     for (name, what) in names {
         let text = name.get_ref();
         if reserved_by(text).is_none()
-            && let Some(reservation) = reserved_in_model(model, text)
+            && let Some(reservation) = generated_reservation(&generated, text)
         {
             errors.push(SpecError::Name {
                 location: source.location(source.offset_in_string(name.span(), 0)),
