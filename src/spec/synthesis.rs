@@ -233,15 +233,16 @@ impl SettingLocations {
 /// surrounding blanks aside), if there is one.
 fn header_offset(source: &SourceText, header: &str) -> Option<usize> {
     let text = source.text();
-    let mut offset = 0;
-    for line in text.split_inclusive('\n') {
+    // Only a line that contains `header` can be it: those are found by a substring search
+    // instead of splitting every line of the file at its comment (which, for the five
+    // headers looked for, was a tenth of the CPU time of loading the 8-DOF car's spec).
+    text.match_indices(header).find_map(|(at, _)| {
+        let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+        let end = text[at..].find('\n').map_or(text.len(), |i| at + i + 1);
+        let line = &text[start..end];
         let code = line.split('#').next().unwrap_or(line).trim();
-        if code == header {
-            return Some(offset + (line.len() - line.trim_start().len()));
-        }
-        offset += line.len();
-    }
-    None
+        (code == header).then(|| start + (line.len() - line.trim_start().len()))
+    })
 }
 
 impl SynthesisSettings {
@@ -446,5 +447,76 @@ fn readable(v: f64) -> String {
         format!("{v}")
     } else {
         format!("{v:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// `header_offset` read line by line: every line, its code before a `#`, trimmed.
+    fn header_offset_line_by_line(text: &str, header: &str) -> Option<usize> {
+        let mut offset = 0;
+        for line in text.split_inclusive('\n') {
+            let code = line.split('#').next().unwrap_or(line).trim();
+            if code == header {
+                return Some(offset + (line.len() - line.trim_start().len()));
+            }
+            offset += line.len();
+        }
+        None
+    }
+
+    proptest! {
+        /// The substring search finds the same line as reading every line.
+        #[test]
+        fn the_header_search_agrees_with_reading_every_line(
+            pieces in proptest::collection::vec(
+                prop::sample::select(vec![
+                    "[synthesis]", "[synthesis.robust]", "#", "\n", "\r\n", " ", "\t", "x",
+                    "=", "\"", "\u{a0}",
+                ]),
+                0..40,
+            )
+        ) {
+            let text = pieces.concat();
+            let source = SourceText::new("s.toml", text.as_str());
+            for header in ["[synthesis]", "[synthesis.robust]"] {
+                prop_assert_eq!(
+                    header_offset(&source, header),
+                    header_offset_line_by_line(&text, header)
+                );
+            }
+        }
+    }
+
+    /// The header line is found where it stands alone (blanks and a comment aside), not
+    /// where the same text is in a comment, a string or a longer header.
+    #[test]
+    fn the_header_is_the_line_that_is_only_the_header() {
+        let text = "# [synthesis] in a comment\n\
+                    title = \"[synthesis]\"\n\
+                    [synthesis.robust]\n\
+                    x = 1 # [synthesis]\r\n  \
+                    [synthesis]  # the section\r\n\
+                    [synthesis]\n";
+        let source = SourceText::new("s.toml", text);
+        let at = header_offset(&source, "[synthesis]").expect("a header");
+        assert_eq!(source.location(at).line, 5);
+        assert_eq!(source.location(at).column, 3);
+        assert!(text[at..].starts_with("[synthesis]  #"));
+        let robust = header_offset(&source, "[synthesis.robust]").expect("a header");
+        assert_eq!(source.location(robust).line, 3);
+        assert_eq!(header_offset(&source, "[synthesis.sensor_noise]"), None);
+        let last_line = SourceText::new("s.toml", "a = 1\n[synthesis]");
+        assert_eq!(header_offset(&last_line, "[synthesis]"), Some(6));
+        assert_eq!(
+            header_offset(
+                &SourceText::new("s.toml", "x = 1 # [synthesis]"),
+                "[synthesis]"
+            ),
+            None
+        );
     }
 }
