@@ -714,6 +714,24 @@ fn openblas_is_loaded_only_by_a_solve_and_its_absence_is_explained() {
     );
 }
 
+/// The binary is linked with packed relative relocations (`build.rs`; README "Speed",
+/// "Start-up"): its dynamic section has `DT_RELR`, which the loader reads instead of a
+/// 24-byte `.rela.dyn` entry for each of the ~23 000 relative relocations.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+#[test]
+fn the_binary_packs_its_relative_relocations() {
+    let dynamic = Command::new("readelf")
+        .args(["--dynamic", env!("CARGO_BIN_EXE_ridegen")])
+        .output()
+        .expect("readelf (binutils, installed with gcc) runs");
+    let text = stdout(&dynamic);
+    assert!(
+        dynamic.status.success() && text.contains("(RELR)"),
+        "{text}{}",
+        stderr(&dynamic)
+    );
+}
+
 /// `--sample-time` is checked the same way by every command that takes it: a number that is
 /// not a positive number of seconds is exit 2 with one message, before any work.
 #[test]
