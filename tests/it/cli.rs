@@ -714,21 +714,24 @@ fn openblas_is_loaded_only_by_a_solve_and_its_absence_is_explained() {
     );
 }
 
-/// The binary is linked with packed relative relocations (`build.rs`; README "Speed",
-/// "Start-up"): its dynamic section has `DT_RELR`, which the loader reads instead of a
-/// 24-byte `.rela.dyn` entry for each of the ~23 000 relative relocations.
+/// The binary is linked with packed relative relocations where the toolchain can do it
+/// (`build.rs` probes it; README "Speed", "Start-up"): then its dynamic section has `DT_RELR`,
+/// which the loader reads instead of a 24-byte `.rela.dyn` entry for each of the ~23 000
+/// relative relocations; where the probe failed, it has none, and the build said why.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 #[test]
-fn the_binary_packs_its_relative_relocations() {
+fn the_binary_packs_its_relative_relocations_where_the_toolchain_can() {
+    let packed = env!("RIDEGEN_PACKED_RELOCS");
     let dynamic = Command::new("readelf")
         .args(["--dynamic", env!("CARGO_BIN_EXE_ridegen")])
         .output()
         .expect("readelf (binutils, installed with gcc) runs");
     let text = stdout(&dynamic);
-    assert!(
-        dynamic.status.success() && text.contains("(RELR)"),
-        "{text}{}",
-        stderr(&dynamic)
+    assert!(dynamic.status.success(), "{}", stderr(&dynamic));
+    assert_eq!(
+        text.contains("(RELR)"),
+        packed == "1",
+        "build.rs: RIDEGEN_PACKED_RELOCS={packed}; readelf:\n{text}"
     );
 }
 
