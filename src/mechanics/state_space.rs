@@ -63,6 +63,21 @@ pub struct NumericStateSpace {
     pub measured: OutputMatrices,
 }
 
+impl NumericStateSpace {
+    /// The names of the disturbances themselves (the prescribed displacements, e.g. the road
+    /// heights), without their rates: the first columns of w, all of them unless
+    /// [`includes_rates`](Self::includes_rates). Code that works per disturbance (one road
+    /// filter, one input group of each) counts these, not [`disturbance_names`](Self::disturbance_names).
+    pub fn disturbance_displacements(&self) -> &[String] {
+        let n = if self.includes_rates {
+            self.disturbance_names.len() / 2
+        } else {
+            self.disturbance_names.len()
+        };
+        &self.disturbance_names[..n]
+    }
+}
+
 /// The first-order form symbolic in the parameters: what [`NumericStateSpace`] is the evaluation
 /// of, and what the generated code prints (see the module documentation).
 ///

@@ -358,7 +358,7 @@ impl<'a> Recipe<'a> {
             settings,
             robust,
             road_pole,
-            inputs: input_groups(robust, &nominal.state_space.disturbance_names),
+            inputs: input_groups(robust, nominal.state_space.disturbance_displacements()),
         }
     }
 
@@ -377,7 +377,7 @@ impl<'a> Recipe<'a> {
             full.d11().columns(0, road).into_owned(),
             full.d12().clone(),
         )?;
-        let heights = ss.disturbance_names.len();
+        let heights = ss.disturbance_displacements().len();
         let plant = match self.road_pole {
             Some(a) => road_filter(&plant, heights, ss.includes_rates, a)?,
             None => plant,
@@ -405,7 +405,11 @@ impl<'a> Recipe<'a> {
         let mut states = ss.state_names.clone();
         debug_assert_eq!(states.len(), n);
         if self.road_pole.is_some() {
-            states.extend(ss.disturbance_names.iter().map(|w| format!("road_{w}")));
+            states.extend(
+                ss.disturbance_displacements()
+                    .iter()
+                    .map(|w| format!("road_{w}")),
+            );
         }
         for output in &self.robust.wk {
             let row = named
@@ -454,7 +458,7 @@ impl<'a> Recipe<'a> {
         let ss = &d.state_space;
         let (n, nu) = (ss.a.nrows(), ss.b.ncols());
         let ncoord = n / 2;
-        let heights = ss.disturbance_names.len();
+        let heights = ss.disturbance_displacements().len();
         let elements = Elements::of(d);
         let mut peaks = Vec::new();
         for (index, limit) in self.robust.limits.iter().enumerate() {
@@ -675,7 +679,7 @@ pub(super) fn actuator_controls(nominal: &Derivation) -> Vec<usize> {
 /// The design's inputs of `nominal`'s `[synthesis.robust]` ([`input_groups`]; every
 /// disturbance its own without it).
 pub(super) fn design_inputs(nominal: &Derivation) -> Vec<Vec<usize>> {
-    let names = &nominal.state_space.disturbance_names;
+    let names = nominal.state_space.disturbance_displacements();
     match &nominal.synthesis.robust {
         Some(robust) => input_groups(robust, names),
         None => (0..names.len()).map(|i| vec![i]).collect(),
@@ -873,13 +877,13 @@ fn scenario_input(
     let heights = mapping.sources.len();
     // A bump (the energy's source, a promise's check) must be an input the design has; a
     // road scenario's peaks are information, of its mean under each group.
-    let names = &d.state_space.disturbance_names;
+    let names = d.state_space.disturbance_displacements();
     let shared = d
         .synthesis
         .robust
         .as_ref()
         .map_or(&[][..], |r| r.shared_inputs.as_slice());
-    let check = (settings.kind == ScenarioKind::Bump).then_some((names.as_slice(), shared));
+    let check = (settings.kind == ScenarioKind::Bump).then_some((names, shared));
     let (w, start) = match road_pole {
         Some(a) => {
             let heights = shared_samples(&w.columns(0, heights).into_owned(), inputs, 1, check)?;
@@ -1162,7 +1166,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustSynthesi
             unmeasured_states: match road_pole {
                 Some(_) => {
                     let n = nominal.state_space.state_names.len();
-                    (n..n + nominal.state_space.disturbance_names.len()).collect()
+                    (n..n + nominal.state_space.disturbance_displacements().len()).collect()
                 }
                 None => Vec::new(),
             },

@@ -305,7 +305,7 @@ fn analyse_point(
     }
     // The design's inputs may each drive several disturbances (`shared_inputs`).
     let inputs = super::robust::design_inputs(nominal);
-    let heights = nominal.state_space.disturbance_names.len();
+    let heights = nominal.state_space.disturbance_displacements().len();
     let d21 = match road_pole {
         // w is the road heights (and their rates): D_yd on the design's inputs.
         None if inputs.len() != heights && !inputs.is_empty() => {

@@ -76,7 +76,7 @@ fn without_road_states(
     k: &nalgebra::DMatrix<f64>,
 ) -> Result<PlantAndGain, RobustError> {
     let n = nominal.state_space.state_names.len();
-    let roads = nominal.state_space.disturbance_names.len();
+    let roads = nominal.state_space.disturbance_displacements().len();
     let refuse = |why: &str| RobustError::Setting {
         setting: crate::spec::synthesis::Setting::Robust,
         message: format!(

@@ -663,6 +663,119 @@ fn the_velocity_road_makes_the_tyre_load_a_limit() {
     assert_eq!(index, result.vertices.len());
 }
 
+/// A road that enters through a damper as well (tyre damping c_t > 0: w of the model is the
+/// heights and their rates). Each road filter is one per road *height*, not per column of w:
+/// counting the rate columns as roads sliced past the end of the plant (a panic) on either
+/// road. On `road = "velocity"` the rate is ż_r = −a z_r + w, so the plant augmented here by
+/// hand is ẋ = A x + (B_h − a B_r) z_r + B_r w + B₂ u; on `road = "height"` the height and its
+/// rate are two inputs of w. Each vertex's norm is `hinf_norm` of that plant's closed loop.
+#[test]
+fn a_road_through_a_damper_is_one_filter_per_height() {
+    let damped = |text: String| {
+        let text = text.replacen("c_t = { value = 0,", "c_t = { value = 150,", 1);
+        assert!(text.contains("c_t = { value = 150,"));
+        text
+    };
+    let m_s = [250.0, 400.0];
+
+    // road = "velocity". The tyre load k_t d_t + c_t ḋ_t now has ż_r = −a z_r + w in it, so
+    // w reaches it directly: no finite peak, which is said; the force limit instead.
+    let (spec, d) = load(QUARTER, &damped(velocity_road_quarter_car()));
+    let e = robust_design(&spec, &d).unwrap_err();
+    assert!(e.is_input_error(), "{e}");
+    assert!(e.to_string().contains("depends on the road's rate"), "{e}");
+    // The shipped robust quarter car (its long low bump, travel ≤ 0.05 m, force ≤ 3 kN),
+    // damped, without its W_k filter (whose states the hand-built plant would need too).
+    let text = damped(std::fs::read_to_string("specs/quarter_car_robust.toml").unwrap())
+        .replacen(
+            "wk = [\"body_acc\"]\ncomfort_reduction = { body_acc = 0.2 }\n",
+            "",
+            1,
+        );
+    assert!(!text.contains("wk = "));
+    let (spec, d) = load(QUARTER, &text);
+    assert!(d.state_space.includes_rates);
+    assert_eq!(d.state_space.disturbance_displacements(), ["zr"]);
+    let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
+    let a = result.road_pole.unwrap();
+    assert_eq!(result.states.len(), 5, "{:?}", result.states);
+    assert_eq!(result.states[4], "road_zr");
+    let k = &result.design.k;
+    assert_eq!(k[(0, 4)], 0.0, "the gain uses the road height");
+    let mut index = 0;
+    for ms in m_s {
+        let (_, corner) = load(QUARTER, &with_parameter(&text, "m_s", ms));
+        for failed in [vec![], vec![0]] {
+            let report = &result.vertices[index];
+            index += 1;
+            let p = robust_plant(&corner, &failed, 0.5);
+            assert_eq!(p.ndisturbances(), 2, "w of the model: the height and its rate");
+            let (b_h, b_r) = (p.b1().column(0), p.b1().column(1));
+            let (d_h, d_r) = (p.d11().column(0), p.d11().column(1));
+            assert!(b_r.amax() > 0.0, "the damper brings the road's rate in");
+            let mut aug_a = DMatrix::zeros(5, 5);
+            aug_a.view_mut((0, 0), (4, 4)).copy_from(p.a());
+            aug_a.view_mut((0, 4), (4, 1)).copy_from(&(b_h - b_r * a));
+            aug_a[(4, 4)] = -a;
+            let mut aug_b1 = DMatrix::zeros(5, 1);
+            aug_b1.view_mut((0, 0), (4, 1)).copy_from(&b_r);
+            aug_b1[(4, 0)] = 1.0;
+            let aug_b2 = p.b2().clone().insert_row(4, 0.0);
+            let mut aug_c1 = p.c1().clone().insert_column(4, 0.0);
+            aug_c1.column_mut(4).copy_from(&(d_h - d_r * a));
+            let plant = GeneralizedPlant::new(
+                aug_a,
+                aug_b1,
+                aug_b2,
+                aug_c1,
+                DMatrix::from_column_slice(d_r.nrows(), 1, d_r.as_slice()),
+                p.d12().clone(),
+            )
+            .unwrap();
+            let norm = hinf_norm(&plant.closed_loop(k).unwrap()).unwrap().value;
+            assert!(norm <= result.design.gamma, "{}", report.name);
+            assert!(
+                (norm - report.closed_loop_norm).abs() <= 1e-6 * norm,
+                "{}: {norm} here, {} reported",
+                report.name,
+                report.closed_loop_norm
+            );
+        }
+    }
+    assert_eq!(index, result.vertices.len());
+
+    // road = "height": w is the height and its rate, two inputs of the design; without the
+    // travel and force limits (the rate's energy on the bump puts them out of reach).
+    let text = damped(std::fs::read_to_string(QUARTER).unwrap());
+    let start = text.find("[[synthesis.robust.limits]]").unwrap();
+    let text = text[..start].to_string();
+    let (spec, d) = load(QUARTER, &text);
+    let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(result.road_pole, None);
+    assert_eq!(result.states.len(), 4, "{:?}", result.states);
+    let mut index = 0;
+    for ms in m_s {
+        let (_, corner) = load(QUARTER, &with_parameter(&text, "m_s", ms));
+        for failed in [vec![], vec![0]] {
+            let report = &result.vertices[index];
+            index += 1;
+            let p = robust_plant(&corner, &failed, 0.5);
+            assert_eq!(p.ndisturbances(), 2);
+            let norm = hinf_norm(&p.closed_loop(&result.design.k).unwrap())
+                .unwrap()
+                .value;
+            assert!(norm <= result.design.gamma, "{}", report.name);
+            assert!(
+                (norm - report.closed_loop_norm).abs() <= 1e-6 * norm,
+                "{}: {norm} here, {} reported",
+                report.name,
+                report.closed_loop_norm
+            );
+        }
+    }
+    assert_eq!(index, result.vertices.len());
+}
+
 /// The velocity road with the spec's `gain_bound = 1e5` (it ended in Clarabel's
 /// `InsufficientProgress` when the gain fed back the road state) and without it (‖K‖₂ was
 /// 1.8e8): both are designs, and both export as a gain on the model's states alone, the
