@@ -686,12 +686,11 @@ fn a_road_through_a_damper_is_one_filter_per_height() {
     assert!(e.to_string().contains("depends on the road's rate"), "{e}");
     // The shipped robust quarter car (its long low bump, travel ≤ 0.05 m, force ≤ 3 kN),
     // damped, without its W_k filter (whose states the hand-built plant would need too).
-    let text = damped(std::fs::read_to_string("specs/quarter_car_robust.toml").unwrap())
-        .replacen(
-            "wk = [\"body_acc\"]\ncomfort_reduction = { body_acc = 0.2 }\n",
-            "",
-            1,
-        );
+    let text = damped(std::fs::read_to_string("specs/quarter_car_robust.toml").unwrap()).replacen(
+        "wk = [\"body_acc\"]\ncomfort_reduction = { body_acc = 0.2 }\n",
+        "",
+        1,
+    );
     assert!(!text.contains("wk = "));
     let (spec, d) = load(QUARTER, &text);
     assert!(d.state_space.includes_rates);
@@ -709,7 +708,11 @@ fn a_road_through_a_damper_is_one_filter_per_height() {
             let report = &result.vertices[index];
             index += 1;
             let p = robust_plant(&corner, &failed, 0.5);
-            assert_eq!(p.ndisturbances(), 2, "w of the model: the height and its rate");
+            assert_eq!(
+                p.ndisturbances(),
+                2,
+                "w of the model: the height and its rate"
+            );
             let (b_h, b_r) = (p.b1().column(0), p.b1().column(1));
             let (d_h, d_r) = (p.d11().column(0), p.d11().column(1));
             assert!(b_r.amax() > 0.0, "the damper brings the road's rate in");
