@@ -1,8 +1,3 @@
 {% import "matlab/macros.tera" as m -%}
 {{ m::banner(spec=spec, name=name, command=command) }}
-
-function s = {{ name }}_of_reset()
-%{{ name | upper }}_OF_RESET  The zero state of the discretized output-feedback controller.
-s = struct();
-s.xc = zeros({% if output_feedback %}{{ output_feedback.order }}{% else %}0{% endif %}, 1);
-end
+{{ m::dynamic_reset(name=name, prefix="of", controller=output_feedback, what="output-feedback controller") }}
