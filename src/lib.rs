@@ -20,6 +20,7 @@
 //! * [`cli`] is the `ridegen` command line;
 //! * [`escape`] is the one escaping function per output (C, Rust, MATLAB, TOML, LaTeX,
 //!   Markdown, HTML, terminal) that every free text goes through;
+//! * `wording` (internal) words the counts in messages ("1 control", "2 controls");
 //! * `linalg` (internal) is the dense linear algebra mechanics, control and synthesis share:
 //!   nalgebra's where it is right, faer's SVD (nalgebra's is wrong on some matrices) and
 //!   eigenvalue fallback.
@@ -48,3 +49,4 @@ pub mod report;
 pub mod sim;
 pub mod spec;
 pub mod synthesis;
+mod wording;

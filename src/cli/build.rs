@@ -37,6 +37,7 @@ use crate::sim::{Integrator, ScenarioSettings};
 use crate::spec;
 use crate::synthesis::robust::RobustSynthesis;
 use crate::synthesis::{Formulation, Synthesis, SynthesisError, SynthesisProblem, robust_analysis};
+use crate::wording::count;
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -279,10 +280,13 @@ fn run_stages_beside(
     )?;
     outputs.file("model.tex", render::derivation_latex(derivation).as_bytes())?;
     print_err(&format!(
-        "      {} coordinates, {} controls, {} disturbance inputs",
-        derivation.model.coordinates.len(),
-        derivation.model.controls.len(),
-        derivation.state_space.disturbance_names.len()
+        "      {}, {}, {}",
+        count(derivation.model.coordinates.len(), "coordinate"),
+        count(derivation.model.controls.len(), "control"),
+        count(
+            derivation.state_space.disturbance_names.len(),
+            "disturbance input"
+        )
     ));
 
     step(2, "audit against the published equations");
@@ -411,8 +415,8 @@ fn run_stages_beside(
         let (worst, _) = robust_analysis::worst_case_metrics(&vertices, controller, &settings)
             .map_err(|e| robust_failure(&args.spec, derivation, &e))?;
         print_err(&format!(
-            "      robust state feedback at its {} vertices: the worst case of each metric",
-            vertices.len()
+            "      robust state feedback at its {}: the worst case of each metric",
+            count(vertices.len(), "vertex")
         ));
         let pairs: Vec<(f64, f64)> = worst.iter().map(|w| (w.passive, w.robust)).collect();
         table = table.with_worst_case(ROBUST, &pairs);
@@ -452,8 +456,8 @@ fn run_stages_beside(
     let written = codegen::sync::write(&code_dir, &files, &model).map_err(codegen_error)?;
     outputs.record(files.iter().map(|f| code_dir.join(&f.path)));
     print_err(&format!(
-        "      {} files in {} ({} changed)",
-        files.len(),
+        "      {} in {} ({} changed)",
+        count(files.len(), "file"),
         code_dir.display(),
         written.len()
     ));
@@ -523,9 +527,9 @@ fn robust_stage(
         .map(|v| v.closed_loop_norm)
         .fold(0.0f64, f64::max);
     print_err(&format!(
-        "      {ROBUST}: γ = {:.4e} at all {} vertices, largest vertex norm {largest:.4e}",
+        "      {ROBUST}: γ = {:.4e} at all {}, largest vertex norm {largest:.4e}",
         result.design.gamma,
-        result.vertices.len()
+        count(result.vertices.len(), "vertex")
     ));
     let limits = result.vertices.first().map_or(0, |v| v.limits.len());
     for i in 0..limits {
@@ -574,8 +578,8 @@ fn robust_stage(
     let mut summary = DesignSummary::of_controller(
         ROBUST,
         &format!(
-            "robust state feedback over {} vertices ([synthesis.robust], realizable plant)",
-            result.vertices.len()
+            "robust state feedback over {} ([synthesis.robust], realizable plant)",
+            count(result.vertices.len(), "vertex")
         ),
         &controller,
         result.design.gamma,

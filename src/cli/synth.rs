@@ -43,6 +43,7 @@ use crate::synthesis::{
     Formulation, GainSweepPoint, RobustError, RobustSynthesis, SolverInfo, Synthesis,
     SynthesisError, SynthesisOptions,
 };
+use crate::wording::count;
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -209,12 +210,18 @@ fn write_road_and_solver(
     );
     if method == DesignMethod::Riccati {
         // No LMI solver ran: the iterations are the γ-iteration's Riccati tests.
-        let _ = writeln!(out, "  Riccati γ-iteration {} tests", solver.iterations);
+        let _ = writeln!(
+            out,
+            "  Riccati γ-iteration {}",
+            count(solver.iterations as usize, "test")
+        );
     } else {
         let _ = writeln!(
             out,
-            "  solver              {:?}, {} iterations, {:.3} s",
-            solver.status, solver.iterations, solver.solve_time
+            "  solver              {:?}, {}, {:.3} s",
+            solver.status,
+            count(solver.iterations as usize, "iteration"),
+            solver.solve_time
         );
     }
 }
@@ -231,13 +238,12 @@ pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
     );
     let _ = writeln!(
         out,
-        "plant: {} states, {} disturbances w, {} controls u, {} performance outputs z, {} \
-         measured outputs y",
-        g.nstates(),
-        g.ndisturbances(),
-        g.ncontrols(),
-        g.nperformance(),
-        p.plant.nmeasured()
+        "plant: {}, {} w, {} u, {} z, {} y",
+        count(g.nstates(), "state"),
+        count(g.ndisturbances(), "disturbance"),
+        count(g.ncontrols(), "control"),
+        count(g.nperformance(), "performance output"),
+        count(p.plant.nmeasured(), "measured output")
     );
     let _ = writeln!(out, "  w = {}", p.disturbances.join(", "));
     let z: Vec<String> = p
@@ -460,10 +466,10 @@ pub fn robust_text(result: &Result<RobustSynthesis, RobustError>) -> String {
     let d = &r.design;
     let _ = writeln!(
         out,
-        "\nrobust state feedback u = Kx ([synthesis.robust]: {} vertices; K on {} states, the \
-         model's and the weights' filters')",
-        r.vertices.len(),
-        r.states.len()
+        "\nrobust state feedback u = Kx ([synthesis.robust]: {}; K on {}, the model's and the \
+         weights' filters')",
+        count(r.vertices.len(), "vertex"),
+        count(r.states.len(), "state")
     );
     let _ = writeln!(
         out,
@@ -473,8 +479,10 @@ pub fn robust_text(result: &Result<RobustSynthesis, RobustError>) -> String {
     );
     let _ = writeln!(
         out,
-        "  ‖K‖₂ {:.4e}; solver {} iterations, {:.3} s",
-        d.gain_norm, d.iterations, r.solve_time
+        "  ‖K‖₂ {:.4e}; solver {}, {:.3} s",
+        d.gain_norm,
+        count(d.iterations as usize, "iteration"),
+        r.solve_time
     );
     let _ = writeln!(
         out,

@@ -53,6 +53,7 @@ use super::CodegenError;
 use crate::control::{Controller, DiscreteController};
 use crate::expr::{Atom, Expr, Number, Symbol, SymbolKind, SymbolTable, partial};
 use crate::mechanics::{Derivation, Model, OperatingPoint, SymbolicMatrix, SymbolicOutput};
+use crate::wording::count;
 use std::collections::BTreeSet;
 
 /// One entry of a matrix (or vector: `col` 0) that the generated code assigns.
@@ -1255,8 +1256,9 @@ fn output_feedback_plan(
     // The plant's state count does not enter an output feedback's shapes.
     controller.check_shapes(0, nu, ny).map_err(|e| {
         CodegenError::Controller(format!(
-            "the output-feedback matrix {e} (controller order {order}, {ny} measured outputs, \
-             {nu} controls)"
+            "the output-feedback matrix {e} (controller order {order}, {}, {})",
+            count(ny, "measured output"),
+            count(nu, "control")
         ))
     })?;
     check_finite("output-feedback controller", &[ac, bc, cc, dc])?;
@@ -1352,8 +1354,9 @@ fn robust_plan(
     let order = ac.nrows();
     controller.check_shapes(nx, nu, 0).map_err(|e| {
         CodegenError::Controller(format!(
-            "the robust state feedback's matrix {e} (controller order {order}, {nx} states, \
-             {nu} controls)"
+            "the robust state feedback's matrix {e} (controller order {order}, {}, {})",
+            count(nx, "state"),
+            count(nu, "control")
         ))
     })?;
     check_finite("robust state feedback", &[ac, bc, cc, dc])?;

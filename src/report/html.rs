@@ -355,12 +355,12 @@ fn robust_html(summary: &RobustSummary) -> String {
     };
     let _ = writeln!(
         out,
-        "<p>One state feedback for every vertex of <code>[synthesis.robust]</code> ({} vertices: \
+        "<p>One state feedback for every vertex of <code>[synthesis.robust]</code> ({}: \
          the corners of the parameter box, re-derived, times the fault modes), exported as {}. \
          γ = {} is guaranteed at every vertex (optimum γ* = {}); the limits hold for every road \
          input of energy ∫wᵀw dt ≤ E = {} ({}). Each number below is verified without the LMI \
          solver.</p>",
-        r.vertices.len(),
+        crate::wording::count(r.vertices.len(), "vertex"),
         html_text(&exported),
         format_value(r.design.gamma),
         format_value(r.design.gamma_reached),

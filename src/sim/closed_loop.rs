@@ -61,7 +61,8 @@ impl ClosedLoop {
         if let Some(c) = controller {
             c.check_shapes(nx, nu, ny).map_err(|e| {
                 SimError::Controller(format!(
-                    "{e} for this model ({nx} states, {nu} controls, {ny} measured outputs)"
+                    "{e} for this model ({})",
+                    crate::wording::model_sizes(nx, nu, ny)
                 ))
             })?;
         }

@@ -221,9 +221,8 @@ impl NonlinearPlant {
             c.check_shapes(2 * n, nu, self.measured.len())
                 .map_err(|e| {
                     SimError::Controller(format!(
-                        "{e} for this model ({} states, {nu} controls, {} measured outputs)",
-                        2 * n,
-                        self.measured.len()
+                        "{e} for this model ({})",
+                        crate::wording::model_sizes(2 * n, nu, self.measured.len())
                     ))
                 })?;
         }

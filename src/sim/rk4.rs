@@ -73,8 +73,8 @@ impl Rk4 {
         assert_eq!(
             state.len(),
             self.states(),
-            "an RK4 stepper for {} states was given a state of {}",
-            self.states(),
+            "an RK4 stepper for {} was given a state of {}",
+            crate::wording::count(self.states(), "state"),
             state.len()
         );
     }

@@ -376,9 +376,9 @@ pub(crate) fn validate(
             errors.push(value_error(
                 group.span().start,
                 format!(
-                    "a group of `shared_inputs` in [synthesis.robust] has {} name(s); expected \
-                     two or more disturbances that share one input",
-                    members.len()
+                    "a group of `shared_inputs` in [synthesis.robust] has {}; expected two or \
+                     more disturbances that share one input",
+                    crate::wording::count(members.len(), "name")
                 ),
             ));
         }
@@ -426,9 +426,9 @@ pub(crate) fn validate(
             errors.push(value_error(
                 at,
                 format!(
-                    "the range of `{name}` in [synthesis.robust.parameters] has {} numbers; \
-                     expected two finite ones, [min, max]",
-                    values.len()
+                    "the range of `{name}` in [synthesis.robust.parameters] has {}; expected \
+                     two finite ones, [min, max]",
+                    crate::wording::count(values.len(), "number")
                 ),
             ));
             continue;
@@ -522,9 +522,9 @@ pub(crate) fn validate(
             errors.push(SpecError::Structure {
                 location: limit_location(l, source),
                 message: format!(
-                    "a [[synthesis.robust.limits]] entry names {} signals ({}); expected \
-                     exactly one of `output`, `travel`, `tyre_load`, `control`",
-                    given.len(),
+                    "a [[synthesis.robust.limits]] entry names {} ({}); expected exactly one \
+                     of `output`, `travel`, `tyre_load`, `control`",
+                    crate::wording::count(given.len(), "signal"),
                     given.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ")
                 ),
             });

@@ -127,7 +127,8 @@ pub enum LmiError {
     },
     /// Clarabel stopped with any other status than `Solved` (including `AlmostSolved`).
     #[error(
-        "Clarabel did not solve the LMI problem: status {status:?} after {iterations} iterations"
+        "Clarabel did not solve the LMI problem: status {status:?} after {}",
+        crate::wording::count(*iterations as usize, "iteration")
     )]
     SolverFailed {
         /// The solver status.
