@@ -583,7 +583,7 @@ impl Atoms {
 /// that a language or the generated code reserves (a `<math.h>` macro such as `NAN` would be
 /// replaced by the preprocessor in `p->NAN`).
 fn check_names(model: &Model) -> Result<(), CodegenError> {
-    if let Some(long) = crate::spec::generated_identifiers(&model.name)
+    if let Some(long) = crate::spec::generated_public_identifiers(&model.name)
         .into_iter()
         .find(|g| g.chars().count() > crate::spec::MAX_NAME_CHARS)
     {

@@ -85,7 +85,8 @@ pub use error::SpecError;
 pub use operating_point::{DEFAULT_OPERATING_POINT, OperatingPointSpec};
 pub use reference::{ReferenceEquation, ReferenceFile, ReferenceSource};
 pub use reserved::{
-    EXPRESSION_FUNCTIONS, Reservation, generated_identifiers, reserved_by, reserved_in_model,
+    EXPRESSION_FUNCTIONS, Reservation, generated_identifiers, generated_public_identifiers,
+    reserved_by, reserved_in_model,
 };
 pub use source::{Location, SourceText};
 pub use synthesis::SynthesisSettings;

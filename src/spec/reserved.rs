@@ -235,10 +235,12 @@ const GENERATED_C_MACROS: &[&str] = &[
     "NZ",
     "NXC",
     "SAMPLE_TIME",
+    "RSF_NXC",
+    "RSF_SAMPLE_TIME",
 ];
 
-/// Suffixes of the C functions and types, and of the MATLAB functions, generated for a model
-/// (after its name and `_`).
+/// Suffixes of the C functions and types of the header, and of the MATLAB functions,
+/// generated for a model (after its name and `_`).
 const GENERATED_PREFIXED: &[&str] = &[
     "default_params",
     "state_space",
@@ -247,6 +249,7 @@ const GENERATED_PREFIXED: &[&str] = &[
     "dynamics",
     "nonlinear_dynamics",
     "check_equilibrium",
+    "equilibrium",
     "model_init",
     "model_dynamics",
     "model_measure",
@@ -256,16 +259,34 @@ const GENERATED_PREFIXED: &[&str] = &[
     "of_reset",
     "of_step",
     "of_rk4_step",
-    "of_closed_loop",
-    "solve",
+    "rsf_control",
+    "rsf_rk4_step",
+    "rsf_continuous",
+    "rsf_reset",
+    "rsf_step",
     "params_t",
     "model_t",
     "of_state_t",
+    "rsf_state_t",
 ];
 
-/// The items of the generated Rust module.
-const GENERATED_RUST: &[&str] = &[
+/// Suffixes of the C file's internal (`static`) helpers, after the model's name and `_`:
+/// reserved like the rest, but neither MATLAB functions nor in the header, so not bound by
+/// MATLAB's namelengthmax ([`generated_public_identifiers`]).
+const GENERATED_PREFIXED_INTERNAL: &[&str] = &[
+    "solve",
+    "statics",
+    "statics_jacobian",
+    "newton_step",
+    "state_space_settled",
+    "output_matrices_settled",
+    "of_closed_loop",
+];
+
+/// The items of the generated Rust module, and the local functions of the MATLAB files.
+const GENERATED_UNPREFIXED: &[&str] = &[
     "NQ",
+    "NE",
     "NX",
     "NU",
     "ND",
@@ -273,15 +294,25 @@ const GENERATED_RUST: &[&str] = &[
     "NZ",
     "NXC",
     "SAMPLE_TIME",
+    "RSF_NXC",
+    "RSF_SAMPLE_TIME",
     "Params",
     "Model",
     "OfState",
+    "RsfState",
+    "EquilibriumError",
     "default_params",
     "state_space",
     "output_matrices",
     "dynamics",
     "nonlinear_dynamics",
     "check_equilibrium",
+    "equilibrium",
+    "statics",
+    "statics_jacobian",
+    "newton_step",
+    "state_space_settled",
+    "output_matrices_settled",
     "model_init",
     "model_dynamics",
     "model_measure",
@@ -292,15 +323,40 @@ const GENERATED_RUST: &[&str] = &[
     "of_step",
     "of_rk4_step",
     "of_closed_loop",
+    "rsf_control",
+    "rsf_rk4_step",
+    "rsf_continuous",
+    "rsf_reset",
+    "rsf_step",
     "solve",
     "powi",
     "abs",
+    // MATLAB: local functions of NAME_equilibrium.m and the dynamic controllers' RK4 steps.
+    "jacobian",
+    "closed_loop",
 ];
 
 /// Every identifier the generated code of model `model` defines: the C macros, functions and
 /// types (`PREFIX_NX`, `prefix_state_space`, `prefix_params_t`, …), the MATLAB functions
-/// (the same names) and the Rust module's items (`NX`, `Params`, `state_space`, …).
+/// (the same names, and the files' local functions) and the Rust module's items (`NX`,
+/// `Params`, `state_space`, …). The tables are checked against what the templates emit by
+/// `tests/it/reserved_names.rs`, which renders every template and fails on a top-level
+/// identifier missing here.
 pub fn generated_identifiers(model: &str) -> Vec<String> {
+    let mut identifiers = generated_public_identifiers(model);
+    identifiers.extend(
+        GENERATED_PREFIXED_INTERNAL
+            .iter()
+            .map(|suffix| format!("{model}_{suffix}")),
+    );
+    identifiers.extend(GENERATED_UNPREFIXED.iter().map(|item| item.to_string()));
+    identifiers
+}
+
+/// The identifiers a user of the generated code of model `model` sees under the model's name:
+/// the header's macros, functions and types, which are also the MATLAB functions and files
+/// (and so at most MATLAB's namelengthmax long).
+pub fn generated_public_identifiers(model: &str) -> Vec<String> {
     let upper = model.to_uppercase();
     GENERATED_C_MACROS
         .iter()
@@ -310,7 +366,6 @@ pub fn generated_identifiers(model: &str) -> Vec<String> {
                 .iter()
                 .map(|suffix| format!("{model}_{suffix}")),
         )
-        .chain(GENERATED_RUST.iter().map(|item| item.to_string()))
         .collect()
 }
 

@@ -9,7 +9,9 @@ use toml::Spanned;
 use toml::de::DeTable;
 
 use super::error::{SpecError, closest};
-use super::reserved::{generated_identifiers, generated_reservation, reserved_by};
+use super::reserved::{
+    generated_identifiers, generated_public_identifiers, generated_reservation, reserved_by,
+};
 use super::schema::{ExprText, SpecFile};
 use super::source::SourceText;
 
@@ -531,8 +533,8 @@ fn generated_collisions(
 /// model whose `PREFIX_H` guard would be a standard macro).
 fn generated_reserved(file: &SpecFile, source: &SourceText) -> Option<SpecError> {
     let model = file.model.name.get_ref();
-    let generated = generated_identifiers(model);
-    if let Some(longest) = generated
+    let public = generated_public_identifiers(model);
+    if let Some(longest) = public
         .iter()
         .filter(|g| g.contains(model.as_str()))
         .max_by_key(|g| g.chars().count())
@@ -550,7 +552,7 @@ fn generated_reserved(file: &SpecFile, source: &SourceText) -> Option<SpecError>
             ),
         });
     }
-    generated
+    generated_identifiers(model)
         .into_iter()
         .find_map(|g| reserved_by(&g).map(|r| (g, r)))
         .map(|(generated, reservation)| SpecError::Name {

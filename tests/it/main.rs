@@ -23,6 +23,7 @@ mod lumped_properties;
 mod mechanics;
 mod output_files;
 mod report;
+mod reserved_names;
 mod sim;
 mod source_positions;
 mod spec_loader;

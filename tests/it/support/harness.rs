@@ -790,7 +790,7 @@ pub fn compare(
 
 /// [`CART_HANGING_MASS`] (as model `cart_fixed`) with the mass fixed at its static equilibrium
 /// y₀: k (y₀ + a y₀²)(1 + 2a y₀) = m g (the spec's values), found by bisection to the last bit.
-fn cart_held_at_rest() -> String {
+pub fn cart_held_at_rest() -> String {
     let (m, g, k, a) = (2.0, 9.81, 400.0, 5.0);
     let unbalanced = |y: f64| k * (y + a * y * y) * (1.0 + 2.0 * a * y) - m * g;
     let (mut low, mut high) = (0.0f64, 1.0f64);
