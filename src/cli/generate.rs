@@ -199,6 +199,30 @@ pub(crate) fn check_sample_time(t: f64) -> Result<(), CliError> {
     }
 }
 
+/// Refuses controllers of the wrong shape for the model, located in the record under `out`
+/// that they were read from (a synthesized design always fits; `fmu` builds each loop on its
+/// own and lets only that loop fail).
+fn check_record_shapes(
+    derivation: &Derivation,
+    out: &Path,
+    designs: &codegen::designs::Designs,
+) -> Result<(), CliError> {
+    let record = out.join(codegen::designs::record_path(&derivation.model.name));
+    // Read as generation_designs reads it (a regular file, bounded); anything else is not
+    // where the designs came from.
+    let Some(text) = spec::read_input_file(&record, spec::MAX_FILE_BYTES)
+        .ok()
+        .and_then(|bytes| String::from_utf8(bytes).ok())
+    else {
+        return Ok(());
+    };
+    let ss = &derivation.state_space;
+    let sizes = (ss.a.nrows(), ss.b.ncols(), ss.measured.c.nrows());
+    designs
+        .check_shapes(&text, &record, sizes)
+        .map_err(|e| CliError::Input(e.to_string()))
+}
+
 /// What `ridegen generate` produces.
 pub struct Generation {
     /// The files (code, and the designs record when there are controllers).
@@ -226,6 +250,9 @@ pub fn generated_files(
     }
     let derivation = derive_at(spec, operating_point)?;
     let designs = generation_designs(&derivation, spec, out, source)?;
+    if let Some(designs) = &designs {
+        check_record_shapes(&derivation, out, designs)?;
+    }
     let embedded = designs_controllers(&derivation, out, &designs)?;
     // A discretized dynamic controller needs a sample time: 1 ms unless given.
     let dynamic = embedded.output_feedback.is_some()

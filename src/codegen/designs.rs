@@ -33,6 +33,10 @@
 //!
 //! Numbers are written in Rust's shortest round-trip form, so reading a record gives the
 //! controller bit for bit.
+//!
+//! A record that is not of this form (edited by hand, say) is refused with the place in it,
+//! `FILE:LINE:COLUMN: …` ([`Designs::parse`], and [`Designs::check_shapes`] for a matrix of
+//! the wrong shape for the model).
 
 use std::path::{Path, PathBuf};
 
@@ -41,7 +45,9 @@ use serde::{Deserialize, Serialize};
 
 use super::BANNER_MARKER;
 use crate::control::Controller;
+use crate::spec::SourceText;
 use crate::synthesis::{RobustSynthesis, Synthesis};
+use toml::de::{DeTable, DeValue};
 
 /// The record of one synthesized design, or why it failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -108,6 +114,35 @@ pub enum RecordError {
         /// What is wrong.
         message: String,
     },
+    /// Not a TOML record of this form, at a place in the file.
+    #[error("{location}: not a ridegen designs record: {message}")]
+    At {
+        /// Where: `FILE:LINE:COLUMN`.
+        location: crate::spec::Location,
+        /// What is wrong; expected what.
+        message: String,
+    },
+}
+
+/// The sections of a record that hold a controller, with their field in [`Designs`].
+const SECTIONS: [&str; 3] = ["state_feedback", "output_feedback", "robust_state_feedback"];
+
+/// The byte offset of `[section].key` in the record's text (of its row `row`, if given), or
+/// of `[section]` without a key; the start of the file where the text has no such place.
+fn offset_of(tree: &DeTable<'_>, section: &str, key: Option<&str>, row: Option<usize>) -> usize {
+    let Some(table) = tree.get(section) else {
+        return 0;
+    };
+    let DeValue::Table(entries) = table.get_ref() else {
+        return table.span().start;
+    };
+    let Some(value) = key.and_then(|key| entries.get(key)) else {
+        return table.span().start;
+    };
+    match (value.get_ref(), row) {
+        (DeValue::Array(rows), Some(i)) if i < rows.len() => rows[i].span().start,
+        _ => value.span().start,
+    }
 }
 
 /// FNV-1a 64 of `bytes`, as 16 hex digits: a digest that identifies a spec's text.
@@ -129,20 +164,40 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     m.row_iter().map(|r| r.iter().copied().collect()).collect()
 }
 
-fn matrix(rows: &[Vec<f64>], what: &str, path: &Path) -> Result<DMatrix<f64>, RecordError> {
+/// What is wrong with a matrix's rows, if anything: the row (0-based) and the message.
+fn malformed_rows(rows: &[Vec<f64>], what: &str) -> Option<(usize, String)> {
     let ncols = rows.first().map_or(0, Vec::len);
-    if rows.iter().any(|r| r.len() != ncols) {
+    if let Some(i) = rows.iter().position(|r| r.len() != ncols) {
+        return Some((
+            i,
+            format!(
+                "row {} of {what} has {}, row 1 has {ncols}; expected rows of equal length",
+                i + 1,
+                crate::wording::count(rows[i].len(), "entry")
+            ),
+        ));
+    }
+    rows.iter()
+        .position(|r| r.iter().any(|v| !v.is_finite()))
+        .map(|i| {
+            (
+                i,
+                format!(
+                    "row {} of {what} has a number that is not finite; expected finite numbers",
+                    i + 1
+                ),
+            )
+        })
+}
+
+fn matrix(rows: &[Vec<f64>], what: &str, path: &Path) -> Result<DMatrix<f64>, RecordError> {
+    if let Some((_, message)) = malformed_rows(rows, what) {
         return Err(RecordError::Malformed {
             path: path.to_path_buf(),
-            message: format!("the rows of {what} differ in length"),
+            message,
         });
     }
-    if rows.iter().flatten().any(|v| !v.is_finite()) {
-        return Err(RecordError::Malformed {
-            path: path.to_path_buf(),
-            message: format!("{what} has a number that is not finite"),
-        });
-    }
+    let ncols = rows.first().map_or(0, Vec::len);
     Ok(DMatrix::from_fn(rows.len(), ncols, |i, j| rows[i][j]))
 }
 
@@ -204,8 +259,8 @@ impl Designs {
                     .fold(0.0f64, f64::max);
                 let mut record = DesignRecord {
                     method: Some(format!(
-                        "robust LMI state feedback (one Lyapunov matrix for {} vertices)",
-                        design.vertices.len()
+                        "robust LMI state feedback (one Lyapunov matrix for {})",
+                        crate::wording::count(design.vertices.len(), "vertex")
                     )),
                     gamma: Some(design.gamma),
                     gamma_optimal: Some(design.gamma_reached),
@@ -246,22 +301,98 @@ impl Designs {
         format!("{banner}\n{body}")
     }
 
-    /// Reads a record's text (from `path`, for messages).
+    /// Reads a record's text (from `path`, for messages): TOML of the form above, every
+    /// matrix with rows of equal length and finite numbers. Errors are located in the text.
     pub fn parse(text: &str, path: &Path) -> Result<Designs, RecordError> {
+        let source = SourceText::new(path.display().to_string(), text);
+        let at = |offset: usize, message: String| RecordError::At {
+            location: source.location(offset),
+            message,
+        };
         if !text
             .lines()
             .next()
             .is_some_and(|l| l.contains(BANNER_MARKER))
         {
-            return Err(RecordError::Malformed {
-                path: path.to_path_buf(),
-                message: format!("its first line has no `{BANNER_MARKER}` banner"),
-            });
+            return Err(at(
+                0,
+                format!(
+                    "its first line has no `{BANNER_MARKER}` banner; expected the record that \
+                     `ridegen generate` writes"
+                ),
+            ));
         }
-        toml::from_str(text).map_err(|e| RecordError::Malformed {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        let designs: Designs = toml::from_str(text).map_err(|e| {
+            at(
+                e.span().map_or(0, |s| s.start),
+                e.message().trim().to_string(),
+            )
+        })?;
+        let tree = DeTable::parse(text).map_err(|e| at(0, e.message().trim().to_string()))?;
+        for (section, record) in SECTIONS.iter().zip(designs.records()) {
+            let Some(record) = record else { continue };
+            for (key, rows) in record.matrices() {
+                if let Some((row, message)) = malformed_rows(rows, &format!("[{section}] {key}")) {
+                    return Err(at(
+                        offset_of(tree.get_ref(), section, Some(key), Some(row)),
+                        message,
+                    ));
+                }
+            }
+        }
+        Ok(designs)
+    }
+
+    /// The records of the three designs, in the order of [`SECTIONS`].
+    fn records(&self) -> [Option<&DesignRecord>; 3] {
+        [
+            Some(&self.state_feedback),
+            self.output_feedback.as_ref(),
+            self.robust_state_feedback.as_ref(),
+        ]
+    }
+
+    /// Checks the record's controllers against a model with `states` states, `controls`
+    /// controls and `measured` measured outputs; a matrix of another shape is an error at its
+    /// place in `text`, the record's text (from `path`).
+    pub fn check_shapes(
+        &self,
+        text: &str,
+        path: &Path,
+        (states, controls, measured): (usize, usize, usize),
+    ) -> Result<(), RecordError> {
+        let (sf, of) = self.controllers(path)?;
+        let robust = self.robust_controller(path)?;
+        for (section, controller) in SECTIONS.iter().zip([sf, of, robust]) {
+            let Some(controller) = controller else {
+                continue;
+            };
+            if let Err(mismatch) = controller.with_model_shapes(states, controls, measured) {
+                let source = SourceText::new(path.display().to_string(), text);
+                let tree = DeTable::parse(text).map_err(|e| RecordError::Malformed {
+                    path: path.to_path_buf(),
+                    message: e.message().trim().to_string(),
+                })?;
+                return Err(RecordError::At {
+                    location: source.location(offset_of(
+                        tree.get_ref(),
+                        section,
+                        Some(mismatch.matrix),
+                        None,
+                    )),
+                    message: format!(
+                        "[{section}] {} is {}×{}; expected {}×{} for this model ({})",
+                        mismatch.matrix,
+                        mismatch.got.0,
+                        mismatch.got.1,
+                        mismatch.expected.0,
+                        mismatch.expected.1,
+                        crate::wording::model_sizes(states, controls, measured)
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The controllers of the record (state feedback, output feedback), those that exist.
@@ -333,6 +464,19 @@ impl Designs {
 }
 
 impl DesignRecord {
+    /// The matrices the record holds, by their key.
+    fn matrices(&self) -> impl Iterator<Item = (&'static str, &Vec<Vec<f64>>)> {
+        [
+            ("K", &self.k),
+            ("Ac", &self.ac),
+            ("Bc", &self.bc),
+            ("Cc", &self.cc),
+            ("Dc", &self.dc),
+        ]
+        .into_iter()
+        .filter_map(|(key, rows)| rows.as_ref().map(|rows| (key, rows)))
+    }
+
     fn failed(error: Option<String>) -> DesignRecord {
         DesignRecord {
             method: None,

@@ -15,6 +15,7 @@ mod codegen_cli;
 mod codegen_generated;
 mod codegen_octave;
 mod codegen_rust;
+mod controller_files;
 mod expr_engine;
 mod expr_properties;
 mod fmu;
