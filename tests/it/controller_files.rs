@@ -135,7 +135,7 @@ fn each_kind_of_bad_controllers_file_is_located() {
     refused(
         "{\n  \"state_feedback\": {\"K\": [[1, 2,]]}\n}",
         "]]",
-        "not valid JSON: expected value at line 2 column 34",
+        "not valid JSON: trailing comma at line 2 column 34",
     );
     // Nesting deep enough to overflow a recursive parser's stack is refused at the level
     // where serde_json stops (128).
