@@ -45,11 +45,23 @@ fn random_spec(base: &str, rng: &mut Lcg) -> String {
         ("c_s", 1500.0),
         ("k_t", 190000.0),
     ];
+    // Draws of their own (the main sequence stays as it was): tyre damping brings the road's
+    // rate into w (the heights, then their rates), and the velocity road filters it.
+    let mut side = Lcg(rng.0.rotate_left(17) ^ 0xda7a);
+    let head = if side.next() < 0.3 {
+        let c_t = side.pick(&["50", "150", "1e4"]);
+        head.replacen("c_t = { value = 0,", &format!("c_t = {{ value = {c_t},"), 1)
+    } else {
+        head.to_string()
+    };
     let mut s = format!("{head}[synthesis.robust]\n");
     if rng.next() < 0.5 {
         s += "energy_from = \"bump\"\n";
     } else {
         s += &format!("energy = {}\n", rng.pick(&numbers));
+    }
+    if side.next() < 0.3 {
+        s += "road = \"velocity\"\ncutoff_wavenumber = 0.05\n";
     }
     if rng.next() < 0.4 {
         s += "wk = [\"body_acc\"]\n";
@@ -90,6 +102,11 @@ fn random_spec(base: &str, rng: &mut Lcg) -> String {
             "output = \"body_acc\"",
             "output = \"susp_defl\"",
         ]);
+        let kind = if side.next() < 0.2 {
+            "tyre_load = \"tyre\""
+        } else {
+            kind
+        };
         s += &format!(
             "[[synthesis.robust.limits]]\n{kind}\nlimit = {}\n",
             rng.pick(&numbers)
