@@ -16,6 +16,7 @@ mod codegen_generated;
 mod codegen_octave;
 mod codegen_rust;
 mod controller_files;
+mod export_documents;
 mod expr_engine;
 mod expr_properties;
 mod fmu;
