@@ -17,6 +17,8 @@
 //!   ride-comfort metrics;
 //! * [`report`] draws the plots and writes the self-contained HTML report;
 //! * [`audit`] compares derived equations with published ones, term by term;
+//! * [`export`] builds the JSON documents (derivation, audit, synthesis, metrics, build
+//!   manifest) and writes every output file atomically;
 //! * [`cli`] is the `ridegen` command line;
 //! * [`escape`] is the one escaping function per output (C, Rust, MATLAB, TOML, LaTeX,
 //!   Markdown, HTML, terminal) that every free text goes through;
@@ -40,6 +42,7 @@ pub mod cli;
 pub mod codegen;
 pub mod control;
 pub mod escape;
+pub mod export;
 pub mod expr;
 pub mod fmu;
 mod linalg;

@@ -2,11 +2,11 @@
 //!
 //! * [`render`] — terminal text, Markdown and LaTeX documents of a derivation and an audit;
 //! * [`compare`] — published equations against derived ones: match, scaled or differs, with
-//!   the exact difference term by term;
-//! * [`export`] — the JSON documents other tools script against.
+//!   the exact difference term by term.
+//!
+//! The JSON documents of a derivation and an audit are [`crate::export`]'s.
 
 pub mod compare;
-pub mod export;
 pub mod render;
 
 pub use compare::{Audit, EquationAudit, Status, audit};

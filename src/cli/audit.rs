@@ -1,7 +1,8 @@
 //! `ridegen audit SPEC`: the derived equations compared with published ones, term by term.
 
-use super::{CliError, output, print_out};
+use super::{CliError, print_out};
 use crate::audit::{self, render};
+use crate::export;
 use crate::mechanics::Derivation;
 use crate::spec;
 use clap::Args;
@@ -35,14 +36,14 @@ pub fn run(args: AuditArgs) -> Result<(), CliError> {
             spec.display()
         ))
     })?;
-    output::add_input(&reference_path);
+    export::write::add_input(&reference_path);
     let (source, reference) = spec::load_reference(&reference_path)?;
     loaded.check_reference(&source, &reference)?;
     let derivation = Derivation::from_spec(&loaded)?;
     let result = audit::audit(&derivation, &source, &reference)?;
     print_out(&render::audit_text(&result))?;
     if let Some(path) = json {
-        output::write_json(&path, &audit::export::audit_json(&result))?;
+        export::write_document(&path, &export::audit::audit_json(&result))?;
     }
     Ok(())
 }

@@ -24,12 +24,13 @@
 //! build. The kernel drops the lock of a killed build.
 
 use super::generate::{DEFAULT_SAMPLE_TIME, check_sample_time, codegen_error, path_text};
-use super::simulate::{metrics_json, write_outputs};
+use super::simulate::write_outputs;
 use super::synth::{located_synthesis_error, robust_failure};
-use super::{CliError, output, print_err, print_out, synth};
+use super::{CliError, print_err, print_out};
 use crate::audit::{self, render};
 use crate::codegen;
 use crate::control::Controller;
+use crate::export::{self, write::refuse_input};
 use crate::mechanics::Derivation;
 use crate::report::DesignSummary;
 use crate::sim::metrics::{self, MetricsTable};
@@ -70,7 +71,7 @@ fn step(n: usize, what: &str) {
 pub fn run(args: &BuildArgs) -> Result<(), CliError> {
     check_sample_time(args.sample_time)?;
     let dir = &args.out;
-    output::prepare_dir(dir)?;
+    export::write::prepare_dir(dir)?;
 
     step(1, &format!("derive {}", args.spec.display()));
     let loaded = spec::load(&args.spec)?;
@@ -105,16 +106,7 @@ impl<'a> Outputs<'a> {
     fn start(dir: &'a Path, spec: &str) -> Result<Outputs<'a>, CliError> {
         let lock = lock_folder(dir)?;
         let earlier = std::fs::read_to_string(dir.join(MANIFEST))
-            .ok()
-            .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
-            .map(|manifest| {
-                ["files", "stale"]
-                    .iter()
-                    .filter_map(|key| manifest[key].as_array())
-                    .flatten()
-                    .filter_map(|f| f.as_str().map(str::to_string))
-                    .collect::<Vec<_>>()
-            })
+            .map(|text| export::manifest::manifest_files(&text))
             .unwrap_or_default();
         let outputs = Outputs {
             dir,
@@ -129,14 +121,14 @@ impl<'a> Outputs<'a> {
 
     /// Writes a file of the build.
     fn file(&mut self, name: &str, bytes: &[u8]) -> Result<(), CliError> {
-        output::write_atomic(&self.dir.join(name), bytes)?;
+        export::write_file(&self.dir.join(name), bytes)?;
         self.written.push(name.to_string());
         Ok(())
     }
 
     /// Writes a JSON document of the build.
     fn json(&mut self, name: &str, value: &serde_json::Value) -> Result<(), CliError> {
-        output::write_json(&self.dir.join(name), value)?;
+        export::write_document(&self.dir.join(name), value)?;
         self.written.push(name.to_string());
         Ok(())
     }
@@ -165,16 +157,14 @@ impl<'a> Outputs<'a> {
     }
 
     fn write_manifest(&self, status: &str, error: Option<&str>) -> Result<(), CliError> {
-        let mut manifest = serde_json::json!({
-            "spec": self.spec,
-            "status": status,
-            "files": self.written,
-            "stale": self.stale(),
-        });
-        if let Some(error) = error {
-            manifest["error"] = error.into();
-        }
-        output::write_json(&self.dir.join(MANIFEST), &manifest)
+        let manifest = export::manifest::manifest_json(
+            &self.spec,
+            status,
+            &self.written,
+            &self.stale(),
+            error,
+        );
+        Ok(export::write_document(&self.dir.join(MANIFEST), &manifest)?)
     }
 
     /// After a complete build, removes the stale files; writes the final manifest.
@@ -217,7 +207,7 @@ fn lock_folder(dir: &Path) -> Result<std::fs::File, CliError> {
     let failed =
         |e: std::io::Error| CliError::Internal(format!("cannot lock `{}`: {e}", path.display()));
     // A symbolic link planted at the name is refused, not followed.
-    let file = codegen::sync::no_follow(
+    let file = crate::export::atomic::no_follow(
         std::fs::OpenOptions::new()
             .create(true)
             .truncate(false)
@@ -273,7 +263,10 @@ fn run_stages_beside(
     paper: impl FnOnce() -> Result<Synthesis, SynthesisError>,
 ) -> Result<(), CliError> {
     let dir = &args.out;
-    outputs.json("model.json", &audit::export::derivation_json(derivation))?;
+    outputs.json(
+        "model.json",
+        &export::derivation::derivation_json(derivation),
+    )?;
     outputs.file(
         "model.md",
         render::derivation_markdown(derivation).as_bytes(),
@@ -292,11 +285,11 @@ fn run_stages_beside(
     step(2, "audit against the published equations");
     match loaded.reference_path() {
         Some(path) => {
-            output::add_input(&path);
+            export::write::add_input(&path);
             let (source, reference) = spec::load_reference(&path)?;
             loaded.check_reference(&source, &reference)?;
             let result = audit::audit(derivation, &source, &reference)?;
-            outputs.json("audit.json", &audit::export::audit_json(&result))?;
+            outputs.json("audit.json", &export::audit::audit_json(&result))?;
             let (matches, scaled, differs) = result.counts();
             print_err(&format!(
                 "      {matches} match, {scaled} scaled, {differs} differ (see audit.json)"
@@ -325,7 +318,11 @@ fn run_stages_beside(
             Ok(result) => {
                 outputs.json(
                     &format!("synth_{label}.json"),
-                    &synth::synthesis_json(&model, derivation.declared_point_name(), &result),
+                    &export::synthesis::synthesis_json(
+                        &model,
+                        derivation.declared_point_name(),
+                        &result,
+                    ),
                 )?;
                 // Each design: a line on stderr, a row of the report, a loop to simulate.
                 let mut add = |kind: &str,
@@ -407,7 +404,6 @@ fn run_stages_beside(
     let simulation = crate::sim::run_with(derivation, &settings, &loops, Integrator::Linear)?;
     let loop_metrics = metrics::evaluate(derivation, &simulation)?;
     let mut table = MetricsTable::new(&loop_metrics);
-    let mut document = metrics_json(derivation, &simulation, &table, &loop_metrics);
     let mut robust_summary = None;
     if let Some((result, controller, analysis)) = &robust {
         let vertices = robust_analysis::vertex_models(loaded, derivation, result)
@@ -420,9 +416,6 @@ fn run_stages_beside(
         ));
         let pairs: Vec<(f64, f64)> = worst.iter().map(|w| (w.passive, w.robust)).collect();
         table = table.with_worst_case(ROBUST, &pairs);
-        document["table"] = serde_json::json!(table.rows);
-        document["loops"] = serde_json::json!(table.loops);
-        document["robust_worst_case"] = serde_json::json!(worst);
         robust_summary = Some(crate::report::RobustSummary {
             result: result.clone(),
             order: controller.order(),
@@ -430,6 +423,16 @@ fn run_stages_beside(
             output_feedback: analysis.clone(),
         });
     }
+    let document = match robust_summary.as_ref().map(|s| &s.worst) {
+        Some(worst) => export::metrics::metrics_with_worst_case_json(
+            derivation,
+            &simulation,
+            &table,
+            &loop_metrics,
+            worst,
+        ),
+        None => export::metrics::metrics_json(derivation, &simulation, &table, &loop_metrics),
+    };
     outputs.json("metrics.json", &document)?;
     print_err(&format!("      {}", simulation.excitation.describe()));
 
@@ -451,7 +454,7 @@ fn run_stages_beside(
     options.operating_point = args.operating_point.clone();
     let files = codegen::generate(derivation, &controllers, &options).map_err(codegen_error)?;
     for file in &files {
-        output::refuse_input(&code_dir.join(&file.path))?;
+        refuse_input(&code_dir.join(&file.path))?;
     }
     let written = codegen::sync::write(&code_dir, &files, &model).map_err(codegen_error)?;
     outputs.record(files.iter().map(|f| code_dir.join(&f.path)));
@@ -493,13 +496,11 @@ fn robust_stage(
 ) -> Result<RobustStage, CliError> {
     let failed = |e: &crate::synthesis::RobustError| robust_failure(&args.spec, derivation, e);
     let result = crate::synthesis::robust_design(loaded, derivation).map_err(|e| failed(&e))?;
-    let mut document = synth::robust_json(&Ok(result.clone()));
     // The nominal output feedback over the box: a finding, never an error of the build.
     let analysis = output_feedback.map(|of| {
         robust_analysis::output_feedback_over_box(loaded, derivation, &of, result.energy)
     });
     if let Some(analysis) = &analysis {
-        document["output_feedback_analysis"] = synth::robust_output_feedback_json(analysis);
         match analysis {
             Ok(a) => print_err(&format!(
                 "      output feedback over the box (analysis): {} plants, {}{}",
@@ -518,7 +519,10 @@ fn robust_stage(
             )),
         }
     }
-    outputs.json("synth_robust.json", &document)?;
+    outputs.json(
+        "synth_robust.json",
+        &export::synthesis::robust_document(&result, analysis.as_ref()),
+    )?;
     let controller =
         crate::synthesis::robust_controller(derivation, &result).map_err(|e| failed(&e))?;
     let largest = result

@@ -2,8 +2,9 @@
 //! and written as JSON, LaTeX and Markdown; and the loading and derivation that every command
 //! starts with ([`derive_at`]).
 
-use super::{CliError, output, print_out};
-use crate::audit::{self, render};
+use super::{CliError, print_out};
+use crate::audit::render;
+use crate::export;
 use crate::mechanics::Derivation;
 use crate::spec;
 use clap::Args;
@@ -48,13 +49,13 @@ pub fn run(args: DeriveArgs) -> Result<(), CliError> {
         print_out(&render::derivation_text(&derivation))?;
     }
     if let Some(path) = json {
-        output::write_json(&path, &audit::export::derivation_json(&derivation))?;
+        export::write_document(&path, &export::derivation::derivation_json(&derivation))?;
     }
     if let Some(path) = latex {
-        output::write_atomic(&path, render::derivation_latex(&derivation).as_bytes())?;
+        export::write_file(&path, render::derivation_latex(&derivation).as_bytes())?;
     }
     if let Some(path) = markdown {
-        output::write_atomic(&path, render::derivation_markdown(&derivation).as_bytes())?;
+        export::write_file(&path, render::derivation_markdown(&derivation).as_bytes())?;
     }
     Ok(())
 }

@@ -14,7 +14,7 @@ use super::generate::{
     ControllerSource, DEFAULT_SAMPLE_TIME, GenerationControllers, check_sample_time, codegen_error,
     generation_controllers, path_text,
 };
-use super::{CliError, escape, output, print_err};
+use super::{CliError, escape, print_err};
 use crate::codegen::CodegenError;
 use crate::fmu::{self, Compiler, FmuError};
 use crate::sim::scenario::BUMP_DURATION;
@@ -154,11 +154,11 @@ fn fmu_error(e: FmuError) -> CliError {
 /// Runs `ridegen fmu`: writes every FMU (atomically), then reports the designs that failed
 /// (exit code 1: the plant's FMU and the other loops are written).
 pub fn run(args: &FmuArgs) -> Result<(), CliError> {
-    output::prepare_dir(&args.out)?;
+    crate::export::write::prepare_dir(&args.out)?;
     let (fmus, failures) = fmus(args)?;
     for fmu in &fmus {
         let path = args.out.join(fmu.file_name());
-        output::write_atomic(&path, &fmu.bytes)?;
+        crate::export::write_file(&path, &fmu.bytes)?;
         print_err(&format!("wrote {}", path.display()));
     }
     if failures.is_empty() {

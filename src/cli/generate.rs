@@ -4,10 +4,11 @@
 
 use super::derive::derive_at;
 use super::synth::robust_failure;
-use super::{CliError, output, print_err};
+use super::{CliError, print_err};
 use crate::codegen;
 use crate::control::Controller;
 use crate::escape;
+use crate::export::write::{prepare_dir, refuse_input};
 use crate::mechanics::Derivation;
 use crate::spec;
 use crate::synthesis::Formulation;
@@ -304,7 +305,7 @@ fn generate(
     operating_point: Option<&str>,
 ) -> Result<(), CliError> {
     if !check {
-        output::prepare_dir(out)?;
+        prepare_dir(out)?;
     }
     let Generation {
         files,
@@ -326,7 +327,7 @@ fn generate(
         )));
     }
     for file in &files {
-        output::refuse_input(&out.join(&file.path))?;
+        refuse_input(&out.join(&file.path))?;
     }
     for problem in codegen::sync::write(out, &files, &model).map_err(codegen_error)? {
         let verb = match problem.kind {

@@ -16,7 +16,6 @@ pub mod controllers;
 mod derive;
 pub mod fmu;
 mod generate;
-mod output;
 mod schema;
 mod simulate;
 pub mod synth;
@@ -29,6 +28,7 @@ pub use generate::{
 pub use synth::FormulationArg;
 
 use crate::escape;
+use crate::export::{self, WriteError};
 use crate::mechanics::ModelError;
 use crate::spec::SpecError;
 use clap::{Parser, Subcommand};
@@ -94,6 +94,16 @@ pub enum CliError {
 impl From<SpecError> for CliError {
     fn from(e: SpecError) -> Self {
         CliError::Input(e.to_string())
+    }
+}
+
+impl From<WriteError> for CliError {
+    fn from(e: WriteError) -> Self {
+        if e.is_input_error() {
+            CliError::Input(e.to_string())
+        } else {
+            CliError::Internal(e.to_string())
+        }
     }
 }
 
@@ -275,17 +285,17 @@ fn command_paths<'a>(command: &'a Command) -> Paths<'a> {
 pub fn run(cli: Cli) -> Result<(), CliError> {
     // Output paths are checked before any work, so a wrong `--out` costs no simulation. No
     // output may replace an input: checked here for the files named on the command line, and
-    // by every write (`output::write_atomic`) for the files of output directories.
+    // by every write (`export::write_file`) for the files of output directories.
     let paths = command_paths(&cli.command);
     for input in &paths.inputs {
-        output::add_input(input);
+        export::write::add_input(input);
     }
     for path in &paths.files {
-        output::refuse_input(path)?;
-        output::check_file_path(path)?;
+        export::write::refuse_input(path)?;
+        export::write::check_file_path(path)?;
     }
     for dir in &paths.dirs {
-        output::check_dir(dir)?;
+        export::write::check_dir(dir)?;
     }
     match cli.command {
         Command::Derive(args) => derive::run(args),

@@ -2,7 +2,7 @@
 //! page of every key (Markdown), printed or written with `--out FILE` (atomically). What is
 //! generated and from what: [`crate::spec::json_schema`].
 
-use super::{CliError, output, print_out};
+use super::{CliError, print_out};
 use crate::spec::json_schema::GeneratedDoc;
 use clap::Args;
 use std::path::PathBuf;
@@ -33,7 +33,7 @@ pub fn run(args: &SchemaArgs) -> Result<(), CliError> {
     };
     let text = doc.text();
     match &args.out {
-        Some(path) => output::write_atomic(path, text.as_bytes()),
+        Some(path) => Ok(crate::export::write_file(path, text.as_bytes())?),
         None => print_out(&text),
     }
 }

@@ -5,15 +5,15 @@
 //! `report.html`; with `--json FILE` the scenario, the metrics table and the per-loop metrics.
 //! Scenario settings: defaults, then the spec's `[simulation]`, then the options here.
 
+use super::CliError;
 use super::controllers::read_controllers;
-use super::{CliError, output};
+use crate::export;
 use crate::mechanics::Derivation;
 use crate::report::{self, DesignSummary, Report};
 use crate::sim::metrics::{self, MetricsTable};
 use crate::sim::{InputSource, Integrator, ScenarioKind, ScenarioSettings, SimError, Simulation};
 use crate::spec;
 use clap::Args;
-use serde_json::json;
 use std::path::{Path, PathBuf};
 
 /// Options of `ridegen simulate`.
@@ -148,7 +148,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     }
     text.push_str(&table.text());
     super::print_out(&text)?;
-    let document = metrics_json(&derivation, &simulation, &table, &loop_metrics);
+    let document = export::metrics::metrics_json(&derivation, &simulation, &table, &loop_metrics);
     if let Some(dir) = &args.out {
         let designs = controllers
             .iter()
@@ -168,58 +168,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         write_outputs(dir, &derivation, &simulation, table, designs, None)?;
     }
     if let Some(path) = &args.json {
-        output::write_json(path, &document)?;
+        export::write_document(path, &document)?;
     }
     Ok(())
-}
-
-/// The JSON document of `--json`.
-pub fn metrics_json(
-    derivation: &Derivation,
-    simulation: &Simulation,
-    table: &MetricsTable,
-    loops: &[metrics::LoopMetrics],
-) -> serde_json::Value {
-    let s = &simulation.settings;
-    let coordinate = |i: Option<usize>| i.map(|i| derivation.model.coordinates[i].name.clone());
-    json!({
-        "model": derivation.model.name,
-        "operating_point": derivation.declared_point_name(),
-        "scenario": {
-            "kind": s.kind.label(),
-            "description": simulation.excitation.describe(),
-            "speed": s.speed,
-            "wheelbase": s.wheelbase,
-            "duration": simulation.grid.duration,
-            "time_step": simulation.grid.step,
-            "seed": s.seed,
-            "integrator": match simulation.integrator {
-                Integrator::Linear => "linear model, exact discretization",
-                Integrator::Nonlinear => "full equations of motion, RK4",
-            },
-        },
-        "inputs": simulation.mapping.sources.iter().map(|(name, source)| match source {
-            InputSource::Road(point) => json!({
-                "name": name,
-                "source": "road",
-                "behind_front_axle": point.behind,
-                "track": match point.side {
-                    crate::sim::road::Side::Left => "left",
-                    crate::sim::road::Side::Right => "right",
-                },
-            }),
-            InputSource::Step(value) => json!({ "name": name, "source": "step", "value": value }),
-            InputSource::Zero => json!({ "name": name, "source": "held at 0" }),
-        }).collect::<Vec<_>>(),
-        "comfort_coordinates": {
-            "seat": coordinate(simulation.comfort.seat),
-            "pitch": coordinate(simulation.comfort.pitch),
-            "roll": coordinate(simulation.comfort.roll),
-        },
-        "loops": table.loops,
-        "table": table.rows,
-        "per_loop": loops,
-    })
 }
 
 /// Writes the figures and report.html into `dir`.
@@ -231,7 +182,7 @@ pub fn write_outputs(
     designs: Vec<DesignSummary>,
     robust: Option<report::RobustSummary>,
 ) -> Result<Vec<PathBuf>, CliError> {
-    output::prepare_dir(dir)?;
+    export::write::prepare_dir(dir)?;
     let mut written = Vec::new();
     let figures = report::figures(derivation, simulation)?;
     // Each figure is drawn on a thread of its own (plain data in, bytes out), the files
@@ -254,10 +205,10 @@ pub fn write_outputs(
     for (figure, drawn) in figures.iter().zip(drawn) {
         let (svg, png) = drawn?;
         let path = dir.join(format!("{}.svg", figure.name));
-        output::write_atomic(&path, svg.as_bytes())?;
+        export::write_file(&path, svg.as_bytes())?;
         written.push(path);
         let path = dir.join(format!("{}.png", figure.name));
-        output::write_atomic(&path, &png)?;
+        export::write_file(&path, &png)?;
         written.push(path);
     }
     let page = report::html(&Report {
@@ -270,7 +221,7 @@ pub fn write_outputs(
         robust,
     })?;
     let path = dir.join("report.html");
-    output::write_atomic(&path, page.as_bytes())?;
+    export::write_file(&path, page.as_bytes())?;
     written.push(path);
     Ok(written)
 }
