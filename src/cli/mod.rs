@@ -292,10 +292,10 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     }
     for path in &paths.files {
         export::write::refuse_input(path)?;
-        export::write::check_file_path(path)?;
+        export::write::check_output_file(path)?;
     }
     for dir in &paths.dirs {
-        export::write::check_dir(dir)?;
+        export::write::check_output_dir(dir)?;
     }
     match cli.command {
         Command::Derive(args) => derive::run(args),

@@ -46,7 +46,10 @@ pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    let mut temporary = builder.tempfile_in(&folder)?;
+    // tempfile's error names the temporary; the caller names the target.
+    let mut temporary = builder
+        .tempfile_in(&folder)
+        .map_err(without_temporary_path)?;
     // Where the file system has no locks, stale temporaries are simply never removed.
     match temporary.as_file().lock() {
         Err(e) if e.kind() != std::io::ErrorKind::Unsupported => return Err(e),
@@ -56,6 +59,17 @@ pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     temporary.as_file().sync_all()?;
     temporary.persist(path).map_err(|e| e.error)?;
     Ok(())
+}
+
+/// `e` without the temporary's path that `tempfile` appends to its errors (`… at path
+/// "…/.NAME.ridegen-XXXXXXXXXX.tmp"`): the temporary's random name means nothing to the user,
+/// who is told about the target instead.
+pub(crate) fn without_temporary_path(e: std::io::Error) -> std::io::Error {
+    let text = e.to_string();
+    match text.rsplit_once(" at path ") {
+        Some((message, _)) => std::io::Error::new(e.kind(), message.to_string()),
+        None => e,
+    }
 }
 
 /// What the names of ridegen's temporaries have between the target's name and the random part.

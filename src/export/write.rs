@@ -1,9 +1,11 @@
 //! Writing output files: where an output may go, and the write itself ([`write_file`],
 //! [`write_document`]) through the one atomic write ([`super::atomic::replace_file`]).
 //!
-//! An output never replaces one of the command's own inputs ([`add_input`]), and a path that
-//! cannot be an output (a directory where a file is wanted, a file on the way to a directory)
-//! is the user's error ([`WriteError::is_input_error`]).
+//! An output never replaces one of the command's own inputs ([`add_input`]), an output file's
+//! folder must exist (an output directory is created), and a path that cannot be an output
+//! (a directory where a file is wanted, a file on the way to a directory, a missing folder, a
+//! folder that cannot be written into) is the user's error ([`WriteError::is_input_error`]),
+//! named by the path the user gave, never by a temporary's.
 
 use super::atomic::replace_file;
 use std::path::{Path, PathBuf};
@@ -46,6 +48,33 @@ pub enum WriteError {
     NotADirectory {
         /// What is not a directory.
         path: PathBuf,
+    },
+    /// An output file's folder does not exist (only output directories are created).
+    #[error(
+        "{}: the folder `{}` does not exist; expected a file in an existing folder",
+        path.display(),
+        folder.display()
+    )]
+    MissingFolder {
+        /// The output path.
+        path: PathBuf,
+        /// Its folder.
+        folder: PathBuf,
+    },
+    /// The folder of an output refuses to be written into (permissions, a read-only file
+    /// system).
+    #[error(
+        "{}: cannot write into `{}` ({reason}); expected a folder you can write to",
+        path.display(),
+        folder.display()
+    )]
+    NotWritable {
+        /// The output path.
+        path: PathBuf,
+        /// The folder that refused.
+        folder: PathBuf,
+        /// The operating system's reason.
+        reason: String,
     },
     /// An output directory could not be created for a reason its path does not explain.
     #[error("cannot create the directory `{}`: {reason}", path.display())]
@@ -158,8 +187,8 @@ pub fn check_dir(dir: &Path) -> Result<(), WriteError> {
     }
 }
 
-/// An error if `path` cannot be an output file: it has no file name, is a directory, or a
-/// folder on its way is a file. Creates nothing.
+/// An error if `path` cannot be an output file: it has no file name, is a directory, a
+/// folder on its way is a file, or its folder does not exist. Creates nothing.
 pub fn check_file_path(path: &Path) -> Result<(), WriteError> {
     if path.file_name().is_none() {
         return Err(WriteError::NotAFilePath {
@@ -171,9 +200,61 @@ pub fn check_file_path(path: &Path) -> Result<(), WriteError> {
             path: path.to_path_buf(),
         });
     }
-    match path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        Some(parent) => check_dir(parent),
-        None => Ok(()),
+    let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) else {
+        return Ok(());
+    };
+    check_dir(folder)?;
+    if !folder.is_dir() {
+        return Err(WriteError::MissingFolder {
+            path: path.to_path_buf(),
+            folder: folder.to_path_buf(),
+        });
+    }
+    Ok(())
+}
+
+/// The folder an output file goes into (`.` for a bare file name).
+fn folder_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// An error if nothing can be written into `folder` (for the output `path`): a temporary of
+/// ridegen's is made there and removed again, so that a folder that refuses files is told
+/// before any work, not after it. What refuses is the user's error; another failure is left
+/// for the write itself to report.
+fn probe(path: &Path, folder: &Path) -> Result<(), WriteError> {
+    let made = tempfile::Builder::new()
+        .prefix(".probe.ridegen-")
+        .suffix(".tmp")
+        .tempfile_in(folder);
+    match made {
+        Err(e) if is_refusal(&e) => Err(WriteError::NotWritable {
+            path: path.to_path_buf(),
+            folder: folder.to_path_buf(),
+            reason: reason(&super::atomic::without_temporary_path(e)),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// [`check_file_path`], and its folder takes files: what a command checks of each output
+/// file it names before any work.
+pub fn check_output_file(path: &Path) -> Result<(), WriteError> {
+    check_file_path(path)?;
+    probe(path, &folder_of(path))
+}
+
+/// [`check_dir`], and the directory (or the nearest folder on its way that exists, where
+/// it would be created) takes files: what a command checks of each output directory it names
+/// before any work.
+pub fn check_output_dir(dir: &Path) -> Result<(), WriteError> {
+    check_dir(dir)?;
+    match nearest_existing(dir) {
+        (existing, Some(_)) => probe(dir, &existing),
+        (_, None) => Ok(()),
     }
 }
 
@@ -185,6 +266,14 @@ fn reason(e: &std::io::Error) -> String {
     )
 }
 
+/// Whether `e` says that a folder may not be written into.
+fn is_refusal(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::PermissionDenied | std::io::ErrorKind::ReadOnlyFilesystem
+    )
+}
+
 /// Makes sure `dir` can be an output directory ([`check_dir`]) and creates it (and the
 /// folders on its way).
 pub fn prepare_dir(dir: &Path) -> Result<(), WriteError> {
@@ -193,6 +282,12 @@ pub fn prepare_dir(dir: &Path) -> Result<(), WriteError> {
         if e.kind() == std::io::ErrorKind::NotADirectory {
             WriteError::NotADirectory {
                 path: dir.to_path_buf(),
+            }
+        } else if is_refusal(&e) {
+            WriteError::NotWritable {
+                path: dir.to_path_buf(),
+                folder: nearest_existing(dir).0,
+                reason: reason(&e),
             }
         } else {
             WriteError::CreateDirectory {
@@ -208,9 +303,26 @@ pub fn prepare_dir(dir: &Path) -> Result<(), WriteError> {
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     check_file_path(path)?;
     refuse_input(path)?;
-    replace_file(path, bytes).map_err(|e| WriteError::Io {
-        path: path.to_path_buf(),
-        reason: reason(&e),
+    replace_file(path, bytes).map_err(|e| {
+        let folder = folder_of(path);
+        if e.kind() == std::io::ErrorKind::NotFound && !folder.is_dir() {
+            // Removed since the check.
+            WriteError::MissingFolder {
+                path: path.to_path_buf(),
+                folder,
+            }
+        } else if is_refusal(&e) {
+            WriteError::NotWritable {
+                path: path.to_path_buf(),
+                folder,
+                reason: reason(&e),
+            }
+        } else {
+            WriteError::Io {
+                path: path.to_path_buf(),
+                reason: reason(&e),
+            }
+        }
     })
 }
 
@@ -231,13 +343,23 @@ pub fn write_document(path: &Path, document: &serde_json::Value) -> Result<(), W
 mod tests {
     use super::*;
 
-    /// Every path that cannot be an output is refused before anything is created.
+    /// Every path that cannot be an output is refused before anything is created, named as
+    /// given, with what was expected.
     #[test]
     fn paths_that_cannot_be_outputs_are_the_users_errors() {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("file");
         std::fs::write(&file, "x").unwrap();
+        let missing = dir.path().join("nodir").join("x.json");
         let cases = [
+            (
+                check_file_path(&missing),
+                format!(
+                    "{}: the folder `{}` does not exist; expected a file in an existing folder",
+                    missing.display(),
+                    dir.path().join("nodir").display()
+                ),
+            ),
             (
                 check_file_path(dir.path()),
                 format!(
@@ -271,6 +393,31 @@ mod tests {
             assert!(e.is_input_error(), "{e}");
             assert_eq!(e.to_string(), message);
         }
+        assert!(!dir.path().join("nodir").exists());
+        // The write itself checks too (a folder removed after the command's checks).
+        let e = write_file(&missing, b"{}").unwrap_err();
+        assert!(matches!(e, WriteError::MissingFolder { .. }), "{e}");
+        assert!(!e.to_string().contains(".ridegen-"), "{e}");
+    }
+
+    /// A folder that refuses files (sysfs refuses them to root too) is the user's error,
+    /// named by the path given, never by the temporary's.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_folder_that_refuses_files_is_the_users_error() {
+        let path = Path::new("/sys/ridegen-x.json");
+        let e = write_file(path, b"{}").unwrap_err();
+        assert!(e.is_input_error(), "{e}");
+        assert!(
+            e.to_string().starts_with(
+                "/sys/ridegen-x.json: cannot write into `/sys` (Permission denied (os error 13)); \
+                 expected a folder you can write to"
+            ),
+            "{e}"
+        );
+        let e = prepare_dir(Path::new("/sys/ridegen-out/figures")).unwrap_err();
+        assert!(e.is_input_error(), "{e}");
+        assert!(e.to_string().contains("cannot write into `/sys`"), "{e}");
     }
 
     #[test]

@@ -358,6 +358,84 @@ fn an_output_directory_that_is_a_file_is_an_input_error() {
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
 }
 
+/// Every output path of every subcommand: a file in a folder that does not exist, a file
+/// that is a directory, and (Linux) a folder that refuses to be written into (sysfs refuses
+/// root too) are the user's errors, exit 2 before any work, naming the path as given (never
+/// a temporary's) and what was expected. Output directories are created, so only a refusing
+/// folder is an error for them.
+#[test]
+fn every_output_path_argument_is_checked_as_the_users_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nodir").join("x.out");
+    let a_directory = dir.path().to_path_buf();
+    let mut cases: Vec<(Vec<String>, String)> = Vec::new();
+    let file_options: [(&[&str], &str); 8] = [
+        (&["derive", QUARTER_CAR], "--json"),
+        (&["derive", QUARTER_CAR], "--latex"),
+        (&["derive", QUARTER_CAR], "--markdown"),
+        (&["audit", "specs/full_car_8dof_seat.toml"], "--json"),
+        (&["synth", QUARTER_CAR], "--json"),
+        (&["synth", QUARTER_CAR, "--sweep"], "--json"),
+        (&["simulate", QUARTER_CAR], "--json"),
+        (&["schema"], "--out"),
+    ];
+    let refusing = Path::new("/sys/ridegen-test.out");
+    for (command, option) in file_options {
+        let with = |target: &Path| -> Vec<String> {
+            let mut args: Vec<String> = command.iter().map(|a| a.to_string()).collect();
+            args.extend([option.to_string(), path(target).to_string()]);
+            args
+        };
+        cases.push((
+            with(&missing),
+            format!(
+                "error: {}: the folder `{}` does not exist; expected a file in an existing folder",
+                missing.display(),
+                missing.parent().unwrap().display()
+            ),
+        ));
+        cases.push((
+            with(&a_directory),
+            format!(
+                "error: {}: is a directory; expected a file path",
+                a_directory.display()
+            ),
+        ));
+        if cfg!(target_os = "linux") {
+            cases.push((
+                with(refusing),
+                "error: /sys/ridegen-test.out: cannot write into `/sys` (Permission denied (os \
+                 error 13)); expected a folder you can write to"
+                    .to_string(),
+            ));
+        }
+    }
+    if cfg!(target_os = "linux") {
+        let refusing_dir = Path::new("/sys/ridegen-test/out");
+        for command in ["generate", "fmu", "simulate", "build"] {
+            cases.push((
+                [command, QUARTER_CAR, "--out", path(refusing_dir)]
+                    .map(String::from)
+                    .to_vec(),
+                "error: /sys/ridegen-test/out: cannot write into `/sys` (".to_string(),
+            ));
+        }
+    }
+    for (args, message) in &cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let run = ridegen(&args);
+        let err = stderr(&run);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with(message.as_str()), "{args:?}: {err}");
+        assert!(
+            !err.contains(".ridegen-"),
+            "{args:?} names a temporary: {err}"
+        );
+        assert!(run.stdout.is_empty(), "{args:?}: printed before refusing");
+    }
+    assert!(!missing.parent().unwrap().exists());
+}
+
 /// The quarter car with the synthesis settings `build` needs, named `name`.
 fn buildable_quarter_car(name: &str, reference: Option<&str>) -> String {
     let mut text = spec_fixtures::quarter_car_without_synthesis()
