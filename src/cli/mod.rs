@@ -239,12 +239,14 @@ fn error_line(message: &str) -> String {
     format!("error: {message}")
 }
 
-/// The paths of a command's arguments: the files it reads, the files it writes and the
-/// directories it writes into.
+/// The paths of a command's arguments: the files it reads, the files it writes, the
+/// directories it writes into, and the output directories it only compares with (`generate
+/// --check`, which must work in a folder it may not write into).
 struct Paths<'a> {
     inputs: Vec<&'a Path>,
     files: Vec<&'a Path>,
     dirs: Vec<&'a Path>,
+    compared_dirs: Vec<&'a Path>,
 }
 
 /// The paths a command reads and writes.
@@ -256,6 +258,7 @@ fn command_paths<'a>(command: &'a Command) -> Paths<'a> {
         inputs,
         files,
         dirs,
+        compared_dirs: Vec::new(),
     };
     match command {
         Command::Derive(args) => paths(
@@ -269,6 +272,10 @@ fn command_paths<'a>(command: &'a Command) -> Paths<'a> {
             paths(inputs, some(&[&args.json]), Vec::new())
         }
         Command::Synth(args) => paths(vec![&args.spec], some(&[&args.json]), Vec::new()),
+        Command::Generate(args) if args.check => Paths {
+            compared_dirs: vec![&args.out],
+            ..paths(vec![&args.spec], Vec::new(), Vec::new())
+        },
         Command::Generate(args) => paths(vec![&args.spec], Vec::new(), vec![&args.out]),
         Command::Fmu(args) => paths(vec![&args.spec], Vec::new(), vec![&args.out]),
         Command::Simulate(args) => {
@@ -296,6 +303,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     }
     for dir in &paths.dirs {
         export::write::check_output_dir(dir)?;
+    }
+    for dir in &paths.compared_dirs {
+        export::write::check_dir(dir)?;
     }
     match cli.command {
         Command::Derive(args) => derive::run(args),

@@ -434,6 +434,23 @@ fn every_output_path_argument_is_checked_as_the_users_path() {
         assert!(run.stdout.is_empty(), "{args:?}: printed before refusing");
     }
     assert!(!missing.parent().unwrap().exists());
+    // `generate --check` writes nothing: a folder it may not write into is compared all the
+    // same (here: every file missing, exit 1).
+    if cfg!(target_os = "linux") {
+        let run = ridegen(&[
+            "generate",
+            QUARTER_CAR,
+            "--out",
+            "/sys/ridegen-test/out",
+            "--check",
+        ]);
+        assert_eq!(run.status.code(), Some(1), "{}", stderr(&run));
+        assert!(
+            stderr(&run).contains("is not up to date"),
+            "{}",
+            stderr(&run)
+        );
+    }
 }
 
 /// The quarter car with the synthesis settings `build` needs, named `name`.
