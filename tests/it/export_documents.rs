@@ -1,5 +1,6 @@
 //! Every JSON document ridegen writes, pinned against a golden copy in
-//! `tests/fixtures/export/` (written by the binary from the specs in `specs/`): the same keys
+//! `tests/fixtures/export/` (written by the binary from the specs in `specs/`, and for
+//! operating points from `double_pendulum_points.toml` beside the copies): the same keys
 //! in the same order, the same array lengths, the same strings, booleans and nulls, and
 //! numbers within a tolerance that says where they come from.
 //!
@@ -17,8 +18,8 @@
 //! The simulation with controllers reads them from the golden synthesis document, so its
 //! numbers depend on no solver.
 //!
-//! Regenerate a golden copy only when a layout changes on purpose, with the command in its
-//! test (`GOLDEN` below), and say so in the commit.
+//! Regenerate a golden copy only when a layout changes on purpose (the command of its test,
+//! with `--json tests/fixtures/export/NAME.json`), and say so in the commit.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -261,6 +262,21 @@ fn derive_json_of_the_full_car() {
     assert_document(
         &["derive", "specs/full_car_8dof_seat.toml", "--quiet"],
         "derive_full_car.json",
+        computed,
+    );
+}
+
+/// A spec with `[[operating_points]]`: `selected_operating_point` and `operating_points` (the
+/// equilibria found by Newton's method, converged far below the tolerance).
+#[test]
+fn derive_json_with_operating_points() {
+    assert_document(
+        &[
+            "derive",
+            "tests/fixtures/export/double_pendulum_points.toml",
+            "--quiet",
+        ],
+        "derive_double_pendulum_points.json",
         computed,
     );
 }
