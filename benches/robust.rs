@@ -14,7 +14,7 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use criterion::{Criterion, criterion_group, criterion_main};
 use ridegen::control::{RobustOptions, Vertex, robust_state_feedback};
 use ridegen::mechanics::Derivation;
-use ridegen::synthesis::robust::derive_with_parameters;
+use ridegen::synthesis::derive_with_parameters;
 use ridegen::synthesis::{Formulation, generalized_plant, robust_design};
 use std::hint::black_box;
 use std::path::Path;

@@ -25,7 +25,7 @@ const CANDIDATES: [&str; 2] = ["libopenblas.so.0", "libopenblas.so"];
 
 /// The environment variable that names the library to load instead (a path, or a file name
 /// the dynamic loader searches for), e.g. another build of OpenBLAS.
-pub const LIBRARY_VARIABLE: &str = "RIDEGEN_OPENBLAS";
+pub(crate) const LIBRARY_VARIABLE: &str = "RIDEGEN_OPENBLAS";
 
 /// Declares the forwarded routines: the table of their addresses in the loaded library, and for
 /// each one an exported function of the same (unmangled) name that calls it. The argument types
@@ -57,6 +57,8 @@ macro_rules! forwarded_routines {
             ///
             /// # Safety
             /// The caller's contract is the BLAS/LAPACK routine's own.
+            // Reached by its symbol name (Clarabel's BLAS calls link to it), not by a path.
+            #[allow(unreachable_pub)]
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn $name($($arg: $ty),*) {
                 // SAFETY: the arguments are passed on unchanged to the routine they were meant for.
@@ -105,7 +107,7 @@ static LOADED: OnceLock<Result<Loaded, String>> = OnceLock::new();
 
 /// Opens the system OpenBLAS, once per process; later calls return the first one's outcome.
 /// The error says which library was looked for and why it could not be used.
-pub fn load() -> Result<(), String> {
+pub(crate) fn load() -> Result<(), String> {
     LOADED
         .get_or_init(open)
         .as_ref()

@@ -10,7 +10,7 @@ use std::fmt::Write;
 
 /// Formats a number in at most `digits` significant digits, the shorter of fixed and
 /// exponent notation (like C's `%g`), so that matrices stay readable and deterministic.
-pub fn format_g(value: f64, digits: usize) -> String {
+pub(crate) fn format_g(value: f64, digits: usize) -> String {
     if value == 0.0 {
         return "0".into();
     }
@@ -38,7 +38,7 @@ fn trim_zeros(text: &str) -> &str {
 }
 
 /// A numeric matrix as aligned text rows, with row and column names.
-pub fn matrix_text(m: &DMatrix<f64>, rows: &[String], cols: &[String]) -> String {
+pub(crate) fn matrix_text(m: &DMatrix<f64>, rows: &[String], cols: &[String]) -> String {
     if m.nrows() == 0 || m.ncols() == 0 {
         return "  (empty)\n".into();
     }
@@ -72,7 +72,7 @@ pub fn matrix_text(m: &DMatrix<f64>, rows: &[String], cols: &[String]) -> String
 }
 
 /// The non-zero entries of a symbolic matrix, one per line: `K[phi, phi] = …`.
-pub fn symbolic_entries(
+pub(crate) fn symbolic_entries(
     name: &str,
     m: &SymbolicMatrix,
     rows: &[String],
@@ -96,7 +96,7 @@ pub fn symbolic_entries(
 }
 
 /// Names used for the rows and columns of every matrix of a derivation.
-pub struct Names {
+pub(crate) struct Names {
     /// Coordinates.
     pub coordinates: Vec<String>,
     /// Controls.
@@ -109,7 +109,7 @@ pub struct Names {
 
 impl Names {
     /// The names of a derivation.
-    pub fn of(d: &Derivation) -> Names {
+    pub(crate) fn of(d: &Derivation) -> Names {
         let m = &d.model;
         Names {
             coordinates: m.coordinates.iter().map(|c| c.name.clone()).collect(),
@@ -125,7 +125,7 @@ impl Names {
 }
 
 /// The named second-order matrices of a derivation: (name, symbolic, numeric, column names).
-pub fn second_order_matrices<'a>(
+pub(crate) fn second_order_matrices<'a>(
     l: &'a LinearModel,
     names: &'a Names,
 ) -> Vec<(
@@ -146,7 +146,7 @@ pub fn second_order_matrices<'a>(
 
 /// The state-space and output matrices: (name, matrix, row names, column names).
 #[allow(clippy::type_complexity)]
-pub fn first_order_matrices(
+pub(crate) fn first_order_matrices(
     s: &NumericStateSpace,
 ) -> Vec<(&'static str, &DMatrix<f64>, &[String], &[String])> {
     let (z, y) = (&s.performance, &s.measured);
@@ -164,7 +164,7 @@ pub fn first_order_matrices(
 }
 
 /// An equation of motion printed in a dialect, `lhs = rhs`.
-pub fn equation(d: &Derivation, index: usize, dialect: &dyn Dialect) -> String {
+pub(crate) fn equation(d: &Derivation, index: usize, dialect: &dyn Dialect) -> String {
     let e = &d.equations.equations[index];
     format!(
         "{} = {}",
@@ -332,7 +332,7 @@ pub fn derivation_text(d: &Derivation) -> String {
 }
 
 /// A Markdown document of the derivation (equations as LaTeX math, matrices as tables).
-pub fn derivation_markdown(d: &Derivation) -> String {
+pub(crate) fn derivation_markdown(d: &Derivation) -> String {
     let m = &d.model;
     let names = Names::of(d);
     // Names are identifiers (the spec loader checks them), safe in a code span as they are.
@@ -395,7 +395,7 @@ pub fn derivation_markdown(d: &Derivation) -> String {
 }
 
 /// A standalone LaTeX document of the derivation.
-pub fn derivation_latex(d: &Derivation) -> String {
+pub(crate) fn derivation_latex(d: &Derivation) -> String {
     let m = &d.model;
     let names = Names::of(d);
     let mut out = String::from(
@@ -448,7 +448,7 @@ pub fn derivation_latex(d: &Derivation) -> String {
 }
 
 /// The terminal report of `ridegen audit`.
-pub fn audit_text(audit: &Audit) -> String {
+pub(crate) fn audit_text(audit: &Audit) -> String {
     let mut out = format!("Audit against: {}\n", audit.title);
     let print = |e: &Expr| crate::expr::print(e, &audit.table, &Text);
     for e in &audit.equations {

@@ -22,7 +22,7 @@ pub struct AuditArgs {
 }
 
 /// Runs the command.
-pub fn run(args: AuditArgs) -> Result<(), CliError> {
+pub(super) fn run(args: AuditArgs) -> Result<(), CliError> {
     let AuditArgs {
         spec,
         against,

@@ -68,7 +68,7 @@ fn step(n: usize, what: &str) {
 }
 
 /// Runs the command.
-pub fn run(args: &BuildArgs) -> Result<(), CliError> {
+pub(super) fn run(args: &BuildArgs) -> Result<(), CliError> {
     check_sample_time(args.sample_time)?;
     let dir = &args.out;
     export::write::prepare_dir(dir)?;
@@ -83,10 +83,10 @@ pub fn run(args: &BuildArgs) -> Result<(), CliError> {
 }
 
 /// The name of the manifest under the output directory.
-pub const MANIFEST: &str = "ridegen-build.json";
+pub(super) const MANIFEST: &str = "ridegen-build.json";
 
 /// The lock file under the output directory (hidden: never taken for an output).
-pub const LOCK: &str = ".ridegen-build.lock";
+pub(super) const LOCK: &str = ".ridegen-build.lock";
 
 /// The files a build writes, for its manifest.
 struct Outputs<'a> {

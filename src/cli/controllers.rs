@@ -29,7 +29,7 @@ use std::path::Path;
 
 /// A controller read from a file, with the γ the file states (if any).
 #[derive(Clone, Debug, PartialEq)]
-pub struct NamedController {
+pub(crate) struct NamedController {
     /// Loop name.
     pub name: String,
     /// The controller.
@@ -48,7 +48,7 @@ struct Read {
 }
 
 /// The controllers of the file at `path`, checked against the derivation's dimensions.
-pub fn read_controllers(
+pub(crate) fn read_controllers(
     derivation: &Derivation,
     path: &Path,
 ) -> Result<Vec<NamedController>, CliError> {

@@ -35,7 +35,7 @@ pub struct DeriveArgs {
 }
 
 /// Runs the command.
-pub fn run(args: DeriveArgs) -> Result<(), CliError> {
+pub(super) fn run(args: DeriveArgs) -> Result<(), CliError> {
     let DeriveArgs {
         spec,
         json,

@@ -52,7 +52,7 @@ pub struct FmuArgs {
 }
 
 /// Default longest co-simulation sub-step, s: the time step of `ridegen simulate`.
-pub const DEFAULT_STEP: f64 = 1e-3;
+pub(crate) const DEFAULT_STEP: f64 = 1e-3;
 
 /// The command that regenerates the FMUs.
 fn command(args: &FmuArgs) -> String {
@@ -153,7 +153,7 @@ fn fmu_error(e: FmuError) -> CliError {
 
 /// Runs `ridegen fmu`: writes every FMU (atomically), then reports the designs that failed
 /// (exit code 1: the plant's FMU and the other loops are written).
-pub fn run(args: &FmuArgs) -> Result<(), CliError> {
+pub(crate) fn run(args: &FmuArgs) -> Result<(), CliError> {
     crate::export::write::prepare_dir(&args.out)?;
     let (fmus, failures) = fmus(args)?;
     for fmu in &fmus {

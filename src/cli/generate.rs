@@ -45,7 +45,7 @@ pub struct GenerateArgs {
 }
 
 /// Runs the command.
-pub fn run(args: GenerateArgs) -> Result<(), CliError> {
+pub(super) fn run(args: GenerateArgs) -> Result<(), CliError> {
     let GenerateArgs {
         spec,
         out,
@@ -76,7 +76,7 @@ pub fn run(args: GenerateArgs) -> Result<(), CliError> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ControllerSource {
     /// The record `OUT/designs/MODEL.toml` while the spec is unchanged, else a new synthesis
-    /// ([`codegen::designs`]).
+    /// ([`codegen::Designs`]).
     Record,
     /// A new synthesis, whatever the record says.
     Resynthesize,

@@ -12,15 +12,16 @@
 
 mod audit;
 mod build;
-pub mod controllers;
+pub(crate) mod controllers;
 mod derive;
-pub mod fmu;
+pub(crate) mod fmu;
 mod generate;
 mod schema;
 mod simulate;
-pub mod synth;
+pub(crate) mod synth;
 
 pub use derive::{derive, derive_at};
+pub use fmu::{FmuArgs, fmus};
 pub use generate::{
     ControllerSource, DEFAULT_SAMPLE_TIME, Generation, GenerationControllers, generated_files,
     generation_controllers, generation_designs,

@@ -23,7 +23,7 @@ pub struct SchemaArgs {
 }
 
 /// Runs `ridegen schema`.
-pub fn run(args: &SchemaArgs) -> Result<(), CliError> {
+pub(super) fn run(args: &SchemaArgs) -> Result<(), CliError> {
     let doc = if args.markdown {
         GeneratedDoc::Markdown
     } else if args.reference {

@@ -70,7 +70,7 @@ impl From<report::ReportError> for CliError {
 }
 
 /// Runs the command.
-pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
+pub(super) fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let loaded = spec::load(&args.spec)?;
     let derivation = Derivation::at_operating_point(&loaded, args.operating_point.as_deref())?;
     let mut settings = ScenarioSettings::from_spec(&loaded, &derivation.model)?;
@@ -174,7 +174,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
 }
 
 /// Writes the figures and report.html into `dir`.
-pub fn write_outputs(
+pub(super) fn write_outputs(
     dir: &Path,
     derivation: &Derivation,
     simulation: &Simulation,

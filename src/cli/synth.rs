@@ -85,7 +85,7 @@ fn write_road_and_solver(
 }
 
 /// The terminal report of a synthesis.
-pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
+pub(crate) fn synthesis_text(model: &str, s: &Synthesis) -> String {
     let mut out = String::new();
     let p = &s.plant;
     let g = p.plant.plant();
@@ -224,7 +224,7 @@ pub fn synthesis_text(model: &str, s: &Synthesis) -> String {
 }
 
 /// The terminal table of a gain-bound sweep.
-pub fn sweep_text(h: &SweepHeader<'_>, points: &[GainSweepPoint]) -> String {
+pub(crate) fn sweep_text(h: &SweepHeader<'_>, points: &[GainSweepPoint]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -266,7 +266,7 @@ pub fn sweep_text(h: &SweepHeader<'_>, points: &[GainSweepPoint]) -> String {
 
 /// The terminal report of a robust design (or why it failed): γ at every vertex, each
 /// limit's guaranteed and simulated peaks with pass/fail, and the check inside the box.
-pub fn robust_text(result: &Result<RobustSynthesis, RobustError>) -> String {
+pub(crate) fn robust_text(result: &Result<RobustSynthesis, RobustError>) -> String {
     let mut out = String::new();
     let r = match result {
         Err(e) => {
@@ -417,7 +417,7 @@ fn comfort_text(checks: &[crate::synthesis::robust_comfort::ComfortCheck]) -> St
 /// `KIND[:NAME]=FROM..TO:N` or `KIND[:NAME]=VALUE` of `synth --sweep-limit`: the limits it
 /// selects and the values, N (1 … 100) evenly from FROM to TO (both included, each > 0), or
 /// the one VALUE. N = 1 is one value, so it needs FROM = TO.
-pub fn parse_limit_sweep(
+pub(crate) fn parse_limit_sweep(
     arg: &str,
 ) -> Result<(crate::synthesis::robust::LimitSelector, Vec<f64>), String> {
     let expected = "expected KIND[:NAME]=FROM..TO:N or KIND[:NAME]=VALUE, \
@@ -531,7 +531,7 @@ fn limit_sweep_row(p: &crate::synthesis::robust::LimitSweepPoint) -> String {
 /// the wall time it took (derivation at the vertices, solves and verification); for a design
 /// also one line per limit with its largest guaranteed peak over the vertices and its
 /// largest peak on the bump, so that a long run shows which limit binds.
-pub fn limit_sweep_progress(
+pub(crate) fn limit_sweep_progress(
     p: &crate::synthesis::robust::LimitSweepPoint,
     index: usize,
     count: usize,
@@ -573,7 +573,7 @@ pub fn limit_sweep_progress(
 /// The terminal table of `synth --sweep-limit`: per value γ, the worst vertex norm, the
 /// largest guaranteed peak relative to its limit, or why there is no design; then where
 /// feasibility breaks.
-pub fn limit_sweep_text(
+pub(crate) fn limit_sweep_text(
     model: &str,
     selector: &crate::synthesis::robust::LimitSelector,
     points: &[crate::synthesis::robust::LimitSweepPoint],
@@ -599,7 +599,7 @@ pub fn limit_sweep_text(
 
 /// The nominal output feedback analysed over the robust design's box, for `synth`'s text
 /// (an analysis, not a guarantee).
-pub fn robust_output_feedback_text(
+pub(crate) fn robust_output_feedback_text(
     analysis: &Result<crate::synthesis::robust_analysis::OutputFeedbackAnalysis, RobustError>,
 ) -> String {
     let mut out = String::new();
@@ -711,7 +711,7 @@ impl From<FormulationArg> for Formulation {
 }
 
 /// Runs the command.
-pub fn run(args: SynthArgs) -> Result<(), CliError> {
+pub(crate) fn run(args: SynthArgs) -> Result<(), CliError> {
     let SynthArgs {
         spec,
         formulation,

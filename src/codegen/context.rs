@@ -159,7 +159,7 @@ impl Dialect for CodeDialect<'_> {
 
 /// A temporary: `name = value`.
 #[derive(Clone, Debug, Serialize)]
-pub struct Temporary {
+pub(crate) struct Temporary {
     /// Local name (`t0`).
     pub name: String,
     /// Printed value.
@@ -168,7 +168,7 @@ pub struct Temporary {
 
 /// An assignment to a matrix entry.
 #[derive(Clone, Debug, Serialize)]
-pub struct Assignment {
+pub(crate) struct Assignment {
     /// Matrix name as in the plan (`A`, `Cy`, `xdot`, …).
     pub matrix: String,
     /// Row (0-based).
@@ -187,7 +187,7 @@ pub struct Assignment {
 
 /// The printed solve block of a routine.
 #[derive(Clone, Debug, Serialize)]
-pub struct PrintedSolve {
+pub(crate) struct PrintedSolve {
     /// Size of M.
     pub n: usize,
     /// Columns of the right-hand side.
@@ -206,7 +206,7 @@ pub struct PrintedSolve {
 
 /// A printed routine.
 #[derive(Clone, Debug, Serialize)]
-pub struct PrintedRoutine {
+pub(crate) struct PrintedRoutine {
     /// The solve done first.
     pub solve: Option<PrintedSolve>,
     /// Temporaries, in order.
@@ -217,7 +217,7 @@ pub struct PrintedRoutine {
 
 /// The printed [`EquilibriumCheck`](super::plan::EquilibriumCheck).
 #[derive(Clone, Debug, Serialize)]
-pub struct PrintedCheck {
+pub(crate) struct PrintedCheck {
     /// The residuals, assigned to `r`.
     pub residuals: PrintedRoutine,
     /// The tolerance, as a literal.
@@ -226,7 +226,7 @@ pub struct PrintedCheck {
 
 /// The printed [`EquilibriumSolve`](super::plan::EquilibriumSolve).
 #[derive(Clone, Debug, Serialize)]
-pub struct PrintedEquilibrium {
+pub(crate) struct PrintedEquilibrium {
     /// Number of unknowns z.
     pub unknowns: usize,
     /// Their names.
@@ -247,7 +247,7 @@ pub struct PrintedEquilibrium {
 
 /// One term of a sparse product row: `matrix[index]·vector[col]`.
 #[derive(Clone, Debug, Serialize)]
-pub struct SparseTerm {
+pub(crate) struct SparseTerm {
     /// The matrix (`A`, `B`, `E`, `Cy`, `Dyu`, `Dyw`).
     pub matrix: &'static str,
     /// The vector it multiplies (`x`, `u`, `d`).
@@ -262,7 +262,7 @@ pub struct SparseTerm {
 
 /// One row of a sparse matrix-vector product.
 #[derive(Clone, Debug, Serialize)]
-pub struct SparseRow {
+pub(crate) struct SparseRow {
     /// Row (0-based).
     pub row: usize,
     /// Non-zero terms.
@@ -271,7 +271,7 @@ pub struct SparseRow {
 
 /// A documented quantity, for comments and index tables.
 #[derive(Clone, Debug, Serialize)]
-pub struct Item {
+pub(crate) struct Item {
     /// Index (0-based).
     pub index: usize,
     /// Index (1-based).
@@ -286,7 +286,7 @@ pub struct Item {
 
 /// A parameter with its default as a literal.
 #[derive(Clone, Debug, Serialize)]
-pub struct ParameterItem {
+pub(crate) struct ParameterItem {
     /// Name (a field of the parameter struct).
     pub name: String,
     /// Default value, as a literal of all three languages.
@@ -299,7 +299,7 @@ pub struct ParameterItem {
 
 /// The output-feedback controller for the templates.
 #[derive(Clone, Debug, Serialize)]
-pub struct PrintedOutputFeedback {
+pub(crate) struct PrintedOutputFeedback {
     /// Controller order.
     pub order: usize,
     /// Array length of the controller state (at least 1 for C).
@@ -318,7 +318,7 @@ pub struct PrintedOutputFeedback {
 /// or dynamic (`continuous` gives `xc_dot` and `u` from `xc` and `x`, `discrete` the Tustin
 /// step).
 #[derive(Clone, Debug, Serialize)]
-pub struct PrintedRobust {
+pub(crate) struct PrintedRobust {
     /// Controller order.
     pub order: usize,
     /// Array length of the controller state (at least 1 for C).
@@ -333,7 +333,7 @@ pub struct PrintedRobust {
 
 /// The template context; see the module documentation.
 #[derive(Clone, Debug, Serialize)]
-pub struct Context {
+pub(crate) struct Context {
     /// Model name: the prefix of C symbols, the Rust module, the MATLAB function prefix.
     pub name: String,
     /// Upper-case prefix of C macros.
@@ -494,7 +494,7 @@ fn items(list: &[Named], language: Language) -> Vec<Item> {
 }
 
 /// Builds the context of `plan` for `language`.
-pub fn context(
+pub(crate) fn context(
     plan: &Plan,
     language: Language,
     spec: &str,

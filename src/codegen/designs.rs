@@ -146,7 +146,7 @@ fn offset_of(tree: &DeTable<'_>, section: &str, key: Option<&str>, row: Option<u
 }
 
 /// FNV-1a 64 of `bytes`, as 16 hex digits: a digest that identifies a spec's text.
-pub fn digest(bytes: &[u8]) -> String {
+pub(crate) fn digest(bytes: &[u8]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in bytes {
         h ^= u64::from(b);

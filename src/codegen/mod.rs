@@ -3,17 +3,17 @@
 //!
 //! The pipeline is
 //!
-//! 1. [`plan`] — what the code computes, as symbolic expressions ([`Plan::new`]): the
+//! 1. `plan.rs` — what the code computes, as symbolic expressions ([`Plan::new`]): the
 //!    state-space matrices as functions of the parameters (structural zeros skipped, M⁻¹
 //!    symbolic when M is diagonal, a generated linear solve otherwise), the dynamics, the
 //!    nonlinear equations of a nonlinear spec, the controllers;
-//! 2. [`context`] — the plan lowered by [`expr::lower`](fn@crate::expr::lower) (common
+//! 2. `context.rs` — the plan lowered by [`expr::lower`](fn@crate::expr::lower) (common
 //!    subexpressions become temporaries) and printed by the expression engine's printers, per
 //!    target language: the one template context;
-//! 3. [`render`] — Tera templates in `templates/{c,rust,matlab}/` (compiled into the binary)
+//! 3. `render.rs` — Tera templates in `templates/{c,rust,matlab}/` (compiled into the binary)
 //!    rendered from that context, then normalised (no trailing blanks, one final newline), so
 //!    the output is byte-for-byte deterministic;
-//! 4. [`sync`] — comparing with and writing to an output directory: `--check` names every
+//! 4. `sync.rs` ([`check`], [`write()`]) — comparing with and writing to an output directory: `--check` names every
 //!    stale, missing or obsolete file; writes are atomic; a file without ridegen's banner is
 //!    never overwritten.
 //!
@@ -22,7 +22,7 @@
 //!
 //! Per model `NAME`, under the output directory: `c/NAME.h`, `c/NAME.c`, `rust/NAME.rs` and
 //! `matlab/NAME_*.m` (one function per file), and with controllers the record of their
-//! designs `designs/NAME.toml` ([`designs`]), which the next generation reads. The API is documented at the top of each file.
+//! designs `designs/NAME.toml` (`designs.rs`, [`Designs`]), which the next generation reads. The API is documented at the top of each file.
 //!
 //! ```no_run
 //! use ridegen::codegen::{Controllers, GenerateOptions, generate};
@@ -34,16 +34,19 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod context;
-pub mod designs;
-pub mod plan;
-pub mod render;
-pub mod seal;
-pub mod sync;
+pub(crate) mod context;
+pub(crate) mod designs;
+pub(crate) mod plan;
+pub(crate) mod render;
+pub(crate) mod seal;
+pub(crate) mod sync;
 
 pub use context::Language;
+pub use designs::{Designs, record_path};
 pub use plan::{Controllers, Plan};
+pub use seal::{SEAL_MARKER, Seal, seal_of};
 pub use sync::{Problem, ProblemKind};
+pub use sync::{check, write};
 
 use crate::mechanics::Derivation;
 use std::path::PathBuf;
@@ -145,7 +148,7 @@ impl GenerateOptions {
 pub struct GeneratedFile {
     /// Path relative to the output directory (`c/quarter_car.h`).
     pub path: PathBuf,
-    /// Contents (normalised text), ending in the file's seal ([`seal`]).
+    /// Contents (normalised text), ending in the file's seal ([`Seal`]).
     pub contents: String,
 }
 

@@ -212,11 +212,11 @@ pub struct Plan {
     /// The nonlinear ẋ = f(x, u, w), if the spec is nonlinear.
     pub nonlinear: Option<Routine>,
     /// The static residuals at the operating point, if they depend on the parameters (see
-    /// [`EquilibriumCheck`]).
+    /// `EquilibriumCheck`).
     pub equilibrium_check: Option<EquilibriumCheck>,
     /// The equilibrium solve the linear model's routines start with, if the spec is nonlinear
-    /// and its operating point moves with the parameters (see [`EquilibriumSolve`]); the
-    /// model's entries then hold its unknowns as [`Role::Equilibrium`] atoms.
+    /// and its operating point moves with the parameters (see `EquilibriumSolve`); the
+    /// model's entries then hold its unknowns as `Role::Equilibrium` atoms.
     pub equilibrium_solve: Option<EquilibriumSolve>,
     /// Sparsity of A, B, E, Cy, Dyu, Dyw.
     pub patterns: Vec<Pattern>,
@@ -286,10 +286,10 @@ pub struct EquilibriumSolve {
 }
 
 /// Newton steps of the generated equilibrium solve (the library's).
-pub const MAX_NEWTON_STEPS: usize = crate::mechanics::operating_point::MAX_NEWTON_STEPS;
+pub(crate) const MAX_NEWTON_STEPS: usize = crate::mechanics::operating_point::MAX_NEWTON_STEPS;
 
 /// Halvings of a Newton step in the generated line search (the library's).
-pub const MAX_BACKTRACKS: usize = 40;
+pub(crate) const MAX_BACKTRACKS: usize = 40;
 
 /// The [`EquilibriumSolve`] of `d`'s selected operating point and the symbolic state space
 /// about it, its unknowns declared as [`Role::Equilibrium`] symbols; `None` when the

@@ -145,7 +145,7 @@ pub(crate) fn error_chain(e: &tera::Error) -> String {
 }
 
 /// Trailing blanks removed, runs of blank lines collapsed to one, one final newline.
-pub fn normalise(text: &str) -> String {
+pub(crate) fn normalise(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let mut blank_run = 0;
     for line in text.lines() {
@@ -168,7 +168,10 @@ pub fn normalise(text: &str) -> String {
 }
 
 /// The files of one language: `(template, file name)` pairs rendered with the context.
-pub fn render(language: Language, context: &Context) -> Result<Vec<GeneratedFile>, CodegenError> {
+pub(crate) fn render(
+    language: Language,
+    context: &Context,
+) -> Result<Vec<GeneratedFile>, CodegenError> {
     let tera = tera()?;
     let name = &context.name;
     let mut jobs: Vec<(&str, String)> = Vec::new();

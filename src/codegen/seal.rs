@@ -50,7 +50,7 @@ fn seal_line(path: &Path, hex: &str) -> String {
 }
 
 /// `contents` (newline-terminated) with its seal appended as the last line.
-pub fn sealed(path: &Path, mut contents: String) -> String {
+pub(crate) fn sealed(path: &Path, mut contents: String) -> String {
     if !contents.is_empty() && !contents.ends_with('\n') {
         contents.push('\n');
     }

@@ -53,7 +53,7 @@ impl std::fmt::Display for Problem {
 }
 
 /// Whether `text` starts with ridegen's banner.
-pub fn is_generated(text: &str) -> bool {
+pub(crate) fn is_generated(text: &str) -> bool {
     text.lines()
         .next()
         .is_some_and(|l| l.contains(BANNER_MARKER))
@@ -233,7 +233,7 @@ pub fn write(
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
 /// reader never sees a half-written file. Creates the folder if needed.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CodegenError> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CodegenError> {
     let failed = |action, e: std::io::Error| CodegenError::Io {
         action,
         path: path.to_path_buf(),

@@ -114,13 +114,13 @@ pub enum Requirement {
     /// Every closed-loop Re λ ≤ −α.
     DecayRate,
     /// A hard limit on an output's peak for disturbances of bounded energy
-    /// ([`super::robust`]).
+    /// (`control/robust.rs`).
     OutputPeak,
     /// A plant some gain can stabilize (to the decay rate): a robust design's vertex with a
-    /// slow mode no actuator reaches ([`super::robust`]).
+    /// slow mode no actuator reaches (`control/robust.rs`).
     Stabilizable,
     /// Every closed-loop Re λ ≤ −α_b, the decay floor of the paper's designs
-    /// ([`super::paper`]): a tenth of the open loop's slowest decay rate, set by the model,
+    /// (`control/paper.rs`): a tenth of the open loop's slowest decay rate, set by the model,
     /// not by a setting.
     PaperDecayFloor,
 }

@@ -21,7 +21,7 @@
 //!   term D₁₂ᵀC₁ is removed by a change of variables), and the gain K = −R⁻¹(B₂ᵀX + D₁₂ᵀC₁).
 //! * LMI ([`LmiProblem`]): minimize cᵀx s.t. F₀ + Σ xᵢFᵢ ⪰ 0 (≻, ⪯, ≺ with a margin),
 //!   elementwise ≥ 0 and = 0, solved by Clarabel with `PSDTriangleConeT` cones in the svec
-//!   convention of [`svec`](mod@svec).
+//!   convention of [`svec()`].
 //! * LMI synthesis ([`hinf_state_feedback_lmi`]): minimize γ over Q ≻ 0, Y, γ subject to
 //!
 //!   ```text
@@ -35,10 +35,10 @@
 //!
 //! * Output feedback ([`hinf_output_feedback_lmi`]): full-order ẋc = Ac xc + Bc y,
 //!   u = Cc xc + Dc y, by default in the elimination form (LMIs in X, Y, γ only, the
-//!   controller by explicit formulas; [`output_feedback::elimination`]), else by the Scherer/Gahinet–Apkarian
+//!   controller by explicit formulas; `output_feedback/elimination.rs`), else by the Scherer/Gahinet–Apkarian
 //!   change of variables; the controller recovered through the SVD of I − XY; see
-//!   [`output_feedback`].
-//! * The paper's Theorems 1 (eq. 37) and 2 (eq. 53–54), as printed: [`paper`].
+//!   `output_feedback/`.
+//! * The paper's Theorems 1 (eq. 37) and 2 (eq. 53–54), as printed: `paper.rs` ([`paper_state_feedback`], [`paper_output_feedback`]).
 //! * Options common to the LMI designs: a bound ‖K‖₂ ≤ κ (Q ⪰ qI, [κ²qI Y; Yᵀ Q] ⪰ 0) and a
 //!   decay rate α (A → A + αI with the same Lyapunov matrix).
 //! * Stabilizability and detectability ([`unstabilizable_modes`], [`undetectable_modes`]):
@@ -80,22 +80,22 @@
 //! a dense block of m(m+1)/2 rows into the KKT matrix, which the simplicial QDLDL factors
 //! without dense kernels (several times slower on the 8-DOF output-feedback LMI).
 
-pub mod controller;
-pub mod design;
-pub mod discretize;
-pub mod hinf_norm;
-pub mod lmi;
-pub mod output_feedback;
-pub mod paper;
-pub mod pbh;
-pub mod realizable;
-pub mod riccati;
-pub mod riccati_output_feedback;
-pub mod robust;
-pub mod state_feedback;
-pub mod svec;
-pub mod system;
-pub mod weighting;
+pub(crate) mod controller;
+pub(crate) mod design;
+pub(crate) mod discretize;
+pub(crate) mod hinf_norm;
+pub(crate) mod lmi;
+pub(crate) mod output_feedback;
+pub(crate) mod paper;
+pub(crate) mod pbh;
+pub(crate) mod realizable;
+pub(crate) mod riccati;
+pub(crate) mod riccati_output_feedback;
+pub(crate) mod robust;
+pub(crate) mod state_feedback;
+pub(crate) mod svec;
+pub(crate) mod system;
+pub(crate) mod weighting;
 
 pub use controller::Controller;
 pub use design::{DEFAULT_BACKOFF, DesignError, Requirement};

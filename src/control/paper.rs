@@ -118,7 +118,7 @@ use super::system::{GeneralizedPlant, OutputFeedbackPlant};
 
 /// Theorem 1: minimize γ subject to eq. (37), K = ΦQ⁻¹ (see the module docs). Requires
 /// D₁₁ = 0 and D₁₂ = 0 (z = C_z x). [`StateFeedbackOptions::gain_bound`] adds the bound
-/// ‖K‖₂ ≤ κ as in [`super::state_feedback`].
+/// ‖K‖₂ ≤ κ as in [`hinf_state_feedback_lmi`](super::hinf_state_feedback_lmi).
 pub fn paper_state_feedback(
     plant: &GeneralizedPlant,
     opts: &StateFeedbackOptions,
@@ -167,13 +167,13 @@ fn theorem1_options(opts: &StateFeedbackOptions) -> StateFeedbackOptions {
 
 /// Levels tried above the γ reached when the minimizing solution does not verify: γ₀·10^{j/2},
 /// j = 1..=BACKOFF_STEPS.
-pub const BACKOFF_STEPS: u32 = 12;
+pub(crate) const BACKOFF_STEPS: u32 = 12;
 
 /// The decay rate that the paper's controllers must keep, as a fraction of the open loop's
 /// slowest decay rate (module docs, "The decay-rate floor of the backed-off controllers").
-pub const BACKOFF_DECAY_FRACTION: f64 = 0.1;
+pub(crate) const BACKOFF_DECAY_FRACTION: f64 = 0.1;
 
-/// α_b of the module docs: [`BACKOFF_DECAY_FRACTION`] of the slowest decay rate of `a`, or 0
+/// α_b of the module docs: `BACKOFF_DECAY_FRACTION` of the slowest decay rate of `a`, or 0
 /// when `a` is not stable.
 pub fn backoff_decay_rate(a: &DMatrix<f64>) -> Result<f64, DesignError> {
     let slowest = max_real_eigenvalue(a)?;
@@ -374,7 +374,7 @@ fn theorem2_level(
 
 /// The stopping tolerance of the paper's singular solves (module docs, "Solver settings of the
 /// singular problems").
-pub const PAPER_TOLERANCE: f64 = 1e-3;
+pub(crate) const PAPER_TOLERANCE: f64 = 1e-3;
 
 /// Clarabel's gap and feasibility tolerances at least `tolerance`.
 fn loosen_to(solver: &mut SolveOptions, tolerance: f64) {

@@ -17,9 +17,9 @@ use super::system::SystemError;
 use crate::linalg;
 
 /// Relative tolerance of the imaginary-axis test on the eigenvalues.
-pub const PBH_AXIS_TOL: f64 = 1e-9;
+pub(crate) const PBH_AXIS_TOL: f64 = 1e-9;
 /// Relative tolerance of the rank test.
-pub const PBH_RANK_TOL: f64 = 1e-7;
+pub(crate) const PBH_RANK_TOL: f64 = 1e-7;
 
 /// A mode of A with Re λ ≥ 0 that the inputs cannot reach (or the outputs cannot see).
 #[derive(Debug, Clone, PartialEq)]
@@ -29,7 +29,7 @@ pub struct HiddenMode {
     /// |v_i| of the (unit) left null vector v of [A − λI, B] in the original coordinates,
     /// normalized to max 1: which states the mode lives on.
     pub weights: DVector<f64>,
-    /// σ_min([Â − λI, B̂]) / ‖[Â, B̂]‖ (≤ [`PBH_RANK_TOL`]).
+    /// σ_min([Â − λI, B̂]) / ‖[Â, B̂]‖ (≤ `PBH_RANK_TOL`).
     pub residual: f64,
 }
 
@@ -90,7 +90,7 @@ fn shifted_pbh(
 /// 1e-12 of its force) then reaches no mode, as it reaches none by any gain of sensible size.
 /// For plants the caller has already scaled, as the robust design's vertices in their
 /// common coordinates ([`super::robust`]).
-pub fn unstabilizable_modes_in_units(
+pub(crate) fn unstabilizable_modes_in_units(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     alpha: f64,

@@ -168,7 +168,7 @@ pub struct CentralController {
     /// Filter gain L∞ = −(Y∞C₂ᵀ + B₁D₂₁ᵀ)R₂⁻¹.
     pub filter_gain: DMatrix<f64>,
     /// The test's margins at γ, each positive and vanishing linearly at the boundary of one
-    /// condition: those of X∞ and Y∞ ([`super::riccati`], "γ_opt to rounding"), the coupling
+    /// condition: those of X∞ and Y∞ (`control/riccati.rs`, "γ_opt to rounding"), the coupling
     /// 1 − ρ(X∞Y∞)/γ², and for D₁₁ ≠ 0 the feedthrough bound γ − γ₀.
     pub margins: Vec<f64>,
 }
@@ -182,7 +182,7 @@ pub struct HinfOutputFeedbackOptimum {
     /// Largest level found not achievable (lower end of the bracket; 0, or γ₀ when D₁₁ ≠ 0,
     /// if no test failed).
     pub gamma_lower: f64,
-    /// γ_opt located from the test's margins at the bracket ([`super::riccati`], "γ_opt to
+    /// γ_opt located from the test's margins at the bracket (`control/riccati.rs`, "γ_opt to
     /// rounding"): a smooth function of the plant's data, unlike the bracket's ends (and a
     /// little above the bracket when the test passed by rounding just below γ_opt); the
     /// bracket's upper end where the margins do not locate it.

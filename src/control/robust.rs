@@ -210,7 +210,7 @@ pub struct RobustOptions {
     pub unmeasured_states: Vec<usize>,
     /// Strictness margin ε of the LMIs (scaled units).
     pub margin: f64,
-    /// Back-off δ ([`super::design`] docs, "Back-off"): the controller is the one of least
+    /// Back-off δ (`control/design.rs`, "Back-off"): the controller is the one of least
     /// control effort at (1 + δ)γ* (module docs, "Back-off and conditioning").
     pub backoff: f64,
     /// Clarabel settings.
@@ -438,7 +438,7 @@ pub fn robust_state_feedback(
 
 /// The largest ratio of the fastest to the slowest mode among the vertices (in their common
 /// coordinates) for which the robust LMIs are solved (module docs, "Well-posedness").
-pub const MAX_TIME_SCALE_RATIO: f64 = 1e4;
+pub(crate) const MAX_TIME_SCALE_RATIO: f64 = 1e4;
 
 /// Solves, and where Clarabel ends in `NumericalError` or `InsufficientProgress` (the vertices' LMI blocks nearly
 /// equal make its KKT systems nearly singular: the 8-DOF car at 1400 and 1450 kg of sprung

@@ -144,7 +144,7 @@ pub struct StateFeedbackOptions {
     /// Relative tolerance of the check ‖T_zw‖∞ ≤ γ(1 + verify_tol) of a design at the optimum
     /// itself (`backoff` = 0); a backed-off design must verify with ‖T_zw‖∞ ≤ γ exactly.
     pub verify_tol: f64,
-    /// Back-off δ ≥ 0 ([`super::design`] docs, "Back-off"): the controller is built at
+    /// Back-off δ ≥ 0 (`control/design.rs`, "Back-off"): the controller is built at
     /// γ = (1 + δ)γ*, not one at the optimum γ* itself. 0 returns the solver's point at the
     /// optimum (not unique where the optimal face is flat, and ill-conditioned).
     pub backoff: f64,
@@ -391,7 +391,7 @@ pub struct StateFeedbackDesign {
     /// Gain K of u = Kx.
     pub k: DMatrix<f64>,
     /// The level γ the design guarantees: ‖T_zw‖∞ ≤ γ. The backed-off level (1 + δ)γ*
-    /// ([`super::design`] docs, "Back-off"), or the optimum itself with δ = 0.
+    /// (`control/design.rs`, "Back-off"), or the optimum itself with δ = 0.
     pub gamma: f64,
     /// The optimal level γ* the solver reached (≤ `gamma`): the best any state feedback of
     /// these LMIs achieves.
@@ -420,7 +420,7 @@ pub struct StateFeedbackDesign {
 
 /// H∞ state-feedback synthesis by LMI: the optimal level γ* of the LMIs of the module docs,
 /// then a strictly interior solution at the backed-off level γ = (1 + δ)γ*
-/// ([`super::design`] docs, "Back-off"), verified.
+/// (`control/design.rs`, "Back-off"), verified.
 pub fn hinf_state_feedback_lmi(
     plant: &GeneralizedPlant,
     opts: &StateFeedbackOptions,

@@ -45,25 +45,25 @@ pub enum SvecError {
 }
 
 /// Length n(n+1)/2 of svec of an n×n matrix.
-pub fn svec_len(n: usize) -> usize {
+pub(crate) fn svec_len(n: usize) -> usize {
     n * (n + 1) / 2
 }
 
 /// Side n of the matrix whose svec has length `len`, if `len` is a triangular number.
-pub fn svec_side(len: usize) -> Option<usize> {
+pub(crate) fn svec_side(len: usize) -> Option<usize> {
     // n ≈ (√(8·len + 1) − 1)/2; correct the floating-point guess by checking neighbours.
     let guess = (((8.0 * len as f64 + 1.0).sqrt() - 1.0) / 2.0).round() as usize;
     (guess.saturating_sub(1)..=guess + 1).find(|&n| svec_len(n) == len)
 }
 
 /// Position of entry (i, j) — or (j, i), the matrix being symmetric — in svec.
-pub fn svec_index(i: usize, j: usize) -> usize {
+pub(crate) fn svec_index(i: usize, j: usize) -> usize {
     let (r, c) = if i <= j { (i, j) } else { (j, i) };
     c * (c + 1) / 2 + r
 }
 
 /// Weight of entry (i, j) in svec: 1 on the diagonal, √2 off it.
-pub fn svec_weight(i: usize, j: usize) -> f64 {
+pub(crate) fn svec_weight(i: usize, j: usize) -> f64 {
     if i == j {
         1.0
     } else {

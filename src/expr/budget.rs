@@ -24,19 +24,19 @@
 use super::Expr;
 
 /// Most nodes an expression may have (shared subtrees counted each time they occur).
-pub const MAX_TREE_SIZE: u64 = 200_000;
+pub(crate) const MAX_TREE_SIZE: u64 = 200_000;
 
 /// Most levels an expression may nest (a number or an atom is one level).
-pub const MAX_DEPTH: usize = 2_000;
+pub(crate) const MAX_DEPTH: usize = 2_000;
 
 /// Most terms a sum may have while it is multiplied out.
-pub const MAX_EXPANSION_TERMS: usize = 20_000;
+pub(crate) const MAX_EXPANSION_TERMS: usize = 20_000;
 
 /// Most term-by-term products one expansion may compute. A product of terms with fractional
 /// powers costs microseconds (the exponents are added exactly and the factors merged), so
 /// this bounds an expansion to well under a second (10⁶ would allow seconds on
 /// `(x - x^(1/50) - 1)^40200000000000`, a fuzzer's timeout).
-pub const MAX_EXPANSION_WORK: u64 = 100_000;
+pub(crate) const MAX_EXPANSION_WORK: u64 = 100_000;
 
 /// Why an expression was refused.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -73,7 +73,7 @@ pub enum Overgrown {
 }
 
 /// Checks the size and the depth of `e`, in O(1).
-pub fn check(e: &Expr) -> Result<(), Overgrown> {
+pub(crate) fn check(e: &Expr) -> Result<(), Overgrown> {
     if e.tree_size() > MAX_TREE_SIZE {
         return Err(Overgrown::Size {
             size: e.tree_size(),

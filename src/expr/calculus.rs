@@ -194,7 +194,7 @@ pub fn gradient(e: &Expr, by: &[Atom], table: &SymbolTable) -> Vec<Expr> {
 
 /// [`gradient`] by the atoms of an index (atom → position), returning only the non-zero
 /// derivatives as `(position, derivative)`, sorted by position.
-pub fn sparse_gradient(
+pub(crate) fn sparse_gradient(
     e: &Expr,
     index: &HashMap<Atom, usize>,
     table: &SymbolTable,

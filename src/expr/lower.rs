@@ -213,7 +213,7 @@ impl Program {
 }
 
 /// Operations to evaluate `e` as a tree (temporaries are atoms, so they count once).
-pub fn operations(e: &Expr) -> usize {
+pub(crate) fn operations(e: &Expr) -> usize {
     match e.node() {
         Node::Num(_) | Node::Atom(_) => 0,
         Node::Add(terms, constant) => {

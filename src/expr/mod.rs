@@ -1,14 +1,14 @@
 //! The symbolic engine: canonical expressions over the symbols of a model.
 //!
-//! * [`node`] — the expression tree and its canonical form (exact rational coefficients,
+//! * `node.rs` — the expression tree and its canonical form (exact rational coefficients,
 //!   collected like terms, a deterministic order);
-//! * [`symbols`] — symbols, their kinds (parameter, coordinate, input, definition), and
+//! * `symbols.rs` — symbols, their kinds (parameter, coordinate, input, definition), and
 //!   time-derivative atoms `der(x, n)`;
-//! * [`parse`](mod@parse) — the expression language of spec strings;
-//! * [`calculus`] — partial and total time derivatives, linear coefficient extraction;
-//! * [`transform`] — expansion, substitution, definitions, numeric evaluation;
-//! * [`print`](mod@print) — plain-text, LaTeX and code printers sharing one precedence-aware walk;
-//! * [`lower`](mod@lower) — common-subexpression elimination: expressions to one ordered list of
+//! * `parse.rs` — the expression language of spec strings;
+//! * `calculus.rs` — partial and total time derivatives, linear coefficient extraction;
+//! * `transform.rs` — expansion, substitution, definitions, numeric evaluation;
+//! * `print.rs` — plain-text, LaTeX and code printers sharing one precedence-aware walk;
+//! * `lower.rs` — common-subexpression elimination: expressions to one ordered list of
 //!   temporaries, evaluated by [`Program::evaluate`] and printed by the code generators.
 //!
 //! ```
@@ -22,15 +22,15 @@
 //! # let _ = k;
 //! ```
 
-pub mod budget;
-pub mod calculus;
-pub mod lower;
-pub mod node;
-pub mod number;
-pub mod parse;
-pub mod print;
-pub mod symbols;
-pub mod transform;
+pub(crate) mod budget;
+pub(crate) mod calculus;
+pub(crate) mod lower;
+pub(crate) mod node;
+pub(crate) mod number;
+pub(crate) mod parse;
+pub(crate) mod print;
+pub(crate) mod symbols;
+pub(crate) mod transform;
 
 pub use budget::Overgrown;
 pub use calculus::{
@@ -41,5 +41,6 @@ pub use lower::{Program, lower};
 pub use node::{Expr, Func, Node};
 pub use number::{Number, Rational};
 pub use parse::{ParseError, parse};
+pub use print::double_literal;
 pub use print::{C, Dialect, Latex, Matlab, Precedence, Rust, Text, print, print_terms};
 pub use symbols::{Atom, Symbol, SymbolError, SymbolKind, SymbolTable};

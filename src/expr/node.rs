@@ -141,7 +141,7 @@ impl Hash for Expr {
 }
 
 /// Bit of a symbol in the dependency mask.
-pub fn symbol_bit(symbol: Symbol) -> u64 {
+pub(crate) fn symbol_bit(symbol: Symbol) -> u64 {
     1u64 << (symbol.0 % 64)
 }
 

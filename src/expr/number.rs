@@ -18,12 +18,12 @@ use std::cmp::Ordering;
 use std::fmt;
 
 /// Exact rational with `i128` numerator and denominator (in lowest terms, the denominator
-/// positive, neither part `i128::MIN`: build one with [`exact_ratio`]).
+/// positive, neither part `i128::MIN`: build one with `exact_ratio`).
 pub type Rational = Ratio<i128>;
 
 /// `numerator/denominator` in lowest terms with a positive denominator, or `None` when the
 /// denominator is zero or a reduced part does not fit an `i128` together with its negation.
-pub fn exact_ratio(numerator: i128, denominator: i128) -> Option<Rational> {
+pub(crate) fn exact_ratio(numerator: i128, denominator: i128) -> Option<Rational> {
     if denominator == 0 {
         return None;
     }
@@ -86,7 +86,7 @@ impl Number {
     }
 
     /// The rational `num/den`, or its float value when a part does not fit (see
-    /// [`exact_ratio`]); a zero `den` gives the float `num/0` (infinite or NaN), which the
+    /// `exact_ratio`); a zero `den` gives the float `num/0` (infinite or NaN), which the
     /// callers' finiteness checks report.
     pub fn ratio(num: i128, den: i128) -> Number {
         match exact_ratio(num, den) {

@@ -19,7 +19,7 @@ use super::number::Number;
 use super::symbols::SymbolTable;
 
 /// Deepest nesting of parentheses and operators the parser accepts.
-pub const MAX_DEPTH: usize = 200;
+pub(crate) const MAX_DEPTH: usize = 200;
 
 /// A parse error at a character position of the input.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -380,6 +380,6 @@ fn has_non_finite_number(e: &Expr) -> bool {
 }
 
 /// Whether `name` is a function of the expression language (and so cannot name a symbol).
-pub fn is_function_name(name: &str) -> bool {
+pub(crate) fn is_function_name(name: &str) -> bool {
     matches!(name, "sin" | "cos" | "tan" | "exp" | "ln" | "sqrt" | "der")
 }

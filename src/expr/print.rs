@@ -351,7 +351,7 @@ impl Dialect for Latex {
 
 /// Splits `z_u_RL` into the LaTeX head `z` and subscript `u,RL`; `w1` into `w` and `1`;
 /// Greek names become their LaTeX commands (`phi` → `\phi`).
-pub fn latex_name_parts(name: &str) -> (String, Option<String>) {
+pub(crate) fn latex_name_parts(name: &str) -> (String, Option<String>) {
     const GREEK: [&str; 24] = [
         "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa",
         "lambda", "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "upsilon", "phi", "chi", "psi",
@@ -390,7 +390,7 @@ pub fn double_literal(value: f64) -> String {
 }
 
 /// The name of an atom in generated code: `z_s`, `z_s_dot`, `z_s_ddot`, `z_s_d3`.
-pub fn code_name(atom: Atom, table: &SymbolTable) -> String {
+pub(crate) fn code_name(atom: Atom, table: &SymbolTable) -> String {
     let name = table.name(atom.symbol);
     match atom.order {
         0 => name.to_string(),

@@ -13,7 +13,7 @@ impl Expr {
     /// products with no sum left as a factor, except under negative or fractional powers.
     ///
     /// Refused ([`Overgrown`]) when the work or the result exceeds the budgets of
-    /// [`budget`](super::budget): the number of terms, the term products computed, the size.
+    /// `expr/budget.rs`: the number of terms, the term products computed, the size.
     pub fn expand(&self) -> Result<Expr, Overgrown> {
         let expanded = self.expand_within(&mut ExpansionBudget::default())?;
         budget::check(&expanded)?;
@@ -166,7 +166,7 @@ impl SymbolTable {
     ///
     /// Each definition atom is expanded once and the result shared, so this takes time in
     /// the size of the bodies, not of the result; the result's [`Expr::tree_size`] says how
-    /// large it is to walk (see [`budget`](super::budget) and
+    /// large it is to walk (see `expr/budget.rs` and
     /// [`SymbolTable::expand_definitions_within_budget`]).
     pub fn expand_definitions(&self, e: &Expr) -> Expr {
         if e.mask() & self.definition_mask() == 0 {

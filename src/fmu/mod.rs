@@ -12,7 +12,7 @@
 //!   plan, context and templates: not a second copy of the model), the FMI wrapper
 //!   `fmi2-wrapper.c` (from `templates/fmu/fmi2.c`) and the FMI 2.0 headers;
 //! * `binaries/linux64/IDENTIFIER.so` — those sources compiled by the system C compiler
-//!   (`$CC`, else `cc`; [`package`]);
+//!   (`$CC`, else `cc`; `package.rs`, [`Compiler`]);
 //! * `documentation/` — a page with the variables, and the headers' licence.
 //!
 //! The plant and the continuous loops support Model Exchange and Co-Simulation; the loops with
@@ -25,7 +25,7 @@
 //! fixed timestamps, permissions and file order, so the same spec gives the same bytes.
 
 mod package;
-pub mod variables;
+pub(crate) mod variables;
 
 use crate::codegen::context::{self, Language};
 use crate::codegen::{CodegenError, Controllers, Plan, render};

@@ -69,7 +69,7 @@ const FLAGS: &[&str] = &[
 
 /// Compiles the `.c` files of `sources` (written, with the headers, to a temporary directory)
 /// into `IDENTIFIER.so`, and returns its bytes.
-pub fn compile(
+pub(super) fn compile(
     compiler: &Compiler,
     identifier: &str,
     sources: &[(String, Vec<u8>)],
@@ -114,7 +114,7 @@ pub fn compile(
 
 /// The zip of `entries` (path in the archive, bytes, executable), in the given order, with
 /// the zip format's earliest timestamp (1980-01-01 00:00) and fixed permissions.
-pub fn zip(entries: &[(String, Vec<u8>, bool)]) -> Result<Vec<u8>, PackageError> {
+pub(super) fn zip(entries: &[(String, Vec<u8>, bool)]) -> Result<Vec<u8>, PackageError> {
     let zip_error = |e: zip::result::ZipError| PackageError::Io {
         action: "write the FMU archive",
         message: e.to_string(),

@@ -156,7 +156,7 @@ impl Builder {
 }
 
 /// The variable table of `kind` for `plan` (which must hold the controller `kind` needs).
-pub fn table(plan: &Plan, kind: Loop) -> Table {
+pub(crate) fn table(plan: &Plan, kind: Loop) -> Table {
     let mut built = Builder::default();
     // The parameters come first, at offset 0.
     let mut offsets = Offsets::default();

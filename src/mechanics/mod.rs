@@ -1,29 +1,30 @@
 //! Mechanics: from a spec to equations of motion and a state-space model, in named phases
 //! (after SymPy's `LagrangesMethod` and linearizer):
 //!
-//! 1. [`model`] — [`Model::from_spec`]: symbols, parsed expressions, energy terms T, V, D,
+//! 1. `model.rs` — [`Model::from_spec`]: symbols, parsed expressions, energy terms T, V, D,
 //!    actuators and outputs;
-//! 2. [`lagrange`] — [`EquationsOfMotion::derive`]: the Euler–Lagrange equation per coordinate;
-//! 3. [`linearize`] — [`linearize()`](linearize::linearize): the operating point
-//!    ([`operating_point`]: the static equilibrium, or the spec's `[operating_point]`s), then
+//! 2. `lagrange.rs` — [`EquationsOfMotion::derive`]: the Euler–Lagrange equation per coordinate;
+//! 3. `linearize.rs` — [`linearize()`]: the operating point
+//!    (`operating_point.rs`: the static equilibrium, or the spec's `[operating_point]`s), then
 //!    M, C, K, F, G, G_rate (symbolic and numeric);
-//! 4. [`state_space`] — [`SymbolicStateSpace`]: A, B, E and the output matrices symbolic in
+//! 4. `state_space.rs` — [`SymbolicStateSpace`]: A, B, E and the output matrices symbolic in
 //!    the parameters (what codegen prints), their evaluation [`NumericStateSpace`], and the operating
 //!    point's [`Stability`].
 //!
 //! [`Derivation::from_spec`] runs all four, phases 3 and 4 once per operating point.
 
-pub mod error;
-pub mod lagrange;
-pub mod linearize;
-pub mod model;
-pub mod operating_point;
-pub mod state_space;
+pub(crate) mod error;
+pub(crate) mod lagrange;
+pub(crate) mod linearize;
+pub(crate) mod model;
+pub(crate) mod operating_point;
+pub(crate) mod state_space;
 
 pub use error::ModelError;
 pub use lagrange::{Equation, EquationsOfMotion};
-pub use linearize::{LinearModel, SymbolicMatrix};
+pub use linearize::{LinearModel, SymbolicMatrix, linearize};
 pub use model::Model;
+pub use model::VariableInfo;
 pub use operating_point::{OperatingPoint, Stability, Verdict};
 pub use state_space::{NumericStateSpace, OutputMatrices, SymbolicOutput, SymbolicStateSpace};
 

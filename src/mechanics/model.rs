@@ -480,7 +480,7 @@ impl Model {
         expr::print(e, &self.table, &expr::Latex)
     }
 
-    /// Prints a side of an equation of motion in reading order (see [`reading_order`]).
+    /// Prints a side of an equation of motion in reading order (see `reading_order`).
     pub fn equation_side(&self, e: &Expr, dialect: &dyn expr::Dialect) -> String {
         reading_order(e, &self.table, dialect)
     }
@@ -489,7 +489,7 @@ impl Model {
 /// Prints a sum in the order equations of motion are read, like eq. 16–23: acceleration terms,
 /// then velocity terms, then displacement terms, then constants (gravity); the canonical order
 /// within each group.
-pub fn reading_order(e: &Expr, table: &SymbolTable, dialect: &dyn expr::Dialect) -> String {
+pub(crate) fn reading_order(e: &Expr, table: &SymbolTable, dialect: &dyn expr::Dialect) -> String {
     let mut pieces = e.terms();
     // The key expands the term's definitions: computed once per term, not at every comparison
     // (the cached sort is stable too, so the order is the same).
@@ -510,7 +510,7 @@ pub fn reading_order(e: &Expr, table: &SymbolTable, dialect: &dyn expr::Dialect)
 }
 
 /// How deeply definitions may refer to definitions (`a = b + 1`, `b = c + 1`, …).
-pub const MAX_DEFINITION_DEPTH: usize = 100;
+pub(crate) const MAX_DEFINITION_DEPTH: usize = 100;
 
 /// Finds a cycle among the definitions (or the aliases of a reference file), or a chain deeper
 /// than [`MAX_DEFINITION_DEPTH`], without recursion; the error names the index of the
@@ -733,12 +733,16 @@ fn check_output_orders(table: &SymbolTable, e: &Expr) -> Result<(), String> {
 }
 
 /// Parses an expression string of the spec; an error points at the character in the file.
-pub fn parse_expr(spec: &Spec, text: &ExprText, table: &SymbolTable) -> Result<Expr, ModelError> {
+pub(crate) fn parse_expr(
+    spec: &Spec,
+    text: &ExprText,
+    table: &SymbolTable,
+) -> Result<Expr, ModelError> {
     parse_located(&spec.source, text, table).map_err(ModelError::Spec)
 }
 
 /// Parses an expression string of any spec-like file, locating errors in `source`.
-pub fn parse_located(
+pub(crate) fn parse_located(
     source: &crate::spec::SourceText,
     text: &ExprText,
     table: &SymbolTable,

@@ -115,7 +115,7 @@ impl OperatingPoint {
 }
 
 /// Newton iterations allowed for the statics.
-pub const MAX_NEWTON_STEPS: usize = 60;
+pub(crate) const MAX_NEWTON_STEPS: usize = 60;
 
 /// Backtracking halves the step at most this often (down to α ≈ 10⁻¹²).
 const MAX_BACKTRACKS: usize = 40;
@@ -672,7 +672,7 @@ impl Stability {
 }
 
 /// Eigenvalues for a message, 6 decimals, a conjugate pair once as `-1.25 ± 3.5i`.
-pub fn format_eigenvalues(values: &[Complex<f64>]) -> String {
+pub(crate) fn format_eigenvalues(values: &[Complex<f64>]) -> String {
     let mut shown = Vec::new();
     for l in values {
         if l.im == 0.0 {

@@ -556,7 +556,7 @@ fn output_feedback_html(a: &OutputFeedbackAnalysis) -> String {
 }
 
 /// The metrics table, with relative changes coloured (lower is better for every metric).
-pub fn metrics_table(table: &MetricsTable) -> String {
+pub(crate) fn metrics_table(table: &MetricsTable) -> String {
     let mut out = String::from(
         "<table class=\"metrics\"><tr><th class=\"l\">metric</th><th class=\"l\">unit</th>",
     );

@@ -18,7 +18,7 @@ static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans-subset.ttf");
 /// The family name the embedded font is registered under.
 const FAMILY: &str = "sans-serif";
 /// At most this many points of a series are drawn.
-pub const MAX_POINTS: usize = 1600;
+pub(crate) const MAX_POINTS: usize = 1600;
 
 /// Errors of plotting.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -242,7 +242,7 @@ fn range(values: impl Iterator<Item = f64>, scale: Scale) -> (f64, f64) {
 }
 
 /// Keeps the minimum and maximum of each bucket, in order, so that no peak is lost.
-pub fn decimate(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+pub(crate) fn decimate(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
     let n = x.len().min(y.len());
     if n <= MAX_POINTS {
         return (0..n).map(|i| (x[i], y[i])).collect();

@@ -16,7 +16,7 @@ use super::closed_loop::ClosedLoop;
 use nalgebra::{Complex, DMatrix};
 
 /// `count` log-spaced frequencies from `low` to `high` (Hz).
-pub fn log_frequencies(low: f64, high: f64, count: usize) -> Vec<f64> {
+pub(crate) fn log_frequencies(low: f64, high: f64, count: usize) -> Vec<f64> {
     if count < 2 {
         return vec![low];
     }

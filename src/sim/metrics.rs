@@ -1,11 +1,11 @@
 //! Ride-comfort and handling metrics of a simulated loop, and the comparison table.
 //!
 //! What is reported is a list of [`MetricRequest`]s, one per row of the table. A spec with a
-//! `[[metrics]]` list gets exactly those rows ([`crate::spec::schema::MetricKind`]); one without
+//! `[[metrics]]` list gets exactly those rows (`MetricKind` in `spec/schema.rs`); one without
 //! gets the default rows:
 //!
 //! * peak and RMS acceleration of the seat heave, pitch and roll coordinates (the quantities of
-//!   the paper's Fig. 3/4; [`ComfortCoordinates`] picks them);
+//!   the paper's Fig. 3/4; `ComfortCoordinates` picks them);
 //! * the ISO 2631-1 W_k-weighted RMS and the VDV of the seat heave acceleration
 //!   ([`iso2631`](super::iso2631)), if the seat coordinate is in m;
 //! * peak and RMS travel (the deviation of the extension from the static one) of every
@@ -15,7 +15,7 @@
 //! * the peak of each control (actuator force).
 //!
 //! Which elements are suspensions and tyres: their declared `role`, or, in a spec that declares
-//! none, the name rules of [`crate::spec::roles::named_role`].
+//! none, the name rules of `named_role` in `spec/roles.rs`.
 //!
 //! Units come from the spec: an acceleration's is its coordinate's unit per s², a control's
 //! its own; an extension's is the unit of the coordinates and inputs it follows one to one

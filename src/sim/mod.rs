@@ -1,20 +1,20 @@
 //! Simulation: road scenarios, closed loops, time responses, ride-comfort metrics and the
 //! frequency response from the road to the seat.
 //!
-//! * [`road`] — the speed breaker of the paper's Fig. 2, ISO 8608 random roads, a sine sweep,
+//! * `road.rs` — the speed breaker of the paper's Fig. 2, ISO 8608 random roads, a sine sweep,
 //!   steps of disturbances that are not road heights, and what drives each disturbance (the
 //!   road at a declared point or a corner named by the name rules, a step, or nothing);
-//! * [`closed_loop`] — passive, state-feedback and output-feedback loops as one LTI system
+//! * `closed_loop.rs` ([`ClosedLoop`]) — passive, state-feedback and output-feedback loops as one LTI system
 //!   ξ̇ = A_cl ξ + B_cl w, and exact (matrix-exponential) discretization;
-//! * [`response`] — time responses by exact discretization or RK4;
-//! * [`rk4`] — the fixed-step RK4 stepper that every RK4 of the library uses (allocation-free);
-//! * [`nonlinear`] — RK4 on the full equations of motion, M(q) q̈ = f;
+//! * `response.rs` ([`simulate()`]) — time responses by exact discretization or RK4;
+//! * `rk4.rs` ([`Rk4`]) — the fixed-step RK4 stepper that every RK4 of the library uses (allocation-free);
+//! * `nonlinear.rs` ([`NonlinearPlant`]) — RK4 on the full equations of motion, M(q) q̈ = f;
 //! * [`iso2631`] — the ISO 2631-1 W_k frequency weighting, weighted RMS and VDV;
 //! * [`metrics`] — per loop: the spec's `[[metrics]]`, or by default peak/RMS seat heave,
 //!   pitch and roll accelerations, weighted RMS, VDV, suspension travel, dynamic tyre load,
 //!   actuator force; units from the spec; the comparison table;
-//! * [`frequency`] — singular values of the road → seat-acceleration frequency response;
-//! * [`scenario`] — the scenario settings (spec section `[simulation]`, the spec's declared
+//! * `frequency.rs` ([`singular_values`]) — singular values of the road → seat-acceleration frequency response;
+//! * `scenario.rs` ([`ScenarioSettings`], [`run()`]) — the scenario settings (spec section `[simulation]`, the spec's declared
 //!   road inputs and metrics, and the command line) and [`run`], which simulates the passive
 //!   loop and every given controller.
 //!
@@ -39,24 +39,28 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod closed_loop;
-pub mod frequency;
+pub(crate) mod closed_loop;
+pub(crate) mod frequency;
 pub mod iso2631;
 pub mod metrics;
-pub mod nonlinear;
-pub mod response;
-pub mod rk4;
-pub mod road;
-pub mod scenario;
+pub(crate) mod nonlinear;
+pub(crate) mod response;
+pub(crate) mod rk4;
+pub(crate) mod road;
+pub(crate) mod scenario;
 
 pub use closed_loop::{ClosedLoop, discretize};
+pub use frequency::singular_values;
 pub use metrics::{LoopMetrics, MetricsTable};
+pub use nonlinear::NonlinearPlant;
 pub use response::{Method, Response, TimeGrid};
+pub use response::{disturbance_input, simulate};
 pub use rk4::Rk4;
 pub use road::{
     Bump, Excitation, InputMapping, InputSource, RandomRoad, Road, RoadClass, RoadError, RoadPoint,
     RoadProfile, Step, Sweep,
 };
+pub use scenario::input_mapping;
 pub use scenario::{
     Integrator, LoopRun, ScenarioKind, ScenarioSettings, Simulation, run, run_with,
 };

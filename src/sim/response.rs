@@ -32,7 +32,7 @@ pub struct TimeGrid {
 }
 
 /// Most samples a simulation may have.
-pub const MAX_SAMPLES: usize = 10_000_000;
+pub(crate) const MAX_SAMPLES: usize = 10_000_000;
 
 impl TimeGrid {
     /// Checks the numbers.

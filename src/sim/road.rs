@@ -137,18 +137,18 @@ pub enum RoadError {
 /// SplitMix64 (Steele, Lea and Flood 2014): a tiny, fast, well-mixed 64-bit generator, used so
 /// that a random road is reproducible from its seed on every platform and version.
 #[derive(Clone, Debug)]
-pub struct SplitMix64 {
+pub(crate) struct SplitMix64 {
     state: u64,
 }
 
 impl SplitMix64 {
     /// A generator from a seed.
-    pub fn new(seed: u64) -> SplitMix64 {
+    pub(crate) fn new(seed: u64) -> SplitMix64 {
         SplitMix64 { state: seed }
     }
 
     /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -157,7 +157,7 @@ impl SplitMix64 {
     }
 
     /// A uniform number in [0, 1) with 53 random bits.
-    pub fn next_f64(&mut self) -> f64 {
+    pub(crate) fn next_f64(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
@@ -239,11 +239,11 @@ impl RoadClass {
 }
 
 /// Reference spatial frequency of ISO 8608, cycle/m.
-pub const ISO8608_N0: f64 = 0.1;
+pub(crate) const ISO8608_N0: f64 = 0.1;
 /// Waviness of the ISO 8608 classes.
-pub const ISO8608_WAVINESS: f64 = 2.0;
+pub(crate) const ISO8608_WAVINESS: f64 = 2.0;
 /// Spatial frequency band of the standard, cycle/m.
-pub const ISO8608_BAND: (f64, f64) = (0.011, 2.83);
+pub(crate) const ISO8608_BAND: (f64, f64) = (0.011, 2.83);
 
 /// An ISO 8608 random road, two tracks.
 #[derive(Clone, Debug, PartialEq)]
@@ -606,7 +606,7 @@ impl InputMapping {
 }
 
 /// The wheel a disturbance named `name` is under.
-pub fn wheel_of(name: &str) -> Wheel {
+pub(crate) fn wheel_of(name: &str) -> Wheel {
     let suffix = name.rsplit('_').next().unwrap_or("");
     let (axle, side) = match (name.contains('_'), suffix) {
         (true, "FL") => (Axle::Front, Side::Left),

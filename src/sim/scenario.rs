@@ -73,10 +73,10 @@ impl ScenarioKind {
 }
 
 /// Simulated time of the speed-breaker scenario without a `duration`, s.
-pub const BUMP_DURATION: f64 = 3.0;
+pub(crate) const BUMP_DURATION: f64 = 3.0;
 
 /// Simulated time of the random road and the sweep without a `duration`, s.
-pub const ROAD_DURATION: f64 = 10.0;
+pub(crate) const ROAD_DURATION: f64 = 10.0;
 
 /// Everything that defines a scenario.
 #[derive(Clone, Debug, PartialEq)]
@@ -166,7 +166,7 @@ impl Default for ScenarioSettings {
 /// Writes the defaults of [`ScenarioSettings::default`] into the JSON Schema of
 /// `[simulation]` ([`SimulationSection`](crate::spec::schema::SimulationSection)), so that the
 /// schema and the reference page state the defaults the simulator really uses.
-pub fn document_defaults(schema: &mut schemars::Schema) {
+pub(crate) fn document_defaults(schema: &mut schemars::Schema) {
     let d = ScenarioSettings::default();
     let defaults: [(&str, serde_json::Value); 12] = [
         ("scenario", d.kind.label().into()),

@@ -6,7 +6,7 @@
 //! and range are the field's `#[schemars(...)]` attributes (`extend("x-unit" = "m")`,
 //! `example = ...`, `range(...)`); its default is the real one of the code (serde's default
 //! of the field, or a constant of the module that applies it, e.g.
-//! [`crate::sim::scenario::document_defaults`]); whether it is required, and that unknown keys
+//! `document_defaults` in `sim/scenario.rs`); whether it is required, and that unknown keys
 //! are refused, come from serde's own attributes (`default`, `deny_unknown_fields`). So a new
 //! key or section is documented by deriving `JsonSchema` on its type, with
 //! `#[schemars(with = "T")]` on a `toml::Spanned<T>` field (`with = "Expression"` for an

@@ -2,30 +2,30 @@
 //!
 //! A spec is a TOML file describing a lumped mechanical system by its elements (masses,
 //! inertias, springs, gravity, dampers, actuators) in generalized coordinates; its layout is
-//! documented in [`schema`], and the files in `specs/` are commented examples. Loading is three
+//! documented in `schema.rs` (from [`SpecFile`] down), and the files in `specs/` are commented examples. Loading is three
 //! steps, each of which stops at the first problem with a located error
 //! (`FILE:LINE:COLUMN: what is wrong; expected what`):
 //!
 //! 1. read the file (at most [`MAX_FILE_BYTES`], UTF-8);
 //! 2. parse the TOML, refuse control characters, bidirectional controls and line separators
-//!    anywhere in it (`text.rs` says which and why), and deserialize it into [`schema::SpecFile`] — unknown keys, missing keys
+//!    anywhere in it (`text.rs` says which and why), and deserialize it into [`SpecFile`] — unknown keys, missing keys
 //!    and values of the wrong type are errors;
 //! 3. validate what serde cannot: every declared name is an identifier that Rust, C, C++,
 //!    MATLAB/Octave and the expression language leave free, is declared once, parameter values
 //!    are finite (and positive where declared so), there is at least one coordinate, sizes are
 //!    within limits, generalized forces name coordinates, and the optional `[synthesis]`
-//!    section names outputs and controls the spec declares ([`mod@synthesis`]), and the
+//!    section names outputs and controls the spec declares (`synthesis.rs`), and the
 //!    declarations for `simulate` (element roles, road inputs, `[[metrics]]`) name things of
-//!    the right kind ([`mod@roles`]). Of several validation errors the first in the file is
+//!    the right kind (`roles.rs`). Of several validation errors the first in the file is
 //!    reported.
 //!
-//! Expression strings are *not* parsed here; they keep their spans ([`schema::ExprText`]) so that
+//! Expression strings are *not* parsed here; they keep their spans (`ExprText`) so that
 //! the expression parser can locate its errors with [`SourceText::offset_in_string`] and report
 //! them with [`SpecError::at`].
 //!
 //! Names: a `*Section` type is a TOML section as written and deserialized
-//! ([`schema::SynthesisSection`], [`schema::RobustSection`]), and a `*Settings` type its
-//! resolved, validated form ([`SynthesisSettings`], [`robust::RobustSettings`]).
+//! (`SynthesisSection`, `RobustSection`), and a `*Settings` type its
+//! resolved, validated form ([`SynthesisSettings`], `RobustSettings`).
 //!
 //! ```
 //! use std::path::Path;
@@ -63,14 +63,14 @@
 
 mod error;
 pub mod json_schema;
-pub mod operating_point;
-pub mod reference;
+pub(crate) mod operating_point;
+pub(crate) mod reference;
 mod reserved;
-pub mod robust;
-pub mod roles;
-pub mod schema;
+pub(crate) mod robust;
+pub(crate) mod roles;
+pub(crate) mod schema;
 mod source;
-pub mod synthesis;
+pub(crate) mod synthesis;
 mod tables_only;
 mod text;
 mod validate;
@@ -88,7 +88,10 @@ pub use reserved::{
     EXPRESSION_FUNCTIONS, Reservation, generated_identifiers, generated_public_identifiers,
     reserved_by, reserved_in_model,
 };
+pub use roles::{declares_element_roles, declares_road_inputs};
+pub use schema::{Output, SpecFile, Variable};
 pub use source::{Location, SourceText};
+pub use synthesis::Setting;
 pub use synthesis::SynthesisSettings;
 pub use validate::{
     MAX_COORDINATES, MAX_DECLARATIONS, MAX_ELEMENTS, MAX_EXPRESSION_CHARS, MAX_FILE_BYTES,
@@ -240,7 +243,7 @@ pub fn from_str(path: &Path, text: &str) -> Result<Spec, SpecError> {
     })
 }
 
-/// Reads, parses and validates the reference file at `path` (see [`mod@reference`]).
+/// Reads, parses and validates the reference file at `path` (see [`ReferenceFile`]).
 pub fn load_reference(path: &Path) -> Result<(SourceText, ReferenceFile), SpecError> {
     let text = read(path)?;
     reference_from_str(path, &text)

@@ -41,7 +41,7 @@ use super::synthesis::{SETTING_RANGE, unknown_name};
 
 /// The most plants a robust design may have to serve (corners times fault modes): each adds
 /// LMIs of the model's size to one solve, and a solve of the 8-DOF car with 20 takes seconds.
-pub const MAX_VERTICES: usize = 64;
+pub(crate) const MAX_VERTICES: usize = 64;
 
 /// The bound on the disturbance energy.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,13 +126,13 @@ pub struct RobustSettings {
 }
 
 /// The cut-off wavenumber of `road = "velocity"` without `cutoff_wavenumber`, cycles/m.
-pub const DEFAULT_CUTOFF_WAVENUMBER: f64 = 0.01;
+pub(crate) const DEFAULT_CUTOFF_WAVENUMBER: f64 = 0.01;
 
 /// The share of the force a failed actuator delivers without `effectiveness`.
-pub const DEFAULT_EFFECTIVENESS: f64 = 0.0;
+pub(crate) const DEFAULT_EFFECTIVENESS: f64 = 0.0;
 
 /// How many actuators fail together without `at_once`.
-pub const DEFAULT_AT_ONCE: usize = 1;
+pub(crate) const DEFAULT_AT_ONCE: usize = 1;
 
 impl RobustSettings {
     /// The settings of a validated section.

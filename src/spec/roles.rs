@@ -24,7 +24,7 @@ use super::validate;
 
 /// The role a spring's or damper's name gives it under the name rules (specs that declare
 /// no role): `suspension` in the name, else `tyre` or `tire` (any case).
-pub fn named_role(name: &str) -> Option<ElementRole> {
+pub(crate) fn named_role(name: &str) -> Option<ElementRole> {
     let lower = name.to_lowercase();
     if lower.contains("suspension") {
         Some(ElementRole::Suspension)
@@ -37,7 +37,7 @@ pub fn named_role(name: &str) -> Option<ElementRole> {
 
 /// Whether a unit is that of a length in metres, as road heights and the W_k weighting need
 /// (an empty unit is taken as the SI unit, as everywhere in a spec).
-pub fn is_metres(unit: &str) -> bool {
+pub(crate) fn is_metres(unit: &str) -> bool {
     matches!(unit.trim(), "" | "m")
 }
 
@@ -53,7 +53,7 @@ pub fn declares_road_inputs(file: &SpecFile) -> bool {
 
 /// What a metric kind is computed of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MetricTarget {
+pub(crate) enum MetricTarget {
     /// A coordinate's acceleration.
     Coordinate,
     /// A coordinate's acceleration in m/s², W_k-weighted.
@@ -68,7 +68,7 @@ pub enum MetricTarget {
 
 impl MetricTarget {
     /// What `kind` is computed of.
-    pub fn of(kind: MetricKind) -> MetricTarget {
+    pub(crate) fn of(kind: MetricKind) -> MetricTarget {
         match kind {
             MetricKind::PeakAcceleration | MetricKind::RmsAcceleration => MetricTarget::Coordinate,
             MetricKind::WkRmsAcceleration | MetricKind::WkVdv => {
@@ -85,7 +85,7 @@ impl MetricTarget {
 }
 
 /// The role of spring `index` (0-based), declared or by the name rules.
-pub fn spring_role(file: &SpecFile, index: usize) -> Option<ElementRole> {
+pub(crate) fn spring_role(file: &SpecFile, index: usize) -> Option<ElementRole> {
     let spring = &file.springs[index];
     if declares_element_roles(file) {
         spring.role.as_ref().map(|r| *r.get_ref())

@@ -35,10 +35,10 @@ use super::source::{Location, SourceText};
 use super::{Spec, validate};
 
 /// The decay rate α of the realizable closed loops without `decay_rate` (1/s): none.
-pub const DEFAULT_DECAY_RATE: f64 = 0.0;
+pub(crate) const DEFAULT_DECAY_RATE: f64 = 0.0;
 
 /// The weight of a performance output that `[synthesis.output_weights]` does not name.
-pub const DEFAULT_OUTPUT_WEIGHT: f64 = 1.0;
+pub(crate) const DEFAULT_OUTPUT_WEIGHT: f64 = 1.0;
 
 /// Settings of the H∞ synthesis, resolved from `[synthesis]` (all optional).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -417,7 +417,7 @@ pub(super) fn unknown_name(
 /// bound and the decay rate scale the generalized plant's blocks, and data spread over more
 /// than 24 decades cannot be balanced in double precision (the LMIs square them), so the
 /// solver would fail with a numerical error instead of an answer.
-pub const SETTING_RANGE: (f64, f64) = (1e-12, 1e12);
+pub(crate) const SETTING_RANGE: (f64, f64) = (1e-12, 1e12);
 
 /// An error if a number is not finite, has the wrong sign or is outside [`SETTING_RANGE`].
 fn number(source: &SourceText, value: &Spanned<f64>, what: &str, sign: Sign) -> Option<SpecError> {

@@ -18,7 +18,7 @@ use serde::de::{
 };
 
 /// `D`, with structs accepted only from maps (tables).
-pub struct TablesOnly<D>(pub D);
+pub(super) struct TablesOnly<D>(pub D);
 
 /// A visitor forwarded with its nested deserializers wrapped; `is_struct` refuses sequences.
 struct Wrap<V> {

@@ -238,7 +238,10 @@ pub fn generalized_plant(
 }
 
 /// The `paper` formulation.
-pub fn paper_plant(d: &Derivation, settings: &SynthesisSettings) -> Result<NamedPlant, PlantError> {
+pub(crate) fn paper_plant(
+    d: &Derivation,
+    settings: &SynthesisSettings,
+) -> Result<NamedPlant, PlantError> {
     let ss = &d.state_space;
     if ss.control_names.is_empty() {
         return Err(PlantError::NoControls);
@@ -287,7 +290,7 @@ pub fn paper_plant(d: &Derivation, settings: &SynthesisSettings) -> Result<Named
 }
 
 /// The `realizable` formulation.
-pub fn realizable_plant(
+pub(crate) fn realizable_plant(
     d: &Derivation,
     settings: &SynthesisSettings,
 ) -> Result<NamedPlant, PlantError> {
@@ -422,7 +425,7 @@ pub fn realizable_plant(
 /// The physical outputs of the paper's choice with their true feedthrough, from the road
 /// inputs: (C_z, D_zu, D_zd) rows of `plant.paper_outputs`, for reporting designs on one common
 /// measure (the paper's z = C_z x leaves out D_zu·u, the actuator's own contribution).
-pub fn physical_outputs(
+pub(crate) fn physical_outputs(
     d: &Derivation,
     plant: &NamedPlant,
 ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {

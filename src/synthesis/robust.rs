@@ -267,7 +267,7 @@ pub struct RobustSynthesis {
     /// Inside the box.
     pub interior: InteriorCheck,
     /// The W_k-weighted RMS of each comfort output against the passive car at every vertex,
-    /// per scenario, with its promise ([`super::robust_comfort`]); empty without one.
+    /// per scenario, with its promise ([`ComfortCheck`](super::ComfortCheck)); empty without one.
     pub comfort: Vec<ComfortCheck>,
     /// Wall time of the solves, s.
     pub solve_time: f64,
@@ -298,7 +298,7 @@ pub fn derive_with_parameters(
 }
 
 /// The parameter values of the 2^k corners of the box, the first parameter varying slowest.
-pub fn corners(box_: &[(String, f64, f64)]) -> Vec<Vec<(String, f64)>> {
+pub(crate) fn corners(box_: &[(String, f64, f64)]) -> Vec<Vec<(String, f64)>> {
     grid(box_, &[0.0, 1.0])
 }
 
@@ -829,7 +829,7 @@ fn balanced_wk() -> Result<StateSpace, RobustError> {
 }
 
 /// The name of a vertex: its parameter values and failed actuators.
-pub fn vertex_name(
+pub(crate) fn vertex_name(
     values: &[(String, f64)],
     failed: &[usize],
     controls: &[String],
@@ -957,7 +957,7 @@ fn simulated_peaks(
 /// The robust design's plant at the nominal parameters of `nominal` with no actuator failed
 /// (the model's states, then the weights' filters', as in [`RobustSynthesis::states`]): the
 /// plant the exported controller runs its filters from ([`super::robust_controller`]).
-pub fn nominal_robust_plant(
+pub(crate) fn nominal_robust_plant(
     nominal: &Derivation,
     road_pole: Option<f64>,
 ) -> Result<GeneralizedPlant, RobustError> {
@@ -1035,7 +1035,7 @@ pub(super) fn derive_at(
 
 /// The points of the 3^k grid of the box (each parameter at min, middle and max) that are
 /// not corners, as the design's check inside the box takes them.
-pub fn interior_points(box_: &[(String, f64, f64)]) -> Vec<Vec<(String, f64)>> {
+pub(crate) fn interior_points(box_: &[(String, f64, f64)]) -> Vec<Vec<(String, f64)>> {
     grid(box_, &[0.0, 0.5, 1.0])
         .into_iter()
         .filter(|values| {
@@ -1060,7 +1060,7 @@ fn scenario_of(spec: &Spec, nominal: &Derivation) -> Result<ScenarioSettings, Ro
 /// The pole a (rad/s) of the road filter of `nominal`'s `road = "velocity"` (module docs,
 /// "The road"): a = 2π n₀ v, the filter's corner in time for its cut-off n₀ in space at the
 /// `[simulation]` speed v; `None` on the road height.
-pub fn road_pole(spec: &Spec, nominal: &Derivation) -> Result<Option<f64>, RobustError> {
+pub(crate) fn road_pole(spec: &Spec, nominal: &Derivation) -> Result<Option<f64>, RobustError> {
     let (robust, _) = robust_settings(nominal)?;
     match robust.road_cutoff {
         None => Ok(None),

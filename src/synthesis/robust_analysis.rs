@@ -91,7 +91,7 @@ pub struct WorstCase {
 }
 
 /// A vertex's name and its loops' metrics (passive, robust).
-pub type VertexMetrics = (String, Vec<LoopMetrics>);
+pub(crate) type VertexMetrics = (String, Vec<LoopMetrics>);
 
 /// The robust closed loop's metrics at every vertex, worst per metric (module docs); the
 /// loops' metrics per vertex (passive, robust) are returned too.
@@ -196,7 +196,7 @@ impl OutputFeedbackAnalysis {
 
 /// Analyses the output feedback `controller` (ẋc = Ac xc + Bc y, u = Cc xc + Dc y, the
 /// model's measured outputs) on the robust design's plants (module docs of
-/// [`super::robust`]): at each point its closed loop with the plant's measurements
+/// `synthesis/robust.rs`): at each point its closed loop with the plant's measurements
 /// y = C_y x + D_yu u + D_yd w (the failed actuators' D_yu columns scaled; an actuator with a
 /// bandwidth measured through its force state; the weights' filters unmeasured), certified
 /// stability, ‖T_zw‖∞ by [`hinf_norm`](crate::control::hinf_norm::hinf_norm), and each

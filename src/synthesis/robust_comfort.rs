@@ -79,7 +79,7 @@ impl ComfortCheck {
 /// The comfort of the robust design `result` of `nominal`'s `[synthesis.robust]`, its
 /// exported controller `controller` simulated at every vertex (module docs), each promise
 /// checked. Empty when the design has no comfort output.
-pub fn comfort_checks(
+pub(crate) fn comfort_checks(
     spec: &Spec,
     nominal: &Derivation,
     result: &RobustSynthesis,

@@ -42,7 +42,7 @@ use crate::mechanics::Derivation;
 /// The exported controller of the robust design `result` of `nominal`'s
 /// `[synthesis.robust]` (module docs). A design on `road = "velocity"` has a gain that does
 /// not use the road filter's states (the road heights under the wheels, which no sensor
-/// measures; [`crate::control::robust`] docs, "Unmeasured states"): its controller is the gain
+/// measures; `control/robust.rs`, "Unmeasured states"): its controller is the gain
 /// on the model's and the weights' states, run as for the road heights.
 pub fn robust_controller(
     nominal: &Derivation,

@@ -281,7 +281,7 @@ pub struct SynthesisOptions {
     pub output_feedback: OutputFeedbackOptions,
     /// Design the output-feedback controller too (if the model has measured outputs).
     pub with_output_feedback: bool,
-    /// Riccati or LMI for the realizable designs ([`crate::control::realizable`]); the paper's
+    /// Riccati or LMI for the realizable designs (`control/realizable.rs`); the paper's
     /// formulation always uses its LMIs.
     pub method: MethodChoice,
 }

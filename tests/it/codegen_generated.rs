@@ -6,7 +6,7 @@ use std::process::Command;
 
 use nalgebra::{Complex, DMatrix};
 use ridegen::cli::ControllerSource;
-use ridegen::codegen::designs::Designs;
+use ridegen::codegen::Designs;
 use ridegen::control::Controller;
 use ridegen::synthesis::{Formulation, robust_controller, robust_design, synthesize};
 
@@ -30,12 +30,9 @@ fn generated_code_is_up_to_date() {
             "{spec}: {:?}",
             generation.failures
         );
-        let problems = ridegen::codegen::sync::check(
-            Path::new("generated"),
-            &generation.files,
-            &generation.model,
-        )
-        .unwrap();
+        let problems =
+            ridegen::codegen::check(Path::new("generated"), &generation.files, &generation.model)
+                .unwrap();
         if !problems.is_empty() {
             let list: Vec<String> = problems.iter().map(|p| format!("  {p}")).collect();
             stale.push(format!(
@@ -70,7 +67,7 @@ fn committed_designs_match_a_fresh_synthesis() {
 }
 
 fn committed_design_matches_a_fresh_synthesis(spec: &str) {
-    let record_path = Path::new("generated").join(ridegen::codegen::designs::record_path(spec));
+    let record_path = Path::new("generated").join(ridegen::codegen::record_path(spec));
     let text = std::fs::read_to_string(&record_path).unwrap();
     let committed = Designs::parse(&text, &record_path).unwrap();
     let loaded = ridegen::spec::load(Path::new(&format!("specs/{spec}.toml"))).unwrap();

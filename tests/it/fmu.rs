@@ -33,15 +33,15 @@
 use crate::support::spec_fixtures;
 
 use nalgebra::{DMatrix, DVector};
-use ridegen::cli::fmu::{FmuArgs, fmus};
-use ridegen::cli::{ControllerSource, derive, generated_files, generation_controllers};
+use ridegen::cli::{ControllerSource, generated_files, generation_controllers};
+use ridegen::cli::{FmuArgs, fmus};
 use ridegen::codegen::{Controllers, Plan};
 use ridegen::control::{Controller, DiscreteController};
 use ridegen::fmu::{Fmu, Kind, Loop};
 use ridegen::mechanics::Derivation;
-use ridegen::sim::response::{Method, disturbance_input, simulate};
-use ridegen::sim::scenario::input_mapping;
+use ridegen::sim::input_mapping;
 use ridegen::sim::{ClosedLoop, Rk4, ScenarioSettings, TimeGrid};
+use ridegen::sim::{Method, disturbance_input, simulate};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -176,7 +176,7 @@ fn outputs(
     w: &DMatrix<f64>,
 ) -> (DMatrix<f64>, DMatrix<f64>) {
     let ss = &d.state_space;
-    let of = |m: &ridegen::mechanics::state_space::OutputMatrices| {
+    let of = |m: &ridegen::mechanics::OutputMatrices| {
         x * m.c.transpose() + u * m.d_u.transpose() + w * m.d_w.transpose()
     };
     (of(&ss.performance), of(&ss.measured))
@@ -271,7 +271,7 @@ fn check_spec(spec: &str, designs: &Path) {
     let Some(python) = fmpy() else { return };
     let dir = tempfile::tempdir().unwrap();
     let fmus = build(spec, designs, dir.path());
-    let derivation = derive(Path::new(spec)).unwrap();
+    let derivation = derive(Path::new(spec));
     let controllers = generation_controllers(
         &derivation,
         Path::new(spec),
@@ -714,7 +714,7 @@ fn parameters_are_tunable_with_their_units() {
     table.remove("synthesis");
     let heavier = dir.path().join("heavier.toml");
     std::fs::write(&heavier, toml::to_string(&table).unwrap()).unwrap();
-    let derivation = derive(&heavier).unwrap();
+    let derivation = derive(&heavier);
     let loaded = ridegen::spec::load(&heavier).unwrap();
     let settings = ScenarioSettings::from_spec(&loaded, &derivation.model).unwrap();
     let grid = settings.grid().unwrap();
@@ -953,4 +953,10 @@ fn parameters_named_like_the_wrappers_identifiers() {
             "{name}"
         );
     }
+}
+
+/// The spec at `path` derived, as `ridegen fmu` derives it (the spec's own operating point).
+fn derive(path: &Path) -> ridegen::Derivation {
+    let spec = ridegen::spec::load(path).unwrap_or_else(|e| panic!("{e}"));
+    ridegen::Derivation::from_spec(&spec).unwrap_or_else(|e| panic!("{e}"))
 }

@@ -5,7 +5,7 @@
 
 use crate::support::spec_fixtures;
 
-use ridegen::codegen::seal::{SEAL_MARKER, Seal, seal_of};
+use ridegen::codegen::{SEAL_MARKER, Seal, seal_of};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, SystemTime};

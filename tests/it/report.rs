@@ -81,7 +81,7 @@ fn report_renders_in_headless_chromium() {
 #[test]
 fn every_equation_of_every_spec_converts_to_mathml() {
     use ridegen::expr::Latex;
-    use ridegen::report::mathml::latex_to_mathml;
+    use ridegen::report::latex_to_mathml;
     for spec in [
         "quarter_car.toml",
         "half_car_pitch.toml",

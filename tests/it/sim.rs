@@ -5,10 +5,10 @@ use crate::support::spec_fixtures;
 
 use crate::support::controllers::{output_feedback, state_feedback};
 use crate::support::derive_file;
-use ridegen::sim::closed_loop::ClosedLoop;
+use ridegen::sim::ClosedLoop;
+use ridegen::sim::NonlinearPlant;
 use ridegen::sim::metrics::{self, MetricsTable};
-use ridegen::sim::nonlinear::NonlinearPlant;
-use ridegen::sim::response::{Method, disturbance_input, simulate};
+use ridegen::sim::{Method, disturbance_input, simulate};
 use ridegen::sim::{ScenarioSettings, run};
 
 fn max_difference(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>) -> f64 {
@@ -253,7 +253,7 @@ fn road_rates_drive_tyre_damping_the_same_way_in_both_paths() {
 #[test]
 fn singular_values_agree_with_the_control_layer_sigma_max() {
     use ridegen::control::{StateSpace, sigma_max};
-    use ridegen::sim::frequency::singular_values;
+    use ridegen::sim::singular_values;
     let d = derive_file("specs/full_car_8dof_seat.toml");
     assert!(!d.state_space.includes_rates);
     let seat = 3;
@@ -355,14 +355,8 @@ fn the_shipped_specs_declare_what_simulate_reports_with_the_name_rules_results()
         let shipped = shipped_spec(name);
         let spec = ridegen::spec::from_str(std::path::Path::new("car.toml"), &shipped).unwrap();
         // None of them relies on the name rules.
-        assert!(
-            ridegen::spec::roles::declares_element_roles(&spec.file),
-            "{name}"
-        );
-        assert!(
-            ridegen::spec::roles::declares_road_inputs(&spec.file),
-            "{name}"
-        );
+        assert!(ridegen::spec::declares_element_roles(&spec.file), "{name}");
+        assert!(ridegen::spec::declares_road_inputs(&spec.file), "{name}");
         assert!(!spec.file.metrics.is_empty(), "{name}");
         let undeclared = spec_fixtures::without_declarations(&shipped);
         assert!(!undeclared.contains("\n[[metrics]]\n") && !undeclared.contains("\nrole = "));

@@ -92,7 +92,7 @@ fn base_spec_loads() {
 fn full_car_follows_section_2_of_the_paper() {
     let spec = load_spec("full_car_8dof_seat.toml");
     let f = &spec.file;
-    let names = |vars: &[ridegen::spec::schema::Variable]| -> Vec<String> {
+    let names = |vars: &[ridegen::spec::Variable]| -> Vec<String> {
         vars.iter().map(|v| v.name.get_ref().clone()).collect()
     };
     assert_eq!(
@@ -257,7 +257,7 @@ fn full_car_follows_section_2_of_the_paper() {
     );
     assert!(f.energies.is_none() && f.generalized_forces.is_empty());
 
-    let outputs = |list: &[ridegen::spec::schema::Output]| -> Vec<String> {
+    let outputs = |list: &[ridegen::spec::Output]| -> Vec<String> {
         list.iter()
             .map(|o| format!("{}={}", o.name.get_ref(), o.expr.get_ref()))
             .collect()

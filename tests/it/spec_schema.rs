@@ -21,8 +21,8 @@ use crate::support::corpus::chain::random_chain;
 use crate::support::corpus::pendulum::random_pendulum;
 use crate::support::corpus::spec::Rng;
 use proptest::prelude::*;
+use ridegen::spec::SpecFile;
 use ridegen::spec::json_schema::{Document, GeneratedDoc, json_schema};
-use ridegen::spec::schema::SpecFile;
 use serde_json::Value;
 
 /// The committed files under `docs/` are what `ridegen schema` writes now.

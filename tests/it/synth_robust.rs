@@ -10,7 +10,7 @@ use ridegen::control::{
 };
 use ridegen::mechanics::Derivation;
 use ridegen::sim::ScenarioSettings;
-use ridegen::synthesis::robust::RobustSynthesis;
+use ridegen::synthesis::RobustSynthesis;
 use ridegen::synthesis::{Formulation, generalized_plant, robust_design};
 use std::path::Path;
 
@@ -387,10 +387,7 @@ fn signals_the_road_reaches_directly_are_refused() {
     let (spec, d) = load(QUARTER, &changed);
     let e = robust_design(&spec, &d).unwrap_err();
     assert!(e.to_string().contains("no finite peak"), "{e}");
-    assert_eq!(
-        e.blames(),
-        Some(ridegen::spec::synthesis::Setting::RobustLimit(0))
-    );
+    assert_eq!(e.blames(), Some(ridegen::spec::Setting::RobustLimit(0)));
     let at = d
         .synthesis
         .locations
@@ -801,8 +798,8 @@ fn velocity_road_designs_are_bounded_and_exported() {
         assert_eq!(k[(0, 4)], 0.0);
         // Of the order the level needs, not the 1e8 the feasibility point reached.
         assert!(result.design.gain_norm <= bound.unwrap_or(2e5), "{bound:?}");
-        let controller = ridegen::synthesis::robust_controller::robust_controller(&d, &result)
-            .unwrap_or_else(|e| panic!("{e}"));
+        let controller =
+            ridegen::synthesis::robust_controller(&d, &result).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(
             controller,
             Controller::StateFeedback {
@@ -874,7 +871,7 @@ fn velocity_road_errors_are_located() {
 /// once, between an infeasible tight limit and a feasible loose one.
 #[test]
 fn a_limit_sweep_finds_where_feasibility_breaks() {
-    use ridegen::synthesis::robust::{LimitSelector, feasibility_breaks, limit_sweep};
+    use ridegen::synthesis::{LimitSelector, feasibility_breaks, limit_sweep};
     let text = std::fs::read_to_string(QUARTER).unwrap();
     let (spec, d) = load(QUARTER, &text);
     let selector = LimitSelector {
@@ -1018,7 +1015,7 @@ fn gramian_by_kronecker(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
 /// the Kronecker form here).
 #[test]
 fn the_nominal_output_feedback_is_analysed_over_the_box() {
-    use ridegen::synthesis::robust_analysis::{Place, output_feedback_over_box};
+    use ridegen::synthesis::{Place, output_feedback_over_box};
     let text = std::fs::read_to_string(QUARTER).unwrap();
     let (spec, d) = load(QUARTER, &text);
     let synthesis = ridegen::synthesis::synthesize(&d, Formulation::Realizable).unwrap();
@@ -1065,7 +1062,7 @@ fn the_nominal_output_feedback_is_analysed_over_the_box() {
 // nalgebra's `stack!` binds its blocks with `let ref`, which clippy flags outside the crate.
 #[allow(clippy::toplevel_ref_arg)]
 fn the_output_feedback_is_analysed_over_the_box_on_the_velocity_road() {
-    use ridegen::synthesis::robust_analysis::output_feedback_over_box;
+    use ridegen::synthesis::output_feedback_over_box;
     let text = velocity_road_quarter_car();
     let (spec, d) = load(QUARTER, &text);
     let synthesis = ridegen::synthesis::synthesize(&d, Formulation::Realizable).unwrap();
@@ -1118,8 +1115,7 @@ fn the_output_feedback_is_analysed_over_the_box_on_the_velocity_road() {
             point.name
         );
         // Each limit's row on [x; xc; z_r] (the library's rows: [x, z_r] and the control).
-        let (_, peaks) =
-            ridegen::synthesis::robust::robust_plant_at(&d, &dv, &failed, Some(a)).unwrap();
+        let (_, peaks) = ridegen::synthesis::robust_plant_at(&d, &dv, &failed, Some(a)).unwrap();
         assert_eq!(peaks.len(), 2);
         let n = dv.state_space.a.nrows();
         let w = gramian_by_kronecker(&a_v, &b_v);
@@ -1208,7 +1204,7 @@ fn check_output_feedback_point(
     spec_path: &str,
     text: &str,
     nominal: &Derivation,
-    point: &ridegen::synthesis::robust_analysis::OutputFeedbackPoint,
+    point: &ridegen::synthesis::OutputFeedbackPoint,
     of: &Controller,
     failed: &[usize],
     effectiveness: f64,
@@ -1246,8 +1242,7 @@ fn check_output_feedback_point(
         "{}: {norm} here, {reported} reported",
         point.name
     );
-    let (_, peaks) =
-        ridegen::synthesis::robust::robust_plant_at(nominal, &dv, failed, None).unwrap();
+    let (_, peaks) = ridegen::synthesis::robust_plant_at(nominal, &dv, failed, None).unwrap();
     if peaks.is_empty() {
         return;
     }
@@ -1274,9 +1269,7 @@ fn check_output_feedback_point(
 /// box is the closed loops built here.
 #[test]
 fn the_8dof_cars_robust_design_over_its_box_in_time_and_for_output_feedback() {
-    use ridegen::synthesis::robust_analysis::{
-        output_feedback_over_box, vertex_models, worst_case_metrics,
-    };
+    use ridegen::synthesis::{output_feedback_over_box, vertex_models, worst_case_metrics};
     let text = std::fs::read_to_string(SPEC).unwrap();
     let text = format!(
         "{text}\n[synthesis.robust]\nenergy_from = \"bump\"\n\n[synthesis.robust.parameters]\n\

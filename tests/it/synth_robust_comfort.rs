@@ -9,7 +9,7 @@ use ridegen::control::Controller;
 use ridegen::mechanics::Derivation;
 use ridegen::sim::ScenarioSettings;
 use ridegen::sim::iso2631::{Weighting, rms};
-use ridegen::synthesis::robust_comfort::ComfortCheck;
+use ridegen::synthesis::ComfortCheck;
 use ridegen::synthesis::{RobustError, robust_controller, robust_design};
 use serde_json::Value;
 use std::path::Path;
@@ -116,7 +116,7 @@ fn a_comfort_promise_not_kept_is_a_located_error() {
         Err(RobustError::Promise { setting, message }) => {
             assert_eq!(
                 setting,
-                ridegen::spec::synthesis::Setting::RobustComfort("body_acc".into())
+                ridegen::spec::Setting::RobustComfort("body_acc".into())
             );
             assert!(
                 message.contains("expected at least 99.0 % below"),

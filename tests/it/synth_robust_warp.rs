@@ -293,7 +293,7 @@ fn robust_text(extra: &str) -> String {
 /// and the plant is the four-input one with its columns summed per axle.
 #[test]
 fn shared_inputs_give_each_axle_one_road_input_and_the_warp_none() {
-    use ridegen::synthesis::robust::robust_plant_at;
+    use ridegen::synthesis::robust_plant_at;
     let shared = "shared_inputs = [[\"zr_RL\", \"zr_RR\"], [\"zr_FL\", \"zr_FR\"]]";
     let (_, d4) = load(&robust_text(""));
     let (_, d2) = load(&robust_text(shared));
@@ -386,7 +386,7 @@ const AXLE_TRAVEL: f64 = 0.30;
 /// simulated on the bump's filter input, computed here from the simulator's heights.
 #[test]
 fn the_8dof_cars_design_on_axle_inputs_keeps_its_limits() {
-    use ridegen::synthesis::robust::robust_plant_at;
+    use ridegen::synthesis::robust_plant_at;
     let mut extra =
         String::from("shared_inputs = [[\"zr_RL\", \"zr_RR\"], [\"zr_FL\", \"zr_FR\"]]\n");
     for c in CORNERS {

@@ -81,7 +81,7 @@ pub struct SolveOptions {
     /// iteration's time on the paper's Theorem 2 (the residuals' products with the KKT
     /// matrix, whose PSD blocks are dense); needed where the path runs into a singular
     /// optimum (without it, Theorem 2's minimizing solve takes about three times the iterations),
-    /// not at a level that leaves slack ([`crate::control::paper`], "Solver settings").
+    /// not at a level that leaves slack (`control/paper.rs`, "Solver settings").
     pub iterative_refinement: bool,
 }
 

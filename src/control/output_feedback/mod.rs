@@ -80,7 +80,7 @@
 
 // The elimination form is a form of this design: it takes its options, scaling and level,
 // and this module dispatches to it (a parent and its part, not two siblings in a cycle).
-pub mod elimination;
+pub(crate) mod elimination;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -97,7 +97,7 @@ use crate::linalg;
 /// Which LMI to solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OfForm {
-    /// The elimination form ([`elimination`]): LMIs in X, Y and γ only, the controller
+    /// The elimination form (`elimination.rs`): LMIs in X, Y and γ only, the controller
     /// from an explicit formula. The same γ as `General`, much less work for the solver; it
     /// needs [C₂ D₂₁] of full row rank and [B₂; D₁₂] of full column rank, and falls back to
     /// `General` when they are not.
@@ -105,10 +105,10 @@ pub enum OfForm {
     /// The general LMI of the module docs (Dc free, all feedthrough terms).
     General,
     /// The paper's Theorem 2: Dc = 0, the γ² normalization; requires D₁₁ = D₁₂ = D₂₁ = D₂₂ = 0.
-    /// Its decay rate is the paper's floor α_b ([`super::paper`]), and a controller slower
+    /// Its decay rate is the paper's floor α_b (`control/paper.rs`), and a controller slower
     /// than that fails as [`Requirement::PaperDecayFloor`](super::design::Requirement).
     PaperTheorem2,
-    /// Not an LMI: the Riccati (DGKF) central controller of [`super::realizable`]. Only a
+    /// Not an LMI: the Riccati (DGKF) central controller of `control/realizable.rs`. Only a
     /// design's record of how it was made; [`hinf_output_feedback_lmi`] rejects it.
     Riccati,
 }
@@ -128,7 +128,7 @@ pub struct OutputFeedbackOptions {
     /// itself (`backoff` = 0, and the paper's Theorem 2); a backed-off design must verify
     /// with ‖T_zw‖∞ ≤ γ exactly.
     pub verify_tol: f64,
-    /// Back-off δ ≥ 0 ([`super::design`] docs, "Back-off"): the controller is built at
+    /// Back-off δ ≥ 0 (`control/design.rs`, "Back-off"): the controller is built at
     /// γ = (1 + δ)γ*. Not used by the paper's Theorem 2, which has a back-off of its own.
     pub backoff: f64,
     /// Clarabel settings.
@@ -284,7 +284,7 @@ pub struct OutputFeedbackDesign {
     /// The γ the minimizing solve stopped at (the optimum γ* of a regular problem); `gamma` is
     /// above it when the design was built at a back-off level. For the paper's singular
     /// Theorem 2 it is γ₀, where its minimizing solve stopped, and the design's solution may
-    /// end below it ([`super::paper`], "The level of Theorem 2's controller").
+    /// end below it (`control/paper.rs`, "The level of Theorem 2's controller").
     pub gamma_reached: f64,
     /// ‖T_zw‖∞ of the closed loop (Bruinsma–Steinbuch), ≤ γ(1 + verify_tol).
     pub closed_loop_norm: f64,

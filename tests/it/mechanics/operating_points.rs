@@ -433,7 +433,7 @@ guess = { th1 = 1.0, th2 = 1.0 }
     // The top level is the first point's.
     assert_eq!(doc["A"], points[0]["A"]);
     assert_eq!(doc["stability"], points[0]["stability"]);
-    let text = ridegen::audit::render::derivation_text(&d);
+    let text = ridegen::audit::derivation_text(&d);
     assert!(text.contains("Operating points (the matrices below are about `hanging`"));
     assert!(text.contains("  `upright`\n    th1 = 1.5708 rad"), "{text}");
     assert!(

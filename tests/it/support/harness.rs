@@ -250,7 +250,7 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
     };
     let files =
         codegen::generate(&derivation, &controllers, &options).unwrap_or_else(|e| panic!("{e}"));
-    codegen::sync::write(&dir, &files, &derivation.model.name).unwrap();
+    codegen::write(&dir, &files, &derivation.model.name).unwrap();
     let nd = derivation.model.disturbances.len()
         * if plan_includes_rates(&derivation, &controllers) {
             2
@@ -298,7 +298,7 @@ impl Case {
         self.files = codegen::generate(&self.derivation, &controllers, &options)
             .unwrap_or_else(|e| panic!("{e}"));
         let _ = std::fs::remove_dir_all(&self.dir);
-        codegen::sync::write(&self.dir, &self.files, &self.derivation.model.name).unwrap();
+        codegen::write(&self.dir, &self.files, &self.derivation.model.name).unwrap();
         self.robust = Some(robust);
         self
     }
@@ -709,7 +709,7 @@ fn nonlinear_xdot_of(d: &Derivation, nd_code: usize, inputs: &Inputs) -> Vec<f64
                 _ => 0.0,
             };
         }
-        let position = |list: &[ridegen::mechanics::model::VariableInfo]| {
+        let position = |list: &[ridegen::mechanics::VariableInfo]| {
             list.iter().position(|v| v.symbol == a.symbol)
         };
         match kind {
@@ -942,7 +942,7 @@ pub fn accelerometer_quarter_car() -> String {
 
 /// A double literal every harness language reads.
 pub fn literal(v: f64) -> String {
-    ridegen::expr::print::double_literal(v)
+    ridegen::expr::double_literal(v)
 }
 
 /// Runs a command; panics with its output when it fails.
