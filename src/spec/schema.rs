@@ -196,7 +196,7 @@ pub struct SpecFile {
     /// Defaults of the scenario for `ridegen simulate` (the command line overrides them).
     #[serde(default)]
     pub simulation: Option<SimulationSection>,
-    /// What `ridegen simulate` reports (default: the ride-comfort rows, see `MetricDeclaration`).
+    /// What `ridegen simulate` reports (default: the ride-comfort rows, see [`MetricDeclaration`]).
     #[serde(default)]
     #[schemars(example = serde_json::json!([
         { "name": "seat W_k", "kind": "wk_rms_acceleration", "of": "z_seat" }
