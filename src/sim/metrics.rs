@@ -1,7 +1,7 @@
 //! Ride-comfort and handling metrics of a simulated loop, and the comparison table.
 //!
 //! What is reported is a list of [`MetricRequest`]s, one per row of the table. A spec with a
-//! `[[metrics]]` list gets exactly those rows ([`MetricKind`](crate::spec::MetricKind)); one without
+//! `[[metrics]]` list gets exactly those rows ([`MetricKind`]); one without
 //! gets the default rows:
 //!
 //! * peak and RMS acceleration of the seat heave, pitch and roll coordinates (the quantities of
