@@ -5,7 +5,7 @@
 /// "control")` is "1 control", `count(3, "measured output")` is "3 measured outputs". The
 /// last word takes the plural, by the English rules the nouns of ridegen's messages need
 /// (vertex → vertices, entry → entries, matrix → matrices, …).
-pub fn count(n: usize, noun: &str) -> String {
+pub(crate) fn count(n: usize, noun: &str) -> String {
     if n == 1 {
         format!("1 {noun}")
     } else {
@@ -15,7 +15,7 @@ pub fn count(n: usize, noun: &str) -> String {
 
 /// A model's sizes as the messages about a controller that does not fit it give them: "4
 /// states, 1 control, 2 measured outputs".
-pub fn model_sizes(states: usize, controls: usize, measured: usize) -> String {
+pub(crate) fn model_sizes(states: usize, controls: usize, measured: usize) -> String {
     format!(
         "{}, {}, {}",
         count(states, "state"),
