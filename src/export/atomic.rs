@@ -1,7 +1,7 @@
 //! The one atomic file write of ridegen ([`replace_file`]), for every document, generated
 //! file, figure and report: a reader never sees a half-written file, and a failed run never
 //! leaves one where a good one was. It depends on nothing else of the crate, so that the
-//! code generation's directory sync ([`crate::codegen::sync`]) writes through it too.
+//! code generation's directory sync (`codegen/sync.rs`) writes through it too.
 //!
 //! Temporaries are created by the `tempfile` crate in the target's folder:
 //! an unpredictable name (`.NAME.ridegen-XXXXXXXXXX.tmp`), opened with `O_CREAT | O_EXCL` (a
