@@ -673,7 +673,6 @@ fn a_road_through_a_damper_is_one_filter_per_height() {
         assert!(text.contains("c_t = { value = 150,"));
         text
     };
-    let m_s = [250.0, 400.0];
 
     // road = "velocity". The tyre load k_t d_t + c_t ḋ_t now has ż_r = −a z_r + w in it, so
     // w reaches it directly: no finite peak, which is said; the force limit instead.
@@ -696,53 +695,34 @@ fn a_road_through_a_damper_is_one_filter_per_height() {
     let a = result.road_pole.unwrap();
     assert_eq!(result.states.len(), 5, "{:?}", result.states);
     assert_eq!(result.states[4], "road_zr");
-    let k = &result.design.k;
-    assert_eq!(k[(0, 4)], 0.0, "the gain uses the road height");
-    let mut index = 0;
-    for ms in m_s {
-        let (_, corner) = load(QUARTER, &with_parameter(&text, "m_s", ms));
-        for failed in [vec![], vec![0]] {
-            let report = &result.vertices[index];
-            index += 1;
-            let p = robust_plant(&corner, &failed, 0.5);
-            assert_eq!(
-                p.ndisturbances(),
-                2,
-                "w of the model: the height and its rate"
-            );
-            let (b_h, b_r) = (p.b1().column(0), p.b1().column(1));
-            let (d_h, d_r) = (p.d11().column(0), p.d11().column(1));
-            assert!(b_r.amax() > 0.0, "the damper brings the road's rate in");
-            let mut aug_a = DMatrix::zeros(5, 5);
-            aug_a.view_mut((0, 0), (4, 4)).copy_from(p.a());
-            aug_a.view_mut((0, 4), (4, 1)).copy_from(&(b_h - b_r * a));
-            aug_a[(4, 4)] = -a;
-            let mut aug_b1 = DMatrix::zeros(5, 1);
-            aug_b1.view_mut((0, 0), (4, 1)).copy_from(&b_r);
-            aug_b1[(4, 0)] = 1.0;
-            let aug_b2 = p.b2().clone().insert_row(4, 0.0);
-            let mut aug_c1 = p.c1().clone().insert_column(4, 0.0);
-            aug_c1.column_mut(4).copy_from(&(d_h - d_r * a));
-            let plant = GeneralizedPlant::new(
-                aug_a,
-                aug_b1,
-                aug_b2,
-                aug_c1,
-                DMatrix::from_column_slice(d_r.nrows(), 1, d_r.as_slice()),
-                p.d12().clone(),
-            )
-            .unwrap();
-            let norm = hinf_norm(&plant.closed_loop(k).unwrap()).unwrap().value;
-            assert!(norm <= result.design.gamma, "{}", report.name);
-            assert!(
-                (norm - report.closed_loop_norm).abs() <= 1e-6 * norm,
-                "{}: {norm} here, {} reported",
-                report.name,
-                report.closed_loop_norm
-            );
-        }
-    }
-    assert_eq!(index, result.vertices.len());
+    assert_eq!(
+        result.design.k[(0, 4)],
+        0.0,
+        "the gain uses the road height"
+    );
+    assert_vertex_norms(&text, &result, |p| {
+        let (b_h, b_r) = (p.b1().column(0), p.b1().column(1));
+        let (d_h, d_r) = (p.d11().column(0), p.d11().column(1));
+        assert!(b_r.amax() > 0.0, "the damper brings the road's rate in");
+        let mut aug_a = DMatrix::zeros(5, 5);
+        aug_a.view_mut((0, 0), (4, 4)).copy_from(p.a());
+        aug_a.view_mut((0, 4), (4, 1)).copy_from(&(b_h - b_r * a));
+        aug_a[(4, 4)] = -a;
+        let mut aug_b1 = DMatrix::zeros(5, 1);
+        aug_b1.view_mut((0, 0), (4, 1)).copy_from(&b_r);
+        aug_b1[(4, 0)] = 1.0;
+        let mut aug_c1 = p.c1().clone().insert_column(4, 0.0);
+        aug_c1.column_mut(4).copy_from(&(d_h - d_r * a));
+        GeneralizedPlant::new(
+            aug_a,
+            aug_b1,
+            p.b2().clone().insert_row(4, 0.0),
+            aug_c1,
+            DMatrix::from_column_slice(d_r.nrows(), 1, d_r.as_slice()),
+            p.d12().clone(),
+        )
+        .unwrap()
+    });
 
     // road = "height": w is the height and its rate, two inputs of the design; without the
     // travel and force limits (the rate's energy on the bump puts them out of reach).
@@ -753,17 +733,31 @@ fn a_road_through_a_damper_is_one_filter_per_height() {
     let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(result.road_pole, None);
     assert_eq!(result.states.len(), 4, "{:?}", result.states);
+    assert_vertex_norms(&text, &result, GeneralizedPlant::clone);
+}
+
+/// Each vertex's reported norm of a quarter-car design on a damped road (two columns of w:
+/// the height and its rate) against `hinf_norm` of the closed loop of `plant_of` the
+/// corner's robust plant built by hand, in the design's order of vertices.
+fn assert_vertex_norms(
+    text: &str,
+    result: &RobustSynthesis,
+    plant_of: impl Fn(&GeneralizedPlant) -> GeneralizedPlant,
+) {
     let mut index = 0;
-    for ms in m_s {
-        let (_, corner) = load(QUARTER, &with_parameter(&text, "m_s", ms));
+    for ms in [250.0, 400.0] {
+        let (_, corner) = load(QUARTER, &with_parameter(text, "m_s", ms));
         for failed in [vec![], vec![0]] {
             let report = &result.vertices[index];
             index += 1;
             let p = robust_plant(&corner, &failed, 0.5);
-            assert_eq!(p.ndisturbances(), 2);
-            let norm = hinf_norm(&p.closed_loop(&result.design.k).unwrap())
-                .unwrap()
-                .value;
+            assert_eq!(
+                p.ndisturbances(),
+                2,
+                "w of the model: the height and its rate"
+            );
+            let closed = plant_of(&p).closed_loop(&result.design.k).unwrap();
+            let norm = hinf_norm(&closed).unwrap().value;
             assert!(norm <= result.design.gamma, "{}", report.name);
             assert!(
                 (norm - report.closed_loop_norm).abs() <= 1e-6 * norm,
