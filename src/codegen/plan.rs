@@ -594,11 +594,13 @@ fn check_names(model: &Model) -> Result<(), CodegenError> {
             crate::spec::MAX_NAME_CHARS
         )));
     }
-    if let Some((p, reservation)) = model
-        .parameters
-        .iter()
-        .find_map(|p| crate::spec::reserved_in_model(&model.name, &p.name).map(|r| (p, r)))
-    {
+    // `reserved_in_model` for each parameter, with the model's generated names built once.
+    let generated = crate::spec::generated_identifiers(&model.name);
+    if let Some((p, reservation)) = model.parameters.iter().find_map(|p| {
+        crate::spec::reserved_by(&p.name)
+            .or_else(|| crate::spec::generated_reservation(&generated, &p.name))
+            .map(|r| (p, r))
+    }) {
         return Err(CodegenError::Unsupported(format!(
             "the parameter `{}` is {} in {}; expected another name",
             p.name, reservation.role, reservation.language

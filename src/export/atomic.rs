@@ -19,16 +19,21 @@ use std::time::Duration;
 /// How old an unlocked temporary of ridegen must be before it counts as left by a killed run.
 pub const STALE_AFTER: Duration = Duration::from_secs(10);
 
+/// The folder a file at `path` goes into (`.` for a bare file name).
+pub(crate) fn folder_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
 /// Replaces the file at `path` by `bytes` atomically: a locked temporary file in the same
 /// folder (see the module documentation), synced, then renamed over `path` (a symbolic link
 /// at `path` is replaced, not followed); the temporary is removed if anything fails. Stale
 /// temporaries of killed runs in that folder are removed first. The one implementation of
 /// atomic writes, for generated code and every other output of ridegen.
 pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let folder = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let folder = folder_of(path);
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

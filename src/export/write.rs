@@ -7,7 +7,7 @@
 //! folder that cannot be written into) is the user's error ([`WriteError::is_input_error`]),
 //! named by the path the user gave, never by a temporary's.
 
-use super::atomic::replace_file;
+use super::atomic::{folder_of, replace_file};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -211,14 +211,6 @@ pub fn check_file_path(path: &Path) -> Result<(), WriteError> {
         });
     }
     Ok(())
-}
-
-/// The folder an output file goes into (`.` for a bare file name).
-fn folder_of(path: &Path) -> PathBuf {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
 }
 
 /// An error if nothing can be written into `folder` (for the output `path`): a temporary of

@@ -84,6 +84,7 @@ use toml::de::DeTable;
 pub use error::SpecError;
 pub use operating_point::{DEFAULT_OPERATING_POINT, OperatingPointSpec};
 pub use reference::{ReferenceEquation, ReferenceFile, ReferenceSource};
+pub(crate) use reserved::generated_reservation;
 pub use reserved::{
     EXPRESSION_FUNCTIONS, Reservation, generated_identifiers, generated_public_identifiers,
     reserved_by, reserved_in_model,
