@@ -159,9 +159,9 @@ impl Controller {
             Controller::StateFeedback { .. } | Controller::DynamicStateFeedback { .. } => {
                 Some(DMatrix::identity(controls, controls))
             }
-            Controller::OutputFeedback { dc, .. } => {
-                (DMatrix::identity(controls, controls) - dc * d_yu).try_inverse()
-            }
+            Controller::OutputFeedback { dc, .. } => crate::linalg::inverse_cofactor_or_lu(
+                DMatrix::identity(controls, controls) - dc * d_yu,
+            ),
         }
     }
 }

@@ -70,9 +70,7 @@ pub fn tustin(
     let n = ac.nrows();
     let half = 0.5 * sample_time;
     let identity = DMatrix::<f64>::identity(n, n);
-    let p = (&identity - ac * half)
-        .try_inverse()
-        .filter(|p| p.iter().all(|v| v.is_finite()))
+    let p = crate::linalg::inverse_cofactor_or_lu(&identity - ac * half)
         .ok_or(DiscretizeError::Singular(2.0 / sample_time))?;
     let ad = (&identity + ac * half) * &p;
     let bd = &p * bc * sample_time;
@@ -126,9 +124,9 @@ mod tests {
             unreachable!()
         };
         let d = tustin(&c, 0.01).unwrap();
-        let continuous = dc - cc * ac.clone().try_inverse().unwrap() * bc;
+        let continuous = dc - cc * crate::linalg::inverse(ac).unwrap() * bc;
         let identity = DMatrix::identity(2, 2);
-        let discrete = &d.dd + &d.cd * (identity - &d.ad).try_inverse().unwrap() * &d.bd;
+        let discrete = &d.dd + &d.cd * crate::linalg::inverse(&(identity - &d.ad)).unwrap() * &d.bd;
         assert!((continuous - discrete).amax() < 1e-12);
     }
 

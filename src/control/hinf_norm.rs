@@ -162,10 +162,7 @@ pub fn sigma_max(sys: &StateSpace, omega: f64) -> Result<f64, HinfError> {
         m[(i, i)] += Complex::new(0.0, omega);
     }
     let b = sys.b().map(|v| Complex::new(v, 0.0));
-    let x = m
-        .lu()
-        .solve(&b)
-        .ok_or(HinfError::Numerical("jωI − A is singular"))?;
+    let x = linalg::solve(&m, &b).ok_or(HinfError::Numerical("jωI − A is singular"))?;
     let g = sys.c().map(|v| Complex::new(v, 0.0)) * x + sys.d().map(|v| Complex::new(v, 0.0));
     if g.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
         return Err(HinfError::Numerical("jωI − A is singular"));

@@ -246,11 +246,9 @@ fn lyapunov_sign(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let mut qk = q.clone();
     let mut scaling = true;
     for _ in 0..100 {
-        let lu = m.clone().lu();
+        let lu = linalg::LuFactors::new(m.clone())?;
         let c = if scaling {
-            let u = lu.u();
-            let logdet: f64 = (0..n).map(|i| u[(i, i)].abs().ln()).sum();
-            let c = (logdet / n as f64).exp();
+            let c = (lu.log_abs_det() / n as f64).exp();
             if c.is_finite() && c > 0.0 {
                 1.0 / c
             } else {
@@ -259,7 +257,7 @@ fn lyapunov_sign(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f64>> {
         } else {
             1.0
         };
-        let minv = lu.try_inverse()?;
+        let minv = lu.inverse()?;
         let mnew = (&m * c + &minv / c) * 0.5;
         let qnew = (&qk * c + &minv * &qk * minv.transpose() / c) * 0.5;
         let change = linalg::norm1(&(&mnew - &m));
@@ -370,24 +368,23 @@ pub fn care_with(
     let mut previous_change = f64::INFINITY;
     while iterations < opts.max_iter {
         iterations += 1;
-        let lu = z.clone().lu();
+        let lu = linalg::LuFactors::new(z.clone()).expect("the Hamiltonian is square");
         // Determinant scaling c = |det Z|^{1/2n}, from the diagonal of U (in logarithms).
         let c = if scaling {
-            let u = lu.u();
-            let logdet: f64 = (0..nn).map(|i| u[(i, i)].abs().ln()).sum();
-            let c = (logdet / nn as f64).exp();
+            let c = (lu.log_abs_det() / nn as f64).exp();
             if c.is_finite() && c > 0.0 { c } else { 1.0 }
         } else {
             1.0
         };
-        let zinv = lu.try_inverse().ok_or(RiccatiError::NoStabilizingSolution(
-            "Hamiltonian has an eigenvalue at 0",
+        // A zero pivot is an exact eigenvalue at 0; a non-finite inverse, one on (or at the
+        // rounding level of) the imaginary axis.
+        let zinv = lu.inverse().ok_or(RiccatiError::NoStabilizingSolution(
+            if lu.has_nonzero_pivots() {
+                "Hamiltonian has an eigenvalue on the imaginary axis"
+            } else {
+                "Hamiltonian has an eigenvalue at 0"
+            },
         ))?;
-        if zinv.iter().any(|v| !v.is_finite()) {
-            return Err(RiccatiError::NoStabilizingSolution(
-                "Hamiltonian has an eigenvalue on the imaginary axis",
-            ));
-        }
         let znew = (&z / c + zinv * c) * 0.5;
         let change = linalg::norm1(&(&znew - &z));
         let size = linalg::norm1(&znew);

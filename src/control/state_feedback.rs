@@ -125,9 +125,9 @@ use super::hinf_norm::{HinfError, hinf_norm};
 use super::lmi::{
     LmiError, LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions, SolverStatus,
 };
-use super::output_feedback::elimination::{kernel_basis, projected};
+use super::output_feedback::elimination::projected;
 use super::system::{GeneralizedPlant, SystemError};
-use crate::linalg;
+use crate::linalg::{self, kernel_basis};
 
 /// Options of [`hinf_state_feedback_lmi`].
 #[derive(Debug, Clone, PartialEq)]
@@ -969,7 +969,7 @@ mod tests {
         assert!(d.closed_loop_max_real < 0.0);
         assert!(d.closed_loop_norm <= d.gamma * (1.0 + 1e-4), "{d:?}");
         // K = Y Q⁻¹ in the original coordinates too.
-        let k2 = &d.y * d.q.clone().try_inverse().unwrap();
+        let k2 = &d.y * linalg::inverse(&d.q).unwrap();
         assert!((&k2 - &d.k).amax() <= 1e-6 * d.k.amax().max(1.0));
     }
 

@@ -235,7 +235,7 @@ mod tests {
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, quiet()).unwrap();
         solver.solve();
         assert_eq!(solver.solution.status, SolverStatus::Solved);
-        let lmin = c.symmetric_eigenvalues().min();
+        let lmin = crate::linalg::sym_eig_range(&c).unwrap().0;
         assert!(
             (solver.solution.obj_val - lmin).abs() < 1e-7,
             "{} vs {lmin}",

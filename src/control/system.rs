@@ -376,9 +376,7 @@ impl OutputFeedbackPlant {
         check("Bc", bc, (nk, ny))?;
         check("Cc", cc, (nu, nk))?;
         check("Dc", dc, (nu, ny))?;
-        let r = (DMatrix::identity(nu, nu) - dc * &self.d22)
-            .try_inverse()
-            .filter(|r| r.iter().all(|v| v.is_finite()))
+        let r = crate::linalg::inverse_cofactor_or_lu(DMatrix::identity(nu, nu) - dc * &self.d22)
             .ok_or(SystemError::IllPosedLoop)?;
         let ux = &r * dc * &self.c2;
         let uc = &r * cc;

@@ -144,7 +144,7 @@ mod tests {
         let n = sys.nstates();
         let to_c = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
         let si_a = DMatrix::from_diagonal_element(n, n, Complex::new(0.0, omega)) - to_c(sys.a());
-        let x = si_a.lu().solve(&to_c(sys.b())).unwrap();
+        let x = crate::linalg::solve(&si_a, &to_c(sys.b())).unwrap();
         to_c(sys.c()) * x + to_c(sys.d())
     }
 

@@ -1,9 +1,10 @@
 //! Dense linear algebra on nalgebra matrices, the one place every layer takes it from
-//! (mechanics' statics and mass-matrix check, control's norms, Riccati equations and designs,
-//! synthesis): solves and inverses by LU, least squares, eigenvalues, singular values,
-//! symmetric eigenvalue ranges and square roots, diagonal balancing. Every function returns
-//! `None` instead of panicking on a singular, non-finite or non-convergent input, and leaves
-//! the error message to the caller, who knows what the matrix was.
+//! (mechanics' statics and mass-matrix inverse, control's norms, Riccati equations, designs and
+//! loop inverses, synthesis, the simulators' solves): LU factors, solves and inverses,
+//! Cholesky solves, least squares, kernel bases, eigenvalues, singular values, symmetric
+//! eigenvalue ranges and square roots, diagonal balancing. Every function returns `None`
+//! instead of panicking on a singular, non-finite or non-convergent input, and leaves the
+//! error message to the caller, who knows what the matrix was.
 //!
 //! nalgebra does the work where it is right; [`decompose`] holds what is computed by faer
 //! instead: every SVD (nalgebra 0.35's is wrong on some matrices) and the eigenvalues where
@@ -14,7 +15,10 @@ mod decompose;
 
 pub(crate) use decompose::{eigenvalues_of_real, least_squares, singular_values, svd};
 
-use nalgebra::{Complex, ComplexField, DMatrix, DVector, Schur, SymmetricEigen};
+use nalgebra::{
+    Complex, ComplexField, DMatrix, DVector, DefaultAllocator, Dim, Dyn, LU, Matrix, OMatrix,
+    Schur, Storage, SymmetricEigen, allocator::Allocator,
+};
 
 /// Iteration cap for nalgebra's iterative decompositions.
 fn max_iter(n: usize) -> usize {
@@ -119,22 +123,135 @@ pub(crate) fn sym_eig_range(m: &DMatrix<f64>) -> Option<(f64, f64)> {
     Some((e.eigenvalues.min(), e.eigenvalues.max()))
 }
 
-/// Solve a x = b by LU with partial pivoting; `None` if a is singular or not square.
-pub(crate) fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+/// The LU factors (partial pivoting, P A = L U) of a square matrix, real or complex: for
+/// several solves with one matrix, its inverse, and its pivots (U's diagonal) where a caller
+/// judges conditioning or needs the determinant.
+pub(crate) struct LuFactors<T: ComplexField>(LU<T, Dyn, Dyn>);
+
+impl<T: ComplexField> LuFactors<T> {
+    /// Factors `a`; `None` if it is not square.
+    pub(crate) fn new(a: DMatrix<T>) -> Option<Self> {
+        a.is_square().then(|| Self(a.lu()))
+    }
+
+    /// Solves a x = b; `None` if a pivot is zero, the rows do not fit, or x has a non-finite
+    /// entry (a nearly singular a, or non-finite input).
+    pub(crate) fn solve<C: Dim, S: Storage<T, Dyn, C>>(
+        &self,
+        b: &Matrix<T, Dyn, C, S>,
+    ) -> Option<OMatrix<T, Dyn, C>>
+    where
+        DefaultAllocator: Allocator<Dyn, C>,
+    {
+        let n = self.0.l().nrows();
+        if b.nrows() != n {
+            return None;
+        }
+        if n == 0 {
+            // nalgebra's LU solve underflows on 0×0 systems.
+            return Some(OMatrix::zeros_generic(Dyn(0), b.shape_generic().1));
+        }
+        let x = self.0.solve(b)?;
+        x.iter().all(|v| v.is_finite()).then_some(x)
+    }
+
+    /// A⁻¹, with the contract of [`LuFactors::solve`].
+    pub(crate) fn inverse(&self) -> Option<DMatrix<T>> {
+        let n = self.0.l().nrows();
+        self.solve(&DMatrix::identity(n, n))
+    }
+
+    /// Whether no pivot is exactly zero (non-finite pivots count as non-zero).
+    pub(crate) fn has_nonzero_pivots(&self) -> bool {
+        self.0.is_invertible()
+    }
+
+    /// The pivots: U's diagonal.
+    pub(crate) fn pivots(&self) -> DVector<T> {
+        self.0.u().diagonal()
+    }
+}
+
+impl LuFactors<f64> {
+    /// ln |det A| = Σ ln |uᵢᵢ| (−∞ for a zero pivot), without the overflow of det A itself.
+    pub(crate) fn log_abs_det(&self) -> f64 {
+        self.pivots().iter().map(|u| u.abs().ln()).sum()
+    }
+}
+
+/// Solve a x = b by LU with partial pivoting (real or complex a, one or several columns b);
+/// `None` if a is singular or not square, the rows do not fit, or x is not finite.
+pub(crate) fn solve<T, C, S>(a: &DMatrix<T>, b: &Matrix<T, Dyn, C, S>) -> Option<OMatrix<T, Dyn, C>>
+where
+    T: ComplexField,
+    C: Dim,
+    S: Storage<T, Dyn, C>,
+    DefaultAllocator: Allocator<Dyn, C>,
+{
+    LuFactors::new(a.clone())?.solve(b)
+}
+
+/// Inverse by LU; `None` if singular, not square, or the inverse is not finite.
+pub(crate) fn inverse(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    solve(a, &DMatrix::identity(a.nrows(), a.nrows()))
+}
+
+/// Inverse by nalgebra's `try_inverse`: closed-form cofactor formulas up to 4 × 4, LU with
+/// partial pivoting above. Up to 4 × 4 its results differ from [`inverse`]'s in the last bits:
+/// a caller picks one of the two and keeps it, since committed outputs (generated code,
+/// golden documents) depend on those bits. `None` if `a` is singular, not square, or the
+/// inverse is not finite.
+pub(crate) fn inverse_cofactor_or_lu(a: DMatrix<f64>) -> Option<DMatrix<f64>> {
+    if !a.is_square() {
+        return None;
+    }
+    a.try_inverse()
+        .filter(|inverse| inverse.iter().all(|v| v.is_finite()))
+}
+
+/// Whether a symmetric `a` is positive definite: its Cholesky factorization (of the lower
+/// triangle) exists.
+pub(crate) fn is_positive_definite(a: &DMatrix<f64>) -> bool {
+    a.is_square() && a.clone().cholesky().is_some()
+}
+
+/// Solve a x = b for a symmetric positive definite a by Cholesky (of its lower triangle);
+/// `None` if a is not positive definite, the rows do not fit, or x is not finite.
+pub(crate) fn solve_positive_definite(a: DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if !a.is_square() || a.nrows() != b.nrows() {
         return None;
     }
-    if a.nrows() == 0 {
-        // nalgebra's LU solve underflows on 0×0 systems.
-        return Some(DMatrix::zeros(0, b.ncols()));
-    }
-    let x = a.clone().lu().solve(b)?;
+    let x = a.cholesky()?.solve(b);
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
-/// Inverse by LU; `None` if singular.
-pub(crate) fn inverse(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    solve(a, &DMatrix::identity(a.nrows(), a.nrows()))
+/// An orthonormal basis of ker m (columns), when m has full row rank; `None` otherwise
+/// (rank deficient to rounding, more rows than columns, non-finite entries).
+pub(crate) fn kernel_basis(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let (rows, cols) = m.shape();
+    if rows > cols {
+        return None;
+    }
+    if rows == 0 {
+        return Some(DMatrix::identity(cols, cols));
+    }
+    let gram = m * m.transpose();
+    let chol = gram.clone().cholesky()?;
+    // Full row rank, numerically: no pivot of the Gram matrix at the rounding level.
+    let diag = chol.l_dirty().diagonal().map(|v| v * v);
+    if !(diag.min() > 1e-12 * diag.max()) {
+        return None;
+    }
+    // The projector onto ker m, and an orthonormal basis of its range by pivoted QR.
+    let projector = DMatrix::identity(cols, cols) - m.transpose() * chol.solve(m);
+    let qr = projector.col_piv_qr();
+    let basis = qr.q().columns(0, cols - rows).into_owned();
+    // The basis must be orthonormal and in the kernel, to rounding.
+    let residual = (m * &basis).amax();
+    let scale = m.amax().max(f64::MIN_POSITIVE);
+    let orthonormality =
+        (basis.transpose() * &basis - DMatrix::identity(cols - rows, cols - rows)).amax();
+    (residual <= 1e-10 * scale && orthonormality <= 1e-10).then_some(basis)
 }
 
 /// Least-squares solution of a x = b for a tall a of full column rank (by faer's SVD,
@@ -174,7 +291,7 @@ pub(crate) fn sym_sqrt(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if n == 0 {
         return Some(DMatrix::zeros(0, 0));
     }
-    let e = SymmetricEigen::try_new(symmetrized(m.clone()), f64::EPSILON, 1000 + 100 * n)?;
+    let e = SymmetricEigen::try_new(symmetrized(m.clone()), f64::EPSILON, max_iter(n))?;
     let sqrt = e.eigenvalues.map(|v| v.max(0.0).sqrt());
     Some(symmetrized(
         &e.eigenvectors * DMatrix::from_diagonal(&sqrt) * e.eigenvectors.transpose(),
@@ -253,9 +370,79 @@ mod tests {
     }
 
     #[test]
+    fn kernel_bases_are_orthonormal_and_in_the_kernel() {
+        let mut r = test_support::lcg(7);
+        for (rows, cols) in [(1, 3), (2, 5), (4, 9), (3, 3)] {
+            let m = DMatrix::from_fn(rows, cols, |_, _| r());
+            let w = kernel_basis(&m).expect("full row rank");
+            assert_eq!(w.shape(), (cols, cols - rows));
+            assert!((&m * &w).amax() < 1e-12);
+            let eye = DMatrix::<f64>::identity(cols - rows, cols - rows);
+            assert!((w.transpose() * &w - eye).amax() < 1e-12);
+        }
+        // Rank deficient (two equal rows) and wide-side-wrong inputs have no basis here.
+        let mut m = DMatrix::from_fn(2, 4, |_, _| r());
+        let first = m.row(0).into_owned();
+        m.row_mut(1).copy_from(&first);
+        assert!(kernel_basis(&m).is_none());
+        assert!(kernel_basis(&DMatrix::from_fn(3, 2, |_, _| r())).is_none());
+    }
+
+    #[test]
+    fn lu_factors_solve_invert_and_give_the_determinant() {
+        let a = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 4.0]);
+        let lu = LuFactors::new(a.clone()).unwrap();
+        // det A = 2·11 − 1·4 = 18.
+        assert!((lu.log_abs_det() - 18f64.ln()).abs() < 1e-14);
+        let inverse = lu.inverse().unwrap();
+        assert!((&a * &inverse - DMatrix::identity(3, 3)).amax() < 1e-15);
+        let x = lu.solve(&DVector::from_vec(vec![3.0, 5.0, 5.0])).unwrap();
+        assert!((x - DVector::from_element(3, 1.0)).amax() < 1e-15);
+        assert!(lu.has_nonzero_pivots());
+        // The cofactor formulas give the same inverse, to rounding.
+        let cofactor = inverse_cofactor_or_lu(a.clone()).unwrap();
+        assert!((cofactor - inverse).amax() < 1e-15);
+        // A complex system: (jI − A) x = b.
+        let shifted = DMatrix::from_fn(3, 3, |i, j| {
+            Complex::new(-a[(i, j)], if i == j { 1.0 } else { 0.0 })
+        });
+        let b = DMatrix::from_element(3, 1, Complex::new(1.0, 0.0));
+        let x = solve(&shifted, &b).unwrap();
+        assert!((&shifted * x - b).map(|z| z.norm()).max() < 1e-14);
+        // A singular one: a zero pivot, no solve, no inverse.
+        let singular =
+            LuFactors::new(DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0])).unwrap();
+        assert!(!singular.has_nonzero_pivots());
+        assert!(singular.inverse().is_none());
+        assert!(LuFactors::new(DMatrix::<f64>::zeros(2, 3)).is_none());
+        assert_eq!(
+            solve(&DMatrix::<f64>::zeros(0, 0), &DMatrix::zeros(0, 2))
+                .unwrap()
+                .shape(),
+            (0, 2)
+        );
+    }
+
+    #[test]
+    fn positive_definite_solves() {
+        let a = DMatrix::from_row_slice(2, 2, &[4.0, 2.0, 2.0, 3.0]);
+        assert!(is_positive_definite(&a));
+        let x = solve_positive_definite(a.clone(), &DMatrix::from_row_slice(2, 1, &[6.0, 5.0]))
+            .unwrap();
+        assert!((x - DMatrix::from_element(2, 1, 1.0)).amax() < 1e-15);
+        let indefinite = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        assert!(!is_positive_definite(&indefinite));
+        assert!(solve_positive_definite(indefinite, &DMatrix::zeros(2, 1)).is_none());
+        assert!(!is_positive_definite(&DMatrix::zeros(2, 3)));
+    }
+
+    #[test]
     fn failures_are_none() {
         assert!(eigenvalues(&DMatrix::from_element(2, 2, f64::NAN)).is_none());
-        assert!(solve(&DMatrix::zeros(2, 2), &DMatrix::identity(2, 2)).is_none());
+        assert!(solve(&DMatrix::<f64>::zeros(2, 2), &DMatrix::identity(2, 2)).is_none());
         assert!(lstsq(&DMatrix::zeros(3, 2), &DMatrix::zeros(3, 1)).is_none());
+        assert!(inverse_cofactor_or_lu(DMatrix::zeros(2, 3)).is_none());
+        assert!(inverse_cofactor_or_lu(DMatrix::from_element(2, 2, f64::NAN)).is_none());
+        assert!(inverse(&DMatrix::from_element(5, 5, f64::INFINITY)).is_none());
     }
 }

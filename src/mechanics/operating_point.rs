@@ -447,14 +447,11 @@ fn newton(model: &Model, statics: &Statics, problem: &Problem) -> Result<Point, 
 /// with a = 0.1, k·a·a − (k·a)²/k is 2e-16, not 0) and LU would return a step of 10¹⁶ that
 /// balances the rounding, not the forces.
 fn newton_step(jacobian: &DMatrix<f64>, r: &DVector<f64>) -> DVector<f64> {
-    if jacobian.is_square() {
-        let lu = jacobian.clone().lu();
-        if let Some(step) = lu.solve(&(-r))
-            && step.iter().all(|v| v.is_finite())
-            && !nearly_singular(&lu.u())
-        {
-            return step;
-        }
+    if let Some(lu) = crate::linalg::LuFactors::new(jacobian.clone())
+        && let Some(step) = lu.solve(&(-r))
+        && !nearly_singular(&lu.pivots())
+    {
+        return step;
     }
     let rhs = DMatrix::from_column_slice(r.len(), 1, (-r).as_slice());
     crate::linalg::least_squares(jacobian, &rhs, SINGULAR_VALUE_THRESHOLD).map_or_else(
@@ -558,11 +555,11 @@ fn describe_point(model: &Model, q: &[f64]) -> String {
     format!("the trial point {}{more}", shown.join(", "))
 }
 
-/// Whether the triangular factor `u` of an LU factorization with partial pivoting has a pivot
-/// at the rounding level of the largest one, below the rank threshold of the least-squares
+/// Whether one of the pivots of an LU factorization with partial pivoting is at the rounding
+/// level of the largest one, below the rank threshold of the least-squares
 /// step.
-fn nearly_singular(u: &DMatrix<f64>) -> bool {
-    let pivots = u.diagonal().map(f64::abs);
+fn nearly_singular(pivots: &DVector<f64>) -> bool {
+    let pivots = pivots.map(f64::abs);
     pivots.min() <= SINGULAR_VALUE_THRESHOLD * pivots.max()
 }
 

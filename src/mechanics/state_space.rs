@@ -577,10 +577,8 @@ fn invert_mass_matrix(model: &Model, m: &DMatrix<f64>) -> Result<DMatrix<f64>, M
             ),
         });
     }
-    m.clone()
-        .try_inverse()
-        .ok_or_else(|| ModelError::SingularMass {
-            location: model.coordinates[0].location.clone(),
-            message: "singular mass matrix; expected independent masses or inertias".into(),
-        })
+    crate::linalg::inverse_cofactor_or_lu(m.clone()).ok_or_else(|| ModelError::SingularMass {
+        location: model.coordinates[0].location.clone(),
+        message: "singular mass matrix; expected independent masses or inertias".into(),
+    })
 }

@@ -52,13 +52,17 @@ pub fn singular_values(
                 j_eff += j.columns(nd, nd) * s;
             }
             let m = DMatrix::<Complex<f64>>::identity(n, n) * s - &a;
-            let x = m.lu().solve(&b_eff).ok_or_else(|| {
+            let x = crate::linalg::solve(&m, &b_eff).ok_or_else(|| {
                 SimError::Unsupported(format!(
                     "the closed loop has a pole on the imaginary axis at {f} Hz"
                 ))
             })?;
             let g = &h * x + j_eff;
-            Ok(g.singular_values().max())
+            crate::linalg::sigma_max(&g).ok_or_else(|| {
+                SimError::Unsupported(format!(
+                    "the singular value decomposition of the response at {f} Hz did not converge"
+                ))
+            })
         })
         .collect()
 }

@@ -194,7 +194,7 @@ mod tests {
             let s = Complex::new(0.0, 2.0 * PI * f);
             let n = a.nrows();
             let m = DMatrix::<Complex<f64>>::identity(n, n) * s - a.map(|v| Complex::new(v, 0.0));
-            let x = m.lu().solve(&b.map(|v| Complex::new(v, 0.0))).unwrap();
+            let x = crate::linalg::solve(&m, &b.map(|v| Complex::new(v, 0.0))).unwrap();
             let h = (c.map(|v| Complex::new(v, 0.0)) * x)[(0, 0)] + d;
             assert!((h.norm() / wk.magnitude(f) - 1.0).abs() < 1e-9);
         }

@@ -173,9 +173,8 @@ impl NonlinearPlant {
                 .map_or(0.0, |e| e.eval(&value))
         });
         let f = DVector::from_iterator(n, self.force.iter().map(|e| e.eval(&value)));
-        m.lu()
-            .solve(&f)
-            .filter(|a| a.iter().all(|v| v.is_finite()))
+        crate::linalg::LuFactors::new(m)
+            .and_then(|lu| lu.solve(&f))
             .ok_or(SimError::Diverged(time))
     }
 

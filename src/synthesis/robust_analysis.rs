@@ -360,8 +360,7 @@ fn analyse_point(
     }
     let norm = crate::control::hinf_norm::hinf_norm(&cl)?.value;
     // u = ux x + uc xc + uw w, from the loop u = Cc xc + Dc (C₂ x + D₂₁ w + D₂₂ u).
-    let r = (DMatrix::identity(nu, nu) - dc * &d_yu)
-        .try_inverse()
+    let r = crate::linalg::inverse_cofactor_or_lu(DMatrix::identity(nu, nu) - dc * &d_yu)
         .ok_or(crate::control::SystemError::IllPosedLoop)?;
     let (ux, uc, uw) = (&r * dc * &c2, &r * cc, &r * dc * &d21);
     let mut values = Vec::with_capacity(peaks.len());

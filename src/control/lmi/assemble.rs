@@ -615,11 +615,11 @@ mod tests {
     }
 
     fn min_eig(m: &DMatrix<f64>) -> f64 {
-        m.clone().symmetric_eigenvalues().min()
+        crate::linalg::sym_eig_range(m).unwrap().0
     }
 
     fn max_eig(m: &DMatrix<f64>) -> f64 {
-        m.clone().symmetric_eigenvalues().max()
+        crate::linalg::sym_eig_range(m).unwrap().1
     }
 
     #[test]

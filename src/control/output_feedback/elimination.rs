@@ -70,6 +70,7 @@ use super::{Level, OutputFeedbackOptions, OutputFeedbackScaling, constrain_level
 use crate::control::design::DesignError;
 use crate::control::lmi::{LmiProblem, MatExpr, Var};
 use crate::control::system::OutputFeedbackPlant;
+use crate::linalg::{self, kernel_basis};
 
 /// The LMI problem and its variables (scaled coordinates).
 pub(crate) struct EliminationLmi {
@@ -77,34 +78,6 @@ pub(crate) struct EliminationLmi {
     pub x: Var,
     pub y: Var,
     pub gamma: Var,
-}
-
-/// An orthonormal basis of ker m (columns), when m has full row rank; `None` otherwise.
-pub(crate) fn kernel_basis(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let (rows, cols) = m.shape();
-    if rows > cols {
-        return None;
-    }
-    if rows == 0 {
-        return Some(DMatrix::identity(cols, cols));
-    }
-    let gram = m * m.transpose();
-    let chol = gram.clone().cholesky()?;
-    // Full row rank, numerically: no pivot of the Gram matrix at the rounding level.
-    let diag = chol.l_dirty().diagonal().map(|v| v * v);
-    if !(diag.min() > 1e-12 * diag.max()) {
-        return None;
-    }
-    // The projector onto ker m, and an orthonormal basis of its range by pivoted QR.
-    let projector = DMatrix::identity(cols, cols) - m.transpose() * chol.solve(m);
-    let qr = projector.col_piv_qr();
-    let basis = qr.q().columns(0, cols - rows).into_owned();
-    // The basis must be orthonormal and in the kernel, to rounding.
-    let residual = (m * &basis).amax();
-    let scale = m.amax().max(f64::MIN_POSITIVE);
-    let orthonormality =
-        (basis.transpose() * &basis - DMatrix::identity(cols - rows, cols - rows)).amax();
-    (residual <= 1e-10 * scale && orthonormality <= 1e-10).then_some(basis)
 }
 
 /// Indices `0..len` without the ones `drop` says.
@@ -134,8 +107,8 @@ pub(crate) fn build(
     let b2d12_t = stack![b2.transpose(), d12.transpose()];
     // The regular case the explicit controller needs (module docs, "The controller").
     let regular = d11.iter().all(|v| *v == 0.0)
-        && (d12.transpose() * d12).cholesky().is_some()
-        && (d21 * d21.transpose()).cholesky().is_some();
+        && linalg::is_positive_definite(&(d12.transpose() * d12))
+        && linalg::is_positive_definite(&(d21 * d21.transpose()));
     if controller && !regular {
         return Ok(None);
     }
@@ -273,16 +246,13 @@ pub(crate) fn controller_variables(
     // M̂ = −E⁻¹(B₂ᵀ + D₁₂ᵀΓ_z⁻¹C₁Y), E = D₁₂ᵀΓ_z⁻¹D₁₂: the minimizer of the Riccati expression
     // R(Y, M̂) (module docs), which is ≺ 0 for some M̂ iff for this one.
     let e = d12.transpose() * &gz_inv * d12;
-    let m_hat = -e
-        .cholesky()
-        .ok_or_else(|| fail("D₁₂ has no full column rank"))?
-        .solve(&(b2.transpose() + d12.transpose() * &gz_inv * c1 * y));
+    let m_hat =
+        -linalg::solve_positive_definite(e, &(b2.transpose() + d12.transpose() * &gz_inv * c1 * y))
+            .ok_or_else(|| fail("D₁₂ has no full column rank"))?;
     // L̂ = −(C₂ᵀ + XB₁Γ_w⁻¹D₂₁ᵀ)F⁻¹, F = D₂₁Γ_w⁻¹D₂₁ᵀ: the same for S(X, L̂).
     let f = d21 * &gw_inv * d21.transpose();
-    let l_hat = -f
-        .cholesky()
+    let l_hat = -linalg::solve_positive_definite(f, &(c2 + d21 * &gw_inv * b1.transpose() * x))
         .ok_or_else(|| fail("D₂₁ has no full row rank"))?
-        .solve(&(c2 + d21 * &gw_inv * b1.transpose() * x))
         .transpose();
     // K̂ makes the (1,2) block of the Schur complement vanish:
     // K̂ᵀ = −(A + 2αI) − B₁Γ_w⁻¹(XB₁ + L̂D₂₁)ᵀ − (C₁Y + D₁₂M̂)ᵀΓ_z⁻¹C₁.
@@ -333,25 +303,6 @@ mod tests {
         let d21 = DMatrix::from_fn(ny, nw, |i, j| if j == i + 2 { 0.2 } else { 0.0 });
         let p = GeneralizedPlant::new(a, b1, b2, c1, d11, d12).unwrap();
         OutputFeedbackPlant::new(p, c2, d21, DMatrix::zeros(ny, nu)).unwrap()
-    }
-
-    #[test]
-    fn kernel_bases_are_orthonormal_and_in_the_kernel() {
-        let mut r = lcg(7);
-        for (rows, cols) in [(1, 3), (2, 5), (4, 9), (3, 3)] {
-            let m = DMatrix::from_fn(rows, cols, |_, _| r());
-            let w = kernel_basis(&m).expect("full row rank");
-            assert_eq!(w.shape(), (cols, cols - rows));
-            assert!((&m * &w).amax() < 1e-12);
-            let eye = DMatrix::<f64>::identity(cols - rows, cols - rows);
-            assert!((w.transpose() * &w - eye).amax() < 1e-12);
-        }
-        // Rank deficient (two equal rows) and wide-side-wrong inputs have no basis here.
-        let mut m = DMatrix::from_fn(2, 4, |_, _| r());
-        let first = m.row(0).into_owned();
-        m.row_mut(1).copy_from(&first);
-        assert!(kernel_basis(&m).is_none());
-        assert!(kernel_basis(&DMatrix::from_fn(3, 2, |_, _| r())).is_none());
     }
 
     /// Both forms characterize the optimal γ of full-order output feedback exactly, so they
