@@ -14,17 +14,17 @@
 //! of them, with and without vectors. Every singular value and vector ridegen uses comes from
 //! here (least squares, the PBH tests, the controller reconstruction, σ_max in the H∞ norm
 //! that verifies every design), on one thread, so that the results do not depend on the
-//! machine. faer takes about 20 µs for the values of a 13 × 12 complex matrix, 1.6 times
-//! nalgebra's time: nothing against an LMI solve.
+//! machine. faer is slower than nalgebra here, but by microseconds, nothing against an LMI
+//! solve (README, "Speed", has the figures).
 //!
 //! # Eigenvalues: nalgebra's, else faer's
 //!
 //! nalgebra's real Schur form (behind the closed-loop stability checks and the Hamiltonian
-//! test of the H∞ norm) did not converge on 88 of 100 000 small sparse random matrices and
-//! returned non-finite eigenvalues on 8 more (balanced first, as `control` does); where it did
-//! return, every eigenvalue checked out (σ_min(A − λI) at rounding level). faer's was right on
-//! all of them but takes 2–4 times as long (0.5 ms against 0.14 ms at n = 32), so
-//! [`eigenvalues_of_real`] is the fallback the caller uses when nalgebra's fails.
+//! test of the H∞ norm) does not converge on 88 of 100 000 small sparse random matrices and
+//! returns non-finite eigenvalues on 8 more (balanced first, as `control` does); where it does
+//! return, every eigenvalue checks out (σ_min(A − λI) at rounding level). faer's is right on
+//! all of them but takes several times as long (README, "Speed"), so [`eigenvalues_of_real`]
+//! is the fallback the caller uses when nalgebra's fails.
 
 use faer::Par;
 use faer::dyn_stack::{MemBuffer, MemStack};

@@ -233,9 +233,9 @@ impl SettingLocations {
 /// surrounding blanks aside), if there is one.
 fn header_offset(source: &SourceText, header: &str) -> Option<usize> {
     let text = source.text();
-    // Only a line that contains `header` can be it: those are found by a substring search
-    // instead of splitting every line of the file at its comment (which, for the five
-    // headers looked for, was a tenth of the CPU time of loading the 8-DOF car's spec).
+    // Only a line that contains `header` can be it: those are found by a substring search, so
+    // that a load does not split every line of the file at its comment once per header
+    // looked for (README, "Speed", has what that costs).
     text.match_indices(header).find_map(|(at, _)| {
         let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
         let end = text[at..].find('\n').map_or(text.len(), |i| at + i + 1);
