@@ -369,6 +369,12 @@ pub fn generated_public_identifiers(model: &str) -> Vec<String> {
         .collect()
 }
 
+/// The public identifiers ([`generated_public_identifiers`]) among `generated`, the
+/// [`generated_identifiers`] of a model, which lists them first.
+pub(crate) fn public_identifiers(generated: &[String]) -> &[String] {
+    &generated[..(GENERATED_C_MACROS.len() + GENERATED_PREFIXED.len()).min(generated.len())]
+}
+
 /// Why `name` cannot be declared in the spec of model `model`: a language reserves it
 /// ([`reserved_by`]), or the generated code defines it ([`generated_identifiers`]).
 pub fn reserved_in_model(model: &str, name: &str) -> Option<Reservation> {
@@ -460,5 +466,15 @@ mod tests {
         assert_eq!(reserved("NX"), generated);
         assert_eq!(reserved("BUS_NX"), None);
         assert_eq!(reserved("car_mass"), None);
+    }
+
+    #[test]
+    fn the_public_identifiers_come_first() {
+        let generated = generated_identifiers("car");
+        assert_eq!(
+            public_identifiers(&generated),
+            generated_public_identifiers("car").as_slice()
+        );
+        assert!(generated.len() > public_identifiers(&generated).len());
     }
 }

@@ -10,7 +10,7 @@ use toml::de::DeTable;
 
 use super::error::{SpecError, closest};
 use super::reserved::{
-    generated_identifiers, generated_public_identifiers, generated_reservation, reserved_by,
+    generated_identifiers, generated_reservation, public_identifiers, reserved_by,
 };
 use super::schema::{ExprText, SpecFile};
 use super::source::SourceText;
@@ -34,13 +34,15 @@ pub const MAX_FILE_BYTES: usize = 10_000_000;
 pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>) -> Vec<SpecError> {
     let mut errors = Vec::new();
     let mut push = |e: Option<SpecError>| errors.extend(e);
+    // Every identifier the generated code defines, built once for all the checks below.
+    let generated = generated_identifiers(file.model.name.get_ref());
 
     // The model name.
     let model_error = check_name(source, &file.model.name, "the model");
     let model_valid = model_error.is_none();
     push(model_error);
     if model_valid {
-        push(generated_reserved(file, source));
+        push(generated_reserved(file, source, &generated));
     }
     if let Some(reference) = &file.model.reference
         && reference.get_ref().trim().is_empty()
@@ -63,7 +65,12 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
     for (name, what) in &declarations {
         push(check_name(source, name, what));
     }
-    errors.extend(generated_collisions(file, source, &declarations));
+    errors.extend(generated_collisions(
+        file,
+        source,
+        &generated,
+        &declarations,
+    ));
     errors.extend(duplicates(
         source,
         &declarations,
@@ -96,7 +103,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText, tree: &DeTable<'_>)
         for (name, what) in &names {
             errors.extend(check_name(source, name, what));
         }
-        errors.extend(generated_collisions(file, source, &names));
+        errors.extend(generated_collisions(file, source, &generated, &names));
         errors.extend(duplicates(source, &names, &format!("within [[{table}]]")));
         if outputs.len() > MAX_DECLARATIONS {
             errors.push(limit(
@@ -501,19 +508,20 @@ pub(crate) fn check_name(
 
 /// Declared names that the generated code of the model defines itself (`PREFIX_NX`,
 /// `prefix_state_space`, `Params`, …), and generated identifiers of the model that a language
-/// reserves (a model whose macros would be standard macros).
+/// reserves (a model whose macros would be standard macros); `generated` is
+/// [`generated_identifiers`] of the model.
 fn generated_collisions(
     file: &SpecFile,
     source: &SourceText,
+    generated: &[String],
     names: &[(&Spanned<String>, &'static str)],
 ) -> Vec<SpecError> {
     let model = file.model.name.get_ref();
-    let generated = generated_identifiers(model);
     let mut errors = Vec::new();
     for (name, what) in names {
         let text = name.get_ref();
         if reserved_by(text).is_none()
-            && let Some(reservation) = generated_reservation(&generated, text)
+            && let Some(reservation) = generated_reservation(generated, text)
         {
             errors.push(SpecError::Name {
                 location: source.location(source.offset_in_string(name.span(), 0)),
@@ -530,11 +538,15 @@ fn generated_collisions(
 }
 
 /// The model's name, when an identifier generated from it is reserved by a language (e.g. a
-/// model whose `PREFIX_H` guard would be a standard macro).
-fn generated_reserved(file: &SpecFile, source: &SourceText) -> Option<SpecError> {
+/// model whose `PREFIX_H` guard would be a standard macro); `generated` is
+/// [`generated_identifiers`] of the model.
+fn generated_reserved(
+    file: &SpecFile,
+    source: &SourceText,
+    generated: &[String],
+) -> Option<SpecError> {
     let model = file.model.name.get_ref();
-    let public = generated_public_identifiers(model);
-    if let Some(longest) = public
+    if let Some(longest) = public_identifiers(generated)
         .iter()
         .filter(|g| g.contains(model.as_str()))
         .max_by_key(|g| g.chars().count())
@@ -552,9 +564,9 @@ fn generated_reserved(file: &SpecFile, source: &SourceText) -> Option<SpecError>
             ),
         });
     }
-    generated_identifiers(model)
-        .into_iter()
-        .find_map(|g| reserved_by(&g).map(|r| (g, r)))
+    generated
+        .iter()
+        .find_map(|g| reserved_by(g).map(|r| (g, r)))
         .map(|(generated, reservation)| SpecError::Name {
             location: source.location(source.offset_in_string(file.model.name.span(), 0)),
             name: model.clone(),
