@@ -5,21 +5,24 @@
 //! `DESIGNS/designs/MODEL.toml` of `--designs DESIGNS` while it matches the spec (so the FMUs
 //! carry exactly the committed designs), else synthesized. The robust state feedback of
 //! `[synthesis.robust]` gets its loops where the spec declares one; a robust design that
-//! cannot be exported (e.g. on `road = "velocity"`) or whose routines cannot be generated
-//! (e.g. a sample time at which its Tustin step is singular) is a failure of those loops
-//! only: the others are written.
+//! cannot be exported (e.g. on `road = "velocity"`), whose routines cannot be generated
+//! (e.g. a sample time at which its Tustin step is singular) or whose gain in the record does
+//! not fit the model (located there) is a failure of those loops only: the others are
+//! written. Another controller of the record that does not fit is the command's error,
+//! located as `generate` locates it.
 
 use super::derive::derive_at;
 use super::generate::{
     ControllerSource, DEFAULT_SAMPLE_TIME, GenerationControllers, check_sample_time, codegen_error,
-    generation_controllers, path_text,
+    designs_controllers, generation_designs, path_text, record_shape_errors,
 };
 use super::{CliError, escape, print_err};
 use crate::codegen::CodegenError;
 use crate::fmu::{self, Compiler, FmuError};
+use crate::mechanics::Derivation;
 use crate::sim::scenario::BUMP_DURATION;
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Options of `ridegen fmu`.
 #[derive(Debug, Args)]
@@ -82,6 +85,35 @@ fn command(args: &FmuArgs) -> String {
     command
 }
 
+/// The controllers of the FMUs' loops: those `generate` embeds
+/// ([`super::generate::generation_controllers`]),
+/// where a controller of the record under `out` that does not fit the model is refused
+/// located in the record, the robust state feedback's as a failure of its loop alone, any
+/// other as the command's error.
+fn fmu_controllers(
+    derivation: &Derivation,
+    spec: &Path,
+    out: &Path,
+    source: ControllerSource,
+) -> Result<GenerationControllers, CliError> {
+    let designs = generation_designs(derivation, spec, out, source)?;
+    let [state_feedback, output_feedback, robust] = match &designs {
+        Some(designs) => record_shape_errors(derivation, out, designs)?,
+        None => [None, None, None],
+    };
+    if let Some(mismatch) = state_feedback.or(output_feedback) {
+        return Err(CliError::Input(mismatch.to_string()));
+    }
+    let mut controllers = designs_controllers(derivation, out, &designs)?;
+    if let Some(mismatch) = robust {
+        controllers.robust = None;
+        controllers
+            .failures
+            .push(format!("robust state feedback: {mismatch}"));
+    }
+    Ok(controllers)
+}
+
 /// The FMUs `ridegen fmu` writes, with the designs that failed (named with the reason).
 pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
     if let Some(t) = args.sample_time {
@@ -104,7 +136,7 @@ pub fn fmus(args: &FmuArgs) -> Result<(Vec<fmu::Fmu>, Vec<String>), CliError> {
         output_feedback,
         robust,
         mut failures,
-    } = generation_controllers(&derivation, &args.spec, &designs_dir, source)?;
+    } = fmu_controllers(&derivation, &args.spec, &designs_dir, source)?;
     // A discretized dynamic controller needs a sample time: 1 ms unless given (as `generate`).
     let dynamic = output_feedback.is_some() || robust.as_ref().is_some_and(|c| c.order() > 0);
     let sample_time = args.sample_time.or(dynamic.then_some(DEFAULT_SAMPLE_TIME));

@@ -142,7 +142,7 @@ pub fn generation_designs(
 }
 
 /// The controllers of `designs` (none without), read as from the record under `out`.
-fn designs_controllers(
+pub(crate) fn designs_controllers(
     derivation: &Derivation,
     out: &Path,
     designs: &Option<codegen::designs::Designs>,
@@ -201,13 +201,31 @@ pub(crate) fn check_sample_time(t: f64) -> Result<(), CliError> {
 }
 
 /// Refuses controllers of the wrong shape for the model, located in the record under `out`
-/// that they were read from (a synthesized design always fits; `fmu` builds each loop on its
-/// own and lets only that loop fail).
+/// that they were read from (a synthesized design always fits; `fmu` lets the robust loop
+/// alone fail, [`super::fmu`]).
 fn check_record_shapes(
     derivation: &Derivation,
     out: &Path,
     designs: &codegen::designs::Designs,
 ) -> Result<(), CliError> {
+    match record_shape_errors(derivation, out, designs)?
+        .into_iter()
+        .flatten()
+        .next()
+    {
+        Some(mismatch) => Err(CliError::Input(mismatch.to_string())),
+        None => Ok(()),
+    }
+}
+
+/// The controllers of `designs` that do not fit the model, each located in the record under
+/// `out` that they were read from, in the order state feedback, output feedback, robust state
+/// feedback ([`codegen::designs::Designs::shape_errors`]; none without a readable record).
+pub(crate) fn record_shape_errors(
+    derivation: &Derivation,
+    out: &Path,
+    designs: &codegen::designs::Designs,
+) -> Result<[Option<codegen::designs::RecordError>; 3], CliError> {
     let record = out.join(codegen::designs::record_path(&derivation.model.name));
     // Read as generation_designs reads it (a regular file, bounded); anything else is not
     // where the designs came from.
@@ -215,12 +233,12 @@ fn check_record_shapes(
         .ok()
         .and_then(|bytes| String::from_utf8(bytes).ok())
     else {
-        return Ok(());
+        return Ok([None, None, None]);
     };
     let ss = &derivation.state_space;
     let sizes = (ss.a.nrows(), ss.b.ncols(), ss.measured.c.nrows());
     designs
-        .check_shapes(&text, &record, sizes)
+        .shape_errors(&text, &record, sizes)
         .map_err(|e| CliError::Input(e.to_string()))
 }
 

@@ -354,16 +354,39 @@ impl Designs {
 
     /// Checks the record's controllers against a model with `states` states, `controls`
     /// controls and `measured` measured outputs; a matrix of another shape is an error at its
-    /// place in `text`, the record's text (from `path`).
+    /// place in `text`, the record's text (from `path`): the first one ([`Designs::shape_errors`]).
     pub fn check_shapes(
         &self,
         text: &str,
         path: &Path,
-        (states, controls, measured): (usize, usize, usize),
+        sizes: (usize, usize, usize),
     ) -> Result<(), RecordError> {
+        match self
+            .shape_errors(text, path, sizes)?
+            .into_iter()
+            .flatten()
+            .next()
+        {
+            Some(mismatch) => Err(mismatch),
+            None => Ok(()),
+        }
+    }
+
+    /// Each design's controller checked as by [`Designs::check_shapes`], in the order of the
+    /// record's sections (state feedback, output feedback, robust state feedback): `None`
+    /// where it fits or there is none, else the located error of its first matrix that does
+    /// not fit.
+    pub fn shape_errors(
+        &self,
+        text: &str,
+        path: &Path,
+        (states, controls, measured): (usize, usize, usize),
+    ) -> Result<[Option<RecordError>; 3], RecordError> {
         let (sf, of) = self.controllers(path)?;
         let robust = self.robust_controller(path)?;
-        for (section, controller) in SECTIONS.iter().zip([sf, of, robust]) {
+        let mut errors = [None, None, None];
+        for ((section, controller), error) in SECTIONS.iter().zip([sf, of, robust]).zip(&mut errors)
+        {
             let Some(controller) = controller else {
                 continue;
             };
@@ -373,7 +396,7 @@ impl Designs {
                     path: path.to_path_buf(),
                     message: e.message().trim().to_string(),
                 })?;
-                return Err(RecordError::At {
+                *error = Some(RecordError::At {
                     location: source.location(offset_of(
                         tree.get_ref(),
                         section,
@@ -392,7 +415,7 @@ impl Designs {
                 });
             }
         }
-        Ok(())
+        Ok(errors)
     }
 
     /// The controllers of the record (state feedback, output feedback), those that exist.

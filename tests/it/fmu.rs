@@ -605,9 +605,9 @@ fn a_robust_design_that_cannot_be_exported_leaves_the_other_fmus() {
     );
 }
 
-/// A robust controller whose code cannot be generated (here a designs record whose gain has
-/// one column too few for the model) fails its loop only: the other FMUs are built, and the
-/// failure names the robust state feedback.
+/// A robust controller that does not fit the model (here a designs record whose gain has one
+/// column too few) fails its loop only: the other FMUs are built, and the failure names the
+/// robust state feedback and the gain's place in the record.
 #[test]
 fn a_robust_controller_that_cannot_be_generated_fails_its_loop_only() {
     let dir = tempfile::tempdir().unwrap();
@@ -620,7 +620,7 @@ fn a_robust_controller_that_cannot_be_generated_fails_its_loop_only() {
     // The record without the gain's first column.
     let edited = format!("{}{}", &record[..gain], &record[first_comma..]);
     std::fs::create_dir_all(dir.path().join("designs")).unwrap();
-    std::fs::write(dir.path().join("designs/quarter_car.toml"), edited).unwrap();
+    std::fs::write(dir.path().join("designs/quarter_car.toml"), &edited).unwrap();
     let mut arguments = args(spec.to_str().unwrap(), &dir.path().join("fmus"));
     arguments.designs = Some(dir.path().to_path_buf());
     let (built, failures) = fmus(&arguments).unwrap();
@@ -634,11 +634,43 @@ fn a_robust_controller_that_cannot_be_generated_fails_its_loop_only() {
             Loop::OutputFeedbackDiscrete
         ]
     );
-    assert_eq!(failures.len(), 1, "{failures:?}");
-    assert!(
-        failures[0].starts_with("robust state feedback: ")
-            && failures[0].contains("K is 1×3; expected 1×4"),
-        "{failures:?}"
+    assert_eq!(
+        failures,
+        [format!(
+            "robust state feedback: {}:{}: not a ridegen designs record: [robust_state_feedback] \
+             K is 1×3; expected 1×4 for this model (4 states, 1 control, 2 measured outputs)",
+            dir.path().join("designs/quarter_car.toml").display(),
+            spec_fixtures::line_column_at(&edited, gain - "[[".len())
+        )]
+    );
+}
+
+/// A state-feedback gain in the record that does not fit the model is the command's error
+/// (exit code 2), located at the gain in the record as `generate` locates it.
+#[test]
+fn a_record_gain_that_does_not_fit_is_a_located_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("quarter_car.toml");
+    std::fs::copy("specs/quarter_car.toml", &spec).unwrap();
+    let record = std::fs::read_to_string("generated/designs/quarter_car.toml").unwrap();
+    let start = record.find("[state_feedback]").unwrap();
+    let value = start + record[start..].find("K = ").unwrap() + "K = ".len();
+    let end = value + record[value..].find('\n').unwrap();
+    let edited = format!("{}[[1.0, 2.0, 3.0]]{}", &record[..value], &record[end..]);
+    std::fs::create_dir_all(dir.path().join("designs")).unwrap();
+    std::fs::write(dir.path().join("designs/quarter_car.toml"), &edited).unwrap();
+    let mut arguments = args(spec.to_str().unwrap(), &dir.path().join("fmus"));
+    arguments.designs = Some(dir.path().to_path_buf());
+    let error = fmus(&arguments).unwrap_err();
+    assert_eq!(error.exit_code(), 2);
+    assert_eq!(
+        error.to_string(),
+        format!(
+            "{}:{}: not a ridegen designs record: [state_feedback] K is 1×3; expected 1×4 for \
+             this model (4 states, 1 control, 2 measured outputs)",
+            dir.path().join("designs/quarter_car.toml").display(),
+            spec_fixtures::line_column_at(&edited, value)
+        )
     );
 }
 
