@@ -274,7 +274,7 @@ pub struct RobustDesign {
 
 /// Whether a solve has the H∞ level's LMI block.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Level {
+enum HinfLevel {
     /// The bounded-real LMIs with γ² = μ a variable.
     Any,
     /// Only their (1,1) blocks: the energy bound xᵀQ⁻¹x ≤ ∫wᵀw, for γ → ∞.
@@ -350,7 +350,7 @@ pub fn robust_state_feedback(
         ..opts.solver.clone()
     };
     setup.couple_as_the_free_optimum(vertices, opts, &solver)?;
-    let mut stage1 = setup.build(vertices, opts, Level::Any)?;
+    let mut stage1 = setup.build(vertices, opts, HinfLevel::Any)?;
     stage1.problem.minimize(&stage1.mu.expr())?;
     let sol = match solve(&stage1.problem, &solver) {
         Ok(sol) => sol,
@@ -367,7 +367,7 @@ pub fn robust_state_feedback(
     let gamma_opt = setup.gamma_ref * sol.scalar(&stage1.mu)?.max(0.0).sqrt();
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
         let at_level = |least_effort: bool| -> Result<_, DesignError> {
-            let mut stage2 = setup.build(vertices, opts, Level::Any)?;
+            let mut stage2 = setup.build(vertices, opts, HinfLevel::Any)?;
             let fixed = (level / setup.gamma_ref).powi(2);
             stage2.problem.zero(
                 &stage2
@@ -568,13 +568,13 @@ impl Setup {
     }
 
     /// The LMIs of the module docs for every vertex, in the scaled coordinates, the limits
-    /// at their limits; with [`Level::Unbounded`] the dissipation inequality without the H∞
+    /// at their limits; with [`HinfLevel::Unbounded`] the dissipation inequality without the H∞
     /// level (γ → ∞), which with the limits says whether any level can meet them.
     fn build(
         &self,
         vertices: &[Vertex],
         opts: &RobustOptions,
-        level: Level,
+        level: HinfLevel,
     ) -> Result<RobustLmi, DesignError> {
         Ok(self
             .build_with(vertices, opts, level, LimitLevel::AtLimits)?
@@ -587,7 +587,7 @@ impl Setup {
         &self,
         vertices: &[Vertex],
         opts: &RobustOptions,
-        level: Level,
+        level: HinfLevel,
         limits: LimitLevel,
     ) -> Result<(RobustLmi, Option<Var>), DesignError> {
         let sp0 = &self.scaled[0];
@@ -608,11 +608,11 @@ impl Setup {
             let m12 = cross_block(sp, &qe, &ye)?;
             let szm2 = level_block_without_feedthrough(s, eps, gamma_ref, sigma);
             let m = match level {
-                Level::Any => MatExpr::sym_block(&[
+                HinfLevel::Any => MatExpr::sym_block(&[
                     vec![Some(m11), Some(m12)],
                     vec![None, Some(mu.expr().scalar_times(&szm2)?)],
                 ])?,
-                Level::Unbounded => m11,
+                HinfLevel::Unbounded => m11,
             };
             lmi.nsd(&m)?;
         }
@@ -685,7 +685,7 @@ impl Setup {
         let Some(structure) = self.unmeasured.take() else {
             return Ok(());
         };
-        let mut free = self.build(vertices, opts, Level::Any)?;
+        let mut free = self.build(vertices, opts, HinfLevel::Any)?;
         free.problem.minimize(&free.mu.expr())?;
         let coupling = solve(&free.problem, solver)
             .ok()
@@ -823,7 +823,7 @@ impl Setup {
         };
         for (j, p) in limits.iter().enumerate() {
             let (mut lmi, t) =
-                self.build_with(vertices, opts, Level::Unbounded, LimitLevel::Alone(j))?;
+                self.build_with(vertices, opts, HinfLevel::Unbounded, LimitLevel::Alone(j))?;
             let t = t.expect("a limit level");
             lmi.problem.minimize(&t.expr())?;
             let Ok(sol) = solve(&lmi.problem, solver) else {
@@ -853,7 +853,7 @@ impl Setup {
         }
         if limits.len() > 1 {
             let (mut lmi, t) =
-                self.build_with(vertices, opts, Level::Unbounded, LimitLevel::Common)?;
+                self.build_with(vertices, opts, HinfLevel::Unbounded, LimitLevel::Common)?;
             let t = t.expect("a limit level");
             lmi.problem.minimize(&t.expr())?;
             if let Ok(sol) = solve(&lmi.problem, solver) {
@@ -1497,7 +1497,7 @@ mod tests {
         };
         let cones = |v: &[Vertex]| {
             let setup = Setup::new(v, &opts).unwrap();
-            let mut lmi = setup.build(v, &opts, Level::Any).unwrap();
+            let mut lmi = setup.build(v, &opts, HinfLevel::Any).unwrap();
             // The index the next constraint gets: the number of constraints so far.
             lmi.problem.nonneg(&lmi.mu.expr()).unwrap()
         };

@@ -107,9 +107,9 @@ pub struct Table {
 
 /// Names given so far; qualifies a taken one by its group.
 #[derive(Default)]
-struct Names(BTreeSet<String>);
+struct TakenNames(BTreeSet<String>);
 
-impl Names {
+impl TakenNames {
     fn claim(&mut self, group: &str, name: &str) -> String {
         let name = if self.0.contains(name) {
             format!("{group}.{name}")
@@ -123,15 +123,15 @@ impl Names {
 
 /// A table being built: its variables in value-reference order and the names they took.
 #[derive(Default)]
-struct Builder {
+struct TableBuilder {
     variables: Vec<ScalarVariable>,
-    names: Names,
+    names: TakenNames,
 }
 
 /// The start value of inputs and states.
 const ZERO: Option<&str> = Some("0.0");
 
-impl Builder {
+impl TableBuilder {
     /// Appends one variable of `group`.
     fn push(&mut self, group: &str, named: &Named, kind: Kind, start: Option<String>) {
         self.variables.push(ScalarVariable {
@@ -157,7 +157,7 @@ impl Builder {
 
 /// The variable table of `kind` for `plan` (which must hold the controller `kind` needs).
 pub(crate) fn table(plan: &Plan, kind: Loop) -> Table {
-    let mut built = Builder::default();
+    let mut built = TableBuilder::default();
     // The parameters come first, at offset 0.
     let mut offsets = Offsets::default();
     for (named, value) in &plan.parameters {
@@ -235,7 +235,7 @@ mod tests {
 
     #[test]
     fn a_taken_name_is_qualified_by_its_group() {
-        let mut names = Names::default();
+        let mut names = TakenNames::default();
         assert_eq!(names.claim("performance", "susp_defl"), "susp_defl");
         assert_eq!(names.claim("measured", "susp_defl"), "measured.susp_defl");
         assert_eq!(names.claim("measured", "body_vel"), "body_vel");

@@ -154,19 +154,20 @@ impl Model {
             })
         };
         type Spanned = toml::Spanned<String>;
-        let variables = |list: &[crate::spec::schema::Variable], kind, table: &mut SymbolTable| {
-            list.iter()
-                .map(|v| {
-                    Ok(VariableInfo {
-                        symbol: declare(&v.name, kind, table)?,
-                        name: v.name.get_ref().clone(),
-                        location: spec.location(v.name.span().start),
-                        unit: v.unit.clone(),
-                        description: v.description.clone(),
+        let variables =
+            |list: &[crate::spec::schema::VariableDeclaration], kind, table: &mut SymbolTable| {
+                list.iter()
+                    .map(|v| {
+                        Ok(VariableInfo {
+                            symbol: declare(&v.name, kind, table)?,
+                            name: v.name.get_ref().clone(),
+                            location: spec.location(v.name.span().start),
+                            unit: v.unit.clone(),
+                            description: v.description.clone(),
+                        })
                     })
-                })
-                .collect::<Result<Vec<_>, ModelError>>()
-        };
+                    .collect::<Result<Vec<_>, ModelError>>()
+            };
         // Parameters first: their lower ids make products print as `k_s*z1`, not `z1*k_s`.
         let mut parameters = Vec::new();
         for (name, parameter) in &file.parameters {
@@ -222,7 +223,7 @@ impl Model {
                 })?;
         }
 
-        let mut builder = Builder {
+        let mut builder = EnergyBuilder {
             spec,
             table: &table,
             kinetic: vec![],
@@ -372,7 +373,7 @@ impl Model {
         let elements = elastic_elements(spec, &table)?;
         let performance_outputs = outputs(&file.performance_outputs)?;
         let measured_outputs = outputs(&file.measured_outputs)?;
-        let Builder {
+        let EnergyBuilder {
             kinetic,
             potential,
             dissipation,
@@ -589,7 +590,7 @@ fn half_square_rate(coefficient: &Expr, s: &Expr, table: &SymbolTable) -> Expr {
     ])
 }
 
-struct Builder<'a> {
+struct EnergyBuilder<'a> {
     spec: &'a Spec,
     table: &'a SymbolTable,
     kinetic: Vec<Term>,
@@ -606,7 +607,7 @@ enum Sign {
     NonNegative,
 }
 
-impl Builder<'_> {
+impl EnergyBuilder<'_> {
     /// Parses a spec expression and checks it against the engine's budgets.
     fn parse(&self, text: &ExprText) -> Result<Expr, ModelError> {
         let e = parse_expr(self.spec, text, self.table)?;

@@ -139,7 +139,7 @@ pub(crate) struct Statics<'a> {
 
 /// An unknown of the statics.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Unknown {
+enum StaticsUnknown {
     Coordinate(usize),
     Control(usize),
     Disturbance(usize),
@@ -147,40 +147,40 @@ enum Unknown {
 
 /// A trial point (q, u, d) of the statics.
 #[derive(Clone, Debug)]
-struct Point {
+struct StaticsPoint {
     q: Vec<f64>,
     u: Vec<f64>,
     d: Vec<f64>,
 }
 
-impl Point {
-    fn get(&self, unknown: Unknown) -> f64 {
+impl StaticsPoint {
+    fn get(&self, unknown: StaticsUnknown) -> f64 {
         match unknown {
-            Unknown::Coordinate(i) => self.q[i],
-            Unknown::Control(i) => self.u[i],
-            Unknown::Disturbance(i) => self.d[i],
+            StaticsUnknown::Coordinate(i) => self.q[i],
+            StaticsUnknown::Control(i) => self.u[i],
+            StaticsUnknown::Disturbance(i) => self.d[i],
         }
     }
 
-    fn set(&mut self, unknown: Unknown, value: f64) {
+    fn set(&mut self, unknown: StaticsUnknown, value: f64) {
         match unknown {
-            Unknown::Coordinate(i) => self.q[i] = value,
-            Unknown::Control(i) => self.u[i] = value,
-            Unknown::Disturbance(i) => self.d[i] = value,
+            StaticsUnknown::Coordinate(i) => self.q[i] = value,
+            StaticsUnknown::Control(i) => self.u[i] = value,
+            StaticsUnknown::Disturbance(i) => self.d[i] = value,
         }
     }
 }
 
 /// What the solver was asked: the spec's operating point, if any.
-struct Problem<'a> {
+struct StaticsProblem<'a> {
     spec: Option<&'a OperatingPointSpec>,
     name: String,
-    unknowns: Vec<Unknown>,
-    start: Point,
+    unknowns: Vec<StaticsUnknown>,
+    start: StaticsPoint,
     has_fixed: bool,
 }
 
-impl Problem<'_> {
+impl StaticsProblem<'_> {
     /// `operating point `loaded` ([[operating_points]]): ` before a message about a spec's
     /// point; nothing for the default one (the message is as before the sections existed).
     fn prefix(&self) -> String {
@@ -203,7 +203,9 @@ impl Problem<'_> {
             .unknowns
             .iter()
             .filter_map(|u| match u {
-                Unknown::Coordinate(i) => Some(format!("{} = …", model.coordinates[*i].name)),
+                StaticsUnknown::Coordinate(i) => {
+                    Some(format!("{} = …", model.coordinates[*i].name))
+                }
                 _ => None,
             })
             .take(4)
@@ -229,12 +231,12 @@ pub(crate) fn solve(
     let n = model.coordinates.len();
     let index_of =
         |list: &[super::model::VariableInfo], name: &str| list.iter().position(|v| v.name == name);
-    let mut start = Point {
+    let mut start = StaticsPoint {
         q: vec![0.0; n],
         u: vec![0.0; model.controls.len()],
         d: vec![0.0; model.disturbances.len()],
     };
-    let mut unknowns: Vec<Unknown> = Vec::new();
+    let mut unknowns: Vec<StaticsUnknown> = Vec::new();
     let mut trimmed = Vec::new();
     if let Some(spec) = point {
         for (name, value) in spec.guess.iter().chain(&spec.fixed) {
@@ -252,20 +254,20 @@ pub(crate) fn solve(
         unknowns.extend(
             (0..n)
                 .filter(|i| !spec.fixed.contains_key(&model.coordinates[*i].name))
-                .map(Unknown::Coordinate),
+                .map(StaticsUnknown::Coordinate),
         );
         for name in &spec.trim {
             if let Some(i) = index_of(&model.controls, name) {
-                unknowns.push(Unknown::Control(i));
+                unknowns.push(StaticsUnknown::Control(i));
             } else if let Some(i) = index_of(&model.disturbances, name) {
-                unknowns.push(Unknown::Disturbance(i));
+                unknowns.push(StaticsUnknown::Disturbance(i));
             }
             trimmed.push(name.clone());
         }
     } else {
-        unknowns.extend((0..n).map(Unknown::Coordinate));
+        unknowns.extend((0..n).map(StaticsUnknown::Coordinate));
     }
-    let problem = Problem {
+    let problem = StaticsProblem {
         spec: point,
         name: point.map_or(crate::spec::DEFAULT_OPERATING_POINT.to_string(), |p| {
             p.name.clone()
@@ -294,9 +296,13 @@ pub(crate) fn solve(
 
 /// The globalized Newton iteration of the module documentation.
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
-fn newton(model: &Model, statics: &Statics, problem: &Problem) -> Result<Point, ModelError> {
+fn newton(
+    model: &Model,
+    statics: &Statics,
+    problem: &StaticsProblem,
+) -> Result<StaticsPoint, ModelError> {
     let n = model.coordinates.len();
-    let evaluate_at = |x: &Point, e: &Expr| {
+    let evaluate_at = |x: &StaticsPoint, e: &Expr| {
         if e.is_zero() {
             return 0.0;
         }
@@ -320,8 +326,9 @@ fn newton(model: &Model, statics: &Statics, problem: &Problem) -> Result<Point, 
             }
         })
     };
-    let residual =
-        |x: &Point| DVector::from_iterator(n, statics.residuals.iter().map(|e| evaluate_at(x, e)));
+    let residual = |x: &StaticsPoint| {
+        DVector::from_iterator(n, statics.residuals.iter().map(|e| evaluate_at(x, e)))
+    };
     let unknowns = &problem.unknowns;
     let mut x = problem.start.clone();
     let force_scale = 1.0 + residual(&x).amax();
@@ -357,18 +364,18 @@ fn newton(model: &Model, statics: &Statics, problem: &Problem) -> Result<Point, 
         }
         let jacobian = DMatrix::from_fn(n, unknowns.len(), |i, j| {
             let entry = match unknowns[j] {
-                Unknown::Coordinate(k) => &statics.by_coordinates[i][k],
-                Unknown::Control(k) => &statics.by_controls[i][k],
-                Unknown::Disturbance(k) => &statics.by_disturbances[i][k],
+                StaticsUnknown::Coordinate(k) => &statics.by_coordinates[i][k],
+                StaticsUnknown::Control(k) => &statics.by_controls[i][k],
+                StaticsUnknown::Disturbance(k) => &statics.by_disturbances[i][k],
             };
             evaluate_at(&x, entry)
         });
         if let Some(index) = jacobian.iter().position(|v| !v.is_finite()) {
             let (i, j) = (index % n, index / n);
             let by = match unknowns[j] {
-                Unknown::Coordinate(k) => Atom::of(model.coordinates[k].symbol),
-                Unknown::Control(k) => Atom::of(model.controls[k].symbol),
-                Unknown::Disturbance(k) => Atom::of(model.disturbances[k].symbol),
+                StaticsUnknown::Coordinate(k) => Atom::of(model.coordinates[k].symbol),
+                StaticsUnknown::Control(k) => Atom::of(model.controls[k].symbol),
+                StaticsUnknown::Disturbance(k) => Atom::of(model.disturbances[k].symbol),
             };
             let culprit = statics.parts[i]
                 .iter()
@@ -464,7 +471,7 @@ fn newton_step(jacobian: &DMatrix<f64>, r: &DVector<f64>) -> DVector<f64> {
 fn unbalanced(
     model: &Model,
     statics: &Statics,
-    problem: &Problem,
+    problem: &StaticsProblem,
     r: &DVector<f64>,
     tolerance: f64,
 ) -> ModelError {
@@ -520,7 +527,7 @@ fn unbalanced(
 /// the hint to give a guess.
 fn not_converged(
     model: &Model,
-    problem: &Problem,
+    problem: &StaticsProblem,
     r: &DVector<f64>,
     tolerance: f64,
     why: &str,

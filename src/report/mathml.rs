@@ -81,7 +81,7 @@ const FUNCTIONS: [&str; 8] = ["sin", "cos", "tan", "exp", "ln", "log", "sinh", "
 
 /// Converts LaTeX to a `<math>` element (display style if `display`).
 pub fn latex_to_mathml(latex: &str, display: bool) -> Result<String, MathError> {
-    let mut parser = Parser {
+    let mut parser = LatexParser {
         text: latex,
         position: 0,
     };
@@ -95,12 +95,12 @@ pub fn latex_to_mathml(latex: &str, display: bool) -> Result<String, MathError> 
     ))
 }
 
-struct Parser<'a> {
+struct LatexParser<'a> {
     text: &'a str,
     position: usize,
 }
 
-impl Parser<'_> {
+impl LatexParser<'_> {
     fn peek(&self) -> Option<char> {
         self.text[self.position..].chars().next()
     }

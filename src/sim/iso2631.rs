@@ -27,12 +27,12 @@ use std::f64::consts::{PI, SQRT_2};
 
 /// One section (b₂ s² + b₁ s + b₀) / (s² + a₁ s + a₀).
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Section {
+struct BiquadSection {
     b: [f64; 3],
     a: [f64; 2],
 }
 
-impl Section {
+impl BiquadSection {
     fn response(&self, s: Complex<f64>) -> Complex<f64> {
         let [b0, b1, b2] = self.b;
         let [a0, a1] = self.a;
@@ -43,7 +43,7 @@ impl Section {
 /// A frequency weighting of ISO 2631-1.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Weighting {
-    sections: Vec<Section>,
+    sections: Vec<BiquadSection>,
 }
 
 impl Weighting {
@@ -54,20 +54,20 @@ impl Weighting {
         let (q4, q5, q6) = (0.63, 0.91, 0.91);
         Weighting {
             sections: vec![
-                Section {
+                BiquadSection {
                     b: [0.0, 0.0, 1.0],
                     a: [w1 * w1, SQRT_2 * w1],
                 },
-                Section {
+                BiquadSection {
                     b: [w2 * w2, 0.0, 0.0],
                     a: [w2 * w2, SQRT_2 * w2],
                 },
                 // (1 + s/ω₃) ω₄² / (s² + ω₄ s/Q₄ + ω₄²)
-                Section {
+                BiquadSection {
                     b: [w4 * w4, w4 * w4 / w3, 0.0],
                     a: [w4 * w4, w4 / q4],
                 },
-                Section {
+                BiquadSection {
                     b: [w5 * w5, w5 / q5, 1.0],
                     a: [w6 * w6, w6 / q6],
                 },

@@ -59,7 +59,7 @@ enum Slot {
 
 /// The values a right-hand side is evaluated at (u and d as deviations from the operating
 /// point's constant inputs).
-struct Point<'a> {
+struct EvaluationPoint<'a> {
     q: &'a [f64],
     qd: &'a [f64],
     u: &'a [f64],
@@ -152,7 +152,7 @@ impl NonlinearPlant {
 
     /// The value of an atom at a point, whose inputs are deviations from the operating
     /// point's constant ones.
-    fn value(&self, a: Atom, p: &Point<'_>) -> f64 {
+    fn value(&self, a: Atom, p: &EvaluationPoint<'_>) -> f64 {
         match (self.slots[a.symbol.0 as usize], a.order) {
             (Slot::Coordinate(i), 0) => p.q[i],
             (Slot::Coordinate(i), 1) => p.qd[i],
@@ -164,7 +164,7 @@ impl NonlinearPlant {
     }
 
     /// q̈ from M(q) q̈ = f at a point.
-    fn accelerations(&self, p: &Point<'_>, time: f64) -> Result<DVector<f64>, SimError> {
+    fn accelerations(&self, p: &EvaluationPoint<'_>, time: f64) -> Result<DVector<f64>, SimError> {
         let n = self.n;
         let value = |a: Atom| self.value(a, p);
         let m = DMatrix::from_fn(n, n, |i, j| {
@@ -179,7 +179,7 @@ impl NonlinearPlant {
     }
 
     /// The measured outputs at a point (no accelerations or controls in them).
-    fn outputs(&self, p: &Point<'_>) -> DVector<f64> {
+    fn outputs(&self, p: &EvaluationPoint<'_>) -> DVector<f64> {
         let value = |a: Atom| self.value(a, p);
         DVector::from_iterator(
             self.measured.len(),
@@ -226,7 +226,7 @@ impl NonlinearPlant {
                 })?;
         }
         let zeros = vec![0.0; n.max(nu).max(nd)];
-        let rest = Point {
+        let rest = EvaluationPoint {
             q: &self.equilibrium,
             qd: &zeros[..n],
             u: &zeros[..nu],
@@ -249,7 +249,7 @@ impl NonlinearPlant {
                 Some(Controller::StateFeedback { k }) => k * deviation(s),
                 Some(Controller::OutputFeedback { cc, dc, .. }) => {
                     let (q, qd) = (s.rows(0, n), s.rows(n, n));
-                    let y = self.outputs(&Point {
+                    let y = self.outputs(&EvaluationPoint {
                         q: q.as_slice(),
                         qd: qd.as_slice(),
                         u: &zeros[..nu],
@@ -272,7 +272,7 @@ impl NonlinearPlant {
          -> Result<(DVector<f64>, DVector<f64>), SimError> {
             let u = control(s, d, dd);
             let (q, qd) = (s.rows(0, n), s.rows(n, n));
-            let point = Point {
+            let point = EvaluationPoint {
                 q: q.as_slice(),
                 qd: qd.as_slice(),
                 u: u.as_slice(),

@@ -176,7 +176,7 @@ const ARRAYS_OF_TABLES: &[&str] = &[
 
 /// One step of a path into the TOML tree.
 #[derive(Debug, Clone, PartialEq)]
-enum Step {
+enum PathStep {
     Key(String),
     Index(usize),
 }
@@ -193,7 +193,7 @@ pub(crate) fn from_toml(
     top_level_keys: &[&str],
 ) -> SpecError {
     let span = error.span().unwrap_or(0..0);
-    let context = Context {
+    let context = ErrorContext {
         source,
         tree,
         span: span.clone(),
@@ -206,16 +206,16 @@ pub(crate) fn from_toml(
 }
 
 /// What [`from_toml`] knows about an error.
-struct Context<'a> {
+struct ErrorContext<'a> {
     source: &'a SourceText,
     tree: Option<&'a DeTable<'a>>,
     span: Range<usize>,
     top_level_keys: &'a [&'a str],
 }
 
-impl Context<'_> {
+impl ErrorContext<'_> {
     /// The path of the innermost key (`Spans::Keys`) or value (`Spans::Values`) around the error.
-    fn path(&self, spans: Spans) -> Vec<Step> {
+    fn path(&self, spans: Spans) -> Vec<PathStep> {
         match self.tree {
             // Empty spans at the very start are what the TOML crate gives for document-level
             // errors.
@@ -235,9 +235,9 @@ impl Context<'_> {
 
     /// A hint if a step of the path (below the top level) is a top-level key: the classic
     /// mistake of writing `coordinates = [...]` after a `[table]` header.
-    fn top_level_hint(&self, path: &[Step]) -> String {
+    fn top_level_hint(&self, path: &[PathStep]) -> String {
         let misplaced = path.iter().skip(1).find_map(|step| match step {
-            Step::Key(key) if self.top_level_keys.contains(&key.as_str()) => Some(key),
+            PathStep::Key(key) if self.top_level_keys.contains(&key.as_str()) => Some(key),
             _ => None,
         });
         match misplaced {
@@ -309,8 +309,10 @@ impl Context<'_> {
                 let (found, expected) = rest.rsplit_once(", expected ").unwrap_or((rest, ""));
                 let path = self.path(Spans::Values);
                 let what = match path.split_last() {
-                    Some((Step::Key(key), parent)) => format!("`{key}` in {}", describe(parent)),
-                    Some((Step::Index(_), _)) => describe(&path),
+                    Some((PathStep::Key(key), parent)) => {
+                        format!("`{key}` in {}", describe(parent))
+                    }
+                    Some((PathStep::Index(_), _)) => describe(&path),
                     None => "the value".to_string(),
                 };
                 return format!(
@@ -327,7 +329,7 @@ impl Context<'_> {
             let allowed = backticked(expected);
             let path = self.path(Spans::Values);
             let what = match path.split_last() {
-                Some((Step::Key(key), parent)) => format!("`{key}` in {}", describe(parent)),
+                Some((PathStep::Key(key), parent)) => format!("`{key}` in {}", describe(parent)),
                 _ => describe(&path),
             };
             let mut message = format!(
@@ -385,9 +387,9 @@ fn header_before(text: &str, offset: usize) -> String {
 }
 
 /// The path without its last step, if the last step is the key `key`.
-fn parent_if_last_is<'p>(path: &'p [Step], key: &str) -> &'p [Step] {
+fn parent_if_last_is<'p>(path: &'p [PathStep], key: &str) -> &'p [PathStep] {
     match path.split_last() {
-        Some((Step::Key(last), parent)) if last == key => parent,
+        Some((PathStep::Key(last), parent)) if last == key => parent,
         _ => path,
     }
 }
@@ -414,15 +416,15 @@ fn plain_expected(expected: &str) -> String {
 }
 
 /// A path in the words of the spec format: `[model]`, `[[springs]] #2`, `[parameters] m_s`.
-fn describe(path: &[Step]) -> String {
-    let Some((Step::Key(first), rest)) = path.split_first() else {
+fn describe(path: &[PathStep]) -> String {
+    let Some((PathStep::Key(first), rest)) = path.split_first() else {
         return "the top level of the file".to_string();
     };
     let mut out;
     let mut rest = rest;
     if ARRAYS_OF_TABLES.contains(&first.as_str()) {
         out = format!("[[{first}]]");
-        if let Some((Step::Index(i), tail)) = rest.split_first() {
+        if let Some((PathStep::Index(i), tail)) = rest.split_first() {
             out.push_str(&format!(" #{}", i + 1));
             rest = tail;
         }
@@ -432,13 +434,13 @@ fn describe(path: &[Step]) -> String {
     let mut dotted = String::new();
     for step in rest {
         match step {
-            Step::Key(key) => {
+            PathStep::Key(key) => {
                 if !dotted.is_empty() {
                     dotted.push('.');
                 }
                 dotted.push_str(key);
             }
-            Step::Index(i) => dotted.push_str(&format!("[{i}]")),
+            PathStep::Index(i) => dotted.push_str(&format!("[{i}]")),
         }
     }
     if !dotted.is_empty() {
@@ -458,7 +460,7 @@ enum Spans {
 }
 
 /// The deepest path in the tree whose key or value span (as `spans` says) contains `span`.
-fn path_at(tree: &DeTable<'_>, span: &Range<usize>, spans: Spans) -> Vec<Step> {
+fn path_at(tree: &DeTable<'_>, span: &Range<usize>, spans: Spans) -> Vec<PathStep> {
     let mut walk = Walk {
         span,
         spans,
@@ -473,9 +475,9 @@ fn path_at(tree: &DeTable<'_>, span: &Range<usize>, spans: Spans) -> Vec<Step> {
 struct Walk<'s> {
     span: &'s Range<usize>,
     spans: Spans,
-    path: Vec<Step>,
+    path: Vec<PathStep>,
     /// The best path so far and the width of its span.
-    best: (Vec<Step>, usize),
+    best: (Vec<PathStep>, usize),
 }
 
 impl Walk<'_> {
@@ -494,7 +496,7 @@ impl Walk<'_> {
 
     fn table(&mut self, table: &DeTable<'_>) {
         for (key, value) in table {
-            self.path.push(Step::Key(key.get_ref().to_string()));
+            self.path.push(PathStep::Key(key.get_ref().to_string()));
             self.consider(key.span(), Spans::Keys);
             self.consider(value.span(), Spans::Values);
             self.value(value.get_ref());
@@ -507,7 +509,7 @@ impl Walk<'_> {
             DeValue::Table(table) => self.table(table),
             DeValue::Array(array) => {
                 for (i, item) in array.iter().enumerate() {
-                    self.path.push(Step::Index(i));
+                    self.path.push(PathStep::Index(i));
                     self.consider(item.span(), Spans::Values);
                     self.value(item.get_ref());
                     self.path.pop();
@@ -574,11 +576,11 @@ mod tests {
 
     #[test]
     fn paths_read_like_the_format() {
-        let key = |k: &str| Step::Key(k.to_string());
+        let key = |k: &str| PathStep::Key(k.to_string());
         assert_eq!(describe(&[]), "the top level of the file");
         assert_eq!(describe(&[key("model")]), "[model]");
         assert_eq!(
-            describe(&[key("springs"), Step::Index(1)]),
+            describe(&[key("springs"), PathStep::Index(1)]),
             "[[springs]] #2"
         );
         assert_eq!(

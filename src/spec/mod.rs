@@ -90,7 +90,7 @@ pub use reserved::{
     reserved_by, reserved_in_model,
 };
 pub use roles::{declares_element_roles, declares_road_inputs};
-pub use schema::{MetricDeclaration, MetricKind, Output, SpecFile, Variable};
+pub use schema::{MetricDeclaration, MetricKind, Output, SpecFile, VariableDeclaration};
 pub use source::{Location, SourceText};
 pub use synthesis::Setting;
 pub use synthesis::SynthesisSettings;

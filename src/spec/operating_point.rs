@@ -100,7 +100,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
                 .to_string(),
         });
     }
-    let names = |list: &[crate::spec::schema::Variable]| -> Vec<String> {
+    let names = |list: &[crate::spec::schema::VariableDeclaration]| -> Vec<String> {
         list.iter().map(|v| v.name.get_ref().clone()).collect()
     };
     let coordinates = names(&file.coordinates);

@@ -132,13 +132,13 @@ pub struct SpecFile {
     /// Generalized coordinates, in order; that order is the order of the state vector. At least
     /// one.
     #[schemars(length(min = 1))]
-    pub coordinates: Vec<Variable>,
+    pub coordinates: Vec<VariableDeclaration>,
     /// Control inputs (actuator forces), in the order of the input vector u.
     #[serde(default)]
     #[schemars(example = serde_json::json!([
         { "name": "f", "unit": "N", "description": "Actuator force" }
     ]))]
-    pub controls: Vec<Variable>,
+    pub controls: Vec<VariableDeclaration>,
     /// Disturbance inputs (road heights, external forces), in the order of the input vector w.
     #[serde(default)]
     #[schemars(example = serde_json::json!([
@@ -264,7 +264,7 @@ pub struct Parameter {
 /// A coordinate, control or disturbance.
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
-pub struct Variable {
+pub struct VariableDeclaration {
     /// Identifier.
     #[schemars(with = "String", example = &"z_s")]
     pub name: Spanned<String>,
@@ -309,8 +309,8 @@ pub struct Disturbance {
 
 impl Disturbance {
     /// Its name, unit and description, as for a coordinate or control.
-    pub fn variable(&self) -> Variable {
-        Variable {
+    pub fn variable(&self) -> VariableDeclaration {
+        VariableDeclaration {
             name: self.name.clone(),
             unit: self.unit.clone(),
             description: self.description.clone(),

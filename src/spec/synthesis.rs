@@ -30,7 +30,7 @@ use toml::Spanned;
 
 use super::error::{SpecError, closest};
 use super::robust::{RobustSettings, limit_location};
-use super::schema::{Output, SpecFile, SynthesisSection, Variable};
+use super::schema::{Output, SpecFile, SynthesisSection, VariableDeclaration};
 use super::source::{Location, SourceText};
 use super::{Spec, validate};
 
@@ -167,12 +167,12 @@ impl SettingLocations {
         if let Some(rate) = &section.decay_rate {
             settings.insert(Setting::DecayRate, at(rate.span().start));
         }
-        type Entry = fn(Option<String>) -> Setting;
+        type SettingOf = fn(Option<String>) -> Setting;
         for (header, map, entry) in [
             (
                 "[synthesis.output_weights]",
                 &section.output_weights,
-                Setting::OutputWeights as Entry,
+                Setting::OutputWeights as SettingOf,
             ),
             (
                 "[synthesis.control_weights]",
@@ -286,7 +286,7 @@ impl SynthesisSettings {
 
 /// How a number of `[synthesis]` may be.
 #[derive(Clone, Copy)]
-enum Sign {
+enum NumberSign {
     Positive,
     NonNegative,
 }
@@ -300,7 +300,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
     let outputs = |list: &[Output]| -> Vec<String> {
         list.iter().map(|o| o.name.get_ref().clone()).collect()
     };
-    let variables = |list: &[Variable]| -> Vec<String> {
+    let variables = |list: &[VariableDeclaration]| -> Vec<String> {
         list.iter().map(|v| v.name.get_ref().clone()).collect()
     };
     let performance = outputs(&file.performance_outputs);
@@ -341,7 +341,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
             source,
             bound,
             "`gain_bound` in [synthesis]",
-            Sign::Positive,
+            NumberSign::Positive,
         ));
     }
     if let Some(rate) = &section.decay_rate {
@@ -349,7 +349,7 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
             source,
             rate,
             "`decay_rate` in [synthesis]",
-            Sign::NonNegative,
+            NumberSign::NonNegative,
         ));
     }
     for (table, map, names, what, sign) in [
@@ -358,21 +358,21 @@ pub(crate) fn validate(file: &SpecFile, source: &SourceText) -> Vec<SpecError> {
             &section.output_weights,
             &performance,
             "a performance output",
-            Sign::NonNegative,
+            NumberSign::NonNegative,
         ),
         (
             "[synthesis.control_weights]",
             &section.control_weights,
             &controls,
             "a control",
-            Sign::Positive,
+            NumberSign::Positive,
         ),
         (
             "[synthesis.sensor_noise]",
             &section.sensor_noise,
             &measured,
             "a measured output",
-            Sign::NonNegative,
+            NumberSign::NonNegative,
         ),
     ] {
         for (key, value) in map {
@@ -420,16 +420,21 @@ pub(super) fn unknown_name(
 pub(crate) const SETTING_RANGE: (f64, f64) = (1e-12, 1e12);
 
 /// An error if a number is not finite, has the wrong sign or is outside [`SETTING_RANGE`].
-fn number(source: &SourceText, value: &Spanned<f64>, what: &str, sign: Sign) -> Option<SpecError> {
+fn number(
+    source: &SourceText,
+    value: &Spanned<f64>,
+    what: &str,
+    sign: NumberSign,
+) -> Option<SpecError> {
     let v = *value.get_ref();
     let (low, high) = SETTING_RANGE;
     let in_range = v == 0.0 || (low..=high).contains(&v.abs());
     let (ok, expected) = match sign {
-        Sign::Positive => (
+        NumberSign::Positive => (
             v.is_finite() && v > 0.0 && in_range,
             "a number in [1e-12, 1e12]",
         ),
-        Sign::NonNegative => (
+        NumberSign::NonNegative => (
             v.is_finite() && v >= 0.0 && in_range,
             "0 or a number in [1e-12, 1e12]",
         ),

@@ -263,22 +263,22 @@ mod tests {
 
     #[derive(Debug, Deserialize, PartialEq, Default)]
     #[serde(default, deny_unknown_fields)]
-    struct Road {
+    struct TestRoad {
         behind: Option<String>,
         track: Option<String>,
     }
 
     #[derive(Debug, Deserialize, PartialEq)]
-    struct Disturbance {
+    struct TestDisturbance {
         name: String,
-        road: Option<Road>,
+        road: Option<TestRoad>,
         tags: Vec<String>,
         pair: (f64, f64),
     }
 
-    fn load(text: &str) -> Result<Disturbance, String> {
+    fn load(text: &str) -> Result<TestDisturbance, String> {
         let tree = toml::de::DeTable::parse(text).map_err(|e| e.to_string())?;
-        Disturbance::deserialize(TablesOnly(toml::de::Deserializer::from(tree)))
+        TestDisturbance::deserialize(TablesOnly(toml::de::Deserializer::from(tree)))
             .map_err(|e| e.to_string())
     }
 
@@ -288,7 +288,7 @@ mod tests {
             |road: &str| format!("name = \"zr\"\ntags = []\npair = [1, 2]\nroad = {road}\n");
         let table = load(&plain("{ behind = \"0\", track = \"left\" }")).unwrap();
         assert_eq!(table.road.unwrap().track.as_deref(), Some("left"));
-        assert_eq!(load(&plain("{}")).unwrap().road, Some(Road::default()));
+        assert_eq!(load(&plain("{}")).unwrap().road, Some(TestRoad::default()));
         for sequence in ["[]", "[\"0\", \"left\"]"] {
             let error = load(&plain(sequence)).unwrap_err();
             assert!(

@@ -92,7 +92,7 @@ fn base_spec_loads() {
 fn full_car_follows_section_2_of_the_paper() {
     let spec = load_spec("full_car_8dof_seat.toml");
     let f = &spec.file;
-    let names = |vars: &[ridegen::spec::Variable]| -> Vec<String> {
+    let names = |vars: &[ridegen::spec::VariableDeclaration]| -> Vec<String> {
         vars.iter().map(|v| v.name.get_ref().clone()).collect()
     };
     assert_eq!(
