@@ -565,6 +565,28 @@ fn the_velocity_road_makes_the_tyre_load_a_limit() {
     let (k_x, k_r) = (k.columns(0, 4).into_owned(), k.columns(4, 1).into_owned());
     // The gain does not use the road filter's state (the road height no sensor measures).
     assert_eq!(k_r[(0, 0)], 0.0);
+    // Each vertex's norm, of x_aug = [x; z_r]: ẋ = A x + B_h z_r + B₂ u, ż_r = −a z_r + w.
+    assert_vertex_norms(&text, &result, |p| {
+        assert_eq!(p.ndisturbances(), 1, "w of the model: the height");
+        let mut aug_a = DMatrix::zeros(5, 5);
+        aug_a.view_mut((0, 0), (4, 4)).copy_from(p.a());
+        aug_a.view_mut((0, 4), (4, 1)).copy_from(p.b1());
+        aug_a[(4, 4)] = -a;
+        let mut aug_b1 = DMatrix::zeros(5, 1);
+        aug_b1[(4, 0)] = 1.0;
+        let aug_b2 = p.b2().clone().insert_row(4, 0.0);
+        let mut aug_c1 = p.c1().clone().insert_column(4, 0.0);
+        aug_c1.column_mut(4).copy_from(&p.d11().column(0));
+        GeneralizedPlant::new(
+            aug_a,
+            aug_b1,
+            aug_b2,
+            aug_c1,
+            DMatrix::zeros(p.nperformance(), 1),
+            p.d12().clone(),
+        )
+        .unwrap()
+    });
     let (k_t, m_s, m_u, grav) = (190000.0, [250.0, 400.0], 40.0, 9.81);
     let mut index = 0;
     for ms in m_s {
@@ -572,33 +594,7 @@ fn the_velocity_road_makes_the_tyre_load_a_limit() {
         for failed in [vec![], vec![0]] {
             let report = &result.vertices[index];
             index += 1;
-            // x_aug = [x; z_r]: ẋ = A x + B_h z_r + B₂ u, ż_r = −a z_r + w.
             let p = robust_plant(&corner, &failed, 0.5);
-            let mut aug_a = DMatrix::zeros(5, 5);
-            aug_a.view_mut((0, 0), (4, 4)).copy_from(p.a());
-            aug_a.view_mut((0, 4), (4, 1)).copy_from(p.b1());
-            aug_a[(4, 4)] = -a;
-            let mut aug_b1 = DMatrix::zeros(5, 1);
-            aug_b1[(4, 0)] = 1.0;
-            let aug_b2 = p.b2().clone().insert_row(4, 0.0);
-            let mut aug_c1 = p.c1().clone().insert_column(4, 0.0);
-            aug_c1.column_mut(4).copy_from(&p.d11().column(0));
-            let plant = GeneralizedPlant::new(
-                aug_a,
-                aug_b1,
-                aug_b2,
-                aug_c1,
-                DMatrix::zeros(p.nperformance(), 1),
-                p.d12().clone(),
-            )
-            .unwrap();
-            let norm = hinf_norm(&plant.closed_loop(k).unwrap()).unwrap().value;
-            assert!(norm <= result.design.gamma, "{}", report.name);
-            assert!(
-                (norm - report.closed_loop_norm).abs() <= 1e-6 * norm,
-                "{}",
-                report.name
-            );
             // The model driven by the road heights, ẋ = (A + B₂K_x)x + (B_h + B₂K_r) z_r, two
             // ways: z_r held over each step (as `simulate` feeds it), and z_r linear between
             // the samples (exactly: [x; z_r; ż_r] with ż_r constant over the step), which is
@@ -701,6 +697,11 @@ fn a_road_through_a_damper_is_one_filter_per_height() {
         "the gain uses the road height"
     );
     assert_vertex_norms(&text, &result, |p| {
+        assert_eq!(
+            p.ndisturbances(),
+            2,
+            "w of the model: the height and its rate"
+        );
         let (b_h, b_r) = (p.b1().column(0), p.b1().column(1));
         let (d_h, d_r) = (p.d11().column(0), p.d11().column(1));
         assert!(b_r.amax() > 0.0, "the damper brings the road's rate in");
@@ -733,12 +734,20 @@ fn a_road_through_a_damper_is_one_filter_per_height() {
     let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(result.road_pole, None);
     assert_eq!(result.states.len(), 4, "{:?}", result.states);
-    assert_vertex_norms(&text, &result, GeneralizedPlant::clone);
+    assert_vertex_norms(&text, &result, |p| {
+        assert_eq!(
+            p.ndisturbances(),
+            2,
+            "w of the model: the height and its rate"
+        );
+        p.clone()
+    });
 }
 
-/// Each vertex's reported norm of a quarter-car design on a damped road (two columns of w:
-/// the height and its rate) against `hinf_norm` of the closed loop of `plant_of` the
-/// corner's robust plant built by hand, in the design's order of vertices.
+/// Each vertex's reported norm of a quarter-car design (m_s = 250 and 400 kg, each without
+/// and with the actuator at half effectiveness) against `hinf_norm` of the closed loop of
+/// `plant_of` the corner's robust plant (the road's augmentation built by hand), in the
+/// design's order of vertices; the norm within γ.
 fn assert_vertex_norms(
     text: &str,
     result: &RobustSynthesis,
@@ -751,11 +760,6 @@ fn assert_vertex_norms(
             let report = &result.vertices[index];
             index += 1;
             let p = robust_plant(&corner, &failed, 0.5);
-            assert_eq!(
-                p.ndisturbances(),
-                2,
-                "w of the model: the height and its rate"
-            );
             let closed = plant_of(&p).closed_loop(&result.design.k).unwrap();
             let norm = hinf_norm(&closed).unwrap().value;
             assert!(norm <= result.design.gamma, "{}", report.name);
