@@ -11,8 +11,8 @@
 //! | derive | [`Derivation::from_spec`] | [`Derivation`]: equations of motion, [`mechanics::NumericStateSpace`], [`mechanics::SymbolicStateSpace`] | [`ModelError`] |
 //! | synthesize | [`synthesis::synthesize`] | [`synthesis::Synthesis`], its designs' [`Controller`]s | [`synthesis::SynthesisError`] |
 //! | simulate | [`sim::run`] with [`sim::ScenarioSettings`] | [`sim::Simulation`]; metrics [`sim::metrics::evaluate`] | [`sim::SimError`] |
-//! | generate code | [`codegen::generate`] with [`codegen::GenerateOptions`] | [`codegen::GeneratedFile`]s | [`codegen::CodegenError`] |
-//! | export FMUs | [`fmu::build`] with [`fmu::FmuOptions`] | [`fmu::Fmu`] | [`fmu::FmuError`] |
+//! | generate code | [`codegen::generate`] with [`codegen::GenerateOptions`]; a spec file's, as `ridegen generate`: [`codegen::generate_from_spec`] | [`codegen::GeneratedFile`]s; [`codegen::Generation`] | [`codegen::CodegenError`] |
+//! | export FMUs | [`fmu::build`] with [`fmu::FmuOptions`]; a spec file's, as `ridegen fmu`: [`fmu::build_from_spec`] | [`fmu::Fmu`] | [`fmu::FmuError`] |
 //! | audit | [`audit::audit`] against a [`spec::ReferenceFile`] | [`audit::Audit`] | [`ModelError`] |
 //! | report | [`report::html`] | the self-contained HTML page | [`report::ReportError`] |
 //!

@@ -23,12 +23,14 @@
 //! second waits for the first (saying so), so the manifest always describes one complete
 //! build. The kernel drops the lock of a killed build.
 
-use super::generate::{DEFAULT_SAMPLE_TIME, check_sample_time, codegen_error, path_text};
+use super::generate::{check_sample_time, codegen_error};
 use super::simulate::write_outputs;
 use super::synth::{located_synthesis_error, robust_failure};
 use super::{CliError, print_err, print_out};
 use crate::audit::{self, render};
 use crate::codegen;
+use crate::codegen::DEFAULT_SAMPLE_TIME;
+use crate::codegen::from_spec::path_text;
 use crate::control::Controller;
 use crate::export::{self, write::refuse_input};
 use crate::mechanics::Derivation;

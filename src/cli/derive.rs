@@ -1,6 +1,5 @@
 //! `ridegen derive SPEC`: the equations of motion and the state-space model of a spec, printed
-//! and written as JSON, LaTeX and Markdown; and the loading and derivation that every command
-//! starts with ([`derive_at`]).
+//! and written as JSON, LaTeX and Markdown.
 
 use super::{CliError, print_out};
 use crate::audit::render;
@@ -8,7 +7,7 @@ use crate::export;
 use crate::mechanics::Derivation;
 use crate::spec;
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Options of `ridegen derive`.
 #[derive(Debug, Args)]
@@ -44,7 +43,8 @@ pub(super) fn run(args: DeriveArgs) -> Result<(), CliError> {
         quiet,
         operating_point,
     } = args;
-    let derivation = derive_at(&spec, operating_point.as_deref())?;
+    let loaded = spec::load(&spec)?;
+    let derivation = Derivation::at_operating_point(&loaded, operating_point.as_deref())?;
     if !quiet {
         print_out(&render::derivation_text(&derivation))?;
     }
@@ -58,16 +58,4 @@ pub(super) fn run(args: DeriveArgs) -> Result<(), CliError> {
         export::write_file(&path, render::derivation_markdown(&derivation).as_bytes())?;
     }
     Ok(())
-}
-
-/// Loads a spec and runs every mechanics phase.
-pub fn derive(path: &Path) -> Result<Derivation, CliError> {
-    derive_at(path, None)
-}
-
-/// Loads a spec and runs every mechanics phase, the linear model used downstream about the
-/// operating point `choice` (`--operating-point NAME`; `None`: the spec's choice).
-pub fn derive_at(path: &Path, choice: Option<&str>) -> Result<Derivation, CliError> {
-    let loaded = spec::load(path)?;
-    Ok(Derivation::at_operating_point(&loaded, choice)?)
 }

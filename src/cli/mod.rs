@@ -14,18 +14,12 @@ mod audit;
 mod build;
 pub(crate) mod controllers;
 mod derive;
-pub(crate) mod fmu;
+mod fmu;
 mod generate;
 mod schema;
 mod simulate;
 pub(crate) mod synth;
 
-pub use derive::{derive, derive_at};
-pub use fmu::{FmuArgs, fmus};
-pub use generate::{
-    ControllerSource, DEFAULT_SAMPLE_TIME, Generation, GenerationControllers, generated_files,
-    generation_controllers, generation_designs,
-};
 pub use synth::FormulationArg;
 
 use crate::escape;

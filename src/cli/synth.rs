@@ -843,13 +843,10 @@ pub(crate) fn robust_failure(
     derivation: &Derivation,
     e: &crate::synthesis::RobustError,
 ) -> CliError {
-    let located = match e
-        .blames()
-        .and_then(|s| derivation.synthesis.locations.of(&s))
-    {
-        Some(location) => format!("{location}: robust state feedback: {e}"),
-        None => format!("{}: robust state feedback: {e}", spec.display()),
-    };
+    let located = format!(
+        "{}: robust state feedback: {e}",
+        e.place(spec, &derivation.synthesis)
+    );
     if e.is_input_error() {
         CliError::Input(located)
     } else {

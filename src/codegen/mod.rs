@@ -17,6 +17,11 @@
 //!    stale, missing or obsolete file; writes are atomic; a file without ridegen's banner is
 //!    never overwritten.
 //!
+//! [`generate_from_spec`] (`from_spec.rs`) is the whole of `ridegen generate` but the writing:
+//! a spec file loaded and derived, the controllers it embeds ([`embedded_controllers`]) from
+//! the designs record while it matches the spec or from a new synthesis
+//! ([`ControllerSource`]), its files and that record.
+//!
 //! The generated code is tested and benchmarked against the same closed loops in the library
 //! ([`crate::sim::ClosedLoop`], stepped by [`crate::sim::Rk4`]).
 //!
@@ -36,13 +41,18 @@
 
 pub(crate) mod context;
 pub(crate) mod designs;
+pub(crate) mod from_spec;
 pub(crate) mod plan;
 pub(crate) mod render;
 pub(crate) mod seal;
 pub(crate) mod sync;
 
 pub use context::Language;
-pub use designs::{Designs, record_path};
+pub use designs::{Designs, RecordError, record_path};
+pub use from_spec::{
+    ControllerSource, DEFAULT_SAMPLE_TIME, EmbeddedControllers, Generation, embedded_controllers,
+    generate_from_spec,
+};
 pub use plan::{Controllers, Plan};
 pub use seal::{SEAL_MARKER, Seal, seal_of};
 pub use sync::{Problem, ProblemKind};
@@ -97,6 +107,63 @@ pub enum CodegenError {
         seal::SEAL_MARKER
     )]
     Edited(PathBuf),
+    /// A sample time that is not a positive number of seconds.
+    #[error("the sample time is {0}; expected a positive number of seconds")]
+    SampleTime(f64),
+    /// The spec file cannot be read.
+    #[error("{}: cannot read the spec: {source}", path.display())]
+    ReadSpec {
+        /// The spec file.
+        path: PathBuf,
+        /// Why.
+        source: crate::spec::InputFileError,
+    },
+    /// The spec is wrong.
+    #[error(transparent)]
+    Spec(#[from] crate::spec::SpecError),
+    /// The spec's model cannot be derived.
+    #[error(transparent)]
+    Model(#[from] crate::mechanics::ModelError),
+    /// The designs record the controllers are read from is malformed or does not fit the
+    /// model.
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    /// The synthesis failed for a reason the spec does not explain (a design the spec
+    /// explains failing is a failure of that design, not an error).
+    #[error(transparent)]
+    Synthesis(Box<crate::synthesis::SynthesisError>),
+    /// The robust design failed for a reason the spec does not explain, or its controller
+    /// cannot be built.
+    #[error("{at}: robust state feedback: {source}")]
+    Robust {
+        /// Where the user looks: the setting blamed (`FILE:LINE:COLUMN`) or the spec file
+        /// ([`RobustError::place`](crate::synthesis::RobustError::place)).
+        at: String,
+        /// The failure.
+        source: Box<crate::synthesis::RobustError>,
+    },
+}
+
+impl CodegenError {
+    /// Whether the user's input (spec, designs record, settings) explains the error, rather
+    /// than a failed write, a template or a numerical failure.
+    pub fn is_input_error(&self) -> bool {
+        match self {
+            CodegenError::Unsupported(_)
+            | CodegenError::Controller(_)
+            | CodegenError::NotGenerated(_)
+            | CodegenError::Edited(_)
+            | CodegenError::SampleTime(_)
+            | CodegenError::ReadSpec { .. }
+            | CodegenError::Spec(_)
+            | CodegenError::Model(_)
+            | CodegenError::Record(_) => true,
+            CodegenError::Robust { source, .. } => source.is_input_error(),
+            CodegenError::Template { .. }
+            | CodegenError::Io { .. }
+            | CodegenError::Synthesis(_) => false,
+        }
+    }
 }
 
 /// How the files are generated.

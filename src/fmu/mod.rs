@@ -21,9 +21,13 @@
 //! Co-Simulation integrates by RK4 with the inputs held over the step, the method of the
 //! library's [`crate::sim::Rk4`].
 //!
+//! [`build`] makes the FMUs of a derivation and given controllers; [`build_from_spec`] those of
+//! a spec file with the controllers its generated code embeds, as `ridegen fmu` writes them.
+//!
 //! Everything is deterministic: the GUID is a digest of the rest of the content, the zip has
 //! fixed timestamps, permissions and file order, so the same spec gives the same bytes.
 
+mod from_spec;
 mod package;
 pub(crate) mod variables;
 
@@ -34,6 +38,7 @@ use crate::mechanics::Derivation;
 use serde::Serialize;
 use std::sync::OnceLock;
 
+pub use from_spec::{DEFAULT_STEP, SpecFmuOptions, build_from_spec};
 pub use package::{Compiler, PackageError};
 pub use variables::{Kind, ScalarVariable, Table};
 
@@ -46,9 +51,9 @@ pub enum FmuError {
     /// Compiling or packing failed.
     #[error(transparent)]
     Package(#[from] PackageError),
-    /// A setting is out of range.
-    #[error("{0}")]
-    Setting(String),
+    /// The longest Co-Simulation sub-step is not a positive number of seconds.
+    #[error("the step is {0}; expected a positive number of seconds")]
+    Step(f64),
 }
 
 /// Which system an FMU simulates.
@@ -348,10 +353,7 @@ pub fn build(
     options: &FmuOptions,
 ) -> Result<Vec<Fmu>, FmuError> {
     if !(options.max_step.is_finite() && options.max_step > 0.0) {
-        return Err(FmuError::Setting(format!(
-            "the step is {}; expected a positive number of seconds",
-            options.max_step
-        )));
+        return Err(FmuError::Step(options.max_step));
     }
     let plan = Plan::new(derivation, controllers, options.sample_time)?;
     let c = context::context(&plan, Language::C, &options.spec, &options.command)?;

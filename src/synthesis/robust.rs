@@ -171,6 +171,15 @@ impl RobustError {
         }
     }
 
+    /// Where the user looks for the error's cause, as messages name it: the
+    /// `[synthesis.robust]` setting it blames (`FILE:LINE:COLUMN`), else the spec file.
+    pub fn place(&self, spec: &std::path::Path, settings: &SynthesisSettings) -> String {
+        match self.blames().and_then(|s| settings.locations.of(&s)) {
+            Some(location) => location.to_string(),
+            None => spec.display().to_string(),
+        }
+    }
+
     /// Whether the spec explains the error (rather than a numerical failure).
     pub fn is_input_error(&self) -> bool {
         match self {

@@ -5,8 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 use nalgebra::{Complex, DMatrix};
-use ridegen::cli::ControllerSource;
-use ridegen::codegen::Designs;
+use ridegen::codegen::{ControllerSource, Designs};
 use ridegen::control::Controller;
 use ridegen::synthesis::{Formulation, robust_controller, robust_design, synthesize};
 
@@ -17,7 +16,7 @@ fn generated_code_is_up_to_date() {
     let mut stale = Vec::new();
     for spec in SPECS {
         let spec_path = format!("specs/{spec}.toml");
-        let generation = ridegen::cli::generated_files(
+        let generation = ridegen::codegen::generate_from_spec(
             Path::new(&spec_path),
             Path::new("generated"),
             None,

@@ -33,11 +33,11 @@
 use crate::support::spec_fixtures;
 
 use nalgebra::{DMatrix, DVector};
-use ridegen::cli::{ControllerSource, generated_files, generation_controllers};
-use ridegen::cli::{FmuArgs, fmus};
-use ridegen::codegen::{Controllers, Plan};
+use ridegen::codegen::{
+    ControllerSource, Controllers, Plan, embedded_controllers, generate_from_spec,
+};
 use ridegen::control::{Controller, DiscreteController};
-use ridegen::fmu::{Fmu, Kind, Loop};
+use ridegen::fmu::{Fmu, Kind, Loop, SpecFmuOptions, build_from_spec};
 use ridegen::mechanics::Derivation;
 use ridegen::sim::input_mapping;
 use ridegen::sim::{ClosedLoop, Rk4, ScenarioSettings, TimeGrid};
@@ -98,8 +98,8 @@ fn run_jobs(python: &Path, jobs: &[Value]) -> Vec<Value> {
     serde_json::from_slice(&std::fs::read(&output).unwrap()).unwrap()
 }
 
-fn args(spec: &str, out: &Path) -> FmuArgs {
-    FmuArgs {
+fn args(spec: &str, out: &Path) -> SpecFmuOptions {
+    SpecFmuOptions {
         spec: PathBuf::from(spec),
         out: out.to_path_buf(),
         designs: Some(PathBuf::from(COMMITTED)),
@@ -117,7 +117,7 @@ const COMMITTED: &str = "generated";
 fn build(spec: &str, designs: &Path, dir: &Path) -> Vec<Fmu> {
     let mut arguments = args(spec, dir);
     arguments.designs = Some(designs.to_path_buf());
-    let (fmus, failures) = fmus(&arguments).unwrap();
+    let (fmus, failures) = build_from_spec(&arguments).unwrap();
     assert!(failures.is_empty(), "{failures:?}");
     for fmu in &fmus {
         std::fs::write(dir.join(fmu.file_name()), &fmu.bytes).unwrap();
@@ -272,7 +272,7 @@ fn check_spec(spec: &str, designs: &Path) {
     let dir = tempfile::tempdir().unwrap();
     let fmus = build(spec, designs, dir.path());
     let derivation = derive(Path::new(spec));
-    let controllers = generation_controllers(
+    let controllers = embedded_controllers(
         &derivation,
         Path::new(spec),
         designs,
@@ -507,7 +507,7 @@ fn a_robust_controller_with_filter_states_matches_the_library() {
     let dir = tempfile::tempdir().unwrap();
     let spec = robust_quarter_car(dir.path(), "quarter_car_wk", "wk = [\"body_acc\"]");
     // The designs record as `generate` writes it: one synthesis for the FMUs and the reference.
-    let generation = generated_files(
+    let generation = generate_from_spec(
         &spec,
         dir.path(),
         None,
@@ -623,7 +623,7 @@ fn a_robust_controller_that_cannot_be_generated_fails_its_loop_only() {
     std::fs::write(dir.path().join("designs/quarter_car.toml"), &edited).unwrap();
     let mut arguments = args(spec.to_str().unwrap(), &dir.path().join("fmus"));
     arguments.designs = Some(dir.path().to_path_buf());
-    let (built, failures) = fmus(&arguments).unwrap();
+    let (built, failures) = build_from_spec(&arguments).unwrap();
     let kinds: Vec<Loop> = built.iter().map(|f| f.kind).collect();
     assert_eq!(
         kinds,
@@ -694,7 +694,7 @@ fn hostile_text_reads_back_as_text() {
     let mut arguments = args(spec.to_str().unwrap(), dir.path());
     arguments.designs = None;
     arguments.no_controllers = true;
-    let (fmus, _) = fmus(&arguments).unwrap();
+    let (fmus, _) = build_from_spec(&arguments).unwrap();
     assert_eq!(fmus.len(), 1);
     let Some(python) = fmpy() else { return };
     let path = dir.path().join(fmus[0].file_name());
@@ -730,7 +730,7 @@ fn parameters_are_tunable_with_their_units() {
     let dir = tempfile::tempdir().unwrap();
     let mut arguments = args("specs/quarter_car.toml", dir.path());
     arguments.no_controllers = true;
-    let (fmus, _) = fmus(&arguments).unwrap();
+    let (fmus, _) = build_from_spec(&arguments).unwrap();
     let fmu = &fmus[0];
     let path = dir.path().join(fmu.file_name());
     std::fs::write(&path, &fmu.bytes).unwrap();
@@ -956,7 +956,7 @@ fn parameters_named_like_the_wrappers_identifiers() {
     let mut arguments = args(spec.to_str().unwrap(), dir.path());
     arguments.designs = None;
     arguments.no_controllers = true;
-    let (fmus, _) = fmus(&arguments).unwrap();
+    let (fmus, _) = build_from_spec(&arguments).unwrap();
     let Some(python) = fmpy() else { return };
     let path = dir.path().join(fmus[0].file_name());
     std::fs::write(&path, &fmus[0].bytes).unwrap();
