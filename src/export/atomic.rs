@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// How old an unlocked temporary of ridegen must be before it counts as left by a killed run.
-pub const STALE_AFTER: Duration = Duration::from_secs(10);
+pub(crate) const STALE_AFTER: Duration = Duration::from_secs(10);
 
 /// The folder a file at `path` goes into (`.` for a bare file name).
 pub(crate) fn folder_of(path: &Path) -> PathBuf {
@@ -32,7 +32,7 @@ pub(crate) fn folder_of(path: &Path) -> PathBuf {
 /// at `path` is replaced, not followed); the temporary is removed if anything fails. Stale
 /// temporaries of killed runs in that folder are removed first. The one implementation of
 /// atomic writes, for generated code and every other output of ridegen.
-pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+pub(crate) fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let folder = folder_of(path);
     let name = path
         .file_name()
@@ -84,7 +84,7 @@ const TEMPORARY_SUFFIX: &str = ".tmp";
 
 /// Whether a file name is that of a temporary of ridegen: `.NAME.ridegen-XXX.tmp` (also the
 /// `.NAME.ridegen-PID.tmp` of earlier versions).
-pub fn is_temporary_name(name: &str) -> bool {
+pub(crate) fn is_temporary_name(name: &str) -> bool {
     name.starts_with('.')
         && name.ends_with(TEMPORARY_SUFFIX)
         && name[1..name.len() - TEMPORARY_SUFFIX.len()].contains(TEMPORARY_INFIX)
@@ -94,7 +94,7 @@ pub fn is_temporary_name(name: &str) -> bool {
 /// files (a symbolic link is neither followed nor removed) with a temporary's name, older
 /// than [`STALE_AFTER`], that no live process holds locked. Best effort: what cannot be
 /// checked is left alone. Returns the removed files.
-pub fn remove_stale_temporaries(folder: &Path) -> Vec<PathBuf> {
+pub(crate) fn remove_stale_temporaries(folder: &Path) -> Vec<PathBuf> {
     let Ok(entries) = std::fs::read_dir(folder) else {
         return Vec::new();
     };

@@ -26,7 +26,7 @@ pub fn manifest_json(
 
 /// The files an earlier manifest lists (its `files` and `stale`), none if `text` is not a
 /// manifest.
-pub fn manifest_files(text: &str) -> Vec<String> {
+pub(crate) fn manifest_files(text: &str) -> Vec<String> {
     let Ok(manifest) = serde_json::from_str::<Value>(text) else {
         return Vec::new();
     };

@@ -143,7 +143,7 @@ fn identity(path: &Path) -> Option<FileIdentity> {
 
 /// Records `path` as an input of the command (nothing happens if it does not exist): no
 /// output of this process is written over it.
-pub fn add_input(path: &Path) {
+pub(crate) fn add_input(path: &Path) {
     if let Some(id) = identity(path) {
         let mut inputs = INPUTS.lock().unwrap_or_else(|e| e.into_inner());
         inputs.push((path.to_path_buf(), id));
@@ -151,7 +151,7 @@ pub fn add_input(path: &Path) {
 }
 
 /// An error if `path` is one of the command's inputs.
-pub fn refuse_input(path: &Path) -> Result<(), WriteError> {
+pub(crate) fn refuse_input(path: &Path) -> Result<(), WriteError> {
     let Some(id) = identity(path) else {
         return Ok(());
     };
@@ -178,7 +178,7 @@ fn nearest_existing(dir: &Path) -> (PathBuf, Option<std::fs::Metadata>) {
 
 /// An error if `dir` cannot be an output directory: it, or the nearest folder that exists on
 /// its way, is not a directory. Creates nothing.
-pub fn check_dir(dir: &Path) -> Result<(), WriteError> {
+pub(crate) fn check_dir(dir: &Path) -> Result<(), WriteError> {
     match nearest_existing(dir) {
         (existing, Some(metadata)) if !metadata.is_dir() => {
             Err(WriteError::NotADirectory { path: existing })
@@ -189,7 +189,7 @@ pub fn check_dir(dir: &Path) -> Result<(), WriteError> {
 
 /// An error if `path` cannot be an output file: it has no file name, is a directory, a
 /// folder on its way is a file, or its folder does not exist. Creates nothing.
-pub fn check_file_path(path: &Path) -> Result<(), WriteError> {
+pub(crate) fn check_file_path(path: &Path) -> Result<(), WriteError> {
     if path.file_name().is_none() {
         return Err(WriteError::NotAFilePath {
             path: path.to_path_buf(),
@@ -234,7 +234,7 @@ fn probe(path: &Path, folder: &Path) -> Result<(), WriteError> {
 
 /// [`check_file_path`], and its folder takes files: what a command checks of each output
 /// file it names before any work.
-pub fn check_output_file(path: &Path) -> Result<(), WriteError> {
+pub(crate) fn check_output_file(path: &Path) -> Result<(), WriteError> {
     check_file_path(path)?;
     probe(path, &folder_of(path))
 }
@@ -242,7 +242,7 @@ pub fn check_output_file(path: &Path) -> Result<(), WriteError> {
 /// [`check_dir`], and the directory (or the nearest folder on its way that exists, where
 /// it would be created) takes files: what a command checks of each output directory it names
 /// before any work.
-pub fn check_output_dir(dir: &Path) -> Result<(), WriteError> {
+pub(crate) fn check_output_dir(dir: &Path) -> Result<(), WriteError> {
     check_dir(dir)?;
     match nearest_existing(dir) {
         (existing, Some(_)) => probe(dir, &existing),
@@ -268,7 +268,7 @@ fn is_refusal(e: &std::io::Error) -> bool {
 
 /// Makes sure `dir` can be an output directory ([`check_dir`]) and creates it (and the
 /// folders on its way).
-pub fn prepare_dir(dir: &Path) -> Result<(), WriteError> {
+pub(crate) fn prepare_dir(dir: &Path) -> Result<(), WriteError> {
     check_dir(dir)?;
     std::fs::create_dir_all(dir).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotADirectory {
@@ -290,8 +290,9 @@ pub fn prepare_dir(dir: &Path) -> Result<(), WriteError> {
     })
 }
 
-/// Writes `bytes` to `path` atomically ([`super::atomic::replace_file`]), unless `path`
-/// cannot be an output ([`check_file_path`]) or is one of the command's inputs.
+/// Writes `bytes` to `path` atomically (`atomic.rs`, the one atomic write), unless `path`
+/// cannot be an output file (it has no file name, is a directory, a folder on its way is a
+/// file, or its folder does not exist) or is one of the command's inputs.
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     check_file_path(path)?;
     refuse_input(path)?;

@@ -663,7 +663,7 @@ fn a_model_without_disturbance_is_refused_with_a_clear_error() {
 #[test]
 fn json_of_the_car_has_the_documented_keys() {
     let s = realizable();
-    let doc = ridegen::export::synthesis::synthesis_json("full_car_8dof_seat", None, s);
+    let doc = ridegen::export::synthesis_json("full_car_8dof_seat", None, s);
     for key in [
         "model",
         "formulation",

@@ -415,7 +415,7 @@ guess = { th1 = 1.0, th2 = 1.0 }
 "#,
     );
     let d = try_derive_text(&spec).unwrap();
-    let doc = ridegen::export::derivation::derivation_json(&d);
+    let doc = ridegen::export::derivation_json(&d);
     let points = doc["operating_points"].as_array().unwrap();
     assert_eq!(points.len(), 2);
     assert_eq!(points[1]["name"], "upright");
@@ -442,7 +442,7 @@ guess = { th1 = 1.0, th2 = 1.0 }
     );
 
     let plain = try_derive_text(QUARTER_CAR).unwrap();
-    let doc = ridegen::export::derivation::derivation_json(&plain);
+    let doc = ridegen::export::derivation_json(&plain);
     assert!(doc.get("operating_points").is_none());
     assert_eq!(doc["stability"]["verdict"], "asymptotically stable");
 }
