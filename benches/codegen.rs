@@ -55,7 +55,7 @@ fn build(derivation: &Derivation, controller: &Controller, dir: &Path) -> PathBu
     };
     let options = GenerateOptions::new("specs/full_car_8dof_seat.toml", "bench");
     let files = codegen::generate(derivation, &controllers, &options).expect("generate");
-    codegen::write(dir, &files, &derivation.model.name).expect("write");
+    codegen::update_dir(dir, &files, &derivation.model.name).expect("write");
     let library = dir.join("libfull_car_8dof_seat.so");
     let status = std::process::Command::new(std::env::var("CC").unwrap_or_else(|_| "gcc".into()))
         .args(["-std=c99", "-O2", "-shared", "-fPIC", "-o"])

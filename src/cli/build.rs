@@ -458,7 +458,7 @@ fn run_stages_beside(
     for file in &files {
         refuse_input(&code_dir.join(&file.path))?;
     }
-    let written = codegen::sync::write(&code_dir, &files, &model).map_err(codegen_error)?;
+    let written = codegen::update_dir(&code_dir, &files, &model).map_err(codegen_error)?;
     outputs.record(files.iter().map(|f| code_dir.join(&f.path)));
     print_err(&format!(
         "      {} in {} ({} changed)",

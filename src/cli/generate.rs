@@ -93,7 +93,7 @@ fn generate(
     } = codegen::generate_from_spec(spec, out, sample_time, source, operating_point)
         .map_err(codegen_error)?;
     if check {
-        let problems = codegen::sync::check(out, &files, &model).map_err(codegen_error)?;
+        let problems = codegen::check_freshness(out, &files, &model).map_err(codegen_error)?;
         if problems.is_empty() {
             return Ok(());
         }
@@ -108,7 +108,7 @@ fn generate(
     for file in &files {
         refuse_input(&out.join(&file.path))?;
     }
-    for problem in codegen::sync::write(out, &files, &model).map_err(codegen_error)? {
+    for problem in codegen::update_dir(out, &files, &model).map_err(codegen_error)? {
         let verb = match problem.kind {
             codegen::ProblemKind::Stale => "updated",
             codegen::ProblemKind::Missing => "created",

@@ -13,7 +13,7 @@
 //! 3. `render.rs` — Tera templates in `templates/{c,rust,matlab}/` (compiled into the binary)
 //!    rendered from that context, then normalised (no trailing blanks, one final newline), so
 //!    the output is byte-for-byte deterministic;
-//! 4. `sync.rs` ([`check`], [`write()`]) — comparing with and writing to an output directory: `--check` names every
+//! 4. `sync.rs` ([`check_freshness`], [`update_dir`]) — comparing with and writing to an output directory: `--check` names every
 //!    stale, missing or obsolete file; writes are atomic; a file without ridegen's banner is
 //!    never overwritten.
 //!
@@ -56,7 +56,7 @@ pub use from_spec::{
 pub use plan::{Controllers, Plan};
 pub use seal::{SEAL_MARKER, Seal, seal_of};
 pub use sync::{Problem, ProblemKind};
-pub use sync::{check, write};
+pub use sync::{check_freshness, update_dir};
 
 use crate::mechanics::Derivation;
 use std::path::PathBuf;

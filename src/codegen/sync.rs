@@ -1,6 +1,6 @@
 //! Keeping an output directory in step with a fresh generation (after rust-analyzer's
-//! `ensure_file_contents`): [`check`] compares and names every stale, missing or obsolete
-//! file; [`write`](fn@write) brings the directory up to date, atomically per file, and refuses to
+//! `ensure_file_contents`): [`check_freshness`] compares and names every stale, missing or obsolete
+//! file; [`update_dir`] brings the directory up to date, atomically per file, and refuses to
 //! overwrite a file that does not carry ridegen's banner.
 //!
 //! A file belongs to a model when its first line is ridegen's banner naming that model
@@ -143,7 +143,7 @@ fn obsolete(
 
 /// Every file of `out` that differs from `files`, in the order of `files`, then the obsolete
 /// ones. Empty when the directory is up to date.
-pub fn check(
+pub fn check_freshness(
     out: &Path,
     files: &[GeneratedFile],
     model: &str,
@@ -179,12 +179,12 @@ pub fn check(
 /// a rename) and removes obsolete ones. Before anything is written,
 /// every existing file that would be overwritten must carry ridegen's banner; otherwise
 /// nothing is written. Returns what was changed.
-pub fn write(
+pub fn update_dir(
     out: &Path,
     files: &[GeneratedFile],
     model: &str,
 ) -> Result<Vec<Problem>, CodegenError> {
-    let problems = check(out, files, model)?;
+    let problems = check_freshness(out, files, model)?;
     let mut folders: Vec<PathBuf> = files
         .iter()
         .filter_map(|f| out.join(&f.path).parent().map(Path::to_path_buf))

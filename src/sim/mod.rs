@@ -6,7 +6,7 @@
 //!   road at a declared point or a corner named by the name rules, a step, or nothing);
 //! * `closed_loop.rs` ([`ClosedLoop`]) — passive, state-feedback and output-feedback loops as one LTI system
 //!   ξ̇ = A_cl ξ + B_cl w, and exact (matrix-exponential) discretization;
-//! * `response.rs` ([`simulate()`]) — time responses by exact discretization or RK4;
+//! * `response.rs` ([`closed_loop_response`]) — time responses by exact discretization or RK4;
 //! * `rk4.rs` ([`Rk4`]) — the fixed-step RK4 stepper that every RK4 of the library uses (allocation-free);
 //! * `nonlinear.rs` ([`NonlinearPlant`]) — RK4 on the full equations of motion, M(q) q̈ = f;
 //! * [`iso2631`] — the ISO 2631-1 W_k frequency weighting, weighted RMS and VDV;
@@ -54,7 +54,7 @@ pub use frequency::singular_values;
 pub use metrics::{LoopMetrics, MetricsTable};
 pub use nonlinear::NonlinearPlant;
 pub use response::{Method, Response, TimeGrid};
-pub use response::{disturbance_input, simulate};
+pub use response::{closed_loop_response, disturbance_input};
 pub use rk4::Rk4;
 pub use road::{
     Bump, Excitation, InputMapping, InputSource, RandomRoad, Road, RoadClass, RoadError, RoadPoint,

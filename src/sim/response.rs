@@ -105,7 +105,7 @@ pub fn disturbance_input(
 }
 
 /// Simulates a closed loop driven by the sampled road input `w` (samples × inputs).
-pub fn simulate(
+pub fn closed_loop_response(
     lti: &ClosedLoop,
     w: &DMatrix<f64>,
     grid: &TimeGrid,

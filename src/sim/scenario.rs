@@ -18,7 +18,7 @@
 use super::SimError;
 use super::closed_loop::ClosedLoop;
 use super::nonlinear::NonlinearPlant;
-use super::response::{Method, Response, TimeGrid, disturbance_input, simulate};
+use super::response::{Method, Response, TimeGrid, closed_loop_response, disturbance_input};
 use super::road::{
     Bump, Excitation, InputMapping, InputSource, RandomRoad, Road, RoadClass, RoadError, RoadPoint,
     RoadProfile, Side, Step, Sweep, wheel_of,
@@ -687,7 +687,7 @@ pub fn run_with(
             e => e,
         })?;
         let response = match &plant {
-            None => simulate(&closed_loop, &w, &grid, Method::Exact)?,
+            None => closed_loop_response(&closed_loop, &w, &grid, Method::Exact)?,
             Some(plant) => plant.simulate(controller.as_ref(), &w, ss.includes_rates, &grid)?,
         };
         loops.push(LoopRun {

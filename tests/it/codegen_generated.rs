@@ -29,9 +29,12 @@ fn generated_code_is_up_to_date() {
             "{spec}: {:?}",
             generation.failures
         );
-        let problems =
-            ridegen::codegen::check(Path::new("generated"), &generation.files, &generation.model)
-                .unwrap();
+        let problems = ridegen::codegen::check_freshness(
+            Path::new("generated"),
+            &generation.files,
+            &generation.model,
+        )
+        .unwrap();
         if !problems.is_empty() {
             let list: Vec<String> = problems.iter().map(|p| format!("  {p}")).collect();
             stale.push(format!(

@@ -41,7 +41,7 @@ use ridegen::fmu::{Fmu, Kind, Loop, SpecFmuOptions, build_from_spec};
 use ridegen::mechanics::Derivation;
 use ridegen::sim::input_mapping;
 use ridegen::sim::{ClosedLoop, Rk4, ScenarioSettings, TimeGrid};
-use ridegen::sim::{Method, disturbance_input, simulate};
+use ridegen::sim::{Method, closed_loop_response, disturbance_input};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -399,7 +399,7 @@ fn check_spec(spec: &str, designs: &Path) {
                 kind => {
                     let lti =
                         ClosedLoop::new(&derivation.state_space, controller_of(kind)).unwrap();
-                    let response = simulate(&lti, &road, &grid, *method).unwrap();
+                    let response = closed_loop_response(&lti, &road, &grid, *method).unwrap();
                     Trajectory {
                         x: response.x,
                         u: response.u,
@@ -761,7 +761,7 @@ fn parameters_are_tunable_with_their_units() {
         &grid,
     );
     let lti = ClosedLoop::new(&derivation.state_space, None).unwrap();
-    let response = simulate(&lti, &road, &grid, Method::Rk4).unwrap();
+    let response = closed_loop_response(&lti, &road, &grid, Method::Rk4).unwrap();
     let plan_road = disturbance_input(
         &settings.excitation(&derivation.model).unwrap(),
         &input_mapping(&derivation.model, &settings, true).unwrap(),

@@ -361,7 +361,7 @@ proptest! {
         let files = codegen::generate(&derivation, &controllers, &options).unwrap();
         let root = tempfile::tempdir().unwrap();
         let out: PathBuf = root.path().join("out");
-        codegen::write(&out, &files, "quarter_car").unwrap();
+        codegen::update_dir(&out, &files, "quarter_car").unwrap();
         compile_and_run(&out, root.path(), "quarter_car", &a_of(&derivation));
     }
 }

@@ -8,7 +8,7 @@ use crate::support::derive_file;
 use ridegen::sim::ClosedLoop;
 use ridegen::sim::NonlinearPlant;
 use ridegen::sim::metrics::{self, MetricsTable};
-use ridegen::sim::{Method, disturbance_input, simulate};
+use ridegen::sim::{Method, closed_loop_response, disturbance_input};
 use ridegen::sim::{ScenarioSettings, run};
 
 fn max_difference(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>) -> f64 {
@@ -29,8 +29,8 @@ fn exact_discretization_and_rk4_agree_on_the_8dof_car() {
     let w = disturbance_input(&sim.excitation, &sim.mapping, &sim.grid);
     for controller in [None, Some(state_feedback(&d)), Some(output_feedback(&d))] {
         let lti = ClosedLoop::new(&d.state_space, controller.as_ref()).unwrap();
-        let exact = simulate(&lti, &w, &sim.grid, Method::Exact).unwrap();
-        let rk4 = simulate(&lti, &w, &sim.grid, Method::Rk4).unwrap();
+        let exact = closed_loop_response(&lti, &w, &sim.grid, Method::Exact).unwrap();
+        let rk4 = closed_loop_response(&lti, &w, &sim.grid, Method::Rk4).unwrap();
         let scale = exact.acceleration.amax();
         assert!(scale > 1.0);
         assert!(max_difference(&exact.acceleration, &rk4.acceleration) < 1e-5 * scale);
@@ -57,7 +57,7 @@ fn nonlinear_rk4_matches_the_linear_model_of_a_linear_spec() {
         let includes_rates = d.state_space.includes_rates;
         for controller in [None, Some(state_feedback(&d)), Some(output_feedback(&d))] {
             let lti = ClosedLoop::new(&d.state_space, controller.as_ref()).unwrap();
-            let linear = simulate(&lti, &w, &sim.grid, Method::Exact).unwrap();
+            let linear = closed_loop_response(&lti, &w, &sim.grid, Method::Exact).unwrap();
             let nonlinear = plant
                 .simulate(controller.as_ref(), &w, includes_rates, &sim.grid)
                 .unwrap();

@@ -250,7 +250,7 @@ pub fn case(label: &str, text: &str, changed: (&str, f64), lqr_weight: f64) -> C
     };
     let files =
         codegen::generate(&derivation, &controllers, &options).unwrap_or_else(|e| panic!("{e}"));
-    codegen::write(&dir, &files, &derivation.model.name).unwrap();
+    codegen::update_dir(&dir, &files, &derivation.model.name).unwrap();
     let nd = derivation.model.disturbances.len()
         * if plan_includes_rates(&derivation, &controllers) {
             2
@@ -298,7 +298,7 @@ impl Case {
         self.files = codegen::generate(&self.derivation, &controllers, &options)
             .unwrap_or_else(|e| panic!("{e}"));
         let _ = std::fs::remove_dir_all(&self.dir);
-        codegen::write(&self.dir, &self.files, &self.derivation.model.name).unwrap();
+        codegen::update_dir(&self.dir, &self.files, &self.derivation.model.name).unwrap();
         self.robust = Some(robust);
         self
     }
