@@ -661,8 +661,12 @@ fn a_record_gain_that_does_not_fit_is_a_located_error() {
     std::fs::write(dir.path().join("designs/quarter_car.toml"), &edited).unwrap();
     let mut arguments = args(spec.to_str().unwrap(), &dir.path().join("fmus"));
     arguments.designs = Some(dir.path().to_path_buf());
-    let error = fmus(&arguments).unwrap_err();
-    assert_eq!(error.exit_code(), 2);
+    let error = build_from_spec(&arguments).unwrap_err();
+    // An error of the input (`ridegen fmu` exits with code 2 on it), said as `generate` says it.
+    assert!(
+        matches!(&error, ridegen::fmu::FmuError::Codegen(e) if e.is_input_error()),
+        "{error:?}"
+    );
     assert_eq!(
         error.to_string(),
         format!(
