@@ -129,8 +129,8 @@ pub use riccati_output_feedback::{
     hinf_output_feedback_optimal,
 };
 pub use robust::{
-    PeakCheck, PeakLimit, RobustDesign, RobustOptions, Vertex, VertexCheck, actuator_fault,
-    fault_modes, robust_state_feedback, worst_case_peak,
+    LevelPoint, PeakCheck, PeakLimit, RobustDesign, RobustOptions, Vertex, VertexCheck,
+    actuator_fault, fault_modes, robust_state_feedback, worst_case_peak,
 };
 pub use state_feedback::{
     PlantScaling, StateFeedbackDesign, StateFeedbackOptions, hinf_state_feedback_lmi,

@@ -75,6 +75,20 @@
 //! the vertices (the least γ is at least the hardest vertex's own optimum), as in
 //! [`super::state_feedback`].
 //!
+//! A first-order actuator's force state f (ḟ = ω(u − f), `actuator_bandwidth`) is driven by
+//! its command alone: its row of A is zero off the diagonal, so Parlett–Reinsch has nothing
+//! to balance its column against and leaves it in newtons (T = 1), and the command gets
+//! S_u = T/ω. On the quarter car with a 300 rad/s actuator that put Q̂'s force entry at
+//! 1.2e3 beside 2e-2 … 1e-5 for the car's states and the least effort t at 4e7 (scaled):
+//! Clarabel's iterates drifted (κ/τ ≫ 1, the objective creeping up) to `MaxIterations` at
+//! every level up to 2γ*, with μ ≤ level² instead of the equality, and with a trace term
+//! in the objective alike. The design's scaling
+//! ([`PlantScaling::compute_with_actuator_states`]) gives such a state the T that makes its
+//! column of Â (the force in the car's scaled rows) of max-norm one and its command the
+//! same scale, S_u = T (the command and the force it asks for are one physical quantity):
+//! Q̂'s force entry is then 1.2 and t 1.2, solved in about 25 iterations. Plants without
+//! actuator states are scaled as before.
+//!
 //! # Well-posedness (checked before any solve)
 //!
 //! * **Every vertex stabilizable to the decay rate.** A mode of a vertex with Re λ ≥ −α that
@@ -113,10 +127,16 @@
 //! energy E. The feasibility point alone (the solver's central point) is not bounded in the
 //! gain where the level's feasible set is not: without a gain bound the quarter car on
 //! `road = "velocity"` gets ‖K‖₂ = 1.8e8; the least-effort point bounds it by the effort
-//! that the level needs. Where Clarabel cannot reach its accuracy on that problem (the
-//! quarter car with a 300 rad/s actuator, or W_k with an actuator, ends in
-//! `MaxIterations` and `NumericalError`), the feasibility point at the level is taken
-//! instead; either way the gain is verified at every vertex. Clarabel's `AlmostSolved` is
+//! that the level needs, and being the minimizer of a convex problem it is one gain,
+//! whatever the BLAS kernel (to the solver's accuracy). Only where Clarabel cannot solve
+//! the least-effort problem, or its point does not verify at every vertex, is the
+//! feasibility point at the level taken instead, as a last resort
+//! ([`RobustDesign::point`] says which): valid (verified like any) but not unique, so it
+//! may differ between machines. The quarter car with a 300 rad/s actuator, and with W_k
+//! besides, took it (`MaxIterations`, `NumericalError`) until its actuator state was
+//! scaled ("Scaling"); now they take the least-effort point, as `specs/quarter_car.toml`'s
+//! and `specs/quarter_car_robust.toml`'s designs do, on each of OpenBLAS's Zen, Haswell,
+//! Sandybridge and Prescott kernels. Clarabel's `AlmostSolved` is
 //! accepted (the design is verified anyway).
 //!
 //! # Unmeasured states
@@ -270,6 +290,21 @@ pub struct RobustDesign {
     pub vertices: Vec<VertexCheck>,
     /// Interior-point iterations of the final solve.
     pub iterations: u32,
+    /// Which point of the level's feasible set the controller is (module docs, "Back-off
+    /// and conditioning").
+    pub point: LevelPoint,
+}
+
+/// The point of the feasible set at the fixed level (1 + δ)γ* that a robust design takes
+/// as its controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LevelPoint {
+    /// The point of least control effort, min t with ŶQ̂⁻¹Ŷᵀ ⪯ tI: the design's selection.
+    LeastEffort,
+    /// The solver's central point of the level's feasible set, the last resort where the
+    /// least-effort problem is not solved or its point does not verify; not unique where
+    /// the feasible set is unbounded in the gain, so it may differ between machines.
+    Feasibility,
 }
 
 /// Whether a solve has the H∞ level's LMI block.
@@ -394,8 +429,8 @@ pub fn robust_state_feedback(
         // Where the least-effort point cannot be computed to the solver's accuracy, or does
         // not verify, the feasibility point at the level (its central point) is the
         // controller; a point that does not verify either tries the next level.
-        let verify = |stage2: &RobustLmi, sol: &LmiSolution| {
-            match setup.verified(vertices, opts, stage2, sol, level) {
+        let verify = |stage2: &RobustLmi, sol: &LmiSolution, point: LevelPoint| {
+            match setup.verified(vertices, opts, stage2, sol, level, point) {
                 Ok(design) => Ok(Ok(design)),
                 // A point accepted as `AlmostSolved` may not even stabilize (the quarter car's
                 // actuator designs): as a norm above the level.
@@ -407,12 +442,12 @@ pub fn robust_state_feedback(
             }
         };
         if let (stage2, Ok(sol)) = at_level(true)?
-            && let Ok(Ok(design)) = verify(&stage2, &sol)
+            && let Ok(Ok(design)) = verify(&stage2, &sol, LevelPoint::LeastEffort)
         {
             return Ok(Ok(design));
         }
         match at_level(false)? {
-            (stage2, Ok(sol)) => verify(&stage2, &sol),
+            (stage2, Ok(sol)) => verify(&stage2, &sol, LevelPoint::Feasibility),
             (_, Err(e @ (LmiError::SolverFailed { .. } | LmiError::Unbounded { .. }))) => {
                 Ok(Err(setup.explain(e, vertices)))
             }
@@ -536,7 +571,7 @@ impl Setup {
                 }
             }
         }
-        let scaling = PlantScaling::compute(&envelope(vertices)?);
+        let scaling = PlantScaling::compute_with_actuator_states(&envelope(vertices)?);
         let scaled = vertices
             .iter()
             .map(|v| scaling.apply(&v.plant))
@@ -923,6 +958,7 @@ impl Setup {
         lmi: &RobustLmi,
         sol: &LmiSolution,
         gamma: f64,
+        point: LevelPoint,
     ) -> Result<RobustDesign, DesignError> {
         let (qhat, yhat) = (sol.eval(&lmi.q)?, sol.eval(&lmi.y)?);
         let mut k = gain_of_solution(&self.scaling, &qhat, &yhat)?;
@@ -990,6 +1026,7 @@ impl Setup {
             gain_norm,
             vertices: checks,
             iterations: sol.iterations,
+            point,
         })
     }
 }
@@ -1668,6 +1705,49 @@ mod tests {
         let d = robust_state_feedback(&vertices, &RobustOptions::default()).unwrap();
         assert!(d.gain_norm < 1e5, "{}", d.gain_norm);
         let again = robust_state_feedback(&vertices, &RobustOptions::default()).unwrap();
+        assert_eq!(d.k, again.k);
+    }
+
+    /// A first-order actuator's force state is driven by the command alone, so
+    /// Parlett–Reinsch leaves it unscaled (T = 1, the command S_u = T/ω); the robust
+    /// design's scaling fits it to its force's effect on the car and gives the command the
+    /// force's scale, and the least-effort problem then solves: the controller is its point,
+    /// the same on a second solve, with the faulty vertex of the spec's failing case.
+    #[test]
+    fn an_actuator_state_is_scaled_as_its_force_and_the_least_effort_point_solves() {
+        let omega = 300.0;
+        let with_actuator = |p: GeneralizedPlant| {
+            crate::control::weighting::actuator_bandwidth(&p, 0, omega, 1e-3).unwrap()
+        };
+        let vertices = vec![
+            vertex("empty", with_actuator(quarter_car(250.0)), vec![]),
+            vertex("loaded", with_actuator(quarter_car(400.0)), vec![]),
+            vertex(
+                "loaded, half force",
+                with_actuator(actuator_fault(&quarter_car(400.0), 0, 0.5, &[1]).unwrap()),
+                vec![],
+            ),
+        ];
+        let opts = RobustOptions {
+            decay_rate: 0.5,
+            ..RobustOptions::default()
+        };
+        let plain = PlantScaling::compute(&envelope(&vertices).unwrap());
+        assert_eq!(plain.state[4], 1.0);
+        assert_eq!(plain.control[0], 2f64.powi(-(omega.log2().round() as i32)));
+        let setup = Setup::new(&vertices, &opts).unwrap();
+        let fitted = &setup.scaling;
+        assert_eq!(fitted.control[0], fitted.state[4]);
+        // The force's largest entry in the car's scaled rows is of order one.
+        let column = (0..4)
+            .map(|k| (vertices[0].plant.a()[(k, 4)] * fitted.state[4] / fitted.state[k]).abs())
+            .fold(0.0, f64::max);
+        assert!((0.5..=2.0).contains(&column), "{column}");
+        // The car's own states keep their balancing.
+        assert_eq!(fitted.state.rows(0, 4), plain.state.rows(0, 4));
+        let d = robust_state_feedback(&vertices, &opts).unwrap();
+        assert_eq!(d.point, LevelPoint::LeastEffort);
+        let again = robust_state_feedback(&vertices, &opts).unwrap();
         assert_eq!(d.k, again.k);
     }
 

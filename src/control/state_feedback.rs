@@ -223,29 +223,59 @@ impl PlantScaling {
     /// would weight γ differently per channel in the (2,2)/(3,3) blocks of M̂ and blow up
     /// nearly unweighted channels (a tiny ρ·u row would get a γ coefficient of order ρ⁻²).
     pub fn compute(plant: &GeneralizedPlant) -> PlantScaling {
-        let pow2 = |v: f64| {
-            if v > 0.0 && v.is_finite() {
-                2f64.powi(v.log2().round() as i32)
-            } else {
-                1.0
+        let (t, su) = Self::state_and_control(plant);
+        Self::with_state_and_control(plant, t, su)
+    }
+
+    /// [`PlantScaling::compute`] with each *actuator state* fitted to its force: a state
+    /// driven by one control only, through B₂ alone (its row of A zero off the diagonal, of
+    /// B₁ zero), as the force f of a first-order actuator ḟ = ω(u − f). Parlett–Reinsch
+    /// cannot scale such a state (its row has nothing to balance its column against), so it
+    /// would keep T = 1 and its command S_u = T/ω. Here its T makes its column of T⁻¹AT (the
+    /// force in the other states' scaled units) of max-norm one, and its command gets the
+    /// same scale as the force, S_u = T (a command and the force it asks for are one
+    /// physical quantity). Plants without such states get [`PlantScaling::compute`]'s
+    /// scaling unchanged.
+    pub(crate) fn compute_with_actuator_states(plant: &GeneralizedPlant) -> PlantScaling {
+        let (mut t, mut su) = Self::state_and_control(plant);
+        for (control, state) in actuator_states(plant) {
+            let column = (0..plant.nstates())
+                .filter(|&k| k != state)
+                .fold(0.0f64, |m, k| m.max((plant.a()[(k, state)] / t[k]).abs()));
+            if column > 0.0 && column.is_finite() {
+                t[state] = pow2(1.0 / column);
+                su[control] = t[state];
             }
-        };
+        }
+        Self::with_state_and_control(plant, t, su)
+    }
+
+    /// T balancing A (Parlett–Reinsch) and S_u making each column of T⁻¹B₂ of max-norm one,
+    /// powers of two.
+    fn state_and_control(plant: &GeneralizedPlant) -> (DVector<f64>, DVector<f64>) {
         let (_, t) = linalg::balance(plant.a());
         let t = t.map(pow2);
         let tinv = t.map(|v| 1.0 / v);
-        let col_scale = |b: &DMatrix<f64>| {
-            DVector::from_iterator(
-                b.ncols(),
-                b.column_iter().map(|c| {
-                    let m = c
-                        .iter()
-                        .zip(tinv.iter())
-                        .fold(0.0f64, |a, (x, s)| a.max((x * s).abs()));
-                    pow2(1.0 / m)
-                }),
-            )
-        };
-        let su = col_scale(plant.b2());
+        let su = DVector::from_iterator(
+            plant.ncontrols(),
+            plant.b2().column_iter().map(|c| {
+                let m = c
+                    .iter()
+                    .zip(tinv.iter())
+                    .fold(0.0f64, |a, (x, s)| a.max((x * s).abs()));
+                pow2(1.0 / m)
+            }),
+        );
+        (t, su)
+    }
+
+    /// The scaling with the given T and S_u, and S_w, S_z of [`PlantScaling::compute`].
+    fn with_state_and_control(
+        plant: &GeneralizedPlant,
+        t: DVector<f64>,
+        su: DVector<f64>,
+    ) -> PlantScaling {
+        let tinv = t.map(|v| 1.0 / v);
         let b1max = plant
             .b1()
             .row_iter()
@@ -307,6 +337,34 @@ impl PlantScaling {
             &szi * plant.d12() * &su,
         )
     }
+}
+
+/// v rounded to the nearest power of two (1 for a value that is not positive and finite).
+fn pow2(v: f64) -> f64 {
+    if v > 0.0 && v.is_finite() {
+        2f64.powi(v.log2().round() as i32)
+    } else {
+        1.0
+    }
+}
+
+/// The (control, state) pairs of the plant's actuator states
+/// ([`PlantScaling::compute_with_actuator_states`]): state i driven by control j alone, B₂'s
+/// column j non-zero in row i only and row i non-zero in column j only, row i of A zero off
+/// the diagonal and of B₁ zero.
+fn actuator_states(plant: &GeneralizedPlant) -> Vec<(usize, usize)> {
+    let (a, b1, b2) = (plant.a(), plant.b1(), plant.b2());
+    (0..plant.ncontrols())
+        .filter_map(|j| {
+            let mut rows = (0..plant.nstates()).filter(|&i| b2[(i, j)] != 0.0);
+            let i = rows.next()?;
+            let alone = rows.next().is_none()
+                && (0..plant.ncontrols()).all(|c| c == j || b2[(i, c)] == 0.0)
+                && (0..plant.nstates()).all(|k| k == i || a[(i, k)] == 0.0)
+                && b1.row(i).iter().all(|&v| v == 0.0);
+            alone.then_some((j, i))
+        })
+        .collect()
 }
 
 /// Adds ‖K‖₂ ≤ κ for K = YQ⁻¹ (module docs, "Optional gain bound") in the scaled variables

@@ -187,6 +187,7 @@ mod tests {
             gain_norm: 1.0,
             vertices: Vec::new(),
             iterations: 0,
+            point: crate::control::LevelPoint::LeastEffort,
         }
     }
 

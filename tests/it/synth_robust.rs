@@ -6,7 +6,8 @@
 
 use nalgebra::DMatrix;
 use ridegen::control::{
-    Controller, GeneralizedPlant, RobustOptions, Vertex, hinf_norm, robust_state_feedback,
+    Controller, GeneralizedPlant, LevelPoint, RobustOptions, Vertex, hinf_norm,
+    robust_state_feedback,
 };
 use ridegen::mechanics::Derivation;
 use ridegen::sim::ScenarioSettings;
@@ -1331,4 +1332,115 @@ fn the_8dof_cars_robust_design_over_its_box_in_time_and_for_output_feedback() {
             result.energy,
         );
     }
+}
+
+/// `[synthesis.robust]` of `specs/quarter_car.toml` with a 300 rad/s actuator on `f`, and
+/// with W_k on the body acceleration besides: the controller is the least-effort point at
+/// the backed-off level, not the feasibility fallback (whose ‖K‖₂ was 1.7e4 … 3.9e7 between
+/// OpenBLAS kernels), and it is the same gain on another kernel. Checked apart from the
+/// design code: each vertex's norm by `hinf_norm` of the corner's plant with the actuator
+/// added by hand (ḟ = ω(u − f), the command weighed by ρ), and the gain of `ridegen synth`
+/// run with `OPENBLAS_CORETYPE=Prescott` (the x86-64 baseline kernel every such CPU runs)
+/// against this process's kernel: within 1e-3 of ‖K‖₂ (Clarabel's tolerances are 1e-8, so
+/// the minimizer is known to about their square root, 1e-4, in its flat directions; four
+/// kernels gave 7e-5).
+#[test]
+fn an_actuator_bandwidth_gets_the_least_effort_controller_on_any_kernel() {
+    let base = std::fs::read_to_string(QUARTER).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (omega, rho) = (300.0, 1e-3);
+    for (name, keys) in [
+        ("actuator", "actuator_bandwidth = { f = 300.0 }\n"),
+        (
+            "actuator_wk",
+            "actuator_bandwidth = { f = 300.0 }\nwk = [\"body_acc\"]\n",
+        ),
+    ] {
+        let text = base.replacen(
+            "[synthesis.robust]\n",
+            &format!("[synthesis.robust]\n{keys}"),
+            1,
+        );
+        assert_ne!(text, base);
+        let (spec, d) = load(QUARTER, &text);
+        assert_eq!(d.synthesis.control_weights["f"], rho);
+        let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let design = &result.design;
+        assert_eq!(design.point, LevelPoint::LeastEffort, "{name}");
+        if name == "actuator" {
+            let mut index = 0;
+            for ms in [250.0, 400.0] {
+                let (_, corner) = load(QUARTER, &with_parameter(&text, "m_s", ms));
+                for failed in [vec![], vec![0]] {
+                    let p = with_actuator(&robust_plant(&corner, &failed, 0.5), omega, rho);
+                    let report = &result.vertices[index];
+                    index += 1;
+                    let norm = hinf_norm(&p.closed_loop(&design.k).unwrap()).unwrap().value;
+                    assert!(norm <= design.gamma, "{}", report.name);
+                    assert!(
+                        (norm - report.closed_loop_norm).abs() <= 1e-6 * norm,
+                        "{}: {norm} here, {} reported",
+                        report.name,
+                        report.closed_loop_norm
+                    );
+                }
+            }
+            assert_eq!(index, result.vertices.len());
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            let path = dir.path().join(format!("{name}.toml"));
+            let json = dir.path().join(format!("{name}.json"));
+            std::fs::write(&path, &text).unwrap();
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_ridegen"))
+                .env("OPENBLAS_CORETYPE", "Prescott")
+                .arg("synth")
+                .arg("--json")
+                .arg(&json)
+                .arg(&path)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{name}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let doc: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+            let row: Vec<f64> = doc["robust"]["K"][0]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let other = DMatrix::from_row_slice(1, row.len(), &row);
+            assert!(
+                (&other - &design.k).norm() <= 1e-3 * design.gain_norm,
+                "{name}: K = {} here, {other} with Prescott's kernels",
+                design.k
+            );
+        }
+    }
+}
+
+/// `plant` with a first-order actuator on its one control, written out: the state f after
+/// the others, ḟ = ω(u − f); f acts where u did, and z gets the row ρ·u of the command.
+fn with_actuator(plant: &GeneralizedPlant, omega: f64, rho: f64) -> GeneralizedPlant {
+    let (n, nw, nz) = (plant.nstates(), plant.ndisturbances(), plant.nperformance());
+    let mut a = DMatrix::zeros(n + 1, n + 1);
+    a.view_mut((0, 0), (n, n)).copy_from(plant.a());
+    a.view_mut((0, n), (n, 1)).copy_from(plant.b2());
+    a[(n, n)] = -omega;
+    let mut b1 = DMatrix::zeros(n + 1, nw);
+    b1.view_mut((0, 0), (n, nw)).copy_from(plant.b1());
+    let mut b2 = DMatrix::zeros(n + 1, 1);
+    b2[(n, 0)] = omega;
+    let mut c1 = DMatrix::zeros(nz + 1, n + 1);
+    c1.view_mut((0, 0), (nz, n)).copy_from(plant.c1());
+    c1.view_mut((0, n), (nz, 1)).copy_from(plant.d12());
+    let mut d11 = DMatrix::zeros(nz + 1, nw);
+    d11.view_mut((0, 0), (nz, nw)).copy_from(plant.d11());
+    let mut d12 = DMatrix::zeros(nz + 1, 1);
+    d12[(nz, 0)] = rho;
+    GeneralizedPlant::new(a, b1, b2, c1, d11, d12).unwrap()
 }
