@@ -339,8 +339,9 @@ impl PlantScaling {
     }
 }
 
-/// v rounded to the nearest power of two (1 for a value that is not positive and finite).
-fn pow2(v: f64) -> f64 {
+/// v rounded to the nearest power of two (1 for a value that is not positive and finite):
+/// the factors of every scaling, so that scaling is exact in floating point.
+pub(crate) fn pow2(v: f64) -> f64 {
     if v > 0.0 && v.is_finite() {
         2f64.powi(v.log2().round() as i32)
     } else {

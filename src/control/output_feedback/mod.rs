@@ -90,7 +90,7 @@ use super::design::{
 };
 use super::hinf_norm::{HinfError, hinf_norm, max_real_eigenvalue};
 use super::lmi::{LmiProblem, MatExpr, ProblemSize, SolveOptions, SolverStatus, Var};
-use super::state_feedback::PlantScaling;
+use super::state_feedback::{PlantScaling, pow2};
 use super::system::{GeneralizedPlant, OutputFeedbackPlant, SystemError};
 use crate::linalg;
 
@@ -200,14 +200,6 @@ pub struct OutputFeedbackScaling {
     pub base: PlantScaling,
     /// Diagonal of S_y.
     pub measured: DVector<f64>,
-}
-
-fn pow2(v: f64) -> f64 {
-    if v > 0.0 && v.is_finite() {
-        2f64.powi(v.log2().round() as i32)
-    } else {
-        1.0
-    }
 }
 
 impl OutputFeedbackScaling {
