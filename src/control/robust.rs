@@ -87,7 +87,7 @@
 //! column of Â (the force in the car's scaled rows) of max-norm one and its command the
 //! same scale, S_u = T (the command and the force it asks for are one physical quantity):
 //! Q̂'s force entry is then 1.2 and t 1.2, solved in about 25 iterations. Plants without
-//! actuator states are scaled as before.
+//! actuator states get [`PlantScaling::compute`]'s scaling.
 //!
 //! # Well-posedness (checked before any solve)
 //!
@@ -132,10 +132,11 @@
 //! the least-effort problem, or its point does not verify at every vertex, is the
 //! feasibility point at the level taken instead, as a last resort
 //! ([`RobustDesign::point`] says which): valid (verified like any) but not unique, so it
-//! may differ between machines. The quarter car with a 300 rad/s actuator, and with W_k
-//! besides, took it (`MaxIterations`, `NumericalError`) until its actuator state was
-//! scaled ("Scaling"); now they take the least-effort point, as `specs/quarter_car.toml`'s
-//! and `specs/quarter_car_robust.toml`'s designs do, on each of OpenBLAS's Zen, Haswell,
+//! may differ between machines. The quarter car with a 300 rad/s actuator, alone and with
+//! W_k besides, ends the least-effort problem in `MaxIterations` and `NumericalError` when
+//! its actuator state is left as balancing leaves it; with the state fitted ("Scaling") it
+//! takes the least-effort point, as `specs/quarter_car.toml`'s and
+//! `specs/quarter_car_robust.toml`'s designs do, on each of OpenBLAS's Zen, Haswell,
 //! Sandybridge and Prescott kernels. Clarabel's `AlmostSolved` is
 //! accepted (the design is verified anyway).
 //!
