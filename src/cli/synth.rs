@@ -291,8 +291,14 @@ pub(crate) fn robust_text(result: &Result<RobustSynthesis, RobustError>) -> Stri
     );
     let _ = writeln!(
         out,
-        "  ‖K‖₂ {:.4e}; solver {}, {:.3} s",
+        "  ‖K‖₂ {:.4e}, {}; solver {}, {:.3} s",
         d.gain_norm,
+        match d.point {
+            crate::control::LevelPoint::LeastEffort => "the point of least control effort",
+            crate::control::LevelPoint::Feasibility =>
+                "the level's feasibility point (the least-effort problem did not solve; not \
+                 unique, so it may differ between machines)",
+        },
         count(d.iterations as usize, "iteration"),
         r.solve_time
     );

@@ -476,16 +476,14 @@ pub fn robust_state_feedback(
 /// coordinates) for which the robust LMIs are solved (module docs, "Well-posedness").
 pub(crate) const MAX_TIME_SCALE_RATIO: f64 = 1e4;
 
-/// Solves, and where Clarabel ends in `NumericalError` or `InsufficientProgress` (the vertices' LMI blocks nearly
-/// equal make its KKT systems nearly singular: the 8-DOF car at 1400 and 1450 kg of sprung
-/// mass failed at the first iteration, its load box at the 13th with another BLAS kernel),
-/// once more with its static regularization a decade stronger, then up to four
-/// ([`SolveOptions::static_regularization`]; the quarter car's W_k-weighted design needs
-/// more than two decades once its repeated limit cones, which weighed Q̂'s entries up in
-/// the first KKT system, are imposed once; a quarter car with a
-/// 300 rad/s actuator stalls in `InsufficientProgress` with OpenBLAS's Prescott kernels,
-/// regularized or not: a known finding). The regularization moves only
-/// the solver's path: the point is verified at every vertex whatever it is.
+/// Solves, and where Clarabel ends in `NumericalError` or `InsufficientProgress` (the
+/// vertices' LMI blocks nearly equal make its KKT systems nearly singular: the 8-DOF car at
+/// 1400 and 1450 kg of sprung mass failed at the first iteration, its load box at the 13th
+/// with another BLAS kernel), once more with its static regularization a decade stronger,
+/// then up to four ([`SolveOptions::static_regularization`]; the quarter car's W_k-weighted
+/// design needs more than two decades once its repeated limit cones, which weighed Q̂'s
+/// entries up in the first KKT system, are imposed once). The regularization moves only the
+/// solver's path: the point is verified at every vertex whatever it is.
 fn solve(problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, LmiError> {
     let mut result = problem.solve(solver);
     for factor in [10.0, 100.0, 1e3, 1e4] {

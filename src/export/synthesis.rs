@@ -33,6 +33,7 @@
 //! "error" } ] }`.
 
 use super::{number, rows};
+use crate::control::LevelPoint;
 use crate::synthesis::robust_analysis::OutputFeedbackAnalysis;
 use crate::synthesis::{GainSweepPoint, RobustError, RobustSynthesis, Synthesis};
 use serde_json::{Value, json};
@@ -222,13 +223,21 @@ pub fn sweep_json(h: &SweepHeader<'_>, points: &[GainSweepPoint]) -> Value {
 /// "verified_hinf", "passive_hinf", "max_real_eig", "limits": [ { "name", "limit",
 /// "guaranteed_peak", "bump_peak", "road_peak", "pass" } ] } ], "interior": { "plants",
 /// "worst_hinf", "worst_hinf_at", "worst_limit_ratio", "worst_limit_at" }, "solver": {
-/// "iterations" }, "comfort": [ { "output", "unit", "scenario", "required_reduction" (or null),
+/// "iterations", "point" ("least_effort" or "feasibility", [`LevelPoint`]) }, "comfort": [ { "output", "unit", "scenario", "required_reduction" (or null),
 /// "vertices": [ { "name", "passive_wk_rms", "robust_wk_rms", "reduction", "pass" } ] } ] }`,
 /// or `{ "error" }`.
 pub fn robust_json(result: &Result<RobustSynthesis, RobustError>) -> Value {
     match result {
         Err(e) => json!({ "error": e.to_string() }),
         Ok(r) => robust_design_json(r),
+    }
+}
+
+/// The name of the point a robust design's controller is at its level.
+fn level_point(point: LevelPoint) -> &'static str {
+    match point {
+        LevelPoint::LeastEffort => "least_effort",
+        LevelPoint::Feasibility => "feasibility",
     }
 }
 
@@ -267,7 +276,7 @@ fn robust_design_json(r: &RobustSynthesis) -> Value {
             "worst_limit_ratio": r.interior.worst_limit_ratio.as_ref().map_or(Value::Null, |(q, _)| number(*q)),
             "worst_limit_at": r.interior.worst_limit_ratio.as_ref().map(|(_, at)| at),
         },
-        "solver": { "iterations": d.iterations },
+        "solver": { "iterations": d.iterations, "point": level_point(d.point) },
         "comfort": r.comfort.iter().map(|c| json!({
             "output": c.output,
             "unit": c.unit,
