@@ -1368,24 +1368,7 @@ fn an_actuator_bandwidth_gets_the_least_effort_controller_on_any_kernel() {
         let design = &result.design;
         assert_eq!(design.point, LevelPoint::LeastEffort, "{name}");
         if name == "actuator" {
-            let mut index = 0;
-            for ms in [250.0, 400.0] {
-                let (_, corner) = load(QUARTER, &with_parameter(&text, "m_s", ms));
-                for failed in [vec![], vec![0]] {
-                    let p = with_actuator(&robust_plant(&corner, &failed, 0.5), omega, rho);
-                    let report = &result.vertices[index];
-                    index += 1;
-                    let norm = hinf_norm(&p.closed_loop(&design.k).unwrap()).unwrap().value;
-                    assert!(norm <= design.gamma, "{}", report.name);
-                    assert!(
-                        (norm - report.closed_loop_norm).abs() <= 1e-6 * norm,
-                        "{}: {norm} here, {} reported",
-                        report.name,
-                        report.closed_loop_norm
-                    );
-                }
-            }
-            assert_eq!(index, result.vertices.len());
+            assert_vertex_norms(&text, &result, |p| with_actuator(p, omega, rho));
         }
         #[cfg(target_arch = "x86_64")]
         {
