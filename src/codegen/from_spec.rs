@@ -11,7 +11,7 @@ use crate::escape;
 use crate::mechanics::Derivation;
 use crate::spec;
 use crate::synthesis::{self, Formulation};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Sample time of the generated discrete controllers (the output feedback, a robust state
 /// feedback with filter states) when none is given, s (`--sample-time`'s default for
@@ -220,12 +220,8 @@ fn check_record_shapes(
     out: &Path,
     designs: &Designs,
 ) -> Result<(), RecordError> {
-    match record_shape_errors(derivation, out, designs)?
-        .into_iter()
-        .flatten()
-        .next()
-    {
-        Some(mismatch) => Err(mismatch),
+    match read_record(derivation, out) {
+        Some((text, record)) => designs.check_shapes(&text, &record, model_sizes(derivation)),
         None => Ok(()),
     }
 }
@@ -238,18 +234,26 @@ fn record_shape_errors(
     out: &Path,
     designs: &Designs,
 ) -> Result<[Option<RecordError>; 3], RecordError> {
+    match read_record(derivation, out) {
+        Some((text, record)) => designs.shape_errors(&text, &record, model_sizes(derivation)),
+        None => Ok([None, None, None]),
+    }
+}
+
+/// The text and path of the designs record under `out`, read as `embedded_designs` reads it
+/// (a regular file, bounded, UTF-8); `None` otherwise, which is not where designs came from.
+fn read_record(derivation: &Derivation, out: &Path) -> Option<(String, PathBuf)> {
     let record = out.join(designs::record_path(&derivation.model.name));
-    // Read as embedded_designs reads it (a regular file, bounded); anything else is not where
-    // the designs came from.
-    let Some(text) = spec::read_input_file(&record, spec::MAX_FILE_BYTES)
+    let text = spec::read_input_file(&record, spec::MAX_FILE_BYTES)
         .ok()
-        .and_then(|bytes| String::from_utf8(bytes).ok())
-    else {
-        return Ok([None, None, None]);
-    };
+        .and_then(|bytes| String::from_utf8(bytes).ok())?;
+    Some((text, record))
+}
+
+/// The model's (states, controls, measured outputs), the shapes a controller must fit.
+fn model_sizes(derivation: &Derivation) -> (usize, usize, usize) {
     let ss = &derivation.state_space;
-    let sizes = (ss.a.nrows(), ss.b.ncols(), ss.measured.c.nrows());
-    designs.shape_errors(&text, &record, sizes)
+    (ss.a.nrows(), ss.b.ncols(), ss.measured.c.nrows())
 }
 
 /// A path as the user wrote it, with `/` separators (for the banner of generated files).
