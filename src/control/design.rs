@@ -127,7 +127,7 @@ pub enum Requirement {
 
 /// The default back-off δ: 1 % above the optimal level, as MATLAB's `hinfsyn` leaves a
 /// relative gap of the same order between its γ and the optimum.
-pub const DEFAULT_BACKOFF: f64 = 0.01;
+pub(crate) const DEFAULT_BACKOFF: f64 = 0.01;
 
 /// Checks the options every LMI design has: the strictness margin, the verification
 /// tolerance and the decay rate.

@@ -129,21 +129,6 @@ pub(crate) fn stability_tolerance(a: &DMatrix<f64>) -> f64 {
     1e3 * f64::EPSILON * linalg::norm1(a)
 }
 
-/// Whether all eigenvalues of `a` have negative real part.
-pub fn is_hurwitz(a: &DMatrix<f64>) -> Result<bool, HinfError> {
-    Ok(max_real_eigenvalue(a)? < 0.0)
-}
-
-/// `Ok(())` if `a` is Hurwitz, [`HinfError::Unstable`] otherwise.
-pub fn ensure_hurwitz(a: &DMatrix<f64>) -> Result<(), HinfError> {
-    let max_real = max_real_eigenvalue(a)?;
-    if max_real < 0.0 {
-        Ok(())
-    } else {
-        Err(HinfError::Unstable { max_real })
-    }
-}
-
 /// σ_max(G(jω)); ω = ∞ gives σ_max(D). Fails if jωI − A is singular.
 pub fn sigma_max(sys: &StateSpace, omega: f64) -> Result<f64, HinfError> {
     if omega.is_infinite() {
@@ -416,9 +401,8 @@ mod tests {
             max_real_eigenvalue(&DMatrix::zeros(2, 3)),
             Err(HinfError::NotSquare { .. })
         ));
-        assert!(is_hurwitz(&mat(2, 2, &[-1.0, 5.0, 0.0, -2.0])).unwrap());
-        assert!(!is_hurwitz(&mat(2, 2, &[-1.0, 5.0, 0.0, 2.0])).unwrap());
-        assert!(ensure_hurwitz(&mat(1, 1, &[1.0])).is_err());
+        assert!(max_real_eigenvalue(&mat(2, 2, &[-1.0, 5.0, 0.0, -2.0])).unwrap() < 0.0);
+        assert!(max_real_eigenvalue(&mat(2, 2, &[-1.0, 5.0, 0.0, 2.0])).unwrap() >= 0.0);
         let opts = HinfOptions {
             rel_tol: 0.0,
             ..HinfOptions::default()

@@ -19,9 +19,10 @@
 //! * Riccati γ-iteration ([`hinf_state_feedback_optimal`]): the smallest γ for which the H∞
 //!   state-feedback CARE has a stabilizing X ⪰ 0 (D₁₁ = 0, D₁₂ of full column rank; the cross
 //!   term D₁₂ᵀC₁ is removed by a change of variables), and the gain K = −R⁻¹(B₂ᵀX + D₁₂ᵀC₁).
-//! * LMI ([`LmiProblem`]): minimize cᵀx s.t. F₀ + Σ xᵢFᵢ ⪰ 0 (≻, ⪯, ≺ with a margin),
-//!   elementwise ≥ 0 and = 0, solved by Clarabel with `PSDTriangleConeT` cones in the svec
-//!   convention of [`svec()`].
+//! * LMI (the crate-internal `lmi` layer): minimize cᵀx s.t. F₀ + Σ xᵢFᵢ ⪰ 0 (≻, ⪯, ≺ with a
+//!   margin), elementwise ≥ 0 and = 0, solved by Clarabel with `PSDTriangleConeT` cones in the
+//!   svec convention (`svec.rs`); the designs' Clarabel settings are [`SolveOptions`], their
+//!   conic problems' sizes [`ProblemSize`].
 //! * LMI synthesis ([`hinf_state_feedback_lmi`]): minimize γ over Q ≻ 0, Y, γ subject to
 //!
 //!   ```text
@@ -41,8 +42,9 @@
 //! * The paper's Theorems 1 (eq. 37) and 2 (eq. 53–54), as printed: `paper.rs` ([`paper_state_feedback`], [`paper_output_feedback`]).
 //! * Options common to the LMI designs: a bound ‖K‖₂ ≤ κ (Q ⪰ qI, [κ²qI Y; Yᵀ Q] ⪰ 0) and a
 //!   decay rate α (A → A + αI with the same Lyapunov matrix).
-//! * Stabilizability and detectability ([`unstabilizable_modes`], [`undetectable_modes`]):
-//!   the PBH test on the modes with Re λ ≥ 0 (or ≥ −α).
+//! * Stabilizability and detectability ([`unstabilizable_modes_at`],
+//!   [`undetectable_modes_at`]): the PBH test on the modes with Re λ ≥ −α (α = 0: plain
+//!   stabilizability and detectability).
 //! * Robust and constrained state feedback ([`robust_state_feedback`]): one gain for
 //!   several plants (parameter-box corners, actuator fault modes) by a common Lyapunov
 //!   matrix, with hard limits on outputs for disturbances of bounded energy
@@ -98,35 +100,27 @@ pub(crate) mod system;
 pub(crate) mod weighting;
 
 pub use controller::Controller;
-pub use design::{DEFAULT_BACKOFF, DesignError, Requirement};
+pub use design::{DesignError, Requirement};
 pub use discretize::{DiscreteController, DiscretizeError, tustin};
 pub use hinf_norm::{
-    HinfError, HinfNorm, HinfOptions, ensure_hurwitz, hinf_norm, hinf_norm_with, is_hurwitz,
-    max_real_eigenvalue, sigma_max,
+    HinfError, HinfNorm, HinfOptions, hinf_norm, hinf_norm_with, max_real_eigenvalue, sigma_max,
 };
-pub use lmi::{
-    Definiteness, LmiError, LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions,
-    SolverStatus, Var, VarKind,
-};
+pub use lmi::{LmiError, ProblemSize, SolveOptions, SolverStatus};
 pub use output_feedback::{
     OfForm, OutputFeedbackDesign, OutputFeedbackOptions, OutputFeedbackScaling,
     hinf_output_feedback_lmi,
 };
 pub use paper::{backoff_decay_rate, paper_output_feedback, paper_state_feedback};
-pub use pbh::{
-    HiddenMode, undetectable_modes, undetectable_modes_at, unstabilizable_modes,
-    unstabilizable_modes_at,
-};
+pub use pbh::{HiddenMode, undetectable_modes_at, unstabilizable_modes_at};
 pub use realizable::{
     DesignMethod, MethodChoice, realizable_output_feedback, realizable_state_feedback,
 };
 pub use riccati::{
-    CareOptions, CareSolution, GammaIterationOptions, HinfStateFeedbackOptimum, RiccatiError,
-    RiccatiGain, care, care_with, hinf_state_feedback_gain, hinf_state_feedback_optimal, lyapunov,
+    CareSolution, GammaIterationOptions, HinfStateFeedbackOptimum, RiccatiError, RiccatiGain, care,
+    hinf_state_feedback_gain, hinf_state_feedback_optimal, lyapunov,
 };
 pub use riccati_output_feedback::{
-    CentralController, HinfOutputFeedbackOptimum, hinf_central_controller,
-    hinf_output_feedback_optimal,
+    CentralController, HinfOutputFeedbackOptimum, hinf_output_feedback_optimal,
 };
 pub use robust::{
     LevelPoint, PeakCheck, PeakLimit, RobustDesign, RobustOptions, Vertex, VertexCheck,
@@ -135,9 +129,8 @@ pub use robust::{
 pub use state_feedback::{
     PlantScaling, StateFeedbackDesign, StateFeedbackOptions, hinf_state_feedback_lmi,
 };
-pub use svec::{SvecError, smat, svec};
 pub use system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
-pub use weighting::{actuator_bandwidth, weight_output, weight_output_of};
+pub use weighting::{actuator_bandwidth, weight_output};
 
 /// `f` applied to every item, each on a thread of its own, the results in the items' order; a
 /// panic in one is raised again here, as if the calls had been made in turn. For independent

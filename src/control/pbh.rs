@@ -45,7 +45,8 @@ impl HiddenMode {
 }
 
 /// The modes of A with Re λ ≥ 0 that B does not reach; empty iff (A, B) is stabilizable.
-pub fn unstabilizable_modes(
+#[cfg(test)]
+pub(crate) fn unstabilizable_modes(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
 ) -> Result<Vec<HiddenMode>, HinfError> {
@@ -189,7 +190,8 @@ fn pbh(
 }
 
 /// The modes of A with Re λ ≥ 0 that C does not see; empty iff (A, C) is detectable.
-pub fn undetectable_modes(
+#[cfg(test)]
+pub(crate) fn undetectable_modes(
     a: &DMatrix<f64>,
     c: &DMatrix<f64>,
 ) -> Result<Vec<HiddenMode>, HinfError> {

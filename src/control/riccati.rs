@@ -146,7 +146,7 @@ pub enum RiccatiError {
 
 /// Options of [`care_with`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct CareOptions {
+pub(crate) struct CareOptions {
     /// Maximum sign-function iterations.
     pub max_iter: usize,
     /// Convergence tolerance of the sign iteration (relative 1-norm change).
@@ -332,7 +332,7 @@ pub fn care(
 const STAGNATION_LEVEL: f64 = 1e-6;
 
 /// Stabilizing solution of AᵀX + XA − XGX + Q = 0 by the matrix sign function.
-pub fn care_with(
+pub(crate) fn care_with(
     a: &DMatrix<f64>,
     g: &DMatrix<f64>,
     q: &DMatrix<f64>,

@@ -644,7 +644,7 @@ fn test_prepared(
 /// coupling value ρ(X∞Y∞) against γ², or for D₁₁ ≠ 0 the feedthrough bound). γ = ∞ gives the
 /// LQG controller (for D₁₁ ≠ 0: that of the loop-shifted plant). Errors: γ not positive (or
 /// NaN), D₁₂ or D₂₁ rank deficient, numerical failures.
-pub fn hinf_central_controller(
+pub(crate) fn hinf_central_controller(
     plant: &OutputFeedbackPlant,
     gamma: f64,
 ) -> Result<Result<CentralController, String>, RiccatiError> {

@@ -18,16 +18,20 @@
 //! `src/algebra/dense/matrix_math.rs`, `coord_to_upper_triangular_index` in
 //! `src/algebra/scalarmath.rs`); the tests below check it against the solver itself.
 //!
-//! [`svec`] takes the symmetric part (X + Xᵀ)/2 of its argument, exactly like Clarabel does;
-//! [`smat`] is its inverse on symmetric matrices. Sparse code uses [`svec_index`] and
-//! [`svec_weight`], so that the triangle convention lives in this file only.
+//! The LMI assembly, which builds sparse columns, uses [`svec_index`] and [`svec_weight`], so
+//! that the triangle convention lives in this file only. The whole-matrix pair that the tests
+//! check against Clarabel is test-only: `svec` takes the symmetric part (X + Xᵀ)/2 of its
+//! argument, exactly like Clarabel does, and `smat` is its inverse on symmetric matrices.
 
+#[cfg(test)]
 use nalgebra::DMatrix;
+#[cfg(test)]
 use thiserror::Error;
 
 /// Errors of the svec/smat conversions.
+#[cfg(test)]
 #[derive(Debug, Error, Clone, PartialEq)]
-pub enum SvecError {
+pub(crate) enum SvecError {
     /// `svec` of a non-square matrix.
     #[error("svec needs a square matrix, got {rows}×{cols}")]
     NotSquare {
@@ -50,6 +54,7 @@ pub(crate) fn svec_len(n: usize) -> usize {
 }
 
 /// Side n of the matrix whose svec has length `len`, if `len` is a triangular number.
+#[cfg(test)]
 pub(crate) fn svec_side(len: usize) -> Option<usize> {
     // n ≈ (√(8·len + 1) − 1)/2; correct the floating-point guess by checking neighbours.
     let guess = (((8.0 * len as f64 + 1.0).sqrt() - 1.0) / 2.0).round() as usize;
@@ -72,7 +77,8 @@ pub(crate) fn svec_weight(i: usize, j: usize) -> f64 {
 }
 
 /// svec of the symmetric part of a square matrix.
-pub fn svec(x: &DMatrix<f64>) -> Result<Vec<f64>, SvecError> {
+#[cfg(test)]
+pub(crate) fn svec(x: &DMatrix<f64>) -> Result<Vec<f64>, SvecError> {
     let (rows, cols) = x.shape();
     if rows != cols {
         return Err(SvecError::NotSquare { rows, cols });
@@ -88,7 +94,8 @@ pub fn svec(x: &DMatrix<f64>) -> Result<Vec<f64>, SvecError> {
 }
 
 /// The symmetric matrix X with svec(X) = `v`.
-pub fn smat(v: &[f64]) -> Result<DMatrix<f64>, SvecError> {
+#[cfg(test)]
+pub(crate) fn smat(v: &[f64]) -> Result<DMatrix<f64>, SvecError> {
     let n = svec_side(v.len()).ok_or(SvecError::NotTriangular { len: v.len() })?;
     let mut x = DMatrix::zeros(n, n);
     for j in 0..n {

@@ -27,7 +27,7 @@
 
 use nalgebra::{DMatrix, stack};
 
-use super::system::{GeneralizedPlant, OutputFeedbackPlant, StateSpace, SystemError};
+use super::system::{GeneralizedPlant, StateSpace, SystemError};
 
 /// The plant with performance output `row` passed through the SISO `filter` (module docs).
 pub fn weight_output(
@@ -73,21 +73,6 @@ pub fn weight_output(
     let mut d12 = plant.d12().clone();
     d12.view_mut((row, 0), (1, nu)).copy_from(&(&d12j * df));
     GeneralizedPlant::new(a, b1, b2, c1, d11, d12)
-}
-
-/// [`weight_output`] on an output-feedback plant: the measurements do not see the filter's
-/// states (the controller reconstructs them like the plant's).
-pub fn weight_output_of(
-    plant: &OutputFeedbackPlant,
-    row: usize,
-    filter: &StateSpace,
-) -> Result<OutputFeedbackPlant, SystemError> {
-    let weighted = weight_output(plant.plant(), row, filter)?;
-    let c2 = stack![
-        plant.c2(),
-        DMatrix::zeros(plant.nmeasured(), filter.nstates())
-    ];
-    OutputFeedbackPlant::new(weighted, c2, plant.d21().clone(), plant.d22().clone())
 }
 
 /// The plant with control `control` through the first-order actuator ω/(s + ω) and a new last

@@ -18,7 +18,7 @@ static NEXT_PROBLEM_ID: AtomicU64 = AtomicU64::new(1);
 
 /// Sign requirement of an LMI.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Definiteness {
+pub(crate) enum Definiteness {
     /// F ⪰ 0.
     PositiveSemidefinite,
     /// F ≻ 0, imposed as F − εI ⪰ 0.
@@ -26,6 +26,7 @@ pub enum Definiteness {
     /// F ⪯ 0.
     NegativeSemidefinite,
     /// F ≺ 0, imposed as −F − εI ⪰ 0.
+    #[cfg(test)]
     NegativeDefinite,
 }
 
@@ -43,7 +44,7 @@ struct Constraint {
     expr: MatExpr,
 }
 
-/// Clarabel settings used by [`LmiProblem::solve`].
+/// Clarabel settings of an LMI solve (the designs' `solver` option).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolveOptions {
     /// Print Clarabel's iteration log.
@@ -59,8 +60,10 @@ pub struct SolveOptions {
     /// Feasibility tolerance.
     pub tol_feas: f64,
     /// Accept Clarabel's `AlmostSolved` (a solution to reduced accuracy) instead of returning
-    /// an error; [`LmiSolution::status`] tells which. For problems whose optimum is not
-    /// attained, where the caller verifies the result independently.
+    /// an error; the design's `status` (e.g.
+    /// [`StateFeedbackDesign::status`](crate::control::StateFeedbackDesign::status)) tells
+    /// which. For problems whose optimum is not attained, where the caller verifies the result
+    /// independently.
     pub accept_almost_solved: bool,
     /// Threads of the sparse LDLᵀ factorization (faer; 0: all cores). One thread, the
     /// default, makes the results bit-for-bit reproducible (parallel reductions change the
@@ -137,10 +140,12 @@ pub struct ProblemSize {
 
 /// A solved LMI problem.
 #[derive(Debug, Clone)]
-pub struct LmiSolution {
+pub(crate) struct LmiSolution {
     problem: u64,
     x: Vec<f64>,
-    /// Optimal objective cᵀx + c₀ (0 for a feasibility problem).
+    /// Optimal objective cᵀx + c₀ (0 for a feasibility problem); the designs read their
+    /// variables instead, the tests check the solver by it.
+    #[cfg(test)]
     pub objective: f64,
     /// Clarabel's status: `Solved`, or `AlmostSolved` if
     /// [`SolveOptions::accept_almost_solved`] allowed it.
@@ -155,7 +160,7 @@ pub struct LmiSolution {
 
 impl LmiSolution {
     /// Value of a variable.
-    pub fn value(&self, v: &Var) -> Result<DMatrix<f64>, LmiError> {
+    pub(crate) fn value(&self, v: &Var) -> Result<DMatrix<f64>, LmiError> {
         // A variable added to the problem after the solve is not in this solution either.
         if v.problem != self.problem || v.offset + v.len() > self.x.len() {
             return Err(LmiError::ForeignExpression("value"));
@@ -164,7 +169,7 @@ impl LmiSolution {
     }
 
     /// Value of a scalar variable (entry (0, 0) of any variable).
-    pub fn scalar(&self, v: &Var) -> Result<f64, LmiError> {
+    pub(crate) fn scalar(&self, v: &Var) -> Result<f64, LmiError> {
         let m = self.value(v)?;
         if m.shape() != (1, 1) {
             return Err(LmiError::NotScalar {
@@ -176,7 +181,7 @@ impl LmiSolution {
     }
 
     /// Value of an expression at the solution.
-    pub fn eval(&self, e: &MatExpr) -> Result<DMatrix<f64>, LmiError> {
+    pub(crate) fn eval(&self, e: &MatExpr) -> Result<DMatrix<f64>, LmiError> {
         match e.owner {
             Owner::Free => {}
             Owner::Problem(p) if p == self.problem => {}
@@ -186,11 +191,6 @@ impl LmiSolution {
             return Err(LmiError::ForeignExpression("eval"));
         }
         Ok(e.eval_at(&self.x))
-    }
-
-    /// The raw decision vector.
-    pub fn raw(&self) -> &[f64] {
-        &self.x
     }
 }
 
@@ -224,7 +224,7 @@ fn drop_rounding_dust(values: &mut [f64]) {
 
 /// An LMI problem: variables, constraints, linear objective.
 #[derive(Debug, Clone)]
-pub struct LmiProblem {
+pub(crate) struct LmiProblem {
     id: u64,
     nvars: usize,
     constraints: Vec<Constraint>,
@@ -240,10 +240,10 @@ impl Default for LmiProblem {
 
 impl LmiProblem {
     /// Default strictness margin ε for ≻ and ≺.
-    pub const DEFAULT_MARGIN: f64 = 1e-7;
+    pub(crate) const DEFAULT_MARGIN: f64 = 1e-7;
 
     /// An empty problem.
-    pub fn new() -> LmiProblem {
+    pub(crate) fn new() -> LmiProblem {
         LmiProblem {
             id: NEXT_PROBLEM_ID.fetch_add(1, Ordering::Relaxed),
             nvars: 0,
@@ -264,32 +264,28 @@ impl LmiProblem {
     }
 
     /// A new scalar variable.
-    pub fn scalar(&mut self) -> Var {
+    pub(crate) fn scalar(&mut self) -> Var {
         self.new_var(VarKind::Scalar)
     }
 
     /// A new symmetric n×n matrix variable.
-    pub fn symmetric(&mut self, n: usize) -> Var {
+    pub(crate) fn symmetric(&mut self, n: usize) -> Var {
         self.new_var(VarKind::Symmetric(n))
     }
 
     /// A new full m×n matrix variable.
-    pub fn full(&mut self, m: usize, n: usize) -> Var {
+    pub(crate) fn full(&mut self, m: usize, n: usize) -> Var {
         self.new_var(VarKind::Full(m, n))
     }
 
     /// Number of scalar decision variables.
-    pub fn num_scalars(&self) -> usize {
+    #[cfg(test)]
+    pub(crate) fn num_scalars(&self) -> usize {
         self.nvars
     }
 
-    /// Strictness margin ε: F ≻ 0 is imposed as F ⪰ εI, F ≺ 0 as F ⪯ −εI.
-    pub fn strict_margin(&self) -> f64 {
-        self.margin
-    }
-
     /// Set the strictness margin ε ≥ 0.
-    pub fn set_strict_margin(&mut self, eps: f64) -> Result<(), LmiError> {
+    pub(crate) fn set_strict_margin(&mut self, eps: f64) -> Result<(), LmiError> {
         if !(eps.is_finite() && eps >= 0.0) {
             return Err(LmiError::InvalidParameter(format!(
                 "strict margin must be finite and ≥ 0, got {eps}"
@@ -313,7 +309,7 @@ impl LmiProblem {
 
     /// Add the LMI `f` ⪰ 0, ≻ 0, ⪯ 0 or ≺ 0. `f` must be square and symmetric (relative
     /// asymmetry ≤ 1e-9). Returns the constraint's index.
-    pub fn add_lmi(&mut self, f: &MatExpr, sign: Definiteness) -> Result<usize, LmiError> {
+    pub(crate) fn add_lmi(&mut self, f: &MatExpr, sign: Definiteness) -> Result<usize, LmiError> {
         self.check_owner(f, "add_lmi")?;
         let n = f.nrows();
         if n != f.ncols() {
@@ -335,6 +331,7 @@ impl LmiProblem {
             Definiteness::PositiveSemidefinite => f.clone(),
             Definiteness::PositiveDefinite => f.add_constant(&-eye)?,
             Definiteness::NegativeSemidefinite => f.neg(),
+            #[cfg(test)]
             Definiteness::NegativeDefinite => f.neg().add_constant(&-eye)?,
         };
         let kind = if n == 1 {
@@ -347,27 +344,28 @@ impl LmiProblem {
     }
 
     /// Add `f` ⪰ 0.
-    pub fn psd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+    pub(crate) fn psd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
         self.add_lmi(f, Definiteness::PositiveSemidefinite)
     }
 
     /// Add `f` ≻ 0 (as `f` ⪰ εI).
-    pub fn pd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+    pub(crate) fn pd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
         self.add_lmi(f, Definiteness::PositiveDefinite)
     }
 
     /// Add `f` ⪯ 0.
-    pub fn nsd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+    pub(crate) fn nsd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
         self.add_lmi(f, Definiteness::NegativeSemidefinite)
     }
 
     /// Add `f` ≺ 0 (as `f` ⪯ −εI).
-    pub fn nd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+    #[cfg(test)]
+    pub(crate) fn nd(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
         self.add_lmi(f, Definiteness::NegativeDefinite)
     }
 
     /// Add `f` ≥ 0 elementwise (any shape; a scalar bound when `f` is 1×1).
-    pub fn nonneg(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+    pub(crate) fn nonneg(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
         self.check_owner(f, "nonneg")?;
         self.constraints.push(Constraint {
             kind: ConeKind::Nonneg,
@@ -377,7 +375,7 @@ impl LmiProblem {
     }
 
     /// Add `f` = 0 elementwise.
-    pub fn zero(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
+    pub(crate) fn zero(&mut self, f: &MatExpr) -> Result<usize, LmiError> {
         self.check_owner(f, "zero")?;
         self.constraints.push(Constraint {
             kind: ConeKind::Zero,
@@ -388,7 +386,7 @@ impl LmiProblem {
 
     /// Minimize the 1×1 expression `f` (replaces an earlier objective). Without an
     /// objective the problem is a feasibility problem.
-    pub fn minimize(&mut self, f: &MatExpr) -> Result<(), LmiError> {
+    pub(crate) fn minimize(&mut self, f: &MatExpr) -> Result<(), LmiError> {
         self.check_owner(f, "minimize")?;
         if f.shape() != (1, 1) {
             return Err(LmiError::NotScalar {
@@ -509,7 +507,8 @@ impl LmiProblem {
     }
 
     /// Size of the conic problem that [`LmiProblem::solve`] would hand to Clarabel.
-    pub fn size(&self) -> ProblemSize {
+    #[cfg(test)]
+    pub(crate) fn size(&self) -> ProblemSize {
         self.assemble().size
     }
 
@@ -540,11 +539,11 @@ impl LmiProblem {
                 });
             }
         }
-        let objective = self.objective.as_ref().map_or(0.0, |o| o.constant[(0, 0)]);
         Ok(LmiSolution {
             problem: self.id,
             x,
-            objective,
+            #[cfg(test)]
+            objective: self.objective.as_ref().map_or(0.0, |o| o.constant[(0, 0)]),
             status: SolverStatus::Solved,
             iterations: 0,
             solve_time: 0.0,
@@ -553,7 +552,7 @@ impl LmiProblem {
     }
 
     /// Solve with Clarabel. Any status other than `Solved` is an error.
-    pub fn solve(&self, opts: &SolveOptions) -> Result<LmiSolution, LmiError> {
+    pub(crate) fn solve(&self, opts: &SolveOptions) -> Result<LmiSolution, LmiError> {
         crate::openblas::load().map_err(LmiError::Blas)?;
         if self.constraints.iter().any(|c| !c.expr.is_finite())
             || self.objective.as_ref().is_some_and(|o| !o.is_finite())
@@ -592,12 +591,12 @@ impl LmiProblem {
                 });
             }
         }
-        let c0 = self.objective.as_ref().map_or(0.0, |o| o.constant[(0, 0)]);
-        let objective = q.iter().zip(&sol.x).map(|(a, b)| a * b).sum::<f64>() + c0;
         Ok(LmiSolution {
             problem: self.id,
             x: sol.x.clone(),
-            objective,
+            #[cfg(test)]
+            objective: q.iter().zip(&sol.x).map(|(a, b)| a * b).sum::<f64>()
+                + self.objective.as_ref().map_or(0.0, |o| o.constant[(0, 0)]),
             status: sol.status,
             iterations: sol.iterations,
             solve_time: sol.solve_time,

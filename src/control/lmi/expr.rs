@@ -13,7 +13,7 @@ use crate::control::svec::{svec_index, svec_len};
 
 /// The shape of a matrix variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum VarKind {
+pub(crate) enum VarKind {
     /// A scalar (a 1×1 matrix).
     Scalar,
     /// A symmetric n×n matrix, n(n+1)/2 scalars.
@@ -24,20 +24,15 @@ pub enum VarKind {
 
 /// Handle of a matrix variable of an [`LmiProblem`](super::LmiProblem).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Var {
+pub(crate) struct Var {
     pub(super) problem: u64,
     pub(super) offset: usize,
     pub(super) kind: VarKind,
 }
 
 impl Var {
-    /// The variable's kind.
-    pub fn kind(&self) -> VarKind {
-        self.kind
-    }
-
     /// (rows, columns) of the variable.
-    pub fn shape(&self) -> (usize, usize) {
+    pub(crate) fn shape(&self) -> (usize, usize) {
         match self.kind {
             VarKind::Scalar => (1, 1),
             VarKind::Symmetric(n) => (n, n),
@@ -46,7 +41,7 @@ impl Var {
     }
 
     /// Number of scalar decision variables.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         match self.kind {
             VarKind::Scalar => 1,
             VarKind::Symmetric(n) => svec_len(n),
@@ -54,13 +49,8 @@ impl Var {
         }
     }
 
-    /// Whether the variable has no scalars (a 0×0 or empty matrix).
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
     /// The variable as an affine expression.
-    pub fn expr(&self) -> MatExpr {
+    pub(crate) fn expr(&self) -> MatExpr {
         let (rows, cols) = self.shape();
         let mut e = MatExpr::zeros(rows, cols);
         e.owner = Owner::Problem(self.problem);
@@ -123,7 +113,7 @@ impl Owner {
 
 /// An affine matrix expression F₀ + Σᵢ xᵢFᵢ with sparse Fᵢ.
 #[derive(Debug, Clone, PartialEq)]
-pub struct MatExpr {
+pub(crate) struct MatExpr {
     pub(super) constant: DMatrix<f64>,
     pub(super) terms: BTreeMap<usize, Coeff>,
     pub(super) owner: Owner,
@@ -142,7 +132,7 @@ fn add_to(c: &mut Coeff, key: (usize, usize), v: f64) {
 
 impl MatExpr {
     /// The constant expression `m`.
-    pub fn constant(m: DMatrix<f64>) -> MatExpr {
+    pub(crate) fn constant(m: DMatrix<f64>) -> MatExpr {
         MatExpr {
             constant: m,
             terms: BTreeMap::new(),
@@ -151,47 +141,38 @@ impl MatExpr {
     }
 
     /// The constant scalar `v` (1×1).
-    pub fn scalar_constant(v: f64) -> MatExpr {
+    pub(crate) fn scalar_constant(v: f64) -> MatExpr {
         MatExpr::constant(DMatrix::from_element(1, 1, v))
     }
 
     /// The zero matrix of the given shape.
-    pub fn zeros(rows: usize, cols: usize) -> MatExpr {
+    pub(crate) fn zeros(rows: usize, cols: usize) -> MatExpr {
         MatExpr::constant(DMatrix::zeros(rows, cols))
     }
 
     /// The n×n identity.
-    pub fn identity(n: usize) -> MatExpr {
+    pub(crate) fn identity(n: usize) -> MatExpr {
         MatExpr::constant(DMatrix::identity(n, n))
     }
 
     /// (rows, columns).
-    pub fn shape(&self) -> (usize, usize) {
+    pub(crate) fn shape(&self) -> (usize, usize) {
         self.constant.shape()
     }
 
     /// Number of rows.
-    pub fn nrows(&self) -> usize {
+    pub(crate) fn nrows(&self) -> usize {
         self.constant.nrows()
     }
 
     /// Number of columns.
-    pub fn ncols(&self) -> usize {
+    pub(crate) fn ncols(&self) -> usize {
         self.constant.ncols()
     }
 
-    /// Whether the expression has no variable part.
-    pub fn is_constant(&self) -> bool {
-        self.terms.is_empty()
-    }
-
-    /// The constant part F₀.
-    pub fn constant_part(&self) -> &DMatrix<f64> {
-        &self.constant
-    }
-
     /// Number of stored non-zero coefficients Σᵢ nnz(Fᵢ) (a measure of sparsity).
-    pub fn nnz(&self) -> usize {
+    #[cfg(test)]
+    pub(crate) fn nnz(&self) -> usize {
         self.terms.values().map(|c| c.len()).sum()
     }
 
@@ -223,19 +204,19 @@ impl MatExpr {
     }
 
     /// self + other.
-    pub fn add(&self, other: &MatExpr) -> Result<MatExpr, LmiError> {
+    pub(crate) fn add(&self, other: &MatExpr) -> Result<MatExpr, LmiError> {
         self.same_shape(other, "add")?;
         Ok(self.axpy(1.0, other))
     }
 
     /// self − other.
-    pub fn sub(&self, other: &MatExpr) -> Result<MatExpr, LmiError> {
+    pub(crate) fn sub(&self, other: &MatExpr) -> Result<MatExpr, LmiError> {
         self.same_shape(other, "sub")?;
         Ok(self.axpy(-1.0, other))
     }
 
     /// self + m for a constant matrix m.
-    pub fn add_constant(&self, m: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
+    pub(crate) fn add_constant(&self, m: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
         if self.shape() != m.shape() {
             return Err(LmiError::DimensionMismatch {
                 op: "add_constant",
@@ -249,7 +230,7 @@ impl MatExpr {
     }
 
     /// α·self.
-    pub fn scale(&self, alpha: f64) -> MatExpr {
+    pub(crate) fn scale(&self, alpha: f64) -> MatExpr {
         if alpha == 0.0 {
             let mut z = MatExpr::zeros(self.nrows(), self.ncols());
             z.owner = self.owner;
@@ -266,12 +247,12 @@ impl MatExpr {
     }
 
     /// −self.
-    pub fn neg(&self) -> MatExpr {
+    pub(crate) fn neg(&self) -> MatExpr {
         self.scale(-1.0)
     }
 
     /// selfᵀ.
-    pub fn transpose(&self) -> MatExpr {
+    pub(crate) fn transpose(&self) -> MatExpr {
         MatExpr {
             constant: self.constant.transpose(),
             terms: self
@@ -284,7 +265,7 @@ impl MatExpr {
     }
 
     /// self + selfᵀ (the "He" operator, e.g. He(A·Q) = AQ + QAᵀ).
-    pub fn plus_transpose(&self) -> Result<MatExpr, LmiError> {
+    pub(crate) fn plus_transpose(&self) -> Result<MatExpr, LmiError> {
         if self.nrows() != self.ncols() {
             return Err(LmiError::NotSquare {
                 op: "plus_transpose",
@@ -295,7 +276,7 @@ impl MatExpr {
     }
 
     /// l · self for a constant matrix l.
-    pub fn left_mul(&self, l: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
+    pub(crate) fn left_mul(&self, l: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
         if l.ncols() != self.nrows() {
             return Err(LmiError::DimensionMismatch {
                 op: "left_mul",
@@ -323,7 +304,7 @@ impl MatExpr {
     }
 
     /// self · r for a constant matrix r.
-    pub fn right_mul(&self, r: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
+    pub(crate) fn right_mul(&self, r: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
         if self.ncols() != r.nrows() {
             return Err(LmiError::DimensionMismatch {
                 op: "right_mul",
@@ -351,7 +332,7 @@ impl MatExpr {
     }
 
     /// s · m for a 1×1 expression s (self) and a constant matrix m, e.g. γ·I.
-    pub fn scalar_times(&self, m: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
+    pub(crate) fn scalar_times(&self, m: &DMatrix<f64>) -> Result<MatExpr, LmiError> {
         if self.shape() != (1, 1) {
             return Err(LmiError::NotScalar {
                 op: "scalar_times",
@@ -379,7 +360,8 @@ impl MatExpr {
     }
 
     /// Entry (i, j) as a 1×1 expression.
-    pub fn entry(&self, i: usize, j: usize) -> Result<MatExpr, LmiError> {
+    #[cfg(test)]
+    pub(crate) fn entry(&self, i: usize, j: usize) -> Result<MatExpr, LmiError> {
         if i >= self.nrows() || j >= self.ncols() {
             return Err(LmiError::IndexOutOfRange {
                 op: "entry",
@@ -402,7 +384,8 @@ impl MatExpr {
     }
 
     /// The trace, a 1×1 expression.
-    pub fn trace(&self) -> Result<MatExpr, LmiError> {
+    #[cfg(test)]
+    pub(crate) fn trace(&self) -> Result<MatExpr, LmiError> {
         if self.nrows() != self.ncols() {
             return Err(LmiError::NotSquare {
                 op: "trace",
@@ -425,7 +408,7 @@ impl MatExpr {
 
     /// Block matrix from a grid of blocks; `None` is a zero block whose size is taken from the
     /// other blocks of its block row and block column.
-    pub fn block(grid: &[Vec<Option<MatExpr>>]) -> Result<MatExpr, LmiError> {
+    pub(crate) fn block(grid: &[Vec<Option<MatExpr>>]) -> Result<MatExpr, LmiError> {
         let nbr = grid.len();
         let nbc = grid.first().map_or(0, |r| r.len());
         if grid.iter().any(|r| r.len() != nbc) {
@@ -472,7 +455,7 @@ impl MatExpr {
     /// Symmetric block matrix from the diagonal and upper blocks of a square grid: the blocks
     /// below the diagonal must be `None` and are filled with the transposes of the blocks
     /// above it; `None` above the diagonal is a zero block.
-    pub fn sym_block(grid: &[Vec<Option<MatExpr>>]) -> Result<MatExpr, LmiError> {
+    pub(crate) fn sym_block(grid: &[Vec<Option<MatExpr>>]) -> Result<MatExpr, LmiError> {
         let n = grid.len();
         if grid.iter().any(|r| r.len() != n) {
             return Err(LmiError::BlockLayout(

@@ -42,9 +42,10 @@ mod expr;
 
 use thiserror::Error;
 
-pub use assemble::{Definiteness, LmiProblem, LmiSolution, ProblemSize, SolveOptions};
+pub(crate) use assemble::{LmiProblem, LmiSolution};
+pub use assemble::{ProblemSize, SolveOptions};
 pub use clarabel::solver::SolverStatus;
-pub use expr::{MatExpr, Var, VarKind};
+pub(crate) use expr::{MatExpr, Var};
 
 /// Errors of the LMI layer.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -98,7 +99,7 @@ pub enum LmiError {
         /// max |F − Fᵀ| / max |F| over the constant and coefficient matrices.
         asymmetry: f64,
     },
-    /// An expression uses variables of a different [`LmiProblem`].
+    /// An expression uses variables of a different LMI problem.
     #[error("{0}: expression uses variables of another LmiProblem")]
     ForeignExpression(&'static str),
     /// A parameter is out of range.
