@@ -115,7 +115,7 @@ fn power_derivative(base: &Expr, exponent: &Expr, d: &dyn Fn(&Expr) -> Expr) -> 
 }
 
 /// `n`-th total time derivative.
-pub fn nth_time_derivative(e: &Expr, n: u8, table: &SymbolTable) -> Expr {
+pub(crate) fn nth_time_derivative(e: &Expr, n: u8, table: &SymbolTable) -> Expr {
     (0..n).fold(e.clone(), |acc, _| time_derivative(&acc, table))
 }
 
@@ -179,21 +179,11 @@ pub fn linear_coefficients(
     })
 }
 
-/// The partial derivatives of `e` by every atom of `by` at once: one pass over the terms of
-/// `e`, so a Jacobian costs about as much as its rows have terms. A term `c·Π bᵢ^eᵢ` in which
-/// an atom appears only as a plain factor `a^k` is differentiated directly
-/// (`c·k·a^(k−1)·Π others`); any other term goes through [`partial`].
-pub fn gradient(e: &Expr, by: &[Atom], table: &SymbolTable) -> Vec<Expr> {
-    let index: HashMap<Atom, usize> = by.iter().enumerate().map(|(i, a)| (*a, i)).collect();
-    let mut dense = vec![Expr::zero(); by.len()];
-    for (i, derivative) in sparse_gradient(e, &index, table) {
-        dense[i] = derivative;
-    }
-    dense
-}
-
-/// [`gradient`] by the atoms of an index (atom → position), returning only the non-zero
-/// derivatives as `(position, derivative)`, sorted by position.
+/// The partial derivatives of `e` by every atom of an index (atom → position) at once,
+/// only the non-zero ones as `(position, derivative)`, sorted by position: one pass over the
+/// terms of `e`, so a Jacobian costs about as much as its rows have terms. A term
+/// `c·Π bᵢ^eᵢ` in which an atom appears only as a plain factor `a^k` is differentiated
+/// directly (`c·k·a^(k−1)·Π others`); any other term goes through [`partial`].
 pub(crate) fn sparse_gradient(
     e: &Expr,
     index: &HashMap<Atom, usize>,

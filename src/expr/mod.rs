@@ -33,14 +33,11 @@ pub(crate) mod symbols;
 pub(crate) mod transform;
 
 pub use budget::Overgrown;
-pub use calculus::{
-    LinearForm, NotLinear, gradient, linear_coefficients, nth_time_derivative, partial,
-    time_derivative,
-};
+pub use calculus::{LinearForm, NotLinear, linear_coefficients, partial, time_derivative};
 pub use lower::{Program, lower};
 pub use node::{Expr, Func, Node};
-pub use number::{Number, Rational};
+pub use number::Number;
 pub use parse::{ParseError, parse};
 pub use print::double_literal;
-pub use print::{C, Dialect, Latex, Matlab, Precedence, Rust, Text, print, print_terms};
+pub use print::{C, Dialect, Latex, Matlab, Rust, Text, print, print_terms};
 pub use symbols::{Atom, Symbol, SymbolError, SymbolKind, SymbolTable};

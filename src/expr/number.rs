@@ -19,7 +19,7 @@ use std::fmt;
 
 /// Exact rational with `i128` numerator and denominator (in lowest terms, the denominator
 /// positive, neither part `i128::MIN`: build one with `exact_ratio`).
-pub type Rational = Ratio<i128>;
+pub(crate) type Rational = Ratio<i128>;
 
 /// `numerator/denominator` in lowest terms with a positive denominator, or `None` when the
 /// denominator is zero or a reduced part does not fit an `i128` together with its negation.

@@ -14,7 +14,7 @@ use super::symbols::{Atom, SymbolTable};
 /// Binding strength of a printed piece; a child that binds less than its context needs
 /// parentheses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Precedence {
+pub(crate) enum Precedence {
     /// `a + b`, `a - b`.
     Sum,
     /// `a*b`, `a/b`, and a leading minus.
