@@ -2,9 +2,10 @@
 //! (mechanics' statics and mass-matrix inverse, control's norms, Riccati equations, designs and
 //! loop inverses, synthesis, the simulators' solves): LU factors, solves and inverses,
 //! Cholesky solves, least squares, kernel bases, eigenvalues, singular values, symmetric
-//! eigenvalue ranges and square roots, diagonal balancing. Every function returns `None`
-//! instead of panicking on a singular, non-finite or non-convergent input, and leaves the
-//! error message to the caller, who knows what the matrix was.
+//! eigenvalue ranges and square roots, diagonal balancing, the matrix exponential. Every
+//! decomposition returns `None` instead of panicking on a singular, non-finite or
+//! non-convergent input, and leaves the error message to the caller, who knows what the
+//! matrix was.
 //!
 //! nalgebra does the work where it is right; [`decompose`] holds what is computed by faer
 //! instead: every SVD (nalgebra 0.35's is wrong on some matrices) and the eigenvalues where
@@ -282,6 +283,15 @@ pub(crate) fn norm1(m: &DMatrix<f64>) -> f64 {
 /// (M + Mᵀ)/2.
 pub(crate) fn symmetrized(m: DMatrix<f64>) -> DMatrix<f64> {
     (&m + m.transpose()) * 0.5
+}
+
+/// The matrix exponential e^M: nalgebra's, the Padé approximant with scaling and squaring
+/// (Al-Mohy and Higham's choice of degree 3 to 13 from norms of powers of M, M scaled by 2⁻ˢ
+/// for degree 13 and the result squared s times). No `Option`: the callers exponentiate a
+/// finite model matrix times a finite step (for an infinite entry nalgebra's count s of
+/// squarings has no bound).
+pub(crate) fn exp(m: &DMatrix<f64>) -> DMatrix<f64> {
+    m.exp()
 }
 
 /// The symmetric square root of a symmetric M ⪰ 0 (eigenvalues below zero from rounding are

@@ -26,6 +26,7 @@
 use super::SimError;
 use super::rk4::Rk4;
 use crate::control::Controller;
+use crate::linalg;
 use crate::mechanics::NumericStateSpace;
 use nalgebra::{DMatrix, DVector, stack};
 
@@ -155,7 +156,7 @@ pub fn discretize(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, 
     let mut augmented = DMatrix::zeros(n + m, n + m);
     augmented.view_mut((0, 0), (n, n)).copy_from(&(a * h));
     augmented.view_mut((0, n), (n, m)).copy_from(&(b * h));
-    let exponential = augmented.exp();
+    let exponential = linalg::exp(&augmented);
     (
         exponential.view((0, 0), (n, n)).into_owned(),
         exponential.view((0, n), (n, m)).into_owned(),

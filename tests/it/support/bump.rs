@@ -1,7 +1,8 @@
 //! The paper's road input (Fig. 2), simulated exactly: a (1 − cos) speed bump of height 0.1 m
 //! and length 0.6 m taken at 5 m/s, under both front wheels and then, delayed by the wheelbase
 //! over the speed, under both rear wheels. The closed loop is discretized exactly for inputs
-//! held over each step (zero-order hold, matrix exponential of the augmented matrix).
+//! held over each step (zero-order hold: `ridegen::sim::discretize`, the matrix exponential of
+//! the augmented matrix).
 
 use nalgebra::{DMatrix, DVector};
 use ridegen::control::Controller;
@@ -49,19 +50,6 @@ fn road(names: &[String], wheelbase: f64, t: f64) -> DVector<f64> {
                 bump(START + wheelbase / SPEED)
             }
         }),
-    )
-}
-
-/// exp([[M, N], [0, 0]]·dt) = [[Φ, Γ], [0, I]]: Φ = e^{M dt}, Γ = ∫₀^dt e^{Ms} ds N.
-fn zoh(m: &DMatrix<f64>, n: &DMatrix<f64>, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let (k, p) = (m.nrows(), n.ncols());
-    let mut aug = DMatrix::zeros(k + p, k + p);
-    aug.view_mut((0, 0), (k, k)).copy_from(&(m * dt));
-    aug.view_mut((0, k), (k, p)).copy_from(&(n * dt));
-    let e = aug.exp();
-    (
-        e.view((0, 0), (k, k)).into_owned(),
-        e.view((0, k), (k, p)).into_owned(),
     )
 }
 
@@ -135,7 +123,7 @@ pub fn simulate(
             (mm, nn, uu, DMatrix::zeros(nu, nw))
         }
     };
-    let (phi, gamma) = zoh(&m, &nmat, dt);
+    let (phi, gamma) = ridegen::sim::discretize(&m, &nmat, dt);
     let k = m.nrows();
     let mut xi = DVector::zeros(k);
     let perf = &ss.performance;
