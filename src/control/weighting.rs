@@ -22,7 +22,7 @@
 //!
 //! Control k reaches the plant through ω/(s + ω): the actuator's output f_k is a state,
 //! ḟ_k = ω(u_k − f_k), and the plant sees f_k where it saw u_k. The outputs that weighed u_k
-//! (through D₁₂) now weigh f_k, and a new performance row ρ·u_k weighs the command, which
+//! (through D₁₂) weigh f_k instead, and a new performance row ρ·u_k weighs the command, which
 //! keeps D₁₂ of full column rank (a regular problem) and the command bounded.
 
 use nalgebra::{DMatrix, stack};
