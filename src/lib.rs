@@ -52,9 +52,9 @@
 //! * [`escape`] is the one escaping function per output (C, Rust, MATLAB, TOML, LaTeX,
 //!   Markdown, HTML, terminal) that every free text goes through;
 //! * `wording` (internal) words the counts in messages ("1 control", "2 controls");
-//! * `linalg` (internal) is the dense linear algebra mechanics, control and synthesis share:
-//!   nalgebra's where it is right, faer's SVD (nalgebra's is wrong on some matrices) and
-//!   eigenvalue fallback.
+//! * `linalg` (internal) is the dense linear algebra mechanics, control, synthesis and sim
+//!   share: nalgebra's where it is right (the matrix exponential among it), faer's SVD
+//!   (nalgebra's is wrong on some matrices) and eigenvalue fallback.
 //!
 //! Each module's submodules are private: what a user needs is re-exported from the module
 //! (`ridegen::sim::Rk4`, not `ridegen::sim::rk4::Rk4`). Four submodules stay public because
