@@ -430,17 +430,12 @@ pub fn robust_state_feedback(
         // Where the least-effort point cannot be computed to the solver's accuracy, or does
         // not verify, the feasibility point at the level (its central point) is the
         // controller; a point that does not verify either tries the next level.
-        let verify = |stage2: &RobustLmi, sol: &LmiSolution, point: LevelPoint| {
-            match setup.verified(vertices, opts, stage2, sol, level, point) {
-                Ok(design) => Ok(Ok(design)),
-                // A point accepted as `AlmostSolved` may not even stabilize (the quarter car's
-                // actuator designs): as a norm above the level.
-                Err(
-                    e @ (DesignError::VerificationFailed { .. }
-                    | DesignError::ClosedLoopUnstable { .. }),
-                ) => Ok(Err(e)),
-                Err(e) => Err(e),
-            }
+        let verify = |stage2: &RobustLmi, sol: &LmiSolution, point: LevelPoint| match setup
+            .verified(vertices, opts, stage2, sol, level, point)
+        {
+            Ok(design) => Ok(Ok(design)),
+            Err(e) if another_point_may_verify(&e) => Ok(Err(e)),
+            Err(e) => Err(e),
         };
         if let (stage2, Ok(sol)) = at_level(true)?
             && let Ok(Ok(design)) = verify(&stage2, &sol, LevelPoint::LeastEffort)
@@ -470,6 +465,23 @@ pub fn robust_state_feedback(
         gamma_reached: gamma_opt,
         ..design
     })
+}
+
+/// Whether a level's point that failed its verification with `e` leaves the design to try
+/// the level's other point and the next level, rather than end. Each of these is a promise of
+/// the LMIs that their point keeps only to the solver's accuracy, and near a singular Q̂ that
+/// can be far off: a norm above the level; an unstable vertex (a point accepted as
+/// `AlmostSolved` may not even stabilize: the quarter car's actuator designs); a decay rate,
+/// a limit's worst-case peak or the gain bound missed (the 8-DOF car on the road height with
+/// any one wheel actuator failed and the travels at 0.30 m: ‖K‖₂ = 1.21e5 against 1e5 at the
+/// first level's feasibility point, a design at the next level).
+fn another_point_may_verify(e: &DesignError) -> bool {
+    matches!(
+        e,
+        DesignError::VerificationFailed { .. }
+            | DesignError::ClosedLoopUnstable { .. }
+            | DesignError::RequirementNotMet { .. }
+    )
 }
 
 /// The largest ratio of the fastest to the slowest mode among the vertices (in their common
@@ -872,7 +884,7 @@ impl Setup {
                 return Err(DesignError::RequirementNotMet {
                     requirement: Requirement::OutputPeak,
                     message: format!(
-                        "the limit {} on `{}` cannot be met for disturbances of energy {energy:e} \
+                        "the limit {} on `{}` cannot be met for disturbances of energy {energy:.4e} \
                          at every vertex{common}{}, whatever the H∞ level: the least \
                          guaranteed peak any gain reaches is {least:.4e} (the LMIs of that \
                          limit and the energy bound alone; the common matrix is a sufficient \
@@ -897,7 +909,7 @@ impl Setup {
                         requirement: Requirement::OutputPeak,
                         message: format!(
                             "the output limits ({}) can each be met but not together for \
-                             disturbances of energy {energy:e} at every vertex{common}{}, \
+                             disturbances of energy {energy:.4e} at every vertex{common}{}, \
                              whatever the H∞ level: together they hold only raised by a \
                              factor {factor:.4} (the LMIs of the limits and the energy bound \
                              alone; the common matrix is a sufficient condition); expected \
@@ -989,7 +1001,7 @@ impl Setup {
                             requirement: Requirement::OutputPeak,
                             message: format!(
                                 "at vertex `{}`, `{}` reaches {worst_peak:.6e} for a disturbance \
-                                 of energy {energy:e}, above its limit {}",
+                                 of energy {energy:.4e}, above its limit {}",
                                 vertex.name, p.name, p.limit
                             ),
                         });
@@ -1810,6 +1822,28 @@ mod tests {
             )
             .is_err()
         );
+    }
+
+    #[test]
+    fn a_point_that_misses_a_promise_leaves_the_next_point_to_try() {
+        for requirement in [
+            Requirement::GainBound,
+            Requirement::DecayRate,
+            Requirement::OutputPeak,
+        ] {
+            let missed = DesignError::RequirementNotMet {
+                requirement,
+                message: String::new(),
+            };
+            assert!(another_point_may_verify(&missed), "{requirement:?}");
+        }
+        assert!(another_point_may_verify(&DesignError::VerificationFailed {
+            gamma: 1.0,
+            closed_loop: 2.0,
+        }));
+        assert!(!another_point_may_verify(&DesignError::Reconstruction(
+            "the SVD of K failed".into()
+        )));
     }
 
     #[test]

@@ -1286,7 +1286,7 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustSynthesi
                         setting: Setting::RobustLimit(i),
                         message: format!(
                             "inside the parameter box, at `{name}`, {} reaches {peak:.6e} for \
-                             a disturbance of energy {energy:e}, above its limit {}",
+                             a disturbance of energy {energy:.4e}, above its limit {}",
                             p.name, p.limit
                         ),
                     });
