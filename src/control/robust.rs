@@ -474,7 +474,7 @@ pub fn robust_state_feedback(
 /// `AlmostSolved` may not even stabilize: the quarter car's actuator designs); a decay rate,
 /// a limit's worst-case peak or the gain bound missed (the 8-DOF car on the road height with
 /// any one wheel actuator failed and the travels at 0.30 m: ‖K‖₂ = 1.21e5 against 1e5 at the
-/// first level's feasibility point, a design at the next level).
+/// first level's feasibility point, a design at a later one).
 fn another_point_may_verify(e: &DesignError) -> bool {
     matches!(
         e,
