@@ -61,7 +61,7 @@
 //! their items read best under the module's name: [`spec::json_schema`], [`sim::metrics`],
 //! [`sim::iso2631`] and [`report::figures`](mod@report::figures). The command line (`ridegen::cli`) is not part of
 //! the API: it is public, hidden, only for `src/main.rs` and the benchmarks that time it.
-#![warn(missing_docs, unreachable_pub)]
+#![warn(missing_docs, unreachable_pub, unnameable_types)]
 // `!(a < b)` is how the numeric code says "not less, or NaN" on purpose; `Number::add` and
 // friends are exact-arithmetic methods with their own signatures (`div` returns `Option`),
 // not operator overloads. nalgebra's `stack!` (block matrices) expands to `let ref` bindings,

@@ -20,7 +20,15 @@ mod schema;
 mod simulate;
 pub(crate) mod synth;
 
+pub use audit::AuditArgs;
+pub use build::BuildArgs;
+pub use derive::DeriveArgs;
+pub use fmu::FmuArgs;
+pub use generate::GenerateArgs;
+pub use schema::SchemaArgs;
+pub use simulate::SimulateArgs;
 pub use synth::FormulationArg;
+pub use synth::SynthArgs;
 
 use crate::escape;
 use crate::export::{self, WriteError};

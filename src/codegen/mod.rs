@@ -48,12 +48,17 @@ pub(crate) mod seal;
 pub(crate) mod sync;
 
 pub use context::Language;
+pub use designs::DesignRecord;
 pub use designs::{Designs, RecordError, record_path};
 pub use from_spec::{
     ControllerSource, DEFAULT_SAMPLE_TIME, EmbeddedControllers, Generation, embedded_controllers,
     generate_from_spec,
 };
 pub use plan::{Controllers, Plan};
+pub use plan::{
+    Entry, EquilibriumCheck, EquilibriumSolve, Named, OutputFeedbackPlan, Pattern, RobustPlan,
+    Role, Roles, Routine, Solve,
+};
 pub use seal::{SEAL_MARKER, Seal, seal_of};
 pub use sync::{Problem, ProblemKind};
 pub use sync::{check_freshness, update_dir};

@@ -100,6 +100,7 @@ pub(crate) mod system;
 pub(crate) mod weighting;
 
 pub use controller::Controller;
+pub use controller::ShapeMismatch;
 pub use design::{DesignError, Requirement};
 pub use discretize::{DiscreteController, DiscretizeError, tustin};
 pub use hinf_norm::{

@@ -40,6 +40,7 @@ use std::sync::OnceLock;
 
 pub use from_spec::{DEFAULT_STEP, SpecFmuOptions, build_from_spec};
 pub use package::{Compiler, PackageError};
+pub use variables::Offsets;
 pub use variables::{Kind, ScalarVariable, Table};
 
 /// Errors of the FMU export.

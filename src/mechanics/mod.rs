@@ -21,10 +21,12 @@ pub(crate) mod operating_point;
 pub(crate) mod state_space;
 
 pub use error::ModelError;
+pub use lagrange::Contribution;
 pub use lagrange::{Equation, EquationsOfMotion};
 pub use linearize::{LinearModel, SymbolicMatrix, linearize};
 pub use model::Model;
 pub use model::VariableInfo;
+pub use model::{Actuator, ElasticElement, OutputInfo, ParameterInfo, Term};
 pub use operating_point::{OperatingPoint, Stability, Verdict};
 pub use state_space::{NumericStateSpace, OutputMatrices, SymbolicOutput, SymbolicStateSpace};
 

@@ -14,5 +14,6 @@ pub(crate) mod plot;
 
 pub use figures::{FIGURE_NAMES, figures};
 pub use html::{DesignSummary, Report, ReportError, RobustSummary, html};
+pub use mathml::MathError;
 pub use mathml::latex_to_mathml;
 pub use plot::{Figure, Panel, PlotError, Scale, Series};

@@ -56,11 +56,13 @@ pub use nonlinear::NonlinearPlant;
 pub use response::{Method, Response, TimeGrid};
 pub use response::{closed_loop_response, disturbance_input};
 pub use rk4::Rk4;
+pub use road::{Axle, Side, Wheel};
 pub use road::{
     Bump, Excitation, InputMapping, InputSource, RandomRoad, Road, RoadClass, RoadError, RoadPoint,
     RoadProfile, Step, Sweep,
 };
 pub use scenario::input_mapping;
+pub use scenario::{ComfortCoordinates, DeclaredMetric};
 pub use scenario::{
     Integrator, LoopRun, ScenarioKind, ScenarioSettings, Simulation, run, run_with,
 };

@@ -89,10 +89,18 @@ pub use reserved::{
     EXPRESSION_FUNCTIONS, Reservation, generated_identifiers, generated_public_identifiers,
     reserved_by, reserved_in_model,
 };
+pub use robust::{EnergyBound, Faults, Limit, LimitTarget, RobustSettings};
 pub use roles::{declares_element_roles, declares_road_inputs};
+pub use schema::{
+    ActuatorElement, DamperElement, Disturbance, ElementRole, EnergyScenario, FaultSection,
+    GravityElement, InertiaElement, LimitDeclaration, MassElement, ModelSection,
+    OperatingPointSection, Parameter, RawEnergies, RoadInput, RoadModel, RobustSection,
+    SimulationSection, SpringElement, SynthesisSection, Track,
+};
 pub use schema::{MetricDeclaration, MetricKind, Output, SpecFile, VariableDeclaration};
 pub use source::{Location, SourceText};
 pub use synthesis::Setting;
+pub use synthesis::SettingLocations;
 pub use synthesis::SynthesisSettings;
 pub use validate::{
     MAX_COORDINATES, MAX_DECLARATIONS, MAX_ELEMENTS, MAX_EXPRESSION_CHARS, MAX_FILE_BYTES,

@@ -25,14 +25,17 @@ pub(crate) mod robust_controller;
 pub(crate) mod synthesize;
 
 pub use plant::{Formulation, NamedPlant, PlantError, generalized_plant};
+pub use robust::{InteriorCheck, LimitCheck, LimitSweepPoint, VertexReport};
 pub use robust::{
     LimitSelector, derive_with_parameters, feasibility_breaks, limit_sweep, robust_plant_at,
 };
 pub use robust::{RobustError, RobustSynthesis, robust_design};
+pub use robust_analysis::{OutputFeedbackAnalysis, VertexModel, WorstCase};
 pub use robust_analysis::{
     OutputFeedbackPoint, Place, output_feedback_over_box, vertex_models, worst_case_metrics,
 };
 pub use robust_comfort::ComfortCheck;
+pub use robust_comfort::VertexComfort;
 pub use robust_controller::robust_controller;
 pub use synthesize::{
     GainSweepPoint, OutputFeedbackSynthesis, SolverInfo, StateFeedbackSynthesis, SweepValue,
