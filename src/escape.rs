@@ -214,12 +214,24 @@ pub fn html_text(text: &str) -> String {
 /// `<U+XXXX>`.
 pub fn terminal_text(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        if c == '\n' || c == '\t' || is_printable(c) {
+    let mut rest = text;
+    // Reports are nearly all ASCII: each run of printable ASCII, line breaks and tabs is copied
+    // as it is, and only the characters after a run go through the table.
+    while !rest.is_empty() {
+        let run = rest
+            .bytes()
+            .position(|b| !(b == b'\n' || b == b'\t' || (b' '..=b'~').contains(&b)))
+            .unwrap_or(rest.len());
+        out.push_str(&rest[..run]);
+        rest = &rest[run..];
+        let mut chars = rest.chars();
+        let Some(c) = chars.next() else { break };
+        if is_printable(c) {
             out.push(c);
         } else {
             out.push_str(&code_point(c));
         }
+        rest = chars.as_str();
     }
     out
 }
