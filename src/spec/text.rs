@@ -45,6 +45,22 @@ fn rejection(c: char) -> Option<&'static str> {
     }
 }
 
+/// The first character of `text` the loader rejects: its byte offset, the character and why.
+fn first_rejected(text: &str) -> Option<(usize, char, &'static str)> {
+    // Specs are nearly all ASCII: printable ASCII, tab and line breaks are passed over byte by
+    // byte, and only the other characters go through `rejection`.
+    let plain = |b: &u8| matches!(b, b'\t' | b'\n' | b'\r' | b' '..=b'~');
+    let mut start = 0;
+    loop {
+        let at = start + text.as_bytes()[start..].iter().position(|b| !plain(b))?;
+        let c = text[at..].chars().next()?;
+        if let Some(why) = rejection(c) {
+            return Some((at, c, why));
+        }
+        start = at + c.len_utf8();
+    }
+}
+
 fn error(source: &SourceText, offset: usize, c: char, why: &str) -> SpecError {
     SpecError::Text {
         location: source.location(offset),
@@ -55,10 +71,7 @@ fn error(source: &SourceText, offset: usize, c: char, why: &str) -> SpecError {
 /// The first rejected character of the file, if any: in its raw text, or in a key or string
 /// of the parsed `tree` once TOML escapes are decoded.
 pub(crate) fn check(source: &SourceText, tree: &DeTable<'_>) -> Option<SpecError> {
-    let raw = source
-        .text()
-        .char_indices()
-        .find_map(|(offset, c)| rejection(c).map(|why| (offset, c, why)));
+    let raw = first_rejected(source.text());
     let mut decoded = None;
     check_table(source, tree, &mut decoded);
     [raw, decoded]
@@ -72,11 +85,8 @@ type Found = Option<(usize, char, &'static str)>;
 
 /// Keeps in `found` the rejected character that comes first in the file.
 fn check_string(source: &SourceText, text: &str, span: std::ops::Range<usize>, found: &mut Found) {
-    if let Some((index, c, why)) = text
-        .chars()
-        .enumerate()
-        .find_map(|(i, c)| rejection(c).map(|why| (i, c, why)))
-    {
+    if let Some((byte, c, why)) = first_rejected(text) {
+        let index = text[..byte].chars().count();
         let offset = source.offset_in_string(span, index);
         if found.is_none_or(|(first, _, _)| offset < first) {
             *found = Some((offset, c, why));
@@ -101,5 +111,25 @@ fn check_value(source: &SourceText, value: &Spanned<DeValue<'_>>, found: &mut Fo
         }
         DeValue::Table(table) => check_table(source, table, found),
         DeValue::Integer(_) | DeValue::Float(_) | DeValue::Boolean(_) | DeValue::Datetime(_) => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The byte-wise scan finds the character, and the offset, that a scan of every
+        /// character finds.
+        #[test]
+        fn the_scan_finds_the_first_rejected_character(
+            text in "[a-z \\t\\n\\r\\x00-\\x1f\\x7f\u{80}-\u{a0}é\u{200b}\u{200e}\u{2028}\u{202e}]{0,40}"
+        ) {
+            let every_character = text
+                .char_indices()
+                .find_map(|(offset, c)| rejection(c).map(|why| (offset, c, why)));
+            prop_assert_eq!(first_rejected(&text), every_character);
+        }
     }
 }
