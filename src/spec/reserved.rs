@@ -204,23 +204,40 @@ const MATLAB_CONSTANTS: &[&str] = &[
 /// The object-like macros of the C standard headers, one a line (`#` lines are comments).
 const C_LIBRARY_MACROS: &str = include_str!("c_macros.txt");
 
+/// The byte range of each name in `c_macros.txt` (its lines that are neither empty nor
+/// comments), found when ridegen is compiled: nothing to build at start-up (a list of the
+/// thousand names took 0.4 M instructions to build, more than all the lookups of a spec).
+const MACRO_NAMES: [(usize, usize); macro_lines(C_LIBRARY_MACROS.as_bytes(), &mut [])] = {
+    let mut ranges = [(0, 0); macro_lines(C_LIBRARY_MACROS.as_bytes(), &mut [])];
+    macro_lines(C_LIBRARY_MACROS.as_bytes(), &mut ranges);
+    ranges
+};
+
+/// Counts the names of a macro list, one a line (`#` lines are comments), and writes their
+/// byte ranges into `ranges` as far as it is long.
+const fn macro_lines(text: &[u8], ranges: &mut [(usize, usize)]) -> usize {
+    let (mut start, mut count) = (0, 0);
+    while start < text.len() {
+        let mut end = start;
+        while end < text.len() && text[end] != b'\n' {
+            end += 1;
+        }
+        if end > start && text[start] != b'#' {
+            if count < ranges.len() {
+                ranges[count] = (start, end);
+            }
+            count += 1;
+        }
+        start = end + 1;
+    }
+    count
+}
+
 fn c_library_macro(name: &str) -> bool {
-    // A sorted list searched by halves: building it is a scan of the text (a hash set of the
-    // thousand names cost more to build, at every start, than all the lookups of a spec).
-    static MACROS: OnceLock<Vec<&'static str>> = OnceLock::new();
-    MACROS
-        .get_or_init(|| {
-            let mut macros: Vec<&str> = C_LIBRARY_MACROS
-                .lines()
-                .map(str::trim)
-                .filter(|l| !l.is_empty() && !l.starts_with('#'))
-                .collect();
-            // Already sorted in the file (then this is one pass); sorted here all the same, so
-            // that the order of the file does not matter to the search.
-            macros.sort_unstable();
-            macros
-        })
-        .binary_search(&name)
+    // The file is sorted (a unit test keeps it so): searched by halves.
+    let text = C_LIBRARY_MACROS.as_bytes();
+    MACRO_NAMES
+        .binary_search_by(|&(start, end)| text[start..end].cmp(name.as_bytes()))
         .is_ok()
 }
 
@@ -404,7 +421,7 @@ pub fn reserved_by(name: &str) -> Option<Reservation> {
 /// Which language has `name` as a keyword, a function of the expression language or a
 /// built-in MATLAB constant.
 fn keyword(name: &str) -> Option<Reservation> {
-    let tables: [(&[&str], &str, &str); 6] = [
+    const TABLES: [(&[&str], &str, &str); 6] = [
         (
             EXPRESSION_FUNCTIONS,
             "ridegen's expression language",
@@ -416,15 +433,106 @@ fn keyword(name: &str) -> Option<Reservation> {
         (MATLAB_KEYWORDS, "MATLAB/Octave", "a keyword"),
         (MATLAB_CONSTANTS, "MATLAB/Octave", "a built-in constant"),
     ];
-    tables
-        .into_iter()
-        .find(|(words, _, _)| words.contains(&name))
-        .map(|(_, language, role)| Reservation { language, role })
+    // Every word with the first table that has it, sorted by word and searched by halves: a
+    // spec asks for each of its names and each identifier generated for it, a scan of all six
+    // tables each time cost more than sorting them once.
+    static FIRST_TABLE: OnceLock<Vec<(&'static str, usize)>> = OnceLock::new();
+    let words = FIRST_TABLE.get_or_init(|| {
+        let mut words: Vec<(&str, usize)> = TABLES
+            .iter()
+            .enumerate()
+            .flat_map(|(table, (words, _, _))| words.iter().map(move |w| (*w, table)))
+            .collect();
+        words.sort_unstable();
+        words.dedup_by_key(|(word, _)| *word);
+        words
+    });
+    let found = words.binary_search_by(|(word, _)| (*word).cmp(name)).ok()?;
+    let (_, language, role) = TABLES[words[found].1];
+    Some(Reservation { language, role })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The search by halves needs the names sorted, one a line, with nothing else among them.
+    #[test]
+    fn the_c_macros_are_sorted_one_a_line() {
+        let names: Vec<&str> = MACRO_NAMES
+            .iter()
+            .map(|&(start, end)| &C_LIBRARY_MACROS[start..end])
+            .collect();
+        assert!(names.len() > 900, "{}", names.len());
+        let listed: Vec<&str> = C_LIBRARY_MACROS
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('#'))
+            .collect();
+        assert_eq!(names, listed);
+        for pair in names.windows(2) {
+            assert!(pair[0] < pair[1], "{pair:?}");
+        }
+        for name in &names {
+            assert!(
+                !name.is_empty() && name.trim() == *name && !name.starts_with('#'),
+                "{name:?}"
+            );
+            assert!(c_library_macro(name), "{name}");
+            for near in [
+                format!("{name}_"),
+                format!("_{name}"),
+                name[1..].to_string(),
+            ] {
+                assert_eq!(
+                    c_library_macro(&near),
+                    names.contains(&near.as_str()),
+                    "{near}"
+                );
+            }
+        }
+        for absent in ["", "A", "zzz", "m_s", "ADJ_ESTERRO"] {
+            assert!(!c_library_macro(absent), "{absent}");
+        }
+    }
+
+    /// The sorted search names the first table that has a word, as a scan of the tables in
+    /// order does ("true" is Rust's before it is MATLAB's).
+    #[test]
+    fn the_search_finds_the_first_table_with_the_word() {
+        let tables = [
+            EXPRESSION_FUNCTIONS,
+            RUST,
+            C,
+            CPP,
+            MATLAB_KEYWORDS,
+            MATLAB_CONSTANTS,
+        ];
+        let languages = [
+            "ridegen's expression language",
+            "Rust",
+            "C",
+            "C++",
+            "MATLAB/Octave",
+            "MATLAB/Octave",
+        ];
+        for word in tables.iter().flat_map(|t| t.iter()) {
+            let first = tables.iter().position(|t| t.contains(word)).unwrap();
+            assert_eq!(
+                keyword(word).map(|r| r.language),
+                Some(languages[first]),
+                "{word}"
+            );
+        }
+        assert_eq!(keyword("true").map(|r| r.role), Some("a keyword"));
+        assert_eq!(
+            keyword("realmax").map(|r| r.role),
+            Some("a built-in constant")
+        );
+        for absent in ["", "a", "zz", "Sin", "x_1"] {
+            assert!(keyword(absent).is_none(), "{absent}");
+        }
+    }
 
     #[test]
     fn each_language_is_named() {
