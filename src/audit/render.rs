@@ -56,19 +56,41 @@ pub(crate) fn matrix_text(m: &DMatrix<f64>, rows: &[String], cols: &[String]) ->
                 .unwrap_or(1)
         })
         .collect();
-    let mut out = format!("  {:row_width$}", "");
+    let mut out = String::new();
+    push_cell(&mut out, "", row_width, Align::Left);
     for (j, c) in cols.iter().enumerate() {
-        let _ = write!(out, "  {c:>w$}", w = widths[j]);
+        push_cell(&mut out, c, widths[j], Align::Right);
     }
     out.push('\n');
     for (i, row) in cells.iter().enumerate() {
-        let _ = write!(out, "  {:row_width$}", rows[i]);
+        push_cell(&mut out, &rows[i], row_width, Align::Left);
         for (j, cell) in row.iter().enumerate() {
-            let _ = write!(out, "  {cell:>w$}", w = widths[j]);
+            push_cell(&mut out, cell, widths[j], Align::Right);
         }
         out.push('\n');
     }
     out
+}
+
+/// Where a cell's text stands in its column.
+#[derive(Clone, Copy, PartialEq)]
+enum Align {
+    Left,
+    Right,
+}
+
+/// Pushes two spaces and `text` padded with spaces to `width` characters, as `{:width$}` and
+/// `{:>width$}` format it (without going through the formatter for every cell).
+fn push_cell(out: &mut String, text: &str, width: usize, align: Align) {
+    let padding = width.saturating_sub(text.chars().count());
+    out.push_str("  ");
+    if align == Align::Right {
+        out.extend(std::iter::repeat_n(' ', padding));
+    }
+    out.push_str(text);
+    if align == Align::Left {
+        out.extend(std::iter::repeat_n(' ', padding));
+    }
 }
 
 /// The non-zero entries of a symbolic matrix, one per line: `K[phi, phi] = …`.
@@ -491,5 +513,24 @@ fn signed(term: &str) -> String {
         term.to_string()
     } else {
         format!("+{term}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_are_padded_as_the_formatter_pads_them() {
+        for text in ["", "x", "z_s_dot", "θ", "1.5e-07", "a_very_long_name"] {
+            for width in [0, 1, 3, 8, 12] {
+                let mut left = String::new();
+                push_cell(&mut left, text, width, Align::Left);
+                assert_eq!(left, format!("  {text:width$}"));
+                let mut right = String::new();
+                push_cell(&mut right, text, width, Align::Right);
+                assert_eq!(right, format!("  {text:>width$}"));
+            }
+        }
     }
 }
