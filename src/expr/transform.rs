@@ -20,6 +20,16 @@ impl Expr {
         Ok(expanded)
     }
 
+    /// Whether [`expand`](Self::expand) succeeds, with the error it gives if not; without
+    /// multiplying anything out where [`budget::expansion_bound`] shows that it succeeds
+    /// (the checks of a spec's expressions, whose expansion is not kept).
+    pub(crate) fn check_expansion(&self) -> Result<(), Overgrown> {
+        if budget::expansion_bound(self).is_some_and(|b| b.within_budgets()) {
+            return Ok(());
+        }
+        self.expand().map(|_| ())
+    }
+
     fn expand_within(&self, spent: &mut ExpansionBudget) -> Result<Expr, Overgrown> {
         Ok(match self.node() {
             Node::Num(_) | Node::Atom(_) => self.clone(),
@@ -196,5 +206,77 @@ impl SymbolTable {
             .borrow_mut()
             .insert(atom, value.clone());
         value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::expr::node::Func;
+    use crate::expr::symbols::Symbol;
+    use proptest::prelude::*;
+
+    /// Random expressions over three atoms: sums, products, powers (of sums too, and
+    /// fractional ones, which the bound does not cover) and functions.
+    fn expression() -> impl Strategy<Value = Expr> {
+        let leaf = prop_oneof![
+            (0u32..3).prop_map(|s| Expr::symbol(Symbol(s))),
+            (-3i128..4).prop_map(Expr::int),
+        ];
+        leaf.prop_recursive(5, 48, 4, |inner| {
+            prop_oneof![
+                prop::collection::vec(inner.clone(), 1..4).prop_map(Expr::sum),
+                prop::collection::vec(inner.clone(), 1..4).prop_map(Expr::product),
+                (
+                    inner.clone(),
+                    prop_oneof![(-1i128..5).prop_map(Expr::int), Just(Expr::rational(1, 2))]
+                )
+                    .prop_map(|(b, e)| b.pow(&e)),
+                (inner, prop_oneof![Just(Func::Sin), Just(Func::Cos)])
+                    .prop_map(|(arg, f)| arg.apply(f)),
+            ]
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Where the bound covers an expression, its expansion stays within it: terms, their
+        /// size, the depth and the work booked; and a bound within the budgets means the
+        /// expansion succeeds, so `check_expansion` gives what `expand` gives.
+        #[test]
+        fn expansion_stays_within_its_bound(e in expression()) {
+            prop_assert_eq!(e.check_expansion(), e.expand().map(|_| ()));
+            let Some(bound) = budget::expansion_bound(&e) else {
+                return Ok(());
+            };
+            let mut spent = ExpansionBudget::default();
+            let Ok(expanded) = e.expand_within(&mut spent) else {
+                prop_assert!(!bound.within_budgets(), "{:?}", bound);
+                return Ok(());
+            };
+            let terms = expanded.terms();
+            prop_assert!(terms.len() as u64 <= bound.terms, "{:?} {:?}", bound, expanded);
+            for (_, t) in &terms {
+                prop_assert!(t.tree_size() <= bound.term_size, "{:?} {:?}", bound, t);
+            }
+            prop_assert!(expanded.depth() as u64 <= bound.depth, "{:?} {:?}", bound, expanded);
+            prop_assert!(spent.spent() <= bound.work, "{:?} {}", bound, spent.spent());
+            prop_assert!(expanded.tree_size() <= bound.largest_size, "{:?} {:?}", bound, expanded);
+        }
+    }
+
+    #[test]
+    fn a_large_power_is_expanded_to_find_its_error() {
+        let x = Expr::symbol(Symbol(0));
+        let y = Expr::symbol(Symbol(1));
+        let power = (&x + &y + Expr::one()).powi(400);
+        assert!(budget::expansion_bound(&power).is_some_and(|b| !b.within_budgets()));
+        assert_eq!(power.check_expansion(), power.expand().map(|_| ()));
+        assert!(power.check_expansion().is_err());
+        // Covered and small: no expansion needed to know it fits.
+        let small = (&x + &y).powi(2) * x.apply(Func::Sin);
+        assert!(budget::expansion_bound(&small).is_some_and(|b| b.within_budgets()));
+        assert_eq!(small.check_expansion(), Ok(()));
     }
 }

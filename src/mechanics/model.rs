@@ -629,8 +629,7 @@ impl EnergyBuilder<'_> {
     fn within_budget(&self, e: &Expr, text: &ExprText) -> Result<(), ModelError> {
         self.table
             .expand_definitions_within_budget(e)
-            .and_then(|expanded| expanded.expand())
-            .map(|_| ())
+            .and_then(|expanded| expanded.check_expansion())
             .map_err(|why: Overgrown| {
                 ModelError::Spec(SpecError::at(
                     self.spec.location(text.span().start),
