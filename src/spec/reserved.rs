@@ -205,8 +205,8 @@ const MATLAB_CONSTANTS: &[&str] = &[
 const C_LIBRARY_MACROS: &str = include_str!("c_macros.txt");
 
 /// The byte range of each name in `c_macros.txt` (its lines that are neither empty nor
-/// comments), found when ridegen is compiled: nothing to build at start-up (a list of the
-/// thousand names took 0.4 M instructions to build, more than all the lookups of a spec).
+/// comments), found when ridegen is compiled: nothing to build at start-up, where collecting
+/// the thousand names would cost more than all the lookups of a spec.
 const MACRO_NAMES: [(usize, usize); macro_lines(C_LIBRARY_MACROS.as_bytes(), &mut [])] = {
     let mut ranges = [(0, 0); macro_lines(C_LIBRARY_MACROS.as_bytes(), &mut [])];
     macro_lines(C_LIBRARY_MACROS.as_bytes(), &mut ranges);
