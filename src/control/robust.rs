@@ -140,6 +140,12 @@
 //! Sandybridge and Prescott kernels. Clarabel's `AlmostSolved` is
 //! accepted (the design is verified anyway).
 //!
+//! At the fixed level the H∞ block is a constant (`HinfLevel::Fixed`), not μ held by an
+//! equality: an equality's row has only the static regularization on the diagonal of
+//! Clarabel's KKT system, and on parts of the 8-DOF car's load box × faults (8 and 10
+//! vertices) every solve at the level failed there at its first iteration. The solves of one design start at the static
+//! regularization its last solved problem needed (`Setup::solve`).
+//!
 //! # Unmeasured states
 //!
 //! [`RobustOptions::unmeasured_states`] are states no sensor measures (the road filter's of
@@ -168,6 +174,8 @@
 //! for the controller that runs from the model's states: at every vertex and fault mode of
 //! the plant with the road filter, stability with the decay rate, ‖T_zw‖∞ ≤ γ and each
 //! limit's worst-case peak, verified on K itself.
+
+use std::cell::Cell;
 
 use nalgebra::DMatrix;
 
@@ -309,10 +317,13 @@ pub enum LevelPoint {
 }
 
 /// Whether a solve has the H∞ level's LMI block.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum HinfLevel {
     /// The bounded-real LMIs with γ² = μ a variable.
     Any,
+    /// The bounded-real LMIs at the fixed μ = γ²/γ_ref² given: a constant block, not a
+    /// variable held by an equality (module docs, "Back-off and conditioning").
+    Fixed(f64),
     /// Only their (1,1) blocks: the energy bound xᵀQ⁻¹x ≤ ∫wᵀw, for γ → ∞.
     Unbounded,
 }
@@ -324,8 +335,17 @@ struct RobustLmi {
     q: MatExpr,
     /// Ŷ (zero in the unmeasured states' columns).
     y: MatExpr,
-    /// γ²/γ_ref².
-    mu: Var,
+    /// γ²/γ_ref² with [`HinfLevel::Any`] (none at a fixed level).
+    mu: Option<Var>,
+}
+
+impl RobustLmi {
+    /// The level variable μ of a problem built with [`HinfLevel::Any`].
+    fn mu(&self) -> &Var {
+        self.mu
+            .as_ref()
+            .expect("a problem with the level as a variable")
+    }
 }
 
 /// How a solve bounds the limited outputs' peaks.
@@ -350,6 +370,9 @@ struct Setup {
     gamma_ref: f64,
     /// The structure of the gain when some states are unmeasured.
     unmeasured: Option<Unmeasured>,
+    /// The index into [`REGULARIZATION_FACTORS`] at which [`Setup::solve`] starts: that of
+    /// the design's last solved problem.
+    regularization_start: Cell<usize>,
 }
 
 /// One gain u = Kx that keeps every vertex stable (decay rate α), with ‖T_zw‖∞ ≤ γ and every
@@ -387,8 +410,8 @@ pub fn robust_state_feedback(
     };
     setup.couple_as_the_free_optimum(vertices, opts, &solver)?;
     let mut stage1 = setup.build(vertices, opts, HinfLevel::Any)?;
-    stage1.problem.minimize(&stage1.mu.expr())?;
-    let sol = match solve(&stage1.problem, &solver) {
+    stage1.problem.minimize(&stage1.mu().expr())?;
+    let sol = match setup.solve(&stage1.problem, &solver) {
         Ok(sol) => sol,
         // Near infeasible limits the least γ grows without bound, and limits far below what
         // any gain reaches give the solver coefficients of the ratio: which limits, and how
@@ -400,17 +423,15 @@ pub fn robust_state_feedback(
             return Err(setup.explain(e, vertices));
         }
     };
-    let gamma_opt = setup.gamma_ref * sol.scalar(&stage1.mu)?.max(0.0).sqrt();
+    let gamma_opt = setup.gamma_ref * sol.scalar(stage1.mu())?.max(0.0).sqrt();
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
         let at_level = |least_effort: bool| -> Result<_, DesignError> {
-            let mut stage2 = setup.build(vertices, opts, HinfLevel::Any)?;
             let fixed = (level / setup.gamma_ref).powi(2);
-            stage2.problem.zero(
-                &stage2
-                    .mu
-                    .expr()
-                    .add_constant(&DMatrix::from_element(1, 1, -fixed))?,
-            )?;
+            // The level as a constant, not μ held by an equality: Clarabel's KKT system
+            // carries an equality's row with only the static regularization on its diagonal,
+            // and on parts of the 8-DOF car's load box × faults every solve at the level ended
+            // there (`NumericalError` after one iteration) at the default regularization.
+            let mut stage2 = setup.build(vertices, opts, HinfLevel::Fixed(fixed))?;
             if least_effort {
                 // ŶQ̂⁻¹Ŷᵀ ⪯ tI, t minimized (module docs, "Back-off and conditioning").
                 let effort = stage2.problem.scalar();
@@ -424,7 +445,7 @@ pub fn robust_state_feedback(
                 ])?)?;
                 stage2.problem.minimize(&effort.expr())?;
             }
-            let sol = solve(&stage2.problem, &solver);
+            let sol = setup.solve(&stage2.problem, &solver);
             Ok((stage2, sol))
         };
         // Where the least-effort point cannot be computed to the solver's accuracy, or does
@@ -488,37 +509,54 @@ fn another_point_may_verify(e: &DesignError) -> bool {
 /// coordinates) for which the robust LMIs are solved (module docs, "Well-posedness").
 pub(crate) const MAX_TIME_SCALE_RATIO: f64 = 1e4;
 
-/// Solves, and where Clarabel ends in `NumericalError` or `InsufficientProgress` (the
-/// vertices' LMI blocks nearly equal make its KKT systems nearly singular: the 8-DOF car at
-/// 1400 and 1450 kg of sprung mass failed at the first iteration, its load box at the 13th
-/// with another BLAS kernel), once more with its static regularization a decade stronger,
-/// then up to four ([`SolveOptions::static_regularization`]; the quarter car's W_k-weighted
-/// design needs more than two decades once its repeated limit cones, which weighed Q̂'s
-/// entries up in the first KKT system, are imposed once). The regularization moves only the
-/// solver's path: the point is verified at every vertex whatever it is.
-fn solve(problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, LmiError> {
-    let mut result = problem.solve(solver);
-    for factor in [10.0, 100.0, 1e3, 1e4] {
-        match result {
-            Err(LmiError::SolverFailed {
-                status: SolverStatus::NumericalError | SolverStatus::InsufficientProgress,
-                ..
-            }) => {
-                result = problem.solve(&SolveOptions {
-                    static_regularization: solver.static_regularization * factor,
-                    ..solver.clone()
-                });
-            }
-            _ => break,
-        }
-    }
-    result
-}
+/// The factors of [`SolveOptions::static_regularization`] that a solve tries in turn
+/// ([`Setup::solve`]).
+const REGULARIZATION_FACTORS: [f64; 5] = [1.0, 10.0, 100.0, 1e3, 1e4];
 
 /// A mode's |λ| and the index of the vertex it belongs to.
 type ModeAt = (f64, usize);
 
 impl Setup {
+    /// Solves, and where Clarabel ends in `NumericalError` or `InsufficientProgress` (the
+    /// vertices' LMI blocks nearly equal make its KKT systems nearly singular: the 8-DOF car
+    /// at 1400 and 1450 kg of sprung mass failed at the first iteration, its load box at the
+    /// 13th with another BLAS kernel), once more with its static regularization a decade
+    /// stronger, then up to four ([`REGULARIZATION_FACTORS`]; the quarter car's W_k-weighted
+    /// design needs more than two decades once its repeated limit cones, which weighed Q̂'s
+    /// entries up in the first KKT system, are imposed once). The regularization moves only
+    /// the solver's path: the point is verified at every vertex whatever it is.
+    ///
+    /// A solve starts at the regularization the design's last solved problem needed, not at
+    /// the default: its problems share the vertices' blocks that make the KKT systems
+    /// singular, and a failed attempt costs as many iterations as a solved one (on the 8-DOF
+    /// car's load box × faults every problem failed at the default after 20–30 iterations,
+    /// minutes each). A design whose problems solve at the default solves each there.
+    fn solve(&self, problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, LmiError> {
+        let start = self.regularization_start.get();
+        let mut result = None;
+        for (i, factor) in REGULARIZATION_FACTORS.iter().enumerate().skip(start) {
+            let attempt = problem.solve(&SolveOptions {
+                static_regularization: solver.static_regularization * factor,
+                ..solver.clone()
+            });
+            let retry = matches!(
+                attempt,
+                Err(LmiError::SolverFailed {
+                    status: SolverStatus::NumericalError | SolverStatus::InsufficientProgress,
+                    ..
+                })
+            );
+            if attempt.is_ok() {
+                self.regularization_start.set(i);
+            }
+            result = Some(attempt);
+            if !retry {
+                break;
+            }
+        }
+        result.expect("at least one regularization is tried")
+    }
+
     fn new(vertices: &[Vertex], opts: &RobustOptions) -> Result<Setup, DesignError> {
         let first = vertices.first().ok_or(DesignError::InvalidOption(
             "a robust design needs at least one vertex",
@@ -610,6 +648,7 @@ impl Setup {
             sigma,
             gamma_ref,
             unmeasured,
+            regularization_start: Cell::new(0),
         })
     }
 
@@ -641,7 +680,10 @@ impl Setup {
         let mut lmi = LmiProblem::new();
         lmi.set_strict_margin(opts.margin)?;
         let (qe, ye) = structured_variables(&mut lmi, n, nu, self.unmeasured.as_ref())?;
-        let mu = lmi.scalar();
+        let mu = match level {
+            HinfLevel::Any => Some(lmi.scalar()),
+            HinfLevel::Fixed(_) | HinfLevel::Unbounded => None,
+        };
         let alpha = tightened_decay_rate(opts.decay_rate);
         let eps = opts.margin;
         let (sigma, gamma_ref) = (self.sigma, self.gamma_ref);
@@ -654,10 +696,14 @@ impl Setup {
             let m12 = cross_block(sp, &qe, &ye)?;
             let szm2 = level_block_without_feedthrough(s, eps, gamma_ref, sigma);
             let m = match level {
-                HinfLevel::Any => MatExpr::sym_block(&[
-                    vec![Some(m11), Some(m12)],
-                    vec![None, Some(mu.expr().scalar_times(&szm2)?)],
-                ])?,
+                HinfLevel::Any | HinfLevel::Fixed(_) => {
+                    let m22 = match (&mu, level) {
+                        (Some(mu), _) => mu.expr().scalar_times(&szm2)?,
+                        (None, HinfLevel::Fixed(fixed)) => MatExpr::constant(szm2.scale(fixed)),
+                        (None, _) => unreachable!("μ is a variable unless the level is fixed"),
+                    };
+                    MatExpr::sym_block(&[vec![Some(m11), Some(m12)], vec![None, Some(m22)]])?
+                }
                 HinfLevel::Unbounded => m11,
             };
             lmi.nsd(&m)?;
@@ -732,8 +778,9 @@ impl Setup {
             return Ok(());
         };
         let mut free = self.build(vertices, opts, HinfLevel::Any)?;
-        free.problem.minimize(&free.mu.expr())?;
-        let coupling = solve(&free.problem, solver)
+        free.problem.minimize(&free.mu().expr())?;
+        let coupling = self
+            .solve(&free.problem, solver)
             .ok()
             .and_then(|sol| sol.eval(&free.q).ok())
             .and_then(|q| {
@@ -872,7 +919,7 @@ impl Setup {
                 self.build_with(vertices, opts, HinfLevel::Unbounded, LimitLevel::Alone(j))?;
             let t = t.expect("a limit level");
             lmi.problem.minimize(&t.expr())?;
-            let Ok(sol) = solve(&lmi.problem, solver) else {
+            let Ok(sol) = self.solve(&lmi.problem, solver) else {
                 continue;
             };
             let unit = (&p.c * DMatrix::from_diagonal(&s.state))
@@ -902,7 +949,7 @@ impl Setup {
                 self.build_with(vertices, opts, HinfLevel::Unbounded, LimitLevel::Common)?;
             let t = t.expect("a limit level");
             lmi.problem.minimize(&t.expr())?;
-            if let Ok(sol) = solve(&lmi.problem, solver) {
+            if let Ok(sol) = self.solve(&lmi.problem, solver) {
                 let factor = sol.scalar(&t)?.max(0.0).sqrt();
                 if factor > 1.0 {
                     return Err(DesignError::RequirementNotMet {
@@ -1547,7 +1594,7 @@ mod tests {
             let setup = Setup::new(v, &opts).unwrap();
             let mut lmi = setup.build(v, &opts, HinfLevel::Any).unwrap();
             // The index the next constraint gets: the number of constraints so far.
-            lmi.problem.nonneg(&lmi.mu.expr()).unwrap()
+            lmi.problem.nonneg(&lmi.mu().expr()).unwrap()
         };
         // One cone per vertex, Q̂ ≻ 0, and one per distinct limit.
         assert_eq!(cones(&vertices), 3 + 1 + 2);
