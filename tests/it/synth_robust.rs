@@ -1342,8 +1342,8 @@ fn the_8dof_cars_robust_design_over_its_box_in_time_and_for_output_feedback() {
 /// added by hand (ḟ = ω(u − f), the command weighed by ρ), and the gain of `ridegen synth`
 /// run with `OPENBLAS_CORETYPE=Prescott` (the x86-64 baseline kernel every such CPU runs)
 /// against this process's kernel: within 1e-3 of ‖K‖₂ (Clarabel's tolerances are 1e-8, so
-/// the minimizer is known to about their square root, 1e-4, in its flat directions; four
-/// kernels gave 7e-5).
+/// the minimizer is known to about their square root, 1e-4, in its flat directions; ‖K‖₂ on
+/// four kernels differed by up to 4.4e-4 at dac17cb, README "OpenBLAS kernels").
 #[test]
 fn an_actuator_bandwidth_gets_the_least_effort_controller_on_any_kernel() {
     let base = std::fs::read_to_string(QUARTER).unwrap();
