@@ -143,8 +143,8 @@
 //! At the fixed level the H∞ block is a constant (`HinfLevel::Fixed`), not μ held by an
 //! equality: an equality's row has only the static regularization on the diagonal of
 //! Clarabel's KKT system, and on parts of the 8-DOF car's load box × faults (8 and 10
-//! vertices) every solve at the level failed there at its first iteration. The solves of one design start at the static
-//! regularization its last solved problem needed (`Setup::solve`).
+//! vertices) every solve at the level failed there at its first iteration. Each solve starts
+//! at Clarabel's default static regularization and raises it where it must (`solve`).
 //!
 //! # Unmeasured states
 //!
@@ -174,8 +174,6 @@
 //! for the controller that runs from the model's states: at every vertex and fault mode of
 //! the plant with the road filter, stability with the decay rate, ‖T_zw‖∞ ≤ γ and each
 //! limit's worst-case peak, verified on K itself.
-
-use std::cell::Cell;
 
 use nalgebra::DMatrix;
 
@@ -370,9 +368,6 @@ struct Setup {
     gamma_ref: f64,
     /// The structure of the gain when some states are unmeasured.
     unmeasured: Option<Unmeasured>,
-    /// The index into [`REGULARIZATION_FACTORS`] at which [`Setup::solve`] starts: that of
-    /// the design's last solved problem.
-    regularization_start: Cell<usize>,
 }
 
 /// One gain u = Kx that keeps every vertex stable (decay rate α), with ‖T_zw‖∞ ≤ γ and every
@@ -411,7 +406,7 @@ pub fn robust_state_feedback(
     setup.couple_as_the_free_optimum(vertices, opts, &solver)?;
     let mut stage1 = setup.build(vertices, opts, HinfLevel::Any)?;
     stage1.problem.minimize(&stage1.mu().expr())?;
-    let sol = match setup.solve(&stage1.problem, &solver) {
+    let sol = match solve(&stage1.problem, &solver) {
         Ok(sol) => sol,
         // Near infeasible limits the least γ grows without bound, and limits far below what
         // any gain reaches give the solver coefficients of the ratio: which limits, and how
@@ -445,7 +440,7 @@ pub fn robust_state_feedback(
                 ])?)?;
                 stage2.problem.minimize(&effort.expr())?;
             }
-            let sol = setup.solve(&stage2.problem, &solver);
+            let sol = solve(&stage2.problem, &solver);
             Ok((stage2, sol))
         };
         // Where the least-effort point cannot be computed to the solver's accuracy, or does
@@ -510,53 +505,49 @@ fn another_point_may_verify(e: &DesignError) -> bool {
 pub(crate) const MAX_TIME_SCALE_RATIO: f64 = 1e4;
 
 /// The factors of [`SolveOptions::static_regularization`] that a solve tries in turn
-/// ([`Setup::solve`]).
+/// ([`solve`]).
 const REGULARIZATION_FACTORS: [f64; 5] = [1.0, 10.0, 100.0, 1e3, 1e4];
+
+/// Solves, and where Clarabel ends in `NumericalError` or `InsufficientProgress` (the
+/// vertices' LMI blocks nearly equal make its KKT systems nearly singular: the 8-DOF car at
+/// 1400 and 1450 kg of sprung mass failed at the first iteration, its load box at the 13th
+/// with another BLAS kernel), once more with its static regularization a decade stronger,
+/// then up to four ([`REGULARIZATION_FACTORS`]; the quarter car's W_k-weighted design needs
+/// more than two decades once its repeated limit cones, which weighed Q̂'s entries up in the
+/// first KKT system, are imposed once). The regularization moves only the solver's path: the
+/// point is verified at every vertex whatever it is.
+///
+/// Each solve starts at the default, even where an earlier problem of the same design needed
+/// more: whether one did depends on the BLAS kernel, and a problem solved at a stronger
+/// regularization than it needs is solved less accurately (starting where the last one
+/// succeeded left a quarter car's design at a limit just above its least peak unstable at
+/// every level with Prescott's kernels).
+fn solve(problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, LmiError> {
+    let mut result = None;
+    for factor in REGULARIZATION_FACTORS {
+        let attempt = problem.solve(&SolveOptions {
+            static_regularization: solver.static_regularization * factor,
+            ..solver.clone()
+        });
+        let retry = matches!(
+            attempt,
+            Err(LmiError::SolverFailed {
+                status: SolverStatus::NumericalError | SolverStatus::InsufficientProgress,
+                ..
+            })
+        );
+        result = Some(attempt);
+        if !retry {
+            break;
+        }
+    }
+    result.expect("at least one regularization is tried")
+}
 
 /// A mode's |λ| and the index of the vertex it belongs to.
 type ModeAt = (f64, usize);
 
 impl Setup {
-    /// Solves, and where Clarabel ends in `NumericalError` or `InsufficientProgress` (the
-    /// vertices' LMI blocks nearly equal make its KKT systems nearly singular: the 8-DOF car
-    /// at 1400 and 1450 kg of sprung mass failed at the first iteration, its load box at the
-    /// 13th with another BLAS kernel), once more with its static regularization a decade
-    /// stronger, then up to four ([`REGULARIZATION_FACTORS`]; the quarter car's W_k-weighted
-    /// design needs more than two decades once its repeated limit cones, which weighed Q̂'s
-    /// entries up in the first KKT system, are imposed once). The regularization moves only
-    /// the solver's path: the point is verified at every vertex whatever it is.
-    ///
-    /// A solve starts at the regularization the design's last solved problem needed, not at
-    /// the default: its problems share the vertices' blocks that make the KKT systems
-    /// singular, and a failed attempt costs as many iterations as a solved one (on the 8-DOF
-    /// car's load box × faults every problem failed at the default after 20–30 iterations,
-    /// minutes each). A design whose problems solve at the default solves each there.
-    fn solve(&self, problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, LmiError> {
-        let start = self.regularization_start.get();
-        let mut result = None;
-        for (i, factor) in REGULARIZATION_FACTORS.iter().enumerate().skip(start) {
-            let attempt = problem.solve(&SolveOptions {
-                static_regularization: solver.static_regularization * factor,
-                ..solver.clone()
-            });
-            let retry = matches!(
-                attempt,
-                Err(LmiError::SolverFailed {
-                    status: SolverStatus::NumericalError | SolverStatus::InsufficientProgress,
-                    ..
-                })
-            );
-            if attempt.is_ok() {
-                self.regularization_start.set(i);
-            }
-            result = Some(attempt);
-            if !retry {
-                break;
-            }
-        }
-        result.expect("at least one regularization is tried")
-    }
-
     fn new(vertices: &[Vertex], opts: &RobustOptions) -> Result<Setup, DesignError> {
         let first = vertices.first().ok_or(DesignError::InvalidOption(
             "a robust design needs at least one vertex",
@@ -648,7 +639,6 @@ impl Setup {
             sigma,
             gamma_ref,
             unmeasured,
-            regularization_start: Cell::new(0),
         })
     }
 
@@ -779,8 +769,7 @@ impl Setup {
         };
         let mut free = self.build(vertices, opts, HinfLevel::Any)?;
         free.problem.minimize(&free.mu().expr())?;
-        let coupling = self
-            .solve(&free.problem, solver)
+        let coupling = solve(&free.problem, solver)
             .ok()
             .and_then(|sol| sol.eval(&free.q).ok())
             .and_then(|q| {
@@ -919,7 +908,7 @@ impl Setup {
                 self.build_with(vertices, opts, HinfLevel::Unbounded, LimitLevel::Alone(j))?;
             let t = t.expect("a limit level");
             lmi.problem.minimize(&t.expr())?;
-            let Ok(sol) = self.solve(&lmi.problem, solver) else {
+            let Ok(sol) = solve(&lmi.problem, solver) else {
                 continue;
             };
             let unit = (&p.c * DMatrix::from_diagonal(&s.state))
@@ -949,7 +938,7 @@ impl Setup {
                 self.build_with(vertices, opts, HinfLevel::Unbounded, LimitLevel::Common)?;
             let t = t.expect("a limit level");
             lmi.problem.minimize(&t.expr())?;
-            if let Ok(sol) = self.solve(&lmi.problem, solver) {
+            if let Ok(sol) = solve(&lmi.problem, solver) {
                 let factor = sol.scalar(&t)?.max(0.0).sqrt();
                 if factor > 1.0 {
                     return Err(DesignError::RequirementNotMet {
