@@ -504,18 +504,14 @@ fn another_point_may_verify(e: &DesignError) -> bool {
 /// coordinates) for which the robust LMIs are solved (module docs, "Well-posedness").
 pub(crate) const MAX_TIME_SCALE_RATIO: f64 = 1e4;
 
-/// The factors of [`SolveOptions::static_regularization`] that a solve tries in turn
-/// ([`solve`]).
-const REGULARIZATION_FACTORS: [f64; 5] = [1.0, 10.0, 100.0, 1e3, 1e4];
-
 /// Solves, and where Clarabel ends in `NumericalError` or `InsufficientProgress` (the
 /// vertices' LMI blocks nearly equal make its KKT systems nearly singular: the 8-DOF car at
 /// 1400 and 1450 kg of sprung mass failed at the first iteration, its load box at the 13th
 /// with another BLAS kernel), once more with its static regularization a decade stronger,
-/// then up to four ([`REGULARIZATION_FACTORS`]; the quarter car's W_k-weighted design needs
-/// more than two decades once its repeated limit cones, which weighed Q̂'s entries up in the
-/// first KKT system, are imposed once). The regularization moves only the solver's path: the
-/// point is verified at every vertex whatever it is.
+/// then up to four ([`SolveOptions::static_regularization`]; the quarter car's W_k-weighted
+/// design needs more than two decades once its repeated limit cones, which weighed Q̂'s
+/// entries up in the first KKT system, are imposed once). The regularization moves only the
+/// solver's path: the point is verified at every vertex whatever it is.
 ///
 /// Each solve starts at the default, even where an earlier problem of the same design needed
 /// more: whether one did depends on the BLAS kernel, and a problem solved at a stronger
@@ -523,25 +519,22 @@ const REGULARIZATION_FACTORS: [f64; 5] = [1.0, 10.0, 100.0, 1e3, 1e4];
 /// succeeded left a quarter car's design at a limit just above its least peak unstable at
 /// every level with Prescott's kernels).
 fn solve(problem: &LmiProblem, solver: &SolveOptions) -> Result<LmiSolution, LmiError> {
-    let mut result = None;
-    for factor in REGULARIZATION_FACTORS {
-        let attempt = problem.solve(&SolveOptions {
-            static_regularization: solver.static_regularization * factor,
-            ..solver.clone()
-        });
-        let retry = matches!(
-            attempt,
+    let mut result = problem.solve(solver);
+    for factor in [10.0, 100.0, 1e3, 1e4] {
+        match result {
             Err(LmiError::SolverFailed {
                 status: SolverStatus::NumericalError | SolverStatus::InsufficientProgress,
                 ..
-            })
-        );
-        result = Some(attempt);
-        if !retry {
-            break;
+            }) => {
+                result = problem.solve(&SolveOptions {
+                    static_regularization: solver.static_regularization * factor,
+                    ..solver.clone()
+                });
+            }
+            _ => break,
         }
     }
-    result.expect("at least one regularization is tried")
+    result
 }
 
 /// A mode's |λ| and the index of the vertex it belongs to.
