@@ -1527,7 +1527,7 @@ mod tests {
         // z(T) = ∫₀ᵀ c e^{A(T−t)} B w(t) dt; with h(s) = c e^{As}B the worst input is
         // w(t) ∝ h(T − t) and z(T) = √E ‖h‖_{L²(0,T)}.
         let (dt, steps) = (1e-3, 40_000);
-        let step = linalg::exp(&(a.clone() * dt));
+        let step = linalg::exp(&(a.clone() * dt)).unwrap();
         let mut x = b.clone();
         let mut h = Vec::with_capacity(steps);
         for _ in 0..steps {

@@ -287,12 +287,20 @@ pub(crate) fn symmetrized(m: DMatrix<f64>) -> DMatrix<f64> {
 
 /// The matrix exponential e^M: nalgebra's, the Padé approximant with scaling and squaring
 /// (Al-Mohy and Higham's choice of degree 3 to 13 from norms of powers of M, M scaled by 2⁻ˢ
-/// for degree 13 and the result squared s times). No `Option`: the callers exponentiate a
-/// finite model matrix times a finite step (for an infinite entry nalgebra's count s of
-/// squarings has no bound).
-pub(crate) fn exp(m: &DMatrix<f64>) -> DMatrix<f64> {
-    m.exp()
+/// for degree 13 and the result squared s times). `None` where M has an entry that is not
+/// finite, where ‖M‖₁ exceeds [`EXP_MAX_NORM`], or where e^M overflows.
+pub(crate) fn exp(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    if !m.iter().all(|v| v.is_finite()) || norm1(m) > EXP_MAX_NORM {
+        return None;
+    }
+    Some(m.exp()).filter(|e| e.iter().all(|v| v.is_finite()))
 }
+
+/// The largest ‖M‖₁ that [`exp`] exponentiates. nalgebra chooses the number s of squarings
+/// from the norms of M⁴ … M¹⁰; when one of those overflows, s is infinite and its loop does not
+/// end (an infinite entry, or a 2 × 2 matrix of 1e300s). Below 1e30 every power up to the
+/// tenth is finite and s ≤ 98; a time step times a model's rates is many decades smaller.
+const EXP_MAX_NORM: f64 = 1e30;
 
 /// The symmetric square root of a symmetric M ⪰ 0 (eigenvalues below zero from rounding are
 /// taken as zero); `None` if the eigenvalue iteration fails.
@@ -327,6 +335,32 @@ pub(crate) mod test_support {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// e^M of a rotation generator is the rotation; a matrix with an infinite or NaN entry, one
+    /// of 1e300s and one whose exponential overflows give `None`, and return (nalgebra's own
+    /// `exp` does not return on the first and the third).
+    #[test]
+    fn the_exponential_is_exact_on_a_rotation_and_none_where_not_finite() {
+        let t = 0.7f64;
+        let e = exp(&DMatrix::from_row_slice(2, 2, &[0.0, -t, t, 0.0])).unwrap();
+        let rotation = DMatrix::from_row_slice(2, 2, &[t.cos(), -t.sin(), t.sin(), t.cos()]);
+        assert!((e - rotation).amax() < 1e-15);
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            assert_eq!(
+                exp(&DMatrix::from_row_slice(2, 2, &[0.0, bad, 1.0, 0.0])),
+                None
+            );
+        }
+        assert_eq!(exp(&DMatrix::from_element(2, 2, 1e300)), None);
+        assert_eq!(
+            exp(&DMatrix::from_element(2, 2, 400.0)),
+            None,
+            "e^800 overflows"
+        );
+        // A large norm is not refused by itself: e^(−1e20·I) is zero.
+        let decayed = exp(&(DMatrix::identity(2, 2) * -1e20)).unwrap();
+        assert_eq!(decayed, DMatrix::zeros(2, 2));
+    }
 
     #[test]
     fn balancing_keeps_eigenvalues_and_reduces_norm() {

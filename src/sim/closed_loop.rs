@@ -149,18 +149,28 @@ impl ClosedLoop {
 
 /// Exact discretization with the input held over each step (zero-order hold):
 /// `ξ_{k+1} = Φ ξ_k + Γ w_k`, where
-/// `exp([A B; 0 0]·h) = [Φ Γ; 0 I]`, so Φ = e^{Ah} and Γ = ∫₀ʰ e^{As} ds · B.
-pub fn discretize(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+/// `exp([A B; 0 0]·h) = [Φ Γ; 0 I]`, so Φ = e^{Ah} and Γ = ∫₀ʰ e^{As} ds · B. An error where
+/// that exponential is not finite (a step far too long for the system's fastest mode).
+pub fn discretize(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    h: f64,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), SimError> {
     let n = a.nrows();
     let m = b.ncols();
     let mut augmented = DMatrix::zeros(n + m, n + m);
     augmented.view_mut((0, 0), (n, n)).copy_from(&(a * h));
     augmented.view_mut((0, n), (n, m)).copy_from(&(b * h));
-    let exponential = linalg::exp(&augmented);
-    (
+    let exponential = linalg::exp(&augmented).ok_or_else(|| {
+        SimError::Parameter(format!(
+            "the time step h = {h:e} s has no finite exact discretization for this system \
+             (e^(A·h) overflows); expected a shorter step"
+        ))
+    })?;
+    Ok((
         exponential.view((0, 0), (n, n)).into_owned(),
         exponential.view((0, n), (n, m)).into_owned(),
-    )
+    ))
 }
 
 #[cfg(test)]
@@ -175,7 +185,8 @@ mod tests {
             &DMatrix::from_element(1, 1, -2.0),
             &DMatrix::from_element(1, 1, 3.0),
             0.1,
-        );
+        )
+        .unwrap();
         assert!((phi[(0, 0)] - (-0.2f64).exp()).abs() < 1e-14);
         assert!((gamma[(0, 0)] - 1.5 * (1.0 - (-0.2f64).exp())).abs() < 1e-14);
     }
@@ -186,7 +197,7 @@ mod tests {
         let omega = 7.0;
         let h = 0.05;
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -omega * omega, 0.0]);
-        let (phi, _) = discretize(&a, &DMatrix::zeros(2, 1), h);
+        let (phi, _) = discretize(&a, &DMatrix::zeros(2, 1), h).unwrap();
         let (s, c) = (omega * h).sin_cos();
         let expected = DMatrix::from_row_slice(2, 2, &[c, s / omega, -omega * s, c]);
         assert!((phi - expected).amax() < 1e-12);

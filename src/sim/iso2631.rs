@@ -21,6 +21,7 @@
 //!
 //! The sampling rate should be well above f₂ (the default step, 1 ms, gives 1 kHz).
 
+use super::SimError;
 use super::closed_loop::discretize;
 use nalgebra::{Complex, DMatrix, DVector};
 use std::f64::consts::{PI, SQRT_2};
@@ -118,17 +119,18 @@ impl Weighting {
         (a, b, c, d_in)
     }
 
-    /// Filters a signal sampled every `h` seconds (held over each sample), from rest.
-    pub fn apply(&self, signal: &[f64], h: f64) -> Vec<f64> {
+    /// Filters a signal sampled every `h` seconds (held over each sample), from rest; an
+    /// error where `h` is too long for the filter's exact discretization.
+    pub fn apply(&self, signal: &[f64], h: f64) -> Result<Vec<f64>, SimError> {
         let (a, b, c, d) = self.state_space();
-        let (phi, gamma) = discretize(&a, &b, h);
+        let (phi, gamma) = discretize(&a, &b, h)?;
         let mut x = DVector::zeros(a.nrows());
         let mut out = Vec::with_capacity(signal.len());
         for &v in signal {
             out.push((&c * &x)[(0, 0)] + d * v);
             x = &phi * &x + &gamma * v;
         }
-        out
+        Ok(out)
     }
 }
 
@@ -207,7 +209,7 @@ mod tests {
         let signal: Vec<f64> = (0..4000)
             .map(|k| (2.0 * PI * 5.0 * k as f64 * h).sin())
             .collect();
-        let out = Weighting::wk().apply(&signal, h);
+        let out = Weighting::wk().apply(&signal, h).unwrap();
         let ratio = rms(&out[2000..]) / rms(&signal[2000..]);
         assert!((ratio / 1.039 - 1.0).abs() < 0.02, "{ratio}");
     }

@@ -536,7 +536,7 @@ pub fn evaluate(
     let includes_rates = simulation.mapping.includes_rates;
     let h = simulation.grid.step;
     let wk = Weighting::wk();
-    Ok(simulation
+    simulation
         .loops
         .iter()
         .map(|run| {
@@ -550,7 +550,7 @@ pub fn evaluate(
                     let signal = match &request.signal {
                         Signal::Acceleration(i) => column(&r.acceleration, *i),
                         Signal::WeightedAcceleration(i) => {
-                            wk.apply(&column(&r.acceleration, *i), h)
+                            wk.apply(&column(&r.acceleration, *i), h)?
                         }
                         Signal::Travel(e) => e.along(r, includes_rates).0,
                         Signal::TyreLoad(tyre) => tyre.dynamic_load(r, includes_rates),
@@ -561,19 +561,19 @@ pub fn evaluate(
                         Statistic::Rms => rms(&signal),
                         Statistic::Vdv => vdv(&signal, h),
                     };
-                    MetricValue {
+                    Ok(MetricValue {
                         metric: request.label.clone(),
                         unit: request.unit.clone(),
                         value: value / request.divisor,
-                    }
+                    })
                 })
-                .collect();
-            LoopMetrics {
+                .collect::<Result<_, SimError>>()?;
+            Ok(LoopMetrics {
                 name: run.name.clone(),
                 metrics,
-            }
+            })
         })
-        .collect())
+        .collect()
 }
 
 /// One row of the comparison table.

@@ -123,7 +123,7 @@ pub fn closed_loop_response(
     let h = grid.step;
     let nxi = lti.states();
     let (phi, gamma) = match method {
-        Method::Exact => discretize(&lti.a, &lti.b, h),
+        Method::Exact => discretize(&lti.a, &lti.b, h)?,
         Method::Rk4 => (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)),
     };
     let nx = lti.plant_states;

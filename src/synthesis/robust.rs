@@ -942,7 +942,7 @@ fn simulated_peaks(
 ) -> Result<Vec<f64>, RobustError> {
     let (w, h) = (&input.w, input.h);
     let cl = plant.closed_loop(k)?;
-    let (phi, gamma) = discretize(cl.a(), cl.b(), h);
+    let (phi, gamma) = discretize(cl.a(), cl.b(), h)?;
     let rows: Vec<DMatrix<f64>> = peaks.iter().map(|p| &p.c + &p.d * k).collect();
     let mut x = DVector::zeros(plant.nstates());
     // The road filter's states follow the model's.

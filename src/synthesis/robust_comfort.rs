@@ -139,7 +139,7 @@ pub(crate) fn comfort_checks(
             for (o, &row) in rows.iter().enumerate() {
                 let weighted_rms = |run: &LoopRun| -> Result<f64, RobustError> {
                     Ok(rms(
-                        &wk.apply(&output_signal(&vertex.derivation, run, row)?, h)
+                        &wk.apply(&output_signal(&vertex.derivation, run, row)?, h)?
                     ))
                 };
                 checks[s * outputs.len() + o].vertices.push(VertexComfort {

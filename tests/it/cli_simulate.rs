@@ -184,6 +184,22 @@ fn user_errors_exit_with_code_2_and_say_what_is_expected() {
     assert_eq!(code, 2);
     assert!(stderr.contains("no controller found"), "{stderr}");
 
+    // A step so long that e^(A·h) overflows (the tyre's mode times 1e300 s): refused as a
+    // setting, not simulated into infinities.
+    let (code, _, stderr) = ridegen(&[
+        "simulate",
+        quarter.to_str().unwrap(),
+        "--time-step",
+        "1e300",
+        "--duration",
+        "1e301",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("the time step h = 1e300 s has no finite exact discretization"),
+        "{stderr}"
+    );
+
     // A full car without a wheelbase cannot place its rear wheels.
     let text = std::fs::read_to_string(spec("full_car_8dof_seat.toml")).unwrap();
     let no_wheelbase = dir.join("no_wheelbase.toml");

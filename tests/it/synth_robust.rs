@@ -601,7 +601,7 @@ fn the_velocity_road_makes_the_tyre_load_a_limit() {
             // the samples (exactly: [x; z_r; ż_r] with ż_r constant over the step), which is
             // the filter's path between samples to O(a h²) (a h ≈ 6e-4).
             let (a_cl, b_cl) = (p.a() + p.b2() * &k_x, p.b1() + p.b2() * &k_r);
-            let (phi_d, gamma_d) = ridegen::sim::discretize(&a_cl, &b_cl, h);
+            let (phi_d, gamma_d) = ridegen::sim::discretize(&a_cl, &b_cl, h).unwrap();
             let mut ramp = DMatrix::zeros(6, 6);
             ramp.view_mut((0, 0), (4, 4)).copy_from(&a_cl);
             ramp.view_mut((0, 4), (4, 1)).copy_from(&b_cl);

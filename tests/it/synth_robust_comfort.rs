@@ -47,7 +47,7 @@ fn body_wk_rms(text: &str, m_s: f64, effectiveness: f64, controller: &Controller
     let weighted = |i: usize| {
         let r = &sim.loops[i].response;
         let acc: Vec<f64> = r.acceleration.column(body).iter().copied().collect();
-        rms(&wk.apply(&acc, sim.grid.step))
+        rms(&wk.apply(&acc, sim.grid.step).unwrap())
     };
     (weighted(0), weighted(1))
 }

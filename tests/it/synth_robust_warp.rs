@@ -454,7 +454,7 @@ fn the_8dof_cars_design_on_axle_inputs_keeps_its_limits() {
                 .all(|(l, r)| (l - r).abs() <= 1e-12 * scale)
         );
     }
-    let (step, gamma) = ridegen::sim::discretize(cl.a(), cl.b(), h);
+    let (step, gamma) = ridegen::sim::discretize(cl.a(), cl.b(), h).unwrap();
     let n = plant.nstates();
     let ss = &d.state_space;
     let mut rows: Vec<DMatrix<f64>> = CORNERS

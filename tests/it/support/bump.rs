@@ -123,7 +123,7 @@ pub fn simulate(
             (mm, nn, uu, DMatrix::zeros(nu, nw))
         }
     };
-    let (phi, gamma) = ridegen::sim::discretize(&m, &nmat, dt);
+    let (phi, gamma) = ridegen::sim::discretize(&m, &nmat, dt).unwrap();
     let k = m.nrows();
     let mut xi = DVector::zeros(k);
     let perf = &ss.performance;
