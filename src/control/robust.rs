@@ -663,31 +663,36 @@ impl Setup {
         let mut lmi = LmiProblem::new();
         lmi.set_strict_margin(opts.margin)?;
         let (qe, ye) = structured_variables(&mut lmi, n, nu, self.unmeasured.as_ref())?;
-        let mu = match level {
-            HinfLevel::Any => Some(lmi.scalar()),
-            HinfLevel::Fixed(_) | HinfLevel::Unbounded => None,
-        };
         let alpha = tightened_decay_rate(opts.decay_rate);
         let eps = opts.margin;
         let (sigma, gamma_ref) = (self.sigma, self.gamma_ref);
         let s = &self.scaling;
+        // The level's block −μ γ_ref² S_z⁻²/σ, the same at every vertex: μ a variable, the
+        // fixed level's constant, or no block for γ → ∞.
+        let szm2 = level_block_without_feedthrough(s, eps, gamma_ref, sigma);
+        let (mu, level_block) = match level {
+            HinfLevel::Any => {
+                let mu = lmi.scalar();
+                let block = mu.expr().scalar_times(&szm2)?;
+                (Some(mu), Some(block))
+            }
+            HinfLevel::Fixed(fixed) => (None, Some(MatExpr::constant(szm2.scale(fixed)))),
+            HinfLevel::Unbounded => (None, None),
+        };
         for sp in &self.scaled {
             // [He(ÂQ̂ + B̂₂Ŷ) + 2αQ̂ + B̂₁S_w⁻²B̂₁ᵀ/σ, Q̂Ĉ₁ᵀ + ŶᵀD̂₁₂ᵀ; ∗, −μ γ_ref² S_z⁻²/σ]:
             // the state feedback's LMI without D₁₁, one per vertex.
             let m11 = state_block(sp, &qe, &ye, alpha, eps)?
                 .add_constant(&disturbance_term(sp, s, sigma))?;
-            let m12 = cross_block(sp, &qe, &ye)?;
-            let szm2 = level_block_without_feedthrough(s, eps, gamma_ref, sigma);
-            let m = match level {
-                HinfLevel::Any | HinfLevel::Fixed(_) => {
-                    let m22 = match (&mu, level) {
-                        (Some(mu), _) => mu.expr().scalar_times(&szm2)?,
-                        (None, HinfLevel::Fixed(fixed)) => MatExpr::constant(szm2.scale(fixed)),
-                        (None, _) => unreachable!("μ is a variable unless the level is fixed"),
-                    };
-                    MatExpr::sym_block(&[vec![Some(m11), Some(m12)], vec![None, Some(m22)]])?
+            let m = match &level_block {
+                Some(m22) => {
+                    let m12 = cross_block(sp, &qe, &ye)?;
+                    MatExpr::sym_block(&[
+                        vec![Some(m11), Some(m12)],
+                        vec![None, Some(m22.clone())],
+                    ])?
                 }
-                HinfLevel::Unbounded => m11,
+                None => m11,
             };
             lmi.nsd(&m)?;
         }
