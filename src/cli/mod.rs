@@ -190,26 +190,32 @@ pub fn main() -> i32 {
             "internal error (a bug in ridegen; please report it): {info}"
         ));
     }));
-    // A large stack for the recursive symbolic work, as defence in depth behind the spec
-    // limits on nesting (expressions, definitions).
-    let worker = std::thread::Builder::new()
-        .stack_size(256 << 20)
-        .spawn(move || run(cli));
-    match worker.map(|handle| handle.join()) {
-        Ok(Ok(Ok(()))) => 0,
-        Ok(Ok(Err(e))) => {
+    run_on_command_stack(|| run(cli))
+}
+
+/// Runs a command on the main thread, on a stack of its own for the recursive symbolic work
+/// (defence in depth behind the spec's limits on nesting and the engine's depth budget), and
+/// returns the process exit code. A second thread would cost its creation, its exit and,
+/// while both live, an interrupt of the other core at every unmapping (README, "Speed",
+/// "Start-up"). A panic is reported by the hook `main` sets and caught here: exit code 1.
+fn run_on_command_stack(command: impl FnOnce() -> Result<(), CliError>) -> i32 {
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        stacker::grow(COMMAND_STACK_BYTES, command)
+    }));
+    match outcome {
+        Ok(Ok(())) => 0,
+        Ok(Err(e)) => {
             print_err(&e.report());
             e.exit_code()
         }
-        Ok(Err(_)) => 1,
-        Err(e) => {
-            print_error(&format!(
-                "internal error: cannot start the worker thread: {e}"
-            ));
-            1
-        }
+        Err(_) => 1,
     }
 }
+
+/// The stack a command runs on: the symbolic engine's walks recurse once per level of an
+/// expression, at most `expr::budget::MAX_DEPTH` levels, and a few hundred bytes to a few
+/// kilobytes a frame. Only the pages a command touches are ever backed by memory.
+const COMMAND_STACK_BYTES: usize = 256 << 20;
 
 /// Writes a report to stdout; every character outside the terminal's allow-list (escape
 /// sequences, bells, bidirectional controls from the spec's text) is shown as `<U+XXXX>`. A
@@ -372,6 +378,39 @@ mod tests {
             "error: car.toml: robust state feedback: re-deriving the model with m_s = 0: \
              car.toml:3:7: bad"
         );
+    }
+
+    /// A command runs on a stack far deeper than a thread's default: 64 MiB of frames, which
+    /// would overflow the 2 MiB of the test's thread (and the 8 MiB of a usual main thread).
+    #[test]
+    fn a_command_runs_on_its_own_deep_stack() {
+        fn nested(levels: usize) -> usize {
+            let frame = std::hint::black_box([levels as u8; 1024]);
+            if levels == 0 {
+                0
+            } else {
+                1 + nested(levels - 1) + usize::from(frame[levels % 1024] == 1)
+            }
+        }
+        let levels = (64 << 20) / 1024;
+        assert_eq!(
+            run_on_command_stack(|| {
+                assert!(nested(levels) >= levels);
+                Ok(())
+            }),
+            0
+        );
+    }
+
+    /// A command's error gives its exit code, and a panic exit code 1 (the hook that `main`
+    /// sets reports it; here the default hook prints it).
+    #[test]
+    fn a_command_s_error_and_panic_give_their_exit_codes() {
+        assert_eq!(
+            run_on_command_stack(|| Err(CliError::Input("s.toml:1:1: bad".into()))),
+            2
+        );
+        assert_eq!(run_on_command_stack(|| panic!("a bug, on purpose")), 1);
     }
 
     /// Several failures of one command: each on its own line after `error: `, exit code 2

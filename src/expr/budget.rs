@@ -9,7 +9,7 @@
 //!   definitions each using the previous one twice (`e_i = sin(e_{i-1}) + cos(e_{i-1})`) doubles
 //!   with every link, and the walks' time with it;
 //! * its **depth** ([`Expr::depth`], at most [`MAX_DEPTH`] levels): the walks recurse once per
-//!   level, and the command line's worker thread has a stack for this many;
+//!   level, and the command line runs a command on a stack for this many;
 //!
 //! and [`Expr::expand`] counts its work: at most [`MAX_EXPANSION_TERMS`] terms in any
 //! intermediate or final sum, and at most [`MAX_EXPANSION_WORK`] term-by-term products in all

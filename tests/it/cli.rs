@@ -667,13 +667,13 @@ fn the_binary_runs_without_transparent_huge_pages() {
 }
 
 /// OpenBLAS is loaded only by a solve (`src/openblas.rs`), so a build that has not solved
-/// anything has no OpenBLAS threads and every core it was started with: two threads, `main`,
-/// which joined the worker, and the worker.
+/// anything has no OpenBLAS threads and every core it was started with: one thread, `main`,
+/// which runs the command.
 #[cfg(target_os = "linux")]
 #[test]
 fn the_binary_starts_no_openblas_threads_and_keeps_its_cores() {
     let (status, _) = waiting_build_proc_files();
-    assert_eq!(proc_field(&status, "Threads"), Some("2"), "{status}");
+    assert_eq!(proc_field(&status, "Threads"), Some("1"), "{status}");
     let own = std::fs::read_to_string("/proc/self/status").unwrap();
     assert_eq!(
         proc_field(&status, "Cpus_allowed_list"),
