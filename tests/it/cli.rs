@@ -666,6 +666,36 @@ fn the_binary_runs_without_transparent_huge_pages() {
     }
 }
 
+/// The binary sets mimalloc's defaults for a short process before its first allocation
+/// (`src/main.rs`): no heap collection at exit, a 64 MiB first arena. mimalloc's verbose
+/// start lists every option by name, so this also checks the options' numbers; its
+/// environment variables still override them.
+#[test]
+fn the_binary_sets_the_allocator_s_defaults() {
+    let options = |env: &[(&str, &str)]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_ridegen"))
+            .arg("--version")
+            .env("MIMALLOC_VERBOSE", "1")
+            .envs(env.iter().copied())
+            .output()
+            .expect("ridegen runs");
+        assert!(out.status.success(), "{}", stderr(&out));
+        stderr(&out)
+    };
+    let has = |text: &str, line: &str| text.lines().any(|l| l.trim_end() == line);
+    let defaults = options(&[]);
+    assert!(
+        has(&defaults, "option 'destroy_on_exit': 2")
+            && has(&defaults, "option 'arena_reserve': 65536 KiB"),
+        "{defaults}"
+    );
+    let overridden = options(&[("MIMALLOC_ARENA_RESERVE", "256MiB")]);
+    assert!(
+        has(&overridden, "option 'arena_reserve': 262144 KiB"),
+        "{overridden}"
+    );
+}
+
 /// OpenBLAS is loaded only by a solve (`src/openblas.rs`), so a build that has not solved
 /// anything has no OpenBLAS threads and every core it was started with: one thread, `main`,
 /// which runs the command.
