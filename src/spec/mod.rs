@@ -347,10 +347,14 @@ pub fn read_input_file(path: &Path, limit: usize) -> Result<Vec<u8>, InputFileEr
     }
     let file = std::fs::File::open(path)?;
     // The path may have been replaced between the two calls; the opened file decides.
-    if !file.metadata()?.is_file() {
+    let metadata = file.metadata()?;
+    if !metadata.is_file() {
         return Err(InputFileError::NotRegular);
     }
-    let mut bytes = Vec::new();
+    // Sized from the file's length (one read instead of a dozen doubling ones); the limit
+    // still bounds it, whatever the length says.
+    let expected = usize::try_from(metadata.len()).map_or(limit, |len| len.min(limit));
+    let mut bytes = Vec::with_capacity(expected + 1);
     file.take(limit as u64 + 1).read_to_end(&mut bytes)?;
     if bytes.len() > limit {
         return Err(InputFileError::TooLarge(limit));
