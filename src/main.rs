@@ -24,9 +24,12 @@ extern "C" fn before_constructors() {
 
 /// mimalloc's options that ridegen sets (`mi_option_e` in mimalloc's `mimalloc.h`, whose
 /// numbers stay fixed: a retired option keeps its place as `deprecated_…`).
+#[cfg(target_os = "linux")]
 const MI_OPTION_DESTROY_ON_EXIT: std::ffi::c_int = 22;
+#[cfg(target_os = "linux")]
 const MI_OPTION_ARENA_RESERVE: std::ffi::c_int = 23;
 
+#[cfg(target_os = "linux")]
 unsafe extern "C" {
     /// Sets an option's default: its `MIMALLOC_…` environment variable still overrides it.
     fn mi_option_set_default(option: std::ffi::c_int, value: std::ffi::c_long);
@@ -41,6 +44,7 @@ unsafe extern "C" {
 /// * `arena_reserve` 64 MiB instead of 1 GiB: the first arena's bookkeeping, which is
 ///   zeroed when it is reserved, is sized by the arena (a process that needs more gets
 ///   further arenas, eight at a size before the size doubles).
+#[cfg(target_os = "linux")]
 fn allocator_defaults() {
     // SAFETY: mimalloc's documented API; it only stores the values, before any allocation.
     unsafe {

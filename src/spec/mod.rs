@@ -351,7 +351,7 @@ pub fn read_input_file(path: &Path, limit: usize) -> Result<Vec<u8>, InputFileEr
     if !metadata.is_file() {
         return Err(InputFileError::NotRegular);
     }
-    // Sized from the file's length (one read instead of a dozen doubling ones); the limit
+    // Sized from the file's length (a few reads instead of a dozen doubling ones); the limit
     // still bounds it, whatever the length says.
     let expected = usize::try_from(metadata.len()).map_or(limit, |len| len.min(limit));
     let mut bytes = Vec::with_capacity(expected + 1);
