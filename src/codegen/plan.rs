@@ -258,8 +258,8 @@ pub struct EquilibriumCheck {
 /// unknowns z (the coordinates not `fixed`, then the `trim` inputs) before it forms the linear
 /// model about the solution: Newton's method from the solution at the default parameters
 /// ([`start`](Self::start)), with the library's globalization (a backtracking Armijo line
-/// search on ‖r‖², the step halved at most [`MAX_BACKTRACKS`] times), at most
-/// [`MAX_NEWTON_STEPS`] steps, to max|rᵢ| ≤ 10⁻⁹·(1 + max|rᵢ(start)|). When the statics are
+/// search on ‖r‖², the step halved at most `MAX_BACKTRACKS` times), at most
+/// `MAX_NEWTON_STEPS` steps, to max|rᵢ| ≤ 10⁻⁹·(1 + max|rᵢ(start)|). When the statics are
 /// linear in z (constant Jacobian) the solution is the closed form z = start − J⁻¹r(start),
 /// one linear solve ([`linear`](Self::linear)).
 ///
