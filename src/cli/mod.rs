@@ -3,12 +3,12 @@
 //! Commands: `derive`, `audit`, `generate`, `fmu`, `simulate`, `build`, `synth`, `schema`,
 //! each in a file of its own (`derive.rs`, …, with its options and its `run`), as cargo's
 //! are; this file has the parser, the checks of the paths every command names, and the
-//! dispatch.
+//! dispatch; `stack.rs` the stack a command runs on.
 //!
 //! Exit codes: 0 success; 2 a problem with the user's input (spec, reference file, arguments;
 //! the message names the file, line and column); 1 an internal error (a failed write, or a
-//! bug — a panic is caught and reported as one, never shown raw), or `generate --check` found
-//! stale files.
+//! bug — a panic, or an overflow of the command's stack, is reported as one, never shown
+//! raw), or `generate --check` found stale files.
 
 mod audit;
 mod build;
@@ -18,6 +18,7 @@ mod fmu;
 mod generate;
 mod schema;
 mod simulate;
+mod stack;
 pub(crate) mod synth;
 
 pub use audit::AuditArgs;
@@ -193,14 +194,11 @@ pub fn main() -> i32 {
     run_on_command_stack(|| run(cli))
 }
 
-/// Runs a command on the main thread, on a stack of its own for the recursive symbolic work
-/// (defence in depth behind the spec's limits on nesting and the engine's depth budget), and
-/// returns the process exit code. A second thread would cost its creation, its exit and,
-/// while both live, an interrupt of the other core at every unmapping (README, "Speed",
-/// "Start-up"). A panic is reported by the hook `main` sets and caught here: exit code 1.
+/// Runs a command on the command stack (`stack.rs`) and returns the process exit code. A panic
+/// is reported by the hook `main` sets and caught here: exit code 1.
 fn run_on_command_stack(command: impl FnOnce() -> Result<(), CliError>) -> i32 {
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        stacker::grow(COMMAND_STACK_BYTES, command)
+        stack::on_command_stack(command)
     }));
     match outcome {
         Ok(Ok(())) => 0,
@@ -211,11 +209,6 @@ fn run_on_command_stack(command: impl FnOnce() -> Result<(), CliError>) -> i32 {
         Err(_) => 1,
     }
 }
-
-/// The stack a command runs on: the symbolic engine's walks recurse once per level of an
-/// expression, at most `expr::budget::MAX_DEPTH` levels, and a few hundred bytes to a few
-/// kilobytes a frame. Only the pages a command touches are ever backed by memory.
-const COMMAND_STACK_BYTES: usize = 256 << 20;
 
 /// Writes a report to stdout; every character outside the terminal's allow-list (escape
 /// sequences, bells, bidirectional controls from the spec's text) is shown as `<U+XXXX>`. A
