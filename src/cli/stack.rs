@@ -23,14 +23,20 @@ static GUARD_END: AtomicUsize = AtomicUsize::new(0);
 /// Runs `command` on the command stack and returns its result.
 pub(super) fn on_command_stack<R>(command: impl FnOnce() -> R) -> R {
     stacker::grow(COMMAND_STACK_BYTES, || {
-        let guarded = guard_overflow();
-        let result = command();
-        if guarded {
-            GUARD_END.store(0, Ordering::SeqCst);
-            GUARD_START.store(0, Ordering::SeqCst);
-        }
-        result
+        let _guarded = guard_overflow().then_some(ForgetGuardOnDrop);
+        command()
     })
+}
+
+/// Forgets the guard page when the command returns or unwinds: once `stacker` frees the
+/// stack, a fault at that address is not its overflow.
+struct ForgetGuardOnDrop;
+
+impl Drop for ForgetGuardOnDrop {
+    fn drop(&mut self) {
+        GUARD_END.store(0, Ordering::SeqCst);
+        GUARD_START.store(0, Ordering::SeqCst);
+    }
 }
 
 /// Records the guard page of the stack this runs on (`stacker`'s: one page right below the
@@ -134,6 +140,51 @@ extern "C" fn on_fault(
 
 #[cfg(all(test, unix))]
 mod tests {
+    use std::sync::atomic::Ordering;
+
+    /// While a command runs its stack's guard page is known; after it returns, and after it
+    /// panics, it is forgotten (`stacker` has freed that stack). In a child process of its
+    /// own: the range is the process's, and other tests run commands beside this one.
+    #[test]
+    fn the_guard_page_is_known_only_while_the_command_runs() {
+        const CHILD: &str = "RIDEGEN_TEST_GUARD_PAGE_LIFETIME";
+        if std::env::var_os(CHILD).is_some() {
+            let known = || {
+                let range = (
+                    super::GUARD_START.load(Ordering::SeqCst),
+                    super::GUARD_END.load(Ordering::SeqCst),
+                );
+                range.0 < range.1
+            };
+            assert!(super::on_command_stack(known));
+            assert!(!known());
+            let panicked = std::panic::catch_unwind(|| {
+                super::on_command_stack(|| {
+                    assert!(known());
+                    panic!("a command's bug");
+                })
+            });
+            assert!(panicked.is_err());
+            assert!(!known());
+            return;
+        }
+        let out = std::process::Command::new(std::env::current_exe().unwrap())
+            .args([
+                "--exact",
+                "cli::stack::tests::the_guard_page_is_known_only_while_the_command_runs",
+                "--nocapture",
+            ])
+            .env(CHILD, "1")
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(String::from_utf8_lossy(&out.stdout).contains("1 passed"));
+    }
+
     /// An overflow of the command stack ends the process with the internal error's report and
     /// exit code 1. Seen from a child process: the test runs itself again, with the overflow.
     #[test]

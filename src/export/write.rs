@@ -216,7 +216,10 @@ pub(crate) fn check_file_path(path: &Path) -> Result<(), WriteError> {
 /// An error if nothing can be written into `folder` (for the output `path`): a temporary of
 /// ridegen's is made there and removed again, so that a folder that refuses files is told
 /// before any work, not after it. What refuses is the user's error; another failure is left
-/// for the write itself to report.
+/// for the write itself to report. The stale temporaries of killed runs in `folder` are
+/// removed as well: a run killed between making its probe and removing it leaves the probe,
+/// and a folder that only holds other folders (`generate`'s output directory) is never
+/// written into, so no atomic write there would remove it.
 fn probe(path: &Path, folder: &Path) -> Result<(), WriteError> {
     let made = tempfile::Builder::new()
         .prefix(".probe.ridegen-")
@@ -228,7 +231,10 @@ fn probe(path: &Path, folder: &Path) -> Result<(), WriteError> {
             folder: folder.to_path_buf(),
             reason: reason(&super::atomic::without_temporary_path(e)),
         }),
-        _ => Ok(()),
+        _ => {
+            super::atomic::remove_stale_temporaries(folder);
+            Ok(())
+        }
     }
 }
 

@@ -220,6 +220,10 @@ fn stale_temporaries_of_killed_runs_are_removed_and_nothing_else() {
     let link = c.join(".quarter_car.h.ridegen-Link000000.tmp");
     std::os::unix::fs::symlink(&victim, &link).unwrap();
     let users = make(".notes.tmp", true);
+    // A killed run's probe of the output directory, which no file is written into.
+    let dead_probe = out.join(".probe.ridegen-Dead000000.tmp");
+    std::fs::write(&dead_probe, "").unwrap();
+    age(&dead_probe, Duration::from_secs(3600));
 
     // The next write into the folder (a changed file, so that it is rewritten).
     std::fs::write(
@@ -229,7 +233,7 @@ fn stale_temporaries_of_killed_runs_are_removed_and_nothing_else() {
     .unwrap();
     let again = ridegen(&["generate", QUARTER_CAR, "--out", path(&out)]);
     assert!(again.status.success(), "{}", stderr(&again));
-    assert!(!dead_old_scheme.exists() && !dead.exists());
+    assert!(!dead_old_scheme.exists() && !dead.exists() && !dead_probe.exists());
     for kept in [&live, &fresh, &users] {
         assert!(kept.exists(), "{} removed", kept.display());
     }
