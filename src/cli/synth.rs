@@ -296,8 +296,8 @@ pub(crate) fn robust_text(result: &Result<RobustSynthesis, RobustError>) -> Stri
         match d.point {
             crate::control::LevelPoint::LeastEffort => "the point of least control effort",
             crate::control::LevelPoint::Feasibility =>
-                "the level's feasibility point (the least-effort problem did not solve; not \
-                 unique, so it may differ between machines)",
+                "the level's feasibility point (the least-effort problem did not solve, or its \
+                 point did not verify; not unique, so it may differ between machines)",
         },
         count(d.iterations as usize, "iteration"),
         r.solve_time

@@ -112,7 +112,8 @@ use super::output_feedback::{
     Level, OfForm, OutputFeedbackDesign, OutputFeedbackOptions, attempt, optimal_level,
 };
 use super::state_feedback::{
-    PlantScaling, StateFeedbackDesign, StateFeedbackOptions, add_gain_bound, verified_design,
+    GainBoundWeighting, PlantScaling, StateFeedbackDesign, StateFeedbackOptions, add_gain_bound,
+    verified_design,
 };
 use super::system::{GeneralizedPlant, OutputFeedbackPlant};
 
@@ -281,7 +282,15 @@ fn theorem1_attempt(
     lmi.pd(&qe)?;
     lmi.nsd(&m)?;
     if let Some(kappa) = opts.gain_bound {
-        add_gain_bound(&mut lmi, &qe, &pe, &scaling, kappa, false)?;
+        add_gain_bound(
+            &mut lmi,
+            &qe,
+            &pe,
+            &scaling,
+            kappa,
+            false,
+            GainBoundWeighting::Unweighted,
+        )?;
     }
     match level {
         None => lmi.minimize(&mu.expr())?,

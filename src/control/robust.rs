@@ -63,6 +63,21 @@
 //! * **Repeated cones.** A limit's LMI involves only the common Q and Y, so a limit that is
 //!   the same at several vertices (a travel's geometry, a force) is imposed once: eight
 //!   limits at 20 vertices would otherwise be 160 cones, more than 4 GB of solver memory.
+//! * **A gain bound the solver resolves.** ‖K‖₂ ≤ κ goes through a scalar q under Q's
+//!   smallest eigenvalue (`add_gain_bound`: Q̂ ⪰ qT⁻² and [q S_u⁻², Ŷ/κ; Ŷᵀ/κ, Q̂] ⪰ 0).
+//!   As the nominal designs weigh it, q's coefficients in the second LMI are
+//!   max S_u⁻² / max T⁻² times those in the first, 6e-8 on the 8-DOF car: its (1,1) block
+//!   and ŶQ̂⁻¹Ŷᵀ/κ² were about 1e-12 and 1e-10 there, at Clarabel's residuals on blocks of
+//!   1e-2, and on the load box × {none, f_RL failed} the least-effort point met every LMI to
+//!   the solver's tolerances with q of the wrong sign and ‖K‖₂ = 1.54e5 against κ = 1e5. The
+//!   robust design weighs that LMI by the congruence diag(aI, I), a² about
+//!   max T⁻² / max S_u⁻² (a power of two), so that q has coefficients of the same size in
+//!   both: the same constraint in exact arithmetic, resolved by the solver (that design's
+//!   least-effort point then has ‖K‖₂ = 4.09e4, and its Q̂, Ŷ certify ‖K‖₂ ≤ 0.9992 κ).
+//!   Where the bound binds it then costs what it should: γ* rose from 234.25 to 240.02 on
+//!   that design, which the unresolved bound had not constrained. The unit test
+//!   `the_gain_bound_holds_whatever_the_unit_of_the_force` has the same failure on the
+//!   quarter car with its force in mN.
 //!
 //! # Scaling
 //!
@@ -187,8 +202,9 @@ use super::lmi::{LmiError, LmiProblem, LmiSolution, MatExpr, SolveOptions, Solve
 use super::pbh::{PBH_RANK_TOL, unstabilizable_modes_in_units};
 use super::riccati::lyapunov;
 use super::state_feedback::{
-    PlantScaling, add_gain_bound, cross_block, disturbance_term, gain_of_solution,
-    level_block_without_feedthrough, reference_gamma, sigma_without_feedthrough, state_block,
+    GainBoundWeighting, PlantScaling, add_gain_bound, cross_block, disturbance_term,
+    gain_of_solution, level_block_without_feedthrough, reference_gamma, sigma_without_feedthrough,
+    state_block,
 };
 use super::system::{GeneralizedPlant, SystemError};
 use crate::linalg;
@@ -705,6 +721,7 @@ impl Setup {
                 s,
                 kappa * (1.0 - REQUIREMENT_MARGIN),
                 true,
+                GainBoundWeighting::Balanced,
             )?,
             None => {
                 lmi.pd(&qe)?;
@@ -1624,6 +1641,69 @@ mod tests {
                 Err(DesignError::InvalidOption(_))
             ));
         }
+    }
+
+    /// The gain bound in any unit of the force: the quarter car with its force in N and in mN
+    /// (B₂ and D₁₂ divided by 1000, so K and κ 1000 times larger) is one design. Weighted as
+    /// the nominal designs weigh it, the bound's second LMI in mN has q's coefficients 10⁻⁶
+    /// times smaller and its content below the solver's residuals: every point at every level
+    /// broke the bound (‖K‖₂ = 5.2e6 against κ = 3.1e6). Balanced, both units take the
+    /// least-effort point, keep ‖K‖₂ ≤ κ on the gain itself and each vertex's norm ≤ γ by
+    /// `hinf_norm`, and agree to 1e-3 (the two problems differ by 1000/1024 in their scaled
+    /// data, so the solver's paths differ; measured 6e-5 in γ).
+    #[test]
+    fn the_gain_bound_holds_whatever_the_unit_of_the_force() {
+        let in_unit = |ms: f64, unit: f64| {
+            let p = quarter_car(ms);
+            GeneralizedPlant::new(
+                p.a().clone(),
+                p.b1().clone(),
+                p.b2() / unit,
+                p.c1().clone(),
+                p.d11().clone(),
+                p.d12() / unit,
+            )
+            .unwrap()
+        };
+        let vertices = |unit: f64| {
+            vec![
+                vertex("empty", in_unit(250.0, unit), vec![]),
+                vertex("loaded", in_unit(400.0, unit), vec![]),
+            ]
+        };
+        let free = robust_state_feedback(&vertices(1.0), &RobustOptions::default()).unwrap();
+        let kappa = 0.5 * free.gain_norm;
+        let designs: Vec<_> = [1.0, 1e3]
+            .into_iter()
+            .map(|unit| {
+                let d = robust_state_feedback(
+                    &vertices(unit),
+                    &RobustOptions {
+                        gain_bound: Some(unit * kappa),
+                        ..RobustOptions::default()
+                    },
+                )
+                .unwrap();
+                assert_eq!(d.point, LevelPoint::LeastEffort, "force in {unit} N");
+                let gain = linalg::sigma_max(&d.k).unwrap();
+                assert!(gain <= unit * kappa, "{gain:e} > {:e}", unit * kappa);
+                for v in vertices(unit) {
+                    let norm = hinf_norm(&v.plant.closed_loop(&d.k).unwrap())
+                        .unwrap()
+                        .value;
+                    assert!(norm <= d.gamma, "{}: {norm} > {}", v.name, d.gamma);
+                }
+                d
+            })
+            .collect();
+        let (newton, milli) = (&designs[0], &designs[1]);
+        assert!((milli.gamma - newton.gamma).abs() <= 1e-3 * newton.gamma);
+        let k_in_newton = &milli.k / 1e3;
+        assert!(
+            (&k_in_newton - &newton.k).norm() <= 1e-3 * newton.k.norm(),
+            "{k_in_newton} against {}",
+            newton.k
+        );
     }
 
     /// An actuator left with 1e-12 of its force at a vertex whose passive modes are slower

@@ -368,12 +368,26 @@ fn actuator_states(plant: &GeneralizedPlant) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// How [`add_gain_bound`] weighs its second LMI, [q S_u⁻², Ŷ/κ; Ŷᵀ/κ, Q̂] ⪰ 0, against its
+/// first, Q̂ ⪰ q T⁻².
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum GainBoundWeighting {
+    /// As it stands (the nominal designs: their committed results were solved so).
+    Unweighted,
+    /// By the congruence diag(a I, I), a a power of two near √(max T⁻² / max S_u⁻²): q then
+    /// has coefficients of the same largest size in both LMIs (the robust design; its module
+    /// docs, "Conditioning").
+    Balanced,
+}
+
 /// Adds ‖K‖₂ ≤ κ for K = YQ⁻¹ (module docs, "Optional gain bound") in the scaled variables
 /// Q̂ = T⁻¹QT⁻¹, Ŷ = S_u⁻¹YT⁻¹: Q ⪰ qI ⇔ Q̂ ⪰ q T⁻², and [[κ²q I, Y], [Yᵀ, Q]] ⪰ 0 ⇔
 /// [[κ²q S_u⁻², Ŷ], [Ŷᵀ, Q̂]] ⪰ 0 (congruence with diag(S_u⁻¹, T⁻¹)).
 ///
 /// With `strict`, Q ⪰ qI is imposed as Q̂ − q T⁻² ≻ 0 (with the problem's margin): it then
 /// also proves Q̂ ≻ 0 (q ≥ 0 by the second LMI), and the caller can leave that cone out.
+/// `weighting` scales the second LMI by a congruence: the same constraint in exact
+/// arithmetic, resolved differently by the solver.
 pub(crate) fn add_gain_bound(
     lmi: &mut LmiProblem,
     qhat: &MatExpr,
@@ -381,6 +395,7 @@ pub(crate) fn add_gain_bound(
     scaling: &PlantScaling,
     kappa: f64,
     strict: bool,
+    weighting: GainBoundWeighting,
 ) -> Result<(), DesignError> {
     // In the congruent form [q S_u⁻², Ŷ/κ; Ŷᵀ/κ, Q̂] ⪰ 0 (congruence with diag(κ⁻¹, 1)) q has
     // coefficients of the plant's scaling in both LMIs and Ŷ the coefficient 1/κ, matched to
@@ -412,11 +427,23 @@ pub(crate) fn add_gain_bound(
     } else {
         lmi.psd(&lower)?;
     }
-    let su2 = DMatrix::from_diagonal(&scaling.control.map(|v| rho0 / (v * v)));
+    // Unweighted, q's coefficients in the second LMI are max S_u⁻²/max T⁻² times those in the
+    // first: 6e-8 on the 8-DOF car (states scaled down to 2⁻⁷, commands up to 2⁶), where its
+    // (1,1) block q S_u⁻² (about 1e-12) and ŶQ̂⁻¹Ŷᵀ/κ² were below Clarabel's residuals
+    // (1e-10 on blocks of 1e-2): the solver's point met the LMI and its gain did not meet
+    // the bound. Balanced, a² q S_u⁻² and a²ŶQ̂⁻¹Ŷᵀ/κ² are of Q̂'s size where the bound binds.
+    let a = match weighting {
+        GainBoundWeighting::Unweighted => 1.0,
+        GainBoundWeighting::Balanced if max_su2 > 0.0 && max_t2 > 0.0 => {
+            pow2((max_t2 / max_su2).sqrt())
+        }
+        GainBoundWeighting::Balanced => 1.0,
+    };
+    let su2 = DMatrix::from_diagonal(&scaling.control.map(|v| a * a * rho0 / (v * v)));
     let bound = MatExpr::sym_block(&[
         vec![
             Some(r.expr().scalar_times(&su2)?),
-            Some(yhat.scale(1.0 / kappa)),
+            Some(yhat.scale(a / kappa)),
         ],
         vec![None, Some(qhat.clone())],
     ])?;
@@ -859,6 +886,7 @@ impl SfSetup {
                 scaling,
                 kappa * (1.0 - REQUIREMENT_MARGIN),
                 true,
+                GainBoundWeighting::Unweighted,
             )?,
             None => {
                 lmi.pd(&qe)?;
