@@ -435,6 +435,7 @@ pub fn robust_state_feedback(
         }
     };
     let gamma_opt = setup.gamma_ref * sol.scalar(stage1.mu())?.max(0.0).sqrt();
+    let gamma_opt_status = sol.status;
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
         let at_level = |least_effort: bool| -> Result<_, DesignError> {
             let fixed = (level / setup.gamma_ref).powi(2);
@@ -479,6 +480,16 @@ pub fn robust_state_feedback(
             (_, Err(e @ (LmiError::SolverFailed { .. } | LmiError::Unbounded { .. }))) => {
                 Ok(Err(setup.explain(e, vertices)))
             }
+            // The γ* solve's point is feasible at every level above γ*, so a certificate here
+            // contradicts it: neither answer is proved (the 8-DOF car's load box × faults on
+            // the road height, γ* accepted at `AlmostSolved`, then `PrimalInfeasible` above).
+            (_, Err(LmiError::Infeasible { status })) => Err(DesignError::Unsupported(format!(
+                "the robust LMIs are not solved consistently here: the solve for the least \
+                     level reached γ* = {gamma_opt:.4e} (Clarabel's {gamma_opt_status:?}), and \
+                     at the level {level:.4e} = (1 + δ)γ* above it Clarabel certifies them \
+                     infeasible ({status:?}); no gain is proved or refuted; expected a \
+                     narrower parameter box, fewer fault modes or higher limits"
+            ))),
             (_, Err(e)) => Err(setup.explain(e, vertices)),
         }
     })
