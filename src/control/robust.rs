@@ -486,7 +486,7 @@ pub fn robust_state_feedback(
             (_, Err(LmiError::Infeasible { status })) => Err(DesignError::Unsupported(format!(
                 "the robust LMIs are not solved consistently here: the solve for the least \
                      level reached γ* = {gamma_opt:.4e} (Clarabel's {gamma_opt_status:?}), and \
-                     at the level {level:.4e} = (1 + δ)γ* above it Clarabel certifies them \
+                     at the back-off level {level:.4e} above it Clarabel certifies them \
                      infeasible ({status:?}); no gain is proved or refuted; expected a \
                      narrower parameter box, fewer fault modes or higher limits"
             ))),
