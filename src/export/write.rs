@@ -216,10 +216,7 @@ pub(crate) fn check_file_path(path: &Path) -> Result<(), WriteError> {
 /// An error if nothing can be written into `folder` (for the output `path`): a temporary of
 /// ridegen's is made there and removed again, so that a folder that refuses files is told
 /// before any work, not after it. What refuses is the user's error; another failure is left
-/// for the write itself to report. The stale temporaries of killed runs in `folder` are
-/// removed as well: a run killed between making its probe and removing it leaves the probe,
-/// and a folder that only holds other folders (`generate`'s output directory) is never
-/// written into, so no atomic write there would remove it.
+/// for the write itself to report.
 fn probe(path: &Path, folder: &Path) -> Result<(), WriteError> {
     let made = tempfile::Builder::new()
         .prefix(".probe.ridegen-")
@@ -231,10 +228,7 @@ fn probe(path: &Path, folder: &Path) -> Result<(), WriteError> {
             folder: folder.to_path_buf(),
             reason: reason(&super::atomic::without_temporary_path(e)),
         }),
-        _ => {
-            super::atomic::remove_stale_temporaries(folder);
-            Ok(())
-        }
+        _ => Ok(()),
     }
 }
 
@@ -247,11 +241,18 @@ pub(crate) fn check_output_file(path: &Path) -> Result<(), WriteError> {
 
 /// [`check_dir`], and the directory (or the nearest folder on its way that exists, where
 /// it would be created) takes files: what a command checks of each output directory it names
-/// before any work.
+/// before any work. The stale temporaries of killed runs there are removed as well: a run
+/// killed between making its probe and removing it leaves the probe, and a directory that
+/// holds only folders (`generate`'s) is never written into, so no atomic write's scan would
+/// remove it. (An output file's folder needs no such scan: its write scans it.)
 pub(crate) fn check_output_dir(dir: &Path) -> Result<(), WriteError> {
     check_dir(dir)?;
     match nearest_existing(dir) {
-        (existing, Some(_)) => probe(dir, &existing),
+        (existing, Some(_)) => {
+            probe(dir, &existing)?;
+            super::atomic::remove_stale_temporaries(&existing);
+            Ok(())
+        }
         (_, None) => Ok(()),
     }
 }
