@@ -122,15 +122,29 @@
 //!
 //! # Infeasible limits
 //!
+//! **Phase 1.** Before the γ* solve, the limits are decided together: min t with every
+//! limit's row over its L bounded by t, [t, v; vᵀ, Q̂] ⪰ 0, and the dissipation inequality
+//! without the H∞ level (what any level's LMI implies: its Schur complement in the level's
+//! block), so √t* is the factor by which the limits must be raised together for any level
+//! to meet them. Above 1 beyond the solver's accuracy (`Solved`, √t* > `DECIDED_FACTOR`, 1 + 1e-3)
+//! no level exists, and the design ends there. Why first: the γ* solve of such a problem
+//! does not end in a certificate. On the 8-DOF car's load box × any one wheel actuator
+//! failed (20 vertices, the road height, travel 0.35 m, 3 kN, ‖K‖₂ ≤ 1e5) it climbed μ for
+//! minutes towards one, was accepted at `AlmostSolved` at a regularization of 1e-4
+//! (γ* ≈ 6.3e3), and both problems at the back-off level above it were then certified
+//! infeasible; phase 1 says in 23 iterations that those limits hold together only raised by
+//! 1.0096 (the same on OpenBLAS's Zen, Haswell, Sandybridge and Prescott kernels). Its
+//! problem is smaller than the γ* solve's (no H∞ blocks).
+//!
 //! A limit far below what any gain reaches (a travel of 1e-9 m) gives the solver
-//! coefficients of the ratio and no answer. When the design's first solve fails, each limit
-//! is decided alone: the least worst-case peak any gain reaches with the energy bound
-//! (min t over [t, v̂; v̂ᵀ, Q̂] ⪰ 0, v̂ the limit's row in units of its own size, so that the
-//! problem is well scaled whatever L) is compared with L, and the first limit above its
-//! reach is an error saying the least peak; then all limits together, min t with every row
-//! over its L, say by which factor √t* they must be raised together. The common Lyapunov
-//! matrix makes both sufficient conditions: with several vertices a gain may exist that
-//! they cannot find, which the errors say.
+//! coefficients of the ratio and no answer. Where phase 1 decides the limits infeasible,
+//! or where the design's first solve fails, each limit is decided alone: the least
+//! worst-case peak any gain reaches with the energy bound (min t over [t, v̂; v̂ᵀ, Q̂] ⪰ 0,
+//! v̂ the limit's row in units of its own size, so that the problem is well scaled whatever
+//! L) is compared with L, and the first limit above its reach is an error saying the least
+//! peak; otherwise phase 1's factor is the error (where the first solve fails, any factor
+//! above 1). The common Lyapunov matrix makes both sufficient conditions: with several
+//! vertices a gain may exist that they cannot find, which the errors say.
 //!
 //! # Back-off and conditioning
 //!
@@ -374,6 +388,29 @@ enum LimitLevel {
     Alone(usize),
 }
 
+/// Phase 1's answer: the factor √t* by which the limits must be raised together for any
+/// H∞ level to meet them (≤ 1: they can be met), and Clarabel's status of that solve.
+#[derive(Debug, Clone, Copy)]
+struct LimitsTogether {
+    factor: f64,
+    status: SolverStatus,
+}
+
+impl LimitsTogether {
+    /// Whether the factor says, beyond the solver's accuracy, that no level meets the
+    /// limits: `Solved` to Clarabel's full accuracy and above 1 by [`DECIDED_FACTOR`]'s margin.
+    fn decided_infeasible(&self) -> bool {
+        self.status == SolverStatus::Solved && self.factor > DECIDED_FACTOR
+    }
+}
+
+/// The factor above which phase 1 decides the limits infeasible before any design solve.
+/// t* is Clarabel's objective at a relative gap of 1e-8; on the 8-DOF car's load box ×
+/// faults it agrees to 7 digits between OpenBLAS's kernels, so 1e-3 above 1 is far beyond the
+/// solver's accuracy, while a factor within it is left to the design's own solves (which
+/// apply the factor > 1 verdict only when they fail).
+const DECIDED_FACTOR: f64 = 1.0 + 1e-3;
+
 /// What every solve of one design shares: the scaled vertices and the units.
 struct Setup {
     scaling: PlantScaling,
@@ -420,6 +457,19 @@ pub fn robust_state_feedback(
         ..opts.solver.clone()
     };
     setup.couple_as_the_free_optimum(vertices, opts, &solver)?;
+    let limited = vertices.iter().any(|v| !v.peaks.is_empty());
+    // Phase 1: whether any level meets the limits (module docs, "Infeasible limits").
+    let together = if limited {
+        setup.limits_together(vertices, opts, &solver)?
+    } else {
+        None
+    };
+    if let Some(phase1) = together
+        && phase1.decided_infeasible()
+    {
+        setup.check_each_limit_reachable(vertices, opts, &solver)?;
+        return Err(setup.limits_not_together(phase1.factor, vertices, opts));
+    }
     let mut stage1 = setup.build(vertices, opts, HinfLevel::Any)?;
     stage1.problem.minimize(&stage1.mu().expr())?;
     let sol = match solve(&stage1.problem, &solver) {
@@ -428,8 +478,13 @@ pub fn robust_state_feedback(
         // any gain reaches give the solver coefficients of the ratio: which limits, and how
         // far, is decided by problems of their own (module docs, "Infeasible limits").
         Err(e) => {
-            if vertices.iter().any(|v| !v.peaks.is_empty()) {
-                setup.check_limits_reachable(vertices, opts, &solver)?;
+            if limited {
+                setup.check_each_limit_reachable(vertices, opts, &solver)?;
+                if let Some(phase1) = together
+                    && phase1.factor > 1.0
+                {
+                    return Err(setup.limits_not_together(phase1.factor, vertices, opts));
+                }
             }
             return Err(setup.explain(e, vertices));
         }
@@ -910,11 +965,20 @@ impl Setup {
         Ok((slowest, fastest))
     }
 
-    /// Whether the limits can be met by any gain, each alone and then together (module
-    /// docs, "Infeasible limits"): `Err` naming the first limit no gain meets, with the least
-    /// peak it reaches, or the factor by which the limits must be raised together; `Ok` when
-    /// they can be met or the problems themselves cannot be solved.
-    fn check_limits_reachable(
+    /// The phrase naming the common Lyapunov matrix (and its structure) of the limits' errors.
+    fn common_matrix(opts: &RobustOptions) -> &'static str {
+        if opts.unmeasured_states.is_empty() {
+            " with one Lyapunov matrix common to every vertex"
+        } else {
+            " with one Lyapunov matrix common to every vertex, block-diagonal between the \
+             measured and the unmeasured states"
+        }
+    }
+
+    /// Whether each limit alone can be met by any gain (module docs, "Infeasible limits"):
+    /// `Err` naming the first limit no gain meets, with the least peak it reaches; `Ok` when
+    /// each can be met or its problem cannot be solved.
+    fn check_each_limit_reachable(
         &self,
         vertices: &[Vertex],
         opts: &RobustOptions,
@@ -922,14 +986,7 @@ impl Setup {
     ) -> Result<(), DesignError> {
         let energy = opts.disturbance_energy.unwrap_or(0.0);
         let (sigma, s) = (self.sigma, &self.scaling);
-        let limits = distinct_limits(vertices);
-        let common = if opts.unmeasured_states.is_empty() {
-            " with one Lyapunov matrix common to every vertex"
-        } else {
-            " with one Lyapunov matrix common to every vertex, block-diagonal between the \
-             measured and the unmeasured states"
-        };
-        for (j, p) in limits.iter().enumerate() {
+        for (j, p) in distinct_limits(vertices).iter().enumerate() {
             let (mut lmi, t) =
                 self.build_with(vertices, opts, HinfLevel::Unbounded, LimitLevel::Alone(j))?;
             let t = t.expect("a limit level");
@@ -947,48 +1004,76 @@ impl Setup {
                     requirement: Requirement::OutputPeak,
                     message: format!(
                         "the limit {} on `{}` cannot be met for disturbances of energy {energy:.4e} \
-                         at every vertex{common}{}, whatever the H∞ level: the least \
+                         at every vertex{}{}, whatever the H∞ level: the least \
                          guaranteed peak any gain reaches is {least:.4e} (the LMIs of that \
                          limit and the energy bound alone; the common matrix is a sufficient \
                          condition); expected a limit above it, or a lower energy",
                         p.limit,
                         p.name,
+                        Self::common_matrix(opts),
                         opts.gain_bound
                             .map_or(String::new(), |k| format!(" and ‖K‖₂ ≤ {k:e}")),
                     ),
                 });
             }
         }
-        if limits.len() > 1 {
-            let (mut lmi, t) =
-                self.build_with(vertices, opts, HinfLevel::Unbounded, LimitLevel::Common)?;
-            let t = t.expect("a limit level");
-            lmi.problem.minimize(&t.expr())?;
-            if let Ok(sol) = solve(&lmi.problem, solver) {
-                let factor = sol.scalar(&t)?.max(0.0).sqrt();
-                if factor > 1.0 {
-                    return Err(DesignError::RequirementNotMet {
-                        requirement: Requirement::OutputPeak,
-                        message: format!(
-                            "the output limits ({}) can each be met but not together for \
-                             disturbances of energy {energy:.4e} at every vertex{common}{}, \
-                             whatever the H∞ level: together they hold only raised by a \
-                             factor {factor:.4} (the LMIs of the limits and the energy bound \
-                             alone; the common matrix is a sufficient condition); expected \
-                             higher limits, or a lower energy",
-                            limits
-                                .iter()
-                                .map(|p| format!("`{}` ≤ {}", p.name, p.limit))
-                                .collect::<Vec<_>>()
-                                .join(", "),
-                            opts.gain_bound
-                                .map_or(String::new(), |k| format!(" and ‖K‖₂ ≤ {k:e}")),
-                        ),
-                    });
-                }
-            }
-        }
         Ok(())
+    }
+
+    /// Phase 1 (module docs, "Infeasible limits"): min t with every limit's row over its L
+    /// bounded by t and the dissipation inequality without the H∞ level, so the factor √t*
+    /// by which the limits must be raised together for some level to meet them. `None`
+    /// where the problem cannot be solved (the design's own solves then decide).
+    fn limits_together(
+        &self,
+        vertices: &[Vertex],
+        opts: &RobustOptions,
+        solver: &SolveOptions,
+    ) -> Result<Option<LimitsTogether>, DesignError> {
+        let (mut lmi, t) =
+            self.build_with(vertices, opts, HinfLevel::Unbounded, LimitLevel::Common)?;
+        let t = t.expect("a limit level");
+        lmi.problem.minimize(&t.expr())?;
+        Ok(match solve(&lmi.problem, solver) {
+            Ok(sol) => Some(LimitsTogether {
+                factor: sol.scalar(&t)?.max(0.0).sqrt(),
+                status: sol.status,
+            }),
+            Err(_) => None,
+        })
+    }
+
+    /// The error of limits that hold together only raised by `factor` (> 1).
+    fn limits_not_together(
+        &self,
+        factor: f64,
+        vertices: &[Vertex],
+        opts: &RobustOptions,
+    ) -> DesignError {
+        let energy = opts.disturbance_energy.unwrap_or(0.0);
+        let limits = distinct_limits(vertices);
+        let (each, subject) = if limits.len() > 1 {
+            ("can each be met but not together", "together they hold")
+        } else {
+            ("cannot be met", "it holds")
+        };
+        DesignError::RequirementNotMet {
+            requirement: Requirement::OutputPeak,
+            message: format!(
+                "the output limits ({}) {each} for disturbances of energy {energy:.4e} at every \
+                 vertex{}{}, whatever the H∞ level: {subject} only raised by a factor \
+                 {factor:.4} (the LMIs of the limits and the energy bound alone; the common \
+                 matrix is a sufficient condition); expected higher limits, or a lower energy",
+                limits
+                    .iter()
+                    .map(|p| format!("`{}` ≤ {}", p.name, p.limit))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                Self::common_matrix(opts),
+                opts.gain_bound
+                    .map_or(String::new(), |k| format!(" and ‖K‖₂ ≤ {k:e}")),
+            ),
+        }
     }
 
     /// A failure of the robust LMIs, said with what the problem is: an infeasibility
@@ -1826,6 +1911,59 @@ mod tests {
         let d = robust_state_feedback(&[vertex("v", plant, vec![travel(1.05 * least)])], &opts)
             .unwrap();
         assert!(d.vertices[0].peaks[0].worst_peak <= 1.05 * least);
+    }
+
+    /// Phase 1's factor is where the limits become feasible together: raised by a little
+    /// more, a verified design keeps them; by a little less, phase 1 still refuses them, with
+    /// the factor that scales exactly as the limits do (the rows are over L). Each limit
+    /// alone is within reach here, so the error is the factor's.
+    #[test]
+    fn the_limits_together_hold_from_phase_ones_factor_on() {
+        let plant = quarter_car(300.0);
+        let energy = 1e-2;
+        let opts = RobustOptions {
+            disturbance_energy: Some(energy),
+            ..RobustOptions::default()
+        };
+        // Half the worst-case travel and force of the design without limits: each alone is
+        // reachable, together they are not.
+        let (travel_limit, force_limit) = (0.5 * 0.031715, 0.5 * 349.78);
+        let design = |scale: f64| {
+            robust_state_feedback(
+                &[vertex(
+                    "v",
+                    plant.clone(),
+                    vec![travel(scale * travel_limit), force(scale * force_limit)],
+                )],
+                &opts,
+            )
+        };
+        let factor_of = |e: DesignError| -> f64 {
+            let DesignError::RequirementNotMet { message, .. } = &e else {
+                panic!("{e}");
+            };
+            message
+                .split("together they hold only raised by a factor ")
+                .nth(1)
+                .and_then(|r| r.split_whitespace().next())
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| panic!("{message}"))
+        };
+        let factor = factor_of(design(1.0).unwrap_err());
+        assert!(factor > DECIDED_FACTOR, "{factor}");
+        let below = factor_of(design(0.95 * factor).unwrap_err());
+        assert!((below - 1.0 / 0.95).abs() < 1e-3, "{below}");
+        let scale = 1.05 * factor;
+        let d = design(scale).unwrap();
+        let cl = plant.closed_loop(&d.k).unwrap();
+        for (limit, row) in [
+            (scale * travel_limit, travel(1.0)),
+            (scale * force_limit, force(1.0)),
+        ] {
+            let peak =
+                worst_case_peak(cl.a(), plant.b1(), &(&row.c + &row.d * &d.k), energy).unwrap();
+            assert!(peak <= limit, "{} {peak} > {limit}", row.name);
+        }
     }
 
     /// Without a gain bound the controller is the least-effort point at the backed-off

@@ -557,3 +557,44 @@ fn the_documented_robust_section_loads_as_described() {
     assert_eq!(faults.may_fail, CORNERS.map(|c| format!("f_{c}")));
     assert_eq!((faults.effectiveness, faults.at_once), (0.0, 1));
 }
+
+/// The issue's load box × any one wheel actuator failed (20 vertices) on the road height, one
+/// input per axle, the four travels at 0.35 m and the four forces at 3 kN: decided by phase 1
+/// of the design (the limits' LMIs without the H∞ level) — together the limits hold only
+/// raised by about 1 % — instead of a γ* solve that stalled towards a certificate for minutes
+/// and contradicted itself (README, "On the road height"). The factor agrees to 7 digits
+/// between OpenBLAS's kernels; the band is wide against that and narrow against what it says.
+#[test]
+fn the_box_with_any_one_actuator_failed_holds_the_limits_only_raised_together() {
+    let base = std::fs::read_to_string(SPEC).unwrap();
+    let mut text = format!(
+        "{base}\n[synthesis.robust]\nenergy_from = \"bump\"\n\
+         shared_inputs = [[\"zr_RL\", \"zr_RR\"], [\"zr_FL\", \"zr_FR\"]]\n\
+         [synthesis.robust.parameters]\nm_s = [1260, 1750]\nm_seat = [60, 120]\n\
+         [synthesis.robust.faults]\nmay_fail = [\"f_RL\", \"f_RR\", \"f_FL\", \"f_FR\"]\n\
+         effectiveness = 0\nat_once = 1\n"
+    );
+    for c in CORNERS {
+        text.push_str(&format!(
+            "\n[[synthesis.robust.limits]]\ntravel = \"suspension {c}\"\nlimit = 0.35\n"
+        ));
+    }
+    for c in CORNERS {
+        text.push_str(&format!(
+            "\n[[synthesis.robust.limits]]\ncontrol = \"f_{c}\"\nlimit = 3000\n"
+        ));
+    }
+    let (spec, d) = load(&text);
+    let Err(e) = ridegen::synthesis::robust_design(&spec, &d) else {
+        panic!("a design for limits phase 1 refuses");
+    };
+    let e = e.to_string();
+    let factor: f64 = e
+        .split("together they hold only raised by a factor ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{e}"));
+    assert!((1.005..1.015).contains(&factor), "{e}");
+    assert!(e.contains("‖K‖₂ ≤ 1e5"), "{e}");
+}
