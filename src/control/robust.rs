@@ -570,9 +570,10 @@ pub fn robust_state_feedback(
 /// the LMIs that their point keeps only to the solver's accuracy, and near a singular Q̂ that
 /// can be far off: a norm above the level; an unstable vertex (a point accepted as
 /// `AlmostSolved` may not even stabilize: the quarter car's actuator designs); a decay rate,
-/// a limit's worst-case peak or the gain bound missed (the 8-DOF car on the road height with
-/// any one wheel actuator failed and the travels at 0.30 m: ‖K‖₂ = 1.21e5 against 1e5 at the
-/// first level's feasibility point, a design at a later one).
+/// a limit's worst-case peak or the gain bound missed (with the bound's LMI unweighted, the
+/// 8-DOF car on the road height with any one wheel actuator failed and the travels at
+/// 0.30 m had ‖K‖₂ = 1.21e5 against 1e5 at the first level's feasibility point, and a design
+/// at a later one; module docs, "Conditioning").
 fn another_point_may_verify(e: &DesignError) -> bool {
     matches!(
         e,
