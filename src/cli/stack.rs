@@ -142,6 +142,16 @@ extern "C" fn on_fault(
 mod tests {
     use std::sync::atomic::Ordering;
 
+    /// Runs the test `name` of this binary again in a child process with the environment
+    /// variable `marker` set (the test's child branch), and returns what the child did.
+    fn run_as_child(name: &str, marker: &str) -> std::process::Output {
+        std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", name, "--nocapture"])
+            .env(marker, "1")
+            .output()
+            .unwrap()
+    }
+
     /// While a command runs its stack's guard page is known; after it returns, and after it
     /// panics, it is forgotten (`stacker` has freed that stack). In a child process of its
     /// own: the range is the process's, and other tests run commands beside this one.
@@ -168,15 +178,10 @@ mod tests {
             assert!(!known());
             return;
         }
-        let out = std::process::Command::new(std::env::current_exe().unwrap())
-            .args([
-                "--exact",
-                "cli::stack::tests::the_guard_page_is_known_only_while_the_command_runs",
-                "--nocapture",
-            ])
-            .env(CHILD, "1")
-            .output()
-            .unwrap();
+        let out = run_as_child(
+            "cli::stack::tests::the_guard_page_is_known_only_while_the_command_runs",
+            CHILD,
+        );
         assert!(
             out.status.success(),
             "{}",
@@ -202,15 +207,10 @@ mod tests {
             super::on_command_stack(|| deeper(0));
             unreachable!("the recursion has no end short of the stack's");
         }
-        let out = std::process::Command::new(std::env::current_exe().unwrap())
-            .args([
-                "--exact",
-                "cli::stack::tests::an_overflow_of_the_command_stack_is_an_internal_error",
-                "--nocapture",
-            ])
-            .env(CHILD, "1")
-            .output()
-            .unwrap();
+        let out = run_as_child(
+            "cli::stack::tests::an_overflow_of_the_command_stack_is_an_internal_error",
+            CHILD,
+        );
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{stderr}");
         assert!(
