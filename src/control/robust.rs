@@ -65,7 +65,7 @@
 //!   limits at 20 vertices would otherwise be 160 cones, more than 4 GB of solver memory.
 //! * **A gain bound the solver resolves.** ‖K‖₂ ≤ κ goes through a scalar q under Q's
 //!   smallest eigenvalue (`add_gain_bound`: Q̂ ⪰ qT⁻² and [q S_u⁻², Ŷ/κ; Ŷᵀ/κ, Q̂] ⪰ 0).
-//!   As the nominal designs weigh it, q's coefficients in the second LMI are
+//!   Unweighted, q's coefficients in the second LMI are
 //!   max S_u⁻² / max T⁻² times those in the first, 6e-8 on the 8-DOF car: its (1,1) block
 //!   and ŶQ̂⁻¹Ŷᵀ/κ² were about 1e-12 and 1e-10 there, at Clarabel's residuals on blocks of
 //!   1e-2, and on the load box × {none, f_RL failed} the least-effort point met every LMI to
@@ -77,7 +77,9 @@
 //!   Where the bound binds it then costs what it should: γ* rose from 234.25 to 240.02 on
 //!   that design, which the unresolved bound had not constrained. The unit test
 //!   `the_gain_bound_holds_whatever_the_unit_of_the_force` has the same failure on the
-//!   quarter car with its force in mN.
+//!   quarter car with its force in mN. (The nominal state feedback tries the unweighted form
+//!   first and weighs it where that point does not resolve the bound,
+//!   [`super::state_feedback`], "Optional gain bound"; the robust design weighs it always.)
 //!
 //! # Scaling
 //!
@@ -781,15 +783,17 @@ impl Setup {
         }
         match opts.gain_bound {
             // Q̂ − q T⁻² ≻ 0 there proves Q̂ ≻ 0 (as in the nominal state feedback).
-            Some(kappa) => add_gain_bound(
-                &mut lmi,
-                &qe,
-                &ye,
-                s,
-                kappa * (1.0 - REQUIREMENT_MARGIN),
-                true,
-                GainBoundWeighting::Balanced,
-            )?,
+            Some(kappa) => {
+                add_gain_bound(
+                    &mut lmi,
+                    &qe,
+                    &ye,
+                    s,
+                    kappa * (1.0 - REQUIREMENT_MARGIN),
+                    true,
+                    GainBoundWeighting::Balanced,
+                )?;
+            }
             None => {
                 lmi.pd(&qe)?;
             }

@@ -101,6 +101,21 @@
 //! (A fixed q = 1, Q ⪰ I, would tie the bound to the units of the states: Q scales like x²,
 //! and for a car on a road input in metres Q ⪰ I m² excludes nearly all good designs.)
 //!
+//! In the scaled variables the two LMIs are Q̂ ⪰ qT⁻² and [q S_u⁻², Ŷ/κ; Ŷᵀ/κ, Q̂] ⪰ 0
+//! ([`add_gain_bound`]), where q's coefficients in the second are max S_u⁻²/max T⁻² times
+//! those in the first (6e-8 on the 8-DOF car). Its content can then lie at Clarabel's
+//! residuals: a point that meets both cones to the solver's tolerance with q of the wrong
+//! sign (which holds Ŷ near 0 instead of bounding it: the quarter car with its force in mN)
+//! or whose Q̂, Ŷ certify a larger bound than κ (the 8-DOF car at κ = 1e4: ‖K‖₂ = 1.57e4 at
+//! the minimizing point, below the bounded optimum, so that the back-off level's solve
+//! failed). The minimizing solve is therefore checked: where its point does not resolve the
+//! bound (q ≤ 0, or √(λ_max(YQ⁻¹Yᵀ)/λ_min(Q)) > κ), it is solved again with the second LMI
+//! weighted by the congruence diag(aI, I), a² ≈ max T⁻²/max S_u⁻² (the robust design's
+//! weighting), and the back-off keeps that weighting. The unweighted form stays the first
+//! try: where it resolves the bound its minimum was as low or lower on the random plants of
+//! `tests/it/synth_corpus.rs` (the weighted one landed up to 5.8 % higher there, reporting
+//! `Solved`); README, "H∞ synthesis", has the figures.
+//!
 //! # Decay rate
 //!
 //! With [`StateFeedbackOptions::decay_rate`] = α > 0 the (1,1) block gets + 2αQ (A → A + αI): the
@@ -123,7 +138,7 @@ use super::design::{
 };
 use super::hinf_norm::{HinfError, hinf_norm};
 use super::lmi::{
-    LmiError, LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions, SolverStatus,
+    LmiError, LmiProblem, LmiSolution, MatExpr, ProblemSize, SolveOptions, SolverStatus, Var,
 };
 use super::output_feedback::elimination::projected;
 use super::system::{GeneralizedPlant, SystemError};
@@ -372,11 +387,12 @@ fn actuator_states(plant: &GeneralizedPlant) -> Vec<(usize, usize)> {
 /// first, Q̂ ⪰ q T⁻².
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum GainBoundWeighting {
-    /// As it stands (the nominal designs: their committed results were solved so).
+    /// As it stands: the nominal designs' first try (module docs, "Optional gain bound"), and
+    /// the paper's Theorem 1.
     Unweighted,
     /// By the congruence diag(a I, I), a a power of two near √(max T⁻² / max S_u⁻²): q then
-    /// has coefficients of the same largest size in both LMIs (the robust design; its module
-    /// docs, "Conditioning").
+    /// has coefficients of the same largest size in both LMIs (the robust design, its module
+    /// docs, "Conditioning"; the nominal designs where the unweighted bound is not resolved).
     Balanced,
 }
 
@@ -387,7 +403,8 @@ pub(crate) enum GainBoundWeighting {
 /// With `strict`, Q ⪰ qI is imposed as Q̂ − q T⁻² ≻ 0 (with the problem's margin): it then
 /// also proves Q̂ ≻ 0 (q ≥ 0 by the second LMI), and the caller can leave that cone out.
 /// `weighting` scales the second LMI by a congruence: the same constraint in exact
-/// arithmetic, resolved differently by the solver.
+/// arithmetic, resolved differently by the solver. Returns the scalar variable, q in a
+/// positive unit (its sign is q's).
 pub(crate) fn add_gain_bound(
     lmi: &mut LmiProblem,
     qhat: &MatExpr,
@@ -396,7 +413,7 @@ pub(crate) fn add_gain_bound(
     kappa: f64,
     strict: bool,
     weighting: GainBoundWeighting,
-) -> Result<(), DesignError> {
+) -> Result<Var, DesignError> {
     // In the congruent form [q S_u⁻², Ŷ/κ; Ŷᵀ/κ, Q̂] ⪰ 0 (congruence with diag(κ⁻¹, 1)) q has
     // coefficients of the plant's scaling in both LMIs and Ŷ the coefficient 1/κ, matched to
     // its size when the bound is active. (With κ²q in the first block the two LMIs give q
@@ -448,7 +465,37 @@ pub(crate) fn add_gain_bound(
         vec![None, Some(qhat.clone())],
     ])?;
     lmi.psd(&bound)?;
-    Ok(())
+    Ok(r)
+}
+
+/// Whether a solver's point resolves the gain bound κ of [`add_gain_bound`], as its meaning
+/// and not only its cones' residuals: q > 0 (q ≤ 0 met to the residuals forces Ŷ towards 0
+/// instead of bounding it), and its Q̂, Ŷ certify ‖K‖₂ ≤ √(λ_max(YQ⁻¹Yᵀ)/λ_min(Q)) ≤ κ
+/// (Q = TQ̂T, Y = S_uŶT; a common factor σ cancels). The LMIs impose κ(1 − 10⁻⁴)
+/// ([`REQUIREMENT_MARGIN`]), which leaves the certificate that much room for the solver's
+/// tolerances.
+fn gain_bound_resolved(
+    scaling: &PlantScaling,
+    qhat: &DMatrix<f64>,
+    yhat: &DMatrix<f64>,
+    q: f64,
+    kappa: f64,
+) -> bool {
+    let t = DMatrix::from_diagonal(&scaling.state);
+    let su = DMatrix::from_diagonal(&scaling.control);
+    let q_full = linalg::symmetrized(&t * qhat * &t);
+    let y_full = &su * yhat * &t;
+    let Some((q_min, _)) = linalg::sym_eig_range(&q_full) else {
+        return false;
+    };
+    let Some(qinv_yt) = linalg::solve(&q_full, &y_full.transpose()) else {
+        return false;
+    };
+    let Some((_, effort)) = linalg::sym_eig_range(&linalg::symmetrized(&y_full * qinv_yt)) else {
+        return false;
+    };
+    // Negated, so that a NaN counts as unresolved.
+    q > 0.0 && q_min > 0.0 && !((effort / q_min).sqrt() > kappa)
 }
 
 /// Which bounded-real LMI [`hinf_state_feedback_lmi`] solves (module docs).
@@ -523,11 +570,16 @@ pub fn hinf_state_feedback_lmi(
         && opts.gain_bound.is_none()
         && let Some(gamma_opt) = eliminated_optimum(plant, &scaling, opts, setup.gamma_ref)?
     {
-        return backed_off_design(plant, &sp, scaling, &setup, opts, gamma_opt);
+        return backed_off_design(
+            plant,
+            &sp,
+            scaling,
+            (&setup, GainBoundWeighting::Unweighted),
+            opts,
+            gamma_opt,
+        );
     }
-    let mut stage1 = setup.build(&sp, &scaling, opts)?;
-    stage1.problem.minimize(&stage1.gamma.expr())?;
-    let sol = stage1.problem.solve(&opts.solver)?;
+    let (sol, stage1, weighting) = minimized(&setup, &sp, &scaling, opts)?;
     let gamma_opt = setup.gamma_of(sol.scalar(&stage1.gamma)?);
     if opts.backoff == 0.0 {
         let (q1, y1) = (sol.value(&stage1.q)?, sol.value(&stage1.y)?);
@@ -543,22 +595,50 @@ pub fn hinf_state_feedback_lmi(
         .and_then(|d| check_requirements(d, opts));
     }
 
-    backed_off_design(plant, &sp, scaling, &setup, opts, gamma_opt)
+    backed_off_design(plant, &sp, scaling, (&setup, weighting), opts, gamma_opt)
 }
 
-/// Stage 2 of [`hinf_state_feedback_lmi`]: a point strictly inside the joint LMIs at a fixed
-/// level above the optimum γ* ([`super::design`] docs, "Back-off"), the first level that
-/// verifies.
+/// Stage 1 of [`hinf_state_feedback_lmi`] with the joint LMIs: their minimum, its LMIs, and
+/// the weighting of the gain bound that the back-off's solves keep (module docs, "Optional
+/// gain bound"): unweighted, or balanced where the unweighted point does not resolve the
+/// bound.
+fn minimized(
+    setup: &SfSetup,
+    sp: &GeneralizedPlant,
+    scaling: &PlantScaling,
+    opts: &StateFeedbackOptions,
+) -> Result<(LmiSolution, SfLmi, GainBoundWeighting), DesignError> {
+    let minimize = |weighting| -> Result<(LmiSolution, SfLmi), DesignError> {
+        let mut stage1 = setup.build(sp, scaling, opts, weighting)?;
+        stage1.problem.minimize(&stage1.gamma.expr())?;
+        let sol = stage1.problem.solve(&opts.solver)?;
+        Ok((sol, stage1))
+    };
+    let (sol, stage1) = minimize(GainBoundWeighting::Unweighted)?;
+    let (Some(kappa), Some(gain_scalar)) = (opts.gain_bound, stage1.gain_scalar) else {
+        return Ok((sol, stage1, GainBoundWeighting::Unweighted));
+    };
+    let (qhat, yhat) = (sol.value(&stage1.q)?, sol.value(&stage1.y)?);
+    if gain_bound_resolved(scaling, &qhat, &yhat, sol.scalar(&gain_scalar)?, kappa) {
+        return Ok((sol, stage1, GainBoundWeighting::Unweighted));
+    }
+    let (sol, stage1) = minimize(GainBoundWeighting::Balanced)?;
+    Ok((sol, stage1, GainBoundWeighting::Balanced))
+}
+
+/// Stage 2 of [`hinf_state_feedback_lmi`]: a point strictly inside the joint LMIs (the gain
+/// bound weighted as given) at a fixed level above the optimum γ* ([`super::design`] docs,
+/// "Back-off"), the first level that verifies.
 fn backed_off_design(
     plant: &GeneralizedPlant,
     sp: &GeneralizedPlant,
     scaling: PlantScaling,
-    setup: &SfSetup,
+    (setup, weighting): (&SfSetup, GainBoundWeighting),
     opts: &StateFeedbackOptions,
     gamma_opt: f64,
 ) -> Result<StateFeedbackDesign, DesignError> {
     let design = first_verified_level(gamma_opt, opts.backoff, |level| {
-        let mut stage2 = setup.build(sp, &scaling, opts)?;
+        let mut stage2 = setup.build(sp, &scaling, opts, weighting)?;
         let fixed = setup.variable_at(level);
         stage2.problem.zero(
             &stage2
@@ -725,7 +805,7 @@ fn eliminated_lmi(
 /// The LMI of [`eliminated_lmi`] and its level variable g = γ/unit.
 struct EliminatedLmi {
     problem: LmiProblem,
-    gamma: super::lmi::Var,
+    gamma: Var,
 }
 
 /// The final controller against what the user asked for: the gain bound and the decay rate
@@ -760,10 +840,12 @@ struct SfSetup {
 /// The LMIs of a state-feedback solve and their variables.
 struct SfLmi {
     problem: LmiProblem,
-    q: super::lmi::Var,
-    y: super::lmi::Var,
+    q: Var,
+    y: Var,
     /// γ/γ_ref, or γ²/γ_ref² in the form without D₁₁.
-    gamma: super::lmi::Var,
+    gamma: Var,
+    /// The gain bound's scalar ([`add_gain_bound`]), if there is a bound.
+    gain_scalar: Option<Var>,
 }
 
 impl SfSetup {
@@ -806,12 +888,13 @@ impl SfSetup {
         }
     }
 
-    /// The LMIs of the module docs, without an objective.
+    /// The LMIs of the module docs, without an objective, the gain bound weighted as given.
     fn build(
         &self,
         sp: &GeneralizedPlant,
         scaling: &PlantScaling,
         opts: &StateFeedbackOptions,
+        weighting: GainBoundWeighting,
     ) -> Result<SfLmi, DesignError> {
         let (n, nw, nu, nz) = (
             sp.nstates(),
@@ -877,26 +960,28 @@ impl SfSetup {
             n + nz + if self.form == SfForm::General { nw } else { 0 }
         );
         lmi.nsd(&m)?;
-        match opts.gain_bound {
+        let gain_scalar = match opts.gain_bound {
             // Q̂ − q T⁻² ≻ 0 there proves Q̂ ≻ 0: one PSD cone fewer.
-            Some(kappa) => add_gain_bound(
+            Some(kappa) => Some(add_gain_bound(
                 &mut lmi,
                 &qe,
                 &ye,
                 scaling,
                 kappa * (1.0 - REQUIREMENT_MARGIN),
                 true,
-                GainBoundWeighting::Unweighted,
-            )?,
+                weighting,
+            )?),
             None => {
                 lmi.pd(&qe)?;
+                None
             }
-        }
+        };
         Ok(SfLmi {
             problem: lmi,
             q,
             y,
             gamma: g,
+            gain_scalar,
         })
     }
 }
@@ -1200,6 +1285,45 @@ mod tests {
         );
         assert!(bounded.gamma >= free.gamma * (1.0 - 1e-6));
         check_design(&bounded);
+    }
+
+    /// A binding gain bound gives one design whatever the unit of the force: the quarter car
+    /// with its force in N and in mN (B₂ and D₁₂ divided by 1000, the bound times 1000) is
+    /// the same problem, and both designs meet their bound with γ* the same to the solver's
+    /// accuracy. With the bound unweighted only, the mN problem's points met its cones to the
+    /// solver's residuals and not the bound: the gain had ‖K‖₂ = 3.3e7 against κ = 7.2e6.
+    #[test]
+    fn a_binding_gain_bound_holds_whatever_the_unit_of_the_force() {
+        let in_unit = |unit: f64| {
+            let p = quarter_car(1e-3);
+            GeneralizedPlant::new(
+                p.a().clone(),
+                p.b1().clone(),
+                p.b2() / unit,
+                p.c1().clone(),
+                p.d11().clone(),
+                p.d12() / unit,
+            )
+            .unwrap()
+        };
+        let free =
+            hinf_state_feedback_lmi(&in_unit(1.0), &StateFeedbackOptions::default()).unwrap();
+        let kappa = 0.5 * free.gain_norm;
+        let designs: Vec<_> = [1.0, 1e3]
+            .into_iter()
+            .map(|unit| {
+                let opts = StateFeedbackOptions {
+                    gain_bound: Some(unit * kappa),
+                    ..StateFeedbackOptions::default()
+                };
+                let d = hinf_state_feedback_lmi(&in_unit(unit), &opts).unwrap();
+                check_design(&d);
+                assert!(d.gain_norm <= unit * kappa, "force in {unit} N: {d:?}");
+                d
+            })
+            .collect();
+        let (n, mn) = (designs[0].gamma_reached, designs[1].gamma_reached);
+        assert!((n - mn).abs() <= 1e-4 * n, "γ* {n} (N) against {mn} (mN)");
     }
 
     /// The optimal level by the LMI with Y eliminated (the default) and by the joint LMI (at
