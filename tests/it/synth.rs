@@ -300,6 +300,33 @@ fn paper_gamma_rises_as_the_gain_bound_falls() {
     assert!(gammas[0] < gammas[1] && gammas[1] < gammas[2], "{gammas:?}");
 }
 
+/// The realizable state feedback with a binding gain bound (the LMI route; the Riccati gain
+/// has ‖K‖₂ = 4.48e4): each bound met, γ rising as the bound tightens. With the bound's LMI
+/// unweighted only, the minimizing point at 1e4 broke the bound (‖K‖₂ = 1.57e4, γ* = 131.1
+/// below the bounded optimum 137.5) and the solve at the back-off level failed (Clarabel's
+/// `InsufficientProgress` or `NumericalError`, by OpenBLAS kernel).
+#[test]
+fn realizable_gamma_rises_as_the_gain_bound_falls() {
+    let d = &car();
+    let bounds = [2e4, 1e4, 3e3];
+    let points = ridegen::synthesis::gain_sweep(
+        d,
+        Formulation::Realizable,
+        &d.synthesis,
+        &StateFeedbackOptions::default(),
+        &bounds,
+    )
+    .unwrap();
+    let mut gammas = Vec::new();
+    for p in &points {
+        let v = p.outcome.as_ref().expect("bounded designs solve");
+        assert!(v.gain_norm <= p.bound, "{} > {}", v.gain_norm, p.bound);
+        assert!(v.verified_hinf <= v.gamma);
+        gammas.push(v.gamma);
+    }
+    assert!(gammas[0] < gammas[1] && gammas[1] < gammas[2], "{gammas:?}");
+}
+
 const QUARTER_SYNTHESIS: &str = r#"
 [synthesis]
 [synthesis.output_weights]
