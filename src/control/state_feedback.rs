@@ -111,7 +111,8 @@
 //! failed). The minimizing solve is therefore checked: where its point does not resolve the
 //! bound (q ≤ 0, or √(λ_max(YQ⁻¹Yᵀ)/λ_min(Q)) > κ), it is solved again with the second LMI
 //! weighted by the congruence diag(aI, I), a² ≈ max T⁻²/max S_u⁻² (the robust design's
-//! weighting), and the back-off keeps that weighting. The unweighted form stays the first
+//! weighting), and the back-off keeps that weighting; where that design fails (a solver
+//! failure, no level that verifies), the unweighted one is taken. The unweighted form stays the first
 //! try: where it resolves the bound its minimum was as low or lower on the random plants of
 //! `tests/it/synth_corpus.rs` (the weighted one landed up to 5.8 % higher there, reporting
 //! `Solved`); README, "H∞ synthesis", has the figures.
@@ -579,51 +580,66 @@ pub fn hinf_state_feedback_lmi(
             gamma_opt,
         );
     }
-    let (sol, stage1, weighting) = minimized(&setup, &sp, &scaling, opts)?;
-    let gamma_opt = setup.gamma_of(sol.scalar(&stage1.gamma)?);
-    if opts.backoff == 0.0 {
-        let (q1, y1) = (sol.value(&stage1.q)?, sol.value(&stage1.y)?);
-        return verified_design(
-            plant,
-            scaling,
-            &sol,
-            (&q1, &y1),
-            setup.sigma,
-            gamma_opt,
-            opts.verify_tol,
-        )
-        .and_then(|d| check_requirements(d, opts));
-    }
-
-    backed_off_design(plant, &sp, scaling, (&setup, weighting), opts, gamma_opt)
-}
-
-/// Stage 1 of [`hinf_state_feedback_lmi`] with the joint LMIs: their minimum, its LMIs, and
-/// the weighting of the gain bound that the back-off's solves keep (module docs, "Optional
-/// gain bound"): unweighted, or balanced where the unweighted point does not resolve the
-/// bound.
-fn minimized(
-    setup: &SfSetup,
-    sp: &GeneralizedPlant,
-    scaling: &PlantScaling,
-    opts: &StateFeedbackOptions,
-) -> Result<(LmiSolution, SfLmi, GainBoundWeighting), DesignError> {
-    let minimize = |weighting| -> Result<(LmiSolution, SfLmi), DesignError> {
-        let mut stage1 = setup.build(sp, scaling, opts, weighting)?;
+    let minimum = |weighting| -> Result<(LmiSolution, SfLmi), DesignError> {
+        let mut stage1 = setup.build(&sp, &scaling, opts, weighting)?;
         stage1.problem.minimize(&stage1.gamma.expr())?;
         let sol = stage1.problem.solve(&opts.solver)?;
         Ok((sol, stage1))
     };
-    let (sol, stage1) = minimize(GainBoundWeighting::Unweighted)?;
+    let design_from = |weighting, (sol, stage1): (LmiSolution, SfLmi)| {
+        let gamma_opt = setup.gamma_of(sol.scalar(&stage1.gamma)?);
+        if opts.backoff == 0.0 {
+            let (q1, y1) = (sol.value(&stage1.q)?, sol.value(&stage1.y)?);
+            return verified_design(
+                plant,
+                scaling.clone(),
+                &sol,
+                (&q1, &y1),
+                setup.sigma,
+                gamma_opt,
+                opts.verify_tol,
+            )
+            .and_then(|d| check_requirements(d, opts));
+        }
+        backed_off_design(
+            plant,
+            &sp,
+            scaling.clone(),
+            (&setup, weighting),
+            opts,
+            gamma_opt,
+        )
+    };
+    let unweighted = minimum(GainBoundWeighting::Unweighted)?;
+    // Where the unweighted point does not resolve the gain bound, the design with the bound
+    // weighted, whose failure leaves the unweighted one (module docs, "Optional gain bound").
+    if !gain_bound_resolved_at(&unweighted, &scaling, opts)?
+        && let Ok(design) = minimum(GainBoundWeighting::Balanced)
+            .and_then(|weighted| design_from(GainBoundWeighting::Balanced, weighted))
+    {
+        return Ok(design);
+    }
+    design_from(GainBoundWeighting::Unweighted, unweighted)
+}
+
+/// Whether the minimizing point of the joint LMIs resolves their gain bound
+/// ([`gain_bound_resolved`]); true without a bound.
+fn gain_bound_resolved_at(
+    (sol, stage1): &(LmiSolution, SfLmi),
+    scaling: &PlantScaling,
+    opts: &StateFeedbackOptions,
+) -> Result<bool, DesignError> {
     let (Some(kappa), Some(gain_scalar)) = (opts.gain_bound, stage1.gain_scalar) else {
-        return Ok((sol, stage1, GainBoundWeighting::Unweighted));
+        return Ok(true);
     };
     let (qhat, yhat) = (sol.value(&stage1.q)?, sol.value(&stage1.y)?);
-    if gain_bound_resolved(scaling, &qhat, &yhat, sol.scalar(&gain_scalar)?, kappa) {
-        return Ok((sol, stage1, GainBoundWeighting::Unweighted));
-    }
-    let (sol, stage1) = minimize(GainBoundWeighting::Balanced)?;
-    Ok((sol, stage1, GainBoundWeighting::Balanced))
+    Ok(gain_bound_resolved(
+        scaling,
+        &qhat,
+        &yhat,
+        sol.scalar(&gain_scalar)?,
+        kappa,
+    ))
 }
 
 /// Stage 2 of [`hinf_state_feedback_lmi`]: a point strictly inside the joint LMIs (the gain
