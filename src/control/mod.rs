@@ -159,6 +159,20 @@ pub(crate) mod test_support {
     use super::GeneralizedPlant;
     use nalgebra::DMatrix;
 
+    /// `plant` with its force in units of `unit` N (B₂ and D₁₂ divided by `unit`): the same
+    /// problem in other units, for the tests that a design does not depend on them.
+    pub(crate) fn with_force_in(plant: &GeneralizedPlant, unit: f64) -> GeneralizedPlant {
+        GeneralizedPlant::new(
+            plant.a().clone(),
+            plant.b1().clone(),
+            plant.b2() / unit,
+            plant.c1().clone(),
+            plant.d11().clone(),
+            plant.d12() / unit,
+        )
+        .unwrap()
+    }
+
     /// Quarter car with sprung mass `ms` (unsprung 40 kg, k_s = 20 kN/m, c_s = 1 kN·s/m,
     /// k_t = 190 kN/m): x = [z_s − z_u, ż_s, z_u − z_r, ż_u], w = ż_r, u = the actuator force
     /// between the masses, z = [z̈_s; ρu].

@@ -1755,16 +1755,7 @@ mod tests {
     #[test]
     fn the_gain_bound_holds_whatever_the_unit_of_the_force() {
         let in_unit = |ms: f64, unit: f64| {
-            let p = quarter_car(ms);
-            GeneralizedPlant::new(
-                p.a().clone(),
-                p.b1().clone(),
-                p.b2() / unit,
-                p.c1().clone(),
-                p.d11().clone(),
-                p.d12() / unit,
-            )
-            .unwrap()
+            crate::control::test_support::with_force_in(&quarter_car(ms), unit)
         };
         let vertices = |unit: f64| {
             vec![

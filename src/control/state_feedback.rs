@@ -1310,18 +1310,8 @@ mod tests {
     /// solver's residuals and not the bound: the gain had ‖K‖₂ = 3.3e7 against κ = 7.2e6.
     #[test]
     fn a_binding_gain_bound_holds_whatever_the_unit_of_the_force() {
-        let in_unit = |unit: f64| {
-            let p = quarter_car(1e-3);
-            GeneralizedPlant::new(
-                p.a().clone(),
-                p.b1().clone(),
-                p.b2() / unit,
-                p.c1().clone(),
-                p.d11().clone(),
-                p.d12() / unit,
-            )
-            .unwrap()
-        };
+        let in_unit =
+            |unit: f64| crate::control::test_support::with_force_in(&quarter_car(1e-3), unit);
         let free =
             hinf_state_feedback_lmi(&in_unit(1.0), &StateFeedbackOptions::default()).unwrap();
         let kappa = 0.5 * free.gain_norm;

@@ -288,6 +288,23 @@ fn robust_text(extra: &str) -> String {
     )
 }
 
+/// The `[[synthesis.robust.limits]]` of every corner: its suspension travel within `travel`
+/// (m) and its actuator's force within `force` (N).
+fn corner_limits(travel: f64, force: f64) -> String {
+    let mut text = String::new();
+    for c in CORNERS {
+        text.push_str(&format!(
+            "\n[[synthesis.robust.limits]]\ntravel = \"suspension {c}\"\nlimit = {travel}\n"
+        ));
+    }
+    for c in CORNERS {
+        text.push_str(&format!(
+            "\n[[synthesis.robust.limits]]\ncontrol = \"f_{c}\"\nlimit = {force}\n"
+        ));
+    }
+    text
+}
+
 /// `shared_inputs` of each axle: the robust plant's w is one input per axle, driving both of
 /// its wheels' road filters alike, so the warp gets no input (the warp rows of B₁ are 0),
 /// and the plant is the four-input one with its columns summed per axle.
@@ -387,18 +404,10 @@ const AXLE_TRAVEL: f64 = 0.30;
 #[test]
 fn the_8dof_cars_design_on_axle_inputs_keeps_its_limits() {
     use ridegen::synthesis::robust_plant_at;
-    let mut extra =
-        String::from("shared_inputs = [[\"zr_RL\", \"zr_RR\"], [\"zr_FL\", \"zr_FR\"]]\n");
-    for c in CORNERS {
-        extra.push_str(&format!(
-            "\n[[synthesis.robust.limits]]\ntravel = \"suspension {c}\"\nlimit = {AXLE_TRAVEL}\n"
-        ));
-    }
-    for c in CORNERS {
-        extra.push_str(&format!(
-            "\n[[synthesis.robust.limits]]\ncontrol = \"f_{c}\"\nlimit = 3000\n"
-        ));
-    }
+    let extra = format!(
+        "shared_inputs = [[\"zr_RL\", \"zr_RR\"], [\"zr_FL\", \"zr_FR\"]]\n{}",
+        corner_limits(AXLE_TRAVEL, 3000.0)
+    );
     let (spec, d) = load(&robust_text(&extra));
     let result = ridegen::synthesis::robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
     let settings = ScenarioSettings::from_spec(&spec, &d.model).unwrap();
@@ -567,23 +576,14 @@ fn the_documented_robust_section_loads_as_described() {
 #[test]
 fn the_box_with_any_one_actuator_failed_holds_the_limits_only_raised_together() {
     let base = std::fs::read_to_string(SPEC).unwrap();
-    let mut text = format!(
+    let text = format!(
         "{base}\n[synthesis.robust]\nenergy_from = \"bump\"\n\
          shared_inputs = [[\"zr_RL\", \"zr_RR\"], [\"zr_FL\", \"zr_FR\"]]\n\
          [synthesis.robust.parameters]\nm_s = [1260, 1750]\nm_seat = [60, 120]\n\
          [synthesis.robust.faults]\nmay_fail = [\"f_RL\", \"f_RR\", \"f_FL\", \"f_FR\"]\n\
-         effectiveness = 0\nat_once = 1\n"
+         effectiveness = 0\nat_once = 1\n{}",
+        corner_limits(0.35, 3000.0)
     );
-    for c in CORNERS {
-        text.push_str(&format!(
-            "\n[[synthesis.robust.limits]]\ntravel = \"suspension {c}\"\nlimit = 0.35\n"
-        ));
-    }
-    for c in CORNERS {
-        text.push_str(&format!(
-            "\n[[synthesis.robust.limits]]\ncontrol = \"f_{c}\"\nlimit = 3000\n"
-        ));
-    }
     let (spec, d) = load(&text);
     let Err(e) = ridegen::synthesis::robust_design(&spec, &d) else {
         panic!("a design for limits phase 1 refuses");
