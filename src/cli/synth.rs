@@ -312,6 +312,9 @@ pub(crate) fn robust_text(result: &Result<RobustSynthesis, RobustError>) -> Stri
             |e| format!("{e:.4e}")
         )
     );
+    if let Some(proof) = r.limits_proof() {
+        let _ = writeln!(out, "  limits: {proof}");
+    }
     if let Some(a) = r.road_pole {
         let _ = writeln!(
             out,

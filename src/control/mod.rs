@@ -124,8 +124,8 @@ pub use riccati_output_feedback::{
     CentralController, HinfOutputFeedbackOptimum, hinf_output_feedback_optimal,
 };
 pub use robust::{
-    LevelPoint, PeakCheck, PeakLimit, RobustDesign, RobustOptions, Vertex, VertexCheck,
-    actuator_fault, fault_modes, robust_state_feedback, worst_case_peak,
+    LevelPoint, LimitsProof, PeakCheck, PeakLimit, RobustDesign, RobustOptions, Vertex,
+    VertexCheck, actuator_fault, fault_modes, robust_state_feedback, worst_case_peak,
 };
 pub use state_feedback::{
     PlantScaling, StateFeedbackDesign, StateFeedbackOptions, hinf_state_feedback_lmi,

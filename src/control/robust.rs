@@ -148,6 +148,30 @@
 //! above 1). The common Lyapunov matrix makes both sufficient conditions: with several
 //! vertices a gain may exist that they cannot find, which the errors say.
 //!
+//! With unmeasured states (below) phase 1 runs first on the problem without the gain's
+//! structure, a relaxation of the structured one: what it refuses no structured gain keeps,
+//! so such limits are refused before the coupling's solve (the unstructured γ* problem,
+//! which near infeasible limits is the slow one), and the error says the relaxation's
+//! verdict ("even for a gain that used the unmeasured states"). Otherwise the structured
+//! phase 1 follows the coupling, as without unmeasured states.
+//!
+//! # Limits per vertex
+//!
+//! The common Lyapunov matrix proves each limit on the whole convex hull of the vertices'
+//! data, which is more than the verification asks: at each vertex the exact worst-case peak
+//! of its own closed loop. Where phase 1 refuses the limits together,
+//! [`LimitsProof::PerVertex`] designs with the limits raised by its factor and
+//! [`RAISE_MARGIN`] instead, and verifies the declared limits on each vertex's closed loop
+//! (and the synthesis layer on the grid inside the box): a weaker promise, since between
+//! vertices and grid points only the raised limits are proved (for data affine in the
+//! parameters), and [`RobustDesign::limits_raised`] says it. It helps where the common
+//! matrix is what is conservative: on the 8-DOF car's load box × any one wheel actuator
+//! failed, with the travels at 0.35 m and 3 kN, phase 1 refuses the limits by a factor
+//! 1.0096 while the gain designed at 0.36 m keeps 0.291 m and 1.56 kN at every vertex. On
+//! one vertex it cannot help: phase 1 is then exact (for a fixed gain the least Q is the
+//! Gramian, which serves every limit at once), and the error names the limit missed.
+//! Where phase 1 accepts the limits the common proof is kept.
+//!
 //! # Back-off and conditioning
 //!
 //! γ* is the minimum of μ. The controller is built at the fixed level (1 + δ)γ*
@@ -267,6 +291,8 @@ pub struct RobustOptions {
     /// sensor measures, as the road filter's of a velocity road (module docs, "Unmeasured
     /// states").
     pub unmeasured_states: Vec<usize>,
+    /// What proves the hard limits (module docs, "Limits per vertex").
+    pub limits_proof: LimitsProof,
     /// Strictness margin ε of the LMIs (scaled units).
     pub margin: f64,
     /// Back-off δ (`control/design.rs`, "Back-off"): the controller is the one of least
@@ -283,11 +309,26 @@ impl Default for RobustOptions {
             decay_rate: 0.0,
             gain_bound: None,
             unmeasured_states: Vec::new(),
+            limits_proof: LimitsProof::CommonLyapunov,
             margin: 1e-6,
             backoff: DEFAULT_BACKOFF,
             solver: SolveOptions::default(),
         }
     }
+}
+
+/// What proves a design's hard limits (module docs, "Limits per vertex").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LimitsProof {
+    /// The common Lyapunov matrix of the LMIs proves every limit on the convex hull of the
+    /// vertices' data; limits it cannot prove together are an error.
+    #[default]
+    CommonLyapunov,
+    /// Where the common matrix cannot prove the limits together, the LMIs take them raised by
+    /// phase 1's least factor and 2 % (module docs, "Limits per vertex"), and the declared
+    /// limits are verified on
+    /// each vertex's own closed loop (the exact worst-case peak) instead of on the hull.
+    PerVertex,
 }
 
 /// What the final gain does at one vertex, computed independently of the LMI solver.
@@ -332,6 +373,15 @@ pub struct RobustDesign {
     /// Which point of the level's feasible set the controller is (module docs, "Back-off
     /// and conditioning").
     pub point: LevelPoint,
+    /// Phase 1's least common factor √t* of the limits (module docs, "Infeasible limits"):
+    /// the factor by which the declared limits could be scaled together and still be met by
+    /// the common Lyapunov matrix at some level (below 1: they have that much room). `None`
+    /// without limits, or where phase 1 did not solve.
+    pub limits_factor: Option<f64>,
+    /// The factor the LMIs raised the limits by ([`LimitsProof::PerVertex`]): the common
+    /// matrix then proves only the limits times this factor, and the declared ones are
+    /// verified at each vertex. `None`: the LMIs hold the declared limits.
+    pub limits_raised: Option<f64>,
 }
 
 /// The point of the feasible set at the fixed level (1 + δ)γ* that a robust design takes
@@ -458,21 +508,54 @@ pub fn robust_state_feedback(
         accept_almost_solved: true,
         ..opts.solver.clone()
     };
-    setup.couple_as_the_free_optimum(vertices, opts, &solver)?;
     let limited = vertices.iter().any(|v| !v.peaks.is_empty());
+    let per_vertex = opts.limits_proof == LimitsProof::PerVertex;
+    // With unmeasured states, phase 1 without the gain's structure first: a relaxation of the
+    // structured problem, so limits it refuses are refused before the coupling's solve
+    // (module docs, "Infeasible limits"); with limits per vertex, the coupling is taken at the
+    // limits it raises.
+    let mut coupling_vertices = None;
+    if limited && setup.unmeasured.is_some() {
+        let free = setup.without_structure(|s| s.limits_together(vertices, opts, &solver))?;
+        if let Some(phase1) = free
+            && phase1.decided_infeasible()
+        {
+            if per_vertex {
+                coupling_vertices = Some(raise_limits(vertices, phase1.factor * RAISE_MARGIN));
+            } else {
+                setup
+                    .without_structure(|s| s.check_each_limit_reachable(vertices, opts, &solver))?;
+                return Err(setup
+                    .without_structure(|s| s.limits_not_together(phase1.factor, vertices, opts)));
+            }
+        }
+    }
+    setup.couple_as_the_free_optimum(
+        coupling_vertices.as_deref().unwrap_or(vertices),
+        opts,
+        &solver,
+    )?;
     // Phase 1: whether any level meets the limits (module docs, "Infeasible limits").
     let together = if limited {
         setup.limits_together(vertices, opts, &solver)?
     } else {
         None
     };
-    if let Some(phase1) = together
-        && phase1.decided_infeasible()
-    {
-        setup.check_each_limit_reachable(vertices, opts, &solver)?;
-        return Err(setup.limits_not_together(phase1.factor, vertices, opts));
-    }
-    let mut stage1 = setup.build(vertices, opts, HinfLevel::Any)?;
+    let limits_raised = match together {
+        Some(phase1) if phase1.decided_infeasible() => {
+            if !per_vertex {
+                setup.check_each_limit_reachable(vertices, opts, &solver)?;
+                return Err(setup.limits_not_together(phase1.factor, vertices, opts));
+            }
+            Some(phase1.factor * RAISE_MARGIN)
+        }
+        _ => None,
+    };
+    // The limits the LMIs hold: the declared ones, or with limits per vertex raised to what
+    // the common matrix proves; the gain is verified against the declared ones either way.
+    let raised_vertices = limits_raised.map(|factor| raise_limits(vertices, factor));
+    let lmi_vertices = raised_vertices.as_deref().unwrap_or(vertices);
+    let mut stage1 = setup.build(lmi_vertices, opts, HinfLevel::Any)?;
     stage1.problem.minimize(&stage1.mu().expr())?;
     let sol = match solve(&stage1.problem, &solver) {
         Ok(sol) => sol,
@@ -480,7 +563,7 @@ pub fn robust_state_feedback(
         // any gain reaches give the solver coefficients of the ratio: which limits, and how
         // far, is decided by problems of their own (module docs, "Infeasible limits").
         Err(e) => {
-            if limited {
+            if limited && limits_raised.is_none() {
                 setup.check_each_limit_reachable(vertices, opts, &solver)?;
                 if let Some(phase1) = together
                     && phase1.factor > 1.0
@@ -488,7 +571,7 @@ pub fn robust_state_feedback(
                     return Err(setup.limits_not_together(phase1.factor, vertices, opts));
                 }
             }
-            return Err(setup.explain(e, vertices));
+            return Err(setup.explain(e, lmi_vertices));
         }
     };
     let gamma_opt = setup.gamma_ref * sol.scalar(stage1.mu())?.max(0.0).sqrt();
@@ -500,7 +583,7 @@ pub fn robust_state_feedback(
             // carries an equality's row with only the static regularization on its diagonal,
             // and on parts of the 8-DOF car's load box × faults every solve at the level ended
             // there (`NumericalError` after one iteration) at the default regularization.
-            let mut stage2 = setup.build(vertices, opts, HinfLevel::Fixed(fixed))?;
+            let mut stage2 = setup.build(lmi_vertices, opts, HinfLevel::Fixed(fixed))?;
             if least_effort {
                 // ŶQ̂⁻¹Ŷᵀ ⪯ tI, t minimized (module docs, "Back-off and conditioning").
                 let effort = stage2.problem.scalar();
@@ -535,7 +618,7 @@ pub fn robust_state_feedback(
         match at_level(false)? {
             (stage2, Ok(sol)) => verify(&stage2, &sol, LevelPoint::Feasibility),
             (_, Err(e @ (LmiError::SolverFailed { .. } | LmiError::Unbounded { .. }))) => {
-                Ok(Err(setup.explain(e, vertices)))
+                Ok(Err(setup.explain(e, lmi_vertices)))
             }
             // The γ* solve's point is feasible at every level above γ*, so a certificate here
             // contradicts it: neither answer is proved (the 8-DOF car's load box × faults on
@@ -547,7 +630,7 @@ pub fn robust_state_feedback(
                      infeasible ({status:?}); no gain is proved or refuted; expected a \
                      narrower parameter box, fewer fault modes or higher limits"
             ))),
-            (_, Err(e)) => Err(setup.explain(e, vertices)),
+            (_, Err(e)) => Err(setup.explain(e, lmi_vertices)),
         }
     })
     .map_err(|e| match e {
@@ -559,12 +642,56 @@ pub fn robust_state_feedback(
                  gain leaves a vertex unstable (max Re λ = {max_real:.4e}); expected a \
                  narrower parameter box"
         )),
+        // A declared limit the gain misses at a vertex, designed at the raised limits: the
+        // route of limits per vertex has no gain for them.
+        DesignError::RequirementNotMet {
+            requirement: Requirement::OutputPeak,
+            message,
+        } if limits_raised.is_some() => DesignError::RequirementNotMet {
+            requirement: Requirement::OutputPeak,
+            message: format!(
+                "{message}: the limits hold together with one Lyapunov matrix only raised by \
+                 a factor {:.4}, and the gain designed with them raised by {:.4} (limits \
+                 per vertex) misses the declared ones at every back-off level; expected \
+                 higher limits, or a lower energy",
+                together.map_or(f64::NAN, |p| p.factor),
+                limits_raised.unwrap_or(f64::NAN),
+            ),
+        },
         other => other,
     })?;
     Ok(RobustDesign {
         gamma_reached: gamma_opt,
+        limits_factor: together.map(|p| p.factor),
+        limits_raised,
         ..design
     })
+}
+
+/// How far above phase 1's least common factor the route of limits per vertex
+/// ([`LimitsProof::PerVertex`]) raises the limits in the LMIs. At the least factor itself
+/// the LMIs are feasible only at an unbounded H∞ level; 2 % above it the level is finite
+/// and the solves well-conditioned (the 8-DOF car's load box × any one wheel actuator
+/// failed, raised 1.9 % above its factor, has γ* = 914 and a verified design), while the
+/// common matrix still proves the limits to within 2 % of the least it can.
+pub(crate) const RAISE_MARGIN: f64 = 1.02;
+
+/// The vertices with every limit multiplied by `factor`.
+fn raise_limits(vertices: &[Vertex], factor: f64) -> Vec<Vertex> {
+    vertices
+        .iter()
+        .map(|v| Vertex {
+            peaks: v
+                .peaks
+                .iter()
+                .map(|p| PeakLimit {
+                    limit: p.limit * factor,
+                    ..p.clone()
+                })
+                .collect(),
+            ..v.clone()
+        })
+        .collect()
 }
 
 /// Whether a level's point that failed its verification with `e` leaves the design to try
@@ -970,13 +1097,28 @@ impl Setup {
         Ok((slowest, fastest))
     }
 
+    /// `f` on the problem without the gain's structure (every state's column of the gain
+    /// free, the Lyapunov matrix full): a relaxation of the structured problem.
+    fn without_structure<R>(&mut self, f: impl FnOnce(&Setup) -> R) -> R {
+        let structure = self.unmeasured.take();
+        let result = f(self);
+        self.unmeasured = structure;
+        result
+    }
+
     /// The phrase naming the common Lyapunov matrix (and its structure) of the limits' errors.
-    fn common_matrix(opts: &RobustOptions) -> &'static str {
-        if opts.unmeasured_states.is_empty() {
-            " with one Lyapunov matrix common to every vertex"
-        } else {
-            " with one Lyapunov matrix common to every vertex, block-diagonal between the \
-             measured and the unmeasured states"
+    fn common_matrix(&self, opts: &RobustOptions) -> &'static str {
+        match (&self.unmeasured, opts.unmeasured_states.is_empty()) {
+            (_, true) => " with one Lyapunov matrix common to every vertex",
+            (Some(_), false) => {
+                " with one Lyapunov matrix common to every vertex, block-diagonal between the \
+                 measured and the unmeasured states"
+            }
+            // The relaxation: what it refuses, the structured problem refuses too.
+            (None, false) => {
+                " with one Lyapunov matrix common to every vertex, even for a gain that used \
+                 the unmeasured states"
+            }
         }
     }
 
@@ -1015,7 +1157,7 @@ impl Setup {
                          condition); expected a limit above it, or a lower energy",
                         p.limit,
                         p.name,
-                        Self::common_matrix(opts),
+                        self.common_matrix(opts),
                         opts.gain_bound
                             .map_or(String::new(), |k| format!(" and ‖K‖₂ ≤ {k:e}")),
                     ),
@@ -1074,7 +1216,7 @@ impl Setup {
                     .map(|p| format!("`{}` ≤ {}", p.name, p.limit))
                     .collect::<Vec<_>>()
                     .join(", "),
-                Self::common_matrix(opts),
+                self.common_matrix(opts),
                 opts.gain_bound
                     .map_or(String::new(), |k| format!(" and ‖K‖₂ ≤ {k:e}")),
             ),
@@ -1190,6 +1332,8 @@ impl Setup {
             vertices: checks,
             iterations: sol.iterations,
             point,
+            limits_factor: None,
+            limits_raised: None,
         })
     }
 }
@@ -1934,20 +2078,9 @@ mod tests {
                 &opts,
             )
         };
-        let factor_of = |e: DesignError| -> f64 {
-            let DesignError::RequirementNotMet { message, .. } = &e else {
-                panic!("{e}");
-            };
-            message
-                .split("together they hold only raised by a factor ")
-                .nth(1)
-                .and_then(|r| r.split_whitespace().next())
-                .and_then(|v| v.parse().ok())
-                .unwrap_or_else(|| panic!("{message}"))
-        };
-        let factor = factor_of(design(1.0).unwrap_err());
+        let factor = factor_of(&design(1.0).unwrap_err());
         assert!(factor > DECIDED_FACTOR, "{factor}");
-        let below = factor_of(design(0.95 * factor).unwrap_err());
+        let below = factor_of(&design(0.95 * factor).unwrap_err());
         assert!((below - 1.0 / 0.95).abs() < 1e-3, "{below}");
         let scale = 1.05 * factor;
         let d = design(scale).unwrap();
@@ -1960,6 +2093,106 @@ mod tests {
                 worst_case_peak(cl.a(), plant.b1(), &(&row.c + &row.d * &d.k), energy).unwrap();
             assert!(peak <= limit, "{} {peak} > {limit}", row.name);
         }
+    }
+
+    /// The factor of a "together they hold only raised by a factor F" error.
+    fn factor_of(e: &DesignError) -> f64 {
+        let DesignError::RequirementNotMet { message, .. } = e else {
+            panic!("{e}");
+        };
+        message
+            .split("only raised by a factor ")
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|v| v.trim_end_matches(',').parse().ok())
+            .unwrap_or_else(|| panic!("{message}"))
+    }
+
+    /// Limits that one Lyapunov matrix proves together only raised by 10 % on the empty and
+    /// the loaded quarter car: refused with the common proof; with limits per vertex the
+    /// gain designed at the raised limits keeps the declared ones at each vertex, checked
+    /// here on each closed loop's own Gramian, and the design says by how much it raised them.
+    #[test]
+    fn limits_per_vertex_give_a_gain_where_the_common_matrix_cannot() {
+        let energy = 1e-2;
+        let with_limits = |travel_limit: f64, force_limit: f64| -> Vec<Vertex> {
+            [250.0, 400.0]
+                .iter()
+                .map(|&ms| {
+                    vertex(
+                        &format!("m_s = {ms}"),
+                        quarter_car(ms),
+                        vec![travel(travel_limit), force(force_limit)],
+                    )
+                })
+                .collect()
+        };
+        let opts = |limits_proof| RobustOptions {
+            disturbance_energy: Some(energy),
+            limits_proof,
+            ..RobustOptions::default()
+        };
+        let common = opts(LimitsProof::CommonLyapunov);
+        let per_vertex = opts(LimitsProof::PerVertex);
+        let base =
+            factor_of(&robust_state_feedback(&with_limits(0.03, 150.0), &common).unwrap_err());
+        let (travel_limit, force_limit) = (0.03 * base / 1.1, 150.0 * base / 1.1);
+        let vertices = with_limits(travel_limit, force_limit);
+        let factor = factor_of(&robust_state_feedback(&vertices, &common).unwrap_err());
+        assert!((factor - 1.1).abs() < 1e-3, "{factor}");
+        let d = robust_state_feedback(&vertices, &per_vertex).unwrap();
+        let raised = d.limits_raised.expect("raised limits");
+        assert!((raised - factor * RAISE_MARGIN).abs() < 1e-3, "{raised}");
+        assert!((d.limits_factor.unwrap() - factor).abs() < 1e-3);
+        for v in &vertices {
+            let cl = v.plant.closed_loop(&d.k).unwrap();
+            assert!(hinf_norm(&cl).unwrap().value <= d.gamma);
+            for (limit, row) in [(travel_limit, travel(1.0)), (force_limit, force(1.0))] {
+                let peak = worst_case_peak(cl.a(), v.plant.b1(), &(&row.c + &row.d * &d.k), energy)
+                    .unwrap();
+                assert!(
+                    peak <= limit,
+                    "{} at {}: {peak} > {limit}",
+                    row.name,
+                    v.name
+                );
+            }
+        }
+        // Limits the common matrix proves need no raise: the stronger proof is kept.
+        let roomy = robust_state_feedback(&with_limits(0.1, 1e3), &per_vertex).unwrap();
+        assert_eq!(roomy.limits_raised, None);
+        assert!(roomy.limits_factor.unwrap() < 1.0);
+    }
+
+    /// On one vertex phase 1 is exact (for a fixed gain the least Q is its Gramian, which
+    /// serves every limit), so limits it refuses no gain keeps: limits per vertex end in an
+    /// error that names the declared limit missed and the raise that was tried.
+    #[test]
+    fn limits_per_vertex_cannot_help_one_vertex() {
+        let vertices = [vertex(
+            "v",
+            quarter_car(300.0),
+            vec![travel(0.5 * 0.031715), force(0.5 * 349.78)],
+        )];
+        let e = robust_state_feedback(
+            &vertices,
+            &RobustOptions {
+                disturbance_energy: Some(1e-2),
+                limits_proof: LimitsProof::PerVertex,
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap_err();
+        let DesignError::RequirementNotMet {
+            requirement: Requirement::OutputPeak,
+            message,
+        } = &e
+        else {
+            panic!("{e}");
+        };
+        assert!(message.contains("at vertex `v`"), "{message}");
+        assert!(message.contains("(limits per vertex)"), "{message}");
+        assert!(factor_of(&e) > DECIDED_FACTOR, "{message}");
     }
 
     /// Without a gain bound the controller is the least-effort point at the backed-off
@@ -2026,25 +2259,7 @@ mod tests {
     /// quarter car's road input.
     #[test]
     fn an_unmeasured_state_gets_no_gain() {
-        let with_road = |ms: f64| {
-            let p = quarter_car(ms);
-            let a = 0.6;
-            let mut aug_a = DMatrix::zeros(5, 5);
-            aug_a.view_mut((0, 0), (4, 4)).copy_from(p.a());
-            aug_a.view_mut((0, 4), (4, 1)).copy_from(p.b1());
-            aug_a[(4, 4)] = -a;
-            let mut b1 = DMatrix::zeros(5, 1);
-            b1[(4, 0)] = 1.0;
-            GeneralizedPlant::new(
-                aug_a,
-                b1,
-                p.b2().clone().insert_row(4, 0.0),
-                p.c1().clone().insert_column(4, 0.0),
-                DMatrix::zeros(p.nperformance(), 1),
-                p.d12().clone(),
-            )
-            .unwrap()
-        };
+        let with_road = quarter_car_on_a_velocity_road;
         let vertices = vec![
             vertex("empty", with_road(250.0), vec![]),
             vertex("loaded", with_road(400.0), vec![]),
@@ -2080,6 +2295,66 @@ mod tests {
                 }
             )
             .is_err()
+        );
+    }
+
+    /// The quarter car of the tests driven through a first-order road filter
+    /// ż_r = −0.6 z_r + w (state 4, which no sensor measures), as `road = "velocity"` builds.
+    fn quarter_car_on_a_velocity_road(ms: f64) -> GeneralizedPlant {
+        let p = quarter_car(ms);
+        let a = 0.6;
+        let mut aug_a = DMatrix::zeros(5, 5);
+        aug_a.view_mut((0, 0), (4, 4)).copy_from(p.a());
+        aug_a.view_mut((0, 4), (4, 1)).copy_from(p.b1());
+        aug_a[(4, 4)] = -a;
+        let mut b1 = DMatrix::zeros(5, 1);
+        b1[(4, 0)] = 1.0;
+        GeneralizedPlant::new(
+            aug_a,
+            b1,
+            p.b2().clone().insert_row(4, 0.0),
+            p.c1().clone().insert_column(4, 0.0),
+            DMatrix::zeros(p.nperformance(), 1),
+            p.d12().clone(),
+        )
+        .unwrap()
+    }
+
+    /// With unmeasured states, limits that no gain keeps even when it may use every state
+    /// are refused by the relaxation's phase 1, before the structured problem's coupling is
+    /// solved for: the error names the relaxation.
+    #[test]
+    fn limits_the_free_gain_cannot_keep_are_refused_before_the_coupling() {
+        let limited = |ms: f64| {
+            let mut travel = travel(1e-3);
+            travel.c = travel.c.insert_column(4, 0.0);
+            let mut force = force(1.0);
+            force.c = force.c.insert_column(4, 0.0);
+            vertex(
+                &format!("m_s = {ms}"),
+                quarter_car_on_a_velocity_road(ms),
+                vec![travel, force],
+            )
+        };
+        let e = robust_state_feedback(
+            &[limited(250.0), limited(400.0)],
+            &RobustOptions {
+                disturbance_energy: Some(1e-2),
+                unmeasured_states: vec![4],
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap_err();
+        let DesignError::RequirementNotMet {
+            requirement: Requirement::OutputPeak,
+            message,
+        } = &e
+        else {
+            panic!("{e}");
+        };
+        assert!(
+            message.contains("even for a gain that used the unmeasured states"),
+            "{message}"
         );
     }
 

@@ -395,7 +395,8 @@ fn robust_html(summary: &RobustSummary) -> String {
         let _ = writeln!(
             out,
             "<p>Limits: the guaranteed peak is the exact worst case over every disturbance of \
-             energy ≤ E; the simulated one is on the bump{road}.</p>"
+             energy ≤ E; the simulated one is on the bump{road}. What proves them: {}.</p>",
+            html_text(&r.limits_proof().unwrap_or_default())
         );
         out.push_str("<table><tr><th class=\"l\">limit</th><th class=\"l\">vertex</th><th>guaranteed peak</th><th>bump peak</th><th>road peak</th><th class=\"l\">verdict</th></tr>\n");
         for i in 0..limits {

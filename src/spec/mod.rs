@@ -93,9 +93,9 @@ pub use robust::{EnergyBound, Faults, Limit, LimitTarget, RobustSettings};
 pub use roles::{declares_element_roles, declares_road_inputs};
 pub use schema::{
     ActuatorElement, DamperElement, Disturbance, ElementRole, EnergyScenario, FaultSection,
-    GravityElement, InertiaElement, LimitDeclaration, MassElement, ModelSection,
-    OperatingPointSection, Parameter, RawEnergies, RoadInput, RoadModel, RobustSection,
-    SimulationSection, SpringElement, SynthesisSection, Track,
+    GravityElement, InertiaElement, LimitDeclaration, LimitsProofDeclaration, MassElement,
+    ModelSection, OperatingPointSection, Parameter, RawEnergies, RoadInput, RoadModel,
+    RobustSection, SimulationSection, SpringElement, SynthesisSection, Track,
 };
 pub use schema::{MetricDeclaration, MetricKind, Output, SpecFile, VariableDeclaration};
 pub use source::{Location, SourceText};

@@ -22,6 +22,9 @@
 //! limit = 0.05
 //! ```
 //!
+//! (`limits_proof = "per_vertex"` beside the limits: where one Lyapunov matrix cannot prove
+//! them together, each vertex's own closed loop is checked against them instead.)
+//!
 //! Ranges are absolute rather than relative to the value: a load range is written as the
 //! masses one weighs (empty and full), and the nominal value need not be its midpoint. Here
 //! only the file is checked (names, kinds, signs, sizes); what needs the model (an output's
@@ -34,7 +37,8 @@ use toml::Spanned;
 use super::error::SpecError;
 use super::roles::spring_role;
 use super::schema::{
-    ElementRole, EnergyScenario, LimitDeclaration, RoadModel, RobustSection, SpecFile,
+    ElementRole, EnergyScenario, LimitDeclaration, LimitsProofDeclaration, RoadModel,
+    RobustSection, SpecFile,
 };
 use super::source::{Location, SourceText};
 use super::synthesis::{SETTING_RANGE, unknown_name};
@@ -108,6 +112,9 @@ pub struct RobustSettings {
     pub faults: Option<Faults>,
     /// The limits, in spec order.
     pub limits: Vec<Limit>,
+    /// `limits_proof = "per_vertex"`: where one Lyapunov matrix cannot prove the limits
+    /// together, they are verified on each vertex's own closed loop instead.
+    pub limits_per_vertex: bool,
     /// Performance outputs weighted by W_k.
     pub wk: Vec<String>,
     /// Control → actuator bandwidth (rad/s).
@@ -178,6 +185,10 @@ impl RobustSettings {
                     })
                 })
                 .collect(),
+            limits_per_vertex: matches!(
+                section.limits_proof.as_ref().map(|p| *p.get_ref()),
+                Some(LimitsProofDeclaration::PerVertex)
+            ),
             wk: names(&section.wk),
             actuator_bandwidth: map(&section.actuator_bandwidth),
             output_weights: map(&section.output_weights),
@@ -326,6 +337,17 @@ pub(crate) fn validate(
                       [synthesis.robust]"
                 .to_string(),
         });
+    }
+
+    if let Some(proof) = &section.limits_proof
+        && section.limits.is_empty()
+    {
+        errors.push(value_error(
+            proof.span().start,
+            "`limits_proof` in [synthesis.robust] without a limit; expected it only with \
+             [[synthesis.robust.limits]], whose proof it chooses"
+                .to_string(),
+        ));
     }
 
     let velocity = matches!(
@@ -689,6 +711,7 @@ mod tests {
             parameters: vec![("a".into(), 1.0, 2.0), ("b".into(), 1.0, 2.0)],
             faults: None,
             limits: vec![],
+            limits_per_vertex: false,
             wk: vec![],
             actuator_bandwidth: IndexMap::new(),
             output_weights: IndexMap::new(),

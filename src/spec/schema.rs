@@ -886,6 +886,16 @@ pub struct RobustSection {
     #[serde(default)]
     #[schemars(example = serde_json::json!([{ "travel": "suspension", "limit": 0.05 }]))]
     pub limits: Vec<LimitDeclaration>,
+    /// What proves the limits: `"common_lyapunov"` (the default), the one Lyapunov matrix of
+    /// the LMIs, which proves every limit on the convex hull of the vertices' data, and
+    /// limits it cannot prove together are an error; or `"per_vertex"`, where it cannot: the
+    /// LMIs then take the limits raised by the least factor the common matrix proves (and
+    /// 2 %), and each vertex's and grid point's own closed loop is checked against the
+    /// declared limits (the exact worst-case peak), a weaker promise that the report labels.
+    /// Needs a limit.
+    #[serde(default)]
+    #[schemars(with = "Option<LimitsProofDeclaration>", example = &"per_vertex")]
+    pub limits_proof: Option<Spanned<LimitsProofDeclaration>>,
     /// Performance outputs passed through the ISO 2631-1 W_k weighting before the norm (an
     /// acceleration in m/s², e.g. a seat's): the design targets what a passenger feels.
     #[serde(default)]
@@ -946,6 +956,16 @@ pub struct RobustSection {
 pub enum EnergyScenario {
     /// The speed breaker of `[simulation]`.
     Bump,
+}
+
+/// `limits_proof = "..."` of `[synthesis.robust]`: what proves its limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum LimitsProofDeclaration {
+    /// The one Lyapunov matrix common to every vertex, on the hull of their data.
+    CommonLyapunov,
+    /// Each vertex's and grid point's own closed loop, where the common matrix cannot.
+    PerVertex,
 }
 
 /// `road = "..."` of `[synthesis.robust]`: what its disturbance w is.

@@ -83,6 +83,11 @@
 //!   road); a `comfort_reduction` not reached at a vertex is a broken promise
 //!   ([`super::robust_comfort`]).
 //!
+//! With `limits_proof = "per_vertex"` the LMIs may hold the limits raised (where one
+//! Lyapunov matrix cannot prove the declared ones together; [`crate::control::robust`],
+//! "Limits per vertex"); every check above is then against the declared limits, and the
+//! report says what proves them ([`RobustSynthesis::limits_proof`]).
+//!
 //! A promise not kept is an error naming it ([`RobustError::Promise`]).
 
 use nalgebra::{DMatrix, DVector};
@@ -93,7 +98,7 @@ use super::robust_comfort::{ComfortCheck, comfort_checks};
 use crate::control::design::DesignError;
 use crate::control::hinf_norm::{HinfError, hinf_norm};
 use crate::control::robust::{
-    PeakLimit, RobustDesign, RobustOptions, Vertex, actuator_fault, fault_modes,
+    LimitsProof, PeakLimit, RobustDesign, RobustOptions, Vertex, actuator_fault, fault_modes,
     robust_state_feedback, worst_case_peak,
 };
 use crate::control::system::{GeneralizedPlant, StateSpace, SystemError};
@@ -280,6 +285,35 @@ pub struct RobustSynthesis {
     pub comfort: Vec<ComfortCheck>,
     /// Wall time of the solves, s.
     pub solve_time: f64,
+}
+
+impl RobustSynthesis {
+    /// What proves the design's limits, as the reports say it (`None` without limits): the
+    /// common Lyapunov matrix on the hull of the vertices, with how far phase 1 says the
+    /// limits could be lowered together; or, with `limits_proof = "per_vertex"` where that
+    /// matrix cannot prove them, each vertex's and grid point's own closed loop.
+    pub fn limits_proof(&self) -> Option<String> {
+        if self.vertices.first().is_none_or(|v| v.limits.is_empty()) {
+            return None;
+        }
+        let d = &self.design;
+        Some(match (d.limits_raised, d.limits_factor) {
+            (Some(raised), factor) => format!(
+                "the declared limits are verified on each vertex's and grid point's own closed \
+                 loop (limits_proof = \"per_vertex\"); the one Lyapunov matrix of the LMIs \
+                 proves them only raised by {raised:.4} (the least factor it can{}), so between \
+                 the vertices and grid points nothing is proved below that",
+                factor.map_or(String::new(), |f| format!(", {f:.4}, and 2 %")),
+            ),
+            (None, Some(factor)) => format!(
+                "the one Lyapunov matrix of the LMIs proves every limit on the hull of the \
+                 vertices' data; at some H∞ level it would prove them all scaled by {factor:.4}"
+            ),
+            (None, None) => "the one Lyapunov matrix of the LMIs proves every limit on the hull \
+                             of the vertices' data"
+                .to_string(),
+        })
+    }
 }
 
 /// The spec with the given parameter values, derived again about the operating point the
@@ -1178,6 +1212,11 @@ pub fn robust_design(spec: &Spec, nominal: &Derivation) -> Result<RobustSynthesi
                     (n..n + nominal.state_space.disturbance_displacements().len()).collect()
                 }
                 None => Vec::new(),
+            },
+            limits_proof: if robust.limits_per_vertex {
+                LimitsProof::PerVertex
+            } else {
+                LimitsProof::CommonLyapunov
             },
             ..RobustOptions::default()
         },

@@ -188,6 +188,8 @@ mod tests {
             vertices: Vec::new(),
             iterations: 0,
             point: crate::control::LevelPoint::LeastEffort,
+            limits_factor: None,
+            limits_raised: None,
         }
     }
 

@@ -212,6 +212,83 @@ fn the_quarter_cars_robust_design_keeps_every_promise() {
     assert_eq!(result.interior.plants, 2);
 }
 
+/// The quarter car's travel at 0.2 m with 3 kN: limits one Lyapunov matrix proves together
+/// only raised (by about 1.13), so the common proof refuses them; with `limits_proof =
+/// "per_vertex"` the gain designed at the raised limits keeps the declared ones at every
+/// vertex and in the middle of the box, each worst case recomputed here from the re-derived
+/// spec with a Gramian of the Kronecker form, and on the bump; the report says what proves them.
+#[test]
+fn limits_per_vertex_are_kept_where_the_common_matrix_cannot_prove_them() {
+    let text = std::fs::read_to_string(QUARTER)
+        .unwrap()
+        .replacen("limit = 0.25", "limit = 0.2", 1);
+    let (spec, d) = load(QUARTER, &text);
+    let e = robust_design(&spec, &d).unwrap_err().to_string();
+    assert!(
+        e.contains("together they hold only raised by a factor"),
+        "{e}"
+    );
+    let per_vertex = text.replacen(
+        "energy_from = \"bump\"",
+        "energy_from = \"bump\"\nlimits_proof = \"per_vertex\"",
+        1,
+    );
+    let (spec, d) = load(QUARTER, &per_vertex);
+    let result = robust_design(&spec, &d).unwrap_or_else(|e| panic!("{e}"));
+    let (factor, raised) = (
+        result.design.limits_factor.unwrap(),
+        result.design.limits_raised.unwrap(),
+    );
+    assert!(factor > 1.0 && raised > factor, "{factor} {raised}");
+    let proof = result.limits_proof().unwrap();
+    assert!(proof.contains("limits_proof = \"per_vertex\""), "{proof}");
+    let corners = [vec![("m_s", 250.0)], vec![("m_s", 400.0)]];
+    check_promises(
+        QUARTER,
+        &per_vertex,
+        &result,
+        &corners,
+        &[0],
+        0.5,
+        (0, 1),
+        0,
+    );
+    for m_s in [250.0, 400.0, 325.0] {
+        let (_, at) = load(QUARTER, &with_parameter(&per_vertex, "m_s", m_s));
+        for failed in [vec![], vec![0]] {
+            let plant = robust_plant(&at, &failed, 0.5);
+            let cl = plant.closed_loop(&result.design.k).unwrap();
+            let w = gramian_by_kronecker(cl.a(), plant.b1());
+            // x = [z_s, z_u, ż_s, ż_u]: the travel z_s − z_u; the command u = Kx.
+            let travel = DMatrix::from_row_slice(1, 4, &[1.0, -1.0, 0.0, 0.0]);
+            let force = result.design.k.rows(0, 1).into_owned();
+            for (row, limit) in [(travel, 0.2), (force, 3000.0)] {
+                let peak = (result.energy * (&row * &w * row.transpose())[(0, 0)]).sqrt();
+                assert!(peak <= limit, "m_s = {m_s}, {failed:?}: {peak} > {limit}");
+            }
+        }
+    }
+    assert!(result.interior.worst_limit_ratio.unwrap().0 <= 1.0);
+    // Limits the common matrix proves keep the common proof, with phase 1's room.
+    let (spec, d) = load(
+        QUARTER,
+        &std::fs::read_to_string(QUARTER).unwrap().replacen(
+            "energy_from = \"bump\"",
+            "energy_from = \"bump\"\nlimits_proof = \"per_vertex\"",
+            1,
+        ),
+    );
+    let roomy = robust_design(&spec, &d).unwrap();
+    assert_eq!(roomy.design.limits_raised, None);
+    assert!(roomy.design.limits_factor.unwrap() < 1.0);
+    assert!(
+        roomy
+            .limits_proof()
+            .unwrap()
+            .contains("proves every limit on the hull")
+    );
+}
+
 /// The 8-DOF car with its sprung mass from −10 % to +25 % and the front-left actuator failing:
 /// one gain, the front-left force limited, each promise recomputed. (A travel limit on the
 /// 8-DOF car ends in Clarabel's `NumericalError`: see the README.)
@@ -342,6 +419,11 @@ fn robust_keys_errors_are_located() {
             "tyre_defl = 0\n[synthesis.robust.actuator_bandwidth]\nf = -3",
             "expected a number in [1e-12, 1e12] (rad/s)",
         ),
+        (
+            "energy_from = \"bump\"",
+            "energy_from = \"bump\"\nlimits_proof = \"hull\"",
+            "per_vertex",
+        ),
     ] {
         assert!(text.contains(from), "{from}");
         let changed = text.replacen(from, to, 1);
@@ -371,6 +453,22 @@ fn robust_keys_errors_are_located() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("needs a disturbance energy bound"), "{e}");
+    // A proof of limits without a limit.
+    let limits = text.find("[[synthesis.robust.limits]]").unwrap();
+    let without_limits = text[..limits].replacen(
+        "energy_from = \"bump\"",
+        "energy_from = \"bump\"\nlimits_proof = \"per_vertex\"",
+        1,
+    );
+    let e = ridegen::spec::from_str(Path::new("quarter.toml"), &without_limits)
+        .unwrap_err()
+        .to_string();
+    let line = line_of(&without_limits, "limits_proof = \"per_vertex\"");
+    assert!(
+        e.contains("`limits_proof` in [synthesis.robust] without a limit")
+            && e.contains(&format!("quarter.toml:{line}:")),
+        "{e}"
+    );
 }
 
 /// What the model refuses: an output the road reaches directly (the tyre deflection when w is
