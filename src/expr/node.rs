@@ -140,6 +140,14 @@ impl Hash for Expr {
     }
 }
 
+thread_local! {
+    // The exact 0 and 1, one node each per thread: they are the commonest nodes (the exponent
+    // of every plain factor, the derivative of every constant), and sharing them saves an
+    // allocation and a free each time one is made.
+    static ZERO: Expr = Expr::from_node(Node::Num(Number::zero()));
+    static ONE: Expr = Expr::from_node(Node::Num(Number::one()));
+}
+
 /// Bit of a symbol in the dependency mask.
 pub(crate) fn symbol_bit(symbol: Symbol) -> u64 {
     1u64 << (symbol.0 % 64)
@@ -205,6 +213,12 @@ impl Expr {
 
     /// A number.
     pub fn num(n: Number) -> Expr {
+        if n.is_zero() && n.as_rational().is_some() {
+            return ZERO.with(Expr::clone);
+        }
+        if n.is_one() {
+            return ONE.with(Expr::clone);
+        }
         Expr::from_node(Node::Num(n))
     }
 

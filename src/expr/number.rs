@@ -82,7 +82,11 @@ pub enum Number {
 impl Number {
     /// The integer `n` (a float for `i128::MIN`, which has no exact negation).
     pub fn int(n: i128) -> Number {
-        Number::ratio(n, 1)
+        // n/1 is in lowest terms already: `ratio` would reduce it by a gcd of u128 divisions.
+        if n == i128::MIN {
+            return Number::Float(n as f64);
+        }
+        Number::Rational(Rational::from_integer(n))
     }
 
     /// The rational `num/den`, or its float value when a part does not fit (see
@@ -166,6 +170,15 @@ impl Number {
         }
     }
 
+    /// True unless an infinite or NaN float (a rational's value is always finite: an `i128`
+    /// part is below `f64::MAX`, the denominator at least 1).
+    fn is_finite(&self) -> bool {
+        match self {
+            Number::Rational(_) => true,
+            Number::Float(f) => f.is_finite(),
+        }
+    }
+
     /// True for exact one.
     pub fn is_one(&self) -> bool {
         matches!(self, Number::Rational(r) if r.is_one())
@@ -233,9 +246,7 @@ impl Number {
     #[allow(clippy::should_implement_trait)] // by value, exact where possible
     pub fn mul(self, other: Number) -> Number {
         let exact_zero = |n: &Number| matches!(n, Number::Rational(r) if r.is_zero());
-        if (exact_zero(&self) && other.to_f64().is_finite())
-            || (exact_zero(&other) && self.to_f64().is_finite())
-        {
+        if (exact_zero(&self) && other.is_finite()) || (exact_zero(&other) && self.is_finite()) {
             return Number::zero();
         }
         // Fast paths: most coefficients are small integers, and i128 gcds are slow.
