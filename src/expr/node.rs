@@ -335,8 +335,9 @@ impl Expr {
 
     /// The canonical sum of `coefficient·expression` pairs.
     pub fn linear_combination(items: impl IntoIterator<Item = (Number, Expr)>) -> Expr {
+        let items = items.into_iter();
         let mut constant = Number::zero();
-        let mut terms: Vec<(Expr, Number)> = Vec::new();
+        let mut terms: Vec<(Expr, Number)> = Vec::with_capacity(items.size_hint().0);
         for (scale, item) in items {
             if scale.is_zero() {
                 continue;
@@ -351,20 +352,21 @@ impl Expr {
             }
         }
         terms.sort_by(|a, b| a.0.cmp(&b.0));
-        let mut merged: Vec<(Expr, Number)> = Vec::with_capacity(terms.len());
-        for (term, coefficient) in terms {
-            match merged.last_mut() {
-                Some((last, c)) if *last == term => *c = c.add(coefficient),
-                _ => merged.push((term, coefficient)),
+        // Like terms are adjacent now: each run is summed into its first entry, in place.
+        terms.dedup_by(|next, kept| {
+            let like = next.0 == kept.0;
+            if like {
+                kept.1 = kept.1.add(next.1);
             }
-        }
-        merged.retain(|(_, c)| !c.is_zero());
-        match merged.len() {
+            like
+        });
+        terms.retain(|(_, c)| !c.is_zero());
+        match terms.len() {
             0 => Expr::num(constant),
-            1 if constant.is_zero() && merged[0].1.is_one() => {
-                merged.pop().map(|(t, _)| t).unwrap_or_else(Expr::zero)
+            1 if constant.is_zero() && terms[0].1.is_one() => {
+                terms.pop().map(|(t, _)| t).unwrap_or_else(Expr::zero)
             }
-            _ => Expr::from_node(Node::Add(merged, constant)),
+            _ => Expr::from_node(Node::Add(terms, constant)),
         }
     }
 
@@ -380,8 +382,9 @@ impl Expr {
 
     /// The canonical product.
     pub fn product(items: impl IntoIterator<Item = Expr>) -> Expr {
+        let items = items.into_iter();
         let mut coefficient = Number::one();
-        let mut factors: Vec<(Expr, Expr)> = Vec::new();
+        let mut factors: Vec<(Expr, Expr)> = Vec::with_capacity(items.size_hint().0);
         for item in items {
             push_factor(&item, &mut coefficient, &mut factors);
         }
@@ -486,12 +489,20 @@ fn finish_product(mut coefficient: Number, mut factors: Vec<(Expr, Expr)>) -> Ex
         return Expr::zero();
     }
     factors.sort_by(|a, b| a.0.cmp(&b.0));
-    let mut merged: Vec<(Expr, Expr)> = Vec::with_capacity(factors.len());
-    for (base, exponent) in factors {
-        match merged.last_mut() {
-            Some((last, e)) if *last == base => *e = Expr::sum([e.clone(), exponent]),
-            _ => merged.push((base, exponent)),
+    // Equal bases are adjacent now: each run's exponents are summed into its first entry.
+    factors.dedup_by(|next, kept| {
+        let equal = next.0 == kept.0;
+        if equal {
+            kept.1 = Expr::sum([kept.1.clone(), next.1.clone()]);
         }
+        equal
+    });
+    let merged = factors;
+    if merged
+        .iter()
+        .all(|(base, exponent)| !exponent.is_zero() && is_canonical_factor(base, exponent))
+    {
+        return with_coefficient(coefficient, merged);
     }
     // A merged factor may simplify (x^(1/2)·x^(1/2) = x, 2^(1/2)·2^(1/2) = 2, (2·x)^1 = 2·x);
     // such factors are reduced and the product is finished again.
@@ -521,14 +532,24 @@ fn finish_product(mut coefficient: Number, mut factors: Vec<(Expr, Expr)>) -> Ex
     if reduced_any {
         return finish_product(coefficient, out);
     }
+    with_coefficient(coefficient, out)
+}
+
+/// `coefficient · Π factors` for canonical, sorted, distinct factors.
+fn with_coefficient(coefficient: Number, mut factors: Vec<(Expr, Expr)>) -> Expr {
     if coefficient.is_zero() {
         return Expr::zero();
     }
-    let core = match out.len() {
+    let core = match factors.len() {
         0 => return Expr::num(coefficient),
-        1 if out[0].1.is_one() => out.pop().map(|(b, _)| b).unwrap_or_else(Expr::one),
-        _ => Expr::from_node(Node::Mul(out)),
+        1 if factors[0].1.is_one() => factors.pop().map(|(b, _)| b).unwrap_or_else(Expr::one),
+        _ => Expr::from_node(Node::Mul(factors)),
     };
+    if coefficient.is_one() {
+        // What `linear_combination` would give: a canonical factor is not a number, and a
+        // sum standing alone is returned as it is.
+        return core;
+    }
     Expr::linear_combination([(coefficient, core)])
 }
 
