@@ -20,7 +20,6 @@
 use super::number::{Number, Rational, gcd};
 use super::symbols::{Atom, Symbol};
 use std::cmp::Ordering;
-use std::collections::BTreeSet;
 use std::fmt;
 use std::hash::{Hash, Hasher};
 use std::rc::Rc;
@@ -278,18 +277,31 @@ impl Expr {
         self.as_number().is_some_and(|n| n.is_one())
     }
 
-    /// Every atom in the expression, sorted.
-    pub fn atoms(&self) -> BTreeSet<Atom> {
-        let mut out = BTreeSet::new();
+    /// Every atom in the expression, sorted, each once.
+    pub fn atoms(&self) -> Vec<Atom> {
+        let mut out = Vec::with_capacity(8);
         self.collect_atoms(&mut out);
+        out.sort_unstable();
+        out.dedup();
         out
     }
 
-    fn collect_atoms(&self, out: &mut BTreeSet<Atom>) {
+    fn collect_atoms(&self, out: &mut Vec<Atom>) {
         match self.node() {
             Node::Num(_) => {}
             Node::Atom(a) => {
-                out.insert(*a);
+                if out.len() == out.capacity() {
+                    // Repeats are dropped before the list grows, and it grows when it is
+                    // still half full after that: however often the atoms occur, the list
+                    // stays within twice their number, and each compaction follows at least
+                    // half its length of pushes.
+                    out.sort_unstable();
+                    out.dedup();
+                    if out.len() > out.capacity() / 2 {
+                        out.reserve(out.len());
+                    }
+                }
+                out.push(*a);
             }
             Node::Mul(factors) => factors.iter().for_each(|(b, e)| {
                 b.collect_atoms(out);
