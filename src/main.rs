@@ -23,7 +23,11 @@ extern "C" fn before_constructors() {
 }
 
 /// mimalloc's options that ridegen sets (`mi_option_e` in mimalloc's `mimalloc.h`, whose
-/// numbers stay fixed: a retired option keeps its place as `deprecated_…`).
+/// numbers stay fixed: a retired option keeps its place as `deprecated_…`). `libmimalloc-sys`
+/// exports no constants for these two, so they are written here, and the test
+/// `cli::the_binary_sets_the_allocator_s_defaults` checks them by name: mimalloc's verbose
+/// start lists each option's name and value, and a number that named another option would
+/// leave these two at their own defaults.
 #[cfg(target_os = "linux")]
 const MI_OPTION_DESTROY_ON_EXIT: std::ffi::c_int = 22;
 #[cfg(target_os = "linux")]
