@@ -47,18 +47,36 @@ fn rejection(c: char) -> Option<&'static str> {
 
 /// The first character of `text` the loader rejects: its byte offset, the character and why.
 fn first_rejected(text: &str) -> Option<(usize, char, &'static str)> {
-    // Specs are nearly all ASCII: printable ASCII, tab and line breaks are passed over byte by
-    // byte, and only the other characters go through `rejection`.
-    let plain = |b: &u8| matches!(b, b'\t' | b'\n' | b'\r' | b' '..=b'~');
+    // Specs are nearly all ASCII: printable ASCII, tab and line breaks are passed over, and
+    // only the other characters go through `rejection`.
     let mut start = 0;
     loop {
-        let at = start + text.as_bytes()[start..].iter().position(|b| !plain(b))?;
+        let at = start + first_not_plain(&text.as_bytes()[start..])?;
         let c = text[at..].chars().next()?;
         if let Some(why) = rejection(c) {
             return Some((at, c, why));
         }
         start = at + c.len_utf8();
     }
+}
+
+/// The offset of the first byte that is not printable ASCII, a tab or a line break. Blocks
+/// of 16 bytes are tested whole, without an early exit, which the compiler turns into vector
+/// compares; the block that fails, and the tail, are searched byte by byte.
+fn first_not_plain(bytes: &[u8]) -> Option<usize> {
+    const BLOCK: usize = 16;
+    // Without branches (`|`, not `||` or a `match`), so that a block's test vectorizes.
+    let plain =
+        |b: u8| (b.wrapping_sub(b' ') <= b'~' - b' ') | (b == b'\t') | (b == b'\n') | (b == b'\r');
+    let mut offset = 0;
+    for block in bytes.chunks_exact(BLOCK) {
+        if !block.iter().fold(true, |all, &b| all & plain(b)) {
+            break;
+        }
+        offset += BLOCK;
+    }
+    let in_rest = bytes[offset..].iter().position(|&b| !plain(b))?;
+    Some(offset + in_rest)
 }
 
 fn error(source: &SourceText, offset: usize, c: char, why: &str) -> SpecError {
@@ -124,7 +142,7 @@ mod tests {
         /// character finds.
         #[test]
         fn the_scan_finds_the_first_rejected_character(
-            text in "[a-z \\t\\n\\r\\x00-\\x1f\\x7f\u{80}-\u{a0}é\u{200b}\u{200e}\u{2028}\u{202e}]{0,40}"
+            text in "[a-z \\t\\n\\r\\x00-\\x1f\\x7f\u{80}-\u{a0}é\u{200b}\u{200e}\u{2028}\u{202e}]{0,80}"
         ) {
             let every_character = text
                 .char_indices()
