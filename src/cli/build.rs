@@ -537,6 +537,12 @@ fn robust_stage(
         result.design.gamma,
         count(result.vertices.len(), "vertex")
     ));
+    if let Some(raised) = result.design.limits_raised {
+        print_err(&format!(
+            "        limits verified per vertex (limits_proof = \"per_vertex\"); the common \
+             Lyapunov matrix proves them only raised by {raised:.4}"
+        ));
+    }
     let limits = result.vertices.first().map_or(0, |v| v.limits.len());
     for i in 0..limits {
         let worst = result

@@ -301,9 +301,11 @@ impl RobustSynthesis {
             (Some(raised), factor) => format!(
                 "the declared limits are verified on each vertex's and grid point's own closed \
                  loop (limits_proof = \"per_vertex\"); the one Lyapunov matrix of the LMIs \
-                 proves them only raised by {raised:.4} (the least factor it can{}), so between \
-                 the vertices and grid points nothing is proved below that",
-                factor.map_or(String::new(), |f| format!(", {f:.4}, and 2 %")),
+                 proves them only raised by {raised:.4}{}, so between the vertices and grid \
+                 points nothing is proved below that",
+                factor.map_or(String::new(), |f| format!(
+                    " (2 % above {f:.4}, the least factor it proves them with)"
+                )),
             ),
             (None, Some(factor)) => format!(
                 "the one Lyapunov matrix of the LMIs proves every limit on the hull of the \
