@@ -224,7 +224,8 @@ pub fn sweep_json(h: &SweepHeader<'_>, points: &[GainSweepPoint]) -> Value {
 /// "guaranteed_peak", "bump_peak", "road_peak", "pass" } ] } ], "interior": { "plants",
 /// "worst_hinf", "worst_hinf_at", "worst_limit_ratio", "worst_limit_at" }, "limits_proof": {
 /// "proved_by" ("common_lyapunov", or "per_vertex" where the LMIs held the limits raised),
-/// "least_common_factor" (phase 1's, or null), "raised_by" (or null) }, "solver": {
+/// "least_common_factor" (phase 1's, or null), "raised_by" (or null) } (null without limits),
+/// "solver": {
 /// "iterations", "point" ("least_effort" or "feasibility", [`LevelPoint`]) }, "comfort": [ { "output", "unit", "scenario", "required_reduction" (or null),
 /// "vertices": [ { "name", "passive_wk_rms", "robust_wk_rms", "reduction", "pass" } ] } ] }`,
 /// or `{ "error" }`.
@@ -278,10 +279,14 @@ fn robust_design_json(r: &RobustSynthesis) -> Value {
             "worst_limit_ratio": r.interior.worst_limit_ratio.as_ref().map_or(Value::Null, |(q, _)| number(*q)),
             "worst_limit_at": r.interior.worst_limit_ratio.as_ref().map(|(_, at)| at),
         },
-        "limits_proof": {
-            "proved_by": if d.limits_raised.is_some() { "per_vertex" } else { "common_lyapunov" },
-            "least_common_factor": d.limits_factor.map_or(Value::Null, number),
-            "raised_by": d.limits_raised.map_or(Value::Null, number),
+        "limits_proof": if r.limits_proof().is_some() {
+            json!({
+                "proved_by": if d.limits_raised.is_some() { "per_vertex" } else { "common_lyapunov" },
+                "least_common_factor": d.limits_factor.map_or(Value::Null, number),
+                "raised_by": d.limits_raised.map_or(Value::Null, number),
+            })
+        } else {
+            Value::Null
         },
         "solver": { "iterations": d.iterations, "point": level_point(d.point) },
         "comfort": r.comfort.iter().map(|c| json!({

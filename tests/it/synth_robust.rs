@@ -242,6 +242,13 @@ fn limits_per_vertex_are_kept_where_the_common_matrix_cannot_prove_them() {
     assert!(factor > 1.0 && raised > factor, "{factor} {raised}");
     let proof = result.limits_proof().unwrap();
     assert!(proof.contains("limits_proof = \"per_vertex\""), "{proof}");
+    let json = ridegen::export::robust_json(&Ok(result.clone()));
+    assert_eq!(json["limits_proof"]["proved_by"], "per_vertex");
+    assert_eq!(json["limits_proof"]["raised_by"].as_f64(), Some(raised));
+    assert_eq!(
+        json["limits_proof"]["least_common_factor"].as_f64(),
+        Some(factor)
+    );
     let corners = [vec![("m_s", 250.0)], vec![("m_s", 400.0)]];
     check_promises(
         QUARTER,
@@ -287,6 +294,9 @@ fn limits_per_vertex_are_kept_where_the_common_matrix_cannot_prove_them() {
             .unwrap()
             .contains("proves every limit on the hull")
     );
+    let json = ridegen::export::robust_json(&Ok(roomy));
+    assert_eq!(json["limits_proof"]["proved_by"], "common_lyapunov");
+    assert!(json["limits_proof"]["raised_by"].is_null());
 }
 
 /// The 8-DOF car with its sprung mass from −10 % to +25 % and the front-left actuator failing:
