@@ -10,6 +10,7 @@ use crate::control::DesignMethod;
 use crate::export::{self, synthesis::SweepHeader};
 use crate::mechanics::Derivation;
 use crate::spec;
+use crate::spec::Setting;
 use crate::synthesis::{
     Formulation, GainSweepPoint, RobustError, RobustSynthesis, SolverInfo, Synthesis,
     SynthesisError, SynthesisOptions,
@@ -846,12 +847,36 @@ fn synthesis_failure(
 }
 
 /// A robust design's failure as the user reads it: located at the `[synthesis.robust]`
-/// setting it blames; exit code 2 when the spec explains it.
+/// setting it blames; exit code 2 when the spec explains it. A broken comfort promise is one
+/// error per output and scenario that breaks it, each with its table of every vertex and
+/// located at that output's entry of `comfort_reduction`.
 pub(crate) fn robust_failure(
     spec: &Path,
     derivation: &Derivation,
     e: &crate::synthesis::RobustError,
 ) -> CliError {
+    if let RobustError::ComfortPromise { checks } = e {
+        let settings = &derivation.synthesis;
+        let mut errors: Vec<CliError> = checks
+            .iter()
+            .filter(|c| c.is_broken())
+            .map(|c| {
+                let place = settings
+                    .locations
+                    .of(&Setting::RobustComfort(c.output.clone()))
+                    .map_or_else(|| spec.display().to_string(), |l| l.to_string());
+                CliError::Input(format!(
+                    "{place}: robust state feedback: {}",
+                    c.broken_promise_text()
+                ))
+            })
+            .collect();
+        return if errors.len() == 1 {
+            errors.remove(0)
+        } else {
+            CliError::Several(errors)
+        };
+    }
     let located = format!(
         "{}: robust state feedback: {e}",
         e.place(spec, &derivation.synthesis)

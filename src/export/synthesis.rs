@@ -35,7 +35,7 @@
 use super::{number, rows};
 use crate::control::LevelPoint;
 use crate::synthesis::robust_analysis::OutputFeedbackAnalysis;
-use crate::synthesis::{GainSweepPoint, RobustError, RobustSynthesis, Synthesis};
+use crate::synthesis::{ComfortCheck, GainSweepPoint, RobustError, RobustSynthesis, Synthesis};
 use serde_json::{Value, json};
 
 /// The solver's outcome. Its wall-clock time is in the text report only: the JSON documents
@@ -228,9 +228,15 @@ pub fn sweep_json(h: &SweepHeader<'_>, points: &[GainSweepPoint]) -> Value {
 /// "solver": {
 /// "iterations", "point" ("least_effort" or "feasibility", [`LevelPoint`]) }, "comfort": [ { "output", "unit", "scenario", "required_reduction" (or null),
 /// "vertices": [ { "name", "passive_wk_rms", "robust_wk_rms", "reduction", "pass" } ] } ] }`,
-/// or `{ "error" }`.
+/// or `{ "error" }`; a broken comfort promise (the design verified, a `comfort_reduction`
+/// not reached at some vertex) is `{ "error", "comfort" }`, its `"comfort"` as above (every
+/// output and scenario, the failing vertices with `"pass": false`).
 pub fn robust_json(result: &Result<RobustSynthesis, RobustError>) -> Value {
     match result {
+        Err(e @ RobustError::ComfortPromise { checks }) => json!({
+            "error": e.to_string(),
+            "comfort": comfort_json(checks),
+        }),
         Err(e) => json!({ "error": e.to_string() }),
         Ok(r) => robust_design_json(r),
     }
@@ -289,20 +295,30 @@ fn robust_design_json(r: &RobustSynthesis) -> Value {
             Value::Null
         },
         "solver": { "iterations": d.iterations, "point": level_point(d.point) },
-        "comfort": r.comfort.iter().map(|c| json!({
-            "output": c.output,
-            "unit": c.unit,
-            "scenario": c.scenario,
-            "required_reduction": c.required.map_or(Value::Null, number),
-            "vertices": c.vertices.iter().map(|v| json!({
-                "name": v.vertex,
-                "passive_wk_rms": number(v.passive),
-                "robust_wk_rms": number(v.robust),
-                "reduction": number(v.reduction()),
-                "pass": c.passes(v),
-            })).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
+        "comfort": comfort_json(&r.comfort),
     })
+}
+
+/// The comfort checks of a robust design (`"comfort"` of [`robust_json`]).
+fn comfort_json(checks: &[ComfortCheck]) -> Value {
+    checks
+        .iter()
+        .map(|c| {
+            json!({
+                "output": c.output,
+                "unit": c.unit,
+                "scenario": c.scenario,
+                "required_reduction": c.required.map_or(Value::Null, number),
+                "vertices": c.vertices.iter().map(|v| json!({
+                    "name": v.vertex,
+                    "passive_wk_rms": number(v.passive),
+                    "robust_wk_rms": number(v.robust),
+                    "reduction": number(v.reduction()),
+                    "pass": c.passes(v),
+                })).collect::<Vec<_>>(),
+            })
+        })
+        .collect()
 }
 
 /// The same as JSON (`synth --json`'s `"robust_output_feedback"`).

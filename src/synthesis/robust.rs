@@ -88,7 +88,8 @@
 //! "Limits per vertex"); every check above is then against the declared limits, and the
 //! report says what proves them ([`RobustSynthesis::limits_proof`]).
 //!
-//! A promise not kept is an error naming it ([`RobustError::Promise`]).
+//! A promise not kept is an error naming it ([`RobustError::Promise`]; a comfort promise
+//! [`RobustError::ComfortPromise`], with every vertex's figures).
 
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
@@ -150,6 +151,15 @@ pub enum RobustError {
         /// Which promise, where, by how much.
         message: String,
     },
+    /// A comfort promise (`comfort_reduction`) the verified design does not keep at some
+    /// vertex on some scenario: each broken one (output and scenario) with every vertex's
+    /// figures as a table ([`ComfortCheck::broken_promise_text`]).
+    #[error("{}", super::robust_comfort::broken_promises_text(checks))]
+    ComfortPromise {
+        /// Every comfort check of the design, as [`RobustSynthesis::comfort`] would hold them,
+        /// the passing ones too; at least one is broken ([`ComfortCheck::is_broken`]).
+        checks: Vec<ComfortCheck>,
+    },
     /// A norm could not be computed.
     #[error(transparent)]
     Hinf(#[from] HinfError),
@@ -169,6 +179,10 @@ impl RobustError {
             RobustError::Setting { setting, .. } | RobustError::Promise { setting, .. } => {
                 Some(setting.clone())
             }
+            RobustError::ComfortPromise { checks } => checks
+                .iter()
+                .find(|c| c.is_broken())
+                .map(|c| Setting::RobustComfort(c.output.clone())),
             RobustError::Design(DesignError::RequirementNotMet { .. })
             | RobustError::Design(DesignError::Unsupported(_))
             | RobustError::Design(DesignError::Lmi(_)) => Some(Setting::Robust),
@@ -191,6 +205,7 @@ impl RobustError {
             RobustError::NotDeclared
             | RobustError::Setting { .. }
             | RobustError::Promise { .. }
+            | RobustError::ComfortPromise { .. }
             | RobustError::Model { .. } => true,
             RobustError::Plant(p) => !matches!(p, PlantError::System(_)),
             RobustError::Design(e) => matches!(

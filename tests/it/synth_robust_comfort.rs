@@ -10,7 +10,7 @@ use ridegen::mechanics::Derivation;
 use ridegen::sim::ScenarioSettings;
 use ridegen::sim::iso2631::{Weighting, rms};
 use ridegen::synthesis::ComfortCheck;
-use ridegen::synthesis::{RobustError, robust_controller, robust_design};
+use ridegen::synthesis::{robust_controller, robust_design};
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
@@ -102,57 +102,6 @@ fn the_robust_quarter_car_keeps_its_comfort_promise_at_every_vertex() {
     }
 }
 
-/// A reduction no design reaches here (99 %) is a broken promise: `synth` ends with exit code
-/// 2 and the error at the demanded value, naming the vertex with the least reduction.
-#[test]
-fn a_comfort_promise_not_kept_is_a_located_error() {
-    let text = std::fs::read_to_string(SPEC).unwrap().replacen(
-        "{ body_acc = 0.2 }",
-        "{ body_acc = 0.99 }",
-        1,
-    );
-    let (spec, d) = load(&text);
-    match robust_design(&spec, &d) {
-        Err(RobustError::Promise { setting, message }) => {
-            assert_eq!(
-                setting,
-                ridegen::spec::Setting::RobustComfort("body_acc".into())
-            );
-            assert!(
-                message.contains("expected at least 99.0 % below"),
-                "{message}"
-            );
-        }
-        other => panic!("a 99 % reduction is accepted: {other:?}"),
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("car.toml");
-    std::fs::write(&path, &text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_ridegen"))
-        .arg("synth")
-        .arg(&path)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
-    let (line, column) = text
-        .lines()
-        .enumerate()
-        .find_map(|(i, l)| l.find("0.99").map(|c| (i + 1, c + 1)))
-        .unwrap();
-    let located = format!(
-        "error: {}:{line}:{column}: robust state feedback: at vertex `",
-        path.display()
-    );
-    assert!(stderr.contains(&located), "{located}\n{stderr}");
-    // The least reduction of the design (the same gain as with 20 %: the promise is checked
-    // after the design, which it does not change) is at the heavy corner with f at half force.
-    assert!(
-        stderr.contains("at vertex `m_s = 400, f at 50 %` on the bump"),
-        "{stderr}"
-    );
-}
-
 /// `comfort_reduction`'s mistakes are errors at the offending name or value.
 #[test]
 fn comfort_reduction_errors_are_located() {
@@ -180,21 +129,11 @@ fn comfort_reduction_errors_are_located() {
     }
 }
 
-/// An output of `wk` without a promise is reported, on the bump and on the ISO road the spec
-/// declares, in `synth --json` (`"robust"."comfort"`), never failing the design.
-#[test]
-fn comfort_outputs_are_reported_on_the_bump_and_the_declared_road() {
-    let text = std::fs::read_to_string(SPEC)
-        .unwrap()
-        .replacen("comfort_reduction = { body_acc = 0.2 }\n", "", 1)
-        .replacen(
-            "scenario = \"bump\"",
-            "scenario = \"iso8608:C\"\nduration = 4.0",
-            1,
-        );
+/// `ridegen synth SPEC --json JSON`: exit code, stdout, stderr and the JSON document.
+fn synth_json(text: &str) -> (Option<i32>, String, String, Value) {
     let dir = tempfile::tempdir().unwrap();
     let (path, json) = (dir.path().join("car.toml"), dir.path().join("synth.json"));
-    std::fs::write(&path, &text).unwrap();
+    std::fs::write(&path, text).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_ridegen"))
         .arg("synth")
         .arg(&path)
@@ -202,30 +141,77 @@ fn comfort_outputs_are_reported_on_the_bump_and_the_declared_road() {
         .arg(&json)
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let document = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    // The messages name the file: the same name in every run.
+    let name = |bytes: &[u8]| {
+        String::from_utf8_lossy(bytes).replace(&path.display().to_string(), "car.toml")
+    };
+    (
+        out.status.code(),
+        name(&out.stdout),
+        name(&out.stderr),
+        document,
+    )
+}
+
+/// A promise that holds at some vertices and not at others, on the bump and on the spec's
+/// ISO road (33 %: the bump's light corner is 37 … 46 % below the passive car, the heavy one
+/// 22 … 29 %, the road 6 % above … 2 % below), against the same design with the promise
+/// dropped (only reported: the promise is checked after the design, which it does not
+/// change). `synth` ends with exit code 2 and one error per scenario, each located at the
+/// promise and with a table of every vertex in the design's order, passing and failing ones
+/// marked as the reported figures say, the figures those of the reported run; `synth --json`
+/// has them as data beside the error, and, reported, without it.
+#[test]
+fn a_broken_comfort_promise_shows_every_vertex_on_every_scenario() {
+    let reported = std::fs::read_to_string(SPEC)
+        .unwrap()
+        .replacen(
+            "scenario = \"bump\"",
+            "scenario = \"iso8608:C\"\nduration = 4.0",
+            1,
+        )
+        .replacen("comfort_reduction = { body_acc = 0.2 }\n", "", 1);
+    let promised = std::fs::read_to_string(SPEC)
+        .unwrap()
+        .replacen(
+            "scenario = \"bump\"",
+            "scenario = \"iso8608:C\"\nduration = 4.0",
+            1,
+        )
+        .replacen("{ body_acc = 0.2 }", "{ body_acc = 0.33 }", 1);
+    let required = 0.33;
+
+    // Reported: every figure, and no verdict against a promise.
+    let (code, stdout, stderr, document) = synth_json(&reported);
+    assert_eq!(code, Some(0), "{stdout}{stderr}");
     assert!(
         stdout.contains(
             "comfort: W_k-weighted RMS of body_acc (m/s^2), scenario iso8608:C, reported"
         ),
         "{stdout}"
     );
-    let document: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let comfort = document["robust"]["comfort"].as_array().unwrap();
+    let comfort = document["robust"]["comfort"].as_array().unwrap().clone();
     let scenarios: Vec<&str> = comfort
         .iter()
         .map(|c| c["scenario"].as_str().unwrap())
         .collect();
     assert_eq!(scenarios, ["bump", "iso8608:C"]);
-    for c in comfort {
+    let vertex_names = [
+        "m_s = 250",
+        "m_s = 250, f at 50 %",
+        "m_s = 400",
+        "m_s = 400, f at 50 %",
+    ];
+    for c in &comfort {
         assert_eq!(c["output"], "body_acc");
         assert!(c["required_reduction"].is_null());
         let vertices = c["vertices"].as_array().unwrap();
-        assert_eq!(vertices.len(), 4);
+        let names: Vec<&str> = vertices
+            .iter()
+            .map(|v| v["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, vertex_names);
         for v in vertices {
             let (passive, robust) = (
                 v["passive_wk_rms"].as_f64().unwrap(),
@@ -235,6 +221,142 @@ fn comfort_outputs_are_reported_on_the_bump_and_the_declared_road() {
             let reduction = v["reduction"].as_f64().unwrap();
             assert!((reduction - (1.0 - robust / passive)).abs() <= 1e-12, "{v}");
             assert_eq!(v["pass"], true);
+        }
+    }
+    // What the promise must then say: on the bump some vertices pass and some fail, on the
+    // road none passes (else the case does not test what it is for).
+    let verdicts: Vec<Vec<bool>> = comfort
+        .iter()
+        .map(|c| {
+            c["vertices"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v["reduction"].as_f64().unwrap() >= required)
+                .collect()
+        })
+        .collect();
+    assert_eq!(verdicts[0], [true, true, false, false], "{comfort:?}");
+    assert_eq!(verdicts[1], [false; 4], "{comfort:?}");
+
+    // Promised: a located error per scenario, each with every vertex.
+    let (code, _, stderr, failed) = synth_json(&promised);
+    assert_eq!(code, Some(2), "{stderr}");
+    let (line, column) = promised
+        .lines()
+        .enumerate()
+        .find_map(|(i, l)| l.find("0.33").map(|c| (i + 1, c + 1)))
+        .unwrap();
+    let lines: Vec<&str> = stderr.lines().collect();
+    for (s, (scenario, words)) in [
+        ("bump", "on the bump"),
+        ("iso8608:C", "on the road iso8608:C"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        assert_eq!(comfort[s]["scenario"], scenario);
+        let failing = verdicts[s].iter().filter(|&&pass| !pass).count();
+        let head = format!(
+            "error: car.toml:{line}:{column}: robust state feedback: the comfort promise of \
+             `body_acc` {words} fails at {failing} of 4 vertices"
+        );
+        let at = lines
+            .iter()
+            .position(|l| l.starts_with(&head))
+            .unwrap_or_else(|| panic!("{head}\n{stderr}"));
+        assert!(
+            lines[at].contains("expected at least 33.0 % below it"),
+            "{}",
+            lines[at]
+        );
+        let header: Vec<&str> = lines[at + 1].split_whitespace().collect();
+        assert_eq!(
+            header,
+            [
+                "vertex",
+                "passive",
+                "robust",
+                "at",
+                "most",
+                "reduction",
+                "required"
+            ],
+            "{stderr}"
+        );
+        let reported = comfort[s]["vertices"].as_array().unwrap();
+        for (i, v) in reported.iter().enumerate() {
+            let row = lines[at + 2 + i];
+            let name = v["name"].as_str().unwrap();
+            let rest = row
+                .strip_prefix(&format!("    {name} "))
+                .unwrap_or_else(|| panic!("`{name}` not in `{row}`\n{stderr}"));
+            let cells: Vec<&str> = rest.split_whitespace().collect();
+            let [passive, robust, at_most, reduction, "%", req, "%", verdict] = cells[..] else {
+                panic!("{row}");
+            };
+            let figure = |cell: &str| cell.parse::<f64>().unwrap();
+            let (p, r) = (
+                v["passive_wk_rms"].as_f64().unwrap(),
+                v["robust_wk_rms"].as_f64().unwrap(),
+            );
+            // Five significant digits: within half a unit of the last.
+            for (cell, value) in [(passive, p), (robust, r), (at_most, (1.0 - required) * p)] {
+                assert!(
+                    (figure(cell) - value).abs() <= 5.01e-5 * value,
+                    "{row}: {value}"
+                );
+            }
+            let share = v["reduction"].as_f64().unwrap();
+            assert!(
+                (figure(reduction) - 100.0 * share).abs() <= 0.0501,
+                "{row}: {share}"
+            );
+            assert_eq!(req, "33.0", "{row}");
+            assert_eq!(
+                verdict,
+                if verdicts[s][i] { "pass" } else { "FAIL" },
+                "{row}"
+            );
+        }
+        // The table ends with the vertices.
+        assert!(
+            lines
+                .get(at + 2 + reported.len())
+                .is_none_or(|l| l.starts_with("error: ")),
+            "{stderr}"
+        );
+    }
+    assert_eq!(
+        lines.iter().filter(|l| l.starts_with("error: ")).count(),
+        2,
+        "{stderr}"
+    );
+    // The JSON: the error, and the same figures as data, each vertex's verdict.
+    let robust = &failed["robust"];
+    assert!(
+        robust["error"]
+            .as_str()
+            .unwrap()
+            .starts_with("the comfort promise of `body_acc` on the bump fails at 2 of 4"),
+        "{robust}"
+    );
+    let promised_comfort = robust["comfort"].as_array().unwrap();
+    assert_eq!(promised_comfort.len(), comfort.len());
+    for (s, (c, r)) in promised_comfort.iter().zip(&comfort).enumerate() {
+        assert_eq!(c["required_reduction"], required);
+        for (i, (v, w)) in c["vertices"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(r["vertices"].as_array().unwrap())
+            .enumerate()
+        {
+            // The same design and simulations in the same process build: the same numbers.
+            for key in ["name", "passive_wk_rms", "robust_wk_rms", "reduction"] {
+                assert_eq!(v[key], w[key], "{key}: {v} against {w}");
+            }
+            assert_eq!(v["pass"], verdicts[s][i], "{v}");
         }
     }
 }
