@@ -111,11 +111,15 @@
 //! failed). The minimizing solve is therefore checked: where its point does not resolve the
 //! bound (q ≤ 0, or √(λ_max(YQ⁻¹Yᵀ)/λ_min(Q)) > κ), it is solved again with the second LMI
 //! weighted by the congruence diag(aI, I), a² ≈ max T⁻²/max S_u⁻² (the robust design's
-//! weighting), and the back-off keeps that weighting; where that design fails (a solver
-//! failure, no level that verifies), the unweighted one is taken. The unweighted form stays the first
-//! try: where it resolves the bound its minimum was as low or lower on the random plants of
-//! `tests/it/synth_corpus.rs` (the weighted one landed up to 5.8 % higher there, reporting
-//! `Solved`); README, "H∞ synthesis", has the figures.
+//! weighting), whose back-off keeps that weighting. An unresolved point is not a failed
+//! design, though: its own back-off level often verifies, and on corpus plants at a lower γ
+//! than the weighted design's (by up to 0.6 %). So there both designs are completed, each to
+//! its first verified level, and the one with the lower γ is taken, the unweighted one where
+//! the two are within a relative 10⁻⁶ ([`GAMMA_TIE`]); where only one verifies (the other a
+//! solver failure, or no level that verifies), that one. The unweighted form stays the first
+//! try, and the only one where it resolves the bound: there its minimum was as low or lower
+//! on the random plants of `tests/it/synth_corpus.rs` (the weighted one landed up to 5.8 %
+//! higher there, reporting `Solved`); README, "H∞ synthesis", has the figures.
 //!
 //! # Decay rate
 //!
@@ -561,38 +565,93 @@ pub fn hinf_state_feedback_lmi(
 ) -> Result<StateFeedbackDesign, DesignError> {
     opts.check()?;
     plant.check_attenuation_problem()?;
-    let scaling = PlantScaling::chosen(plant, opts.scaling);
-    let sp = scaling.apply(plant)?;
-    let setup = SfSetup::new(plant, &sp, &scaling);
+    let route = SfRoute::new(plant, opts)?;
 
     // Stage 1: the optimal level, in the eliminated form where it applies (module docs,
     // "The optimal level").
     if opts.backoff > 0.0
         && opts.gain_bound.is_none()
-        && let Some(gamma_opt) = eliminated_optimum(plant, &scaling, opts, setup.gamma_ref)?
+        && let Some(gamma_opt) =
+            eliminated_optimum(plant, &route.scaling, opts, route.setup.gamma_ref)?
     {
         return backed_off_design(
             plant,
-            &sp,
-            scaling,
-            (&setup, GainBoundWeighting::Unweighted),
+            &route.sp,
+            route.scaling.clone(),
+            (&route.setup, GainBoundWeighting::Unweighted),
             opts,
             gamma_opt,
         );
     }
-    let minimum = |weighting| -> Result<(LmiSolution, SfLmi), DesignError> {
-        let mut stage1 = setup.build(&sp, &scaling, opts, weighting)?;
+    let unweighted = route.minimum(GainBoundWeighting::Unweighted)?;
+    if gain_bound_resolved_at(&unweighted, &route.scaling, opts)? {
+        return route.design(GainBoundWeighting::Unweighted, unweighted);
+    }
+    // The unweighted point does not resolve the gain bound: both designs, each to its
+    // verified level, and the better one (module docs, "Optional gain bound").
+    let weighted = route
+        .minimum(GainBoundWeighting::Balanced)
+        .and_then(|weighted| route.design(GainBoundWeighting::Balanced, weighted));
+    let unweighted = route.design(GainBoundWeighting::Unweighted, unweighted);
+    match (unweighted, weighted) {
+        (Ok(unweighted), Ok(weighted)) => Ok(better_gain_bounded(unweighted, weighted)),
+        (Ok(design), Err(_)) | (Err(_), Ok(design)) => Ok(design),
+        (Err(e), Err(_)) => Err(e),
+    }
+}
+
+/// The joint LMIs of [`hinf_state_feedback_lmi`] on one plant with one set of options: the
+/// minimizing solve and the design from its optimum, for either weighting of the gain bound.
+struct SfRoute<'a> {
+    plant: &'a GeneralizedPlant,
+    opts: &'a StateFeedbackOptions,
+    scaling: PlantScaling,
+    /// The plant in the scaled coordinates.
+    sp: GeneralizedPlant,
+    setup: SfSetup,
+}
+
+impl<'a> SfRoute<'a> {
+    fn new(
+        plant: &'a GeneralizedPlant,
+        opts: &'a StateFeedbackOptions,
+    ) -> Result<SfRoute<'a>, DesignError> {
+        let scaling = PlantScaling::chosen(plant, opts.scaling);
+        let sp = scaling.apply(plant)?;
+        let setup = SfSetup::new(plant, &sp, &scaling);
+        Ok(SfRoute {
+            plant,
+            opts,
+            scaling,
+            sp,
+            setup,
+        })
+    }
+
+    /// The minimizing solve of the joint LMIs, the gain bound weighted as given.
+    fn minimum(&self, weighting: GainBoundWeighting) -> Result<(LmiSolution, SfLmi), DesignError> {
+        let mut stage1 = self
+            .setup
+            .build(&self.sp, &self.scaling, self.opts, weighting)?;
         stage1.problem.minimize(&stage1.gamma.expr())?;
-        let sol = stage1.problem.solve(&opts.solver)?;
+        let sol = stage1.problem.solve(&self.opts.solver)?;
         Ok((sol, stage1))
-    };
-    let design_from = |weighting, (sol, stage1): (LmiSolution, SfLmi)| {
+    }
+
+    /// The design from the minimizing solve `minimum`: backed off from its optimum with the
+    /// same weighting ([`backed_off_design`]), or its own point without a back-off; verified.
+    fn design(
+        &self,
+        weighting: GainBoundWeighting,
+        (sol, stage1): (LmiSolution, SfLmi),
+    ) -> Result<StateFeedbackDesign, DesignError> {
+        let (plant, opts, setup) = (self.plant, self.opts, &self.setup);
         let gamma_opt = setup.gamma_of(sol.scalar(&stage1.gamma)?);
         if opts.backoff == 0.0 {
             let (q1, y1) = (sol.value(&stage1.q)?, sol.value(&stage1.y)?);
             return verified_design(
                 plant,
-                scaling.clone(),
+                self.scaling.clone(),
                 &sol,
                 (&q1, &y1),
                 setup.sigma,
@@ -603,23 +662,36 @@ pub fn hinf_state_feedback_lmi(
         }
         backed_off_design(
             plant,
-            &sp,
-            scaling.clone(),
-            (&setup, weighting),
+            &self.sp,
+            self.scaling.clone(),
+            (setup, weighting),
             opts,
             gamma_opt,
         )
-    };
-    let unweighted = minimum(GainBoundWeighting::Unweighted)?;
-    // Where the unweighted point does not resolve the gain bound, the design with the bound
-    // weighted, whose failure leaves the unweighted one (module docs, "Optional gain bound").
-    if !gain_bound_resolved_at(&unweighted, &scaling, opts)?
-        && let Ok(design) = minimum(GainBoundWeighting::Balanced)
-            .and_then(|weighted| design_from(GainBoundWeighting::Balanced, weighted))
-    {
-        return Ok(design);
     }
-    design_from(GainBoundWeighting::Unweighted, unweighted)
+}
+
+/// Relative difference of two verified levels γ below which [`better_gain_bounded`] counts
+/// them as equal. Each design's level is γ*(1 + δ 2^k) of its own optimum
+/// ([`first_verified_level`]: δ = 1 %, k = 0, 1, 2), so two levels differ by a back-off step
+/// (1 % and more) or, at the same k, by the difference of the two γ*: the solver's accuracy
+/// on equivalent LMIs (relative gap tolerance 10⁻⁸ at `Solved`) or a real difference of
+/// the two weightings' points (10⁻⁶ … 0.6 % on the corpus). 10⁻⁶ is two decades above the
+/// first, so that rounding does not decide; a processor's kernels can still move a real
+/// difference across it, and then swap two designs whose γ agree to 10⁻⁶.
+const GAMMA_TIE: f64 = 1e-6;
+
+/// Of the unweighted and the weighted design of one gain bound, both verified: the one with
+/// the lower γ; within [`GAMMA_TIE`] the unweighted, so that the choice is deterministic.
+fn better_gain_bounded(
+    unweighted: StateFeedbackDesign,
+    weighted: StateFeedbackDesign,
+) -> StateFeedbackDesign {
+    if weighted.gamma < unweighted.gamma * (1.0 - GAMMA_TIE) {
+        weighted
+    } else {
+        unweighted
+    }
 }
 
 /// Whether the minimizing point of the joint LMIs resolves their gain bound
@@ -1308,6 +1380,72 @@ mod tests {
     /// the same problem, and both designs meet their bound with γ* the same to the solver's
     /// accuracy. With the bound unweighted only, the mN problem's points met its cones to the
     /// solver's residuals and not the bound: the gain had ‖K‖₂ = 3.3e7 against κ = 7.2e6.
+    /// Where the unweighted minimizing point does not resolve the gain bound yet its design
+    /// verifies at a lower γ than the weighted one, that design is the result: two corpus
+    /// plants (`tests/fixtures/gain_bound/`) where the unweighted point is unresolved on
+    /// each of OpenBLAS's Zen, Haswell, Sandybridge and Prescott kernels and the weighted
+    /// design is 0.08 % and 0.20 % higher.
+    #[test]
+    fn an_unresolved_gain_bound_takes_the_better_verified_design() {
+        for (name, text) in [
+            (
+                "half_car",
+                include_str!("../../tests/fixtures/gain_bound/half_car.toml"),
+            ),
+            (
+                "half_car_seat",
+                include_str!("../../tests/fixtures/gain_bound/half_car_seat.toml"),
+            ),
+        ] {
+            let spec = crate::spec::from_str(std::path::Path::new(name), text).unwrap();
+            let d = crate::mechanics::Derivation::from_spec(&spec).unwrap();
+            let named = crate::synthesis::generalized_plant(
+                &d,
+                crate::synthesis::Formulation::Realizable,
+                &d.synthesis,
+            )
+            .unwrap();
+            let plant = named.plant.plant();
+            // The options the realizable synthesis gives the LMI route.
+            let opts = StateFeedbackOptions {
+                gain_bound: d.synthesis.gain_bound,
+                decay_rate: d.synthesis.decay_rate,
+                solver: SolveOptions {
+                    accept_almost_solved: true,
+                    ..SolveOptions::default()
+                },
+                ..StateFeedbackOptions::default()
+            };
+            let kappa = opts.gain_bound.unwrap();
+            let route = SfRoute::new(plant, &opts).unwrap();
+            let minimum = route.minimum(GainBoundWeighting::Unweighted).unwrap();
+            assert!(
+                !gain_bound_resolved_at(&minimum, &route.scaling, &opts).unwrap(),
+                "{name}: the unweighted point resolves the bound: not the case of the rule"
+            );
+            let unweighted = route
+                .design(GainBoundWeighting::Unweighted, minimum)
+                .unwrap();
+            let weighted = route
+                .minimum(GainBoundWeighting::Balanced)
+                .and_then(|m| route.design(GainBoundWeighting::Balanced, m))
+                .unwrap();
+            // Not a tie: the unweighted design is lower by far more than GAMMA_TIE (7e-4 and
+            // 2e-3 of γ on each of those kernels).
+            assert!(
+                unweighted.gamma < weighted.gamma * (1.0 - 100.0 * GAMMA_TIE),
+                "{name}: unweighted γ {} against weighted {}",
+                unweighted.gamma,
+                weighted.gamma
+            );
+            let design = hinf_state_feedback_lmi(plant, &opts).unwrap();
+            check_design(&design);
+            assert!(design.gain_norm <= kappa, "{name}: {design:?}");
+            assert_eq!(design.gamma, unweighted.gamma, "{name}");
+            assert_eq!(design.k, unweighted.k, "{name}");
+        }
+    }
+
     #[test]
     fn a_binding_gain_bound_holds_whatever_the_unit_of_the_force() {
         let in_unit =
