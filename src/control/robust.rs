@@ -2095,6 +2095,17 @@ mod tests {
         }
     }
 
+    /// The message of an output-peak error (a limit's verdict); a panic for any other.
+    fn output_peak_message(e: &DesignError) -> &str {
+        match e {
+            DesignError::RequirementNotMet {
+                requirement: Requirement::OutputPeak,
+                message,
+            } => message,
+            other => panic!("{other}"),
+        }
+    }
+
     /// The factor of a "together they hold only raised by a factor F" error.
     fn factor_of(e: &DesignError) -> f64 {
         let DesignError::RequirementNotMet { message, .. } = e else {
@@ -2183,13 +2194,7 @@ mod tests {
             },
         )
         .unwrap_err();
-        let DesignError::RequirementNotMet {
-            requirement: Requirement::OutputPeak,
-            message,
-        } = &e
-        else {
-            panic!("{e}");
-        };
+        let message = output_peak_message(&e);
         assert!(message.contains("at vertex `v`"), "{message}");
         assert!(message.contains("(limits per vertex)"), "{message}");
         assert!(factor_of(&e) > DECIDED_FACTOR, "{message}");
@@ -2345,13 +2350,7 @@ mod tests {
             },
         )
         .unwrap_err();
-        let DesignError::RequirementNotMet {
-            requirement: Requirement::OutputPeak,
-            message,
-        } = &e
-        else {
-            panic!("{e}");
-        };
+        let message = output_peak_message(&e);
         assert!(
             message.contains("even for a gain that used the unmeasured states"),
             "{message}"
