@@ -1230,10 +1230,19 @@ impl Setup {
         let limits = vertices.iter().any(|v| !v.peaks.is_empty());
         match e {
             LmiError::Infeasible { status } => DesignError::Unsupported(format!(
-                "no gain with one Lyapunov matrix common to every vertex meets the design's \
+                "no gain with one Lyapunov matrix common to every vertex{} meets the design's \
                  LMIs{} at any level (Clarabel's certificate: {status:?}); the common matrix \
                  is a sufficient condition: expected a narrower parameter box, fewer fault \
                  modes{}",
+                // The structure's coupling is chosen, not optimized: another choice (which
+                // other limits give) may be feasible (module docs, "Unmeasured states").
+                if self.unmeasured.is_some() {
+                    ", block-diagonal between the measured and the unmeasured states with the \
+                     coupling taken from the optimum without that structure (a choice, which \
+                     other limits change),"
+                } else {
+                    ""
+                },
                 if limits {
                     ", its limits with the energy bound included,"
                 } else {
