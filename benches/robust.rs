@@ -1,7 +1,8 @@
 //! Speed of the robust and constrained state feedback (`[synthesis.robust]`,
 //! `src/control/robust.rs`): the whole design of a spec (vertices re-derived, the two LMI
 //! solves, the verification at every vertex, inside the box and on the bump) for the quarter
-//! car of `specs/` (2 corners × 2 fault modes, travel and force limits), and the LMI solves
+//! car of `specs/` (2 corners × 2 fault modes, travel and force limits; also with the travel
+//! at 0.2 m and `limits_proof = "per_vertex"`), and the LMI solves
 //! alone for the 8-DOF car's load box (sprung mass −10 % … +25 %, seat 60 … 120 kg: 4
 //! corners re-derived from the spec, the spec's gain bound and decay rate, no limits).
 //!
@@ -29,6 +30,23 @@ fn benches(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(10));
     group.bench_function("quarter car, [synthesis.robust] of specs/", |b| {
         b.iter(|| robust_design(black_box(&quarter), black_box(&qd)).expect("design"))
+    });
+    // The same with the travel at 0.2 m, which one Lyapunov matrix proves only raised by
+    // 1.13: `limits_proof = "per_vertex"` (phase 1, the design at the raised limits, the
+    // declared ones checked at every vertex and inside the box).
+    let text = std::fs::read_to_string("specs/quarter_car.toml")
+        .expect("spec")
+        .replacen("limit = 0.25", "limit = 0.2", 1)
+        .replacen(
+            "energy_from = \"bump\"",
+            "energy_from = \"bump\"\nlimits_proof = \"per_vertex\"",
+            1,
+        );
+    let per_vertex =
+        ridegen::spec::from_str(Path::new("specs/quarter_car.toml"), &text).expect("spec");
+    let pd = Derivation::from_spec(&per_vertex).expect("derivation");
+    group.bench_function("quarter car, travel 0.2 m, limits per vertex", |b| {
+        b.iter(|| robust_design(black_box(&per_vertex), black_box(&pd)).expect("design"))
     });
 
     let car = ridegen::spec::load(Path::new("specs/full_car_8dof_seat.toml")).expect("spec");
