@@ -523,10 +523,9 @@ pub fn robust_state_feedback(
             if per_vertex {
                 coupling_vertices = Some(raise_limits(vertices, phase1.factor * RAISE_MARGIN));
             } else {
-                setup
-                    .without_structure(|s| s.check_each_limit_reachable(vertices, opts, &solver))?;
-                return Err(setup
-                    .without_structure(|s| s.limits_not_together(phase1.factor, vertices, opts)));
+                return Err(setup.without_structure(|s| {
+                    s.limits_refused(phase1.factor, vertices, opts, &solver)
+                }));
             }
         }
     }
@@ -544,8 +543,7 @@ pub fn robust_state_feedback(
     let limits_raised = match together {
         Some(phase1) if phase1.decided_infeasible() => {
             if !per_vertex {
-                setup.check_each_limit_reachable(vertices, opts, &solver)?;
-                return Err(setup.limits_not_together(phase1.factor, vertices, opts));
+                return Err(setup.limits_refused(phase1.factor, vertices, opts, &solver));
             }
             Some(phase1.factor * RAISE_MARGIN)
         }
@@ -1188,6 +1186,22 @@ impl Setup {
             }),
             Err(_) => None,
         })
+    }
+
+    /// The error of limits phase 1 refuses with `factor` (> 1): the first limit no gain meets
+    /// alone, where there is one ([`Setup::check_each_limit_reachable`]), else the factor's
+    /// ([`Setup::limits_not_together`]).
+    fn limits_refused(
+        &self,
+        factor: f64,
+        vertices: &[Vertex],
+        opts: &RobustOptions,
+        solver: &SolveOptions,
+    ) -> DesignError {
+        match self.check_each_limit_reachable(vertices, opts, solver) {
+            Err(alone) => alone,
+            Ok(()) => self.limits_not_together(factor, vertices, opts),
+        }
     }
 
     /// The error of limits that hold together only raised by `factor` (> 1).
